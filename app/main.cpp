@@ -1,0 +1,216 @@
+// calmride: the command-line program. Thin: parses options, calls the libraries,
+// maps errors to exit codes (0 success, 2 bad input or usage, 1 internal failure).
+#include "calmride/output/files.hpp"
+#include "calmride/planner/integral.hpp"
+#include "calmride/planner/ipopt_solver.hpp"
+#include "calmride/planner/options.hpp"
+#include "calmride/scenarios/input_error.hpp"
+#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/scenarios/route.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <unistd.h>
+
+namespace {
+
+using namespace calmride;
+namespace fs = std::filesystem;
+
+constexpr int kExitInternal = 1;
+constexpr int kExitBadInput = 2;
+
+// Raised when a plan cannot be produced (e.g. the solver did not converge): exit 1.
+struct PlanningFailure : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct Common {
+  bool quiet = false;
+  bool show_progress() const { return !quiet && ::isatty(STDERR_FILENO); }
+};
+
+std::string fixed(double value, int decimals) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
+  return buffer;
+}
+
+void print_route_summary(const scenarios::Route& route) {
+  const scenarios::RouteSummary s = route.summary();
+  const scenarios::Scenario& sc = route.scenario();
+  std::cout << "scenario      " << sc.name << "\n";
+  if (!sc.description.empty()) std::cout << "              " << sc.description << "\n";
+  std::cout << "length        " << fixed(s.length, 1) << " m\n"
+            << "stations      " << s.stations << " (spacing " << fixed(s.length / double(s.stations - 1), 3) << " m)\n"
+            << "turns         " << s.left_turns + s.right_turns << " (" << s.left_turns << " left, " << s.right_turns
+            << " right)\n"
+            << "roundabouts   " << s.roundabouts << "\n"
+            << "min radius    " << (std::isfinite(s.min_radius) ? fixed(s.min_radius, 1) + " m" : "none (straight)") << "\n"
+            << "speed bounds  ";
+  for (std::size_t i = 0; i < s.speed_bands.size(); ++i) {
+    const auto& b = s.speed_bands[i];
+    std::cout << (i ? "              " : "") << fixed(b.from, 1) << "-" << fixed(b.to, 1) << " m: " << fixed(b.v_min * 3.6, 0)
+              << "-" << fixed(b.v_max * 3.6, 0) << " km/h\n";
+  }
+  std::cout << "initial speed " << fixed(sc.initial_speed * 3.6, 1) << " km/h, final speed "
+            << (sc.final_speed ? fixed(*sc.final_speed * 3.6, 1) + " km/h" : "free") << "\n";
+}
+
+output::CsvTable route_table(const scenarios::Route& route) {
+  output::CsvTable table({"s", "x", "y", "heading", "curvature", "y_min", "y_max", "v_min", "v_max"});
+  for (const scenarios::Station& st : route.stations())
+    table.add_row({st.s, st.centre.x, st.centre.y, st.centre.heading, st.centre.curvature, st.y_min, st.y_max, st.v_min, st.v_max});
+  return table;
+}
+
+void print_plan_summary(const planner::Plan& plan, const fs::path& dir) {
+  const planner::ComfortMetrics& m = plan.metrics;
+  std::cout << "plan          " << plan.scenario << ", objective " << planner::to_string(plan.objective) << ", mode "
+            << plan.mode << "\n"
+            << "solver        " << plan.solver.status << ", " << plan.solver.iterations << " iterations, "
+            << fixed(plan.solver.solve_time_s, 3) << " s over " << plan.solver.solves << " solve(s)\n"
+            << "weight W      " << number_text(plan.weight) << "\n"
+            << "travel time   " << fixed(m.travel_time, 2) << " s\n"
+            << "D_MS          " << fixed(m.d_ms, 3) << " m^2/s^3 (motion " << fixed(m.d_ms_motion, 3) << ", tail "
+            << fixed(m.d_ms_tail, 3) << "), MSDV " << fixed(m.msdv, 3) << " m/s^1.5\n"
+            << "D_MA          " << fixed(m.d_ma, 3) << " m^2/s^3\n"
+            << "MSDV ISO Wf   " << fixed(m.msdv_iso_wf, 3) << " m/s^1.5\n"
+            << "peak accel.   ax " << fixed(m.peak_ax, 2) << ", ay " << fixed(m.peak_ay, 2) << ", combined "
+            << fixed(m.peak_a, 2) << " m/s^2\n"
+            << "written       " << (dir / "plan.csv").string() << ", " << (dir / "summary.json").string() << "\n";
+}
+
+struct PlanArgs {
+  std::string scenario = scenarios::default_scenario_name;
+  std::string objective = "ms";
+  std::string mode = "integral";
+  std::optional<double> weight, target_time;
+  std::string options_file;
+  std::string out;
+  bool allow_suboptimal = false;
+};
+
+planner::Plan make_plan(const PlanArgs& args, const Common& common) {
+  scenarios::Route route(scenarios::load_scenario(args.scenario));
+  planner::PlannerOptions options;
+  options.objective = planner::parse_objective(args.objective);
+  if (args.mode != "integral") throw InputError("command line", "--mode", args.mode, "expected integral");
+  if (!route.scenario().planner_overrides.is_null())
+    planner::apply_options_json(route.scenario().planner_overrides, route.scenario().source + " (planner)", options);
+  if (!args.options_file.empty()) planner::apply_options_json(read_json_file(args.options_file), args.options_file, options);
+  if (args.weight) options.weight = *args.weight;
+  planner::validate(options, "command line");
+  const planner::IpoptSolver solver;
+  auto progress = [&](const std::string& line) {
+    if (common.show_progress()) std::cerr << "calmride: " << line << "\n";
+  };
+  planner::Plan plan = args.target_time ? planner::plan_for_target_time(route, options, *args.target_time, solver, progress)
+                                        : planner::plan_integral(route, options, solver);
+  if (!plan.solver.success && !args.allow_suboptimal)
+    throw PlanningFailure("planning did not converge (" + plan.solver.status + ": " + plan.solver.message +
+                          "); no plan written. --allow-suboptimal writes it anyway.");
+  return plan;
+}
+
+void add_plan_options(CLI::App& cmd, PlanArgs& args, bool require_out) {
+  cmd.add_option("--scenario", args.scenario, "built-in scenario name or path to a scenario JSON file")->capture_default_str();
+  cmd.add_option("--objective", args.objective, "ms (frequency-weighted, motion sickness) or ma (plain acceleration)")
+      ->check(CLI::IsMember({"ms", "ma"}))
+      ->capture_default_str();
+  cmd.add_option("--mode", args.mode, "integral (one NLP over the whole route)")->check(CLI::IsMember({"integral"}))->capture_default_str();
+  auto* weight = cmd.add_option("--weight", args.weight, "weight W on travel time in J = D + W T")->check(CLI::PositiveNumber);
+  auto* target = cmd.add_option("--target-time", args.target_time, "search W so the plan takes this travel time, s")
+                     ->check(CLI::PositiveNumber);
+  weight->excludes(target);
+  cmd.add_option("--options", args.options_file, "planner options JSON (comfort filters, tail, solver)")->check(CLI::ExistingFile);
+  auto* out = cmd.add_option("--out", args.out, "run directory for plan.csv and summary.json");
+  if (require_out) out->required();
+  cmd.add_flag("--allow-suboptimal", args.allow_suboptimal, "write the plan even if the solver did not converge");
+}
+
+int run_cli(int argc, char** argv) {
+  CLI::App app{"calmride: motion-sickness-aware motion planning and vehicle-dynamics validation"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("calmride ") + CALMRIDE_VERSION);
+  Common common;
+  app.add_flag("-q,--quiet", common.quiet, "no progress output on stderr");
+
+  auto* list_cmd = app.add_subcommand("scenarios", "list the built-in scenarios");
+  list_cmd->callback([] {
+    for (const auto& info : scenarios::builtin_scenarios()) std::cout << info.name << "\t" << info.description << "\n";
+  });
+
+  std::string route_scenario = scenarios::default_scenario_name, route_out;
+  auto* route_cmd = app.add_subcommand("route", "summarise a scenario's route and write DIR/route.csv");
+  route_cmd->add_option("--scenario", route_scenario, "built-in scenario name or path to a scenario JSON file")->capture_default_str();
+  route_cmd->add_option("--out", route_out, "directory for route.csv (stations with bounds)");
+  route_cmd->callback([&] {
+    scenarios::Route route(scenarios::load_scenario(route_scenario));
+    print_route_summary(route);
+    if (!route_out.empty()) {
+      output::prepare_directory(route_out);
+      output::write_file_atomic(fs::path(route_out) / "route.csv", route_table(route).text());
+      std::cout << "written       " << (fs::path(route_out) / "route.csv").string() << "\n";
+    }
+  });
+
+  PlanArgs plan_args;
+  auto* plan_cmd = app.add_subcommand("plan", "plan lateral offsets and speeds (writes plan.csv, summary.json)");
+  add_plan_options(*plan_cmd, plan_args, true);
+  plan_cmd->callback([&] {
+    if (!plan_args.weight && !plan_args.target_time) throw InputError("command line", "--weight", "", "give --weight W or --target-time T");
+    output::prepare_directory(plan_args.out);
+    const planner::Plan plan = make_plan(plan_args, common);
+    planner::write_plan(plan_args.out, plan);
+    print_plan_summary(plan, plan_args.out);
+  });
+
+  std::string run_root = "output";
+  auto* run_cmd = app.add_subcommand("run", "the main job: plan a12-exit (MS, integral, 69 s) into output/<run name>/");
+  run_cmd->add_option("--out-root", run_root, "directory holding run directories")->capture_default_str();
+  run_cmd->callback([&] {
+    PlanArgs args;
+    args.target_time = 69.0;
+    const fs::path dir = fs::path(run_root) / "a12-exit-ms-integral-69s";
+    output::prepare_directory(dir);
+    const planner::Plan plan = make_plan(args, common);
+    planner::write_plan(dir, plan);
+    print_plan_summary(plan, dir);
+  });
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitBadInput;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run_cli(argc, argv);
+  } catch (const calmride::InputError& e) {
+    std::cerr << "calmride: error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const calmride::output::OutputError& e) {
+    std::cerr << "calmride: error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const PlanningFailure& e) {
+    std::cerr << "calmride: error: " << e.what() << "\n";
+    return kExitInternal;
+  } catch (const std::exception& e) {
+    std::cerr << "calmride: internal error: " << e.what() << "\n";
+    return kExitInternal;
+  }
+}

@@ -1,0 +1,2 @@
+add_executable(bench_integral_planner bench_integral_planner.cpp)
+target_link_libraries(bench_integral_planner PRIVATE calmride_planner calmride_planner_ipopt calmride_warnings)

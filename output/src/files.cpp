@@ -1,0 +1,75 @@
+#include "calmride/output/files.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <system_error>
+#include <unistd.h>
+
+namespace calmride::output {
+namespace fs = std::filesystem;
+
+void prepare_directory(const fs::path& dir) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw OutputError(dir.string() + ": exists and is not a directory");
+  fs::create_directories(dir, ec);
+  if (ec) throw OutputError(dir.string() + ": cannot create directory: " + ec.message());
+  if (::access(dir.c_str(), W_OK) != 0) throw OutputError(dir.string() + ": directory is not writable");
+}
+
+void write_file_atomic(const fs::path& path, std::string_view contents) {
+  const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  prepare_directory(dir);
+  const fs::path temp = dir / ("." + path.filename().string() + ".tmp." + std::to_string(::getpid()));
+  {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    if (!out) throw OutputError(temp.string() + ": cannot open for writing");
+    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
+    out.flush();
+    if (!out) {
+      std::error_code ignored;
+      fs::remove(temp, ignored);
+      throw OutputError(path.string() + ": write failed");
+    }
+  }
+  std::error_code ec;
+  fs::rename(temp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(temp, ignored);
+    throw OutputError(path.string() + ": cannot move the finished file into place: " + ec.message());
+  }
+}
+
+void write_json_atomic(const fs::path& path, const nlohmann::json& value) {
+  write_file_atomic(path, value.dump(2) + "\n");
+}
+
+std::string format_number(double value) {
+  if (value == 0.0) value = 0.0;  // no "-0"
+  char buffer[40];
+  std::snprintf(buffer, sizeof buffer, "%.10g", value);
+  return buffer;
+}
+
+CsvTable::CsvTable(std::vector<std::string> columns) : columns_(std::move(columns)) {}
+
+void CsvTable::add_row(const std::vector<double>& values) {
+  if (values.size() != columns_.size())
+    throw std::logic_error("CsvTable: row has " + std::to_string(values.size()) + " values for " +
+                           std::to_string(columns_.size()) + " columns");
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i) body_ += ',';
+    body_ += format_number(values[i]);
+  }
+  body_ += '\n';
+  ++rows_;
+}
+
+std::string CsvTable::text() const {
+  std::string header;
+  for (std::size_t i = 0; i < columns_.size(); ++i) header += (i ? "," : "") + columns_[i];
+  return header + "\n" + body_;
+}
+
+}  // namespace calmride::output

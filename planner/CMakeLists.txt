@@ -1,0 +1,15 @@
+add_library(calmride_planner
+  src/comfort.cpp
+  src/kinematics.cpp
+  src/problem.cpp
+  src/options.cpp
+  src/plan.cpp
+  src/integral.cpp)
+target_include_directories(calmride_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(calmride_planner PUBLIC calmride_scenarios calmride_output Eigen3::Eigen PRIVATE calmride_warnings)
+
+# The Ipopt adapter: the only target that sees Ipopt.
+add_library(calmride_planner_ipopt ipopt/src/ipopt_solver.cpp)
+target_include_directories(calmride_planner_ipopt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/ipopt/include)
+target_link_libraries(calmride_planner_ipopt PUBLIC calmride_planner PRIVATE PkgConfig::IPOPT calmride_warnings)

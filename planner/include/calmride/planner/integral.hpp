@@ -1,0 +1,34 @@
+#pragma once
+// The integral planner: one NLP over every station of the route, and the
+// search for the weight W whose optimal plan has a given travel time.
+#include "calmride/planner/nlp.hpp"
+#include "calmride/planner/options.hpp"
+#include "calmride/planner/plan.hpp"
+#include "calmride/planner/problem.hpp"
+#include "calmride/scenarios/route.hpp"
+
+#include <functional>
+#include <string>
+
+namespace calmride::planner {
+
+// Bounds and geometry from the route: y_0 fixed at the scenario's initial
+// offset, v_0 at the initial speed, v_N at the final speed when given; the
+// waypoint before station 0 lies d_nom behind it along the start heading.
+ProblemSetup integral_setup(const scenarios::Route& route, const PlannerOptions& options);
+
+// Builds the Plan for a decision vector of `problem` (metrics re-evaluated on its accelerations).
+Plan make_plan(const scenarios::Route& route, const PlanningProblem& problem, const Eigen::VectorXd& x);
+
+// One solve at options.weight. The plan's solver report says whether it converged.
+Plan plan_integral(const scenarios::Route& route, const PlannerOptions& options, const NlpSolver& solver);
+
+// Finds W with |T(W) - target| <= options.target_time_tolerance by bracketing and
+// regula falsi on log W, each solve warm-started from the nearest earlier one.
+// Throws InputError if the target lies outside the travel times reachable for
+// W in [1e-6, 1e6].
+// `progress` (optional) receives one line per solve.
+Plan plan_for_target_time(const scenarios::Route& route, const PlannerOptions& options, double target_time,
+                          const NlpSolver& solver, const std::function<void(const std::string&)>& progress = {});
+
+}  // namespace calmride::planner

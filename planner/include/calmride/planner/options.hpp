@@ -1,0 +1,28 @@
+#pragma once
+// Planner options: a plain struct with defaults, read from JSON (a scenario's
+// "planner" object or an --options file) and validated field by field.
+#include "calmride/planner/comfort.hpp"
+#include "calmride/planner/nlp.hpp"
+#include "calmride/planner/problem.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+namespace calmride::planner {
+
+struct PlannerOptions {
+  Objective objective = Objective::ms;
+  double weight = 1.0;                 // W on travel time
+  ComfortSettings comfort;
+  SolverOptions solver;
+  double target_time_tolerance = 0.05; // s, for --target-time
+};
+
+// Applies {"comfort": {...}, "solver": {...}, "target_time_tolerance": s} onto
+// `options`; unknown keys and bad values are InputErrors naming `source`.
+void apply_options_json(const nlohmann::json& document, const std::string& source, PlannerOptions& options);
+void validate(const PlannerOptions& options, const std::string& source);
+Objective parse_objective(const std::string& text);  // "ms" | "ma", else InputError
+
+}  // namespace calmride::planner

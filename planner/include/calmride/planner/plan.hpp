@@ -1,0 +1,54 @@
+#pragma once
+// A Plan: the planned motion as one row per station, its comfort metrics and
+// the solver's report. This value object is what later stages consume.
+#include "calmride/output/files.hpp"
+#include "calmride/planner/comfort.hpp"
+#include "calmride/planner/problem.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace calmride::planner {
+
+// Row k describes station k and the segment from it to station k + 1; the
+// segment columns (ax, ay, ax_w, ay_w, curvature, dt) of the last row are 0.
+// ax_w, ay_w are the band-pass outputs at the end of the segment.
+struct PlanRow {
+  int k = 0;
+  double s = 0, t = 0, x = 0, y = 0, heading = 0, offset = 0, v = 0;
+  double ax = 0, ay = 0, ax_w = 0, ay_w = 0, curvature = 0, dt = 0;
+};
+
+struct SolverReport {
+  bool success = false;
+  std::string status, message;
+  int iterations = 0;        // of the final solve
+  double solve_time_s = 0.0; // all solves that produced this plan
+  double objective = 0.0;    // J = D + W T of the final solve
+  int solves = 1;            // > 1 for a --target-time search
+};
+
+struct Plan {
+  std::string scenario;
+  Objective objective = Objective::ms;
+  std::string mode = "integral";
+  double weight = 0.0;
+  std::optional<double> target_time;  // s, when the weight was searched for
+  std::vector<PlanRow> rows;
+  ComfortMetrics metrics;  // evaluated on the rows' accelerations (tail included)
+  SolverReport solver;
+
+  double travel_time() const { return metrics.travel_time; }
+  AccelerationSeries series() const;  // the rows' segments
+};
+
+output::CsvTable plan_table(const Plan& plan);
+nlohmann::json plan_summary(const Plan& plan);
+// Writes DIR/plan.csv and DIR/summary.json (each atomically).
+void write_plan(const std::filesystem::path& dir, const Plan& plan);
+
+}  // namespace calmride::planner

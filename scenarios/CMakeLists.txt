@@ -1,0 +1,19 @@
+file(GLOB scenario_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/*.json)
+list(JOIN scenario_files "|" scenario_list)
+set(embedded ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenario_texts.cpp)
+add_custom_command(
+  OUTPUT ${embedded}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${embedded} "-DFILES=${scenario_list}" -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_scenarios.cmake
+  DEPENDS ${scenario_files} ${CMAKE_CURRENT_SOURCE_DIR}/embed_scenarios.cmake
+  COMMENT "Embedding built-in scenarios"
+  VERBATIM)
+
+add_library(calmride_scenarios
+  src/input_error.cpp
+  src/json_fields.cpp
+  src/scenario.cpp
+  src/builtin.cpp
+  src/route.cpp
+  ${embedded})
+target_include_directories(calmride_scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(calmride_scenarios PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE calmride_warnings)

@@ -1,0 +1,74 @@
+#pragma once
+// The continuous lane centre line s -> (x, y, heading, curvature), the stations
+// every ~d_nom with their lateral and speed bounds, and waypoint positions.
+#include "calmride/scenarios/scenario.hpp"
+
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace calmride::scenarios {
+
+struct CentrePoint {
+  double x = 0.0, y = 0.0;  // m
+  double heading = 0.0;     // rad
+  double curvature = 0.0;   // 1/m, positive left
+  Eigen::Vector2d position() const { return {x, y}; }
+  Eigen::Vector2d tangent() const;
+  Eigen::Vector2d left_normal() const;
+};
+
+struct Station {
+  double s = 0.0;  // m along the centre line
+  CentrePoint centre;
+  double y_min = 0.0, y_max = 0.0;  // m, lateral offset bounds (positive left)
+  double v_min = 0.0, v_max = 0.0;  // m/s
+};
+
+struct Turn {
+  double s_begin = 0.0, s_end = 0.0;  // m
+  double angle = 0.0;                 // rad, signed (positive left)
+  double min_radius = 0.0;            // m
+};
+
+struct RouteSummary {
+  double length = 0.0;
+  int left_turns = 0, right_turns = 0, roundabouts = 0;
+  double min_radius = 0.0;  // m (infinity for a straight route)
+  std::size_t stations = 0;
+  struct SpeedBand { double from, to, v_min, v_max; };
+  std::vector<SpeedBand> speed_bands;  // maximal ranges of constant speed bounds
+  std::vector<Turn> turns;
+};
+
+// Minimum turning angle for a run of arcs to count as a turn (docs/SCENARIOS.md).
+inline constexpr double min_turn_angle = 10.0 * 3.14159265358979323846 / 180.0;
+
+class Route {
+ public:
+  explicit Route(Scenario scenario);  // expects a validated scenario
+
+  const Scenario& scenario() const { return scenario_; }
+  double length() const { return length_; }
+  CentrePoint at(double s) const;  // s clamped to [0, length]
+  const std::vector<Station>& stations() const { return stations_; }
+  // Centre point plus offset times the left normal at station k.
+  Eigen::Vector2d waypoint(std::size_t k, double offset) const;
+  double lane_width_at(double s) const;
+  double v_max_at(double s) const;
+  double v_min_at(double s) const;
+  double y_max_at(double s) const;  // lateral bound, symmetric: y_min = -y_max
+  RouteSummary summary() const;
+
+ private:
+  std::size_t primitive_at(double s) const;
+  Station make_station(double s) const;
+
+  Scenario scenario_;
+  std::vector<double> starts_;  // s at the start of each primitive
+  std::vector<Pose2> poses_;    // pose at the start of each primitive
+  double length_ = 0.0;
+  std::vector<Station> stations_;
+};
+
+}  // namespace calmride::scenarios

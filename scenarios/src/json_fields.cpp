@@ -1,0 +1,137 @@
+#include "calmride/scenarios/json_fields.hpp"
+
+#include "calmride/scenarios/input_error.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+namespace calmride {
+
+std::string number_text(double value) {
+  if (std::isnan(value)) return "nan";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.10g", value);
+  return buffer;
+}
+
+nlohmann::json parse_json_text(const std::string& text, const std::string& source) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    // Syntax errors carry "at line L, column C"; out_of_range covers numbers like 1e999.
+    std::string message = e.what();
+    const auto cut = message.find(']');
+    throw InputError(source, "", "", "malformed JSON: " + (cut == std::string::npos ? message : message.substr(cut + 2)));
+  }
+}
+
+nlohmann::json read_json_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "", "cannot open file for reading");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return parse_json_text(buffer.str(), path);
+}
+
+JsonFields::JsonFields(const nlohmann::json& object, std::string source, std::string path)
+    : object_(object), source_(std::move(source)), path_(std::move(path)) {
+  if (!object_.is_object())
+    throw InputError(source_, path_.empty() ? "(top level)" : path_, object_.dump(), "expected a JSON object");
+}
+
+std::string JsonFields::path_of(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+
+void JsonFields::fail(const std::string& key, const std::string& value, const std::string& problem) const {
+  throw InputError(source_, path_of(key), value, problem);
+}
+
+const nlohmann::json* JsonFields::find(const std::string& key) const {
+  auto it = object_.find(key);
+  if (it == object_.end()) return nullptr;
+  read_.insert(key);
+  return &*it;
+}
+
+bool JsonFields::has(const std::string& key) const { return object_.contains(key); }
+
+std::string JsonFields::value_text(const std::string& key) const {
+  auto it = object_.find(key);
+  return it == object_.end() ? "" : it->dump();
+}
+
+const nlohmann::json* JsonFields::raw(const std::string& key) const { return find(key); }
+
+std::optional<double> JsonFields::optional_number(const std::string& key) const {
+  const nlohmann::json* value = find(key);
+  if (!value) return std::nullopt;
+  if (!value->is_number()) fail(key, value->dump(), "expected a number");
+  const double number = value->get<double>();
+  if (!std::isfinite(number)) fail(key, number_text(number), "must be a finite number");
+  return number;
+}
+
+double JsonFields::number(const std::string& key) const {
+  auto value = optional_number(key);
+  if (!value) fail(key, "", "required field is missing");
+  return *value;
+}
+
+double JsonFields::number(const std::string& key, double fallback) const {
+  return optional_number(key).value_or(fallback);
+}
+
+int JsonFields::integer(const std::string& key, int fallback) const {
+  const nlohmann::json* value = find(key);
+  if (!value) return fallback;
+  if (!value->is_number_integer() || value->get<long long>() > std::numeric_limits<int>::max() ||
+      value->get<long long>() < std::numeric_limits<int>::min())
+    fail(key, value->dump(), "expected an integer");
+  return value->get<int>();
+}
+
+std::string JsonFields::string(const std::string& key) const {
+  const nlohmann::json* value = find(key);
+  if (!value) fail(key, "", "required field is missing");
+  if (!value->is_string()) fail(key, value->dump(), "expected a string");
+  return value->get<std::string>();
+}
+
+std::string JsonFields::string(const std::string& key, const std::string& fallback) const {
+  return has(key) ? string(key) : fallback;
+}
+
+bool JsonFields::boolean(const std::string& key, bool fallback) const {
+  const nlohmann::json* value = find(key);
+  if (!value) return fallback;
+  if (!value->is_boolean()) fail(key, value->dump(), "expected true or false");
+  return value->get<bool>();
+}
+
+const nlohmann::json& JsonFields::array(const std::string& key) const {
+  const nlohmann::json* value = find(key);
+  if (!value) fail(key, "", "required field is missing");
+  if (!value->is_array()) fail(key, value->dump(), "expected an array");
+  if (value->empty()) fail(key, "[]", "must not be empty");
+  return *value;
+}
+
+JsonFields JsonFields::object(const std::string& key) const {
+  const nlohmann::json* value = find(key);
+  if (!value) fail(key, "", "required field is missing");
+  return JsonFields(*value, source_, path_of(key));
+}
+
+JsonFields JsonFields::element(const nlohmann::json& array, std::size_t index, const std::string& key) const {
+  return JsonFields(array.at(index), source_, path_of(key) + "[" + std::to_string(index) + "]");
+}
+
+void JsonFields::reject_unknown_keys() const {
+  for (auto it = object_.begin(); it != object_.end(); ++it)
+    if (!read_.count(it.key())) fail(it.key(), it.value().dump(), "unknown key (is it misspelt?)");
+}
+
+}  // namespace calmride

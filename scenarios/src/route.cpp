@@ -1,0 +1,158 @@
+#include "calmride/scenarios/route.hpp"
+
+#include "calmride/scenarios/input_error.hpp"
+#include "calmride/scenarios/json_fields.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace calmride::scenarios {
+namespace {
+
+// Pose after travelling `u` metres along a primitive with constant curvature.
+Pose2 advance(const Pose2& start, double curvature, double u) {
+  Pose2 end = start;
+  end.heading = start.heading + curvature * u;
+  if (std::abs(curvature) < 1e-12) {
+    end.x += u * std::cos(start.heading);
+    end.y += u * std::sin(start.heading);
+  } else {
+    end.x += (std::sin(end.heading) - std::sin(start.heading)) / curvature;
+    end.y -= (std::cos(end.heading) - std::cos(start.heading)) / curvature;
+  }
+  return end;
+}
+
+}  // namespace
+
+Eigen::Vector2d CentrePoint::tangent() const { return {std::cos(heading), std::sin(heading)}; }
+Eigen::Vector2d CentrePoint::left_normal() const { return {-std::sin(heading), std::cos(heading)}; }
+
+Route::Route(Scenario scenario) : scenario_(std::move(scenario)) {
+  if (scenario_.primitives.empty()) throw InputError(scenario_.source, "segments", "[]", "route has no segments");
+  Pose2 pose = scenario_.start;
+  for (const Primitive& p : scenario_.primitives) {
+    starts_.push_back(length_);
+    poses_.push_back(pose);
+    pose = advance(pose, p.curvature, p.length);
+    length_ += p.length;
+  }
+
+  const std::string& src = scenario_.source;
+  auto check_speed = [&](const char* field, double v, double s) {
+    if (v < v_min_at(s) || v > v_max_at(s))
+      throw InputError(src, field, number_text(v * 3.6),
+                       "outside the speed bounds [" + number_text(v_min_at(s) * 3.6) + ", " +
+                           number_text(v_max_at(s) * 3.6) + "] km/h at s = " + number_text(s) + " m");
+  };
+  check_speed("initial_speed_kmh", scenario_.initial_speed, 0.0);
+  if (scenario_.final_speed) check_speed("final_speed_kmh", *scenario_.final_speed, length_);
+  if (std::abs(scenario_.initial_offset) > y_max_at(0.0))
+    throw InputError(src, "initial_offset", number_text(scenario_.initial_offset),
+                     "outside the lateral bounds +-" + number_text(y_max_at(0.0)) + " m at the start");
+
+  const std::size_t intervals = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(length_ / scenario_.station_spacing)));
+  stations_.reserve(intervals + 1);
+  for (std::size_t k = 0; k <= intervals; ++k)
+    stations_.push_back(make_station(k == intervals ? length_ : length_ * static_cast<double>(k) / static_cast<double>(intervals)));
+}
+
+std::size_t Route::primitive_at(double s) const {
+  const auto it = std::upper_bound(starts_.begin(), starts_.end(), s);
+  return it == starts_.begin() ? 0 : static_cast<std::size_t>(it - starts_.begin()) - 1;
+}
+
+CentrePoint Route::at(double s) const {
+  s = std::clamp(s, 0.0, length_);
+  const std::size_t i = primitive_at(s);
+  const Primitive& p = scenario_.primitives[i];
+  const Pose2 pose = advance(poses_[i], p.curvature, s - starts_[i]);
+  return {pose.x, pose.y, pose.heading, p.curvature};
+}
+
+double Route::lane_width_at(double s) const { return scenario_.primitives[primitive_at(s)].lane_width; }
+
+double Route::y_max_at(double s) const {
+  return lane_width_at(s) / 2.0 - scenario_.vehicle_width / 2.0 - scenario_.safety_margin;
+}
+
+double Route::v_max_at(double s) const {
+  double v = scenario_.primitives[primitive_at(s)].v_max.value_or(scenario_.v_max);
+  for (const SpeedRange& r : scenario_.speed_ranges)
+    if (r.v_max && s >= r.from && s <= r.to) v = *r.v_max;  // later ranges win
+  return v;
+}
+
+double Route::v_min_at(double s) const {
+  double v = scenario_.v_min;
+  for (const SpeedRange& r : scenario_.speed_ranges)
+    if (r.v_min && s >= r.from && s <= r.to) v = *r.v_min;
+  return std::min(v, v_max_at(s));
+}
+
+Station Route::make_station(double s) const {
+  Station st;
+  st.s = s;
+  st.centre = at(s);
+  st.y_max = y_max_at(s);
+  st.y_min = -st.y_max;
+  st.v_min = v_min_at(s);
+  st.v_max = v_max_at(s);
+  return st;
+}
+
+Eigen::Vector2d Route::waypoint(std::size_t k, double offset) const {
+  const CentrePoint& c = stations_.at(k).centre;
+  return c.position() + offset * c.left_normal();
+}
+
+RouteSummary Route::summary() const {
+  RouteSummary out;
+  out.length = length_;
+  out.roundabouts = scenario_.roundabouts;
+  out.stations = stations_.size();
+  out.min_radius = std::numeric_limits<double>::infinity();
+
+  // A turn is a maximal run of adjacent arcs turning the same way whose total
+  // angle is at least min_turn_angle; lines and direction reversals end a run.
+  const auto& prims = scenario_.primitives;
+  for (std::size_t i = 0; i < prims.size();) {
+    if (prims[i].kind != Primitive::Kind::arc) { ++i; continue; }
+    Turn turn;
+    turn.s_begin = starts_[i];
+    turn.min_radius = std::numeric_limits<double>::infinity();
+    const bool left = prims[i].curvature > 0.0;
+    std::size_t j = i;
+    for (; j < prims.size() && prims[j].kind == Primitive::Kind::arc && (prims[j].curvature > 0.0) == left; ++j) {
+      turn.angle += prims[j].curvature * prims[j].length;
+      turn.min_radius = std::min(turn.min_radius, 1.0 / std::abs(prims[j].curvature));
+    }
+    turn.s_end = starts_[j - 1] + prims[j - 1].length;
+    out.min_radius = std::min(out.min_radius, turn.min_radius);
+    if (std::abs(turn.angle) >= min_turn_angle) {
+      (left ? out.left_turns : out.right_turns)++;
+      out.turns.push_back(turn);
+    }
+    i = j;
+  }
+
+  // Speed bands: cut the route where a primitive or a speed range starts or
+  // ends, evaluate each piece at its middle, merge equal neighbours.
+  std::vector<double> cuts = starts_;
+  for (const SpeedRange& r : scenario_.speed_ranges) cuts.insert(cuts.end(), {r.from, std::min(r.to, length_)});
+  cuts.push_back(length_);
+  std::sort(cuts.begin(), cuts.end());
+  for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
+    if (cuts[i + 1] - cuts[i] < 1e-9) continue;
+    const double mid = 0.5 * (cuts[i] + cuts[i + 1]);
+    const double v_min = v_min_at(mid), v_max = v_max_at(mid);
+    if (!out.speed_bands.empty() && out.speed_bands.back().v_min == v_min && out.speed_bands.back().v_max == v_max)
+      out.speed_bands.back().to = cuts[i + 1];
+    else
+      out.speed_bands.push_back({cuts[i], cuts[i + 1], v_min, v_max});
+  }
+  return out;
+}
+
+}  // namespace calmride::scenarios

@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# README command 1: install dependencies, build, run the main job on the default scenario.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/install-deps.sh
+scripts/build.sh
+build/calmride run "$@"

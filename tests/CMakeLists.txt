@@ -1,0 +1,12 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+function(calmride_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main calmride_warnings ${CALMRIDE_TEST_LIBS})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "CALMRIDE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+
+set(CALMRIDE_TEST_LIBS calmride_scenarios calmride_output)
+calmride_test(test_scenarios test_scenarios.cpp test_route.cpp test_mutation.cpp)
+calmride_test(test_output test_output.cpp)

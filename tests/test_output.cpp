@@ -1,0 +1,62 @@
+// Atomic writes and the CSV format.
+#include "calmride/output/files.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+using namespace calmride::output;
+
+namespace {
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("calmride_test_output_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+}  // namespace
+
+TEST(Output, AtomicWriteReplacesWholeFileAndLeavesNoTemporaries) {
+  const fs::path dir = scratch("atomic");
+  write_file_atomic(dir / "a.txt", "first");
+  write_file_atomic(dir / "a.txt", "second version");
+  EXPECT_EQ(slurp(dir / "a.txt"), "second version");
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) (void)entry, ++files;
+  EXPECT_EQ(files, 1);
+}
+
+TEST(Output, UnwritableTargetThrowsAndKeepsTheOldFile) {
+  const fs::path dir = scratch("unwritable");
+  write_file_atomic(dir / "keep.txt", "old");
+  // A directory where the file should go: rename fails, the temp file is removed.
+  fs::create_directories(dir / "blocked.txt");
+  fs::create_directories(dir / "blocked.txt" / "inner");
+  EXPECT_THROW(write_file_atomic(dir / "blocked.txt", "new"), OutputError);
+  EXPECT_EQ(slurp(dir / "keep.txt"), "old");
+  for (const auto& entry : fs::directory_iterator(dir))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+  // A file where a directory should be.
+  EXPECT_THROW(prepare_directory(dir / "keep.txt"), OutputError);
+}
+
+TEST(Output, CsvHasHeaderFixedFormatAndNoNegativeZero) {
+  CsvTable t({"a", "b"});
+  t.add_row({1.0, -0.0});
+  t.add_row({0.1234567890123, 1e-12});
+  EXPECT_EQ(t.text(), "a,b\n1,0\n0.123456789,1e-12\n");
+  EXPECT_THROW(t.add_row({1.0}), std::logic_error);
+}
+
+TEST(Output, JsonIsPrettyPrintedWithSortedKeys) {
+  const fs::path dir = scratch("json");
+  write_json_atomic(dir / "s.json", nlohmann::json{{"z", 1}, {"a", 2}});
+  EXPECT_EQ(slurp(dir / "s.json"), "{\n  \"a\": 2,\n  \"z\": 1\n}\n");
+}

@@ -1,0 +1,152 @@
+// Route geometry against analytic values.
+#include "calmride/scenarios/route.hpp"
+#include "calmride/scenarios/scenario.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace calmride::scenarios;
+using nlohmann::json;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+json base_json() {
+  return json{{"name", "t"},
+              {"start", {{"x", 0.0}, {"y", 0.0}, {"heading_deg", 0.0}}},
+              {"lane_width", 3.5},
+              {"vehicle_width", 1.8},
+              {"safety_margin", 0.2},
+              {"station_spacing", 2.0},
+              {"speed_limit_kmh", 50},
+              {"initial_speed_kmh", 36},
+              {"segments", json::array({json{{"type", "line"}, {"length", 100.0}},
+                                        json{{"type", "arc"}, {"radius", 50.0}, {"angle_deg", 90.0}}})}};
+}
+}  // namespace
+
+TEST(Route, LineThenLeftArcMatchesAnalyticGeometry) {
+  const Route route(parse_scenario(base_json(), "test"));
+  EXPECT_NEAR(route.length(), 100.0 + 50.0 * kPi / 2.0, 1e-9);
+  const CentrePoint mid_line = route.at(40.0);
+  EXPECT_NEAR(mid_line.x, 40.0, 1e-12);
+  EXPECT_NEAR(mid_line.y, 0.0, 1e-12);
+  EXPECT_EQ(mid_line.curvature, 0.0);
+  // On the arc, the centre of the circle is (100, 50).
+  const double theta = 0.3;  // rad travelled on the arc
+  const CentrePoint on_arc = route.at(100.0 + 50.0 * theta);
+  EXPECT_NEAR(on_arc.x, 100.0 + 50.0 * std::sin(theta), 1e-9);
+  EXPECT_NEAR(on_arc.y, 50.0 - 50.0 * std::cos(theta), 1e-9);
+  EXPECT_NEAR(on_arc.heading, theta, 1e-12);
+  EXPECT_NEAR(on_arc.curvature, 1.0 / 50.0, 1e-15);
+  const CentrePoint end = route.at(route.length());
+  EXPECT_NEAR(end.x, 150.0, 1e-9);
+  EXPECT_NEAR(end.y, 50.0, 1e-9);
+  EXPECT_NEAR(end.heading, kPi / 2.0, 1e-12);
+}
+
+TEST(Route, RightArcHasNegativeCurvatureAndTurnsClockwise) {
+  json j = base_json();
+  j["segments"][1]["angle_deg"] = -90.0;
+  const Route route(parse_scenario(j, "test"));
+  const CentrePoint end = route.at(route.length());
+  EXPECT_NEAR(end.x, 150.0, 1e-9);
+  EXPECT_NEAR(end.y, -50.0, 1e-9);
+  EXPECT_NEAR(end.heading, -kPi / 2.0, 1e-12);
+  EXPECT_NEAR(route.at(120.0).curvature, -1.0 / 50.0, 1e-15);
+}
+
+TEST(Route, HeadingIsContinuousAcrossSegmentJoins) {
+  const Route route(load_scenario("a12-exit"));
+  for (double s = 0.5; s < route.length(); s += 0.5) {
+    const double jump = std::remainder(route.at(s).heading - route.at(s - 0.5).heading, 2.0 * kPi);
+    ASSERT_LE(std::abs(jump), 0.5 / 14.0 + 1e-9) << "at s = " << s;  // at most 0.5 m of the tightest arc
+    const Eigen::Vector2d step = route.at(s).position() - route.at(s - 0.5).position();
+    ASSERT_NEAR(step.norm(), 0.5, 1e-3) << "position jump at s = " << s;
+  }
+}
+
+TEST(Route, StationsAreEvenlySpacedAndEndExactlyAtTheEnd) {
+  const Route route(parse_scenario(base_json(), "test"));
+  const auto& st = route.stations();
+  const double expected_n = std::round(route.length() / 2.0);
+  ASSERT_EQ(st.size(), static_cast<std::size_t>(expected_n) + 1);
+  EXPECT_EQ(st.front().s, 0.0);
+  EXPECT_EQ(st.back().s, route.length());
+  for (std::size_t k = 1; k < st.size(); ++k) EXPECT_NEAR(st[k].s - st[k - 1].s, route.length() / expected_n, 1e-9);
+}
+
+TEST(Route, LateralAndSpeedBoundsComeFromLaneWidthVehicleAndLimits) {
+  json j = base_json();
+  j["segments"][1]["lane_width"] = 5.0;
+  j["segments"][1]["speed_limit_kmh"] = 30.0;
+  j["min_speed_kmh"] = 3.6;
+  j["speed_limits"] = json::array({json{{"from", 10.0}, {"to", 20.0}, {"speed_limit_kmh", 40.0}}});
+  const Route route(parse_scenario(j, "test"));
+  for (const Station& st : route.stations()) {
+    const bool on_arc = st.s > 100.0;
+    const double half = (on_arc ? 5.0 : 3.5) / 2.0 - 0.9 - 0.2;
+    EXPECT_NEAR(st.y_max, half, 1e-12) << st.s;
+    EXPECT_NEAR(st.y_min, -half, 1e-12);
+    const double v_max = on_arc ? 30.0 / 3.6 : (st.s >= 10.0 && st.s <= 20.0 ? 40.0 / 3.6 : 50.0 / 3.6);
+    EXPECT_NEAR(st.v_max, v_max, 1e-12) << st.s;
+    EXPECT_NEAR(st.v_min, 1.0, 1e-12);
+  }
+}
+
+TEST(Route, WaypointIsCentrePlusOffsetAlongLeftNormal) {
+  const Route route(parse_scenario(base_json(), "test"));
+  const std::size_t k = route.stations().size() - 1;  // end of the arc: heading +90 deg
+  const Eigen::Vector2d w = route.waypoint(k, 0.5);
+  EXPECT_NEAR(w.x(), 150.0 - 0.5, 1e-9);  // left of a north-bound car is west
+  EXPECT_NEAR(w.y(), 50.0, 1e-9);
+}
+
+TEST(Route, TurnCountingFollowsTheDocumentedDefinition) {
+  json j = base_json();
+  j["segments"] = json::array({json{{"type", "line"}, {"length", 50.0}},
+                               json{{"type", "arc"}, {"radius", 30.0}, {"angle_deg", 30.0}},
+                               json{{"type", "arc"}, {"radius", 60.0}, {"angle_deg", 20.0}},   // same turn
+                               json{{"type", "arc"}, {"radius", 40.0}, {"angle_deg", -45.0}},  // reversal: new turn
+                               json{{"type", "line"}, {"length", 10.0}},
+                               json{{"type", "arc"}, {"radius", 200.0}, {"angle_deg", 5.0}},   // < 10 deg: no turn
+                               json{{"type", "line"}, {"length", 10.0}}});
+  const RouteSummary s = Route(parse_scenario(j, "test")).summary();
+  EXPECT_EQ(s.left_turns, 1);
+  EXPECT_EQ(s.right_turns, 1);
+  EXPECT_NEAR(s.turns[0].angle, 50.0 * kPi / 180.0, 1e-12);
+  EXPECT_NEAR(s.min_radius, 30.0, 1e-12);
+}
+
+TEST(Route, A12ExitMatchesThePapersPublishedFacts) {
+  const Route route(load_scenario("a12-exit"));
+  const RouteSummary s = route.summary();
+  EXPECT_NEAR(s.length, 920.0, 20.0);
+  EXPECT_EQ(s.left_turns + s.right_turns, 11);
+  EXPECT_EQ(s.left_turns, 4);
+  EXPECT_EQ(s.right_turns, 7);
+  EXPECT_EQ(s.roundabouts, 2);
+  const Scenario& sc = route.scenario();
+  EXPECT_NEAR(sc.initial_speed, 100.0 / 3.6, 1e-12);
+  ASSERT_TRUE(sc.final_speed.has_value());
+  EXPECT_NEAR(*sc.final_speed, 80.0 / 3.6, 1e-12);
+  // ~200 m straights at both ends.
+  EXPECT_EQ(sc.primitives.front().kind, Primitive::Kind::line);
+  EXPECT_NEAR(sc.primitives.front().length, 200.0, 15.0);
+  EXPECT_EQ(sc.primitives.back().kind, Primitive::Kind::line);
+  EXPECT_NEAR(sc.primitives.back().length, 200.0, 15.0);
+  // Between them a turn roughly every 50 m.
+  const double middle = s.turns.back().s_end - s.turns.front().s_begin;
+  EXPECT_NEAR(middle / 11.0, 50.0, 10.0);
+}
+
+TEST(Route, EveryBuiltinScenarioLoads) {
+  const auto builtins = builtin_scenarios();
+  ASSERT_GE(builtins.size(), 4u);
+  for (const BuiltinInfo& info : builtins) {
+    const Route route(load_scenario(info.name));
+    EXPECT_GT(route.stations().size(), 10u) << info.name;
+    EXPECT_FALSE(info.description.empty()) << info.name;
+  }
+}

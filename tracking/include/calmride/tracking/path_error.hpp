@@ -1,0 +1,31 @@
+#pragma once
+// Tracking errors of a pose relative to a reference polyline: the nearest point,
+// the signed lateral error (positive = pose left of the path) and heading error.
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace calmride::tracking {
+
+struct PathErrors {
+  double along = 0.0;          // m, arc length of the nearest point on the path
+  double lateral = 0.0;        // m, positive when the pose is left of the path
+  double heading = 0.0;        // rad, pose heading minus path heading, wrapped to (-pi, pi]
+  std::size_t segment = 0;     // index of the polyline segment holding the nearest point
+};
+
+class Polyline {
+ public:
+  explicit Polyline(std::vector<Eigen::Vector2d> points);  // at least 2 distinct points
+  PathErrors errors(const Eigen::Vector2d& position, double heading) const;
+  double length() const { return cumulative_.back(); }
+  const std::vector<Eigen::Vector2d>& points() const { return points_; }
+
+ private:
+  std::vector<Eigen::Vector2d> points_;
+  std::vector<double> cumulative_;  // arc length at each point
+};
+
+double wrap_angle(double angle);  // to (-pi, pi]
+
+}  // namespace calmride::tracking
