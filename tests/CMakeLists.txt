@@ -10,3 +10,11 @@ endfunction()
 set(CALMRIDE_TEST_LIBS calmride_scenarios calmride_output)
 calmride_test(test_scenarios test_scenarios.cpp test_route.cpp test_mutation.cpp)
 calmride_test(test_output test_output.cpp)
+
+set(CALMRIDE_TEST_LIBS calmride_planner)
+calmride_test(test_planner test_comfort.cpp test_kinematics.cpp test_problem.cpp)
+target_include_directories(test_planner PRIVATE ${PROJECT_SOURCE_DIR}/planner/src)
+
+set(CALMRIDE_TEST_LIBS calmride_planner_ipopt PkgConfig::IPOPT)
+calmride_test(test_ipopt test_ipopt.cpp)
+target_include_directories(test_ipopt PRIVATE ${PROJECT_SOURCE_DIR}/planner/ipopt/src)

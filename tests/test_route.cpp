@@ -80,6 +80,7 @@ TEST(Route, StationsAreEvenlySpacedAndEndExactlyAtTheEnd) {
 TEST(Route, LateralAndSpeedBoundsComeFromLaneWidthVehicleAndLimits) {
   json j = base_json();
   j["segments"][1]["lane_width"] = 5.0;
+  j["lane_taper_length"] = 0.0;  // sharp width change, checked below
   j["segments"][1]["speed_limit_kmh"] = 30.0;
   j["min_speed_kmh"] = 3.6;
   j["speed_limits"] = json::array({json{{"from", 10.0}, {"to", 20.0}, {"speed_limit_kmh", 40.0}}});
@@ -93,6 +94,20 @@ TEST(Route, LateralAndSpeedBoundsComeFromLaneWidthVehicleAndLimits) {
     EXPECT_NEAR(st.v_max, v_max, 1e-12) << st.s;
     EXPECT_NEAR(st.v_min, 1.0, 1e-12);
   }
+}
+
+TEST(Route, LaneWidthTapersLinearlyAcrossAJoint) {
+  json j = base_json();
+  j["segments"][1]["lane_width"] = 5.0;
+  j["lane_taper_length"] = 20.0;
+  const Route route(parse_scenario(j, "test"));
+  EXPECT_NEAR(route.lane_width_at(89.9), 3.5, 1e-12);
+  EXPECT_NEAR(route.lane_width_at(95.0), 3.5 + 1.5 * 0.25, 1e-12);
+  EXPECT_NEAR(route.lane_width_at(100.0), 4.25, 1e-12);
+  EXPECT_NEAR(route.lane_width_at(105.0), 3.5 + 1.5 * 0.75, 1e-12);
+  EXPECT_NEAR(route.lane_width_at(110.1), 5.0, 1e-12);
+  const auto& st = route.stations();
+  for (std::size_t k = 1; k < st.size(); ++k) EXPECT_LE(std::abs(st[k].y_max - st[k - 1].y_max), 1.5 / 10.0 + 1e-12);
 }
 
 TEST(Route, WaypointIsCentrePlusOffsetAlongLeftNormal) {

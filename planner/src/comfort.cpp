@@ -179,11 +179,11 @@ double StateSpace::magnitude(double omega) const {
 StateSpace iso2631_wf() {
   const double w1 = kTwoPi * 0.08, w2 = kTwoPi * 0.63, w4 = kTwoPi * 0.25, w5 = kTwoPi * 0.0625, w6 = kTwoPi * 0.1;
   const double q12 = 1.0 / std::sqrt(2.0), q4 = 0.86, q5 = 0.80, q6 = 0.80;
-  const double k = (w6 * w6) / (w5 * w5);
   const StateSpace hh = StateSpace::biquad(1.0, 0.0, 0.0, w1 / q12, w1 * w1);
   const StateSpace hl = StateSpace::biquad(0.0, 0.0, w2 * w2, w2 / q12, w2 * w2);
   const StateSpace ht = StateSpace::biquad(0.0, 0.0, w4 * w4, w4 / q4, w4 * w4);  // f3 = infinity
-  const StateSpace hs = StateSpace::biquad(k, k * w5 / q5, k * w5 * w5, w6 / q6, w6 * w6);
+  // Upward step, unit gain at high frequency (|Wf| = 1.006 at 0.16 Hz, 0.116 at 0.63 Hz).
+  const StateSpace hs = StateSpace::biquad(1.0, w5 / q5, w5 * w5, w6 / q6, w6 * w6);
   return hh.then(hl).then(ht).then(hs);
 }
 

@@ -71,7 +71,23 @@ CentrePoint Route::at(double s) const {
   return {pose.x, pose.y, pose.heading, p.curvature};
 }
 
-double Route::lane_width_at(double s) const { return scenario_.primitives[primitive_at(s)].lane_width; }
+double Route::lane_width_at(double s) const {
+  // Where two widths meet, blend linearly over the taper length centred on the
+  // joint (at most half of either neighbour), so bounds never jump.
+  const auto& prims = scenario_.primitives;
+  const std::size_t i = primitive_at(s);
+  const double width = prims[i].lane_width;
+  auto blend = [&](std::size_t before, std::size_t after) {
+    const double joint = starts_[after];
+    const double half = std::min({scenario_.lane_taper_length / 2.0, prims[before].length / 2.0, prims[after].length / 2.0});
+    if (half <= 0.0 || std::abs(s - joint) >= half) return width;
+    const double u = (s - (joint - half)) / (2.0 * half);
+    return (1.0 - u) * prims[before].lane_width + u * prims[after].lane_width;
+  };
+  if (i > 0 && s - starts_[i] < prims[i].length / 2.0) return blend(i - 1, i);
+  if (i + 1 < prims.size() && s - starts_[i] >= prims[i].length / 2.0) return blend(i, i + 1);
+  return width;
+}
 
 double Route::y_max_at(double s) const {
   return lane_width_at(s) / 2.0 - scenario_.vehicle_width / 2.0 - scenario_.safety_margin;

@@ -112,6 +112,8 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
   if (s.safety_margin < 0.0) f.fail("safety_margin", number_text(s.safety_margin), "must not be negative");
   s.lane_width = f.number("lane_width", s.lane_width);
   check_lane_width(f, "lane_width", s.lane_width, s);
+  s.lane_taper_length = f.number("lane_taper_length", s.lane_taper_length);
+  if (s.lane_taper_length < 0.0) f.fail("lane_taper_length", number_text(s.lane_taper_length), "must not be negative");
   s.station_spacing = positive(f, "station_spacing");
   if (auto v = speed_kmh(f, "speed_limit_kmh")) s.v_max = *v;
   if (auto v = speed_kmh(f, "min_speed_kmh")) s.v_min = *v;

@@ -1,100 +1,15 @@
 #include "calmride/planner/ipopt_solver.hpp"
 
+#include "tnlp_adapter.hpp"
+
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
-#include <IpTNLP.hpp>
 
 #include <chrono>
 #include <string>
 
 namespace calmride::planner {
 namespace {
-
-using Ipopt::Index;
-using Ipopt::Number;
-
-// Forwards Ipopt's callbacks to an Nlp; a new point is handed over only when Ipopt says new_x.
-class TnlpAdapter final : public Ipopt::TNLP {
- public:
-  TnlpAdapter(Nlp& nlp, const Eigen::VectorXd& x0) : nlp_(nlp), x0_(x0) {
-    nlp_.bounds(x_lo_, x_hi_, g_lo_, g_hi_);
-  }
-
-  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
-    n = nlp_.num_variables();
-    m = nlp_.num_constraints();
-    nnz_jac = static_cast<Index>(nlp_.jacobian_structure().size());
-    nnz_h = static_cast<Index>(nlp_.hessian_structure().size());
-    style = C_STYLE;
-    return true;
-  }
-
-  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l, Number* g_u) override {
-    for (Index i = 0; i < n; ++i) x_l[i] = x_lo_(i), x_u[i] = x_hi_(i);
-    for (Index i = 0; i < m; ++i) g_l[i] = g_lo_(i), g_u[i] = g_hi_(i);
-    return true;
-  }
-
-  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number*, Number*, Index, bool init_lambda,
-                          Number*) override {
-    if (init_z || init_lambda) return false;  // primal warm start only
-    if (init_x)
-      for (Index i = 0; i < n; ++i) x[i] = x0_(i);
-    return true;
-  }
-
-  bool eval_f(Index, const Number* x, bool new_x, Number& f) override {
-    if (new_x) nlp_.set_point(x);
-    f = nlp_.objective();
-    return std::isfinite(f);
-  }
-  bool eval_grad_f(Index, const Number* x, bool new_x, Number* grad) override {
-    if (new_x) nlp_.set_point(x);
-    nlp_.gradient(grad);
-    return true;
-  }
-  bool eval_g(Index, const Number* x, bool new_x, Index, Number* g) override {
-    if (new_x) nlp_.set_point(x);
-    nlp_.constraints(g);
-    return true;
-  }
-  bool eval_jac_g(Index, const Number* x, bool new_x, Index, Index, Index* rows, Index* cols, Number* values) override {
-    if (!values) {
-      Index e = 0;
-      for (const MatrixEntry& entry : nlp_.jacobian_structure()) rows[e] = entry.row, cols[e] = entry.col, ++e;
-      return true;
-    }
-    if (new_x) nlp_.set_point(x);
-    nlp_.jacobian(values);
-    return true;
-  }
-  bool eval_h(Index, const Number* x, bool new_x, Number sigma, Index, const Number* lambda, bool, Index, Index* rows,
-              Index* cols, Number* values) override {
-    if (!values) {
-      Index e = 0;
-      for (const MatrixEntry& entry : nlp_.hessian_structure()) rows[e] = entry.row, cols[e] = entry.col, ++e;
-      return true;
-    }
-    if (new_x) nlp_.set_point(x);
-    nlp_.hessian(sigma, lambda, values);
-    return true;
-  }
-
-  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*, Index m,
-                         const Number*, const Number* lambda, Number obj_value, const Ipopt::IpoptData*,
-                         Ipopt::IpoptCalculatedQuantities*) override {
-    x_final_ = Eigen::Map<const Eigen::VectorXd>(x, n);
-    multipliers_ = m > 0 ? Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(lambda, m)) : Eigen::VectorXd();
-    objective_ = obj_value;
-  }
-
-  Eigen::VectorXd x_final_, multipliers_;
-  double objective_ = 0.0;
-
- private:
-  Nlp& nlp_;
-  Eigen::VectorXd x0_, x_lo_, x_hi_, g_lo_, g_hi_;
-};
 
 std::string status_name(Ipopt::ApplicationReturnStatus status) {
   switch (status) {
@@ -148,7 +63,7 @@ SolveResult IpoptSolver::solve(Nlp& nlp, const Eigen::VectorXd& x0, const Solver
     result.message = "Ipopt could not be initialised with the given options";
     return result;
   }
-  Ipopt::SmartPtr<TnlpAdapter> adapter = new TnlpAdapter(nlp, x0);
+  Ipopt::SmartPtr<internal::TnlpAdapter> adapter = new internal::TnlpAdapter(nlp, x0);
   const auto start = std::chrono::steady_clock::now();
   const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
   result.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -156,9 +71,9 @@ SolveResult IpoptSolver::solve(Nlp& nlp, const Eigen::VectorXd& x0, const Solver
   result.success = status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level;
   if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics(); IsValid(stats))
     result.iterations = stats->IterationCount();
-  result.x = adapter->x_final_.size() ? adapter->x_final_ : x0;
-  result.multipliers = adapter->multipliers_;
-  result.objective = adapter->objective_;
+  result.x = adapter->final_point().size() ? adapter->final_point() : x0;
+  result.multipliers = adapter->final_multipliers();
+  result.objective = adapter->final_objective();
   result.message = result.success ? "converged" : "Ipopt stopped with status " + result.status;
   return result;
 }

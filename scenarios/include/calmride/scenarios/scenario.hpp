@@ -44,6 +44,7 @@ struct Scenario {
   std::vector<Primitive> primitives;
   int roundabouts = 0;
   double lane_width = 3.5;      // m, default for segments without their own
+  double lane_taper_length = 20.0;  // m over which the width changes where two widths meet
   double vehicle_width = 1.87;  // m
   double safety_margin = 0.2;   // m, kept clear on each side
   double station_spacing = 2.0; // m, nominal d_nom
