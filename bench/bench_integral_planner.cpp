@@ -1,5 +1,6 @@
 // Iterations and solve time of the integral MS and MA problems on a scenario
-// (default a12-exit) at a fixed weight, repeated; prints a table.
+// (default a12-exit) at a fixed weight, repeated; prints a table. The default
+// weights give 69 s on a12-exit (found with calmride plan --target-time 69).
 // Usage: bench_integral_planner [SCENARIO] [REPEATS] [WEIGHT_MS] [WEIGHT_MA]
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
@@ -14,7 +15,7 @@ int main(int argc, char** argv) {
   using namespace calmride;
   const std::string name = argc > 1 ? argv[1] : scenarios::default_scenario_name;
   const int repeats = argc > 2 ? std::atoi(argv[2]) : 5;
-  const double weights[2] = {argc > 3 ? std::atof(argv[3]) : 2.0, argc > 4 ? std::atof(argv[4]) : 2.0};
+  const double weights[2] = {argc > 3 ? std::atof(argv[3]) : 8.463, argc > 4 ? std::atof(argv[4]) : 10.317};
   const scenarios::Route route(scenarios::load_scenario(name));
   const planner::IpoptSolver solver;
   std::printf("scenario %s, %zu stations, %d repeats\n", name.c_str(), route.stations().size(), repeats);

@@ -4,7 +4,9 @@ include(GoogleTest)
 function(calmride_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE GTest::gtest_main calmride_warnings ${CALMRIDE_TEST_LIBS})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "CALMRIDE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(${name} PRIVATE CALMRIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CALMRIDE_BIN="$<TARGET_FILE:calmride>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 set(CALMRIDE_TEST_LIBS calmride_scenarios calmride_output)
@@ -18,3 +20,7 @@ target_include_directories(test_planner PRIVATE ${PROJECT_SOURCE_DIR}/planner/sr
 set(CALMRIDE_TEST_LIBS calmride_planner_ipopt PkgConfig::IPOPT)
 calmride_test(test_ipopt test_ipopt.cpp)
 target_include_directories(test_ipopt PRIVATE ${PROJECT_SOURCE_DIR}/planner/ipopt/src)
+
+set(CALMRIDE_TEST_LIBS nlohmann_json::nlohmann_json)
+calmride_test(test_cli test_cli.cpp)
+add_dependencies(test_cli calmride)

@@ -66,7 +66,7 @@ TEST(ScenarioMutation, RandomTreeMutationsGiveARouteOrAnInputError) {
     for (const BuiltinInfo& info : builtin_scenarios()) n.push_back(info.name);
     return n;
   }();
-  const std::string source_dir = std::getenv("CALMRIDE_SOURCE_DIR") ? std::getenv("CALMRIDE_SOURCE_DIR") : ".";
+  const std::string source_dir = CALMRIDE_SOURCE_DIR;
   for (const std::string& name : names) {
     const json base = read_json_file(source_dir + "/scenarios/data/" + name + ".json");
     std::vector<json::json_pointer> pointers;
@@ -96,7 +96,7 @@ TEST(ScenarioMutation, RandomTreeMutationsGiveARouteOrAnInputError) {
 
 TEST(ScenarioMutation, RandomTextCorruptionGivesARouteOrAnInputError) {
   std::mt19937 rng(7);
-  const std::string source_dir = std::getenv("CALMRIDE_SOURCE_DIR") ? std::getenv("CALMRIDE_SOURCE_DIR") : ".";
+  const std::string source_dir = CALMRIDE_SOURCE_DIR;
   const json base = read_json_file(source_dir + "/scenarios/data/s-bend.json");
   const std::string text = base.dump();
   const std::string alphabet = "{}[],:\"0123456789.-eE ntfa";

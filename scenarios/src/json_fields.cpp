@@ -2,13 +2,33 @@
 
 #include "calmride/scenarios/input_error.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 #include <cstdio>
 #include <fstream>
 #include <limits>
 #include <sstream>
 
 namespace calmride {
+
+namespace {
+// Edit distance, to point at a likely typo when a required key is missing.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+}  // namespace
 
 std::string number_text(double value) {
   if (std::isnan(value)) return "nan";
@@ -74,9 +94,16 @@ std::optional<double> JsonFields::optional_number(const std::string& key) const 
   return number;
 }
 
+void JsonFields::fail_missing(const std::string& key) const {
+  for (auto it = object_.begin(); it != object_.end(); ++it)
+    if (!read_.count(it.key()) && edit_distance(it.key(), key) <= 2)
+      fail(key, "", "required field is missing (is \"" + it.key() + "\" a misspelling of it?)");
+  fail(key, "", "required field is missing");
+}
+
 double JsonFields::number(const std::string& key) const {
   auto value = optional_number(key);
-  if (!value) fail(key, "", "required field is missing");
+  if (!value) fail_missing(key);
   return *value;
 }
 
@@ -95,7 +122,7 @@ int JsonFields::integer(const std::string& key, int fallback) const {
 
 std::string JsonFields::string(const std::string& key) const {
   const nlohmann::json* value = find(key);
-  if (!value) fail(key, "", "required field is missing");
+  if (!value) fail_missing(key);
   if (!value->is_string()) fail(key, value->dump(), "expected a string");
   return value->get<std::string>();
 }
@@ -113,7 +140,7 @@ bool JsonFields::boolean(const std::string& key, bool fallback) const {
 
 const nlohmann::json& JsonFields::array(const std::string& key) const {
   const nlohmann::json* value = find(key);
-  if (!value) fail(key, "", "required field is missing");
+  if (!value) fail_missing(key);
   if (!value->is_array()) fail(key, value->dump(), "expected an array");
   if (value->empty()) fail(key, "[]", "must not be empty");
   return *value;
@@ -121,7 +148,7 @@ const nlohmann::json& JsonFields::array(const std::string& key) const {
 
 JsonFields JsonFields::object(const std::string& key) const {
   const nlohmann::json* value = find(key);
-  if (!value) fail(key, "", "required field is missing");
+  if (!value) fail_missing(key);
   return JsonFields(*value, source_, path_of(key));
 }
 

@@ -120,11 +120,7 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
   if (s.v_min > s.v_max)
     f.fail("min_speed_kmh", number_text(s.v_min * 3.6),
            "exceeds speed_limit_kmh = " + number_text(s.v_max * 3.6));
-  s.initial_speed = *[&] {
-    auto v = speed_kmh(f, "initial_speed_kmh");
-    if (!v) f.fail("initial_speed_kmh", "", "required field is missing");
-    return v;
-  }();
+  s.initial_speed = positive(f, "initial_speed_kmh") * kKmh;
   s.final_speed = speed_kmh(f, "final_speed_kmh");
   s.initial_offset = f.number("initial_offset", 0.0);
 

@@ -44,6 +44,7 @@ class JsonFields {
 
  private:
   const nlohmann::json* find(const std::string& key) const;
+  [[noreturn]] void fail_missing(const std::string& key) const;
 
   const nlohmann::json& object_;
   std::string source_;

@@ -1,0 +1,155 @@
+// End-to-end tests of the calmride program: help, exit codes, outputs, errors.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string out;  // stdout and stderr together
+};
+
+Result run(const std::string& args) {
+  const std::string command = std::string(CALMRIDE_BIN) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buffer;
+  while (std::fgets(buffer.data(), buffer.size(), pipe)) r.out += buffer.data();
+  const int status = ::pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("calmride_cli_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+}  // namespace
+
+TEST(Cli, HelpAndVersion) {
+  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "run --help"}) {
+    const Result r = run(args);
+    EXPECT_EQ(r.code, 0) << args << "\n" << r.out;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << args;
+  }
+  const Result v = run("--version");
+  EXPECT_EQ(v.code, 0);
+  EXPECT_NE(v.out.find("calmride 0."), std::string::npos) << v.out;
+}
+
+TEST(Cli, UsageErrorsExitWithTwo) {
+  EXPECT_EQ(run("").code, 2);
+  EXPECT_EQ(run("frobnicate").code, 2);
+  EXPECT_EQ(run("plan --out /tmp/x --objective zz --weight 1").code, 2);
+  EXPECT_EQ(run("plan --out /tmp/x --weight 1 --target-time 60").code, 2);
+  const Result missing = run("plan --scenario s-bend --out " + scratch("noweight").string());
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.out.find("--target-time"), std::string::npos) << missing.out;
+}
+
+TEST(Cli, ScenariosListsTheBuiltins) {
+  const Result r = run("scenarios");
+  EXPECT_EQ(r.code, 0);
+  for (const char* name : {"a12-exit", "s-bend", "roundabout", "urban-corner"}) EXPECT_NE(r.out.find(name), std::string::npos);
+}
+
+TEST(Cli, RouteSummaryAndCsv) {
+  const fs::path dir = scratch("route");
+  const Result r = run("route --scenario a12-exit --out " + dir.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("11 (4 left, 7 right)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("roundabouts   2"), std::string::npos) << r.out;
+  const std::string csv = slurp(dir / "route.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "s,x,y,heading,curvature,y_min,y_max,v_min,v_max");
+}
+
+TEST(Cli, BadScenarioFileNamesFileFieldAndValue) {
+  const fs::path dir = scratch("badscenario");
+  write(dir / "typo.json", R"({"name": "x", "start": {"x": 0, "y": 0, "heading_deg": 0}, "vehicle_width": 1.8,
+    "station_spacing": 2, "initial_speed_kmh": 30, "segments": [{"type": "line", "lenght": 50}]})");
+  const Result r = run("route --scenario " + (dir / "typo.json").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("typo.json"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("segments[0].length"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"lenght\" a misspelling"), std::string::npos) << r.out;
+  write(dir / "broken.json", "{\n \"name\": \n}");
+  const Result b = run("route --scenario " + (dir / "broken.json").string());
+  EXPECT_EQ(b.code, 2);
+  EXPECT_NE(b.out.find("line 3"), std::string::npos) << b.out;
+}
+
+TEST(Cli, PlanWritesCsvAndSummaryDeterministically) {
+  const fs::path a = scratch("plan_a"), b = scratch("plan_b");
+  const Result r = run("-q plan --scenario s-bend --objective ms --weight 1.5 --out " + a.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  ASSERT_EQ(run("-q plan --scenario s-bend --objective ms --weight 1.5 --out " + b.string()).code, 0);
+  const std::string csv = slurp(a / "plan.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "k,s,t,x,y,heading,offset,v,ax,ay,ax_w,ay_w,curvature,dt");
+  EXPECT_EQ(csv, slurp(b / "plan.csv")) << "plan.csv must be byte-identical across runs";
+  const nlohmann::json s = nlohmann::json::parse(slurp(a / "summary.json"));
+  for (const char* key : {"scenario", "objective", "mode", "weight", "travel_time_s", "d_ms", "d_ma", "msdv", "msdv_iso_wf",
+                          "peak_ax", "peak_ay", "peak_a", "solver"})
+    EXPECT_TRUE(s.contains(key)) << key;
+  for (const char* key : {"status", "iterations", "solve_time_s", "objective"}) EXPECT_TRUE(s["solver"].contains(key)) << key;
+  EXPECT_EQ(s["objective"], "ms");
+  EXPECT_EQ(s["mode"], "integral");
+}
+
+TEST(Cli, NonConvergedSolveExitsOneAndKeepsExistingFiles) {
+  const fs::path dir = scratch("noconv");
+  write(dir / "opts.json", R"({"solver": {"max_iterations": 1}})");
+  write(dir / "plan.csv", "previous contents");
+  const std::string base = "-q plan --scenario s-bend --weight 1 --options " + (dir / "opts.json").string() + " --out " + dir.string();
+  const Result r = run(base);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("Maximum_Iterations_Exceeded"), std::string::npos) << r.out;
+  EXPECT_EQ(slurp(dir / "plan.csv"), "previous contents");
+  EXPECT_FALSE(fs::exists(dir / "summary.json"));
+  const Result allowed = run(base + " --allow-suboptimal");
+  EXPECT_EQ(allowed.code, 0) << allowed.out;
+  const nlohmann::json s = nlohmann::json::parse(slurp(dir / "summary.json"));
+  EXPECT_EQ(s["solver"]["status"], "Maximum_Iterations_Exceeded");
+  EXPECT_EQ(s["solver"]["success"], false);
+}
+
+TEST(Cli, BadOptionsAndOutputPathsExitWithTwo) {
+  const fs::path dir = scratch("badopts");
+  write(dir / "opts.json", R"({"comfort": {"lateral_band_hz": [0.2, 0.2]}})");
+  const Result r = run("plan --scenario s-bend --weight 1 --options " + (dir / "opts.json").string() + " --out " + dir.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("comfort.lateral_band_hz"), std::string::npos) << r.out;
+  write(dir / "opts2.json", R"({"solver": {"max_iter": 5}})");
+  const Result u = run("plan --scenario s-bend --weight 1 --options " + (dir / "opts2.json").string() + " --out " + dir.string());
+  EXPECT_EQ(u.code, 2);
+  EXPECT_NE(u.out.find("solver.max_iter"), std::string::npos) << u.out;
+  write(dir / "a_file", "x");
+  const Result o = run("plan --scenario s-bend --weight 1 --out " + (dir / "a_file").string());
+  EXPECT_EQ(o.code, 2) << o.out;
+  EXPECT_NE(o.out.find("not a directory"), std::string::npos) << o.out;
+  const Result t = run("plan --scenario urban-corner --objective ma --target-time 5 --out " + dir.string());
+  EXPECT_EQ(t.code, 2) << t.out;
+  EXPECT_NE(t.out.find("not reachable"), std::string::npos) << t.out;
+}
