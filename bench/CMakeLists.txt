@@ -1,2 +1,5 @@
 add_executable(bench_integral_planner bench_integral_planner.cpp)
 target_link_libraries(bench_integral_planner PRIVATE calmride_planner calmride_planner_ipopt calmride_warnings)
+
+add_executable(compare_objectives compare_objectives.cpp)
+target_link_libraries(compare_objectives PRIVATE calmride_planner calmride_planner_ipopt calmride_warnings)
