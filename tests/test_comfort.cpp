@@ -53,6 +53,14 @@ TEST(BandPass, UnitGainAtTheBandCentre) {
   }
 }
 
+TEST(BandPass, UnnormalisedFilterIsThePapersWithPeakGainOneOverTauSum) {
+  const BandPassFilter f(5.0, 0.8, false);
+  EXPECT_EQ(f.gain(), 1.0);
+  EXPECT_NEAR(f.magnitude(1.0 / std::sqrt(4.0)), 1.0 / 5.8, 1e-12);
+  const BandPassFilter n(5.0, 0.8);
+  for (double w : {0.01, 0.5, 3.0}) EXPECT_NEAR(n.magnitude(w), 5.8 * f.magnitude(w), 1e-12);
+}
+
 TEST(BandPass, DiagonalisedZohEqualsMatrixExponential) {
   const BandPassFilter f = BandPassFilter::from_band(0.0315, 0.2);
   const Eigen::Matrix2d a = f.a_matrix();

@@ -15,7 +15,8 @@ namespace {
 constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
 }
 
-BandPassFilter::BandPassFilter(double tau1, double tau2) : tau1_(tau1), tau2_(tau2), gain_(tau1 + tau2) {
+BandPassFilter::BandPassFilter(double tau1, double tau2, bool normalise)
+    : tau1_(tau1), tau2_(tau2), gain_(normalise ? tau1 + tau2 : 1.0) {
   if (!(tau1 > 0.0) || !(tau2 > 0.0)) throw std::invalid_argument("band-pass time constants must be positive");
   if (std::abs(tau1 - tau2) <= 1e-6 * std::max(tau1, tau2))
     throw std::invalid_argument("band-pass time constants must differ (tau1 == tau2 gives a repeated eigenvalue)");
@@ -32,8 +33,8 @@ BandPassFilter::BandPassFilter(double tau1, double tau2) : tau1_(tau1), tau2_(ta
   }
 }
 
-BandPassFilter BandPassFilter::from_band(double f_low_hz, double f_high_hz) {
-  return BandPassFilter(1.0 / (kTwoPi * f_low_hz), 1.0 / (kTwoPi * f_high_hz));
+BandPassFilter BandPassFilter::from_band(double f_low_hz, double f_high_hz, bool normalise) {
+  return BandPassFilter(1.0 / (kTwoPi * f_low_hz), 1.0 / (kTwoPi * f_high_hz), normalise);
 }
 
 Eigen::Matrix2d BandPassFilter::a_matrix() const {
@@ -57,9 +58,11 @@ Eigen::Vector2d BandPassFilter::input_gain(double dt) const {
 }
 
 BandPassFilter ComfortSettings::longitudinal_filter() const {
-  return BandPassFilter::from_band(longitudinal_low_hz, longitudinal_high_hz);
+  return BandPassFilter::from_band(longitudinal_low_hz, longitudinal_high_hz, normalise_gain);
 }
-BandPassFilter ComfortSettings::lateral_filter() const { return BandPassFilter::from_band(lateral_low_hz, lateral_high_hz); }
+BandPassFilter ComfortSettings::lateral_filter() const {
+  return BandPassFilter::from_band(lateral_low_hz, lateral_high_hz, normalise_gain);
+}
 int ComfortSettings::tail_steps() const { return static_cast<int>(std::lround(tail_duration / tail_step)); }
 
 void validate(const ComfortSettings& s, const std::string& source) {

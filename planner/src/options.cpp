@@ -33,6 +33,7 @@ void apply_options_json(const nlohmann::json& document, const std::string& sourc
     read_band(c, "lateral_band_hz", o.comfort.lateral_low_hz, o.comfort.lateral_high_hz);
     o.comfort.tail_duration = c.number("tail_duration", o.comfort.tail_duration);
     o.comfort.tail_step = c.number("tail_step", o.comfort.tail_step);
+    o.comfort.normalise_gain = c.boolean("normalise_gain", o.comfort.normalise_gain);
     c.reject_unknown_keys();
   }
   if (f.has("solver")) {

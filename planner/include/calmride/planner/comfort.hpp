@@ -20,9 +20,10 @@ class BandPassFilter {
  public:
   // Time constants in seconds; throws std::invalid_argument if either is not
   // positive or they are (nearly) equal, where A has a repeated eigenvalue.
-  BandPassFilter(double tau1, double tau2);
+  // normalise = false keeps the paper's K = 1 (peak gain 1 / (tau1 + tau2)).
+  BandPassFilter(double tau1, double tau2, bool normalise = true);
   // Corner frequencies in Hz: high-pass corner f_low < low-pass corner f_high.
-  static BandPassFilter from_band(double f_low_hz, double f_high_hz);
+  static BandPassFilter from_band(double f_low_hz, double f_high_hz, bool normalise = true);
 
   double tau1() const { return tau1_; }
   double tau2() const { return tau2_; }
@@ -63,6 +64,8 @@ struct ComfortSettings {
   double lateral_low_hz = 0.0315, lateral_high_hz = 0.2;
   // Zero-input tail after the last step: duration and step, s (the paper's 30 s at 0.2 s).
   double tail_duration = 30.0, tail_step = 0.2;
+  // Unit peak gain (K = tau1 + tau2); false reproduces the paper's K = 1.
+  bool normalise_gain = true;
 
   BandPassFilter longitudinal_filter() const;
   BandPassFilter lateral_filter() const;
