@@ -4,6 +4,7 @@
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/planner/options.hpp"
+#include "calmride/planner/receding.hpp"
 #include "calmride/scenarios/input_error.hpp"
 #include "calmride/scenarios/json_fields.hpp"
 #include "calmride/scenarios/route.hpp"
@@ -75,7 +76,15 @@ void print_plan_summary(const planner::Plan& plan, const fs::path& dir) {
             << plan.mode << "\n"
             << "solver        " << plan.solver.status << ", " << plan.solver.iterations << " iterations, "
             << fixed(plan.solver.solve_time_s, 3) << " s over " << plan.solver.solves << " solve(s)\n"
-            << "weight W      " << number_text(plan.weight) << "\n"
+            << "weight W      " << number_text(plan.weight) << "\n";
+  if (plan.receding) {
+    const planner::RecedingReport& r = *plan.receding;
+    std::cout << "receding      Tp " << number_text(r.preview_time) << " s, Ts " << number_text(r.sampling_time) << " s, Np "
+              << r.horizon << ": " << r.steps << " steps, " << r.fallbacks << " fallbacks, step solve median "
+              << fixed(r.step_ms_median, 2) << " ms, p99 " << fixed(r.step_ms_p99, 2) << " ms, max " << fixed(r.step_ms_max, 2)
+              << " ms, real-time margin Ts/p99 " << fixed(r.realtime_margin(), 1) << "\n";
+  }
+  std::cout
             << "travel time   " << fixed(m.travel_time, 2) << " s\n"
             << "D_MS          " << fixed(m.d_ms, 3) << " m^2/s^3 (motion " << fixed(m.d_ms_motion, 3) << ", tail "
             << fixed(m.d_ms_tail, 3) << "), MSDV " << fixed(m.msdv, 3) << " m/s^1.5\n"
@@ -91,6 +100,7 @@ struct PlanArgs {
   std::string objective = "ms";
   std::string mode = "integral";
   std::optional<double> weight, target_time;
+  double preview_time = 5.0, sampling_time = 0.2;  // --tp, --ts (mode rh)
   std::string options_file;
   std::string out;
   bool allow_suboptimal = false;
@@ -100,7 +110,7 @@ planner::Plan make_plan(const PlanArgs& args, const Common& common) {
   scenarios::Route route(scenarios::load_scenario(args.scenario));
   planner::PlannerOptions options;
   options.objective = planner::parse_objective(args.objective);
-  if (args.mode != "integral") throw InputError("command line", "--mode", args.mode, "expected integral");
+  if (args.mode != "integral" && args.mode != "rh") throw InputError("command line", "--mode", args.mode, "expected integral or rh");
   if (!route.scenario().planner_overrides.is_null())
     planner::apply_options_json(route.scenario().planner_overrides, route.scenario().source + " (planner)", options);
   if (!args.options_file.empty()) planner::apply_options_json(read_json_file(args.options_file), args.options_file, options);
@@ -110,8 +120,15 @@ planner::Plan make_plan(const PlanArgs& args, const Common& common) {
   auto progress = [&](const std::string& line) {
     if (common.show_progress()) std::cerr << "calmride: " << line << "\n";
   };
-  planner::Plan plan = args.target_time ? planner::plan_for_target_time(route, options, *args.target_time, solver, progress)
-                                        : planner::plan_integral(route, options, solver);
+  planner::Plan plan;
+  if (args.mode == "rh") {
+    const planner::RecedingOptions rh = planner::receding_options_from(args.preview_time, args.sampling_time);
+    plan = args.target_time ? planner::plan_receding_for_target_time(route, options, rh, *args.target_time, solver, progress)
+                            : planner::plan_receding(route, options, rh, solver);
+  } else {
+    plan = args.target_time ? planner::plan_for_target_time(route, options, *args.target_time, solver, progress)
+                            : planner::plan_integral(route, options, solver);
+  }
   if (!plan.solver.success && !args.allow_suboptimal)
     throw PlanningFailure("planning did not converge (" + plan.solver.status + ": " + plan.solver.message +
                           "); no plan written. --allow-suboptimal writes it anyway.");
@@ -123,7 +140,11 @@ void add_plan_options(CLI::App& cmd, PlanArgs& args, bool require_out) {
   cmd.add_option("--objective", args.objective, "ms (frequency-weighted, motion sickness) or ma (plain acceleration)")
       ->check(CLI::IsMember({"ms", "ma"}))
       ->capture_default_str();
-  cmd.add_option("--mode", args.mode, "integral (one NLP over the whole route)")->check(CLI::IsMember({"integral"}))->capture_default_str();
+  cmd.add_option("--mode", args.mode, "integral (one NLP over the whole route) or rh (receding horizon)")
+      ->check(CLI::IsMember({"integral", "rh"}))
+      ->capture_default_str();
+  cmd.add_option("--tp", args.preview_time, "rh: preview time Tp, s (preview distance v Tp)")->capture_default_str();
+  cmd.add_option("--ts", args.sampling_time, "rh: nominal sampling time Ts, s (Np = Tp / Ts intervals)")->capture_default_str();
   auto* weight = cmd.add_option("--weight", args.weight, "weight W on travel time in J = D + W T")->check(CLI::PositiveNumber);
   auto* target = cmd.add_option("--target-time", args.target_time, "search W so the plan takes this travel time, s")
                      ->check(CLI::PositiveNumber);
@@ -206,6 +227,9 @@ int main(int argc, char** argv) {
   } catch (const calmride::output::OutputError& e) {
     std::cerr << "calmride: error: " << e.what() << "\n";
     return kExitBadInput;
+  } catch (const calmride::planner::PlanningError& e) {
+    std::cerr << "calmride: error: " << e.what() << "\n";
+    return kExitInternal;
   } catch (const PlanningFailure& e) {
     std::cerr << "calmride: error: " << e.what() << "\n";
     return kExitInternal;

@@ -4,7 +4,8 @@ add_library(calmride_planner
   src/problem.cpp
   src/options.cpp
   src/plan.cpp
-  src/integral.cpp)
+  src/integral.cpp
+  src/receding.cpp)
 target_include_directories(calmride_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(calmride_planner PUBLIC calmride_scenarios calmride_output Eigen3::Eigen PRIVATE calmride_warnings)

@@ -47,6 +47,19 @@ nlohmann::json plan_summary(const Plan& plan) {
         {"solves", plan.solver.solves}}},
   };
   j["target_time_s"] = plan.target_time ? nlohmann::json(*plan.target_time) : nlohmann::json(nullptr);
+  if (plan.receding) {
+    const RecedingReport& r = *plan.receding;
+    j["rh"] = {{"tp_s", r.preview_time},
+               {"ts_s", r.sampling_time},
+               {"np", r.horizon},
+               {"steps", r.steps},
+               {"fallbacks", r.fallbacks},
+               {"fallback_steps", r.fallback_steps},
+               {"warm_start", r.warm_start},
+               {"iterations_total", r.iterations_total},
+               {"step_solve_ms", {{"median", r.step_ms_median}, {"p90", r.step_ms_p90}, {"p99", r.step_ms_p99}, {"max", r.step_ms_max}}},
+               {"realtime_margin", r.realtime_margin()}};
+  }
   return j;
 }
 

@@ -32,6 +32,18 @@ struct SolverReport {
   int solves = 1;            // > 1 for a --target-time search
 };
 
+// Receding-horizon statistics (mode "rh").
+struct RecedingReport {
+  double preview_time = 0.0, sampling_time = 0.0;  // Tp, Ts, s
+  int horizon = 0;                                 // Np
+  int steps = 0, fallbacks = 0;
+  std::vector<int> fallback_steps;
+  bool warm_start = true;
+  double step_ms_median = 0, step_ms_p90 = 0, step_ms_p99 = 0, step_ms_max = 0;  // solve time per step
+  int iterations_total = 0;
+  double realtime_margin() const { return step_ms_p99 > 0.0 ? sampling_time * 1000.0 / step_ms_p99 : 0.0; }
+};
+
 struct Plan {
   std::string scenario;
   Objective objective = Objective::ms;
@@ -41,6 +53,7 @@ struct Plan {
   std::vector<PlanRow> rows;
   ComfortMetrics metrics;  // evaluated on the rows' accelerations (tail included)
   SolverReport solver;
+  std::optional<RecedingReport> receding;
 
   double travel_time() const { return metrics.travel_time; }
   AccelerationSeries series() const;  // the rows' segments

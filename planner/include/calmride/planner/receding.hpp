@@ -1,0 +1,71 @@
+#pragma once
+// The receding-horizon planner (the paper's Section II.D): at each step the NLP
+// covers a preview distance D_p = v Tp ahead of the current waypoint, split
+// into Np equal intervals; the first step of the solution is executed and the
+// problem is solved again from there, until the route end.
+#include "calmride/planner/integral.hpp"
+
+#include <functional>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace calmride::planner {
+
+struct RecedingOptions {
+  double preview_time = 5.0;  // Tp, s
+  int horizon = 25;           // Np intervals; nominal sampling time Ts = Tp / Np
+  bool warm_start = true;     // start each step from the previous plan shifted by one step
+  SolverOptions step_solver = [] {
+    SolverOptions s;
+    s.max_iterations = 200;
+    s.tolerance = 1e-6;
+    s.max_cpu_time = 2.0;  // s per step
+    return s;
+  }();
+  // Testing aid: these steps (0-based) are solved with an iteration limit of 1,
+  // so they fail and exercise the fallback.
+  std::vector<int> inject_failures;
+
+  double sampling_time() const { return preview_time / horizon; }
+};
+
+// Checks Tp > 0, Np >= 2 and solver limits; InputError names `source` and the field.
+void validate(const RecedingOptions& options, const std::string& source);
+// From --tp and --ts: Np = Tp / Ts must be a whole number (within 1e-6).
+RecedingOptions receding_options_from(double preview_time, double sampling_time);
+
+// What is known at the start of a step: the executed motion so far.
+struct HorizonStart {
+  double s = 0.0;       // m, station of the current waypoint
+  double offset = 0.0;  // m
+  double speed = 0.0;   // m/s
+  Eigen::Vector2d previous_point = Eigen::Vector2d::Zero();  // the waypoint executed before the current one
+  FilterStates states;  // band-pass states at the current waypoint
+};
+
+// The horizon's stations from `start`: spacing v Tp / Np, shrunk to end exactly at
+// the route end when it comes into view (then the final speed, if any, is fixed).
+std::vector<double> horizon_stations(const scenarios::Route& route, const HorizonStart& start, const RecedingOptions& rh);
+ProblemSetup horizon_setup(const scenarios::Route& route, const HorizonStart& start, const PlannerOptions& options,
+                           const RecedingOptions& rh);
+HorizonStart route_start(const scenarios::Route& route);  // the integral problem's start
+
+// Raised when a step fails and no earlier plan is left to fall back on.
+class PlanningError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// One run to the route end at options.weight. The plan's rows are the executed
+// waypoints; plan.receding holds the step statistics.
+Plan plan_receding(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
+                   const NlpSolver& solver);
+
+// Whole runs with W searched so the executed travel time meets the target.
+Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerOptions& options,
+                                   const RecedingOptions& rh, double target_time, const NlpSolver& solver,
+                                   const std::function<void(const std::string&)>& progress = {});
+
+}  // namespace calmride::planner
