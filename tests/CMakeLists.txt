@@ -18,7 +18,7 @@ calmride_test(test_planner test_comfort.cpp test_kinematics.cpp test_problem.cpp
 target_include_directories(test_planner PRIVATE ${PROJECT_SOURCE_DIR}/planner/src)
 
 set(CALMRIDE_TEST_LIBS calmride_planner_ipopt PkgConfig::IPOPT)
-calmride_test(test_ipopt test_ipopt.cpp)
+calmride_test(test_ipopt test_ipopt.cpp test_receding.cpp)
 target_include_directories(test_ipopt PRIVATE ${PROJECT_SOURCE_DIR}/planner/ipopt/src)
 
 set(CALMRIDE_TEST_LIBS nlohmann_json::nlohmann_json)

@@ -144,11 +144,29 @@ Plan plan_receding(const scenarios::Route& route, const PlannerOptions& options,
     report.iterations_total += result.iterations;
     last_iterations = result.iterations;
     last_status = result.status;
+    StepRecord record;
+    if (rh.on_step) {
+      record.step = step;
+      record.start = state;
+      record.stations = horizon_stations(route, state, rh);
+      record.result = result;
+      record.fallback = !result.success;
+    }
     if (result.success) {
       const std::vector<double> s = horizon_stations(route, state, rh);
       pending.clear();
       for (int k = 1; k < problem.stations(); ++k)
         pending.push_back({s[static_cast<std::size_t>(k)], result.x(problem.y_index(k)), result.x(problem.v_index(k))});
+      if (rh.on_step) {
+        record.offsets.push_back(state.offset);
+        record.speeds.push_back(state.speed);
+        for (const Waypoint& w : pending) record.offsets.push_back(w.offset), record.speeds.push_back(w.speed);
+        if (options.objective == Objective::ms)
+          for (int c = 0; c < 2; ++c) {
+            record.predicted_next.longitudinal(c) = result.x(problem.state_index(1, 0, c));
+            record.predicted_next.lateral(c) = result.x(problem.state_index(1, 1, c));
+          }
+      }
     } else {
       ++report.fallbacks;
       report.fallback_steps.push_back(step);
@@ -156,6 +174,7 @@ Plan plan_receding(const scenarios::Route& route, const PlannerOptions& options,
         throw PlanningError("receding-horizon step " + std::to_string(step) + " at s = " + number_text(state.s) +
                             " m failed (" + result.status + ") and no earlier plan is left to continue with");
     }
+    if (rh.on_step) rh.on_step(record);
 
     // Execute the first step: advance the waypoint and both filters exactly.
     const Waypoint next = pending.front();

@@ -1,0 +1,188 @@
+// The receding-horizon planner: consistency with the integral planner,
+// continuity across steps, fallbacks under injected failures, bad input.
+#include "calmride/planner/integral.hpp"
+#include "calmride/planner/ipopt_solver.hpp"
+#include "calmride/planner/receding.hpp"
+#include "calmride/scenarios/input_error.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace calmride;
+using namespace calmride::planner;
+
+namespace {
+PlannerOptions options_for(Objective objective, double weight = 2.0) {
+  PlannerOptions o;
+  o.objective = objective;
+  o.weight = weight;
+  return o;
+}
+RecedingOptions rh_for(double tp, int np) {
+  RecedingOptions rh;
+  rh.preview_time = tp;
+  rh.horizon = np;
+  return rh;
+}
+}  // namespace
+
+TEST(Receding, AHorizonCoveringTheRouteReproducesTheIntegralSolution) {
+  const scenarios::Route route(scenarios::load_scenario("s-bend"));
+  const IpoptSolver solver;
+  for (Objective objective : {Objective::ms, Objective::ma}) {
+    const PlannerOptions options = options_for(objective);
+    PlanningProblem integral(integral_setup(route, options));
+    const SolveResult ref = solver.solve(integral, integral.initial_guess(), SolverOptions{});
+    ASSERT_TRUE(ref.success);
+    // Np = N - 1 intervals and a preview just longer than the route: the
+    // horizon shrinks onto exactly the integral stations.
+    const int intervals = integral.stations() - 1;
+    const double spacing = route.length() / intervals;
+    RecedingOptions rh = rh_for(spacing * intervals / route.scenario().initial_speed * (1.0 + 1e-9), intervals);
+    const HorizonStart start = route_start(route);
+    const std::vector<double> s = horizon_stations(route, start, rh);
+    ASSERT_EQ(s.size(), static_cast<std::size_t>(integral.stations()));
+    for (std::size_t k = 0; k < s.size(); ++k) EXPECT_NEAR(s[k], route.stations()[k].s, 1e-9);
+    PlanningProblem step(horizon_setup(route, start, options, rh));
+    const SolveResult one = solver.solve(step, step.initial_guess(), SolverOptions{});
+    ASSERT_TRUE(one.success);
+    EXPECT_NEAR(one.objective, ref.objective, 1e-7 * ref.objective) << to_string(objective);
+    for (int k = 0; k < integral.stations(); ++k) {
+      EXPECT_NEAR(one.x(step.y_index(k)), ref.x(integral.y_index(k)), 1e-4);
+      EXPECT_NEAR(one.x(step.v_index(k)), ref.x(integral.v_index(k)), 1e-4);
+    }
+  }
+}
+
+TEST(Receding, ExecutedStepsAreContinuousInOffsetSpeedAndFilterState) {
+  const scenarios::Route route(scenarios::load_scenario("roundabout"));
+  RecedingOptions rh = rh_for(3.0, 15);
+  std::vector<StepRecord> records;
+  rh.on_step = [&](const StepRecord& r) { records.push_back(r); };
+  const Plan plan = plan_receding(route, options_for(Objective::ms), rh, IpoptSolver{});
+  ASSERT_EQ(records.size(), static_cast<std::size_t>(plan.receding->steps));
+  ASSERT_EQ(plan.rows.size(), records.size() + 1);
+  for (std::size_t i = 0; i + 1 < records.size(); ++i) {
+    const StepRecord& now = records[i];
+    const StepRecord& next = records[i + 1];
+    ASSERT_FALSE(now.fallback);
+    // The next step starts exactly where this one's first step ends ...
+    EXPECT_EQ(next.start.s, now.stations[1]);
+    EXPECT_EQ(next.start.offset, now.offsets[1]);
+    EXPECT_EQ(next.start.speed, now.speeds[1]);
+    // ... its previous waypoint is this step's current one ...
+    const scenarios::CentrePoint c = route.at(now.start.s);
+    EXPECT_NEAR((next.start.previous_point - (c.position() + now.start.offset * c.left_normal())).norm(), 0.0, 1e-12);
+    // ... and the carried filter history equals the states this step planned there.
+    EXPECT_NEAR((next.start.states.longitudinal - now.predicted_next.longitudinal).norm(), 0.0, 1e-5);
+    EXPECT_NEAR((next.start.states.lateral - now.predicted_next.lateral).norm(), 0.0, 1e-5);
+    // The executed rows are those waypoints.
+    EXPECT_EQ(plan.rows[i + 1].offset, now.offsets[1]);
+    EXPECT_EQ(plan.rows[i + 1].v, now.speeds[1]);
+  }
+  // Stations advance by v Tp / Np and the run ends at the route end at the final speed.
+  for (std::size_t i = 1; i < plan.rows.size(); ++i) EXPECT_GT(plan.rows[i].s, plan.rows[i - 1].s);
+  EXPECT_EQ(plan.rows.back().s, route.length());
+  EXPECT_NEAR(plan.rows.back().v, *route.scenario().final_speed, 1e-9);
+  EXPECT_EQ(plan.mode, "rh");
+}
+
+TEST(Receding, HorizonShrinksToTheRouteEnd) {
+  const scenarios::Route route(scenarios::load_scenario("s-bend"));
+  const RecedingOptions rh = rh_for(4.0, 20);
+  HorizonStart start = route_start(route);
+  start.s = route.length() - 10.0;
+  start.speed = 10.0;  // nominal spacing 2 m, preview 40 m > 10 m left
+  const std::vector<double> s = horizon_stations(route, start, rh);
+  ASSERT_EQ(s.size(), 6u);
+  EXPECT_EQ(s.back(), route.length());
+  const ProblemSetup setup = horizon_setup(route, start, options_for(Objective::ma), rh);
+  EXPECT_EQ(setup.v_lo.back(), *route.scenario().final_speed);
+  EXPECT_EQ(setup.v_hi.back(), *route.scenario().final_speed);
+  start.s = 10.0;  // far from the end: full horizon, final speed free
+  const ProblemSetup far = horizon_setup(route, start, options_for(Objective::ma), rh);
+  EXPECT_EQ(far.centres.size(), 21u);
+  EXPECT_LT(far.v_lo.back(), far.v_hi.back());
+}
+
+TEST(Receding, InjectedFailuresFallBackAndAreReported) {
+  const scenarios::Route route(scenarios::load_scenario("s-bend"));
+  RecedingOptions rh = rh_for(3.0, 15);
+  rh.inject_failures = {3, 4, 10};
+  for (Objective objective : {Objective::ms, Objective::ma}) {
+    const Plan plan = plan_receding(route, options_for(objective), rh, IpoptSolver{});
+    ASSERT_TRUE(plan.receding.has_value());
+    EXPECT_EQ(plan.receding->fallbacks, 3);
+    EXPECT_EQ(plan.receding->fallback_steps, (std::vector<int>{3, 4, 10}));
+    EXPECT_EQ(plan.rows.back().s, route.length());
+    EXPECT_EQ(plan.solver.status, "Completed_With_Fallbacks");
+    const Plan clean = plan_receding(route, options_for(objective), rh_for(3.0, 15), IpoptSolver{});
+    EXPECT_EQ(clean.receding->fallbacks, 0);
+    EXPECT_NEAR(plan.travel_time(), clean.travel_time(), 0.5);  // the fallback follows the earlier plan
+  }
+}
+
+TEST(Receding, FailureWithNoEarlierPlanStopsWithAClearError) {
+  const scenarios::Route route(scenarios::load_scenario("s-bend"));
+  RecedingOptions rh = rh_for(3.0, 15);
+  rh.inject_failures = {0};
+  try {
+    plan_receding(route, options_for(Objective::ma), rh, IpoptSolver{});
+    FAIL();
+  } catch (const PlanningError& e) {
+    EXPECT_NE(std::string(e.what()).find("no earlier plan"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Receding, WarmStartsSaveIterationsAndReachTheSamePlan) {
+  const scenarios::Route route(scenarios::load_scenario("roundabout"));
+  RecedingOptions warm = rh_for(4.0, 20), cold = rh_for(4.0, 20);
+  cold.warm_start = false;
+  const Plan a = plan_receding(route, options_for(Objective::ms), warm, IpoptSolver{});
+  const Plan b = plan_receding(route, options_for(Objective::ms), cold, IpoptSolver{});
+  EXPECT_LT(a.receding->iterations_total, b.receding->iterations_total);
+  EXPECT_NEAR(a.metrics.d_ms, b.metrics.d_ms, 1e-3 * b.metrics.d_ms);
+  EXPECT_NEAR(a.travel_time(), b.travel_time(), 1e-3);
+}
+
+TEST(Receding, TargetTimeSearchOverWholeRuns) {
+  const scenarios::Route route(scenarios::load_scenario("urban-corner"));
+  const IpoptSolver solver;
+  const RecedingOptions rh = rh_for(3.0, 15);
+  const Plan fast = plan_receding(route, options_for(Objective::ma, 20.0), rh, solver);
+  const Plan slow = plan_receding(route, options_for(Objective::ma, 0.5), rh, solver);
+  const double target = 0.5 * (fast.travel_time() + slow.travel_time());
+  const Plan plan = plan_receding_for_target_time(route, options_for(Objective::ma), rh, target, solver);
+  EXPECT_NEAR(plan.travel_time(), target, 0.1);
+  EXPECT_TRUE(plan.solver.success);
+}
+
+TEST(Receding, BadPreviewParametersAreInputErrors) {
+  auto field_of = [](double tp, double ts) {
+    try {
+      receding_options_from(tp, ts);
+    } catch (const InputError& e) {
+      return e.field();
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(field_of(0.0, 0.2), "--tp");
+  EXPECT_EQ(field_of(-3.0, 0.2), "--tp");
+  EXPECT_EQ(field_of(3.0, 0.0), "--ts");
+  EXPECT_EQ(field_of(3.0, 0.7), "--ts");  // Tp / Ts not whole
+  EXPECT_EQ(field_of(0.5, 0.5), "--ts");  // Np = 1
+  EXPECT_EQ(field_of(5.0, 0.1), "accepted");
+  EXPECT_EQ(receding_options_from(5.0, 0.1).horizon, 50);
+  EXPECT_EQ(receding_options_from(3.0, 0.5).horizon, 6);
+  RecedingOptions rh;
+  rh.horizon = 1;
+  EXPECT_THROW(validate(rh, "x"), InputError);
+}
+
+TEST(Receding, RunsAreDeterministic) {
+  const scenarios::Route route(scenarios::load_scenario("s-bend"));
+  const Plan a = plan_receding(route, options_for(Objective::ms), rh_for(3.0, 15), IpoptSolver{});
+  const Plan b = plan_receding(route, options_for(Objective::ms), rh_for(3.0, 15), IpoptSolver{});
+  EXPECT_EQ(plan_table(a).text(), plan_table(b).text());
+}
