@@ -3,3 +3,6 @@ target_link_libraries(bench_integral_planner PRIVATE calmride_planner calmride_p
 
 add_executable(compare_objectives compare_objectives.cpp)
 target_link_libraries(compare_objectives PRIVATE calmride_planner calmride_planner_ipopt calmride_warnings)
+
+add_executable(receding_study receding_study.cpp)
+target_link_libraries(receding_study PRIVATE calmride_planner calmride_planner_ipopt calmride_warnings)

@@ -224,18 +224,35 @@ void PlanningProblem::evaluate_values() {
   have_values_ = true;
 }
 
+void PlanningProblem::store_derivatives(std::size_t k, int local, const double* cost_g, const double* cost_h,
+                                        const double* const* next_g, const double* const* next_h) {
+  const std::size_t L = static_cast<std::size_t>(local);
+  std::copy(cost_g, cost_g + L, &cost_grad_[k * L]);
+  std::copy(cost_h, cost_h + L * L, &cost_hess_[k * L * L]);
+  if (objective_ != Objective::ms) return;
+  for (std::size_t r = 0; r < kStates; ++r) {
+    std::copy(next_g[r], next_g[r] + L, &next_grad_[(k * kStates + r) * L]);
+    std::copy(next_h[r], next_h[r] + L * L, &next_hess_[(k * kStates + r) * L * L]);
+  }
+}
+
+void PlanningProblem::resize_caches() {
+  const std::size_t segments = static_cast<std::size_t>(stations_ - 1), L = static_cast<std::size_t>(local_);
+  cost_.assign(segments, 0.0);
+  next_.assign(segments * kStates, 0.0);
+  cost_grad_.assign(segments * L, 0.0);
+  cost_hess_.assign(segments * L * L, 0.0);
+  next_grad_.assign(objective_ == Objective::ms ? segments * kStates * L : 0, 0.0);
+  next_hess_.assign(objective_ == Objective::ms ? segments * kStates * L * L : 0, 0.0);
+}
+
+// Generic pass: every local quantity as a Jet over all L local variables (used for MA).
 template <int L>
 void PlanningProblem::differentiate() {
   using J = internal::Jet<L>;
-  const int segments = stations_ - 1;
-  cost_.assign(static_cast<std::size_t>(segments), 0.0);
-  next_.assign(static_cast<std::size_t>(segments * kStates), 0.0);
-  cost_grad_.assign(static_cast<std::size_t>(segments * L), 0.0);
-  cost_hess_.assign(static_cast<std::size_t>(segments * L * L), 0.0);
-  next_grad_.assign(static_cast<std::size_t>(segments * kStates * L), 0.0);
-  next_hess_.assign(static_cast<std::size_t>(segments * kStates * L * L), 0.0);
+  resize_caches();
   J z[L], cost, next[4];
-  for (int k = 0; k < segments; ++k) {
+  for (int k = 0; k + 1 < stations_; ++k) {
     for (int i = 0; i < L; ++i) {
       const int g = local_index_[static_cast<std::size_t>(k * L + i)];
       z[i] = g >= 0 ? J::variable(x_[static_cast<std::size_t>(g)], i) : J(0.0);
@@ -243,14 +260,85 @@ void PlanningProblem::differentiate() {
     segment(k, z, cost, next);
     const std::size_t kk = static_cast<std::size_t>(k);
     cost_[kk] = cost.v;
-    std::copy(cost.g.data(), cost.g.data() + L, &cost_grad_[kk * L]);
-    std::copy(cost.h.data(), cost.h.data() + L * L, &cost_hess_[kk * L * L]);
-    if (objective_ == Objective::ms)
-      for (std::size_t r = 0; r < kStates; ++r) {
-        next_[kk * kStates + r] = next[r].v;
-        std::copy(next[r].g.data(), next[r].g.data() + L, &next_grad_[(kk * kStates + r) * L]);
-        std::copy(next[r].h.data(), next[r].h.data() + L * L, &next_hess_[(kk * kStates + r) * L * L]);
+    const double* ng[4] = {next[0].g.data(), next[1].g.data(), next[2].g.data(), next[3].g.data()};
+    const double* nh[4] = {next[0].h.data(), next[1].h.data(), next[2].h.data(), next[3].h.data()};
+    for (std::size_t r = 0; r < kStates && objective_ == Objective::ms; ++r) next_[kk * kStates + r] = next[r].v;
+    store_derivatives(kk, L, cost.g.data(), cost.h.data(), ng, nh);
+  }
+  have_values_ = have_derivatives_ = true;
+}
+
+// MS pass. The kinematics (d, dpsi, a, dt) depend on the 5 variables
+// [y_{k-1}, y_k, y_{k+1}, v_k, v_{k+1}] only, and each filter update
+//   next_i = sum_m (M_m(i,:) x + G_m(i) u) e_m - sum_m G_m(i) u,   e_m = exp(l_m dt)
+// is linear in that axis's two states x. So the kinematics run as Jet<5>, and
+// each next_i is assembled on the 9 local variables by hand: its z-block from a
+// Jet<5>, its gradient in x_j from sum_m M_m(i,j) e_m, the z-x cross block from
+// that sum's gradient, and a zero x-x block. Five times cheaper than a Jet<9>
+// pass; tests/test_problem.cpp checks every entry against finite differences.
+void PlanningProblem::differentiate_ms() {
+  using J5 = internal::Jet<5>;
+  using J9 = internal::Jet<9>;
+  resize_caches();
+  const BandPassFilter* filters[2] = {&lon_filter_, &lat_filter_};
+  auto embed = [](const J5& a) {
+    J9 r(a.v);
+    r.g.head<5>() = a.g;
+    r.h.topLeftCorner<5, 5>() = a.h;
+    return r;
+  };
+  for (int k = 0; k + 1 < stations_; ++k) {
+    const std::size_t kk = static_cast<std::size_t>(k);
+    const int* idx = &local_index_[kk * 9];
+    double zv[9];
+    for (int i = 0; i < 9; ++i) zv[i] = idx[i] >= 0 ? x_[static_cast<std::size_t>(idx[i])] : 0.0;
+    J5 z[5];
+    for (int i = 0; i < 5; ++i) z[i] = idx[i] >= 0 ? J5::variable(zv[i], i) : J5(0.0);
+    const auto point = [&](std::size_t station, const J5& y, J5 out[2]) {
+      out[0] = setup_.centres[station].x() + y * setup_.normals[station].x();
+      out[1] = setup_.centres[station].y() + y * setup_.normals[station].y();
+    };
+    J5 p_prev[2], p0[2], p1[2];
+    if (k == 0) {
+      p_prev[0] = J5(setup_.previous_point.x());
+      p_prev[1] = J5(setup_.previous_point.y());
+    } else {
+      point(kk - 1, z[0], p_prev);
+    }
+    point(kk, z[1], p0);
+    point(kk + 1, z[2], p1);
+    const auto s = internal::segment_kinematics(p_prev, p0, p1, z[3], z[4]);
+
+    J9 next[4];
+    for (int axis = 0; axis < 2; ++axis) {
+      const BandPassFilter& f = *filters[axis];
+      const J5& u = axis == 0 ? s.ax : s.ay;
+      const double x0 = zv[5 + 2 * axis], x1 = zv[6 + 2 * axis];
+      const J5 e[2] = {internal::exp(f.eigenvalue(0) * s.dt), internal::exp(f.eigenvalue(1) * s.dt)};
+      for (int i = 0; i < 2; ++i) {
+        J5 value(0.0);
+        for (int m = 0; m < 2; ++m) {
+          const double c = f.mode(m)(i, 0) * x0 + f.mode(m)(i, 1) * x1;
+          value = value + c * e[m] + f.input_mode(m)(i) * ((e[m] - 1.0) * u);
+        }
+        J9& r = next[2 * axis + i];
+        r = embed(value);
+        for (int j = 0; j < 2; ++j) {
+          const J5 d = f.mode(0)(i, j) * e[0] + f.mode(1)(i, j) * e[1];  // d next_i / d x_j
+          const int col = 5 + 2 * axis + j;
+          r.g(col) = d.v;
+          r.h.block<5, 1>(0, col) = d.g;
+          r.h.block<1, 5>(col, 0) = d.g.transpose();
+        }
       }
+    }
+    const J9 dt = embed(s.dt);
+    const J9 cost = (next[0] * next[0] + next[2] * next[2]) * dt + setup_.weight * dt;
+    cost_[kk] = cost.v;
+    for (std::size_t r = 0; r < kStates; ++r) next_[kk * kStates + r] = next[r].v;
+    const double* ng[4] = {next[0].g.data(), next[1].g.data(), next[2].g.data(), next[3].g.data()};
+    const double* nh[4] = {next[0].h.data(), next[1].h.data(), next[2].h.data(), next[3].h.data()};
+    store_derivatives(kk, 9, cost.g.data(), cost.h.data(), ng, nh);
   }
   have_values_ = have_derivatives_ = true;
 }
@@ -281,7 +369,7 @@ void PlanningProblem::constraints(double* g) {
 }
 
 void PlanningProblem::gradient(double* grad) {
-  if (!have_derivatives_) objective_ == Objective::ms ? differentiate<9>() : differentiate<5>();
+  if (!have_derivatives_) objective_ == Objective::ms ? differentiate_ms() : differentiate<5>();
   std::fill(grad, grad + num_variables(), 0.0);
   for (int k = 0; k + 1 < stations_; ++k)
     for (int i = 0; i < local_; ++i)
@@ -298,7 +386,7 @@ void PlanningProblem::gradient(double* grad) {
 }
 
 void PlanningProblem::jacobian(double* values) {
-  if (!have_derivatives_) objective_ == Objective::ms ? differentiate<9>() : differentiate<5>();
+  if (!have_derivatives_) objective_ == Objective::ms ? differentiate_ms() : differentiate<5>();
   std::size_t e = 0;
   for (int k = 0; k + 1 < stations_ && objective_ == Objective::ms; ++k)
     for (int r = 0; r < kStates; ++r) {
@@ -310,7 +398,7 @@ void PlanningProblem::jacobian(double* values) {
 }
 
 void PlanningProblem::hessian(double sigma, const double* lambda, double* values) {
-  if (!have_derivatives_) objective_ == Objective::ms ? differentiate<9>() : differentiate<5>();
+  if (!have_derivatives_) objective_ == Objective::ms ? differentiate_ms() : differentiate<5>();
   std::fill(values, values + hessian_structure_.size(), 0.0);
   const std::size_t L = static_cast<std::size_t>(local_);
   for (std::size_t k = 0; k + 1 < static_cast<std::size_t>(stations_); ++k)

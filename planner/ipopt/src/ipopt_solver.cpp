@@ -6,6 +6,7 @@
 #include <IpSolveStatistics.hpp>
 
 #include <chrono>
+#include <sstream>
 #include <string>
 
 namespace calmride::planner {
@@ -46,7 +47,10 @@ SolveResult IpoptSolver::solve(Nlp& nlp, const Eigen::VectorXd& x0, const Solver
   app->Options()->SetNumericValue("tol", options.tolerance);
   app->Options()->SetNumericValue("max_cpu_time", options.max_cpu_time);
   app->Options()->SetStringValue("hessian_approximation", "exact");
-  app->Options()->SetStringValue("mu_strategy", "adaptive");
+  app->Options()->SetStringValue("mu_strategy", options.monotone_barrier ? "monotone" : "adaptive");
+  app->Options()->SetNumericValue("mu_init", options.barrier_init);
+  app->Options()->SetNumericValue("bound_push", options.bound_push);
+  app->Options()->SetNumericValue("bound_frac", options.bound_push);
   if (options.derivative_test) {
     app->Options()->SetStringValue("derivative_test", "second-order");
     app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
@@ -58,7 +62,8 @@ SolveResult IpoptSolver::solve(Nlp& nlp, const Eigen::VectorXd& x0, const Solver
   }
 
   SolveResult result;
-  if (app->Initialize() != Ipopt::Solve_Succeeded) {
+  std::istringstream no_options_file;  // never read an ipopt.opt from the working directory
+  if (app->Initialize(no_options_file) != Ipopt::Solve_Succeeded) {
     result.status = "Invalid_Option";
     result.message = "Ipopt could not be initialised with the given options";
     return result;

@@ -48,6 +48,10 @@ class BandPassFilter {
   }
   Eigen::Matrix2d transition(double dt) const;   // Phi(dt)
   Eigen::Vector2d input_gain(double dt) const;   // Gamma(dt)
+  // The decomposition used by step(): eigenvalue l_m, M_m and G_m.
+  double eigenvalue(int m) const { return lambda_[m]; }
+  const Eigen::Matrix2d& mode(int m) const { return modes_[m]; }
+  const Eigen::Vector2d& input_mode(int m) const { return input_[m]; }
 
  private:
   double tau1_, tau2_, gain_;

@@ -40,6 +40,11 @@ struct SolverOptions {
   double tolerance = 1e-8;      // relative KKT tolerance
   double max_cpu_time = 120.0;  // s per solve
   int print_level = 0;          // solver console output, 0 = silent
+  // Barrier settings. Warm-started solves (receding horizon) converge in fewer
+  // iterations with a monotone barrier started small and points kept near bounds.
+  bool monotone_barrier = false;  // Ipopt mu_strategy monotone (default adaptive)
+  double barrier_init = 0.1;      // Ipopt mu_init
+  double bound_push = 0.01;       // Ipopt bound_push and bound_frac
   bool derivative_test = false; // run the solver's own first and second order derivative checker
   std::string output_file;      // if set, the solver's log goes there (print level 5)
 };

@@ -69,8 +69,12 @@ class PlanningProblem final : public Nlp {
 
  private:
   template <int L> void differentiate();
+  void differentiate_ms();  // MS: kinematics over 5 variables, filter terms composed by hand
+  void store_derivatives(std::size_t k, int local, const double* cost_g, const double* cost_h, const double* const* next_g,
+                         const double* const* next_h);
   template <class T> void segment(int k, const T* z, T& cost, T next[4]) const;
   void evaluate_values();
+  void resize_caches();
   double tail_value() const;
 
   ProblemSetup setup_;

@@ -25,6 +25,9 @@ struct RecedingOptions {
     s.max_iterations = 200;
     s.tolerance = 1e-6;
     s.max_cpu_time = 2.0;  // s per step
+    s.monotone_barrier = true;
+    s.barrier_init = 1e-4;
+    s.bound_push = 1e-6;
     return s;
   }();
   // Testing aid: these steps (0-based) are solved with an iteration limit of 1,
