@@ -24,3 +24,6 @@ target_include_directories(test_ipopt PRIVATE ${PROJECT_SOURCE_DIR}/planner/ipop
 set(CALMRIDE_TEST_LIBS nlohmann_json::nlohmann_json)
 calmride_test(test_cli test_cli.cpp)
 add_dependencies(test_cli calmride)
+
+set(CALMRIDE_TEST_LIBS calmride_vehicle)
+calmride_test(test_vehicle test_vehicle.cpp)

@@ -4,6 +4,7 @@
 #include "calmride/scenarios/json_fields.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <utility>
 #include <vector>
 
@@ -26,19 +27,63 @@ std::vector<std::pair<const char*, double VehicleParams::*>> fields() {
           {"max_drive_force", &VehicleParams::max_drive_force},
           {"max_drive_power", &VehicleParams::max_drive_power},
           {"max_brake_force", &VehicleParams::max_brake_force},
-          {"friction", &VehicleParams::friction}};
+          {"friction", &VehicleParams::friction},
+          {"suspension_stiffness", &VehicleParams::suspension_stiffness},
+          {"suspension_damping", &VehicleParams::suspension_damping},
+          {"suspension_rest_length", &VehicleParams::suspension_rest_length},
+          {"suspension_travel", &VehicleParams::suspension_travel},
+          {"max_suspension_force", &VehicleParams::max_suspension_force},
+          {"cornering_stiffness_front", &VehicleParams::cornering_stiffness_front},
+          {"cornering_stiffness_rear", &VehicleParams::cornering_stiffness_rear},
+          {"steer_time_constant", &VehicleParams::steer_time_constant},
+          {"steer_dead_time", &VehicleParams::steer_dead_time},
+          {"drive_time_constant", &VehicleParams::drive_time_constant},
+          {"drive_dead_time", &VehicleParams::drive_dead_time},
+          {"rolling_resistance", &VehicleParams::rolling_resistance},
+          {"drag_area", &VehicleParams::drag_area},
+          {"air_density", &VehicleParams::air_density},
+          {"front_brake_share", &VehicleParams::front_brake_share}};
+}
+
+// Fields that may be zero (dead times, resistances).
+bool may_be_zero(const std::string& name) {
+  return name == "steer_dead_time" || name == "drive_dead_time" || name == "rolling_resistance" || name == "drag_area" ||
+         name == "air_density" || name == "front_brake_share";
 }
 }  // namespace
 
 double VehicleParams::max_lateral_acceleration() const { return friction * kGravity; }
+
+double VehicleParams::resistance(double v) const {
+  // tanh makes rolling resistance vanish smoothly at rest (no creep, no chatter).
+  return rolling_resistance * mass * kGravity * std::tanh(v / 0.1) + 0.5 * air_density * drag_area * v * std::abs(v);
+}
+
+double VehicleParams::understeer_gradient() const {
+  const double front_axle_mass = mass * cog_to_rear() / wheelbase, rear_axle_mass = mass * cog_to_front / wheelbase;
+  return front_axle_mass / (2.0 * cornering_stiffness_front) - rear_axle_mass / (2.0 * cornering_stiffness_rear);
+}
 
 double VehicleParams::drive_force_limit(double v) const {
   return v > 0.0 ? std::min(max_drive_force, max_drive_power / v) : max_drive_force;
 }
 
 void validate(const VehicleParams& p, const std::string& source) {
-  for (const auto& [name, member] : fields())
-    if (!(p.*member > 0.0)) throw InputError(source, name, number_text(p.*member), "must be a positive number");
+  for (const auto& [name, member] : fields()) {
+    const double v = p.*member;
+    if (!std::isfinite(v) || v < 0.0 || (v == 0.0 && !may_be_zero(name)))
+      throw InputError(source, name, number_text(v), may_be_zero(name) ? "must be a non-negative number" : "must be a positive number");
+  }
+  if (p.front_brake_share > 1.0)
+    throw InputError(source, "front_brake_share", number_text(p.front_brake_share), "must be within [0, 1]");
+  const double static_load = p.mass * kGravity / 4.0;
+  if (static_load / p.suspension_stiffness >= p.suspension_travel)
+    throw InputError(source, "suspension_stiffness", number_text(p.suspension_stiffness),
+                     "static deflection " + number_text(static_load / p.suspension_stiffness) +
+                         " m exceeds suspension_travel = " + number_text(p.suspension_travel) + " m");
+  if (p.max_suspension_force < 2.0 * static_load)
+    throw InputError(source, "max_suspension_force", number_text(p.max_suspension_force),
+                     "must be at least twice the static wheel load (" + number_text(2.0 * static_load) + " N)");
   if (p.cog_to_front >= p.wheelbase)
     throw InputError(source, "cog_to_front", number_text(p.cog_to_front),
                      "must be less than wheelbase = " + number_text(p.wheelbase));

@@ -20,10 +20,36 @@ struct VehicleParams {
   double max_drive_power = 120e3;  // W at the wheels
   double max_brake_force = 16000.0;// N, total
   double friction = 0.9;           // tire-road friction coefficient mu
+  // Suspension, per wheel (Bullet's raycast suspension; its default force cap of
+  // 6000 N is too low for this mass).
+  double suspension_stiffness = 35000.0;  // N/m
+  double suspension_damping = 2500.0;     // N s/m
+  double suspension_rest_length = 0.35;   // m
+  double suspension_travel = 0.20;        // m, either way from rest
+  double max_suspension_force = 20000.0;  // N
+  // Tire model only: cornering stiffness per tire, N/rad.
+  double cornering_stiffness_front = 75000.0;
+  double cornering_stiffness_rear = 90000.0;
+  // Actuators: first-order lag and dead time (Autoware simple planning simulator style).
+  double steer_time_constant = 0.08;  // s
+  double steer_dead_time = 0.0;       // s
+  double drive_time_constant = 0.12;  // s, drive and brake force
+  double drive_dead_time = 0.0;       // s
+  // Resistances.
+  double rolling_resistance = 0.012;  // coefficient
+  double drag_area = 0.85;            // m^2, Cd * A
+  double air_density = 1.2;           // kg/m^3
+  double front_brake_share = 0.6;     // of the total brake force
 
   double max_lateral_acceleration() const;  // mu * g, m/s^2
   // Largest drive force available at speed v (force and power limits), N.
   double drive_force_limit(double v) const;
+  double cog_to_rear() const { return wheelbase - cog_to_front; }
+  // Rolling resistance plus aerodynamic drag at speed v, N (positive opposes motion).
+  double resistance(double v) const;
+  // Linear understeer gradient of the tire model, rad per m/s^2:
+  // delta = wheelbase / R + K a_y in steady cornering.
+  double understeer_gradient() const;
 };
 
 // Throws calmride::InputError naming `source`, the field and the value.

@@ -1,0 +1,68 @@
+#pragma once
+// A car on a flat road, simulated with Bullet (double precision) at a fixed
+// step: a btRaycastVehicle (`raycast`, Bullet's stock friction) or the same
+// vehicle with a slip-based tire model (`tire`). Actuators (steering, drive,
+// brake) follow their commands through limits, first-order lags and dead times.
+// World frame x east, y north, z up; vehicle frame x forward, y left, z up.
+#include "calmride/vehicle/vehicle_params.hpp"
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <memory>
+#include <string>
+
+namespace calmride::vehicle {
+
+enum class Model { raycast, tire };
+Model parse_model(const std::string& text);  // "raycast" | "tire", else InputError
+const char* to_string(Model model);
+
+// Actuator targets.
+struct Command {
+  double steer = 0.0;        // rad at the road wheels, positive left
+  double drive_force = 0.0;  // N at the wheels, >= 0
+  double brake_force = 0.0;  // N total, >= 0
+};
+
+struct State {
+  double t = 0.0;                  // s
+  Eigen::Vector3d position;        // m, centre of mass
+  double heading = 0.0, roll = 0.0, pitch = 0.0;  // rad (yaw about z, roll about x, pitch about y)
+  double speed = 0.0;              // m/s, forward (vehicle x)
+  double lateral_speed = 0.0;      // m/s, vehicle y
+  double ax = 0.0, ay = 0.0;       // m/s^2, chassis frame, gravity removed (from the change of velocity over the last step)
+  double yaw_rate = 0.0;           // rad/s
+  double steer = 0.0;              // rad, actual road-wheel angle
+  double drive_force = 0.0, brake_force = 0.0;  // N, actual
+};
+
+struct WheelState {
+  Eigen::Vector3d position;        // m, wheel centre
+  Eigen::Quaterniond orientation;  // includes steering and rolling
+  double normal_load = 0.0;        // N
+  double friction_use = 0.0;       // |tire force| / (mu Fz), 0..1
+  bool in_contact = false;
+};
+
+class Vehicle {
+ public:
+  // Starts at rest-height on the road at (x, y) with `heading` and forward `speed`.
+  Vehicle(const VehicleParams& params, Model model, double physics_dt, double x, double y, double heading, double speed);
+  ~Vehicle();
+  Vehicle(const Vehicle&) = delete;
+  Vehicle& operator=(const Vehicle&) = delete;
+
+  void step(const Command& command);  // advances one physics step
+  double dt() const;
+  const State& state() const;
+  std::array<WheelState, 4> wheels() const;  // front left, front right, rear left, rear right
+  const VehicleParams& params() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace calmride::vehicle

@@ -1,0 +1,201 @@
+#include "calmride/vehicle/vehicle.hpp"
+
+#include "calmride/scenarios/input_error.hpp"
+#include "tire_vehicle.hpp"
+
+#include <btBulletDynamicsCommon.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+namespace calmride::vehicle {
+namespace {
+constexpr double kGravity = 9.80665;
+
+// First-order lag with dead time and an optional rate limit.
+class Actuator {
+ public:
+  Actuator(double dt, double time_constant, double dead_time, double rate_limit, double initial)
+      : dt_(dt), tau_(time_constant), rate_(rate_limit), value_(initial),
+        delay_(static_cast<std::size_t>(std::lround(dead_time / dt)), initial) {}
+  double update(double target) {
+    if (!delay_.empty()) {
+      delay_.push_back(target);
+      target = delay_.front();
+      delay_.pop_front();
+    }
+    double change = (target - value_) * std::min(1.0, dt_ / tau_);
+    if (rate_ > 0.0) change = std::clamp(change, -rate_ * dt_, rate_ * dt_);
+    value_ += change;
+    return value_;
+  }
+  double value() const { return value_; }
+
+ private:
+  double dt_, tau_, rate_, value_;
+  std::deque<double> delay_;
+};
+}  // namespace
+
+Model parse_model(const std::string& text) {
+  if (text == "raycast") return Model::raycast;
+  if (text == "tire") return Model::tire;
+  throw InputError("command line", "--model", text, "expected raycast or tire");
+}
+const char* to_string(Model model) { return model == Model::raycast ? "raycast" : "tire"; }
+
+struct Vehicle::Impl {
+  VehicleParams p;
+  Model model;
+  double dt;
+  btDefaultCollisionConfiguration collision_config;
+  btCollisionDispatcher dispatcher{&collision_config};
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &collision_config};
+  btStaticPlaneShape ground_shape{btVector3(0, 0, 1), 0};
+  std::unique_ptr<btRigidBody> ground;
+  btBoxShape body_shape;
+  btCompoundShape chassis_shape;
+  std::unique_ptr<btDefaultMotionState> motion;
+  std::unique_ptr<btRigidBody> chassis;
+  std::unique_ptr<btDefaultVehicleRaycaster> raycaster;
+  std::unique_ptr<internal::RecordingVehicle> car;
+  Actuator steer, drive, brake;
+  State state;
+  btVector3 last_velocity;
+
+  Impl(const VehicleParams& params, Model m, double step, double x, double y, double heading, double speed)
+      : p(params), model(m), dt(step),
+        body_shape(btVector3(btScalar(2.25), btScalar(params.body_width / 2.0), btScalar(0.5))),
+        steer(step, params.steer_time_constant, params.steer_dead_time, params.max_steer_rate, 0.0),
+        drive(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0),
+        brake(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0) {
+    validate(p, "vehicle parameters");
+    world.setGravity(btVector3(0, 0, btScalar(-kGravity)));
+    btRigidBody::btRigidBodyConstructionInfo ground_info(0.0, nullptr, &ground_shape);
+    ground = std::make_unique<btRigidBody>(ground_info);
+    ground->setFriction(btScalar(p.friction));
+    world.addRigidBody(ground.get());
+
+    // Chassis: the body box sits above the centre of mass, so the CoG height is cog_height at rest.
+    btTransform box_offset = btTransform::getIdentity();
+    box_offset.setOrigin(btVector3(btScalar((p.cog_to_front - p.cog_to_rear()) / 2.0), 0, btScalar(0.25)));
+    chassis_shape.addChildShape(box_offset, &body_shape);
+    const double length = 4.5, height = 1.0;
+    const btVector3 inertia(btScalar(p.mass * (p.body_width * p.body_width + height * height) / 12.0),
+                            btScalar(p.mass * (length * length + height * height) / 12.0), btScalar(p.yaw_inertia));
+    btTransform start = btTransform::getIdentity();
+    start.setOrigin(btVector3(btScalar(x), btScalar(y), btScalar(p.cog_height)));
+    start.setRotation(btQuaternion(btVector3(0, 0, 1), btScalar(heading)));
+    motion = std::make_unique<btDefaultMotionState>(start);
+    btRigidBody::btRigidBodyConstructionInfo info(btScalar(p.mass), motion.get(), &chassis_shape, inertia);
+    chassis = std::make_unique<btRigidBody>(info);
+    chassis->setActivationState(DISABLE_DEACTIVATION);
+    chassis->setLinearVelocity(btVector3(btScalar(speed * std::cos(heading)), btScalar(speed * std::sin(heading)), 0));
+    world.addRigidBody(chassis.get());
+
+    btRaycastVehicle::btVehicleTuning tuning;
+    raycaster = std::make_unique<btDefaultVehicleRaycaster>(&world);
+    if (model == Model::tire)
+      car = std::make_unique<internal::TireVehicle>(tuning, chassis.get(), raycaster.get(), p);
+    else
+      car = std::make_unique<internal::StockVehicle>(tuning, chassis.get(), raycaster.get());
+    car->setCoordinateSystem(1, 2, 0);  // right axis y, up z, forward x
+    world.addAction(car.get());
+    // Suspension is compressed by the static load at rest; place the wheels so the CoG is at cog_height.
+    const double static_length = p.suspension_rest_length - p.mass * kGravity / 4.0 / p.suspension_stiffness;
+    const double z = static_length + p.wheel_radius - p.cog_height;
+    const btVector3 down(0, 0, -1), axle(0, -1, 0);  // axle -y makes +x forward (forward = up x axle)
+    for (int i = 0; i < 4; ++i) {
+      const bool front = i < 2;
+      const double px = front ? p.cog_to_front : -p.cog_to_rear(), py = (i % 2 == 0 ? 1.0 : -1.0) * p.track_width / 2.0;
+      btWheelInfo& w = car->addWheel(btVector3(btScalar(px), btScalar(py), btScalar(z)), down, axle,
+                                     btScalar(p.suspension_rest_length), btScalar(p.wheel_radius), tuning, front);
+      // Bullet scales stiffness and damping by the chassis mass.
+      w.m_suspensionStiffness = btScalar(p.suspension_stiffness / p.mass);
+      w.m_wheelsDampingCompression = w.m_wheelsDampingRelaxation = btScalar(p.suspension_damping / p.mass);
+      w.m_maxSuspensionTravelCm = btScalar(p.suspension_travel * 100.0);
+      w.m_maxSuspensionForce = btScalar(p.max_suspension_force);
+      w.m_frictionSlip = btScalar(p.friction);
+      w.m_rollInfluence = 1.0;
+    }
+    last_velocity = chassis->getLinearVelocity();
+    update_state();
+  }
+
+  void update_state() {
+    const btTransform& tr = chassis->getWorldTransform();
+    const btMatrix3x3& b = tr.getBasis();
+    btScalar yaw, pitch_angle, roll_angle;
+    b.getEulerZYX(yaw, pitch_angle, roll_angle);
+    const btVector3 v = chassis->getLinearVelocity();
+    const btVector3 forward = b.getColumn(0), left = b.getColumn(1);
+    const btVector3 accel = (v - last_velocity) / btScalar(dt);
+    state.position = {tr.getOrigin().x(), tr.getOrigin().y(), tr.getOrigin().z()};
+    state.heading = yaw;
+    state.pitch = pitch_angle;
+    state.roll = roll_angle;
+    state.speed = v.dot(forward);
+    state.lateral_speed = v.dot(left);
+    state.ax = accel.dot(forward);
+    state.ay = accel.dot(left);
+    state.yaw_rate = chassis->getAngularVelocity().dot(b.getColumn(2));
+    state.steer = steer.value();
+    state.drive_force = drive.value();
+    state.brake_force = brake.value();
+  }
+
+  void step(const Command& c) {
+    const double delta = std::clamp(steer.update(std::clamp(c.steer, -p.max_steer, p.max_steer)), -p.max_steer, p.max_steer);
+    const double v = chassis->getLinearVelocity().dot(chassis->getWorldTransform().getBasis().getColumn(0));
+    const double force = drive.update(std::clamp(c.drive_force, 0.0, p.drive_force_limit(std::abs(v))));
+    const double braking = brake.update(std::clamp(c.brake_force, 0.0, p.max_brake_force));
+    for (int i = 0; i < 4; ++i) {
+      const bool front = i < 2;
+      car->setSteeringValue(btScalar(front ? delta : 0.0), i);
+      car->applyEngineForce(btScalar(front ? force / 2.0 : 0.0), i);  // front-wheel drive
+      const double share = (front ? p.front_brake_share : 1.0 - p.front_brake_share) / 2.0;
+      // The tire model takes the brake as a force; Bullet's stock model reads the
+      // same field as an impulse per step, so it gets force times dt.
+      car->setBrake(btScalar(model == Model::tire ? share * braking : share * braking * dt), i);
+    }
+    // Rolling resistance and drag, along the chassis' forward axis.
+    const btVector3 forward = chassis->getWorldTransform().getBasis().getColumn(0);
+    chassis->applyCentralForce(forward * btScalar(-p.resistance(v)));
+    last_velocity = chassis->getLinearVelocity();
+    world.stepSimulation(btScalar(dt), 0, btScalar(dt));
+    state.t += dt;
+    update_state();
+  }
+};
+
+Vehicle::Vehicle(const VehicleParams& params, Model model, double physics_dt, double x, double y, double heading, double speed)
+    : impl_(std::make_unique<Impl>(params, model, physics_dt, x, y, heading, speed)) {}
+Vehicle::~Vehicle() {
+  impl_->world.removeAction(impl_->car.get());
+  impl_->world.removeRigidBody(impl_->chassis.get());
+  impl_->world.removeRigidBody(impl_->ground.get());
+}
+void Vehicle::step(const Command& command) { impl_->step(command); }
+double Vehicle::dt() const { return impl_->dt; }
+const State& Vehicle::state() const { return impl_->state; }
+const VehicleParams& Vehicle::params() const { return impl_->p; }
+
+std::array<WheelState, 4> Vehicle::wheels() const {
+  std::array<WheelState, 4> out;
+  for (int i = 0; i < 4; ++i) {
+    const btWheelInfo& w = impl_->car->getWheelInfo(i);
+    const btTransform& t = w.m_worldTransform;
+    const btQuaternion q = t.getRotation();
+    out[static_cast<std::size_t>(i)].position = {t.getOrigin().x(), t.getOrigin().y(), t.getOrigin().z()};
+    out[static_cast<std::size_t>(i)].orientation = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
+    out[static_cast<std::size_t>(i)].in_contact = w.m_raycastInfo.m_isInContact;
+    out[static_cast<std::size_t>(i)].normal_load = w.m_raycastInfo.m_isInContact ? w.m_wheelsSuspensionForce : 0.0;
+    out[static_cast<std::size_t>(i)].friction_use = impl_->car->friction_use(i);
+  }
+  return out;
+}
+
+}  // namespace calmride::vehicle
