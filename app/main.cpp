@@ -8,6 +8,9 @@
 #include "calmride/scenarios/input_error.hpp"
 #include "calmride/scenarios/json_fields.hpp"
 #include "calmride/scenarios/route.hpp"
+#include "calmride/tracking/closed_loop.hpp"
+#include "calmride/tracking/feasibility.hpp"
+#include "calmride/vehicle/vehicle.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -129,10 +132,66 @@ planner::Plan make_plan(const PlanArgs& args, const Common& common) {
     plan = args.target_time ? planner::plan_for_target_time(route, options, *args.target_time, solver, progress)
                             : planner::plan_integral(route, options, solver);
   }
+  const bool builtin = route.scenario().source.rfind("<built-in ", 0) == 0;
+  plan.scenario_source = builtin ? args.scenario : fs::absolute(args.scenario).string();
   if (!plan.solver.success && !args.allow_suboptimal)
     throw PlanningFailure("planning did not converge (" + plan.solver.status + ": " + plan.solver.message +
                           "); no plan written. --allow-suboptimal writes it anyway.");
   return plan;
+}
+
+struct TrackArgs {
+  std::string plan_dir, out;
+  std::string controller = "stanley", model = "tire";
+  std::string vehicle_file, gains_file, thresholds_file;
+};
+
+void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
+  if (standalone) {
+    cmd.add_option("--plan", args.plan_dir, "run directory holding plan.csv and summary.json")->required();
+    cmd.add_option("--out", args.out, "directory for achieved.csv, wheels.csv and feasibility.json (default: --plan)");
+  }
+  cmd.add_option("--controller", args.controller, "lateral controller: stanley, pure-pursuit or lqr")
+      ->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))
+      ->capture_default_str();
+  cmd.add_option("--model", args.model, "vehicle model: raycast (Bullet stock) or tire (slip-based)")
+      ->check(CLI::IsMember({"raycast", "tire"}))
+      ->capture_default_str();
+  cmd.add_option("--vehicle", args.vehicle_file, "vehicle parameters JSON (defaults: a compact SUV)")->check(CLI::ExistingFile);
+  cmd.add_option("--gains", args.gains_file, "controller gains JSON")->check(CLI::ExistingFile);
+  cmd.add_option("--thresholds", args.thresholds_file, "feasibility thresholds JSON")->check(CLI::ExistingFile);
+}
+
+// Tracks the plan in `plan_dir`, writes the outputs to `out`, prints the verdict.
+void track(const TrackArgs& args, const fs::path& plan_dir, const fs::path& out) {
+  const planner::Plan plan = planner::read_plan(plan_dir);
+  if (plan.scenario_source.empty())
+    throw InputError((plan_dir / "summary.json").string(), "scenario_source", "", "needed to reload the route's lane bounds");
+  const scenarios::Route route(scenarios::load_scenario(plan.scenario_source));
+  const vehicle::VehicleParams params = args.vehicle_file.empty() ? vehicle::VehicleParams{} : vehicle::read_vehicle_params(args.vehicle_file);
+  const tracking::Gains gains = args.gains_file.empty() ? tracking::Gains{} : tracking::read_gains(args.gains_file);
+  const tracking::FeasibilityThresholds thresholds =
+      args.thresholds_file.empty() ? tracking::FeasibilityThresholds{} : tracking::read_thresholds(args.thresholds_file);
+  const vehicle::Model model = vehicle::parse_model(args.model);
+  const tracking::Controller controller = tracking::parse_controller(args.controller);
+  output::prepare_directory(out);
+  const tracking::SimLog log = tracking::simulate(plan, params, model, controller, gains);
+  tracking::FeasibilityReport report = tracking::analyse(plan, route, params, log, thresholds);
+  report.controller = tracking::to_string(controller);
+  report.model = vehicle::to_string(model);
+  output::write_file_atomic(out / "achieved.csv", tracking::achieved_table(log).text());
+  output::write_file_atomic(out / "wheels.csv", tracking::wheels_table(log).text());
+  output::write_json_atomic(out / "feasibility.json", tracking::to_json(report));
+  std::cout << "tracked       " << report.controller << " on the " << report.model << " model: " << log.stop_reason << " at t = "
+            << fixed(log.stop_time, 2) << " s (" << fixed(log.stop_time / std::max(log.wall_time_s, 1e-9), 0) << "x real time)\n"
+            << "errors        lateral RMS " << fixed(report.rms_lateral_error, 3) << " m, max " << fixed(report.max_lateral_error, 3)
+            << " m; speed RMS " << fixed(report.rms_speed_error, 3) << " m/s; heading RMS " << fixed(report.rms_heading_error, 4) << " rad\n"
+            << "comfort       D_MS planned " << fixed(report.d_ms.planned, 2) << ", achieved " << fixed(report.d_ms.achieved, 2)
+            << "; D_MA planned " << fixed(report.d_ma.planned, 2) << ", achieved " << fixed(report.d_ma.achieved, 2) << "\n"
+            << "verdict       " << (report.feasible ? "feasible" : "infeasible") << "\n";
+  for (const std::string& reason : report.reasons) std::cout << "              - " << reason << "\n";
+  std::cout << "written       " << (out / "achieved.csv").string() << ", " << (out / "wheels.csv").string() << ", "
+            << (out / "feasibility.json").string() << "\n";
 }
 
 void add_plan_options(CLI::App& cmd, PlanArgs& args, bool require_out) {
@@ -192,9 +251,16 @@ int run_cli(int argc, char** argv) {
     print_plan_summary(plan, plan_args.out);
   });
 
+  TrackArgs track_args;
+  auto* track_cmd = app.add_subcommand("track", "drive a plan with a controller and a Bullet vehicle; feasibility report");
+  add_track_options(*track_cmd, track_args, true);
+  track_cmd->callback([&] { track(track_args, track_args.plan_dir, track_args.out.empty() ? track_args.plan_dir : track_args.out); });
+
   std::string run_root = "output";
-  auto* run_cmd = app.add_subcommand("run", "the main job: plan a12-exit (MS, integral, 69 s) into output/<run name>/");
+  TrackArgs run_track;
+  auto* run_cmd = app.add_subcommand("run", "the main job: plan a12-exit (MS, integral, 69 s), then track it, into output/<run name>/");
   run_cmd->add_option("--out-root", run_root, "directory holding run directories")->capture_default_str();
+  add_track_options(*run_cmd, run_track, false);
   run_cmd->callback([&] {
     PlanArgs args;
     args.target_time = 69.0;
@@ -203,6 +269,7 @@ int run_cli(int argc, char** argv) {
     const planner::Plan plan = make_plan(args, common);
     planner::write_plan(dir, plan);
     print_plan_summary(plan, dir);
+    track(run_track, dir, dir);
   });
 
   try {

@@ -27,3 +27,6 @@ add_dependencies(test_cli calmride)
 
 set(CALMRIDE_TEST_LIBS calmride_vehicle)
 calmride_test(test_vehicle test_vehicle.cpp)
+
+set(CALMRIDE_TEST_LIBS calmride_tracking)
+calmride_test(test_tracking test_tracking.cpp)

@@ -1,5 +1,14 @@
 #include "calmride/planner/plan.hpp"
 
+#include "calmride/scenarios/input_error.hpp"
+#include "calmride/scenarios/json_fields.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+
 namespace calmride::planner {
 
 AccelerationSeries Plan::series() const {
@@ -23,6 +32,7 @@ nlohmann::json plan_summary(const Plan& plan) {
   const ComfortMetrics& m = plan.metrics;
   nlohmann::json j = {
       {"scenario", plan.scenario},
+      {"scenario_source", plan.scenario_source},
       {"objective", to_string(plan.objective)},
       {"mode", plan.mode},
       {"weight", plan.weight},
@@ -67,6 +77,66 @@ void write_plan(const std::filesystem::path& dir, const Plan& plan) {
   output::prepare_directory(dir);
   output::write_file_atomic(dir / "plan.csv", plan_table(plan).text());
   output::write_json_atomic(dir / "summary.json", plan_summary(plan));
+}
+
+Plan read_plan(const std::filesystem::path& dir, const ComfortSettings& comfort) {
+  const std::string csv_path = (dir / "plan.csv").string();
+  std::ifstream in(csv_path);
+  if (!in) throw InputError(csv_path, "", "", "cannot open the plan (is --plan a run directory written by calmride plan?)");
+  std::string line;
+  std::getline(in, line);
+  std::map<std::string, std::size_t> column;
+  {
+    std::stringstream header(line);
+    std::string name;
+    for (std::size_t i = 0; std::getline(header, name, ','); ++i) column[name] = i;
+  }
+  const char* required[] = {"k", "s", "t", "x", "y", "heading", "offset", "v", "ax", "ay", "ax_w", "ay_w", "curvature", "dt"};
+  for (const char* name : required)
+    if (!column.count(name)) throw InputError(csv_path, std::string("column ") + name, "", "required column is missing from the header");
+  Plan plan;
+  for (int row = 2; std::getline(in, line); ++row) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    auto value = [&](const char* name) {
+      const std::size_t i = column.at(name);
+      const std::string where = "row " + std::to_string(row) + ", column " + name;
+      if (i >= cells.size()) throw InputError(csv_path, where, "", "missing value");
+      char* end = nullptr;
+      const double v = std::strtod(cells[i].c_str(), &end);
+      if (end == cells[i].c_str() || *end != '\0') throw InputError(csv_path, where, cells[i], "not a number");
+      if (!std::isfinite(v)) throw InputError(csv_path, where, cells[i], "must be finite");
+      return v;
+    };
+    PlanRow r;
+    r.k = static_cast<int>(value("k"));
+    r.s = value("s"), r.t = value("t"), r.x = value("x"), r.y = value("y"), r.heading = value("heading");
+    r.offset = value("offset"), r.v = value("v"), r.ax = value("ax"), r.ay = value("ay"), r.ax_w = value("ax_w");
+    r.ay_w = value("ay_w"), r.curvature = value("curvature"), r.dt = value("dt");
+    if (!plan.rows.empty() && !(r.t > plan.rows.back().t))
+      throw InputError(csv_path, "row " + std::to_string(row) + ", column t", cells[column.at("t")],
+                       "time must increase from row to row (previous " + number_text(plan.rows.back().t) + ")");
+    if (!(r.v > 0.0)) throw InputError(csv_path, "row " + std::to_string(row) + ", column v", cells[column.at("v")], "speed must be positive");
+    plan.rows.push_back(r);
+  }
+  if (plan.rows.size() < 2) throw InputError(csv_path, "", "", "a plan needs at least two rows");
+
+  const std::filesystem::path summary_path = dir / "summary.json";
+  if (std::filesystem::exists(summary_path)) {
+    const nlohmann::json j = read_json_file(summary_path.string());
+    if (j.is_object()) {
+      plan.scenario = j.value("scenario", "");
+      plan.scenario_source = j.value("scenario_source", plan.scenario);
+      plan.objective = j.value("objective", "ms") == "ma" ? Objective::ma : Objective::ms;
+      plan.mode = j.value("mode", "integral");
+      plan.weight = j.value("weight", 0.0);
+    }
+  }
+  plan.metrics = evaluate_comfort(plan.series(), comfort);
+  return plan;
 }
 
 }  // namespace calmride::planner

@@ -25,9 +25,15 @@ Polyline::Polyline(std::vector<Eigen::Vector2d> points) : points_(std::move(poin
 }
 
 PathErrors Polyline::errors(const Eigen::Vector2d& position, double heading) const {
+  return errors_near(position, heading, 0, 0, points_.size());
+}
+
+PathErrors Polyline::errors_near(const Eigen::Vector2d& position, double heading, std::size_t hint, std::size_t back,
+                                 std::size_t ahead) const {
   PathErrors best;
   double best_distance = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i + 1 < points_.size(); ++i) {
+  const std::size_t first = hint > back ? hint - back : 0, last = std::min(points_.size() - 1, hint + ahead + 1);
+  for (std::size_t i = first; i < last; ++i) {
     const Eigen::Vector2d a = points_[i];
     const Eigen::Vector2d ab = points_[i + 1] - a;
     const double length = cumulative_[i + 1] - cumulative_[i];
@@ -45,6 +51,25 @@ PathErrors Polyline::errors(const Eigen::Vector2d& position, double heading) con
     }
   }
   return best;
+}
+
+std::size_t Polyline::segment_at(double s) const {
+  const auto it = std::upper_bound(cumulative_.begin(), cumulative_.end(), s);
+  const std::size_t i = it == cumulative_.begin() ? 0 : static_cast<std::size_t>(it - cumulative_.begin()) - 1;
+  return std::min(i, points_.size() - 2);
+}
+
+Eigen::Vector2d Polyline::point_at(double s) const {
+  s = std::clamp(s, 0.0, length());
+  const std::size_t i = segment_at(s);
+  const double u = (s - cumulative_[i]) / (cumulative_[i + 1] - cumulative_[i]);
+  return points_[i] + u * (points_[i + 1] - points_[i]);
+}
+
+double Polyline::heading_at(double s) const {
+  const std::size_t i = segment_at(std::clamp(s, 0.0, length()));
+  const Eigen::Vector2d d = points_[i + 1] - points_[i];
+  return std::atan2(d.y(), d.x());
 }
 
 }  // namespace calmride::tracking

@@ -46,6 +46,7 @@ struct RecedingReport {
 
 struct Plan {
   std::string scenario;
+  std::string scenario_source;  // built-in name or absolute path, to reload the route
   Objective objective = Objective::ms;
   std::string mode = "integral";
   double weight = 0.0;
@@ -63,5 +64,10 @@ output::CsvTable plan_table(const Plan& plan);
 nlohmann::json plan_summary(const Plan& plan);
 // Writes DIR/plan.csv and DIR/summary.json (each atomically).
 void write_plan(const std::filesystem::path& dir, const Plan& plan);
+// Reads a run directory's plan.csv (and the scenario, objective, mode and
+// weight from summary.json). Missing columns, non-numeric or non-finite
+// values, fewer than two rows or non-increasing time are InputErrors naming
+// the file, the row and the column. Metrics are re-evaluated from the rows.
+Plan read_plan(const std::filesystem::path& dir, const ComfortSettings& comfort = {});
 
 }  // namespace calmride::planner

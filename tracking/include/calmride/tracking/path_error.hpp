@@ -18,12 +18,19 @@ class Polyline {
  public:
   explicit Polyline(std::vector<Eigen::Vector2d> points);  // at least 2 distinct points
   PathErrors errors(const Eigen::Vector2d& position, double heading) const;
+  // Searches only segments [hint - back, hint + ahead] (for tracking along the path).
+  PathErrors errors_near(const Eigen::Vector2d& position, double heading, std::size_t hint, std::size_t back,
+                         std::size_t ahead) const;
+  // Point and direction at arc length s (clamped to the path).
+  Eigen::Vector2d point_at(double s) const;
+  double heading_at(double s) const;
   double length() const { return cumulative_.back(); }
   const std::vector<Eigen::Vector2d>& points() const { return points_; }
 
  private:
   std::vector<Eigen::Vector2d> points_;
   std::vector<double> cumulative_;  // arc length at each point
+  std::size_t segment_at(double s) const;
 };
 
 double wrap_angle(double angle);  // to (-pi, pi]

@@ -1,0 +1,163 @@
+// Tracking: controllers converge, an infeasible plan is flagged with the right
+// reason, plan files are validated, runs are deterministic.
+#include "calmride/planner/integral.hpp"
+#include "calmride/scenarios/input_error.hpp"
+#include "calmride/tracking/closed_loop.hpp"
+#include "calmride/tracking/feasibility.hpp"
+#include "calmride/tracking/path_error.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+using namespace calmride;
+using namespace calmride::tracking;
+namespace fs = std::filesystem;
+
+namespace {
+
+scenarios::Route route_of(const nlohmann::json& segments, double speed_kmh, double lane = 3.5) {
+  const nlohmann::json j = {{"name", "test"},        {"start", {{"x", 0}, {"y", 0}, {"heading_deg", 0}}},
+                            {"vehicle_width", 1.87}, {"lane_width", lane},
+                            {"station_spacing", 2.0}, {"speed_limit_kmh", 200},
+                            {"initial_speed_kmh", speed_kmh}, {"segments", segments}};
+  return scenarios::Route(scenarios::parse_scenario(j, "test"));
+}
+
+// Constant speed along the lane centre.
+planner::Plan centre_plan(const scenarios::Route& route, double speed) {
+  std::vector<double> s, offsets, speeds;
+  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(speed);
+  return planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route));
+}
+
+class Controllers : public ::testing::TestWithParam<Controller> {};
+
+}  // namespace
+
+TEST_P(Controllers, ConvergeOnAStraightFromAnInitialOffset) {
+  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 250}}}), 36.0);
+  SimOptions o;
+  o.initial_offset = 1.0;
+  const SimLog log = simulate(centre_plan(route, 10.0), vehicle::VehicleParams{}, vehicle::Model::tire, GetParam(), Gains{}, o);
+  ASSERT_TRUE(log.completed) << log.stop_reason;
+  EXPECT_NEAR(log.rows.front().lat_error, 1.0, 0.05);
+  for (std::size_t k = log.rows.size() - 500; k < log.rows.size(); ++k) EXPECT_LT(std::abs(log.rows[k].lat_error), 0.05);
+}
+
+TEST_P(Controllers, ConvergeOnACircleFromAnInitialOffset) {
+  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "arc"}, {"radius", 40}, {"angle_deg", 300}}}), 36.0);
+  SimOptions o;
+  o.initial_offset = -0.8;
+  const SimLog log = simulate(centre_plan(route, 10.0), vehicle::VehicleParams{}, vehicle::Model::tire, GetParam(), Gains{}, o);
+  ASSERT_TRUE(log.completed) << log.stop_reason;
+  double ay = 0.0;
+  for (std::size_t k = log.rows.size() - 200; k < log.rows.size(); ++k) {
+    EXPECT_LT(std::abs(log.rows[k].lat_error), 0.1);
+    ay += log.rows[k].ay / 200.0;
+  }
+  EXPECT_NEAR(ay, 100.0 / 40.0, 0.15);  // v^2 / R, averaged over the last 2 s
+}
+
+INSTANTIATE_TEST_SUITE_P(All, Controllers, ::testing::Values(Controller::stanley, Controller::pure_pursuit, Controller::lqr),
+                         [](const auto& param_info) {
+                           std::string n = to_string(param_info.param);
+                           n.erase(std::remove(n.begin(), n.end(), '-'), n.end());
+                           return n;
+                         });
+
+TEST(Feasibility, TooFastForATightArcIsInfeasibleForTheRightReason) {
+  const scenarios::Route route =
+      route_of(nlohmann::json::array({{{"type", "line"}, {"length", 40}}, {{"type", "arc"}, {"radius", 15}, {"angle_deg", 90}},
+                                      {{"type", "line"}, {"length", 40}}}),
+               54.0);
+  const planner::Plan plan = centre_plan(route, 15.0);  // 15^2 / 15 = 15 m/s^2 > mu g
+  const vehicle::VehicleParams params;
+  const SimLog log = simulate(plan, params, vehicle::Model::tire, Controller::pure_pursuit, Gains{});
+  const FeasibilityReport r = analyse(plan, route, params, log);
+  EXPECT_FALSE(r.feasible);
+  ASSERT_FALSE(r.reasons.empty());
+  EXPECT_NE(r.reasons.front().find("planned combined acceleration exceeds"), std::string::npos) << r.reasons.front();
+  EXPECT_GT(r.planned.over_friction, 5);
+  EXPECT_NEAR(r.planned.peak_combined, 15.0, 0.5);
+  EXPECT_EQ(to_json(r)["verdict"], "infeasible");
+}
+
+TEST(Feasibility, AGentlePlanIsFeasibleAndTrackedClosely) {
+  const scenarios::Route route =
+      route_of(nlohmann::json::array({{{"type", "line"}, {"length", 60}}, {{"type", "arc"}, {"radius", 60}, {"angle_deg", 60}},
+                                      {{"type", "line"}, {"length", 60}}}),
+               36.0);
+  const planner::Plan plan = centre_plan(route, 10.0);
+  const vehicle::VehicleParams params;
+  const SimLog log = simulate(plan, params, vehicle::Model::tire, Controller::pure_pursuit, Gains{});
+  const FeasibilityReport r = analyse(plan, route, params, log);
+  EXPECT_TRUE(r.feasible) << (r.reasons.empty() ? "" : r.reasons.front());
+  EXPECT_LT(r.rms_lateral_error, 0.1);
+  EXPECT_LT(r.rms_speed_error, 0.2);
+  EXPECT_EQ(r.lane_departure_time, 0.0);
+  EXPECT_NEAR(r.travel_time.achieved, r.travel_time.planned, 0.2);
+}
+
+TEST(Tracking, RunsAreByteIdentical) {
+  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 30}},
+                                                                 {{"type", "arc"}, {"radius", 30}, {"angle_deg", -70}}}), 36.0);
+  const planner::Plan plan = centre_plan(route, 10.0);
+  const std::string a = achieved_table(simulate(plan, {}, vehicle::Model::tire, Controller::stanley, Gains{})).text();
+  const std::string b = achieved_table(simulate(plan, {}, vehicle::Model::tire, Controller::stanley, Gains{})).text();
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a.substr(0, a.find('\n')),
+            "t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,lat_error,heading_error,speed_error,friction_use");
+}
+
+TEST(PlanFiles, MissingColumnsAndNonIncreasingTimeAreInputErrors) {
+  const fs::path dir = fs::temp_directory_path() / "calmride_planfiles";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  auto write = [&](const std::string& text) { std::ofstream(dir / "plan.csv") << text; };
+  const std::string header = "k,s,t,x,y,heading,offset,v,ax,ay,ax_w,ay_w,curvature,dt\n";
+  write("k,s,t,x\n0,0,0,0\n");
+  try {
+    planner::read_plan(dir);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("column y"), std::string::npos) << e.what();
+  }
+  write(header + "0,0,0,0,0,0,0,10,0,0,0,0,0,0.2\n1,2,0.2,2,0,0,0,10,0,0,0,0,0,0.2\n2,4,0.2,4,0,0,0,10,0,0,0,0,0,0\n");
+  try {
+    planner::read_plan(dir);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("row 4, column t"), std::string::npos) << e.what();
+  }
+  write(header + "0,0,0,0,0,0,0,10,0,0,0,0,0,0.2\n1,2,abc,2,0,0,0,10,0,0,0,0,0,0\n");
+  EXPECT_THROW(planner::read_plan(dir), InputError);
+  write(header + "0,0,0,0,0,0,0,10,0,0,0,0,0,0.2\n1,2,0.2,2,0,0,0,10,0,0,0,0,0,0\n");
+  EXPECT_EQ(planner::read_plan(dir).rows.size(), 2u);
+  EXPECT_THROW(planner::read_plan(dir / "missing"), InputError);
+}
+
+TEST(Gains, UnknownKeysAndBadValuesAreInputErrors) {
+  const fs::path file = fs::temp_directory_path() / "calmride_gains.json";
+  std::ofstream(file) << R"({"stanley": {"gian": 2}})";
+  EXPECT_THROW(read_gains(file.string()), InputError);
+  std::ofstream(file) << R"({"stanley": {"gain": -2}})";
+  EXPECT_THROW(read_gains(file.string()), InputError);
+  std::ofstream(file) << R"({"lqr": {"q_lateral": 2}, "control_dt": 0.02})";
+  EXPECT_EQ(read_gains(file.string()).lqr.q_lateral, 2.0);
+  EXPECT_THROW(parse_controller("mpc"), InputError);
+}
+
+TEST(PathError, NearestPointLateralAndHeadingErrors) {
+  const Polyline line({{0.0, 0.0}, {10.0, 0.0}, {10.0, 10.0}});
+  const PathErrors e = line.errors({4.0, 1.5}, 0.2);
+  EXPECT_NEAR(e.along, 4.0, 1e-12);
+  EXPECT_NEAR(e.lateral, 1.5, 1e-12);  // left of an east-bound path
+  EXPECT_NEAR(e.heading, 0.2, 1e-12);
+  const PathErrors f = line.errors({11.0, 5.0}, 1.5707963267948966);
+  EXPECT_NEAR(f.lateral, -1.0, 1e-12);  // right of the north-bound leg
+  EXPECT_NEAR(f.along, 15.0, 1e-12);
+  EXPECT_NEAR(line.point_at(12.0).y(), 2.0, 1e-12);
+  EXPECT_NEAR(wrap_angle(7.0), 7.0 - 2.0 * 3.14159265358979323846, 1e-12);
+}

@@ -1,0 +1,67 @@
+#pragma once
+// Can a vehicle drive the plan? The planned accelerations against the
+// vehicle's limits (independent of any controller), and the closed-loop run:
+// tracking errors, planned vs achieved comfort, actuator saturation, friction
+// use, lane departure. A verdict with its reasons.
+#include "calmride/planner/plan.hpp"
+#include "calmride/scenarios/route.hpp"
+#include "calmride/tracking/closed_loop.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace calmride::tracking {
+
+struct FeasibilityThresholds {
+  double max_lateral_error = 0.5;      // m
+  double max_speed_error_rms = 1.0;    // m/s
+  double max_friction_use = 0.95;      // of mu Fz, any wheel
+  double max_saturation = 0.05;        // fraction of the run, per actuator
+  double max_lane_departure = 0.0;     // s with the footprint outside the lane
+  double friction_margin = 1.0;        // planned combined acceleration allowed up to margin * mu g
+};
+// JSON with the same keys (all optional); InputError on unknown keys or bad values.
+FeasibilityThresholds read_thresholds(const std::string& path);
+
+struct Interval {
+  double begin = 0.0, end = 0.0;  // s
+};
+
+struct PlannedLimits {
+  double mu_g = 0.0;                  // m/s^2
+  double peak_combined = 0.0;         // m/s^2, planned
+  int over_friction = 0, over_drive = 0, over_brake = 0, over_steering = 0;  // segments
+  double first_over_friction = -1.0, first_over_drive = -1.0, first_over_brake = -1.0, first_over_steering = -1.0;  // s
+};
+
+struct ComfortComparison {
+  double planned = 0.0, achieved = 0.0;
+};
+
+struct FeasibilityReport {
+  PlannedLimits planned;
+  bool tracked = false;
+  std::string controller, model, stop_reason;
+  bool completed = false;
+  double rms_lateral_error = 0, max_lateral_error = 0, rms_heading_error = 0, max_heading_error = 0;
+  double rms_speed_error = 0, max_speed_error = 0;
+  ComfortComparison d_ms, d_ma, msdv, peak_ax, peak_ay, peak_a, travel_time;
+  double saturation_steer = 0, saturation_steer_rate = 0, saturation_drive = 0, saturation_brake = 0;  // fractions of time
+  double max_friction_use = 0, skid_time = 0;  // -, s with friction use >= 0.99
+  double lane_departure_time = 0;              // s
+  std::vector<Interval> lane_departures;
+  bool feasible = false;
+  std::vector<std::string> reasons;  // why not (empty when feasible)
+};
+
+PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& params, double friction_margin);
+
+FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route, const vehicle::VehicleParams& params,
+                          const SimLog& log, const FeasibilityThresholds& thresholds = {},
+                          const planner::ComfortSettings& comfort = {});
+
+nlohmann::json to_json(const FeasibilityReport& report);
+
+}  // namespace calmride::tracking

@@ -1,0 +1,201 @@
+#include "calmride/tracking/feasibility.hpp"
+
+#include "calmride/scenarios/input_error.hpp"
+#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/tracking/path_error.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace calmride::tracking {
+namespace {
+
+double rms(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x * x;
+  return v.empty() ? 0.0 : std::sqrt(s / static_cast<double>(v.size()));
+}
+double max_abs(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) m = std::max(m, std::abs(x));
+  return m;
+}
+std::string at(double t) { return " (first at t = " + number_text(std::round(t * 100.0) / 100.0) + " s)"; }
+
+}  // namespace
+
+FeasibilityThresholds read_thresholds(const std::string& path) {
+  const nlohmann::json document = read_json_file(path);
+  const JsonFields f(document, path, "");
+  FeasibilityThresholds t;
+  const std::pair<const char*, double*> keys[] = {{"max_lateral_error", &t.max_lateral_error},
+                                                  {"max_speed_error_rms", &t.max_speed_error_rms},
+                                                  {"max_friction_use", &t.max_friction_use},
+                                                  {"max_saturation", &t.max_saturation},
+                                                  {"max_lane_departure", &t.max_lane_departure},
+                                                  {"friction_margin", &t.friction_margin}};
+  for (const auto& [key, target] : keys) {
+    *target = f.number(key, *target);
+    if (*target < 0.0) f.fail(key, number_text(*target), "must not be negative");
+  }
+  f.reject_unknown_keys();
+  return t;
+}
+
+PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& p, double friction_margin) {
+  PlannedLimits out;
+  out.mu_g = p.max_lateral_acceleration();
+  const double max_curvature = std::tan(p.max_steer) / p.wheelbase;
+  auto mark = [](int& count, double& first, double t) {
+    if (count++ == 0) first = t;
+  };
+  for (std::size_t k = 0; k + 1 < plan.rows.size(); ++k) {
+    const planner::PlanRow& r = plan.rows[k];
+    const double v = 0.5 * (r.v + plan.rows[k + 1].v);
+    const double combined = std::hypot(r.ax, r.ay);
+    out.peak_combined = std::max(out.peak_combined, combined);
+    if (combined > friction_margin * out.mu_g) mark(out.over_friction, out.first_over_friction, r.t);
+    if (r.ax > (p.drive_force_limit(v) - p.resistance(v)) / p.mass) mark(out.over_drive, out.first_over_drive, r.t);
+    if (r.ax < -(p.max_brake_force + p.resistance(v)) / p.mass) mark(out.over_brake, out.first_over_brake, r.t);
+    if (std::abs(r.curvature) > max_curvature) mark(out.over_steering, out.first_over_steering, r.t);
+  }
+  return out;
+}
+
+FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route, const vehicle::VehicleParams& p,
+                          const SimLog& log, const FeasibilityThresholds& th, const planner::ComfortSettings& comfort) {
+  FeasibilityReport r;
+  r.planned = check_planned_limits(plan, p, th.friction_margin);
+  if (r.planned.over_friction)
+    r.reasons.push_back("planned combined acceleration exceeds " + number_text(th.friction_margin) + " mu g = " +
+                        number_text(th.friction_margin * r.planned.mu_g) + " m/s^2 on " + std::to_string(r.planned.over_friction) +
+                        " segments" + at(r.planned.first_over_friction) + "; peak " + number_text(r.planned.peak_combined) + " m/s^2");
+  if (r.planned.over_drive)
+    r.reasons.push_back("planned acceleration exceeds the drive force/power limit on " + std::to_string(r.planned.over_drive) +
+                        " segments" + at(r.planned.first_over_drive));
+  if (r.planned.over_brake)
+    r.reasons.push_back("planned deceleration exceeds the brake limit on " + std::to_string(r.planned.over_brake) + " segments" +
+                        at(r.planned.first_over_brake));
+  if (r.planned.over_steering)
+    r.reasons.push_back("planned curvature exceeds the steering limit on " + std::to_string(r.planned.over_steering) +
+                        " segments" + at(r.planned.first_over_steering));
+
+  r.tracked = !log.rows.empty();
+  r.completed = log.completed;
+  r.stop_reason = log.stop_reason;
+  if (!log.completed) r.reasons.push_back("the closed-loop run stopped early at t = " + number_text(log.stop_time) + " s: " + log.stop_reason);
+  std::vector<double> lat, head, speed;
+  planner::AccelerationSeries achieved;
+  const double steer_rate_limit = 0.98 * p.max_steer_rate;
+  const double body_front = (p.cog_to_front - p.cog_to_rear()) / 2.0 + 2.25, body_rear = (p.cog_to_front - p.cog_to_rear()) / 2.0 - 2.25;
+  std::vector<Eigen::Vector2d> centre;
+  for (const scenarios::Station& st : route.stations()) centre.push_back(st.centre.position());
+  const Polyline lane(centre);
+  std::size_t hint = 0;
+  double sat_steer = 0, sat_rate = 0, sat_drive = 0, sat_brake = 0, total = 0;
+  bool departed = false;
+  for (std::size_t k = 0; k < log.rows.size(); ++k) {
+    const LogRow& row = log.rows[k];
+    lat.push_back(row.lat_error);
+    head.push_back(row.heading_error);
+    speed.push_back(row.speed_error);
+    r.max_friction_use = std::max(r.max_friction_use, row.friction_use);
+    if (k == 0) continue;
+    const double dt = row.t - log.rows[k - 1].t;
+    total += dt;
+    achieved.dt.push_back(dt);
+    achieved.ax.push_back(row.ax);
+    achieved.ay.push_back(row.ay);
+    if (row.friction_use >= 0.99) r.skid_time += dt;
+    if (std::abs(row.steer) >= p.max_steer - 1e-3) sat_steer += dt;
+    if (std::abs(row.steer - log.rows[k - 1].steer) / dt >= steer_rate_limit) sat_rate += dt;
+    if (row.drive_command > p.drive_force_limit(std::abs(row.v)) * (1.0 + 1e-9)) sat_drive += dt;
+    if (row.brake_command > p.max_brake_force) sat_brake += dt;
+    // Lane departure: any corner of the body outside the lane's edges.
+    const Eigen::Vector2d fwd(std::cos(row.heading), std::sin(row.heading)), left(-fwd.y(), fwd.x());
+    const Eigen::Vector2d cog(row.x, row.y);
+    bool outside = false;
+    const PathErrors centre_error = lane.errors_near(cog, row.heading, hint, 10, 40);
+    hint = centre_error.segment;
+    for (double along : {body_front, body_rear})
+      for (double side : {p.body_width / 2.0, -p.body_width / 2.0}) {
+        const Eigen::Vector2d corner = cog + along * fwd + side * left;
+        const PathErrors e = lane.errors_near(corner, row.heading, hint, 10, 40);
+        if (std::abs(e.lateral) > route.lane_width_at(e.along) / 2.0) outside = true;
+      }
+    if (outside) {
+      r.lane_departure_time += dt;
+      if (!departed) r.lane_departures.push_back({log.rows[k - 1].t, row.t});
+      r.lane_departures.back().end = row.t;
+    }
+    departed = outside;
+  }
+  r.rms_lateral_error = rms(lat), r.max_lateral_error = max_abs(lat);
+  r.rms_heading_error = rms(head), r.max_heading_error = max_abs(head);
+  r.rms_speed_error = rms(speed), r.max_speed_error = max_abs(speed);
+  if (total > 0.0) {
+    r.saturation_steer = sat_steer / total, r.saturation_steer_rate = sat_rate / total;
+    r.saturation_drive = sat_drive / total, r.saturation_brake = sat_brake / total;
+  }
+  const planner::ComfortMetrics a = planner::evaluate_comfort(achieved, comfort);
+  const planner::ComfortMetrics& m = plan.metrics;
+  r.d_ms = {m.d_ms, a.d_ms}, r.d_ma = {m.d_ma, a.d_ma}, r.msdv = {m.msdv, a.msdv};
+  r.peak_ax = {m.peak_ax, a.peak_ax}, r.peak_ay = {m.peak_ay, a.peak_ay}, r.peak_a = {m.peak_a, a.peak_a};
+  r.travel_time = {m.travel_time, log.rows.empty() ? 0.0 : log.rows.back().t};
+
+  if (r.max_lateral_error > th.max_lateral_error)
+    r.reasons.push_back("max lateral error " + number_text(r.max_lateral_error) + " m exceeds " + number_text(th.max_lateral_error) + " m");
+  if (r.rms_speed_error > th.max_speed_error_rms)
+    r.reasons.push_back("RMS speed error " + number_text(r.rms_speed_error) + " m/s exceeds " + number_text(th.max_speed_error_rms) + " m/s");
+  if (r.max_friction_use > th.max_friction_use)
+    r.reasons.push_back("friction use reached " + number_text(r.max_friction_use) + " (limit " + number_text(th.max_friction_use) + ")");
+  const std::pair<const char*, double> saturations[] = {{"steering angle", r.saturation_steer}, {"steering rate", r.saturation_steer_rate},
+                                                        {"drive force", r.saturation_drive}, {"brake force", r.saturation_brake}};
+  for (const auto& [name, fraction] : saturations)
+    if (fraction > th.max_saturation)
+      r.reasons.push_back(std::string(name) + " saturated " + number_text(std::round(fraction * 1000.0) / 10.0) + "% of the time");
+  if (r.lane_departure_time > th.max_lane_departure)
+    r.reasons.push_back("the footprint left the lane for " + number_text(r.lane_departure_time) + " s" +
+                        at(r.lane_departures.empty() ? 0.0 : r.lane_departures.front().begin));
+  r.feasible = r.reasons.empty();
+  return r;
+}
+
+nlohmann::json to_json(const FeasibilityReport& r) {
+  auto pair = [](const ComfortComparison& c) { return nlohmann::json{{"planned", c.planned}, {"achieved", c.achieved}}; };
+  nlohmann::json departures = nlohmann::json::array();
+  for (const Interval& i : r.lane_departures) departures.push_back({{"begin_s", i.begin}, {"end_s", i.end}});
+  return {
+      {"verdict", r.feasible ? "feasible" : "infeasible"},
+      {"reasons", r.reasons},
+      {"planned_limits",
+       {{"mu_g", r.planned.mu_g},
+        {"peak_combined_accel", r.planned.peak_combined},
+        {"segments_over_friction", r.planned.over_friction},
+        {"segments_over_drive_limit", r.planned.over_drive},
+        {"segments_over_brake_limit", r.planned.over_brake},
+        {"segments_over_steering_limit", r.planned.over_steering}}},
+      {"closed_loop",
+       {{"controller", r.controller},
+        {"model", r.model},
+        {"completed", r.completed},
+        {"stop_reason", r.stop_reason},
+        {"rms_lateral_error", r.rms_lateral_error},
+        {"max_lateral_error", r.max_lateral_error},
+        {"rms_heading_error", r.rms_heading_error},
+        {"max_heading_error", r.max_heading_error},
+        {"rms_speed_error", r.rms_speed_error},
+        {"max_speed_error", r.max_speed_error},
+        {"saturation_fraction",
+         {{"steer", r.saturation_steer}, {"steer_rate", r.saturation_steer_rate}, {"drive", r.saturation_drive}, {"brake", r.saturation_brake}}},
+        {"max_friction_use", r.max_friction_use},
+        {"skid_time_s", r.skid_time},
+        {"lane_departure_time_s", r.lane_departure_time},
+        {"lane_departures", departures}}},
+      {"comfort",
+       {{"d_ms", pair(r.d_ms)}, {"d_ma", pair(r.d_ma)}, {"msdv", pair(r.msdv)}, {"peak_ax", pair(r.peak_ax)},
+        {"peak_ay", pair(r.peak_ay)}, {"peak_a", pair(r.peak_a)}, {"travel_time_s", pair(r.travel_time)}}},
+  };
+}
+
+}  // namespace calmride::tracking
