@@ -1,5 +1,6 @@
 #include "calmride/output/files.hpp"
 
+#include <charconv>
 #include <cstdio>
 #include <fstream>
 #include <system_error>
@@ -45,11 +46,20 @@ void write_json_atomic(const fs::path& path, const nlohmann::json& value) {
   write_file_atomic(path, value.dump(2) + "\n");
 }
 
-std::string format_number(double value) {
+namespace {
+// "%.10g" (shortest general form, 10 significant digits) without printf's cost.
+void append_number(std::string& out, double value) {
   if (value == 0.0) value = 0.0;  // no "-0"
   char buffer[40];
-  std::snprintf(buffer, sizeof buffer, "%.10g", value);
-  return buffer;
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 10);
+  out.append(buffer, result.ptr);
+}
+}  // namespace
+
+std::string format_number(double value) {
+  std::string out;
+  append_number(out, value);
+  return out;
 }
 
 CsvTable::CsvTable(std::vector<std::string> columns) : columns_(std::move(columns)) {}
@@ -60,7 +70,7 @@ void CsvTable::add_row(const std::vector<double>& values) {
                            std::to_string(columns_.size()) + " columns");
   for (std::size_t i = 0; i < values.size(); ++i) {
     if (i) body_ += ',';
-    body_ += format_number(values[i]);
+    append_number(body_, values[i]);
   }
   body_ += '\n';
   ++rows_;

@@ -46,10 +46,11 @@ PathErrors Polyline::errors_near(const Eigen::Vector2d& position, double heading
       const Eigen::Vector2d r = position - nearest;
       best.along = cumulative_[i] + u * length;
       best.lateral = t.x() * r.y() - t.y() * r.x();
-      best.heading = wrap_angle(heading - std::atan2(t.y(), t.x()));
       best.segment = i;
     }
   }
+  const Eigen::Vector2d d = points_[best.segment + 1] - points_[best.segment];
+  best.heading = wrap_angle(heading - std::atan2(d.y(), d.x()));
   return best;
 }
 

@@ -13,11 +13,13 @@ namespace calmride::vehicle {
 namespace {
 constexpr double kGravity = 9.80665;
 
-// First-order lag with dead time and an optional rate limit.
+// First-order lag with dead time and an optional rate limit. Within `snap` of
+// its target it settles exactly (a lag never reaches zero, and Bullet's stock
+// vehicle ignores the brake while any engine force, however small, remains).
 class Actuator {
  public:
-  Actuator(double dt, double time_constant, double dead_time, double rate_limit, double initial)
-      : dt_(dt), tau_(time_constant), rate_(rate_limit), value_(initial),
+  Actuator(double dt, double time_constant, double dead_time, double rate_limit, double initial, double snap)
+      : dt_(dt), tau_(time_constant), rate_(rate_limit), snap_(snap), value_(initial),
         delay_(static_cast<std::size_t>(std::lround(dead_time / dt)), initial) {}
   double update(double target) {
     if (!delay_.empty()) {
@@ -27,14 +29,32 @@ class Actuator {
     }
     double change = (target - value_) * std::min(1.0, dt_ / tau_);
     if (rate_ > 0.0) change = std::clamp(change, -rate_ * dt_, rate_ * dt_);
-    value_ += change;
+    value_ = std::abs(target - value_ - change) < snap_ ? target : value_ + change;
     return value_;
   }
   double value() const { return value_; }
 
  private:
-  double dt_, tau_, rate_, value_;
+  double dt_, tau_, rate_, snap_, value_;
   std::deque<double> delay_;
+};
+// Rays against the flat road z = 0, in closed form. Bullet's default raycaster
+// walks the broadphase and convex-casts every shape (the chassis box included)
+// for each wheel and step, which dominated the simulation's cost.
+class FlatRoadRaycaster final : public btVehicleRaycaster {
+ public:
+  explicit FlatRoadRaycaster(btRigidBody* road) : road_(road) {}
+  void* castRay(const btVector3& from, const btVector3& to, btVehicleRaycasterResult& result) override {
+    if (!(from.z() >= 0.0 && to.z() < 0.0)) return nullptr;
+    const btScalar fraction = from.z() / (from.z() - to.z());
+    result.m_hitPointInWorld = from.lerp(to, fraction);
+    result.m_hitNormalInWorld = btVector3(0, 0, 1);
+    result.m_distFraction = fraction;
+    return road_;
+  }
+
+ private:
+  btRigidBody* road_;
 };
 }  // namespace
 
@@ -58,9 +78,8 @@ struct Vehicle::Impl {
   std::unique_ptr<btRigidBody> ground;
   btBoxShape body_shape;
   btCompoundShape chassis_shape;
-  std::unique_ptr<btDefaultMotionState> motion;
   std::unique_ptr<btRigidBody> chassis;
-  std::unique_ptr<btDefaultVehicleRaycaster> raycaster;
+  std::unique_ptr<FlatRoadRaycaster> raycaster;
   std::unique_ptr<internal::RecordingVehicle> car;
   Actuator steer, drive, brake;
   State state;
@@ -69,11 +88,12 @@ struct Vehicle::Impl {
   Impl(const VehicleParams& params, Model m, double step, double x, double y, double heading, double speed)
       : p(params), model(m), dt(step),
         body_shape(btVector3(btScalar(2.25), btScalar(params.body_width / 2.0), btScalar(0.5))),
-        steer(step, params.steer_time_constant, params.steer_dead_time, params.max_steer_rate, 0.0),
-        drive(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0),
-        brake(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0) {
+        steer(step, params.steer_time_constant, params.steer_dead_time, params.max_steer_rate, 0.0, 1e-6),
+        drive(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0, 1.0),
+        brake(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0, 1.0) {
     validate(p, "vehicle parameters");
     world.setGravity(btVector3(0, 0, btScalar(-kGravity)));
+    world.setForceUpdateAllAabbs(false);  // nothing collides through the broadphase
     btRigidBody::btRigidBodyConstructionInfo ground_info(0.0, nullptr, &ground_shape);
     ground = std::make_unique<btRigidBody>(ground_info);
     ground->setFriction(btScalar(p.friction));
@@ -89,15 +109,17 @@ struct Vehicle::Impl {
     btTransform start = btTransform::getIdentity();
     start.setOrigin(btVector3(btScalar(x), btScalar(y), btScalar(p.cog_height)));
     start.setRotation(btQuaternion(btVector3(0, 0, 1), btScalar(heading)));
-    motion = std::make_unique<btDefaultMotionState>(start);
-    btRigidBody::btRigidBodyConstructionInfo info(btScalar(p.mass), motion.get(), &chassis_shape, inertia);
+    btRigidBody::btRigidBodyConstructionInfo info(btScalar(p.mass), nullptr, &chassis_shape, inertia);
+    info.m_startWorldTransform = start;  // no motion state: nothing renders from Bullet's interpolation
     chassis = std::make_unique<btRigidBody>(info);
     chassis->setActivationState(DISABLE_DEACTIVATION);
     chassis->setLinearVelocity(btVector3(btScalar(speed * std::cos(heading)), btScalar(speed * std::sin(heading)), 0));
-    world.addRigidBody(chassis.get());
+    // The chassis collides with nothing: wheels find the road through the raycaster,
+    // and a car rolled far enough for its body to touch the road ends the run anyway.
+    world.addRigidBody(chassis.get(), 2, 0);
 
     btRaycastVehicle::btVehicleTuning tuning;
-    raycaster = std::make_unique<btDefaultVehicleRaycaster>(&world);
+    raycaster = std::make_unique<FlatRoadRaycaster>(ground.get());
     if (model == Model::tire)
       car = std::make_unique<internal::TireVehicle>(tuning, chassis.get(), raycaster.get(), p);
     else
