@@ -50,7 +50,7 @@ void write(const fs::path& p, const std::string& text) { std::ofstream(p) << tex
 }  // namespace
 
 TEST(Cli, HelpAndVersion) {
-  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "run --help"}) {
+  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "track --help", "run --help"}) {
     const Result r = run(args);
     EXPECT_EQ(r.code, 0) << args << "\n" << r.out;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << args;
@@ -152,4 +152,40 @@ TEST(Cli, BadOptionsAndOutputPathsExitWithTwo) {
   const Result t = run("plan --scenario urban-corner --objective ma --target-time 5 --out " + dir.string());
   EXPECT_EQ(t.code, 2) << t.out;
   EXPECT_NE(t.out.find("not reachable"), std::string::npos) << t.out;
+}
+
+TEST(Cli, TrackWritesAchievedLogAndFeasibility) {
+  const fs::path dir = scratch("track");
+  ASSERT_EQ(run("-q plan --scenario roundabout --objective ms --weight 2 --out " + dir.string()).code, 0);
+  const Result r = run("-q track --plan " + dir.string() + " --controller stanley --model tire");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("verdict       feasible"), std::string::npos) << r.out;
+  const std::string csv = slurp(dir / "achieved.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,lat_error,heading_error,speed_error,friction_use");
+  EXPECT_TRUE(fs::exists(dir / "wheels.csv"));
+  const nlohmann::json f = nlohmann::json::parse(slurp(dir / "feasibility.json"));
+  EXPECT_EQ(f["verdict"], "feasible");
+  EXPECT_TRUE(f["closed_loop"]["completed"].get<bool>());
+  // Same inputs, same bytes.
+  const fs::path other = scratch("track2");
+  ASSERT_EQ(run("-q track --plan " + dir.string() + " --out " + other.string()).code, 0);
+  EXPECT_EQ(slurp(other / "achieved.csv"), csv);
+}
+
+TEST(Cli, TrackRejectsBadInput) {
+  const fs::path dir = scratch("trackbad");
+  const Result missing = run("track --plan " + dir.string());
+  EXPECT_EQ(missing.code, 2) << missing.out;
+  EXPECT_NE(missing.out.find("plan.csv"), std::string::npos) << missing.out;
+  write(dir / "plan.csv", "k,s,t\n0,0,0\n");
+  const Result columns = run("track --plan " + dir.string());
+  EXPECT_EQ(columns.code, 2);
+  EXPECT_NE(columns.out.find("column x"), std::string::npos) << columns.out;
+  ASSERT_EQ(run("-q plan --scenario s-bend --weight 1 --out " + dir.string()).code, 0);
+  write(dir / "car.json", R"({"mass": -5})");
+  const Result car = run("track --plan " + dir.string() + " --vehicle " + (dir / "car.json").string());
+  EXPECT_EQ(car.code, 2);
+  EXPECT_NE(car.out.find("mass"), std::string::npos) << car.out;
+  EXPECT_EQ(run("track --plan " + dir.string() + " --controller mpc").code, 2);
 }

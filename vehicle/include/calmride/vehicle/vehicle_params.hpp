@@ -27,7 +27,8 @@ struct VehicleParams {
   double suspension_rest_length = 0.35;   // m
   double suspension_travel = 0.20;        // m, either way from rest
   double max_suspension_force = 20000.0;  // N
-  // Tire model only: cornering stiffness per tire, N/rad.
+  // Tire model only: cornering stiffness per tire at its static load, N/rad
+  // (it scales with the load: a constant cornering coefficient).
   double cornering_stiffness_front = 75000.0;
   double cornering_stiffness_rear = 90000.0;
   // Actuators: first-order lag and dead time (Autoware simple planning simulator style).
