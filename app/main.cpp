@@ -104,6 +104,7 @@ struct PlanArgs {
   std::string mode = "integral";
   std::optional<double> weight, target_time;
   double preview_time = 5.0, sampling_time = 0.2;  // --tp, --ts (mode rh)
+  bool cold_start = false;                          // --no-warm-start (mode rh)
   std::string options_file;
   std::string out;
   bool allow_suboptimal = false;
@@ -125,7 +126,8 @@ planner::Plan make_plan(const PlanArgs& args, const Common& common) {
   };
   planner::Plan plan;
   if (args.mode == "rh") {
-    const planner::RecedingOptions rh = planner::receding_options_from(args.preview_time, args.sampling_time);
+    planner::RecedingOptions rh = planner::receding_options_from(args.preview_time, args.sampling_time);
+    rh.warm_start = !args.cold_start;
     plan = args.target_time ? planner::plan_receding_for_target_time(route, options, rh, *args.target_time, solver, progress)
                             : planner::plan_receding(route, options, rh, solver);
   } else {
@@ -204,6 +206,7 @@ void add_plan_options(CLI::App& cmd, PlanArgs& args, bool require_out) {
       ->capture_default_str();
   cmd.add_option("--tp", args.preview_time, "rh: preview time Tp, s (preview distance v Tp)")->capture_default_str();
   cmd.add_option("--ts", args.sampling_time, "rh: nominal sampling time Ts, s (Np = Tp / Ts intervals)")->capture_default_str();
+  cmd.add_flag("--no-warm-start", args.cold_start, "rh: start every step from the heuristic guess instead of the shifted previous plan");
   auto* weight = cmd.add_option("--weight", args.weight, "weight W on travel time in J = D + W T")->check(CLI::PositiveNumber);
   auto* target = cmd.add_option("--target-time", args.target_time, "search W so the plan takes this travel time, s")
                      ->check(CLI::PositiveNumber);
