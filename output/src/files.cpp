@@ -1,6 +1,10 @@
 #include "calmride/output/files.hpp"
 
+#include <algorithm>
 #include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
 #include <cstdio>
 #include <fstream>
 #include <system_error>
@@ -80,6 +84,50 @@ std::string CsvTable::text() const {
   std::string header;
   for (std::size_t i = 0; i < columns_.size(); ++i) header += (i ? "," : "") + columns_[i];
   return header + "\n" + body_;
+}
+
+CsvError::CsvError(std::string file, std::string where, std::string value, const std::string& problem)
+    : std::runtime_error(file + ": " + where + (value.empty() ? "" : " = " + value) + ": " + problem),
+      file_(std::move(file)), where_(std::move(where)), value_(std::move(value)), problem_(problem) {}
+
+std::size_t NumericCsv::index(const std::string& column) const {
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    if (columns[i] == column) return i;
+  throw std::out_of_range("no column " + column);
+}
+
+NumericCsv read_numeric_csv(const fs::path& path, const std::vector<std::string>& required) {
+  std::ifstream in(path);
+  if (!in) throw CsvError(path.string(), "file", "", "cannot open for reading");
+  NumericCsv csv;
+  std::string line;
+  std::getline(in, line);
+  {
+    std::stringstream header(line);
+    std::string name;
+    while (std::getline(header, name, ',')) csv.columns.push_back(name);
+  }
+  for (const std::string& name : required)
+    if (std::find(csv.columns.begin(), csv.columns.end(), name) == csv.columns.end())
+      throw CsvError(path.string(), "column " + name, "", "required column is missing from the header");
+  for (int row = 2; std::getline(in, line); ++row) {
+    if (line.empty()) continue;
+    std::vector<double> values;
+    std::stringstream ss(line);
+    std::string cell;
+    for (std::size_t i = 0; std::getline(ss, cell, ','); ++i) {
+      const std::string where = "row " + std::to_string(row) + ", column " + (i < csv.columns.size() ? csv.columns[i] : std::to_string(i + 1));
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      if (end == cell.c_str() || *end != '\0') throw CsvError(path.string(), where, cell, "not a number");
+      if (!std::isfinite(v)) throw CsvError(path.string(), where, cell, "must be finite");
+      values.push_back(v);
+    }
+    if (values.size() < csv.columns.size())
+      throw CsvError(path.string(), "row " + std::to_string(row) + ", column " + csv.columns[values.size()], "", "missing value");
+    csv.rows.push_back(std::move(values));
+  }
+  return csv;
 }
 
 }  // namespace calmride::output

@@ -4,10 +4,6 @@
 #include "calmride/scenarios/json_fields.hpp"
 
 #include <cmath>
-#include <cstdlib>
-#include <fstream>
-#include <map>
-#include <sstream>
 
 namespace calmride::planner {
 
@@ -80,49 +76,34 @@ void write_plan(const std::filesystem::path& dir, const Plan& plan) {
 }
 
 Plan read_plan(const std::filesystem::path& dir, const ComfortSettings& comfort) {
-  const std::string csv_path = (dir / "plan.csv").string();
-  std::ifstream in(csv_path);
-  if (!in) throw InputError(csv_path, "", "", "cannot open the plan (is --plan a run directory written by calmride plan?)");
-  std::string line;
-  std::getline(in, line);
-  std::map<std::string, std::size_t> column;
-  {
-    std::stringstream header(line);
-    std::string name;
-    for (std::size_t i = 0; std::getline(header, name, ','); ++i) column[name] = i;
+  const std::filesystem::path csv_path = dir / "plan.csv";
+  if (!std::filesystem::exists(csv_path))
+    throw InputError(csv_path.string(), "", "", "no plan here (is --plan a run directory written by calmride plan?)");
+  output::NumericCsv csv;
+  try {
+    csv = output::read_numeric_csv(csv_path, {"k", "s", "t", "x", "y", "heading", "offset", "v", "ax", "ay", "ax_w", "ay_w", "curvature", "dt"});
+  } catch (const output::CsvError& e) {
+    throw InputError(e.file(), e.where(), e.value(), e.problem());
   }
-  const char* required[] = {"k", "s", "t", "x", "y", "heading", "offset", "v", "ax", "ay", "ax_w", "ay_w", "curvature", "dt"};
-  for (const char* name : required)
-    if (!column.count(name)) throw InputError(csv_path, std::string("column ") + name, "", "required column is missing from the header");
   Plan plan;
-  for (int row = 2; std::getline(in, line); ++row) {
-    if (line.empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    auto value = [&](const char* name) {
-      const std::size_t i = column.at(name);
-      const std::string where = "row " + std::to_string(row) + ", column " + name;
-      if (i >= cells.size()) throw InputError(csv_path, where, "", "missing value");
-      char* end = nullptr;
-      const double v = std::strtod(cells[i].c_str(), &end);
-      if (end == cells[i].c_str() || *end != '\0') throw InputError(csv_path, where, cells[i], "not a number");
-      if (!std::isfinite(v)) throw InputError(csv_path, where, cells[i], "must be finite");
-      return v;
-    };
+  const auto col = [&](const char* name) { return csv.index(name); };
+  const std::size_t ck = col("k"), cs = col("s"), ct = col("t"), cx = col("x"), cy = col("y"), ch = col("heading"),
+                    co = col("offset"), cv = col("v"), cax = col("ax"), cay = col("ay"), caxw = col("ax_w"), cayw = col("ay_w"),
+                    cc = col("curvature"), cdt = col("dt");
+  for (std::size_t i = 0; i < csv.rows.size(); ++i) {
+    const std::vector<double>& v = csv.rows[i];
     PlanRow r;
-    r.k = static_cast<int>(value("k"));
-    r.s = value("s"), r.t = value("t"), r.x = value("x"), r.y = value("y"), r.heading = value("heading");
-    r.offset = value("offset"), r.v = value("v"), r.ax = value("ax"), r.ay = value("ay"), r.ax_w = value("ax_w");
-    r.ay_w = value("ay_w"), r.curvature = value("curvature"), r.dt = value("dt");
+    r.k = static_cast<int>(v[ck]);
+    r.s = v[cs], r.t = v[ct], r.x = v[cx], r.y = v[cy], r.heading = v[ch], r.offset = v[co], r.v = v[cv];
+    r.ax = v[cax], r.ay = v[cay], r.ax_w = v[caxw], r.ay_w = v[cayw], r.curvature = v[cc], r.dt = v[cdt];
+    const std::string row = "row " + std::to_string(i + 2);
     if (!plan.rows.empty() && !(r.t > plan.rows.back().t))
-      throw InputError(csv_path, "row " + std::to_string(row) + ", column t", cells[column.at("t")],
+      throw InputError(csv_path.string(), row + ", column t", number_text(r.t),
                        "time must increase from row to row (previous " + number_text(plan.rows.back().t) + ")");
-    if (!(r.v > 0.0)) throw InputError(csv_path, "row " + std::to_string(row) + ", column v", cells[column.at("v")], "speed must be positive");
+    if (!(r.v > 0.0)) throw InputError(csv_path.string(), row + ", column v", number_text(r.v), "speed must be positive");
     plan.rows.push_back(r);
   }
-  if (plan.rows.size() < 2) throw InputError(csv_path, "", "", "a plan needs at least two rows");
+  if (plan.rows.size() < 2) throw InputError(csv_path.string(), "", "", "a plan needs at least two rows");
 
   const std::filesystem::path summary_path = dir / "summary.json";
   if (std::filesystem::exists(summary_path)) {

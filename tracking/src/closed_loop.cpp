@@ -289,4 +289,48 @@ output::CsvTable wheels_table(const SimLog& log) {
   return t;
 }
 
+SimLog read_sim_log(const std::filesystem::path& dir) {
+  const std::vector<std::string> achieved_columns = {"t", "x", "y", "z", "heading", "roll", "pitch", "v", "ax", "ay", "yaw_rate",
+                                                     "steer", "drive_force", "brake_force", "lat_error", "heading_error",
+                                                     "speed_error", "friction_use"};
+  SimLog log;
+  try {
+    const output::NumericCsv a = output::read_numeric_csv(dir / "achieved.csv", achieved_columns);
+    std::vector<std::size_t> c;
+    for (const std::string& name : achieved_columns) c.push_back(a.index(name));
+    for (const std::vector<double>& v : a.rows) {
+      LogRow r;
+      double* fields[] = {&r.t, &r.x, &r.y, &r.z, &r.heading, &r.roll, &r.pitch, &r.v, &r.ax, &r.ay, &r.yaw_rate, &r.steer,
+                          &r.drive_force, &r.brake_force, &r.lat_error, &r.heading_error, &r.speed_error, &r.friction_use};
+      for (std::size_t i = 0; i < c.size(); ++i) *fields[i] = v[c[i]];
+      if (!log.rows.empty() && !(r.t > log.rows.back().t))
+        throw InputError((dir / "achieved.csv").string(), "column t", number_text(r.t), "time must increase from row to row");
+      log.rows.push_back(r);
+    }
+    if (std::filesystem::exists(dir / "wheels.csv")) {
+      const output::NumericCsv w = output::read_numeric_csv(dir / "wheels.csv", wheels_table(SimLog{}).columns());
+      if (w.rows.size() != log.rows.size())
+        throw InputError((dir / "wheels.csv").string(), "rows", std::to_string(w.rows.size()),
+                         "must match achieved.csv (" + std::to_string(log.rows.size()) + " rows)");
+      for (std::size_t k = 0; k < w.rows.size(); ++k)
+        for (std::size_t i = 0; i < 4; ++i) {
+          const double* q = &w.rows[k][1 + 9 * i];
+          vehicle::WheelState& ws = log.rows[k].wheels[i];
+          ws.position = {q[0], q[1], q[2]};
+          ws.orientation = Eigen::Quaterniond(q[3], q[4], q[5], q[6]).normalized();
+          ws.normal_load = q[7];
+          ws.friction_use = q[8];
+          ws.in_contact = q[7] > 0.0;
+        }
+    }
+  } catch (const output::CsvError& e) {
+    throw InputError(e.file(), e.where(), e.value(), e.problem());
+  }
+  if (log.rows.empty()) throw InputError((dir / "achieved.csv").string(), "", "", "no rows");
+  log.completed = true;
+  log.stop_reason = "read from " + dir.string();
+  log.stop_time = log.rows.back().t;
+  return log;
+}
+
 }  // namespace calmride::tracking

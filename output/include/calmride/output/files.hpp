@@ -39,6 +39,28 @@ class CsvTable {
   std::size_t rows_ = 0;
 };
 
+// A numeric CSV file read back: header names and rows of finite numbers.
+struct NumericCsv {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+  std::size_t index(const std::string& column) const;  // throws if absent (checked by read_numeric_csv)
+};
+// Reads `path`; throws CsvError naming the file, the row and the column when a
+// required column is missing, a value is not a finite number, or a row is short.
+NumericCsv read_numeric_csv(const std::filesystem::path& path, const std::vector<std::string>& required);
+
+class CsvError : public std::runtime_error {
+ public:
+  CsvError(std::string file, std::string where, std::string value, const std::string& problem);
+  const std::string& file() const { return file_; }
+  const std::string& where() const { return where_; }
+  const std::string& value() const { return value_; }
+  const std::string& problem() const { return problem_; }
+
+ private:
+  std::string file_, where_, value_, problem_;
+};
+
 // Formats a double with 10 significant digits ("%.10g"); -0 prints as 0.
 std::string format_number(double value);
 

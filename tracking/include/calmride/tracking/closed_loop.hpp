@@ -7,6 +7,7 @@
 #include "calmride/vehicle/vehicle.hpp"
 
 #include <array>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -78,5 +79,8 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
 output::CsvTable achieved_table(const SimLog& log);
 // wheels.csv: t, then per wheel (fl, fr, rl, rr) x,y,z,qw,qx,qy,qz,load,friction_use.
 output::CsvTable wheels_table(const SimLog& log);
+// Reads DIR/achieved.csv (and DIR/wheels.csv when present) back into a log;
+// bad files are InputErrors naming the file, row and column.
+SimLog read_sim_log(const std::filesystem::path& dir);
 
 }  // namespace calmride::tracking
