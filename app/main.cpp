@@ -5,6 +5,8 @@
 #include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/planner/options.hpp"
 #include "calmride/planner/receding.hpp"
+#include "calmride/render/run_data.hpp"
+#include "calmride/render/video.hpp"
 #include "calmride/scenarios/input_error.hpp"
 #include "calmride/scenarios/json_fields.hpp"
 #include "calmride/scenarios/route.hpp"
@@ -196,6 +198,55 @@ void track(const TrackArgs& args, const fs::path& plan_dir, const fs::path& out)
             << (out / "feasibility.json").string() << "\n";
 }
 
+struct RenderArgs {
+  std::string run_dir, out, frames_dir, camera = "chase";
+  int width = 1280, height = 720;
+  double fps = 30.0;
+  std::optional<double> start, end;
+};
+
+void add_render_options(CLI::App& cmd, RenderArgs& args, bool standalone) {
+  if (standalone) {
+    cmd.add_option("--run", args.run_dir, "run directory (plan.csv, summary.json; achieved.csv when tracked)")->required();
+    cmd.add_option("--out", args.out, "MP4 file to write (H.264, yuv420p)");
+    cmd.add_option("--frames-dir", args.frames_dir, "directory for a PNG sequence frame_000001.png, ...");
+  }
+  cmd.add_option("--width", args.width, "frame width, px")->capture_default_str();
+  cmd.add_option("--height", args.height, "frame height, px")->capture_default_str();
+  cmd.add_option("--fps", args.fps, "frames per second")->capture_default_str();
+  cmd.add_option("--camera", args.camera, "chase, top or overview")->check(CLI::IsMember({"chase", "top", "overview"}))->capture_default_str();
+  if (standalone) {
+    cmd.add_option("--start", args.start, "first frame's time, s");
+    cmd.add_option("--end", args.end, "last frame's time, s");
+  }
+}
+
+void render_run(const RenderArgs& args, const fs::path& run_dir, const fs::path& mp4, const fs::path& frames, const Common& common) {
+  const render::RunData run = render::load_run(run_dir);
+  render::VideoOptions o;
+  o.width = args.width, o.height = args.height, o.fps = args.fps, o.camera = render::parse_camera(args.camera);
+  o.start = args.start, o.end = args.end, o.mp4 = mp4, o.frames_dir = frames;
+  const render::VideoStats stats = render::render_video(run, o, [&](int done, int total) {
+    if (common.show_progress() && (done % 10 == 0 || done == total))
+      std::cerr << "\rcalmride: rendering frame " << done << "/" << total << (done == total ? "\n" : "") << std::flush;
+  });
+  std::cout << "rendered      " << stats.frames << " frames " << args.width << "x" << args.height << " in " << fixed(stats.total_s, 1)
+            << " s (" << fixed(stats.frames / stats.total_s, 1) << " fps; scene+overlay " << fixed(stats.scene_s, 1) << " s, encoding "
+            << fixed(stats.encode_s, 1) << " s)\n";
+  if (!mp4.empty()) std::cout << "written       " << mp4.string() << "\n";
+  if (!frames.empty()) std::cout << "written       " << frames.string() << "/frame_*.png\n";
+}
+
+void plot_runs(const std::string& run_dir, const std::vector<std::string>& compare, const std::string& format, const std::string& out) {
+  std::vector<render::RunData> runs{render::load_run(run_dir)};
+  for (const std::string& dir : compare) runs.push_back(render::load_run(dir));
+  const fs::path dir = out.empty() ? fs::path(run_dir) : fs::path(out);
+  output::prepare_directory(dir);
+  const fs::path file = dir / ((compare.empty() ? "figure_motion." : "figure_compare.") + format);
+  render::write_figure(runs, file);
+  std::cout << "written       " << file.string() << "\n";
+}
+
 void add_plan_options(CLI::App& cmd, PlanArgs& args, bool require_out) {
   cmd.add_option("--scenario", args.scenario, "built-in scenario name or path to a scenario JSON file")->capture_default_str();
   cmd.add_option("--objective", args.objective, "ms (frequency-weighted, motion sickness) or ma (plain acceleration)")
@@ -259,11 +310,29 @@ int run_cli(int argc, char** argv) {
   add_track_options(*track_cmd, track_args, true);
   track_cmd->callback([&] { track(track_args, track_args.plan_dir, track_args.out.empty() ? track_args.plan_dir : track_args.out); });
 
+  RenderArgs render_args;
+  auto* render_cmd = app.add_subcommand("render", "offscreen video of a run: 3D scene with planned vs achieved plots");
+  add_render_options(*render_cmd, render_args, true);
+  render_cmd->callback([&] { render_run(render_args, render_args.run_dir, render_args.out, render_args.frames_dir, common); });
+
+  std::string plot_run, plot_format = "png", plot_out;
+  std::vector<std::string> plot_compare;
+  auto* plot_cmd = app.add_subcommand("plot", "static figures of planned vs achieved motion (PNG, SVG or PDF)");
+  plot_cmd->add_option("--run", plot_run, "run directory")->required();
+  plot_cmd->add_option("--compare", plot_compare, "further run directories to draw beside it (e.g. MS vs MA)");
+  plot_cmd->add_option("--format", plot_format, "png, svg or pdf")->check(CLI::IsMember({"png", "svg", "pdf"}))->capture_default_str();
+  plot_cmd->add_option("--out", plot_out, "directory for the figure (default: the run directory)");
+  plot_cmd->callback([&] { plot_runs(plot_run, plot_compare, plot_format, plot_out); });
+
   std::string run_root = "output";
   TrackArgs run_track;
-  auto* run_cmd = app.add_subcommand("run", "the main job: plan a12-exit (MS, integral, 69 s), then track it, into output/<run name>/");
+  RenderArgs run_render;
+  bool no_video = false;
+  auto* run_cmd = app.add_subcommand("run", "the main job on a12-exit: plan (MS, integral, 69 s), track, figures, video, into output/<run name>/");
   run_cmd->add_option("--out-root", run_root, "directory holding run directories")->capture_default_str();
+  run_cmd->add_flag("--no-video", no_video, "skip the video");
   add_track_options(*run_cmd, run_track, false);
+  add_render_options(*run_cmd, run_render, false);
   run_cmd->callback([&] {
     PlanArgs args;
     args.target_time = 69.0;
@@ -273,6 +342,9 @@ int run_cli(int argc, char** argv) {
     planner::write_plan(dir, plan);
     print_plan_summary(plan, dir);
     track(run_track, dir, dir);
+    plot_runs(dir.string(), {}, "png", "");
+    if (!no_video) render_run(run_render, dir, dir / "video.mp4", "", common);
+    std::cout << "run directory " << dir.string() << "\n";
   });
 
   try {

@@ -14,6 +14,7 @@ packages=(
   libcli11-dev              # command-line parsing
   libgtest-dev libgmock-dev # tests
   ffmpeg                    # MP4 encoding, ffprobe
+  fonts-dejavu-core         # text in figures and overlays
 )
 
 missing=()

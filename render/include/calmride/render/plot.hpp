@@ -1,0 +1,58 @@
+#pragma once
+// Line plots drawn with Cairo: panels with axes, ticks, labels and legends.
+// Shared by the video overlay and the static figures.
+#include <cairo.h>
+
+#include <string>
+#include <vector>
+
+namespace calmride::render {
+
+struct Colour {
+  double r = 0, g = 0, b = 0, a = 1;
+};
+
+struct Series {
+  std::string label;
+  std::vector<double> x, y;
+  Colour colour;
+  double width = 1.5;   // device units
+  bool dashed = false;
+};
+
+struct Panel {
+  std::string title, x_label, y_label;
+  std::vector<Series> series;
+  bool legend = true;
+};
+
+struct Rect {
+  double x = 0, y = 0, w = 0, h = 0;
+};
+
+// Data-to-device mapping of a panel's plot area, for cursors and tests.
+struct PanelFrame {
+  Rect area;                   // the plot area inside the axes
+  double x_min = 0, x_max = 1, y_min = 0, y_max = 1;
+  double to_x(double x) const { return area.x + (x - x_min) / (x_max - x_min) * area.w; }
+  double to_y(double y) const { return area.y + area.h - (y - y_min) / (y_max - y_min) * area.h; }
+};
+
+// Draws `panel` into `rect` (device units) with fonts scaled by `font_size`;
+// returns the mapping of its plot area. Axis ranges: the data's, padded 5%,
+// on "nice" tick steps.
+PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double font_size);
+
+// A vertical line at data x across the panel's plot area.
+void draw_cursor(cairo_t* cr, const PanelFrame& frame, double x, const Colour& colour);
+
+// Colours used across calmride's figures.
+namespace palette {
+inline constexpr Colour planned{0.12, 0.35, 0.80, 1.0};
+inline constexpr Colour achieved{0.93, 0.45, 0.05, 1.0};
+inline constexpr Colour third{0.20, 0.60, 0.25, 1.0};
+inline constexpr Colour fourth{0.55, 0.25, 0.65, 1.0};
+inline constexpr Colour text{0.10, 0.10, 0.12, 1.0};
+}  // namespace palette
+
+}  // namespace calmride::render

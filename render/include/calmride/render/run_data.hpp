@@ -1,0 +1,49 @@
+#pragma once
+// A run directory as the renderer sees it: the plan, the achieved log when the
+// plan was tracked, the route, and the time series the plots draw.
+#include "calmride/planner/plan.hpp"
+#include "calmride/scenarios/route.hpp"
+#include "calmride/tracking/closed_loop.hpp"
+
+#include <Eigen/Geometry>
+
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace calmride::render {
+
+struct TimeSeries {
+  std::vector<double> t, v, ax, ay, ax_w, ay_w, offset;  // SI; offset from the lane centre, + left
+  std::vector<double> lat_error, friction_use;           // achieved only
+  std::vector<double> d_ms;                              // accumulated (without the tail), m^2/s^3
+};
+
+struct VehiclePose {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // centre of mass, m
+  double heading = 0.0, roll = 0.0, pitch = 0.0;       // rad
+  double speed = 0.0, lat_error = 0.0;
+  bool has_wheels = false;
+  std::array<Eigen::Vector3d, 4> wheel_position;
+  std::array<Eigen::Quaterniond, 4> wheel_orientation;
+};
+
+struct RunData {
+  std::string name;
+  planner::Plan plan;
+  std::optional<tracking::SimLog> log;
+  std::optional<scenarios::Route> route;
+  TimeSeries planned, achieved;  // achieved empty without a log
+
+  double duration() const;
+  // The car at time t: from the achieved log (interpolated) or, without one, from the plan.
+  VehiclePose pose_at(double t) const;
+};
+
+// Reads DIR (plan.csv and summary.json; achieved.csv and wheels.csv when
+// present) and reloads the route. InputError on a missing or bad run directory.
+RunData load_run(const std::filesystem::path& dir);
+
+}  // namespace calmride::render

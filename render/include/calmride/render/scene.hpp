@@ -1,0 +1,35 @@
+#pragma once
+// The 3D scene: ground, the road built from the route (lane edges, roundabout
+// islands), the planned and achieved paths on the road, and the vehicle body
+// and wheels posed from the log. Drawn with OpenGL into the current context.
+#include "calmride/render/camera.hpp"
+#include "calmride/render/run_data.hpp"
+
+#include <memory>
+#include <string>
+
+namespace calmride::render {
+
+enum class CameraKind { chase, top, overview };
+CameraKind parse_camera(const std::string& text);  // InputError on anything else
+
+// Cameras that follow the car; `smoothed_heading` is the chase camera's lagged heading.
+Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, double smoothed_heading, double aspect);
+
+class SceneRenderer {
+ public:
+  explicit SceneRenderer(const RunData& run);  // needs a current GL context
+  ~SceneRenderer();
+  SceneRenderer(const SceneRenderer&) = delete;
+  SceneRenderer& operator=(const SceneRenderer&) = delete;
+  void draw(const VehiclePose& pose, const Camera& camera, int width, int height) const;
+
+  // Colours, exposed for tests that look for them in the frame.
+  static constexpr float body_colour[3] = {0.80f, 0.08f, 0.08f};
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace calmride::render

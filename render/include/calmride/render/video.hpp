@@ -1,0 +1,67 @@
+#pragma once
+// Composed frames (3D scene plus overlay plots and a text panel) and the frame
+// sinks: a PNG sequence and MP4 (H.264, yuv420p) through an ffmpeg pipe.
+#include "calmride/render/offscreen.hpp"
+#include "calmride/render/plot.hpp"
+#include "calmride/render/run_data.hpp"
+#include "calmride/render/scene.hpp"
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <vector>
+
+namespace calmride::render {
+
+// Draws frames of a run into an offscreen context: scene, then overlays.
+class FrameComposer {
+ public:
+  FrameComposer(const RunData& run, OffscreenContext& context, CameraKind camera);
+  ~FrameComposer();
+  // Renders the frame at time t; `dt` since the previous frame drives the chase
+  // camera's smoothing (0 resets it to the car's heading).
+  void compose(double t, double dt);
+  const Camera& camera() const { return camera_; }
+  const std::vector<PanelFrame>& panels() const { return panels_; }  // overlay plot areas (device pixels)
+  Rect overlay_band() const;  // the region the plots cover
+
+ private:
+  const RunData& run_;
+  OffscreenContext& context_;
+  CameraKind kind_;
+  std::unique_ptr<SceneRenderer> scene_;
+  Camera camera_;
+  double smoothed_heading_ = 0.0;
+  cairo_surface_t* band_ = nullptr;  // the plots without cursors, drawn once
+  std::vector<PanelFrame> panels_;
+};
+
+struct VideoOptions {
+  int width = 1280, height = 720;
+  double fps = 30.0;
+  CameraKind camera = CameraKind::chase;
+  std::optional<double> start, end;  // s; default: the whole run
+  std::filesystem::path mp4;         // empty: no video
+  std::filesystem::path frames_dir;  // empty: no PNG sequence
+};
+
+struct VideoStats {
+  int frames = 0;
+  double total_s = 0, scene_s = 0, overlay_s = 0, encode_s = 0;  // wall-clock; encode = time spent handing frames over
+};
+
+// Checks before any rendering work: even positive size (yuv420p), fps > 0,
+// a valid time range, writable outputs and an ffmpeg program when an MP4 is
+// wanted. InputError otherwise.
+void check_video_options(const VideoOptions& options, const RunData& run);
+
+VideoStats render_video(const RunData& run, const VideoOptions& options,
+                        const std::function<void(int done, int total)>& progress = {});
+
+// Writes the figure of the runs' motion profiles (speed, a_x, a_y, weighted
+// accelerations, lateral offset, and with logs: lateral error, friction use) to
+// `path`; the format follows its extension: .png, .svg or .pdf.
+void write_figure(const std::vector<RunData>& runs, const std::filesystem::path& path);
+
+}  // namespace calmride::render

@@ -1,0 +1,166 @@
+#include "calmride/render/plot.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace calmride::render {
+namespace {
+
+// A tick step of 1, 2 or 5 times a power of ten giving about `target` ticks,
+// and at least three inside [lo, hi].
+double nice_step(double lo, double hi, int target) {
+  const double raw = (hi - lo) / target;
+  const double power = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = 10.0 * power;
+  for (double m : {1.0, 2.0, 5.0, 10.0})
+    if (m * power >= raw) {
+      step = m * power;
+      break;
+    }
+  auto ticks = [&](double st) { return std::floor(hi / st) - std::ceil(lo / st) + 1.0; };
+  while (ticks(step) < 3.0) {
+    const double mantissa = step / std::pow(10.0, std::floor(std::log10(step) + 1e-9));
+    step *= mantissa > 4.0 ? 0.4 : 0.5;  // 5 -> 2, 2 -> 1, 1 -> 0.5
+  }
+  return step;
+}
+
+std::string tick_label(double v, double step) {
+  char buffer[32];
+  const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
+  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, std::abs(v) < step * 1e-6 ? 0.0 : v);
+  return buffer;
+}
+
+void set(cairo_t* cr, const Colour& c) { cairo_set_source_rgba(cr, c.r, c.g, c.b, c.a); }
+
+void text(cairo_t* cr, const std::string& s, double x, double y, double align_x, double align_y) {
+  cairo_text_extents_t e;
+  cairo_text_extents(cr, s.c_str(), &e);
+  cairo_move_to(cr, x - align_x * e.width - e.x_bearing, y - align_y * e.height - e.y_bearing);
+  cairo_show_text(cr, s.c_str());
+}
+
+}  // namespace
+
+PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double font) {
+  cairo_save(cr);
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min, y_min = x_min, y_max = -x_min;
+  for (const Series& s : panel.series)
+    for (std::size_t i = 0; i < s.x.size(); ++i) {
+      x_min = std::min(x_min, s.x[i]), x_max = std::max(x_max, s.x[i]);
+      y_min = std::min(y_min, s.y[i]), y_max = std::max(y_max, s.y[i]);
+    }
+  if (!std::isfinite(x_min)) x_min = 0.0, x_max = 1.0, y_min = 0.0, y_max = 1.0;
+  if (x_max - x_min < 1e-12) x_max = x_min + 1.0;
+  if (y_max - y_min < 1e-9) y_min -= 0.5, y_max += 0.5;
+  const double pad = 0.05 * (y_max - y_min);
+  y_min -= pad, y_max += pad;
+
+  PanelFrame f;
+  f.area = {rect.x + 4.2 * font, rect.y + 1.8 * font, rect.w - 5.0 * font, rect.h - 4.4 * font};
+  f.x_min = x_min, f.x_max = x_max, f.y_min = y_min, f.y_max = y_max;
+
+  // Frame, grid and ticks.
+  cairo_set_line_width(cr, 1.0);
+  const double x_step = nice_step(x_min, x_max, 6), y_step = nice_step(y_min, y_max, 4);
+  cairo_set_font_size(cr, 0.85 * font);
+  for (double v = std::ceil(x_min / x_step) * x_step; v <= x_max + 1e-9 * x_step; v += x_step) {
+    cairo_set_source_rgba(cr, 0, 0, 0, 0.12);
+    cairo_move_to(cr, f.to_x(v), f.area.y);
+    cairo_line_to(cr, f.to_x(v), f.area.y + f.area.h);
+    cairo_stroke(cr);
+    set(cr, palette::text);
+    text(cr, tick_label(v, x_step), f.to_x(v), f.area.y + f.area.h + 0.35 * font, 0.5, 0.0);
+  }
+  for (double v = std::ceil(y_min / y_step) * y_step; v <= y_max + 1e-9 * y_step; v += y_step) {
+    cairo_set_source_rgba(cr, 0, 0, 0, 0.12);
+    cairo_move_to(cr, f.area.x, f.to_y(v));
+    cairo_line_to(cr, f.area.x + f.area.w, f.to_y(v));
+    cairo_stroke(cr);
+    set(cr, palette::text);
+    text(cr, tick_label(v, y_step), f.area.x - 0.35 * font, f.to_y(v), 1.0, 0.5);
+  }
+  set(cr, palette::text);
+  cairo_rectangle(cr, f.area.x, f.area.y, f.area.w, f.area.h);
+  cairo_stroke(cr);
+
+  // Labels.
+  cairo_set_font_size(cr, font);
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+  text(cr, panel.title, f.area.x, rect.y + 0.2 * font, 0.0, 0.0);
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, 0.9 * font);
+  text(cr, panel.x_label, f.area.x + f.area.w / 2.0, rect.y + rect.h - 0.1 * font, 0.5, 1.0);
+  cairo_save(cr);
+  cairo_translate(cr, rect.x + 0.2 * font, f.area.y + f.area.h / 2.0);
+  cairo_rotate(cr, -M_PI / 2.0);
+  text(cr, panel.y_label, 0.0, 0.0, 0.5, 0.0);
+  cairo_restore(cr);
+
+  // Curves, clipped to the plot area.
+  cairo_save(cr);
+  cairo_rectangle(cr, f.area.x, f.area.y, f.area.w, f.area.h);
+  cairo_clip(cr);
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  for (const Series& s : panel.series) {
+    if (s.x.empty()) continue;
+    set(cr, s.colour);
+    cairo_set_line_width(cr, s.width);
+    const double dash[] = {4.0 * s.width, 3.0 * s.width};
+    cairo_set_dash(cr, dash, s.dashed ? 2 : 0, 0.0);
+    cairo_move_to(cr, f.to_x(s.x[0]), f.to_y(s.y[0]));
+    for (std::size_t i = 1; i < s.x.size(); ++i) cairo_line_to(cr, f.to_x(s.x[i]), f.to_y(s.y[i]));
+    cairo_stroke(cr);
+  }
+  cairo_set_dash(cr, nullptr, 0, 0.0);
+  cairo_restore(cr);
+
+  // Legend, top right inside the plot area.
+  if (panel.legend) {
+    cairo_set_font_size(cr, 0.8 * font);
+    double widest = 0.0;
+    for (const Series& s : panel.series) {
+      cairo_text_extents_t e;
+      cairo_text_extents(cr, s.label.c_str(), &e);
+      widest = std::max(widest, e.width);
+    }
+    const double row = 1.1 * font, box_w = widest + 3.2 * font;
+    const double bx = f.area.x + f.area.w - box_w - 0.3 * font, by = f.area.y + 0.3 * font;
+    cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
+    cairo_rectangle(cr, bx, by, box_w, row * static_cast<double>(panel.series.size()) + 0.3 * font);
+    cairo_fill(cr);
+    for (std::size_t i = 0; i < panel.series.size(); ++i) {
+      const Series& s = panel.series[i];
+      const double y = by + 0.15 * font + row * (static_cast<double>(i) + 0.5);
+      set(cr, s.colour);
+      cairo_set_line_width(cr, s.width);
+      const double dash[] = {4.0 * s.width, 3.0 * s.width};
+      cairo_set_dash(cr, dash, s.dashed ? 2 : 0, 0.0);
+      cairo_move_to(cr, bx + 0.3 * font, y);
+      cairo_line_to(cr, bx + 2.2 * font, y);
+      cairo_stroke(cr);
+      cairo_set_dash(cr, nullptr, 0, 0.0);
+      set(cr, palette::text);
+      text(cr, s.label, bx + 2.6 * font, y, 0.0, 0.5);
+    }
+  }
+  cairo_restore(cr);
+  return f;
+}
+
+void draw_cursor(cairo_t* cr, const PanelFrame& f, double x, const Colour& c) {
+  if (x < f.x_min || x > f.x_max) return;
+  cairo_save(cr);
+  set(cr, c);
+  cairo_set_line_width(cr, 1.5);
+  cairo_move_to(cr, f.to_x(x), f.area.y);
+  cairo_line_to(cr, f.to_x(x), f.area.y + f.area.h);
+  cairo_stroke(cr);
+  cairo_restore(cr);
+}
+
+}  // namespace calmride::render

@@ -1,0 +1,113 @@
+#include "calmride/render/run_data.hpp"
+
+#include "calmride/scenarios/input_error.hpp"
+#include "calmride/tracking/path_error.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace calmride::render {
+namespace {
+
+void accumulate(TimeSeries& s) {
+  s.d_ms.assign(s.t.size(), 0.0);
+  for (std::size_t k = 1; k < s.t.size(); ++k)
+    s.d_ms[k] = s.d_ms[k - 1] + (s.ax_w[k] * s.ax_w[k] + s.ay_w[k] * s.ay_w[k]) * (s.t[k] - s.t[k - 1]);
+}
+
+double lerp(double a, double b, double u) { return a + u * (b - a); }
+double lerp_angle(double a, double b, double u) { return a + u * std::remainder(b - a, 2.0 * M_PI); }
+
+}  // namespace
+
+double RunData::duration() const { return log ? log->rows.back().t : plan.rows.back().t; }
+
+RunData load_run(const std::filesystem::path& dir) {
+  RunData run;
+  run.name = std::filesystem::absolute(dir).lexically_normal().filename().string();
+  if (run.name.empty()) run.name = std::filesystem::absolute(dir).parent_path().filename().string();
+  run.plan = planner::read_plan(dir);
+  if (!run.plan.scenario_source.empty()) run.route.emplace(scenarios::load_scenario(run.plan.scenario_source));
+  if (std::filesystem::exists(dir / "achieved.csv")) run.log = tracking::read_sim_log(dir);
+
+  // Planned series: segment k's values at the time it starts (the row's own time).
+  for (const planner::PlanRow& r : run.plan.rows) {
+    run.planned.t.push_back(r.t);
+    run.planned.v.push_back(r.v);
+    run.planned.ax.push_back(r.ax);
+    run.planned.ay.push_back(r.ay);
+    run.planned.ax_w.push_back(r.ax_w);
+    run.planned.ay_w.push_back(r.ay_w);
+    run.planned.offset.push_back(r.offset);
+  }
+  accumulate(run.planned);
+
+  if (run.log) {
+    planner::AccelerationSeries series;
+    for (std::size_t k = 1; k < run.log->rows.size(); ++k) {
+      series.dt.push_back(run.log->rows[k].t - run.log->rows[k - 1].t);
+      series.ax.push_back(run.log->rows[k].ax);
+      series.ay.push_back(run.log->rows[k].ay);
+    }
+    const planner::ComfortMetrics m = planner::evaluate_comfort(series, {});
+    std::optional<tracking::Polyline> centre;
+    if (run.route) {
+      std::vector<Eigen::Vector2d> points;
+      for (const scenarios::Station& st : run.route->stations()) points.push_back(st.centre.position());
+      centre.emplace(points);
+    }
+    std::size_t hint = 0;
+    for (std::size_t k = 0; k < run.log->rows.size(); ++k) {
+      const tracking::LogRow& r = run.log->rows[k];
+      run.achieved.t.push_back(r.t);
+      run.achieved.v.push_back(r.v);
+      run.achieved.ax.push_back(r.ax);
+      run.achieved.ay.push_back(r.ay);
+      run.achieved.ax_w.push_back(k == 0 ? 0.0 : m.ax_w[k - 1]);
+      run.achieved.ay_w.push_back(k == 0 ? 0.0 : m.ay_w[k - 1]);
+      run.achieved.lat_error.push_back(r.lat_error);
+      run.achieved.friction_use.push_back(r.friction_use);
+      if (centre) {
+        const tracking::PathErrors e = centre->errors_near({r.x, r.y}, r.heading, hint, 10, 40);
+        hint = e.segment;
+        run.achieved.offset.push_back(e.lateral);
+      }
+    }
+    accumulate(run.achieved);
+  }
+  return run;
+}
+
+VehiclePose RunData::pose_at(double t) const {
+  VehiclePose p;
+  if (log) {
+    const auto& rows = log->rows;
+    const auto it = std::upper_bound(rows.begin(), rows.end(), t, [](double v, const tracking::LogRow& r) { return v < r.t; });
+    const std::size_t k1 = std::min<std::size_t>(static_cast<std::size_t>(it - rows.begin()), rows.size() - 1);
+    const std::size_t k0 = k1 > 0 ? k1 - 1 : 0;
+    const tracking::LogRow &a = rows[k0], &b = rows[k1];
+    const double u = b.t > a.t ? std::clamp((t - a.t) / (b.t - a.t), 0.0, 1.0) : 0.0;
+    p.position = {lerp(a.x, b.x, u), lerp(a.y, b.y, u), lerp(a.z, b.z, u)};
+    p.heading = lerp_angle(a.heading, b.heading, u);
+    p.roll = lerp(a.roll, b.roll, u), p.pitch = lerp(a.pitch, b.pitch, u);
+    p.speed = lerp(a.v, b.v, u), p.lat_error = lerp(a.lat_error, b.lat_error, u);
+    p.has_wheels = a.wheels[0].orientation.norm() > 0.5;
+    for (std::size_t i = 0; i < 4 && p.has_wheels; ++i) {
+      p.wheel_position[i] = a.wheels[i].position + u * (b.wheels[i].position - a.wheels[i].position);
+      p.wheel_orientation[i] = a.wheels[i].orientation.slerp(u, b.wheels[i].orientation);
+    }
+    return p;
+  }
+  const auto& rows = plan.rows;
+  const auto it = std::upper_bound(rows.begin(), rows.end(), t, [](double v, const planner::PlanRow& r) { return v < r.t; });
+  const std::size_t k1 = std::min<std::size_t>(static_cast<std::size_t>(it - rows.begin()), rows.size() - 1);
+  const std::size_t k0 = k1 > 0 ? k1 - 1 : 0;
+  const planner::PlanRow &a = rows[k0], &b = rows[k1];
+  const double u = b.t > a.t ? std::clamp((t - a.t) / (b.t - a.t), 0.0, 1.0) : 0.0;
+  p.position = {lerp(a.x, b.x, u), lerp(a.y, b.y, u), 0.6};
+  p.heading = a.heading;
+  p.speed = lerp(a.v, b.v, u);
+  return p;
+}
+
+}  // namespace calmride::render

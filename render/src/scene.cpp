@@ -1,0 +1,271 @@
+#include "calmride/render/scene.hpp"
+
+#include "calmride/scenarios/input_error.hpp"
+
+#include <GL/gl.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace calmride::render {
+namespace {
+
+constexpr double kShoulder = 0.6;  // m of asphalt beyond each lane edge
+
+void quad(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c, const Eigen::Vector3d& d,
+          const Eigen::Vector3d& n) {
+  glNormal3d(n.x(), n.y(), n.z());
+  glVertex3d(a.x(), a.y(), a.z());
+  glVertex3d(b.x(), b.y(), b.z());
+  glVertex3d(c.x(), c.y(), c.z());
+  glVertex3d(d.x(), d.y(), d.z());
+}
+
+// An axis-aligned box centred at the origin of the current modelview.
+void box(double lx, double ly, double lz) {
+  const double x = lx / 2, y = ly / 2, z = lz / 2;
+  glBegin(GL_QUADS);
+  quad({x, -y, -z}, {x, y, -z}, {x, y, z}, {x, -y, z}, {1, 0, 0});
+  quad({-x, y, -z}, {-x, -y, -z}, {-x, -y, z}, {-x, y, z}, {-1, 0, 0});
+  quad({-x, y, -z}, {-x, y, z}, {x, y, z}, {x, y, -z}, {0, 1, 0});
+  quad({-x, -y, z}, {-x, -y, -z}, {x, -y, -z}, {x, -y, z}, {0, -1, 0});
+  quad({-x, -y, z}, {x, -y, z}, {x, y, z}, {-x, y, z}, {0, 0, 1});
+  quad({-x, y, -z}, {x, y, -z}, {x, -y, -z}, {-x, -y, -z}, {0, 0, -1});
+  glEnd();
+}
+
+// A wheel: a 16-sided prism around the local y axis, with a light stripe so rolling shows.
+void wheel(double radius, double width) {
+  const int n = 16;
+  for (int i = 0; i < n; ++i) {
+    const double a0 = 2.0 * M_PI * i / n, a1 = 2.0 * M_PI * (i + 1) / n;
+    if (i == 0) glColor3f(0.75f, 0.75f, 0.75f);
+    else glColor3f(0.08f, 0.08f, 0.09f);
+    glBegin(GL_QUADS);
+    quad({radius * std::cos(a0), -width / 2, radius * std::sin(a0)}, {radius * std::cos(a1), -width / 2, radius * std::sin(a1)},
+         {radius * std::cos(a1), width / 2, radius * std::sin(a1)}, {radius * std::cos(a0), width / 2, radius * std::sin(a0)},
+         {std::cos(0.5 * (a0 + a1)), 0, std::sin(0.5 * (a0 + a1))});
+    glEnd();
+  }
+  glColor3f(0.35f, 0.35f, 0.38f);
+  for (double side : {-1.0, 1.0}) {
+    glBegin(GL_TRIANGLE_FAN);
+    glNormal3d(0, side, 0);
+    glVertex3d(0, side * width / 2, 0);
+    for (int i = 0; i <= n; ++i) {
+      const double a = 2.0 * M_PI * (side > 0 ? i : n - i) / n;
+      glVertex3d(radius * std::cos(a), side * width / 2, radius * std::sin(a));
+    }
+    glEnd();
+  }
+}
+
+void load(const Eigen::Matrix4d& m) { glLoadMatrixd(m.data()); }  // Eigen is column-major, as GL wants
+
+}  // namespace
+
+CameraKind parse_camera(const std::string& text) {
+  if (text == "chase") return CameraKind::chase;
+  if (text == "top") return CameraKind::top;
+  if (text == "overview") return CameraKind::overview;
+  throw InputError("command line", "--camera", text, "expected chase, top or overview");
+}
+
+Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, double smoothed_heading, double aspect) {
+  Camera c;
+  const Eigen::Vector3d ground(pose.position.x(), pose.position.y(), 0.0);
+  if (kind == CameraKind::chase) {
+    const Eigen::Vector3d dir(std::cos(smoothed_heading), std::sin(smoothed_heading), 0.0);
+    // Behind and above, looking down past the car so it sits above the plots.
+    c.eye = ground - 12.0 * dir + Eigen::Vector3d(0, 0, 5.0);
+    c.target = ground + 5.0 * dir + Eigen::Vector3d(0, 0, -1.5);
+    c.vertical_fov = 0.85;
+  } else if (kind == CameraKind::top) {
+    c.eye = ground + Eigen::Vector3d(0, 0, 45.0);
+    c.target = ground;
+    c.up = Eigen::Vector3d(std::cos(pose.heading), std::sin(pose.heading), 0.0);  // heading up
+    c.vertical_fov = 0.8;
+  } else {
+    double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
+    for (const planner::PlanRow& r : run.plan.rows) x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
+    c.vertical_fov = 0.8;
+    const double half = 0.5 * std::max((x1 - x0) / aspect, y1 - y0) * 1.12 + 10.0;
+    c.target = Eigen::Vector3d(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0);
+    c.eye = c.target + Eigen::Vector3d(0, 0, half / std::tan(c.vertical_fov / 2.0));
+    c.up = Eigen::Vector3d(0, 1, 0);
+    c.far_plane = c.eye.z() * 2.0 + 100.0;
+  }
+  return c;
+}
+
+struct SceneRenderer::Impl {
+  GLuint static_list = 0;
+  double wheel_radius = 0.35, wheel_width = 0.22, track = 1.62, a = 1.2, b = 1.48, body_width = 1.87, cog_height = 0.6;
+};
+
+SceneRenderer::SceneRenderer(const RunData& run) : impl_(std::make_unique<Impl>()) {
+  impl_->static_list = glGenLists(1);
+  glNewList(impl_->static_list, GL_COMPILE);
+  // Ground.
+  double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
+  for (const planner::PlanRow& r : run.plan.rows) x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
+  const double margin = 2000.0;
+  glColor3f(0.42f, 0.55f, 0.33f);
+  glBegin(GL_QUADS);
+  quad({x0 - margin, y0 - margin, -0.02}, {x1 + margin, y0 - margin, -0.02}, {x1 + margin, y1 + margin, -0.02},
+       {x0 - margin, y1 + margin, -0.02}, {0, 0, 1});
+  glEnd();
+
+  if (run.route) {
+    const scenarios::Route& route = *run.route;
+    const double step = 1.0;
+    const int n = std::max(2, static_cast<int>(std::ceil(route.length() / step)));
+    // A band along one lane edge: offsets `inner`..`outer` from the edge, outward positive; side +1 left, -1 right.
+    auto edge_band = [&](double inner, double outer, double side, double z) {
+      glBegin(GL_QUAD_STRIP);
+      glNormal3d(0, 0, 1);
+      for (int i = 0; i <= n; ++i) {
+        const double s = route.length() * i / n;
+        const scenarios::CentrePoint c = route.at(s);
+        const double half = route.lane_width_at(s) / 2.0;
+        const Eigen::Vector2d a = c.position() + side * (half + inner) * c.left_normal();
+        const Eigen::Vector2d b = c.position() + side * (half + outer) * c.left_normal();
+        glVertex3d(a.x(), a.y(), z);
+        glVertex3d(b.x(), b.y(), z);
+      }
+      glEnd();
+    };
+    // Roundabout islands and carriageways: full circles around each circulation arc.
+    double s_start = 0.0;
+    for (const scenarios::Primitive& prim : route.scenario().primitives) {
+      const bool circulation = prim.roundabout >= 0 && prim.curvature > 0.0;
+      if (circulation) {
+        const scenarios::CentrePoint c = route.at(s_start);
+        const double radius = 1.0 / prim.curvature;
+        const Eigen::Vector2d centre = c.position() + radius * c.left_normal();
+        const double outer = radius + prim.lane_width / 2.0 + kShoulder, inner = radius - prim.lane_width / 2.0;
+        glColor3f(0.24f, 0.24f, 0.26f);
+        glBegin(GL_QUAD_STRIP);
+        glNormal3d(0, 0, 1);
+        for (int i = 0; i <= 96; ++i) {
+          const double t = 2.0 * M_PI * i / 96;
+          glVertex3d(centre.x() + inner * std::cos(t), centre.y() + inner * std::sin(t), 0.0);
+          glVertex3d(centre.x() + outer * std::cos(t), centre.y() + outer * std::sin(t), 0.0);
+        }
+        glEnd();
+        glColor3f(0.30f, 0.50f, 0.25f);  // central island, raised slightly
+        glBegin(GL_TRIANGLE_FAN);
+        glNormal3d(0, 0, 1);
+        glVertex3d(centre.x(), centre.y(), 0.02);
+        for (int i = 0; i <= 96; ++i) {
+          const double t = 2.0 * M_PI * i / 96;
+          glVertex3d(centre.x() + (inner - 0.3) * std::cos(t), centre.y() + (inner - 0.3) * std::sin(t), 0.02);
+        }
+        glEnd();
+      }
+      s_start += prim.length;
+    }
+    // Asphalt: the lane plus shoulders.
+    glColor3f(0.24f, 0.24f, 0.26f);
+    glBegin(GL_QUAD_STRIP);
+    glNormal3d(0, 0, 1);
+    for (int i = 0; i <= n; ++i) {
+      const double s = route.length() * i / n;
+      const scenarios::CentrePoint c = route.at(s);
+      const double half = route.lane_width_at(s) / 2.0 + kShoulder;
+      const Eigen::Vector2d l = c.position() + half * c.left_normal(), r = c.position() - half * c.left_normal();
+      glVertex3d(l.x(), l.y(), 0.001);
+      glVertex3d(r.x(), r.y(), 0.001);
+    }
+    glEnd();
+    // Lane edge markings.
+    glColor3f(0.95f, 0.95f, 0.92f);
+    edge_band(-0.15, 0.0, 1.0, 0.005);
+    edge_band(-0.15, 0.0, -1.0, 0.005);
+  }
+  // Planned path.
+  glDisable(GL_LIGHTING);
+  glLineWidth(3.0f);
+  glColor3f(0.15f, 0.40f, 0.95f);
+  glBegin(GL_LINE_STRIP);
+  for (const planner::PlanRow& r : run.plan.rows) glVertex3d(r.x, r.y, 0.03);
+  glEnd();
+  if (run.log) {
+    glColor3f(1.0f, 0.55f, 0.05f);
+    glLineWidth(2.0f);
+    glBegin(GL_LINE_STRIP);
+    for (const tracking::LogRow& r : run.log->rows) glVertex3d(r.x, r.y, 0.04);
+    glEnd();
+  }
+  glEnable(GL_LIGHTING);
+  glEndList();
+}
+
+SceneRenderer::~SceneRenderer() {
+  if (impl_ && impl_->static_list) glDeleteLists(impl_->static_list, 1);
+}
+
+void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int width, int height) const {
+  glViewport(0, 0, width, height);
+  glClearColor(0.63f, 0.76f, 0.90f, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glEnable(GL_LIGHTING);
+  glEnable(GL_LIGHT0);
+  glEnable(GL_COLOR_MATERIAL);
+  glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
+  glEnable(GL_NORMALIZE);
+  glShadeModel(GL_SMOOTH);
+  glMatrixMode(GL_PROJECTION);
+  load(camera.projection(double(width) / double(height)));
+  glMatrixMode(GL_MODELVIEW);
+  load(camera.view());
+  const GLfloat light_dir[] = {0.35f, 0.45f, 1.0f, 0.0f}, ambient[] = {0.45f, 0.45f, 0.45f, 1.0f}, diffuse[] = {0.65f, 0.65f, 0.62f, 1.0f};
+  glLightfv(GL_LIGHT0, GL_POSITION, light_dir);  // in world coordinates: set after the view
+  glLightfv(GL_LIGHT0, GL_AMBIENT, ambient);
+  glLightfv(GL_LIGHT0, GL_DIFFUSE, diffuse);
+  glCallList(impl_->static_list);
+
+  // Vehicle body: a lower box and a cabin, posed by yaw, pitch and roll about the CoG.
+  glPushMatrix();
+  glTranslated(pose.position.x(), pose.position.y(), pose.position.z());
+  glRotated(pose.heading * 180.0 / M_PI, 0, 0, 1);
+  glRotated(pose.pitch * 180.0 / M_PI, 0, 1, 0);
+  glRotated(pose.roll * 180.0 / M_PI, 1, 0, 0);
+  glColor3fv(body_colour);
+  glPushMatrix();
+  glTranslated(-0.14, 0.0, 0.22);  // body from 0.45 m above the road: the wheels show below it
+  box(4.5, impl_->body_width, 0.70);
+  glPopMatrix();
+  glColor3f(0.16f, 0.20f, 0.28f);  // glasshouse
+  glPushMatrix();
+  glTranslated(-0.40, 0.0, 0.82);
+  box(2.5, impl_->body_width - 0.14, 0.50);
+  glPopMatrix();
+  glPopMatrix();
+
+  // Wheels from the log (steering and rolling included), or at nominal places.
+  for (int i = 0; i < 4; ++i) {
+    glPushMatrix();
+    if (pose.has_wheels) {
+      const Eigen::Vector3d& p = pose.wheel_position[static_cast<std::size_t>(i)];
+      glTranslated(p.x(), p.y(), p.z());
+      // Bullet's wheel frame: x forward, y along the axle (right), z up; a rotation matrix into GL.
+      const Eigen::Matrix3d r = pose.wheel_orientation[static_cast<std::size_t>(i)].toRotationMatrix();
+      Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+      m.topLeftCorner<3, 3>() = r;
+      glMultMatrixd(m.data());
+    } else {
+      const double lx = i < 2 ? impl_->a : -impl_->b, ly = (i % 2 == 0 ? 0.5 : -0.5) * impl_->track;
+      glTranslated(pose.position.x(), pose.position.y(), 0.0);
+      glRotated(pose.heading * 180.0 / M_PI, 0, 0, 1);
+      glTranslated(lx, ly, impl_->wheel_radius);
+    }
+    wheel(impl_->wheel_radius, impl_->wheel_width);
+    glPopMatrix();
+  }
+  glFinish();
+}
+
+}  // namespace calmride::render
