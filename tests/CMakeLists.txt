@@ -30,3 +30,6 @@ calmride_test(test_vehicle test_vehicle.cpp)
 
 set(CALMRIDE_TEST_LIBS calmride_tracking)
 calmride_test(test_tracking test_tracking.cpp)
+
+set(CALMRIDE_TEST_LIBS calmride_render)
+calmride_test(test_render test_render.cpp)

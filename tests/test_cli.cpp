@@ -50,7 +50,7 @@ void write(const fs::path& p, const std::string& text) { std::ofstream(p) << tex
 }  // namespace
 
 TEST(Cli, HelpAndVersion) {
-  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "track --help", "run --help"}) {
+  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "track --help", "render --help", "plot --help", "run --help"}) {
     const Result r = run(args);
     EXPECT_EQ(r.code, 0) << args << "\n" << r.out;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << args;
@@ -188,4 +188,21 @@ TEST(Cli, TrackRejectsBadInput) {
   EXPECT_EQ(car.code, 2);
   EXPECT_NE(car.out.find("mass"), std::string::npos) << car.out;
   EXPECT_EQ(run("track --plan " + dir.string() + " --controller mpc").code, 2);
+}
+
+TEST(Cli, RenderAndPlotARun) {
+  const fs::path dir = scratch("render");
+  ASSERT_EQ(run("-q plan --scenario s-bend --objective ma --weight 2 --out " + dir.string()).code, 0);
+  const Result odd = run("render --run " + dir.string() + " --out " + (dir / "v.mp4").string() + " --width 321 --height 240");
+  EXPECT_EQ(odd.code, 2) << odd.out;
+  EXPECT_NE(odd.out.find("even"), std::string::npos) << odd.out;
+  EXPECT_FALSE(fs::exists(dir / "v.mp4"));
+  const Result video = run("-q render --run " + dir.string() + " --out " + (dir / "v.mp4").string() +
+                           " --width 320 --height 180 --fps 5 --start 0 --end 2 --camera overview");
+  EXPECT_EQ(video.code, 0) << video.out;
+  EXPECT_TRUE(fs::exists(dir / "v.mp4"));
+  const Result plot = run("-q plot --run " + dir.string() + " --format svg");
+  EXPECT_EQ(plot.code, 0) << plot.out;
+  EXPECT_TRUE(fs::exists(dir / "figure_motion.svg"));
+  EXPECT_EQ(run("plot --run " + (dir / "missing").string()).code, 2);
 }

@@ -179,7 +179,7 @@ VideoStats render_video(const RunData& run, const VideoOptions& o, const std::fu
   const std::unique_ptr<OffscreenContext> context = create_offscreen_context(o.width, o.height);
   FrameComposer composer(run, *context, o.camera);
   const double start = o.start.value_or(0.0), end = std::min(o.end.value_or(run.duration()), run.duration());
-  const int frames = std::max(1, static_cast<int>(std::floor((end - start) * o.fps)) + 1);
+  const int frames = std::max(1, static_cast<int>(std::floor((end - start) * o.fps + 1e-9)) + 1);
 
   FILE* pipe = nullptr;
   std::filesystem::path partial;

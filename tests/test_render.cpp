@@ -1,0 +1,207 @@
+// Rendering with real pixels: the car and the road where the camera math puts
+// them, plotted curves through the expected pixels, the overlay clear of the
+// car, MP4 output checked with ffprobe, identical frames for identical inputs.
+#include "calmride/planner/integral.hpp"
+#include "calmride/render/offscreen.hpp"
+#include "calmride/render/plot.hpp"
+#include "calmride/render/run_data.hpp"
+#include "calmride/render/video.hpp"
+#include "calmride/scenarios/input_error.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+using namespace calmride;
+using namespace calmride::render;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A constant-speed plan along the centre of a built-in route, written as a run directory.
+fs::path write_run(const std::string& scenario, double speed, const std::string& name) {
+  const scenarios::Route route(scenarios::load_scenario(scenario));
+  std::vector<double> s, offsets, speeds;
+  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(speed);
+  planner::Plan plan = planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds,
+                                              planner::initial_previous_point(route));
+  plan.scenario_source = scenario;
+  const fs::path dir = fs::temp_directory_path() / ("calmride_render_" + name);
+  fs::remove_all(dir);
+  planner::write_plan(dir, plan);
+  return dir;
+}
+
+struct Pixel {
+  int r, g, b;
+};
+Pixel pixel(const OffscreenContext& c, double x, double y) {
+  const int px = static_cast<int>(x), py = static_cast<int>(y);
+  const std::uint8_t* p = c.pixels() + 4 * (static_cast<std::size_t>(py) * c.width() + px);
+  return {p[2], p[1], p[0]};  // stored B, G, R, A
+}
+
+std::string run_command(const std::string& command) {
+  std::string out;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (!pipe) return out;
+  std::array<char, 512> buffer;
+  while (std::fgets(buffer.data(), buffer.size(), pipe)) out += buffer.data();
+  ::pclose(pipe);
+  return out;
+}
+
+}  // namespace
+
+TEST(Render, CarAndRoadAppearWhereTheCameraMathPutsThem) {
+  const RunData run = load_run(write_run("s-bend", 10.0, "scene"));
+  auto context = create_offscreen_context(640, 480);
+  FrameComposer composer(run, *context, CameraKind::top);
+  const double t = 2.0;  // on the first straight, heading east
+  composer.compose(t, 0.0);
+  const VehiclePose pose = run.pose_at(t);
+  const Camera& cam = composer.camera();
+  // The bonnet (ahead of the glasshouse), its colour red dominant.
+  const auto car = cam.project(pose.position + Eigen::Vector3d(1.5, 0.0, 0.57), 640, 480);
+  ASSERT_TRUE(car.has_value());
+  const Pixel body = pixel(*context, car->x(), car->y());
+  EXPECT_GT(body.r, 120);
+  EXPECT_GT(body.r, 2 * body.g);
+  EXPECT_GT(body.r, 2 * body.b);
+  // Asphalt 1 m right of the lane centre, 8 m behind the car: grey.
+  const auto road = cam.project(Eigen::Vector3d(pose.position.x() - 8.0, pose.position.y() - 1.0, 0.0), 640, 480);
+  ASSERT_TRUE(road.has_value());
+  const Pixel asphalt = pixel(*context, road->x(), road->y());
+  EXPECT_LT(std::abs(asphalt.r - asphalt.g), 12);
+  EXPECT_LT(std::abs(asphalt.g - asphalt.b), 12);
+  EXPECT_LT(asphalt.r, 110);
+  // Grass 12 m to the side: green dominant.
+  const auto side = cam.project(Eigen::Vector3d(pose.position.x(), pose.position.y() + 12.0, 0.0), 640, 480);
+  ASSERT_TRUE(side.has_value());
+  const Pixel grass = pixel(*context, side->x(), side->y());
+  EXPECT_GT(grass.g, grass.r + 15);
+  EXPECT_GT(grass.g, grass.b + 15);
+}
+
+TEST(Render, IdenticalInputsGiveIdenticalFrames) {
+  const RunData run = load_run(write_run("roundabout", 9.0, "determinism"));
+  std::vector<std::uint8_t> first;
+  for (int i = 0; i < 2; ++i) {
+    auto context = create_offscreen_context(320, 240);
+    FrameComposer composer(run, *context, CameraKind::chase);
+    composer.compose(0.0, 0.0);
+    composer.compose(3.0, 3.0);
+    const std::vector<std::uint8_t> frame(context->pixels(), context->pixels() + 320 * 240 * 4);
+    if (i == 0) first = frame;
+    else EXPECT_TRUE(frame == first);
+  }
+}
+
+TEST(Render, DefaultOverlayLeavesTheCarVisible) {
+  const RunData run = load_run(write_run("a12-exit", 12.0, "overlay"));
+  auto context = create_offscreen_context(1280, 720);
+  FrameComposer composer(run, *context, CameraKind::chase);
+  for (double t : {5.0, 20.0, 40.0}) {
+    composer.compose(t, 0.0);
+    const VehiclePose pose = run.pose_at(t);
+    const Eigen::Vector3d fwd(std::cos(pose.heading), std::sin(pose.heading), 0.0), left(-fwd.y(), fwd.x(), 0.0);
+    const Eigen::Vector3d ground(pose.position.x(), pose.position.y(), 0.0);
+    for (double along : {-2.4, 2.1})
+      for (double side : {-0.95, 0.95}) {  // the footprint's corners on the road
+        const auto p = composer.camera().project(ground + along * fwd + side * left, 1280, 720);
+        ASSERT_TRUE(p.has_value());
+        EXPECT_LT(p->y(), composer.overlay_band().y) << "t = " << t;
+        EXPECT_GT(p->x(), 0.0);
+        EXPECT_LT(p->x(), 1280.0);
+        EXPECT_FALSE(p->x() < 0.42 * 1280 && p->y() < 0.16 * 720) << "under the text panel at t = " << t;
+      }
+  }
+}
+
+TEST(Plot, AKnownCurvePassesThroughTheExpectedPixels) {
+  cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 600, 400);
+  cairo_t* cr = cairo_create(s);
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  Panel panel{"line", "x", "y", {}, false};
+  Series line{"y = 2x", {0.0, 10.0}, {0.0, 20.0}, {0.0, 0.0, 1.0, 1.0}, 3.0, false};
+  panel.series.push_back(line);
+  const PanelFrame f = draw_panel(cr, panel, {0, 0, 600, 400}, 12.0);
+  cairo_destroy(cr);
+  cairo_surface_flush(s);
+  const unsigned char* data = cairo_image_surface_get_data(s);
+  const int stride = cairo_image_surface_get_stride(s);
+  for (double x : {2.0, 5.0, 8.0}) {
+    const int px = static_cast<int>(std::lround(f.to_x(x))), py = static_cast<int>(std::lround(f.to_y(2.0 * x)));
+    const unsigned char* p = data + py * stride + 4 * px;
+    EXPECT_GT(p[0], 200) << x;  // blue
+    EXPECT_LT(p[2], 60) << x;   // little red
+  }
+  // Off the curve: white background.
+  const unsigned char* q = data + static_cast<int>(f.to_y(15.0)) * stride + 4 * static_cast<int>(f.to_x(2.0));
+  EXPECT_GT(q[2], 200);
+  EXPECT_NEAR(f.to_x(0.0), f.area.x, 1e-9);  // axes span the data
+  cairo_surface_destroy(s);
+}
+
+TEST(Video, Mp4HasTheFramesSizeAndCodecAsked) {
+  const RunData run = load_run(write_run("s-bend", 12.0, "video"));
+  VideoOptions o;
+  o.width = 320, o.height = 240, o.fps = 10.0, o.start = 1.0, o.end = 2.9;
+  o.mp4 = fs::temp_directory_path() / "calmride_render_video" / "clip.mp4";
+  o.frames_dir = fs::temp_directory_path() / "calmride_render_video" / "frames";
+  const VideoStats stats = render_video(run, o);
+  EXPECT_EQ(stats.frames, 20);  // t = 1.0, 1.1, ..., 2.9
+  const std::string probe = run_command("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+                                        "stream=codec_name,width,height,pix_fmt,nb_read_frames -of csv=p=0 " + o.mp4.string());
+  EXPECT_EQ(probe, "h264,320,240,yuv420p,20\n");
+  EXPECT_TRUE(fs::exists(o.frames_dir / "frame_000020.png"));
+  EXPECT_FALSE(fs::exists(o.mp4.parent_path() / "clip.partial.mp4"));
+}
+
+TEST(Video, BadOptionsAreRejectedBeforeRendering) {
+  const RunData run = load_run(write_run("s-bend", 12.0, "badvideo"));
+  VideoOptions o;
+  o.mp4 = fs::temp_directory_path() / "calmride_render_bad" / "x.mp4";
+  o.width = 641;
+  EXPECT_THROW(check_video_options(o, run), InputError);  // odd width for yuv420p
+  o.width = 640;
+  o.start = 100.0;
+  EXPECT_THROW(check_video_options(o, run), InputError);  // past the run's end
+  o.start.reset();
+  o.mp4 = "/proc/calmride/x.mp4";
+  EXPECT_THROW(check_video_options(o, run), InputError);  // unwritable
+  o.mp4 = fs::temp_directory_path() / "calmride_render_bad" / "x.avi";
+  EXPECT_THROW(check_video_options(o, run), InputError);
+  o.mp4 = fs::temp_directory_path() / "calmride_render_bad" / "x.mp4";
+  const std::string path = std::getenv("PATH");
+  ::setenv("PATH", "/nonexistent", 1);
+  try {
+    check_video_options(o, run);
+    ADD_FAILURE() << "missing ffmpeg not detected";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ffmpeg"), std::string::npos);
+  }
+  ::setenv("PATH", path.c_str(), 1);
+  EXPECT_NO_THROW(check_video_options(o, run));
+}
+
+TEST(Figures, PngSvgAndPdfAreWrittenWhole) {
+  const RunData a = load_run(write_run("roundabout", 9.0, "fig_a"));
+  const RunData b = load_run(write_run("roundabout", 11.0, "fig_b"));
+  const fs::path dir = fs::temp_directory_path() / "calmride_render_figures";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  for (const char* ext : {".png", ".svg", ".pdf"}) {
+    write_figure({a, b}, dir / (std::string("compare") + ext));
+    EXPECT_GT(fs::file_size(dir / (std::string("compare") + ext)), 10000u) << ext;
+  }
+  cairo_surface_t* png = cairo_image_surface_create_from_png((dir / "compare.png").c_str());
+  EXPECT_EQ(cairo_image_surface_get_width(png), 1652);
+  cairo_surface_destroy(png);
+  EXPECT_THROW(write_figure({a}, dir / "figure.bmp"), InputError);
+  for (const auto& entry : fs::directory_iterator(dir)) EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos);
+}
