@@ -90,11 +90,13 @@ Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, 
     double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
     for (const planner::PlanRow& r : run.plan.rows) x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
     c.vertical_fov = 0.8;
-    const double half = 0.5 * std::max((x1 - x0) / aspect, y1 - y0) * 1.12 + 10.0;
-    c.target = Eigen::Vector3d(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0);
+    // Fit the route into the part of the frame above the overlay plots (the top 70%).
+    const double half = 0.5 * std::max((x1 - x0) / aspect, (y1 - y0) / 0.70) * 1.08 + 10.0;
+    c.target = Eigen::Vector3d(0.5 * (x0 + x1), 0.5 * (y0 + y1) - 0.30 * half, 0.0);
     c.eye = c.target + Eigen::Vector3d(0, 0, half / std::tan(c.vertical_fov / 2.0));
     c.up = Eigen::Vector3d(0, 1, 0);
     c.far_plane = c.eye.z() * 2.0 + 100.0;
+    c.near_plane = 0.25 * c.eye.z();  // depth precision for the road just above the ground
   }
   return c;
 }
@@ -226,6 +228,19 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
   glLightfv(GL_LIGHT0, GL_AMBIENT, ambient);
   glLightfv(GL_LIGHT0, GL_DIFFUSE, diffuse);
   glCallList(impl_->static_list);
+
+  // Seen from far away (overview) the car is a few pixels: mark it with a disc.
+  const double distance = (camera.eye - pose.position).norm();
+  if (distance > 300.0) {
+    const double r = 0.012 * distance;
+    glDisable(GL_LIGHTING);
+    glColor3fv(body_colour);
+    glBegin(GL_TRIANGLE_FAN);
+    glVertex3d(pose.position.x(), pose.position.y(), 0.1);
+    for (int i = 0; i <= 32; ++i) glVertex3d(pose.position.x() + r * std::cos(2 * M_PI * i / 32), pose.position.y() + r * std::sin(2 * M_PI * i / 32), 0.1);
+    glEnd();
+    glEnable(GL_LIGHTING);
+  }
 
   // Vehicle body: a lower box and a cabin, posed by yaw, pitch and roll about the CoG.
   glPushMatrix();

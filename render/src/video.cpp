@@ -8,6 +8,7 @@
 #include <cairo-svg.h>
 
 #include <chrono>
+#include <set>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -149,9 +150,9 @@ void check_video_options(const VideoOptions& o, const RunData& run) {
                      "H.264 with yuv420p needs an even width and height");
   if (!(o.fps > 0.0) || o.fps > 240.0) throw InputError("command line", "--fps", number_text(o.fps), "must be within (0, 240]");
   const double start = o.start.value_or(0.0), end = o.end.value_or(run.duration());
-  if (start < 0.0 || !(end > start) || start >= run.duration())
+  if (start < 0.0 || !(end >= start) || start > run.duration())
     throw InputError("command line", "--start/--end", number_text(start) + ".." + number_text(end),
-                     "needs 0 <= start < end and start before the run's end (" + number_text(run.duration()) + " s)");
+                     "needs 0 <= start <= end and start within the run (" + number_text(run.duration()) + " s)");
   if (o.mp4.empty() && o.frames_dir.empty()) throw InputError("command line", "--out", "", "give --out FILE.mp4 and/or --frames-dir DIR");
   if (!o.mp4.empty()) {
     if (o.mp4.extension() != ".mp4") throw InputError("command line", "--out", o.mp4.string(), "the video file must end in .mp4");
@@ -236,6 +237,11 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
   const Colour colours[][2] = {{palette::planned, palette::achieved}, {palette::third, palette::fourth},
                                {{0.6, 0.6, 0.1, 1}, {0.1, 0.6, 0.6, 1}}, {{0.4, 0.4, 0.4, 1}, {0.0, 0.0, 0.0, 1}}};
   const bool compare = runs.size() > 1;
+  // Legend tags: "ms integral" style when that tells the runs apart, else the directory names.
+  std::vector<std::string> tags;
+  for (const RunData& run : runs) tags.push_back(std::string(planner::to_string(run.plan.objective)) + " " + run.plan.mode);
+  if (std::set<std::string>(tags.begin(), tags.end()).size() != tags.size())
+    for (std::size_t r = 0; r < runs.size(); ++r) tags[r] = runs[r].name;
   std::vector<Panel> panels = {{"speed", "t (s)", "v (m/s)", {}, true},
                                {"longitudinal acceleration", "t (s)", "a_x (m/s²)", {}, true},
                                {"lateral acceleration", "t (s)", "a_y (m/s²)", {}, true},
@@ -246,7 +252,7 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const RunData& run = runs[r];
     const Colour plan_c = colours[r % 4][0], real_c = colours[r % 4][1];
-    const std::string tag = compare ? run.name + ": " : "";
+    const std::string tag = compare ? tags[r] + ": " : "";
     const TimeSeries &p = run.planned, &a = run.achieved;
     panels[0].series.push_back(series(tag + "planned", p.t, p.v, plan_c, 1.6));
     panels[1].series.push_back(series(tag + "planned", p.t, p.ax, plan_c, 1.4));
@@ -283,7 +289,10 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
   cairo_set_source_rgb(cr, 0.1, 0.1, 0.12);
   std::string title = runs.front().plan.scenario + ": ";
   for (std::size_t r = 0; r < runs.size(); ++r)
-    title += (r ? " vs " : "") + runs[r].name + " (" + planner::to_string(runs[r].plan.objective) + ", " + runs[r].plan.mode + ")";
+    title += (r ? " vs " : "") + runs[r].name + (compare ? "" : std::string(" (") + planner::to_string(runs[r].plan.objective) + ", " + runs[r].plan.mode + ")");
+  cairo_text_extents_t extents;
+  cairo_text_extents(cr, title.c_str(), &extents);
+  if (extents.width > page_w - 60.0) cairo_set_font_size(cr, 11.0 * (page_w - 60.0) / extents.width);  // fit the page
   cairo_move_to(cr, 40.0, 28.0);
   cairo_show_text(cr, title.c_str());
   const double top = 38.0, height = (page_h - top - 20.0) / static_cast<double>(panels.size());
