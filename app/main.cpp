@@ -231,8 +231,8 @@ void render_run(const RenderArgs& args, const fs::path& run_dir, const fs::path&
       std::cerr << "\rcalmride: rendering frame " << done << "/" << total << (done == total ? "\n" : "") << std::flush;
   });
   std::cout << "rendered      " << stats.frames << " frames " << args.width << "x" << args.height << " in " << fixed(stats.total_s, 1)
-            << " s (" << fixed(stats.frames / stats.total_s, 1) << " fps; scene+overlay " << fixed(stats.scene_s, 1) << " s, encoding "
-            << fixed(stats.encode_s, 1) << " s)\n";
+            << " s (" << fixed(stats.frames / stats.total_s, 1) << " fps; scene " << fixed(stats.scene_s, 1) << " s, overlay "
+            << fixed(stats.overlay_s, 1) << " s, handing to the encoder " << fixed(stats.encode_s, 1) << " s)\n";
   if (!mp4.empty()) std::cout << "written       " << mp4.string() << "\n";
   if (!frames.empty()) std::cout << "written       " << frames.string() << "/frame_*.png\n";
 }

@@ -108,7 +108,10 @@ void FrameComposer::compose(double t, double dt) {
   }
   const int w = context_.width(), h = context_.height();
   camera_ = camera_for(kind_, run_, pose, smoothed_heading_, double(w) / double(h));
+  const auto start = Clock::now();
   scene_->draw(pose, camera_, w, h);
+  const auto drawn = Clock::now();
+  scene_s_ += seconds(start, drawn);
 
   cairo_surface_t* frame = cairo_image_surface_create_for_data(context_.mutable_pixels(), CAIRO_FORMAT_ARGB32, w, h, 4 * w);
   cairo_t* cr = cairo_create(frame);
@@ -140,6 +143,7 @@ void FrameComposer::compose(double t, double dt) {
   cairo_destroy(cr);
   cairo_surface_flush(frame);
   cairo_surface_destroy(frame);
+  overlay_s_ += seconds(drawn, Clock::now());
 }
 
 void check_video_options(const VideoOptions& o, const RunData& run) {
@@ -195,10 +199,8 @@ VideoStats render_video(const RunData& run, const VideoOptions& o, const std::fu
   }
   for (int i = 0; i < frames; ++i) {
     const double t = start + i / o.fps;
-    const auto a = Clock::now();
     composer.compose(t, i == 0 ? 0.0 : 1.0 / o.fps);
     const auto b = Clock::now();
-    stats.scene_s += seconds(a, b);
     if (pipe && std::fwrite(context->pixels(), 4, static_cast<std::size_t>(o.width) * o.height, pipe) !=
                     static_cast<std::size_t>(o.width) * o.height) {
       ::pclose(pipe);
@@ -229,6 +231,8 @@ VideoStats render_video(const RunData& run, const VideoOptions& o, const std::fu
     }
     std::filesystem::rename(partial, o.mp4);
   }
+  stats.scene_s = composer.scene_seconds();
+  stats.overlay_s = composer.overlay_seconds();
   stats.total_s = seconds(t_start, Clock::now());
   return stats;
 }

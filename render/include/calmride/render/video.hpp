@@ -25,6 +25,8 @@ class FrameComposer {
   const Camera& camera() const { return camera_; }
   const std::vector<PanelFrame>& panels() const { return panels_; }  // overlay plot areas (device pixels)
   Rect overlay_band() const;  // the region the plots cover
+  double scene_seconds() const { return scene_s_; }      // accumulated wall-clock in the 3D pass (incl. glFinish)
+  double overlay_seconds() const { return overlay_s_; }  // accumulated in the Cairo overlay pass
 
  private:
   const RunData& run_;
@@ -35,6 +37,7 @@ class FrameComposer {
   double smoothed_heading_ = 0.0;
   cairo_surface_t* band_ = nullptr;  // the plots without cursors, drawn once
   std::vector<PanelFrame> panels_;
+  double scene_s_ = 0.0, overlay_s_ = 0.0;
 };
 
 struct VideoOptions {
@@ -48,7 +51,10 @@ struct VideoOptions {
 
 struct VideoStats {
   int frames = 0;
-  double total_s = 0, scene_s = 0, overlay_s = 0, encode_s = 0;  // wall-clock; encode = time spent handing frames over
+  // Wall-clock: scene = 3D drawing and glFinish (the pixels are then already in
+  // memory, OSMesa needs no separate read-back); encode = time spent handing
+  // frames to ffmpeg, which encodes on the other core, and writing PNGs.
+  double total_s = 0, scene_s = 0, overlay_s = 0, encode_s = 0;
 };
 
 // Checks before any rendering work: even positive size (yuv420p), fps > 0,
