@@ -161,7 +161,7 @@ Eigen::VectorXd PlanningProblem::initial_guess() const {
 }
 
 template <class T>
-void PlanningProblem::segment(int k, const T* z, T& cost, T next[4]) const {
+internal::SegmentKinematics<T> PlanningProblem::kinematics(int k, const T* z) const {
   const std::size_t kk = static_cast<std::size_t>(k);
   auto point = [&](std::size_t station, const T& y, T out[2]) {
     out[0] = setup_.centres[station].x() + y * setup_.normals[station].x();
@@ -176,7 +176,12 @@ void PlanningProblem::segment(int k, const T* z, T& cost, T next[4]) const {
   }
   point(kk, z[1], p0);
   point(kk + 1, z[2], p1);
-  const auto s = internal::segment_kinematics(p_prev, p0, p1, z[3], z[4]);
+  return internal::segment_kinematics(p_prev, p0, p1, z[3], z[4]);
+}
+
+template <class T>
+void PlanningProblem::segment(int k, const T* z, T& cost, T next[4]) const {
+  const auto s = kinematics(k, z);
   if (objective_ == Objective::ms) {
     lon_filter_.step(z + 5, s.ax, s.dt, next);
     lat_filter_.step(z + 7, s.ay, s.dt, next + 2);
@@ -294,20 +299,7 @@ void PlanningProblem::differentiate_ms() {
     for (int i = 0; i < 9; ++i) zv[i] = idx[i] >= 0 ? x_[static_cast<std::size_t>(idx[i])] : 0.0;
     J5 z[5];
     for (int i = 0; i < 5; ++i) z[i] = idx[i] >= 0 ? J5::variable(zv[i], i) : J5(0.0);
-    const auto point = [&](std::size_t station, const J5& y, J5 out[2]) {
-      out[0] = setup_.centres[station].x() + y * setup_.normals[station].x();
-      out[1] = setup_.centres[station].y() + y * setup_.normals[station].y();
-    };
-    J5 p_prev[2], p0[2], p1[2];
-    if (k == 0) {
-      p_prev[0] = J5(setup_.previous_point.x());
-      p_prev[1] = J5(setup_.previous_point.y());
-    } else {
-      point(kk - 1, z[0], p_prev);
-    }
-    point(kk, z[1], p0);
-    point(kk + 1, z[2], p1);
-    const auto s = internal::segment_kinematics(p_prev, p0, p1, z[3], z[4]);
+    const auto s = kinematics(k, z);
 
     J9 next[4];
     for (int axis = 0; axis < 2; ++axis) {

@@ -18,6 +18,9 @@
 #include <vector>
 
 namespace calmride::planner {
+namespace internal {
+template <class T> struct SegmentKinematics;
+}
 
 enum class Objective { ms, ma };
 const char* to_string(Objective objective);
@@ -72,6 +75,8 @@ class PlanningProblem final : public Nlp {
   void differentiate_ms();  // MS: kinematics over 5 variables, filter terms composed by hand
   void store_derivatives(std::size_t k, int local, const double* cost_g, const double* cost_h, const double* const* next_g,
                          const double* const* next_h);
+  // Segment k's kinematics from its local [y_{k-1}, y_k, y_{k+1}, v_k, v_{k+1}].
+  template <class T> internal::SegmentKinematics<T> kinematics(int k, const T* z) const;
   template <class T> void segment(int k, const T* z, T& cost, T next[4]) const;
   void evaluate_values();
   void resize_caches();
