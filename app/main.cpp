@@ -11,6 +11,7 @@
 #include "calmride/scenarios/json_fields.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "calmride/tracking/closed_loop.hpp"
+#include "calmride/tracking/drive_log.hpp"
 #include "calmride/tracking/feasibility.hpp"
 #include "calmride/vehicle/vehicle.hpp"
 
@@ -323,6 +324,61 @@ int run_cli(int argc, char** argv) {
   plot_cmd->add_option("--format", plot_format, "png, svg or pdf")->check(CLI::IsMember({"png", "svg", "pdf"}))->capture_default_str();
   plot_cmd->add_option("--out", plot_out, "directory for the figure (default: the run directory)");
   plot_cmd->callback([&] { plot_runs(plot_run, plot_compare, plot_format, plot_out); });
+
+  std::string synth_run, synth_out, synth_outage;
+  tracking::SynthOptions synth;
+  auto* synth_cmd = app.add_subcommand("synth-log", "a realistic GPS + IMU log from a simulated drive (achieved.csv)");
+  synth_cmd->add_option("--run", synth_run, "run directory holding achieved.csv")->required();
+  synth_cmd->add_option("--gps-rate", synth.gps_rate, "GPS rate, Hz")->capture_default_str();
+  synth_cmd->add_option("--imu-rate", synth.imu_rate, "IMU rate, Hz")->capture_default_str();
+  synth_cmd->add_option("--gps-noise", synth.gps_noise, "GPS position noise, m (std per axis)")->capture_default_str();
+  synth_cmd->add_option("--imu-noise", synth.imu_noise, "IMU acceleration noise, m/s^2 (std)")->capture_default_str();
+  synth_cmd->add_option("--imu-bias", synth.imu_bias, "IMU acceleration bias, m/s^2 (both axes)")->capture_default_str();
+  synth_cmd->add_option("--outage", synth_outage, "GPS outage T0:T1, s (e.g. 20:35)");
+  synth_cmd->add_option("--seed", synth.seed, "random seed")->capture_default_str();
+  synth_cmd->add_option("--out", synth_out, "log file to write (CSV)")->required();
+  synth_cmd->callback([&] {
+    if (!synth_outage.empty()) {
+      const auto colon = synth_outage.find(':');
+      char* end = nullptr;
+      const double t0 = std::strtod(synth_outage.c_str(), &end);
+      const double t1 = colon == std::string::npos ? 0.0 : std::strtod(synth_outage.c_str() + colon + 1, nullptr);
+      if (colon == std::string::npos || end != synth_outage.c_str() + colon || !(t1 > t0))
+        throw InputError("command line", "--outage", synth_outage, "expected T0:T1 with T0 < T1, in seconds");
+      synth.outage = std::make_pair(t0, t1);
+    }
+    const tracking::SimLog truth = tracking::read_sim_log(synth_run);
+    output::write_file_atomic(synth_out, tracking::synth_log_csv(truth, synth));
+    std::cout << "written       " << synth_out << "\n";
+  });
+
+  std::string eval_log, eval_scenario = scenarios::default_scenario_name, eval_out;
+  auto* eval_cmd = app.add_subcommand("evaluate", "reconstruct a human drive from a GPS + IMU log and score its comfort");
+  eval_cmd->add_option("--log", eval_log, "drive log CSV (docs/DRIVES.md)")->required()->check(CLI::ExistingFile);
+  eval_cmd->add_option("--scenario", eval_scenario, "the route driven (built-in name or file)")->capture_default_str();
+  eval_cmd->add_option("--out", eval_out, "directory for reconstructed.csv, summary.json and figure_fusion.png")->required();
+  eval_cmd->callback([&] {
+    const scenarios::Route route(scenarios::load_scenario(eval_scenario));
+    const tracking::DriveLog log = tracking::read_drive_log(eval_log, route);
+    const tracking::Reconstruction r = tracking::reconstruct(log, route);
+    const planner::ComfortMetrics& m = r.metrics;
+    const fs::path dir(eval_out);
+    output::prepare_directory(dir);
+    output::write_file_atomic(dir / "reconstructed.csv", tracking::reconstruction_table(r).text());
+    output::write_json_atomic(dir / "summary.json",
+                              {{"scenario", route.scenario().name}, {"log", eval_log}, {"travel_time_s", r.t_end - r.t_start},
+                               {"t_start_s", r.t_start}, {"t_end_s", r.t_end}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma}, {"msdv", m.msdv},
+                               {"msdv_iso_wf", m.msdv_iso_wf}, {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay}, {"peak_a", m.peak_a},
+                               {"gps_outages", r.outages}, {"filled_fixes", r.filled_fixes}});
+    render::write_fusion_figure(log, r, dir / "figure_fusion.png");
+    std::cout << "drive         " << route.scenario().name << ": travel time " << fixed(r.t_end - r.t_start, 2) << " s, "
+              << r.outages << " GPS outage(s), " << r.filled_fixes << " fixes interpolated\n"
+              << "comfort       D_MS " << fixed(m.d_ms, 2) << ", D_MA " << fixed(m.d_ma, 2) << " m^2/s^3, MSDV " << fixed(m.msdv, 3)
+              << ", ISO Wf " << fixed(m.msdv_iso_wf, 3) << " m/s^1.5; peaks ax " << fixed(m.peak_ax, 2) << ", ay " << fixed(m.peak_ay, 2)
+              << " m/s^2\n"
+              << "written       " << (dir / "reconstructed.csv").string() << ", " << (dir / "summary.json").string() << ", "
+              << (dir / "figure_fusion.png").string() << "\n";
+  });
 
   std::string run_root = "output";
   TrackArgs run_track;

@@ -29,7 +29,7 @@ set(CALMRIDE_TEST_LIBS calmride_vehicle)
 calmride_test(test_vehicle test_vehicle.cpp)
 
 set(CALMRIDE_TEST_LIBS calmride_tracking)
-calmride_test(test_tracking test_tracking.cpp)
+calmride_test(test_tracking test_tracking.cpp test_drive.cpp)
 
 set(CALMRIDE_TEST_LIBS calmride_render)
 calmride_test(test_render test_render.cpp)

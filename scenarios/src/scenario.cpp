@@ -166,6 +166,14 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
     f.fail("station_spacing", number_text(s.station_spacing),
            "is longer than the route (" + number_text(length) + " m)");
 
+  if (f.has("geo_origin")) {
+    const JsonFields g = f.object("geo_origin");
+    Scenario::GeoPoint geo{g.number("lat_deg"), g.number("lon_deg")};
+    if (std::abs(geo.lat_deg) > 85.0) g.fail("lat_deg", number_text(geo.lat_deg), "must be within [-85, 85] degrees");
+    if (std::abs(geo.lon_deg) > 180.0) g.fail("lon_deg", number_text(geo.lon_deg), "must be within [-180, 180] degrees");
+    g.reject_unknown_keys();
+    s.geo_origin = geo;
+  }
   if (const nlohmann::json* planner = f.raw("planner")) {
     if (!planner->is_object()) f.fail("planner", planner->dump(), "expected a JSON object");
     s.planner_overrides = *planner;

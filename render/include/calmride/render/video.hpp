@@ -5,6 +5,7 @@
 #include "calmride/render/plot.hpp"
 #include "calmride/render/run_data.hpp"
 #include "calmride/render/scene.hpp"
+#include "calmride/tracking/drive_log.hpp"
 
 #include <filesystem>
 #include <functional>
@@ -69,5 +70,9 @@ VideoStats render_video(const RunData& run, const VideoOptions& options,
 // accelerations, lateral offset, and with logs: lateral error, friction use) to
 // `path`; the format follows its extension: .png, .svg or .pdf.
 void write_figure(const std::vector<RunData>& runs, const std::filesystem::path& path);
+
+// The human-drive figure, raw vs fused: GPS fixes, IMU dead reckoning and the
+// fused path in the plane; GPS and fused speed; IMU and fused accelerations.
+void write_fusion_figure(const tracking::DriveLog& log, const tracking::Reconstruction& fused, const std::filesystem::path& path);
 
 }  // namespace calmride::render

@@ -54,6 +54,11 @@ struct Scenario {
   std::optional<double> final_speed;  // m/s
   double initial_offset = 0.0;  // m, lateral offset of the first waypoint
   std::vector<SpeedRange> speed_ranges;
+  // Latitude/longitude (deg) of the start pose, to project GPS logs (optional).
+  struct GeoPoint {
+    double lat_deg = 0.0, lon_deg = 0.0;
+  };
+  std::optional<GeoPoint> geo_origin;
   // Optional "planner" object, validated by the planner's options reader.
   nlohmann::json planner_overrides;
 };
