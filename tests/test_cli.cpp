@@ -50,7 +50,7 @@ void write(const fs::path& p, const std::string& text) { std::ofstream(p) << tex
 }  // namespace
 
 TEST(Cli, HelpAndVersion) {
-  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "track --help", "render --help", "plot --help", "run --help"}) {
+  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "track --help", "render --help", "plot --help", "synth-log --help", "evaluate --help", "run --help"}) {
     const Result r = run(args);
     EXPECT_EQ(r.code, 0) << args << "\n" << r.out;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << args;
@@ -205,4 +205,24 @@ TEST(Cli, RenderAndPlotARun) {
   EXPECT_EQ(plot.code, 0) << plot.out;
   EXPECT_TRUE(fs::exists(dir / "figure_motion.svg"));
   EXPECT_EQ(run("plot --run " + (dir / "missing").string()).code, 2);
+}
+
+TEST(Cli, SynthesiseAndEvaluateADrive) {
+  const fs::path dir = scratch("drive");
+  ASSERT_EQ(run("-q plan --scenario roundabout --objective ma --weight 2 --out " + dir.string()).code, 0);
+  ASSERT_EQ(run("-q track --plan " + dir.string()).code, 0);
+  EXPECT_EQ(run("synth-log --run " + dir.string() + " --outage 9:3 --out " + (dir / "x.csv").string()).code, 2);
+  ASSERT_EQ(run("-q synth-log --run " + dir.string() + " --seed 3 --out " + (dir / "drive.csv").string()).code, 0);
+  ASSERT_EQ(run("-q synth-log --run " + dir.string() + " --seed 3 --out " + (dir / "again.csv").string()).code, 0);
+  EXPECT_EQ(slurp(dir / "drive.csv"), slurp(dir / "again.csv"));  // seeded
+  const Result r = run("-q evaluate --log " + (dir / "drive.csv").string() + " --scenario roundabout --out " + (dir / "eval").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json s = nlohmann::json::parse(slurp(dir / "eval" / "summary.json"));
+  const nlohmann::json f = nlohmann::json::parse(slurp(dir / "feasibility.json"));
+  EXPECT_NEAR(s["d_ma"].get<double>(), f["comfort"]["d_ma"]["achieved"].get<double>(), 0.1 * f["comfort"]["d_ma"]["achieved"].get<double>());
+  EXPECT_TRUE(fs::exists(dir / "eval" / "figure_fusion.png"));
+  write(dir / "bad.csv", "t,gps_x\n0,1\n");
+  const Result bad = run("evaluate --log " + (dir / "bad.csv").string() + " --scenario roundabout --out " + (dir / "eval2").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("bad.csv"), std::string::npos) << bad.out;
 }
