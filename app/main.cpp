@@ -14,6 +14,7 @@
 #include "calmride/tracking/drive_log.hpp"
 #include "calmride/tracking/feasibility.hpp"
 #include "calmride/vehicle/vehicle.hpp"
+#include "sweep.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -22,6 +23,7 @@
 #include <filesystem>
 #include <iostream>
 #include <optional>
+#include <thread>
 #include <unistd.h>
 
 namespace {
@@ -113,11 +115,10 @@ struct PlanArgs {
   bool allow_suboptimal = false;
 };
 
-planner::Plan make_plan(const PlanArgs& args, const Common& common) {
+planner::Plan plan_from_args(const PlanArgs& args, const Common& common) {
   scenarios::Route route(scenarios::load_scenario(args.scenario));
   planner::PlannerOptions options;
   options.objective = planner::parse_objective(args.objective);
-  if (args.mode != "integral" && args.mode != "rh") throw InputError("command line", "--mode", args.mode, "expected integral or rh");
   if (!route.scenario().planner_overrides.is_null())
     planner::apply_options_json(route.scenario().planner_overrides, route.scenario().source + " (planner)", options);
   if (!args.options_file.empty()) planner::apply_options_json(read_json_file(args.options_file), args.options_file, options);
@@ -127,16 +128,12 @@ planner::Plan make_plan(const PlanArgs& args, const Common& common) {
   auto progress = [&](const std::string& line) {
     if (common.show_progress()) std::cerr << "calmride: " << line << "\n";
   };
-  planner::Plan plan;
-  if (args.mode == "rh") {
-    planner::RecedingOptions rh = planner::receding_options_from(args.preview_time, args.sampling_time);
-    rh.warm_start = !args.cold_start;
-    plan = args.target_time ? planner::plan_receding_for_target_time(route, options, rh, *args.target_time, solver, progress)
-                            : planner::plan_receding(route, options, rh, solver);
-  } else {
-    plan = args.target_time ? planner::plan_for_target_time(route, options, *args.target_time, solver, progress)
-                            : planner::plan_integral(route, options, solver);
-  }
+  planner::PlanRequest request;
+  request.mode = args.mode;
+  request.preview_time = args.preview_time, request.sampling_time = args.sampling_time;
+  request.warm_start = !args.cold_start;
+  request.target_time = args.target_time;
+  planner::Plan plan = planner::plan_route(route, options, request, solver, progress);
   const bool builtin = route.scenario().source.rfind("<built-in ", 0) == 0;
   plan.scenario_source = builtin ? args.scenario : fs::absolute(args.scenario).string();
   if (!plan.solver.success && !args.allow_suboptimal)
@@ -301,7 +298,7 @@ int run_cli(int argc, char** argv) {
   plan_cmd->callback([&] {
     if (!plan_args.weight && !plan_args.target_time) throw InputError("command line", "--weight", "", "give --weight W or --target-time T");
     output::prepare_directory(plan_args.out);
-    const planner::Plan plan = make_plan(plan_args, common);
+    const planner::Plan plan = plan_from_args(plan_args, common);
     planner::write_plan(plan_args.out, plan);
     print_plan_summary(plan, plan_args.out);
   });
@@ -380,6 +377,41 @@ int run_cli(int argc, char** argv) {
               << (dir / "figure_fusion.png").string() << "\n";
   });
 
+  std::string sweep_config, sweep_out = "output/sweep", sweep_shard = "0/1";
+  int sweep_jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  auto* sweep_cmd = app.add_subcommand("sweep", "run a parameter sweep (plans, optionally tracked) into DIR/results.csv");
+  sweep_cmd->add_option("--config", sweep_config, "sweep config JSON (docs/STUDIES.md)")->required()->check(CLI::ExistingFile);
+  sweep_cmd->add_option("--jobs", sweep_jobs, "runs at a time (default: all cores)")->check(CLI::PositiveNumber);
+  sweep_cmd->add_option("--shard", sweep_shard, "run only shard I of N (I/N), for batch schedulers")->capture_default_str();
+  sweep_cmd->add_option("--out", sweep_out, "sweep directory")->capture_default_str();
+  sweep_cmd->callback([&] {
+    const std::vector<sweep::RunSpec> all = sweep::expand(read_json_file(sweep_config), sweep_config);
+    const std::vector<sweep::RunSpec> mine = sweep::select_shard(all, sweep::parse_shard(sweep_shard));
+    const sweep::SweepSummary s = sweep::run_sweep(mine, sweep_out, sweep_jobs, [&](const std::string& line) {
+      if (common.show_progress()) std::cerr << "\rcalmride: " << line << "   " << std::flush;
+    });
+    if (common.show_progress()) std::cerr << "\n";
+    std::cout << "sweep         " << s.total << " runs in this shard (" << all.size() << " in all): " << s.done << " done, " << s.failed
+              << " failed, " << s.skipped << " already had results; " << fixed(s.wall_s, 1) << " s\n"
+              << "written       " << (fs::path(sweep_out) / "results.csv").string() << "\n";
+  });
+
+  std::vector<std::string> merge_dirs;
+  std::string merge_out;
+  auto* merge_cmd = app.add_subcommand("merge", "join shard directories of a sweep; report missing and duplicate runs");
+  merge_cmd->add_option("dirs", merge_dirs, "shard directories")->required();
+  merge_cmd->add_option("--out", merge_out, "directory for the merged results.csv")->required();
+  merge_cmd->callback([&] {
+    std::vector<fs::path> dirs(merge_dirs.begin(), merge_dirs.end());
+    const sweep::MergeReport r = sweep::merge(dirs, merge_out);
+    std::cout << "merged        " << r.runs << " runs into " << (fs::path(merge_out) / "results.csv").string() << "\n";
+    std::cout << "missing       " << r.missing.size() << (r.missing.empty() ? "" : ":");
+    for (const auto& id : r.missing) std::cout << " " << id;
+    std::cout << "\nduplicates    " << r.duplicates.size() << (r.duplicates.empty() ? "" : ":");
+    for (const auto& id : r.duplicates) std::cout << " " << id;
+    std::cout << "\n";
+  });
+
   std::string run_root = "output";
   TrackArgs run_track;
   RenderArgs run_render;
@@ -394,7 +426,7 @@ int run_cli(int argc, char** argv) {
     args.target_time = 69.0;
     const fs::path dir = fs::path(run_root) / "a12-exit-ms-integral-69s";
     output::prepare_directory(dir);
-    const planner::Plan plan = make_plan(args, common);
+    const planner::Plan plan = plan_from_args(args, common);
     planner::write_plan(dir, plan);
     print_plan_summary(plan, dir);
     track(run_track, dir, dir);

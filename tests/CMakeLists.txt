@@ -33,3 +33,6 @@ calmride_test(test_tracking test_tracking.cpp test_drive.cpp)
 
 set(CALMRIDE_TEST_LIBS calmride_render)
 calmride_test(test_render test_render.cpp)
+
+set(CALMRIDE_TEST_LIBS calmride_sweep)
+calmride_test(test_sweep test_sweep.cpp)

@@ -252,4 +252,17 @@ Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerO
   return best.plan;
 }
 
+Plan plan_route(const scenarios::Route& route, const PlannerOptions& options, const PlanRequest& request,
+               const NlpSolver& solver, const std::function<void(const std::string&)>& progress) {
+  if (request.mode == "rh") {
+    RecedingOptions rh = receding_options_from(request.preview_time, request.sampling_time);
+    rh.warm_start = request.warm_start;
+    return request.target_time ? plan_receding_for_target_time(route, options, rh, *request.target_time, solver, progress)
+                               : plan_receding(route, options, rh, solver);
+  }
+  if (request.mode != "integral") throw InputError("command line", "--mode", request.mode, "expected integral or rh");
+  return request.target_time ? plan_for_target_time(route, options, *request.target_time, solver, progress)
+                             : plan_integral(route, options, solver);
+}
+
 }  // namespace calmride::planner

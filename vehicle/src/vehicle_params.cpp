@@ -95,14 +95,15 @@ void validate(const VehicleParams& p, const std::string& source) {
   if (p.friction > 2.0) throw InputError(source, "friction", number_text(p.friction), "must be at most 2");
 }
 
-VehicleParams read_vehicle_params(const std::string& path) {
-  const nlohmann::json document = read_json_file(path);
-  const JsonFields f(document, path, "");
+VehicleParams vehicle_params_from_json(const nlohmann::json& object, const std::string& source) {
+  const JsonFields f(object, source, "");
   VehicleParams p;
   for (const auto& [name, member] : fields()) p.*member = f.number(name, p.*member);
   f.reject_unknown_keys();
-  validate(p, path);
+  validate(p, source);
   return p;
 }
+
+VehicleParams read_vehicle_params(const std::string& path) { return vehicle_params_from_json(read_json_file(path), path); }
 
 }  // namespace calmride::vehicle

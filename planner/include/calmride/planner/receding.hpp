@@ -88,4 +88,15 @@ Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerO
                                    const RecedingOptions& rh, double target_time, const NlpSolver& solver,
                                    const std::function<void(const std::string&)>& progress = {});
 
+// One entry point for both modes: integral or receding horizon ("rh"), at a
+// weight or a target travel time (then `options.weight` is the search's start).
+struct PlanRequest {
+  std::string mode = "integral";  // "integral" | "rh"
+  double preview_time = 5.0, sampling_time = 0.2;  // rh: Tp, Ts (Np = Tp / Ts)
+  bool warm_start = true;                          // rh
+  std::optional<double> target_time;               // s
+};
+Plan plan_route(const scenarios::Route& route, const PlannerOptions& options, const PlanRequest& request,
+                const NlpSolver& solver, const std::function<void(const std::string&)>& progress = {});
+
 }  // namespace calmride::planner

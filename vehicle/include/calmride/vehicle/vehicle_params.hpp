@@ -1,6 +1,8 @@
 #pragma once
 // Vehicle parameters (SI units). Defaults resemble the paper's test car, a
 // compact SUV (Hyundai Tucson hybrid: ~1.65 t, wheelbase ~2.68 m).
+#include <nlohmann/json.hpp>
+
 #include <string>
 
 namespace calmride::vehicle {
@@ -55,7 +57,8 @@ struct VehicleParams {
 
 // Throws calmride::InputError naming `source`, the field and the value.
 void validate(const VehicleParams& params, const std::string& source);
-// Reads a JSON object of VehicleParams fields (unknown keys are errors).
+// Reads a JSON object of VehicleParams fields onto the defaults (unknown keys are errors).
+VehicleParams vehicle_params_from_json(const nlohmann::json& object, const std::string& source);
 VehicleParams read_vehicle_params(const std::string& path);
 
 }  // namespace calmride::vehicle

@@ -1,0 +1,357 @@
+#include "sweep.hpp"
+
+#include "calmride/output/files.hpp"
+#include "calmride/planner/ipopt_solver.hpp"
+#include "calmride/planner/receding.hpp"
+#include "calmride/scenarios/input_error.hpp"
+#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/tracking/feasibility.hpp"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+
+namespace calmride::sweep {
+namespace fs = std::filesystem;
+
+nlohmann::json RunSpec::to_json() const {
+  nlohmann::json j = {{"scenario", scenario}, {"objective", objective}, {"mode", mode}, {"vehicle", vehicle},
+                      {"vehicle_overrides", vehicle_overrides}};
+  if (mode == "rh") j["tp"] = tp, j["ts"] = ts;
+  if (weight) j["weight"] = *weight;
+  if (target_time) j["target_time"] = *target_time;
+  if (!controller.empty()) j["controller"] = controller, j["model"] = model;
+  return j;
+}
+
+std::string RunSpec::id() const {
+  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a over the canonical (key-sorted) JSON
+  for (unsigned char c : to_json().dump()) h = (h ^ c) * 1099511628211ULL;
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(h));
+  return text;
+}
+
+namespace {
+
+std::vector<std::string> strings(const JsonFields& f, const char* key, std::vector<std::string> fallback,
+                                 const std::vector<std::string>& allowed = {}) {
+  const nlohmann::json* v = f.raw(key);
+  if (!v) return fallback;
+  if (!v->is_array() || v->empty()) f.fail(key, v->dump(), "expected a non-empty array of strings");
+  std::vector<std::string> out;
+  for (const auto& e : *v) {
+    if (!e.is_string()) f.fail(key, e.dump(), "expected strings");
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), e.get<std::string>()) == allowed.end())
+      f.fail(key, e.dump(), "not one of the allowed values");
+    out.push_back(e.get<std::string>());
+  }
+  return out;
+}
+
+std::vector<double> numbers(const JsonFields& f, const char* key) {
+  const nlohmann::json* v = f.raw(key);
+  if (!v) return {};
+  if (!v->is_array() || v->empty()) f.fail(key, v->dump(), "expected a non-empty array of numbers");
+  std::vector<double> out;
+  for (const auto& e : *v) {
+    if (!e.is_number() || !(e.get<double>() > 0.0)) f.fail(key, e.dump(), "expected positive numbers");
+    out.push_back(e.get<double>());
+  }
+  return out;
+}
+
+void check(const RunSpec& r, const std::string& source) {
+  if ((r.weight.has_value()) == (r.target_time.has_value()))
+    throw InputError(source, "weights/target_times", "", "each run needs exactly one of a weight or a target time");
+  if (r.mode == "rh") planner::receding_options_from(r.tp, r.ts);
+}
+
+}  // namespace
+
+std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& source) {
+  const JsonFields f(config, source, "");
+  f.string("name", "");
+  std::vector<RunSpec> out;
+  if (const nlohmann::json* list = f.raw("runs")) {  // explicit list
+    if (!list->is_array() || list->empty()) f.fail("runs", list->dump(), "expected a non-empty array of runs");
+    for (std::size_t i = 0; i < list->size(); ++i) {
+      const JsonFields r = f.element(*list, i, "runs");
+      RunSpec spec;
+      spec.scenario = r.string("scenario", spec.scenario);
+      spec.objective = r.string("objective", spec.objective);
+      spec.mode = r.string("mode", spec.mode);
+      spec.tp = r.number("tp", 0.0), spec.ts = r.number("ts", 0.0);
+      spec.weight = r.optional_number("weight");
+      spec.target_time = r.optional_number("target_time");
+      spec.controller = r.string("controller", "");
+      spec.model = r.string("model", spec.controller.empty() ? "" : "tire");
+      spec.vehicle = r.string("vehicle", spec.vehicle);
+      if (const nlohmann::json* v = r.raw("vehicle_overrides")) spec.vehicle_overrides = *v;
+      r.reject_unknown_keys();
+      check(spec, source);
+      out.push_back(spec);
+    }
+    f.reject_unknown_keys();
+    return out;
+  }
+  const auto scenarios = strings(f, "scenarios", {"a12-exit"});
+  const auto objectives = strings(f, "objectives", {"ms"}, {"ms", "ma"});
+  const auto modes = strings(f, "modes", {"integral"}, {"integral", "rh"});
+  std::vector<std::pair<double, double>> previews;
+  if (const nlohmann::json* p = f.raw("preview")) {
+    if (!p->is_array() || p->empty()) f.fail("preview", p->dump(), "expected [[tp, ts], ...]");
+    for (const auto& e : *p) {
+      if (!e.is_array() || e.size() != 2 || !e[0].is_number() || !e[1].is_number()) f.fail("preview", e.dump(), "expected [tp, ts]");
+      previews.emplace_back(e[0].get<double>(), e[1].get<double>());
+    }
+  }
+  const auto weights = numbers(f, "weights"), targets = numbers(f, "target_times");
+  if (weights.empty() == targets.empty()) f.fail("weights", "", "give exactly one of weights or target_times");
+  std::vector<std::string> controllers{""}, models{""};
+  std::vector<std::pair<std::string, nlohmann::json>> vehicles{{"nominal", nlohmann::json::object()}};
+  if (f.has("track")) {
+    const JsonFields t = f.object("track");
+    controllers = strings(t, "controllers", {"stanley"}, {"stanley", "pure-pursuit", "lqr"});
+    models = strings(t, "models", {"tire"}, {"raycast", "tire"});
+    if (const nlohmann::json* v = t.raw("vehicles")) {
+      vehicles.clear();
+      for (std::size_t i = 0; i < v->size(); ++i) {
+        const JsonFields vf = t.element(*v, i, "vehicles");
+        nlohmann::json overrides = (*v)[i];
+        const std::string name = vf.string("name");
+        overrides.erase("name");
+        for (auto it = overrides.begin(); it != overrides.end(); ++it) vf.raw(it.key());
+        vehicles.emplace_back(name, overrides);
+      }
+    }
+    t.reject_unknown_keys();
+  }
+  if (std::find(modes.begin(), modes.end(), "rh") != modes.end() && previews.empty())
+    f.fail("preview", "", "mode rh needs preview pairs [tp, ts]");
+  for (const auto& scenario : scenarios)
+    for (const auto& objective : objectives)
+      for (const auto& mode : modes) {
+        const std::vector<std::pair<double, double>> pv = mode == "rh" ? previews : std::vector<std::pair<double, double>>{{0.0, 0.0}};
+        for (const auto& [tp, ts] : pv)
+          for (std::size_t k = 0; k < std::max(weights.size(), targets.size()); ++k)
+            for (const auto& controller : controllers)
+              for (const auto& model : models)
+                for (const auto& [vehicle, overrides] : vehicles) {
+                  RunSpec r;
+                  r.scenario = scenario, r.objective = objective, r.mode = mode, r.tp = tp, r.ts = ts;
+                  if (!weights.empty()) r.weight = weights[k];
+                  else r.target_time = targets[k];
+                  r.controller = controller, r.model = controller.empty() ? "" : model;
+                  r.vehicle = vehicle, r.vehicle_overrides = overrides;
+                  check(r, source);
+                  out.push_back(r);
+                }
+      }
+  f.reject_unknown_keys();
+  // Validate every vehicle variation once, up front.
+  for (const auto& [name, overrides] : vehicles) vehicle::vehicle_params_from_json(overrides, source + " (vehicle " + name + ")");
+  return out;
+}
+
+Shard parse_shard(const std::string& text) {
+  Shard s;
+  const auto slash = text.find('/');
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    s.index = std::stoi(text.substr(0, slash));
+    s.count = std::stoi(text.substr(slash + 1));
+  } catch (const std::exception&) {
+    throw InputError("command line", "--shard", text, "expected I/N, e.g. 0/4");
+  }
+  if (s.count < 1 || s.index < 0 || s.index >= s.count) throw InputError("command line", "--shard", text, "needs 0 <= I < N");
+  return s;
+}
+
+std::vector<RunSpec> select_shard(const std::vector<RunSpec>& runs, const Shard& shard) {
+  std::vector<RunSpec> out;
+  for (std::size_t k = 0; k < runs.size(); ++k)
+    if (static_cast<int>(k % static_cast<std::size_t>(shard.count)) == shard.index) out.push_back(runs[k]);
+  return out;
+}
+
+nlohmann::json execute_run(const RunSpec& run) {
+  nlohmann::json result = run.to_json();
+  result["id"] = run.id();
+  try {
+    const scenarios::Route route(scenarios::load_scenario(run.scenario));
+    planner::PlannerOptions options;
+    options.objective = planner::parse_objective(run.objective);
+    if (run.weight) options.weight = *run.weight;
+    planner::PlanRequest request;
+    request.mode = run.mode, request.preview_time = run.tp, request.sampling_time = run.ts, request.target_time = run.target_time;
+    const planner::Plan plan = planner::plan_route(route, options, request, planner::IpoptSolver{});
+    const planner::ComfortMetrics& m = plan.metrics;
+    result.update({{"status", plan.solver.success ? "ok" : "not_converged"}, {"solver_status", plan.solver.status},
+                   {"weight_found", plan.weight}, {"travel_time_s", m.travel_time}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma},
+                   {"msdv", m.msdv}, {"msdv_iso_wf", m.msdv_iso_wf}, {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay},
+                   {"peak_a", m.peak_a}, {"solve_time_s", plan.solver.solve_time_s}});
+    if (plan.receding)
+      result.update({{"step_ms_median", plan.receding->step_ms_median}, {"step_ms_p99", plan.receding->step_ms_p99},
+                     {"realtime_margin", plan.receding->realtime_margin()}, {"fallbacks", plan.receding->fallbacks}});
+    if (!run.controller.empty()) {
+      const vehicle::VehicleParams params = vehicle::vehicle_params_from_json(run.vehicle_overrides, "vehicle " + run.vehicle);
+      const tracking::SimLog log = tracking::simulate(plan, params, vehicle::parse_model(run.model), tracking::parse_controller(run.controller), tracking::Gains{});
+      const tracking::FeasibilityReport f = tracking::analyse(plan, route, params, log);
+      result.update({{"verdict", f.feasible ? "feasible" : "infeasible"}, {"reason", f.reasons.empty() ? "" : f.reasons.front()},
+                     {"rms_lat_error", f.rms_lateral_error}, {"max_lat_error", f.max_lateral_error}, {"rms_speed_error", f.rms_speed_error},
+                     {"achieved_d_ms", f.d_ms.achieved}, {"achieved_d_ma", f.d_ma.achieved}, {"max_friction_use", f.max_friction_use}});
+    }
+  } catch (const std::exception& e) {
+    result["status"] = "failed";
+    result["error"] = e.what();
+  }
+  return result;
+}
+
+namespace {
+fs::path result_path(const fs::path& out, const std::string& id) { return out / "runs" / id / "result.json"; }
+}  // namespace
+
+SweepSummary run_sweep(const std::vector<RunSpec>& runs, const fs::path& out, int jobs,
+                       const std::function<void(const std::string&)>& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  output::prepare_directory(out);
+  nlohmann::json expected = nlohmann::json::array();
+  for (const RunSpec& r : runs) expected.push_back(r.id());
+  output::write_json_atomic(out / "sweep.json", {{"expected", expected}});
+  SweepSummary summary;
+  summary.total = static_cast<int>(runs.size());
+  std::vector<const RunSpec*> todo;
+  std::set<std::string> seen;
+  for (const RunSpec& r : runs) {
+    if (!seen.insert(r.id()).second || fs::exists(result_path(out, r.id()))) {  // resumable: done before
+      ++summary.skipped;
+      continue;
+    }
+    todo.push_back(&r);
+  }
+  std::map<pid_t, const RunSpec*> running;
+  std::size_t next = 0;
+  int finished = 0;
+  auto report = [&] {
+    if (!progress) return;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double eta = finished > 0 ? elapsed / finished * static_cast<double>(todo.size() - static_cast<std::size_t>(finished)) : 0.0;
+    char line[160];
+    std::snprintf(line, sizeof line, "%d/%zu runs done (%d skipped, %d failed), %.0f s elapsed, ETA %.0f s", finished, todo.size(),
+                  summary.skipped, summary.failed, elapsed, eta);
+    progress(line);
+  };
+  while (next < todo.size() || !running.empty()) {
+    while (next < todo.size() && static_cast<int>(running.size()) < std::max(1, jobs)) {
+      const RunSpec* r = todo[next++];
+      std::fflush(nullptr);
+      const pid_t pid = ::fork();
+      if (pid == 0) {  // child: one run, its result written whole, then leave without unwinding the parent's state
+        int code = 0;
+        try {
+          output::write_json_atomic(result_path(out, r->id()), execute_run(*r));
+        } catch (...) {
+          code = 1;
+        }
+        std::fflush(nullptr);
+        ::_exit(code);
+      }
+      if (pid < 0) throw std::runtime_error("fork failed");
+      running[pid] = r;
+    }
+    int status = 0;
+    const pid_t done = ::waitpid(-1, &status, 0);
+    if (done <= 0) continue;
+    const RunSpec* r = running[done];
+    running.erase(done);
+    ++finished;
+    const fs::path file = result_path(out, r->id());
+    if (!fs::exists(file)) {  // the child died before writing: record why
+      nlohmann::json crashed = r->to_json();
+      crashed["id"] = r->id();
+      crashed["status"] = "failed";
+      crashed["error"] = WIFSIGNALED(status) ? "crashed with signal " + std::to_string(WTERMSIG(status)) : "exited without a result";
+      output::write_json_atomic(file, crashed);
+    }
+    if (read_json_file(file.string()).value("status", "") == "failed") ++summary.failed;
+    else ++summary.done;
+    report();
+  }
+  write_results_csv(read_results(out), out / "results.csv");
+  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+std::vector<nlohmann::json> read_results(const fs::path& dir) {
+  std::vector<nlohmann::json> results;
+  if (!fs::exists(dir / "runs")) return results;
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(dir / "runs"))
+    if (fs::exists(entry.path() / "result.json")) files.push_back(entry.path() / "result.json");
+  std::sort(files.begin(), files.end());  // by id: a stable order
+  for (const fs::path& f : files) results.push_back(read_json_file(f.string()));
+  return results;
+}
+
+void write_results_csv(const std::vector<nlohmann::json>& results, const fs::path& path) {
+  const std::vector<std::string> columns = {
+      "id", "scenario", "objective", "mode", "tp", "ts", "weight", "target_time", "controller", "model", "vehicle", "status",
+      "error", "solver_status", "weight_found", "travel_time_s", "d_ms", "d_ma", "msdv", "msdv_iso_wf", "peak_ax", "peak_ay",
+      "peak_a", "solve_time_s", "step_ms_median", "step_ms_p99", "realtime_margin", "fallbacks", "verdict", "reason",
+      "rms_lat_error", "max_lat_error", "rms_speed_error", "achieved_d_ms", "achieved_d_ma", "max_friction_use"};
+  std::string text;
+  for (std::size_t i = 0; i < columns.size(); ++i) text += (i ? "," : "") + columns[i];
+  text += "\n";
+  for (const nlohmann::json& r : results) {
+    for (std::size_t i = 0; i < columns.size(); ++i) {
+      if (i) text += ",";
+      const auto it = r.find(columns[i]);
+      if (it == r.end() || it->is_null()) continue;
+      if (it->is_number()) {
+        text += output::format_number(it->get<double>());
+      } else {
+        std::string s = it->is_string() ? it->get<std::string>() : it->dump();
+        std::string quoted = "\"";
+        for (char c : s) quoted += c == '"' ? std::string("\"\"") : std::string(1, c == '\n' ? ' ' : c);
+        text += quoted + "\"";
+      }
+    }
+    text += "\n";
+  }
+  output::write_file_atomic(path, text);
+}
+
+MergeReport merge(const std::vector<fs::path>& dirs, const fs::path& out) {
+  MergeReport report;
+  std::map<std::string, nlohmann::json> by_id;
+  std::map<std::string, int> count;
+  std::set<std::string> expected;
+  for (const fs::path& dir : dirs) {
+    if (!fs::exists(dir / "sweep.json")) throw InputError(dir.string(), "sweep.json", "", "not a sweep directory");
+    const nlohmann::json sweep = read_json_file((dir / "sweep.json").string());  // kept alive for the loop
+    for (const auto& id : sweep.at("expected")) expected.insert(id.get<std::string>());
+    for (const nlohmann::json& r : read_results(dir)) {
+      const std::string id = r.at("id").get<std::string>();
+      if (++count[id] == 2) report.duplicates.push_back(id);
+      by_id.emplace(id, r);
+    }
+  }
+  for (const std::string& id : expected)
+    if (!by_id.count(id)) report.missing.push_back(id);
+  std::vector<nlohmann::json> results;
+  for (const auto& [id, r] : by_id) results.push_back(r);
+  report.runs = static_cast<int>(results.size());
+  output::prepare_directory(out);
+  write_results_csv(results, out / "results.csv");
+  return report;
+}
+
+}  // namespace calmride::sweep

@@ -1,0 +1,62 @@
+#pragma once
+// Parameter sweeps: a config expands into runs (cartesian product or an
+// explicit list); runs execute in child processes (--jobs), each writing its
+// result atomically, so a sweep is resumable and a failing or crashing run is
+// recorded without stopping the rest. --shard I/N picks a deterministic subset
+// for batch schedulers; merge joins shard directories. docs/STUDIES.md.
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace calmride::sweep {
+
+struct RunSpec {
+  std::string scenario = "a12-exit", objective = "ms", mode = "integral";
+  double tp = 0.0, ts = 0.0;  // rh only
+  std::optional<double> weight, target_time;
+  std::string controller, model;  // empty controller: plan only
+  std::string vehicle = "nominal";
+  nlohmann::json vehicle_overrides = nlohmann::json::object();  // VehicleParams fields
+
+  nlohmann::json to_json() const;
+  std::string id() const;  // 16 hex digits of a hash of to_json(): the same inputs, the same id
+};
+
+std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& source);
+
+struct Shard {
+  int index = 0, count = 1;  // I/N with 0 <= I < N
+};
+Shard parse_shard(const std::string& text);  // "I/N", else InputError
+std::vector<RunSpec> select_shard(const std::vector<RunSpec>& runs, const Shard& shard);  // run k goes to shard k % N
+
+// One run in this process: plan, and track when a controller is given.
+// Never throws for a failing run: the result says "status": "failed" and why.
+nlohmann::json execute_run(const RunSpec& run);
+
+struct SweepSummary {
+  int total = 0, skipped = 0, done = 0, failed = 0;
+  double wall_s = 0.0;
+};
+// Executes the runs without a result under out/runs/ID/, `jobs` at a time,
+// then writes out/results.csv and out/sweep.json (the ids this sweep expects).
+SweepSummary run_sweep(const std::vector<RunSpec>& runs, const std::filesystem::path& out, int jobs,
+                       const std::function<void(const std::string&)>& progress);
+
+// The results table of a sweep directory, one row per run result found.
+std::vector<nlohmann::json> read_results(const std::filesystem::path& dir);
+void write_results_csv(const std::vector<nlohmann::json>& results, const std::filesystem::path& path);
+
+struct MergeReport {
+  int runs = 0;
+  std::vector<std::string> missing, duplicates;  // ids
+};
+// Joins shard directories into out/results.csv; missing = expected by some
+// shard's sweep.json but without a result; duplicates = results in several shards.
+MergeReport merge(const std::vector<std::filesystem::path>& dirs, const std::filesystem::path& out);
+
+}  // namespace calmride::sweep

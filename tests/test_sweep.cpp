@@ -1,0 +1,116 @@
+// Sweeps: cartesian expansion, shard partition, resume, failing runs recorded, merge.
+#include "calmride/scenarios/input_error.hpp"
+#include "sweep.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <set>
+
+using namespace calmride;
+using namespace calmride::sweep;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+fs::path fresh(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("calmride_sweep_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+// Two fast plan-only runs on urban-corner and one whose target is unreachable.
+json cheap_config() {
+  return json{{"scenarios", {"urban-corner"}}, {"objectives", {"ma"}}, {"weights", {1.0, 4.0}}};
+}
+}  // namespace
+
+TEST(Sweep, CartesianExpansionAndIds) {
+  const json config = {{"scenarios", {"s-bend", "roundabout"}}, {"objectives", {"ms", "ma"}}, {"modes", {"integral", "rh"}},
+                       {"preview", {{3, 0.2}, {5, 0.5}}}, {"target_times", {15, 18, 21}},
+                       {"track", {{"controllers", {"stanley", "lqr"}}, {"vehicles", {{{"name", "nominal"}}, {{"name", "light"}, {"mass", 1400}}}}}}};
+  const std::vector<RunSpec> runs = expand(config, "study.json");
+  // scenarios 2 x objectives 2 x (integral 1 + rh 2) x targets 3 x controllers 2 x models 1 x vehicles 2
+  EXPECT_EQ(runs.size(), 2u * 2u * 3u * 3u * 2u * 2u);
+  std::set<std::string> ids;
+  for (const RunSpec& r : runs) ids.insert(r.id());
+  EXPECT_EQ(ids.size(), runs.size());
+  EXPECT_EQ(runs.front().id(), expand(config, "study.json").front().id());  // stable
+  const std::vector<RunSpec> listed = expand(json{{"runs", {{{"scenario", "s-bend"}, {"weight", 2.0}}, {{"mode", "rh"}, {"tp", 3}, {"ts", 0.5}, {"target_time", 70}}}}}, "list.json");
+  ASSERT_EQ(listed.size(), 2u);
+  EXPECT_EQ(listed[1].mode, "rh");
+}
+
+TEST(Sweep, BadConfigsAreInputErrors) {
+  EXPECT_THROW(expand(json{{"scenarios", {"s-bend"}}}, "c.json"), InputError);                                  // no weights or targets
+  EXPECT_THROW(expand(json{{"weights", {1}}, {"target_times", {60}}}, "c.json"), InputError);                   // both
+  EXPECT_THROW(expand(json{{"modes", {"rh"}}, {"weights", {1}}}, "c.json"), InputError);                       // rh without preview
+  EXPECT_THROW(expand(json{{"weights", {1}}, {"objectvies", {"ms"}}}, "c.json"), InputError);                  // typo
+  EXPECT_THROW(expand(json{{"weights", {1}}, {"objectives", {"mse"}}}, "c.json"), InputError);
+  EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", {{{"name", "x"}, {"mass", -3}}}}}}}, "c.json"), InputError);
+  EXPECT_THROW(parse_shard("3/3"), InputError);
+  EXPECT_THROW(parse_shard("a/b"), InputError);
+}
+
+TEST(Sweep, EveryRunIsInExactlyOneShard) {
+  const std::vector<RunSpec> runs = expand(json{{"scenarios", {"s-bend", "roundabout", "urban-corner"}}, {"objectives", {"ms", "ma"}},
+                                                {"weights", {1, 2, 3, 4, 5}}}, "c.json");
+  for (int n = 1; n <= 7; ++n) {
+    std::multiset<std::string> seen;
+    for (int i = 0; i < n; ++i)
+      for (const RunSpec& r : select_shard(runs, {i, n})) seen.insert(r.id());
+    EXPECT_EQ(seen.size(), runs.size());
+    for (const RunSpec& r : runs) EXPECT_EQ(seen.count(r.id()), 1u);
+  }
+}
+
+TEST(Sweep, ResumeSkipsCompletedRunsAndFailuresAreRecorded) {
+  const fs::path dir = fresh("resume");
+  json config = cheap_config();
+  std::vector<RunSpec> runs = expand(config, "c.json");
+  RunSpec unreachable = runs.front();
+  unreachable.weight.reset();
+  unreachable.target_time = 5.0;  // 120 m at <= 30 km/h cannot take 5 s
+  runs.push_back(unreachable);
+  SweepSummary first = run_sweep(runs, dir, 2, {});
+  EXPECT_EQ(first.done, 2);
+  EXPECT_EQ(first.failed, 1);
+  const std::vector<json> results = read_results(dir);
+  ASSERT_EQ(results.size(), 3u);
+  int failed = 0;
+  for (const json& r : results)
+    if (r["status"] == "failed") {
+      ++failed;
+      EXPECT_NE(r["error"].get<std::string>().find("not reachable"), std::string::npos);
+    } else {
+      EXPECT_GT(r["travel_time_s"].get<double>(), 10.0);
+    }
+  EXPECT_EQ(failed, 1);
+  SweepSummary again = run_sweep(runs, dir, 2, {});
+  EXPECT_EQ(again.skipped, 3);
+  EXPECT_EQ(again.done + again.failed, 0);
+  fs::remove_all(dir / "runs" / runs.front().id());
+  SweepSummary partial = run_sweep(runs, dir, 2, {});
+  EXPECT_EQ(partial.skipped, 2);
+  EXPECT_EQ(partial.done, 1);
+  EXPECT_TRUE(fs::exists(dir / "results.csv"));
+}
+
+TEST(Sweep, MergeDetectsMissingAndDuplicateRuns) {
+  const std::vector<RunSpec> runs = expand(cheap_config(), "c.json");
+  const fs::path a = fresh("shard_a"), b = fresh("shard_b"), merged = fresh("merged");
+  run_sweep(select_shard(runs, {0, 2}), a, 1, {});
+  run_sweep(select_shard(runs, {1, 2}), b, 1, {});
+  MergeReport clean = merge({a, b}, merged);
+  EXPECT_EQ(clean.runs, 2);
+  EXPECT_TRUE(clean.missing.empty());
+  EXPECT_TRUE(clean.duplicates.empty());
+  // Copy a's result into b: a duplicate. Remove b's own: missing.
+  const std::string id_a = runs[0].id(), id_b = runs[1].id();
+  fs::create_directories(b / "runs" / id_a);
+  fs::copy_file(a / "runs" / id_a / "result.json", b / "runs" / id_a / "result.json");
+  fs::remove_all(b / "runs" / id_b);
+  MergeReport broken = merge({a, b}, merged);
+  EXPECT_EQ(broken.duplicates, std::vector<std::string>{id_a});
+  EXPECT_EQ(broken.missing, std::vector<std::string>{id_b});
+  EXPECT_THROW(merge({fresh("not_a_sweep")}, merged), InputError);
+}
