@@ -1,7 +1,7 @@
 # The sweep orchestration is a library of its own so that tests can use it.
-add_library(calmride_sweep sweep.cpp)
+add_library(calmride_sweep sweep.cpp report.cpp tune.cpp)
 target_include_directories(calmride_sweep PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(calmride_sweep PUBLIC nlohmann_json::nlohmann_json calmride_scenarios PRIVATE calmride_planner_ipopt calmride_tracking calmride_output calmride_warnings)
+target_link_libraries(calmride_sweep PUBLIC nlohmann_json::nlohmann_json calmride_scenarios calmride_tracking PRIVATE calmride_planner_ipopt calmride_render calmride_output calmride_warnings)
 
 add_executable(calmride main.cpp)
 target_compile_definitions(calmride PRIVATE CALMRIDE_VERSION="${PROJECT_VERSION}")

@@ -6,6 +6,7 @@
 #include "calmride/planner/options.hpp"
 #include "calmride/planner/receding.hpp"
 #include "calmride/render/run_data.hpp"
+#include "calmride/render/plot.hpp"
 #include "calmride/render/video.hpp"
 #include "calmride/scenarios/input_error.hpp"
 #include "calmride/scenarios/json_fields.hpp"
@@ -14,6 +15,8 @@
 #include "calmride/tracking/drive_log.hpp"
 #include "calmride/tracking/feasibility.hpp"
 #include "calmride/vehicle/vehicle.hpp"
+#include "report.hpp"
+#include "tune.hpp"
 #include "sweep.hpp"
 
 #include <CLI/CLI.hpp>
@@ -410,6 +413,79 @@ int run_cli(int argc, char** argv) {
     std::cout << "\nduplicates    " << r.duplicates.size() << (r.duplicates.empty() ? "" : ":");
     for (const auto& id : r.duplicates) std::cout << " " << id;
     std::cout << "\n";
+  });
+
+  std::string report_dir, report_out;
+  auto* report_cmd = app.add_subcommand("report", "figures and markdown tables of a sweep's results (the paper's studies)");
+  report_cmd->add_option("--results", report_dir, "sweep directory")->required();
+  report_cmd->add_option("--out", report_out, "directory for the report (default: the sweep directory)");
+  report_cmd->callback([&] {
+    const sweep::ReportFiles r = sweep::write_report(report_dir, report_out.empty() ? report_dir : report_out);
+    std::cout << "report        " << r.runs << " runs\n";
+    for (const fs::path& f : r.files) std::cout << "written       " << f.string() << "\n";
+  });
+
+  std::string tune_plan, tune_controller = "stanley", tune_model = "tire", tune_space, tune_out;
+  sweep::TuneOptions tune_options;
+  auto* tune_cmd = app.add_subcommand("tune", "search a controller's gains with the closed loop; writes gains.json usable by track --gains");
+  tune_cmd->add_option("--plan", tune_plan, "run directory with the plan to track")->required();
+  tune_cmd->add_option("--controller", tune_controller, "stanley, pure-pursuit or lqr")->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))->capture_default_str();
+  tune_cmd->add_option("--model", tune_model, "raycast or tire")->check(CLI::IsMember({"raycast", "tire"}))->capture_default_str();
+  tune_cmd->add_option("--space", tune_space, "search space JSON (default: the controller's two main gains)")->check(CLI::ExistingFile);
+  tune_cmd->add_option("--method", tune_options.method, "grid or nelder-mead")->check(CLI::IsMember({"grid", "nelder-mead"}))->capture_default_str();
+  tune_cmd->add_option("--metric", tune_options.metric, "rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap")->capture_default_str();
+  tune_cmd->add_option("--max-evaluations", tune_options.max_evaluations, "Nelder-Mead budget")->capture_default_str();
+  tune_cmd->add_flag("--robust", tune_options.robust, "optimise the worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%");
+  tune_cmd->add_option("--out", tune_out, "directory for gains.json, tune.csv and figure_tune.png")->required();
+  tune_cmd->callback([&] {
+    const planner::Plan plan = planner::read_plan(tune_plan);
+    const scenarios::Route route(scenarios::load_scenario(plan.scenario_source));
+    tune_options.controller = tracking::parse_controller(tune_controller);
+    tune_options.model = vehicle::parse_model(tune_model);
+    if (!tune_space.empty()) tune_options.space = sweep::read_space(tune_space);
+    const std::vector<sweep::TuneParam> space = tune_options.space.empty() ? sweep::default_space(tune_options.controller) : tune_options.space;
+    const sweep::TuneResult r = sweep::tune(plan, route, tune_options, [&](const std::string& line) {
+      if (common.show_progress()) std::cerr << "\rcalmride: " << line << "      " << std::flush;
+    });
+    if (common.show_progress()) std::cerr << "\n";
+    const fs::path dir(tune_out);
+    output::prepare_directory(dir);
+    std::vector<std::string> columns{"evaluation"};
+    for (const auto& p : space) columns.push_back(p.name);
+    columns.insert(columns.end(), {tune_options.metric, "feasible"});
+    output::CsvTable table(columns);
+    render::Series series{tune_options.metric, {}, {}, render::palette::planned, 1.2, false}, best{"best so far", {}, {}, render::palette::achieved, 1.6, false};
+    double best_so_far = 1e300;
+    for (std::size_t i = 0; i < r.evaluations.size(); ++i) {
+      std::vector<double> row{double(i)};
+      row.insert(row.end(), r.evaluations[i].values.begin(), r.evaluations[i].values.end());
+      row.push_back(r.evaluations[i].metric);
+      row.push_back(r.evaluations[i].feasible ? 1.0 : 0.0);
+      table.add_row(row);
+      series.x.push_back(double(i)), series.y.push_back(r.evaluations[i].metric);
+      if (r.evaluations[i].feasible) best_so_far = std::min(best_so_far, r.evaluations[i].metric);
+      if (best_so_far < 1e300) best.x.push_back(double(i)), best.y.push_back(best_so_far);
+    }
+    output::write_file_atomic(dir / "tune.csv", table.text());
+    output::write_json_atomic(dir / "gains.json", sweep::gains_json(r.best_gains));
+    std::vector<render::Panel> panels{{tune_options.metric + " per evaluation", "evaluation", tune_options.metric, {series, best}, true}};
+    if (!space.empty()) {
+      render::Series by_gain{tune_options.metric, {}, {}, render::palette::planned, 0.0, false};
+      std::vector<std::pair<double, double>> pts;
+      for (const auto& e : r.evaluations) pts.emplace_back(e.values[0], e.metric);
+      std::sort(pts.begin(), pts.end());
+      for (const auto& [x, y] : pts) by_gain.x.push_back(x), by_gain.y.push_back(y);
+      by_gain.width = 1.0;
+      panels.push_back({tune_options.metric + " over " + space[0].name + " (all evaluations, sorted)", space[0].name, tune_options.metric, {by_gain}, false});
+    }
+    render::write_page(panels, "tuning " + tune_controller + " on " + tune_model + (tune_options.robust ? " (robust)" : ""), dir / "figure_tune.png");
+    const auto& d = r.evaluations.front();
+    const auto& b = r.evaluations[r.best];
+    std::cout << "tuned         " << r.evaluations.size() << " evaluations; " << tune_options.metric << " defaults " << number_text(d.metric)
+              << (d.feasible ? "" : " (infeasible)") << ", best " << number_text(b.metric) << (b.feasible ? "" : " (infeasible)") << " at";
+    for (std::size_t i = 0; i < space.size(); ++i) std::cout << " " << space[i].name << " = " << number_text(b.values[i]);
+    std::cout << "\nwritten       " << (dir / "gains.json").string() << ", " << (dir / "tune.csv").string() << ", "
+              << (dir / "figure_tune.png").string() << "\n";
   });
 
   std::string run_root = "output";

@@ -5,7 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <set>
+#include <sstream>
+
+#include "calmride/output/files.hpp"
 
 using namespace calmride;
 using namespace calmride::sweep;
@@ -113,4 +117,51 @@ TEST(Sweep, MergeDetectsMissingAndDuplicateRuns) {
   EXPECT_EQ(broken.duplicates, std::vector<std::string>{id_a});
   EXPECT_EQ(broken.missing, std::vector<std::string>{id_b});
   EXPECT_THROW(merge({fresh("not_a_sweep")}, merged), InputError);
+}
+
+#include "calmride/planner/integral.hpp"
+#include "calmride/tracking/feasibility.hpp"
+#include "report.hpp"
+#include "tune.hpp"
+
+TEST(Tune, FindsGainsAtLeastAsGoodAsTheDefaultsAndWritesUsableGains) {
+  const scenarios::Route route(scenarios::load_scenario("urban-corner"));
+  std::vector<double> s, offsets, speeds;
+  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(6.0);
+  planner::Plan plan = planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route));
+  for (const char* method : {"nelder-mead", "grid"}) {
+    TuneOptions o;
+    o.controller = tracking::Controller::pure_pursuit;
+    o.method = method;
+    o.max_evaluations = 15;
+    o.space = {{"pure_pursuit.lookahead_time", 0.2, 1.5, 4}, {"pure_pursuit.min_lookahead", 1.0, 6.0, 3}};
+    const TuneResult r = tune(plan, route, o);
+    ASSERT_GE(r.evaluations.size(), 5u);
+    const TuneEvaluation& defaults = r.evaluations.front();
+    const TuneEvaluation& best = r.evaluations[r.best];
+    EXPECT_TRUE(best.feasible) << method;
+    EXPECT_LE(best.metric, defaults.metric) << method;
+    // The written gains reproduce the best evaluation.
+    const fs::path file = fs::temp_directory_path() / "calmride_tuned_gains.json";
+    output::write_json_atomic(file, gains_json(r.best_gains));
+    const tracking::Gains g = tracking::read_gains(file.string());
+    EXPECT_EQ(g.pure_pursuit.lookahead_time, best.values[0]);
+    const tracking::SimLog log = tracking::simulate(plan, {}, vehicle::Model::tire, tracking::Controller::pure_pursuit, g);
+    const tracking::FeasibilityReport f = tracking::analyse(plan, route, {}, log);
+    EXPECT_NEAR(f.rms_lateral_error, best.metric, 1e-12);
+  }
+}
+
+TEST(Report, WritesFiguresAndTablesFromSweepResults) {
+  const fs::path dir = fresh("report");
+  const std::vector<RunSpec> runs = expand(json{{"scenarios", {"urban-corner"}}, {"objectives", {"ms", "ma"}}, {"weights", {0.5, 2.0, 8.0}}}, "c.json");
+  run_sweep(runs, dir, 2, {});
+  const ReportFiles files = write_report(dir, dir / "report");
+  EXPECT_EQ(files.runs, 6);
+  EXPECT_TRUE(fs::exists(dir / "report" / "figure_integral_tradeoff.png"));
+  std::ifstream in(dir / "report" / "report.md");
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_NE(text.str().find("| T (s) | D_MS of MS"), std::string::npos);
+  EXPECT_THROW(write_report(fresh("empty"), dir), InputError);
 }

@@ -237,9 +237,6 @@ VideoStats render_video(const RunData& run, const VideoOptions& o, const std::fu
   return stats;
 }
 
-namespace {
-// One A4 portrait page of stacked panels: 595 x 842 pt for PDF and SVG, PNG at
-// 200 dpi; written to a temporary file and renamed.
 void write_page(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path) {
   const std::string ext = path.extension().string();
   const double page_w = 595.0, page_h = 842.0, scale = ext == ".png" ? 200.0 / 72.0 : 1.0;
@@ -273,8 +270,6 @@ void write_page(const std::vector<Panel>& panels, const std::string& title, cons
   if (status != CAIRO_STATUS_SUCCESS) throw output::OutputError(path.string() + ": cannot write the figure");
   std::filesystem::rename(temp, path);
 }
-
-}  // namespace
 
 void write_figure(const std::vector<RunData>& runs, const std::filesystem::path& path) {
   const Colour colours[][2] = {{palette::planned, palette::achieved}, {palette::third, palette::fourth},

@@ -66,6 +66,10 @@ void check_video_options(const VideoOptions& options, const RunData& run);
 VideoStats render_video(const RunData& run, const VideoOptions& options,
                         const std::function<void(int done, int total)>& progress = {});
 
+// One A4 portrait page of stacked panels (PDF and SVG at 595 x 842 pt, PNG at
+// 200 dpi, by the extension), written to a temporary file and renamed.
+void write_page(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path);
+
 // Writes the figure of the runs' motion profiles (speed, a_x, a_y, weighted
 // accelerations, lateral offset, and with logs: lateral error, friction use) to
 // `path`; the format follows its extension: .png, .svg or .pdf.

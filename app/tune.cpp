@@ -1,0 +1,200 @@
+#include "tune.hpp"
+
+#include "calmride/scenarios/input_error.hpp"
+#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/tracking/feasibility.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+
+namespace calmride::sweep {
+namespace {
+
+double* gain_field(tracking::Gains& g, const std::string& name) {
+  if (name == "stanley.gain") return &g.stanley.gain;
+  if (name == "stanley.softening") return &g.stanley.softening;
+  if (name == "pure_pursuit.lookahead_time") return &g.pure_pursuit.lookahead_time;
+  if (name == "pure_pursuit.min_lookahead") return &g.pure_pursuit.min_lookahead;
+  if (name == "lqr.q_lateral") return &g.lqr.q_lateral;
+  if (name == "lqr.q_heading") return &g.lqr.q_heading;
+  if (name == "lqr.r_steer") return &g.lqr.r_steer;
+  if (name == "longitudinal.kp") return &g.longitudinal.kp;
+  if (name == "longitudinal.ki") return &g.longitudinal.ki;
+  if (name == "longitudinal.ks") return &g.longitudinal.ks;
+  return nullptr;
+}
+
+tracking::Gains with(const std::vector<TuneParam>& space, const std::vector<double>& values) {
+  tracking::Gains g;
+  for (std::size_t i = 0; i < space.size(); ++i) *gain_field(g, space[i].name) = values[i];
+  return g;
+}
+
+std::vector<vehicle::VehicleParams> variations(bool robust) {
+  const vehicle::VehicleParams nominal;
+  if (!robust) return {nominal};
+  std::vector<vehicle::VehicleParams> out;
+  for (double mass : {0.85, 1.15})
+    for (double mu : {0.6, 1.0})
+      for (double cog : {0.9, 1.1}) {
+        vehicle::VehicleParams p = nominal;
+        p.mass *= mass, p.yaw_inertia *= mass, p.friction = mu, p.cog_height *= cog;
+        out.push_back(p);
+      }
+  return out;
+}
+
+}  // namespace
+
+std::vector<TuneParam> default_space(tracking::Controller c) {
+  switch (c) {
+    case tracking::Controller::stanley: return {{"stanley.gain", 0.5, 6.0, 8}, {"stanley.softening", 0.2, 3.0, 5}};
+    case tracking::Controller::pure_pursuit: return {{"pure_pursuit.lookahead_time", 0.2, 1.5, 8}, {"pure_pursuit.min_lookahead", 1.0, 8.0, 5}};
+    case tracking::Controller::lqr: return {{"lqr.q_lateral", 0.2, 4.0, 8}, {"lqr.r_steer", 1.0, 20.0, 5}};
+  }
+  return {};
+}
+
+std::vector<TuneParam> read_space(const std::string& path) {
+  const nlohmann::json doc = read_json_file(path);
+  const JsonFields f(doc, path, "");
+  const nlohmann::json& list = f.array("params");
+  std::vector<TuneParam> out;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const JsonFields p = f.element(list, i, "params");
+    TuneParam t{p.string("name"), p.number("min"), p.number("max"), p.integer("steps", 5)};
+    tracking::Gains probe;
+    if (!gain_field(probe, t.name)) p.fail("name", "\"" + t.name + "\"", "not a tunable gain (e.g. stanley.gain, lqr.r_steer)");
+    if (!(t.min > 0.0) || !(t.max > t.min)) p.fail("max", number_text(t.max), "needs 0 < min < max");
+    if (t.steps < 2) p.fail("steps", std::to_string(t.steps), "must be at least 2");
+    p.reject_unknown_keys();
+    out.push_back(t);
+  }
+  f.reject_unknown_keys();
+  return out;
+}
+
+TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const TuneOptions& o,
+                const std::function<void(const std::string&)>& progress) {
+  const std::vector<TuneParam> space = o.space.empty() ? default_space(o.controller) : o.space;
+  const std::vector<std::string> metrics = {"rms_lat_error", "max_lat_error", "rms_speed_error", "d_ms_gap"};
+  if (std::find(metrics.begin(), metrics.end(), o.metric) == metrics.end())
+    throw InputError("command line", "--metric", o.metric, "expected rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap");
+  if (o.method != "grid" && o.method != "nelder-mead") throw InputError("command line", "--method", o.method, "expected grid or nelder-mead");
+  const std::vector<vehicle::VehicleParams> cars = variations(o.robust);
+  TuneResult result;
+  auto evaluate = [&](std::vector<double> v) {
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::clamp(v[i], space[i].min, space[i].max);
+    TuneEvaluation e{v, 0.0, true};
+    for (const vehicle::VehicleParams& car : cars) {
+      const tracking::SimLog log = tracking::simulate(plan, car, o.model, o.controller, with(space, v));
+      const tracking::FeasibilityReport r = tracking::analyse(plan, route, car, log);
+      const double m = o.metric == "rms_lat_error" ? r.rms_lateral_error
+                       : o.metric == "max_lat_error" ? r.max_lateral_error
+                       : o.metric == "rms_speed_error" ? r.rms_speed_error
+                                                       : std::abs(r.d_ms.achieved / r.d_ms.planned - 1.0);
+      e.metric = std::max(e.metric, m);
+      e.feasible = e.feasible && r.feasible && r.saturation_steer_rate <= 0.0;  // constraint: no steering-rate saturation
+    }
+    result.evaluations.push_back(e);
+    if (progress) progress("evaluation " + std::to_string(result.evaluations.size()) + ": " + o.metric + " " + number_text(e.metric) + (e.feasible ? "" : " (infeasible)"));
+    // Penalised objective for the search: infeasible points rank behind every feasible one.
+    return e.metric + (e.feasible ? 0.0 : 1e3);
+  };
+  // The defaults first (clamped into the box).
+  std::vector<double> start;
+  tracking::Gains defaults;
+  for (const TuneParam& p : space) start.push_back(*gain_field(defaults, p.name));
+  evaluate(start);
+
+  if (o.method == "grid") {
+    std::vector<int> index(space.size(), 0);
+    for (bool more = true; more;) {
+      std::vector<double> v;
+      for (std::size_t i = 0; i < space.size(); ++i) v.push_back(space[i].min + (space[i].max - space[i].min) * index[i] / (space[i].steps - 1));
+      evaluate(v);
+      more = false;
+      for (std::size_t i = 0; i < space.size() && !more; ++i) {
+        if (++index[i] < space[i].steps) more = true;
+        else index[i] = 0;
+      }
+    }
+  } else {  // Nelder-Mead in the box, normalised to [0, 1] per parameter
+    const std::size_t n = space.size();
+    auto to_values = [&](const std::vector<double>& u) {
+      std::vector<double> v(n);
+      for (std::size_t i = 0; i < n; ++i) v[i] = space[i].min + std::clamp(u[i], 0.0, 1.0) * (space[i].max - space[i].min);
+      return v;
+    };
+    std::vector<std::vector<double>> simplex;
+    std::vector<double> u0(n);
+    for (std::size_t i = 0; i < n; ++i) u0[i] = std::clamp((start[i] - space[i].min) / (space[i].max - space[i].min), 0.0, 1.0);
+    simplex.push_back(u0);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::vector<double> u = u0;
+      u[i] = u[i] < 0.75 ? u[i] + 0.25 : u[i] - 0.25;
+      simplex.push_back(u);
+    }
+    std::vector<double> f(simplex.size());
+    f[0] = result.evaluations[0].metric + (result.evaluations[0].feasible ? 0.0 : 1e3);
+    for (std::size_t i = 1; i < simplex.size(); ++i) f[i] = evaluate(to_values(simplex[i]));
+    while (static_cast<int>(result.evaluations.size()) < o.max_evaluations) {
+      std::vector<std::size_t> order(simplex.size());
+      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return f[a] < f[b]; });
+      const std::size_t worst = order.back(), second = order[order.size() - 2], best = order.front();
+      if (f[worst] - f[best] < 1e-7) break;  // metrics are metres or ratios; the penalty is additive
+      std::vector<double> centroid(n, 0.0);
+      for (std::size_t k : order)
+        if (k != worst)
+          for (std::size_t i = 0; i < n; ++i) centroid[i] += simplex[k][i] / static_cast<double>(n);
+      auto along = [&](double t) {
+        std::vector<double> u(n);
+        for (std::size_t i = 0; i < n; ++i) u[i] = centroid[i] + t * (simplex[worst][i] - centroid[i]);
+        return u;
+      };
+      const std::vector<double> ur = along(-1.0);
+      const double fr = evaluate(to_values(ur));
+      if (fr < f[best]) {
+        const std::vector<double> ue = along(-2.0);
+        const double fe = evaluate(to_values(ue));
+        simplex[worst] = fe < fr ? ue : ur, f[worst] = std::min(fe, fr);
+      } else if (fr < f[second]) {
+        simplex[worst] = ur, f[worst] = fr;
+      } else {
+        const std::vector<double> uc = along(0.5);
+        const double fc = evaluate(to_values(uc));
+        if (fc < f[worst]) {
+          simplex[worst] = uc, f[worst] = fc;
+        } else {  // shrink towards the best
+          for (std::size_t k : order)
+            if (k != best) {
+              for (std::size_t i = 0; i < n; ++i) simplex[k][i] = simplex[best][i] + 0.5 * (simplex[k][i] - simplex[best][i]);
+              f[k] = evaluate(to_values(simplex[k]));
+            }
+        }
+      }
+    }
+  }
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < result.evaluations.size(); ++i) {
+    const TuneEvaluation& e = result.evaluations[i];
+    const double score = e.metric + (e.feasible ? 0.0 : 1e3);
+    if (score < best) best = score, result.best = i;
+  }
+  result.best_gains = with(space, result.evaluations[result.best].values);
+  return result;
+}
+
+nlohmann::json gains_json(const tracking::Gains& g) {
+  return {{"stanley", {{"gain", g.stanley.gain}, {"softening", g.stanley.softening}}},
+          {"pure_pursuit", {{"lookahead_time", g.pure_pursuit.lookahead_time}, {"min_lookahead", g.pure_pursuit.min_lookahead}}},
+          {"lqr", {{"q_lateral", g.lqr.q_lateral}, {"q_heading", g.lqr.q_heading}, {"r_steer", g.lqr.r_steer}}},
+          {"longitudinal", {{"kp", g.longitudinal.kp}, {"ki", g.longitudinal.ki}, {"ks", g.longitudinal.ks}}},
+          {"understeer_feedforward", g.understeer_feedforward},
+          {"control_dt", g.control_dt}};
+}
+
+}  // namespace calmride::sweep

@@ -1,0 +1,52 @@
+#pragma once
+// Controller tuning: search a controller's gains with the closed-loop
+// simulation (grid or Nelder-Mead), subject to a feasible verdict, optionally
+// over vehicle variations (worst case). The defaults are always evaluated first.
+#include "calmride/planner/plan.hpp"
+#include "calmride/scenarios/route.hpp"
+#include "calmride/tracking/closed_loop.hpp"
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace calmride::sweep {
+
+struct TuneParam {
+  std::string name;  // a gains key, e.g. "stanley.gain"
+  double min = 0.0, max = 1.0;
+  int steps = 5;     // grid points
+};
+
+struct TuneOptions {
+  tracking::Controller controller = tracking::Controller::stanley;
+  vehicle::Model model = vehicle::Model::tire;
+  std::vector<TuneParam> space;        // empty: the controller's default space
+  std::string method = "nelder-mead";  // or "grid"
+  std::string metric = "rms_lat_error";  // | max_lat_error | rms_speed_error | d_ms_gap
+  bool robust = false;                 // worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%
+  int max_evaluations = 40;            // Nelder-Mead
+};
+
+std::vector<TuneParam> default_space(tracking::Controller controller);
+std::vector<TuneParam> read_space(const std::string& path);  // {"params": [{"name", "min", "max", "steps"}]}
+
+struct TuneEvaluation {
+  std::vector<double> values;
+  double metric = 0.0;  // worst case when robust
+  bool feasible = false;
+};
+
+struct TuneResult {
+  std::vector<TuneEvaluation> evaluations;  // [0] is the defaults
+  std::size_t best = 0;                     // feasible with the lowest metric (the defaults if none is better)
+  tracking::Gains best_gains;
+};
+
+TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const TuneOptions& options,
+                const std::function<void(const std::string&)>& progress = {});
+
+// The gains as a JSON file readable by `calmride track --gains`.
+nlohmann::json gains_json(const tracking::Gains& gains);
+
+}  // namespace calmride::sweep
