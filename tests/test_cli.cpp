@@ -50,7 +50,7 @@ void write(const fs::path& p, const std::string& text) { std::ofstream(p) << tex
 }  // namespace
 
 TEST(Cli, HelpAndVersion) {
-  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "track --help", "render --help", "plot --help", "synth-log --help", "evaluate --help", "run --help"}) {
+  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "track --help", "render --help", "plot --help", "synth-log --help", "evaluate --help", "sweep --help", "merge --help", "report --help", "tune --help", "run --help"}) {
     const Result r = run(args);
     EXPECT_EQ(r.code, 0) << args << "\n" << r.out;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << args;
@@ -225,4 +225,23 @@ TEST(Cli, SynthesiseAndEvaluateADrive) {
   const Result bad = run("evaluate --log " + (dir / "bad.csv").string() + " --scenario roundabout --out " + (dir / "eval2").string());
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.out.find("bad.csv"), std::string::npos) << bad.out;
+}
+
+TEST(Cli, SweepShardsMergeAndReport) {
+  const fs::path dir = scratch("sweep");
+  write(dir / "study.json", R"({"scenarios": ["urban-corner"], "objectives": ["ms", "ma"], "weights": [1, 4]})");
+  for (int i = 0; i < 2; ++i) {
+    const Result r = run("-q sweep --config " + (dir / "study.json").string() + " --jobs 2 --shard " + std::to_string(i) +
+                         "/2 --out " + (dir / ("shard" + std::to_string(i))).string());
+    ASSERT_EQ(r.code, 0) << r.out;
+  }
+  const Result m = run("merge " + (dir / "shard0").string() + " " + (dir / "shard1").string() + " --out " + (dir / "all").string());
+  ASSERT_EQ(m.code, 0) << m.out;
+  EXPECT_NE(m.out.find("merged        4 runs"), std::string::npos) << m.out;
+  EXPECT_NE(m.out.find("missing       0"), std::string::npos) << m.out;
+  const Result rep = run("-q report --results " + (dir / "shard0").string());
+  EXPECT_EQ(rep.code, 0) << rep.out;
+  write(dir / "bad.json", R"({"scenarios": ["urban-corner"], "weight": [1]})");
+  EXPECT_EQ(run("sweep --config " + (dir / "bad.json").string() + " --out " + (dir / "x").string()).code, 2);
+  EXPECT_EQ(run("sweep --config " + (dir / "study.json").string() + " --shard 2/2 --out " + (dir / "x").string()).code, 2);
 }
