@@ -352,11 +352,12 @@ int run_cli(int argc, char** argv) {
     std::cout << "written       " << synth_out << "\n";
   });
 
-  std::string eval_log, eval_scenario = scenarios::default_scenario_name, eval_out;
+  std::string eval_log, eval_scenario = scenarios::default_scenario_name, eval_out, eval_compare;
   auto* eval_cmd = app.add_subcommand("evaluate", "reconstruct a human drive from a GPS + IMU log and score its comfort");
   eval_cmd->add_option("--log", eval_log, "drive log CSV (docs/DRIVES.md)")->required()->check(CLI::ExistingFile);
   eval_cmd->add_option("--scenario", eval_scenario, "the route driven (built-in name or file)")->capture_default_str();
   eval_cmd->add_option("--out", eval_out, "directory for reconstructed.csv, summary.json and figure_fusion.png")->required();
+  eval_cmd->add_option("--compare", eval_compare, "a sweep directory: place the drive on its integral planners' trade-off curves");
   eval_cmd->callback([&] {
     const scenarios::Route route(scenarios::load_scenario(eval_scenario));
     const tracking::DriveLog log = tracking::read_drive_log(eval_log, route);
@@ -365,11 +366,12 @@ int run_cli(int argc, char** argv) {
     const fs::path dir(eval_out);
     output::prepare_directory(dir);
     output::write_file_atomic(dir / "reconstructed.csv", tracking::reconstruction_table(r).text());
-    output::write_json_atomic(dir / "summary.json",
-                              {{"scenario", route.scenario().name}, {"log", eval_log}, {"travel_time_s", r.t_end - r.t_start},
-                               {"t_start_s", r.t_start}, {"t_end_s", r.t_end}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma}, {"msdv", m.msdv},
-                               {"msdv_iso_wf", m.msdv_iso_wf}, {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay}, {"peak_a", m.peak_a},
-                               {"gps_outages", r.outages}, {"filled_fixes", r.filled_fixes}});
+    nlohmann::json summary = {{"scenario", route.scenario().name}, {"log", eval_log}, {"travel_time_s", r.t_end - r.t_start},
+                              {"t_start_s", r.t_start}, {"t_end_s", r.t_end}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma}, {"msdv", m.msdv},
+                              {"msdv_iso_wf", m.msdv_iso_wf}, {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay}, {"peak_a", m.peak_a},
+                              {"gps_outages", r.outages}, {"filled_fixes", r.filled_fixes}};
+    if (!eval_compare.empty()) summary["planners"] = sweep::compare_drive(eval_compare, r.t_end - r.t_start, m.d_ms, m.d_ma, dir);
+    output::write_json_atomic(dir / "summary.json", summary);
     render::write_fusion_figure(log, r, dir / "figure_fusion.png");
     std::cout << "drive         " << route.scenario().name << ": travel time " << fixed(r.t_end - r.t_start, 2) << " s, "
               << r.outages << " GPS outage(s), " << r.filled_fixes << " fixes interpolated\n"
@@ -377,7 +379,19 @@ int run_cli(int argc, char** argv) {
               << ", ISO Wf " << fixed(m.msdv_iso_wf, 3) << " m/s^1.5; peaks ax " << fixed(m.peak_ax, 2) << ", ay " << fixed(m.peak_ay, 2)
               << " m/s^2\n"
               << "written       " << (dir / "reconstructed.csv").string() << ", " << (dir / "summary.json").string() << ", "
-              << (dir / "figure_fusion.png").string() << "\n";
+              << (dir / "figure_fusion.png").string() << (eval_compare.empty() ? "" : ", " + (dir / "figure_compare.png").string()) << "\n";
+    auto relative = [](double pct) { return fixed(std::abs(pct), 1) + (pct >= 0.0 ? "% below the drive" : "% above the drive"); };
+    if (summary.contains("planners"))
+      for (auto it = summary["planners"].begin(); it != summary["planners"].end(); ++it) {
+        const nlohmann::json& p = it.value();
+        if (p["d_ms_at_drive_time"].is_null()) {
+          std::cout << "planner " << it.key() << "    the drive's travel time is outside its curve\n";
+          continue;
+        }
+        std::cout << "planner " << it.key() << "    at the same travel time: D_MS " << fixed(p["d_ms_at_drive_time"].get<double>(), 2) << " ("
+                  << relative(p["d_ms_improvement_pct"].get<double>()) << "), D_MA " << fixed(p["d_ma_at_drive_time"].get<double>(), 2)
+                  << " (" << relative(p["d_ma_improvement_pct"].get<double>()) << ")\n";
+      }
   });
 
   std::string sweep_config, sweep_out = "output/sweep", sweep_shard = "0/1";

@@ -156,4 +156,41 @@ ReportFiles write_report(const fs::path& dir, const fs::path& out) {
   return files;
 }
 
+nlohmann::json compare_drive(const fs::path& dir, double travel_time, double d_ms, double d_ma, const fs::path& out) {
+  std::map<std::string, std::vector<Point>> integral;
+  for (const nlohmann::json& r : read_results(dir))
+    if (r.value("status", "") != "failed" && r.contains("travel_time_s") && r["mode"] == "integral")
+      integral[r["objective"].get<std::string>()].push_back({r["travel_time_s"].get<double>(), r["d_ms"].get<double>(),
+                                                            r["d_ma"].get<double>(), 0, 0, 0, 0, 0, 0});
+  if (integral.empty()) throw InputError(dir.string(), "runs", "", "no integral planner results to compare with");
+  std::vector<Panel> panels = {{"D_MS vs travel time", "travel time T (s)", "D_MS (m²/s³)", {}, true},
+                               {"D_MA vs travel time", "travel time T (s)", "D_MA (m²/s³)", {}, true}};
+  nlohmann::json out_json = nlohmann::json::object();
+  std::size_t c = 0;
+  for (auto& [objective, curve] : integral) {
+    std::sort(curve.begin(), curve.end(), [](const Point& a, const Point& b) { return a.t < b.t; });
+    Series ms{objective + " planner (integral)", {}, {}, colour_for(c), 1.6, false}, ma = ms;
+    for (const Point& p : curve) ms.x.push_back(p.t), ms.y.push_back(p.d_ms), ma.x.push_back(p.t), ma.y.push_back(p.d_ma);
+    panels[0].series.push_back(ms);
+    panels[1].series.push_back(ma);
+    ++c;
+    const double plan_ms = at_time(curve, travel_time, objective, true), plan_ma = at_time(curve, travel_time, objective, false);
+    auto number_or_null = [](double v) { return std::isnan(v) ? nlohmann::json(nullptr) : nlohmann::json(v); };
+    out_json[objective] = {{"d_ms_at_drive_time", number_or_null(plan_ms)}, {"d_ma_at_drive_time", number_or_null(plan_ma)},
+                           {"d_ms_improvement_pct", number_or_null(100.0 * (1.0 - plan_ms / d_ms))},
+                           {"d_ma_improvement_pct", number_or_null(100.0 * (1.0 - plan_ma / d_ma))}};
+  }
+  // The drive as a cross.
+  auto cross = [&](double y, double span_y) {
+    Series s{"this drive", {travel_time - 0.8, travel_time + 0.8, travel_time, travel_time, travel_time},
+             {y, y, y, y - span_y, y + span_y}, {0.85, 0.1, 0.1, 1}, 2.2, false};
+    return s;
+  };
+  panels[0].series.push_back(cross(d_ms, 0.04 * d_ms));
+  panels[1].series.push_back(cross(d_ma, 0.04 * d_ma));
+  output::prepare_directory(out);
+  render::write_page(panels, "a drive against the planners' comfort/time trade-off", out / "figure_compare.png");
+  return out_json;
+}
+
 }  // namespace calmride::sweep

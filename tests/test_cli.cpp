@@ -221,6 +221,16 @@ TEST(Cli, SynthesiseAndEvaluateADrive) {
   const nlohmann::json f = nlohmann::json::parse(slurp(dir / "feasibility.json"));
   EXPECT_NEAR(s["d_ma"].get<double>(), f["comfort"]["d_ma"]["achieved"].get<double>(), 0.1 * f["comfort"]["d_ma"]["achieved"].get<double>());
   EXPECT_TRUE(fs::exists(dir / "eval" / "figure_fusion.png"));
+  // Against the planners' trade-off from a sweep.
+  write(dir / "study.json", R"({"scenarios": ["roundabout"], "objectives": ["ms", "ma"], "weights": [0.3, 1, 3, 10, 30]})");
+  ASSERT_EQ(run("-q sweep --config " + (dir / "study.json").string() + " --out " + (dir / "study").string()).code, 0);
+  const Result c = run("-q evaluate --log " + (dir / "drive.csv").string() + " --scenario roundabout --out " + (dir / "eval") .string() +
+                       " --compare " + (dir / "study").string());
+  ASSERT_EQ(c.code, 0) << c.out;
+  EXPECT_NE(c.out.find("planner ma"), std::string::npos) << c.out;
+  EXPECT_TRUE(fs::exists(dir / "eval" / "figure_compare.png"));
+  const nlohmann::json cs = nlohmann::json::parse(slurp(dir / "eval" / "summary.json"));
+  EXPECT_TRUE(cs["planners"].contains("ms"));
   write(dir / "bad.csv", "t,gps_x\n0,1\n");
   const Result bad = run("evaluate --log " + (dir / "bad.csv").string() + " --scenario roundabout --out " + (dir / "eval2").string());
   EXPECT_EQ(bad.code, 2);
