@@ -228,14 +228,14 @@ SweepSummary run_sweep(const std::vector<RunSpec>& runs, const fs::path& out, in
   output::write_json_atomic(out / "sweep.json", {{"expected", expected}});
   SweepSummary summary;
   summary.total = static_cast<int>(runs.size());
-  std::vector<const RunSpec*> todo;
+  std::vector<const RunSpec*> pending;
   std::set<std::string> seen;
   for (const RunSpec& r : runs) {
     if (!seen.insert(r.id()).second || fs::exists(result_path(out, r.id()))) {  // resumable: done before
       ++summary.skipped;
       continue;
     }
-    todo.push_back(&r);
+    pending.push_back(&r);
   }
   std::map<pid_t, const RunSpec*> running;
   std::size_t next = 0;
@@ -243,15 +243,15 @@ SweepSummary run_sweep(const std::vector<RunSpec>& runs, const fs::path& out, in
   auto report = [&] {
     if (!progress) return;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const double eta = finished > 0 ? elapsed / finished * static_cast<double>(todo.size() - static_cast<std::size_t>(finished)) : 0.0;
+    const double eta = finished > 0 ? elapsed / finished * static_cast<double>(pending.size() - static_cast<std::size_t>(finished)) : 0.0;
     char line[160];
-    std::snprintf(line, sizeof line, "%d/%zu runs done (%d skipped, %d failed), %.0f s elapsed, ETA %.0f s", finished, todo.size(),
+    std::snprintf(line, sizeof line, "%d/%zu runs done (%d skipped, %d failed), %.0f s elapsed, ETA %.0f s", finished, pending.size(),
                   summary.skipped, summary.failed, elapsed, eta);
     progress(line);
   };
-  while (next < todo.size() || !running.empty()) {
-    while (next < todo.size() && static_cast<int>(running.size()) < std::max(1, jobs)) {
-      const RunSpec* r = todo[next++];
+  while (next < pending.size() || !running.empty()) {
+    while (next < pending.size() && static_cast<int>(running.size()) < std::max(1, jobs)) {
+      const RunSpec* r = pending[next++];
       std::fflush(nullptr);
       const pid_t pid = ::fork();
       if (pid == 0) {  // child: one run, its result written whole, then leave without unwinding the parent's state
