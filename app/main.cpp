@@ -463,36 +463,7 @@ int run_cli(int argc, char** argv) {
     });
     if (common.show_progress()) std::cerr << "\n";
     const fs::path dir(tune_out);
-    output::prepare_directory(dir);
-    std::vector<std::string> columns{"evaluation"};
-    for (const auto& p : space) columns.push_back(p.name);
-    columns.insert(columns.end(), {tune_options.metric, "feasible"});
-    output::CsvTable table(columns);
-    render::Series series{tune_options.metric, {}, {}, render::palette::planned, 1.2, false}, best{"best so far", {}, {}, render::palette::achieved, 1.6, false};
-    double best_so_far = 1e300;
-    for (std::size_t i = 0; i < r.evaluations.size(); ++i) {
-      std::vector<double> row{double(i)};
-      row.insert(row.end(), r.evaluations[i].values.begin(), r.evaluations[i].values.end());
-      row.push_back(r.evaluations[i].metric);
-      row.push_back(r.evaluations[i].feasible ? 1.0 : 0.0);
-      table.add_row(row);
-      series.x.push_back(double(i)), series.y.push_back(r.evaluations[i].metric);
-      if (r.evaluations[i].feasible) best_so_far = std::min(best_so_far, r.evaluations[i].metric);
-      if (best_so_far < 1e300) best.x.push_back(double(i)), best.y.push_back(best_so_far);
-    }
-    output::write_file_atomic(dir / "tune.csv", table.text());
-    output::write_json_atomic(dir / "gains.json", sweep::gains_json(r.best_gains));
-    std::vector<render::Panel> panels{{tune_options.metric + " per evaluation", "evaluation", tune_options.metric, {series, best}, true}};
-    if (!space.empty()) {
-      render::Series by_gain{tune_options.metric, {}, {}, render::palette::planned, 0.0, false};
-      std::vector<std::pair<double, double>> pts;
-      for (const auto& e : r.evaluations) pts.emplace_back(e.values[0], e.metric);
-      std::sort(pts.begin(), pts.end());
-      for (const auto& [x, y] : pts) by_gain.x.push_back(x), by_gain.y.push_back(y);
-      by_gain.width = 1.0;
-      panels.push_back({tune_options.metric + " over " + space[0].name + " (all evaluations, sorted)", space[0].name, tune_options.metric, {by_gain}, false});
-    }
-    render::write_page(panels, "tuning " + tune_controller + " on " + tune_model + (tune_options.robust ? " (robust)" : ""), dir / "figure_tune.png");
+    sweep::write_tune_outputs(r, space, tune_options, dir, "tuning " + tune_controller + " on " + tune_model + (tune_options.robust ? " (robust)" : ""));
     const auto& d = r.evaluations.front();
     const auto& b = r.evaluations[r.best];
     std::cout << "tuned         " << r.evaluations.size() << " evaluations; " << tune_options.metric << " defaults " << number_text(d.metric)

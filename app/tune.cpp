@@ -1,5 +1,8 @@
 #include "tune.hpp"
 
+#include "calmride/output/files.hpp"
+#include "calmride/render/plot.hpp"
+#include "calmride/render/video.hpp"
 #include "calmride/scenarios/input_error.hpp"
 #include "calmride/scenarios/json_fields.hpp"
 #include "calmride/tracking/feasibility.hpp"
@@ -195,6 +198,41 @@ nlohmann::json gains_json(const tracking::Gains& g) {
           {"longitudinal", {{"kp", g.longitudinal.kp}, {"ki", g.longitudinal.ki}, {"ks", g.longitudinal.ks}}},
           {"understeer_feedforward", g.understeer_feedforward},
           {"control_dt", g.control_dt}};
+}
+
+void write_tune_outputs(const TuneResult& r, const std::vector<TuneParam>& space, const TuneOptions& o,
+                        const std::filesystem::path& dir, const std::string& title) {
+  output::prepare_directory(dir);
+  std::vector<std::string> columns{"evaluation"};
+  for (const TuneParam& p : space) columns.push_back(p.name);
+  columns.insert(columns.end(), {o.metric, "feasible"});
+  output::CsvTable table(columns);
+  render::Series series{o.metric, {}, {}, render::palette::planned, 1.2, false};
+  render::Series best{"best feasible so far", {}, {}, render::palette::achieved, 1.6, false};
+  double best_so_far = std::numeric_limits<double>::infinity();
+  std::vector<std::pair<double, double>> by_first_gain;
+  for (std::size_t i = 0; i < r.evaluations.size(); ++i) {
+    const TuneEvaluation& e = r.evaluations[i];
+    std::vector<double> row{double(i)};
+    row.insert(row.end(), e.values.begin(), e.values.end());
+    row.push_back(e.metric);
+    row.push_back(e.feasible ? 1.0 : 0.0);
+    table.add_row(row);
+    series.x.push_back(double(i)), series.y.push_back(e.metric);
+    if (e.feasible) best_so_far = std::min(best_so_far, e.metric);
+    if (std::isfinite(best_so_far)) best.x.push_back(double(i)), best.y.push_back(best_so_far);
+    if (!e.values.empty()) by_first_gain.emplace_back(e.values[0], e.metric);
+  }
+  output::write_file_atomic(dir / "tune.csv", table.text());
+  output::write_json_atomic(dir / "gains.json", gains_json(r.best_gains));
+  std::vector<render::Panel> panels{{o.metric + " per evaluation", "evaluation", o.metric, {series, best}, true}};
+  if (!space.empty()) {
+    std::sort(by_first_gain.begin(), by_first_gain.end());
+    render::Series s{o.metric, {}, {}, render::palette::planned, 1.0, false};
+    for (const auto& [x, y] : by_first_gain) s.x.push_back(x), s.y.push_back(y);
+    panels.push_back({o.metric + " over " + space[0].name + " (all evaluations, sorted)", space[0].name, o.metric, {s}, false});
+  }
+  render::write_page(panels, title, dir / "figure_tune.png");
 }
 
 }  // namespace calmride::sweep

@@ -49,4 +49,9 @@ TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const 
 // The gains as a JSON file readable by `calmride track --gains`.
 nlohmann::json gains_json(const tracking::Gains& gains);
 
+// DIR/gains.json (the best), DIR/tune.csv (every evaluation) and
+// DIR/figure_tune.png (the metric per evaluation and over the first gain).
+void write_tune_outputs(const TuneResult& result, const std::vector<TuneParam>& space, const TuneOptions& options,
+                        const std::filesystem::path& dir, const std::string& title);
+
 }  // namespace calmride::sweep
