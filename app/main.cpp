@@ -179,7 +179,7 @@ void track(const TrackArgs& args, const fs::path& plan_dir, const fs::path& out)
       args.thresholds_file.empty() ? tracking::FeasibilityThresholds{} : tracking::read_thresholds(args.thresholds_file);
   const vehicle::Model model = vehicle::parse_model(args.model);
   const tracking::Controller controller = tracking::parse_controller(args.controller);
-  output::prepare_directory(out);
+  output::check_output_directory(out);
   const tracking::SimLog log = tracking::simulate(plan, params, model, controller, gains);
   tracking::FeasibilityReport report = tracking::analyse(plan, route, params, log, thresholds);
   report.controller = tracking::to_string(controller);
@@ -300,7 +300,7 @@ int run_cli(int argc, char** argv) {
   add_plan_options(*plan_cmd, plan_args, true);
   plan_cmd->callback([&] {
     if (!plan_args.weight && !plan_args.target_time) throw InputError("command line", "--weight", "", "give --weight W or --target-time T");
-    output::prepare_directory(plan_args.out);
+    output::check_output_directory(plan_args.out);
     const planner::Plan plan = plan_from_args(plan_args, common);
     planner::write_plan(plan_args.out, plan);
     print_plan_summary(plan, plan_args.out);
@@ -486,7 +486,7 @@ int run_cli(int argc, char** argv) {
     PlanArgs args;
     args.target_time = 69.0;
     const fs::path dir = fs::path(run_root) / "a12-exit-ms-integral-69s";
-    output::prepare_directory(dir);
+    output::check_output_directory(dir);
     const planner::Plan plan = plan_from_args(args, common);
     planner::write_plan(dir, plan);
     print_plan_summary(plan, dir);

@@ -149,6 +149,9 @@ TEST(Cli, BadOptionsAndOutputPathsExitWithTwo) {
   const Result o = run("plan --scenario s-bend --weight 1 --out " + (dir / "a_file").string());
   EXPECT_EQ(o.code, 2) << o.out;
   EXPECT_NE(o.out.find("not a directory"), std::string::npos) << o.out;
+  const Result bad_scenario = run("plan --scenario no-such --weight 1 --out " + (dir / "never").string());
+  EXPECT_EQ(bad_scenario.code, 2);
+  EXPECT_FALSE(fs::exists(dir / "never")) << "a failed command must leave nothing behind";
   const Result t = run("plan --scenario urban-corner --objective ma --target-time 5 --out " + dir.string());
   EXPECT_EQ(t.code, 2) << t.out;
   EXPECT_NE(t.out.find("not reachable"), std::string::npos) << t.out;

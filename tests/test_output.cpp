@@ -60,3 +60,13 @@ TEST(Output, JsonIsPrettyPrintedWithSortedKeys) {
   write_json_atomic(dir / "s.json", nlohmann::json{{"z", 1}, {"a", 2}});
   EXPECT_EQ(slurp(dir / "s.json"), "{\n  \"a\": 2,\n  \"z\": 1\n}\n");
 }
+
+TEST(Output, CheckOutputDirectoryCreatesNothing) {
+  const fs::path dir = scratch("check");
+  fs::create_directories(dir);
+  EXPECT_NO_THROW(check_output_directory(dir / "a" / "b"));
+  EXPECT_FALSE(fs::exists(dir / "a"));
+  write_file_atomic(dir / "file", "x");
+  EXPECT_THROW(check_output_directory(dir / "file"), OutputError);
+  EXPECT_THROW(check_output_directory(dir / "file" / "sub"), OutputError);
+}

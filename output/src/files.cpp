@@ -22,6 +22,15 @@ void prepare_directory(const fs::path& dir) {
   if (::access(dir.c_str(), W_OK) != 0) throw OutputError(dir.string() + ": directory is not writable");
 }
 
+void check_output_directory(const fs::path& dir) {
+  std::error_code ec;
+  fs::path existing = fs::absolute(dir, ec);
+  while (!existing.empty() && !fs::exists(existing, ec)) existing = existing.parent_path();
+  if (existing.empty() || !fs::is_directory(existing, ec))
+    throw OutputError(dir.string() + ": " + (existing == fs::absolute(dir, ec) ? "exists and is not a directory" : existing.string() + " is not a directory"));
+  if (::access(existing.c_str(), W_OK) != 0) throw OutputError(dir.string() + ": " + existing.string() + " is not writable");
+}
+
 void write_file_atomic(const fs::path& path, std::string_view contents) {
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
   prepare_directory(dir);

@@ -20,6 +20,10 @@ class OutputError : public std::runtime_error {
 // Creates `dir` (and parents) if needed; throws OutputError if it is not a writable directory.
 void prepare_directory(const std::filesystem::path& dir);
 
+// Checks, creating nothing, that `dir` is or can become a writable directory
+// (so a command can fail on a bad output path before doing its work).
+void check_output_directory(const std::filesystem::path& dir);
+
 void write_file_atomic(const std::filesystem::path& path, std::string_view contents);
 // Pretty-printed with 2-space indent and a trailing newline; key order is sorted, so output is stable.
 void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& value);
