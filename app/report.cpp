@@ -33,12 +33,11 @@ Colour colour_for(std::size_t i) {
 double metric(const Point& p, const std::string& objective) { return objective == "ms" ? p.d_ms : p.d_ma; }
 
 // D at travel time t on a curve sorted by time, interpolating log D linearly; NaN outside it.
-double at_time(const std::vector<Point>& curve, double t, const std::string& objective, bool ms_metric) {
+double at_time(const std::vector<Point>& curve, double t, bool ms_metric) {
   for (std::size_t i = 0; i + 1 < curve.size(); ++i)
     if (t >= curve[i].t && t <= curve[i + 1].t) {
       const double u = (t - curve[i].t) / (curve[i + 1].t - curve[i].t);
       const double a = ms_metric ? curve[i].d_ms : curve[i].d_ma, b = ms_metric ? curve[i + 1].d_ms : curve[i + 1].d_ma;
-      (void)objective;
       return std::exp(std::log(a) + u * (std::log(b) - std::log(a)));
     }
   return std::nan("");
@@ -103,8 +102,8 @@ ReportFiles write_report(const fs::path& dir, const fs::path& out) {
       const auto &ms = integral["ms"], &ma = integral["ma"];
       const double lo = std::max(ms.front().t, ma.front().t), hi = std::min(ms.back().t, ma.back().t);
       for (double t = std::ceil(lo / 5.0) * 5.0; t <= hi; t += 5.0) {
-        const double a = at_time(ms, t, "ms", true), b = at_time(ma, t, "ma", true);
-        const double c2 = at_time(ms, t, "ms", false), d = at_time(ma, t, "ma", false);
+        const double a = at_time(ms, t, true), b = at_time(ma, t, true);
+        const double c2 = at_time(ms, t, false), d = at_time(ma, t, false);
         md += "| " + f2(t) + " | " + f2(a) + " | " + f2(b) + " | " + pct(100.0 * (1.0 - a / b)) + " | " + f2(c2) + " | " + f2(d) +
               " | " + pct(100.0 * (1.0 - d / c2)) + " |\n";
       }
@@ -132,7 +131,7 @@ ReportFiles write_report(const fs::path& dir, const fs::path& out) {
       Series s{label, {}, {}, colour_for(c++), 1.2, key.second < 0.15};
       for (const Point& p : curve) {
         s.x.push_back(p.t), s.y.push_back(metric(p, objective));
-        const double ref = integral.count(objective) ? at_time(integral.at(objective), p.t, objective, ms_metric) : std::nan("");
+        const double ref = integral.count(objective) ? at_time(integral.at(objective), p.t, ms_metric) : std::nan("");
         md += "| " + f2(key.first) + " | " + f2(key.second) + " | " + f2(p.t) + " | " + f2(metric(p, objective)) + " | " +
               pct(100.0 * (metric(p, objective) / ref - 1.0)) + " | " + f2(p.peak_ax) + " | " + f2(p.peak_ay) + " | " + f2(p.peak_a) +
               " | " + f2(p.step_median) + " | " + f2(p.step_p99) + " | " + f2(key.second * 1000.0 / p.step_p99) + " |\n";
@@ -174,7 +173,7 @@ nlohmann::json compare_drive(const fs::path& dir, double travel_time, double d_m
     panels[0].series.push_back(ms);
     panels[1].series.push_back(ma);
     ++c;
-    const double plan_ms = at_time(curve, travel_time, objective, true), plan_ma = at_time(curve, travel_time, objective, false);
+    const double plan_ms = at_time(curve, travel_time, true), plan_ma = at_time(curve, travel_time, false);
     auto number_or_null = [](double v) { return std::isnan(v) ? nlohmann::json(nullptr) : nlohmann::json(v); };
     out_json[objective] = {{"d_ms_at_drive_time", number_or_null(plan_ms)}, {"d_ma_at_drive_time", number_or_null(plan_ma)},
                            {"d_ms_improvement_pct", number_or_null(100.0 * (1.0 - plan_ms / d_ms))},
