@@ -43,19 +43,9 @@ RunData load_run(const std::filesystem::path& dir) {
   accumulate(run.planned);
 
   if (run.log) {
-    planner::AccelerationSeries series;
-    for (std::size_t k = 1; k < run.log->rows.size(); ++k) {
-      series.dt.push_back(run.log->rows[k].t - run.log->rows[k - 1].t);
-      series.ax.push_back(run.log->rows[k].ax);
-      series.ay.push_back(run.log->rows[k].ay);
-    }
-    const planner::ComfortMetrics m = planner::evaluate_comfort(series, {});
+    const planner::ComfortMetrics m = planner::evaluate_comfort(tracking::achieved_series(*run.log), {});
     std::optional<tracking::Polyline> centre;
-    if (run.route) {
-      std::vector<Eigen::Vector2d> points;
-      for (const scenarios::Station& st : run.route->stations()) points.push_back(st.centre.position());
-      centre.emplace(points);
-    }
+    if (run.route) centre.emplace(tracking::centre_line(*run.route));
     std::size_t hint = 0;
     for (std::size_t k = 0; k < run.log->rows.size(); ++k) {
       const tracking::LogRow& r = run.log->rows[k];

@@ -265,6 +265,16 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
   return log;
 }
 
+planner::AccelerationSeries achieved_series(const SimLog& log) {
+  planner::AccelerationSeries s;
+  for (std::size_t k = 1; k < log.rows.size(); ++k) {
+    s.dt.push_back(log.rows[k].t - log.rows[k - 1].t);
+    s.ax.push_back(log.rows[k].ax);
+    s.ay.push_back(log.rows[k].ay);
+  }
+  return s;
+}
+
 output::CsvTable achieved_table(const SimLog& log) {
   output::CsvTable t({"t", "x", "y", "z", "heading", "roll", "pitch", "v", "ax", "ay", "yaw_rate", "steer", "drive_force",
                       "brake_force", "lat_error", "heading_error", "speed_error", "friction_use"});

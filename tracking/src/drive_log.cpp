@@ -249,9 +249,7 @@ Reconstruction reconstruct(const DriveLog& raw, const scenarios::Route& route, c
   }
 
   // Where the car passes the route's start and end.
-  std::vector<Eigen::Vector2d> centre;
-  for (const scenarios::Station& st : route.stations()) centre.push_back(st.centre.position());
-  const Polyline line(centre);
+  const Polyline line = centre_line(route);
   std::size_t hint = 0;
   r.along.resize(n);
   for (std::size_t i = 0; i < n; ++i) {

@@ -85,12 +85,9 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   r.stop_reason = log.stop_reason;
   if (!log.completed) r.reasons.push_back("the closed-loop run stopped early at t = " + number_text(log.stop_time) + " s: " + log.stop_reason);
   std::vector<double> lat, head, speed;
-  planner::AccelerationSeries achieved;
   const double steer_rate_limit = 0.98 * p.max_steer_rate;
   const double body_front = (p.cog_to_front - p.cog_to_rear()) / 2.0 + 2.25, body_rear = (p.cog_to_front - p.cog_to_rear()) / 2.0 - 2.25;
-  std::vector<Eigen::Vector2d> centre;
-  for (const scenarios::Station& st : route.stations()) centre.push_back(st.centre.position());
-  const Polyline lane(centre);
+  const Polyline lane = centre_line(route);
   std::size_t hint = 0;
   double sat_steer = 0, sat_rate = 0, sat_drive = 0, sat_brake = 0, total = 0;
   bool departed = false;
@@ -103,9 +100,6 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
     if (k == 0) continue;
     const double dt = row.t - log.rows[k - 1].t;
     total += dt;
-    achieved.dt.push_back(dt);
-    achieved.ax.push_back(row.ax);
-    achieved.ay.push_back(row.ay);
     if (row.friction_use >= 0.99) r.skid_time += dt;
     if (std::abs(row.steer) >= p.max_steer - 1e-3) sat_steer += dt;
     if (std::abs(row.steer - log.rows[k - 1].steer) / dt >= steer_rate_limit) sat_rate += dt;
@@ -137,7 +131,7 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
     r.saturation_steer = sat_steer / total, r.saturation_steer_rate = sat_rate / total;
     r.saturation_drive = sat_drive / total, r.saturation_brake = sat_brake / total;
   }
-  const planner::ComfortMetrics a = planner::evaluate_comfort(achieved, comfort);
+  const planner::ComfortMetrics a = planner::evaluate_comfort(achieved_series(log), comfort);
   const planner::ComfortMetrics& m = plan.metrics;
   r.d_ms = {m.d_ms, a.d_ms}, r.d_ma = {m.d_ma, a.d_ma}, r.msdv = {m.msdv, a.msdv};
   r.peak_ax = {m.peak_ax, a.peak_ax}, r.peak_ay = {m.peak_ay, a.peak_ay}, r.peak_a = {m.peak_a, a.peak_a};

@@ -14,6 +14,12 @@ double wrap_angle(double angle) {
   return angle - kPi;
 }
 
+Polyline centre_line(const scenarios::Route& route) {
+  std::vector<Eigen::Vector2d> points;
+  for (const scenarios::Station& st : route.stations()) points.push_back(st.centre.position());
+  return Polyline(points);
+}
+
 Polyline::Polyline(std::vector<Eigen::Vector2d> points) : points_(std::move(points)) {
   if (points_.size() < 2) throw std::invalid_argument("Polyline needs at least two points");
   cumulative_.assign(points_.size(), 0.0);

@@ -74,6 +74,10 @@ struct SimLog {
 SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params, vehicle::Model model,
                 Controller controller, const Gains& gains, const SimOptions& options = {});
 
+// The achieved accelerations as a series: step k runs from row k-1 to row k
+// with that interval's mean accelerations (the log's ax, ay at row k).
+planner::AccelerationSeries achieved_series(const SimLog& log);
+
 // achieved.csv: t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,
 // lat_error,heading_error,speed_error,friction_use (SI, rad).
 output::CsvTable achieved_table(const SimLog& log);

@@ -1,6 +1,8 @@
 #pragma once
 // Tracking errors of a pose relative to a reference polyline: the nearest point,
 // the signed lateral error (positive = pose left of the path) and heading error.
+#include "calmride/scenarios/route.hpp"
+
 #include <Eigen/Core>
 
 #include <vector>
@@ -34,5 +36,8 @@ class Polyline {
 };
 
 double wrap_angle(double angle);  // to (-pi, pi]
+
+// The route's lane centre through its stations, for projecting positions onto it.
+Polyline centre_line(const scenarios::Route& route);
 
 }  // namespace calmride::tracking
