@@ -6,6 +6,8 @@
 #include "calmride/tracking/closed_loop.hpp"
 #include "calmride/tracking/drive_log.hpp"
 
+#include "test_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -22,24 +24,13 @@ namespace {
 const SimLog& known_drive() {
   static const SimLog log = [] {
     const scenarios::Route route(scenarios::load_scenario("a12-exit"));
-    std::vector<double> s, offsets, speeds;
-    for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(7.5 + 1.5 * std::sin(st.s / 25.0));
-    const planner::Plan plan =
-        planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route));
+    const planner::Plan plan = test::centre_plan(route, [](double s) { return 7.5 + 1.5 * std::sin(s / 25.0); });
     return simulate(plan, vehicle::VehicleParams{}, vehicle::Model::tire, Controller::stanley, Gains{});
   }();
   return log;
 }
 
-planner::ComfortMetrics truth_metrics(const SimLog& log) {
-  planner::AccelerationSeries s;
-  for (std::size_t k = 1; k < log.rows.size(); ++k) {
-    s.dt.push_back(log.rows[k].t - log.rows[k - 1].t);
-    s.ax.push_back(log.rows[k].ax);
-    s.ay.push_back(log.rows[k].ay);
-  }
-  return planner::evaluate_comfort(s, {});
-}
+planner::ComfortMetrics truth_metrics(const SimLog& log) { return planner::evaluate_comfort(achieved_series(log), {}); }
 
 fs::path write(const std::string& name, const std::string& text) {
   const fs::path p = fs::temp_directory_path() / ("calmride_drive_" + name + ".csv");

@@ -4,6 +4,7 @@
 #include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/scenarios/input_error.hpp"
 
+#include "test_support.hpp"
 #include "tnlp_adapter.hpp"
 
 #include <gtest/gtest.h>
@@ -17,12 +18,7 @@ using namespace calmride::planner;
 
 namespace {
 
-PlannerOptions options_for(Objective objective, double weight = 1.0) {
-  PlannerOptions o;
-  o.objective = objective;
-  o.weight = weight;
-  return o;
-}
+PlannerOptions options_for(Objective objective, double weight = 1.0) { return test::options_for(objective, weight); }
 
 }  // namespace
 

@@ -5,6 +5,8 @@
 #include "calmride/planner/receding.hpp"
 #include "calmride/scenarios/input_error.hpp"
 
+#include "test_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,12 +15,7 @@ using namespace calmride;
 using namespace calmride::planner;
 
 namespace {
-PlannerOptions options_for(Objective objective, double weight = 2.0) {
-  PlannerOptions o;
-  o.objective = objective;
-  o.weight = weight;
-  return o;
-}
+PlannerOptions options_for(Objective objective, double weight = 2.0) { return test::options_for(objective, weight); }
 RecedingOptions rh_for(double tp, int np) {
   RecedingOptions rh;
   rh.preview_time = tp;

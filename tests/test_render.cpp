@@ -8,6 +8,8 @@
 #include "calmride/render/video.hpp"
 #include "calmride/scenarios/input_error.hpp"
 
+#include "test_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -24,10 +26,7 @@ namespace {
 // A constant-speed plan along the centre of a built-in route, written as a run directory.
 fs::path write_run(const std::string& scenario, double speed, const std::string& name) {
   const scenarios::Route route(scenarios::load_scenario(scenario));
-  std::vector<double> s, offsets, speeds;
-  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(speed);
-  planner::Plan plan = planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds,
-                                              planner::initial_previous_point(route));
+  planner::Plan plan = test::centre_plan(route, [speed](double) { return speed; });
   plan.scenario_source = scenario;
   const fs::path dir = fs::temp_directory_path() / ("calmride_render_" + name);
   fs::remove_all(dir);

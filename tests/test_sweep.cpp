@@ -122,13 +122,12 @@ TEST(Sweep, MergeDetectsMissingAndDuplicateRuns) {
 #include "calmride/planner/integral.hpp"
 #include "calmride/tracking/feasibility.hpp"
 #include "report.hpp"
+#include "test_support.hpp"
 #include "tune.hpp"
 
 TEST(Tune, FindsGainsAtLeastAsGoodAsTheDefaultsAndWritesUsableGains) {
   const scenarios::Route route(scenarios::load_scenario("urban-corner"));
-  std::vector<double> s, offsets, speeds;
-  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(6.0);
-  planner::Plan plan = planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route));
+  const planner::Plan plan = test::centre_plan(route, [](double) { return 6.0; });
   for (const char* method : {"nelder-mead", "grid"}) {
     TuneOptions o;
     o.controller = tracking::Controller::pure_pursuit;

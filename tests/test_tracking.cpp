@@ -6,6 +6,8 @@
 #include "calmride/tracking/feasibility.hpp"
 #include "calmride/tracking/path_error.hpp"
 
+#include "test_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -27,9 +29,7 @@ scenarios::Route route_of(const nlohmann::json& segments, double speed_kmh, doub
 
 // Constant speed along the lane centre.
 planner::Plan centre_plan(const scenarios::Route& route, double speed) {
-  std::vector<double> s, offsets, speeds;
-  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(speed);
-  return planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route));
+  return test::centre_plan(route, [speed](double) { return speed; });
 }
 
 class Controllers : public ::testing::TestWithParam<Controller> {};
