@@ -22,6 +22,7 @@ target_compile_options(calmride_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
   -Wno-sign-conversion $<$<BOOL:${CALMRIDE_WERROR}>:-Werror>)
 target_compile_features(calmride_warnings INTERFACE cxx_std_17)
 
+add_subdirectory(core)
 add_subdirectory(output)
 add_subdirectory(scenarios)
 add_subdirectory(planner)

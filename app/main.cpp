@@ -1,5 +1,6 @@
 // calmride: the command-line program. Thin: parses options, calls the libraries,
 // maps errors to exit codes (0 success, 2 bad input or usage, 1 internal failure).
+#include "calmride/core/csv.hpp"
 #include "calmride/output/files.hpp"
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
@@ -8,8 +9,8 @@
 #include "calmride/render/run_data.hpp"
 #include "calmride/render/plot.hpp"
 #include "calmride/render/video.hpp"
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "calmride/tracking/closed_loop.hpp"
 #include "calmride/tracking/drive_log.hpp"
@@ -74,8 +75,8 @@ void print_route_summary(const scenarios::Route& route) {
             << (sc.final_speed ? fixed(*sc.final_speed * 3.6, 1) + " km/h" : "free") << "\n";
 }
 
-output::CsvTable route_table(const scenarios::Route& route) {
-  output::CsvTable table({"s", "x", "y", "heading", "curvature", "y_min", "y_max", "v_min", "v_max"});
+core::CsvTable route_table(const scenarios::Route& route) {
+  core::CsvTable table({"s", "x", "y", "heading", "curvature", "y_min", "y_max", "v_min", "v_max"});
   for (const scenarios::Station& st : route.stations())
     table.add_row({st.s, st.centre.x, st.centre.y, st.centre.heading, st.centre.curvature, st.y_min, st.y_max, st.v_min, st.v_max});
   return table;

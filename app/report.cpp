@@ -3,7 +3,7 @@
 #include "calmride/output/files.hpp"
 #include "calmride/render/plot.hpp"
 #include "calmride/render/video.hpp"
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/input_error.hpp"
 #include "sweep.hpp"
 
 #include <algorithm>

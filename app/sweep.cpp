@@ -1,10 +1,11 @@
 #include "sweep.hpp"
 
+#include "calmride/core/csv.hpp"
 #include "calmride/output/files.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/planner/receding.hpp"
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 #include "calmride/tracking/feasibility.hpp"
 
 #include <sys/wait.h>
@@ -316,7 +317,7 @@ void write_results_csv(const std::vector<nlohmann::json>& results, const fs::pat
       const auto it = r.find(columns[i]);
       if (it == r.end() || it->is_null()) continue;
       if (it->is_number()) {
-        text += output::format_number(it->get<double>());
+        text += core::format_number(it->get<double>());
       } else {
         std::string s = it->is_string() ? it->get<std::string>() : it->dump();
         std::string quoted = "\"";

@@ -1,10 +1,11 @@
 #include "tune.hpp"
 
+#include "calmride/core/csv.hpp"
 #include "calmride/output/files.hpp"
 #include "calmride/render/plot.hpp"
 #include "calmride/render/video.hpp"
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 #include "calmride/tracking/feasibility.hpp"
 
 #include <algorithm>
@@ -206,7 +207,7 @@ void write_tune_outputs(const TuneResult& r, const std::vector<TuneParam>& space
   std::vector<std::string> columns{"evaluation"};
   for (const TuneParam& p : space) columns.push_back(p.name);
   columns.insert(columns.end(), {o.metric, "feasible"});
-  output::CsvTable table(columns);
+  core::CsvTable table(columns);
   render::Series series{o.metric, {}, {}, render::palette::planned, 1.2, false};
   render::Series best{"best feasible so far", {}, {}, render::palette::achieved, 1.6, false};
   double best_so_far = std::numeric_limits<double>::infinity();

@@ -9,11 +9,9 @@ add_custom_command(
   VERBATIM)
 
 add_library(calmride_scenarios
-  src/input_error.cpp
-  src/json_fields.cpp
   src/scenario.cpp
   src/builtin.cpp
   src/route.cpp
   ${embedded})
 target_include_directories(calmride_scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(calmride_scenarios PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE calmride_warnings)
+target_link_libraries(calmride_scenarios PUBLIC calmride_core PRIVATE calmride_warnings)

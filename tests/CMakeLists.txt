@@ -9,9 +9,9 @@ function(calmride_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-set(CALMRIDE_TEST_LIBS calmride_scenarios calmride_output)
+set(CALMRIDE_TEST_LIBS calmride_scenarios calmride_output calmride_core)
 calmride_test(test_scenarios test_scenarios.cpp test_route.cpp test_mutation.cpp)
-calmride_test(test_output test_output.cpp)
+calmride_test(test_output test_output.cpp test_core.cpp)
 
 set(CALMRIDE_TEST_LIBS calmride_planner)
 calmride_test(test_planner test_comfort.cpp test_kinematics.cpp test_problem.cpp)

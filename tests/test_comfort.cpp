@@ -1,7 +1,7 @@
 // Comfort metrics against independent references: the matrix exponential, fine
 // Runge-Kutta integration, steady-state sinusoid gains, explicit simulation.
 #include "calmride/planner/comfort.hpp"
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/input_error.hpp"
 
 #include <Eigen/Dense>
 #include <unsupported/Eigen/MatrixFunctions>

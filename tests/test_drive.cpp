@@ -2,7 +2,7 @@
 // synthetic log of a known drive reconstructed within stated bounds (with and
 // without a 15 s GPS outage), and bad logs.
 #include "calmride/planner/integral.hpp"
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/input_error.hpp"
 #include "calmride/tracking/closed_loop.hpp"
 #include "calmride/tracking/drive_log.hpp"
 

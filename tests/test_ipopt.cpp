@@ -2,7 +2,7 @@
 // derivative checker, convergence, failure reporting and the target-time search.
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/input_error.hpp"
 
 #include "test_support.hpp"
 #include "tnlp_adapter.hpp"

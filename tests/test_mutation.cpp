@@ -1,7 +1,7 @@
 // Seeded random mutation of the built-in scenarios: every result is either a
 // valid Route or an InputError, never another exception, a crash or a hang.
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "calmride/scenarios/scenario.hpp"
 

@@ -47,14 +47,6 @@ TEST(Output, UnwritableTargetThrowsAndKeepsTheOldFile) {
   EXPECT_THROW(prepare_directory(dir / "keep.txt"), OutputError);
 }
 
-TEST(Output, CsvHasHeaderFixedFormatAndNoNegativeZero) {
-  CsvTable t({"a", "b"});
-  t.add_row({1.0, -0.0});
-  t.add_row({0.1234567890123, 1e-12});
-  EXPECT_EQ(t.text(), "a,b\n1,0\n0.123456789,1e-12\n");
-  EXPECT_THROW(t.add_row({1.0}), std::logic_error);
-}
-
 TEST(Output, JsonIsPrettyPrintedWithSortedKeys) {
   const fs::path dir = scratch("json");
   write_json_atomic(dir / "s.json", nlohmann::json{{"z", 1}, {"a", 2}});

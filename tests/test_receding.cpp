@@ -3,7 +3,7 @@
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/planner/receding.hpp"
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/input_error.hpp"
 
 #include "test_support.hpp"
 

@@ -6,7 +6,7 @@
 #include "calmride/render/plot.hpp"
 #include "calmride/render/run_data.hpp"
 #include "calmride/render/video.hpp"
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/input_error.hpp"
 
 #include "test_support.hpp"
 

@@ -1,6 +1,6 @@
 // Scenario validation: every rule gives an InputError naming the source, the field and the value.
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "calmride/scenarios/scenario.hpp"
 

@@ -1,5 +1,5 @@
 // Sweeps: cartesian expansion, shard partition, resume, failing runs recorded, merge.
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/input_error.hpp"
 #include "sweep.hpp"
 
 #include <gtest/gtest.h>

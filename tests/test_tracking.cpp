@@ -1,7 +1,8 @@
 // Tracking: controllers converge, an infeasible plan is flagged with the right
 // reason, plan files are validated, runs are deterministic.
 #include "calmride/planner/integral.hpp"
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/interpolate.hpp"
 #include "calmride/tracking/closed_loop.hpp"
 #include "calmride/tracking/feasibility.hpp"
 #include "calmride/tracking/path_error.hpp"
@@ -159,5 +160,5 @@ TEST(PathError, NearestPointLateralAndHeadingErrors) {
   EXPECT_NEAR(f.lateral, -1.0, 1e-12);  // right of the north-bound leg
   EXPECT_NEAR(f.along, 15.0, 1e-12);
   EXPECT_NEAR(line.point_at(12.0).y(), 2.0, 1e-12);
-  EXPECT_NEAR(wrap_angle(7.0), 7.0 - 2.0 * 3.14159265358979323846, 1e-12);
+  EXPECT_NEAR(core::wrap_angle(7.0), 7.0 - 2.0 * 3.14159265358979323846, 1e-12);
 }

@@ -1,5 +1,5 @@
 // Vehicle physics against physics laws, for both models.
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/input_error.hpp"
 #include "calmride/vehicle/vehicle.hpp"
 
 #include <gtest/gtest.h>

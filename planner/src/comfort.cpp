@@ -1,10 +1,12 @@
 #include "calmride/planner/comfort.hpp"
 
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/constants.hpp"
+#include "calmride/core/discretise.hpp"
+
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 
 #include <Eigen/Dense>
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include <cmath>
 #include <complex>
@@ -12,7 +14,7 @@
 
 namespace calmride::planner {
 namespace {
-constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
+using core::kTwoPi;
 }
 
 BandPassFilter::BandPassFilter(double tau1, double tau2, bool normalise)
@@ -193,19 +195,16 @@ StateSpace iso2631_wf() {
 std::vector<double> simulate_zoh(const StateSpace& sys, const std::vector<double>& dt, const std::vector<double>& u,
                                  Eigen::VectorXd* final_state) {
   const Eigen::Index n = sys.a.rows();
-  Eigen::MatrixXd augmented = Eigen::MatrixXd::Zero(n + 1, n + 1);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
   std::vector<double> y(dt.size());
   double last_dt = -1.0;
-  Eigen::MatrixXd e;
+  core::DiscreteSystem step;
   for (std::size_t k = 0; k < dt.size(); ++k) {
     if (dt[k] != last_dt) {  // tails and uniform series reuse the last exponential
-      augmented.topLeftCorner(n, n) = sys.a * dt[k];
-      augmented.topRightCorner(n, 1) = sys.b * dt[k];
-      e = augmented.exp();
+      step = core::zero_order_hold(sys.a, sys.b, dt[k]);
       last_dt = dt[k];
     }
-    x = e.topLeftCorner(n, n) * x + e.topRightCorner(n, 1) * u[k];
+    x = step.phi * x + step.gamma * u[k];
     y[k] = (sys.c * x)(0) + sys.d(0, 0) * u[k];
   }
   if (final_state) *final_state = x;

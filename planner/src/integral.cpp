@@ -2,8 +2,8 @@
 
 #include "calmride/planner/kinematics.hpp"
 #include "internal/weight_search.hpp"
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 
 #include <cmath>
 #include <limits>

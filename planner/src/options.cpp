@@ -1,7 +1,7 @@
 #include "calmride/planner/options.hpp"
 
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 
 #include <cmath>
 

@@ -1,7 +1,8 @@
 #include "calmride/planner/plan.hpp"
 
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
+#include "calmride/output/files.hpp"
 
 #include <cmath>
 
@@ -17,8 +18,8 @@ AccelerationSeries Plan::series() const {
   return s;
 }
 
-output::CsvTable plan_table(const Plan& plan) {
-  output::CsvTable table({"k", "s", "t", "x", "y", "heading", "offset", "v", "ax", "ay", "ax_w", "ay_w", "curvature", "dt"});
+core::CsvTable plan_table(const Plan& plan) {
+  core::CsvTable table({"k", "s", "t", "x", "y", "heading", "offset", "v", "ax", "ay", "ax_w", "ay_w", "curvature", "dt"});
   for (const PlanRow& r : plan.rows)
     table.add_row({double(r.k), r.s, r.t, r.x, r.y, r.heading, r.offset, r.v, r.ax, r.ay, r.ax_w, r.ay_w, r.curvature, r.dt});
   return table;
@@ -79,12 +80,8 @@ Plan read_plan(const std::filesystem::path& dir, const ComfortSettings& comfort)
   const std::filesystem::path csv_path = dir / "plan.csv";
   if (!std::filesystem::exists(csv_path))
     throw InputError(csv_path.string(), "", "", "no plan here (is --plan a run directory written by calmride plan?)");
-  output::NumericCsv csv;
-  try {
-    csv = output::read_numeric_csv(csv_path, {"k", "s", "t", "x", "y", "heading", "offset", "v", "ax", "ay", "ax_w", "ay_w", "curvature", "dt"});
-  } catch (const output::CsvError& e) {
-    throw InputError(e.file(), e.where(), e.value(), e.problem());
-  }
+  const core::NumericCsv csv =
+      core::read_numeric_csv(csv_path, {"k", "s", "t", "x", "y", "heading", "offset", "v", "ax", "ay", "ax_w", "ay_w", "curvature", "dt"});
   Plan plan;
   const auto col = [&](const char* name) { return csv.index(name); };
   const std::size_t ck = col("k"), cs = col("s"), ct = col("t"), cx = col("x"), cy = col("y"), ch = col("heading"),

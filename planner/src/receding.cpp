@@ -1,8 +1,9 @@
 #include "calmride/planner/receding.hpp"
 
 #include "calmride/planner/kinematics.hpp"
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/interpolate.hpp"
+#include "calmride/core/json_fields.hpp"
 #include "internal/segment.hpp"
 #include "internal/weight_search.hpp"
 
@@ -18,13 +19,9 @@ struct Waypoint {
 
 // Offset and speed at s by linear interpolation along `path` (sorted by s), held beyond its ends.
 Waypoint interpolate(const std::vector<Waypoint>& path, double s) {
-  if (s <= path.front().s) return {s, path.front().offset, path.front().speed};
-  if (s >= path.back().s) return {s, path.back().offset, path.back().speed};
-  const auto it = std::upper_bound(path.begin(), path.end(), s, [](double v, const Waypoint& w) { return v < w.s; });
-  const Waypoint& b = *it;
-  const Waypoint& a = *(it - 1);
-  const double u = (s - a.s) / (b.s - a.s);
-  return {s, a.offset + u * (b.offset - a.offset), a.speed + u * (b.speed - a.speed)};
+  const core::Bracket k = core::bracket(path, s, [](const Waypoint& w) { return w.s; });
+  const Waypoint &a = path[k.lower], &b = path[k.upper];
+  return {s, core::lerp(a.offset, b.offset, k.fraction), core::lerp(a.speed, b.speed, k.fraction)};
 }
 
 double percentile(const std::vector<double>& sorted, double q) {  // nearest rank

@@ -1,5 +1,7 @@
 #include "calmride/render/plot.hpp"
 
+#include "calmride/core/constants.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -97,7 +99,7 @@ PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double 
   text(cr, panel.x_label, f.area.x + f.area.w / 2.0, rect.y + rect.h - 0.1 * font, 0.5, 1.0);
   cairo_save(cr);
   cairo_translate(cr, rect.x + 0.2 * font, f.area.y + f.area.h / 2.0);
-  cairo_rotate(cr, -M_PI / 2.0);
+  cairo_rotate(cr, -core::kPi / 2.0);
   text(cr, panel.y_label, 0.0, 0.0, 0.5, 0.0);
   cairo_restore(cr);
 

@@ -1,6 +1,7 @@
 #include "calmride/render/run_data.hpp"
 
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/interpolate.hpp"
 #include "calmride/tracking/path_error.hpp"
 
 #include <algorithm>
@@ -15,8 +16,8 @@ void accumulate(TimeSeries& s) {
     s.d_ms[k] = s.d_ms[k - 1] + (s.ax_w[k] * s.ax_w[k] + s.ay_w[k] * s.ay_w[k]) * (s.t[k] - s.t[k - 1]);
 }
 
-double lerp(double a, double b, double u) { return a + u * (b - a); }
-double lerp_angle(double a, double b, double u) { return a + u * std::remainder(b - a, 2.0 * M_PI); }
+using core::lerp;
+using core::lerp_angle;
 
 }  // namespace
 
@@ -72,11 +73,9 @@ VehiclePose RunData::pose_at(double t) const {
   VehiclePose p;
   if (log) {
     const auto& rows = log->rows;
-    const auto it = std::upper_bound(rows.begin(), rows.end(), t, [](double v, const tracking::LogRow& r) { return v < r.t; });
-    const std::size_t k1 = std::min<std::size_t>(static_cast<std::size_t>(it - rows.begin()), rows.size() - 1);
-    const std::size_t k0 = k1 > 0 ? k1 - 1 : 0;
-    const tracking::LogRow &a = rows[k0], &b = rows[k1];
-    const double u = b.t > a.t ? std::clamp((t - a.t) / (b.t - a.t), 0.0, 1.0) : 0.0;
+    const core::Bracket k = core::bracket(rows, t, [](const tracking::LogRow& r) { return r.t; });
+    const tracking::LogRow &a = rows[k.lower], &b = rows[k.upper];
+    const double u = k.fraction;
     p.position = {lerp(a.x, b.x, u), lerp(a.y, b.y, u), lerp(a.z, b.z, u)};
     p.heading = lerp_angle(a.heading, b.heading, u);
     p.roll = lerp(a.roll, b.roll, u), p.pitch = lerp(a.pitch, b.pitch, u);
@@ -89,11 +88,9 @@ VehiclePose RunData::pose_at(double t) const {
     return p;
   }
   const auto& rows = plan.rows;
-  const auto it = std::upper_bound(rows.begin(), rows.end(), t, [](double v, const planner::PlanRow& r) { return v < r.t; });
-  const std::size_t k1 = std::min<std::size_t>(static_cast<std::size_t>(it - rows.begin()), rows.size() - 1);
-  const std::size_t k0 = k1 > 0 ? k1 - 1 : 0;
-  const planner::PlanRow &a = rows[k0], &b = rows[k1];
-  const double u = b.t > a.t ? std::clamp((t - a.t) / (b.t - a.t), 0.0, 1.0) : 0.0;
+  const core::Bracket k = core::bracket(rows, t, [](const planner::PlanRow& r) { return r.t; });
+  const planner::PlanRow &a = rows[k.lower], &b = rows[k.upper];
+  const double u = k.fraction;
   p.position = {lerp(a.x, b.x, u), lerp(a.y, b.y, u), 0.6};
   p.heading = a.heading;
   p.speed = lerp(a.v, b.v, u);

@@ -1,6 +1,8 @@
 #include "calmride/render/scene.hpp"
 
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/constants.hpp"
+
+#include "calmride/core/input_error.hpp"
 
 #include <GL/gl.h>
 
@@ -39,7 +41,7 @@ void box(double lx, double ly, double lz) {
 void wheel(double radius, double width) {
   const int n = 16;
   for (int i = 0; i < n; ++i) {
-    const double a0 = 2.0 * M_PI * i / n, a1 = 2.0 * M_PI * (i + 1) / n;
+    const double a0 = core::kTwoPi * i / n, a1 = core::kTwoPi * (i + 1) / n;
     if (i == 0) glColor3f(0.75f, 0.75f, 0.75f);
     else glColor3f(0.08f, 0.08f, 0.09f);
     glBegin(GL_QUADS);
@@ -54,7 +56,7 @@ void wheel(double radius, double width) {
     glNormal3d(0, side, 0);
     glVertex3d(0, side * width / 2, 0);
     for (int i = 0; i <= n; ++i) {
-      const double a = 2.0 * M_PI * (side > 0 ? i : n - i) / n;
+      const double a = core::kTwoPi * (side > 0 ? i : n - i) / n;
       glVertex3d(radius * std::cos(a), side * width / 2, radius * std::sin(a));
     }
     glEnd();
@@ -151,7 +153,7 @@ SceneRenderer::SceneRenderer(const RunData& run) : impl_(std::make_unique<Impl>(
         glBegin(GL_QUAD_STRIP);
         glNormal3d(0, 0, 1);
         for (int i = 0; i <= 96; ++i) {
-          const double t = 2.0 * M_PI * i / 96;
+          const double t = core::kTwoPi * i / 96;
           glVertex3d(centre.x() + inner * std::cos(t), centre.y() + inner * std::sin(t), 0.0);
           glVertex3d(centre.x() + outer * std::cos(t), centre.y() + outer * std::sin(t), 0.0);
         }
@@ -161,7 +163,7 @@ SceneRenderer::SceneRenderer(const RunData& run) : impl_(std::make_unique<Impl>(
         glNormal3d(0, 0, 1);
         glVertex3d(centre.x(), centre.y(), 0.02);
         for (int i = 0; i <= 96; ++i) {
-          const double t = 2.0 * M_PI * i / 96;
+          const double t = core::kTwoPi * i / 96;
           glVertex3d(centre.x() + (inner - 0.3) * std::cos(t), centre.y() + (inner - 0.3) * std::sin(t), 0.02);
         }
         glEnd();
@@ -237,7 +239,7 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
     glColor3fv(body_colour);
     glBegin(GL_TRIANGLE_FAN);
     glVertex3d(pose.position.x(), pose.position.y(), 0.1);
-    for (int i = 0; i <= 32; ++i) glVertex3d(pose.position.x() + r * std::cos(2 * M_PI * i / 32), pose.position.y() + r * std::sin(2 * M_PI * i / 32), 0.1);
+    for (int i = 0; i <= 32; ++i) glVertex3d(pose.position.x() + r * std::cos(core::kTwoPi * i / 32), pose.position.y() + r * std::sin(core::kTwoPi * i / 32), 0.1);
     glEnd();
     glEnable(GL_LIGHTING);
   }
@@ -245,9 +247,9 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
   // Vehicle body: a lower box and a cabin, posed by yaw, pitch and roll about the CoG.
   glPushMatrix();
   glTranslated(pose.position.x(), pose.position.y(), pose.position.z());
-  glRotated(pose.heading * 180.0 / M_PI, 0, 0, 1);
-  glRotated(pose.pitch * 180.0 / M_PI, 0, 1, 0);
-  glRotated(pose.roll * 180.0 / M_PI, 1, 0, 0);
+  glRotated(pose.heading * (1.0 / core::kDegree), 0, 0, 1);
+  glRotated(pose.pitch * (1.0 / core::kDegree), 0, 1, 0);
+  glRotated(pose.roll * (1.0 / core::kDegree), 1, 0, 0);
   glColor3fv(body_colour);
   glPushMatrix();
   glTranslated(-0.14, 0.0, 0.22);  // body from 0.45 m above the road: the wheels show below it
@@ -274,7 +276,7 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
     } else {
       const double lx = i < 2 ? impl_->a : -impl_->b, ly = (i % 2 == 0 ? 0.5 : -0.5) * impl_->track;
       glTranslated(pose.position.x(), pose.position.y(), 0.0);
-      glRotated(pose.heading * 180.0 / M_PI, 0, 0, 1);
+      glRotated(pose.heading * (1.0 / core::kDegree), 0, 0, 1);
       glTranslated(lx, ly, impl_->wheel_radius);
     }
     wheel(impl_->wheel_radius, impl_->wheel_width);

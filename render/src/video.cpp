@@ -1,8 +1,10 @@
 #include "calmride/render/video.hpp"
 
+#include "calmride/core/interpolate.hpp"
+
 #include "calmride/output/files.hpp"
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 
 #include <cairo-pdf.h>
 #include <cairo-svg.h>
@@ -55,9 +57,7 @@ std::vector<Panel> overlay_panels(const RunData& run) {
 
 double value_at(const std::vector<double>& t, const std::vector<double>& y, double time) {
   if (t.empty()) return 0.0;
-  const auto it = std::upper_bound(t.begin(), t.end(), time);
-  if (it == t.begin()) return y.front();
-  return y[static_cast<std::size_t>(it - t.begin()) - 1];
+  return y[core::bracket(t, time).lower];  // held from sample to sample
 }
 
 bool program_on_path(const std::string& name) {
@@ -104,7 +104,7 @@ void FrameComposer::compose(double t, double dt) {
   if (dt <= 0.0) {
     smoothed_heading_ = pose.heading;
   } else {  // first-order lag, 0.35 s: the chase camera swings smoothly through turns
-    smoothed_heading_ += (1.0 - std::exp(-dt / 0.35)) * std::remainder(pose.heading - smoothed_heading_, 2.0 * M_PI);
+    smoothed_heading_ += (1.0 - std::exp(-dt / 0.35)) * std::remainder(pose.heading - smoothed_heading_, core::kTwoPi);
   }
   const int w = context_.width(), h = context_.height();
   camera_ = camera_for(kind_, run_, pose, smoothed_heading_, double(w) / double(h));

@@ -1,5 +1,5 @@
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 #include "calmride/scenarios/scenario.hpp"
 
 #include <filesystem>

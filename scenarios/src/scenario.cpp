@@ -1,15 +1,16 @@
 #include "calmride/scenarios/scenario.hpp"
 
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/constants.hpp"
+
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 
 #include <cmath>
 
 namespace calmride::scenarios {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+constexpr double kDeg = core::kDegree;
 constexpr double kKmh = 1.0 / 3.6;
 
 double positive(const JsonFields& f, const std::string& key) {

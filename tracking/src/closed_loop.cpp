@@ -1,7 +1,9 @@
 #include "calmride/tracking/closed_loop.hpp"
 
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/discretise.hpp"
+
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 #include "calmride/tracking/path_error.hpp"
 
 #include <Eigen/Dense>
@@ -60,17 +62,9 @@ Eigen::RowVector3d lqr_gain(double v, double wheelbase, double tau, double dt, c
   Eigen::Matrix3d ac;
   ac << 0.0, v, 0.0, 0.0, 0.0, v / wheelbase, 0.0, 0.0, -1.0 / tau;
   const Eigen::Vector3d bc(0.0, 0.0, 1.0 / tau);
-  // Exact zero-order-hold discretisation via the augmented matrix exponential (series, small norm).
-  Eigen::Matrix4d m = Eigen::Matrix4d::Zero();
-  m.topLeftCorner<3, 3>() = ac * dt;
-  m.topRightCorner<3, 1>() = bc * dt;
-  Eigen::Matrix4d e = Eigen::Matrix4d::Identity(), term = Eigen::Matrix4d::Identity();
-  for (int i = 1; i < 20; ++i) {
-    term = term * m / i;
-    e += term;
-  }
-  const Eigen::Matrix3d a = e.topLeftCorner<3, 3>();
-  const Eigen::Vector3d b = e.topRightCorner<3, 1>();
+  const core::DiscreteSystem d = core::zero_order_hold(ac, bc, dt);
+  const Eigen::Matrix3d a = d.phi;
+  const Eigen::Vector3d b = d.gamma;
   const Eigen::Matrix3d q = Eigen::Vector3d(g.lqr.q_lateral, g.lqr.q_heading, 0.0).asDiagonal();
   Eigen::Matrix3d p = q;
   for (int i = 0; i < 5000; ++i) {  // Riccati iteration to the stationary solution
@@ -275,8 +269,8 @@ planner::AccelerationSeries achieved_series(const SimLog& log) {
   return s;
 }
 
-output::CsvTable achieved_table(const SimLog& log) {
-  output::CsvTable t({"t", "x", "y", "z", "heading", "roll", "pitch", "v", "ax", "ay", "yaw_rate", "steer", "drive_force",
+core::CsvTable achieved_table(const SimLog& log) {
+  core::CsvTable t({"t", "x", "y", "z", "heading", "roll", "pitch", "v", "ax", "ay", "yaw_rate", "steer", "drive_force",
                       "brake_force", "lat_error", "heading_error", "speed_error", "friction_use"});
   for (const LogRow& r : log.rows)
     t.add_row({r.t, r.x, r.y, r.z, r.heading, r.roll, r.pitch, r.v, r.ax, r.ay, r.yaw_rate, r.steer, r.drive_force, r.brake_force,
@@ -284,11 +278,11 @@ output::CsvTable achieved_table(const SimLog& log) {
   return t;
 }
 
-output::CsvTable wheels_table(const SimLog& log) {
+core::CsvTable wheels_table(const SimLog& log) {
   std::vector<std::string> columns{"t"};
   for (const char* w : {"fl", "fr", "rl", "rr"})
     for (const char* f : {"x", "y", "z", "qw", "qx", "qy", "qz", "load", "friction_use"}) columns.push_back(std::string(w) + "_" + f);
-  output::CsvTable t(columns);
+  core::CsvTable t(columns);
   for (const LogRow& r : log.rows) {
     std::vector<double> v{r.t};
     for (const auto& w : r.wheels)
@@ -304,8 +298,8 @@ SimLog read_sim_log(const std::filesystem::path& dir) {
                                                      "steer", "drive_force", "brake_force", "lat_error", "heading_error",
                                                      "speed_error", "friction_use"};
   SimLog log;
-  try {
-    const output::NumericCsv a = output::read_numeric_csv(dir / "achieved.csv", achieved_columns);
+  {
+    const core::NumericCsv a = core::read_numeric_csv(dir / "achieved.csv", achieved_columns);
     std::vector<std::size_t> c;
     for (const std::string& name : achieved_columns) c.push_back(a.index(name));
     for (const std::vector<double>& v : a.rows) {
@@ -318,7 +312,7 @@ SimLog read_sim_log(const std::filesystem::path& dir) {
       log.rows.push_back(r);
     }
     if (std::filesystem::exists(dir / "wheels.csv")) {
-      const output::NumericCsv w = output::read_numeric_csv(dir / "wheels.csv", wheels_table(SimLog{}).columns());
+      const core::NumericCsv w = core::read_numeric_csv(dir / "wheels.csv", wheels_table(SimLog{}).columns());
       if (w.rows.size() != log.rows.size())
         throw InputError((dir / "wheels.csv").string(), "rows", std::to_string(w.rows.size()),
                          "must match achieved.csv (" + std::to_string(log.rows.size()) + " rows)");
@@ -333,8 +327,6 @@ SimLog read_sim_log(const std::filesystem::path& dir) {
           ws.in_contact = q[7] > 0.0;
         }
     }
-  } catch (const output::CsvError& e) {
-    throw InputError(e.file(), e.where(), e.value(), e.problem());
   }
   if (log.rows.empty()) throw InputError((dir / "achieved.csv").string(), "", "", "no rows");
   log.completed = true;

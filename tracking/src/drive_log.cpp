@@ -1,60 +1,35 @@
 #include "calmride/tracking/drive_log.hpp"
 
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/constants.hpp"
+#include "calmride/core/csv.hpp"
+#include "calmride/core/interpolate.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 #include "calmride/tracking/path_error.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <map>
 #include <random>
-#include <sstream>
 
 namespace calmride::tracking {
 namespace {
 
 constexpr double kEarthRadius = 6371000.0;  // m
-constexpr double kDeg = M_PI / 180.0;
-
-// A cell: empty (absent) or a finite number; anything else is an InputError.
-std::optional<double> cell_value(const std::string& text, const std::string& file, int row, const std::string& column) {
-  if (text.empty()) return std::nullopt;
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  const std::string where = "row " + std::to_string(row) + ", column " + column;
-  if (end == text.c_str() || *end != '\0') throw InputError(file, where, text, "not a number");
-  if (!std::isfinite(v)) throw InputError(file, where, text, "must be finite");
-  return v;
-}
+constexpr double kDeg = core::kDegree;
 
 }  // namespace
 
 DriveLog read_drive_log(const std::filesystem::path& path, const scenarios::Route& route) {
   const std::string file = path.string();
-  std::ifstream in(path);
-  if (!in) throw InputError(file, "", "", "cannot open the log for reading");
-  std::string line;
-  std::getline(in, line);
-  std::map<std::string, std::size_t> col;
-  {
-    std::stringstream header(line);
-    std::string name;
-    for (std::size_t i = 0; std::getline(header, name, ','); ++i) col[name] = i;
-  }
-  auto need = [&](const char* name) {
-    if (!col.count(name)) throw InputError(file, std::string("column ") + name, "", "required column is missing from the header");
-  };
-  need("t");
-  const bool local = col.count("gps_x") && col.count("gps_y");
-  const bool geo = col.count("gps_lat") && col.count("gps_lon");
+  if (!std::filesystem::exists(path)) throw InputError(file, "", "", "cannot open the log for reading");
+  const core::NumericCsv csv = core::read_numeric_csv(path, {"t", "gps_speed", "gps_valid", "imu_ax", "imu_ay"}, true);
+  auto has = [&](const char* name) { return csv.find(name).has_value(); };
+  const bool local = has("gps_x") && has("gps_y");
+  const bool geo = has("gps_lat") && has("gps_lon");
   if (!local && !geo) throw InputError(file, "column gps_x", "", "needs gps_x and gps_y, or gps_lat and gps_lon");
-  need("gps_speed");
-  need("gps_valid");
-  need("imu_ax");
-  need("imu_ay");
-  const bool has_yaw = col.count("imu_yaw"), has_rate = col.count("imu_yaw_rate");
+  const bool has_yaw = has("imu_yaw"), has_rate = has("imu_yaw_rate");
   if (!has_yaw && !has_rate) throw InputError(file, "column imu_yaw", "", "needs imu_yaw or imu_yaw_rate");
   const scenarios::Scenario& sc = route.scenario();
   if (geo && !local && !sc.geo_origin)
@@ -64,36 +39,33 @@ DriveLog read_drive_log(const std::filesystem::path& path, const scenarios::Rout
   double last_t = -std::numeric_limits<double>::infinity();
   std::optional<double> yaw;  // integrated from the rate when no angle column
   double yaw_t = 0.0;
-  for (int row = 2; std::getline(in, line); ++row) {
-    if (line.empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
-    if (!line.empty() && line.back() == ',') cells.emplace_back();
-    auto get = [&](const char* name) -> std::optional<double> {
-      const auto it = col.find(name);
-      if (it == col.end() || it->second >= cells.size()) return std::nullopt;
-      return cell_value(cells[it->second], file, row, name);
+  const auto c_t = csv.find("t"), c_valid = csv.find("gps_valid"), c_speed = csv.find("gps_speed"), c_x = csv.find("gps_x"),
+             c_y = csv.find("gps_y"), c_lat = csv.find("gps_lat"), c_lon = csv.find("gps_lon"), c_ax = csv.find("imu_ax"),
+             c_ay = csv.find("imu_ay"), c_yaw = csv.find("imu_yaw"), c_rate = csv.find("imu_yaw_rate");
+  for (std::size_t i = 0; i < csv.rows.size(); ++i) {
+    const int row = csv.lines[i];
+    auto get = [&](const std::optional<std::size_t>& c) -> std::optional<double> {  // empty cells are absent values
+      if (!c || std::isnan(csv.rows[i][*c])) return std::nullopt;
+      return csv.rows[i][*c];
     };
-    const std::optional<double> t = get("t");
+    const std::optional<double> t = get(c_t);
     if (!t) throw InputError(file, "row " + std::to_string(row) + ", column t", "", "every row needs a time");
     if (!(*t > last_t))
       throw InputError(file, "row " + std::to_string(row) + ", column t", number_text(*t),
                        *t == last_t ? "duplicate time" : "times must increase (previous " + number_text(last_t) + ")");
     last_t = *t;
-    if (const auto valid = get("gps_valid")) {
+    if (const auto valid = get(c_valid)) {
       DriveLog::GpsFix fix;
       fix.t = *t;
       fix.valid = *valid != 0.0;
-      fix.speed = get("gps_speed").value_or(0.0);
+      fix.speed = get(c_speed).value_or(0.0);
       if (fix.valid) {
         if (local) {
-          const auto x = get("gps_x"), y = get("gps_y");
+          const auto x = get(c_x), y = get(c_y);
           if (!x || !y) throw InputError(file, "row " + std::to_string(row) + ", column gps_x", "", "a valid fix needs a position");
           fix.x = *x, fix.y = *y;
         } else {
-          const auto lat = get("gps_lat"), lon = get("gps_lon");
+          const auto lat = get(c_lat), lon = get(c_lon);
           if (!lat || !lon) throw InputError(file, "row " + std::to_string(row) + ", column gps_lat", "", "a valid fix needs a position");
           // Local east-north frame around the route start (equirectangular; metres-accurate over kilometres).
           fix.x = sc.start.x + kEarthRadius * std::cos(sc.geo_origin->lat_deg * kDeg) * (*lon - sc.geo_origin->lon_deg) * kDeg;
@@ -102,16 +74,16 @@ DriveLog read_drive_log(const std::filesystem::path& path, const scenarios::Rout
       }
       log.gps.push_back(fix);
     }
-    const auto ax = get("imu_ax"), ay = get("imu_ay");
+    const auto ax = get(c_ax), ay = get(c_ay);
     if (ax && ay) {
       DriveLog::ImuSample s;
       s.t = *t, s.ax = *ax, s.ay = *ay;
       if (has_yaw) {
-        const auto angle = get("imu_yaw");
+        const auto angle = get(c_yaw);
         if (!angle) throw InputError(file, "row " + std::to_string(row) + ", column imu_yaw", "", "an IMU row needs its yaw angle");
         s.yaw = *angle;
       } else {
-        const auto rate = get("imu_yaw_rate");
+        const auto rate = get(c_rate);
         if (!rate) throw InputError(file, "row " + std::to_string(row) + ", column imu_yaw_rate", "", "an IMU row needs its yaw rate");
         if (!yaw) yaw = 0.0, yaw_t = *t;  // set from the first GPS course in reconstruct()
         *yaw += *rate * (*t - yaw_t);
@@ -281,8 +253,8 @@ Reconstruction reconstruct(const DriveLog& raw, const scenarios::Route& route, c
   return r;
 }
 
-output::CsvTable reconstruction_table(const Reconstruction& r) {
-  output::CsvTable t({"t", "x", "y", "vx", "vy", "speed", "heading", "ax", "ay", "along", "dead_reckoning_x", "dead_reckoning_y"});
+core::CsvTable reconstruction_table(const Reconstruction& r) {
+  core::CsvTable t({"t", "x", "y", "vx", "vy", "speed", "heading", "ax", "ay", "along", "dead_reckoning_x", "dead_reckoning_y"});
   for (std::size_t i = 0; i < r.t.size(); ++i)
     t.add_row({r.t[i], r.x[i], r.y[i], r.vx[i], r.vy[i], std::hypot(r.vx[i], r.vy[i]), r.heading[i], r.ax[i], r.ay[i], r.along[i],
                r.dead_reckoning_x[i], r.dead_reckoning_y[i]});
@@ -297,13 +269,13 @@ std::string synth_log_csv(const SimLog& truth, const SynthOptions& o) {
   std::normal_distribution<double> unit(0.0, 1.0);
   const auto& rows = truth.rows;
   auto sample = [&](double t) {  // the truth at t by linear interpolation
-    const auto it = std::upper_bound(rows.begin(), rows.end(), t, [](double v, const LogRow& r) { return v < r.t; });
-    const std::size_t k1 = std::min<std::size_t>(static_cast<std::size_t>(it - rows.begin()), rows.size() - 1), k0 = k1 ? k1 - 1 : 0;
-    const double u = rows[k1].t > rows[k0].t ? std::clamp((t - rows[k0].t) / (rows[k1].t - rows[k0].t), 0.0, 1.0) : 0.0;
-    LogRow r = rows[k0];
-    r.x += u * (rows[k1].x - rows[k0].x), r.y += u * (rows[k1].y - rows[k0].y), r.v += u * (rows[k1].v - rows[k0].v);
-    r.ax += u * (rows[k1].ax - rows[k0].ax), r.ay += u * (rows[k1].ay - rows[k0].ay);
-    r.heading += u * std::remainder(rows[k1].heading - rows[k0].heading, 2.0 * M_PI);
+    const core::Bracket k = core::bracket(rows, t, [](const LogRow& r) { return r.t; });
+    const LogRow &a = rows[k.lower], &b = rows[k.upper];
+    const double u = k.fraction;
+    LogRow r = a;
+    r.x = core::lerp(a.x, b.x, u), r.y = core::lerp(a.y, b.y, u), r.v = core::lerp(a.v, b.v, u);
+    r.ax = core::lerp(a.ax, b.ax, u), r.ay = core::lerp(a.ay, b.ay, u);
+    r.heading = core::lerp_angle(a.heading, b.heading, u);
     return r;
   };
   std::string out = "t,gps_x,gps_y,gps_speed,gps_valid,imu_ax,imu_ay,imu_yaw\n";
@@ -313,20 +285,20 @@ std::string synth_log_csv(const SimLog& truth, const SynthOptions& o) {
   for (long i = 0; i <= imu_n; ++i) {
     const double t = t0 + static_cast<double>(i) / o.imu_rate;
     const LogRow s = sample(t);
-    std::string line = output::format_number(t) + ",";
+    std::string line = core::format_number(t) + ",";
     if (i % every == 0) {
       const bool valid = !(o.outage && t >= o.outage->first && t <= o.outage->second);
       if (valid)
-        line += output::format_number(s.x + o.gps_noise * unit(rng)) + "," + output::format_number(s.y + o.gps_noise * unit(rng)) + ",";
+        line += core::format_number(s.x + o.gps_noise * unit(rng)) + "," + core::format_number(s.y + o.gps_noise * unit(rng)) + ",";
       else
         line += ",,";
-      line += output::format_number(std::max(0.0, s.v + o.gps_speed_noise * unit(rng))) + "," + (valid ? "1" : "0") + ",";
+      line += core::format_number(std::max(0.0, s.v + o.gps_speed_noise * unit(rng))) + "," + (valid ? "1" : "0") + ",";
     } else {
       line += ",,,,";
     }
-    line += output::format_number(s.ax + o.imu_bias + o.imu_noise * unit(rng)) + "," +
-            output::format_number(s.ay + o.imu_bias + o.imu_noise * unit(rng)) + "," +
-            output::format_number(s.heading + o.yaw_noise * unit(rng)) + "\n";
+    line += core::format_number(s.ax + o.imu_bias + o.imu_noise * unit(rng)) + "," +
+            core::format_number(s.ay + o.imu_bias + o.imu_noise * unit(rng)) + "," +
+            core::format_number(s.heading + o.yaw_noise * unit(rng)) + "\n";
     out += line;
   }
   return out;

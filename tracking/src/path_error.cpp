@@ -1,5 +1,7 @@
 #include "calmride/tracking/path_error.hpp"
 
+#include "calmride/core/interpolate.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -7,12 +9,6 @@
 
 namespace calmride::tracking {
 
-double wrap_angle(double angle) {
-  constexpr double kPi = 3.14159265358979323846;
-  angle = std::fmod(angle + kPi, 2.0 * kPi);
-  if (angle <= 0.0) angle += 2.0 * kPi;
-  return angle - kPi;
-}
 
 Polyline centre_line(const scenarios::Route& route) {
   std::vector<Eigen::Vector2d> points;
@@ -56,7 +52,7 @@ PathErrors Polyline::errors_near(const Eigen::Vector2d& position, double heading
     }
   }
   const Eigen::Vector2d d = points_[best.segment + 1] - points_[best.segment];
-  best.heading = wrap_angle(heading - std::atan2(d.y(), d.x()));
+  best.heading = core::wrap_angle(heading - std::atan2(d.y(), d.x()));
   return best;
 }
 

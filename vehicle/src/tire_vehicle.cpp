@@ -1,5 +1,7 @@
 #include "tire_vehicle.hpp"
 
+#include "calmride/core/constants.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -57,7 +59,7 @@ void TireVehicle::updateFriction(btScalar time_step) {
     // Cornering stiffness proportional to the load (a constant cornering coefficient),
     // nominal at the static wheel load: load transfer then shifts force between the
     // wheels of an axle instead of saturating the unloaded one first.
-    const double g = 9.80665, static_load = params_.mass * g * (front ? params_.cog_to_rear() : params_.cog_to_front) / (2.0 * params_.wheelbase);
+    const double g = core::kGravity, static_load = params_.mass * g * (front ? params_.cog_to_rear() : params_.cog_to_front) / (2.0 * params_.wheelbase);
     const double c = (front ? params_.cornering_stiffness_front : params_.cornering_stiffness_rear) * std::max(fz, 0.0) / static_load;
 
     // Lateral: slip angle from the contact velocity (speed floor keeps it defined at rest).

@@ -1,6 +1,8 @@
 #include "calmride/vehicle/vehicle.hpp"
 
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/constants.hpp"
+
+#include "calmride/core/input_error.hpp"
 #include "tire_vehicle.hpp"
 
 #include <btBulletDynamicsCommon.h>
@@ -11,7 +13,7 @@
 
 namespace calmride::vehicle {
 namespace {
-constexpr double kGravity = 9.80665;
+using core::kGravity;
 
 // First-order lag with dead time and an optional rate limit. Within `snap` of
 // its target it settles exactly (a lag never reaches zero, and Bullet's stock

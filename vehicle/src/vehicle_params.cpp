@@ -1,7 +1,9 @@
 #include "calmride/vehicle/vehicle_params.hpp"
 
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/constants.hpp"
+
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +12,7 @@
 
 namespace calmride::vehicle {
 namespace {
-constexpr double kGravity = 9.80665;  // m/s^2
+using core::kGravity;
 
 // One table drives both validation and JSON reading, so names never diverge.
 std::vector<std::pair<const char*, double VehicleParams::*>> fields() {

@@ -2,8 +2,8 @@
 // Finding the weight W whose plan has a target travel time. T(W) falls as W
 // grows: bracket the target by factors of 4, then regula falsi (Illinois) on
 // log W. Shared by the integral and receding-horizon planners.
-#include "calmride/scenarios/input_error.hpp"
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
 
 #include <cmath>
 #include <functional>

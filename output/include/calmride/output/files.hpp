@@ -7,7 +7,6 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <vector>
 
 namespace calmride::output {
 
@@ -27,45 +26,5 @@ void check_output_directory(const std::filesystem::path& dir);
 void write_file_atomic(const std::filesystem::path& path, std::string_view contents);
 // Pretty-printed with 2-space indent and a trailing newline; key order is sorted, so output is stable.
 void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& value);
-
-// A numeric table written as CSV with a fixed number format (byte-stable output).
-class CsvTable {
- public:
-  explicit CsvTable(std::vector<std::string> columns);
-  void add_row(const std::vector<double>& values);  // must match the column count
-  std::size_t rows() const { return rows_; }
-  const std::vector<std::string>& columns() const { return columns_; }
-  std::string text() const;
-
- private:
-  std::vector<std::string> columns_;
-  std::string body_;
-  std::size_t rows_ = 0;
-};
-
-// A numeric CSV file read back: header names and rows of finite numbers.
-struct NumericCsv {
-  std::vector<std::string> columns;
-  std::vector<std::vector<double>> rows;
-  std::size_t index(const std::string& column) const;  // throws if absent (checked by read_numeric_csv)
-};
-// Reads `path`; throws CsvError naming the file, the row and the column when a
-// required column is missing, a value is not a finite number, or a row is short.
-NumericCsv read_numeric_csv(const std::filesystem::path& path, const std::vector<std::string>& required);
-
-class CsvError : public std::runtime_error {
- public:
-  CsvError(std::string file, std::string where, std::string value, const std::string& problem);
-  const std::string& file() const { return file_; }
-  const std::string& where() const { return where_; }
-  const std::string& value() const { return value_; }
-  const std::string& problem() const { return problem_; }
-
- private:
-  std::string file_, where_, value_, problem_;
-};
-
-// Formats a double with 10 significant digits ("%.10g"); -0 prints as 0.
-std::string format_number(double value);
 
 }  // namespace calmride::output

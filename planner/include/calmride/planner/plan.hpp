@@ -1,7 +1,7 @@
 #pragma once
 // A Plan: the planned motion as one row per station, its comfort metrics and
 // the solver's report. This value object is what later stages consume.
-#include "calmride/output/files.hpp"
+#include "calmride/core/csv.hpp"
 #include "calmride/planner/comfort.hpp"
 #include "calmride/planner/problem.hpp"
 
@@ -60,7 +60,7 @@ struct Plan {
   AccelerationSeries series() const;  // the rows' segments
 };
 
-output::CsvTable plan_table(const Plan& plan);
+core::CsvTable plan_table(const Plan& plan);
 nlohmann::json plan_summary(const Plan& plan);
 // Writes DIR/plan.csv and DIR/summary.json (each atomically).
 void write_plan(const std::filesystem::path& dir, const Plan& plan);

@@ -3,6 +3,8 @@
 // every ~d_nom with their lateral and speed bounds, and waypoint positions.
 #include "calmride/scenarios/scenario.hpp"
 
+#include "calmride/core/constants.hpp"
+
 #include <Eigen/Core>
 
 #include <vector>
@@ -42,7 +44,7 @@ struct RouteSummary {
 };
 
 // Minimum turning angle for a run of arcs to count as a turn (docs/SCENARIOS.md).
-inline constexpr double min_turn_angle = 10.0 * 3.14159265358979323846 / 180.0;
+inline constexpr double min_turn_angle = 10.0 * core::kDegree;
 
 class Route {
  public:

@@ -2,7 +2,7 @@
 // Closed-loop simulation: a tracking controller drives the Bullet vehicle along
 // a Plan (a spatio-temporal reference sampled at time t), logging the achieved
 // motion at a fixed rate.
-#include "calmride/output/files.hpp"
+#include "calmride/core/csv.hpp"
 #include "calmride/planner/plan.hpp"
 #include "calmride/vehicle/vehicle.hpp"
 
@@ -80,9 +80,9 @@ planner::AccelerationSeries achieved_series(const SimLog& log);
 
 // achieved.csv: t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,
 // lat_error,heading_error,speed_error,friction_use (SI, rad).
-output::CsvTable achieved_table(const SimLog& log);
+core::CsvTable achieved_table(const SimLog& log);
 // wheels.csv: t, then per wheel (fl, fr, rl, rr) x,y,z,qw,qx,qy,qz,load,friction_use.
-output::CsvTable wheels_table(const SimLog& log);
+core::CsvTable wheels_table(const SimLog& log);
 // Reads DIR/achieved.csv (and DIR/wheels.csv when present) back into a log;
 // bad files are InputErrors naming the file, row and column.
 SimLog read_sim_log(const std::filesystem::path& dir);

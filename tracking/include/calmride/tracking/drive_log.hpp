@@ -2,6 +2,7 @@
 // Human drives: GPS + IMU logs (docs/DRIVES.md), their reconstruction with two
 // linear Kalman filters as in the paper's Section IV, comfort metrics of the
 // reconstructed motion, and synthetic logs made from a simulated drive.
+#include "calmride/core/csv.hpp"
 #include "calmride/planner/comfort.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "calmride/tracking/closed_loop.hpp"
@@ -67,7 +68,7 @@ struct Reconstruction {
 Reconstruction reconstruct(const DriveLog& log, const scenarios::Route& route, const KalmanSettings& settings = {},
                            const planner::ComfortSettings& comfort = {});
 
-output::CsvTable reconstruction_table(const Reconstruction& r);
+core::CsvTable reconstruction_table(const Reconstruction& r);
 
 struct SynthOptions {
   double gps_rate = 10.0, imu_rate = 100.0;  // Hz

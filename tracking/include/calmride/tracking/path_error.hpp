@@ -35,8 +35,6 @@ class Polyline {
   std::size_t segment_at(double s) const;
 };
 
-double wrap_angle(double angle);  // to (-pi, pi]
-
 // The route's lane centre through its stations, for projecting positions onto it.
 Polyline centre_line(const scenarios::Route& route);
 

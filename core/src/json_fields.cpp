@@ -1,6 +1,6 @@
-#include "calmride/scenarios/json_fields.hpp"
+#include "calmride/core/json_fields.hpp"
 
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/input_error.hpp"
 
 #include <algorithm>
 #include <cmath>

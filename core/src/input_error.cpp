@@ -1,4 +1,4 @@
-#include "calmride/scenarios/input_error.hpp"
+#include "calmride/core/input_error.hpp"
 
 namespace calmride {
 namespace {

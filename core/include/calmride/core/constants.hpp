@@ -1,0 +1,10 @@
+#pragma once
+// Physical and mathematical constants, spelled once.
+namespace calmride::core {
+
+inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kTwoPi = 2.0 * kPi;
+inline constexpr double kDegree = kPi / 180.0;  // rad per degree
+inline constexpr double kGravity = 9.80665;     // m/s^2, standard gravity
+
+}  // namespace calmride::core

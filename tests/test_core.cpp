@@ -1,0 +1,105 @@
+// The core library: CSV writing and strict reading, interpolation brackets,
+// angles, and the exact zero-order-hold discretisation against analytic answers.
+#include "calmride/core/csv.hpp"
+#include "calmride/core/discretise.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/interpolate.hpp"
+
+#include "scratch.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+namespace {
+using namespace calmride;
+namespace fs = std::filesystem;
+
+TEST(Csv, HeaderFixedFormatAndNoNegativeZero) {
+  core::CsvTable t({"a", "b"});
+  t.add_row({1.0, -0.0});
+  t.add_row({0.1234567890123, 1e-12});
+  EXPECT_EQ(t.text(), "a,b\n1,0\n0.123456789,1e-12\n");
+  EXPECT_THROW(t.add_row({1.0}), std::logic_error);
+}
+
+TEST(Csv, ReadsBackWhatItWroteAndNamesBadCells) {
+  const fs::path dir = test::scratch_dir();
+  core::CsvTable t({"x", "y"});
+  t.add_row({1.5, -2.0});
+  t.add_row({3.0, 4.25});
+  std::ofstream(dir / "t.csv") << t.text();
+  const core::NumericCsv back = core::read_numeric_csv(dir / "t.csv", {"x", "y"});
+  ASSERT_EQ(back.rows.size(), 2u);
+  EXPECT_EQ(back.rows[1][back.index("y")], 4.25);
+  EXPECT_EQ(back.lines, (std::vector<int>{2, 3}));
+  EXPECT_FALSE(back.find("z").has_value());
+
+  std::ofstream(dir / "bad.csv") << "x,y\n1,2\n3,abc\n";
+  try {
+    core::read_numeric_csv(dir / "bad.csv", {"x"});
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "row 3, column y");
+    EXPECT_EQ(e.value(), "abc");
+  }
+  EXPECT_THROW(core::read_numeric_csv(dir / "bad.csv", {"z"}), InputError);  // missing column
+  std::ofstream(dir / "gap.csv") << "x,y,z\n1,,3\n4,5,\n";
+  EXPECT_THROW(core::read_numeric_csv(dir / "gap.csv", {}), InputError);  // empty cells need allow_empty
+  const core::NumericCsv gaps = core::read_numeric_csv(dir / "gap.csv", {}, true);
+  EXPECT_TRUE(std::isnan(gaps.rows[0][1]));
+  EXPECT_TRUE(std::isnan(gaps.rows[1][2]));
+  EXPECT_EQ(gaps.rows[1][1], 5.0);
+}
+
+TEST(Interpolate, BracketsHoldTheEndsAndFindTheFraction) {
+  const std::vector<double> keys{0.0, 1.0, 3.0};
+  const core::Bracket inside = core::bracket(keys, 2.5);
+  EXPECT_EQ(inside.lower, 1u);
+  EXPECT_EQ(inside.upper, 2u);
+  EXPECT_DOUBLE_EQ(inside.fraction, 0.75);
+  const core::Bracket before = core::bracket(keys, -1.0), after = core::bracket(keys, 7.0);
+  EXPECT_EQ(before.lower + before.upper, 0u);
+  EXPECT_EQ(after.lower, 2u);
+  EXPECT_EQ(after.upper, 2u);
+  EXPECT_EQ(after.fraction, 0.0);
+  const core::Bracket at = core::bracket(keys, 1.0);  // on a key: that row exactly
+  EXPECT_EQ(at.lower, 1u);
+  EXPECT_EQ(at.fraction, 0.0);
+}
+
+TEST(Interpolate, AnglesGoTheShortWayAndWrapToHalfOpenInterval) {
+  EXPECT_NEAR(core::lerp_angle(3.0, -3.0, 0.5), 3.0 + (2.0 * core::kPi - 6.0) / 2.0, 1e-12);
+  EXPECT_NEAR(core::wrap_angle(7.0), 7.0 - 2.0 * core::kPi, 1e-12);
+  EXPECT_DOUBLE_EQ(core::wrap_angle(-core::kPi), core::kPi);
+  EXPECT_DOUBLE_EQ(core::wrap_angle(core::kPi), core::kPi);
+}
+
+TEST(Discretise, ZeroOrderHoldMatchesAnalyticSolutions) {
+  // First order x' = -x / tau + u / tau: phi = e^{-dt/tau}, gamma = 1 - e^{-dt/tau}.
+  Eigen::MatrixXd a(1, 1), b(1, 1);
+  a << -1.0 / 0.3;
+  b << 1.0 / 0.3;
+  const core::DiscreteSystem first = core::zero_order_hold(a, b, 0.1);
+  EXPECT_NEAR(first.phi(0, 0), std::exp(-0.1 / 0.3), 1e-14);
+  EXPECT_NEAR(first.gamma(0, 0), 1.0 - std::exp(-0.1 / 0.3), 1e-14);
+  // Double integrator: phi = [[1, dt], [0, 1]], gamma = [dt^2 / 2, dt].
+  Eigen::MatrixXd a2 = Eigen::MatrixXd::Zero(2, 2), b2 = Eigen::MatrixXd::Zero(2, 1);
+  a2(0, 1) = 1.0;
+  b2(1, 0) = 1.0;
+  const core::DiscreteSystem di = core::zero_order_hold(a2, b2, 0.7);
+  EXPECT_NEAR(di.phi(0, 1), 0.7, 1e-14);
+  EXPECT_NEAR(di.phi(1, 1), 1.0, 1e-14);
+  EXPECT_NEAR(di.gamma(0, 0), 0.245, 1e-14);
+  EXPECT_NEAR(di.gamma(1, 0), 0.7, 1e-14);
+  // Harmonic oscillator over a long step (large norm): a rotation.
+  Eigen::MatrixXd osc(2, 2);
+  osc << 0.0, 1.0, -1.0, 0.0;
+  const core::DiscreteSystem rot = core::zero_order_hold(osc, b2, 10.0);
+  EXPECT_NEAR(rot.phi(0, 0), std::cos(10.0), 1e-12);
+  EXPECT_NEAR(rot.phi(0, 1), std::sin(10.0), 1e-12);
+  EXPECT_NEAR(rot.gamma(0, 0), 1.0 - std::cos(10.0), 1e-12);
+}
+
+}  // namespace
