@@ -13,7 +13,7 @@
 #include "calmride/core/json_fields.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "calmride/tracking/closed_loop.hpp"
-#include "calmride/tracking/drive_log.hpp"
+#include "calmride/drives/drive_log.hpp"
 #include "calmride/tracking/feasibility.hpp"
 #include "calmride/vehicle/vehicle.hpp"
 #include "report.hpp"
@@ -327,7 +327,7 @@ int run_cli(int argc, char** argv) {
   plot_cmd->callback([&] { plot_runs(plot_run, plot_compare, plot_format, plot_out); });
 
   std::string synth_run, synth_out, synth_outage;
-  tracking::SynthOptions synth;
+  drives::SynthOptions synth;
   auto* synth_cmd = app.add_subcommand("synth-log", "a realistic GPS + IMU log from a simulated drive (achieved.csv)");
   synth_cmd->add_option("--run", synth_run, "run directory holding achieved.csv")->required();
   synth_cmd->add_option("--gps-rate", synth.gps_rate, "GPS rate, Hz")->capture_default_str();
@@ -348,8 +348,10 @@ int run_cli(int argc, char** argv) {
         throw InputError("command line", "--outage", synth_outage, "expected T0:T1 with T0 < T1, in seconds");
       synth.outage = std::make_pair(t0, t1);
     }
-    const tracking::SimLog truth = tracking::read_sim_log(synth_run);
-    output::write_file_atomic(synth_out, tracking::synth_log_csv(truth, synth));
+    const tracking::SimLog log = tracking::read_sim_log(synth_run);
+    std::vector<drives::TruthSample> truth;
+    for (const tracking::LogRow& r : log.rows) truth.push_back({r.t, r.x, r.y, r.heading, r.v, r.ax, r.ay});
+    output::write_file_atomic(synth_out, drives::synth_log_csv(truth, synth, synth_run));
     std::cout << "written       " << synth_out << "\n";
   });
 
@@ -361,12 +363,12 @@ int run_cli(int argc, char** argv) {
   eval_cmd->add_option("--compare", eval_compare, "a sweep directory: place the drive on its integral planners' trade-off curves");
   eval_cmd->callback([&] {
     const scenarios::Route route(scenarios::load_scenario(eval_scenario));
-    const tracking::DriveLog log = tracking::read_drive_log(eval_log, route);
-    const tracking::Reconstruction r = tracking::reconstruct(log, route);
+    const drives::DriveLog log = drives::read_drive_log(eval_log, route);
+    const drives::Reconstruction r = drives::reconstruct(log, route);
     const planner::ComfortMetrics& m = r.metrics;
     const fs::path dir(eval_out);
     output::prepare_directory(dir);
-    output::write_file_atomic(dir / "reconstructed.csv", tracking::reconstruction_table(r).text());
+    output::write_file_atomic(dir / "reconstructed.csv", drives::reconstruction_table(r).text());
     nlohmann::json summary = {{"scenario", route.scenario().name}, {"log", eval_log}, {"travel_time_s", r.t_end - r.t_start},
                               {"t_start_s", r.t_start}, {"t_end_s", r.t_end}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma}, {"msdv", m.msdv},
                               {"msdv_iso_wf", m.msdv_iso_wf}, {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay}, {"peak_a", m.peak_a},

@@ -12,6 +12,7 @@ add_library(calmride_scenarios
   src/scenario.cpp
   src/builtin.cpp
   src/route.cpp
+  src/polyline.cpp
   ${embedded})
 target_include_directories(calmride_scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(calmride_scenarios PUBLIC calmride_core PRIVATE calmride_warnings)

@@ -28,8 +28,9 @@ add_dependencies(test_cli calmride)
 set(CALMRIDE_TEST_LIBS calmride_vehicle)
 calmride_test(test_vehicle test_vehicle.cpp)
 
-set(CALMRIDE_TEST_LIBS calmride_tracking)
+set(CALMRIDE_TEST_LIBS calmride_tracking calmride_drives)
 calmride_test(test_tracking test_tracking.cpp test_drive.cpp)
+target_include_directories(test_tracking PRIVATE ${PROJECT_SOURCE_DIR}/drives/src)
 
 set(CALMRIDE_TEST_LIBS calmride_render)
 calmride_test(test_render test_render.cpp)

@@ -2,10 +2,13 @@
 // synthetic log of a known drive reconstructed within stated bounds (with and
 // without a 15 s GPS outage), and bad logs.
 #include "calmride/planner/integral.hpp"
+#include "calmride/core/constants.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/tracking/closed_loop.hpp"
-#include "calmride/tracking/drive_log.hpp"
+#include "calmride/drives/drive_log.hpp"
+#include "kalman.hpp"
 
+#include "scratch.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -16,6 +19,8 @@
 
 using namespace calmride;
 using namespace calmride::tracking;
+using namespace calmride::drives;
+using calmride::drives::internal::Kalman1D;
 namespace fs = std::filesystem;
 
 namespace {
@@ -30,10 +35,16 @@ const SimLog& known_drive() {
   return log;
 }
 
+std::vector<TruthSample> truth_samples(const SimLog& log) {
+  std::vector<TruthSample> truth;
+  for (const LogRow& r : log.rows) truth.push_back({r.t, r.x, r.y, r.heading, r.v, r.ax, r.ay});
+  return truth;
+}
+
 planner::ComfortMetrics truth_metrics(const SimLog& log) { return planner::evaluate_comfort(achieved_series(log), {}); }
 
 fs::path write(const std::string& name, const std::string& text) {
-  const fs::path p = fs::temp_directory_path() / ("calmride_drive_" + name + ".csv");
+  const fs::path p = test::scratch_dir() / (name + ".csv");
   std::ofstream(p) << text;
   return p;
 }
@@ -73,7 +84,7 @@ TEST(DriveReconstruction, SyntheticLogOfAKnownDriveWithAndWithoutAnOutage) {
   for (bool outage : {false, true}) {
     SynthOptions o;
     if (outage) o.outage = std::make_pair(22.0, 37.0);  // 15 s, through the first roundabout and the turns after it
-    const fs::path file = write(outage ? "outage" : "clean", synth_log_csv(truth, o));
+    const fs::path file = write(outage ? "outage" : "clean", synth_log_csv(truth_samples(truth), o, "known drive"));
     const Reconstruction r = reconstruct(read_drive_log(file, route), route);
     EXPECT_NEAR(r.metrics.d_ma, expected.d_ma, 0.10 * expected.d_ma) << "outage " << outage;
     EXPECT_NEAR(r.metrics.d_ms, expected.d_ms, 0.10 * expected.d_ms) << "outage " << outage;
@@ -92,7 +103,7 @@ TEST(DriveReconstruction, SyntheticLogOfAKnownDriveWithAndWithoutAnOutage) {
 TEST(DriveLogs, LatitudeLongitudeAreProjectedAroundTheRouteOrigin) {
   const scenarios::Route route(scenarios::load_scenario("a12-exit"));
   const auto& geo = *route.scenario().geo_origin;
-  const double dlat = 100.0 / 6371000.0 * 180.0 / M_PI;  // 100 m north
+  const double dlat = 100.0 / 6371000.0 * 180.0 / calmride::core::kPi;  // 100 m north
   const std::string text = "t,gps_lat,gps_lon,gps_speed,gps_valid,imu_ax,imu_ay,imu_yaw\n"
                            "0," + std::to_string(geo.lat_deg) + "," + std::to_string(geo.lon_deg) + ",10,1,0,0,0\n"
                            "0.1," + std::to_string(geo.lat_deg + dlat) + "," + std::to_string(geo.lon_deg) + ",10,1,0,0,0\n";

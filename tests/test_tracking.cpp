@@ -5,7 +5,7 @@
 #include "calmride/core/interpolate.hpp"
 #include "calmride/tracking/closed_loop.hpp"
 #include "calmride/tracking/feasibility.hpp"
-#include "calmride/tracking/path_error.hpp"
+#include "calmride/scenarios/polyline.hpp"
 
 #include "test_support.hpp"
 
@@ -151,12 +151,12 @@ TEST(Gains, UnknownKeysAndBadValuesAreInputErrors) {
 }
 
 TEST(PathError, NearestPointLateralAndHeadingErrors) {
-  const Polyline line({{0.0, 0.0}, {10.0, 0.0}, {10.0, 10.0}});
-  const PathErrors e = line.errors({4.0, 1.5}, 0.2);
+  const scenarios::Polyline line({{0.0, 0.0}, {10.0, 0.0}, {10.0, 10.0}});
+  const scenarios::PathErrors e = line.errors({4.0, 1.5}, 0.2);
   EXPECT_NEAR(e.along, 4.0, 1e-12);
   EXPECT_NEAR(e.lateral, 1.5, 1e-12);  // left of an east-bound path
   EXPECT_NEAR(e.heading, 0.2, 1e-12);
-  const PathErrors f = line.errors({11.0, 5.0}, 1.5707963267948966);
+  const scenarios::PathErrors f = line.errors({11.0, 5.0}, 1.5707963267948966);
   EXPECT_NEAR(f.lateral, -1.0, 1e-12);  // right of the north-bound leg
   EXPECT_NEAR(f.along, 15.0, 1e-12);
   EXPECT_NEAR(line.point_at(12.0).y(), 2.0, 1e-12);

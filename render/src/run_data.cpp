@@ -2,7 +2,7 @@
 
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/interpolate.hpp"
-#include "calmride/tracking/path_error.hpp"
+#include "calmride/scenarios/polyline.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -45,8 +45,8 @@ RunData load_run(const std::filesystem::path& dir) {
 
   if (run.log) {
     const planner::ComfortMetrics m = planner::evaluate_comfort(tracking::achieved_series(*run.log), {});
-    std::optional<tracking::Polyline> centre;
-    if (run.route) centre.emplace(tracking::centre_line(*run.route));
+    std::optional<scenarios::Polyline> centre;
+    if (run.route) centre.emplace(scenarios::centre_line(*run.route));
     std::size_t hint = 0;
     for (std::size_t k = 0; k < run.log->rows.size(); ++k) {
       const tracking::LogRow& r = run.log->rows[k];
@@ -59,7 +59,7 @@ RunData load_run(const std::filesystem::path& dir) {
       run.achieved.lat_error.push_back(r.lat_error);
       run.achieved.friction_use.push_back(r.friction_use);
       if (centre) {
-        const tracking::PathErrors e = centre->errors_near({r.x, r.y}, r.heading, hint, 10, 40);
+        const scenarios::PathErrors e = centre->errors_near({r.x, r.y}, r.heading, hint, 10, 40);
         hint = e.segment;
         run.achieved.offset.push_back(e.lateral);
       }

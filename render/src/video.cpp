@@ -315,12 +315,12 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
   write_page(panels, title, path);
 }
 
-void write_fusion_figure(const tracking::DriveLog& log, const tracking::Reconstruction& fused, const std::filesystem::path& path) {
+void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused, const std::filesystem::path& path) {
   std::vector<double> gx, gy, gt, gs;
-  for (const tracking::DriveLog::GpsFix& f : log.gps)
+  for (const drives::DriveLog::GpsFix& f : log.gps)
     if (f.valid) gx.push_back(f.x), gy.push_back(f.y), gt.push_back(f.t), gs.push_back(f.speed);
   std::vector<double> it, iax, iay, speed;
-  for (const tracking::DriveLog::ImuSample& s : log.imu) it.push_back(s.t), iax.push_back(s.ax), iay.push_back(s.ay);
+  for (const drives::DriveLog::ImuSample& s : log.imu) it.push_back(s.t), iax.push_back(s.ax), iay.push_back(s.ay);
   for (std::size_t i = 0; i < fused.t.size(); ++i) speed.push_back(std::hypot(fused.vx[i], fused.vy[i]));
   Series gps_points = series("GPS fixes (valid)", gx, gy, palette::achieved, 0.8);
   std::vector<Panel> panels = {

@@ -4,7 +4,7 @@
 
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
-#include "calmride/tracking/path_error.hpp"
+#include "calmride/scenarios/polyline.hpp"
 
 #include <Eigen/Dense>
 
@@ -24,7 +24,7 @@ class Reference {
     along_.push_back(0.0);
     for (std::size_t k = 1; k < rows_.size(); ++k) along_.push_back(along_.back() + std::hypot(rows_[k].x - rows_[k - 1].x, rows_[k].y - rows_[k - 1].y));
   }
-  const Polyline& path() const { return path_; }
+  const scenarios::Polyline& path() const { return path_; }
   double duration() const { return rows_.back().t; }
   double length() const { return along_.back(); }
   double initial_speed() const { return rows_.front().v; }
@@ -50,7 +50,7 @@ class Reference {
     return p;
   }
   std::vector<planner::PlanRow> rows_;
-  Polyline path_;
+  scenarios::Polyline path_;
   std::vector<double> along_;
 };
 
@@ -153,7 +153,7 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
   vehicle::Command command;
   double speed_integral = 0.0, slow_since = -1.0;
   std::size_t hint = 0;
-  PathErrors cog_errors;
+  scenarios::PathErrors cog_errors;
   Eigen::Vector3d log_velocity_start;
   auto world_velocity = [](const vehicle::State& s) {
     return Eigen::Vector3d(s.speed * std::cos(s.heading) - s.lateral_speed * std::sin(s.heading),
@@ -179,14 +179,14 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
       double steer = 0.0;
       if (controller == Controller::pure_pursuit) {
         const Eigen::Vector2d rear = cog - b * forward;
-        const PathErrors re = ref.path().errors_near(rear, s.heading, hint, 5, 40);
+        const scenarios::PathErrors re = ref.path().errors_near(rear, s.heading, hint, 5, 40);
         const double lookahead = std::max(gains.pure_pursuit.min_lookahead, gains.pure_pursuit.lookahead_time * v);
         const Eigen::Vector2d target = ref.path().point_at(re.along + lookahead) - rear;
         const double alpha = std::atan2(target.y(), target.x()) - s.heading;
         steer = std::atan(2.0 * wheelbase * std::sin(alpha) / std::max(target.norm(), 1e-3));
       } else if (controller == Controller::stanley) {
         const Eigen::Vector2d front = cog + a * forward;
-        const PathErrors fe = ref.path().errors_near(front, s.heading, hint, 5, 40);
+        const scenarios::PathErrors fe = ref.path().errors_near(front, s.heading, hint, 5, 40);
         // The heading term already supplies the kinematic steady-state steer (the front axle's
         // heading error on a curve is -L kappa), so only the understeer part is fed forward.
         steer = understeer * v * v * kappa - fe.heading - std::atan(gains.stanley.gain * fe.lateral / (v + gains.stanley.softening));
@@ -226,7 +226,7 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
       r.ax = accel.x() * std::cos(s.heading) + accel.y() * std::sin(s.heading);
       r.ay = -accel.x() * std::sin(s.heading) + accel.y() * std::cos(s.heading);
       r.yaw_rate = s.yaw_rate, r.steer = s.steer, r.drive_force = s.drive_force, r.brake_force = s.brake_force;
-      const PathErrors e = ref.path().errors_near(cog, s.heading, hint, 5, 40);
+      const scenarios::PathErrors e = ref.path().errors_near(cog, s.heading, hint, 5, 40);
       r.lat_error = e.lateral, r.heading_error = e.heading, r.speed_error = s.speed - ref_speed;
       r.along_error = e.along - ref.at(s.t).s;
       r.wheels = car.wheels();

@@ -2,7 +2,7 @@
 
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
-#include "calmride/tracking/path_error.hpp"
+#include "calmride/scenarios/polyline.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -87,7 +87,7 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   std::vector<double> lat, head, speed;
   const double steer_rate_limit = 0.98 * p.max_steer_rate;
   const double body_front = (p.cog_to_front - p.cog_to_rear()) / 2.0 + 2.25, body_rear = (p.cog_to_front - p.cog_to_rear()) / 2.0 - 2.25;
-  const Polyline lane = centre_line(route);
+  const scenarios::Polyline lane = scenarios::centre_line(route);
   std::size_t hint = 0;
   double sat_steer = 0, sat_rate = 0, sat_drive = 0, sat_brake = 0, total = 0;
   bool departed = false;
@@ -109,12 +109,12 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
     const Eigen::Vector2d fwd(std::cos(row.heading), std::sin(row.heading)), left(-fwd.y(), fwd.x());
     const Eigen::Vector2d cog(row.x, row.y);
     bool outside = false;
-    const PathErrors centre_error = lane.errors_near(cog, row.heading, hint, 10, 40);
+    const scenarios::PathErrors centre_error = lane.errors_near(cog, row.heading, hint, 10, 40);
     hint = centre_error.segment;
     for (double along : {body_front, body_rear})
       for (double side : {p.body_width / 2.0, -p.body_width / 2.0}) {
         const Eigen::Vector2d corner = cog + along * fwd + side * left;
-        const PathErrors e = lane.errors_near(corner, row.heading, hint, 10, 40);
+        const scenarios::PathErrors e = lane.errors_near(corner, row.heading, hint, 10, 40);
         if (std::abs(e.lateral) > route.lane_width_at(e.along) / 2.0) outside = true;
       }
     if (outside) {

@@ -5,7 +5,7 @@
 #include "calmride/render/plot.hpp"
 #include "calmride/render/run_data.hpp"
 #include "calmride/render/scene.hpp"
-#include "calmride/tracking/drive_log.hpp"
+#include "calmride/drives/drive_log.hpp"
 
 #include <filesystem>
 #include <functional>
@@ -77,6 +77,6 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
 
 // The human-drive figure, raw vs fused: GPS fixes, IMU dead reckoning and the
 // fused path in the plane; GPS and fused speed; IMU and fused accelerations.
-void write_fusion_figure(const tracking::DriveLog& log, const tracking::Reconstruction& fused, const std::filesystem::path& path);
+void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused, const std::filesystem::path& path);
 
 }  // namespace calmride::render

@@ -7,7 +7,7 @@
 
 #include <vector>
 
-namespace calmride::tracking {
+namespace calmride::scenarios {
 
 struct PathErrors {
   double along = 0.0;          // m, arc length of the nearest point on the path
@@ -38,4 +38,4 @@ class Polyline {
 // The route's lane centre through its stations, for projecting positions onto it.
 Polyline centre_line(const scenarios::Route& route);
 
-}  // namespace calmride::tracking
+}  // namespace calmride::scenarios

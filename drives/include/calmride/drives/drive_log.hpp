@@ -1,18 +1,17 @@
 #pragma once
-// Human drives: GPS + IMU logs (docs/DRIVES.md), their reconstruction with two
+// Human drives (no simulation in here): GPS + IMU logs (docs/DRIVES.md), their reconstruction with two
 // linear Kalman filters as in the paper's Section IV, comfort metrics of the
 // reconstructed motion, and synthetic logs made from a simulated drive.
 #include "calmride/core/csv.hpp"
 #include "calmride/planner/comfort.hpp"
 #include "calmride/scenarios/route.hpp"
-#include "calmride/tracking/closed_loop.hpp"
 
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
 
-namespace calmride::tracking {
+namespace calmride::drives {
 
 struct DriveLog {
   struct GpsFix {
@@ -26,6 +25,7 @@ struct DriveLog {
   };
   std::vector<GpsFix> gps;
   std::vector<ImuSample> imu;
+  std::string source;  // the file, for messages
 };
 
 // Reads the CSV log. Latitude/longitude need the scenario's geo_origin (the
@@ -41,21 +41,6 @@ struct KalmanSettings {
   double derivative_window = 0.2;         // s, central difference of the fused velocity for accelerations
 };
 void validate(const KalmanSettings& settings, const std::string& source);
-
-// One axis: position and velocity driven by a measured acceleration.
-class Kalman1D {
- public:
-  Kalman1D(double position, double velocity, double position_var, double velocity_var);
-  void predict(double acceleration, double dt, double accel_var);
-  void update(double measured_position, double measurement_var);
-  double position() const { return x_[0]; }
-  double velocity() const { return x_[1]; }
-  double covariance(int i, int j) const { return p_[i][j]; }
-
- private:
-  double x_[2];
-  double p_[2][2];
-};
 
 struct Reconstruction {
   std::vector<double> t, x, y, vx, vy, heading, ax, ay, along;  // at the IMU rate; ax, ay in the vehicle frame
@@ -80,7 +65,15 @@ struct SynthOptions {
   std::optional<std::pair<double, double>> outage;  // s, fixes invalid in [t0, t1]
   unsigned seed = 1;
 };
-// A log in the documented CSV format from a simulated drive (local x/y columns).
-std::string synth_log_csv(const SimLog& truth, const SynthOptions& options);
+void validate(const SynthOptions& options, const std::string& source);
 
-}  // namespace calmride::tracking
+// The true motion a synthetic log is made from (a simulated drive), time-ordered.
+struct TruthSample {
+  double t = 0, x = 0, y = 0, heading = 0, v = 0;  // s, m, rad, m/s
+  double ax = 0, ay = 0;                           // m/s^2, vehicle frame
+};
+// A log in the documented CSV format from a simulated drive (local x/y columns).
+// `source` names the truth in messages.
+std::string synth_log_csv(const std::vector<TruthSample>& truth, const SynthOptions& options, const std::string& source);
+
+}  // namespace calmride::drives

@@ -1,4 +1,4 @@
-#include "calmride/tracking/path_error.hpp"
+#include "calmride/scenarios/polyline.hpp"
 
 #include "calmride/core/interpolate.hpp"
 
@@ -7,7 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
-namespace calmride::tracking {
+namespace calmride::scenarios {
 
 
 Polyline centre_line(const scenarios::Route& route) {
@@ -75,4 +75,4 @@ double Polyline::heading_at(double s) const {
   return std::atan2(d.y(), d.x());
 }
 
-}  // namespace calmride::tracking
+}  // namespace calmride::scenarios
