@@ -23,12 +23,12 @@ target_compile_options(calmride_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 target_compile_features(calmride_warnings INTERFACE cxx_std_17)
 
 add_subdirectory(core)
-add_subdirectory(output)
 add_subdirectory(scenarios)
 add_subdirectory(planner)
 add_subdirectory(vehicle)
 add_subdirectory(tracking)
 add_subdirectory(drives)
+add_subdirectory(output)
 add_subdirectory(render)
 add_subdirectory(app)
 add_subdirectory(bench)

@@ -1,29 +1,24 @@
-// calmride: the command-line program. Thin: parses options, calls the libraries,
-// maps errors to exit codes (0 success, 2 bad input or usage, 1 internal failure).
-#include "calmride/core/csv.hpp"
-#include "calmride/output/files.hpp"
-#include "calmride/planner/integral.hpp"
-#include "calmride/planner/ipopt_solver.hpp"
-#include "calmride/planner/options.hpp"
-#include "calmride/planner/receding.hpp"
-#include "calmride/render/run_data.hpp"
-#include "calmride/render/plot.hpp"
-#include "calmride/render/video.hpp"
+// calmride: the command-line program. Parses arguments, calls the run service
+// and the libraries, prints their reports, and maps errors to exit codes
+// (0 success, 2 bad input or usage, 1 internal failure).
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
-#include "calmride/scenarios/route.hpp"
-#include "calmride/tracking/closed_loop.hpp"
+#include "calmride/core/text.hpp"
 #include "calmride/drives/drive_log.hpp"
-#include "calmride/tracking/feasibility.hpp"
-#include "calmride/vehicle/vehicle.hpp"
+#include "calmride/output/files.hpp"
+#include "calmride/output/run_directory.hpp"
+#include "calmride/planner/options.hpp"
+#include "calmride/render/video.hpp"
+#include "calmride/scenarios/route.hpp"
 #include "report.hpp"
-#include "tune.hpp"
+#include "run_service.hpp"
 #include "sweep.hpp"
+#include "tune.hpp"
 
 #include <CLI/CLI.hpp>
 
 #include <cmath>
-#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -34,78 +29,31 @@ namespace {
 
 using namespace calmride;
 namespace fs = std::filesystem;
+using core::fixed;
 
 constexpr int kExitInternal = 1;
 constexpr int kExitBadInput = 2;
-
-// Raised when a plan cannot be produced (e.g. the solver did not converge): exit 1.
-struct PlanningFailure : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+const std::string kCommandLine = "command line";  // the source of values given as flags
 
 struct Common {
   bool quiet = false;
   bool show_progress() const { return !quiet && ::isatty(STDERR_FILENO); }
+  app::Progress lines() const {
+    return [this](const std::string& line) {
+      if (show_progress()) std::cerr << "calmride: " << line << "\n";
+    };
+  }
+  app::Progress status_line() const {  // one line rewritten in place
+    return [this](const std::string& line) {
+      if (show_progress()) std::cerr << "\rcalmride: " << line << "      " << std::flush;
+    };
+  }
+  void end_status_line() const {
+    if (show_progress()) std::cerr << "\n";
+  }
 };
 
-std::string fixed(double value, int decimals) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
-  return buffer;
-}
-
-void print_route_summary(const scenarios::Route& route) {
-  const scenarios::RouteSummary s = route.summary();
-  const scenarios::Scenario& sc = route.scenario();
-  std::cout << "scenario      " << sc.name << "\n";
-  if (!sc.description.empty()) std::cout << "              " << sc.description << "\n";
-  std::cout << "length        " << fixed(s.length, 1) << " m\n"
-            << "stations      " << s.stations << " (spacing " << fixed(s.length / double(s.stations - 1), 3) << " m)\n"
-            << "turns         " << s.left_turns + s.right_turns << " (" << s.left_turns << " left, " << s.right_turns
-            << " right)\n"
-            << "roundabouts   " << s.roundabouts << "\n"
-            << "min radius    " << (std::isfinite(s.min_radius) ? fixed(s.min_radius, 1) + " m" : "none (straight)") << "\n"
-            << "speed bounds  ";
-  for (std::size_t i = 0; i < s.speed_bands.size(); ++i) {
-    const auto& b = s.speed_bands[i];
-    std::cout << (i ? "              " : "") << fixed(b.from, 1) << "-" << fixed(b.to, 1) << " m: " << fixed(b.v_min * 3.6, 0)
-              << "-" << fixed(b.v_max * 3.6, 0) << " km/h\n";
-  }
-  std::cout << "initial speed " << fixed(sc.initial_speed * 3.6, 1) << " km/h, final speed "
-            << (sc.final_speed ? fixed(*sc.final_speed * 3.6, 1) + " km/h" : "free") << "\n";
-}
-
-core::CsvTable route_table(const scenarios::Route& route) {
-  core::CsvTable table({"s", "x", "y", "heading", "curvature", "y_min", "y_max", "v_min", "v_max"});
-  for (const scenarios::Station& st : route.stations())
-    table.add_row({st.s, st.centre.x, st.centre.y, st.centre.heading, st.centre.curvature, st.y_min, st.y_max, st.v_min, st.v_max});
-  return table;
-}
-
-void print_plan_summary(const planner::Plan& plan, const fs::path& dir) {
-  const planner::ComfortMetrics& m = plan.metrics;
-  std::cout << "plan          " << plan.scenario << ", objective " << planner::to_string(plan.objective) << ", mode "
-            << plan.mode << "\n"
-            << "solver        " << plan.solver.status << ", " << plan.solver.iterations << " iterations, "
-            << fixed(plan.solver.solve_time_s, 3) << " s over " << plan.solver.solves << " solve(s)\n"
-            << "weight W      " << number_text(plan.weight) << "\n";
-  if (plan.receding) {
-    const planner::RecedingReport& r = *plan.receding;
-    std::cout << "receding      Tp " << number_text(r.preview_time) << " s, Ts " << number_text(r.sampling_time) << " s, Np "
-              << r.horizon << ": " << r.steps << " steps, " << r.fallbacks << " fallbacks, step solve median "
-              << fixed(r.step_ms_median, 2) << " ms, p99 " << fixed(r.step_ms_p99, 2) << " ms, max " << fixed(r.step_ms_max, 2)
-              << " ms, real-time margin Ts/p99 " << fixed(r.realtime_margin(), 1) << "\n";
-  }
-  std::cout
-            << "travel time   " << fixed(m.travel_time, 2) << " s\n"
-            << "D_MS          " << fixed(m.d_ms, 3) << " m^2/s^3 (motion " << fixed(m.d_ms_motion, 3) << ", tail "
-            << fixed(m.d_ms_tail, 3) << "), MSDV " << fixed(m.msdv, 3) << " m/s^1.5\n"
-            << "D_MA          " << fixed(m.d_ma, 3) << " m^2/s^3\n"
-            << "MSDV ISO Wf   " << fixed(m.msdv_iso_wf, 3) << " m/s^1.5\n"
-            << "peak accel.   ax " << fixed(m.peak_ax, 2) << ", ay " << fixed(m.peak_ay, 2) << ", combined "
-            << fixed(m.peak_a, 2) << " m/s^2\n"
-            << "written       " << (dir / "plan.csv").string() << ", " << (dir / "summary.json").string() << "\n";
-}
+// --- plan ------------------------------------------------------------------
 
 struct PlanArgs {
   std::string scenario = scenarios::default_scenario_name;
@@ -117,45 +65,74 @@ struct PlanArgs {
   std::string options_file;
   std::string out;
   bool allow_suboptimal = false;
+
+  app::PlanSpec spec() const {
+    app::PlanSpec s;
+    s.scenario = scenario;
+    s.objective = planner::parse_objective(objective, kCommandLine);
+    s.weight = weight;
+    s.options_file = options_file;
+    s.request.mode = mode;
+    s.request.preview_time = preview_time, s.request.sampling_time = sampling_time;
+    s.request.warm_start = !cold_start;
+    s.request.target_time = target_time;
+    s.request.source = s.source = kCommandLine;
+    return s;
+  }
 };
 
-planner::Plan plan_from_args(const PlanArgs& args, const Common& common) {
-  scenarios::Route route(scenarios::load_scenario(args.scenario));
-  planner::PlannerOptions options;
-  options.objective = planner::parse_objective(args.objective);
-  if (!route.scenario().planner_overrides.is_null())
-    planner::apply_options_json(route.scenario().planner_overrides, route.scenario().source + " (planner)", options);
-  if (!args.options_file.empty()) planner::apply_options_json(read_json_file(args.options_file), args.options_file, options);
-  if (args.weight) options.weight = *args.weight;
-  planner::validate(options, "command line");
-  const planner::IpoptSolver solver;
-  auto progress = [&](const std::string& line) {
-    if (common.show_progress()) std::cerr << "calmride: " << line << "\n";
-  };
-  planner::PlanRequest request;
-  request.mode = args.mode;
-  request.preview_time = args.preview_time, request.sampling_time = args.sampling_time;
-  request.warm_start = !args.cold_start;
-  request.target_time = args.target_time;
-  planner::Plan plan = planner::plan_route(route, options, request, solver, progress);
-  const bool builtin = route.scenario().source.rfind("<built-in ", 0) == 0;
-  plan.scenario_source = builtin ? args.scenario : fs::absolute(args.scenario).string();
-  if (!plan.solver.success && !args.allow_suboptimal)
-    throw PlanningFailure("planning did not converge (" + plan.solver.status + ": " + plan.solver.message +
-                          "); no plan written. --allow-suboptimal writes it anyway.");
-  return plan;
+void add_plan_options(CLI::App& cmd, PlanArgs& args) {
+  cmd.add_option("--scenario", args.scenario, "built-in scenario name or path to a scenario JSON file")->capture_default_str();
+  cmd.add_option("--objective", args.objective, "ms (frequency-weighted, motion sickness) or ma (plain acceleration)")
+      ->check(CLI::IsMember({"ms", "ma"}))
+      ->capture_default_str();
+  cmd.add_option("--mode", args.mode, "integral (one NLP over the whole route) or rh (receding horizon)")
+      ->check(CLI::IsMember({"integral", "rh"}))
+      ->capture_default_str();
+  cmd.add_option("--tp", args.preview_time, "rh: preview time Tp, s (preview distance v Tp)")->capture_default_str();
+  cmd.add_option("--ts", args.sampling_time, "rh: nominal sampling time Ts, s (Np = Tp / Ts intervals)")->capture_default_str();
+  cmd.add_flag("--no-warm-start", args.cold_start, "rh: start every step from the heuristic guess instead of the shifted previous plan");
+  auto* weight = cmd.add_option("--weight", args.weight, "weight W on travel time in J = D + W T")->check(CLI::PositiveNumber);
+  auto* target = cmd.add_option("--target-time", args.target_time, "search W so the plan takes this travel time, s")
+                     ->check(CLI::PositiveNumber);
+  weight->excludes(target);
+  cmd.add_option("--options", args.options_file, "planner options JSON (comfort filters, tail, solver)")->check(CLI::ExistingFile);
+  cmd.add_option("--out", args.out, "run directory for plan.csv and summary.json")->required();
+  cmd.add_flag("--allow-suboptimal", args.allow_suboptimal, "write the plan even if the solver did not converge");
 }
+
+void plan_command(const PlanArgs& args, const Common& common) {
+  if (!args.weight && !args.target_time) throw InputError(kCommandLine, "weight", "", "give --weight W or --target-time T");
+  const output::RunDirectory dir(args.out);
+  output::check_output_directory(dir.path());
+  const planner::Plan plan = app::plan(args.spec(), common.lines());
+  if (!args.allow_suboptimal) app::require_converged(plan);
+  dir.write_plan(plan);
+  std::cout << app::brief_report(plan, dir);
+}
+
+// --- track -----------------------------------------------------------------
 
 struct TrackArgs {
   std::string plan_dir, out;
   std::string controller = "stanley", model = "tire";
   std::string vehicle_file, gains_file, thresholds_file;
+
+  app::TrackSpec spec() const {
+    app::TrackSpec s;
+    s.controller = tracking::parse_controller(controller, kCommandLine);
+    s.model = vehicle::parse_model(model, kCommandLine);
+    if (!vehicle_file.empty()) s.vehicle = vehicle::read_vehicle_params(vehicle_file);
+    if (!gains_file.empty()) s.gains = tracking::read_gains(gains_file);
+    if (!thresholds_file.empty()) s.thresholds = tracking::read_thresholds(thresholds_file);
+    return s;
+  }
 };
 
 void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
   if (standalone) {
     cmd.add_option("--plan", args.plan_dir, "run directory holding plan.csv and summary.json")->required();
-    cmd.add_option("--out", args.out, "directory for achieved.csv, wheels.csv and feasibility.json (default: --plan)");
+    cmd.add_option("--out", args.out, "directory for achieved.csv, wheels.csv, feasibility.json, vehicle.json (default: --plan)");
   }
   cmd.add_option("--controller", args.controller, "lateral controller: stanley, pure-pursuit or lqr")
       ->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))
@@ -168,43 +145,32 @@ void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
   cmd.add_option("--thresholds", args.thresholds_file, "feasibility thresholds JSON")->check(CLI::ExistingFile);
 }
 
-// Tracks the plan in `plan_dir`, writes the outputs to `out`, prints the verdict.
-void track(const TrackArgs& args, const fs::path& plan_dir, const fs::path& out) {
-  const planner::Plan plan = planner::read_plan(plan_dir);
-  if (plan.scenario_source.empty())
-    throw InputError((plan_dir / "summary.json").string(), "scenario_source", "", "needed to reload the route's lane bounds");
-  const scenarios::Route route(scenarios::load_scenario(plan.scenario_source));
-  const vehicle::VehicleParams params = args.vehicle_file.empty() ? vehicle::VehicleParams{} : vehicle::read_vehicle_params(args.vehicle_file);
-  const tracking::Gains gains = args.gains_file.empty() ? tracking::Gains{} : tracking::read_gains(args.gains_file);
-  const tracking::FeasibilityThresholds thresholds =
-      args.thresholds_file.empty() ? tracking::FeasibilityThresholds{} : tracking::read_thresholds(args.thresholds_file);
-  const vehicle::Model model = vehicle::parse_model(args.model);
-  const tracking::Controller controller = tracking::parse_controller(args.controller);
-  output::check_output_directory(out);
-  const tracking::SimLog log = tracking::simulate(plan, params, model, controller, gains);
-  tracking::FeasibilityReport report = tracking::analyse(plan, route, params, log, thresholds);
-  report.controller = tracking::to_string(controller);
-  report.model = vehicle::to_string(model);
-  output::write_file_atomic(out / "achieved.csv", tracking::achieved_table(log).text());
-  output::write_file_atomic(out / "wheels.csv", tracking::wheels_table(log).text());
-  output::write_json_atomic(out / "feasibility.json", tracking::to_json(report));
-  std::cout << "tracked       " << report.controller << " on the " << report.model << " model: " << log.stop_reason << " at t = "
-            << fixed(log.stop_time, 2) << " s (" << fixed(log.stop_time / std::max(log.wall_time_s, 1e-9), 0) << "x real time)\n"
-            << "errors        lateral RMS " << fixed(report.rms_lateral_error, 3) << " m, max " << fixed(report.max_lateral_error, 3)
-            << " m; speed RMS " << fixed(report.rms_speed_error, 3) << " m/s; heading RMS " << fixed(report.rms_heading_error, 4) << " rad\n"
-            << "comfort       D_MS planned " << fixed(report.d_ms.planned, 2) << ", achieved " << fixed(report.d_ms.achieved, 2)
-            << "; D_MA planned " << fixed(report.d_ma.planned, 2) << ", achieved " << fixed(report.d_ma.achieved, 2) << "\n"
-            << "verdict       " << (report.feasible ? "feasible" : "infeasible") << "\n";
-  for (const std::string& reason : report.reasons) std::cout << "              - " << reason << "\n";
-  std::cout << "written       " << (out / "achieved.csv").string() << ", " << (out / "wheels.csv").string() << ", "
-            << (out / "feasibility.json").string() << "\n";
+void track_command(const TrackArgs& args) {
+  const output::RunDirectory from(args.plan_dir), to(args.out.empty() ? args.plan_dir : args.out);
+  const app::TrackSpec spec = args.spec();
+  const planner::Plan plan = from.read_plan();
+  const scenarios::Route route = app::route_of(plan, from.summary_json().string());
+  output::check_output_directory(to.path());
+  const app::TrackResult result = app::track(plan, route, spec);
+  to.write_tracking(result.log, result.report, spec.vehicle);
+  std::cout << app::brief_report(result, to);
 }
+
+// --- render and plot ---------------------------------------------------------
 
 struct RenderArgs {
   std::string run_dir, out, frames_dir, camera = "chase";
   int width = 1280, height = 720;
   double fps = 30.0;
   std::optional<double> start, end;
+
+  render::VideoOptions options(const fs::path& mp4, const fs::path& frames) const {
+    render::VideoOptions o;
+    o.width = width, o.height = height, o.fps = fps, o.camera = render::parse_camera(camera, kCommandLine);
+    o.start = start, o.end = end, o.mp4 = mp4, o.frames_dir = frames;
+    o.source = kCommandLine;
+    return o;
+  }
 };
 
 void add_render_options(CLI::App& cmd, RenderArgs& args, bool standalone) {
@@ -223,23 +189,20 @@ void add_render_options(CLI::App& cmd, RenderArgs& args, bool standalone) {
   }
 }
 
-void render_run(const RenderArgs& args, const fs::path& run_dir, const fs::path& mp4, const fs::path& frames, const Common& common) {
-  const render::RunData run = render::load_run(run_dir);
-  render::VideoOptions o;
-  o.width = args.width, o.height = args.height, o.fps = args.fps, o.camera = render::parse_camera(args.camera);
-  o.start = args.start, o.end = args.end, o.mp4 = mp4, o.frames_dir = frames;
-  const render::VideoStats stats = render::render_video(run, o, [&](int done, int total) {
+std::function<void(int, int)> frame_progress(const Common& common) {
+  return [&common](int done, int total) {
     if (common.show_progress() && (done % 10 == 0 || done == total))
       std::cerr << "\rcalmride: rendering frame " << done << "/" << total << (done == total ? "\n" : "") << std::flush;
-  });
-  std::cout << "rendered      " << stats.frames << " frames " << args.width << "x" << args.height << " in " << fixed(stats.total_s, 1)
-            << " s (" << fixed(stats.frames / stats.total_s, 1) << " fps; scene " << fixed(stats.scene_s, 1) << " s, overlay "
-            << fixed(stats.overlay_s, 1) << " s, handing to the encoder " << fixed(stats.encode_s, 1) << " s)\n";
-  if (!mp4.empty()) std::cout << "written       " << mp4.string() << "\n";
-  if (!frames.empty()) std::cout << "written       " << frames.string() << "/frame_*.png\n";
+  };
 }
 
-void plot_runs(const std::string& run_dir, const std::vector<std::string>& compare, const std::string& format, const std::string& out) {
+void render_command(const RenderArgs& args, const Common& common) {
+  const render::VideoOptions options = args.options(args.out, args.frames_dir);
+  const render::VideoStats stats = render::render_video(render::load_run(args.run_dir), options, frame_progress(common));
+  std::cout << app::brief_report(stats, options);
+}
+
+void plot_command(const std::string& run_dir, const std::vector<std::string>& compare, const std::string& format, const std::string& out) {
   std::vector<render::RunData> runs{render::load_run(run_dir)};
   for (const std::string& dir : compare) runs.push_back(render::load_run(dir));
   const fs::path dir = out.empty() ? fs::path(run_dir) : fs::path(out);
@@ -249,25 +212,144 @@ void plot_runs(const std::string& run_dir, const std::vector<std::string>& compa
   std::cout << "written       " << file.string() << "\n";
 }
 
-void add_plan_options(CLI::App& cmd, PlanArgs& args, bool require_out) {
-  cmd.add_option("--scenario", args.scenario, "built-in scenario name or path to a scenario JSON file")->capture_default_str();
-  cmd.add_option("--objective", args.objective, "ms (frequency-weighted, motion sickness) or ma (plain acceleration)")
-      ->check(CLI::IsMember({"ms", "ma"}))
-      ->capture_default_str();
-  cmd.add_option("--mode", args.mode, "integral (one NLP over the whole route) or rh (receding horizon)")
-      ->check(CLI::IsMember({"integral", "rh"}))
-      ->capture_default_str();
-  cmd.add_option("--tp", args.preview_time, "rh: preview time Tp, s (preview distance v Tp)")->capture_default_str();
-  cmd.add_option("--ts", args.sampling_time, "rh: nominal sampling time Ts, s (Np = Tp / Ts intervals)")->capture_default_str();
-  cmd.add_flag("--no-warm-start", args.cold_start, "rh: start every step from the heuristic guess instead of the shifted previous plan");
-  auto* weight = cmd.add_option("--weight", args.weight, "weight W on travel time in J = D + W T")->check(CLI::PositiveNumber);
-  auto* target = cmd.add_option("--target-time", args.target_time, "search W so the plan takes this travel time, s")
-                     ->check(CLI::PositiveNumber);
-  weight->excludes(target);
-  cmd.add_option("--options", args.options_file, "planner options JSON (comfort filters, tail, solver)")->check(CLI::ExistingFile);
-  auto* out = cmd.add_option("--out", args.out, "run directory for plan.csv and summary.json");
-  if (require_out) out->required();
-  cmd.add_flag("--allow-suboptimal", args.allow_suboptimal, "write the plan even if the solver did not converge");
+// --- human drives ------------------------------------------------------------
+
+std::pair<double, double> parse_interval(const std::string& text, const std::string& field) {
+  const auto colon = text.find(':');
+  char* end = nullptr;
+  const double t0 = std::strtod(text.c_str(), &end);
+  const double t1 = colon == std::string::npos ? 0.0 : std::strtod(text.c_str() + colon + 1, nullptr);
+  if (colon == std::string::npos || end != text.c_str() + colon || !(t1 > t0))
+    throw InputError(kCommandLine, field, text, "expected T0:T1 with T0 < T1, in seconds");
+  return {t0, t1};
+}
+
+void evaluate_command(const std::string& log_file, const std::string& scenario, const std::string& out, const std::string& compare) {
+  const scenarios::Route route(scenarios::load_scenario(scenario));
+  const drives::DriveLog log = drives::read_drive_log(log_file, route);
+  const drives::Reconstruction r = drives::reconstruct(log, route);
+  const fs::path dir(out);
+  output::prepare_directory(dir);
+  output::write_file_atomic(dir / "reconstructed.csv", drives::reconstruction_table(r).text());
+  nlohmann::json summary = drives::summary_json(r, route.scenario().name, log_file);
+  if (!compare.empty()) summary["planners"] = sweep::compare_drive(compare, r.t_end - r.t_start, r.metrics.d_ms, r.metrics.d_ma, dir);
+  output::write_json_atomic(dir / "summary.json", summary);
+  render::write_fusion_figure(log, r, dir / "figure_fusion.png");
+  std::cout << drives::brief_report(r, route.scenario().name)
+            << "written       " << (dir / "reconstructed.csv").string() << ", " << (dir / "summary.json").string() << ", "
+            << (dir / "figure_fusion.png").string() << (compare.empty() ? "" : ", " + (dir / "figure_compare.png").string()) << "\n";
+  auto relative = [](double pct) { return fixed(std::abs(pct), 1) + (pct >= 0.0 ? "% below the drive" : "% above the drive"); };
+  if (!summary.contains("planners")) return;
+  for (auto it = summary["planners"].begin(); it != summary["planners"].end(); ++it) {
+    const nlohmann::json& p = it.value();
+    if (p["d_ms_at_drive_time"].is_null()) {
+      std::cout << "planner " << it.key() << "    the drive's travel time is outside its curve\n";
+      continue;
+    }
+    std::cout << "planner " << it.key() << "    at the same travel time: D_MS " << fixed(p["d_ms_at_drive_time"].get<double>(), 2) << " ("
+              << relative(p["d_ms_improvement_pct"].get<double>()) << "), D_MA " << fixed(p["d_ma_at_drive_time"].get<double>(), 2)
+              << " (" << relative(p["d_ma_improvement_pct"].get<double>()) << ")\n";
+  }
+}
+
+// --- studies -----------------------------------------------------------------
+
+void tune_command(const std::string& plan_dir, const std::string& controller, const std::string& model, const std::string& space_file,
+                  sweep::TuneOptions options, const std::string& out, const Common& common) {
+  const output::RunDirectory from(plan_dir);
+  const planner::Plan plan = from.read_plan();
+  const scenarios::Route route = app::route_of(plan, from.summary_json().string());
+  options.source = kCommandLine;
+  options.controller = tracking::parse_controller(controller, kCommandLine);
+  options.model = vehicle::parse_model(model, kCommandLine);
+  if (!space_file.empty()) options.space = sweep::read_space(space_file);
+  const std::vector<sweep::TuneParam> space = options.space.empty() ? sweep::default_space(options.controller) : options.space;
+  const sweep::TuneResult r = sweep::tune(plan, route, options, common.status_line());
+  common.end_status_line();
+  const fs::path dir(out);
+  sweep::write_tune_outputs(r, space, options, dir, "tuning " + controller + " on " + model + (options.robust ? " (robust)" : ""));
+  const auto& d = r.evaluations.front();
+  const auto& b = r.evaluations[r.best];
+  std::cout << "tuned         " << r.evaluations.size() << " evaluations; " << options.metric << " defaults " << number_text(d.metric)
+            << (d.feasible ? "" : " (infeasible)") << ", best " << number_text(b.metric) << (b.feasible ? "" : " (infeasible)") << " at";
+  for (std::size_t i = 0; i < space.size(); ++i) std::cout << " " << space[i].name << " = " << number_text(b.values[i]);
+  std::cout << "\nwritten       " << (dir / "gains.json").string() << ", " << (dir / "tune.csv").string() << ", "
+            << (dir / "figure_tune.png").string() << "\n";
+}
+
+// The main job: a12-exit, MS, integral, 69 s; tracked, figure, video.
+void run_command(const std::string& root, const TrackArgs& track_args, const RenderArgs& render_args, bool no_video, const Common& common) {
+  PlanArgs plan_args;
+  plan_args.target_time = 69.0;
+  const output::RunDirectory dir(fs::path(root) / "a12-exit-ms-integral-69s");
+  app::RunSteps steps;
+  steps.plan = plan_args.spec();
+  steps.track = track_args.spec();
+  steps.figure = true;
+  if (!no_video) steps.video = render_args.options(dir.path() / "video.mp4", "");
+  const app::RunOutcome outcome = app::run(steps, dir, common.lines(), frame_progress(common));
+  std::cout << app::brief_report(*outcome.plan, dir) << app::brief_report(*outcome.tracked, dir) << "written       "
+            << outcome.figure->string() << "\n";
+  if (outcome.video) std::cout << app::brief_report(*outcome.video, *steps.video);
+  std::cout << "run directory " << dir.path().string() << "\n";
+}
+
+void add_study_commands(CLI::App& app, const Common& common) {
+  static std::string sweep_config, sweep_out = "output/sweep", sweep_shard = "0/1";
+  static int sweep_jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  auto* sweep_cmd = app.add_subcommand("sweep", "run a parameter sweep (plans, optionally tracked) into DIR/results.csv");
+  sweep_cmd->add_option("--config", sweep_config, "sweep config JSON (docs/STUDIES.md)")->required()->check(CLI::ExistingFile);
+  sweep_cmd->add_option("--jobs", sweep_jobs, "runs at a time (default: all cores)")->check(CLI::PositiveNumber);
+  sweep_cmd->add_option("--shard", sweep_shard, "run only shard I of N (I/N), for batch schedulers")->capture_default_str();
+  sweep_cmd->add_option("--out", sweep_out, "sweep directory")->capture_default_str();
+  sweep_cmd->callback([&common] {
+    const std::vector<sweep::RunSpec> all = sweep::expand(read_json_file(sweep_config), sweep_config);
+    const std::vector<sweep::RunSpec> mine = sweep::select_shard(all, sweep::parse_shard(sweep_shard, kCommandLine));
+    const sweep::SweepSummary s = sweep::run_sweep(mine, sweep_out, sweep_jobs, common.status_line());
+    common.end_status_line();
+    std::cout << "sweep         " << s.total << " runs in this shard (" << all.size() << " in all): " << s.done << " done, " << s.failed
+              << " failed, " << s.skipped << " already had results; " << fixed(s.wall_s, 1) << " s\n"
+              << "written       " << (fs::path(sweep_out) / "results.csv").string() << "\n";
+  });
+
+  static std::vector<std::string> merge_dirs;
+  static std::string merge_out;
+  auto* merge_cmd = app.add_subcommand("merge", "join shard directories of a sweep; report missing and duplicate runs");
+  merge_cmd->add_option("dirs", merge_dirs, "shard directories")->required();
+  merge_cmd->add_option("--out", merge_out, "directory for the merged results.csv")->required();
+  merge_cmd->callback([] {
+    const sweep::MergeReport r = sweep::merge(std::vector<fs::path>(merge_dirs.begin(), merge_dirs.end()), merge_out);
+    std::cout << "merged        " << r.runs << " runs into " << (fs::path(merge_out) / "results.csv").string() << "\n";
+    std::cout << "missing       " << r.missing.size() << (r.missing.empty() ? "" : ":");
+    for (const auto& id : r.missing) std::cout << " " << id;
+    std::cout << "\nduplicates    " << r.duplicates.size() << (r.duplicates.empty() ? "" : ":");
+    for (const auto& id : r.duplicates) std::cout << " " << id;
+    std::cout << "\n";
+  });
+
+  static std::string report_dir, report_out;
+  auto* report_cmd = app.add_subcommand("report", "figures and markdown tables of a sweep's results (the paper's studies)");
+  report_cmd->add_option("--results", report_dir, "sweep directory")->required();
+  report_cmd->add_option("--out", report_out, "directory for the report (default: the sweep directory)");
+  report_cmd->callback([] {
+    const sweep::ReportFiles r = sweep::write_report(report_dir, report_out.empty() ? report_dir : report_out);
+    std::cout << "report        " << r.runs << " runs\n";
+    for (const fs::path& f : r.files) std::cout << "written       " << f.string() << "\n";
+  });
+
+  static std::string tune_plan, tune_controller = "stanley", tune_model = "tire", tune_space, tune_out;
+  static sweep::TuneOptions tune_options;
+  auto* tune_cmd = app.add_subcommand("tune", "search a controller's gains with the closed loop; writes gains.json usable by track --gains");
+  tune_cmd->add_option("--plan", tune_plan, "run directory with the plan to track")->required();
+  tune_cmd->add_option("--controller", tune_controller, "stanley, pure-pursuit or lqr")->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))->capture_default_str();
+  tune_cmd->add_option("--model", tune_model, "raycast or tire")->check(CLI::IsMember({"raycast", "tire"}))->capture_default_str();
+  tune_cmd->add_option("--space", tune_space, "search space JSON (default: the controller's two main gains)")->check(CLI::ExistingFile);
+  tune_cmd->add_option("--method", tune_options.method, "grid or nelder-mead")->check(CLI::IsMember({"grid", "nelder-mead"}))->capture_default_str();
+  tune_cmd->add_option("--metric", tune_options.metric, "rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap")->capture_default_str();
+  tune_cmd->add_option("--max-evaluations", tune_options.max_evaluations, "Nelder-Mead budget")->capture_default_str();
+  tune_cmd->add_flag("--robust", tune_options.robust, "optimise the worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%");
+  tune_cmd->add_option("--out", tune_out, "directory for gains.json, tune.csv and figure_tune.png")->required();
+  tune_cmd->callback([&common] { tune_command(tune_plan, tune_controller, tune_model, tune_space, tune_options, tune_out, common); });
 }
 
 int run_cli(int argc, char** argv) {
@@ -287,35 +369,28 @@ int run_cli(int argc, char** argv) {
   route_cmd->add_option("--scenario", route_scenario, "built-in scenario name or path to a scenario JSON file")->capture_default_str();
   route_cmd->add_option("--out", route_out, "directory for route.csv (stations with bounds)");
   route_cmd->callback([&] {
-    scenarios::Route route(scenarios::load_scenario(route_scenario));
-    print_route_summary(route);
-    if (!route_out.empty()) {
-      output::prepare_directory(route_out);
-      output::write_file_atomic(fs::path(route_out) / "route.csv", route_table(route).text());
-      std::cout << "written       " << (fs::path(route_out) / "route.csv").string() << "\n";
-    }
+    const scenarios::Route route(scenarios::load_scenario(route_scenario));
+    std::cout << scenarios::brief_report(route);
+    if (route_out.empty()) return;
+    const output::RunDirectory dir(route_out);
+    dir.write_route(route);
+    std::cout << "written       " << dir.route_csv().string() << "\n";
   });
 
   PlanArgs plan_args;
   auto* plan_cmd = app.add_subcommand("plan", "plan lateral offsets and speeds (writes plan.csv, summary.json)");
-  add_plan_options(*plan_cmd, plan_args, true);
-  plan_cmd->callback([&] {
-    if (!plan_args.weight && !plan_args.target_time) throw InputError("command line", "--weight", "", "give --weight W or --target-time T");
-    output::check_output_directory(plan_args.out);
-    const planner::Plan plan = plan_from_args(plan_args, common);
-    planner::write_plan(plan_args.out, plan);
-    print_plan_summary(plan, plan_args.out);
-  });
+  add_plan_options(*plan_cmd, plan_args);
+  plan_cmd->callback([&] { plan_command(plan_args, common); });
 
   TrackArgs track_args;
   auto* track_cmd = app.add_subcommand("track", "drive a plan with a controller and a Bullet vehicle; feasibility report");
   add_track_options(*track_cmd, track_args, true);
-  track_cmd->callback([&] { track(track_args, track_args.plan_dir, track_args.out.empty() ? track_args.plan_dir : track_args.out); });
+  track_cmd->callback([&] { track_command(track_args); });
 
   RenderArgs render_args;
   auto* render_cmd = app.add_subcommand("render", "offscreen video of a run: 3D scene with planned vs achieved plots");
   add_render_options(*render_cmd, render_args, true);
-  render_cmd->callback([&] { render_run(render_args, render_args.run_dir, render_args.out, render_args.frames_dir, common); });
+  render_cmd->callback([&] { render_command(render_args, common); });
 
   std::string plot_run, plot_format = "png", plot_out;
   std::vector<std::string> plot_compare;
@@ -324,7 +399,7 @@ int run_cli(int argc, char** argv) {
   plot_cmd->add_option("--compare", plot_compare, "further run directories to draw beside it (e.g. MS vs MA)");
   plot_cmd->add_option("--format", plot_format, "png, svg or pdf")->check(CLI::IsMember({"png", "svg", "pdf"}))->capture_default_str();
   plot_cmd->add_option("--out", plot_out, "directory for the figure (default: the run directory)");
-  plot_cmd->callback([&] { plot_runs(plot_run, plot_compare, plot_format, plot_out); });
+  plot_cmd->callback([&] { plot_command(plot_run, plot_compare, plot_format, plot_out); });
 
   std::string synth_run, synth_out, synth_outage;
   drives::SynthOptions synth;
@@ -339,19 +414,10 @@ int run_cli(int argc, char** argv) {
   synth_cmd->add_option("--seed", synth.seed, "random seed")->capture_default_str();
   synth_cmd->add_option("--out", synth_out, "log file to write (CSV)")->required();
   synth_cmd->callback([&] {
-    if (!synth_outage.empty()) {
-      const auto colon = synth_outage.find(':');
-      char* end = nullptr;
-      const double t0 = std::strtod(synth_outage.c_str(), &end);
-      const double t1 = colon == std::string::npos ? 0.0 : std::strtod(synth_outage.c_str() + colon + 1, nullptr);
-      if (colon == std::string::npos || end != synth_outage.c_str() + colon || !(t1 > t0))
-        throw InputError("command line", "--outage", synth_outage, "expected T0:T1 with T0 < T1, in seconds");
-      synth.outage = std::make_pair(t0, t1);
-    }
-    const tracking::SimLog log = tracking::read_sim_log(synth_run);
-    std::vector<drives::TruthSample> truth;
-    for (const tracking::LogRow& r : log.rows) truth.push_back({r.t, r.x, r.y, r.heading, r.v, r.ax, r.ay});
-    output::write_file_atomic(synth_out, drives::synth_log_csv(truth, synth, synth_run));
+    if (!synth_outage.empty()) synth.outage = parse_interval(synth_outage, "outage");
+    drives::validate(synth, kCommandLine);
+    const tracking::SimLog log = output::RunDirectory(synth_run).read_log();
+    output::write_file_atomic(synth_out, drives::synth_log_csv(app::truth_of(log), synth, synth_run));
     std::cout << "written       " << synth_out << "\n";
   });
 
@@ -361,120 +427,9 @@ int run_cli(int argc, char** argv) {
   eval_cmd->add_option("--scenario", eval_scenario, "the route driven (built-in name or file)")->capture_default_str();
   eval_cmd->add_option("--out", eval_out, "directory for reconstructed.csv, summary.json and figure_fusion.png")->required();
   eval_cmd->add_option("--compare", eval_compare, "a sweep directory: place the drive on its integral planners' trade-off curves");
-  eval_cmd->callback([&] {
-    const scenarios::Route route(scenarios::load_scenario(eval_scenario));
-    const drives::DriveLog log = drives::read_drive_log(eval_log, route);
-    const drives::Reconstruction r = drives::reconstruct(log, route);
-    const planner::ComfortMetrics& m = r.metrics;
-    const fs::path dir(eval_out);
-    output::prepare_directory(dir);
-    output::write_file_atomic(dir / "reconstructed.csv", drives::reconstruction_table(r).text());
-    nlohmann::json summary = {{"scenario", route.scenario().name}, {"log", eval_log}, {"travel_time_s", r.t_end - r.t_start},
-                              {"t_start_s", r.t_start}, {"t_end_s", r.t_end}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma}, {"msdv", m.msdv},
-                              {"msdv_iso_wf", m.msdv_iso_wf}, {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay}, {"peak_a", m.peak_a},
-                              {"gps_outages", r.outages}, {"filled_fixes", r.filled_fixes}};
-    if (!eval_compare.empty()) summary["planners"] = sweep::compare_drive(eval_compare, r.t_end - r.t_start, m.d_ms, m.d_ma, dir);
-    output::write_json_atomic(dir / "summary.json", summary);
-    render::write_fusion_figure(log, r, dir / "figure_fusion.png");
-    std::cout << "drive         " << route.scenario().name << ": travel time " << fixed(r.t_end - r.t_start, 2) << " s, "
-              << r.outages << " GPS outage(s), " << r.filled_fixes << " fixes interpolated\n"
-              << "comfort       D_MS " << fixed(m.d_ms, 2) << ", D_MA " << fixed(m.d_ma, 2) << " m^2/s^3, MSDV " << fixed(m.msdv, 3)
-              << ", ISO Wf " << fixed(m.msdv_iso_wf, 3) << " m/s^1.5; peaks ax " << fixed(m.peak_ax, 2) << ", ay " << fixed(m.peak_ay, 2)
-              << " m/s^2\n"
-              << "written       " << (dir / "reconstructed.csv").string() << ", " << (dir / "summary.json").string() << ", "
-              << (dir / "figure_fusion.png").string() << (eval_compare.empty() ? "" : ", " + (dir / "figure_compare.png").string()) << "\n";
-    auto relative = [](double pct) { return fixed(std::abs(pct), 1) + (pct >= 0.0 ? "% below the drive" : "% above the drive"); };
-    if (summary.contains("planners"))
-      for (auto it = summary["planners"].begin(); it != summary["planners"].end(); ++it) {
-        const nlohmann::json& p = it.value();
-        if (p["d_ms_at_drive_time"].is_null()) {
-          std::cout << "planner " << it.key() << "    the drive's travel time is outside its curve\n";
-          continue;
-        }
-        std::cout << "planner " << it.key() << "    at the same travel time: D_MS " << fixed(p["d_ms_at_drive_time"].get<double>(), 2) << " ("
-                  << relative(p["d_ms_improvement_pct"].get<double>()) << "), D_MA " << fixed(p["d_ma_at_drive_time"].get<double>(), 2)
-                  << " (" << relative(p["d_ma_improvement_pct"].get<double>()) << ")\n";
-      }
-  });
+  eval_cmd->callback([&] { evaluate_command(eval_log, eval_scenario, eval_out, eval_compare); });
 
-  std::string sweep_config, sweep_out = "output/sweep", sweep_shard = "0/1";
-  int sweep_jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  auto* sweep_cmd = app.add_subcommand("sweep", "run a parameter sweep (plans, optionally tracked) into DIR/results.csv");
-  sweep_cmd->add_option("--config", sweep_config, "sweep config JSON (docs/STUDIES.md)")->required()->check(CLI::ExistingFile);
-  sweep_cmd->add_option("--jobs", sweep_jobs, "runs at a time (default: all cores)")->check(CLI::PositiveNumber);
-  sweep_cmd->add_option("--shard", sweep_shard, "run only shard I of N (I/N), for batch schedulers")->capture_default_str();
-  sweep_cmd->add_option("--out", sweep_out, "sweep directory")->capture_default_str();
-  sweep_cmd->callback([&] {
-    const std::vector<sweep::RunSpec> all = sweep::expand(read_json_file(sweep_config), sweep_config);
-    const std::vector<sweep::RunSpec> mine = sweep::select_shard(all, sweep::parse_shard(sweep_shard));
-    const sweep::SweepSummary s = sweep::run_sweep(mine, sweep_out, sweep_jobs, [&](const std::string& line) {
-      if (common.show_progress()) std::cerr << "\rcalmride: " << line << "   " << std::flush;
-    });
-    if (common.show_progress()) std::cerr << "\n";
-    std::cout << "sweep         " << s.total << " runs in this shard (" << all.size() << " in all): " << s.done << " done, " << s.failed
-              << " failed, " << s.skipped << " already had results; " << fixed(s.wall_s, 1) << " s\n"
-              << "written       " << (fs::path(sweep_out) / "results.csv").string() << "\n";
-  });
-
-  std::vector<std::string> merge_dirs;
-  std::string merge_out;
-  auto* merge_cmd = app.add_subcommand("merge", "join shard directories of a sweep; report missing and duplicate runs");
-  merge_cmd->add_option("dirs", merge_dirs, "shard directories")->required();
-  merge_cmd->add_option("--out", merge_out, "directory for the merged results.csv")->required();
-  merge_cmd->callback([&] {
-    std::vector<fs::path> dirs(merge_dirs.begin(), merge_dirs.end());
-    const sweep::MergeReport r = sweep::merge(dirs, merge_out);
-    std::cout << "merged        " << r.runs << " runs into " << (fs::path(merge_out) / "results.csv").string() << "\n";
-    std::cout << "missing       " << r.missing.size() << (r.missing.empty() ? "" : ":");
-    for (const auto& id : r.missing) std::cout << " " << id;
-    std::cout << "\nduplicates    " << r.duplicates.size() << (r.duplicates.empty() ? "" : ":");
-    for (const auto& id : r.duplicates) std::cout << " " << id;
-    std::cout << "\n";
-  });
-
-  std::string report_dir, report_out;
-  auto* report_cmd = app.add_subcommand("report", "figures and markdown tables of a sweep's results (the paper's studies)");
-  report_cmd->add_option("--results", report_dir, "sweep directory")->required();
-  report_cmd->add_option("--out", report_out, "directory for the report (default: the sweep directory)");
-  report_cmd->callback([&] {
-    const sweep::ReportFiles r = sweep::write_report(report_dir, report_out.empty() ? report_dir : report_out);
-    std::cout << "report        " << r.runs << " runs\n";
-    for (const fs::path& f : r.files) std::cout << "written       " << f.string() << "\n";
-  });
-
-  std::string tune_plan, tune_controller = "stanley", tune_model = "tire", tune_space, tune_out;
-  sweep::TuneOptions tune_options;
-  auto* tune_cmd = app.add_subcommand("tune", "search a controller's gains with the closed loop; writes gains.json usable by track --gains");
-  tune_cmd->add_option("--plan", tune_plan, "run directory with the plan to track")->required();
-  tune_cmd->add_option("--controller", tune_controller, "stanley, pure-pursuit or lqr")->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))->capture_default_str();
-  tune_cmd->add_option("--model", tune_model, "raycast or tire")->check(CLI::IsMember({"raycast", "tire"}))->capture_default_str();
-  tune_cmd->add_option("--space", tune_space, "search space JSON (default: the controller's two main gains)")->check(CLI::ExistingFile);
-  tune_cmd->add_option("--method", tune_options.method, "grid or nelder-mead")->check(CLI::IsMember({"grid", "nelder-mead"}))->capture_default_str();
-  tune_cmd->add_option("--metric", tune_options.metric, "rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap")->capture_default_str();
-  tune_cmd->add_option("--max-evaluations", tune_options.max_evaluations, "Nelder-Mead budget")->capture_default_str();
-  tune_cmd->add_flag("--robust", tune_options.robust, "optimise the worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%");
-  tune_cmd->add_option("--out", tune_out, "directory for gains.json, tune.csv and figure_tune.png")->required();
-  tune_cmd->callback([&] {
-    const planner::Plan plan = planner::read_plan(tune_plan);
-    const scenarios::Route route(scenarios::load_scenario(plan.scenario_source));
-    tune_options.controller = tracking::parse_controller(tune_controller);
-    tune_options.model = vehicle::parse_model(tune_model);
-    if (!tune_space.empty()) tune_options.space = sweep::read_space(tune_space);
-    const std::vector<sweep::TuneParam> space = tune_options.space.empty() ? sweep::default_space(tune_options.controller) : tune_options.space;
-    const sweep::TuneResult r = sweep::tune(plan, route, tune_options, [&](const std::string& line) {
-      if (common.show_progress()) std::cerr << "\rcalmride: " << line << "      " << std::flush;
-    });
-    if (common.show_progress()) std::cerr << "\n";
-    const fs::path dir(tune_out);
-    sweep::write_tune_outputs(r, space, tune_options, dir, "tuning " + tune_controller + " on " + tune_model + (tune_options.robust ? " (robust)" : ""));
-    const auto& d = r.evaluations.front();
-    const auto& b = r.evaluations[r.best];
-    std::cout << "tuned         " << r.evaluations.size() << " evaluations; " << tune_options.metric << " defaults " << number_text(d.metric)
-              << (d.feasible ? "" : " (infeasible)") << ", best " << number_text(b.metric) << (b.feasible ? "" : " (infeasible)") << " at";
-    for (std::size_t i = 0; i < space.size(); ++i) std::cout << " " << space[i].name << " = " << number_text(b.values[i]);
-    std::cout << "\nwritten       " << (dir / "gains.json").string() << ", " << (dir / "tune.csv").string() << ", "
-              << (dir / "figure_tune.png").string() << "\n";
-  });
+  add_study_commands(app, common);
 
   std::string run_root = "output";
   TrackArgs run_track;
@@ -485,19 +440,7 @@ int run_cli(int argc, char** argv) {
   run_cmd->add_flag("--no-video", no_video, "skip the video");
   add_track_options(*run_cmd, run_track, false);
   add_render_options(*run_cmd, run_render, false);
-  run_cmd->callback([&] {
-    PlanArgs args;
-    args.target_time = 69.0;
-    const fs::path dir = fs::path(run_root) / "a12-exit-ms-integral-69s";
-    output::check_output_directory(dir);
-    const planner::Plan plan = plan_from_args(args, common);
-    planner::write_plan(dir, plan);
-    print_plan_summary(plan, dir);
-    track(run_track, dir, dir);
-    plot_runs(dir.string(), {}, "png", "");
-    if (!no_video) render_run(run_render, dir, dir / "video.mp4", "", common);
-    std::cout << "run directory " << dir.string() << "\n";
-  });
+  run_cmd->callback([&] { run_command(run_root, run_track, run_render, no_video, common); });
 
   try {
     app.parse(argc, argv);
@@ -510,13 +453,29 @@ int run_cli(int argc, char** argv) {
   return 0;
 }
 
+// Values from the command line are named by their flags: field "target_time"
+// is --target-time, "mp4" is --out, "start/end" is --start/--end.
+std::string message(const InputError& e) {
+  if (e.source() != kCommandLine || e.field().empty()) return e.what();
+  std::string flags;
+  std::size_t from = 0;
+  while (from <= e.field().size()) {
+    const std::size_t slash = std::min(e.field().find('/', from), e.field().size());
+    std::string name = e.field().substr(from, slash - from);
+    for (char& c : name) c = c == '_' ? '-' : c;
+    flags += (flags.empty() ? "--" : "/--") + (name == "mp4" ? std::string("out") : name);
+    from = slash + 1;
+  }
+  return kCommandLine + ": " + flags + (e.value().empty() ? "" : " = " + e.value()) + ": " + e.problem();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
     return run_cli(argc, argv);
   } catch (const calmride::InputError& e) {
-    std::cerr << "calmride: error: " << e.what() << "\n";
+    std::cerr << "calmride: error: " << message(e) << "\n";
     return kExitBadInput;
   } catch (const calmride::output::OutputError& e) {
     std::cerr << "calmride: error: " << e.what() << "\n";
@@ -524,7 +483,7 @@ int main(int argc, char** argv) {
   } catch (const calmride::planner::PlanningError& e) {
     std::cerr << "calmride: error: " << e.what() << "\n";
     return kExitInternal;
-  } catch (const PlanningFailure& e) {
+  } catch (const calmride::app::PlanningFailure& e) {
     std::cerr << "calmride: error: " << e.what() << "\n";
     return kExitInternal;
   } catch (const std::exception& e) {

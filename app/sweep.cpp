@@ -1,8 +1,9 @@
 #include "sweep.hpp"
 
+#include "run_service.hpp"
+
 #include "calmride/core/csv.hpp"
 #include "calmride/output/files.hpp"
-#include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/planner/receding.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
@@ -71,7 +72,7 @@ std::vector<double> numbers(const JsonFields& f, const char* key) {
 void check(const RunSpec& r, const std::string& source) {
   if ((r.weight.has_value()) == (r.target_time.has_value()))
     throw InputError(source, "weights/target_times", "", "each run needs exactly one of a weight or a target time");
-  if (r.mode == "rh") planner::receding_options_from(r.tp, r.ts);
+  if (r.mode == "rh") planner::receding_options_from(r.tp, r.ts, source);
 }
 
 }  // namespace
@@ -161,7 +162,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
   return out;
 }
 
-Shard parse_shard(const std::string& text) {
+Shard parse_shard(const std::string& text, const std::string& source) {
   Shard s;
   const auto slash = text.find('/');
   try {
@@ -169,9 +170,9 @@ Shard parse_shard(const std::string& text) {
     s.index = std::stoi(text.substr(0, slash));
     s.count = std::stoi(text.substr(slash + 1));
   } catch (const std::exception&) {
-    throw InputError("command line", "--shard", text, "expected I/N, e.g. 0/4");
+    throw InputError(source, "shard", text, "expected I/N, e.g. 0/4");
   }
-  if (s.count < 1 || s.index < 0 || s.index >= s.count) throw InputError("command line", "--shard", text, "needs 0 <= I < N");
+  if (s.count < 1 || s.index < 0 || s.index >= s.count) throw InputError(source, "shard", text, "needs 0 <= I < N");
   return s;
 }
 
@@ -186,13 +187,15 @@ nlohmann::json execute_run(const RunSpec& run) {
   nlohmann::json result = run.to_json();
   result["id"] = run.id();
   try {
-    const scenarios::Route route(scenarios::load_scenario(run.scenario));
-    planner::PlannerOptions options;
-    options.objective = planner::parse_objective(run.objective);
-    if (run.weight) options.weight = *run.weight;
-    planner::PlanRequest request;
-    request.mode = run.mode, request.preview_time = run.tp, request.sampling_time = run.ts, request.target_time = run.target_time;
-    const planner::Plan plan = planner::plan_route(route, options, request, planner::IpoptSolver{});
+    // The same service as `calmride plan` and `track`: scenario "planner" objects apply here too.
+    app::PlanSpec spec;
+    spec.scenario = run.scenario;
+    spec.objective = planner::parse_objective(run.objective, "run " + run.id());
+    spec.weight = run.weight;
+    spec.request.mode = run.mode, spec.request.preview_time = run.tp, spec.request.sampling_time = run.ts;
+    spec.request.target_time = run.target_time;
+    spec.source = "run " + run.id();
+    const planner::Plan plan = app::plan(spec);
     const planner::ComfortMetrics& m = plan.metrics;
     result.update({{"status", plan.solver.success ? "ok" : "not_converged"}, {"solver_status", plan.solver.status},
                    {"weight_found", plan.weight}, {"travel_time_s", m.travel_time}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma},
@@ -202,9 +205,11 @@ nlohmann::json execute_run(const RunSpec& run) {
       result.update({{"step_ms_median", plan.receding->step_ms_median}, {"step_ms_p99", plan.receding->step_ms_p99},
                      {"realtime_margin", plan.receding->realtime_margin()}, {"fallbacks", plan.receding->fallbacks}});
     if (!run.controller.empty()) {
-      const vehicle::VehicleParams params = vehicle::vehicle_params_from_json(run.vehicle_overrides, "vehicle " + run.vehicle);
-      const tracking::SimLog log = tracking::simulate(plan, params, vehicle::parse_model(run.model), tracking::parse_controller(run.controller), tracking::Gains{});
-      const tracking::FeasibilityReport f = tracking::analyse(plan, route, params, log);
+      app::TrackSpec track;
+      track.vehicle = vehicle::vehicle_params_from_json(run.vehicle_overrides, "vehicle " + run.vehicle);
+      track.model = vehicle::parse_model(run.model, spec.source);
+      track.controller = tracking::parse_controller(run.controller, spec.source);
+      const tracking::FeasibilityReport f = app::track(plan, app::route_of(plan, spec.source), track).report;
       result.update({{"verdict", f.feasible ? "feasible" : "infeasible"}, {"reason", f.reasons.empty() ? "" : f.reasons.front()},
                      {"rms_lat_error", f.rms_lateral_error}, {"max_lat_error", f.max_lateral_error}, {"rms_speed_error", f.rms_speed_error},
                      {"achieved_d_ms", f.d_ms.achieved}, {"achieved_d_ma", f.d_ma.achieved}, {"max_friction_use", f.max_friction_use}});

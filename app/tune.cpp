@@ -1,5 +1,7 @@
 #include "tune.hpp"
 
+#include "run_service.hpp"
+
 #include "calmride/core/csv.hpp"
 #include "calmride/output/files.hpp"
 #include "calmride/render/plot.hpp"
@@ -85,16 +87,17 @@ TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const 
   const std::vector<TuneParam> space = o.space.empty() ? default_space(o.controller) : o.space;
   const std::vector<std::string> metrics = {"rms_lat_error", "max_lat_error", "rms_speed_error", "d_ms_gap"};
   if (std::find(metrics.begin(), metrics.end(), o.metric) == metrics.end())
-    throw InputError("command line", "--metric", o.metric, "expected rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap");
-  if (o.method != "grid" && o.method != "nelder-mead") throw InputError("command line", "--method", o.method, "expected grid or nelder-mead");
+    throw InputError(o.source, "metric", o.metric, "expected rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap");
+  if (o.method != "grid" && o.method != "nelder-mead") throw InputError(o.source, "method", o.method, "expected grid or nelder-mead");
   const std::vector<vehicle::VehicleParams> cars = variations(o.robust);
   TuneResult result;
   auto evaluate = [&](std::vector<double> v) {
     for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::clamp(v[i], space[i].min, space[i].max);
     TuneEvaluation e{v, 0.0, true};
     for (const vehicle::VehicleParams& car : cars) {
-      const tracking::SimLog log = tracking::simulate(plan, car, o.model, o.controller, with(space, v));
-      const tracking::FeasibilityReport r = tracking::analyse(plan, route, car, log);
+      app::TrackSpec spec;
+      spec.controller = o.controller, spec.model = o.model, spec.vehicle = car, spec.gains = with(space, v);
+      const tracking::FeasibilityReport r = app::track(plan, route, spec).report;
       const double m = o.metric == "rms_lat_error" ? r.rms_lateral_error
                        : o.metric == "max_lat_error" ? r.max_lateral_error
                        : o.metric == "rms_speed_error" ? r.rms_speed_error

@@ -26,6 +26,7 @@ struct TuneOptions {
   std::string metric = "rms_lat_error";  // | max_lat_error | rms_speed_error | d_ms_gap
   bool robust = false;                 // worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%
   int max_evaluations = 40;            // Nelder-Mead
+  std::string source = "tune options";  // names these options in messages
 };
 
 std::vector<TuneParam> default_space(tracking::Controller controller);

@@ -8,4 +8,4 @@ add_executable(receding_study receding_study.cpp)
 target_link_libraries(receding_study PRIVATE calmride_planner calmride_planner_ipopt calmride_warnings)
 
 add_executable(bench_closed_loop bench_closed_loop.cpp)
-target_link_libraries(bench_closed_loop PRIVATE calmride_tracking calmride_planner_ipopt calmride_warnings)
+target_link_libraries(bench_closed_loop PRIVATE calmride_output calmride_tracking calmride_planner_ipopt calmride_warnings)

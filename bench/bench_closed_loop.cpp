@@ -2,6 +2,7 @@
 // here) for every controller x model pair: real-time factor of the simulation
 // (1 kHz physics) and the tracking and comfort figures, as a markdown table.
 // Usage: bench_closed_loop [RUN_DIR]   (a directory written by calmride plan)
+#include "calmride/output/run_directory.hpp"
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/tracking/closed_loop.hpp"
@@ -16,7 +17,7 @@ int main(int argc, char** argv) {
   planner::Plan plan;
   std::string scenario = scenarios::default_scenario_name;
   if (argc > 1) {
-    plan = planner::read_plan(argv[1]);
+    plan = output::RunDirectory(argv[1]).read_plan();
     scenario = plan.scenario_source;
   } else {
     const scenarios::Route route(scenarios::load_scenario(scenario));

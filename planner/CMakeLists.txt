@@ -8,7 +8,7 @@ add_library(calmride_planner
   src/receding.cpp)
 target_include_directories(calmride_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(calmride_planner PUBLIC calmride_scenarios calmride_output Eigen3::Eigen PRIVATE calmride_warnings)
+target_link_libraries(calmride_planner PUBLIC calmride_scenarios Eigen3::Eigen PRIVATE calmride_warnings)
 
 # The Ipopt adapter: the only target that sees Ipopt.
 add_library(calmride_planner_ipopt ipopt/src/ipopt_solver.cpp)

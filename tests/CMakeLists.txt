@@ -17,7 +17,7 @@ set(CALMRIDE_TEST_LIBS calmride_planner)
 calmride_test(test_planner test_comfort.cpp test_kinematics.cpp test_problem.cpp)
 target_include_directories(test_planner PRIVATE ${PROJECT_SOURCE_DIR}/planner/src)
 
-set(CALMRIDE_TEST_LIBS calmride_planner_ipopt PkgConfig::IPOPT)
+set(CALMRIDE_TEST_LIBS calmride_planner_ipopt calmride_output PkgConfig::IPOPT)
 calmride_test(test_ipopt test_ipopt.cpp test_receding.cpp)
 target_include_directories(test_ipopt PRIVATE ${PROJECT_SOURCE_DIR}/planner/ipopt/src)
 
@@ -28,12 +28,12 @@ add_dependencies(test_cli calmride)
 set(CALMRIDE_TEST_LIBS calmride_vehicle)
 calmride_test(test_vehicle test_vehicle.cpp)
 
-set(CALMRIDE_TEST_LIBS calmride_tracking calmride_drives)
+set(CALMRIDE_TEST_LIBS calmride_tracking calmride_drives calmride_output)
 calmride_test(test_tracking test_tracking.cpp test_drive.cpp)
 target_include_directories(test_tracking PRIVATE ${PROJECT_SOURCE_DIR}/drives/src)
 
 set(CALMRIDE_TEST_LIBS calmride_render)
 calmride_test(test_render test_render.cpp)
 
-set(CALMRIDE_TEST_LIBS calmride_sweep)
+set(CALMRIDE_TEST_LIBS calmride_app)
 calmride_test(test_sweep test_sweep.cpp)

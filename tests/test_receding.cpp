@@ -1,5 +1,6 @@
 // The receding-horizon planner: consistency with the integral planner,
 // continuity across steps, fallbacks under injected failures, bad input.
+#include "calmride/output/run_directory.hpp"
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/planner/receding.hpp"
@@ -164,11 +165,11 @@ TEST(Receding, BadPreviewParametersAreInputErrors) {
     }
     return std::string("accepted");
   };
-  EXPECT_EQ(field_of(0.0, 0.2), "--tp");
-  EXPECT_EQ(field_of(-3.0, 0.2), "--tp");
-  EXPECT_EQ(field_of(3.0, 0.0), "--ts");
-  EXPECT_EQ(field_of(3.0, 0.7), "--ts");  // Tp / Ts not whole
-  EXPECT_EQ(field_of(0.5, 0.5), "--ts");  // Np = 1
+  EXPECT_EQ(field_of(0.0, 0.2), "tp");
+  EXPECT_EQ(field_of(-3.0, 0.2), "tp");
+  EXPECT_EQ(field_of(3.0, 0.0), "ts");
+  EXPECT_EQ(field_of(3.0, 0.7), "ts");  // Tp / Ts not whole
+  EXPECT_EQ(field_of(0.5, 0.5), "ts");  // Np = 1
   EXPECT_EQ(field_of(5.0, 0.1), "accepted");
   EXPECT_EQ(receding_options_from(5.0, 0.1).horizon, 50);
   EXPECT_EQ(receding_options_from(3.0, 0.5).horizon, 6);
@@ -181,5 +182,5 @@ TEST(Receding, RunsAreDeterministic) {
   const scenarios::Route route(scenarios::load_scenario("s-bend"));
   const Plan a = plan_receding(route, options_for(Objective::ms), rh_for(3.0, 15), IpoptSolver{});
   const Plan b = plan_receding(route, options_for(Objective::ms), rh_for(3.0, 15), IpoptSolver{});
-  EXPECT_EQ(plan_table(a).text(), plan_table(b).text());
+  EXPECT_EQ(output::plan_table(a).text(), output::plan_table(b).text());
 }

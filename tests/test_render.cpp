@@ -1,6 +1,7 @@
 // Rendering with real pixels: the car and the road where the camera math puts
 // them, plotted curves through the expected pixels, the overlay clear of the
 // car, MP4 output checked with ffprobe, identical frames for identical inputs.
+#include "calmride/output/run_directory.hpp"
 #include "calmride/planner/integral.hpp"
 #include "calmride/render/offscreen.hpp"
 #include "calmride/render/plot.hpp"
@@ -30,7 +31,7 @@ fs::path write_run(const std::string& scenario, double speed, const std::string&
   plan.scenario_source = scenario;
   const fs::path dir = fs::temp_directory_path() / ("calmride_render_" + name);
   fs::remove_all(dir);
-  planner::write_plan(dir, plan);
+  output::RunDirectory(dir).write_plan(plan);
   return dir;
 }
 

@@ -51,8 +51,8 @@ TEST(Sweep, BadConfigsAreInputErrors) {
   EXPECT_THROW(expand(json{{"weights", {1}}, {"objectvies", {"ms"}}}, "c.json"), InputError);                  // typo
   EXPECT_THROW(expand(json{{"weights", {1}}, {"objectives", {"mse"}}}, "c.json"), InputError);
   EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", {{{"name", "x"}, {"mass", -3}}}}}}}, "c.json"), InputError);
-  EXPECT_THROW(parse_shard("3/3"), InputError);
-  EXPECT_THROW(parse_shard("a/b"), InputError);
+  EXPECT_THROW(parse_shard("3/3", "test"), InputError);
+  EXPECT_THROW(parse_shard("a/b", "test"), InputError);
 }
 
 TEST(Sweep, EveryRunIsInExactlyOneShard) {

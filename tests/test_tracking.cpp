@@ -1,5 +1,6 @@
 // Tracking: controllers converge, an infeasible plan is flagged with the right
 // reason, plan files are validated, runs are deterministic.
+#include "calmride/output/run_directory.hpp"
 #include "calmride/planner/integral.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/interpolate.hpp"
@@ -105,8 +106,8 @@ TEST(Tracking, RunsAreByteIdentical) {
   const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 30}},
                                                                  {{"type", "arc"}, {"radius", 30}, {"angle_deg", -70}}}), 36.0);
   const planner::Plan plan = centre_plan(route, 10.0);
-  const std::string a = achieved_table(simulate(plan, {}, vehicle::Model::tire, Controller::stanley, Gains{})).text();
-  const std::string b = achieved_table(simulate(plan, {}, vehicle::Model::tire, Controller::stanley, Gains{})).text();
+  const std::string a = output::achieved_table(simulate(plan, {}, vehicle::Model::tire, Controller::stanley, Gains{})).text();
+  const std::string b = output::achieved_table(simulate(plan, {}, vehicle::Model::tire, Controller::stanley, Gains{})).text();
   EXPECT_EQ(a, b);
   EXPECT_EQ(a.substr(0, a.find('\n')),
             "t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,lat_error,heading_error,speed_error,friction_use");
@@ -120,23 +121,23 @@ TEST(PlanFiles, MissingColumnsAndNonIncreasingTimeAreInputErrors) {
   const std::string header = "k,s,t,x,y,heading,offset,v,ax,ay,ax_w,ay_w,curvature,dt\n";
   write("k,s,t,x\n0,0,0,0\n");
   try {
-    planner::read_plan(dir);
+    output::RunDirectory(dir).read_plan();
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("column y"), std::string::npos) << e.what();
   }
   write(header + "0,0,0,0,0,0,0,10,0,0,0,0,0,0.2\n1,2,0.2,2,0,0,0,10,0,0,0,0,0,0.2\n2,4,0.2,4,0,0,0,10,0,0,0,0,0,0\n");
   try {
-    planner::read_plan(dir);
+    output::RunDirectory(dir).read_plan();
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("row 4, column t"), std::string::npos) << e.what();
   }
   write(header + "0,0,0,0,0,0,0,10,0,0,0,0,0,0.2\n1,2,abc,2,0,0,0,10,0,0,0,0,0,0\n");
-  EXPECT_THROW(planner::read_plan(dir), InputError);
+  EXPECT_THROW(output::RunDirectory(dir).read_plan(), InputError);
   write(header + "0,0,0,0,0,0,0,10,0,0,0,0,0,0.2\n1,2,0.2,2,0,0,0,10,0,0,0,0,0,0\n");
-  EXPECT_EQ(planner::read_plan(dir).rows.size(), 2u);
-  EXPECT_THROW(planner::read_plan(dir / "missing"), InputError);
+  EXPECT_EQ(output::RunDirectory(dir).read_plan().rows.size(), 2u);
+  EXPECT_THROW(output::RunDirectory(dir / "missing").read_plan(), InputError);
 }
 
 TEST(Gains, UnknownKeysAndBadValuesAreInputErrors) {
@@ -147,7 +148,7 @@ TEST(Gains, UnknownKeysAndBadValuesAreInputErrors) {
   EXPECT_THROW(read_gains(file.string()), InputError);
   std::ofstream(file) << R"({"lqr": {"q_lateral": 2}, "control_dt": 0.02})";
   EXPECT_EQ(read_gains(file.string()).lqr.q_lateral, 2.0);
-  EXPECT_THROW(parse_controller("mpc"), InputError);
+  EXPECT_THROW(parse_controller("mpc", "test"), InputError);
 }
 
 TEST(PathError, NearestPointLateralAndHeadingErrors) {

@@ -161,5 +161,5 @@ TEST(VehicleParamsValidation, BadFieldsAreNamed) {
   p = VehicleParams{};
   p.steer_dead_time = 0.0;  // zero is allowed here
   EXPECT_NO_THROW(validate(p, "car.json"));
-  EXPECT_THROW(parse_model("bicycle"), InputError);
+  EXPECT_THROW(parse_model("bicycle", "test"), InputError);
 }

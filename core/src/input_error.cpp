@@ -15,6 +15,7 @@ InputError::InputError(std::string source, std::string field, std::string value,
     : std::runtime_error(compose(source, field, value, problem)),
       source_(std::move(source)),
       field_(std::move(field)),
-      value_(std::move(value)) {}
+      value_(std::move(value)),
+      problem_(problem) {}
 
 }  // namespace calmride

@@ -2,6 +2,7 @@
 
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
+#include "calmride/core/text.hpp"
 #include "calmride/scenarios/polyline.hpp"
 #include "kalman.hpp"
 
@@ -161,6 +162,22 @@ Reconstruction reconstruct(const DriveLog& raw, const scenarios::Route& route, c
   }
   r.metrics = planner::evaluate_comfort(series, comfort);
   return r;
+}
+
+nlohmann::json summary_json(const Reconstruction& r, const std::string& scenario, const std::string& log) {
+  const planner::ComfortMetrics& m = r.metrics;
+  return {{"scenario", scenario}, {"log", log}, {"travel_time_s", r.t_end - r.t_start}, {"t_start_s", r.t_start},
+          {"t_end_s", r.t_end}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma}, {"msdv", m.msdv}, {"msdv_iso_wf", m.msdv_iso_wf},
+          {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay}, {"peak_a", m.peak_a}, {"gps_outages", r.outages},
+          {"filled_fixes", r.filled_fixes}};
+}
+
+std::string brief_report(const Reconstruction& r, const std::string& scenario) {
+  const planner::ComfortMetrics& m = r.metrics;
+  return "drive         " + scenario + ": travel time " + core::fixed(r.t_end - r.t_start, 2) + " s, " + std::to_string(r.outages) +
+         " GPS outage(s), " + std::to_string(r.filled_fixes) + " fixes interpolated\n" + "comfort       D_MS " + core::fixed(m.d_ms, 2) +
+         ", D_MA " + core::fixed(m.d_ma, 2) + " m^2/s^3, MSDV " + core::fixed(m.msdv, 3) + ", ISO Wf " + core::fixed(m.msdv_iso_wf, 3) +
+         " m/s^1.5; peaks ax " + core::fixed(m.peak_ax, 2) + ", ay " + core::fixed(m.peak_ay, 2) + " m/s^2\n";
 }
 
 core::CsvTable reconstruction_table(const Reconstruction& r) {

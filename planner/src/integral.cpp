@@ -132,7 +132,8 @@ Plan plan_integral(const scenarios::Route& route, const PlannerOptions& options,
 }
 
 Plan plan_for_target_time(const scenarios::Route& route, const PlannerOptions& options, double target,
-                          const NlpSolver& solver, const std::function<void(const std::string&)>& progress) {
+                          const NlpSolver& solver, const std::function<void(const std::string&)>& progress,
+                          const std::string& source) {
   PlanningProblem problem(integral_setup(route, options));
   int solves = 0;
   double total_time = 0.0;
@@ -146,7 +147,7 @@ Plan plan_for_target_time(const scenarios::Route& route, const PlannerOptions& o
     return a;
   };
   bool converged = true;
-  const Attempt best = internal::search_weight<Attempt>(target, options.target_time_tolerance, options.weight, solve, converged);
+  const Attempt best = internal::search_weight<Attempt>(target, options.target_time_tolerance, options.weight, solve, converged, source);
   Plan plan = finish(route, problem, best, solves, total_time);
   plan.target_time = target;
   if (!converged) {

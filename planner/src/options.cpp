@@ -1,5 +1,7 @@
 #include "calmride/planner/options.hpp"
 
+#include "internal/names.hpp"
+
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 
@@ -19,10 +21,8 @@ void read_band(const JsonFields& f, const std::string& key, double& low, double&
 
 }  // namespace
 
-Objective parse_objective(const std::string& text) {
-  if (text == "ms") return Objective::ms;
-  if (text == "ma") return Objective::ma;
-  throw InputError("command line", "--objective", text, "expected ms or ma");
+Objective parse_objective(const std::string& text, const std::string& source) {
+  return core::parse_enum(objective_names, text, source, "objective");
 }
 
 void apply_options_json(const nlohmann::json& document, const std::string& source, PlannerOptions& o) {

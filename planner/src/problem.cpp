@@ -1,5 +1,7 @@
 #include "calmride/planner/problem.hpp"
 
+#include "internal/names.hpp"
+
 #include "internal/jet.hpp"
 #include "internal/segment.hpp"
 
@@ -13,7 +15,7 @@ namespace {
 constexpr int kStates = 4;  // lon (2) + lat (2)
 }
 
-const char* to_string(Objective objective) { return objective == Objective::ms ? "ms" : "ma"; }
+const char* to_string(Objective objective) { return core::enum_name(objective_names, objective); }
 
 PlanningProblem::PlanningProblem(ProblemSetup setup)
     : setup_(std::move(setup)),

@@ -34,27 +34,27 @@ double percentile(const std::vector<double>& sorted, double q) {  // nearest ran
 
 void validate(const RecedingOptions& rh, const std::string& source) {
   if (!(rh.preview_time > 0.0) || !std::isfinite(rh.preview_time))
-    throw InputError(source, "--tp", number_text(rh.preview_time), "preview time must be a positive number of seconds");
-  if (rh.horizon < 2) throw InputError(source, "--np", std::to_string(rh.horizon), "the horizon needs at least 2 intervals");
+    throw InputError(source, "preview_time", number_text(rh.preview_time), "preview time must be a positive number of seconds");
+  if (rh.horizon < 2) throw InputError(source, "horizon", std::to_string(rh.horizon), "the horizon needs at least 2 intervals");
   if (rh.step_solver.max_iterations < 1 || !(rh.step_solver.tolerance > 0.0) || !(rh.step_solver.max_cpu_time > 0.0))
     throw InputError(source, "rh.step_solver", "", "solver limits must be positive");
 }
 
-RecedingOptions receding_options_from(double preview_time, double sampling_time) {
+RecedingOptions receding_options_from(double preview_time, double sampling_time, const std::string& source) {
   RecedingOptions rh;
   if (!(preview_time > 0.0) || !std::isfinite(preview_time))
-    throw InputError("command line", "--tp", number_text(preview_time), "preview time must be a positive number of seconds");
+    throw InputError(source, "tp", number_text(preview_time), "preview time must be a positive number of seconds");
   if (!(sampling_time > 0.0) || !std::isfinite(sampling_time))
-    throw InputError("command line", "--ts", number_text(sampling_time), "sampling time must be a positive number of seconds");
+    throw InputError(source, "ts", number_text(sampling_time), "sampling time must be a positive number of seconds");
   const double ratio = preview_time / sampling_time;
   const double np = std::round(ratio);
   if (std::abs(ratio - np) > 1e-6 * std::max(1.0, ratio))
-    throw InputError("command line", "--ts", number_text(sampling_time),
-                     "is inconsistent with --tp " + number_text(preview_time) + ": Tp / Ts = " + number_text(ratio) +
+    throw InputError(source, "ts", number_text(sampling_time),
+                     "is inconsistent with tp = " + number_text(preview_time) + ": Tp / Ts = " + number_text(ratio) +
                          " must be a whole number of intervals Np");
   if (np < 2.0)
-    throw InputError("command line", "--ts", number_text(sampling_time),
-                     "gives Np = " + number_text(np) + " with --tp " + number_text(preview_time) + "; Np must be at least 2");
+    throw InputError(source, "ts", number_text(sampling_time),
+                     "gives Np = " + number_text(np) + " with tp = " + number_text(preview_time) + "; Np must be at least 2");
   rh.preview_time = preview_time;
   rh.horizon = static_cast<int>(np);
   return rh;
@@ -220,7 +220,7 @@ Plan plan_receding(const scenarios::Route& route, const PlannerOptions& options,
 
 Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerOptions& options,
                                    const RecedingOptions& rh, double target, const NlpSolver& solver,
-                                   const std::function<void(const std::string&)>& progress) {
+                                   const std::function<void(const std::string&)>& progress, const std::string& source) {
   struct Attempt {
     double log_weight = 0.0, travel_time = 0.0;
     Plan plan;
@@ -239,7 +239,7 @@ Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerO
     return a;
   };
   bool converged = true;
-  Attempt best = internal::search_weight<Attempt>(target, options.target_time_tolerance, options.weight, run, converged);
+  Attempt best = internal::search_weight<Attempt>(target, options.target_time_tolerance, options.weight, run, converged, source);
   best.plan.target_time = target;
   if (!converged) {
     best.plan.solver.success = false;
@@ -252,13 +252,13 @@ Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerO
 Plan plan_route(const scenarios::Route& route, const PlannerOptions& options, const PlanRequest& request,
                const NlpSolver& solver, const std::function<void(const std::string&)>& progress) {
   if (request.mode == "rh") {
-    RecedingOptions rh = receding_options_from(request.preview_time, request.sampling_time);
+    RecedingOptions rh = receding_options_from(request.preview_time, request.sampling_time, request.source);
     rh.warm_start = request.warm_start;
-    return request.target_time ? plan_receding_for_target_time(route, options, rh, *request.target_time, solver, progress)
+    return request.target_time ? plan_receding_for_target_time(route, options, rh, *request.target_time, solver, progress, request.source)
                                : plan_receding(route, options, rh, solver);
   }
-  if (request.mode != "integral") throw InputError("command line", "--mode", request.mode, "expected integral or rh");
-  return request.target_time ? plan_for_target_time(route, options, *request.target_time, solver, progress)
+  if (request.mode != "integral") throw InputError(request.source, "mode", request.mode, "expected integral or rh");
+  return request.target_time ? plan_for_target_time(route, options, *request.target_time, solver, progress, request.source)
                              : plan_integral(route, options, solver);
 }
 

@@ -1,6 +1,7 @@
 #include "calmride/render/run_data.hpp"
 
 #include "calmride/core/input_error.hpp"
+#include "calmride/output/run_directory.hpp"
 #include "calmride/core/interpolate.hpp"
 #include "calmride/scenarios/polyline.hpp"
 
@@ -27,9 +28,11 @@ RunData load_run(const std::filesystem::path& dir) {
   RunData run;
   run.name = std::filesystem::absolute(dir).lexically_normal().filename().string();
   if (run.name.empty()) run.name = std::filesystem::absolute(dir).parent_path().filename().string();
-  run.plan = planner::read_plan(dir);
+  const output::RunDirectory files(dir);
+  run.plan = files.read_plan();
   if (!run.plan.scenario_source.empty()) run.route.emplace(scenarios::load_scenario(run.plan.scenario_source));
-  if (std::filesystem::exists(dir / "achieved.csv")) run.log = tracking::read_sim_log(dir);
+  if (files.tracked()) run.log = files.read_log();
+  run.vehicle = files.read_vehicle().value_or(vehicle::VehicleParams{});
 
   // Planned series: segment k's values at the time it starts (the row's own time).
   for (const planner::PlanRow& r : run.plan.rows) {

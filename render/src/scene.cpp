@@ -1,5 +1,7 @@
 #include "calmride/render/scene.hpp"
 
+#include "calmride/core/enum_names.hpp"
+
 #include "calmride/core/constants.hpp"
 
 #include "calmride/core/input_error.hpp"
@@ -67,11 +69,10 @@ void load(const Eigen::Matrix4d& m) { glLoadMatrixd(m.data()); }  // Eigen is co
 
 }  // namespace
 
-CameraKind parse_camera(const std::string& text) {
-  if (text == "chase") return CameraKind::chase;
-  if (text == "top") return CameraKind::top;
-  if (text == "overview") return CameraKind::overview;
-  throw InputError("command line", "--camera", text, "expected chase, top or overview");
+CameraKind parse_camera(const std::string& text, const std::string& source) {
+  static constexpr std::array<core::EnumName<CameraKind>, 3> names{
+      {{"chase", CameraKind::chase}, {"top", CameraKind::top}, {"overview", CameraKind::overview}}};
+  return core::parse_enum(names, text, source, "camera");
 }
 
 Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, double smoothed_heading, double aspect) {

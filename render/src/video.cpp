@@ -148,31 +148,31 @@ void FrameComposer::compose(double t, double dt) {
 
 void check_video_options(const VideoOptions& o, const RunData& run) {
   if (o.width < 16 || o.height < 16 || o.width > 7680 || o.height > 4320)
-    throw InputError("command line", "--width/--height", std::to_string(o.width) + "x" + std::to_string(o.height), "frame size must be within 16x16 and 7680x4320");
+    throw InputError(o.source, "width/height", std::to_string(o.width) + "x" + std::to_string(o.height), "frame size must be within 16x16 and 7680x4320");
   if (!o.mp4.empty() && (o.width % 2 || o.height % 2))
-    throw InputError("command line", "--width/--height", std::to_string(o.width) + "x" + std::to_string(o.height),
+    throw InputError(o.source, "width/height", std::to_string(o.width) + "x" + std::to_string(o.height),
                      "H.264 with yuv420p needs an even width and height");
-  if (!(o.fps > 0.0) || o.fps > 240.0) throw InputError("command line", "--fps", number_text(o.fps), "must be within (0, 240]");
+  if (!(o.fps > 0.0) || o.fps > 240.0) throw InputError(o.source, "fps", number_text(o.fps), "must be within (0, 240]");
   const double start = o.start.value_or(0.0), end = o.end.value_or(run.duration());
   if (start < 0.0 || !(end >= start) || start > run.duration())
-    throw InputError("command line", "--start/--end", number_text(start) + ".." + number_text(end),
+    throw InputError(o.source, "start/end", number_text(start) + ".." + number_text(end),
                      "needs 0 <= start <= end and start within the run (" + number_text(run.duration()) + " s)");
-  if (o.mp4.empty() && o.frames_dir.empty()) throw InputError("command line", "--out", "", "give --out FILE.mp4 and/or --frames-dir DIR");
+  if (o.mp4.empty() && o.frames_dir.empty()) throw InputError(o.source, "mp4", "", "give an MP4 file and/or a frames directory");
   if (!o.mp4.empty()) {
-    if (o.mp4.extension() != ".mp4") throw InputError("command line", "--out", o.mp4.string(), "the video file must end in .mp4");
-    if (!program_on_path("ffmpeg")) throw InputError("command line", "--out", o.mp4.string(), "needs the ffmpeg program, which is not on PATH");
+    if (o.mp4.extension() != ".mp4") throw InputError(o.source, "mp4", o.mp4.string(), "the video file must end in .mp4");
+    if (!program_on_path("ffmpeg")) throw InputError(o.source, "mp4", o.mp4.string(), "needs the ffmpeg program, which is not on PATH");
     const std::filesystem::path dir = o.mp4.has_parent_path() ? o.mp4.parent_path() : ".";
     try {
       output::prepare_directory(dir);
     } catch (const output::OutputError& e) {
-      throw InputError("command line", "--out", o.mp4.string(), e.what());
+      throw InputError(o.source, "mp4", o.mp4.string(), e.what());
     }
   }
   if (!o.frames_dir.empty()) {
     try {
       output::prepare_directory(o.frames_dir);
     } catch (const output::OutputError& e) {
-      throw InputError("command line", "--frames-dir", o.frames_dir.string(), e.what());
+      throw InputError(o.source, "frames_dir", o.frames_dir.string(), e.what());
     }
   }
 }
@@ -245,7 +245,7 @@ void write_page(const std::vector<Panel>& panels, const std::string& title, cons
   if (ext == ".png") surface = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, int(page_w * scale), int(page_h * scale));
   else if (ext == ".svg") surface = cairo_svg_surface_create(temp.c_str(), page_w, page_h);
   else if (ext == ".pdf") surface = cairo_pdf_surface_create(temp.c_str(), page_w, page_h);
-  else throw InputError("command line", "--format", ext, "expected png, svg or pdf");
+  else throw InputError(path.string(), "extension", ext, "expected png, svg or pdf");
   cairo_t* cr = cairo_create(surface);
   cairo_scale(cr, scale, scale);
   cairo_set_source_rgb(cr, 1, 1, 1);

@@ -1,5 +1,9 @@
 #include "calmride/scenarios/route.hpp"
 
+#include "calmride/core/text.hpp"
+
+#include <sstream>
+
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 
@@ -169,6 +173,29 @@ RouteSummary Route::summary() const {
       out.speed_bands.push_back({cuts[i], cuts[i + 1], v_min, v_max});
   }
   return out;
+}
+
+std::string brief_report(const Route& route) {
+  std::ostringstream out;
+  const RouteSummary s = route.summary();
+  const Scenario& sc = route.scenario();
+  out << "scenario      " << sc.name << "\n";
+  if (!sc.description.empty()) out << "              " << sc.description << "\n";
+  out << "length        " << core::fixed(s.length, 1) << " m\n"
+            << "stations      " << s.stations << " (spacing " << core::fixed(s.length / double(s.stations - 1), 3) << " m)\n"
+            << "turns         " << s.left_turns + s.right_turns << " (" << s.left_turns << " left, " << s.right_turns
+            << " right)\n"
+            << "roundabouts   " << s.roundabouts << "\n"
+            << "min radius    " << (std::isfinite(s.min_radius) ? core::fixed(s.min_radius, 1) + " m" : "none (straight)") << "\n"
+            << "speed bounds  ";
+  for (std::size_t i = 0; i < s.speed_bands.size(); ++i) {
+    const auto& b = s.speed_bands[i];
+    out << (i ? "              " : "") << core::fixed(b.from, 1) << "-" << core::fixed(b.to, 1) << " m: " << core::fixed(b.v_min * 3.6, 0)
+              << "-" << core::fixed(b.v_max * 3.6, 0) << " km/h\n";
+  }
+  out << "initial speed " << core::fixed(sc.initial_speed * 3.6, 1) << " km/h, final speed "
+            << (sc.final_speed ? core::fixed(*sc.final_speed * 3.6, 1) + " km/h" : "free") << "\n";
+  return out.str();
 }
 
 }  // namespace calmride::scenarios

@@ -1,5 +1,7 @@
 #include "calmride/tracking/closed_loop.hpp"
 
+#include "calmride/core/enum_names.hpp"
+
 #include "calmride/core/discretise.hpp"
 
 #include "calmride/core/input_error.hpp"
@@ -79,16 +81,14 @@ Eigen::RowVector3d lqr_gain(double v, double wheelbase, double tau, double dt, c
 
 }  // namespace
 
-Controller parse_controller(const std::string& text) {
-  if (text == "stanley") return Controller::stanley;
-  if (text == "pure-pursuit") return Controller::pure_pursuit;
-  if (text == "lqr") return Controller::lqr;
-  throw InputError("command line", "--controller", text, "expected stanley, pure-pursuit or lqr");
+constexpr std::array<core::EnumName<Controller>, 3> controller_names{
+    {{"stanley", Controller::stanley}, {"pure-pursuit", Controller::pure_pursuit}, {"lqr", Controller::lqr}}};
+
+Controller parse_controller(const std::string& text, const std::string& source) {
+  return core::parse_enum(controller_names, text, source, "controller");
 }
 
-const char* to_string(Controller c) {
-  return c == Controller::stanley ? "stanley" : c == Controller::pure_pursuit ? "pure-pursuit" : "lqr";
-}
+const char* to_string(Controller c) { return core::enum_name(controller_names, c); }
 
 void validate(const Gains& g, const std::string& source) {
   const std::pair<const char*, double> positive[] = {
@@ -267,72 +267,6 @@ planner::AccelerationSeries achieved_series(const SimLog& log) {
     s.ay.push_back(log.rows[k].ay);
   }
   return s;
-}
-
-core::CsvTable achieved_table(const SimLog& log) {
-  core::CsvTable t({"t", "x", "y", "z", "heading", "roll", "pitch", "v", "ax", "ay", "yaw_rate", "steer", "drive_force",
-                      "brake_force", "lat_error", "heading_error", "speed_error", "friction_use"});
-  for (const LogRow& r : log.rows)
-    t.add_row({r.t, r.x, r.y, r.z, r.heading, r.roll, r.pitch, r.v, r.ax, r.ay, r.yaw_rate, r.steer, r.drive_force, r.brake_force,
-               r.lat_error, r.heading_error, r.speed_error, r.friction_use});
-  return t;
-}
-
-core::CsvTable wheels_table(const SimLog& log) {
-  std::vector<std::string> columns{"t"};
-  for (const char* w : {"fl", "fr", "rl", "rr"})
-    for (const char* f : {"x", "y", "z", "qw", "qx", "qy", "qz", "load", "friction_use"}) columns.push_back(std::string(w) + "_" + f);
-  core::CsvTable t(columns);
-  for (const LogRow& r : log.rows) {
-    std::vector<double> v{r.t};
-    for (const auto& w : r.wheels)
-      v.insert(v.end(), {w.position.x(), w.position.y(), w.position.z(), w.orientation.w(), w.orientation.x(), w.orientation.y(),
-                         w.orientation.z(), w.normal_load, w.friction_use});
-    t.add_row(v);
-  }
-  return t;
-}
-
-SimLog read_sim_log(const std::filesystem::path& dir) {
-  const std::vector<std::string> achieved_columns = {"t", "x", "y", "z", "heading", "roll", "pitch", "v", "ax", "ay", "yaw_rate",
-                                                     "steer", "drive_force", "brake_force", "lat_error", "heading_error",
-                                                     "speed_error", "friction_use"};
-  SimLog log;
-  {
-    const core::NumericCsv a = core::read_numeric_csv(dir / "achieved.csv", achieved_columns);
-    std::vector<std::size_t> c;
-    for (const std::string& name : achieved_columns) c.push_back(a.index(name));
-    for (const std::vector<double>& v : a.rows) {
-      LogRow r;
-      double* fields[] = {&r.t, &r.x, &r.y, &r.z, &r.heading, &r.roll, &r.pitch, &r.v, &r.ax, &r.ay, &r.yaw_rate, &r.steer,
-                          &r.drive_force, &r.brake_force, &r.lat_error, &r.heading_error, &r.speed_error, &r.friction_use};
-      for (std::size_t i = 0; i < c.size(); ++i) *fields[i] = v[c[i]];
-      if (!log.rows.empty() && !(r.t > log.rows.back().t))
-        throw InputError((dir / "achieved.csv").string(), "column t", number_text(r.t), "time must increase from row to row");
-      log.rows.push_back(r);
-    }
-    if (std::filesystem::exists(dir / "wheels.csv")) {
-      const core::NumericCsv w = core::read_numeric_csv(dir / "wheels.csv", wheels_table(SimLog{}).columns());
-      if (w.rows.size() != log.rows.size())
-        throw InputError((dir / "wheels.csv").string(), "rows", std::to_string(w.rows.size()),
-                         "must match achieved.csv (" + std::to_string(log.rows.size()) + " rows)");
-      for (std::size_t k = 0; k < w.rows.size(); ++k)
-        for (std::size_t i = 0; i < 4; ++i) {
-          const double* q = &w.rows[k][1 + 9 * i];
-          vehicle::WheelState& ws = log.rows[k].wheels[i];
-          ws.position = {q[0], q[1], q[2]};
-          ws.orientation = Eigen::Quaterniond(q[3], q[4], q[5], q[6]).normalized();
-          ws.normal_load = q[7];
-          ws.friction_use = q[8];
-          ws.in_contact = q[7] > 0.0;
-        }
-    }
-  }
-  if (log.rows.empty()) throw InputError((dir / "achieved.csv").string(), "", "", "no rows");
-  log.completed = true;
-  log.stop_reason = "read from " + dir.string();
-  log.stop_time = log.rows.back().t;
-  return log;
 }
 
 }  // namespace calmride::tracking

@@ -1,5 +1,7 @@
 #include "calmride/vehicle/vehicle.hpp"
 
+#include "calmride/core/enum_names.hpp"
+
 #include "calmride/core/constants.hpp"
 
 #include "calmride/core/input_error.hpp"
@@ -60,12 +62,10 @@ class FlatRoadRaycaster final : public btVehicleRaycaster {
 };
 }  // namespace
 
-Model parse_model(const std::string& text) {
-  if (text == "raycast") return Model::raycast;
-  if (text == "tire") return Model::tire;
-  throw InputError("command line", "--model", text, "expected raycast or tire");
-}
-const char* to_string(Model model) { return model == Model::raycast ? "raycast" : "tire"; }
+constexpr std::array<core::EnumName<Model>, 2> model_names{{{"raycast", Model::raycast}, {"tire", Model::tire}}};
+
+Model parse_model(const std::string& text, const std::string& source) { return core::parse_enum(model_names, text, source, "model"); }
+const char* to_string(Model model) { return core::enum_name(model_names, model); }
 
 struct Vehicle::Impl {
   VehicleParams p;

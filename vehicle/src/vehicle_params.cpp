@@ -106,6 +106,12 @@ VehicleParams vehicle_params_from_json(const nlohmann::json& object, const std::
   return p;
 }
 
+nlohmann::json to_json(const VehicleParams& p) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [name, member] : fields()) j[name] = p.*member;
+  return j;
+}
+
 VehicleParams read_vehicle_params(const std::string& path) { return vehicle_params_from_json(read_json_file(path), path); }
 
 }  // namespace calmride::vehicle

@@ -14,11 +14,12 @@ namespace calmride::planner::internal {
 // Attempt: any type with members `double log_weight` and `double travel_time`.
 // solve(log_w, nearest) runs one attempt; `nearest` is the earlier attempt
 // closest to the target (nullptr for the first), for warm starts.
+// `source` names the request in messages.
 template <class Attempt>
 Attempt search_weight(double target, double tolerance, double first_weight,
-                      const std::function<Attempt(double, const Attempt*)>& solve, bool& converged) {
+                      const std::function<Attempt(double, const Attempt*)>& solve, bool& converged, const std::string& source) {
   if (!(target > 0.0) || !std::isfinite(target))
-    throw InputError("command line", "--target-time", number_text(target), "must be a positive number of seconds");
+    throw InputError(source, "target_time", number_text(target), "must be a positive number of seconds");
   const double log_min = std::log(1e-6), log_max = std::log(1e6), step = std::log(4.0);
   converged = true;
   Attempt first = solve(std::log(first_weight), nullptr);
@@ -29,7 +30,7 @@ Attempt search_weight(double target, double tolerance, double first_weight,
   while ((moving->travel_time > target) == too_slow) {
     const double next = moving->log_weight + (too_slow ? step : -step);
     if (next < log_min || next > log_max)
-      throw InputError("command line", "--target-time", number_text(target),
+      throw InputError(source, "target_time", number_text(target),
                        "is not reachable: travel time reaches " + number_text(moving->travel_time) +
                            " s at W = " + number_text(std::exp(moving->log_weight)));
     (too_slow ? slow : fast) = *moving;

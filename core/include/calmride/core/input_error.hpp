@@ -15,9 +15,10 @@ class InputError : public std::runtime_error {
   const std::string& source() const { return source_; }
   const std::string& field() const { return field_; }
   const std::string& value() const { return value_; }
+  const std::string& problem() const { return problem_; }
 
  private:
-  std::string source_, field_, value_;
+  std::string source_, field_, value_, problem_;
 };
 
 }  // namespace calmride

@@ -6,6 +6,8 @@
 #include "calmride/planner/comfort.hpp"
 #include "calmride/scenarios/route.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -54,6 +56,10 @@ Reconstruction reconstruct(const DriveLog& log, const scenarios::Route& route, c
                            const planner::ComfortSettings& comfort = {});
 
 core::CsvTable reconstruction_table(const Reconstruction& r);
+// summary.json of `calmride evaluate` (without the planners' comparison).
+nlohmann::json summary_json(const Reconstruction& r, const std::string& scenario, const std::string& log);
+// Travel time, outages and comfort, for people.
+std::string brief_report(const Reconstruction& r, const std::string& scenario);
 
 struct SynthOptions {
   double gps_rate = 10.0, imu_rate = 100.0;  // Hz

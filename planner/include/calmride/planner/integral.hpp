@@ -43,6 +43,7 @@ Plan plan_integral(const scenarios::Route& route, const PlannerOptions& options,
 // W in [1e-6, 1e6].
 // `progress` (optional) receives one line per solve.
 Plan plan_for_target_time(const scenarios::Route& route, const PlannerOptions& options, double target_time,
-                          const NlpSolver& solver, const std::function<void(const std::string&)>& progress = {});
+                          const NlpSolver& solver, const std::function<void(const std::string&)>& progress = {},
+                          const std::string& source = "plan request");
 
 }  // namespace calmride::planner

@@ -23,6 +23,6 @@ struct PlannerOptions {
 // `options`; unknown keys and bad values are InputErrors naming `source`.
 void apply_options_json(const nlohmann::json& document, const std::string& source, PlannerOptions& options);
 void validate(const PlannerOptions& options, const std::string& source);
-Objective parse_objective(const std::string& text);  // "ms" | "ma", else InputError
+Objective parse_objective(const std::string& text, const std::string& source);  // "ms" | "ma", else InputError
 
 }  // namespace calmride::planner

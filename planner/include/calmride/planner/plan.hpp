@@ -1,13 +1,9 @@
 #pragma once
 // A Plan: the planned motion as one row per station, its comfort metrics and
 // the solver's report. This value object is what later stages consume.
-#include "calmride/core/csv.hpp"
 #include "calmride/planner/comfort.hpp"
 #include "calmride/planner/problem.hpp"
 
-#include <nlohmann/json.hpp>
-
-#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -59,15 +55,5 @@ struct Plan {
   double travel_time() const { return metrics.travel_time; }
   AccelerationSeries series() const;  // the rows' segments
 };
-
-core::CsvTable plan_table(const Plan& plan);
-nlohmann::json plan_summary(const Plan& plan);
-// Writes DIR/plan.csv and DIR/summary.json (each atomically).
-void write_plan(const std::filesystem::path& dir, const Plan& plan);
-// Reads a run directory's plan.csv (and the scenario, objective, mode and
-// weight from summary.json). Missing columns, non-numeric or non-finite
-// values, fewer than two rows or non-increasing time are InputErrors naming
-// the file, the row and the column. Metrics are re-evaluated from the rows.
-Plan read_plan(const std::filesystem::path& dir, const ComfortSettings& comfort = {});
 
 }  // namespace calmride::planner

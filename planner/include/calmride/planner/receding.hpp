@@ -41,8 +41,9 @@ struct RecedingOptions {
 
 // Checks Tp > 0, Np >= 2 and solver limits; InputError names `source` and the field.
 void validate(const RecedingOptions& options, const std::string& source);
-// From --tp and --ts: Np = Tp / Ts must be a whole number (within 1e-6).
-RecedingOptions receding_options_from(double preview_time, double sampling_time);
+// From Tp and Ts: Np = Tp / Ts must be a whole number (within 1e-6); InputError
+// names `source` and the field ("tp" or "ts").
+RecedingOptions receding_options_from(double preview_time, double sampling_time, const std::string& source = "plan request");
 
 // What is known at the start of a step: the executed motion so far.
 struct HorizonStart {
@@ -86,7 +87,8 @@ Plan plan_receding(const scenarios::Route& route, const PlannerOptions& options,
 // Whole runs with W searched so the executed travel time meets the target.
 Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerOptions& options,
                                    const RecedingOptions& rh, double target_time, const NlpSolver& solver,
-                                   const std::function<void(const std::string&)>& progress = {});
+                                   const std::function<void(const std::string&)>& progress = {},
+                                   const std::string& source = "plan request");
 
 // One entry point for both modes: integral or receding horizon ("rh"), at a
 // weight or a target travel time (then `options.weight` is the search's start).
@@ -95,6 +97,7 @@ struct PlanRequest {
   double preview_time = 5.0, sampling_time = 0.2;  // rh: Tp, Ts (Np = Tp / Ts)
   bool warm_start = true;                          // rh
   std::optional<double> target_time;               // s
+  std::string source = "plan request";             // names the request in messages
 };
 Plan plan_route(const scenarios::Route& route, const PlannerOptions& options, const PlanRequest& request,
                 const NlpSolver& solver, const std::function<void(const std::string&)>& progress = {});

@@ -4,6 +4,7 @@
 #include "calmride/planner/plan.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "calmride/tracking/closed_loop.hpp"
+#include "calmride/vehicle/vehicle_params.hpp"
 
 #include <Eigen/Geometry>
 
@@ -35,6 +36,7 @@ struct RunData {
   planner::Plan plan;
   std::optional<tracking::SimLog> log;
   std::optional<scenarios::Route> route;
+  vehicle::VehicleParams vehicle;  // the car that was driven (defaults for untracked runs)
   TimeSeries planned, achieved;  // achieved empty without a log
 
   double duration() const;
@@ -42,8 +44,8 @@ struct RunData {
   VehiclePose pose_at(double t) const;
 };
 
-// Reads DIR (plan.csv and summary.json; achieved.csv and wheels.csv when
-// present) and reloads the route. InputError on a missing or bad run directory.
+// Reads run directory DIR (plan; closed loop and vehicle when tracked) and
+// reloads the route. InputError on a missing or bad run directory.
 RunData load_run(const std::filesystem::path& dir);
 
 }  // namespace calmride::render

@@ -11,7 +11,7 @@
 namespace calmride::render {
 
 enum class CameraKind { chase, top, overview };
-CameraKind parse_camera(const std::string& text);  // InputError on anything else
+CameraKind parse_camera(const std::string& text, const std::string& source);  // InputError on anything else
 
 // Cameras that follow the car; `smoothed_heading` is the chase camera's lagged heading.
 Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, double smoothed_heading, double aspect);

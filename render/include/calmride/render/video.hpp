@@ -48,6 +48,7 @@ struct VideoOptions {
   std::optional<double> start, end;  // s; default: the whole run
   std::filesystem::path mp4;         // empty: no video
   std::filesystem::path frames_dir;  // empty: no PNG sequence
+  std::string source = "video options";  // names these options in messages
 };
 
 struct VideoStats {

@@ -73,4 +73,7 @@ class Route {
   std::vector<Station> stations_;
 };
 
+// Length, stations, turns, roundabouts, radius and speed bounds, for people.
+std::string brief_report(const Route& route);
+
 }  // namespace calmride::scenarios

@@ -2,19 +2,17 @@
 // Closed-loop simulation: a tracking controller drives the Bullet vehicle along
 // a Plan (a spatio-temporal reference sampled at time t), logging the achieved
 // motion at a fixed rate.
-#include "calmride/core/csv.hpp"
 #include "calmride/planner/plan.hpp"
 #include "calmride/vehicle/vehicle.hpp"
 
 #include <array>
-#include <filesystem>
 #include <string>
 #include <vector>
 
 namespace calmride::tracking {
 
 enum class Controller { stanley, pure_pursuit, lqr };
-Controller parse_controller(const std::string& text);  // "stanley" | "pure-pursuit" | "lqr", else InputError
+Controller parse_controller(const std::string& text, const std::string& source);  // "stanley" | "pure-pursuit" | "lqr", else InputError
 const char* to_string(Controller controller);
 
 // Gains of every controller (JSON file with these sections and keys; all optional).
@@ -77,14 +75,5 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
 // The achieved accelerations as a series: step k runs from row k-1 to row k
 // with that interval's mean accelerations (the log's ax, ay at row k).
 planner::AccelerationSeries achieved_series(const SimLog& log);
-
-// achieved.csv: t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,
-// lat_error,heading_error,speed_error,friction_use (SI, rad).
-core::CsvTable achieved_table(const SimLog& log);
-// wheels.csv: t, then per wheel (fl, fr, rl, rr) x,y,z,qw,qx,qy,qz,load,friction_use.
-core::CsvTable wheels_table(const SimLog& log);
-// Reads DIR/achieved.csv (and DIR/wheels.csv when present) back into a log;
-// bad files are InputErrors naming the file, row and column.
-SimLog read_sim_log(const std::filesystem::path& dir);
 
 }  // namespace calmride::tracking

@@ -16,7 +16,7 @@
 namespace calmride::vehicle {
 
 enum class Model { raycast, tire };
-Model parse_model(const std::string& text);  // "raycast" | "tire", else InputError
+Model parse_model(const std::string& text, const std::string& source);  // "raycast" | "tire", else InputError
 const char* to_string(Model model);
 
 // Actuator targets.

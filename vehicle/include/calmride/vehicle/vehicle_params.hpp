@@ -60,5 +60,7 @@ void validate(const VehicleParams& params, const std::string& source);
 // Reads a JSON object of VehicleParams fields onto the defaults (unknown keys are errors).
 VehicleParams vehicle_params_from_json(const nlohmann::json& object, const std::string& source);
 VehicleParams read_vehicle_params(const std::string& path);
+// Every field, readable by vehicle_params_from_json.
+nlohmann::json to_json(const VehicleParams& params);
 
 }  // namespace calmride::vehicle

@@ -1,0 +1,140 @@
+#include "run_service.hpp"
+
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
+#include "calmride/core/text.hpp"
+#include "calmride/output/files.hpp"
+#include "calmride/planner/ipopt_solver.hpp"
+#include "calmride/planner/options.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+namespace calmride::app {
+namespace fs = std::filesystem;
+using core::fixed;
+
+planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::Route& route) {
+  planner::PlannerOptions options;
+  options.objective = spec.objective;
+  const scenarios::Scenario& scenario = route.scenario();
+  if (!scenario.planner_overrides.is_null())
+    planner::apply_options_json(scenario.planner_overrides, scenario.source + " (planner)", options);
+  if (!spec.options_file.empty()) planner::apply_options_json(read_json_file(spec.options_file), spec.options_file, options);
+  if (spec.weight) options.weight = *spec.weight;
+  planner::validate(options, spec.source);
+  return options;
+}
+
+planner::Plan plan(const PlanSpec& spec, const Progress& progress) {
+  const scenarios::Route route(scenarios::load_scenario(spec.scenario));
+  const planner::PlannerOptions options = planner_options(spec, route);
+  planner::Plan plan = planner::plan_route(route, options, spec.request, planner::IpoptSolver{}, progress);
+  const bool builtin = route.scenario().source.rfind("<built-in ", 0) == 0;
+  plan.scenario_source = builtin ? spec.scenario : fs::absolute(spec.scenario).string();
+  return plan;
+}
+
+void require_converged(const planner::Plan& plan) {
+  if (!plan.solver.success)
+    throw PlanningFailure("planning did not converge (" + plan.solver.status + ": " + plan.solver.message +
+                          "); no plan written. --allow-suboptimal writes it anyway.");
+}
+
+scenarios::Route route_of(const planner::Plan& plan, const std::string& where) {
+  if (plan.scenario_source.empty()) throw InputError(where, "scenario_source", "", "needed to reload the route's lane bounds");
+  return scenarios::Route(scenarios::load_scenario(plan.scenario_source));
+}
+
+TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec) {
+  TrackResult r;
+  r.log = tracking::simulate(plan, spec.vehicle, spec.model, spec.controller, spec.gains);
+  r.report = tracking::analyse(plan, route, spec.vehicle, r.log, spec.thresholds);
+  r.report.controller = tracking::to_string(spec.controller);
+  r.report.model = vehicle::to_string(spec.model);
+  return r;
+}
+
+RunOutcome run(const RunSteps& steps, const output::RunDirectory& dir, const Progress& progress,
+               const std::function<void(int, int)>& frame_progress) {
+  output::check_output_directory(dir.path());
+  RunOutcome outcome;
+  if (steps.plan) {
+    planner::Plan p = plan(*steps.plan, progress);
+    require_converged(p);
+    dir.write_plan(p);
+    outcome.plan = std::move(p);
+  }
+  if (steps.track) {
+    const planner::Plan p = outcome.plan ? *outcome.plan : dir.read_plan();
+    outcome.tracked = track(p, route_of(p, dir.summary_json().string()), *steps.track);
+    dir.write_tracking(outcome.tracked->log, outcome.tracked->report, steps.track->vehicle);
+  }
+  if (steps.figure || steps.video) {
+    const render::RunData data = render::load_run(dir.path());
+    if (steps.figure) {
+      outcome.figure = dir.path() / "figure_motion.png";
+      render::write_figure({data}, *outcome.figure);
+    }
+    if (steps.video) outcome.video = render::render_video(data, *steps.video, frame_progress);
+  }
+  return outcome;
+}
+
+std::vector<drives::TruthSample> truth_of(const tracking::SimLog& log) {
+  std::vector<drives::TruthSample> truth;
+  for (const tracking::LogRow& r : log.rows) truth.push_back({r.t, r.x, r.y, r.heading, r.v, r.ax, r.ay});
+  return truth;
+}
+
+std::string brief_report(const planner::Plan& plan, const output::RunDirectory& dir) {
+  const planner::ComfortMetrics& m = plan.metrics;
+  std::string s = "plan          " + plan.scenario + ", objective " + planner::to_string(plan.objective) + ", mode " + plan.mode + "\n" +
+                  "solver        " + plan.solver.status + ", " + std::to_string(plan.solver.iterations) + " iterations, " +
+                  fixed(plan.solver.solve_time_s, 3) + " s over " + std::to_string(plan.solver.solves) + " solve(s)\n" +
+                  "weight W      " + number_text(plan.weight) + "\n";
+  if (plan.receding) {
+    const planner::RecedingReport& r = *plan.receding;
+    s += "receding      Tp " + number_text(r.preview_time) + " s, Ts " + number_text(r.sampling_time) + " s, Np " +
+         std::to_string(r.horizon) + ": " + std::to_string(r.steps) + " steps, " + std::to_string(r.fallbacks) +
+         " fallbacks, step solve median " + fixed(r.step_ms_median, 2) + " ms, p99 " + fixed(r.step_ms_p99, 2) + " ms, max " +
+         fixed(r.step_ms_max, 2) + " ms, real-time margin Ts/p99 " + fixed(r.realtime_margin(), 1) + "\n";
+  }
+  s += "travel time   " + fixed(m.travel_time, 2) + " s\n" +
+       "D_MS          " + fixed(m.d_ms, 3) + " m^2/s^3 (motion " + fixed(m.d_ms_motion, 3) + ", tail " + fixed(m.d_ms_tail, 3) +
+       "), MSDV " + fixed(m.msdv, 3) + " m/s^1.5\n" +
+       "D_MA          " + fixed(m.d_ma, 3) + " m^2/s^3\n" +
+       "MSDV ISO Wf   " + fixed(m.msdv_iso_wf, 3) + " m/s^1.5\n" +
+       "peak accel.   ax " + fixed(m.peak_ax, 2) + ", ay " + fixed(m.peak_ay, 2) + ", combined " + fixed(m.peak_a, 2) + " m/s^2\n" +
+       "written       " + dir.plan_csv().string() + ", " + dir.summary_json().string() + "\n";
+  return s;
+}
+
+std::string brief_report(const TrackResult& result, const output::RunDirectory& dir) {
+  const tracking::SimLog& log = result.log;
+  const tracking::FeasibilityReport& report = result.report;
+  std::string s = "tracked       " + report.controller + " on the " + report.model + " model: " + log.stop_reason + " at t = " +
+                  fixed(log.stop_time, 2) + " s (" + fixed(log.stop_time / std::max(log.wall_time_s, 1e-9), 0) + "x real time)\n" +
+                  "errors        lateral RMS " + fixed(report.rms_lateral_error, 3) + " m, max " + fixed(report.max_lateral_error, 3) +
+                  " m; speed RMS " + fixed(report.rms_speed_error, 3) + " m/s; heading RMS " + fixed(report.rms_heading_error, 4) + " rad\n" +
+                  "comfort       D_MS planned " + fixed(report.d_ms.planned, 2) + ", achieved " + fixed(report.d_ms.achieved, 2) +
+                  "; D_MA planned " + fixed(report.d_ma.planned, 2) + ", achieved " + fixed(report.d_ma.achieved, 2) + "\n" +
+                  "verdict       " + (report.feasible ? "feasible" : "infeasible") + "\n";
+  for (const std::string& reason : report.reasons) s += "              - " + reason + "\n";
+  s += "written       " + dir.achieved_csv().string() + ", " + dir.wheels_csv().string() + ", " + dir.feasibility_json().string() +
+       ", " + dir.vehicle_json().string() + "\n";
+  return s;
+}
+
+std::string brief_report(const render::VideoStats& stats, const render::VideoOptions& o) {
+  std::string s = "rendered      " + std::to_string(stats.frames) + " frames " + std::to_string(o.width) + "x" + std::to_string(o.height) +
+                  " in " + fixed(stats.total_s, 1) + " s (" + fixed(stats.frames / stats.total_s, 1) + " fps; scene " +
+                  fixed(stats.scene_s, 1) + " s, overlay " + fixed(stats.overlay_s, 1) + " s, handing to the encoder " +
+                  fixed(stats.encode_s, 1) + " s)\n";
+  if (!o.mp4.empty()) s += "written       " + o.mp4.string() + "\n";
+  if (!o.frames_dir.empty()) s += "written       " + o.frames_dir.string() + "/frame_*.png\n";
+  return s;
+}
+
+}  // namespace calmride::app

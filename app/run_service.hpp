@@ -1,0 +1,88 @@
+#pragma once
+// The run service: plan -> track -> figure -> video, the one pipeline that the
+// commands plan, track, run, sweep and tune (and the Python API) call, so that
+// the same inputs give the same results whichever way they arrive.
+#include "calmride/drives/drive_log.hpp"
+#include "calmride/output/run_directory.hpp"
+#include "calmride/planner/receding.hpp"
+#include "calmride/render/video.hpp"
+#include "calmride/scenarios/route.hpp"
+#include "calmride/tracking/closed_loop.hpp"
+#include "calmride/tracking/feasibility.hpp"
+
+#include <functional>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace calmride::app {
+
+using Progress = std::function<void(const std::string&)>;
+
+// A plan that cannot be used (the solver did not converge): exit code 1.
+struct PlanningFailure : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct PlanSpec {
+  std::string scenario = scenarios::default_scenario_name;  // built-in name or scenario file
+  planner::Objective objective = planner::Objective::ms;
+  planner::PlanRequest request;     // mode, Tp/Ts, warm start, target time
+  std::optional<double> weight;     // W (with a target time: where the search starts)
+  std::string options_file;         // planner options JSON, applied over the scenario's "planner" object
+  std::string source = "command line";  // names the origin of these fields in messages
+};
+
+// The planner options a spec means: defaults, then the scenario's "planner"
+// object, then the options file, then the objective and weight.
+planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::Route& route);
+
+// Loads the scenario and plans. The plan's solver report says whether it
+// converged; it carries its scenario source so its route can be reloaded.
+planner::Plan plan(const PlanSpec& spec, const Progress& progress = {});
+// Throws PlanningFailure unless the plan converged.
+void require_converged(const planner::Plan& plan);
+
+// The route a plan was made on; `where` names the plan in messages.
+scenarios::Route route_of(const planner::Plan& plan, const std::string& where);
+
+struct TrackSpec {
+  tracking::Controller controller = tracking::Controller::stanley;
+  vehicle::Model model = vehicle::Model::tire;
+  vehicle::VehicleParams vehicle;
+  tracking::Gains gains;
+  tracking::FeasibilityThresholds thresholds;
+};
+
+struct TrackResult {
+  tracking::SimLog log;
+  tracking::FeasibilityReport report;
+};
+TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec);
+
+// Whole steps on run directories.
+struct RunSteps {
+  std::optional<PlanSpec> plan;    // plan into the directory (else it must hold a plan)
+  std::optional<TrackSpec> track;  // then track it
+  bool figure = false;             // then figure_motion.png
+  std::optional<render::VideoOptions> video;  // then video (mp4 / frames as the options say)
+};
+struct RunOutcome {
+  std::optional<planner::Plan> plan;
+  std::optional<TrackResult> tracked;
+  std::optional<std::filesystem::path> figure;
+  std::optional<render::VideoStats> video;
+};
+// Progress lines go to `progress`; `frame_progress` receives rendered frames.
+RunOutcome run(const RunSteps& steps, const output::RunDirectory& dir, const Progress& progress = {},
+               const std::function<void(int, int)>& frame_progress = {});
+
+// The simulated drive as the truth a synthetic human-drive log is made from.
+std::vector<drives::TruthSample> truth_of(const tracking::SimLog& log);
+
+// Brief reports for people, one line per aspect (CLI output).
+std::string brief_report(const planner::Plan& plan, const output::RunDirectory& dir);
+std::string brief_report(const TrackResult& result, const output::RunDirectory& dir);
+std::string brief_report(const render::VideoStats& stats, const render::VideoOptions& options);
+
+}  // namespace calmride::app

@@ -1,0 +1,62 @@
+#pragma once
+// A run directory: its layout and the formats of every file in it, read and
+// written in one place (README "Outputs"):
+//   plan.csv, summary.json              the plan (from plan)
+//   achieved.csv, wheels.csv,           the closed loop (from track), and
+//   feasibility.json, vehicle.json      the vehicle that was driven
+//   route.csv                           the route's stations (from route)
+// Every file is written atomically; readers name the file, row and column of
+// anything wrong.
+#include "calmride/core/csv.hpp"
+#include "calmride/planner/plan.hpp"
+#include "calmride/tracking/closed_loop.hpp"
+#include "calmride/tracking/feasibility.hpp"
+#include "calmride/vehicle/vehicle_params.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <optional>
+
+namespace calmride::output {
+
+class RunDirectory {
+ public:
+  explicit RunDirectory(std::filesystem::path dir) : dir_(std::move(dir)) {}
+  const std::filesystem::path& path() const { return dir_; }
+  std::filesystem::path plan_csv() const { return dir_ / "plan.csv"; }
+  std::filesystem::path summary_json() const { return dir_ / "summary.json"; }
+  std::filesystem::path achieved_csv() const { return dir_ / "achieved.csv"; }
+  std::filesystem::path wheels_csv() const { return dir_ / "wheels.csv"; }
+  std::filesystem::path feasibility_json() const { return dir_ / "feasibility.json"; }
+  std::filesystem::path vehicle_json() const { return dir_ / "vehicle.json"; }
+  std::filesystem::path route_csv() const { return dir_ / "route.csv"; }
+
+  // route.csv: the stations with their bounds.
+  void write_route(const scenarios::Route& route) const;
+
+  // plan.csv and summary.json.
+  void write_plan(const planner::Plan& plan) const;
+  // The plan's rows, and its scenario, objective, mode and weight from
+  // summary.json; metrics are re-evaluated from the rows with `comfort`.
+  planner::Plan read_plan(const planner::ComfortSettings& comfort = {}) const;
+
+  // achieved.csv, wheels.csv, feasibility.json and vehicle.json.
+  void write_tracking(const tracking::SimLog& log, const tracking::FeasibilityReport& report,
+                      const vehicle::VehicleParams& vehicle) const;
+  bool tracked() const;                 // achieved.csv is present
+  tracking::SimLog read_log() const;    // achieved.csv (and wheels.csv when present)
+  // The vehicle that was driven; nullopt for runs tracked before vehicle.json existed.
+  std::optional<vehicle::VehicleParams> read_vehicle() const;
+
+ private:
+  std::filesystem::path dir_;
+};
+
+// The tables and the summary as written (also for determinism checks).
+core::CsvTable plan_table(const planner::Plan& plan);
+nlohmann::json plan_summary(const planner::Plan& plan);
+core::CsvTable achieved_table(const tracking::SimLog& log);
+core::CsvTable wheels_table(const tracking::SimLog& log);
+
+}  // namespace calmride::output

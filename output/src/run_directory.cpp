@@ -1,0 +1,238 @@
+#include "calmride/output/run_directory.hpp"
+
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
+#include "calmride/output/files.hpp"
+
+#include <utility>
+#include <vector>
+
+namespace calmride::output {
+using planner::ComfortMetrics;
+using planner::Objective;
+using planner::Plan;
+using planner::PlanRow;
+using planner::RecedingReport;
+using planner::ComfortSettings;
+using tracking::LogRow;
+using tracking::SimLog;
+
+namespace {
+
+// plan.csv: k, then these PlanRow fields, in this order.
+const std::vector<std::pair<const char*, double PlanRow::*>>& plan_fields() {
+  static const std::vector<std::pair<const char*, double PlanRow::*>> fields = {
+      {"s", &PlanRow::s},   {"t", &PlanRow::t},   {"x", &PlanRow::x},       {"y", &PlanRow::y},
+      {"heading", &PlanRow::heading}, {"offset", &PlanRow::offset}, {"v", &PlanRow::v},
+      {"ax", &PlanRow::ax}, {"ay", &PlanRow::ay}, {"ax_w", &PlanRow::ax_w}, {"ay_w", &PlanRow::ay_w},
+      {"curvature", &PlanRow::curvature}, {"dt", &PlanRow::dt}};
+  return fields;
+}
+
+std::vector<std::string> plan_columns() {
+  std::vector<std::string> columns{"k"};
+  for (const auto& [name, member] : plan_fields()) columns.push_back(name);
+  return columns;
+}
+
+// achieved.csv: these LogRow fields, in this order.
+const std::vector<std::pair<const char*, double LogRow::*>>& achieved_fields() {
+  static const std::vector<std::pair<const char*, double LogRow::*>> fields = {
+      {"t", &LogRow::t}, {"x", &LogRow::x}, {"y", &LogRow::y}, {"z", &LogRow::z}, {"heading", &LogRow::heading},
+      {"roll", &LogRow::roll}, {"pitch", &LogRow::pitch}, {"v", &LogRow::v}, {"ax", &LogRow::ax}, {"ay", &LogRow::ay},
+      {"yaw_rate", &LogRow::yaw_rate}, {"steer", &LogRow::steer}, {"drive_force", &LogRow::drive_force},
+      {"brake_force", &LogRow::brake_force}, {"lat_error", &LogRow::lat_error}, {"heading_error", &LogRow::heading_error},
+      {"speed_error", &LogRow::speed_error}, {"friction_use", &LogRow::friction_use}};
+  return fields;
+}
+
+}  // namespace
+
+core::CsvTable plan_table(const Plan& plan) {
+  core::CsvTable table(plan_columns());
+  for (const PlanRow& r : plan.rows) {
+    std::vector<double> values{double(r.k)};
+    for (const auto& [name, member] : plan_fields()) values.push_back(r.*member);
+    table.add_row(values);
+  }
+  return table;
+}
+
+nlohmann::json plan_summary(const Plan& plan) {
+  const ComfortMetrics& m = plan.metrics;
+  nlohmann::json j = {
+      {"scenario", plan.scenario},
+      {"scenario_source", plan.scenario_source},
+      {"objective", to_string(plan.objective)},
+      {"mode", plan.mode},
+      {"weight", plan.weight},
+      {"travel_time_s", m.travel_time},
+      {"d_ms", m.d_ms},
+      {"d_ms_motion", m.d_ms_motion},
+      {"d_ms_tail", m.d_ms_tail},
+      {"d_ma", m.d_ma},
+      {"msdv", m.msdv},
+      {"msdv_iso_wf", m.msdv_iso_wf},
+      {"peak_ax", m.peak_ax},
+      {"peak_ay", m.peak_ay},
+      {"peak_a", m.peak_a},
+      {"stations", plan.rows.size()},
+      {"solver",
+       {{"status", plan.solver.status},
+        {"success", plan.solver.success},
+        {"message", plan.solver.message},
+        {"iterations", plan.solver.iterations},
+        {"solve_time_s", plan.solver.solve_time_s},
+        {"objective", plan.solver.objective},
+        {"solves", plan.solver.solves}}},
+  };
+  j["target_time_s"] = plan.target_time ? nlohmann::json(*plan.target_time) : nlohmann::json(nullptr);
+  if (plan.receding) {
+    const RecedingReport& r = *plan.receding;
+    j["rh"] = {{"tp_s", r.preview_time},
+               {"ts_s", r.sampling_time},
+               {"np", r.horizon},
+               {"steps", r.steps},
+               {"fallbacks", r.fallbacks},
+               {"fallback_steps", r.fallback_steps},
+               {"warm_start", r.warm_start},
+               {"iterations_total", r.iterations_total},
+               {"step_solve_ms", {{"median", r.step_ms_median}, {"p90", r.step_ms_p90}, {"p99", r.step_ms_p99}, {"max", r.step_ms_max}}},
+               {"realtime_margin", r.realtime_margin()}};
+  }
+  return j;
+}
+
+Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
+  const std::filesystem::path csv_path = plan_csv();
+  if (!std::filesystem::exists(csv_path))
+    throw InputError(csv_path.string(), "", "", "no plan here (is --plan a run directory written by calmride plan?)");
+  const core::NumericCsv csv = core::read_numeric_csv(csv_path, plan_columns());
+  Plan plan;
+  const std::size_t ck = csv.index("k");
+  std::vector<std::size_t> columns;
+  for (const auto& [name, member] : plan_fields()) columns.push_back(csv.index(name));
+  for (std::size_t i = 0; i < csv.rows.size(); ++i) {
+    const std::vector<double>& v = csv.rows[i];
+    PlanRow r;
+    r.k = static_cast<int>(v[ck]);
+    for (std::size_t c = 0; c < columns.size(); ++c) r.*plan_fields()[c].second = v[columns[c]];
+    const std::string row = "row " + std::to_string(csv.lines[i]);
+    if (!plan.rows.empty() && !(r.t > plan.rows.back().t))
+      throw InputError(csv_path.string(), row + ", column t", number_text(r.t),
+                       "time must increase from row to row (previous " + number_text(plan.rows.back().t) + ")");
+    if (!(r.v > 0.0)) throw InputError(csv_path.string(), row + ", column v", number_text(r.v), "speed must be positive");
+    plan.rows.push_back(r);
+  }
+  if (plan.rows.size() < 2) throw InputError(csv_path.string(), "", "", "a plan needs at least two rows");
+
+  if (std::filesystem::exists(summary_json())) {
+    const nlohmann::json j = read_json_file(summary_json().string());
+    if (j.is_object()) {
+      plan.scenario = j.value("scenario", "");
+      plan.scenario_source = j.value("scenario_source", plan.scenario);
+      plan.objective = j.value("objective", "ms") == "ma" ? Objective::ma : Objective::ms;
+      plan.mode = j.value("mode", "integral");
+      plan.weight = j.value("weight", 0.0);
+    }
+  }
+  plan.metrics = evaluate_comfort(plan.series(), comfort);
+  return plan;
+}
+
+void RunDirectory::write_plan(const Plan& plan) const {
+  prepare_directory(dir_);
+  write_file_atomic(plan_csv(), plan_table(plan).text());
+  write_json_atomic(summary_json(), plan_summary(plan));
+}
+
+core::CsvTable achieved_table(const SimLog& log) {
+  std::vector<std::string> columns;
+  for (const auto& [name, member] : achieved_fields()) columns.push_back(name);
+  core::CsvTable t(columns);
+  for (const LogRow& r : log.rows) {
+    std::vector<double> values;
+    for (const auto& [name, member] : achieved_fields()) values.push_back(r.*member);
+    t.add_row(values);
+  }
+  return t;
+}
+
+core::CsvTable wheels_table(const SimLog& log) {
+  std::vector<std::string> columns{"t"};
+  for (const char* w : {"fl", "fr", "rl", "rr"})
+    for (const char* f : {"x", "y", "z", "qw", "qx", "qy", "qz", "load", "friction_use"}) columns.push_back(std::string(w) + "_" + f);
+  core::CsvTable t(columns);
+  for (const LogRow& r : log.rows) {
+    std::vector<double> v{r.t};
+    for (const auto& w : r.wheels)
+      v.insert(v.end(), {w.position.x(), w.position.y(), w.position.z(), w.orientation.w(), w.orientation.x(), w.orientation.y(),
+                         w.orientation.z(), w.normal_load, w.friction_use});
+    t.add_row(v);
+  }
+  return t;
+}
+
+bool RunDirectory::tracked() const { return std::filesystem::exists(achieved_csv()); }
+
+SimLog RunDirectory::read_log() const {
+  std::vector<std::string> names;
+  for (const auto& [name, member] : achieved_fields()) names.push_back(name);
+  SimLog log;
+  const core::NumericCsv a = core::read_numeric_csv(achieved_csv(), names);
+  std::vector<std::size_t> c;
+  for (const std::string& name : names) c.push_back(a.index(name));
+  for (std::size_t k = 0; k < a.rows.size(); ++k) {
+    LogRow r;
+    for (std::size_t i = 0; i < c.size(); ++i) r.*achieved_fields()[i].second = a.rows[k][c[i]];
+    if (!log.rows.empty() && !(r.t > log.rows.back().t))
+      throw InputError(achieved_csv().string(), "row " + std::to_string(a.lines[k]) + ", column t", number_text(r.t),
+                       "time must increase from row to row");
+    log.rows.push_back(r);
+  }
+  if (std::filesystem::exists(wheels_csv())) {
+    const core::NumericCsv w = core::read_numeric_csv(wheels_csv(), wheels_table(SimLog{}).columns());
+    if (w.rows.size() != log.rows.size())
+      throw InputError(wheels_csv().string(), "rows", std::to_string(w.rows.size()),
+                       "must match achieved.csv (" + std::to_string(log.rows.size()) + " rows)");
+    for (std::size_t k = 0; k < w.rows.size(); ++k)
+      for (std::size_t i = 0; i < 4; ++i) {
+        const double* q = &w.rows[k][1 + 9 * i];
+        vehicle::WheelState& ws = log.rows[k].wheels[i];
+        ws.position = {q[0], q[1], q[2]};
+        ws.orientation = Eigen::Quaterniond(q[3], q[4], q[5], q[6]).normalized();
+        ws.normal_load = q[7];
+        ws.friction_use = q[8];
+        ws.in_contact = q[7] > 0.0;
+      }
+  }
+  if (log.rows.empty()) throw InputError(achieved_csv().string(), "", "", "no rows");
+  log.completed = true;
+  log.stop_reason = "read from " + dir_.string();
+  log.stop_time = log.rows.back().t;
+  return log;
+}
+
+void RunDirectory::write_tracking(const SimLog& log, const tracking::FeasibilityReport& report,
+                                  const vehicle::VehicleParams& vehicle) const {
+  prepare_directory(dir_);
+  write_file_atomic(achieved_csv(), achieved_table(log).text());
+  write_file_atomic(wheels_csv(), wheels_table(log).text());
+  write_json_atomic(feasibility_json(), tracking::to_json(report));
+  write_json_atomic(vehicle_json(), vehicle::to_json(vehicle));
+}
+
+std::optional<vehicle::VehicleParams> RunDirectory::read_vehicle() const {
+  if (!std::filesystem::exists(vehicle_json())) return std::nullopt;
+  return vehicle::read_vehicle_params(vehicle_json().string());
+}
+
+void RunDirectory::write_route(const scenarios::Route& route) const {
+  core::CsvTable table({"s", "x", "y", "heading", "curvature", "y_min", "y_max", "v_min", "v_max"});
+  for (const scenarios::Station& st : route.stations())
+    table.add_row({st.s, st.centre.x, st.centre.y, st.centre.heading, st.centre.curvature, st.y_min, st.y_max, st.v_min, st.v_max});
+  prepare_directory(dir_);
+  write_file_atomic(route_csv(), table.text());
+}
+
+}  // namespace calmride::output
