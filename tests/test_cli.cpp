@@ -258,3 +258,59 @@ TEST(Cli, SweepShardsMergeAndReport) {
   EXPECT_EQ(run("sweep --config " + (dir / "bad.json").string() + " --out " + (dir / "x").string()).code, 2);
   EXPECT_EQ(run("sweep --config " + (dir / "study.json").string() + " --shard 2/2 --out " + (dir / "x").string()).code, 2);
 }
+
+namespace {
+nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(slurp(p)); }
+}  // namespace
+
+// The same inputs give the same plan through plan and sweep, including a
+// scenario's "planner" object (sweep used to drop it), and the same tracked
+// comfort through track and tune.
+TEST(Cli, SameInputsGiveTheSamePlanThroughPlanSweepAndTune) {
+  const fs::path dir = scratch("cross");
+  std::string scenario = slurp(fs::path(CALMRIDE_SOURCE_DIR) / "scenarios/data/s-bend.json");
+  scenario.insert(scenario.rfind('}'), R"(, "planner": {"comfort": {"lateral_band_hz": [0.05, 0.5], "tail_duration": 20}})");
+  write(dir / "tuned-filters.json", scenario);
+  const std::string scenario_file = (dir / "tuned-filters.json").string();
+
+  ASSERT_EQ(run("-q plan --scenario " + scenario_file + " --objective ms --weight 2 --out " + (dir / "plan").string()).code, 0);
+  ASSERT_EQ(run("-q plan --scenario s-bend --objective ms --weight 2 --out " + (dir / "plain").string()).code, 0);
+  const nlohmann::json planned = read_json(dir / "plan" / "summary.json"), plain = read_json(dir / "plain" / "summary.json");
+  ASSERT_NE(planned["d_ms"].get<double>(), plain["d_ms"].get<double>()) << "the overrides must change the plan";
+
+  write(dir / "sweep.json", R"({"scenarios": [")" + scenario_file + R"("], "objectives": ["ms"], "weights": [2],
+    "track": {"controllers": ["stanley"], "models": ["tire"]}})");
+  ASSERT_EQ(run("-q sweep --config " + (dir / "sweep.json").string() + " --jobs 1 --out " + (dir / "sweep").string()).code, 0);
+  nlohmann::json result;
+  for (const auto& entry : fs::directory_iterator(dir / "sweep" / "runs")) result = read_json(entry.path() / "result.json");
+  ASSERT_EQ(result["status"], "ok") << result.dump();
+  for (const char* key : {"d_ms", "d_ma", "msdv", "peak_ax", "peak_ay", "travel_time_s"})
+    EXPECT_EQ(result[key].get<double>(), planned[key].get<double>()) << key;
+
+  // Tracking: track, the sweep's tracked run and tune's defaults evaluation agree. track
+  // reads the plan back from plan.csv (10 significant digits), the sweep tracks it in memory.
+  ASSERT_EQ(run("-q track --plan " + (dir / "plan").string()).code, 0);
+  const nlohmann::json f = read_json(dir / "plan" / "feasibility.json");
+  auto near = [](double a, double b) { return std::abs(a - b) <= 1e-6 * std::abs(b); };
+  EXPECT_PRED2(near, result["achieved_d_ms"].get<double>(), f["comfort"]["d_ms"]["achieved"].get<double>());
+  EXPECT_PRED2(near, result["rms_lat_error"].get<double>(), f["closed_loop"]["rms_lateral_error"].get<double>());
+  write(dir / "space.json", R"({"params": [{"name": "stanley.gain", "min": 1, "max": 4, "steps": 2}]})");
+  ASSERT_EQ(run("-q tune --plan " + (dir / "plan").string() + " --space " + (dir / "space.json").string() +
+                " --method grid --metric d_ms_gap --out " + (dir / "tune").string()).code, 0);
+  const std::string tune_csv = slurp(dir / "tune" / "tune.csv");
+  const std::string first_row = tune_csv.substr(tune_csv.find('\n') + 1);
+  const double defaults_gap = std::stod(first_row.substr(first_row.find(',', first_row.find(',') + 1) + 1));
+  const double gap = std::abs(f["comfort"]["d_ms"]["achieved"].get<double>() / f["comfort"]["d_ms"]["planned"].get<double>() - 1.0);
+  EXPECT_NEAR(defaults_gap, gap, 1e-9 * std::max(1.0, gap));  // tune.csv prints 10 significant digits
+}
+
+// The main job plans exactly what `plan` does for the same request.
+TEST(Cli, RunPlansWhatPlanPlans) {
+  const fs::path dir = scratch("run_vs_plan");
+  ASSERT_EQ(run("-q plan --scenario a12-exit --objective ms --target-time 69 --out " + (dir / "plan").string()).code, 0);
+  const Result r = run("-q run --no-video --out-root " + dir.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(slurp(dir / "plan" / "plan.csv"), slurp(dir / "a12-exit-ms-integral-69s" / "plan.csv"));
+  const nlohmann::json a = read_json(dir / "plan" / "summary.json"), b = read_json(dir / "a12-exit-ms-integral-69s" / "summary.json");
+  for (const char* key : {"d_ms", "d_ma", "weight", "travel_time_s"}) EXPECT_EQ(a[key], b[key]) << key;
+}
