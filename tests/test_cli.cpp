@@ -1,4 +1,6 @@
 // End-to-end tests of the calmride program: help, exit codes, outputs, errors.
+#include "scratch.hpp"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -32,10 +34,7 @@ Result run(const std::string& args) {
 }
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("calmride_cli_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return calmride::test::scratch_dir(name);
 }
 
 std::string slurp(const fs::path& p) {
@@ -63,8 +62,8 @@ TEST(Cli, HelpAndVersion) {
 TEST(Cli, UsageErrorsExitWithTwo) {
   EXPECT_EQ(run("").code, 2);
   EXPECT_EQ(run("frobnicate").code, 2);
-  EXPECT_EQ(run("plan --out /tmp/x --objective zz --weight 1").code, 2);
-  EXPECT_EQ(run("plan --out /tmp/x --weight 1 --target-time 60").code, 2);
+  EXPECT_EQ(run("plan --out " + (scratch("usage") / "x").string() + " --objective zz --weight 1").code, 2);
+  EXPECT_EQ(run("plan --out " + (scratch("usage") / "x").string() + " --weight 1 --target-time 60").code, 2);
   const Result missing = run("plan --scenario s-bend --out " + scratch("noweight").string());
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.out.find("--target-time"), std::string::npos) << missing.out;

@@ -7,6 +7,8 @@
 #include "test_support.hpp"
 #include "tnlp_adapter.hpp"
 
+#include "scratch.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -80,7 +82,7 @@ TEST(IpoptSolver, DerivativeCheckerReportsNoErrors) {
     SolverOptions so;
     so.derivative_test = true;
     so.max_iterations = 1;
-    so.output_file = (std::filesystem::temp_directory_path() / (std::string("calmride_dercheck_") + to_string(objective) + ".txt")).string();
+    so.output_file = (test::scratch_dir() / (std::string("dercheck_") + to_string(objective) + ".txt")).string();
     solver.solve(problem, problem.initial_guess(), so);
     std::ifstream in(so.output_file);
     std::stringstream log;

@@ -1,6 +1,8 @@
 // Atomic writes and the CSV format.
 #include "calmride/output/files.hpp"
 
+#include "scratch.hpp"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -17,9 +19,7 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("calmride_test_output_" + name);
-  fs::remove_all(dir);
-  return dir;
+  return calmride::test::scratch_dir() / name;  // not yet created
 }
 }  // namespace
 

@@ -11,6 +11,8 @@
 
 #include "test_support.hpp"
 
+#include "scratch.hpp"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -29,8 +31,7 @@ fs::path write_run(const std::string& scenario, double speed, const std::string&
   const scenarios::Route route(scenarios::load_scenario(scenario));
   planner::Plan plan = test::centre_plan(route, [speed](double) { return speed; });
   plan.scenario_source = scenario;
-  const fs::path dir = fs::temp_directory_path() / ("calmride_render_" + name);
-  fs::remove_all(dir);
+  const fs::path dir = test::scratch_dir(name) / "run";
   output::RunDirectory(dir).write_plan(plan);
   return dir;
 }
@@ -151,8 +152,8 @@ TEST(Video, Mp4HasTheFramesSizeAndCodecAsked) {
   const RunData run = load_run(write_run("s-bend", 12.0, "video"));
   VideoOptions o;
   o.width = 320, o.height = 240, o.fps = 10.0, o.start = 1.0, o.end = 2.9;
-  o.mp4 = fs::temp_directory_path() / "calmride_render_video" / "clip.mp4";
-  o.frames_dir = fs::temp_directory_path() / "calmride_render_video" / "frames";
+  o.mp4 = test::scratch_dir("video") / "clip.mp4";
+  o.frames_dir = test::scratch_dir("video") / "frames";
   const VideoStats stats = render_video(run, o);
   EXPECT_EQ(stats.frames, 20);  // t = 1.0, 1.1, ..., 2.9
   const std::string probe = run_command("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
@@ -165,7 +166,7 @@ TEST(Video, Mp4HasTheFramesSizeAndCodecAsked) {
 TEST(Video, BadOptionsAreRejectedBeforeRendering) {
   const RunData run = load_run(write_run("s-bend", 12.0, "badvideo"));
   VideoOptions o;
-  o.mp4 = fs::temp_directory_path() / "calmride_render_bad" / "x.mp4";
+  o.mp4 = test::scratch_dir("bad") / "x.mp4";
   o.width = 641;
   EXPECT_THROW(check_video_options(o, run), InputError);  // odd width for yuv420p
   o.width = 640;
@@ -174,9 +175,9 @@ TEST(Video, BadOptionsAreRejectedBeforeRendering) {
   o.start.reset();
   o.mp4 = "/proc/calmride/x.mp4";
   EXPECT_THROW(check_video_options(o, run), InputError);  // unwritable
-  o.mp4 = fs::temp_directory_path() / "calmride_render_bad" / "x.avi";
+  o.mp4 = test::scratch_dir("bad") / "x.avi";
   EXPECT_THROW(check_video_options(o, run), InputError);
-  o.mp4 = fs::temp_directory_path() / "calmride_render_bad" / "x.mp4";
+  o.mp4 = test::scratch_dir("bad") / "x.mp4";
   const std::string path = std::getenv("PATH");
   ::setenv("PATH", "/nonexistent", 1);
   try {
@@ -192,7 +193,7 @@ TEST(Video, BadOptionsAreRejectedBeforeRendering) {
 TEST(Figures, PngSvgAndPdfAreWrittenWhole) {
   const RunData a = load_run(write_run("roundabout", 9.0, "fig_a"));
   const RunData b = load_run(write_run("roundabout", 11.0, "fig_b"));
-  const fs::path dir = fs::temp_directory_path() / "calmride_render_figures";
+  const fs::path dir = test::scratch_dir("figures");
   fs::remove_all(dir);
   fs::create_directories(dir);
   for (const char* ext : {".png", ".svg", ".pdf"}) {

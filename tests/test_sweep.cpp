@@ -2,6 +2,8 @@
 #include "calmride/core/input_error.hpp"
 #include "sweep.hpp"
 
+#include "scratch.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -18,9 +20,7 @@ using nlohmann::json;
 
 namespace {
 fs::path fresh(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("calmride_sweep_" + name);
-  fs::remove_all(dir);
-  return dir;
+  return test::scratch_dir(name) / "sweep";  // not yet created
 }
 // Two fast plan-only runs on urban-corner and one whose target is unreachable.
 json cheap_config() {
@@ -141,7 +141,7 @@ TEST(Tune, FindsGainsAtLeastAsGoodAsTheDefaultsAndWritesUsableGains) {
     EXPECT_TRUE(best.feasible) << method;
     EXPECT_LE(best.metric, defaults.metric) << method;
     // The written gains reproduce the best evaluation.
-    const fs::path file = fs::temp_directory_path() / "calmride_tuned_gains.json";
+    const fs::path file = test::scratch_dir() / "gains.json";
     output::write_json_atomic(file, gains_json(r.best_gains));
     const tracking::Gains g = tracking::read_gains(file.string());
     EXPECT_EQ(g.pure_pursuit.lookahead_time, best.values[0]);

@@ -10,6 +10,8 @@
 
 #include "test_support.hpp"
 
+#include "scratch.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -114,9 +116,7 @@ TEST(Tracking, RunsAreByteIdentical) {
 }
 
 TEST(PlanFiles, MissingColumnsAndNonIncreasingTimeAreInputErrors) {
-  const fs::path dir = fs::temp_directory_path() / "calmride_planfiles";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = test::scratch_dir();
   auto write = [&](const std::string& text) { std::ofstream(dir / "plan.csv") << text; };
   const std::string header = "k,s,t,x,y,heading,offset,v,ax,ay,ax_w,ay_w,curvature,dt\n";
   write("k,s,t,x\n0,0,0,0\n");
@@ -141,7 +141,7 @@ TEST(PlanFiles, MissingColumnsAndNonIncreasingTimeAreInputErrors) {
 }
 
 TEST(Gains, UnknownKeysAndBadValuesAreInputErrors) {
-  const fs::path file = fs::temp_directory_path() / "calmride_gains.json";
+  const fs::path file = test::scratch_dir() / "gains.json";
   std::ofstream(file) << R"({"stanley": {"gian": 2}})";
   EXPECT_THROW(read_gains(file.string()), InputError);
   std::ofstream(file) << R"({"stanley": {"gain": -2}})";
