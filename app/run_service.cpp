@@ -114,7 +114,7 @@ std::string brief_report(const planner::Plan& plan, const output::RunDirectory& 
 std::string brief_report(const TrackResult& result, const output::RunDirectory& dir) {
   const tracking::SimLog& log = result.log;
   const tracking::FeasibilityReport& report = result.report;
-  std::string s = "tracked       " + report.controller + " on the " + report.model + " model: " + log.stop_reason + " at t = " +
+  std::string s = "tracked       " + report.controller + " on the " + report.model + " model: " + log.stop_text() + " at t = " +
                   fixed(log.stop_time, 2) + " s (" + fixed(log.stop_time / std::max(log.wall_time_s, 1e-9), 0) + "x real time)\n" +
                   "errors        lateral RMS " + fixed(report.rms_lateral_error, 3) + " m, max " + fixed(report.max_lateral_error, 3) +
                   " m; speed RMS " + fixed(report.rms_speed_error, 3) + " m/s; heading RMS " + fixed(report.rms_heading_error, 4) + " rad\n" +

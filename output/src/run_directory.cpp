@@ -208,7 +208,8 @@ SimLog RunDirectory::read_log() const {
   }
   if (log.rows.empty()) throw InputError(achieved_csv().string(), "", "", "no rows");
   log.completed = true;
-  log.stop_reason = "read from " + dir_.string();
+  log.stop_reason = tracking::StopReason::read_from_file;
+  log.stop_detail = dir_.string();
   log.stop_time = log.rows.back().t;
   return log;
 }

@@ -1,6 +1,7 @@
 #include "calmride/tracking/closed_loop.hpp"
 
 #include "calmride/core/enum_names.hpp"
+#include "calmride/tracking/controllers.hpp"
 
 #include "calmride/core/discretise.hpp"
 
@@ -13,7 +14,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <map>
+#include <optional>
 
 namespace calmride::tracking {
 namespace {
@@ -55,29 +56,6 @@ class Reference {
   scenarios::Polyline path_;
   std::vector<double> along_;
 };
-
-// Discrete LQR gain for the kinematic path-error model at speed v with the
-// steering lag as a state: x = [e_y, e_psi, delta - delta_ff],
-// e_y' = v e_psi, e_psi' = v / L (delta - delta_ff), delta' = (u - delta) / tau.
-Eigen::RowVector3d lqr_gain(double v, double wheelbase, double tau, double dt, const Gains& g) {
-  v = std::max(v, 1.0);
-  Eigen::Matrix3d ac;
-  ac << 0.0, v, 0.0, 0.0, 0.0, v / wheelbase, 0.0, 0.0, -1.0 / tau;
-  const Eigen::Vector3d bc(0.0, 0.0, 1.0 / tau);
-  const core::DiscreteSystem d = core::zero_order_hold(ac, bc, dt);
-  const Eigen::Matrix3d a = d.phi;
-  const Eigen::Vector3d b = d.gamma;
-  const Eigen::Matrix3d q = Eigen::Vector3d(g.lqr.q_lateral, g.lqr.q_heading, 0.0).asDiagonal();
-  Eigen::Matrix3d p = q;
-  for (int i = 0; i < 5000; ++i) {  // Riccati iteration to the stationary solution
-    const double s = g.lqr.r_steer + b.dot(p * b);
-    const Eigen::Matrix3d next = q + a.transpose() * p * a - (a.transpose() * p * b) * (b.transpose() * p * a) / s;
-    const bool done = (next - p).cwiseAbs().maxCoeff() < 1e-10 * p.cwiseAbs().maxCoeff();
-    p = next;
-    if (done) break;
-  }
-  return (b.transpose() * p * a) / (g.lqr.r_steer + b.dot(p * b));
-}
 
 }  // namespace
 
@@ -133,6 +111,53 @@ void validate(const SimOptions& o, const std::string& source) {
   if (o.physics_dt > 0.01) throw InputError(source, "physics_dt", number_text(o.physics_dt), "must be at most 0.01 s");
 }
 
+namespace {
+
+Eigen::Vector3d world_velocity(const vehicle::State& s) {
+  return {s.speed * std::cos(s.heading) - s.lateral_speed * std::sin(s.heading),
+          s.speed * std::sin(s.heading) + s.lateral_speed * std::cos(s.heading), 0.0};
+}
+
+// The stop rules, checked at every log sample.
+class StopRules {
+ public:
+  StopRules(const SimOptions& o, const Reference& ref) : options_(o), ref_(ref) {}
+  // Why to stop now, if at all; `detail` gets the measured value.
+  std::optional<StopReason> check(const vehicle::State& s, const scenarios::PathErrors& e, double ref_speed, std::string& detail) {
+    std::optional<StopReason> reason;
+    if (e.along >= ref_.length() - 0.05 || s.t > ref_.duration() + 10.0) reason = StopReason::completed;
+    else if (std::abs(e.lateral) > options_.max_path_error) reason = StopReason::left_road, detail = number_text(e.lateral) + " m from the path";
+    else if (std::abs(e.heading) > options_.max_heading_error) reason = StopReason::spun, detail = "heading error " + number_text(e.heading) + " rad";
+    else if (std::abs(s.roll) > options_.max_roll) reason = StopReason::flipped, detail = "roll " + number_text(s.roll) + " rad";
+    if (s.speed < 0.5 && ref_speed > 1.0) {
+      if (slow_since_ < 0.0) slow_since_ = s.t;
+      if (s.t - slow_since_ > options_.stall_time) reason = StopReason::stalled, detail.clear();
+    } else {
+      slow_since_ = -1.0;
+    }
+    return reason;
+  }
+
+ private:
+  const SimOptions& options_;
+  const Reference& ref_;
+  double slow_since_ = -1.0;  // s, when the car fell below 0.5 m/s while the plan moved
+};
+
+}  // namespace
+
+std::string SimLog::stop_text() const {
+  switch (stop_reason) {
+    case StopReason::completed: return "completed";
+    case StopReason::left_road: return "left the road (" + stop_detail + ")";
+    case StopReason::spun: return "spun (" + stop_detail + ")";
+    case StopReason::flipped: return "flipped (" + stop_detail + ")";
+    case StopReason::stalled: return "stalled";
+    case StopReason::read_from_file: return "read from " + stop_detail;
+  }
+  return "?";
+}
+
 SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params, vehicle::Model model, Controller controller,
                 const Gains& gains, const SimOptions& options) {
   validate(gains, "gains");
@@ -145,71 +170,32 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
   const int control_every = std::max(1, static_cast<int>(std::lround(gains.control_dt / options.physics_dt)));
   const int log_every = std::max(1, static_cast<int>(std::lround(options.log_dt / options.physics_dt)));
   const double control_dt = control_every * options.physics_dt;
-  const double a = params.cog_to_front, b = params.cog_to_rear(), wheelbase = params.wheelbase;
-  const double understeer = gains.understeer_feedforward && model == vehicle::Model::tire ? params.understeer_gradient() : 0.0;
-  std::map<int, Eigen::RowVector3d> lqr_cache;  // by speed in 0.5 m/s bins
+  const std::unique_ptr<LateralController> lateral = make_lateral_controller(controller, gains, params, model);
+  const std::unique_ptr<LongitudinalController> longitudinal = make_longitudinal_controller(gains, params);
+  StopRules stop(options, ref);
 
   SimLog log;
   vehicle::Command command;
-  double speed_integral = 0.0, slow_since = -1.0;
+  ReferenceSample sample;
+  sample.path = &ref.path();
+  sample.v = first.v;
   std::size_t hint = 0;
-  scenarios::PathErrors cog_errors;
-  Eigen::Vector3d log_velocity_start;
-  auto world_velocity = [](const vehicle::State& s) {
-    return Eigen::Vector3d(s.speed * std::cos(s.heading) - s.lateral_speed * std::sin(s.heading),
-                           s.speed * std::sin(s.heading) + s.lateral_speed * std::cos(s.heading), 0.0);
-  };
-  log_velocity_start = world_velocity(car.state());
-  double ref_speed = first.v;
+  Eigen::Vector3d log_velocity_start = world_velocity(car.state());
 
   for (long step = 0;; ++step) {
     const vehicle::State& s = car.state();
-    const Eigen::Vector2d cog(s.position.x(), s.position.y()), forward(std::cos(s.heading), std::sin(s.heading));
+    const Eigen::Vector2d cog(s.position.x(), s.position.y());
     if (step % control_every == 0) {
-      cog_errors = ref.path().errors_near(cog, s.heading, hint, 5, 40);
-      hint = cog_errors.segment;
-      const auto sched = ref.at(s.t);
-      ref_speed = sched.v;
-      const double v = std::max(s.speed, 0.0);
-      // Curvature feedforward previewed by the steering lag, so the wheels turn when the path does.
-      const double preview = v * (params.steer_time_constant + params.steer_dead_time + control_dt);
-      const double kappa = ref.curvature(ref.path().errors_near(ref.path().point_at(cog_errors.along + preview), s.heading,
-                                                                cog_errors.segment, 0, 40).segment);
-      const double feedforward = std::atan(wheelbase * kappa) + understeer * v * v * kappa;
-      double steer = 0.0;
-      if (controller == Controller::pure_pursuit) {
-        const Eigen::Vector2d rear = cog - b * forward;
-        const scenarios::PathErrors re = ref.path().errors_near(rear, s.heading, hint, 5, 40);
-        const double lookahead = std::max(gains.pure_pursuit.min_lookahead, gains.pure_pursuit.lookahead_time * v);
-        const Eigen::Vector2d target = ref.path().point_at(re.along + lookahead) - rear;
-        const double alpha = std::atan2(target.y(), target.x()) - s.heading;
-        steer = std::atan(2.0 * wheelbase * std::sin(alpha) / std::max(target.norm(), 1e-3));
-      } else if (controller == Controller::stanley) {
-        const Eigen::Vector2d front = cog + a * forward;
-        const scenarios::PathErrors fe = ref.path().errors_near(front, s.heading, hint, 5, 40);
-        // The heading term already supplies the kinematic steady-state steer (the front axle's
-        // heading error on a curve is -L kappa), so only the understeer part is fed forward.
-        steer = understeer * v * v * kappa - fe.heading - std::atan(gains.stanley.gain * fe.lateral / (v + gains.stanley.softening));
-      } else {
-        const int bin = static_cast<int>(v / 0.5);
-        auto it = lqr_cache.find(bin);
-        if (it == lqr_cache.end())
-          it = lqr_cache.emplace(bin, lqr_gain(0.5 * bin + 0.25, wheelbase, params.steer_time_constant, control_dt, gains)).first;
-        // In steady cornering the body slips by beta = kappa (b - a m v^2 / (2 C_r L)) (kinematic: b kappa),
-        // so the heading error the car should hold at its centre of mass is -beta, not 0.
-        const double rear_slip = model == vehicle::Model::tire
-                                     ? a * params.mass * v * v / (2.0 * params.cornering_stiffness_rear * wheelbase)
-                                     : 0.0;
-        const double beta = kappa * (b - rear_slip);
-        steer = feedforward - it->second.dot(Eigen::Vector3d(cog_errors.lateral, cog_errors.heading + beta, s.steer - feedforward));
-      }
-      // Longitudinal: feedforward m a + resistances, PI on speed, P on the schedule.
-      const double speed_error = sched.v - s.speed, along_error = sched.s - cog_errors.along;
-      speed_integral = std::clamp(speed_integral + speed_error * control_dt, -5.0, 5.0);
-      const double force = params.mass * (sched.a + gains.longitudinal.kp * speed_error + gains.longitudinal.ki * speed_integral +
-                                          gains.longitudinal.ks * along_error) +
-                           params.resistance(s.speed);
-      command.steer = steer;
+      sample.cog = ref.path().errors_near(cog, s.heading, hint, 5, 40);
+      hint = sample.cog.segment;
+      const auto schedule = ref.at(s.t);
+      sample.s = schedule.s, sample.v = schedule.v, sample.a = schedule.a;
+      // Curvature previewed by the steering lag, so the wheels turn when the path does.
+      const double preview = std::max(s.speed, 0.0) * (params.steer_time_constant + params.steer_dead_time + control_dt);
+      sample.curvature = ref.curvature(
+          ref.path().errors_near(ref.path().point_at(sample.cog.along + preview), s.heading, sample.cog.segment, 0, 40).segment);
+      command.steer = lateral->step(sample, s, control_dt);
+      const double force = longitudinal->step(sample, s, control_dt);
       command.drive_force = std::max(force, 0.0);
       command.brake_force = std::max(-force, 0.0);
     }
@@ -227,28 +213,15 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
       r.ay = -accel.x() * std::sin(s.heading) + accel.y() * std::cos(s.heading);
       r.yaw_rate = s.yaw_rate, r.steer = s.steer, r.drive_force = s.drive_force, r.brake_force = s.brake_force;
       const scenarios::PathErrors e = ref.path().errors_near(cog, s.heading, hint, 5, 40);
-      r.lat_error = e.lateral, r.heading_error = e.heading, r.speed_error = s.speed - ref_speed;
+      r.lat_error = e.lateral, r.heading_error = e.heading, r.speed_error = s.speed - sample.v;
       r.along_error = e.along - ref.at(s.t).s;
       r.wheels = car.wheels();
       for (const auto& w : r.wheels) r.friction_use = std::max(r.friction_use, w.friction_use);
       r.steer_command = command.steer, r.drive_command = command.drive_force, r.brake_command = command.brake_force;
       log.rows.push_back(r);
-
-      // Stop conditions.
-      std::string reason;
-      if (e.along >= ref.length() - 0.05 || s.t > ref.duration() + 10.0) reason = "completed";
-      else if (std::abs(e.lateral) > options.max_path_error) reason = "left the road (" + number_text(e.lateral) + " m from the path)";
-      else if (std::abs(e.heading) > options.max_heading_error) reason = "spun (heading error " + number_text(e.heading) + " rad)";
-      else if (std::abs(s.roll) > options.max_roll) reason = "flipped (roll " + number_text(s.roll) + " rad)";
-      if (s.speed < 0.5 && ref_speed > 1.0) {
-        if (slow_since < 0.0) slow_since = s.t;
-        if (s.t - slow_since > options.stall_time) reason = "stalled";
-      } else {
-        slow_since = -1.0;
-      }
-      if (!reason.empty()) {
-        log.completed = reason == "completed";
-        log.stop_reason = reason;
+      if (const std::optional<StopReason> reason = stop.check(s, e, sample.v, log.stop_detail)) {
+        log.stop_reason = *reason;
+        log.completed = *reason == StopReason::completed;
         log.stop_time = s.t;
         break;
       }

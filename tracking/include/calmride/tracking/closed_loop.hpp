@@ -3,6 +3,7 @@
 // a Plan (a spatio-temporal reference sampled at time t), logging the achieved
 // motion at a fixed rate.
 #include "calmride/planner/plan.hpp"
+#include "calmride/tracking/gains.hpp"
 #include "calmride/vehicle/vehicle.hpp"
 
 #include <array>
@@ -10,36 +11,6 @@
 #include <vector>
 
 namespace calmride::tracking {
-
-enum class Controller { stanley, pure_pursuit, lqr };
-Controller parse_controller(const std::string& text, const std::string& source);  // "stanley" | "pure-pursuit" | "lqr", else InputError
-const char* to_string(Controller controller);
-
-// Gains of every controller (JSON file with these sections and keys; all optional).
-struct Gains {
-  struct {
-    double lookahead_time = 0.5;  // s, lookahead = max(min_lookahead, lookahead_time * v)
-    double min_lookahead = 3.0;   // m
-  } pure_pursuit;
-  struct {
-    double gain = 2.5;       // 1/s, cross-track gain k in atan(k e / (v + softening))
-    double softening = 1.0;  // m/s
-  } stanley;
-  struct {
-    double q_lateral = 1.0;  // 1/m^2
-    double q_heading = 1.0;  // 1/rad^2
-    double r_steer = 4.0;    // 1/rad^2
-  } lqr;
-  struct {
-    double kp = 1.0;  // 1/s on the speed error
-    double ki = 0.2;  // 1/s^2 on its integral
-    double ks = 0.5;  // 1/s^2 on the along-track (time) error, keeps the car on schedule
-  } longitudinal;
-  bool understeer_feedforward = true;  // add K v^2 kappa to the steering feedforward (tire model)
-  double control_dt = 0.01;            // s
-};
-Gains read_gains(const std::string& path);
-void validate(const Gains& gains, const std::string& source);
 
 struct SimOptions {
   double physics_dt = 1e-3;      // s
@@ -61,12 +32,17 @@ struct LogRow {
   std::array<vehicle::WheelState, 4> wheels;
 };
 
+// Why a closed-loop run ended.
+enum class StopReason { completed, left_road, spun, flipped, stalled, read_from_file };
+
 struct SimLog {
   std::vector<LogRow> rows;
-  bool completed = false;
-  std::string stop_reason;  // "completed", or why the run stopped early
+  bool completed = false;  // stop_reason == completed
+  StopReason stop_reason = StopReason::completed;
+  std::string stop_detail;  // the measured value that stopped it (or the directory read from)
   double stop_time = 0.0;
   double wall_time_s = 0.0;
+  std::string stop_text() const;  // e.g. "completed", "left the road (3.1 m from the path)"
 };
 
 SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params, vehicle::Model model,
