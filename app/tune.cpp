@@ -18,19 +18,7 @@
 namespace calmride::sweep {
 namespace {
 
-double* gain_field(tracking::Gains& g, const std::string& name) {
-  if (name == "stanley.gain") return &g.stanley.gain;
-  if (name == "stanley.softening") return &g.stanley.softening;
-  if (name == "pure_pursuit.lookahead_time") return &g.pure_pursuit.lookahead_time;
-  if (name == "pure_pursuit.min_lookahead") return &g.pure_pursuit.min_lookahead;
-  if (name == "lqr.q_lateral") return &g.lqr.q_lateral;
-  if (name == "lqr.q_heading") return &g.lqr.q_heading;
-  if (name == "lqr.r_steer") return &g.lqr.r_steer;
-  if (name == "longitudinal.kp") return &g.longitudinal.kp;
-  if (name == "longitudinal.ki") return &g.longitudinal.ki;
-  if (name == "longitudinal.ks") return &g.longitudinal.ks;
-  return nullptr;
-}
+double* gain_field(tracking::Gains& g, const std::string& name) { return core::find_number(g, name); }
 
 tracking::Gains with(const std::vector<TuneParam>& space, const std::vector<double>& values) {
   tracking::Gains g;
@@ -195,15 +183,6 @@ TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const 
   return result;
 }
 
-nlohmann::json gains_json(const tracking::Gains& g) {
-  return {{"stanley", {{"gain", g.stanley.gain}, {"softening", g.stanley.softening}}},
-          {"pure_pursuit", {{"lookahead_time", g.pure_pursuit.lookahead_time}, {"min_lookahead", g.pure_pursuit.min_lookahead}}},
-          {"lqr", {{"q_lateral", g.lqr.q_lateral}, {"q_heading", g.lqr.q_heading}, {"r_steer", g.lqr.r_steer}}},
-          {"longitudinal", {{"kp", g.longitudinal.kp}, {"ki", g.longitudinal.ki}, {"ks", g.longitudinal.ks}}},
-          {"understeer_feedforward", g.understeer_feedforward},
-          {"control_dt", g.control_dt}};
-}
-
 void write_tune_outputs(const TuneResult& r, const std::vector<TuneParam>& space, const TuneOptions& o,
                         const std::filesystem::path& dir, const std::string& title) {
   output::prepare_directory(dir);
@@ -228,7 +207,7 @@ void write_tune_outputs(const TuneResult& r, const std::vector<TuneParam>& space
     if (!e.values.empty()) by_first_gain.emplace_back(e.values[0], e.metric);
   }
   output::write_file_atomic(dir / "tune.csv", table.text());
-  output::write_json_atomic(dir / "gains.json", gains_json(r.best_gains));
+  output::write_json_atomic(dir / "gains.json", tracking::to_json(r.best_gains));
   std::vector<render::Panel> panels{{o.metric + " per evaluation", "evaluation", o.metric, {series, best}, true}};
   if (!space.empty()) {
     std::sort(by_first_gain.begin(), by_first_gain.end());

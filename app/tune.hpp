@@ -47,9 +47,6 @@ struct TuneResult {
 TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const TuneOptions& options,
                 const std::function<void(const std::string&)>& progress = {});
 
-// The gains as a JSON file readable by `calmride track --gains`.
-nlohmann::json gains_json(const tracking::Gains& gains);
-
 // DIR/gains.json (the best), DIR/tune.csv (every evaluation) and
 // DIR/figure_tune.png (the metric per evaluation and over the first gain).
 void write_tune_outputs(const TuneResult& result, const std::vector<TuneParam>& space, const TuneOptions& options,

@@ -142,7 +142,7 @@ TEST(Tune, FindsGainsAtLeastAsGoodAsTheDefaultsAndWritesUsableGains) {
     EXPECT_LE(best.metric, defaults.metric) << method;
     // The written gains reproduce the best evaluation.
     const fs::path file = test::scratch_dir() / "gains.json";
-    output::write_json_atomic(file, gains_json(r.best_gains));
+    output::write_json_atomic(file, tracking::to_json(r.best_gains));
     const tracking::Gains g = tracking::read_gains(file.string());
     EXPECT_EQ(g.pure_pursuit.lookahead_time, best.values[0]);
     const tracking::SimLog log = tracking::simulate(plan, {}, vehicle::Model::tire, tracking::Controller::pure_pursuit, g);

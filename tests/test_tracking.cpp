@@ -163,3 +163,30 @@ TEST(PathError, NearestPointLateralAndHeadingErrors) {
   EXPECT_NEAR(line.point_at(12.0).y(), 2.0, 1e-12);
   EXPECT_NEAR(core::wrap_angle(7.0), 7.0 - 2.0 * 3.14159265358979323846, 1e-12);
 }
+
+// One field list serves reading, writing, validation and lookup by name.
+TEST(Gains, FieldListRoundTripsAndNamesBadFields) {
+  Gains g;
+  g.stanley.gain = 3.25, g.lqr.r_steer = 7.0, g.understeer_feedforward = false;
+  const fs::path file = test::scratch_dir() / "gains.json";
+  std::ofstream(file) << to_json(g).dump();
+  const Gains back = read_gains(file.string());
+  EXPECT_EQ(back.stanley.gain, 3.25);
+  EXPECT_EQ(back.lqr.r_steer, 7.0);
+  EXPECT_FALSE(back.understeer_feedforward);
+  EXPECT_EQ(to_json(back), to_json(g));
+  EXPECT_EQ(core::find_number(g, "lqr.r_steer"), &g.lqr.r_steer);
+  EXPECT_EQ(core::find_number(g, "lqr.nonsense"), nullptr);
+  std::ofstream(file) << R"({"longitudinal": {"kp": -1}})";
+  try {
+    read_gains(file.string());
+    FAIL() << "a negative kp must be rejected";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "longitudinal.kp");
+    EXPECT_EQ(e.value(), "-1");
+  }
+  std::ofstream(file) << R"({"lqr": {"r_stear": 2}})";
+  EXPECT_THROW(read_gains(file.string()), InputError);  // a typo in a section
+  const vehicle::VehicleParams heavy = vehicle::vehicle_params_from_json({{"mass", 2000.0}}, "test");
+  EXPECT_EQ(vehicle::vehicle_params_from_json(vehicle::to_json(heavy), "test").mass, 2000.0);
+}

@@ -68,39 +68,15 @@ Controller parse_controller(const std::string& text, const std::string& source) 
 
 const char* to_string(Controller c) { return core::enum_name(controller_names, c); }
 
-void validate(const Gains& g, const std::string& source) {
-  const std::pair<const char*, double> positive[] = {
-      {"pure_pursuit.lookahead_time", g.pure_pursuit.lookahead_time}, {"pure_pursuit.min_lookahead", g.pure_pursuit.min_lookahead},
-      {"stanley.gain", g.stanley.gain}, {"stanley.softening", g.stanley.softening},
-      {"lqr.q_lateral", g.lqr.q_lateral}, {"lqr.r_steer", g.lqr.r_steer}, {"control_dt", g.control_dt}};
-  for (const auto& [name, v] : positive)
-    if (!(v > 0.0) || !std::isfinite(v)) throw InputError(source, name, number_text(v), "must be a positive number");
-  const std::pair<const char*, double> non_negative[] = {{"lqr.q_heading", g.lqr.q_heading}, {"longitudinal.kp", g.longitudinal.kp},
-                                                         {"longitudinal.ki", g.longitudinal.ki}, {"longitudinal.ks", g.longitudinal.ks}};
-  for (const auto& [name, v] : non_negative)
-    if (!(v >= 0.0) || !std::isfinite(v)) throw InputError(source, name, number_text(v), "must be a non-negative number");
-}
+void validate(const Gains& g, const std::string& source) { core::validate_fields(g, source); }
 
 Gains read_gains(const std::string& path) {
-  const nlohmann::json document = read_json_file(path);
-  const JsonFields f(document, path, "");
   Gains g;
-  auto section = [&](const char* name, std::initializer_list<std::pair<const char*, double*>> keys) {
-    if (!f.has(name)) return;
-    const JsonFields s = f.object(name);
-    for (const auto& [key, target] : keys) *target = s.number(key, *target);
-    s.reject_unknown_keys();
-  };
-  section("pure_pursuit", {{"lookahead_time", &g.pure_pursuit.lookahead_time}, {"min_lookahead", &g.pure_pursuit.min_lookahead}});
-  section("stanley", {{"gain", &g.stanley.gain}, {"softening", &g.stanley.softening}});
-  section("lqr", {{"q_lateral", &g.lqr.q_lateral}, {"q_heading", &g.lqr.q_heading}, {"r_steer", &g.lqr.r_steer}});
-  section("longitudinal", {{"kp", &g.longitudinal.kp}, {"ki", &g.longitudinal.ki}, {"ks", &g.longitudinal.ks}});
-  g.understeer_feedforward = f.boolean("understeer_feedforward", g.understeer_feedforward);
-  g.control_dt = f.number("control_dt", g.control_dt);
-  f.reject_unknown_keys();
-  validate(g, path);
+  core::read_fields(read_json_file(path), path, g);
   return g;
 }
+
+nlohmann::json to_json(const Gains& g) { return core::fields_json(g); }
 
 void validate(const SimOptions& o, const std::string& source) {
   const std::pair<const char*, double> positive[] = {{"physics_dt", o.physics_dt}, {"log_dt", o.log_dt},

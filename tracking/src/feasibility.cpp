@@ -25,20 +25,8 @@ std::string at(double t) { return " (first at t = " + number_text(std::round(t *
 }  // namespace
 
 FeasibilityThresholds read_thresholds(const std::string& path) {
-  const nlohmann::json document = read_json_file(path);
-  const JsonFields f(document, path, "");
   FeasibilityThresholds t;
-  const std::pair<const char*, double*> keys[] = {{"max_lateral_error", &t.max_lateral_error},
-                                                  {"max_speed_error_rms", &t.max_speed_error_rms},
-                                                  {"max_friction_use", &t.max_friction_use},
-                                                  {"max_saturation", &t.max_saturation},
-                                                  {"max_lane_departure", &t.max_lane_departure},
-                                                  {"friction_margin", &t.friction_margin}};
-  for (const auto& [key, target] : keys) {
-    *target = f.number(key, *target);
-    if (*target < 0.0) f.fail(key, number_text(*target), "must not be negative");
-  }
-  f.reject_unknown_keys();
+  core::read_fields(read_json_file(path), path, t);
   return t;
 }
 

@@ -14,44 +14,6 @@ namespace calmride::vehicle {
 namespace {
 using core::kGravity;
 
-// One table drives both validation and JSON reading, so names never diverge.
-std::vector<std::pair<const char*, double VehicleParams::*>> fields() {
-  return {{"mass", &VehicleParams::mass},
-          {"yaw_inertia", &VehicleParams::yaw_inertia},
-          {"cog_height", &VehicleParams::cog_height},
-          {"wheelbase", &VehicleParams::wheelbase},
-          {"cog_to_front", &VehicleParams::cog_to_front},
-          {"track_width", &VehicleParams::track_width},
-          {"body_width", &VehicleParams::body_width},
-          {"wheel_radius", &VehicleParams::wheel_radius},
-          {"max_steer", &VehicleParams::max_steer},
-          {"max_steer_rate", &VehicleParams::max_steer_rate},
-          {"max_drive_force", &VehicleParams::max_drive_force},
-          {"max_drive_power", &VehicleParams::max_drive_power},
-          {"max_brake_force", &VehicleParams::max_brake_force},
-          {"friction", &VehicleParams::friction},
-          {"suspension_stiffness", &VehicleParams::suspension_stiffness},
-          {"suspension_damping", &VehicleParams::suspension_damping},
-          {"suspension_rest_length", &VehicleParams::suspension_rest_length},
-          {"suspension_travel", &VehicleParams::suspension_travel},
-          {"max_suspension_force", &VehicleParams::max_suspension_force},
-          {"cornering_stiffness_front", &VehicleParams::cornering_stiffness_front},
-          {"cornering_stiffness_rear", &VehicleParams::cornering_stiffness_rear},
-          {"steer_time_constant", &VehicleParams::steer_time_constant},
-          {"steer_dead_time", &VehicleParams::steer_dead_time},
-          {"drive_time_constant", &VehicleParams::drive_time_constant},
-          {"drive_dead_time", &VehicleParams::drive_dead_time},
-          {"rolling_resistance", &VehicleParams::rolling_resistance},
-          {"drag_area", &VehicleParams::drag_area},
-          {"air_density", &VehicleParams::air_density},
-          {"front_brake_share", &VehicleParams::front_brake_share}};
-}
-
-// Fields that may be zero (dead times, resistances).
-bool may_be_zero(const std::string& name) {
-  return name == "steer_dead_time" || name == "drive_dead_time" || name == "rolling_resistance" || name == "drag_area" ||
-         name == "air_density" || name == "front_brake_share";
-}
 }  // namespace
 
 double VehicleParams::max_lateral_acceleration() const { return friction * kGravity; }
@@ -71,11 +33,7 @@ double VehicleParams::drive_force_limit(double v) const {
 }
 
 void validate(const VehicleParams& p, const std::string& source) {
-  for (const auto& [name, member] : fields()) {
-    const double v = p.*member;
-    if (!std::isfinite(v) || v < 0.0 || (v == 0.0 && !may_be_zero(name)))
-      throw InputError(source, name, number_text(v), may_be_zero(name) ? "must be a non-negative number" : "must be a positive number");
-  }
+  core::validate_fields(p, source);
   if (p.front_brake_share > 1.0)
     throw InputError(source, "front_brake_share", number_text(p.front_brake_share), "must be within [0, 1]");
   const double static_load = p.mass * kGravity / 4.0;
@@ -98,19 +56,13 @@ void validate(const VehicleParams& p, const std::string& source) {
 }
 
 VehicleParams vehicle_params_from_json(const nlohmann::json& object, const std::string& source) {
-  const JsonFields f(object, source, "");
   VehicleParams p;
-  for (const auto& [name, member] : fields()) p.*member = f.number(name, p.*member);
-  f.reject_unknown_keys();
+  core::read_fields(object, source, p);
   validate(p, source);
   return p;
 }
 
-nlohmann::json to_json(const VehicleParams& p) {
-  nlohmann::json j = nlohmann::json::object();
-  for (const auto& [name, member] : fields()) j[name] = p.*member;
-  return j;
-}
+nlohmann::json to_json(const VehicleParams& p) { return core::fields_json(p); }
 
 VehicleParams read_vehicle_params(const std::string& path) { return vehicle_params_from_json(read_json_file(path), path); }
 

@@ -7,6 +7,8 @@
 #include "calmride/scenarios/route.hpp"
 #include "calmride/tracking/closed_loop.hpp"
 
+#include "calmride/core/fields.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <string>
@@ -22,6 +24,16 @@ struct FeasibilityThresholds {
   double max_lane_departure = 0.0;     // s with the footprint outside the lane
   double friction_margin = 1.0;        // planned combined acceleration allowed up to margin * mu g
 };
+template <class Self, class Visitor, core::FieldsOf<Self, FeasibilityThresholds> = 0>
+void visit_fields(Self& t, Visitor&& v) {
+  using core::Rule;
+  v("max_lateral_error", t.max_lateral_error, Rule::non_negative);
+  v("max_speed_error_rms", t.max_speed_error_rms, Rule::non_negative);
+  v("max_friction_use", t.max_friction_use, Rule::non_negative);
+  v("max_saturation", t.max_saturation, Rule::non_negative);
+  v("max_lane_departure", t.max_lane_departure, Rule::non_negative);
+  v("friction_margin", t.friction_margin, Rule::non_negative);
+}
 // JSON with the same keys (all optional); InputError on unknown keys or bad values.
 FeasibilityThresholds read_thresholds(const std::string& path);
 

@@ -1,5 +1,9 @@
 #pragma once
 // Which lateral controller, and the gains of every controller.
+#include "calmride/core/fields.hpp"
+
+#include <nlohmann/json.hpp>
+
 #include <string>
 
 namespace calmride::tracking {
@@ -31,7 +35,27 @@ struct Gains {
   bool understeer_feedforward = true;  // add K v^2 kappa to the steering feedforward (tire model)
   double control_dt = 0.01;            // s
 };
+
+// The one list of Gains fields (core/fields.hpp): JSON keys, rules.
+template <class Self, class Visitor, core::FieldsOf<Self, Gains> = 0>
+void visit_fields(Self& g, Visitor&& v) {
+  using core::Rule;
+  v("pure_pursuit.lookahead_time", g.pure_pursuit.lookahead_time, Rule::positive);
+  v("pure_pursuit.min_lookahead", g.pure_pursuit.min_lookahead, Rule::positive);
+  v("stanley.gain", g.stanley.gain, Rule::positive);
+  v("stanley.softening", g.stanley.softening, Rule::positive);
+  v("lqr.q_lateral", g.lqr.q_lateral, Rule::positive);
+  v("lqr.q_heading", g.lqr.q_heading, Rule::non_negative);
+  v("lqr.r_steer", g.lqr.r_steer, Rule::positive);
+  v("longitudinal.kp", g.longitudinal.kp, Rule::non_negative);
+  v("longitudinal.ki", g.longitudinal.ki, Rule::non_negative);
+  v("longitudinal.ks", g.longitudinal.ks, Rule::non_negative);
+  v("understeer_feedforward", g.understeer_feedforward);
+  v("control_dt", g.control_dt, Rule::positive);
+}
+
 Gains read_gains(const std::string& path);
 void validate(const Gains& gains, const std::string& source);
+nlohmann::json to_json(const Gains& gains);  // readable by read_gains
 
 }  // namespace calmride::tracking

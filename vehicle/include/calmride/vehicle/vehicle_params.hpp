@@ -1,6 +1,8 @@
 #pragma once
 // Vehicle parameters (SI units). Defaults resemble the paper's test car, a
 // compact SUV (Hyundai Tucson hybrid: ~1.65 t, wheelbase ~2.68 m).
+#include "calmride/core/fields.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <string>
@@ -54,6 +56,41 @@ struct VehicleParams {
   // delta = wheelbase / R + K a_y in steady cornering.
   double understeer_gradient() const;
 };
+
+// The one list of VehicleParams fields (core/fields.hpp): JSON keys and rules.
+template <class Self, class Visitor, core::FieldsOf<Self, VehicleParams> = 0>
+void visit_fields(Self& p, Visitor&& v) {
+  using core::Rule;
+  v("mass", p.mass, Rule::positive);
+  v("yaw_inertia", p.yaw_inertia, Rule::positive);
+  v("cog_height", p.cog_height, Rule::positive);
+  v("wheelbase", p.wheelbase, Rule::positive);
+  v("cog_to_front", p.cog_to_front, Rule::positive);
+  v("track_width", p.track_width, Rule::positive);
+  v("body_width", p.body_width, Rule::positive);
+  v("wheel_radius", p.wheel_radius, Rule::positive);
+  v("max_steer", p.max_steer, Rule::positive);
+  v("max_steer_rate", p.max_steer_rate, Rule::positive);
+  v("max_drive_force", p.max_drive_force, Rule::positive);
+  v("max_drive_power", p.max_drive_power, Rule::positive);
+  v("max_brake_force", p.max_brake_force, Rule::positive);
+  v("friction", p.friction, Rule::positive);
+  v("suspension_stiffness", p.suspension_stiffness, Rule::positive);
+  v("suspension_damping", p.suspension_damping, Rule::positive);
+  v("suspension_rest_length", p.suspension_rest_length, Rule::positive);
+  v("suspension_travel", p.suspension_travel, Rule::positive);
+  v("max_suspension_force", p.max_suspension_force, Rule::positive);
+  v("cornering_stiffness_front", p.cornering_stiffness_front, Rule::positive);
+  v("cornering_stiffness_rear", p.cornering_stiffness_rear, Rule::positive);
+  v("steer_time_constant", p.steer_time_constant, Rule::positive);
+  v("steer_dead_time", p.steer_dead_time, Rule::non_negative);
+  v("drive_time_constant", p.drive_time_constant, Rule::positive);
+  v("drive_dead_time", p.drive_dead_time, Rule::non_negative);
+  v("rolling_resistance", p.rolling_resistance, Rule::non_negative);
+  v("drag_area", p.drag_area, Rule::non_negative);
+  v("air_density", p.air_density, Rule::non_negative);
+  v("front_brake_share", p.front_brake_share, Rule::non_negative);
+}
 
 // Throws calmride::InputError naming `source`, the field and the value.
 void validate(const VehicleParams& params, const std::string& source);

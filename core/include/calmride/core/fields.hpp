@@ -1,0 +1,112 @@
+#pragma once
+// Options structs that list their fields once. A struct S provides
+// visit_fields (see FieldsOf), calling v(name, member, rule) for each number and v(name, member) for each
+// flag, where name is a JSON path ("section.key"). JSON reading, JSON writing,
+// validation and lookups by name (search spaces) are then written once, here.
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string>
+#include <type_traits>
+
+namespace calmride::core {
+
+// For the declaration of S's field list, on S and const S alike:
+//   template <class Self, class Visitor, core::FieldsOf<Self, S> = 0> void visit_fields(Self&, Visitor&&);
+template <class Self, class S>
+using FieldsOf = std::enable_if_t<std::is_same_v<std::remove_const_t<Self>, S>, int>;
+
+enum class Rule { positive, non_negative };  // what a number field must be
+
+inline bool allowed(double value, Rule rule) { return std::isfinite(value) && (rule == Rule::positive ? value > 0.0 : value >= 0.0); }
+inline const char* describe(Rule rule) { return rule == Rule::positive ? "must be a positive number" : "must be a non-negative number"; }
+
+namespace internal {
+
+// Reads fields from a JSON object, one JsonFields reader per section.
+class FieldReader {
+ public:
+  FieldReader(const nlohmann::json& document, const std::string& source) : top_(document, source, "") {}
+  void operator()(const std::string& name, double& value, Rule) { value = section(name).number(key(name), value); }
+  void operator()(const std::string& name, bool& value) { value = section(name).boolean(key(name), value); }
+  void finish() const {
+    for (const auto& [name, fields] : sections_) fields->reject_unknown_keys();
+    top_.reject_unknown_keys();
+  }
+
+ private:
+  static std::string key(const std::string& name) { return name.substr(name.find('.') + 1); }
+  const JsonFields& section(const std::string& name) {
+    const std::size_t dot = name.find('.');
+    if (dot == std::string::npos) return top_;
+    const std::string part = name.substr(0, dot);
+    auto it = sections_.find(part);
+    if (it == sections_.end()) {
+      static const nlohmann::json empty = nlohmann::json::object();
+      it = sections_.emplace(part, std::make_unique<JsonFields>(top_.has(part) ? top_.object(part) : JsonFields(empty, top_.source(), part))).first;
+    }
+    return *it->second;
+  }
+  JsonFields top_;
+  std::map<std::string, std::unique_ptr<JsonFields>> sections_;
+};
+
+}  // namespace internal
+
+// Checks every number against its rule; InputError names `source`, the field and the value.
+template <class S>
+void validate_fields(const S& s, const std::string& source) {
+  struct Check {
+    const std::string& source;
+    void operator()(const std::string& name, const double& value, Rule rule) const {
+      if (!allowed(value, rule)) throw InputError(source, name, number_text(value), describe(rule));
+    }
+    void operator()(const std::string&, const bool&) const {}
+  };
+  visit_fields(s, Check{source});
+}
+
+// Applies a JSON object's fields onto `s` (unknown keys and non-finite values
+// are InputErrors naming `source`), then validates.
+template <class S>
+void read_fields(const nlohmann::json& document, const std::string& source, S& s) {
+  internal::FieldReader reader(document, source);
+  visit_fields(s, reader);
+  reader.finish();
+  validate_fields(s, source);
+}
+
+// Every field, nested by section.
+template <class S>
+nlohmann::json fields_json(const S& s) {
+  nlohmann::json j = nlohmann::json::object();
+  auto put = [&j](const std::string& name, const auto& value, auto...) {
+    const std::size_t dot = name.find('.');
+    if (dot == std::string::npos) j[name] = value;
+    else j[name.substr(0, dot)][name.substr(dot + 1)] = value;
+  };
+  visit_fields(s, put);
+  return j;
+}
+
+// The number field called `name`, or nullptr.
+template <class S>
+double* find_number(S& s, const std::string& name) {
+  struct Find {
+    const std::string& name;
+    double* found = nullptr;
+    void operator()(const std::string& n, double& value, Rule) {
+      if (n == name) found = &value;
+    }
+    void operator()(const std::string&, bool&) {}
+  } find{name};
+  visit_fields(s, find);
+  return find.found;
+}
+
+}  // namespace calmride::core
