@@ -65,6 +65,7 @@ struct PlanArgs {
   std::string options_file;
   std::string out;
   bool allow_suboptimal = false;
+  bool check_derivatives = false;
 
   app::PlanSpec spec() const {
     app::PlanSpec s;
@@ -99,12 +100,15 @@ void add_plan_options(CLI::App& cmd, PlanArgs& args) {
   cmd.add_option("--options", args.options_file, "planner options JSON (comfort filters, tail, solver)")->check(CLI::ExistingFile);
   cmd.add_option("--out", args.out, "run directory for plan.csv and summary.json")->required();
   cmd.add_flag("--allow-suboptimal", args.allow_suboptimal, "write the plan even if the solver did not converge");
+  cmd.add_flag("--check-derivatives", args.check_derivatives,
+               "debug: first check the NLP's gradient, Jacobian and Hessian against finite differences and print the worst errors");
 }
 
 void plan_command(const PlanArgs& args, const Common& common) {
   if (!args.weight && !args.target_time) throw InputError(kCommandLine, "weight", "", "give --weight W or --target-time T");
   const output::RunDirectory dir(args.out);
   output::check_output_directory(dir.path());
+  if (args.check_derivatives) std::cout << "derivatives   " << app::check_derivatives(args.spec()).brief_report() << "\n";
   const planner::Plan plan = app::plan(args.spec(), common.lines());
   if (!args.allow_suboptimal) app::require_converged(plan);
   dir.write_plan(plan);

@@ -36,6 +36,12 @@ planner::Plan plan(const PlanSpec& spec, const Progress& progress) {
   return plan;
 }
 
+planner::DerivativeReport check_derivatives(const PlanSpec& spec) {
+  const scenarios::Route route(scenarios::load_scenario(spec.scenario));
+  planner::PlanningProblem problem(planner::integral_setup(route, planner_options(spec, route)));
+  return planner::check_derivatives(problem, problem.initial_guess(), Eigen::VectorXd::Ones(problem.num_constraints()));
+}
+
 void require_converged(const planner::Plan& plan) {
   if (!plan.solver.success)
     throw PlanningFailure("planning did not converge (" + plan.solver.status + ": " + plan.solver.message +

@@ -4,6 +4,7 @@
 // the same inputs give the same results whichever way they arrive.
 #include "calmride/drives/drive_log.hpp"
 #include "calmride/output/run_directory.hpp"
+#include "calmride/planner/derivative_check.hpp"
 #include "calmride/planner/receding.hpp"
 #include "calmride/render/video.hpp"
 #include "calmride/scenarios/route.hpp"
@@ -40,6 +41,9 @@ planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::R
 // Loads the scenario and plans. The plan's solver report says whether it
 // converged; it carries its scenario source so its route can be reloaded.
 planner::Plan plan(const PlanSpec& spec, const Progress& progress = {});
+// The planning problem's derivatives against finite differences, at the initial
+// guess of the spec's whole-route problem with unit multipliers (plan --check-derivatives).
+planner::DerivativeReport check_derivatives(const PlanSpec& spec);
 // Throws PlanningFailure unless the plan converged.
 void require_converged(const planner::Plan& plan);
 

@@ -5,7 +5,8 @@ add_library(calmride_planner
   src/options.cpp
   src/plan.cpp
   src/integral.cpp
-  src/receding.cpp)
+  src/receding.cpp
+  src/derivative_check.cpp)
 target_include_directories(calmride_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(calmride_planner PUBLIC calmride_scenarios Eigen3::Eigen PRIVATE calmride_warnings)

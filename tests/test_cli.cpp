@@ -313,3 +313,12 @@ TEST(Cli, RunPlansWhatPlanPlans) {
   const nlohmann::json a = read_json(dir / "plan" / "summary.json"), b = read_json(dir / "a12-exit-ms-integral-69s" / "summary.json");
   for (const char* key : {"d_ms", "d_ma", "weight", "travel_time_s"}) EXPECT_EQ(a[key], b[key]) << key;
 }
+
+TEST(Cli, PlanChecksDerivativesOnRequest) {
+  const Result r = run("-q plan --scenario s-bend --objective ms --weight 1 --check-derivatives --out " + scratch("dercheck").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::size_t at = r.out.find("derivatives   max relative error: gradient ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const double gradient_error = std::stod(r.out.substr(at + std::string("derivatives   max relative error: gradient ").size()));
+  EXPECT_LT(gradient_error, 1e-6);
+}

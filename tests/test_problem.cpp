@@ -1,5 +1,6 @@
 // The NLP formulation: every derivative against central finite differences,
 // structure declared once, objective against an independent evaluation.
+#include "calmride/planner/derivative_check.hpp"
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/kinematics.hpp"
 #include "calmride/planner/problem.hpp"
@@ -38,8 +39,6 @@ Eigen::VectorXd perturbed_point(PlanningProblem& p, unsigned seed) {
   return x;
 }
 
-double relative_error(double a, double b) { return std::abs(a - b) / std::max(1.0, std::max(std::abs(a), std::abs(b))); }
-
 }  // namespace
 
 TEST(Jet, DerivativesMatchFiniteDifferences) {
@@ -69,25 +68,19 @@ TEST(Jet, DerivativesMatchFiniteDifferences) {
 
 class ProblemDerivatives : public ::testing::TestWithParam<Objective> {};
 
-TEST_P(ProblemDerivatives, GradientMatchesFiniteDifferences) {
+// Gradient, Jacobian and Hessian of the Lagrangian against finite differences
+// (structural zeros included), at a point off the constraint manifold.
+TEST_P(ProblemDerivatives, AllDerivativesMatchFiniteDifferences) {
   PlanningProblem p = make_problem(GetParam());
-  Eigen::VectorXd x = perturbed_point(p, 1);
-  const int n = p.num_variables();
-  Eigen::VectorXd grad(n);
-  p.set_point(x.data());
-  p.gradient(grad.data());
-  double worst = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const double h = 1e-6 * std::max(1.0, std::abs(x(i)));
-    Eigen::VectorXd xp = x, xm = x;
-    xp(i) += h, xm(i) -= h;
-    p.set_point(xp.data());
-    const double fp = p.objective();
-    p.set_point(xm.data());
-    const double fm = p.objective();
-    worst = std::max(worst, relative_error(grad(i), (fp - fm) / (2 * h)));
-  }
-  EXPECT_LT(worst, 1e-6) << "max relative gradient error";
+  const Eigen::VectorXd x = perturbed_point(p, 3);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  Eigen::VectorXd lambda(p.num_constraints());
+  for (int r = 0; r < lambda.size(); ++r) lambda(r) = u(rng);
+  const DerivativeReport report = check_derivatives(p, x, lambda, 0.7);
+  EXPECT_LT(report.gradient.max_error, 1e-6) << report.brief_report();
+  EXPECT_LT(report.jacobian.max_error, 1e-6) << report.brief_report();
+  EXPECT_LT(report.hessian.max_error, 1e-5) << report.brief_report();
 }
 
 TEST(Problem, MaHasNoConstraints) {
@@ -97,71 +90,44 @@ TEST(Problem, MaHasNoConstraints) {
   EXPECT_EQ(p.num_variables(), 2 * p.stations());
 }
 
-TEST(Problem, JacobianMatchesFiniteDifferences) {
-  PlanningProblem p = make_problem(Objective::ms);
-  const int n = p.num_variables(), m = p.num_constraints();
-  Eigen::VectorXd x = perturbed_point(p, 2);
-  const auto& structure = p.jacobian_structure();
-  std::vector<double> values(structure.size());
-  p.set_point(x.data());
-  p.jacobian(values.data());
-  Eigen::MatrixXd analytic = Eigen::MatrixXd::Zero(m, n);
-  for (std::size_t e = 0; e < structure.size(); ++e) analytic(structure[e].row, structure[e].col) += values[e];
-  double worst = 0.0;
-  Eigen::VectorXd gp(m), gm(m);
-  for (int i = 0; i < n; ++i) {
-    const double h = 1e-6 * std::max(1.0, std::abs(x(i)));
-    Eigen::VectorXd xp = x, xm = x;
-    xp(i) += h, xm(i) -= h;
-    p.set_point(xp.data());
-    p.constraints(gp.data());
-    p.set_point(xm.data());
-    p.constraints(gm.data());
-    const Eigen::VectorXd fd = (gp - gm) / (2 * h);
-    for (int r = 0; r < m; ++r) worst = std::max(worst, relative_error(analytic(r, i), fd(r)));
+// The checker itself: exact derivatives pass, a wrong Hessian entry is found and located.
+class TinyNlp final : public Nlp {  // f = x0^2 x1, g = x0 + sin(x1)
+ public:
+  explicit TinyNlp(double hessian_error) : error_(hessian_error) {}
+  int num_variables() const override { return 2; }
+  int num_constraints() const override { return 1; }
+  void bounds(Eigen::VectorXd&, Eigen::VectorXd&, Eigen::VectorXd&, Eigen::VectorXd&) const override {}
+  Eigen::VectorXd initial_guess() const override { return Eigen::Vector2d(1.0, 1.0); }
+  const std::vector<MatrixEntry>& jacobian_structure() const override { return jac_; }
+  const std::vector<MatrixEntry>& hessian_structure() const override { return hess_; }
+  void set_point(const double* x) override { x_[0] = x[0], x_[1] = x[1]; }
+  double objective() override { return x_[0] * x_[0] * x_[1]; }
+  void gradient(double* g) override { g[0] = 2 * x_[0] * x_[1], g[1] = x_[0] * x_[0]; }
+  void constraints(double* g) override { g[0] = x_[0] + std::sin(x_[1]); }
+  void jacobian(double* v) override { v[0] = 1.0, v[1] = std::cos(x_[1]); }
+  void hessian(double sigma, const double* lambda, double* v) override {
+    v[0] = sigma * 2 * x_[1];                           // (0, 0)
+    v[1] = sigma * 2 * x_[0] + error_;                  // (1, 0)
+    v[2] = -lambda[0] * std::sin(x_[1]);                // (1, 1)
   }
-  EXPECT_LT(worst, 1e-6) << "max relative Jacobian error (structural zeros included)";
-}
 
-TEST_P(ProblemDerivatives, HessianOfLagrangianMatchesFiniteDifferences) {
-  PlanningProblem p = make_problem(GetParam());
-  const int n = p.num_variables(), m = p.num_constraints();
-  Eigen::VectorXd x = perturbed_point(p, 3);
-  std::mt19937 rng(4);
-  std::uniform_real_distribution<double> u(-2.0, 2.0);
-  Eigen::VectorXd lambda(m);
-  for (int r = 0; r < m; ++r) lambda(r) = u(rng);
-  const double sigma = 0.7;
-  // Gradient of the Lagrangian from the (already checked) gradient and Jacobian.
-  auto lagrangian_gradient = [&](const Eigen::VectorXd& at) {
-    Eigen::VectorXd g(n);
-    p.set_point(at.data());
-    p.gradient(g.data());
-    g *= sigma;
-    std::vector<double> jac(p.jacobian_structure().size());
-    p.jacobian(jac.data());
-    for (std::size_t e = 0; e < jac.size(); ++e)
-      g(p.jacobian_structure()[e].col) += lambda(p.jacobian_structure()[e].row) * jac[e];
-    return g;
-  };
-  std::vector<double> values(p.hessian_structure().size());
-  p.set_point(x.data());
-  p.hessian(sigma, lambda.data(), values.data());
-  Eigen::MatrixXd analytic = Eigen::MatrixXd::Zero(n, n);
-  for (std::size_t e = 0; e < values.size(); ++e) {
-    const MatrixEntry& entry = p.hessian_structure()[e];
-    analytic(entry.row, entry.col) += values[e];
-    if (entry.row != entry.col) analytic(entry.col, entry.row) += values[e];
-  }
-  double worst = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const double h = 1e-6 * std::max(1.0, std::abs(x(i)));
-    Eigen::VectorXd xp = x, xm = x;
-    xp(i) += h, xm(i) -= h;
-    const Eigen::VectorXd fd = (lagrangian_gradient(xp) - lagrangian_gradient(xm)) / (2 * h);
-    for (int r = 0; r < n; ++r) worst = std::max(worst, relative_error(analytic(r, i), fd(r)));
-  }
-  EXPECT_LT(worst, 1e-5) << "max relative Hessian error (structural zeros included)";
+ private:
+  double error_, x_[2] = {0, 0};
+  std::vector<MatrixEntry> jac_{{0, 0}, {0, 1}}, hess_{{0, 0}, {1, 0}, {1, 1}};
+};
+
+TEST(DerivativeChecker, PassesExactDerivativesAndLocatesAWrongEntry) {
+  const Eigen::Vector2d x(0.8, -1.3);
+  const Eigen::VectorXd lambda = Eigen::VectorXd::Constant(1, 0.6);
+  TinyNlp exact(0.0);
+  EXPECT_LT(check_derivatives(exact, x, lambda, 0.9).max_error(), 1e-8);
+  TinyNlp wrong(0.05);
+  const DerivativeReport r = check_derivatives(wrong, x, lambda, 0.9);
+  EXPECT_LT(r.gradient.max_error, 1e-8);
+  EXPECT_LT(r.jacobian.max_error, 1e-8);
+  EXPECT_NEAR(r.hessian.max_error, 0.05 / std::max(1.0, std::abs(r.hessian.analytic)), 1e-6);
+  EXPECT_EQ(std::min(r.hessian.row, r.hessian.col), 0);
+  EXPECT_EQ(std::max(r.hessian.row, r.hessian.col), 1);
 }
 
 TEST_P(ProblemDerivatives, SparsityIsDeclaredOnceLowerTriangularAndUnique) {
