@@ -1,6 +1,7 @@
 // Rendering with real pixels: the car and the road where the camera math puts
 // them, plotted curves through the expected pixels, the overlay clear of the
 // car, MP4 output checked with ffprobe, identical frames for identical inputs.
+#include "calmride/output/files.hpp"
 #include "calmride/output/run_directory.hpp"
 #include "calmride/planner/integral.hpp"
 #include "calmride/render/offscreen.hpp"
@@ -205,4 +206,25 @@ TEST(Figures, PngSvgAndPdfAreWrittenWhole) {
   cairo_surface_destroy(png);
   EXPECT_THROW(write_figure({a}, dir / "figure.bmp"), InputError);
   for (const auto& entry : fs::directory_iterator(dir)) EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos);
+}
+
+// The renderer draws the car that was driven (vehicle.json), not a fixed one:
+// a 6 m long body reaches a point 2.6 m ahead of the CoG, the default 4.5 m one does not.
+TEST(Render, DrawsTheVehicleOfTheRunDirectory) {
+  auto bonnet_is_red = [](const RunData& run) {
+    auto context = create_offscreen_context(640, 480);
+    FrameComposer composer(run, *context, CameraKind::top);
+    composer.compose(2.0, 0.0);
+    const auto at = composer.camera().project(run.pose_at(2.0).position + Eigen::Vector3d(2.6, 0.0, 0.57), 640, 480);
+    const Pixel p = pixel(*context, at->x(), at->y());
+    return p.r > 120 && p.r > 2 * p.g;
+  };
+  const fs::path dir = write_run("s-bend", 10.0, "vehicle");
+  EXPECT_FALSE(bonnet_is_red(load_run(dir)));
+  vehicle::VehicleParams long_car;
+  long_car.body_length = 6.0;
+  output::write_json_atomic(output::RunDirectory(dir).vehicle_json(), vehicle::to_json(long_car));
+  const RunData run = load_run(dir);
+  EXPECT_EQ(run.vehicle.body_length, 6.0);
+  EXPECT_TRUE(bonnet_is_red(run));
 }

@@ -106,10 +106,12 @@ Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, 
 
 struct SceneRenderer::Impl {
   GLuint static_list = 0;
-  double wheel_radius = 0.35, wheel_width = 0.22, track = 1.62, a = 1.2, b = 1.48, body_width = 1.87, cog_height = 0.6;
+  vehicle::VehicleParams car;    // the car that was driven
+  double wheel_width = 0.22;     // m, drawing only
 };
 
 SceneRenderer::SceneRenderer(const RunData& run) : impl_(std::make_unique<Impl>()) {
+  impl_->car = run.vehicle;
   impl_->static_list = glGenLists(1);
   glNewList(impl_->static_list, GL_COMPILE);
   // Ground.
@@ -253,13 +255,15 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
   glRotated(pose.roll * (1.0 / core::kDegree), 1, 0, 0);
   glColor3fv(body_colour);
   glPushMatrix();
-  glTranslated(-0.14, 0.0, 0.22);  // body from 0.45 m above the road: the wheels show below it
-  box(4.5, impl_->body_width, 0.70);
+  const vehicle::VehicleParams& car = impl_->car;
+  const double body_centre = (car.cog_to_front - car.cog_to_rear()) / 2.0;  // m ahead of the CoG
+  glTranslated(body_centre, 0.0, 0.22);  // body from 0.45 m above the road: the wheels show below it
+  box(car.body_length, car.body_width, 0.70);
   glPopMatrix();
   glColor3f(0.16f, 0.20f, 0.28f);  // glasshouse
   glPushMatrix();
-  glTranslated(-0.40, 0.0, 0.82);
-  box(2.5, impl_->body_width - 0.14, 0.50);
+  glTranslated(body_centre - 0.26, 0.0, 0.82);
+  box(car.body_length - 2.0, car.body_width - 0.14, 0.50);  // cabin 2 m shorter than the body
   glPopMatrix();
   glPopMatrix();
 
@@ -275,12 +279,12 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
       m.topLeftCorner<3, 3>() = r;
       glMultMatrixd(m.data());
     } else {
-      const double lx = i < 2 ? impl_->a : -impl_->b, ly = (i % 2 == 0 ? 0.5 : -0.5) * impl_->track;
+      const double lx = i < 2 ? car.cog_to_front : -car.cog_to_rear(), ly = (i % 2 == 0 ? 0.5 : -0.5) * car.track_width;
       glTranslated(pose.position.x(), pose.position.y(), 0.0);
       glRotated(pose.heading * (1.0 / core::kDegree), 0, 0, 1);
-      glTranslated(lx, ly, impl_->wheel_radius);
+      glTranslated(lx, ly, car.wheel_radius);
     }
-    wheel(impl_->wheel_radius, impl_->wheel_width);
+    wheel(car.wheel_radius, impl_->wheel_width);
     glPopMatrix();
   }
   glFinish();

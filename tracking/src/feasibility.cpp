@@ -74,7 +74,8 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   if (!log.completed) r.reasons.push_back("the closed-loop run stopped early at t = " + number_text(log.stop_time) + " s: " + log.stop_text());
   std::vector<double> lat, head, speed;
   const double steer_rate_limit = 0.98 * p.max_steer_rate;
-  const double body_front = (p.cog_to_front - p.cog_to_rear()) / 2.0 + 2.25, body_rear = (p.cog_to_front - p.cog_to_rear()) / 2.0 - 2.25;
+  const double body_front = (p.cog_to_front - p.cog_to_rear()) / 2.0 + p.body_length / 2.0,
+               body_rear = (p.cog_to_front - p.cog_to_rear()) / 2.0 - p.body_length / 2.0;
   const scenarios::Polyline lane = scenarios::centre_line(route);
   std::size_t hint = 0;
   double sat_steer = 0, sat_rate = 0, sat_drive = 0, sat_brake = 0, total = 0;

@@ -89,7 +89,7 @@ struct Vehicle::Impl {
 
   Impl(const VehicleParams& params, Model m, double step, double x, double y, double heading, double speed)
       : p(params), model(m), dt(step),
-        body_shape(btVector3(btScalar(2.25), btScalar(params.body_width / 2.0), btScalar(0.5))),
+        body_shape(btVector3(btScalar(params.body_length / 2.0), btScalar(params.body_width / 2.0), btScalar(0.5))),
         steer(step, params.steer_time_constant, params.steer_dead_time, params.max_steer_rate, 0.0, 1e-6),
         drive(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0, 1.0),
         brake(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0, 1.0) {
@@ -105,7 +105,7 @@ struct Vehicle::Impl {
     btTransform box_offset = btTransform::getIdentity();
     box_offset.setOrigin(btVector3(btScalar((p.cog_to_front - p.cog_to_rear()) / 2.0), 0, btScalar(0.25)));
     chassis_shape.addChildShape(box_offset, &body_shape);
-    const double length = 4.5, height = 1.0;
+    const double length = p.body_length, height = 1.0;
     const btVector3 inertia(btScalar(p.mass * (p.body_width * p.body_width + height * height) / 12.0),
                             btScalar(p.mass * (length * length + height * height) / 12.0), btScalar(p.yaw_inertia));
     btTransform start = btTransform::getIdentity();

@@ -47,6 +47,8 @@ void validate(const VehicleParams& p, const std::string& source) {
   if (p.cog_to_front >= p.wheelbase)
     throw InputError(source, "cog_to_front", number_text(p.cog_to_front),
                      "must be less than wheelbase = " + number_text(p.wheelbase));
+  if (p.body_length <= p.wheelbase)
+    throw InputError(source, "body_length", number_text(p.body_length), "must exceed wheelbase = " + number_text(p.wheelbase));
   if (p.track_width > p.body_width)
     throw InputError(source, "track_width", number_text(p.track_width),
                      "must not exceed body_width = " + number_text(p.body_width));

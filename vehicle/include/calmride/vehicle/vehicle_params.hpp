@@ -17,6 +17,7 @@ struct VehicleParams {
   double cog_to_front = 1.20;      // m, CoG to front axle
   double track_width = 1.62;       // m
   double body_width = 1.87;        // m
+  double body_length = 4.5;        // m, centred between the axles (the one source of the car's size)
   double wheel_radius = 0.35;      // m
   double max_steer = 0.61;         // rad at the road wheels (~35 deg)
   double max_steer_rate = 0.70;    // rad/s at the road wheels
@@ -68,6 +69,7 @@ void visit_fields(Self& p, Visitor&& v) {
   v("cog_to_front", p.cog_to_front, Rule::positive);
   v("track_width", p.track_width, Rule::positive);
   v("body_width", p.body_width, Rule::positive);
+  v("body_length", p.body_length, Rule::positive);
   v("wheel_radius", p.wheel_radius, Rule::positive);
   v("max_steer", p.max_steer, Rule::positive);
   v("max_steer_rate", p.max_steer_rate, Rule::positive);
