@@ -298,32 +298,38 @@ void run_command(const std::string& root, const TrackArgs& track_args, const Ren
   std::cout << "run directory " << dir.path().string() << "\n";
 }
 
-void add_study_commands(CLI::App& app, const Common& common) {
-  static std::string sweep_config, sweep_out = "output/sweep", sweep_shard = "0/1";
-  static int sweep_jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+// The values of the study commands' flags (they live as long as the parser).
+struct StudyArgs {
+  std::string sweep_config, sweep_out = "output/sweep", sweep_shard = "0/1";
+  int sweep_jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<std::string> merge_dirs;
+  std::string merge_out, report_dir, report_out;
+  std::string tune_plan, tune_controller = "stanley", tune_model = "tire", tune_space, tune_out;
+  sweep::TuneOptions tune_options;
+};
+
+void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
   auto* sweep_cmd = app.add_subcommand("sweep", "run a parameter sweep (plans, optionally tracked) into DIR/results.csv");
-  sweep_cmd->add_option("--config", sweep_config, "sweep config JSON (docs/STUDIES.md)")->required()->check(CLI::ExistingFile);
-  sweep_cmd->add_option("--jobs", sweep_jobs, "runs at a time (default: all cores)")->check(CLI::PositiveNumber);
-  sweep_cmd->add_option("--shard", sweep_shard, "run only shard I of N (I/N), for batch schedulers")->capture_default_str();
-  sweep_cmd->add_option("--out", sweep_out, "sweep directory")->capture_default_str();
-  sweep_cmd->callback([&common] {
-    const std::vector<sweep::RunSpec> all = sweep::expand(read_json_file(sweep_config), sweep_config);
-    const std::vector<sweep::RunSpec> mine = sweep::select_shard(all, sweep::parse_shard(sweep_shard, kCommandLine));
-    const sweep::SweepSummary s = sweep::run_sweep(mine, sweep_out, sweep_jobs, common.status_line());
+  sweep_cmd->add_option("--config", a.sweep_config, "sweep config JSON (docs/STUDIES.md)")->required()->check(CLI::ExistingFile);
+  sweep_cmd->add_option("--jobs", a.sweep_jobs, "runs at a time (default: all cores)")->check(CLI::PositiveNumber);
+  sweep_cmd->add_option("--shard", a.sweep_shard, "run only shard I of N (I/N), for batch schedulers")->capture_default_str();
+  sweep_cmd->add_option("--out", a.sweep_out, "sweep directory")->capture_default_str();
+  sweep_cmd->callback([&a, &common] {
+    const std::vector<sweep::RunSpec> all = sweep::expand(read_json_file(a.sweep_config), a.sweep_config);
+    const std::vector<sweep::RunSpec> mine = sweep::select_shard(all, sweep::parse_shard(a.sweep_shard, kCommandLine));
+    const sweep::SweepSummary s = sweep::run_sweep(mine, a.sweep_out, a.sweep_jobs, common.status_line());
     common.end_status_line();
     std::cout << "sweep         " << s.total << " runs in this shard (" << all.size() << " in all): " << s.done << " done, " << s.failed
               << " failed, " << s.skipped << " already had results; " << fixed(s.wall_s, 1) << " s\n"
-              << "written       " << (fs::path(sweep_out) / "results.csv").string() << "\n";
+              << "written       " << (fs::path(a.sweep_out) / "results.csv").string() << "\n";
   });
 
-  static std::vector<std::string> merge_dirs;
-  static std::string merge_out;
   auto* merge_cmd = app.add_subcommand("merge", "join shard directories of a sweep; report missing and duplicate runs");
-  merge_cmd->add_option("dirs", merge_dirs, "shard directories")->required();
-  merge_cmd->add_option("--out", merge_out, "directory for the merged results.csv")->required();
-  merge_cmd->callback([] {
-    const sweep::MergeReport r = sweep::merge(std::vector<fs::path>(merge_dirs.begin(), merge_dirs.end()), merge_out);
-    std::cout << "merged        " << r.runs << " runs into " << (fs::path(merge_out) / "results.csv").string() << "\n";
+  merge_cmd->add_option("dirs", a.merge_dirs, "shard directories")->required();
+  merge_cmd->add_option("--out", a.merge_out, "directory for the merged results.csv")->required();
+  merge_cmd->callback([&a] {
+    const sweep::MergeReport r = sweep::merge(std::vector<fs::path>(a.merge_dirs.begin(), a.merge_dirs.end()), a.merge_out);
+    std::cout << "merged        " << r.runs << " runs into " << (fs::path(a.merge_out) / "results.csv").string() << "\n";
     std::cout << "missing       " << r.missing.size() << (r.missing.empty() ? "" : ":");
     for (const auto& id : r.missing) std::cout << " " << id;
     std::cout << "\nduplicates    " << r.duplicates.size() << (r.duplicates.empty() ? "" : ":");
@@ -331,29 +337,26 @@ void add_study_commands(CLI::App& app, const Common& common) {
     std::cout << "\n";
   });
 
-  static std::string report_dir, report_out;
   auto* report_cmd = app.add_subcommand("report", "figures and markdown tables of a sweep's results (the paper's studies)");
-  report_cmd->add_option("--results", report_dir, "sweep directory")->required();
-  report_cmd->add_option("--out", report_out, "directory for the report (default: the sweep directory)");
-  report_cmd->callback([] {
-    const sweep::ReportFiles r = sweep::write_report(report_dir, report_out.empty() ? report_dir : report_out);
+  report_cmd->add_option("--results", a.report_dir, "sweep directory")->required();
+  report_cmd->add_option("--out", a.report_out, "directory for the report (default: the sweep directory)");
+  report_cmd->callback([&a] {
+    const sweep::ReportFiles r = sweep::write_report(a.report_dir, a.report_out.empty() ? a.report_dir : a.report_out);
     std::cout << "report        " << r.runs << " runs\n";
     for (const fs::path& f : r.files) std::cout << "written       " << f.string() << "\n";
   });
 
-  static std::string tune_plan, tune_controller = "stanley", tune_model = "tire", tune_space, tune_out;
-  static sweep::TuneOptions tune_options;
   auto* tune_cmd = app.add_subcommand("tune", "search a controller's gains with the closed loop; writes gains.json usable by track --gains");
-  tune_cmd->add_option("--plan", tune_plan, "run directory with the plan to track")->required();
-  tune_cmd->add_option("--controller", tune_controller, "stanley, pure-pursuit or lqr")->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))->capture_default_str();
-  tune_cmd->add_option("--model", tune_model, "raycast or tire")->check(CLI::IsMember({"raycast", "tire"}))->capture_default_str();
-  tune_cmd->add_option("--space", tune_space, "search space JSON (default: the controller's two main gains)")->check(CLI::ExistingFile);
-  tune_cmd->add_option("--method", tune_options.method, "grid or nelder-mead")->check(CLI::IsMember({"grid", "nelder-mead"}))->capture_default_str();
-  tune_cmd->add_option("--metric", tune_options.metric, "rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap")->capture_default_str();
-  tune_cmd->add_option("--max-evaluations", tune_options.max_evaluations, "Nelder-Mead budget")->capture_default_str();
-  tune_cmd->add_flag("--robust", tune_options.robust, "optimise the worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%");
-  tune_cmd->add_option("--out", tune_out, "directory for gains.json, tune.csv and figure_tune.png")->required();
-  tune_cmd->callback([&common] { tune_command(tune_plan, tune_controller, tune_model, tune_space, tune_options, tune_out, common); });
+  tune_cmd->add_option("--plan", a.tune_plan, "run directory with the plan to track")->required();
+  tune_cmd->add_option("--controller", a.tune_controller, "stanley, pure-pursuit or lqr")->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))->capture_default_str();
+  tune_cmd->add_option("--model", a.tune_model, "raycast or tire")->check(CLI::IsMember({"raycast", "tire"}))->capture_default_str();
+  tune_cmd->add_option("--space", a.tune_space, "search space JSON (default: the controller's two main gains)")->check(CLI::ExistingFile);
+  tune_cmd->add_option("--method", a.tune_options.method, "grid or nelder-mead")->check(CLI::IsMember({"grid", "nelder-mead"}))->capture_default_str();
+  tune_cmd->add_option("--metric", a.tune_options.metric, "rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap")->capture_default_str();
+  tune_cmd->add_option("--max-evaluations", a.tune_options.max_evaluations, "Nelder-Mead budget")->capture_default_str();
+  tune_cmd->add_flag("--robust", a.tune_options.robust, "optimise the worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%");
+  tune_cmd->add_option("--out", a.tune_out, "directory for gains.json, tune.csv and figure_tune.png")->required();
+  tune_cmd->callback([&a, &common] { tune_command(a.tune_plan, a.tune_controller, a.tune_model, a.tune_space, a.tune_options, a.tune_out, common); });
 }
 
 int run_cli(int argc, char** argv) {
@@ -433,7 +436,8 @@ int run_cli(int argc, char** argv) {
   eval_cmd->add_option("--compare", eval_compare, "a sweep directory: place the drive on its integral planners' trade-off curves");
   eval_cmd->callback([&] { evaluate_command(eval_log, eval_scenario, eval_out, eval_compare); });
 
-  add_study_commands(app, common);
+  StudyArgs study_args;
+  add_study_commands(app, study_args, common);
 
   std::string run_root = "output";
   TrackArgs run_track;
