@@ -77,7 +77,7 @@ struct PlanArgs {
     s.request.preview_time = preview_time, s.request.sampling_time = sampling_time;
     s.request.warm_start = !cold_start;
     s.request.target_time = target_time;
-    s.request.source = s.source = kCommandLine;
+    s.source = kCommandLine;
     return s;
   }
 };
@@ -152,10 +152,9 @@ void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
 void track_command(const TrackArgs& args) {
   const output::RunDirectory from(args.plan_dir), to(args.out.empty() ? args.plan_dir : args.out);
   const app::TrackSpec spec = args.spec();
-  const planner::Plan plan = from.read_plan();
-  const scenarios::Route route = app::route_of(plan, from.summary_json().string());
+  const app::PlanOnRoute p = app::load_plan(from);
   output::check_output_directory(to.path());
-  const app::TrackResult result = app::track(plan, route, spec);
+  const app::TrackResult result = app::track(p.plan, p.route, spec);
   to.write_tracking(result.log, result.report, spec.vehicle);
   std::cout << app::brief_report(result, to);
 }
@@ -260,15 +259,13 @@ void evaluate_command(const std::string& log_file, const std::string& scenario, 
 
 void tune_command(const std::string& plan_dir, const std::string& controller, const std::string& model, const std::string& space_file,
                   sweep::TuneOptions options, const std::string& out, const Common& common) {
-  const output::RunDirectory from(plan_dir);
-  const planner::Plan plan = from.read_plan();
-  const scenarios::Route route = app::route_of(plan, from.summary_json().string());
+  const app::PlanOnRoute p = app::load_plan(output::RunDirectory(plan_dir));
   options.source = kCommandLine;
   options.controller = tracking::parse_controller(controller, kCommandLine);
   options.model = vehicle::parse_model(model, kCommandLine);
   if (!space_file.empty()) options.space = sweep::read_space(space_file);
   const std::vector<sweep::TuneParam> space = options.space.empty() ? sweep::default_space(options.controller) : options.space;
-  const sweep::TuneResult r = sweep::tune(plan, route, options, common.status_line());
+  const sweep::TuneResult r = sweep::tune(p.plan, p.route, options, common.status_line());
   common.end_status_line();
   const fs::path dir(out);
   sweep::write_tune_outputs(r, space, options, dir, "tuning " + controller + " on " + model + (options.robust ? " (robust)" : ""));
@@ -296,6 +293,40 @@ void run_command(const std::string& root, const TrackArgs& track_args, const Ren
             << outcome.figure->string() << "\n";
   if (outcome.video) std::cout << app::brief_report(*outcome.video, *steps.video);
   std::cout << "run directory " << dir.path().string() << "\n";
+}
+
+// The values of the human-drive commands' flags.
+struct DriveArgs {
+  std::string synth_run, synth_out, synth_outage;
+  drives::SynthOptions synth;
+  std::string eval_log, eval_scenario = scenarios::default_scenario_name, eval_out, eval_compare;
+};
+
+void add_drive_commands(CLI::App& app, DriveArgs& a) {
+  auto* synth_cmd = app.add_subcommand("synth-log", "a realistic GPS + IMU log from a simulated drive (achieved.csv)");
+  synth_cmd->add_option("--run", a.synth_run, "run directory holding achieved.csv")->required();
+  synth_cmd->add_option("--gps-rate", a.synth.gps_rate, "GPS rate, Hz")->capture_default_str();
+  synth_cmd->add_option("--imu-rate", a.synth.imu_rate, "IMU rate, Hz")->capture_default_str();
+  synth_cmd->add_option("--gps-noise", a.synth.gps_noise, "GPS position noise, m (std per axis)")->capture_default_str();
+  synth_cmd->add_option("--imu-noise", a.synth.imu_noise, "IMU acceleration noise, m/s^2 (std)")->capture_default_str();
+  synth_cmd->add_option("--imu-bias", a.synth.imu_bias, "IMU acceleration bias, m/s^2 (both axes)")->capture_default_str();
+  synth_cmd->add_option("--outage", a.synth_outage, "GPS outage T0:T1, s (e.g. 20:35)");
+  synth_cmd->add_option("--seed", a.synth.seed, "random seed")->capture_default_str();
+  synth_cmd->add_option("--out", a.synth_out, "log file to write (CSV)")->required();
+  synth_cmd->callback([&a] {
+    if (!a.synth_outage.empty()) a.synth.outage = parse_interval(a.synth_outage, "outage");
+    drives::validate(a.synth, kCommandLine);
+    const tracking::SimLog log = output::RunDirectory(a.synth_run).read_log();
+    output::write_file_atomic(a.synth_out, drives::synth_log_csv(app::truth_of(log), a.synth, a.synth_run));
+    std::cout << "written       " << a.synth_out << "\n";
+  });
+
+  auto* eval_cmd = app.add_subcommand("evaluate", "reconstruct a human drive from a GPS + IMU log and score its comfort");
+  eval_cmd->add_option("--log", a.eval_log, "drive log CSV (docs/DRIVES.md)")->required()->check(CLI::ExistingFile);
+  eval_cmd->add_option("--scenario", a.eval_scenario, "the route driven (built-in name or file)")->capture_default_str();
+  eval_cmd->add_option("--out", a.eval_out, "directory for reconstructed.csv, summary.json and figure_fusion.png")->required();
+  eval_cmd->add_option("--compare", a.eval_compare, "a sweep directory: place the drive on its integral planners' trade-off curves");
+  eval_cmd->callback([&a] { evaluate_command(a.eval_log, a.eval_scenario, a.eval_out, a.eval_compare); });
 }
 
 // The values of the study commands' flags (they live as long as the parser).
@@ -408,33 +439,8 @@ int run_cli(int argc, char** argv) {
   plot_cmd->add_option("--out", plot_out, "directory for the figure (default: the run directory)");
   plot_cmd->callback([&] { plot_command(plot_run, plot_compare, plot_format, plot_out); });
 
-  std::string synth_run, synth_out, synth_outage;
-  drives::SynthOptions synth;
-  auto* synth_cmd = app.add_subcommand("synth-log", "a realistic GPS + IMU log from a simulated drive (achieved.csv)");
-  synth_cmd->add_option("--run", synth_run, "run directory holding achieved.csv")->required();
-  synth_cmd->add_option("--gps-rate", synth.gps_rate, "GPS rate, Hz")->capture_default_str();
-  synth_cmd->add_option("--imu-rate", synth.imu_rate, "IMU rate, Hz")->capture_default_str();
-  synth_cmd->add_option("--gps-noise", synth.gps_noise, "GPS position noise, m (std per axis)")->capture_default_str();
-  synth_cmd->add_option("--imu-noise", synth.imu_noise, "IMU acceleration noise, m/s^2 (std)")->capture_default_str();
-  synth_cmd->add_option("--imu-bias", synth.imu_bias, "IMU acceleration bias, m/s^2 (both axes)")->capture_default_str();
-  synth_cmd->add_option("--outage", synth_outage, "GPS outage T0:T1, s (e.g. 20:35)");
-  synth_cmd->add_option("--seed", synth.seed, "random seed")->capture_default_str();
-  synth_cmd->add_option("--out", synth_out, "log file to write (CSV)")->required();
-  synth_cmd->callback([&] {
-    if (!synth_outage.empty()) synth.outage = parse_interval(synth_outage, "outage");
-    drives::validate(synth, kCommandLine);
-    const tracking::SimLog log = output::RunDirectory(synth_run).read_log();
-    output::write_file_atomic(synth_out, drives::synth_log_csv(app::truth_of(log), synth, synth_run));
-    std::cout << "written       " << synth_out << "\n";
-  });
-
-  std::string eval_log, eval_scenario = scenarios::default_scenario_name, eval_out, eval_compare;
-  auto* eval_cmd = app.add_subcommand("evaluate", "reconstruct a human drive from a GPS + IMU log and score its comfort");
-  eval_cmd->add_option("--log", eval_log, "drive log CSV (docs/DRIVES.md)")->required()->check(CLI::ExistingFile);
-  eval_cmd->add_option("--scenario", eval_scenario, "the route driven (built-in name or file)")->capture_default_str();
-  eval_cmd->add_option("--out", eval_out, "directory for reconstructed.csv, summary.json and figure_fusion.png")->required();
-  eval_cmd->add_option("--compare", eval_compare, "a sweep directory: place the drive on its integral planners' trade-off curves");
-  eval_cmd->callback([&] { evaluate_command(eval_log, eval_scenario, eval_out, eval_compare); });
+  DriveArgs drive_args;
+  add_drive_commands(app, drive_args);
 
   StudyArgs study_args;
   add_study_commands(app, study_args, common);

@@ -30,7 +30,9 @@ planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::R
 planner::Plan plan(const PlanSpec& spec, const Progress& progress) {
   const scenarios::Route route(scenarios::load_scenario(spec.scenario));
   const planner::PlannerOptions options = planner_options(spec, route);
-  planner::Plan plan = planner::plan_route(route, options, spec.request, planner::IpoptSolver{}, progress);
+  planner::PlanRequest request = spec.request;
+  request.source = spec.source;
+  planner::Plan plan = planner::plan_route(route, options, request, planner::IpoptSolver{}, progress);
   const bool builtin = route.scenario().source.rfind("<built-in ", 0) == 0;
   plan.scenario_source = builtin ? spec.scenario : fs::absolute(spec.scenario).string();
   return plan;
@@ -53,6 +55,12 @@ scenarios::Route route_of(const planner::Plan& plan, const std::string& where) {
   return scenarios::Route(scenarios::load_scenario(plan.scenario_source));
 }
 
+PlanOnRoute load_plan(const output::RunDirectory& dir) {
+  planner::Plan plan = dir.read_plan();
+  scenarios::Route route = route_of(plan, dir.summary_json().string());
+  return {std::move(plan), std::move(route)};
+}
+
 TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec) {
   TrackResult r;
   r.log = tracking::simulate(plan, spec.vehicle, spec.model, spec.controller, spec.gains);
@@ -73,11 +81,11 @@ RunOutcome run(const RunSteps& steps, const output::RunDirectory& dir, const Pro
     outcome.plan = std::move(p);
   }
   if (steps.track) {
-    const planner::Plan p = outcome.plan ? *outcome.plan : dir.read_plan();
-    outcome.tracked = track(p, route_of(p, dir.summary_json().string()), *steps.track);
+    const PlanOnRoute p = load_plan(dir);
+    outcome.tracked = track(p.plan, p.route, *steps.track);
     dir.write_tracking(outcome.tracked->log, outcome.tracked->report, steps.track->vehicle);
   }
-  if (steps.figure || steps.video) {
+  if (steps.figure || steps.video) {  // drawn from the files, as `calmride plot` and `render` draw them
     const render::RunData data = render::load_run(dir.path());
     if (steps.figure) {
       outcome.figure = dir.path() / "figure_motion.png";

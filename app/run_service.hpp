@@ -31,7 +31,7 @@ struct PlanSpec {
   planner::PlanRequest request;     // mode, Tp/Ts, warm start, target time
   std::optional<double> weight;     // W (with a target time: where the search starts)
   std::string options_file;         // planner options JSON, applied over the scenario's "planner" object
-  std::string source = "command line";  // names the origin of these fields in messages
+  std::string source = "plan request";  // names the origin of these fields (and of request's) in messages
 };
 
 // The planner options a spec means: defaults, then the scenario's "planner"
@@ -50,6 +50,13 @@ void require_converged(const planner::Plan& plan);
 // The route a plan was made on; `where` names the plan in messages.
 scenarios::Route route_of(const planner::Plan& plan, const std::string& where);
 
+// A run directory's plan and the route it was made on.
+struct PlanOnRoute {
+  planner::Plan plan;
+  scenarios::Route route;
+};
+PlanOnRoute load_plan(const output::RunDirectory& dir);
+
 struct TrackSpec {
   tracking::Controller controller = tracking::Controller::stanley;
   vehicle::Model model = vehicle::Model::tire;
@@ -67,7 +74,7 @@ TrackResult track(const planner::Plan& plan, const scenarios::Route& route, cons
 // Whole steps on run directories.
 struct RunSteps {
   std::optional<PlanSpec> plan;    // plan into the directory (else it must hold a plan)
-  std::optional<TrackSpec> track;  // then track it
+  std::optional<TrackSpec> track;  // then track it (the plan as written, like `calmride track`)
   bool figure = false;             // then figure_motion.png
   std::optional<render::VideoOptions> video;  // then video (mp4 / frames as the options say)
 };

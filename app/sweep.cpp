@@ -194,7 +194,7 @@ nlohmann::json execute_run(const RunSpec& run) {
     spec.weight = run.weight;
     spec.request.mode = run.mode, spec.request.preview_time = run.tp, spec.request.sampling_time = run.ts;
     spec.request.target_time = run.target_time;
-    spec.source = "run " + run.id();
+    spec.source = "run " + run.id();  // also names the request
     const planner::Plan plan = app::plan(spec);
     const planner::ComfortMetrics& m = plan.metrics;
     result.update({{"status", plan.solver.success ? "ok" : "not_converged"}, {"solver_status", plan.solver.status},

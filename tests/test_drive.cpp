@@ -79,7 +79,7 @@ TEST(Kalman1D, PredictionIsExactKinematicsAndCovarianceGrowsAsDerived) {
 TEST(DriveReconstruction, SyntheticLogOfAKnownDriveWithAndWithoutAnOutage) {
   const scenarios::Route route(scenarios::load_scenario("a12-exit"));
   const SimLog& truth = known_drive();
-  ASSERT_TRUE(truth.completed) << truth.stop_text();
+  ASSERT_TRUE(truth.completed()) << truth.stop_text();
   const planner::ComfortMetrics expected = truth_metrics(truth);
   for (bool outage : {false, true}) {
     SynthOptions o;

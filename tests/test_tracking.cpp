@@ -45,7 +45,7 @@ TEST_P(Controllers, ConvergeOnAStraightFromAnInitialOffset) {
   SimOptions o;
   o.initial_offset = 1.0;
   const SimLog log = simulate(centre_plan(route, 10.0), vehicle::VehicleParams{}, vehicle::Model::tire, GetParam(), Gains{}, o);
-  ASSERT_TRUE(log.completed) << log.stop_text();
+  ASSERT_TRUE(log.completed()) << log.stop_text();
   EXPECT_NEAR(log.rows.front().lat_error, 1.0, 0.05);
   for (std::size_t k = log.rows.size() - 500; k < log.rows.size(); ++k) EXPECT_LT(std::abs(log.rows[k].lat_error), 0.05);
 }
@@ -55,7 +55,7 @@ TEST_P(Controllers, ConvergeOnACircleFromAnInitialOffset) {
   SimOptions o;
   o.initial_offset = -0.8;
   const SimLog log = simulate(centre_plan(route, 10.0), vehicle::VehicleParams{}, vehicle::Model::tire, GetParam(), Gains{}, o);
-  ASSERT_TRUE(log.completed) << log.stop_text();
+  ASSERT_TRUE(log.completed()) << log.stop_text();
   double ay = 0.0;
   for (std::size_t k = log.rows.size() - 200; k < log.rows.size(); ++k) {
     EXPECT_LT(std::abs(log.rows[k].lat_error), 0.1);

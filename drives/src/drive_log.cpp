@@ -20,7 +20,6 @@ constexpr double kDeg = core::kDegree;
 
 DriveLog read_drive_log(const std::filesystem::path& path, const scenarios::Route& route) {
   const std::string file = path.string();
-  if (!std::filesystem::exists(path)) throw InputError(file, "", "", "cannot open the log for reading");
   const core::NumericCsv csv = core::read_numeric_csv(path, {"t", "gps_speed", "gps_valid", "imu_ax", "imu_ay"}, true);
   auto has = [&](const char* name) { return csv.find(name).has_value(); };
   const bool local = has("gps_x") && has("gps_y");

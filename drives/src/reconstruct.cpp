@@ -12,15 +12,7 @@
 namespace calmride::drives {
 using internal::Kalman1D;
 
-void validate(const KalmanSettings& k, const std::string& source) {
-  const std::pair<const char*, double> fields[] = {{"accel_noise", k.accel_noise}, {"gps_noise", k.gps_noise},
-                                                   {"interpolated_gps_noise", k.interpolated_gps_noise},
-                                                   {"initial_position_noise", k.initial_position_noise},
-                                                   {"initial_velocity_noise", k.initial_velocity_noise},
-                                                   {"derivative_window", k.derivative_window}};
-  for (const auto& [name, v] : fields)
-    if (!(v > 0.0) || !std::isfinite(v)) throw InputError(source, name, number_text(v), "must be a positive number");
-}
+void validate(const KalmanSettings& k, const std::string& source) { core::validate_fields(k, source); }
 
 namespace {
 

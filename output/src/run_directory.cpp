@@ -46,6 +46,20 @@ const std::vector<std::pair<const char*, double LogRow::*>>& achieved_fields() {
   return fields;
 }
 
+std::vector<std::string> achieved_columns() {
+  std::vector<std::string> columns;
+  for (const auto& [name, member] : achieved_fields()) columns.push_back(name);
+  return columns;
+}
+
+// wheels.csv: t, then per wheel (fl, fr, rl, rr) these nine values.
+std::vector<std::string> wheels_columns() {
+  std::vector<std::string> columns{"t"};
+  for (const char* w : {"fl", "fr", "rl", "rr"})
+    for (const char* f : {"x", "y", "z", "qw", "qx", "qy", "qz", "load", "friction_use"}) columns.push_back(std::string(w) + "_" + f);
+  return columns;
+}
+
 }  // namespace
 
 core::CsvTable plan_table(const Plan& plan) {
@@ -147,9 +161,7 @@ void RunDirectory::write_plan(const Plan& plan) const {
 }
 
 core::CsvTable achieved_table(const SimLog& log) {
-  std::vector<std::string> columns;
-  for (const auto& [name, member] : achieved_fields()) columns.push_back(name);
-  core::CsvTable t(columns);
+  core::CsvTable t(achieved_columns());
   for (const LogRow& r : log.rows) {
     std::vector<double> values;
     for (const auto& [name, member] : achieved_fields()) values.push_back(r.*member);
@@ -159,10 +171,7 @@ core::CsvTable achieved_table(const SimLog& log) {
 }
 
 core::CsvTable wheels_table(const SimLog& log) {
-  std::vector<std::string> columns{"t"};
-  for (const char* w : {"fl", "fr", "rl", "rr"})
-    for (const char* f : {"x", "y", "z", "qw", "qx", "qy", "qz", "load", "friction_use"}) columns.push_back(std::string(w) + "_" + f);
-  core::CsvTable t(columns);
+  core::CsvTable t(wheels_columns());
   for (const LogRow& r : log.rows) {
     std::vector<double> v{r.t};
     for (const auto& w : r.wheels)
@@ -176,8 +185,7 @@ core::CsvTable wheels_table(const SimLog& log) {
 bool RunDirectory::tracked() const { return std::filesystem::exists(achieved_csv()); }
 
 SimLog RunDirectory::read_log() const {
-  std::vector<std::string> names;
-  for (const auto& [name, member] : achieved_fields()) names.push_back(name);
+  const std::vector<std::string> names = achieved_columns();
   SimLog log;
   const core::NumericCsv a = core::read_numeric_csv(achieved_csv(), names);
   std::vector<std::size_t> c;
@@ -191,7 +199,7 @@ SimLog RunDirectory::read_log() const {
     log.rows.push_back(r);
   }
   if (std::filesystem::exists(wheels_csv())) {
-    const core::NumericCsv w = core::read_numeric_csv(wheels_csv(), wheels_table(SimLog{}).columns());
+    const core::NumericCsv w = core::read_numeric_csv(wheels_csv(), wheels_columns());
     if (w.rows.size() != log.rows.size())
       throw InputError(wheels_csv().string(), "rows", std::to_string(w.rows.size()),
                        "must match achieved.csv (" + std::to_string(log.rows.size()) + " rows)");
@@ -207,7 +215,6 @@ SimLog RunDirectory::read_log() const {
       }
   }
   if (log.rows.empty()) throw InputError(achieved_csv().string(), "", "", "no rows");
-  log.completed = true;
   log.stop_reason = tracking::StopReason::read_from_file;
   log.stop_detail = dir_.string();
   log.stop_time = log.rows.back().t;

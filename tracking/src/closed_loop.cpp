@@ -1,13 +1,10 @@
 #include "calmride/tracking/closed_loop.hpp"
 
 #include "calmride/core/enum_names.hpp"
-#include "calmride/tracking/controllers.hpp"
-
-#include "calmride/core/discretise.hpp"
-
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 #include "calmride/scenarios/polyline.hpp"
+#include "calmride/tracking/controllers.hpp"
 
 #include <Eigen/Dense>
 
@@ -197,7 +194,6 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
       log.rows.push_back(r);
       if (const std::optional<StopReason> reason = stop.check(s, e, sample.v, log.stop_detail)) {
         log.stop_reason = *reason;
-        log.completed = *reason == StopReason::completed;
         log.stop_time = s.t;
         break;
       }

@@ -69,9 +69,9 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
                         " segments" + at(r.planned.first_over_steering));
 
   r.tracked = !log.rows.empty();
-  r.completed = log.completed;
+  r.completed = log.completed();
   r.stop_reason = log.stop_text();
-  if (!log.completed) r.reasons.push_back("the closed-loop run stopped early at t = " + number_text(log.stop_time) + " s: " + log.stop_text());
+  if (!log.completed()) r.reasons.push_back("the closed-loop run stopped early at t = " + number_text(log.stop_time) + " s: " + log.stop_text());
   std::vector<double> lat, head, speed;
   const double steer_rate_limit = 0.98 * p.max_steer_rate;
   const double body_front = (p.cog_to_front - p.cog_to_rear()) / 2.0 + p.body_length / 2.0,

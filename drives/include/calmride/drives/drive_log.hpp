@@ -3,6 +3,7 @@
 // linear Kalman filters as in the paper's Section IV, comfort metrics of the
 // reconstructed motion, and synthetic logs made from a simulated drive.
 #include "calmride/core/csv.hpp"
+#include "calmride/core/fields.hpp"
 #include "calmride/planner/comfort.hpp"
 #include "calmride/scenarios/route.hpp"
 
@@ -42,6 +43,16 @@ struct KalmanSettings {
   double initial_velocity_noise = 0.5;    // m/s
   double derivative_window = 0.2;         // s, central difference of the fused velocity for accelerations
 };
+template <class Self, class Visitor, core::FieldsOf<Self, KalmanSettings> = 0>
+void visit_fields(Self& k, Visitor&& v) {
+  using core::Rule;
+  v("accel_noise", k.accel_noise, Rule::positive);
+  v("gps_noise", k.gps_noise, Rule::positive);
+  v("interpolated_gps_noise", k.interpolated_gps_noise, Rule::positive);
+  v("initial_position_noise", k.initial_position_noise, Rule::positive);
+  v("initial_velocity_noise", k.initial_velocity_noise, Rule::positive);
+  v("derivative_window", k.derivative_window, Rule::positive);
+}
 void validate(const KalmanSettings& settings, const std::string& source);
 
 struct Reconstruction {

@@ -37,12 +37,13 @@ enum class StopReason { completed, left_road, spun, flipped, stalled, read_from_
 
 struct SimLog {
   std::vector<LogRow> rows;
-  bool completed = false;  // stop_reason == completed
   StopReason stop_reason = StopReason::completed;
   std::string stop_detail;  // the measured value that stopped it (or the directory read from)
   double stop_time = 0.0;
   double wall_time_s = 0.0;
   std::string stop_text() const;  // e.g. "completed", "left the road (3.1 m from the path)"
+  // Ran to the plan's end; a log read back from a run directory is taken as whole.
+  bool completed() const { return stop_reason == StopReason::completed || stop_reason == StopReason::read_from_file; }
 };
 
 SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params, vehicle::Model model,
