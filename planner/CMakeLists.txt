@@ -2,6 +2,7 @@ add_library(calmride_planner
   src/comfort.cpp
   src/kinematics.cpp
   src/problem.cpp
+  src/terms.cpp
   src/options.cpp
   src/plan.cpp
   src/integral.cpp

@@ -15,13 +15,10 @@
 
 #include <Eigen/Core>
 
+#include <memory>
 #include <vector>
 
 namespace calmride::planner {
-namespace internal {
-template <class T> struct SegmentKinematics;
-}
-
 enum class Objective { ms, ma };
 const char* to_string(Objective objective);
 
@@ -40,13 +37,16 @@ struct ProblemSetup {
 class PlanningProblem final : public Nlp {
  public:
   explicit PlanningProblem(ProblemSetup setup);
+  ~PlanningProblem() override;
+  PlanningProblem(PlanningProblem&&) noexcept;
+  PlanningProblem& operator=(PlanningProblem&&) noexcept;
 
   int num_variables() const override { return stride_ * stations_; }
-  int num_constraints() const override { return objective_ == Objective::ms ? 4 * (stations_ - 1) : 0; }
+  int num_constraints() const override { return (stride_ - 2) * (stations_ - 1); }
   void bounds(Eigen::VectorXd& x_lo, Eigen::VectorXd& x_hi, Eigen::VectorXd& g_lo, Eigen::VectorXd& g_hi) const override;
   Eigen::VectorXd initial_guess() const override;
-  const std::vector<MatrixEntry>& jacobian_structure() const override { return jacobian_structure_; }
-  const std::vector<MatrixEntry>& hessian_structure() const override { return hessian_structure_; }
+  const std::vector<MatrixEntry>& jacobian_structure() const override;
+  const std::vector<MatrixEntry>& hessian_structure() const override;
 
   void set_point(const double* x) override;
   double objective() override;
@@ -59,9 +59,9 @@ class PlanningProblem final : public Nlp {
   int stations() const { return stations_; }
   int y_index(int k) const { return stride_ * k; }
   int v_index(int k) const { return stride_ * k + 1; }
-  // axis 0 = longitudinal, 1 = lateral; component 0 is the filter output.
+  // MS: axis 0 = longitudinal, 1 = lateral; component 0 is the filter output.
   int state_index(int k, int axis, int component) const { return stride_ * k + 2 + 2 * axis + component; }
-  const ProblemSetup& setup() const { return setup_; }
+  const ProblemSetup& setup() const;
   // Fills the filter states of `x` by simulating the filters along its y and v
   // (makes the dynamics constraints hold exactly). No-op for MA.
   void complete_states(Eigen::VectorXd& x) const;
@@ -71,33 +71,9 @@ class PlanningProblem final : public Nlp {
   void set_weight(double weight);
 
  private:
-  template <int L> void differentiate();
-  void differentiate_ms();  // MS: kinematics over 5 variables, filter terms composed by hand
-  void store_derivatives(std::size_t k, int local, const double* cost_g, const double* cost_h, const double* const* next_g,
-                         const double* const* next_h);
-  // Segment k's kinematics from its local [y_{k-1}, y_k, y_{k+1}, v_k, v_{k+1}].
-  template <class T> internal::SegmentKinematics<T> kinematics(int k, const T* z) const;
-  template <class T> void segment(int k, const T* z, T& cost, T next[4]) const;
-  void evaluate_values();
-  void resize_caches();
-  double tail_value() const;
-
-  ProblemSetup setup_;
-  Objective objective_;
-  int stations_, stride_, local_;  // local_: variables per segment block (5 or 9)
-  BandPassFilter lon_filter_, lat_filter_;
-  Eigen::Matrix2d q_lon_ = Eigen::Matrix2d::Zero(), q_lat_ = Eigen::Matrix2d::Zero();
-  std::vector<int> local_index_;  // [k * local_ + i] -> global variable, -1 if constant
-  std::vector<MatrixEntry> jacobian_structure_, hessian_structure_;
-  std::vector<int> hessian_position_;  // [k * local_^2 + i * local_ + j] -> entry, -1 if none
-  int tail_hessian_position_[2][3] = {{-1, -1, -1}, {-1, -1, -1}};  // (0,0), (1,0), (1,1) per axis
-
-  // Per-iterate caches.
-  std::vector<double> x_;
-  bool have_values_ = false, have_derivatives_ = false;
-  std::vector<double> cost_, next_;          // per segment: c_k, next states (4)
-  std::vector<double> cost_grad_, cost_hess_;  // [k][i], [k][i][j]
-  std::vector<double> next_grad_, next_hess_;  // [k][r][i], [k][r][i][j]
+  struct Assembly;  // term set, sparsity placement and per-iterate caches (problem.cpp)
+  std::unique_ptr<Assembly> assembly_;
+  int stations_, stride_;  // stride_: variables per station, 2 + filter states
 };
 
 }  // namespace calmride::planner
