@@ -19,7 +19,7 @@ target_include_directories(test_planner PRIVATE ${PROJECT_SOURCE_DIR}/planner/sr
 
 set(CALMRIDE_TEST_LIBS calmride_planner_ipopt calmride_output PkgConfig::IPOPT)
 calmride_test(test_ipopt test_ipopt.cpp test_receding.cpp)
-target_include_directories(test_ipopt PRIVATE ${PROJECT_SOURCE_DIR}/planner/ipopt/src)
+target_include_directories(test_ipopt PRIVATE ${PROJECT_SOURCE_DIR}/planner/ipopt/src ${PROJECT_SOURCE_DIR}/planner/src)
 
 set(CALMRIDE_TEST_LIBS nlohmann_json::nlohmann_json)
 calmride_test(test_cli test_cli.cpp)

@@ -102,8 +102,9 @@ TEST(IpoptSolver, ConvergesOnASmallScenarioWithFeasibleDynamics) {
     problem.set_point(x0.data());
     const double f0 = problem.objective();
     const SolveResult r = solver.solve(problem, x0, SolverOptions{});
-    ASSERT_TRUE(r.success) << r.status;
-    EXPECT_EQ(r.status, "Solve_Succeeded");
+    ASSERT_TRUE(r.converged()) << r.details.status;
+    EXPECT_EQ(r.details.solver, "ipopt");
+    EXPECT_EQ(r.details.status, "Solve_Succeeded");
     EXPECT_GT(r.iterations, 0);
     EXPECT_LT(r.objective, f0);
     problem.set_point(r.x.data());
@@ -120,6 +121,12 @@ TEST(IpoptSolver, IterationLimitIsReportedAsFailure) {
   const scenarios::Route route(scenarios::load_scenario("s-bend"));
   PlannerOptions o = options_for(Objective::ms);
   o.solver.max_iterations = 1;
+  PlanningProblem problem(integral_setup(route, o));
+  const SolveResult r = IpoptSolver{}.solve(problem, problem.initial_guess(), o.solver);
+  EXPECT_EQ(r.status, SolveStatus::iteration_limit);
+  EXPECT_FALSE(r.converged());
+  EXPECT_FALSE(r.usable());
+  EXPECT_STREQ(to_string(r.status), "iteration_limit");
   const Plan plan = plan_integral(route, o, IpoptSolver{});
   EXPECT_FALSE(plan.solver.success);
   EXPECT_EQ(plan.solver.status, "Maximum_Iterations_Exceeded");

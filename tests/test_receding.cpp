@@ -5,6 +5,7 @@
 #include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/planner/receding.hpp"
 #include "calmride/core/input_error.hpp"
+#include "internal/receding_hooks.hpp"
 
 #include "test_support.hpp"
 
@@ -32,7 +33,7 @@ TEST(Receding, AHorizonCoveringTheRouteReproducesTheIntegralSolution) {
     const PlannerOptions options = options_for(objective);
     PlanningProblem integral(integral_setup(route, options));
     const SolveResult ref = solver.solve(integral, integral.initial_guess(), SolverOptions{});
-    ASSERT_TRUE(ref.success);
+    ASSERT_TRUE(ref.converged());
     // Np = N - 1 intervals and a preview just longer than the route: the
     // horizon shrinks onto exactly the integral stations.
     const int intervals = integral.stations() - 1;
@@ -44,7 +45,7 @@ TEST(Receding, AHorizonCoveringTheRouteReproducesTheIntegralSolution) {
     for (std::size_t k = 0; k < s.size(); ++k) EXPECT_NEAR(s[k], route.stations()[k].s, 1e-9);
     PlanningProblem step(horizon_setup(route, start, options, rh));
     const SolveResult one = solver.solve(step, step.initial_guess(), SolverOptions{});
-    ASSERT_TRUE(one.success);
+    ASSERT_TRUE(one.converged());
     EXPECT_NEAR(one.objective, ref.objective, 1e-7 * ref.objective) << to_string(objective);
     for (int k = 0; k < integral.stations(); ++k) {
       EXPECT_NEAR(one.x(step.y_index(k)), ref.x(integral.y_index(k)), 1e-4);
@@ -56,14 +57,15 @@ TEST(Receding, AHorizonCoveringTheRouteReproducesTheIntegralSolution) {
 TEST(Receding, ExecutedStepsAreContinuousInOffsetSpeedAndFilterState) {
   const scenarios::Route route(scenarios::load_scenario("roundabout"));
   RecedingOptions rh = rh_for(3.0, 15);
-  std::vector<StepRecord> records;
-  rh.on_step = [&](const StepRecord& r) { records.push_back(r); };
-  const Plan plan = plan_receding(route, options_for(Objective::ms), rh, IpoptSolver{});
+  std::vector<internal::StepRecord> records;
+  internal::RecedingHooks hooks;
+  hooks.on_step = [&](const internal::StepRecord& r) { records.push_back(r); };
+  const Plan plan = internal::plan_receding(route, options_for(Objective::ms), rh, IpoptSolver{}, hooks);
   ASSERT_EQ(records.size(), static_cast<std::size_t>(plan.receding->steps));
   ASSERT_EQ(plan.rows.size(), records.size() + 1);
   for (std::size_t i = 0; i + 1 < records.size(); ++i) {
-    const StepRecord& now = records[i];
-    const StepRecord& next = records[i + 1];
+    const internal::StepRecord& now = records[i];
+    const internal::StepRecord& next = records[i + 1];
     ASSERT_FALSE(now.fallback);
     // The next step starts exactly where this one's first step ends ...
     EXPECT_EQ(next.start.s, now.stations[1]);
@@ -106,10 +108,11 @@ TEST(Receding, HorizonShrinksToTheRouteEnd) {
 
 TEST(Receding, InjectedFailuresFallBackAndAreReported) {
   const scenarios::Route route(scenarios::load_scenario("s-bend"));
-  RecedingOptions rh = rh_for(3.0, 15);
-  rh.inject_failures = {3, 4, 10};
+  const RecedingOptions rh = rh_for(3.0, 15);
+  internal::RecedingHooks hooks;
+  hooks.inject_failures = {3, 4, 10};
   for (Objective objective : {Objective::ms, Objective::ma}) {
-    const Plan plan = plan_receding(route, options_for(objective), rh, IpoptSolver{});
+    const Plan plan = internal::plan_receding(route, options_for(objective), rh, IpoptSolver{}, hooks);
     ASSERT_TRUE(plan.receding.has_value());
     EXPECT_EQ(plan.receding->fallbacks, 3);
     EXPECT_EQ(plan.receding->fallback_steps, (std::vector<int>{3, 4, 10}));
@@ -123,10 +126,10 @@ TEST(Receding, InjectedFailuresFallBackAndAreReported) {
 
 TEST(Receding, FailureWithNoEarlierPlanStopsWithAClearError) {
   const scenarios::Route route(scenarios::load_scenario("s-bend"));
-  RecedingOptions rh = rh_for(3.0, 15);
-  rh.inject_failures = {0};
+  internal::RecedingHooks hooks;
+  hooks.inject_failures = {0};
   try {
-    plan_receding(route, options_for(Objective::ma), rh, IpoptSolver{});
+    internal::plan_receding(route, options_for(Objective::ma), rh_for(3.0, 15), IpoptSolver{}, hooks);
     FAIL();
   } catch (const PlanningError& e) {
     EXPECT_NE(std::string(e.what()).find("no earlier plan"), std::string::npos) << e.what();

@@ -1,6 +1,7 @@
 #include "calmride/planner/integral.hpp"
 
 #include "calmride/planner/kinematics.hpp"
+#include "internal/stations.hpp"
 #include "internal/weight_search.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
@@ -10,7 +11,7 @@
 
 namespace calmride::planner {
 
-ProblemSetup station_setup(const scenarios::Route& route, const std::vector<double>& stations,
+ProblemSetup internal::station_setup(const scenarios::Route& route, const std::vector<double>& stations,
                            const PlannerOptions& options) {
   ProblemSetup setup;
   for (double s : stations) {
@@ -34,7 +35,7 @@ ProblemSetup integral_setup(const scenarios::Route& route, const PlannerOptions&
   const scenarios::Scenario& sc = route.scenario();
   std::vector<double> stations;
   for (const scenarios::Station& st : route.stations()) stations.push_back(st.s);
-  ProblemSetup setup = station_setup(route, stations, options);
+  ProblemSetup setup = internal::station_setup(route, stations, options);
   setup.y_lo.front() = setup.y_hi.front() = sc.initial_offset;
   setup.v_lo.front() = setup.v_hi.front() = sc.initial_speed;
   if (sc.final_speed) setup.v_lo.back() = setup.v_hi.back() = *sc.final_speed;
@@ -86,6 +87,9 @@ Plan assemble_plan(const scenarios::Route& route, Objective objective, double we
   return plan;
 }
 
+namespace {
+
+// The Plan for a decision vector of `problem` on the route's stations.
 Plan make_plan(const scenarios::Route& route, const PlanningProblem& problem, const Eigen::VectorXd& x) {
   std::vector<double> s, offsets;
   for (int k = 0; k < problem.stations(); ++k) {
@@ -95,8 +99,6 @@ Plan make_plan(const scenarios::Route& route, const PlanningProblem& problem, co
   const ProblemSetup& setup = problem.setup();
   return assemble_plan(route, setup.objective, setup.weight, setup.comfort, s, offsets, problem.speeds(x), setup.previous_point);
 }
-
-namespace {
 
 struct Attempt {
   double log_weight = 0.0;
@@ -119,7 +121,7 @@ Attempt solve_at(PlanningProblem& problem, double log_weight, const Eigen::Vecto
 Plan finish(const scenarios::Route& route, PlanningProblem& problem, const Attempt& a, int solves, double total_time) {
   problem.set_weight(std::exp(a.log_weight));
   Plan plan = make_plan(route, problem, a.result.x);
-  plan.solver = {a.result.success, a.result.status, a.result.message, a.result.iterations, total_time, a.result.objective, solves};
+  plan.solver = {a.result.usable(), a.result.details.status, a.result.message, a.result.iterations, total_time, a.result.objective, solves};
   return plan;
 }
 
@@ -143,7 +145,7 @@ Plan plan_for_target_time(const scenarios::Route& route, const PlannerOptions& o
     total_time += a.result.solve_time_s;
     if (progress)
       progress("solve " + std::to_string(solves) + ": W = " + number_text(std::exp(log_w)) + ", T = " +
-               number_text(a.travel_time) + " s (target " + number_text(target) + " s), " + a.result.status);
+               number_text(a.travel_time) + " s (target " + number_text(target) + " s), " + a.result.details.status);
     return a;
   };
   bool converged = true;

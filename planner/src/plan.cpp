@@ -1,4 +1,5 @@
 #include "calmride/planner/plan.hpp"
+#include "calmride/planner/nlp.hpp"
 
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
@@ -6,6 +7,18 @@
 #include <cmath>
 
 namespace calmride::planner {
+
+const char* to_string(SolveStatus status) {
+  switch (status) {
+    case SolveStatus::converged: return "converged";
+    case SolveStatus::acceptable: return "acceptable";
+    case SolveStatus::iteration_limit: return "iteration_limit";
+    case SolveStatus::time_limit: return "time_limit";
+    case SolveStatus::infeasible: return "infeasible";
+    case SolveStatus::failed: return "failed";
+  }
+  return "failed";
+}
 
 AccelerationSeries Plan::series() const {
   AccelerationSeries s;

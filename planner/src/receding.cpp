@@ -4,7 +4,9 @@
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/interpolate.hpp"
 #include "calmride/core/json_fields.hpp"
+#include "internal/receding_hooks.hpp"
 #include "internal/segment.hpp"
+#include "internal/stations.hpp"
 #include "internal/weight_search.hpp"
 
 #include <algorithm>
@@ -77,7 +79,7 @@ std::vector<double> horizon_stations(const scenarios::Route& route, const Horizo
 ProblemSetup horizon_setup(const scenarios::Route& route, const HorizonStart& start, const PlannerOptions& options,
                            const RecedingOptions& rh) {
   const std::vector<double> s = horizon_stations(route, start, rh);
-  ProblemSetup setup = station_setup(route, s, options);
+  ProblemSetup setup = internal::station_setup(route, s, options);
   setup.y_lo.front() = setup.y_hi.front() = start.offset;
   setup.v_lo.front() = setup.v_hi.front() = start.speed;
   const auto& final_speed = route.scenario().final_speed;
@@ -95,127 +97,181 @@ HorizonStart route_start(const scenarios::Route& route) {
   return start;
 }
 
-Plan plan_receding(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
-                   const NlpSolver& solver) {
-  validate(options, route.scenario().source);
-  validate(rh, route.scenario().source);
-  const BandPassFilter lon = options.comfort.longitudinal_filter(), lat = options.comfort.lateral_filter();
-  auto world = [&](double s, double offset) {
-    const scenarios::CentrePoint c = route.at(s);
-    return Eigen::Vector2d(c.position() + offset * c.left_normal());
-  };
+namespace {
 
-  HorizonStart state = route_start(route);
-  std::vector<double> executed_s{state.s}, executed_offset{state.offset}, executed_speed{state.speed};
-  std::vector<Waypoint> pending;  // the unexecuted part of the last successful plan
-  RecedingReport report;
-  report.preview_time = rh.preview_time;
-  report.sampling_time = rh.sampling_time();
-  report.horizon = rh.horizon;
-  report.warm_start = rh.warm_start;
-  std::vector<double> step_ms;
-  int last_iterations = 0;
-  std::string last_status;
-
-  for (int step = 0; state.s < route.length(); ++step) {
-    PlanningProblem problem(horizon_setup(route, state, options, rh));
-    Eigen::VectorXd x0 = problem.initial_guess();
-    if (rh.warm_start && !pending.empty()) {
-      // The previous plan shifted by one step, interpolated onto the new stations.
-      std::vector<Waypoint> path{{state.s, state.offset, state.speed}};
-      path.insert(path.end(), pending.begin(), pending.end());
-      const std::vector<double> s = horizon_stations(route, state, rh);
-      Eigen::VectorXd xl, xu, gl, gu;
-      problem.bounds(xl, xu, gl, gu);
-      for (int k = 0; k < problem.stations(); ++k) {
-        const Waypoint w = interpolate(path, s[static_cast<std::size_t>(k)]);
-        x0(problem.y_index(k)) = std::clamp(w.offset, xl(problem.y_index(k)), xu(problem.y_index(k)));
-        x0(problem.v_index(k)) = std::clamp(w.speed, xl(problem.v_index(k)), xu(problem.v_index(k)));
-      }
-      problem.complete_states(x0);
-    }
-    SolverOptions so = rh.step_solver;
-    if (std::find(rh.inject_failures.begin(), rh.inject_failures.end(), step) != rh.inject_failures.end()) so.max_iterations = 1;
-    const SolveResult result = solver.solve(problem, x0, so);
-    step_ms.push_back(result.solve_time_s * 1000.0);
-    report.iterations_total += result.iterations;
-    last_iterations = result.iterations;
-    last_status = result.status;
-    StepRecord record;
-    if (rh.on_step) {
-      record.step = step;
-      record.start = state;
-      record.stations = horizon_stations(route, state, rh);
-      record.result = result;
-      record.fallback = !result.success;
-    }
-    if (result.success) {
-      const std::vector<double> s = horizon_stations(route, state, rh);
-      pending.clear();
-      for (int k = 1; k < problem.stations(); ++k)
-        pending.push_back({s[static_cast<std::size_t>(k)], result.x(problem.y_index(k)), result.x(problem.v_index(k))});
-      if (rh.on_step) {
-        record.offsets.push_back(state.offset);
-        record.speeds.push_back(state.speed);
-        for (const Waypoint& w : pending) record.offsets.push_back(w.offset), record.speeds.push_back(w.speed);
-        if (options.objective == Objective::ms)
-          for (int c = 0; c < 2; ++c) {
-            record.predicted_next.longitudinal(c) = result.x(problem.state_index(1, 0, c));
-            record.predicted_next.lateral(c) = result.x(problem.state_index(1, 1, c));
-          }
-      }
-    } else {
-      ++report.fallbacks;
-      report.fallback_steps.push_back(step);
-      if (pending.empty())
-        throw PlanningError("receding-horizon step " + std::to_string(step) + " at s = " + number_text(state.s) +
-                            " m failed (" + result.status + ") and no earlier plan is left to continue with");
-    }
-    if (rh.on_step) rh.on_step(record);
-
-    // Execute the first step: advance the waypoint and both filters exactly.
-    const Waypoint next = pending.front();
-    pending.erase(pending.begin());
-    const Eigen::Vector2d current = world(state.s, state.offset), ahead = world(next.s, next.offset);
-    const auto seg = internal::segment_kinematics(state.previous_point.data(), current.data(), ahead.data(), state.speed, next.speed);
-    double x_lon[2] = {state.states.longitudinal(0), state.states.longitudinal(1)}, x_lat[2] = {state.states.lateral(0), state.states.lateral(1)};
-    double n_lon[2], n_lat[2];
-    lon.step(x_lon, seg.ax, seg.dt, n_lon);
-    lat.step(x_lat, seg.ay, seg.dt, n_lat);
-    state.previous_point = current;
-    state.s = next.s;
-    state.offset = next.offset;
-    state.speed = next.speed;
-    state.states.longitudinal = {n_lon[0], n_lon[1]};
-    state.states.lateral = {n_lat[0], n_lat[1]};
-    executed_s.push_back(next.s);
-    executed_offset.push_back(next.offset);
-    executed_speed.push_back(next.speed);
-    ++report.steps;
+// One receding-horizon run: solve a step, execute its first interval, repeat.
+class RecedingRun {
+ public:
+  RecedingRun(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
+              const NlpSolver& solver, const internal::RecedingHooks& hooks)
+      : route_(route), options_(options), rh_(rh), solver_(solver), hooks_(hooks),
+        lon_(options.comfort.longitudinal_filter()), lat_(options.comfort.lateral_filter()), state_(route_start(route)) {
+    executed_s_.push_back(state_.s);
+    executed_offset_.push_back(state_.offset);
+    executed_speed_.push_back(state_.speed);
   }
 
-  Plan plan = assemble_plan(route, options.objective, options.weight, options.comfort, executed_s, executed_offset,
-                            executed_speed, initial_previous_point(route));
-  plan.mode = "rh";
-  std::vector<double> sorted = step_ms;
-  std::sort(sorted.begin(), sorted.end());
-  report.step_ms_median = percentile(sorted, 0.5);
-  report.step_ms_p90 = percentile(sorted, 0.9);
-  report.step_ms_p99 = percentile(sorted, 0.99);
-  report.step_ms_max = sorted.empty() ? 0.0 : sorted.back();
-  double total_s = 0.0;
-  for (double ms : step_ms) total_s += ms / 1000.0;
-  plan.solver.success = true;  // every step either converged or fell back; fallbacks are reported
-  plan.solver.status = report.fallbacks ? "Completed_With_Fallbacks" : "Solve_Succeeded";
-  plan.solver.message = std::to_string(report.steps) + " steps, " + std::to_string(report.fallbacks) + " fallbacks; last step " + last_status;
-  plan.solver.iterations = last_iterations;
-  plan.solver.solve_time_s = total_s;
-  // J of the executed motion (each step's own objective covers only its horizon).
-  plan.solver.objective = (options.objective == Objective::ms ? plan.metrics.d_ms : plan.metrics.d_ma) +
-                          options.weight * plan.travel_time();
-  plan.solver.solves = report.steps;
-  plan.receding = report;
-  return plan;
+  Plan run() {
+    for (int step = 0; state_.s < route_.length(); ++step) {
+      solve_step(step);
+      execute_first_interval();
+    }
+    return finish();
+  }
+
+ private:
+  Eigen::Vector2d world(double s, double offset) const {
+    const scenarios::CentrePoint c = route_.at(s);
+    return c.position() + offset * c.left_normal();
+  }
+
+  // The previous plan shifted by one step, interpolated onto the new stations;
+  // the problem's own initial guess when there is none (or warm starts are off).
+  Eigen::VectorXd start_point(const PlanningProblem& problem, const std::vector<double>& s) const {
+    Eigen::VectorXd x0 = problem.initial_guess();
+    if (!rh_.warm_start || pending_.empty()) return x0;
+    std::vector<Waypoint> path{{state_.s, state_.offset, state_.speed}};
+    path.insert(path.end(), pending_.begin(), pending_.end());
+    Eigen::VectorXd xl, xu, gl, gu;
+    problem.bounds(xl, xu, gl, gu);
+    for (int k = 0; k < problem.stations(); ++k) {
+      const Waypoint w = interpolate(path, s[static_cast<std::size_t>(k)]);
+      x0(problem.y_index(k)) = std::clamp(w.offset, xl(problem.y_index(k)), xu(problem.y_index(k)));
+      x0(problem.v_index(k)) = std::clamp(w.speed, xl(problem.v_index(k)), xu(problem.v_index(k)));
+    }
+    problem.complete_states(x0);
+    return x0;
+  }
+
+  // Solves the step from the current state; on success its solution becomes the
+  // pending plan, on failure the previous pending plan is kept (a fallback).
+  void solve_step(int step) {
+    PlanningProblem problem(horizon_setup(route_, state_, options_, rh_));
+    const std::vector<double> s = horizon_stations(route_, state_, rh_);
+    SolverOptions so = rh_.step_solver;
+    const auto& inject = hooks_.inject_failures;
+    if (std::find(inject.begin(), inject.end(), step) != inject.end()) so.max_iterations = 1;
+    const SolveResult result = solver_.solve(problem, start_point(problem, s), so);
+    step_ms_.push_back(result.solve_time_s * 1000.0);
+    report_.iterations_total += result.iterations;
+    last_iterations_ = result.iterations;
+    last_status_ = result.details.status;
+    if (result.usable()) {
+      pending_.clear();
+      for (int k = 1; k < problem.stations(); ++k)
+        pending_.push_back({s[static_cast<std::size_t>(k)], result.x(problem.y_index(k)), result.x(problem.v_index(k))});
+    } else {
+      ++report_.fallbacks;
+      report_.fallback_steps.push_back(step);
+      if (pending_.empty())
+        throw PlanningError("receding-horizon step " + std::to_string(step) + " at s = " + number_text(state_.s) +
+                            " m failed (" + result.details.status + ") and no earlier plan is left to continue with");
+    }
+    if (hooks_.on_step) hooks_.on_step(record(step, s, problem, result));
+  }
+
+  internal::StepRecord record(int step, const std::vector<double>& s, const PlanningProblem& problem,
+                              const SolveResult& result) const {
+    internal::StepRecord r;
+    r.step = step;
+    r.start = state_;
+    r.stations = s;
+    r.result = result;
+    r.fallback = !result.usable();
+    if (r.fallback) return r;
+    r.offsets.push_back(state_.offset);
+    r.speeds.push_back(state_.speed);
+    for (const Waypoint& w : pending_) r.offsets.push_back(w.offset), r.speeds.push_back(w.speed);
+    if (options_.objective == Objective::ms)
+      for (int c = 0; c < 2; ++c) {
+        r.predicted_next.longitudinal(c) = result.x(problem.state_index(1, 0, c));
+        r.predicted_next.lateral(c) = result.x(problem.state_index(1, 1, c));
+      }
+    return r;
+  }
+
+  // Executes the pending plan's first interval: advances the waypoint and both filters exactly.
+  void execute_first_interval() {
+    const Waypoint next = pending_.front();
+    pending_.erase(pending_.begin());
+    const Eigen::Vector2d current = world(state_.s, state_.offset), ahead = world(next.s, next.offset);
+    const auto seg = internal::segment_kinematics(state_.previous_point.data(), current.data(), ahead.data(), state_.speed, next.speed);
+    double x_lon[2] = {state_.states.longitudinal(0), state_.states.longitudinal(1)};
+    double x_lat[2] = {state_.states.lateral(0), state_.states.lateral(1)};
+    double n_lon[2], n_lat[2];
+    lon_.step(x_lon, seg.ax, seg.dt, n_lon);
+    lat_.step(x_lat, seg.ay, seg.dt, n_lat);
+    state_.previous_point = current;
+    state_.s = next.s;
+    state_.offset = next.offset;
+    state_.speed = next.speed;
+    state_.states.longitudinal = {n_lon[0], n_lon[1]};
+    state_.states.lateral = {n_lat[0], n_lat[1]};
+    executed_s_.push_back(next.s);
+    executed_offset_.push_back(next.offset);
+    executed_speed_.push_back(next.speed);
+    ++report_.steps;
+  }
+
+  Plan finish() {
+    Plan plan = assemble_plan(route_, options_.objective, options_.weight, options_.comfort, executed_s_,
+                              executed_offset_, executed_speed_, initial_previous_point(route_));
+    plan.mode = "rh";
+    report_.preview_time = rh_.preview_time;
+    report_.sampling_time = rh_.sampling_time();
+    report_.horizon = rh_.horizon;
+    report_.warm_start = rh_.warm_start;
+    std::vector<double> sorted = step_ms_;
+    std::sort(sorted.begin(), sorted.end());
+    report_.step_ms_median = percentile(sorted, 0.5);
+    report_.step_ms_p90 = percentile(sorted, 0.9);
+    report_.step_ms_p99 = percentile(sorted, 0.99);
+    report_.step_ms_max = sorted.empty() ? 0.0 : sorted.back();
+    double total_s = 0.0;
+    for (double ms : step_ms_) total_s += ms / 1000.0;
+    plan.solver.success = true;  // every step either converged or fell back; fallbacks are reported
+    plan.solver.status = report_.fallbacks ? "Completed_With_Fallbacks" : "Solve_Succeeded";
+    plan.solver.message = std::to_string(report_.steps) + " steps, " + std::to_string(report_.fallbacks) +
+                          " fallbacks; last step " + last_status_;
+    plan.solver.iterations = last_iterations_;
+    plan.solver.solve_time_s = total_s;
+    // J of the executed motion (each step's own objective covers only its horizon).
+    plan.solver.objective = (options_.objective == Objective::ms ? plan.metrics.d_ms : plan.metrics.d_ma) +
+                            options_.weight * plan.travel_time();
+    plan.solver.solves = report_.steps;
+    plan.receding = report_;
+    return plan;
+  }
+
+  const scenarios::Route& route_;
+  const PlannerOptions& options_;
+  const RecedingOptions& rh_;
+  const NlpSolver& solver_;
+  const internal::RecedingHooks& hooks_;
+  const BandPassFilter lon_, lat_;
+  HorizonStart state_;
+  std::vector<double> executed_s_, executed_offset_, executed_speed_;
+  std::vector<Waypoint> pending_;  // the unexecuted part of the last successful plan
+  RecedingReport report_;
+  std::vector<double> step_ms_;
+  int last_iterations_ = 0;
+  std::string last_status_;
+};
+
+}  // namespace
+
+namespace internal {
+Plan plan_receding(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
+                   const NlpSolver& solver, const RecedingHooks& hooks) {
+  validate(options, route.scenario().source);
+  validate(rh, route.scenario().source);
+  return RecedingRun(route, options, rh, solver, hooks).run();
+}
+}  // namespace internal
+
+Plan plan_receding(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
+                   const NlpSolver& solver) {
+  return internal::plan_receding(route, options, rh, solver, {});
 }
 
 Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerOptions& options,

@@ -37,6 +37,27 @@ std::string status_name(Ipopt::ApplicationReturnStatus status) {
   return "Unknown_Status";
 }
 
+SolveStatus solve_status(Ipopt::ApplicationReturnStatus status) {
+  switch (status) {
+    case Ipopt::Solve_Succeeded: return SolveStatus::converged;
+    case Ipopt::Solved_To_Acceptable_Level: return SolveStatus::acceptable;
+    case Ipopt::Maximum_Iterations_Exceeded: return SolveStatus::iteration_limit;
+    case Ipopt::Maximum_CpuTime_Exceeded: return SolveStatus::time_limit;
+    case Ipopt::Infeasible_Problem_Detected: return SolveStatus::infeasible;
+    default: return SolveStatus::failed;
+  }
+}
+
+// Barrier settings. Cold starts use Ipopt's defaults; warm starts (a shifted
+// previous solution) converge in fewer iterations with a monotone barrier
+// started small and the point kept near its bounds.
+struct BarrierSettings {
+  const char* mu_strategy;
+  double mu_init, bound_push;  // bound_push is also used as bound_frac
+};
+constexpr BarrierSettings kColdStart{"adaptive", 0.1, 0.01};
+constexpr BarrierSettings kWarmStart{"monotone", 1e-4, 1e-6};
+
 }  // namespace
 
 SolveResult IpoptSolver::solve(Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options) const {
@@ -47,10 +68,11 @@ SolveResult IpoptSolver::solve(Nlp& nlp, const Eigen::VectorXd& x0, const Solver
   app->Options()->SetNumericValue("tol", options.tolerance);
   app->Options()->SetNumericValue("max_cpu_time", options.max_cpu_time);
   app->Options()->SetStringValue("hessian_approximation", "exact");
-  app->Options()->SetStringValue("mu_strategy", options.monotone_barrier ? "monotone" : "adaptive");
-  app->Options()->SetNumericValue("mu_init", options.barrier_init);
-  app->Options()->SetNumericValue("bound_push", options.bound_push);
-  app->Options()->SetNumericValue("bound_frac", options.bound_push);
+  const BarrierSettings& barrier = options.warm_start ? kWarmStart : kColdStart;
+  app->Options()->SetStringValue("mu_strategy", barrier.mu_strategy);
+  app->Options()->SetNumericValue("mu_init", barrier.mu_init);
+  app->Options()->SetNumericValue("bound_push", barrier.bound_push);
+  app->Options()->SetNumericValue("bound_frac", barrier.bound_push);
   if (options.derivative_test) {
     app->Options()->SetStringValue("derivative_test", "second-order");
     app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
@@ -62,9 +84,10 @@ SolveResult IpoptSolver::solve(Nlp& nlp, const Eigen::VectorXd& x0, const Solver
   }
 
   SolveResult result;
+  result.details.solver = "ipopt";
   std::istringstream no_options_file;  // never read an ipopt.opt from the working directory
   if (app->Initialize(no_options_file) != Ipopt::Solve_Succeeded) {
-    result.status = "Invalid_Option";
+    result.details.status = "Invalid_Option";
     result.message = "Ipopt could not be initialised with the given options";
     return result;
   }
@@ -72,14 +95,14 @@ SolveResult IpoptSolver::solve(Nlp& nlp, const Eigen::VectorXd& x0, const Solver
   const auto start = std::chrono::steady_clock::now();
   const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
   result.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  result.status = status_name(status);
-  result.success = status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level;
+  result.status = solve_status(status);
+  result.details.status = status_name(status);
   if (Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics(); IsValid(stats))
     result.iterations = stats->IterationCount();
   result.x = adapter->final_point().size() ? adapter->final_point() : x0;
   result.multipliers = adapter->final_multipliers();
   result.objective = adapter->final_objective();
-  result.message = result.success ? "converged" : "Ipopt stopped with status " + result.status;
+  result.message = result.converged() ? "converged" : "Ipopt stopped with status " + result.details.status;
   return result;
 }
 

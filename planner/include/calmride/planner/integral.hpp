@@ -12,11 +12,6 @@
 
 namespace calmride::planner {
 
-// Geometry and bounds from the route at the given stations (metres along the
-// centre line): centre points, normals, lateral and speed bounds; nothing fixed.
-ProblemSetup station_setup(const scenarios::Route& route, const std::vector<double>& stations,
-                           const PlannerOptions& options);
-
 // Bounds and geometry from the route: y_0 fixed at the scenario's initial
 // offset, v_0 at the initial speed, v_N at the final speed when given; the
 // waypoint before station 0 lies d_nom behind it along the start heading.
@@ -25,14 +20,11 @@ ProblemSetup integral_setup(const scenarios::Route& route, const PlannerOptions&
 // The waypoint before the route's first: d_nom behind it along the start heading, at the initial offset.
 Eigen::Vector2d initial_previous_point(const scenarios::Route& route);
 
-// A Plan from waypoints at stations `s` (with offsets and speeds); kinematics
-// and comfort metrics (tail included) are evaluated on them.
+// A Plan from waypoints at stations `s` (with offsets and speeds), however they
+// were planned; kinematics and comfort metrics (tail included) are evaluated on them.
 Plan assemble_plan(const scenarios::Route& route, Objective objective, double weight, const ComfortSettings& comfort,
                    const std::vector<double>& s, const std::vector<double>& offsets, const std::vector<double>& speeds,
                    const Eigen::Vector2d& previous_point);
-
-// Builds the Plan for a decision vector of `problem` on the route's stations.
-Plan make_plan(const scenarios::Route& route, const PlanningProblem& problem, const Eigen::VectorXd& x);
 
 // One solve at options.weight. The plan's solver report says whether it converged.
 Plan plan_integral(const scenarios::Route& route, const PlannerOptions& options, const NlpSolver& solver);

@@ -40,18 +40,35 @@ struct SolverOptions {
   double tolerance = 1e-8;      // relative KKT tolerance
   double max_cpu_time = 120.0;  // s per solve
   int print_level = 0;          // solver console output, 0 = silent
-  // Barrier settings. Warm-started solves (receding horizon) converge in fewer
-  // iterations with a monotone barrier started small and points kept near bounds.
-  bool monotone_barrier = false;  // Ipopt mu_strategy monotone (default adaptive)
-  double barrier_init = 0.1;      // Ipopt mu_init
-  double bound_push = 0.01;       // Ipopt bound_push and bound_frac
+  // x0 is close to the solution (e.g. a receding-horizon step): an interior-point
+  // solver may then start with a small barrier and keep the point near its bounds.
+  bool warm_start = false;
   bool derivative_test = false; // run the solver's own first and second order derivative checker
-  std::string output_file;      // if set, the solver's log goes there (print level 5)
+  std::string output_file;      // if set, the solver's log goes there (most detailed level)
+};
+
+enum class SolveStatus {
+  converged,        // to the requested tolerance
+  acceptable,       // to the solver's looser "acceptable" tolerance only
+  iteration_limit,
+  time_limit,
+  infeasible,       // the solver found the constraints locally infeasible
+  failed,           // any other stop: numerical trouble, invalid problem or options
+};
+const char* to_string(SolveStatus status);
+
+// What only one solver can say.
+struct SolverDetails {
+  std::string solver;  // e.g. "ipopt"
+  std::string status;  // the solver's own status name, e.g. "Solve_Succeeded"
 };
 
 struct SolveResult {
-  bool success = false;       // converged to the requested tolerance
-  std::string status;         // solver's status name, e.g. "Solve_Succeeded"
+  SolveStatus status = SolveStatus::failed;
+  bool converged() const { return status == SolveStatus::converged; }
+  // Converged, or close enough to be used (the solver's acceptable level).
+  bool usable() const { return status == SolveStatus::converged || status == SolveStatus::acceptable; }
+  SolverDetails details;
   std::string message;        // human-readable explanation
   int iterations = 0;
   double solve_time_s = 0.0;  // wall-clock

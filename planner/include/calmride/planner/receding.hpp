@@ -13,9 +13,6 @@
 
 namespace calmride::planner {
 
-struct HorizonStart;
-struct StepRecord;
-
 struct RecedingOptions {
   double preview_time = 5.0;  // Tp, s
   int horizon = 25;           // Np intervals; nominal sampling time Ts = Tp / Np
@@ -25,16 +22,9 @@ struct RecedingOptions {
     s.max_iterations = 200;
     s.tolerance = 1e-6;
     s.max_cpu_time = 2.0;  // s per step
-    s.monotone_barrier = true;
-    s.barrier_init = 1e-4;
-    s.bound_push = 1e-6;
+    s.warm_start = true;  // every step starts near its solution: short horizon, nominal or shifted plan
     return s;
   }();
-  // Testing aid: these steps (0-based) are solved with an iteration limit of 1,
-  // so they fail and exercise the fallback.
-  std::vector<int> inject_failures;
-  // Optional observer, called after every step (inspection, tests).
-  std::function<void(const StepRecord&)> on_step;
 
   double sampling_time() const { return preview_time / horizon; }
 };
@@ -52,18 +42,6 @@ struct HorizonStart {
   double speed = 0.0;   // m/s
   Eigen::Vector2d previous_point = Eigen::Vector2d::Zero();  // the waypoint executed before the current one
   FilterStates states;  // band-pass states at the current waypoint
-};
-
-// One step as solved: where it started, the stations, the solution (empty on
-// failure) and the filter states it predicts at its first station.
-struct StepRecord {
-  int step = 0;
-  HorizonStart start;
-  std::vector<double> stations;  // m
-  SolveResult result;
-  std::vector<double> offsets, speeds;  // solution at the stations (if converged)
-  FilterStates predicted_next;          // MS: solution's states at station 1 (if converged)
-  bool fallback = false;
 };
 
 // The horizon's stations from `start`: spacing v Tp / Np, shrunk to end exactly at
