@@ -8,6 +8,7 @@
 #include "calmride/output/files.hpp"
 #include "calmride/output/run_directory.hpp"
 #include "calmride/planner/options.hpp"
+#include "calmride/render/figures.hpp"
 #include "calmride/render/video.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "report.hpp"

@@ -1,6 +1,7 @@
 #include "report.hpp"
 
 #include "calmride/output/files.hpp"
+#include "calmride/render/figures.hpp"
 #include "calmride/render/plot.hpp"
 #include "calmride/render/video.hpp"
 #include "calmride/core/input_error.hpp"

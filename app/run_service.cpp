@@ -6,6 +6,7 @@
 #include "calmride/output/files.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/planner/options.hpp"
+#include "calmride/render/figures.hpp"
 
 #include <algorithm>
 #include <cmath>

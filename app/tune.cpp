@@ -4,6 +4,7 @@
 
 #include "calmride/core/csv.hpp"
 #include "calmride/output/files.hpp"
+#include "calmride/render/figures.hpp"
 #include "calmride/render/plot.hpp"
 #include "calmride/render/video.hpp"
 #include "calmride/core/input_error.hpp"

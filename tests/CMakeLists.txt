@@ -34,6 +34,7 @@ target_include_directories(test_tracking PRIVATE ${PROJECT_SOURCE_DIR}/drives/sr
 
 set(CALMRIDE_TEST_LIBS calmride_render)
 calmride_test(test_render test_render.cpp)
+target_include_directories(test_render PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
 
 set(CALMRIDE_TEST_LIBS calmride_app)
 calmride_test(test_sweep test_sweep.cpp)

@@ -4,8 +4,10 @@
 #include "calmride/output/files.hpp"
 #include "calmride/output/run_directory.hpp"
 #include "calmride/planner/integral.hpp"
+#include "calmride/render/figures.hpp"
 #include "calmride/render/offscreen.hpp"
 #include "calmride/render/plot.hpp"
+#include "internal/draw.hpp"
 #include "calmride/render/run_data.hpp"
 #include "calmride/render/video.hpp"
 #include "calmride/core/input_error.hpp"
@@ -15,6 +17,8 @@
 #include "scratch.hpp"
 
 #include <gtest/gtest.h>
+
+#include <fstream>
 
 #include <array>
 #include <cstdio>
@@ -131,7 +135,7 @@ TEST(Plot, AKnownCurvePassesThroughTheExpectedPixels) {
   Panel panel{"line", "x", "y", {}, false};
   Series line{"y = 2x", {0.0, 10.0}, {0.0, 20.0}, {0.0, 0.0, 1.0, 1.0}, 3.0, false};
   panel.series.push_back(line);
-  const PanelFrame f = draw_panel(cr, panel, {0, 0, 600, 400}, 12.0);
+  const PanelFrame f = internal::draw_panel(cr, panel, {0, 0, 600, 400}, 12.0);
   cairo_destroy(cr);
   cairo_surface_flush(s);
   const unsigned char* data = cairo_image_surface_get_data(s);
@@ -189,6 +193,30 @@ TEST(Video, BadOptionsAreRejectedBeforeRendering) {
   }
   ::setenv("PATH", path.c_str(), 1);
   EXPECT_NO_THROW(check_video_options(o, run));
+}
+
+TEST(Video, AnEncoderThatDiesLeavesNoPartialFileAndAClearError) {
+  const RunData run = load_run(write_run("s-bend", 12.0, "deadvideo"));
+  const fs::path bin = test::scratch_dir("fake_ffmpeg");
+  {
+    std::ofstream script(bin / "ffmpeg");
+    script << "#!/bin/sh\nexit 3\n";  // exits without reading a frame
+  }
+  fs::permissions(bin / "ffmpeg", fs::perms::owner_all);
+  VideoOptions o;
+  o.width = 320, o.height = 240, o.fps = 10.0, o.start = 0.0, o.end = 5.0;
+  o.mp4 = test::scratch_dir("deadvideo_out") / "clip.mp4";
+  const std::string path = std::getenv("PATH");
+  ::setenv("PATH", (bin.string() + ":" + path).c_str(), 1);
+  try {
+    render_video(run, o);
+    ADD_FAILURE() << "a dead encoder was not reported";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("ffmpeg"), std::string::npos) << e.what();
+  }
+  ::setenv("PATH", path.c_str(), 1);
+  EXPECT_FALSE(fs::exists(o.mp4));
+  EXPECT_FALSE(fs::exists(o.mp4.parent_path() / "clip.partial.mp4"));
 }
 
 TEST(Figures, PngSvgAndPdfAreWrittenWhole) {

@@ -1,4 +1,4 @@
-#include "calmride/render/plot.hpp"
+#include "internal/draw.hpp"
 
 #include "calmride/core/constants.hpp"
 
@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <limits>
 
-namespace calmride::render {
+namespace calmride::render::internal {
 namespace {
 
 // A tick step of 1, 2 or 5 times a power of ten giving about `target` ticks,
@@ -45,11 +45,8 @@ void text(cairo_t* cr, const std::string& s, double x, double y, double align_x,
   cairo_show_text(cr, s.c_str());
 }
 
-}  // namespace
-
-PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double font) {
-  cairo_save(cr);
-  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+// The plot area inside `rect` and the data ranges of the panel's series.
+PanelFrame frame_of(const Panel& panel, const Rect& rect, double font) {
   double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min, y_min = x_min, y_max = -x_min;
   for (const Series& s : panel.series)
     for (std::size_t i = 0; i < s.x.size(); ++i) {
@@ -61,16 +58,18 @@ PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double 
   if (y_max - y_min < 1e-9) y_min -= 0.5, y_max += 0.5;
   const double pad = 0.05 * (y_max - y_min);
   y_min -= pad, y_max += pad;
-
   PanelFrame f;
   f.area = {rect.x + 4.2 * font, rect.y + 1.8 * font, rect.w - 5.0 * font, rect.h - 4.4 * font};
   f.x_min = x_min, f.x_max = x_max, f.y_min = y_min, f.y_max = y_max;
+  return f;
+}
 
-  // Frame, grid and ticks.
+// Frame, grid and tick labels.
+void draw_axes(cairo_t* cr, const PanelFrame& f, double font) {
   cairo_set_line_width(cr, 1.0);
-  const double x_step = nice_step(x_min, x_max, 6), y_step = nice_step(y_min, y_max, 4);
+  const double x_step = nice_step(f.x_min, f.x_max, 6), y_step = nice_step(f.y_min, f.y_max, 4);
   cairo_set_font_size(cr, 0.85 * font);
-  for (double v = std::ceil(x_min / x_step) * x_step; v <= x_max + 1e-9 * x_step; v += x_step) {
+  for (double v = std::ceil(f.x_min / x_step) * x_step; v <= f.x_max + 1e-9 * x_step; v += x_step) {
     cairo_set_source_rgba(cr, 0, 0, 0, 0.12);
     cairo_move_to(cr, f.to_x(v), f.area.y);
     cairo_line_to(cr, f.to_x(v), f.area.y + f.area.h);
@@ -78,7 +77,7 @@ PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double 
     set(cr, palette::text);
     text(cr, tick_label(v, x_step), f.to_x(v), f.area.y + f.area.h + 0.35 * font, 0.5, 0.0);
   }
-  for (double v = std::ceil(y_min / y_step) * y_step; v <= y_max + 1e-9 * y_step; v += y_step) {
+  for (double v = std::ceil(f.y_min / y_step) * y_step; v <= f.y_max + 1e-9 * y_step; v += y_step) {
     cairo_set_source_rgba(cr, 0, 0, 0, 0.12);
     cairo_move_to(cr, f.area.x, f.to_y(v));
     cairo_line_to(cr, f.area.x + f.area.w, f.to_y(v));
@@ -89,8 +88,10 @@ PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double 
   set(cr, palette::text);
   cairo_rectangle(cr, f.area.x, f.area.y, f.area.w, f.area.h);
   cairo_stroke(cr);
+}
 
-  // Labels.
+// Title above the plot area, x label below it, y label rotated to its left.
+void draw_labels(cairo_t* cr, const Panel& panel, const Rect& rect, const PanelFrame& f, double font) {
   cairo_set_font_size(cr, font);
   cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
   text(cr, panel.title, f.area.x, rect.y + 0.2 * font, 0.0, 0.0);
@@ -102,54 +103,70 @@ PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double 
   cairo_rotate(cr, -core::kPi / 2.0);
   text(cr, panel.y_label, 0.0, 0.0, 0.5, 0.0);
   cairo_restore(cr);
+}
 
-  // Curves, clipped to the plot area.
+// Colour, width and dash of a series' line.
+void set_stroke(cairo_t* cr, const Series& s) {
+  set(cr, s.colour);
+  cairo_set_line_width(cr, s.width);
+  const double dash[] = {4.0 * s.width, 3.0 * s.width};
+  cairo_set_dash(cr, dash, s.dashed ? 2 : 0, 0.0);
+}
+
+// Curves, clipped to the plot area.
+void draw_curves(cairo_t* cr, const Panel& panel, const PanelFrame& f) {
   cairo_save(cr);
   cairo_rectangle(cr, f.area.x, f.area.y, f.area.w, f.area.h);
   cairo_clip(cr);
   cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
   for (const Series& s : panel.series) {
     if (s.x.empty()) continue;
-    set(cr, s.colour);
-    cairo_set_line_width(cr, s.width);
-    const double dash[] = {4.0 * s.width, 3.0 * s.width};
-    cairo_set_dash(cr, dash, s.dashed ? 2 : 0, 0.0);
+    set_stroke(cr, s);
     cairo_move_to(cr, f.to_x(s.x[0]), f.to_y(s.y[0]));
     for (std::size_t i = 1; i < s.x.size(); ++i) cairo_line_to(cr, f.to_x(s.x[i]), f.to_y(s.y[i]));
     cairo_stroke(cr);
   }
   cairo_set_dash(cr, nullptr, 0, 0.0);
   cairo_restore(cr);
+}
 
-  // Legend, top right inside the plot area.
-  if (panel.legend) {
-    cairo_set_font_size(cr, 0.8 * font);
-    double widest = 0.0;
-    for (const Series& s : panel.series) {
-      cairo_text_extents_t e;
-      cairo_text_extents(cr, s.label.c_str(), &e);
-      widest = std::max(widest, e.width);
-    }
-    const double row = 1.1 * font, box_w = widest + 3.2 * font;
-    const double bx = f.area.x + f.area.w - box_w - 0.3 * font, by = f.area.y + 0.3 * font;
-    cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
-    cairo_rectangle(cr, bx, by, box_w, row * static_cast<double>(panel.series.size()) + 0.3 * font);
-    cairo_fill(cr);
-    for (std::size_t i = 0; i < panel.series.size(); ++i) {
-      const Series& s = panel.series[i];
-      const double y = by + 0.15 * font + row * (static_cast<double>(i) + 0.5);
-      set(cr, s.colour);
-      cairo_set_line_width(cr, s.width);
-      const double dash[] = {4.0 * s.width, 3.0 * s.width};
-      cairo_set_dash(cr, dash, s.dashed ? 2 : 0, 0.0);
-      cairo_move_to(cr, bx + 0.3 * font, y);
-      cairo_line_to(cr, bx + 2.2 * font, y);
-      cairo_stroke(cr);
-      cairo_set_dash(cr, nullptr, 0, 0.0);
-      set(cr, palette::text);
-      text(cr, s.label, bx + 2.6 * font, y, 0.0, 0.5);
-    }
+// Legend, top right inside the plot area.
+void draw_legend(cairo_t* cr, const Panel& panel, const PanelFrame& f, double font) {
+  cairo_set_font_size(cr, 0.8 * font);
+  double widest = 0.0;
+  for (const Series& s : panel.series) {
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, s.label.c_str(), &e);
+    widest = std::max(widest, e.width);
   }
+  const double row = 1.1 * font, box_w = widest + 3.2 * font;
+  const double bx = f.area.x + f.area.w - box_w - 0.3 * font, by = f.area.y + 0.3 * font;
+  cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
+  cairo_rectangle(cr, bx, by, box_w, row * static_cast<double>(panel.series.size()) + 0.3 * font);
+  cairo_fill(cr);
+  for (std::size_t i = 0; i < panel.series.size(); ++i) {
+    const Series& s = panel.series[i];
+    const double y = by + 0.15 * font + row * (static_cast<double>(i) + 0.5);
+    set_stroke(cr, s);
+    cairo_move_to(cr, bx + 0.3 * font, y);
+    cairo_line_to(cr, bx + 2.2 * font, y);
+    cairo_stroke(cr);
+    cairo_set_dash(cr, nullptr, 0, 0.0);
+    set(cr, palette::text);
+    text(cr, s.label, bx + 2.6 * font, y, 0.0, 0.5);
+  }
+}
+
+}  // namespace
+
+PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double font) {
+  cairo_save(cr);
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  const PanelFrame f = frame_of(panel, rect, font);
+  draw_axes(cr, f, font);
+  draw_labels(cr, panel, rect, f, font);
+  draw_curves(cr, panel, f);
+  if (panel.legend) draw_legend(cr, panel, f, font);
   cairo_restore(cr);
   return f;
 }
@@ -165,4 +182,4 @@ void draw_cursor(cairo_t* cr, const PanelFrame& f, double x, const Colour& c) {
   cairo_restore(cr);
 }
 
-}  // namespace calmride::render
+}  // namespace calmride::render::internal

@@ -1,16 +1,15 @@
 #include "calmride/render/video.hpp"
 
+#include "internal/draw.hpp"
+
 #include "calmride/core/interpolate.hpp"
 
 #include "calmride/output/files.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 
-#include <cairo-pdf.h>
-#include <cairo-svg.h>
-
 #include <chrono>
-#include <set>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -25,10 +24,7 @@ double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::d
 
 constexpr double kBandTop = 0.72;  // the plots cover the frame below this fraction of its height
 
-Series series(const std::string& label, const std::vector<double>& t, const std::vector<double>& y, Colour c, double width,
-              bool dashed = false) {
-  return {label, t, y, c, width, dashed};
-}
+using internal::series;
 
 // The four overlay panels: a_x, a_y (with weighted), speed, lateral offset.
 std::vector<Panel> overlay_panels(const RunData& run) {
@@ -69,30 +65,91 @@ bool program_on_path(const std::string& name) {
   return false;
 }
 
+// An ffmpeg process encoding raw BGRA frames to H.264 into `<stem>.partial.mp4`;
+// finish() waits for it and renames the file into place. Destroyed unfinished
+// (a frame failed), it closes the pipe and removes the partial file.
+class FfmpegPipe {
+ public:
+  FfmpegPipe(const std::filesystem::path& mp4, int width, int height, double fps)
+      : mp4_(mp4), partial_(mp4.parent_path() / (mp4.stem().string() + ".partial.mp4")),
+        frame_bytes_(4 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
+    const std::string command = "ffmpeg -hide_banner -loglevel error -y -f rawvideo -pix_fmt bgra -s " + std::to_string(width) +
+                                "x" + std::to_string(height) + " -r " + number_text(fps) +
+                                " -i - -c:v libx264 -preset veryfast -crf 20 -pix_fmt yuv420p -threads 1 -movflags +faststart \"" +
+                                partial_.string() + "\"";
+    pipe_ = ::popen(command.c_str(), "w");
+    if (!pipe_) throw std::runtime_error("cannot start ffmpeg");
+    // An ffmpeg that exits early must fail a write (EPIPE), not kill us with SIGPIPE.
+    previous_sigpipe_ = std::signal(SIGPIPE, SIG_IGN);
+  }
+  FfmpegPipe(const FfmpegPipe&) = delete;
+  FfmpegPipe& operator=(const FfmpegPipe&) = delete;
+  ~FfmpegPipe() {
+    if (pipe_) {
+      ::pclose(pipe_);
+      std::error_code ignored;
+      std::filesystem::remove(partial_, ignored);
+    }
+    std::signal(SIGPIPE, previous_sigpipe_);
+  }
+
+  void write(const unsigned char* bgra) {
+    if (std::fwrite(bgra, 1, frame_bytes_, pipe_) != frame_bytes_) throw std::runtime_error("ffmpeg stopped accepting frames");
+  }
+
+  void finish() {
+    const int status = ::pclose(pipe_);
+    pipe_ = nullptr;
+    if (status != 0) {
+      std::filesystem::remove(partial_);
+      throw std::runtime_error("ffmpeg failed (exit status " + std::to_string(status) + ")");
+    }
+    std::filesystem::rename(partial_, mp4_);
+  }
+
+ private:
+  std::filesystem::path mp4_, partial_;
+  std::size_t frame_bytes_;
+  FILE* pipe_ = nullptr;
+  void (*previous_sigpipe_)(int) = SIG_DFL;
+};
+
+// Frame i (1-based) of the PNG sequence, written to a temporary name and renamed.
+void write_frame_png(const std::filesystem::path& dir, int index, unsigned char* pixels, int width, int height) {
+  char name[32];
+  std::snprintf(name, sizeof name, "frame_%06d.png", index);
+  const std::filesystem::path file = dir / name, temp = dir / (std::string(".") + name + ".tmp");
+  const cairo_status_t status = cairo_surface_write_to_png(internal::surface_over(pixels, width, height, 4 * width).get(), temp.c_str());
+  if (status != CAIRO_STATUS_SUCCESS) throw output::OutputError(file.string() + ": cannot write PNG");
+  std::filesystem::rename(temp, file);
+}
+
 }  // namespace
 
 FrameComposer::FrameComposer(const RunData& run, OffscreenContext& context, CameraKind camera)
     : run_(run), context_(context), kind_(camera), scene_(std::make_unique<SceneRenderer>(run)) {
   const Rect band = overlay_band();
-  band_ = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, static_cast<int>(band.w), static_cast<int>(band.h));
-  cairo_t* cr = cairo_create(band_);
+  const int band_w = static_cast<int>(band.w), band_h = static_cast<int>(band.h);
+  band_stride_ = cairo_format_stride_for_width(CAIRO_FORMAT_ARGB32, band_w);
+  band_pixels_.assign(static_cast<std::size_t>(band_stride_) * static_cast<std::size_t>(band_h), 0);
+  const internal::Surface surface = internal::surface_over(band_pixels_.data(), band_w, band_h, band_stride_);
+  internal::Context painter(cairo_create(surface.get()));
+  cairo_t* cr = painter.get();
   cairo_set_source_rgba(cr, 1.0, 1.0, 1.0, 0.88);
   cairo_paint(cr);
   const std::vector<Panel> panels = overlay_panels(run);
   const double font = std::max(9.0, band.h / 16.0);
   const double w = band.w / static_cast<double>(panels.size());
   for (std::size_t i = 0; i < panels.size(); ++i) {
-    PanelFrame f = draw_panel(cr, panels[i], {w * static_cast<double>(i), 0.0, w, band.h}, font);
+    PanelFrame f = internal::draw_panel(cr, panels[i], {w * static_cast<double>(i), 0.0, w, band.h}, font);
     f.area.y += band.y;  // to frame coordinates
     panels_.push_back(f);
   }
-  cairo_destroy(cr);
-  cairo_surface_flush(band_);
+  painter.reset();
+  cairo_surface_flush(surface.get());
 }
 
-FrameComposer::~FrameComposer() {
-  if (band_) cairo_surface_destroy(band_);
-}
+FrameComposer::~FrameComposer() = default;
 
 Rect FrameComposer::overlay_band() const {
   const double top = std::round(kBandTop * context_.height());
@@ -113,12 +170,15 @@ void FrameComposer::compose(double t, double dt) {
   const auto drawn = Clock::now();
   scene_s_ += seconds(start, drawn);
 
-  cairo_surface_t* frame = cairo_image_surface_create_for_data(context_.mutable_pixels(), CAIRO_FORMAT_ARGB32, w, h, 4 * w);
-  cairo_t* cr = cairo_create(frame);
+  const internal::Surface frame = internal::surface_over(context_.mutable_pixels(), w, h, 4 * w);
   const Rect band = overlay_band();
-  cairo_set_source_surface(cr, band_, band.x, band.y);
+  const internal::Surface band_surface = internal::surface_over(band_pixels_.data(), static_cast<int>(band.w),
+                                                                static_cast<int>(band.h), band_stride_);
+  internal::Context painter(cairo_create(frame.get()));
+  cairo_t* cr = painter.get();
+  cairo_set_source_surface(cr, band_surface.get(), band.x, band.y);
   cairo_paint(cr);
-  for (const PanelFrame& f : panels_) draw_cursor(cr, f, t, {0.85, 0.1, 0.1, 0.9});
+  for (const PanelFrame& f : panels_) internal::draw_cursor(cr, f, t, {0.85, 0.1, 0.1, 0.9});
 
   // Text panel, top left.
   const double font = std::max(10.0, h / 40.0);
@@ -140,9 +200,8 @@ void FrameComposer::compose(double t, double dt) {
     cairo_move_to(cr, 1.0 * font, (1.7 + 1.2 * row++) * font);
     cairo_show_text(cr, lines[i]);
   }
-  cairo_destroy(cr);
-  cairo_surface_flush(frame);
-  cairo_surface_destroy(frame);
+  painter.reset();
+  cairo_surface_flush(frame.get());
   overlay_s_ += seconds(drawn, Clock::now());
 }
 
@@ -186,153 +245,27 @@ VideoStats render_video(const RunData& run, const VideoOptions& o, const std::fu
   const double start = o.start.value_or(0.0), end = std::min(o.end.value_or(run.duration()), run.duration());
   const int frames = std::max(1, static_cast<int>(std::floor((end - start) * o.fps + 1e-9)) + 1);
 
-  FILE* pipe = nullptr;
-  std::filesystem::path partial;
-  if (!o.mp4.empty()) {
-    partial = o.mp4.parent_path() / (o.mp4.stem().string() + ".partial.mp4");
-    const std::string command = "ffmpeg -hide_banner -loglevel error -y -f rawvideo -pix_fmt bgra -s " + std::to_string(o.width) +
-                                "x" + std::to_string(o.height) + " -r " + number_text(o.fps) +
-                                " -i - -c:v libx264 -preset veryfast -crf 20 -pix_fmt yuv420p -threads 1 -movflags +faststart \"" +
-                                partial.string() + "\"";
-    pipe = ::popen(command.c_str(), "w");
-    if (!pipe) throw std::runtime_error("cannot start ffmpeg");
-  }
+  std::optional<FfmpegPipe> pipe;
+  if (!o.mp4.empty()) pipe.emplace(o.mp4, o.width, o.height, o.fps);
   for (int i = 0; i < frames; ++i) {
     const double t = start + i / o.fps;
     composer.compose(t, i == 0 ? 0.0 : 1.0 / o.fps);
     const auto b = Clock::now();
-    if (pipe && std::fwrite(context->pixels(), 4, static_cast<std::size_t>(o.width) * o.height, pipe) !=
-                    static_cast<std::size_t>(o.width) * o.height) {
-      ::pclose(pipe);
-      std::filesystem::remove(partial);
-      throw std::runtime_error("ffmpeg stopped accepting frames");
-    }
-    if (!o.frames_dir.empty()) {
-      char name[32];
-      std::snprintf(name, sizeof name, "frame_%06d.png", i + 1);
-      const std::filesystem::path file = o.frames_dir / name, temp = o.frames_dir / (std::string(".") + name + ".tmp");
-      cairo_surface_t* s = cairo_image_surface_create_for_data(context->mutable_pixels(), CAIRO_FORMAT_ARGB32, o.width, o.height, 4 * o.width);
-      const cairo_status_t status = cairo_surface_write_to_png(s, temp.c_str());
-      cairo_surface_destroy(s);
-      if (status != CAIRO_STATUS_SUCCESS) throw output::OutputError(file.string() + ": cannot write PNG");
-      std::filesystem::rename(temp, file);
-    }
+    if (pipe) pipe->write(context->pixels());
+    if (!o.frames_dir.empty()) write_frame_png(o.frames_dir, i + 1, context->mutable_pixels(), o.width, o.height);
     stats.encode_s += seconds(b, Clock::now());
     ++stats.frames;
     if (progress) progress(i + 1, frames);
   }
   if (pipe) {
     const auto a = Clock::now();
-    const int status = ::pclose(pipe);
+    pipe->finish();
     stats.encode_s += seconds(a, Clock::now());
-    if (status != 0) {
-      std::filesystem::remove(partial);
-      throw std::runtime_error("ffmpeg failed (exit status " + std::to_string(status) + ")");
-    }
-    std::filesystem::rename(partial, o.mp4);
   }
   stats.scene_s = composer.scene_seconds();
   stats.overlay_s = composer.overlay_seconds();
   stats.total_s = seconds(t_start, Clock::now());
   return stats;
-}
-
-void write_page(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path) {
-  const std::string ext = path.extension().string();
-  const double page_w = 595.0, page_h = 842.0, scale = ext == ".png" ? 200.0 / 72.0 : 1.0;
-  const std::filesystem::path temp = path.parent_path() / ("." + path.filename().string() + ".tmp");
-  cairo_surface_t* surface = nullptr;
-  if (ext == ".png") surface = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, int(page_w * scale), int(page_h * scale));
-  else if (ext == ".svg") surface = cairo_svg_surface_create(temp.c_str(), page_w, page_h);
-  else if (ext == ".pdf") surface = cairo_pdf_surface_create(temp.c_str(), page_w, page_h);
-  else throw InputError(path.string(), "extension", ext, "expected png, svg or pdf");
-  cairo_t* cr = cairo_create(surface);
-  cairo_scale(cr, scale, scale);
-  cairo_set_source_rgb(cr, 1, 1, 1);
-  cairo_paint(cr);
-  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
-  cairo_set_font_size(cr, 11.0);
-  cairo_set_source_rgb(cr, 0.1, 0.1, 0.12);
-  cairo_text_extents_t extents;
-  cairo_text_extents(cr, title.c_str(), &extents);
-  if (extents.width > page_w - 60.0) cairo_set_font_size(cr, 11.0 * (page_w - 60.0) / extents.width);  // fit the page
-  cairo_move_to(cr, 40.0, 28.0);
-  cairo_show_text(cr, title.c_str());
-  const double top = 38.0, height = (page_h - top - 20.0) / static_cast<double>(panels.size());
-  for (std::size_t i = 0; i < panels.size(); ++i) draw_panel(cr, panels[i], {30.0, top + height * static_cast<double>(i), page_w - 50.0, height - 4.0}, 8.0);
-  cairo_destroy(cr);
-  cairo_surface_flush(surface);
-  cairo_status_t status = CAIRO_STATUS_SUCCESS;
-  if (ext == ".png") status = cairo_surface_write_to_png(surface, temp.c_str());
-  cairo_surface_finish(surface);
-  if (status == CAIRO_STATUS_SUCCESS) status = cairo_surface_status(surface);
-  cairo_surface_destroy(surface);
-  if (status != CAIRO_STATUS_SUCCESS) throw output::OutputError(path.string() + ": cannot write the figure");
-  std::filesystem::rename(temp, path);
-}
-
-void write_figure(const std::vector<RunData>& runs, const std::filesystem::path& path) {
-  const Colour colours[][2] = {{palette::planned, palette::achieved}, {palette::third, palette::fourth},
-                               {{0.6, 0.6, 0.1, 1}, {0.1, 0.6, 0.6, 1}}, {{0.4, 0.4, 0.4, 1}, {0.0, 0.0, 0.0, 1}}};
-  const bool compare = runs.size() > 1;
-  // Legend tags: "ms integral" style when that tells the runs apart, else the directory names.
-  std::vector<std::string> tags;
-  for (const RunData& run : runs) tags.push_back(std::string(planner::to_string(run.plan.objective)) + " " + run.plan.mode);
-  if (std::set<std::string>(tags.begin(), tags.end()).size() != tags.size())
-    for (std::size_t r = 0; r < runs.size(); ++r) tags[r] = runs[r].name;
-  std::vector<Panel> panels = {{"speed", "t (s)", "v (m/s)", {}, true},
-                               {"longitudinal acceleration", "t (s)", "a_x (m/s²)", {}, true},
-                               {"lateral acceleration", "t (s)", "a_y (m/s²)", {}, true},
-                               {"frequency-weighted accelerations (planned)", "t (s)", "a_w (m/s²)", {}, true},
-                               {"lateral offset from the lane centre", "t (s)", "y (m, + left)", {}, true},
-                               {"lateral tracking error", "t (s)", "e_y (m)", {}, true},
-                               {"friction use (largest wheel)", "t (s)", "|F| / (μ F_z)", {}, true}};
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    const RunData& run = runs[r];
-    const Colour plan_c = colours[r % 4][0], real_c = colours[r % 4][1];
-    const std::string tag = compare ? tags[r] + ": " : "";
-    const TimeSeries &p = run.planned, &a = run.achieved;
-    panels[0].series.push_back(series(tag + "planned", p.t, p.v, plan_c, 1.6));
-    panels[1].series.push_back(series(tag + "planned", p.t, p.ax, plan_c, 1.4));
-    panels[2].series.push_back(series(tag + "planned", p.t, p.ay, plan_c, 1.4));
-    panels[3].series.push_back(series(tag + "a_x,w", p.t, p.ax_w, plan_c, 1.4));
-    panels[3].series.push_back(series(tag + "a_y,w", p.t, p.ay_w, plan_c, 1.4, true));
-    panels[4].series.push_back(series(tag + "planned", p.t, p.offset, plan_c, 1.4));
-    if (!a.t.empty()) {
-      panels[0].series.push_back(series(tag + "achieved", a.t, a.v, real_c, 1.0));
-      panels[1].series.push_back(series(tag + "achieved", a.t, a.ax, real_c, 0.8));
-      panels[2].series.push_back(series(tag + "achieved", a.t, a.ay, real_c, 0.8));
-      if (!a.offset.empty()) panels[4].series.push_back(series(tag + "achieved", a.t, a.offset, real_c, 1.0));
-      panels[5].series.push_back(series(tag + "achieved", a.t, a.lat_error, real_c, 1.0));
-      panels[6].series.push_back(series(tag + "achieved", a.t, a.friction_use, real_c, 1.0));
-    }
-  }
-  panels.erase(std::remove_if(panels.begin(), panels.end(), [](const Panel& p) { return p.series.empty(); }), panels.end());
-
-  std::string title = runs.front().plan.scenario + ": ";
-  for (std::size_t r = 0; r < runs.size(); ++r)
-    title += (r ? " vs " : "") + runs[r].name + (compare ? "" : std::string(" (") + planner::to_string(runs[r].plan.objective) + ", " + runs[r].plan.mode + ")");
-  write_page(panels, title, path);
-}
-
-void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused, const std::filesystem::path& path) {
-  std::vector<double> gx, gy, gt, gs;
-  for (const drives::DriveLog::GpsFix& f : log.gps)
-    if (f.valid) gx.push_back(f.x), gy.push_back(f.y), gt.push_back(f.t), gs.push_back(f.speed);
-  std::vector<double> it, iax, iay, speed;
-  for (const drives::DriveLog::ImuSample& s : log.imu) it.push_back(s.t), iax.push_back(s.ax), iay.push_back(s.ay);
-  for (std::size_t i = 0; i < fused.t.size(); ++i) speed.push_back(std::hypot(fused.vx[i], fused.vy[i]));
-  Series gps_points = series("GPS fixes (valid)", gx, gy, palette::achieved, 0.8);
-  std::vector<Panel> panels = {
-      {"path: east (m) vs north (m)", "x (m)", "y (m)",
-       {gps_points, series("IMU dead reckoning", fused.dead_reckoning_x, fused.dead_reckoning_y, palette::fourth, 1.0, true),
-        series("fused (Kalman)", fused.x, fused.y, palette::planned, 1.4)}, true},
-      {"speed", "t (s)", "v (m/s)", {series("GPS", gt, gs, palette::achieved, 1.0), series("fused", fused.t, speed, palette::planned, 1.4)}, true},
-      {"longitudinal acceleration", "t (s)", "a_x (m/s²)",
-       {series("IMU", it, iax, palette::achieved, 0.6), series("fused", fused.t, fused.ax, palette::planned, 1.2)}, true},
-      {"lateral acceleration", "t (s)", "a_y (m/s²)",
-       {series("IMU", it, iay, palette::achieved, 0.6), series("fused", fused.t, fused.ay, palette::planned, 1.2)}, true}};
-  write_page(panels, "human drive: raw (GPS, IMU) vs fused", path);
 }
 
 }  // namespace calmride::render

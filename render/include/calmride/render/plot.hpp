@@ -1,7 +1,6 @@
 #pragma once
-// Line plots drawn with Cairo: panels with axes, ticks, labels and legends.
-// Shared by the video overlay and the static figures.
-#include <cairo.h>
+// Line plots as values: panels with series, titles, labels and legends, drawn
+// (by Cairo, inside render) into the video overlay and the static figures.
 
 #include <string>
 #include <vector>
@@ -37,14 +36,6 @@ struct PanelFrame {
   double to_x(double x) const { return area.x + (x - x_min) / (x_max - x_min) * area.w; }
   double to_y(double y) const { return area.y + area.h - (y - y_min) / (y_max - y_min) * area.h; }
 };
-
-// Draws `panel` into `rect` (device units) with fonts scaled by `font_size`;
-// returns the mapping of its plot area. Axis ranges: the data's, padded 5%,
-// on "nice" tick steps.
-PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double font_size);
-
-// A vertical line at data x across the panel's plot area.
-void draw_cursor(cairo_t* cr, const PanelFrame& frame, double x, const Colour& colour);
 
 // Colours used across calmride's figures.
 namespace palette {

@@ -5,7 +5,6 @@
 #include "calmride/render/plot.hpp"
 #include "calmride/render/run_data.hpp"
 #include "calmride/render/scene.hpp"
-#include "calmride/drives/drive_log.hpp"
 
 #include <filesystem>
 #include <functional>
@@ -20,6 +19,8 @@ class FrameComposer {
  public:
   FrameComposer(const RunData& run, OffscreenContext& context, CameraKind camera);
   ~FrameComposer();
+  FrameComposer(const FrameComposer&) = delete;
+  FrameComposer& operator=(const FrameComposer&) = delete;
   // Renders the frame at time t; `dt` since the previous frame drives the chase
   // camera's smoothing (0 resets it to the car's heading).
   void compose(double t, double dt);
@@ -36,7 +37,8 @@ class FrameComposer {
   std::unique_ptr<SceneRenderer> scene_;
   Camera camera_;
   double smoothed_heading_ = 0.0;
-  cairo_surface_t* band_ = nullptr;  // the plots without cursors, drawn once
+  std::vector<unsigned char> band_pixels_;  // the plots without cursors, drawn once (ARGB32)
+  int band_stride_ = 0;                     // bytes per row of band_pixels_
   std::vector<PanelFrame> panels_;
   double scene_s_ = 0.0, overlay_s_ = 0.0;
 };
@@ -66,18 +68,5 @@ void check_video_options(const VideoOptions& options, const RunData& run);
 
 VideoStats render_video(const RunData& run, const VideoOptions& options,
                         const std::function<void(int done, int total)>& progress = {});
-
-// One A4 portrait page of stacked panels (PDF and SVG at 595 x 842 pt, PNG at
-// 200 dpi, by the extension), written to a temporary file and renamed.
-void write_page(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path);
-
-// Writes the figure of the runs' motion profiles (speed, a_x, a_y, weighted
-// accelerations, lateral offset, and with logs: lateral error, friction use) to
-// `path`; the format follows its extension: .png, .svg or .pdf.
-void write_figure(const std::vector<RunData>& runs, const std::filesystem::path& path);
-
-// The human-drive figure, raw vs fused: GPS fixes, IMU dead reckoning and the
-// fused path in the plane; GPS and fused speed; IMU and fused accelerations.
-void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused, const std::filesystem::path& path);
 
 }  // namespace calmride::render

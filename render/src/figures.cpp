@@ -1,0 +1,124 @@
+#include "calmride/render/figures.hpp"
+
+#include "internal/draw.hpp"
+
+#include "calmride/core/input_error.hpp"
+#include "calmride/output/files.hpp"
+
+#include <cairo-pdf.h>
+#include <cairo-svg.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+namespace calmride::render {
+
+using internal::draw_panel;
+using internal::series;
+
+void write_page(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path) {
+  const std::string ext = path.extension().string();
+  const double page_w = 595.0, page_h = 842.0, scale = ext == ".png" ? 200.0 / 72.0 : 1.0;
+  const std::filesystem::path temp = path.parent_path() / ("." + path.filename().string() + ".tmp");
+  internal::Surface surface;
+  if (ext == ".png") surface.reset(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, int(page_w * scale), int(page_h * scale)));
+  else if (ext == ".svg") surface.reset(cairo_svg_surface_create(temp.c_str(), page_w, page_h));
+  else if (ext == ".pdf") surface.reset(cairo_pdf_surface_create(temp.c_str(), page_w, page_h));
+  else throw InputError(path.string(), "extension", ext, "expected png, svg or pdf");
+  {
+    const internal::Context context(cairo_create(surface.get()));
+    cairo_t* cr = context.get();
+    cairo_scale(cr, scale, scale);
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_paint(cr);
+    cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+    cairo_set_font_size(cr, 11.0);
+    cairo_set_source_rgb(cr, 0.1, 0.1, 0.12);
+    cairo_text_extents_t extents;
+    cairo_text_extents(cr, title.c_str(), &extents);
+    if (extents.width > page_w - 60.0) cairo_set_font_size(cr, 11.0 * (page_w - 60.0) / extents.width);  // fit the page
+    cairo_move_to(cr, 40.0, 28.0);
+    cairo_show_text(cr, title.c_str());
+    const double top = 38.0, height = (page_h - top - 20.0) / static_cast<double>(panels.size());
+    for (std::size_t i = 0; i < panels.size(); ++i)
+      draw_panel(cr, panels[i], {30.0, top + height * static_cast<double>(i), page_w - 50.0, height - 4.0}, 8.0);
+  }
+  cairo_surface_flush(surface.get());
+  cairo_status_t status = CAIRO_STATUS_SUCCESS;
+  if (ext == ".png") status = cairo_surface_write_to_png(surface.get(), temp.c_str());
+  cairo_surface_finish(surface.get());
+  if (status == CAIRO_STATUS_SUCCESS) status = cairo_surface_status(surface.get());
+  surface.reset();
+  if (status != CAIRO_STATUS_SUCCESS) {
+    std::filesystem::remove(temp);
+    throw output::OutputError(path.string() + ": cannot write the figure");
+  }
+  std::filesystem::rename(temp, path);
+}
+
+void write_figure(const std::vector<RunData>& runs, const std::filesystem::path& path) {
+  const Colour colours[][2] = {{palette::planned, palette::achieved}, {palette::third, palette::fourth},
+                               {{0.6, 0.6, 0.1, 1}, {0.1, 0.6, 0.6, 1}}, {{0.4, 0.4, 0.4, 1}, {0.0, 0.0, 0.0, 1}}};
+  const bool compare = runs.size() > 1;
+  // Legend tags: "ms integral" style when that tells the runs apart, else the directory names.
+  std::vector<std::string> tags;
+  for (const RunData& run : runs) tags.push_back(std::string(planner::to_string(run.plan.objective)) + " " + run.plan.mode);
+  if (std::set<std::string>(tags.begin(), tags.end()).size() != tags.size())
+    for (std::size_t r = 0; r < runs.size(); ++r) tags[r] = runs[r].name;
+  std::vector<Panel> panels = {{"speed", "t (s)", "v (m/s)", {}, true},
+                               {"longitudinal acceleration", "t (s)", "a_x (m/s²)", {}, true},
+                               {"lateral acceleration", "t (s)", "a_y (m/s²)", {}, true},
+                               {"frequency-weighted accelerations (planned)", "t (s)", "a_w (m/s²)", {}, true},
+                               {"lateral offset from the lane centre", "t (s)", "y (m, + left)", {}, true},
+                               {"lateral tracking error", "t (s)", "e_y (m)", {}, true},
+                               {"friction use (largest wheel)", "t (s)", "|F| / (μ F_z)", {}, true}};
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const RunData& run = runs[r];
+    const Colour plan_c = colours[r % 4][0], real_c = colours[r % 4][1];
+    const std::string tag = compare ? tags[r] + ": " : "";
+    const TimeSeries &p = run.planned, &a = run.achieved;
+    panels[0].series.push_back(series(tag + "planned", p.t, p.v, plan_c, 1.6));
+    panels[1].series.push_back(series(tag + "planned", p.t, p.ax, plan_c, 1.4));
+    panels[2].series.push_back(series(tag + "planned", p.t, p.ay, plan_c, 1.4));
+    panels[3].series.push_back(series(tag + "a_x,w", p.t, p.ax_w, plan_c, 1.4));
+    panels[3].series.push_back(series(tag + "a_y,w", p.t, p.ay_w, plan_c, 1.4, true));
+    panels[4].series.push_back(series(tag + "planned", p.t, p.offset, plan_c, 1.4));
+    if (!a.t.empty()) {
+      panels[0].series.push_back(series(tag + "achieved", a.t, a.v, real_c, 1.0));
+      panels[1].series.push_back(series(tag + "achieved", a.t, a.ax, real_c, 0.8));
+      panels[2].series.push_back(series(tag + "achieved", a.t, a.ay, real_c, 0.8));
+      if (!a.offset.empty()) panels[4].series.push_back(series(tag + "achieved", a.t, a.offset, real_c, 1.0));
+      panels[5].series.push_back(series(tag + "achieved", a.t, a.lat_error, real_c, 1.0));
+      panels[6].series.push_back(series(tag + "achieved", a.t, a.friction_use, real_c, 1.0));
+    }
+  }
+  panels.erase(std::remove_if(panels.begin(), panels.end(), [](const Panel& p) { return p.series.empty(); }), panels.end());
+
+  std::string title = runs.front().plan.scenario + ": ";
+  for (std::size_t r = 0; r < runs.size(); ++r)
+    title += (r ? " vs " : "") + runs[r].name + (compare ? "" : std::string(" (") + planner::to_string(runs[r].plan.objective) + ", " + runs[r].plan.mode + ")");
+  write_page(panels, title, path);
+}
+
+void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused, const std::filesystem::path& path) {
+  std::vector<double> gx, gy, gt, gs;
+  for (const drives::DriveLog::GpsFix& f : log.gps)
+    if (f.valid) gx.push_back(f.x), gy.push_back(f.y), gt.push_back(f.t), gs.push_back(f.speed);
+  std::vector<double> it, iax, iay, speed;
+  for (const drives::DriveLog::ImuSample& s : log.imu) it.push_back(s.t), iax.push_back(s.ax), iay.push_back(s.ay);
+  for (std::size_t i = 0; i < fused.t.size(); ++i) speed.push_back(std::hypot(fused.vx[i], fused.vy[i]));
+  Series gps_points = series("GPS fixes (valid)", gx, gy, palette::achieved, 0.8);
+  std::vector<Panel> panels = {
+      {"path: east (m) vs north (m)", "x (m)", "y (m)",
+       {gps_points, series("IMU dead reckoning", fused.dead_reckoning_x, fused.dead_reckoning_y, palette::fourth, 1.0, true),
+        series("fused (Kalman)", fused.x, fused.y, palette::planned, 1.4)}, true},
+      {"speed", "t (s)", "v (m/s)", {series("GPS", gt, gs, palette::achieved, 1.0), series("fused", fused.t, speed, palette::planned, 1.4)}, true},
+      {"longitudinal acceleration", "t (s)", "a_x (m/s²)",
+       {series("IMU", it, iax, palette::achieved, 0.6), series("fused", fused.t, fused.ax, palette::planned, 1.2)}, true},
+      {"lateral acceleration", "t (s)", "a_y (m/s²)",
+       {series("IMU", it, iay, palette::achieved, 0.6), series("fused", fused.t, fused.ay, palette::planned, 1.2)}, true}};
+  write_page(panels, "human drive: raw (GPS, IMU) vs fused", path);
+}
+
+}  // namespace calmride::render
