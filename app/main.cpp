@@ -63,7 +63,7 @@ struct PlanArgs {
   std::optional<double> weight, target_time;
   double preview_time = 5.0, sampling_time = 0.2;  // --tp, --ts (mode rh)
   bool cold_start = false;                          // --no-warm-start (mode rh)
-  std::string options_file;
+  std::string options_file, vehicle_file;
   std::string out;
   bool allow_suboptimal = false;
   bool check_derivatives = false;
@@ -74,6 +74,7 @@ struct PlanArgs {
     s.objective = planner::parse_objective(objective, kCommandLine);
     s.weight = weight;
     s.options_file = options_file;
+    if (!vehicle_file.empty()) s.vehicle = vehicle::read_vehicle_params(vehicle_file);
     s.request.mode = mode;
     s.request.preview_time = preview_time, s.request.sampling_time = sampling_time;
     s.request.warm_start = !cold_start;
@@ -99,6 +100,8 @@ void add_plan_options(CLI::App& cmd, PlanArgs& args) {
                      ->check(CLI::PositiveNumber);
   weight->excludes(target);
   cmd.add_option("--options", args.options_file, "planner options JSON (comfort filters, tail, solver)")->check(CLI::ExistingFile);
+  cmd.add_option("--vehicle", args.vehicle_file, "vehicle parameters JSON: plan for its body width (default: the scenario's vehicle_width)")
+      ->check(CLI::ExistingFile);
   cmd.add_option("--out", args.out, "run directory for plan.csv and summary.json")->required();
   cmd.add_flag("--allow-suboptimal", args.allow_suboptimal, "write the plan even if the solver did not converge");
   cmd.add_flag("--check-derivatives", args.check_derivatives,
@@ -287,6 +290,7 @@ void run_command(const std::string& root, const TrackArgs& track_args, const Ren
   app::RunSteps steps;
   steps.plan = plan_args.spec();
   steps.track = track_args.spec();
+  if (!track_args.vehicle_file.empty()) steps.plan->vehicle = steps.track->vehicle;  // plan for the car that drives
   steps.figure = true;
   if (!no_video) steps.video = render_args.options(dir.path() / "video.mp4", "");
   const app::RunOutcome outcome = app::run(steps, dir, common.lines(), frame_progress(common));

@@ -28,8 +28,19 @@ planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::R
   return options;
 }
 
+namespace {
+
+// The spec's scenario as a route, bounded for the spec's vehicle when it has one.
+scenarios::Route route_for(const PlanSpec& spec) {
+  scenarios::Scenario scenario = scenarios::load_scenario(spec.scenario);
+  if (spec.vehicle) scenario.vehicle_width = spec.vehicle->body_width;
+  return scenarios::Route(std::move(scenario));
+}
+
+}  // namespace
+
 planner::Plan plan(const PlanSpec& spec, const Progress& progress) {
-  const scenarios::Route route(scenarios::load_scenario(spec.scenario));
+  const scenarios::Route route = route_for(spec);
   const planner::PlannerOptions options = planner_options(spec, route);
   planner::PlanRequest request = spec.request;
   request.source = spec.source;
@@ -40,7 +51,7 @@ planner::Plan plan(const PlanSpec& spec, const Progress& progress) {
 }
 
 planner::DerivativeReport check_derivatives(const PlanSpec& spec) {
-  const scenarios::Route route(scenarios::load_scenario(spec.scenario));
+  const scenarios::Route route = route_for(spec);
   planner::PlanningProblem problem(planner::integral_setup(route, planner_options(spec, route)));
   return planner::check_derivatives(problem, problem.initial_guess(), Eigen::VectorXd::Ones(problem.num_constraints()));
 }

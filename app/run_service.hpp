@@ -31,6 +31,8 @@ struct PlanSpec {
   planner::PlanRequest request;     // mode, Tp/Ts, warm start, target time
   std::optional<double> weight;     // W (with a target time: where the search starts)
   std::string options_file;         // planner options JSON, applied over the scenario's "planner" object
+  // The car to plan for: its body width sets the lateral bounds (else the scenario's vehicle_width).
+  std::optional<vehicle::VehicleParams> vehicle;
   std::string source = "plan request";  // names the origin of these fields (and of request's) in messages
 };
 

@@ -322,3 +322,36 @@ TEST(Cli, PlanChecksDerivativesOnRequest) {
   const double gradient_error = std::stod(r.out.substr(at + std::string("derivatives   max relative error: gradient ").size()));
   EXPECT_LT(gradient_error, 1e-6);
 }
+
+namespace {
+// Largest |offset| in a plan.csv (column 7).
+double largest_offset(const fs::path& plan_csv) {
+  std::istringstream in(slurp(plan_csv));
+  std::string line;
+  std::getline(in, line);
+  double largest = 0.0;
+  while (std::getline(in, line)) {
+    std::istringstream row(line);
+    std::string cell;
+    for (int i = 0; i < 7; ++i) std::getline(row, cell, ',');
+    largest = std::max(largest, std::abs(std::stod(cell)));
+  }
+  return largest;
+}
+}  // namespace
+
+// The lateral bounds come from the car planned for: a wider body leaves less room.
+TEST(Cli, PlanForAVehicleUsesItsBodyWidth) {
+  const fs::path dir = scratch("plan_vehicle");
+  write(dir / "wide.json", R"({"body_width": 2.9})");  // lane 3.5 m: y_max = 1.75 - 1.45 - 0.2 = 0.1 m
+  ASSERT_EQ(run("-q plan --scenario s-bend --objective ms --weight 1 --out " + (dir / "default").string()).code, 0);
+  const Result r = run("-q plan --scenario s-bend --objective ms --weight 1 --vehicle " + (dir / "wide.json").string() +
+                       " --out " + (dir / "wide").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_GT(largest_offset(dir / "default" / "plan.csv"), 0.2);
+  EXPECT_LE(largest_offset(dir / "wide" / "plan.csv"), 0.1 + 1e-6);
+  write(dir / "too_wide.json", R"({"body_width": 3.3})");
+  const Result bad = run("-q plan --scenario s-bend --weight 1 --vehicle " + (dir / "too_wide.json").string() + " --out " + (dir / "x").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("vehicle_width"), std::string::npos) << bad.out;
+}

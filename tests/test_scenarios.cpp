@@ -113,6 +113,22 @@ TEST(ScenarioValidation, LaneNarrowerThanVehiclePlusMargins) {
   expect_error([](json& j) { j["safety_margin"] = -0.1; }, "safety_margin", "-0.1");
 }
 
+TEST(ScenarioValidation, VehicleWidthDefaultsToTheDefaultCarAndIsCheckedWhenSetLater) {
+  json j = valid();
+  j.erase("vehicle_width");
+  Scenario s = parse_scenario(j, "scenario.json");
+  EXPECT_EQ(s.vehicle_width, core::VehicleBody{}.width);
+  EXPECT_NEAR(Route(s).y_max_at(0.0), 3.5 / 2.0 - core::VehicleBody{}.width / 2.0 - 0.2, 1e-12);
+  s.vehicle_width = 3.2;  // a wider car planned on the same road: 3.2 + 0.4 > 3.5
+  try {
+    Route route(s);
+    ADD_FAILURE() << "a car wider than the lane was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "vehicle_width");
+    EXPECT_EQ(e.value(), "3.2");
+  }
+}
+
 TEST(ScenarioValidation, SpeedLimits) {
   expect_error([](json& j) { j["speed_limit_kmh"] = 0.0; }, "speed_limit_kmh", "0");
   expect_error([](json& j) { j["segments"][0]["speed_limit_kmh"] = -30.0; }, "segments[0].speed_limit_kmh", "-30");

@@ -44,6 +44,11 @@ Route::Route(Scenario scenario) : scenario_(std::move(scenario)) {
   }
 
   const std::string& src = scenario_.source;
+  for (const Primitive& p : scenario_.primitives)  // also catches a vehicle width set after parsing
+    if (p.lane_width < scenario_.vehicle_width + 2.0 * scenario_.safety_margin)
+      throw InputError(src, "vehicle_width", number_text(scenario_.vehicle_width),
+                       "with safety_margin " + number_text(scenario_.safety_margin) + " m does not fit the " +
+                           number_text(p.lane_width) + " m lane");
   auto check_speed = [&](const char* field, double v, double s) {
     if (v < v_min_at(s) || v > v_max_at(s))
       throw InputError(src, field, number_text(v * 3.6),

@@ -108,7 +108,7 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
   s.start.heading = start.number("heading_deg") * kDeg;
   start.reject_unknown_keys();
 
-  s.vehicle_width = positive(f, "vehicle_width");
+  if (f.has("vehicle_width")) s.vehicle_width = positive(f, "vehicle_width");
   s.safety_margin = f.number("safety_margin", s.safety_margin);
   if (s.safety_margin < 0.0) f.fail("safety_margin", number_text(s.safety_margin), "must not be negative");
   s.lane_width = f.number("lane_width", s.lane_width);

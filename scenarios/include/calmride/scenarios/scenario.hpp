@@ -2,6 +2,8 @@
 // A scenario: the lane's centre line as a start pose plus segments, lane widths,
 // speed limits, boundary speeds and station spacing. SI units inside (m, rad, m/s);
 // the JSON format (docs/SCENARIOS.md) writes angles in degrees and speeds in km/h.
+#include "calmride/core/vehicle_body.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <optional>
@@ -45,7 +47,9 @@ struct Scenario {
   int roundabouts = 0;
   double lane_width = 3.5;      // m, default for segments without their own
   double lane_taper_length = 20.0;  // m over which the width changes where two widths meet
-  double vehicle_width = 1.87;  // m
+  // m, the planned car's body width (lateral bounds); optional in files, default
+  // the default car's; planning with a vehicle file uses that vehicle's.
+  double vehicle_width = core::VehicleBody{}.width;
   double safety_margin = 0.2;   // m, kept clear on each side
   double station_spacing = 2.0; // m, nominal d_nom
   double v_max = 50.0 / 3.6;    // m/s, default speed limit

@@ -2,6 +2,7 @@
 // Vehicle parameters (SI units). Defaults resemble the paper's test car, a
 // compact SUV (Hyundai Tucson hybrid: ~1.65 t, wheelbase ~2.68 m).
 #include "calmride/core/fields.hpp"
+#include "calmride/core/vehicle_body.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -16,8 +17,8 @@ struct VehicleParams {
   double wheelbase = 2.68;         // m
   double cog_to_front = 1.20;      // m, CoG to front axle
   double track_width = 1.62;       // m
-  double body_width = 1.87;        // m
-  double body_length = 4.5;        // m, centred between the axles (the one source of the car's size)
+  double body_width = core::VehicleBody{}.width;    // m
+  double body_length = core::VehicleBody{}.length;  // m, centred between the axles
   double wheel_radius = 0.35;      // m
   double max_steer = 0.61;         // rad at the road wheels (~35 deg)
   double max_steer_rate = 0.70;    // rad/s at the road wheels
