@@ -57,6 +57,86 @@ std::string pct(double v) {
   return b;
 }
 
+
+// The integral planner's trade-off figure and, with both objectives, their
+// differences at equal travel time.
+std::string integral_section(const std::map<std::string, std::vector<Point>>& integral, const fs::path& out, ReportFiles& files) {
+  std::string md;
+  if (integral.empty()) return md;
+  std::vector<Panel> panels = {{"D_MS vs travel time (integral)", "travel time T (s)", "D_MS (m²/s³)", {}, true},
+                               {"D_MA vs travel time (integral)", "travel time T (s)", "D_MA (m²/s³)", {}, true}};
+  std::size_t c = 0;
+  for (const auto& [objective, curve] : integral) {
+    Series ms{objective + " plan", {}, {}, colour_for(c), 1.6, false}, ma = ms;
+    for (const Point& p : curve) ms.x.push_back(p.t), ms.y.push_back(p.d_ms), ma.x.push_back(p.t), ma.y.push_back(p.d_ma);
+    panels[0].series.push_back(ms);
+    panels[1].series.push_back(ma);
+    ++c;
+  }
+  const fs::path f = out / "figure_integral_tradeoff.png";
+  render::write_page(panels, "integral planner: comfort vs travel time", f);
+  files.files.push_back(f);
+  md += "## Integral: MS vs MA\n\n![trade-off](figure_integral_tradeoff.png)\n\n";
+  if (integral.count("ms") && integral.count("ma")) {
+    md += "At equal travel time (log-linear interpolation between the runs):\n\n| T (s) | D_MS of MS | D_MS of MA | MS lower by | D_MA of MS | D_MA of MA | MA lower by |\n|---|---|---|---|---|---|---|\n";
+    const auto &ms = integral.at("ms"), &ma = integral.at("ma");
+    const double lo = std::max(ms.front().t, ma.front().t), hi = std::min(ms.back().t, ma.back().t);
+    for (double t = std::ceil(lo / 5.0) * 5.0; t <= hi; t += 5.0) {
+      const double a = at_time(ms, t, true), b = at_time(ma, t, true);
+      const double c2 = at_time(ms, t, false), d = at_time(ma, t, false);
+      md += "| " + f2(t) + " | " + f2(a) + " | " + f2(b) + " | " + pct(100.0 * (1.0 - a / b)) + " | " + f2(c2) + " | " + f2(d) +
+            " | " + pct(100.0 * (1.0 - d / c2)) + " |\n";
+    }
+    md += "\n";
+  }
+  return md;
+}
+
+// One objective's receding-horizon configurations against the integral planner
+// of the same objective: figure and table.
+std::string receding_section(const std::string& objective, const std::map<std::pair<double, double>, std::vector<Point>>& configs,
+                             const std::map<std::string, std::vector<Point>>& integral, const fs::path& out, ReportFiles& files) {
+  std::string md;
+  const bool ms_metric = objective == "ms";
+  std::vector<Panel> panels = {{std::string(ms_metric ? "D_MS" : "D_MA") + " vs travel time, objective " + objective, "travel time T (s)",
+                                std::string(ms_metric ? "D_MS" : "D_MA") + " (m²/s³)", {}, true},
+                               {"step solve time p99 vs Ts (dashed: the real-time threshold Ts)", "Ts (s)", "p99 (ms)", {}, true}};
+  std::size_t c = 0;
+  if (integral.count(objective)) {
+    Series s{"integral", {}, {}, {0, 0, 0, 1}, 2.2, false};
+    for (const Point& p : integral.at(objective)) s.x.push_back(p.t), s.y.push_back(metric(p, objective));
+    panels[0].series.push_back(s);
+  }
+  std::map<double, Series> p99_by_tp;
+  md += "## Receding horizon, objective " + objective + "\n\n![" + objective + "](figure_receding_" + objective +
+        ".png)\n\n| Tp (s) | Ts (s) | T (s) | D | loss vs integral at T | peak ax | peak ay | peak a | step median (ms) | step p99 (ms) | Ts / p99 |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [key, curve] : configs) {
+    char label[64];
+    std::snprintf(label, sizeof label, "Tp %g, Ts %g", key.first, key.second);
+    Series s{label, {}, {}, colour_for(c++), 1.2, key.second < 0.15};
+    for (const Point& p : curve) {
+      s.x.push_back(p.t), s.y.push_back(metric(p, objective));
+      const double ref = integral.count(objective) ? at_time(integral.at(objective), p.t, ms_metric) : std::nan("");
+      md += "| " + f2(key.first) + " | " + f2(key.second) + " | " + f2(p.t) + " | " + f2(metric(p, objective)) + " | " +
+            pct(100.0 * (metric(p, objective) / ref - 1.0)) + " | " + f2(p.peak_ax) + " | " + f2(p.peak_ay) + " | " + f2(p.peak_a) +
+            " | " + f2(p.step_median) + " | " + f2(p.step_p99) + " | " + f2(key.second * 1000.0 / p.step_p99) + " |\n";
+    }
+    panels[0].series.push_back(s);
+    double worst = 0.0;
+    for (const Point& p : curve) worst = std::max(worst, p.step_p99);
+    Series& tp = p99_by_tp.try_emplace(key.first, Series{"Tp " + f2(key.first) + " s", {}, {}, colour_for(p99_by_tp.size()), 1.6, false}).first->second;
+    tp.x.push_back(key.second), tp.y.push_back(worst);
+  }
+  for (auto& [tp, s] : p99_by_tp) panels[1].series.push_back(s);
+  Series threshold{"Ts (real time)", {0.1, 0.5}, {100.0, 500.0}, {0.8, 0.1, 0.1, 1}, 1.0, true};
+  panels[1].series.push_back(threshold);
+  const fs::path f = out / ("figure_receding_" + objective + ".png");
+  render::write_page(panels, "receding horizon, objective " + objective, f);
+  files.files.push_back(f);
+  md += "\n";
+  return md;
+}
+
 }  // namespace
 
 ReportFiles write_report(const fs::path& dir, const fs::path& out) {
@@ -82,75 +162,8 @@ ReportFiles write_report(const fs::path& dir, const fs::path& out) {
     for (auto& [k, v] : m) by_time(v);
 
   std::string md = "# Study report\n\nFrom `" + dir.string() + "` (" + std::to_string(files.runs) + " runs with results).\n\n";
-  // Integral: the trade-off and the differences at equal travel time.
-  if (!integral.empty()) {
-    std::vector<Panel> panels = {{"D_MS vs travel time (integral)", "travel time T (s)", "D_MS (m²/s³)", {}, true},
-                                 {"D_MA vs travel time (integral)", "travel time T (s)", "D_MA (m²/s³)", {}, true}};
-    std::size_t c = 0;
-    for (const auto& [objective, curve] : integral) {
-      Series ms{objective + " plan", {}, {}, colour_for(c), 1.6, false}, ma = ms;
-      for (const Point& p : curve) ms.x.push_back(p.t), ms.y.push_back(p.d_ms), ma.x.push_back(p.t), ma.y.push_back(p.d_ma);
-      panels[0].series.push_back(ms);
-      panels[1].series.push_back(ma);
-      ++c;
-    }
-    const fs::path f = out / "figure_integral_tradeoff.png";
-    render::write_page(panels, "integral planner: comfort vs travel time", f);
-    files.files.push_back(f);
-    md += "## Integral: MS vs MA\n\n![trade-off](figure_integral_tradeoff.png)\n\n";
-    if (integral.count("ms") && integral.count("ma")) {
-      md += "At equal travel time (log-linear interpolation between the runs):\n\n| T (s) | D_MS of MS | D_MS of MA | MS lower by | D_MA of MS | D_MA of MA | MA lower by |\n|---|---|---|---|---|---|---|\n";
-      const auto &ms = integral["ms"], &ma = integral["ma"];
-      const double lo = std::max(ms.front().t, ma.front().t), hi = std::min(ms.back().t, ma.back().t);
-      for (double t = std::ceil(lo / 5.0) * 5.0; t <= hi; t += 5.0) {
-        const double a = at_time(ms, t, true), b = at_time(ma, t, true);
-        const double c2 = at_time(ms, t, false), d = at_time(ma, t, false);
-        md += "| " + f2(t) + " | " + f2(a) + " | " + f2(b) + " | " + pct(100.0 * (1.0 - a / b)) + " | " + f2(c2) + " | " + f2(d) +
-              " | " + pct(100.0 * (1.0 - d / c2)) + " |\n";
-      }
-      md += "\n";
-    }
-  }
-  // Receding horizon: per configuration, against the integral planner of the same objective.
-  for (const auto& [objective, configs] : rh) {
-    const bool ms_metric = objective == "ms";
-    std::vector<Panel> panels = {{std::string(ms_metric ? "D_MS" : "D_MA") + " vs travel time, objective " + objective, "travel time T (s)",
-                                  std::string(ms_metric ? "D_MS" : "D_MA") + " (m²/s³)", {}, true},
-                                 {"step solve time p99 vs Ts (dashed: the real-time threshold Ts)", "Ts (s)", "p99 (ms)", {}, true}};
-    std::size_t c = 0;
-    if (integral.count(objective)) {
-      Series s{"integral", {}, {}, {0, 0, 0, 1}, 2.2, false};
-      for (const Point& p : integral.at(objective)) s.x.push_back(p.t), s.y.push_back(metric(p, objective));
-      panels[0].series.push_back(s);
-    }
-    std::map<double, Series> p99_by_tp;
-    md += "## Receding horizon, objective " + objective + "\n\n![" + objective + "](figure_receding_" + objective +
-          ".png)\n\n| Tp (s) | Ts (s) | T (s) | D | loss vs integral at T | peak ax | peak ay | peak a | step median (ms) | step p99 (ms) | Ts / p99 |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const auto& [key, curve] : configs) {
-      char label[64];
-      std::snprintf(label, sizeof label, "Tp %g, Ts %g", key.first, key.second);
-      Series s{label, {}, {}, colour_for(c++), 1.2, key.second < 0.15};
-      for (const Point& p : curve) {
-        s.x.push_back(p.t), s.y.push_back(metric(p, objective));
-        const double ref = integral.count(objective) ? at_time(integral.at(objective), p.t, ms_metric) : std::nan("");
-        md += "| " + f2(key.first) + " | " + f2(key.second) + " | " + f2(p.t) + " | " + f2(metric(p, objective)) + " | " +
-              pct(100.0 * (metric(p, objective) / ref - 1.0)) + " | " + f2(p.peak_ax) + " | " + f2(p.peak_ay) + " | " + f2(p.peak_a) +
-              " | " + f2(p.step_median) + " | " + f2(p.step_p99) + " | " + f2(key.second * 1000.0 / p.step_p99) + " |\n";
-      }
-      panels[0].series.push_back(s);
-      double worst = 0.0;
-      for (const Point& p : curve) worst = std::max(worst, p.step_p99);
-      Series& tp = p99_by_tp.try_emplace(key.first, Series{"Tp " + f2(key.first) + " s", {}, {}, colour_for(p99_by_tp.size()), 1.6, false}).first->second;
-      tp.x.push_back(key.second), tp.y.push_back(worst);
-    }
-    for (auto& [tp, s] : p99_by_tp) panels[1].series.push_back(s);
-    Series threshold{"Ts (real time)", {0.1, 0.5}, {100.0, 500.0}, {0.8, 0.1, 0.1, 1}, 1.0, true};
-    panels[1].series.push_back(threshold);
-    const fs::path f = out / ("figure_receding_" + objective + ".png");
-    render::write_page(panels, "receding horizon, objective " + objective, f);
-    files.files.push_back(f);
-    md += "\n";
-  }
+  md += integral_section(integral, out, files);
+  for (const auto& [objective, configs] : rh) md += receding_section(objective, configs, integral, out, files);
   output::write_file_atomic(out / "report.md", md);
   files.files.push_back(out / "report.md");
   return files;

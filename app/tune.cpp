@@ -71,6 +71,98 @@ std::vector<TuneParam> read_space(const std::string& path) {
   return out;
 }
 
+namespace {
+
+using Search = std::function<double(const std::vector<double>&)>;  // penalised objective at gains
+
+// Infeasible points rank behind every feasible one.
+double score(const TuneEvaluation& e) { return e.metric + (e.feasible ? 0.0 : 1e3); }
+
+double metric_of(const tracking::FeasibilityReport& r, const std::string& metric) {
+  if (metric == "rms_lat_error") return r.rms_lateral_error;
+  if (metric == "max_lat_error") return r.max_lateral_error;
+  if (metric == "rms_speed_error") return r.rms_speed_error;
+  return std::abs(r.d_ms.achieved / r.d_ms.planned - 1.0);  // d_ms_gap
+}
+
+// Every point of the grid, the first parameter varying fastest.
+void search_grid(const std::vector<TuneParam>& space, const Search& evaluate) {
+  std::vector<int> index(space.size(), 0);
+  for (bool more = true; more;) {
+    std::vector<double> v;
+    for (std::size_t i = 0; i < space.size(); ++i) v.push_back(space[i].min + (space[i].max - space[i].min) * index[i] / (space[i].steps - 1));
+    evaluate(v);
+    more = false;
+    for (std::size_t i = 0; i < space.size() && !more; ++i) {
+      if (++index[i] < space[i].steps) more = true;
+      else index[i] = 0;
+    }
+  }
+}
+
+// Nelder-Mead in the box, normalised to [0, 1] per parameter, from `start`
+// (already evaluated: `start_score`) until `evaluations()` reaches `budget`.
+void search_nelder_mead(const std::vector<TuneParam>& space, const std::vector<double>& start, double start_score,
+                        int budget, const std::function<int()>& evaluations, const Search& evaluate) {
+  const std::size_t n = space.size();
+  auto at = [&](const std::vector<double>& u) {
+    std::vector<double> v(n);
+    for (std::size_t i = 0; i < n; ++i) v[i] = space[i].min + std::clamp(u[i], 0.0, 1.0) * (space[i].max - space[i].min);
+    return evaluate(v);
+  };
+  std::vector<std::vector<double>> simplex;
+  std::vector<double> u0(n);
+  for (std::size_t i = 0; i < n; ++i) u0[i] = std::clamp((start[i] - space[i].min) / (space[i].max - space[i].min), 0.0, 1.0);
+  simplex.push_back(u0);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<double> u = u0;
+    u[i] = u[i] < 0.75 ? u[i] + 0.25 : u[i] - 0.25;
+    simplex.push_back(u);
+  }
+  std::vector<double> f(simplex.size());
+  f[0] = start_score;
+  for (std::size_t i = 1; i < simplex.size(); ++i) f[i] = at(simplex[i]);
+  while (evaluations() < budget) {
+    std::vector<std::size_t> order(simplex.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return f[a] < f[b]; });
+    const std::size_t worst = order.back(), second = order[order.size() - 2], best = order.front();
+    if (f[worst] - f[best] < 1e-7) break;  // metrics are metres or ratios; the penalty is additive
+    std::vector<double> centroid(n, 0.0);
+    for (std::size_t k : order)
+      if (k != worst)
+        for (std::size_t i = 0; i < n; ++i) centroid[i] += simplex[k][i] / static_cast<double>(n);
+    auto along = [&](double t) {
+      std::vector<double> u(n);
+      for (std::size_t i = 0; i < n; ++i) u[i] = centroid[i] + t * (simplex[worst][i] - centroid[i]);
+      return u;
+    };
+    const std::vector<double> ur = along(-1.0);
+    const double fr = at(ur);
+    if (fr < f[best]) {
+      const std::vector<double> ue = along(-2.0);
+      const double fe = at(ue);
+      simplex[worst] = fe < fr ? ue : ur, f[worst] = std::min(fe, fr);
+    } else if (fr < f[second]) {
+      simplex[worst] = ur, f[worst] = fr;
+    } else {
+      const std::vector<double> uc = along(0.5);
+      const double fc = at(uc);
+      if (fc < f[worst]) {
+        simplex[worst] = uc, f[worst] = fc;
+      } else {  // shrink towards the best
+        for (std::size_t k : order)
+          if (k != best) {
+            for (std::size_t i = 0; i < n; ++i) simplex[k][i] = simplex[best][i] + 0.5 * (simplex[k][i] - simplex[best][i]);
+            f[k] = at(simplex[k]);
+          }
+      }
+    }
+  }
+}
+
+}  // namespace
+
 TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const TuneOptions& o,
                 const std::function<void(const std::string&)>& progress) {
   const std::vector<TuneParam> space = o.space.empty() ? default_space(o.controller) : o.space;
@@ -80,106 +172,37 @@ TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const 
   if (o.method != "grid" && o.method != "nelder-mead") throw InputError(o.source, "method", o.method, "expected grid or nelder-mead");
   const std::vector<vehicle::VehicleParams> cars = variations(o.robust);
   TuneResult result;
-  auto evaluate = [&](std::vector<double> v) {
+  // The worst metric over the vehicle variations; feasible only if every car is
+  // feasible without steering-rate saturation.
+  const Search evaluate = [&](std::vector<double> v) {
     for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::clamp(v[i], space[i].min, space[i].max);
     TuneEvaluation e{v, 0.0, true};
     for (const vehicle::VehicleParams& car : cars) {
       app::TrackSpec spec;
       spec.controller = o.controller, spec.model = o.model, spec.vehicle = car, spec.gains = with(space, v);
       const tracking::FeasibilityReport r = app::track(plan, route, spec).report;
-      const double m = o.metric == "rms_lat_error" ? r.rms_lateral_error
-                       : o.metric == "max_lat_error" ? r.max_lateral_error
-                       : o.metric == "rms_speed_error" ? r.rms_speed_error
-                                                       : std::abs(r.d_ms.achieved / r.d_ms.planned - 1.0);
-      e.metric = std::max(e.metric, m);
-      e.feasible = e.feasible && r.feasible && r.saturation_steer_rate <= 0.0;  // constraint: no steering-rate saturation
+      e.metric = std::max(e.metric, metric_of(r, o.metric));
+      e.feasible = e.feasible && r.feasible && r.saturation_steer_rate <= 0.0;
     }
     result.evaluations.push_back(e);
     if (progress) progress("evaluation " + std::to_string(result.evaluations.size()) + ": " + o.metric + " " + number_text(e.metric) + (e.feasible ? "" : " (infeasible)"));
-    // Penalised objective for the search: infeasible points rank behind every feasible one.
-    return e.metric + (e.feasible ? 0.0 : 1e3);
+    return score(e);
   };
   // The defaults first (clamped into the box).
   std::vector<double> start;
   tracking::Gains defaults;
   for (const TuneParam& p : space) start.push_back(*gain_field(defaults, p.name));
-  evaluate(start);
+  const double start_score = evaluate(start);
 
   if (o.method == "grid") {
-    std::vector<int> index(space.size(), 0);
-    for (bool more = true; more;) {
-      std::vector<double> v;
-      for (std::size_t i = 0; i < space.size(); ++i) v.push_back(space[i].min + (space[i].max - space[i].min) * index[i] / (space[i].steps - 1));
-      evaluate(v);
-      more = false;
-      for (std::size_t i = 0; i < space.size() && !more; ++i) {
-        if (++index[i] < space[i].steps) more = true;
-        else index[i] = 0;
-      }
-    }
-  } else {  // Nelder-Mead in the box, normalised to [0, 1] per parameter
-    const std::size_t n = space.size();
-    auto to_values = [&](const std::vector<double>& u) {
-      std::vector<double> v(n);
-      for (std::size_t i = 0; i < n; ++i) v[i] = space[i].min + std::clamp(u[i], 0.0, 1.0) * (space[i].max - space[i].min);
-      return v;
-    };
-    std::vector<std::vector<double>> simplex;
-    std::vector<double> u0(n);
-    for (std::size_t i = 0; i < n; ++i) u0[i] = std::clamp((start[i] - space[i].min) / (space[i].max - space[i].min), 0.0, 1.0);
-    simplex.push_back(u0);
-    for (std::size_t i = 0; i < n; ++i) {
-      std::vector<double> u = u0;
-      u[i] = u[i] < 0.75 ? u[i] + 0.25 : u[i] - 0.25;
-      simplex.push_back(u);
-    }
-    std::vector<double> f(simplex.size());
-    f[0] = result.evaluations[0].metric + (result.evaluations[0].feasible ? 0.0 : 1e3);
-    for (std::size_t i = 1; i < simplex.size(); ++i) f[i] = evaluate(to_values(simplex[i]));
-    while (static_cast<int>(result.evaluations.size()) < o.max_evaluations) {
-      std::vector<std::size_t> order(simplex.size());
-      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return f[a] < f[b]; });
-      const std::size_t worst = order.back(), second = order[order.size() - 2], best = order.front();
-      if (f[worst] - f[best] < 1e-7) break;  // metrics are metres or ratios; the penalty is additive
-      std::vector<double> centroid(n, 0.0);
-      for (std::size_t k : order)
-        if (k != worst)
-          for (std::size_t i = 0; i < n; ++i) centroid[i] += simplex[k][i] / static_cast<double>(n);
-      auto along = [&](double t) {
-        std::vector<double> u(n);
-        for (std::size_t i = 0; i < n; ++i) u[i] = centroid[i] + t * (simplex[worst][i] - centroid[i]);
-        return u;
-      };
-      const std::vector<double> ur = along(-1.0);
-      const double fr = evaluate(to_values(ur));
-      if (fr < f[best]) {
-        const std::vector<double> ue = along(-2.0);
-        const double fe = evaluate(to_values(ue));
-        simplex[worst] = fe < fr ? ue : ur, f[worst] = std::min(fe, fr);
-      } else if (fr < f[second]) {
-        simplex[worst] = ur, f[worst] = fr;
-      } else {
-        const std::vector<double> uc = along(0.5);
-        const double fc = evaluate(to_values(uc));
-        if (fc < f[worst]) {
-          simplex[worst] = uc, f[worst] = fc;
-        } else {  // shrink towards the best
-          for (std::size_t k : order)
-            if (k != best) {
-              for (std::size_t i = 0; i < n; ++i) simplex[k][i] = simplex[best][i] + 0.5 * (simplex[k][i] - simplex[best][i]);
-              f[k] = evaluate(to_values(simplex[k]));
-            }
-        }
-      }
-    }
+    search_grid(space, evaluate);
+  } else {
+    search_nelder_mead(space, start, start_score, o.max_evaluations,
+                       [&] { return static_cast<int>(result.evaluations.size()); }, evaluate);
   }
   double best = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < result.evaluations.size(); ++i) {
-    const TuneEvaluation& e = result.evaluations[i];
-    const double score = e.metric + (e.feasible ? 0.0 : 1e3);
-    if (score < best) best = score, result.best = i;
-  }
+  for (std::size_t i = 0; i < result.evaluations.size(); ++i)
+    if (const double s = score(result.evaluations[i]); s < best) best = s, result.best = i;
   result.best_gains = with(space, result.evaluations[result.best].values);
   return result;
 }
