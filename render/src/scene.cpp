@@ -67,6 +67,101 @@ void wheel(double radius, double width) {
 
 void load(const Eigen::Matrix4d& m) { glLoadMatrixd(m.data()); }  // Eigen is column-major, as GL wants
 
+// Grass far beyond the planned path (m), just below the road.
+void draw_ground(const std::vector<planner::PlanRow>& rows) {
+  double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
+  for (const planner::PlanRow& r : rows) x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
+  const double margin = 2000.0;
+  glColor3f(0.42f, 0.55f, 0.33f);
+  glBegin(GL_QUADS);
+  quad({x0 - margin, y0 - margin, -0.02}, {x1 + margin, y0 - margin, -0.02}, {x1 + margin, y1 + margin, -0.02},
+       {x0 - margin, y1 + margin, -0.02}, {0, 0, 1});
+  glEnd();
+}
+
+// Roundabout carriageways and raised central islands: full circles around each circulation arc.
+void draw_roundabouts(const scenarios::Route& route) {
+  double s_start = 0.0;
+  for (const scenarios::Primitive& prim : route.scenario().primitives) {
+    const bool circulation = prim.roundabout >= 0 && prim.curvature > 0.0;
+    if (circulation) {
+      const scenarios::CentrePoint c = route.at(s_start);
+      const double radius = 1.0 / prim.curvature;
+      const Eigen::Vector2d centre = c.position() + radius * c.left_normal();
+      const double outer = radius + prim.lane_width / 2.0 + kShoulder, inner = radius - prim.lane_width / 2.0;
+      glColor3f(0.24f, 0.24f, 0.26f);
+      glBegin(GL_QUAD_STRIP);
+      glNormal3d(0, 0, 1);
+      for (int i = 0; i <= 96; ++i) {
+        const double t = core::kTwoPi * i / 96;
+        glVertex3d(centre.x() + inner * std::cos(t), centre.y() + inner * std::sin(t), 0.0);
+        glVertex3d(centre.x() + outer * std::cos(t), centre.y() + outer * std::sin(t), 0.0);
+      }
+      glEnd();
+      glColor3f(0.30f, 0.50f, 0.25f);  // central island, raised slightly
+      glBegin(GL_TRIANGLE_FAN);
+      glNormal3d(0, 0, 1);
+      glVertex3d(centre.x(), centre.y(), 0.02);
+      for (int i = 0; i <= 96; ++i) {
+        const double t = core::kTwoPi * i / 96;
+        glVertex3d(centre.x() + (inner - 0.3) * std::cos(t), centre.y() + (inner - 0.3) * std::sin(t), 0.02);
+      }
+      glEnd();
+    }
+    s_start += prim.length;
+  }
+}
+
+// A lateral offset from the centre line, + left: `half_widths` half lane widths plus `metres`.
+struct LaneOffset {
+  double half_widths, metres;
+};
+
+// A flat strip along the route between two lateral offsets, at height z.
+void strip(const scenarios::Route& route, int n, LaneOffset a, LaneOffset b, double z) {
+  glBegin(GL_QUAD_STRIP);
+  glNormal3d(0, 0, 1);
+  for (int i = 0; i <= n; ++i) {
+    const double s = route.length() * i / n;
+    const scenarios::CentrePoint c = route.at(s);
+    const double half = route.lane_width_at(s) / 2.0;
+    const Eigen::Vector2d pa = c.position() + (a.half_widths * half + a.metres) * c.left_normal();
+    const Eigen::Vector2d pb = c.position() + (b.half_widths * half + b.metres) * c.left_normal();
+    glVertex3d(pa.x(), pa.y(), z);
+    glVertex3d(pb.x(), pb.y(), z);
+  }
+  glEnd();
+}
+
+// The lane plus shoulders, and the lane edge markings (0.15 m wide).
+void draw_road(const scenarios::Route& route) {
+  const double step = 1.0;  // m between cross-sections
+  const int n = std::max(2, static_cast<int>(std::ceil(route.length() / step)));
+  glColor3f(0.24f, 0.24f, 0.26f);
+  strip(route, n, {1.0, kShoulder}, {-1.0, -kShoulder}, 0.001);
+  glColor3f(0.95f, 0.95f, 0.92f);
+  strip(route, n, {1.0, -0.15}, {1.0, 0.0}, 0.005);
+  strip(route, n, {-1.0, 0.15}, {-1.0, 0.0}, 0.005);
+}
+
+// The planned path and, with a log, the driven one, unlit just above the road.
+void draw_paths(const RunData& run) {
+  glDisable(GL_LIGHTING);
+  glLineWidth(3.0f);
+  glColor3f(0.15f, 0.40f, 0.95f);
+  glBegin(GL_LINE_STRIP);
+  for (const planner::PlanRow& r : run.plan.rows) glVertex3d(r.x, r.y, 0.03);
+  glEnd();
+  if (run.log) {
+    glColor3f(1.0f, 0.55f, 0.05f);
+    glLineWidth(2.0f);
+    glBegin(GL_LINE_STRIP);
+    for (const tracking::LogRow& r : run.log->rows) glVertex3d(r.x, r.y, 0.04);
+    glEnd();
+  }
+  glEnable(GL_LIGHTING);
+}
+
 }  // namespace
 
 CameraKind parse_camera(const std::string& text, const std::string& source) {
@@ -114,98 +209,12 @@ SceneRenderer::SceneRenderer(const RunData& run) : impl_(std::make_unique<Impl>(
   impl_->car = run.vehicle;
   impl_->static_list = glGenLists(1);
   glNewList(impl_->static_list, GL_COMPILE);
-  // Ground.
-  double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
-  for (const planner::PlanRow& r : run.plan.rows) x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
-  const double margin = 2000.0;
-  glColor3f(0.42f, 0.55f, 0.33f);
-  glBegin(GL_QUADS);
-  quad({x0 - margin, y0 - margin, -0.02}, {x1 + margin, y0 - margin, -0.02}, {x1 + margin, y1 + margin, -0.02},
-       {x0 - margin, y1 + margin, -0.02}, {0, 0, 1});
-  glEnd();
-
+  draw_ground(run.plan.rows);
   if (run.route) {
-    const scenarios::Route& route = *run.route;
-    const double step = 1.0;
-    const int n = std::max(2, static_cast<int>(std::ceil(route.length() / step)));
-    // A band along one lane edge: offsets `inner`..`outer` from the edge, outward positive; side +1 left, -1 right.
-    auto edge_band = [&](double inner, double outer, double side, double z) {
-      glBegin(GL_QUAD_STRIP);
-      glNormal3d(0, 0, 1);
-      for (int i = 0; i <= n; ++i) {
-        const double s = route.length() * i / n;
-        const scenarios::CentrePoint c = route.at(s);
-        const double half = route.lane_width_at(s) / 2.0;
-        const Eigen::Vector2d a = c.position() + side * (half + inner) * c.left_normal();
-        const Eigen::Vector2d b = c.position() + side * (half + outer) * c.left_normal();
-        glVertex3d(a.x(), a.y(), z);
-        glVertex3d(b.x(), b.y(), z);
-      }
-      glEnd();
-    };
-    // Roundabout islands and carriageways: full circles around each circulation arc.
-    double s_start = 0.0;
-    for (const scenarios::Primitive& prim : route.scenario().primitives) {
-      const bool circulation = prim.roundabout >= 0 && prim.curvature > 0.0;
-      if (circulation) {
-        const scenarios::CentrePoint c = route.at(s_start);
-        const double radius = 1.0 / prim.curvature;
-        const Eigen::Vector2d centre = c.position() + radius * c.left_normal();
-        const double outer = radius + prim.lane_width / 2.0 + kShoulder, inner = radius - prim.lane_width / 2.0;
-        glColor3f(0.24f, 0.24f, 0.26f);
-        glBegin(GL_QUAD_STRIP);
-        glNormal3d(0, 0, 1);
-        for (int i = 0; i <= 96; ++i) {
-          const double t = core::kTwoPi * i / 96;
-          glVertex3d(centre.x() + inner * std::cos(t), centre.y() + inner * std::sin(t), 0.0);
-          glVertex3d(centre.x() + outer * std::cos(t), centre.y() + outer * std::sin(t), 0.0);
-        }
-        glEnd();
-        glColor3f(0.30f, 0.50f, 0.25f);  // central island, raised slightly
-        glBegin(GL_TRIANGLE_FAN);
-        glNormal3d(0, 0, 1);
-        glVertex3d(centre.x(), centre.y(), 0.02);
-        for (int i = 0; i <= 96; ++i) {
-          const double t = core::kTwoPi * i / 96;
-          glVertex3d(centre.x() + (inner - 0.3) * std::cos(t), centre.y() + (inner - 0.3) * std::sin(t), 0.02);
-        }
-        glEnd();
-      }
-      s_start += prim.length;
-    }
-    // Asphalt: the lane plus shoulders.
-    glColor3f(0.24f, 0.24f, 0.26f);
-    glBegin(GL_QUAD_STRIP);
-    glNormal3d(0, 0, 1);
-    for (int i = 0; i <= n; ++i) {
-      const double s = route.length() * i / n;
-      const scenarios::CentrePoint c = route.at(s);
-      const double half = route.lane_width_at(s) / 2.0 + kShoulder;
-      const Eigen::Vector2d l = c.position() + half * c.left_normal(), r = c.position() - half * c.left_normal();
-      glVertex3d(l.x(), l.y(), 0.001);
-      glVertex3d(r.x(), r.y(), 0.001);
-    }
-    glEnd();
-    // Lane edge markings.
-    glColor3f(0.95f, 0.95f, 0.92f);
-    edge_band(-0.15, 0.0, 1.0, 0.005);
-    edge_band(-0.15, 0.0, -1.0, 0.005);
+    draw_roundabouts(*run.route);
+    draw_road(*run.route);
   }
-  // Planned path.
-  glDisable(GL_LIGHTING);
-  glLineWidth(3.0f);
-  glColor3f(0.15f, 0.40f, 0.95f);
-  glBegin(GL_LINE_STRIP);
-  for (const planner::PlanRow& r : run.plan.rows) glVertex3d(r.x, r.y, 0.03);
-  glEnd();
-  if (run.log) {
-    glColor3f(1.0f, 0.55f, 0.05f);
-    glLineWidth(2.0f);
-    glBegin(GL_LINE_STRIP);
-    for (const tracking::LogRow& r : run.log->rows) glVertex3d(r.x, r.y, 0.04);
-    glEnd();
-  }
-  glEnable(GL_LIGHTING);
+  draw_paths(run);
   glEndList();
 }
 
