@@ -1,6 +1,7 @@
 // Comfort metrics against independent references: the matrix exponential, fine
 // Runge-Kutta integration, steady-state sinusoid gains, explicit simulation.
 #include "calmride/planner/comfort.hpp"
+#include "calmride/planner/options.hpp"
 #include "calmride/core/input_error.hpp"
 
 #include <Eigen/Dense>
@@ -107,7 +108,7 @@ TEST(BandPass, RepeatedEigenvalueIsRejected) {
   EXPECT_THROW(BandPassFilter(1.0, 1.0), std::invalid_argument);
   EXPECT_THROW(BandPassFilter(0.0, 1.0), std::invalid_argument);
   ComfortSettings s;
-  s.lateral_low_hz = s.lateral_high_hz = 0.1;
+  s.lateral_band_hz = {0.1, 0.1};
   try {
     validate(s, "opts.json");
     FAIL();
@@ -184,4 +185,35 @@ TEST(IsoWf, TimeDomainSinusoidMatchesTheMagnitude) {
   double peak = 0.0;
   for (std::size_t i = 30000; i < y.size(); ++i) peak = std::max(peak, std::abs(y[i]));
   EXPECT_NEAR(peak, wf.magnitude(w), 2e-3);
+}
+
+TEST(PlannerOptions, FieldListRoundTripsAndNamesBadFields) {
+  PlannerOptions changed;
+  changed.comfort.lateral_band_hz = {0.05, 0.4};
+  changed.comfort.tail_duration = 12.0;
+  changed.comfort.normalise_gain = false;
+  changed.solver.max_iterations = 77;
+  changed.target_time_tolerance = 0.2;
+  const nlohmann::json j = core::fields_json(changed);
+  EXPECT_EQ(j["comfort"]["lateral_band_hz"], nlohmann::json::array({0.05, 0.4}));
+  EXPECT_EQ(j["solver"]["max_iterations"], 77);
+  PlannerOptions read;
+  apply_options_json(j, "opts.json", read);
+  EXPECT_EQ(core::fields_json(read), j);
+  auto field_of = [](const nlohmann::json& doc) {
+    PlannerOptions o;
+    try {
+      apply_options_json(doc, "opts.json", o);
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.source(), "opts.json");
+      return e.field();
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(field_of({{"solver", {{"max_iterations", 0}}}}), "solver.max_iterations");
+  EXPECT_EQ(field_of({{"comfort", {{"longitudinal_band_hz", {0.3}}}}}), "comfort.longitudinal_band_hz");
+  EXPECT_EQ(field_of({{"comfort", {{"lateral_band_hz", {0.3, 0.1}}}}}), "comfort.lateral_band_hz");
+  EXPECT_EQ(field_of({{"comfort", {{"tail_step", -1}}}}), "comfort.tail_step");
+  EXPECT_EQ(field_of({{"comfort", {{"tail_stepp", 1}}}}), "comfort.tail_stepp");
+  EXPECT_EQ(field_of({{"target_time_tolerance", 0}}), "target_time_tolerance");
 }

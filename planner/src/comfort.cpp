@@ -60,26 +60,15 @@ Eigen::Vector2d BandPassFilter::input_gain(double dt) const {
 }
 
 BandPassFilter ComfortSettings::longitudinal_filter() const {
-  return BandPassFilter::from_band(longitudinal_low_hz, longitudinal_high_hz, normalise_gain);
+  return BandPassFilter::from_band(longitudinal_band_hz.low, longitudinal_band_hz.high, normalise_gain);
 }
 BandPassFilter ComfortSettings::lateral_filter() const {
-  return BandPassFilter::from_band(lateral_low_hz, lateral_high_hz, normalise_gain);
+  return BandPassFilter::from_band(lateral_band_hz.low, lateral_band_hz.high, normalise_gain);
 }
 int ComfortSettings::tail_steps() const { return static_cast<int>(std::lround(tail_duration / tail_step)); }
 
 void validate(const ComfortSettings& s, const std::string& source) {
-  auto band = [&](const char* field, double low, double high) {
-    const std::string text = "[" + number_text(low) + ", " + number_text(high) + "]";
-    if (!(low > 0.0) || !std::isfinite(high)) throw InputError(source, field, text, "band edges must be positive and finite");
-    if (!(high > low * (1.0 + 1e-6)))
-      throw InputError(source, field, text, "needs low < high (equal edges give tau1 == tau2, a repeated eigenvalue)");
-  };
-  band("comfort.longitudinal_band_hz", s.longitudinal_low_hz, s.longitudinal_high_hz);
-  band("comfort.lateral_band_hz", s.lateral_low_hz, s.lateral_high_hz);
-  if (!(s.tail_duration >= 0.0) || !std::isfinite(s.tail_duration))
-    throw InputError(source, "comfort.tail_duration", number_text(s.tail_duration), "must be a non-negative number of seconds");
-  if (!(s.tail_step > 0.0) || !std::isfinite(s.tail_step))
-    throw InputError(source, "comfort.tail_step", number_text(s.tail_step), "must be positive");
+  core::validate_fields(s, source);
   if (s.tail_steps() > 100000)
     throw InputError(source, "comfort.tail_step", number_text(s.tail_step), "gives more than 100000 tail steps");
 }

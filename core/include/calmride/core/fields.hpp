@@ -1,8 +1,9 @@
 #pragma once
 // Options structs that list their fields once. A struct S provides
-// visit_fields (see FieldsOf), calling v(name, member, rule) for each number and v(name, member) for each
-// flag, where name is a JSON path ("section.key"). JSON reading, JSON writing,
-// validation and lookups by name (search spaces) are then written once, here.
+// visit_fields (see FieldsOf), calling v(name, member, rule) for each number
+// (double or int) and v(name, member) for each flag and each Band, where name is
+// a JSON path ("section.key"). JSON reading, JSON writing, validation and
+// lookups by name (search spaces) are then written once, here.
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 
@@ -21,10 +22,24 @@ namespace calmride::core {
 template <class Self, class S>
 using FieldsOf = std::enable_if_t<std::is_same_v<std::remove_const_t<Self>, S>, int>;
 
-enum class Rule { positive, non_negative };  // what a number field must be
+enum class Rule { positive, non_negative };  // what a number field must be (an int: >= 1 or >= 0)
 
 inline bool allowed(double value, Rule rule) { return std::isfinite(value) && (rule == Rule::positive ? value > 0.0 : value >= 0.0); }
 inline const char* describe(Rule rule) { return rule == Rule::positive ? "must be a positive number" : "must be a non-negative number"; }
+
+// A frequency band [low, high], written [low, high] in JSON; needs 0 < low < high.
+struct Band {
+  double low = 0.0, high = 0.0;
+};
+inline void to_json(nlohmann::json& j, const Band& b) { j = nlohmann::json::array({b.low, b.high}); }
+inline std::string band_text(const Band& b) { return "[" + number_text(b.low) + ", " + number_text(b.high) + "]"; }
+// Empty if the band is valid, else what is wrong. Nearly equal edges are
+// rejected: a band-pass filter of that band has a repeated eigenvalue.
+inline std::string band_problem(const Band& b) {
+  if (!(b.low > 0.0) || !std::isfinite(b.high)) return "band edges must be positive and finite";
+  if (!(b.high > b.low * (1.0 + 1e-6))) return "needs low < high (equal edges give tau1 == tau2, a repeated eigenvalue)";
+  return "";
+}
 
 namespace internal {
 
@@ -33,7 +48,16 @@ class FieldReader {
  public:
   FieldReader(const nlohmann::json& document, const std::string& source) : top_(document, source, "") {}
   void operator()(const std::string& name, double& value, Rule) { value = section(name).number(key(name), value); }
+  void operator()(const std::string& name, int& value, Rule) { value = section(name).integer(key(name), value); }
   void operator()(const std::string& name, bool& value) { value = section(name).boolean(key(name), value); }
+  void operator()(const std::string& name, Band& value) {
+    const JsonFields& f = section(name);
+    const nlohmann::json* band = f.raw(key(name));
+    if (!band) return;
+    if (!band->is_array() || band->size() != 2 || !(*band)[0].is_number() || !(*band)[1].is_number())
+      f.fail(key(name), band->dump(), "expected [low, high]");
+    value = {(*band)[0].get<double>(), (*band)[1].get<double>()};
+  }
   void finish() const {
     for (const auto& [name, fields] : sections_) fields->reject_unknown_keys();
     top_.reject_unknown_keys();
@@ -65,6 +89,13 @@ void validate_fields(const S& s, const std::string& source) {
     const std::string& source;
     void operator()(const std::string& name, const double& value, Rule rule) const {
       if (!allowed(value, rule)) throw InputError(source, name, number_text(value), describe(rule));
+    }
+    void operator()(const std::string& name, const int& value, Rule rule) const {
+      if (value < (rule == Rule::positive ? 1 : 0))
+        throw InputError(source, name, std::to_string(value), rule == Rule::positive ? "must be at least 1" : "must not be negative");
+    }
+    void operator()(const std::string& name, const Band& value) const {
+      if (const std::string problem = band_problem(value); !problem.empty()) throw InputError(source, name, band_text(value), problem);
     }
     void operator()(const std::string&, const bool&) const {}
   };
@@ -103,7 +134,9 @@ double* find_number(S& s, const std::string& name) {
     void operator()(const std::string& n, double& value, Rule) {
       if (n == name) found = &value;
     }
+    void operator()(const std::string&, int&, Rule) {}
     void operator()(const std::string&, bool&) {}
+    void operator()(const std::string&, Band&) {}
   } find{name};
   visit_fields(s, find);
   return find.found;

@@ -8,6 +8,8 @@
 //   A = [[-1/tau1 - 1/tau2, 1], [-1/(tau1 tau2), 0]], B = [K/(tau1 tau2), 0]^T, C = [1, 0].
 // Discretisation: exact zero-order hold per step of length dt, through the
 // eigen-decomposition A = P diag(l1, l2) P^-1 computed once (l = -1/tau).
+#include "calmride/core/fields.hpp"
+
 #include <Eigen/Core>
 
 #include <array>
@@ -64,8 +66,8 @@ struct ComfortSettings {
   // Band edges in Hz. Defaults (assumptions, the paper does not publish its
   // time constants): lateral 0.0315-0.2 Hz (Donohew & Griffin 2004), longitudinal
   // 0.08-0.63 Hz (the band limits of ISO 2631-1 Wf).
-  double longitudinal_low_hz = 0.08, longitudinal_high_hz = 0.63;
-  double lateral_low_hz = 0.0315, lateral_high_hz = 0.2;
+  core::Band longitudinal_band_hz{0.08, 0.63};
+  core::Band lateral_band_hz{0.0315, 0.2};
   // Zero-input tail after the last step: duration and step, s (the paper's 30 s at 0.2 s).
   double tail_duration = 30.0, tail_step = 0.2;
   // Unit peak gain (K = tau1 + tau2); false reproduces the paper's K = 1.
@@ -75,6 +77,16 @@ struct ComfortSettings {
   BandPassFilter lateral_filter() const;
   int tail_steps() const;
 };
+// The fields as read from and written to JSON, under "comfort".
+template <class Self, class Visitor, core::FieldsOf<Self, ComfortSettings> = 0>
+void visit_fields(Self& c, Visitor&& v) {
+  using core::Rule;
+  v("comfort.longitudinal_band_hz", c.longitudinal_band_hz);
+  v("comfort.lateral_band_hz", c.lateral_band_hz);
+  v("comfort.tail_duration", c.tail_duration, Rule::non_negative);
+  v("comfort.tail_step", c.tail_step, Rule::positive);
+  v("comfort.normalise_gain", c.normalise_gain);
+}
 // Throws calmride::InputError naming `source` and the field.
 void validate(const ComfortSettings& settings, const std::string& source);
 

@@ -19,6 +19,17 @@ struct PlannerOptions {
   double target_time_tolerance = 0.05; // s, for --target-time
 };
 
+// The fields an options file may set (objective and weight come from the request).
+template <class Self, class Visitor, core::FieldsOf<Self, PlannerOptions> = 0>
+void visit_fields(Self& o, Visitor&& v) {
+  using core::Rule;
+  visit_fields(o.comfort, v);
+  v("solver.max_iterations", o.solver.max_iterations, Rule::positive);
+  v("solver.tolerance", o.solver.tolerance, Rule::positive);
+  v("solver.max_cpu_time", o.solver.max_cpu_time, Rule::positive);
+  v("target_time_tolerance", o.target_time_tolerance, Rule::positive);
+}
+
 // Applies {"comfort": {...}, "solver": {...}, "target_time_tolerance": s} onto
 // `options`; unknown keys and bad values are InputErrors naming `source`.
 void apply_options_json(const nlohmann::json& document, const std::string& source, PlannerOptions& options);
