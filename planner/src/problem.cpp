@@ -24,7 +24,7 @@ struct PlanningProblem::Assembly {
   std::vector<int> hessian_position;           // [k * local^2 + i * local + j] -> entry, -1 if none
   std::vector<std::array<int, 3>> terminal_position;  // per terminal block: (0,0), (1,0), (1,1)
 
-  std::vector<double> x;
+  std::vector<double> x, z;  // the point; one segment's local variables (scratch)
   bool have_values = false, have_derivatives = false;
   std::vector<double> cost, next;                    // per segment: c_k, next states
   std::vector<double> cost_grad, cost_hess;          // [k][i], [k][i][j]
@@ -33,10 +33,10 @@ struct PlanningProblem::Assembly {
   int segments() const { return static_cast<int>(setup.centres.size()) - 1; }
   int terminal_state(int stations, int b, int c) const { return (2 + states) * (stations - 1) + 2 + 2 * b + c; }
   // Segment k's local variables from the point x (constants as 0).
-  void gather(int k, const double* point, double* z) const {
+  void gather(int k, const double* point, double* local_values) const {
     for (int i = 0; i < local; ++i) {
       const int g = local_index[static_cast<std::size_t>(k * local + i)];
-      z[i] = g >= 0 ? point[g] : 0.0;
+      local_values[i] = g >= 0 ? point[g] : 0.0;
     }
   }
   void evaluate_values();
@@ -114,6 +114,7 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
     a.terminal_position.push_back({lookup(s0, s0), lookup(s1, s0), lookup(s1, s1)});
   }
   a.x.assign(static_cast<std::size_t>(num_variables()), 0.0);
+  a.z.assign(static_cast<std::size_t>(L), 0.0);
   const auto segs = static_cast<std::size_t>(segments), Ls = static_cast<std::size_t>(L), Ss = static_cast<std::size_t>(S);
   a.cost.assign(segs, 0.0);
   a.next.assign(segs * Ss, 0.0);
@@ -209,7 +210,6 @@ void PlanningProblem::set_point(const double* x) {
 
 void PlanningProblem::Assembly::evaluate_values() {
   if (have_values) return;
-  std::vector<double> z(static_cast<std::size_t>(local));
   for (int k = 0; k < segments(); ++k) {
     const auto kk = static_cast<std::size_t>(k);
     gather(k, x.data(), z.data());
@@ -221,7 +221,6 @@ void PlanningProblem::Assembly::evaluate_values() {
 void PlanningProblem::Assembly::evaluate_derivatives() {
   if (have_derivatives) return;
   const auto L = static_cast<std::size_t>(local), S = static_cast<std::size_t>(states);
-  std::vector<double> z(L);
   for (int k = 0; k < segments(); ++k) {
     const auto kk = static_cast<std::size_t>(k);
     gather(k, x.data(), z.data());

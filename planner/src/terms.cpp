@@ -20,7 +20,7 @@ class AccelerationTerms final : public SegmentTerms {
   void derivatives(int k, const double* z, const SegmentBlocks& out) const override {
     using J = Jet<kKinematicVariables>;
     J zj[kKinematicVariables];
-    for (int i = 0; i < kKinematicVariables; ++i) zj[i] = J::variable(z[i], i);
+    for (int i = 0; i < kKinematicVariables; ++i) zj[i].v = z[i], zj[i].g(i) = 1.0;
     const J cost = term(k, zj);
     *out.cost = cost.v;
     std::copy(cost.g.data(), cost.g.data() + kKinematicVariables, out.cost_gradient);
@@ -79,7 +79,7 @@ class FilteredAccelerationTerms final : public SegmentTerms {
       return r;
     };
     J5 zj[kKinematicVariables];
-    for (int i = 0; i < kKinematicVariables; ++i) zj[i] = J5::variable(z[i], i);
+    for (int i = 0; i < kKinematicVariables; ++i) zj[i].v = z[i], zj[i].g(i) = 1.0;
     const auto s = kinematics(k, zj);
 
     J9 next[kStates];
