@@ -5,6 +5,7 @@
 #include "calmride/planner/kinematics.hpp"
 #include "calmride/planner/problem.hpp"
 
+#include "calmride/core/input_error.hpp"
 #include "internal/jet.hpp"
 
 #include <gtest/gtest.h>
@@ -17,12 +18,19 @@ using namespace calmride::planner;
 
 namespace {
 
-PlanningProblem make_problem(Objective objective, const std::string& scenario = "s-bend") {
+PlanningProblem make_problem(Objective objective, const std::string& scenario = "s-bend", EndConditions end = {}) {
   const scenarios::Route route(scenarios::load_scenario(scenario));
   PlannerOptions options;
   options.objective = objective;
   options.weight = 1.3;
+  options.end = end;
   return PlanningProblem(integral_setup(route, options));
+}
+
+EndConditions free_offset_aligned() {
+  EndConditions end;
+  end.fix_offset = false;
+  return end;
 }
 
 // A point away from the initial guess, with non-trivial offsets and states.
@@ -71,7 +79,8 @@ class ProblemDerivatives : public ::testing::TestWithParam<Objective> {};
 // Gradient, Jacobian and Hessian of the Lagrangian against finite differences
 // (structural zeros included), at a point off the constraint manifold.
 TEST_P(ProblemDerivatives, AllDerivativesMatchFiniteDifferences) {
-  PlanningProblem p = make_problem(GetParam());
+  // A free final offset with an aligned heading adds the end row y_{N-2} = y_{N-1}.
+  PlanningProblem p = make_problem(GetParam(), "s-bend", free_offset_aligned());
   const Eigen::VectorXd x = perturbed_point(p, 3);
   std::mt19937 rng(4);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
@@ -88,6 +97,43 @@ TEST(Problem, MaHasNoConstraints) {
   EXPECT_EQ(p.num_constraints(), 0);
   EXPECT_TRUE(p.jacobian_structure().empty());
   EXPECT_EQ(p.num_variables(), 2 * p.stations());
+}
+
+TEST(Problem, EndConditionsFixOrTieTheLastOffsets) {
+  for (Objective objective : {Objective::ms, Objective::ma}) {
+    Eigen::VectorXd xl, xu, gl, gu;
+    PlanningProblem fixed = make_problem(objective);  // default: lane centre, heading along the lane
+    fixed.bounds(xl, xu, gl, gu);
+    const int n = fixed.stations();
+    for (int k : {n - 2, n - 1}) EXPECT_TRUE(xl(fixed.y_index(k)) == 0.0 && xu(fixed.y_index(k)) == 0.0) << k;
+    EXPECT_LT(xl(fixed.y_index(n - 3)), xu(fixed.y_index(n - 3)));
+
+    PlanningProblem tied = make_problem(objective, "s-bend", free_offset_aligned());
+    tied.bounds(xl, xu, gl, gu);
+    EXPECT_LT(xl(tied.y_index(n - 1)), xu(tied.y_index(n - 1)));
+    EXPECT_EQ(tied.num_constraints(), fixed.num_constraints() + 1);
+    Eigen::VectorXd x = tied.initial_guess();
+    x(tied.y_index(n - 2)) = 0.3, x(tied.y_index(n - 1)) = 0.1;
+    tied.set_point(x.data());
+    std::vector<double> g(static_cast<std::size_t>(tied.num_constraints()));
+    tied.constraints(g.data());
+    EXPECT_NEAR(g.back(), 0.2, 1e-15);
+
+    EndConditions free_end;
+    free_end.fix_offset = free_end.align_heading = false;
+    PlanningProblem open = make_problem(objective, "s-bend", free_end);
+    open.bounds(xl, xu, gl, gu);
+    EXPECT_LT(xl(open.y_index(n - 1)), xu(open.y_index(n - 1)));
+    EXPECT_EQ(open.num_constraints(), fixed.num_constraints());
+  }
+  EndConditions outside;
+  outside.offset = 2.0;  // the s-bend's bounds are +-0.615 m
+  try {
+    make_problem(Objective::ma, "s-bend", outside);
+    ADD_FAILURE() << "an end offset outside the lane was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "end.offset");
+  }
 }
 
 // The checker itself: exact derivatives pass, a wrong Hessian entry is found and located.

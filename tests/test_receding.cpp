@@ -187,3 +187,30 @@ TEST(Receding, RunsAreDeterministic) {
   const Plan b = plan_receding(route, options_for(Objective::ms), rh_for(3.0, 15), IpoptSolver{});
   EXPECT_EQ(output::plan_table(a).text(), output::plan_table(b).text());
 }
+
+// The plan ends as the end conditions say, in both modes: by default on the lane
+// centre with the last segment along the lane; with a free offset, still aligned.
+TEST(EndConditions, PlansEndOnTheLaneCentreAlongTheLaneInBothModes) {
+  const scenarios::Route route(scenarios::load_scenario("s-bend"));  // ends on a straight
+  const double lane_heading = route.at(route.length()).heading;
+  for (Objective objective : {Objective::ms, Objective::ma}) {
+    PlannerOptions o = options_for(objective, 2.0);
+    for (bool fix : {true, false}) {
+      o.end.fix_offset = fix;
+      o.end.offset = 0.0;
+      const Plan integral = plan_integral(route, o, IpoptSolver{});
+      const Plan rh = plan_receding(route, o, rh_for(3.0, 15), IpoptSolver{});
+      for (const Plan* plan : {&integral, &rh}) {
+        ASSERT_TRUE(plan->solver.success) << plan->mode;
+        const auto& rows = plan->rows;
+        const std::size_t n = rows.size();
+        EXPECT_NEAR(rows[n - 2].offset, rows[n - 1].offset, 1e-6) << plan->mode << " fix " << fix;
+        if (fix) {
+          EXPECT_NEAR(rows[n - 1].offset, 0.0, 1e-9) << plan->mode;
+        }
+        const double segment_heading = std::atan2(rows[n - 1].y - rows[n - 2].y, rows[n - 1].x - rows[n - 2].x);
+        EXPECT_NEAR(std::remainder(segment_heading - lane_heading, 2.0 * M_PI), 0.0, 1e-6) << plan->mode << " fix " << fix;
+      }
+    }
+  }
+}

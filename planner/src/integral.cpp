@@ -6,6 +6,7 @@
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -30,6 +31,23 @@ ProblemSetup internal::station_setup(const scenarios::Route& route, const std::v
   return setup;
 }
 
+void internal::apply_end_conditions(ProblemSetup& setup, const EndConditions& end, const scenarios::Route& route) {
+  const std::size_t n = setup.y_lo.size();
+  const bool align = end.align_heading && n >= 3;
+  if (end.fix_offset) {
+    const double y_max = route.y_max_at(route.length());
+    if (std::abs(end.offset) > y_max)
+      throw InputError(route.scenario().source, "end.offset", number_text(end.offset),
+                       "outside the lateral bounds +-" + number_text(y_max) + " m at the route end");
+    setup.y_lo[n - 1] = setup.y_hi[n - 1] = end.offset;
+    if (align) setup.y_lo[n - 2] = setup.y_hi[n - 2] = std::clamp(end.offset, setup.y_lo[n - 2], setup.y_hi[n - 2]);
+  } else if (align) {
+    setup.equal_last_offsets = true;
+  } else if (end.align_heading && setup.y_lo[0] == setup.y_hi[0]) {  // two stations, y_0 fixed: tie y_1 to it
+    setup.y_lo[1] = setup.y_hi[1] = setup.y_lo[0];
+  }
+}
+
 ProblemSetup integral_setup(const scenarios::Route& route, const PlannerOptions& options) {
   validate(options, route.scenario().source);
   const scenarios::Scenario& sc = route.scenario();
@@ -39,6 +57,7 @@ ProblemSetup integral_setup(const scenarios::Route& route, const PlannerOptions&
   setup.y_lo.front() = setup.y_hi.front() = sc.initial_offset;
   setup.v_lo.front() = setup.v_hi.front() = sc.initial_speed;
   if (sc.final_speed) setup.v_lo.back() = setup.v_hi.back() = *sc.final_speed;
+  internal::apply_end_conditions(setup, options.end, route);
   setup.previous_point = initial_previous_point(route);
   return setup;
 }

@@ -82,6 +82,15 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
       a.jacobian_structure.push_back({S * k + r, stride_ * (k + 1) + 2 + r});
     }
 
+  // End row: y_{N-2} - y_{N-1} (linear: no Hessian entries).
+  if (a.setup.equal_last_offsets) {
+    if (stations_ < 3) throw std::invalid_argument("ProblemSetup: equal_last_offsets needs N >= 3 (y_0 is fixed)");
+    end_rows_ = 1;
+    const int row = S * segments;
+    a.jacobian_structure.push_back({row, y_index(stations_ - 2)});
+    a.jacobian_structure.push_back({row, y_index(stations_ - 1)});
+  }
+
   // Hessian: union of the local blocks and the terminal blocks (lower triangle), declared once.
   std::map<std::pair<int, int>, int> position;
   auto place = [&](int i, int j) { position.emplace(std::pair<int, int>(std::max(i, j), std::min(i, j)), 0); };
@@ -255,6 +264,8 @@ void PlanningProblem::constraints(double* g) {
   for (int k = 0; k < a.segments(); ++k)
     for (int r = 0; r < a.states; ++r)
       g[a.states * k + r] = a.x[static_cast<std::size_t>(stride_ * (k + 1) + 2 + r)] - a.next[static_cast<std::size_t>(a.states * k + r)];
+  if (end_rows_)
+    g[a.states * a.segments()] = a.x[static_cast<std::size_t>(y_index(stations_ - 2))] - a.x[static_cast<std::size_t>(y_index(stations_ - 1))];
 }
 
 void PlanningProblem::gradient(double* grad) {
@@ -286,6 +297,7 @@ void PlanningProblem::jacobian(double* values) {
           values[e++] = -a.next_grad[static_cast<std::size_t>((k * a.states + r) * a.local + i)];
       values[e++] = 1.0;
     }
+  if (end_rows_) values[e++] = 1.0, values[e++] = -1.0;
 }
 
 void PlanningProblem::hessian(double sigma, const double* lambda, double* values) {

@@ -83,7 +83,10 @@ ProblemSetup horizon_setup(const scenarios::Route& route, const HorizonStart& st
   setup.y_lo.front() = setup.y_hi.front() = start.offset;
   setup.v_lo.front() = setup.v_hi.front() = start.speed;
   const auto& final_speed = route.scenario().final_speed;
-  if (final_speed && s.back() == route.length()) setup.v_lo.back() = setup.v_hi.back() = *final_speed;
+  if (s.back() == route.length()) {  // the route end is in view
+    if (final_speed) setup.v_lo.back() = setup.v_hi.back() = *final_speed;
+    internal::apply_end_conditions(setup, options.end, route);
+  }
   setup.previous_point = start.previous_point;
   setup.initial_states = start.states;
   return setup;

@@ -11,4 +11,12 @@ namespace calmride::planner::internal {
 ProblemSetup station_setup(const scenarios::Route& route, const std::vector<double>& stations,
                            const PlannerOptions& options);
 
+// Applies the end conditions to a set-up whose last station is the route end:
+// a fixed final offset through the bounds of y_{N-1} (and y_{N-2} when the
+// heading is aligned), or with a free offset the end row y_{N-2} = y_{N-1}.
+// With only two stations (the last receding-horizon step) a free offset is tied
+// to the fixed y_0, and a fixed one cannot also be aligned. InputError
+// (naming the route's source) if a fixed offset lies outside the lateral bounds.
+void apply_end_conditions(ProblemSetup& setup, const EndConditions& end, const scenarios::Route& route);
+
 }  // namespace calmride::planner::internal

@@ -22,10 +22,20 @@ namespace calmride::core {
 template <class Self, class S>
 using FieldsOf = std::enable_if_t<std::is_same_v<std::remove_const_t<Self>, S>, int>;
 
-enum class Rule { positive, non_negative };  // what a number field must be (an int: >= 1 or >= 0)
+enum class Rule { positive, non_negative, finite };  // what a number field must be (an int: >= 1, >= 0, any)
 
-inline bool allowed(double value, Rule rule) { return std::isfinite(value) && (rule == Rule::positive ? value > 0.0 : value >= 0.0); }
-inline const char* describe(Rule rule) { return rule == Rule::positive ? "must be a positive number" : "must be a non-negative number"; }
+inline bool allowed(double value, Rule rule) {
+  if (!std::isfinite(value)) return false;
+  return rule == Rule::finite || (rule == Rule::positive ? value > 0.0 : value >= 0.0);
+}
+inline const char* describe(Rule rule) {
+  switch (rule) {
+    case Rule::positive: return "must be a positive number";
+    case Rule::non_negative: return "must be a non-negative number";
+    case Rule::finite: return "must be a finite number";
+  }
+  return "";
+}
 
 // A frequency band [low, high], written [low, high] in JSON; needs 0 < low < high.
 struct Band {
@@ -91,7 +101,7 @@ void validate_fields(const S& s, const std::string& source) {
       if (!allowed(value, rule)) throw InputError(source, name, number_text(value), describe(rule));
     }
     void operator()(const std::string& name, const int& value, Rule rule) const {
-      if (value < (rule == Rule::positive ? 1 : 0))
+      if (rule != Rule::finite && value < (rule == Rule::positive ? 1 : 0))
         throw InputError(source, name, std::to_string(value), rule == Rule::positive ? "must be at least 1" : "must not be negative");
     }
     void operator()(const std::string& name, const Band& value) const {

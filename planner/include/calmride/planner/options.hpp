@@ -11,12 +11,20 @@
 
 namespace calmride::planner {
 
+// Where the plan must end, laterally. Default: on the lane centre, heading along the lane.
+struct EndConditions {
+  bool fix_offset = true;     // false: the final offset is free
+  double offset = 0.0;        // m, + left of the lane centre, when fixed
+  bool align_heading = true;  // the last segment runs along the lane (its two end offsets equal)
+};
+
 struct PlannerOptions {
   Objective objective = Objective::ms;
   double weight = 1.0;                 // W on travel time
   ComfortSettings comfort;
   SolverOptions solver;
   double target_time_tolerance = 0.05; // s, for --target-time
+  EndConditions end;
 };
 
 // The fields an options file may set (objective and weight come from the request).
@@ -28,9 +36,12 @@ void visit_fields(Self& o, Visitor&& v) {
   v("solver.tolerance", o.solver.tolerance, Rule::positive);
   v("solver.max_cpu_time", o.solver.max_cpu_time, Rule::positive);
   v("target_time_tolerance", o.target_time_tolerance, Rule::positive);
+  v("end.fix_offset", o.end.fix_offset);
+  v("end.offset", o.end.offset, Rule::finite);
+  v("end.align_heading", o.end.align_heading);
 }
 
-// Applies {"comfort": {...}, "solver": {...}, "target_time_tolerance": s} onto
+// Applies {"comfort": {...}, "solver": {...}, "target_time_tolerance": s, "end": {...}} onto
 // `options`; unknown keys and bad values are InputErrors naming `source`.
 void apply_options_json(const nlohmann::json& document, const std::string& source, PlannerOptions& options);
 void validate(const PlannerOptions& options, const std::string& source);

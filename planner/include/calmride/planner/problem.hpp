@@ -10,6 +10,7 @@
 // Objective: sum_k c_k + tail, c_k = (a_xw,k^2 + a_yw,k^2) dt_k + W dt_k (MS) or
 // (a_x,k^2 + a_y,k^2) dt_k + W dt_k (MA); tail = x_lon^T Q_lon x_lon + x_lat^T Q_lat x_lat
 // at the last station (MS). Fixed quantities are variables with equal bounds.
+// Constraints: the dynamics rows (MS), then the optional end row y_{N-2} = y_{N-1}.
 #include "calmride/planner/comfort.hpp"
 #include "calmride/planner/nlp.hpp"
 
@@ -32,6 +33,9 @@ struct ProblemSetup {
   double weight = 1.0;  // W, on travel time (m^2/s^4, as D / T)
   ComfortSettings comfort;
   FilterStates initial_states;  // filter states at station 0 (fixed)
+  // Adds the constraint y_{N-2} - y_{N-1} = 0: the last segment parallel to the
+  // lane with a free final offset (a fixed one is set through the bounds).
+  bool equal_last_offsets = false;
 };
 
 class PlanningProblem final : public Nlp {
@@ -42,7 +46,7 @@ class PlanningProblem final : public Nlp {
   PlanningProblem& operator=(PlanningProblem&&) noexcept;
 
   int num_variables() const override { return stride_ * stations_; }
-  int num_constraints() const override { return (stride_ - 2) * (stations_ - 1); }
+  int num_constraints() const override { return (stride_ - 2) * (stations_ - 1) + end_rows_; }
   void bounds(Eigen::VectorXd& x_lo, Eigen::VectorXd& x_hi, Eigen::VectorXd& g_lo, Eigen::VectorXd& g_hi) const override;
   Eigen::VectorXd initial_guess() const override;
   const std::vector<MatrixEntry>& jacobian_structure() const override;
@@ -74,6 +78,7 @@ class PlanningProblem final : public Nlp {
   struct Assembly;  // term set, sparsity placement and per-iterate caches (problem.cpp)
   std::unique_ptr<Assembly> assembly_;
   int stations_, stride_;  // stride_: variables per station, 2 + filter states
+  int end_rows_ = 0;       // 1 with equal_last_offsets
 };
 
 }  // namespace calmride::planner
