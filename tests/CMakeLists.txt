@@ -19,7 +19,7 @@ target_include_directories(test_planner PRIVATE ${PROJECT_SOURCE_DIR}/planner/sr
 
 set(CALMRIDE_TEST_LIBS calmride_planner_ipopt calmride_output PkgConfig::IPOPT)
 calmride_test(test_ipopt test_ipopt.cpp test_receding.cpp)
-target_include_directories(test_ipopt PRIVATE ${PROJECT_SOURCE_DIR}/planner/ipopt/src ${PROJECT_SOURCE_DIR}/planner/src)
+target_include_directories(test_ipopt PRIVATE ${PROJECT_SOURCE_DIR}/planner/ipopt/src ${PROJECT_SOURCE_DIR}/planner/src ${PROJECT_SOURCE_DIR}/tracking/src)
 
 set(CALMRIDE_TEST_LIBS nlohmann_json::nlohmann_json)
 calmride_test(test_cli test_cli.cpp)
@@ -30,7 +30,7 @@ calmride_test(test_vehicle test_vehicle.cpp)
 
 set(CALMRIDE_TEST_LIBS calmride_tracking calmride_drives calmride_output)
 calmride_test(test_tracking test_tracking.cpp test_drive.cpp)
-target_include_directories(test_tracking PRIVATE ${PROJECT_SOURCE_DIR}/drives/src)
+target_include_directories(test_tracking PRIVATE ${PROJECT_SOURCE_DIR}/drives/src ${PROJECT_SOURCE_DIR}/tracking/src)
 
 set(CALMRIDE_TEST_LIBS calmride_render)
 calmride_test(test_render test_render.cpp)

@@ -6,6 +6,8 @@
 #include "calmride/planner/receding.hpp"
 #include "calmride/core/input_error.hpp"
 #include "internal/receding_hooks.hpp"
+#include "calmride/scenarios/polyline.hpp"
+#include "reference.hpp"
 
 #include "test_support.hpp"
 
@@ -213,4 +215,37 @@ TEST(EndConditions, PlansEndOnTheLaneCentreAlongTheLaneInBothModes) {
       }
     }
   }
+}
+
+// The controllers' smooth path through a real plan's waypoints keeps to the
+// lateral bounds the planner respected, as closely as the plan's own polyline
+// does between its stations (a12-exit, MS, the 69 s weight).
+TEST(SmoothReference, StaysWithinThePlannersLateralBounds) {
+  const scenarios::Route route(scenarios::load_scenario("a12-exit"));
+  const Plan plan = plan_integral(route, options_for(Objective::ms, 8.463), IpoptSolver{});
+  ASSERT_TRUE(plan.solver.success);
+  const scenarios::Polyline centre = scenarios::centre_line(route);
+  // Smallest margin y_max - |offset| along a path, offsets from the exact centre line
+  // (the centre polyline's nearest point, refined by Newton on s).
+  auto worst_margin = [&](const scenarios::Polyline& path) {
+    double worst = 1e9;
+    for (double s = 0.0; s < path.length(); s += 0.1) {
+      const Eigen::Vector2d p = path.point_at(s);
+      double along = centre.errors(p, 0.0).along, lateral = 0.0;
+      for (int i = 0; i < 4; ++i) {
+        const scenarios::CentrePoint c = route.at(along);
+        lateral = (p - c.position()).dot(c.left_normal());
+        along += (p - c.position()).dot(c.tangent()) / (1.0 - c.curvature * lateral);
+      }
+      worst = std::min(worst, route.y_max_at(along) - std::abs(lateral));
+    }
+    return worst;
+  };
+  std::vector<Eigen::Vector2d> waypoints;
+  for (const PlanRow& r : plan.rows) waypoints.emplace_back(r.x, r.y);
+  const double polyline = worst_margin(scenarios::Polyline(waypoints));
+  const double smooth = worst_margin(tracking::internal::Reference(plan).path());
+  // Measured: polyline -0.037 m (chords of the inner bound on curves and tapers), smooth path -0.029 m.
+  EXPECT_GT(smooth, polyline - 0.005) << "polyline " << polyline << " m, smooth " << smooth << " m";
+  EXPECT_GT(smooth, -0.05);  // the lateral bounds keep 0.2 m from the lane edge
 }

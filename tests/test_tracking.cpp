@@ -7,6 +7,8 @@
 #include "calmride/tracking/closed_loop.hpp"
 #include "calmride/tracking/feasibility.hpp"
 #include "calmride/scenarios/polyline.hpp"
+#include "reference.hpp"
+#include "calmride/core/constants.hpp"
 
 #include "test_support.hpp"
 
@@ -189,4 +191,97 @@ TEST(Gains, FieldListRoundTripsAndNamesBadFields) {
   EXPECT_THROW(read_gains(file.string()), InputError);  // a typo in a section
   const vehicle::VehicleParams heavy = vehicle::vehicle_params_from_json({{"mass", 2000.0}}, "test");
   EXPECT_EQ(vehicle::vehicle_params_from_json(vehicle::to_json(heavy), "test").mass, 2000.0);
+}
+
+namespace {
+
+// A lane-centre plan with stations every d_nom on a route whose curvature steps:
+// straight, left arc R 60 m, right arc R 40 m, straight; constant speed.
+planner::Plan stepped_curvature_plan(double d_nom, double speed) {
+  const nlohmann::json j = {{"name", "steps"}, {"start", {{"x", 0}, {"y", 0}, {"heading_deg", 0}}},
+                            {"lane_width", 3.5}, {"station_spacing", d_nom}, {"speed_limit_kmh", 200},
+                            {"initial_speed_kmh", speed * 3.6},
+                            {"segments", nlohmann::json::array({{{"type", "line"}, {"length", 40}},
+                                                                {{"type", "arc"}, {"radius", 60}, {"angle_deg", 90}},
+                                                                {{"type", "arc"}, {"radius", 40}, {"angle_deg", -90}},
+                                                                {{"type", "line"}, {"length", 60}}})}};
+  const scenarios::Route route(scenarios::parse_scenario(j, "steps"));
+  return centre_plan(route, speed);
+}
+
+// |DFT| of x (sampled every dt) at frequency f, normalised to the amplitude of a sinusoid.
+double amplitude_at(const std::vector<double>& x, double dt, double f) {
+  double re = 0.0, im = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double phase = core::kTwoPi * f * dt * static_cast<double>(i);
+    re += x[i] * std::cos(phase), im -= x[i] * std::sin(phase);
+  }
+  return 2.0 * std::hypot(re, im) / static_cast<double>(x.size());
+}
+
+}  // namespace
+
+// The reference passes every waypoint at its planned time and speed, and its
+// curvature is continuous: jumps between samples shrink with the sampling step
+// (a jump in the function would not), unlike the waypoint polyline's.
+TEST(Reference, PassesTheWaypointsOnScheduleWithContinuousCurvature) {
+  const planner::Plan plan = stepped_curvature_plan(2.0, 10.0);
+  const internal::Reference coarse(plan, 0.5), fine(plan, 0.05);
+  for (std::size_t k = 0; k < plan.rows.size(); ++k) {
+    const double s = coarse.waypoint_arc_lengths()[k];
+    EXPECT_NEAR((coarse.path().point_at(s) - Eigen::Vector2d(plan.rows[k].x, plan.rows[k].y)).norm(), 0.0, 1e-9) << k;
+    const internal::Reference::Sample at = coarse.at(plan.rows[k].t);
+    EXPECT_NEAR(at.s, s, 1e-9) << k;
+    EXPECT_NEAR(at.v, plan.rows[k].v, 1e-9) << k;
+  }
+  auto largest_jump = [](const internal::Reference& r, double step) {
+    double jump = 0.0;
+    for (double s = step; s < r.length(); s += step) jump = std::max(jump, std::abs(r.path().curvature_at(s) - r.path().curvature_at(s - step)));
+    return jump;
+  };
+  const double jump_coarse = largest_jump(fine, 0.5), jump_fine = largest_jump(fine, 0.05);
+  EXPECT_LT(jump_fine, 0.2 * jump_coarse);  // ~0.1 for a continuous curvature
+  // Heading is continuous too, where the waypoint polyline's turns by d / R at each waypoint.
+  double heading_jump = 0.0, polyline_turn = 0.0;
+  for (double s = 0.05; s < fine.length(); s += 0.05)
+    heading_jump = std::max(heading_jump, std::abs(std::remainder(fine.path().heading_at(s) - fine.path().heading_at(s - 0.05), core::kTwoPi)));
+  for (std::size_t k = 1; k + 1 < plan.rows.size(); ++k)
+    polyline_turn = std::max(polyline_turn, std::abs(std::remainder(plan.rows[k].heading - plan.rows[k - 1].heading, core::kTwoPi)));
+  EXPECT_NEAR(polyline_turn, 2.0 / 40.0, 1e-3);
+  EXPECT_LT(heading_jump, 0.1 * polyline_turn);
+  // Between the waypoints the smooth path stays within 2 cm of the polyline here
+  // (its largest departures are next to the curvature steps).
+  const scenarios::Polyline waypoints([&] {
+    std::vector<Eigen::Vector2d> p;
+    for (const planner::PlanRow& r : plan.rows) p.emplace_back(r.x, r.y);
+    return p;
+  }());
+  double deviation = 0.0;
+  for (double s = 0.0; s < fine.length(); s += 0.05)
+    deviation = std::max(deviation, std::abs(waypoints.errors(fine.path().point_at(s), 0.0).lateral));
+  EXPECT_LT(deviation, 0.02);
+  EXPECT_GT(deviation, 1e-4);  // it is a different curve, not the polyline
+}
+
+// No steering at the station-passing frequency v / d_nom: its amplitude is below
+// 1% of the steady steer the curves themselves need, for two station spacings.
+TEST(Reference, SteeringHasNoComponentAtTheStationFrequency) {
+  for (double d_nom : {1.0, 4.0}) {
+    const double speed = 10.0;
+    const planner::Plan plan = stepped_curvature_plan(d_nom, speed);
+    for (Controller c : {Controller::stanley, Controller::lqr, Controller::pure_pursuit}) {
+      const SimLog log = simulate(plan, vehicle::VehicleParams{}, vehicle::Model::tire, c, Gains{}, SimOptions{});
+      ASSERT_TRUE(log.completed()) << log.stop_text();
+      // The steady part of the left arc: 40 m + 20 m in to 40 m + 80 m in.
+      std::vector<double> steer;
+      const double dt = log.rows[1].t - log.rows[0].t;
+      for (const LogRow& r : log.rows)
+        if (r.t > 6.0 && r.t < 12.0) steer.push_back(r.steer);
+      double mean = 0.0;
+      for (double v : steer) mean += v / static_cast<double>(steer.size());
+      for (double& v : steer) v -= mean;
+      const double station = amplitude_at(steer, dt, speed / d_nom);
+      EXPECT_LT(station, 0.01 * std::abs(mean)) << to_string(c) << " d_nom " << d_nom << ": " << station << " rad vs " << mean;
+    }
+  }
 }

@@ -9,7 +9,6 @@
 
 namespace calmride::scenarios {
 
-
 Polyline centre_line(const scenarios::Route& route) {
   std::vector<Eigen::Vector2d> points;
   for (const scenarios::Station& st : route.stations()) points.push_back(st.centre.position());
@@ -26,6 +25,20 @@ Polyline::Polyline(std::vector<Eigen::Vector2d> points) : points_(std::move(poin
   }
 }
 
+Polyline::Polyline(std::vector<Eigen::Vector2d> points, std::vector<double> headings, std::vector<double> curvatures)
+    : Polyline(std::move(points)) {
+  if (headings.size() != points_.size() || curvatures.size() != points_.size())
+    throw std::invalid_argument("Polyline: one heading and one curvature per point");
+  headings_ = std::move(headings);
+  curvatures_ = std::move(curvatures);
+}
+
+double Polyline::heading_in(std::size_t i, double u) const {
+  if (!headings_.empty()) return core::lerp_angle(headings_[i], headings_[i + 1], u);
+  const Eigen::Vector2d d = points_[i + 1] - points_[i];
+  return std::atan2(d.y(), d.x());
+}
+
 PathErrors Polyline::errors(const Eigen::Vector2d& position, double heading) const {
   return errors_near(position, heading, 0, 0, points_.size());
 }
@@ -33,7 +46,7 @@ PathErrors Polyline::errors(const Eigen::Vector2d& position, double heading) con
 PathErrors Polyline::errors_near(const Eigen::Vector2d& position, double heading, std::size_t hint, std::size_t back,
                                  std::size_t ahead) const {
   PathErrors best;
-  double best_distance = std::numeric_limits<double>::infinity();
+  double best_distance = std::numeric_limits<double>::infinity(), best_u = 0.0;
   const std::size_t first = hint > back ? hint - back : 0, last = std::min(points_.size() - 1, hint + ahead + 1);
   for (std::size_t i = first; i < last; ++i) {
     const Eigen::Vector2d a = points_[i];
@@ -49,10 +62,10 @@ PathErrors Polyline::errors_near(const Eigen::Vector2d& position, double heading
       best.along = cumulative_[i] + u * length;
       best.lateral = t.x() * r.y() - t.y() * r.x();
       best.segment = i;
+      best_u = u;
     }
   }
-  const Eigen::Vector2d d = points_[best.segment + 1] - points_[best.segment];
-  best.heading = core::wrap_angle(heading - std::atan2(d.y(), d.x()));
+  best.heading = core::wrap_angle(heading - heading_in(best.segment, best_u));
   return best;
 }
 
@@ -70,9 +83,16 @@ Eigen::Vector2d Polyline::point_at(double s) const {
 }
 
 double Polyline::heading_at(double s) const {
-  const std::size_t i = segment_at(std::clamp(s, 0.0, length()));
-  const Eigen::Vector2d d = points_[i + 1] - points_[i];
-  return std::atan2(d.y(), d.x());
+  s = std::clamp(s, 0.0, length());
+  const std::size_t i = segment_at(s);
+  return heading_in(i, (s - cumulative_[i]) / (cumulative_[i + 1] - cumulative_[i]));
+}
+
+double Polyline::curvature_at(double s) const {
+  if (curvatures_.empty()) return 0.0;
+  s = std::clamp(s, 0.0, length());
+  const std::size_t i = segment_at(s);
+  return core::lerp(curvatures_[i], curvatures_[i + 1], (s - cumulative_[i]) / (cumulative_[i + 1] - cumulative_[i]));
 }
 
 }  // namespace calmride::scenarios

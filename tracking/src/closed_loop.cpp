@@ -5,6 +5,7 @@
 #include "calmride/core/json_fields.hpp"
 #include "calmride/scenarios/polyline.hpp"
 #include "calmride/tracking/controllers.hpp"
+#include "reference.hpp"
 
 #include <Eigen/Dense>
 
@@ -14,48 +15,6 @@
 #include <optional>
 
 namespace calmride::tracking {
-namespace {
-
-// The plan as a reference: the waypoint polyline for geometry, and per segment
-// constant longitudinal acceleration for the schedule s(t), v(t).
-class Reference {
- public:
-  explicit Reference(const planner::Plan& plan) : rows_(plan.rows), path_(points(plan)) {
-    along_.push_back(0.0);
-    for (std::size_t k = 1; k < rows_.size(); ++k) along_.push_back(along_.back() + std::hypot(rows_[k].x - rows_[k - 1].x, rows_[k].y - rows_[k - 1].y));
-  }
-  const scenarios::Polyline& path() const { return path_; }
-  double duration() const { return rows_.back().t; }
-  double length() const { return along_.back(); }
-  double initial_speed() const { return rows_.front().v; }
-  // Schedule at time t: arc length, speed, acceleration (constant per segment).
-  struct Sample {
-    double s, v, a;
-  };
-  Sample at(double t) const {
-    if (t >= duration()) return {length(), rows_.back().v, 0.0};
-    const auto it = std::upper_bound(rows_.begin(), rows_.end(), t, [](double v, const planner::PlanRow& r) { return v < r.t; });
-    const std::size_t k = static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - rows_.begin() - 1, 0));
-    const double tau = t - rows_[k].t;
-    const double seg = along_[k + 1] - along_[k];
-    const double a = (rows_[k + 1].v * rows_[k + 1].v - rows_[k].v * rows_[k].v) / (2.0 * seg);
-    return {along_[k] + rows_[k].v * tau + 0.5 * a * tau * tau, rows_[k].v + a * tau, a};
-  }
-  double curvature(std::size_t segment) const { return rows_[std::min(segment, rows_.size() - 2)].curvature; }
-
- private:
-  static std::vector<Eigen::Vector2d> points(const planner::Plan& plan) {
-    std::vector<Eigen::Vector2d> p;
-    for (const planner::PlanRow& r : plan.rows) p.emplace_back(r.x, r.y);
-    return p;
-  }
-  std::vector<planner::PlanRow> rows_;
-  scenarios::Polyline path_;
-  std::vector<double> along_;
-};
-
-}  // namespace
-
 constexpr std::array<core::EnumName<Controller>, 3> controller_names{
     {{"stanley", Controller::stanley}, {"pure-pursuit", Controller::pure_pursuit}, {"lqr", Controller::lqr}}};
 
@@ -94,7 +53,7 @@ Eigen::Vector3d world_velocity(const vehicle::State& s) {
 // The stop rules, checked at every log sample.
 class StopRules {
  public:
-  StopRules(const SimOptions& o, const Reference& ref) : options_(o), ref_(ref) {}
+  StopRules(const SimOptions& o, const internal::Reference& ref) : options_(o), ref_(ref) {}
   // Why to stop now, if at all; `detail` gets the measured value.
   std::optional<StopReason> check(const vehicle::State& s, const scenarios::PathErrors& e, double ref_speed, std::string& detail) {
     std::optional<StopReason> reason;
@@ -113,7 +72,7 @@ class StopRules {
 
  private:
   const SimOptions& options_;
-  const Reference& ref_;
+  const internal::Reference& ref_;
   double slow_since_ = -1.0;  // s, when the car fell below 0.5 m/s while the plan moved
 };
 
@@ -136,7 +95,7 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
   validate(gains, "gains");
   validate(options, "simulation options");
   const auto wall_start = std::chrono::steady_clock::now();
-  const Reference ref(plan);
+  const internal::Reference ref(plan);
   const planner::PlanRow& first = plan.rows.front();
   vehicle::Vehicle car(params, model, options.physics_dt, first.x - options.initial_offset * std::sin(first.heading),
                        first.y + options.initial_offset * std::cos(first.heading), first.heading, first.v);
@@ -165,8 +124,7 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
       sample.s = schedule.s, sample.v = schedule.v, sample.a = schedule.a;
       // Curvature previewed by the steering lag, so the wheels turn when the path does.
       const double preview = std::max(s.speed, 0.0) * (params.steer_time_constant + params.steer_dead_time + control_dt);
-      sample.curvature = ref.curvature(
-          ref.path().errors_near(ref.path().point_at(sample.cog.along + preview), s.heading, sample.cog.segment, 0, 40).segment);
+      sample.curvature = ref.path().curvature_at(sample.cog.along + preview);
       command.steer = lateral->step(sample, s, control_dt);
       const double force = longitudinal->step(sample, s, control_dt);
       command.drive_force = std::max(force, 0.0);

@@ -1,5 +1,8 @@
 #include "calmride/tracking/feasibility.hpp"
 
+#include "calmride/core/interpolate.hpp"
+#include "reference.hpp"
+
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 #include "calmride/scenarios/polyline.hpp"
@@ -42,11 +45,17 @@ PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::Veh
     const double v = 0.5 * (r.v + plan.rows[k + 1].v);
     const double combined = std::hypot(r.ax, r.ay);
     out.peak_combined = std::max(out.peak_combined, combined);
+    out.peak_lateral = std::max(out.peak_lateral, std::abs(r.ay));
     if (combined > friction_margin * out.mu_g) mark(out.over_friction, out.first_over_friction, r.t);
     if (r.ax > (p.drive_force_limit(v) - p.resistance(v)) / p.mass) mark(out.over_drive, out.first_over_drive, r.t);
     if (r.ax < -(p.max_brake_force + p.resistance(v)) / p.mass) mark(out.over_brake, out.first_over_brake, r.t);
     if (std::abs(r.curvature) > max_curvature) mark(out.over_steering, out.first_over_steering, r.t);
   }
+  const internal::Reference reference(plan);
+  double where = 0.0;
+  out.path_peak_lateral = reference.peak_lateral_acceleration(&where);
+  const core::Bracket b = core::bracket(reference.waypoint_arc_lengths(), where);  // time by the waypoint before
+  out.path_peak_lateral_time = plan.rows[b.lower].t;
   return out;
 }
 
@@ -154,6 +163,9 @@ nlohmann::json to_json(const FeasibilityReport& r) {
       {"planned_limits",
        {{"mu_g", r.planned.mu_g},
         {"peak_combined_accel", r.planned.peak_combined},
+        {"peak_lateral_accel", r.planned.peak_lateral},
+        {"path_peak_lateral_accel", r.planned.path_peak_lateral},
+        {"path_peak_lateral_accel_time_s", r.planned.path_peak_lateral_time},
         {"segments_over_friction", r.planned.over_friction},
         {"segments_over_drive_limit", r.planned.over_drive},
         {"segments_over_brake_limit", r.planned.over_brake},

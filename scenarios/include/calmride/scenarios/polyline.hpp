@@ -19,20 +19,28 @@ struct PathErrors {
 class Polyline {
  public:
   explicit Polyline(std::vector<Eigen::Vector2d> points);  // at least 2 distinct points
+  // A smooth path sampled densely: its heading (rad) and curvature (1/m, + left)
+  // at each point, interpolated linearly along the segments (heading errors and
+  // curvatures are then continuous along the path).
+  Polyline(std::vector<Eigen::Vector2d> points, std::vector<double> headings, std::vector<double> curvatures);
   PathErrors errors(const Eigen::Vector2d& position, double heading) const;
   // Searches only segments [hint - back, hint + ahead] (for tracking along the path).
   PathErrors errors_near(const Eigen::Vector2d& position, double heading, std::size_t hint, std::size_t back,
                          std::size_t ahead) const;
-  // Point and direction at arc length s (clamped to the path).
+  // Point, direction and curvature at arc length s (clamped to the path). Without
+  // sampled headings the direction is the segment's and the curvature is 0.
   Eigen::Vector2d point_at(double s) const;
   double heading_at(double s) const;
+  double curvature_at(double s) const;
   double length() const { return cumulative_.back(); }
   const std::vector<Eigen::Vector2d>& points() const { return points_; }
 
  private:
   std::vector<Eigen::Vector2d> points_;
   std::vector<double> cumulative_;  // arc length at each point
+  std::vector<double> headings_, curvatures_;  // empty, or one per point
   std::size_t segment_at(double s) const;
+  double heading_in(std::size_t segment, double u) const;  // at fraction u of a segment
 };
 
 // The route's lane centre through its stations, for projecting positions onto it.

@@ -44,6 +44,11 @@ struct Interval {
 struct PlannedLimits {
   double mu_g = 0.0;                  // m/s^2
   double peak_combined = 0.0;         // m/s^2, planned
+  double peak_lateral = 0.0;          // m/s^2, planned (per segment, v_mean^2 kappa_k)
+  // m/s^2 and s: the same on the continuous (C2) path through the waypoints at the
+  // planned speed. Above peak_lateral where the plan's curvature jumps between
+  // stations: the discrete model spreads each heading change over one segment.
+  double path_peak_lateral = 0.0, path_peak_lateral_time = 0.0;
   int over_friction = 0, over_drive = 0, over_brake = 0, over_steering = 0;  // segments
   double first_over_friction = -1.0, first_over_drive = -1.0, first_over_brake = -1.0, first_over_steering = -1.0;  // s
 };

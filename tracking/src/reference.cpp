@@ -1,0 +1,131 @@
+#include "reference.hpp"
+
+#include "calmride/core/interpolate.hpp"
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace calmride::tracking::internal {
+namespace {
+
+// A clamped cubic spline of one coordinate over strictly increasing knots sigma
+// with end slopes d0, dn: the second derivatives at the knots, from the
+// tridiagonal system of C2 continuity (diagonally dominant: Thomas algorithm).
+std::vector<double> second_derivatives(const std::vector<double>& sigma, const std::vector<double>& c, double d0, double dn) {
+  const std::size_t n = c.size();
+  std::vector<double> lower(n, 0.0), diag(n, 0.0), upper(n, 0.0), rhs(n, 0.0);
+  auto h = [&](std::size_t i) { return sigma[i + 1] - sigma[i]; };
+  auto slope = [&](std::size_t i) { return (c[i + 1] - c[i]) / h(i); };
+  diag[0] = 2.0 * h(0), upper[0] = h(0), rhs[0] = 6.0 * (slope(0) - d0);
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    lower[i] = h(i - 1), diag[i] = 2.0 * (h(i - 1) + h(i)), upper[i] = h(i);
+    rhs[i] = 6.0 * (slope(i) - slope(i - 1));
+  }
+  lower[n - 1] = h(n - 2), diag[n - 1] = 2.0 * h(n - 2), rhs[n - 1] = 6.0 * (dn - slope(n - 2));
+  for (std::size_t i = 1; i < n; ++i) {
+    const double m = lower[i] / diag[i - 1];
+    diag[i] -= m * upper[i - 1];
+    rhs[i] -= m * rhs[i - 1];
+  }
+  std::vector<double> second(n);
+  second[n - 1] = rhs[n - 1] / diag[n - 1];
+  for (std::size_t i = n - 1; i-- > 0;) second[i] = (rhs[i] - upper[i] * second[i + 1]) / diag[i];
+  return second;
+}
+
+// One coordinate of the spline: value, first and second derivative on knot interval i at t in [0, h_i].
+struct SplineCoordinate {
+  const std::vector<double>& sigma;
+  const std::vector<double>& c;
+  std::vector<double> m;  // second derivatives at the knots
+  void at(std::size_t i, double t, double& value, double& first, double& second) const {
+    const double h = sigma[i + 1] - sigma[i], r = h - t;
+    const double a = c[i] / h - m[i] * h / 6.0, b = c[i + 1] / h - m[i + 1] * h / 6.0;
+    value = m[i] * r * r * r / (6.0 * h) + m[i + 1] * t * t * t / (6.0 * h) + a * r + b * t;
+    first = -m[i] * r * r / (2.0 * h) + m[i + 1] * t * t / (2.0 * h) - a + b;
+    second = m[i] * r / h + m[i + 1] * t / h;
+  }
+};
+
+// The spline through the waypoints, sampled every <= max_spacing with its
+// heading and curvature; `waypoint_sample[k]` is waypoint k's sample.
+scenarios::Polyline spline_path(const planner::Plan& plan, double max_spacing, std::vector<std::size_t>& waypoint_sample) {
+  const std::size_t n = plan.rows.size();
+  if (n < 2) throw std::invalid_argument("Reference: a plan needs at least two waypoints");
+  std::vector<double> sigma{0.0}, xs, ys;
+  for (const planner::PlanRow& r : plan.rows) xs.push_back(r.x), ys.push_back(r.y);
+  for (std::size_t k = 1; k < n; ++k) sigma.push_back(sigma.back() + std::hypot(xs[k] - xs[k - 1], ys[k] - ys[k - 1]));
+  // End slopes (unit: sigma is nearly arc length): the first and last segments'
+  // directions; the car starts along the first, the end conditions put the last along the lane.
+  const double h0 = plan.rows.front().heading, hn = plan.rows[n - 2].heading;
+  const SplineCoordinate x{sigma, xs, second_derivatives(sigma, xs, std::cos(h0), std::cos(hn))};
+  const SplineCoordinate y{sigma, ys, second_derivatives(sigma, ys, std::sin(h0), std::sin(hn))};
+
+  std::vector<Eigen::Vector2d> points;
+  std::vector<double> headings, curvatures;
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const double h = sigma[k + 1] - sigma[k];
+    const int pieces = std::max(1, static_cast<int>(std::ceil(h / max_spacing - 1e-9)));
+    waypoint_sample.push_back(points.size());
+    for (int j = 0; j < pieces + (k + 2 == n ? 1 : 0); ++j) {
+      double px, dx, ddx, py, dy, ddy;
+      x.at(k, h * j / pieces, px, dx, ddx);
+      y.at(k, h * j / pieces, py, dy, ddy);
+      points.emplace_back(px, py);
+      headings.push_back(std::atan2(dy, dx));
+      curvatures.push_back((dx * ddy - dy * ddx) / std::pow(dx * dx + dy * dy, 1.5));
+    }
+  }
+  waypoint_sample.push_back(points.size() - 1);
+  return scenarios::Polyline(points, headings, curvatures);
+}
+
+}  // namespace
+
+Reference::Reference(const planner::Plan& plan, double max_spacing) : path_(spline_path(plan, max_spacing, waypoint_sample_)) {
+  const std::vector<Eigen::Vector2d>& points = path_.points();
+  std::vector<double> along{0.0};
+  for (std::size_t i = 1; i < points.size(); ++i) along.push_back(along.back() + (points[i] - points[i - 1]).norm());
+  for (std::size_t k = 0; k < plan.rows.size(); ++k) {
+    waypoint_s_.push_back(along[waypoint_sample_[k]]);
+    times_.push_back(plan.rows[k].t);
+    speeds_.push_back(plan.rows[k].v);
+  }
+}
+
+Reference::Sample Reference::at(double t) const {
+  if (t >= duration()) return {length(), speeds_.back(), 0.0};
+  t = std::max(t, 0.0);
+  const auto it = std::upper_bound(times_.begin(), times_.end(), t);
+  const std::size_t k = std::min(static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - times_.begin() - 1, 0)), times_.size() - 2);
+  // Cubic Hermite on [t_k, t_k+1]: s = S_k, S_k+1 and s' = v_k, v_k+1 at the ends.
+  const double h = times_[k + 1] - times_[k], u = (t - times_[k]) / h;
+  const double s0 = waypoint_s_[k], s1 = waypoint_s_[k + 1], m0 = speeds_[k] * h, m1 = speeds_[k + 1] * h;
+  const double u2 = u * u, u3 = u2 * u;
+  const double s = (2 * u3 - 3 * u2 + 1) * s0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * s1 + (u3 - u2) * m1;
+  const double ds = (6 * u2 - 6 * u) * s0 + (3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) * s1 + (3 * u2 - 2 * u) * m1;
+  const double dds = (12 * u - 6) * s0 + (6 * u - 4) * m0 + (-12 * u + 6) * s1 + (6 * u - 2) * m1;
+  return {s, ds / h, dds / (h * h)};
+}
+
+double Reference::planned_speed_at(double s) const {
+  const core::Bracket b = core::bracket(waypoint_s_, s);
+  return core::lerp(speeds_[b.lower], speeds_[b.upper], b.fraction);
+}
+
+double Reference::peak_lateral_acceleration(double* where) const {
+  double peak = 0.0, at_s = 0.0, s = 0.0;
+  const std::vector<Eigen::Vector2d>& points = path_.points();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (i > 0) s += (points[i] - points[i - 1]).norm();
+    const double v = planned_speed_at(s), a = v * v * std::abs(path_.curvature_at(s));
+    if (a > peak) peak = a, at_s = s;
+  }
+  if (where) *where = at_s;
+  return peak;
+}
+
+}  // namespace calmride::tracking::internal
