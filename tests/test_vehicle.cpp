@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 using namespace calmride;
 using namespace calmride::vehicle;
@@ -33,8 +35,8 @@ TEST_P(VehiclePhysics, AtRestOnAFlatRoadItDoesNotCreep) {
   Vehicle car(VehicleParams{}, GetParam(), 1e-3, 5.0, -3.0, 0.7, 0.0);
   for (int i = 0; i < 1000; ++i) car.step({});  // settle the suspension
   const Eigen::Vector3d settled = car.state().position;
-  for (int i = 0; i < 5000; ++i) car.step({});
-  EXPECT_LT((car.state().position - settled).head<2>().norm(), 1e-3);
+  for (int i = 0; i < 30000; ++i) car.step({});
+  EXPECT_LT((car.state().position - settled).head<2>().norm(), 1e-4);  // < 0.1 mm in 30 s
   EXPECT_NEAR(car.state().position.z(), VehicleParams{}.cog_height, 0.02);
   EXPECT_NEAR(car.state().heading, 0.7, 1e-6);
   for (const WheelState& w : car.wheels()) {
@@ -114,6 +116,61 @@ TEST_P(VehiclePhysics, PositiveSteeringTurnsLeft) {
   EXPECT_GT(car.state().position.y(), 0.5);
 }
 
+// Braking as hard as the brakes can (40 kN asked, more than the tires carry):
+// the deceleration stays at mu g and does not depend on the heading (Bullet's
+// stock friction reached 17.8 m/s^2, heading-dependent). Resistances off: this
+// measures the tires alone. Over the stop it averages <= 1.02 mu g; in 50 ms
+// windows it peaks 3% above mu g while the body dives, because the suspension's
+// pitch-heave oscillation briefly raises the sum of the normal loads to 1.034 m g.
+TEST_P(VehiclePhysics, BrakingIsLimitedByFriction) {
+  VehicleParams p;
+  p.max_brake_force = 40000.0;
+  p.rolling_resistance = p.drag_area = 0.0;
+  const double mu_g = p.max_lateral_acceleration();
+  for (double heading : {0.0, 0.9}) {
+    Vehicle car(p, GetParam(), 1e-3, 0.0, 0.0, heading, 25.0);
+    Command c;
+    c.brake_force = 40000.0;
+    double peak = 0.0, last = car.state().speed, v_start = 0.0, t_start = 0.0;
+    for (int i = 1; i <= 5000 && car.state().speed > 3.0; ++i) {
+      car.step(c);
+      if (i == 300) v_start = car.state().speed, t_start = car.state().t;  // the brake force has built up
+      if (i % 50 == 0) {
+        peak = std::max(peak, (last - car.state().speed) / 0.05);
+        last = car.state().speed;
+      }
+    }
+    const double mean = (v_start - car.state().speed) / (car.state().t - t_start);
+    EXPECT_LE(mean, 1.02 * mu_g) << "heading " << heading;
+    EXPECT_GE(mean, 0.97 * mu_g) << "heading " << heading;
+    EXPECT_LE(peak, 1.04 * mu_g) << "heading " << heading;
+  }
+}
+
+// Steady cornering up to the friction limit (steer ramped at 15 m/s): no wheel
+// lifts and the body rolls a few degrees, not over (the bump stops carry the
+// outer wheels; the stock spring alone topped out at 7 kN and rolled the car).
+TEST_P(VehiclePhysics, CorneringToTheFrictionLimitKeepsEveryWheelDown) {
+  const VehicleParams p;
+  Vehicle car(p, GetParam(), 1e-3, 0.0, 0.0, 0.0, 15.0);
+  double peak_ay = 0.0, peak_roll = 0.0, least_load = 1e9;
+  for (int i = 0; i < 8000; ++i) {
+    const double steer = std::min(0.35, 0.05 + 0.3 * i / 6000.0);
+    car.step(hold_speed(car, 15.0, steer));
+    if (i < 1000) continue;
+    peak_ay = std::max(peak_ay, std::abs(car.state().speed * car.state().yaw_rate));
+    peak_roll = std::max(peak_roll, std::abs(car.state().roll));
+    for (const WheelState& w : car.wheels()) {
+      EXPECT_TRUE(w.in_contact) << "t = " << car.state().t;
+      least_load = std::min(least_load, w.normal_load);
+    }
+    if (::testing::Test::HasFailure()) break;
+  }
+  EXPECT_GT(peak_ay, 0.85 * p.max_lateral_acceleration());  // it did reach the limit
+  EXPECT_GT(least_load, 0.0);
+  EXPECT_LT(peak_roll, 0.15);  // rad
+}
+
 INSTANTIATE_TEST_SUITE_P(Models, VehiclePhysics, ::testing::Values(Model::raycast, Model::tire),
                          [](const auto& param_info) { return std::string(to_string(param_info.param)); });
 
@@ -142,6 +199,153 @@ TEST(TireModel, StockModelIsNeutralSteer) {
   EXPECT_NEAR(0.06, p.wheelbase / radius, 0.002);
 }
 
+namespace {
+
+// Resistances off for the comparisons with the linear model: the drive force that
+// would balance them shifts load to the rear axle (F h / L), which the
+// load-proportional cornering stiffness turns into up to 8% more understeer at
+// 25 m/s, an effect the linear model does not have.
+VehicleParams no_resistance() {
+  VehicleParams p;
+  p.rolling_resistance = p.drag_area = 0.0;
+  return p;
+}
+
+// The linear single-track (bicycle) model with calmride's own parameters: axle
+// cornering stiffnesses 2 c, the same first-order steering lag and rate limit,
+// constant speed v. Integrated with RK4 at 1 ms: yaw rate after a steer step.
+struct SingleTrack {
+  VehicleParams p;
+  double v;
+  double yaw_rate_after(double steer, double t) const {
+    const double cf = 2.0 * p.cornering_stiffness_front, cr = 2.0 * p.cornering_stiffness_rear;
+    const double a = p.cog_to_front, b = p.cog_to_rear(), m = p.mass, iz = p.yaw_inertia;
+    auto derivative = [&](const Eigen::Vector2d& x, double delta) {  // x = (beta, r)
+      const double af = delta - x(0) - a * x(1) / v, ar = -x(0) + b * x(1) / v;
+      return Eigen::Vector2d((cf * af + cr * ar) / (m * v) - x(1), (a * cf * af - b * cr * ar) / iz);
+    };
+    Eigen::Vector2d x = Eigen::Vector2d::Zero();
+    double delta = 0.0;
+    const double h = 1e-3;
+    for (double time = 0.0; time < t - 1e-12; time += h) {
+      const double change = std::clamp((steer - delta) * (1.0 - std::exp(-h / p.steer_time_constant)), -p.max_steer_rate * h, p.max_steer_rate * h);
+      delta += change;
+      const Eigen::Vector2d k1 = derivative(x, delta), k2 = derivative(x + 0.5 * h * k1, delta),
+                            k3 = derivative(x + 0.5 * h * k2, delta), k4 = derivative(x + h * k3, delta);
+      x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    return x(1);
+  }
+  double steady_yaw_rate(double steer) const { return v * steer / (p.wheelbase + p.understeer_gradient() * v * v); }
+};
+
+// A constant-steer run of the tire model at speed v, steered for a_y of about
+// 0.4 m/s^2 (ISO 4138-style, a_y -> 0): the steady yaw rate, and the understeer
+// gradient (rad per m/s^2) it gives, K = (delta - L r / v) / (v r).
+struct ConstantSteer {
+  double yaw_rate, understeer;
+};
+ConstantSteer constant_steer(double v, double dt) {
+  const VehicleParams p = no_resistance();
+  const double ay = 0.4, radius = v * v / ay, steer = p.wheelbase / radius + p.understeer_gradient() * ay;
+  Vehicle car(p, Model::tire, dt, 0.0, 0.0, 0.0, v);
+  const int steps = static_cast<int>(std::lround(10.0 / dt));
+  for (int i = 0; i < steps; ++i) car.step(hold_speed(car, v, steer));
+  const double r = car.state().yaw_rate, speed = car.state().speed;
+  return {r, (steer - p.wheelbase * r / speed) / (speed * r)};
+}
+
+// Step steer at 20 m/s (ISO 7401-style): steady yaw rate and the time to 90% of it.
+struct StepResponse {
+  double steady_yaw_rate, rise_time;
+};
+StepResponse step_steer(double dt) {
+  const VehicleParams p = no_resistance();
+  const double v = 20.0, steer = 0.02;  // a_y ~ 1.5 m/s^2
+  Vehicle car(p, Model::tire, dt, 0.0, 0.0, 0.0, v);
+  const int settle = static_cast<int>(std::lround(1.0 / dt)), run = static_cast<int>(std::lround(4.0 / dt));
+  for (int i = 0; i < settle; ++i) car.step(hold_speed(car, v, 0.0));
+  std::vector<double> r;
+  for (int i = 0; i < run; ++i) {
+    car.step(hold_speed(car, v, steer));
+    r.push_back(car.state().yaw_rate);
+  }
+  StepResponse out{r.back(), 0.0};
+  for (std::size_t i = 0; i < r.size(); ++i)
+    if (r[i] >= 0.9 * out.steady_yaw_rate) {
+      out.rise_time = static_cast<double>(i + 1) * dt;
+      break;
+    }
+  return out;
+}
+
+// Peak power delivered from 5 m/s on full drive force (W), and the deceleration
+// braking from 25 m/s on 40 kN (m/s^2, over the first 2 s after 0.5 s).
+double peak_drive_power(Model model, double dt) {
+  Vehicle car(VehicleParams{}, model, dt, 0.0, 0.0, 0.0, 5.0);
+  Command c;
+  c.drive_force = 1e5;
+  double peak = 0.0;
+  for (int i = 0; i < static_cast<int>(std::lround(8.0 / dt)); ++i) {
+    car.step(c);
+    peak = std::max(peak, car.state().drive_force * car.state().speed);
+  }
+  return peak;
+}
+double braking_deceleration(Model model, double dt) {
+  VehicleParams p = no_resistance();
+  p.max_brake_force = 40000.0;
+  Vehicle car(p, model, dt, 0.0, 0.0, 0.0, 25.0);
+  Command c;
+  c.brake_force = 40000.0;
+  const int settle = static_cast<int>(std::lround(0.5 / dt)), run = static_cast<int>(std::lround(2.0 / dt));
+  for (int i = 0; i < settle; ++i) car.step(c);
+  const double v0 = car.state().speed;
+  for (int i = 0; i < run; ++i) car.step(c);
+  return (v0 - car.state().speed) / 2.0;
+}
+
+}  // namespace
+
+TEST(SingleTrack, UndersteerGradientMatchesTheLinearModel) {
+  const double k = VehicleParams{}.understeer_gradient();
+  for (double v : {10.0, 15.0, 20.0, 25.0}) EXPECT_NEAR(constant_steer(v, 1e-3).understeer, k, 0.05 * k) << v << " m/s";
+}
+
+TEST(SingleTrack, StepSteerYawRateAndResponseTimeMatchTheLinearModel) {
+  const SingleTrack model{no_resistance(), 20.0};
+  const StepResponse tire = step_steer(1e-3);
+  EXPECT_NEAR(tire.steady_yaw_rate, model.steady_yaw_rate(0.02), 0.05 * model.steady_yaw_rate(0.02));
+  // The reference's own time to 90%, from its response sampled every 1 ms.
+  double reference_rise = 0.0;
+  for (double t = 1e-3; t < 4.0; t += 1e-3)
+    if (model.yaw_rate_after(0.02, t) >= 0.9 * model.yaw_rate_after(0.02, 4.0)) {
+      reference_rise = t;
+      break;
+    }
+  EXPECT_NEAR(model.yaw_rate_after(0.02, 4.0), model.steady_yaw_rate(0.02), 1e-3 * model.steady_yaw_rate(0.02));
+  EXPECT_NEAR(tire.rise_time, reference_rise, 0.15 * reference_rise);
+}
+
+// The same manoeuvres at 0.5 ms and 1 ms agree within 0.5%. For the constant-steer
+// runs that is the measured yaw rate (the gradient derived from it magnifies any
+// difference by L / (K v^2) + 1: 15 at 10 m/s, 4.4 at 20 m/s).
+TEST(SingleTrack, ResultsDoNotDependOnTheStepSize) {
+  auto agree = [](double a, double b, const char* what) { EXPECT_NEAR(a, b, 0.005 * std::abs(b)) << what; };
+  for (double v : {10.0, 15.0, 20.0, 25.0}) {
+    const ConstantSteer fine = constant_steer(v, 5e-4), coarse = constant_steer(v, 1e-3);
+    agree(fine.yaw_rate, coarse.yaw_rate, "constant-steer yaw rate");
+  }
+  const StepResponse fine = step_steer(5e-4), coarse = step_steer(1e-3);
+  agree(fine.steady_yaw_rate, coarse.steady_yaw_rate, "steady yaw rate");
+  agree(fine.rise_time, coarse.rise_time, "step-steer rise time");
+  for (Model model : {Model::tire, Model::raycast}) {
+    agree(peak_drive_power(model, 5e-4), peak_drive_power(model, 1e-3), "peak drive power");
+    agree(braking_deceleration(model, 5e-4), braking_deceleration(model, 1e-3), "braking deceleration");
+  }
+  EXPECT_LE(peak_drive_power(Model::tire, 1e-3), VehicleParams{}.max_drive_power * 1.001);
+}
+
 TEST(VehicleParamsValidation, BadFieldsAreNamed) {
   VehicleParams p;
   p.mass = -1.0;
@@ -158,6 +362,14 @@ TEST(VehicleParamsValidation, BadFieldsAreNamed) {
   p = VehicleParams{};
   p.max_suspension_force = 6000.0;  // Bullet's default: too low for 1.65 t
   EXPECT_THROW(validate(p, "car.json"), InputError);
+  p = VehicleParams{};
+  p.friction = 1.3;  // above 0.9 t / (2 h) = 1.215: it would tip before sliding
+  try {
+    validate(p, "car.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "friction");
+  }
   p = VehicleParams{};
   p.steer_dead_time = 0.0;  // zero is allowed here
   EXPECT_NO_THROW(validate(p, "car.json"));

@@ -2,7 +2,10 @@
 
 #include "calmride/core/constants.hpp"
 
+#include <BulletDynamics/ConstraintSolver/btContactConstraint.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace calmride::vehicle::internal {
@@ -14,46 +17,105 @@ double fiala_lateral_force(double tan_alpha, double c, double f_max) {
   return -c * z + c * c * std::abs(z) * z / (3.0 * f_max) - c * c * c * z * z * z / (27.0 * f_max * f_max);
 }
 
-void StockVehicle::updateFriction(btScalar time_step) {
-  // Bullet keeps its per-wheel impulses private: measure the horizontal
-  // velocity change the friction step causes, i.e. the total tire force, and
-  // report it against mu times the total normal load (a vehicle-level figure).
+namespace {
+
+// Mass felt by an impulse along `dir` at `rel` from the centre of mass.
+double effective_mass(const btRigidBody& body, const btVector3& rel, const btVector3& dir) {
+  const btVector3 r = rel.cross(dir);
+  return 1.0 / (body.getInvMass() + r.dot(body.getInvInertiaTensorWorld() * r));
+}
+
+// A wheel's contact frame: unit forward and left directions in the road plane.
+struct ContactFrame {
+  btVector3 forward, left;
+};
+ContactFrame contact_frame(const btWheelInfo& w, int right_axis) {
+  const btVector3& n = w.m_raycastInfo.m_contactNormalWS;
+  btVector3 right = -w.m_worldTransform.getBasis().getColumn(right_axis);  // Bullet's axle points right here
+  right -= n * right.dot(n);
+  right.normalize();
+  return {n.cross(right), -right};
+}
+
+}  // namespace
+
+void RecordingVehicle::apply_bump_stops(btScalar time_step) {
   btRigidBody* body = getRigidBody();
-  const btVector3 before = body->getLinearVelocity();
-  btRaycastVehicle::updateFriction(time_step);
-  btVector3 change = body->getLinearVelocity() - before;
-  change.setZ(0);
-  double load = 0.0, mu = 0.0;
-  for (int i = 0; i < getNumWheels(); ++i)
-    if (getWheelInfo(i).m_raycastInfo.m_isInContact) load += getWheelInfo(i).m_wheelsSuspensionForce, mu = getWheelInfo(i).m_frictionSlip;
-  const double use = load > 0.0 ? std::min(1.0, change.length() / time_step / body->getInvMass() / (mu * load)) : 0.0;
-  for (int i = 0; i < getNumWheels(); ++i) use_[static_cast<std::size_t>(i)] = getWheelInfo(i).m_raycastInfo.m_isInContact ? use : 0.0;
+  for (int i = 0; i < getNumWheels(); ++i) {
+    btWheelInfo& w = m_wheelInfo[i];
+    if (!w.m_raycastInfo.m_isInContact) continue;
+    // Unclamped suspension length: along the ray from the hard point to the contact, less the radius.
+    const double length = (w.m_raycastInfo.m_contactPointWS - w.m_raycastInfo.m_hardPointWS).dot(w.m_raycastInfo.m_wheelDirectionWS) -
+                          w.m_wheelsRadius;
+    const double full_compression = params_.suspension_rest_length - params_.suspension_travel;
+    if (length >= full_compression) continue;
+    const double force = params_.bump_stop_stiffness * (full_compression - length);
+    w.m_wheelsSuspensionForce += btScalar(force);
+    body->applyImpulse(w.m_raycastInfo.m_contactNormalWS * btScalar(force * time_step),
+                       w.m_raycastInfo.m_contactPointWS - body->getCenterOfMassPosition());
+  }
+}
+
+double RecordingVehicle::braking_force(const btWheelInfo& w, const btVector3& rel, const btVector3& forward, double vx, double dt) const {
+  return std::min(static_cast<double>(w.m_brake), effective_mass(*getRigidBody(), rel, forward) * std::abs(vx) / dt);
+}
+
+void StockVehicle::updateFriction(btScalar time_step) {
+  apply_bump_stops(time_step);
+  btRigidBody* body = getRigidBody();
+  const double dt = time_step;
+  const int n = getNumWheels();
+  std::array<ContactFrame, 4> frame;
+  std::array<double, 4> side{}, longitudinal{};  // impulses, N s
+  // All impulses from the same velocities first (as Bullet does), then applied.
+  for (int i = 0; i < n; ++i) {
+    btWheelInfo& w = m_wheelInfo[i];
+    const std::size_t k = static_cast<std::size_t>(i);
+    use_[k] = 0.0;
+    w.m_skidInfo = 1.0;
+    if (!w.m_raycastInfo.m_isInContact) continue;
+    frame[k] = contact_frame(w, getRightAxis());
+    const btVector3& contact = w.m_raycastInfo.m_contactPointWS;
+    btScalar impulse = 0.0;
+    resolveSingleBilateral(*body, contact, *static_cast<btRigidBody*>(w.m_raycastInfo.m_groundObject), contact, 0.0,
+                           frame[k].left, impulse, time_step);
+    side[k] = impulse;
+    const btVector3 rel = contact - body->getCenterOfMassPosition();
+    const double vx = body->getVelocityInLocalPoint(rel).dot(frame[k].forward);
+    const double braking = braking_force(w, rel, frame[k].forward, vx, dt);
+    longitudinal[k] = (w.m_engineForce - (vx > 0.0 ? braking : -braking)) * dt;
+    const double limit = w.m_wheelsSuspensionForce * w.m_frictionSlip * dt, total = std::hypot(longitudinal[k], side[k]);
+    const double scale = total > limit && total > 0.0 ? limit / total : 1.0;
+    use_[k] = limit > 0.0 ? std::min(1.0, total / limit) : 0.0;
+    longitudinal[k] *= scale, side[k] *= scale;
+    w.m_skidInfo = btScalar(scale);
+  }
+  const btVector3 up = body->getWorldTransform().getBasis().getColumn(getUpAxis());
+  for (int i = 0; i < n; ++i) {
+    const btWheelInfo& w = m_wheelInfo[i];
+    const std::size_t k = static_cast<std::size_t>(i);
+    if (!w.m_raycastInfo.m_isInContact) continue;
+    const btVector3 rel = w.m_raycastInfo.m_contactPointWS - body->getCenterOfMassPosition();
+    body->applyImpulse(frame[k].forward * btScalar(longitudinal[k]), rel);
+    // Roll influence < 1 lowers the side force's lever arm towards the centre of mass.
+    const btVector3 side_rel = rel - up * (up.dot(rel) * (1.0 - w.m_rollInfluence));
+    body->applyImpulse(frame[k].left * btScalar(side[k]), side_rel);
+  }
 }
 
 void TireVehicle::updateFriction(btScalar time_step) {
+  apply_bump_stops(time_step);
   btRigidBody* body = getRigidBody();
   const double dt = time_step;
-  const double inv_mass = body->getInvMass();
-  const btMatrix3x3& inv_inertia = body->getInvInertiaTensorWorld();
-  // Mass felt by an impulse along `dir` at `rel`: caps forces so that no wheel
-  // reverses its contact velocity within one step (stable at low speed, no creep).
-  auto effective_mass = [&](const btVector3& rel, const btVector3& dir) {
-    const btVector3 r = rel.cross(dir);
-    return 1.0 / (inv_mass + r.dot(inv_inertia * r));
-  };
   for (int i = 0; i < getNumWheels(); ++i) {
     btWheelInfo& w = m_wheelInfo[i];
     use_[static_cast<std::size_t>(i)] = 0.0;
     w.m_skidInfo = 1.0;
     if (!w.m_raycastInfo.m_isInContact) continue;
-    const btVector3& n = w.m_raycastInfo.m_contactNormalWS;
-    btVector3 right = -w.m_worldTransform.getBasis().getColumn(getRightAxis());  // Bullet's axle points right here
-    right -= n * right.dot(n);
-    right.normalize();
-    const btVector3 forward = n.cross(right), left = -right;
+    const ContactFrame f = contact_frame(w, getRightAxis());
     const btVector3 rel = w.m_raycastInfo.m_contactPointWS - body->getCenterOfMassPosition();
     const btVector3 velocity = body->getVelocityInLocalPoint(rel);
-    const double vx = velocity.dot(forward), vy = velocity.dot(left);
+    const double vx = velocity.dot(f.forward), vy = velocity.dot(f.left);
     const double fz = w.m_wheelsSuspensionForce, f_max = params_.friction * fz;
     const bool front = w.m_bIsFrontWheel;
     // Cornering stiffness proportional to the load (a constant cornering coefficient),
@@ -62,20 +124,20 @@ void TireVehicle::updateFriction(btScalar time_step) {
     const double g = core::kGravity, static_load = params_.mass * g * (front ? params_.cog_to_rear() : params_.cog_to_front) / (2.0 * params_.wheelbase);
     const double c = (front ? params_.cornering_stiffness_front : params_.cornering_stiffness_rear) * std::max(fz, 0.0) / static_load;
 
-    // Lateral: slip angle from the contact velocity (speed floor keeps it defined at rest).
+    // Lateral: slip angle from the contact velocity (speed floor keeps it defined at rest),
+    // capped so that no wheel reverses its contact velocity within one step (no creep).
     double fy = fiala_lateral_force(vy / std::max(std::abs(vx), 1.0), c, f_max);
-    const double stop_lateral = effective_mass(rel, left) * std::abs(vy) / dt;
+    const double stop_lateral = effective_mass(*body, rel, f.left) * std::abs(vy) / dt;
     fy = std::clamp(fy, -stop_lateral, stop_lateral);
-    // Longitudinal: drive force, and the brake opposing the rolling direction (never reversing it).
-    const double stop_longitudinal = effective_mass(rel, forward) * std::abs(vx) / dt;
-    const double braking = std::min(static_cast<double>(w.m_brake), stop_longitudinal);
+    // Longitudinal: drive force, and the brake opposing the rolling direction.
+    const double braking = braking_force(w, rel, f.forward, vx, dt);
     const double fx = w.m_engineForce - (vx > 0.0 ? braking : -braking);
     // Combined slip: the resultant stays inside the friction circle.
     const double total = std::hypot(fx, fy);
     const double scale = total > f_max && total > 0.0 ? f_max / total : 1.0;
     use_[static_cast<std::size_t>(i)] = f_max > 0.0 ? std::min(1.0, total / f_max) : 0.0;
     w.m_skidInfo = btScalar(scale);
-    body->applyImpulse((forward * btScalar(fx * scale) + left * btScalar(fy * scale)) * btScalar(dt), rel);
+    body->applyImpulse((f.forward * btScalar(fx * scale) + f.left * btScalar(fy * scale)) * btScalar(dt), rel);
   }
 }
 

@@ -17,13 +17,12 @@ namespace calmride::vehicle {
 namespace {
 using core::kGravity;
 
-// First-order lag with dead time and an optional rate limit. Within `snap` of
-// its target it settles exactly (a lag never reaches zero, and Bullet's stock
-// vehicle ignores the brake while any engine force, however small, remains).
+// First-order lag with dead time and an optional rate limit, discretised exactly
+// for a target held over each step (so the response does not depend on dt).
 class Actuator {
  public:
-  Actuator(double dt, double time_constant, double dead_time, double rate_limit, double initial, double snap)
-      : dt_(dt), tau_(time_constant), rate_(rate_limit), snap_(snap), value_(initial),
+  Actuator(double dt, double time_constant, double dead_time, double rate_limit, double initial)
+      : dt_(dt), decay_(1.0 - std::exp(-dt / time_constant)), rate_(rate_limit), value_(initial),
         delay_(static_cast<std::size_t>(std::lround(dead_time / dt)), initial) {}
   double update(double target) {
     if (!delay_.empty()) {
@@ -31,17 +30,18 @@ class Actuator {
       target = delay_.front();
       delay_.pop_front();
     }
-    double change = (target - value_) * std::min(1.0, dt_ / tau_);
+    double change = (target - value_) * decay_;
     if (rate_ > 0.0) change = std::clamp(change, -rate_ * dt_, rate_ * dt_);
-    value_ = std::abs(target - value_ - change) < snap_ ? target : value_ + change;
+    value_ += change;
     return value_;
   }
   double value() const { return value_; }
 
  private:
-  double dt_, tau_, rate_, snap_, value_;
+  double dt_, decay_, rate_, value_;
   std::deque<double> delay_;
 };
+
 // Rays against the flat road z = 0, in closed form. Bullet's default raycaster
 // walks the broadphase and convex-casts every shape (the chassis box included)
 // for each wheel and step, which dominated the simulation's cost.
@@ -86,13 +86,14 @@ struct Vehicle::Impl {
   Actuator steer, drive, brake;
   State state;
   btVector3 last_velocity;
+  double delivered_drive = 0.0;  // N, after the lag and the force and power limits
 
   Impl(const VehicleParams& params, Model m, double step, double x, double y, double heading, double speed)
       : p(params), model(m), dt(step),
         body_shape(btVector3(btScalar(params.body_length / 2.0), btScalar(params.body_width / 2.0), btScalar(0.5))),
-        steer(step, params.steer_time_constant, params.steer_dead_time, params.max_steer_rate, 0.0, 1e-6),
-        drive(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0, 1.0),
-        brake(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0, 1.0) {
+        steer(step, params.steer_time_constant, params.steer_dead_time, params.max_steer_rate, 0.0),
+        drive(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0),
+        brake(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0) {
     validate(p, "vehicle parameters");
     world.setGravity(btVector3(0, 0, btScalar(-kGravity)));
     world.setForceUpdateAllAabbs(false);  // nothing collides through the broadphase
@@ -125,7 +126,7 @@ struct Vehicle::Impl {
     if (model == Model::tire)
       car = std::make_unique<internal::TireVehicle>(tuning, chassis.get(), raycaster.get(), p);
     else
-      car = std::make_unique<internal::StockVehicle>(tuning, chassis.get(), raycaster.get());
+      car = std::make_unique<internal::StockVehicle>(tuning, chassis.get(), raycaster.get(), p);
     car->setCoordinateSystem(1, 2, 0);  // right axis y, up z, forward x
     world.addAction(car.get());
     // Suspension is compressed by the static load at rest; place the wheels so the CoG is at cog_height.
@@ -145,8 +146,26 @@ struct Vehicle::Impl {
       w.m_frictionSlip = btScalar(p.friction);
       w.m_rollInfluence = 1.0;
     }
+    for (int i = 0; i < 4; ++i) {  // wheel transforms at the start (logged before the first step)
+      car->rayCast(car->getWheelInfo(i));
+      car->updateWheelTransform(i, false);
+    }
     last_velocity = chassis->getLinearVelocity();
     update_state();
+  }
+
+  // The chassis' forward direction in the road plane, and the speed along it: the
+  // body's pitch must not turn vertical velocity (Bullet leaves g dt in it at rest)
+  // into forward speed, or rolling resistance drives a creep.
+  btVector3 level_forward() const {
+    btVector3 f = chassis->getWorldTransform().getBasis().getColumn(0);
+    f.setZ(0);
+    return f.normalized();
+  }
+  double level_speed() const {
+    btVector3 v = chassis->getLinearVelocity();
+    v.setZ(0);
+    return v.dot(level_forward());
   }
 
   void update_state() {
@@ -161,33 +180,32 @@ struct Vehicle::Impl {
     state.heading = yaw;
     state.pitch = pitch_angle;
     state.roll = roll_angle;
-    state.speed = v.dot(forward);
+    state.speed = level_speed();
     state.lateral_speed = v.dot(left);
     state.ax = accel.dot(forward);
     state.ay = accel.dot(left);
     state.yaw_rate = chassis->getAngularVelocity().dot(b.getColumn(2));
     state.steer = steer.value();
-    state.drive_force = drive.value();
+    state.drive_force = delivered_drive;
     state.brake_force = brake.value();
   }
 
   void step(const Command& c) {
     const double delta = std::clamp(steer.update(std::clamp(c.steer, -p.max_steer, p.max_steer)), -p.max_steer, p.max_steer);
-    const double v = chassis->getLinearVelocity().dot(chassis->getWorldTransform().getBasis().getColumn(0));
-    const double force = drive.update(std::clamp(c.drive_force, 0.0, p.drive_force_limit(std::abs(v))));
+    const double v = level_speed();
+    // The lag acts on the command; the force and power limits on what the drive delivers.
+    delivered_drive = std::min(drive.update(std::clamp(c.drive_force, 0.0, p.max_drive_force)), p.drive_force_limit(std::abs(v)));
+    const double force = delivered_drive;
     const double braking = brake.update(std::clamp(c.brake_force, 0.0, p.max_brake_force));
     for (int i = 0; i < 4; ++i) {
       const bool front = i < 2;
       car->setSteeringValue(btScalar(front ? delta : 0.0), i);
       car->applyEngineForce(btScalar(front ? force / 2.0 : 0.0), i);  // front-wheel drive
       const double share = (front ? p.front_brake_share : 1.0 - p.front_brake_share) / 2.0;
-      // The tire model takes the brake as a force; Bullet's stock model reads the
-      // same field as an impulse per step, so it gets force times dt.
-      car->setBrake(btScalar(model == Model::tire ? share * braking : share * braking * dt), i);
+      car->setBrake(btScalar(share * braking), i);  // a force for both friction models
     }
-    // Rolling resistance and drag, along the chassis' forward axis.
-    const btVector3 forward = chassis->getWorldTransform().getBasis().getColumn(0);
-    chassis->applyCentralForce(forward * btScalar(-p.resistance(v)));
+    // Rolling resistance and drag, along the chassis' forward direction in the road plane.
+    chassis->applyCentralForce(level_forward() * btScalar(-p.resistance(v)));
     last_velocity = chassis->getLinearVelocity();
     world.stepSimulation(btScalar(dt), 0, btScalar(dt));
     state.t += dt;

@@ -55,6 +55,13 @@ void validate(const VehicleParams& p, const std::string& source) {
   if (p.max_steer >= 1.5)
     throw InputError(source, "max_steer", number_text(p.max_steer), "must be below 1.5 rad");
   if (p.friction > 2.0) throw InputError(source, "friction", number_text(p.friction), "must be at most 2");
+  // The tires must slide before the car tips: mu below t / (2 h), with 10% kept for
+  // body roll (which moves the centre of mass outwards).
+  if (p.friction > 0.9 * p.static_stability_factor())
+    throw InputError(source, "friction", number_text(p.friction),
+                     "the car would tip over before its tires slide: needs mu <= 0.9 t / (2 h) = " +
+                         number_text(0.9 * p.static_stability_factor()) + " (track_width " + number_text(p.track_width) +
+                         " m, cog_height " + number_text(p.cog_height) + " m)");
 }
 
 VehicleParams vehicle_params_from_json(const nlohmann::json& object, const std::string& source) {

@@ -33,6 +33,10 @@ struct VehicleParams {
   double suspension_rest_length = 0.35;   // m
   double suspension_travel = 0.20;        // m, either way from rest
   double max_suspension_force = 20000.0;  // N
+  // Beyond full compression (rest length - travel) a bump stop carries the load:
+  // without it Bullet's spring tops out at stiffness x travel = 7 kN and the car
+  // rolls over on its outer wheels near 1 g.
+  double bump_stop_stiffness = 350000.0;  // N/m
   // Tire model only: cornering stiffness per tire at its static load, N/rad
   // (it scales with the load: a constant cornering coefficient).
   double cornering_stiffness_front = 75000.0;
@@ -49,6 +53,9 @@ struct VehicleParams {
   double front_brake_share = 0.6;     // of the total brake force
 
   double max_lateral_acceleration() const;  // mu * g, m/s^2
+  // Static stability factor t / (2 h): the lateral acceleration, in g, at which a
+  // rigid car of this track and CoG height tips over on a flat road.
+  double static_stability_factor() const { return track_width / (2.0 * cog_height); }
   // Largest drive force available at speed v (force and power limits), N.
   double drive_force_limit(double v) const;
   double cog_to_rear() const { return wheelbase - cog_to_front; }
@@ -83,6 +90,7 @@ void visit_fields(Self& p, Visitor&& v) {
   v("suspension_rest_length", p.suspension_rest_length, Rule::positive);
   v("suspension_travel", p.suspension_travel, Rule::positive);
   v("max_suspension_force", p.max_suspension_force, Rule::positive);
+  v("bump_stop_stiffness", p.bump_stop_stiffness, Rule::positive);
   v("cornering_stiffness_front", p.cornering_stiffness_front, Rule::positive);
   v("cornering_stiffness_rear", p.cornering_stiffness_rear, Rule::positive);
   v("steer_time_constant", p.steer_time_constant, Rule::positive);
