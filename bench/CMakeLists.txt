@@ -9,3 +9,6 @@ target_link_libraries(receding_study PRIVATE calmride_planner calmride_planner_i
 
 add_executable(bench_closed_loop bench_closed_loop.cpp)
 target_link_libraries(bench_closed_loop PRIVATE calmride_output calmride_tracking calmride_planner_ipopt calmride_warnings)
+
+add_executable(vehicle_checks vehicle_checks.cpp)
+target_link_libraries(vehicle_checks PRIVATE calmride_vehicle calmride_warnings)

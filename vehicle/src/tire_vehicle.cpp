@@ -86,10 +86,26 @@ void StockVehicle::updateFriction(btScalar time_step) {
     longitudinal[k] = (w.m_engineForce - (vx > 0.0 ? braking : -braking)) * dt;
     const double limit = w.m_wheelsSuspensionForce * w.m_frictionSlip * dt, total = std::hypot(longitudinal[k], side[k]);
     const double scale = total > limit && total > 0.0 ? limit / total : 1.0;
-    use_[k] = limit > 0.0 ? std::min(1.0, total / limit) : 0.0;
     longitudinal[k] *= scale, side[k] *= scale;
     w.m_skidInfo = btScalar(scale);
   }
+  // Friction use is reported for the vehicle: the resultant tire force against mu
+  // times the total load. The side constraint shares force between the wheels by
+  // their contact velocities, not their loads, so a light wheel saturates early and
+  // its own figure would judge the constraint rather than the plan (docs/TRACKING.md).
+  btVector3 resultant(0, 0, 0);
+  double capacity = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const btWheelInfo& w = m_wheelInfo[i];
+    const std::size_t k = static_cast<std::size_t>(i);
+    if (!w.m_raycastInfo.m_isInContact) continue;
+    resultant += frame[k].forward * btScalar(longitudinal[k]) + frame[k].left * btScalar(side[k]);
+    capacity += w.m_wheelsSuspensionForce * w.m_frictionSlip * dt;
+  }
+  for (int i = 0; i < n; ++i)
+    use_[static_cast<std::size_t>(i)] =
+        m_wheelInfo[i].m_raycastInfo.m_isInContact && capacity > 0.0 ? std::min(1.0, resultant.length() / capacity) : 0.0;
+
   const btVector3 up = body->getWorldTransform().getBasis().getColumn(getUpAxis());
   for (int i = 0; i < n; ++i) {
     const btWheelInfo& w = m_wheelInfo[i];
