@@ -107,6 +107,7 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
   StopRules stop(options, ref);
 
   SimLog log;
+  log.rows.reserve(static_cast<std::size_t>((ref.duration() + 10.0) / options.log_dt) + 2);  // the longest run the stop rules allow
   vehicle::Command command;
   ReferenceSample sample;
   sample.path = &ref.path();

@@ -57,6 +57,7 @@ void RecordingVehicle::apply_bump_stops(btScalar time_step) {
 }
 
 double RecordingVehicle::braking_force(const btWheelInfo& w, const btVector3& rel, const btVector3& forward, double vx, double dt) const {
+  if (w.m_brake <= 0.0) return 0.0;
   return std::min(static_cast<double>(w.m_brake), effective_mass(*getRigidBody(), rel, forward) * std::abs(vx) / dt);
 }
 
