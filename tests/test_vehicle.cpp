@@ -1,5 +1,6 @@
 // Vehicle physics against physics laws, for both models.
 #include "calmride/core/input_error.hpp"
+#include "calmride/vehicle/manoeuvres.hpp"
 #include "calmride/vehicle/vehicle.hpp"
 
 #include <gtest/gtest.h>
@@ -21,22 +22,13 @@ Eigen::Vector2d velocity(const State& s) {
   return {s.speed * c - s.lateral_speed * n, s.speed * n + s.lateral_speed * c};
 }
 
-// Holds speed near `v` with the drive force (and feedforward on the resistances).
-Command hold_speed(const Vehicle& car, double v, double steer) {
-  Command c;
-  c.steer = steer;
-  c.drive_force = std::max(0.0, 3000.0 * (v - car.state().speed) + car.params().resistance(v));
-  return c;
-}
 
 }  // namespace
 
 TEST_P(VehiclePhysics, AtRestOnAFlatRoadItDoesNotCreep) {
+  for (double dt : {1e-3, 5e-4}) EXPECT_LT(drift_at_rest(VehicleParams{}, GetParam(), dt), 1e-4) << dt;  // < 0.1 mm in 30 s
   Vehicle car(VehicleParams{}, GetParam(), 1e-3, 5.0, -3.0, 0.7, 0.0);
   for (int i = 0; i < 1000; ++i) car.step({});  // settle the suspension
-  const Eigen::Vector3d settled = car.state().position;
-  for (int i = 0; i < 30000; ++i) car.step({});
-  EXPECT_LT((car.state().position - settled).head<2>().norm(), 1e-4);  // < 0.1 mm in 30 s
   EXPECT_NEAR(car.state().position.z(), VehicleParams{}.cog_height, 0.02);
   EXPECT_NEAR(car.state().heading, 0.7, 1e-6);
   for (const WheelState& w : car.wheels()) {
@@ -205,12 +197,6 @@ namespace {
 // would balance them shifts load to the rear axle (F h / L), which the
 // load-proportional cornering stiffness turns into up to 8% more understeer at
 // 25 m/s, an effect the linear model does not have.
-VehicleParams no_resistance() {
-  VehicleParams p;
-  p.rolling_resistance = p.drag_area = 0.0;
-  return p;
-}
-
 // The linear single-track (bicycle) model with calmride's own parameters: axle
 // cornering stiffnesses 2 c, the same first-order steering lag and rate limit,
 // constant speed v. Integrated with RK4 at 1 ms: yaw rate after a steer step.
@@ -239,82 +225,17 @@ struct SingleTrack {
   double steady_yaw_rate(double steer) const { return v * steer / (p.wheelbase + p.understeer_gradient() * v * v); }
 };
 
-// A constant-steer run of the tire model at speed v, steered for a_y of about
-// 0.4 m/s^2 (ISO 4138-style, a_y -> 0): the steady yaw rate, and the understeer
-// gradient (rad per m/s^2) it gives, K = (delta - L r / v) / (v r).
-struct ConstantSteer {
-  double yaw_rate, understeer;
-};
-ConstantSteer constant_steer(double v, double dt) {
-  const VehicleParams p = no_resistance();
-  const double ay = 0.4, radius = v * v / ay, steer = p.wheelbase / radius + p.understeer_gradient() * ay;
-  Vehicle car(p, Model::tire, dt, 0.0, 0.0, 0.0, v);
-  const int steps = static_cast<int>(std::lround(10.0 / dt));
-  for (int i = 0; i < steps; ++i) car.step(hold_speed(car, v, steer));
-  const double r = car.state().yaw_rate, speed = car.state().speed;
-  return {r, (steer - p.wheelbase * r / speed) / (speed * r)};
-}
-
-// Step steer at 20 m/s (ISO 7401-style): steady yaw rate and the time to 90% of it.
-struct StepResponse {
-  double steady_yaw_rate, rise_time;
-};
-StepResponse step_steer(double dt) {
-  const VehicleParams p = no_resistance();
-  const double v = 20.0, steer = 0.02;  // a_y ~ 1.5 m/s^2
-  Vehicle car(p, Model::tire, dt, 0.0, 0.0, 0.0, v);
-  const int settle = static_cast<int>(std::lround(1.0 / dt)), run = static_cast<int>(std::lround(4.0 / dt));
-  for (int i = 0; i < settle; ++i) car.step(hold_speed(car, v, 0.0));
-  std::vector<double> r;
-  for (int i = 0; i < run; ++i) {
-    car.step(hold_speed(car, v, steer));
-    r.push_back(car.state().yaw_rate);
-  }
-  StepResponse out{r.back(), 0.0};
-  for (std::size_t i = 0; i < r.size(); ++i)
-    if (r[i] >= 0.9 * out.steady_yaw_rate) {
-      out.rise_time = static_cast<double>(i + 1) * dt;
-      break;
-    }
-  return out;
-}
-
-// Peak power delivered from 5 m/s on full drive force (W), and the deceleration
-// braking from 25 m/s on 40 kN (m/s^2, over the first 2 s after 0.5 s).
-double peak_drive_power(Model model, double dt) {
-  Vehicle car(VehicleParams{}, model, dt, 0.0, 0.0, 0.0, 5.0);
-  Command c;
-  c.drive_force = 1e5;
-  double peak = 0.0;
-  for (int i = 0; i < static_cast<int>(std::lround(8.0 / dt)); ++i) {
-    car.step(c);
-    peak = std::max(peak, car.state().drive_force * car.state().speed);
-  }
-  return peak;
-}
-double braking_deceleration(Model model, double dt) {
-  VehicleParams p = no_resistance();
-  p.max_brake_force = 40000.0;
-  Vehicle car(p, model, dt, 0.0, 0.0, 0.0, 25.0);
-  Command c;
-  c.brake_force = 40000.0;
-  const int settle = static_cast<int>(std::lround(0.5 / dt)), run = static_cast<int>(std::lround(2.0 / dt));
-  for (int i = 0; i < settle; ++i) car.step(c);
-  const double v0 = car.state().speed;
-  for (int i = 0; i < run; ++i) car.step(c);
-  return (v0 - car.state().speed) / 2.0;
-}
-
 }  // namespace
 
 TEST(SingleTrack, UndersteerGradientMatchesTheLinearModel) {
   const double k = VehicleParams{}.understeer_gradient();
-  for (double v : {10.0, 15.0, 20.0, 25.0}) EXPECT_NEAR(constant_steer(v, 1e-3).understeer, k, 0.05 * k) << v << " m/s";
+  for (double v : {10.0, 15.0, 20.0, 25.0})
+    EXPECT_NEAR(constant_steer(without_resistances(), Model::tire, v, 1e-3).understeer, k, 0.05 * k) << v << " m/s";
 }
 
 TEST(SingleTrack, StepSteerYawRateAndResponseTimeMatchTheLinearModel) {
-  const SingleTrack model{no_resistance(), 20.0};
-  const StepResponse tire = step_steer(1e-3);
+  const SingleTrack model{without_resistances(), 20.0};
+  const StepResponse tire = step_steer(without_resistances(), Model::tire, 20.0, 0.02, 1e-3);
   EXPECT_NEAR(tire.steady_yaw_rate, model.steady_yaw_rate(0.02), 0.05 * model.steady_yaw_rate(0.02));
   // The reference's own time to 90%, from its response sampled every 1 ms.
   double reference_rise = 0.0;
@@ -333,17 +254,21 @@ TEST(SingleTrack, StepSteerYawRateAndResponseTimeMatchTheLinearModel) {
 TEST(SingleTrack, ResultsDoNotDependOnTheStepSize) {
   auto agree = [](double a, double b, const char* what) { EXPECT_NEAR(a, b, 0.005 * std::abs(b)) << what; };
   for (double v : {10.0, 15.0, 20.0, 25.0}) {
-    const ConstantSteer fine = constant_steer(v, 5e-4), coarse = constant_steer(v, 1e-3);
+    const ConstantSteer fine = constant_steer(without_resistances(), Model::tire, v, 5e-4),
+                        coarse = constant_steer(without_resistances(), Model::tire, v, 1e-3);
     agree(fine.yaw_rate, coarse.yaw_rate, "constant-steer yaw rate");
   }
-  const StepResponse fine = step_steer(5e-4), coarse = step_steer(1e-3);
+  const StepResponse fine = step_steer(without_resistances(), Model::tire, 20.0, 0.02, 5e-4),
+                     coarse = step_steer(without_resistances(), Model::tire, 20.0, 0.02, 1e-3);
   agree(fine.steady_yaw_rate, coarse.steady_yaw_rate, "steady yaw rate");
   agree(fine.rise_time, coarse.rise_time, "step-steer rise time");
   for (Model model : {Model::tire, Model::raycast}) {
-    agree(peak_drive_power(model, 5e-4), peak_drive_power(model, 1e-3), "peak drive power");
-    agree(braking_deceleration(model, 5e-4), braking_deceleration(model, 1e-3), "braking deceleration");
+    agree(peak_drive_power(VehicleParams{}, model, 5e-4), peak_drive_power(VehicleParams{}, model, 1e-3), "peak drive power");
+    VehicleParams hard = without_resistances();
+    hard.max_brake_force = 40000.0;
+    agree(braking_deceleration(hard, model, 40000.0, 5e-4), braking_deceleration(hard, model, 40000.0, 1e-3), "braking deceleration");
   }
-  EXPECT_LE(peak_drive_power(Model::tire, 1e-3), VehicleParams{}.max_drive_power * 1.001);
+  EXPECT_LE(peak_drive_power(VehicleParams{}, Model::tire, 1e-3), VehicleParams{}.max_drive_power * 1.001);
 }
 
 TEST(VehicleParamsValidation, BadFieldsAreNamed) {
