@@ -37,6 +37,18 @@ TEST_P(VehiclePhysics, AtRestOnAFlatRoadItDoesNotCreep) {
   }
 }
 
+// The wheels are where they belong before the first step (wheels.csv's first row
+// had them at z = -472 m: logged before Bullet first placed them).
+TEST_P(VehiclePhysics, WheelsArePlacedBeforeTheFirstStep) {
+  const VehicleParams p;
+  const Vehicle car(p, GetParam(), 1e-3, 5.0, -3.0, 0.7, 0.0);
+  for (const WheelState& w : car.wheels()) {
+    EXPECT_TRUE(w.in_contact);
+    EXPECT_NEAR(w.position.z(), p.wheel_radius, 0.01);
+    EXPECT_LT((w.position.head<2>() - Eigen::Vector2d(5.0, -3.0)).norm(), p.wheelbase);
+  }
+}
+
 TEST_P(VehiclePhysics, StraightLineAccelerationIsForceOverMass) {
   VehicleParams p;
   p.rolling_resistance = 0.0;

@@ -146,9 +146,10 @@ struct Vehicle::Impl {
       w.m_frictionSlip = btScalar(p.friction);
       w.m_rollInfluence = 1.0;
     }
-    for (int i = 0; i < 4; ++i) {  // wheel transforms at the start (logged before the first step)
-      car->rayCast(car->getWheelInfo(i));
-      car->updateWheelTransform(i, false);
+    for (int i = 0; i < 4; ++i) {  // wheel transforms and contacts at the start (logged before the first step)
+      car->rayCast(car->getWheelInfo(i));    // suspension length for the transform
+      car->updateWheelTransform(i, false);   // clears the contact flag
+      car->rayCast(car->getWheelInfo(i));    // sets it again, leaves the transform
     }
     last_velocity = chassis->getLinearVelocity();
     update_state();
