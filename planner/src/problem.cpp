@@ -39,10 +39,47 @@ struct PlanningProblem::Assembly {
       local_values[i] = g >= 0 ? point[g] : 0.0;
     }
   }
+  void place_hessian(int stations);
   void evaluate_values();
   void evaluate_derivatives();
   double terminal_value(int stations) const;
 };
+
+// Hessian: the union of the local blocks and the terminal blocks (lower
+// triangle), declared once; each block entry learns its position.
+void PlanningProblem::Assembly::place_hessian(int stations) {
+  const int L = local, segments = this->segments();
+  std::map<std::pair<int, int>, int> position;
+  auto place = [&](int i, int j) { position.emplace(std::pair<int, int>(std::max(i, j), std::min(i, j)), 0); };
+  for (int k = 0; k < segments; ++k)
+    for (int i = 0; i < L; ++i)
+      for (int j = 0; j <= i; ++j) {
+        const int gi = local_index[static_cast<std::size_t>(k * L + i)], gj = local_index[static_cast<std::size_t>(k * L + j)];
+        if (gi >= 0 && gj >= 0) place(gi, gj);
+      }
+  const int blocks = static_cast<int>(terms->terminal_blocks().size());
+  for (int b = 0; b < blocks; ++b) {
+    const int s0 = terminal_state(stations, b, 0), s1 = terminal_state(stations, b, 1);
+    place(s0, s0), place(s1, s0), place(s1, s1);
+  }
+  int next_position = 0;
+  for (auto& [key, pos] : position) {  // sorted by (row, col): deterministic
+    pos = next_position++;
+    hessian_structure.push_back({key.first, key.second});
+  }
+  auto lookup = [&](int i, int j) { return position.at({std::max(i, j), std::min(i, j)}); };
+  hessian_position.assign(static_cast<std::size_t>(segments * L * L), -1);
+  for (int k = 0; k < segments; ++k)
+    for (int i = 0; i < L; ++i)
+      for (int j = 0; j < L; ++j) {
+        const int gi = local_index[static_cast<std::size_t>(k * L + i)], gj = local_index[static_cast<std::size_t>(k * L + j)];
+        if (gi >= 0 && gj >= 0) hessian_position[static_cast<std::size_t>((k * L + i) * L + j)] = lookup(gi, gj);
+      }
+  for (int b = 0; b < blocks; ++b) {
+    const int s0 = terminal_state(stations, b, 0), s1 = terminal_state(stations, b, 1);
+    terminal_position.push_back({lookup(s0, s0), lookup(s1, s0), lookup(s1, s1)});
+  }
+}
 
 PlanningProblem::PlanningProblem(ProblemSetup setup)
     : assembly_(std::make_unique<Assembly>()), stations_(static_cast<int>(setup.centres.size())) {
@@ -91,37 +128,7 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
     a.jacobian_structure.push_back({row, y_index(stations_ - 1)});
   }
 
-  // Hessian: union of the local blocks and the terminal blocks (lower triangle), declared once.
-  std::map<std::pair<int, int>, int> position;
-  auto place = [&](int i, int j) { position.emplace(std::pair<int, int>(std::max(i, j), std::min(i, j)), 0); };
-  for (int k = 0; k < segments; ++k)
-    for (int i = 0; i < L; ++i)
-      for (int j = 0; j <= i; ++j) {
-        const int gi = a.local_index[static_cast<std::size_t>(k * L + i)], gj = a.local_index[static_cast<std::size_t>(k * L + j)];
-        if (gi >= 0 && gj >= 0) place(gi, gj);
-      }
-  const int blocks = static_cast<int>(a.terms->terminal_blocks().size());
-  for (int b = 0; b < blocks; ++b) {
-    const int s0 = a.terminal_state(stations_, b, 0), s1 = a.terminal_state(stations_, b, 1);
-    place(s0, s0), place(s1, s0), place(s1, s1);
-  }
-  int next_position = 0;
-  for (auto& [key, pos] : position) {  // sorted by (row, col): deterministic
-    pos = next_position++;
-    a.hessian_structure.push_back({key.first, key.second});
-  }
-  auto lookup = [&](int i, int j) { return position.at({std::max(i, j), std::min(i, j)}); };
-  a.hessian_position.assign(static_cast<std::size_t>(segments * L * L), -1);
-  for (int k = 0; k < segments; ++k)
-    for (int i = 0; i < L; ++i)
-      for (int j = 0; j < L; ++j) {
-        const int gi = a.local_index[static_cast<std::size_t>(k * L + i)], gj = a.local_index[static_cast<std::size_t>(k * L + j)];
-        if (gi >= 0 && gj >= 0) a.hessian_position[static_cast<std::size_t>((k * L + i) * L + j)] = lookup(gi, gj);
-      }
-  for (int b = 0; b < blocks; ++b) {
-    const int s0 = a.terminal_state(stations_, b, 0), s1 = a.terminal_state(stations_, b, 1);
-    a.terminal_position.push_back({lookup(s0, s0), lookup(s1, s0), lookup(s1, s1)});
-  }
+  a.place_hessian(stations_);
   a.x.assign(static_cast<std::size_t>(num_variables()), 0.0);
   a.z.assign(static_cast<std::size_t>(L), 0.0);
   const auto segs = static_cast<std::size_t>(segments), Ls = static_cast<std::size_t>(L), Ss = static_cast<std::size_t>(S);
