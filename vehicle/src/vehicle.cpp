@@ -196,12 +196,11 @@ struct Vehicle::Impl {
     const double v = level_speed();
     // The lag acts on the command; the force and power limits on what the drive delivers.
     delivered_drive = std::min(drive.update(std::clamp(c.drive_force, 0.0, p.max_drive_force)), p.drive_force_limit(std::abs(v)));
-    const double force = delivered_drive;
     const double braking = brake.update(std::clamp(c.brake_force, 0.0, p.max_brake_force));
     for (int i = 0; i < 4; ++i) {
       const bool front = i < 2;
       car->setSteeringValue(btScalar(front ? delta : 0.0), i);
-      car->applyEngineForce(btScalar(front ? force / 2.0 : 0.0), i);  // front-wheel drive
+      car->applyEngineForce(btScalar(front ? delivered_drive / 2.0 : 0.0), i);  // front-wheel drive
       const double share = (front ? p.front_brake_share : 1.0 - p.front_brake_share) / 2.0;
       car->setBrake(btScalar(share * braking), i);  // a force for both friction models
     }
