@@ -219,6 +219,47 @@ TEST(Video, AnEncoderThatDiesLeavesNoPartialFileAndAClearError) {
   EXPECT_FALSE(fs::exists(o.mp4.parent_path() / "clip.partial.mp4"));
 }
 
+// Output names reach ffmpeg as one argument, never through a shell: a `$(...)`,
+// quotes, spaces or a colon are just part of the file name.
+TEST(Video, HostileOutputNamesAreNotInterpreted) {
+  const RunData run = load_run(write_run("s-bend", 12.0, "hostile"));
+  const fs::path dir = test::scratch_dir("hostile_out");
+  VideoOptions o;
+  o.width = 64, o.height = 48, o.fps = 5.0, o.start = 0.0, o.end = 0.4;
+  o.mp4 = dir / "v$(touch INJECTED) \"q\" 'a:b'.mp4";
+  const fs::path cwd = fs::current_path();
+  fs::current_path(dir);  // a relative `touch` would land here
+  render_video(run, o);
+  fs::current_path(cwd);
+  EXPECT_TRUE(fs::exists(o.mp4));
+  EXPECT_FALSE(fs::exists(dir / "INJECTED"));
+  EXPECT_FALSE(fs::exists(cwd / "INJECTED"));
+}
+
+// A dead encoder's own message reaches the error.
+TEST(Video, TheEncodersMessageIsReported) {
+  const RunData run = load_run(write_run("s-bend", 12.0, "encoder_message"));
+  const fs::path bin = test::scratch_dir("talking_ffmpeg");
+  {
+    std::ofstream script(bin / "ffmpeg");
+    script << "#!/bin/sh\necho 'Unknown encoder libx264' >&2\nexit 1\n";
+  }
+  fs::permissions(bin / "ffmpeg", fs::perms::owner_all);
+  VideoOptions o;
+  o.width = 64, o.height = 48, o.fps = 5.0, o.start = 0.0, o.end = 2.0;
+  o.mp4 = test::scratch_dir("encoder_message_out") / "clip.mp4";
+  const std::string path = std::getenv("PATH");
+  ::setenv("PATH", (bin.string() + ":" + path).c_str(), 1);
+  try {
+    render_video(run, o);
+    ADD_FAILURE() << "a failing encoder was not reported";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("Unknown encoder libx264"), std::string::npos) << e.what();
+  }
+  ::setenv("PATH", path.c_str(), 1);
+  EXPECT_FALSE(fs::exists(o.mp4.parent_path() / "clip.partial.mp4"));
+}
+
 TEST(Figures, PngSvgAndPdfAreWrittenWhole) {
   const RunData a = load_run(write_run("roundabout", 9.0, "fig_a"));
   const RunData b = load_run(write_run("roundabout", 11.0, "fig_b"));

@@ -14,7 +14,17 @@
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <fstream>
+#include <iterator>
+#include <vector>
+
+extern char** environ;
 
 namespace calmride::render {
 namespace {
@@ -67,50 +77,104 @@ bool program_on_path(const std::string& name) {
 
 // An ffmpeg process encoding raw BGRA frames to H.264 into `<stem>.partial.mp4`;
 // finish() waits for it and renames the file into place. Destroyed unfinished
-// (a frame failed), it closes the pipe and removes the partial file.
+// (a frame failed), it closes the pipe, reaps ffmpeg and removes the partial
+// file. ffmpeg is started with an argument vector, no shell: paths are never
+// interpreted (a `$(...)` or a quote in --out is just part of the name), and the
+// output goes through ffmpeg's file: protocol so no name is read as an option or
+// another protocol. Its stderr goes to a temporary file, quoted in errors.
 class FfmpegPipe {
  public:
   FfmpegPipe(const std::filesystem::path& mp4, int width, int height, double fps)
       : mp4_(mp4), partial_(mp4.parent_path() / (mp4.stem().string() + ".partial.mp4")),
         frame_bytes_(4 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
-    const std::string command = "ffmpeg -hide_banner -loglevel error -y -f rawvideo -pix_fmt bgra -s " + std::to_string(width) +
-                                "x" + std::to_string(height) + " -r " + number_text(fps) +
-                                " -i - -c:v libx264 -preset veryfast -crf 20 -pix_fmt yuv420p -threads 1 -movflags +faststart \"" +
-                                partial_.string() + "\"";
-    pipe_ = ::popen(command.c_str(), "w");
-    if (!pipe_) throw std::runtime_error("cannot start ffmpeg");
+    char log_name[] = "/tmp/calmride-ffmpeg-XXXXXX";
+    const int log_fd = ::mkstemp(log_name);
+    if (log_fd < 0) throw std::runtime_error("cannot create a log file for ffmpeg");
+    ::close(log_fd);
+    log_ = log_name;
+    const std::vector<std::string> args = {"ffmpeg", "-nostdin", "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo",
+                                           "-pix_fmt", "bgra", "-s", std::to_string(width) + "x" + std::to_string(height),
+                                           "-r", number_text(fps), "-i", "pipe:0", "-c:v", "libx264", "-preset", "veryfast",
+                                           "-crf", "20", "-pix_fmt", "yuv420p", "-threads", "1", "-movflags", "+faststart",
+                                           "file:" + std::filesystem::absolute(partial_).string()};
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    int fds[2];
+    if (::pipe(fds) != 0) throw std::runtime_error("cannot create a pipe to ffmpeg");
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, fds[0], STDIN_FILENO);
+    posix_spawn_file_actions_addclose(&actions, fds[1]);
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log_.c_str(), O_WRONLY | O_TRUNC, 0600);
+    const int spawned = ::posix_spawnp(&pid_, "ffmpeg", &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    ::close(fds[0]);
+    if (spawned != 0) {
+      ::close(fds[1]);
+      std::filesystem::remove(log_);
+      throw std::runtime_error("cannot start ffmpeg");
+    }
+    fd_ = fds[1];
     // An ffmpeg that exits early must fail a write (EPIPE), not kill us with SIGPIPE.
     previous_sigpipe_ = std::signal(SIGPIPE, SIG_IGN);
   }
   FfmpegPipe(const FfmpegPipe&) = delete;
   FfmpegPipe& operator=(const FfmpegPipe&) = delete;
   ~FfmpegPipe() {
-    if (pipe_) {
-      ::pclose(pipe_);
+    if (fd_ >= 0) {
+      wait_for_exit();
       std::error_code ignored;
       std::filesystem::remove(partial_, ignored);
     }
+    std::error_code ignored;
+    std::filesystem::remove(log_, ignored);
     std::signal(SIGPIPE, previous_sigpipe_);
   }
 
   void write(const unsigned char* bgra) {
-    if (std::fwrite(bgra, 1, frame_bytes_, pipe_) != frame_bytes_) throw std::runtime_error("ffmpeg stopped accepting frames");
+    std::size_t done = 0;
+    while (done < frame_bytes_) {
+      const ssize_t n = ::write(fd_, bgra + done, frame_bytes_ - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) throw std::runtime_error("ffmpeg stopped accepting frames" + log_excerpt());
+      done += static_cast<std::size_t>(n);
+    }
   }
 
   void finish() {
-    const int status = ::pclose(pipe_);
-    pipe_ = nullptr;
-    if (status != 0) {
+    const int status = wait_for_exit();
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
       std::filesystem::remove(partial_);
-      throw std::runtime_error("ffmpeg failed (exit status " + std::to_string(status) + ")");
+      throw std::runtime_error("ffmpeg failed (exit status " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + ")" +
+                               log_excerpt());
     }
     std::filesystem::rename(partial_, mp4_);
   }
 
  private:
-  std::filesystem::path mp4_, partial_;
+  // Closes ffmpeg's input and waits for it; its wait status.
+  int wait_for_exit() {
+    ::close(fd_);
+    fd_ = -1;
+    int status = 0;
+    while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+    }
+    return status;
+  }
+  // The start of ffmpeg's stderr, for messages.
+  std::string log_excerpt() const {
+    std::ifstream in(log_);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (text.size() > 400) text = text.substr(0, 400) + "...";
+    while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+    return text.empty() ? "" : ": " + text;
+  }
+
+  std::filesystem::path mp4_, partial_, log_;
   std::size_t frame_bytes_;
-  FILE* pipe_ = nullptr;
+  pid_t pid_ = -1;
+  int fd_ = -1;  // write end of ffmpeg's stdin
   void (*previous_sigpipe_)(int) = SIG_DFL;
 };
 
