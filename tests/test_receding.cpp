@@ -176,6 +176,9 @@ TEST(Receding, BadPreviewParametersAreInputErrors) {
   EXPECT_EQ(field_of(3.0, 0.7), "ts");  // Tp / Ts not whole
   EXPECT_EQ(field_of(0.5, 0.5), "ts");  // Np = 1
   EXPECT_EQ(field_of(5.0, 0.1), "accepted");
+  // Step counts are bounded before any conversion to int (an endless run and Np = -2^31 before).
+  EXPECT_EQ(field_of(5e-6, 1e-6), "ts");
+  EXPECT_EQ(field_of(1e10, 1.0), "tp");
   EXPECT_EQ(receding_options_from(5.0, 0.1).horizon, 50);
   EXPECT_EQ(receding_options_from(3.0, 0.5).horizon, 6);
   RecedingOptions rh;

@@ -19,6 +19,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <limits>
 
 #include <array>
 #include <cstdio>
@@ -150,6 +151,22 @@ TEST(Plot, AKnownCurvePassesThroughTheExpectedPixels) {
   const unsigned char* q = data + static_cast<int>(f.to_y(15.0)) * stride + 4 * static_cast<int>(f.to_x(2.0));
   EXPECT_GT(q[2], 200);
   EXPECT_NEAR(f.to_x(0.0), f.area.x, 1e-9);  // axes span the data
+  cairo_surface_destroy(s);
+}
+
+// Absurd data draws in bounded time: values far beyond their own spread's
+// precision, infinities and NaNs (plot hung on an offset of 1e18 before).
+TEST(Plot, AbsurdValuesDrawInBoundedTime) {
+  cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 300, 200);
+  cairo_t* cr = cairo_create(s);
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<std::vector<double>> ys = {{1e18, 1e18 + 1.0, 1e18}, {-1e300, 1e300, 0.0}, {nan, inf, 1.0}, {5.0, 5.0, 5.0}};
+  for (const std::vector<double>& y : ys) {
+    Panel panel{"absurd", "t", "y", {Series{"y", {0.0, 1.0, 2.0}, y, {0, 0, 1, 1}, 1.0, false}}, true};
+    const PanelFrame f = internal::draw_panel(cr, panel, {0, 0, 300, 200}, 10.0);
+    EXPECT_TRUE(std::isfinite(f.y_min) && std::isfinite(f.y_max) && f.y_max > f.y_min);
+  }
+  cairo_destroy(cr);
   cairo_surface_destroy(s);
 }
 

@@ -114,9 +114,13 @@ double JsonFields::number(const std::string& key, double fallback) const {
 int JsonFields::integer(const std::string& key, int fallback) const {
   const nlohmann::json* value = find(key);
   if (!value) return fallback;
-  if (!value->is_number_integer() || value->get<long long>() > std::numeric_limits<int>::max() ||
-      value->get<long long>() < std::numeric_limits<int>::min())
-    fail(key, value->dump(), "expected an integer");
+  // Unsigned values are compared as unsigned: 2^64 - 1 must not wrap to -1.
+  const bool in_range =
+      value->is_number_unsigned()
+          ? value->get<unsigned long long>() <= static_cast<unsigned long long>(std::numeric_limits<int>::max())
+          : value->is_number_integer() && value->get<long long>() <= std::numeric_limits<int>::max() &&
+                value->get<long long>() >= std::numeric_limits<int>::min();
+  if (!in_range) fail(key, value->dump(), "expected an integer within [-2^31, 2^31)");
   return value->get<int>();
 }
 

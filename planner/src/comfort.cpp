@@ -69,7 +69,7 @@ int ComfortSettings::tail_steps() const { return static_cast<int>(std::lround(ta
 
 void validate(const ComfortSettings& s, const std::string& source) {
   core::validate_fields(s, source);
-  if (s.tail_steps() > 100000)
+  if (s.tail_duration / s.tail_step > 100000.0)  // before the conversion to a step count can overflow
     throw InputError(source, "comfort.tail_step", number_text(s.tail_step), "gives more than 100000 tail steps");
 }
 

@@ -37,7 +37,8 @@ double percentile(const std::vector<double>& sorted, double q) {  // nearest ran
 void validate(const RecedingOptions& rh, const std::string& source) {
   if (!(rh.preview_time > 0.0) || !std::isfinite(rh.preview_time))
     throw InputError(source, "preview_time", number_text(rh.preview_time), "preview time must be a positive number of seconds");
-  if (rh.horizon < 2) throw InputError(source, "horizon", std::to_string(rh.horizon), "the horizon needs at least 2 intervals");
+  if (rh.horizon < 2 || rh.horizon > 1000)
+    throw InputError(source, "horizon", std::to_string(rh.horizon), "the horizon needs 2 to 1000 intervals");
   if (rh.step_solver.max_iterations < 1 || !(rh.step_solver.tolerance > 0.0) || !(rh.step_solver.max_cpu_time > 0.0))
     throw InputError(source, "rh.step_solver", "", "solver limits must be positive");
 }
@@ -48,7 +49,14 @@ RecedingOptions receding_options_from(double preview_time, double sampling_time,
     throw InputError(source, "tp", number_text(preview_time), "preview time must be a positive number of seconds");
   if (!(sampling_time > 0.0) || !std::isfinite(sampling_time))
     throw InputError(source, "ts", number_text(sampling_time), "sampling time must be a positive number of seconds");
+  // A step count is made from these: bound them before any conversion to int.
+  if (sampling_time < 0.01)
+    throw InputError(source, "ts", number_text(sampling_time), "sampling time must be at least 0.01 s");
   const double ratio = preview_time / sampling_time;
+  if (ratio > 1000.0)
+    throw InputError(source, "tp", number_text(preview_time),
+                     "gives Np = Tp / Ts = " + number_text(ratio) + " with ts = " + number_text(sampling_time) +
+                         "; at most 1000 intervals");
   const double np = std::round(ratio);
   if (std::abs(ratio - np) > 1e-6 * std::max(1.0, ratio))
     throw InputError(source, "ts", number_text(sampling_time),

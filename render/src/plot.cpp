@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <vector>
 
 namespace calmride::render::internal {
 namespace {
@@ -14,6 +15,7 @@ namespace {
 // and at least three inside [lo, hi].
 double nice_step(double lo, double hi, int target) {
   const double raw = (hi - lo) / target;
+  if (!(raw > 0.0) || !std::isfinite(raw)) return 1.0;  // no usable range: tick_values draws at most one
   const double power = std::pow(10.0, std::floor(std::log10(raw)));
   double step = 10.0 * power;
   for (double m : {1.0, 2.0, 5.0, 10.0})
@@ -22,11 +24,24 @@ double nice_step(double lo, double hi, int target) {
       break;
     }
   auto ticks = [&](double st) { return std::floor(hi / st) - std::ceil(lo / st) + 1.0; };
-  while (ticks(step) < 3.0) {
+  for (int shrink = 0; shrink < 8 && ticks(step) < 3.0; ++shrink) {  // bounded: 0.4 or 0.5 per pass
     const double mantissa = step / std::pow(10.0, std::floor(std::log10(step) + 1e-9));
     step *= mantissa > 4.0 ? 0.4 : 0.5;  // 5 -> 2, 2 -> 1, 1 -> 0.5
   }
   return step;
+}
+
+// The multiples of `step` in [lo, hi]: at most 100, and none once adding a step
+// no longer moves the value (a range far below the values' own precision).
+std::vector<double> tick_values(double lo, double hi, double step) {
+  std::vector<double> ticks;
+  const double first = std::ceil(lo / step) * step;
+  for (int i = 0; i < 100; ++i) {
+    const double v = first + i * step;
+    if (!(v <= hi + 1e-9 * step) || (i > 0 && v == ticks.back())) break;
+    ticks.push_back(v);
+  }
+  return ticks;
 }
 
 std::string tick_label(double v, double step) {
@@ -50,12 +65,17 @@ PanelFrame frame_of(const Panel& panel, const Rect& rect, double font) {
   double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min, y_min = x_min, y_max = -x_min;
   for (const Series& s : panel.series)
     for (std::size_t i = 0; i < s.x.size(); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;  // not drawable: left out of the ranges
       x_min = std::min(x_min, s.x[i]), x_max = std::max(x_max, s.x[i]);
       y_min = std::min(y_min, s.y[i]), y_max = std::max(y_max, s.y[i]);
     }
   if (!std::isfinite(x_min)) x_min = 0.0, x_max = 1.0, y_min = 0.0, y_max = 1.0;
-  if (x_max - x_min < 1e-12) x_max = x_min + 1.0;
-  if (y_max - y_min < 1e-9) y_min -= 0.5, y_max += 0.5;
+  // Ranges too narrow to draw, relative to the values themselves too (1e18 + 1 is 1e18).
+  if (x_max - x_min < 1e-12 * std::max(1.0, std::abs(x_min))) x_max = x_min + std::max(1.0, 1e-6 * std::abs(x_min));
+  if (y_max - y_min < 1e-9 * std::max(1.0, std::abs(y_min))) {
+    const double half = std::max(0.5, 1e-6 * std::abs(y_min));
+    y_min -= half, y_max += half;
+  }
   const double pad = 0.05 * (y_max - y_min);
   y_min -= pad, y_max += pad;
   PanelFrame f;
@@ -69,7 +89,7 @@ void draw_axes(cairo_t* cr, const PanelFrame& f, double font) {
   cairo_set_line_width(cr, 1.0);
   const double x_step = nice_step(f.x_min, f.x_max, 6), y_step = nice_step(f.y_min, f.y_max, 4);
   cairo_set_font_size(cr, 0.85 * font);
-  for (double v = std::ceil(f.x_min / x_step) * x_step; v <= f.x_max + 1e-9 * x_step; v += x_step) {
+  for (double v : tick_values(f.x_min, f.x_max, x_step)) {
     cairo_set_source_rgba(cr, 0, 0, 0, 0.12);
     cairo_move_to(cr, f.to_x(v), f.area.y);
     cairo_line_to(cr, f.to_x(v), f.area.y + f.area.h);
@@ -77,7 +97,7 @@ void draw_axes(cairo_t* cr, const PanelFrame& f, double font) {
     set(cr, palette::text);
     text(cr, tick_label(v, x_step), f.to_x(v), f.area.y + f.area.h + 0.35 * font, 0.5, 0.0);
   }
-  for (double v = std::ceil(f.y_min / y_step) * y_step; v <= f.y_max + 1e-9 * y_step; v += y_step) {
+  for (double v : tick_values(f.y_min, f.y_max, y_step)) {
     cairo_set_source_rgba(cr, 0, 0, 0, 0.12);
     cairo_move_to(cr, f.area.x, f.to_y(v));
     cairo_line_to(cr, f.area.x + f.area.w, f.to_y(v));
