@@ -167,6 +167,17 @@ TEST(PathError, NearestPointLateralAndHeadingErrors) {
 }
 
 // One field list serves reading, writing, validation and lookup by name.
+TEST(Gains, ImplausiblyLargeGainsAreRejected) {
+  Gains g;
+  g.lqr.q_lateral = 1.7e308;  // overflowed the Riccati iteration into NaN steering before
+  try {
+    validate(g, "gains.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "lqr.q_lateral");
+  }
+}
+
 TEST(Gains, FieldListRoundTripsAndNamesBadFields) {
   Gains g;
   g.stanley.gain = 3.25, g.lqr.r_steer = 7.0, g.understeer_feedforward = false;

@@ -308,6 +308,14 @@ TEST(VehicleParamsValidation, BadFieldsAreNamed) {
     EXPECT_EQ(e.field(), "friction");
   }
   p = VehicleParams{};
+  p.mass = 1e-300;  // finite and positive, but the physics would turn it into NaN
+  try {
+    validate(p, "car.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "mass");
+  }
+  p = VehicleParams{};
   p.steer_dead_time = 0.0;  // zero is allowed here
   EXPECT_NO_THROW(validate(p, "car.json"));
   EXPECT_THROW(parse_model("bicycle", "test"), InputError);

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <type_traits>
 
 namespace calmride::tracking {
 constexpr std::array<core::EnumName<Controller>, 3> controller_names{
@@ -24,7 +25,14 @@ Controller parse_controller(const std::string& text, const std::string& source) 
 
 const char* to_string(Controller c) { return core::enum_name(controller_names, c); }
 
-void validate(const Gains& g, const std::string& source) { core::validate_fields(g, source); }
+void validate(const Gains& g, const std::string& source) {
+  core::validate_fields(g, source);
+  // Finite but absurd gains overflow the LQR's Riccati iteration or the commands.
+  visit_fields(g, [&](const std::string& name, const auto& value, auto...) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, double>)
+      if (value > 1e6) throw InputError(source, name, number_text(value), "is implausibly large (at most 1e6)");
+  });
+}
 
 Gains read_gains(const std::string& path) {
   Gains g;
@@ -57,6 +65,13 @@ class StopRules {
   // Why to stop now, if at all; `detail` gets the measured value.
   std::optional<StopReason> check(const vehicle::State& s, const scenarios::PathErrors& e, double ref_speed, std::string& detail) {
     std::optional<StopReason> reason;
+    const bool finite = s.position.allFinite() && std::isfinite(s.speed) && std::isfinite(s.lateral_speed) &&
+                        std::isfinite(s.heading) && std::isfinite(s.yaw_rate) && std::isfinite(s.roll) && std::isfinite(s.pitch) &&
+                        std::isfinite(e.lateral) && std::isfinite(e.heading);
+    if (!finite) {
+      detail = "non-finite vehicle state at t = " + number_text(s.t) + " s";
+      return StopReason::diverged;
+    }
     if (e.along >= ref_.length() - 0.05 || s.t > ref_.duration() + 10.0) reason = StopReason::completed;
     else if (std::abs(e.lateral) > options_.max_path_error) reason = StopReason::left_road, detail = number_text(e.lateral) + " m from the path";
     else if (std::abs(e.heading) > options_.max_heading_error) reason = StopReason::spun, detail = "heading error " + number_text(e.heading) + " rad";
@@ -84,6 +99,7 @@ std::string SimLog::stop_text() const {
     case StopReason::left_road: return "left the road (" + stop_detail + ")";
     case StopReason::spun: return "spun (" + stop_detail + ")";
     case StopReason::flipped: return "flipped (" + stop_detail + ")";
+    case StopReason::diverged: return "diverged (" + stop_detail + ")";
     case StopReason::stalled: return "stalled";
     case StopReason::read_from_file: return "read from " + stop_detail;
   }
@@ -152,6 +168,7 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
       r.steer_command = command.steer, r.drive_command = command.drive_force, r.brake_command = command.brake_force;
       log.rows.push_back(r);
       if (const std::optional<StopReason> reason = stop.check(s, e, sample.v, log.stop_detail)) {
+        if (*reason == StopReason::diverged) log.rows.pop_back();  // no non-finite row in the log
         log.stop_reason = *reason;
         log.stop_time = s.t;
         break;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -34,6 +35,17 @@ double VehicleParams::drive_force_limit(double v) const {
 
 void validate(const VehicleParams& p, const std::string& source) {
   core::validate_fields(p, source);
+  // Plausible ranges for a road vehicle: finite but absurd values (a mass of 1e-300 kg)
+  // make the physics produce NaN instead of an error.
+  const std::tuple<const char*, double, double, double> ranges[] = {
+      {"mass", p.mass, 100.0, 100000.0},           {"yaw_inertia", p.yaw_inertia, 10.0, 1e7},
+      {"cog_height", p.cog_height, 0.1, 5.0},      {"wheelbase", p.wheelbase, 0.5, 20.0},
+      {"track_width", p.track_width, 0.5, 5.0},    {"wheel_radius", p.wheel_radius, 0.1, 2.0},
+      {"max_drive_force", p.max_drive_force, 1.0, 1e6}, {"max_brake_force", p.max_brake_force, 1.0, 1e6},
+      {"suspension_stiffness", p.suspension_stiffness, 1e3, 1e7}, {"bump_stop_stiffness", p.bump_stop_stiffness, 1e3, 1e9}};
+  for (const auto& [name, value, low, high] : ranges)
+    if (value < low || value > high)
+      throw InputError(source, name, number_text(value), "outside the plausible range [" + number_text(low) + ", " + number_text(high) + "]");
   if (p.front_brake_share > 1.0)
     throw InputError(source, "front_brake_share", number_text(p.front_brake_share), "must be within [0, 1]");
   const double static_load = p.mass * kGravity / 4.0;

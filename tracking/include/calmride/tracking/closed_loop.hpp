@@ -33,7 +33,8 @@ struct LogRow {
 };
 
 // Why a closed-loop run ended.
-enum class StopReason { completed, left_road, spun, flipped, stalled, read_from_file };
+// diverged: the simulation produced a non-finite state (absurd parameters or gains).
+enum class StopReason { completed, left_road, spun, flipped, stalled, diverged, read_from_file };
 
 struct SimLog {
   std::vector<LogRow> rows;
