@@ -355,3 +355,30 @@ TEST(Cli, PlanForAVehicleUsesItsBodyWidth) {
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.out.find("vehicle_width"), std::string::npos) << bad.out;
 }
+
+// Two identical runs write identical run directories: every file byte for byte,
+// summary.json apart from the solver's wall-clock time. (Same directory name in
+// two places: figure titles name the run.)
+TEST(Cli, IdenticalRunsWriteIdenticalDirectories) {
+  const fs::path dir = scratch("twice");
+  for (const char* copy : {"1", "2"}) {
+    const std::string out = (dir / copy / "run").string();
+    ASSERT_EQ(run("-q plan --scenario s-bend --objective ms --weight 2 --out " + out).code, 0);
+    ASSERT_EQ(run("-q track --plan " + out + " --controller lqr --model raycast").code, 0);
+    ASSERT_EQ(run("-q plot --run " + out + " --format svg").code, 0);
+  }
+  std::size_t files = 0;
+  for (const auto& entry : fs::directory_iterator(dir / "1" / "run")) {
+    const fs::path other = dir / "2" / "run" / entry.path().filename();
+    ASSERT_TRUE(fs::exists(other)) << other;
+    ++files;
+    if (entry.path().filename() == "summary.json") {
+      nlohmann::json a = read_json(entry.path()), b = read_json(other);
+      a["solver"].erase("solve_time_s"), b["solver"].erase("solve_time_s");
+      EXPECT_EQ(a, b);
+    } else {
+      EXPECT_TRUE(slurp(entry.path()) == slurp(other)) << entry.path().filename() << " differs";
+    }
+  }
+  EXPECT_GE(files, 7u);  // plan.csv, summary.json, achieved.csv, wheels.csv, feasibility.json, vehicle.json, figure
+}
