@@ -42,11 +42,14 @@ TEST_P(VehiclePhysics, AtRestOnAFlatRoadItDoesNotCreep) {
 TEST_P(VehiclePhysics, WheelsArePlacedBeforeTheFirstStep) {
   const VehicleParams p;
   const Vehicle car(p, GetParam(), 1e-3, 5.0, -3.0, 0.7, 0.0);
+  double load = 0.0;
   for (const WheelState& w : car.wheels()) {
+    load += w.normal_load;
     EXPECT_TRUE(w.in_contact);
     EXPECT_NEAR(w.position.z(), p.wheel_radius, 0.01);
     EXPECT_LT((w.position.head<2>() - Eigen::Vector2d(5.0, -3.0)).norm(), p.wheelbase);
   }
+  EXPECT_NEAR(load, p.mass * 9.80665, 1e-6 * p.mass);  // the static loads, not uninitialised memory
 }
 
 TEST_P(VehiclePhysics, StraightLineAccelerationIsForceOverMass) {

@@ -150,6 +150,9 @@ struct Vehicle::Impl {
       car->rayCast(car->getWheelInfo(i));    // suspension length for the transform
       car->updateWheelTransform(i, false);   // clears the contact flag
       car->rayCast(car->getWheelInfo(i));    // sets it again, leaves the transform
+      // Bullet leaves the force unset until the first step: the static load of the wheel's axle.
+      const double axle_share = i < 2 ? p.cog_to_rear() / p.wheelbase : p.cog_to_front / p.wheelbase;
+      car->getWheelInfo(i).m_wheelsSuspensionForce = btScalar(p.mass * kGravity * axle_share / 2.0);
     }
     last_velocity = chassis->getLinearVelocity();
     update_state();
