@@ -46,12 +46,12 @@ std::vector<std::string> strings(const JsonFields& f, const char* key, std::vect
                                  const std::vector<std::string>& allowed = {}) {
   const nlohmann::json* v = f.raw(key);
   if (!v) return fallback;
-  if (!v->is_array() || v->empty()) f.fail(key, v->dump(), "expected a non-empty array of strings");
+  if (!v->is_array() || v->empty()) f.fail(key, json_excerpt(*v), "expected a non-empty array of strings");
   std::vector<std::string> out;
   for (const auto& e : *v) {
-    if (!e.is_string()) f.fail(key, e.dump(), "expected strings");
+    if (!e.is_string()) f.fail(key, json_excerpt(e), "expected strings");
     if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), e.get<std::string>()) == allowed.end())
-      f.fail(key, e.dump(), "not one of the allowed values");
+      f.fail(key, json_excerpt(e), "not one of the allowed values");
     out.push_back(e.get<std::string>());
   }
   return out;
@@ -60,10 +60,10 @@ std::vector<std::string> strings(const JsonFields& f, const char* key, std::vect
 std::vector<double> numbers(const JsonFields& f, const char* key) {
   const nlohmann::json* v = f.raw(key);
   if (!v) return {};
-  if (!v->is_array() || v->empty()) f.fail(key, v->dump(), "expected a non-empty array of numbers");
+  if (!v->is_array() || v->empty()) f.fail(key, json_excerpt(*v), "expected a non-empty array of numbers");
   std::vector<double> out;
   for (const auto& e : *v) {
-    if (!e.is_number() || !(e.get<double>() > 0.0)) f.fail(key, e.dump(), "expected positive numbers");
+    if (!e.is_number() || !(e.get<double>() > 0.0)) f.fail(key, json_excerpt(e), "expected positive numbers");
     out.push_back(e.get<double>());
   }
   return out;
@@ -82,7 +82,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
   f.string("name", "");
   std::vector<RunSpec> out;
   if (const nlohmann::json* list = f.raw("runs")) {  // explicit list
-    if (!list->is_array() || list->empty()) f.fail("runs", list->dump(), "expected a non-empty array of runs");
+    if (!list->is_array() || list->empty()) f.fail("runs", json_excerpt(*list), "expected a non-empty array of runs");
     for (std::size_t i = 0; i < list->size(); ++i) {
       const JsonFields r = f.element(*list, i, "runs");
       RunSpec spec;
@@ -108,9 +108,9 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
   const auto modes = strings(f, "modes", {"integral"}, {"integral", "rh"});
   std::vector<std::pair<double, double>> previews;
   if (const nlohmann::json* p = f.raw("preview")) {
-    if (!p->is_array() || p->empty()) f.fail("preview", p->dump(), "expected [[tp, ts], ...]");
+    if (!p->is_array() || p->empty()) f.fail("preview", json_excerpt(*p), "expected [[tp, ts], ...]");
     for (const auto& e : *p) {
-      if (!e.is_array() || e.size() != 2 || !e[0].is_number() || !e[1].is_number()) f.fail("preview", e.dump(), "expected [tp, ts]");
+      if (!e.is_array() || e.size() != 2 || !e[0].is_number() || !e[1].is_number()) f.fail("preview", json_excerpt(e), "expected [tp, ts]");
       previews.emplace_back(e[0].get<double>(), e[1].get<double>());
     }
   }

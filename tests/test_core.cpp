@@ -4,6 +4,7 @@
 #include "calmride/core/discretise.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/interpolate.hpp"
+#include "calmride/core/json_fields.hpp"
 
 #include "scratch.hpp"
 
@@ -103,3 +104,27 @@ TEST(Discretise, ZeroOrderHoldMatchesAnalyticSolutions) {
 }
 
 }  // namespace
+
+// Deep nesting is bad input, found while parsing (a scenario of 100 000 nested
+// arrays overflowed the stack when a message printed it), and values in messages
+// are bounded excerpts.
+TEST(JsonFields, DeepNestingIsRejectedAndMessagesStayShort) {
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  try {
+    parse_json_text(deep, "deep.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), "deep.json");
+    EXPECT_NE(std::string(e.what()).find("nested deeper than 64"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(parse_json_text(std::string(60, '[') + std::string(60, ']'), "ok.json"));
+  nlohmann::json big = nlohmann::json::array();
+  for (int i = 0; i < 10000; ++i) big.push_back(i);
+  const JsonFields f(nlohmann::json{{"x", big}}, "big.json", "");
+  try {
+    f.number("x");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_LE(e.value().size(), 80u);
+  }
+}

@@ -38,9 +38,22 @@ std::string number_text(double value) {
   return buffer;
 }
 
+std::string json_excerpt(const nlohmann::json& value) {
+  std::string text = value.dump();
+  if (text.size() > 80) text = text.substr(0, 77) + "...";
+  return text;
+}
+
 nlohmann::json parse_json_text(const std::string& text, const std::string& source) {
+  // Nesting is bounded while parsing: a deep document would otherwise overflow
+  // the stack wherever it is later walked recursively (printing, destruction).
+  const auto bounded = [&](int depth, nlohmann::json::parse_event_t, nlohmann::json&) {
+    if (depth > max_json_depth)
+      throw InputError(source, "", "", "JSON nested deeper than " + std::to_string(max_json_depth) + " levels");
+    return true;
+  };
   try {
-    return nlohmann::json::parse(text);
+    return nlohmann::json::parse(text, bounded);
   } catch (const nlohmann::json::exception& e) {
     // Syntax errors carry "at line L, column C"; out_of_range covers numbers like 1e999.
     std::string message = e.what();
@@ -60,7 +73,7 @@ nlohmann::json read_json_file(const std::string& path) {
 JsonFields::JsonFields(const nlohmann::json& object, std::string source, std::string path)
     : object_(object), source_(std::move(source)), path_(std::move(path)) {
   if (!object_.is_object())
-    throw InputError(source_, path_.empty() ? "(top level)" : path_, object_.dump(), "expected a JSON object");
+    throw InputError(source_, path_.empty() ? "(top level)" : path_, json_excerpt(object_), "expected a JSON object");
 }
 
 std::string JsonFields::path_of(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
@@ -80,7 +93,7 @@ bool JsonFields::has(const std::string& key) const { return object_.contains(key
 
 std::string JsonFields::value_text(const std::string& key) const {
   auto it = object_.find(key);
-  return it == object_.end() ? "" : it->dump();
+  return it == object_.end() ? "" : json_excerpt(*it);
 }
 
 const nlohmann::json* JsonFields::raw(const std::string& key) const { return find(key); }
@@ -88,7 +101,7 @@ const nlohmann::json* JsonFields::raw(const std::string& key) const { return fin
 std::optional<double> JsonFields::optional_number(const std::string& key) const {
   const nlohmann::json* value = find(key);
   if (!value) return std::nullopt;
-  if (!value->is_number()) fail(key, value->dump(), "expected a number");
+  if (!value->is_number()) fail(key, json_excerpt(*value), "expected a number");
   const double number = value->get<double>();
   if (!std::isfinite(number)) fail(key, number_text(number), "must be a finite number");
   return number;
@@ -120,14 +133,14 @@ int JsonFields::integer(const std::string& key, int fallback) const {
           ? value->get<unsigned long long>() <= static_cast<unsigned long long>(std::numeric_limits<int>::max())
           : value->is_number_integer() && value->get<long long>() <= std::numeric_limits<int>::max() &&
                 value->get<long long>() >= std::numeric_limits<int>::min();
-  if (!in_range) fail(key, value->dump(), "expected an integer within [-2^31, 2^31)");
+  if (!in_range) fail(key, json_excerpt(*value), "expected an integer within [-2^31, 2^31)");
   return value->get<int>();
 }
 
 std::string JsonFields::string(const std::string& key) const {
   const nlohmann::json* value = find(key);
   if (!value) fail_missing(key);
-  if (!value->is_string()) fail(key, value->dump(), "expected a string");
+  if (!value->is_string()) fail(key, json_excerpt(*value), "expected a string");
   return value->get<std::string>();
 }
 
@@ -138,14 +151,14 @@ std::string JsonFields::string(const std::string& key, const std::string& fallba
 bool JsonFields::boolean(const std::string& key, bool fallback) const {
   const nlohmann::json* value = find(key);
   if (!value) return fallback;
-  if (!value->is_boolean()) fail(key, value->dump(), "expected true or false");
+  if (!value->is_boolean()) fail(key, json_excerpt(*value), "expected true or false");
   return value->get<bool>();
 }
 
 const nlohmann::json& JsonFields::array(const std::string& key) const {
   const nlohmann::json* value = find(key);
   if (!value) fail_missing(key);
-  if (!value->is_array()) fail(key, value->dump(), "expected an array");
+  if (!value->is_array()) fail(key, json_excerpt(*value), "expected an array");
   if (value->empty()) fail(key, "[]", "must not be empty");
   return *value;
 }
@@ -162,7 +175,7 @@ JsonFields JsonFields::element(const nlohmann::json& array, std::size_t index, c
 
 void JsonFields::reject_unknown_keys() const {
   for (auto it = object_.begin(); it != object_.end(); ++it)
-    if (!read_.count(it.key())) fail(it.key(), it.value().dump(), "unknown key (is it misspelt?)");
+    if (!read_.count(it.key())) fail(it.key(), json_excerpt(it.value()), "unknown key (is it misspelt?)");
 }
 
 }  // namespace calmride

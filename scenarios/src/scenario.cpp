@@ -137,7 +137,7 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
   }
 
   if (const nlohmann::json* ranges = f.raw("speed_limits")) {
-    if (!ranges->is_array()) f.fail("speed_limits", ranges->dump(), "expected an array");
+    if (!ranges->is_array()) f.fail("speed_limits", json_excerpt(*ranges), "expected an array");
     for (std::size_t i = 0; i < ranges->size(); ++i) {
       const JsonFields r = f.element(*ranges, i, "speed_limits");
       SpeedRange range;
@@ -176,7 +176,7 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
     s.geo_origin = geo;
   }
   if (const nlohmann::json* planner = f.raw("planner")) {
-    if (!planner->is_object()) f.fail("planner", planner->dump(), "expected a JSON object");
+    if (!planner->is_object()) f.fail("planner", json_excerpt(*planner), "expected a JSON object");
     s.planner_overrides = *planner;
   }
   f.reject_unknown_keys();

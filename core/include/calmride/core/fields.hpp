@@ -65,7 +65,7 @@ class FieldReader {
     const nlohmann::json* band = f.raw(key(name));
     if (!band) return;
     if (!band->is_array() || band->size() != 2 || !(*band)[0].is_number() || !(*band)[1].is_number())
-      f.fail(key(name), band->dump(), "expected [low, high]");
+      f.fail(key(name), json_excerpt(*band), "expected [low, high]");
     value = {(*band)[0].get<double>(), (*band)[1].get<double>()};
   }
   void finish() const {

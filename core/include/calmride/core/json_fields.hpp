@@ -54,5 +54,9 @@ class JsonFields {
 
 // Text of a number for error messages ("nan", "inf", or shortest round-trip form).
 std::string number_text(double value);
+// A JSON value as text for messages, at most 80 characters.
+std::string json_excerpt(const nlohmann::json& value);
+// Documents nest at most this deep; deeper ones are InputErrors.
+inline constexpr int max_json_depth = 64;
 
 }  // namespace calmride
