@@ -167,8 +167,11 @@ Shard parse_shard(const std::string& text, const std::string& source) {
   const auto slash = text.find('/');
   try {
     if (slash == std::string::npos) throw std::invalid_argument("no slash");
-    s.index = std::stoi(text.substr(0, slash));
-    s.count = std::stoi(text.substr(slash + 1));
+    std::size_t used_index = 0, used_count = 0;  // all of each part must be the number ("0/1/2" is not 0/1)
+    const std::string index = text.substr(0, slash), count = text.substr(slash + 1);
+    s.index = std::stoi(index, &used_index);
+    s.count = std::stoi(count, &used_count);
+    if (used_index != index.size() || used_count != count.size()) throw std::invalid_argument("trailing text");
   } catch (const std::exception&) {
     throw InputError(source, "shard", text, "expected I/N, e.g. 0/4");
   }

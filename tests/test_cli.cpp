@@ -382,3 +382,48 @@ TEST(Cli, IdenticalRunsWriteIdenticalDirectories) {
   }
   EXPECT_GE(files, 7u);  // plan.csv, summary.json, achieved.csv, wheels.csv, feasibility.json, vehicle.json, figure
 }
+
+// Bad input found by fuzzing: each exits 2 with the file and field named (some
+// exited 1 with an internal error, or were accepted).
+TEST(Cli, FuzzFoundBadInputsExitWithTwoAndNameTheField) {
+  const fs::path dir = scratch("fuzz_found");
+  const std::string plan = (dir / "plan").string();
+  ASSERT_EQ(run("-q plan --scenario s-bend --objective ma --weight 2 --out " + plan).code, 0);
+  auto expect_bad = [](const Result& r, const std::string& needle) {
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find(needle), std::string::npos) << r.out;
+  };
+  // A plan.csv with a repeated waypoint (was an internal error in the path code).
+  const fs::path repeated = dir / "repeated";
+  fs::create_directories(repeated);
+  std::string csv = slurp(fs::path(plan) / "plan.csv");
+  {
+    std::istringstream in(csv);
+    std::string header, first, second, rest, line;
+    std::getline(in, header), std::getline(in, first), std::getline(in, second);
+    while (std::getline(in, line)) rest += line + "\n";
+    // Row 2 keeps row 1's x, y but a later time.
+    std::vector<std::string> a, b;
+    for (std::istringstream s1(first); std::getline(s1, line, ',');) a.push_back(line);
+    for (std::istringstream s2(second); std::getline(s2, line, ',');) b.push_back(line);
+    b[3] = a[3], b[4] = a[4];
+    std::string joined;
+    for (std::size_t i = 0; i < b.size(); ++i) joined += (i ? "," : "") + b[i];
+    write(repeated / "plan.csv", header + "\n" + first + "\n" + joined + "\n" + rest);
+  }
+  fs::copy_file(fs::path(plan) / "summary.json", repeated / "summary.json");
+  expect_bad(run("-q track --plan " + repeated.string()), "repeats the previous waypoint");
+  // summary.json with a number where the scenario's name belongs (was an uncaught type error).
+  const fs::path typed = dir / "typed";
+  fs::create_directories(typed);
+  fs::copy_file(fs::path(plan) / "plan.csv", typed / "plan.csv");
+  nlohmann::json summary = read_json(fs::path(plan) / "summary.json");
+  summary["scenario"] = 5;
+  write(typed / "summary.json", summary.dump());
+  expect_bad(run("-q track --plan " + typed.string()), "scenario");
+  // A directory as --scenario (was reported as malformed JSON).
+  expect_bad(run("-q plan --scenario " + dir.string() + " --weight 1 --out " + (dir / "x").string()), "is a directory");
+  // A shard with trailing text (was read as 0/1).
+  write(dir / "sweep.json", R"({"scenarios": ["s-bend"], "objectives": ["ma"], "weights": [2]})");
+  expect_bad(run("-q sweep --config " + (dir / "sweep.json").string() + " --shard 0/1/2 --out " + (dir / "sw").string()), "shard");
+}

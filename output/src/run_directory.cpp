@@ -136,19 +136,24 @@ Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
       throw InputError(csv_path.string(), row + ", column t", number_text(r.t),
                        "time must increase from row to row (previous " + number_text(plan.rows.back().t) + ")");
     if (!(r.v > 0.0)) throw InputError(csv_path.string(), row + ", column v", number_text(r.v), "speed must be positive");
+    if (std::abs(r.x) > 1e7 || std::abs(r.y) > 1e7)  // beyond any road, and where doubles lose the millimetre
+      throw InputError(csv_path.string(), row + ", columns x, y", number_text(r.x) + ", " + number_text(r.y),
+                       "is implausibly far from the origin (more than 10 000 km)");
+    if (!plan.rows.empty() && r.x == plan.rows.back().x && r.y == plan.rows.back().y)
+      throw InputError(csv_path.string(), row + ", columns x, y", number_text(r.x) + ", " + number_text(r.y),
+                       "repeats the previous waypoint");
     plan.rows.push_back(r);
   }
   if (plan.rows.size() < 2) throw InputError(csv_path.string(), "", "", "a plan needs at least two rows");
 
   if (std::filesystem::exists(summary_json())) {
-    const nlohmann::json j = read_json_file(summary_json().string());
-    if (j.is_object()) {
-      plan.scenario = j.value("scenario", "");
-      plan.scenario_source = j.value("scenario_source", plan.scenario);
-      plan.objective = j.value("objective", "ms") == "ma" ? Objective::ma : Objective::ms;
-      plan.mode = j.value("mode", "integral");
-      plan.weight = j.value("weight", 0.0);
-    }
+    // Only the fields a plan needs; wrong types are InputErrors naming the file and field.
+    const JsonFields f(read_json_file(summary_json().string()), summary_json().string(), "");
+    plan.scenario = f.string("scenario", "");
+    plan.scenario_source = f.string("scenario_source", plan.scenario);
+    plan.objective = f.string("objective", "ms") == "ma" ? Objective::ma : Objective::ms;
+    plan.mode = f.string("mode", "integral");
+    plan.weight = f.number("weight", 0.0);
   }
   plan.metrics = evaluate_comfort(plan.series(), comfort);
   return plan;
