@@ -120,7 +120,8 @@ TEST(JsonFields, DeepNestingIsRejectedAndMessagesStayShort) {
   EXPECT_NO_THROW(parse_json_text(std::string(60, '[') + std::string(60, ']'), "ok.json"));
   nlohmann::json big = nlohmann::json::array();
   for (int i = 0; i < 10000; ++i) big.push_back(i);
-  const JsonFields f(nlohmann::json{{"x", big}}, "big.json", "");
+  const nlohmann::json document{{"x", big}};
+  const JsonFields f(document, "big.json", "");
   try {
     f.number("x");
     FAIL();

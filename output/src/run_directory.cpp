@@ -148,7 +148,8 @@ Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
 
   if (std::filesystem::exists(summary_json())) {
     // Only the fields a plan needs; wrong types are InputErrors naming the file and field.
-    const JsonFields f(read_json_file(summary_json().string()), summary_json().string(), "");
+    const nlohmann::json summary = read_json_file(summary_json().string());  // JsonFields reads it in place
+    const JsonFields f(summary, summary_json().string(), "");
     plan.scenario = f.string("scenario", "");
     plan.scenario_source = f.string("scenario_source", plan.scenario);
     plan.objective = f.string("objective", "ms") == "ma" ? Objective::ma : Objective::ms;

@@ -19,6 +19,7 @@ class JsonFields {
  public:
   // `object` must outlive this reader. Throws if it is not a JSON object.
   JsonFields(const nlohmann::json& object, std::string source, std::string path);
+  JsonFields(nlohmann::json&&, std::string, std::string) = delete;  // a temporary would dangle
 
   bool has(const std::string& key) const;
   double number(const std::string& key) const;                 // required
