@@ -47,6 +47,30 @@ TEST(Output, UnwritableTargetThrowsAndKeepsTheOldFile) {
   EXPECT_THROW(prepare_directory(dir / "keep.txt"), OutputError);
 }
 
+// A set of files is written as one unit: when one target cannot be written
+// (a directory stands there), none of the others changes and no temporary is left.
+TEST(Output, AFileSetChangesNothingWhenOneFileFails) {
+  const fs::path dir = scratch("fileset");
+  write_file_atomic(dir / "first.csv", "old first");
+  fs::create_directories(dir / "third.json" / "inner");
+  {
+    FileSet files;
+    files.add(dir / "first.csv", "new first");
+    files.add(dir / "second.csv", "new second");
+    EXPECT_THROW(files.add_json(dir / "third.json", {{"a", 1}}), OutputError);
+  }  // abandoned: not committed
+  EXPECT_EQ(slurp(dir / "first.csv"), "old first");
+  EXPECT_FALSE(fs::exists(dir / "second.csv"));
+  for (const auto& entry : fs::directory_iterator(dir))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+  FileSet files;
+  files.add(dir / "first.csv", "new first");
+  files.add(dir / "second.csv", "new second");
+  files.commit();
+  EXPECT_EQ(slurp(dir / "first.csv"), "new first");
+  EXPECT_EQ(slurp(dir / "second.csv"), "new second");
+}
+
 TEST(Output, JsonIsPrettyPrintedWithSortedKeys) {
   const fs::path dir = scratch("json");
   write_json_atomic(dir / "s.json", nlohmann::json{{"z", 1}, {"a", 2}});

@@ -199,6 +199,11 @@ TEST(Video, BadOptionsAreRejectedBeforeRendering) {
   EXPECT_THROW(check_video_options(o, run), InputError);  // unwritable
   o.mp4 = test::scratch_dir("bad") / "x.avi";
   EXPECT_THROW(check_video_options(o, run), InputError);
+  o.mp4 = test::scratch_dir("bad") / "dir.mp4";
+  fs::create_directories(o.mp4);
+  EXPECT_THROW(check_video_options(o, run), InputError);  // a directory where the video goes
+  o.mp4 = test::scratch_dir("bad") / (std::string(248, 'v') + ".mp4");
+  EXPECT_THROW(check_video_options(o, run), InputError);  // its .partial.mp4 name would exceed 255 characters
   o.mp4 = test::scratch_dir("bad") / "x.mp4";
   const std::string path = std::getenv("PATH");
   ::setenv("PATH", "/nonexistent", 1);

@@ -26,21 +26,32 @@ void check_output_directory(const fs::path& dir) {
   if (::access(existing.c_str(), W_OK) != 0) throw OutputError(dir.string() + ": " + existing.string() + " is not writable");
 }
 
-void write_file_atomic(const fs::path& path, std::string_view contents) {
+namespace {
+
+// Writes `contents` to a temporary file beside `path`; returns its name.
+fs::path write_temporary(const fs::path& path, std::string_view contents) {
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
   prepare_directory(dir);
   const fs::path temp = dir / ("." + path.filename().string() + ".tmp." + std::to_string(::getpid()));
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) throw OutputError(temp.string() + ": cannot open for writing");
-    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ignored;
-      fs::remove(temp, ignored);
-      throw OutputError(path.string() + ": write failed");
-    }
+  std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+  if (!out) throw OutputError(temp.string() + ": cannot open for writing");
+  out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
+  out.flush();
+  if (!out) {
+    out.close();
+    std::error_code ignored;
+    fs::remove(temp, ignored);
+    throw OutputError(path.string() + ": write failed");
   }
+  return temp;
+}
+
+void check_target(const fs::path& path) {
+  std::error_code ignored;
+  if (fs::is_directory(path, ignored)) throw OutputError(path.string() + ": is a directory, cannot be replaced by a file");
+}
+
+void move_into_place(const fs::path& temp, const fs::path& path) {
   std::error_code ec;
   fs::rename(temp, path, ec);
   if (ec) {
@@ -48,6 +59,33 @@ void write_file_atomic(const fs::path& path, std::string_view contents) {
     fs::remove(temp, ignored);
     throw OutputError(path.string() + ": cannot move the finished file into place: " + ec.message());
   }
+}
+
+}  // namespace
+
+void write_file_atomic(const fs::path& path, std::string_view contents) {
+  check_target(path);
+  move_into_place(write_temporary(path, contents), path);
+}
+
+FileSet::~FileSet() {
+  for (const auto& [temp, target] : staged_) {
+    std::error_code ignored;
+    fs::remove(temp, ignored);
+  }
+}
+
+void FileSet::add(const fs::path& path, std::string_view contents) {
+  check_target(path);
+  staged_.emplace_back(write_temporary(path, contents), path);
+}
+
+void FileSet::add_json(const fs::path& path, const nlohmann::json& value) { add(path, value.dump(2) + "\n"); }
+
+void FileSet::commit() {
+  for (const auto& [temp, target] : staged_) check_target(target);
+  for (const auto& [temp, target] : staged_) move_into_place(temp, target);
+  staged_.clear();
 }
 
 void write_json_atomic(const fs::path& path, const nlohmann::json& value) {

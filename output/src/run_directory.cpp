@@ -162,8 +162,10 @@ Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
 
 void RunDirectory::write_plan(const Plan& plan) const {
   prepare_directory(dir_);
-  write_file_atomic(plan_csv(), plan_table(plan).text());
-  write_json_atomic(summary_json(), plan_summary(plan));
+  FileSet files;
+  files.add(plan_csv(), plan_table(plan).text());
+  files.add_json(summary_json(), plan_summary(plan));
+  files.commit();
 }
 
 core::CsvTable achieved_table(const SimLog& log) {
@@ -230,10 +232,12 @@ SimLog RunDirectory::read_log() const {
 void RunDirectory::write_tracking(const SimLog& log, const tracking::FeasibilityReport& report,
                                   const vehicle::VehicleParams& vehicle) const {
   prepare_directory(dir_);
-  write_file_atomic(achieved_csv(), achieved_table(log).text());
-  write_file_atomic(wheels_csv(), wheels_table(log).text());
-  write_json_atomic(feasibility_json(), tracking::to_json(report));
-  write_json_atomic(vehicle_json(), vehicle::to_json(vehicle));
+  FileSet files;
+  files.add(achieved_csv(), achieved_table(log).text());
+  files.add(wheels_csv(), wheels_table(log).text());
+  files.add_json(feasibility_json(), tracking::to_json(report));
+  files.add_json(vehicle_json(), vehicle::to_json(vehicle));
+  files.commit();
 }
 
 std::optional<vehicle::VehicleParams> RunDirectory::read_vehicle() const {

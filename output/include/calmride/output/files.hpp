@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace calmride::output {
 
@@ -26,5 +28,23 @@ void check_output_directory(const std::filesystem::path& dir);
 void write_file_atomic(const std::filesystem::path& path, std::string_view contents);
 // Pretty-printed with 2-space indent and a trailing newline; key order is sorted, so output is stable.
 void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& value);
+
+// Files that appear together or not at all: each is written to a temporary
+// beside its target first; commit() checks every target, then moves them all
+// into place. Destroyed uncommitted (a write failed), it removes its
+// temporaries and every target is as it was.
+class FileSet {
+ public:
+  FileSet() = default;
+  FileSet(const FileSet&) = delete;
+  FileSet& operator=(const FileSet&) = delete;
+  ~FileSet();
+  void add(const std::filesystem::path& path, std::string_view contents);
+  void add_json(const std::filesystem::path& path, const nlohmann::json& value);
+  void commit();
+
+ private:
+  std::vector<std::pair<std::filesystem::path, std::filesystem::path>> staged_;  // temporary, target
+};
 
 }  // namespace calmride::output
