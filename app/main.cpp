@@ -236,11 +236,14 @@ void evaluate_command(const std::string& log_file, const std::string& scenario, 
   const drives::DriveLog log = drives::read_drive_log(log_file, route);
   const drives::Reconstruction r = drives::reconstruct(log, route);
   const fs::path dir(out);
-  output::prepare_directory(dir);
-  output::write_file_atomic(dir / "reconstructed.csv", drives::reconstruction_table(r).text());
+  output::check_output_directory(dir);
   nlohmann::json summary = drives::summary_json(r, route.scenario().name, log_file);
+  // The comparison reads (and can reject) the sweep directory: before anything is written.
   if (!compare.empty()) summary["planners"] = sweep::compare_drive(compare, r.t_end - r.t_start, r.metrics.d_ms, r.metrics.d_ma, dir);
-  output::write_json_atomic(dir / "summary.json", summary);
+  output::FileSet files;
+  files.add(dir / "reconstructed.csv", drives::reconstruction_table(r).text());
+  files.add_json(dir / "summary.json", summary);
+  files.commit();
   render::write_fusion_figure(log, r, dir / "figure_fusion.png");
   std::cout << drives::brief_report(r, route.scenario().name)
             << "written       " << (dir / "reconstructed.csv").string() << ", " << (dir / "summary.json").string() << ", "

@@ -423,6 +423,18 @@ TEST(Cli, FuzzFoundBadInputsExitWithTwoAndNameTheField) {
   expect_bad(run("-q track --plan " + typed.string()), "scenario");
   // A directory as --scenario (was reported as malformed JSON).
   expect_bad(run("-q plan --scenario " + dir.string() + " --weight 1 --out " + (dir / "x").string()), "is a directory");
+  // evaluate against a directory that is not a sweep: nothing written (reconstructed.csv was).
+  ASSERT_EQ(run("-q track --plan " + plan).code, 0);
+  ASSERT_EQ(run("-q synth-log --run " + plan + " --out " + (dir / "log.csv").string()).code, 0);
+  const fs::path eval = dir / "eval";
+  expect_bad(run("-q evaluate --log " + (dir / "log.csv").string() + " --compare " + dir.string() + " --out " + eval.string()), "");
+  EXPECT_FALSE(fs::exists(eval / "reconstructed.csv"));
+  // plot onto a directory named like the figure: an error, and no temporary left.
+  fs::create_directories(fs::path(plan) / "figure_motion.png" / "inner");
+  const Result blocked = run("-q plot --run " + plan + " --format png");
+  EXPECT_EQ(blocked.code, 2) << blocked.out;
+  for (const auto& entry : fs::directory_iterator(plan))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
   // A shard with trailing text (was read as 0/1).
   write(dir / "sweep.json", R"({"scenarios": ["s-bend"], "objectives": ["ma"], "weights": [2]})");
   expect_bad(run("-q sweep --config " + (dir / "sweep.json").string() + " --shard 0/1/2 --out " + (dir / "sw").string()), "shard");

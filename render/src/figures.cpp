@@ -20,6 +20,7 @@ using internal::series;
 void write_page(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path) {
   const std::string ext = path.extension().string();
   const double page_w = 595.0, page_h = 842.0, scale = ext == ".png" ? 200.0 / 72.0 : 1.0;
+  if (std::filesystem::is_directory(path)) throw output::OutputError(path.string() + ": is a directory, cannot be replaced by a figure");
   const std::filesystem::path temp = path.parent_path() / ("." + path.filename().string() + ".tmp");
   internal::Surface surface;
   if (ext == ".png") surface.reset(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, int(page_w * scale), int(page_h * scale)));
