@@ -87,9 +87,9 @@ class FfmpegPipe {
   FfmpegPipe(const std::filesystem::path& mp4, int width, int height, double fps)
       : mp4_(mp4), partial_(mp4.parent_path() / (mp4.stem().string() + ".partial.mp4")),
         frame_bytes_(4 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
-    char log_name[] = "/tmp/calmride-ffmpeg-XXXXXX";
-    const int log_fd = ::mkstemp(log_name);
-    if (log_fd < 0) throw std::runtime_error("cannot create a log file for ffmpeg");
+    std::string log_name = (std::filesystem::temp_directory_path() / "calmride-ffmpeg-XXXXXX").string();
+    const int log_fd = ::mkstemp(log_name.data());
+    if (log_fd < 0) throw std::runtime_error("cannot create a log file for ffmpeg in " + std::filesystem::temp_directory_path().string());
     ::close(log_fd);
     log_ = log_name;
     const std::vector<std::string> args = {"ffmpeg", "-nostdin", "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo",
