@@ -217,28 +217,40 @@ TEST(Video, BadOptionsAreRejectedBeforeRendering) {
   EXPECT_NO_THROW(check_video_options(o, run));
 }
 
-TEST(Video, AnEncoderThatDiesLeavesNoPartialFileAndAClearError) {
-  const RunData run = load_run(write_run("s-bend", 12.0, "deadvideo"));
-  const fs::path bin = test::scratch_dir("fake_ffmpeg");
+namespace {
+
+// Renders a short clip with a fake `ffmpeg` (a shell script with `body`) first on
+// PATH; returns the error it raised ("" if none) and where the video would go.
+std::pair<std::string, fs::path> render_with_fake_ffmpeg(const std::string& tag, const std::string& body) {
+  const RunData run = load_run(write_run("s-bend", 12.0, tag));
+  const fs::path bin = test::scratch_dir(tag + "_bin");
   {
     std::ofstream script(bin / "ffmpeg");
-    script << "#!/bin/sh\nexit 3\n";  // exits without reading a frame
+    script << "#!/bin/sh\n" << body << "\n";
   }
   fs::permissions(bin / "ffmpeg", fs::perms::owner_all);
   VideoOptions o;
-  o.width = 320, o.height = 240, o.fps = 10.0, o.start = 0.0, o.end = 5.0;
-  o.mp4 = test::scratch_dir("deadvideo_out") / "clip.mp4";
+  o.width = 64, o.height = 48, o.fps = 5.0, o.start = 0.0, o.end = 5.0;
+  o.mp4 = test::scratch_dir(tag + "_out") / "clip.mp4";
   const std::string path = std::getenv("PATH");
   ::setenv("PATH", (bin.string() + ":" + path).c_str(), 1);
+  std::string error;
   try {
     render_video(run, o);
-    ADD_FAILURE() << "a dead encoder was not reported";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("ffmpeg"), std::string::npos) << e.what();
+    error = e.what();
   }
   ::setenv("PATH", path.c_str(), 1);
-  EXPECT_FALSE(fs::exists(o.mp4));
-  EXPECT_FALSE(fs::exists(o.mp4.parent_path() / "clip.partial.mp4"));
+  return {error, o.mp4};
+}
+
+}  // namespace
+
+TEST(Video, AnEncoderThatDiesLeavesNoPartialFileAndAClearError) {
+  const auto [error, mp4] = render_with_fake_ffmpeg("deadvideo", "exit 3");  // exits without reading a frame
+  EXPECT_NE(error.find("ffmpeg"), std::string::npos) << "a dead encoder was not reported: " << error;
+  EXPECT_FALSE(fs::exists(mp4));
+  EXPECT_FALSE(fs::exists(mp4.parent_path() / "clip.partial.mp4"));
 }
 
 // Output names reach ffmpeg as one argument, never through a shell: a `$(...)`,
@@ -260,26 +272,9 @@ TEST(Video, HostileOutputNamesAreNotInterpreted) {
 
 // A dead encoder's own message reaches the error.
 TEST(Video, TheEncodersMessageIsReported) {
-  const RunData run = load_run(write_run("s-bend", 12.0, "encoder_message"));
-  const fs::path bin = test::scratch_dir("talking_ffmpeg");
-  {
-    std::ofstream script(bin / "ffmpeg");
-    script << "#!/bin/sh\necho 'Unknown encoder libx264' >&2\nexit 1\n";
-  }
-  fs::permissions(bin / "ffmpeg", fs::perms::owner_all);
-  VideoOptions o;
-  o.width = 64, o.height = 48, o.fps = 5.0, o.start = 0.0, o.end = 2.0;
-  o.mp4 = test::scratch_dir("encoder_message_out") / "clip.mp4";
-  const std::string path = std::getenv("PATH");
-  ::setenv("PATH", (bin.string() + ":" + path).c_str(), 1);
-  try {
-    render_video(run, o);
-    ADD_FAILURE() << "a failing encoder was not reported";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("Unknown encoder libx264"), std::string::npos) << e.what();
-  }
-  ::setenv("PATH", path.c_str(), 1);
-  EXPECT_FALSE(fs::exists(o.mp4.parent_path() / "clip.partial.mp4"));
+  const auto [error, mp4] = render_with_fake_ffmpeg("encoder_message", "echo 'Unknown encoder libx264' >&2\nexit 1");
+  EXPECT_NE(error.find("Unknown encoder libx264"), std::string::npos) << error;
+  EXPECT_FALSE(fs::exists(mp4.parent_path() / "clip.partial.mp4"));
 }
 
 TEST(Figures, PngSvgAndPdfAreWrittenWhole) {

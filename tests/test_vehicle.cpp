@@ -302,22 +302,21 @@ TEST(VehicleParamsValidation, BadFieldsAreNamed) {
   p = VehicleParams{};
   p.max_suspension_force = 6000.0;  // Bullet's default: too low for 1.65 t
   EXPECT_THROW(validate(p, "car.json"), InputError);
+  // The field a bad parameter set is rejected for.
+  auto rejected_field = [](const VehicleParams& bad) {
+    try {
+      validate(bad, "car.json");
+    } catch (const InputError& e) {
+      return e.field();
+    }
+    return std::string("accepted");
+  };
   p = VehicleParams{};
   p.friction = 1.3;  // above 0.9 t / (2 h) = 1.215: it would tip before sliding
-  try {
-    validate(p, "car.json");
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "friction");
-  }
+  EXPECT_EQ(rejected_field(p), "friction");
   p = VehicleParams{};
   p.mass = 1e-300;  // finite and positive, but the physics would turn it into NaN
-  try {
-    validate(p, "car.json");
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "mass");
-  }
+  EXPECT_EQ(rejected_field(p), "mass");
   p = VehicleParams{};
   p.steer_dead_time = 0.0;  // zero is allowed here
   EXPECT_NO_THROW(validate(p, "car.json"));
