@@ -5,6 +5,7 @@
 #include "calmride/core/text.hpp"
 #include "calmride/output/files.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
+#include "calmride/planner/integral.hpp"
 #include "calmride/planner/options.hpp"
 #include "calmride/render/figures.hpp"
 
@@ -20,9 +21,14 @@ planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::R
   planner::PlannerOptions options;
   options.objective = spec.objective;
   const scenarios::Scenario& scenario = route.scenario();
-  if (!scenario.planner_overrides.is_null())
+  if (!scenario.planner_overrides.is_null()) {
     planner::apply_options_json(scenario.planner_overrides, scenario.source + " (planner)", options);
-  if (!spec.options_file.empty()) planner::apply_options_json(read_json_file(spec.options_file), spec.options_file, options);
+    planner::check_end_conditions(options.end, route, scenario.source + " (planner)");
+  }
+  if (!spec.options_file.empty()) {
+    planner::apply_options_json(read_json_file(spec.options_file), spec.options_file, options);
+    planner::check_end_conditions(options.end, route, spec.options_file);
+  }
   if (spec.weight) options.weight = *spec.weight;
   planner::validate(options, spec.source);
   return options;

@@ -38,3 +38,7 @@ target_include_directories(test_render PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
 
 set(CALMRIDE_TEST_LIBS calmride_app)
 calmride_test(test_sweep test_sweep.cpp)
+
+set(CALMRIDE_TEST_LIBS nlohmann_json::nlohmann_json)
+calmride_test(test_fuzz test_fuzz.cpp)
+add_dependencies(test_fuzz calmride)

@@ -31,14 +31,18 @@ ProblemSetup internal::station_setup(const scenarios::Route& route, const std::v
   return setup;
 }
 
+void check_end_conditions(const EndConditions& end, const scenarios::Route& route, const std::string& source) {
+  const double y_max = route.y_max_at(route.length());
+  if (end.fix_offset && std::abs(end.offset) > y_max)
+    throw InputError(source, "end.offset", number_text(end.offset),
+                     "outside the lateral bounds +-" + number_text(y_max) + " m at the route end");
+}
+
 void internal::apply_end_conditions(ProblemSetup& setup, const EndConditions& end, const scenarios::Route& route) {
   const std::size_t n = setup.y_lo.size();
   const bool align = end.align_heading && n >= 3;
   if (end.fix_offset) {
-    const double y_max = route.y_max_at(route.length());
-    if (std::abs(end.offset) > y_max)
-      throw InputError(route.scenario().source, "end.offset", number_text(end.offset),
-                       "outside the lateral bounds +-" + number_text(y_max) + " m at the route end");
+    check_end_conditions(end, route, route.scenario().source);
     setup.y_lo[n - 1] = setup.y_hi[n - 1] = end.offset;
     if (align) setup.y_lo[n - 2] = setup.y_hi[n - 2] = std::clamp(end.offset, setup.y_lo[n - 2], setup.y_hi[n - 2]);
   } else if (align) {

@@ -37,6 +37,7 @@ void validate(const Gains& g, const std::string& source) {
 Gains read_gains(const std::string& path) {
   Gains g;
   core::read_fields(read_json_file(path), path, g);
+  validate(g, path);  // the plausibility limits too, naming the file
   return g;
 }
 

@@ -17,6 +17,10 @@ namespace calmride::planner {
 // waypoint before station 0 lies d_nom behind it along the start heading.
 ProblemSetup integral_setup(const scenarios::Route& route, const PlannerOptions& options);
 
+// A fixed end offset must lie within the lateral bounds at the route end;
+// InputError naming `source` (where the end conditions came from) otherwise.
+void check_end_conditions(const EndConditions& end, const scenarios::Route& route, const std::string& source);
+
 // The waypoint before the route's first: d_nom behind it along the start heading, at the initial offset.
 Eigen::Vector2d initial_previous_point(const scenarios::Route& route);
 

@@ -1,0 +1,172 @@
+// A seeded mutation fuzzer over calmride's input files: scenario JSON, plan.csv,
+// planner options, vehicle parameters and gains, each mutated and fed to the
+// command that reads it. Every case must end with exit code 0, 1 or 2 (never a
+// signal, never a hang: each runs under a 30 s timeout), and a bad input (2)
+// must come with an error message naming its file. Deterministic: fixed seed
+// and case counts.
+#include "scratch.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <random>
+#include <sstream>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct Outcome {
+  int code = -1;  // exit code; -1 for a signal
+  std::string out;
+};
+
+Outcome run(const std::string& args) {
+  const std::string command = "timeout 30 " + std::string(CALMRIDE_BIN) + " -q " + args + " 2>&1";
+  Outcome r;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buffer;
+  while (std::fgets(buffer.data(), buffer.size(), pipe)) r.out += buffer.data();
+  const int status = ::pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+
+// Replaces one value somewhere in `doc` (or drops a key, or adds an unknown one).
+void mutate(json& doc, std::mt19937& rng) {
+  static const std::vector<json> nasty = {json(-1), json(0), json(1e308), json(-1e308), json(1e-300), json(2147483648.0),
+                                          json(18446744073709551615ULL), json("x"), json(nullptr), json::array(),
+                                          json::object(), json(true), json(std::string(5000, 'a')), json::array({1, 2, 3})};
+  json* node = &doc;
+  for (int depth = 0; depth < 4 && (node->is_object() || node->is_array()) && !node->empty(); ++depth) {
+    if (std::uniform_int_distribution<int>(0, 2)(rng) == 0) break;
+    const std::size_t i = std::uniform_int_distribution<std::size_t>(0, node->size() - 1)(rng);
+    if (node->is_object()) {
+      auto it = node->begin();
+      std::advance(it, static_cast<std::ptrdiff_t>(i));
+      if (!(it->is_object() || it->is_array()) || depth == 3) {
+        switch (std::uniform_int_distribution<int>(0, 2)(rng)) {
+          case 0: node->erase(it.key()); return;
+          case 1: (*node)["unknown_key"] = 1; return;
+          default: *it = nasty[std::uniform_int_distribution<std::size_t>(0, nasty.size() - 1)(rng)]; return;
+        }
+      }
+      node = &*it;
+    } else {
+      node = &(*node)[i];
+    }
+  }
+  *node = nasty[std::uniform_int_distribution<std::size_t>(0, nasty.size() - 1)(rng)];
+}
+
+// Replaces one cell of a CSV table (or drops or repeats a line).
+std::string mutate_csv(const std::string& text, std::mt19937& rng) {
+  std::vector<std::string> lines;
+  for (std::istringstream in(text); ;) {
+    std::string line;
+    if (!std::getline(in, line)) break;
+    lines.push_back(line);
+  }
+  static const std::vector<std::string> cells = {"nan", "inf", "-1", "0", "1e308", "", "abc", "1e-320", "999999999999"};
+  const std::size_t row = std::uniform_int_distribution<std::size_t>(0, lines.size() - 1)(rng);
+  switch (std::uniform_int_distribution<int>(0, 4)(rng)) {
+    case 0: lines.erase(lines.begin() + static_cast<std::ptrdiff_t>(row)); break;
+    case 1: lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(row), lines[row]); break;
+    default: {
+      std::vector<std::string> fields;
+      for (std::istringstream in(lines[row]); ;) {
+        std::string f;
+        if (!std::getline(in, f, ',')) break;
+        fields.push_back(f);
+      }
+      if (fields.empty()) break;
+      fields[std::uniform_int_distribution<std::size_t>(0, fields.size() - 1)(rng)] =
+          cells[std::uniform_int_distribution<std::size_t>(0, cells.size() - 1)(rng)];
+      std::string joined;
+      for (std::size_t i = 0; i < fields.size(); ++i) joined += (i ? "," : "") + fields[i];
+      lines[row] = joined;
+    }
+  }
+  std::string out;
+  for (const std::string& l : lines) out += l + "\n";
+  return out;
+}
+
+// One case: the exit code is 0, 1 or 2; on 2 the message names `file`.
+void check(const Outcome& r, const fs::path& file, const std::string& what) {
+  EXPECT_TRUE(r.code == 0 || r.code == 1 || r.code == 2) << what << ": exit " << r.code << "\n" << r.out;
+  if (r.code == 2) {
+    EXPECT_NE(r.out.find(file.filename().string()), std::string::npos) << what << " names no file:\n" << r.out;
+  }
+}
+
+}  // namespace
+
+TEST(Fuzz, MutatedScenariosAreRoutedAndPlannedOrRejected) {
+  std::mt19937 rng(20261213);
+  const json base = json::parse(slurp(fs::path(CALMRIDE_SOURCE_DIR) / "scenarios/data/s-bend.json"));
+  const fs::path dir = calmride::test::scratch_dir("fuzz_scenarios");
+  for (int i = 0; i < 40; ++i) {
+    json doc = base;
+    mutate(doc, rng);
+    const fs::path file = dir / ("scenario" + std::to_string(i) + ".json");
+    write(file, doc.dump());
+    check(run("route --scenario " + file.string()), file, "route #" + std::to_string(i) + " " + doc.dump().substr(0, 300));
+    check(run("plan --scenario " + file.string() + " --objective ma --weight 2 --out " + (dir / ("p" + std::to_string(i))).string()),
+          file, "plan #" + std::to_string(i) + " " + doc.dump().substr(0, 300));
+  }
+}
+
+TEST(Fuzz, MutatedPlansOptionsVehiclesAndGainsAreTrackedOrRejected) {
+  std::mt19937 rng(1213);
+  const fs::path dir = calmride::test::scratch_dir("fuzz_runs");
+  const fs::path plan = dir / "plan";
+  ASSERT_EQ(run("plan --scenario s-bend --objective ma --weight 2 --out " + plan.string()).code, 0);
+  const std::string csv = slurp(plan / "plan.csv"), summary = slurp(plan / "summary.json");
+  for (int i = 0; i < 30; ++i) {
+    const fs::path copy = dir / ("plan" + std::to_string(i));
+    fs::create_directories(copy);
+    write(copy / "plan.csv", mutate_csv(csv, rng));
+    write(copy / "summary.json", summary);
+    check(run("track --plan " + copy.string()), copy / "plan.csv", "track of mutated plan #" + std::to_string(i));
+  }
+  const std::vector<std::pair<std::string, json>> files = {
+      {"options", json{{"comfort", {{"lateral_band_hz", {0.0315, 0.2}}, {"tail_duration", 30}}},
+                       {"solver", {{"max_iterations", 3000}, {"tolerance", 1e-8}}},
+                       {"end", {{"fix_offset", true}, {"offset", 0.0}}}}},
+      {"vehicle", json{{"mass", 1650}, {"friction", 0.9}, {"track_width", 1.62}, {"cog_height", 0.6}, {"wheelbase", 2.68}}},
+      {"gains", json{{"stanley", {{"gain", 2.5}}}, {"lqr", {{"q_lateral", 1.0}}}, {"control_dt", 0.01}}}};
+  for (const auto& [kind, base] : files)
+    for (int i = 0; i < 15; ++i) {
+      json doc = base;
+      mutate(doc, rng);
+      const fs::path file = dir / (kind + std::to_string(i) + ".json");
+      write(file, doc.dump());
+      const std::string what = kind + " #" + std::to_string(i) + " " + doc.dump().substr(0, 300);
+      if (kind == "options")
+        check(run("plan --scenario s-bend --objective ma --weight 2 --options " + file.string() + " --out " +
+                  (dir / ("o" + std::to_string(i))).string()),
+              file, what);
+      else
+        check(run("track --plan " + plan.string() + " --" + kind + " " + file.string() + " --out " +
+                  (dir / (kind + "_run" + std::to_string(i))).string()),
+              file, what);
+    }
+}
