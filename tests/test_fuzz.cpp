@@ -170,3 +170,28 @@ TEST(Fuzz, MutatedPlansOptionsVehiclesAndGainsAreTrackedOrRejected) {
               file, what);
     }
 }
+
+TEST(Fuzz, MutatedDriveLogsAndSweepConfigsAreEvaluatedOrRejected) {
+  std::mt19937 rng(2027);
+  const fs::path dir = calmride::test::scratch_dir("fuzz_drives");
+  const fs::path run_dir = dir / "run", log = dir / "log.csv";
+  ASSERT_EQ(run("plan --scenario s-bend --objective ma --weight 2 --out " + run_dir.string()).code, 0);
+  ASSERT_EQ(run("track --plan " + run_dir.string()).code, 0);
+  ASSERT_EQ(run("synth-log --run " + run_dir.string() + " --out " + log.string()).code, 0);
+  const std::string text = slurp(log);
+  for (int i = 0; i < 20; ++i) {
+    const fs::path file = dir / ("log" + std::to_string(i) + ".csv");
+    write(file, mutate_csv(text, rng));
+    check(run("evaluate --log " + file.string() + " --scenario s-bend --out " + (dir / ("e" + std::to_string(i))).string()), file,
+          "evaluate of mutated log #" + std::to_string(i));
+  }
+  const json sweep = {{"scenarios", {"s-bend"}}, {"objectives", {"ma"}}, {"weights", {2.0}}};
+  for (int i = 0; i < 15; ++i) {
+    json doc = sweep;
+    mutate(doc, rng);
+    const fs::path file = dir / ("sweep" + std::to_string(i) + ".json");
+    write(file, doc.dump());
+    check(run("sweep --config " + file.string() + " --out " + (dir / ("s" + std::to_string(i))).string()), file,
+          "sweep #" + std::to_string(i) + " " + doc.dump().substr(0, 300));
+  }
+}
