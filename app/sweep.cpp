@@ -123,6 +123,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
     controllers = strings(t, "controllers", {"stanley"}, {"stanley", "pure-pursuit", "lqr"});
     models = strings(t, "models", {"tire"}, {"raycast", "tire"});
     if (const nlohmann::json* v = t.raw("vehicles")) {
+      if (!v->is_array() || v->empty()) t.fail("vehicles", json_excerpt(*v), "expected a non-empty array of vehicles");
       vehicles.clear();
       for (std::size_t i = 0; i < v->size(); ++i) {
         const JsonFields vf = t.element(*v, i, "vehicles");

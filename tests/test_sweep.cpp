@@ -51,8 +51,12 @@ TEST(Sweep, BadConfigsAreInputErrors) {
   EXPECT_THROW(expand(json{{"weights", {1}}, {"objectvies", {"ms"}}}, "c.json"), InputError);                  // typo
   EXPECT_THROW(expand(json{{"weights", {1}}, {"objectives", {"mse"}}}, "c.json"), InputError);
   EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", {{{"name", "x"}, {"mass", -3}}}}}}}, "c.json"), InputError);
+  // No vehicles, or an object where the list belongs (were 0 runs, or an internal error).
+  EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", json::array()}}}}, "c.json"), InputError);
+  EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", {{"name", "x"}}}}}}, "c.json"), InputError);
   EXPECT_THROW(parse_shard("3/3", "test"), InputError);
   EXPECT_THROW(parse_shard("a/b", "test"), InputError);
+  EXPECT_THROW(parse_shard("0/1/2", "test"), InputError);
 }
 
 TEST(Sweep, EveryRunIsInExactlyOneShard) {
