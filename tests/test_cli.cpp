@@ -1,36 +1,26 @@
 // End-to-end tests of the calmride program: help, exit codes, outputs, errors.
+#include "program.hpp"
 #include "scratch.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <array>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <sys/wait.h>
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out;  // stdout and stderr together
-};
+using Result = calmride::test::ProgramResult;
 
+// calmride with these blank-separated arguments, without a shell.
 Result run(const std::string& args) {
-  const std::string command = std::string(CALMRIDE_BIN) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer;
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) r.out += buffer.data();
-  const int status = ::pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  std::vector<std::string> argv = calmride::test::split_words(args);
+  argv.insert(argv.begin(), CALMRIDE_BIN);
+  return calmride::test::run_program(argv);
 }
 
 fs::path scratch(const std::string& name) {

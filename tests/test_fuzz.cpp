@@ -1,43 +1,33 @@
 // A seeded mutation fuzzer over calmride's input files: scenario JSON, plan.csv,
 // planner options, vehicle parameters and gains, each mutated and fed to the
 // command that reads it. Every case must end with exit code 0, 1 or 2 (never a
-// signal, never a hang: each runs under a 30 s timeout), and a bad input (2)
+// signal, never a hang: each is killed after 30 s), and a bad input (2)
 // must come with an error message naming its file. Deterministic: fixed seed
 // and case counts.
+#include "program.hpp"
 #include "scratch.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <random>
 #include <sstream>
-#include <sys/wait.h>
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
 
-struct Outcome {
-  int code = -1;  // exit code; -1 for a signal
-  std::string out;
-};
+using Outcome = calmride::test::ProgramResult;
 
+// calmride -q with these blank-separated arguments, without a shell, killed after 30 s.
 Outcome run(const std::string& args) {
-  const std::string command = "timeout 30 " + std::string(CALMRIDE_BIN) + " -q " + args + " 2>&1";
-  Outcome r;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer;
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) r.out += buffer.data();
-  const int status = ::pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  std::vector<std::string> argv = calmride::test::split_words("-q " + args);
+  argv.insert(argv.begin(), CALMRIDE_BIN);
+  return calmride::test::run_program(argv, 30.0);
 }
 
 std::string slurp(const fs::path& p) {
@@ -111,6 +101,7 @@ std::string mutate_csv(const std::string& text, std::mt19937& rng) {
 
 // One case: the exit code is 0, 1 or 2; on 2 the message names `file`.
 void check(const Outcome& r, const fs::path& file, const std::string& what) {
+  EXPECT_FALSE(r.timed_out) << what << ": still running after 30 s";
   EXPECT_TRUE(r.code == 0 || r.code == 1 || r.code == 2) << what << ": exit " << r.code << "\n" << r.out;
   if (r.code == 2) {
     EXPECT_NE(r.out.find(file.filename().string()), std::string::npos) << what << " names no file:\n" << r.out;

@@ -14,6 +14,7 @@
 
 #include "test_support.hpp"
 
+#include "program.hpp"
 #include "scratch.hpp"
 
 #include <gtest/gtest.h>
@@ -21,7 +22,6 @@
 #include <fstream>
 #include <limits>
 
-#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -51,15 +51,8 @@ Pixel pixel(const OffscreenContext& c, double x, double y) {
   return {p[2], p[1], p[0]};  // stored B, G, R, A
 }
 
-std::string run_command(const std::string& command) {
-  std::string out;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) return out;
-  std::array<char, 512> buffer;
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) out += buffer.data();
-  ::pclose(pipe);
-  return out;
-}
+// A program's output, run without a shell.
+std::string run_command(const std::string& command) { return test::run_program(test::split_words(command)).out; }
 
 }  // namespace
 
