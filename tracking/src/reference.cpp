@@ -86,11 +86,8 @@ scenarios::Polyline spline_path(const planner::Plan& plan, double max_spacing, s
 }  // namespace
 
 Reference::Reference(const planner::Plan& plan, double max_spacing) : path_(spline_path(plan, max_spacing, waypoint_sample_)) {
-  const std::vector<Eigen::Vector2d>& points = path_.points();
-  std::vector<double> along{0.0};
-  for (std::size_t i = 1; i < points.size(); ++i) along.push_back(along.back() + (points[i] - points[i - 1]).norm());
   for (std::size_t k = 0; k < plan.rows.size(); ++k) {
-    waypoint_s_.push_back(along[waypoint_sample_[k]]);
+    waypoint_s_.push_back(path_.arc_lengths()[waypoint_sample_[k]]);
     times_.push_back(plan.rows[k].t);
     speeds_.push_back(plan.rows[k].v);
   }
@@ -117,10 +114,8 @@ double Reference::planned_speed_at(double s) const {
 }
 
 double Reference::peak_lateral_acceleration(double* where) const {
-  double peak = 0.0, at_s = 0.0, s = 0.0;
-  const std::vector<Eigen::Vector2d>& points = path_.points();
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (i > 0) s += (points[i] - points[i - 1]).norm();
+  double peak = 0.0, at_s = 0.0;
+  for (const double s : path_.arc_lengths()) {
     const double v = planned_speed_at(s), a = v * v * std::abs(path_.curvature_at(s));
     if (a > peak) peak = a, at_s = s;
   }

@@ -34,6 +34,7 @@ class Polyline {
   double curvature_at(double s) const;
   double length() const { return cumulative_.back(); }
   const std::vector<Eigen::Vector2d>& points() const { return points_; }
+  const std::vector<double>& arc_lengths() const { return cumulative_; }  // m, at each point
 
  private:
   std::vector<Eigen::Vector2d> points_;
