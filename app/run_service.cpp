@@ -154,6 +154,7 @@ std::string brief_report(const TrackResult& result, const output::RunDirectory& 
                   "; D_MA planned " + fixed(report.d_ma.planned, 2) + ", achieved " + fixed(report.d_ma.achieved, 2) + "\n" +
                   "verdict       " + (report.feasible ? "feasible" : "infeasible") + "\n";
   for (const std::string& reason : report.reasons) s += "              - " + reason + "\n";
+  for (const std::string& warning : report.warnings) s += "warning       " + warning + "\n";
   s += "written       " + dir.achieved_csv().string() + ", " + dir.wheels_csv().string() + ", " + dir.feasibility_json().string() +
        ", " + dir.vehicle_json().string() + "\n";
   return s;

@@ -296,3 +296,44 @@ TEST(Reference, SteeringHasNoComponentAtTheStationFrequency) {
     }
   }
 }
+
+// A plan whose curvature jumps between stations understates its own lateral
+// acceleration; the verdict says so (a warning), and fails when the continuous
+// path would need more than mu g. A plan along the arcs' centre line does not warn.
+TEST(Feasibility, CurvatureJumpsBetweenStationsAreReported) {
+  const scenarios::Route route =
+      route_of(nlohmann::json::array({{{"type", "line"}, {"length", 60}}, {{"type", "arc"}, {"radius", 80}, {"angle_deg", 40}},
+                                      {{"type", "line"}, {"length", 60}}}),
+               54.0);
+  const vehicle::VehicleParams params;
+  const PlannedLimits smooth = check_planned_limits(centre_plan(route, 15.0), params, 1.0);
+  EXPECT_NEAR(smooth.peak_lateral, 225.0 / 80.0, 0.1);
+  // The road's own curvature step (line to arc) costs the C2 path about 9%.
+  EXPECT_LT(smooth.path_peak_lateral, FeasibilityThresholds{}.max_path_lateral_ratio * smooth.peak_lateral);
+
+  // One waypoint on the straight 0.1 m to the left: a heading kink of about 0.1 rad
+  // over 4 m. The per-segment figure spreads each heading change over one segment.
+  auto spiked = [&](double offset, double speed) {
+    std::vector<double> s, offsets, speeds;
+    for (const scenarios::Station& st : route.stations())
+      s.push_back(st.s), offsets.push_back(std::abs(st.s - 30.0) < 0.5 ? offset : 0.0), speeds.push_back(speed);
+    return planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route));
+  };
+  const planner::Plan mild = spiked(0.05, 10.0);
+  const SimLog log = simulate(mild, params, vehicle::Model::tire, Controller::pure_pursuit, Gains{});
+  const FeasibilityReport r = analyse(mild, route, params, log);
+  EXPECT_GT(r.planned.path_peak_lateral, FeasibilityThresholds{}.max_path_lateral_ratio * r.planned.peak_lateral);
+  EXPECT_LT(r.planned.path_peak_lateral, r.planned.mu_g);
+  EXPECT_NEAR(r.planned.path_peak_lateral_time, 3.0, 0.25);
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_NE(r.warnings.front().find("curvature jumps between stations"), std::string::npos) << r.warnings.front();
+  EXPECT_EQ(to_json(r)["warnings"].size(), 1u);
+
+  const FeasibilityReport fast = analyse(spiked(0.3, 15.0), route, params, SimLog{});
+  EXPECT_GT(fast.planned.path_peak_lateral, fast.planned.mu_g);
+  EXPECT_TRUE(fast.warnings.empty());
+  EXPECT_FALSE(fast.feasible);
+  EXPECT_EQ(std::count_if(fast.reasons.begin(), fast.reasons.end(),
+                          [](const std::string& reason) { return reason.find("the continuous path through the waypoints needs") == 0; }),
+            1);
+}

@@ -23,7 +23,8 @@ double max_abs(const std::vector<double>& v) {
   for (double x : v) m = std::max(m, std::abs(x));
   return m;
 }
-std::string at(double t) { return " (first at t = " + number_text(std::round(t * 100.0) / 100.0) + " s)"; }
+std::string hundredths(double x) { return number_text(std::round(x * 100.0) / 100.0); }
+std::string at(double t) { return " (first at t = " + hundredths(t) + " s)"; }
 
 }  // namespace
 
@@ -73,6 +74,17 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   if (r.planned.over_brake)
     r.reasons.push_back("planned deceleration exceeds the brake limit on " + std::to_string(r.planned.over_brake) + " segments" +
                         at(r.planned.first_over_brake));
+  const double path_limit = th.friction_margin * r.planned.mu_g;
+  if (r.planned.path_peak_lateral > path_limit)
+    r.reasons.push_back("the continuous path through the waypoints needs " + hundredths(r.planned.path_peak_lateral) +
+                        " m/s^2 lateral at the planned speed (t = " + hundredths(r.planned.path_peak_lateral_time) + " s), above " +
+                        hundredths(path_limit) + " m/s^2");
+  else if (r.planned.path_peak_lateral > th.max_path_lateral_ratio * r.planned.peak_lateral &&
+           r.planned.path_peak_lateral > r.planned.peak_lateral + 0.1)  // not on near-straight roads, m/s^2
+    r.warnings.push_back("the continuous path through the waypoints needs " + hundredths(r.planned.path_peak_lateral) +
+                         " m/s^2 lateral at the planned speed (t = " + hundredths(r.planned.path_peak_lateral_time) + " s), " +
+                         hundredths(r.planned.path_peak_lateral / r.planned.peak_lateral) + " x the plan's per-segment peak " +
+                         hundredths(r.planned.peak_lateral) + " m/s^2: its curvature jumps between stations");
   if (r.planned.over_steering)
     r.reasons.push_back("planned curvature exceeds the steering limit on " + std::to_string(r.planned.over_steering) +
                         " segments" + at(r.planned.first_over_steering));
@@ -160,6 +172,7 @@ nlohmann::json to_json(const FeasibilityReport& r) {
   return {
       {"verdict", r.feasible ? "feasible" : "infeasible"},
       {"reasons", r.reasons},
+      {"warnings", r.warnings},
       {"planned_limits",
        {{"mu_g", r.planned.mu_g},
         {"peak_combined_accel", r.planned.peak_combined},

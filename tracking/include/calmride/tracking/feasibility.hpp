@@ -23,6 +23,10 @@ struct FeasibilityThresholds {
   double max_saturation = 0.05;        // fraction of the run, per actuator
   double max_lane_departure = 0.0;     // s with the footprint outside the lane
   double friction_margin = 1.0;        // planned combined acceleration allowed up to margin * mu g
+  // Warn when the continuous path through the waypoints needs more lateral
+  // acceleration than this times the plan's own (per-segment) peak. A curvature
+  // step on the road itself (line into arc) costs the C2 path about 1.09.
+  double max_path_lateral_ratio = 1.15;
 };
 template <class Self, class Visitor, core::FieldsOf<Self, FeasibilityThresholds> = 0>
 void visit_fields(Self& t, Visitor&& v) {
@@ -33,6 +37,7 @@ void visit_fields(Self& t, Visitor&& v) {
   v("max_saturation", t.max_saturation, Rule::non_negative);
   v("max_lane_departure", t.max_lane_departure, Rule::non_negative);
   v("friction_margin", t.friction_margin, Rule::non_negative);
+  v("max_path_lateral_ratio", t.max_path_lateral_ratio, Rule::non_negative);
 }
 // JSON with the same keys (all optional); InputError on unknown keys or bad values.
 FeasibilityThresholds read_thresholds(const std::string& path);
@@ -70,7 +75,8 @@ struct FeasibilityReport {
   double lane_departure_time = 0;              // s
   std::vector<Interval> lane_departures;
   bool feasible = false;
-  std::vector<std::string> reasons;  // why not (empty when feasible)
+  std::vector<std::string> reasons;   // why not (empty when feasible)
+  std::vector<std::string> warnings;  // what the verdict does not fail on but a reader should know
 };
 
 PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& params, double friction_margin);
