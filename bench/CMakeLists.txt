@@ -12,3 +12,6 @@ target_link_libraries(bench_closed_loop PRIVATE calmride_output calmride_trackin
 
 add_executable(vehicle_checks vehicle_checks.cpp)
 target_link_libraries(vehicle_checks PRIVATE calmride_vehicle calmride_warnings)
+
+add_executable(bench_sickness bench_sickness.cpp)
+target_link_libraries(bench_sickness PRIVATE calmride_planner calmride_warnings)

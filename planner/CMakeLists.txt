@@ -7,7 +7,8 @@ add_library(calmride_planner
   src/plan.cpp
   src/integral.cpp
   src/receding.cpp
-  src/derivative_check.cpp)
+  src/derivative_check.cpp
+  src/sickness.cpp)
 target_include_directories(calmride_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(calmride_planner PUBLIC calmride_scenarios Eigen3::Eigen PRIVATE calmride_warnings)

@@ -14,7 +14,7 @@ calmride_test(test_scenarios test_scenarios.cpp test_route.cpp test_mutation.cpp
 calmride_test(test_output test_output.cpp test_core.cpp)
 
 set(CALMRIDE_TEST_LIBS calmride_planner)
-calmride_test(test_planner test_comfort.cpp test_kinematics.cpp test_problem.cpp)
+calmride_test(test_planner test_comfort.cpp test_kinematics.cpp test_problem.cpp test_sickness.cpp)
 target_include_directories(test_planner PRIVATE ${PROJECT_SOURCE_DIR}/planner/src)
 
 set(CALMRIDE_TEST_LIBS calmride_planner_ipopt calmride_output PkgConfig::IPOPT)
