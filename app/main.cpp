@@ -13,6 +13,7 @@
 #include "calmride/scenarios/route.hpp"
 #include "report.hpp"
 #include "run_service.hpp"
+#include "sickness.hpp"
 #include "sweep.hpp"
 #include "tune.hpp"
 
@@ -308,7 +309,26 @@ struct DriveArgs {
   std::string synth_run, synth_out, synth_outage;
   drives::SynthOptions synth;
   std::string eval_log, eval_scenario = scenarios::default_scenario_name, eval_out, eval_compare;
+  std::string sick_run, sick_motion, sick_model = "in1", sick_seat, sick_use = "auto", sick_out;
+  int sick_repeat = 1;
 };
+
+void sickness_command(const DriveArgs& a) {
+  app::SicknessSpec spec;
+  spec.source = kCommandLine;
+  spec.options.model = planner::parse_sickness_model(a.sick_model, kCommandLine);
+  if (!a.sick_seat.empty()) spec.options.seat = app::parse_seat(a.sick_seat, kCommandLine);
+  spec.repeat = a.sick_repeat, spec.use = a.sick_use;
+  if (a.sick_run.empty() == a.sick_motion.empty()) throw InputError(kCommandLine, "--run/--motion", "", "give exactly one of them");
+  if (!a.sick_motion.empty() && a.sick_out.empty()) throw InputError(kCommandLine, "--out", "", "is required with --motion");
+  const fs::path out = a.sick_out.empty() ? fs::path(a.sick_run) : fs::path(a.sick_out);
+  output::check_output_directory(out);
+  const app::SicknessResult r = a.sick_run.empty() ? app::sickness_of_motion_file(a.sick_motion, spec) : app::sickness_of_run(a.sick_run, spec);
+  const fs::path summary = a.sick_run.empty() ? fs::path() : output::RunDirectory(a.sick_run).summary_json();
+  app::write_sickness(out, r, spec, summary);
+  std::cout << app::brief_report(r, spec) << "written       " << (out / "sickness.csv").string() << ", " << (out / "sickness.json").string()
+            << (!summary.empty() && fs::exists(summary) ? ", " + summary.string() + " (sickness)" : "") << "\n";
+}
 
 void add_drive_commands(CLI::App& app, DriveArgs& a) {
   auto* synth_cmd = app.add_subcommand("synth-log", "a realistic GPS + IMU log from a simulated drive (achieved.csv)");
@@ -335,6 +355,17 @@ void add_drive_commands(CLI::App& app, DriveArgs& a) {
   eval_cmd->add_option("--out", a.eval_out, "directory for reconstructed.csv, summary.json and figure_fusion.png")->required();
   eval_cmd->add_option("--compare", a.eval_compare, "a sweep directory: place the drive on its integral planners' trade-off curves");
   eval_cmd->callback([&a] { evaluate_command(a.eval_log, a.eval_scenario, a.eval_out, a.eval_compare); });
+
+  auto* sick_cmd = app.add_subcommand("sickness", "predicted motion sickness incidence (MSI, %) of a run or a head-frame motion");
+  sick_cmd->add_option("--run", a.sick_run, "run directory: its achieved, reconstructed or planned motion")->check(CLI::ExistingDirectory);
+  sick_cmd->add_option("--motion", a.sick_motion, "head-frame motion CSV: t,fx,fy,fz (m/s^2),wx,wy,wz (rad/s)")->check(CLI::ExistingFile);
+  sick_cmd->add_option("--use", a.sick_use, "which motion of the run: auto (achieved, else reconstructed, else planned), achieved, planned, reconstructed")
+      ->capture_default_str();
+  sick_cmd->add_option("--model", a.sick_model, "in1 (Inoue, Liu & Wada 2023) or wada2018")->capture_default_str();
+  sick_cmd->add_option("--seat", a.sick_seat, "head position x,y,z, m, vehicle frame from the centre of mass (default -0.2,-0.37,0.65: front passenger)");
+  sick_cmd->add_option("--repeat", a.sick_repeat, "drive the motion N times back to back (laps)")->capture_default_str();
+  sick_cmd->add_option("--out", a.sick_out, "directory for sickness.csv and sickness.json (default: the run directory)");
+  sick_cmd->callback([&a] { sickness_command(a); });
 }
 
 // The values of the study commands' flags (they live as long as the parser).

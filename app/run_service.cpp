@@ -83,6 +83,7 @@ TrackResult track(const planner::Plan& plan, const scenarios::Route& route, cons
   TrackResult r;
   r.log = tracking::simulate(plan, spec.vehicle, spec.model, spec.controller, spec.gains);
   r.report = tracking::analyse(plan, route, spec.vehicle, r.log, spec.thresholds);
+  if (spec.sickness) r.report.sickness = tracking::compare_sickness(plan, r.log, *spec.sickness, spec.sickness_laps);
   r.report.controller = tracking::to_string(spec.controller);
   r.report.model = vehicle::to_string(spec.model);
   return r;
@@ -153,6 +154,11 @@ std::string brief_report(const TrackResult& result, const output::RunDirectory& 
                   "comfort       D_MS planned " + fixed(report.d_ms.planned, 2) + ", achieved " + fixed(report.d_ms.achieved, 2) +
                   "; D_MA planned " + fixed(report.d_ma.planned, 2) + ", achieved " + fixed(report.d_ma.achieved, 2) + "\n" +
                   "verdict       " + (report.feasible ? "feasible" : "infeasible") + "\n";
+  if (const auto& m = report.sickness)
+    s += "sickness      MSI (" + std::string(planner::to_string(m->options.model)) + ") after the drive planned " +
+         fixed(m->msi_drive.planned, 3) + " %, achieved " + fixed(m->msi_drive.achieved, 3) + " %; after " +
+         std::to_string(m->laps) + " laps planned " + fixed(m->msi_laps.planned, 2) + " %, achieved " +
+         fixed(m->msi_laps.achieved, 2) + " %\n";
   for (const std::string& reason : report.reasons) s += "              - " + reason + "\n";
   for (const std::string& warning : report.warnings) s += "warning       " + warning + "\n";
   s += "written       " + dir.achieved_csv().string() + ", " + dir.wheels_csv().string() + ", " + dir.feasibility_json().string() +

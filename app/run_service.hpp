@@ -65,6 +65,9 @@ struct TrackSpec {
   vehicle::VehicleParams vehicle;
   tracking::Gains gains;
   tracking::FeasibilityThresholds thresholds;
+  // Predicted sickness, planned vs achieved, after the drive and after `sickness_laps` laps (off: nullopt).
+  std::optional<planner::SicknessOptions> sickness = planner::SicknessOptions{};
+  int sickness_laps = 30;
 };
 
 struct TrackResult {

@@ -204,7 +204,8 @@ nlohmann::json execute_run(const RunSpec& run) {
     result.update({{"status", plan.solver.success ? "ok" : "not_converged"}, {"solver_status", plan.solver.status},
                    {"weight_found", plan.weight}, {"travel_time_s", m.travel_time}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma},
                    {"msdv", m.msdv}, {"msdv_iso_wf", m.msdv_iso_wf}, {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay},
-                   {"peak_a", m.peak_a}, {"solve_time_s", plan.solver.solve_time_s}});
+                   {"peak_a", m.peak_a}, {"solve_time_s", plan.solver.solve_time_s},
+                   {"msi_30_laps", planner::final_msi(planner::planned_motion(plan), {}, 30)}});
     if (plan.receding)
       result.update({{"step_ms_median", plan.receding->step_ms_median}, {"step_ms_p99", plan.receding->step_ms_p99},
                      {"realtime_margin", plan.receding->realtime_margin()}, {"fallbacks", plan.receding->fallbacks}});
@@ -214,6 +215,7 @@ nlohmann::json execute_run(const RunSpec& run) {
       track.model = vehicle::parse_model(run.model, spec.source);
       track.controller = tracking::parse_controller(run.controller, spec.source);
       const tracking::FeasibilityReport f = app::track(plan, app::route_of(plan, spec.source), track).report;
+      if (f.sickness) result["achieved_msi_30_laps"] = f.sickness->msi_laps.achieved;
       result.update({{"verdict", f.feasible ? "feasible" : "infeasible"}, {"reason", f.reasons.empty() ? "" : f.reasons.front()},
                      {"rms_lat_error", f.rms_lateral_error}, {"max_lat_error", f.max_lateral_error}, {"rms_speed_error", f.rms_speed_error},
                      {"achieved_d_ms", f.d_ms.achieved}, {"achieved_d_ma", f.d_ma.achieved}, {"max_friction_use", f.max_friction_use}});
@@ -316,7 +318,8 @@ void write_results_csv(const std::vector<nlohmann::json>& results, const fs::pat
       "id", "scenario", "objective", "mode", "tp", "ts", "weight", "target_time", "controller", "model", "vehicle", "status",
       "error", "solver_status", "weight_found", "travel_time_s", "d_ms", "d_ma", "msdv", "msdv_iso_wf", "peak_ax", "peak_ay",
       "peak_a", "solve_time_s", "step_ms_median", "step_ms_p99", "realtime_margin", "fallbacks", "verdict", "reason",
-      "rms_lat_error", "max_lat_error", "rms_speed_error", "achieved_d_ms", "achieved_d_ma", "max_friction_use"};
+      "rms_lat_error", "max_lat_error", "rms_speed_error", "achieved_d_ms", "achieved_d_ma", "max_friction_use",
+      "msi_30_laps", "achieved_msi_30_laps"};
   std::string text;
   for (std::size_t i = 0; i < columns.size(); ++i) text += (i ? "," : "") + columns[i];
   text += "\n";

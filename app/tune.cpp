@@ -180,6 +180,7 @@ TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const 
     for (const vehicle::VehicleParams& car : cars) {
       app::TrackSpec spec;
       spec.controller = o.controller, spec.model = o.model, spec.vehicle = car, spec.gains = with(space, v);
+      spec.sickness.reset();  // not a tuning metric
       const tracking::FeasibilityReport r = app::track(plan, route, spec).report;
       e.metric = std::max(e.metric, metric_of(r, o.metric));
       e.feasible = e.feasible && r.feasible && r.saturation_steer_rate <= 0.0;

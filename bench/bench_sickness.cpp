@@ -34,7 +34,9 @@ int main() {
   }
   std::printf("2 h at 100 Hz (%zu samples): %.3f s (goal <= 0.2 s, %.0fx real time); MSI %.2f %%\n", two_hours.size(), best,
               7200.0 / best, msi);
-  const double fine = predict_sickness(vertical(0.234, 0.2, 7200.0, 0.001), SicknessParams::of(SicknessModel::in1), 0.001).msi.back();
+  SicknessIntegration fine_steps;
+  fine_steps.max_step = 0.001;
+  const double fine = predict_sickness(vertical(0.234, 0.2, 7200.0, 0.001), SicknessParams::of(SicknessModel::in1), fine_steps).msi.back();
   std::printf("same at 1000 Hz and 1 ms steps: MSI %.3f %% (difference %.3f %%-points)\n\n", fine, fine - msi);
 
   struct Case {

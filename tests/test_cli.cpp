@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -39,7 +40,7 @@ void write(const fs::path& p, const std::string& text) { std::ofstream(p) << tex
 }  // namespace
 
 TEST(Cli, HelpAndVersion) {
-  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "track --help", "render --help", "plot --help", "synth-log --help", "evaluate --help", "sweep --help", "merge --help", "report --help", "tune --help", "run --help"}) {
+  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "track --help", "render --help", "plot --help", "synth-log --help", "sickness --help", "evaluate --help", "sweep --help", "merge --help", "report --help", "tune --help", "run --help"}) {
     const Result r = run(args);
     EXPECT_EQ(r.code, 0) << args << "\n" << r.out;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << args;
@@ -154,11 +155,13 @@ TEST(Cli, TrackWritesAchievedLogAndFeasibility) {
   EXPECT_NE(r.out.find("verdict       feasible"), std::string::npos) << r.out;
   const std::string csv = slurp(dir / "achieved.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,lat_error,heading_error,speed_error,friction_use");
+            "t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,lat_error,heading_error,speed_error,friction_use,az");
   EXPECT_TRUE(fs::exists(dir / "wheels.csv"));
   const nlohmann::json f = nlohmann::json::parse(slurp(dir / "feasibility.json"));
   EXPECT_EQ(f["verdict"], "feasible");
   EXPECT_TRUE(f["closed_loop"]["completed"].get<bool>());
+  EXPECT_GT(f["sickness"]["msi_laps_pct"]["achieved"].get<double>(), 0.0);
+  EXPECT_EQ(f["sickness"]["laps"], 30);
   // Same inputs, same bytes.
   const fs::path other = scratch("track2");
   ASSERT_EQ(run("-q track --plan " + dir.string() + " --out " + other.string()).code, 0);
@@ -227,6 +230,76 @@ TEST(Cli, SynthesiseAndEvaluateADrive) {
   const Result bad = run("evaluate --log " + (dir / "bad.csv").string() + " --scenario roundabout --out " + (dir / "eval2").string());
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.out.find("bad.csv"), std::string::npos) << bad.out;
+}
+
+// Predicted sickness of every kind of run: achieved (tracked), planned, a
+// reconstructed human drive of the same car, and a head-frame motion file.
+TEST(Cli, SicknessOfEveryKindOfRun) {
+  const fs::path dir = scratch("sickness");
+  ASSERT_EQ(run("-q plan --scenario roundabout --objective ms --weight 1 --out " + dir.string()).code, 0);
+  const Result planned = run("sickness --run " + dir.string() + " --repeat 40 --out " + (dir / "planned").string());
+  ASSERT_EQ(planned.code, 0) << planned.out;
+  EXPECT_NE(planned.out.find("on the planned motion"), std::string::npos) << planned.out;
+  ASSERT_EQ(run("-q track --plan " + dir.string()).code, 0);
+  const Result achieved = run("sickness --run " + dir.string() + " --repeat 40");
+  ASSERT_EQ(achieved.code, 0) << achieved.out;
+  const nlohmann::json a = nlohmann::json::parse(slurp(dir / "sickness.json"));
+  const nlohmann::json p = nlohmann::json::parse(slurp(dir / "planned" / "sickness.json"));
+  EXPECT_EQ(a["motion"], "achieved");
+  EXPECT_EQ(a["laps"], 40);
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir / "summary.json"))["sickness"], a);  // added to the run's summary
+  const double msi_achieved = a["msi_final"].get<double>(), msi_planned = p["msi_final"].get<double>();
+  EXPECT_GT(msi_planned, 0.5);
+  EXPECT_NEAR(msi_achieved, msi_planned, 0.3 * msi_planned);  // the car drives what was planned, plus roll and pitch
+  EXPECT_TRUE(a["msi_at_min"].contains("10"));
+  const std::string csv = slurp(dir / "sickness.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "t,msi,conflict,sensed_x,sensed_y,sensed_z,internal_x,internal_y,internal_z");
+  // Same inputs, same bytes.
+  ASSERT_EQ(run("-q sickness --run " + dir.string() + " --repeat 40 --out " + (dir / "again").string()).code, 0);
+  EXPECT_EQ(slurp(dir / "again" / "sickness.csv"), csv);
+
+  // The same drive as a GPS + IMU log, reconstructed: planar, without the seat's lever arm and the roll.
+  ASSERT_EQ(run("-q synth-log --run " + dir.string() + " --seed 1 --out " + (dir / "drive.csv").string()).code, 0);
+  const Result eval = run("-q evaluate --log " + (dir / "drive.csv").string() + " --scenario roundabout --out " + (dir / "eval").string());
+  ASSERT_EQ(eval.code, 0) << eval.out;
+  EXPECT_NE(eval.out.find("sickness      MSI (in1)"), std::string::npos) << eval.out;
+  const Result human = run("-q sickness --run " + (dir / "eval").string() + " --repeat 40");
+  ASSERT_EQ(human.code, 0) << human.out;
+  const nlohmann::json h = nlohmann::json::parse(slurp(dir / "eval" / "sickness.json"));
+  EXPECT_EQ(h["motion"], "reconstructed");
+  EXPECT_NEAR(h["msi_final"].get<double>(), msi_achieved, 0.3 * msi_achieved);
+
+  // A head-frame motion file: 10 min of 0.2 Hz vertical oscillation at 0.234 g rms.
+  std::string motion = "t,fx,fy,fz,wx,wy,wz\n";
+  for (int k = 0; k <= 60000; ++k) {
+    const double t = 0.01 * k;
+    motion += std::to_string(t) + ",0,0," + std::to_string(9.80665 + 0.234 * 9.80665 * std::sqrt(2.0) * std::sin(2 * M_PI * 0.2 * t)) + ",0,0,0\n";
+  }
+  write(dir / "motion.csv", motion);
+  const Result head = run("-q sickness --motion " + (dir / "motion.csv").string() + " --out " + (dir / "head").string());
+  ASSERT_EQ(head.code, 0) << head.out;
+  const nlohmann::json m = nlohmann::json::parse(slurp(dir / "head" / "sickness.json"));
+  EXPECT_EQ(m["motion"], "head");
+  EXPECT_GT(m["msi_at_min"]["10"].get<double>(), 5.0);
+
+  // Bad input: exit 2, naming the field; nothing written.
+  const fs::path none = dir / "none";
+  for (const std::string& args : {"sickness --run " + dir.string() + " --use bogus --out " + none.string(),
+                                  "sickness --run " + dir.string() + " --seat 1,2 --out " + none.string(),
+                                  "sickness --run " + dir.string() + " --repeat 0 --out " + none.string(),
+                                  "sickness --run " + dir.string() + " --repeat 100000 --out " + none.string(),
+                                  "sickness --run " + dir.string() + " --model wada2019 --out " + none.string(),
+                                  "sickness --run " + (dir / "head").string() + " --use achieved --out " + none.string(),
+                                  "sickness --motion " + (dir / "motion.csv").string(),
+                                  "sickness --out " + none.string()}) {
+    const Result bad = run(args);
+    EXPECT_EQ(bad.code, 2) << args << "\n" << bad.out;
+    EXPECT_FALSE(fs::exists(none)) << args;
+  }
+  write(dir / "jump.csv", "t,fx,fy,fz,wx,wy,wz\n0,0,0,9.8,0,0,0\n0,0,0,9.8,0,0,0\n");
+  const Result jump = run("sickness --motion " + (dir / "jump.csv").string() + " --out " + none.string());
+  EXPECT_EQ(jump.code, 2);
+  EXPECT_NE(jump.out.find("column t"), std::string::npos) << jump.out;
 }
 
 TEST(Cli, SweepShardsMergeAndReport) {

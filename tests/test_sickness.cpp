@@ -28,7 +28,9 @@ HeadMotion oscillation(const Eigen::Vector3d& axis, double rms_g, double hz, dou
 }
 
 double msi_after(const HeadMotion& m, SicknessModel model = SicknessModel::in1, double max_step = 0.01) {
-  return predict_sickness(m, SicknessParams::of(model), max_step).msi.back();
+  SicknessIntegration integration;
+  integration.max_step = max_step;
+  return predict_sickness(m, SicknessParams::of(model), integration).msi.back();
 }
 
 // ISO 2631-1 Annex D: MSI = MSDV_z / 3 %, MSDV_z = sqrt(integral of Wf-weighted a_z^2 dt).
@@ -147,18 +149,29 @@ TEST(Sickness, HeadMotionFollowsRigidBodyKinematics) {
   EXPECT_NEAR(ht.angular_velocity[50].norm(), 0.0, 1e-12);
 }
 
+// Laps run back to back without a seam: 30 laps of a 69.01 s oscillation that
+// happens to fit whole periods equal one long oscillation, and the summary reads
+// the minutes reached; recording every 0.1 s keeps the end.
 TEST(Sickness, RepeatedLapsAreContinuousAndSummaryReadsTheMinutes) {
-  const HeadMotion lap = oscillation(Eigen::Vector3d::UnitZ(), 0.2, 0.2, 69.0, 0.01);
-  const HeadMotion laps = repeat(lap, 30);
-  ASSERT_EQ(laps.size(), 30 * lap.size());
-  for (std::size_t k = 1; k < laps.size(); ++k) ASSERT_NEAR(laps.t[k] - laps.t[k - 1], 0.01, 1e-9) << k;
-  const SicknessTrace tr = predict_sickness(laps, SicknessParams::of(SicknessModel::in1));
+  const HeadMotion lap = oscillation(Eigen::Vector3d::UnitZ(), 0.2, 0.2, 70.0 - 0.01, 0.01);  // 14 whole periods with the seam
+  const HeadMotion whole = oscillation(Eigen::Vector3d::UnitZ(), 0.2, 0.2, 30 * 70.0 - 0.01, 0.01);
+  SicknessIntegration laps;
+  laps.laps = 30;
+  const SicknessTrace tr = predict_sickness(lap, SicknessParams::of(SicknessModel::in1), laps);
+  const SicknessTrace ref = predict_sickness(whole, SicknessParams::of(SicknessModel::in1));
+  ASSERT_EQ(tr.t.size(), ref.t.size());
+  EXPECT_NEAR(tr.t.back(), ref.t.back(), 1e-6);
+  EXPECT_NEAR(tr.msi.back(), ref.msi.back(), 1e-6 * ref.msi.back());
   const SicknessSummary s = summarise(tr);
-  ASSERT_EQ(s.msi_at_min.size(), 2u);  // 10 and 30 min reached in 34.5 min, not 60
+  ASSERT_EQ(s.msi_at_min.size(), 2u);  // 10 and 30 min reached in 35 min, not 60
   EXPECT_EQ(s.msi_at_min[1].first, 30);
   EXPECT_GT(s.msi_at_min[1].second, s.msi_at_min[0].second);
-  EXPECT_NEAR(s.duration, 30 * 69.01 - 0.01, 1e-6);
+  EXPECT_NEAR(s.duration, 30 * 70.0 - 0.01, 1e-6);
   EXPECT_EQ(s.msi_final, tr.msi.back());
   EXPECT_GE(s.msi_peak, s.msi_final);
+  laps.record_period = 0.1;
+  const SicknessTrace sparse = predict_sickness(lap, SicknessParams::of(SicknessModel::in1), laps);
+  EXPECT_NEAR(static_cast<double>(sparse.t.size()), 21000.0, 2.0);
+  EXPECT_EQ(sparse.t.back(), tr.t.back());
+  EXPECT_EQ(sparse.msi.back(), tr.msi.back());
 }
-

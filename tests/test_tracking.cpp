@@ -114,7 +114,30 @@ TEST(Tracking, RunsAreByteIdentical) {
   const std::string b = output::achieved_table(simulate(plan, {}, vehicle::Model::tire, Controller::stanley, Gains{})).text();
   EXPECT_EQ(a, b);
   EXPECT_EQ(a.substr(0, a.find('\n')),
-            "t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,lat_error,heading_error,speed_error,friction_use");
+            "t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,lat_error,heading_error,speed_error,friction_use,az");
+}
+
+// A log written before achieved.csv had az gets it from second differences of z.
+TEST(Tracking, LogsWithoutVerticalAccelerationDeriveItFromHeight) {
+  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 30}},
+                                                                 {{"type", "arc"}, {"radius", 20}, {"angle_deg", -90}}}), 36.0);
+  const SimLog log = simulate(centre_plan(route, 10.0), {}, vehicle::Model::raycast, Controller::stanley, Gains{});
+  std::string text = output::achieved_table(log).text(), old;
+  for (std::size_t start = 0; start < text.size();) {  // drop the last column
+    const std::size_t end = text.find('\n', start);
+    const std::string line = text.substr(start, end - start);
+    old += line.substr(0, line.rfind(',')) + "\n";
+    start = end + 1;
+  }
+  const fs::path dir = test::scratch_dir();
+  std::ofstream(dir / "achieved.csv") << old;
+  const SimLog back = output::RunDirectory(dir).read_log();
+  ASSERT_EQ(back.rows.size(), log.rows.size());
+  double diff = 0.0, size = 0.0;
+  for (std::size_t k = 20; k + 1 < log.rows.size(); ++k)
+    diff += std::pow(back.rows[k].az - log.rows[k].az, 2), size += std::pow(log.rows[k].az, 2);
+  EXPECT_GT(size, 0.0);
+  EXPECT_LT(std::sqrt(diff), 0.5 * std::sqrt(size)) << std::sqrt(diff) << " vs " << std::sqrt(size);
 }
 
 TEST(PlanFiles, MissingColumnsAndNonIncreasingTimeAreInputErrors) {

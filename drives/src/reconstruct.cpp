@@ -1,4 +1,5 @@
 #include "calmride/drives/drive_log.hpp"
+#include "calmride/planner/sickness.hpp"
 
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
@@ -153,6 +154,12 @@ Reconstruction reconstruct(const DriveLog& raw, const scenarios::Route& route, c
     series.ay.push_back(r.ay[i]);
   }
   r.metrics = planner::evaluate_comfort(series, comfort);
+  auto drive = [&](const std::vector<double>& v) {
+    return std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(i_start), v.begin() + static_cast<std::ptrdiff_t>(i_end) + 1);
+  };
+  const planner::VehicleMotion motion = planner::planar_motion(drive(r.t), drive(r.heading), drive(r.ax), drive(r.ay));
+  r.msi_drive = planner::final_msi(motion, {}, 1);
+  r.msi_30_laps = planner::final_msi(motion, {}, 30);
   return r;
 }
 
@@ -161,7 +168,7 @@ nlohmann::json summary_json(const Reconstruction& r, const std::string& scenario
   return {{"scenario", scenario}, {"log", log}, {"travel_time_s", r.t_end - r.t_start}, {"t_start_s", r.t_start},
           {"t_end_s", r.t_end}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma}, {"msdv", m.msdv}, {"msdv_iso_wf", m.msdv_iso_wf},
           {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay}, {"peak_a", m.peak_a}, {"gps_outages", r.outages},
-          {"filled_fixes", r.filled_fixes}};
+          {"filled_fixes", r.filled_fixes}, {"sickness", {{"model", "in1"}, {"msi_drive_pct", r.msi_drive}, {"msi_30_laps_pct", r.msi_30_laps}}}};
 }
 
 std::string brief_report(const Reconstruction& r, const std::string& scenario) {
@@ -169,7 +176,8 @@ std::string brief_report(const Reconstruction& r, const std::string& scenario) {
   return "drive         " + scenario + ": travel time " + core::fixed(r.t_end - r.t_start, 2) + " s, " + std::to_string(r.outages) +
          " GPS outage(s), " + std::to_string(r.filled_fixes) + " fixes interpolated\n" + "comfort       D_MS " + core::fixed(m.d_ms, 2) +
          ", D_MA " + core::fixed(m.d_ma, 2) + " m^2/s^3, MSDV " + core::fixed(m.msdv, 3) + ", ISO Wf " + core::fixed(m.msdv_iso_wf, 3) +
-         " m/s^1.5; peaks ax " + core::fixed(m.peak_ax, 2) + ", ay " + core::fixed(m.peak_ay, 2) + " m/s^2\n";
+         " m/s^1.5; peaks ax " + core::fixed(m.peak_ax, 2) + ", ay " + core::fixed(m.peak_ay, 2) + " m/s^2\n" +
+         "sickness      MSI (in1) after the drive " + core::fixed(r.msi_drive, 3) + " %, after 30 laps " + core::fixed(r.msi_30_laps, 2) + " %\n";
 }
 
 core::CsvTable reconstruction_table(const Reconstruction& r) {

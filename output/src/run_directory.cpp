@@ -4,6 +4,7 @@
 #include "calmride/core/json_fields.hpp"
 #include "calmride/output/files.hpp"
 
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -42,7 +43,7 @@ const std::vector<std::pair<const char*, double LogRow::*>>& achieved_fields() {
       {"roll", &LogRow::roll}, {"pitch", &LogRow::pitch}, {"v", &LogRow::v}, {"ax", &LogRow::ax}, {"ay", &LogRow::ay},
       {"yaw_rate", &LogRow::yaw_rate}, {"steer", &LogRow::steer}, {"drive_force", &LogRow::drive_force},
       {"brake_force", &LogRow::brake_force}, {"lat_error", &LogRow::lat_error}, {"heading_error", &LogRow::heading_error},
-      {"speed_error", &LogRow::speed_error}, {"friction_use", &LogRow::friction_use}};
+      {"speed_error", &LogRow::speed_error}, {"friction_use", &LogRow::friction_use}, {"az", &LogRow::az}};
   return fields;
 }
 
@@ -193,19 +194,27 @@ core::CsvTable wheels_table(const SimLog& log) {
 bool RunDirectory::tracked() const { return std::filesystem::exists(achieved_csv()); }
 
 SimLog RunDirectory::read_log() const {
-  const std::vector<std::string> names = achieved_columns();
+  std::vector<std::string> names = achieved_columns();
+  names.pop_back();  // az: logs written before it existed get it from z
   SimLog log;
   const core::NumericCsv a = core::read_numeric_csv(achieved_csv(), names);
   std::vector<std::size_t> c;
   for (const std::string& name : names) c.push_back(a.index(name));
+  const std::optional<std::size_t> az = a.find("az");
   for (std::size_t k = 0; k < a.rows.size(); ++k) {
     LogRow r;
     for (std::size_t i = 0; i < c.size(); ++i) r.*achieved_fields()[i].second = a.rows[k][c[i]];
+    if (az) r.az = a.rows[k][*az];
     if (!log.rows.empty() && !(r.t > log.rows.back().t))
       throw InputError(achieved_csv().string(), "row " + std::to_string(a.lines[k]) + ", column t", number_text(r.t),
                        "time must increase from row to row");
     log.rows.push_back(r);
   }
+  if (!az)  // second differences of the height
+    for (std::size_t k = 1; k + 1 < log.rows.size(); ++k) {
+      const LogRow &p = log.rows[k - 1], &q = log.rows[k], &n = log.rows[k + 1];
+      log.rows[k].az = ((n.z - q.z) / (n.t - q.t) - (q.z - p.z) / (q.t - p.t)) / (0.5 * (n.t - p.t));
+    }
   if (std::filesystem::exists(wheels_csv())) {
     const core::NumericCsv w = core::read_numeric_csv(wheels_csv(), wheels_columns());
     if (w.rows.size() != log.rows.size())

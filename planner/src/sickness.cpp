@@ -117,17 +117,6 @@ void HeadMotion::add(double time, const Eigen::Vector3d& f, const Eigen::Vector3
   angular_velocity.push_back(w);
 }
 
-HeadMotion repeat(const HeadMotion& motion, int n) {
-  if (motion.size() < 2 || n <= 1) return motion;
-  const double period = motion.t[1] - motion.t[0];
-  const double lap = motion.t.back() - motion.t.front() + period;
-  HeadMotion out;
-  for (int i = 0; i < n; ++i)
-    for (std::size_t k = 0; k < motion.size(); ++k)
-      out.add(motion.t[k] + i * lap, motion.specific_force[k], motion.angular_velocity[k]);
-  return out;
-}
-
 Eigen::Vector3d default_seat() { return {-0.2, -0.37, 0.65}; }
 
 HeadMotion head_motion(const VehicleMotion& v, const Eigen::Vector3d& seat) {
@@ -154,41 +143,101 @@ HeadMotion head_motion(const VehicleMotion& v, const Eigen::Vector3d& seat) {
   return out;
 }
 
-SicknessTrace predict_sickness(const HeadMotion& motion, const SicknessParams& m, double max_step) {
+VehicleMotion planned_motion(const Plan& plan, double period) {
+  if (plan.rows.size() < 2) throw std::invalid_argument("planned_motion: a plan needs two rows");
+  VehicleMotion m;
+  const double start = plan.rows.front().t, end = plan.rows.back().t;
+  std::size_t k = 0;
+  for (long j = 0;; ++j) {
+    const double t = std::min(start + static_cast<double>(j) * period, end);
+    while (k + 2 < plan.rows.size() && plan.rows[k + 1].t <= t) ++k;
+    const PlanRow &r = plan.rows[k], &next = plan.rows[k + 1];
+    const double v_mean = 0.5 * (r.v + next.v);
+    m.t.push_back(t);
+    m.heading.push_back(r.heading), m.roll.push_back(0.0), m.pitch.push_back(0.0);
+    m.yaw_rate.push_back(v_mean * r.curvature);
+    m.acceleration.emplace_back(r.ax, r.ay, 0.0);
+    if (t >= end) break;
+  }
+  return m;
+}
+
+VehicleMotion planar_motion(const std::vector<double>& t, const std::vector<double>& heading, const std::vector<double>& ax,
+                            const std::vector<double>& ay) {
+  const std::size_t n = t.size();
+  if (heading.size() != n || ax.size() != n || ay.size() != n) throw std::invalid_argument("planar_motion: series differ in length");
+  if (n < 2) throw std::invalid_argument("planar_motion: needs at least two samples");
+  std::vector<double> unwrapped(heading);
+  for (std::size_t k = 1; k < n; ++k)
+    unwrapped[k] = unwrapped[k - 1] + std::remainder(heading[k] - heading[k - 1], core::kTwoPi);
+  VehicleMotion m;
+  m.t = t, m.heading = heading, m.yaw_rate = rate_of(t, unwrapped);
+  m.roll.assign(n, 0.0), m.pitch.assign(n, 0.0);
+  for (std::size_t k = 0; k < n; ++k) m.acceleration.emplace_back(ax[k], ay[k], 0.0);
+  return m;
+}
+
+SicknessTrace predict_sickness(const HeadMotion& motion, const SicknessParams& m, const SicknessIntegration& in) {
   const std::size_t n = motion.size();
   if (n < 2 || motion.specific_force.size() != n || motion.angular_velocity.size() != n)
     throw std::invalid_argument("predict_sickness: needs at least two samples of each input");
-  if (!(max_step > 0.0)) throw std::invalid_argument("predict_sickness: max_step must be positive");
+  if (!(in.max_step > 0.0) || in.laps < 1 || !(in.record_period >= 0.0))
+    throw std::invalid_argument("predict_sickness: max_step must be positive, laps at least 1, record_period non-negative");
+  for (std::size_t k = 0; k + 1 < n; ++k)
+    if (!(motion.t[k + 1] > motion.t[k])) throw std::invalid_argument("predict_sickness: time must increase");
+  const double lap_length = motion.t.back() - motion.t.front() + (motion.t[1] - motion.t[0]);
   SicknessTrace out;
-  out.t = motion.t;
-  out.msi.reserve(n), out.conflict.reserve(n), out.sensed_vertical.reserve(n), out.internal_vertical.reserve(n);
   State x = rest_state(motion.specific_force[0], motion.angular_velocity[0], m);
-  auto record = [&] {
+  double next_record = motion.t.front();
+  auto record = [&](double t, bool last) {
+    if (t < next_record - 1e-9 && !last) return;
+    next_record = t + in.record_period;
+    out.t.push_back(t);
     out.msi.push_back(m.p * x.lag2);
     out.conflict.push_back((x.sensed_vertical - x.internal_vertical).norm());
     out.sensed_vertical.push_back(x.sensed_vertical);
     out.internal_vertical.push_back(x.internal_vertical);
   };
-  record();
-  for (std::size_t k = 0; k + 1 < n; ++k) {
-    const double span = motion.t[k + 1] - motion.t[k];
-    if (!(span > 0.0)) throw std::invalid_argument("predict_sickness: time must increase");
-    const int steps = static_cast<int>(std::ceil(span / max_step - 1e-9));
+  // Inputs linear from sample a to sample b over `span` s, in RK4 sub-steps.
+  auto advance = [&](std::size_t a, std::size_t b, double span) {
+    const int steps = static_cast<int>(std::ceil(span / in.max_step - 1e-9));
     const double h = span / steps;
-    const V3 f0 = motion.specific_force[k], df = (motion.specific_force[k + 1] - f0) / span;
-    const V3 w0 = motion.angular_velocity[k], dw = (motion.angular_velocity[k + 1] - w0) / span;
+    const V3 f0 = motion.specific_force[a], df = (motion.specific_force[b] - f0) / span;
+    const V3 w0 = motion.angular_velocity[a], dw = (motion.angular_velocity[b] - w0) / span;
     for (int i = 0; i < steps; ++i) {
-      const double a = i * h, mid = a + 0.5 * h, b = a + h;
-      const State k1 = derivative(x, f0 + a * df, w0 + a * dw, m);
+      const double start = i * h, mid = start + 0.5 * h, end = start + h;
+      const State k1 = derivative(x, f0 + start * df, w0 + start * dw, m);
       const State k2 = derivative(x + k1 * (0.5 * h), f0 + mid * df, w0 + mid * dw, m);
       const State k3 = derivative(x + k2 * (0.5 * h), f0 + mid * df, w0 + mid * dw, m);
-      const State k4 = derivative(x + k3 * h, f0 + b * df, w0 + b * dw, m);
+      const State k4 = derivative(x + k3 * h, f0 + end * df, w0 + end * dw, m);
       x = x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
       x.gravity *= core::kGravity / x.gravity.norm();  // a rotation keeps its length
     }
-    record();
+  };
+  record(motion.t.front(), false);
+  for (int lap = 0; lap < in.laps; ++lap) {
+    const double offset = lap * lap_length;
+    if (lap > 0) {  // from the previous lap's last sample to this one's first
+      advance(n - 1, 0, motion.t[1] - motion.t[0]);
+      record(motion.t.front() + offset, false);
+    }
+    for (std::size_t k = 0; k + 1 < n; ++k) {
+      advance(k, k + 1, motion.t[k + 1] - motion.t[k]);
+      record(motion.t[k + 1] + offset, lap + 1 == in.laps && k + 2 == n);
+    }
   }
   return out;
+}
+
+SicknessTrace predict_sickness(const VehicleMotion& motion, const SicknessOptions& options, const SicknessIntegration& integration) {
+  return predict_sickness(head_motion(motion, options.seat), SicknessParams::of(options.model), integration);
+}
+
+double final_msi(const VehicleMotion& motion, const SicknessOptions& options, int laps) {
+  SicknessIntegration integration;
+  integration.laps = laps;
+  integration.record_period = 1e300;  // the first and the last sample only
+  return predict_sickness(motion, options, integration).msi.back();
 }
 
 SicknessSummary summarise(const SicknessTrace& trace) {

@@ -56,7 +56,7 @@ namespace {
 
 Eigen::Vector3d world_velocity(const vehicle::State& s) {
   return {s.speed * std::cos(s.heading) - s.lateral_speed * std::sin(s.heading),
-          s.speed * std::sin(s.heading) + s.lateral_speed * std::cos(s.heading), 0.0};
+          s.speed * std::sin(s.heading) + s.lateral_speed * std::cos(s.heading), s.vertical_speed};
 }
 
 // The stop rules, checked at every log sample.
@@ -160,6 +160,7 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
       // Mean acceleration over the log interval, in the chassis frame (gravity-free).
       r.ax = accel.x() * std::cos(s.heading) + accel.y() * std::sin(s.heading);
       r.ay = -accel.x() * std::sin(s.heading) + accel.y() * std::cos(s.heading);
+      r.az = accel.z();
       r.yaw_rate = s.yaw_rate, r.steer = s.steer, r.drive_force = s.drive_force, r.brake_force = s.brake_force;
       const scenarios::PathErrors e = ref.path().errors_near(cog, s.heading, hint, 5, 40);
       r.lat_error = e.lateral, r.heading_error = e.heading, r.speed_error = s.speed - sample.v;
@@ -189,6 +190,16 @@ planner::AccelerationSeries achieved_series(const SimLog& log) {
     s.ay.push_back(log.rows[k].ay);
   }
   return s;
+}
+
+planner::VehicleMotion achieved_motion(const SimLog& log) {
+  planner::VehicleMotion m;
+  for (const LogRow& r : log.rows) {
+    m.t.push_back(r.t), m.heading.push_back(r.heading), m.roll.push_back(r.roll), m.pitch.push_back(r.pitch);
+    m.yaw_rate.push_back(r.yaw_rate);
+    m.acceleration.emplace_back(r.ax, r.ay, r.az);
+  }
+  return m;
 }
 
 }  // namespace calmride::tracking

@@ -165,11 +165,21 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   return r;
 }
 
+SicknessComparison compare_sickness(const planner::Plan& plan, const SimLog& log, const planner::SicknessOptions& options, int laps) {
+  SicknessComparison c;
+  c.options = options, c.laps = laps;
+  const planner::VehicleMotion planned = planner::planned_motion(plan), achieved = achieved_motion(log);
+  auto msi = [&](const planner::VehicleMotion& m, int n) { return m.t.size() < 2 ? 0.0 : planner::final_msi(m, options, n); };
+  c.msi_drive = {msi(planned, 1), msi(achieved, 1)};
+  c.msi_laps = {msi(planned, laps), msi(achieved, laps)};
+  return c;
+}
+
 nlohmann::json to_json(const FeasibilityReport& r) {
   auto pair = [](const ComfortComparison& c) { return nlohmann::json{{"planned", c.planned}, {"achieved", c.achieved}}; };
   nlohmann::json departures = nlohmann::json::array();
   for (const Interval& i : r.lane_departures) departures.push_back({{"begin_s", i.begin}, {"end_s", i.end}});
-  return {
+  nlohmann::json out = {
       {"verdict", r.feasible ? "feasible" : "infeasible"},
       {"reasons", r.reasons},
       {"warnings", r.warnings},
@@ -204,6 +214,15 @@ nlohmann::json to_json(const FeasibilityReport& r) {
        {{"d_ms", pair(r.d_ms)}, {"d_ma", pair(r.d_ma)}, {"msdv", pair(r.msdv)}, {"peak_ax", pair(r.peak_ax)},
         {"peak_ay", pair(r.peak_ay)}, {"peak_a", pair(r.peak_a)}, {"travel_time_s", pair(r.travel_time)}}},
   };
+  if (r.sickness) {
+    const SicknessComparison& s = *r.sickness;
+    out["sickness"] = {{"model", planner::to_string(s.options.model)},
+                       {"seat_m", {s.options.seat.x(), s.options.seat.y(), s.options.seat.z()}},
+                       {"laps", s.laps},
+                       {"msi_drive_pct", pair(s.msi_drive)},
+                       {"msi_laps_pct", pair(s.msi_laps)}};
+  }
+  return out;
 }
 
 }  // namespace calmride::tracking

@@ -186,6 +186,7 @@ struct Vehicle::Impl {
     state.roll = roll_angle;
     state.speed = level_speed();
     state.lateral_speed = v.dot(left);
+    state.vertical_speed = v.z();
     state.ax = accel.dot(forward);
     state.ay = accel.dot(left);
     state.yaw_rate = chassis->getAngularVelocity().dot(b.getColumn(2));

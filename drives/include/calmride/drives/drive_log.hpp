@@ -61,6 +61,8 @@ struct Reconstruction {
   int outages = 0, filled_fixes = 0;
   double t_start = 0, t_end = 0;  // when the car passes the route's start and end
   planner::ComfortMetrics metrics;  // between t_start and t_end, tail included
+  // Predicted sickness (IN1, default seat) after the drive and after 30 laps of it, %.
+  double msi_drive = 0.0, msi_30_laps = 0.0;
 };
 
 Reconstruction reconstruct(const DriveLog& log, const scenarios::Route& route, const KalmanSettings& settings = {},

@@ -7,6 +7,8 @@
 // (reads +9.81 on z upright at rest, m/s^2) and angular velocity w (rad/s).
 // Integration: classical RK4 on all 23 states with the inputs linear between
 // samples, in sub-steps of at most `max_step`.
+#include "calmride/planner/plan.hpp"
+
 #include <Eigen/Core>
 
 #include <string>
@@ -35,9 +37,6 @@ struct HeadMotion {
   void add(double time, const Eigen::Vector3d& f, const Eigen::Vector3d& w);
   std::size_t size() const { return t.size(); }
 };
-// `motion` driven n times back to back (laps): each copy starts one sample
-// period after the previous one ends.
-HeadMotion repeat(const HeadMotion& motion, int n);
 
 // The vehicle's motion at its centre of mass, sampled (a drive log or a plan).
 struct VehicleMotion {
@@ -50,16 +49,40 @@ struct VehicleMotion {
 // mass): angular velocity from the Euler-angle rates, specific force with the
 // lever-arm terms w' x r + w x (w x r). The head is fixed to the chassis (no head tilt).
 HeadMotion head_motion(const VehicleMotion& vehicle, const Eigen::Vector3d& seat);
+// The plan's motion as the planner models it, sampled every `period` s: per
+// segment constant a_x, a_y and yaw rate v_mean kappa; level (no roll, pitch, a_z).
+VehicleMotion planned_motion(const Plan& plan, double period = 0.01);
+// A level drive from heading (rad) and vehicle-frame a_x, a_y (m/s^2) samples,
+// its yaw rate from the heading's central differences (a reconstructed human drive).
+VehicleMotion planar_motion(const std::vector<double>& t, const std::vector<double>& heading, const std::vector<double>& ax,
+                            const std::vector<double>& ay);
 // Front passenger of a left-hand-drive car: 0.2 m behind, 0.37 m right of and
 // 0.65 m above the centre of mass (documented in docs/SICKNESS.md).
 Eigen::Vector3d default_seat();
 
 struct SicknessTrace {
-  std::vector<double> t, msi;                           // s, % (at the input samples)
+  std::vector<double> t, msi;                           // s, % (at the recorded samples)
   std::vector<double> conflict;                         // |v_s - v^_s|, m/s^2
   std::vector<Eigen::Vector3d> sensed_vertical, internal_vertical;  // v_s, v^_s, m/s^2
 };
-SicknessTrace predict_sickness(const HeadMotion& motion, const SicknessParams& params, double max_step = 0.01);
+struct SicknessIntegration {
+  // The motion driven `laps` times back to back; each lap starts one sample
+  // period (the first one's) after the previous one ends.
+  int laps = 1;
+  double max_step = 0.01;       // s, RK4 sub-step
+  double record_period = 0.0;   // s between recorded samples (0: every input sample)
+};
+// Throws std::invalid_argument on fewer than two samples or non-increasing time.
+SicknessTrace predict_sickness(const HeadMotion& motion, const SicknessParams& params, const SicknessIntegration& integration = {});
+
+// What every drive is scored with: the model and where the passenger sits.
+struct SicknessOptions {
+  SicknessModel model = SicknessModel::in1;
+  Eigen::Vector3d seat = default_seat();  // m, vehicle frame from the centre of mass
+};
+SicknessTrace predict_sickness(const VehicleMotion& motion, const SicknessOptions& options, const SicknessIntegration& integration = {});
+// MSI at the end of `laps` laps of the motion, %.
+double final_msi(const VehicleMotion& motion, const SicknessOptions& options, int laps = 1);
 
 struct SicknessSummary {
   double msi_final = 0.0, msi_peak = 0.0;  // %

@@ -6,6 +6,8 @@
 #include "calmride/tracking/gains.hpp"
 #include "calmride/vehicle/vehicle.hpp"
 
+#include "calmride/planner/sickness.hpp"
+
 #include <array>
 #include <string>
 #include <vector>
@@ -25,6 +27,7 @@ void validate(const SimOptions& options, const std::string& source);
 
 struct LogRow {
   double t = 0, x = 0, y = 0, z = 0, heading = 0, roll = 0, pitch = 0, v = 0, ax = 0, ay = 0, yaw_rate = 0;
+  double az = 0;  // m/s^2, vertical (world z), gravity-free, mean over the log interval
   double steer = 0, drive_force = 0, brake_force = 0;
   double lat_error = 0, heading_error = 0, speed_error = 0, along_error = 0;
   double friction_use = 0;  // the largest of the four wheels
@@ -53,5 +56,7 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
 // The achieved accelerations as a series: step k runs from row k-1 to row k
 // with that interval's mean accelerations (the log's ax, ay at row k).
 planner::AccelerationSeries achieved_series(const SimLog& log);
+// The logged 6-DOF motion at the centre of mass, for the sickness model.
+planner::VehicleMotion achieved_motion(const SimLog& log);
 
 }  // namespace calmride::tracking

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,16 @@ struct ComfortComparison {
   double planned = 0.0, achieved = 0.0;
 };
 
+// Predicted motion sickness incidence, planned vs achieved: after the drive and
+// after the drive repeated `laps` times back to back.
+struct SicknessComparison {
+  planner::SicknessOptions options;
+  int laps = 0;
+  ComfortComparison msi_drive, msi_laps;  // %
+};
+SicknessComparison compare_sickness(const planner::Plan& plan, const SimLog& log, const planner::SicknessOptions& options = {},
+                                    int laps = 30);
+
 struct FeasibilityReport {
   PlannedLimits planned;
   bool tracked = false;
@@ -70,6 +81,7 @@ struct FeasibilityReport {
   double rms_lateral_error = 0, max_lateral_error = 0, rms_heading_error = 0, max_heading_error = 0;
   double rms_speed_error = 0, max_speed_error = 0;
   ComfortComparison d_ms, d_ma, msdv, peak_ax, peak_ay, peak_a, travel_time;
+  std::optional<SicknessComparison> sickness;  // when asked for (compare_sickness)
   double saturation_steer = 0, saturation_steer_rate = 0, saturation_drive = 0, saturation_brake = 0;  // fractions of time
   double max_friction_use = 0, skid_time = 0;  // -, s with friction use >= 0.99
   double lane_departure_time = 0;              // s

@@ -32,6 +32,7 @@ struct State {
   double heading = 0.0, roll = 0.0, pitch = 0.0;  // rad (yaw about z, roll about x, pitch about y)
   double speed = 0.0;              // m/s, forward (vehicle x)
   double lateral_speed = 0.0;      // m/s, vehicle y
+  double vertical_speed = 0.0;     // m/s, world z
   double ax = 0.0, ay = 0.0;       // m/s^2, chassis frame, gravity removed (from the change of velocity over the last step)
   double yaw_rate = 0.0;           // rad/s
   double steer = 0.0;              // rad, actual road-wheel angle
