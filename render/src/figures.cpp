@@ -73,7 +73,8 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
                                {"frequency-weighted accelerations (planned)", "t (s)", "a_w (m/s²)", {}, true},
                                {"lateral offset from the lane centre", "t (s)", "y (m, + left)", {}, true},
                                {"lateral tracking error", "t (s)", "e_y (m)", {}, true},
-                               {"friction use (largest wheel)", "t (s)", "|F| / (μ F_z)", {}, true}};
+                               {"friction use (largest wheel)", "t (s)", "|F| / (μ F_z)", {}, true},
+                               {"predicted motion sickness incidence (IN1, one drive)", "t (s)", "MSI (%)", {}, true}};
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const RunData& run = runs[r];
     const Colour plan_c = colours[r % 4][0], real_c = colours[r % 4][1];
@@ -85,6 +86,7 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
     panels[3].series.push_back(series(tag + "a_x,w", p.t, p.ax_w, plan_c, 1.4));
     panels[3].series.push_back(series(tag + "a_y,w", p.t, p.ay_w, plan_c, 1.4, true));
     panels[4].series.push_back(series(tag + "planned", p.t, p.offset, plan_c, 1.4));
+    panels[7].series.push_back(series(tag + "planned", p.msi_t, p.msi, plan_c, 1.4));
     if (!a.t.empty()) {
       panels[0].series.push_back(series(tag + "achieved", a.t, a.v, real_c, 1.0));
       panels[1].series.push_back(series(tag + "achieved", a.t, a.ax, real_c, 0.8));
@@ -92,6 +94,7 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
       if (!a.offset.empty()) panels[4].series.push_back(series(tag + "achieved", a.t, a.offset, real_c, 1.0));
       panels[5].series.push_back(series(tag + "achieved", a.t, a.lat_error, real_c, 1.0));
       panels[6].series.push_back(series(tag + "achieved", a.t, a.friction_use, real_c, 1.0));
+      panels[7].series.push_back(series(tag + "achieved", a.msi_t, a.msi, real_c, 1.0));
     }
   }
   panels.erase(std::remove_if(panels.begin(), panels.end(), [](const Panel& p) { return p.series.empty(); }), panels.end());

@@ -150,7 +150,19 @@ void draw_curves(cairo_t* cr, const Panel& panel, const PanelFrame& f) {
   cairo_restore(cr);
 }
 
-// Legend, top right inside the plot area.
+// Data points of the panel inside a device-space box.
+std::size_t points_inside(const Panel& panel, const PanelFrame& f, const Rect& box) {
+  std::size_t n = 0;
+  for (const Series& s : panel.series)
+    for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+      const double px = f.to_x(s.x[i]), py = f.to_y(s.y[i]);
+      n += px >= box.x && px <= box.x + box.w && py >= box.y && py <= box.y + box.h;
+    }
+  return n;
+}
+
+// Legend inside the plot area, in the corner that covers the fewest data points
+// (top right first on ties).
 void draw_legend(cairo_t* cr, const Panel& panel, const PanelFrame& f, double font) {
   cairo_set_font_size(cr, 0.8 * font);
   double widest = 0.0;
@@ -159,10 +171,19 @@ void draw_legend(cairo_t* cr, const Panel& panel, const PanelFrame& f, double fo
     cairo_text_extents(cr, s.label.c_str(), &e);
     widest = std::max(widest, e.width);
   }
-  const double row = 1.1 * font, box_w = widest + 3.2 * font;
-  const double bx = f.area.x + f.area.w - box_w - 0.3 * font, by = f.area.y + 0.3 * font;
+  const double row = 1.1 * font, box_w = widest + 3.2 * font, box_h = row * static_cast<double>(panel.series.size()) + 0.3 * font;
+  const double left = f.area.x + 0.3 * font, right = f.area.x + f.area.w - box_w - 0.3 * font;
+  const double top = f.area.y + 0.3 * font, bottom = f.area.y + f.area.h - box_h - 0.3 * font;
+  Rect best{right, top, box_w, box_h};
+  std::size_t fewest = points_inside(panel, f, best);
+  for (const Rect& corner : {Rect{left, top, box_w, box_h}, Rect{right, bottom, box_w, box_h}, Rect{left, bottom, box_w, box_h}}) {
+    if (fewest == 0) break;
+    const std::size_t n = points_inside(panel, f, corner);
+    if (n < fewest) fewest = n, best = corner;
+  }
+  const double bx = best.x, by = best.y;
   cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
-  cairo_rectangle(cr, bx, by, box_w, row * static_cast<double>(panel.series.size()) + 0.3 * font);
+  cairo_rectangle(cr, bx, by, box_w, box_h);
   cairo_fill(cr);
   for (std::size_t i = 0; i < panel.series.size(); ++i) {
     const Series& s = panel.series[i];

@@ -2,6 +2,7 @@
 
 #include "calmride/core/input_error.hpp"
 #include "calmride/output/run_directory.hpp"
+#include "calmride/planner/sickness.hpp"
 #include "calmride/core/interpolate.hpp"
 #include "calmride/scenarios/polyline.hpp"
 
@@ -15,6 +16,11 @@ void accumulate(TimeSeries& s) {
   s.d_ms.assign(s.t.size(), 0.0);
   for (std::size_t k = 1; k < s.t.size(); ++k)
     s.d_ms[k] = s.d_ms[k - 1] + (s.ax_w[k] * s.ax_w[k] + s.ay_w[k] * s.ay_w[k]) * (s.t[k] - s.t[k - 1]);
+}
+
+void predict(TimeSeries& s, const planner::VehicleMotion& motion) {
+  planner::SicknessTrace trace = planner::predict_sickness(motion, {});
+  s.msi_t = std::move(trace.t), s.msi = std::move(trace.msi);
 }
 
 using core::lerp;
@@ -45,6 +51,7 @@ RunData load_run(const std::filesystem::path& dir) {
     run.planned.offset.push_back(r.offset);
   }
   accumulate(run.planned);
+  predict(run.planned, planner::planned_motion(run.plan));
 
   if (run.log) {
     const planner::ComfortMetrics m = planner::evaluate_comfort(tracking::achieved_series(*run.log), {});
@@ -68,6 +75,7 @@ RunData load_run(const std::filesystem::path& dir) {
       }
     }
     accumulate(run.achieved);
+    if (run.log->rows.size() > 1) predict(run.achieved, tracking::achieved_motion(*run.log));
   }
   return run;
 }

@@ -246,20 +246,23 @@ void FrameComposer::compose(double t, double dt) {
 
   // Text panel, top left.
   const double font = std::max(10.0, h / 40.0);
-  const double d_ms = run_.achieved.t.empty() ? value_at(run_.planned.t, run_.planned.d_ms, t) : value_at(run_.achieved.t, run_.achieved.d_ms, t);
-  char lines[4][96];
+  const TimeSeries& shown = run_.achieved.t.empty() ? run_.planned : run_.achieved;
+  const double d_ms = value_at(shown.t, shown.d_ms, t);
+  const double msi = shown.msi.empty() ? 0.0 : value_at(shown.msi_t, shown.msi, t);
+  char lines[5][96];
   std::snprintf(lines[0], sizeof lines[0], "t %6.2f s   v %5.1f km/h", t, pose.speed * 3.6);
   std::snprintf(lines[1], sizeof lines[1], "D_MS so far %7.2f m²/s³ (%s)", d_ms, run_.achieved.t.empty() ? "planned" : "achieved");
   std::snprintf(lines[2], sizeof lines[2], "lateral error %+6.3f m", pose.lat_error);
-  std::snprintf(lines[3], sizeof lines[3], "%s, %s", run_.plan.scenario.c_str(), run_.name.c_str());
+  std::snprintf(lines[3], sizeof lines[3], "MSI so far %8.4f %% (IN1)", msi);
+  std::snprintf(lines[4], sizeof lines[4], "%s, %s", run_.plan.scenario.c_str(), run_.name.c_str());
   cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
-  cairo_rectangle(cr, 0.5 * font, 0.5 * font, 19.0 * font, 5.4 * font);
+  cairo_rectangle(cr, 0.5 * font, 0.5 * font, 19.0 * font, (run_.log ? 6.6 : 5.4) * font);
   cairo_fill(cr);
   cairo_select_font_face(cr, "DejaVu Sans Mono", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(cr, font);
   cairo_set_source_rgba(cr, palette::text.r, palette::text.g, palette::text.b, 1.0);
   int row = 0;
-  for (int i = 0; i < 4; ++i) {
+  for (int i = 0; i < 5; ++i) {
     if (i == 2 && !run_.log) continue;  // no tracking error without a closed-loop log
     cairo_move_to(cr, 1.0 * font, (1.7 + 1.2 * row++) * font);
     cairo_show_text(cr, lines[i]);

@@ -15,7 +15,7 @@ namespace calmride::render {
 void write_page(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path);
 
 // Writes the figure of the runs' motion profiles (speed, a_x, a_y, weighted
-// accelerations, lateral offset, and with logs: lateral error, friction use) to
+// accelerations, lateral offset, predicted sickness, and with logs: lateral error, friction use) to
 // `path`; the format follows its extension: .png, .svg or .pdf.
 void write_figure(const std::vector<RunData>& runs, const std::filesystem::path& path);
 

@@ -20,6 +20,7 @@ struct TimeSeries {
   std::vector<double> t, v, ax, ay, ax_w, ay_w, offset;  // SI; offset from the lane centre, + left
   std::vector<double> lat_error, friction_use;           // achieved only
   std::vector<double> d_ms;                              // accumulated (without the tail), m^2/s^3
+  std::vector<double> msi_t, msi;  // s, %: predicted sickness over the drive (IN1, default seat)
 };
 
 struct VehiclePose {
