@@ -22,6 +22,7 @@ namespace {
 
 struct Point {
   double t, d_ms, d_ma, peak_ax, peak_ay, peak_a, step_median, step_p99, ts;
+  double msi;  // % after 30 laps of the planned motion (NaN for sweeps from before it existed)
 };
 
 Colour colour_for(std::size_t i) {
@@ -31,14 +32,15 @@ Colour colour_for(std::size_t i) {
   return colours[i % 10];
 }
 
-double metric(const Point& p, const std::string& objective) { return objective == "ms" ? p.d_ms : p.d_ma; }
+double Point::*metric_of(const std::string& objective) { return objective == "ms" ? &Point::d_ms : &Point::d_ma; }
+double metric(const Point& p, const std::string& objective) { return p.*metric_of(objective); }
 
-// D at travel time t on a curve sorted by time, interpolating log D linearly; NaN outside it.
-double at_time(const std::vector<Point>& curve, double t, bool ms_metric) {
+// A positive field at travel time t on a curve sorted by time, interpolating its log linearly; NaN outside it.
+double at_time(const std::vector<Point>& curve, double t, double Point::*field) {
   for (std::size_t i = 0; i + 1 < curve.size(); ++i)
     if (t >= curve[i].t && t <= curve[i + 1].t) {
       const double u = (t - curve[i].t) / (curve[i + 1].t - curve[i].t);
-      const double a = ms_metric ? curve[i].d_ms : curve[i].d_ma, b = ms_metric ? curve[i + 1].d_ms : curve[i + 1].d_ma;
+      const double a = curve[i].*field, b = curve[i + 1].*field;
       return std::exp(std::log(a) + u * (std::log(b) - std::log(a)));
     }
   return std::nan("");
@@ -78,14 +80,17 @@ std::string integral_section(const std::map<std::string, std::vector<Point>>& in
   files.files.push_back(f);
   md += "## Integral: MS vs MA\n\n![trade-off](figure_integral_tradeoff.png)\n\n";
   if (integral.count("ms") && integral.count("ma")) {
-    md += "At equal travel time (log-linear interpolation between the runs):\n\n| T (s) | D_MS of MS | D_MS of MA | MS lower by | D_MA of MS | D_MA of MA | MA lower by |\n|---|---|---|---|---|---|---|\n";
+    md += "At equal travel time (log-linear interpolation between the runs; MSI: predicted sickness incidence, IN1, after 30 laps "
+          "of the planned motion):\n\n| T (s) | D_MS of MS | D_MS of MA | MS lower by | D_MA of MS | D_MA of MA | MA lower by | "
+          "MSI of MS (%) | MSI of MA (%) | MS lower by |\n|---|---|---|---|---|---|---|---|---|---|\n";
     const auto &ms = integral.at("ms"), &ma = integral.at("ma");
     const double lo = std::max(ms.front().t, ma.front().t), hi = std::min(ms.back().t, ma.back().t);
     for (double t = std::ceil(lo / 5.0) * 5.0; t <= hi; t += 5.0) {
-      const double a = at_time(ms, t, true), b = at_time(ma, t, true);
-      const double c2 = at_time(ms, t, false), d = at_time(ma, t, false);
+      const double a = at_time(ms, t, &Point::d_ms), b = at_time(ma, t, &Point::d_ms);
+      const double c2 = at_time(ms, t, &Point::d_ma), d = at_time(ma, t, &Point::d_ma);
+      const double e = at_time(ms, t, &Point::msi), g = at_time(ma, t, &Point::msi);
       md += "| " + f2(t) + " | " + f2(a) + " | " + f2(b) + " | " + pct(100.0 * (1.0 - a / b)) + " | " + f2(c2) + " | " + f2(d) +
-            " | " + pct(100.0 * (1.0 - d / c2)) + " |\n";
+            " | " + pct(100.0 * (1.0 - d / c2)) + " | " + f2(e) + " | " + f2(g) + " | " + pct(100.0 * (1.0 - e / g)) + " |\n";
     }
     md += "\n";
   }
@@ -98,6 +103,7 @@ std::string receding_section(const std::string& objective, const std::map<std::p
                              const std::map<std::string, std::vector<Point>>& integral, const fs::path& out, ReportFiles& files) {
   std::string md;
   const bool ms_metric = objective == "ms";
+  double Point::*field = metric_of(objective);
   std::vector<Panel> panels = {{std::string(ms_metric ? "D_MS" : "D_MA") + " vs travel time, objective " + objective, "travel time T (s)",
                                 std::string(ms_metric ? "D_MS" : "D_MA") + " (m²/s³)", {}, true},
                                {"step solve time p99 vs Ts (dashed: the real-time threshold Ts)", "Ts (s)", "p99 (ms)", {}, true}};
@@ -109,16 +115,17 @@ std::string receding_section(const std::string& objective, const std::map<std::p
   }
   std::map<double, Series> p99_by_tp;
   md += "## Receding horizon, objective " + objective + "\n\n![" + objective + "](figure_receding_" + objective +
-        ".png)\n\n| Tp (s) | Ts (s) | T (s) | D | loss vs integral at T | peak ax | peak ay | peak a | step median (ms) | step p99 (ms) | Ts / p99 |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+        ".png)\n\n| Tp (s) | Ts (s) | T (s) | D | loss vs integral at T | MSI, 30 laps (%) | peak ax | peak ay | peak a | step median (ms) | "
+        "step p99 (ms) | Ts / p99 |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [key, curve] : configs) {
     char label[64];
     std::snprintf(label, sizeof label, "Tp %g, Ts %g", key.first, key.second);
     Series s{label, {}, {}, colour_for(c++), 1.2, key.second < 0.15};
     for (const Point& p : curve) {
       s.x.push_back(p.t), s.y.push_back(metric(p, objective));
-      const double ref = integral.count(objective) ? at_time(integral.at(objective), p.t, ms_metric) : std::nan("");
+      const double ref = integral.count(objective) ? at_time(integral.at(objective), p.t, field) : std::nan("");
       md += "| " + f2(key.first) + " | " + f2(key.second) + " | " + f2(p.t) + " | " + f2(metric(p, objective)) + " | " +
-            pct(100.0 * (metric(p, objective) / ref - 1.0)) + " | " + f2(p.peak_ax) + " | " + f2(p.peak_ay) + " | " + f2(p.peak_a) +
+            pct(100.0 * (metric(p, objective) / ref - 1.0)) + " | " + f2(p.msi) + " | " + f2(p.peak_ax) + " | " + f2(p.peak_ay) + " | " + f2(p.peak_a) +
             " | " + f2(p.step_median) + " | " + f2(p.step_p99) + " | " + f2(key.second * 1000.0 / p.step_p99) + " |\n";
     }
     panels[0].series.push_back(s);
@@ -151,7 +158,7 @@ ReportFiles write_report(const fs::path& dir, const fs::path& out) {
     ++files.runs;
     const Point p{r["travel_time_s"].get<double>(), r["d_ms"].get<double>(), r["d_ma"].get<double>(), r["peak_ax"].get<double>(),
                   r["peak_ay"].get<double>(), r["peak_a"].get<double>(), r.value("step_ms_median", 0.0), r.value("step_ms_p99", 0.0),
-                  r.value("ts", 0.0)};
+                  r.value("ts", 0.0), r.value("msi_30_laps", std::nan(""))};
     const std::string objective = r["objective"].get<std::string>();
     if (r["mode"] == "rh") rh[objective][{r["tp"].get<double>(), r["ts"].get<double>()}].push_back(p);
     else integral[objective].push_back(p);
@@ -174,7 +181,7 @@ nlohmann::json compare_drive(const fs::path& dir, double travel_time, double d_m
   for (const nlohmann::json& r : read_results(dir))
     if (r.value("status", "") != "failed" && r.contains("travel_time_s") && r["mode"] == "integral")
       integral[r["objective"].get<std::string>()].push_back({r["travel_time_s"].get<double>(), r["d_ms"].get<double>(),
-                                                            r["d_ma"].get<double>(), 0, 0, 0, 0, 0, 0});
+                                                            r["d_ma"].get<double>(), 0, 0, 0, 0, 0, 0, 0});
   if (integral.empty()) throw InputError(dir.string(), "runs", "", "no integral planner results to compare with");
   std::vector<Panel> panels = {{"D_MS vs travel time", "travel time T (s)", "D_MS (m²/s³)", {}, true},
                                {"D_MA vs travel time", "travel time T (s)", "D_MA (m²/s³)", {}, true}};
@@ -187,7 +194,7 @@ nlohmann::json compare_drive(const fs::path& dir, double travel_time, double d_m
     panels[0].series.push_back(ms);
     panels[1].series.push_back(ma);
     ++c;
-    const double plan_ms = at_time(curve, travel_time, true), plan_ma = at_time(curve, travel_time, false);
+    const double plan_ms = at_time(curve, travel_time, &Point::d_ms), plan_ma = at_time(curve, travel_time, &Point::d_ma);
     auto number_or_null = [](double v) { return std::isnan(v) ? nlohmann::json(nullptr) : nlohmann::json(v); };
     out_json[objective] = {{"d_ms_at_drive_time", number_or_null(plan_ms)}, {"d_ma_at_drive_time", number_or_null(plan_ma)},
                            {"d_ms_improvement_pct", number_or_null(100.0 * (1.0 - plan_ms / d_ms))},

@@ -166,5 +166,8 @@ TEST(Report, WritesFiguresAndTablesFromSweepResults) {
   std::stringstream text;
   text << in.rdbuf();
   EXPECT_NE(text.str().find("| T (s) | D_MS of MS"), std::string::npos);
+  EXPECT_NE(text.str().find("| MSI of MS (%) | MSI of MA (%) | MS lower by |"), std::string::npos);
+  EXPECT_EQ(text.str().find("n/a"), std::string::npos) << text.str();  // every run has its predicted sickness
+  for (const json& r : read_results(dir)) EXPECT_GT(r["msi_30_laps"].get<double>(), 0.0) << r.dump();
   EXPECT_THROW(write_report(fresh("empty"), dir), InputError);
 }

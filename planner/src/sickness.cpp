@@ -187,6 +187,11 @@ SicknessTrace predict_sickness(const HeadMotion& motion, const SicknessParams& m
     if (!(motion.t[k + 1] > motion.t[k])) throw std::invalid_argument("predict_sickness: time must increase");
   const double lap_length = motion.t.back() - motion.t.front() + (motion.t[1] - motion.t[0]);
   SicknessTrace out;
+  const double total = lap_length * in.laps;
+  const std::size_t expected = in.record_period > 0.0 ? static_cast<std::size_t>(std::min(total / in.record_period, 1e7)) + 2
+                                                      : n * static_cast<std::size_t>(in.laps);
+  out.t.reserve(expected), out.msi.reserve(expected), out.conflict.reserve(expected);
+  out.sensed_vertical.reserve(expected), out.internal_vertical.reserve(expected);
   State x = rest_state(motion.specific_force[0], motion.angular_velocity[0], m);
   double next_record = motion.t.front();
   auto record = [&](double t, bool last) {
