@@ -70,6 +70,10 @@ void require_converged(const planner::Plan& plan) {
 
 scenarios::Route route_of(const planner::Plan& plan, const std::string& where) {
   if (plan.scenario_source.empty()) throw InputError(where, "scenario_source", "", "needed to reload the route's lane bounds");
+  const std::vector<scenarios::BuiltinInfo> builtins = scenarios::builtin_scenarios();
+  const bool builtin = std::any_of(builtins.begin(), builtins.end(), [&](const scenarios::BuiltinInfo& b) { return b.name == plan.scenario_source; });
+  if (!builtin && !std::filesystem::exists(plan.scenario_source))
+    throw InputError(where, "scenario_source", plan.scenario_source, "names no built-in scenario and no file (was the scenario moved?)");
   return scenarios::Route(scenarios::load_scenario(plan.scenario_source));
 }
 

@@ -69,10 +69,29 @@ std::vector<double> numbers(const JsonFields& f, const char* key) {
   return out;
 }
 
-void check(const RunSpec& r, const std::string& source) {
+// Everything a run names is checked before any run starts; `f` is where the
+// run came from (an element of "runs", or the grid's top level), `key` maps a
+// run field to that object's key.
+void check(const RunSpec& r, const JsonFields& f, const std::function<std::string(const std::string&)>& key) {
   if ((r.weight.has_value()) == (r.target_time.has_value()))
-    throw InputError(source, "weights/target_times", "", "each run needs exactly one of a weight or a target time");
-  if (r.mode == "rh") planner::receding_options_from(r.tp, r.ts, source);
+    f.fail(key("weight"), "", "each run needs exactly one of a weight or a target time");
+  auto one_of = [&](const std::string& field, const std::string& value, const std::vector<std::string>& allowed) {
+    if (std::find(allowed.begin(), allowed.end(), value) == allowed.end()) f.fail(key(field), value, "not one of the allowed values");
+  };
+  one_of("objective", r.objective, {"ms", "ma"});
+  one_of("mode", r.mode, {"integral", "rh"});
+  if (!r.controller.empty()) {
+    one_of("controller", r.controller, {"stanley", "pure-pursuit", "lqr"});
+    one_of("model", r.model, {"raycast", "tire"});
+  }
+  try {
+    scenarios::load_scenario(r.scenario);
+  } catch (const InputError& e) {
+    if (e.source() != r.scenario) throw;  // a scenario file with a bad field: that file's error
+    f.fail(key("scenario"), r.scenario, e.problem());
+  }
+  if (r.mode == "rh") planner::receding_options_from(r.tp, r.ts, f.source());
+  vehicle::vehicle_params_from_json(r.vehicle_overrides, f.source() + " (vehicle " + r.vehicle + ")");
 }
 
 }  // namespace
@@ -97,7 +116,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
       spec.vehicle = r.string("vehicle", spec.vehicle);
       if (const nlohmann::json* v = r.raw("vehicle_overrides")) spec.vehicle_overrides = *v;
       r.reject_unknown_keys();
-      check(spec, source);
+      check(spec, r, [](const std::string& field) { return field; });
       out.push_back(spec);
     }
     f.reject_unknown_keys();
@@ -153,7 +172,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
                   else r.target_time = targets[k];
                   r.controller = controller, r.model = controller.empty() ? "" : model;
                   r.vehicle = vehicle, r.vehicle_overrides = overrides;
-                  check(r, source);
+                  check(r, f, [](const std::string& field) { return field == "weight" ? "weights" : field + "s"; });
                   out.push_back(r);
                 }
       }

@@ -501,4 +501,35 @@ TEST(Cli, FuzzFoundBadInputsExitWithTwoAndNameTheField) {
   // A shard with trailing text (was read as 0/1).
   write(dir / "sweep.json", R"({"scenarios": ["s-bend"], "objectives": ["ma"], "weights": [2]})");
   expect_bad(run("-q sweep --config " + (dir / "sweep.json").string() + " --shard 0/1/2 --out " + (dir / "sw").string()), "shard");
+  // Sweep configs are checked whole before any run: unknown scenarios, objectives
+  // and vehicles name the config field (they used to fail per run and exit 0).
+  const std::pair<const char*, const char*> configs[] = {
+      {R"({"runs": [{"scenario": "no-such-road", "objective": "ms", "weight": 1}]})", "runs[0].scenario = no-such-road"},
+      {R"({"runs": [{"scenario": "s-bend", "objective": "zz", "weight": 1}]})", "runs[0].objective = zz"},
+      {R"({"scenarios": ["s-bend", "no-such-road"], "weights": [1]})", "scenarios = no-such-road"},
+      {R"({"scenarios": ["s-bend"], "weights": [1], "track": {"vehicles": [{"name": "x", "mass": -1}]}})", "mass = -1"}};
+  for (const auto& [config, needle] : configs) {
+    write(dir / "bad_sweep.json", config);
+    expect_bad(run("-q sweep --config " + (dir / "bad_sweep.json").string() + " --out " + (dir / "badsw").string()), needle);
+    EXPECT_FALSE(fs::exists(dir / "badsw" / "runs")) << config;
+  }
+  // A scenario far from the origin (doubles lose the millimetre; plan.csv would not read back).
+  nlohmann::json far = read_json(fs::path(CALMRIDE_SOURCE_DIR) / "scenarios" / "data" / "s-bend.json");
+  far["start"]["x"] = 1e15;
+  write(dir / "far.json", far.dump());
+  expect_bad(run("-q plan --scenario " + (dir / "far.json").string() + " --weight 1 --out " + (dir / "far").string()), "start.x");
+  // A run whose scenario file moved: summary.json's scenario_source is named, not --scenario.
+  const fs::path moved = dir / "moved";
+  fs::create_directories(moved);
+  fs::copy_file(fs::path(plan) / "plan.csv", moved / "plan.csv");
+  summary = read_json(fs::path(plan) / "summary.json");
+  summary["scenario_source"] = (dir / "gone.json").string();
+  write(moved / "summary.json", summary.dump());
+  expect_bad(run("-q track --plan " + moved.string()), "summary.json: scenario_source");
+  // A frames directory holding a directory where a frame goes: bad input, nothing left behind.
+  const fs::path frames = dir / "frames";
+  fs::create_directories(frames / "frame_000002.png");
+  expect_bad(run("-q render --run " + plan + " --frames-dir " + frames.string() + " --width 64 --height 64 --fps 2 --end 1"),
+             "frame_000002.png");
+  EXPECT_EQ(std::distance(fs::directory_iterator(frames), fs::directory_iterator()), 1);
 }

@@ -178,14 +178,29 @@ class FfmpegPipe {
   void (*previous_sigpipe_)(int) = SIG_DFL;
 };
 
-// Frame i (1-based) of the PNG sequence, written to a temporary name and renamed.
-void write_frame_png(const std::filesystem::path& dir, int index, unsigned char* pixels, int width, int height) {
+std::string frame_name(int index) {
   char name[32];
   std::snprintf(name, sizeof name, "frame_%06d.png", index);
-  const std::filesystem::path file = dir / name, temp = dir / (std::string(".") + name + ".tmp");
+  return name;
+}
+
+// Frame i (1-based) of the PNG sequence, written to a temporary name and renamed.
+void write_frame_png(const std::filesystem::path& dir, int index, unsigned char* pixels, int width, int height) {
+  const std::string name = frame_name(index);
+  const std::filesystem::path file = dir / name, temp = dir / ("." + name + ".tmp");
   const cairo_status_t status = cairo_surface_write_to_png(internal::surface_over(pixels, width, height, 4 * width).get(), temp.c_str());
-  if (status != CAIRO_STATUS_SUCCESS) throw output::OutputError(file.string() + ": cannot write PNG");
-  std::filesystem::rename(temp, file);
+  std::error_code error;
+  if (status == CAIRO_STATUS_SUCCESS) std::filesystem::rename(temp, file, error);
+  if (status != CAIRO_STATUS_SUCCESS || error) {
+    std::filesystem::remove(temp, error);
+    throw output::OutputError(file.string() + ": cannot write PNG");
+  }
+}
+
+// Frames from start to end at fps, both ends included.
+int frame_count(const RunData& run, const VideoOptions& o) {
+  const double start = o.start.value_or(0.0), end = std::min(o.end.value_or(run.duration()), run.duration());
+  return std::max(1, static_cast<int>(std::floor((end - start) * o.fps + 1e-9)) + 1);
 }
 
 }  // namespace
@@ -303,6 +318,9 @@ void check_video_options(const VideoOptions& o, const RunData& run) {
     } catch (const output::OutputError& e) {
       throw InputError(o.source, "frames_dir", o.frames_dir.string(), e.what());
     }
+    for (int i = 1, n = frame_count(run, o); i <= n; ++i)
+      if (std::filesystem::is_directory(o.frames_dir / frame_name(i)))
+        throw InputError(o.source, "frames_dir", (o.frames_dir / frame_name(i)).string(), "is a directory, cannot be replaced by a frame");
   }
 }
 
@@ -312,8 +330,8 @@ VideoStats render_video(const RunData& run, const VideoOptions& o, const std::fu
   VideoStats stats;
   const std::unique_ptr<OffscreenContext> context = create_offscreen_context(o.width, o.height);
   FrameComposer composer(run, *context, o.camera);
-  const double start = o.start.value_or(0.0), end = std::min(o.end.value_or(run.duration()), run.duration());
-  const int frames = std::max(1, static_cast<int>(std::floor((end - start) * o.fps + 1e-9)) + 1);
+  const double start = o.start.value_or(0.0);
+  const int frames = frame_count(run, o);
 
   std::optional<FfmpegPipe> pipe;
   if (!o.mp4.empty()) pipe.emplace(o.mp4, o.width, o.height, o.fps);

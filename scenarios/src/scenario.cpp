@@ -6,6 +6,7 @@
 #include "calmride/core/json_fields.hpp"
 
 #include <cmath>
+#include <utility>
 
 namespace calmride::scenarios {
 namespace {
@@ -106,6 +107,9 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
   s.start.x = start.number("x");
   s.start.y = start.number("y");
   s.start.heading = start.number("heading_deg") * kDeg;
+  for (const auto& [key, value] : {std::pair<const char*, double>{"x", s.start.x}, {"y", s.start.y}})
+    if (std::abs(value) > 1e7)  // beyond any road, and where doubles lose the millimetre (plan.csv's limit too)
+      start.fail(key, number_text(value), "is implausibly far from the origin (more than 10 000 km); use local coordinates");
   start.reject_unknown_keys();
 
   if (f.has("vehicle_width")) s.vehicle_width = positive(f, "vehicle_width");
