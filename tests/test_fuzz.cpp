@@ -1,6 +1,8 @@
 // A seeded mutation fuzzer over calmride's input files: scenario JSON, plan.csv,
-// planner options, vehicle parameters and gains, each mutated and fed to the
-// command that reads it. Every case must end with exit code 0, 1 or 2 (never a
+// achieved.csv, planner options, vehicle parameters, gains, drive logs and sweep
+// configs, each mutated and fed to the commands that read it; and hostile output
+// paths (spaces, quotes, $(), unicode, over-long names, a file where a directory
+// belongs). A failing command leaves its directory as it was. Every case must end with exit code 0, 1 or 2 (never a
 // signal, never a hang: each is killed after 30 s), and a bad input (2)
 // must come with an error message naming its file. Deterministic: fixed seed
 // and case counts.
@@ -13,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <random>
 #include <sstream>
 
@@ -23,12 +26,13 @@ namespace {
 
 using Outcome = calmride::test::ProgramResult;
 
-// calmride -q with these blank-separated arguments, without a shell, killed after 30 s.
-Outcome run(const std::string& args) {
-  std::vector<std::string> argv = calmride::test::split_words("-q " + args);
-  argv.insert(argv.begin(), CALMRIDE_BIN);
+// calmride -q with these arguments, without a shell, killed after 30 s.
+Outcome run_args(std::vector<std::string> argv) {
+  argv.insert(argv.begin(), {CALMRIDE_BIN, "-q"});
   return calmride::test::run_program(argv, 30.0);
 }
+// The same with blank-separated arguments.
+Outcome run(const std::string& args) { return run_args(calmride::test::split_words(args)); }
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -108,6 +112,14 @@ void check(const Outcome& r, const fs::path& file, const std::string& what) {
   }
 }
 
+// Every file under `dir` with its contents.
+std::map<std::string, std::string> snapshot(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    files[e.path().string()] = e.is_regular_file() ? slurp(e.path()) : std::string("<dir>");
+  return files;
+}
+
 }  // namespace
 
 TEST(Fuzz, MutatedScenariosAreRoutedAndPlannedOrRejected) {
@@ -185,4 +197,77 @@ TEST(Fuzz, MutatedDriveLogsAndSweepConfigsAreEvaluatedOrRejected) {
     check(run("sweep --config " + file.string() + " --out " + (dir / ("s" + std::to_string(i))).string()), file,
           "sweep #" + std::to_string(i) + " " + doc.dump().substr(0, 300));
   }
+}
+
+// achieved.csv mutated under plot, sickness and synth-log, which read it; a
+// command that fails leaves the run directory exactly as it was.
+TEST(Fuzz, MutatedAchievedLogsAreReadOrRejectedWithoutChangingTheRun) {
+  std::mt19937 rng(1312);
+  const fs::path dir = calmride::test::scratch_dir("fuzz_achieved");
+  const fs::path base = dir / "base";
+  ASSERT_EQ(run("plan --scenario s-bend --objective ma --weight 2 --out " + base.string()).code, 0);
+  ASSERT_EQ(run("track --plan " + base.string()).code, 0);
+  const std::string achieved = slurp(base / "achieved.csv");
+  for (int i = 0; i < 20; ++i) {
+    const fs::path copy = dir / ("run" + std::to_string(i));
+    fs::create_directories(copy);
+    for (const char* f : {"plan.csv", "summary.json", "vehicle.json"}) fs::copy_file(base / f, copy / f);
+    write(copy / "achieved.csv", mutate_csv(achieved, rng));
+    const std::string what = "mutated achieved.csv #" + std::to_string(i);
+    for (const std::string& command : {"sickness --run " + copy.string(), "plot --run " + copy.string(),
+                                       "synth-log --run " + copy.string() + " --out " + (copy / "log.csv").string()}) {
+      const auto before = snapshot(copy);
+      const Outcome r = run(command);
+      check(r, copy / "achieved.csv", what + ": " + command);
+      if (r.code != 0) {
+        EXPECT_EQ(snapshot(copy), before) << what << ": " << command << " changed the run on failure";
+      }
+    }
+  }
+}
+
+// Output paths a shell or a careless format string would trip on: they work
+// (exit 0) and run nothing; names too long for the file system and a file where
+// a directory belongs are bad input (exit 2) and leave nothing behind.
+TEST(Fuzz, HostilePathsWorkOrAreRejectedCleanly) {
+  const fs::path dir = calmride::test::scratch_dir("fuzz_paths");
+  const std::vector<std::string> names = {"with space", "quote'\"double", "$(touch INJECTED)", "`touch INJECTED`", "semi;colon|pipe&",
+                                          "ünïcødé-路径", "-dash", "percent%s%n", "new\nline"};
+  for (const std::string& name : names) {
+    const fs::path run_dir = dir / name;
+    const std::string what = "path '" + name + "'";
+    const Outcome plan = run_args({"plan", "--scenario", "s-bend", "--objective", "ma", "--weight", "2", "--out", run_dir.string()});
+    ASSERT_EQ(plan.code, 0) << what << "\n" << plan.out;
+    EXPECT_EQ(run_args({"track", "--plan", run_dir.string()}).code, 0) << what;
+    EXPECT_EQ(run_args({"plot", "--run", run_dir.string()}).code, 0) << what;
+    EXPECT_EQ(run_args({"sickness", "--run", run_dir.string()}).code, 0) << what;
+    const Outcome video = run_args({"render", "--run", run_dir.string(), "--out", (run_dir / (name + ".mp4")).string(), "--width", "64",
+                                    "--height", "64", "--fps", "2", "--end", "0.5"});
+    EXPECT_EQ(video.code, 0) << what << "\n" << video.out;
+    EXPECT_TRUE(fs::exists(run_dir / (name + ".mp4"))) << what;
+    for (const char* f : {"plan.csv", "achieved.csv", "feasibility.json", "figure_motion.png", "sickness.json"})
+      EXPECT_TRUE(fs::exists(run_dir / f)) << what << ": " << f;
+  }
+  for (const auto& e : fs::recursive_directory_iterator(dir)) EXPECT_NE(e.path().filename(), "INJECTED") << e.path();
+  EXPECT_FALSE(fs::exists("INJECTED"));
+
+  // A component longer than the file system allows, and a regular file where a directory belongs.
+  write(dir / "plainfile", "x");
+  for (const fs::path& out : {dir / std::string(300, 'n'), dir / "plainfile" / "run"}) {
+    const auto before = snapshot(dir);
+    const Outcome r = run_args({"plan", "--scenario", "s-bend", "--objective", "ma", "--weight", "2", "--out", out.string()});
+    EXPECT_EQ(r.code, 2) << out << "\n" << r.out;
+    EXPECT_EQ(snapshot(dir), before) << out;
+  }
+  const fs::path good = dir / "with space";
+  const auto before = snapshot(good);
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"render", "--run", good.string(), "--out", (good / (std::string(250, 'v') + ".mp4")).string()},
+        std::vector<std::string>{"render", "--run", good.string(), "--out", (dir / "plainfile" / "v.mp4").string()},
+        std::vector<std::string>{"plot", "--run", good.string(), "--out", (dir / "plainfile" / "figs").string()},
+        std::vector<std::string>{"sickness", "--run", good.string(), "--out", (dir / "plainfile" / "s").string()}}) {
+    const Outcome r = run_args(args);
+    EXPECT_EQ(r.code, 2) << args[0] << " " << args.back() << "\n" << r.out;
+  }
+  EXPECT_EQ(snapshot(good), before);
 }
