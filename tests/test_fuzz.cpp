@@ -155,7 +155,8 @@ TEST(Fuzz, MutatedPlansOptionsVehiclesAndGainsAreTrackedOrRejected) {
                        {"solver", {{"max_iterations", 3000}, {"tolerance", 1e-8}}},
                        {"end", {{"fix_offset", true}, {"offset", 0.0}}}}},
       {"vehicle", json{{"mass", 1650}, {"friction", 0.9}, {"track_width", 1.62}, {"cog_height", 0.6}, {"wheelbase", 2.68}}},
-      {"gains", json{{"stanley", {{"gain", 2.5}}}, {"lqr", {{"q_lateral", 1.0}}}, {"control_dt", 0.01}}}};
+      {"gains", json{{"stanley", {{"gain", 2.5}}}, {"lqr", {{"q_lateral", 1.0}}}, {"control_dt", 0.01}}},
+      {"thresholds", json{{"max_lateral_error", 0.5}, {"max_friction_use", 0.95}, {"max_path_lateral_ratio", 1.15}}}};
   for (const auto& [kind, base] : files)
     for (int i = 0; i < 15; ++i) {
       json doc = base;
@@ -199,8 +200,9 @@ TEST(Fuzz, MutatedDriveLogsAndSweepConfigsAreEvaluatedOrRejected) {
   }
 }
 
-// achieved.csv mutated under plot, sickness and synth-log, which read it; a
-// command that fails leaves the run directory exactly as it was.
+// achieved.csv mutated under plot, sickness and synth-log, which read it (a
+// command that fails leaves the run directory exactly as it was), and
+// head-frame motion files under sickness.
 TEST(Fuzz, MutatedAchievedLogsAreReadOrRejectedWithoutChangingTheRun) {
   std::mt19937 rng(1312);
   const fs::path dir = calmride::test::scratch_dir("fuzz_achieved");
@@ -208,6 +210,15 @@ TEST(Fuzz, MutatedAchievedLogsAreReadOrRejectedWithoutChangingTheRun) {
   ASSERT_EQ(run("plan --scenario s-bend --objective ma --weight 2 --out " + base.string()).code, 0);
   ASSERT_EQ(run("track --plan " + base.string()).code, 0);
   const std::string achieved = slurp(base / "achieved.csv");
+  // A head-frame motion for `sickness --motion`.
+  std::string motion = "t,fx,fy,fz,wx,wy,wz\n";
+  for (int k = 0; k <= 300; ++k) motion += std::to_string(0.1 * k) + ",0.5,-0.2,9.81,0,0.01,0.05\n";
+  for (int i = 0; i < 15; ++i) {
+    const fs::path file = dir / ("motion" + std::to_string(i) + ".csv");
+    write(file, mutate_csv(motion, rng));
+    check(run("sickness --motion " + file.string() + " --out " + (dir / ("m" + std::to_string(i))).string()), file,
+          "mutated motion #" + std::to_string(i));
+  }
   for (int i = 0; i < 20; ++i) {
     const fs::path copy = dir / ("run" + std::to_string(i));
     fs::create_directories(copy);
