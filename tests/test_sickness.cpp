@@ -36,7 +36,8 @@ double msi_after(const HeadMotion& m, SicknessModel model = SicknessModel::in1, 
 // ISO 2631-1 Annex D: MSI = MSDV_z / 3 %, MSDV_z = sqrt(integral of Wf-weighted a_z^2 dt).
 double iso_msi(const HeadMotion& m) {
   std::vector<double> dt, az;
-  for (std::size_t k = 1; k < m.size(); ++k) dt.push_back(m.t[k] - m.t[k - 1]), az.push_back(m.specific_force[k].z() - core::kGravity);
+  const double step = m.t[1] - m.t[0];  // uniform: one matrix exponential for the whole series
+  for (std::size_t k = 1; k < m.size(); ++k) dt.push_back(step), az.push_back(m.specific_force[k].z() - core::kGravity);
   const std::vector<double> weighted = simulate_zoh(iso2631_wf(), dt, az);
   double dose = 0.0;
   for (std::size_t k = 0; k < weighted.size(); ++k) dose += weighted[k] * weighted[k] * dt[k];
