@@ -211,12 +211,7 @@ void render_command(const RenderArgs& args, const Common& common) {
 }
 
 void plot_command(const std::string& run_dir, const std::vector<std::string>& compare, const std::string& format, const std::string& out) {
-  std::vector<render::RunData> runs{render::load_run(run_dir)};
-  for (const std::string& dir : compare) runs.push_back(render::load_run(dir));
-  const fs::path dir = out.empty() ? fs::path(run_dir) : fs::path(out);
-  output::prepare_directory(dir);
-  const fs::path file = dir / ((compare.empty() ? "figure_motion." : "figure_compare.") + format);
-  render::write_figure(runs, file);
+  const fs::path file = app::plot(run_dir, std::vector<fs::path>(compare.begin(), compare.end()), format, out);
   std::cout << "written       " << file.string() << "\n";
 }
 
@@ -233,20 +228,11 @@ std::pair<double, double> parse_interval(const std::string& text, const std::str
 }
 
 void evaluate_command(const std::string& log_file, const std::string& scenario, const std::string& out, const std::string& compare) {
-  const scenarios::Route route(scenarios::load_scenario(scenario));
-  const drives::DriveLog log = drives::read_drive_log(log_file, route);
-  const drives::Reconstruction r = drives::reconstruct(log, route);
+  const app::Evaluation e = app::evaluate(log_file, scenario, out, compare);
+  const drives::Reconstruction& r = e.reconstruction;
+  const nlohmann::json& summary = e.summary;
   const fs::path dir(out);
-  output::check_output_directory(dir);
-  nlohmann::json summary = drives::summary_json(r, route.scenario().name, log_file);
-  // The comparison reads (and can reject) the sweep directory: before anything is written.
-  if (!compare.empty()) summary["planners"] = sweep::compare_drive(compare, r.t_end - r.t_start, r.metrics.d_ms, r.metrics.d_ma, dir);
-  output::FileSet files;
-  files.add(dir / "reconstructed.csv", drives::reconstruction_table(r).text());
-  files.add_json(dir / "summary.json", summary);
-  files.commit();
-  render::write_fusion_figure(log, r, dir / "figure_fusion.png");
-  std::cout << drives::brief_report(r, route.scenario().name)
+  std::cout << drives::brief_report(r, e.scenario)
             << "written       " << (dir / "reconstructed.csv").string() << ", " << (dir / "summary.json").string() << ", "
             << (dir / "figure_fusion.png").string() << (compare.empty() ? "" : ", " + (dir / "figure_compare.png").string()) << "\n";
   auto relative = [](double pct) { return fixed(std::abs(pct), 1) + (pct >= 0.0 ? "% below the drive" : "% above the drive"); };

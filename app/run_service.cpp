@@ -1,4 +1,5 @@
 #include "run_service.hpp"
+#include "report.hpp"
 
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
@@ -28,6 +29,10 @@ planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::R
   if (!spec.options_file.empty()) {
     planner::apply_options_json(read_json_file(spec.options_file), spec.options_file, options);
     planner::check_end_conditions(options.end, route, spec.options_file);
+  }
+  if (!spec.options.is_null()) {
+    planner::apply_options_json(spec.options, spec.source + " (options)", options);
+    planner::check_end_conditions(options.end, route, spec.source + " (options)");
   }
   if (spec.weight) options.weight = *spec.weight;
   planner::validate(options, spec.source);
@@ -178,6 +183,36 @@ std::string brief_report(const render::VideoStats& stats, const render::VideoOpt
   if (!o.mp4.empty()) s += "written       " + o.mp4.string() + "\n";
   if (!o.frames_dir.empty()) s += "written       " + o.frames_dir.string() + "/frame_*.png\n";
   return s;
+}
+
+std::filesystem::path plot(const std::filesystem::path& run_dir, const std::vector<std::filesystem::path>& compare,
+                           const std::string& format, const std::filesystem::path& out) {
+  if (format != "png" && format != "svg" && format != "pdf") throw InputError("plot request", "format", format, "expected png, svg or pdf");
+  std::vector<render::RunData> runs{render::load_run(run_dir)};
+  for (const std::filesystem::path& dir : compare) runs.push_back(render::load_run(dir));
+  const std::filesystem::path dir = out.empty() ? run_dir : out;
+  output::prepare_directory(dir);
+  const std::filesystem::path file = dir / ((compare.empty() ? "figure_motion." : "figure_compare.") + format);
+  render::write_figure(runs, file);
+  return file;
+}
+
+Evaluation evaluate(const std::filesystem::path& log_file, const std::string& scenario, const std::filesystem::path& out,
+                    const std::filesystem::path& compare) {
+  const scenarios::Route route(scenarios::load_scenario(scenario));
+  const drives::DriveLog log = drives::read_drive_log(log_file.string(), route);
+  Evaluation e{drives::reconstruct(log, route), {}, route.scenario().name};
+  const drives::Reconstruction& r = e.reconstruction;
+  output::check_output_directory(out);
+  e.summary = drives::summary_json(r, route.scenario().name, log_file.string());
+  // The comparison reads (and can reject) the sweep directory: before anything is written.
+  if (!compare.empty()) e.summary["planners"] = sweep::compare_drive(compare, r.t_end - r.t_start, r.metrics.d_ms, r.metrics.d_ma, out);
+  output::FileSet files;
+  files.add(out / "reconstructed.csv", drives::reconstruction_table(r).text());
+  files.add_json(out / "summary.json", e.summary);
+  files.commit();
+  render::write_fusion_figure(log, r, out / "figure_fusion.png");
+  return e;
 }
 
 }  // namespace calmride::app

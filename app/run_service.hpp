@@ -31,6 +31,7 @@ struct PlanSpec {
   planner::PlanRequest request;     // mode, Tp/Ts, warm start, target time
   std::optional<double> weight;     // W (with a target time: where the search starts)
   std::string options_file;         // planner options JSON, applied over the scenario's "planner" object
+  nlohmann::json options;           // planner options as an object (the Python API's), applied after the file
   // The car to plan for: its body width sets the lateral bounds (else the scenario's vehicle_width).
   std::optional<vehicle::VehicleParams> vehicle;
   std::string source = "plan request";  // names the origin of these fields (and of request's) in messages
@@ -95,6 +96,21 @@ RunOutcome run(const RunSteps& steps, const output::RunDirectory& dir, const Pro
 
 // The simulated drive as the truth a synthetic human-drive log is made from.
 std::vector<drives::TruthSample> truth_of(const tracking::SimLog& log);
+
+// The figure of a run (with others side by side) into `out` (default: the run's
+// directory), format png, svg or pdf: figure_motion.* alone, figure_compare.* with others.
+std::filesystem::path plot(const std::filesystem::path& run_dir, const std::vector<std::filesystem::path>& compare,
+                           const std::string& format, const std::filesystem::path& out = {});
+
+// A human drive's log reconstructed on its scenario and scored, written to `out`
+// (reconstructed.csv, summary.json, figure_fusion.png; figure_compare.png with a sweep to compare with).
+struct Evaluation {
+  drives::Reconstruction reconstruction;
+  nlohmann::json summary;  // as written to summary.json
+  std::string scenario;
+};
+Evaluation evaluate(const std::filesystem::path& log_file, const std::string& scenario, const std::filesystem::path& out,
+                    const std::filesystem::path& compare = {});
 
 // Brief reports for people, one line per aspect (CLI output).
 std::string brief_report(const planner::Plan& plan, const output::RunDirectory& dir);

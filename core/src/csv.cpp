@@ -41,7 +41,15 @@ void CsvTable::add_row(const std::vector<double>& values) {
     append_number(body_, values[i]);
   }
   body_ += '\n';
+  values_.insert(values_.end(), values.begin(), values.end());
   ++rows_;
+}
+
+std::vector<double> CsvTable::column(std::size_t i) const {
+  if (i >= columns_.size()) throw std::out_of_range("CsvTable: no column " + std::to_string(i));
+  std::vector<double> out(rows_);
+  for (std::size_t r = 0; r < rows_; ++r) out[r] = values_[r * columns_.size() + i];
+  return out;
 }
 
 std::string CsvTable::text() const {

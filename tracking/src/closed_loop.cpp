@@ -34,12 +34,14 @@ void validate(const Gains& g, const std::string& source) {
   });
 }
 
-Gains read_gains(const std::string& path) {
+Gains gains_from_json(const nlohmann::json& object, const std::string& source) {
   Gains g;
-  core::read_fields(read_json_file(path), path, g);
-  validate(g, path);  // the plausibility limits too, naming the file
+  core::read_fields(object, source, g);
+  validate(g, source);  // the plausibility limits too, naming the source
   return g;
 }
+
+Gains read_gains(const std::string& path) { return gains_from_json(read_json_file(path), path); }
 
 nlohmann::json to_json(const Gains& g) { return core::fields_json(g); }
 

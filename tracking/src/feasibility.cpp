@@ -28,11 +28,13 @@ std::string at(double t) { return " (first at t = " + hundredths(t) + " s)"; }
 
 }  // namespace
 
-FeasibilityThresholds read_thresholds(const std::string& path) {
+FeasibilityThresholds thresholds_from_json(const nlohmann::json& object, const std::string& source) {
   FeasibilityThresholds t;
-  core::read_fields(read_json_file(path), path, t);
+  core::read_fields(object, source, t);
   return t;
 }
+
+FeasibilityThresholds read_thresholds(const std::string& path) { return thresholds_from_json(read_json_file(path), path); }
 
 PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& p, double friction_margin) {
   PlannedLimits out;

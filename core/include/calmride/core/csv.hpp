@@ -16,10 +16,13 @@ class CsvTable {
   std::size_t rows() const { return rows_; }
   const std::vector<std::string>& columns() const { return columns_; }
   std::string text() const;
+  // Column i's values at full precision (the text keeps 10 significant digits).
+  std::vector<double> column(std::size_t i) const;
 
  private:
   std::vector<std::string> columns_;
   std::string body_;
+  std::vector<double> values_;  // row-major
   std::size_t rows_ = 0;
 };
 

@@ -42,6 +42,7 @@ void visit_fields(Self& t, Visitor&& v) {
 }
 // JSON with the same keys (all optional); InputError on unknown keys or bad values.
 FeasibilityThresholds read_thresholds(const std::string& path);
+FeasibilityThresholds thresholds_from_json(const nlohmann::json& object, const std::string& source);
 
 struct Interval {
   double begin = 0.0, end = 0.0;  // s

@@ -55,6 +55,8 @@ void visit_fields(Self& g, Visitor&& v) {
 }
 
 Gains read_gains(const std::string& path);
+// The same from a JSON object; `source` names it in messages.
+Gains gains_from_json(const nlohmann::json& object, const std::string& source);
 void validate(const Gains& gains, const std::string& source);
 nlohmann::json to_json(const Gains& gains);  // readable by read_gains
 
