@@ -15,6 +15,8 @@ packages=(
   libgtest-dev libgmock-dev # tests
   ffmpeg                    # MP4 encoding, ffprobe
   fonts-dejavu-core         # text in figures and overlays
+  python3-dev pybind11-dev  # the Python module
+  python3-numpy python3-pytest
 )
 
 missing=()

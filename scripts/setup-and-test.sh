@@ -5,3 +5,5 @@ cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 scripts/build.sh
 ctest --test-dir build --output-on-failure -j2
+# The Python module's suite, with Debian's interpreter (the one numpy and pytest belong to).
+PYTHONPATH=build/python /usr/bin/python3 -m pytest -q python/tests

@@ -254,12 +254,18 @@ std::optional<vehicle::VehicleParams> RunDirectory::read_vehicle() const {
   return vehicle::read_vehicle_params(vehicle_json().string());
 }
 
-void RunDirectory::write_route(const scenarios::Route& route) const {
-  core::CsvTable table({"s", "x", "y", "heading", "curvature", "y_min", "y_max", "v_min", "v_max"});
+std::vector<std::string> route_columns() { return {"s", "x", "y", "heading", "curvature", "y_min", "y_max", "v_min", "v_max"}; }
+
+core::CsvTable route_table(const scenarios::Route& route) {
+  core::CsvTable table(route_columns());
   for (const scenarios::Station& st : route.stations())
     table.add_row({st.s, st.centre.x, st.centre.y, st.centre.heading, st.centre.curvature, st.y_min, st.y_max, st.v_min, st.v_max});
+  return table;
+}
+
+void RunDirectory::write_route(const scenarios::Route& route) const {
   prepare_directory(dir_);
-  write_file_atomic(route_csv(), table.text());
+  write_file_atomic(route_csv(), route_table(route).text());
 }
 
 }  // namespace calmride::output

@@ -53,7 +53,10 @@ class RunDirectory {
   std::filesystem::path dir_;
 };
 
-// The tables and the summary as written (also for determinism checks).
+// The tables and the summary as written (also for determinism checks, and the
+// Python module's arrays).
+std::vector<std::string> route_columns();
+core::CsvTable route_table(const scenarios::Route& route);
 core::CsvTable plan_table(const planner::Plan& plan);
 nlohmann::json plan_summary(const planner::Plan& plan);
 core::CsvTable achieved_table(const tracking::SimLog& log);

@@ -1,0 +1,179 @@
+"""The Python module against the CLI's files, analytic references and its error paths.
+
+Run with PYTHONPATH=build/python python3 -m pytest python/tests (README's test command does).
+"""
+import json
+import os
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import calmride
+
+ROOT = Path(__file__).resolve().parents[2]
+CLI = ROOT / "build" / "calmride"
+TIMING = {"solve_time_s"}  # wall-clock fields, the only ones allowed to differ
+
+
+def cli(*args):
+    subprocess.run([str(CLI), "-q", *map(str, args)], check=True, stdout=subprocess.DEVNULL)
+
+
+def without_timing(summary):
+    summary = dict(summary)
+    summary["solver"] = {k: v for k, v in summary["solver"].items() if k not in TIMING}
+    return summary
+
+
+def test_scenarios_and_routes():
+    names = [s["name"] for s in calmride.scenarios()]
+    assert "a12-exit" in names and "s-bend" in names
+    route = calmride.load_scenario("s-bend").route()
+    assert route.summary["stations"] == len(route.s) == len(route.v_max)
+    assert route.s[0] == 0.0 and abs(route.s[-1] - route.length) < 1e-9
+    assert np.all(route.y_min < route.y_max)
+
+
+def test_plan_and_track_equal_the_cli_files(tmp_path):
+    cli("plan", "--scenario", "s-bend", "--objective", "ma", "--weight", 2, "--out", tmp_path / "cli")
+    cli("track", "--plan", tmp_path / "cli", "--controller", "lqr")
+    plan = calmride.plan("s-bend", objective="ma", weight=2)
+    plan.save(tmp_path / "py")
+    assert (tmp_path / "py" / "plan.csv").read_bytes() == (tmp_path / "cli" / "plan.csv").read_bytes()
+    # The CLI tracks the plan as written (plan.csv keeps 10 digits); so does load_plan.
+    result = calmride.track(calmride.load_plan(tmp_path / "py"), controller="lqr")
+    result.save(tmp_path / "py")
+    for name in ("plan.csv", "achieved.csv", "wheels.csv", "vehicle.json"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+    # The in-memory plan at full precision drives the same to well within a millimetre.
+    direct = calmride.track(plan, controller="lqr")
+    assert np.max(np.abs(direct.achieved["x"] - result.achieved["x"])) < 1e-4
+    cli_summary = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    assert without_timing(plan.summary) == without_timing(cli_summary)
+    assert result.feasibility == json.loads((tmp_path / "cli" / "feasibility.json").read_text())
+    assert result.verdict == result.feasibility["verdict"]
+    # The arrays are the files' columns at full precision, read-only.
+    assert np.allclose(plan.v, np.loadtxt(tmp_path / "cli" / "plan.csv", delimiter=",", skiprows=1)[:, 7], rtol=1e-9)
+    with pytest.raises(ValueError):
+        plan.v[0] = 1.0
+    assert set(result.achieved) >= {"t", "x", "y", "v", "ax", "ay", "az"}
+
+
+def test_comfort_functions_against_analytic_references():
+    # D_MA of a constant 1 m/s^2 for 10 s; sample times or step durations.
+    assert calmride.comfort.d_ma(np.array([0.0, 4.0, 10.0]), np.array([1.0, 1.0]), np.zeros(2)) == pytest.approx(10.0)
+    assert calmride.comfort.d_ma(np.array([4.0, 6.0]), np.zeros(2), np.array([1.0, -1.0])) == pytest.approx(10.0)
+    # A sinusoid at the lateral band's centre frequency, where the normalised gain is 1:
+    # D_MS -> amplitude^2 T / 2 (plus a small transient and tail).
+    tau1, tau2 = 1 / (2 * np.pi * 0.0315), 1 / (2 * np.pi * 0.2)
+    w = 1 / np.sqrt(tau1 * tau2)
+    dt = np.full(60000, 0.01)
+    t = np.arange(60000) * 0.01
+    ay = np.sin(w * t)
+    d_ms = calmride.comfort.d_ms(dt, np.zeros_like(ay), ay)
+    assert d_ms == pytest.approx(600.0 / 2, rel=0.02)
+    assert calmride.comfort.msdv(dt, np.zeros_like(ay), ay) == pytest.approx(np.sqrt(d_ms))
+    # band_pass: the same filter, steady amplitude 1 at that frequency.
+    out = calmride.comfort.band_pass(dt, ay, band_hz=(0.0315, 0.2))
+    assert np.max(np.abs(out[-int(2 * np.pi / w / 0.01):])) == pytest.approx(1.0, rel=0.01)
+    # MSI: 2 h of 0.234 g rms vertical oscillation at 0.2 Hz -> about 71 % (O'Hanlon & McCauley).
+    t = np.arange(0, 7200.01, 0.01)
+    f = np.zeros((len(t), 3))
+    f[:, 2] = 9.80665 + 0.234 * 9.80665 * np.sqrt(2) * np.sin(2 * np.pi * 0.2 * t)
+    msi = calmride.comfort.msi(t, f, np.zeros((len(t), 3)))
+    assert msi["msi"][-1] == pytest.approx(71.0, abs=3.0)
+
+
+def test_errors_are_python_exceptions_with_the_message(tmp_path):
+    with pytest.raises(calmride.InputError, match="no-such-road"):
+        calmride.load_scenario("no-such-road")
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"name": "x", "start": {"x": 0, "y": 0, "heading_deg": 0}, "segments": [{"type": "arc", "radius": -5, "angle_deg": 90}]}')
+    with pytest.raises(calmride.InputError) as error:
+        calmride.load_scenario(str(bad))
+    assert "bad.json" in str(error.value) and isinstance(error.value, ValueError)
+    assert error.value.source == str(bad)
+    with pytest.raises(calmride.InputError, match="objective"):
+        calmride.plan("s-bend", objective="zz", weight=1)
+    with pytest.raises(calmride.InputError, match="weight"):
+        calmride.plan("s-bend")
+    with pytest.raises(calmride.InputError, match="tail_duration"):
+        calmride.plan("s-bend", weight=1, options={"comfort": {"tail_duration": -1}})
+    with pytest.raises(calmride.PlanningError, match="did not converge"):
+        calmride.plan("s-bend", weight=1, solver={"max_iterations": 1})
+    plan = calmride.plan("s-bend", weight=1)
+    with pytest.raises(calmride.InputError, match="mass"):
+        calmride.track(plan, vehicle={"mass": -1})
+    with pytest.raises(calmride.InputError, match="controller"):
+        calmride.track(plan, controller="mpc")
+    with pytest.raises(calmride.InputError, match="OpenDRIVE"):
+        calmride.load_scenario("s-bend", road="1")
+    with pytest.raises(calmride.InputError, match="t_or_dt"):
+        calmride.comfort.d_ma(np.array([1.0]), np.array([1.0, 2.0, 3.0]), np.zeros(3))
+
+
+def test_the_gil_is_released_while_planning():
+    ticks = []
+    done = threading.Event()
+
+    def count():
+        while not done.is_set():
+            ticks.append(time.monotonic())
+            time.sleep(0.001)
+
+    thread = threading.Thread(target=count)
+    thread.start()
+    start = time.monotonic()
+    calmride.plan("a12-exit", objective="ms", weight=1)
+    elapsed = time.monotonic() - start
+    done.set()
+    thread.join()
+    during = [t for t in ticks if start <= t <= start + elapsed]
+    assert elapsed > 0.05
+    assert len(during) > 0.3 * elapsed / 0.0011  # the other thread ran most of the time
+
+
+def test_keyboard_interrupt_stops_a_render(tmp_path):
+    calmride.plan("s-bend", objective="ma", weight=2).save(tmp_path / "run")
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        calmride.render(tmp_path / "run", frames_dir=tmp_path / "frames", width=320, height=180, fps=240)
+    timer.join()
+    assert time.monotonic() - start < 10.0
+    assert not list((tmp_path / "frames").glob(".*.tmp"))
+
+
+def test_evaluate_synth_log_plot_and_sweep(tmp_path):
+    result = calmride.track(calmride.plan("roundabout", objective="ma", weight=2))
+    result.save(tmp_path / "run")
+    log = calmride.synth_log(tmp_path / "run", tmp_path / "drive.csv", seed=3)
+    evaluation = calmride.evaluate(log, scenario="roundabout", out=tmp_path / "eval")
+    assert evaluation["summary"]["d_ma"] == pytest.approx(result.feasibility["comfort"]["d_ma"]["achieved"], rel=0.1)
+    assert len(evaluation["reconstructed"]["t"]) > 100
+    figure = calmride.plot(tmp_path / "run", format="svg")
+    assert Path(figure).name == "figure_motion.svg" and Path(figure).exists()
+    results = calmride.sweep({"scenarios": ["s-bend"], "objectives": ["ms", "ma"], "weights": [1, 4]}, out=tmp_path / "sweep")
+    assert len(results) == 4 and all(r["status"] == "ok" for r in results)
+    with pytest.raises(calmride.InputError, match="scenarios"):
+        calmride.sweep({"scenarios": ["no-such-road"], "weights": [1]}, out=tmp_path / "bad")
+
+
+def test_no_leaks_over_many_calls():
+    def rss_mb():
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+    for _ in range(20):  # warm up allocator pools and caches
+        calmride.track(calmride.plan("urban-corner", objective="ma", weight=2))
+    before = rss_mb()
+    for _ in range(200):
+        result = calmride.track(calmride.plan("urban-corner", objective="ma", weight=2))
+        _ = result.achieved, result.feasibility, result.plan.summary
+    assert rss_mb() - before < 20.0
