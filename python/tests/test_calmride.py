@@ -177,3 +177,12 @@ def test_no_leaks_over_many_calls():
         result = calmride.track(calmride.plan("urban-corner", objective="ma", weight=2))
         _ = result.achieved, result.feasibility, result.plan.summary
     assert rss_mb() - before < 20.0
+
+
+def test_the_worked_example_runs_without_matplotlib(tmp_path):
+    out = subprocess.run(["/usr/bin/python3", str(ROOT / "examples" / "python" / "ms_vs_ma.py"), str(tmp_path)],
+                         check=True, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT / "build" / "python")}).stdout
+    lines = {line.split()[0]: line.split() for line in out.splitlines() if line.startswith(("ms ", "ma "))}
+    assert float(lines["ms"][1]) == pytest.approx(69.0, abs=0.1) and float(lines["ma"][1]) == pytest.approx(69.0, abs=0.1)
+    assert float(lines["ms"][2]) < float(lines["ma"][2])  # MS has the lower D_MS at equal time
+    assert (tmp_path / "ms" / "feasibility.json").exists() and (tmp_path / "ma" / "achieved.csv").exists()
