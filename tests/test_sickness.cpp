@@ -133,7 +133,7 @@ TEST(Sickness, HeadMotionFollowsRigidBodyKinematics) {
   VehicleMotion turn;
   const double r = 0.3, v = 10.0;  // rad/s, m/s
   for (int k = 0; k <= 100; ++k) {
-    turn.t.push_back(0.01 * k), turn.heading.push_back(r * 0.01 * k), turn.roll.push_back(0.0), turn.pitch.push_back(0.0);
+    turn.t.push_back(0.01 * k), turn.roll.push_back(0.0), turn.pitch.push_back(0.0);
     turn.yaw_rate.push_back(r), turn.acceleration.emplace_back(0.0, v * r, 0.0);  // centripetal at the centre of mass
   }
   const HeadMotion h = head_motion(turn, seat);

@@ -121,7 +121,7 @@ Eigen::Vector3d default_seat() { return {-0.2, -0.37, 0.65}; }
 
 HeadMotion head_motion(const VehicleMotion& v, const Eigen::Vector3d& seat) {
   const std::size_t n = v.t.size();
-  if (v.heading.size() != n || v.roll.size() != n || v.pitch.size() != n || v.yaw_rate.size() != n || v.acceleration.size() != n)
+  if (v.roll.size() != n || v.pitch.size() != n || v.yaw_rate.size() != n || v.acceleration.size() != n)
     throw std::invalid_argument("VehicleMotion: series differ in length");
   if (n < 2) throw std::invalid_argument("VehicleMotion: needs at least two samples");
   const std::vector<double> roll_rate = rate_of(v.t, v.roll), pitch_rate = rate_of(v.t, v.pitch);
@@ -154,7 +154,7 @@ VehicleMotion planned_motion(const Plan& plan, double period) {
     const PlanRow &r = plan.rows[k], &next = plan.rows[k + 1];
     const double v_mean = 0.5 * (r.v + next.v);
     m.t.push_back(t);
-    m.heading.push_back(r.heading), m.roll.push_back(0.0), m.pitch.push_back(0.0);
+    m.roll.push_back(0.0), m.pitch.push_back(0.0);
     m.yaw_rate.push_back(v_mean * r.curvature);
     m.acceleration.emplace_back(r.ax, r.ay, 0.0);
     if (t >= end) break;
@@ -171,7 +171,7 @@ VehicleMotion planar_motion(const std::vector<double>& t, const std::vector<doub
   for (std::size_t k = 1; k < n; ++k)
     unwrapped[k] = unwrapped[k - 1] + std::remainder(heading[k] - heading[k - 1], core::kTwoPi);
   VehicleMotion m;
-  m.t = t, m.heading = heading, m.yaw_rate = rate_of(t, unwrapped);
+  m.t = t, m.yaw_rate = rate_of(t, unwrapped);
   m.roll.assign(n, 0.0), m.pitch.assign(n, 0.0);
   for (std::size_t k = 0; k < n; ++k) m.acceleration.emplace_back(ax[k], ay[k], 0.0);
   return m;

@@ -197,7 +197,7 @@ planner::AccelerationSeries achieved_series(const SimLog& log) {
 planner::VehicleMotion achieved_motion(const SimLog& log) {
   planner::VehicleMotion m;
   for (const LogRow& r : log.rows) {
-    m.t.push_back(r.t), m.heading.push_back(r.heading), m.roll.push_back(r.roll), m.pitch.push_back(r.pitch);
+    m.t.push_back(r.t), m.roll.push_back(r.roll), m.pitch.push_back(r.pitch);
     m.yaw_rate.push_back(r.yaw_rate);
     m.acceleration.emplace_back(r.ax, r.ay, r.az);
   }

@@ -41,7 +41,7 @@ struct HeadMotion {
 // The vehicle's motion at its centre of mass, sampled (a drive log or a plan).
 struct VehicleMotion {
   std::vector<double> t;                      // s
-  std::vector<double> heading, roll, pitch;   // rad (ISO 8855: roll about x, pitch about y)
+  std::vector<double> roll, pitch;            // rad (ISO 8855: roll about x, pitch about y)
   std::vector<double> yaw_rate;               // rad/s about the world z axis
   std::vector<Eigen::Vector3d> acceleration;  // m/s^2 in the heading frame (x along the heading, z up), gravity-free
 };
