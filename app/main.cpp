@@ -443,7 +443,11 @@ int run_cli(int argc, char** argv) {
   PlanArgs plan_args;
   auto* plan_cmd = app.add_subcommand("plan", "plan lateral offsets and speeds (writes plan.csv, summary.json)");
   add_plan_options(*plan_cmd, plan_args);
-  plan_cmd->callback([&] { plan_command(plan_args, common); });
+  plan_cmd->callback([&, plan_cmd] {
+    if (plan_args.mode == "integral" && (plan_cmd->count("--tp") || plan_cmd->count("--ts") || plan_cmd->count("--no-warm-start")))
+      throw InputError(kCommandLine, "mode", "integral", "--tp, --ts and --no-warm-start are for --mode rh");
+    plan_command(plan_args, common);
+  });
 
   TrackArgs track_args;
   auto* track_cmd = app.add_subcommand("track", "drive a plan with a controller and a Bullet vehicle; feasibility report");

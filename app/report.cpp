@@ -32,6 +32,9 @@ Colour colour_for(std::size_t i) {
   return colours[i % 10];
 }
 
+// One colour per objective in every figure: MS blue, MA orange (as `plot` draws them).
+Colour objective_colour(const std::string& objective) { return objective == "ma" ? render::palette::achieved : render::palette::planned; }
+
 double Point::*metric_of(const std::string& objective) { return objective == "ms" ? &Point::d_ms : &Point::d_ma; }
 double metric(const Point& p, const std::string& objective) { return p.*metric_of(objective); }
 
@@ -67,13 +70,11 @@ std::string integral_section(const std::map<std::string, std::vector<Point>>& in
   if (integral.empty()) return md;
   std::vector<Panel> panels = {{"D_MS vs travel time (integral)", "travel time T (s)", "D_MS (m²/s³)", {}, true},
                                {"D_MA vs travel time (integral)", "travel time T (s)", "D_MA (m²/s³)", {}, true}};
-  std::size_t c = 0;
   for (const auto& [objective, curve] : integral) {
-    Series ms{objective + " plan", {}, {}, colour_for(c), 1.6, false}, ma = ms;
+    Series ms{objective + " plan", {}, {}, objective_colour(objective), 1.6, false}, ma = ms;
     for (const Point& p : curve) ms.x.push_back(p.t), ms.y.push_back(p.d_ms), ma.x.push_back(p.t), ma.y.push_back(p.d_ma);
     panels[0].series.push_back(ms);
     panels[1].series.push_back(ma);
-    ++c;
   }
   const fs::path f = out / "figure_integral_tradeoff.png";
   render::write_page(panels, "integral planner: comfort vs travel time", f);

@@ -176,7 +176,7 @@ std::string brief_report(const TrackResult& result, const output::RunDirectory& 
 }
 
 std::string brief_report(const render::VideoStats& stats, const render::VideoOptions& o) {
-  std::string s = "rendered      " + std::to_string(stats.frames) + " frames " + std::to_string(o.width) + "x" + std::to_string(o.height) +
+  std::string s = "rendered      " + std::to_string(stats.frames) + (stats.frames == 1 ? " frame " : " frames ") + std::to_string(o.width) + "x" + std::to_string(o.height) +
                   " in " + fixed(stats.total_s, 1) + " s (" + fixed(stats.frames / stats.total_s, 1) + " fps; scene " +
                   fixed(stats.scene_s, 1) + " s, overlay " + fixed(stats.overlay_s, 1) + " s, handing to the encoder " +
                   fixed(stats.encode_s, 1) + " s)\n";
@@ -188,6 +188,12 @@ std::string brief_report(const render::VideoStats& stats, const render::VideoOpt
 std::filesystem::path plot(const std::filesystem::path& run_dir, const std::vector<std::filesystem::path>& compare,
                            const std::string& format, const std::filesystem::path& out) {
   if (format != "png" && format != "svg" && format != "pdf") throw InputError("plot request", "format", format, "expected png, svg or pdf");
+  std::vector<std::filesystem::path> seen{std::filesystem::weakly_canonical(run_dir)};
+  for (const std::filesystem::path& dir : compare) {
+    if (std::find(seen.begin(), seen.end(), std::filesystem::weakly_canonical(dir)) != seen.end())
+      throw InputError("plot request", "compare", dir.string(), "is already in the figure (a run compared with itself)");
+    seen.push_back(std::filesystem::weakly_canonical(dir));
+  }
   std::vector<render::RunData> runs{render::load_run(run_dir)};
   for (const std::filesystem::path& dir : compare) runs.push_back(render::load_run(dir));
   const std::filesystem::path dir = out.empty() ? run_dir : out;

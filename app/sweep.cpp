@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -117,6 +118,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
       if (const nlohmann::json* v = r.raw("vehicle_overrides")) spec.vehicle_overrides = *v;
       r.reject_unknown_keys();
       check(spec, r, [](const std::string& field) { return field; });
+      spec.order = static_cast<int>(out.size());
       out.push_back(spec);
     }
     f.reject_unknown_keys();
@@ -173,6 +175,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
                   r.controller = controller, r.model = controller.empty() ? "" : model;
                   r.vehicle = vehicle, r.vehicle_overrides = overrides;
                   check(r, f, [](const std::string& field) { return field == "weight" ? "weights" : field + "s"; });
+                  r.order = static_cast<int>(out.size());
                   out.push_back(r);
                 }
       }
@@ -209,6 +212,7 @@ std::vector<RunSpec> select_shard(const std::vector<RunSpec>& runs, const Shard&
 nlohmann::json execute_run(const RunSpec& run) {
   nlohmann::json result = run.to_json();
   result["id"] = run.id();
+  result["order"] = run.order;
   try {
     // The same service as `calmride plan` and `track`: scenario "planner" objects apply here too.
     app::PlanSpec spec;
@@ -321,14 +325,23 @@ SweepSummary run_sweep(const std::vector<RunSpec>& runs, const fs::path& out, in
   return summary;
 }
 
+namespace {
+// In the config's expansion order; results from before it was recorded last; ties by id.
+void sort_results(std::vector<nlohmann::json>& results) {
+  auto key = [](const nlohmann::json& r) {
+    const nlohmann::json* order = r.contains("order") && r["order"].is_number_integer() ? &r["order"] : nullptr;
+    return std::make_pair(order ? order->get<long>() : std::numeric_limits<long>::max(), r.value("id", std::string()));
+  };
+  std::sort(results.begin(), results.end(), [&](const nlohmann::json& a, const nlohmann::json& b) { return key(a) < key(b); });
+}
+}  // namespace
+
 std::vector<nlohmann::json> read_results(const fs::path& dir) {
   std::vector<nlohmann::json> results;
   if (!fs::exists(dir / "runs")) return results;
-  std::vector<fs::path> files;
   for (const auto& entry : fs::directory_iterator(dir / "runs"))
-    if (fs::exists(entry.path() / "result.json")) files.push_back(entry.path() / "result.json");
-  std::sort(files.begin(), files.end());  // by id: a stable order
-  for (const fs::path& f : files) results.push_back(read_json_file(f.string()));
+    if (fs::exists(entry.path() / "result.json")) results.push_back(read_json_file((entry.path() / "result.json").string()));
+  sort_results(results);
   return results;
 }
 
@@ -380,6 +393,7 @@ MergeReport merge(const std::vector<fs::path>& dirs, const fs::path& out) {
     if (!by_id.count(id)) report.missing.push_back(id);
   std::vector<nlohmann::json> results;
   for (const auto& [id, r] : by_id) results.push_back(r);
+  sort_results(results);
   report.runs = static_cast<int>(results.size());
   output::prepare_directory(out);
   write_results_csv(results, out / "results.csv");

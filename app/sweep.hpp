@@ -21,6 +21,7 @@ struct RunSpec {
   std::string controller, model;  // empty controller: plan only
   std::string vehicle = "nominal";
   nlohmann::json vehicle_overrides = nlohmann::json::object();  // VehicleParams fields
+  int order = 0;  // position in the config's expansion: results.csv's row order (not part of the id)
 
   nlohmann::json to_json() const;
   std::string id() const;  // 16 hex digits of a hash of to_json(): the same inputs, the same id

@@ -532,4 +532,8 @@ TEST(Cli, FuzzFoundBadInputsExitWithTwoAndNameTheField) {
   expect_bad(run("-q render --run " + plan + " --frames-dir " + frames.string() + " --width 64 --height 64 --fps 2 --end 1"),
              "frame_000002.png");
   EXPECT_EQ(std::distance(fs::directory_iterator(frames), fs::directory_iterator()), 1);
+  // Options that would be silently ignored, and a run compared with itself.
+  expect_bad(run("-q plan --scenario s-bend --weight 1 --tp 3 --out " + (dir / "tp").string()), "--mode rh");
+  EXPECT_FALSE(fs::exists(dir / "tp"));
+  expect_bad(run("-q plot --run " + plan + " --compare " + plan + "/"), "compared with itself");
 }

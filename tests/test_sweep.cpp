@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -101,6 +102,34 @@ TEST(Sweep, ResumeSkipsCompletedRunsAndFailuresAreRecorded) {
   EXPECT_EQ(partial.skipped, 2);
   EXPECT_EQ(partial.done, 1);
   EXPECT_TRUE(fs::exists(dir / "results.csv"));
+}
+
+// results.csv lists the runs in the order the config expands to (not by id),
+// whether run at once or as shards merged.
+TEST(Sweep, ResultsFollowTheExpansionOrder) {
+  const std::vector<RunSpec> runs =
+      expand(json{{"scenarios", {"urban-corner"}}, {"objectives", {"ma", "ms"}}, {"weights", {8.0, 1.0, 4.0}}}, "c.json");
+  std::vector<std::string> expected;
+  for (const RunSpec& r : runs) expected.push_back(r.id());
+  std::vector<std::string> sorted = expected;
+  std::sort(sorted.begin(), sorted.end());
+  ASSERT_NE(sorted, expected);  // the hash order differs, so the test can tell
+  const fs::path whole = fresh("whole"), a = fresh("order_a"), b = fresh("order_b"), merged = fresh("order_merged");
+  run_sweep(runs, whole, 2, {});
+  run_sweep(select_shard(runs, {0, 2}), a, 1, {});
+  run_sweep(select_shard(runs, {1, 2}), b, 1, {});
+  merge({a, b}, merged);
+  std::vector<std::string> ids;
+  for (const json& r : read_results(whole)) ids.push_back(r["id"]);
+  EXPECT_EQ(ids, expected);
+  std::ifstream one(whole / "results.csv"), two(merged / "results.csv");
+  std::string line_one, line_two;
+  std::getline(one, line_one), std::getline(two, line_two);  // headers
+  for (const std::string& id : expected) {
+    std::getline(one, line_one), std::getline(two, line_two);
+    EXPECT_EQ(line_one.substr(0, 18), "\"" + id + "\"");
+    EXPECT_EQ(line_two.substr(0, 18), "\"" + id + "\"");
+  }
 }
 
 TEST(Sweep, MergeDetectsMissingAndDuplicateRuns) {
