@@ -19,6 +19,8 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
+
 #include <fstream>
 #include <limits>
 
@@ -144,6 +146,38 @@ TEST(Plot, AKnownCurvePassesThroughTheExpectedPixels) {
   const unsigned char* q = data + static_cast<int>(f.to_y(15.0)) * stride + 4 * static_cast<int>(f.to_x(2.0));
   EXPECT_GT(q[2], 200);
   EXPECT_NEAR(f.to_x(0.0), f.area.x, 1e-9);  // axes span the data
+  cairo_surface_destroy(s);
+}
+
+// Legends never cover data: one row in the title band when it fits; otherwise
+// the corner box with no data points in it when there is one. A non-finite point
+// breaks a line (one series for +-limits) without widening the ranges.
+TEST(Plot, LegendsGoWhereTheyCoverNoData) {
+  cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 600, 300);
+  cairo_t* cr = cairo_create(s);
+  std::vector<double> x, y;
+  for (int i = 0; i <= 200; ++i) x.push_back(0.05 * i), y.push_back(i < 100 ? 0.0 : 1.0);  // low on the left, high on the right
+  const Series data{"data", x, y, {0, 0, 1, 1}, 1.0, false}, other{"a second series", x, y, {1, 0, 0, 1}, 1.0, true};
+  const Panel short_title{"t", "x", "y", {data, other}, true};
+  const PanelFrame f = internal::draw_panel(cr, short_title, {0, 0, 600, 300}, 12.0);
+  EXPECT_FALSE(internal::legend_box(cr, short_title, f, 12.0).has_value());  // in the title band
+  const Panel long_title{std::string(80, 'W'), "x", "y", {data, other}, true};
+  const PanelFrame g = internal::draw_panel(cr, long_title, {0, 0, 600, 300}, 12.0);
+  const std::optional<Rect> box = internal::legend_box(cr, long_title, g, 12.0);
+  ASSERT_TRUE(box.has_value());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double px = g.to_x(x[i]), py = g.to_y(y[i]);
+    EXPECT_FALSE(px >= box->x && px <= box->x + box->w && py >= box->y && py <= box->y + box->h) << i;
+  }
+  EXPECT_LT(box->x, g.area.x + g.area.w / 2.0);  // top left: the data hold the top right (the first choice)
+  EXPECT_LT(box->y, g.area.y + g.area.h / 2.0);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const Panel limits{"limits", "x", "y", {Series{"+-1", {0.0, 1.0, nan, 0.0, 1.0}, {1.0, 1.0, nan, -1.0, -1.0}, {0, 0, 0, 1}, 1.0, true}}, false};
+  const PanelFrame h = internal::draw_panel(cr, limits, {0, 0, 600, 300}, 12.0);
+  EXPECT_LE(h.y_min, -1.0);
+  EXPECT_GE(h.y_max, 1.0);
+  EXPECT_LT(h.y_max, 2.0);
+  cairo_destroy(cr);
   cairo_surface_destroy(s);
 }
 

@@ -1,4 +1,5 @@
 #include "calmride/render/figures.hpp"
+#include "calmride/tracking/feasibility.hpp"
 
 #include "internal/draw.hpp"
 
@@ -10,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <set>
 
 namespace calmride::render {
@@ -58,6 +60,43 @@ void write_page(const std::vector<Panel>& panels, const std::string& title, cons
   std::filesystem::rename(temp, path);
 }
 
+namespace {
+
+// The constraints the plan and the verdict work against, as grey dashed lines on
+// the plan's time grid: speed bounds, the planner's lateral bounds, +-mu g, and
+// the friction-use threshold. Panels: speed, a_x, a_y, a_w, offset, e_y, friction use.
+void add_limits(const RunData& run, std::vector<Panel>& panels) {
+  const Colour grey{0.45, 0.45, 0.45, 1.0};
+  const std::vector<double>& t = run.planned.t;
+  const double gap = std::nan("");
+  auto band = [&](const std::function<double(std::size_t)>& upper, const std::function<double(std::size_t)>& lower) {
+    std::vector<double> x(t), y;
+    for (std::size_t k = 0; k < t.size(); ++k) y.push_back(upper(k));
+    x.push_back(gap), y.push_back(gap);
+    x.insert(x.end(), t.begin(), t.end());
+    for (std::size_t k = 0; k < t.size(); ++k) y.push_back(lower(k));
+    return std::make_pair(x, y);
+  };
+  auto add = [&](Panel& panel, const std::string& label, const std::pair<std::vector<double>, std::vector<double>>& xy) {
+    if (!panel.series.empty()) panel.series.push_back(series(label, xy.first, xy.second, grey, 0.9, true));
+  };
+  const std::vector<planner::PlanRow>& rows = run.plan.rows;
+  if (run.route) {
+    const scenarios::Route& route = *run.route;
+    add(panels[0], "speed bounds", band([&](std::size_t k) { return route.v_max_at(rows[k].s); },
+                                        [&](std::size_t k) { return route.v_min_at(rows[k].s); }));
+    add(panels[4], "lateral bounds", band([&](std::size_t k) { return route.y_max_at(rows[k].s); },
+                                          [&](std::size_t k) { return -route.y_max_at(rows[k].s); }));
+  }
+  const double mu_g = run.vehicle.max_lateral_acceleration();
+  for (std::size_t i : {std::size_t(1), std::size_t(2)})
+    add(panels[i], "±μg", band([&](std::size_t) { return mu_g; }, [&](std::size_t) { return -mu_g; }));
+  const double limit = tracking::FeasibilityThresholds{}.max_friction_use;
+  add(panels[6], "verdict limit", {t, std::vector<double>(t.size(), limit)});
+}
+
+}  // namespace
+
 void write_figure(const std::vector<RunData>& runs, const std::filesystem::path& path) {
   const Colour colours[][2] = {{palette::planned, palette::achieved}, {palette::third, palette::fourth},
                                {{0.6, 0.6, 0.1, 1}, {0.1, 0.6, 0.6, 1}}, {{0.4, 0.4, 0.4, 1}, {0.0, 0.0, 0.0, 1}}};
@@ -97,6 +136,7 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
       panels[7].series.push_back(series(tag + "achieved", a.msi_t, a.msi, real_c, 1.0));
     }
   }
+  add_limits(runs.front(), panels);
   panels.erase(std::remove_if(panels.begin(), panels.end(), [](const Panel& p) { return p.series.empty(); }), panels.end());
 
   std::string title = runs.front().plan.scenario + ": ";

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <cstdio>
 #include <limits>
 #include <vector>
@@ -142,8 +143,16 @@ void draw_curves(cairo_t* cr, const Panel& panel, const PanelFrame& f) {
   for (const Series& s : panel.series) {
     if (s.x.empty()) continue;
     set_stroke(cr, s);
-    cairo_move_to(cr, f.to_x(s.x[0]), f.to_y(s.y[0]));
-    for (std::size_t i = 1; i < s.x.size(); ++i) cairo_line_to(cr, f.to_x(s.x[i]), f.to_y(s.y[i]));
+    bool pen_down = false;  // a non-finite point breaks the line (one series, several pieces)
+    for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
+        pen_down = false;
+        continue;
+      }
+      if (pen_down) cairo_line_to(cr, f.to_x(s.x[i]), f.to_y(s.y[i]));
+      else cairo_move_to(cr, f.to_x(s.x[i]), f.to_y(s.y[i]));
+      pen_down = true;
+    }
     cairo_stroke(cr);
   }
   cairo_set_dash(cr, nullptr, 0, 0.0);
@@ -161,16 +170,62 @@ std::size_t points_inside(const Panel& panel, const PanelFrame& f, const Rect& b
   return n;
 }
 
-// Legend inside the plot area, in the corner that covers the fewest data points
-// (top right first on ties).
-void draw_legend(cairo_t* cr, const Panel& panel, const PanelFrame& f, double font) {
+// One legend entry: a line sample and its label, starting at (x, y) (y: the row's centre).
+void legend_entry(cairo_t* cr, const Series& s, double x, double y, double font) {
+  set_stroke(cr, s);
+  cairo_move_to(cr, x, y);
+  cairo_line_to(cr, x + 1.9 * font, y);
+  cairo_stroke(cr);
+  cairo_set_dash(cr, nullptr, 0, 0.0);
+  set(cr, palette::text);
+  text(cr, s.label, x + 2.3 * font, y, 0.0, 0.5);
+}
+
+// Width of a legend entry with this label at the legend's font (0.8 font).
+double entry_width(cairo_t* cr, const std::string& label, double font) {
+  cairo_text_extents_t e;
+  cairo_text_extents(cr, label.c_str(), &e);
+  return e.x_advance + 2.3 * font;
+}
+
+void draw_legend(cairo_t* cr, const Panel& panel, const Rect& rect, const PanelFrame& f, double font) {
+  const std::optional<Rect> box = legend_box(cr, panel, f, font);
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(cr, 0.8 * font);
-  double widest = 0.0;
-  for (const Series& s : panel.series) {
-    cairo_text_extents_t e;
-    cairo_text_extents(cr, s.label.c_str(), &e);
-    widest = std::max(widest, e.width);
+  if (!box) {  // one row in the title band, right-aligned
+    double row_width = 0.0;
+    for (const Series& s : panel.series) row_width += entry_width(cr, s.label, font) + 0.8 * font;
+    double x = f.area.x + f.area.w - row_width + 0.8 * font;
+    for (const Series& s : panel.series) {
+      legend_entry(cr, s, x, rect.y + 0.75 * font, font);
+      x += entry_width(cr, s.label, font) + 0.8 * font;
+    }
+    return;
   }
+  cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
+  cairo_rectangle(cr, box->x, box->y, box->w, box->h);
+  cairo_fill(cr);
+  for (std::size_t i = 0; i < panel.series.size(); ++i)
+    legend_entry(cr, panel.series[i], box->x + 0.3 * font, box->y + 0.15 * font + 1.1 * font * (static_cast<double>(i) + 0.5), font);
+}
+
+}  // namespace
+
+std::optional<Rect> legend_box(cairo_t* cr, const Panel& panel, const PanelFrame& f, double font) {
+  cairo_save(cr);
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+  cairo_set_font_size(cr, font);
+  cairo_text_extents_t title;
+  cairo_text_extents(cr, panel.title.c_str(), &title);
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, 0.8 * font);
+  double row_width = 0.0, widest = 0.0;
+  for (const Series& s : panel.series) {
+    row_width += entry_width(cr, s.label, font) + 0.8 * font;
+    widest = std::max(widest, entry_width(cr, s.label, font) - 2.3 * font);
+  }
+  cairo_restore(cr);
+  if (title.x_advance + 1.5 * font + row_width <= f.area.w) return std::nullopt;
   const double row = 1.1 * font, box_w = widest + 3.2 * font, box_h = row * static_cast<double>(panel.series.size()) + 0.3 * font;
   const double left = f.area.x + 0.3 * font, right = f.area.x + f.area.w - box_w - 0.3 * font;
   const double top = f.area.y + 0.3 * font, bottom = f.area.y + f.area.h - box_h - 0.3 * font;
@@ -181,24 +236,8 @@ void draw_legend(cairo_t* cr, const Panel& panel, const PanelFrame& f, double fo
     const std::size_t n = points_inside(panel, f, corner);
     if (n < fewest) fewest = n, best = corner;
   }
-  const double bx = best.x, by = best.y;
-  cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
-  cairo_rectangle(cr, bx, by, box_w, box_h);
-  cairo_fill(cr);
-  for (std::size_t i = 0; i < panel.series.size(); ++i) {
-    const Series& s = panel.series[i];
-    const double y = by + 0.15 * font + row * (static_cast<double>(i) + 0.5);
-    set_stroke(cr, s);
-    cairo_move_to(cr, bx + 0.3 * font, y);
-    cairo_line_to(cr, bx + 2.2 * font, y);
-    cairo_stroke(cr);
-    cairo_set_dash(cr, nullptr, 0, 0.0);
-    set(cr, palette::text);
-    text(cr, s.label, bx + 2.6 * font, y, 0.0, 0.5);
-  }
+  return best;
 }
-
-}  // namespace
 
 PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double font) {
   cairo_save(cr);
@@ -207,7 +246,7 @@ PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double 
   draw_axes(cr, f, font);
   draw_labels(cr, panel, rect, f, font);
   draw_curves(cr, panel, f);
-  if (panel.legend) draw_legend(cr, panel, f, font);
+  if (panel.legend) draw_legend(cr, panel, rect, f, font);
   cairo_restore(cr);
   return f;
 }

@@ -5,6 +5,7 @@
 #include <cairo.h>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,10 @@ inline Surface surface_over(unsigned char* pixels, int width, int height, int st
 // returns the mapping of its plot area. Axis ranges: the data's, padded 5%,
 // on "nice" tick steps.
 PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double font_size);
+// Where draw_panel puts the legend: nullopt for one row in the title band (when
+// it fits beside the title), else a box inside the plot area in the corner that
+// covers the fewest data points (top right first on ties).
+std::optional<Rect> legend_box(cairo_t* cr, const Panel& panel, const PanelFrame& frame, double font_size);
 
 // A vertical line at data x across the panel's plot area.
 void draw_cursor(cairo_t* cr, const PanelFrame& frame, double x, const Colour& colour);
