@@ -171,6 +171,17 @@ TEST(Plot, LegendsGoWhereTheyCoverNoData) {
   }
   EXPECT_LT(box->x, g.area.x + g.area.w / 2.0);  // top left: the data hold the top right (the first choice)
   EXPECT_LT(box->y, g.area.y + g.area.h / 2.0);
+  // Data everywhere along the top and bottom (a square wave): the range grows so that the box covers none.
+  std::vector<double> wave;
+  for (int i = 0; i <= 200; ++i) wave.push_back(i % 20 < 10 ? 1.0 : -1.0);
+  const Panel crowded{std::string(80, 'W'), "x", "y", {Series{"wave", x, wave, {0, 0, 1, 1}, 1.0, false}, other}, true};
+  const PanelFrame c = internal::draw_panel(cr, crowded, {0, 0, 600, 300}, 12.0);
+  const std::optional<Rect> free = internal::legend_box(cr, crowded, c, 12.0);
+  ASSERT_TRUE(free.has_value());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double px = c.to_x(x[i]), py = c.to_y(wave[i]);
+    EXPECT_FALSE(px >= free->x && px <= free->x + free->w && py >= free->y && py <= free->y + free->h) << i;
+  }
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const Panel limits{"limits", "x", "y", {Series{"+-1", {0.0, 1.0, nan, 0.0, 1.0}, {1.0, 1.0, nan, -1.0, -1.0}, {0, 0, 0, 1}, 1.0, true}}, false};
   const PanelFrame h = internal::draw_panel(cr, limits, {0, 0, 600, 300}, 12.0);

@@ -242,7 +242,17 @@ std::optional<Rect> legend_box(cairo_t* cr, const Panel& panel, const PanelFrame
 PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double font) {
   cairo_save(cr);
   cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-  const PanelFrame f = frame_of(panel, rect, font);
+  PanelFrame f = frame_of(panel, rect, font);
+  // A legend box that would cover data gets room of its own: the range grows
+  // away from the corner it sits in until the data clear it.
+  if (panel.legend)
+    if (const std::optional<Rect> box = legend_box(cr, panel, f, font); box && points_inside(panel, f, *box) > 0) {
+      const double reserve = (box->h + 0.6 * font) / f.area.h, span = f.y_max - f.y_min;
+      if (reserve < 0.7) {
+        if (box->y < f.area.y + f.area.h / 2.0) f.y_max = f.y_min + span / (1.0 - reserve);
+        else f.y_min = f.y_max - span / (1.0 - reserve);
+      }
+    }
   draw_axes(cr, f, font);
   draw_labels(cr, panel, rect, f, font);
   draw_curves(cr, panel, f);
