@@ -214,7 +214,7 @@ FrameComposer::FrameComposer(const RunData& run, OffscreenContext& context, Came
   const internal::Surface surface = internal::surface_over(band_pixels_.data(), band_w, band_h, band_stride_);
   internal::Context painter(cairo_create(surface.get()));
   cairo_t* cr = painter.get();
-  cairo_set_source_rgba(cr, 1.0, 1.0, 1.0, 0.88);
+  cairo_set_source_rgba(cr, 1.0, 1.0, 1.0, 1.0);  // opaque: no lane markings through the plots
   cairo_paint(cr);
   const std::vector<Panel> panels = overlay_panels(run);
   const double font = std::max(9.0, band.h / 16.0);
@@ -270,17 +270,25 @@ void FrameComposer::compose(double t, double dt) {
   std::snprintf(lines[2], sizeof lines[2], "lateral error %+6.3f m", pose.lat_error);
   std::snprintf(lines[3], sizeof lines[3], "MSI so far %8.4f %% (IN1)", msi);
   std::snprintf(lines[4], sizeof lines[4], "%s, %s", run_.plan.scenario.c_str(), run_.name.c_str());
-  cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
-  cairo_rectangle(cr, 0.5 * font, 0.5 * font, 19.0 * font, (run_.log ? 6.6 : 5.4) * font);
-  cairo_fill(cr);
+  std::vector<const char*> shown_lines;
+  for (int i = 0; i < 5; ++i)
+    if (i != 2 || run_.log) shown_lines.push_back(lines[i]);  // no tracking error without a closed-loop log
+  // The box fits its text: measured in the font it is drawn in.
   cairo_select_font_face(cr, "DejaVu Sans Mono", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(cr, font);
+  double widest = 0.0;
+  for (const char* line : shown_lines) {
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, line, &e);
+    widest = std::max(widest, e.x_advance);
+  }
+  cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
+  cairo_rectangle(cr, 0.5 * font, 0.5 * font, widest + 1.0 * font, (0.6 + 1.2 * static_cast<double>(shown_lines.size())) * font);
+  cairo_fill(cr);
   cairo_set_source_rgba(cr, palette::text.r, palette::text.g, palette::text.b, 1.0);
-  int row = 0;
-  for (int i = 0; i < 5; ++i) {
-    if (i == 2 && !run_.log) continue;  // no tracking error without a closed-loop log
-    cairo_move_to(cr, 1.0 * font, (1.7 + 1.2 * row++) * font);
-    cairo_show_text(cr, lines[i]);
+  for (std::size_t row = 0; row < shown_lines.size(); ++row) {
+    cairo_move_to(cr, 1.0 * font, (1.7 + 1.2 * static_cast<double>(row)) * font);
+    cairo_show_text(cr, shown_lines[row]);
   }
   painter.reset();
   cairo_surface_flush(frame.get());
