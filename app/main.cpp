@@ -19,6 +19,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -39,20 +40,37 @@ const std::string kCommandLine = "command line";  // the source of values given 
 
 struct Common {
   bool quiet = false;
-  bool show_progress() const { return !quiet && ::isatty(STDERR_FILENO); }
+  bool force_progress = false;  // --progress: progress lines on a non-terminal stderr too
+  bool terminal() const { return ::isatty(STDERR_FILENO); }
+  bool show_progress() const { return !quiet && (force_progress || terminal()); }
+  // Off a terminal, at most one progress line per second (the last one always).
+  bool due(bool last) const {
+    if (!show_progress()) return false;
+    if (terminal() || last) return true;
+    const auto now = std::chrono::steady_clock::now();
+    if (printed_once && now - last_line < std::chrono::seconds(1)) return false;
+    printed_once = true, last_line = now;
+    return true;
+  }
   app::Progress lines() const {
     return [this](const std::string& line) {
-      if (show_progress()) std::cerr << "calmride: " << line << "\n";
+      if (due(false)) std::cerr << "calmride: " << line << "\n";
     };
   }
-  app::Progress status_line() const {  // one line rewritten in place
+  app::Progress status_line() const {  // one line rewritten in place (on a terminal)
     return [this](const std::string& line) {
-      if (show_progress()) std::cerr << "\rcalmride: " << line << "      " << std::flush;
+      if (!due(false)) return;
+      if (terminal()) std::cerr << "\rcalmride: " << line << "      " << std::flush;
+      else std::cerr << "calmride: " << line << "\n";
     };
   }
   void end_status_line() const {
-    if (show_progress()) std::cerr << "\n";
+    if (show_progress() && terminal()) std::cerr << "\n";
   }
+
+ private:
+  mutable bool printed_once = false;
+  mutable std::chrono::steady_clock::time_point last_line;
 };
 
 // --- plan ------------------------------------------------------------------
@@ -199,8 +217,9 @@ void add_render_options(CLI::App& cmd, RenderArgs& args, bool standalone) {
 
 std::function<void(int, int)> frame_progress(const Common& common) {
   return [&common](int done, int total) {
-    if (common.show_progress() && (done % 10 == 0 || done == total))
-      std::cerr << "\rcalmride: rendering frame " << done << "/" << total << (done == total ? "\n" : "") << std::flush;
+    if ((done % 10 != 0 && done != total) || !common.due(done == total)) return;
+    if (common.terminal()) std::cerr << "\rcalmride: rendering frame " << done << "/" << total << (done == total ? "\n" : "") << std::flush;
+    else std::cerr << "calmride: rendering frame " << done << "/" << total << "\n";
   };
 }
 
@@ -421,6 +440,7 @@ int run_cli(int argc, char** argv) {
   app.set_version_flag("--version", std::string("calmride ") + CALMRIDE_VERSION);
   Common common;
   app.add_flag("-q,--quiet", common.quiet, "no progress output on stderr");
+  app.add_flag("--progress", common.force_progress, "progress lines on stderr even when it is not a terminal (at most one per second)");
 
   auto* list_cmd = app.add_subcommand("scenarios", "list the built-in scenarios");
   list_cmd->callback([] {

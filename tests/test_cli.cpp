@@ -50,6 +50,19 @@ TEST(Cli, HelpAndVersion) {
   EXPECT_NE(v.out.find("calmride 0."), std::string::npos) << v.out;
 }
 
+// --progress prints progress lines on a non-terminal stderr (the tests' pipe), at most one a second; -q wins.
+TEST(Cli, ProgressLinesOnRequest) {
+  const fs::path dir = scratch("progress");
+  const Result shown = run("--progress plan --scenario s-bend --objective ma --target-time 14 --out " + (dir / "a").string());
+  ASSERT_EQ(shown.code, 0) << shown.out;
+  EXPECT_NE(shown.out.find("calmride: solve 1: W = 1.0000, T = "), std::string::npos) << shown.out;
+  const Result silent = run("--progress -q plan --scenario s-bend --objective ma --target-time 14 --out " + (dir / "b").string());
+  ASSERT_EQ(silent.code, 0);
+  EXPECT_EQ(silent.out.find("calmride: solve"), std::string::npos) << silent.out;
+  const Result plain = run("plan --scenario s-bend --objective ma --target-time 14 --out " + (dir / "c").string());
+  EXPECT_EQ(plain.out.find("calmride: solve"), std::string::npos) << plain.out;  // not a terminal, not asked
+}
+
 TEST(Cli, UsageErrorsExitWithTwo) {
   EXPECT_EQ(run("").code, 2);
   EXPECT_EQ(run("frobnicate").code, 2);

@@ -1,4 +1,5 @@
 #include "calmride/planner/integral.hpp"
+#include "calmride/core/text.hpp"
 
 #include "calmride/planner/kinematics.hpp"
 #include "internal/stations.hpp"
@@ -167,8 +168,8 @@ Plan plan_for_target_time(const scenarios::Route& route, const PlannerOptions& o
     ++solves;
     total_time += a.result.solve_time_s;
     if (progress)
-      progress("solve " + std::to_string(solves) + ": W = " + number_text(std::exp(log_w)) + ", T = " +
-               number_text(a.travel_time) + " s (target " + number_text(target) + " s), " + a.result.details.status);
+      progress("solve " + std::to_string(solves) + ": W = " + core::fixed(std::exp(log_w), 4) + ", T = " +
+               core::fixed(a.travel_time, 2) + " s (target " + number_text(target) + " s), " + a.result.details.status);
     return a;
   };
   bool converged = true;

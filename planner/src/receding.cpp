@@ -1,4 +1,5 @@
 #include "calmride/planner/receding.hpp"
+#include "calmride/core/text.hpp"
 
 #include "calmride/planner/kinematics.hpp"
 #include "calmride/core/input_error.hpp"
@@ -300,7 +301,7 @@ Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerO
     a.travel_time = a.plan.travel_time();
     ++runs;
     if (progress)
-      progress("run " + std::to_string(runs) + ": W = " + number_text(o.weight) + ", T = " + number_text(a.travel_time) +
+      progress("run " + std::to_string(runs) + ": W = " + core::fixed(o.weight, 4) + ", T = " + core::fixed(a.travel_time, 2) +
                " s (target " + number_text(target) + " s), " + std::to_string(a.plan.receding->steps) + " steps, " +
                std::to_string(a.plan.receding->fallbacks) + " fallbacks");
     return a;
