@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <cmath>
 #include <fstream>
 
@@ -128,4 +130,26 @@ TEST(JsonFields, DeepNestingIsRejectedAndMessagesStayShort) {
   } catch (const InputError& e) {
     EXPECT_LE(e.value().size(), 80u);
   }
+}
+
+// Unknown keys name the nearest known one when it is close (a few edits, or one
+// name inside the other); missing fields name a present key that looks like them.
+TEST(JsonFields, UnknownAndMissingKeysSuggestTheNearOnes) {
+  auto problem_of = [](const nlohmann::json& doc, const std::function<void(const JsonFields&)>& read) {
+    const JsonFields f(doc, "t.json", "");
+    try {
+      read(f);
+      f.reject_unknown_keys();
+    } catch (const InputError& e) {
+      return e.problem();
+    }
+    return std::string("no error");
+  };
+  auto speed_and_radius = [](const JsonFields& f) { f.number("speed_limit_kmh", 50.0), f.number("radius", 1.0); };
+  EXPECT_EQ(problem_of({{"speed_limt_kmh", 50}}, speed_and_radius), "unknown key (did you mean \"speed_limit_kmh\"?)");
+  EXPECT_EQ(problem_of({{"radious", 5}}, speed_and_radius), "unknown key (did you mean \"radius\"?)");
+  EXPECT_EQ(problem_of({{"colour", 5}}, speed_and_radius), "unknown key (is it misspelt?)");
+  auto angle = [](const JsonFields& f) { f.number("angle_deg"); };
+  EXPECT_EQ(problem_of({{"sweep_angle_deg", 90}}, angle), "required field is missing (is \"sweep_angle_deg\" a misspelling of it?)");
+  EXPECT_EQ(problem_of({{"zz", 90}}, angle), "required field is missing");
 }

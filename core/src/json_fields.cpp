@@ -86,13 +86,15 @@ void JsonFields::fail(const std::string& key, const std::string& value, const st
 }
 
 const nlohmann::json* JsonFields::find(const std::string& key) const {
+  read_.insert(key);  // every key asked for is known, present or not (the suggestions of reject_unknown_keys)
   auto it = object_.find(key);
-  if (it == object_.end()) return nullptr;
-  read_.insert(key);
-  return &*it;
+  return it == object_.end() ? nullptr : &*it;
 }
 
-bool JsonFields::has(const std::string& key) const { return object_.contains(key); }
+bool JsonFields::has(const std::string& key) const {
+  read_.insert(key);  // known, as in find()
+  return object_.contains(key);
+}
 
 std::string JsonFields::value_text(const std::string& key) const {
   auto it = object_.find(key);
@@ -110,11 +112,29 @@ std::optional<double> JsonFields::optional_number(const std::string& key) const 
   return number;
 }
 
+namespace {
+// The candidate nearest to `name` if it is close: a few edits away, or one name
+// inside the other (sweep_angle_deg for angle_deg); empty if none is.
+std::string nearest(const std::string& name, const std::vector<std::string>& candidates) {
+  std::string best;
+  std::size_t best_distance = std::string::npos;
+  for (const std::string& c : candidates) {
+    const std::size_t d = edit_distance(name, c);
+    const std::size_t shorter = std::min(name.size(), c.size());
+    const bool close = d <= std::max<std::size_t>(1, c.size() / 3) ||
+                       (shorter >= 3 && (name.find(c) != std::string::npos || c.find(name) != std::string::npos));
+    if (close && d < best_distance) best = c, best_distance = d;
+  }
+  return best;
+}
+}  // namespace
+
 void JsonFields::fail_missing(const std::string& key) const {
+  std::vector<std::string> unread;
   for (auto it = object_.begin(); it != object_.end(); ++it)
-    if (!read_.count(it.key()) && edit_distance(it.key(), key) <= 2)
-      fail(key, "", "required field is missing (is \"" + it.key() + "\" a misspelling of it?)");
-  fail(key, "", "required field is missing");
+    if (!read_.count(it.key())) unread.push_back(it.key());
+  const std::string guess = nearest(key, unread);
+  fail(key, "", guess.empty() ? "required field is missing" : "required field is missing (is \"" + guess + "\" a misspelling of it?)");
 }
 
 double JsonFields::number(const std::string& key) const {
@@ -177,8 +197,11 @@ JsonFields JsonFields::element(const nlohmann::json& array, std::size_t index, c
 }
 
 void JsonFields::reject_unknown_keys() const {
-  for (auto it = object_.begin(); it != object_.end(); ++it)
-    if (!read_.count(it.key())) fail(it.key(), json_excerpt(it.value()), "unknown key (is it misspelt?)");
+  for (auto it = object_.begin(); it != object_.end(); ++it) {
+    if (read_.count(it.key())) continue;
+    const std::string guess = nearest(it.key(), std::vector<std::string>(read_.begin(), read_.end()));
+    fail(it.key(), json_excerpt(it.value()), guess.empty() ? "unknown key (is it misspelt?)" : "unknown key (did you mean \"" + guess + "\"?)");
+  }
 }
 
 }  // namespace calmride

@@ -50,7 +50,7 @@ class JsonFields {
   const nlohmann::json& object_;
   std::string source_;
   std::string path_;
-  mutable std::set<std::string> read_;
+  mutable std::set<std::string> read_;  // every key asked for, present or not
 };
 
 // Text of a number for error messages ("nan", "inf", or shortest round-trip form).
