@@ -72,24 +72,32 @@ std::vector<double> numbers(const JsonFields& f, const char* key) {
 
 // Everything a run names is checked before any run starts; `f` is where the
 // run came from (an element of "runs", or the grid's top level), `key` maps a
-// run field to that object's key.
-void check(const RunSpec& r, const JsonFields& f, const std::function<std::string(const std::string&)>& key) {
+// run field to that object's key. Each scenario is loaded once (`loaded`).
+void check(const RunSpec& r, const JsonFields& f, const std::function<std::string(const std::string&)>& key,
+           std::set<std::string>& loaded) {
   if ((r.weight.has_value()) == (r.target_time.has_value()))
     f.fail(key("weight"), "", "each run needs exactly one of a weight or a target time");
-  auto one_of = [&](const std::string& field, const std::string& value, const std::vector<std::string>& allowed) {
-    if (std::find(allowed.begin(), allowed.end(), value) == allowed.end()) f.fail(key(field), value, "not one of the allowed values");
+  // The libraries' own parsers, their errors re-addressed to the config's field.
+  auto parsed = [&](const std::string& field, const std::string& value, const std::function<void()>& parse) {
+    try {
+      parse();
+    } catch (const InputError& e) {
+      f.fail(key(field), value, e.problem());
+    }
   };
-  one_of("objective", r.objective, {"ms", "ma"});
-  one_of("mode", r.mode, {"integral", "rh"});
+  parsed("objective", r.objective, [&] { planner::parse_objective(r.objective, f.source()); });
+  if (r.mode != "integral" && r.mode != "rh") f.fail(key("mode"), r.mode, "expected integral or rh");
   if (!r.controller.empty()) {
-    one_of("controller", r.controller, {"stanley", "pure-pursuit", "lqr"});
-    one_of("model", r.model, {"raycast", "tire"});
+    parsed("controller", r.controller, [&] { tracking::parse_controller(r.controller, f.source()); });
+    parsed("model", r.model, [&] { vehicle::parse_model(r.model, f.source()); });
   }
-  try {
-    scenarios::load_scenario(r.scenario);
-  } catch (const InputError& e) {
-    if (e.source() != r.scenario) throw;  // a scenario file with a bad field: that file's error
-    f.fail(key("scenario"), r.scenario, e.problem());
+  if (loaded.insert(r.scenario).second) {
+    try {
+      scenarios::load_scenario(r.scenario);
+    } catch (const InputError& e) {
+      if (e.source() != r.scenario) throw;  // a scenario file with a bad field: that file's error
+      f.fail(key("scenario"), r.scenario, e.problem());
+    }
   }
   if (r.mode == "rh") planner::receding_options_from(r.tp, r.ts, f.source());
   vehicle::vehicle_params_from_json(r.vehicle_overrides, f.source() + " (vehicle " + r.vehicle + ")");
@@ -101,6 +109,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
   const JsonFields f(config, source, "");
   f.string("name", "");
   std::vector<RunSpec> out;
+  std::set<std::string> loaded;  // scenarios already checked
   if (const nlohmann::json* list = f.raw("runs")) {  // explicit list
     if (!list->is_array() || list->empty()) f.fail("runs", json_excerpt(*list), "expected a non-empty array of runs");
     for (std::size_t i = 0; i < list->size(); ++i) {
@@ -117,7 +126,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
       spec.vehicle = r.string("vehicle", spec.vehicle);
       if (const nlohmann::json* v = r.raw("vehicle_overrides")) spec.vehicle_overrides = *v;
       r.reject_unknown_keys();
-      check(spec, r, [](const std::string& field) { return field; });
+      check(spec, r, [](const std::string& field) { return field; }, loaded);
       spec.order = static_cast<int>(out.size());
       out.push_back(spec);
     }
@@ -174,7 +183,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
                   else r.target_time = targets[k];
                   r.controller = controller, r.model = controller.empty() ? "" : model;
                   r.vehicle = vehicle, r.vehicle_overrides = overrides;
-                  check(r, f, [](const std::string& field) { return field == "weight" ? "weights" : field + "s"; });
+                  check(r, f, [](const std::string& field) { return field == "weight" ? "weights" : field + "s"; }, loaded);
                   r.order = static_cast<int>(out.size());
                   out.push_back(r);
                 }

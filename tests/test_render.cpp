@@ -158,6 +158,12 @@ TEST(Plot, LegendsGoWhereTheyCoverNoData) {
   std::vector<double> x, y;
   for (int i = 0; i <= 200; ++i) x.push_back(0.05 * i), y.push_back(i < 100 ? 0.0 : 1.0);  // low on the left, high on the right
   const Series data{"data", x, y, {0, 0, 1, 1}, 1.0, false}, other{"a second series", x, y, {1, 0, 0, 1}, 1.0, true};
+  auto expect_uncovered = [&x](const PanelFrame& frame, const Rect& box, const std::vector<double>& ys) {
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      const double px = frame.to_x(x[i]), py = frame.to_y(ys[i]);
+      EXPECT_FALSE(px >= box.x && px <= box.x + box.w && py >= box.y && py <= box.y + box.h) << i;
+    }
+  };
   const Panel short_title{"t", "x", "y", {data, other}, true};
   const PanelFrame f = internal::draw_panel(cr, short_title, {0, 0, 600, 300}, 12.0);
   EXPECT_FALSE(internal::legend_box(cr, short_title, f, 12.0).has_value());  // in the title band
@@ -165,10 +171,7 @@ TEST(Plot, LegendsGoWhereTheyCoverNoData) {
   const PanelFrame g = internal::draw_panel(cr, long_title, {0, 0, 600, 300}, 12.0);
   const std::optional<Rect> box = internal::legend_box(cr, long_title, g, 12.0);
   ASSERT_TRUE(box.has_value());
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const double px = g.to_x(x[i]), py = g.to_y(y[i]);
-    EXPECT_FALSE(px >= box->x && px <= box->x + box->w && py >= box->y && py <= box->y + box->h) << i;
-  }
+  expect_uncovered(g, *box, y);
   EXPECT_LT(box->x, g.area.x + g.area.w / 2.0);  // top left: the data hold the top right (the first choice)
   EXPECT_LT(box->y, g.area.y + g.area.h / 2.0);
   // Data everywhere along the top and bottom (a square wave): the range grows so that the box covers none.
@@ -178,10 +181,7 @@ TEST(Plot, LegendsGoWhereTheyCoverNoData) {
   const PanelFrame c = internal::draw_panel(cr, crowded, {0, 0, 600, 300}, 12.0);
   const std::optional<Rect> free = internal::legend_box(cr, crowded, c, 12.0);
   ASSERT_TRUE(free.has_value());
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const double px = c.to_x(x[i]), py = c.to_y(wave[i]);
-    EXPECT_FALSE(px >= free->x && px <= free->x + free->w && py >= free->y && py <= free->y + free->h) << i;
-  }
+  expect_uncovered(c, *free, wave);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const Panel limits{"limits", "x", "y", {Series{"+-1", {0.0, 1.0, nan, 0.0, 1.0}, {1.0, 1.0, nan, -1.0, -1.0}, {0, 0, 0, 1}, 1.0, true}}, false};
   const PanelFrame h = internal::draw_panel(cr, limits, {0, 0, 600, 300}, 12.0);

@@ -1,5 +1,6 @@
 #include "calmride/output/run_directory.hpp"
 
+#include "calmride/core/constants.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 #include "calmride/output/files.hpp"
@@ -137,7 +138,7 @@ Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
       throw InputError(csv_path.string(), row + ", column t", number_text(r.t),
                        "time must increase from row to row (previous " + number_text(plan.rows.back().t) + ")");
     if (!(r.v > 0.0)) throw InputError(csv_path.string(), row + ", column v", number_text(r.v), "speed must be positive");
-    if (std::abs(r.x) > 1e7 || std::abs(r.y) > 1e7)  // beyond any road, and where doubles lose the millimetre
+    if (std::abs(r.x) > core::kMaxCoordinate || std::abs(r.y) > core::kMaxCoordinate)
       throw InputError(csv_path.string(), row + ", columns x, y", number_text(r.x) + ", " + number_text(r.y),
                        "is implausibly far from the origin (more than 10 000 km)");
     if (!plan.rows.empty() && r.x == plan.rows.back().x && r.y == plan.rows.back().y)

@@ -141,22 +141,20 @@ void define_comfort(py::module_& m) {
   const char* series_doc =
       "t_or_dt: sample times (len(ax) + 1, s) or step durations (len(ax), s); ax, ay: accelerations held over each step "
       "(m/s^2); options: the planner options' \"comfort\" object (dict or JSON file), default band-pass corners and tail.";
-  m.def("d_ms", [](const py::array_t<double>& t, const py::array_t<double>& ax, const py::array_t<double>& ay,
-                   const py::object& o) { return metrics(t, ax, ay, o).d_ms; },
-        py::arg("t_or_dt"), py::arg("ax"), py::arg("ay"), py::arg("options") = py::none(),
-        (std::string("Frequency-weighted acceleration energy D_MS (m^2/s^3, motion plus zero-input tail). ") + series_doc).c_str());
-  m.def("d_ma", [](const py::array_t<double>& t, const py::array_t<double>& ax, const py::array_t<double>& ay,
-                   const py::object& o) { return metrics(t, ax, ay, o).d_ma; },
-        py::arg("t_or_dt"), py::arg("ax"), py::arg("ay"), py::arg("options") = py::none(),
-        (std::string("Plain acceleration energy D_MA = sum (ax^2 + ay^2) dt (m^2/s^3). ") + series_doc).c_str());
-  m.def("msdv", [](const py::array_t<double>& t, const py::array_t<double>& ax, const py::array_t<double>& ay,
-                   const py::object& o) { return metrics(t, ax, ay, o).msdv; },
-        py::arg("t_or_dt"), py::arg("ax"), py::arg("ay"), py::arg("options") = py::none(),
-        (std::string("Motion sickness dose value sqrt(D_MS) (m/s^1.5). ") + series_doc).c_str());
-  m.def("msdv_iso_wf", [](const py::array_t<double>& t, const py::array_t<double>& ax, const py::array_t<double>& ay,
-                          const py::object& o) { return metrics(t, ax, ay, o).msdv_iso_wf; },
-        py::arg("t_or_dt"), py::arg("ax"), py::arg("ay"), py::arg("options") = py::none(),
-        (std::string("MSDV with the ISO 2631-1 Wf weighting on both axes (m/s^1.5). ") + series_doc).c_str());
+  const std::pair<const char*, std::pair<double planner::ComfortMetrics::*, const char*>> measures[] = {
+      {"d_ms", {&planner::ComfortMetrics::d_ms, "Frequency-weighted acceleration energy D_MS (m^2/s^3, motion plus zero-input tail). "}},
+      {"d_ma", {&planner::ComfortMetrics::d_ma, "Plain acceleration energy D_MA = sum (ax^2 + ay^2) dt (m^2/s^3). "}},
+      {"msdv", {&planner::ComfortMetrics::msdv, "Motion sickness dose value sqrt(D_MS) (m/s^1.5). "}},
+      {"msdv_iso_wf", {&planner::ComfortMetrics::msdv_iso_wf, "MSDV with the ISO 2631-1 Wf weighting on both axes (m/s^1.5). "}}};
+  for (const auto& [name, measure] : measures) {
+    const double planner::ComfortMetrics::*member = measure.first;
+    m.def(
+        name,
+        [member](const py::array_t<double>& t, const py::array_t<double>& ax, const py::array_t<double>& ay, const py::object& o) {
+          return metrics(t, ax, ay, o).*member;
+        },
+        py::arg("t_or_dt"), py::arg("ax"), py::arg("ay"), py::arg("options") = py::none(), (std::string(measure.second) + series_doc).c_str());
+  }
   m.def(
       "band_pass",
       [](const py::array_t<double>& dt, const py::array_t<double>& u, std::pair<double, double> band_hz, bool normalise) {

@@ -188,8 +188,8 @@ double entry_width(cairo_t* cr, const std::string& label, double font) {
   return e.x_advance + 2.3 * font;
 }
 
-void draw_legend(cairo_t* cr, const Panel& panel, const Rect& rect, const PanelFrame& f, double font) {
-  const std::optional<Rect> box = legend_box(cr, panel, f, font);
+// The legend at `box` (legend_box's answer: nullopt for the title band).
+void draw_legend(cairo_t* cr, const Panel& panel, const Rect& rect, const PanelFrame& f, const std::optional<Rect>& box, double font) {
   cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(cr, 0.8 * font);
   if (!box) {  // one row in the title band, right-aligned
@@ -221,12 +221,13 @@ std::optional<Rect> legend_box(cairo_t* cr, const Panel& panel, const PanelFrame
   cairo_set_font_size(cr, 0.8 * font);
   double row_width = 0.0, widest = 0.0;
   for (const Series& s : panel.series) {
-    row_width += entry_width(cr, s.label, font) + 0.8 * font;
-    widest = std::max(widest, entry_width(cr, s.label, font) - 2.3 * font);
+    const double w = entry_width(cr, s.label, font);
+    row_width += w + 0.8 * font;
+    widest = std::max(widest, w);
   }
   cairo_restore(cr);
   if (title.x_advance + 1.5 * font + row_width <= f.area.w) return std::nullopt;
-  const double row = 1.1 * font, box_w = widest + 3.2 * font, box_h = row * static_cast<double>(panel.series.size()) + 0.3 * font;
+  const double row = 1.1 * font, box_w = widest + 0.9 * font, box_h = row * static_cast<double>(panel.series.size()) + 0.3 * font;
   const double left = f.area.x + 0.3 * font, right = f.area.x + f.area.w - box_w - 0.3 * font;
   const double top = f.area.y + 0.3 * font, bottom = f.area.y + f.area.h - box_h - 0.3 * font;
   Rect best{right, top, box_w, box_h};
@@ -243,20 +244,21 @@ PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double 
   cairo_save(cr);
   cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   PanelFrame f = frame_of(panel, rect, font);
+  std::optional<Rect> box = panel.legend ? legend_box(cr, panel, f, font) : std::nullopt;
   // A legend box that would cover data gets room of its own: the range grows
   // away from the corner it sits in until the data clear it.
-  if (panel.legend)
-    if (const std::optional<Rect> box = legend_box(cr, panel, f, font); box && points_inside(panel, f, *box) > 0) {
-      const double reserve = (box->h + 0.6 * font) / f.area.h, span = f.y_max - f.y_min;
-      if (reserve < 0.7) {
-        if (box->y < f.area.y + f.area.h / 2.0) f.y_max = f.y_min + span / (1.0 - reserve);
-        else f.y_min = f.y_max - span / (1.0 - reserve);
-      }
+  if (box && points_inside(panel, f, *box) > 0) {
+    const double reserve = (box->h + 0.6 * font) / f.area.h, span = f.y_max - f.y_min;
+    if (reserve < 0.7) {
+      if (box->y < f.area.y + f.area.h / 2.0) f.y_max = f.y_min + span / (1.0 - reserve);
+      else f.y_min = f.y_max - span / (1.0 - reserve);
+      box = legend_box(cr, panel, f, font);
     }
+  }
   draw_axes(cr, f, font);
   draw_labels(cr, panel, rect, f, font);
   draw_curves(cr, panel, f);
-  if (panel.legend) draw_legend(cr, panel, rect, f, font);
+  if (panel.legend) draw_legend(cr, panel, rect, f, box, font);
   cairo_restore(cr);
   return f;
 }

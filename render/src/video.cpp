@@ -87,6 +87,7 @@ class FfmpegPipe {
   FfmpegPipe(const std::filesystem::path& mp4, int width, int height, double fps)
       : mp4_(mp4), partial_(mp4.parent_path() / (mp4.stem().string() + ".partial.mp4")),
         frame_bytes_(4 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
+    // mkstemp's template: it replaces the XXXXXX with a unique suffix and creates the file.
     std::string log_name = (std::filesystem::temp_directory_path() / "calmride-ffmpeg-XXXXXX").string();
     const int log_fd = ::mkstemp(log_name.data());
     if (log_fd < 0) throw std::runtime_error("cannot create a log file for ffmpeg in " + std::filesystem::temp_directory_path().string());

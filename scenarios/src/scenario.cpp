@@ -108,7 +108,7 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
   s.start.y = start.number("y");
   s.start.heading = start.number("heading_deg") * kDeg;
   for (const auto& [key, value] : {std::pair<const char*, double>{"x", s.start.x}, {"y", s.start.y}})
-    if (std::abs(value) > 1e7)  // beyond any road, and where doubles lose the millimetre (plan.csv's limit too)
+    if (std::abs(value) > core::kMaxCoordinate)
       start.fail(key, number_text(value), "is implausibly far from the origin (more than 10 000 km); use local coordinates");
   start.reject_unknown_keys();
 

@@ -77,16 +77,15 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
     r.reasons.push_back("planned deceleration exceeds the brake limit on " + std::to_string(r.planned.over_brake) + " segments" +
                         at(r.planned.first_over_brake));
   const double path_limit = th.friction_margin * r.planned.mu_g;
+  const std::string path_needs = "the continuous path through the waypoints needs " + hundredths(r.planned.path_peak_lateral) +
+                                 " m/s^2 lateral at the planned speed (t = " + hundredths(r.planned.path_peak_lateral_time) + " s)";
   if (r.planned.path_peak_lateral > path_limit)
-    r.reasons.push_back("the continuous path through the waypoints needs " + hundredths(r.planned.path_peak_lateral) +
-                        " m/s^2 lateral at the planned speed (t = " + hundredths(r.planned.path_peak_lateral_time) + " s), above " +
-                        hundredths(path_limit) + " m/s^2");
+    r.reasons.push_back(path_needs + ", above " + hundredths(path_limit) + " m/s^2");
   else if (r.planned.path_peak_lateral > th.max_path_lateral_ratio * r.planned.peak_lateral &&
            r.planned.path_peak_lateral > r.planned.peak_lateral + 0.1)  // not on near-straight roads, m/s^2
-    r.warnings.push_back("the continuous path through the waypoints needs " + hundredths(r.planned.path_peak_lateral) +
-                         " m/s^2 lateral at the planned speed (t = " + hundredths(r.planned.path_peak_lateral_time) + " s), " +
-                         hundredths(r.planned.path_peak_lateral / r.planned.peak_lateral) + " x the plan's per-segment peak " +
-                         hundredths(r.planned.peak_lateral) + " m/s^2: its curvature jumps between stations");
+    r.warnings.push_back(path_needs + ", " + hundredths(r.planned.path_peak_lateral / r.planned.peak_lateral) +
+                         " x the plan's per-segment peak " + hundredths(r.planned.peak_lateral) +
+                         " m/s^2: its curvature jumps between stations");
   if (r.planned.over_steering)
     r.reasons.push_back("planned curvature exceeds the steering limit on " + std::to_string(r.planned.over_steering) +
                         " segments" + at(r.planned.first_over_steering));
