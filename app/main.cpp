@@ -185,7 +185,7 @@ void track_command(const TrackArgs& args) {
 // --- render and plot ---------------------------------------------------------
 
 struct RenderArgs {
-  std::string run_dir, out, frames_dir, camera = "chase";
+  std::string run_dir, out, frames_dir, camera = "chase", gl_backend = "auto";
   int width = 1280, height = 720;
   double fps = 30.0;
   std::optional<double> start, end;
@@ -194,6 +194,7 @@ struct RenderArgs {
     render::VideoOptions o;
     o.width = width, o.height = height, o.fps = fps, o.camera = render::parse_camera(camera, kCommandLine);
     o.start = start, o.end = end, o.mp4 = mp4, o.frames_dir = frames;
+    o.gl_backend = render::parse_gl_backend(gl_backend);
     o.source = kCommandLine;
     return o;
   }
@@ -209,6 +210,9 @@ void add_render_options(CLI::App& cmd, RenderArgs& args, bool standalone) {
   cmd.add_option("--height", args.height, "frame height, px")->capture_default_str();
   cmd.add_option("--fps", args.fps, "frames per second")->capture_default_str();
   cmd.add_option("--camera", args.camera, "chase, top or overview")->check(CLI::IsMember({"chase", "top", "overview"}))->capture_default_str();
+  cmd.add_option("--gl-backend", args.gl_backend, "offscreen OpenGL: auto (EGL, else OSMesa), egl or osmesa")
+      ->check(CLI::IsMember({"auto", "egl", "osmesa"}))
+      ->capture_default_str();
   if (standalone) {
     cmd.add_option("--start", args.start, "first frame's time, s");
     cmd.add_option("--end", args.end, "last frame's time, s");

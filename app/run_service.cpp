@@ -177,7 +177,7 @@ std::string brief_report(const TrackResult& result, const output::RunDirectory& 
 
 std::string brief_report(const render::VideoStats& stats, const render::VideoOptions& o) {
   std::string s = "rendered      " + std::to_string(stats.frames) + (stats.frames == 1 ? " frame " : " frames ") + std::to_string(o.width) + "x" + std::to_string(o.height) +
-                  " in " + fixed(stats.total_s, 1) + " s (" + fixed(stats.frames / stats.total_s, 1) + " fps; scene " +
+                  " in " + fixed(stats.total_s, 1) + " s (" + fixed(stats.frames / stats.total_s, 1) + " fps, " + render::to_string(stats.backend) + "; scene " +
                   fixed(stats.scene_s, 1) + " s, overlay " + fixed(stats.overlay_s, 1) + " s, handing to the encoder " +
                   fixed(stats.encode_s, 1) + " s)\n";
   if (!o.mp4.empty()) s += "written       " + o.mp4.string() + "\n";

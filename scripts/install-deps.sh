@@ -8,7 +8,8 @@ packages=(
   libeigen3-dev             # linear algebra
   coinor-libipopt-dev       # NLP solver (with MUMPS)
   libbullet-dev             # rigid-body physics, incl. the float64 build
-  libosmesa6-dev            # offscreen OpenGL
+  libegl-dev libegl-mesa0   # offscreen OpenGL: EGL surfaceless (first choice)
+  libosmesa6-dev            # offscreen OpenGL: OSMesa (fallback)
   libcairo2-dev             # 2D plots and text
   nlohmann-json3-dev        # JSON
   libcli11-dev              # command-line parsing

@@ -14,6 +14,8 @@ inline std::filesystem::path scratch_dir(const std::string& tag = "") {
   const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
   std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "calmride";
   if (!tag.empty()) name += "." + tag;
+  for (char& c : name)
+    if (c == '/') c = '_';  // parameterised tests: Suite/Test/param
   // mkdtemp replaces the trailing six X with a unique suffix and creates the directory.
   std::string pattern = (std::filesystem::temp_directory_path() / ("calmride-" + name + "-XXXXXX")).string();
   if (!::mkdtemp(pattern.data())) throw std::runtime_error("cannot create a scratch directory from " + pattern);

@@ -53,14 +53,42 @@ Pixel pixel(const OffscreenContext& c, double x, double y) {
   return {p[2], p[1], p[0]};  // stored B, G, R, A
 }
 
+// Every scene test runs on both offscreen backends.
+class RenderOn : public ::testing::TestWithParam<GlBackend> {};
+std::string backend_name(const ::testing::TestParamInfo<GlBackend>& info) { return to_string(info.param); }
+
 // A program's output, run without a shell.
 std::string run_command(const std::string& command) { return test::run_program(test::split_words(command)).out; }
 
 }  // namespace
 
-TEST(Render, CarAndRoadAppearWhereTheCameraMathPutsThem) {
+INSTANTIATE_TEST_SUITE_P(Backends, RenderOn, ::testing::Values(GlBackend::egl, GlBackend::osmesa), backend_name);
+
+// Both backends run Mesa's llvmpipe: the same scene gives the same bytes, on every camera.
+TEST(Render, EglAndOsMesaDrawIdenticalPixels) {
+  const RunData run = load_run(write_run("roundabout", 9.0, "backends"));
+  for (CameraKind camera : {CameraKind::chase, CameraKind::top, CameraKind::overview}) {
+    std::vector<std::vector<std::uint8_t>> frames;
+    for (GlBackend backend : {GlBackend::egl, GlBackend::osmesa}) {
+      auto context = create_offscreen_context(480, 270, backend);
+      ASSERT_EQ(context->backend(), backend);
+      FrameComposer composer(run, *context, camera);
+      composer.compose(0.0, 0.0);
+      composer.compose(6.0, 6.0);
+      frames.emplace_back(context->pixels(), context->pixels() + 480 * 270 * 4);
+    }
+    std::size_t differing = 0;
+    for (std::size_t i = 0; i < frames[0].size(); ++i) differing += frames[0][i] != frames[1][i];
+    EXPECT_EQ(differing, 0u) << "camera " << static_cast<int>(camera);
+  }
+  EXPECT_EQ(create_offscreen_context(16, 16)->backend(), GlBackend::egl);  // automatic: EGL first
+  EXPECT_EQ(parse_gl_backend("osmesa"), GlBackend::osmesa);
+  EXPECT_THROW(parse_gl_backend("vulkan"), std::invalid_argument);
+}
+
+TEST_P(RenderOn, CarAndRoadAppearWhereTheCameraMathPutsThem) {
   const RunData run = load_run(write_run("s-bend", 10.0, "scene"));
-  auto context = create_offscreen_context(640, 480);
+  auto context = create_offscreen_context(640, 480, GetParam());
   FrameComposer composer(run, *context, CameraKind::top);
   const double t = 2.0;  // on the first straight, heading east
   composer.compose(t, 0.0);
@@ -88,11 +116,11 @@ TEST(Render, CarAndRoadAppearWhereTheCameraMathPutsThem) {
   EXPECT_GT(grass.g, grass.b + 15);
 }
 
-TEST(Render, IdenticalInputsGiveIdenticalFrames) {
+TEST_P(RenderOn, IdenticalInputsGiveIdenticalFrames) {
   const RunData run = load_run(write_run("roundabout", 9.0, "determinism"));
   std::vector<std::uint8_t> first;
   for (int i = 0; i < 2; ++i) {
-    auto context = create_offscreen_context(320, 240);
+    auto context = create_offscreen_context(320, 240, GetParam());
     FrameComposer composer(run, *context, CameraKind::chase);
     composer.compose(0.0, 0.0);
     composer.compose(3.0, 3.0);
@@ -102,9 +130,9 @@ TEST(Render, IdenticalInputsGiveIdenticalFrames) {
   }
 }
 
-TEST(Render, DefaultOverlayLeavesTheCarVisible) {
+TEST_P(RenderOn, DefaultOverlayLeavesTheCarVisible) {
   const RunData run = load_run(write_run("a12-exit", 12.0, "overlay"));
-  auto context = create_offscreen_context(1280, 720);
+  auto context = create_offscreen_context(1280, 720, GetParam());
   FrameComposer composer(run, *context, CameraKind::chase);
   for (double t : {5.0, 20.0, 40.0}) {
     composer.compose(t, 0.0);
@@ -334,9 +362,9 @@ TEST(Figures, PngSvgAndPdfAreWrittenWhole) {
 
 // The renderer draws the car that was driven (vehicle.json), not a fixed one:
 // a 6 m long body reaches a point 2.6 m ahead of the CoG, the default 4.5 m one does not.
-TEST(Render, DrawsTheVehicleOfTheRunDirectory) {
+TEST_P(RenderOn, DrawsTheVehicleOfTheRunDirectory) {
   auto bonnet_is_red = [](const RunData& run) {
-    auto context = create_offscreen_context(640, 480);
+    auto context = create_offscreen_context(640, 480, GetParam());
     FrameComposer composer(run, *context, CameraKind::top);
     composer.compose(2.0, 0.0);
     const auto at = composer.camera().project(run.pose_at(2.0).position + Eigen::Vector3d(2.6, 0.0, 0.57), 640, 480);

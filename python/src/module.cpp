@@ -373,8 +373,13 @@ PYBIND11_MODULE(calmride, m) {
   m.def(
       "render",
       [](const fs::path& run, const std::optional<fs::path>& out, const std::optional<fs::path>& frames_dir, int width, int height,
-         double fps, const std::string& camera, std::optional<double> start, std::optional<double> end) {
+         double fps, const std::string& camera, std::optional<double> start, std::optional<double> end, const std::string& gl_backend) {
         render::VideoOptions o;
+        try {
+          o.gl_backend = render::parse_gl_backend(gl_backend);
+        } catch (const std::invalid_argument& e) {
+          throw InputError(kPython, "gl_backend", gl_backend, "expected auto, egl or osmesa");
+        }
         o.width = width, o.height = height, o.fps = fps, o.camera = render::parse_camera(camera, kPython);
         o.start = start, o.end = end, o.mp4 = out.value_or(fs::path()), o.frames_dir = frames_dir.value_or(fs::path());
         o.source = kPython;
@@ -382,10 +387,12 @@ PYBIND11_MODULE(calmride, m) {
         const render::VideoStats s = render::render_video(render::load_run(run), o, [](int, int) { check_signals(); });
         py::gil_scoped_acquire gil;
         return py::dict(py::arg("frames") = s.frames, py::arg("total_s") = s.total_s, py::arg("scene_s") = s.scene_s,
-                        py::arg("overlay_s") = s.overlay_s, py::arg("encode_s") = s.encode_s);
+                        py::arg("overlay_s") = s.overlay_s, py::arg("encode_s") = s.encode_s,
+                        py::arg("backend") = render::to_string(s.backend));
       },
       py::arg("run"), py::arg("out") = py::none(), py::arg("frames_dir") = py::none(), py::arg("width") = 1280, py::arg("height") = 720,
       py::arg("fps") = 30.0, py::arg("camera") = "chase", py::arg("start") = py::none(), py::arg("end") = py::none(),
+      py::arg("gl_backend") = "auto",
       "Offscreen video (MP4 file `out`) and/or PNG frames of a run directory, as `calmride render` does; times in s.");
   m.def(
       "plot",

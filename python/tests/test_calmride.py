@@ -186,3 +186,16 @@ def test_the_worked_example_runs_without_matplotlib(tmp_path):
     assert float(lines["ms"][1]) == pytest.approx(69.0, abs=0.1) and float(lines["ma"][1]) == pytest.approx(69.0, abs=0.1)
     assert float(lines["ms"][2]) < float(lines["ma"][2])  # MS has the lower D_MS at equal time
     assert (tmp_path / "ms" / "feasibility.json").exists() and (tmp_path / "ma" / "achieved.csv").exists()
+
+
+def test_render_backends_agree_and_bad_backend_is_a_value_error(tmp_path):
+    calmride.plan("s-bend", objective="ma", weight=2).save(tmp_path / "run")
+    pngs = {}
+    for backend in ("egl", "osmesa"):
+        stats = calmride.render(tmp_path / "run", frames_dir=tmp_path / backend, width=320, height=180,
+                                start=3.0, end=3.0, gl_backend=backend)
+        assert stats["backend"] == backend and stats["frames"] == 1
+        pngs[backend] = (tmp_path / backend / "frame_000001.png").read_bytes()
+    assert pngs["egl"] == pngs["osmesa"]
+    with pytest.raises(ValueError, match="gl_backend"):
+        calmride.render(tmp_path / "run", frames_dir=tmp_path / "x", gl_backend="vulkan")

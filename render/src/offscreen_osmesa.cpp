@@ -1,13 +1,14 @@
-#include "calmride/render/offscreen.hpp"
+#include "internal/offscreen_backends.hpp"
 
 #include <GL/osmesa.h>
 
 #include <stdexcept>
 #include <vector>
 
-namespace calmride::render {
+namespace calmride::render::internal {
 namespace {
 
+// Renders straight into our buffer: finish() only waits for the GL.
 class OsMesaContext final : public OffscreenContext {
  public:
   OsMesaContext(int width, int height) : width_(width), height_(height), buffer_(static_cast<std::size_t>(width) * height * 4) {
@@ -20,8 +21,10 @@ class OsMesaContext final : public OffscreenContext {
     OSMesaPixelStore(OSMESA_Y_UP, 0);  // row 0 is the top row
   }
   ~OsMesaContext() override { OSMesaDestroyContext(context_); }
+  GlBackend backend() const override { return GlBackend::osmesa; }
   int width() const override { return width_; }
   int height() const override { return height_; }
+  void finish() override { glFinish(); }
   const std::uint8_t* pixels() const override { return buffer_.data(); }
   std::uint8_t* mutable_pixels() override { return buffer_.data(); }
 
@@ -33,9 +36,6 @@ class OsMesaContext final : public OffscreenContext {
 
 }  // namespace
 
-std::unique_ptr<OffscreenContext> create_offscreen_context(int width, int height) {
-  if (width <= 0 || height <= 0) throw std::invalid_argument("offscreen context needs a positive size");
-  return std::make_unique<OsMesaContext>(width, height);
-}
+std::unique_ptr<OffscreenContext> create_osmesa_context(int width, int height) { return std::make_unique<OsMesaContext>(width, height); }
 
-}  // namespace calmride::render
+}  // namespace calmride::render::internal

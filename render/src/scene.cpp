@@ -296,7 +296,6 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
     wheel(car.wheel_radius, impl_->wheel_width);
     glPopMatrix();
   }
-  glFinish();
 }
 
 }  // namespace calmride::render

@@ -247,6 +247,7 @@ void FrameComposer::compose(double t, double dt) {
   camera_ = camera_for(kind_, run_, pose, smoothed_heading_, double(w) / double(h));
   const auto start = Clock::now();
   scene_->draw(pose, camera_, w, h);
+  context_.finish();
   const auto drawn = Clock::now();
   scene_s_ += seconds(start, drawn);
 
@@ -337,7 +338,8 @@ VideoStats render_video(const RunData& run, const VideoOptions& o, const std::fu
   check_video_options(o, run);
   const auto t_start = Clock::now();
   VideoStats stats;
-  const std::unique_ptr<OffscreenContext> context = create_offscreen_context(o.width, o.height);
+  const std::unique_ptr<OffscreenContext> context = create_offscreen_context(o.width, o.height, o.gl_backend);
+  stats.backend = context->backend();
   FrameComposer composer(run, *context, o.camera);
   const double start = o.start.value_or(0.0);
   const int frames = frame_count(run, o);

@@ -27,7 +27,7 @@ class FrameComposer {
   const Camera& camera() const { return camera_; }
   const std::vector<PanelFrame>& panels() const { return panels_; }  // overlay plot areas (device pixels)
   Rect overlay_band() const;  // the region the plots cover
-  double scene_seconds() const { return scene_s_; }      // accumulated wall-clock in the 3D pass (incl. glFinish)
+  double scene_seconds() const { return scene_s_; }      // accumulated wall-clock in the 3D pass (incl. finish/read-back)
   double overlay_seconds() const { return overlay_s_; }  // accumulated in the Cairo overlay pass
 
  private:
@@ -50,14 +50,16 @@ struct VideoOptions {
   std::optional<double> start, end;  // s; default: the whole run
   std::filesystem::path mp4;         // empty: no video
   std::filesystem::path frames_dir;  // empty: no PNG sequence
+  GlBackend gl_backend = GlBackend::automatic;
   std::string source = "video options";  // names these options in messages
 };
 
 struct VideoStats {
   int frames = 0;
-  // Wall-clock: scene = 3D drawing and glFinish (the pixels are then already in
-  // memory, OSMesa needs no separate read-back); encode = time spent handing
-  // frames to ffmpeg, which encodes on the other core, and writing PNGs.
+  GlBackend backend = GlBackend::automatic;  // the one that rendered (egl or osmesa)
+  // Wall-clock: scene = 3D drawing and the backend's finish (OSMesa draws into
+  // memory, EGL adds a read-back); encode = time spent handing frames to
+  // ffmpeg, which encodes on the other core, and writing PNGs.
   double total_s = 0, scene_s = 0, overlay_s = 0, encode_s = 0;
 };
 

@@ -1,0 +1,12 @@
+// Built when the EGL development files were missing at configure time.
+#include "internal/offscreen_backends.hpp"
+
+#include <stdexcept>
+
+namespace calmride::render::internal {
+
+std::unique_ptr<OffscreenContext> create_egl_context(int, int) {
+  throw std::runtime_error("EGL: this calmride was built without it");
+}
+
+}  // namespace calmride::render::internal
