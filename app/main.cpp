@@ -380,6 +380,7 @@ void add_drive_commands(CLI::App& app, DriveArgs& a) {
 // The values of the study commands' flags (they live as long as the parser).
 struct StudyArgs {
   std::string sweep_config, sweep_out = "output/sweep", sweep_shard = "0/1";
+  bool sweep_keep_plans = false;
   int sweep_jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<std::string> merge_dirs;
   std::string merge_out, report_dir, report_out;
@@ -393,10 +394,11 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
   sweep_cmd->add_option("--jobs", a.sweep_jobs, "runs at a time (default: all cores)")->check(CLI::PositiveNumber);
   sweep_cmd->add_option("--shard", a.sweep_shard, "run only shard I of N (I/N), for batch schedulers")->capture_default_str();
   sweep_cmd->add_option("--out", a.sweep_out, "sweep directory")->capture_default_str();
+  sweep_cmd->add_flag("--keep-plans", a.sweep_keep_plans, "keep each run's plan.csv and summary.json in DIR/runs/ID/ (report draws motion profiles from them)");
   sweep_cmd->callback([&a, &common] {
     const std::vector<sweep::RunSpec> all = sweep::expand(read_json_file(a.sweep_config), a.sweep_config);
     const std::vector<sweep::RunSpec> mine = sweep::select_shard(all, sweep::parse_shard(a.sweep_shard, kCommandLine));
-    const sweep::SweepSummary s = sweep::run_sweep(mine, a.sweep_out, a.sweep_jobs, common.status_line());
+    const sweep::SweepSummary s = sweep::run_sweep(mine, a.sweep_out, a.sweep_jobs, common.status_line(), a.sweep_keep_plans);
     common.end_status_line();
     std::cout << "sweep         " << s.total << " runs in this shard (" << all.size() << " in all): " << s.done << " done, " << s.failed
               << " failed, " << s.skipped << " already had results; " << fixed(s.wall_s, 1) << " s\n"

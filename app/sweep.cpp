@@ -218,7 +218,7 @@ std::vector<RunSpec> select_shard(const std::vector<RunSpec>& runs, const Shard&
   return out;
 }
 
-nlohmann::json execute_run(const RunSpec& run) {
+nlohmann::json execute_run(const RunSpec& run, const fs::path& plan_dir) {
   nlohmann::json result = run.to_json();
   result["id"] = run.id();
   result["order"] = run.order;
@@ -238,6 +238,10 @@ nlohmann::json execute_run(const RunSpec& run) {
                    {"msdv", m.msdv}, {"msdv_iso_wf", m.msdv_iso_wf}, {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay},
                    {"peak_a", m.peak_a}, {"solve_time_s", plan.solver.solve_time_s},
                    {"msi_30_laps", planner::final_msi(planner::planned_motion(plan), {}, 30)}});
+    if (!plan_dir.empty()) {
+      output::RunDirectory(plan_dir).write_plan(plan);
+      result["plan_dir"] = (fs::path("runs") / run.id()).string();  // relative to the sweep directory
+    }
     if (plan.receding)
       result.update({{"step_ms_median", plan.receding->step_ms_median}, {"step_ms_p99", plan.receding->step_ms_p99},
                      {"realtime_margin", plan.receding->realtime_margin()}, {"fallbacks", plan.receding->fallbacks}});
@@ -264,7 +268,7 @@ fs::path result_path(const fs::path& out, const std::string& id) { return out / 
 }  // namespace
 
 SweepSummary run_sweep(const std::vector<RunSpec>& runs, const fs::path& out, int jobs,
-                       const std::function<void(const std::string&)>& progress) {
+                       const std::function<void(const std::string&)>& progress, bool keep_plans) {
   const auto start = std::chrono::steady_clock::now();
   output::prepare_directory(out);
   nlohmann::json expected = nlohmann::json::array();
@@ -301,7 +305,7 @@ SweepSummary run_sweep(const std::vector<RunSpec>& runs, const fs::path& out, in
       if (pid == 0) {  // child: one run, its result written whole, then leave without unwinding the parent's state
         int code = 0;
         try {
-          output::write_json_atomic(result_path(out, r->id()), execute_run(*r));
+          output::write_json_atomic(result_path(out, r->id()), execute_run(*r, keep_plans ? result_path(out, r->id()).parent_path() : fs::path()));
         } catch (...) {
           code = 1;
         }

@@ -37,7 +37,8 @@ std::vector<RunSpec> select_shard(const std::vector<RunSpec>& runs, const Shard&
 
 // One run in this process: plan, and track when a controller is given.
 // Never throws for a failing run: the result says "status": "failed" and why.
-nlohmann::json execute_run(const RunSpec& run);
+// With a `plan_dir` the plan is kept there too (plan.csv, summary.json).
+nlohmann::json execute_run(const RunSpec& run, const std::filesystem::path& plan_dir = {});
 
 struct SweepSummary {
   int total = 0, skipped = 0, done = 0, failed = 0;
@@ -45,8 +46,9 @@ struct SweepSummary {
 };
 // Executes the runs without a result under out/runs/ID/, `jobs` at a time,
 // then writes out/results.csv and out/sweep.json (the ids this sweep expects).
+// keep_plans: each run's plan stays in out/runs/ID/ (its result's "plan_dir").
 SweepSummary run_sweep(const std::vector<RunSpec>& runs, const std::filesystem::path& out, int jobs,
-                       const std::function<void(const std::string&)>& progress);
+                       const std::function<void(const std::string&)>& progress, bool keep_plans = false);
 
 // The results table of a sweep directory, one row per run result found.
 std::vector<nlohmann::json> read_results(const std::filesystem::path& dir);

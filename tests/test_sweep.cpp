@@ -153,6 +153,8 @@ TEST(Sweep, MergeDetectsMissingAndDuplicateRuns) {
 }
 
 #include "calmride/planner/integral.hpp"
+#include "run_service.hpp"
+#include "calmride/core/json_fields.hpp"
 #include "calmride/tracking/feasibility.hpp"
 #include "report.hpp"
 #include "test_support.hpp"
@@ -199,4 +201,62 @@ TEST(Report, WritesFiguresAndTablesFromSweepResults) {
   EXPECT_EQ(text.str().find("n/a"), std::string::npos) << text.str();  // every run has its predicted sickness
   for (const json& r : read_results(dir)) EXPECT_GT(r["msi_30_laps"].get<double>(), 0.0) << r.dump();
   EXPECT_THROW(write_report(fresh("empty"), dir), InputError);
+}
+
+// The receding-horizon loss is taken against the integral optimum solved at the
+// run's own travel time: never negative beyond the solver's tolerance, the
+// reference's time shift follows dD/dT = -W (checked against two solves), and a
+// second report reads the cache instead of solving.
+TEST(Report, RecedingLossesAreExactAndCachedAndTrackedRunsGetAClosedLoopSection) {
+  const fs::path dir = fresh("report_rh");
+  const std::vector<RunSpec> runs = expand(json{{"scenarios", {"urban-corner"}}, {"objectives", {"ms"}}, {"modes", {"integral", "rh"}},
+                                                {"preview", {{3, 0.5}, {4, 0.5}}}, {"weights", {1.0, 4.0}},
+                                                {"track", {{"controllers", {"lqr"}}}}},
+                                           "c.json");
+  run_sweep(runs, dir, 2, {}, true);
+  write_report(dir, dir / "report");
+  auto read = [](const fs::path& f) {
+    std::ifstream in(f);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  };
+  const std::string md = read(dir / "report" / "report.md");
+  int rows = 0;
+  std::istringstream lines(md);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("| 3.00 | 0.50 |", 0) != 0 && line.rfind("| 4.00 | 0.50 |", 0) != 0) continue;
+    std::vector<std::string> cells;
+    std::stringstream cs(line);
+    for (std::string c; std::getline(cs, c, '|');) cells.push_back(c);
+    const double loss = std::stod(cells.at(7));  // "| Tp | Ts | W | T | D | integral D at T | loss | ..."
+    EXPECT_GT(loss, -0.05) << line;              // % : within the 5 ms time tolerance's effect
+    ++rows;
+  }
+  EXPECT_EQ(rows, 4) << md;  // one row per plan, not per tracked run
+  for (const char* f : {"figure_receding_ms.png", "figure_peaks.png", "figure_profiles_ms.png", "figure_closed_loop.png"})
+    EXPECT_TRUE(fs::exists(dir / "report" / f)) << f;
+  EXPECT_NE(md.find("| lqr | tire | 6 |"), std::string::npos) << md;
+
+  // The cache: one entry per RH plan, its time shift consistent with two solves around it.
+  json cache = read_json_file((dir / "integral_reference.json").string());
+  ASSERT_EQ(cache.size(), 4u);
+  const json& entry = cache.begin().value();
+  const double w = entry["weight"].get<double>(), t = entry["solved_travel_time_s"].get<double>();
+  auto d_at = [&](double weight) {
+    app::PlanSpec spec;
+    spec.scenario = "urban-corner";
+    spec.weight = weight;
+    const planner::Plan p = app::plan(spec);
+    return std::make_pair(p.travel_time(), p.metrics.d_ms);
+  };
+  const auto [t1, d1] = d_at(0.9 * w);
+  const auto [t2, d2] = d_at(1.1 * w);
+  EXPECT_GT(t1, t);
+  EXPECT_LT(t2, t);
+  EXPECT_NEAR((d2 - d1) / (t2 - t1), -w, 0.05 * w);
+  cache.begin().value()["d_ms"] = 123.456;
+  output::write_json_atomic(dir / "integral_reference.json", cache);
+  write_report(dir, dir / "report");
+  EXPECT_NE(read(dir / "report" / "report.md").find("| 123.46 |"), std::string::npos);
 }

@@ -52,6 +52,35 @@ std::string tick_label(double v, double step) {
   return buffer;
 }
 
+using Ticks = std::vector<std::pair<double, std::string>>;  // value, label
+
+Ticks linear_ticks(double lo, double hi, double step) {
+  Ticks t;
+  for (double v : tick_values(lo, hi, step)) t.emplace_back(v, tick_label(v, step));
+  return t;
+}
+
+// Ticks of a log axis whose range is [10^lo, 10^hi]: 1, 2, 5 x 10^k, or only
+// the decades when the range spans more than four of them.
+Ticks log_ticks(double lo, double hi) {
+  Ticks t;
+  const bool decades_only = hi - lo > 4.0;
+  for (int k = static_cast<int>(std::floor(lo)); k <= static_cast<int>(std::ceil(hi)) && t.size() < 60; ++k)
+    for (double m : {1.0, 2.0, 5.0}) {
+      if (decades_only && m != 1.0) continue;
+      const double v = m * std::pow(10.0, k), e = std::log10(v);
+      if (e < lo - 1e-9 || e > hi + 1e-9) continue;
+      char b[32];
+      std::snprintf(b, sizeof b, "%g", v);
+      t.emplace_back(v, b);
+    }
+  if (t.size() < 2) {  // less than a 1-2-5 step of range: linear ticks of the values
+    const double a = std::pow(10.0, lo), b = std::pow(10.0, hi);
+    t = linear_ticks(a, b, nice_step(a, b, 4));
+  }
+  return t;
+}
+
 void set(cairo_t* cr, const Colour& c) { cairo_set_source_rgba(cr, c.r, c.g, c.b, c.a); }
 
 void text(cairo_t* cr, const std::string& s, double x, double y, double align_x, double align_y) {
@@ -61,14 +90,18 @@ void text(cairo_t* cr, const std::string& s, double x, double y, double align_x,
   cairo_show_text(cr, s.c_str());
 }
 
+// A point the panel can place: finite, and positive on a log axis.
+bool drawable(const Panel& panel, double x, double y) { return std::isfinite(x) && std::isfinite(y) && (!panel.log_y || y > 0.0); }
+
 // The plot area inside `rect` and the data ranges of the panel's series.
 PanelFrame frame_of(const Panel& panel, const Rect& rect, double font) {
   double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min, y_min = x_min, y_max = -x_min;
   for (const Series& s : panel.series)
-    for (std::size_t i = 0; i < s.x.size(); ++i) {
-      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;  // not drawable: left out of the ranges
+    for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+      if (!drawable(panel, s.x[i], s.y[i])) continue;  // left out of the ranges
+      const double y = panel.log_y ? std::log10(s.y[i]) : s.y[i];
       x_min = std::min(x_min, s.x[i]), x_max = std::max(x_max, s.x[i]);
-      y_min = std::min(y_min, s.y[i]), y_max = std::max(y_max, s.y[i]);
+      y_min = std::min(y_min, y), y_max = std::max(y_max, y);
     }
   if (!std::isfinite(x_min)) x_min = 0.0, x_max = 1.0, y_min = 0.0, y_max = 1.0;
   // Ranges too narrow to draw, relative to the values themselves too (1e18 + 1 is 1e18).
@@ -81,7 +114,7 @@ PanelFrame frame_of(const Panel& panel, const Rect& rect, double font) {
   y_min -= pad, y_max += pad;
   PanelFrame f;
   f.area = {rect.x + 4.2 * font, rect.y + 1.8 * font, rect.w - 5.0 * font, rect.h - 4.4 * font};
-  f.x_min = x_min, f.x_max = x_max, f.y_min = y_min, f.y_max = y_max;
+  f.x_min = x_min, f.x_max = x_max, f.y_min = y_min, f.y_max = y_max, f.log_y = panel.log_y;
   return f;
 }
 
@@ -98,13 +131,13 @@ void draw_axes(cairo_t* cr, const PanelFrame& f, double font) {
     set(cr, palette::text);
     text(cr, tick_label(v, x_step), f.to_x(v), f.area.y + f.area.h + 0.35 * font, 0.5, 0.0);
   }
-  for (double v : tick_values(f.y_min, f.y_max, y_step)) {
+  for (const auto& [v, label] : f.log_y ? log_ticks(f.y_min, f.y_max) : linear_ticks(f.y_min, f.y_max, y_step)) {
     cairo_set_source_rgba(cr, 0, 0, 0, 0.12);
     cairo_move_to(cr, f.area.x, f.to_y(v));
     cairo_line_to(cr, f.area.x + f.area.w, f.to_y(v));
     cairo_stroke(cr);
     set(cr, palette::text);
-    text(cr, tick_label(v, y_step), f.area.x - 0.35 * font, f.to_y(v), 1.0, 0.5);
+    text(cr, label, f.area.x - 0.35 * font, f.to_y(v), 1.0, 0.5);
   }
   set(cr, palette::text);
   cairo_rectangle(cr, f.area.x, f.area.y, f.area.w, f.area.h);
@@ -130,8 +163,22 @@ void draw_labels(cairo_t* cr, const Panel& panel, const Rect& rect, const PanelF
 void set_stroke(cairo_t* cr, const Series& s) {
   set(cr, s.colour);
   cairo_set_line_width(cr, s.width);
-  const double dash[] = {4.0 * s.width, 3.0 * s.width};
-  cairo_set_dash(cr, dash, s.dashed ? 2 : 0, 0.0);
+  const double dash[] = {4.0 * s.width, 3.0 * s.width}, dot[] = {1.0 * s.width, 2.0 * s.width};
+  if (s.dashed) cairo_set_dash(cr, dash, 2, 0.0);
+  else if (s.dotted) cairo_set_dash(cr, dot, 2, 0.0);
+  else cairo_set_dash(cr, nullptr, 0, 0.0);
+}
+
+// A filled dot at each drawable point, in the series' colour.
+void draw_markers(cairo_t* cr, const Panel& panel, const Series& s, const PanelFrame& f) {
+  set(cr, s.colour);
+  const double r = std::max(2.2, 1.2 * s.width + 1.0);
+  for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+    if (!drawable(panel, s.x[i], s.y[i])) continue;
+    cairo_new_sub_path(cr);
+    cairo_arc(cr, f.to_x(s.x[i]), f.to_y(s.y[i]), r, 0.0, 2.0 * core::kPi);
+  }
+  cairo_fill(cr);
 }
 
 // Curves, clipped to the plot area.
@@ -145,7 +192,7 @@ void draw_curves(cairo_t* cr, const Panel& panel, const PanelFrame& f) {
     set_stroke(cr, s);
     bool pen_down = false;  // a non-finite point breaks the line (one series, several pieces)
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
-      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
+      if (!drawable(panel, s.x[i], s.y[i])) {
         pen_down = false;
         continue;
       }
@@ -154,6 +201,7 @@ void draw_curves(cairo_t* cr, const Panel& panel, const PanelFrame& f) {
       pen_down = true;
     }
     cairo_stroke(cr);
+    if (s.markers) draw_markers(cr, panel, s, f);
   }
   cairo_set_dash(cr, nullptr, 0, 0.0);
   cairo_restore(cr);
@@ -164,6 +212,7 @@ std::size_t points_inside(const Panel& panel, const PanelFrame& f, const Rect& b
   std::size_t n = 0;
   for (const Series& s : panel.series)
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+      if (!drawable(panel, s.x[i], s.y[i])) continue;
       const double px = f.to_x(s.x[i]), py = f.to_y(s.y[i]);
       n += px >= box.x && px <= box.x + box.w && py >= box.y && py <= box.y + box.h;
     }
@@ -177,6 +226,10 @@ void legend_entry(cairo_t* cr, const Series& s, double x, double y, double font)
   cairo_line_to(cr, x + 1.9 * font, y);
   cairo_stroke(cr);
   cairo_set_dash(cr, nullptr, 0, 0.0);
+  if (s.markers) {
+    cairo_arc(cr, x + 0.95 * font, y, std::max(2.2, 1.2 * s.width + 1.0), 0.0, 2.0 * core::kPi);
+    cairo_fill(cr);
+  }
   set(cr, palette::text);
   text(cr, s.label, x + 2.3 * font, y, 0.0, 0.5);
 }

@@ -2,6 +2,7 @@
 // Line plots as values: panels with series, titles, labels and legends, drawn
 // (by Cairo, inside render) into the video overlay and the static figures.
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -17,12 +18,15 @@ struct Series {
   Colour colour;
   double width = 1.5;   // device units
   bool dashed = false;
+  bool dotted = false;   // (dashed wins when both are set)
+  bool markers = false;  // a dot at every data point
 };
 
 struct Panel {
   std::string title, x_label, y_label;
   std::vector<Series> series;
   bool legend = true;
+  bool log_y = false;  // logarithmic y axis (non-positive values are not drawn)
 };
 
 struct Rect {
@@ -32,9 +36,10 @@ struct Rect {
 // Data-to-device mapping of a panel's plot area, for cursors and tests.
 struct PanelFrame {
   Rect area;                   // the plot area inside the axes
-  double x_min = 0, x_max = 1, y_min = 0, y_max = 1;
+  double x_min = 0, x_max = 1, y_min = 0, y_max = 1;  // with log_y: y_min and y_max are log10 of the range
+  bool log_y = false;
   double to_x(double x) const { return area.x + (x - x_min) / (x_max - x_min) * area.w; }
-  double to_y(double y) const { return area.y + area.h - (y - y_min) / (y_max - y_min) * area.h; }
+  double to_y(double y) const { return area.y + area.h - ((log_y ? std::log10(y) : y) - y_min) / (y_max - y_min) * area.h; }
 };
 
 // Colours used across calmride's figures.
