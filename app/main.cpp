@@ -454,16 +454,18 @@ int run_cli(int argc, char** argv) {
   });
 
   std::string route_scenario = scenarios::default_scenario_name, route_out;
-  auto* route_cmd = app.add_subcommand("route", "summarise a scenario's route and write DIR/route.csv");
+  auto* route_cmd = app.add_subcommand("route", "summarise a scenario's route; write DIR/route.csv and DIR/figure_route.png");
   route_cmd->add_option("--scenario", route_scenario, "built-in scenario name or path to a scenario JSON file")->capture_default_str();
-  route_cmd->add_option("--out", route_out, "directory for route.csv (stations with bounds)");
+  route_cmd->add_option("--out", route_out, "directory for route.csv (stations with bounds) and figure_route.png (map, speed bounds, curvature)");
   route_cmd->callback([&] {
     const scenarios::Route route(scenarios::load_scenario(route_scenario));
     std::cout << scenarios::brief_report(route);
     if (route_out.empty()) return;
     const output::RunDirectory dir(route_out);
     dir.write_route(route);
-    std::cout << "written       " << dir.route_csv().string() << "\n";
+    const fs::path figure = fs::path(route_out) / "figure_route.png";
+    render::write_route_figure(route, figure);
+    std::cout << "written       " << dir.route_csv().string() << ", " << figure.string() << "\n";
   });
 
   PlanArgs plan_args;

@@ -87,6 +87,7 @@ TEST(Cli, RouteSummaryAndCsv) {
   EXPECT_NE(r.out.find("roundabouts   2"), std::string::npos) << r.out;
   const std::string csv = slurp(dir / "route.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')), "s,x,y,heading,curvature,y_min,y_max,v_min,v_max");
+  EXPECT_EQ(slurp(dir / "figure_route.png").substr(1, 3), "PNG");
 }
 
 TEST(Cli, BadScenarioFileNamesFileFieldAndValue) {
@@ -549,4 +550,34 @@ TEST(Cli, FuzzFoundBadInputsExitWithTwoAndNameTheField) {
   expect_bad(run("-q plan --scenario s-bend --weight 1 --tp 3 --out " + (dir / "tp").string()), "--mode rh");
   EXPECT_FALSE(fs::exists(dir / "tp"));
   expect_bad(run("-q plot --run " + plan + " --compare " + plan + "/"), "compared with itself");
+}
+
+// Every command line of README's Quick start runs as written (relative paths:
+// out/ in a scratch directory, examples/ from the repository) and exits 0.
+TEST(Cli, ReadmeQuickStartRunsAsWritten) {
+  std::istringstream readme(slurp(fs::path(CALMRIDE_SOURCE_DIR) / "README.md"));
+  const fs::path dir = scratch("readme");
+  bool in_quick_start = false, in_code = false;
+  int commands = 0;
+  for (std::string line; std::getline(readme, line);) {
+    if (line.rfind("## ", 0) == 0) in_quick_start = line == "## Quick start";
+    if (!in_quick_start) continue;
+    if (line.rfind("```", 0) == 0) {
+      in_code = !in_code;
+      continue;
+    }
+    if (!in_code || line.empty()) continue;
+    std::vector<std::string> words = calmride::test::split_words(line.substr(0, line.find('#')));
+    ASSERT_EQ(words.at(0), "build/calmride") << line;
+    words[0] = CALMRIDE_BIN;
+    for (std::string& w : words)
+      if (w.rfind("out/", 0) == 0) w = (dir / w).string();
+      else if (w.rfind("examples/", 0) == 0) w = (fs::path(CALMRIDE_SOURCE_DIR) / w).string();
+    const Result r = calmride::test::run_program(words);
+    EXPECT_EQ(r.code, 0) << line << "\n" << r.out;
+    ++commands;
+  }
+  EXPECT_GE(commands, 10);
+  EXPECT_TRUE(fs::exists(dir / "out" / "ms69.mp4"));
+  EXPECT_TRUE(fs::exists(dir / "out" / "ms69" / "figure_compare.pdf"));
 }

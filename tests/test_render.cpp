@@ -151,6 +151,27 @@ TEST_P(RenderOn, DefaultOverlayLeavesTheCarVisible) {
   }
 }
 
+// A map keeps one scale on both axes; a log axis puts decades equally far apart.
+TEST(Plot, EqualAspectAndLogAxesMapAsDefined) {
+  const internal::Surface surface(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 600, 300));
+  const internal::Context painter(cairo_create(surface.get()));
+  Panel map{"map", "x", "y", {}, false};
+  map.equal_aspect = true;
+  map.series.push_back({"circle", {}, {}, {0, 0, 0, 1}, 1.0, false});
+  for (int i = 0; i <= 64; ++i)
+    map.series[0].x.push_back(50.0 * std::cos(i * 0.1)), map.series[0].y.push_back(20.0 + 50.0 * std::sin(i * 0.1));
+  const PanelFrame f = internal::draw_panel(painter.get(), map, {0, 0, 600, 300}, 10.0);
+  EXPECT_NEAR((f.x_max - f.x_min) / f.area.w, (f.y_max - f.y_min) / f.area.h, 1e-12);
+  EXPECT_NEAR(f.to_x(50.0) - f.to_x(0.0), f.to_y(20.0) - f.to_y(70.0), 1e-9);  // the radius, 50 m, as long both ways
+  Panel log{"log", "x", "y", {}, false};
+  log.log_y = true;
+  log.series.push_back({"decades", {0.0, 1.0, 2.0, 3.0}, {1.0, 10.0, 100.0, -5.0}, {0, 0, 0, 1}, 1.0, false});
+  const PanelFrame g = internal::draw_panel(painter.get(), log, {0, 0, 600, 300}, 10.0);
+  EXPECT_NEAR(g.to_y(1.0) - g.to_y(10.0), g.to_y(10.0) - g.to_y(100.0), 1e-9);
+  EXPECT_GT(g.to_y(1.0), g.to_y(10.0));  // up the page
+  EXPECT_NEAR(g.y_max, 2.0 + 0.05 * 2.0, 1e-9);  // the non-positive point is left out of the range
+}
+
 TEST(Plot, AKnownCurvePassesThroughTheExpectedPixels) {
   cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 600, 400);
   cairo_t* cr = cairo_create(s);

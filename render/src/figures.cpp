@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <set>
 
 namespace calmride::render {
@@ -19,7 +20,8 @@ namespace calmride::render {
 using internal::draw_panel;
 using internal::series;
 
-void write_page(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path) {
+void write_page(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path,
+                const std::vector<double>& heights) {
   const std::string ext = path.extension().string();
   const double page_w = 595.0, page_h = 842.0, scale = ext == ".png" ? 200.0 / 72.0 : 1.0;
   if (std::filesystem::is_directory(path)) throw output::OutputError(path.string() + ": is a directory, cannot be replaced by a figure");
@@ -43,9 +45,16 @@ void write_page(const std::vector<Panel>& panels, const std::string& title, cons
     if (extents.width > page_w - 60.0) cairo_set_font_size(cr, 11.0 * (page_w - 60.0) / extents.width);  // fit the page
     cairo_move_to(cr, 40.0, 28.0);
     cairo_show_text(cr, title.c_str());
-    const double top = 38.0, height = (page_h - top - 20.0) / static_cast<double>(panels.size());
-    for (std::size_t i = 0; i < panels.size(); ++i)
-      draw_panel(cr, panels[i], {30.0, top + height * static_cast<double>(i), page_w - 50.0, height - 4.0}, 8.0);
+    std::vector<double> share(panels.size(), 1.0);
+    for (std::size_t i = 0; i < panels.size() && i < heights.size(); ++i) share[i] = heights[i];
+    double total = 0.0;
+    for (double h : share) total += h;
+    double y = 38.0;
+    for (std::size_t i = 0; i < panels.size(); ++i) {
+      const double height = (page_h - 38.0 - 20.0) * share[i] / total;
+      draw_panel(cr, panels[i], {30.0, y, page_w - 50.0, height - 4.0}, 8.0);
+      y += height;
+    }
   }
   cairo_surface_flush(surface.get());
   cairo_status_t status = CAIRO_STATUS_SUCCESS;
@@ -143,6 +152,69 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
   for (std::size_t r = 0; r < runs.size(); ++r)
     title += (r ? " vs " : "") + runs[r].name + (compare ? "" : std::string(" (") + planner::to_string(runs[r].plan.objective) + ", " + runs[r].plan.mode + ")");
   write_page(panels, title, path);
+}
+
+void write_route_figure(const scenarios::Route& route, const std::filesystem::path& path) {
+  Panel map{"map (equal scale): " + route.scenario().name, "x (m, east)", "y (m, north)", {}, true};
+  map.equal_aspect = true;
+  Panel speed{"speed bounds along the route", "distance s (m)", "speed (km/h)", {}, true};
+  Panel curvature{"curvature of the centre line (+ left; T: turns as numbered on the map)", "distance s (m)", "κ (1/m)", {}, true};
+  Series centre{"centre line", {}, {}, palette::text, 1.2, false}, left_edge{"lane edges", {}, {}, {0.45, 0.45, 0.45, 1}, 0.8, false},
+      right_edge = left_edge, left_bound{"planner's lateral bounds", {}, {}, palette::planned, 0.8, true}, right_bound = left_bound;
+  right_edge.label.clear(), right_bound.label.clear();
+  Series v_max{"upper bound", {}, {}, palette::planned, 1.4, false}, v_min{"lower bound", {}, {}, palette::achieved, 1.4, true};
+  Series kappa{"κ", {}, {}, palette::text, 1.2, false};
+  const double step = std::min(1.0, route.length() / 2000.0);
+  for (double s = 0.0;; s = std::min(route.length(), s + step)) {
+    const scenarios::CentrePoint c = route.at(s);
+    const Eigen::Vector2d p = c.position(), n = c.left_normal();
+    const double half_lane = 0.5 * route.lane_width_at(s), bound = route.y_max_at(s);
+    auto push = [](Series& ser, const Eigen::Vector2d& q) { ser.x.push_back(q.x()), ser.y.push_back(q.y()); };
+    push(centre, p), push(left_edge, p + half_lane * n), push(right_edge, p - half_lane * n);
+    push(left_bound, p + bound * n), push(right_bound, p - bound * n);
+    v_max.x.push_back(s), v_max.y.push_back(route.v_max_at(s) * 3.6), v_min.x.push_back(s), v_min.y.push_back(route.v_min_at(s) * 3.6);
+    kappa.x.push_back(s), kappa.y.push_back(c.curvature);
+    if (s >= route.length()) break;
+  }
+  Series stations{"every 10th station", {}, {}, palette::text, 0.01, false};
+  stations.markers = true;
+  for (std::size_t k = 0; k < route.stations().size(); k += 10)
+    stations.x.push_back(route.stations()[k].centre.x), stations.y.push_back(route.stations()[k].centre.y);
+  map.series = {left_edge, right_edge, left_bound, right_bound, centre, stations};
+  speed.series = {v_max, v_min};
+  curvature.series = {kappa};
+  const scenarios::RouteSummary summary = route.summary();
+  int index = 0;
+  for (const scenarios::Turn& t : summary.turns) {
+    char b[96];
+    std::snprintf(b, sizeof b, "T%d %s %.0f°, R %.0f m", ++index, t.angle > 0 ? "left" : "right", std::abs(t.angle) / core::kDegree,
+                  t.min_radius);
+    const double mid = 0.5 * (t.s_begin + t.s_end);
+    map.notes.push_back({route.at(mid).x, route.at(mid).y, "T" + std::to_string(index)});
+    curvature.notes.push_back({mid, route.at(mid).curvature, b});
+  }
+  // Roundabouts: the middle of the primitives that belong to each.
+  std::map<int, std::pair<double, double>> roundabouts;  // index -> s range
+  double s0 = 0.0;
+  for (const scenarios::Primitive& p : route.scenario().primitives) {
+    if (p.roundabout >= 0) {
+      auto [it, fresh] = roundabouts.try_emplace(p.roundabout, s0, s0 + p.length);
+      if (!fresh) it->second.second = s0 + p.length;
+    }
+    s0 += p.length;
+  }
+  for (const auto& [i, range] : roundabouts) {
+    const scenarios::CentrePoint c = route.at(0.5 * (range.first + range.second));
+    map.notes.push_back({c.x, c.y, "roundabout " + std::to_string(i + 1)});
+    curvature.notes.push_back({0.5 * (range.first + range.second), 0.0, "roundabout " + std::to_string(i + 1)});
+  }
+  map.notes.push_back({route.at(0.0).x, route.at(0.0).y, "start"});
+  map.notes.push_back({route.at(route.length()).x, route.at(route.length()).y, "end"});
+  char title[160];
+  std::snprintf(title, sizeof title, "route %s: %.0f m, %d left and %d right turns, %d roundabout%s, %zu stations",
+                route.scenario().name.c_str(), summary.length, summary.left_turns, summary.right_turns, summary.roundabouts,
+                summary.roundabouts == 1 ? "" : "s", summary.stations);
+  write_page({map, speed, curvature}, title, path, {2.2, 0.9, 1.2});
 }
 
 void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused, const std::filesystem::path& path) {

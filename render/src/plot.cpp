@@ -114,6 +114,12 @@ PanelFrame frame_of(const Panel& panel, const Rect& rect, double font) {
   y_min -= pad, y_max += pad;
   PanelFrame f;
   f.area = {rect.x + 4.2 * font, rect.y + 1.8 * font, rect.w - 5.0 * font, rect.h - 4.4 * font};
+  if (panel.equal_aspect && !panel.log_y) {  // widen the range that is short for its side, about its centre
+    const double units_per_px = std::max((x_max - x_min) / f.area.w, (y_max - y_min) / f.area.h);
+    const double cx = 0.5 * (x_min + x_max), cy = 0.5 * (y_min + y_max);
+    x_min = cx - 0.5 * units_per_px * f.area.w, x_max = cx + 0.5 * units_per_px * f.area.w;
+    y_min = cy - 0.5 * units_per_px * f.area.h, y_max = cy + 0.5 * units_per_px * f.area.h;
+  }
   f.x_min = x_min, f.x_max = x_max, f.y_min = y_min, f.y_max = y_max, f.log_y = panel.log_y;
   return f;
 }
@@ -207,6 +213,28 @@ void draw_curves(cairo_t* cr, const Panel& panel, const PanelFrame& f) {
   cairo_restore(cr);
 }
 
+// Notes: a dot at the point and the text beside it, kept inside the plot area.
+void draw_notes(cairo_t* cr, const Panel& panel, const PanelFrame& f, double font) {
+  cairo_set_font_size(cr, 0.8 * font);
+  for (const Note& n : panel.notes) {
+    if (!drawable(panel, n.x, n.y)) continue;
+    const double px = f.to_x(n.x), py = f.to_y(n.y);
+    set(cr, palette::text);
+    cairo_new_sub_path(cr);
+    cairo_arc(cr, px, py, 2.0, 0.0, 2.0 * core::kPi);
+    cairo_fill(cr);
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, n.text.c_str(), &e);
+    const bool left = px + 0.5 * font + e.x_advance > f.area.x + f.area.w;  // no room on the right
+    const double tx = left ? px - 0.5 * font - e.x_advance : px + 0.5 * font;
+    cairo_set_source_rgba(cr, 1, 1, 1, 0.8);
+    cairo_rectangle(cr, tx - 0.15 * font, py - 0.6 * font, e.x_advance + 0.3 * font, 1.2 * font);
+    cairo_fill(cr);
+    set(cr, palette::text);
+    text(cr, n.text, tx, py, 0.0, 0.5);
+  }
+}
+
 // Data points of the panel inside a device-space box.
 std::size_t points_inside(const Panel& panel, const PanelFrame& f, const Rect& box) {
   std::size_t n = 0;
@@ -247,9 +275,11 @@ void draw_legend(cairo_t* cr, const Panel& panel, const Rect& rect, const PanelF
   cairo_set_font_size(cr, 0.8 * font);
   if (!box) {  // one row in the title band, right-aligned
     double row_width = 0.0;
-    for (const Series& s : panel.series) row_width += entry_width(cr, s.label, font) + 0.8 * font;
+    for (const Series& s : panel.series)
+      if (!s.label.empty()) row_width += entry_width(cr, s.label, font) + 0.8 * font;
     double x = f.area.x + f.area.w - row_width + 0.8 * font;
     for (const Series& s : panel.series) {
+      if (s.label.empty()) continue;
       legend_entry(cr, s, x, rect.y + 0.75 * font, font);
       x += entry_width(cr, s.label, font) + 0.8 * font;
     }
@@ -258,8 +288,10 @@ void draw_legend(cairo_t* cr, const Panel& panel, const Rect& rect, const PanelF
   cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
   cairo_rectangle(cr, box->x, box->y, box->w, box->h);
   cairo_fill(cr);
-  for (std::size_t i = 0; i < panel.series.size(); ++i)
-    legend_entry(cr, panel.series[i], box->x + 0.3 * font, box->y + 0.15 * font + 1.1 * font * (static_cast<double>(i) + 0.5), font);
+  std::size_t row = 0;
+  for (const Series& s : panel.series)
+    if (!s.label.empty())
+      legend_entry(cr, s, box->x + 0.3 * font, box->y + 0.15 * font + 1.1 * font * (static_cast<double>(row++) + 0.5), font);
 }
 
 }  // namespace
@@ -273,14 +305,17 @@ std::optional<Rect> legend_box(cairo_t* cr, const Panel& panel, const PanelFrame
   cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(cr, 0.8 * font);
   double row_width = 0.0, widest = 0.0;
+  std::size_t rows = 0;  // unlabelled series have no entry
   for (const Series& s : panel.series) {
+    if (s.label.empty()) continue;
+    ++rows;
     const double w = entry_width(cr, s.label, font);
     row_width += w + 0.8 * font;
     widest = std::max(widest, w);
   }
   cairo_restore(cr);
   if (title.x_advance + 1.5 * font + row_width <= f.area.w) return std::nullopt;
-  const double row = 1.1 * font, box_w = widest + 0.9 * font, box_h = row * static_cast<double>(panel.series.size()) + 0.3 * font;
+  const double row = 1.1 * font, box_w = widest + 0.9 * font, box_h = row * static_cast<double>(rows) + 0.3 * font;
   const double left = f.area.x + 0.3 * font, right = f.area.x + f.area.w - box_w - 0.3 * font;
   const double top = f.area.y + 0.3 * font, bottom = f.area.y + f.area.h - box_h - 0.3 * font;
   Rect best{right, top, box_w, box_h};
@@ -311,6 +346,7 @@ PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double 
   draw_axes(cr, f, font);
   draw_labels(cr, panel, rect, f, font);
   draw_curves(cr, panel, f);
+  draw_notes(cr, panel, f, font);
   if (panel.legend) draw_legend(cr, panel, rect, f, box, font);
   cairo_restore(cr);
   return f;

@@ -22,11 +22,19 @@ struct Series {
   bool markers = false;  // a dot at every data point
 };
 
+// A text label at a data point (drawn with a small dot there).
+struct Note {
+  double x = 0, y = 0;
+  std::string text;
+};
+
 struct Panel {
   std::string title, x_label, y_label;
   std::vector<Series> series;
   bool legend = true;
-  bool log_y = false;  // logarithmic y axis (non-positive values are not drawn)
+  bool log_y = false;         // logarithmic y axis (non-positive values are not drawn)
+  bool equal_aspect = false;  // one data unit as long on both axes (maps)
+  std::vector<Note> notes = {};
 };
 
 struct Rect {
