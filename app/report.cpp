@@ -220,8 +220,8 @@ std::string receding_section(const std::string& objective, const std::map<std::p
   const std::string d_name = objective == "ms" ? "D_MS" : "D_MA";
   std::vector<Panel> panels = {
       {d_name + " vs travel time, objective " + objective, "travel time T (s)", d_name + " (m²/s³)", {}, true},
-      {"loss against the integral planner at the same T (mean over the runs)", "Ts (s)", "loss (%)", {}, true},
-      {"step solve time p99 vs Ts (dashed: the real-time threshold Ts)", "Ts (s)", "p99 (ms)", {}, true}};
+      {"mean loss vs the integral optimum at equal T", "Ts (s)", "loss (%)", {}, true},
+      {"step time p99 vs Ts (log)", "Ts (s)", "p99 (ms)", {}, true}};
   panels[2].log_y = true;
   std::set<double> tps, tss;
   for (const auto& [key, curve] : configs) tps.insert(key.first), tss.insert(key.second);
@@ -232,6 +232,7 @@ std::string receding_section(const std::string& objective, const std::map<std::p
     panels[0].series.push_back(s);
   }
   std::map<double, Series> loss_by_tp, p99_by_tp;
+  int below_optimum = 0;
   std::string md = "## Receding horizon, objective " + objective + "\n\n![" + objective + "](figure_receding_" + objective +
                    ".png)\n\nLoss: D against the integral planner's optimum solved at the run's own travel time (not "
                    "interpolated). Peak accelerations above the car's μg in bold.\n\n| Tp (s) | Ts (s) | W | T (s) | " + d_name +
@@ -247,6 +248,7 @@ std::string receding_section(const std::string& objective, const std::map<std::p
       const auto [ref_ms, ref_ma] = reference.at(p.scenario, objective, p.t, p.weight);
       const double ref = objective == "ms" ? ref_ms : ref_ma, loss = 100.0 * (metric(p, objective) / ref - 1.0);
       loss_sum += loss, worst_p99 = std::max(worst_p99, p.step_p99);
+      below_optimum += loss < -0.1;
       s.x.push_back(p.t), s.y.push_back(metric(p, objective));
       md += "| " + f2(tp) + " | " + f2(ts) + " | " + g3(p.weight) + " | " + f2(p.t) + " | " + f2(metric(p, objective)) + " | " + f2(ref) +
             " | " + pct(loss) + " | " + f2(p.msi) + " | " + peak(p.peak_ax, p.mu_g) + " | " + peak(p.peak_ay, p.mu_g) + " | " +
@@ -254,7 +256,7 @@ std::string receding_section(const std::string& objective, const std::map<std::p
     }
     panels[0].series.push_back(s);
     auto by_tp = [&](std::map<double, Series>& m) -> Series& {
-      Series base{"Tp " + f2(tp) + " s", {}, {}, tp_colour(tp, tps), 1.6, false};
+      Series base{"Tp " + g3(tp) + " s", {}, {}, tp_colour(tp, tps), 1.6, false};
       base.markers = true;
       return m.try_emplace(tp, base).first->second;
     };
@@ -263,10 +265,15 @@ std::string receding_section(const std::string& objective, const std::map<std::p
     Series& q = by_tp(p99_by_tp);
     q.x.push_back(ts), q.y.push_back(worst_p99);
   }
+  if (below_optimum > 0)
+    md += "\n**" + std::to_string(below_optimum) + " run(s) above lie below the integral optimum by more than 0.1%.** "
+          "The integral plan is an optimum of Ipopt (local, the problem is not convex), and each plan's D is evaluated on its own "
+          "segments: the integral plan's are d_nom apart, a receding-horizon plan's one step Ts long (at Ts 0.5 s several times "
+          "longer). Which of the two causes it is not yet established: do not read such a run as a better plan.\n";
   for (auto& [tp, s] : loss_by_tp) panels[1].series.push_back(s);
   panels[1].series.push_back({"no loss", {*tss.begin(), *tss.rbegin()}, {0.0, 0.0}, {0.45, 0.45, 0.45, 1}, 1.0, true});
   for (auto& [tp, s] : p99_by_tp) panels[2].series.push_back(s);
-  Series threshold{"Ts (real time)", {}, {}, {0.8, 0.1, 0.1, 1}, 1.2, true};
+  Series threshold{"real time: Ts", {}, {}, {0.8, 0.1, 0.1, 1}, 1.2, true};
   for (double ts : tss) threshold.x.push_back(ts), threshold.y.push_back(1000.0 * ts);
   panels[2].series.push_back(threshold);
   const fs::path f = out / ("figure_receding_" + objective + ".png");
