@@ -573,7 +573,7 @@ TEST(Cli, ReadmeQuickStartRunsAsWritten) {
     for (std::string& w : words)
       if (w.rfind("out/", 0) == 0) w = (dir / w).string();
       else if (w.rfind("examples/", 0) == 0) w = (fs::path(CALMRIDE_SOURCE_DIR) / w).string();
-    const Result r = calmride::test::run_program(words);
+    const Result r = calmride::test::run_program(words, 600.0);  // generous: the sanitizer build is several times slower
     EXPECT_EQ(r.code, 0) << line << "\n" << r.out;
     ++commands;
   }
