@@ -300,7 +300,6 @@ std::string profiles_section(const std::string& objective, const std::vector<Poi
   std::set<double> tps, tss;
   for (const Point* p : kept)
     if (p->tp > 0.0) tps.insert(p->tp), tss.insert(p->ts);
-  std::string names;
   for (const Point* p : kept) {
     if (std::round(p->row->value("target_time", p->t)) != target) continue;
     const planner::Plan plan = output::RunDirectory(dir / p->row->at("plan_dir").get<std::string>()).read_plan();
@@ -350,7 +349,7 @@ std::string closed_loop_section(const std::vector<Point>& all, const fs::path& o
     int feasible = 0;
     double rms = 0.0, max_err = 0.0, friction = 0.0;
     std::vector<double> ms_ratio, ma_ratio;
-    Series d{key.first + ", " + key.second, {}, {}, colour_for(2 + c), 0.01, false};
+    Series d{key.first + ", " + key.second, {}, {}, colour_for(2 + c), 0.0, false};
     d.markers = true;
     Series u = d;
     for (const Point* p : runs) {
@@ -414,10 +413,10 @@ ReportFiles write_report(const fs::path& dir, const fs::path& out) {
   std::set<std::string> plans;  // tracked sweeps repeat each plan once per controller x model: plan tables take it once
   for (const Point& p : all) {
     const nlohmann::json& r = *p.row;
-    const std::string plan_key = r.value("scenario", "") + "|" + r.value("objective", "") + "|" + r.value("mode", "") + "|" +
-                                 r.value("tp", nlohmann::json()).dump() + "|" + r.value("ts", nlohmann::json()).dump() + "|" +
-                                 r.value("weight", nlohmann::json()).dump() + "|" + r.value("target_time", nlohmann::json()).dump() +
-                                 "|" + r.value("vehicle", "") + "|" + r.value("vehicle_overrides", nlohmann::json()).dump();
+    nlohmann::json plan_inputs = nlohmann::json::object();  // the run's inputs without controller and model
+    for (const char* k : {"scenario", "objective", "mode", "tp", "ts", "weight", "target_time", "vehicle", "vehicle_overrides"})
+      if (r.contains(k)) plan_inputs[k] = r[k];
+    const std::string plan_key = plan_inputs.dump();
     if (!plans.insert(plan_key).second) continue;
     const std::string objective = r.at("objective").get<std::string>();
     by_objective[objective].push_back(p);

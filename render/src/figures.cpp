@@ -176,7 +176,7 @@ void write_route_figure(const scenarios::Route& route, const std::filesystem::pa
     kappa.x.push_back(s), kappa.y.push_back(c.curvature);
     if (s >= route.length()) break;
   }
-  Series stations{"every 10th station", {}, {}, palette::text, 0.01, false};
+  Series stations{"every 10th station", {}, {}, palette::text, 0.0, false};
   stations.markers = true;
   for (std::size_t k = 0; k < route.stations().size(); k += 10)
     stations.x.push_back(route.stations()[k].centre.x), stations.y.push_back(route.stations()[k].centre.y);

@@ -175,10 +175,12 @@ void set_stroke(cairo_t* cr, const Series& s) {
   else cairo_set_dash(cr, nullptr, 0, 0.0);
 }
 
+double marker_radius(const Series& s) { return std::max(2.2, 1.2 * s.width + 1.0); }  // device units
+
 // A filled dot at each drawable point, in the series' colour.
 void draw_markers(cairo_t* cr, const Panel& panel, const Series& s, const PanelFrame& f) {
   set(cr, s.colour);
-  const double r = std::max(2.2, 1.2 * s.width + 1.0);
+  const double r = marker_radius(s);
   for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
     if (!drawable(panel, s.x[i], s.y[i])) continue;
     cairo_new_sub_path(cr);
@@ -206,7 +208,8 @@ void draw_curves(cairo_t* cr, const Panel& panel, const PanelFrame& f) {
       else cairo_move_to(cr, f.to_x(s.x[i]), f.to_y(s.y[i]));
       pen_down = true;
     }
-    cairo_stroke(cr);
+    if (s.width > 0.0) cairo_stroke(cr);
+    else cairo_new_path(cr);  // markers only (a zero-width stroke is a hairline in PDF)
     if (s.markers) draw_markers(cr, panel, s, f);
   }
   cairo_set_dash(cr, nullptr, 0, 0.0);
@@ -250,12 +253,14 @@ std::size_t points_inside(const Panel& panel, const PanelFrame& f, const Rect& b
 // One legend entry: a line sample and its label, starting at (x, y) (y: the row's centre).
 void legend_entry(cairo_t* cr, const Series& s, double x, double y, double font) {
   set_stroke(cr, s);
-  cairo_move_to(cr, x, y);
-  cairo_line_to(cr, x + 1.9 * font, y);
-  cairo_stroke(cr);
+  if (s.width > 0.0) {
+    cairo_move_to(cr, x, y);
+    cairo_line_to(cr, x + 1.9 * font, y);
+    cairo_stroke(cr);
+  }
   cairo_set_dash(cr, nullptr, 0, 0.0);
   if (s.markers) {
-    cairo_arc(cr, x + 0.95 * font, y, std::max(2.2, 1.2 * s.width + 1.0), 0.0, 2.0 * core::kPi);
+    cairo_arc(cr, x + 0.95 * font, y, marker_radius(s), 0.0, 2.0 * core::kPi);
     cairo_fill(cr);
   }
   set(cr, palette::text);

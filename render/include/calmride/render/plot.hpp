@@ -16,7 +16,7 @@ struct Series {
   std::string label;
   std::vector<double> x, y;
   Colour colour;
-  double width = 1.5;   // device units
+  double width = 1.5;   // device units; 0: no line (markers only)
   bool dashed = false;
   bool dotted = false;   // (dashed wins when both are set)
   bool markers = false;  // a dot at every data point
