@@ -159,7 +159,7 @@ struct TrackArgs {
 void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
   if (standalone) {
     cmd.add_option("--plan", args.plan_dir, "run directory holding plan.csv and summary.json")->required();
-    cmd.add_option("--out", args.out, "directory for achieved.csv, wheels.csv, feasibility.json, vehicle.json (default: --plan)");
+    cmd.add_option("--out", args.out, "directory for achieved.csv, wheels.csv, feasibility.json, vehicle.json (default: --plan); elsewhere it also gets a copy of the plan, so render and plot take it");
   }
   cmd.add_option("--controller", args.controller, "lateral controller: stanley, pure-pursuit or lqr")
       ->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))
@@ -178,8 +178,10 @@ void track_command(const TrackArgs& args) {
   const app::PlanOnRoute p = app::load_plan(from);
   output::check_output_directory(to.path());
   const app::TrackResult result = app::track(p.plan, p.route, spec);
-  to.write_tracking(result.log, result.report, spec.vehicle);
+  to.write_tracking(result.log, result.report, spec.vehicle, &from);  // --out elsewhere: the plan goes with it
   std::cout << app::brief_report(result, to);
+  if (!fs::equivalent(from.path(), to.path()))
+    std::cout << "copied        " << from.plan_csv().string() << ", " << from.summary_json().string() << " into " << to.path().string() << "\n";
 }
 
 // --- render and plot ---------------------------------------------------------

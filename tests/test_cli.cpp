@@ -180,6 +180,12 @@ TEST(Cli, TrackWritesAchievedLogAndFeasibility) {
   const fs::path other = scratch("track2");
   ASSERT_EQ(run("-q track --plan " + dir.string() + " --out " + other.string()).code, 0);
   EXPECT_EQ(slurp(other / "achieved.csv"), csv);
+  // --out elsewhere is a run directory of its own: it carries the plan, plot and render take it.
+  EXPECT_EQ(slurp(other / "plan.csv"), slurp(dir / "plan.csv"));
+  EXPECT_EQ(slurp(other / "summary.json"), slurp(dir / "summary.json"));
+  EXPECT_EQ(run("-q plot --run " + other.string()).code, 0);
+  EXPECT_TRUE(fs::exists(other / "figure_motion.png"));
+  EXPECT_EQ(run("-q render --run " + other.string() + " --frames-dir " + (other / "frames").string() + " --start 2 --end 2").code, 0);
 }
 
 TEST(Cli, TrackRejectsBadInput) {

@@ -5,7 +5,9 @@
 #include "calmride/core/json_fields.hpp"
 #include "calmride/output/files.hpp"
 
+#include <fstream>
 #include <optional>
+#include <sstream>
 #include <utility>
 #include <vector>
 
@@ -240,9 +242,17 @@ SimLog RunDirectory::read_log() const {
 }
 
 void RunDirectory::write_tracking(const SimLog& log, const tracking::FeasibilityReport& report,
-                                  const vehicle::VehicleParams& vehicle) const {
+                                  const vehicle::VehicleParams& vehicle, const RunDirectory* plan_from) const {
   prepare_directory(dir_);
   FileSet files;
+  if (plan_from && !std::filesystem::equivalent(plan_from->path(), dir_))
+    for (const auto& [from, to] : {std::pair{plan_from->plan_csv(), plan_csv()}, std::pair{plan_from->summary_json(), summary_json()}}) {
+      std::ifstream in(from, std::ios::binary);
+      std::ostringstream text;
+      text << in.rdbuf();
+      if (!in) throw OutputError(from.string() + ": cannot be read to copy it into " + dir_.string());
+      files.add(to, text.str());
+    }
   files.add(achieved_csv(), achieved_table(log).text());
   files.add(wheels_csv(), wheels_table(log).text());
   files.add_json(feasibility_json(), tracking::to_json(report));

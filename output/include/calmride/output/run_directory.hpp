@@ -41,9 +41,12 @@ class RunDirectory {
   // summary.json; metrics are re-evaluated from the rows with `comfort`.
   planner::Plan read_plan(const planner::ComfortSettings& comfort = {}) const;
 
-  // achieved.csv, wheels.csv, feasibility.json and vehicle.json.
+  // achieved.csv, wheels.csv, feasibility.json and vehicle.json; with
+  // `plan_from` (another directory, the plan tracked) also a byte copy of its
+  // plan.csv and summary.json, so this directory is a whole run of its own.
+  // All in one unit: either every file changes or none.
   void write_tracking(const tracking::SimLog& log, const tracking::FeasibilityReport& report,
-                      const vehicle::VehicleParams& vehicle) const;
+                      const vehicle::VehicleParams& vehicle, const RunDirectory* plan_from = nullptr) const;
   bool tracked() const;                 // achieved.csv is present
   tracking::SimLog read_log() const;    // achieved.csv (and wheels.csv when present)
   // The vehicle that was driven; nullopt for runs tracked before vehicle.json existed.
