@@ -130,6 +130,31 @@ TEST_P(RenderOn, IdenticalInputsGiveIdenticalFrames) {
   }
 }
 
+// Front and back differ from above: head lamps light at the nose, tail lamps dark at the back.
+TEST_P(RenderOn, TheCarsFrontAndBackDifferInTopView) {
+  const RunData run = load_run(write_run("s-bend", 10.0, "lamps"));
+  auto context = create_offscreen_context(640, 480, GetParam());
+  FrameComposer composer(run, *context, CameraKind::top);
+  composer.compose(2.0, 0.0);  // heading east on the first straight
+  const VehiclePose pose = run.pose_at(2.0);
+  const vehicle::VehicleParams& car = run.vehicle;
+  const double centre = 0.5 * (car.cog_to_front - car.cog_to_rear()), y = 0.5 * car.body_width - 0.28;
+  auto at = [&](double along) {
+    const auto p = composer.camera().project(pose.position + Eigen::Vector3d(along, y, 0.58), 640, 480);
+    return pixel(*context, p->x(), p->y());
+  };
+  const Pixel head = at(centre + 0.5 * car.body_length - 0.06), tail = at(centre - 0.5 * car.body_length + 0.05);
+  EXPECT_GT(head.g, 180) << head.r << " " << head.g << " " << head.b;  // pale yellow
+  EXPECT_GT(head.b, 120);
+  EXPECT_LT(tail.r, 110) << tail.r << " " << tail.g << " " << tail.b;  // dark red, darker than the red body
+  EXPECT_LT(tail.g, 30);
+  // The speed panel is in km/h, as the text panel: 10 m/s plots at 36.
+  const PanelFrame& speed = composer.panels().at(2);
+  EXPECT_LT(speed.y_min, 36.0);
+  EXPECT_GT(speed.y_max, 36.0);
+  EXPECT_GT(speed.y_min, 30.0);
+}
+
 TEST_P(RenderOn, DefaultOverlayLeavesTheCarVisible) {
   const RunData run = load_run(write_run("a12-exit", 12.0, "overlay"));
   auto context = create_offscreen_context(1280, 720, GetParam());

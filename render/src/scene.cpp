@@ -9,6 +9,7 @@
 #include <GL/gl.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -36,6 +37,22 @@ void box(double lx, double ly, double lz) {
   quad({-x, -y, z}, {-x, -y, -z}, {x, -y, -z}, {x, -y, z}, {0, -1, 0});
   quad({-x, -y, z}, {x, -y, z}, {x, y, z}, {-x, y, z}, {0, 0, 1});
   quad({-x, y, -z}, {x, y, -z}, {x, -y, -z}, {-x, -y, -z}, {0, 0, -1});
+  glEnd();
+}
+
+// A convex six-faced solid: b = bottom corners, t = top corners, each in the
+// order rear-right, front-right, front-left, rear-left (x forward, y left).
+void hexahedron(const std::array<Eigen::Vector3d, 4>& b, const std::array<Eigen::Vector3d, 4>& t) {
+  auto face = [](const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& r, const Eigen::Vector3d& u) {
+    quad(p, q, r, u, (q - p).cross(u - p).normalized());  // counter-clockwise seen from outside
+  };
+  glBegin(GL_QUADS);
+  face(b[0], b[3], b[2], b[1]);  // bottom
+  face(t[0], t[1], t[2], t[3]);  // top
+  face(b[1], b[2], t[2], t[1]);  // front (windscreen)
+  face(b[3], b[0], t[0], t[3]);  // rear
+  face(b[0], b[1], t[1], t[0]);  // right
+  face(b[2], b[3], t[3], t[2]);  // left
   glEnd();
 }
 
@@ -73,10 +90,13 @@ void draw_ground(const std::vector<planner::PlanRow>& rows) {
   for (const planner::PlanRow& r : rows) x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
   const double margin = 2000.0;
   glColor3f(0.42f, 0.55f, 0.33f);
+  glEnable(GL_POLYGON_OFFSET_FILL);  // furthest back of the layers: ground, asphalt, markings (draw_road)
+  glPolygonOffset(4.0f, 8.0f);
   glBegin(GL_QUADS);
   quad({x0 - margin, y0 - margin, -0.02}, {x1 + margin, y0 - margin, -0.02}, {x1 + margin, y1 + margin, -0.02},
        {x0 - margin, y1 + margin, -0.02}, {0, 0, 1});
   glEnd();
+  glDisable(GL_POLYGON_OFFSET_FILL);
 }
 
 // Roundabout carriageways and raised central islands: full circles around each circulation arc.
@@ -90,6 +110,8 @@ void draw_roundabouts(const scenarios::Route& route) {
       const Eigen::Vector2d centre = c.position() + radius * c.left_normal();
       const double outer = radius + prim.lane_width / 2.0 + kShoulder, inner = radius - prim.lane_width / 2.0;
       glColor3f(0.24f, 0.24f, 0.26f);
+      glEnable(GL_POLYGON_OFFSET_FILL);  // behind the paths, as the road (draw_road)
+      glPolygonOffset(2.0f, 4.0f);
       glBegin(GL_QUAD_STRIP);
       glNormal3d(0, 0, 1);
       for (int i = 0; i <= 96; ++i) {
@@ -98,6 +120,7 @@ void draw_roundabouts(const scenarios::Route& route) {
         glVertex3d(centre.x() + outer * std::cos(t), centre.y() + outer * std::sin(t), 0.0);
       }
       glEnd();
+      glDisable(GL_POLYGON_OFFSET_FILL);
       glColor3f(0.30f, 0.50f, 0.25f);  // central island, raised slightly
       glBegin(GL_TRIANGLE_FAN);
       glNormal3d(0, 0, 1);
@@ -117,12 +140,13 @@ struct LaneOffset {
   double half_widths, metres;
 };
 
-// A flat strip along the route between two lateral offsets, at height z.
-void strip(const scenarios::Route& route, int n, LaneOffset a, LaneOffset b, double z) {
+// A flat strip along the route over [s0, s1] between two lateral offsets, at height z.
+void strip(const scenarios::Route& route, double s0, double s1, double step, LaneOffset a, LaneOffset b, double z) {
+  const int n = std::max(1, static_cast<int>(std::ceil((s1 - s0) / step)));
   glBegin(GL_QUAD_STRIP);
   glNormal3d(0, 0, 1);
   for (int i = 0; i <= n; ++i) {
-    const double s = route.length() * i / n;
+    const double s = s0 + (s1 - s0) * i / n;
     const scenarios::CentrePoint c = route.at(s);
     const double half = route.lane_width_at(s) / 2.0;
     const Eigen::Vector2d pa = c.position() + (a.half_widths * half + a.metres) * c.left_normal();
@@ -133,20 +157,45 @@ void strip(const scenarios::Route& route, int n, LaneOffset a, LaneOffset b, dou
   glEnd();
 }
 
-// The lane plus shoulders, and the lane edge markings (0.15 m wide).
+// The lane plus shoulders, and the lane edge markings (0.15 m wide) except
+// along a roundabout's circulation, whose carriageway is open to the island
+// and to the other entries. Road polygons are pushed back in depth (polygon
+// offset: asphalt more than markings), so the paths above them never z-fight,
+// however far away.
 void draw_road(const scenarios::Route& route) {
   const double step = 1.0;  // m between cross-sections
-  const int n = std::max(2, static_cast<int>(std::ceil(route.length() / step)));
+  glEnable(GL_POLYGON_OFFSET_FILL);
+  glPolygonOffset(2.0f, 4.0f);
   glColor3f(0.24f, 0.24f, 0.26f);
-  strip(route, n, {1.0, kShoulder}, {-1.0, -kShoulder}, 0.001);
+  strip(route, 0.0, route.length(), step, {1.0, kShoulder}, {-1.0, -kShoulder}, 0.001);
+  glPolygonOffset(1.0f, 2.0f);
   glColor3f(0.95f, 0.95f, 0.92f);
-  strip(route, n, {1.0, -0.15}, {1.0, 0.0}, 0.005);
-  strip(route, n, {-1.0, 0.15}, {-1.0, 0.0}, 0.005);
+  double s0 = 0.0, marked_from = 0.0;
+  auto mark = [&](double to) {
+    if (to <= marked_from) return;
+    strip(route, marked_from, to, step, {1.0, -0.15}, {1.0, 0.0}, 0.005);
+    strip(route, marked_from, to, step, {-1.0, 0.15}, {-1.0, 0.0}, 0.005);
+  };
+  for (const scenarios::Primitive& prim : route.scenario().primitives) {
+    if (prim.roundabout >= 0 && prim.curvature > 0.0) {  // circulation: no lane edges
+      mark(s0);
+      marked_from = s0 + prim.length;
+    }
+    s0 += prim.length;
+  }
+  mark(route.length());
+  glDisable(GL_POLYGON_OFFSET_FILL);
 }
 
-// The planned path and, with a log, the driven one, unlit just above the road.
+// The planned path and, with a log, the driven one over it, unlit, on the road.
+// Painted without depth test or depth writes over the flat layers drawn before
+// them (ground, road, markings, islands): no z-fighting at any distance, the
+// achieved line always over the planned one, and the car, drawn later with
+// depth test against the road, still hides them.
 void draw_paths(const RunData& run) {
   glDisable(GL_LIGHTING);
+  glDisable(GL_DEPTH_TEST);
+  glDepthMask(GL_FALSE);
   glLineWidth(3.0f);
   glColor3f(0.15f, 0.40f, 0.95f);
   glBegin(GL_LINE_STRIP);
@@ -159,6 +208,8 @@ void draw_paths(const RunData& run) {
     for (const tracking::LogRow& r : run.log->rows) glVertex3d(r.x, r.y, 0.04);
     glEnd();
   }
+  glDepthMask(GL_TRUE);
+  glEnable(GL_DEPTH_TEST);
   glEnable(GL_LIGHTING);
 }
 
@@ -269,11 +320,30 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
   glTranslated(body_centre, 0.0, 0.22);  // body from 0.45 m above the road: the wheels show below it
   box(car.body_length, car.body_width, 0.70);
   glPopMatrix();
-  glColor3f(0.16f, 0.20f, 0.28f);  // glasshouse
-  glPushMatrix();
-  glTranslated(body_centre - 0.26, 0.0, 0.82);
-  box(car.body_length - 2.0, car.body_width - 0.14, 0.50);  // cabin 2 m shorter than the body
-  glPopMatrix();
+  // Glasshouse: raked windscreen (0.75 m) and rear window (0.35 m), so front and back differ from every camera.
+  glColor3f(0.16f, 0.20f, 0.28f);
+  {
+    const double rear = body_centre - 0.26 - 0.5 * (car.body_length - 2.0), front = rear + car.body_length - 2.0;
+    const double half = 0.5 * (car.body_width - 0.14), top_half = half - 0.12, z0 = 0.57, z1 = 1.07;
+    hexahedron({Eigen::Vector3d{rear, -half, z0}, {front, -half, z0}, {front, half, z0}, {rear, half, z0}},
+               {Eigen::Vector3d{rear + 0.35, -top_half, z1}, {front - 0.75, -top_half, z1}, {front - 0.75, top_half, z1},
+                {rear + 0.35, top_half, z1}});
+  }
+  // Lights on the body's corners, reaching its top so the top camera sees them: head lamps at the front, tail lamps at the back.
+  const double nose = body_centre + 0.5 * car.body_length, tail = body_centre - 0.5 * car.body_length;
+  for (double side : {-1.0, 1.0}) {
+    const double y = side * (0.5 * car.body_width - 0.28);
+    glColor3f(1.0f, 0.95f, 0.70f);
+    glPushMatrix();
+    glTranslated(nose - 0.06, y, 0.50);
+    box(0.16, 0.42, 0.16);
+    glPopMatrix();
+    glColor3f(0.30f, 0.02f, 0.02f);
+    glPushMatrix();
+    glTranslated(tail + 0.05, y, 0.50);
+    box(0.14, 0.38, 0.16);
+    glPopMatrix();
+  }
   glPopMatrix();
 
   // Wheels from the log (steering and rolling included), or at nominal places.

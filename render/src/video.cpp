@@ -44,20 +44,25 @@ std::vector<Panel> overlay_panels(const RunData& run) {
   std::vector<Panel> panels(4);
   panels[0] = {"longitudinal acceleration", "t (s)", "a_x (m/s²)", {}, true};
   panels[1] = {"lateral acceleration", "t (s)", "a_y (m/s²)", {}, true};
-  panels[2] = {"speed", "t (s)", "v (m/s)", {}, true};
+  panels[2] = {"speed", "t (s)", "v (km/h)", {}, true};  // the unit of the text panel
   panels[3] = {"lateral offset", "t (s)", "y (m, + left)", {}, true};
-  if (tracked) {
-    panels[0].series.push_back(series("achieved", a.t, a.ax, palette::achieved, 1.0));
-    panels[1].series.push_back(series("achieved", a.t, a.ay, palette::achieved, 1.0));
-    panels[2].series.push_back(series("achieved", a.t, a.v, palette::achieved, 1.6));
-    if (!a.offset.empty()) panels[3].series.push_back(series("achieved", a.t, a.offset, palette::achieved, 1.6));
-  }
+  auto km_h = [](std::vector<double> v) {
+    for (double& x : v) x *= 3.6;
+    return v;
+  };
+  // Planned first, achieved drawn over it (as in the static figures).
   panels[0].series.push_back(series("planned", p.t, p.ax, palette::planned, 1.8));
   panels[0].series.push_back(series("planned, weighted", p.t, p.ax_w, palette::planned, 1.4, true));
   panels[1].series.push_back(series("planned", p.t, p.ay, palette::planned, 1.8));
   panels[1].series.push_back(series("planned, weighted", p.t, p.ay_w, palette::planned, 1.4, true));
-  panels[2].series.push_back(series("planned", p.t, p.v, palette::planned, 1.8));
+  panels[2].series.push_back(series("planned", p.t, km_h(p.v), palette::planned, 1.8));
   panels[3].series.push_back(series("planned", p.t, p.offset, palette::planned, 1.8));
+  if (tracked) {
+    panels[0].series.push_back(series("achieved", a.t, a.ax, palette::achieved, 1.0));
+    panels[1].series.push_back(series("achieved", a.t, a.ay, palette::achieved, 1.0));
+    panels[2].series.push_back(series("achieved", a.t, km_h(a.v), palette::achieved, 1.6));
+    if (!a.offset.empty()) panels[3].series.push_back(series("achieved", a.t, a.offset, palette::achieved, 1.6));
+  }
   return panels;
 }
 
