@@ -197,6 +197,24 @@ TEST(Plot, EqualAspectAndLogAxesMapAsDefined) {
   EXPECT_NEAR(g.y_max, 2.0 + 0.05 * 2.0, 1e-9);  // the non-positive point is left out of the range
 }
 
+// A panel too short to make room in its corners gives the legend rows of its own above the plot area.
+TEST(Plot, ALegendThatWouldCoverDataInAShortPanelGetsRowsAboveIt) {
+  const internal::Surface surface(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 600, 100));
+  const internal::Context painter(cairo_create(surface.get()));
+  Panel crowded{std::string(60, 'W'), "x", "y", {}, true};
+  for (int i = 0; i < 5; ++i) {  // level lines, densely sampled, through every corner
+    Series line{"series number " + std::to_string(i), {}, {}, {0, 0, 1, 1}, 1.0, false};
+    for (int k = 0; k <= 100; ++k) line.x.push_back(0.01 * k), line.y.push_back(double(i));
+    crowded.series.push_back(line);
+  }
+  const double font = 8.0;
+  const PanelFrame f = internal::draw_panel(painter.get(), crowded, {0, 0, 600, 100}, font);
+  const double rows = (f.area.y - 1.8 * font) / (1.1 * font);
+  EXPECT_GE(rows, 0.99);  // at least one row above the plot
+  EXPECT_NEAR(rows, std::round(rows), 1e-9);
+  EXPECT_NEAR(f.y_max - f.y_min, 4.0 * 1.1, 1e-9);  // the range was not stretched instead
+}
+
 TEST(Plot, AKnownCurvePassesThroughTheExpectedPixels) {
   cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 600, 400);
   cairo_t* cr = cairo_create(s);

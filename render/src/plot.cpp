@@ -274,6 +274,23 @@ double entry_width(cairo_t* cr, const std::string& label, double font) {
   return e.x_advance + 2.3 * font;
 }
 
+// The legend's entries flowed into rows of `width` from (x, top), 1.1 font
+// apart; drawn when `draw`. Returns the number of rows.
+int legend_rows(cairo_t* cr, const Panel& panel, double x, double top, double width, double font, bool draw) {
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, 0.8 * font);
+  int rows = 1;
+  double at = x;
+  for (const Series& s : panel.series) {
+    if (s.label.empty()) continue;
+    const double w = entry_width(cr, s.label, font) + 0.8 * font;
+    if (at > x && at + w > x + width) ++rows, at = x;
+    if (draw) legend_entry(cr, s, at, top + 1.1 * font * (rows - 0.5), font);
+    at += w;
+  }
+  return rows;
+}
+
 // The legend at `box` (legend_box's answer: nullopt for the title band).
 void draw_legend(cairo_t* cr, const Panel& panel, const Rect& rect, const PanelFrame& f, const std::optional<Rect>& box, double font) {
   cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
@@ -338,21 +355,30 @@ PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double 
   cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   PanelFrame f = frame_of(panel, rect, font);
   std::optional<Rect> box = panel.legend ? legend_box(cr, panel, f, font) : std::nullopt;
-  // A legend box that would cover data gets room of its own: the range grows
-  // away from the corner it sits in until the data clear it.
+  std::optional<double> rows_top;  // the legend in rows of its own above the plot area
   if (box && points_inside(panel, f, *box) > 0) {
+    // First the range grows away from the box's corner until the data clear it.
+    PanelFrame grown = f;
     const double reserve = (box->h + 0.6 * font) / f.area.h, span = f.y_max - f.y_min;
+    std::optional<Rect> moved;
     if (reserve < 0.7) {
-      if (box->y < f.area.y + f.area.h / 2.0) f.y_max = f.y_min + span / (1.0 - reserve);
-      else f.y_min = f.y_max - span / (1.0 - reserve);
-      box = legend_box(cr, panel, f, font);
+      if (box->y < f.area.y + f.area.h / 2.0) grown.y_max = f.y_min + span / (1.0 - reserve);
+      else grown.y_min = f.y_max - span / (1.0 - reserve);
+      moved = legend_box(cr, panel, grown, font);
+    }
+    if (moved && points_inside(panel, grown, *moved) == 0) {
+      f = grown, box = moved;
+    } else {  // a panel too short for that: the plot area gives up rows for the legend above it
+      const double rows_h = 1.1 * font * legend_rows(cr, panel, f.area.x, f.area.y, f.area.w, font, false);
+      if (rows_h < 0.5 * f.area.h) rows_top = f.area.y, f.area.y += rows_h, f.area.h -= rows_h, box.reset();
     }
   }
   draw_axes(cr, f, font);
   draw_labels(cr, panel, rect, f, font);
   draw_curves(cr, panel, f);
   draw_notes(cr, panel, f, font);
-  if (panel.legend) draw_legend(cr, panel, rect, f, box, font);
+  if (rows_top) legend_rows(cr, panel, f.area.x, *rows_top, f.area.w, font, true);
+  else if (panel.legend) draw_legend(cr, panel, rect, f, box, font);
   cairo_restore(cr);
   return f;
 }
