@@ -267,9 +267,11 @@ std::string receding_section(const std::string& objective, const std::map<std::p
   }
   if (below_optimum > 0)
     md += "\n**" + std::to_string(below_optimum) + " run(s) above lie below the integral optimum by more than 0.1%.** "
-          "The integral plan is an optimum of Ipopt (local, the problem is not convex), and each plan's D is evaluated on its own "
-          "segments: the integral plan's are d_nom apart, a receding-horizon plan's one step Ts long (at Ts 0.5 s several times "
-          "longer). Which of the two causes it is not yet established: do not read such a run as a better plan.\n";
+          "Each plan's D is evaluated on its own segments: the integral plan's are d_nom apart, a receding-horizon plan's one "
+          "step Ts long (at Ts 0.5 s several times longer). For the paper study's one such run (docs/RESULTS.md) "
+          "`bench/integral_from_plan` showed that this is the cause: put onto the integral problem's stations, the "
+          "receding-horizon plan has the higher D + W T, and Ipopt started from it returns the same optimum. Such a loss "
+          "means \"no loss measurable on this discretisation\", not a better plan.\n";
   for (auto& [tp, s] : loss_by_tp) panels[1].series.push_back(s);
   panels[1].series.push_back({"no loss", {*tss.begin(), *tss.rbegin()}, {0.0, 0.0}, {0.45, 0.45, 0.45, 1}, 1.0, true});
   for (auto& [tp, s] : p99_by_tp) panels[2].series.push_back(s);

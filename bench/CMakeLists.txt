@@ -15,3 +15,6 @@ target_link_libraries(vehicle_checks PRIVATE calmride_vehicle calmride_warnings)
 
 add_executable(bench_sickness bench_sickness.cpp)
 target_link_libraries(bench_sickness PRIVATE calmride_planner calmride_warnings)
+
+add_executable(integral_from_plan integral_from_plan.cpp)
+target_link_libraries(integral_from_plan PRIVATE calmride_output calmride_planner calmride_planner_ipopt calmride_warnings)
