@@ -29,6 +29,8 @@ struct Point {
   double t = 0, d_ms = 0, d_ma = 0, peak_ax = 0, peak_ay = 0, peak_a = 0, step_median = 0, step_p99 = 0, ts = 0;
   double msi = 0;  // % after 30 laps of the planned motion (NaN for sweeps from before it existed)
   double weight = std::nan(""), tp = 0.0, mu_g = std::nan("");  // W; Tp (s); the run's vehicle's mu g (m/s^2)
+  // Receding horizon: T and D of the plan put onto the route's stations (NaN for sweeps from before them).
+  double t_on = std::nan(""), d_ms_on = std::nan(""), d_ma_on = std::nan("");
   std::string scenario, id;
   const nlohmann::json* row = nullptr;  // the whole result
 };
@@ -234,10 +236,14 @@ std::string receding_section(const std::string& objective, const std::map<std::p
   std::map<double, Series> loss_by_tp, p99_by_tp;
   int below_optimum = 0;
   std::string md = "## Receding horizon, objective " + objective + "\n\n![" + objective + "](figure_receding_" + objective +
-                   ".png)\n\nLoss: D against the integral planner's optimum solved at the run's own travel time (not "
-                   "interpolated). Peak accelerations above the car's μg in bold.\n\n| Tp (s) | Ts (s) | W | T (s) | " + d_name +
-                   " | integral " + d_name + " at T | loss | MSI, 30 laps (%) | peak ax | peak ay | peak a | step median (ms) | "
-                   "step p99 (ms) | Ts / p99 |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+                   ".png)\n\nLoss: D against the integral planner's optimum solved at the same travel time (not "
+                   "interpolated), both on the route's stations: the receding-horizon plan, whose rows are one step Ts apart, is put "
+                   "onto them (offset: a cubic spline in s through its rows; speed: v² linear in s), since D depends on the "
+                   "segments it is evaluated on. "
+                   "T and D are the plan's own. Peak accelerations above the car's μg in bold.\n\n| Tp (s) | Ts (s) | W | T (s) | " +
+                   d_name + " | " + d_name + " on the stations | integral " + d_name + " at that T | loss | MSI, 30 laps (%) | "
+                   "peak ax | peak ay | peak a | step median (ms) | step p99 (ms) | Ts / p99 |\n"
+                   "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [key, curve] : configs) {
     const auto [tp, ts] = key;
     Series s{config_label(tp, ts), {}, {}, tp_colour(tp, tps), 1.3, false};
@@ -245,14 +251,18 @@ std::string receding_section(const std::string& objective, const std::map<std::p
     s.markers = true;
     double loss_sum = 0.0, worst_p99 = 0.0;
     for (const Point& p : curve) {
-      const auto [ref_ms, ref_ma] = reference.at(p.scenario, objective, p.t, p.weight);
-      const double ref = objective == "ms" ? ref_ms : ref_ma, loss = 100.0 * (metric(p, objective) / ref - 1.0);
+      // Compared on the integral problem's stations where the sweep recorded it, else on the plan's own segments.
+      const bool on_stations = std::isfinite(p.t_on);
+      const double t = on_stations ? p.t_on : p.t, d = on_stations ? (objective == "ms" ? p.d_ms_on : p.d_ma_on) : metric(p, objective);
+      const auto [ref_ms, ref_ma] = reference.at(p.scenario, objective, t, p.weight);
+      const double ref = objective == "ms" ? ref_ms : ref_ma, loss = 100.0 * (d / ref - 1.0);
       loss_sum += loss, worst_p99 = std::max(worst_p99, p.step_p99);
       below_optimum += loss < -0.1;
       s.x.push_back(p.t), s.y.push_back(metric(p, objective));
-      md += "| " + f2(tp) + " | " + f2(ts) + " | " + g3(p.weight) + " | " + f2(p.t) + " | " + f2(metric(p, objective)) + " | " + f2(ref) +
-            " | " + pct(loss) + " | " + f2(p.msi) + " | " + peak(p.peak_ax, p.mu_g) + " | " + peak(p.peak_ay, p.mu_g) + " | " +
-            peak(p.peak_a, p.mu_g) + " | " + f2(p.step_median) + " | " + f2(p.step_p99) + " | " + f2(ts * 1000.0 / p.step_p99) + " |\n";
+      md += "| " + f2(tp) + " | " + f2(ts) + " | " + g3(p.weight) + " | " + f2(p.t) + " | " + f2(metric(p, objective)) + " | " +
+            (on_stations ? f2(d) : "n/a") + " | " + f2(ref) + " | " + pct(loss) + " | " + f2(p.msi) + " | " + peak(p.peak_ax, p.mu_g) +
+            " | " + peak(p.peak_ay, p.mu_g) + " | " + peak(p.peak_a, p.mu_g) + " | " + f2(p.step_median) + " | " + f2(p.step_p99) +
+            " | " + f2(ts * 1000.0 / p.step_p99) + " |\n";
     }
     panels[0].series.push_back(s);
     auto by_tp = [&](std::map<double, Series>& m) -> Series& {
@@ -267,11 +277,9 @@ std::string receding_section(const std::string& objective, const std::map<std::p
   }
   if (below_optimum > 0)
     md += "\n**" + std::to_string(below_optimum) + " run(s) above lie below the integral optimum by more than 0.1%.** "
-          "Each plan's D is evaluated on its own segments: the integral plan's are d_nom apart, a receding-horizon plan's one "
-          "step Ts long (at Ts 0.5 s several times longer). For the paper study's one such run (docs/RESULTS.md) "
-          "`bench/integral_from_plan` showed that this is the cause: put onto the integral problem's stations, the "
-          "receding-horizon plan has the higher D + W T, and Ipopt started from it returns the same optimum. Such a loss "
-          "means \"no loss measurable on this discretisation\", not a better plan.\n";
+          "On the stations no plan can (the integral optimum is the least D at its T there); runs from sweeps that did not "
+          "record D on the stations are compared on their own segments, where a step Ts long gives a different D for the "
+          "same motion. Do not read such a run as a better plan.\n";
   for (auto& [tp, s] : loss_by_tp) panels[1].series.push_back(s);
   panels[1].series.push_back({"no loss", {*tss.begin(), *tss.rbegin()}, {0.0, 0.0}, {0.45, 0.45, 0.45, 1}, 1.0, true});
   for (auto& [tp, s] : p99_by_tp) panels[2].series.push_back(s);
@@ -390,6 +398,8 @@ Point point_of(const nlohmann::json& r) {
   p.step_median = r.value("step_ms_median", 0.0), p.step_p99 = r.value("step_ms_p99", 0.0), p.ts = r.value("ts", 0.0);
   p.msi = r.value("msi_30_laps", std::nan(""));
   p.weight = r.value("weight_found", std::nan(""));
+  p.t_on = r.value("travel_time_on_stations_s", std::nan(""));
+  p.d_ms_on = r.value("d_ms_on_stations", std::nan("")), p.d_ma_on = r.value("d_ma_on_stations", std::nan(""));
   p.tp = r.value("tp", 0.0);
   p.scenario = r.value("scenario", std::string());
   p.id = r.value("id", std::string());

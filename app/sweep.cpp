@@ -4,6 +4,7 @@
 
 #include "calmride/core/csv.hpp"
 #include "calmride/output/files.hpp"
+#include "calmride/planner/integral.hpp"
 #include "calmride/planner/receding.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
@@ -242,9 +243,15 @@ nlohmann::json execute_run(const RunSpec& run, const fs::path& plan_dir) {
       output::RunDirectory(plan_dir).write_plan(plan);
       result["plan_dir"] = (fs::path("runs") / run.id()).string();  // relative to the sweep directory
     }
-    if (plan.receding)
+    if (plan.receding) {
       result.update({{"step_ms_median", plan.receding->step_ms_median}, {"step_ms_p99", plan.receding->step_ms_p99},
                      {"realtime_margin", plan.receding->realtime_margin()}, {"fallbacks", plan.receding->fallbacks}});
+      // The same motion on the integral problem's stations: D and T that compare with the integral planner's.
+      const scenarios::Route route = app::route_of(plan, spec.source);
+      const planner::Plan on = planner::on_route_stations(plan, route, app::planner_options(spec, route).comfort);
+      result.update({{"travel_time_on_stations_s", on.travel_time()}, {"d_ms_on_stations", on.metrics.d_ms},
+                     {"d_ma_on_stations", on.metrics.d_ma}});
+    }
     if (!run.controller.empty()) {
       app::TrackSpec track;
       track.vehicle = vehicle::vehicle_params_from_json(run.vehicle_overrides, "vehicle " + run.vehicle);
@@ -364,7 +371,7 @@ void write_results_csv(const std::vector<nlohmann::json>& results, const fs::pat
       "error", "solver_status", "weight_found", "travel_time_s", "d_ms", "d_ma", "msdv", "msdv_iso_wf", "peak_ax", "peak_ay",
       "peak_a", "solve_time_s", "step_ms_median", "step_ms_p99", "realtime_margin", "fallbacks", "verdict", "reason",
       "rms_lat_error", "max_lat_error", "rms_speed_error", "achieved_d_ms", "achieved_d_ma", "max_friction_use",
-      "msi_30_laps", "achieved_msi_30_laps"};
+      "msi_30_laps", "achieved_msi_30_laps", "travel_time_on_stations_s", "d_ms_on_stations", "d_ma_on_stations"};
   std::string text;
   for (std::size_t i = 0; i < columns.size(); ++i) text += (i ? "," : "") + columns[i];
   text += "\n";

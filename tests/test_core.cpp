@@ -1,5 +1,6 @@
 // The core library: CSV writing and strict reading, interpolation brackets,
 // angles, and the exact zero-order-hold discretisation against analytic answers.
+#include "calmride/core/cubic_spline.hpp"
 #include "calmride/core/csv.hpp"
 #include "calmride/core/discretise.hpp"
 #include "calmride/core/input_error.hpp"
@@ -152,4 +153,21 @@ TEST(JsonFields, UnknownAndMissingKeysSuggestTheNearOnes) {
   auto angle = [](const JsonFields& f) { f.number("angle_deg"); };
   EXPECT_EQ(problem_of({{"sweep_angle_deg", 90}}, angle), "required field is missing (is \"sweep_angle_deg\" a misspelling of it?)");
   EXPECT_EQ(problem_of({{"zz", 90}}, angle), "required field is missing");
+}
+
+// A clamped cubic spline reproduces a cubic polynomial given its end slopes (value, slope and curvature).
+TEST(CubicSpline, ReproducesACubicExactly) {
+  auto p = [](double x) { return 1.0 + 2.0 * x - x * x + 0.5 * x * x * x; };
+  auto dp = [](double x) { return 2.0 - 2.0 * x + 1.5 * x * x; };
+  const std::vector<double> knots{-1.0, -0.2, 0.5, 0.6, 2.0, 3.5};
+  std::vector<double> values;
+  for (double x : knots) values.push_back(p(x));
+  const calmride::core::CubicSpline spline(knots, values, dp(knots.front()), dp(knots.back()));
+  for (double x = -1.0; x <= 3.5; x += 0.0625) EXPECT_NEAR(spline(x), p(x), 1e-12) << x;
+  double v, d1, d2;
+  spline.at(4, 0.7, v, d1, d2);  // x = 2.7
+  EXPECT_NEAR(d1, dp(2.7), 1e-11);
+  EXPECT_NEAR(d2, -2.0 + 3.0 * 2.7, 1e-11);
+  EXPECT_NEAR(spline(10.0), p(3.5), 1e-12);  // clamped to the knots
+  EXPECT_THROW(calmride::core::CubicSpline({0.0}, {1.0}, 0.0, 0.0), std::invalid_argument);
 }

@@ -252,3 +252,26 @@ TEST(SmoothReference, StaysWithinThePlannersLateralBounds) {
   EXPECT_GT(smooth, polyline - 0.005) << "polyline " << polyline << " m, smooth " << smooth << " m";
   EXPECT_GT(smooth, -0.05);  // the lateral bounds keep 0.2 m from the lane edge
 }
+
+// A plan on the route's stations: an integral plan comes back as it was; a
+// receding-horizon plan there is a feasible point of the integral problem, so
+// its D + W T is no lower than the integral optimum at the same W.
+TEST(Receding, PlansOnTheRouteStationsCompareWithTheIntegralOptimum) {
+  const scenarios::Route route(scenarios::load_scenario("roundabout"));
+  for (Objective objective : {Objective::ms, Objective::ma}) {
+    const PlannerOptions options = options_for(objective);
+    const Plan integral = plan_integral(route, options, IpoptSolver{});
+    const Plan same = on_route_stations(integral, route, options.comfort);
+    ASSERT_EQ(same.rows.size(), integral.rows.size());
+    EXPECT_NEAR(same.metrics.d_ms, integral.metrics.d_ms, 1e-9 * integral.metrics.d_ms);
+    EXPECT_NEAR(same.metrics.d_ma, integral.metrics.d_ma, 1e-9 * integral.metrics.d_ma);
+    EXPECT_NEAR(same.travel_time(), integral.travel_time(), 1e-9);
+    const Plan rh = plan_receding(route, options, rh_for(3.0, 6), IpoptSolver{});  // Ts 0.5 s: rows far apart
+    ASSERT_LT(rh.rows.size(), integral.rows.size());
+    const Plan on = on_route_stations(rh, route, options.comfort);
+    ASSERT_EQ(on.rows.size(), route.stations().size());
+    EXPECT_NEAR(on.travel_time(), rh.travel_time(), 0.01 * rh.travel_time());
+    auto j = [&](const Plan& p) { return (objective == Objective::ms ? p.metrics.d_ms : p.metrics.d_ma) + options.weight * p.travel_time(); };
+    EXPECT_GE(j(on), j(integral) * (1.0 - 1e-6)) << to_string(objective);
+  }
+}

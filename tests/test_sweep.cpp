@@ -229,7 +229,7 @@ TEST(Report, RecedingLossesAreExactAndCachedAndTrackedRunsGetAClosedLoopSection)
     std::vector<std::string> cells;
     std::stringstream cs(line);
     for (std::string c; std::getline(cs, c, '|');) cells.push_back(c);
-    const double loss = std::stod(cells.at(7));  // "| Tp | Ts | W | T | D | integral D at T | loss | ..."
+    const double loss = std::stod(cells.at(8));  // "| Tp | Ts | W | T | D | D on the stations | integral D at that T | loss | ..."
     EXPECT_GT(loss, -0.05) << line;              // % : within the 5 ms time tolerance's effect
     ++rows;
   }

@@ -7,7 +7,10 @@
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 
+#include "calmride/core/cubic_spline.hpp"
+
 #include <algorithm>
+#include <stdexcept>
 #include <cmath>
 #include <limits>
 
@@ -150,6 +153,31 @@ Plan finish(const scenarios::Route& route, PlanningProblem& problem, const Attem
 }
 
 }  // namespace
+
+Plan on_route_stations(const Plan& plan, const scenarios::Route& route, const ComfortSettings& comfort) {
+  const std::size_t n = plan.rows.size();
+  if (n < 2) throw std::invalid_argument("on_route_stations: a plan needs at least two rows");
+  // Offset: a clamped cubic spline in s through the rows, end slopes those of the
+  // first and last segments (a polyline would put kinks, and lateral
+  // acceleration spikes, at every row). Speed: v^2 linear in s, exact for the
+  // constant acceleration each segment of a plan has.
+  std::vector<double> knots, offsets_at;
+  for (const PlanRow& r : plan.rows) knots.push_back(r.s), offsets_at.push_back(r.offset);
+  const double d0 = (offsets_at[1] - offsets_at[0]) / (knots[1] - knots[0]);
+  const double dn = (offsets_at[n - 1] - offsets_at[n - 2]) / (knots[n - 1] - knots[n - 2]);
+  const core::CubicSpline offset(knots, offsets_at, d0, dn);
+  std::vector<double> s, offsets, speeds;
+  std::size_t i = 1;
+  for (const scenarios::Station& st : route.stations()) {
+    while (i + 1 < n && plan.rows[i].s < st.s) ++i;
+    const PlanRow &a = plan.rows[i - 1], &b = plan.rows[i];
+    const double u = std::clamp((st.s - a.s) / std::max(1e-12, b.s - a.s), 0.0, 1.0);
+    s.push_back(st.s), offsets.push_back(offset(st.s)), speeds.push_back(std::sqrt(a.v * a.v + u * (b.v * b.v - a.v * a.v)));
+  }
+  Plan out = assemble_plan(route, plan.objective, plan.weight, comfort, s, offsets, speeds, initial_previous_point(route));
+  out.scenario_source = plan.scenario_source, out.mode = plan.mode, out.target_time = plan.target_time;
+  return out;
+}
 
 Plan plan_integral(const scenarios::Route& route, const PlannerOptions& options, const NlpSolver& solver) {
   PlanningProblem problem(integral_setup(route, options));

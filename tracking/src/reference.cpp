@@ -1,5 +1,6 @@
 #include "reference.hpp"
 
+#include "calmride/core/cubic_spline.hpp"
 #include "calmride/core/interpolate.hpp"
 
 #include <Eigen/Core>
@@ -10,45 +11,6 @@
 
 namespace calmride::tracking::internal {
 namespace {
-
-// A clamped cubic spline of one coordinate over strictly increasing knots sigma
-// with end slopes d0, dn: the second derivatives at the knots, from the
-// tridiagonal system of C2 continuity (diagonally dominant: Thomas algorithm).
-std::vector<double> second_derivatives(const std::vector<double>& sigma, const std::vector<double>& c, double d0, double dn) {
-  const std::size_t n = c.size();
-  std::vector<double> lower(n, 0.0), diag(n, 0.0), upper(n, 0.0), rhs(n, 0.0);
-  auto h = [&](std::size_t i) { return sigma[i + 1] - sigma[i]; };
-  auto slope = [&](std::size_t i) { return (c[i + 1] - c[i]) / h(i); };
-  diag[0] = 2.0 * h(0), upper[0] = h(0), rhs[0] = 6.0 * (slope(0) - d0);
-  for (std::size_t i = 1; i + 1 < n; ++i) {
-    lower[i] = h(i - 1), diag[i] = 2.0 * (h(i - 1) + h(i)), upper[i] = h(i);
-    rhs[i] = 6.0 * (slope(i) - slope(i - 1));
-  }
-  lower[n - 1] = h(n - 2), diag[n - 1] = 2.0 * h(n - 2), rhs[n - 1] = 6.0 * (dn - slope(n - 2));
-  for (std::size_t i = 1; i < n; ++i) {
-    const double m = lower[i] / diag[i - 1];
-    diag[i] -= m * upper[i - 1];
-    rhs[i] -= m * rhs[i - 1];
-  }
-  std::vector<double> second(n);
-  second[n - 1] = rhs[n - 1] / diag[n - 1];
-  for (std::size_t i = n - 1; i-- > 0;) second[i] = (rhs[i] - upper[i] * second[i + 1]) / diag[i];
-  return second;
-}
-
-// One coordinate of the spline: value, first and second derivative on knot interval i at t in [0, h_i].
-struct SplineCoordinate {
-  const std::vector<double>& sigma;
-  const std::vector<double>& c;
-  std::vector<double> m;  // second derivatives at the knots
-  void at(std::size_t i, double t, double& value, double& first, double& second) const {
-    const double h = sigma[i + 1] - sigma[i], r = h - t;
-    const double a = c[i] / h - m[i] * h / 6.0, b = c[i + 1] / h - m[i + 1] * h / 6.0;
-    value = m[i] * r * r * r / (6.0 * h) + m[i + 1] * t * t * t / (6.0 * h) + a * r + b * t;
-    first = -m[i] * r * r / (2.0 * h) + m[i + 1] * t * t / (2.0 * h) - a + b;
-    second = m[i] * r / h + m[i + 1] * t / h;
-  }
-};
 
 // The spline through the waypoints, sampled every <= max_spacing with its
 // heading and curvature; `waypoint_sample[k]` is waypoint k's sample.
@@ -61,8 +23,7 @@ scenarios::Polyline spline_path(const planner::Plan& plan, double max_spacing, s
   // End slopes (unit: sigma is nearly arc length): the first and last segments'
   // directions; the car starts along the first, the end conditions put the last along the lane.
   const double h0 = plan.rows.front().heading, hn = plan.rows[n - 2].heading;
-  const SplineCoordinate x{sigma, xs, second_derivatives(sigma, xs, std::cos(h0), std::cos(hn))};
-  const SplineCoordinate y{sigma, ys, second_derivatives(sigma, ys, std::sin(h0), std::sin(hn))};
+  const core::CubicSpline x(sigma, xs, std::cos(h0), std::cos(hn)), y(sigma, ys, std::sin(h0), std::sin(hn));
 
   std::vector<Eigen::Vector2d> points;
   std::vector<double> headings, curvatures;

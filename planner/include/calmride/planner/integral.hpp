@@ -30,6 +30,13 @@ Plan assemble_plan(const scenarios::Route& route, Objective objective, double we
                    const std::vector<double>& s, const std::vector<double>& offsets, const std::vector<double>& speeds,
                    const Eigen::Vector2d& previous_point);
 
+// The plan put onto the route's stations (offset by a cubic spline in s through
+// its rows, speed with v^2 linear in s): the same motion on the integral problem's
+// discretisation, so that its D and T compare with the integral planner's (a
+// receding-horizon plan's rows are one step Ts apart, and D depends on the
+// segments it is evaluated on). An integral plan comes back unchanged.
+Plan on_route_stations(const Plan& plan, const scenarios::Route& route, const ComfortSettings& comfort);
+
 // One solve at options.weight. The plan's solver report says whether it converged.
 Plan plan_integral(const scenarios::Route& route, const PlannerOptions& options, const NlpSolver& solver);
 
