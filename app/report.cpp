@@ -221,7 +221,7 @@ std::string receding_section(const std::string& objective, const std::map<std::p
                              const fs::path& out, ReportFiles& files) {
   const std::string d_name = objective == "ms" ? "D_MS" : "D_MA";
   std::vector<Panel> panels = {
-      {d_name + " vs travel time, objective " + objective, "travel time T (s)", d_name + " (m²/s³)", {}, true},
+      {d_name + " vs travel time (each plan on its own segments)", "travel time T (s)", d_name + " (m²/s³)", {}, true},
       {"mean loss vs the integral optimum at equal T", "Ts (s)", "loss (%)", {}, true},
       {"step time p99 vs Ts (log)", "Ts (s)", "p99 (ms)", {}, true}};
   panels[2].log_y = true;
