@@ -18,3 +18,6 @@ target_link_libraries(bench_sickness PRIVATE calmride_planner calmride_warnings)
 
 add_executable(integral_from_plan integral_from_plan.cpp)
 target_link_libraries(integral_from_plan PRIVATE calmride_output calmride_planner calmride_planner_ipopt calmride_warnings)
+
+add_executable(solver_compare solver_compare.cpp)
+target_link_libraries(solver_compare PRIVATE calmride_planner calmride_planner_ipopt calmride_planner_solver calmride_warnings)

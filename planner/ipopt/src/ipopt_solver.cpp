@@ -57,10 +57,14 @@ struct BarrierSettings {
 };
 constexpr BarrierSettings kColdStart{"adaptive", 0.1, 0.01};
 constexpr BarrierSettings kWarmStart{"monotone", 1e-4, 1e-6};
+constexpr BarrierSettings kWarmDualStart{"monotone", 1e-6, 1e-6};  // multipliers given too
 
 }  // namespace
 
-SolveResult IpoptSolver::solve(Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options) const {
+SolveResult IpoptSolver::do_solve(Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options,
+                                  const Duals* duals) const {
+  const bool dual_start = options.warm_start && duals && duals->constraints.size() == nlp.num_constraints() &&
+                          duals->lower.size() == nlp.num_variables() && duals->upper.size() == nlp.num_variables();
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", options.print_level);
   app->Options()->SetStringValue("sb", "yes");  // no banner
@@ -68,7 +72,18 @@ SolveResult IpoptSolver::solve(Nlp& nlp, const Eigen::VectorXd& x0, const Solver
   app->Options()->SetNumericValue("tol", options.tolerance);
   app->Options()->SetNumericValue("max_cpu_time", options.max_cpu_time);
   app->Options()->SetStringValue("hessian_approximation", "exact");
-  const BarrierSettings& barrier = options.warm_start ? kWarmStart : kColdStart;
+  // MUMPS: no extra work-array reserve, no re-factorisation for a residual check,
+  // no forced refinement (each measured faster on these small banded systems, same solutions).
+  app->Options()->SetIntegerValue("mumps_mem_percent", 0);
+  app->Options()->SetStringValue("fast_step_computation", "yes");
+  app->Options()->SetIntegerValue("min_refinement_steps", 0);
+  const BarrierSettings& barrier = dual_start ? kWarmDualStart : options.warm_start ? kWarmStart : kColdStart;
+  if (dual_start) {
+    app->Options()->SetStringValue("warm_start_init_point", "yes");
+    app->Options()->SetNumericValue("warm_start_bound_push", barrier.bound_push);
+    app->Options()->SetNumericValue("warm_start_bound_frac", barrier.bound_push);
+    app->Options()->SetNumericValue("warm_start_mult_bound_push", barrier.bound_push);
+  }
   app->Options()->SetStringValue("mu_strategy", barrier.mu_strategy);
   app->Options()->SetNumericValue("mu_init", barrier.mu_init);
   app->Options()->SetNumericValue("bound_push", barrier.bound_push);
@@ -91,7 +106,7 @@ SolveResult IpoptSolver::solve(Nlp& nlp, const Eigen::VectorXd& x0, const Solver
     result.message = "Ipopt could not be initialised with the given options";
     return result;
   }
-  Ipopt::SmartPtr<internal::TnlpAdapter> adapter = new internal::TnlpAdapter(nlp, x0);
+  Ipopt::SmartPtr<internal::TnlpAdapter> adapter = new internal::TnlpAdapter(nlp, x0, dual_start ? duals : nullptr);
   const auto start = std::chrono::steady_clock::now();
   const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
   result.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -101,6 +116,8 @@ SolveResult IpoptSolver::solve(Nlp& nlp, const Eigen::VectorXd& x0, const Solver
     result.iterations = stats->IterationCount();
   result.x = adapter->final_point().size() ? adapter->final_point() : x0;
   result.multipliers = adapter->final_multipliers();
+  result.bound_lower = adapter->final_bound_lower();
+  result.bound_upper = adapter->final_bound_upper();
   result.objective = adapter->final_objective();
   result.message = result.converged() ? "converged" : "Ipopt stopped with status " + result.details.status;
   return result;

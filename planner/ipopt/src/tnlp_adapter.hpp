@@ -15,7 +15,8 @@ using Ipopt::Number;
 // Forwards Ipopt's callbacks to an Nlp; a new point is handed over only when Ipopt says new_x.
 class TnlpAdapter final : public Ipopt::TNLP {
  public:
-  TnlpAdapter(Nlp& nlp, const Eigen::VectorXd& x0) : nlp_(nlp), x0_(x0) {
+  // `duals`, if not null, start the multipliers (Ipopt asks for them with warm_start_init_point).
+  TnlpAdapter(Nlp& nlp, const Eigen::VectorXd& x0, const Duals* duals = nullptr) : nlp_(nlp), x0_(x0), duals_(duals) {
     nlp_.bounds(x_lo_, x_hi_, g_lo_, g_hi_);
   }
 
@@ -34,9 +35,13 @@ class TnlpAdapter final : public Ipopt::TNLP {
     return true;
   }
 
-  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number*, Number*, Index, bool init_lambda,
-                          Number*) override {
-    if (init_z || init_lambda) return false;  // primal warm start only
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number* z_l, Number* z_u, Index m,
+                          bool init_lambda, Number* lambda) override {
+    if ((init_z || init_lambda) && !duals_) return false;
+    if (init_z)
+      for (Index i = 0; i < n; ++i) z_l[i] = duals_->lower(i), z_u[i] = duals_->upper(i);
+    if (init_lambda)
+      for (Index i = 0; i < m; ++i) lambda[i] = duals_->constraints(i);
     if (init_x)
       for (Index i = 0; i < n; ++i) x[i] = x0_(i);
     return true;
@@ -79,23 +84,28 @@ class TnlpAdapter final : public Ipopt::TNLP {
     return true;
   }
 
-  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*, Index m,
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number* z_l, const Number* z_u, Index m,
                          const Number*, const Number* lambda, Number obj_value, const Ipopt::IpoptData*,
                          Ipopt::IpoptCalculatedQuantities*) override {
     x_final_ = Eigen::Map<const Eigen::VectorXd>(x, n);
     multipliers_ = m > 0 ? Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(lambda, m)) : Eigen::VectorXd();
     objective_ = obj_value;
+    bound_lower_ = Eigen::Map<const Eigen::VectorXd>(z_l, n);
+    bound_upper_ = Eigen::Map<const Eigen::VectorXd>(z_u, n);
   }
 
   const Eigen::VectorXd& final_point() const { return x_final_; }
   const Eigen::VectorXd& final_multipliers() const { return multipliers_; }
   double final_objective() const { return objective_; }
+  const Eigen::VectorXd& final_bound_lower() const { return bound_lower_; }
+  const Eigen::VectorXd& final_bound_upper() const { return bound_upper_; }
 
  private:
-  Eigen::VectorXd x_final_, multipliers_;
+  Eigen::VectorXd x_final_, multipliers_, bound_lower_, bound_upper_;
   double objective_ = 0.0;
   Nlp& nlp_;
   Eigen::VectorXd x0_, x_lo_, x_hi_, g_lo_, g_hi_;
+  const Duals* duals_;
 };
 
 }  // namespace calmride::planner::internal

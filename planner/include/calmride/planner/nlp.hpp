@@ -63,6 +63,12 @@ struct SolverDetails {
   std::string status;  // the solver's own status name, e.g. "Solve_Succeeded"
 };
 
+// Multipliers to start from (a warm start), in the sign convention of SolveResult.
+struct Duals {
+  Eigen::VectorXd constraints;   // lambda, size num_constraints()
+  Eigen::VectorXd lower, upper;  // bound multipliers z_L, z_U >= 0, size num_variables()
+};
+
 struct SolveResult {
   SolveStatus status = SolveStatus::failed;
   bool converged() const { return status == SolveStatus::converged; }
@@ -74,14 +80,25 @@ struct SolveResult {
   double solve_time_s = 0.0;  // wall-clock
   double objective = 0.0;
   Eigen::VectorXd x;          // final primal point
-  Eigen::VectorXd multipliers;  // constraint multipliers
+  // Lagrangian f + lambda^T g - z_L^T (x - x_lo) + z_U^T (x - x_hi) (Ipopt's convention).
+  Eigen::VectorXd multipliers;  // constraint multipliers lambda
+  Eigen::VectorXd bound_lower, bound_upper;  // z_L, z_U (empty if the solver gives none)
+  Duals duals() const { return {multipliers, bound_lower, bound_upper}; }
 };
 
 class NlpSolver {
  public:
   virtual ~NlpSolver() = default;
-  // `x0` of size num_variables(); the solver is stateless between calls.
-  virtual SolveResult solve(Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options) const = 0;
+  // `x0` of size num_variables(); `duals`, if given, start the multipliers (a warm
+  // start). Results do not depend on earlier calls.
+  SolveResult solve(Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options,
+                    const Duals* duals = nullptr) const {
+    return do_solve(nlp, x0, options, duals);
+  }
+
+ protected:
+  virtual SolveResult do_solve(Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options,
+                               const Duals* duals) const = 0;
 };
 
 }  // namespace calmride::planner

@@ -6,8 +6,9 @@
 namespace calmride::planner {
 
 class IpoptSolver final : public NlpSolver {
- public:
-  SolveResult solve(Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options) const override;
+ protected:
+  SolveResult do_solve(Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options,
+                       const Duals* duals) const override;
 };
 
 }  // namespace calmride::planner

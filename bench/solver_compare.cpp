@@ -1,0 +1,95 @@
+// calmride's interior-point solver against Ipopt on the same problems, in one run.
+//   solver_compare integral [SCENARIO]   the integral problem, MS and MA at the
+//       weights of docs/RESULTS.md: solve time of each solver (best of 3), the
+//       ratio, and how far the plans differ.
+//   solver_compare receding [SCENARIO]   the 18 receding-horizon configurations
+//       (Tp 3, 4, 5 s x Ts 0.1, 0.2, 0.5 s x MS, MA) at fixed W: per-step median
+//       and p99 of each solver, the ratios, Ts/p99, fallbacks, and the plan differences.
+// Plan differences: objective (relative), travel time (ms), max |offset| and |speed| differences.
+#include "calmride/planner/integral.hpp"
+#include "calmride/planner/interior_point.hpp"
+#include "calmride/planner/ipopt_solver.hpp"
+#include "calmride/planner/receding.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+using namespace calmride;
+using namespace calmride::planner;
+
+namespace {
+
+struct Difference {
+  double objective_rel = 0.0, time_ms = 0.0, offset = 0.0, speed = 0.0;
+};
+
+Difference compare(const Plan& a, const Plan& b) {
+  Difference d;
+  d.objective_rel = std::abs(a.solver.objective - b.solver.objective) / std::max(1e-12, std::abs(b.solver.objective));
+  d.time_ms = 1000.0 * std::abs(a.travel_time() - b.travel_time());
+  if (a.rows.size() != b.rows.size()) return {1e9, 1e9, 1e9, 1e9};
+  for (std::size_t i = 0; i < a.rows.size(); ++i) {
+    d.offset = std::max(d.offset, std::abs(a.rows[i].offset - b.rows[i].offset));
+    d.speed = std::max(d.speed, std::abs(a.rows[i].v - b.rows[i].v));
+  }
+  return d;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const bool receding = argc > 1 && std::strcmp(argv[1], "receding") == 0;
+  const std::string name = argc > 2 ? argv[2] : scenarios::default_scenario_name;
+  const scenarios::Route route(scenarios::load_scenario(name));
+  const IpoptSolver ipopt;
+  const InteriorPointSolver own;
+  const double weight[2] = {5.542, 10.317};  // MS 75 s and MA 69 s integral weights on a12-exit
+  if (!receding) {
+    std::printf("| obj | W | Ipopt s | calmride s | Ipopt / calmride | iterations (Ipopt, calmride) | objective rel diff | T diff ms | offset diff m | speed diff m/s |\n"
+                "|---|---|---|---|---|---|---|---|---|---|\n");
+    for (int o = 0; o < 2; ++o) {
+      PlannerOptions options;
+      options.objective = o == 0 ? Objective::ms : Objective::ma;
+      options.weight = weight[o];
+      if (std::getenv("CALMRIDE_SOLVER_LOG")) options.solver.print_level = 1;  // the iteration log on stderr
+      Plan a, b;
+      double ta = 1e9, tb = 1e9;
+      for (int rep = 0; rep < 3; ++rep) {
+        a = plan_integral(route, options, ipopt);
+        b = plan_integral(route, options, own);
+        ta = std::min(ta, a.solver.solve_time_s);
+        tb = std::min(tb, b.solver.solve_time_s);
+      }
+      const Difference d = compare(b, a);
+      std::printf("| %s | %.3f | %.4f | %.4f | %.1f | %d, %d | %.1e | %.3f | %.1e | %.1e |%s\n", to_string(options.objective),
+                  options.weight, ta, tb, ta / tb, a.solver.iterations, b.solver.iterations, d.objective_rel, d.time_ms,
+                  d.offset, d.speed, b.solver.success ? "" : (" calmride FAILED: " + b.solver.status + " " + b.solver.message).c_str());
+      std::fflush(stdout);
+    }
+    return 0;
+  }
+  std::printf("| obj | Tp | Ts | steps | Ipopt median ms | Ipopt p99 ms | calmride median ms | calmride p99 ms | median ratio | p99 ratio | Ts/p99 | fallbacks (Ipopt, calmride) | objective rel diff | T diff ms | offset diff m | speed diff m/s |\n"
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (int o = 0; o < 2; ++o)
+    for (double tp : {3.0, 4.0, 5.0})
+      for (double ts : {0.1, 0.2, 0.5}) {
+        PlannerOptions options;
+        options.objective = o == 0 ? Objective::ms : Objective::ma;
+        options.weight = weight[o];
+        const RecedingOptions rh = receding_options_from(tp, ts);
+        const Plan a = plan_receding(route, options, rh, ipopt);
+        const Plan b = plan_receding(route, options, rh, own);
+        const RecedingReport &ra = *a.receding, &rb = *b.receding;
+        const Difference d = compare(b, a);
+        std::printf("| %s | %.0f | %.1f | %d | %.3f | %.3f | %.3f | %.3f | %.1f | %.1f | %.0f | %d, %d | %.1e | %.3f | %.1e | %.1e |\n",
+                    to_string(options.objective), tp, ts, rb.steps, ra.step_ms_median, ra.step_ms_p99, rb.step_ms_median,
+                    rb.step_ms_p99, ra.step_ms_median / rb.step_ms_median, ra.step_ms_p99 / rb.step_ms_p99,
+                    ts * 1000.0 / rb.step_ms_p99, ra.fallbacks, rb.fallbacks, d.objective_rel, d.time_ms, d.offset, d.speed);
+        std::fflush(stdout);
+      }
+  return 0;
+}

@@ -1,0 +1,669 @@
+#include "calmride/planner/interior_point.hpp"
+
+#include "calmride/planner/banded_ldlt.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <numeric>
+#include <sstream>
+#include <utility>
+
+namespace calmride::planner {
+namespace {
+
+constexpr double kInfinity = 1e19;  // |bound| at or above this is no bound (Ipopt's nlp_lower/upper_bound_inf)
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+
+// Algorithm constants; names and values follow Waechter & Biegler (2006) where they have one.
+constexpr double kKappaEpsilon = 10.0;      // barrier problem solved when E_mu <= kappa_eps mu
+constexpr double kKappaMu = 0.2, kThetaMu = 1.5;  // mu <- min(kappa_mu mu, mu^theta_mu)
+constexpr double kTauMin = 0.99;            // fraction to the boundary
+constexpr double kKappaSigma = 1e10;        // bound multipliers kept within [mu/(k s), k mu/s]
+constexpr double kScaleMax = 100.0;         // s_max of the scaled optimality error
+constexpr double kArmijo = 1e-8;            // sufficient decrease of the merit function
+constexpr double kMinStep = 1e-14;          // shorter steps end the line search
+constexpr double kRho = 0.1;                // penalty: predicted decrease >= rho nu |c|_1
+// Unscaled acceptance limits (Ipopt's dual_inf_tol, constr_viol_tol, compl_inf_tol).
+constexpr double kDualInfeasibility = 1.0, kConstraintViolation = 1e-4, kComplementarity = 1e-4;
+// Start point: cold starts as Ipopt's defaults; warm starts begin near a solution.
+constexpr double kColdMu = 0.1, kColdPush = 1e-2;
+constexpr double kWarmMu = 1e-4, kWarmDualMu = 1e-7, kWarmPush = 1e-6;
+// Inertia correction (Ipopt's perturbation scheme).
+constexpr double kFirstDelta = 1e-4, kMinDelta = 1e-20, kMaxDelta = 1e40;
+constexpr double kDeltaConstraints = 1e-8;  // times mu^(1/4), when the Jacobian looks rank deficient
+
+double inf_norm(const std::vector<double>& v) {
+  double r = 0.0;
+  for (double a : v) r = std::max(r, std::abs(a));
+  return r;
+}
+double one_norm(const std::vector<double>& v) {
+  double r = 0.0;
+  for (double a : v) r += std::abs(a);
+  return r;
+}
+
+}  // namespace
+
+namespace internal {
+// Everything that depends only on the problem's shape, plus the per-iterate storage.
+struct InteriorPointWorkspace {
+  // Shape key: sizes, patterns, and which variables are fixed, which bounds finite, which rows equalities.
+  int n = 0, m = 0;
+  std::vector<MatrixEntry> jacobian, hessian;
+  std::vector<char> kind;  // per variable: bit 0 fixed, bit 1 lower, bit 2 upper; per row: bit 3 equality
+
+  // Primal unknowns p = [free variables, slacks of inequality rows].
+  int np = 0;
+  std::vector<int> primal_of_variable;  // -1 if fixed
+  std::vector<int> variable_of_primal;  // -1 for a slack
+  std::vector<int> slack_of_row;        // -1 for an equality row
+  // KKT unknown order (primal and rows interleaved stage by stage) and band positions.
+  BandedLdlt kkt;
+  std::vector<int> position_of_primal, position_of_row;
+  std::vector<int> jacobian_band, hessian_band;  // entry -> (row, col) in the band, -1 if a fixed variable
+  std::vector<int> primal_diagonal, row_diagonal, slack_band;
+
+  // Iterate storage.
+  std::vector<double> x, x_lo, x_hi, g_lo, g_hi;  // size n / m, the NLP's own
+  std::vector<double> p, lo, hi, zl, zu, dp, dzl, dzu, p_trial;
+  std::vector<char> has_lo, has_hi;
+  std::vector<double> grad, grad_p, jac_values, hess_values;
+  std::vector<double> g, c, c_trial, lambda, dlambda, residual_d, jt_lambda;
+  std::vector<double> rhs, solution, kkt_residual, jd;
+
+  bool matches(const Nlp& nlp, const std::vector<char>& k) const {
+    return nlp.num_variables() == n && nlp.num_constraints() == m && k == kind &&
+           std::equal(jacobian.begin(), jacobian.end(), nlp.jacobian_structure().begin(), nlp.jacobian_structure().end(), same) &&
+           std::equal(hessian.begin(), hessian.end(), nlp.hessian_structure().begin(), nlp.hessian_structure().end(), same);
+  }
+  static bool same(const MatrixEntry& a, const MatrixEntry& b) { return a.row == b.row && a.col == b.col; }
+
+  void build(const Nlp& nlp, std::vector<char> k);
+  int bandwidth_for(const std::vector<double>& row_keys, std::vector<int>& primal_pos, std::vector<int>& row_pos) const;
+};
+}  // namespace internal
+using internal::InteriorPointWorkspace;
+
+namespace {
+constexpr char kFixed = 1, kLower = 2, kUpper = 4, kEquality = 8;
+
+std::vector<char> shape_kind(const Eigen::VectorXd& xl, const Eigen::VectorXd& xu, const Eigen::VectorXd& gl,
+                             const Eigen::VectorXd& gu) {
+  std::vector<char> kind(static_cast<std::size_t>(xl.size() + gl.size()), 0);
+  for (Eigen::Index i = 0; i < xl.size(); ++i) {
+    char k = 0;
+    if (xl(i) == xu(i)) k |= kFixed;
+    if (xl(i) > -kInfinity) k |= kLower;
+    if (xu(i) < kInfinity) k |= kUpper;
+    kind[static_cast<std::size_t>(i)] = k;
+  }
+  for (Eigen::Index r = 0; r < gl.size(); ++r)
+    kind[static_cast<std::size_t>(xl.size() + r)] = gl(r) == gu(r) ? kEquality : 0;
+  return kind;
+}
+}  // namespace
+
+// Orders primal unknowns by index and puts each row (and its slack just before it)
+// at `row_keys[r]` among them; returns the half-bandwidth of the KKT matrix.
+int InteriorPointWorkspace::bandwidth_for(const std::vector<double>& row_keys, std::vector<int>& primal_pos,
+                                                  std::vector<int>& row_pos) const {
+  struct Item {
+    double key;
+    int order, id;  // id >= 0: primal; id < 0: row -1 - id
+  };
+  std::vector<Item> items;
+  items.reserve(static_cast<std::size_t>(np + m));
+  for (int j = 0; j < np; ++j)
+    if (variable_of_primal[static_cast<std::size_t>(j)] >= 0) items.push_back({static_cast<double>(j), 0, j});
+  for (int r = 0; r < m; ++r) {
+    const double key = row_keys[static_cast<std::size_t>(r)];
+    if (const int s = slack_of_row[static_cast<std::size_t>(r)]; s >= 0) items.push_back({key, 1, s});
+    items.push_back({key, 2, -1 - r});
+  }
+  std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) {
+    return a.key != b.key ? a.key < b.key : a.order < b.order;
+  });
+  primal_pos.assign(static_cast<std::size_t>(np), 0);
+  row_pos.assign(static_cast<std::size_t>(m), 0);
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (items[i].id >= 0) primal_pos[static_cast<std::size_t>(items[i].id)] = static_cast<int>(i);
+    else row_pos[static_cast<std::size_t>(-1 - items[i].id)] = static_cast<int>(i);
+  }
+  int b = 0;
+  for (const MatrixEntry& e : jacobian)
+    if (const int j = primal_of_variable[static_cast<std::size_t>(e.col)]; j >= 0)
+      b = std::max(b, std::abs(row_pos[static_cast<std::size_t>(e.row)] - primal_pos[static_cast<std::size_t>(j)]));
+  for (const MatrixEntry& e : hessian) {
+    const int i = primal_of_variable[static_cast<std::size_t>(e.row)], j = primal_of_variable[static_cast<std::size_t>(e.col)];
+    if (i >= 0 && j >= 0) b = std::max(b, std::abs(primal_pos[static_cast<std::size_t>(i)] - primal_pos[static_cast<std::size_t>(j)]));
+  }
+  for (int r = 0; r < m; ++r)
+    if (const int s = slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
+      b = std::max(b, std::abs(row_pos[static_cast<std::size_t>(r)] - primal_pos[static_cast<std::size_t>(s)]));
+  return b;
+}
+
+void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
+  n = nlp.num_variables();
+  m = nlp.num_constraints();
+  jacobian = nlp.jacobian_structure();
+  hessian = nlp.hessian_structure();
+  kind = std::move(k);
+  const auto N = static_cast<std::size_t>(n), M = static_cast<std::size_t>(m);
+
+  primal_of_variable.assign(N, -1);
+  variable_of_primal.clear();
+  for (int i = 0; i < n; ++i)
+    if (!(kind[static_cast<std::size_t>(i)] & kFixed)) {
+      primal_of_variable[static_cast<std::size_t>(i)] = static_cast<int>(variable_of_primal.size());
+      variable_of_primal.push_back(i);
+    }
+  slack_of_row.assign(M, -1);
+  for (int r = 0; r < m; ++r)
+    if (!(kind[N + static_cast<std::size_t>(r)] & kEquality)) {
+      slack_of_row[static_cast<std::size_t>(r)] = static_cast<int>(variable_of_primal.size());
+      variable_of_primal.push_back(-1);
+    }
+  np = static_cast<int>(variable_of_primal.size());
+
+  // Two candidate places for each row among the primal unknowns: after its last
+  // free variable, or at the middle of its free variables; the narrower band wins.
+  std::vector<double> first(M, -1.0), last(M, -1.0);
+  for (const MatrixEntry& e : jacobian)
+    if (const int j = primal_of_variable[static_cast<std::size_t>(e.col)]; j >= 0) {
+      auto& f = first[static_cast<std::size_t>(e.row)];
+      f = f < 0.0 ? j : std::min(f, static_cast<double>(j));
+      last[static_cast<std::size_t>(e.row)] = std::max(last[static_cast<std::size_t>(e.row)], static_cast<double>(j));
+    }
+  std::vector<double> after(M), middle(M);
+  for (std::size_t r = 0; r < M; ++r) {
+    after[r] = last[r] + 0.5;
+    middle[r] = std::floor(0.5 * (first[r] + last[r])) + 0.5;
+  }
+  std::vector<int> pp_a, rp_a, pp_m, rp_m;
+  const int b_after = bandwidth_for(after, pp_a, rp_a), b_middle = bandwidth_for(middle, pp_m, rp_m);
+  const bool use_middle = b_middle < b_after;
+  position_of_primal = use_middle ? pp_m : pp_a;
+  position_of_row = use_middle ? rp_m : rp_a;
+  kkt.resize(np + m, use_middle ? b_middle : b_after);
+
+  const int bw = kkt.half_bandwidth();
+  auto band = [bw](int i, int j) { return i >= j ? (i - j) + j * (bw + 1) : (j - i) + i * (bw + 1); };
+  jacobian_band.assign(jacobian.size(), -1);
+  for (std::size_t e = 0; e < jacobian.size(); ++e)
+    if (const int j = primal_of_variable[static_cast<std::size_t>(jacobian[e].col)]; j >= 0)
+      jacobian_band[e] = band(position_of_row[static_cast<std::size_t>(jacobian[e].row)], position_of_primal[static_cast<std::size_t>(j)]);
+  hessian_band.assign(hessian.size(), -1);
+  for (std::size_t e = 0; e < hessian.size(); ++e) {
+    const int i = primal_of_variable[static_cast<std::size_t>(hessian[e].row)], j = primal_of_variable[static_cast<std::size_t>(hessian[e].col)];
+    if (i >= 0 && j >= 0) hessian_band[e] = band(position_of_primal[static_cast<std::size_t>(i)], position_of_primal[static_cast<std::size_t>(j)]);
+  }
+  primal_diagonal.resize(static_cast<std::size_t>(np));
+  for (int j = 0; j < np; ++j) primal_diagonal[static_cast<std::size_t>(j)] = band(position_of_primal[static_cast<std::size_t>(j)], position_of_primal[static_cast<std::size_t>(j)]);
+  row_diagonal.resize(M);
+  slack_band.assign(M, -1);
+  for (int r = 0; r < m; ++r) {
+    row_diagonal[static_cast<std::size_t>(r)] = band(position_of_row[static_cast<std::size_t>(r)], position_of_row[static_cast<std::size_t>(r)]);
+    if (const int s = slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
+      slack_band[static_cast<std::size_t>(r)] = band(position_of_row[static_cast<std::size_t>(r)], position_of_primal[static_cast<std::size_t>(s)]);
+  }
+
+  const auto P = static_cast<std::size_t>(np), K = static_cast<std::size_t>(np + m);
+  x.assign(N, 0.0), x_lo.assign(N, 0.0), x_hi.assign(N, 0.0), g_lo.assign(M, 0.0), g_hi.assign(M, 0.0);
+  for (auto* v : {&p, &lo, &hi, &zl, &zu, &dp, &dzl, &dzu, &p_trial, &grad_p, &residual_d, &jt_lambda}) v->assign(P, 0.0);
+  has_lo.assign(P, 0), has_hi.assign(P, 0);
+  grad.assign(N, 0.0);
+  jac_values.assign(jacobian.size(), 0.0);
+  hess_values.assign(hessian.size(), 0.0);
+  for (auto* v : {&g, &c, &c_trial, &lambda, &dlambda, &jd}) v->assign(M, 0.0);
+  for (auto* v : {&rhs, &solution, &kkt_residual}) v->assign(K, 0.0);
+}
+
+InteriorPointSolver::InteriorPointSolver() = default;
+InteriorPointSolver::~InteriorPointSolver() = default;
+
+namespace {
+
+// One solve on a prepared workspace.
+class Run {
+ public:
+  using Workspace = InteriorPointWorkspace;
+  Run(Workspace& w, Nlp& nlp, const SolverOptions& options) : w_(w), nlp_(nlp), options_(options) {}
+
+  SolveResult solve(const Eigen::VectorXd& x0, const Duals* duals);
+
+ private:
+  // Primal unknowns to the NLP's variables (fixed ones stay at their value).
+  void scatter(const std::vector<double>& p) {
+    for (int j = 0; j < w_.np; ++j)
+      if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0) w_.x[static_cast<std::size_t>(i)] = p[static_cast<std::size_t>(j)];
+  }
+  // f and c at p (the NLP's current point becomes p).
+  bool evaluate_values(const std::vector<double>& p, double& f, std::vector<double>& c) {
+    scatter(p);
+    nlp_.set_point(w_.x.data());
+    f = nlp_.objective();
+    nlp_.constraints(w_.g.data());
+    bool finite = std::isfinite(f);
+    for (int r = 0; r < w_.m; ++r) {
+      const auto rr = static_cast<std::size_t>(r);
+      const int s = w_.slack_of_row[rr];
+      c[rr] = w_.g[rr] - (s >= 0 ? p[static_cast<std::size_t>(s)] : w_.g_lo[rr]);
+      finite = finite && std::isfinite(c[rr]);
+    }
+    return finite;
+  }
+  // Gradient and Jacobian at the NLP's current point.
+  void evaluate_first_derivatives() {
+    nlp_.gradient(w_.grad.data());
+    nlp_.jacobian(w_.jac_values.data());
+    for (int j = 0; j < w_.np; ++j) {
+      const int i = w_.variable_of_primal[static_cast<std::size_t>(j)];
+      w_.grad_p[static_cast<std::size_t>(j)] = i >= 0 ? w_.grad[static_cast<std::size_t>(i)] : 0.0;
+    }
+  }
+  void transpose_times(const std::vector<double>& y, std::vector<double>& out) const {  // out = J^T y
+    std::fill(out.begin(), out.end(), 0.0);
+    for (std::size_t e = 0; e < w_.jacobian.size(); ++e)
+      if (const int j = w_.primal_of_variable[static_cast<std::size_t>(w_.jacobian[e].col)]; j >= 0)
+        out[static_cast<std::size_t>(j)] += w_.jac_values[e] * y[static_cast<std::size_t>(w_.jacobian[e].row)];
+    for (int r = 0; r < w_.m; ++r)
+      if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0) out[static_cast<std::size_t>(s)] -= y[static_cast<std::size_t>(r)];
+  }
+  void times(const std::vector<double>& d, std::vector<double>& out) const {  // out = J d
+    std::fill(out.begin(), out.end(), 0.0);
+    for (std::size_t e = 0; e < w_.jacobian.size(); ++e)
+      if (const int j = w_.primal_of_variable[static_cast<std::size_t>(w_.jacobian[e].col)]; j >= 0)
+        out[static_cast<std::size_t>(w_.jacobian[e].row)] += w_.jac_values[e] * d[static_cast<std::size_t>(j)];
+    for (int r = 0; r < w_.m; ++r)
+      if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0) out[static_cast<std::size_t>(r)] -= d[static_cast<std::size_t>(s)];
+  }
+  double barrier(const std::vector<double>& p, double f) const {
+    double phi = f;
+    for (int j = 0; j < w_.np; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      if (w_.has_lo[jj]) phi -= mu_ * std::log(p[jj] - w_.lo[jj]);
+      if (w_.has_hi[jj]) phi -= mu_ * std::log(w_.hi[jj] - p[jj]);
+    }
+    return phi;
+  }
+  // Dual residual grad f + J^T lambda - z_L + z_U, and the optimality error at barrier mu.
+  struct Errors {
+    double dual = 0.0, primal = 0.0, complementarity = 0.0, scaled = 0.0;
+  };
+  Errors errors(double mu) {
+    transpose_times(w_.lambda, w_.jt_lambda);
+    double sum_z = 0.0, complementarity = 0.0;
+    int bounds = 0;
+    for (int j = 0; j < w_.np; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      w_.residual_d[jj] = w_.grad_p[jj] + w_.jt_lambda[jj] - w_.zl[jj] + w_.zu[jj];
+      if (w_.has_lo[jj]) ++bounds, sum_z += w_.zl[jj], complementarity = std::max(complementarity, std::abs(w_.zl[jj] * (w_.p[jj] - w_.lo[jj]) - mu));
+      if (w_.has_hi[jj]) ++bounds, sum_z += w_.zu[jj], complementarity = std::max(complementarity, std::abs(w_.zu[jj] * (w_.hi[jj] - w_.p[jj]) - mu));
+    }
+    Errors e;
+    e.dual = inf_norm(w_.residual_d);
+    e.primal = inf_norm(w_.c);
+    e.complementarity = complementarity;
+    const double s_d = std::max(kScaleMax, (one_norm(w_.lambda) + sum_z) / std::max(1, w_.m + bounds)) / kScaleMax;
+    const double s_c = std::max(kScaleMax, sum_z / std::max(1, bounds)) / kScaleMax;
+    e.scaled = std::max({e.dual / s_d, e.primal, complementarity / s_c});
+    return e;
+  }
+  // Writes the KKT matrix [H + Sigma + dw I, J^T; J, -dc I] into the band.
+  void assemble(double delta_w, double delta_c) {
+    BandedLdlt& k = w_.kkt;
+    k.set_zero();
+    double* band = &k.at(0, 0);
+    for (std::size_t e = 0; e < w_.hessian.size(); ++e)
+      if (w_.hessian_band[e] >= 0) band[w_.hessian_band[e]] += w_.hess_values[e];
+    for (std::size_t e = 0; e < w_.jacobian.size(); ++e)
+      if (w_.jacobian_band[e] >= 0) band[w_.jacobian_band[e]] += w_.jac_values[e];
+    for (int j = 0; j < w_.np; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      double sigma = delta_w;
+      if (w_.has_lo[jj]) sigma += w_.zl[jj] / (w_.p[jj] - w_.lo[jj]);
+      if (w_.has_hi[jj]) sigma += w_.zu[jj] / (w_.hi[jj] - w_.p[jj]);
+      band[w_.primal_diagonal[jj]] += sigma;
+    }
+    for (int r = 0; r < w_.m; ++r) {
+      const auto rr = static_cast<std::size_t>(r);
+      band[w_.row_diagonal[rr]] = -delta_c;
+      if (w_.slack_band[rr] >= 0) band[w_.slack_band[rr]] = -1.0;
+    }
+  }
+  // Factors with the smallest perturbation that gives the inertia (np, m, 0).
+  bool factor_with_inertia_correction() {
+    double delta_w = 0.0, delta_c = 0.0;
+    for (int attempt = 0; attempt < 200; ++attempt) {
+      assemble(delta_w, delta_c);
+      const Inertia in = w_.kkt.factor();
+      if (in.zero == 0 && in.positive == w_.np && in.negative == w_.m) {
+        if (delta_w > 0.0) last_delta_w_ = delta_w;
+        delta_w_ = delta_w, delta_c_ = delta_c;
+        return true;
+      }
+      if (in.zero > 0 && delta_c == 0.0 && w_.m > 0) {
+        delta_c = kDeltaConstraints * std::pow(mu_, 0.25);
+        continue;
+      }
+      if (delta_w == 0.0) delta_w = last_delta_w_ == 0.0 ? kFirstDelta : std::max(kMinDelta, last_delta_w_ / 3.0);
+      else delta_w *= last_delta_w_ == 0.0 ? 100.0 : 8.0;
+      if (delta_w > kMaxDelta) return false;
+    }
+    return false;
+  }
+  // Solves the factored KKT system for `rhs` into `solution`, with up to two refinement steps.
+  void solve_kkt() {
+    std::copy(w_.rhs.begin(), w_.rhs.end(), w_.solution.begin());
+    w_.kkt.solve(w_.solution.data());
+    const double scale = inf_norm(w_.rhs) + 1e-300;
+    for (int refine = 0; refine < 2; ++refine) {
+      w_.kkt.multiply(w_.solution.data(), w_.kkt_residual.data());
+      for (std::size_t i = 0; i < w_.rhs.size(); ++i) w_.kkt_residual[i] = w_.rhs[i] - w_.kkt_residual[i];
+      if (inf_norm(w_.kkt_residual) <= 1e-12 * scale) break;
+      w_.kkt.solve(w_.kkt_residual.data());
+      for (std::size_t i = 0; i < w_.rhs.size(); ++i) w_.solution[i] += w_.kkt_residual[i];
+    }
+  }
+  // rhs = -[grad phi_mu + J^T lambda; c]; `c` may be a second-order-corrected residual.
+  void set_rhs(const std::vector<double>& c) {
+    for (int j = 0; j < w_.np; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      double r = w_.grad_p[jj] + w_.jt_lambda[jj];
+      if (w_.has_lo[jj]) r -= mu_ / (w_.p[jj] - w_.lo[jj]);
+      if (w_.has_hi[jj]) r += mu_ / (w_.hi[jj] - w_.p[jj]);
+      w_.rhs[static_cast<std::size_t>(w_.position_of_primal[jj])] = -r;
+    }
+    for (int r = 0; r < w_.m; ++r) w_.rhs[static_cast<std::size_t>(w_.position_of_row[static_cast<std::size_t>(r)])] = -c[static_cast<std::size_t>(r)];
+  }
+  void read_solution(std::vector<double>& dp, std::vector<double>* dl) const {
+    for (int j = 0; j < w_.np; ++j) dp[static_cast<std::size_t>(j)] = w_.solution[static_cast<std::size_t>(w_.position_of_primal[static_cast<std::size_t>(j)])];
+    if (dl)
+      for (int r = 0; r < w_.m; ++r) (*dl)[static_cast<std::size_t>(r)] = w_.solution[static_cast<std::size_t>(w_.position_of_row[static_cast<std::size_t>(r)])];
+  }
+  // Largest step in (0, 1] keeping p + a d at least (1 - tau) of the way from its bounds.
+  double primal_step_limit(const std::vector<double>& d) const {
+    double a = 1.0;
+    for (int j = 0; j < w_.np; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      if (w_.has_lo[jj] && d[jj] < 0.0) a = std::min(a, -tau_ * (w_.p[jj] - w_.lo[jj]) / d[jj]);
+      if (w_.has_hi[jj] && d[jj] > 0.0) a = std::min(a, tau_ * (w_.hi[jj] - w_.p[jj]) / d[jj]);
+    }
+    return a;
+  }
+  double dual_step_limit() const {
+    double a = 1.0;
+    for (int j = 0; j < w_.np; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      if (w_.has_lo[jj] && w_.dzl[jj] < 0.0) a = std::min(a, -tau_ * w_.zl[jj] / w_.dzl[jj]);
+      if (w_.has_hi[jj] && w_.dzu[jj] < 0.0) a = std::min(a, -tau_ * w_.zu[jj] / w_.dzu[jj]);
+    }
+    return a;
+  }
+  void least_squares_multipliers();
+  void log(int iteration, double f, const Errors& e, double alpha) {
+    if (options_.print_level <= 0 && options_.output_file.empty()) return;
+    char line[200];
+    std::snprintf(line, sizeof line, "%4d  f %.10e  inf_pr %.2e  inf_du %.2e  compl %.2e  mu %.1e  dw %.1e  alpha %.2e\n",
+                  iteration, f, e.primal, e.dual, e.complementarity, mu_, delta_w_, alpha);
+    if (options_.print_level > 0) std::fputs(line, stderr);
+    log_ += line;
+  }
+
+  Workspace& w_;
+  Nlp& nlp_;
+  const SolverOptions& options_;
+  double mu_ = kColdMu, tau_ = kTauMin, nu_ = 0.0;
+  double delta_w_ = 0.0, delta_c_ = 0.0, last_delta_w_ = 0.0;
+  std::string log_;
+};
+
+// lambda minimising |grad f - z_L + z_U + J^T lambda|: [I J^T; J 0] [w; lambda] = [-(grad f - z_L + z_U); 0].
+void Run::least_squares_multipliers() {
+  BandedLdlt& k = w_.kkt;
+  k.set_zero();
+  double* band = &k.at(0, 0);
+  for (std::size_t e = 0; e < w_.jacobian.size(); ++e)
+    if (w_.jacobian_band[e] >= 0) band[w_.jacobian_band[e]] += w_.jac_values[e];
+  for (int j = 0; j < w_.np; ++j) band[w_.primal_diagonal[static_cast<std::size_t>(j)]] = 1.0;
+  for (int r = 0; r < w_.m; ++r)
+    if (w_.slack_band[static_cast<std::size_t>(r)] >= 0) band[w_.slack_band[static_cast<std::size_t>(r)]] = -1.0;
+  std::fill(w_.lambda.begin(), w_.lambda.end(), 0.0);
+  const Inertia in = k.factor();
+  if (in.zero || in.positive != w_.np || in.negative != w_.m) return;
+  std::fill(w_.rhs.begin(), w_.rhs.end(), 0.0);
+  for (int j = 0; j < w_.np; ++j) {
+    const auto jj = static_cast<std::size_t>(j);
+    w_.rhs[static_cast<std::size_t>(w_.position_of_primal[jj])] = -(w_.grad_p[jj] - w_.zl[jj] + w_.zu[jj]);
+  }
+  solve_kkt();
+  std::vector<double>& l = w_.lambda;
+  for (int r = 0; r < w_.m; ++r) l[static_cast<std::size_t>(r)] = w_.solution[static_cast<std::size_t>(w_.position_of_row[static_cast<std::size_t>(r)])];
+  if (inf_norm(l) > 1e3) std::fill(l.begin(), l.end(), 0.0);  // Ipopt's constr_mult_init_max
+}
+
+SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
+  const auto clock_start = std::chrono::steady_clock::now();
+  SolveResult result;
+  result.details.solver = "calmride";
+  auto finish = [&](SolveStatus status, const std::string& name, const std::string& message, double f, int iterations) {
+    result.status = status;
+    result.details.status = name;
+    result.message = message;
+    result.iterations = iterations;
+    result.objective = f;
+    result.x = Eigen::Map<const Eigen::VectorXd>(w_.x.data(), w_.n);
+    result.multipliers = Eigen::Map<const Eigen::VectorXd>(w_.lambda.data(), w_.m);
+    result.bound_lower = Eigen::VectorXd::Zero(w_.n);
+    result.bound_upper = Eigen::VectorXd::Zero(w_.n);
+    for (int j = 0; j < w_.np; ++j)
+      if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0) {
+        result.bound_lower(i) = w_.has_lo[static_cast<std::size_t>(j)] ? w_.zl[static_cast<std::size_t>(j)] : 0.0;
+        result.bound_upper(i) = w_.has_hi[static_cast<std::size_t>(j)] ? w_.zu[static_cast<std::size_t>(j)] : 0.0;
+      }
+    result.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
+    if (!options_.output_file.empty()) std::ofstream(options_.output_file) << log_ << name << ": " << message << "\n";
+    return result;
+  };
+  if (x0.size() != w_.n) return finish(SolveStatus::failed, "Invalid_Problem_Definition", "start point has the wrong size", 0.0, 0);
+
+  // Start point: fixed variables at their value, the others pushed inside their bounds.
+  const bool warm = options_.warm_start;
+  const bool dual_start = warm && duals && duals->constraints.size() == w_.m && duals->lower.size() == w_.n && duals->upper.size() == w_.n;
+  const double push = warm ? kWarmPush : kColdPush;
+  mu_ = dual_start ? kWarmDualMu : warm ? kWarmMu : kColdMu;
+  tau_ = std::max(kTauMin, 1.0 - mu_);
+  for (int i = 0; i < w_.n; ++i) w_.x[static_cast<std::size_t>(i)] = w_.primal_of_variable[static_cast<std::size_t>(i)] < 0 ? w_.x_lo[static_cast<std::size_t>(i)] : x0(i);
+  auto place = [&](std::size_t j, double value, double l, double u) {
+    w_.has_lo[j] = l > -kInfinity, w_.has_hi[j] = u < kInfinity;
+    w_.lo[j] = l, w_.hi[j] = u;
+    double lo_push = push * std::max(1.0, std::abs(l)), hi_push = push * std::max(1.0, std::abs(u));
+    if (w_.has_lo[j] && w_.has_hi[j]) lo_push = std::min(lo_push, push * (u - l)), hi_push = std::min(hi_push, push * (u - l));
+    if (w_.has_lo[j]) value = std::max(value, l + lo_push);
+    if (w_.has_hi[j]) value = std::min(value, u - hi_push);
+    w_.p[j] = value;
+  };
+  for (int j = 0; j < w_.np; ++j)
+    if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0)
+      place(static_cast<std::size_t>(j), x0(i), w_.x_lo[static_cast<std::size_t>(i)], w_.x_hi[static_cast<std::size_t>(i)]);
+  scatter(w_.p);
+  nlp_.set_point(w_.x.data());
+  nlp_.constraints(w_.g.data());
+  for (int r = 0; r < w_.m; ++r)
+    if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
+      place(static_cast<std::size_t>(s), w_.g[static_cast<std::size_t>(r)], w_.g_lo[static_cast<std::size_t>(r)], w_.g_hi[static_cast<std::size_t>(r)]);
+
+  double f = 0.0;
+  if (!evaluate_values(w_.p, f, w_.c)) return finish(SolveStatus::failed, "Invalid_Number_Detected", "the start point evaluates to a non-finite value", f, 0);
+  evaluate_first_derivatives();
+  // Bound multipliers: centred (mu / slack) on warm starts, at least the given ones; 1 on cold starts.
+  for (int j = 0; j < w_.np; ++j) {
+    const auto jj = static_cast<std::size_t>(j);
+    const int i = w_.variable_of_primal[jj];
+    const double given_lo = dual_start && i >= 0 ? duals->lower(i) : 0.0, given_hi = dual_start && i >= 0 ? duals->upper(i) : 0.0;
+    w_.zl[jj] = !w_.has_lo[jj] ? 0.0 : warm ? std::max(given_lo, mu_ / (w_.p[jj] - w_.lo[jj])) : 1.0;
+    w_.zu[jj] = !w_.has_hi[jj] ? 0.0 : warm ? std::max(given_hi, mu_ / (w_.hi[jj] - w_.p[jj])) : 1.0;
+  }
+  if (dual_start) {
+    for (int r = 0; r < w_.m; ++r) w_.lambda[static_cast<std::size_t>(r)] = duals->constraints(r);
+  } else {
+    least_squares_multipliers();
+  }
+
+  const double tolerance = options_.tolerance;
+  const double mu_min = tolerance / 10.0;
+  double alpha = 0.0;
+  for (int iteration = 0;; ++iteration) {
+    Errors e = errors(0.0);
+    log(iteration, f, e, alpha);
+    if (e.scaled <= tolerance && e.dual <= kDualInfeasibility && e.primal <= kConstraintViolation && e.complementarity <= kComplementarity)
+      return finish(SolveStatus::converged, "Solve_Succeeded", "converged", f, iteration);
+    if (iteration >= options_.max_iterations)
+      return finish(SolveStatus::iteration_limit, "Maximum_Iterations_Exceeded", "iteration limit reached", f, iteration);
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count() > options_.max_cpu_time)
+      return finish(SolveStatus::time_limit, "Maximum_CpuTime_Exceeded", "time limit reached", f, iteration);
+
+    // Barrier update: as often as the barrier problem is solved to kappa_eps mu.
+    for (Errors em = errors(mu_); em.scaled <= kKappaEpsilon * mu_ && mu_ > mu_min; em = errors(mu_)) {
+      mu_ = std::max(mu_min, std::min(kKappaMu * mu_, std::pow(mu_, kThetaMu)));
+      tau_ = std::max(kTauMin, 1.0 - mu_);
+    }
+    transpose_times(w_.lambda, w_.jt_lambda);
+
+    nlp_.hessian(1.0, w_.lambda.data(), w_.hess_values.data());
+    if (!factor_with_inertia_correction())
+      return finish(SolveStatus::failed, "Error_In_Step_Computation", "no inertia correction made the KKT matrix factorisable", f, iteration);
+    set_rhs(w_.c);
+    solve_kkt();
+    read_solution(w_.dp, &w_.dlambda);
+    for (int j = 0; j < w_.np; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      if (w_.has_lo[jj]) {
+        const double s = w_.p[jj] - w_.lo[jj];
+        w_.dzl[jj] = mu_ / s - w_.zl[jj] - w_.zl[jj] / s * w_.dp[jj];
+      }
+      if (w_.has_hi[jj]) {
+        const double s = w_.hi[jj] - w_.p[jj];
+        w_.dzu[jj] = mu_ / s - w_.zu[jj] + w_.zu[jj] / s * w_.dp[jj];
+      }
+    }
+
+    // l1 merit phi_mu + nu |c|_1; nu large enough that the step predicts a decrease.
+    double gphi_dp = 0.0, dp_r = 0.0;
+    for (int j = 0; j < w_.np; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      double gphi = w_.grad_p[jj];
+      if (w_.has_lo[jj]) gphi -= mu_ / (w_.p[jj] - w_.lo[jj]);
+      if (w_.has_hi[jj]) gphi += mu_ / (w_.hi[jj] - w_.p[jj]);
+      gphi_dp += gphi * w_.dp[jj];
+      dp_r += (gphi + w_.jt_lambda[jj]) * w_.dp[jj];
+    }
+    times(w_.dp, w_.jd);
+    double jd_dl = 0.0;
+    for (int r = 0; r < w_.m; ++r) jd_dl += w_.jd[static_cast<std::size_t>(r)] * w_.dlambda[static_cast<std::size_t>(r)];
+    const double curvature = std::max(0.0, -dp_r - jd_dl);  // dp^T (W + Sigma + dw) dp
+    const double c1 = one_norm(w_.c);
+    if (c1 > 0.0) nu_ = std::max(nu_, (gphi_dp + 0.5 * curvature) / ((1.0 - kRho) * c1));
+    const double merit = barrier(w_.p, f) + nu_ * c1;
+    const double slope = gphi_dp - nu_ * c1;
+
+    // Tiny steps (relative to the iterate) are taken whole: the merit cannot tell them apart.
+    double largest = 0.0;
+    for (int j = 0; j < w_.np; ++j) largest = std::max(largest, std::abs(w_.dp[static_cast<std::size_t>(j)]) / (1.0 + std::abs(w_.p[static_cast<std::size_t>(j)])));
+    const bool tiny = largest < 10.0 * kEps;
+
+    const double alpha_max = primal_step_limit(w_.dp);
+    alpha = alpha_max;
+    bool accepted = false;
+    double f_trial = 0.0;
+    for (int trial = 0; alpha >= kMinStep; ++trial) {
+      for (int j = 0; j < w_.np; ++j) w_.p_trial[static_cast<std::size_t>(j)] = w_.p[static_cast<std::size_t>(j)] + alpha * w_.dp[static_cast<std::size_t>(j)];
+      if (evaluate_values(w_.p_trial, f_trial, w_.c_trial)) {
+        const double trial_merit = barrier(w_.p_trial, f_trial) + nu_ * one_norm(w_.c_trial);
+        const double bar = merit + kArmijo * alpha * slope;
+        if (tiny || trial_merit <= bar + 10.0 * kEps * std::abs(merit)) {
+          accepted = true;
+          break;
+        }
+        // Second-order correction on the first trial when the constraints got worse.
+        if (trial == 0 && one_norm(w_.c_trial) >= c1) {
+          for (int r = 0; r < w_.m; ++r) w_.c_trial[static_cast<std::size_t>(r)] += alpha * w_.c[static_cast<std::size_t>(r)];
+          set_rhs(w_.c_trial);
+          solve_kkt();
+          std::vector<double>& dsoc = w_.p_trial;  // reused: the corrected step, then the point
+          read_solution(dsoc, nullptr);
+          const double a_soc = primal_step_limit(dsoc);
+          for (int j = 0; j < w_.np; ++j) dsoc[static_cast<std::size_t>(j)] = w_.p[static_cast<std::size_t>(j)] + a_soc * dsoc[static_cast<std::size_t>(j)];
+          if (evaluate_values(dsoc, f_trial, w_.c_trial) &&
+              barrier(dsoc, f_trial) + nu_ * one_norm(w_.c_trial) <= bar + 10.0 * kEps * std::abs(merit)) {
+            accepted = true;  // the corrected point; the multipliers take the original step
+            break;
+          }
+        }
+      }
+      alpha *= 0.5;
+    }
+    if (!accepted) {
+      if (options_.print_level > 0) std::fprintf(stderr, "DEBUG merit %.12e slope %.3e nu %.3e c1 %.3e alpha_max %.3e gphi_dp %.3e curv %.3e\n", merit, slope, nu_, c1, alpha_max, gphi_dp, curvature);
+      evaluate_values(w_.p, f, w_.c);  // the NLP back at the last iterate
+      return finish(SolveStatus::failed, "Search_Direction_Becomes_Too_Small",
+                    "the line search found no acceptable step (no restoration phase)", f, iteration);
+    }
+
+    // Accept: primal (already evaluated at p_trial), constraint multipliers with alpha, bound multipliers with their own step.
+    std::swap(w_.p, w_.p_trial);
+    std::swap(w_.c, w_.c_trial);
+    f = f_trial;
+    for (int r = 0; r < w_.m; ++r) w_.lambda[static_cast<std::size_t>(r)] += alpha * w_.dlambda[static_cast<std::size_t>(r)];
+    const double alpha_z = dual_step_limit();
+    for (int j = 0; j < w_.np; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      if (w_.has_lo[jj]) {
+        const double s = w_.p[jj] - w_.lo[jj], z = w_.zl[jj] + alpha_z * w_.dzl[jj];
+        w_.zl[jj] = std::clamp(z, mu_ / (kKappaSigma * s), kKappaSigma * mu_ / s);
+      }
+      if (w_.has_hi[jj]) {
+        const double s = w_.hi[jj] - w_.p[jj], z = w_.zu[jj] + alpha_z * w_.dzu[jj];
+        w_.zu[jj] = std::clamp(z, mu_ / (kKappaSigma * s), kKappaSigma * mu_ / s);
+      }
+    }
+    evaluate_first_derivatives();
+  }
+}
+
+}  // namespace
+
+SolveResult InteriorPointSolver::do_solve(Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options,
+                                          const Duals* duals) const {
+  Eigen::VectorXd xl, xu, gl, gu;
+  nlp.bounds(xl, xu, gl, gu);
+  std::vector<char> kind = shape_kind(xl, xu, gl, gu);
+  // The cached structure when it fits and no other thread holds it; else a private one.
+  std::unique_lock<std::mutex> lock(mutex_, std::try_to_lock);
+  std::unique_ptr<InteriorPointWorkspace> own;
+  InteriorPointWorkspace* w = nullptr;
+  if (lock.owns_lock()) {
+    if (!cached_ || !cached_->matches(nlp, kind)) {
+      cached_ = std::make_unique<InteriorPointWorkspace>();
+      cached_->build(nlp, std::move(kind));
+    }
+    w = cached_.get();
+  } else {
+    own = std::make_unique<InteriorPointWorkspace>();
+    own->build(nlp, std::move(kind));
+    w = own.get();
+  }
+  std::copy(xl.data(), xl.data() + w->n, w->x_lo.begin());
+  std::copy(xu.data(), xu.data() + w->n, w->x_hi.begin());
+  std::copy(gl.data(), gl.data() + w->m, w->g_lo.begin());
+  std::copy(gu.data(), gu.data() + w->m, w->g_hi.begin());
+  return Run(*w, nlp, options).solve(x0, duals);
+}
+
+}  // namespace calmride::planner
