@@ -3,7 +3,7 @@
 add_library(calmride_app run_service.cpp sweep.cpp report.cpp tune.cpp sickness.cpp)
 target_include_directories(calmride_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(calmride_app PUBLIC nlohmann_json::nlohmann_json calmride_output calmride_render calmride_drives calmride_scenarios
-  calmride_tracking PRIVATE calmride_planner_ipopt calmride_warnings)
+  calmride_tracking PRIVATE calmride_planner_ipopt calmride_planner_solver calmride_warnings)
 
 add_executable(calmride main.cpp)
 target_compile_definitions(calmride PRIVATE CALMRIDE_VERSION="${PROJECT_VERSION}")

@@ -82,6 +82,7 @@ struct PlanArgs {
   std::optional<double> weight, target_time;
   double preview_time = 5.0, sampling_time = 0.2;  // --tp, --ts (mode rh)
   bool cold_start = false;                          // --no-warm-start (mode rh)
+  std::string solver;                               // --solver, empty: the options' (default ipopt)
   std::string options_file, vehicle_file;
   std::string out;
   bool allow_suboptimal = false;
@@ -98,6 +99,7 @@ struct PlanArgs {
     s.request.preview_time = preview_time, s.request.sampling_time = sampling_time;
     s.request.warm_start = !cold_start;
     s.request.target_time = target_time;
+    if (!solver.empty()) s.solver = planner::parse_solver_choice(solver, kCommandLine);
     s.source = kCommandLine;
     return s;
   }
@@ -118,6 +120,9 @@ void add_plan_options(CLI::App& cmd, PlanArgs& args) {
   auto* target = cmd.add_option("--target-time", args.target_time, "search W so the plan takes this travel time, s")
                      ->check(CLI::PositiveNumber);
   weight->excludes(target);
+  cmd.add_option("--solver", args.solver,
+                 "NLP solver: ipopt (the reference, default) or calmride (the structured interior-point solver; falls back to Ipopt on a failed solve)")
+      ->check(CLI::IsMember({"ipopt", "calmride"}));
   cmd.add_option("--options", args.options_file, "planner options JSON (comfort filters, tail, solver)")->check(CLI::ExistingFile);
   cmd.add_option("--vehicle", args.vehicle_file, "vehicle parameters JSON: plan for its body width (default: the scenario's vehicle_width)")
       ->check(CLI::ExistingFile);

@@ -5,6 +5,8 @@
 #include "calmride/core/json_fields.hpp"
 #include "calmride/core/text.hpp"
 #include "calmride/output/files.hpp"
+#include "calmride/planner/fallback_solver.hpp"
+#include "calmride/planner/interior_point.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/options.hpp"
@@ -35,6 +37,7 @@ planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::R
     planner::check_end_conditions(options.end, route, spec.source + " (options)");
   }
   if (spec.weight) options.weight = *spec.weight;
+  if (spec.solver) options.solver_choice = *spec.solver;
   planner::validate(options, spec.source);
   return options;
 }
@@ -55,7 +58,12 @@ planner::Plan plan(const PlanSpec& spec, const Progress& progress) {
   const planner::PlannerOptions options = planner_options(spec, route);
   planner::PlanRequest request = spec.request;
   request.source = spec.source;
-  planner::Plan plan = planner::plan_route(route, options, request, planner::IpoptSolver{}, progress);
+  const planner::IpoptSolver ipopt;
+  const planner::InteriorPointSolver own;  // one per plan: its structure cache serves every step of a run
+  const planner::FallbackSolver own_then_ipopt(own, ipopt);
+  const planner::NlpSolver& solver =
+      options.solver_choice == planner::SolverChoice::calmride ? static_cast<const planner::NlpSolver&>(own_then_ipopt) : ipopt;
+  planner::Plan plan = planner::plan_route(route, options, request, solver, progress);
   const bool builtin = route.scenario().source.rfind("<built-in ", 0) == 0;
   plan.scenario_source = builtin ? spec.scenario : fs::absolute(spec.scenario).string();
   return plan;

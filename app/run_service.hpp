@@ -30,6 +30,7 @@ struct PlanSpec {
   planner::Objective objective = planner::Objective::ms;
   planner::PlanRequest request;     // mode, Tp/Ts, warm start, target time
   std::optional<double> weight;     // W (with a target time: where the search starts)
+  std::optional<planner::SolverChoice> solver;  // overrides the options' solver.name
   std::string options_file;         // planner options JSON, applied over the scenario's "planner" object
   nlohmann::json options;           // planner options as an object (the Python API's), applied after the file
   // The car to plan for: its body width sets the lateral bounds (else the scenario's vehicle_width).

@@ -42,3 +42,7 @@ calmride_test(test_sweep test_sweep.cpp)
 set(CALMRIDE_TEST_LIBS nlohmann_json::nlohmann_json)
 calmride_test(test_fuzz test_fuzz.cpp)
 add_dependencies(test_fuzz calmride)
+
+set(CALMRIDE_TEST_LIBS calmride_planner_solver calmride_planner_ipopt)
+calmride_test(test_solver test_solver.cpp)
+target_include_directories(test_solver PRIVATE ${PROJECT_SOURCE_DIR}/planner/src)

@@ -13,8 +13,24 @@ Objective parse_objective(const std::string& text, const std::string& source) {
   return core::parse_enum(objective_names, text, source, "objective");
 }
 
+const char* to_string(SolverChoice choice) { return core::enum_name(solver_choice_names, choice); }
+
+SolverChoice parse_solver_choice(const std::string& text, const std::string& source) {
+  return core::parse_enum(solver_choice_names, text, source, "solver.name");
+}
+
 void apply_options_json(const nlohmann::json& document, const std::string& source, PlannerOptions& o) {
-  core::read_fields(document, source, o);
+  // "solver.name" is the one text field; the others are numbers and flags read field by field.
+  if (document.is_object() && document.contains("solver") && document["solver"].is_object() && document["solver"].contains("name")) {
+    const nlohmann::json& name = document["solver"]["name"];
+    if (!name.is_string()) throw InputError(source, "solver.name", json_excerpt(name), "expected \"ipopt\" or \"calmride\"");
+    o.solver_choice = parse_solver_choice(name.get<std::string>(), source);
+    nlohmann::json rest = document;
+    rest["solver"].erase("name");
+    core::read_fields(rest, source, o);
+  } else {
+    core::read_fields(document, source, o);
+  }
   validate(o, source);
 }
 

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <map>
 #include <stdexcept>
 
 namespace calmride::planner {
@@ -49,25 +48,26 @@ struct PlanningProblem::Assembly {
 // triangle), declared once; each block entry learns its position.
 void PlanningProblem::Assembly::place_hessian(int stations) {
   const int L = local, segments = this->segments();
-  std::map<std::pair<int, int>, int> position;
-  auto place = [&](int i, int j) { position.emplace(std::pair<int, int>(std::max(i, j), std::min(i, j)), 0); };
+  using Key = std::pair<int, int>;  // (row, col), row >= col
+  std::vector<Key> keys;
+  auto key = [](int i, int j) { return Key(std::max(i, j), std::min(i, j)); };
   for (int k = 0; k < segments; ++k)
     for (int i = 0; i < L; ++i)
       for (int j = 0; j <= i; ++j) {
         const int gi = local_index[static_cast<std::size_t>(k * L + i)], gj = local_index[static_cast<std::size_t>(k * L + j)];
-        if (gi >= 0 && gj >= 0) place(gi, gj);
+        if (gi >= 0 && gj >= 0) keys.push_back(key(gi, gj));
       }
   const int blocks = static_cast<int>(terms->terminal_blocks().size());
   for (int b = 0; b < blocks; ++b) {
     const int s0 = terminal_state(stations, b, 0), s1 = terminal_state(stations, b, 1);
-    place(s0, s0), place(s1, s0), place(s1, s1);
+    keys.push_back(key(s0, s0)), keys.push_back(key(s1, s0)), keys.push_back(key(s1, s1));
   }
-  int next_position = 0;
-  for (auto& [key, pos] : position) {  // sorted by (row, col): deterministic
-    pos = next_position++;
-    hessian_structure.push_back({key.first, key.second});
-  }
-  auto lookup = [&](int i, int j) { return position.at({std::max(i, j), std::min(i, j)}); };
+  std::sort(keys.begin(), keys.end());  // by (row, col): deterministic
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  for (const Key& k : keys) hessian_structure.push_back({k.first, k.second});
+  auto lookup = [&](int i, int j) {
+    return static_cast<int>(std::lower_bound(keys.begin(), keys.end(), key(i, j)) - keys.begin());
+  };
   hessian_position.assign(static_cast<std::size_t>(segments * L * L), -1);
   for (int k = 0; k < segments; ++k)
     for (int i = 0; i < L; ++i)
@@ -128,7 +128,22 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
     a.jacobian_structure.push_back({row, y_index(stations_ - 1)});
   }
 
-  a.place_hessian(stations_);
+  // The Hessian's placement depends only on N and the term set: receding-horizon
+  // steps of one run share it (the last one placed is kept per thread).
+  struct Placement {
+    int stations = -1, local = -1, blocks = -1;
+    std::vector<MatrixEntry> structure;
+    std::vector<int> position;
+    std::vector<std::array<int, 3>> terminal;
+  };
+  thread_local Placement cached;
+  const int blocks = static_cast<int>(a.terms->terminal_blocks().size());
+  if (cached.stations != stations_ || cached.local != a.local || cached.blocks != blocks) {
+    a.place_hessian(stations_);
+    cached = {stations_, a.local, blocks, a.hessian_structure, a.hessian_position, a.terminal_position};
+  } else {
+    a.hessian_structure = cached.structure, a.hessian_position = cached.position, a.terminal_position = cached.terminal;
+  }
   a.x.assign(static_cast<std::size_t>(num_variables()), 0.0);
   a.z.assign(static_cast<std::size_t>(L), 0.0);
   const auto segs = static_cast<std::size_t>(segments), Ls = static_cast<std::size_t>(L), Ss = static_cast<std::size_t>(S);
@@ -143,6 +158,12 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
 PlanningProblem::~PlanningProblem() = default;
 PlanningProblem::PlanningProblem(PlanningProblem&&) noexcept = default;
 PlanningProblem& PlanningProblem::operator=(PlanningProblem&&) noexcept = default;
+
+std::vector<int> PlanningProblem::variable_stages() const {
+  std::vector<int> stages(static_cast<std::size_t>(num_variables()));
+  for (int i = 0; i < num_variables(); ++i) stages[static_cast<std::size_t>(i)] = i / stride_;
+  return stages;
+}
 
 const ProblemSetup& PlanningProblem::setup() const { return assembly_->setup; }
 const std::vector<MatrixEntry>& PlanningProblem::jacobian_structure() const { return assembly_->jacobian_structure; }

@@ -155,6 +155,32 @@ class RecedingRun {
     return x0;
   }
 
+  // The previous step's multipliers shifted by one station onto `problem` (the
+  // last station's repeated), as the previous plan is; null without a previous solve.
+  const Duals* shifted_duals(const PlanningProblem& problem) {
+    if (!rh_.warm_start || previous_.multipliers.size() == 0) return nullptr;
+    const int stride = problem.num_variables() / problem.stations();
+    const int old_stations = previous_stations_, new_stations = problem.stations();
+    const int states = stride - 2;
+    shifted_.lower = Eigen::VectorXd::Zero(problem.num_variables());
+    shifted_.upper = Eigen::VectorXd::Zero(problem.num_variables());
+    for (int k = 0; k < new_stations; ++k) {
+      const int from = std::min(k + 1, old_stations - 1);
+      shifted_.lower.segment(k * stride, stride) = previous_.bound_lower.segment(from * stride, stride);
+      shifted_.upper.segment(k * stride, stride) = previous_.bound_upper.segment(from * stride, stride);
+    }
+    shifted_.constraints = Eigen::VectorXd::Zero(problem.num_constraints());
+    if (states > 0)
+      for (int k = 0; k + 1 < new_stations; ++k) {
+        const int from = std::min(k + 1, old_stations - 2);
+        shifted_.constraints.segment(k * states, states) = previous_.multipliers.segment(from * states, states);
+      }
+    const int end_row = states * (new_stations - 1), old_end_row = states * (old_stations - 1);
+    if (problem.num_constraints() > end_row && previous_.multipliers.size() > old_end_row)
+      shifted_.constraints(end_row) = previous_.multipliers(old_end_row);
+    return &shifted_;
+  }
+
   // Solves the step from the current state; on success its solution becomes the
   // pending plan, on failure the previous pending plan is kept (a fallback).
   void solve_step(int step) {
@@ -163,12 +189,15 @@ class RecedingRun {
     SolverOptions so = rh_.step_solver;
     const auto& inject = hooks_.inject_failures;
     if (std::find(inject.begin(), inject.end(), step) != inject.end()) so.max_iterations = 1;
-    const SolveResult result = solver_.solve(problem, start_point(problem, s), so);
+    const SolveResult result = solver_.solve(problem, start_point(problem, s), so, shifted_duals(problem));
+    if (result.details.solver.find('>') != std::string::npos) ++report_.solver_fallbacks;
     step_ms_.push_back(result.solve_time_s * 1000.0);
     report_.iterations_total += result.iterations;
     last_iterations_ = result.iterations;
     last_status_ = result.details.status;
     if (result.usable()) {
+      previous_ = result;
+      previous_stations_ = problem.stations();
       pending_.clear();
       for (int k = 1; k < problem.stations(); ++k)
         pending_.push_back({s[static_cast<std::size_t>(k)], result.x(problem.y_index(k)), result.x(problem.v_index(k))});
@@ -264,6 +293,9 @@ class RecedingRun {
   HorizonStart state_;
   std::vector<double> executed_s_, executed_offset_, executed_speed_;
   std::vector<Waypoint> pending_;  // the unexecuted part of the last successful plan
+  SolveResult previous_;           // the last successful step's solution (its multipliers start the next)
+  int previous_stations_ = 0;
+  Duals shifted_;
   RecedingReport report_;
   std::vector<double> step_ms_;
   int last_iterations_ = 0;

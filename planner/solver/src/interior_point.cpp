@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
 #include <numeric>
@@ -32,6 +33,8 @@ constexpr double kDualInfeasibility = 1.0, kConstraintViolation = 1e-4, kComplem
 // Start point: cold starts as Ipopt's defaults; warm starts begin near a solution.
 constexpr double kColdMu = 0.1, kColdPush = 1e-2;
 constexpr double kWarmMu = 1e-4, kWarmDualMu = 1e-7, kWarmPush = 1e-6;
+// Iterative refinement of each KKT solve (each step costs a multiply and a solve).
+constexpr int kRefinementSteps = 0;
 // Inertia correction (Ipopt's perturbation scheme).
 constexpr double kFirstDelta = 1e-4, kMinDelta = 1e-20, kMaxDelta = 1e40;
 constexpr double kDeltaConstraints = 1e-8;  // times mu^(1/4), when the Jacobian looks rank deficient
@@ -84,7 +87,8 @@ struct InteriorPointWorkspace {
   static bool same(const MatrixEntry& a, const MatrixEntry& b) { return a.row == b.row && a.col == b.col; }
 
   void build(const Nlp& nlp, std::vector<char> k);
-  int bandwidth_for(const std::vector<double>& row_keys, std::vector<int>& primal_pos, std::vector<int>& row_pos) const;
+  int bandwidth_for(const std::vector<double>& variable_keys, const std::vector<double>& row_keys,
+                    std::vector<int>& primal_pos, std::vector<int>& row_pos) const;
 };
 }  // namespace internal
 using internal::InteriorPointWorkspace;
@@ -108,10 +112,10 @@ std::vector<char> shape_kind(const Eigen::VectorXd& xl, const Eigen::VectorXd& x
 }
 }  // namespace
 
-// Orders primal unknowns by index and puts each row (and its slack just before it)
-// at `row_keys[r]` among them; returns the half-bandwidth of the KKT matrix.
-int InteriorPointWorkspace::bandwidth_for(const std::vector<double>& row_keys, std::vector<int>& primal_pos,
-                                                  std::vector<int>& row_pos) const {
+// Orders the free variables by `variable_keys[j]` (j: primal index) and puts each row
+// (and its slack just before it) at `row_keys[r]` among them; returns the KKT matrix's half-bandwidth.
+int InteriorPointWorkspace::bandwidth_for(const std::vector<double>& variable_keys, const std::vector<double>& row_keys,
+                                          std::vector<int>& primal_pos, std::vector<int>& row_pos) const {
   struct Item {
     double key;
     int order, id;  // id >= 0: primal; id < 0: row -1 - id
@@ -119,7 +123,7 @@ int InteriorPointWorkspace::bandwidth_for(const std::vector<double>& row_keys, s
   std::vector<Item> items;
   items.reserve(static_cast<std::size_t>(np + m));
   for (int j = 0; j < np; ++j)
-    if (variable_of_primal[static_cast<std::size_t>(j)] >= 0) items.push_back({static_cast<double>(j), 0, j});
+    if (variable_of_primal[static_cast<std::size_t>(j)] >= 0) items.push_back({variable_keys[static_cast<std::size_t>(j)], 0, j});
   for (int r = 0; r < m; ++r) {
     const double key = row_keys[static_cast<std::size_t>(r)];
     if (const int s = slack_of_row[static_cast<std::size_t>(r)]; s >= 0) items.push_back({key, 1, s});
@@ -171,26 +175,42 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
     }
   np = static_cast<int>(variable_of_primal.size());
 
-  // Two candidate places for each row among the primal unknowns: after its last
-  // free variable, or at the middle of its free variables; the narrower band wins.
-  std::vector<double> first(M, -1.0), last(M, -1.0);
+  // Candidate orders, the narrowest band wins: variables by index with each row
+  // after its last free variable or at the middle of them; and, where the NLP
+  // gives stages, stage by stage with each stage's rows (those whose last
+  // variable is in it) first and its variables in reverse index order.
+  std::vector<double> first(M, -1.0), last(M, -1.0), last_stage(M, -1.0);
+  const std::vector<int> stages = nlp.variable_stages();
+  const bool staged = stages.size() == N;
   for (const MatrixEntry& e : jacobian)
     if (const int j = primal_of_variable[static_cast<std::size_t>(e.col)]; j >= 0) {
       auto& f = first[static_cast<std::size_t>(e.row)];
       f = f < 0.0 ? j : std::min(f, static_cast<double>(j));
       last[static_cast<std::size_t>(e.row)] = std::max(last[static_cast<std::size_t>(e.row)], static_cast<double>(j));
+      if (staged) last_stage[static_cast<std::size_t>(e.row)] = std::max(last_stage[static_cast<std::size_t>(e.row)], static_cast<double>(stages[static_cast<std::size_t>(e.col)]));
     }
-  std::vector<double> after(M), middle(M);
+  std::vector<double> by_index(static_cast<std::size_t>(np)), by_stage(static_cast<std::size_t>(np));
+  for (int j = 0; j < np; ++j) {
+    by_index[static_cast<std::size_t>(j)] = j;
+    const int i = variable_of_primal[static_cast<std::size_t>(j)];
+    if (staged && i >= 0) by_stage[static_cast<std::size_t>(j)] = stages[static_cast<std::size_t>(i)] + 0.9 - 0.5 * j / (np + 1.0);
+  }
+  std::vector<double> after(M), middle(M), stage_first(M);
   for (std::size_t r = 0; r < M; ++r) {
     after[r] = last[r] + 0.5;
     middle[r] = std::floor(0.5 * (first[r] + last[r])) + 0.5;
+    stage_first[r] = last_stage[r] + 0.1;
   }
-  std::vector<int> pp_a, rp_a, pp_m, rp_m;
-  const int b_after = bandwidth_for(after, pp_a, rp_a), b_middle = bandwidth_for(middle, pp_m, rp_m);
-  const bool use_middle = b_middle < b_after;
-  position_of_primal = use_middle ? pp_m : pp_a;
-  position_of_row = use_middle ? rp_m : rp_a;
-  kkt.resize(np + m, use_middle ? b_middle : b_after);
+  int best = -1;
+  std::vector<int> pp, rp;
+  auto consider = [&](const std::vector<double>& vk, const std::vector<double>& rk) {
+    const int b = bandwidth_for(vk, rk, pp, rp);
+    if (best < 0 || b < best) best = b, position_of_primal = pp, position_of_row = rp;
+  };
+  consider(by_index, after);
+  consider(by_index, middle);
+  if (staged) consider(by_stage, stage_first);
+  kkt.resize(np + m, best);
 
   const int bw = kkt.half_bandwidth();
   auto band = [bw](int i, int j) { return i >= j ? (i - j) + j * (bw + 1) : (j - i) + i * (bw + 1); };
@@ -363,7 +383,7 @@ class Run {
     std::copy(w_.rhs.begin(), w_.rhs.end(), w_.solution.begin());
     w_.kkt.solve(w_.solution.data());
     const double scale = inf_norm(w_.rhs) + 1e-300;
-    for (int refine = 0; refine < 2; ++refine) {
+    for (int refine = 0; refine < kRefinementSteps; ++refine) {
       w_.kkt.multiply(w_.solution.data(), w_.kkt_residual.data());
       for (std::size_t i = 0; i < w_.rhs.size(); ++i) w_.kkt_residual[i] = w_.rhs[i] - w_.kkt_residual[i];
       if (inf_norm(w_.kkt_residual) <= 1e-12 * scale) break;

@@ -1,10 +1,13 @@
 #pragma once
 // Text names of the planner's enums (files and command line).
 #include "calmride/core/enum_names.hpp"
+#include "calmride/planner/options.hpp"
 #include "calmride/planner/problem.hpp"
 
 namespace calmride::planner {
 
 inline constexpr std::array<core::EnumName<Objective>, 2> objective_names{{{"ms", Objective::ms}, {"ma", Objective::ma}}};
+inline constexpr std::array<core::EnumName<SolverChoice>, 2> solver_choice_names{
+    {{"ipopt", SolverChoice::ipopt}, {"calmride", SolverChoice::calmride}}};
 
 }  // namespace calmride::planner

@@ -33,6 +33,9 @@ class Nlp {
   virtual void jacobian(double* values) = 0;
   // sigma * Hess f + sum_i lambda_i Hess g_i, in hessian_structure() order.
   virtual void hessian(double sigma, const double* lambda, double* values) = 0;
+  // Optional: the stage (e.g. station) of each variable, for solvers that order
+  // the KKT system stage by stage; empty if the problem has no such structure.
+  virtual std::vector<int> variable_stages() const { return {}; }
 };
 
 struct SolverOptions {

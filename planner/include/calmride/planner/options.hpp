@@ -18,8 +18,15 @@ struct EndConditions {
   bool align_heading = true;  // the last segment runs along the lane (its two end offsets equal)
 };
 
+// Which NLP solver plans: Ipopt (the reference) or calmride's own structured
+// interior-point solver (planner/solver), which falls back to Ipopt on a failed solve.
+enum class SolverChoice { ipopt, calmride };
+const char* to_string(SolverChoice choice);
+SolverChoice parse_solver_choice(const std::string& text, const std::string& source);  // else InputError
+
 struct PlannerOptions {
   Objective objective = Objective::ms;
+  SolverChoice solver_choice = SolverChoice::ipopt;  // "solver": {"name": ...}
   double weight = 1.0;                 // W on travel time
   ComfortSettings comfort;
   SolverOptions solver;
@@ -41,7 +48,7 @@ void visit_fields(Self& o, Visitor&& v) {
   v("end.align_heading", o.end.align_heading);
 }
 
-// Applies {"comfort": {...}, "solver": {...}, "target_time_tolerance": s, "end": {...}} onto
+// Applies {"comfort": {...}, "solver": {"name": "ipopt" | "calmride", ...}, "target_time_tolerance": s, "end": {...}} onto
 // `options`; unknown keys and bad values are InputErrors naming `source`.
 void apply_options_json(const nlohmann::json& document, const std::string& source, PlannerOptions& options);
 void validate(const PlannerOptions& options, const std::string& source);

@@ -32,8 +32,9 @@ struct SolverReport {
 struct RecedingReport {
   double preview_time = 0.0, sampling_time = 0.0;  // Tp, Ts, s
   int horizon = 0;                                 // Np
-  int steps = 0, fallbacks = 0;
+  int steps = 0, fallbacks = 0;    // fallbacks: steps that kept the previous plan
   std::vector<int> fallback_steps;
+  int solver_fallbacks = 0;        // steps calmride's solver handed to Ipopt (--solver calmride)
   bool warm_start = true;
   double step_ms_median = 0, step_ms_p90 = 0, step_ms_p99 = 0, step_ms_max = 0;  // solve time per step
   int iterations_total = 0;

@@ -58,6 +58,7 @@ class PlanningProblem final : public Nlp {
   void constraints(double* g) override;
   void jacobian(double* values) override;
   void hessian(double sigma, const double* lambda, double* values) override;
+  std::vector<int> variable_stages() const override;  // the station of each variable
 
   // Layout helpers.
   int stations() const { return stations_; }
