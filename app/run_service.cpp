@@ -141,14 +141,15 @@ std::vector<drives::TruthSample> truth_of(const tracking::SimLog& log) {
 std::string brief_report(const planner::Plan& plan, const output::RunDirectory& dir) {
   const planner::ComfortMetrics& m = plan.metrics;
   std::string s = "plan          " + plan.scenario + ", objective " + planner::to_string(plan.objective) + ", mode " + plan.mode + "\n" +
-                  "solver        " + plan.solver.status + ", " + std::to_string(plan.solver.iterations) + " iterations, " +
+                  "solver        " + (plan.solver.name.empty() ? "" : plan.solver.name + ": ") + plan.solver.status + ", " + std::to_string(plan.solver.iterations) + " iterations, " +
                   fixed(plan.solver.solve_time_s, 3) + " s over " + std::to_string(plan.solver.solves) + " solve(s)\n" +
                   "weight W      " + number_text(plan.weight) + "\n";
   if (plan.receding) {
     const planner::RecedingReport& r = *plan.receding;
     s += "receding      Tp " + number_text(r.preview_time) + " s, Ts " + number_text(r.sampling_time) + " s, Np " +
          std::to_string(r.horizon) + ": " + std::to_string(r.steps) + " steps, " + std::to_string(r.fallbacks) +
-         " fallbacks, step solve median " + fixed(r.step_ms_median, 2) + " ms, p99 " + fixed(r.step_ms_p99, 2) + " ms, max " +
+         " fallbacks" + (r.solver_fallbacks ? " (" + std::to_string(r.solver_fallbacks) + " steps solved by Ipopt)" : std::string()) +
+         ", step solve median " + fixed(r.step_ms_median, 2) + " ms, p99 " + fixed(r.step_ms_p99, 2) + " ms, max " +
          fixed(r.step_ms_max, 2) + " ms, real-time margin Ts/p99 " + fixed(r.realtime_margin(), 1) + "\n";
   }
   s += "travel time   " + fixed(m.travel_time, 2) + " s\n" +

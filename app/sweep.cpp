@@ -31,6 +31,7 @@ nlohmann::json RunSpec::to_json() const {
   if (weight) j["weight"] = *weight;
   if (target_time) j["target_time"] = *target_time;
   if (!controller.empty()) j["controller"] = controller, j["model"] = model;
+  if (!solver.empty()) j["solver"] = solver;
   return j;
 }
 
@@ -88,6 +89,7 @@ void check(const RunSpec& r, const JsonFields& f, const std::function<std::strin
   };
   parsed("objective", r.objective, [&] { planner::parse_objective(r.objective, f.source()); });
   if (r.mode != "integral" && r.mode != "rh") f.fail(key("mode"), r.mode, "expected integral or rh");
+  if (!r.solver.empty()) parsed("solver", r.solver, [&] { planner::parse_solver_choice(r.solver, f.source()); });
   if (!r.controller.empty()) {
     parsed("controller", r.controller, [&] { tracking::parse_controller(r.controller, f.source()); });
     parsed("model", r.model, [&] { vehicle::parse_model(r.model, f.source()); });
@@ -125,6 +127,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
       spec.controller = r.string("controller", "");
       spec.model = r.string("model", spec.controller.empty() ? "" : "tire");
       spec.vehicle = r.string("vehicle", spec.vehicle);
+      spec.solver = r.string("solver", "");
       if (const nlohmann::json* v = r.raw("vehicle_overrides")) spec.vehicle_overrides = *v;
       r.reject_unknown_keys();
       check(spec, r, [](const std::string& field) { return field; }, loaded);
@@ -137,6 +140,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
   const auto scenarios = strings(f, "scenarios", {"a12-exit"});
   const auto objectives = strings(f, "objectives", {"ms"}, {"ms", "ma"});
   const auto modes = strings(f, "modes", {"integral"}, {"integral", "rh"});
+  const std::string solver = f.string("solver", "");  // one solver for the whole grid
   std::vector<std::pair<double, double>> previews;
   if (const nlohmann::json* p = f.raw("preview")) {
     if (!p->is_array() || p->empty()) f.fail("preview", json_excerpt(*p), "expected [[tp, ts], ...]");
@@ -184,7 +188,8 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
                   else r.target_time = targets[k];
                   r.controller = controller, r.model = controller.empty() ? "" : model;
                   r.vehicle = vehicle, r.vehicle_overrides = overrides;
-                  check(r, f, [](const std::string& field) { return field == "weight" ? "weights" : field + "s"; }, loaded);
+                  r.solver = solver;
+                  check(r, f, [](const std::string& field) { return field == "weight" ? "weights" : field == "solver" ? field : field + "s"; }, loaded);
                   r.order = static_cast<int>(out.size());
                   out.push_back(r);
                 }
@@ -231,10 +236,12 @@ nlohmann::json execute_run(const RunSpec& run, const fs::path& plan_dir) {
     spec.weight = run.weight;
     spec.request.mode = run.mode, spec.request.preview_time = run.tp, spec.request.sampling_time = run.ts;
     spec.request.target_time = run.target_time;
+    if (!run.solver.empty()) spec.solver = planner::parse_solver_choice(run.solver, "run " + run.id());
     spec.source = "run " + run.id();  // also names the request
     const planner::Plan plan = app::plan(spec);
     const planner::ComfortMetrics& m = plan.metrics;
     result.update({{"status", plan.solver.success ? "ok" : "not_converged"}, {"solver_status", plan.solver.status},
+                   {"solver_name", plan.solver.name},
                    {"weight_found", plan.weight}, {"travel_time_s", m.travel_time}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma},
                    {"msdv", m.msdv}, {"msdv_iso_wf", m.msdv_iso_wf}, {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay},
                    {"peak_a", m.peak_a}, {"solve_time_s", plan.solver.solve_time_s},
@@ -245,7 +252,8 @@ nlohmann::json execute_run(const RunSpec& run, const fs::path& plan_dir) {
     }
     if (plan.receding) {
       result.update({{"step_ms_median", plan.receding->step_ms_median}, {"step_ms_p99", plan.receding->step_ms_p99},
-                     {"realtime_margin", plan.receding->realtime_margin()}, {"fallbacks", plan.receding->fallbacks}});
+                     {"realtime_margin", plan.receding->realtime_margin()}, {"fallbacks", plan.receding->fallbacks},
+                     {"solver_fallbacks", plan.receding->solver_fallbacks}});
       // The same motion on the integral problem's stations: D and T that compare with the integral planner's.
       const scenarios::Route route = app::route_of(plan, spec.source);
       const planner::Plan on = planner::on_route_stations(plan, route, app::planner_options(spec, route).comfort);
@@ -368,8 +376,8 @@ std::vector<nlohmann::json> read_results(const fs::path& dir) {
 void write_results_csv(const std::vector<nlohmann::json>& results, const fs::path& path) {
   const std::vector<std::string> columns = {
       "id", "scenario", "objective", "mode", "tp", "ts", "weight", "target_time", "controller", "model", "vehicle", "status",
-      "error", "solver_status", "weight_found", "travel_time_s", "d_ms", "d_ma", "msdv", "msdv_iso_wf", "peak_ax", "peak_ay",
-      "peak_a", "solve_time_s", "step_ms_median", "step_ms_p99", "realtime_margin", "fallbacks", "verdict", "reason",
+      "error", "solver", "solver_name", "solver_status", "weight_found", "travel_time_s", "d_ms", "d_ma", "msdv", "msdv_iso_wf", "peak_ax", "peak_ay",
+      "peak_a", "solve_time_s", "step_ms_median", "step_ms_p99", "realtime_margin", "fallbacks", "solver_fallbacks", "verdict", "reason",
       "rms_lat_error", "max_lat_error", "rms_speed_error", "achieved_d_ms", "achieved_d_ma", "max_friction_use",
       "msi_30_laps", "achieved_msi_30_laps", "travel_time_on_stations_s", "d_ms_on_stations", "d_ma_on_stations"};
   std::string text;

@@ -20,6 +20,7 @@ struct RunSpec {
   std::optional<double> weight, target_time;
   std::string controller, model;  // empty controller: plan only
   std::string vehicle = "nominal";
+  std::string solver;  // "ipopt" | "calmride"; empty: the planner options' (and not part of the id)
   nlohmann::json vehicle_overrides = nlohmann::json::object();  // VehicleParams fields
   int order = 0;  // position in the config's expansion: results.csv's row order (not part of the id)
 

@@ -2,9 +2,10 @@
 //   solver_compare integral [SCENARIO]   the integral problem, MS and MA at the
 //       weights of docs/RESULTS.md: solve time of each solver (best of 3), the
 //       ratio, and how far the plans differ.
-//   solver_compare receding [SCENARIO]   the 18 receding-horizon configurations
+//   solver_compare receding [SCENARIO] [TOL]   the 18 receding-horizon configurations
 //       (Tp 3, 4, 5 s x Ts 0.1, 0.2, 0.5 s x MS, MA) at fixed W: per-step median
-//       and p99 of each solver, the ratios, Ts/p99, fallbacks, and the plan differences.
+//       and p99 of each solver, the ratios, Ts/p99, fallbacks, and the plan differences;
+//       TOL (default the planner's 1e-6) sets both solvers' step tolerance.
 // Plan differences: objective (relative), travel time (ms), max |offset| and |speed| differences.
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/interior_point.hpp"
@@ -80,7 +81,8 @@ int main(int argc, char** argv) {
         PlannerOptions options;
         options.objective = o == 0 ? Objective::ms : Objective::ma;
         options.weight = weight[o];
-        const RecedingOptions rh = receding_options_from(tp, ts);
+        RecedingOptions rh = receding_options_from(tp, ts);
+        if (argc > 3) rh.step_solver.tolerance = std::atof(argv[3]);
         const Plan a = plan_receding(route, options, rh, ipopt);
         const Plan b = plan_receding(route, options, rh, own);
         const RecedingReport &ra = *a.receding, &rb = *b.receding;

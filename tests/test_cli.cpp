@@ -122,6 +122,31 @@ TEST(Cli, PlanWritesCsvAndSummaryDeterministically) {
   EXPECT_EQ(s["mode"], "integral");
 }
 
+TEST(Cli, SolverChoiceGivesThePlanOfIpoptAndIsRecorded) {
+  for (const std::string mode : {"integral", "rh"}) {
+    const fs::path a = scratch("solver_ipopt_" + mode), b = scratch("solver_own_" + mode), c = scratch("solver_opts_" + mode);
+    const std::string base = "-q plan --scenario s-bend --objective ms --weight 1.5 --mode " + mode + (mode == "rh" ? " --tp 3 --ts 0.2" : "");
+    const Result ref = run(base + " --out " + a.string());
+    ASSERT_EQ(ref.code, 0) << ref.out;
+    const Result own = run(base + " --solver calmride --out " + b.string());
+    ASSERT_EQ(own.code, 0) << own.out;
+    write(c / "opts.json", R"({"solver": {"name": "calmride"}})");
+    ASSERT_EQ(run(base + " --options " + (c / "opts.json").string() + " --out " + c.string()).code, 0);
+    const nlohmann::json sa = nlohmann::json::parse(slurp(a / "summary.json")), sb = nlohmann::json::parse(slurp(b / "summary.json"));
+    EXPECT_EQ(sa["solver"]["name"], "ipopt");
+    EXPECT_EQ(sb["solver"]["name"], "calmride") << mode;
+    EXPECT_EQ(slurp(b / "plan.csv"), slurp(c / "plan.csv"));  // the option and the flag are one setting
+    EXPECT_NEAR(sb["travel_time_s"].get<double>(), sa["travel_time_s"].get<double>(), 1e-3) << mode;
+    EXPECT_NEAR(sb["d_ms"].get<double>(), sa["d_ms"].get<double>(), 1e-4 * sa["d_ms"].get<double>()) << mode;
+    if (mode == "rh") {
+      EXPECT_EQ(sb["rh"]["solver_fallbacks"], 0);
+    }
+  }
+  const Result bad = run("-q plan --scenario s-bend --weight 1 --solver snopt --out " + scratch("solver_bad").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("--solver"), std::string::npos) << bad.out;
+}
+
 TEST(Cli, NonConvergedSolveExitsOneAndKeepsExistingFiles) {
   const fs::path dir = scratch("noconv");
   write(dir / "opts.json", R"({"solver": {"max_iterations": 1}})");

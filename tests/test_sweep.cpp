@@ -43,6 +43,13 @@ TEST(Sweep, CartesianExpansionAndIds) {
   const std::vector<RunSpec> listed = expand(json{{"runs", {{{"scenario", "s-bend"}, {"weight", 2.0}}, {{"mode", "rh"}, {"tp", 3}, {"ts", 0.5}, {"target_time", 70}}}}}, "list.json");
   ASSERT_EQ(listed.size(), 2u);
   EXPECT_EQ(listed[1].mode, "rh");
+  // A solver named for the grid or a run joins the id; none keeps the ids as they were.
+  json with_solver = config;
+  with_solver["solver"] = "calmride";
+  const std::vector<RunSpec> own = expand(with_solver, "study.json");
+  EXPECT_EQ(own.front().solver, "calmride");
+  EXPECT_NE(own.front().id(), runs.front().id());
+  EXPECT_EQ(expand(json{{"runs", {{{"weight", 2.0}, {"solver", "calmride"}}}}}, "list.json").front().solver, "calmride");
 }
 
 TEST(Sweep, BadConfigsAreInputErrors) {
@@ -51,6 +58,7 @@ TEST(Sweep, BadConfigsAreInputErrors) {
   EXPECT_THROW(expand(json{{"modes", {"rh"}}, {"weights", {1}}}, "c.json"), InputError);                       // rh without preview
   EXPECT_THROW(expand(json{{"weights", {1}}, {"objectvies", {"ms"}}}, "c.json"), InputError);                  // typo
   EXPECT_THROW(expand(json{{"weights", {1}}, {"objectives", {"mse"}}}, "c.json"), InputError);
+  EXPECT_THROW(expand(json{{"weights", {1}}, {"solver", "snopt"}}, "c.json"), InputError);
   EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", {{{"name", "x"}, {"mass", -3}}}}}}}, "c.json"), InputError);
   // No vehicles, or an object where the list belongs (were 0 runs, or an internal error).
   EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", json::array()}}}}, "c.json"), InputError);

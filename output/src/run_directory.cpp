@@ -102,7 +102,8 @@ nlohmann::json plan_summary(const Plan& plan) {
         {"iterations", plan.solver.iterations},
         {"solve_time_s", plan.solver.solve_time_s},
         {"objective", plan.solver.objective},
-        {"solves", plan.solver.solves}}},
+        {"solves", plan.solver.solves},
+        {"name", plan.solver.name}}},
   };
   j["target_time_s"] = plan.target_time ? nlohmann::json(*plan.target_time) : nlohmann::json(nullptr);
   if (plan.receding) {
@@ -113,6 +114,7 @@ nlohmann::json plan_summary(const Plan& plan) {
                {"steps", r.steps},
                {"fallbacks", r.fallbacks},
                {"fallback_steps", r.fallback_steps},
+               {"solver_fallbacks", r.solver_fallbacks},
                {"warm_start", r.warm_start},
                {"iterations_total", r.iterations_total},
                {"step_solve_ms", {{"median", r.step_ms_median}, {"p90", r.step_ms_p90}, {"p99", r.step_ms_p99}, {"max", r.step_ms_max}}},

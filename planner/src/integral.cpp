@@ -148,7 +148,8 @@ Attempt solve_at(PlanningProblem& problem, double log_weight, const Eigen::Vecto
 Plan finish(const scenarios::Route& route, PlanningProblem& problem, const Attempt& a, int solves, double total_time) {
   problem.set_weight(std::exp(a.log_weight));
   Plan plan = make_plan(route, problem, a.result.x);
-  plan.solver = {a.result.usable(), a.result.details.status, a.result.message, a.result.iterations, total_time, a.result.objective, solves};
+  plan.solver = {a.result.usable(), a.result.details.status, a.result.message, a.result.iterations, total_time, a.result.objective, solves,
+                 a.result.details.solver};
   return plan;
 }
 

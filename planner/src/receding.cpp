@@ -195,6 +195,7 @@ class RecedingRun {
     report_.iterations_total += result.iterations;
     last_iterations_ = result.iterations;
     last_status_ = result.details.status;
+    last_solver_ = result.details.solver;
     if (result.usable()) {
       previous_ = result;
       previous_stations_ = problem.stations();
@@ -280,6 +281,7 @@ class RecedingRun {
     plan.solver.objective = (options_.objective == Objective::ms ? plan.metrics.d_ms : plan.metrics.d_ma) +
                             options_.weight * plan.travel_time();
     plan.solver.solves = report_.steps;
+    plan.solver.name = last_solver_;
     plan.receding = report_;
     return plan;
   }
@@ -299,7 +301,7 @@ class RecedingRun {
   RecedingReport report_;
   std::vector<double> step_ms_;
   int last_iterations_ = 0;
-  std::string last_status_;
+  std::string last_status_, last_solver_;
 };
 
 }  // namespace

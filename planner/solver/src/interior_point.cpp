@@ -30,6 +30,8 @@ constexpr double kMinStep = 1e-14;          // shorter steps end the line search
 constexpr double kRho = 0.1;                // penalty: predicted decrease >= rho nu |c|_1
 // Unscaled acceptance limits (Ipopt's dual_inf_tol, constr_viol_tol, compl_inf_tol).
 constexpr double kDualInfeasibility = 1.0, kConstraintViolation = 1e-4, kComplementarity = 1e-4;
+// A line search that stalls (rounding) at an error this small ends "acceptable" (Ipopt's acceptable_tol).
+constexpr double kAcceptableTolerance = 1e-6;
 // Start point: cold starts as Ipopt's defaults; warm starts begin near a solution.
 constexpr double kColdMu = 0.1, kColdPush = 1e-2;
 constexpr double kWarmMu = 1e-4, kWarmDualMu = 1e-7, kWarmPush = 1e-6;
@@ -630,8 +632,10 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
       alpha *= 0.5;
     }
     if (!accepted) {
-      if (options_.print_level > 0) std::fprintf(stderr, "DEBUG merit %.12e slope %.3e nu %.3e c1 %.3e alpha_max %.3e gphi_dp %.3e curv %.3e\n", merit, slope, nu_, c1, alpha_max, gphi_dp, curvature);
       evaluate_values(w_.p, f, w_.c);  // the NLP back at the last iterate
+      if (e.scaled <= kAcceptableTolerance && e.primal <= kConstraintViolation)  // rounding, not a bad point
+        return finish(SolveStatus::acceptable, "Solved_To_Acceptable_Level",
+                      "no further progress below the acceptable tolerance", f, iteration);
       return finish(SolveStatus::failed, "Search_Direction_Becomes_Too_Small",
                     "the line search found no acceptable step (no restoration phase)", f, iteration);
     }

@@ -26,6 +26,7 @@ struct SolverReport {
   double solve_time_s = 0.0; // all solves that produced this plan
   double objective = 0.0;    // J = D + W T of the final solve
   int solves = 1;            // > 1 for a --target-time search
+  std::string name;          // the solver of the final solve: "ipopt", "calmride", "calmride>ipopt" (fell back)
 };
 
 // Receding-horizon statistics (mode "rh").
