@@ -6,6 +6,8 @@
 //       (Tp 3, 4, 5 s x Ts 0.1, 0.2, 0.5 s x MS, MA) at fixed W: per-step median
 //       and p99 of each solver, the ratios, Ts/p99, fallbacks, and the plan differences;
 //       TOL (default the planner's 1e-6) sets both solvers' step tolerance.
+//   solver_compare derivatives [SCENARIO]   one derivative pass (gradient, Jacobian,
+//       Lagrangian Hessian) of the first receding-horizon step at Np = 50, MS and MA: mean ms.
 // Plan differences: objective (relative), travel time (ms), max |offset| and |speed| differences.
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/interior_point.hpp"
@@ -13,6 +15,7 @@
 #include "calmride/planner/receding.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -49,6 +52,41 @@ int main(int argc, char** argv) {
   const IpoptSolver ipopt;
   const InteriorPointSolver own;
   const double weight[2] = {5.542, 10.317};  // MS 75 s and MA 69 s integral weights on a12-exit
+  if (argc > 1 && std::strcmp(argv[1], "derivatives") == 0) {
+    std::printf("| obj | Np | variables | values ms | derivatives ms |\n|---|---|---|---|---|\n");
+    for (int o = 0; o < 2; ++o) {
+      PlannerOptions options;
+      options.objective = o == 0 ? Objective::ms : Objective::ma;
+      options.weight = weight[o];
+      const RecedingOptions rh = receding_options_from(5.0, 0.1);
+      PlanningProblem problem(horizon_setup(route, route_start(route), options, rh));
+      const Eigen::VectorXd x = problem.initial_guess();
+      Eigen::VectorXd grad(problem.num_variables()), g(problem.num_constraints()), lambda = Eigen::VectorXd::Ones(problem.num_constraints());
+      std::vector<double> jac(problem.jacobian_structure().size()), hess(problem.hessian_structure().size());
+      constexpr int kPasses = 2000;
+      double sink = 0.0;
+      auto time = [&](auto&& pass) {
+        const auto start = std::chrono::steady_clock::now();
+        for (int rep = 0; rep < kPasses; ++rep) {
+          Eigen::VectorXd xr = x;
+          xr(problem.v_index(1)) += 1e-9 * rep;  // a new point each pass
+          problem.set_point(xr.data());
+          pass();
+        }
+        return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() / kPasses;
+      };
+      const double values = time([&] { sink += problem.objective(); problem.constraints(g.data()); });
+      const double derivs = time([&] {
+        problem.gradient(grad.data());
+        problem.jacobian(jac.data());
+        problem.hessian(1.0, lambda.data(), hess.data());
+        sink += hess[0];
+      });
+      std::printf("| %s | %d | %d | %.4f | %.4f |\n", to_string(options.objective), rh.horizon, problem.num_variables(), values, derivs);
+      if (sink == 0.123) std::printf(" ");
+    }
+    return 0;
+  }
   if (!receding) {
     std::printf("| obj | W | Ipopt s | calmride s | Ipopt / calmride | iterations (Ipopt, calmride) | objective rel diff | T diff ms | offset diff m | speed diff m/s |\n"
                 "|---|---|---|---|---|---|---|---|---|---|\n");

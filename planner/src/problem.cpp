@@ -26,8 +26,9 @@ struct PlanningProblem::Assembly {
   std::vector<double> x, z;  // the point; one segment's local variables (scratch)
   bool have_values = false, have_derivatives = false;
   std::vector<double> cost, next;                    // per segment: c_k, next states
-  std::vector<double> cost_grad, cost_hess;          // [k][i], [k][i][j]
-  std::vector<double> next_grad, next_hess;          // [k][r][i], [k][r][i][j]
+  std::vector<double> cost_grad, next_grad;          // [k][i], [k][r][i]
+  std::vector<internal::SegmentJets> jets;           // per segment, at the point
+  std::vector<double> block;                         // one segment's Lagrangian Hessian (scratch)
 
   int segments() const { return static_cast<int>(setup.centres.size()) - 1; }
   int terminal_state(int stations, int b, int c) const { return (2 + states) * (stations - 1) + 2 + 2 * b + c; }
@@ -150,9 +151,9 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
   a.cost.assign(segs, 0.0);
   a.next.assign(segs * Ss, 0.0);
   a.cost_grad.assign(segs * Ls, 0.0);
-  a.cost_hess.assign(segs * Ls * Ls, 0.0);
   a.next_grad.assign(segs * Ss * Ls, 0.0);
-  a.next_hess.assign(segs * Ss * Ls * Ls, 0.0);
+  a.jets.resize(segs);
+  a.block.assign(Ls * Ls, 0.0);
 }
 
 PlanningProblem::~PlanningProblem() = default;
@@ -261,8 +262,8 @@ void PlanningProblem::Assembly::evaluate_derivatives() {
   for (int k = 0; k < segments(); ++k) {
     const auto kk = static_cast<std::size_t>(k);
     gather(k, x.data(), z.data());
-    terms->derivatives(k, z.data(), {&cost[kk], &cost_grad[kk * L], &cost_hess[kk * L * L], next.data() + kk * S,
-                                     next_grad.data() + kk * S * L, next_hess.data() + kk * S * L * L});
+    jets[kk] = terms->jets(k, z.data());
+    terms->first_derivatives(z.data(), jets[kk], cost[kk], &cost_grad[kk * L], next.data() + kk * S, next_grad.data() + kk * S * L);
   }
   have_values = have_derivatives = true;
 }
@@ -333,15 +334,13 @@ void PlanningProblem::hessian(double sigma, const double* lambda, double* values
   a.evaluate_derivatives();
   std::fill(values, values + a.hessian_structure.size(), 0.0);
   const auto L = static_cast<std::size_t>(a.local), S = static_cast<std::size_t>(a.states);
-  for (std::size_t k = 0; k < static_cast<std::size_t>(a.segments()); ++k)
+  for (std::size_t k = 0; k < static_cast<std::size_t>(a.segments()); ++k) {
+    a.gather(static_cast<int>(k), a.x.data(), a.z.data());
+    a.terms->lagrangian_hessian(a.z.data(), a.jets[k], sigma, lambda + k * S, a.block.data());
     for (std::size_t i = 0; i < L; ++i)
-      for (std::size_t j = 0; j <= i; ++j) {
-        const int pos = a.hessian_position[(k * L + i) * L + j];
-        if (pos < 0) continue;
-        double h = sigma * a.cost_hess[(k * L + i) * L + j];
-        for (std::size_t r = 0; r < S; ++r) h -= lambda[k * S + r] * a.next_hess[((k * S + r) * L + i) * L + j];
-        values[pos] += h;
-      }
+      for (std::size_t j = 0; j <= i; ++j)
+        if (const int pos = a.hessian_position[(k * L + i) * L + j]; pos >= 0) values[pos] += a.block[i * L + j];
+  }
   const auto& blocks = a.terms->terminal_blocks();
   for (std::size_t b = 0; b < blocks.size(); ++b) {
     const Eigen::Matrix2d& q = blocks[b];

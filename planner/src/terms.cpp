@@ -1,13 +1,66 @@
 #include "internal/terms.hpp"
 
-#include "internal/jet.hpp"
+#include <Eigen/Core>
 
 #include <algorithm>
+#include <cmath>
 
 namespace calmride::planner::internal {
 namespace {
 
-// MA: every quantity as a Jet over the five kinematic variables.
+constexpr int K = kKinematicVariables;
+using J3 = Jet<3>;  // over [y_{k-1}, y_k, y_{k+1}]
+using J5 = Jet<K>;
+using Vec5 = Eigen::Matrix<double, K, 1>;
+using Mat5 = Eigen::Matrix<double, K, K>;
+
+// f(psi, L, v0, v1) as a Jet on z5, from f's partials fq and second partials F in
+// q = (psi, L, v0, v1), psi and L being Jets on the three offsets.
+J5 lift(const J3& psi, const J3& length, double f, const Eigen::Vector4d& fq, const Eigen::Matrix4d& F) {
+  Eigen::Matrix<double, 4, K> G = Eigen::Matrix<double, 4, K>::Zero();  // rows: d q / d z5
+  G.block<1, 3>(0, 0) = psi.g.transpose();
+  G.block<1, 3>(1, 0) = length.g.transpose();
+  G(2, 3) = 1.0, G(3, 4) = 1.0;
+  J5 r(f);
+  r.g.noalias() = G.transpose() * fq;
+  r.h.noalias() = G.transpose() * F * G;
+  r.h.topLeftCorner<3, 3>() += fq(0) * psi.h + fq(1) * length.h;
+  return r;
+}
+
+// Derivatives over p = [ax, ay, dt, states (S)]: a gradient and, for the
+// Lagrangian, a Hessian; moved onto z = [z5, states] through the segment's jets.
+template <int S>
+struct OverP {
+  static constexpr int P = 3 + S;
+  using Vec = Eigen::Matrix<double, P, 1>;
+  using Mat = Eigen::Matrix<double, P, P>;
+};
+
+template <int S>
+void gradient_on_z(const SegmentJets& j, const typename OverP<S>::Vec& gp, double* out) {
+  const Vec5 g5 = gp(0) * j.ax.g + gp(1) * j.ay.g + gp(2) * j.dt.g;
+  for (int i = 0; i < K; ++i) out[i] = g5(i);
+  for (int s = 0; s < S; ++s) out[K + s] = gp(3 + s);
+}
+
+template <int S>
+void hessian_on_z(const SegmentJets& j, const typename OverP<S>::Vec& gp, const typename OverP<S>::Mat& hp, double* out) {
+  constexpr int L = K + S;
+  Eigen::Matrix<double, 3, K> ja;  // rows: d a / d z5
+  ja.row(0) = j.ax.g.transpose(), ja.row(1) = j.ay.g.transpose(), ja.row(2) = j.dt.g.transpose();
+  const Mat5 h5 = gp(0) * j.ax.h + gp(1) * j.ay.h + gp(2) * j.dt.h + ja.transpose() * hp.template topLeftCorner<3, 3>() * ja;
+  Eigen::Map<Eigen::Matrix<double, L, L, Eigen::RowMajor>> h(out);
+  h.template topLeftCorner<K, K>() = h5;
+  if constexpr (S > 0) {
+    const Eigen::Matrix<double, K, S> cross = ja.transpose() * hp.template topRightCorner<3, S>();
+    h.template topRightCorner<K, S>() = cross;
+    h.template bottomLeftCorner<S, K>() = cross.transpose();
+    h.template bottomRightCorner<S, S>() = hp.template bottomRightCorner<S, S>();
+  }
+}
+
+// MA: c_k = (a_x^2 + a_y^2) dt + W dt, no states.
 class AccelerationTerms final : public SegmentTerms {
  public:
   using SegmentTerms::SegmentTerms;
@@ -15,29 +68,41 @@ class AccelerationTerms final : public SegmentTerms {
   void initial_states(double*) const override {}
   const std::vector<Eigen::Matrix2d>& terminal_blocks() const override { return no_terminal_; }
 
-  void values(int k, const double* z, double& cost, double*) const override { cost = term(k, z); }
-
-  void derivatives(int k, const double* z, const SegmentBlocks& out) const override {
-    using J = Jet<kKinematicVariables>;
-    J zj[kKinematicVariables];
-    for (int i = 0; i < kKinematicVariables; ++i) zj[i].v = z[i], zj[i].g(i) = 1.0;
-    const J cost = term(k, zj);
-    *out.cost = cost.v;
-    std::copy(cost.g.data(), cost.g.data() + kKinematicVariables, out.cost_gradient);
-    std::copy(cost.h.data(), cost.h.data() + kKinematicVariables * kKinematicVariables, out.cost_hessian);
+  void values(int k, const double* z, double& cost, double*) const override {
+    const auto s = kinematics(k, z);
+    cost = (s.ax * s.ax + s.ay * s.ay) * s.dt + setup_.weight * s.dt;
+  }
+  void first_derivatives(const double*, const SegmentJets& j, double& cost, double* cost_gradient, double*, double*) const override {
+    OverP<0>::Vec gp;
+    cost = value_and_gradient(j, gp);
+    gradient_on_z<0>(j, gp, cost_gradient);
+  }
+  void lagrangian_hessian(const double*, const SegmentJets& j, double sigma, const double*, double* out) const override {
+    OverP<0>::Vec gp;
+    value_and_gradient(j, gp);
+    const double ax = j.ax.v, ay = j.ay.v, dt = j.dt.v;
+    OverP<0>::Mat hp;
+    hp << 2 * dt, 0, 2 * ax, 0, 2 * dt, 2 * ay, 2 * ax, 2 * ay, 0;
+    hessian_on_z<0>(j, sigma * gp, sigma * hp, out);
   }
 
  private:
-  template <class T>
-  T term(int k, const T* z) const {
-    const auto s = kinematics(k, z);
-    return (s.ax * s.ax + s.ay * s.ay) * s.dt + setup_.weight * s.dt;
+  double value_and_gradient(const SegmentJets& j, OverP<0>::Vec& gp) const {
+    const double ax = j.ax.v, ay = j.ay.v, dt = j.dt.v;
+    gp << 2 * ax * dt, 2 * ay * dt, ax * ax + ay * ay + setup_.weight;
+    return (ax * ax + ay * ay) * dt + setup_.weight * dt;
   }
   std::vector<Eigen::Matrix2d> no_terminal_;
 };
 
-// MS: the filters are lifted into the problem as states [lon 0, lon 1, lat 0, lat 1].
+// MS: the filters are lifted into the problem as states [lon 0, lon 1, lat 0, lat 1];
+// c_k = (a_xw^2 + a_yw^2) dt + W dt with the filter outputs after the step.
 class FilteredAccelerationTerms final : public SegmentTerms {
+  static constexpr int kStates = 4;
+  using Vec = OverP<kStates>::Vec;
+  using Mat = OverP<kStates>::Mat;
+  static constexpr int kDt = 2;
+
  public:
   explicit FilteredAccelerationTerms(const ProblemSetup& setup)
       : SegmentTerms(setup),
@@ -61,70 +126,174 @@ class FilteredAccelerationTerms final : public SegmentTerms {
     cost = (next[0] * next[0] + next[2] * next[2]) * s.dt + setup_.weight * s.dt;
   }
 
-  // The kinematics (d, dpsi, a, dt) depend on the five kinematic variables only,
-  // and each filter update
-  //   next_i = sum_m (M_m(i,:) x + G_m(i) u) e_m - sum_m G_m(i) u,   e_m = exp(l_m dt)
-  // is linear in that axis's two states x. So the kinematics run as Jet<5>, and
-  // each next_i is assembled on the 9 local variables by hand: its z-block from a
-  // Jet<5>, its gradient in x_j from sum_m M_m(i,j) e_m, the z-x cross block from
-  // that sum's gradient, and a zero x-x block. Five times cheaper than a Jet<9>
-  // pass; tests/test_problem.cpp checks every entry against finite differences.
-  void derivatives(int k, const double* z, const SegmentBlocks& out) const override {
-    using J5 = Jet<kKinematicVariables>;
-    using J9 = Jet<kKinematicVariables + kStates>;
-    auto embed = [](const J5& a) {
-      J9 r(a.v);
-      r.g.head<5>() = a.g;
-      r.h.topLeftCorner<5, 5>() = a.h;
-      return r;
-    };
-    J5 zj[kKinematicVariables];
-    for (int i = 0; i < kKinematicVariables; ++i) zj[i].v = z[i], zj[i].g(i) = 1.0;
-    const auto s = kinematics(k, zj);
-
-    J9 next[kStates];
-    for (int axis = 0; axis < 2; ++axis) {
-      const BandPassFilter& f = filters_[axis];
-      const J5& u = axis == 0 ? s.ax : s.ay;
-      const double x0 = z[5 + 2 * axis], x1 = z[6 + 2 * axis];
-      const J5 e[2] = {exp(f.eigenvalue(0) * s.dt), exp(f.eigenvalue(1) * s.dt)};
-      for (int i = 0; i < 2; ++i) {
-        J5 value(0.0);
-        for (int m = 0; m < 2; ++m) {
-          const double c = f.mode(m)(i, 0) * x0 + f.mode(m)(i, 1) * x1;
-          value = value + c * e[m] + f.input_mode(m)(i) * ((e[m] - 1.0) * u);
-        }
-        J9& r = next[2 * axis + i];
-        r = embed(value);
-        for (int j = 0; j < 2; ++j) {
-          const J5 d = f.mode(0)(i, j) * e[0] + f.mode(1)(i, j) * e[1];  // d next_i / d x_j
-          const int col = 5 + 2 * axis + j;
-          r.g(col) = d.v;
-          r.h.block<5, 1>(0, col) = d.g;
-          r.h.block<1, 5>(col, 0) = d.g.transpose();
-        }
-      }
-    }
-    const J9 dt = embed(s.dt);
-    const J9 cost = (next[0] * next[0] + next[2] * next[2]) * dt + setup_.weight * dt;
-    constexpr int L = kKinematicVariables + kStates;
-    *out.cost = cost.v;
-    std::copy(cost.g.data(), cost.g.data() + L, out.cost_gradient);
-    std::copy(cost.h.data(), cost.h.data() + L * L, out.cost_hessian);
+  void first_derivatives(const double* z, const SegmentJets& j, double& cost, double* cost_gradient, double* next,
+                         double* next_gradient) const override {
+    Rows rows;
+    filter_rows(z, j, rows);
     for (int r = 0; r < kStates; ++r) {
-      out.next[r] = next[r].v;
-      std::copy(next[r].g.data(), next[r].g.data() + L, out.next_gradient + r * L);
-      std::copy(next[r].h.data(), next[r].h.data() + L * L, out.next_hessian + r * L * L);
+      next[r] = rows.value[r];
+      gradient_on_z<kStates>(j, rows.gradient[r], next_gradient + r * (K + kStates));
     }
+    Vec gc;
+    cost = cost_value_and_gradient(j, rows, gc);
+    gradient_on_z<kStates>(j, gc, cost_gradient);
+  }
+
+  // Over p: sigma Hess c - sum_r lambda_r Hess N_r, with
+  //   Hess c = sum_axis 2 dt (dN dN^T + N Hess N) + 2 N (dN e_dt^T + e_dt dN^T)   (N: the axis's output row).
+  void lagrangian_hessian(const double* z, const SegmentJets& j, double sigma, const double* lambda, double* out) const override {
+    Rows rows;
+    filter_rows(z, j, rows);
+    Vec gc;
+    cost_value_and_gradient(j, rows, gc);
+    const double dt = j.dt.v;
+    Vec gp = sigma * gc;
+    Mat hp = Mat::Zero();
+    for (int r = 0; r < kStates; ++r) {
+      gp -= lambda[r] * rows.gradient[r];
+      hp -= lambda[r] * rows.hessian[r];
+    }
+    for (int axis = 0; axis < 2; ++axis) {
+      const int r = 2 * axis;  // the output component
+      const double n = rows.value[r];
+      const Vec& dn = rows.gradient[r];
+      Mat hc = 2.0 * dt * (dn * dn.transpose() + n * rows.hessian[r]);
+      hc.col(kDt) += 2.0 * n * dn;
+      hc.row(kDt) += 2.0 * n * dn.transpose();
+      hp += sigma * hc;
+    }
+    hessian_on_z<kStates>(j, gp, hp, out);
   }
 
  private:
-  static constexpr int kStates = 4;
+  // The four filter rows N_r (r = 2 axis + i) on p, with gradients and (sparse) Hessians:
+  //   N_i = sum_m (c_m + G_m(i) u) e_m - u sum_m G_m(i),  c_m = M_m(i, :) x,  e_m = exp(l_m dt),
+  // linear in x and u, so only the (u, dt), (dt, dt) and (x_j, dt) second derivatives are non-zero.
+  struct Rows {
+    double value[kStates];
+    Vec gradient[kStates];
+    Mat hessian[kStates];
+  };
+  void filter_rows(const double* z, const SegmentJets& j, Rows& rows) const {
+    const double dt = j.dt.v;
+    for (int axis = 0; axis < 2; ++axis) {
+      const BandPassFilter& f = filters_[axis];
+      const double u = axis == 0 ? j.ax.v : j.ay.v;
+      const double* x = z + K + 2 * axis;
+      const double lm[2] = {f.eigenvalue(0), f.eigenvalue(1)};
+      const double e[2] = {std::exp(lm[0] * dt), std::exp(lm[1] * dt)};
+      for (int i = 0; i < 2; ++i) {
+        const int r = 2 * axis + i, xi = 3 + 2 * axis;
+        double value = 0.0, d_u = 0.0, d_dt = 0.0, d_u_dt = 0.0, d_dt_dt = 0.0, d_x[2] = {0, 0}, d_x_dt[2] = {0, 0};
+        for (int m = 0; m < 2; ++m) {
+          const double g = f.input_mode(m)(i);
+          const double a = f.mode(m)(i, 0) * x[0] + f.mode(m)(i, 1) * x[1] + g * u;
+          value += a * e[m] - g * u;
+          d_u += g * (e[m] - 1.0);
+          d_dt += a * lm[m] * e[m];
+          d_u_dt += g * lm[m] * e[m];
+          d_dt_dt += a * lm[m] * lm[m] * e[m];
+          for (int c = 0; c < 2; ++c) {
+            d_x[c] += f.mode(m)(i, c) * e[m];
+            d_x_dt[c] += f.mode(m)(i, c) * lm[m] * e[m];
+          }
+        }
+        rows.value[r] = value;
+        Vec& g = rows.gradient[r];
+        g.setZero();
+        g(axis) = d_u, g(kDt) = d_dt, g(xi) = d_x[0], g(xi + 1) = d_x[1];
+        Mat& h = rows.hessian[r];
+        h.setZero();
+        h(axis, kDt) = h(kDt, axis) = d_u_dt;
+        h(kDt, kDt) = d_dt_dt;
+        for (int c = 0; c < 2; ++c) h(xi + c, kDt) = h(kDt, xi + c) = d_x_dt[c];
+      }
+    }
+  }
+  double cost_value_and_gradient(const SegmentJets& j, const Rows& rows, Vec& gc) const {
+    const double dt = j.dt.v, n0 = rows.value[0], n2 = rows.value[2];
+    gc = 2.0 * dt * (n0 * rows.gradient[0] + n2 * rows.gradient[2]);
+    gc(kDt) += n0 * n0 + n2 * n2 + setup_.weight;
+    return (n0 * n0 + n2 * n2) * dt + setup_.weight * dt;
+  }
+
   BandPassFilter filters_[2];
   std::vector<Eigen::Matrix2d> terminal_;
 };
 
 }  // namespace
+
+SegmentKinematics<double> SegmentTerms::kinematics(int k, const double* z) const {
+  const auto kk = static_cast<std::size_t>(k);
+  auto point = [&](std::size_t station, double y, double out[2]) {
+    out[0] = setup_.centres[station].x() + y * setup_.normals[station].x();
+    out[1] = setup_.centres[station].y() + y * setup_.normals[station].y();
+  };
+  double p_prev[2], p0[2], p1[2];
+  if (k == 0) {
+    p_prev[0] = setup_.previous_point.x(), p_prev[1] = setup_.previous_point.y();
+  } else {
+    point(kk - 1, z[0], p_prev);
+  }
+  point(kk, z[1], p0);
+  point(kk + 1, z[2], p1);
+  return segment_kinematics(p_prev, p0, p1, z[3], z[4]);
+}
+
+// Two layers: the heading change psi and the length L as Jets on the three offsets,
+// then a_x, a_y, dt as closed-form functions of q = (psi, L, v0, v1):
+//   a_x = (v1^2 - v0^2) / (2 L),  a_y = s^2 psi / L with s = (v0 + v1) / 2,  dt = 2 L / (v0 + v1)
+// (the same as segment_kinematics; tests/test_problem.cpp checks all against finite differences).
+SegmentJets SegmentTerms::jets(int k, const double* z) const {
+  const auto kk = static_cast<std::size_t>(k);
+  auto point = [&](std::size_t station, const J3& y, J3 out[2]) {
+    out[0] = y * setup_.normals[station].x() + setup_.centres[station].x();
+    out[1] = y * setup_.normals[station].y() + setup_.centres[station].y();
+  };
+  J3 p_prev[2], p0[2], p1[2];
+  if (k == 0) {
+    p_prev[0] = J3(setup_.previous_point.x()), p_prev[1] = J3(setup_.previous_point.y());
+  } else {
+    point(kk - 1, J3::variable(z[0], 0), p_prev);
+  }
+  point(kk, J3::variable(z[1], 1), p0);
+  point(kk + 1, J3::variable(z[2], 2), p1);
+  const J3 hpx = p0[0] - p_prev[0], hpy = p0[1] - p_prev[1], hx = p1[0] - p0[0], hy = p1[1] - p0[1];
+  const J3 length = sqrt(hx * hx + hy * hy);
+  const J3 psi = atan2(hpx * hy - hpy * hx, hpx * hx + hpy * hy);
+
+  const double p = psi.v, L = length.v, v0 = z[3], v1 = z[4], s = 0.5 * (v0 + v1), S = v0 + v1;
+  SegmentJets j;
+  {  // a_x
+    const double d = v1 * v1 - v0 * v0;
+    Eigen::Matrix4d F = Eigen::Matrix4d::Zero();
+    F(1, 1) = d / (L * L * L);
+    F(1, 2) = F(2, 1) = v0 / (L * L);
+    F(1, 3) = F(3, 1) = -v1 / (L * L);
+    F(2, 2) = -1.0 / L;
+    F(3, 3) = 1.0 / L;
+    j.ax = lift(psi, length, d / (2.0 * L), Eigen::Vector4d(0.0, -d / (2.0 * L * L), -v0 / L, v1 / L), F);
+  }
+  {  // a_y
+    Eigen::Matrix4d F;
+    const double vv = p / (2.0 * L), pl = -s * s / (L * L), pv = s / L, ll = 2.0 * s * s * p / (L * L * L), lv = -s * p / (L * L);
+    F << 0, pl, pv, pv,  //
+        pl, ll, lv, lv,  //
+        pv, lv, vv, vv,  //
+        pv, lv, vv, vv;
+    j.ay = lift(psi, length, s * s * p / L, Eigen::Vector4d(s * s / L, -s * s * p / (L * L), s * p / L, s * p / L), F);
+  }
+  {  // dt
+    Eigen::Matrix4d F;
+    const double lv = -2.0 / (S * S), vv = 4.0 * L / (S * S * S);
+    F << 0, 0, 0, 0,  //
+        0, 0, lv, lv,  //
+        0, lv, vv, vv,  //
+        0, lv, vv, vv;
+    j.dt = lift(psi, length, 2.0 * L / S, Eigen::Vector4d(0.0, 2.0 / S, -2.0 * L / (S * S), -2.0 * L / (S * S)), F);
+  }
+  return j;
+}
 
 std::unique_ptr<SegmentTerms> make_terms(const ProblemSetup& setup) {
   if (setup.objective == Objective::ms) return std::make_unique<FilteredAccelerationTerms>(setup);

@@ -8,6 +8,7 @@
 // fixed sparsity pattern and knows nothing of either objective.
 #include "calmride/planner/problem.hpp"
 
+#include "internal/jet.hpp"
 #include "internal/segment.hpp"
 
 #include <Eigen/Core>
@@ -19,14 +20,10 @@ namespace calmride::planner::internal {
 
 constexpr int kKinematicVariables = 5;  // y_{k-1}, y_k, y_{k+1}, v_k, v_{k+1}
 
-// Where one segment's derivatives go (sizes L, L*L, states*L, states*L*L; row-major).
-struct SegmentBlocks {
-  double* cost;
-  double* cost_gradient;
-  double* cost_hessian;
-  double* next;
-  double* next_gradient;
-  double* next_hessian;
+// A segment's accelerations and duration with exact first and second
+// derivatives over its five kinematic variables z5 = [y_{k-1}, y_k, y_{k+1}, v_k, v_{k+1}].
+struct SegmentJets {
+  Jet<kKinematicVariables> ax, ay, dt;
 };
 
 class SegmentTerms {
@@ -41,30 +38,21 @@ class SegmentTerms {
   // Fixed filter states at station 0 (states() values).
   virtual void initial_states(double* out) const = 0;
   virtual void values(int k, const double* z, double& cost, double* next) const = 0;
-  virtual void derivatives(int k, const double* z, const SegmentBlocks& out) const = 0;
+  // Segment k's jets. Computed once per point: both derivative passes take them.
+  SegmentJets jets(int k, const double* z) const;
+  // c_k and next_r with their gradients on z (sizes L and states() x L, row-major).
+  virtual void first_derivatives(const double* z, const SegmentJets& j, double& cost, double* cost_gradient, double* next,
+                                 double* next_gradient) const = 0;
+  // The segment's block of the Lagrangian's Hessian, sigma Hess c_k - sum_r lambda_r Hess next_r
+  // (the rows are x_{k+1,r} - next_r), on z: L x L, row-major, both triangles.
+  virtual void lagrangian_hessian(const double* z, const SegmentJets& j, double sigma, const double* lambda,
+                                  double* out) const = 0;
   // Terminal cost sum_b s_b^T Q_b s_b on the last station's states, s_b = states (2b, 2b+1).
   virtual const std::vector<Eigen::Matrix2d>& terminal_blocks() const = 0;
 
  protected:
-  // Segment k's kinematics from its local z (double or Jet).
-  template <class T>
-  SegmentKinematics<T> kinematics(int k, const T* z) const {
-    const auto kk = static_cast<std::size_t>(k);
-    auto point = [&](std::size_t station, const T& y, T out[2]) {
-      out[0] = setup_.centres[station].x() + y * setup_.normals[station].x();
-      out[1] = setup_.centres[station].y() + y * setup_.normals[station].y();
-    };
-    T p_prev[2], p0[2], p1[2];
-    if (k == 0) {
-      p_prev[0] = T(setup_.previous_point.x());
-      p_prev[1] = T(setup_.previous_point.y());
-    } else {
-      point(kk - 1, z[0], p_prev);
-    }
-    point(kk, z[1], p0);
-    point(kk + 1, z[2], p1);
-    return segment_kinematics(p_prev, p0, p1, z[3], z[4]);
-  }
+  // Segment k's kinematics from its local z (double, for values).
+  SegmentKinematics<double> kinematics(int k, const double* z) const;
 
   const ProblemSetup& setup_;  // owned by the problem; read at every evaluation (weight may change)
 };
