@@ -154,10 +154,43 @@ TEST(BandedLdlt, SolvesAndCountsInertiaLikeDenseAlgebra) {
         f.solve(x);
         EXPECT_LT((a * x - rhs).norm(), 1e-10 * (1.0 + rhs.norm())) << n << " " << b;
         EXPECT_LT((x - a.fullPivLu().solve(rhs)).norm(), 1e-9 * (1.0 + x.norm()));
-        Eigen::VectorXd y(n);
-        f.multiply(x.data(), y.data());
-        EXPECT_LT((y - rhs).norm(), 1e-10 * (1.0 + rhs.norm()));
       }
+}
+
+TEST(BandedLdlt, TwoByTwoPivotsFactorWhatOneByOnePivotsCannot) {
+  // A chain of stages [x, c, w]: state x with no curvature of its own (h_xx = 0)
+  // defined by row c (coefficient 1 on x), and a variable w coupled to both. The
+  // 1x1 pivot on x is zero; the pair (x, c) is the block [0 1; 1 0].
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int stages : {1, 4, 25}) {
+    const int n = 3 * stages;
+    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+    std::vector<char> pairs(static_cast<std::size_t>(n), 0);
+    for (int k = 0; k < stages; ++k) {
+      const int x = 3 * k, c = x + 1, w = x + 2;
+      a(c, x) = a(x, c) = 1.0;
+      a(w, w) = 2.0 + u(rng);
+      a(w, c) = a(c, w) = u(rng);
+      if (k + 1 < stages) a(x + 3, w) = a(w, x + 3) = u(rng), a(x + 4, w) = a(w, x + 4) = u(rng);
+      pairs[static_cast<std::size_t>(x)] = 1;
+    }
+    BandedLdlt plain;
+    write_band(a, 2, plain);
+    EXPECT_GT(plain.factor().zero, 0);
+    BandedLdlt paired;
+    paired.resize(n, 2);
+    paired.set_pairs(pairs);
+    for (int j = 0; j < n; ++j)
+      for (int i = j; i < std::min(n, j + 3); ++i) paired.at(i, j) = a(i, j);
+    const Inertia in = paired.factor(), ref = dense_inertia(a);
+    EXPECT_EQ(in.zero, 0);
+    EXPECT_EQ(in.positive, ref.positive);
+    EXPECT_EQ(in.negative, ref.negative);
+    Eigen::VectorXd rhs = Eigen::VectorXd::LinSpaced(n, 1.0, -2.0), x = rhs;
+    paired.solve(x);
+    EXPECT_LT((a * x - rhs).norm(), 1e-10 * (1.0 + rhs.norm())) << stages;
+  }
 }
 
 TEST(BandedLdlt, KktInertiaNeedsCorrectionWhenTheHessianIsIndefiniteOnTheNullSpace) {

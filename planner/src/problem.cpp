@@ -166,6 +166,14 @@ std::vector<int> PlanningProblem::variable_stages() const {
   return stages;
 }
 
+std::vector<int> PlanningProblem::defined_variables() const {
+  std::vector<int> defines(static_cast<std::size_t>(num_constraints()), -1);
+  const int states = stride_ - 2;
+  for (int k = 0; k + 1 < stations_; ++k)
+    for (int r = 0; r < states; ++r) defines[static_cast<std::size_t>(states * k + r)] = stride_ * (k + 1) + 2 + r;
+  return defines;
+}
+
 const ProblemSetup& PlanningProblem::setup() const { return assembly_->setup; }
 const std::vector<MatrixEntry>& PlanningProblem::jacobian_structure() const { return assembly_->jacobian_structure; }
 const std::vector<MatrixEntry>& PlanningProblem::hessian_structure() const { return assembly_->hessian_structure; }

@@ -35,8 +35,6 @@ constexpr double kAcceptableTolerance = 1e-6;
 // Start point: cold starts as Ipopt's defaults; warm starts begin near a solution.
 constexpr double kColdMu = 0.1, kColdPush = 1e-2;
 constexpr double kWarmMu = 1e-4, kWarmDualMu = 1e-7, kWarmPush = 1e-6;
-// Iterative refinement of each KKT solve (each step costs a multiply and a solve).
-constexpr int kRefinementSteps = 0;
 // Inertia correction (Ipopt's perturbation scheme).
 constexpr double kFirstDelta = 1e-4, kMinDelta = 1e-20, kMaxDelta = 1e40;
 constexpr double kDeltaConstraints = 1e-8;  // times mu^(1/4), when the Jacobian looks rank deficient
@@ -79,7 +77,7 @@ struct InteriorPointWorkspace {
   std::vector<char> has_lo, has_hi;
   std::vector<double> grad, grad_p, jac_values, hess_values;
   std::vector<double> g, c, c_trial, lambda, dlambda, residual_d, jt_lambda;
-  std::vector<double> rhs, solution, kkt_residual, jd;
+  std::vector<double> rhs, solution, jd;
 
   bool matches(const Nlp& nlp, const std::vector<char>& k) const {
     return nlp.num_variables() == n && nlp.num_constraints() == m && k == kind &&
@@ -126,8 +124,16 @@ int InteriorPointWorkspace::bandwidth_for(const std::vector<double>& variable_ke
   items.reserve(static_cast<std::size_t>(np + m));
   for (int j = 0; j < np; ++j)
     if (variable_of_primal[static_cast<std::size_t>(j)] >= 0) items.push_back({variable_keys[static_cast<std::size_t>(j)], 0, j});
+  // A row pivoted before all of its variables would have a zero pivot: put such a
+  // row just after its earliest free variable.
+  std::vector<double> earliest(static_cast<std::size_t>(m), std::numeric_limits<double>::infinity());
+  for (const MatrixEntry& e : jacobian)
+    if (const int j = primal_of_variable[static_cast<std::size_t>(e.col)]; j >= 0)
+      earliest[static_cast<std::size_t>(e.row)] = std::min(earliest[static_cast<std::size_t>(e.row)], variable_keys[static_cast<std::size_t>(j)]);
   for (int r = 0; r < m; ++r) {
-    const double key = row_keys[static_cast<std::size_t>(r)];
+    double key = row_keys[static_cast<std::size_t>(r)];
+    if (std::isfinite(earliest[static_cast<std::size_t>(r)]) && key <= earliest[static_cast<std::size_t>(r)])
+      key = std::nextafter(earliest[static_cast<std::size_t>(r)], std::numeric_limits<double>::infinity());
     if (const int s = slack_of_row[static_cast<std::size_t>(r)]; s >= 0) items.push_back({key, 1, s});
     items.push_back({key, 2, -1 - r});
   }
@@ -177,10 +183,12 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
     }
   np = static_cast<int>(variable_of_primal.size());
 
-  // Candidate orders, the narrowest band wins: variables by index with each row
-  // after its last free variable or at the middle of them; and, where the NLP
-  // gives stages, stage by stage with each stage's rows (those whose last
-  // variable is in it) first and its variables in reverse index order.
+  // Candidate orders: variables by index with each row after its last free
+  // variable or at the middle of them (the narrower band of the two); and, where
+  // the NLP gives stages, stage by stage, each stage's variables in reverse index
+  // order, a row that defines a variable right after it (a 2x2 pivot), other rows
+  // first in the stage of their last variable. The staged order is taken when
+  // there is one: its 2x2 pivots [h 1; 1 0] never vanish, where a 1x1 row pivot can.
   std::vector<double> first(M, -1.0), last(M, -1.0), last_stage(M, -1.0);
   const std::vector<int> stages = nlp.variable_stages();
   const bool staged = stages.size() == N;
@@ -197,11 +205,15 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
     const int i = variable_of_primal[static_cast<std::size_t>(j)];
     if (staged && i >= 0) by_stage[static_cast<std::size_t>(j)] = stages[static_cast<std::size_t>(i)] + 0.9 - 0.5 * j / (np + 1.0);
   }
+  const std::vector<int> defines = nlp.defined_variables();
   std::vector<double> after(M), middle(M), stage_first(M);
   for (std::size_t r = 0; r < M; ++r) {
     after[r] = last[r] + 0.5;
     middle[r] = std::floor(0.5 * (first[r] + last[r])) + 0.5;
     stage_first[r] = last_stage[r] + 0.1;
+    if (staged && defines.size() == M && defines[r] >= 0)
+      if (const int j = primal_of_variable[static_cast<std::size_t>(defines[r])]; j >= 0)
+        stage_first[r] = std::nextafter(by_stage[static_cast<std::size_t>(j)], std::numeric_limits<double>::infinity());
   }
   int best = -1;
   std::vector<int> pp, rp;
@@ -209,13 +221,28 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
     const int b = bandwidth_for(vk, rk, pp, rp);
     if (best < 0 || b < best) best = b, position_of_primal = pp, position_of_row = rp;
   };
-  consider(by_index, after);
-  consider(by_index, middle);
-  if (staged) consider(by_stage, stage_first);
+  if (staged) {
+    consider(by_stage, stage_first);
+  } else {
+    consider(by_index, after);
+    consider(by_index, middle);
+  }
   kkt.resize(np + m, best);
+  std::vector<char> pairs(static_cast<std::size_t>(np + m), 0);
+  bool paired = false;
+  if (defines.size() == M)
+    for (int r = 0; r < m; ++r)
+      if (const int i = defines[static_cast<std::size_t>(r)]; i >= 0)
+        if (const int j = primal_of_variable[static_cast<std::size_t>(i)]; j >= 0) {
+          const int pv = position_of_primal[static_cast<std::size_t>(j)];
+          if (position_of_row[static_cast<std::size_t>(r)] == pv + 1 && !pairs[static_cast<std::size_t>(pv)] &&
+              (pv == 0 || !pairs[static_cast<std::size_t>(pv - 1)]))
+            pairs[static_cast<std::size_t>(pv)] = 1, paired = true;
+        }
+  if (paired) kkt.set_pairs(pairs);
 
-  const int bw = kkt.half_bandwidth();
-  auto band = [bw](int i, int j) { return i >= j ? (i - j) + j * (bw + 1) : (j - i) + i * (bw + 1); };
+  const int stride = kkt.storage_rows();
+  auto band = [stride](int i, int j) { return i >= j ? (i - j) + j * stride : (j - i) + i * stride; };
   jacobian_band.assign(jacobian.size(), -1);
   for (std::size_t e = 0; e < jacobian.size(); ++e)
     if (const int j = primal_of_variable[static_cast<std::size_t>(jacobian[e].col)]; j >= 0)
@@ -243,7 +270,7 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
   jac_values.assign(jacobian.size(), 0.0);
   hess_values.assign(hessian.size(), 0.0);
   for (auto* v : {&g, &c, &c_trial, &lambda, &dlambda, &jd}) v->assign(M, 0.0);
-  for (auto* v : {&rhs, &solution, &kkt_residual}) v->assign(K, 0.0);
+  for (auto* v : {&rhs, &solution}) v->assign(K, 0.0);
 }
 
 InteriorPointSolver::InteriorPointSolver() = default;
@@ -380,18 +407,10 @@ class Run {
     }
     return false;
   }
-  // Solves the factored KKT system for `rhs` into `solution`, with up to two refinement steps.
+  // Solves the factored KKT system for `rhs` into `solution`.
   void solve_kkt() {
     std::copy(w_.rhs.begin(), w_.rhs.end(), w_.solution.begin());
     w_.kkt.solve(w_.solution.data());
-    const double scale = inf_norm(w_.rhs) + 1e-300;
-    for (int refine = 0; refine < kRefinementSteps; ++refine) {
-      w_.kkt.multiply(w_.solution.data(), w_.kkt_residual.data());
-      for (std::size_t i = 0; i < w_.rhs.size(); ++i) w_.kkt_residual[i] = w_.rhs[i] - w_.kkt_residual[i];
-      if (inf_norm(w_.kkt_residual) <= 1e-12 * scale) break;
-      w_.kkt.solve(w_.kkt_residual.data());
-      for (std::size_t i = 0; i < w_.rhs.size(); ++i) w_.solution[i] += w_.kkt_residual[i];
-    }
   }
   // rhs = -[grad phi_mu + J^T lambda; c]; `c` may be a second-order-corrected residual.
   void set_rhs(const std::vector<double>& c) {

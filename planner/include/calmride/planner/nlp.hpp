@@ -36,6 +36,9 @@ class Nlp {
   // Optional: the stage (e.g. station) of each variable, for solvers that order
   // the KKT system stage by stage; empty if the problem has no such structure.
   virtual std::vector<int> variable_stages() const { return {}; }
+  // Optional: per constraint row, the variable it defines (a dynamics row
+  // x_i - f(other variables) = 0, coefficient 1 on x_i), or -1; empty if none.
+  virtual std::vector<int> defined_variables() const { return {}; }
 };
 
 struct SolverOptions {

@@ -59,6 +59,7 @@ class PlanningProblem final : public Nlp {
   void jacobian(double* values) override;
   void hessian(double sigma, const double* lambda, double* values) override;
   std::vector<int> variable_stages() const override;  // the station of each variable
+  std::vector<int> defined_variables() const override;  // dynamics row (k, r) defines state r at k + 1
 
   // Layout helpers.
   int stations() const { return stations_; }
