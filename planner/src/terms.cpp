@@ -16,15 +16,22 @@ using Mat5 = Eigen::Matrix<double, K, K>;
 
 // f(psi, L, v0, v1) as a Jet on z5, from f's partials fq and second partials F in
 // q = (psi, L, v0, v1), psi and L being Jets on the three offsets.
+// d q / d z5 is [grad psi, 0, 0; grad L, 0, 0; e_3; e_4], written out.
 J5 lift(const J3& psi, const J3& length, double f, const Eigen::Vector4d& fq, const Eigen::Matrix4d& F) {
-  Eigen::Matrix<double, 4, K> G = Eigen::Matrix<double, 4, K>::Zero();  // rows: d q / d z5
-  G.block<1, 3>(0, 0) = psi.g.transpose();
-  G.block<1, 3>(1, 0) = length.g.transpose();
-  G(2, 3) = 1.0, G(3, 4) = 1.0;
+  const Eigen::Vector3d& gp = psi.g;
+  const Eigen::Vector3d& gl = length.g;
   J5 r(f);
-  r.g.noalias() = G.transpose() * fq;
-  r.h.noalias() = G.transpose() * F * G;
-  r.h.topLeftCorner<3, 3>() += fq(0) * psi.h + fq(1) * length.h;
+  r.g.head<3>() = fq(0) * gp + fq(1) * gl;
+  r.g(3) = fq(2), r.g(4) = fq(3);
+  const Eigen::Matrix3d cross = gp * gl.transpose();
+  r.h.topLeftCorner<3, 3>() = F(0, 0) * gp * gp.transpose() + F(0, 1) * (cross + cross.transpose()) +
+                              F(1, 1) * gl * gl.transpose() + fq(0) * psi.h + fq(1) * length.h;
+  for (int c = 0; c < 2; ++c) {
+    const Eigen::Vector3d col = F(0, 2 + c) * gp + F(1, 2 + c) * gl;
+    r.h.block<3, 1>(0, 3 + c) = col;
+    r.h.block<1, 3>(3 + c, 0) = col.transpose();
+  }
+  r.h(3, 3) = F(2, 2), r.h(3, 4) = r.h(4, 3) = F(2, 3), r.h(4, 4) = F(3, 3);
   return r;
 }
 
@@ -151,16 +158,19 @@ class FilteredAccelerationTerms final : public SegmentTerms {
     Mat hp = Mat::Zero();
     for (int r = 0; r < kStates; ++r) {
       gp -= lambda[r] * rows.gradient[r];
-      hp -= lambda[r] * rows.hessian[r];
+      rows.add_hessian(r, -lambda[r], hp);
     }
     for (int axis = 0; axis < 2; ++axis) {
       const int r = 2 * axis;  // the output component
       const double n = rows.value[r];
       const Vec& dn = rows.gradient[r];
-      Mat hc = 2.0 * dt * (dn * dn.transpose() + n * rows.hessian[r]);
-      hc.col(kDt) += 2.0 * n * dn;
-      hc.row(kDt) += 2.0 * n * dn.transpose();
-      hp += sigma * hc;
+      // dn is non-zero at u, dt and the axis's two states only.
+      const int at[4] = {axis, kDt, 3 + 2 * axis, 4 + 2 * axis};
+      for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) hp(at[a], at[b]) += sigma * 2.0 * dt * dn(at[a]) * dn(at[b]);
+      rows.add_hessian(r, sigma * 2.0 * dt * n, hp);
+      hp.col(kDt) += sigma * 2.0 * n * dn;
+      hp.row(kDt) += sigma * 2.0 * n * dn.transpose();
     }
     hessian_on_z<kStates>(j, gp, hp, out);
   }
@@ -172,7 +182,15 @@ class FilteredAccelerationTerms final : public SegmentTerms {
   struct Rows {
     double value[kStates];
     Vec gradient[kStates];
-    Mat hessian[kStates];
+    // The non-zero second derivatives: (u, dt), (dt, dt), (x_c, dt) of the row's axis.
+    double u_dt[kStates], dt_dt[kStates], x_dt[kStates][2];
+    // Adds w Hess N_r to h (p coordinates).
+    void add_hessian(int r, double w, Mat& h) const {
+      const int axis = r / 2, xi = 3 + 2 * axis;
+      h(axis, kDt) += w * u_dt[r], h(kDt, axis) += w * u_dt[r];
+      h(kDt, kDt) += w * dt_dt[r];
+      for (int c = 0; c < 2; ++c) h(xi + c, kDt) += w * x_dt[r][c], h(kDt, xi + c) += w * x_dt[r][c];
+    }
   };
   void filter_rows(const double* z, const SegmentJets& j, Rows& rows) const {
     const double dt = j.dt.v;
@@ -202,11 +220,7 @@ class FilteredAccelerationTerms final : public SegmentTerms {
         Vec& g = rows.gradient[r];
         g.setZero();
         g(axis) = d_u, g(kDt) = d_dt, g(xi) = d_x[0], g(xi + 1) = d_x[1];
-        Mat& h = rows.hessian[r];
-        h.setZero();
-        h(axis, kDt) = h(kDt, axis) = d_u_dt;
-        h(kDt, kDt) = d_dt_dt;
-        for (int c = 0; c < 2; ++c) h(xi + c, kDt) = h(kDt, xi + c) = d_x_dt[c];
+        rows.u_dt[r] = d_u_dt, rows.dt_dt[r] = d_dt_dt, rows.x_dt[r][0] = d_x_dt[0], rows.x_dt[r][1] = d_x_dt[1];
       }
     }
   }
@@ -245,22 +259,34 @@ SegmentKinematics<double> SegmentTerms::kinematics(int k, const double* z) const
 //   a_x = (v1^2 - v0^2) / (2 L),  a_y = s^2 psi / L with s = (v0 + v1) / 2,  dt = 2 L / (v0 + v1)
 // (the same as segment_kinematics; tests/test_problem.cpp checks all against finite differences).
 SegmentJets SegmentTerms::jets(int k, const double* z) const {
+  // hp = p_k - p_{k-1} and h = p_{k+1} - p_k are linear in the offsets y = (y_{k-1}, y_k, y_{k+1}):
+  // d hp / d y = (-n_{k-1}, n_k, 0) and d h / d y = (0, -n_k, n_{k+1}) (y_{k-1} is fixed at k = 0).
   const auto kk = static_cast<std::size_t>(k);
-  auto point = [&](std::size_t station, const J3& y, J3 out[2]) {
-    out[0] = y * setup_.normals[station].x() + setup_.centres[station].x();
-    out[1] = y * setup_.normals[station].y() + setup_.centres[station].y();
-  };
-  J3 p_prev[2], p0[2], p1[2];
-  if (k == 0) {
-    p_prev[0] = J3(setup_.previous_point.x()), p_prev[1] = J3(setup_.previous_point.y());
-  } else {
-    point(kk - 1, J3::variable(z[0], 0), p_prev);
+  const Eigen::Vector2d prev = k == 0 ? setup_.previous_point : Eigen::Vector2d(setup_.centres[kk - 1] + z[0] * setup_.normals[kk - 1]);
+  const Eigen::Vector2d p0 = setup_.centres[kk] + z[1] * setup_.normals[kk], p1 = setup_.centres[kk + 1] + z[2] * setup_.normals[kk + 1];
+  const Eigen::Vector2d hp = p0 - prev, h = p1 - p0;
+  const Eigen::Vector2d zero = Eigen::Vector2d::Zero();
+  const Eigen::Vector2d dhp[3] = {k == 0 ? zero : Eigen::Vector2d(-setup_.normals[kk - 1]), setup_.normals[kk], zero};
+  const Eigen::Vector2d dh[3] = {zero, -setup_.normals[kk], setup_.normals[kk + 1]};
+  auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); };
+
+  // L = |h|: dL = h.dh / L, d2L = dh_i.dh_j / L - (h.dh_i)(h.dh_j) / L^3.
+  J3 length(h.norm());
+  const double L0 = length.v;
+  for (int i = 0; i < 3; ++i) length.g(i) = h.dot(dh[i]) / L0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) length.h(i, j) = dh[i].dot(dh[j]) / L0 - length.g(i) * length.g(j) / L0;
+  // psi = atan2(C, D), C = hp x h, D = hp . h (both bilinear in hp and h).
+  J3 C(cross(hp, h)), D(hp.dot(h));
+  for (int i = 0; i < 3; ++i) {
+    C.g(i) = cross(dhp[i], h) + cross(hp, dh[i]);
+    D.g(i) = dhp[i].dot(h) + hp.dot(dh[i]);
+    for (int j = 0; j < 3; ++j) {
+      C.h(i, j) = cross(dhp[i], dh[j]) + cross(dhp[j], dh[i]);
+      D.h(i, j) = dhp[i].dot(dh[j]) + dhp[j].dot(dh[i]);
+    }
   }
-  point(kk, J3::variable(z[1], 1), p0);
-  point(kk + 1, J3::variable(z[2], 2), p1);
-  const J3 hpx = p0[0] - p_prev[0], hpy = p0[1] - p_prev[1], hx = p1[0] - p0[0], hy = p1[1] - p0[1];
-  const J3 length = sqrt(hx * hx + hy * hy);
-  const J3 psi = atan2(hpx * hy - hpy * hx, hpx * hx + hpy * hy);
+  const J3 psi = atan2(C, D);
 
   const double p = psi.v, L = length.v, v0 = z[3], v1 = z[4], s = 0.5 * (v0 + v1), S = v0 + v1;
   SegmentJets j;

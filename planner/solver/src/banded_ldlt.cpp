@@ -14,6 +14,7 @@ void BandedLdlt::resize(int size, int half_bandwidth) {
   pair_.assign(static_cast<std::size_t>(n_), 0);
   band_.setZero(B_ + 1, n_);
   p_.setZero(B_ + 1), q_.setZero(B_ + 1);
+  extent_.assign(static_cast<std::size_t>(n_), 0);
 }
 
 void BandedLdlt::set_pairs(const std::vector<char>& pair_start) {
@@ -29,6 +30,7 @@ void BandedLdlt::set_pairs(const std::vector<char>& pair_start) {
   B_ = any ? std::min(b_ + 1, std::max(n_ - 1, 0)) : b_;
   band_.setZero(B_ + 1, n_);
   p_.setZero(B_ + 1), q_.setZero(B_ + 1);
+  extent_.assign(static_cast<std::size_t>(n_), 0);
 }
 
 Inertia BandedLdlt::factor(double zero_pivot) {
@@ -54,15 +56,18 @@ Inertia BandedLdlt::factor(double zero_pivot) {
       if (!(std::abs(det) > zero_pivot * scale * scale)) {
         inertia.zero += 1;
         band_(0, j) = band_(0, j + 1) = band_(1, j) = 0.0;
+        extent_[static_cast<std::size_t>(j)] = extent_[static_cast<std::size_t>(j + 1)] = 0;
         j += 2;
         continue;
       }
       if (det < 0.0) inertia.positive += 1, inertia.negative += 1;
       else (a > 0.0 ? inertia.positive : inertia.negative) += 2;
       const double i00 = c / det, i01 = -b / det, i11 = a / det;
-      const int last = std::min(B_, n_ - 1 - j);  // rows j + 2 .. j + last
+      int last = std::min(B_, n_ - 1 - j);  // rows j + 2 .. j + last
       double* c0 = &band_(0, j);
       double* c1 = &band_(0, j + 1);
+      while (last >= 2 && c0[last] == 0.0 && c1[last - 1] == 0.0) --last;  // the columns' profile
+      extent_[static_cast<std::size_t>(j)] = extent_[static_cast<std::size_t>(j + 1)] = last;
       for (int r = 2; r <= last; ++r) {  // [p q] = rows j + r of the pair's columns; l = [p q] D^-1
         const double p = c0[r], q = c1[r - 1];
         p_[r] = p, q_[r] = q;
@@ -83,12 +88,15 @@ Inertia BandedLdlt::factor(double zero_pivot) {
     if (!(std::abs(d) > zero_pivot * magnitude_(j))) {  // also catches NaN
       ++inertia.zero;
       band_(0, j) = 0.0;
+      extent_[static_cast<std::size_t>(j)] = 0;
       ++j;
       continue;  // the factor is unusable; carry on only to count the rest
     }
     (d > 0.0 ? inertia.positive : inertia.negative) += 1;
-    const int last = std::min(B_, n_ - 1 - j);
+    int last = std::min(B_, n_ - 1 - j);
     double* col = &band_(0, j);
+    while (last >= 1 && col[last] == 0.0) --last;  // the column's profile: below it nothing changes
+    extent_[static_cast<std::size_t>(j)] = last;
     for (int r = 1; r <= last; ++r) col[r] /= d;
     for (int c = 1; c <= last; ++c) {
       const double f = col[c] * d;
@@ -104,7 +112,7 @@ Inertia BandedLdlt::factor(double zero_pivot) {
 
 void BandedLdlt::solve(double* x) const {
   for (int j = 0; j < n_;) {  // L y = x
-    const int last = std::min(B_, n_ - 1 - j);
+    const int last = extent_[static_cast<std::size_t>(j)];
     const double* c0 = &band_(0, j);
     if (pair_[static_cast<std::size_t>(j)]) {
       const double* c1 = &band_(0, j + 1);
@@ -132,7 +140,8 @@ void BandedLdlt::solve(double* x) const {
   for (int j = n_ - 1; j >= 0; --j) {  // L^T x = z
     const bool second_of_pair = j > 0 && pair_[static_cast<std::size_t>(j - 1)];
     const int first = second_of_pair ? 1 : pair_[static_cast<std::size_t>(j)] ? 2 : 1;
-    const int last = std::min(B_, n_ - 1 - j);
+    // A pair's extent counts from its first column: the second column's reaches one row less.
+    const int last = extent_[static_cast<std::size_t>(j)] - (second_of_pair ? 1 : 0);
     const double* col = &band_(0, j);
     double sum = x[j];
     for (int r = first; r <= last; ++r) sum -= col[r] * x[j + r];

@@ -341,17 +341,23 @@ class Run {
     }
     return phi;
   }
-  // Dual residual grad f + J^T lambda - z_L + z_U, and the optimality error at barrier mu.
+  // J^T lambda and the dual residual grad f + J^T lambda - z_L + z_U at the current iterate.
+  void update_dual_residual() {
+    transpose_times(w_.lambda, w_.jt_lambda);
+    for (int j = 0; j < w_.np; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      w_.residual_d[jj] = w_.grad_p[jj] + w_.jt_lambda[jj] - w_.zl[jj] + w_.zu[jj];
+    }
+  }
+  // The optimality error at barrier mu (after update_dual_residual).
   struct Errors {
     double dual = 0.0, primal = 0.0, complementarity = 0.0, scaled = 0.0;
   };
-  Errors errors(double mu) {
-    transpose_times(w_.lambda, w_.jt_lambda);
+  Errors errors(double mu) const {
     double sum_z = 0.0, complementarity = 0.0;
     int bounds = 0;
     for (int j = 0; j < w_.np; ++j) {
       const auto jj = static_cast<std::size_t>(j);
-      w_.residual_d[jj] = w_.grad_p[jj] + w_.jt_lambda[jj] - w_.zl[jj] + w_.zu[jj];
       if (w_.has_lo[jj]) ++bounds, sum_z += w_.zl[jj], complementarity = std::max(complementarity, std::abs(w_.zl[jj] * (w_.p[jj] - w_.lo[jj]) - mu));
       if (w_.has_hi[jj]) ++bounds, sum_z += w_.zu[jj], complementarity = std::max(complementarity, std::abs(w_.zu[jj] * (w_.hi[jj] - w_.p[jj]) - mu));
     }
@@ -561,7 +567,8 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
   const double mu_min = tolerance / 10.0;
   double alpha = 0.0;
   for (int iteration = 0;; ++iteration) {
-    Errors e = errors(0.0);
+    update_dual_residual();
+    const Errors e = errors(0.0);
     log(iteration, f, e, alpha);
     if (e.scaled <= tolerance && e.dual <= kDualInfeasibility && e.primal <= kConstraintViolation && e.complementarity <= kComplementarity)
       return finish(SolveStatus::converged, "Solve_Succeeded", "converged", f, iteration);
@@ -575,7 +582,6 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
       mu_ = std::max(mu_min, std::min(kKappaMu * mu_, std::pow(mu_, kThetaMu)));
       tau_ = std::max(kTauMin, 1.0 - mu_);
     }
-    transpose_times(w_.lambda, w_.jt_lambda);
 
     nlp_.hessian(1.0, w_.lambda.data(), w_.hess_values.data());
     if (!factor_with_inertia_correction())

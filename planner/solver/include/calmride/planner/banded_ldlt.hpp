@@ -46,6 +46,7 @@ class BandedLdlt {
   Eigen::MatrixXd band_;      // (b + 1) x n: column j holds A(j..j+b, j); after factor(): D on row 0, L below
   Eigen::VectorXd magnitude_; // per index: largest |entry| of its row and column
   Eigen::VectorXd p_, q_;     // a 2x2 pivot's columns before scaling
+  std::vector<int> extent_;   // per column: last non-zero row offset of L (a pair: of its first column)
 };
 
 }  // namespace calmride::planner
