@@ -453,7 +453,6 @@ class Run {
     }
     return a;
   }
-  void least_squares_multipliers();
   void log(int iteration, double f, const Errors& e, double alpha) {
     if (options_.print_level <= 0 && options_.output_file.empty()) return;
     char line[200];
@@ -470,30 +469,6 @@ class Run {
   double delta_w_ = 0.0, delta_c_ = 0.0, last_delta_w_ = 0.0;
   std::string log_;
 };
-
-// lambda minimising |grad f - z_L + z_U + J^T lambda|: [I J^T; J 0] [w; lambda] = [-(grad f - z_L + z_U); 0].
-void Run::least_squares_multipliers() {
-  BandedLdlt& k = w_.kkt;
-  k.set_zero();
-  double* band = &k.at(0, 0);
-  for (std::size_t e = 0; e < w_.jacobian.size(); ++e)
-    if (w_.jacobian_band[e] >= 0) band[w_.jacobian_band[e]] += w_.jac_values[e];
-  for (int j = 0; j < w_.np; ++j) band[w_.primal_diagonal[static_cast<std::size_t>(j)]] = 1.0;
-  for (int r = 0; r < w_.m; ++r)
-    if (w_.slack_band[static_cast<std::size_t>(r)] >= 0) band[w_.slack_band[static_cast<std::size_t>(r)]] = -1.0;
-  std::fill(w_.lambda.begin(), w_.lambda.end(), 0.0);
-  const Inertia in = k.factor();
-  if (in.zero || in.positive != w_.np || in.negative != w_.m) return;
-  std::fill(w_.rhs.begin(), w_.rhs.end(), 0.0);
-  for (int j = 0; j < w_.np; ++j) {
-    const auto jj = static_cast<std::size_t>(j);
-    w_.rhs[static_cast<std::size_t>(w_.position_of_primal[jj])] = -(w_.grad_p[jj] - w_.zl[jj] + w_.zu[jj]);
-  }
-  solve_kkt();
-  std::vector<double>& l = w_.lambda;
-  for (int r = 0; r < w_.m; ++r) l[static_cast<std::size_t>(r)] = w_.solution[static_cast<std::size_t>(w_.position_of_row[static_cast<std::size_t>(r)])];
-  if (inf_norm(l) > 1e3) std::fill(l.begin(), l.end(), 0.0);  // Ipopt's constr_mult_init_max
-}
 
 SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
   const auto clock_start = std::chrono::steady_clock::now();
@@ -560,7 +535,9 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
   if (dual_start) {
     for (int r = 0; r < w_.m; ++r) w_.lambda[static_cast<std::size_t>(r)] = duals->constraints(r);
   } else {
-    least_squares_multipliers();
+    // lambda = 0: on the planning problems a least-squares estimate (one more
+    // factorisation) changed no solve's iteration count.
+    std::fill(w_.lambda.begin(), w_.lambda.end(), 0.0);
   }
 
   const double tolerance = options_.tolerance;
