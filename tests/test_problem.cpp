@@ -18,13 +18,21 @@ using namespace calmride::planner;
 
 namespace {
 
-PlanningProblem make_problem(Objective objective, const std::string& scenario = "s-bend", EndConditions end = {}) {
+PlanningProblem make_problem(Objective objective, const std::string& scenario = "s-bend", EndConditions end = {},
+                             PlanConstraints constraints = {}) {
   const scenarios::Route route(scenarios::load_scenario(scenario));
   PlannerOptions options;
   options.objective = objective;
   options.weight = 1.3;
   options.end = end;
+  options.constraints = constraints;
   return PlanningProblem(integral_setup(route, options));
+}
+
+PlanConstraints all_limits() {
+  PlanConstraints c;
+  c.max_accel = 2.0, c.max_ax = 1.5, c.max_ay = 1.8, c.jerk_weight = 0.7;
+  return c;
 }
 
 EndConditions free_offset_aligned() {
@@ -33,14 +41,15 @@ EndConditions free_offset_aligned() {
   return end;
 }
 
-// A point away from the initial guess, with non-trivial offsets and states.
-Eigen::VectorXd perturbed_point(PlanningProblem& p, unsigned seed) {
+// A point away from the initial guess, with non-trivial offsets (+-offset_scale m),
+// speeds (+-speed_scale relative) and states.
+Eigen::VectorXd perturbed_point(PlanningProblem& p, unsigned seed, double offset_scale = 0.3, double speed_scale = 0.1) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Eigen::VectorXd x = p.initial_guess();
   for (int k = 0; k < p.stations(); ++k) {
-    x(p.y_index(k)) += 0.3 * u(rng);
-    x(p.v_index(k)) *= 1.0 + 0.1 * u(rng);
+    x(p.y_index(k)) += offset_scale * u(rng);
+    x(p.v_index(k)) *= 1.0 + speed_scale * u(rng);
   }
   p.complete_states(x);
   for (int i = 0; i < x.size(); ++i) x(i) += 0.01 * u(rng);  // off the constraint manifold too
@@ -90,6 +99,54 @@ TEST_P(ProblemDerivatives, AllDerivativesMatchFiniteDifferences) {
   EXPECT_LT(report.gradient.max_error, 1e-6) << report.brief_report();
   EXPECT_LT(report.jacobian.max_error, 1e-6) << report.brief_report();
   EXPECT_LT(report.hessian.max_error, 1e-5) << report.brief_report();
+}
+
+// The optional limit rows and the jerk term, all on: the same finite-difference check.
+TEST_P(ProblemDerivatives, LimitRowsAndJerkTermMatchFiniteDifferences) {
+  PlanningProblem p = make_problem(GetParam(), "s-bend", free_offset_aligned(), all_limits());
+  EXPECT_EQ(p.limit_rows(), 3);
+  // A gentle point (+-3 cm, +-0.5 % speed): at the default one the accelerations
+  // jump by ~10 m/s^2 between segments, the jerk term reaches ~4e4, and the central
+  // differences' rounding (~1e-10 of the objective) alone exceeds the tolerance.
+  const Eigen::VectorXd x = perturbed_point(p, 5, 0.03, 0.005);
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  Eigen::VectorXd lambda(p.num_constraints());
+  for (int r = 0; r < lambda.size(); ++r) lambda(r) = u(rng);
+  const DerivativeReport report = check_derivatives(p, x, lambda, 0.7);
+  EXPECT_LT(report.gradient.max_error, 1e-6) << report.brief_report();
+  EXPECT_LT(report.jacobian.max_error, 1e-6) << report.brief_report();
+  EXPECT_LT(report.hessian.max_error, 1e-5) << report.brief_report();
+}
+
+// The limit rows evaluate the plain accelerations the plan reports, and the jerk
+// term is the sum the option documents.
+TEST(Problem, LimitRowsAndJerkTermEvaluateThePlansKinematics) {
+  PlanningProblem with = make_problem(Objective::ma, "s-bend", {}, all_limits());
+  PlanningProblem without = make_problem(Objective::ma, "s-bend");
+  const Eigen::VectorXd x = perturbed_point(with, 8);
+  with.set_point(x.data());
+  without.set_point(x.data());
+  const Kinematics kin = compute_kinematics(with.waypoints(x), with.speeds(x), with.setup().previous_point);
+  Eigen::VectorXd g(with.num_constraints());
+  with.constraints(g.data());
+  double jerk = 0.0;
+  for (int k = 0; k + 1 < with.stations(); ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    EXPECT_NEAR(g(with.limit_row(k, 0)), (kin.ax[kk] * kin.ax[kk] + kin.ay[kk] * kin.ay[kk]) / 4.0, 1e-9);  // / max_accel^2
+    EXPECT_NEAR(g(with.limit_row(k, 1)), kin.ax[kk] / 1.5, 1e-12);
+    EXPECT_NEAR(g(with.limit_row(k, 2)), kin.ay[kk] / 1.8, 1e-12);
+    if (k + 2 < with.stations()) {
+      const double dx = kin.ax[kk + 1] - kin.ax[kk], dy = kin.ay[kk + 1] - kin.ay[kk];
+      jerk += 0.7 * (dx * dx + dy * dy) / (0.5 * (kin.dt[kk] + kin.dt[kk + 1]));
+    }
+  }
+  EXPECT_NEAR(with.objective() - without.objective(), jerk, 1e-9 * (1.0 + jerk));
+  Eigen::VectorXd xl, xu, gl, gu;
+  with.bounds(xl, xu, gl, gu);
+  EXPECT_EQ(gu(with.limit_row(0, 0)), 1.0);
+  EXPECT_EQ(gl(with.limit_row(0, 1)), -1.0);
+  EXPECT_EQ(gu(with.limit_row(0, 2)), 1.0);
 }
 
 TEST(Problem, MaHasNoConstraints) {

@@ -32,6 +32,7 @@ ProblemSetup internal::station_setup(const scenarios::Route& route, const std::v
   setup.objective = options.objective;
   setup.weight = options.weight;
   setup.comfort = options.comfort;
+  setup.constraints = options.constraints;
   return setup;
 }
 

@@ -29,6 +29,21 @@ struct PlanningProblem::Assembly {
   std::vector<double> cost_grad, next_grad;          // [k][i], [k][r][i]
   std::vector<internal::SegmentJets> jets;           // per segment, at the point
   std::vector<double> block;                         // one segment's Lagrangian Hessian (scratch)
+  // Limit rows and the jerk term need the plain kinematics per segment.
+  std::vector<internal::SegmentKinematics<double>> kin;
+  bool jerk = false;
+  std::vector<int> pair_position;  // jerk term of segments (k, k+1): [k][7][7] -> Hessian entry, -1 if none
+  // Union of two consecutive segments' kinematic variables: y_{k-1}, y_k, y_{k+1}, y_{k+2}, v_k, v_{k+1}, v_{k+2}.
+  static constexpr int kPair = 7;
+  static constexpr int kFirst[5] = {0, 1, 2, 4, 5}, kSecond[5] = {1, 2, 3, 5, 6};  // z5 of k, of k + 1, in the union
+  void pair_index(int k, int stations, int stride, int out[kPair]) const {
+    out[0] = k > 0 ? stride * (k - 1) : -1;
+    for (int i = 1; i < 4; ++i) out[i] = stride * (k + i - 1);
+    for (int i = 0; i < 3; ++i) out[4 + i] = stride * (k + i) + 1;
+    (void)stations;
+  }
+  // The jerk term of segments (k, k+1): value, gradient and Hessian on the union (from the jets when `derivatives`).
+  double jerk_term(int k, bool derivatives, Eigen::Matrix<double, kPair, 1>* grad, Eigen::Matrix<double, kPair, kPair>* hess) const;
 
   int segments() const { return static_cast<int>(setup.centres.size()) - 1; }
   int terminal_state(int stations, int b, int c) const { return (2 + states) * (stations - 1) + 2 + 2 * b + c; }
@@ -48,10 +63,18 @@ struct PlanningProblem::Assembly {
 // Hessian: the union of the local blocks and the terminal blocks (lower
 // triangle), declared once; each block entry learns its position.
 void PlanningProblem::Assembly::place_hessian(int stations) {
-  const int L = local, segments = this->segments();
+  const int L = local, segments = this->segments(), stride = 2 + states;
   using Key = std::pair<int, int>;  // (row, col), row >= col
   std::vector<Key> keys;
   auto key = [](int i, int j) { return Key(std::max(i, j), std::min(i, j)); };
+  if (jerk)
+    for (int k = 0; k + 1 < segments; ++k) {
+      int u[kPair];
+      pair_index(k, stations, stride, u);
+      for (int i = 0; i < kPair; ++i)
+        for (int j = 0; j <= i; ++j)
+          if (u[i] >= 0 && u[j] >= 0) keys.push_back(key(u[i], u[j]));
+    }
   for (int k = 0; k < segments; ++k)
     for (int i = 0; i < L; ++i)
       for (int j = 0; j <= i; ++j) {
@@ -80,6 +103,55 @@ void PlanningProblem::Assembly::place_hessian(int stations) {
     const int s0 = terminal_state(stations, b, 0), s1 = terminal_state(stations, b, 1);
     terminal_position.push_back({lookup(s0, s0), lookup(s1, s0), lookup(s1, s1)});
   }
+  pair_position.assign(jerk ? static_cast<std::size_t>(std::max(segments - 1, 0) * kPair * kPair) : 0, -1);
+  if (jerk)
+    for (int k = 0; k + 1 < segments; ++k) {
+      int u[kPair];
+      pair_index(k, stations, stride, u);
+      for (int i = 0; i < kPair; ++i)
+        for (int j = 0; j < kPair; ++j)
+          if (u[i] >= 0 && u[j] >= 0) pair_position[static_cast<std::size_t>((k * kPair + i) * kPair + j)] = lookup(u[i], u[j]);
+    }
+}
+
+// P = w |a_{k+1} - a_k|^2 / tau, tau = (dt_k + dt_{k+1}) / 2, on q = (ax_k, ay_k, dt_k, ax_k+1, ay_k+1, dt_k+1).
+double PlanningProblem::Assembly::jerk_term(int k, bool derivatives, Eigen::Matrix<double, kPair, 1>* grad,
+                                            Eigen::Matrix<double, kPair, kPair>* hess) const {
+  const double w = setup.constraints.jerk_weight;
+  const auto a = kin[static_cast<std::size_t>(k)], b = kin[static_cast<std::size_t>(k + 1)];
+  const double dx = b.ax - a.ax, dy = b.ay - a.ay, tau = 0.5 * (a.dt + b.dt), e = dx * dx + dy * dy;
+  const double value = w * e / tau;
+  if (!derivatives) return value;
+  Eigen::Matrix<double, 6, 1> pq;
+  pq << -2 * w * dx / tau, -2 * w * dy / tau, -w * e / (2 * tau * tau), 2 * w * dx / tau, 2 * w * dy / tau, -w * e / (2 * tau * tau);
+  Eigen::Matrix<double, 6, 6> F = Eigen::Matrix<double, 6, 6>::Zero();
+  for (int c = 0; c < 2; ++c) {  // c = 0: a_x, 1: a_y
+    const double d = c == 0 ? dx : dy;
+    F(c, c) = F(3 + c, 3 + c) = 2 * w / tau;
+    F(c, 3 + c) = F(3 + c, c) = -2 * w / tau;
+    for (int t : {2, 5}) {
+      F(c, t) = F(t, c) = w * d / (tau * tau);
+      F(3 + c, t) = F(t, 3 + c) = -w * d / (tau * tau);
+    }
+  }
+  for (int s : {2, 5})
+    for (int t : {2, 5}) F(s, t) = w * e / (2 * tau * tau * tau);
+  // d q / d union, and each q's Hessian on the union.
+  const internal::SegmentJets& ja = jets[static_cast<std::size_t>(k)];
+  const internal::SegmentJets& jb = jets[static_cast<std::size_t>(k + 1)];
+  const internal::Jet<internal::kKinematicVariables>* q[6] = {&ja.ax, &ja.ay, &ja.dt, &jb.ax, &jb.ay, &jb.dt};
+  Eigen::Matrix<double, 6, kPair> G = Eigen::Matrix<double, 6, kPair>::Zero();
+  hess->setZero();
+  for (int r = 0; r < 6; ++r) {
+    const int* map = r < 3 ? kFirst : kSecond;
+    for (int i = 0; i < 5; ++i) {
+      G(r, map[i]) = q[r]->g(i);
+      for (int j = 0; j < 5; ++j) (*hess)(map[i], map[j]) += pq(r) * q[r]->h(i, j);
+    }
+  }
+  *grad = G.transpose() * pq;
+  *hess += G.transpose() * F * G;
+  return value;
 }
 
 PlanningProblem::PlanningProblem(ProblemSetup setup)
@@ -129,21 +201,33 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
     a.jacobian_structure.push_back({row, y_index(stations_ - 1)});
   }
 
+  // Limit rows: per segment, on its kinematic variables (the states do not enter).
+  limit_rows_ = a.setup.constraints.rows();
+  for (int k = 0; k < segments; ++k)
+    for (int c = 0; c < limit_rows_; ++c)
+      for (int i = 0; i < internal::kKinematicVariables; ++i)
+        if (const int col = a.local_index[static_cast<std::size_t>(k * L + i)]; col >= 0)
+          a.jacobian_structure.push_back({limit_row(k, c), col});
+  a.jerk = a.setup.constraints.jerk_weight > 0.0 && segments >= 2;
+
   // The Hessian's placement depends only on N and the term set: receding-horizon
   // steps of one run share it (the last one placed is kept per thread).
   struct Placement {
     int stations = -1, local = -1, blocks = -1;
+    bool jerk = false;
+    std::vector<int> pair;
     std::vector<MatrixEntry> structure;
     std::vector<int> position;
     std::vector<std::array<int, 3>> terminal;
   };
   thread_local Placement cached;
   const int blocks = static_cast<int>(a.terms->terminal_blocks().size());
-  if (cached.stations != stations_ || cached.local != a.local || cached.blocks != blocks) {
+  if (cached.stations != stations_ || cached.local != a.local || cached.blocks != blocks || cached.jerk != a.jerk) {
     a.place_hessian(stations_);
-    cached = {stations_, a.local, blocks, a.hessian_structure, a.hessian_position, a.terminal_position};
+    cached = {stations_, a.local, blocks, a.jerk, a.pair_position, a.hessian_structure, a.hessian_position, a.terminal_position};
   } else {
     a.hessian_structure = cached.structure, a.hessian_position = cached.position, a.terminal_position = cached.terminal;
+    a.pair_position = cached.pair;
   }
   a.x.assign(static_cast<std::size_t>(num_variables()), 0.0);
   a.z.assign(static_cast<std::size_t>(L), 0.0);
@@ -153,6 +237,7 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
   a.cost_grad.assign(segs * Ls, 0.0);
   a.next_grad.assign(segs * Ss * Ls, 0.0);
   a.jets.resize(segs);
+  a.kin.resize(segs);
   a.block.assign(Ls * Ls, 0.0);
 }
 
@@ -199,6 +284,14 @@ void PlanningProblem::bounds(Eigen::VectorXd& x_lo, Eigen::VectorXd& x_hi, Eigen
   for (int r = 0; r < stride_ - 2; ++r) x_lo(2 + r) = x_hi(2 + r) = initial[static_cast<std::size_t>(r)];
   g_lo = Eigen::VectorXd::Zero(num_constraints());
   g_hi = Eigen::VectorXd::Zero(num_constraints());
+  const PlanConstraints& pc = setup().constraints;
+  for (int k = 0; k + 1 < stations_; ++k) {
+    int c = 0;
+    // Rows normalised by their limit (values of order 1, as their multipliers start).
+    if (pc.max_accel > 0.0) g_lo(limit_row(k, c)) = -kInf, g_hi(limit_row(k, c)) = 1.0, ++c;  // (a_x^2 + a_y^2) / max_accel^2
+    if (pc.max_ax > 0.0) g_lo(limit_row(k, c)) = -1.0, g_hi(limit_row(k, c)) = 1.0, ++c;      // a_x / max_ax
+    if (pc.max_ay > 0.0) g_lo(limit_row(k, c)) = -1.0, g_hi(limit_row(k, c)) = 1.0, ++c;      // a_y / max_ay
+  }
 }
 
 std::vector<Eigen::Vector2d> PlanningProblem::waypoints(const Eigen::VectorXd& x) const {
@@ -231,6 +324,14 @@ Eigen::VectorXd PlanningProblem::initial_guess() const {
   };
   for (std::size_t k = 0; k + 1 < n; ++k) limit(k, k + 1);
   for (std::size_t k = n - 1; k > 0; --k) limit(k, k - 1);
+  // From a fixed start faster than that profile allows, brake at up to 3 m/s^2
+  // rather than in one segment (which would start the solver tens of m/s^2 off
+  // any acceleration limit).
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const double d = (setup().centres[k + 1] - setup().centres[k]).norm();
+    const double slowest = std::sqrt(std::max(0.0, v[k] * v[k] - 2.0 * 3.0 * d));
+    v[k + 1] = std::min(setup().v_hi[k + 1], std::max(v[k + 1], slowest));
+  }
   for (std::size_t k = 0; k < n; ++k) x(v_index(int(k))) = v[k];
   complete_states(x);
   return x;
@@ -256,10 +357,12 @@ void PlanningProblem::set_point(const double* x) {
 
 void PlanningProblem::Assembly::evaluate_values() {
   if (have_values) return;
+  const bool need_kinematics = jerk || setup.constraints.rows() > 0;
   for (int k = 0; k < segments(); ++k) {
     const auto kk = static_cast<std::size_t>(k);
     gather(k, x.data(), z.data());
     terms->values(k, z.data(), cost[kk], next.data() + kk * static_cast<std::size_t>(states));
+    if (need_kinematics) kin[kk] = terms->kinematics(k, z.data());
   }
   have_values = true;
 }
@@ -271,6 +374,7 @@ void PlanningProblem::Assembly::evaluate_derivatives() {
     const auto kk = static_cast<std::size_t>(k);
     gather(k, x.data(), z.data());
     jets[kk] = terms->jets(k, z.data());
+    kin[kk].ax = jets[kk].ax.v, kin[kk].ay = jets[kk].ay.v, kin[kk].dt = jets[kk].dt.v;
     terms->first_derivatives(z.data(), jets[kk], cost[kk], &cost_grad[kk * L], next.data() + kk * S, next_grad.data() + kk * S * L);
   }
   have_values = have_derivatives = true;
@@ -292,6 +396,8 @@ double PlanningProblem::objective() {
   a.evaluate_values();
   double f = a.terminal_value(stations_);
   for (double c : a.cost) f += c;
+  if (a.jerk)
+    for (int k = 0; k + 1 < a.segments(); ++k) f += a.jerk_term(k, false, nullptr, nullptr);
   return f;
 }
 
@@ -303,6 +409,14 @@ void PlanningProblem::constraints(double* g) {
       g[a.states * k + r] = a.x[static_cast<std::size_t>(stride_ * (k + 1) + 2 + r)] - a.next[static_cast<std::size_t>(a.states * k + r)];
   if (end_rows_)
     g[a.states * a.segments()] = a.x[static_cast<std::size_t>(y_index(stations_ - 2))] - a.x[static_cast<std::size_t>(y_index(stations_ - 1))];
+  const PlanConstraints& pc = a.setup.constraints;
+  for (int k = 0; k < a.segments() && limit_rows_ > 0; ++k) {
+    const auto& s = a.kin[static_cast<std::size_t>(k)];
+    int c = 0;
+    if (pc.max_accel > 0.0) g[limit_row(k, c++)] = (s.ax * s.ax + s.ay * s.ay) / (pc.max_accel * pc.max_accel);
+    if (pc.max_ax > 0.0) g[limit_row(k, c++)] = s.ax / pc.max_ax;
+    if (pc.max_ay > 0.0) g[limit_row(k, c++)] = s.ay / pc.max_ay;
+  }
 }
 
 void PlanningProblem::gradient(double* grad) {
@@ -321,6 +435,17 @@ void PlanningProblem::gradient(double* grad) {
     grad[i0] += d(0);
     grad[i1] += d(1);
   }
+  if (a.jerk) {
+    Eigen::Matrix<double, Assembly::kPair, 1> g7;
+    Eigen::Matrix<double, Assembly::kPair, Assembly::kPair> h7;
+    for (int k = 0; k + 1 < a.segments(); ++k) {
+      a.jerk_term(k, true, &g7, &h7);
+      int u[Assembly::kPair];
+      a.pair_index(k, stations_, stride_, u);
+      for (int i = 0; i < Assembly::kPair; ++i)
+        if (u[i] >= 0) grad[u[i]] += g7(i);
+    }
+  }
 }
 
 void PlanningProblem::jacobian(double* values) {
@@ -335,6 +460,18 @@ void PlanningProblem::jacobian(double* values) {
       values[e++] = 1.0;
     }
   if (end_rows_) values[e++] = 1.0, values[e++] = -1.0;
+  // Limit rows, in the order of their structure: per segment and row, its kinematic variables.
+  const PlanConstraints& pc = a.setup.constraints;
+  for (int k = 0; k < a.segments() && limit_rows_ > 0; ++k) {
+    const internal::SegmentJets& j = a.jets[static_cast<std::size_t>(k)];
+    auto put = [&](const Eigen::Matrix<double, internal::kKinematicVariables, 1>& g) {
+      for (int i = 0; i < internal::kKinematicVariables; ++i)
+        if (a.local_index[static_cast<std::size_t>(k * a.local + i)] >= 0) values[e++] = g(i);
+    };
+    if (pc.max_accel > 0.0) put((2.0 * j.ax.v * j.ax.g + 2.0 * j.ay.v * j.ay.g) / (pc.max_accel * pc.max_accel));
+    if (pc.max_ax > 0.0) put(j.ax.g / pc.max_ax);
+    if (pc.max_ay > 0.0) put(j.ay.g / pc.max_ay);
+  }
 }
 
 void PlanningProblem::hessian(double sigma, const double* lambda, double* values) {
@@ -345,6 +482,7 @@ void PlanningProblem::hessian(double sigma, const double* lambda, double* values
   for (std::size_t k = 0; k < static_cast<std::size_t>(a.segments()); ++k) {
     a.gather(static_cast<int>(k), a.x.data(), a.z.data());
     a.terms->lagrangian_hessian(a.z.data(), a.jets[k], sigma, lambda + k * S, a.block.data());
+    if (limit_rows_ > 0) add_limit_hessians(static_cast<int>(k), lambda, a.block.data());
     for (std::size_t i = 0; i < L; ++i)
       for (std::size_t j = 0; j <= i; ++j)
         if (const int pos = a.hessian_position[(k * L + i) * L + j]; pos >= 0) values[pos] += a.block[i * L + j];
@@ -357,6 +495,39 @@ void PlanningProblem::hessian(double sigma, const double* lambda, double* values
     values[pos[1]] += 2.0 * sigma * q(1, 0);
     values[pos[2]] += 2.0 * sigma * q(1, 1);
   }
+  if (a.jerk) {
+    Eigen::Matrix<double, Assembly::kPair, 1> g7;
+    Eigen::Matrix<double, Assembly::kPair, Assembly::kPair> h7;
+    for (int k = 0; k + 1 < a.segments(); ++k) {
+      a.jerk_term(k, true, &g7, &h7);
+      int u[Assembly::kPair];
+      a.pair_index(k, stations_, stride_, u);
+      for (int i = 0; i < Assembly::kPair; ++i)
+        for (int j = 0; j <= i; ++j)
+          if (u[i] >= 0 && u[j] >= 0) {
+            // Two union entries can be one Hessian entry only on the diagonal (distinct variables).
+            values[a.pair_position[static_cast<std::size_t>((k * Assembly::kPair + i) * Assembly::kPair + j)]] += sigma * h7(i, j);
+          }
+    }
+  }
+}
+
+// lambda-weighted Hessians of segment k's limit rows, added to its block's kinematic part.
+void PlanningProblem::add_limit_hessians(int k, const double* lambda, double* block) const {
+  const Assembly& a = *assembly_;
+  const PlanConstraints& pc = a.setup.constraints;
+  const internal::SegmentJets& j = a.jets[static_cast<std::size_t>(k)];
+  constexpr int K = internal::kKinematicVariables;
+  Eigen::Matrix<double, K, K> h = Eigen::Matrix<double, K, K>::Zero();
+  int c = 0;
+  if (pc.max_accel > 0.0)  // (a_x^2 + a_y^2) / max_accel^2
+    h += lambda[limit_row(k, c++)] * 2.0 / (pc.max_accel * pc.max_accel) *
+         (j.ax.g * j.ax.g.transpose() + j.ax.v * j.ax.h + j.ay.g * j.ay.g.transpose() + j.ay.v * j.ay.h);
+  if (pc.max_ax > 0.0) h += lambda[limit_row(k, c++)] / pc.max_ax * j.ax.h;
+  if (pc.max_ay > 0.0) h += lambda[limit_row(k, c++)] / pc.max_ay * j.ay.h;
+  const int L = a.local;
+  for (int r = 0; r < K; ++r)
+    for (int q = 0; q < K; ++q) block[r * L + q] += h(r, q);
 }
 
 }  // namespace calmride::planner

@@ -176,8 +176,15 @@ class RecedingRun {
         shifted_.constraints.segment(k * states, states) = previous_.multipliers.segment(from * states, states);
       }
     const int end_row = states * (new_stations - 1), old_end_row = states * (old_stations - 1);
-    if (problem.num_constraints() > end_row && previous_.multipliers.size() > old_end_row)
-      shifted_.constraints(end_row) = previous_.multipliers(old_end_row);
+    const int end_rows = problem.num_constraints() - (states + problem.limit_rows()) * (new_stations - 1);
+    const int old_end_rows = static_cast<int>(previous_.multipliers.size()) - (states + problem.limit_rows()) * (old_stations - 1);
+    if (end_rows > 0 && old_end_rows > 0) shifted_.constraints(end_row) = previous_.multipliers(old_end_row);
+    const int c = problem.limit_rows();
+    for (int k = 0; c > 0 && k + 1 < new_stations; ++k) {
+      const int from = std::min(k + 1, old_stations - 2);
+      const int old_base = states * (old_stations - 1) + old_end_rows;
+      shifted_.constraints.segment(problem.limit_row(k, 0), c) = previous_.multipliers.segment(old_base + c * from, c);
+    }
     return &shifted_;
   }
 

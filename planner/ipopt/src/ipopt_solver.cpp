@@ -72,9 +72,10 @@ SolveResult IpoptSolver::do_solve(Nlp& nlp, const Eigen::VectorXd& x0, const Sol
   app->Options()->SetNumericValue("tol", options.tolerance);
   app->Options()->SetNumericValue("max_cpu_time", options.max_cpu_time);
   app->Options()->SetStringValue("hessian_approximation", "exact");
-  // MUMPS: no extra work-array reserve, no re-factorisation for a residual check,
-  // no forced refinement (each measured faster on these small banded systems, same solutions).
-  app->Options()->SetIntegerValue("mumps_mem_percent", 0);
+  // MUMPS: a small work-array reserve (20 %, default 1000 %; 0 % makes MUMPS fail once
+  // the limit rows' inequalities delay pivots), no re-factorisation for a residual
+  // check, no forced refinement: each measured faster on these small banded systems, same solutions.
+  app->Options()->SetIntegerValue("mumps_mem_percent", 20);
   app->Options()->SetStringValue("fast_step_computation", "yes");
   app->Options()->SetIntegerValue("min_refinement_steps", 0);
   const BarrierSettings& barrier = dual_start ? kWarmDualStart : options.warm_start ? kWarmStart : kColdStart;

@@ -49,10 +49,10 @@ class SegmentTerms {
                                   double* out) const = 0;
   // Terminal cost sum_b s_b^T Q_b s_b on the last station's states, s_b = states (2b, 2b+1).
   virtual const std::vector<Eigen::Matrix2d>& terminal_blocks() const = 0;
+  // Segment k's kinematics from its local z (values only).
+  SegmentKinematics<double> kinematics(int k, const double* z) const;
 
  protected:
-  // Segment k's kinematics from its local z (double, for values).
-  SegmentKinematics<double> kinematics(int k, const double* z) const;
 
   const ProblemSetup& setup_;  // owned by the problem; read at every evaluation (weight may change)
 };

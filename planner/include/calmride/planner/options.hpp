@@ -32,6 +32,7 @@ struct PlannerOptions {
   SolverOptions solver;
   double target_time_tolerance = 0.05; // s, for --target-time
   EndConditions end;
+  PlanConstraints constraints;         // off by default (the paper's problem)
 };
 
 // The fields an options file may set (objective and weight come from the request).
@@ -46,6 +47,10 @@ void visit_fields(Self& o, Visitor&& v) {
   v("end.fix_offset", o.end.fix_offset);
   v("end.offset", o.end.offset, Rule::finite);
   v("end.align_heading", o.end.align_heading);
+  v("constraints.max_accel", o.constraints.max_accel, Rule::non_negative);
+  v("constraints.max_ax", o.constraints.max_ax, Rule::non_negative);
+  v("constraints.max_ay", o.constraints.max_ay, Rule::non_negative);
+  v("constraints.jerk_weight", o.constraints.jerk_weight, Rule::non_negative);
 }
 
 // Applies {"comfort": {...}, "solver": {"name": "ipopt" | "calmride", ...}, "target_time_tolerance": s, "end": {...}} onto

@@ -23,6 +23,17 @@ namespace calmride::planner {
 enum class Objective { ms, ma };
 const char* to_string(Objective objective);
 
+// Optional limits that make a plan drivable by construction; 0 = off (the paper's problem).
+struct PlanConstraints {
+  double max_accel = 0.0;    // m/s^2: sqrt(a_x^2 + a_y^2) <= max_accel on every segment (a friction circle)
+  double max_ax = 0.0;       // m/s^2: |a_x| <= max_ax on every segment
+  double max_ay = 0.0;       // m/s^2: |a_y| <= max_ay on every segment
+  // s^2: adds jerk_weight * sum_k |a_{k+1} - a_k|^2 / ((dt_k + dt_{k+1}) / 2) to J, the integral
+  // of the squared jerk of the plain accelerations (a = (a_x, a_y) per segment).
+  double jerk_weight = 0.0;
+  int rows() const { return (max_accel > 0.0) + (max_ax > 0.0) + (max_ay > 0.0); }  // per segment
+};
+
 struct ProblemSetup {
   // Per station (size N >= 2): centre point and unit left normal (world, m).
   std::vector<Eigen::Vector2d> centres, normals;
@@ -36,6 +47,7 @@ struct ProblemSetup {
   // Adds the constraint y_{N-2} - y_{N-1} = 0: the last segment parallel to the
   // lane with a free final offset (a fixed one is set through the bounds).
   bool equal_last_offsets = false;
+  PlanConstraints constraints;
 };
 
 class PlanningProblem final : public Nlp {
@@ -46,7 +58,8 @@ class PlanningProblem final : public Nlp {
   PlanningProblem& operator=(PlanningProblem&&) noexcept;
 
   int num_variables() const override { return stride_ * stations_; }
-  int num_constraints() const override { return (stride_ - 2) * (stations_ - 1) + end_rows_; }
+  // Rows: the dynamics (states per segment), the end row, then the limit rows (limit_rows() per segment).
+  int num_constraints() const override { return (stride_ - 2 + limit_rows_) * (stations_ - 1) + end_rows_; }
   void bounds(Eigen::VectorXd& x_lo, Eigen::VectorXd& x_hi, Eigen::VectorXd& g_lo, Eigen::VectorXd& g_hi) const override;
   Eigen::VectorXd initial_guess() const override;
   const std::vector<MatrixEntry>& jacobian_structure() const override;
@@ -67,6 +80,8 @@ class PlanningProblem final : public Nlp {
   int v_index(int k) const { return stride_ * k + 1; }
   // MS: axis 0 = longitudinal, 1 = lateral; component 0 is the filter output.
   int state_index(int k, int axis, int component) const { return stride_ * k + 2 + 2 * axis + component; }
+  int limit_rows() const { return limit_rows_; }
+  int limit_row(int k, int c) const { return (stride_ - 2) * (stations_ - 1) + end_rows_ + limit_rows_ * k + c; }
   const ProblemSetup& setup() const;
   // Fills the filter states of `x` by simulating the filters along its y and v
   // (makes the dynamics constraints hold exactly). No-op for MA.
@@ -77,10 +92,12 @@ class PlanningProblem final : public Nlp {
   void set_weight(double weight);
 
  private:
+  void add_limit_hessians(int k, const double* lambda, double* block) const;
   struct Assembly;  // term set, sparsity placement and per-iterate caches (problem.cpp)
   std::unique_ptr<Assembly> assembly_;
   int stations_, stride_;  // stride_: variables per station, 2 + filter states
   int end_rows_ = 0;       // 1 with equal_last_offsets
+  int limit_rows_ = 0;     // limit rows per segment
 };
 
 }  // namespace calmride::planner
