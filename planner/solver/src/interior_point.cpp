@@ -25,16 +25,24 @@ constexpr double kKappaMu = 0.2, kThetaMu = 1.5;  // mu <- min(kappa_mu mu, mu^t
 constexpr double kTauMin = 0.99;            // fraction to the boundary
 constexpr double kKappaSigma = 1e10;        // bound multipliers kept within [mu/(k s), k mu/s]
 constexpr double kScaleMax = 100.0;         // s_max of the scaled optimality error
+constexpr double kMaxGradient = 100.0;      // gradient-based scaling (Ipopt's nlp_scaling_max_gradient)
 constexpr double kArmijo = 1e-8;            // sufficient decrease of the merit function
 constexpr double kMinStep = 1e-14;          // shorter steps end the line search
 constexpr double kRho = 0.1;                // penalty: predicted decrease >= rho nu |c|_1
 // Unscaled acceptance limits (Ipopt's dual_inf_tol, constr_viol_tol, compl_inf_tol).
 constexpr double kDualInfeasibility = 1.0, kConstraintViolation = 1e-4, kComplementarity = 1e-4;
-// A line search that stalls (rounding) at an error this small ends "acceptable" (Ipopt's acceptable_tol).
-constexpr double kAcceptableTolerance = 1e-6;
+// Acceptable: an error this small for kAcceptableIterations iterations in a row, or when
+// the line search stalls (rounding), ends the solve "acceptable" (Ipopt's acceptable_tol,
+// acceptable_iter, acceptable_constr_viol_tol): where the Hessian is large (a strong jerk
+// term) the dual residual has a rounding floor, about eps |H| |x|, above a tight tolerance.
+constexpr double kAcceptableTolerance = 1e-6, kAcceptableViolation = 1e-2;
+constexpr int kAcceptableIterations = 15;
 // Start point: cold starts as Ipopt's defaults; warm starts begin near a solution.
 constexpr double kColdMu = 0.1, kColdPush = 1e-2;
 constexpr double kWarmMu = 1e-4, kWarmDualMu = 1e-7, kWarmPush = 1e-6;
+// Iterative refinement of each KKT solve while the residual exceeds this fraction of the right-hand side.
+constexpr int kRefinementSteps = 3;
+constexpr double kRefinementTolerance = 1e-10;
 // Inertia correction (Ipopt's perturbation scheme).
 constexpr double kFirstDelta = 1e-4, kMinDelta = 1e-20, kMaxDelta = 1e40;
 constexpr double kDeltaConstraints = 1e-8;  // times mu^(1/4), when the Jacobian looks rank deficient
@@ -72,12 +80,13 @@ struct InteriorPointWorkspace {
   std::vector<int> primal_diagonal, row_diagonal, slack_band;
 
   // Iterate storage.
-  std::vector<double> x, x_lo, x_hi, g_lo, g_hi;  // size n / m, the NLP's own
+  std::vector<double> x, x_lo, x_hi, g_lo, g_hi;  // size n / m; g_lo, g_hi scaled by row_scale
+  std::vector<double> row_scale, lambda_unscaled;  // per row: the gradient-based scale; lambda s_r (the NLP's Hessian weights)
   std::vector<double> p, lo, hi, zl, zu, dp, dzl, dzu, p_trial;
   std::vector<char> has_lo, has_hi;
   std::vector<double> grad, grad_p, jac_values, hess_values;
   std::vector<double> g, c, c_trial, lambda, dlambda, residual_d, jt_lambda;
-  std::vector<double> rhs, solution, jd;
+  std::vector<double> rhs, solution, jd, residual, diagonal;  // diagonal: per primal, Sigma + dw as factorised
 
   bool matches(const Nlp& nlp, const std::vector<char>& k) const {
     return nlp.num_variables() == n && nlp.num_constraints() == m && k == kind &&
@@ -269,8 +278,9 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
   grad.assign(N, 0.0);
   jac_values.assign(jacobian.size(), 0.0);
   hess_values.assign(hessian.size(), 0.0);
-  for (auto* v : {&g, &c, &c_trial, &lambda, &dlambda, &jd}) v->assign(M, 0.0);
-  for (auto* v : {&rhs, &solution}) v->assign(K, 0.0);
+  for (auto* v : {&g, &c, &c_trial, &lambda, &dlambda, &jd, &row_scale, &lambda_unscaled}) v->assign(M, 0.0);
+  for (auto* v : {&rhs, &solution, &residual}) v->assign(K, 0.0);
+  diagonal.assign(P, 0.0);
 }
 
 InteriorPointSolver::InteriorPointSolver() = default;
@@ -296,11 +306,12 @@ class Run {
   bool evaluate_values(const std::vector<double>& p, double& f, std::vector<double>& c) {
     scatter(p);
     nlp_.set_point(w_.x.data());
-    f = nlp_.objective();
+    f = objective_scale_ * nlp_.objective();
     nlp_.constraints(w_.g.data());
     bool finite = std::isfinite(f);
     for (int r = 0; r < w_.m; ++r) {
       const auto rr = static_cast<std::size_t>(r);
+      w_.g[rr] *= w_.row_scale[rr];
       const int s = w_.slack_of_row[rr];
       c[rr] = w_.g[rr] - (s >= 0 ? p[static_cast<std::size_t>(s)] : w_.g_lo[rr]);
       finite = finite && std::isfinite(c[rr]);
@@ -313,8 +324,27 @@ class Run {
     nlp_.jacobian(w_.jac_values.data());
     for (int j = 0; j < w_.np; ++j) {
       const int i = w_.variable_of_primal[static_cast<std::size_t>(j)];
-      w_.grad_p[static_cast<std::size_t>(j)] = i >= 0 ? w_.grad[static_cast<std::size_t>(i)] : 0.0;
+      w_.grad_p[static_cast<std::size_t>(j)] = i >= 0 ? objective_scale_ * w_.grad[static_cast<std::size_t>(i)] : 0.0;
     }
+    for (std::size_t e = 0; e < w_.jacobian.size(); ++e) w_.jac_values[e] *= w_.row_scale[static_cast<std::size_t>(w_.jacobian[e].row)];
+  }
+  // Ipopt's gradient-based scaling at the start point: f and each row scaled down so that
+  // no gradient entry exceeds 100 (nlp_scaling_max_gradient), never below 1e-8; the
+  // tolerances then apply to the scaled problem, as Ipopt's do.
+  void choose_scaling() {
+    nlp_.gradient(w_.grad.data());
+    nlp_.jacobian(w_.jac_values.data());
+    double gmax = 0.0;
+    for (int j = 0; j < w_.np; ++j)
+      if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0) gmax = std::max(gmax, std::abs(w_.grad[static_cast<std::size_t>(i)]));
+    objective_scale_ = std::max(1e-8, std::min(1.0, kMaxGradient / std::max(gmax, 1e-300)));
+    std::fill(w_.row_scale.begin(), w_.row_scale.end(), 0.0);
+    for (std::size_t e = 0; e < w_.jacobian.size(); ++e)
+      if (w_.primal_of_variable[static_cast<std::size_t>(w_.jacobian[e].col)] >= 0) {
+        double& r = w_.row_scale[static_cast<std::size_t>(w_.jacobian[e].row)];
+        r = std::max(r, std::abs(w_.jac_values[e]));
+      }
+    for (double& r : w_.row_scale) r = std::max(1e-8, std::min(1.0, kMaxGradient / std::max(r, 1e-300)));
   }
   void transpose_times(const std::vector<double>& y, std::vector<double>& out) const {  // out = J^T y
     std::fill(out.begin(), out.end(), 0.0);
@@ -385,6 +415,7 @@ class Run {
       if (w_.has_lo[jj]) sigma += w_.zl[jj] / (w_.p[jj] - w_.lo[jj]);
       if (w_.has_hi[jj]) sigma += w_.zu[jj] / (w_.hi[jj] - w_.p[jj]);
       band[w_.primal_diagonal[jj]] += sigma;
+      w_.diagonal[jj] = sigma;
     }
     for (int r = 0; r < w_.m; ++r) {
       const auto rr = static_cast<std::size_t>(r);
@@ -414,9 +445,48 @@ class Run {
     return false;
   }
   // Solves the factored KKT system for `rhs` into `solution`.
+  // Iterative refinement: the factorisation has no pivoting, and with badly scaled
+  // Hessian entries (a strong jerk term) one solve alone can stall the iterates.
   void solve_kkt() {
     std::copy(w_.rhs.begin(), w_.rhs.end(), w_.solution.begin());
     w_.kkt.solve(w_.solution.data());
+    const double scale = inf_norm(w_.rhs);
+    for (int step = 0; step < kRefinementSteps; ++step) {
+      kkt_residual();
+      if (!(inf_norm(w_.residual) > kRefinementTolerance * scale)) break;
+      w_.kkt.solve(w_.residual.data());
+      for (std::size_t i = 0; i < w_.solution.size(); ++i) w_.solution[i] += w_.residual[i];
+    }
+  }
+  // residual = rhs - K solution, with K from the sparse Hessian and Jacobian values.
+  void kkt_residual() {
+    std::vector<double>& res = w_.residual;
+    const std::vector<double>& sol = w_.solution;
+    std::copy(w_.rhs.begin(), w_.rhs.end(), res.begin());
+    auto at_primal = [&](int j) -> std::size_t { return static_cast<std::size_t>(w_.position_of_primal[static_cast<std::size_t>(j)]); };
+    auto at_row = [&](int r) -> std::size_t { return static_cast<std::size_t>(w_.position_of_row[static_cast<std::size_t>(r)]); };
+    for (std::size_t e = 0; e < w_.hessian.size(); ++e) {
+      const int i = w_.primal_of_variable[static_cast<std::size_t>(w_.hessian[e].row)], j = w_.primal_of_variable[static_cast<std::size_t>(w_.hessian[e].col)];
+      if (i < 0 || j < 0) continue;
+      const double h = w_.hess_values[e];
+      res[at_primal(i)] -= h * sol[at_primal(j)];
+      if (i != j) res[at_primal(j)] -= h * sol[at_primal(i)];
+    }
+    for (int j = 0; j < w_.np; ++j) res[at_primal(j)] -= w_.diagonal[static_cast<std::size_t>(j)] * sol[at_primal(j)];
+    for (std::size_t e = 0; e < w_.jacobian.size(); ++e) {
+      const int j = w_.primal_of_variable[static_cast<std::size_t>(w_.jacobian[e].col)];
+      if (j < 0) continue;
+      const int r = w_.jacobian[e].row;
+      res[at_primal(j)] -= w_.jac_values[e] * sol[at_row(r)];
+      res[at_row(r)] -= w_.jac_values[e] * sol[at_primal(j)];
+    }
+    for (int r = 0; r < w_.m; ++r) {
+      if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0) {
+        res[at_primal(s)] += sol[at_row(r)];
+        res[at_row(r)] += sol[at_primal(s)];
+      }
+      res[at_row(r)] += delta_c_ * sol[at_row(r)];
+    }
   }
   // rhs = -[grad phi_mu + J^T lambda; c]; `c` may be a second-order-corrected residual.
   void set_rhs(const std::vector<double>& c) {
@@ -465,6 +535,7 @@ class Run {
   Workspace& w_;
   Nlp& nlp_;
   const SolverOptions& options_;
+  double objective_scale_ = 1.0;
   double mu_ = kColdMu, tau_ = kTauMin, nu_ = 0.0;
   double delta_w_ = 0.0, delta_c_ = 0.0, last_delta_w_ = 0.0;
   std::string log_;
@@ -479,15 +550,17 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
     result.details.status = name;
     result.message = message;
     result.iterations = iterations;
-    result.objective = f;
+    result.objective = f / objective_scale_;
     result.x = Eigen::Map<const Eigen::VectorXd>(w_.x.data(), w_.n);
-    result.multipliers = Eigen::Map<const Eigen::VectorXd>(w_.lambda.data(), w_.m);
+    result.multipliers.resize(w_.m);
+    for (int r = 0; r < w_.m; ++r)
+      result.multipliers(r) = w_.lambda[static_cast<std::size_t>(r)] * w_.row_scale[static_cast<std::size_t>(r)] / objective_scale_;
     result.bound_lower = Eigen::VectorXd::Zero(w_.n);
     result.bound_upper = Eigen::VectorXd::Zero(w_.n);
     for (int j = 0; j < w_.np; ++j)
       if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0) {
-        result.bound_lower(i) = w_.has_lo[static_cast<std::size_t>(j)] ? w_.zl[static_cast<std::size_t>(j)] : 0.0;
-        result.bound_upper(i) = w_.has_hi[static_cast<std::size_t>(j)] ? w_.zu[static_cast<std::size_t>(j)] : 0.0;
+        result.bound_lower(i) = w_.has_lo[static_cast<std::size_t>(j)] ? w_.zl[static_cast<std::size_t>(j)] / objective_scale_ : 0.0;
+        result.bound_upper(i) = w_.has_hi[static_cast<std::size_t>(j)] ? w_.zu[static_cast<std::size_t>(j)] / objective_scale_ : 0.0;
       }
     result.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
     if (!options_.output_file.empty()) std::ofstream(options_.output_file) << log_ << name << ": " << message << "\n";
@@ -516,7 +589,14 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
       place(static_cast<std::size_t>(j), x0(i), w_.x_lo[static_cast<std::size_t>(i)], w_.x_hi[static_cast<std::size_t>(i)]);
   scatter(w_.p);
   nlp_.set_point(w_.x.data());
+  choose_scaling();
+  for (int r = 0; r < w_.m; ++r) {
+    const auto rr = static_cast<std::size_t>(r);
+    if (w_.g_lo[rr] > -kInfinity) w_.g_lo[rr] *= w_.row_scale[rr];
+    if (w_.g_hi[rr] < kInfinity) w_.g_hi[rr] *= w_.row_scale[rr];
+  }
   nlp_.constraints(w_.g.data());
+  for (int r = 0; r < w_.m; ++r) w_.g[static_cast<std::size_t>(r)] *= w_.row_scale[static_cast<std::size_t>(r)];
   for (int r = 0; r < w_.m; ++r)
     if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
       place(static_cast<std::size_t>(s), w_.g[static_cast<std::size_t>(r)], w_.g_lo[static_cast<std::size_t>(r)], w_.g_hi[static_cast<std::size_t>(r)]);
@@ -528,12 +608,15 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
   for (int j = 0; j < w_.np; ++j) {
     const auto jj = static_cast<std::size_t>(j);
     const int i = w_.variable_of_primal[jj];
-    const double given_lo = dual_start && i >= 0 ? duals->lower(i) : 0.0, given_hi = dual_start && i >= 0 ? duals->upper(i) : 0.0;
+    // Given multipliers are the NLP's: scaled with the objective here.
+    const double given_lo = dual_start && i >= 0 ? objective_scale_ * duals->lower(i) : 0.0;
+    const double given_hi = dual_start && i >= 0 ? objective_scale_ * duals->upper(i) : 0.0;
     w_.zl[jj] = !w_.has_lo[jj] ? 0.0 : warm ? std::max(given_lo, mu_ / (w_.p[jj] - w_.lo[jj])) : 1.0;
     w_.zu[jj] = !w_.has_hi[jj] ? 0.0 : warm ? std::max(given_hi, mu_ / (w_.hi[jj] - w_.p[jj])) : 1.0;
   }
   if (dual_start) {
-    for (int r = 0; r < w_.m; ++r) w_.lambda[static_cast<std::size_t>(r)] = duals->constraints(r);
+    for (int r = 0; r < w_.m; ++r)
+      w_.lambda[static_cast<std::size_t>(r)] = duals->constraints(r) * objective_scale_ / w_.row_scale[static_cast<std::size_t>(r)];
   } else {
     // lambda = 0: on the planning problems a least-squares estimate (one more
     // factorisation) changed no solve's iteration count.
@@ -543,12 +626,17 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
   const double tolerance = options_.tolerance;
   const double mu_min = tolerance / 10.0;
   double alpha = 0.0;
+  int acceptable_in_a_row = 0;
   for (int iteration = 0;; ++iteration) {
     update_dual_residual();
     const Errors e = errors(0.0);
     log(iteration, f, e, alpha);
     if (e.scaled <= tolerance && e.dual <= kDualInfeasibility && e.primal <= kConstraintViolation && e.complementarity <= kComplementarity)
       return finish(SolveStatus::converged, "Solve_Succeeded", "converged", f, iteration);
+    acceptable_in_a_row = e.scaled <= kAcceptableTolerance && e.primal <= kAcceptableViolation ? acceptable_in_a_row + 1 : 0;
+    if (acceptable_in_a_row >= kAcceptableIterations)
+      return finish(SolveStatus::acceptable, "Solved_To_Acceptable_Level",
+                    "converged to the acceptable tolerance; the tight one is below rounding", f, iteration);
     if (iteration >= options_.max_iterations)
       return finish(SolveStatus::iteration_limit, "Maximum_Iterations_Exceeded", "iteration limit reached", f, iteration);
     if (std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count() > options_.max_cpu_time)
@@ -560,7 +648,9 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
       tau_ = std::max(kTauMin, 1.0 - mu_);
     }
 
-    nlp_.hessian(1.0, w_.lambda.data(), w_.hess_values.data());
+    for (int r = 0; r < w_.m; ++r)
+      w_.lambda_unscaled[static_cast<std::size_t>(r)] = w_.lambda[static_cast<std::size_t>(r)] * w_.row_scale[static_cast<std::size_t>(r)];
+    nlp_.hessian(objective_scale_, w_.lambda_unscaled.data(), w_.hess_values.data());
     if (!factor_with_inertia_correction())
       return finish(SolveStatus::failed, "Error_In_Step_Computation", "no inertia correction made the KKT matrix factorisable", f, iteration);
     set_rhs(w_.c);
