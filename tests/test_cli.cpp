@@ -213,6 +213,32 @@ TEST(Cli, TrackWritesAchievedLogAndFeasibility) {
   EXPECT_EQ(run("-q render --run " + other.string() + " --frames-dir " + (other / "frames").string() + " --start 2 --end 2").code, 0);
 }
 
+namespace {
+nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(slurp(p)); }
+}  // namespace
+
+// The issue's example: a12-exit MS at 60 s plans a peak of 10.3 m/s^2 > mu g and is
+// judged infeasible; a friction circle of 7 m/s^2 with a light jerk penalty makes it
+// drivable at the same travel time, for a few per cent more D_MS.
+TEST(Cli, PlanLimitsTurnAnInfeasiblePlanFeasible) {
+  const fs::path free = scratch("limits_free"), limited = scratch("limits_on");
+  write(limited / "limits.json", R"({"constraints": {"max_accel": 7.0, "jerk_weight": 0.05}})");
+  const std::string base = "-q plan --objective ms --target-time 60 --solver calmride";
+  ASSERT_EQ(run(base + " --out " + free.string()).code, 0);
+  ASSERT_EQ(run(base + " --options " + (limited / "limits.json").string() + " --out " + limited.string()).code, 0);
+  for (const fs::path& dir : {free, limited}) ASSERT_EQ(run("-q track --plan " + dir.string()).code, 0) << dir;
+  const nlohmann::json a = read_json(free / "summary.json"), b = read_json(limited / "summary.json");
+  const nlohmann::json fa = read_json(free / "feasibility.json"), fb = read_json(limited / "feasibility.json");
+  EXPECT_GT(a["peak_a"].get<double>(), 10.0);
+  EXPECT_EQ(fa["verdict"], "infeasible");
+  EXPECT_LE(b["peak_a"].get<double>(), 7.0 + 1e-6);
+  EXPECT_EQ(fb["verdict"], "feasible") << fb.dump();
+  EXPECT_NEAR(b["travel_time_s"].get<double>(), 60.0, 0.05);
+  const double cost = b["d_ms"].get<double>() / a["d_ms"].get<double>() - 1.0;
+  EXPECT_GT(cost, 0.0);   // the limits are active: comfort pays
+  EXPECT_LT(cost, 0.06);
+}
+
 TEST(Cli, TrackRejectsBadInput) {
   const fs::path dir = scratch("trackbad");
   const Result missing = run("track --plan " + dir.string());
@@ -366,9 +392,6 @@ TEST(Cli, SweepShardsMergeAndReport) {
   EXPECT_EQ(run("sweep --config " + (dir / "study.json").string() + " --shard 2/2 --out " + (dir / "x").string()).code, 2);
 }
 
-namespace {
-nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(slurp(p)); }
-}  // namespace
 
 // The same inputs give the same plan through plan and sweep, including a
 // scenario's "planner" object (sweep used to drop it), and the same tracked
