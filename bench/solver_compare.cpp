@@ -1,6 +1,6 @@
 // calmride's interior-point solver against Ipopt on the same problems, in one run.
 //   solver_compare integral [SCENARIO]   the integral problem, MS and MA at the
-//       weights of docs/RESULTS.md: solve time of each solver (best of 3), the
+//       weights of docs/RESULTS.md: solve time of each solver (best of 7), the
 //       ratio, and how far the plans differ.
 //   solver_compare receding [SCENARIO] [TOL]   the 18 receding-horizon configurations
 //       (Tp 3, 4, 5 s x Ts 0.1, 0.2, 0.5 s x MS, MA) at fixed W: per-step median
@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
       if (std::getenv("CALMRIDE_SOLVER_LOG")) options.solver.print_level = 1;  // the iteration log on stderr
       Plan a, b;
       double ta = 1e9, tb = 1e9;
-      for (int rep = 0; rep < 3; ++rep) {
+      for (int rep = 0; rep < 7; ++rep) {
         a = plan_integral(route, options, ipopt);
         b = plan_integral(route, options, own);
         ta = std::min(ta, a.solver.solve_time_s);

@@ -16,8 +16,26 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cstdlib>
 #include <functional>
+#include <new>
 #include <random>
+
+// Every allocation of this test program is counted (for the no-allocation test).
+// The replacements pair malloc with free; GCC, seeing them inlined into library
+// code, would call each free a mismatch.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+namespace {
+std::atomic<long> allocations{0};
+}
+void* operator new(std::size_t size) {
+  ++allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 using namespace calmride;
 using namespace calmride::planner;
@@ -353,6 +371,33 @@ TEST(InteriorPoint, IsDeterministicAndItsStructureCacheChangesNothing) {
   EXPECT_TRUE(a.x == b.x);  // bit for bit
   EXPECT_TRUE(a.x == c.x);
   EXPECT_TRUE(a.multipliers == c.multipliers);
+}
+
+TEST(InteriorPoint, IterationsAllocateNothing) {
+  // Two solves of one problem shape that stop after 3 and after 9 iterations make
+  // the same number of allocations: all of them are per solve, none per iteration.
+  const scenarios::Route route(scenarios::load_scenario("s-bend"));
+  for (Objective objective : {Objective::ms, Objective::ma}) {
+    PlannerOptions options = test::options_for(objective, 1.0);
+    options.constraints.max_accel = 1.4;  // inequality rows and slacks too
+    PlanningProblem problem(integral_setup(route, options));
+    const Eigen::VectorXd x0 = problem.initial_guess();
+    const InteriorPointSolver solver;
+    SolverOptions o;
+    solver.solve(problem, x0, o);  // builds the cached structure
+    long counts[2];
+    int iterations[2];
+    for (int i = 0; i < 2; ++i) {
+      o.max_iterations = i == 0 ? 3 : 9;
+      const long before = allocations.load();
+      const SolveResult r = solver.solve(problem, x0, o);
+      counts[i] = allocations.load() - before;
+      iterations[i] = r.iterations;
+    }
+    EXPECT_EQ(iterations[0], 3);
+    EXPECT_EQ(iterations[1], 9);
+    EXPECT_EQ(counts[0], counts[1]) << to_string(objective);
+  }
 }
 
 TEST(InteriorPoint, RecedingHorizonMatchesIpoptStepByStep) {

@@ -199,3 +199,16 @@ def test_render_backends_agree_and_bad_backend_is_a_value_error(tmp_path):
     assert pngs["egl"] == pngs["osmesa"]
     with pytest.raises(ValueError, match="gl_backend"):
         calmride.render(tmp_path / "run", frames_dir=tmp_path / "x", gl_backend="vulkan")
+
+
+def test_solver_choice_and_limits_through_the_options():
+    ipopt = calmride.plan("s-bend", objective="ms", weight=1.5, mode="rh", tp=3, ts=0.2)
+    own = calmride.plan("s-bend", objective="ms", weight=1.5, mode="rh", tp=3, ts=0.2, solver={"name": "calmride"})
+    assert ipopt.summary["solver"]["name"] == "ipopt" and own.summary["solver"]["name"] == "calmride"
+    assert abs(own.summary["travel_time_s"] - ipopt.summary["travel_time_s"]) < 1e-3
+    assert np.max(np.abs(own.offset - ipopt.offset)) < 1e-3
+    limited = calmride.plan("s-bend", objective="ms", weight=1.5, solver={"name": "calmride"},
+                            options={"constraints": {"max_accel": 1.2}})
+    assert limited.summary["peak_a"] <= 1.2 + 1e-6
+    with pytest.raises(ValueError, match="solver.name"):
+        calmride.plan("s-bend", weight=1.5, solver={"name": "snopt"})

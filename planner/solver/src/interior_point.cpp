@@ -40,9 +40,6 @@ constexpr int kAcceptableIterations = 15;
 // Start point: cold starts as Ipopt's defaults; warm starts begin near a solution.
 constexpr double kColdMu = 0.1, kColdPush = 1e-2;
 constexpr double kWarmMu = 1e-4, kWarmDualMu = 1e-7, kWarmPush = 1e-6;
-// Iterative refinement of each KKT solve while the residual exceeds this fraction of the right-hand side.
-constexpr int kRefinementSteps = 3;
-constexpr double kRefinementTolerance = 1e-10;
 // Inertia correction (Ipopt's perturbation scheme).
 constexpr double kFirstDelta = 1e-4, kMinDelta = 1e-20, kMaxDelta = 1e40;
 constexpr double kDeltaConstraints = 1e-8;  // times mu^(1/4), when the Jacobian looks rank deficient
@@ -86,7 +83,7 @@ struct InteriorPointWorkspace {
   std::vector<char> has_lo, has_hi;
   std::vector<double> grad, grad_p, jac_values, hess_values;
   std::vector<double> g, c, c_trial, lambda, dlambda, residual_d, jt_lambda;
-  std::vector<double> rhs, solution, jd, residual, diagonal;  // diagonal: per primal, Sigma + dw as factorised
+  std::vector<double> rhs, solution, jd;
 
   bool matches(const Nlp& nlp, const std::vector<char>& k) const {
     return nlp.num_variables() == n && nlp.num_constraints() == m && k == kind &&
@@ -279,8 +276,7 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
   jac_values.assign(jacobian.size(), 0.0);
   hess_values.assign(hessian.size(), 0.0);
   for (auto* v : {&g, &c, &c_trial, &lambda, &dlambda, &jd, &row_scale, &lambda_unscaled}) v->assign(M, 0.0);
-  for (auto* v : {&rhs, &solution, &residual}) v->assign(K, 0.0);
-  diagonal.assign(P, 0.0);
+  for (auto* v : {&rhs, &solution}) v->assign(K, 0.0);
 }
 
 InteriorPointSolver::InteriorPointSolver() = default;
@@ -415,7 +411,6 @@ class Run {
       if (w_.has_lo[jj]) sigma += w_.zl[jj] / (w_.p[jj] - w_.lo[jj]);
       if (w_.has_hi[jj]) sigma += w_.zu[jj] / (w_.hi[jj] - w_.p[jj]);
       band[w_.primal_diagonal[jj]] += sigma;
-      w_.diagonal[jj] = sigma;
     }
     for (int r = 0; r < w_.m; ++r) {
       const auto rr = static_cast<std::size_t>(r);
@@ -445,48 +440,11 @@ class Run {
     return false;
   }
   // Solves the factored KKT system for `rhs` into `solution`.
-  // Iterative refinement: the factorisation has no pivoting, and with badly scaled
-  // Hessian entries (a strong jerk term) one solve alone can stall the iterates.
+  // Solves the factored KKT system for `rhs` into `solution`. (Iterative refinement,
+  // tried, changed no solve: where the iterates stall, the floor is rounding in the residual.)
   void solve_kkt() {
     std::copy(w_.rhs.begin(), w_.rhs.end(), w_.solution.begin());
     w_.kkt.solve(w_.solution.data());
-    const double scale = inf_norm(w_.rhs);
-    for (int step = 0; step < kRefinementSteps; ++step) {
-      kkt_residual();
-      if (!(inf_norm(w_.residual) > kRefinementTolerance * scale)) break;
-      w_.kkt.solve(w_.residual.data());
-      for (std::size_t i = 0; i < w_.solution.size(); ++i) w_.solution[i] += w_.residual[i];
-    }
-  }
-  // residual = rhs - K solution, with K from the sparse Hessian and Jacobian values.
-  void kkt_residual() {
-    std::vector<double>& res = w_.residual;
-    const std::vector<double>& sol = w_.solution;
-    std::copy(w_.rhs.begin(), w_.rhs.end(), res.begin());
-    auto at_primal = [&](int j) -> std::size_t { return static_cast<std::size_t>(w_.position_of_primal[static_cast<std::size_t>(j)]); };
-    auto at_row = [&](int r) -> std::size_t { return static_cast<std::size_t>(w_.position_of_row[static_cast<std::size_t>(r)]); };
-    for (std::size_t e = 0; e < w_.hessian.size(); ++e) {
-      const int i = w_.primal_of_variable[static_cast<std::size_t>(w_.hessian[e].row)], j = w_.primal_of_variable[static_cast<std::size_t>(w_.hessian[e].col)];
-      if (i < 0 || j < 0) continue;
-      const double h = w_.hess_values[e];
-      res[at_primal(i)] -= h * sol[at_primal(j)];
-      if (i != j) res[at_primal(j)] -= h * sol[at_primal(i)];
-    }
-    for (int j = 0; j < w_.np; ++j) res[at_primal(j)] -= w_.diagonal[static_cast<std::size_t>(j)] * sol[at_primal(j)];
-    for (std::size_t e = 0; e < w_.jacobian.size(); ++e) {
-      const int j = w_.primal_of_variable[static_cast<std::size_t>(w_.jacobian[e].col)];
-      if (j < 0) continue;
-      const int r = w_.jacobian[e].row;
-      res[at_primal(j)] -= w_.jac_values[e] * sol[at_row(r)];
-      res[at_row(r)] -= w_.jac_values[e] * sol[at_primal(j)];
-    }
-    for (int r = 0; r < w_.m; ++r) {
-      if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0) {
-        res[at_primal(s)] += sol[at_row(r)];
-        res[at_row(r)] += sol[at_primal(s)];
-      }
-      res[at_row(r)] += delta_c_ * sol[at_row(r)];
-    }
   }
   // rhs = -[grad phi_mu + J^T lambda; c]; `c` may be a second-order-corrected residual.
   void set_rhs(const std::vector<double>& c) {
