@@ -85,13 +85,10 @@ TEST(Jet, DerivativesMatchFiniteDifferences) {
 
 class ProblemDerivatives : public ::testing::TestWithParam<Objective> {};
 
-// Gradient, Jacobian and Hessian of the Lagrangian against finite differences
-// (structural zeros included), at a point off the constraint manifold.
-TEST_P(ProblemDerivatives, AllDerivativesMatchFiniteDifferences) {
-  // A free final offset with an aligned heading adds the end row y_{N-2} = y_{N-1}.
-  PlanningProblem p = make_problem(GetParam(), "s-bend", free_offset_aligned());
-  const Eigen::VectorXd x = perturbed_point(p, 3);
-  std::mt19937 rng(4);
+// Gradient, Jacobian and the Hessian of the Lagrangian (random multipliers from
+// `seed`, sigma 0.7) at x against central differences.
+void expect_derivatives_match(PlanningProblem& p, const Eigen::VectorXd& x, unsigned seed) {
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
   Eigen::VectorXd lambda(p.num_constraints());
   for (int r = 0; r < lambda.size(); ++r) lambda(r) = u(rng);
@@ -101,6 +98,14 @@ TEST_P(ProblemDerivatives, AllDerivativesMatchFiniteDifferences) {
   EXPECT_LT(report.hessian.max_error, 1e-5) << report.brief_report();
 }
 
+// Gradient, Jacobian and Hessian of the Lagrangian against finite differences
+// (structural zeros included), at a point off the constraint manifold.
+TEST_P(ProblemDerivatives, AllDerivativesMatchFiniteDifferences) {
+  // A free final offset with an aligned heading adds the end row y_{N-2} = y_{N-1}.
+  PlanningProblem p = make_problem(GetParam(), "s-bend", free_offset_aligned());
+  expect_derivatives_match(p, perturbed_point(p, 3), 4);
+}
+
 // The optional limit rows and the jerk term, all on: the same finite-difference check.
 TEST_P(ProblemDerivatives, LimitRowsAndJerkTermMatchFiniteDifferences) {
   PlanningProblem p = make_problem(GetParam(), "s-bend", free_offset_aligned(), all_limits());
@@ -108,15 +113,7 @@ TEST_P(ProblemDerivatives, LimitRowsAndJerkTermMatchFiniteDifferences) {
   // A gentle point (+-3 cm, +-0.5 % speed): at the default one the accelerations
   // jump by ~10 m/s^2 between segments, the jerk term reaches ~4e4, and the central
   // differences' rounding (~1e-10 of the objective) alone exceeds the tolerance.
-  const Eigen::VectorXd x = perturbed_point(p, 5, 0.03, 0.005);
-  std::mt19937 rng(6);
-  std::uniform_real_distribution<double> u(-2.0, 2.0);
-  Eigen::VectorXd lambda(p.num_constraints());
-  for (int r = 0; r < lambda.size(); ++r) lambda(r) = u(rng);
-  const DerivativeReport report = check_derivatives(p, x, lambda, 0.7);
-  EXPECT_LT(report.gradient.max_error, 1e-6) << report.brief_report();
-  EXPECT_LT(report.jacobian.max_error, 1e-6) << report.brief_report();
-  EXPECT_LT(report.hessian.max_error, 1e-5) << report.brief_report();
+  expect_derivatives_match(p, perturbed_point(p, 5, 0.03, 0.005), 6);
 }
 
 // The limit rows evaluate the plain accelerations the plan reports, and the jerk

@@ -36,14 +36,25 @@ struct PlanningProblem::Assembly {
   // Union of two consecutive segments' kinematic variables: y_{k-1}, y_k, y_{k+1}, y_{k+2}, v_k, v_{k+1}, v_{k+2}.
   static constexpr int kPair = 7;
   static constexpr int kFirst[5] = {0, 1, 2, 4, 5}, kSecond[5] = {1, 2, 3, 5, 6};  // z5 of k, of k + 1, in the union
-  void pair_index(int k, int stations, int stride, int out[kPair]) const {
+  static void pair_index(int k, int stride, int out[kPair]) {
     out[0] = k > 0 ? stride * (k - 1) : -1;
     for (int i = 1; i < 4; ++i) out[i] = stride * (k + i - 1);
     for (int i = 0; i < 3; ++i) out[4 + i] = stride * (k + i) + 1;
-    (void)stations;
   }
   // The jerk term of segments (k, k+1): value, gradient and Hessian on the union (from the jets when `derivatives`).
   double jerk_term(int k, bool derivatives, Eigen::Matrix<double, kPair, 1>* grad, Eigen::Matrix<double, kPair, kPair>* hess) const;
+  // f(k, union variables, gradient, Hessian) for every jerk pair, derivatives from the jets.
+  template <class F>
+  void each_jerk_pair(F&& f) const {
+    Eigen::Matrix<double, kPair, 1> g;
+    Eigen::Matrix<double, kPair, kPair> h;
+    int u[kPair];
+    for (int k = 0; k + 1 < segments(); ++k) {
+      jerk_term(k, true, &g, &h);
+      pair_index(k, 2 + states, u);
+      f(k, u, g, h);
+    }
+  }
 
   int segments() const { return static_cast<int>(setup.centres.size()) - 1; }
   int terminal_state(int stations, int b, int c) const { return (2 + states) * (stations - 1) + 2 + 2 * b + c; }
@@ -70,7 +81,7 @@ void PlanningProblem::Assembly::place_hessian(int stations) {
   if (jerk)
     for (int k = 0; k + 1 < segments; ++k) {
       int u[kPair];
-      pair_index(k, stations, stride, u);
+      pair_index(k, stride, u);
       for (int i = 0; i < kPair; ++i)
         for (int j = 0; j <= i; ++j)
           if (u[i] >= 0 && u[j] >= 0) keys.push_back(key(u[i], u[j]));
@@ -107,7 +118,7 @@ void PlanningProblem::Assembly::place_hessian(int stations) {
   if (jerk)
     for (int k = 0; k + 1 < segments; ++k) {
       int u[kPair];
-      pair_index(k, stations, stride, u);
+      pair_index(k, stride, u);
       for (int i = 0; i < kPair; ++i)
         for (int j = 0; j < kPair; ++j)
           if (u[i] >= 0 && u[j] >= 0) pair_position[static_cast<std::size_t>((k * kPair + i) * kPair + j)] = lookup(u[i], u[j]);
@@ -435,17 +446,11 @@ void PlanningProblem::gradient(double* grad) {
     grad[i0] += d(0);
     grad[i1] += d(1);
   }
-  if (a.jerk) {
-    Eigen::Matrix<double, Assembly::kPair, 1> g7;
-    Eigen::Matrix<double, Assembly::kPair, Assembly::kPair> h7;
-    for (int k = 0; k + 1 < a.segments(); ++k) {
-      a.jerk_term(k, true, &g7, &h7);
-      int u[Assembly::kPair];
-      a.pair_index(k, stations_, stride_, u);
+  if (a.jerk)
+    a.each_jerk_pair([&](int, const int* u, const auto& g7, const auto&) {
       for (int i = 0; i < Assembly::kPair; ++i)
         if (u[i] >= 0) grad[u[i]] += g7(i);
-    }
-  }
+    });
 }
 
 void PlanningProblem::jacobian(double* values) {
@@ -495,21 +500,13 @@ void PlanningProblem::hessian(double sigma, const double* lambda, double* values
     values[pos[1]] += 2.0 * sigma * q(1, 0);
     values[pos[2]] += 2.0 * sigma * q(1, 1);
   }
-  if (a.jerk) {
-    Eigen::Matrix<double, Assembly::kPair, 1> g7;
-    Eigen::Matrix<double, Assembly::kPair, Assembly::kPair> h7;
-    for (int k = 0; k + 1 < a.segments(); ++k) {
-      a.jerk_term(k, true, &g7, &h7);
-      int u[Assembly::kPair];
-      a.pair_index(k, stations_, stride_, u);
+  if (a.jerk)
+    a.each_jerk_pair([&](int k, const int* u, const auto&, const auto& h7) {
       for (int i = 0; i < Assembly::kPair; ++i)
-        for (int j = 0; j <= i; ++j)
-          if (u[i] >= 0 && u[j] >= 0) {
-            // Two union entries can be one Hessian entry only on the diagonal (distinct variables).
+        for (int j = 0; j <= i; ++j)  // the union's variables are distinct: each (i, j) is one entry
+          if (u[i] >= 0 && u[j] >= 0)
             values[a.pair_position[static_cast<std::size_t>((k * Assembly::kPair + i) * Assembly::kPair + j)]] += sigma * h7(i, j);
-          }
-    }
-  }
+    });
 }
 
 // lambda-weighted Hessians of segment k's limit rows, added to its block's kinematic part.
