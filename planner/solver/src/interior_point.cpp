@@ -6,11 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <limits>
-#include <numeric>
-#include <sstream>
 #include <utility>
 
 namespace calmride::planner {
@@ -29,7 +26,8 @@ constexpr double kMaxGradient = 100.0;      // gradient-based scaling (Ipopt's n
 constexpr double kArmijo = 1e-8;            // sufficient decrease of the merit function
 constexpr double kMinStep = 1e-14;          // shorter steps end the line search
 constexpr double kRho = 0.1;                // penalty: predicted decrease >= rho nu |c|_1
-// Unscaled acceptance limits (Ipopt's dual_inf_tol, constr_viol_tol, compl_inf_tol).
+// Further limits of a converged point (Ipopt's dual_inf_tol, constr_viol_tol, compl_inf_tol),
+// here on the scaled problem.
 constexpr double kDualInfeasibility = 1.0, kConstraintViolation = 1e-4, kComplementarity = 1e-4;
 // Acceptable: an error this small for kAcceptableIterations iterations in a row, or when
 // the line search stalls (rounding), ends the solve "acceptable" (Ipopt's acceptable_tol,
