@@ -359,6 +359,32 @@ TEST(InteriorPoint, SpeedBoundsActiveAtHighWeightCarryPositiveMultipliers) {
   EXPECT_GT(active, 0);
 }
 
+TEST(InteriorPoint, ARecedingHorizonStepWithActiveSpeedBoundsMatchesIpopt) {
+  const scenarios::Route route(scenarios::load_scenario("s-bend"));
+  for (Objective objective : {Objective::ms, Objective::ma}) {
+    PlanningProblem problem(horizon_setup(route, route_start(route), test::options_for(objective, 30.0), receding_options_from(3.0, 0.2)));
+    SolverOptions o;
+    o.tolerance = 1e-9;
+    const SolveResult ref = IpoptSolver{}.solve(problem, problem.initial_guess(), o);
+    const SolveResult own = InteriorPointSolver{}.solve(problem, problem.initial_guess(), o);
+    ASSERT_TRUE(ref.converged());
+    ASSERT_TRUE(own.converged()) << own.message;
+    EXPECT_NEAR(own.objective, ref.objective, 1e-8 * std::abs(ref.objective));
+    EXPECT_LT((own.x - ref.x).lpNorm<Eigen::Infinity>(), 1e-5);
+    Eigen::VectorXd xl, xu, gl, gu;
+    problem.bounds(xl, xu, gl, gu);
+    int active = 0;
+    for (int k = 1; k < problem.stations(); ++k) {
+      const int i = problem.v_index(k);
+      if (xl(i) < xu(i) && xu(i) - own.x(i) < 1e-6) {
+        ++active;
+        EXPECT_NEAR(own.bound_upper(i), ref.bound_upper(i), 1e-4 * (1.0 + std::abs(ref.bound_upper(i)))) << k;
+      }
+    }
+    EXPECT_GT(active, 0) << to_string(objective);
+  }
+}
+
 TEST(InteriorPoint, IsDeterministicAndItsStructureCacheChangesNothing) {
   const scenarios::Route route(scenarios::load_scenario("s-bend"));
   PlanningProblem problem(integral_setup(route, test::options_for(Objective::ms, 2.0)));

@@ -721,11 +721,16 @@ SolveResult InteriorPointSolver::do_solve(Nlp& nlp, const Eigen::VectorXd& x0, c
   std::unique_ptr<InteriorPointWorkspace> own;
   InteriorPointWorkspace* w = nullptr;
   if (lock.owns_lock()) {
-    if (!cached_ || !cached_->matches(nlp, kind)) {
-      cached_ = std::make_unique<InteriorPointWorkspace>();
-      cached_->build(nlp, std::move(kind));
+    auto hit = std::find_if(cached_.begin(), cached_.end(), [&](const auto& c) { return c->matches(nlp, kind); });
+    if (hit == cached_.end()) {
+      if (cached_.size() == kCachedShapes) cached_.pop_back();
+      auto fresh = std::make_unique<InteriorPointWorkspace>();
+      fresh->build(nlp, std::move(kind));
+      cached_.insert(cached_.begin(), std::move(fresh));
+    } else if (hit != cached_.begin()) {
+      std::rotate(cached_.begin(), hit, hit + 1);  // most recently used first
     }
-    w = cached_.get();
+    w = cached_.front().get();
   } else {
     own = std::make_unique<InteriorPointWorkspace>();
     own->build(nlp, std::move(kind));

@@ -5,12 +5,14 @@
 // search with one second-order correction; the Fiacco-McCormick (monotone)
 // barrier update. No restoration phase: a step that cannot be found ends the
 // solve with a clean `failed` status (the receding-horizon planner then falls back).
-// Structure (orderings, index maps, storage) is cached per problem shape, so a
-// solver object reused across receding-horizon steps allocates nothing after its first step.
+// Structure (orderings, index maps, storage) is cached per problem shape (up to
+// kCachedShapes of them, e.g. every horizon length of a receding-horizon run's
+// last steps), so a solver object reused across steps and runs rebuilds nothing.
 #include "calmride/planner/nlp.hpp"
 
 #include <memory>
 #include <mutex>
+#include <vector>
 
 namespace calmride::planner {
 namespace internal {
@@ -27,8 +29,9 @@ class InteriorPointSolver final : public NlpSolver {
                        const Duals* duals) const override;
 
  private:
+  static constexpr std::size_t kCachedShapes = 32;
   mutable std::mutex mutex_;
-  mutable std::unique_ptr<internal::InteriorPointWorkspace> cached_;  // the last problem shape's structure
+  mutable std::vector<std::unique_ptr<internal::InteriorPointWorkspace>> cached_;  // most recently used first
 };
 
 }  // namespace calmride::planner
