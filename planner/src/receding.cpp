@@ -156,35 +156,31 @@ class RecedingRun {
   }
 
   // The previous step's multipliers shifted by one station onto `problem` (the
-  // last station's repeated), as the previous plan is; null without a previous solve.
+  // last station's repeated), as the previous plan is; null without a previous solve,
+  // and for a problem without rows (MA without limits): there a start from the bound
+  // multipliers alone was faster but stopped farther from the optimum (offsets up to
+  // 6.6 mm from Ipopt's at the 1e-6 step tolerance, against 3.7 mm without it).
   const Duals* shifted_duals(const PlanningProblem& problem) {
-    if (!rh_.warm_start || previous_.multipliers.size() == 0) return nullptr;
-    const int stride = problem.num_variables() / problem.stations();
-    const int old_stations = previous_stations_, new_stations = problem.stations();
-    const int states = stride - 2;
-    shifted_.lower = Eigen::VectorXd::Zero(problem.num_variables());
-    shifted_.upper = Eigen::VectorXd::Zero(problem.num_variables());
-    for (int k = 0; k < new_stations; ++k) {
+    if (!rh_.warm_start || previous_stations_ == 0 || previous_.multipliers.size() == 0) return nullptr;
+    const int stride = problem.num_variables() / problem.stations(), states = stride - 2, limits = problem.limit_rows();
+    const int old_stations = previous_stations_, stations = problem.stations();
+    shifted_.lower.setZero(problem.num_variables());
+    shifted_.upper.setZero(problem.num_variables());
+    for (int k = 0; k < stations; ++k) {
       const int from = std::min(k + 1, old_stations - 1);
       shifted_.lower.segment(k * stride, stride) = previous_.bound_lower.segment(from * stride, stride);
       shifted_.upper.segment(k * stride, stride) = previous_.bound_upper.segment(from * stride, stride);
     }
-    shifted_.constraints = Eigen::VectorXd::Zero(problem.num_constraints());
-    if (states > 0)
-      for (int k = 0; k + 1 < new_stations; ++k) {
-        const int from = std::min(k + 1, old_stations - 2);
-        shifted_.constraints.segment(k * states, states) = previous_.multipliers.segment(from * states, states);
-      }
-    const int end_row = states * (new_stations - 1), old_end_row = states * (old_stations - 1);
-    const int end_rows = problem.num_constraints() - (states + problem.limit_rows()) * (new_stations - 1);
-    const int old_end_rows = static_cast<int>(previous_.multipliers.size()) - (states + problem.limit_rows()) * (old_stations - 1);
-    if (end_rows > 0 && old_end_rows > 0) shifted_.constraints(end_row) = previous_.multipliers(old_end_row);
-    const int c = problem.limit_rows();
-    for (int k = 0; c > 0 && k + 1 < new_stations; ++k) {
+    // Rows: per segment the dynamics rows (from 0) and the limit rows (after the end row).
+    const int old_limit_base = states * (old_stations - 1) + (previous_end_row_ >= 0 ? 1 : 0);
+    shifted_.constraints.setZero(problem.num_constraints());
+    for (int k = 0; k + 1 < stations; ++k) {
       const int from = std::min(k + 1, old_stations - 2);
-      const int old_base = states * (old_stations - 1) + old_end_rows;
-      shifted_.constraints.segment(problem.limit_row(k, 0), c) = previous_.multipliers.segment(old_base + c * from, c);
+      shifted_.constraints.segment(k * states, states) = previous_.multipliers.segment(from * states, states);
+      if (limits > 0)
+        shifted_.constraints.segment(problem.limit_row(k, 0), limits) = previous_.multipliers.segment(old_limit_base + limits * from, limits);
     }
+    if (problem.end_row() >= 0 && previous_end_row_ >= 0) shifted_.constraints(problem.end_row()) = previous_.multipliers(previous_end_row_);
     return &shifted_;
   }
 
@@ -206,6 +202,7 @@ class RecedingRun {
     if (result.usable()) {
       previous_ = result;
       previous_stations_ = problem.stations();
+      previous_end_row_ = problem.end_row();
       pending_.clear();
       for (int k = 1; k < problem.stations(); ++k)
         pending_.push_back({s[static_cast<std::size_t>(k)], result.x(problem.y_index(k)), result.x(problem.v_index(k))});
@@ -303,7 +300,7 @@ class RecedingRun {
   std::vector<double> executed_s_, executed_offset_, executed_speed_;
   std::vector<Waypoint> pending_;  // the unexecuted part of the last successful plan
   SolveResult previous_;           // the last successful step's solution (its multipliers start the next)
-  int previous_stations_ = 0;
+  int previous_stations_ = 0, previous_end_row_ = -1;  // its problem's layout
   Duals shifted_;
   RecedingReport report_;
   std::vector<double> step_ms_;

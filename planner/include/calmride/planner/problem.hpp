@@ -81,6 +81,7 @@ class PlanningProblem final : public Nlp {
   // MS: axis 0 = longitudinal, 1 = lateral; component 0 is the filter output.
   int state_index(int k, int axis, int component) const { return stride_ * k + 2 + 2 * axis + component; }
   int limit_rows() const { return limit_rows_; }
+  int end_row() const { return end_rows_ ? (stride_ - 2) * (stations_ - 1) : -1; }  // -1 without one
   int limit_row(int k, int c) const { return (stride_ - 2) * (stations_ - 1) + end_rows_ + limit_rows_ * k + c; }
   const ProblemSetup& setup() const;
   // Fills the filter states of `x` by simulating the filters along its y and v
