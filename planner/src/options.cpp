@@ -20,17 +20,7 @@ SolverChoice parse_solver_choice(const std::string& text, const std::string& sou
 }
 
 void apply_options_json(const nlohmann::json& document, const std::string& source, PlannerOptions& o) {
-  // "solver.name" is the one text field; the others are numbers and flags read field by field.
-  if (document.is_object() && document.contains("solver") && document["solver"].is_object() && document["solver"].contains("name")) {
-    const nlohmann::json& name = document["solver"]["name"];
-    if (!name.is_string()) throw InputError(source, "solver.name", json_excerpt(name), "expected \"ipopt\" or \"calmride\"");
-    o.solver_choice = parse_solver_choice(name.get<std::string>(), source);
-    nlohmann::json rest = document;
-    rest["solver"].erase("name");
-    core::read_fields(rest, source, o);
-  } else {
-    core::read_fields(document, source, o);
-  }
+  core::read_fields(document, source, o);
   validate(o, source);
 }
 

@@ -7,7 +7,6 @@
 namespace calmride::planner {
 
 inline constexpr std::array<core::EnumName<Objective>, 2> objective_names{{{"ms", Objective::ms}, {"ma", Objective::ma}}};
-inline constexpr std::array<core::EnumName<SolverChoice>, 2> solver_choice_names{
-    {{"ipopt", SolverChoice::ipopt}, {"calmride", SolverChoice::calmride}}};
+
 
 }  // namespace calmride::planner

@@ -1,9 +1,11 @@
 #pragma once
 // Options structs that list their fields once. A struct S provides
 // visit_fields (see FieldsOf), calling v(name, member, rule) for each number
-// (double or int) and v(name, member) for each flag and each Band, where name is
+// (double or int), v(name, member) for each flag and each Band, and
+// v(name, member, names) for each enum with its name table, where name is
 // a JSON path ("section.key"). JSON reading, JSON writing, validation and
 // lookups by name (search spaces) are then written once, here.
+#include "calmride/core/enum_names.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 
@@ -68,6 +70,19 @@ class FieldReader {
       f.fail(key(name), json_excerpt(*band), "expected [low, high]");
     value = {(*band)[0].get<double>(), (*band)[1].get<double>()};
   }
+  template <class E, std::size_t N>
+  void operator()(const std::string& name, E& value, const std::array<EnumName<E>, N>& names) {
+    const JsonFields& f = section(name);
+    const nlohmann::json* text = f.raw(key(name));
+    if (!text) return;
+    if (text->is_string())
+      for (const EnumName<E>& n : names)
+        if (text->get<std::string>() == n.name) {
+          value = n.value;
+          return;
+        }
+    f.fail(key(name), json_excerpt(*text), "expected " + enum_choices(names));
+  }
   void finish() const {
     for (const auto& [name, fields] : sections_) fields->reject_unknown_keys();
     top_.reject_unknown_keys();
@@ -92,28 +107,65 @@ class FieldReader {
 
 }  // namespace internal
 
+namespace internal {
+
+struct FieldCheck {
+  const std::string& source;
+  void operator()(const std::string& name, const double& value, Rule rule) const {
+    if (!allowed(value, rule)) throw InputError(source, name, number_text(value), describe(rule));
+  }
+  void operator()(const std::string& name, const int& value, Rule rule) const {
+    if (rule != Rule::finite && value < (rule == Rule::positive ? 1 : 0))
+      throw InputError(source, name, std::to_string(value), rule == Rule::positive ? "must be at least 1" : "must not be negative");
+  }
+  void operator()(const std::string& name, const Band& value) const {
+    if (const std::string problem = band_problem(value); !problem.empty()) throw InputError(source, name, band_text(value), problem);
+  }
+  void operator()(const std::string&, const bool&) const {}
+  template <class E, std::size_t N>
+  void operator()(const std::string&, const E&, const std::array<EnumName<E>, N>&) const {}  // read from its table
+};
+
+struct FieldPut {
+  nlohmann::json& j;
+  void set(const std::string& name, nlohmann::json value) const {
+    const std::size_t dot = name.find('.');
+    if (dot == std::string::npos) j[name] = std::move(value);
+    else j[name.substr(0, dot)][name.substr(dot + 1)] = std::move(value);
+  }
+  template <class T>
+  void operator()(const std::string& name, const T& value, Rule) const { set(name, value); }
+  void operator()(const std::string& name, const bool& value) const { set(name, value); }
+  void operator()(const std::string& name, const Band& value) const { set(name, value); }
+  template <class E, std::size_t N>
+  void operator()(const std::string& name, const E& value, const std::array<EnumName<E>, N>& names) const {
+    set(name, enum_name(names, value));
+  }
+};
+
+struct NumberFinder {
+  const std::string& name;
+  double* found = nullptr;
+  void operator()(const std::string& n, double& value, Rule) {
+    if (n == name) found = &value;
+  }
+  void operator()(const std::string&, int&, Rule) {}
+  void operator()(const std::string&, bool&) {}
+  void operator()(const std::string&, Band&) {}
+  template <class E, std::size_t N>
+  void operator()(const std::string&, E&, const std::array<EnumName<E>, N>&) {}
+};
+
+}  // namespace internal
+
 // Checks every number against its rule; InputError names `source`, the field and the value.
 template <class S>
 void validate_fields(const S& s, const std::string& source) {
-  struct Check {
-    const std::string& source;
-    void operator()(const std::string& name, const double& value, Rule rule) const {
-      if (!allowed(value, rule)) throw InputError(source, name, number_text(value), describe(rule));
-    }
-    void operator()(const std::string& name, const int& value, Rule rule) const {
-      if (rule != Rule::finite && value < (rule == Rule::positive ? 1 : 0))
-        throw InputError(source, name, std::to_string(value), rule == Rule::positive ? "must be at least 1" : "must not be negative");
-    }
-    void operator()(const std::string& name, const Band& value) const {
-      if (const std::string problem = band_problem(value); !problem.empty()) throw InputError(source, name, band_text(value), problem);
-    }
-    void operator()(const std::string&, const bool&) const {}
-  };
-  visit_fields(s, Check{source});
+  visit_fields(s, internal::FieldCheck{source});
 }
 
-// Applies a JSON object's fields onto `s` (unknown keys and non-finite values
-// are InputErrors naming `source`), then validates.
+// Applies a JSON object's fields onto `s` (unknown keys, non-finite values and
+// unknown enum names are InputErrors naming `source`), then validates.
 template <class S>
 void read_fields(const nlohmann::json& document, const std::string& source, S& s) {
   internal::FieldReader reader(document, source);
@@ -122,32 +174,18 @@ void read_fields(const nlohmann::json& document, const std::string& source, S& s
   validate_fields(s, source);
 }
 
-// Every field, nested by section.
+// Every field, nested by section (enums by name).
 template <class S>
 nlohmann::json fields_json(const S& s) {
   nlohmann::json j = nlohmann::json::object();
-  auto put = [&j](const std::string& name, const auto& value, auto...) {
-    const std::size_t dot = name.find('.');
-    if (dot == std::string::npos) j[name] = value;
-    else j[name.substr(0, dot)][name.substr(dot + 1)] = value;
-  };
-  visit_fields(s, put);
+  visit_fields(s, internal::FieldPut{j});
   return j;
 }
 
 // The number field called `name`, or nullptr.
 template <class S>
 double* find_number(S& s, const std::string& name) {
-  struct Find {
-    const std::string& name;
-    double* found = nullptr;
-    void operator()(const std::string& n, double& value, Rule) {
-      if (n == name) found = &value;
-    }
-    void operator()(const std::string&, int&, Rule) {}
-    void operator()(const std::string&, bool&) {}
-    void operator()(const std::string&, Band&) {}
-  } find{name};
+  internal::NumberFinder find{name};
   visit_fields(s, find);
   return find.found;
 }

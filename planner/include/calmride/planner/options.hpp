@@ -21,6 +21,8 @@ struct EndConditions {
 // Which NLP solver plans: Ipopt (the reference) or calmride's own structured
 // interior-point solver (planner/solver), which falls back to Ipopt on a failed solve.
 enum class SolverChoice { ipopt, calmride };
+inline constexpr std::array<core::EnumName<SolverChoice>, 2> solver_choice_names{
+    {{"ipopt", SolverChoice::ipopt}, {"calmride", SolverChoice::calmride}}};
 const char* to_string(SolverChoice choice);
 SolverChoice parse_solver_choice(const std::string& text, const std::string& source);  // else InputError
 
@@ -40,6 +42,7 @@ template <class Self, class Visitor, core::FieldsOf<Self, PlannerOptions> = 0>
 void visit_fields(Self& o, Visitor&& v) {
   using core::Rule;
   visit_fields(o.comfort, v);
+  v("solver.name", o.solver_choice, solver_choice_names);
   v("solver.max_iterations", o.solver.max_iterations, Rule::positive);
   v("solver.tolerance", o.solver.tolerance, Rule::positive);
   v("solver.max_cpu_time", o.solver.max_cpu_time, Rule::positive);
