@@ -123,7 +123,7 @@ void add_plan_options(CLI::App& cmd, PlanArgs& args) {
   cmd.add_option("--solver", args.solver,
                  "NLP solver: ipopt (the reference, default) or calmride (the structured interior-point solver; falls back to Ipopt on a failed solve)")
       ->check(CLI::IsMember({"ipopt", "calmride"}));
-  cmd.add_option("--options", args.options_file, "planner options JSON (comfort filters, tail, solver)")->check(CLI::ExistingFile);
+  cmd.add_option("--options", args.options_file, "planner options JSON (comfort filters, tail, solver, drivability limits; docs/PLANNER.md)")->check(CLI::ExistingFile);
   cmd.add_option("--vehicle", args.vehicle_file, "vehicle parameters JSON: plan for its body width (default: the scenario's vehicle_width)")
       ->check(CLI::ExistingFile);
   cmd.add_option("--out", args.out, "run directory for plan.csv and summary.json")->required();
