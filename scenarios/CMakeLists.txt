@@ -1,4 +1,4 @@
-file(GLOB scenario_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/*.json)
+file(GLOB scenario_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/*.json ${CMAKE_CURRENT_SOURCE_DIR}/data/*.xodr)
 list(JOIN scenario_files "|" scenario_list)
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenario_texts.cpp)
 add_custom_command(
@@ -13,6 +13,10 @@ add_library(calmride_scenarios
   src/builtin.cpp
   src/route.cpp
   src/polyline.cpp
+  src/clothoid.cpp
+  src/opendrive_reader.cpp
+  src/opendrive_geometry.cpp
+  src/opendrive_route.cpp
   ${embedded})
 target_include_directories(calmride_scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(calmride_scenarios PUBLIC calmride_core PRIVATE calmride_warnings)
+target_link_libraries(calmride_scenarios PUBLIC calmride_core Eigen3::Eigen PRIVATE pugixml::pugixml calmride_warnings)

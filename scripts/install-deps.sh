@@ -12,6 +12,7 @@ packages=(
   libosmesa6-dev            # offscreen OpenGL: OSMesa (fallback)
   libcairo2-dev             # 2D plots and text
   nlohmann-json3-dev        # JSON
+  libpugixml-dev            # OpenDRIVE (XML) import
   libcli11-dev              # command-line parsing
   libgtest-dev libgmock-dev # tests
   ffmpeg                    # MP4 encoding, ffprobe

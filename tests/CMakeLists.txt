@@ -10,7 +10,7 @@ function(calmride_test name)
 endfunction()
 
 set(CALMRIDE_TEST_LIBS calmride_scenarios calmride_output calmride_core)
-calmride_test(test_scenarios test_scenarios.cpp test_route.cpp test_mutation.cpp)
+calmride_test(test_scenarios test_scenarios.cpp test_route.cpp test_mutation.cpp test_opendrive.cpp)
 calmride_test(test_output test_output.cpp test_core.cpp)
 
 set(CALMRIDE_TEST_LIBS calmride_planner)

@@ -162,7 +162,7 @@ TEST(ScenarioValidation, UnknownKeysAreErrors) {
   expect_error([](json& j) { j["lane_widht"] = 3.5; }, "lane_widht", "3.5");
   expect_error([](json& j) { j["segments"][1]["radious"] = 3.5; }, "segments[1].radious", "3.5");
   expect_error([](json& j) { j["start"]["heading"] = 0.5; }, "start.heading", "0.5");
-  expect_error([](json& j) { j["segments"][0]["type"] = "spiral"; }, "segments[0].type", "\"spiral\"");
+  expect_error([](json& j) { j["segments"][0]["type"] = "clothoid"; }, "segments[0].type", "\"clothoid\"");
 }
 
 TEST(ScenarioValidation, InitialOffsetWithinTheLane) {

@@ -1,30 +1,124 @@
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
+#include "calmride/scenarios/opendrive.hpp"
 #include "calmride/scenarios/scenario.hpp"
+#include "files.hpp"
 
+#include <cstdlib>
 #include <filesystem>
 
 namespace calmride::scenarios {
 namespace internal {
 const std::vector<std::pair<std::string, std::string>>& builtin_scenario_texts();  // generated
+const std::vector<std::pair<std::string, std::string>>& builtin_file_texts();      // generated
+
+opendrive::Network network_for(const std::string& file, const std::string& source) {
+  if (source.rfind("<built-in ", 0) == 0) {
+    for (const auto& [name, text] : builtin_file_texts())
+      if (name == file) return opendrive::parse_network(text, "<built-in " + name + ">");
+    throw InputError(source, "opendrive.file", file, "no such built-in file");
+  }
+  const std::filesystem::path path = std::filesystem::path(source).parent_path() / file;
+  if (!std::filesystem::exists(path)) throw InputError(source, "opendrive.file", file, "no such file (looked for " + path.string() + ")");
+  return opendrive::read_network(path.string());
+}
+}  // namespace internal
+
+namespace {
+
+Scenario parse_builtin(const std::string& name, const std::string& text, const RoadSelection& selection) {
+  const std::string source = "<built-in " + name + ">";
+  return parse_scenario(parse_json_text(text, source), source, selection);
+}
+
+bool is_opendrive_file(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  return ext == ".xodr" || ext == ".XODR";
+}
+
+// A bare OpenDRIVE file as a scenario: the defaults of JSON scenarios, the
+// speed limit at the start as the initial speed, the final speed free.
+Scenario opendrive_scenario(const std::string& path, const RoadSelection& selection) {
+  Scenario s;
+  s.source = path;
+  s.name = std::filesystem::path(path).stem().string();
+  opendrive::import_route(opendrive::read_network(path), selection, s);
+  s.initial_speed = s.primitives.front().v_max.value_or(s.v_max);
+  return s;
+}
+
+}  // namespace
+
+ScenarioRef parse_scenario_ref(const std::string& text) {
+  ScenarioRef ref;
+  const std::size_t hash = text.find('#');
+  ref.name_or_path = text.substr(0, hash);
+  if (hash == std::string::npos) return ref;
+  std::string rest = text.substr(hash + 1);
+  while (!rest.empty()) {
+    const std::size_t amp = rest.find('&');
+    const std::string item = rest.substr(0, amp);
+    rest = amp == std::string::npos ? "" : rest.substr(amp + 1);
+    const std::size_t eq = item.find('=');
+    const std::string key = item.substr(0, eq), value = eq == std::string::npos ? "" : item.substr(eq + 1);
+    if (key == "road") {
+      std::size_t from = 0;
+      while (from <= value.size()) {
+        const std::size_t comma = value.find(',', from);
+        const std::string id = value.substr(from, comma == std::string::npos ? std::string::npos : comma - from);
+        if (id.empty()) throw InputError(text, "road", value, "expected road ids separated by commas");
+        ref.selection.roads.push_back(id);
+        if (comma == std::string::npos) break;
+        from = comma + 1;
+      }
+    } else if (key == "lane") {
+      char* end = nullptr;
+      const long lane = std::strtol(value.c_str(), &end, 10);
+      if (value.empty() || *end != '\0' || lane == 0 || lane < -1000 || lane > 1000)
+        throw InputError(text, "lane", value, "expected a non-zero integer lane id");
+      ref.selection.lane = static_cast<int>(lane);
+    } else {
+      throw InputError(text, key, value, "unknown road selection (expected road=ID[,ID...] and lane=N after '#')");
+    }
+  }
+  return ref;
+}
+
+std::string to_string(const ScenarioRef& ref) {
+  std::string out = ref.name_or_path;
+  std::string sep = "#";
+  if (!ref.selection.roads.empty()) {
+    out += sep + "road=";
+    for (std::size_t i = 0; i < ref.selection.roads.size(); ++i) out += (i ? "," : "") + ref.selection.roads[i];
+    sep = "&";
+  }
+  if (ref.selection.lane) out += sep + "lane=" + std::to_string(*ref.selection.lane);
+  return out;
 }
 
 std::vector<BuiltinInfo> builtin_scenarios() {
   std::vector<BuiltinInfo> out;
-  for (const auto& [name, text] : internal::builtin_scenario_texts()) {
-    const Scenario s = parse_scenario(parse_json_text(text, "<built-in " + name + ">"), "<built-in " + name + ">");
-    out.push_back({name, s.description});
-  }
+  for (const auto& [name, text] : internal::builtin_scenario_texts()) out.push_back({name, parse_builtin(name, text, {}).description});
   return out;
 }
 
-Scenario load_scenario(const std::string& name_or_path) {
-  for (const auto& [name, text] : internal::builtin_scenario_texts())
-    if (name == name_or_path) return parse_scenario(parse_json_text(text, "<built-in " + name + ">"), "<built-in " + name + ">");
-  if (std::filesystem::exists(name_or_path)) return read_scenario_file(name_or_path);
-  std::string names;
-  for (const auto& [name, text] : internal::builtin_scenario_texts()) names += (names.empty() ? "" : ", ") + name;
-  throw InputError(name_or_path, "--scenario", name_or_path, "no such file and no built-in scenario of that name (built-ins: " + names + ")");
+bool is_builtin(const std::string& name) {
+  for (const auto& [builtin, text] : internal::builtin_scenario_texts())
+    if (builtin == name) return true;
+  return false;
 }
+
+Scenario load_scenario(const ScenarioRef& ref) {
+  const std::string& name = ref.name_or_path;
+  for (const auto& [builtin, text] : internal::builtin_scenario_texts())
+    if (builtin == name) return parse_builtin(builtin, text, ref.selection);
+  if (std::filesystem::exists(name))
+    return is_opendrive_file(name) ? opendrive_scenario(name, ref.selection) : read_scenario_file(name, ref.selection);
+  std::string names;
+  for (const auto& [builtin, text] : internal::builtin_scenario_texts()) names += (names.empty() ? "" : ", ") + builtin;
+  throw InputError(name, "--scenario", name, "no such file and no built-in scenario of that name (built-ins: " + names + ")");
+}
+
+Scenario load_scenario(const std::string& ref_text) { return load_scenario(parse_scenario_ref(ref_text)); }
 
 }  // namespace calmride::scenarios

@@ -1,6 +1,7 @@
 #include "calmride/scenarios/route.hpp"
 
 #include "calmride/core/text.hpp"
+#include "clothoid.hpp"
 
 #include <sstream>
 
@@ -14,18 +15,33 @@
 namespace calmride::scenarios {
 namespace {
 
-// Pose after travelling `u` metres along a primitive with constant curvature.
-Pose2 advance(const Pose2& start, double curvature, double u) {
-  Pose2 end = start;
-  end.heading = start.heading + curvature * u;
-  if (std::abs(curvature) < 1e-12) {
-    end.x += u * std::cos(start.heading);
-    end.y += u * std::sin(start.heading);
-  } else {
-    end.x += (std::sin(end.heading) - std::sin(start.heading)) / curvature;
-    end.y -= (std::cos(end.heading) - std::cos(start.heading)) / curvature;
+double end_curvature(const Primitive& p) { return p.kind == Primitive::Kind::spiral ? p.curvature_end : p.curvature; }
+double rate_of(const Primitive& p) { return (end_curvature(p) - p.curvature) / p.length; }
+
+// Cubic Hermite interpolation of (value, slope) pairs at knots; linear beyond the ends.
+struct Hermite {
+  double value, slope;
+};
+template <class Get>
+Hermite hermite(const std::vector<SurfaceKnot>& knots, double s, const Get& get) {
+  if (s <= knots.front().s) {
+    const auto [v, d] = get(knots.front());
+    return {v + d * (s - knots.front().s), d};
   }
-  return end;
+  if (s >= knots.back().s) {
+    const auto [v, d] = get(knots.back());
+    return {v + d * (s - knots.back().s), d};
+  }
+  const auto it = std::upper_bound(knots.begin(), knots.end(), s, [](double x, const SurfaceKnot& k) { return x < k.s; });
+  const SurfaceKnot& a = *(it - 1);
+  const SurfaceKnot& b = *it;
+  const double h = b.s - a.s, u = (s - a.s) / h;
+  const auto [va, da] = get(a);
+  const auto [vb, db] = get(b);
+  const double h00 = (1 + 2 * u) * (1 - u) * (1 - u), h10 = u * (1 - u) * (1 - u), h01 = u * u * (3 - 2 * u), h11 = u * u * (u - 1);
+  const double value = h00 * va + h10 * h * da + h01 * vb + h11 * h * db;
+  const double slope = (6 * u * u - 6 * u) / h * va + (3 * u * u - 4 * u + 1) * da + (6 * u - 6 * u * u) / h * vb + (3 * u * u - 2 * u) * db;
+  return {value, slope};
 }
 
 }  // namespace
@@ -37,9 +53,10 @@ Route::Route(Scenario scenario) : scenario_(std::move(scenario)) {
   if (scenario_.primitives.empty()) throw InputError(scenario_.source, "segments", "[]", "route has no segments");
   Pose2 pose = scenario_.start;
   for (const Primitive& p : scenario_.primitives) {
+    if (p.start) pose = *p.start;
     starts_.push_back(length_);
     poses_.push_back(pose);
-    pose = advance(pose, p.curvature, p.length);
+    pose = internal::advance(pose, p.curvature, rate_of(p), p.length);
     length_ += p.length;
   }
 
@@ -48,7 +65,7 @@ Route::Route(Scenario scenario) : scenario_(std::move(scenario)) {
     if (p.lane_width < scenario_.vehicle_width + 2.0 * scenario_.safety_margin)
       throw InputError(src, "vehicle_width", number_text(scenario_.vehicle_width),
                        "with safety_margin " + number_text(scenario_.safety_margin) + " m does not fit the " +
-                           number_text(p.lane_width) + " m lane");
+                           number_text(p.lane_width) + " m lane" + (p.label.empty() ? "" : " (" + p.label + ")"));
   auto check_speed = [&](const char* field, double v, double s) {
     if (v < v_min_at(s) || v > v_max_at(s))
       throw InputError(src, field, number_text(v * 3.6),
@@ -76,8 +93,24 @@ CentrePoint Route::at(double s) const {
   s = std::clamp(s, 0.0, length_);
   const std::size_t i = primitive_at(s);
   const Primitive& p = scenario_.primitives[i];
-  const Pose2 pose = advance(poses_[i], p.curvature, s - starts_[i]);
-  return {pose.x, pose.y, pose.heading, p.curvature};
+  const double u = s - starts_[i], rate = rate_of(p);
+  const Pose2 pose = internal::advance(poses_[i], p.curvature, rate, u);
+  return {pose.x, pose.y, pose.heading, p.curvature + rate * u};
+}
+
+Route::SurfacePoint Route::surface_at(double s, double offset) const {
+  const std::vector<SurfaceKnot>& knots = scenario_.surface;
+  if (knots.empty()) return {};
+  const Hermite z = hermite(knots, s, [](const SurfaceKnot& k) { return Hermite{k.z, k.grade}; });
+  const Hermite bank = hermite(knots, s, [](const SurfaceKnot& k) { return Hermite{k.bank, k.bank_rate}; });
+  const double tan_bank = std::tan(bank.value);
+  SurfacePoint out;
+  out.z = z.value + offset * tan_bank;
+  out.dz_ds = z.slope + offset * bank.slope * (1.0 + tan_bank * tan_bank);
+  out.dz_doffset = tan_bank;
+  out.grade = z.slope;
+  out.bank = bank.value;
+  return out;
 }
 
 double Route::lane_width_at(double s) const {
@@ -139,24 +172,31 @@ RouteSummary Route::summary() const {
   out.stations = stations_.size();
   out.min_radius = std::numeric_limits<double>::infinity();
 
-  // A turn is a maximal run of adjacent arcs turning the same way whose total
-  // angle is at least min_turn_angle; lines and direction reversals end a run.
+  // A turn is a maximal run of adjacent curved primitives (arcs, clothoids)
+  // turning the same way whose total angle is at least min_turn_angle; lines,
+  // near-straight pieces and direction reversals end a run.
   const auto& prims = scenario_.primitives;
+  constexpr double kStraight = 1e-5;  // 1/m: a radius beyond 100 km counts as straight
+  auto direction = [&](std::size_t i) {
+    const double mean = 0.5 * (prims[i].curvature + end_curvature(prims[i]));
+    return prims[i].kind == Primitive::Kind::line || std::abs(mean) < kStraight ? 0 : (mean > 0.0 ? 1 : -1);
+  };
   for (std::size_t i = 0; i < prims.size();) {
-    if (prims[i].kind != Primitive::Kind::arc) { ++i; continue; }
+    const int dir = direction(i);
+    if (dir == 0) { ++i; continue; }
     Turn turn;
     turn.s_begin = starts_[i];
     turn.min_radius = std::numeric_limits<double>::infinity();
-    const bool left = prims[i].curvature > 0.0;
     std::size_t j = i;
-    for (; j < prims.size() && prims[j].kind == Primitive::Kind::arc && (prims[j].curvature > 0.0) == left; ++j) {
-      turn.angle += prims[j].curvature * prims[j].length;
-      turn.min_radius = std::min(turn.min_radius, 1.0 / std::abs(prims[j].curvature));
+    for (; j < prims.size() && direction(j) == dir; ++j) {
+      turn.angle += 0.5 * (prims[j].curvature + end_curvature(prims[j])) * prims[j].length;
+      const double k = std::max(std::abs(prims[j].curvature), std::abs(end_curvature(prims[j])));
+      turn.min_radius = std::min(turn.min_radius, 1.0 / k);
     }
     turn.s_end = starts_[j - 1] + prims[j - 1].length;
     out.min_radius = std::min(out.min_radius, turn.min_radius);
     if (std::abs(turn.angle) >= min_turn_angle) {
-      (left ? out.left_turns : out.right_turns)++;
+      (dir > 0 ? out.left_turns : out.right_turns)++;
       out.turns.push_back(turn);
     }
     i = j;

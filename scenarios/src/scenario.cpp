@@ -4,7 +4,10 @@
 
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
+#include "calmride/scenarios/opendrive.hpp"
+#include "files.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -51,7 +54,7 @@ void add_arc(Scenario& s, const JsonFields& f, const std::string& radius_key, do
   Primitive p;
   p.kind = Primitive::Kind::arc;
   p.length = radius * std::abs(signed_angle);
-  p.curvature = (signed_angle > 0.0 ? 1.0 : -1.0) / radius;
+  p.curvature = p.curvature_end = (signed_angle > 0.0 ? 1.0 : -1.0) / radius;
   p.lane_width = lane_width;
   p.v_max = v_max;
   p.segment_index = segment;
@@ -59,8 +62,18 @@ void add_arc(Scenario& s, const JsonFields& f, const std::string& radius_key, do
   s.primitives.push_back(p);
 }
 
-void parse_segment(Scenario& s, const JsonFields& f, int index) {
+// A grade (rise over run) and bank angle (rad, + left side up) per primitive.
+struct Slope {
+  double grade = 0.0, bank = 0.0;
+};
+
+void parse_segment(Scenario& s, const JsonFields& f, int index, std::vector<Slope>& slopes) {
   const std::string type = f.string("type");
+  Slope slope;
+  slope.grade = f.number("grade_percent", 0.0) / 100.0;
+  if (std::abs(slope.grade) > 0.3) f.fail("grade_percent", number_text(slope.grade * 100.0), "must be within [-30, 30] %");
+  slope.bank = f.number("bank_deg", 0.0) * kDeg;
+  if (std::abs(slope.bank) > 15.0 * kDeg) f.fail("bank_deg", number_text(slope.bank / kDeg), "must be within [-15, 15] degrees");
   const double lane_width = f.number("lane_width", s.lane_width);
   if (f.has("lane_width")) check_lane_width(f, "lane_width", lane_width, s);
   const auto v_max = speed_kmh(f, "speed_limit_kmh");
@@ -87,30 +100,69 @@ void parse_segment(Scenario& s, const JsonFields& f, int index) {
     add_arc(s, f, "entry_radius", entry_radius, -entry_angle, lane_width, v_max, index, id);
     add_arc(s, f, "radius", radius, sweep, lane_width, v_max, index, id);
     add_arc(s, f, "exit_radius", exit_radius, -exit_angle, lane_width, v_max, index, id);
+  } else if (type == "spiral") {
+    // A clothoid: curvature linear in arc length from curvature_start to curvature_end (1/m, + left).
+    Primitive p;
+    p.kind = Primitive::Kind::spiral;
+    p.length = positive(f, "length");
+    p.curvature = f.number("curvature_start");
+    p.curvature_end = f.number("curvature_end");
+    for (const char* key : {"curvature_start", "curvature_end"})
+      if (std::abs(f.number(key)) >= 2.0 / lane_width)
+        f.fail(key, number_text(f.number(key)), "the radius must exceed half the lane width (" + number_text(lane_width / 2.0) + " m)");
+    if (p.curvature == p.curvature_end)
+      f.fail("curvature_end", number_text(p.curvature_end), "equals curvature_start: use a line or an arc");
+    p.lane_width = lane_width;
+    p.v_max = v_max;
+    p.segment_index = index;
+    s.primitives.push_back(p);
   } else {
-    f.fail("type", "\"" + type + "\"", "expected \"line\", \"arc\" or \"roundabout\"");
+    f.fail("type", "\"" + type + "\"", "expected \"line\", \"arc\", \"spiral\" or \"roundabout\"");
   }
+  slopes.resize(s.primitives.size(), slope);
   f.reject_unknown_keys();
+}
+
+// Surface knots from per-primitive grades and banks: constant within a
+// primitive, changing over the lane taper length centred on each joint (the
+// grade linearly, so the height is C1; the bank smoothly). Flat: no knots.
+std::vector<SurfaceKnot> surface_knots(const Scenario& sc, const std::vector<Slope>& slopes) {
+  if (std::all_of(slopes.begin(), slopes.end(), [](const Slope& x) { return x.grade == 0.0 && x.bank == 0.0; })) return {};
+  std::vector<SurfaceKnot> knots;
+  const auto& prims = sc.primitives;
+  double s = 0.0, z = 0.0;
+  auto add = [&](double at, const Slope& slope) {
+    z += slope.grade * (at - s);  // constant grade since the last knot
+    s = at;
+    knots.push_back({at, z, slope.grade, slope.bank, 0.0});
+  };
+  knots.push_back({0.0, 0.0, slopes.front().grade, slopes.front().bank, 0.0});
+  double joint = 0.0;
+  for (std::size_t i = 0; i + 1 < prims.size(); ++i) {
+    joint += prims[i].length;
+    const Slope &a = slopes[i], &b = slopes[i + 1];
+    if (a.grade == b.grade && a.bank == b.bank) continue;
+    const double half = std::min({sc.lane_taper_length / 2.0, prims[i].length / 2.0, prims[i + 1].length / 2.0});
+    if (half <= 0.0) continue;
+    add(joint - half, a);
+    z += (a.grade - b.grade) * half;  // add() applies b's grade over the ramp; its mean grade is that of a and b
+    add(joint + half, b);
+  }
+  double length = 0.0;
+  for (const Primitive& p : prims) length += p.length;
+  add(length, slopes.back());
+  return knots;
 }
 
 }  // namespace
 
-Scenario parse_scenario(const nlohmann::json& document, const std::string& source) {
+Scenario parse_scenario(const nlohmann::json& document, const std::string& source, const RoadSelection& selection) {
   const JsonFields f(document, source, "");
   Scenario s;
   s.source = source;
   s.name = f.string("name");
   if (s.name.empty()) f.fail("name", "\"\"", "must not be empty");
   s.description = f.string("description", "");
-
-  const JsonFields start = f.object("start");
-  s.start.x = start.number("x");
-  s.start.y = start.number("y");
-  s.start.heading = start.number("heading_deg") * kDeg;
-  for (const auto& [key, value] : {std::pair<const char*, double>{"x", s.start.x}, {"y", s.start.y}})
-    if (std::abs(value) > core::kMaxCoordinate)
-      start.fail(key, number_text(value), "is implausibly far from the origin (more than 10 000 km); use local coordinates");
-  start.reject_unknown_keys();
 
   if (f.has("vehicle_width")) s.vehicle_width = positive(f, "vehicle_width");
   s.safety_margin = f.number("safety_margin", s.safety_margin);
@@ -129,8 +181,45 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
   s.final_speed = speed_kmh(f, "final_speed_kmh");
   s.initial_offset = f.number("initial_offset", 0.0);
 
-  const nlohmann::json& segments = f.array("segments");
-  for (std::size_t i = 0; i < segments.size(); ++i) parse_segment(s, f.element(segments, i, "segments"), static_cast<int>(i));
+  if (f.has("opendrive")) {
+    if (f.has("segments") || f.has("start"))
+      f.fail("opendrive", "", "a scenario takes its road either from \"opendrive\" or from \"start\" and \"segments\", not both");
+    const JsonFields od = f.object("opendrive");
+    RoadSelection from_file;
+    if (const nlohmann::json* roads = od.raw("roads")) {
+      if (!roads->is_array()) od.fail("roads", json_excerpt(*roads), "expected an array of road ids");
+      for (const nlohmann::json& id : *roads) {
+        if (!id.is_string() && !id.is_number_integer()) od.fail("roads", json_excerpt(id), "road ids are strings or integers");
+        from_file.roads.push_back(id.is_string() ? id.get<std::string>() : std::to_string(id.get<long long>()));
+      }
+    }
+    if (od.has("lane")) {
+      const double lane = od.number("lane");
+      if (lane != std::round(lane) || lane == 0.0) od.fail("lane", number_text(lane), "must be a non-zero integer lane id");
+      from_file.lane = static_cast<int>(lane);
+    }
+    const std::string file = od.string("file");
+    od.reject_unknown_keys();
+    RoadSelection chosen = from_file;
+    if (!selection.roads.empty()) chosen.roads = selection.roads;
+    if (selection.lane) chosen.lane = selection.lane;
+    opendrive::import_route(internal::network_for(file, source), chosen, s);
+  } else {
+    if (!selection.empty()) throw InputError(source, "--road/--lane", "", "apply only to roads from OpenDRIVE");
+    const JsonFields start = f.object("start");
+    s.start.x = start.number("x");
+    s.start.y = start.number("y");
+    s.start.heading = start.number("heading_deg") * kDeg;
+    for (const auto& [key, value] : {std::pair<const char*, double>{"x", s.start.x}, {"y", s.start.y}})
+      if (std::abs(value) > core::kMaxCoordinate)
+        start.fail(key, number_text(value), "is implausibly far from the origin (more than 10 000 km); use local coordinates");
+    start.reject_unknown_keys();
+    const nlohmann::json& segments = f.array("segments");
+    std::vector<Slope> slopes;
+    for (std::size_t i = 0; i < segments.size(); ++i)
+      parse_segment(s, f.element(segments, i, "segments"), static_cast<int>(i), slopes);
+    s.surface = surface_knots(s, slopes);
+  }
   double length = 0.0;
   for (const Primitive& p : s.primitives) {
     length += p.length;
@@ -187,6 +276,8 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
   return s;
 }
 
-Scenario read_scenario_file(const std::string& path) { return parse_scenario(read_json_file(path), path); }
+Scenario read_scenario_file(const std::string& path, const RoadSelection& selection) {
+  return parse_scenario(read_json_file(path), path, selection);
+}
 
 }  // namespace calmride::scenarios

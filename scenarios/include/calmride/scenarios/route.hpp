@@ -60,6 +60,14 @@ class Route {
   double v_max_at(double s) const;
   double v_min_at(double s) const;
   double y_max_at(double s) const;  // lateral bound, symmetric: y_min = -y_max
+  // The road surface at station s and lateral offset (m, + left): height and
+  // its slopes; grade (dz/ds of the lane centre) and bank (rad, + left side up).
+  struct SurfacePoint {
+    double z = 0.0, dz_ds = 0.0, dz_doffset = 0.0;
+    double grade = 0.0, bank = 0.0;
+  };
+  SurfacePoint surface_at(double s, double offset) const;
+  bool flat() const { return scenario_.surface.empty(); }
   RouteSummary summary() const;
 
  private:

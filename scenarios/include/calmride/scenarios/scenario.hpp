@@ -1,9 +1,12 @@
 #pragma once
 // A scenario: the lane's centre line as a start pose plus segments, lane widths,
-// speed limits, boundary speeds and station spacing. SI units inside (m, rad, m/s);
-// the JSON format (docs/SCENARIOS.md) writes angles in degrees and speeds in km/h.
+// speed limits, the road surface (grade, bank), boundary speeds and station
+// spacing. SI units inside (m, rad, m/s); the JSON format (docs/SCENARIOS.md)
+// writes angles in degrees and speeds in km/h. Roads imported from OpenDRIVE
+// (opendrive.hpp) become the same structure.
 #include "calmride/core/vehicle_body.hpp"
 
+#include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
 #include <optional>
@@ -20,14 +23,19 @@ struct Pose2 {
 
 // One geometric primitive of the centre line after expanding composite segments.
 struct Primitive {
-  enum class Kind { line, arc };
+  enum class Kind { line, arc, spiral };
   Kind kind = Kind::line;
   double length = 0.0;     // m
-  double curvature = 0.0;  // 1/m, positive = turning left; 0 for lines
+  double curvature = 0.0;  // 1/m at the start, positive = turning left; 0 for lines
+  double curvature_end = 0.0;  // 1/m at the end (linear in arc length between); = curvature for lines and arcs
+  // The pose where it starts, when known exactly (imported roads); otherwise it
+  // continues from the end of the previous primitive.
+  std::optional<Pose2> start;
   double lane_width = 0.0; // m
   std::optional<double> v_max;  // m/s, segment speed limit (falls back to the scenario default)
   int segment_index = 0;        // index in the JSON "segments" array
   int roundabout = -1;          // index of the roundabout this primitive belongs to, or -1
+  std::string label;            // where an imported piece comes from (road, lane, s), for messages
 };
 
 // A speed limit over a distance range along the route; overrides segment limits.
@@ -36,6 +44,25 @@ struct SpeedRange {
   double to = 0.0;    // m
   std::optional<double> v_max;  // m/s
   std::optional<double> v_min;  // m/s
+};
+
+// The road surface along the route: the lane centre's height and the bank angle
+// at station s, joined by cubic Hermite interpolation between knots. Height at
+// lateral offset d (m, + left): z + d tan(bank). No knots: flat at z = 0.
+struct SurfaceKnot {
+  double s = 0.0;          // m along the route
+  double z = 0.0;          // m, lane centre height
+  double grade = 0.0;      // dz/ds (rise over run)
+  double bank = 0.0;       // rad, positive = left side up
+  double bank_rate = 0.0;  // rad/m
+};
+
+// A lane of a road near the route, for drawing only: its two edges sampled
+// side by side (world coordinates, z up) and its OpenDRIVE type.
+struct LaneStrip {
+  std::string type;  // "driving", "shoulder", "sidewalk", ...
+  std::vector<Eigen::Vector3d> left, right;
+  bool on_route = false;  // the lane the route follows
 };
 
 struct Scenario {
@@ -58,6 +85,8 @@ struct Scenario {
   std::optional<double> final_speed;  // m/s
   double initial_offset = 0.0;  // m, lateral offset of the first waypoint
   std::vector<SpeedRange> speed_ranges;
+  std::vector<SurfaceKnot> surface;  // empty: flat
+  std::vector<LaneStrip> lanes_drawn;  // imported roads: every lane of the roads on the route
   // Latitude/longitude (deg) of the start pose, to project GPS logs (optional).
   struct GeoPoint {
     double lat_deg = 0.0, lon_deg = 0.0;
@@ -67,10 +96,30 @@ struct Scenario {
   nlohmann::json planner_overrides;
 };
 
-// Parses and validates scenario JSON. `source` names the file in messages.
-// Throws calmride::InputError naming the field and value on any problem.
-Scenario parse_scenario(const nlohmann::json& document, const std::string& source);
-Scenario read_scenario_file(const std::string& path);
+// Which roads and lane of an OpenDRIVE file a route follows. Empty roads: from
+// the first road, following successors while they are unambiguous; no lane:
+// the first right-hand driving lane.
+struct RoadSelection {
+  std::vector<std::string> roads;
+  std::optional<int> lane;
+  bool empty() const { return roads.empty() && !lane; }
+};
+
+// Parses and validates scenario JSON. `source` names the file in messages (an
+// "opendrive" file is relative to it); `selection` overrides that block's
+// roads and lane. Throws calmride::InputError naming the field and value.
+Scenario parse_scenario(const nlohmann::json& document, const std::string& source, const RoadSelection& selection = {});
+Scenario read_scenario_file(const std::string& path, const RoadSelection& selection = {});
+
+// A scenario named on the command line or in a run: a built-in NAME, a JSON
+// file, or an OpenDRIVE file, with an optional road selection. Written as
+// text "PATH" or "PATH#road=12,7,31&lane=-1" (plans store this form).
+struct ScenarioRef {
+  std::string name_or_path;
+  RoadSelection selection;
+};
+ScenarioRef parse_scenario_ref(const std::string& text);
+std::string to_string(const ScenarioRef& ref);
 
 // Built-in scenarios, embedded in the binary at build time.
 struct BuiltinInfo {
@@ -78,8 +127,11 @@ struct BuiltinInfo {
   std::string description;
 };
 std::vector<BuiltinInfo> builtin_scenarios();
-// NAME of a built-in, or a path to a JSON file.
-Scenario load_scenario(const std::string& name_or_path);
+bool is_builtin(const std::string& name);
+// A built-in NAME, a JSON scenario file or an OpenDRIVE file (.xodr), with a
+// road selection for OpenDRIVE roads ("#road=...&lane=..." as in ScenarioRef).
+Scenario load_scenario(const std::string& ref_text);
+Scenario load_scenario(const ScenarioRef& ref);
 inline constexpr const char* default_scenario_name = "a12-exit";
 
 }  // namespace calmride::scenarios

@@ -1,0 +1,368 @@
+// From an OpenDRIVE network, a chain of roads and a lane to a calmride
+// scenario: the lane's centre sampled into clothoid pieces that start at the
+// exact lane-centre pose, its widths and speed limits, the surface (height of
+// the lane centre, bank) and every lane of the roads on the route for drawing.
+#include "calmride/scenarios/opendrive.hpp"
+
+#include "calmride/core/constants.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
+#include "calmride/core/text.hpp"
+#include "clothoid.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <sstream>
+
+namespace calmride::scenarios::opendrive {
+namespace {
+
+constexpr double kMaxPiece = 2.0;        // m of road between samples of the lane centre
+constexpr double kMaxPieceTurn = 0.05;   // rad of heading change per piece
+constexpr double kDrawStep = 2.0;        // m between cross-sections of drawn lanes
+
+// One road of the route, driven forward (+s, right-hand lanes) or backward.
+struct Leg {
+  const Road* road = nullptr;
+  int lane = 0;  // in the section where the leg enters the road
+  bool forward = true;
+};
+
+// The lane centre at road station s: pose in the direction of travel, curvature
+// and the ratio of lane-centre arc length to reference-line arc length.
+struct LanePoint {
+  Pose2 pose;
+  double curvature = 0.0, stretch = 1.0;
+  Jet t;  // lateral position of the lane centre
+};
+
+LanePoint lane_point(const Road& road, const LaneSection& section, int lane, double s, bool after, bool forward) {
+  const ReferencePoint r = reference_at(road, s, after);
+  const Jet t = lane_edges(road, section, lane, s).centre();
+  // The offset curve c = r + t n: c' = A T + B n, c'' = (-2 B k - t k') T + (k A + t'') n.
+  const double a = 1.0 - t.v * r.curvature, b = t.d1;
+  const double speed2 = a * a + b * b;
+  LanePoint p;
+  p.t = t;
+  p.stretch = std::sqrt(speed2);
+  p.curvature = (a * (r.curvature * a + t.d2) - b * (-2.0 * b * r.curvature - t.v * r.curvature_rate)) / (speed2 * p.stretch);
+  p.pose = {r.x - t.v * std::sin(r.heading), r.y + t.v * std::cos(r.heading), r.heading + std::atan2(b, a)};
+  if (!forward) {
+    p.pose.heading += core::kPi;
+    p.curvature = -p.curvature;
+  }
+  return p;
+}
+
+double stretch_at(const Road& road, const LaneSection& section, int lane, double s) {
+  const ReferencePoint r = reference_at(road, s);
+  const Jet t = lane_edges(road, section, lane, s).centre();
+  return std::hypot(1.0 - t.v * r.curvature, t.d1);
+}
+
+std::optional<double> speed_at(const std::vector<SpeedRecord>& records, double s) {
+  std::optional<double> v;
+  for (const SpeedRecord& r : records)
+    if (r.s0 <= s + 1e-9) v = r.v_max > 0.0 ? std::optional<double>(r.v_max) : std::nullopt;
+  return v;
+}
+
+bool has_surface(const Road& road) {
+  auto nonzero = [](const std::vector<Poly3>& ps) {
+    return std::any_of(ps.begin(), ps.end(), [](const Poly3& p) { return p.a != 0.0 || p.b != 0.0 || p.c != 0.0 || p.d != 0.0; });
+  };
+  return nonzero(road.elevation) || nonzero(road.superelevation);
+}
+
+std::string lane_name(const Road& road, int lane) { return "road[id=" + road.id + "]/lane[id=" + std::to_string(lane) + "]"; }
+
+class Importer {
+ public:
+  Importer(const Network& net, const RoadSelection& selection) : net_(net), selection_(selection) {}
+
+  void run(Scenario& into) {
+    chain();
+    surface_ = std::any_of(legs_.begin(), legs_.end(), [](const Leg& l) { return has_surface(*l.road); });
+    for (const Leg& leg : legs_) sample(leg, into);
+    if (into.primitives.empty()) fail("road", legs_.front().road->id, "gives an empty route");
+    into.start = *into.primitives.front().start;
+    if (surface_) add_knot(into, last_point_, last_leg_, last_s_);
+    for (const Leg& leg : legs_) draw(leg, into);
+    if (into.description.empty()) {
+      std::string roads;
+      for (const Leg& leg : legs_) roads += (roads.empty() ? "" : ", ") + leg.road->id;
+      into.description = "OpenDRIVE " + net_.source + ": roads " + roads + ", lane " + std::to_string(legs_.front().lane);
+    }
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& element, const std::string& value, const std::string& problem) const {
+    throw InputError(net_.source, element, value, problem);
+  }
+
+  const Road& road(const std::string& id, const std::string& element) const {
+    const Road* r = net_.find_road(id);
+    if (!r) fail(element, id, "refers to a road the file does not have");
+    return *r;
+  }
+
+  // The chain of legs: the listed roads (connecting roads of junctions in
+  // between may be left out), or successors while they are unambiguous.
+  void chain() {
+    const Road& first = selection_.roads.empty() ? net_.roads.front() : road(selection_.roads.front(), "road");
+    int lane = 0;
+    if (selection_.lane) {
+      lane = *selection_.lane;
+      if (lane == 0) fail("lane", "0", "the centre lane has no width; pick a lane id left (> 0) or right (< 0)");
+      if (!first.sections.front().lane(lane)) fail("lane", std::to_string(lane), "is not a lane of road " + first.id + "'s first lane section");
+    } else {
+      for (const Lane& l : first.sections.front().lanes)
+        if (l.id < 0 && l.type == "driving" && (lane == 0 || l.id > lane)) lane = l.id;
+      if (lane == 0) fail("road[id=" + first.id + "]", "", "has no right-hand driving lane; pick one with --lane");
+    }
+    const bool forward = lane < 0;
+    legs_.push_back({&first, lane, forward});
+    std::set<std::string> visited{first.id};
+    std::size_t listed = 1;
+    double length = first.length;
+    constexpr double kMaxLength = 1e6;  // m, as for JSON scenarios
+    while (true) {
+      if (!selection_.roads.empty() && listed == selection_.roads.size()) break;
+      const std::vector<Leg> next = successors(legs_.back());
+      if (selection_.roads.empty()) {
+        if (next.size() != 1 || visited.count(next.front().road->id)) break;
+        legs_.push_back(next.front());
+      } else {
+        const std::string& target = selection_.roads[listed];
+        road(target, "road");
+        const Leg* pick = nullptr;
+        for (const Leg& n : next)
+          if (n.road->id == target) pick = &n;
+        if (!pick)  // through a junction's connecting road
+          for (const Leg& n : next)
+            if (n.road->in_junction())
+              for (const Leg& after : successors(n))
+                if (after.road->id == target) pick = &n;
+        if (!pick) {
+          std::string ids;
+          for (const Leg& n : next) ids += (ids.empty() ? "" : ", ") + n.road->id;
+          fail("road", target, "does not follow road " + legs_.back().road->id + " in lane " + std::to_string(exit_lane(legs_.back())) +
+                                   " (it leads to " + (ids.empty() ? std::string("nothing") : ids) + ")");
+        }
+        legs_.push_back(*pick);
+        if (pick->road->id == target) ++listed;
+      }
+      visited.insert(legs_.back().road->id);
+      length += legs_.back().road->length;
+      if (length > kMaxLength) fail("road", legs_.back().road->id, "the route grows longer than 1000 km");
+    }
+  }
+
+  // Sections of a leg in the order of travel, with the lane id in each.
+  std::vector<std::pair<const LaneSection*, int>> sections(const Leg& leg) const {
+    const auto& secs = leg.road->sections;
+    std::vector<std::pair<const LaneSection*, int>> out;
+    int lane = leg.lane;
+    for (std::size_t k = 0; k < secs.size(); ++k) {
+      const LaneSection& sec = secs[leg.forward ? k : secs.size() - 1 - k];
+      if (!sec.lane(lane))
+        fail(lane_name(*leg.road, lane), "s=" + number_text(sec.s), "the lane does not continue into this lane section");
+      out.emplace_back(&sec, lane);
+      const Lane& l = *sec.lane(lane);
+      const std::optional<int> link = leg.forward ? l.successor : l.predecessor;
+      if (link) lane = *link;
+    }
+    return out;
+  }
+
+  int exit_lane(const Leg& leg) const {
+    const auto secs = sections(leg);
+    const Lane& l = *secs.back().first->lane(secs.back().second);
+    const std::optional<int> link = leg.forward ? l.successor : l.predecessor;
+    return link.value_or(secs.back().second);
+  }
+
+  std::vector<Leg> successors(const Leg& leg) const {
+    const Road& r = *leg.road;
+    const Link& link = leg.forward ? r.successor : r.predecessor;
+    const int lane = exit_lane(leg);
+    std::vector<Leg> out;
+    const std::string element = "road[id=" + r.id + "]/link/" + (leg.forward ? "successor" : "predecessor");
+    if (link.type == Link::Type::road) {
+      const Road& next = road(link.id, element);
+      const bool forward = !link.contact_end;
+      const LaneSection& entry = forward ? next.sections.front() : next.sections.back();
+      if (!entry.lane(lane)) fail(element, link.id, "road " + link.id + " has no lane " + std::to_string(lane) + " to continue lane " +
+                                                        std::to_string(lane) + " of road " + r.id);
+      if ((lane < 0) != forward) return out;  // the linked lane runs the other way
+      out.push_back({&next, lane, forward});
+    } else if (link.type == Link::Type::junction) {
+      const Junction* j = net_.find_junction(link.id);
+      if (!j) fail(element, link.id, "refers to a junction the file does not have");
+      for (const Connection& c : j->connections) {
+        if (c.incoming != r.id) continue;
+        for (const auto& [from, to] : c.lane_links) {
+          if (from != lane) continue;
+          const Road& next = road(c.connecting, "junction[id=" + j->id + "]/connection[id=" + c.id + "]");
+          const bool forward = !c.contact_end;
+          if ((to < 0) != forward) continue;
+          const LaneSection& entry = forward ? next.sections.front() : next.sections.back();
+          if (!entry.lane(to))
+            fail("junction[id=" + j->id + "]/connection[id=" + c.id + "]/laneLink", std::to_string(to),
+                 "road " + next.id + " has no such lane");
+          out.push_back({&next, to, forward});
+        }
+      }
+    }
+    return out;
+  }
+
+  // Breakpoints of a section where some record starts, so no piece straddles one.
+  std::vector<double> breakpoints(const Road& r, const LaneSection& sec, int lane) const {
+    std::vector<double> cuts{sec.s, sec.end};
+    auto add = [&](double s) {
+      if (s > sec.s && s < sec.end) cuts.push_back(s);
+    };
+    for (const Geometry& g : r.geometries) add(g.s);
+    for (const auto* ps : {&r.lane_offset, &r.elevation, &r.superelevation})
+      for (const Poly3& p : *ps) add(p.s0);
+    for (const SpeedRecord& sp : r.speed) add(sp.s0);
+    const int side = lane > 0 ? 1 : -1;
+    for (int id = side; id * side <= lane * side; id += side)
+      if (const Lane* l = sec.lane(id)) {
+        for (const auto* ps : {&l->width, &l->border})
+          for (const Poly3& p : *ps) add(p.s0);
+        for (const SpeedRecord& sp : l->speed) add(sp.s0);
+      }
+    std::sort(cuts.begin(), cuts.end());
+    cuts.erase(std::unique(cuts.begin(), cuts.end(), [](double a, double b) { return b - a < 1e-6; }), cuts.end());
+    return cuts;
+  }
+
+  void sample(const Leg& leg, Scenario& into) {
+    const Road& r = *leg.road;
+    for (const auto& [sec, lane] : sections(leg)) {
+      std::vector<double> cuts = breakpoints(r, *sec, lane);
+      if (!leg.forward) std::reverse(cuts.begin(), cuts.end());
+      for (std::size_t c = 0; c + 1 < cuts.size(); ++c) {
+        const double a = cuts[c], b = cuts[c + 1], span = std::abs(b - a);
+        // Sub-divide by length and by turning (the reference curvature at the middle, with margin).
+        const double k = std::abs(reference_at(r, 0.5 * (a + b)).curvature) + 1e-9;
+        const int n = std::max(1, static_cast<int>(std::ceil(std::max(span / kMaxPiece, 1.5 * span * k / kMaxPieceTurn))));
+        for (int i = 0; i < n; ++i) piece(leg, *sec, lane, a + (b - a) * i / n, a + (b - a) * (i + 1) / n, into);
+      }
+    }
+  }
+
+  void piece(const Leg& leg, const LaneSection& sec, int lane, double s0, double s1, Scenario& into) {
+    const Road& r = *leg.road;
+    const bool fw = leg.forward;
+    const LanePoint p0 = lane_point(r, sec, lane, s0, fw, fw), p1 = lane_point(r, sec, lane, s1, !fw, fw);
+    const double lo = std::min(s0, s1), hi = std::max(s0, s1);
+    const double length = internal::gauss_legendre([&](double s) { return stretch_at(r, sec, lane, s); }, lo, hi, 1);
+    const double mid = 0.5 * (s0 + s1);
+    const LaneEdges e = lane_edges(r, sec, lane, mid);
+    Primitive p;
+    p.length = length;
+    p.curvature = p0.curvature;
+    p.curvature_end = p1.curvature;
+    p.kind = std::abs(p0.curvature - p1.curvature) > 1e-12 ? Primitive::Kind::spiral
+             : std::abs(p0.curvature) > 1e-12             ? Primitive::Kind::arc
+                                                          : Primitive::Kind::line;
+    if (p.kind == Primitive::Kind::arc) p.curvature_end = p.curvature;
+    p.start = p0.pose;
+    p.lane_width = std::abs(e.outer.v - e.inner.v);
+    const Lane& l = *sec.lane(lane);
+    p.v_max = l.speed.empty() ? speed_at(r.speed, mid) : speed_at(l.speed, mid);
+    p.segment_index = static_cast<int>(into.primitives.size());
+    p.label = lane_name(r, lane) + " at s = " + number_text(std::round(mid * 100.0) / 100.0);
+    const double needed = into.vehicle_width + 2.0 * into.safety_margin;
+    if (p.lane_width < needed)
+      fail(lane_name(r, lane) + " at s=" + number_text(std::round(mid * 100.0) / 100.0), number_text(p.lane_width) + " m",
+           "the lane is narrower than vehicle_width + 2 * safety_margin = " + number_text(needed) + " m");
+    if (surface_) add_knot(into, p0, leg, s0);
+    route_s_ += length;
+    last_point_ = p1, last_leg_ = leg, last_s_ = s1;
+    into.primitives.push_back(std::move(p));
+  }
+
+  // A surface knot at the current route station, from the road at station s.
+  void add_knot(Scenario& into, const LanePoint& p, const Leg& leg, double s) {
+    const Road& r = *leg.road;
+    const Jet z = jet_at(r.elevation, s), phi = jet_at(r.superelevation, s);
+    const double tan_phi = std::tan(phi.v), sec2 = 1.0 + tan_phi * tan_phi;
+    const double dz_ds_road = z.d1 + p.t.d1 * tan_phi + p.t.v * sec2 * phi.d1;
+    const double dir = leg.forward ? 1.0 : -1.0;
+    SurfaceKnot k;
+    k.s = route_s_;
+    k.z = z.v + p.t.v * tan_phi;
+    k.grade = dir * dz_ds_road / p.stretch;
+    k.bank = dir * phi.v;
+    k.bank_rate = phi.d1 / p.stretch;
+    if (!into.surface.empty() && k.s <= into.surface.back().s + 1e-9) into.surface.back() = k;  // a joint: the later road wins
+    else into.surface.push_back(k);
+  }
+
+  // Every lane of the leg's road, as strips of edge points with their heights.
+  void draw(const Leg& leg, Scenario& into) const {
+    const Road& r = *leg.road;
+    for (const auto& [sec, route_lane] : sections(leg)) {
+      const int n = std::max(1, static_cast<int>(std::ceil((sec->end - sec->s) / kDrawStep)));
+      for (const Lane& lane : sec->lanes) {
+        LaneStrip strip;
+        strip.type = lane.type;
+        strip.on_route = lane.id == route_lane;
+        for (int i = 0; i <= n; ++i) {
+          const double s = sec->s + (sec->end - sec->s) * i / n;
+          const ReferencePoint ref = reference_at(r, s, i < n);
+          const LaneEdges e = lane_edges(r, *sec, lane.id, s);
+          const Eigen::Vector2d normal(-std::sin(ref.heading), std::cos(ref.heading));
+          for (const auto& [t, side] : {std::pair<double, std::vector<Eigen::Vector3d>*>{e.inner.v, &strip.left}, {e.outer.v, &strip.right}}) {
+            const Eigen::Vector2d xy = Eigen::Vector2d(ref.x, ref.y) + t * normal;
+            side->emplace_back(xy.x(), xy.y(), surface_height(r, s, t));
+          }
+        }
+        into.lanes_drawn.push_back(std::move(strip));
+      }
+    }
+  }
+
+  const Network& net_;
+  const RoadSelection& selection_;
+  std::vector<Leg> legs_;
+  bool surface_ = false;
+  double route_s_ = 0.0;
+  LanePoint last_point_;
+  Leg last_leg_;
+  double last_s_ = 0.0;
+};
+
+}  // namespace
+
+void import_route(const Network& network, const RoadSelection& selection, Scenario& into) { Importer(network, selection).run(into); }
+
+std::string describe_roads(const Network& net) {
+  std::ostringstream out;
+  out << "file          " << net.source << " (OpenDRIVE " << net.header.rev_major << "." << net.header.rev_minor << ")\n";
+  if (!net.header.name.empty()) out << "name          " << net.header.name << "\n";
+  if (!net.header.geo_reference.empty()) out << "geoReference  " << net.header.geo_reference << " (recorded, not applied)\n";
+  out << "roads         " << net.roads.size() << ", junctions " << net.junctions.size() << "\n\n";
+  out << "road        name                  length m  sections  lanes (first section: id type)                junction\n";
+  for (const Road& r : net.roads) {
+    std::string lanes;
+    std::vector<const Lane*> sorted;
+    for (const Lane& l : r.sections.front().lanes) sorted.push_back(&l);
+    std::sort(sorted.begin(), sorted.end(), [](const Lane* a, const Lane* b) { return a->id > b->id; });
+    for (const Lane* l : sorted) lanes += (lanes.empty() ? "" : ", ") + std::to_string(l->id) + " " + l->type;
+    auto pad = [](std::string text, std::size_t width) {
+      if (text.size() < width) text.append(width - text.size(), ' ');
+      return text + " ";
+    };
+    out << pad(r.id, 11) << pad(r.name.empty() ? "-" : r.name, 21) << pad(core::fixed(r.length, 1), 9)
+        << pad(std::to_string(r.sections.size()), 9) << pad(lanes, 45) << (r.in_junction() ? r.junction : "-") << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace calmride::scenarios::opendrive

@@ -1,0 +1,440 @@
+// OpenDRIVE import and clothoid geometry against analytic answers and
+// independent numerical integration (fine fixed-step rules written here).
+#include "calmride/core/input_error.hpp"
+#include "calmride/scenarios/opendrive.hpp"
+#include "calmride/scenarios/route.hpp"
+#include "calmride/scenarios/scenario.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+
+using namespace calmride::scenarios;
+using namespace calmride::scenarios::opendrive;
+using calmride::InputError;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string geometry(double s, double x, double y, double hdg, double length, const std::string& shape) {
+  return "<geometry s=\"" + num(s) + "\" x=\"" + num(x) + "\" y=\"" + num(y) + "\" hdg=\"" + num(hdg) + "\" length=\"" + num(length) +
+         "\">" + shape + "</geometry>";
+}
+
+std::string width(double a, double b = 0.0, double s_offset = 0.0) {
+  return "<width sOffset=\"" + num(s_offset) + "\" a=\"" + num(a) + "\" b=\"" + num(b) + "\" c=\"0\" d=\"0\"/>";
+}
+
+std::string lane(int id, const std::string& body, const std::string& type = "driving") {
+  return "<lane id=\"" + std::to_string(id) + "\" type=\"" + type + "\">" + body + "</lane>";
+}
+
+// Right lanes -1 (3.5 m) and -2 (3.5 m) unless given.
+std::string lanes(const std::string& right = lane(-1, width(3.5)) + lane(-2, width(3.5)), const std::string& left = "",
+                  const std::string& before = "") {
+  return "<lanes>" + before + "<laneSection s=\"0\">" + (left.empty() ? "" : "<left>" + left + "</left>") +
+         "<center><lane id=\"0\" type=\"none\"/></center><right>" + right + "</right></laneSection></lanes>";
+}
+
+std::string road(const std::string& id, double length, const std::string& plan, const std::string& lanes_xml,
+                 const std::string& links = "", const std::string& extra = "", const std::string& junction = "-1") {
+  return "<road id=\"" + id + "\" length=\"" + num(length) + "\" junction=\"" + junction + "\"><link>" + links + "</link>" + extra +
+         "<planView>" + plan + "</planView>" + lanes_xml + "</road>";
+}
+
+std::string file(const std::string& body) { return "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/>" + body + "</OpenDRIVE>"; }
+
+Network net(const std::string& body) { return parse_network(file(body), "test.xodr"); }
+
+// A route through the network, on the test car (1.8 m wide, 0.2 m margins).
+Route route_of(const Network& n, RoadSelection sel = {}) {
+  Scenario s;
+  s.source = n.source;
+  s.name = "t";
+  s.vehicle_width = 1.8;
+  opendrive::import_route(n, sel, s);
+  s.initial_speed = 10.0;
+  return Route(std::move(s));
+}
+
+// Independent reference: the end point of a curve with heading theta(s),
+// by the composite Simpson rule on n intervals.
+Eigen::Vector2d simpson_end(const std::function<double(double)>& theta, double length, int n = 200000) {
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  const double h = length / n;
+  for (int i = 0; i <= n; ++i) {
+    const double w = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
+    sum += w * Eigen::Vector2d(std::cos(theta(i * h)), std::sin(theta(i * h)));
+  }
+  return sum * h / 3.0;
+}
+
+// Arc length of a parametric curve by a fine polyline.
+double polyline_length(const std::function<Eigen::Vector2d(double)>& c, double p_end, int n = 200000) {
+  double len = 0.0;
+  Eigen::Vector2d prev = c(0.0);
+  for (int i = 1; i <= n; ++i) {
+    const Eigen::Vector2d p = c(p_end * i / n);
+    len += (p - prev).norm();
+    prev = p;
+  }
+  return len;
+}
+
+std::string expect_input_error(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no InputError";
+  return "";
+}
+
+}  // namespace
+
+TEST(OpenDrive, ArcHasItsRadius) {
+  const double r = 100.0;
+  const Network n = net(road("1", r * kPi / 2, geometry(0, 0, 0, 0, r * kPi / 2, "<arc curvature=\"0.01\"/>"), lanes()));
+  const Road& rd = n.roads.front();
+  for (double theta : {0.3, 1.0, kPi / 2}) {
+    const ReferencePoint p = reference_at(rd, r * theta);
+    EXPECT_NEAR(p.x, r * std::sin(theta), 1e-9);
+    EXPECT_NEAR(p.y, r * (1 - std::cos(theta)), 1e-9);
+    EXPECT_NEAR(p.heading, theta, 1e-12);
+    EXPECT_NEAR(p.curvature, 0.01, 1e-15);
+  }
+  // Lane -1's centre is 1.75 m right of the reference line: radius 101.75 m.
+  const Route route = route_of(n);
+  EXPECT_NEAR(route.at(10.0).curvature, 1.0 / 101.75, 1e-9);
+  EXPECT_NEAR(route.length(), 101.75 * kPi / 2, 1e-6);
+  const CentrePoint end = route.at(route.length());
+  EXPECT_NEAR(end.x, 101.75, 1e-6);
+  EXPECT_NEAR(end.y, 100.0, 1e-6);
+}
+
+TEST(OpenDrive, ClothoidEndMatchesIndependentIntegration) {
+  const double k0 = 0.002, k1 = 0.03, length = 120.0, x0 = 10.0, y0 = -5.0, h0 = 0.3;
+  const Network n = net(road("1", length,
+                             geometry(0, x0, y0, h0, length, "<spiral curvStart=\"" + num(k0) + "\" curvEnd=\"" + num(k1) + "\"/>"),
+                             lanes()));
+  const auto theta = [&](double s) { return h0 + k0 * s + 0.5 * (k1 - k0) / length * s * s; };
+  for (double s : {17.0, 60.0, length}) {
+    const Eigen::Vector2d d = simpson_end(theta, s);
+    const ReferencePoint p = reference_at(n.roads.front(), s);
+    EXPECT_NEAR(p.x, x0 + d.x(), 1e-9) << s;
+    EXPECT_NEAR(p.y, y0 + d.y(), 1e-9) << s;
+    EXPECT_NEAR(p.heading, theta(s), 1e-12);
+    EXPECT_NEAR(p.curvature, k0 + (k1 - k0) * s / length, 1e-12);
+  }
+}
+
+TEST(OpenDrive, Poly3IsMappedToArcLength) {
+  // v(u) = 0.5 + 0.1 u + 0.004 u^2 - 0.00005 u^3 for u in [0, 40], in a frame at (3, 4) turned by 0.2 rad.
+  const double a = 0.5, b = 0.1, c = 0.004, d = -0.00005, u_end = 40.0, h = 0.2;
+  const auto v = [&](double u) { return a + u * (b + u * (c + u * d)); };
+  const double length = polyline_length([&](double u) { return Eigen::Vector2d(u, v(u)); }, u_end);
+  const Network n = net(road("1", length,
+                             geometry(0, 3, 4, h, length,
+                                      "<poly3 a=\"" + num(a) + "\" b=\"" + num(b) + "\" c=\"" + num(c) + "\" d=\"" + num(d) + "\"/>"),
+                             lanes()));
+  const Road& rd = n.roads.front();
+  EXPECT_NEAR(rd.geometries.front().p_end, u_end, 1e-6);
+  for (double u : {10.0, 25.0, u_end}) {
+    const double s = polyline_length([&](double q) { return Eigen::Vector2d(q, v(q)); }, u, 100000);
+    const ReferencePoint p = reference_at(rd, s);
+    EXPECT_NEAR(p.x, 3 + u * std::cos(h) - v(u) * std::sin(h), 1e-6) << u;
+    EXPECT_NEAR(p.y, 4 + u * std::sin(h) + v(u) * std::cos(h), 1e-6) << u;
+    const double slope = b + u * (2 * c + 3 * d * u), curve = 2 * c + 6 * d * u;
+    EXPECT_NEAR(p.heading, h + std::atan(slope), 1e-9);
+    EXPECT_NEAR(p.curvature, curve / std::pow(1 + slope * slope, 1.5), 1e-9);
+  }
+}
+
+TEST(OpenDrive, ParamPoly3BothRangesGiveTheSameCurve) {
+  // U(p) = 30 p + 5 p^2, V(p) = 10 p^2 - 3 p^3 on p in [0, 1]; the arcLength form
+  // is the same curve in p' = p * length.
+  const auto curve = [](double p) { return Eigen::Vector2d(30 * p + 5 * p * p, 10 * p * p - 3 * p * p * p); };
+  const double length = polyline_length(curve, 1.0);
+  const double L = length;
+  const std::string normalized = "<paramPoly3 aU=\"0\" bU=\"30\" cU=\"5\" dU=\"0\" aV=\"0\" bV=\"0\" cV=\"10\" dV=\"-3\" pRange=\"normalized\"/>";
+  const std::string arc = "<paramPoly3 aU=\"0\" bU=\"" + num(30 / L) + "\" cU=\"" + num(5 / (L * L)) + "\" dU=\"0\" aV=\"0\" bV=\"0\" cV=\"" +
+                          num(10 / (L * L)) + "\" dV=\"" + num(-3 / (L * L * L)) + "\" pRange=\"arcLength\"/>";
+  for (const std::string& shape : {normalized, arc}) {
+    const Network n = net(road("1", length, geometry(0, 0, 0, 0, length, shape), lanes()));
+    const ReferencePoint end = reference_at(n.roads.front(), length);
+    EXPECT_NEAR(end.x, 35.0, 1e-6);
+    EXPECT_NEAR(end.y, 7.0, 1e-6);
+    // Halfway along the arc length: the point of the curve whose polyline length is half.
+    double lo = 0, hi = 1;
+    for (int i = 0; i < 40; ++i) ((polyline_length(curve, 0.5 * (lo + hi), 20000) < 0.5 * length) ? lo : hi) = 0.5 * (lo + hi);
+    const ReferencePoint mid = reference_at(n.roads.front(), 0.5 * length);
+    EXPECT_NEAR(mid.x, curve(lo).x(), 1e-4);
+    EXPECT_NEAR(mid.y, curve(lo).y(), 1e-4);
+  }
+}
+
+TEST(OpenDrive, ConsecutiveGeometriesJoinAndGapsAreErrors) {
+  // Line, clothoid, arc, clothoid, line: start points from an independent integration.
+  const double k = 1.0 / 50.0, ls = 30.0, la = 40.0;
+  std::string plan = geometry(0, 0, 0, 0, 20, "<line/>");
+  double x = 20, y = 0, h = 0, s = 20;
+  auto add = [&](double length, double k0, double k1, const std::string& shape) {
+    plan += geometry(s, x, y, h, length, shape);
+    const double rate = (k1 - k0) / length, h_start = h;
+    const Eigen::Vector2d d = simpson_end([&](double u) { return h_start + k0 * u + 0.5 * rate * u * u; }, length);
+    x += d.x(), y += d.y(), h += k0 * length + 0.5 * rate * length * length, s += length;
+  };
+  add(ls, 0, k, "<spiral curvStart=\"0\" curvEnd=\"" + num(k) + "\"/>");
+  add(la, k, k, "<arc curvature=\"" + num(k) + "\"/>");
+  add(ls, k, 0, "<spiral curvStart=\"" + num(k) + "\" curvEnd=\"0\"/>");
+  plan += geometry(s, x, y, h, 20, "<line/>");
+  const Network n = net(road("1", s + 20, plan, lanes()));
+  const Road& rd = n.roads.front();
+  for (std::size_t i = 0; i + 1 < rd.geometries.size(); ++i) {
+    const Geometry& next = rd.geometries[i + 1];
+    const ReferencePoint end = reference_at(rd, next.s, false);
+    EXPECT_LT(std::hypot(end.x - next.x, end.y - next.y), 1e-6) << i;  // well within 1 mm
+    EXPECT_NEAR(end.heading, next.heading, 1e-12);
+  }
+  // The route's curvature is continuous where the road's is.
+  const Route route = route_of(n);
+  for (double at = 1.0; at < route.length() - 1.0; at += 0.5) EXPECT_LT(std::abs(route.at(at + 0.5).curvature - route.at(at).curvature), 0.5 * k / ls + 1e-6);
+
+  const std::string gap = geometry(0, 0, 0, 0, 20, "<line/>") + geometry(20, 20.5, 0, 0, 20, "<line/>");
+  const std::string what = expect_input_error([&] { net(road("7", 40, gap, lanes())); });
+  EXPECT_NE(what.find("road[id=7]/planView/geometry[s=20]"), std::string::npos) << what;
+  EXPECT_NE(what.find("0.5 m"), std::string::npos) << what;
+}
+
+TEST(OpenDrive, LaneCentreFromLaneOffsetAndWidths) {
+  const std::string right = lane(-1, width(3.0)) + lane(-2, width(4.0)), left = lane(1, width(3.2));
+  const std::string offset = "<laneOffset s=\"0\" a=\"0.5\" b=\"0\" c=\"0\" d=\"0\"/>";
+  const Network n = net(road("1", 100, geometry(0, 0, 0, 0, 100, "<line/>"), lanes(right, left, offset)));
+  const Route r2 = route_of(n, {{}, -2});
+  EXPECT_NEAR(r2.at(30).y, 0.5 - 3.0 - 2.0, 1e-12);
+  EXPECT_NEAR(r2.at(30).x, 30.0, 1e-9);
+  EXPECT_NEAR(r2.lane_width_at(30), 4.0, 1e-12);
+  EXPECT_NEAR(r2.y_max_at(30), 2.0 - 0.9 - 0.2, 1e-12);
+  // Lane 1 runs the other way: from x = 100 back to 0, centred 0.5 + 1.6 m left of the reference line.
+  const Route r1 = route_of(n, {{}, 1});
+  EXPECT_NEAR(r1.at(0).x, 100.0, 1e-9);
+  EXPECT_NEAR(r1.at(0).y, 2.1, 1e-12);
+  EXPECT_NEAR(std::cos(r1.at(10).heading), -1.0, 1e-12);
+  // Default: the first right-hand driving lane.
+  EXPECT_NEAR(route_of(n).at(50).y, 0.5 - 1.5, 1e-12);
+  // A width polynomial: lane -1 widens from 3 m by 1 cm per m.
+  const Network wide = net(road("1", 100, geometry(0, 0, 0, 0, 100, "<line/>"), lanes(lane(-1, width(3.0, 0.01)))));
+  const Route rw = route_of(wide);
+  EXPECT_NEAR(rw.lane_width_at(50.0), 3.5, 0.01);
+  EXPECT_NEAR(rw.at(50.0).y, -1.75, 0.01);
+}
+
+TEST(OpenDrive, SpeedRecordsInTheirUnits) {
+  const std::string plan = geometry(0, 0, 0, 0, 300, "<line/>");
+  const std::string speeds = "<speed sOffset=\"0\" max=\"20\" unit=\"m/s\"/><speed sOffset=\"100\" max=\"54\" unit=\"km/h\"/>"
+                             "<speed sOffset=\"200\" max=\"30\" unit=\"mph\"/>";
+  const Network n = net(road("1", 300, plan, lanes(lane(-1, width(3.5) + speeds))));
+  const Route r = route_of(n);
+  EXPECT_NEAR(r.v_max_at(50), 20.0, 1e-12);
+  EXPECT_NEAR(r.v_max_at(150), 15.0, 1e-12);
+  EXPECT_NEAR(r.v_max_at(250), 30 * 0.44704, 1e-12);
+  // Road type speed where the lane has none; the scenario's default where neither has.
+  const std::string type = "<type s=\"0\" type=\"rural\"><speed max=\"70\" unit=\"km/h\"/></type>";
+  EXPECT_NEAR(route_of(net(road("1", 300, plan, lanes(), "", type))).v_max_at(10), 70 / 3.6, 1e-12);
+  EXPECT_NEAR(route_of(net(road("1", 300, plan, lanes()))).v_max_at(10), Scenario{}.v_max, 1e-12);
+  const std::string what = expect_input_error([&] {
+    net(road("1", 300, plan, lanes(lane(-1, width(3.5) + "<speed sOffset=\"0\" max=\"20\" unit=\"knots\"/>"))));
+  });
+  EXPECT_NE(what.find("lane[id=-1]/speed@unit"), std::string::npos) << what;
+  EXPECT_NE(what.find("knots"), std::string::npos) << what;
+}
+
+TEST(OpenDrive, ElevationAndSuperelevationUnderTheLane) {
+  const std::string extra =
+      "<elevationProfile><elevation s=\"0\" a=\"2\" b=\"0.05\" c=\"0\" d=\"0\"/></elevationProfile>"
+      "<lateralProfile><superelevation s=\"0\" a=\"0.04\" b=\"0\" c=\"0\" d=\"0\"/></lateralProfile>";
+  const Network n = net(road("1", 100, geometry(0, 0, 0, 0, 100, "<line/>"), lanes(), "", extra));
+  const Route r = route_of(n);  // lane -1, centre at t = -1.75
+  ASSERT_FALSE(r.flat());
+  const Route::SurfacePoint p = r.surface_at(40.0, 0.3);
+  EXPECT_NEAR(p.z, surface_height(n.roads.front(), 40.0, -1.75 + 0.3), 1e-9);
+  EXPECT_NEAR(p.z, 2 + 0.05 * 40 + (-1.45) * std::tan(0.04), 1e-9);
+  EXPECT_NEAR(p.grade, 0.05, 1e-9);
+  EXPECT_NEAR(p.dz_doffset, std::tan(0.04), 1e-12);
+  EXPECT_NEAR(p.bank, 0.04, 1e-12);
+  // Driven backward (lane 1), the grade and the bank change sign.
+  const Network two = net(road("1", 100, geometry(0, 0, 0, 0, 100, "<line/>"), lanes(lane(-1, width(3.5)), lane(1, width(3.5))), "", extra));
+  const Route back = route_of(two, {{}, 1});
+  EXPECT_NEAR(back.surface_at(40.0, 0.0).grade, -0.05, 1e-9);
+  EXPECT_NEAR(back.surface_at(40.0, 0.0).bank, -0.04, 1e-12);
+  EXPECT_NEAR(back.surface_at(40.0, 0.0).z, surface_height(two.roads.front(), 60.0, 1.75), 1e-9);
+}
+
+namespace {
+// A → B (road link), B → junction 9 → connecting road C (lane -1) or D (lane -2) → E.
+// B is laid out backward (it runs from x = 200 back to x = 100), so the route drives its lane 1.
+Network chain() {
+  std::string body;
+  body += road("A", 100, geometry(0, 0, 0, 0, 100, "<line/>"), lanes(lane(-1, width(3.5) + "<link><successor id=\"1\"/></link>")),
+               "<successor elementType=\"road\" elementId=\"B\" contactPoint=\"end\"/>");
+  body += road("B", 100, geometry(0, 200, 0, kPi, 100, "<line/>"),
+               lanes(lane(-1, width(3.5)), lane(1, width(3.5) + "<link><predecessor id=\"1\"/></link>")),
+               "<predecessor elementType=\"junction\" elementId=\"9\"/><successor elementType=\"road\" elementId=\"A\" contactPoint=\"end\"/>");
+  body += road("C", 50, geometry(0, 200, 0, 0, 50, "<line/>"), lanes(lane(-1, width(3.5))),
+               "<predecessor elementType=\"road\" elementId=\"B\" contactPoint=\"start\"/><successor elementType=\"road\" elementId=\"E\" contactPoint=\"start\"/>",
+               "", "9");
+  body += road("D", 50, geometry(0, 200, 0, 0, 50, "<arc curvature=\"-0.01\"/>"), lanes(lane(-1, width(3.5))),
+               "<predecessor elementType=\"road\" elementId=\"B\" contactPoint=\"start\"/>", "", "9");
+  body += road("E", 80, geometry(0, 250, 0, 0, 80, "<line/>"), lanes(lane(-1, width(3.5))),
+               "<predecessor elementType=\"junction\" elementId=\"9\"/>");
+  body += "<junction id=\"9\"><connection id=\"0\" incomingRoad=\"B\" connectingRoad=\"C\" contactPoint=\"start\"><laneLink from=\"1\" to=\"-1\"/></connection>"
+          "<connection id=\"1\" incomingRoad=\"B\" connectingRoad=\"D\" contactPoint=\"start\"><laneLink from=\"1\" to=\"-1\"/></connection></junction>";
+  return net(body);
+}
+}  // namespace
+
+TEST(OpenDrive, ChainsRoadsThroughLinksAndJunctions) {
+  const Network n = chain();
+  // Default: A, then B (backward, lane 1); the junction offers C and D, so it stops there.
+  const Route dflt = route_of(n);
+  EXPECT_NEAR(dflt.length(), 200.0, 1e-9);
+  EXPECT_NEAR(dflt.at(150).x, 150.0, 1e-9);
+  EXPECT_NEAR(dflt.at(150).y, -1.75, 1e-9);  // B's lane 1 is left of B's reference line (heading west): y = -1.75
+  // Listed roads, the junction's connecting road C found between B and E.
+  const Route listed = route_of(n, {{"A", "B", "E"}, std::nullopt});
+  EXPECT_NEAR(listed.length(), 330.0, 1e-9);
+  EXPECT_NEAR(listed.at(300).x, 300.0, 1e-9);
+  EXPECT_NEAR(listed.at(300).y, -1.75, 1e-9);
+  // Through D explicitly: a right curve of radius 100 + 1.75 m.
+  const Route via_d = route_of(n, {{"A", "B", "D"}, std::nullopt});
+  EXPECT_NEAR(via_d.at(225).curvature, -1.0 / 98.25, 1e-9);
+
+  std::string what = expect_input_error([&] { route_of(n, {{"A", "E"}, std::nullopt}); });
+  EXPECT_NE(what.find("does not follow road A"), std::string::npos) << what;
+  what = expect_input_error([&] { route_of(n, {{"A", "Z"}, std::nullopt}); });
+  EXPECT_NE(what.find("Z"), std::string::npos) << what;
+  what = expect_input_error([&] { route_of(n, {{"A"}, 3}); });
+  EXPECT_NE(what.find("lane"), std::string::npos) << what;
+}
+
+TEST(OpenDrive, BadFilesNameTheElement) {
+  std::string what = expect_input_error([] { parse_network("<OpenDRIVE><road id=\"1\"></OpenDRIV>", "bad.xodr"); });
+  EXPECT_NE(what.find("bad.xodr"), std::string::npos) << what;
+  EXPECT_NE(what.find("malformed XML"), std::string::npos) << what;
+  // A link to a road the file does not have, met when the route follows it.
+  const Network dangling = net(road("1", 50, geometry(0, 0, 0, 0, 50, "<line/>"), lanes(),
+                                    "<successor elementType=\"road\" elementId=\"42\" contactPoint=\"start\"/>"));
+  what = expect_input_error([&] { route_of(dangling); });
+  EXPECT_NE(what.find("road[id=1]/link/successor"), std::string::npos) << what;
+  EXPECT_NE(what.find("42"), std::string::npos) << what;
+  // A lane narrower than the car and its margins.
+  const Network narrow = net(road("5", 50, geometry(0, 0, 0, 0, 50, "<line/>"), lanes(lane(-1, width(2.0)))));
+  what = expect_input_error([&] { route_of(narrow); });
+  EXPECT_NE(what.find("road[id=5]/lane[id=-1]"), std::string::npos) << what;
+  EXPECT_NE(what.find("narrower"), std::string::npos) << what;
+  what = expect_input_error([] { net(road("1", 50, geometry(0, 0, 0, 0, 50, "<clothoid/>"), lanes())); });
+  EXPECT_NE(what.find("geometry[s=0]"), std::string::npos) << what;
+  what = expect_input_error([] { net(road("1", 50, geometry(0, 0, 0, 0, 50, "<arc curvature=\"x\"/>"), lanes())); });
+  EXPECT_NE(what.find("arc@curvature"), std::string::npos) << what;
+}
+
+TEST(OpenDrive, BuiltInExitRampJoinsAndHasWhatItPromises) {
+  const Scenario sc = load_scenario("exit-ramp");
+  const Route route(sc);
+  // Consecutive pieces start where the previous ends (to well within 1 mm).
+  double s = 0.0, worst = 0.0;
+  for (std::size_t i = 0; i + 1 < sc.primitives.size(); ++i) {
+    s += sc.primitives[i].length;
+    const CentrePoint end = route.at(s - 1e-9), start = route.at(s + 1e-9);
+    worst = std::max(worst, std::hypot(end.x - start.x, end.y - start.y));
+  }
+  EXPECT_LT(worst, 1e-3);
+  bool spiral = false;
+  for (const Primitive& p : sc.primitives) spiral |= p.kind == Primitive::Kind::spiral;
+  EXPECT_TRUE(spiral);
+  EXPECT_NEAR(route.lane_width_at(10.0), 3.75, 1e-9);
+  EXPECT_NEAR(route.lane_width_at(route.length() - 300.0), 3.25, 1e-9);
+  double min_grade = 0, max_grade = 0, max_bank = 0;
+  for (double at = 0; at < route.length(); at += 1.0) {
+    const Route::SurfacePoint p = route.surface_at(at, 0.0);
+    min_grade = std::min(min_grade, p.grade), max_grade = std::max(max_grade, p.grade), max_bank = std::max(max_bank, p.bank);
+  }
+  // The lane centre's grade: the road's (-4 %, +3 %) plus the banking's rise at its offset.
+  EXPECT_LT(min_grade, -0.04 + 1e-3);
+  EXPECT_GT(min_grade, -0.06);
+  EXPECT_NEAR(max_grade, 0.03, 2e-3);
+  EXPECT_NEAR(max_bank, 0.06, 1e-6);
+  const std::string table = describe_roads(read_network(std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr"));
+  EXPECT_NE(table.find("exit ramp"), std::string::npos) << table;
+}
+
+TEST(Scenarios, JsonSpiralIsAClothoid) {
+  const nlohmann::json j = {{"name", "c"},
+                            {"start", {{"x", 0.0}, {"y", 0.0}, {"heading_deg", 0.0}}},
+                            {"station_spacing", 2.0},
+                            {"initial_speed_kmh", 36},
+                            {"segments",
+                             {{{"type", "line"}, {"length", 20}},
+                              {{"type", "spiral"}, {"length", 40}, {"curvature_start", 0.0}, {"curvature_end", 0.02}},
+                              {{"type", "arc"}, {"radius", 50}, {"angle_deg", 30}},
+                              {{"type", "spiral"}, {"length", 40}, {"curvature_start", 0.02}, {"curvature_end", 0.0}}}}};
+  const Route r(parse_scenario(j, "c.json"));
+  const Eigen::Vector2d d = simpson_end([](double u) { return 0.5 * 0.02 / 40 * u * u; }, 40.0);
+  EXPECT_NEAR(r.at(60).x, 20 + d.x(), 1e-9);
+  EXPECT_NEAR(r.at(60).y, d.y(), 1e-9);
+  EXPECT_NEAR(r.at(40).curvature, 0.01, 1e-12);
+  EXPECT_NEAR(r.at(60).heading, 0.4, 1e-12);
+  const RouteSummary sum = r.summary();
+  ASSERT_EQ(sum.left_turns, 1);  // clothoid, arc, clothoid: one turn
+  EXPECT_NEAR(sum.turns.front().angle, 0.4 + 30 * kPi / 180 + 0.4, 1e-9);
+  EXPECT_NEAR(sum.min_radius, 50.0, 1e-9);
+  nlohmann::json bad = j;
+  bad["segments"][1]["curvature_end"] = 1.0;
+  EXPECT_THROW(parse_scenario(bad, "c.json"), InputError);
+}
+
+TEST(Scenarios, JsonGradeAndBankMakeASurface) {
+  nlohmann::json j = {{"name", "g"},
+                      {"start", {{"x", 0.0}, {"y", 0.0}, {"heading_deg", 0.0}}},
+                      {"station_spacing", 2.0},
+                      {"initial_speed_kmh", 36},
+                      {"lane_taper_length", 20},
+                      {"segments",
+                       {{{"type", "line"}, {"length", 100}},
+                        {{"type", "line"}, {"length", 100}, {"grade_percent", 5}, {"bank_deg", 3}},
+                        {{"type", "line"}, {"length", 100}}}}};
+  const Route r(parse_scenario(j, "g.json"));
+  ASSERT_FALSE(r.flat());
+  EXPECT_NEAR(r.surface_at(50, 0).z, 0.0, 1e-12);
+  EXPECT_NEAR(r.surface_at(150, 0).grade, 0.05, 1e-12);
+  EXPECT_NEAR(r.surface_at(150, 1.0).z - r.surface_at(150, 0).z, std::tan(3 * kPi / 180), 1e-12);
+  EXPECT_NEAR(r.surface_at(250, 0).z, 5.0, 1e-9);  // 100 m at 5 %, ramps included
+  EXPECT_NEAR(r.surface_at(250, 0).grade, 0.0, 1e-12);
+  for (double s = 85; s < 115; s += 0.5)  // the grade changes continuously through the ramp
+    EXPECT_LT(std::abs(r.surface_at(s + 0.5, 0).grade - r.surface_at(s, 0).grade), 0.05 / 20 * 0.5 + 1e-12);
+  j["segments"][0]["grade_percent"] = 40;
+  EXPECT_THROW(parse_scenario(j, "g.json"), InputError);
+}
+
+TEST(Scenarios, ScenarioRefRoundTrips) {
+  const ScenarioRef ref = parse_scenario_ref("town.xodr#road=12,7,31&lane=-1");
+  EXPECT_EQ(ref.name_or_path, "town.xodr");
+  EXPECT_EQ(ref.selection.roads, (std::vector<std::string>{"12", "7", "31"}));
+  EXPECT_EQ(ref.selection.lane, -1);
+  EXPECT_EQ(to_string(ref), "town.xodr#road=12,7,31&lane=-1");
+  EXPECT_EQ(to_string(parse_scenario_ref("a12-exit")), "a12-exit");
+  EXPECT_THROW(parse_scenario_ref("x.xodr#lane=0"), InputError);
+  EXPECT_THROW(parse_scenario_ref("x.xodr#road=1,,2"), InputError);
+  EXPECT_THROW(parse_scenario_ref("x.xodr#speed=3"), InputError);
+  EXPECT_THROW(load_scenario("a12-exit#lane=-1"), InputError);  // not an OpenDRIVE road
+}
