@@ -10,6 +10,7 @@
 #include "calmride/planner/options.hpp"
 #include "calmride/render/figures.hpp"
 #include "calmride/render/video.hpp"
+#include "calmride/scenarios/opendrive.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "report.hpp"
 #include "run_service.hpp"
@@ -73,10 +74,30 @@ struct Common {
   mutable std::chrono::steady_clock::time_point last_line;
 };
 
+// --scenario with the OpenDRIVE road selection (--road, --lane), as one scenario reference.
+struct ScenarioArgs {
+  std::string scenario = scenarios::default_scenario_name;
+  std::string roads;
+  std::optional<int> lane;
+  std::string ref() const {
+    scenarios::ScenarioRef r = scenarios::parse_scenario_ref(scenario);
+    if (!roads.empty()) r.selection.roads = scenarios::parse_scenario_ref("#road=" + roads).selection.roads;
+    if (lane) r.selection.lane = scenarios::parse_scenario_ref("#lane=" + std::to_string(*lane)).selection.lane;
+    return scenarios::to_string(r);
+  }
+};
+
+void add_scenario_options(CLI::App& cmd, ScenarioArgs& args, const std::string& what = "the route") {
+  cmd.add_option("--scenario", args.scenario, what + ": a built-in scenario name, a scenario JSON file or an OpenDRIVE file (.xodr)")
+      ->capture_default_str();
+  cmd.add_option("--road", args.roads, "OpenDRIVE: the roads to follow, ID[,ID...] (default: the first road, then its successors while unambiguous)");
+  cmd.add_option("--lane", args.lane, "OpenDRIVE: the lane id to drive (default: the first right-hand driving lane)");
+}
+
 // --- plan ------------------------------------------------------------------
 
 struct PlanArgs {
-  std::string scenario = scenarios::default_scenario_name;
+  ScenarioArgs scenario;
   std::string objective = "ms";
   std::string mode = "integral";
   std::optional<double> weight, target_time;
@@ -90,7 +111,7 @@ struct PlanArgs {
 
   app::PlanSpec spec() const {
     app::PlanSpec s;
-    s.scenario = scenario;
+    s.scenario = scenario.ref();
     s.objective = planner::parse_objective(objective, kCommandLine);
     s.weight = weight;
     s.options_file = options_file;
@@ -106,7 +127,7 @@ struct PlanArgs {
 };
 
 void add_plan_options(CLI::App& cmd, PlanArgs& args) {
-  cmd.add_option("--scenario", args.scenario, "built-in scenario name or path to a scenario JSON file")->capture_default_str();
+  add_scenario_options(cmd, args.scenario);
   cmd.add_option("--objective", args.objective, "ms (frequency-weighted, motion sickness) or ma (plain acceleration)")
       ->check(CLI::IsMember({"ms", "ma"}))
       ->capture_default_str();
@@ -324,7 +345,8 @@ void run_command(const std::string& root, const TrackArgs& track_args, const Ren
 struct DriveArgs {
   std::string synth_run, synth_out, synth_outage;
   drives::SynthOptions synth;
-  std::string eval_log, eval_scenario = scenarios::default_scenario_name, eval_out, eval_compare;
+  std::string eval_log, eval_out, eval_compare;
+  ScenarioArgs eval_scenario;
   std::string sick_run, sick_motion, sick_model = "in1", sick_seat, sick_use = "auto", sick_out;
   int sick_repeat = 1;
 };
@@ -367,10 +389,10 @@ void add_drive_commands(CLI::App& app, DriveArgs& a) {
 
   auto* eval_cmd = app.add_subcommand("evaluate", "reconstruct a human drive from a GPS + IMU log and score its comfort");
   eval_cmd->add_option("--log", a.eval_log, "drive log CSV (docs/DRIVES.md)")->required()->check(CLI::ExistingFile);
-  eval_cmd->add_option("--scenario", a.eval_scenario, "the route driven (built-in name or file)")->capture_default_str();
+  add_scenario_options(*eval_cmd, a.eval_scenario, "the route driven");
   eval_cmd->add_option("--out", a.eval_out, "directory for reconstructed.csv, summary.json and figure_fusion.png")->required();
   eval_cmd->add_option("--compare", a.eval_compare, "a sweep directory: place the drive on its integral planners' trade-off curves");
-  eval_cmd->callback([&a] { evaluate_command(a.eval_log, a.eval_scenario, a.eval_out, a.eval_compare); });
+  eval_cmd->callback([&a] { evaluate_command(a.eval_log, a.eval_scenario.ref(), a.eval_out, a.eval_compare); });
 
   auto* sick_cmd = app.add_subcommand("sickness", "predicted motion sickness incidence (MSI, %) of a run or a head-frame motion");
   sick_cmd->add_option("--run", a.sick_run, "run directory: its achieved, reconstructed or planned motion")->check(CLI::ExistingDirectory);
@@ -455,17 +477,25 @@ int run_cli(int argc, char** argv) {
   app.add_flag("-q,--quiet", common.quiet, "no progress output on stderr");
   app.add_flag("--progress", common.force_progress, "progress lines on stderr even when it is not a terminal (at most one per second)");
 
-  auto* list_cmd = app.add_subcommand("scenarios", "list the built-in scenarios");
-  list_cmd->callback([] {
+  std::string list_file;
+  auto* list_cmd = app.add_subcommand("scenarios", "list the built-in scenarios, or the roads of an OpenDRIVE file");
+  list_cmd->add_option("--file", list_file, "an OpenDRIVE file (.xodr): list its roads (id, name, length, lanes, junction)")
+      ->check(CLI::ExistingFile);
+  list_cmd->callback([&list_file] {
+    if (!list_file.empty()) {
+      std::cout << scenarios::opendrive::describe_roads(scenarios::opendrive::read_network(list_file));
+      return;
+    }
     for (const auto& info : scenarios::builtin_scenarios()) std::cout << info.name << "\t" << info.description << "\n";
   });
 
-  std::string route_scenario = scenarios::default_scenario_name, route_out;
+  ScenarioArgs route_scenario;
+  std::string route_out;
   auto* route_cmd = app.add_subcommand("route", "summarise a scenario's route; write DIR/route.csv and DIR/figure_route.png");
-  route_cmd->add_option("--scenario", route_scenario, "built-in scenario name or path to a scenario JSON file")->capture_default_str();
+  add_scenario_options(*route_cmd, route_scenario);
   route_cmd->add_option("--out", route_out, "directory for route.csv (stations with bounds) and figure_route.png (map, speed bounds, curvature)");
   route_cmd->callback([&] {
-    const scenarios::Route route(scenarios::load_scenario(route_scenario));
+    const scenarios::Route route(scenarios::load_scenario(route_scenario.ref()));
     std::cout << scenarios::brief_report(route);
     if (route_out.empty()) return;
     const output::RunDirectory dir(route_out);

@@ -64,8 +64,9 @@ planner::Plan plan(const PlanSpec& spec, const Progress& progress) {
   const planner::NlpSolver& solver =
       options.solver_choice == planner::SolverChoice::calmride ? static_cast<const planner::NlpSolver&>(own_then_ipopt) : ipopt;
   planner::Plan plan = planner::plan_route(route, options, request, solver, progress);
-  const bool builtin = route.scenario().source.rfind("<built-in ", 0) == 0;
-  plan.scenario_source = builtin ? spec.scenario : fs::absolute(spec.scenario).string();
+  scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(spec.scenario);
+  if (!scenarios::is_builtin(ref.name_or_path)) ref.name_or_path = fs::absolute(ref.name_or_path).string();
+  plan.scenario_source = scenarios::to_string(ref);
   return plan;
 }
 
@@ -83,11 +84,10 @@ void require_converged(const planner::Plan& plan) {
 
 scenarios::Route route_of(const planner::Plan& plan, const std::string& where) {
   if (plan.scenario_source.empty()) throw InputError(where, "scenario_source", "", "needed to reload the route's lane bounds");
-  const std::vector<scenarios::BuiltinInfo> builtins = scenarios::builtin_scenarios();
-  const bool builtin = std::any_of(builtins.begin(), builtins.end(), [&](const scenarios::BuiltinInfo& b) { return b.name == plan.scenario_source; });
-  if (!builtin && !std::filesystem::exists(plan.scenario_source))
+  const scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(plan.scenario_source);
+  if (!scenarios::is_builtin(ref.name_or_path) && !std::filesystem::exists(ref.name_or_path))
     throw InputError(where, "scenario_source", plan.scenario_source, "names no built-in scenario and no file (was the scenario moved?)");
-  return scenarios::Route(scenarios::load_scenario(plan.scenario_source));
+  return scenarios::Route(scenarios::load_scenario(ref));
 }
 
 PlanOnRoute load_plan(const output::RunDirectory& dir) {
@@ -98,7 +98,9 @@ PlanOnRoute load_plan(const output::RunDirectory& dir) {
 
 TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec) {
   TrackResult r;
-  r.log = tracking::simulate(plan, spec.vehicle, spec.model, spec.controller, spec.gains);
+  tracking::SimOptions sim;
+  if (!route.flat()) sim.surface = std::make_shared<const scenarios::RoadSurface>(route);
+  r.log = tracking::simulate(plan, spec.vehicle, spec.model, spec.controller, spec.gains, sim);
   r.report = tracking::analyse(plan, route, spec.vehicle, r.log, spec.thresholds);
   if (spec.sickness) r.report.sickness = tracking::compare_sickness(plan, r.log, *spec.sickness, spec.sickness_laps);
   r.report.controller = tracking::to_string(spec.controller);

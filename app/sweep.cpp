@@ -98,7 +98,8 @@ void check(const RunSpec& r, const JsonFields& f, const std::function<std::strin
     try {
       scenarios::load_scenario(r.scenario);
     } catch (const InputError& e) {
-      if (e.source() != r.scenario) throw;  // a scenario file with a bad field: that file's error
+      if (e.source() != scenarios::parse_scenario_ref(r.scenario).name_or_path && e.source() != r.scenario)
+        throw;  // a scenario file with a bad field: that file's error
       f.fail(key("scenario"), r.scenario, e.problem());
     }
   }
@@ -119,6 +120,12 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
       const JsonFields r = f.element(*list, i, "runs");
       RunSpec spec;
       spec.scenario = r.string("scenario", spec.scenario);
+      if (r.has("road") || r.has("lane")) {  // an OpenDRIVE road selection, as --road and --lane
+        scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(spec.scenario);
+        if (r.has("road")) ref.selection.roads = scenarios::parse_scenario_ref("#road=" + r.string("road")).selection.roads;
+        if (r.has("lane")) ref.selection.lane = scenarios::parse_scenario_ref("#lane=" + std::to_string(r.integer("lane", 0))).selection.lane;
+        spec.scenario = scenarios::to_string(ref);
+      }
       spec.objective = r.string("objective", spec.objective);
       spec.mode = r.string("mode", spec.mode);
       spec.tp = r.number("tp", 0.0), spec.ts = r.number("ts", 0.0);

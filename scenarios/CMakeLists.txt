@@ -14,6 +14,7 @@ add_library(calmride_scenarios
   src/route.cpp
   src/polyline.cpp
   src/clothoid.cpp
+  src/surface.cpp
   src/opendrive_reader.cpp
   src/opendrive_geometry.cpp
   src/opendrive_route.cpp

@@ -7,6 +7,7 @@
 #include "calmride/tracking/closed_loop.hpp"
 #include "calmride/tracking/feasibility.hpp"
 #include "calmride/scenarios/polyline.hpp"
+#include "calmride/scenarios/surface.hpp"
 #include "reference.hpp"
 #include "calmride/core/constants.hpp"
 
@@ -359,4 +360,69 @@ TEST(Feasibility, CurvatureJumpsBetweenStationsAreReported) {
   EXPECT_EQ(std::count_if(fast.reasons.begin(), fast.reasons.end(),
                           [](const std::string& reason) { return reason.find("the continuous path through the waypoints needs") == 0; }),
             1);
+}
+
+namespace {
+// Mean of a log column over t in [t0, t1].
+template <class Get>
+double mean_over(const SimLog& log, double t0, double t1, const Get& get) {
+  double sum = 0.0;
+  int n = 0;
+  for (const LogRow& r : log.rows)
+    if (r.t >= t0 && r.t <= t1) sum += get(r), ++n;
+  return n ? sum / n : 0.0;
+}
+
+SimLog drive_on(const scenarios::Route& route, double speed) {
+  SimOptions o;
+  if (!route.flat()) o.surface = std::make_shared<const scenarios::RoadSurface>(route);
+  return simulate(centre_plan(route, speed), vehicle::VehicleParams{}, vehicle::Model::tire, Controller::stanley, Gains{}, o);
+}
+}  // namespace
+
+TEST(RoadSurface, ConstantGradeNeedsTheWeightsComponentInDriveForce) {
+  // At constant speed on a 5 % grade the drive must add m g sin(atan 0.05) to what the flat road needs.
+  const double speed = 15.0, grade = 0.05;
+  const auto segments = [&](double g) { return nlohmann::json::array({{{"type", "line"}, {"length", 500}, {"grade_percent", g * 100}}}); };
+  const scenarios::Route flat = route_of(segments(0.0), speed * 3.6), up = route_of(segments(grade), speed * 3.6);
+  ASSERT_TRUE(flat.flat());
+  ASSERT_FALSE(up.flat());
+  const SimLog on_flat = drive_on(flat, speed), on_grade = drive_on(up, speed);
+  ASSERT_TRUE(on_flat.completed() && on_grade.completed());
+  const auto drive = [](const LogRow& r) { return r.drive_force - r.brake_force; };
+  const double extra = mean_over(on_grade, 10, 25, drive) - mean_over(on_flat, 10, 25, drive);
+  const vehicle::VehicleParams p;
+  const double expected = p.mass * core::kGravity * std::sin(std::atan(grade));
+  EXPECT_NEAR(extra, expected, 0.03 * expected);
+  // The car climbs the grade: 5 % of the distance, and its chassis reads g sin(grade) more forward
+  // force than on the flat (both include the body's static pitch; the drive force pitches it a little more).
+  const LogRow& last = on_grade.rows.back();
+  EXPECT_NEAR(last.z - on_grade.rows.front().z, grade * (last.x - on_grade.rows.front().x), 0.05);
+  const auto fx = [](const LogRow& r) { return r.specific_force.x(); };
+  EXPECT_NEAR(mean_over(on_grade, 10, 25, fx) - mean_over(on_flat, 10, 25, fx), core::kGravity * std::sin(std::atan(grade)), 0.03);
+  EXPECT_NEAR(mean_over(on_flat, 10, 25, [](const LogRow& r) { return r.specific_force.z(); }), core::kGravity, 0.01);
+}
+
+TEST(RoadSurface, BankedCurveAtItsBalanceSpeedFeelsNoLateralForce) {
+  // A left curve of 100 m radius banked 5 degrees inward: at v = sqrt(g R tan 5 deg) the road's
+  // normal force alone turns the car, so the chassis' lateral specific force is near zero.
+  const double radius = 100.0, bank = 5.0 * core::kDegree;
+  const double speed = std::sqrt(core::kGravity * radius * std::tan(bank));
+  const auto segments = [&](double bank_deg) {
+    return nlohmann::json::array({{{"type", "line"}, {"length", 60}},
+                                  {{"type", "arc"}, {"radius", radius}, {"angle_deg", 150}, {"bank_deg", bank_deg}},
+                                  {{"type", "line"}, {"length", 60}}});
+  };
+  const SimLog banked = drive_on(route_of(segments(-5.0), speed * 3.6), speed), flat = drive_on(route_of(segments(0.0), speed * 3.6), speed);
+  ASSERT_TRUE(banked.completed() && flat.completed());
+  // The middle of the arc, clear of the bank's ramps.
+  const double t0 = (60.0 + 40.0) / speed, t1 = (60.0 + radius * 150 * core::kDegree - 40.0) / speed;
+  const auto lateral = [](const LogRow& r) { return r.specific_force.y(); };
+  // On the flat the body also rolls out of the curve, and its y axis then reads part of gravity too.
+  const double roll = mean_over(flat, t0, t1, [](const LogRow& r) { return r.roll; });
+  EXPECT_NEAR(mean_over(flat, t0, t1, lateral), speed * speed / radius * std::cos(roll) + core::kGravity * std::sin(roll), 0.02);
+  EXPECT_LT(std::abs(mean_over(banked, t0, t1, lateral)), 0.05 * speed * speed / radius);
+  // The horizontal (planar) lateral acceleration is the same v^2/R on both: D_MS stays horizontal.
+  const auto ay = [](const LogRow& r) { return r.ay; };
+  EXPECT_NEAR(mean_over(banked, t0, t1, ay), mean_over(flat, t0, t1, ay), 0.02);
 }

@@ -1,4 +1,5 @@
 #include "calmride/scenarios/route.hpp"
+#include "calmride/scenarios/surface.hpp"
 
 #include "calmride/core/text.hpp"
 #include "clothoid.hpp"
@@ -98,13 +99,12 @@ CentrePoint Route::at(double s) const {
   return {pose.x, pose.y, pose.heading, p.curvature + rate * u};
 }
 
-Route::SurfacePoint Route::surface_at(double s, double offset) const {
-  const std::vector<SurfaceKnot>& knots = scenario_.surface;
+Route::SurfacePoint surface_at(const std::vector<SurfaceKnot>& knots, double s, double offset) {
   if (knots.empty()) return {};
   const Hermite z = hermite(knots, s, [](const SurfaceKnot& k) { return Hermite{k.z, k.grade}; });
   const Hermite bank = hermite(knots, s, [](const SurfaceKnot& k) { return Hermite{k.bank, k.bank_rate}; });
   const double tan_bank = std::tan(bank.value);
-  SurfacePoint out;
+  Route::SurfacePoint out;
   out.z = z.value + offset * tan_bank;
   out.dz_ds = z.slope + offset * bank.slope * (1.0 + tan_bank * tan_bank);
   out.dz_doffset = tan_bank;
@@ -112,6 +112,8 @@ Route::SurfacePoint Route::surface_at(double s, double offset) const {
   out.bank = bank.value;
   return out;
 }
+
+Route::SurfacePoint Route::surface_at(double s, double offset) const { return scenarios::surface_at(scenario_.surface, s, offset); }
 
 double Route::lane_width_at(double s) const {
   // Where two widths meet, blend linearly over the taper length centred on the

@@ -1,5 +1,6 @@
 #include "calmride/tracking/closed_loop.hpp"
 
+#include "calmride/core/constants.hpp"
 #include "calmride/core/enum_names.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
@@ -8,6 +9,7 @@
 #include "reference.hpp"
 
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <chrono>
@@ -117,7 +119,7 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
   const internal::Reference ref(plan);
   const planner::PlanRow& first = plan.rows.front();
   vehicle::Vehicle car(params, model, options.physics_dt, first.x - options.initial_offset * std::sin(first.heading),
-                       first.y + options.initial_offset * std::cos(first.heading), first.heading, first.v);
+                       first.y + options.initial_offset * std::cos(first.heading), first.heading, first.v, options.surface);
   const int control_every = std::max(1, static_cast<int>(std::lround(gains.control_dt / options.physics_dt)));
   const int log_every = std::max(1, static_cast<int>(std::lround(options.log_dt / options.physics_dt)));
   const double control_dt = control_every * options.physics_dt;
@@ -163,6 +165,11 @@ SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params,
       r.ax = accel.x() * std::cos(s.heading) + accel.y() * std::sin(s.heading);
       r.ay = -accel.x() * std::sin(s.heading) + accel.y() * std::cos(s.heading);
       r.az = accel.z();
+      // The body's axes from yaw, pitch, roll (Z-Y-X), to express the mean specific force in them.
+      const Eigen::Matrix3d body = (Eigen::AngleAxisd(s.heading, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(s.pitch, Eigen::Vector3d::UnitY()) *
+                                    Eigen::AngleAxisd(s.roll, Eigen::Vector3d::UnitX()))
+                                       .toRotationMatrix();
+      r.specific_force = step == 0 ? s.specific_force : Eigen::Vector3d(body.transpose() * (accel + Eigen::Vector3d(0, 0, core::kGravity)));
       r.yaw_rate = s.yaw_rate, r.steer = s.steer, r.drive_force = s.drive_force, r.brake_force = s.brake_force;
       const scenarios::PathErrors e = ref.path().errors_near(cog, s.heading, hint, 5, 40);
       r.lat_error = e.lateral, r.heading_error = e.heading, r.speed_error = s.speed - sample.v;

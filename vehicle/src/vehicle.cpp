@@ -42,23 +42,52 @@ class Actuator {
   std::deque<double> delay_;
 };
 
-// Rays against the flat road z = 0, in closed form. Bullet's default raycaster
-// walks the broadphase and convex-casts every shape (the chassis box included)
-// for each wheel and step, which dominated the simulation's cost.
-class FlatRoadRaycaster final : public btVehicleRaycaster {
+// Wheel rays against the road in closed form: the flat road z = 0, or the
+// route's surface (height and normal from RoadSurface, the ray's crossing by
+// Newton's method on its parameter). Bullet's default raycaster walks the
+// broadphase and convex-casts every shape (the chassis box included) for each
+// wheel and step, which dominated the simulation's cost.
+class RoadRaycaster final : public btVehicleRaycaster {
  public:
-  explicit FlatRoadRaycaster(btRigidBody* road) : road_(road) {}
+  RoadRaycaster(btRigidBody* road, std::shared_ptr<const scenarios::RoadSurface> surface)
+      : road_(road), surface_(std::move(surface)) {
+    if (surface_ && surface_->flat()) surface_.reset();
+  }
   void* castRay(const btVector3& from, const btVector3& to, btVehicleRaycasterResult& result) override {
-    if (!(from.z() >= 0.0 && to.z() < 0.0)) return nullptr;
-    const btScalar fraction = from.z() / (from.z() - to.z());
-    result.m_hitPointInWorld = from.lerp(to, fraction);
-    result.m_hitNormalInWorld = btVector3(0, 0, 1);
-    result.m_distFraction = fraction;
+    if (!surface_) {
+      if (!(from.z() >= 0.0 && to.z() < 0.0)) return nullptr;
+      const btScalar fraction = from.z() / (from.z() - to.z());
+      result.m_hitPointInWorld = from.lerp(to, fraction);
+      result.m_hitNormalInWorld = btVector3(0, 0, 1);
+      result.m_distFraction = fraction;
+      return road_;
+    }
+    // g(f) = ray height - road height at the ray point, for the ray from + f (to - from).
+    const btVector3 d = to - from;
+    scenarios::RoadSurface::Contact c = surface_->at(from.x(), from.y(), hint_);
+    double f = 0.0;
+    for (int it = 0; it < 4; ++it) {
+      const btVector3 p = from + d * btScalar(f);
+      c = surface_->at(p.x(), p.y(), hint_);
+      const double g = p.z() - c.z;
+      // dg/df = d_z - grad(h) . d_xy, with grad(h) = -n_xy / n_z.
+      const double slope = d.z() + (c.normal.x() * d.x() + c.normal.y() * d.y()) / c.normal.z();
+      if (slope >= 0.0) return nullptr;  // the ray does not descend through the road
+      const double step = g / slope;
+      f -= step;
+      if (std::abs(step) < 1e-9) break;
+    }
+    if (!(f >= 0.0 && f <= 1.0)) return nullptr;
+    result.m_hitPointInWorld = from + d * btScalar(f);
+    result.m_hitNormalInWorld = btVector3(c.normal.x(), c.normal.y(), c.normal.z());
+    result.m_distFraction = btScalar(f);
     return road_;
   }
 
  private:
   btRigidBody* road_;
+  std::shared_ptr<const scenarios::RoadSurface> surface_;  // null: flat
+  std::size_t hint_ = static_cast<std::size_t>(-1);        // centre-line segment of the last query
 };
 }  // namespace
 
@@ -81,14 +110,15 @@ struct Vehicle::Impl {
   btBoxShape body_shape;
   btCompoundShape chassis_shape;
   std::unique_ptr<btRigidBody> chassis;
-  std::unique_ptr<FlatRoadRaycaster> raycaster;
+  std::unique_ptr<RoadRaycaster> raycaster;
   std::unique_ptr<internal::RecordingVehicle> car;
   Actuator steer, drive, brake;
   State state;
   btVector3 last_velocity;
   double delivered_drive = 0.0;  // N, after the lag and the force and power limits
 
-  Impl(const VehicleParams& params, Model m, double step, double x, double y, double heading, double speed)
+  Impl(const VehicleParams& params, Model m, double step, double x, double y, double heading, double speed,
+       std::shared_ptr<const scenarios::RoadSurface> surface)
       : p(params), model(m), dt(step),
         body_shape(btVector3(btScalar(params.body_length / 2.0), btScalar(params.body_width / 2.0), btScalar(0.5))),
         steer(step, params.steer_time_constant, params.steer_dead_time, params.max_steer_rate, 0.0),
@@ -109,20 +139,29 @@ struct Vehicle::Impl {
     const double length = p.body_length, height = 1.0;
     const btVector3 inertia(btScalar(p.mass * (p.body_width * p.body_width + height * height) / 12.0),
                             btScalar(p.mass * (length * length + height * height) / 12.0), btScalar(p.yaw_inertia));
+    // On the road at (x, y): the body's up axis along the road's normal, its forward axis the heading's direction in the road plane.
+    scenarios::RoadSurface::Contact ground_at;
+    if (surface) {
+      std::size_t hint = static_cast<std::size_t>(-1);
+      ground_at = surface->at(x, y, hint);
+    }
+    const btVector3 up(btScalar(ground_at.normal.x()), btScalar(ground_at.normal.y()), btScalar(ground_at.normal.z()));
+    const btVector3 level(btScalar(std::cos(heading)), btScalar(std::sin(heading)), 0);
+    const btVector3 forward = (level - up * level.dot(up)).normalized(), left = up.cross(forward);
     btTransform start = btTransform::getIdentity();
-    start.setOrigin(btVector3(btScalar(x), btScalar(y), btScalar(p.cog_height)));
-    start.setRotation(btQuaternion(btVector3(0, 0, 1), btScalar(heading)));
+    start.setOrigin(btVector3(btScalar(x), btScalar(y), btScalar(ground_at.z)) + up * btScalar(p.cog_height));
+    start.setBasis(btMatrix3x3(forward.x(), left.x(), up.x(), forward.y(), left.y(), up.y(), forward.z(), left.z(), up.z()));
     btRigidBody::btRigidBodyConstructionInfo info(btScalar(p.mass), nullptr, &chassis_shape, inertia);
     info.m_startWorldTransform = start;  // no motion state: nothing renders from Bullet's interpolation
     chassis = std::make_unique<btRigidBody>(info);
     chassis->setActivationState(DISABLE_DEACTIVATION);
-    chassis->setLinearVelocity(btVector3(btScalar(speed * std::cos(heading)), btScalar(speed * std::sin(heading)), 0));
+    chassis->setLinearVelocity(forward * btScalar(speed / std::max(1e-9, double(std::hypot(forward.x(), forward.y())))));
     // The chassis collides with nothing: wheels find the road through the raycaster,
     // and a car rolled far enough for its body to touch the road ends the run anyway.
     world.addRigidBody(chassis.get(), 2, 0);
 
     btRaycastVehicle::btVehicleTuning tuning;
-    raycaster = std::make_unique<FlatRoadRaycaster>(ground.get());
+    raycaster = std::make_unique<RoadRaycaster>(ground.get(), std::move(surface));
     if (model == Model::tire)
       car = std::make_unique<internal::TireVehicle>(tuning, chassis.get(), raycaster.get(), p);
     else
@@ -189,6 +228,8 @@ struct Vehicle::Impl {
     state.vertical_speed = v.z();
     state.ax = accel.dot(forward);
     state.ay = accel.dot(left);
+    const btVector3 specific = accel + btVector3(0, 0, btScalar(kGravity));  // what an accelerometer on the body reads
+    state.specific_force = {specific.dot(forward), specific.dot(left), specific.dot(b.getColumn(2))};
     state.yaw_rate = chassis->getAngularVelocity().dot(b.getColumn(2));
     state.steer = steer.value();
     state.drive_force = delivered_drive;
@@ -217,8 +258,9 @@ struct Vehicle::Impl {
   }
 };
 
-Vehicle::Vehicle(const VehicleParams& params, Model model, double physics_dt, double x, double y, double heading, double speed)
-    : impl_(std::make_unique<Impl>(params, model, physics_dt, x, y, heading, speed)) {}
+Vehicle::Vehicle(const VehicleParams& params, Model model, double physics_dt, double x, double y, double heading, double speed,
+                 std::shared_ptr<const scenarios::RoadSurface> surface)
+    : impl_(std::make_unique<Impl>(params, model, physics_dt, x, y, heading, speed, std::move(surface))) {}
 Vehicle::~Vehicle() {
   impl_->world.removeAction(impl_->car.get());
   impl_->world.removeRigidBody(impl_->chassis.get());

@@ -9,6 +9,7 @@
 #include "calmride/planner/sickness.hpp"
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -22,12 +23,16 @@ struct SimOptions {
   double max_roll = 0.8;         // rad: beyond, it has flipped
   double stall_time = 3.0;       // s below 0.5 m/s while the plan moves
   double initial_offset = 0.0;   // m, start displaced left of the plan's first waypoint (controller tests)
+  std::shared_ptr<const scenarios::RoadSurface> surface;  // the road's 3D surface (grade, bank); null: flat
 };
 void validate(const SimOptions& options, const std::string& source);
 
 struct LogRow {
   double t = 0, x = 0, y = 0, z = 0, heading = 0, roll = 0, pitch = 0, v = 0, ax = 0, ay = 0, yaw_rate = 0;
   double az = 0;  // m/s^2, vertical (world z), gravity-free, mean over the log interval
+  // m/s^2, chassis frame (x forward, y left, z up), gravity included: what an
+  // accelerometer on the body reads, mean over the log interval.
+  Eigen::Vector3d specific_force = Eigen::Vector3d::Zero();
   double steer = 0, drive_force = 0, brake_force = 0;
   double lat_error = 0, heading_error = 0, speed_error = 0, along_error = 0;
   double friction_use = 0;  // the largest of the four wheels

@@ -1,9 +1,10 @@
 #pragma once
-// A car on a flat road, simulated with Bullet (double precision) at a fixed
+// A car on the road (flat, or the route's 3D surface), simulated with Bullet (double precision) at a fixed
 // step: a btRaycastVehicle (`raycast`, Bullet's stock friction) or the same
 // vehicle with a slip-based tire model (`tire`). Actuators (steering, drive,
 // brake) follow their commands through limits, first-order lags and dead times.
 // World frame x east, y north, z up; vehicle frame x forward, y left, z up.
+#include "calmride/scenarios/surface.hpp"
 #include "calmride/vehicle/vehicle_params.hpp"
 
 #include <Eigen/Core>
@@ -34,6 +35,7 @@ struct State {
   double lateral_speed = 0.0;      // m/s, vehicle y
   double vertical_speed = 0.0;     // m/s, world z
   double ax = 0.0, ay = 0.0;       // m/s^2, chassis frame, gravity removed (from the change of velocity over the last step)
+  Eigen::Vector3d specific_force = Eigen::Vector3d::Zero();  // m/s^2, chassis frame, gravity included (an accelerometer's reading)
   double yaw_rate = 0.0;           // rad/s
   double steer = 0.0;              // rad, actual road-wheel angle
   double drive_force = 0.0, brake_force = 0.0;  // N, actual
@@ -49,8 +51,10 @@ struct WheelState {
 
 class Vehicle {
  public:
-  // Starts at rest-height on the road at (x, y) with `heading` and forward `speed`.
-  Vehicle(const VehicleParams& params, Model model, double physics_dt, double x, double y, double heading, double speed);
+  // Starts at rest-height on the road at (x, y) with `heading` and forward
+  // `speed` (horizontal). `surface`: the road's 3D surface; null: flat z = 0.
+  Vehicle(const VehicleParams& params, Model model, double physics_dt, double x, double y, double heading, double speed,
+          std::shared_ptr<const scenarios::RoadSurface> surface = nullptr);
   ~Vehicle();
   Vehicle(const Vehicle&) = delete;
   Vehicle& operator=(const Vehicle&) = delete;
