@@ -426,3 +426,37 @@ TEST(RoadSurface, BankedCurveAtItsBalanceSpeedFeelsNoLateralForce) {
   const auto ay = [](const LogRow& r) { return r.ay; };
   EXPECT_NEAR(mean_over(banked, t0, t1, ay), mean_over(flat, t0, t1, ay), 0.02);
 }
+
+TEST(RoadSurface, PlannedLimitsCountGradeAndBank) {
+  const vehicle::VehicleParams params;
+  const double g = core::kGravity;
+  // A 40 m curve at 20 m/s: 10 m/s^2 lateral, beyond mu g. Banked 8 degrees inward (all along), the tyres need less.
+  const auto curve = [](double bank_deg) {
+    return route_of(nlohmann::json::array({{{"type", "arc"}, {"radius", 40}, {"angle_deg", 90}, {"bank_deg", bank_deg}}}), 72.0);
+  };
+  const scenarios::Route flat_curve = curve(0.0), banked_curve = curve(-8.0);
+  const PlannedLimits flat = check_planned_limits(centre_plan(flat_curve, 20.0), params, 1.0, &flat_curve);
+  const PlannedLimits banked = check_planned_limits(centre_plan(banked_curve, 20.0), params, 1.0, &banked_curve);
+  ASSERT_GT(flat.peak_lateral, params.max_lateral_acceleration());
+  EXPECT_NEAR(flat.peak_road_combined, flat.peak_combined, 1e-12);
+  const double ay = flat.peak_lateral, phi = -8.0 * core::kDegree;
+  EXPECT_NEAR(banked.peak_road_combined, std::abs(ay * std::cos(phi) + g * std::sin(phi)) * g / (g * std::cos(phi) - ay * std::sin(phi)), 0.02);
+  EXPECT_NEAR(banked.max_bank, 8.0 * core::kDegree, 1e-9);
+  EXPECT_GT(flat.over_friction, 0);
+  EXPECT_LT(banked.peak_road_combined, params.max_lateral_acceleration());
+  EXPECT_EQ(banked.over_friction, 0);
+
+  // Accelerating at what the drive can give on the flat, minus 0.3 m/s^2: on a 10 % climb it cannot.
+  const auto straight = [](double grade_pct) {
+    return route_of(nlohmann::json::array({{{"type", "line"}, {"length", 200}, {"grade_percent", grade_pct}}}), 36.0);
+  };
+  const double v0 = 10.0, a = (params.drive_force_limit(12.0) - params.resistance(12.0)) / params.mass - 0.3;
+  const auto accelerating = [&](const scenarios::Route& r) {
+    return test::centre_plan(r, [&](double s) { return std::min(std::sqrt(v0 * v0 + 2.0 * a * s), 13.0); });
+  };
+  const scenarios::Route level = straight(0.0), climb = straight(10.0);
+  EXPECT_EQ(check_planned_limits(accelerating(level), params, 1.0, &level).over_drive, 0);
+  const PlannedLimits up = check_planned_limits(accelerating(climb), params, 1.0, &climb);
+  EXPECT_GT(up.over_drive, 0);
+  EXPECT_NEAR(up.max_grade, 0.10, 1e-9);
+}

@@ -1,5 +1,6 @@
 #include "calmride/tracking/feasibility.hpp"
 
+#include "calmride/core/constants.hpp"
 #include "calmride/core/interpolate.hpp"
 #include "reference.hpp"
 
@@ -9,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace calmride::tracking {
 namespace {
@@ -36,7 +38,8 @@ FeasibilityThresholds thresholds_from_json(const nlohmann::json& object, const s
 
 FeasibilityThresholds read_thresholds(const std::string& path) { return thresholds_from_json(read_json_file(path), path); }
 
-PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& p, double friction_margin) {
+PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& p, double friction_margin,
+                                   const scenarios::Route* route) {
   PlannedLimits out;
   out.mu_g = p.max_lateral_acceleration();
   const double max_curvature = std::tan(p.max_steer) / p.wheelbase;
@@ -49,9 +52,19 @@ PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::Veh
     const double combined = std::hypot(r.ax, r.ay);
     out.peak_combined = std::max(out.peak_combined, combined);
     out.peak_lateral = std::max(out.peak_lateral, std::abs(r.ay));
-    if (combined > friction_margin * out.mu_g) mark(out.over_friction, out.first_over_friction, r.t);
-    if (r.ax > (p.drive_force_limit(v) - p.resistance(v)) / p.mass) mark(out.over_drive, out.first_over_drive, r.t);
-    if (r.ax < -(p.max_brake_force + p.resistance(v)) / p.mass) mark(out.over_brake, out.first_over_brake, r.t);
+    // Gravity's share along the slope (sin grade) and across the bank (sin bank, + left side up), and the normal load.
+    scenarios::Route::SurfacePoint surface;
+    if (route) surface = route->surface_at(0.5 * (r.s + plan.rows[k + 1].s), 0.5 * (r.offset + plan.rows[k + 1].offset));
+    const double grade = std::atan(surface.grade), g = core::kGravity;
+    const double along = r.ax + g * std::sin(grade), across = r.ay * std::cos(surface.bank) + g * std::sin(surface.bank);
+    const double normal = g * std::cos(grade) * std::cos(surface.bank) - r.ay * std::sin(surface.bank);
+    const double road_combined = normal > 0.0 ? std::hypot(along, across) * g / normal : std::numeric_limits<double>::infinity();
+    out.peak_road_combined = std::max(out.peak_road_combined, road_combined);
+    out.max_grade = std::max(out.max_grade, std::abs(surface.grade));
+    out.max_bank = std::max(out.max_bank, std::abs(surface.bank));
+    if (road_combined > friction_margin * out.mu_g) mark(out.over_friction, out.first_over_friction, r.t);
+    if (along > (p.drive_force_limit(v) - p.resistance(v)) / p.mass) mark(out.over_drive, out.first_over_drive, r.t);
+    if (along < -(p.max_brake_force + p.resistance(v)) / p.mass) mark(out.over_brake, out.first_over_brake, r.t);
     if (std::abs(r.curvature) > max_curvature) mark(out.over_steering, out.first_over_steering, r.t);
   }
   const internal::Reference reference(plan);
@@ -65,11 +78,13 @@ PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::Veh
 FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route, const vehicle::VehicleParams& p,
                           const SimLog& log, const FeasibilityThresholds& th, const planner::ComfortSettings& comfort) {
   FeasibilityReport r;
-  r.planned = check_planned_limits(plan, p, th.friction_margin);
+  r.planned = check_planned_limits(plan, p, th.friction_margin, &route);
+  const bool sloped = r.planned.max_grade > 0.0 || r.planned.max_bank > 0.0;
   if (r.planned.over_friction)
     r.reasons.push_back("planned combined acceleration exceeds " + number_text(th.friction_margin) + " mu g = " +
                         number_text(th.friction_margin * r.planned.mu_g) + " m/s^2 on " + std::to_string(r.planned.over_friction) +
-                        " segments" + at(r.planned.first_over_friction) + "; peak " + number_text(r.planned.peak_combined) + " m/s^2");
+                        " segments" + at(r.planned.first_over_friction) + "; peak " + number_text(r.planned.peak_road_combined) + " m/s^2" +
+                        (sloped ? " in the road plane (grade and bank included)" : ""));
   if (r.planned.over_drive)
     r.reasons.push_back("planned acceleration exceeds the drive force/power limit on " + std::to_string(r.planned.over_drive) +
                         " segments" + at(r.planned.first_over_drive));
@@ -108,6 +123,7 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
     head.push_back(row.heading_error);
     speed.push_back(row.speed_error);
     r.max_friction_use = std::max(r.max_friction_use, row.friction_use);
+    r.peak_vertical_accel = std::max(r.peak_vertical_accel, std::abs(row.az));
     if (k == 0) continue;
     const double dt = row.t - log.rows[k - 1].t;
     total += dt;
@@ -187,6 +203,9 @@ nlohmann::json to_json(const FeasibilityReport& r) {
       {"planned_limits",
        {{"mu_g", r.planned.mu_g},
         {"peak_combined_accel", r.planned.peak_combined},
+        {"peak_road_plane_accel", r.planned.peak_road_combined},
+        {"max_grade", r.planned.max_grade},
+        {"max_bank_rad", r.planned.max_bank},
         {"peak_lateral_accel", r.planned.peak_lateral},
         {"path_peak_lateral_accel", r.planned.path_peak_lateral},
         {"path_peak_lateral_accel_time_s", r.planned.path_peak_lateral_time},
@@ -209,6 +228,7 @@ nlohmann::json to_json(const FeasibilityReport& r) {
          {{"steer", r.saturation_steer}, {"steer_rate", r.saturation_steer_rate}, {"drive", r.saturation_drive}, {"brake", r.saturation_brake}}},
         {"max_friction_use", r.max_friction_use},
         {"skid_time_s", r.skid_time},
+        {"peak_vertical_accel", r.peak_vertical_accel},
         {"lane_departure_time_s", r.lane_departure_time},
         {"lane_departures", departures}}},
       {"comfort",

@@ -50,7 +50,12 @@ struct Interval {
 
 struct PlannedLimits {
   double mu_g = 0.0;                  // m/s^2
-  double peak_combined = 0.0;         // m/s^2, planned
+  double peak_combined = 0.0;         // m/s^2, planned (horizontal, as the planner sees it)
+  // m/s^2: the friction the plan asks of the tyres in the road plane, with the
+  // grade's and the bank's share of gravity, scaled to a flat road's normal
+  // load (|in-plane force| / normal force * g); = peak_combined on flat roads.
+  double peak_road_combined = 0.0;
+  double max_grade = 0.0, max_bank = 0.0;  // |dz/ds| and |bank| (rad) along the route
   double peak_lateral = 0.0;          // m/s^2, planned (per segment, v_mean^2 kappa_k)
   // m/s^2 and s: the same on the continuous (C2) path through the waypoints at the
   // planned speed. Above peak_lateral where the plan's curvature jumps between
@@ -85,6 +90,7 @@ struct FeasibilityReport {
   std::optional<SicknessComparison> sickness;  // when asked for (compare_sickness)
   double saturation_steer = 0, saturation_steer_rate = 0, saturation_drive = 0, saturation_brake = 0;  // fractions of time
   double max_friction_use = 0, skid_time = 0;  // -, s with friction use >= 0.99
+  double peak_vertical_accel = 0;              // m/s^2, achieved |a_z| (world, gravity-free)
   double lane_departure_time = 0;              // s
   std::vector<Interval> lane_departures;
   bool feasible = false;
@@ -92,7 +98,9 @@ struct FeasibilityReport {
   std::vector<std::string> warnings;  // what the verdict does not fail on but a reader should know
 };
 
-PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& params, double friction_margin);
+// `route`: its grade and bank enter the friction, drive and brake limits (null: flat).
+PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& params, double friction_margin,
+                                   const scenarios::Route* route = nullptr);
 
 FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route, const vehicle::VehicleParams& params,
                           const SimLog& log, const FeasibilityThresholds& thresholds = {},
