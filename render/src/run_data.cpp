@@ -102,7 +102,8 @@ VehiclePose RunData::pose_at(double t) const {
   const core::Bracket k = core::bracket(rows, t, [](const planner::PlanRow& r) { return r.t; });
   const planner::PlanRow &a = rows[k.lower], &b = rows[k.upper];
   const double u = k.fraction;
-  p.position = {lerp(a.x, b.x, u), lerp(a.y, b.y, u), 0.6};
+  const double road = route ? route->surface_at(lerp(a.s, b.s, u), lerp(a.offset, b.offset, u)).z : 0.0;
+  p.position = {lerp(a.x, b.x, u), lerp(a.y, b.y, u), road + vehicle.cog_height};
   p.heading = a.heading;
   p.speed = lerp(a.v, b.v, u);
   return p;

@@ -6,12 +6,15 @@
 
 #include "calmride/core/input_error.hpp"
 
+#include "calmride/scenarios/surface.hpp"
+
 #include <GL/gl.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace calmride::render {
 namespace {
@@ -84,17 +87,30 @@ void wheel(double radius, double width) {
 
 void load(const Eigen::Matrix4d& m) { glLoadMatrixd(m.data()); }  // Eigen is column-major, as GL wants
 
-// Grass far beyond the planned path (m), just below the road.
-void draw_ground(const std::vector<planner::PlanRow>& rows) {
+// Height of the road (m) at station s and lateral offset: the route's surface, 0 without a route.
+double road_height(const RunData& run, double s, double offset) { return run.route ? run.route->surface_at(s, offset).z : 0.0; }
+
+// The lowest point of the road: the ground plane lies just below it.
+double lowest_road(const RunData& run) {
+  double low = 0.0;
+  if (!run.route) return low;
+  for (const planner::PlanRow& r : run.plan.rows) low = std::min(low, road_height(run, r.s, r.offset));
+  for (const scenarios::LaneStrip& lane : run.route->scenario().lanes_drawn)
+    for (const auto* edge : {&lane.left, &lane.right})
+      for (const Eigen::Vector3d& p : *edge) low = std::min(low, p.z());
+  return low;
+}
+
+// Grass far beyond the planned path (m), just below the road's lowest point.
+void draw_ground(const RunData& run) {
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
-  for (const planner::PlanRow& r : rows) x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
-  const double margin = 2000.0;
+  for (const planner::PlanRow& r : run.plan.rows) x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
+  const double margin = 2000.0, z = lowest_road(run) - 0.02;
   glColor3f(0.42f, 0.55f, 0.33f);
   glEnable(GL_POLYGON_OFFSET_FILL);  // furthest back of the layers: ground, asphalt, markings (draw_road)
   glPolygonOffset(4.0f, 8.0f);
   glBegin(GL_QUADS);
-  quad({x0 - margin, y0 - margin, -0.02}, {x1 + margin, y0 - margin, -0.02}, {x1 + margin, y1 + margin, -0.02},
-       {x0 - margin, y1 + margin, -0.02}, {0, 0, 1});
+  quad({x0 - margin, y0 - margin, z}, {x1 + margin, y0 - margin, z}, {x1 + margin, y1 + margin, z}, {x0 - margin, y1 + margin, z}, {0, 0, 1});
   glEnd();
   glDisable(GL_POLYGON_OFFSET_FILL);
 }
@@ -140,7 +156,7 @@ struct LaneOffset {
   double half_widths, metres;
 };
 
-// A flat strip along the route over [s0, s1] between two lateral offsets, at height z.
+// A strip along the route over [s0, s1] between two lateral offsets, `z` above the road's surface.
 void strip(const scenarios::Route& route, double s0, double s1, double step, LaneOffset a, LaneOffset b, double z) {
   const int n = std::max(1, static_cast<int>(std::ceil((s1 - s0) / step)));
   glBegin(GL_QUAD_STRIP);
@@ -149,12 +165,56 @@ void strip(const scenarios::Route& route, double s0, double s1, double step, Lan
     const double s = s0 + (s1 - s0) * i / n;
     const scenarios::CentrePoint c = route.at(s);
     const double half = route.lane_width_at(s) / 2.0;
-    const Eigen::Vector2d pa = c.position() + (a.half_widths * half + a.metres) * c.left_normal();
-    const Eigen::Vector2d pb = c.position() + (b.half_widths * half + b.metres) * c.left_normal();
-    glVertex3d(pa.x(), pa.y(), z);
-    glVertex3d(pb.x(), pb.y(), z);
+    for (const LaneOffset& side : {a, b}) {
+      const double offset = side.half_widths * half + side.metres;
+      const Eigen::Vector2d p = c.position() + offset * c.left_normal();
+      glVertex3d(p.x(), p.y(), z + route.surface_at(s, offset).z);
+    }
   }
   glEnd();
+}
+
+// Imported roads: every lane of the roads on the route, coloured by its type,
+// with white edge lines (0.15 m) along its edges, at the road's height.
+void draw_lanes(const std::vector<scenarios::LaneStrip>& lanes) {
+  auto colour = [](const std::string& type) {
+    if (type == "sidewalk" || type == "curb") glColor3f(0.62f, 0.62f, 0.60f);
+    else if (type == "shoulder" || type == "border" || type == "stop" || type == "parking" || type == "restricted") glColor3f(0.36f, 0.35f, 0.33f);
+    else if (type == "biking") glColor3f(0.55f, 0.30f, 0.28f);
+    else glColor3f(0.24f, 0.24f, 0.26f);  // driving lanes, ramps and the rest: asphalt
+  };
+  auto band = [](const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b, double lift) {
+    glBegin(GL_QUAD_STRIP);
+    glNormal3d(0, 0, 1);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      glVertex3d(a[i].x(), a[i].y(), a[i].z() + lift);
+      glVertex3d(b[i].x(), b[i].y(), b[i].z() + lift);
+    }
+    glEnd();
+  };
+  glEnable(GL_POLYGON_OFFSET_FILL);
+  glPolygonOffset(2.0f, 4.0f);
+  for (const scenarios::LaneStrip& lane : lanes) {
+    if (lane.type == "none") continue;
+    colour(lane.type);
+    band(lane.left, lane.right, 0.001);
+  }
+  glPolygonOffset(1.0f, 2.0f);
+  glColor3f(0.95f, 0.95f, 0.92f);
+  for (const scenarios::LaneStrip& lane : lanes) {
+    if (lane.type == "none") continue;
+    for (const auto* edge : {&lane.left, &lane.right}) {
+      std::vector<Eigen::Vector3d> inner(*edge);
+      const auto* other = edge == &lane.left ? &lane.right : &lane.left;
+      for (std::size_t i = 0; i < inner.size(); ++i) {  // 0.15 m into the lane
+        const Eigen::Vector3d across = (*other)[i] - (*edge)[i];
+        const double width = across.head<2>().norm();
+        if (width > 1e-9) inner[i] += across * std::min(1.0, 0.15 / width);
+      }
+      band(*edge, inner, 0.005);
+    }
+  }
+  glDisable(GL_POLYGON_OFFSET_FILL);
 }
 
 // The lane plus shoulders, and the lane edge markings (0.15 m wide) except
@@ -199,13 +259,17 @@ void draw_paths(const RunData& run) {
   glLineWidth(3.0f);
   glColor3f(0.15f, 0.40f, 0.95f);
   glBegin(GL_LINE_STRIP);
-  for (const planner::PlanRow& r : run.plan.rows) glVertex3d(r.x, r.y, 0.03);
+  for (const planner::PlanRow& r : run.plan.rows) glVertex3d(r.x, r.y, road_height(run, r.s, r.offset) + 0.03);
   glEnd();
   if (run.log) {
     glColor3f(1.0f, 0.55f, 0.05f);
     glLineWidth(2.0f);
     glBegin(GL_LINE_STRIP);
-    for (const tracking::LogRow& r : run.log->rows) glVertex3d(r.x, r.y, 0.04);
+    // The driven path on the road: the road's height where the car projects onto the route.
+    std::optional<scenarios::RoadSurface> surface;
+    if (run.route && !run.route->flat()) surface.emplace(*run.route);
+    std::size_t hint = static_cast<std::size_t>(-1);
+    for (const tracking::LogRow& r : run.log->rows) glVertex3d(r.x, r.y, (surface ? surface->at(r.x, r.y, hint).z : 0.0) + 0.04);
     glEnd();
   }
   glDepthMask(GL_TRUE);
@@ -223,7 +287,7 @@ CameraKind parse_camera(const std::string& text, const std::string& source) {
 
 Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, double smoothed_heading, double aspect) {
   Camera c;
-  const Eigen::Vector3d ground(pose.position.x(), pose.position.y(), 0.0);
+  const Eigen::Vector3d ground(pose.position.x(), pose.position.y(), pose.position.z() - run.vehicle.cog_height);  // the road under the car
   if (kind == CameraKind::chase) {
     const Eigen::Vector3d dir(std::cos(smoothed_heading), std::sin(smoothed_heading), 0.0);
     // Behind and above, looking down past the car so it sits above the plots.
@@ -241,7 +305,7 @@ Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, 
     c.vertical_fov = 0.8;
     // Fit the route into the part of the frame above the overlay plots (the top 70%).
     const double half = 0.5 * std::max((x1 - x0) / aspect, (y1 - y0) / 0.70) * 1.08 + 10.0;
-    c.target = Eigen::Vector3d(0.5 * (x0 + x1), 0.5 * (y0 + y1) - 0.30 * half, 0.0);
+    c.target = Eigen::Vector3d(0.5 * (x0 + x1), 0.5 * (y0 + y1) - 0.30 * half, lowest_road(run));
     c.eye = c.target + Eigen::Vector3d(0, 0, half / std::tan(c.vertical_fov / 2.0));
     c.up = Eigen::Vector3d(0, 1, 0);
     c.far_plane = c.eye.z() * 2.0 + 100.0;
@@ -260,10 +324,11 @@ SceneRenderer::SceneRenderer(const RunData& run) : impl_(std::make_unique<Impl>(
   impl_->car = run.vehicle;
   impl_->static_list = glGenLists(1);
   glNewList(impl_->static_list, GL_COMPILE);
-  draw_ground(run.plan.rows);
+  draw_ground(run);
   if (run.route) {
     draw_roundabouts(*run.route);
-    draw_road(*run.route);
+    if (run.route->scenario().lanes_drawn.empty()) draw_road(*run.route);
+    else draw_lanes(run.route->scenario().lanes_drawn);
   }
   draw_paths(run);
   glEndList();
@@ -301,8 +366,9 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
     glDisable(GL_LIGHTING);
     glColor3fv(body_colour);
     glBegin(GL_TRIANGLE_FAN);
-    glVertex3d(pose.position.x(), pose.position.y(), 0.1);
-    for (int i = 0; i <= 32; ++i) glVertex3d(pose.position.x() + r * std::cos(core::kTwoPi * i / 32), pose.position.y() + r * std::sin(core::kTwoPi * i / 32), 0.1);
+    const double z = pose.position.z() + 0.1;
+    glVertex3d(pose.position.x(), pose.position.y(), z);
+    for (int i = 0; i <= 32; ++i) glVertex3d(pose.position.x() + r * std::cos(core::kTwoPi * i / 32), pose.position.y() + r * std::sin(core::kTwoPi * i / 32), z);
     glEnd();
     glEnable(GL_LIGHTING);
   }
