@@ -635,3 +635,89 @@ TEST(Cli, ReadmeQuickStartRunsAsWritten) {
   EXPECT_TRUE(fs::exists(dir / "out" / "ms69.mp4"));
   EXPECT_TRUE(fs::exists(dir / "out" / "ms69" / "figure_compare.pdf"));
 }
+
+// The built-in OpenDRIVE road through the whole pipeline: plan, track on its 3D surface, a 2 s video.
+TEST(Cli, OpenDriveRoadThroughThePipeline) {
+  const fs::path dir = scratch("opendrive_pipeline");
+  ASSERT_EQ(run("-q plan --scenario exit-ramp --objective ms --weight 5 --out " + dir.string()).code, 0);
+  const Result track = run("-q track --plan " + dir.string());
+  ASSERT_EQ(track.code, 0) << track.out;
+  EXPECT_NE(track.out.find("completed"), std::string::npos) << track.out;
+  const nlohmann::json f = nlohmann::json::parse(slurp(dir / "feasibility.json"));
+  EXPECT_NEAR(f["planned_limits"]["max_grade"].get<double>(), 0.05, 0.011);  // the ramp's 4 % plus the banking's rise
+  EXPECT_NEAR(f["planned_limits"]["max_bank_rad"].get<double>(), 0.06, 1e-6);
+  EXPECT_GT(f["closed_loop"]["peak_vertical_accel"].get<double>(), 0.0);
+  // The car went down the ramp and up the rural road: its lowest CoG height is about 7 m below the start.
+  std::ifstream achieved(dir / "achieved.csv");
+  std::string line;
+  std::getline(achieved, line);
+  double z_min = 1e9, z_start = 0.0;
+  const std::size_t z_column = [&] {
+    std::size_t col = 0, pos = 0;
+    for (std::size_t next; (next = line.find(',', pos)) != std::string::npos && line.substr(pos, next - pos) != "z"; pos = next + 1) ++col;
+    return col;
+  }();
+  for (bool first = true; std::getline(achieved, line); first = false) {
+    std::stringstream row(line);
+    std::string cell;
+    for (std::size_t c = 0; c <= z_column; ++c) std::getline(row, cell, ',');
+    const double z = std::stod(cell);
+    if (first) z_start = z;
+    z_min = std::min(z_min, z);
+  }
+  EXPECT_NEAR(z_start - z_min, 7.2, 0.3);
+  const Result video = run("-q render --run " + dir.string() + " --out " + (dir / "v.mp4").string() +
+                           " --width 320 --height 180 --fps 5 --start 0 --end 2");
+  EXPECT_EQ(video.code, 0) << video.out;
+  EXPECT_TRUE(fs::exists(dir / "v.mp4"));
+}
+
+TEST(Cli, OpenDriveFileDirectlyWithRoadAndLane) {
+  const std::string xodr = std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr";
+  const Result list = run("scenarios --file " + xodr);
+  ASSERT_EQ(list.code, 0) << list.out;
+  for (const char* text : {"exit ramp", "rural road", "-2 driving", "100"}) EXPECT_NE(list.out.find(text), std::string::npos) << text << list.out;
+  // Default: road 1, lane -1, straight on through the junction (the only link of lane -1).
+  const Result straight = run("route --scenario " + xodr);
+  ASSERT_EQ(straight.code, 0) << straight.out;
+  EXPECT_NE(straight.out.find("roads 1, 10, 3, lane -1"), std::string::npos) << straight.out;
+  EXPECT_NE(straight.out.find("460.0 m"), std::string::npos) << straight.out;
+  const Result exit = run("route --scenario " + xodr + " --road 1,4,5 --lane -2");
+  ASSERT_EQ(exit.code, 0) << exit.out;
+  EXPECT_NE(exit.out.find("roads 1, 11, 4, 5, lane -2"), std::string::npos) << exit.out;
+  // The selection is kept with the plan, so track reloads the same route.
+  const fs::path dir = scratch("opendrive_direct");
+  ASSERT_EQ(run("-q plan --scenario " + xodr + " --road 1,4,5 --lane -2 --objective ma --weight 5 --out " + dir.string()).code, 0);
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir / "summary.json"));
+  EXPECT_EQ(summary["scenario_source"], xodr + "#road=1,4,5&lane=-2");
+  EXPECT_EQ(run("-q track --plan " + dir.string()).code, 0);
+  // Bad selections: exit 2 naming the file and the element.
+  const Result no_road = run("route --scenario " + xodr + " --road 1,99");
+  EXPECT_EQ(no_road.code, 2);
+  EXPECT_NE(no_road.out.find("99"), std::string::npos) << no_road.out;
+  const Result no_lane = run("route --scenario " + xodr + " --lane -7");
+  EXPECT_EQ(no_lane.code, 2);
+  EXPECT_NE(no_lane.out.find("lane"), std::string::npos) << no_lane.out;
+  EXPECT_EQ(run("route --scenario s-bend --lane -1").code, 2);  // not an OpenDRIVE road
+  const fs::path bad = scratch("opendrive_bad") / "bad.xodr";
+  write(bad, "<OpenDRIVE><road id=\"1\" length=\"10\"><planView>");
+  const Result malformed = run("route --scenario " + bad.string());
+  EXPECT_EQ(malformed.code, 2);
+  EXPECT_NE(malformed.out.find("bad.xodr"), std::string::npos) << malformed.out;
+  EXPECT_NE(malformed.out.find("malformed XML"), std::string::npos) << malformed.out;
+}
+
+// A JSON scenario that takes its road from an OpenDRIVE file next to it.
+TEST(Cli, JsonScenarioWithAnOpenDriveRoad) {
+  const fs::path dir = scratch("opendrive_json");
+  fs::copy_file(std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr", dir / "town.xodr", fs::copy_options::overwrite_existing);
+  write(dir / "trip.json", R"({"name": "trip", "opendrive": {"file": "town.xodr", "roads": ["1", "4"], "lane": -2},
+    "station_spacing": 2.0, "initial_speed_kmh": 80, "speed_limit_kmh": 90})");
+  const Result r = run("route --scenario " + (dir / "trip.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("roads 1, 11, 4"), std::string::npos) << r.out;
+  write(dir / "missing.json", R"({"name": "m", "opendrive": {"file": "nowhere.xodr"}, "station_spacing": 2.0, "initial_speed_kmh": 80})");
+  const Result m = run("route --scenario " + (dir / "missing.json").string());
+  EXPECT_EQ(m.code, 2);
+  EXPECT_NE(m.out.find("opendrive.file"), std::string::npos) << m.out;
+}
