@@ -21,3 +21,6 @@ target_link_libraries(integral_from_plan PRIVATE calmride_output calmride_planne
 
 add_executable(solver_compare solver_compare.cpp)
 target_link_libraries(solver_compare PRIVATE calmride_planner calmride_planner_ipopt calmride_planner_solver calmride_warnings)
+
+add_executable(bench_opendrive bench_opendrive.cpp)
+target_link_libraries(bench_opendrive PRIVATE calmride_tracking calmride_warnings)

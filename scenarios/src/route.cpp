@@ -19,30 +19,27 @@ namespace {
 double end_curvature(const Primitive& p) { return p.kind == Primitive::Kind::spiral ? p.curvature_end : p.curvature; }
 double rate_of(const Primitive& p) { return (end_curvature(p) - p.curvature) / p.length; }
 
-// Cubic Hermite interpolation of (value, slope) pairs at knots; linear beyond the ends.
+// Cubic Hermite interpolation of the knots' (z, grade) and (bank, bank rate)
+// at s; linear beyond the ends.
 struct Hermite {
   double value, slope;
 };
-template <class Get>
-Hermite hermite(const std::vector<SurfaceKnot>& knots, double s, const Get& get) {
-  if (s <= knots.front().s) {
-    const auto [v, d] = get(knots.front());
-    return {v + d * (s - knots.front().s), d};
-  }
-  if (s >= knots.back().s) {
-    const auto [v, d] = get(knots.back());
-    return {v + d * (s - knots.back().s), d};
-  }
+std::pair<Hermite, Hermite> hermite(const std::vector<SurfaceKnot>& knots, double s) {
+  const auto linear = [](const SurfaceKnot& k, double ds) {
+    return std::pair<Hermite, Hermite>{{k.z + k.grade * ds, k.grade}, {k.bank + k.bank_rate * ds, k.bank_rate}};
+  };
+  if (s <= knots.front().s) return linear(knots.front(), s - knots.front().s);
+  if (s >= knots.back().s) return linear(knots.back(), s - knots.back().s);
   const auto it = std::upper_bound(knots.begin(), knots.end(), s, [](double x, const SurfaceKnot& k) { return x < k.s; });
   const SurfaceKnot& a = *(it - 1);
   const SurfaceKnot& b = *it;
   const double h = b.s - a.s, u = (s - a.s) / h;
-  const auto [va, da] = get(a);
-  const auto [vb, db] = get(b);
   const double h00 = (1 + 2 * u) * (1 - u) * (1 - u), h10 = u * (1 - u) * (1 - u), h01 = u * u * (3 - 2 * u), h11 = u * u * (u - 1);
-  const double value = h00 * va + h10 * h * da + h01 * vb + h11 * h * db;
-  const double slope = (6 * u * u - 6 * u) / h * va + (3 * u * u - 4 * u + 1) * da + (6 * u - 6 * u * u) / h * vb + (3 * u * u - 2 * u) * db;
-  return {value, slope};
+  const double d00 = (6 * u * u - 6 * u) / h, d10 = 3 * u * u - 4 * u + 1, d01 = -d00, d11 = 3 * u * u - 2 * u;
+  const auto blend = [&](double va, double da, double vb, double db) {
+    return Hermite{h00 * va + h10 * h * da + h01 * vb + h11 * h * db, d00 * va + d10 * da + d01 * vb + d11 * db};
+  };
+  return {blend(a.z, a.grade, b.z, b.grade), blend(a.bank, a.bank_rate, b.bank, b.bank_rate)};
 }
 
 }  // namespace
@@ -101,8 +98,7 @@ CentrePoint Route::at(double s) const {
 
 Route::SurfacePoint surface_at(const std::vector<SurfaceKnot>& knots, double s, double offset) {
   if (knots.empty()) return {};
-  const Hermite z = hermite(knots, s, [](const SurfaceKnot& k) { return Hermite{k.z, k.grade}; });
-  const Hermite bank = hermite(knots, s, [](const SurfaceKnot& k) { return Hermite{k.bank, k.bank_rate}; });
+  const auto [z, bank] = hermite(knots, s);
   const double tan_bank = std::tan(bank.value);
   Route::SurfacePoint out;
   out.z = z.value + offset * tan_bank;

@@ -43,8 +43,8 @@ class Actuator {
 };
 
 // Wheel rays against the road in closed form: the flat road z = 0, or the
-// route's surface (height and normal from RoadSurface, the ray's crossing by
-// Newton's method on its parameter). Bullet's default raycaster walks the
+// route's surface (height and normal from RoadSurface, the ray crossing its
+// tangent plane). Bullet's default raycaster walks the
 // broadphase and convex-casts every shape (the chassis box included) for each
 // wheel and step, which dominated the simulation's cost.
 class RoadRaycaster final : public btVehicleRaycaster {
@@ -62,21 +62,15 @@ class RoadRaycaster final : public btVehicleRaycaster {
       result.m_distFraction = fraction;
       return road_;
     }
-    // g(f) = ray height - road height at the ray point, for the ray from + f (to - from).
+    // The crossing with the road's tangent plane at the ray's top point: the
+    // ray is near vertical, so its foot moves a few cm sideways and the error
+    // is second order in that (below a micrometre on any road curvature).
     const btVector3 d = to - from;
-    scenarios::RoadSurface::Contact c = surface_->at(from.x(), from.y(), hint_);
-    double f = 0.0;
-    for (int it = 0; it < 4; ++it) {
-      const btVector3 p = from + d * btScalar(f);
-      c = surface_->at(p.x(), p.y(), hint_);
-      const double g = p.z() - c.z;
-      // dg/df = d_z - grad(h) . d_xy, with grad(h) = -n_xy / n_z.
-      const double slope = d.z() + (c.normal.x() * d.x() + c.normal.y() * d.y()) / c.normal.z();
-      if (slope >= 0.0) return nullptr;  // the ray does not descend through the road
-      const double step = g / slope;
-      f -= step;
-      if (std::abs(step) < 1e-9) break;
-    }
+    const scenarios::RoadSurface::Contact c = surface_->at(from.x(), from.y(), hint_);
+    // Height above the plane falls along the ray at d_z - grad(h) . d_xy, with grad(h) = -n_xy / n_z.
+    const double fall = d.z() + (c.normal.x() * d.x() + c.normal.y() * d.y()) / c.normal.z();
+    if (fall >= 0.0) return nullptr;  // the ray does not descend through the road
+    const double f = (from.z() - c.z) / -fall;
     if (!(f >= 0.0 && f <= 1.0)) return nullptr;
     result.m_hitPointInWorld = from + d * btScalar(f);
     result.m_hitNormalInWorld = btVector3(c.normal.x(), c.normal.y(), c.normal.z());
