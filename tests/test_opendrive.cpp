@@ -323,6 +323,12 @@ TEST(OpenDrive, ChainsRoadsThroughLinksAndJunctions) {
   EXPECT_NE(what.find("does not follow road A"), std::string::npos) << what;
   what = expect_input_error([&] { route_of(n, {{"A", "Z"}, std::nullopt}); });
   EXPECT_NE(what.find("Z"), std::string::npos) << what;
+  // Linked roads whose lanes do not meet.
+  const Network apart = net(road("P", 50, geometry(0, 0, 0, 0, 50, "<line/>"), lanes(), "<successor elementType=\"road\" elementId=\"Q\" contactPoint=\"start\"/>") +
+                            road("Q", 50, geometry(0, 50.3, 0, 0, 50, "<line/>"), lanes(), "<predecessor elementType=\"road\" elementId=\"P\" contactPoint=\"end\"/>"));
+  what = expect_input_error([&] { route_of(apart); });
+  EXPECT_NE(what.find("road[id=Q]/lane[id=-1]"), std::string::npos) << what;
+  EXPECT_NE(what.find("0.3 m"), std::string::npos) << what;
   what = expect_input_error([&] { route_of(n, {{"A"}, 3}); });
   EXPECT_NE(what.find("lane"), std::string::npos) << what;
 }

@@ -244,13 +244,21 @@ PYBIND11_MODULE(calmride, m) {
   m.def(
       "load_scenario",
       [](const std::string& name_or_path, const py::object& road, const py::object& lane) {
-        if (!road.is_none() || !lane.is_none())
-          throw InputError(kPython, road.is_none() ? "lane" : "road", py::str(road.is_none() ? lane : road).cast<std::string>(),
-                           "selects a road of an OpenDRIVE file, and OpenDRIVE import is not available yet");
-        return Scenario{scenarios::load_scenario(name_or_path), name_or_path};
+        scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(name_or_path);
+        if (!road.is_none()) {  // "12,7,31", or a list of ids (strings or integers)
+          std::string ids;
+          if (py::isinstance<py::str>(road)) ids = road.cast<std::string>();
+          else
+            for (const py::handle& id : road) ids += (ids.empty() ? "" : ",") + py::str(id).cast<std::string>();
+          ref.selection.roads = scenarios::parse_scenario_ref("#road=" + ids).selection.roads;
+        }
+        if (!lane.is_none()) ref.selection.lane = scenarios::parse_scenario_ref("#lane=" + py::str(lane).cast<std::string>()).selection.lane;
+        const std::string text = scenarios::to_string(ref);
+        return Scenario{scenarios::load_scenario(ref), text};
       },
       py::arg("name_or_path"), py::arg("road") = py::none(), py::arg("lane") = py::none(),
-      "A built-in scenario by name, or a scenario JSON file. InputError names the file, field and value.");
+      "A built-in scenario by name, a scenario JSON file or an OpenDRIVE file (.xodr); road (\"12,7\" or a list) and lane pick "
+      "an OpenDRIVE route. InputError names the file, field and value.");
 
   py::class_<planner::Plan> plan_class(m, "Plan", "A plan: waypoints, speeds and accelerations at the stations.");
   plan_class

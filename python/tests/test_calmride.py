@@ -39,6 +39,19 @@ def test_scenarios_and_routes():
     assert np.all(route.y_min < route.y_max)
 
 
+def test_opendrive_roads_by_file_road_and_lane():
+    xodr = str(ROOT / "scenarios" / "data" / "exit-ramp.xodr")
+    straight = calmride.load_scenario(xodr)
+    assert abs(straight.route().length - 460.0) < 1e-6
+    exit_ramp = calmride.load_scenario(xodr, road=["1", 4, "5"], lane=-2)
+    assert exit_ramp.source.endswith("exit-ramp.xodr#road=1,4,5&lane=-2")
+    assert abs(exit_ramp.route().length - calmride.load_scenario("exit-ramp").route().length) < 1e-9
+    plan = calmride.plan(exit_ramp, objective="ma", weight=5)
+    assert plan.converged and plan.summary["scenario_source"].endswith("#road=1,4,5&lane=-2")
+    with pytest.raises(calmride.InputError, match="99"):
+        calmride.load_scenario(xodr, road="1,99")
+
+
 def test_plan_and_track_equal_the_cli_files(tmp_path):
     cli("plan", "--scenario", "s-bend", "--objective", "ma", "--weight", 2, "--out", tmp_path / "cli")
     cli("track", "--plan", tmp_path / "cli", "--controller", "lqr")

@@ -21,6 +21,7 @@ namespace {
 constexpr double kMaxPiece = 2.0;        // m of road between samples of the lane centre
 constexpr double kMaxPieceTurn = 0.05;   // rad of heading change per piece
 constexpr double kDrawStep = 2.0;        // m between cross-sections of drawn lanes
+constexpr double kMaxLinkGap = 0.01;     // m: linked roads' lane centres farther apart do not join
 
 // One road of the route, driven forward (+s, right-hand lanes) or backward.
 struct Leg {
@@ -242,6 +243,7 @@ class Importer {
 
   void sample(const Leg& leg, Scenario& into) {
     const Road& r = *leg.road;
+    entering_ = !into.primitives.empty();
     for (const auto& [sec, lane] : sections(leg)) {
       std::vector<double> cuts = breakpoints(r, *sec, lane);
       if (!leg.forward) std::reverse(cuts.begin(), cuts.end());
@@ -259,6 +261,14 @@ class Importer {
     const Road& r = *leg.road;
     const bool fw = leg.forward;
     const LanePoint p0 = lane_point(r, sec, lane, s0, fw, fw), p1 = lane_point(r, sec, lane, s1, !fw, fw);
+    if (entering_) {  // linked roads must meet where the route crosses from one to the next
+      entering_ = false;
+      const double gap = std::hypot(p0.pose.x - last_point_.pose.x, p0.pose.y - last_point_.pose.y);
+      if (gap > kMaxLinkGap)
+        fail(lane_name(r, lane), number_text(gap) + " m",
+             "does not start where lane " + std::to_string(last_lane_) + " of road " + last_leg_.road->id + " ends (gap above " +
+                 number_text(kMaxLinkGap) + " m)");
+    }
     const double lo = std::min(s0, s1), hi = std::max(s0, s1);
     const double length = internal::gauss_legendre([&](double s) { return stretch_at(r, sec, lane, s); }, lo, hi, 1);
     const double mid = 0.5 * (s0 + s1);
@@ -283,7 +293,7 @@ class Importer {
            "the lane is narrower than vehicle_width + 2 * safety_margin = " + number_text(needed) + " m");
     if (surface_) add_knot(into, p0, leg, s0);
     route_s_ += length;
-    last_point_ = p1, last_leg_ = leg, last_s_ = s1;
+    last_point_ = p1, last_leg_ = leg, last_s_ = s1, last_lane_ = lane;
     into.primitives.push_back(std::move(p));
   }
 
@@ -336,6 +346,8 @@ class Importer {
   LanePoint last_point_;
   Leg last_leg_;
   double last_s_ = 0.0;
+  int last_lane_ = 0;
+  bool entering_ = false;  // the next piece is the first of a road after another
 };
 
 }  // namespace
