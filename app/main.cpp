@@ -324,10 +324,28 @@ void tune_command(const std::string& plan_dir, const std::string& controller, co
 }
 
 // The main job: a12-exit, MS, integral, 69 s; tracked, figure, video.
-void run_command(const std::string& root, const TrackArgs& track_args, const RenderArgs& render_args, bool no_video, const Common& common) {
+// The main job's plan: MS, integral; on the default scenario at the paper's
+// 69 s, elsewhere at the --weight or --target-time given.
+struct RunPlanArgs {
+  ScenarioArgs scenario;
+  std::optional<double> weight, target_time;
+};
+
+void run_command(const std::string& root, const RunPlanArgs& run_args, const TrackArgs& track_args, const RenderArgs& render_args,
+                 bool no_video, const Common& common) {
   PlanArgs plan_args;
-  plan_args.target_time = 69.0;
-  const output::RunDirectory dir(fs::path(root) / "a12-exit-ms-integral-69s");
+  plan_args.scenario = run_args.scenario;
+  plan_args.weight = run_args.weight, plan_args.target_time = run_args.target_time;
+  const std::string ref = run_args.scenario.ref();
+  if (!plan_args.weight && !plan_args.target_time) {
+    if (ref != scenarios::default_scenario_name)
+      throw InputError(kCommandLine, "weight/target_time", "",
+                       "give one for scenarios other than " + std::string(scenarios::default_scenario_name) + " (its 69 s is the paper's)");
+    plan_args.target_time = 69.0;
+  }
+  const std::string name = scenarios::load_scenario(ref).name;
+  const std::string label = plan_args.target_time ? number_text(*plan_args.target_time) + "s" : "W" + number_text(*plan_args.weight);
+  const output::RunDirectory dir(fs::path(root) / (name + "-ms-integral-" + label));
   app::RunSteps steps;
   steps.plan = plan_args.spec();
   steps.track = track_args.spec();
@@ -543,12 +561,19 @@ int run_cli(int argc, char** argv) {
   TrackArgs run_track;
   RenderArgs run_render;
   bool no_video = false;
+  RunPlanArgs run_plan;
   auto* run_cmd = app.add_subcommand("run", "the main job on a12-exit: plan (MS, integral, 69 s), track, figures, video, into output/<run name>/");
   run_cmd->add_option("--out-root", run_root, "directory holding run directories")->capture_default_str();
+  add_scenario_options(*run_cmd, run_plan.scenario);
+  auto* run_weight = run_cmd->add_option("--weight", run_plan.weight, "weight W on travel time (another scenario needs this or --target-time)")
+                         ->check(CLI::PositiveNumber);
+  run_cmd->add_option("--target-time", run_plan.target_time, "travel time to plan for, s (default on a12-exit: 69)")
+      ->check(CLI::PositiveNumber)
+      ->excludes(run_weight);
   run_cmd->add_flag("--no-video", no_video, "skip the video");
   add_track_options(*run_cmd, run_track, false);
   add_render_options(*run_cmd, run_render, false);
-  run_cmd->callback([&] { run_command(run_root, run_track, run_render, no_video, common); });
+  run_cmd->callback([&] { run_command(run_root, run_plan, run_track, run_render, no_video, common); });
 
   try {
     app.parse(argc, argv);
@@ -570,6 +595,7 @@ std::string message(const InputError& e) {
   while (from <= e.field().size()) {
     const std::size_t slash = std::min(e.field().find('/', from), e.field().size());
     std::string name = e.field().substr(from, slash - from);
+    if (name.rfind("--", 0) == 0) name.erase(0, 2);  // already a flag
     for (char& c : name) c = c == '_' ? '-' : c;
     flags += (flags.empty() ? "--" : "/--") + (name == "mp4" ? std::string("out") : name);
     from = slash + 1;

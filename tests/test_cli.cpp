@@ -699,6 +699,14 @@ TEST(Cli, OpenDriveFileDirectlyWithRoadAndLane) {
   EXPECT_EQ(no_lane.code, 2);
   EXPECT_NE(no_lane.out.find("lane"), std::string::npos) << no_lane.out;
   EXPECT_EQ(run("route --scenario s-bend --lane -1").code, 2);  // not an OpenDRIVE road
+  // The main job on another road needs its own weight or travel time.
+  const fs::path runs = scratch("opendrive_run");
+  const Result run_needs_weight = run("run --scenario " + xodr + " --no-video --out-root " + runs.string());
+  EXPECT_EQ(run_needs_weight.code, 2);
+  EXPECT_NE(run_needs_weight.out.find("--weight/--target-time"), std::string::npos) << run_needs_weight.out;
+  const Result main_job = run("-q run --scenario " + xodr + " --road 1,4,5 --lane -2 --weight 5 --no-video --out-root " + runs.string());
+  EXPECT_EQ(main_job.code, 0) << main_job.out;
+  EXPECT_TRUE(fs::exists(runs / "exit-ramp-ms-integral-W5" / "feasibility.json"));
   const fs::path bad = scratch("opendrive_bad") / "bad.xodr";
   write(bad, "<OpenDRIVE><road id=\"1\" length=\"10\"><planView>");
   const Result malformed = run("route --scenario " + bad.string());

@@ -444,3 +444,37 @@ TEST(Scenarios, ScenarioRefRoundTrips) {
   EXPECT_THROW(parse_scenario_ref("x.xodr#speed=3"), InputError);
   EXPECT_THROW(load_scenario("a12-exit#lane=-1"), InputError);  // not an OpenDRIVE road
 }
+
+// The lane centre's heading and curvature formulas (offset curve with varying
+// t) against the geometry of the sampled positions themselves: chord
+// direction and the curvature of the circle through three neighbours.
+TEST(OpenDrive, LaneCentreHeadingAndCurvatureMatchItsPositions) {
+  const std::string plan = geometry(0, 0, 0, 0.1, 200, "<spiral curvStart=\"0.002\" curvEnd=\"-0.012\"/>");
+  const std::string offset = "<laneOffset s=\"0\" a=\"-0.5\" b=\"0.004\" c=\"0\" d=\"0\"/>";
+  const std::string w = "<width sOffset=\"0\" a=\"3.5\" b=\"0.001\" c=\"0.00004\" d=\"-0.0000002\"/>";
+  for (int lane_id : {-2, 1}) {
+    const Network n = net(road("1", 200, plan, lanes(lane(-1, width(3.2)) + lane(-2, w), lane(1, w), offset)));
+    Scenario sc;
+    sc.source = "t", sc.name = "t";
+    import_route(n, {{}, lane_id}, sc);
+    const auto& p = sc.primitives;
+    ASSERT_GT(p.size(), 50u);
+    double worst_heading = 0, worst_curvature = 0;
+    for (std::size_t i = 1; i + 1 < p.size(); ++i) {
+      const Eigen::Vector2d a(p[i - 1].start->x, p[i - 1].start->y), b(p[i].start->x, p[i].start->y), c(p[i + 1].start->x, p[i + 1].start->y);
+      const Eigen::Vector2d chord = c - a;
+      const double heading = std::atan2(chord.y(), chord.x());
+      worst_heading = std::max(worst_heading, std::abs(std::remainder(heading - p[i].start->heading, 2 * kPi)));
+      // Signed curvature of the circle through a, b, c.
+      const Eigen::Vector2d ab = b - a, bc = c - b;
+      const double cross = ab.x() * bc.y() - ab.y() * bc.x();
+      const double menger = 2.0 * cross / (ab.norm() * bc.norm() * chord.norm());
+      worst_curvature = std::max(worst_curvature, std::abs(menger - p[i].curvature));
+    }
+    EXPECT_LT(worst_heading, 1e-4) << lane_id;     // the chord's own error k' h^2 / 6 = 4.7e-5 for h = 2 m
+    EXPECT_LT(worst_curvature, 2e-5) << lane_id;   // O(h k'), k' = 7e-5 1/m^2
+    // Piece lengths: the arc length of the positions, nearly the chord over 2 m.
+    for (std::size_t i = 0; i + 1 < p.size(); ++i)
+      EXPECT_NEAR(p[i].length, std::hypot(p[i + 1].start->x - p[i].start->x, p[i + 1].start->y - p[i].start->y), 1e-4);
+  }
+}
