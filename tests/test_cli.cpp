@@ -729,3 +729,23 @@ TEST(Cli, JsonScenarioWithAnOpenDriveRoad) {
   EXPECT_EQ(m.code, 2);
   EXPECT_NE(m.out.find("opendrive.file"), std::string::npos) << m.out;
 }
+
+// Sweep run lists take an OpenDRIVE road with "road" and "lane"; a bad lane is the config's error.
+TEST(Cli, SweepRunsOnAnOpenDriveRoad) {
+  const fs::path dir = scratch("sweep_opendrive");
+  const std::string xodr = std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr";
+  write(dir / "study.json", R"({"runs": [{"scenario": ")" + xodr + R"(", "road": "1,4,5", "lane": -2, "objective": "ma", "weight": 5},
+                                         {"scenario": "exit-ramp", "objective": "ma", "weight": 5}]})");
+  const Result r = run("-q sweep --config " + (dir / "study.json").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string results = slurp(dir / "out" / "results.csv");
+  EXPECT_NE(results.find("exit-ramp.xodr#road=1,4,5&lane=-2"), std::string::npos) << results;
+  // Both ran: the bare file starts at its speed limit with a free end, the built-in at 90 km/h to 60 km/h.
+  std::size_t ok = 0;
+  for (std::size_t at = results.find("\"ok\""); at != std::string::npos; at = results.find("\"ok\"", at + 1)) ++ok;
+  EXPECT_EQ(ok, 2u) << results;
+  write(dir / "bad.json", R"({"runs": [{"scenario": ")" + xodr + R"(", "lane": -9, "weight": 5}]})");
+  const Result bad = run("sweep --config " + (dir / "bad.json").string() + " --out " + (dir / "bad").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("lane"), std::string::npos) << bad.out;
+}

@@ -48,7 +48,7 @@ class Reader {
   }
   int integer(const pugi::xml_node& node, const char* name, const std::string& element) const {
     const double v = number(node, name, element);
-    if (v != std::round(v)) fail(element + "@" + name, number_text(v), "must be an integer");
+    if (v != std::round(v) || std::abs(v) > 1e6) fail(element + "@" + name, number_text(v), "must be an integer (at most 1e6 in size)");
     return static_cast<int>(v);
   }
   std::string text(const pugi::xml_node& node, const char* name, const std::string& element) const {

@@ -195,7 +195,8 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
     }
     if (od.has("lane")) {
       const double lane = od.number("lane");
-      if (lane != std::round(lane) || lane == 0.0) od.fail("lane", number_text(lane), "must be a non-zero integer lane id");
+      if (lane != std::round(lane) || lane == 0.0 || std::abs(lane) > 1000.0)
+        od.fail("lane", number_text(lane), "must be a non-zero integer lane id");
       from_file.lane = static_cast<int>(lane);
     }
     const std::string file = od.string("file");
@@ -225,7 +226,7 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
     length += p.length;
     const double v_max = p.v_max.value_or(s.v_max);
     if (s.v_min > v_max)
-      throw InputError(source, "segments[" + std::to_string(p.segment_index) + "].speed_limit_kmh",
+      throw InputError(source, p.label.empty() ? "segments[" + std::to_string(p.segment_index) + "].speed_limit_kmh" : p.label + " speed",
                        number_text(v_max * 3.6), "is below min_speed_kmh = " + number_text(s.v_min * 3.6));
   }
 
