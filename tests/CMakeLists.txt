@@ -11,6 +11,7 @@ endfunction()
 
 set(CALMRIDE_TEST_LIBS calmride_scenarios calmride_output calmride_core)
 calmride_test(test_scenarios test_scenarios.cpp test_route.cpp test_mutation.cpp test_opendrive.cpp)
+target_link_libraries(test_scenarios PRIVATE pugixml::pugixml)
 calmride_test(test_output test_output.cpp test_core.cpp)
 
 set(CALMRIDE_TEST_LIBS calmride_planner)

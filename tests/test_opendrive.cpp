@@ -11,6 +11,10 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <random>
+#include <sstream>
+
+#include <pugixml.hpp>
 
 using namespace calmride::scenarios;
 using namespace calmride::scenarios::opendrive;
@@ -477,4 +481,71 @@ TEST(OpenDrive, LaneCentreHeadingAndCurvatureMatchItsPositions) {
     for (std::size_t i = 0; i + 1 < p.size(); ++i)
       EXPECT_NEAR(p[i].length, std::hypot(p[i + 1].start->x - p[i].start->x, p[i + 1].start->y - p[i].start->y), 1e-4);
   }
+}
+
+namespace {
+// Every attribute of every element of an XML tree, in document order.
+void attributes_of(const pugi::xml_node& node, std::vector<pugi::xml_attribute>& out, std::vector<pugi::xml_node>& elements) {
+  for (const pugi::xml_node& child : node.children()) {
+    if (child.type() != pugi::node_element) continue;
+    elements.push_back(child);
+    for (const pugi::xml_attribute& a : child.attributes()) out.push_back(a);
+    attributes_of(child, out, elements);
+  }
+}
+}  // namespace
+
+// Seeded random mutation of the built-in OpenDRIVE road (values, removed
+// attributes and elements, duplicated elements): every mutant gives a valid
+// route or an InputError, never another exception, a crash or a hang.
+TEST(OpenDrive, RandomMutationsGiveARouteOrAnInputError) {
+  std::ifstream in(std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr");
+  const std::string original((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::mt19937 rng(20261213);
+  const char* values[] = {"0", "-1", "1e300", "-1e300", "nan", "inf", "text", "", "1e-12", "7", "-3.75", "100000", "2.5e-3", "end"};
+  int routes = 0, errors = 0;
+  const int mutants = std::getenv("CALMRIDE_MUTANTS") ? std::atoi(std::getenv("CALMRIDE_MUTANTS")) : 400;
+  for (int mutant = 0; mutant < mutants; ++mutant) {
+    pugi::xml_document doc;
+    ASSERT_TRUE(doc.load_string(original.c_str()));
+    std::vector<pugi::xml_attribute> attrs;
+    std::vector<pugi::xml_node> elements;
+    attributes_of(doc, attrs, elements);
+    const int edits = 1 + static_cast<int>(rng() % 3);
+    for (int e = 0; e < edits && !attrs.empty(); ++e) {
+      switch (rng() % 4) {
+        case 0:
+        case 1: attrs[rng() % attrs.size()].set_value(values[rng() % std::size(values)]); break;
+        case 2: {
+          pugi::xml_attribute a = attrs[rng() % attrs.size()];
+          a.set_name(("x-" + std::string(a.name())).c_str());  // as if removed (and unknown)
+          break;
+        }
+        default: {
+          pugi::xml_node n = elements[rng() % elements.size()];
+          if (rng() % 2) n.parent().insert_copy_after(n, n);
+          else n.parent().remove_child(n);
+          attrs.clear(), elements.clear();
+          attributes_of(doc, attrs, elements);
+        }
+      }
+    }
+    std::ostringstream xml;
+    doc.save(xml);
+    try {
+      Scenario s;
+      s.source = "mutant.xodr", s.name = "m";
+      import_route(parse_network(xml.str(), "mutant.xodr"), {{"1", "4", "5"}, -2}, s);
+      s.initial_speed = std::min(20.0, s.primitives.front().v_max.value_or(s.v_max));
+      const Route route(std::move(s));
+      EXPECT_TRUE(std::isfinite(route.length()) && route.length() > 0.0);
+      for (const Station& st : route.stations()) ASSERT_TRUE(std::isfinite(st.centre.x) && std::isfinite(st.centre.curvature)) << xml.str();
+      ++routes;
+    } catch (const InputError& e) {
+      EXPECT_FALSE(std::string(e.what()).empty());
+      ++errors;
+    }
+  }
+  EXPECT_GT(routes, 20);
+  EXPECT_GT(errors, 20);
 }

@@ -21,6 +21,7 @@ namespace {
 constexpr double kMaxJoinGap = 0.01;
 // Arc-length table size for poly3 and paramPoly3 geometries.
 constexpr int kArcTable = 33;
+constexpr double kMaxCurvature = 10.0;  // 1/m; no road turns tighter than R 0.1 m
 
 class Reader {
  public:
@@ -138,6 +139,9 @@ class Reader {
     } else {
       fail(element, "<" + kind + ">", "unknown geometry (expected line, arc, spiral, poly3 or paramPoly3)");
     }
+    for (const double k : {g.curvature, g.curvature_end})
+      if (std::abs(k) > kMaxCurvature)
+        fail(shape_element, number_text(k), "curvature beyond " + number_text(kMaxCurvature) + " 1/m (a radius under 0.1 m)");
     if (g.kind == Geometry::Kind::poly3 || g.kind == Geometry::Kind::param_poly3) tabulate_arc_length(g, shape_element);
     road.geometries.push_back(std::move(g));
   }

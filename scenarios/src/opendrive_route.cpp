@@ -22,6 +22,7 @@ constexpr double kMaxPiece = 2.0;        // m of road between samples of the lan
 constexpr double kMaxPieceTurn = 0.05;   // rad of heading change per piece
 constexpr double kDrawStep = 2.0;        // m between cross-sections of drawn lanes
 constexpr double kMaxLinkGap = 0.01;     // m: linked roads' lane centres farther apart do not join
+constexpr double kMaxPieces = 1e5;       // per stretch between records: beyond, the geometry is implausible
 
 // One road of the route, driven forward (+s, right-hand lanes) or backward.
 struct Leg {
@@ -35,7 +36,8 @@ struct Leg {
 struct LanePoint {
   Pose2 pose;
   double curvature = 0.0, stretch = 1.0;
-  Jet t;  // lateral position of the lane centre
+  double along = 1.0;  // 1 - t k: <= 0 where the lane centre is beyond the reference line's centre of curvature
+  Jet t;               // lateral position of the lane centre
 };
 
 LanePoint lane_point(const Road& road, const LaneSection& section, int lane, double s, bool after, bool forward) {
@@ -46,6 +48,7 @@ LanePoint lane_point(const Road& road, const LaneSection& section, int lane, dou
   const double speed2 = a * a + b * b;
   LanePoint p;
   p.t = t;
+  p.along = a;
   p.stretch = std::sqrt(speed2);
   p.curvature = (a * (r.curvature * a + t.d2) - b * (-2.0 * b * r.curvature - t.v * r.curvature_rate)) / (speed2 * p.stretch);
   p.pose = {r.x - t.v * std::sin(r.heading), r.y + t.v * std::cos(r.heading), r.heading + std::atan2(b, a)};
@@ -128,6 +131,7 @@ class Importer {
     std::size_t listed = 1;
     double length = first.length;
     constexpr double kMaxLength = 1e6;  // m, as for JSON scenarios
+    if (length > kMaxLength) fail("road[id=" + first.id + "]@length", number_text(length), "the route would be longer than 1000 km");
     while (true) {
       if (!selection_.roads.empty() && listed == selection_.roads.size()) break;
       const std::vector<Leg> next = successors(legs_.back());
@@ -251,7 +255,10 @@ class Importer {
         const double a = cuts[c], b = cuts[c + 1], span = std::abs(b - a);
         // Sub-divide by length and by turning (the reference curvature at the middle, with margin).
         const double k = std::abs(reference_at(r, 0.5 * (a + b)).curvature) + 1e-9;
-        const int n = std::max(1, static_cast<int>(std::ceil(std::max(span / kMaxPiece, 1.5 * span * k / kMaxPieceTurn))));
+        const double wanted = std::ceil(std::max(span / kMaxPiece, 1.5 * span * k / kMaxPieceTurn));
+        if (!(wanted <= kMaxPieces))
+          fail("road[id=" + r.id + "]", "s=" + number_text(std::min(a, b)), "needs more than 1e5 pieces between records (curvature " + number_text(k) + " 1/m)");
+        const int n = std::max(1, static_cast<int>(wanted));
         for (int i = 0; i < n; ++i) piece(leg, *sec, lane, a + (b - a) * i / n, a + (b - a) * (i + 1) / n, into);
       }
     }
@@ -269,6 +276,10 @@ class Importer {
              "does not start where lane " + std::to_string(last_lane_) + " of road " + last_leg_.road->id + " ends (gap above " +
                  number_text(kMaxLinkGap) + " m)");
     }
+    for (const LanePoint* p : {&p0, &p1})
+      if (!(p->along > 0.0))
+        fail(lane_name(r, lane) + " at s=" + number_text(std::round((p == &p0 ? s0 : s1) * 100.0) / 100.0), "t = " + number_text(p->t.v) + " m",
+             "the lane's centre is beyond the reference line's centre of curvature");
     const double lo = std::min(s0, s1), hi = std::max(s0, s1);
     const double length = internal::gauss_legendre([&](double s) { return stretch_at(r, sec, lane, s); }, lo, hi, 1);
     const double mid = 0.5 * (s0 + s1);

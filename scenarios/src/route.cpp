@@ -59,6 +59,10 @@ Route::Route(Scenario scenario) : scenario_(std::move(scenario)) {
   }
 
   const std::string& src = scenario_.source;
+  constexpr double kMaxLength = 1e6, kMaxStations = 2e5;  // m; as parse_scenario checks JSON roads, for every road
+  if (!(length_ <= kMaxLength)) throw InputError(src, "length", number_text(length_), "route is longer than 1000 km");
+  if (!(scenario_.station_spacing > 0.0) || length_ / scenario_.station_spacing > kMaxStations)
+    throw InputError(src, "station_spacing", number_text(scenario_.station_spacing), "gives more than 200000 stations");
   for (const Primitive& p : scenario_.primitives)  // also catches a vehicle width set after parsing
     if (p.lane_width < scenario_.vehicle_width + 2.0 * scenario_.safety_margin)
       throw InputError(src, "vehicle_width", number_text(scenario_.vehicle_width),
