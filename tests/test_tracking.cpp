@@ -460,3 +460,48 @@ TEST(RoadSurface, PlannedLimitsCountGradeAndBank) {
   EXPECT_GT(up.over_drive, 0);
   EXPECT_NEAR(up.max_grade, 0.10, 1e-9);
 }
+
+// The closed loop step by step: following the same plan again changes nothing
+// (the log is byte-identical to one simulate), and a new plan 0.4 m to the left
+// takes over without a jump in the commands.
+TEST(ClosedLoop, SwitchingPlansKeepsTheCarAndTheControllers) {
+  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 80}},
+                                                                  {{"type", "arc"}, {"radius", 60}, {"angle_deg", 60}},
+                                                                  {{"type", "line"}, {"length", 80}}}),
+                                          54.0);
+  const planner::Plan plan = centre_plan(route, 15.0);
+  const SimLog whole = simulate(plan, vehicle::VehicleParams{}, vehicle::Model::tire, Controller::stanley, Gains{});
+  ClosedLoop loop(plan, vehicle::VehicleParams{}, vehicle::Model::tire, Controller::stanley, Gains{});
+  ASSERT_TRUE(loop.run_until(4.0));
+  EXPECT_NEAR(loop.state().t, 4.0, 1e-9);
+  loop.follow(plan, true);
+  loop.run_until(std::numeric_limits<double>::infinity());
+  const SimLog pieces = loop.finish();
+  ASSERT_EQ(pieces.rows.size(), whole.rows.size());
+  for (std::size_t k = 0; k < whole.rows.size(); ++k) {
+    ASSERT_EQ(pieces.rows[k].x, whole.rows[k].x) << k;
+    ASSERT_EQ(pieces.rows[k].steer_command, whole.rows[k].steer_command) << k;
+  }
+  EXPECT_TRUE(pieces.completed());
+
+  // From t = 4 s a plan 0.4 m left of the lane centre, with the same times.
+  std::vector<double> s, offsets, speeds;
+  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.4), speeds.push_back(15.0);
+  const planner::Plan left = planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route));
+  ClosedLoop switching(plan, vehicle::VehicleParams{}, vehicle::Model::tire, Controller::stanley, Gains{});
+  ASSERT_TRUE(switching.run_until(4.0));
+  const double steer_before = switching.log().rows.back().steer_command;
+  switching.follow(left, true);
+  switching.run_until(std::numeric_limits<double>::infinity());
+  const SimLog moved = switching.finish();
+  ASSERT_TRUE(moved.completed());
+  // The first command after the switch differs by what 0.4 m of lateral error asks of Stanley, not by a reset.
+  const auto after = std::find_if(moved.rows.begin(), moved.rows.end(), [](const LogRow& r) { return r.t > 4.0 + 1e-9; });
+  ASSERT_NE(after, moved.rows.end());
+  EXPECT_LT(std::abs(after->steer_command - steer_before), 0.2);
+  EXPECT_LT(std::abs(moved.rows.back().lat_error), 0.05);  // settled on the new plan
+  for (const LogRow& r : moved.rows)
+    if (r.t > 4.0) {
+      EXPECT_LT(std::abs(r.lat_error), 0.45);
+    }
+}

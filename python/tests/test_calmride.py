@@ -153,21 +153,18 @@ def test_the_gil_is_released_while_planning():
 
 def test_keyboard_interrupt_stops_a_render(tmp_path):
     calmride.plan("s-bend", objective="ma", weight=2).save(tmp_path / "run")
-    done = threading.Event()
-
-    def press_ctrl_c():  # from 0.5 s on, every 0.5 s until the render has stopped (a loaded machine may be slow to act on one)
-        while not done.wait(0.5):
-            os.kill(os.getpid(), signal.SIGINT)
-
-    presser = threading.Thread(target=press_ctrl_c)
+    # Python raises KeyboardInterrupt on SIGINT unless its parent ignored the
+    # signal (a background job of a non-interactive shell does): handle it here.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
     start = time.monotonic()
-    presser.start()
     try:
         with pytest.raises(KeyboardInterrupt):
             calmride.render(tmp_path / "run", frames_dir=tmp_path / "frames", width=320, height=180, fps=240)
     finally:
-        done.set()
-        presser.join()
+        timer.join()
+        signal.signal(signal.SIGINT, previous)
     assert time.monotonic() - start < 10.0
     assert not list((tmp_path / "frames").glob(".*.tmp"))
 

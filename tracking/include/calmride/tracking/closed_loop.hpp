@@ -55,6 +55,33 @@ struct SimLog {
   bool completed() const { return stop_reason == StopReason::completed || stop_reason == StopReason::read_from_file; }
 };
 
+// The closed loop step by step, for plans that change while the car drives
+// (a planner in the loop): the car, the controllers and the log persist, the
+// reference is replaced. Starts on `plan`'s first waypoint, following it.
+class ClosedLoop {
+ public:
+  ClosedLoop(const planner::Plan& plan, const vehicle::VehicleParams& params, vehicle::Model model, Controller controller,
+             const Gains& gains, const SimOptions& options = {});
+  ~ClosedLoop();
+  ClosedLoop(const ClosedLoop&) = delete;
+  ClosedLoop& operator=(const ClosedLoop&) = delete;
+
+  // Follows `plan` (absolute times) from now on; `last`: it ends where the run
+  // does, so reaching its end completes the run (otherwise a later plan must come).
+  void follow(const planner::Plan& plan, bool last);
+  // Simulates until time t (s) or a stop rule; false once stopped.
+  bool run_until(double t);
+  const vehicle::State& state() const;
+  bool stopped() const;
+  const SimLog& log() const;
+  SimLog finish();  // the log, with the wall time spent in run_until; the loop is spent
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// One plan followed to its end (or a stop rule).
 SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params, vehicle::Model model,
                 Controller controller, const Gains& gains, const SimOptions& options = {});
 
