@@ -561,6 +561,43 @@ int run_cli(int argc, char** argv) {
   TrackArgs run_track;
   RenderArgs run_render;
   bool no_video = false;
+  // drive: the receding-horizon planner in the loop.
+  PlanArgs drive_plan;
+  TrackArgs drive_track;
+  std::string drive_planner = "rh";
+  double deadline_ms = 0.0;
+  auto* drive_cmd = app.add_subcommand("drive", "the receding-horizon planner in the loop: re-plans every Ts from the simulated car's state "
+                                                "(writes plan.csv, achieved.csv, wheels.csv, feasibility.json, replans.csv, summary.json)");
+  add_scenario_options(*drive_cmd, drive_plan.scenario);
+  drive_cmd->add_option("--planner", drive_planner, "the planner in the loop: rh (calmride's receding-horizon planner)")
+      ->check(CLI::IsMember({"rh"}))
+      ->capture_default_str();
+  drive_cmd->add_option("--objective", drive_plan.objective, "ms or ma")->check(CLI::IsMember({"ms", "ma"}))->capture_default_str();
+  drive_cmd->add_option("--tp", drive_plan.preview_time, "preview time Tp, s")->capture_default_str();
+  drive_cmd->add_option("--ts", drive_plan.sampling_time, "nominal sampling (re-planning) time Ts, s")->capture_default_str();
+  drive_cmd->add_option("--weight", drive_plan.weight, "weight W on travel time")->check(CLI::PositiveNumber)->required();
+  drive_cmd->add_flag("--no-warm-start", drive_plan.cold_start, "start every step from the heuristic guess");
+  drive_cmd->add_option("--solver", drive_plan.solver, "ipopt or calmride")->check(CLI::IsMember({"ipopt", "calmride"}));
+  drive_cmd->add_option("--options", drive_plan.options_file, "planner options JSON (docs/PLANNER.md)")->check(CLI::ExistingFile);
+  drive_cmd->add_option("--deadline-ms", deadline_ms, "a solve slower than this is not used (the previous plan goes on); default Ts")
+      ->check(CLI::NonNegativeNumber);
+  add_track_options(*drive_cmd, drive_track, false);
+  drive_cmd->add_option("--out", drive_plan.out, "run directory")->required();
+  drive_cmd->callback([&] {
+    app::DriveSpec spec;
+    drive_plan.mode = "rh";
+    spec.plan = drive_plan.spec();
+    spec.track = drive_track.spec();
+    if (!drive_track.vehicle_file.empty()) spec.plan.vehicle = spec.track.vehicle;  // plan for the car that drives
+    spec.deadline_ms = deadline_ms;
+    const output::RunDirectory dir(drive_plan.out);
+    output::check_output_directory(dir.path());
+    const app::DriveResult result = app::drive(spec, common.lines());
+    app::write_drive(dir, result, spec);
+    std::cout << app::brief_report(result.executed, dir) << app::brief_report(result) << app::brief_report(result.tracked, dir)
+              << "written       " << (dir.path() / "replans.csv").string() << "\n";
+  });
+
   RunPlanArgs run_plan;
   auto* run_cmd = app.add_subcommand("run", "the main job on a12-exit: plan (MS, integral, 69 s), track, figures, video, into output/<run name>/");
   run_cmd->add_option("--out-root", run_root, "directory holding run directories")->capture_default_str();

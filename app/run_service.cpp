@@ -11,10 +11,14 @@
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/options.hpp"
 #include "calmride/render/figures.hpp"
+#include "calmride/scenarios/polyline.hpp"
+#include "calmride/scenarios/surface.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
+#include <memory>
 
 namespace calmride::app {
 namespace fs = std::filesystem;
@@ -53,20 +57,37 @@ scenarios::Route route_for(const PlanSpec& spec) {
 
 }  // namespace
 
+// The solver the options choose: Ipopt, or calmride's own with Ipopt behind it.
+// One per plan: the structure cache of calmride's serves every step of a run.
+class ChosenSolver {
+ public:
+  explicit ChosenSolver(planner::SolverChoice choice) : choice_(choice) {}
+  const planner::NlpSolver& get() const {
+    return choice_ == planner::SolverChoice::calmride ? static_cast<const planner::NlpSolver&>(own_then_ipopt_) : ipopt_;
+  }
+
+ private:
+  planner::SolverChoice choice_;
+  planner::IpoptSolver ipopt_;
+  planner::InteriorPointSolver own_;
+  planner::FallbackSolver own_then_ipopt_{own_, ipopt_};
+};
+
+// The scenario reference a plan records: absolute paths, so its route reloads from anywhere.
+std::string recorded_source(const std::string& scenario) {
+  scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(scenario);
+  if (!scenarios::is_builtin(ref.name_or_path)) ref.name_or_path = fs::absolute(ref.name_or_path).string();
+  return scenarios::to_string(ref);
+}
+
 planner::Plan plan(const PlanSpec& spec, const Progress& progress) {
   const scenarios::Route route = route_for(spec);
   const planner::PlannerOptions options = planner_options(spec, route);
   planner::PlanRequest request = spec.request;
   request.source = spec.source;
-  const planner::IpoptSolver ipopt;
-  const planner::InteriorPointSolver own;  // one per plan: its structure cache serves every step of a run
-  const planner::FallbackSolver own_then_ipopt(own, ipopt);
-  const planner::NlpSolver& solver =
-      options.solver_choice == planner::SolverChoice::calmride ? static_cast<const planner::NlpSolver&>(own_then_ipopt) : ipopt;
-  planner::Plan plan = planner::plan_route(route, options, request, solver, progress);
-  scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(spec.scenario);
-  if (!scenarios::is_builtin(ref.name_or_path)) ref.name_or_path = fs::absolute(ref.name_or_path).string();
-  plan.scenario_source = scenarios::to_string(ref);
+  const ChosenSolver solver(options.solver_choice);
+  planner::Plan plan = planner::plan_route(route, options, request, solver.get(), progress);
+  plan.scenario_source = recorded_source(spec.scenario);
   return plan;
 }
 
@@ -106,6 +127,105 @@ TrackResult track(const planner::Plan& plan, const scenarios::Route& route, cons
   r.report.controller = tracking::to_string(spec.controller);
   r.report.model = vehicle::to_string(spec.model);
   return r;
+}
+
+DriveResult drive(const DriveSpec& spec, const Progress& progress) {
+  const scenarios::Route route = route_for(spec.plan);
+  const planner::PlannerOptions options = planner_options(spec.plan, route);
+  planner::RecedingOptions rh = planner::receding_options_from(spec.plan.request.preview_time, spec.plan.request.sampling_time, spec.plan.source);
+  rh.warm_start = spec.plan.request.warm_start;
+  const ChosenSolver solver(options.solver_choice);
+  const TrackSpec& car = spec.track;
+  tracking::SimOptions sim;
+  if (!route.flat()) sim.surface = std::make_shared<const scenarios::RoadSurface>(route);
+  const scenarios::Polyline lane = scenarios::centre_line(route);
+
+  std::unique_ptr<tracking::ClosedLoop> loop;
+  std::size_t hint = 0;
+  Eigen::Vector2d position_at_step = planner::initial_previous_point(route);
+  const planner::IntervalExecutor execute = [&](const planner::Plan& horizon, double t, double t_next, bool last) {
+    if (!loop) {
+      loop = std::make_unique<tracking::ClosedLoop>(horizon, car.vehicle, car.model, car.controller, car.gains, sim);
+      position_at_step = {horizon.rows.front().x, horizon.rows.front().y};
+    }
+    loop->follow(horizon, last);
+    const std::size_t first_row = loop->log().rows.size();
+    planner::ExecutedInterval e;
+    e.stopped = !loop->run_until(last ? std::numeric_limits<double>::infinity() : t_next) && !loop->log().completed();
+    if (last || e.stopped) return e;
+    // The car's state, estimated exactly (no sensor model yet): its CoG on the lane centre.
+    const vehicle::State& st = loop->state();
+    const Eigen::Vector2d cog(st.position.x(), st.position.y());
+    const scenarios::PathErrors where = lane.errors_near(cog, st.heading, hint, 10, 60);
+    hint = where.segment;
+    e.reached.s = where.along, e.reached.offset = where.lateral, e.reached.speed = st.speed;
+    e.reached.previous_point = position_at_step;
+    position_at_step = cog;
+    // Mean measured accelerations over (t, t_next]: the log's 100 Hz rows.
+    const std::vector<tracking::LogRow>& rows = loop->log().rows;
+    int n = 0;
+    for (std::size_t k = first_row; k < rows.size(); ++k)
+      if (rows[k].t > t + 1e-9) e.ax += rows[k].ax, e.ay += rows[k].ay, ++n;
+    if (n) e.ax /= n, e.ay /= n;
+    if (progress) progress("t = " + fixed(t_next, 1) + " s, s = " + fixed(e.reached.s, 1) + " m of " + fixed(route.length(), 0));
+    return e;
+  };
+  DriveResult r;
+  r.executed = planner::plan_receding_in_loop(route, options, rh, solver.get(), execute, {spec.deadline_ms}, r.replans);
+  r.executed.scenario_source = recorded_source(spec.plan.scenario);
+  r.tracked.log = loop->finish();
+  r.tracked.report = tracking::analyse(r.executed, route, car.vehicle, r.tracked.log, car.thresholds);
+  if (car.sickness) r.tracked.report.sickness = tracking::compare_sickness(r.executed, r.tracked.log, *car.sickness, car.sickness_laps);
+  r.tracked.report.controller = tracking::to_string(car.controller);
+  r.tracked.report.model = vehicle::to_string(car.model);
+  return r;
+}
+
+nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& replans) {
+  std::vector<double> latency, jumps_offset, jumps_speed;
+  int fallbacks = 0, misses = 0;
+  for (const planner::ReplanRecord& r : replans) {
+    latency.push_back(r.latency_ms);
+    jumps_offset.push_back(std::abs(r.jump_offset)), jumps_speed.push_back(std::abs(r.jump_speed));
+    fallbacks += r.fallback, misses += r.deadline_miss;
+  }
+  auto sorted = [](std::vector<double> v) { std::sort(v.begin(), v.end()); return v; };
+  auto rank = [](const std::vector<double>& v, double q) {  // nearest rank
+    return v.empty() ? 0.0 : v[std::min(v.size(), std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))))) - 1];
+  };
+  auto mean = [](const std::vector<double>& v) { double m = 0.0; for (double x : v) m += x; return v.empty() ? 0.0 : m / static_cast<double>(v.size()); };
+  const std::vector<double> l = sorted(latency), jo = sorted(jumps_offset), js = sorted(jumps_speed);
+  return {{"replans", replans.size()},
+          {"latency_ms", {{"median", rank(l, 0.5)}, {"p90", rank(l, 0.9)}, {"p99", rank(l, 0.99)}, {"max", l.empty() ? 0.0 : l.back()}}},
+          {"deadline_misses", misses},
+          {"fallbacks", fallbacks},
+          {"plan_jump", {{"offset_mean_m", mean(jo)}, {"offset_max_m", jo.empty() ? 0.0 : jo.back()},
+                         {"speed_mean_mps", mean(js)}, {"speed_max_mps", js.empty() ? 0.0 : js.back()}}}};
+}
+
+void write_drive(const output::RunDirectory& dir, const DriveResult& r, const DriveSpec& spec) {
+  dir.write_plan(r.executed);
+  dir.write_tracking(r.tracked.log, r.tracked.report, spec.track.vehicle);
+  std::string csv = "t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed\n";
+  for (const planner::ReplanRecord& p : r.replans)
+    csv += core::fixed(p.t, 3) + "," + core::fixed(p.latency_ms, 3) + "," + p.status + "," + (p.fallback ? "1" : "0") + "," +
+           (p.deadline_miss ? "1" : "0") + "," + core::fixed(p.s, 3) + "," + core::fixed(p.offset, 4) + "," + core::fixed(p.speed, 4) + "," +
+           core::fixed(p.jump_offset, 4) + "," + core::fixed(p.jump_speed, 4) + "\n";
+  output::write_file_atomic(dir.path() / "replans.csv", csv);
+  nlohmann::json summary = read_json_file(dir.summary_json().string());
+  summary["drive"] = replan_statistics(r.replans);
+  summary["drive"]["deadline_ms"] = spec.deadline_ms > 0.0 ? spec.deadline_ms : spec.plan.request.sampling_time * 1000.0;
+  summary["drive"]["comfort"] = {{"d_ms", {{"planned", r.tracked.report.d_ms.planned}, {"achieved", r.tracked.report.d_ms.achieved}}},
+                                 {"d_ma", {{"planned", r.tracked.report.d_ma.planned}, {"achieved", r.tracked.report.d_ma.achieved}}}};
+  output::write_json_atomic(dir.summary_json(), summary);
+}
+
+std::string brief_report(const DriveResult& r) {
+  const nlohmann::json st = replan_statistics(r.replans);
+  return "drive         " + std::to_string(r.replans.size()) + " re-plans, latency median " + fixed(st["latency_ms"]["median"].get<double>(), 2) +
+         " ms, p99 " + fixed(st["latency_ms"]["p99"].get<double>(), 2) + " ms; " + std::to_string(st["deadline_misses"].get<int>()) +
+         " deadline misses, " + std::to_string(st["fallbacks"].get<int>()) + " fallbacks; plan jump mean " +
+         fixed(st["plan_jump"]["offset_mean_m"].get<double>(), 3) + " m, max " + fixed(st["plan_jump"]["offset_max_m"].get<double>(), 3) + " m\n";
 }
 
 RunOutcome run(const RunSteps& steps, const output::RunDirectory& dir, const Progress& progress,

@@ -78,6 +78,26 @@ struct TrackResult {
 };
 TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec);
 
+// calmride drive: the receding-horizon planner in the loop. Every step
+// re-plans from the car's state (its position projected on the lane centre,
+// its speed, the band-pass states advanced with its measured accelerations)
+// and the controller follows the newest plan (docs/TRACKING.md).
+struct DriveSpec {
+  PlanSpec plan;             // scenario, objective, weight, Tp/Ts (request), solver, options
+  TrackSpec track;           // the car, its model and controller
+  double deadline_ms = 0.0;  // a slower solve is not used; 0: Ts
+};
+struct DriveResult {
+  planner::Plan executed;  // the waypoints driven from each plan (plan.csv)
+  TrackResult tracked;     // the whole drive's log and verdict
+  std::vector<planner::ReplanRecord> replans;
+};
+DriveResult drive(const DriveSpec& spec, const Progress& progress = {});
+// plan.csv, summary.json (with the re-plan statistics under "drive"), achieved.csv,
+// wheels.csv, feasibility.json, vehicle.json and replans.csv, all or none.
+void write_drive(const output::RunDirectory& dir, const DriveResult& result, const DriveSpec& spec);
+nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& replans);
+
 // Whole steps on run directories.
 struct RunSteps {
   std::optional<PlanSpec> plan;    // plan into the directory (else it must hold a plan)
@@ -117,5 +137,6 @@ Evaluation evaluate(const std::filesystem::path& log_file, const std::string& sc
 std::string brief_report(const planner::Plan& plan, const output::RunDirectory& dir);
 std::string brief_report(const TrackResult& result, const output::RunDirectory& dir);
 std::string brief_report(const render::VideoStats& stats, const render::VideoOptions& options);
+std::string brief_report(const DriveResult& result);
 
 }  // namespace calmride::app

@@ -40,7 +40,7 @@ void write(const fs::path& p, const std::string& text) { std::ofstream(p) << tex
 }  // namespace
 
 TEST(Cli, HelpAndVersion) {
-  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "track --help", "render --help", "plot --help", "synth-log --help", "sickness --help", "evaluate --help", "sweep --help", "merge --help", "report --help", "tune --help", "run --help"}) {
+  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "drive --help", "track --help", "render --help", "plot --help", "synth-log --help", "sickness --help", "evaluate --help", "sweep --help", "merge --help", "report --help", "tune --help", "run --help"}) {
     const Result r = run(args);
     EXPECT_EQ(r.code, 0) << args << "\n" << r.out;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << args;
@@ -748,4 +748,17 @@ TEST(Cli, SweepRunsOnAnOpenDriveRoad) {
   const Result bad = run("sweep --config " + (dir / "bad.json").string() + " --out " + (dir / "bad").string());
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.out.find("lane"), std::string::npos) << bad.out;
+}
+
+TEST(Cli, DriveReplansFromTheCarAndWritesARunDirectory) {
+  const fs::path dir = scratch("drive");
+  const Result r = run("-q drive --scenario urban-corner --objective ms --weight 3 --controller lqr --out " + dir.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("re-plans"), std::string::npos) << r.out;
+  for (const char* file : {"plan.csv", "achieved.csv", "wheels.csv", "feasibility.json", "replans.csv", "summary.json"})
+    EXPECT_TRUE(fs::exists(dir / file)) << file;
+  EXPECT_EQ(run("-q plot --run " + dir.string()).code, 0);  // a run directory like any other
+  EXPECT_EQ(run("drive --scenario urban-corner --out " + (dir / "x").string()).code, 2);  // no weight
+  EXPECT_EQ(run("drive --scenario urban-corner --weight 1 --planner mine --out " + (dir / "x").string()).code, 2);
+  EXPECT_EQ(run("drive --scenario urban-corner --weight 1 --ts 0.3 --tp 1 --out " + (dir / "x").string()).code, 2);  // Np not whole
 }

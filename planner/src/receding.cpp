@@ -111,12 +111,19 @@ HorizonStart route_start(const scenarios::Route& route) {
 
 namespace {
 
+// In the loop: a car executes each first interval (see plan_receding_in_loop).
+struct Loop {
+  const IntervalExecutor* execute = nullptr;
+  double deadline_ms = 0.0;
+  std::vector<ReplanRecord>* replans = nullptr;
+};
+
 // One receding-horizon run: solve a step, execute its first interval, repeat.
 class RecedingRun {
  public:
   RecedingRun(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
-              const NlpSolver& solver, const internal::RecedingHooks& hooks)
-      : route_(route), options_(options), rh_(rh), solver_(solver), hooks_(hooks),
+              const NlpSolver& solver, const internal::RecedingHooks& hooks, Loop loop = {})
+      : route_(route), options_(options), rh_(rh), solver_(solver), hooks_(hooks), loop_(loop),
         lon_(options.comfort.longitudinal_filter()), lat_(options.comfort.lateral_filter()), state_(route_start(route)) {
     executed_s_.push_back(state_.s);
     executed_offset_.push_back(state_.offset);
@@ -126,7 +133,11 @@ class RecedingRun {
   Plan run() {
     for (int step = 0; state_.s < route_.length(); ++step) {
       solve_step(step);
-      execute_first_interval();
+      if (loop_.execute) {
+        if (!drive_first_interval()) break;
+      } else {
+        execute_first_interval();
+      }
     }
     return finish();
   }
@@ -187,12 +198,17 @@ class RecedingRun {
   // Solves the step from the current state; on success its solution becomes the
   // pending plan, on failure the previous pending plan is kept (a fallback).
   void solve_step(int step) {
+    // In the loop the car passes stations of the previous plan: what lies behind it is no guess for this step.
+    pending_.erase(pending_.begin(), std::find_if(pending_.begin(), pending_.end(), [&](const Waypoint& w) { return w.s > state_.s + 1e-6; }));
+    const std::vector<Waypoint> previous_plan = pending_;
     PlanningProblem problem(horizon_setup(route_, state_, options_, rh_));
     const std::vector<double> s = horizon_stations(route_, state_, rh_);
     SolverOptions so = rh_.step_solver;
     const auto& inject = hooks_.inject_failures;
     if (std::find(inject.begin(), inject.end(), step) != inject.end()) so.max_iterations = 1;
-    const SolveResult result = solver_.solve(problem, start_point(problem, s), so, shifted_duals(problem));
+    SolveResult result = solver_.solve(problem, start_point(problem, s), so, shifted_duals(problem));
+    const bool late = loop_.execute && result.solve_time_s * 1000.0 > loop_.deadline_ms;
+    if (late && !pending_.empty()) result.status = SolveStatus::failed;  // too late to use: the previous plan goes on
     if (result.details.solver.find('>') != std::string::npos) ++report_.solver_fallbacks;
     step_ms_.push_back(result.solve_time_s * 1000.0);
     report_.iterations_total += result.iterations;
@@ -214,6 +230,19 @@ class RecedingRun {
                             " m failed (" + result.details.status + ") and no earlier plan is left to continue with");
     }
     if (hooks_.on_step) hooks_.on_step(record(step, s, problem, result));
+    if (loop_.replans) {
+      ReplanRecord r;
+      r.t = t_, r.latency_ms = result.solve_time_s * 1000.0, r.status = result.details.status;
+      r.fallback = !result.usable(), r.deadline_miss = late, r.s = state_.s;
+      r.offset = pending_.front().offset, r.speed = pending_.front().speed;
+      if (!previous_plan.empty() && !r.fallback) {
+        std::vector<Waypoint> before{{state_.s, state_.offset, state_.speed}};
+        before.insert(before.end(), previous_plan.begin(), previous_plan.end());
+        const Waypoint was = interpolate(before, pending_.front().s);
+        r.jump_offset = r.offset - was.offset, r.jump_speed = r.speed - was.speed;
+      }
+      loop_.replans->push_back(r);
+    }
   }
 
   internal::StepRecord record(int step, const std::vector<double>& s, const PlanningProblem& problem,
@@ -259,6 +288,43 @@ class RecedingRun {
     ++report_.steps;
   }
 
+  // The car drives the pending plan's first interval (all of it when it reaches the
+  // route end); the next step starts where the car is. False when the drive is over.
+  bool drive_first_interval() {
+    std::vector<double> s{state_.s}, offsets{state_.offset}, speeds{state_.speed};
+    for (const Waypoint& w : pending_) s.push_back(w.s), offsets.push_back(w.offset), speeds.push_back(w.speed);
+    Plan horizon = assemble_plan(route_, options_.objective, options_.weight, options_.comfort, s, offsets, speeds, state_.previous_point);
+    for (PlanRow& row : horizon.rows) row.t += t_;
+    const bool last = pending_.back().s >= route_.length() - 1e-9;
+    const double t_next = horizon.rows[1].t;
+    const ExecutedInterval e = (*loop_.execute)(horizon, t_, t_next, last);
+    ++report_.steps;
+    if (last || e.stopped) {
+      if (last && !e.stopped)  // the rest of the last horizon is what the car drove to the end
+        for (const Waypoint& w : pending_) executed_s_.push_back(w.s), executed_offset_.push_back(w.offset), executed_speed_.push_back(w.speed);
+      return false;
+    }
+    const double dt = t_next - t_;
+    double x_lon[2] = {state_.states.longitudinal(0), state_.states.longitudinal(1)};
+    double x_lat[2] = {state_.states.lateral(0), state_.states.lateral(1)};
+    double n_lon[2], n_lat[2];
+    lon_.step(x_lon, e.ax, dt, n_lon);
+    lat_.step(x_lat, e.ay, dt, n_lat);
+    state_ = e.reached;
+    // The planner starts inside its bounds and ahead of its last start.
+    state_.s = std::max(state_.s, executed_s_.back() + 0.01);
+    state_.offset = std::clamp(state_.offset, -route_.y_max_at(state_.s), route_.y_max_at(state_.s));
+    state_.speed = std::clamp(state_.speed, route_.v_min_at(state_.s), route_.v_max_at(state_.s));
+    state_.states.longitudinal = {n_lon[0], n_lon[1]};
+    state_.states.lateral = {n_lat[0], n_lat[1]};
+    t_ = t_next;
+    if (state_.s >= route_.length() - 0.01) return false;
+    executed_s_.push_back(state_.s);
+    executed_offset_.push_back(state_.offset);
+    executed_speed_.push_back(state_.speed);
+    return true;
+  }
+
   Plan finish() {
     Plan plan = assemble_plan(route_, options_.objective, options_.weight, options_.comfort, executed_s_,
                               executed_offset_, executed_speed_, initial_previous_point(route_));
@@ -295,6 +361,8 @@ class RecedingRun {
   const RecedingOptions& rh_;
   const NlpSolver& solver_;
   const internal::RecedingHooks& hooks_;
+  const Loop loop_;
+  double t_ = 0.0;  // s, the time of the current step (in the loop)
   const BandPassFilter lon_, lat_;
   HorizonStart state_;
   std::vector<double> executed_s_, executed_offset_, executed_speed_;
@@ -322,6 +390,19 @@ Plan plan_receding(const scenarios::Route& route, const PlannerOptions& options,
 Plan plan_receding(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
                    const NlpSolver& solver) {
   return internal::plan_receding(route, options, rh, solver, {});
+}
+
+Plan plan_receding_in_loop(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
+                           const NlpSolver& solver, const IntervalExecutor& execute, const LoopOptions& loop,
+                           std::vector<ReplanRecord>& replans) {
+  validate(options, route.scenario().source);
+  validate(rh, route.scenario().source);
+  if (!(loop.deadline_ms >= 0.0)) throw InputError(route.scenario().source, "deadline_ms", number_text(loop.deadline_ms), "must not be negative");
+  const internal::RecedingHooks none;
+  const double deadline = loop.deadline_ms > 0.0 ? loop.deadline_ms : rh.sampling_time() * 1000.0;
+  Plan plan = RecedingRun(route, options, rh, solver, none, {&execute, deadline, &replans}).run();
+  plan.mode = "drive";
+  return plan;
 }
 
 Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerOptions& options,

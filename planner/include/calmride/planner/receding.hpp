@@ -62,6 +62,42 @@ class PlanningError : public std::runtime_error {
 Plan plan_receding(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
                    const NlpSolver& solver);
 
+// The planner in the loop (`calmride drive`): each step's first interval is
+// driven by a car instead of executed exactly, and the next step starts where
+// the car is. `execute` gets the step's horizon as a plan (absolute times from
+// t), drives it until t_next (to its end when `last`: the horizon reaches the
+// route end) and reports the car's estimated state there, with the mean
+// accelerations it measured over the interval (which advance the band-pass
+// states, as the planner's exact ZOH step does for a planned interval).
+struct ExecutedInterval {
+  HorizonStart reached;    // s, offset, speed, previous_point (the car's position at t); states are filled in
+  double ax = 0.0, ay = 0.0;  // m/s^2, measured means over [t, t_next]
+  bool stopped = false;    // the car could not go on (left the road, spun, ...): the drive ends
+};
+using IntervalExecutor = std::function<ExecutedInterval(const Plan& horizon, double t, double t_next, bool last)>;
+
+// One re-plan of a drive (replans.csv).
+struct ReplanRecord {
+  double t = 0.0;           // s
+  double latency_ms = 0.0;  // the solve's wall time
+  std::string status;
+  bool fallback = false, deadline_miss = false;  // the previous plan went on; the solve took longer than the deadline
+  double s = 0.0;           // m, the start station (the car's, projected)
+  double offset = 0.0, speed = 0.0;  // the plan's first station after the start: m, m/s
+  // Change at that station between the new plan and the previous one (0 for the first): m, m/s.
+  double jump_offset = 0.0, jump_speed = 0.0;
+};
+
+struct LoopOptions {
+  double deadline_ms = 0.0;  // a solve slower than this counts as missed and its plan is not used; 0: Ts
+};
+
+// The drive to the route end (or the car's stop); the plan's rows are the
+// executed waypoints (the car's states at each re-plan, then the last horizon).
+Plan plan_receding_in_loop(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
+                           const NlpSolver& solver, const IntervalExecutor& execute, const LoopOptions& loop,
+                           std::vector<ReplanRecord>& replans);
+
 // Whole runs with W searched so the executed travel time meets the target.
 Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerOptions& options,
                                    const RecedingOptions& rh, double target_time, const NlpSolver& solver,

@@ -1,0 +1,108 @@
+// The receding-horizon planner in the loop (calmride drive) against the same
+// planner in the open loop (plan --mode rh), and its re-planning records.
+#include "calmride/core/interpolate.hpp"
+#include "calmride/output/run_directory.hpp"
+#include "run_service.hpp"
+
+#include "scratch.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+using namespace calmride;
+
+namespace {
+
+app::DriveSpec drive_spec(const std::string& scenario, planner::Objective objective, double weight) {
+  app::DriveSpec spec;
+  spec.plan.scenario = scenario;
+  spec.plan.objective = objective;
+  spec.plan.weight = weight;
+  spec.plan.request.mode = "rh";
+  return spec;
+}
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+// With exact state estimation and the default car, closing the loop changes the
+// plan only by what the car does differently from the plan: each step starts
+// from the car's projected state (tracking errors of about 1 cm and 0.01 m/s)
+// and its filter states are advanced with the measured accelerations (which
+// carry the suspension's motion), not from the previous plan's own prediction.
+TEST(DriveLoop, ReproducesTheOpenLoopRecedingHorizonPlanClosely) {
+  for (const planner::Objective objective : {planner::Objective::ms, planner::Objective::ma}) {
+    const app::DriveSpec spec = drive_spec("s-bend", objective, 2.0);
+    const app::DriveResult r = app::drive(spec);
+    const planner::Plan open = app::plan(spec.plan);
+    ASSERT_TRUE(r.tracked.log.completed());
+    const double d_open = objective == planner::Objective::ms ? open.metrics.d_ms : open.metrics.d_ma;
+    const double d_loop = objective == planner::Objective::ms ? r.executed.metrics.d_ms : r.executed.metrics.d_ma;
+    EXPECT_NEAR(d_loop, d_open, 0.05 * d_open) << planner::to_string(objective);
+    EXPECT_NEAR(r.executed.travel_time(), open.travel_time(), 0.01 * open.travel_time());
+    // The executed offsets and speeds, at the open loop's stations.
+    std::vector<double> s, offsets, speeds;
+    for (const planner::PlanRow& row : r.executed.rows) s.push_back(row.s), offsets.push_back(row.offset), speeds.push_back(row.v);
+    double worst_offset = 0.0, worst_speed = 0.0;
+    for (const planner::PlanRow& row : open.rows) {
+      const core::Bracket b = core::bracket(s, row.s);
+      worst_offset = std::max(worst_offset, std::abs(core::lerp(offsets[b.lower], offsets[b.upper], b.fraction) - row.offset));
+      worst_speed = std::max(worst_speed, std::abs(core::lerp(speeds[b.lower], speeds[b.upper], b.fraction) - row.v));
+    }
+    // MA's cost does not see the offset on the straights (no acceleration there either way), so a few
+    // centimetres of different start move its offsets more than MS's, whose filtered cost does.
+    EXPECT_LT(worst_offset, objective == planner::Objective::ms ? 0.07 : 0.15) << planner::to_string(objective);
+    EXPECT_LT(worst_speed, 0.15) << planner::to_string(objective);
+    // One re-plan per executed interval, none late or failed at the default deadline (Ts) on this small problem.
+    EXPECT_EQ(r.replans.size() + 0, static_cast<std::size_t>(r.executed.receding->steps));
+    EXPECT_GT(r.replans.size(), 30u);
+    for (const planner::ReplanRecord& p : r.replans) {
+      EXPECT_FALSE(p.fallback);
+      EXPECT_GT(p.latency_ms, 0.0);
+      EXPECT_LT(std::abs(p.jump_offset), 0.1);
+    }
+  }
+}
+
+TEST(DriveLoop, DeterministicAndWrittenAsARunDirectory) {
+  const app::DriveSpec spec = drive_spec("urban-corner", planner::Objective::ms, 3.0);
+  const std::filesystem::path a = test::scratch_dir("a"), b = test::scratch_dir("b");
+  app::write_drive(output::RunDirectory(a), app::drive(spec), spec);
+  app::write_drive(output::RunDirectory(b), app::drive(spec), spec);
+  for (const char* file : {"plan.csv", "achieved.csv", "wheels.csv", "feasibility.json"}) EXPECT_EQ(slurp(a / file), slurp(b / file)) << file;
+  const nlohmann::json summary = nlohmann::json::parse(slurp(a / "summary.json"));
+  EXPECT_EQ(summary["mode"], "drive");
+  EXPECT_GT(summary["drive"]["replans"].get<int>(), 10);
+  EXPECT_EQ(summary["drive"]["fallbacks"].get<int>(), 0);
+  EXPECT_NEAR(summary["drive"]["deadline_ms"].get<double>(), 200.0, 1e-9);
+  const std::string replans = slurp(a / "replans.csv");
+  EXPECT_EQ(replans.rfind("t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed\n", 0), 0u);
+  // The run directory reads back as any tracked run (render, plot and report take it).
+  const output::RunDirectory dir(a);
+  EXPECT_TRUE(dir.tracked());
+  EXPECT_EQ(dir.read_plan().rows.size(), app::drive(spec).executed.rows.size());
+}
+
+// A deadline no solve can meet: a late plan is not used while the previous one
+// lasts (a fallback), and is used when none is left, so the car never runs out
+// of plan; every re-plan counts as a deadline miss.
+TEST(DriveLoop, MissedDeadlinesKeepThePreviousPlanWhileItLasts) {
+  app::DriveSpec spec = drive_spec("s-bend", planner::Objective::ma, 2.0);
+  spec.deadline_ms = 1e-6;
+  const app::DriveResult r = app::drive(spec);
+  EXPECT_TRUE(r.tracked.log.completed());
+  int misses = 0, fallbacks = 0;
+  for (const planner::ReplanRecord& p : r.replans) misses += p.deadline_miss, fallbacks += p.fallback;
+  EXPECT_EQ(misses, static_cast<int>(r.replans.size()));
+  EXPECT_GT(fallbacks, static_cast<int>(r.replans.size()) / 2);  // most steps drive on an older plan
+  EXPECT_EQ(r.executed.receding->fallbacks, fallbacks);
+}
