@@ -581,6 +581,11 @@ int run_cli(int argc, char** argv) {
   drive_cmd->add_option("--options", drive_plan.options_file, "planner options JSON (docs/PLANNER.md)")->check(CLI::ExistingFile);
   drive_cmd->add_option("--deadline-ms", deadline_ms, "a solve slower than this is not used (the previous plan goes on); default Ts")
       ->check(CLI::NonNegativeNumber);
+  std::string disturbances_file;
+  std::uint64_t drive_seed = 1;
+  drive_cmd->add_option("--disturbances", disturbances_file, "JSON: errors of the state estimate the planner starts from (docs/TRACKING.md)")
+      ->check(CLI::ExistingFile);
+  drive_cmd->add_option("--seed", drive_seed, "seed of the estimation noise")->capture_default_str();
   add_track_options(*drive_cmd, drive_track, false);
   drive_cmd->add_option("--out", drive_plan.out, "run directory")->required();
   drive_cmd->callback([&] {
@@ -590,6 +595,8 @@ int run_cli(int argc, char** argv) {
     spec.track = drive_track.spec();
     if (!drive_track.vehicle_file.empty()) spec.plan.vehicle = spec.track.vehicle;  // plan for the car that drives
     spec.deadline_ms = deadline_ms;
+    if (!disturbances_file.empty()) spec.estimation = tracking::read_disturbances(disturbances_file);
+    spec.seed = drive_seed;
     const output::RunDirectory dir(drive_plan.out);
     output::check_output_directory(dir.path());
     const app::DriveResult result = app::drive(spec, common.lines());

@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <random>
 
 namespace calmride::app {
 namespace fs = std::filesystem;
@@ -142,6 +143,9 @@ DriveResult drive(const DriveSpec& spec, const Progress& progress) {
 
   std::unique_ptr<tracking::ClosedLoop> loop;
   std::size_t hint = 0;
+  const tracking::EstimationErrors& est = spec.estimation;
+  std::mt19937_64 rng(spec.seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
   Eigen::Vector2d position_at_step = planner::initial_previous_point(route);
   const planner::IntervalExecutor execute = [&](const planner::Plan& horizon, double t, double t_next, bool last) {
     if (!loop) {
@@ -149,23 +153,32 @@ DriveResult drive(const DriveSpec& spec, const Progress& progress) {
       position_at_step = {horizon.rows.front().x, horizon.rows.front().y};
     }
     loop->follow(horizon, last);
-    const std::size_t first_row = loop->log().rows.size();
     planner::ExecutedInterval e;
     e.stopped = !loop->run_until(last ? std::numeric_limits<double>::infinity() : t_next) && !loop->log().completed();
     if (last || e.stopped) return e;
-    // The car's state, estimated exactly (no sensor model yet): its CoG on the lane centre.
-    const vehicle::State& st = loop->state();
-    const Eigen::Vector2d cog(st.position.x(), st.position.y());
-    const scenarios::PathErrors where = lane.errors_near(cog, st.heading, hint, 10, 60);
+    // The car's state as estimated: the log row `latency` before now, with biases and seeded noise.
+    const std::vector<tracking::LogRow>& rows = loop->log().rows;
+    const double seen = t_next - est.latency;
+    std::size_t k_seen = rows.size() - 1;
+    while (k_seen > 0 && rows[k_seen].t > seen + 1e-9) --k_seen;
+    // Without latency the car as it is now (the log's last row is one log interval old).
+    const vehicle::State& now = loop->state();
+    const bool current = est.latency <= 0.0;
+    const double x = current ? now.position.x() : rows[k_seen].x, y = current ? now.position.y() : rows[k_seen].y;
+    const double heading = current ? now.heading : rows[k_seen].heading, speed = current ? now.speed : rows[k_seen].v;
+    const Eigen::Vector2d cog(x + est.position_bias_x + est.position_noise * normal(rng), y + est.position_bias_y + est.position_noise * normal(rng));
+    const scenarios::PathErrors where = lane.errors_near(cog, heading, hint, 10, 60);
     hint = where.segment;
-    e.reached.s = where.along, e.reached.offset = where.lateral, e.reached.speed = st.speed;
+    e.reached.s = where.along, e.reached.offset = where.lateral;
+    e.reached.speed = speed + est.speed_bias + est.speed_noise * normal(rng);
     e.reached.previous_point = position_at_step;
     position_at_step = cog;
-    // Mean measured accelerations over (t, t_next]: the log's 100 Hz rows.
-    const std::vector<tracking::LogRow>& rows = loop->log().rows;
+    // Mean measured accelerations over the step (seen `latency` late): the log's 100 Hz rows.
     int n = 0;
-    for (std::size_t k = first_row; k < rows.size(); ++k)
-      if (rows[k].t > t + 1e-9) e.ax += rows[k].ax, e.ay += rows[k].ay, ++n;
+    for (std::size_t k = k_seen + 1; k-- > 0 && rows[k].t > t - est.latency + 1e-9; ++n) {
+      e.ax += rows[k].ax + est.accel_bias + est.accel_noise * normal(rng);
+      e.ay += rows[k].ay + est.accel_bias + est.accel_noise * normal(rng);
+    }
     if (n) e.ax /= n, e.ay /= n;
     if (progress) progress("t = " + fixed(t_next, 1) + " s, s = " + fixed(e.reached.s, 1) + " m of " + fixed(route.length(), 0));
     return e;

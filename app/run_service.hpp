@@ -9,8 +9,10 @@
 #include "calmride/render/video.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "calmride/tracking/closed_loop.hpp"
+#include "calmride/tracking/disturbances.hpp"
 #include "calmride/tracking/feasibility.hpp"
 
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <stdexcept>
@@ -86,6 +88,8 @@ struct DriveSpec {
   PlanSpec plan;             // scenario, objective, weight, Tp/Ts (request), solver, options
   TrackSpec track;           // the car, its model and controller
   double deadline_ms = 0.0;  // a slower solve is not used; 0: Ts
+  tracking::EstimationErrors estimation;  // errors of the state the planner starts from (none by default)
+  std::uint64_t seed = 1;                 // of the estimation noise
 };
 struct DriveResult {
   planner::Plan executed;  // the waypoints driven from each plan (plan.csv)

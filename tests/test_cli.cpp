@@ -761,4 +761,11 @@ TEST(Cli, DriveReplansFromTheCarAndWritesARunDirectory) {
   EXPECT_EQ(run("drive --scenario urban-corner --out " + (dir / "x").string()).code, 2);  // no weight
   EXPECT_EQ(run("drive --scenario urban-corner --weight 1 --planner mine --out " + (dir / "x").string()).code, 2);
   EXPECT_EQ(run("drive --scenario urban-corner --weight 1 --ts 0.3 --tp 1 --out " + (dir / "x").string()).code, 2);  // Np not whole
+  write(dir / "noise.json", R"({"estimation": {"position_noise": 0.02, "latency": 0.05}})");
+  EXPECT_EQ(run("-q drive --scenario urban-corner --weight 3 --disturbances " + (dir / "noise.json").string() + " --seed 4 --out " +
+                (dir / "noisy").string()).code, 0);
+  write(dir / "bad.json", R"({"estimation": {"latncy": 0.05}})");
+  const Result bad = run("drive --scenario urban-corner --weight 3 --disturbances " + (dir / "bad.json").string() + " --out " + (dir / "y").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("latncy"), std::string::npos) << bad.out;
 }

@@ -1,5 +1,6 @@
 // The receding-horizon planner in the loop (calmride drive) against the same
 // planner in the open loop (plan --mode rh), and its re-planning records.
+#include "calmride/core/input_error.hpp"
 #include "calmride/core/interpolate.hpp"
 #include "calmride/output/run_directory.hpp"
 #include "run_service.hpp"
@@ -105,4 +106,29 @@ TEST(DriveLoop, MissedDeadlinesKeepThePreviousPlanWhileItLasts) {
   EXPECT_EQ(misses, static_cast<int>(r.replans.size()));
   EXPECT_GT(fallbacks, static_cast<int>(r.replans.size()) / 2);  // most steps drive on an older plan
   EXPECT_EQ(r.executed.receding->fallbacks, fallbacks);
+}
+
+// With a noisy, late estimate the drive completes in its lane; the noise is
+// seeded: the same seed gives the same drive, another seed another.
+TEST(DriveLoop, NoisyEstimatesAreSeededAndTheCarStaysInItsLane) {
+  app::DriveSpec spec = drive_spec("s-bend", planner::Objective::ms, 2.0);
+  spec.estimation = tracking::disturbances_from_json(
+      {{"estimation", {{"position_noise", 0.02}, {"speed_noise", 0.02}, {"accel_noise", 0.1}, {"speed_bias", 0.05}, {"latency", 0.05}}}}, "test");
+  spec.seed = 7;
+  const app::DriveResult a = app::drive(spec), b = app::drive(spec);
+  spec.seed = 8;
+  const app::DriveResult c = app::drive(spec);
+  ASSERT_TRUE(a.tracked.log.completed());
+  EXPECT_EQ(a.tracked.report.lane_departure_time, 0.0);
+  EXPECT_LT(a.tracked.report.max_lateral_error, 0.3);
+  ASSERT_EQ(a.executed.rows.size(), b.executed.rows.size());
+  for (std::size_t k = 0; k < a.executed.rows.size(); ++k) ASSERT_EQ(a.executed.rows[k].offset, b.executed.rows[k].offset);
+  EXPECT_EQ(a.tracked.log.rows.back().x, b.tracked.log.rows.back().x);
+  EXPECT_NE(a.tracked.log.rows.back().x, c.tracked.log.rows.back().x);
+  // Noisy starts make the plans jump more between re-plans than exact ones.
+  const app::DriveResult exact = app::drive(drive_spec("s-bend", planner::Objective::ms, 2.0));
+  EXPECT_GT(app::replan_statistics(a.replans)["plan_jump"]["offset_mean_m"].get<double>(),
+            2.0 * app::replan_statistics(exact.replans)["plan_jump"]["offset_mean_m"].get<double>());
+  EXPECT_THROW(tracking::disturbances_from_json({{"estimation", {{"position_nois", 0.1}}}}, "d.json"), InputError);
+  EXPECT_THROW(tracking::disturbances_from_json({{"estimation", {{"latency", -1}}}}, "d.json"), InputError);
 }
