@@ -118,15 +118,30 @@ PlanOnRoute load_plan(const output::RunDirectory& dir) {
   return {std::move(plan), std::move(route)};
 }
 
-TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec) {
-  TrackResult r;
+namespace {
+
+// The closed loop's options for a route: its surface under the car when it has one.
+tracking::SimOptions simulation_on(const scenarios::Route& route) {
   tracking::SimOptions sim;
   if (!route.flat()) sim.surface = std::make_shared<const scenarios::RoadSurface>(route);
-  r.log = tracking::simulate(plan, spec.vehicle, spec.model, spec.controller, spec.gains, sim);
-  r.report = tracking::analyse(plan, route, spec.vehicle, r.log, spec.thresholds);
-  if (spec.sickness) r.report.sickness = tracking::compare_sickness(plan, r.log, *spec.sickness, spec.sickness_laps);
-  r.report.controller = tracking::to_string(spec.controller);
-  r.report.model = vehicle::to_string(spec.model);
+  return sim;
+}
+
+// The verdict on a tracked plan, with the sickness comparison the spec asks for.
+tracking::FeasibilityReport verdict(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec, const tracking::SimLog& log) {
+  tracking::FeasibilityReport report = tracking::analyse(plan, route, spec.vehicle, log, spec.thresholds);
+  if (spec.sickness) report.sickness = tracking::compare_sickness(plan, log, *spec.sickness, spec.sickness_laps);
+  report.controller = tracking::to_string(spec.controller);
+  report.model = vehicle::to_string(spec.model);
+  return report;
+}
+
+}  // namespace
+
+TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec) {
+  TrackResult r;
+  r.log = tracking::simulate(plan, spec.vehicle, spec.model, spec.controller, spec.gains, simulation_on(route));
+  r.report = verdict(plan, route, spec, r.log);
   return r;
 }
 
@@ -137,8 +152,7 @@ DriveResult drive(const DriveSpec& spec, const Progress& progress) {
   rh.warm_start = spec.plan.request.warm_start;
   const ChosenSolver solver(options.solver_choice);
   const TrackSpec& car = spec.track;
-  tracking::SimOptions sim;
-  if (!route.flat()) sim.surface = std::make_shared<const scenarios::RoadSurface>(route);
+  const tracking::SimOptions sim = simulation_on(route);
   const scenarios::Polyline lane = scenarios::centre_line(route);
 
   std::unique_ptr<tracking::ClosedLoop> loop;
@@ -187,10 +201,7 @@ DriveResult drive(const DriveSpec& spec, const Progress& progress) {
   r.executed = planner::plan_receding_in_loop(route, options, rh, solver.get(), execute, {spec.deadline_ms}, r.replans);
   r.executed.scenario_source = recorded_source(spec.plan.scenario);
   r.tracked.log = loop->finish();
-  r.tracked.report = tracking::analyse(r.executed, route, car.vehicle, r.tracked.log, car.thresholds);
-  if (car.sickness) r.tracked.report.sickness = tracking::compare_sickness(r.executed, r.tracked.log, *car.sickness, car.sickness_laps);
-  r.tracked.report.controller = tracking::to_string(car.controller);
-  r.tracked.report.model = vehicle::to_string(car.model);
+  r.tracked.report = verdict(r.executed, route, car, r.tracked.log);
   return r;
 }
 

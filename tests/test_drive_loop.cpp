@@ -23,6 +23,7 @@ app::DriveSpec drive_spec(const std::string& scenario, planner::Objective object
   spec.plan.objective = objective;
   spec.plan.weight = weight;
   spec.plan.request.mode = "rh";
+  spec.deadline_ms = 1e9;  // no wall-clock deadline: results must not depend on the machine's speed (sanitizers are 10x slower)
   return spec;
 }
 
@@ -63,7 +64,7 @@ TEST(DriveLoop, ReproducesTheOpenLoopRecedingHorizonPlanClosely) {
     // centimetres of different start move its offsets more than MS's, whose filtered cost does.
     EXPECT_LT(worst_offset, objective == planner::Objective::ms ? 0.07 : 0.15) << planner::to_string(objective);
     EXPECT_LT(worst_speed, 0.15) << planner::to_string(objective);
-    // One re-plan per executed interval, none late or failed at the default deadline (Ts) on this small problem.
+    // One re-plan per executed interval, none failed.
     EXPECT_EQ(r.replans.size() + 0, static_cast<std::size_t>(r.executed.receding->steps));
     EXPECT_GT(r.replans.size(), 30u);
     for (const planner::ReplanRecord& p : r.replans) {
@@ -84,7 +85,7 @@ TEST(DriveLoop, DeterministicAndWrittenAsARunDirectory) {
   EXPECT_EQ(summary["mode"], "drive");
   EXPECT_GT(summary["drive"]["replans"].get<int>(), 10);
   EXPECT_EQ(summary["drive"]["fallbacks"].get<int>(), 0);
-  EXPECT_NEAR(summary["drive"]["deadline_ms"].get<double>(), 200.0, 1e-9);
+  EXPECT_NEAR(summary["drive"]["deadline_ms"].get<double>(), 1e9, 1e-3);
   const std::string replans = slurp(a / "replans.csv");
   EXPECT_EQ(replans.rfind("t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed\n", 0), 0u);
   // The run directory reads back as any tracked run (render, plot and report take it).
