@@ -2,6 +2,7 @@
 #include "report.hpp"
 
 #include "calmride/core/input_error.hpp"
+#include "calmride/core/interpolate.hpp"
 #include "calmride/core/json_fields.hpp"
 #include "calmride/core/text.hpp"
 #include "calmride/output/files.hpp"
@@ -214,9 +215,7 @@ nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& repla
     fallbacks += r.fallback, misses += r.deadline_miss;
   }
   auto sorted = [](std::vector<double> v) { std::sort(v.begin(), v.end()); return v; };
-  auto rank = [](const std::vector<double>& v, double q) {  // nearest rank
-    return v.empty() ? 0.0 : v[std::min(v.size(), std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))))) - 1];
-  };
+  const auto rank = core::nearest_rank;
   auto mean = [](const std::vector<double>& v) { double m = 0.0; for (double x : v) m += x; return v.empty() ? 0.0 : m / static_cast<double>(v.size()); };
   const std::vector<double> l = sorted(latency), jo = sorted(jumps_offset), js = sorted(jumps_speed);
   return {{"replans", replans.size()},

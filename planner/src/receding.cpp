@@ -27,12 +27,6 @@ Waypoint interpolate(const std::vector<Waypoint>& path, double s) {
   return {s, core::lerp(a.offset, b.offset, k.fraction), core::lerp(a.speed, b.speed, k.fraction)};
 }
 
-double percentile(const std::vector<double>& sorted, double q) {  // nearest rank
-  if (sorted.empty()) return 0.0;
-  const std::size_t rank = static_cast<std::size_t>(std::ceil(q * static_cast<double>(sorted.size())));
-  return sorted[std::min(sorted.size(), std::max<std::size_t>(rank, 1)) - 1];
-}
-
 }  // namespace
 
 void validate(const RecedingOptions& rh, const std::string& source) {
@@ -271,21 +265,32 @@ class RecedingRun {
     pending_.erase(pending_.begin());
     const Eigen::Vector2d current = world(state_.s, state_.offset), ahead = world(next.s, next.offset);
     const auto seg = internal::segment_kinematics(state_.previous_point.data(), current.data(), ahead.data(), state_.speed, next.speed);
-    double x_lon[2] = {state_.states.longitudinal(0), state_.states.longitudinal(1)};
-    double x_lat[2] = {state_.states.lateral(0), state_.states.lateral(1)};
-    double n_lon[2], n_lat[2];
-    lon_.step(x_lon, seg.ax, seg.dt, n_lon);
-    lat_.step(x_lat, seg.ay, seg.dt, n_lat);
+    const FilterStates states = advanced(state_.states, seg.ax, seg.ay, seg.dt);
     state_.previous_point = current;
     state_.s = next.s;
     state_.offset = next.offset;
     state_.speed = next.speed;
-    state_.states.longitudinal = {n_lon[0], n_lon[1]};
-    state_.states.lateral = {n_lat[0], n_lat[1]};
-    executed_s_.push_back(next.s);
-    executed_offset_.push_back(next.offset);
-    executed_speed_.push_back(next.speed);
+    state_.states = states;
+    record_executed(next);
     ++report_.steps;
+  }
+
+  // Both band-pass filters' states after holding (ax, ay) for dt (exact ZOH step).
+  FilterStates advanced(const FilterStates& from, double ax, double ay, double dt) const {
+    const double x_lon[2] = {from.longitudinal(0), from.longitudinal(1)}, x_lat[2] = {from.lateral(0), from.lateral(1)};
+    double n_lon[2], n_lat[2];
+    lon_.step(x_lon, ax, dt, n_lon);
+    lat_.step(x_lat, ay, dt, n_lat);
+    FilterStates to;
+    to.longitudinal = {n_lon[0], n_lon[1]};
+    to.lateral = {n_lat[0], n_lat[1]};
+    return to;
+  }
+
+  void record_executed(const Waypoint& w) {
+    executed_s_.push_back(w.s);
+    executed_offset_.push_back(w.offset);
+    executed_speed_.push_back(w.speed);
   }
 
   // The car drives the pending plan's first interval (all of it when it reaches the
@@ -301,27 +306,19 @@ class RecedingRun {
     ++report_.steps;
     if (last || e.stopped) {
       if (last && !e.stopped)  // the rest of the last horizon is what the car drove to the end
-        for (const Waypoint& w : pending_) executed_s_.push_back(w.s), executed_offset_.push_back(w.offset), executed_speed_.push_back(w.speed);
+        for (const Waypoint& w : pending_) record_executed(w);
       return false;
     }
-    const double dt = t_next - t_;
-    double x_lon[2] = {state_.states.longitudinal(0), state_.states.longitudinal(1)};
-    double x_lat[2] = {state_.states.lateral(0), state_.states.lateral(1)};
-    double n_lon[2], n_lat[2];
-    lon_.step(x_lon, e.ax, dt, n_lon);
-    lat_.step(x_lat, e.ay, dt, n_lat);
+    const FilterStates states = advanced(state_.states, e.ax, e.ay, t_next - t_);
     state_ = e.reached;
     // The planner starts inside its bounds and ahead of its last start.
     state_.s = std::max(state_.s, executed_s_.back() + 0.01);
     state_.offset = std::clamp(state_.offset, -route_.y_max_at(state_.s), route_.y_max_at(state_.s));
     state_.speed = std::clamp(state_.speed, route_.v_min_at(state_.s), route_.v_max_at(state_.s));
-    state_.states.longitudinal = {n_lon[0], n_lon[1]};
-    state_.states.lateral = {n_lat[0], n_lat[1]};
+    state_.states = states;
     t_ = t_next;
     if (state_.s >= route_.length() - 0.01) return false;
-    executed_s_.push_back(state_.s);
-    executed_offset_.push_back(state_.offset);
-    executed_speed_.push_back(state_.speed);
+    record_executed({state_.s, state_.offset, state_.speed});
     return true;
   }
 
@@ -335,9 +332,9 @@ class RecedingRun {
     report_.warm_start = rh_.warm_start;
     std::vector<double> sorted = step_ms_;
     std::sort(sorted.begin(), sorted.end());
-    report_.step_ms_median = percentile(sorted, 0.5);
-    report_.step_ms_p90 = percentile(sorted, 0.9);
-    report_.step_ms_p99 = percentile(sorted, 0.99);
+    report_.step_ms_median = core::nearest_rank(sorted, 0.5);
+    report_.step_ms_p90 = core::nearest_rank(sorted, 0.9);
+    report_.step_ms_p99 = core::nearest_rank(sorted, 0.99);
     report_.step_ms_max = sorted.empty() ? 0.0 : sorted.back();
     double total_s = 0.0;
     for (double ms : step_ms_) total_s += ms / 1000.0;

@@ -156,8 +156,7 @@ struct ClosedLoop::Impl {
     ref = std::make_unique<internal::Reference>(plan);
     stop.follow(*ref, last);
     sample.path = &ref->path();
-    hint = 0;  // a new path: its own segment indices
-    const vehicle::State& s = car.state();
+    const vehicle::State& s = car.state();  // a new path: find the car on it
     hint = ref->path().errors(Eigen::Vector2d(s.position.x(), s.position.y()), s.heading).segment;
   }
 

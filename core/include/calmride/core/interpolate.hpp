@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <vector>
 
 namespace calmride::core {
 
@@ -46,5 +47,12 @@ inline double wrap_angle(double angle) {
 
 // From angle a towards b the short way round (rad).
 inline double lerp_angle(double a, double b, double u) { return a + u * std::remainder(b - a, kTwoPi); }
+
+// The q-quantile of sorted values by the nearest-rank method; 0 for none.
+inline double nearest_rank(const std::vector<double>& sorted, double q) {
+  if (sorted.empty()) return 0.0;
+  const auto rank = static_cast<std::size_t>(std::ceil(q * static_cast<double>(sorted.size())));
+  return sorted[std::min(sorted.size(), std::max<std::size_t>(rank, 1)) - 1];
+}
 
 }  // namespace calmride::core
