@@ -566,20 +566,31 @@ int run_cli(int argc, char** argv) {
   TrackArgs drive_track;
   std::string drive_planner = "rh";
   double deadline_ms = 0.0;
-  auto* drive_cmd = app.add_subcommand("drive", "the receding-horizon planner in the loop: re-plans every Ts from the simulated car's state "
+  auto* drive_cmd = app.add_subcommand("drive", "a planner in the loop (calmride's receding-horizon planner or --planner-cmd): re-plans every Ts from the simulated car's state "
                                                 "(writes plan.csv, achieved.csv, wheels.csv, feasibility.json, replans.csv, summary.json)");
   add_scenario_options(*drive_cmd, drive_plan.scenario);
-  drive_cmd->add_option("--planner", drive_planner, "the planner in the loop: rh (calmride's receding-horizon planner)")
-      ->check(CLI::IsMember({"rh"}))
-      ->capture_default_str();
+  app::DriveSpec drive_spec;
+  auto* planner_opt = drive_cmd->add_option("--planner", drive_planner, "the planner in the loop: rh (calmride's receding-horizon planner)")
+                          ->check(CLI::IsMember({"rh"}))
+                          ->capture_default_str();
+  drive_cmd->add_option("--planner-cmd", drive_spec.planner_cmd, "an external planner: a command (run by /bin/sh) speaking docs/PROTOCOL.md")
+      ->excludes(planner_opt);
+  drive_cmd->add_option("--replan-period", drive_spec.replan_period, "external planner: s between re-plans")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  drive_cmd->add_option("--preview-s", drive_spec.preview_s, "external planner: stations sent ahead cover this many s at v_max")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  drive_cmd->add_option("--max-misses", drive_spec.max_misses, "external planner: unusable answers in a row that stop the drive (exit 1)")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  drive_cmd->add_option("--start-timeout", drive_spec.start_timeout_s, "external planner: s to answer start and the first plan")
+      ->check(CLI::PositiveNumber)->capture_default_str();
   drive_cmd->add_option("--objective", drive_plan.objective, "ms or ma")->check(CLI::IsMember({"ms", "ma"}))->capture_default_str();
   drive_cmd->add_option("--tp", drive_plan.preview_time, "preview time Tp, s")->capture_default_str();
   drive_cmd->add_option("--ts", drive_plan.sampling_time, "nominal sampling (re-planning) time Ts, s")->capture_default_str();
-  drive_cmd->add_option("--weight", drive_plan.weight, "weight W on travel time")->check(CLI::PositiveNumber)->required();
+  drive_cmd->add_option("--weight", drive_plan.weight, "weight W on travel time (rh: required)")->check(CLI::PositiveNumber);
   drive_cmd->add_flag("--no-warm-start", drive_plan.cold_start, "start every step from the heuristic guess");
   drive_cmd->add_option("--solver", drive_plan.solver, "ipopt or calmride")->check(CLI::IsMember({"ipopt", "calmride"}));
   drive_cmd->add_option("--options", drive_plan.options_file, "planner options JSON (docs/PLANNER.md)")->check(CLI::ExistingFile);
-  drive_cmd->add_option("--deadline-ms", deadline_ms, "a solve slower than this is not used (the previous plan goes on); default Ts")
+  drive_cmd->add_option("--deadline-ms", deadline_ms, "a solve (answer) slower than this is not used (the previous plan goes on); default Ts (--replan-period)")
       ->check(CLI::NonNegativeNumber);
   std::string disturbances_file;
   std::uint64_t drive_seed = 1;
@@ -589,7 +600,8 @@ int run_cli(int argc, char** argv) {
   add_track_options(*drive_cmd, drive_track, false);
   drive_cmd->add_option("--out", drive_plan.out, "run directory")->required();
   drive_cmd->callback([&] {
-    app::DriveSpec spec;
+    app::DriveSpec spec = drive_spec;
+    if (spec.planner_cmd.empty() && !drive_plan.weight) throw InputError(kCommandLine, "weight", "", "is required with --planner rh");
     drive_plan.mode = "rh";
     spec.plan = drive_plan.spec();
     spec.track = drive_track.spec();

@@ -1,14 +1,12 @@
 #include "run_service.hpp"
 #include "report.hpp"
+#include "service_parts.hpp"
 
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/interpolate.hpp"
 #include "calmride/core/json_fields.hpp"
 #include "calmride/core/text.hpp"
 #include "calmride/output/files.hpp"
-#include "calmride/planner/fallback_solver.hpp"
-#include "calmride/planner/interior_point.hpp"
-#include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/options.hpp"
 #include "calmride/render/figures.hpp"
@@ -20,7 +18,6 @@
 #include <filesystem>
 #include <limits>
 #include <memory>
-#include <random>
 
 namespace calmride::app {
 namespace fs = std::filesystem;
@@ -48,34 +45,12 @@ planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::R
   return options;
 }
 
-namespace {
-
-// The spec's scenario as a route, bounded for the spec's vehicle when it has one.
 scenarios::Route route_for(const PlanSpec& spec) {
   scenarios::Scenario scenario = scenarios::load_scenario(spec.scenario);
   if (spec.vehicle) scenario.vehicle_width = spec.vehicle->body_width;
   return scenarios::Route(std::move(scenario));
 }
 
-}  // namespace
-
-// The solver the options choose: Ipopt, or calmride's own with Ipopt behind it.
-// One per plan: the structure cache of calmride's serves every step of a run.
-class ChosenSolver {
- public:
-  explicit ChosenSolver(planner::SolverChoice choice) : choice_(choice) {}
-  const planner::NlpSolver& get() const {
-    return choice_ == planner::SolverChoice::calmride ? static_cast<const planner::NlpSolver&>(own_then_ipopt_) : ipopt_;
-  }
-
- private:
-  planner::SolverChoice choice_;
-  planner::IpoptSolver ipopt_;
-  planner::InteriorPointSolver own_;
-  planner::FallbackSolver own_then_ipopt_{own_, ipopt_};
-};
-
-// The scenario reference a plan records: absolute paths, so its route reloads from anywhere.
 std::string recorded_source(const std::string& scenario) {
   scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(scenario);
   if (!scenarios::is_builtin(ref.name_or_path)) ref.name_or_path = fs::absolute(ref.name_or_path).string();
@@ -119,16 +94,12 @@ PlanOnRoute load_plan(const output::RunDirectory& dir) {
   return {std::move(plan), std::move(route)};
 }
 
-namespace {
-
-// The closed loop's options for a route: its surface under the car when it has one.
 tracking::SimOptions simulation_on(const scenarios::Route& route) {
   tracking::SimOptions sim;
   if (!route.flat()) sim.surface = std::make_shared<const scenarios::RoadSurface>(route);
   return sim;
 }
 
-// The verdict on a tracked plan, with the sickness comparison the spec asks for.
 tracking::FeasibilityReport verdict(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec, const tracking::SimLog& log) {
   tracking::FeasibilityReport report = tracking::analyse(plan, route, spec.vehicle, log, spec.thresholds);
   if (spec.sickness) report.sickness = tracking::compare_sickness(plan, log, *spec.sickness, spec.sickness_laps);
@@ -137,118 +108,11 @@ tracking::FeasibilityReport verdict(const planner::Plan& plan, const scenarios::
   return report;
 }
 
-}  // namespace
-
 TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec) {
   TrackResult r;
   r.log = tracking::simulate(plan, spec.vehicle, spec.model, spec.controller, spec.gains, simulation_on(route));
   r.report = verdict(plan, route, spec, r.log);
   return r;
-}
-
-DriveResult drive(const DriveSpec& spec, const Progress& progress) {
-  const scenarios::Route route = route_for(spec.plan);
-  const planner::PlannerOptions options = planner_options(spec.plan, route);
-  planner::RecedingOptions rh = planner::receding_options_from(spec.plan.request.preview_time, spec.plan.request.sampling_time, spec.plan.source);
-  rh.warm_start = spec.plan.request.warm_start;
-  const ChosenSolver solver(options.solver_choice);
-  const TrackSpec& car = spec.track;
-  const tracking::SimOptions sim = simulation_on(route);
-  const scenarios::Polyline lane = scenarios::centre_line(route);
-
-  std::unique_ptr<tracking::ClosedLoop> loop;
-  std::size_t hint = 0;
-  const tracking::EstimationErrors& est = spec.estimation;
-  std::mt19937_64 rng(spec.seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  Eigen::Vector2d position_at_step = planner::initial_previous_point(route);
-  const planner::IntervalExecutor execute = [&](const planner::Plan& horizon, double t, double t_next, bool last) {
-    if (!loop) {
-      loop = std::make_unique<tracking::ClosedLoop>(horizon, car.vehicle, car.model, car.controller, car.gains, sim);
-      position_at_step = {horizon.rows.front().x, horizon.rows.front().y};
-    }
-    loop->follow(horizon, last);
-    planner::ExecutedInterval e;
-    e.stopped = !loop->run_until(last ? std::numeric_limits<double>::infinity() : t_next) && !loop->log().completed();
-    if (last || e.stopped) return e;
-    // The car's state as estimated: the log row `latency` before now, with biases and seeded noise.
-    const std::vector<tracking::LogRow>& rows = loop->log().rows;
-    const double seen = t_next - est.latency;
-    std::size_t k_seen = rows.size() - 1;
-    while (k_seen > 0 && rows[k_seen].t > seen + 1e-9) --k_seen;
-    // Without latency the car as it is now (the log's last row is one log interval old).
-    const vehicle::State& now = loop->state();
-    const bool current = est.latency <= 0.0;
-    const double x = current ? now.position.x() : rows[k_seen].x, y = current ? now.position.y() : rows[k_seen].y;
-    const double heading = current ? now.heading : rows[k_seen].heading, speed = current ? now.speed : rows[k_seen].v;
-    const Eigen::Vector2d cog(x + est.position_bias_x + est.position_noise * normal(rng), y + est.position_bias_y + est.position_noise * normal(rng));
-    const scenarios::PathErrors where = lane.errors_near(cog, heading, hint, 10, 60);
-    hint = where.segment;
-    e.reached.s = where.along, e.reached.offset = where.lateral;
-    e.reached.speed = speed + est.speed_bias + est.speed_noise * normal(rng);
-    e.reached.previous_point = position_at_step;
-    position_at_step = cog;
-    // Mean measured accelerations over the step (seen `latency` late): the log's 100 Hz rows.
-    int n = 0;
-    for (std::size_t k = k_seen + 1; k-- > 0 && rows[k].t > t - est.latency + 1e-9; ++n) {
-      e.ax += rows[k].ax + est.accel_bias + est.accel_noise * normal(rng);
-      e.ay += rows[k].ay + est.accel_bias + est.accel_noise * normal(rng);
-    }
-    if (n) e.ax /= n, e.ay /= n;
-    if (progress) progress("t = " + fixed(t_next, 1) + " s, s = " + fixed(e.reached.s, 1) + " m of " + fixed(route.length(), 0));
-    return e;
-  };
-  DriveResult r;
-  r.executed = planner::plan_receding_in_loop(route, options, rh, solver.get(), execute, {spec.deadline_ms}, r.replans);
-  r.executed.scenario_source = recorded_source(spec.plan.scenario);
-  r.tracked.log = loop->finish();
-  r.tracked.report = verdict(r.executed, route, car, r.tracked.log);
-  return r;
-}
-
-nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& replans) {
-  std::vector<double> latency, jumps_offset, jumps_speed;
-  int fallbacks = 0, misses = 0;
-  for (const planner::ReplanRecord& r : replans) {
-    latency.push_back(r.latency_ms);
-    jumps_offset.push_back(std::abs(r.jump_offset)), jumps_speed.push_back(std::abs(r.jump_speed));
-    fallbacks += r.fallback, misses += r.deadline_miss;
-  }
-  auto sorted = [](std::vector<double> v) { std::sort(v.begin(), v.end()); return v; };
-  const auto rank = core::nearest_rank;
-  auto mean = [](const std::vector<double>& v) { double m = 0.0; for (double x : v) m += x; return v.empty() ? 0.0 : m / static_cast<double>(v.size()); };
-  const std::vector<double> l = sorted(latency), jo = sorted(jumps_offset), js = sorted(jumps_speed);
-  return {{"replans", replans.size()},
-          {"latency_ms", {{"median", rank(l, 0.5)}, {"p90", rank(l, 0.9)}, {"p99", rank(l, 0.99)}, {"max", l.empty() ? 0.0 : l.back()}}},
-          {"deadline_misses", misses},
-          {"fallbacks", fallbacks},
-          {"plan_jump", {{"offset_mean_m", mean(jo)}, {"offset_max_m", jo.empty() ? 0.0 : jo.back()},
-                         {"speed_mean_mps", mean(js)}, {"speed_max_mps", js.empty() ? 0.0 : js.back()}}}};
-}
-
-void write_drive(const output::RunDirectory& dir, const DriveResult& r, const DriveSpec& spec) {
-  dir.write_plan(r.executed);
-  dir.write_tracking(r.tracked.log, r.tracked.report, spec.track.vehicle);
-  std::string csv = "t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed\n";
-  for (const planner::ReplanRecord& p : r.replans)
-    csv += core::fixed(p.t, 3) + "," + core::fixed(p.latency_ms, 3) + "," + p.status + "," + (p.fallback ? "1" : "0") + "," +
-           (p.deadline_miss ? "1" : "0") + "," + core::fixed(p.s, 3) + "," + core::fixed(p.offset, 4) + "," + core::fixed(p.speed, 4) + "," +
-           core::fixed(p.jump_offset, 4) + "," + core::fixed(p.jump_speed, 4) + "\n";
-  output::write_file_atomic(dir.path() / "replans.csv", csv);
-  nlohmann::json summary = read_json_file(dir.summary_json().string());
-  summary["drive"] = replan_statistics(r.replans);
-  summary["drive"]["deadline_ms"] = spec.deadline_ms > 0.0 ? spec.deadline_ms : spec.plan.request.sampling_time * 1000.0;
-  summary["drive"]["comfort"] = {{"d_ms", {{"planned", r.tracked.report.d_ms.planned}, {"achieved", r.tracked.report.d_ms.achieved}}},
-                                 {"d_ma", {{"planned", r.tracked.report.d_ma.planned}, {"achieved", r.tracked.report.d_ma.achieved}}}};
-  output::write_json_atomic(dir.summary_json(), summary);
-}
-
-std::string brief_report(const DriveResult& r) {
-  const nlohmann::json st = replan_statistics(r.replans);
-  return "drive         " + std::to_string(r.replans.size()) + " re-plans, latency median " + fixed(st["latency_ms"]["median"].get<double>(), 2) +
-         " ms, p99 " + fixed(st["latency_ms"]["p99"].get<double>(), 2) + " ms; " + std::to_string(st["deadline_misses"].get<int>()) +
-         " deadline misses, " + std::to_string(st["fallbacks"].get<int>()) + " fallbacks; plan jump mean " +
-         fixed(st["plan_jump"]["offset_mean_m"].get<double>(), 3) + " m, max " + fixed(st["plan_jump"]["offset_max_m"].get<double>(), 3) + " m\n";
 }
 
 RunOutcome run(const RunSteps& steps, const output::RunDirectory& dir, const Progress& progress,

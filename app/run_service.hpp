@@ -22,7 +22,8 @@ namespace calmride::app {
 
 using Progress = std::function<void(const std::string&)>;
 
-// A plan that cannot be used (the solver did not converge): exit code 1.
+// A plan that cannot be used (the solver did not converge, an external planner
+// failed the drive): exit code 1.
 struct PlanningFailure : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
@@ -84,13 +85,21 @@ TrackResult track(const planner::Plan& plan, const scenarios::Route& route, cons
 // re-plans from the car's state (its position projected on the lane centre,
 // its speed, the band-pass states advanced with its measured accelerations)
 // and the controller follows the newest plan (docs/TRACKING.md).
+// With planner_cmd, the planner is that command, spoken to over the JSON-lines
+// protocol of docs/PROTOCOL.md, every replan_period.
 struct DriveSpec {
   PlanSpec plan;             // scenario, objective, weight, Tp/Ts (request), solver, options
   TrackSpec track;           // the car, its model and controller
-  double deadline_ms = 0.0;  // a slower solve is not used; 0: Ts
+  double deadline_ms = 0.0;  // a slower solve (answer) is not used; 0: Ts (the replan period)
   tracking::EstimationErrors estimation;  // errors of the state the planner starts from (none by default)
   std::uint64_t seed = 1;                 // of the estimation noise
+  std::string planner_cmd;   // an external planner's command line (/bin/sh -c); empty: calmride's RH planner
+  double replan_period = 0.2;   // s, external planner
+  double preview_s = 8.0;       // s at v_max of stations sent ahead, external planner
+  int max_misses = 10;          // consecutive unusable answers that stop the drive (PlanningFailure)
+  double start_timeout_s = 10.0;  // for the planner's answer to start, and to the first plan
 };
+
 struct DriveResult {
   planner::Plan executed;  // the waypoints driven from each plan (plan.csv)
   TrackResult tracked;     // the whole drive's log and verdict

@@ -38,7 +38,7 @@ calmride_test(test_render test_render.cpp)
 target_include_directories(test_render PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
 
 set(CALMRIDE_TEST_LIBS calmride_app)
-calmride_test(test_sweep test_sweep.cpp test_drive_loop.cpp)
+calmride_test(test_sweep test_sweep.cpp test_drive_loop.cpp test_external_planner.cpp)
 
 set(CALMRIDE_TEST_LIBS nlohmann_json::nlohmann_json)
 calmride_test(test_fuzz test_fuzz.cpp)

@@ -87,7 +87,7 @@ TEST(DriveLoop, DeterministicAndWrittenAsARunDirectory) {
   EXPECT_EQ(summary["drive"]["fallbacks"].get<int>(), 0);
   EXPECT_NEAR(summary["drive"]["deadline_ms"].get<double>(), 1e9, 1e-3);
   const std::string replans = slurp(a / "replans.csv");
-  EXPECT_EQ(replans.rfind("t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed\n", 0), 0u);
+  EXPECT_EQ(replans.rfind("t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed,reason\n", 0), 0u);
   // The run directory reads back as any tracked run (render, plot and report take it).
   const output::RunDirectory dir(a);
   EXPECT_TRUE(dir.tracked());

@@ -228,6 +228,8 @@ class RecedingRun {
       ReplanRecord r;
       r.t = t_, r.latency_ms = result.solve_time_s * 1000.0, r.status = result.details.status;
       r.fallback = !result.usable(), r.deadline_miss = late, r.s = state_.s;
+      if (late) r.reason = "late: " + core::fixed(r.latency_ms, 1) + " ms > deadline " + core::fixed(loop_.deadline_ms, 1) + " ms";
+      else if (r.fallback) r.reason = "solver: " + result.details.status;
       r.offset = pending_.front().offset, r.speed = pending_.front().speed;
       if (!previous_plan.empty() && !r.fallback) {
         std::vector<Waypoint> before{{state_.s, state_.offset, state_.speed}};

@@ -82,6 +82,7 @@ struct ReplanRecord {
   double latency_ms = 0.0;  // the solve's wall time
   std::string status;
   bool fallback = false, deadline_miss = false;  // the previous plan went on; the solve took longer than the deadline
+  std::string reason;       // why the previous plan went on (empty when the new one is followed)
   double s = 0.0;           // m, the start station (the car's, projected)
   double offset = 0.0, speed = 0.0;  // the plan's first station after the start: m, m/s
   // Change at that station between the new plan and the previous one (0 for the first): m, m/s.

@@ -1,0 +1,338 @@
+// calmride drive: a planner in the loop with the simulated car, ours (the
+// receding-horizon planner) or another process's (docs/PROTOCOL.md).
+#include "planner_process.hpp"
+#include "planner_protocol.hpp"
+#include "run_service.hpp"
+#include "service_parts.hpp"
+
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/interpolate.hpp"
+#include "calmride/core/json_fields.hpp"
+#include "calmride/core/text.hpp"
+#include "calmride/output/files.hpp"
+#include "calmride/planner/integral.hpp"
+#include "calmride/scenarios/polyline.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <random>
+
+namespace calmride::app {
+using core::fixed;
+
+namespace {
+
+// The car's state as the planner is told it: the log row `latency` before the
+// re-plan (the car as it is now without latency), with biases and seeded noise;
+// accelerations are the means since the previous estimate.
+class Estimator {
+ public:
+  Estimator(const scenarios::Route& route, const tracking::EstimationErrors& errors, std::uint64_t seed)
+      : lane_(scenarios::centre_line(route)), e_(errors), rng_(seed) {}
+
+  const scenarios::Polyline& lane() const { return lane_; }
+
+  protocol::CarState at(const tracking::ClosedLoop& loop, double t) {
+    const std::vector<tracking::LogRow>& rows = loop.log().rows;
+    const double seen = t - e_.latency;
+    std::size_t k_seen = rows.size() - 1;
+    while (k_seen > 0 && rows[k_seen].t > seen + 1e-9) --k_seen;
+    const vehicle::State& now = loop.state();  // the log's last row is one log interval old
+    const bool current = e_.latency <= 0.0;
+    const tracking::LogRow& r = rows[k_seen];
+    protocol::CarState c;
+    c.t = t;
+    c.x = (current ? now.position.x() : r.x) + e_.position_bias_x + e_.position_noise * normal_(rng_);
+    c.y = (current ? now.position.y() : r.y) + e_.position_bias_y + e_.position_noise * normal_(rng_);
+    c.heading = (current ? now.heading : r.heading) + e_.heading_bias + e_.heading_noise * normal_(rng_);
+    c.v = (current ? now.speed : r.v) + e_.speed_bias + e_.speed_noise * normal_(rng_);
+    c.yaw_rate = current ? now.yaw_rate : r.yaw_rate;
+    const scenarios::PathErrors where = lane_.errors_near({c.x, c.y}, c.heading, hint_, 10, 60);
+    hint_ = where.segment;
+    c.s = where.along, c.offset = where.lateral;
+    // Mean measured accelerations since the previous estimate (seen `latency` late): the log's 100 Hz rows.
+    int n = 0;
+    for (std::size_t k = k_seen + 1; k-- > 0 && rows[k].t > since_ - e_.latency + 1e-9; ++n) {
+      c.ax += rows[k].ax + e_.accel_bias + e_.accel_noise * normal_(rng_);
+      c.ay += rows[k].ay + e_.accel_bias + e_.accel_noise * normal_(rng_);
+    }
+    if (n) c.ax /= n, c.ay /= n;
+    since_ = t;
+    return c;
+  }
+
+ private:
+  const scenarios::Polyline lane_;
+  const tracking::EstimationErrors e_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+  std::size_t hint_ = 0;
+  double since_ = 0.0;  // s, the previous estimate's time
+};
+
+// The offset and speed of `plan` at station s (its first or last row outside it).
+std::pair<double, double> offset_and_speed_at(const planner::Plan& plan, double s) {
+  std::vector<double> stations;
+  for (const planner::PlanRow& r : plan.rows) stations.push_back(r.s);
+  const core::Bracket b = core::bracket(stations, s);
+  const planner::PlanRow &lo = plan.rows[b.lower], &hi = plan.rows[b.upper];
+  return {core::lerp(lo.offset, hi.offset, b.fraction), core::lerp(lo.v, hi.v, b.fraction)};
+}
+
+// calmride's receding-horizon planner, each first interval driven by the car.
+DriveResult drive_receding(const DriveSpec& spec, const scenarios::Route& route, const Progress& progress) {
+  const planner::PlannerOptions options = planner_options(spec.plan, route);
+  planner::RecedingOptions rh = planner::receding_options_from(spec.plan.request.preview_time, spec.plan.request.sampling_time, spec.plan.source);
+  rh.warm_start = spec.plan.request.warm_start;
+  const ChosenSolver solver(options.solver_choice);
+  const TrackSpec& car = spec.track;
+  const tracking::SimOptions sim = simulation_on(route);
+  Estimator estimator(route, spec.estimation, spec.seed);
+
+  std::unique_ptr<tracking::ClosedLoop> loop;
+  Eigen::Vector2d position_at_step = Eigen::Vector2d::Zero();
+  const planner::IntervalExecutor execute = [&](const planner::Plan& horizon, double, double t_next, bool last) {
+    if (!loop) {
+      loop = std::make_unique<tracking::ClosedLoop>(horizon, car.vehicle, car.model, car.controller, car.gains, sim);
+      position_at_step = {horizon.rows.front().x, horizon.rows.front().y};
+    }
+    loop->follow(horizon, last);
+    planner::ExecutedInterval e;
+    e.stopped = !loop->run_until(last ? std::numeric_limits<double>::infinity() : t_next) && !loop->log().completed();
+    if (last || e.stopped) return e;
+    const protocol::CarState c = estimator.at(*loop, t_next);
+    e.reached.s = c.s, e.reached.offset = c.offset, e.reached.speed = c.v;
+    e.reached.previous_point = position_at_step;
+    position_at_step = {c.x, c.y};
+    e.ax = c.ax, e.ay = c.ay;
+    if (progress) progress("t = " + fixed(t_next, 1) + " s, s = " + fixed(c.s, 1) + " m of " + fixed(route.length(), 0));
+    return e;
+  };
+  DriveResult r;
+  r.executed = planner::plan_receding_in_loop(route, options, rh, solver.get(), execute, {spec.deadline_ms}, r.replans);
+  r.tracked.log = loop->finish();
+  return r;
+}
+
+// What was driven of each plan, as one plan on the route's stations: at each
+// station the offset and speed of the plan that was followed when it passed
+// there (each plan from its start until the next took over, the last to its
+// end), timed again by calmride's kinematics. The route's stations, not the
+// plans' rows: the pieces' own points can lie centimetres apart where one plan
+// hands over to the next (each starts where the car is), and their kinks would
+// be judged as planned motion.
+planner::Plan executed_plan(const std::vector<planner::Plan>& plans, const std::vector<double>& taken_over, const scenarios::Route& route,
+                            const PlanSpec& spec) {
+  std::vector<double> s, offsets, speeds;
+  const std::vector<scenarios::Station>& stations = route.stations();
+  std::size_t j = 0;
+  for (std::size_t k = 0; k < plans.size(); ++k) {
+    const planner::Plan& p = plans[k];
+    std::vector<double> times, along;
+    for (const planner::PlanRow& row : p.rows) times.push_back(row.t), along.push_back(row.s);
+    const bool final = k + 1 == plans.size();
+    const double s_end = final ? p.rows.back().s : [&] {
+      const core::Bracket b = core::bracket(times, taken_over[k + 1]);
+      return core::lerp(along[b.lower], along[b.upper], b.fraction);
+    }();
+    if (s.empty()) {  // the route start
+      s.push_back(p.rows.front().s), offsets.push_back(p.rows.front().offset), speeds.push_back(p.rows.front().v);
+    }
+    for (; j < stations.size() && stations[j].s <= s_end + 0.01; ++j) {  // 1 cm: projected ends fall short by rounding
+      if (stations[j].s < s.back() + 0.5) continue;
+      const auto [offset, v] = offset_and_speed_at(p, stations[j].s);
+      s.push_back(stations[j].s), offsets.push_back(offset), speeds.push_back(v);
+    }
+  }
+  const planner::PlanRow& first = plans.front().rows.front();
+  const double spacing = s.size() > 1 ? s[1] - s[0] : 1.0;
+  const Eigen::Vector2d behind = Eigen::Vector2d(first.x, first.y) - spacing * Eigen::Vector2d(std::cos(first.heading), std::sin(first.heading));
+  planner::Plan plan = planner::assemble_plan(route, spec.objective, spec.weight.value_or(0.0), planner::ComfortSettings{}, s, offsets, speeds, behind);
+  plan.mode = "drive";
+  plan.solver.success = true;
+  plan.solver.name = "external";
+  plan.solver.status = "Drive_Completed";
+  plan.solver.solves = static_cast<int>(plans.size());
+  return plan;
+}
+
+std::string one_line(std::string text) {  // for replans.csv and messages
+  for (char& c : text)
+    if (c == '\n' || c == '\r' || c == ',') c = c == ',' ? ';' : ' ';
+  return text.size() > 200 ? text.substr(0, 200) + "..." : text;
+}
+
+// Another process's planner, asked every replan period over the protocol.
+DriveResult drive_external(const DriveSpec& spec, const scenarios::Route& route, const Progress& progress) {
+  const std::string& source = spec.plan.source;
+  if (!(spec.replan_period > 0.0)) throw InputError(source, "replan_period", number_text(spec.replan_period), "must be positive");
+  if (!(spec.preview_s > 0.0)) throw InputError(source, "preview_s", number_text(spec.preview_s), "must be positive");
+  if (spec.max_misses < 1) throw InputError(source, "max_misses", std::to_string(spec.max_misses), "must be at least 1");
+  if (!(spec.start_timeout_s > 0.0)) throw InputError(source, "start_timeout_s", number_text(spec.start_timeout_s), "must be positive");
+  using Clock = PlannerProcess::Clock;
+  const auto seconds = [](double s) { return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); };
+  const double deadline_s = spec.deadline_ms > 0.0 ? spec.deadline_ms / 1000.0 : spec.replan_period;
+  const TrackSpec& car = spec.track;
+  Estimator estimator(route, spec.estimation, spec.seed);
+  const std::string who = "planner `" + spec.planner_cmd + "`";
+
+  PlannerProcess process(spec.planner_cmd);
+  const auto failed = [&](const std::string& why) {
+    process.close(std::chrono::milliseconds(200));
+    return PlanningFailure(who + " " + why + " (" + process.exit_status() + ")");
+  };
+  const Clock::time_point start_deadline = Clock::now() + seconds(spec.start_timeout_s);
+  if (!process.write_line(protocol::start_message(route.scenario().name, car.vehicle, spec.replan_period, spec.preview_s).dump(), start_deadline))
+    throw failed("did not read the start message");
+  std::string line;
+  switch (process.read_line(line, start_deadline)) {
+    case PlannerProcess::Read::line:
+      if (const auto error = protocol::ready_error(line)) throw failed("answered start wrongly: " + one_line(*error));
+      break;
+    case PlannerProcess::Read::timeout: throw failed("did not answer start within " + number_text(spec.start_timeout_s) + " s");
+    case PlannerProcess::Read::closed: throw failed("ended before answering start");
+    case PlannerProcess::Read::too_long: throw failed("answered start with a line over 16 MiB");
+  }
+
+  long seq = 0;
+  // One request; the record says what came back. The answer's plan when usable.
+  const auto ask = [&](const protocol::CarState& state, double deadline, planner::ReplanRecord& record) -> std::optional<planner::Plan> {
+    record.t = state.t, record.s = state.s;
+    const int discarded = process.discard_pending();
+    ++seq;
+    const Clock::time_point sent = Clock::now(), until = sent + seconds(deadline);
+    const auto result = [&](const std::string& status, const std::string& reason) {
+      record.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - sent).count();
+      record.status = status, record.reason = one_line(reason + (discarded ? " (" + std::to_string(discarded) + " unasked lines discarded)" : ""));
+      record.fallback = true;
+      return std::optional<planner::Plan>();
+    };
+    if (!process.write_line(protocol::plan_request(seq, state, route, spec.preview_s, deadline).dump(), until))
+      return result("crashed", "the planner does not read its input (" + process.exit_status() + ")");
+    for (;;) {
+      switch (process.read_line(line, until)) {
+        case PlannerProcess::Read::timeout:
+          record.deadline_miss = true;
+          return result("late", "no answer within the deadline " + fixed(deadline * 1000.0, 1) + " ms");
+        case PlannerProcess::Read::closed: return result("crashed", "the planner ended (" + process.exit_status() + ")");
+        case PlannerProcess::Read::too_long: return result("malformed", "an answer over 16 MiB");
+        case PlannerProcess::Read::line: break;
+      }
+      protocol::Answer a = protocol::parse_answer(line, seq, state, route, estimator.lane());
+      if (a.stale()) continue;  // an earlier request's late answer
+      record.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - sent).count();
+      if (!a.plan) return result(a.error.rfind("malformed", 0) == 0 ? "malformed" : "wrong-schema", a.error);
+      record.status = "ok";
+      if (discarded) record.reason = std::to_string(discarded) + " unasked lines discarded";
+      return a.plan;
+    }
+  };
+
+  // The first plan, from the route start: the car is placed on it.
+  std::vector<planner::Plan> plans;
+  std::vector<double> taken_over;
+  DriveResult r;
+  const scenarios::Station& first = route.stations().front();
+  protocol::CarState state;
+  state.x = first.centre.x, state.y = first.centre.y, state.heading = first.centre.heading;
+  state.v = route.scenario().initial_speed, state.s = 0.0;
+  planner::ReplanRecord record;
+  std::optional<planner::Plan> plan = ask(state, spec.start_timeout_s, record);
+  r.replans.push_back(record);
+  if (!plan) throw failed("gave no usable first plan: " + record.reason);
+  const auto reaches_end = [&](const planner::Plan& p) { return p.rows.back().s >= route.length() - 0.5; };
+  tracking::ClosedLoop loop(*plan, car.vehicle, car.model, car.controller, car.gains, simulation_on(route));
+  bool last = reaches_end(*plan);
+  loop.follow(*plan, last);
+  r.replans.back().offset = plan->rows[1].offset, r.replans.back().speed = plan->rows[1].v;
+  plans.push_back(std::move(*plan)), taken_over.push_back(0.0);
+  int misses = 0;
+  for (double t = spec.replan_period;; t += spec.replan_period) {
+    const planner::Plan& current = plans.back();
+    if (last && current.rows.back().t <= t) {  // the car drives the last plan to the route end
+      loop.run_until(std::numeric_limits<double>::infinity());
+      break;
+    }
+    if (!loop.run_until(t)) break;
+    state = estimator.at(loop, t);
+    if (progress) progress("t = " + fixed(t, 1) + " s, s = " + fixed(state.s, 1) + " m of " + fixed(route.length(), 0));
+    record = {};
+    plan = ask(state, deadline_s, record);
+    if (plan) {
+      record.offset = plan->rows[1].offset, record.speed = plan->rows[1].v;
+      const auto [was_offset, was_speed] = offset_and_speed_at(current, plan->rows[1].s);
+      record.jump_offset = record.offset - was_offset, record.jump_speed = record.speed - was_speed;
+      last = reaches_end(*plan);
+      loop.follow(*plan, last);
+      plans.push_back(std::move(*plan)), taken_over.push_back(t);
+      misses = 0;
+    } else if (++misses >= spec.max_misses) {
+      throw failed("gave " + std::to_string(misses) + " unusable answers in a row, the last at t = " + fixed(t, 2) + " s: " + record.reason);
+    }
+    r.replans.push_back(record);
+  }
+  process.write_line(protocol::end_message().dump(), Clock::now() + std::chrono::milliseconds(500));
+  process.close();
+  r.executed = executed_plan(plans, taken_over, route, spec.plan);
+  r.tracked.log = loop.finish();
+  return r;
+}
+
+}  // namespace
+
+DriveResult drive(const DriveSpec& spec, const Progress& progress) {
+  const scenarios::Route route = route_for(spec.plan);
+  DriveResult r = spec.planner_cmd.empty() ? drive_receding(spec, route, progress) : drive_external(spec, route, progress);
+  r.executed.scenario_source = recorded_source(spec.plan.scenario);
+  r.tracked.report = verdict(r.executed, route, spec.track, r.tracked.log);
+  return r;
+}
+
+nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& replans) {
+  std::vector<double> latency, jumps_offset, jumps_speed;
+  int fallbacks = 0, misses = 0;
+  for (const planner::ReplanRecord& r : replans) {
+    latency.push_back(r.latency_ms);
+    jumps_offset.push_back(std::abs(r.jump_offset)), jumps_speed.push_back(std::abs(r.jump_speed));
+    fallbacks += r.fallback, misses += r.deadline_miss;
+  }
+  auto sorted = [](std::vector<double> v) { std::sort(v.begin(), v.end()); return v; };
+  const auto rank = core::nearest_rank;
+  auto mean = [](const std::vector<double>& v) { double m = 0.0; for (double x : v) m += x; return v.empty() ? 0.0 : m / static_cast<double>(v.size()); };
+  const std::vector<double> l = sorted(latency), jo = sorted(jumps_offset), js = sorted(jumps_speed);
+  return {{"replans", replans.size()},
+          {"latency_ms", {{"median", rank(l, 0.5)}, {"p90", rank(l, 0.9)}, {"p99", rank(l, 0.99)}, {"max", l.empty() ? 0.0 : l.back()}}},
+          {"deadline_misses", misses},
+          {"fallbacks", fallbacks},
+          {"plan_jump", {{"offset_mean_m", mean(jo)}, {"offset_max_m", jo.empty() ? 0.0 : jo.back()},
+                         {"speed_mean_mps", mean(js)}, {"speed_max_mps", js.empty() ? 0.0 : js.back()}}}};
+}
+
+void write_drive(const output::RunDirectory& dir, const DriveResult& r, const DriveSpec& spec) {
+  dir.write_plan(r.executed);
+  dir.write_tracking(r.tracked.log, r.tracked.report, spec.track.vehicle);
+  std::string csv = "t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed,reason\n";
+  for (const planner::ReplanRecord& p : r.replans)
+    csv += core::fixed(p.t, 3) + "," + core::fixed(p.latency_ms, 3) + "," + p.status + "," + (p.fallback ? "1" : "0") + "," +
+           (p.deadline_miss ? "1" : "0") + "," + core::fixed(p.s, 3) + "," + core::fixed(p.offset, 4) + "," + core::fixed(p.speed, 4) + "," +
+           core::fixed(p.jump_offset, 4) + "," + core::fixed(p.jump_speed, 4) + "," + one_line(p.reason) + "\n";
+  output::write_file_atomic(dir.path() / "replans.csv", csv);
+  nlohmann::json summary = read_json_file(dir.summary_json().string());
+  summary["drive"] = replan_statistics(r.replans);
+  summary["drive"]["deadline_ms"] = spec.deadline_ms > 0.0 ? spec.deadline_ms : spec.plan.request.sampling_time * 1000.0;
+  summary["drive"]["comfort"] = {{"d_ms", {{"planned", r.tracked.report.d_ms.planned}, {"achieved", r.tracked.report.d_ms.achieved}}},
+                                 {"d_ma", {{"planned", r.tracked.report.d_ma.planned}, {"achieved", r.tracked.report.d_ma.achieved}}}};
+  output::write_json_atomic(dir.summary_json(), summary);
+}
+
+std::string brief_report(const DriveResult& r) {
+  const nlohmann::json st = replan_statistics(r.replans);
+  return "drive         " + std::to_string(r.replans.size()) + " re-plans, latency median " + fixed(st["latency_ms"]["median"].get<double>(), 2) +
+         " ms, p99 " + fixed(st["latency_ms"]["p99"].get<double>(), 2) + " ms; " + std::to_string(st["deadline_misses"].get<int>()) +
+         " deadline misses, " + std::to_string(st["fallbacks"].get<int>()) + " fallbacks; plan jump mean " +
+         fixed(st["plan_jump"]["offset_mean_m"].get<double>(), 3) + " m, max " + fixed(st["plan_jump"]["offset_max_m"].get<double>(), 3) + " m\n";
+}
+
+}  // namespace calmride::app

@@ -1,0 +1,225 @@
+// Planners in other processes (calmride drive --planner-cmd, docs/PROTOCOL.md):
+// the two example planners drive whole routes; every way a planner can fail
+// (malformed or wrong answers, late ones, a crash, flooding, never starting)
+// is recorded or stops the drive with a clear message, and none hangs.
+#include "calmride/core/input_error.hpp"
+#include "calmride/output/run_directory.hpp"
+#include "planner_protocol.hpp"
+#include "run_service.hpp"
+
+#include "scratch.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+using namespace calmride;
+
+namespace {
+
+const std::string kExamples = std::string(CALMRIDE_SOURCE_DIR) + "/examples/planners/";
+const std::string kMisbehaving = "/usr/bin/python3 " + std::string(CALMRIDE_SOURCE_DIR) + "/tests/planners/misbehaving.py";
+
+app::DriveSpec external(const std::string& scenario, const std::string& command) {
+  app::DriveSpec spec;
+  spec.plan.scenario = scenario;
+  spec.planner_cmd = command;
+  spec.deadline_ms = 1e9;  // no wall-clock deadline unless a test is about one
+  return spec;
+}
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int count_status(const app::DriveResult& r, const std::string& status) {
+  int n = 0;
+  for (const planner::ReplanRecord& p : r.replans) n += p.status == status;
+  return n;
+}
+
+// The message of the PlanningFailure `spec` ends in ("" when it completes).
+std::string failure_of(const app::DriveSpec& spec) {
+  try {
+    app::drive(spec);
+  } catch (const app::PlanningFailure& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+// Station form: the lane centre at a curvature-limited speed (2 m/s^2 lateral).
+TEST(ExternalPlanner, StationFormKeepsTheLaneCentreAtItsCurvatureLimitedSpeed) {
+  const app::DriveResult r = app::drive(external("roundabout", "/usr/bin/python3 " + kExamples + "lane_centre.py"));
+  const scenarios::Route route(scenarios::load_scenario("roundabout"));
+  ASSERT_TRUE(r.tracked.log.completed()) << r.tracked.log.stop_text();
+  EXPECT_TRUE(r.tracked.report.feasible);
+  EXPECT_EQ(r.tracked.report.lane_departure_time, 0.0);
+  EXPECT_EQ(count_status(r, "ok"), static_cast<int>(r.replans.size()));
+  EXPECT_NEAR(static_cast<double>(r.replans.size()), r.tracked.log.stop_time / 0.2, 2.0);  // one request every 0.2 s
+  double worst_offset = 0.0;
+  for (const planner::PlanRow& row : r.executed.rows) {
+    worst_offset = std::max(worst_offset, std::abs(row.offset));
+    EXPECT_LT(row.v * row.v * std::abs(route.at(row.s).curvature), 2.0 * 1.02) << "s = " << row.s;
+  }
+  EXPECT_LT(worst_offset, 0.25);  // each plan blends from the car's offset (its tracking error) to the centre
+}
+
+// Timed form: world points (t, x, y, v), projected and checked by calmride.
+TEST(ExternalPlanner, TimedFormDrivesTheRouteAndIsDeterministic) {
+  const app::DriveSpec spec = external("s-bend", "/usr/bin/python3 " + kExamples + "timed_points.py");
+  const std::filesystem::path a = test::scratch_dir("a"), b = test::scratch_dir("b");
+  app::write_drive(output::RunDirectory(a), app::drive(spec), spec);
+  app::write_drive(output::RunDirectory(b), app::drive(spec), spec);
+  for (const char* file : {"plan.csv", "achieved.csv", "wheels.csv", "feasibility.json"}) EXPECT_EQ(slurp(a / file), slurp(b / file)) << file;
+  const output::RunDirectory dir(a);
+  const planner::Plan executed = dir.read_plan();
+  EXPECT_TRUE(dir.tracked());
+  EXPECT_NEAR(executed.rows.back().s, scenarios::Route(scenarios::load_scenario("s-bend")).length(), 1e-6);  // to the route end
+  const nlohmann::json summary = nlohmann::json::parse(slurp(a / "summary.json"));
+  EXPECT_EQ(summary["drive"]["fallbacks"].get<int>(), 0);
+  EXPECT_GT(summary["drive"]["replans"].get<int>(), 50);
+}
+
+// Broken and wrong answers: the previous plan goes on, the reason is recorded.
+TEST(ExternalPlanner, MalformedAndWrongAnswersAreRecordedAndThePreviousPlanGoesOn) {
+  const app::DriveResult r = app::drive(external("s-bend", kMisbehaving + " --malformed 3,9,10 --wrong-schema 5"));
+  ASSERT_TRUE(r.tracked.log.completed());
+  EXPECT_EQ(count_status(r, "malformed"), 3);
+  EXPECT_EQ(count_status(r, "wrong-schema"), 1);
+  for (const planner::ReplanRecord& p : r.replans) {
+    EXPECT_EQ(p.fallback, p.status != "ok");
+    if (p.status == "malformed") {
+      EXPECT_NE(p.reason.find("malformed JSON"), std::string::npos) << p.reason;
+    }
+    if (p.status == "wrong-schema") {
+      EXPECT_NE(p.reason.find("stations[1].v"), std::string::npos) << p.reason;
+    }
+  }
+}
+
+// Late answers: not used; when they arrive later they are recognised by their
+// seq and discarded, never taken for the answer to a later request.
+TEST(ExternalPlanner, LateAnswersMissTheirDeadlineAndAreNotTakenForLaterOnes) {
+  app::DriveSpec spec = external("s-bend", kMisbehaving + " --late 5,6 --sleep 0.4");
+  spec.deadline_ms = 150.0;
+  const app::DriveResult r = app::drive(spec);
+  ASSERT_TRUE(r.tracked.log.completed());
+  int misses = 0;
+  for (const planner::ReplanRecord& p : r.replans) misses += p.deadline_miss;
+  EXPECT_GE(misses, 2);
+  EXPECT_EQ(count_status(r, "late"), misses);
+  EXPECT_EQ(r.replans[5].status, "late");  // the request with seq 6 (seq counts from 1)
+  // Every accepted plan starts where its request found the car.
+  EXPECT_EQ(count_status(r, "ok") + misses, static_cast<int>(r.replans.size()));
+}
+
+// A planner that ends mid-drive: its misses are counted until max_misses, then
+// the drive stops with the planner's exit status in the message.
+TEST(ExternalPlanner, ACrashStopsTheDriveAfterMaxMisses) {
+  app::DriveSpec spec = external("s-bend", kMisbehaving + " --crash-at 20");
+  const std::string message = failure_of(spec);
+  EXPECT_NE(message.find("10 unusable answers in a row"), std::string::npos) << message;
+  EXPECT_NE(message.find("exit code 3"), std::string::npos) << message;
+  spec.max_misses = 3;
+  EXPECT_NE(failure_of(spec).find("3 unusable answers in a row"), std::string::npos);
+}
+
+// Junk without end on the planner's stdout: read at most 1 MiB per request, each a miss.
+TEST(ExternalPlanner, AFloodingPlannerIsStoppedNotWaitedFor) {
+  const std::string message = failure_of(external("s-bend", kMisbehaving + " --flood-at 4"));
+  EXPECT_NE(message.find("unusable answers in a row"), std::string::npos) << message;
+  EXPECT_NE(message.find("malformed JSON"), std::string::npos) << message;
+}
+
+TEST(ExternalPlanner, APlannerThatNeverStartsIsAnErrorWithinTheTimeout) {
+  app::DriveSpec spec = external("s-bend", kMisbehaving + " --never-ready");
+  spec.start_timeout_s = 0.5;
+  const std::string message = failure_of(spec);
+  EXPECT_NE(message.find("did not answer start within 0.5 s"), std::string::npos) << message;
+  EXPECT_NE(failure_of(external("s-bend", "/nonexistent/planner")).find("ended before answering start (exit code 127)"), std::string::npos);
+  EXPECT_NE(failure_of(external("s-bend", "echo '{\"type\": \"hello\"}'")).find("answered start wrongly"), std::string::npos);
+}
+
+TEST(ExternalPlanner, AnswersWithoutSeqAreTakenInOrder) {
+  const app::DriveResult r = app::drive(external("urban-corner", kMisbehaving + " --no-seq"));
+  EXPECT_TRUE(r.tracked.log.completed());
+  EXPECT_EQ(count_status(r, "ok"), static_cast<int>(r.replans.size()));
+}
+
+// The messages themselves.
+class Protocol : public ::testing::Test {
+ protected:
+  scenarios::Route route{scenarios::load_scenario("s-bend")};
+  scenarios::Polyline lane = scenarios::centre_line(route);
+  app::protocol::CarState car = [] {
+    app::protocol::CarState c;
+    c.t = 2.0, c.x = 30.0, c.s = 30.0, c.v = 13.0;
+    return c;
+  }();
+  std::string error_of(const nlohmann::json& answer) { return app::protocol::parse_answer(answer.dump(), 4, car, route, lane).error; }
+};
+
+TEST_F(Protocol, RequestsCoverThePreviewFromTheCarsStation) {
+  const nlohmann::json q = app::protocol::plan_request(4, car, route, 8.0, 0.2);
+  EXPECT_EQ(q["type"], "plan");
+  EXPECT_EQ(q["seq"], 4);
+  const nlohmann::json& st = q["stations"];
+  EXPECT_LE(st.front()["s"].get<double>(), car.s);
+  EXPECT_GT(st.front()["s"].get<double>(), car.s - 5.0);
+  double time_ahead = 0.0;
+  for (std::size_t k = 1; k < st.size(); ++k) time_ahead += (st[k]["s"].get<double>() - st[k - 1]["s"].get<double>()) / st[k - 1]["v_max"].get<double>();
+  EXPECT_GE(time_ahead, 8.0);
+  EXPECT_LT(time_ahead, 8.5);
+  for (const char* key : {"s", "x", "y", "heading", "curvature", "y_min", "y_max", "v_min", "v_max"}) EXPECT_TRUE(st[0].contains(key)) << key;
+  for (const char* key : {"x", "y", "heading", "v", "ax", "ay", "yaw_rate", "s", "offset"}) EXPECT_TRUE(q["state"].contains(key)) << key;
+  // Near the end: to the route end.
+  car.s = 200.0;
+  EXPECT_NEAR(app::protocol::plan_request(5, car, route, 8.0, 0.2)["stations"].back()["s"].get<double>(), route.length(), 1e-9);
+  const nlohmann::json start = app::protocol::start_message("s-bend", vehicle::VehicleParams{}, 0.2, 8.0);
+  EXPECT_EQ(start["protocol"], 1);
+  EXPECT_TRUE(start["vehicle"].contains("mass"));
+}
+
+TEST_F(Protocol, StationAnswersAreTimedByCalmridesKinematics) {
+  const app::protocol::Answer a = app::protocol::parse_answer(
+      R"({"type": "plan", "seq": 4, "stations": [{"s": 30, "offset": 0, "v": 13}, {"s": 43, "offset": 0.1, "v": 13}, {"s": 56, "offset": 0.2, "v": 13}]})",
+      4, car, route, lane);
+  ASSERT_TRUE(a.plan) << a.error;
+  EXPECT_DOUBLE_EQ(a.plan->rows.front().t, 2.0);
+  EXPECT_NEAR(a.plan->rows[1].t, 3.0, 1e-3);  // 13 m at 13 m/s (the chord of a 0.1 m offset change)
+  EXPECT_NEAR(a.plan->rows[2].offset, 0.2, 1e-12);
+}
+
+TEST_F(Protocol, TimedAnswersMustAgreeWithTheirSpeeds) {
+  nlohmann::json points = nlohmann::json::array();
+  for (int k = 0; k < 5; ++k) points.push_back({{"t", 2.0 + k}, {"x", 30.0 + 13.0 * k}, {"y", 0.0}, {"v", 13.0}});
+  EXPECT_EQ(error_of({{"type", "plan"}, {"points", points}}), "");
+  points[4]["t"] = 7.0;  // 1 s late for its 13 m at 13 m/s
+  EXPECT_NE(error_of({{"type", "plan"}, {"points", points}}).find("points[4].t = 7: disagrees by 0.99"), std::string::npos)
+      << error_of({{"type", "plan"}, {"points", points}});
+}
+
+TEST_F(Protocol, BadAnswersNameTheirFault) {
+  const nlohmann::json good = {{"s", 30}, {"offset", 0}, {"v", 13}}, next = {{"s", 40}, {"offset", 0}, {"v", 13}};
+  EXPECT_EQ(app::protocol::parse_answer("{\"type\": ", 4, car, route, lane).error.rfind("malformed JSON", 0), 0u);
+  EXPECT_EQ(error_of({{"type", "plan"}, {"seq", 3}, {"stations", {good, next}}}), "stale");
+  EXPECT_NE(error_of({{"type", "plam"}, {"stations", {good, next}}}).find("type = plam"), std::string::npos);
+  EXPECT_NE(error_of({{"type", "plan"}}).find("either stations"), std::string::npos);
+  EXPECT_NE(error_of({{"type", "plan"}, {"stations", {good}}}).find("at least 2"), std::string::npos);
+  EXPECT_NE(error_of({{"type", "plan"}, {"stations", {next, good}}}).find("stations[1].s = 30"), std::string::npos);
+  EXPECT_NE(error_of({{"type", "plan"}, {"stations", {good, {{"s", 40}, {"offset", 0}, {"v", -1}}}}}).find("stations[1].v"), std::string::npos);
+  EXPECT_NE(error_of({{"type", "plan"}, {"stations", {good, {{"s", 40}, {"offset", 0}, {"v", 13}, {"w", 1}}}}}).find("w"), std::string::npos);
+  EXPECT_NE(error_of({{"type", "plan"}, {"stations", {{{"s", 120}, {"offset", 0}, {"v", 13}}, {{"s", 130}, {"offset", 0}, {"v", 13}}}}})
+                .find("from the car"), std::string::npos);
+  EXPECT_NE(error_of({{"type", "plan"}, {"stations", {good, {{"s", 1e6}, {"offset", 0}, {"v", 13}}}}}).find("not on the route"), std::string::npos);
+  EXPECT_FALSE(app::protocol::ready_error(R"({"type": "ready", "protocol": 1})"));
+  EXPECT_TRUE(app::protocol::ready_error(R"({"type": "ready", "protocol": 2})"));
+}
