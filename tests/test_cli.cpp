@@ -769,3 +769,28 @@ TEST(Cli, DriveReplansFromTheCarAndWritesARunDirectory) {
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.out.find("latncy"), std::string::npos) << bad.out;
 }
+
+TEST(Cli, DriveWithAnExternalPlannerAndItsFailures) {
+  const fs::path dir = scratch("drive-external");
+  // The planner command is one argument: a shell command line of its own.
+  const auto drive = [&](const std::string& command, const std::string& more) {
+    std::vector<std::string> argv = calmride::test::split_words("-q drive --scenario s-bend " + more);
+    argv.insert(argv.begin(), CALMRIDE_BIN);
+    argv.push_back("--planner-cmd");
+    argv.push_back(command);
+    return calmride::test::run_program(argv);
+  };
+  const std::string source(CALMRIDE_SOURCE_DIR);
+  const Result r = drive("python3 " + source + "/examples/planners/lane_centre.py", "--replan-period 0.1 --out " + (dir / "ok").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("re-plans"), std::string::npos) << r.out;
+  EXPECT_EQ(run("-q plot --run " + (dir / "ok").string()).code, 0);
+  // A planner that crashes: exit 1 after the misses, a clear message, no run directory.
+  const Result crashed = drive("python3 " + source + "/tests/planners/misbehaving.py --crash-at 5", "--max-misses 2 --out " + (dir / "crash").string());
+  EXPECT_EQ(crashed.code, 1) << crashed.out;
+  EXPECT_NE(crashed.out.find("2 unusable answers in a row"), std::string::npos) << crashed.out;
+  EXPECT_FALSE(fs::exists(dir / "crash"));
+  EXPECT_EQ(drive("true", "--planner rh --out " + (dir / "x").string()).code, 2);  // both planners
+  EXPECT_EQ(drive("true", "--replan-period 0 --out " + (dir / "x").string()).code, 2);
+  EXPECT_NE(run("drive --help").out.find("--planner-cmd"), std::string::npos);
+}
