@@ -81,15 +81,40 @@ std::pair<double, double> offset_and_speed_at(const planner::Plan& plan, double 
   return {core::lerp(lo.offset, hi.offset, b.fraction), core::lerp(lo.v, hi.v, b.fraction)};
 }
 
+// What a drive runs on: the road as it is and as the planner learns it, the car, the disturbances.
+struct DriveSetting {
+  scenarios::Route truth;               // every speed-limit change applied: what the car and the verdict meet
+  std::vector<scenarios::Route> known;  // known[k]: the road with the first k changes (by s_start) revealed
+  tracking::Disturbances disturbances;
+  TrackSpec car;                        // the actuator overrides applied
+  tracking::SimOptions sim;
+  // The road as the planner knows it with the car at station s (m).
+  const scenarios::Route& known_at(double s) const {
+    std::size_t k = 0;
+    while (k < disturbances.speed_limits.size() && s >= disturbances.speed_limits[k].s_start - disturbances.speed_limits[k].revealed_m) ++k;
+    return known[k];
+  }
+};
+
+DriveSetting setting_for(const DriveSpec& spec, const scenarios::Route& base) {
+  tracking::Disturbances d = disturbances_for(spec, base);
+  DriveSetting w{tracking::route_with_limits(base, d.speed_limits, d.speed_limits.size()), {}, d, spec.track, simulation_on(base)};
+  for (std::size_t k = 0; k <= d.speed_limits.size(); ++k) w.known.push_back(tracking::route_with_limits(base, d.speed_limits, k));
+  w.car.vehicle = tracking::with_actuators(spec.track.vehicle, d);
+  if (d.affects_road()) w.sim.conditions = std::make_shared<const tracking::RoadConditions>(base, d, w.car.vehicle.friction);
+  return w;
+}
+
 // calmride's receding-horizon planner, each first interval driven by the car.
-DriveResult drive_receding(const DriveSpec& spec, const scenarios::Route& route, const Progress& progress) {
+DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const Progress& progress) {
+  const scenarios::Route& route = w.known.front();
   const planner::PlannerOptions options = planner_options(spec.plan, route);
   planner::RecedingOptions rh = planner::receding_options_from(spec.plan.request.preview_time, spec.plan.request.sampling_time, spec.plan.source);
   rh.warm_start = spec.plan.request.warm_start;
   const ChosenSolver solver(options.solver_choice);
-  const TrackSpec& car = spec.track;
-  const tracking::SimOptions sim = simulation_on(route);
-  Estimator estimator(route, spec.estimation, spec.seed);
+  const TrackSpec& car = w.car;
+  const tracking::SimOptions& sim = w.sim;
+  Estimator estimator(route, w.disturbances.estimation, spec.seed);
 
   std::unique_ptr<tracking::ClosedLoop> loop;
   Eigen::Vector2d position_at_step = Eigen::Vector2d::Zero();
@@ -111,7 +136,9 @@ DriveResult drive_receding(const DriveSpec& spec, const scenarios::Route& route,
     return e;
   };
   DriveResult r;
-  r.executed = planner::plan_receding_in_loop(route, options, rh, solver.get(), execute, {spec.deadline_ms}, r.replans);
+  planner::LoopOptions loop_options{spec.deadline_ms, {}};
+  if (!w.disturbances.speed_limits.empty()) loop_options.route_at = [&w](double s) -> const scenarios::Route& { return w.known_at(s); };
+  r.executed = planner::plan_receding_in_loop(route, options, rh, solver.get(), execute, loop_options, r.replans);
   r.tracked.log = loop->finish();
   return r;
 }
@@ -165,7 +192,8 @@ std::string one_line(std::string text) {  // for replans.csv and messages
 }
 
 // Another process's planner, asked every replan period over the protocol.
-DriveResult drive_external(const DriveSpec& spec, const scenarios::Route& route, const Progress& progress) {
+DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const Progress& progress) {
+  const scenarios::Route& route = w.truth;  // its geometry; the planner is told the speed limits it knows
   const std::string& source = spec.plan.source;
   if (!(spec.replan_period > 0.0)) throw InputError(source, "replan_period", number_text(spec.replan_period), "must be positive");
   if (!(spec.preview_s > 0.0)) throw InputError(source, "preview_s", number_text(spec.preview_s), "must be positive");
@@ -174,8 +202,8 @@ DriveResult drive_external(const DriveSpec& spec, const scenarios::Route& route,
   using Clock = PlannerProcess::Clock;
   const auto seconds = [](double s) { return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); };
   const double deadline_s = spec.deadline_ms > 0.0 ? spec.deadline_ms / 1000.0 : spec.replan_period;
-  const TrackSpec& car = spec.track;
-  Estimator estimator(route, spec.estimation, spec.seed);
+  const TrackSpec& car = w.car;
+  Estimator estimator(route, w.disturbances.estimation, spec.seed);
   const std::string who = "planner `" + spec.planner_cmd + "`";
 
   PlannerProcess process(spec.planner_cmd);
@@ -209,7 +237,7 @@ DriveResult drive_external(const DriveSpec& spec, const scenarios::Route& route,
       record.fallback = true;
       return std::optional<planner::Plan>();
     };
-    if (!process.write_line(protocol::plan_request(seq, state, route, spec.preview_s, deadline).dump(), until))
+    if (!process.write_line(protocol::plan_request(seq, state, w.known_at(state.s), spec.preview_s, deadline).dump(), until))
       return result("crashed", "the planner does not read its input (" + process.exit_status() + ")");
     for (;;) {
       switch (process.read_line(line, until)) {
@@ -243,7 +271,7 @@ DriveResult drive_external(const DriveSpec& spec, const scenarios::Route& route,
   r.replans.push_back(record);
   if (!plan) throw failed("gave no usable first plan: " + record.reason);
   const auto reaches_end = [&](const planner::Plan& p) { return p.rows.back().s >= route.length() - 0.5; };
-  tracking::ClosedLoop loop(*plan, car.vehicle, car.model, car.controller, car.gains, simulation_on(route));
+  tracking::ClosedLoop loop(*plan, car.vehicle, car.model, car.controller, car.gains, w.sim);
   bool last = reaches_end(*plan);
   loop.follow(*plan, last);
   r.replans.back().offset = plan->rows[1].offset, r.replans.back().speed = plan->rows[1].v;
@@ -282,11 +310,25 @@ DriveResult drive_external(const DriveSpec& spec, const scenarios::Route& route,
 
 }  // namespace
 
+tracking::Disturbances disturbances_for(const DriveSpec& spec, const scenarios::Route& route) {
+  const scenarios::Scenario& scenario = route.scenario();
+  nlohmann::json merged = nlohmann::json::object();
+  const auto over = [&](const nlohmann::json& doc, const std::string& source) {
+    if (doc.is_null()) return;
+    tracking::check_on_route(tracking::disturbances_from_json(doc, source), route, source);  // each alone, so errors name it
+    for (const auto& [key, value] : doc.items()) merged[key] = value;
+  };
+  over(scenario.disturbances, scenario.source + " (disturbances)");
+  if (!spec.disturbances_file.empty()) over(read_json_file(spec.disturbances_file), spec.disturbances_file);
+  over(spec.disturbances, spec.plan.source + " (disturbances)");
+  return tracking::disturbances_from_json(merged, "disturbances");
+}
+
 DriveResult drive(const DriveSpec& spec, const Progress& progress) {
-  const scenarios::Route route = route_for(spec.plan);
-  DriveResult r = spec.planner_cmd.empty() ? drive_receding(spec, route, progress) : drive_external(spec, route, progress);
+  const DriveSetting w = setting_for(spec, route_for(spec.plan));
+  DriveResult r = spec.planner_cmd.empty() ? drive_receding(spec, w, progress) : drive_external(spec, w, progress);
   r.executed.scenario_source = recorded_source(spec.plan.scenario);
-  r.tracked.report = verdict(r.executed, route, spec.track, r.tracked.log);
+  r.tracked.report = verdict(r.executed, w.truth, w.car, r.tracked.log);
   return r;
 }
 

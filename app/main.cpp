@@ -594,7 +594,8 @@ int run_cli(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   std::string disturbances_file;
   std::uint64_t drive_seed = 1;
-  drive_cmd->add_option("--disturbances", disturbances_file, "JSON: errors of the state estimate the planner starts from (docs/TRACKING.md)")
+  drive_cmd->add_option("--disturbances", disturbances_file, "JSON: estimation errors, friction patches, wind gusts, actuator dead times, "
+                                                             "speed limits revealed late (docs/TRACKING.md); over the scenario's own")
       ->check(CLI::ExistingFile);
   drive_cmd->add_option("--seed", drive_seed, "seed of the estimation noise")->capture_default_str();
   add_track_options(*drive_cmd, drive_track, false);
@@ -607,7 +608,7 @@ int run_cli(int argc, char** argv) {
     spec.track = drive_track.spec();
     if (!drive_track.vehicle_file.empty()) spec.plan.vehicle = spec.track.vehicle;  // plan for the car that drives
     spec.deadline_ms = deadline_ms;
-    if (!disturbances_file.empty()) spec.estimation = tracking::read_disturbances(disturbances_file);
+    spec.disturbances_file = disturbances_file;
     spec.seed = drive_seed;
     const output::RunDirectory dir(drive_plan.out);
     output::check_output_directory(dir.path());

@@ -91,7 +91,10 @@ struct DriveSpec {
   PlanSpec plan;             // scenario, objective, weight, Tp/Ts (request), solver, options
   TrackSpec track;           // the car, its model and controller
   double deadline_ms = 0.0;  // a slower solve (answer) is not used; 0: Ts (the replan period)
-  tracking::EstimationErrors estimation;  // errors of the state the planner starts from (none by default)
+  // Disturbances (docs/TRACKING.md): the scenario's "disturbances" block, then
+  // the file's keys over it, then the object's (none by default).
+  std::string disturbances_file;
+  nlohmann::json disturbances;
   std::uint64_t seed = 1;                 // of the estimation noise
   std::string planner_cmd;   // an external planner's command line (/bin/sh -c); empty: calmride's RH planner
   double replan_period = 0.2;   // s, external planner
@@ -106,6 +109,8 @@ struct DriveResult {
   std::vector<planner::ReplanRecord> replans;
 };
 DriveResult drive(const DriveSpec& spec, const Progress& progress = {});
+// The disturbances a drive on `route` meets; InputError naming the block, file or field.
+tracking::Disturbances disturbances_for(const DriveSpec& spec, const scenarios::Route& route);
 // plan.csv, summary.json (with the re-plan statistics under "drive"), achieved.csv,
 // wheels.csv, feasibility.json, vehicle.json and replans.csv, all or none.
 void write_drive(const output::RunDirectory& dir, const DriveResult& result, const DriveSpec& spec);

@@ -113,8 +113,7 @@ TEST(DriveLoop, MissedDeadlinesKeepThePreviousPlanWhileItLasts) {
 // seeded: the same seed gives the same drive, another seed another.
 TEST(DriveLoop, NoisyEstimatesAreSeededAndTheCarStaysInItsLane) {
   app::DriveSpec spec = drive_spec("s-bend", planner::Objective::ms, 2.0);
-  spec.estimation = tracking::disturbances_from_json(
-      {{"estimation", {{"position_noise", 0.02}, {"speed_noise", 0.02}, {"accel_noise", 0.1}, {"speed_bias", 0.05}, {"latency", 0.05}}}}, "test");
+  spec.disturbances = {{"estimation", {{"position_noise", 0.02}, {"speed_noise", 0.02}, {"accel_noise", 0.1}, {"speed_bias", 0.05}, {"latency", 0.05}}}};
   spec.seed = 7;
   const app::DriveResult a = app::drive(spec), b = app::drive(spec);
   spec.seed = 8;

@@ -110,6 +110,7 @@ struct Loop {
   const IntervalExecutor* execute = nullptr;
   double deadline_ms = 0.0;
   std::vector<ReplanRecord>* replans = nullptr;
+  const std::function<const scenarios::Route&(double s)>* route_at = nullptr;
 };
 
 // One receding-horizon run: solve a step, execute its first interval, repeat.
@@ -117,7 +118,7 @@ class RecedingRun {
  public:
   RecedingRun(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
               const NlpSolver& solver, const internal::RecedingHooks& hooks, Loop loop = {})
-      : route_(route), options_(options), rh_(rh), solver_(solver), hooks_(hooks), loop_(loop),
+      : route_(&route), options_(options), rh_(rh), solver_(solver), hooks_(hooks), loop_(loop),
         lon_(options.comfort.longitudinal_filter()), lat_(options.comfort.lateral_filter()), state_(route_start(route)) {
     executed_s_.push_back(state_.s);
     executed_offset_.push_back(state_.offset);
@@ -125,7 +126,8 @@ class RecedingRun {
   }
 
   Plan run() {
-    for (int step = 0; state_.s < route_.length(); ++step) {
+    for (int step = 0; state_.s < route_->length(); ++step) {
+      if (loop_.route_at && *loop_.route_at) route_ = &(*loop_.route_at)(state_.s);  // what the planner knows from here
       solve_step(step);
       if (loop_.execute) {
         if (!drive_first_interval()) break;
@@ -138,7 +140,7 @@ class RecedingRun {
 
  private:
   Eigen::Vector2d world(double s, double offset) const {
-    const scenarios::CentrePoint c = route_.at(s);
+    const scenarios::CentrePoint c = route_->at(s);
     return c.position() + offset * c.left_normal();
   }
 
@@ -195,8 +197,8 @@ class RecedingRun {
     // In the loop the car passes stations of the previous plan: what lies behind it is no guess for this step.
     pending_.erase(pending_.begin(), std::find_if(pending_.begin(), pending_.end(), [&](const Waypoint& w) { return w.s > state_.s + 1e-6; }));
     const std::vector<Waypoint> previous_plan = pending_;
-    PlanningProblem problem(horizon_setup(route_, state_, options_, rh_));
-    const std::vector<double> s = horizon_stations(route_, state_, rh_);
+    PlanningProblem problem(horizon_setup(*route_, state_, options_, rh_));
+    const std::vector<double> s = horizon_stations(*route_, state_, rh_);
     SolverOptions so = rh_.step_solver;
     const auto& inject = hooks_.inject_failures;
     if (std::find(inject.begin(), inject.end(), step) != inject.end()) so.max_iterations = 1;
@@ -300,9 +302,9 @@ class RecedingRun {
   bool drive_first_interval() {
     std::vector<double> s{state_.s}, offsets{state_.offset}, speeds{state_.speed};
     for (const Waypoint& w : pending_) s.push_back(w.s), offsets.push_back(w.offset), speeds.push_back(w.speed);
-    Plan horizon = assemble_plan(route_, options_.objective, options_.weight, options_.comfort, s, offsets, speeds, state_.previous_point);
+    Plan horizon = assemble_plan(*route_, options_.objective, options_.weight, options_.comfort, s, offsets, speeds, state_.previous_point);
     for (PlanRow& row : horizon.rows) row.t += t_;
-    const bool last = pending_.back().s >= route_.length() - 1e-9;
+    const bool last = pending_.back().s >= route_->length() - 1e-9;
     const double t_next = horizon.rows[1].t;
     const ExecutedInterval e = (*loop_.execute)(horizon, t_, t_next, last);
     ++report_.steps;
@@ -315,18 +317,18 @@ class RecedingRun {
     state_ = e.reached;
     // The planner starts inside its bounds and ahead of its last start.
     state_.s = std::max(state_.s, executed_s_.back() + 0.01);
-    state_.offset = std::clamp(state_.offset, -route_.y_max_at(state_.s), route_.y_max_at(state_.s));
-    state_.speed = std::clamp(state_.speed, route_.v_min_at(state_.s), route_.v_max_at(state_.s));
+    state_.offset = std::clamp(state_.offset, -route_->y_max_at(state_.s), route_->y_max_at(state_.s));
+    state_.speed = std::clamp(state_.speed, route_->v_min_at(state_.s), route_->v_max_at(state_.s));
     state_.states = states;
     t_ = t_next;
-    if (state_.s >= route_.length() - 0.01) return false;
+    if (state_.s >= route_->length() - 0.01) return false;
     record_executed({state_.s, state_.offset, state_.speed});
     return true;
   }
 
   Plan finish() {
-    Plan plan = assemble_plan(route_, options_.objective, options_.weight, options_.comfort, executed_s_,
-                              executed_offset_, executed_speed_, initial_previous_point(route_));
+    Plan plan = assemble_plan(*route_, options_.objective, options_.weight, options_.comfort, executed_s_,
+                              executed_offset_, executed_speed_, initial_previous_point(*route_));
     plan.mode = "rh";
     report_.preview_time = rh_.preview_time;
     report_.sampling_time = rh_.sampling_time();
@@ -355,7 +357,7 @@ class RecedingRun {
     return plan;
   }
 
-  const scenarios::Route& route_;
+  const scenarios::Route* route_;  // as the planner knows it (in the loop, speed limits revealed late); same geometry throughout
   const PlannerOptions& options_;
   const RecedingOptions& rh_;
   const NlpSolver& solver_;
@@ -399,7 +401,7 @@ Plan plan_receding_in_loop(const scenarios::Route& route, const PlannerOptions& 
   if (!(loop.deadline_ms >= 0.0)) throw InputError(route.scenario().source, "deadline_ms", number_text(loop.deadline_ms), "must not be negative");
   const internal::RecedingHooks none;
   const double deadline = loop.deadline_ms > 0.0 ? loop.deadline_ms : rh.sampling_time() * 1000.0;
-  Plan plan = RecedingRun(route, options, rh, solver, none, {&execute, deadline, &replans}).run();
+  Plan plan = RecedingRun(route, options, rh, solver, none, {&execute, deadline, &replans, &loop.route_at}).run();
   plan.mode = "drive";
   return plan;
 }

@@ -269,6 +269,10 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
     g.reject_unknown_keys();
     s.geo_origin = geo;
   }
+  if (const nlohmann::json* disturbances = f.raw("disturbances")) {
+    if (!disturbances->is_object()) f.fail("disturbances", json_excerpt(*disturbances), "expected a JSON object");
+    s.disturbances = *disturbances;
+  }
   if (const nlohmann::json* planner = f.raw("planner")) {
     if (!planner->is_object()) f.fail("planner", json_excerpt(*planner), "expected a JSON object");
     s.planner_overrides = *planner;

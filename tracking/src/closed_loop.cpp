@@ -134,6 +134,7 @@ struct ClosedLoop::Impl {
   long step = 0;
   bool stopped = false;
   std::chrono::steady_clock::duration wall{};
+  std::optional<RoadConditions> conditions;  // this loop's own copy (projection hints)
 
   Impl(const planner::Plan& plan, const vehicle::VehicleParams& p, vehicle::Model model, Controller controller, const Gains& gains,
        const SimOptions& o)
@@ -148,6 +149,7 @@ struct ClosedLoop::Impl {
         longitudinal(make_longitudinal_controller(gains, p)),
         stop(options),
         log_velocity_start(world_velocity(car.state())) {
+    if (o.conditions) conditions.emplace(*o.conditions);
     sample.v = plan.rows.front().v;
     log.rows.reserve(static_cast<std::size_t>((ref->duration() + 10.0) / o.log_dt) + 2);  // the longest run the stop rules allow
   }
@@ -183,6 +185,11 @@ struct ClosedLoop::Impl {
       const double force = longitudinal->step(sample, s, control_dt);
       command.drive_force = std::max(force, 0.0);
       command.brake_force = std::max(-force, 0.0);
+      if (conditions) {  // the road under the axles and the wind, at the control rate
+        const Eigen::Vector2d forward(std::cos(s.heading), std::sin(s.heading));
+        car.set_road_friction(conditions->friction(cog + params.cog_to_front * forward, cog - params.cog_to_rear() * forward));
+        car.set_external_force(conditions->wind(s.t, cog, s.heading));
+      }
     }
     if (step % log_every == 0 && record(s, cog)) {
       stopped = true;

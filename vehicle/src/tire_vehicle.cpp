@@ -133,7 +133,7 @@ void TireVehicle::updateFriction(btScalar time_step) {
     const btVector3 rel = w.m_raycastInfo.m_contactPointWS - body->getCenterOfMassPosition();
     const btVector3 velocity = body->getVelocityInLocalPoint(rel);
     const double vx = velocity.dot(f.forward), vy = velocity.dot(f.left);
-    const double fz = w.m_wheelsSuspensionForce, f_max = params_.friction * fz;
+    const double fz = w.m_wheelsSuspensionForce, f_max = w.m_frictionSlip * fz;  // the road's mu under this wheel
     const bool front = w.m_bIsFrontWheel;
     // Cornering stiffness proportional to the load (a constant cornering coefficient),
     // nominal at the static wheel load: load transfer then shifts force between the

@@ -106,6 +106,7 @@ struct Vehicle::Impl {
   std::unique_ptr<btRigidBody> chassis;
   std::unique_ptr<RoadRaycaster> raycaster;
   std::unique_ptr<internal::RecordingVehicle> car;
+  Eigen::Vector3d external_force = Eigen::Vector3d::Zero();  // N, world
   Actuator steer, drive, brake;
   State state;
   btVector3 last_velocity;
@@ -245,6 +246,7 @@ struct Vehicle::Impl {
     }
     // Rolling resistance and drag, along the chassis' forward direction in the road plane.
     chassis->applyCentralForce(level_forward() * btScalar(-p.resistance(v)));
+    chassis->applyCentralForce(btVector3(btScalar(external_force.x()), btScalar(external_force.y()), btScalar(external_force.z())));
     last_velocity = chassis->getLinearVelocity();
     world.stepSimulation(btScalar(dt), 0, btScalar(dt));
     state.t += dt;
@@ -255,6 +257,11 @@ struct Vehicle::Impl {
 Vehicle::Vehicle(const VehicleParams& params, Model model, double physics_dt, double x, double y, double heading, double speed,
                  std::shared_ptr<const scenarios::RoadSurface> surface)
     : impl_(std::make_unique<Impl>(params, model, physics_dt, x, y, heading, speed, std::move(surface))) {}
+void Vehicle::set_road_friction(const std::array<double, 4>& mu) {
+  for (int i = 0; i < 4; ++i) impl_->car->getWheelInfo(i).m_frictionSlip = btScalar(mu[static_cast<std::size_t>(i)]);
+}
+void Vehicle::set_external_force(const Eigen::Vector3d& force) { impl_->external_force = force; }
+
 Vehicle::~Vehicle() {
   impl_->world.removeAction(impl_->car.get());
   impl_->world.removeRigidBody(impl_->chassis.get());

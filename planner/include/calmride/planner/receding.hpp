@@ -91,6 +91,9 @@ struct ReplanRecord {
 
 struct LoopOptions {
   double deadline_ms = 0.0;  // a solve slower than this counts as missed and its plan is not used; 0: Ts
+  // The route as the planner knows it when the car is at station s (m): speed
+  // limits it learns of late; the same geometry as `route`. Empty: `route`.
+  std::function<const scenarios::Route&(double s)> route_at;
 };
 
 // The drive to the route end (or the car's stop); the plan's rows are the

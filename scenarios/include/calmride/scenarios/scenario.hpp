@@ -94,6 +94,8 @@ struct Scenario {
   std::optional<GeoPoint> geo_origin;
   // Optional "planner" object, validated by the planner's options reader.
   nlohmann::json planner_overrides;
+  // Optional "disturbances" object for drives, validated by the tracking library's reader.
+  nlohmann::json disturbances;
 };
 
 // Which roads and lane of an OpenDRIVE file a route follows. Empty roads: from

@@ -3,6 +3,7 @@
 // a Plan (a spatio-temporal reference sampled at time t), logging the achieved
 // motion at a fixed rate.
 #include "calmride/planner/plan.hpp"
+#include "calmride/tracking/disturbances.hpp"
 #include "calmride/tracking/gains.hpp"
 #include "calmride/vehicle/vehicle.hpp"
 
@@ -24,6 +25,7 @@ struct SimOptions {
   double stall_time = 3.0;       // s below 0.5 m/s while the plan moves
   double initial_offset = 0.0;   // m, start displaced left of the plan's first waypoint (controller tests)
   std::shared_ptr<const scenarios::RoadSurface> surface;  // the road's 3D surface (grade, bank); null: flat
+  std::shared_ptr<const RoadConditions> conditions;       // friction patches, wind gusts; null: none (each loop copies it)
 };
 void validate(const SimOptions& options, const std::string& source);
 

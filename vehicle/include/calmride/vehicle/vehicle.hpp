@@ -60,6 +60,11 @@ class Vehicle {
   Vehicle& operator=(const Vehicle&) = delete;
 
   void step(const Command& command);  // advances one physics step
+  // The road's friction coefficient under each wheel (front left, front right,
+  // rear left, rear right) from the next step on; initially params.friction.
+  void set_road_friction(const std::array<double, 4>& mu);
+  // A force on the centre of mass (N, world frame, e.g. a wind gust) on every step until changed.
+  void set_external_force(const Eigen::Vector3d& force);
   double dt() const;
   const State& state() const;
   std::array<WheelState, 4> wheels() const;  // front left, front right, rear left, rear right
