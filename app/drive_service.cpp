@@ -329,6 +329,7 @@ DriveResult drive(const DriveSpec& spec, const Progress& progress) {
   DriveResult r = spec.planner_cmd.empty() ? drive_receding(spec, w, progress) : drive_external(spec, w, progress);
   r.executed.scenario_source = recorded_source(spec.plan.scenario);
   r.tracked.report = verdict(r.executed, w.truth, w.car, r.tracked.log);
+  r.vehicle = w.car.vehicle;
   return r;
 }
 
@@ -354,7 +355,7 @@ nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& repla
 
 void write_drive(const output::RunDirectory& dir, const DriveResult& r, const DriveSpec& spec) {
   dir.write_plan(r.executed);
-  dir.write_tracking(r.tracked.log, r.tracked.report, spec.track.vehicle);
+  dir.write_tracking(r.tracked.log, r.tracked.report, r.vehicle);
   std::string csv = "t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed,reason\n";
   for (const planner::ReplanRecord& p : r.replans)
     csv += core::fixed(p.t, 3) + "," + core::fixed(p.latency_ms, 3) + "," + p.status + "," + (p.fallback ? "1" : "0") + "," +

@@ -107,6 +107,7 @@ struct DriveResult {
   planner::Plan executed;  // the waypoints driven from each plan (plan.csv)
   TrackResult tracked;     // the whole drive's log and verdict
   std::vector<planner::ReplanRecord> replans;
+  vehicle::VehicleParams vehicle;  // the car as driven (actuator overrides applied; vehicle.json)
 };
 DriveResult drive(const DriveSpec& spec, const Progress& progress = {});
 // The disturbances a drive on `route` meets; InputError naming the block, file or field.

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <fstream>
 #include <sstream>
 
@@ -131,4 +132,108 @@ TEST(DriveLoop, NoisyEstimatesAreSeededAndTheCarStaysInItsLane) {
             2.0 * app::replan_statistics(exact.replans)["plan_jump"]["offset_mean_m"].get<double>());
   EXPECT_THROW(tracking::disturbances_from_json({{"estimation", {{"position_nois", 0.1}}}}, "d.json"), InputError);
   EXPECT_THROW(tracking::disturbances_from_json({{"estimation", {{"latency", -1}}}}, "d.json"), InputError);
+}
+
+// A wet stretch (mu 0.4) over the roundabout, which the plan takes at 4.8 m/s^2
+// lateral: the car skids there and the verdict is infeasible. A planner that
+// knows the grip (a friction circle of 3 m/s^2 in its constraints, 0.4 g with
+// margin for the path between stations) plans a drive that stays feasible.
+TEST(DriveDisturbances, AWetPatchAtThePlannedSpeedSkidsAndAPlannerThatKnowsMuDoesNot) {
+  app::DriveSpec spec = drive_spec("roundabout", planner::Objective::ms, 2.0);
+  const app::DriveResult dry = app::drive(spec);
+  EXPECT_TRUE(dry.tracked.report.feasible);
+  EXPECT_GT(dry.tracked.report.planned.peak_combined, 4.0);
+  spec.disturbances = {{"friction_patches", {{{"s_start", 60}, {"s_end", 105}, {"mu", 0.4}}}}};
+  const app::DriveResult wet = app::drive(spec);
+  EXPECT_FALSE(wet.tracked.report.feasible);
+  EXPECT_GT(wet.tracked.report.skid_time, 0.1);
+  EXPECT_GT(wet.tracked.report.max_friction_use, 0.99);
+  spec.plan.options = {{"constraints", {{"max_accel", 3.0}}}};
+  const app::DriveResult careful = app::drive(spec);
+  EXPECT_TRUE(careful.tracked.report.feasible);
+  EXPECT_EQ(careful.tracked.report.skid_time, 0.0);
+  EXPECT_GT(careful.executed.travel_time(), dry.executed.travel_time());
+}
+
+// A speed limit learnt 40 m before it starts: until then the drive is the one
+// without it; then the planner brakes later and harder than one that knew it
+// from the start, and the car meets the limit in both.
+TEST(DriveDisturbances, ASpeedLimitRevealedLateIsMetAfterItComesIntoView) {
+  app::DriveSpec spec = drive_spec("s-bend", planner::Objective::ms, 2.0);
+  const app::DriveResult free = app::drive(spec);
+  const auto limit = [](double revealed_m) {
+    return nlohmann::json{{"speed_limits", {{{"s_start", 120}, {"s_end", 150}, {"v_max_kmh", 20}, {"revealed_m", revealed_m}}}}};
+  };
+  spec.disturbances = limit(40.0);
+  const app::DriveResult late = app::drive(spec);
+  spec.disturbances = limit(1000.0);
+  const app::DriveResult known = app::drive(spec);
+  const auto speed_at = [](const app::DriveResult& r, double s) {
+    std::size_t k = 0;
+    while (k + 1 < r.executed.rows.size() && r.executed.rows[k + 1].s <= s) ++k;
+    return r.executed.rows[k].v;
+  };
+  EXPECT_NEAR(speed_at(late, 70.0), speed_at(free, 70.0), 1e-9);  // not known yet: the same drive
+  EXPECT_LT(speed_at(known, 70.0), speed_at(late, 70.0) - 0.5);   // known: braking already
+  for (const app::DriveResult* r : {&late, &known}) {
+    EXPECT_TRUE(r->tracked.log.completed());
+    for (const planner::PlanRow& row : r->executed.rows)
+      if (row.s > 120.5 && row.s < 149.5) {
+        EXPECT_LT(row.v, 20.0 / 3.6 + 0.05) << "s = " << row.s;
+      }
+  }
+  const auto hardest_braking = [](const app::DriveResult& r) {
+    double a = 0.0;
+    for (const planner::PlanRow& row : r.executed.rows) a = std::min(a, row.ax);
+    return -a;
+  };
+  EXPECT_GT(hardest_braking(late), hardest_braking(known) + 0.2);
+  spec.disturbances = {{"speed_limits", {{{"s_start", 120}, {"s_end", 400}, {"v_max_kmh", 20}}}}};  // over the route end, below its final speed
+  EXPECT_THROW(app::drive(spec), InputError);
+}
+
+// A lateral gust pushes the car the way it blows, and harder gusts push it further.
+TEST(DriveDisturbances, WindGustsPushTheCarTheWayTheyBlow) {
+  app::DriveSpec spec = drive_spec("s-bend", planner::Objective::ms, 2.0);
+  const auto peak_error = [&](double force) {
+    spec.disturbances = {{"wind_gusts", {{{"t_start", 1.0}, {"duration", 1.5}, {"force_n", force}}}}};
+    const app::DriveResult r = app::drive(spec);
+    double signed_peak = 0.0;
+    for (const tracking::LogRow& row : r.tracked.log.rows)
+      if (row.t > 1.0 && row.t < 3.0 && std::abs(row.lat_error) > std::abs(signed_peak)) signed_peak = row.lat_error;
+    return signed_peak;
+  };
+  const double calm = peak_error(0.0), left = peak_error(2500.0), right = peak_error(-2500.0), strong = peak_error(5000.0);
+  EXPECT_LT(std::abs(calm), 0.01);
+  EXPECT_GT(left, 0.02);
+  EXPECT_LT(right, -0.02);
+  EXPECT_GT(strong, 1.5 * left);
+}
+
+// Dead time in the steering: the wheels stay still that long after the first
+// command (then a first-order lag follows it), and the run directory's car says so.
+TEST(DriveDisturbances, ActuatorDeadTimeOverridesTheCars) {
+  app::DriveSpec spec = drive_spec("s-bend", planner::Objective::ms, 2.0);
+  const auto first_response = [](const app::DriveResult& r) {  // s from the first steering command to the wheels' first motion
+    double commanded = -1.0;
+    for (const tracking::LogRow& row : r.tracked.log.rows) {
+      if (commanded < 0.0 && std::abs(row.steer_command) > 1e-9) commanded = row.t;
+      if (std::abs(row.steer) > 1e-12) return row.t - commanded;
+    }
+    return -1.0;
+  };
+  EXPECT_NEAR(first_response(app::drive(spec)), 0.0, 0.0101);
+  spec.disturbances = {{"actuators", {{"steer_dead_time", 0.15}}}};
+  const app::DriveResult delayed = app::drive(spec);
+  EXPECT_TRUE(delayed.tracked.log.completed());
+  EXPECT_NEAR(first_response(delayed), 0.15, 0.0101);
+  const std::filesystem::path dir = test::scratch_dir();
+  app::write_drive(output::RunDirectory(dir), delayed, spec);
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(slurp(dir / "vehicle.json"))["steer_dead_time"].get<double>(), 0.15);
+  spec.disturbances = {{"actuators", {{"steer_dead_time", 2.0}}}};
+  EXPECT_THROW(app::drive(spec), InputError);
+  spec.disturbances = {{"friction_patches", {{{"s_start", 60}, {"s_end", 50}, {"mu", 0.4}}}}};
+  EXPECT_THROW(app::drive(spec), InputError);
+  spec.disturbances = {{"wind_gusts", {{{"t_start", 1.0}, {"force_n", 100}}}}};  // no duration
+  EXPECT_THROW(app::drive(spec), InputError);
 }

@@ -223,3 +223,21 @@ TEST_F(Protocol, BadAnswersNameTheirFault) {
   EXPECT_FALSE(app::protocol::ready_error(R"({"type": "ready", "protocol": 1})"));
   EXPECT_TRUE(app::protocol::ready_error(R"({"type": "ready", "protocol": 2})"));
 }
+
+// An external planner is sent the speed limits it knows: a change only once it is in view.
+TEST(ExternalPlanner, IsToldOfASpeedLimitWhenItComesIntoView) {
+  app::DriveSpec spec = external("s-bend", "/usr/bin/python3 " + kExamples + "lane_centre.py");
+  spec.disturbances = {{"speed_limits", {{{"s_start", 120}, {"s_end", 150}, {"v_max_kmh", 20}, {"revealed_m", 80}}}}};
+  const app::DriveResult r = app::drive(spec);
+  ASSERT_TRUE(r.tracked.log.completed());
+  const app::DriveResult free = app::drive(external("s-bend", "/usr/bin/python3 " + kExamples + "lane_centre.py"));
+  for (std::size_t k = 0; k < r.executed.rows.size(); ++k) {
+    const planner::PlanRow& row = r.executed.rows[k];
+    if (row.s < 30.0) {
+      EXPECT_EQ(row.v, free.executed.rows[k].v) << "s = " << row.s;  // not in view yet
+    }
+    if (row.s > 120.5 && row.s < 149.5) {
+      EXPECT_LT(row.v, 20.0 / 3.6 + 0.05) << "s = " << row.s;
+    }
+  }
+}

@@ -90,6 +90,10 @@ void check_on_route(const Disturbances& d, const scenarios::Route& route, const 
   for (std::size_t k = 0; k < d.speed_limits.size(); ++k) {
     const SpeedLimitChange& c = d.speed_limits[k];
     on_route("speed_limits[" + std::to_string(k) + "].s_start", c.s_start);
+    const std::optional<double>& v_end = route.scenario().final_speed;
+    if (v_end && c.s_end >= route.length() - 1e-6 && c.v_max < *v_end)
+      throw InputError(source, "speed_limits[" + std::to_string(k) + "].v_max_kmh", number_text(c.v_max * 3.6),
+                       "reaches the route end below its final speed (" + number_text(*v_end * 3.6) + " km/h)");
     if (c.v_max < route.v_min_at(c.s_start))
       throw InputError(source, "speed_limits[" + std::to_string(k) + "].v_max_kmh", number_text(c.v_max * 3.6),
                        "is below the route's lower speed bound there (" + number_text(route.v_min_at(c.s_start) * 3.6) + " km/h)");
