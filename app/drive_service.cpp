@@ -117,6 +117,7 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
   Estimator estimator(route, w.disturbances.estimation, spec.seed);
 
   std::unique_ptr<tracking::ClosedLoop> loop;
+  std::vector<planner::Plan> kept;
   Eigen::Vector2d position_at_step = Eigen::Vector2d::Zero();
   const planner::IntervalExecutor execute = [&](const planner::Plan& horizon, double, double t_next, bool last) {
     if (!loop) {
@@ -124,6 +125,7 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
       position_at_step = {horizon.rows.front().x, horizon.rows.front().y};
     }
     loop->follow(horizon, last);
+    if (spec.keep_plans) kept.push_back(horizon);
     planner::ExecutedInterval e;
     e.stopped = !loop->run_until(last ? std::numeric_limits<double>::infinity() : t_next) && !loop->log().completed();
     if (last || e.stopped) return e;
@@ -140,6 +142,7 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
   if (!w.disturbances.speed_limits.empty()) loop_options.route_at = [&w](double s) -> const scenarios::Route& { return w.known_at(s); };
   r.executed = planner::plan_receding_in_loop(route, options, rh, solver.get(), execute, loop_options, r.replans);
   r.tracked.log = loop->finish();
+  r.plans = std::move(kept);
   return r;
 }
 
@@ -305,6 +308,7 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
   process.close();
   r.executed = executed_plan(plans, taken_over, route, spec.plan);
   r.tracked.log = loop.finish();
+  if (spec.keep_plans) r.plans = std::move(plans);
   return r;
 }
 
@@ -362,6 +366,7 @@ void write_drive(const output::RunDirectory& dir, const DriveResult& r, const Dr
            (p.deadline_miss ? "1" : "0") + "," + core::fixed(p.s, 3) + "," + core::fixed(p.offset, 4) + "," + core::fixed(p.speed, 4) + "," +
            core::fixed(p.jump_offset, 4) + "," + core::fixed(p.jump_speed, 4) + "," + one_line(p.reason) + "\n";
   output::write_file_atomic(dir.path() / "replans.csv", csv);
+  if (!r.plans.empty()) dir.write_plans(r.plans);
   nlohmann::json summary = read_json_file(dir.summary_json().string());
   summary["drive"] = replan_statistics(r.replans);
   summary["drive"]["deadline_ms"] = spec.deadline_ms > 0.0 ? spec.deadline_ms : spec.plan.request.sampling_time * 1000.0;

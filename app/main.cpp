@@ -581,6 +581,7 @@ int run_cli(int argc, char** argv) {
       ->check(CLI::PositiveNumber)->capture_default_str();
   drive_cmd->add_option("--max-misses", drive_spec.max_misses, "external planner: unusable answers in a row that stop the drive (exit 1)")
       ->check(CLI::PositiveNumber)->capture_default_str();
+  drive_cmd->add_flag("--keep-plans", drive_spec.keep_plans, "write every plan followed to DIR/plans/ (the video then shows the current one)");
   drive_cmd->add_option("--start-timeout", drive_spec.start_timeout_s, "external planner: s to answer start and the first plan")
       ->check(CLI::PositiveNumber)->capture_default_str();
   drive_cmd->add_option("--objective", drive_plan.objective, "ms or ma")->check(CLI::IsMember({"ms", "ma"}))->capture_default_str();

@@ -101,6 +101,7 @@ struct DriveSpec {
   double preview_s = 8.0;       // s at v_max of stations sent ahead, external planner
   int max_misses = 10;          // consecutive unusable answers that stop the drive (PlanningFailure)
   double start_timeout_s = 10.0;  // for the planner's answer to start, and to the first plan
+  bool keep_plans = false;        // every plan followed into DriveResult::plans (and plans/)
 };
 
 struct DriveResult {
@@ -108,12 +109,13 @@ struct DriveResult {
   TrackResult tracked;     // the whole drive's log and verdict
   std::vector<planner::ReplanRecord> replans;
   vehicle::VehicleParams vehicle;  // the car as driven (actuator overrides applied; vehicle.json)
+  std::vector<planner::Plan> plans;  // with keep_plans: every plan the car followed, in order (absolute times)
 };
 DriveResult drive(const DriveSpec& spec, const Progress& progress = {});
 // The disturbances a drive on `route` meets; InputError naming the block, file or field.
 tracking::Disturbances disturbances_for(const DriveSpec& spec, const scenarios::Route& route);
 // plan.csv, summary.json (with the re-plan statistics under "drive"), achieved.csv,
-// wheels.csv, feasibility.json, vehicle.json and replans.csv, all or none.
+// wheels.csv, feasibility.json, vehicle.json, replans.csv, and plans/ when kept.
 void write_drive(const output::RunDirectory& dir, const DriveResult& result, const DriveSpec& spec);
 nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& replans);
 

@@ -781,8 +781,11 @@ TEST(Cli, DriveWithAnExternalPlannerAndItsFailures) {
     return calmride::test::run_program(argv);
   };
   const std::string source(CALMRIDE_SOURCE_DIR);
-  const Result r = drive("python3 " + source + "/examples/planners/lane_centre.py", "--replan-period 0.1 --out " + (dir / "ok").string());
+  const Result r = drive("python3 " + source + "/examples/planners/lane_centre.py", "--replan-period 0.1 --keep-plans --out " + (dir / "ok").string());
   ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(fs::exists(dir / "ok" / "plans" / "index.csv"));
+  EXPECT_TRUE(fs::exists(dir / "ok" / "plans" / "0000.csv"));
+  EXPECT_EQ(run("-q render --run " + (dir / "ok").string() + " --frames-dir " + (dir / "frames").string() + " --start 3 --end 3.05 --width 320 --height 180").code, 0);
   EXPECT_NE(r.out.find("re-plans"), std::string::npos) << r.out;
   EXPECT_EQ(run("-q plot --run " + (dir / "ok").string()).code, 0);
   // A planner that crashes: exit 1 after the misses, a clear message, no run directory.

@@ -444,3 +444,30 @@ TEST_P(RenderOn, DrawsTheVehicleOfTheRunDirectory) {
   EXPECT_EQ(run.vehicle.body_length, 6.0);
   EXPECT_TRUE(bonnet_is_red(run));
 }
+
+// A drive's kept plans: the one followed at the frame's time is drawn ahead of
+// the car in the horizon colour; an earlier plan is not.
+TEST_P(RenderOn, TheCurrentPlansHorizonIsDrawnAheadOfTheCar) {
+  const fs::path dir = write_run("s-bend", 10.0, "horizon");
+  const output::RunDirectory files(dir);
+  planner::Plan first = files.read_plan(), second = first;
+  second.rows.erase(second.rows.begin(), second.rows.begin() + 8);  // from t = 1.6 s (2 m rows at 10 m/s)
+  for (planner::PlanRow& r : second.rows) r.y += 1.0;             // 1 m to the left on the first straight (heading east)
+  files.write_plans({first, second});
+  const RunData run = load_run(dir);
+  ASSERT_EQ(run.horizons.size(), 2u);
+  auto context = create_offscreen_context(640, 480, GetParam());
+  FrameComposer composer(run, *context, CameraKind::top);
+  const auto colour_ahead = [&](double t) {
+    composer.compose(t, 0.0);
+    const VehiclePose pose = run.pose_at(t);
+    const auto p = composer.camera().project(Eigen::Vector3d(pose.position.x() + 10.0, 1.0, 0.05), 640, 480);
+    EXPECT_TRUE(p.has_value());
+    return pixel(*context, p->x(), p->y());
+  };
+  const Pixel now = colour_ahead(2.0), before = colour_ahead(1.0);
+  EXPECT_GT(now.r, 150);
+  EXPECT_GT(now.b, 150);
+  EXPECT_LT(now.g, 80);
+  EXPECT_FALSE(before.r > 150 && before.b > 150 && before.g < 80);  // the first plan runs along the centre
+}

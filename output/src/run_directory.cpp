@@ -123,10 +123,10 @@ nlohmann::json plan_summary(const Plan& plan) {
   return j;
 }
 
-Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
-  const std::filesystem::path csv_path = plan_csv();
-  if (!std::filesystem::exists(csv_path))
-    throw InputError(csv_path.string(), "", "", "no plan here (is --plan a run directory written by calmride plan?)");
+namespace {
+
+// The rows of a plan table (plan.csv, plans/NNNN.csv), checked row by row.
+Plan read_plan_rows(const std::filesystem::path& csv_path) {
   const core::NumericCsv csv = core::read_numeric_csv(csv_path, plan_columns());
   Plan plan;
   const std::size_t ck = csv.index("k");
@@ -151,6 +151,16 @@ Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
     plan.rows.push_back(r);
   }
   if (plan.rows.size() < 2) throw InputError(csv_path.string(), "", "", "a plan needs at least two rows");
+  return plan;
+}
+
+}  // namespace
+
+Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
+  const std::filesystem::path csv_path = plan_csv();
+  if (!std::filesystem::exists(csv_path))
+    throw InputError(csv_path.string(), "", "", "no plan here (is --plan a run directory written by calmride plan?)");
+  Plan plan = read_plan_rows(csv_path);
 
   if (std::filesystem::exists(summary_json())) {
     // Only the fields a plan needs; wrong types are InputErrors naming the file and field.
@@ -172,6 +182,31 @@ void RunDirectory::write_plan(const Plan& plan) const {
   files.add(plan_csv(), plan_table(plan).text());
   files.add_json(summary_json(), plan_summary(plan));
   files.commit();
+}
+
+void RunDirectory::write_plans(const std::vector<Plan>& plans) const {
+  prepare_directory(plans_dir());
+  FileSet files;
+  core::CsvTable index({"plan", "t_start", "rows"});
+  for (std::size_t k = 0; k < plans.size(); ++k) {
+    files.add(plans_dir() / plan_file_name(k), plan_table(plans[k]).text());
+    index.add_row({static_cast<double>(k), plans[k].rows.front().t, static_cast<double>(plans[k].rows.size())});
+  }
+  files.add(plans_dir() / "index.csv", index.text());
+  files.commit();
+}
+
+std::string RunDirectory::plan_file_name(std::size_t k) {
+  std::string digits = std::to_string(k);
+  return std::string(digits.size() < 4 ? 4 - digits.size() : 0, '0') + digits + ".csv";
+}
+
+std::vector<Plan> RunDirectory::read_plans() const {
+  std::vector<Plan> plans;
+  if (!std::filesystem::exists(plans_dir() / "index.csv")) return plans;
+  const core::NumericCsv index = core::read_numeric_csv(plans_dir() / "index.csv", {"plan", "t_start", "rows"});
+  for (std::size_t k = 0; k < index.rows.size(); ++k) plans.push_back(read_plan_rows(plans_dir() / plan_file_name(k)));
+  return plans;
 }
 
 core::CsvTable achieved_table(const SimLog& log) {

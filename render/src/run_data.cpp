@@ -39,6 +39,7 @@ RunData load_run(const std::filesystem::path& dir) {
   if (!run.plan.scenario_source.empty()) run.route.emplace(scenarios::load_scenario(run.plan.scenario_source));
   if (files.tracked()) run.log = files.read_log();
   run.vehicle = files.read_vehicle().value_or(vehicle::VehicleParams{});
+  run.horizons = files.read_plans();
 
   // Planned series: segment k's values at the time it starts (the row's own time).
   for (const planner::PlanRow& r : run.plan.rows) {
@@ -107,6 +108,12 @@ VehiclePose RunData::pose_at(double t) const {
   p.heading = a.heading;
   p.speed = lerp(a.v, b.v, u);
   return p;
+}
+
+const planner::Plan* RunData::horizon_at(double t) const {
+  const auto later = std::upper_bound(horizons.begin(), horizons.end(), t,
+                                      [](double time, const planner::Plan& p) { return time < p.rows.front().t; });
+  return later == horizons.begin() ? nullptr : &*std::prev(later);
 }
 
 }  // namespace calmride::render

@@ -277,6 +277,24 @@ void draw_paths(const RunData& run) {
   glEnable(GL_LIGHTING);
 }
 
+// The plan followed at time t, from the car to its end: wider than the paths
+// under it and, like them, painted over the road without depth test.
+void draw_horizon(const RunData& run, const planner::Plan& plan, double t, const VehiclePose& car) {
+  glDisable(GL_LIGHTING);
+  glDisable(GL_DEPTH_TEST);
+  glDepthMask(GL_FALSE);
+  glLineWidth(5.0f);
+  glColor3fv(SceneRenderer::horizon_colour);
+  glBegin(GL_LINE_STRIP);
+  glVertex3d(car.position.x(), car.position.y(), car.position.z() - run.vehicle.cog_height + 0.05);
+  for (const planner::PlanRow& r : plan.rows)
+    if (r.t > t) glVertex3d(r.x, r.y, road_height(run, r.s, r.offset) + 0.05);
+  glEnd();
+  glDepthMask(GL_TRUE);
+  glEnable(GL_DEPTH_TEST);
+  glEnable(GL_LIGHTING);
+}
+
 }  // namespace
 
 CameraKind parse_camera(const std::string& text, const std::string& source) {
@@ -315,6 +333,7 @@ Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, 
 }
 
 struct SceneRenderer::Impl {
+  const RunData* run = nullptr;
   GLuint static_list = 0;
   vehicle::VehicleParams car;    // the car that was driven
   double wheel_width = 0.22;     // m, drawing only
@@ -322,6 +341,7 @@ struct SceneRenderer::Impl {
 
 SceneRenderer::SceneRenderer(const RunData& run) : impl_(std::make_unique<Impl>()) {
   impl_->car = run.vehicle;
+  impl_->run = &run;
   impl_->static_list = glGenLists(1);
   glNewList(impl_->static_list, GL_COMPILE);
   draw_ground(run);
@@ -338,7 +358,7 @@ SceneRenderer::~SceneRenderer() {
   if (impl_ && impl_->static_list) glDeleteLists(impl_->static_list, 1);
 }
 
-void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int width, int height) const {
+void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int width, int height, double t) const {
   glViewport(0, 0, width, height);
   glClearColor(0.63f, 0.76f, 0.90f, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
@@ -358,6 +378,7 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
   glLightfv(GL_LIGHT0, GL_AMBIENT, ambient);
   glLightfv(GL_LIGHT0, GL_DIFFUSE, diffuse);
   glCallList(impl_->static_list);
+  if (const planner::Plan* horizon = impl_->run->horizon_at(t)) draw_horizon(*impl_->run, *horizon, t, pose);
 
   // Seen from far away (overview) the car is a few pixels: mark it with a disc.
   const double distance = (camera.eye - pose.position).norm();

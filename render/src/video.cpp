@@ -251,7 +251,7 @@ void FrameComposer::compose(double t, double dt) {
   const int w = context_.width(), h = context_.height();
   camera_ = camera_for(kind_, run_, pose, smoothed_heading_, double(w) / double(h));
   const auto start = Clock::now();
-  scene_->draw(pose, camera_, w, h);
+  scene_->draw(pose, camera_, w, h, t);
   context_.finish();
   const auto drawn = Clock::now();
   scene_s_ += seconds(start, drawn);

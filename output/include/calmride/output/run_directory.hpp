@@ -31,6 +31,7 @@ class RunDirectory {
   std::filesystem::path feasibility_json() const { return dir_ / "feasibility.json"; }
   std::filesystem::path vehicle_json() const { return dir_ / "vehicle.json"; }
   std::filesystem::path route_csv() const { return dir_ / "route.csv"; }
+  std::filesystem::path plans_dir() const { return dir_ / "plans"; }  // a drive's every plan (--keep-plans)
 
   // route.csv: the stations with their bounds.
   void write_route(const scenarios::Route& route) const;
@@ -40,6 +41,10 @@ class RunDirectory {
   // The plan's rows, and its scenario, objective, mode and weight from
   // summary.json; metrics are re-evaluated from the rows with `comfort`.
   planner::Plan read_plan(const planner::ComfortSettings& comfort = {}) const;
+  // plans/NNNN.csv (as plan.csv, absolute times) and plans/index.csv (plan, t_start, rows).
+  void write_plans(const std::vector<planner::Plan>& plans) const;
+  std::vector<planner::Plan> read_plans() const;  // rows only; empty without plans/
+  static std::string plan_file_name(std::size_t k);  // "0042.csv"
 
   // achieved.csv, wheels.csv, feasibility.json and vehicle.json; with
   // `plan_from` (another directory, the plan tracked) also a byte copy of its

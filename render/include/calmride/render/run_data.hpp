@@ -39,10 +39,13 @@ struct RunData {
   std::optional<scenarios::Route> route;
   vehicle::VehicleParams vehicle;  // the car that was driven (defaults for untracked runs)
   TimeSeries planned, achieved;  // achieved empty without a log
+  std::vector<planner::Plan> horizons;  // a drive's every plan (plans/, --keep-plans), absolute times; else empty
 
   double duration() const;
   // The car at time t: from the achieved log (interpolated) or, without one, from the plan.
   VehiclePose pose_at(double t) const;
+  // The plan the car followed at time t (the last started by then); null without horizons.
+  const planner::Plan* horizon_at(double t) const;
 };
 
 // Reads run directory DIR (plan; closed loop and vehicle when tracked) and

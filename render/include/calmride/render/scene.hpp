@@ -18,14 +18,16 @@ Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, 
 
 class SceneRenderer {
  public:
-  explicit SceneRenderer(const RunData& run);  // needs a current GL context
+  explicit SceneRenderer(const RunData& run);  // needs a current GL context; `run` must outlive it
   ~SceneRenderer();
   SceneRenderer(const SceneRenderer&) = delete;
   SceneRenderer& operator=(const SceneRenderer&) = delete;
-  void draw(const VehiclePose& pose, const Camera& camera, int width, int height) const;
+  // The scene at time t (s): with the run's horizons, the plan followed then ahead of the car.
+  void draw(const VehiclePose& pose, const Camera& camera, int width, int height, double t) const;
 
   // Colours, exposed for tests that look for them in the frame.
   static constexpr float body_colour[3] = {0.80f, 0.08f, 0.08f};
+  static constexpr float horizon_colour[3] = {0.85f, 0.10f, 0.85f};  // the current plan's horizon
 
  private:
   struct Impl;
