@@ -11,6 +11,7 @@
 #include "calmride/core/text.hpp"
 #include "calmride/output/files.hpp"
 #include "calmride/planner/integral.hpp"
+#include "calmride/planner/weight_search.hpp"
 #include "calmride/scenarios/polyline.hpp"
 
 #include <algorithm>
@@ -328,9 +329,44 @@ tracking::Disturbances disturbances_for(const DriveSpec& spec, const scenarios::
   return tracking::disturbances_from_json(merged, "disturbances");
 }
 
+// Whole drives with W searched so that the executed travel time meets the
+// target (as plan --target-time searches over plans).
+DriveResult drive_for_target_time(const DriveSpec& spec, const DriveSetting& w, const Progress& progress) {
+  const double target = *spec.plan.request.target_time;
+  struct Attempt {
+    double log_weight = 0.0, travel_time = 0.0;
+    DriveResult result;
+  };
+  int drives = 0;
+  const std::function<Attempt(double, const Attempt*)> attempt = [&](double log_w, const Attempt*) {
+    DriveSpec at = spec;
+    at.plan.weight = std::exp(log_w);
+    at.plan.request.target_time.reset();
+    Attempt a{log_w, 0.0, drive_receding(at, w, {})};
+    a.travel_time = a.result.executed.travel_time();
+    if (progress)
+      progress("drive " + std::to_string(++drives) + ": W = " + fixed(*at.plan.weight, 4) + ", T = " + fixed(a.travel_time, 2) +
+               " s (target " + number_text(target) + " s)");
+    return a;
+  };
+  const planner::PlannerOptions options = planner_options(spec.plan, w.known.front());
+  bool converged = true;
+  Attempt best = planner::search_weight<Attempt>(target, options.target_time_tolerance, options.weight, attempt, converged, spec.plan.source);
+  best.result.executed.weight = std::exp(best.log_weight);
+  best.result.executed.target_time = target;
+  if (!converged)
+    throw PlanningFailure("the target-time search over drives did not reach the tolerance " + number_text(options.target_time_tolerance) +
+                          " s; closest travel time " + number_text(best.travel_time) + " s at W = " + number_text(std::exp(best.log_weight)));
+  return std::move(best.result);
+}
+
 DriveResult drive(const DriveSpec& spec, const Progress& progress) {
   const DriveSetting w = setting_for(spec, route_for(spec.plan));
-  DriveResult r = spec.planner_cmd.empty() ? drive_receding(spec, w, progress) : drive_external(spec, w, progress);
+  if (spec.plan.request.target_time && !spec.planner_cmd.empty())
+    throw InputError(spec.plan.source, "target_time", number_text(*spec.plan.request.target_time), "searches calmride's planner's weight; an external planner has none");
+  DriveResult r = !spec.planner_cmd.empty()          ? drive_external(spec, w, progress)
+                  : spec.plan.request.target_time ? drive_for_target_time(spec, w, progress)
+                                                  : drive_receding(spec, w, progress);
   r.executed.scenario_source = recorded_source(spec.plan.scenario);
   r.tracked.report = verdict(r.executed, w.truth, w.car, r.tracked.log);
   r.vehicle = w.car.vehicle;

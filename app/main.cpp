@@ -587,7 +587,10 @@ int run_cli(int argc, char** argv) {
   drive_cmd->add_option("--objective", drive_plan.objective, "ms or ma")->check(CLI::IsMember({"ms", "ma"}))->capture_default_str();
   drive_cmd->add_option("--tp", drive_plan.preview_time, "preview time Tp, s")->capture_default_str();
   drive_cmd->add_option("--ts", drive_plan.sampling_time, "nominal sampling (re-planning) time Ts, s")->capture_default_str();
-  drive_cmd->add_option("--weight", drive_plan.weight, "weight W on travel time (rh: required)")->check(CLI::PositiveNumber);
+  auto* drive_weight = drive_cmd->add_option("--weight", drive_plan.weight, "weight W on travel time (rh: this or --target-time)")->check(CLI::PositiveNumber);
+  drive_cmd->add_option("--target-time", drive_plan.target_time, "rh: search W over whole drives for this executed travel time, s")
+      ->check(CLI::PositiveNumber)
+      ->excludes(drive_weight);
   drive_cmd->add_flag("--no-warm-start", drive_plan.cold_start, "start every step from the heuristic guess");
   drive_cmd->add_option("--solver", drive_plan.solver, "ipopt or calmride")->check(CLI::IsMember({"ipopt", "calmride"}));
   drive_cmd->add_option("--options", drive_plan.options_file, "planner options JSON (docs/PLANNER.md)")->check(CLI::ExistingFile);
@@ -603,7 +606,8 @@ int run_cli(int argc, char** argv) {
   drive_cmd->add_option("--out", drive_plan.out, "run directory")->required();
   drive_cmd->callback([&] {
     app::DriveSpec spec = drive_spec;
-    if (spec.planner_cmd.empty() && !drive_plan.weight) throw InputError(kCommandLine, "weight", "", "is required with --planner rh");
+    if (spec.planner_cmd.empty() && !drive_plan.weight && !drive_plan.target_time)
+      throw InputError(kCommandLine, "weight", "", "give --weight W or --target-time T with --planner rh");
     drive_plan.mode = "rh";
     spec.plan = drive_plan.spec();
     spec.track = drive_track.spec();

@@ -237,3 +237,21 @@ TEST(DriveDisturbances, ActuatorDeadTimeOverridesTheCars) {
   spec.disturbances = {{"wind_gusts", {{{"t_start", 1.0}, {"force_n", 100}}}}};  // no duration
   EXPECT_THROW(app::drive(spec), InputError);
 }
+
+// --target-time over drives: W is searched so the executed travel time meets it.
+TEST(DriveLoop, ATargetTimeSearchesTheWeightOverWholeDrives) {
+  app::DriveSpec spec = drive_spec("s-bend", planner::Objective::ms, 1.0);
+  spec.plan.request.target_time = 14.0;
+  std::vector<std::string> lines;
+  const app::DriveResult r = app::drive(spec, [&](const std::string& line) { lines.push_back(line); });
+  EXPECT_NEAR(r.executed.travel_time(), 14.0, 0.05);
+  EXPECT_TRUE(r.tracked.log.completed());
+  EXPECT_EQ(r.executed.target_time, 14.0);
+  ASSERT_GE(lines.size(), 2u);  // the first guess (W = 1) is not it
+  EXPECT_EQ(lines.front().rfind("drive 1: W = 1.0000", 0), 0u) << lines.front();
+  // The drive at the weight found is the drive the search returned.
+  app::DriveSpec at = drive_spec("s-bend", planner::Objective::ms, r.executed.weight);
+  EXPECT_NEAR(app::drive(at).executed.travel_time(), r.executed.travel_time(), 1e-9);
+  spec.planner_cmd = "true";
+  EXPECT_THROW(app::drive(spec), InputError);
+}

@@ -3,7 +3,7 @@
 
 #include "calmride/planner/kinematics.hpp"
 #include "internal/stations.hpp"
-#include "internal/weight_search.hpp"
+#include "calmride/planner/weight_search.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 
@@ -203,7 +203,7 @@ Plan plan_for_target_time(const scenarios::Route& route, const PlannerOptions& o
     return a;
   };
   bool converged = true;
-  const Attempt best = internal::search_weight<Attempt>(target, options.target_time_tolerance, options.weight, solve, converged, source);
+  const Attempt best = search_weight<Attempt>(target, options.target_time_tolerance, options.weight, solve, converged, source);
   Plan plan = finish(route, problem, best, solves, total_time);
   plan.target_time = target;
   if (!converged) {

@@ -8,7 +8,7 @@
 #include "internal/receding_hooks.hpp"
 #include "internal/segment.hpp"
 #include "internal/stations.hpp"
-#include "internal/weight_search.hpp"
+#include "calmride/planner/weight_search.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -427,7 +427,7 @@ Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerO
     return a;
   };
   bool converged = true;
-  Attempt best = internal::search_weight<Attempt>(target, options.target_time_tolerance, options.weight, run, converged, source);
+  Attempt best = search_weight<Attempt>(target, options.target_time_tolerance, options.weight, run, converged, source);
   best.plan.target_time = target;
   if (!converged) {
     best.plan.solver.success = false;

@@ -1,7 +1,7 @@
 #pragma once
 // Finding the weight W whose plan has a target travel time. T(W) falls as W
 // grows: bracket the target by factors of 4, then regula falsi (Illinois) on
-// log W. Shared by the integral and receding-horizon planners.
+// log W. Shared by the integral and receding-horizon planners and by drives.
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 
@@ -9,7 +9,7 @@
 #include <functional>
 #include <string>
 
-namespace calmride::planner::internal {
+namespace calmride::planner {
 
 // Attempt: any type with members `double log_weight` and `double travel_time`.
 // solve(log_w, nearest) runs one attempt; `nearest` is the earlier attempt
@@ -59,4 +59,4 @@ Attempt search_weight(double target, double tolerance, double first_weight,
   return std::abs(slow.travel_time - target) < std::abs(fast.travel_time - target) ? slow : fast;
 }
 
-}  // namespace calmride::planner::internal
+}  // namespace calmride::planner
