@@ -27,7 +27,11 @@ namespace fs = std::filesystem;
 nlohmann::json RunSpec::to_json() const {
   nlohmann::json j = {{"scenario", scenario}, {"objective", objective}, {"mode", mode}, {"vehicle", vehicle},
                       {"vehicle_overrides", vehicle_overrides}};
-  if (mode == "rh") j["tp"] = tp, j["ts"] = ts;
+  if (mode == "rh" || mode == "drive") j["tp"] = tp, j["ts"] = ts;
+  if (mode == "drive") {
+    j["disturbances"] = disturbances_name, j["disturbance_settings"] = disturbances, j["seed"] = seed;
+    if (deadline_ms > 0.0) j["deadline_ms"] = deadline_ms;
+  }
   if (weight) j["weight"] = *weight;
   if (target_time) j["target_time"] = *target_time;
   if (!controller.empty()) j["controller"] = controller, j["model"] = model;
@@ -88,7 +92,8 @@ void check(const RunSpec& r, const JsonFields& f, const std::function<std::strin
     }
   };
   parsed("objective", r.objective, [&] { planner::parse_objective(r.objective, f.source()); });
-  if (r.mode != "integral" && r.mode != "rh") f.fail(key("mode"), r.mode, "expected integral or rh");
+  if (r.mode != "integral" && r.mode != "rh" && r.mode != "drive") f.fail(key("mode"), r.mode, "expected integral, rh or drive");
+  if (r.mode == "drive" && r.controller.empty()) f.fail(key("controller"), "", "a drive needs a controller (the car is always driven)");
   if (!r.solver.empty()) parsed("solver", r.solver, [&] { planner::parse_solver_choice(r.solver, f.source()); });
   if (!r.controller.empty()) {
     parsed("controller", r.controller, [&] { tracking::parse_controller(r.controller, f.source()); });
@@ -103,7 +108,11 @@ void check(const RunSpec& r, const JsonFields& f, const std::function<std::strin
       f.fail(key("scenario"), r.scenario, e.problem());
     }
   }
-  if (r.mode == "rh") planner::receding_options_from(r.tp, r.ts, f.source());
+  if (r.mode == "rh" || r.mode == "drive") planner::receding_options_from(r.tp, r.ts, f.source());
+  if (r.mode == "drive") {
+    parsed("disturbances", r.disturbances_name, [&] { tracking::disturbances_from_json(r.disturbances, f.source() + " (disturbances " + r.disturbances_name + ")"); });
+    if (r.deadline_ms < 0.0) f.fail(key("deadline_ms"), number_text(r.deadline_ms), "must not be negative");
+  }
   vehicle::vehicle_params_from_json(r.vehicle_overrides, f.source() + " (vehicle " + r.vehicle + ")");
 }
 
@@ -136,6 +145,13 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
       spec.vehicle = r.string("vehicle", spec.vehicle);
       spec.solver = r.string("solver", "");
       if (const nlohmann::json* v = r.raw("vehicle_overrides")) spec.vehicle_overrides = *v;
+      if (spec.mode == "drive" && spec.controller.empty()) spec.controller = "stanley", spec.model = "tire";
+      if (const nlohmann::json* d = r.raw("disturbances")) {
+        if (!d->is_object()) r.fail("disturbances", json_excerpt(*d), "expected a disturbances object (docs/TRACKING.md)");
+        spec.disturbances = *d, spec.disturbances_name = "custom";
+      }
+      spec.seed = static_cast<std::uint64_t>(r.integer("seed", 1));
+      spec.deadline_ms = r.number("deadline_ms", 0.0);
       r.reject_unknown_keys();
       check(spec, r, [](const std::string& field) { return field; }, loaded);
       spec.order = static_cast<int>(out.size());
@@ -146,7 +162,31 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
   }
   const auto scenarios = strings(f, "scenarios", {"a12-exit"});
   const auto objectives = strings(f, "objectives", {"ms"}, {"ms", "ma"});
-  const auto modes = strings(f, "modes", {"integral"}, {"integral", "rh"});
+  const auto modes = strings(f, "modes", {"integral"}, {"integral", "rh", "drive"});
+  // Drive axes: named disturbance settings and noise seeds.
+  std::vector<std::pair<std::string, nlohmann::json>> disturbances{{"none", nlohmann::json::object()}};
+  if (const nlohmann::json* d = f.raw("disturbances")) {
+    if (!d->is_array() || d->empty()) f.fail("disturbances", json_excerpt(*d), "expected a non-empty array of {\"name\": ..., disturbances}");
+    disturbances.clear();
+    for (std::size_t i = 0; i < d->size(); ++i) {
+      const JsonFields df = f.element(*d, i, "disturbances");
+      nlohmann::json settings = (*d)[i];
+      const std::string name = df.string("name");
+      settings.erase("name");
+      for (auto it = settings.begin(); it != settings.end(); ++it) df.raw(it.key());
+      disturbances.emplace_back(name, settings);
+    }
+  }
+  std::vector<std::uint64_t> seeds{1};
+  if (const nlohmann::json* v = f.raw("seeds")) {
+    if (!v->is_array() || v->empty()) f.fail("seeds", json_excerpt(*v), "expected a non-empty array of seeds");
+    seeds.clear();
+    for (const auto& e : *v) {
+      if (!e.is_number_integer() || e.get<std::int64_t>() < 0) f.fail("seeds", json_excerpt(e), "expected non-negative integers");
+      seeds.push_back(e.get<std::uint64_t>());
+    }
+  }
+  const double deadline_ms = f.number("deadline_ms", 0.0);
   const std::string solver = f.string("solver", "");  // one solver for the whole grid
   std::vector<std::pair<double, double>> previews;
   if (const nlohmann::json* p = f.raw("preview")) {
@@ -178,28 +218,38 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
     }
     t.reject_unknown_keys();
   }
-  if (std::find(modes.begin(), modes.end(), "rh") != modes.end() && previews.empty())
-    f.fail("preview", "", "mode rh needs preview pairs [tp, ts]");
+  for (const char* receding : {"rh", "drive"})
+    if (std::find(modes.begin(), modes.end(), receding) != modes.end() && previews.empty())
+      f.fail("preview", "", std::string("mode ") + receding + " needs preview pairs [tp, ts]");
+
   for (const auto& scenario : scenarios)
     for (const auto& objective : objectives)
       for (const auto& mode : modes) {
-        const std::vector<std::pair<double, double>> pv = mode == "rh" ? previews : std::vector<std::pair<double, double>>{{0.0, 0.0}};
+        const bool drive = mode == "drive";
+        const std::vector<std::pair<double, double>> pv = mode != "integral" ? previews : std::vector<std::pair<double, double>>{{0.0, 0.0}};
+        const auto none = std::vector<std::pair<std::string, nlohmann::json>>{{"none", nlohmann::json::object()}};
         for (const auto& [tp, ts] : pv)
           for (std::size_t k = 0; k < std::max(weights.size(), targets.size()); ++k)
             for (const auto& controller : controllers)
               for (const auto& model : models)
-                for (const auto& [vehicle, overrides] : vehicles) {
-                  RunSpec r;
-                  r.scenario = scenario, r.objective = objective, r.mode = mode, r.tp = tp, r.ts = ts;
-                  if (!weights.empty()) r.weight = weights[k];
-                  else r.target_time = targets[k];
-                  r.controller = controller, r.model = controller.empty() ? "" : model;
-                  r.vehicle = vehicle, r.vehicle_overrides = overrides;
-                  r.solver = solver;
-                  check(r, f, [](const std::string& field) { return field == "weight" ? "weights" : field == "solver" ? field : field + "s"; }, loaded);
-                  r.order = static_cast<int>(out.size());
-                  out.push_back(r);
-                }
+                for (const auto& [vehicle, overrides] : vehicles)
+                  for (const auto& [disturbance, settings] : drive ? disturbances : none)
+                    for (const std::uint64_t seed : drive ? seeds : std::vector<std::uint64_t>{1}) {
+                      RunSpec r;
+                      r.scenario = scenario, r.objective = objective, r.mode = mode, r.tp = tp, r.ts = ts;
+                      if (!weights.empty()) r.weight = weights[k];
+                      else r.target_time = targets[k];
+                      r.controller = controller, r.model = controller.empty() ? "" : model;
+                      if (drive && controller.empty()) r.controller = "stanley", r.model = "tire";  // a drive is always tracked
+                      r.vehicle = vehicle, r.vehicle_overrides = overrides;
+                      r.solver = solver;
+                      if (drive) r.disturbances_name = disturbance, r.disturbances = settings, r.seed = seed, r.deadline_ms = deadline_ms;
+                      check(r, f, [](const std::string& field) {
+                        return field == "weight" ? "weights" : field == "solver" || field == "disturbances" || field == "deadline_ms" ? field : field + "s";
+                      }, loaded);
+                      r.order = static_cast<int>(out.size());
+                      out.push_back(r);
+                    }
       }
   f.reject_unknown_keys();
   // Validate every vehicle variation once, up front.
@@ -245,7 +295,24 @@ nlohmann::json execute_run(const RunSpec& run, const fs::path& plan_dir) {
     spec.request.target_time = run.target_time;
     if (!run.solver.empty()) spec.solver = planner::parse_solver_choice(run.solver, "run " + run.id());
     spec.source = "run " + run.id();  // also names the request
-    const planner::Plan plan = app::plan(spec);
+    std::optional<app::DriveResult> drive;
+    if (run.mode == "drive") {
+      app::DriveSpec d;
+      d.plan = spec;
+      d.plan.request.mode = "rh";
+      d.track.vehicle = vehicle::vehicle_params_from_json(run.vehicle_overrides, "vehicle " + run.vehicle);
+      d.track.model = vehicle::parse_model(run.model, spec.source);
+      d.track.controller = tracking::parse_controller(run.controller, spec.source);
+      d.plan.vehicle = d.track.vehicle;  // plan for the car that drives, as the drive command does with a vehicle file
+      d.disturbances = run.disturbances, d.seed = run.seed, d.deadline_ms = run.deadline_ms;
+      drive = app::drive(d);
+      const nlohmann::json st = app::replan_statistics(drive->replans);
+      result.update({{"replans", st["replans"]}, {"latency_median_ms", st["latency_ms"]["median"]}, {"latency_p99_ms", st["latency_ms"]["p99"]},
+                     {"deadline_misses", st["deadline_misses"]}, {"drive_fallbacks", st["fallbacks"]},
+                     {"plan_jump_mean_m", st["plan_jump"]["offset_mean_m"]}, {"plan_jump_max_m", st["plan_jump"]["offset_max_m"]},
+                     {"skid_time_s", drive->tracked.report.skid_time}, {"completed", drive->tracked.log.completed()}});
+    }
+    const planner::Plan plan = drive ? drive->executed : app::plan(spec);
     const planner::ComfortMetrics& m = plan.metrics;
     result.update({{"status", plan.solver.success ? "ok" : "not_converged"}, {"solver_status", plan.solver.status},
                    {"solver_name", plan.solver.name},
@@ -257,7 +324,7 @@ nlohmann::json execute_run(const RunSpec& run, const fs::path& plan_dir) {
       output::RunDirectory(plan_dir).write_plan(plan);
       result["plan_dir"] = (fs::path("runs") / run.id()).string();  // relative to the sweep directory
     }
-    if (plan.receding) {
+    if (plan.receding && !drive) {
       result.update({{"step_ms_median", plan.receding->step_ms_median}, {"step_ms_p99", plan.receding->step_ms_p99},
                      {"realtime_margin", plan.receding->realtime_margin()}, {"fallbacks", plan.receding->fallbacks},
                      {"solver_fallbacks", plan.receding->solver_fallbacks}});
@@ -267,7 +334,13 @@ nlohmann::json execute_run(const RunSpec& run, const fs::path& plan_dir) {
       result.update({{"travel_time_on_stations_s", on.travel_time()}, {"d_ms_on_stations", on.metrics.d_ms},
                      {"d_ma_on_stations", on.metrics.d_ma}});
     }
-    if (!run.controller.empty()) {
+    if (drive) {
+      const tracking::FeasibilityReport& f = drive->tracked.report;
+      if (f.sickness) result["achieved_msi_30_laps"] = f.sickness->msi_laps.achieved;
+      result.update({{"verdict", f.feasible ? "feasible" : "infeasible"}, {"reason", f.reasons.empty() ? "" : f.reasons.front()},
+                     {"rms_lat_error", f.rms_lateral_error}, {"max_lat_error", f.max_lateral_error}, {"rms_speed_error", f.rms_speed_error},
+                     {"achieved_d_ms", f.d_ms.achieved}, {"achieved_d_ma", f.d_ma.achieved}, {"max_friction_use", f.max_friction_use}});
+    } else if (!run.controller.empty()) {
       app::TrackSpec track;
       track.vehicle = vehicle::vehicle_params_from_json(run.vehicle_overrides, "vehicle " + run.vehicle);
       track.model = vehicle::parse_model(run.model, spec.source);
@@ -386,7 +459,9 @@ void write_results_csv(const std::vector<nlohmann::json>& results, const fs::pat
       "error", "solver", "solver_name", "solver_status", "weight_found", "travel_time_s", "d_ms", "d_ma", "msdv", "msdv_iso_wf", "peak_ax", "peak_ay",
       "peak_a", "solve_time_s", "step_ms_median", "step_ms_p99", "realtime_margin", "fallbacks", "solver_fallbacks", "verdict", "reason",
       "rms_lat_error", "max_lat_error", "rms_speed_error", "achieved_d_ms", "achieved_d_ma", "max_friction_use",
-      "msi_30_laps", "achieved_msi_30_laps", "travel_time_on_stations_s", "d_ms_on_stations", "d_ma_on_stations"};
+      "msi_30_laps", "achieved_msi_30_laps", "travel_time_on_stations_s", "d_ms_on_stations", "d_ma_on_stations",
+      "disturbances", "seed", "deadline_ms", "completed", "replans", "latency_median_ms", "latency_p99_ms", "deadline_misses", "drive_fallbacks",
+      "plan_jump_mean_m", "plan_jump_max_m", "skid_time_s"};
   std::string text;
   for (std::size_t i = 0; i < columns.size(); ++i) text += (i ? "," : "") + columns[i];
   text += "\n";

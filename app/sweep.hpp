@@ -6,6 +6,7 @@
 // for batch schedulers; merge joins shard directories. docs/STUDIES.md.
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -22,6 +23,12 @@ struct RunSpec {
   std::string vehicle = "nominal";
   std::string solver;  // "ipopt" | "calmride"; empty: the planner options' (and not part of the id)
   nlohmann::json vehicle_overrides = nlohmann::json::object();  // VehicleParams fields
+  // mode "drive" (the RH planner in the loop, always tracked): its disturbances
+  // (named, as --disturbances' object), the noise seed and the solve deadline (0: Ts).
+  std::string disturbances_name = "none";
+  nlohmann::json disturbances = nlohmann::json::object();
+  std::uint64_t seed = 1;
+  double deadline_ms = 0.0;
   int order = 0;  // position in the config's expansion: results.csv's row order (not part of the id)
 
   nlohmann::json to_json() const;

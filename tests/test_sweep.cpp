@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -267,4 +268,42 @@ TEST(Report, RecedingLossesAreExactAndCachedAndTrackedRunsGetAClosedLoopSection)
   output::write_json_atomic(dir / "integral_reference.json", cache);
   write_report(dir, dir / "report");
   EXPECT_NE(read(dir / "report" / "report.md").find("| 123.46 |"), std::string::npos);
+}
+
+// mode "drive": the RH planner in the loop per run, with disturbances and
+// seeds as axes; results carry the re-plan statistics and the verdict.
+TEST(Sweep, DriveRunsWithDisturbanceAndSeedAxes) {
+  const json config = {{"scenarios", {"urban-corner"}}, {"modes", {"rh", "drive"}}, {"preview", {{5, 0.2}}}, {"weights", {3}},
+                       {"disturbances", {{{"name", "exact"}}, {{"name", "noisy"}, {"estimation", {{"position_noise", 0.02}}}}}},
+                       {"seeds", {1, 2}}, {"deadline_ms", 1e9}};
+  const std::vector<RunSpec> runs = expand(config, "drives.json");
+  ASSERT_EQ(runs.size(), 1u + 2u * 2u);  // rh once; drive x 2 disturbances x 2 seeds
+  std::set<std::string> ids;
+  for (const RunSpec& r : runs) ids.insert(r.id());
+  EXPECT_EQ(ids.size(), runs.size());
+  EXPECT_EQ(runs[1].mode, "drive");
+  EXPECT_EQ(runs[1].controller, "stanley");  // a drive is always tracked
+  const fs::path dir = fresh("drives");
+  EXPECT_EQ(run_sweep(runs, dir, 2, {}).done, 5);
+  std::map<std::string, json> by_id;
+  for (const json& r : read_results(dir)) by_id[r["id"].get<std::string>()] = r;
+  const json& exact1 = by_id[runs[1].id()], &exact2 = by_id[runs[2].id()], &noisy1 = by_id[runs[3].id()], &noisy2 = by_id[runs[4].id()];
+  for (const json* r : {&exact1, &noisy1, &noisy2}) {
+    EXPECT_EQ((*r)["status"], "ok") << r->dump();
+    EXPECT_EQ((*r)["completed"], true);
+    EXPECT_GT((*r)["replans"].get<int>(), 20);
+    EXPECT_EQ((*r)["deadline_misses"].get<int>(), 0);
+    EXPECT_TRUE(r->contains("verdict"));
+  }
+  EXPECT_EQ(exact1["d_ms"], exact2["d_ms"]);  // no noise: the seed does not matter
+  EXPECT_NE(noisy1["d_ms"], noisy2["d_ms"]);  // noise: it does
+  EXPECT_GT(noisy1["plan_jump_mean_m"].get<double>(), exact1["plan_jump_mean_m"].get<double>());
+  std::ifstream csv(dir / "results.csv");
+  std::string header;
+  std::getline(csv, header);
+  for (const char* column : {"disturbances", "seed", "replans", "latency_p99_ms", "deadline_misses", "drive_fallbacks", "plan_jump_max_m"})
+    EXPECT_NE(header.find(column), std::string::npos) << column;
+  EXPECT_THROW(expand(json{{"modes", {"drive"}}, {"preview", {{5, 0.2}}}, {"weights", {1}}, {"disturbances", {{{"name", "x"}, {"wind", 1}}}}}, "c.json"),
+               InputError);
+  EXPECT_THROW(expand(json{{"modes", {"drive"}}, {"weights", {1}}}, "c.json"), InputError);  // no preview
 }
