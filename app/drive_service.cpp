@@ -5,6 +5,7 @@
 #include "run_service.hpp"
 #include "service_parts.hpp"
 
+#include "calmride/core/constants.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/interpolate.hpp"
 #include "calmride/core/json_fields.hpp"
@@ -48,6 +49,11 @@ class Estimator {
     c.x = (current ? now.position.x() : r.x) + e_.position_bias_x + e_.position_noise * normal_(rng_);
     c.y = (current ? now.position.y() : r.y) + e_.position_bias_y + e_.position_noise * normal_(rng_);
     c.heading = (current ? now.heading : r.heading) + e_.heading_bias + e_.heading_noise * normal_(rng_);
+    // The direction of travel: the body's slip angle now, or the log's last 10 ms of motion.
+    const double slip = current ? std::atan2(now.lateral_speed, std::max(now.speed, 0.1))
+                      : k_seen > 0 ? std::remainder(std::atan2(r.y - rows[k_seen - 1].y, r.x - rows[k_seen - 1].x) - r.heading, core::kTwoPi)
+                                   : 0.0;
+    c.course = c.heading + slip;
     c.v = (current ? now.speed : r.v) + e_.speed_bias + e_.speed_noise * normal_(rng_);
     c.yaw_rate = current ? now.yaw_rate : r.yaw_rate;
     const scenarios::PathErrors where = lane_.errors_near({c.x, c.y}, c.heading, hint_, 10, 60);
@@ -119,11 +125,9 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
 
   std::unique_ptr<tracking::ClosedLoop> loop;
   std::vector<planner::Plan> kept;
-  Eigen::Vector2d position_at_step = Eigen::Vector2d::Zero();
-  const planner::IntervalExecutor execute = [&](const planner::Plan& horizon, double, double t_next, bool last) {
+  const planner::IntervalExecutor execute = [&](const planner::Plan& horizon, double t, double t_next, bool last) {
     if (!loop) {
       loop = std::make_unique<tracking::ClosedLoop>(horizon, car.vehicle, car.model, car.controller, car.gains, sim);
-      position_at_step = {horizon.rows.front().x, horizon.rows.front().y};
     }
     loop->follow(horizon, last);
     if (spec.keep_plans) kept.push_back(horizon);
@@ -132,8 +136,16 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
     if (last || e.stopped) return e;
     const protocol::CarState c = estimator.at(*loop, t_next);
     e.reached.s = c.s, e.reached.offset = c.offset, e.reached.speed = c.v;
-    e.reached.previous_point = position_at_step;
-    position_at_step = {c.x, c.y};
+    // The waypoint before: one step back along the car's own arc (its course and
+    // yaw-rate curvature), so the first segment leaves the way the car travels.
+    // Not the previous estimate: the plan then reads that estimate's error as a
+    // heading over a whole step and extrapolates it, the car follows, and the next
+    // plan overshoots the other way: plan jumps alternate in sign and grow by
+    // about 1.5 per re-plan (MS, Ts 0.5 s, 2 cm position noise: off the road in 5 s).
+    // As far back as the car travelled since the last re-plan (the planner's segment convention).
+    const double step = std::max(c.v * (t_next - t), 0.01), curvature = c.yaw_rate / std::max(c.v, 1.0);
+    const double back = c.course - 0.5 * curvature * step;
+    e.reached.previous_point = Eigen::Vector2d(c.x, c.y) - step * Eigen::Vector2d(std::cos(back), std::sin(back));
     e.ax = c.ax, e.ay = c.ay;
     if (progress) progress("t = " + fixed(t_next, 1) + " s, s = " + fixed(c.s, 1) + " m of " + fixed(route.length(), 0));
     return e;

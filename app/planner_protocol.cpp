@@ -121,7 +121,7 @@ nlohmann::json plan_request(long seq, const CarState& car, const scenarios::Rout
     if (time_ahead >= preview_s) break;
   }
   return {{"type", "plan"}, {"seq", seq}, {"t", car.t},
-          {"state", {{"x", car.x}, {"y", car.y}, {"heading", car.heading}, {"v", car.v}, {"ax", car.ax}, {"ay", car.ay},
+          {"state", {{"x", car.x}, {"y", car.y}, {"heading", car.heading}, {"course", car.course}, {"v", car.v}, {"ax", car.ax}, {"ay", car.ay},
                      {"yaw_rate", car.yaw_rate}, {"s", car.s}, {"offset", car.offset}}},
           {"stations", std::move(stations)}, {"route_length", route.length()}, {"deadline_s", deadline_s}};
 }

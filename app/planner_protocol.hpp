@@ -20,7 +20,8 @@ inline constexpr int version = 1;
 struct CarState {
   double t = 0.0;                  // s, simulation time
   double x = 0.0, y = 0.0;         // m, world
-  double heading = 0.0;            // rad
+  double heading = 0.0;            // rad, the body's yaw
+  double course = 0.0;             // rad, the direction of travel (heading plus the body's slip angle)
   double v = 0.0;                  // m/s
   double ax = 0.0, ay = 0.0;       // m/s^2, chassis frame, mean over the last re-plan period
   double yaw_rate = 0.0;           // rad/s

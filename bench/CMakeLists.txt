@@ -24,3 +24,7 @@ target_link_libraries(solver_compare PRIVATE calmride_planner calmride_planner_i
 
 add_executable(bench_opendrive bench_opendrive.cpp)
 target_link_libraries(bench_opendrive PRIVATE calmride_tracking calmride_warnings)
+
+add_executable(bench_protocol bench_protocol.cpp)
+target_link_libraries(bench_protocol PRIVATE calmride_app calmride_warnings)
+target_compile_definitions(bench_protocol PRIVATE CALMRIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
