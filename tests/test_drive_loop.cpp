@@ -255,3 +255,18 @@ TEST(DriveLoop, ATargetTimeSearchesTheWeightOverWholeDrives) {
   spec.planner_cmd = "true";
   EXPECT_THROW(app::drive(spec), InputError);
 }
+
+// Re-planning from noisy positions must not feed the noise back: with the
+// previous waypoint at the previous estimate, each plan read that estimate's
+// error as a heading over a whole 13 m step, the car followed, and the next
+// plan overshot the other way (jumps alternating in sign, growing 1.5x per
+// re-plan, the car off the road within 5 s). From the car's own course: stable.
+TEST(DriveLoop, PositionNoiseDoesNotGrowIntoAlternatingPlanJumps) {
+  app::DriveSpec spec = drive_spec("a12-exit", planner::Objective::ms, 4.397);
+  spec.plan.request.sampling_time = 0.5;
+  spec.disturbances = {{"estimation", {{"position_noise", 0.02}}}};
+  const app::DriveResult r = app::drive(spec);
+  ASSERT_TRUE(r.tracked.log.completed()) << r.tracked.log.stop_text();
+  EXPECT_LT(app::replan_statistics(r.replans)["plan_jump"]["offset_max_m"].get<double>(), 0.3);
+  EXPECT_LT(r.tracked.report.max_lateral_error, 0.3);
+}
