@@ -253,7 +253,7 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
       record.fallback = true;
       return std::optional<planner::Plan>();
     };
-    if (!process.write_line(protocol::plan_request(seq, state, w.known_at(state.s), spec.preview_s, deadline).dump(), until))
+    if (!process.write_line(protocol::plan_request_line(seq, state, w.known_at(state.s), spec.preview_s, deadline), until))
       return result("crashed", "the planner does not read its input (" + process.exit_status() + ")");
     for (;;) {
       switch (process.read_line(line, until)) {

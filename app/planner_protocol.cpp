@@ -5,6 +5,7 @@
 #include "calmride/planner/integral.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 
 namespace calmride::app::protocol {
@@ -82,8 +83,7 @@ planner::Plan plan_of(const Waypoints& w, const JsonFields& answer, const std::s
     answer.fail(list + "[0].s", number_text(w.s.front()), "starts " + number_text(w.s.front() - car.s) + " m from the car (s = " + number_text(car.s) + " m)");
   const scenarios::CentrePoint c0 = route.at(w.s.front());
   const Eigen::Vector2d first = c0.position() + w.offsets.front() * c0.left_normal();
-  planner::Plan plan = planner::assemble_plan(route, planner::Objective::ms, 0.0, planner::ComfortSettings{}, w.s, w.offsets, w.speeds,
-                                              point_behind(car, first, w.s[1] - w.s[0]));
+  planner::Plan plan = planner::plan_rows(route, w.s, w.offsets, w.speeds, point_behind(car, first, w.s[1] - w.s[0]));
   plan.mode = "external";
   for (planner::PlanRow& row : plan.rows) row.t += t0;
   if (!w.times.empty()) {
@@ -107,23 +107,65 @@ nlohmann::json start_message(const std::string& scenario, const vehicle::Vehicle
           {"replan_period_s", replan_period_s}, {"preview_s", preview_s}};
 }
 
-nlohmann::json plan_request(long seq, const CarState& car, const scenarios::Route& route, double preview_s, double deadline_s) {
-  nlohmann::json stations = nlohmann::json::array();
+namespace {
+
+// JSON text written directly (about 3x faster than building a json object for
+// the 50-100 stations of a request): shortest round-trip numbers.
+class JsonWriter {
+ public:
+  JsonWriter& raw(const char* text) { out_ += text; return *this; }
+  JsonWriter& key(const char* name) {
+    if (!first_) out_ += ',';
+    first_ = false;
+    out_ += '"', out_ += name, out_ += "\":";
+    return *this;
+  }
+  JsonWriter& number(double v) {
+    char buffer[32];
+    const auto end = std::to_chars(buffer, buffer + sizeof buffer, v).ptr;
+    out_.append(buffer, end);
+    return *this;
+  }
+  JsonWriter& open(char bracket) { out_ += bracket, first_ = true; return *this; }
+  JsonWriter& close(char bracket) { out_ += bracket, first_ = false; return *this; }
+  JsonWriter& comma() { out_ += ',', first_ = true; return *this; }
+  std::string take() { return std::move(out_); }
+
+ private:
+  std::string out_;
+  bool first_ = true;
+};
+
+}  // namespace
+
+std::string plan_request_line(long seq, const CarState& car, const scenarios::Route& route, double preview_s, double deadline_s) {
+  JsonWriter w;
+  w.open('{').key("type").raw("\"plan\"").key("seq").number(static_cast<double>(seq)).key("t").number(car.t);
+  w.key("state").open('{');
+  for (const auto& [name, value] : {std::pair{"x", car.x}, {"y", car.y}, {"heading", car.heading}, {"course", car.course}, {"v", car.v},
+                                    {"ax", car.ax}, {"ay", car.ay}, {"yaw_rate", car.yaw_rate}, {"s", car.s}, {"offset", car.offset}})
+    w.key(name).number(value);
+  w.close('}').key("stations").open('[');
   const std::vector<scenarios::Station>& all = route.stations();
   auto k = std::upper_bound(all.begin(), all.end(), car.s, [](double s, const scenarios::Station& st) { return s < st.s; });
   if (k != all.begin()) --k;  // the station at or behind the car
   double time_ahead = 0.0;
   for (auto prev = k; k != all.end(); prev = k++) {
-    if (k != prev) time_ahead += (k->s - prev->s) / std::max(prev->v_max, 0.1);
-    stations.push_back({{"s", k->s}, {"x", k->centre.x}, {"y", k->centre.y}, {"heading", k->centre.heading},
-                        {"curvature", k->centre.curvature}, {"y_min", k->y_min}, {"y_max", k->y_max},
-                        {"v_min", k->v_min}, {"v_max", k->v_max}});
+    if (k != prev) time_ahead += (k->s - prev->s) / std::max(prev->v_max, 0.1), w.comma();
+    w.open('{');
+    for (const auto& [name, value] : {std::pair{"s", k->s}, {"x", k->centre.x}, {"y", k->centre.y}, {"heading", k->centre.heading},
+                                      {"curvature", k->centre.curvature}, {"y_min", k->y_min}, {"y_max", k->y_max}, {"v_min", k->v_min},
+                                      {"v_max", k->v_max}})
+      w.key(name).number(value);
+    w.close('}');
     if (time_ahead >= preview_s) break;
   }
-  return {{"type", "plan"}, {"seq", seq}, {"t", car.t},
-          {"state", {{"x", car.x}, {"y", car.y}, {"heading", car.heading}, {"course", car.course}, {"v", car.v}, {"ax", car.ax}, {"ay", car.ay},
-                     {"yaw_rate", car.yaw_rate}, {"s", car.s}, {"offset", car.offset}}},
-          {"stations", std::move(stations)}, {"route_length", route.length()}, {"deadline_s", deadline_s}};
+  w.close(']').key("route_length").number(route.length()).key("deadline_s").number(deadline_s).close('}');
+  return w.take();
+}
+
+nlohmann::json plan_request(long seq, const CarState& car, const scenarios::Route& route, double preview_s, double deadline_s) {
+  return nlohmann::json::parse(plan_request_line(seq, car, route, preview_s, deadline_s));
 }
 
 nlohmann::json end_message() { return {{"type", "end"}}; }

@@ -32,7 +32,8 @@ nlohmann::json start_message(const std::string& scenario, const vehicle::Vehicle
                              double preview_s);
 // The stations from the car's on (the one at or behind it first), covering at
 // least preview_s seconds at each station's v_max, or to the route end.
-nlohmann::json plan_request(long seq, const CarState& car, const scenarios::Route& route, double preview_s, double deadline_s);
+std::string plan_request_line(long seq, const CarState& car, const scenarios::Route& route, double preview_s, double deadline_s);
+nlohmann::json plan_request(long seq, const CarState& car, const scenarios::Route& route, double preview_s, double deadline_s);  // the line, parsed
 nlohmann::json end_message();
 
 // Whether a line answers `start`: {"type": "ready"}; the reason otherwise.

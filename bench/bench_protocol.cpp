@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
   std::size_t request_bytes = 0;
   for (int i = 0; i < n; ++i) {
     const Clock::time_point t0 = Clock::now();
-    const std::string line = app::protocol::plan_request(1, car, route, 8.0, 0.2).dump();
+    const std::string line = app::protocol::plan_request_line(1, car, route, 8.0, 0.2);
     const app::protocol::Answer a = app::protocol::parse_answer(answer, 1, car, route, lane);
     own.push_back(ms_since(t0));
     request_bytes = line.size();
@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
     for (int i = 0; i < n; ++i) {
       const Clock::time_point t0 = Clock::now();
       p.discard_pending();
-      p.write_line(app::protocol::plan_request(i + 1, car, route, 8.0, 0.2).dump(), t0 + std::chrono::seconds(5));
+      p.write_line(app::protocol::plan_request_line(i + 1, car, route, 8.0, 0.2), t0 + std::chrono::seconds(5));
       if (p.read_line(line, t0 + std::chrono::seconds(5)) != app::PlannerProcess::Read::line) return std::fprintf(stderr, "%s: no answer\n", what), 1;
       const app::protocol::Answer a = app::protocol::parse_answer(line, i + 1, car, route, lane);
       trip.push_back(ms_since(t0));

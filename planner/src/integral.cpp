@@ -77,9 +77,11 @@ Eigen::Vector2d initial_previous_point(const scenarios::Route& route) {
   return start.position() - sc.station_spacing * start.tangent() + sc.initial_offset * start.left_normal();
 }
 
-Plan assemble_plan(const scenarios::Route& route, Objective objective, double weight, const ComfortSettings& comfort,
-                   const std::vector<double>& s, const std::vector<double>& offsets, const std::vector<double>& speeds,
-                   const Eigen::Vector2d& previous_point) {
+namespace {
+
+// Rows from waypoints; with `comfort` also the metrics and weighted accelerations.
+Plan rows_of(const scenarios::Route& route, const std::vector<double>& s, const std::vector<double>& offsets,
+             const std::vector<double>& speeds, const Eigen::Vector2d& previous_point, const ComfortSettings* comfort) {
   const std::size_t n = s.size();
   std::vector<Eigen::Vector2d> points(n);
   for (std::size_t k = 0; k < n; ++k) {
@@ -89,9 +91,7 @@ Plan assemble_plan(const scenarios::Route& route, Objective objective, double we
   const Kinematics kin = compute_kinematics(points, speeds, previous_point);
   Plan plan;
   plan.scenario = route.scenario().name;
-  plan.objective = objective;
-  plan.weight = weight;
-  plan.metrics = evaluate_comfort(kin.series(), comfort);
+  if (comfort) plan.metrics = evaluate_comfort(kin.series(), *comfort);
   for (std::size_t k = 0; k < n; ++k) {
     PlanRow r;
     r.k = static_cast<int>(k);
@@ -105,14 +105,29 @@ Plan assemble_plan(const scenarios::Route& route, Objective objective, double we
     if (k + 1 < n) {
       r.ax = kin.ax[k];
       r.ay = kin.ay[k];
-      r.ax_w = plan.metrics.ax_w[k];
-      r.ay_w = plan.metrics.ay_w[k];
+      if (comfort) r.ax_w = plan.metrics.ax_w[k], r.ay_w = plan.metrics.ay_w[k];
       r.curvature = kin.curvature[k];
       r.dt = kin.dt[k];
     }
     plan.rows.push_back(r);
   }
   return plan;
+}
+
+}  // namespace
+
+Plan assemble_plan(const scenarios::Route& route, Objective objective, double weight, const ComfortSettings& comfort,
+                   const std::vector<double>& s, const std::vector<double>& offsets, const std::vector<double>& speeds,
+                   const Eigen::Vector2d& previous_point) {
+  Plan plan = rows_of(route, s, offsets, speeds, previous_point, &comfort);
+  plan.objective = objective;
+  plan.weight = weight;
+  return plan;
+}
+
+Plan plan_rows(const scenarios::Route& route, const std::vector<double>& s, const std::vector<double>& offsets,
+               const std::vector<double>& speeds, const Eigen::Vector2d& previous_point) {
+  return rows_of(route, s, offsets, speeds, previous_point, nullptr);
 }
 
 namespace {

@@ -29,6 +29,10 @@ Eigen::Vector2d initial_previous_point(const scenarios::Route& route);
 Plan assemble_plan(const scenarios::Route& route, Objective objective, double weight, const ComfortSettings& comfort,
                    const std::vector<double>& s, const std::vector<double>& offsets, const std::vector<double>& speeds,
                    const Eigen::Vector2d& previous_point);
+// The same rows without the comfort metrics (and weighted accelerations), for
+// plans only followed, not scored (an external planner's answers).
+Plan plan_rows(const scenarios::Route& route, const std::vector<double>& s, const std::vector<double>& offsets,
+               const std::vector<double>& speeds, const Eigen::Vector2d& previous_point);
 
 // The plan put onto the route's stations (offset by a cubic spline in s through
 // its rows, speed with v^2 linear in s): the same motion on the integral problem's
