@@ -1,4 +1,5 @@
 #include "report.hpp"
+#include "calmride/core/text.hpp"
 
 #include "calmride/core/input_error.hpp"
 #include "calmride/output/files.hpp"
@@ -140,6 +141,29 @@ class IntegralReference {
   nlohmann::json cache_;
   bool dirty_ = false;
 };
+
+// Drives (the RH planner in the loop): each run's comfort planned vs achieved and its re-plans.
+std::string drive_section(const std::vector<Point>& drives) {
+  if (drives.empty()) return "";
+  std::string md = "## Drives: the planner in the loop\n\nD of the objective (D_MS for MS, D_MA for MA): executed plan, and achieved by the car. "
+                   "With estimation noise the executed plan carries the noise (docs/TRACKING.md); read the achieved columns.\n\n"
+                   "| objective | Tp | Ts | W | solver | disturbances | seed | T (s) | D planned | D achieved | re-plans | deadline misses | "
+                   "fallbacks | latency p99 (ms) | max plan jump (m) | skid (s) | verdict |\n"
+                   "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  const auto number = [](const nlohmann::json& r, const char* key, int digits) {
+    return r.contains(key) && r[key].is_number() ? core::fixed(r[key].get<double>(), digits) : std::string("");
+  };
+  for (const Point& p : drives) {
+    const nlohmann::json& r = *p.row;
+    const bool ms = r.value("objective", "ms") == "ms";
+    md += "| " + r.value("objective", "") + " | " + number(r, "tp", 1) + " | " + number(r, "ts", 1) + " | " + number(r, "weight_found", 3) + " | " +
+          r.value("solver_name", "") + " | " + r.value("disturbances", "") + " | " + number(r, "seed", 0) + " | " + core::fixed(p.t, 2) + " | " +
+          core::fixed(ms ? p.d_ms : p.d_ma, 1) + " | " + number(r, ms ? "achieved_d_ms" : "achieved_d_ma", 1) + " | " + number(r, "replans", 0) + " | " +
+          number(r, "deadline_misses", 0) + " | " + number(r, "drive_fallbacks", 0) + " | " + number(r, "latency_p99_ms", 2) + " | " +
+          number(r, "plan_jump_max_m", 3) + " | " + number(r, "skid_time_s", 2) + " | " + r.value("verdict", "") + " |\n";
+  }
+  return md + "\n";
+}
 
 // The integral planner's trade-off figure, its runs with W and peaks, and,
 // with both objectives, their differences at equal travel time.
@@ -423,16 +447,20 @@ ReportFiles write_report(const fs::path& dir, const fs::path& out) {
   std::map<std::string, std::vector<Point>> integral, by_objective;                  // objective -> runs
   std::map<std::string, std::map<std::pair<double, double>, std::vector<Point>>> rh;  // objective -> (tp, ts) -> runs
   std::set<std::string> plans;  // tracked sweeps repeat each plan once per controller x model: plan tables take it once
+  std::vector<Point> drives;    // mode drive: the planner in the loop
   for (const Point& p : all) {
     const nlohmann::json& r = *p.row;
     nlohmann::json plan_inputs = nlohmann::json::object();  // the run's inputs without controller and model
-    for (const char* k : {"scenario", "objective", "mode", "tp", "ts", "weight", "target_time", "vehicle", "vehicle_overrides"})
+    for (const char* k : {"scenario", "objective", "mode", "tp", "ts", "weight", "target_time", "vehicle", "vehicle_overrides", "disturbances",
+                          "seed", "solver"})
       if (r.contains(k)) plan_inputs[k] = r[k];
     const std::string plan_key = plan_inputs.dump();
     if (!plans.insert(plan_key).second) continue;
     const std::string objective = r.at("objective").get<std::string>();
     by_objective[objective].push_back(p);
-    if (p.row->at("mode") == "rh") rh[objective][{p.tp, p.ts}].push_back(p);
+    const std::string mode = p.row->at("mode").get<std::string>();
+    if (mode == "rh") rh[objective][{p.tp, p.ts}].push_back(p);
+    else if (mode == "drive") drives.push_back(p);
     else integral[objective].push_back(p);
   }
   auto by_time = [](std::vector<Point>& v) { std::sort(v.begin(), v.end(), [](const Point& a, const Point& b) { return a.t < b.t; }); };
@@ -447,6 +475,7 @@ ReportFiles write_report(const fs::path& dir, const fs::path& out) {
   for (const auto& [objective, configs] : rh) md += receding_section(objective, configs, integral, reference, out, files);
   reference.save();
   for (const auto& [objective, runs] : by_objective) md += profiles_section(objective, runs, dir, out, files);
+  md += drive_section(drives);
   md += closed_loop_section(all, out, files);
   output::write_file_atomic(out / "report.md", md);
   files.files.push_back(out / "report.md");

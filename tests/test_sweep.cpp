@@ -303,6 +303,14 @@ TEST(Sweep, DriveRunsWithDisturbanceAndSeedAxes) {
   std::getline(csv, header);
   for (const char* column : {"disturbances", "seed", "replans", "latency_p99_ms", "deadline_misses", "drive_fallbacks", "plan_jump_max_m"})
     EXPECT_NE(header.find(column), std::string::npos) << column;
+  // The report gives drives their own table, and keeps them out of the integral planner's.
+  write_report(dir, dir / "report");
+  std::ifstream in(dir / "report" / "report.md");
+  std::stringstream report;
+  report << in.rdbuf();
+  EXPECT_NE(report.str().find("## Drives: the planner in the loop"), std::string::npos);
+  EXPECT_EQ(report.str().find("## Integral"), std::string::npos);
+  EXPECT_NE(report.str().find("| ms | 5.0 | 0.2 | 3.000 | ipopt | noisy | 2 |"), std::string::npos) << report.str();
   EXPECT_THROW(expand(json{{"modes", {"drive"}}, {"preview", {{5, 0.2}}}, {"weights", {1}}, {"disturbances", {{{"name", "x"}, {"wind", 1}}}}}, "c.json"),
                InputError);
   EXPECT_THROW(expand(json{{"modes", {"drive"}}, {"weights", {1}}}, "c.json"), InputError);  // no preview
