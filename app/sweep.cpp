@@ -76,6 +76,23 @@ std::vector<double> numbers(const JsonFields& f, const char* key) {
   return out;
 }
 
+// An axis of named settings: [{"name": N, ...fields}, ...] as (N, the fields);
+// absent: one entry named `fallback` with no fields. The fields are checked by their reader.
+std::vector<std::pair<std::string, nlohmann::json>> named_objects(const JsonFields& f, const char* key, const char* fallback) {
+  const nlohmann::json* list = f.raw(key);
+  if (!list) return {{fallback, nlohmann::json::object()}};
+  if (!list->is_array() || list->empty()) f.fail(key, json_excerpt(*list), "expected a non-empty array of {\"name\": ..., ...}");
+  std::vector<std::pair<std::string, nlohmann::json>> out;
+  for (std::size_t i = 0; i < list->size(); ++i) {
+    const JsonFields e = f.element(*list, i, key);
+    nlohmann::json fields = (*list)[i];
+    const std::string name = e.string("name");
+    fields.erase("name");
+    out.emplace_back(name, fields);
+  }
+  return out;
+}
+
 // Everything a run names is checked before any run starts; `f` is where the
 // run came from (an element of "runs", or the grid's top level), `key` maps a
 // run field to that object's key. Each scenario is loaded once (`loaded`).
@@ -164,19 +181,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
   const auto objectives = strings(f, "objectives", {"ms"}, {"ms", "ma"});
   const auto modes = strings(f, "modes", {"integral"}, {"integral", "rh", "drive"});
   // Drive axes: named disturbance settings and noise seeds.
-  std::vector<std::pair<std::string, nlohmann::json>> disturbances{{"none", nlohmann::json::object()}};
-  if (const nlohmann::json* d = f.raw("disturbances")) {
-    if (!d->is_array() || d->empty()) f.fail("disturbances", json_excerpt(*d), "expected a non-empty array of {\"name\": ..., disturbances}");
-    disturbances.clear();
-    for (std::size_t i = 0; i < d->size(); ++i) {
-      const JsonFields df = f.element(*d, i, "disturbances");
-      nlohmann::json settings = (*d)[i];
-      const std::string name = df.string("name");
-      settings.erase("name");
-      for (auto it = settings.begin(); it != settings.end(); ++it) df.raw(it.key());
-      disturbances.emplace_back(name, settings);
-    }
-  }
+  const auto disturbances = named_objects(f, "disturbances", "none");
   std::vector<std::uint64_t> seeds{1};
   if (const nlohmann::json* v = f.raw("seeds")) {
     if (!v->is_array() || v->empty()) f.fail("seeds", json_excerpt(*v), "expected a non-empty array of seeds");
@@ -204,18 +209,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
     const JsonFields t = f.object("track");
     controllers = strings(t, "controllers", {"stanley"}, {"stanley", "pure-pursuit", "lqr"});
     models = strings(t, "models", {"tire"}, {"raycast", "tire"});
-    if (const nlohmann::json* v = t.raw("vehicles")) {
-      if (!v->is_array() || v->empty()) t.fail("vehicles", json_excerpt(*v), "expected a non-empty array of vehicles");
-      vehicles.clear();
-      for (std::size_t i = 0; i < v->size(); ++i) {
-        const JsonFields vf = t.element(*v, i, "vehicles");
-        nlohmann::json overrides = (*v)[i];
-        const std::string name = vf.string("name");
-        overrides.erase("name");
-        for (auto it = overrides.begin(); it != overrides.end(); ++it) vf.raw(it.key());
-        vehicles.emplace_back(name, overrides);
-      }
-    }
+    vehicles = named_objects(t, "vehicles", "nominal");
     t.reject_unknown_keys();
   }
   for (const char* receding : {"rh", "drive"})

@@ -28,12 +28,7 @@ fs::path scratch(const std::string& name) {
   return calmride::test::scratch_dir(name);
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using calmride::test::slurp;
 
 void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 

@@ -28,12 +28,7 @@ app::DriveSpec drive_spec(const std::string& scenario, planner::Objective object
   return spec;
 }
 
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using calmride::test::slurp;
 
 }  // namespace
 

@@ -30,12 +30,7 @@ app::DriveSpec external(const std::string& scenario, const std::string& command)
   return spec;
 }
 
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using calmride::test::slurp;
 
 int count_status(const app::DriveResult& r, const std::string& status) {
   int n = 0;

@@ -34,12 +34,7 @@ Outcome run_args(std::vector<std::string> argv) {
 // The same with blank-separated arguments.
 Outcome run(const std::string& args) { return run_args(calmride::test::split_words(args)); }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using calmride::test::slurp;
 
 void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
 

@@ -12,12 +12,7 @@ namespace fs = std::filesystem;
 using namespace calmride::output;
 
 namespace {
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using calmride::test::slurp;
 fs::path scratch(const std::string& name) {
   return calmride::test::scratch_dir() / name;  // not yet created
 }
