@@ -95,10 +95,13 @@ struct DriveSetting {
   tracking::Disturbances disturbances;
   TrackSpec car;                        // the actuator overrides applied
   tracking::SimOptions sim;
-  // The road as the planner knows it with the car at station s (m).
-  const scenarios::Route& known_at(double s) const {
+  // The road as the planner knows it with the car at station s and a preview of `preview_m` ahead (m).
+  const scenarios::Route& known_at(double s, double preview_m) const {
     std::size_t k = 0;
-    while (k < disturbances.speed_limits.size() && s >= disturbances.speed_limits[k].s_start - disturbances.speed_limits[k].revealed_m) ++k;
+    for (const tracking::SpeedLimitChange& c : disturbances.speed_limits) {
+      if (s < c.s_start - c.revealed_m.value_or(preview_m)) break;
+      ++k;
+    }
     return known[k];
   }
 };
@@ -125,6 +128,7 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
 
   std::unique_ptr<tracking::ClosedLoop> loop;
   std::vector<planner::Plan> kept;
+  double start_speed = route.scenario().initial_speed;  // m/s, of the coming step
   const planner::IntervalExecutor execute = [&](const planner::Plan& horizon, double t, double t_next, bool last) {
     if (!loop) {
       loop = std::make_unique<tracking::ClosedLoop>(horizon, car.vehicle, car.model, car.controller, car.gains, sim);
@@ -136,6 +140,7 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
     if (last || e.stopped) return e;
     const protocol::CarState c = estimator.at(*loop, t_next);
     e.reached.s = c.s, e.reached.offset = c.offset, e.reached.speed = c.v;
+    start_speed = c.v;
     // The waypoint before: one step back along the car's own arc (its course and
     // yaw-rate curvature), so the first segment leaves the way the car travels.
     // Not the previous estimate: the plan then reads that estimate's error as a
@@ -152,7 +157,9 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
   };
   DriveResult r;
   planner::LoopOptions loop_options{spec.deadline_ms, {}};
-  if (!w.disturbances.speed_limits.empty()) loop_options.route_at = [&w](double s) -> const scenarios::Route& { return w.known_at(s); };
+  // The preview D_p = v Tp from the speed the step starts with (the estimate's).
+  if (!w.disturbances.speed_limits.empty())
+    loop_options.route_at = [&](double s) -> const scenarios::Route& { return w.known_at(s, start_speed * rh.preview_time); };
   r.executed = planner::plan_receding_in_loop(route, options, rh, solver.get(), execute, loop_options, r.replans);
   r.tracked.log = loop->finish();
   r.plans = std::move(kept);
@@ -253,7 +260,7 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
       record.fallback = true;
       return std::optional<planner::Plan>();
     };
-    if (!process.write_line(protocol::plan_request_line(seq, state, w.known_at(state.s), spec.preview_s, deadline), until))
+    if (!process.write_line(protocol::plan_request_line(seq, state, w.known_at(state.s, spec.preview_s * route.v_max_at(state.s)), spec.preview_s, deadline), until))
       return result("crashed", "the planner does not read its input (" + process.exit_status() + ")");
     for (;;) {
       switch (process.read_line(line, until)) {

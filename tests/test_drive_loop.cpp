@@ -125,6 +125,13 @@ TEST(DriveLoop, NoisyEstimatesAreSeededAndTheCarStaysInItsLane) {
   const app::DriveResult exact = app::drive(drive_spec("s-bend", planner::Objective::ms, 2.0));
   EXPECT_GT(app::replan_statistics(a.replans)["plan_jump"]["offset_mean_m"].get<double>(),
             2.0 * app::replan_statistics(exact.replans)["plan_jump"]["offset_mean_m"].get<double>());
+  // Heading errors enter through the car's course (the first segment's direction).
+  app::DriveSpec heading = drive_spec("s-bend", planner::Objective::ms, 2.0);
+  heading.disturbances = {{"estimation", {{"heading_noise", 0.01}}}};
+  const app::DriveResult biased = app::drive(heading);
+  EXPECT_TRUE(biased.tracked.log.completed());
+  EXPECT_GT(app::replan_statistics(biased.replans)["plan_jump"]["offset_mean_m"].get<double>(),
+            2.0 * app::replan_statistics(exact.replans)["plan_jump"]["offset_mean_m"].get<double>());
   EXPECT_THROW(tracking::disturbances_from_json({{"estimation", {{"position_nois", 0.1}}}}, "d.json"), InputError);
   EXPECT_THROW(tracking::disturbances_from_json({{"estimation", {{"latency", -1}}}}, "d.json"), InputError);
 }
@@ -183,6 +190,11 @@ TEST(DriveDisturbances, ASpeedLimitRevealedLateIsMetAfterItComesIntoView) {
     return -a;
   };
   EXPECT_GT(hardest_braking(late), hardest_braking(known) + 0.2);
+  // Without revealed_m: when it comes into the preview (v Tp, about 70 m at 50 km/h).
+  spec.disturbances = {{"speed_limits", {{{"s_start", 120}, {"s_end", 150}, {"v_max_kmh", 20}}}}};
+  const app::DriveResult previewed = app::drive(spec);
+  EXPECT_NEAR(speed_at(previewed, 40.0), speed_at(free, 40.0), 1e-9);
+  EXPECT_LT(speed_at(previewed, 100.0), speed_at(free, 100.0) - 1.0);
   spec.disturbances = {{"speed_limits", {{{"s_start", 120}, {"s_end", 400}, {"v_max_kmh", 20}}}}};  // over the route end, below its final speed
   EXPECT_THROW(app::drive(spec), InputError);
 }

@@ -65,11 +65,11 @@ Disturbances disturbances_from_json(const nlohmann::json& document, const std::s
   if (top.has("speed_limits"))
     for (std::size_t k = 0; k < top.array("speed_limits").size(); ++k) {
       const JsonFields e = top.element(top.array("speed_limits"), k, "speed_limits");
-      SpeedLimitChange c{e.number("s_start"), e.number("s_end"), e.number("v_max_kmh") / 3.6, e.number("revealed_m", 100.0)};
+      SpeedLimitChange c{e.number("s_start"), e.number("s_end"), e.number("v_max_kmh") / 3.6, e.optional_number("revealed_m")};
       e.reject_unknown_keys();
       require_range(e, "s_start", c.s_start, "s_end", c.s_end);
       if (!(c.v_max >= 1.0)) e.fail("v_max_kmh", number_text(c.v_max * 3.6), "must be at least 3.6 km/h");
-      if (c.revealed_m < 0.0) e.fail("revealed_m", number_text(c.revealed_m), "must not be negative");
+      if (c.revealed_m && *c.revealed_m < 0.0) e.fail("revealed_m", number_text(*c.revealed_m), "must not be negative");
       d.speed_limits.push_back(c);
     }
   top.reject_unknown_keys();

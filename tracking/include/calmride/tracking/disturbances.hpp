@@ -62,12 +62,13 @@ struct WindGust {
 };
 
 // A speed limit that applies over [s_start, s_end] from the start, but that the
-// planner only learns of once the car is within `revealed_m` of s_start (a
-// sign coming into view, the paper's unforeseeable changes).
+// planner only learns of once the car is within `revealed_m` of s_start, or,
+// without it, once s_start comes into the planner's preview (a sign coming
+// into view, the paper's unforeseeable changes).
 struct SpeedLimitChange {
   double s_start = 0.0, s_end = 0.0;  // m
   double v_max = 0.0;                 // m/s
-  double revealed_m = 100.0;          // m before s_start
+  std::optional<double> revealed_m;   // m before s_start; none: the preview's length
 };
 
 struct Disturbances {
