@@ -389,6 +389,7 @@ DriveResult drive(const DriveSpec& spec, const Progress& progress) {
   r.executed.scenario_source = recorded_source(spec.plan.scenario);
   r.tracked.report = verdict(r.executed, w.truth, w.car, r.tracked.log);
   r.vehicle = w.car.vehicle;
+  r.deadline_ms = spec.deadline_ms > 0.0 ? spec.deadline_ms : 1000.0 * (spec.planner_cmd.empty() ? spec.plan.request.sampling_time : spec.replan_period);
   return r;
 }
 
@@ -412,7 +413,7 @@ nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& repla
                          {"speed_mean_mps", mean(js)}, {"speed_max_mps", js.empty() ? 0.0 : js.back()}}}};
 }
 
-void write_drive(const output::RunDirectory& dir, const DriveResult& r, const DriveSpec& spec) {
+void write_drive(const output::RunDirectory& dir, const DriveResult& r) {
   dir.write_plan(r.executed);
   dir.write_tracking(r.tracked.log, r.tracked.report, r.vehicle);
   std::string csv = "t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed,reason\n";
@@ -424,7 +425,7 @@ void write_drive(const output::RunDirectory& dir, const DriveResult& r, const Dr
   if (!r.plans.empty()) dir.write_plans(r.plans);
   nlohmann::json summary = read_json_file(dir.summary_json().string());
   summary["drive"] = replan_statistics(r.replans);
-  summary["drive"]["deadline_ms"] = spec.deadline_ms > 0.0 ? spec.deadline_ms : spec.plan.request.sampling_time * 1000.0;
+  summary["drive"]["deadline_ms"] = r.deadline_ms;
   summary["drive"]["comfort"] = {{"d_ms", {{"planned", r.tracked.report.d_ms.planned}, {"achieved", r.tracked.report.d_ms.achieved}}},
                                  {"d_ma", {{"planned", r.tracked.report.d_ma.planned}, {"achieved", r.tracked.report.d_ma.achieved}}}};
   output::write_json_atomic(dir.summary_json(), summary);

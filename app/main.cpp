@@ -618,7 +618,7 @@ int run_cli(int argc, char** argv) {
     const output::RunDirectory dir(drive_plan.out);
     output::check_output_directory(dir.path());
     const app::DriveResult result = app::drive(spec, common.lines());
-    app::write_drive(dir, result, spec);
+    app::write_drive(dir, result);
     std::cout << app::brief_report(result.executed, dir) << app::brief_report(result) << app::brief_report(result.tracked, dir)
               << "written       " << (dir.path() / "replans.csv").string() << "\n";
   });

@@ -110,13 +110,14 @@ struct DriveResult {
   std::vector<planner::ReplanRecord> replans;
   vehicle::VehicleParams vehicle;  // the car as driven (actuator overrides applied; vehicle.json)
   std::vector<planner::Plan> plans;  // with keep_plans: every plan the car followed, in order (absolute times)
+  double deadline_ms = 0.0;          // the deadline the drive applied
 };
 DriveResult drive(const DriveSpec& spec, const Progress& progress = {});
 // The disturbances a drive on `route` meets; InputError naming the block, file or field.
 tracking::Disturbances disturbances_for(const DriveSpec& spec, const scenarios::Route& route);
 // plan.csv, summary.json (with the re-plan statistics under "drive"), achieved.csv,
 // wheels.csv, feasibility.json, vehicle.json, replans.csv, and plans/ when kept.
-void write_drive(const output::RunDirectory& dir, const DriveResult& result, const DriveSpec& spec);
+void write_drive(const output::RunDirectory& dir, const DriveResult& result);
 nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& replans);
 
 // Whole steps on run directories.

@@ -74,8 +74,8 @@ TEST(DriveLoop, ReproducesTheOpenLoopRecedingHorizonPlanClosely) {
 TEST(DriveLoop, DeterministicAndWrittenAsARunDirectory) {
   const app::DriveSpec spec = drive_spec("urban-corner", planner::Objective::ms, 3.0);
   const std::filesystem::path a = test::scratch_dir("a"), b = test::scratch_dir("b");
-  app::write_drive(output::RunDirectory(a), app::drive(spec), spec);
-  app::write_drive(output::RunDirectory(b), app::drive(spec), spec);
+  app::write_drive(output::RunDirectory(a), app::drive(spec));
+  app::write_drive(output::RunDirectory(b), app::drive(spec));
   for (const char* file : {"plan.csv", "achieved.csv", "wheels.csv", "feasibility.json"}) EXPECT_EQ(slurp(a / file), slurp(b / file)) << file;
   const nlohmann::json summary = nlohmann::json::parse(slurp(a / "summary.json"));
   EXPECT_EQ(summary["mode"], "drive");
@@ -235,7 +235,7 @@ TEST(DriveDisturbances, ActuatorDeadTimeOverridesTheCars) {
   EXPECT_TRUE(delayed.tracked.log.completed());
   EXPECT_NEAR(first_response(delayed), 0.15, 0.0101);
   const std::filesystem::path dir = test::scratch_dir();
-  app::write_drive(output::RunDirectory(dir), delayed, spec);
+  app::write_drive(output::RunDirectory(dir), delayed);
   EXPECT_DOUBLE_EQ(nlohmann::json::parse(slurp(dir / "vehicle.json"))["steer_dead_time"].get<double>(), 0.15);
   spec.disturbances = {{"actuators", {{"steer_dead_time", 2.0}}}};
   EXPECT_THROW(app::drive(spec), InputError);

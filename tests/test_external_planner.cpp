@@ -71,8 +71,8 @@ TEST(ExternalPlanner, StationFormKeepsTheLaneCentreAtItsCurvatureLimitedSpeed) {
 TEST(ExternalPlanner, TimedFormDrivesTheRouteAndIsDeterministic) {
   const app::DriveSpec spec = external("s-bend", "/usr/bin/python3 " + kExamples + "timed_points.py");
   const std::filesystem::path a = test::scratch_dir("a"), b = test::scratch_dir("b");
-  app::write_drive(output::RunDirectory(a), app::drive(spec), spec);
-  app::write_drive(output::RunDirectory(b), app::drive(spec), spec);
+  app::write_drive(output::RunDirectory(a), app::drive(spec));
+  app::write_drive(output::RunDirectory(b), app::drive(spec));
   for (const char* file : {"plan.csv", "achieved.csv", "wheels.csv", "feasibility.json"}) EXPECT_EQ(slurp(a / file), slurp(b / file)) << file;
   const output::RunDirectory dir(a);
   const planner::Plan executed = dir.read_plan();

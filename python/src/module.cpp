@@ -342,6 +342,63 @@ PYBIND11_MODULE(calmride, m) {
       "Drives a plan with a controller (stanley, pure-pursuit, lqr) on a vehicle model (tire, raycast) as `calmride track` "
       "does; vehicle, gains, thresholds: dicts or JSON files.");
 
+  py::class_<app::DriveResult>(m, "DriveResult", "A drive with a planner in the loop (calmride drive).")
+      .def_property_readonly("executed", [](const app::DriveResult& r) { return r.executed; }, "what was executed (plan.csv) as a Plan")
+      .def_property_readonly("achieved", [](const app::DriveResult& r) { return columns_of(output::achieved_table(r.tracked.log)); },
+                             "achieved.csv's columns as arrays (100 Hz)")
+      .def_property_readonly("feasibility", [](const app::DriveResult& r) { return to_python(tracking::to_json(r.tracked.report)); },
+                             "feasibility.json as a dict")
+      .def_property_readonly("verdict", [](const app::DriveResult& r) { return r.tracked.report.feasible ? "feasible" : "infeasible"; })
+      .def_property_readonly("statistics", [](const app::DriveResult& r) { return to_python(app::replan_statistics(r.replans)); },
+                             "summary.json's re-plan statistics (count, latency, deadline misses, fallbacks, plan jumps)")
+      .def_property_readonly("replans", [](const app::DriveResult& r) {
+             py::list out;
+             for (const planner::ReplanRecord& p : r.replans) {
+               py::dict d;
+               d["t"] = p.t, d["latency_ms"] = p.latency_ms, d["status"] = p.status, d["fallback"] = p.fallback;
+               d["deadline_miss"] = p.deadline_miss, d["s"] = p.s, d["offset"] = p.offset, d["speed"] = p.speed;
+               d["jump_offset"] = p.jump_offset, d["jump_speed"] = p.jump_speed, d["reason"] = p.reason;
+               out.append(d);
+             }
+             return out;
+           }, "replans.csv's rows as dicts")
+      .def("save", [](const app::DriveResult& r, const fs::path& dir) { app::write_drive(output::RunDirectory(dir), r); }, py::arg("dir"),
+           "Writes the run directory as `calmride drive` does.");
+  m.def(
+      "drive",
+      [](const py::object& scenario, const std::string& objective, std::optional<double> weight, std::optional<double> target_time,
+         double tp, double ts, const std::string& planner_cmd, double replan_period, double preview_s, const py::object& disturbances,
+         std::uint64_t seed, double deadline_ms, const std::string& controller, const std::string& model, const py::object& vehicle,
+         const py::object& options, bool keep_plans) {
+        app::DriveSpec spec;
+        spec.plan.source = kPython;
+        spec.plan.scenario = py::isinstance<Scenario>(scenario) ? scenario.cast<const Scenario&>().source : py::str(scenario).cast<std::string>();
+        spec.plan.objective = planner::parse_objective(objective, kPython);
+        if (planner_cmd.empty() && !weight && !target_time) throw InputError(kPython, "weight", "", "give weight W or target_time T");
+        spec.plan.weight = weight;
+        spec.plan.request.mode = "rh", spec.plan.request.target_time = target_time, spec.plan.request.source = kPython;
+        spec.plan.request.preview_time = tp, spec.plan.request.sampling_time = ts;
+        if (!options.is_none()) spec.plan.options = object_or_file(options, "options");
+        spec.track.controller = tracking::parse_controller(controller, kPython);
+        spec.track.model = vehicle::parse_model(model, kPython);
+        if (!vehicle.is_none()) {
+          spec.track.vehicle = vehicle::vehicle_params_from_json(object_or_file(vehicle, "vehicle"), "vehicle");
+          spec.plan.vehicle = spec.track.vehicle;
+        }
+        if (!disturbances.is_none()) spec.disturbances = object_or_file(disturbances, "disturbances");
+        spec.seed = seed, spec.deadline_ms = deadline_ms, spec.keep_plans = keep_plans;
+        spec.planner_cmd = planner_cmd, spec.replan_period = replan_period, spec.preview_s = preview_s;
+        py::gil_scoped_release release;
+        return app::drive(spec, [](const std::string&) { check_signals(); });
+      },
+      py::arg("scenario"), py::arg("objective") = "ms", py::arg("weight") = py::none(), py::arg("target_time") = py::none(),
+      py::arg("tp") = 5.0, py::arg("ts") = 0.2, py::arg("planner_cmd") = "", py::arg("replan_period") = 0.2, py::arg("preview_s") = 8.0,
+      py::arg("disturbances") = py::none(), py::arg("seed") = 1, py::arg("deadline_ms") = 0.0, py::arg("controller") = "stanley",
+      py::arg("model") = "tire", py::arg("vehicle") = py::none(), py::arg("options") = py::none(), py::arg("keep_plans") = false,
+      "A planner in the loop as `calmride drive` does: calmride's receding-horizon planner (weight W or target_time T; tp, ts) "
+      "or planner_cmd (docs/PROTOCOL.md); disturbances: dict or JSON file (docs/TRACKING.md); deadline_ms 0: Ts. "
+      "PlanningError when an external planner fails the drive.");
+
   py::module_ comfort = m.def_submodule("comfort");
   define_comfort(comfort);
 

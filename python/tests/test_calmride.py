@@ -231,3 +231,26 @@ def test_solver_choice_and_limits_through_the_options():
     assert limited.summary["peak_a"] <= 1.2 + 1e-6
     with pytest.raises(ValueError, match="solver.name"):
         calmride.plan("s-bend", weight=1.5, solver={"name": "snopt"})
+
+
+def test_drive_equals_the_cli_and_takes_external_planners(tmp_path):
+    noise = {"estimation": {"position_noise": 0.02}}
+    (tmp_path / "noise.json").write_text(json.dumps(noise))
+    cli("drive", "--scenario", "urban-corner", "--weight", 3, "--deadline-ms", 1e9, "--disturbances", tmp_path / "noise.json",
+        "--seed", 3, "--out", tmp_path / "cli")
+    result = calmride.drive("urban-corner", weight=3, deadline_ms=1e9, disturbances=noise, seed=3)
+    result.save(tmp_path / "py")
+    for name in ("plan.csv", "achieved.csv", "wheels.csv", "feasibility.json", "vehicle.json"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+    assert result.statistics["replans"] == len(result.replans) > 10
+    assert result.verdict == result.feasibility["verdict"]
+    assert result.executed.summary["mode"] == "drive"
+    # Another process's planner, and one that crashes: PlanningError naming its exit status.
+    planner = f"python3 {ROOT / 'examples' / 'planners' / 'lane_centre.py'}"
+    external = calmride.drive("s-bend", planner_cmd=planner, deadline_ms=1e9)
+    assert all(r["status"] == "ok" for r in external.replans)
+    crash = f"python3 {ROOT / 'tests' / 'planners' / 'misbehaving.py'} --crash-at 3"
+    with pytest.raises(calmride.PlanningError, match="exit code 3"):
+        calmride.drive("s-bend", planner_cmd=crash)
+    with pytest.raises(ValueError, match="friction_patches"):
+        calmride.drive("s-bend", weight=1, disturbances={"friction_patches": [{"s_start": 5, "s_end": 1, "mu": 0.4}]})
