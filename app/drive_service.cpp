@@ -90,11 +90,12 @@ std::pair<double, double> offset_and_speed_at(const planner::Plan& plan, double 
 
 // What a drive runs on: the road as it is and as the planner learns it, the car, the disturbances.
 struct DriveSetting {
-  scenarios::Route truth;               // every speed-limit change applied: what the car and the verdict meet
   std::vector<scenarios::Route> known;  // known[k]: the road with the first k changes (by s_start) revealed
   tracking::Disturbances disturbances;
   TrackSpec car;                        // the actuator overrides applied
   tracking::SimOptions sim;
+  // Every speed-limit change applied: the road the car and the verdict meet.
+  const scenarios::Route& truth() const { return known.back(); }
   // The road as the planner knows it with the car at station s and a preview of `preview_m` ahead (m).
   const scenarios::Route& known_at(double s, double preview_m) const {
     std::size_t k = 0;
@@ -108,7 +109,7 @@ struct DriveSetting {
 
 DriveSetting setting_for(const DriveSpec& spec, const scenarios::Route& base) {
   tracking::Disturbances d = disturbances_for(spec, base);
-  DriveSetting w{tracking::route_with_limits(base, d.speed_limits, d.speed_limits.size()), {}, d, spec.track, simulation_on(base)};
+  DriveSetting w{{}, d, spec.track, simulation_on(base)};
   for (std::size_t k = 0; k <= d.speed_limits.size(); ++k) w.known.push_back(tracking::route_with_limits(base, d.speed_limits, k));
   w.car.vehicle = tracking::with_actuators(spec.track.vehicle, d);
   if (d.affects_road()) w.sim.conditions = std::make_shared<const tracking::RoadConditions>(base, d, w.car.vehicle.friction);
@@ -130,9 +131,7 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
   std::vector<planner::Plan> kept;
   double start_speed = route.scenario().initial_speed;  // m/s, of the coming step
   const planner::IntervalExecutor execute = [&](const planner::Plan& horizon, double t, double t_next, bool last) {
-    if (!loop) {
-      loop = std::make_unique<tracking::ClosedLoop>(horizon, car.vehicle, car.model, car.controller, car.gains, sim);
-    }
+    if (!loop) loop = std::make_unique<tracking::ClosedLoop>(horizon, car.vehicle, car.model, car.controller, car.gains, sim);
     loop->follow(horizon, last);
     if (spec.keep_plans) kept.push_back(horizon);
     planner::ExecutedInterval e;
@@ -141,13 +140,13 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
     const protocol::CarState c = estimator.at(*loop, t_next);
     e.reached.s = c.s, e.reached.offset = c.offset, e.reached.speed = c.v;
     start_speed = c.v;
-    // The waypoint before: one step back along the car's own arc (its course and
-    // yaw-rate curvature), so the first segment leaves the way the car travels.
-    // Not the previous estimate: the plan then reads that estimate's error as a
-    // heading over a whole step and extrapolates it, the car follows, and the next
-    // plan overshoots the other way: plan jumps alternate in sign and grow by
-    // about 1.5 per re-plan (MS, Ts 0.5 s, 2 cm position noise: off the road in 5 s).
-    // As far back as the car travelled since the last re-plan (the planner's segment convention).
+    // The waypoint before: as far back as the car travelled since the last re-plan,
+    // along its own arc (its course and yaw-rate curvature), so the first segment
+    // leaves the way the car travels. Not the previous estimate: the plan then
+    // reads that estimate's error as a heading over a whole step and extrapolates
+    // it, the car follows, and the next plan overshoots the other way: plan jumps
+    // alternate in sign and grow by about 1.5 per re-plan (MS, Ts 0.5 s, 2 cm
+    // position noise: off the road in 5 s).
     const double step = std::max(c.v * (t_next - t), 0.01), curvature = c.yaw_rate / std::max(c.v, 1.0);
     const double back = c.course - 0.5 * curvature * step;
     e.reached.previous_point = Eigen::Vector2d(c.x, c.y) - step * Eigen::Vector2d(std::cos(back), std::sin(back));
@@ -216,7 +215,7 @@ std::string one_line(std::string text) {  // for replans.csv and messages
 
 // Another process's planner, asked every replan period over the protocol.
 DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const Progress& progress) {
-  const scenarios::Route& route = w.truth;  // its geometry; the planner is told the speed limits it knows
+  const scenarios::Route& route = w.truth();  // its geometry; the planner is told the speed limits it knows
   const std::string& source = spec.plan.source;
   if (!(spec.replan_period > 0.0)) throw InputError(source, "replan_period", number_text(spec.replan_period), "must be positive");
   if (!(spec.preview_s > 0.0)) throw InputError(source, "preview_s", number_text(spec.preview_s), "must be positive");
@@ -387,7 +386,7 @@ DriveResult drive(const DriveSpec& spec, const Progress& progress) {
                   : spec.plan.request.target_time ? drive_for_target_time(spec, w, progress)
                                                   : drive_receding(spec, w, progress);
   r.executed.scenario_source = recorded_source(spec.plan.scenario);
-  r.tracked.report = verdict(r.executed, w.truth, w.car, r.tracked.log);
+  r.tracked.report = verdict(r.executed, w.truth(), w.car, r.tracked.log);
   r.vehicle = w.car.vehicle;
   r.deadline_ms = spec.deadline_ms > 0.0 ? spec.deadline_ms : 1000.0 * (spec.planner_cmd.empty() ? spec.plan.request.sampling_time : spec.replan_period);
   return r;
