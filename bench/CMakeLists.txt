@@ -28,3 +28,6 @@ target_link_libraries(bench_opendrive PRIVATE calmride_tracking calmride_warning
 add_executable(bench_protocol bench_protocol.cpp)
 target_link_libraries(bench_protocol PRIVATE calmride_app calmride_warnings)
 target_compile_definitions(bench_protocol PRIVATE CALMRIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(bench_drive bench_drive.cpp)
+target_link_libraries(bench_drive PRIVATE calmride_app calmride_warnings)
