@@ -299,7 +299,9 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
   r.replans.back().offset = plan->rows[1].offset, r.replans.back().speed = plan->rows[1].v;
   plans.push_back(std::move(*plan)), taken_over.push_back(0.0);
   int misses = 0;
+  const double time_limit = 60.0 + 2.0 * route.length();  // s: a mean speed below 0.5 m/s (a planner that stops the car for good)
   for (double t = spec.replan_period;; t += spec.replan_period) {
+    if (t > time_limit) throw failed("did not bring the car to the route end within " + fixed(time_limit, 0) + " s");
     const planner::Plan& current = plans.back();
     if (last && current.rows.back().t <= t) {  // the car drives the last plan to the route end
       loop.run_until(std::numeric_limits<double>::infinity());

@@ -143,6 +143,13 @@ TEST(ExternalPlanner, APlannerThatNeverStartsIsAnErrorWithinTheTimeout) {
   EXPECT_NE(failure_of(external("s-bend", "echo '{\"type\": \"hello\"}'")).find("answered start wrongly"), std::string::npos);
 }
 
+// A planner that slows the car to a crawl (0.06 m/s: valid plans, no stall)
+// short of the route end and keeps it there: the drive ends with an error, not never.
+TEST(ExternalPlanner, APlannerThatStopsTheCarForGoodEndsTheDrive) {
+  const std::string message = failure_of(external("urban-corner", kMisbehaving + " --creep-at 40"));
+  EXPECT_NE(message.find("did not bring the car to the route end within"), std::string::npos) << message;
+}
+
 TEST(ExternalPlanner, AnswersWithoutSeqAreTakenInOrder) {
   const app::DriveResult r = app::drive(external("urban-corner", kMisbehaving + " --no-seq"));
   EXPECT_TRUE(r.tracked.log.completed());

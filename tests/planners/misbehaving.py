@@ -7,6 +7,7 @@
   --crash-at 20        exit with code 3 on this request
   --flood-at 9         from this request on, write junk lines without end
   --never-ready        never answer start
+  --creep-at S         plans that brake to a crawl (0.06 m/s) at station S (m) and keep it
   --no-seq             answer without echoing seq
 """
 import argparse
@@ -32,6 +33,7 @@ def main():
     p.add_argument("--crash-at", type=int, default=0)
     p.add_argument("--flood-at", type=int, default=0)
     p.add_argument("--never-ready", action="store_true")
+    p.add_argument("--creep-at", type=float, default=None)
     p.add_argument("--no-seq", action="store_true")
     a = p.parse_args()
     for line in sys.stdin:
@@ -52,6 +54,9 @@ def main():
             while True:
                 sys.stdout.write(junk)
         answer = lane_centre.plan(message)
+        if a.creep_at is not None:
+            for st in answer["stations"]:
+                st["v"] = max(0.06, min(st["v"], max(0.0, 2 * 1.5 * (a.creep_at - st["s"])) ** 0.5))
         if a.no_seq:
             del answer["seq"]
         if seq in a.late:
