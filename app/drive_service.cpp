@@ -234,14 +234,17 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
     return PlanningFailure(who + " " + why + " (" + process.exit_status() + ")");
   };
   const Clock::time_point start_deadline = Clock::now() + seconds(spec.start_timeout_s);
-  if (!process.write_line(protocol::start_message(route.scenario().name, car.vehicle, spec.replan_period, spec.preview_s).dump(), start_deadline))
-    throw failed("did not read the start message");
+  // Read even when the write fails: a planner that already wrote and exited
+  // (or never started) is judged by what it wrote and how it ended.
+  const bool start_sent = process.write_line(protocol::start_message(route.scenario().name, car.vehicle, spec.replan_period, spec.preview_s).dump(),
+                                       start_deadline);
   std::string line;
   switch (process.read_line(line, start_deadline)) {
     case PlannerProcess::Read::line:
       if (const auto error = protocol::ready_error(line)) throw failed("answered start wrongly: " + one_line(*error));
       break;
-    case PlannerProcess::Read::timeout: throw failed("did not answer start within " + number_text(spec.start_timeout_s) + " s");
+    case PlannerProcess::Read::timeout:
+      throw failed(start_sent ? "did not answer start within " + number_text(spec.start_timeout_s) + " s" : "did not read the start message");
     case PlannerProcess::Read::closed: throw failed("ended before answering start");
     case PlannerProcess::Read::too_long: throw failed("answered start with a line over 16 MiB");
   }
