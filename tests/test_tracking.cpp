@@ -85,7 +85,9 @@ TEST(Feasibility, TooFastForATightArcIsInfeasibleForTheRightReason) {
   const FeasibilityReport r = analyse(plan, route, params, log);
   EXPECT_FALSE(r.feasible);
   ASSERT_FALSE(r.reasons.empty());
-  EXPECT_NE(r.reasons.front().find("planned combined acceleration exceeds"), std::string::npos) << r.reasons.front();
+  EXPECT_NE(r.reasons.front().find("planned accelerations ask the worst wheel for friction use beyond any (a wheel would lift)"),
+            std::string::npos)
+      << r.reasons.front();
   EXPECT_GT(r.planned.over_friction, 5);
   EXPECT_NEAR(r.planned.peak_combined, 15.0, 0.5);
   EXPECT_EQ(to_json(r)["verdict"], "infeasible");
@@ -322,8 +324,9 @@ TEST(Reference, SteeringHasNoComponentAtTheStationFrequency) {
 }
 
 // A plan whose curvature jumps between stations understates its own lateral
-// acceleration; the verdict says so (a warning), and fails when the continuous
-// path would need more than mu g. A plan along the arcs' centre line does not warn.
+// acceleration; the verdict says so (a warning), also of the friction the
+// continuous path needs when that is beyond the limit (the tracker drives that
+// path: the closed loop judges it). A plan along the arcs' centre line does not warn.
 TEST(Feasibility, CurvatureJumpsBetweenStationsAreReported) {
   const scenarios::Route route =
       route_of(nlohmann::json::array({{{"type", "line"}, {"length", 60}}, {{"type", "arc"}, {"radius", 80}, {"angle_deg", 40}},
@@ -353,13 +356,17 @@ TEST(Feasibility, CurvatureJumpsBetweenStationsAreReported) {
   EXPECT_NE(r.warnings.front().find("curvature jumps between stations"), std::string::npos) << r.warnings.front();
   EXPECT_EQ(to_json(r)["warnings"].size(), 1u);
 
-  const FeasibilityReport fast = analyse(spiked(0.3, 15.0), route, params, SimLog{});
+  const planner::Plan fast_plan = spiked(0.3, 15.0);
+  const FeasibilityReport fast = analyse(fast_plan, route, params, simulate(fast_plan, params, vehicle::Model::tire, Controller::pure_pursuit, Gains{}));
   EXPECT_GT(fast.planned.path_peak_lateral, fast.planned.mu_g);
-  EXPECT_TRUE(fast.warnings.empty());
+  EXPECT_GT(fast.planned.path_peak_friction_use, 1.0);
   EXPECT_FALSE(fast.feasible);
-  EXPECT_EQ(std::count_if(fast.reasons.begin(), fast.reasons.end(),
-                          [](const std::string& reason) { return reason.find("the continuous path through the waypoints needs") == 0; }),
-            1);
+  ASSERT_EQ(fast.warnings.size(), 2u);
+  EXPECT_NE(fast.warnings.front().find("the continuous path through the waypoints needs"), std::string::npos);
+  EXPECT_NE(fast.warnings.front().find("quasi-steady car"), std::string::npos);
+  // The plan states 33 m/s^2 on the kink's segments: that, not the path, fails it (the car cuts the kink).
+  ASSERT_EQ(fast.reasons.size(), 1u);
+  EXPECT_EQ(fast.reasons.front().find("planned accelerations ask the worst wheel for friction use"), 0u) << fast.reasons.front();
 }
 
 namespace {

@@ -1,9 +1,13 @@
 // Vehicle physics against physics laws, for both models.
+#include "calmride/core/constants.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/vehicle/manoeuvres.hpp"
+#include "calmride/vehicle/steady_state.hpp"
 #include "calmride/vehicle/vehicle.hpp"
 
 #include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -26,7 +30,7 @@ Eigen::Vector2d velocity(const State& s) {
 }  // namespace
 
 TEST_P(VehiclePhysics, AtRestOnAFlatRoadItDoesNotCreep) {
-  for (double dt : {1e-3, 5e-4}) EXPECT_LT(drift_at_rest(VehicleParams{}, GetParam(), dt), 1e-4) << dt;  // < 0.1 mm in 30 s
+  for (double dt : {1e-3, 5e-4}) EXPECT_LT(at_rest(VehicleParams{}, GetParam(), dt).drift, 1e-4) << dt;  // < 0.1 mm in 30 s
   Vehicle car(VehicleParams{}, GetParam(), 1e-3, 5.0, -3.0, 0.7, 0.0);
   for (int i = 0; i < 1000; ++i) car.step({});  // settle the suspension
   EXPECT_NEAR(car.state().position.z(), VehicleParams{}.cog_height, 0.02);
@@ -83,6 +87,130 @@ TEST_P(VehiclePhysics, SteadyCorneringGivesVSquaredOverR) {
   const double v = car.state().speed;
   EXPECT_GT(radius, 20.0);
   EXPECT_NEAR(ay, v * v / radius, 0.03 * v * v / radius);
+}
+
+// Braked at rest, every wheel's brake could stop the car alone: applied from the
+// velocities the other wheels left, together they do not overshoot (they did:
+// a_x alternated +-8.8 m/s^2 and the car crept 42 mm per 30 s at 1 ms, 209 at 5 ms).
+TEST_P(VehiclePhysics, BrakedAtRestItStandsStill) {
+  for (double dt : {1e-3, 2e-3, 5e-3}) {
+    const AtRest rest = at_rest(VehicleParams{}, GetParam(), dt, VehicleParams{}.max_brake_force);
+    EXPECT_LT(rest.drift, 1e-3) << dt;     // m in 30 s
+    EXPECT_LT(rest.peak_ax, 0.1) << dt;    // m/s^2: no oscillation
+  }
+}
+
+// Friction use is each wheel's force against its own grip, for both models. The
+// forces are checked against Newton (the chassis' momentum change, from its
+// positions: in a Bullet step x += v dt comes before the vehicle's impulses,
+// which the next step's position shows), so the figure is computed from the
+// forces that act, not from numbers the model reports.
+TEST_P(VehiclePhysics, FrictionUseIsEachWheelsForceOverItsGrip) {
+  const VehicleParams p = without_resistances();
+  const double dt = 1e-3;
+  Vehicle car(p, GetParam(), dt, 0.0, 0.0, 0.3, 15.0);
+  std::vector<Eigen::Vector2d> position, force;  // m; N, world, the tires' sum in each step
+  double worst_error = 0.0, largest_use = 0.0;
+  for (int i = 0; i < 6000; ++i) {
+    Command c = hold_speed(car, 15.0, 0.06);
+    if (i >= 4000) c.drive_force = 0.0, c.brake_force = 6000.0;  // braking in the turn
+    car.step(c);
+    position.push_back(car.state().position.head<2>());
+    force.push_back(Eigen::Vector2d::Zero());
+    for (const WheelState& w : car.wheels()) {
+      Eigen::Vector3d left3 = w.orientation.toRotationMatrix().col(1);
+      const Eigen::Vector2d left = left3.head<2>().normalized(), forward(left.y(), -left.x());
+      force.back() += w.longitudinal_force * forward + w.lateral_force * left;
+    }
+    if (i < 3000 || i % 97 != 0) continue;
+    for (const WheelState& w : car.wheels()) {
+      const double own = std::hypot(w.longitudinal_force, w.lateral_force) / (p.friction * w.normal_load);
+      EXPECT_NEAR(w.friction_use, own, 1e-9);
+      largest_use = std::max(largest_use, w.friction_use);
+    }
+    const std::size_t n = position.size() - 1;
+    const Eigen::Vector2d newton = p.mass * (position[n] - 2.0 * position[n - 1] + position[n - 2]) / (dt * dt);
+    worst_error = std::max(worst_error, (newton - force[n - 1]).norm() / force[n - 1].norm());
+  }
+  EXPECT_LT(worst_error, 1e-3);
+  EXPECT_GT(largest_use, 0.5);  // the manoeuvre used the tires
+}
+
+// ABS and EBD (on by default): full pedal in a steady 0.5 mu g turn keeps the car
+// stable and steerable, and no wheel locks. Without them (a fixed 60/40 split,
+// no ABS) the rear wheels lock and the car spins: the test tells the two apart.
+TEST_P(VehiclePhysics, BrakingInATurnWithAbsStaysStable) {
+  VehicleParams p;
+  const BrakeInTurn assisted = brake_in_turn(p, GetParam(), 20.0, 0.5 * p.max_lateral_acceleration(), p.max_brake_force, 1e-3);
+  EXPECT_LT(assisted.peak_sideslip, 5.0 * core::kDegree);
+  EXPECT_LT(assisted.peak_yaw_rate_ratio, 1.2);
+  EXPECT_FALSE(assisted.any_wheel_locked);
+  EXPECT_GT(assisted.deceleration, 0.9 * p.max_lateral_acceleration());  // it did brake hard
+  p.anti_lock_brakes = p.brake_force_distribution = false;
+  const BrakeInTurn bare = brake_in_turn(p, GetParam(), 20.0, 0.5 * p.max_lateral_acceleration(), p.max_brake_force, 1e-3);
+  EXPECT_TRUE(bare.any_wheel_locked);
+  EXPECT_GT(bare.peak_sideslip, 10.0 * core::kDegree);
+}
+
+// Anti-roll bars: the roll gradient is the analytic one, m h / (K_f + K_r - m g h)
+// with K = k t^2 / 2 (springs) + k_bar t^2 per axle (the side forces act at the
+// contacts, so the roll axis is on the ground), with and without the bars; no
+// wheel reaches its bump stop below 0.9 mu g.
+TEST_P(VehiclePhysics, AntiRollBarsSetTheRollGradient) {
+  for (bool bars : {true, false}) {
+    VehicleParams p;
+    if (!bars) p.anti_roll_stiffness_front = p.anti_roll_stiffness_rear = 0.0;
+    const double t2 = p.track_width * p.track_width;
+    const double roll = p.suspension_stiffness * t2 + (p.anti_roll_stiffness_front + p.anti_roll_stiffness_rear) * t2;
+    const double expected = p.mass * p.cog_height / (roll - p.mass * core::kGravity * p.cog_height);
+    const RampSteer ramp = ramp_steer(p, GetParam(), 20.0, 1e-3);
+    EXPECT_NEAR(ramp.roll_gradient, expected, 0.05 * expected) << (bars ? "with bars" : "without");
+    if (bars) {
+      EXPECT_FALSE(ramp.bump_stop_below_09_mu_g);
+      // A compact SUV: 3.5-4.5 degrees per g.
+      EXPECT_GT(ramp.roll_gradient * core::kGravity, 3.5 * core::kDegree);
+      EXPECT_LT(ramp.roll_gradient * core::kGravity, 4.5 * core::kDegree);
+    }
+  }
+}
+
+// The closed-form quasi-steady car (the planned-limit check's model) against the
+// simulated ramp steer: the lateral acceleration at which its worst wheel
+// reaches friction use 1 is the simulated car's limit, within 5 % on the tire
+// model (whose Fiala curve it uses for the induced drag) at 10-30 m/s.
+TEST(SteadyState, PredictsTheRampSteerLimit) {
+  const VehicleParams p;
+  for (double v : {10.0, 20.0, 30.0}) {
+    double lo = 0.0, hi = 2.0 * p.max_lateral_acceleration();
+    for (int i = 0; i < 50; ++i) (steady_demand(p, 0.0, 0.5 * (lo + hi), v).friction_use < 1.0 ? lo : hi) = 0.5 * (lo + hi);
+    const RampSteer ramp = ramp_steer(p, Model::tire, v, 1e-3);
+    EXPECT_NEAR(lo, ramp.peak_ay, 0.05 * ramp.peak_ay) << v << " m/s";
+  }
+  // At rest nothing is asked of the tires; braking shares the load evenly with EBD.
+  EXPECT_NEAR(steady_demand(p, 0.0, 0.0, 0.0).friction_use, 0.0, 1e-12);
+  const SteadyDemand braking = steady_demand(p, -5.0, 0.0, 0.0);
+  for (const WheelDemand& w : braking.wheels) EXPECT_NEAR(w.friction_use, 5.0 / p.max_lateral_acceleration(), 1e-9);
+}
+
+// Ackermann geometry: with ackermann 1 the front wheels' axles meet on the rear axle's line.
+TEST(Steering, FullAckermannTurnsAboutOnePoint) {
+  VehicleParams p;
+  p.ackermann = 1.0;
+  Vehicle car(p, Model::tire, 1e-3, 0.0, 0.0, 0.0, 0.0);
+  Command c;
+  c.steer = 0.4;
+  for (int i = 0; i < 2000; ++i) car.step(c);
+  const std::array<WheelState, 4> w = car.wheels();
+  // Wheel axles (left directions) in the body frame; the car stands still heading +x.
+  auto axle_angle = [&](int k) {
+    const Eigen::Vector3d left = w[static_cast<std::size_t>(k)].orientation.toRotationMatrix().col(1);
+    return std::atan2(-left.x(), left.y());  // the wheel's steer angle
+  };
+  const double delta = car.state().steer, t = std::tan(delta), y = p.track_width / 2.0;
+  EXPECT_NEAR(axle_angle(0), std::atan(p.wheelbase * t / (p.wheelbase - y * t)), 2e-3);  // inner (left) wheel
+  EXPECT_NEAR(axle_angle(1), std::atan(p.wheelbase * t / (p.wheelbase + y * t)), 2e-3);
+  EXPECT_GT(axle_angle(0), delta);
+  EXPECT_LT(axle_angle(1), delta);
 }
 
 TEST_P(VehiclePhysics, MaximumCombinedAccelerationIsAboutMuG) {
@@ -198,14 +326,6 @@ TEST(TireModel, SteadyStateUndersteerMatchesItsParameters) {
   EXPECT_GT(p.understeer_gradient(), 0.0);  // the defaults understeer
 }
 
-TEST(TireModel, StockModelIsNeutralSteer) {
-  const VehicleParams p;
-  Vehicle car(p, Model::raycast, 1e-3, 0.0, 0.0, 0.0, 10.0);
-  for (int i = 0; i < 8000; ++i) car.step(hold_speed(car, 10.0, 0.06));
-  const double radius = car.state().speed / car.state().yaw_rate;
-  EXPECT_NEAR(0.06, p.wheelbase / radius, 0.002);
-}
-
 namespace {
 
 // Resistances off for the comparisons with the linear model: the drive force that
@@ -242,15 +362,36 @@ struct SingleTrack {
 
 }  // namespace
 
-TEST(SingleTrack, UndersteerGradientMatchesTheLinearModel) {
+class SingleTrackModels : public ::testing::TestWithParam<Model> {};
+
+TEST_P(SingleTrackModels, UndersteerGradientMatchesTheLinearModel) {
   const double k = VehicleParams{}.understeer_gradient();
   for (double v : {10.0, 15.0, 20.0, 25.0})
-    EXPECT_NEAR(constant_steer(without_resistances(), Model::tire, v, 1e-3).understeer, k, 0.05 * k) << v << " m/s";
+    EXPECT_NEAR(constant_steer(without_resistances(), GetParam(), v, 1e-3).understeer, k, 0.05 * k) << v << " m/s";
 }
 
-TEST(SingleTrack, StepSteerYawRateAndResponseTimeMatchTheLinearModel) {
+// Steady yaw gain r / delta and sideslip at the centre of mass against the linear
+// model: beta = r / v (l_r - m l_f v^2 / (L C_r)), which changes sign near 19 m/s
+// (the rear axle's slip angle overtakes l_r / R). Bullet's rigid side constraint
+// had a 1.16-1.46x yaw gain and the wrong sign above that speed.
+TEST_P(SingleTrackModels, YawGainAndSideslipMatchTheLinearModel) {
+  const VehicleParams p = without_resistances();
+  for (double v : {15.0, 25.0}) {
+    const double steer = p.wheelbase * 0.4 / (v * v) + p.understeer_gradient() * 0.4;
+    const double gain = v / (p.wheelbase + p.understeer_gradient() * v * v);
+    const double beta = gain * steer / v * (p.cog_to_rear() - p.mass * p.cog_to_front * v * v / (2.0 * p.cornering_stiffness_rear * p.wheelbase));
+    const ConstantSteer c = constant_steer(p, GetParam(), v, 1e-3);
+    EXPECT_NEAR(c.yaw_rate / steer, gain, 0.03 * gain) << v << " m/s";
+    EXPECT_NEAR(c.sideslip, beta, 0.1 * std::abs(beta)) << v << " m/s";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, SingleTrackModels, ::testing::Values(Model::raycast, Model::tire),
+                         [](const auto& param_info) { return std::string(to_string(param_info.param)); });
+
+TEST_P(SingleTrackModels, StepSteerYawRateAndResponseTimeMatchTheLinearModel) {
   const SingleTrack model{without_resistances(), 20.0};
-  const StepResponse tire = step_steer(without_resistances(), Model::tire, 20.0, 0.02, 1e-3);
+  const StepResponse tire = step_steer(without_resistances(), GetParam(), 20.0, 0.02, 1e-3);
   EXPECT_NEAR(tire.steady_yaw_rate, model.steady_yaw_rate(0.02), 0.05 * model.steady_yaw_rate(0.02));
   // The reference's own time to 90%, from its response sampled every 1 ms.
   double reference_rise = 0.0;
@@ -261,6 +402,24 @@ TEST(SingleTrack, StepSteerYawRateAndResponseTimeMatchTheLinearModel) {
     }
   EXPECT_NEAR(model.yaw_rate_after(0.02, 4.0), model.steady_yaw_rate(0.02), 1e-3 * model.steady_yaw_rate(0.02));
   EXPECT_NEAR(tire.rise_time, reference_rise, 0.15 * reference_rise);
+  EXPECT_LT(tire.ay_overshoot, 0.05);  // the linear model is well damped here; the rigid constraint overshot 20 %
+}
+
+// The two models against each other on the single-track checks, at 1, 2 and 5 ms:
+// within 10 % on every figure (the verdict must not depend on the model more than the physics does).
+TEST(SingleTrack, RaycastAndTireModelsAgree) {
+  const VehicleParams p = without_resistances();
+  for (double dt : {1e-3, 2e-3, 5e-3}) {
+    for (double v : {15.0, 25.0}) {
+      const ConstantSteer r = constant_steer(p, Model::raycast, v, dt), t = constant_steer(p, Model::tire, v, dt);
+      EXPECT_NEAR(r.understeer, t.understeer, 0.1 * t.understeer) << v << " m/s, dt " << dt;
+      EXPECT_NEAR(r.yaw_rate, t.yaw_rate, 0.1 * t.yaw_rate) << v << " m/s, dt " << dt;
+      EXPECT_NEAR(r.sideslip, t.sideslip, 0.1 * std::abs(t.sideslip)) << v << " m/s, dt " << dt;
+    }
+    const StepResponse r = step_steer(p, Model::raycast, 20.0, 0.02, dt), t = step_steer(p, Model::tire, 20.0, 0.02, dt);
+    EXPECT_NEAR(r.rise_time, t.rise_time, 0.1 * t.rise_time) << dt;
+    EXPECT_NEAR(r.steady_yaw_rate, t.steady_yaw_rate, 0.1 * t.steady_yaw_rate) << dt;
+  }
 }
 
 // The same manoeuvres at 0.5 ms and 1 ms agree within 0.5%. For the constant-steer

@@ -7,6 +7,7 @@
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 #include "calmride/scenarios/polyline.hpp"
+#include "calmride/vehicle/steady_state.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -27,6 +28,8 @@ double max_abs(const std::vector<double>& v) {
 }
 std::string hundredths(double x) { return number_text(std::round(x * 100.0) / 100.0); }
 std::string at(double t) { return " (first at t = " + hundredths(t) + " s)"; }
+// A quasi-steady friction use: infinite where a wheel would lift off the road.
+std::string use_text(double use) { return std::isfinite(use) ? "up to " + hundredths(use) : "beyond any (a wheel would lift)"; }
 
 }  // namespace
 
@@ -38,7 +41,7 @@ FeasibilityThresholds thresholds_from_json(const nlohmann::json& object, const s
 
 FeasibilityThresholds read_thresholds(const std::string& path) { return thresholds_from_json(read_json_file(path), path); }
 
-PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& p, double friction_margin,
+PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& p, double max_friction_use,
                                    const scenarios::Route* route) {
   PlannedLimits out;
   out.mu_g = p.max_lateral_acceleration();
@@ -46,9 +49,13 @@ PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::Veh
   auto mark = [](int& count, double& first, double t) {
     if (count++ == 0) first = t;
   };
+  // The tires carry what the actuators deliver: the road-plane demand through the
+  // drive's and the steering's first-order lags (exact per segment), so a demand
+  // shorter than they can follow is judged by what of it reaches the road.
+  double along_lag = 0.0, across_lag = 0.0;
   for (std::size_t k = 0; k + 1 < plan.rows.size(); ++k) {
     const planner::PlanRow& r = plan.rows[k];
-    const double v = 0.5 * (r.v + plan.rows[k + 1].v);
+    const double v = 0.5 * (r.v + plan.rows[k + 1].v), dt = plan.rows[k + 1].t - r.t;
     const double combined = std::hypot(r.ax, r.ay);
     out.peak_combined = std::max(out.peak_combined, combined);
     out.peak_lateral = std::max(out.peak_lateral, std::abs(r.ay));
@@ -62,7 +69,13 @@ PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::Veh
     out.peak_road_combined = std::max(out.peak_road_combined, road_combined);
     out.max_grade = std::max(out.max_grade, std::abs(surface.grade));
     out.max_bank = std::max(out.max_bank, std::abs(surface.bank));
-    if (road_combined > friction_margin * out.mu_g) mark(out.over_friction, out.first_over_friction, r.t);
+    const double to_flat = normal > 0.0 ? g / normal : std::numeric_limits<double>::infinity();  // the normal load's scale
+    if (k == 0) along_lag = along * to_flat, across_lag = across * to_flat;
+    along_lag += (along * to_flat - along_lag) * (1.0 - std::exp(-dt / p.drive_time_constant));
+    across_lag += (across * to_flat - across_lag) * (1.0 - std::exp(-dt / p.steer_time_constant));
+    const double use = normal > 0.0 ? vehicle::steady_demand(p, along_lag, across_lag, v).friction_use : std::numeric_limits<double>::infinity();
+    out.peak_friction_use = std::max(out.peak_friction_use, use);
+    if (use > max_friction_use) mark(out.over_friction, out.first_over_friction, r.t);
     if (along > (p.drive_force_limit(v) - p.resistance(v)) / p.mass) mark(out.over_drive, out.first_over_drive, r.t);
     if (along < -(p.max_brake_force + p.resistance(v)) / p.mass) mark(out.over_brake, out.first_over_brake, r.t);
     if (std::abs(r.curvature) > max_curvature) mark(out.over_steering, out.first_over_steering, r.t);
@@ -72,17 +85,23 @@ PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::Veh
   out.path_peak_lateral = reference.peak_lateral_acceleration(&where);
   const core::Bracket b = core::bracket(reference.waypoint_arc_lengths(), where);  // time by the waypoint before
   out.path_peak_lateral_time = plan.rows[b.lower].t;
+  const std::vector<double>& at_waypoint = reference.waypoint_arc_lengths();
+  for (const double s : reference.path().arc_lengths()) {
+    const double v = reference.planned_speed_at(s), ay = v * v * reference.path().curvature_at(s);
+    const double ax = plan.rows[std::min(core::bracket(at_waypoint, s).lower, plan.rows.size() - 2)].ax;
+    out.path_peak_friction_use = std::max(out.path_peak_friction_use, vehicle::steady_demand(p, ax, ay, v).friction_use);
+  }
   return out;
 }
 
 FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route, const vehicle::VehicleParams& p,
                           const SimLog& log, const FeasibilityThresholds& th, const planner::ComfortSettings& comfort) {
   FeasibilityReport r;
-  r.planned = check_planned_limits(plan, p, th.friction_margin, &route);
+  r.planned = check_planned_limits(plan, p, th.max_friction_use, &route);
   const bool sloped = r.planned.max_grade > 0.0 || r.planned.max_bank > 0.0;
   if (r.planned.over_friction)
-    r.reasons.push_back("planned combined acceleration exceeds " + number_text(th.friction_margin) + " mu g = " +
-                        number_text(th.friction_margin * r.planned.mu_g) + " m/s^2 on " + std::to_string(r.planned.over_friction) +
+    r.reasons.push_back("planned accelerations ask the worst wheel for friction use " + use_text(r.planned.peak_friction_use) +
+                        " (limit " + number_text(th.max_friction_use) + "; quasi-steady car) on " + std::to_string(r.planned.over_friction) +
                         " segments" + at(r.planned.first_over_friction) + "; peak " + number_text(r.planned.peak_road_combined) + " m/s^2" +
                         (sloped ? " in the road plane (grade and bank included)" : ""));
   if (r.planned.over_drive)
@@ -91,13 +110,14 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   if (r.planned.over_brake)
     r.reasons.push_back("planned deceleration exceeds the brake limit on " + std::to_string(r.planned.over_brake) + " segments" +
                         at(r.planned.first_over_brake));
-  const double path_limit = th.friction_margin * r.planned.mu_g;
   const std::string path_needs = "the continuous path through the waypoints needs " + hundredths(r.planned.path_peak_lateral) +
                                  " m/s^2 lateral at the planned speed (t = " + hundredths(r.planned.path_peak_lateral_time) + " s)";
-  if (r.planned.path_peak_lateral > path_limit)
-    r.reasons.push_back(path_needs + ", above " + hundredths(path_limit) + " m/s^2");
-  else if (r.planned.path_peak_lateral > th.max_path_lateral_ratio * r.planned.peak_lateral &&
-           r.planned.path_peak_lateral > r.planned.peak_lateral + 0.1)  // not on near-straight roads, m/s^2
+  // The tracker drives that path, so the closed loop judges it; these say why it may fail.
+  if (r.planned.path_peak_friction_use > th.max_friction_use)
+    r.warnings.push_back(path_needs + ": friction use " + use_text(r.planned.path_peak_friction_use) + " (limit " +
+                         number_text(th.max_friction_use) + "; quasi-steady car)");
+  if (r.planned.path_peak_lateral > th.max_path_lateral_ratio * r.planned.peak_lateral &&
+      r.planned.path_peak_lateral > r.planned.peak_lateral + 0.1)  // not on near-straight roads, m/s^2
     r.warnings.push_back(path_needs + ", " + hundredths(r.planned.path_peak_lateral / r.planned.peak_lateral) +
                          " x the plan's per-segment peak " + hundredths(r.planned.peak_lateral) +
                          " m/s^2: its curvature jumps between stations");
@@ -123,6 +143,7 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
     head.push_back(row.heading_error);
     speed.push_back(row.speed_error);
     r.max_friction_use = std::max(r.max_friction_use, row.friction_use);
+    r.peak_accel = std::max(r.peak_accel, std::hypot(row.ax, row.ay));
     r.peak_vertical_accel = std::max(r.peak_vertical_accel, std::abs(row.az));
     if (k == 0) continue;
     const double dt = row.t - log.rows[k - 1].t;
@@ -168,6 +189,10 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
     r.reasons.push_back("max lateral error " + number_text(r.max_lateral_error) + " m exceeds " + number_text(th.max_lateral_error) + " m");
   if (r.rms_speed_error > th.max_speed_error_rms)
     r.reasons.push_back("RMS speed error " + number_text(r.rms_speed_error) + " m/s exceeds " + number_text(th.max_speed_error_rms) + " m/s");
+  // More than friction allows is an artefact of the model, not a property of the plan: say so.
+  if (!sloped && r.peak_accel > 1.02 * r.planned.mu_g)
+    r.warnings.push_back("the car's achieved acceleration reached " + hundredths(r.peak_accel / r.planned.mu_g) +
+                         " mu g (10 ms mean): more than friction allows on a flat road, the vehicle model's transient");
   if (r.max_friction_use > th.max_friction_use)
     r.reasons.push_back("friction use reached " + number_text(r.max_friction_use) + " (limit " + number_text(th.max_friction_use) + ")");
   const std::pair<const char*, double> saturations[] = {{"steering angle", r.saturation_steer}, {"steering rate", r.saturation_steer_rate},
@@ -202,6 +227,8 @@ nlohmann::json to_json(const FeasibilityReport& r) {
       {"warnings", r.warnings},
       {"planned_limits",
        {{"mu_g", r.planned.mu_g},
+        {"peak_friction_use", r.planned.peak_friction_use},
+        {"path_peak_friction_use", r.planned.path_peak_friction_use},
         {"peak_combined_accel", r.planned.peak_combined},
         {"peak_road_plane_accel", r.planned.peak_road_combined},
         {"max_grade", r.planned.max_grade},
@@ -226,7 +253,9 @@ nlohmann::json to_json(const FeasibilityReport& r) {
         {"max_speed_error", r.max_speed_error},
         {"saturation_fraction",
          {{"steer", r.saturation_steer}, {"steer_rate", r.saturation_steer_rate}, {"drive", r.saturation_drive}, {"brake", r.saturation_brake}}},
+        {"friction_use_measure", "per wheel |(F_x, F_y)| / (mu F_z) at the contact, the largest of the four wheels"},
         {"max_friction_use", r.max_friction_use},
+        {"peak_accel", r.peak_accel},
         {"skid_time_s", r.skid_time},
         {"peak_vertical_accel", r.peak_vertical_accel},
         {"lane_departure_time_s", r.lane_departure_time},

@@ -178,7 +178,6 @@ struct Vehicle::Impl {
       w.m_maxSuspensionTravelCm = btScalar(p.suspension_travel * 100.0);
       w.m_maxSuspensionForce = btScalar(p.max_suspension_force);
       w.m_frictionSlip = btScalar(p.friction);
-      w.m_rollInfluence = 1.0;
     }
     for (int i = 0; i < 4; ++i) {  // wheel transforms and contacts at the start (logged before the first step)
       car->rayCast(car->getWheelInfo(i));    // suspension length for the transform
@@ -231,6 +230,14 @@ struct Vehicle::Impl {
     state.brake_force = brake.value();
   }
 
+  // A front wheel's angle for the single-track angle delta, on the left (side +1) or
+  // right (-1): Ackermann geometry turns both about one point on the rear axle's
+  // line, tan delta_i = L tan delta / (L - y_i tan delta), blended by `ackermann`.
+  double wheel_steer(double delta, double side) const {
+    const double t = std::tan(delta), y = side * p.track_width / 2.0;
+    return delta + p.ackermann * (std::atan2(p.wheelbase * t, p.wheelbase - y * t) - delta);
+  }
+
   void step(const Command& c) {
     const double delta = std::clamp(steer.update(std::clamp(c.steer, -p.max_steer, p.max_steer)), -p.max_steer, p.max_steer);
     const double v = level_speed();
@@ -239,11 +246,10 @@ struct Vehicle::Impl {
     const double braking = brake.update(std::clamp(c.brake_force, 0.0, p.max_brake_force));
     for (int i = 0; i < 4; ++i) {
       const bool front = i < 2;
-      car->setSteeringValue(btScalar(front ? delta : 0.0), i);
+      car->setSteeringValue(btScalar(front ? wheel_steer(delta, i % 2 == 0 ? 1.0 : -1.0) : 0.0), i);
       car->applyEngineForce(btScalar(front ? delivered_drive / 2.0 : 0.0), i);  // front-wheel drive
-      const double share = (front ? p.front_brake_share : 1.0 - p.front_brake_share) / 2.0;
-      car->setBrake(btScalar(share * braking), i);  // a force for both friction models
     }
+    car->set_total_brake(braking);  // shared between the wheels in each friction step
     // Rolling resistance and drag, along the chassis' forward direction in the road plane.
     chassis->applyCentralForce(level_forward() * btScalar(-p.resistance(v)));
     chassis->applyCentralForce(btVector3(btScalar(external_force.x()), btScalar(external_force.y()), btScalar(external_force.z())));
@@ -282,7 +288,14 @@ std::array<WheelState, 4> Vehicle::wheels() const {
     out[static_cast<std::size_t>(i)].orientation = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
     out[static_cast<std::size_t>(i)].in_contact = w.m_raycastInfo.m_isInContact;
     out[static_cast<std::size_t>(i)].normal_load = w.m_raycastInfo.m_isInContact ? w.m_wheelsSuspensionForce : 0.0;
-    out[static_cast<std::size_t>(i)].friction_use = impl_->car->friction_use(i);
+    WheelState& ws = out[static_cast<std::size_t>(i)];
+    ws.friction_use = impl_->car->friction_use(i);
+    ws.longitudinal_force = impl_->car->longitudinal_force(i);
+    ws.lateral_force = impl_->car->lateral_force(i);
+    ws.locked = impl_->car->locked(i);
+    ws.suspension_length = w.m_raycastInfo.m_isInContact
+                               ? (w.m_raycastInfo.m_contactPointWS - w.m_raycastInfo.m_hardPointWS).dot(w.m_raycastInfo.m_wheelDirectionWS) - w.m_wheelsRadius
+                               : w.m_raycastInfo.m_suspensionLength;
   }
   return out;
 }

@@ -46,6 +46,7 @@ void validate(const VehicleParams& p, const std::string& source) {
   for (const auto& [name, value, low, high] : ranges)
     if (value < low || value > high)
       throw InputError(source, name, number_text(value), "outside the plausible range [" + number_text(low) + ", " + number_text(high) + "]");
+  if (p.ackermann > 1.0) throw InputError(source, "ackermann", number_text(p.ackermann), "must be within [0, 1]");
   if (p.front_brake_share > 1.0)
     throw InputError(source, "front_brake_share", number_text(p.front_brake_share), "must be within [0, 1]");
   const double static_load = p.mass * kGravity / 4.0;

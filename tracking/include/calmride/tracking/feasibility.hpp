@@ -20,10 +20,11 @@ namespace calmride::tracking {
 struct FeasibilityThresholds {
   double max_lateral_error = 0.5;      // m
   double max_speed_error_rms = 1.0;    // m/s
-  double max_friction_use = 0.95;      // of mu Fz, any wheel
+  // Friction use, |tire force| / (mu Fz) of the worst wheel: the car as driven, and the
+  // plan as the quasi-steady car (vehicle/steady_state.hpp) would carry it.
+  double max_friction_use = 0.95;
   double max_saturation = 0.05;        // fraction of the run, per actuator
   double max_lane_departure = 0.0;     // s with the footprint outside the lane
-  double friction_margin = 1.0;        // planned combined acceleration allowed up to margin * mu g
   // Warn when the continuous path through the waypoints needs more lateral
   // acceleration than this times the plan's own (per-segment) peak. A curvature
   // step on the road itself (line into arc) costs the C2 path about 1.09.
@@ -37,7 +38,6 @@ void visit_fields(Self& t, Visitor&& v) {
   v("max_friction_use", t.max_friction_use, Rule::non_negative);
   v("max_saturation", t.max_saturation, Rule::non_negative);
   v("max_lane_departure", t.max_lane_departure, Rule::non_negative);
-  v("friction_margin", t.friction_margin, Rule::non_negative);
   v("max_path_lateral_ratio", t.max_path_lateral_ratio, Rule::non_negative);
 }
 // JSON with the same keys (all optional); InputError on unknown keys or bad values.
@@ -50,6 +50,10 @@ struct Interval {
 
 struct PlannedLimits {
   double mu_g = 0.0;                  // m/s^2
+  // The friction use the plan asks of the worst wheel of the quasi-steady car, per
+  // segment (its a_x, a_y at its mean speed) and on the continuous path (v^2 kappa
+  // with the segment's a_x). Above 1 no car of these parameters drives the plan.
+  double peak_friction_use = 0.0, path_peak_friction_use = 0.0;
   double peak_combined = 0.0;         // m/s^2, planned (horizontal, as the planner sees it)
   // m/s^2: the friction the plan asks of the tyres in the road plane, with the
   // grade's and the bank's share of gravity, scaled to a flat road's normal
@@ -89,7 +93,10 @@ struct FeasibilityReport {
   ComfortComparison d_ms, d_ma, msdv, peak_ax, peak_ay, peak_a, travel_time;
   std::optional<SicknessComparison> sickness;  // when asked for (compare_sickness)
   double saturation_steer = 0, saturation_steer_rate = 0, saturation_drive = 0, saturation_brake = 0;  // fractions of time
-  double max_friction_use = 0, skid_time = 0;  // -, s with friction use >= 0.99
+  // Friction use: per wheel |(F_x, F_y)| / (mu F_z) at the contact, the largest of the four
+  // wheels, the same for every model; and the time with it >= 0.99 (s).
+  double max_friction_use = 0, skid_time = 0;
+  double peak_accel = 0;                       // m/s^2, the largest achieved |(a_x, a_y)| (10 ms means)
   double peak_vertical_accel = 0;              // m/s^2, achieved |a_z| (world, gravity-free)
   double lane_departure_time = 0;              // s
   std::vector<Interval> lane_departures;
@@ -99,7 +106,8 @@ struct FeasibilityReport {
 };
 
 // `route`: its grade and bank enter the friction, drive and brake limits (null: flat).
-PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& params, double friction_margin,
+// Segments count as over friction when their friction use exceeds `max_friction_use`.
+PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& params, double max_friction_use,
                                    const scenarios::Route* route = nullptr);
 
 FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route, const vehicle::VehicleParams& params,

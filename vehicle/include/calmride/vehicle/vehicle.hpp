@@ -45,8 +45,13 @@ struct WheelState {
   Eigen::Vector3d position;        // m, wheel centre
   Eigen::Quaterniond orientation;  // includes steering and rolling
   double normal_load = 0.0;        // N
-  double friction_use = 0.0;       // |tire force| / (mu Fz), 0..1
+  // The tire force at the contact, in its road plane (N): + forward, + left.
+  double longitudinal_force = 0.0, lateral_force = 0.0;
+  // Friction use, the same for every model: |tire force| / (mu Fz) of this wheel, 0..1.
+  double friction_use = 0.0;
+  double suspension_length = 0.0;  // m, unclamped (below rest length - travel: on the bump stop)
   bool in_contact = false;
+  bool locked = false;             // braked beyond its grip (no ABS): sliding
 };
 
 class Vehicle {

@@ -22,6 +22,10 @@ struct VehicleParams {
   double wheel_radius = 0.35;      // m
   double max_steer = 0.61;         // rad at the road wheels (~35 deg)
   double max_steer_rate = 0.70;    // rad/s at the road wheels
+  // Steering geometry: 1 turns both front wheels about one point on the rear
+  // axle's line (Ackermann), 0 steers them in parallel. max_steer and the
+  // actuators act on the single-track angle between them.
+  double ackermann = 0.5;
   double max_drive_force = 6500.0; // N at the wheels
   double max_drive_power = 120e3;  // W at the wheels
   double max_brake_force = 16000.0;// N, total
@@ -37,6 +41,11 @@ struct VehicleParams {
   // without it Bullet's spring tops out at stiffness x travel = 7 kN and the car
   // rolls over on its outer wheels near 1 g.
   double bump_stop_stiffness = 350000.0;  // N/m
+  // Anti-roll bars, per axle: the load (N) moved from the less to the more
+  // compressed wheel per metre of difference in their compressions. With the
+  // springs, 0.38 deg of roll per m/s^2 (a compact SUV: 3.5-4.5 deg/g).
+  double anti_roll_stiffness_front = 13000.0;  // N/m
+  double anti_roll_stiffness_rear = 9000.0;    // N/m
   // Tire model only: cornering stiffness per tire at its static load, N/rad
   // (it scales with the load: a constant cornering coefficient).
   double cornering_stiffness_front = 75000.0;
@@ -50,7 +59,14 @@ struct VehicleParams {
   double rolling_resistance = 0.012;  // coefficient
   double drag_area = 0.85;            // m^2, Cd * A
   double air_density = 1.2;           // kg/m^3
-  double front_brake_share = 0.6;     // of the total brake force
+  double front_brake_share = 0.6;     // of the total brake force, without brake_force_distribution
+  // ABS: a braked wheel is held at its slip target (the peak of the mu-slip curve):
+  // its brake never takes more than the friction circle leaves beside its cornering
+  // force, so it never locks. Off: a wheel braked beyond its grip locks and slides.
+  bool anti_lock_brakes = true;
+  // EBD: the brake force shared by the wheels' friction capacity mu Fz (the ideal
+  // distribution, per wheel as cornering brake control does) instead of front_brake_share.
+  bool brake_force_distribution = true;
 
   double max_lateral_acceleration() const;  // mu * g, m/s^2
   // Static stability factor t / (2 h): the lateral acceleration, in g, at which a
@@ -81,6 +97,7 @@ void visit_fields(Self& p, Visitor&& v) {
   v("wheel_radius", p.wheel_radius, Rule::positive);
   v("max_steer", p.max_steer, Rule::positive);
   v("max_steer_rate", p.max_steer_rate, Rule::positive);
+  v("ackermann", p.ackermann, Rule::non_negative);
   v("max_drive_force", p.max_drive_force, Rule::positive);
   v("max_drive_power", p.max_drive_power, Rule::positive);
   v("max_brake_force", p.max_brake_force, Rule::positive);
@@ -101,6 +118,10 @@ void visit_fields(Self& p, Visitor&& v) {
   v("drag_area", p.drag_area, Rule::non_negative);
   v("air_density", p.air_density, Rule::non_negative);
   v("front_brake_share", p.front_brake_share, Rule::non_negative);
+  v("anti_roll_stiffness_front", p.anti_roll_stiffness_front, Rule::non_negative);
+  v("anti_roll_stiffness_rear", p.anti_roll_stiffness_rear, Rule::non_negative);
+  v("anti_lock_brakes", p.anti_lock_brakes);
+  v("brake_force_distribution", p.brake_force_distribution);
 }
 
 // Throws calmride::InputError naming `source`, the field and the value.
