@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 namespace fs = std::filesystem;
 
@@ -791,4 +792,28 @@ TEST(Cli, DriveWithAnExternalPlannerAndItsFailures) {
   EXPECT_EQ(drive("true", "--planner rh --out " + (dir / "x").string()).code, 2);  // both planners
   EXPECT_EQ(drive("true", "--replan-period 0 --out " + (dir / "x").string()).code, 2);
   EXPECT_NE(run("drive --help").out.find("--planner-cmd"), std::string::npos);
+}
+
+// The verdict is physics: the paper's route, MA plans around this car's limit
+// (the continuous path's quasi-steady friction use crosses 1 near 58.7 s, the
+// 0.95 of the verdict near 59.3 s; docs/RESULTS.md). Both vehicle models give
+// the same verdict on each plan, and the same worst-wheel friction use within 0.02.
+TEST(Cli, TargetTimeVerdictsAgreeOnBothModels) {
+  const fs::path dir = scratch("verdict-sweep");
+  for (const auto& [t, feasible] : {std::pair{"58", false}, std::pair{"60", true}}) {
+    const fs::path plan = dir / (std::string("ma") + t);
+    ASSERT_EQ(run("-q plan --scenario a12-exit --objective ma --target-time " + std::string(t) + " --out " + plan.string()).code, 0);
+    double use[2];
+    for (int m = 0; m < 2; ++m) {
+      const fs::path out = dir / (std::string(t) + (m ? "-raycast" : "-tire"));
+      const Result r = run("-q track --plan " + plan.string() + " --model " + (m ? "raycast" : "tire") + " --out " + out.string());
+      ASSERT_EQ(r.code, 0) << r.out;
+      const nlohmann::json f = nlohmann::json::parse(slurp(out / "feasibility.json"));
+      EXPECT_EQ(f["verdict"], feasible ? "feasible" : "infeasible") << t << " s, " << (m ? "raycast" : "tire") << "\n" << f["reasons"].dump();
+      use[m] = f["closed_loop"]["max_friction_use"].get<double>();
+      EXPECT_EQ(f["closed_loop"]["friction_use_measure"], "per wheel |(F_x, F_y)| / (mu F_z) at the contact, the largest of the four wheels");
+      EXPECT_LE(f["closed_loop"]["peak_accel"].get<double>(), 1.02 * f["planned_limits"]["mu_g"].get<double>());
+    }
+    EXPECT_NEAR(use[0], use[1], 0.02) << t << " s";
+  }
 }

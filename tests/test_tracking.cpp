@@ -93,6 +93,33 @@ TEST(Feasibility, TooFastForATightArcIsInfeasibleForTheRightReason) {
   EXPECT_EQ(to_json(r)["verdict"], "infeasible");
 }
 
+// The closed loop does not depend on the physics step, on either model: LQR
+// through an S-bend at 15 m/s, 2 and 5 ms against 1 ms (Bullet's rigid side
+// constraint made the raycast car's lateral RMS 39 % larger at 5 ms). Measured:
+// raycast 28.1 / 28.7 mm at 1 / 5 ms, tire 27.0 / 23.4 mm (its explicit Fiala force
+// loses 10 % of understeer at 5 ms); worst-wheel friction use within 0.012.
+TEST(ClosedLoop, TrackingDoesNotDependOnThePhysicsStep) {
+  const scenarios::Route route =
+      route_of(nlohmann::json::array({{{"type", "line"}, {"length", 40}}, {{"type", "arc"}, {"radius", 50}, {"angle_deg", 60}},
+                                      {{"type", "arc"}, {"radius", 50}, {"angle_deg", -60}}, {{"type", "line"}, {"length", 40}}}),
+               54.0);
+  const planner::Plan plan = centre_plan(route, 15.0);
+  for (vehicle::Model model : {vehicle::Model::raycast, vehicle::Model::tire}) {
+    double rms[3], use[3];
+    for (int k = 0; k < 3; ++k) {
+      SimOptions o;
+      o.physics_dt = (k == 0 ? 1.0 : k == 1 ? 2.0 : 5.0) * 1e-3;
+      const SimLog log = simulate(plan, vehicle::VehicleParams{}, model, Controller::lqr, Gains{}, o);
+      ASSERT_TRUE(log.completed());
+      const FeasibilityReport r = analyse(plan, route, vehicle::VehicleParams{}, log);
+      rms[k] = r.rms_lateral_error, use[k] = r.max_friction_use;
+    }
+    EXPECT_NEAR(rms[1], rms[0], 0.05 * rms[0]) << vehicle::to_string(model);
+    EXPECT_NEAR(rms[2], rms[0], 0.15 * rms[0]) << vehicle::to_string(model);
+    EXPECT_NEAR(use[2], use[0], 0.02) << vehicle::to_string(model);
+  }
+}
+
 TEST(Feasibility, AGentlePlanIsFeasibleAndTrackedClosely) {
   const scenarios::Route route =
       route_of(nlohmann::json::array({{{"type", "line"}, {"length", 60}}, {{"type", "arc"}, {"radius", 60}, {"angle_deg", 60}},

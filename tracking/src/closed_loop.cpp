@@ -145,7 +145,7 @@ struct ClosedLoop::Impl {
         control_every(std::max(1, static_cast<int>(std::lround(gains.control_dt / o.physics_dt)))),
         log_every(std::max(1, static_cast<int>(std::lround(o.log_dt / o.physics_dt)))),
         control_dt(control_every * o.physics_dt),
-        lateral(make_lateral_controller(controller, gains, p, model)),
+        lateral(make_lateral_controller(controller, gains, p)),
         longitudinal(make_longitudinal_controller(gains, p)),
         stop(options),
         log_velocity_start(world_velocity(car.state())) {

@@ -11,9 +11,9 @@
 namespace calmride::tracking {
 namespace {
 
-// The steady-state steering of the tire model's understeer, K v^2 kappa (0 when not fed forward).
-double understeer_gradient(const Gains& gains, const vehicle::VehicleParams& params, vehicle::Model model) {
-  return gains.understeer_feedforward && model == vehicle::Model::tire ? params.understeer_gradient() : 0.0;
+// The car's understeer gradient for the steady-state steering K v^2 kappa (0 when not fed forward).
+double understeer_gradient(const Gains& gains, const vehicle::VehicleParams& params) {
+  return gains.understeer_feedforward ? params.understeer_gradient() : 0.0;
 }
 
 Eigen::Vector2d forward(const vehicle::State& s) { return {std::cos(s.heading), std::sin(s.heading)}; }
@@ -39,8 +39,8 @@ class PurePursuit final : public LateralController {
 
 class Stanley final : public LateralController {
  public:
-  Stanley(const Gains& g, const vehicle::VehicleParams& p, vehicle::Model model)
-      : gains_(g.stanley), front_(p.cog_to_front), understeer_(understeer_gradient(g, p, model)) {}
+  Stanley(const Gains& g, const vehicle::VehicleParams& p)
+      : gains_(g.stanley), front_(p.cog_to_front), understeer_(understeer_gradient(g, p)) {}
   double step(const ReferenceSample& ref, const vehicle::State& s, double) override {
     const double v = std::max(s.speed, 0.0);
     const Eigen::Vector2d front = cog(s) + front_ * forward(s);
@@ -80,8 +80,7 @@ Eigen::RowVector3d lqr_gain(double v, double wheelbase, double tau, double dt, c
 
 class Lqr final : public LateralController {
  public:
-  Lqr(const Gains& g, const vehicle::VehicleParams& p, vehicle::Model model)
-      : gains_(g.lqr), params_(p), model_(model), understeer_(understeer_gradient(g, p, model)) {}
+  Lqr(const Gains& g, const vehicle::VehicleParams& p) : gains_(g.lqr), params_(p), understeer_(understeer_gradient(g, p)) {}
   double step(const ReferenceSample& ref, const vehicle::State& s, double dt) override {
     const double v = std::max(s.speed, 0.0), kappa = ref.curvature;
     const double a = params_.cog_to_front, b = params_.cog_to_rear(), wheelbase = params_.wheelbase;
@@ -91,8 +90,7 @@ class Lqr final : public LateralController {
     if (it == cache_.end()) it = cache_.emplace(bin, lqr_gain(0.5 * bin + 0.25, wheelbase, params_.steer_time_constant, dt, gains_)).first;
     // In steady cornering the body slips by beta = kappa (b - a m v^2 / (2 C_r L)) (kinematic: b kappa),
     // so the heading error the car should hold at its centre of mass is -beta, not 0.
-    const double rear_slip =
-        model_ == vehicle::Model::tire ? a * params_.mass * v * v / (2.0 * params_.cornering_stiffness_rear * wheelbase) : 0.0;
+    const double rear_slip = a * params_.mass * v * v / (2.0 * params_.cornering_stiffness_rear * wheelbase);
     const double beta = kappa * (b - rear_slip);
     return feedforward - it->second.dot(Eigen::Vector3d(ref.cog.lateral, ref.cog.heading + beta, s.steer - feedforward));
   }
@@ -100,7 +98,6 @@ class Lqr final : public LateralController {
  private:
   decltype(Gains::lqr) gains_;
   vehicle::VehicleParams params_;
-  vehicle::Model model_;
   double understeer_;
   std::map<int, Eigen::RowVector3d> cache_;
 };
@@ -126,11 +123,11 @@ class FeedforwardPi final : public LongitudinalController {
 }  // namespace
 
 std::unique_ptr<LateralController> make_lateral_controller(Controller controller, const Gains& gains,
-                                                           const vehicle::VehicleParams& params, vehicle::Model model) {
+                                                           const vehicle::VehicleParams& params) {
   switch (controller) {
     case Controller::pure_pursuit: return std::make_unique<PurePursuit>(gains, params);
-    case Controller::stanley: return std::make_unique<Stanley>(gains, params, model);
-    case Controller::lqr: return std::make_unique<Lqr>(gains, params, model);
+    case Controller::stanley: return std::make_unique<Stanley>(gains, params);
+    case Controller::lqr: return std::make_unique<Lqr>(gains, params);
   }
   return nullptr;
 }

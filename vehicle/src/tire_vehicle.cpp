@@ -157,9 +157,15 @@ void RecordingVehicle::updateFriction(btScalar time_step) {
 
 double StockVehicle::cornering_force(const WheelContact& c, double dt) const {
   if (c.cornering_stiffness <= 0.0) return 0.0;
+  // The tire's secant stiffness at the current slip: its Fiala force over the slip
+  // angle tangent (C itself at zero slip), so the compliance softens as a real tyre's does.
+  const double speed = std::max(std::abs(c.vx), kSlipSpeedFloor), tan_alpha = c.vy / speed;
+  const double stiffness = std::abs(tan_alpha) > 1e-9
+                               ? std::abs(fiala_lateral_force(tan_alpha, c.cornering_stiffness, c.max_force) / tan_alpha)
+                               : c.cornering_stiffness;
   // Impulse P with F = -C vy' / |vx| on the sideways velocity after it, vy' = vy + P / m_y:
-  // P = -vy / (|vx| / (C dt) + 1 / m_y). C -> infinity is the rigid constraint.
-  const double compliance = std::max(std::abs(c.vx), kSlipSpeedFloor) / (c.cornering_stiffness * dt);  // 1/kg
+  // P = -vy / (|vx| / (C dt) + 1 / m_y). C -> infinity is Bullet's rigid constraint.
+  const double compliance = speed / (std::max(stiffness, 1e-9) * dt);  // 1/kg
   return -c.vy / (compliance + 1.0 / c.mass_y) / dt;
 }
 

@@ -32,7 +32,7 @@ struct Gains {
     double ki = 0.2;  // 1/s^2 on its integral
     double ks = 0.5;  // 1/s^2 on the along-track (time) error, keeps the car on schedule
   } longitudinal;
-  bool understeer_feedforward = true;  // add K v^2 kappa to the steering feedforward (tire model)
+  bool understeer_feedforward = true;  // add K v^2 kappa to the steering feedforward
   double control_dt = 0.01;            // s
 };
 
