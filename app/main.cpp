@@ -190,7 +190,7 @@ void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
   cmd.add_option("--controller", args.controller, "lateral controller: stanley, pure-pursuit or lqr")
       ->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))
       ->capture_default_str();
-  cmd.add_option("--model", args.model, "vehicle model: raycast (Bullet stock) or tire (slip-based)")
+  cmd.add_option("--model", args.model, "vehicle model: raycast (compliant side constraint) or tire (explicit Fiala forces)")
       ->check(CLI::IsMember({"raycast", "tire"}))
       ->capture_default_str();
   cmd.add_option("--vehicle", args.vehicle_file, "vehicle parameters JSON (defaults: a compact SUV)")->check(CLI::ExistingFile);

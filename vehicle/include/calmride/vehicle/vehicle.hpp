@@ -1,7 +1,8 @@
 #pragma once
 // A car on the road (flat, or the route's 3D surface), simulated with Bullet (double precision) at a fixed
-// step: a btRaycastVehicle (`raycast`, Bullet's stock friction) or the same
-// vehicle with a slip-based tire model (`tire`). Actuators (steering, drive,
+// step: a btRaycastVehicle whose tires are Bullet's side constraint made
+// compliant (`raycast`) or explicit Fiala forces (`tire`), with ABS, EBD,
+// anti-roll bars and Ackermann steering. Actuators (steering, drive,
 // brake) follow their commands through limits, first-order lags and dead times.
 // World frame x east, y north, z up; vehicle frame x forward, y left, z up.
 #include "calmride/scenarios/surface.hpp"
