@@ -69,11 +69,14 @@ PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::Veh
     out.peak_road_combined = std::max(out.peak_road_combined, road_combined);
     out.max_grade = std::max(out.max_grade, std::abs(surface.grade));
     out.max_bank = std::max(out.max_bank, std::abs(surface.bank));
-    const double to_flat = normal > 0.0 ? g / normal : std::numeric_limits<double>::infinity();  // the normal load's scale
-    if (k == 0) along_lag = along * to_flat, across_lag = across * to_flat;
-    along_lag += (along * to_flat - along_lag) * (1.0 - std::exp(-dt / p.drive_time_constant));
-    across_lag += (across * to_flat - across_lag) * (1.0 - std::exp(-dt / p.steer_time_constant));
-    const double use = normal > 0.0 ? vehicle::steady_demand(p, along_lag, across_lag, v).friction_use : std::numeric_limits<double>::infinity();
+    double use = std::numeric_limits<double>::infinity();  // the road lifts the car off: no normal load
+    if (normal > 0.0) {
+      const double to_flat = g / normal;  // the normal load's scale
+      if (k == 0) along_lag = along * to_flat, across_lag = across * to_flat;
+      along_lag += (along * to_flat - along_lag) * (1.0 - std::exp(-dt / p.drive_time_constant));
+      across_lag += (across * to_flat - across_lag) * (1.0 - std::exp(-dt / p.steer_time_constant));
+      use = vehicle::steady_demand(p, along_lag, across_lag, v).friction_use;
+    }
     out.peak_friction_use = std::max(out.peak_friction_use, use);
     if (use > max_friction_use) mark(out.over_friction, out.first_over_friction, r.t);
     if (along > (p.drive_force_limit(v) - p.resistance(v)) / p.mass) mark(out.over_drive, out.first_over_drive, r.t);

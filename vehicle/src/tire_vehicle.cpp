@@ -30,16 +30,19 @@ constexpr double kSlipSpeedFloor = 1.0;
 
 void RecordingVehicle::set_total_brake(double newtons) { total_brake_ = newtons; }
 
+double RecordingVehicle::suspension_length(int wheel) const {
+  const btWheelInfo::RaycastInfo& ray = m_wheelInfo[wheel].m_raycastInfo;
+  if (!ray.m_isInContact) return ray.m_suspensionLength;
+  return (ray.m_contactPointWS - ray.m_hardPointWS).dot(ray.m_wheelDirectionWS) - m_wheelInfo[wheel].m_wheelsRadius;
+}
+
 void RecordingVehicle::apply_bump_stops_and_anti_roll_bars(double dt) {
   btRigidBody* body = getRigidBody();
   std::array<double, 4> compression{}, extra{};  // m from rest; N added to the normal load
   const double full_compression = params_.suspension_rest_length - params_.suspension_travel;
   for (int i = 0; i < getNumWheels(); ++i) {
-    const btWheelInfo& w = m_wheelInfo[i];
-    if (!w.m_raycastInfo.m_isInContact) continue;
-    // Unclamped suspension length: along the ray from the hard point to the contact, less the radius.
-    const double length = (w.m_raycastInfo.m_contactPointWS - w.m_raycastInfo.m_hardPointWS).dot(w.m_raycastInfo.m_wheelDirectionWS) -
-                          w.m_wheelsRadius;
+    if (!m_wheelInfo[i].m_raycastInfo.m_isInContact) continue;
+    const double length = suspension_length(i);
     const std::size_t k = static_cast<std::size_t>(i);
     compression[k] = params_.suspension_rest_length - length;
     if (length < full_compression) extra[k] = params_.bump_stop_stiffness * (full_compression - length);

@@ -32,6 +32,9 @@ class RecordingVehicle : public btRaycastVehicle {
   double longitudinal_force(int wheel) const { return fx_[static_cast<std::size_t>(wheel)]; }
   double lateral_force(int wheel) const { return fy_[static_cast<std::size_t>(wheel)]; }
   bool locked(int wheel) const { return locked_[static_cast<std::size_t>(wheel)]; }  // braked beyond its grip, sliding
+  // Unclamped suspension length (m): along the ray from the hard point to the contact,
+  // less the radius (Bullet's own stops at full compression); Bullet's when not in contact.
+  double suspension_length(int wheel) const;
   void set_total_brake(double newtons);  // the brake force of all four wheels, N; distributed each step
   void updateFriction(btScalar time_step) final;
 

@@ -280,22 +280,20 @@ const VehicleParams& Vehicle::params() const { return impl_->p; }
 
 std::array<WheelState, 4> Vehicle::wheels() const {
   std::array<WheelState, 4> out;
+  const internal::RecordingVehicle& car = *impl_->car;
   for (int i = 0; i < 4; ++i) {
-    const btWheelInfo& w = impl_->car->getWheelInfo(i);
+    const btWheelInfo& w = car.getWheelInfo(i);
     const btTransform& t = w.m_worldTransform;
     const btQuaternion q = t.getRotation();
-    out[static_cast<std::size_t>(i)].position = {t.getOrigin().x(), t.getOrigin().y(), t.getOrigin().z()};
-    out[static_cast<std::size_t>(i)].orientation = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
-    out[static_cast<std::size_t>(i)].in_contact = w.m_raycastInfo.m_isInContact;
-    out[static_cast<std::size_t>(i)].normal_load = w.m_raycastInfo.m_isInContact ? w.m_wheelsSuspensionForce : 0.0;
     WheelState& ws = out[static_cast<std::size_t>(i)];
-    ws.friction_use = impl_->car->friction_use(i);
-    ws.longitudinal_force = impl_->car->longitudinal_force(i);
-    ws.lateral_force = impl_->car->lateral_force(i);
-    ws.locked = impl_->car->locked(i);
-    ws.suspension_length = w.m_raycastInfo.m_isInContact
-                               ? (w.m_raycastInfo.m_contactPointWS - w.m_raycastInfo.m_hardPointWS).dot(w.m_raycastInfo.m_wheelDirectionWS) - w.m_wheelsRadius
-                               : w.m_raycastInfo.m_suspensionLength;
+    ws.position = {t.getOrigin().x(), t.getOrigin().y(), t.getOrigin().z()};
+    ws.orientation = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
+    ws.in_contact = w.m_raycastInfo.m_isInContact;
+    ws.normal_load = ws.in_contact ? w.m_wheelsSuspensionForce : 0.0;
+    ws.friction_use = car.friction_use(i);
+    ws.longitudinal_force = car.longitudinal_force(i), ws.lateral_force = car.lateral_force(i);
+    ws.locked = car.locked(i);
+    ws.suspension_length = car.suspension_length(i);
   }
   return out;
 }
