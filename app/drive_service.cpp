@@ -417,22 +417,26 @@ nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& repla
                          {"speed_mean_mps", mean(js)}, {"speed_max_mps", js.empty() ? 0.0 : js.back()}}}};
 }
 
+// Every file of the run directory in one unit: if one cannot be written, none changes.
 void write_drive(const output::RunDirectory& dir, const DriveResult& r) {
-  dir.write_plan(r.executed);
-  dir.write_tracking(r.tracked.log, r.tracked.report, r.vehicle);
+  output::prepare_directory(dir.path());
+  if (!r.plans.empty()) output::prepare_directory(dir.plans_dir());
+  output::FileSet files;
+  nlohmann::json summary = output::plan_summary(r.executed);
+  summary["drive"] = replan_statistics(r.replans);
+  summary["drive"]["deadline_ms"] = r.deadline_ms;
+  summary["drive"]["comfort"] = {{"d_ms", {{"planned", r.tracked.report.d_ms.planned}, {"achieved", r.tracked.report.d_ms.achieved}}},
+                                 {"d_ma", {{"planned", r.tracked.report.d_ma.planned}, {"achieved", r.tracked.report.d_ma.achieved}}}};
+  dir.stage_plan(files, r.executed, summary);
+  dir.stage_tracking(files, r.tracked.log, r.tracked.report, r.vehicle);
   std::string csv = "t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed,reason\n";
   for (const planner::ReplanRecord& p : r.replans)
     csv += core::fixed(p.t, 3) + "," + core::fixed(p.latency_ms, 3) + "," + p.status + "," + (p.fallback ? "1" : "0") + "," +
            (p.deadline_miss ? "1" : "0") + "," + core::fixed(p.s, 3) + "," + core::fixed(p.offset, 4) + "," + core::fixed(p.speed, 4) + "," +
            core::fixed(p.jump_offset, 4) + "," + core::fixed(p.jump_speed, 4) + "," + one_line(p.reason) + "\n";
-  output::write_file_atomic(dir.path() / "replans.csv", csv);
-  if (!r.plans.empty()) dir.write_plans(r.plans);
-  nlohmann::json summary = read_json_file(dir.summary_json().string());
-  summary["drive"] = replan_statistics(r.replans);
-  summary["drive"]["deadline_ms"] = r.deadline_ms;
-  summary["drive"]["comfort"] = {{"d_ms", {{"planned", r.tracked.report.d_ms.planned}, {"achieved", r.tracked.report.d_ms.achieved}}},
-                                 {"d_ma", {{"planned", r.tracked.report.d_ma.planned}, {"achieved", r.tracked.report.d_ma.achieved}}}};
-  output::write_json_atomic(dir.summary_json(), summary);
+  files.add(dir.path() / "replans.csv", csv);
+  if (!r.plans.empty()) dir.stage_plans(files, r.plans);
+  files.commit();
 }
 
 std::string brief_report(const DriveResult& r) {

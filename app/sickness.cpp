@@ -19,10 +19,16 @@ namespace {
 constexpr double kMaxDuration = 48.0 * 3600.0;  // s: about 5 s of computing
 constexpr double kRecordPeriod = 0.1;           // s: sickness develops over minutes
 
+// One lap of a motion (s): its span and one more sample interval (laps join without a gap).
+double lap_duration(const std::vector<double>& t) { return t.back() - t.front() + (t[1] - t[0]); }
+
 SicknessResult score(const planner::HeadMotion& motion, const SicknessSpec& spec, std::string what, fs::path file) {
   if (spec.repeat < 1 || spec.repeat > 100000)
     throw InputError(spec.source, "repeat", std::to_string(spec.repeat), "must be between 1 and 100000 laps");
-  const double lap = motion.t.back() - motion.t.front() + (motion.t[1] - motion.t[0]);
+  const double lap = lap_duration(motion.t);
+  if (lap > kMaxDuration)  // one lap already: the motion is at fault, not --repeat
+    throw InputError(file.string(), "t", number_text(motion.t.back()),
+                     "one lap of this motion (its span and one sample interval) lasts " + core::fixed(lap / 3600.0, 1) + " h; at most 48 h");
   if (lap * spec.repeat > kMaxDuration)
     throw InputError(spec.source, "repeat", std::to_string(spec.repeat),
                      "makes " + core::fixed(lap * spec.repeat / 3600.0, 1) + " h of motion; at most 48 h");
@@ -112,8 +118,6 @@ SicknessResult sickness_of_motion_file(const fs::path& csv, const SicknessSpec& 
     motion.add(row[c[0]], f, w);
   }
   if (motion.size() < 2) throw InputError(csv.string(), "", "", "a motion needs at least two rows");
-  if (motion.t.back() - motion.t.front() > kMaxDuration)
-    throw InputError(csv.string(), "t", number_text(motion.t.back()), "spans more than 48 h");
   return score(motion, spec, "head", csv);
 }
 

@@ -6,6 +6,8 @@
 //  2. The closed loop (Stanley, raycast, 1 kHz physics) on the first 2 km of
 //     that network, flat (the flat-road shortcut) and with its elevation and
 //     banking (RoadSurface on every wheel ray): real-time factor, best of 3.
+//  3. One 100 m road whose section has 1 000, 2 000 and 4 000 right lanes:
+//     load + convert time, best of 3 (the import was cubic in the lanes).
 // Usage: bench_opendrive [ROADS=1000]
 #include "calmride/planner/integral.hpp"
 #include "calmride/scenarios/opendrive.hpp"
@@ -34,7 +36,8 @@ std::string num(double v) {
 
 std::string lanes() {
   const std::string w = "<width sOffset=\"0\" a=\"3.5\" b=\"0\" c=\"0\" d=\"0\"/>";
-  const std::string grow = "<width sOffset=\"0\" a=\"3.4\" b=\"0\" c=\"0.00012\" d=\"-0.0000016\"/>";
+  // 3.4 m at both ends of every road (linked lanes meet), 3.6 m at mid-road.
+  const std::string grow = "<width sOffset=\"0\" a=\"3.4\" b=\"0\" c=\"0.00012\" d=\"-0.0000024\"/>";
   return "<lanes><laneOffset s=\"0\" a=\"0.1\" b=\"0\" c=\"0\" d=\"0\"/><laneSection s=\"0\"><left>"
          "<lane id=\"2\" type=\"shoulder\">" + w + "</lane><lane id=\"1\" type=\"driving\">" + w + "</lane></left>"
          "<center><lane id=\"0\" type=\"none\"/></center><right>"
@@ -100,8 +103,33 @@ scenarios::Route route_from(const std::string& xml) {
   s.source = "synthetic.xodr";
   s.name = "synthetic";
   od::import_route(od::parse_network(xml, s.source), {}, s);
-  s.initial_speed = 15.0;
+  s.initial_speed = 13.0;  // m/s: within the 50 km/h the import gives the route at its start
   return scenarios::Route(std::move(s));
+}
+
+// One straight 100 m road whose only section has `count` right lanes of 3.5 m.
+std::string wide_road(int count) {
+  std::string right;
+  for (int i = 1; i <= count; ++i)
+    right += "<lane id=\"-" + std::to_string(i) + "\" type=\"driving\"><width sOffset=\"0\" a=\"3.5\" b=\"0\" c=\"0\" d=\"0\"/></lane>";
+  return "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/><road id=\"1\" length=\"100\" junction=\"-1\">"
+         "<planView><geometry s=\"0\" x=\"0\" y=\"0\" hdg=\"0\" length=\"100\"><line/></geometry></planView><lanes><laneSection s=\"0\">"
+         "<center><lane id=\"0\" type=\"none\"/></center><right>" + right + "</right></laneSection></lanes></road></OpenDRIVE>";
+}
+
+void wide_sections() {
+  std::printf("\n| one 100 m road, right lanes | XML (KB) | load + convert (s), best of 3 |\n|---|---|---|\n");
+  for (const int lanes : {1000, 2000, 4000}) {
+    const std::string xml = wide_road(lanes);
+    double best = 1e9;
+    for (int rep = 0; rep < 3; ++rep) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const scenarios::Route route = route_from(xml);
+      best = std::min(best, seconds_since(t0));
+      if (route.scenario().lanes_drawn.size() != static_cast<std::size_t>(lanes)) std::printf("(drew %zu lanes)\n", route.scenario().lanes_drawn.size());
+    }
+    std::printf("| %d | %.0f | %.3f |\n", lanes, static_cast<double>(xml.size()) / 1e3, best);
+  }
 }
 
 }  // namespace
@@ -119,7 +147,7 @@ int main(int argc, char** argv) {
     scenarios::Scenario s;
     s.source = net.source, s.name = "synthetic";
     od::import_route(net, {}, s);
-    s.initial_speed = 15.0;
+    s.initial_speed = 13.0;  // m/s: within the 50 km/h the import gives the route at its start
     const scenarios::Route route(std::move(s));
     best_total = std::min(best_total, seconds_since(t0));
     pieces = route.scenario().primitives.size(), length = route.length();
@@ -148,5 +176,6 @@ int main(int argc, char** argv) {
     }
     std::printf("| %s | %.0f |\n", surface ? "with elevation and banking (RoadSurface per ray)" : "flat", sim_time / best);
   }
+  wide_sections();
   return 0;
 }

@@ -277,3 +277,69 @@ TEST(Fuzz, HostilePathsWorkOrAreRejectedCleanly) {
   }
   EXPECT_EQ(snapshot(good), before);
 }
+
+// The addendum's four cases (hardening, round 3).
+// 1. One road whose section has 4 000 lanes: the import was cubic in the lanes
+//    (over 300 s); it is near linear now. The 30 s limit is the harness's hang
+//    guard, not a timing goal (bench_opendrive measures: 0.05 s).
+TEST(Fuzz, ASectionOfThousandsOfLanesImports) {
+  const fs::path dir = calmride::test::scratch_dir("fuzz_wide");
+  std::string right;
+  for (int i = 1; i <= 4000; ++i)
+    right += "<lane id=\"-" + std::to_string(i) + "\" type=\"driving\"><width sOffset=\"0\" a=\"3.5\" b=\"0\" c=\"0\" d=\"0\"/></lane>";
+  write(dir / "wide.xodr",
+        "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/><road id=\"1\" length=\"100\" junction=\"-1\">"
+        "<planView><geometry s=\"0\" x=\"0\" y=\"0\" hdg=\"0\" length=\"100\"><line/></geometry></planView><lanes><laneSection s=\"0\">"
+        "<center><lane id=\"0\" type=\"none\"/></center><right>" + right + "</right></laneSection></lanes></road></OpenDRIVE>");
+  const Outcome r = run_args({"route", "--scenario", (dir / "wide.xodr").string(), "--lane", "-1000", "--out", (dir / "route").string()});
+  EXPECT_FALSE(r.timed_out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(fs::exists(dir / "route" / "route.csv"));
+}
+
+// 2. drive writes its run directory as one unit: with any one of its files
+//    blocked (a directory of that name) it exits 2 and writes none of the others.
+TEST(Fuzz, DriveWritesItsRunDirectoryAsOneUnit) {
+  const fs::path dir = calmride::test::scratch_dir("fuzz_drive_unit");
+  for (const char* blocked : {"replans.csv", "vehicle.json", "plan.csv", "summary.json"}) {
+    const fs::path out = dir / blocked;
+    fs::create_directories(out / blocked);
+    const auto before = snapshot(out);
+    const Outcome r = run_args({"drive", "--scenario", "s-bend", "--planner", "rh", "--weight", "2", "--tp", "3", "--ts", "0.5", "--out", out.string()});
+    EXPECT_EQ(r.code, 2) << blocked << "\n" << r.out;
+    EXPECT_NE(r.out.find(blocked), std::string::npos) << r.out;
+    EXPECT_EQ(snapshot(out), before) << blocked;
+  }
+}
+
+// 3. render --out with a file name longer than the file system allows: exit 2
+//    like every other command (it was "internal error: filesystem error").
+TEST(Fuzz, RenderToAFileNameTooLongIsBadInput) {
+  const fs::path dir = calmride::test::scratch_dir("fuzz_render_name");
+  ASSERT_EQ(run_args({"plan", "--scenario", "s-bend", "--objective", "ma", "--weight", "2", "--out", (dir / "run").string()}).code, 0);
+  ASSERT_EQ(run_args({"track", "--plan", (dir / "run").string()}).code, 0);
+  for (std::size_t n : {252, 300, 1000}) {
+    const Outcome r = run_args({"render", "--run", (dir / "run").string(), "--out", (dir / (std::string(n, 'r') + ".mp4")).string()});
+    EXPECT_EQ(r.code, 2) << n << "\n" << r.out;
+    EXPECT_NE(r.out.find("the file name is too long"), std::string::npos) << r.out;
+  }
+  const Outcome deep = run_args({"render", "--run", (dir / "run").string(), "--out", (dir / std::string(300, 'd') / "v.mp4").string()});
+  EXPECT_EQ(deep.code, 2) << deep.out;
+}
+
+// 4. sickness --motion: a UTF-8 byte-order mark and CRLF line ends are read; a
+//    motion whose one lap (span plus a sample interval) exceeds 48 h is refused
+//    naming the file, not --repeat.
+TEST(Fuzz, MotionFilesWithAByteOrderMarkOrSpanningDaysAreHandled) {
+  const fs::path dir = calmride::test::scratch_dir("fuzz_motion");
+  write(dir / "bom.csv", "\xEF\xBB\xBFt,fx,fy,fz,wx,wy,wz\r\n0,0,0,9.81,0,0,0\r\n0.1,0.1,0,9.81,0,0,0.01\r\n0.2,0.2,0,9.81,0,0,0.01\r\n");
+  const Outcome bom = run_args({"sickness", "--motion", (dir / "bom.csv").string(), "--out", (dir / "bom").string()});
+  EXPECT_EQ(bom.code, 0) << bom.out;
+  EXPECT_TRUE(fs::exists(dir / "bom" / "sickness.json"));
+  write(dir / "days.csv", "t,fx,fy,fz,wx,wy,wz\n0,0,0,9.81,0,0,0\n172800,0.1,0,9.81,0,0,0.01\n");
+  const Outcome days = run_args({"sickness", "--motion", (dir / "days.csv").string(), "--out", (dir / "days").string()});
+  EXPECT_EQ(days.code, 2) << days.out;
+  EXPECT_NE(days.out.find("days.csv: t = 172800"), std::string::npos) << days.out;
+  EXPECT_EQ(days.out.find("--repeat"), std::string::npos) << days.out;
+  EXPECT_FALSE(fs::exists(dir / "days" / "sickness.json"));
+}

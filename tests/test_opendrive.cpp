@@ -549,3 +549,32 @@ TEST(OpenDrive, RandomMutationsGiveARouteOrAnInputError) {
   EXPECT_GT(routes, 20);
   EXPECT_GT(errors, 20);
 }
+
+// Every lane's edges in one walk per side (the drawing's) against the lane-by-lane
+// walk from the centre: gaps in the numbering, a repeated id, border records,
+// both sides, a lane offset.
+TEST(OpenDrive, AllLaneEdgesInOneWalkMatchLaneByLane) {
+  const std::string border = "<border sOffset=\"0\" a=\"-9\" b=\"0.01\" c=\"0\" d=\"0\"/>";
+  const std::string right = lane(-1, width(3.5, 0.01)) + lane(-3, width(3.0)) + lane(-4, border) + lane(-3, width(9.0));
+  const std::string left = lane(2, width(2.5)) + lane(1, width(3.25, -0.002));
+  const std::string offset = "<laneOffset s=\"0\" a=\"0.3\" b=\"0.001\" c=\"0\" d=\"0\"/>";
+  const Network n = net(road("1", 100.0, geometry(0, 0, 0, 0, 100.0, "<line/>"), lanes(right, left, offset)));
+  const Road& r = n.roads.front();
+  const LaneSection& sec = r.sections.front();
+  ASSERT_EQ(sec.lanes.size(), 6u);
+  for (double s : {0.0, 37.5, 100.0}) {
+    const std::vector<LaneEdges> all = all_lane_edges(r, sec, s);
+    for (std::size_t k = 0; k < sec.lanes.size(); ++k) {
+      const LaneEdges one = lane_edges(r, sec, sec.lanes[k].id, s);
+      for (const auto& [a, b] : {std::pair{all[k].inner, one.inner}, std::pair{all[k].outer, one.outer}}) {
+        EXPECT_EQ(a.v, b.v) << "lane " << sec.lanes[k].id << " at s = " << s;
+        EXPECT_EQ(a.d1, b.d1);
+        EXPECT_EQ(a.d2, b.d2);
+      }
+    }
+  }
+  // The file's order: left 2, 1, then right -1, -3, -4, -3.
+  EXPECT_EQ(sec.lane(-3), &sec.lanes[3]);  // the first of a repeated id
+  EXPECT_EQ(sec.lane(-2), nullptr);
+  EXPECT_EQ(sec.lane(2), &sec.lanes[0]);
+}

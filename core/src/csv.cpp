@@ -69,12 +69,24 @@ std::size_t NumericCsv::index(const std::string& column) const {
   throw std::out_of_range("no column " + column);
 }
 
+namespace {
+
+// A line without its end: LF or CRLF (files written on Windows).
+bool read_line(std::istream& in, std::string& line) {
+  if (!std::getline(in, line)) return false;
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  return true;
+}
+
+}  // namespace
+
 NumericCsv read_numeric_csv(const fs::path& path, const std::vector<std::string>& required, bool allow_empty) {
   std::ifstream in(path);
   if (!in) throw InputError(path.string(), "file", "", "cannot open for reading");
   NumericCsv csv;
   std::string line;
-  std::getline(in, line);
+  read_line(in, line);
+  if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // a UTF-8 byte-order mark
   {
     std::stringstream header(line);
     std::string name;
@@ -83,7 +95,7 @@ NumericCsv read_numeric_csv(const fs::path& path, const std::vector<std::string>
   for (const std::string& name : required)
     if (std::find(csv.columns.begin(), csv.columns.end(), name) == csv.columns.end())
       throw InputError(path.string(), "column " + name, "", "required column is missing from the header");
-  for (int row = 2; std::getline(in, line); ++row) {
+  for (int row = 2; read_line(in, line); ++row) {
     if (line.empty()) continue;
     std::vector<double> values;
     std::stringstream ss(line);

@@ -176,23 +176,31 @@ Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
   return plan;
 }
 
+void RunDirectory::stage_plan(FileSet& files, const Plan& plan, const nlohmann::json& summary) const {
+  files.add(plan_csv(), plan_table(plan).text());
+  files.add_json(summary_json(), summary);
+}
+
 void RunDirectory::write_plan(const Plan& plan) const {
   prepare_directory(dir_);
   FileSet files;
-  files.add(plan_csv(), plan_table(plan).text());
-  files.add_json(summary_json(), plan_summary(plan));
+  stage_plan(files, plan, plan_summary(plan));
   files.commit();
 }
 
-void RunDirectory::write_plans(const std::vector<Plan>& plans) const {
-  prepare_directory(plans_dir());
-  FileSet files;
+void RunDirectory::stage_plans(FileSet& files, const std::vector<Plan>& plans) const {
   core::CsvTable index({"plan", "t_start", "rows"});
   for (std::size_t k = 0; k < plans.size(); ++k) {
     files.add(plans_dir() / plan_file_name(k), plan_table(plans[k]).text());
     index.add_row({static_cast<double>(k), plans[k].rows.front().t, static_cast<double>(plans[k].rows.size())});
   }
   files.add(plans_dir() / "index.csv", index.text());
+}
+
+void RunDirectory::write_plans(const std::vector<Plan>& plans) const {
+  prepare_directory(plans_dir());
+  FileSet files;
+  stage_plans(files, plans);
   files.commit();
 }
 
@@ -282,6 +290,12 @@ void RunDirectory::write_tracking(const SimLog& log, const tracking::Feasibility
                                   const vehicle::VehicleParams& vehicle, const RunDirectory* plan_from) const {
   prepare_directory(dir_);
   FileSet files;
+  stage_tracking(files, log, report, vehicle, plan_from);
+  files.commit();
+}
+
+void RunDirectory::stage_tracking(FileSet& files, const SimLog& log, const tracking::FeasibilityReport& report,
+                                  const vehicle::VehicleParams& vehicle, const RunDirectory* plan_from) const {
   if (plan_from && !std::filesystem::equivalent(plan_from->path(), dir_))
     for (const auto& [from, to] : {std::pair{plan_from->plan_csv(), plan_csv()}, std::pair{plan_from->summary_json(), summary_json()}}) {
       std::ifstream in(from, std::ios::binary);
@@ -294,7 +308,6 @@ void RunDirectory::write_tracking(const SimLog& log, const tracking::Feasibility
   files.add(wheels_csv(), wheels_table(log).text());
   files.add_json(feasibility_json(), tracking::to_json(report));
   files.add_json(vehicle_json(), vehicle::to_json(vehicle));
-  files.commit();
 }
 
 std::optional<vehicle::VehicleParams> RunDirectory::read_vehicle() const {

@@ -316,9 +316,11 @@ void check_video_options(const VideoOptions& o, const RunData& run) {
   if (o.mp4.empty() && o.frames_dir.empty()) throw InputError(o.source, "mp4", "", "give an MP4 file and/or a frames directory");
   if (!o.mp4.empty()) {
     if (o.mp4.extension() != ".mp4") throw InputError(o.source, "mp4", o.mp4.string(), "the video file must end in .mp4");
-    if (std::filesystem::is_directory(o.mp4)) throw InputError(o.source, "mp4", o.mp4.string(), "is a directory");
+    // Before any file system call: a name the system cannot hold fails them with an error of their own.
     if (o.mp4.stem().string().size() + std::string(".partial.mp4").size() > 255)  // the encoder's temporary name must fit too
       throw InputError(o.source, "mp4", o.mp4.filename().string(), "the file name is too long (at most 243 characters before .mp4)");
+    std::error_code error;
+    if (std::filesystem::is_directory(o.mp4, error)) throw InputError(o.source, "mp4", o.mp4.string(), "is a directory");
     if (!program_on_path("ffmpeg")) throw InputError(o.source, "mp4", o.mp4.string(), "needs the ffmpeg program, which is not on PATH");
     const std::filesystem::path dir = o.mp4.has_parent_path() ? o.mp4.parent_path() : ".";
     try {
@@ -334,7 +336,7 @@ void check_video_options(const VideoOptions& o, const RunData& run) {
       throw InputError(o.source, "frames_dir", o.frames_dir.string(), e.what());
     }
     for (int i = 1, n = frame_count(run, o); i <= n; ++i)
-      if (std::filesystem::is_directory(o.frames_dir / frame_name(i)))
+      if (std::error_code error; std::filesystem::is_directory(o.frames_dir / frame_name(i), error))
         throw InputError(o.source, "frames_dir", (o.frames_dir / frame_name(i)).string(), "is a directory, cannot be replaced by a frame");
   }
 }

@@ -75,7 +75,7 @@ ScenarioRef parse_scenario_ref(const std::string& text) {
       char* end = nullptr;
       const long lane = std::strtol(value.c_str(), &end, 10);
       if (value.empty() || *end != '\0' || lane == 0 || lane < -1000 || lane > 1000)
-        throw InputError(text, "lane", value, "expected a non-zero integer lane id");
+        throw InputError(text, "lane", value, "expected a non-zero integer lane id within [-1000, 1000]");
       ref.selection.lane = static_cast<int>(lane);
     } else {
       throw InputError(text, key, value, "unknown road selection (expected road=ID[,ID...] and lane=N after '#')");

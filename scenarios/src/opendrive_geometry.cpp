@@ -21,10 +21,20 @@ Jet jet_at(const std::vector<Poly3>& pieces, double s) {
   return (it == pieces.begin() ? pieces.front() : *(it - 1)).jet(s);
 }
 
+void LaneSection::index_lanes() {
+  by_id.resize(lanes.size());
+  for (std::size_t i = 0; i < lanes.size(); ++i) by_id[i] = i;
+  std::stable_sort(by_id.begin(), by_id.end(), [&](std::size_t a, std::size_t b) { return lanes[a].id < lanes[b].id; });
+}
+
 const Lane* LaneSection::lane(int id) const {
-  for (const Lane& l : lanes)
-    if (l.id == id) return &l;
-  return nullptr;
+  if (by_id.size() != lanes.size()) {  // not indexed
+    for (const Lane& l : lanes)
+      if (l.id == id) return &l;
+    return nullptr;
+  }
+  const auto it = std::lower_bound(by_id.begin(), by_id.end(), id, [&](std::size_t i, int value) { return lanes[i].id < value; });
+  return it != by_id.end() && lanes[*it].id == id ? &lanes[*it] : nullptr;
 }
 
 const LaneSection& Road::section_at(double s) const {
@@ -92,22 +102,56 @@ ReferencePoint reference_at(const Road& road, double s, bool after) {
 
 Jet LaneEdges::centre() const { return {0.5 * (inner.v + outer.v), 0.5 * (inner.d1 + outer.d1), 0.5 * (inner.d2 + outer.d2)}; }
 
+namespace {
+
+// The outer edge of `lane` (on `side`, +1 left, -1 right) at s from its inner edge;
+// null: a gap in the numbering, of zero width.
+Jet outer_edge(const Lane* lane, const Jet& inner, int side, double s) {
+  if (lane && !lane->width.empty()) {
+    const Jet w = jet_at(lane->width, s);
+    return {inner.v + side * w.v, inner.d1 + side * w.d1, inner.d2 + side * w.d2};
+  }
+  if (lane && !lane->border.empty()) return jet_at(lane->border, s);
+  return inner;
+}
+
+}  // namespace
+
 LaneEdges lane_edges(const Road& road, const LaneSection& section, int lane_id, double s) {
   const int side = lane_id > 0 ? 1 : -1;
   LaneEdges e;
   e.outer = jet_at(road.lane_offset, s);  // the centre lane
   for (int id = side; id * side <= lane_id * side; id += side) {
-    const Lane* lane = section.lane(id);
     e.inner = e.outer;
-    if (!lane) continue;  // a gap in the numbering: zero width
-    if (!lane->width.empty()) {
-      const Jet w = jet_at(lane->width, s);
-      e.outer = {e.inner.v + side * w.v, e.inner.d1 + side * w.d1, e.inner.d2 + side * w.d2};
-    } else if (!lane->border.empty()) {
-      e.outer = jet_at(lane->border, s);
-    }
+    e.outer = outer_edge(section.lane(id), e.inner, side, s);
   }
   return e;
+}
+
+std::vector<LaneEdges> all_lane_edges(const Road& road, const LaneSection& section, double s) {
+  std::vector<LaneEdges> out(section.lanes.size());
+  int outermost[2] = {0, 0};  // right, left
+  for (const Lane& l : section.lanes) {
+    if (l.id > 0) outermost[1] = std::max(outermost[1], l.id);
+    if (l.id < 0) outermost[0] = std::min(outermost[0], l.id);
+  }
+  const Jet centre = jet_at(road.lane_offset, s);
+  for (const int side : {-1, 1}) {
+    Jet outer = centre;
+    for (int id = side; id * side <= outermost[side > 0] * side; id += side) {
+      const Lane* lane = section.lane(id);
+      const Jet inner = outer;
+      outer = outer_edge(lane, inner, side, s);
+      if (lane) out[static_cast<std::size_t>(lane - section.lanes.data())] = {inner, outer};
+    }
+  }
+  // As lane_edges has them: a repeated id the edges of its first lane, id 0 none but the centre's.
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const int id = section.lanes[k].id;
+    if (id == 0) out[k] = {Jet{}, centre};
+    else if (const Lane* first = section.lane(id); first != &section.lanes[k]) out[k] = out[static_cast<std::size_t>(first - section.lanes.data())];
+  }
+  return out;
 }
 
 double surface_height(const Road& road, double s, double t) {

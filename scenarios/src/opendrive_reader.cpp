@@ -216,6 +216,7 @@ class Reader {
       section.s = number(sec, "s", element + "/laneSection");
       for (const char* side : {"left", "right"})
         for (const pugi::xml_node& l : sec.child(side).children("lane")) section.lanes.push_back(lane(l, section, element));
+      section.index_lanes();
       r.sections.push_back(std::move(section));
     }
     if (r.sections.empty()) fail(element + "/lanes", "", "has no laneSection");

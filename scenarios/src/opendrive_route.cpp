@@ -330,22 +330,22 @@ class Importer {
     const Road& r = *leg.road;
     for (const auto& [sec, route_lane] : sections(leg)) {
       const int n = std::max(1, static_cast<int>(std::ceil((sec->end - sec->s) / kDrawStep)));
-      for (const Lane& lane : sec->lanes) {
-        LaneStrip strip;
-        strip.type = lane.type;
-        strip.on_route = lane.id == route_lane;
-        for (int i = 0; i <= n; ++i) {
-          const double s = sec->s + (sec->end - sec->s) * i / n;
-          const ReferencePoint ref = reference_at(r, s, i < n);
-          const LaneEdges e = lane_edges(r, *sec, lane.id, s);
-          const Eigen::Vector2d normal(-std::sin(ref.heading), std::cos(ref.heading));
-          for (const auto& [t, side] : {std::pair<double, std::vector<Eigen::Vector3d>*>{e.inner.v, &strip.left}, {e.outer.v, &strip.right}}) {
+      std::vector<LaneStrip> strips(sec->lanes.size());
+      for (std::size_t k = 0; k < strips.size(); ++k)
+        strips[k].type = sec->lanes[k].type, strips[k].on_route = sec->lanes[k].id == route_lane;
+      for (int i = 0; i <= n; ++i) {
+        const double s = sec->s + (sec->end - sec->s) * i / n;
+        const ReferencePoint ref = reference_at(r, s, i < n);
+        const std::vector<LaneEdges> edges = all_lane_edges(r, *sec, s);
+        const Eigen::Vector2d normal(-std::sin(ref.heading), std::cos(ref.heading));
+        for (std::size_t k = 0; k < strips.size(); ++k)
+          for (const auto& [t, side] : {std::pair<double, std::vector<Eigen::Vector3d>*>{edges[k].inner.v, &strips[k].left},
+                                        {edges[k].outer.v, &strips[k].right}}) {
             const Eigen::Vector2d xy = Eigen::Vector2d(ref.x, ref.y) + t * normal;
             side->emplace_back(xy.x(), xy.y(), surface_height(r, s, t));
           }
-        }
-        into.lanes_drawn.push_back(std::move(strip));
       }
+      for (LaneStrip& strip : strips) into.lanes_drawn.push_back(std::move(strip));
     }
   }
 

@@ -8,6 +8,7 @@
 // Every file is written atomically; readers name the file, row and column of
 // anything wrong.
 #include "calmride/core/csv.hpp"
+#include "calmride/output/files.hpp"
 #include "calmride/planner/plan.hpp"
 #include "calmride/tracking/closed_loop.hpp"
 #include "calmride/tracking/feasibility.hpp"
@@ -38,6 +39,12 @@ class RunDirectory {
 
   // plan.csv and summary.json.
   void write_plan(const planner::Plan& plan) const;
+  // The stage_ functions add a write_ function's files to `files`, for a caller
+  // that commits them with others as one unit (the directories must exist).
+  void stage_plan(FileSet& files, const planner::Plan& plan, const nlohmann::json& summary) const;
+  void stage_plans(FileSet& files, const std::vector<planner::Plan>& plans) const;
+  void stage_tracking(FileSet& files, const tracking::SimLog& log, const tracking::FeasibilityReport& report,
+                      const vehicle::VehicleParams& vehicle, const RunDirectory* plan_from = nullptr) const;
   // The plan's rows, and its scenario, objective, mode and weight from
   // summary.json; metrics are re-evaluated from the rows with `comfort`.
   planner::Plan read_plan(const planner::ComfortSettings& comfort = {}) const;

@@ -51,8 +51,10 @@ struct Lane {
 
 struct LaneSection {
   double s = 0.0, end = 0.0;  // m
-  std::vector<Lane> lanes;    // left and right lanes; the centre lane has no width
-  const Lane* lane(int id) const;
+  std::vector<Lane> lanes;    // left and right lanes, in the file's order; the centre lane has no width
+  std::vector<std::size_t> by_id;  // indices into lanes sorted by id (the first of equal ids first); see index_lanes
+  void index_lanes();              // fills by_id: lane() then searches in log time
+  const Lane* lane(int id) const;  // the first lane of that id, null if none
 };
 
 struct Link {
@@ -118,6 +120,9 @@ struct LaneEdges {
   Jet centre() const;
 };
 LaneEdges lane_edges(const Road& road, const LaneSection& section, int lane_id, double s);
+// Every lane's edges at s, in the order of section.lanes: one walk out from the
+// centre per side (lane_edges for each lane would walk it once per lane).
+std::vector<LaneEdges> all_lane_edges(const Road& road, const LaneSection& section, double s);
 
 // Height of the road surface at (s, t): elevation plus t tan(superelevation).
 double surface_height(const Road& road, double s, double t);
