@@ -817,3 +817,19 @@ TEST(Cli, TargetTimeVerdictsAgreeOnBothModels) {
     EXPECT_NEAR(use[0], use[1], 0.02) << t << " s";
   }
 }
+
+// "kinematics": "paper" (the default for now) reproduces the paper's formulation
+// byte for byte: plans stored before the option existed (tests/data/paper-plans).
+TEST(Cli, PaperKinematicsReproducesStoredPlans) {
+  const fs::path dir = scratch("paper-plans"), stored = fs::path(CALMRIDE_SOURCE_DIR) / "tests" / "data" / "paper-plans";
+  write(dir / "paper.json", R"({"kinematics": "paper"})");
+  for (const auto& [args, file] : {std::pair<std::string, std::string>{"", "s-bend-ms-w2-integral.csv"},
+                                   std::pair<std::string, std::string>{" --mode rh --tp 3 --ts 0.5", "s-bend-ms-w2-rh-tp3-ts0.5.csv"}}) {
+    for (const std::string& options : {std::string(""), " --options " + (dir / "paper.json").string()}) {
+      const fs::path out = dir / (file + (options.empty() ? "-default" : "-paper"));
+      const Result r = run("-q plan --scenario s-bend --objective ms --weight 2" + args + options + " --out " + out.string());
+      ASSERT_EQ(r.code, 0) << r.out;
+      EXPECT_EQ(slurp(out / "plan.csv"), slurp(stored / file)) << file << options;
+    }
+  }
+}

@@ -57,3 +57,30 @@ TEST(Kinematics, ConstantAccelerationIsRecovered) {
   }
   EXPECT_NEAR(t, (v.back() - v0) / a, 1e-10);  // exact under constant acceleration
 }
+
+// Continuous model on a circle with uneven spacing: the Menger curvature of any
+// three points on a circle is exactly 1/R, so a_y = v_k^2 / R at every station
+// (the paper's dpsi/d would vary with the spacing), and the station heading is
+// the circle's tangent.
+TEST(Kinematics, ContinuousModelOnACircleGivesExactCurvature) {
+  const double r = 30.0;
+  std::vector<Eigen::Vector2d> p;
+  std::vector<double> angle, v;
+  for (int k = 0; k <= 40; ++k) {
+    angle.push_back(0.05 * k + 0.01 * (k % 3));  // uneven
+    p.emplace_back(r * std::sin(angle.back()), r - r * std::cos(angle.back()));
+    v.push_back(8.0 + 0.1 * k);
+  }
+  const Eigen::Vector2d before(r * std::sin(-0.05), r - r * std::cos(-0.05));
+  const Kinematics kin = compute_kinematics(p, v, before, KinematicsModel::continuous);
+  for (std::size_t k = 0; k < kin.dt.size(); ++k) {
+    EXPECT_NEAR(kin.curvature[k], 1.0 / r, 1e-12) << k;
+    EXPECT_NEAR(kin.ay[k], v[k] * v[k] / r, 1e-10) << k;
+  }
+  // The heading assumes curvature linear between stations: on a circle exact but for (kappa d)^3 / 48.
+  for (std::size_t k = 0; k < p.size(); ++k) EXPECT_NEAR(kin.station_heading[k], angle[k], 1e-5) << k;
+  EXPECT_NEAR(kin.station_curvature.back(), 1.0 / r, 1e-12);
+  // The paper's model on the same waypoints: a per-segment curvature that follows the spacing.
+  const Kinematics paper = compute_kinematics(p, v, before);
+  EXPECT_GT(std::abs(paper.curvature[2] - 1.0 / r), 1e-3 / r);
+}

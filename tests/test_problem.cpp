@@ -19,10 +19,11 @@ using namespace calmride::planner;
 namespace {
 
 PlanningProblem make_problem(Objective objective, const std::string& scenario = "s-bend", EndConditions end = {},
-                             PlanConstraints constraints = {}) {
+                             PlanConstraints constraints = {}, KinematicsModel kinematics = KinematicsModel::paper) {
   const scenarios::Route route(scenarios::load_scenario(scenario));
   PlannerOptions options;
   options.objective = objective;
+  options.kinematics = kinematics;
   options.weight = 1.3;
   options.end = end;
   options.constraints = constraints;
@@ -114,6 +115,16 @@ TEST_P(ProblemDerivatives, LimitRowsAndJerkTermMatchFiniteDifferences) {
   // jump by ~10 m/s^2 between segments, the jerk term reaches ~4e4, and the central
   // differences' rounding (~1e-10 of the objective) alone exceeds the tolerance.
   expect_derivatives_match(p, perturbed_point(p, 5, 0.03, 0.005), 6);
+}
+
+// The continuous kinematics' a_y = v_k^2 kappa_k (Menger curvature of three
+// waypoints): every derivative against finite differences, alone and with the
+// limit rows and the jerk term.
+TEST_P(ProblemDerivatives, ContinuousKinematicsMatchFiniteDifferences) {
+  PlanningProblem p = make_problem(GetParam(), "s-bend", free_offset_aligned(), {}, KinematicsModel::continuous);
+  expect_derivatives_match(p, perturbed_point(p, 13), 14);
+  PlanningProblem limited = make_problem(GetParam(), "s-bend", free_offset_aligned(), all_limits(), KinematicsModel::continuous);
+  expect_derivatives_match(limited, perturbed_point(limited, 15, 0.03, 0.005), 16);
 }
 
 // The limit rows evaluate the plain accelerations the plan reports, and the jerk
@@ -261,13 +272,14 @@ INSTANTIATE_TEST_SUITE_P(Objectives, ProblemDerivatives, ::testing::Values(Objec
                          [](const auto& param_info) { return std::string(to_string(param_info.param)); });
 
 TEST(Problem, ObjectiveEqualsIndependentComfortEvaluation) {
+  for (KinematicsModel model : {KinematicsModel::paper, KinematicsModel::continuous})
   for (Objective objective : {Objective::ms, Objective::ma}) {
-    PlanningProblem p = make_problem(objective);
+    PlanningProblem p = make_problem(objective, "s-bend", {}, {}, model);
     Eigen::VectorXd x = perturbed_point(p, 8);
     p.complete_states(x);  // on the dynamics manifold
     p.set_point(x.data());
     const double f = p.objective();
-    const Kinematics kin = compute_kinematics(p.waypoints(x), p.speeds(x), p.setup().previous_point);
+    const Kinematics kin = compute_kinematics(p.waypoints(x), p.speeds(x), p.setup().previous_point, model);
     const ComfortMetrics m = evaluate_comfort(kin.series(), p.setup().comfort);
     const double d = objective == Objective::ms ? m.d_ms : m.d_ma;
     EXPECT_NEAR(f, d + p.setup().weight * kin.travel_time, 1e-9 * f) << to_string(objective);

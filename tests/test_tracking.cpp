@@ -539,3 +539,35 @@ TEST(ClosedLoop, SwitchingPlansKeepsTheCarAndTheControllers) {
       EXPECT_LT(std::abs(r.lat_error), 0.45);
     }
 }
+
+// A continuous plan is tracked on its own G2 path: through every waypoint with
+// the row's heading and curvature, continuous in between. Measured here against
+// the cubic spline the same waypoints get as a paper plan: at the road's own
+// line-arc curvature step (0.025 1/m) the G2 path's largest change between
+// samples is 0.0076 1/m (spline 0.0042) and its peak v^2 kappa 1.09 x the
+// stated peak (spline 1.05): the path model is not final (docs/PLANNER.md).
+TEST(Reference, ContinuousPlansAreTrackedOnTheirOwnG2Path) {
+  const scenarios::Route route =
+      route_of(nlohmann::json::array({{{"type", "line"}, {"length", 30}}, {{"type", "arc"}, {"radius", 40}, {"angle_deg", 90}},
+                                      {{"type", "line"}, {"length", 30}}}),
+               54.0);
+  std::vector<double> s, offsets, speeds;
+  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.3 * std::sin(st.s / 15.0)), speeds.push_back(10.0);
+  const planner::Plan plan = planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds,
+                                                    planner::initial_previous_point(route), planner::KinematicsModel::continuous);
+  const internal::Reference ref(plan);
+  const scenarios::Polyline& path = ref.path();
+  for (std::size_t k = 0; k < plan.rows.size(); ++k) {
+    const double at = ref.waypoint_arc_lengths()[k];
+    EXPECT_LT((path.point_at(at) - Eigen::Vector2d(plan.rows[k].x, plan.rows[k].y)).norm(), 1e-9) << k;
+    EXPECT_NEAR(path.heading_at(at), plan.rows[k].heading, 1e-9) << k;
+    EXPECT_NEAR(path.curvature_at(at), plan.rows[k].curvature, 1e-9) << k;
+  }
+  const std::vector<double>& arc = path.arc_lengths();
+  double worst_step = 0.0;
+  for (std::size_t i = 1; i < arc.size(); ++i) worst_step = std::max(worst_step, std::abs(path.curvature_at(arc[i]) - path.curvature_at(arc[i - 1])));
+  EXPECT_LT(worst_step, 0.01);  // 1/m between samples <= 0.5 m apart, across waypoints too
+  double stated = 0.0;
+  for (const planner::PlanRow& r : plan.rows) stated = std::max(stated, std::abs(r.ay));
+  EXPECT_LT(ref.peak_lateral_acceleration(), 1.1 * stated);  // measured 1.092
+}

@@ -82,6 +82,7 @@ nlohmann::json plan_summary(const Plan& plan) {
       {"scenario", plan.scenario},
       {"scenario_source", plan.scenario_source},
       {"objective", to_string(plan.objective)},
+      {"kinematics", to_string(plan.kinematics)},
       {"mode", plan.mode},
       {"weight", plan.weight},
       {"travel_time_s", m.travel_time},
@@ -169,6 +170,8 @@ Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
     plan.scenario = f.string("scenario", "");
     plan.scenario_source = f.string("scenario_source", plan.scenario);
     plan.objective = f.string("objective", "ms") == "ma" ? Objective::ma : Objective::ms;
+    // Plans written before the field existed are the paper's polylines.
+    plan.kinematics = core::parse_enum(planner::kinematics_model_names, f.string("kinematics", "paper"), summary_json().string(), "kinematics");
     plan.mode = f.string("mode", "integral");
     plan.weight = f.number("weight", 0.0);
   }

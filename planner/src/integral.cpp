@@ -30,6 +30,7 @@ ProblemSetup internal::station_setup(const scenarios::Route& route, const std::v
     setup.v_hi.push_back(route.v_max_at(s));
   }
   setup.objective = options.objective;
+  setup.kinematics = options.kinematics;
   setup.weight = options.weight;
   setup.comfort = options.comfort;
   setup.constraints = options.constraints;
@@ -81,16 +82,19 @@ namespace {
 
 // Rows from waypoints; with `comfort` also the metrics and weighted accelerations.
 Plan rows_of(const scenarios::Route& route, const std::vector<double>& s, const std::vector<double>& offsets,
-             const std::vector<double>& speeds, const Eigen::Vector2d& previous_point, const ComfortSettings* comfort) {
+             const std::vector<double>& speeds, const Eigen::Vector2d& previous_point, const ComfortSettings* comfort,
+             KinematicsModel model) {
   const std::size_t n = s.size();
   std::vector<Eigen::Vector2d> points(n);
   for (std::size_t k = 0; k < n; ++k) {
     const scenarios::CentrePoint c = route.at(s[k]);
     points[k] = c.position() + offsets[k] * c.left_normal();
   }
-  const Kinematics kin = compute_kinematics(points, speeds, previous_point);
+  const Kinematics kin = compute_kinematics(points, speeds, previous_point, model);
+  const bool continuous = model == KinematicsModel::continuous;
   Plan plan;
   plan.scenario = route.scenario().name;
+  plan.kinematics = model;
   if (comfort) plan.metrics = evaluate_comfort(kin.series(), *comfort);
   for (std::size_t k = 0; k < n; ++k) {
     PlanRow r;
@@ -99,7 +103,7 @@ Plan rows_of(const scenarios::Route& route, const std::vector<double>& s, const 
     r.t = kin.time[k];
     r.x = points[k].x();
     r.y = points[k].y();
-    r.heading = kin.heading[std::min(k, n - 2)];
+    r.heading = kin.station_heading[k];
     r.offset = offsets[k];
     r.v = speeds[k];
     if (k + 1 < n) {
@@ -109,6 +113,7 @@ Plan rows_of(const scenarios::Route& route, const std::vector<double>& s, const 
       r.curvature = kin.curvature[k];
       r.dt = kin.dt[k];
     }
+    if (continuous) r.curvature = kin.station_curvature[k];  // the path's at every station, the last included
     plan.rows.push_back(r);
   }
   return plan;
@@ -118,8 +123,8 @@ Plan rows_of(const scenarios::Route& route, const std::vector<double>& s, const 
 
 Plan assemble_plan(const scenarios::Route& route, Objective objective, double weight, const ComfortSettings& comfort,
                    const std::vector<double>& s, const std::vector<double>& offsets, const std::vector<double>& speeds,
-                   const Eigen::Vector2d& previous_point) {
-  Plan plan = rows_of(route, s, offsets, speeds, previous_point, &comfort);
+                   const Eigen::Vector2d& previous_point, KinematicsModel model) {
+  Plan plan = rows_of(route, s, offsets, speeds, previous_point, &comfort, model);
   plan.objective = objective;
   plan.weight = weight;
   return plan;
@@ -127,7 +132,7 @@ Plan assemble_plan(const scenarios::Route& route, Objective objective, double we
 
 Plan plan_rows(const scenarios::Route& route, const std::vector<double>& s, const std::vector<double>& offsets,
                const std::vector<double>& speeds, const Eigen::Vector2d& previous_point) {
-  return rows_of(route, s, offsets, speeds, previous_point, nullptr);
+  return rows_of(route, s, offsets, speeds, previous_point, nullptr, KinematicsModel::paper);
 }
 
 namespace {
@@ -140,7 +145,8 @@ Plan make_plan(const scenarios::Route& route, const PlanningProblem& problem, co
     offsets.push_back(x(problem.y_index(k)));
   }
   const ProblemSetup& setup = problem.setup();
-  return assemble_plan(route, setup.objective, setup.weight, setup.comfort, s, offsets, problem.speeds(x), setup.previous_point);
+  return assemble_plan(route, setup.objective, setup.weight, setup.comfort, s, offsets, problem.speeds(x), setup.previous_point,
+                       setup.kinematics);
 }
 
 struct Attempt {
@@ -156,7 +162,7 @@ Attempt solve_at(PlanningProblem& problem, double log_weight, const Eigen::Vecto
   a.log_weight = log_weight;
   a.result = solver.solve(problem, x0, options.solver);
   const std::vector<double> dt = compute_kinematics(problem.waypoints(a.result.x), problem.speeds(a.result.x),
-                                                    problem.setup().previous_point).dt;
+                                                    problem.setup().previous_point, problem.setup().kinematics).dt;
   for (double d : dt) a.travel_time += d;
   return a;
 }
@@ -191,7 +197,7 @@ Plan on_route_stations(const Plan& plan, const scenarios::Route& route, const Co
     const double u = std::clamp((st.s - a.s) / std::max(1e-12, b.s - a.s), 0.0, 1.0);
     s.push_back(st.s), offsets.push_back(offset(st.s)), speeds.push_back(std::sqrt(a.v * a.v + u * (b.v * b.v - a.v * a.v)));
   }
-  Plan out = assemble_plan(route, plan.objective, plan.weight, comfort, s, offsets, speeds, initial_previous_point(route));
+  Plan out = assemble_plan(route, plan.objective, plan.weight, comfort, s, offsets, speeds, initial_previous_point(route), plan.kinematics);
   out.scenario_source = plan.scenario_source, out.mode = plan.mode, out.target_time = plan.target_time;
   return out;
 }

@@ -268,7 +268,8 @@ class RecedingRun {
     const Waypoint next = pending_.front();
     pending_.erase(pending_.begin());
     const Eigen::Vector2d current = world(state_.s, state_.offset), ahead = world(next.s, next.offset);
-    const auto seg = internal::segment_kinematics(state_.previous_point.data(), current.data(), ahead.data(), state_.speed, next.speed);
+    const auto seg = internal::segment_kinematics_in(options_.kinematics, state_.previous_point.data(), current.data(), ahead.data(),
+                                                     state_.speed, next.speed);
     const FilterStates states = advanced(state_.states, seg.ax, seg.ay, seg.dt);
     state_.previous_point = current;
     state_.s = next.s;
@@ -302,7 +303,8 @@ class RecedingRun {
   bool drive_first_interval() {
     std::vector<double> s{state_.s}, offsets{state_.offset}, speeds{state_.speed};
     for (const Waypoint& w : pending_) s.push_back(w.s), offsets.push_back(w.offset), speeds.push_back(w.speed);
-    Plan horizon = assemble_plan(*route_, options_.objective, options_.weight, options_.comfort, s, offsets, speeds, state_.previous_point);
+    Plan horizon = assemble_plan(*route_, options_.objective, options_.weight, options_.comfort, s, offsets, speeds, state_.previous_point,
+                                 options_.kinematics);
     for (PlanRow& row : horizon.rows) row.t += t_;
     const bool last = pending_.back().s >= route_->length() - 1e-9;
     const double t_next = horizon.rows[1].t;
@@ -328,7 +330,7 @@ class RecedingRun {
 
   Plan finish() {
     Plan plan = assemble_plan(*route_, options_.objective, options_.weight, options_.comfort, executed_s_,
-                              executed_offset_, executed_speed_, initial_previous_point(*route_));
+                              executed_offset_, executed_speed_, initial_previous_point(*route_), options_.kinematics);
     plan.mode = "rh";
     report_.preview_time = rh_.preview_time;
     report_.sampling_time = rh_.sampling_time();

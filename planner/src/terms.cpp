@@ -14,6 +14,16 @@ using J5 = Jet<K>;
 using Vec5 = Eigen::Matrix<double, K, 1>;
 using Mat5 = Eigen::Matrix<double, K, K>;
 
+// |u| as a Jet on the three offsets for a vector u linear in them (d u / d y_i = du[i]):
+// d|u| = u.du / |u|, d2|u| = du_i.du_j / |u| - (u.du_i)(u.du_j) / |u|^3.
+J3 norm_jet(const Eigen::Vector2d& u, const Eigen::Vector2d (&du)[3]) {
+  J3 r(u.norm());
+  for (int i = 0; i < 3; ++i) r.g(i) = u.dot(du[i]) / r.v;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r.h(i, j) = du[i].dot(du[j]) / r.v - r.g(i) * r.g(j) / r.v;
+  return r;
+}
+
 // f(psi, L, v0, v1) as a Jet on z5, from f's partials fq and second partials F in
 // q = (psi, L, v0, v1), psi and L being Jets on the three offsets.
 // d q / d z5 is [grad psi, 0, 0; grad L, 0, 0; e_3; e_4], written out.
@@ -251,7 +261,7 @@ SegmentKinematics<double> SegmentTerms::kinematics(int k, const double* z) const
   }
   point(kk, z[1], p0);
   point(kk + 1, z[2], p1);
-  return segment_kinematics(p_prev, p0, p1, z[3], z[4]);
+  return segment_kinematics_in(setup_.kinematics, p_prev, p0, p1, z[3], z[4]);
 }
 
 // Two layers: the heading change psi and the length L as Jets on the three offsets,
@@ -270,12 +280,7 @@ SegmentJets SegmentTerms::jets(int k, const double* z) const {
   const Eigen::Vector2d dh[3] = {zero, -setup_.normals[kk], setup_.normals[kk + 1]};
   auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); };
 
-  // L = |h|: dL = h.dh / L, d2L = dh_i.dh_j / L - (h.dh_i)(h.dh_j) / L^3.
-  J3 length(h.norm());
-  const double L0 = length.v;
-  for (int i = 0; i < 3; ++i) length.g(i) = h.dot(dh[i]) / L0;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) length.h(i, j) = dh[i].dot(dh[j]) / L0 - length.g(i) * length.g(j) / L0;
+  const J3 length = norm_jet(h, dh);
   // psi = atan2(C, D), C = hp x h, D = hp . h (both bilinear in hp and h).
   J3 C(cross(hp, h)), D(hp.dot(h));
   for (int i = 0; i < 3; ++i) {
@@ -300,7 +305,14 @@ SegmentJets SegmentTerms::jets(int k, const double* z) const {
     F(3, 3) = 1.0 / L;
     j.ax = lift(psi, length, d / (2.0 * L), Eigen::Vector4d(0.0, -d / (2.0 * L * L), -v0 / L, v1 / L), F);
   }
-  {  // a_y
+  if (setup_.kinematics == KinematicsModel::continuous) {  // a_y = v0^2 kappa, kappa = 2 C / (|hp| L |hp + h|)
+    const Eigen::Vector2d dc[3] = {dhp[0] + dh[0], dhp[1] + dh[1], dhp[2] + dh[2]};  // c = hp + h = p_{k+1} - p_{k-1}
+    const J3 kappa = 2.0 * C / (norm_jet(hp, dhp) * length * norm_jet(hp + h, dc));
+    Eigen::Matrix4d F = Eigen::Matrix4d::Zero();  // in q = (kappa, L, v0, v1)
+    F(0, 2) = F(2, 0) = 2.0 * v0;
+    F(2, 2) = 2.0 * kappa.v;
+    j.ay = lift(kappa, length, v0 * v0 * kappa.v, Eigen::Vector4d(v0 * v0, 0.0, 2.0 * v0 * kappa.v, 0.0), F);
+  } else {  // a_y
     Eigen::Matrix4d F;
     const double vv = p / (2.0 * L), pl = -s * s / (L * L), pv = s / L, ll = 2.0 * s * s * p / (L * L * L), lv = -s * p / (L * L);
     F << 0, pl, pv, pv,  //

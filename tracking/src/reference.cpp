@@ -44,9 +44,49 @@ scenarios::Polyline spline_path(const planner::Plan& plan, double max_spacing, s
   return scenarios::Polyline(points, headings, curvatures);
 }
 
+// The planner's own path of a continuous plan: between waypoints k and k+1 the
+// quintic p(u), u in [0, 1], with p = p_k, p' = d t_k, p'' = d^2 kappa_k n_k at
+// u = 0 and the same at k+1 (d the chord length, t and n the unit tangent and
+// left normal of the row's heading): it passes through every waypoint with the
+// row's heading and curvature, so heading and curvature are continuous (G2).
+scenarios::Polyline g2_path(const planner::Plan& plan, double max_spacing, std::vector<std::size_t>& waypoint_sample) {
+  const std::size_t n = plan.rows.size();
+  if (n < 2) throw std::invalid_argument("Reference: a plan needs at least two waypoints");
+  std::vector<Eigen::Vector2d> points;
+  std::vector<double> headings, curvatures;
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const planner::PlanRow &a = plan.rows[k], &b = plan.rows[k + 1];
+    const Eigen::Vector2d p0(a.x, a.y), p1(b.x, b.y);
+    const double d = (p1 - p0).norm();
+    const Eigen::Vector2d t0(std::cos(a.heading), std::sin(a.heading)), t1(std::cos(b.heading), std::sin(b.heading));
+    const Eigen::Vector2d v0 = d * t0, v1 = d * t1;
+    const Eigen::Vector2d a0 = d * d * a.curvature * Eigen::Vector2d(-t0.y(), t0.x()), a1 = d * d * b.curvature * Eigen::Vector2d(-t1.y(), t1.x());
+    // p(u) = c0 + c1 u + ... + c5 u^5 from the six end conditions.
+    const Eigen::Vector2d delta = p1 - p0 - v0 - 0.5 * a0, dv = v1 - v0 - a0, da = a1 - a0;
+    const Eigen::Vector2d c[6] = {p0, v0, 0.5 * a0, 10.0 * delta - 4.0 * dv + 0.5 * da, -15.0 * delta + 7.0 * dv - da,
+                                  6.0 * delta - 3.0 * dv + 0.5 * da};
+    const int pieces = std::max(1, static_cast<int>(std::ceil(d / max_spacing - 1e-9)));
+    waypoint_sample.push_back(points.size());
+    for (int j = 0; j < pieces + (k + 2 == n ? 1 : 0); ++j) {
+      const double u = static_cast<double>(j) / pieces;
+      Eigen::Vector2d p = c[5], dp = 5.0 * c[5], ddp = 20.0 * c[5];
+      for (int i = 4; i >= 0; --i) p = p * u + c[i];
+      for (int i = 4; i >= 1; --i) dp = dp * u + static_cast<double>(i) * c[i];
+      for (int i = 4; i >= 2; --i) ddp = ddp * u + static_cast<double>(i * (i - 1)) * c[i];
+      points.push_back(p);
+      headings.push_back(std::atan2(dp.y(), dp.x()));
+      curvatures.push_back((dp.x() * ddp.y() - dp.y() * ddp.x()) / std::pow(dp.squaredNorm(), 1.5));
+    }
+  }
+  waypoint_sample.push_back(points.size() - 1);
+  return scenarios::Polyline(points, headings, curvatures);
+}
+
 }  // namespace
 
-Reference::Reference(const planner::Plan& plan, double max_spacing) : path_(spline_path(plan, max_spacing, waypoint_sample_)) {
+Reference::Reference(const planner::Plan& plan, double max_spacing)
+    : path_(plan.kinematics == planner::KinematicsModel::continuous ? g2_path(plan, max_spacing, waypoint_sample_)
+                                                                    : spline_path(plan, max_spacing, waypoint_sample_)) {
   for (std::size_t k = 0; k < plan.rows.size(); ++k) {
     waypoint_s_.push_back(path_.arc_lengths()[waypoint_sample_[k]]);
     times_.push_back(plan.rows[k].t);

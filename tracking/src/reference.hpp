@@ -1,7 +1,9 @@
 #pragma once
-// Internal: what the controllers chase. A C2 path through the planned waypoints
-// (a clamped cubic spline in chord length, sampled every <= 0.5 m with its exact
-// heading and curvature) and the planned schedule on it: cubic Hermite s(t)
+// Internal: what the controllers chase. The planner's own G2 path for a
+// continuous plan (quintic pieces through the rows with their heading and
+// curvature), else a C2 path through the planned waypoints (a clamped cubic
+// spline in chord length); sampled every <= 0.5 m with its exact heading and
+// curvature; and the planned schedule on it: cubic Hermite s(t)
 // through each waypoint's arc length at its planned time with its planned speed.
 // The plan itself is unchanged; only the reference is smooth (docs/TRACKING.md).
 #include "calmride/planner/plan.hpp"

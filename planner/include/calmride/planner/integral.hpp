@@ -26,9 +26,10 @@ Eigen::Vector2d initial_previous_point(const scenarios::Route& route);
 
 // A Plan from waypoints at stations `s` (with offsets and speeds), however they
 // were planned; kinematics and comfort metrics (tail included) are evaluated on them.
+// `model`: paper for waypoints that claim no more than a polyline (files, other planners).
 Plan assemble_plan(const scenarios::Route& route, Objective objective, double weight, const ComfortSettings& comfort,
                    const std::vector<double>& s, const std::vector<double>& offsets, const std::vector<double>& speeds,
-                   const Eigen::Vector2d& previous_point);
+                   const Eigen::Vector2d& previous_point, KinematicsModel model = KinematicsModel::paper);
 // The same rows without the comfort metrics (and weighted accelerations), for
 // plans only followed, not scored (an external planner's answers).
 Plan plan_rows(const scenarios::Route& route, const std::vector<double>& s, const std::vector<double>& offsets,

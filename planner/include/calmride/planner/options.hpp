@@ -28,6 +28,7 @@ SolverChoice parse_solver_choice(const std::string& text, const std::string& sou
 
 struct PlannerOptions {
   Objective objective = Objective::ms;
+  KinematicsModel kinematics = KinematicsModel::paper;  // "kinematics": "paper" | "continuous"
   SolverChoice solver_choice = SolverChoice::ipopt;  // "solver": {"name": ...}
   double weight = 1.0;                 // W on travel time
   ComfortSettings comfort;
@@ -42,6 +43,7 @@ template <class Self, class Visitor, core::FieldsOf<Self, PlannerOptions> = 0>
 void visit_fields(Self& o, Visitor&& v) {
   using core::Rule;
   visit_fields(o.comfort, v);
+  v("kinematics", o.kinematics, kinematics_model_names);
   v("solver.name", o.solver_choice, solver_choice_names);
   v("solver.max_iterations", o.solver.max_iterations, Rule::positive);
   v("solver.tolerance", o.solver.tolerance, Rule::positive);

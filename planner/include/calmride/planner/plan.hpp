@@ -46,6 +46,9 @@ struct Plan {
   std::string scenario;
   std::string scenario_source;  // built-in name or absolute path, to reload the route
   Objective objective = Objective::ms;
+  // How the rows' a_y, heading and curvature follow from the waypoints; a
+  // continuous plan's path is the G2 curve through them (tracking follows it).
+  KinematicsModel kinematics = KinematicsModel::paper;
   std::string mode = "integral";
   double weight = 0.0;
   std::optional<double> target_time;  // s, when the weight was searched for

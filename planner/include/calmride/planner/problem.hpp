@@ -12,6 +12,7 @@
 // at the last station (MS). Fixed quantities are variables with equal bounds.
 // Constraints: the dynamics rows (MS), then the optional end row y_{N-2} = y_{N-1}.
 #include "calmride/planner/comfort.hpp"
+#include "calmride/planner/kinematics.hpp"
 #include "calmride/planner/nlp.hpp"
 
 #include <Eigen/Core>
@@ -41,6 +42,7 @@ struct ProblemSetup {
   std::vector<double> centre_curvature;        // 1/m, used for the initial guess only
   Eigen::Vector2d previous_point = Eigen::Vector2d::Zero();  // waypoint before station 0
   Objective objective = Objective::ms;
+  KinematicsModel kinematics = KinematicsModel::paper;  // how a_y follows from the waypoints (kinematics.hpp)
   double weight = 1.0;  // W, on travel time (m^2/s^4, as D / T)
   ComfortSettings comfort;
   FilterStates initial_states;  // filter states at station 0 (fixed)
