@@ -1,5 +1,6 @@
 #include "calmride/planner/kinematics.hpp"
 
+#include "calmride/core/constants.hpp"
 #include "internal/segment.hpp"
 
 #include <algorithm>
@@ -27,7 +28,7 @@ double station_heading(const std::vector<Eigen::Vector2d>& p, std::size_t i, con
   if (i + 1 < n) sum += direction(p[i], p[i + 1]) - k.length[i] * (2.0 * kappa(i) + kappa(i + 1)) / 6.0, ++count;
   if (i > 0) {
     double from_before = direction(p[i - 1], p[i]) + k.length[i - 1] * (kappa(i - 1) + 2.0 * kappa(i)) / 6.0;
-    if (count) from_before = sum + std::remainder(from_before - sum, 2.0 * 3.14159265358979323846);  // the same branch
+    if (count) from_before = sum + std::remainder(from_before - sum, core::kTwoPi);  // on the same branch
     sum += from_before, ++count;
   }
   return sum / count;
