@@ -31,3 +31,6 @@ target_compile_definitions(bench_protocol PRIVATE CALMRIDE_SOURCE_DIR="${PROJECT
 
 add_executable(bench_drive bench_drive.cpp)
 target_link_libraries(bench_drive PRIVATE calmride_app calmride_warnings)
+
+add_executable(hf_weight_study hf_weight_study.cpp)
+target_link_libraries(hf_weight_study PRIVATE calmride_tracking calmride_planner_ipopt calmride_warnings)
