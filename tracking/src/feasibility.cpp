@@ -97,10 +97,10 @@ PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::Veh
   return out;
 }
 
-FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route, const vehicle::VehicleParams& p,
-                          const SimLog& log, const FeasibilityThresholds& th, const planner::ComfortSettings& comfort) {
-  FeasibilityReport r;
-  r.planned = check_planned_limits(plan, p, th.max_friction_use, &route);
+namespace {
+
+// The planned limits' reasons and warnings (independent of the closed loop).
+void judge_planned(FeasibilityReport& r, const FeasibilityThresholds& th) {
   const bool sloped = r.planned.max_grade > 0.0 || r.planned.max_bank > 0.0;
   if (r.planned.over_friction)
     r.reasons.push_back("planned accelerations ask the worst wheel for friction use " + use_text(r.planned.peak_friction_use) +
@@ -127,7 +127,16 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   if (r.planned.over_steering)
     r.reasons.push_back("planned curvature exceeds the steering limit on " + std::to_string(r.planned.over_steering) +
                         " segments" + at(r.planned.first_over_steering));
+}
 
+}  // namespace
+
+FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route, const vehicle::VehicleParams& p,
+                          const SimLog& log, const FeasibilityThresholds& th, const planner::ComfortSettings& comfort) {
+  FeasibilityReport r;
+  r.planned = check_planned_limits(plan, p, th.max_friction_use, &route);
+  judge_planned(r, th);
+  const bool sloped = r.planned.max_grade > 0.0 || r.planned.max_bank > 0.0;
   r.tracked = !log.rows.empty();
   r.completed = log.completed();
   r.stop_reason = log.stop_text();
