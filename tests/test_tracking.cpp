@@ -571,3 +571,20 @@ TEST(Reference, ContinuousPlansAreTrackedOnTheirOwnG2Path) {
   for (const planner::PlanRow& r : plan.rows) stated = std::max(stated, std::abs(r.ay));
   EXPECT_LT(ref.peak_lateral_acceleration(), 1.1 * stated);  // measured 1.092
 }
+
+// Smooth start: on a road that starts in a curve, the continuous model's
+// previous waypoint lies on the lane's osculating circle, so the first
+// segment's a_y is the lane's v^2 kappa (the paper's lies on the tangent: half of it).
+TEST(Kinematics, AContinuousPlanStartsWithTheLanesCurvature) {
+  const scenarios::Route route =
+      route_of(nlohmann::json::array({{{"type", "arc"}, {"radius", 50}, {"angle_deg", 60}}, {{"type", "line"}, {"length", 40}}}), 54.0);
+  std::vector<double> s, offsets, speeds;
+  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(12.0);
+  const auto plan_in = [&](planner::KinematicsModel model) {
+    return planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route, model), model);
+  };
+  const planner::Plan continuous = plan_in(planner::KinematicsModel::continuous), paper = plan_in(planner::KinematicsModel::paper);
+  EXPECT_NEAR(continuous.rows[0].ay, 144.0 / 50.0, 0.005 * 144.0 / 50.0);
+  EXPECT_NEAR(continuous.rows[0].curvature, 1.0 / 50.0, 1e-4);
+  EXPECT_NEAR(paper.rows[0].ay, 0.5 * 144.0 / 50.0, 0.05 * 144.0 / 50.0);
+}

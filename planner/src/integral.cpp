@@ -68,14 +68,21 @@ ProblemSetup integral_setup(const scenarios::Route& route, const PlannerOptions&
   setup.v_lo.front() = setup.v_hi.front() = sc.initial_speed;
   if (sc.final_speed) setup.v_lo.back() = setup.v_hi.back() = *sc.final_speed;
   internal::apply_end_conditions(setup, options.end, route);
-  setup.previous_point = initial_previous_point(route);
+  setup.previous_point = initial_previous_point(route, options.kinematics);
   return setup;
 }
 
-Eigen::Vector2d initial_previous_point(const scenarios::Route& route) {
+Eigen::Vector2d initial_previous_point(const scenarios::Route& route, KinematicsModel model) {
   const scenarios::Scenario& sc = route.scenario();
   const scenarios::CentrePoint start = route.at(0.0);
-  return start.position() - sc.station_spacing * start.tangent() + sc.initial_offset * start.left_normal();
+  const double d = sc.station_spacing, y = sc.initial_offset;
+  if (model == KinematicsModel::paper) return start.position() - d * start.tangent() + y * start.left_normal();
+  // Arc length -d on the circle of the centre line's start curvature k, and its normal there:
+  // c0 - sin(k d)/k t + (1 - cos(k d))/k n, normal sin(k d) t + cos(k d) n (straight as k -> 0).
+  const double k = start.curvature, a = k * d;
+  const double back = std::abs(a) < 1e-8 ? d : std::sin(a) / k, side = std::abs(a) < 1e-8 ? 0.5 * k * d * d : (1.0 - std::cos(a)) / k;
+  const Eigen::Vector2d t = start.tangent(), n = start.left_normal();
+  return start.position() - back * t + side * n + y * (std::sin(a) * t + std::cos(a) * n);
 }
 
 namespace {
@@ -197,7 +204,8 @@ Plan on_route_stations(const Plan& plan, const scenarios::Route& route, const Co
     const double u = std::clamp((st.s - a.s) / std::max(1e-12, b.s - a.s), 0.0, 1.0);
     s.push_back(st.s), offsets.push_back(offset(st.s)), speeds.push_back(std::sqrt(a.v * a.v + u * (b.v * b.v - a.v * a.v)));
   }
-  Plan out = assemble_plan(route, plan.objective, plan.weight, comfort, s, offsets, speeds, initial_previous_point(route), plan.kinematics);
+  Plan out = assemble_plan(route, plan.objective, plan.weight, comfort, s, offsets, speeds, initial_previous_point(route, plan.kinematics),
+                           plan.kinematics);
   out.scenario_source = plan.scenario_source, out.mode = plan.mode, out.target_time = plan.target_time;
   return out;
 }

@@ -95,11 +95,11 @@ ProblemSetup horizon_setup(const scenarios::Route& route, const HorizonStart& st
   return setup;
 }
 
-HorizonStart route_start(const scenarios::Route& route) {
+HorizonStart route_start(const scenarios::Route& route, KinematicsModel model) {
   HorizonStart start;
   start.offset = route.scenario().initial_offset;
   start.speed = route.scenario().initial_speed;
-  start.previous_point = initial_previous_point(route);
+  start.previous_point = initial_previous_point(route, model);
   return start;
 }
 
@@ -119,7 +119,7 @@ class RecedingRun {
   RecedingRun(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
               const NlpSolver& solver, const internal::RecedingHooks& hooks, Loop loop = {})
       : route_(&route), options_(options), rh_(rh), solver_(solver), hooks_(hooks), loop_(loop),
-        lon_(options.comfort.longitudinal_filter()), lat_(options.comfort.lateral_filter()), state_(route_start(route)) {
+        lon_(options.comfort.longitudinal_filter()), lat_(options.comfort.lateral_filter()), state_(route_start(route, options.kinematics)) {
     executed_s_.push_back(state_.s);
     executed_offset_.push_back(state_.offset);
     executed_speed_.push_back(state_.speed);
@@ -330,7 +330,7 @@ class RecedingRun {
 
   Plan finish() {
     Plan plan = assemble_plan(*route_, options_.objective, options_.weight, options_.comfort, executed_s_,
-                              executed_offset_, executed_speed_, initial_previous_point(*route_), options_.kinematics);
+                              executed_offset_, executed_speed_, initial_previous_point(*route_, options_.kinematics), options_.kinematics);
     plan.mode = "rh";
     report_.preview_time = rh_.preview_time;
     report_.sampling_time = rh_.sampling_time();

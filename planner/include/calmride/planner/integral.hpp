@@ -21,8 +21,10 @@ ProblemSetup integral_setup(const scenarios::Route& route, const PlannerOptions&
 // InputError naming `source` (where the end conditions came from) otherwise.
 void check_end_conditions(const EndConditions& end, const scenarios::Route& route, const std::string& source);
 
-// The waypoint before the route's first: d_nom behind it along the start heading, at the initial offset.
-Eigen::Vector2d initial_previous_point(const scenarios::Route& route);
+// The waypoint before the route's first, d_nom behind it at the initial offset:
+// along the start heading (paper), or on the lane's osculating circle at the
+// start (continuous), so that the first station's curvature is the lane's.
+Eigen::Vector2d initial_previous_point(const scenarios::Route& route, KinematicsModel model = KinematicsModel::paper);
 
 // A Plan from waypoints at stations `s` (with offsets and speeds), however they
 // were planned; kinematics and comfort metrics (tail included) are evaluated on them.
