@@ -213,48 +213,44 @@ std::string one_line(std::string text) {  // for replans.csv and messages
   return text.size() > 200 ? text.substr(0, 200) + "..." : text;
 }
 
-// Another process's planner, asked every replan period over the protocol.
-DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const Progress& progress) {
-  const scenarios::Route& route = w.truth();  // its geometry; the planner is told the speed limits it knows
-  const std::string& source = spec.plan.source;
-  if (!(spec.replan_period > 0.0)) throw InputError(source, "replan_period", number_text(spec.replan_period), "must be positive");
-  if (!(spec.preview_s > 0.0)) throw InputError(source, "preview_s", number_text(spec.preview_s), "must be positive");
-  if (spec.max_misses < 1) throw InputError(source, "max_misses", std::to_string(spec.max_misses), "must be at least 1");
-  if (!(spec.start_timeout_s > 0.0)) throw InputError(source, "start_timeout_s", number_text(spec.start_timeout_s), "must be positive");
-  using Clock = PlannerProcess::Clock;
-  const auto seconds = [](double s) { return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); };
-  const double deadline_s = spec.deadline_ms > 0.0 ? spec.deadline_ms / 1000.0 : spec.replan_period;
-  const TrackSpec& car = w.car;
-  Estimator estimator(route, w.disturbances.estimation, spec.seed);
-  const std::string who = "planner `" + spec.planner_cmd + "`";
+using Clock = PlannerProcess::Clock;
+Clock::duration seconds(double s) { return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); }
 
-  PlannerProcess process(spec.planner_cmd);
-  const auto failed = [&](const std::string& why) {
-    process.close(std::chrono::milliseconds(200));
-    return PlanningFailure(who + " " + why + " (" + process.exit_status() + ")");
-  };
-  const Clock::time_point start_deadline = Clock::now() + seconds(spec.start_timeout_s);
-  // Read even when the write fails: a planner that already wrote and exited
-  // (or never started) is judged by what it wrote and how it ended.
-  const bool start_sent = process.write_line(protocol::start_message(route.scenario().name, car.vehicle, spec.replan_period, spec.preview_s).dump(),
-                                       start_deadline);
-  std::string line;
-  switch (process.read_line(line, start_deadline)) {
-    case PlannerProcess::Read::line:
-      if (const auto error = protocol::ready_error(line)) throw failed("answered start wrongly: " + one_line(*error));
-      break;
-    case PlannerProcess::Read::timeout:
-      throw failed(start_sent ? "did not answer start within " + number_text(spec.start_timeout_s) + " s" : "did not read the start message");
-    case PlannerProcess::Read::closed: throw failed("ended before answering start");
-    case PlannerProcess::Read::too_long: throw failed("answered start with a line over 16 MiB");
+// Another process's planner over the protocol: started, asked for plans, ended.
+class ExternalPlanner {
+ public:
+  ExternalPlanner(const DriveSpec& spec, const DriveSetting& w, const Estimator& estimator)
+      : spec_(spec), w_(w), route_(w.truth()), estimator_(estimator), who_("planner `" + spec.planner_cmd + "`"), process_(spec.planner_cmd) {}
+
+  // The failure to throw, with how the process ended.
+  PlanningFailure failed(const std::string& why) {
+    process_.close(std::chrono::milliseconds(200));
+    return PlanningFailure(who_ + " " + why + " (" + process_.exit_status() + ")");
   }
 
-  long seq = 0;
+  // Sends start and reads ready, or throws.
+  void start() {
+    const Clock::time_point deadline = Clock::now() + seconds(spec_.start_timeout_s);
+    // Read even when the write fails: a planner that already wrote and exited
+    // (or never started) is judged by what it wrote and how it ended.
+    const bool sent = process_.write_line(
+        protocol::start_message(route_.scenario().name, w_.car.vehicle, spec_.replan_period, spec_.preview_s).dump(), deadline);
+    switch (process_.read_line(line_, deadline)) {
+      case PlannerProcess::Read::line:
+        if (const auto error = protocol::ready_error(line_)) throw failed("answered start wrongly: " + one_line(*error));
+        return;
+      case PlannerProcess::Read::timeout:
+        throw failed(sent ? "did not answer start within " + number_text(spec_.start_timeout_s) + " s" : "did not read the start message");
+      case PlannerProcess::Read::closed: throw failed("ended before answering start");
+      case PlannerProcess::Read::too_long: throw failed("answered start with a line over 16 MiB");
+    }
+  }
+
   // One request; the record says what came back. The answer's plan when usable.
-  const auto ask = [&](const protocol::CarState& state, double deadline, planner::ReplanRecord& record) -> std::optional<planner::Plan> {
+  std::optional<planner::Plan> ask(const protocol::CarState& state, double deadline, planner::ReplanRecord& record) {
     record.t = state.t, record.s = state.s;
-    const int discarded = process.discard_pending();
-    ++seq;
+    const int discarded = process_.discard_pending();
+    ++seq_;
     const Clock::time_point sent = Clock::now(), until = sent + seconds(deadline);
     const auto result = [&](const std::string& status, const std::string& reason) {
       record.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - sent).count();
@@ -262,18 +258,19 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
       record.fallback = true;
       return std::optional<planner::Plan>();
     };
-    if (!process.write_line(protocol::plan_request_line(seq, state, w.known_at(state.s, spec.preview_s * route.v_max_at(state.s)), spec.preview_s, deadline), until))
-      return result("crashed", "the planner does not read its input (" + process.exit_status() + ")");
+    const std::string request =
+        protocol::plan_request_line(seq_, state, w_.known_at(state.s, spec_.preview_s * route_.v_max_at(state.s)), spec_.preview_s, deadline);
+    if (!process_.write_line(request, until)) return result("crashed", "the planner does not read its input (" + process_.exit_status() + ")");
     for (;;) {
-      switch (process.read_line(line, until)) {
+      switch (process_.read_line(line_, until)) {
         case PlannerProcess::Read::timeout:
           record.deadline_miss = true;
           return result("late", "no answer within the deadline " + fixed(deadline * 1000.0, 1) + " ms");
-        case PlannerProcess::Read::closed: return result("crashed", "the planner ended (" + process.exit_status() + ")");
+        case PlannerProcess::Read::closed: return result("crashed", "the planner ended (" + process_.exit_status() + ")");
         case PlannerProcess::Read::too_long: return result("malformed", "an answer over 16 MiB");
         case PlannerProcess::Read::line: break;
       }
-      protocol::Answer a = protocol::parse_answer(line, seq, state, route, estimator.lane());
+      protocol::Answer a = protocol::parse_answer(line_, seq_, state, route_, estimator_.lane());
       if (a.stale()) continue;  // an earlier request's late answer
       record.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - sent).count();
       if (!a.plan) return result(a.error.rfind("malformed", 0) == 0 ? "malformed" : "wrong-schema", a.error);
@@ -281,7 +278,41 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
       if (discarded) record.reason = std::to_string(discarded) + " unasked lines discarded";
       return a.plan;
     }
-  };
+  }
+
+  void end() {
+    process_.write_line(protocol::end_message().dump(), Clock::now() + std::chrono::milliseconds(500));
+    process_.close();
+  }
+
+ private:
+  const DriveSpec& spec_;
+  const DriveSetting& w_;
+  const scenarios::Route& route_;  // its geometry; the planner is told the speed limits it knows
+  const Estimator& estimator_;
+  std::string who_;
+  PlannerProcess process_;
+  std::string line_;
+  long seq_ = 0;
+};
+
+void check_external(const DriveSpec& spec) {
+  const std::string& source = spec.plan.source;
+  if (!(spec.replan_period > 0.0)) throw InputError(source, "replan_period", number_text(spec.replan_period), "must be positive");
+  if (!(spec.preview_s > 0.0)) throw InputError(source, "preview_s", number_text(spec.preview_s), "must be positive");
+  if (spec.max_misses < 1) throw InputError(source, "max_misses", std::to_string(spec.max_misses), "must be at least 1");
+  if (!(spec.start_timeout_s > 0.0)) throw InputError(source, "start_timeout_s", number_text(spec.start_timeout_s), "must be positive");
+}
+
+// Another process's planner, asked every replan period over the protocol.
+DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const Progress& progress) {
+  check_external(spec);
+  const scenarios::Route& route = w.truth();
+  const double deadline_s = spec.deadline_ms > 0.0 ? spec.deadline_ms / 1000.0 : spec.replan_period;
+  const TrackSpec& car = w.car;
+  Estimator estimator(route, w.disturbances.estimation, spec.seed);
+  ExternalPlanner external(spec, w, estimator);
+  external.start();
 
   // The first plan, from the route start: the car is placed on it.
   std::vector<planner::Plan> plans;
@@ -292,9 +323,9 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
   state.x = first.centre.x, state.y = first.centre.y, state.heading = first.centre.heading;
   state.v = route.scenario().initial_speed, state.s = 0.0;
   planner::ReplanRecord record;
-  std::optional<planner::Plan> plan = ask(state, spec.start_timeout_s, record);
+  std::optional<planner::Plan> plan = external.ask(state, spec.start_timeout_s, record);
   r.replans.push_back(record);
-  if (!plan) throw failed("gave no usable first plan: " + record.reason);
+  if (!plan) throw external.failed("gave no usable first plan: " + record.reason);
   const auto reaches_end = [&](const planner::Plan& p) { return p.rows.back().s >= route.length() - 0.5; };
   tracking::ClosedLoop loop(*plan, car.vehicle, car.model, car.controller, car.gains, w.sim);
   bool last = reaches_end(*plan);
@@ -304,7 +335,7 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
   int misses = 0;
   const double time_limit = 60.0 + 2.0 * route.length();  // s: a mean speed below 0.5 m/s (a planner that stops the car for good)
   for (double t = spec.replan_period;; t += spec.replan_period) {
-    if (t > time_limit) throw failed("did not bring the car to the route end within " + fixed(time_limit, 0) + " s");
+    if (t > time_limit) throw external.failed("did not bring the car to the route end within " + fixed(time_limit, 0) + " s");
     const planner::Plan& current = plans.back();
     if (last && current.rows.back().t <= t) {  // the car drives the last plan to the route end
       loop.run_until(std::numeric_limits<double>::infinity());
@@ -314,7 +345,7 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
     state = estimator.at(loop, t);
     if (progress) progress("t = " + fixed(t, 1) + " s, s = " + fixed(state.s, 1) + " m of " + fixed(route.length(), 0));
     record = {};
-    plan = ask(state, deadline_s, record);
+    plan = external.ask(state, deadline_s, record);
     if (plan) {
       record.offset = plan->rows[1].offset, record.speed = plan->rows[1].v;
       const auto [was_offset, was_speed] = offset_and_speed_at(current, plan->rows[1].s);
@@ -324,12 +355,11 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
       plans.push_back(std::move(*plan)), taken_over.push_back(t);
       misses = 0;
     } else if (++misses >= spec.max_misses) {
-      throw failed("gave " + std::to_string(misses) + " unusable answers in a row, the last at t = " + fixed(t, 2) + " s: " + record.reason);
+      throw external.failed("gave " + std::to_string(misses) + " unusable answers in a row, the last at t = " + fixed(t, 2) + " s: " + record.reason);
     }
     r.replans.push_back(record);
   }
-  process.write_line(protocol::end_message().dump(), Clock::now() + std::chrono::milliseconds(500));
-  process.close();
+  external.end();
   r.executed = executed_plan(plans, taken_over, route, spec.plan);
   r.tracked.log = loop.finish();
   if (spec.keep_plans) r.plans = std::move(plans);

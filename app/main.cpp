@@ -487,6 +487,127 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
   tune_cmd->callback([&a, &common] { tune_command(a.tune_plan, a.tune_controller, a.tune_model, a.tune_space, a.tune_options, a.tune_out, common); });
 }
 
+// scenarios and route.
+struct RouteCommandArgs {
+  std::string list_file, out;
+  ScenarioArgs scenario;
+};
+void add_route_commands(CLI::App& app, RouteCommandArgs& a) {
+  auto* list_cmd = app.add_subcommand("scenarios", "list the built-in scenarios, or the roads of an OpenDRIVE file");
+  list_cmd->add_option("--file", a.list_file, "an OpenDRIVE file (.xodr): list its roads (id, name, length, lanes, junction)")
+      ->check(CLI::ExistingFile);
+  list_cmd->callback([&a] {
+    if (!a.list_file.empty()) {
+      std::cout << scenarios::opendrive::describe_roads(scenarios::opendrive::read_network(a.list_file));
+      return;
+    }
+    for (const auto& info : scenarios::builtin_scenarios()) std::cout << info.name << "\t" << info.description << "\n";
+  });
+
+  auto* route_cmd = app.add_subcommand("route", "summarise a scenario's route; write DIR/route.csv and DIR/figure_route.png");
+  add_scenario_options(*route_cmd, a.scenario);
+  route_cmd->add_option("--out", a.out, "directory for route.csv (stations with bounds) and figure_route.png (map, speed bounds, curvature)");
+  route_cmd->callback([&a] {
+    const scenarios::Route route(scenarios::load_scenario(a.scenario.ref()));
+    std::cout << scenarios::brief_report(route);
+    if (a.out.empty()) return;
+    const output::RunDirectory dir(a.out);
+    dir.write_route(route);
+    const fs::path figure = fs::path(a.out) / "figure_route.png";
+    render::write_route_figure(route, figure);
+    std::cout << "written       " << dir.route_csv().string() << ", " << figure.string() << "\n";
+  });
+}
+
+// drive: a planner in the loop (calmride's receding-horizon planner or an external one).
+struct LoopDriveArgs {
+  PlanArgs plan;
+  TrackArgs track;
+  std::string planner = "rh";
+  double deadline_ms = 0.0;
+  app::DriveSpec spec;
+  std::string disturbances_file;
+  std::uint64_t seed = 1;
+};
+void add_loop_drive_command(CLI::App& app, LoopDriveArgs& a, const Common& common) {
+  auto* drive_cmd = app.add_subcommand("drive", "a planner in the loop (calmride's receding-horizon planner or --planner-cmd): re-plans every Ts from the simulated car's state "
+                                                "(writes plan.csv, achieved.csv, wheels.csv, feasibility.json, replans.csv, summary.json)");
+  add_scenario_options(*drive_cmd, a.plan.scenario);
+  auto* planner_opt = drive_cmd->add_option("--planner", a.planner, "the planner in the loop: rh (calmride's receding-horizon planner)")
+                          ->check(CLI::IsMember({"rh"}))
+                          ->capture_default_str();
+  drive_cmd->add_option("--planner-cmd", a.spec.planner_cmd, "an external planner: a command (run by /bin/sh) speaking docs/PROTOCOL.md")
+      ->excludes(planner_opt);
+  drive_cmd->add_option("--replan-period", a.spec.replan_period, "external planner: s between re-plans")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  drive_cmd->add_option("--preview-s", a.spec.preview_s, "external planner: stations sent ahead cover this many s at v_max")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  drive_cmd->add_option("--max-misses", a.spec.max_misses, "external planner: unusable answers in a row that stop the drive (exit 1)")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  drive_cmd->add_flag("--keep-plans", a.spec.keep_plans, "write every plan followed to DIR/plans/ (the video then shows the current one)");
+  drive_cmd->add_option("--start-timeout", a.spec.start_timeout_s, "external planner: s to answer start and the first plan")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  drive_cmd->add_option("--objective", a.plan.objective, "ms or ma")->check(CLI::IsMember({"ms", "ma"}))->capture_default_str();
+  drive_cmd->add_option("--tp", a.plan.preview_time, "preview time Tp, s")->capture_default_str();
+  drive_cmd->add_option("--ts", a.plan.sampling_time, "nominal sampling (re-planning) time Ts, s")->capture_default_str();
+  auto* drive_weight = drive_cmd->add_option("--weight", a.plan.weight, "weight W on travel time (rh: this or --target-time)")->check(CLI::PositiveNumber);
+  drive_cmd->add_option("--target-time", a.plan.target_time, "rh: search W over whole drives for this executed travel time, s")
+      ->check(CLI::PositiveNumber)
+      ->excludes(drive_weight);
+  drive_cmd->add_flag("--no-warm-start", a.plan.cold_start, "start every step from the heuristic guess");
+  drive_cmd->add_option("--solver", a.plan.solver, "ipopt or calmride")->check(CLI::IsMember({"ipopt", "calmride"}));
+  drive_cmd->add_option("--options", a.plan.options_file, "planner options JSON (docs/PLANNER.md)")->check(CLI::ExistingFile);
+  drive_cmd->add_option("--deadline-ms", a.deadline_ms, "a solve (answer) slower than this is not used (the previous plan goes on); default Ts (--replan-period)")
+      ->check(CLI::NonNegativeNumber);
+  drive_cmd->add_option("--disturbances", a.disturbances_file, "JSON: estimation errors, friction patches, wind gusts, actuator dead times, "
+                                                             "speed limits revealed late (docs/TRACKING.md); over the scenario's own")
+      ->check(CLI::ExistingFile);
+  drive_cmd->add_option("--seed", a.seed, "seed of the estimation noise")->capture_default_str();
+  add_track_options(*drive_cmd, a.track, false);
+  drive_cmd->add_option("--out", a.plan.out, "run directory")->required();
+  drive_cmd->callback([&a, &common] {
+    app::DriveSpec spec = a.spec;
+    if (spec.planner_cmd.empty() && !a.plan.weight && !a.plan.target_time)
+      throw InputError(kCommandLine, "weight", "", "give --weight W or --target-time T with --planner rh");
+    a.plan.mode = "rh";
+    spec.plan = a.plan.spec();
+    spec.track = a.track.spec();
+    if (!a.track.vehicle_file.empty()) spec.plan.vehicle = spec.track.vehicle;  // plan for the car that drives
+    spec.deadline_ms = a.deadline_ms;
+    spec.disturbances_file = a.disturbances_file;
+    spec.seed = a.seed;
+    const output::RunDirectory dir(a.plan.out);
+    output::check_output_directory(dir.path());
+    const app::DriveResult result = app::drive(spec, common.lines());
+    app::write_drive(dir, result);
+    std::cout << app::brief_report(result.executed, dir) << app::brief_report(result) << app::brief_report(result.tracked, dir)
+              << "written       " << (dir.path() / "replans.csv").string() << "\n";
+  });
+}
+
+// run: the main job.
+struct MainRunArgs {
+  std::string root = "output";
+  RunPlanArgs plan;
+  TrackArgs track;
+  RenderArgs render;
+  bool no_video = false;
+};
+void add_run_command(CLI::App& app, MainRunArgs& a, const Common& common) {
+  auto* run_cmd = app.add_subcommand("run", "the main job on a12-exit: plan (MS, integral, 69 s), track, figures, video, into output/<run name>/");
+  run_cmd->add_option("--out-root", a.root, "directory holding run directories")->capture_default_str();
+  add_scenario_options(*run_cmd, a.plan.scenario);
+  auto* run_weight = run_cmd->add_option("--weight", a.plan.weight, "weight W on travel time (another scenario needs this or --target-time)")
+                         ->check(CLI::PositiveNumber);
+  run_cmd->add_option("--target-time", a.plan.target_time, "travel time to plan for, s (default on a12-exit: 69)")
+      ->check(CLI::PositiveNumber)
+      ->excludes(run_weight);
+  run_cmd->add_flag("--no-video", a.no_video, "skip the video");
+  add_track_options(*run_cmd, a.track, false);
+  add_render_options(*run_cmd, a.render, false);
+  run_cmd->callback([&a, &common] { run_command(a.root, a.plan, a.track, a.render, a.no_video, common); });
+}
+
 int run_cli(int argc, char** argv) {
   CLI::App app{"calmride: motion-sickness-aware motion planning and vehicle-dynamics validation"};
   app.require_subcommand(1);
@@ -495,33 +616,8 @@ int run_cli(int argc, char** argv) {
   app.add_flag("-q,--quiet", common.quiet, "no progress output on stderr");
   app.add_flag("--progress", common.force_progress, "progress lines on stderr even when it is not a terminal (at most one per second)");
 
-  std::string list_file;
-  auto* list_cmd = app.add_subcommand("scenarios", "list the built-in scenarios, or the roads of an OpenDRIVE file");
-  list_cmd->add_option("--file", list_file, "an OpenDRIVE file (.xodr): list its roads (id, name, length, lanes, junction)")
-      ->check(CLI::ExistingFile);
-  list_cmd->callback([&list_file] {
-    if (!list_file.empty()) {
-      std::cout << scenarios::opendrive::describe_roads(scenarios::opendrive::read_network(list_file));
-      return;
-    }
-    for (const auto& info : scenarios::builtin_scenarios()) std::cout << info.name << "\t" << info.description << "\n";
-  });
-
-  ScenarioArgs route_scenario;
-  std::string route_out;
-  auto* route_cmd = app.add_subcommand("route", "summarise a scenario's route; write DIR/route.csv and DIR/figure_route.png");
-  add_scenario_options(*route_cmd, route_scenario);
-  route_cmd->add_option("--out", route_out, "directory for route.csv (stations with bounds) and figure_route.png (map, speed bounds, curvature)");
-  route_cmd->callback([&] {
-    const scenarios::Route route(scenarios::load_scenario(route_scenario.ref()));
-    std::cout << scenarios::brief_report(route);
-    if (route_out.empty()) return;
-    const output::RunDirectory dir(route_out);
-    dir.write_route(route);
-    const fs::path figure = fs::path(route_out) / "figure_route.png";
-    render::write_route_figure(route, figure);
-    std::cout << "written       " << dir.route_csv().string() << ", " << figure.string() << "\n";
-  });
+  RouteCommandArgs route_args;
+  add_route_commands(app, route_args);
 
   PlanArgs plan_args;
   auto* plan_cmd = app.add_subcommand("plan", "plan lateral offsets and speeds (writes plan.csv, summary.json)");
@@ -557,85 +653,11 @@ int run_cli(int argc, char** argv) {
   StudyArgs study_args;
   add_study_commands(app, study_args, common);
 
-  std::string run_root = "output";
-  TrackArgs run_track;
-  RenderArgs run_render;
-  bool no_video = false;
-  // drive: the receding-horizon planner in the loop.
-  PlanArgs drive_plan;
-  TrackArgs drive_track;
-  std::string drive_planner = "rh";
-  double deadline_ms = 0.0;
-  auto* drive_cmd = app.add_subcommand("drive", "a planner in the loop (calmride's receding-horizon planner or --planner-cmd): re-plans every Ts from the simulated car's state "
-                                                "(writes plan.csv, achieved.csv, wheels.csv, feasibility.json, replans.csv, summary.json)");
-  add_scenario_options(*drive_cmd, drive_plan.scenario);
-  app::DriveSpec drive_spec;
-  auto* planner_opt = drive_cmd->add_option("--planner", drive_planner, "the planner in the loop: rh (calmride's receding-horizon planner)")
-                          ->check(CLI::IsMember({"rh"}))
-                          ->capture_default_str();
-  drive_cmd->add_option("--planner-cmd", drive_spec.planner_cmd, "an external planner: a command (run by /bin/sh) speaking docs/PROTOCOL.md")
-      ->excludes(planner_opt);
-  drive_cmd->add_option("--replan-period", drive_spec.replan_period, "external planner: s between re-plans")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  drive_cmd->add_option("--preview-s", drive_spec.preview_s, "external planner: stations sent ahead cover this many s at v_max")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  drive_cmd->add_option("--max-misses", drive_spec.max_misses, "external planner: unusable answers in a row that stop the drive (exit 1)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  drive_cmd->add_flag("--keep-plans", drive_spec.keep_plans, "write every plan followed to DIR/plans/ (the video then shows the current one)");
-  drive_cmd->add_option("--start-timeout", drive_spec.start_timeout_s, "external planner: s to answer start and the first plan")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  drive_cmd->add_option("--objective", drive_plan.objective, "ms or ma")->check(CLI::IsMember({"ms", "ma"}))->capture_default_str();
-  drive_cmd->add_option("--tp", drive_plan.preview_time, "preview time Tp, s")->capture_default_str();
-  drive_cmd->add_option("--ts", drive_plan.sampling_time, "nominal sampling (re-planning) time Ts, s")->capture_default_str();
-  auto* drive_weight = drive_cmd->add_option("--weight", drive_plan.weight, "weight W on travel time (rh: this or --target-time)")->check(CLI::PositiveNumber);
-  drive_cmd->add_option("--target-time", drive_plan.target_time, "rh: search W over whole drives for this executed travel time, s")
-      ->check(CLI::PositiveNumber)
-      ->excludes(drive_weight);
-  drive_cmd->add_flag("--no-warm-start", drive_plan.cold_start, "start every step from the heuristic guess");
-  drive_cmd->add_option("--solver", drive_plan.solver, "ipopt or calmride")->check(CLI::IsMember({"ipopt", "calmride"}));
-  drive_cmd->add_option("--options", drive_plan.options_file, "planner options JSON (docs/PLANNER.md)")->check(CLI::ExistingFile);
-  drive_cmd->add_option("--deadline-ms", deadline_ms, "a solve (answer) slower than this is not used (the previous plan goes on); default Ts (--replan-period)")
-      ->check(CLI::NonNegativeNumber);
-  std::string disturbances_file;
-  std::uint64_t drive_seed = 1;
-  drive_cmd->add_option("--disturbances", disturbances_file, "JSON: estimation errors, friction patches, wind gusts, actuator dead times, "
-                                                             "speed limits revealed late (docs/TRACKING.md); over the scenario's own")
-      ->check(CLI::ExistingFile);
-  drive_cmd->add_option("--seed", drive_seed, "seed of the estimation noise")->capture_default_str();
-  add_track_options(*drive_cmd, drive_track, false);
-  drive_cmd->add_option("--out", drive_plan.out, "run directory")->required();
-  drive_cmd->callback([&] {
-    app::DriveSpec spec = drive_spec;
-    if (spec.planner_cmd.empty() && !drive_plan.weight && !drive_plan.target_time)
-      throw InputError(kCommandLine, "weight", "", "give --weight W or --target-time T with --planner rh");
-    drive_plan.mode = "rh";
-    spec.plan = drive_plan.spec();
-    spec.track = drive_track.spec();
-    if (!drive_track.vehicle_file.empty()) spec.plan.vehicle = spec.track.vehicle;  // plan for the car that drives
-    spec.deadline_ms = deadline_ms;
-    spec.disturbances_file = disturbances_file;
-    spec.seed = drive_seed;
-    const output::RunDirectory dir(drive_plan.out);
-    output::check_output_directory(dir.path());
-    const app::DriveResult result = app::drive(spec, common.lines());
-    app::write_drive(dir, result);
-    std::cout << app::brief_report(result.executed, dir) << app::brief_report(result) << app::brief_report(result.tracked, dir)
-              << "written       " << (dir.path() / "replans.csv").string() << "\n";
-  });
+  LoopDriveArgs loop_drive;
+  add_loop_drive_command(app, loop_drive, common);
 
-  RunPlanArgs run_plan;
-  auto* run_cmd = app.add_subcommand("run", "the main job on a12-exit: plan (MS, integral, 69 s), track, figures, video, into output/<run name>/");
-  run_cmd->add_option("--out-root", run_root, "directory holding run directories")->capture_default_str();
-  add_scenario_options(*run_cmd, run_plan.scenario);
-  auto* run_weight = run_cmd->add_option("--weight", run_plan.weight, "weight W on travel time (another scenario needs this or --target-time)")
-                         ->check(CLI::PositiveNumber);
-  run_cmd->add_option("--target-time", run_plan.target_time, "travel time to plan for, s (default on a12-exit: 69)")
-      ->check(CLI::PositiveNumber)
-      ->excludes(run_weight);
-  run_cmd->add_flag("--no-video", no_video, "skip the video");
-  add_track_options(*run_cmd, run_track, false);
-  add_render_options(*run_cmd, run_render, false);
-  run_cmd->callback([&] { run_command(run_root, run_plan, run_track, run_render, no_video, common); });
+  MainRunArgs main_run;
+  add_run_command(app, main_run, common);
 
   try {
     app.parse(argc, argv);

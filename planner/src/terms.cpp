@@ -305,9 +305,16 @@ SegmentJets SegmentTerms::jets(int k, const double* z) const {
     F(3, 3) = 1.0 / L;
     j.ax = lift(psi, length, d / (2.0 * L), Eigen::Vector4d(0.0, -d / (2.0 * L * L), -v0 / L, v1 / L), F);
   }
-  if (setup_.kinematics == KinematicsModel::continuous) {  // a_y = v0^2 kappa, kappa = 2 C / (|hp| L |hp + h|)
-    const Eigen::Vector2d dc[3] = {dhp[0] + dh[0], dhp[1] + dh[1], dhp[2] + dh[2]};  // c = hp + h = p_{k+1} - p_{k-1}
-    const J3 kappa = 2.0 * C / (norm_jet(hp, dhp) * length * norm_jet(hp + h, dc));
+  if (setup_.kinematics == KinematicsModel::continuous) {  // a_y = v0^2 kappa, kappa the station curvature
+    // The three waypoints as Jets on the offsets (p = c + y n; the first fixed at k = 0).
+    const Eigen::Vector2d points[3] = {prev, p0, p1};
+    J3 wp[3][2];
+    for (int i = 0; i < 3; ++i)
+      for (int c = 0; c < 2; ++c) {
+        wp[i][c] = J3(points[i](c));
+        if (i > 0 || k > 0) wp[i][c].g(i) = setup_.normals[kk + static_cast<std::size_t>(i) - 1](c);
+      }
+    const J3 kappa = station_curvature(wp[0], wp[1], wp[2]);
     Eigen::Matrix4d F = Eigen::Matrix4d::Zero();  // in q = (kappa, L, v0, v1)
     F(0, 2) = F(2, 0) = 2.0 * v0;
     F(2, 2) = 2.0 * kappa.v;

@@ -131,20 +131,29 @@ void judge_planned(FeasibilityReport& r, const FeasibilityThresholds& th) {
 
 }  // namespace
 
-FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route, const vehicle::VehicleParams& p,
-                          const SimLog& log, const FeasibilityThresholds& th, const planner::ComfortSettings& comfort) {
-  FeasibilityReport r;
-  r.planned = check_planned_limits(plan, p, th.max_friction_use, &route);
-  judge_planned(r, th);
-  const bool sloped = r.planned.max_grade > 0.0 || r.planned.max_bank > 0.0;
-  r.tracked = !log.rows.empty();
-  r.completed = log.completed();
-  r.stop_reason = log.stop_text();
-  if (!log.completed()) r.reasons.push_back("the closed-loop run stopped early at t = " + number_text(log.stop_time) + " s: " + log.stop_text());
-  std::vector<double> lat, head, speed;
-  const double steer_rate_limit = 0.98 * p.max_steer_rate;
+namespace {
+
+// Whether any corner of the body lies outside the lane's edges (projected on the
+// centre line from the last match, `hint`).
+bool footprint_outside(const LogRow& row, const vehicle::VehicleParams& p, const scenarios::Route& route, const scenarios::Polyline& lane,
+                       std::size_t& hint) {
   const double body_front = (p.cog_to_front - p.cog_to_rear()) / 2.0 + p.body_length / 2.0,
                body_rear = (p.cog_to_front - p.cog_to_rear()) / 2.0 - p.body_length / 2.0;
+  const Eigen::Vector2d fwd(std::cos(row.heading), std::sin(row.heading)), left(-fwd.y(), fwd.x());
+  const Eigen::Vector2d cog(row.x, row.y);
+  hint = lane.errors_near(cog, row.heading, hint, 10, 40).segment;
+  for (double along : {body_front, body_rear})
+    for (double side : {p.body_width / 2.0, -p.body_width / 2.0}) {
+      const scenarios::PathErrors e = lane.errors_near(cog + along * fwd + side * left, row.heading, hint, 10, 40);
+      if (std::abs(e.lateral) > route.lane_width_at(e.along) / 2.0) return true;
+    }
+  return false;
+}
+
+// The closed loop's figures from its log: errors, peaks, saturation, skid and lane departures.
+void measure_log(FeasibilityReport& r, const scenarios::Route& route, const vehicle::VehicleParams& p, const SimLog& log) {
+  std::vector<double> lat, head, speed;
+  const double steer_rate_limit = 0.98 * p.max_steer_rate;
   const scenarios::Polyline lane = scenarios::centre_line(route);
   std::size_t hint = 0;
   double sat_steer = 0, sat_rate = 0, sat_drive = 0, sat_brake = 0, total = 0;
@@ -165,18 +174,7 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
     if (std::abs(row.steer - log.rows[k - 1].steer) / dt >= steer_rate_limit) sat_rate += dt;
     if (row.drive_command > p.drive_force_limit(std::abs(row.v)) * (1.0 + 1e-9)) sat_drive += dt;
     if (row.brake_command > p.max_brake_force) sat_brake += dt;
-    // Lane departure: any corner of the body outside the lane's edges.
-    const Eigen::Vector2d fwd(std::cos(row.heading), std::sin(row.heading)), left(-fwd.y(), fwd.x());
-    const Eigen::Vector2d cog(row.x, row.y);
-    bool outside = false;
-    const scenarios::PathErrors centre_error = lane.errors_near(cog, row.heading, hint, 10, 40);
-    hint = centre_error.segment;
-    for (double along : {body_front, body_rear})
-      for (double side : {p.body_width / 2.0, -p.body_width / 2.0}) {
-        const Eigen::Vector2d corner = cog + along * fwd + side * left;
-        const scenarios::PathErrors e = lane.errors_near(corner, row.heading, hint, 10, 40);
-        if (std::abs(e.lateral) > route.lane_width_at(e.along) / 2.0) outside = true;
-      }
+    const bool outside = footprint_outside(row, p, route, lane, hint);
     if (outside) {
       r.lane_departure_time += dt;
       if (!departed) r.lane_departures.push_back({log.rows[k - 1].t, row.t});
@@ -191,12 +189,11 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
     r.saturation_steer = sat_steer / total, r.saturation_steer_rate = sat_rate / total;
     r.saturation_drive = sat_drive / total, r.saturation_brake = sat_brake / total;
   }
-  const planner::ComfortMetrics a = planner::evaluate_comfort(achieved_series(log), comfort);
-  const planner::ComfortMetrics& m = plan.metrics;
-  r.d_ms = {m.d_ms, a.d_ms}, r.d_ma = {m.d_ma, a.d_ma}, r.msdv = {m.msdv, a.msdv};
-  r.peak_ax = {m.peak_ax, a.peak_ax}, r.peak_ay = {m.peak_ay, a.peak_ay}, r.peak_a = {m.peak_a, a.peak_a};
-  r.travel_time = {m.travel_time, log.rows.empty() ? 0.0 : log.rows.back().t};
+}
 
+// The closed loop's reasons and warnings against the thresholds.
+void judge_closed_loop(FeasibilityReport& r, const FeasibilityThresholds& th) {
+  const bool sloped = r.planned.max_grade > 0.0 || r.planned.max_bank > 0.0;
   if (r.max_lateral_error > th.max_lateral_error)
     r.reasons.push_back("max lateral error " + number_text(r.max_lateral_error) + " m exceeds " + number_text(th.max_lateral_error) + " m");
   if (r.rms_speed_error > th.max_speed_error_rms)
@@ -215,6 +212,26 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   if (r.lane_departure_time > th.max_lane_departure)
     r.reasons.push_back("the footprint left the lane for " + number_text(r.lane_departure_time) + " s" +
                         at(r.lane_departures.empty() ? 0.0 : r.lane_departures.front().begin));
+}
+
+}  // namespace
+
+FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route, const vehicle::VehicleParams& p,
+                          const SimLog& log, const FeasibilityThresholds& th, const planner::ComfortSettings& comfort) {
+  FeasibilityReport r;
+  r.planned = check_planned_limits(plan, p, th.max_friction_use, &route);
+  judge_planned(r, th);
+  r.tracked = !log.rows.empty();
+  r.completed = log.completed();
+  r.stop_reason = log.stop_text();
+  if (!log.completed()) r.reasons.push_back("the closed-loop run stopped early at t = " + number_text(log.stop_time) + " s: " + log.stop_text());
+  measure_log(r, route, p, log);
+  const planner::ComfortMetrics a = planner::evaluate_comfort(achieved_series(log), comfort);
+  const planner::ComfortMetrics& m = plan.metrics;
+  r.d_ms = {m.d_ms, a.d_ms}, r.d_ma = {m.d_ma, a.d_ma}, r.msdv = {m.msdv, a.msdv};
+  r.peak_ax = {m.peak_ax, a.peak_ax}, r.peak_ay = {m.peak_ay, a.peak_ay}, r.peak_a = {m.peak_a, a.peak_a};
+  r.travel_time = {m.travel_time, log.rows.empty() ? 0.0 : log.rows.back().t};
+  judge_closed_loop(r, th);
   r.feasible = r.reasons.empty();
   return r;
 }
