@@ -588,3 +588,14 @@ TEST(Kinematics, AContinuousPlanStartsWithTheLanesCurvature) {
   EXPECT_NEAR(continuous.rows[0].curvature, 1.0 / 50.0, 1e-4);
   EXPECT_NEAR(paper.rows[0].ay, 0.5 * 144.0 / 50.0, 0.05 * 144.0 / 50.0);
 }
+
+// A thresholds file written for the earlier planned check says what replaced it.
+TEST(Feasibility, TheRemovedFrictionMarginIsNamed) {
+  try {
+    thresholds_from_json(nlohmann::json{{"friction_margin", 1.0}}, "th.json");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "friction_margin");
+    EXPECT_NE(std::string(e.what()).find("max_friction_use"), std::string::npos) << e.what();
+  }
+}

@@ -34,6 +34,9 @@ std::string use_text(double use) { return std::isfinite(use) ? "up to " + hundre
 }  // namespace
 
 FeasibilityThresholds thresholds_from_json(const nlohmann::json& object, const std::string& source) {
+  if (object.is_object() && object.contains("friction_margin"))  // files written for the earlier check
+    throw InputError(source, "friction_margin", object["friction_margin"].dump(),
+                     "is no longer read: planned accelerations are judged by the quasi-steady car against max_friction_use");
   FeasibilityThresholds t;
   core::read_fields(object, source, t);
   return t;
