@@ -388,8 +388,9 @@ TEST(Feasibility, CurvatureJumpsBetweenStationsAreReported) {
   EXPECT_GT(fast.planned.path_peak_lateral, fast.planned.mu_g);
   EXPECT_GT(fast.planned.path_peak_friction_use, 1.0);
   EXPECT_FALSE(fast.feasible);
-  ASSERT_EQ(fast.warnings.size(), 2u);
+  ASSERT_EQ(fast.warnings.size(), 1u);  // both findings about the path in one warning
   EXPECT_NE(fast.warnings.front().find("the continuous path through the waypoints needs"), std::string::npos);
+  EXPECT_NE(fast.warnings.front().find("curvature jumps between stations"), std::string::npos);
   EXPECT_NE(fast.warnings.front().find("quasi-steady car"), std::string::npos);
   // The plan states 33 m/s^2 on the kink's segments: that, not the path, fails it (the car cuts the kink).
   ASSERT_EQ(fast.reasons.size(), 1u);

@@ -118,15 +118,16 @@ void judge_planned(FeasibilityReport& r, const FeasibilityThresholds& th) {
                         at(r.planned.first_over_brake));
   const std::string path_needs = "the continuous path through the waypoints needs " + hundredths(r.planned.path_peak_lateral) +
                                  " m/s^2 lateral at the planned speed (t = " + hundredths(r.planned.path_peak_lateral_time) + " s)";
-  // The tracker drives that path, so the closed loop judges it; these say why it may fail.
-  if (r.planned.path_peak_friction_use > th.max_friction_use)
-    r.warnings.push_back(path_needs + ": friction use " + use_text(r.planned.path_peak_friction_use) + " (limit " +
-                         number_text(th.max_friction_use) + "; quasi-steady car)");
+  // The tracker drives that path, so the closed loop judges it; one warning says why it may fail.
+  std::vector<std::string> findings;
   if (r.planned.path_peak_lateral > th.max_path_lateral_ratio * r.planned.peak_lateral &&
       r.planned.path_peak_lateral > r.planned.peak_lateral + 0.1)  // not on near-straight roads, m/s^2
-    r.warnings.push_back(path_needs + ", " + hundredths(r.planned.path_peak_lateral / r.planned.peak_lateral) +
-                         " x the plan's per-segment peak " + hundredths(r.planned.peak_lateral) +
-                         " m/s^2: its curvature jumps between stations");
+    findings.push_back(hundredths(r.planned.path_peak_lateral / r.planned.peak_lateral) + " x the plan's per-segment peak " +
+                       hundredths(r.planned.peak_lateral) + " m/s^2: its curvature jumps between stations");
+  if (r.planned.path_peak_friction_use > th.max_friction_use)
+    findings.push_back("friction use " + use_text(r.planned.path_peak_friction_use) + " (limit " + number_text(th.max_friction_use) +
+                       "; quasi-steady car)");
+  if (!findings.empty()) r.warnings.push_back(path_needs + ", " + findings.front() + (findings.size() > 1 ? "; " + findings.back() : ""));
   if (r.planned.over_steering)
     r.reasons.push_back("planned curvature exceeds the steering limit on " + std::to_string(r.planned.over_steering) +
                         " segments" + at(r.planned.first_over_steering));
