@@ -117,6 +117,29 @@ DriveSetting setting_for(const DriveSpec& spec, const scenarios::Route& base) {
 }
 
 // calmride's receding-horizon planner, each first interval driven by the car.
+namespace {
+// The heading (rad) and path curvature (1/m) a re-plan starts with at the car's position.
+struct StartArc {
+  double heading = 0.0, curvature = 0.0;
+};
+// Continuous plans: the followed plan's, at the car's station (linear between rows).
+// Not the car's course and yaw rate: the plan then adopts the controller's
+// transients (its first interval is pinned to them) and the loop gain exceeds one:
+// pinned to the yaw rate, the s-bend MS drive at W 2 spun at t = 10 s; with the
+// course and the plan's curvature it stayed on the road but its executed offsets
+// left the open-loop plan's by 0.20 m (0.05 m this way). The paper's polyline has no
+// heading or curvature at a station: the car's course and yaw-rate curvature.
+StartArc start_arc(const planner::Plan& plan, const protocol::CarState& c) {
+  if (plan.kinematics == planner::KinematicsModel::paper) return {c.course, c.yaw_rate / std::max(c.v, 1.0)};
+  std::vector<double> stations;
+  for (const planner::PlanRow& r : plan.rows) stations.push_back(r.s);
+  const core::Bracket b = core::bracket(stations, c.s);
+  const planner::PlanRow &lo = plan.rows[b.lower], &hi = plan.rows[b.upper];
+  return {lo.heading + b.fraction * std::remainder(hi.heading - lo.heading, core::kTwoPi),
+          core::lerp(lo.curvature, hi.curvature, b.fraction)};
+}
+}  // namespace
+
 DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const Progress& progress) {
   const scenarios::Route& route = w.known.front();
   const planner::PlannerOptions options = planner_options(spec.plan, route);
@@ -140,16 +163,17 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
     const protocol::CarState c = estimator.at(*loop, t_next);
     e.reached.s = c.s, e.reached.offset = c.offset, e.reached.speed = c.v;
     start_speed = c.v;
+    const StartArc arc = start_arc(horizon, c);
     // The waypoint before: as far back as the car travelled since the last re-plan,
-    // along its own arc (its course and yaw-rate curvature), so the first segment
-    // leaves the way the car travels. Not the previous estimate: the plan then
-    // reads that estimate's error as a heading over a whole step and extrapolates
-    // it, the car follows, and the next plan overshoots the other way: plan jumps
-    // alternate in sign and grow by about 1.5 per re-plan (MS, Ts 0.5 s, 2 cm
-    // position noise: off the road in 5 s).
-    const double step = std::max(c.v * (t_next - t), 0.01), curvature = c.yaw_rate / std::max(c.v, 1.0);
-    const double back = c.course - 0.5 * curvature * step;
+    // along the start arc, so the first segment leaves the way the car travels. Not
+    // the previous estimate: the plan then reads that estimate's error as a heading
+    // over a whole step and extrapolates it, the car follows, and the next plan
+    // overshoots the other way: plan jumps alternate in sign and grow by about 1.5
+    // per re-plan (MS, Ts 0.5 s, 2 cm position noise: off the road in 5 s).
+    const double step = std::max(c.v * (t_next - t), 0.01);
+    const double back = arc.heading - 0.5 * arc.curvature * step;
     e.reached.previous_point = Eigen::Vector2d(c.x, c.y) - step * Eigen::Vector2d(std::cos(back), std::sin(back));
+    e.reached.curvature = arc.curvature;
     e.ax = c.ax, e.ay = c.ay;
     if (progress) progress("t = " + fixed(t_next, 1) + " s, s = " + fixed(c.s, 1) + " m of " + fixed(route.length(), 0));
     return e;

@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
       planner::PlannerOptions o;
       o.objective = planner::Objective::ms;
       o.kinematics = model;
-      o.constraints.jerk_weight = w;
+      o.jerk_weight = w;
       const planner::Plan plan = planner::plan_for_target_time(route, o, target, planner::IpoptSolver{});
       const tracking::PlannedLimits limits = tracking::check_planned_limits(plan, vehicle::VehicleParams{}, 0.95, &route);
       if (reference == 0.0) reference = plan.metrics.d_ms;

@@ -213,14 +213,15 @@ namespace {
 nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(slurp(p)); }
 }  // namespace
 
-// The issue's example: a12-exit MS at 60 s plans a peak of 10.3 m/s^2 > mu g and is
-// judged infeasible; a friction circle of 7 m/s^2 with a light jerk penalty makes it
-// drivable at the same travel time, for a few per cent more D_MS.
+// The issue's example, in the paper's formulation: a12-exit MS at 60 s plans a peak
+// of 10.3 m/s^2 > mu g and is judged infeasible; a friction circle of 7 m/s^2 with a
+// light jerk penalty makes it drivable at the same travel time, for a few per cent more D_MS.
 TEST(Cli, PlanLimitsTurnAnInfeasiblePlanFeasible) {
   const fs::path free = scratch("limits_free"), limited = scratch("limits_on");
-  write(limited / "limits.json", R"({"constraints": {"max_accel": 7.0, "jerk_weight": 0.05}})");
+  write(free / "paper.json", R"({"kinematics": "paper"})");
+  write(limited / "limits.json", R"({"kinematics": "paper", "constraints": {"max_accel": 7.0, "jerk_weight": 0.05}})");
   const std::string base = "-q plan --objective ms --target-time 60 --solver calmride";
-  ASSERT_EQ(run(base + " --out " + free.string()).code, 0);
+  ASSERT_EQ(run(base + " --options " + (free / "paper.json").string() + " --out " + free.string()).code, 0);
   ASSERT_EQ(run(base + " --options " + (limited / "limits.json").string() + " --out " + limited.string()).code, 0);
   for (const fs::path& dir : {free, limited}) ASSERT_EQ(run("-q track --plan " + dir.string()).code, 0) << dir;
   const nlohmann::json a = read_json(free / "summary.json"), b = read_json(limited / "summary.json");
@@ -818,8 +819,9 @@ TEST(Cli, TargetTimeVerdictsAgreeOnBothModels) {
   }
 }
 
-// "kinematics": "paper" (the default for now) reproduces the paper's formulation
-// byte for byte: plans stored before the option existed (tests/data/paper-plans).
+// "kinematics": "paper" reproduces the paper's formulation byte for byte: plans
+// stored before the option existed (tests/data/paper-plans); the default
+// (continuous kinematics with the jerk term) plans differently.
 TEST(Cli, PaperKinematicsReproducesStoredPlans) {
   const fs::path dir = scratch("paper-plans"), stored = fs::path(CALMRIDE_SOURCE_DIR) / "tests" / "data" / "paper-plans";
   write(dir / "paper.json", R"({"kinematics": "paper"})");
@@ -829,7 +831,8 @@ TEST(Cli, PaperKinematicsReproducesStoredPlans) {
       const fs::path out = dir / (file + (options.empty() ? "-default" : "-paper"));
       const Result r = run("-q plan --scenario s-bend --objective ms --weight 2" + args + options + " --out " + out.string());
       ASSERT_EQ(r.code, 0) << r.out;
-      EXPECT_EQ(slurp(out / "plan.csv"), slurp(stored / file)) << file << options;
+      if (options.empty()) EXPECT_NE(slurp(out / "plan.csv"), slurp(stored / file)) << file;
+      else EXPECT_EQ(slurp(out / "plan.csv"), slurp(stored / file)) << file;
     }
   }
 }

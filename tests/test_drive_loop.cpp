@@ -125,23 +125,30 @@ TEST(DriveLoop, NoisyEstimatesAreSeededAndTheCarStaysInItsLane) {
   const app::DriveResult exact = app::drive(drive_spec("s-bend", planner::Objective::ms, 2.0));
   EXPECT_GT(app::replan_statistics(a.replans)["plan_jump"]["offset_mean_m"].get<double>(),
             2.0 * app::replan_statistics(exact.replans)["plan_jump"]["offset_mean_m"].get<double>());
-  // Heading errors enter through the car's course (the first segment's direction).
-  app::DriveSpec heading = drive_spec("s-bend", planner::Objective::ms, 2.0);
-  heading.disturbances = {{"estimation", {{"heading_noise", 0.01}}}};
-  const app::DriveResult biased = app::drive(heading);
-  EXPECT_TRUE(biased.tracked.log.completed());
-  EXPECT_GT(app::replan_statistics(biased.replans)["plan_jump"]["offset_mean_m"].get<double>(),
-            2.0 * app::replan_statistics(exact.replans)["plan_jump"]["offset_mean_m"].get<double>());
+  // Heading errors enter the paper's plans through the car's course (their first
+  // segment's direction); continuous plans start with the followed plan's heading
+  // and curvature where the car is, and the controller alone answers them.
+  const auto jump = [](const app::DriveResult& r) { return app::replan_statistics(r.replans)["plan_jump"]["offset_mean_m"].get<double>(); };
+  for (const planner::KinematicsModel model : {planner::KinematicsModel::paper, planner::KinematicsModel::continuous}) {
+    app::DriveSpec heading = drive_spec("s-bend", planner::Objective::ms, 2.0);
+    heading.plan.options = {{"kinematics", planner::to_string(model)}};
+    const app::DriveResult clean = app::drive(heading);
+    heading.disturbances = {{"estimation", {{"heading_noise", 0.01}}}};
+    const app::DriveResult biased = app::drive(heading);
+    EXPECT_TRUE(biased.tracked.log.completed());
+    if (model == planner::KinematicsModel::paper) EXPECT_GT(jump(biased), 2.0 * jump(clean));
+    else EXPECT_LT(jump(biased), 1.2 * jump(clean));
+  }
   EXPECT_THROW(tracking::disturbances_from_json({{"estimation", {{"position_nois", 0.1}}}}, "d.json"), InputError);
   EXPECT_THROW(tracking::disturbances_from_json({{"estimation", {{"latency", -1}}}}, "d.json"), InputError);
 }
 
-// A wet stretch (mu 0.4) over the roundabout, which the plan takes at 4.8 m/s^2
-// lateral: the car skids there and the verdict is infeasible. A planner that
+// A wet stretch (mu 0.4) over the roundabout, which the plan at W 6 takes at about
+// 5 m/s^2 lateral: the car skids there and the verdict is infeasible. A planner that
 // knows the grip (a friction circle of 3 m/s^2 in its constraints, 0.4 g with
 // margin for the path between stations) plans a drive that stays feasible.
 TEST(DriveDisturbances, AWetPatchAtThePlannedSpeedSkidsAndAPlannerThatKnowsMuDoesNot) {
-  app::DriveSpec spec = drive_spec("roundabout", planner::Objective::ms, 2.0);
+  app::DriveSpec spec = drive_spec("roundabout", planner::Objective::ms, 6.0);
   const app::DriveResult dry = app::drive(spec);
   EXPECT_TRUE(dry.tracked.report.feasible);
   EXPECT_GT(dry.tracked.report.planned.peak_combined, 4.0);

@@ -186,6 +186,13 @@ TEST(IntegralPlanner, ObjectiveValueMatchesTheReportedMetrics) {
     const Plan plan = plan_integral(route, options_for(objective, 2.0), IpoptSolver{});
     ASSERT_TRUE(plan.solver.success);
     const double d = objective == Objective::ms ? plan.metrics.d_ms : plan.metrics.d_ma;
-    EXPECT_NEAR(plan.solver.objective, d + 2.0 * plan.travel_time(), 1e-6 * plan.solver.objective);
+    // The jerk term from the rows: w sum |a_{k+1} - a_k|^2 / ((dt_k + dt_{k+1}) / 2).
+    double jerk = 0.0;
+    for (std::size_t k = 0; k + 2 < plan.rows.size(); ++k) {
+      const PlanRow &a = plan.rows[k], &b = plan.rows[k + 1];
+      jerk += (std::pow(b.ax - a.ax, 2) + std::pow(b.ay - a.ay, 2)) / (0.5 * (a.dt + b.dt));
+    }
+    EXPECT_EQ(plan.jerk_weight, kDefaultJerkWeight);
+    EXPECT_NEAR(plan.solver.objective, d + 2.0 * plan.travel_time() + plan.jerk_weight * jerk, 1e-6 * plan.solver.objective);
   }
 }

@@ -18,22 +18,18 @@ using namespace calmride::planner;
 
 namespace {
 
+// limits: every drivability limit and the jerk term on (off: the plain problem, no jerk term).
 PlanningProblem make_problem(Objective objective, const std::string& scenario = "s-bend", EndConditions end = {},
-                             PlanConstraints constraints = {}, KinematicsModel kinematics = KinematicsModel::paper) {
+                             bool limits = false, KinematicsModel kinematics = KinematicsModel::paper) {
   const scenarios::Route route(scenarios::load_scenario(scenario));
   PlannerOptions options;
   options.objective = objective;
   options.kinematics = kinematics;
   options.weight = 1.3;
   options.end = end;
-  options.constraints = constraints;
+  if (limits) options.constraints = {2.0, 1.5, 1.8};
+  options.jerk_weight = limits ? 0.7 : 0.0;
   return PlanningProblem(integral_setup(route, options));
-}
-
-PlanConstraints all_limits() {
-  PlanConstraints c;
-  c.max_accel = 2.0, c.max_ax = 1.5, c.max_ay = 1.8, c.jerk_weight = 0.7;
-  return c;
 }
 
 EndConditions free_offset_aligned() {
@@ -109,7 +105,7 @@ TEST_P(ProblemDerivatives, AllDerivativesMatchFiniteDifferences) {
 
 // The optional limit rows and the jerk term, all on: the same finite-difference check.
 TEST_P(ProblemDerivatives, LimitRowsAndJerkTermMatchFiniteDifferences) {
-  PlanningProblem p = make_problem(GetParam(), "s-bend", free_offset_aligned(), all_limits());
+  PlanningProblem p = make_problem(GetParam(), "s-bend", free_offset_aligned(), true);
   EXPECT_EQ(p.limit_rows(), 3);
   // A gentle point (+-3 cm, +-0.5 % speed): at the default one the accelerations
   // jump by ~10 m/s^2 between segments, the jerk term reaches ~4e4, and the central
@@ -121,16 +117,16 @@ TEST_P(ProblemDerivatives, LimitRowsAndJerkTermMatchFiniteDifferences) {
 // waypoints): every derivative against finite differences, alone and with the
 // limit rows and the jerk term.
 TEST_P(ProblemDerivatives, ContinuousKinematicsMatchFiniteDifferences) {
-  PlanningProblem p = make_problem(GetParam(), "s-bend", free_offset_aligned(), {}, KinematicsModel::continuous);
+  PlanningProblem p = make_problem(GetParam(), "s-bend", free_offset_aligned(), false, KinematicsModel::continuous);
   expect_derivatives_match(p, perturbed_point(p, 13), 14);
-  PlanningProblem limited = make_problem(GetParam(), "s-bend", free_offset_aligned(), all_limits(), KinematicsModel::continuous);
+  PlanningProblem limited = make_problem(GetParam(), "s-bend", free_offset_aligned(), true, KinematicsModel::continuous);
   expect_derivatives_match(limited, perturbed_point(limited, 15, 0.03, 0.005), 16);
 }
 
 // The limit rows evaluate the plain accelerations the plan reports, and the jerk
 // term is the sum the option documents.
 TEST(Problem, LimitRowsAndJerkTermEvaluateThePlansKinematics) {
-  PlanningProblem with = make_problem(Objective::ma, "s-bend", {}, all_limits());
+  PlanningProblem with = make_problem(Objective::ma, "s-bend", {}, true);
   PlanningProblem without = make_problem(Objective::ma, "s-bend");
   const Eigen::VectorXd x = perturbed_point(with, 8);
   with.set_point(x.data());
@@ -274,7 +270,7 @@ INSTANTIATE_TEST_SUITE_P(Objectives, ProblemDerivatives, ::testing::Values(Objec
 TEST(Problem, ObjectiveEqualsIndependentComfortEvaluation) {
   for (KinematicsModel model : {KinematicsModel::paper, KinematicsModel::continuous})
   for (Objective objective : {Objective::ms, Objective::ma}) {
-    PlanningProblem p = make_problem(objective, "s-bend", {}, {}, model);
+    PlanningProblem p = make_problem(objective, "s-bend", {}, false, model);
     Eigen::VectorXd x = perturbed_point(p, 8);
     p.complete_states(x);  // on the dynamics manifold
     p.set_point(x.data());

@@ -83,6 +83,7 @@ nlohmann::json plan_summary(const Plan& plan) {
       {"scenario_source", plan.scenario_source},
       {"objective", to_string(plan.objective)},
       {"kinematics", to_string(plan.kinematics)},
+      {"jerk_weight", plan.jerk_weight},
       {"mode", plan.mode},
       {"weight", plan.weight},
       {"travel_time_s", m.travel_time},
@@ -172,6 +173,7 @@ Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
     plan.objective = f.string("objective", "ms") == "ma" ? Objective::ma : Objective::ms;
     // Plans written before the field existed are the paper's polylines.
     plan.kinematics = core::parse_enum(planner::kinematics_model_names, f.string("kinematics", "paper"), summary_json().string(), "kinematics");
+    plan.jerk_weight = f.number("jerk_weight", 0.0);
     plan.mode = f.string("mode", "integral");
     plan.weight = f.number("weight", 0.0);
   }

@@ -2,6 +2,7 @@
 #include "calmride/core/text.hpp"
 
 #include "calmride/planner/kinematics.hpp"
+#include "internal/segment.hpp"
 #include "internal/stations.hpp"
 #include "calmride/planner/weight_search.hpp"
 #include "calmride/core/input_error.hpp"
@@ -34,6 +35,7 @@ ProblemSetup internal::station_setup(const scenarios::Route& route, const std::v
   setup.weight = options.weight;
   setup.comfort = options.comfort;
   setup.constraints = options.constraints;
+  setup.jerk_weight = jerk_weight_of(options);
   return setup;
 }
 
@@ -51,11 +53,29 @@ void internal::apply_end_conditions(ProblemSetup& setup, const EndConditions& en
     check_end_conditions(end, route, route.scenario().source);
     setup.y_lo[n - 1] = setup.y_hi[n - 1] = end.offset;
     if (align) setup.y_lo[n - 2] = setup.y_hi[n - 2] = std::clamp(end.offset, setup.y_lo[n - 2], setup.y_hi[n - 2]);
+    if (align && setup.kinematics == KinematicsModel::continuous && n >= 4)
+      setup.y_lo[n - 3] = setup.y_hi[n - 3] = std::clamp(end.offset, setup.y_lo[n - 3], setup.y_hi[n - 3]);
   } else if (align) {
     setup.equal_last_offsets = true;
   } else if (end.align_heading && setup.y_lo[0] == setup.y_hi[0]) {  // two stations, y_0 fixed: tie y_1 to it
     setup.y_lo[1] = setup.y_hi[1] = setup.y_lo[0];
   }
+}
+
+void internal::pin_start_curvature(ProblemSetup& setup, double curvature) {
+  if (setup.kinematics != KinematicsModel::continuous || setup.y_lo[1] == setup.y_hi[1]) return;
+  const Eigen::Vector2d p0 = setup.centres[0] + setup.y_lo[0] * setup.normals[0];
+  const auto kappa = [&](double y) {  // the station-0 curvature with y_1 = y; rises with y
+    const Eigen::Vector2d p1 = setup.centres[1] + y * setup.normals[1];
+    return station_curvature(setup.previous_point.data(), p0.data(), p1.data());
+  };
+  double lo = setup.y_lo[1], hi = setup.y_hi[1];
+  if (kappa(lo) > curvature || kappa(hi) < curvature) return;  // the circle leaves the road: left free
+  for (int i = 0; i < 200 && hi - lo > 1e-12; ++i) {  // bisection: monotone, deterministic
+    const double mid = 0.5 * (lo + hi);
+    (kappa(mid) < curvature ? lo : hi) = mid;
+  }
+  setup.y_lo[1] = setup.y_hi[1] = 0.5 * (lo + hi);
 }
 
 ProblemSetup integral_setup(const scenarios::Route& route, const PlannerOptions& options) {
@@ -69,6 +89,7 @@ ProblemSetup integral_setup(const scenarios::Route& route, const PlannerOptions&
   if (sc.final_speed) setup.v_lo.back() = setup.v_hi.back() = *sc.final_speed;
   internal::apply_end_conditions(setup, options.end, route);
   setup.previous_point = initial_previous_point(route, options.kinematics);
+  internal::pin_start_curvature(setup, route_start_curvature(route));
   return setup;
 }
 
@@ -83,6 +104,11 @@ Eigen::Vector2d initial_previous_point(const scenarios::Route& route, Kinematics
   const double back = std::abs(a) < 1e-8 ? d : std::sin(a) / k, side = std::abs(a) < 1e-8 ? 0.5 * k * d * d : (1.0 - std::cos(a)) / k;
   const Eigen::Vector2d t = start.tangent(), n = start.left_normal();
   return start.position() - back * t + side * n + y * (std::sin(a) * t + std::cos(a) * n);
+}
+
+double route_start_curvature(const scenarios::Route& route) {
+  const double k = route.at(0.0).curvature, y = route.scenario().initial_offset;
+  return k / (1.0 - y * k);
 }
 
 namespace {
@@ -152,8 +178,10 @@ Plan make_plan(const scenarios::Route& route, const PlanningProblem& problem, co
     offsets.push_back(x(problem.y_index(k)));
   }
   const ProblemSetup& setup = problem.setup();
-  return assemble_plan(route, setup.objective, setup.weight, setup.comfort, s, offsets, problem.speeds(x), setup.previous_point,
-                       setup.kinematics);
+  Plan plan = assemble_plan(route, setup.objective, setup.weight, setup.comfort, s, offsets, problem.speeds(x), setup.previous_point,
+                            setup.kinematics);
+  plan.jerk_weight = setup.jerk_weight;
+  return plan;
 }
 
 struct Attempt {

@@ -19,9 +19,12 @@ double direction(const Eigen::Vector2d& from, const Eigen::Vector2d& to) { retur
 // that varies linearly between the stations' (a clothoid through each segment):
 // such a segment's chord turns from the heading at its start by d (2 kappa_0 + kappa_1) / 6
 // and falls short of the one at its end by d (kappa_0 + 2 kappa_1) / 6. The mean of
-// the estimates from both chords inside, the one chord at either end.
+// the estimates from both chords inside, the one chord at the last station. At
+// the first, the tangent of the circle through the point before, it and the next
+// (whose curvature it holds): the heading of the car the path starts from.
 double station_heading(const std::vector<Eigen::Vector2d>& p, std::size_t i, const Kinematics& k) {
   const std::size_t n = p.size();
+  if (i == 0) return direction(p[0], p[1]) - std::asin(std::clamp(0.5 * k.curvature[0] * k.length[0], -1.0, 1.0));
   const auto kappa = [&](std::size_t j) { return k.curvature[std::min(j, n - 2)]; };  // the last station holds the one before
   double sum = 0.0;
   int count = 0;

@@ -19,6 +19,10 @@ SolverChoice parse_solver_choice(const std::string& text, const std::string& sou
   return core::parse_enum(solver_choice_names, text, source, "solver.name");
 }
 
+double jerk_weight_of(const PlannerOptions& o) {
+  return o.jerk_weight.value_or(o.kinematics == KinematicsModel::continuous ? kDefaultJerkWeight : 0.0);
+}
+
 void apply_options_json(const nlohmann::json& document, const std::string& source, PlannerOptions& o) {
   core::read_fields(document, source, o);
   validate(o, source);

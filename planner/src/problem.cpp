@@ -128,7 +128,7 @@ void PlanningProblem::Assembly::place_hessian(int stations) {
 // P = w |a_{k+1} - a_k|^2 / tau, tau = (dt_k + dt_{k+1}) / 2, on q = (ax_k, ay_k, dt_k, ax_k+1, ay_k+1, dt_k+1).
 double PlanningProblem::Assembly::jerk_term(int k, bool derivatives, Eigen::Matrix<double, kPair, 1>* grad,
                                             Eigen::Matrix<double, kPair, kPair>* hess) const {
-  const double w = setup.constraints.jerk_weight;
+  const double w = setup.jerk_weight;
   const auto a = kin[static_cast<std::size_t>(k)], b = kin[static_cast<std::size_t>(k + 1)];
   const double dx = b.ax - a.ax, dy = b.ay - a.ay, tau = 0.5 * (a.dt + b.dt), e = dx * dx + dy * dy;
   const double value = w * e / tau;
@@ -219,7 +219,7 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
       for (int i = 0; i < internal::kKinematicVariables; ++i)
         if (const int col = a.local_index[static_cast<std::size_t>(k * L + i)]; col >= 0)
           a.jacobian_structure.push_back({limit_row(k, c), col});
-  a.jerk = a.setup.constraints.jerk_weight > 0.0 && segments >= 2;
+  a.jerk = a.setup.jerk_weight > 0.0 && segments >= 2;
 
   // The Hessian's placement depends only on N and the term set: receding-horizon
   // steps of one run share it (the last one placed is kept per thread).

@@ -92,6 +92,7 @@ ProblemSetup horizon_setup(const scenarios::Route& route, const HorizonStart& st
   }
   setup.previous_point = start.previous_point;
   setup.initial_states = start.states;
+  internal::pin_start_curvature(setup, start.curvature);
   return setup;
 }
 
@@ -100,6 +101,7 @@ HorizonStart route_start(const scenarios::Route& route, KinematicsModel model) {
   start.offset = route.scenario().initial_offset;
   start.speed = route.scenario().initial_speed;
   start.previous_point = initial_previous_point(route, model);
+  start.curvature = route_start_curvature(route);
   return start;
 }
 
@@ -194,8 +196,11 @@ class RecedingRun {
   // Solves the step from the current state; on success its solution becomes the
   // pending plan, on failure the previous pending plan is kept (a fallback).
   void solve_step(int step) {
-    // In the loop the car passes stations of the previous plan: what lies behind it is no guess for this step.
-    pending_.erase(pending_.begin(), std::find_if(pending_.begin(), pending_.end(), [&](const Waypoint& w) { return w.s > state_.s + 1e-6; }));
+    // In the loop the car passes stations of the previous plan: what lies behind it is no
+    // guess for this step, nor what lies within a quarter step ahead (a fallback plan's
+    // first segment from the car would be millimetres long, its curvature a kink).
+    const double gap = 0.25 * state_.speed * rh_.sampling_time();
+    pending_.erase(pending_.begin(), std::find_if(pending_.begin(), pending_.end(), [&](const Waypoint& w) { return w.s > state_.s + gap; }));
     const std::vector<Waypoint> previous_plan = pending_;
     PlanningProblem problem(horizon_setup(*route_, state_, options_, rh_));
     const std::vector<double> s = horizon_stations(*route_, state_, rh_);
@@ -271,6 +276,10 @@ class RecedingRun {
     const auto seg = internal::segment_kinematics_in(options_.kinematics, state_.previous_point.data(), current.data(), ahead.data(),
                                                      state_.speed, next.speed);
     const FilterStates states = advanced(state_.states, seg.ax, seg.ay, seg.dt);
+    if (!pending_.empty()) {  // the plan's path curvature where the next step starts
+      const Eigen::Vector2d after = world(pending_.front().s, pending_.front().offset);
+      state_.curvature = internal::station_curvature(current.data(), ahead.data(), after.data());
+    }
     state_.previous_point = current;
     state_.s = next.s;
     state_.offset = next.offset;
@@ -332,6 +341,7 @@ class RecedingRun {
     Plan plan = assemble_plan(*route_, options_.objective, options_.weight, options_.comfort, executed_s_,
                               executed_offset_, executed_speed_, initial_previous_point(*route_, options_.kinematics), options_.kinematics);
     plan.mode = "rh";
+    plan.jerk_weight = jerk_weight_of(options_);
     report_.preview_time = rh_.preview_time;
     report_.sampling_time = rh_.sampling_time();
     report_.horizon = rh_.horizon;

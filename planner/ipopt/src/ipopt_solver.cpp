@@ -91,7 +91,9 @@ SolveResult IpoptSolver::do_solve(Nlp& nlp, const Eigen::VectorXd& x0, const Sol
   app->Options()->SetNumericValue("bound_frac", barrier.bound_push);
   if (options.derivative_test) {
     app->Options()->SetStringValue("derivative_test", "second-order");
-    app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
+    // Ipopt differences forward: its error is h f'' / 2, and the jerk term's
+    // curvature (~5e3 in a waypoint offset) needs h = 1e-8 to stay under the tolerance.
+    app->Options()->SetNumericValue("derivative_test_perturbation", 1e-8);
     app->Options()->SetNumericValue("derivative_test_tol", 1e-4);
   }
   if (!options.output_file.empty()) {

@@ -1,7 +1,8 @@
 #pragma once
 // Options structs that list their fields once. A struct S provides
 // visit_fields (see FieldsOf), calling v(name, member, rule) for each number
-// (double or int), v(name, member) for each flag and each Band, and
+// (double, int, or std::optional<double>: unset = a default decided elsewhere,
+// written as null), v(name, member) for each flag and each Band, and
 // v(name, member, names) for each enum with its name table, where name is
 // a JSON path ("section.key"). JSON reading, JSON writing, validation and
 // lookups by name (search spaces) are then written once, here.
@@ -14,6 +15,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <type_traits>
 
@@ -61,6 +63,12 @@ class FieldReader {
   FieldReader(const nlohmann::json& document, const std::string& source) : top_(document, source, "") {}
   void operator()(const std::string& name, double& value, Rule) { value = section(name).number(key(name), value); }
   void operator()(const std::string& name, int& value, Rule) { value = section(name).integer(key(name), value); }
+  void operator()(const std::string& name, std::optional<double>& value, Rule) {
+    const JsonFields& f = section(name);
+    const nlohmann::json* raw = f.raw(key(name));
+    if (!raw) return;
+    value = raw->is_null() ? std::nullopt : f.optional_number(key(name));  // null: back to the default
+  }
   void operator()(const std::string& name, bool& value) { value = section(name).boolean(key(name), value); }
   void operator()(const std::string& name, Band& value) {
     const JsonFields& f = section(name);
@@ -118,6 +126,9 @@ struct FieldCheck {
     if (rule != Rule::finite && value < (rule == Rule::positive ? 1 : 0))
       throw InputError(source, name, std::to_string(value), rule == Rule::positive ? "must be at least 1" : "must not be negative");
   }
+  void operator()(const std::string& name, const std::optional<double>& value, Rule rule) const {
+    if (value) (*this)(name, *value, rule);
+  }
   void operator()(const std::string& name, const Band& value) const {
     if (const std::string problem = band_problem(value); !problem.empty()) throw InputError(source, name, band_text(value), problem);
   }
@@ -135,6 +146,9 @@ struct FieldPut {
   }
   template <class T>
   void operator()(const std::string& name, const T& value, Rule) const { set(name, value); }
+  void operator()(const std::string& name, const std::optional<double>& value, Rule) const {
+    set(name, value ? nlohmann::json(*value) : nlohmann::json());
+  }
   void operator()(const std::string& name, const bool& value) const { set(name, value); }
   void operator()(const std::string& name, const Band& value) const { set(name, value); }
   template <class E, std::size_t N>
@@ -150,6 +164,7 @@ struct NumberFinder {
     if (n == name) found = &value;
   }
   void operator()(const std::string&, int&, Rule) {}
+  void operator()(const std::string&, std::optional<double>&, Rule) {}
   void operator()(const std::string&, bool&) {}
   void operator()(const std::string&, Band&) {}
   template <class E, std::size_t N>

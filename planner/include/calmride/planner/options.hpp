@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <string>
 
 namespace calmride::planner {
@@ -26,9 +27,14 @@ inline constexpr std::array<core::EnumName<SolverChoice>, 2> solver_choice_names
 const char* to_string(SolverChoice choice);
 SolverChoice parse_solver_choice(const std::string& text, const std::string& source);  // else InputError
 
+// The jerk term's weight with continuous kinematics unless set (s^2): the knee of
+// the study in docs/PLANNER.md (bench/hf_weight_study). The paper's formulation has none.
+inline constexpr double kDefaultJerkWeight = 0.03;
+
 struct PlannerOptions {
   Objective objective = Objective::ms;
-  KinematicsModel kinematics = KinematicsModel::paper;  // "kinematics": "paper" | "continuous"
+  // "kinematics": "continuous" (default: drivable as planned) | "paper" (the paper's formulation, for reproduction)
+  KinematicsModel kinematics = KinematicsModel::continuous;
   SolverChoice solver_choice = SolverChoice::ipopt;  // "solver": {"name": ...}
   double weight = 1.0;                 // W on travel time
   ComfortSettings comfort;
@@ -36,7 +42,12 @@ struct PlannerOptions {
   double target_time_tolerance = 0.05; // s, for --target-time
   EndConditions end;
   PlanConstraints constraints;         // off by default (the paper's problem)
+  std::optional<double> jerk_weight;   // "constraints.jerk_weight", s^2; unset: jerk_weight_of's default
 };
+
+// The jerk term's weight that plans use: as set, else kDefaultJerkWeight with
+// continuous kinematics and 0 with the paper's.
+double jerk_weight_of(const PlannerOptions& options);
 
 // The fields an options file may set (objective and weight come from the request).
 template <class Self, class Visitor, core::FieldsOf<Self, PlannerOptions> = 0>
@@ -55,7 +66,7 @@ void visit_fields(Self& o, Visitor&& v) {
   v("constraints.max_accel", o.constraints.max_accel, Rule::non_negative);
   v("constraints.max_ax", o.constraints.max_ax, Rule::non_negative);
   v("constraints.max_ay", o.constraints.max_ay, Rule::non_negative);
-  v("constraints.jerk_weight", o.constraints.jerk_weight, Rule::non_negative);
+  v("constraints.jerk_weight", o.jerk_weight, Rule::non_negative);
 }
 
 // Applies {"comfort": {...}, "solver": {"name": "ipopt" | "calmride", ...}, "target_time_tolerance": s, "end": {...}} onto

@@ -49,6 +49,7 @@ struct Plan {
   // How the rows' a_y, heading and curvature follow from the waypoints; a
   // continuous plan's path is the G2 curve through them (tracking follows it).
   KinematicsModel kinematics = KinematicsModel::paper;
+  double jerk_weight = 0.0;  // s^2, of the jerk term in its objective (0: none)
   std::string mode = "integral";
   double weight = 0.0;
   std::optional<double> target_time;  // s, when the weight was searched for

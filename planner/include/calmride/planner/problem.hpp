@@ -29,9 +29,6 @@ struct PlanConstraints {
   double max_accel = 0.0;    // m/s^2: sqrt(a_x^2 + a_y^2) <= max_accel on every segment (a friction circle)
   double max_ax = 0.0;       // m/s^2: |a_x| <= max_ax on every segment
   double max_ay = 0.0;       // m/s^2: |a_y| <= max_ay on every segment
-  // s^2: adds jerk_weight * sum_k |a_{k+1} - a_k|^2 / ((dt_k + dt_{k+1}) / 2) to J, the integral
-  // of the squared jerk of the plain accelerations (a = (a_x, a_y) per segment).
-  double jerk_weight = 0.0;
   int rows() const { return (max_accel > 0.0) + (max_ax > 0.0) + (max_ay > 0.0); }  // per segment
 };
 
@@ -50,6 +47,10 @@ struct ProblemSetup {
   // lane with a free final offset (a fixed one is set through the bounds).
   bool equal_last_offsets = false;
   PlanConstraints constraints;
+  // s^2: adds jerk_weight * sum_k |a_{k+1} - a_k|^2 / ((dt_k + dt_{k+1}) / 2) to J, the integral
+  // of the squared jerk of the plain accelerations (a = (a_x, a_y) per segment): what the
+  // band-pass weighting of MS does not see (docs/PLANNER.md).
+  double jerk_weight = 0.0;
 };
 
 class PlanningProblem final : public Nlp {

@@ -41,6 +41,9 @@ struct HorizonStart {
   double offset = 0.0;  // m
   double speed = 0.0;   // m/s
   Eigen::Vector2d previous_point = Eigen::Vector2d::Zero();  // the waypoint executed before the current one
+  // 1/m, + left: the path's curvature at the current waypoint; continuous
+  // kinematics starts the horizon's path with it (previous_point on its circle).
+  double curvature = 0.0;
   FilterStates states;  // band-pass states at the current waypoint
 };
 
