@@ -98,7 +98,8 @@ std::string config_label(double tp, double ts) {
 // The integral planner's optimum at exactly a receding-horizon run's travel
 // time T, for its loss: solved for T with a 5 ms time tolerance, then moved
 // onto T by the envelope theorem (at the optimum of D + W T, dD/dT = -W).
-// Cached per scenario, objective and T (to 1 ms) in the sweep directory's
+// In the run's formulation (its "planner" options). Cached per scenario,
+// objective, T (to 1 ms) and options in the sweep directory's
 // integral_reference.json, so a second report solves nothing.
 class IntegralReference {
  public:
@@ -107,17 +108,20 @@ class IntegralReference {
     if (!cache_.is_object()) cache_ = nlohmann::json::object();
   }
   // D_MS and D_MA of the integral plan of `objective` at travel time t; the search starts at W = start_weight.
-  std::pair<double, double> at(const std::string& scenario, const std::string& objective, double t, double start_weight) {
-    char key[256];
-    std::snprintf(key, sizeof key, "%s|%s|%.3f", scenario.c_str(), objective.c_str(), t);
+  std::pair<double, double> at(const std::string& scenario, const std::string& objective, double t, double start_weight,
+                               const nlohmann::json& options) {
+    char text[256];
+    std::snprintf(text, sizeof text, "%s|%s|%.3f", scenario.c_str(), objective.c_str(), t);
+    const std::string key = options.empty() ? std::string(text) : text + ("|" + options.dump());
     if (!cache_.contains(key)) {
       app::PlanSpec spec;
       spec.scenario = scenario;
       spec.objective = planner::parse_objective(objective, file_.string());
       spec.request.target_time = t;
       if (start_weight > 0.0) spec.weight = start_weight;
-      spec.options = {{"target_time_tolerance", 0.005}};
-      spec.source = "integral reference for " + std::string(key);
+      spec.options = options;
+      spec.options["target_time_tolerance"] = 0.005;
+      spec.source = "integral reference for " + key;
       const planner::Plan plan = app::plan(spec);
       app::require_converged(plan);
       const double shift = -plan.weight * (t - plan.travel_time());  // dD/dT = -W, onto t exactly
@@ -278,7 +282,7 @@ std::string receding_section(const std::string& objective, const std::map<std::p
       // Compared on the integral problem's stations where the sweep recorded it, else on the plan's own segments.
       const bool on_stations = std::isfinite(p.t_on);
       const double t = on_stations ? p.t_on : p.t, d = on_stations ? (objective == "ms" ? p.d_ms_on : p.d_ma_on) : metric(p, objective);
-      const auto [ref_ms, ref_ma] = reference.at(p.scenario, objective, t, p.weight);
+      const auto [ref_ms, ref_ma] = reference.at(p.scenario, objective, t, p.weight, p.row->value("planner", nlohmann::json::object()));
       const double ref = objective == "ms" ? ref_ms : ref_ma, loss = 100.0 * (d / ref - 1.0);
       loss_sum += loss, worst_p99 = std::max(worst_p99, p.step_p99);
       below_optimum += loss < -0.1;

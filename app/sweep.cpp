@@ -36,6 +36,7 @@ nlohmann::json RunSpec::to_json() const {
   if (target_time) j["target_time"] = *target_time;
   if (!controller.empty()) j["controller"] = controller, j["model"] = model;
   if (!solver.empty()) j["solver"] = solver;
+  if (!planner.empty()) j["planner"] = planner;
   return j;
 }
 
@@ -96,6 +97,14 @@ std::vector<std::pair<std::string, nlohmann::json>> named_objects(const JsonFiel
 // Everything a run names is checked before any run starts; `f` is where the
 // run came from (an element of "runs", or the grid's top level), `key` maps a
 // run field to that object's key. Each scenario is loaded once (`loaded`).
+// A config's or run's "planner" object (the --options object), or an empty one.
+nlohmann::json planner_object(const JsonFields& f) {
+  const nlohmann::json* p = f.raw("planner");
+  if (!p) return nlohmann::json::object();
+  if (!p->is_object()) f.fail("planner", json_excerpt(*p), "expected a planner options object (docs/PLANNER.md)");
+  return *p;
+}
+
 void check(const RunSpec& r, const JsonFields& f, const std::function<std::string(const std::string&)>& key,
            std::set<std::string>& loaded) {
   if ((r.weight.has_value()) == (r.target_time.has_value()))
@@ -112,6 +121,10 @@ void check(const RunSpec& r, const JsonFields& f, const std::function<std::strin
   if (r.mode != "integral" && r.mode != "rh" && r.mode != "drive") f.fail(key("mode"), r.mode, "expected integral, rh or drive");
   if (r.mode == "drive" && r.controller.empty()) f.fail(key("controller"), "", "a drive needs a controller (the car is always driven)");
   if (!r.solver.empty()) parsed("solver", r.solver, [&] { planner::parse_solver_choice(r.solver, f.source()); });
+  if (!r.planner.empty()) {
+    planner::PlannerOptions options;
+    planner::apply_options_json(r.planner, f.source() + " (planner)", options);
+  }
   if (!r.controller.empty()) {
     parsed("controller", r.controller, [&] { tracking::parse_controller(r.controller, f.source()); });
     parsed("model", r.model, [&] { vehicle::parse_model(r.model, f.source()); });
@@ -161,6 +174,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
       spec.model = r.string("model", spec.controller.empty() ? "" : "tire");
       spec.vehicle = r.string("vehicle", spec.vehicle);
       spec.solver = r.string("solver", "");
+      spec.planner = planner_object(r);
       if (const nlohmann::json* v = r.raw("vehicle_overrides")) spec.vehicle_overrides = *v;
       if (spec.mode == "drive" && spec.controller.empty()) spec.controller = "stanley", spec.model = "tire";
       if (const nlohmann::json* d = r.raw("disturbances")) {
@@ -193,6 +207,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
   }
   const double deadline_ms = f.number("deadline_ms", 0.0);
   const std::string solver = f.string("solver", "");  // one solver for the whole grid
+  const nlohmann::json planner_options = planner_object(f);  // and one set of planner options
   std::vector<std::pair<double, double>> previews;
   if (const nlohmann::json* p = f.raw("preview")) {
     if (!p->is_array() || p->empty()) f.fail("preview", json_excerpt(*p), "expected [[tp, ts], ...]");
@@ -236,7 +251,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
                       r.controller = controller, r.model = controller.empty() ? "" : model;
                       if (drive && controller.empty()) r.controller = "stanley", r.model = "tire";  // a drive is always tracked
                       r.vehicle = vehicle, r.vehicle_overrides = overrides;
-                      r.solver = solver;
+                      r.solver = solver, r.planner = planner_options;
                       if (drive) r.disturbances_name = disturbance, r.disturbances = settings, r.seed = seed, r.deadline_ms = deadline_ms;
                       check(r, f, [](const std::string& field) {
                         return field == "weight" ? "weights" : field == "solver" || field == "disturbances" || field == "deadline_ms" ? field : field + "s";
@@ -288,6 +303,7 @@ nlohmann::json execute_run(const RunSpec& run, const fs::path& plan_dir) {
     spec.request.mode = run.mode, spec.request.preview_time = run.tp, spec.request.sampling_time = run.ts;
     spec.request.target_time = run.target_time;
     if (!run.solver.empty()) spec.solver = planner::parse_solver_choice(run.solver, "run " + run.id());
+    spec.options = run.planner;
     spec.source = "run " + run.id();  // also names the request
     std::optional<app::DriveResult> drive;
     if (run.mode == "drive") {

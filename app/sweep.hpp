@@ -22,6 +22,8 @@ struct RunSpec {
   std::string controller, model;  // empty controller: plan only
   std::string vehicle = "nominal";
   std::string solver;  // "ipopt" | "calmride"; empty: the planner options' (and not part of the id)
+  // Planner options (the --options object: kinematics, comfort, constraints, ...); empty: none (not part of the id).
+  nlohmann::json planner = nlohmann::json::object();
   nlohmann::json vehicle_overrides = nlohmann::json::object();  // VehicleParams fields
   // mode "drive" (the RH planner in the loop, always tracked): its disturbances
   // (named, as --disturbances' object), the noise seed and the solve deadline (0: Ts).

@@ -163,7 +163,7 @@ int main(int argc, char** argv) {
     std::vector<double> s, offsets, speeds;
     for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(15.0);
     const planner::Plan plan =
-        planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route));
+        planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route, planner::KinematicsModel::paper));
     tracking::SimOptions options;
     if (!route.flat()) options.surface = std::make_shared<const scenarios::RoadSurface>(route);
     double best = 1e9, sim_time = 0.0;

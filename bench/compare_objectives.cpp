@@ -1,6 +1,7 @@
 // MS vs MA integral plans at equal travel times (the paper's Section V.C
 // comparison). Prints a markdown table of D_MS, D_MA, their differences and
-// the peak accelerations. Usage: compare_objectives [SCENARIO] [T1 T2 ...]
+// the peak accelerations. Usage: compare_objectives [--paper] [SCENARIO] [T1 T2 ...]
+// (--paper: the paper's formulation, "kinematics": "paper"; else the defaults).
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
 
@@ -11,6 +12,8 @@
 
 int main(int argc, char** argv) {
   using namespace calmride;
+  const bool paper = argc > 1 && std::string(argv[1]) == "--paper";
+  if (paper) --argc, ++argv;
   const std::string name = argc > 1 ? argv[1] : scenarios::default_scenario_name;
   std::vector<double> times;
   for (int i = 2; i < argc; ++i) times.push_back(std::atof(argv[i]));
@@ -25,6 +28,7 @@ int main(int argc, char** argv) {
     for (int o = 0; o < 2; ++o) {
       planner::PlannerOptions options;
       options.objective = o == 0 ? planner::Objective::ms : planner::Objective::ma;
+      if (paper) options.kinematics = planner::KinematicsModel::paper;
       plans[o] = planner::plan_for_target_time(route, options, t, solver);
       const planner::ComfortMetrics& m = plans[o].metrics;
       std::printf("| %.0f | %s | %.3f | %.2f | %.2f | %.2f | %.3f | %.2f | %.2f | %.2f |\n", t,

@@ -6,6 +6,7 @@
 //   receding_study results [SCENARIO] [T_MA] [T_MS]   every configuration at
 //       equal travel time (default 69 s MA, 75 s MS, as in the paper): D_MS,
 //       D_MA, the loss against the integral planner at the same time, peaks.
+// A leading --paper plans in the paper's formulation ("kinematics": "paper").
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
 #include "calmride/planner/receding.hpp"
@@ -18,6 +19,8 @@
 int main(int argc, char** argv) {
   using namespace calmride;
   using namespace calmride::planner;
+  const bool paper = argc > 1 && std::strcmp(argv[1], "--paper") == 0;
+  if (paper) --argc, ++argv;
   const bool results = argc > 1 && std::strcmp(argv[1], "results") == 0;
   const std::string name = argc > 2 ? argv[2] : scenarios::default_scenario_name;
   const double target[2] = {argc > 4 ? std::atof(argv[4]) : 75.0, argc > 3 ? std::atof(argv[3]) : 69.0};  // ms, ma
@@ -35,6 +38,7 @@ int main(int argc, char** argv) {
     PlannerOptions options;
     options.objective = o == 0 ? Objective::ms : Objective::ma;
     options.weight = fixed_weight[o];
+    if (paper) options.kinematics = KinematicsModel::paper;
     Plan integral;
     if (results) {
       integral = plan_for_target_time(route, options, target[o], solver);

@@ -9,6 +9,7 @@
 //   solver_compare derivatives [SCENARIO]   one derivative pass (gradient, Jacobian,
 //       Lagrangian Hessian) of the first receding-horizon step at Np = 50, MS and MA: mean ms.
 // Plan differences: objective (relative), travel time (ms), max |offset| and |speed| differences.
+// A leading --paper plans in the paper's formulation ("kinematics": "paper"; else the defaults).
 #include "calmride/planner/integral.hpp"
 #include "calmride/planner/interior_point.hpp"
 #include "calmride/planner/ipopt_solver.hpp"
@@ -46,6 +47,15 @@ Difference compare(const Plan& a, const Plan& b) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const bool paper = argc > 1 && std::strcmp(argv[1], "--paper") == 0;
+  if (paper) --argc, ++argv;
+  const auto options_for = [&](Objective objective, double w) {
+    PlannerOptions o;
+    o.objective = objective;
+    o.weight = w;
+    if (paper) o.kinematics = KinematicsModel::paper;
+    return o;
+  };
   const bool receding = argc > 1 && std::strcmp(argv[1], "receding") == 0;
   const std::string name = argc > 2 ? argv[2] : scenarios::default_scenario_name;
   const scenarios::Route route(scenarios::load_scenario(name));
@@ -55,11 +65,9 @@ int main(int argc, char** argv) {
   if (argc > 1 && std::strcmp(argv[1], "derivatives") == 0) {
     std::printf("| obj | Np | variables | values ms | derivatives ms |\n|---|---|---|---|---|\n");
     for (int o = 0; o < 2; ++o) {
-      PlannerOptions options;
-      options.objective = o == 0 ? Objective::ms : Objective::ma;
-      options.weight = weight[o];
+      const PlannerOptions options = options_for(o == 0 ? Objective::ms : Objective::ma, weight[o]);
       const RecedingOptions rh = receding_options_from(5.0, 0.1);
-      PlanningProblem problem(horizon_setup(route, route_start(route), options, rh));
+      PlanningProblem problem(horizon_setup(route, route_start(route, options.kinematics), options, rh));
       const Eigen::VectorXd x = problem.initial_guess();
       Eigen::VectorXd grad(problem.num_variables()), g(problem.num_constraints()), lambda = Eigen::VectorXd::Ones(problem.num_constraints());
       std::vector<double> jac(problem.jacobian_structure().size()), hess(problem.hessian_structure().size());
@@ -91,9 +99,7 @@ int main(int argc, char** argv) {
     std::printf("| obj | W | Ipopt s | calmride s | Ipopt / calmride | iterations (Ipopt, calmride) | objective rel diff | T diff ms | offset diff m | speed diff m/s |\n"
                 "|---|---|---|---|---|---|---|---|---|---|\n");
     for (int o = 0; o < 2; ++o) {
-      PlannerOptions options;
-      options.objective = o == 0 ? Objective::ms : Objective::ma;
-      options.weight = weight[o];
+      PlannerOptions options = options_for(o == 0 ? Objective::ms : Objective::ma, weight[o]);
       if (std::getenv("CALMRIDE_SOLVER_LOG")) options.solver.print_level = 1;  // the iteration log on stderr
       Plan a, b;
       double ta = 1e9, tb = 1e9;
@@ -116,9 +122,7 @@ int main(int argc, char** argv) {
   for (int o = 0; o < 2; ++o)
     for (double tp : {3.0, 4.0, 5.0})
       for (double ts : {0.1, 0.2, 0.5}) {
-        PlannerOptions options;
-        options.objective = o == 0 ? Objective::ms : Objective::ma;
-        options.weight = weight[o];
+        const PlannerOptions options = options_for(o == 0 ? Objective::ms : Objective::ma, weight[o]);
         RecedingOptions rh = receding_options_from(tp, ts);
         if (argc > 3) rh.step_solver.tolerance = std::atof(argv[3]);
         const Plan a = plan_receding(route, options, rh, ipopt);

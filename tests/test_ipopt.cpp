@@ -196,3 +196,52 @@ TEST(IntegralPlanner, ObjectiveValueMatchesTheReportedMetrics) {
     EXPECT_NEAR(plan.solver.objective, d + 2.0 * plan.travel_time() + plan.jerk_weight * jerk, 1e-6 * plan.solver.objective);
   }
 }
+
+namespace {
+// A road that starts in a left arc (R 60 m) and ends in a right one (R 80 m), at 40 km/h.
+scenarios::Route curved_ends_route() {
+  const nlohmann::json j = {{"name", "curved-ends"}, {"start", {{"x", 0}, {"y", 0}, {"heading_deg", 0}}}, {"vehicle_width", 1.8},
+                            {"lane_width", 3.5}, {"station_spacing", 2.0}, {"speed_limit_kmh", 60}, {"initial_speed_kmh", 40},
+                            {"segments", nlohmann::json::array({{{"type", "arc"}, {"radius", 60}, {"angle_deg", 40}},
+                                                                {{"type", "line"}, {"length", 40}},
+                                                                {{"type", "arc"}, {"radius", 80}, {"angle_deg", -50}}})}};
+  return scenarios::Route(scenarios::parse_scenario(j, "curved-ends"));
+}
+}  // namespace
+
+// Smooth ends (docs/PLANNER.md): the default plan leaves with the car's heading and
+// curvature (here the lane's at the start) and ends on the lane centre with the
+// lane's heading and curvature; no single-segment spike next to either end. The
+// paper's MS on the same road leaves spikes of several m/s^2 at both ends.
+TEST(IntegralPlanner, ContinuousPlansStartAndEndWithTheLane) {
+  const scenarios::Route route = curved_ends_route();
+  const scenarios::CentrePoint start = route.at(0.0), end = route.at(route.length());
+  for (Objective objective : {Objective::ms, Objective::ma}) {
+    const Plan plan = plan_integral(route, options_for(objective, 3.0), IpoptSolver{});
+    ASSERT_TRUE(plan.solver.success);
+    const std::size_t n = plan.rows.size();
+    const PlanRow &first = plan.rows.front(), &last = plan.rows[n - 2];
+    EXPECT_NEAR(first.heading, start.heading, 1e-9);
+    EXPECT_NEAR(first.curvature, start.curvature, 1e-9);
+    EXPECT_NEAR(first.ay, first.v * first.v / 60.0, 1e-6);
+    for (std::size_t k = n - 3; k < n; ++k) EXPECT_EQ(plan.rows[k].offset, 0.0);
+    EXPECT_NEAR(last.curvature, -1.0 / 80.0, 1e-5);  // the circle through three lane-centre points of the arc
+    EXPECT_NEAR(last.ay, -last.v * last.v / 80.0, 1e-3);
+    EXPECT_NEAR(plan.rows.back().heading, end.heading, 1e-4);
+    // No single-segment spike: no segment next to either end stands out from both neighbours.
+    // (MS ramps up by 0.48 m/s^2 over its second segment to cut the first curve; MA by 0.13.)
+    const auto spike = [&](std::size_t k) {
+      const double before = plan.rows[k].ay - plan.rows[k - 1].ay, after = plan.rows[k].ay - plan.rows[k + 1].ay;
+      return before * after > 0.0 ? std::min(std::abs(before), std::abs(after)) : 0.0;
+    };
+    for (std::size_t k : {std::size_t{1}, std::size_t{2}, std::size_t{3}, n - 5, n - 4, n - 3})
+      EXPECT_LT(spike(k), 0.2) << to_string(objective) << " segment " << k;
+    if (objective == Objective::ms) {  // the paper's MS on the same road snaps at both ends: 5.49 and -3.43 m/s^2
+      PlannerOptions paper = options_for(objective, 3.0);
+      paper.kinematics = KinematicsModel::paper;
+      const Plan polyline = plan_integral(route, paper, IpoptSolver{});
+      EXPECT_GT(polyline.rows.front().ay - first.ay, 2.0);
+      EXPECT_LT(polyline.rows[n - 2].ay - last.ay, -1.5);
+    }
+  }
+}

@@ -41,7 +41,7 @@ TEST(Receding, AHorizonCoveringTheRouteReproducesTheIntegralSolution) {
     const int intervals = integral.stations() - 1;
     const double spacing = route.length() / intervals;
     RecedingOptions rh = rh_for(spacing * intervals / route.scenario().initial_speed * (1.0 + 1e-9), intervals);
-    const HorizonStart start = route_start(route);
+    const HorizonStart start = route_start(route, options.kinematics);
     const std::vector<double> s = horizon_stations(route, start, rh);
     ASSERT_EQ(s.size(), static_cast<std::size_t>(integral.stations()));
     for (std::size_t k = 0; k < s.size(); ++k) EXPECT_NEAR(s[k], route.stations()[k].s, 1e-9);
@@ -93,7 +93,7 @@ TEST(Receding, ExecutedStepsAreContinuousInOffsetSpeedAndFilterState) {
 TEST(Receding, HorizonShrinksToTheRouteEnd) {
   const scenarios::Route route(scenarios::load_scenario("s-bend"));
   const RecedingOptions rh = rh_for(4.0, 20);
-  HorizonStart start = route_start(route);
+  HorizonStart start = route_start(route, KinematicsModel::continuous);
   start.s = route.length() - 10.0;
   start.speed = 10.0;  // nominal spacing 2 m, preview 40 m > 10 m left
   const std::vector<double> s = horizon_stations(route, start, rh);

@@ -374,7 +374,7 @@ TEST(InteriorPoint, SpeedBoundsActiveAtHighWeightCarryPositiveMultipliers) {
 TEST(InteriorPoint, ARecedingHorizonStepWithActiveSpeedBoundsMatchesIpopt) {
   const scenarios::Route route(scenarios::load_scenario("s-bend"));
   for (Objective objective : {Objective::ms, Objective::ma}) {
-    PlanningProblem problem(horizon_setup(route, route_start(route), test::options_for(objective, 30.0), receding_options_from(3.0, 0.2)));
+    PlanningProblem problem(horizon_setup(route, route_start(route, KinematicsModel::continuous), test::options_for(objective, 30.0), receding_options_from(3.0, 0.2)));
     SolverOptions o;
     o.tolerance = 1e-9;
     const SolveResult ref = IpoptSolver{}.solve(problem, problem.initial_guess(), o);

@@ -51,6 +51,13 @@ TEST(Sweep, CartesianExpansionAndIds) {
   EXPECT_EQ(own.front().solver, "calmride");
   EXPECT_NE(own.front().id(), runs.front().id());
   EXPECT_EQ(expand(json{{"runs", {{{"weight", 2.0}, {"solver", "calmride"}}}}}, "list.json").front().solver, "calmride");
+  // Planner options (the paper's formulation, say) likewise, for the grid or a run.
+  json paper = config;
+  paper["planner"] = {{"kinematics", "paper"}};
+  const std::vector<RunSpec> reproduced = expand(paper, "study.json");
+  EXPECT_EQ(reproduced.front().planner, json({{"kinematics", "paper"}}));
+  EXPECT_NE(reproduced.front().id(), runs.front().id());
+  EXPECT_EQ(expand(json{{"runs", {{{"weight", 2.0}, {"planner", {{"kinematics", "paper"}}}}}}}, "list.json").front().planner["kinematics"], "paper");
 }
 
 TEST(Sweep, BadConfigsAreInputErrors) {
@@ -60,6 +67,14 @@ TEST(Sweep, BadConfigsAreInputErrors) {
   EXPECT_THROW(expand(json{{"weights", {1}}, {"objectvies", {"ms"}}}, "c.json"), InputError);                  // typo
   EXPECT_THROW(expand(json{{"weights", {1}}, {"objectives", {"mse"}}}, "c.json"), InputError);
   EXPECT_THROW(expand(json{{"weights", {1}}, {"solver", "snopt"}}, "c.json"), InputError);
+  try {
+    expand(json{{"weights", {1}}, {"planner", {{"kinematics", "polyline"}}}}, "c.json");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "kinematics");
+    EXPECT_NE(e.source().find("c.json"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(expand(json{{"weights", {1}}, {"planner", "paper"}}, "c.json"), InputError);
   EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", {{{"name", "x"}, {"mass", -3}}}}}}}, "c.json"), InputError);
   // No vehicles, or an object where the list belongs (were 0 runs, or an internal error).
   EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", json::array()}}}}, "c.json"), InputError);

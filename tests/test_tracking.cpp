@@ -371,7 +371,7 @@ TEST(Feasibility, CurvatureJumpsBetweenStationsAreReported) {
     std::vector<double> s, offsets, speeds;
     for (const scenarios::Station& st : route.stations())
       s.push_back(st.s), offsets.push_back(std::abs(st.s - 30.0) < 0.5 ? offset : 0.0), speeds.push_back(speed);
-    return planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route));
+    return planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route, planner::KinematicsModel::paper));
   };
   const planner::Plan mild = spiked(0.05, 10.0);
   const SimLog log = simulate(mild, params, vehicle::Model::tire, Controller::pure_pursuit, Gains{});
@@ -522,7 +522,7 @@ TEST(ClosedLoop, SwitchingPlansKeepsTheCarAndTheControllers) {
   // From t = 4 s a plan 0.4 m left of the lane centre, with the same times.
   std::vector<double> s, offsets, speeds;
   for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.4), speeds.push_back(15.0);
-  const planner::Plan left = planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route));
+  const planner::Plan left = planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route, planner::KinematicsModel::paper));
   ClosedLoop switching(plan, vehicle::VehicleParams{}, vehicle::Model::tire, Controller::stanley, Gains{});
   ASSERT_TRUE(switching.run_until(4.0));
   const double steer_before = switching.log().rows.back().steer_command;
@@ -555,7 +555,7 @@ TEST(Reference, ContinuousPlansAreTrackedOnTheirOwnG2Path) {
   std::vector<double> s, offsets, speeds;
   for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.3 * std::sin(st.s / 15.0)), speeds.push_back(10.0);
   const planner::Plan plan = planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds,
-                                                    planner::initial_previous_point(route), planner::KinematicsModel::continuous);
+                                                    planner::initial_previous_point(route, planner::KinematicsModel::continuous), planner::KinematicsModel::continuous);
   const internal::Reference ref(plan);
   const scenarios::Polyline& path = ref.path();
   for (std::size_t k = 0; k < plan.rows.size(); ++k) {

@@ -43,16 +43,16 @@ struct PlanningProblem::Assembly {
   }
   // The jerk term of segments (k, k+1): value, gradient and Hessian on the union (from the jets when `derivatives`).
   double jerk_term(int k, bool derivatives, Eigen::Matrix<double, kPair, 1>* grad, Eigen::Matrix<double, kPair, kPair>* hess) const;
-  // f(k, union variables, gradient, Hessian) for every jerk pair, derivatives from the jets.
+  // Per jerk pair at the point (evaluate_derivatives): gradient and Hessian on the union.
+  std::vector<Eigen::Matrix<double, kPair, 1>> pair_grad;
+  std::vector<Eigen::Matrix<double, kPair, kPair>> pair_hess;
+  // f(k, union variables, gradient, Hessian) for every jerk pair.
   template <class F>
   void each_jerk_pair(F&& f) const {
-    Eigen::Matrix<double, kPair, 1> g;
-    Eigen::Matrix<double, kPair, kPair> h;
     int u[kPair];
     for (int k = 0; k + 1 < segments(); ++k) {
-      jerk_term(k, true, &g, &h);
       pair_index(k, 2 + states, u);
-      f(k, u, g, h);
+      f(k, u, pair_grad[static_cast<std::size_t>(k)], pair_hess[static_cast<std::size_t>(k)]);
     }
   }
 
@@ -249,6 +249,7 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
   a.next_grad.assign(segs * Ss * Ls, 0.0);
   a.jets.resize(segs);
   a.kin.resize(segs);
+  if (a.jerk) a.pair_grad.resize(segs - 1), a.pair_hess.resize(segs - 1);
   a.block.assign(Ls * Ls, 0.0);
 }
 
@@ -388,6 +389,8 @@ void PlanningProblem::Assembly::evaluate_derivatives() {
     kin[kk].ax = jets[kk].ax.v, kin[kk].ay = jets[kk].ay.v, kin[kk].dt = jets[kk].dt.v;
     terms->first_derivatives(z.data(), jets[kk], cost[kk], &cost_grad[kk * L], next.data() + kk * S, next_grad.data() + kk * S * L);
   }
+  if (jerk)  // once per point: the gradient and the Hessian both read them
+    for (int k = 0; k + 1 < segments(); ++k) jerk_term(k, true, &pair_grad[static_cast<std::size_t>(k)], &pair_hess[static_cast<std::size_t>(k)]);
   have_values = have_derivatives = true;
 }
 

@@ -24,7 +24,7 @@ void check_end_conditions(const EndConditions& end, const scenarios::Route& rout
 // The waypoint before the route's first, d_nom behind it at the initial offset:
 // along the start heading (paper), or on the lane's osculating circle at the
 // start (continuous), so that the first station's curvature is the lane's.
-Eigen::Vector2d initial_previous_point(const scenarios::Route& route, KinematicsModel model = KinematicsModel::paper);
+Eigen::Vector2d initial_previous_point(const scenarios::Route& route, KinematicsModel model);
 // The curvature of the car's path at the route start, 1/m: the lane's, at the
 // initial offset (the parallel curve, k / (1 - y k)); a car enters following its lane.
 double route_start_curvature(const scenarios::Route& route);

@@ -52,7 +52,7 @@ struct HorizonStart {
 std::vector<double> horizon_stations(const scenarios::Route& route, const HorizonStart& start, const RecedingOptions& rh);
 ProblemSetup horizon_setup(const scenarios::Route& route, const HorizonStart& start, const PlannerOptions& options,
                            const RecedingOptions& rh);
-HorizonStart route_start(const scenarios::Route& route, KinematicsModel model = KinematicsModel::paper);  // the integral problem's start
+HorizonStart route_start(const scenarios::Route& route, KinematicsModel model);  // the integral problem's start
 
 // Raised when a step fails and no earlier plan is left to fall back on.
 class PlanningError : public std::runtime_error {
