@@ -5,6 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config git
+  clang-format              # the C++ style check (scripts/check-format.sh)
   libeigen3-dev             # linear algebra
   coinor-libipopt-dev       # NLP solver (with MUMPS)
   libbullet-dev             # rigid-body physics, incl. the float64 build
