@@ -50,9 +50,11 @@ class Estimator {
     c.y = (current ? now.position.y() : r.y) + e_.position_bias_y + e_.position_noise * normal_(rng_);
     c.heading = (current ? now.heading : r.heading) + e_.heading_bias + e_.heading_noise * normal_(rng_);
     // The direction of travel: the body's slip angle now, or the log's last 10 ms of motion.
-    const double slip = current ? std::atan2(now.lateral_speed, std::max(now.speed, 0.1))
-                      : k_seen > 0 ? std::remainder(std::atan2(r.y - rows[k_seen - 1].y, r.x - rows[k_seen - 1].x) - r.heading, core::kTwoPi)
-                                   : 0.0;
+    const double slip =
+        current ? std::atan2(now.lateral_speed, std::max(now.speed, 0.1))
+        : k_seen > 0
+            ? std::remainder(std::atan2(r.y - rows[k_seen - 1].y, r.x - rows[k_seen - 1].x) - r.heading, core::kTwoPi)
+            : 0.0;
     c.course = c.heading + slip;
     c.v = (current ? now.speed : r.v) + e_.speed_bias + e_.speed_noise * normal_(rng_);
     c.yaw_rate = current ? now.yaw_rate : r.yaw_rate;
@@ -92,7 +94,7 @@ std::pair<double, double> offset_and_speed_at(const planner::Plan& plan, double 
 struct DriveSetting {
   std::vector<scenarios::Route> known;  // known[k]: the road with the first k changes (by s_start) revealed
   tracking::Disturbances disturbances;
-  TrackSpec car;                        // the actuator overrides applied
+  TrackSpec car;  // the actuator overrides applied
   tracking::SimOptions sim;
   // Every speed-limit change applied: the road the car and the verdict meet.
   const scenarios::Route& truth() const { return known.back(); }
@@ -110,9 +112,11 @@ struct DriveSetting {
 DriveSetting setting_for(const DriveSpec& spec, const scenarios::Route& base) {
   tracking::Disturbances d = disturbances_for(spec, base);
   DriveSetting w{{}, d, spec.track, simulation_on(base)};
-  for (std::size_t k = 0; k <= d.speed_limits.size(); ++k) w.known.push_back(tracking::route_with_limits(base, d.speed_limits, k));
+  for (std::size_t k = 0; k <= d.speed_limits.size(); ++k)
+    w.known.push_back(tracking::route_with_limits(base, d.speed_limits, k));
   w.car.vehicle = tracking::with_actuators(spec.track.vehicle, d);
-  if (d.affects_road()) w.sim.conditions = std::make_shared<const tracking::RoadConditions>(base, d, w.car.vehicle.friction);
+  if (d.affects_road())
+    w.sim.conditions = std::make_shared<const tracking::RoadConditions>(base, d, w.car.vehicle.friction);
   return w;
 }
 
@@ -143,7 +147,8 @@ StartArc start_arc(const planner::Plan& plan, const protocol::CarState& c) {
 DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const Progress& progress) {
   const scenarios::Route& route = w.known.front();
   const planner::PlannerOptions options = planner_options(spec.plan, route);
-  planner::RecedingOptions rh = planner::receding_options_from(spec.plan.request.preview_time, spec.plan.request.sampling_time, spec.plan.source);
+  planner::RecedingOptions rh =
+      planner::receding_options_from(spec.plan.request.preview_time, spec.plan.request.sampling_time, spec.plan.source);
   rh.warm_start = spec.plan.request.warm_start;
   const ChosenSolver solver(options.solver_choice);
   const TrackSpec& car = w.car;
@@ -154,7 +159,8 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
   std::vector<planner::Plan> kept;
   double start_speed = route.scenario().initial_speed;  // m/s, of the coming step
   const planner::IntervalExecutor execute = [&](const planner::Plan& horizon, double t, double t_next, bool last) {
-    if (!loop) loop = std::make_unique<tracking::ClosedLoop>(horizon, car.vehicle, car.model, car.controller, car.gains, sim);
+    if (!loop)
+      loop = std::make_unique<tracking::ClosedLoop>(horizon, car.vehicle, car.model, car.controller, car.gains, sim);
     loop->follow(horizon, last);
     if (spec.keep_plans) kept.push_back(horizon);
     planner::ExecutedInterval e;
@@ -175,14 +181,17 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
     e.reached.previous_point = Eigen::Vector2d(c.x, c.y) - step * Eigen::Vector2d(std::cos(back), std::sin(back));
     e.reached.curvature = arc.curvature;
     e.ax = c.ax, e.ay = c.ay;
-    if (progress) progress("t = " + fixed(t_next, 1) + " s, s = " + fixed(c.s, 1) + " m of " + fixed(route.length(), 0));
+    if (progress)
+      progress("t = " + fixed(t_next, 1) + " s, s = " + fixed(c.s, 1) + " m of " + fixed(route.length(), 0));
     return e;
   };
   DriveResult r;
   planner::LoopOptions loop_options{spec.deadline_ms, {}};
   // The preview D_p = v Tp from the speed the step starts with (the estimate's).
   if (!w.disturbances.speed_limits.empty())
-    loop_options.route_at = [&](double s) -> const scenarios::Route& { return w.known_at(s, start_speed * rh.preview_time); };
+    loop_options.route_at = [&](double s) -> const scenarios::Route& {
+      return w.known_at(s, start_speed * rh.preview_time);
+    };
   r.executed = planner::plan_receding_in_loop(route, options, rh, solver.get(), execute, loop_options, r.replans);
   r.tracked.log = loop->finish();
   r.plans = std::move(kept);
@@ -196,8 +205,8 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
 // plans' rows: the pieces' own points can lie centimetres apart where one plan
 // hands over to the next (each starts where the car is), and their kinks would
 // be judged as planned motion.
-planner::Plan executed_plan(const std::vector<planner::Plan>& plans, const std::vector<double>& taken_over, const scenarios::Route& route,
-                            const PlanSpec& spec) {
+planner::Plan executed_plan(const std::vector<planner::Plan>& plans, const std::vector<double>& taken_over,
+                            const scenarios::Route& route, const PlanSpec& spec) {
   std::vector<double> s, offsets, speeds;
   const std::vector<scenarios::Station>& stations = route.stations();
   std::size_t j = 0;
@@ -221,8 +230,10 @@ planner::Plan executed_plan(const std::vector<planner::Plan>& plans, const std::
   }
   const planner::PlanRow& first = plans.front().rows.front();
   const double spacing = s.size() > 1 ? s[1] - s[0] : 1.0;
-  const Eigen::Vector2d behind = Eigen::Vector2d(first.x, first.y) - spacing * Eigen::Vector2d(std::cos(first.heading), std::sin(first.heading));
-  planner::Plan plan = planner::assemble_plan(route, spec.objective, spec.weight.value_or(0.0), planner::ComfortSettings{}, s, offsets, speeds, behind);
+  const Eigen::Vector2d behind =
+      Eigen::Vector2d(first.x, first.y) - spacing * Eigen::Vector2d(std::cos(first.heading), std::sin(first.heading));
+  planner::Plan plan = planner::assemble_plan(route, spec.objective, spec.weight.value_or(0.0),
+                                              planner::ComfortSettings{}, s, offsets, speeds, behind);
   plan.mode = "drive";
   plan.solver.success = true;
   plan.solver.name = "external";
@@ -238,13 +249,20 @@ std::string one_line(std::string text) {  // for replans.csv and messages
 }
 
 using Clock = PlannerProcess::Clock;
-Clock::duration seconds(double s) { return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); }
+Clock::duration seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
 
 // Another process's planner over the protocol: started, asked for plans, ended.
 class ExternalPlanner {
  public:
   ExternalPlanner(const DriveSpec& spec, const DriveSetting& w, const Estimator& estimator)
-      : spec_(spec), w_(w), route_(w.truth()), estimator_(estimator), who_("planner `" + spec.planner_cmd + "`"), process_(spec.planner_cmd) {}
+      : spec_(spec),
+        w_(w),
+        route_(w.truth()),
+        estimator_(estimator),
+        who_("planner `" + spec.planner_cmd + "`"),
+        process_(spec.planner_cmd) {}
 
   // The failure to throw, with how the process ended.
   PlanningFailure failed(const std::string& why) {
@@ -258,15 +276,20 @@ class ExternalPlanner {
     // Read even when the write fails: a planner that already wrote and exited
     // (or never started) is judged by what it wrote and how it ended.
     const bool sent = process_.write_line(
-        protocol::start_message(route_.scenario().name, w_.car.vehicle, spec_.replan_period, spec_.preview_s).dump(), deadline);
+        protocol::start_message(route_.scenario().name, w_.car.vehicle, spec_.replan_period, spec_.preview_s).dump(),
+        deadline);
     switch (process_.read_line(line_, deadline)) {
       case PlannerProcess::Read::line:
-        if (const auto error = protocol::ready_error(line_)) throw failed("answered start wrongly: " + one_line(*error));
+        if (const auto error = protocol::ready_error(line_))
+          throw failed("answered start wrongly: " + one_line(*error));
         return;
       case PlannerProcess::Read::timeout:
-        throw failed(sent ? "did not answer start within " + number_text(spec_.start_timeout_s) + " s" : "did not read the start message");
-      case PlannerProcess::Read::closed: throw failed("ended before answering start");
-      case PlannerProcess::Read::too_long: throw failed("answered start with a line over 16 MiB");
+        throw failed(sent ? "did not answer start within " + number_text(spec_.start_timeout_s) + " s"
+                          : "did not read the start message");
+      case PlannerProcess::Read::closed:
+        throw failed("ended before answering start");
+      case PlannerProcess::Read::too_long:
+        throw failed("answered start with a line over 16 MiB");
     }
   }
 
@@ -278,21 +301,27 @@ class ExternalPlanner {
     const Clock::time_point sent = Clock::now(), until = sent + seconds(deadline);
     const auto result = [&](const std::string& status, const std::string& reason) {
       record.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - sent).count();
-      record.status = status, record.reason = one_line(reason + (discarded ? " (" + std::to_string(discarded) + " unasked lines discarded)" : ""));
+      record.status = status,
+      record.reason =
+          one_line(reason + (discarded ? " (" + std::to_string(discarded) + " unasked lines discarded)" : ""));
       record.fallback = true;
       return std::optional<planner::Plan>();
     };
-    const std::string request =
-        protocol::plan_request_line(seq_, state, w_.known_at(state.s, spec_.preview_s * route_.v_max_at(state.s)), spec_.preview_s, deadline);
-    if (!process_.write_line(request, until)) return result("crashed", "the planner does not read its input (" + process_.exit_status() + ")");
+    const std::string request = protocol::plan_request_line(
+        seq_, state, w_.known_at(state.s, spec_.preview_s * route_.v_max_at(state.s)), spec_.preview_s, deadline);
+    if (!process_.write_line(request, until))
+      return result("crashed", "the planner does not read its input (" + process_.exit_status() + ")");
     for (;;) {
       switch (process_.read_line(line_, until)) {
         case PlannerProcess::Read::timeout:
           record.deadline_miss = true;
           return result("late", "no answer within the deadline " + fixed(deadline * 1000.0, 1) + " ms");
-        case PlannerProcess::Read::closed: return result("crashed", "the planner ended (" + process_.exit_status() + ")");
-        case PlannerProcess::Read::too_long: return result("malformed", "an answer over 16 MiB");
-        case PlannerProcess::Read::line: break;
+        case PlannerProcess::Read::closed:
+          return result("crashed", "the planner ended (" + process_.exit_status() + ")");
+        case PlannerProcess::Read::too_long:
+          return result("malformed", "an answer over 16 MiB");
+        case PlannerProcess::Read::line:
+          break;
       }
       protocol::Answer a = protocol::parse_answer(line_, seq_, state, route_, estimator_.lane());
       if (a.stale()) continue;  // an earlier request's late answer
@@ -322,10 +351,13 @@ class ExternalPlanner {
 
 void check_external(const DriveSpec& spec) {
   const std::string& source = spec.plan.source;
-  if (!(spec.replan_period > 0.0)) throw InputError(source, "replan_period", number_text(spec.replan_period), "must be positive");
+  if (!(spec.replan_period > 0.0))
+    throw InputError(source, "replan_period", number_text(spec.replan_period), "must be positive");
   if (!(spec.preview_s > 0.0)) throw InputError(source, "preview_s", number_text(spec.preview_s), "must be positive");
-  if (spec.max_misses < 1) throw InputError(source, "max_misses", std::to_string(spec.max_misses), "must be at least 1");
-  if (!(spec.start_timeout_s > 0.0)) throw InputError(source, "start_timeout_s", number_text(spec.start_timeout_s), "must be positive");
+  if (spec.max_misses < 1)
+    throw InputError(source, "max_misses", std::to_string(spec.max_misses), "must be at least 1");
+  if (!(spec.start_timeout_s > 0.0))
+    throw InputError(source, "start_timeout_s", number_text(spec.start_timeout_s), "must be positive");
 }
 
 // Another process's planner, asked every replan period over the protocol.
@@ -357,9 +389,11 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
   r.replans.back().offset = plan->rows[1].offset, r.replans.back().speed = plan->rows[1].v;
   plans.push_back(std::move(*plan)), taken_over.push_back(0.0);
   int misses = 0;
-  const double time_limit = 60.0 + 2.0 * route.length();  // s: a mean speed below 0.5 m/s (a planner that stops the car for good)
+  const double time_limit =
+      60.0 + 2.0 * route.length();  // s: a mean speed below 0.5 m/s (a planner that stops the car for good)
   for (double t = spec.replan_period;; t += spec.replan_period) {
-    if (t > time_limit) throw external.failed("did not bring the car to the route end within " + fixed(time_limit, 0) + " s");
+    if (t > time_limit)
+      throw external.failed("did not bring the car to the route end within " + fixed(time_limit, 0) + " s");
     const planner::Plan& current = plans.back();
     if (last && current.rows.back().t <= t) {  // the car drives the last plan to the route end
       loop.run_until(std::numeric_limits<double>::infinity());
@@ -379,7 +413,8 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
       plans.push_back(std::move(*plan)), taken_over.push_back(t);
       misses = 0;
     } else if (++misses >= spec.max_misses) {
-      throw external.failed("gave " + std::to_string(misses) + " unusable answers in a row, the last at t = " + fixed(t, 2) + " s: " + record.reason);
+      throw external.failed("gave " + std::to_string(misses) +
+                            " unusable answers in a row, the last at t = " + fixed(t, 2) + " s: " + record.reason);
     }
     r.replans.push_back(record);
   }
@@ -397,7 +432,8 @@ tracking::Disturbances disturbances_for(const DriveSpec& spec, const scenarios::
   nlohmann::json merged = nlohmann::json::object();
   const auto over = [&](const nlohmann::json& doc, const std::string& source) {
     if (doc.is_null()) return;
-    tracking::check_on_route(tracking::disturbances_from_json(doc, source), route, source);  // each alone, so errors name it
+    tracking::check_on_route(tracking::disturbances_from_json(doc, source), route,
+                             source);  // each alone, so errors name it
     for (const auto& [key, value] : doc.items()) merged[key] = value;
   };
   over(scenario.disturbances, scenario.source + " (disturbances)");
@@ -422,32 +458,37 @@ DriveResult drive_for_target_time(const DriveSpec& spec, const DriveSetting& w, 
     Attempt a{log_w, 0.0, drive_receding(at, w, {})};
     a.travel_time = a.result.executed.travel_time();
     if (progress)
-      progress("drive " + std::to_string(++drives) + ": W = " + fixed(*at.plan.weight, 4) + ", T = " + fixed(a.travel_time, 2) +
-               " s (target " + number_text(target) + " s)");
+      progress("drive " + std::to_string(++drives) + ": W = " + fixed(*at.plan.weight, 4) +
+               ", T = " + fixed(a.travel_time, 2) + " s (target " + number_text(target) + " s)");
     return a;
   };
   const planner::PlannerOptions options = planner_options(spec.plan, w.known.front());
   bool converged = true;
-  Attempt best = planner::search_weight<Attempt>(target, options.target_time_tolerance, options.weight, attempt, converged, spec.plan.source);
+  Attempt best = planner::search_weight<Attempt>(target, options.target_time_tolerance, options.weight, attempt,
+                                                 converged, spec.plan.source);
   best.result.executed.weight = std::exp(best.log_weight);
   best.result.executed.target_time = target;
   if (!converged)
-    throw PlanningFailure("the target-time search over drives did not reach the tolerance " + number_text(options.target_time_tolerance) +
-                          " s; closest travel time " + number_text(best.travel_time) + " s at W = " + number_text(std::exp(best.log_weight)));
+    throw PlanningFailure("the target-time search over drives did not reach the tolerance " +
+                          number_text(options.target_time_tolerance) + " s; closest travel time " +
+                          number_text(best.travel_time) + " s at W = " + number_text(std::exp(best.log_weight)));
   return std::move(best.result);
 }
 
 DriveResult drive(const DriveSpec& spec, const Progress& progress) {
   const DriveSetting w = setting_for(spec, route_for(spec.plan));
   if (spec.plan.request.target_time && !spec.planner_cmd.empty())
-    throw InputError(spec.plan.source, "target_time", number_text(*spec.plan.request.target_time), "searches calmride's planner's weight; an external planner has none");
-  DriveResult r = !spec.planner_cmd.empty()          ? drive_external(spec, w, progress)
+    throw InputError(spec.plan.source, "target_time", number_text(*spec.plan.request.target_time),
+                     "searches calmride's planner's weight; an external planner has none");
+  DriveResult r = !spec.planner_cmd.empty()       ? drive_external(spec, w, progress)
                   : spec.plan.request.target_time ? drive_for_target_time(spec, w, progress)
                                                   : drive_receding(spec, w, progress);
   r.executed.scenario_source = recorded_source(spec.plan.scenario);
   r.tracked.report = verdict(r.executed, w.truth(), w.car, r.tracked.log);
   r.vehicle = w.car.vehicle;
-  r.deadline_ms = spec.deadline_ms > 0.0 ? spec.deadline_ms : 1000.0 * (spec.planner_cmd.empty() ? spec.plan.request.sampling_time : spec.replan_period);
+  r.deadline_ms = spec.deadline_ms > 0.0
+                      ? spec.deadline_ms
+                      : 1000.0 * (spec.planner_cmd.empty() ? spec.plan.request.sampling_time : spec.replan_period);
   return r;
 }
 
@@ -459,16 +500,28 @@ nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& repla
     jumps_offset.push_back(std::abs(r.jump_offset)), jumps_speed.push_back(std::abs(r.jump_speed));
     fallbacks += r.fallback, misses += r.deadline_miss;
   }
-  auto sorted = [](std::vector<double> v) { std::sort(v.begin(), v.end()); return v; };
+  auto sorted = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v;
+  };
   const auto rank = core::nearest_rank;
-  auto mean = [](const std::vector<double>& v) { double m = 0.0; for (double x : v) m += x; return v.empty() ? 0.0 : m / static_cast<double>(v.size()); };
+  auto mean = [](const std::vector<double>& v) {
+    double m = 0.0;
+    for (double x : v) m += x;
+    return v.empty() ? 0.0 : m / static_cast<double>(v.size());
+  };
   const std::vector<double> l = sorted(latency), jo = sorted(jumps_offset), js = sorted(jumps_speed);
-  return {{"replans", replans.size()},
-          {"latency_ms", {{"median", rank(l, 0.5)}, {"p90", rank(l, 0.9)}, {"p99", rank(l, 0.99)}, {"max", l.empty() ? 0.0 : l.back()}}},
-          {"deadline_misses", misses},
-          {"fallbacks", fallbacks},
-          {"plan_jump", {{"offset_mean_m", mean(jo)}, {"offset_max_m", jo.empty() ? 0.0 : jo.back()},
-                         {"speed_mean_mps", mean(js)}, {"speed_max_mps", js.empty() ? 0.0 : js.back()}}}};
+  return {
+      {"replans", replans.size()},
+      {"latency_ms",
+       {{"median", rank(l, 0.5)}, {"p90", rank(l, 0.9)}, {"p99", rank(l, 0.99)}, {"max", l.empty() ? 0.0 : l.back()}}},
+      {"deadline_misses", misses},
+      {"fallbacks", fallbacks},
+      {"plan_jump",
+       {{"offset_mean_m", mean(jo)},
+        {"offset_max_m", jo.empty() ? 0.0 : jo.back()},
+        {"speed_mean_mps", mean(js)},
+        {"speed_max_mps", js.empty() ? 0.0 : js.back()}}}};
 }
 
 // Every file of the run directory in one unit: if one cannot be written, none changes.
@@ -479,15 +532,17 @@ void write_drive(const output::RunDirectory& dir, const DriveResult& r) {
   nlohmann::json summary = output::plan_summary(r.executed);
   summary["drive"] = replan_statistics(r.replans);
   summary["drive"]["deadline_ms"] = r.deadline_ms;
-  summary["drive"]["comfort"] = {{"d_ms", {{"planned", r.tracked.report.d_ms.planned}, {"achieved", r.tracked.report.d_ms.achieved}}},
-                                 {"d_ma", {{"planned", r.tracked.report.d_ma.planned}, {"achieved", r.tracked.report.d_ma.achieved}}}};
+  summary["drive"]["comfort"] = {
+      {"d_ms", {{"planned", r.tracked.report.d_ms.planned}, {"achieved", r.tracked.report.d_ms.achieved}}},
+      {"d_ma", {{"planned", r.tracked.report.d_ma.planned}, {"achieved", r.tracked.report.d_ma.achieved}}}};
   dir.stage_plan(files, r.executed, summary);
   dir.stage_tracking(files, r.tracked.log, r.tracked.report, r.vehicle);
   std::string csv = "t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed,reason\n";
   for (const planner::ReplanRecord& p : r.replans)
-    csv += core::fixed(p.t, 3) + "," + core::fixed(p.latency_ms, 3) + "," + p.status + "," + (p.fallback ? "1" : "0") + "," +
-           (p.deadline_miss ? "1" : "0") + "," + core::fixed(p.s, 3) + "," + core::fixed(p.offset, 4) + "," + core::fixed(p.speed, 4) + "," +
-           core::fixed(p.jump_offset, 4) + "," + core::fixed(p.jump_speed, 4) + "," + one_line(p.reason) + "\n";
+    csv += core::fixed(p.t, 3) + "," + core::fixed(p.latency_ms, 3) + "," + p.status + "," + (p.fallback ? "1" : "0") +
+           "," + (p.deadline_miss ? "1" : "0") + "," + core::fixed(p.s, 3) + "," + core::fixed(p.offset, 4) + "," +
+           core::fixed(p.speed, 4) + "," + core::fixed(p.jump_offset, 4) + "," + core::fixed(p.jump_speed, 4) + "," +
+           one_line(p.reason) + "\n";
   files.add(dir.path() / "replans.csv", csv);
   if (!r.plans.empty()) dir.stage_plans(files, r.plans);
   files.commit();
@@ -495,10 +550,12 @@ void write_drive(const output::RunDirectory& dir, const DriveResult& r) {
 
 std::string brief_report(const DriveResult& r) {
   const nlohmann::json st = replan_statistics(r.replans);
-  return "drive         " + std::to_string(r.replans.size()) + " re-plans, latency median " + fixed(st["latency_ms"]["median"].get<double>(), 2) +
-         " ms, p99 " + fixed(st["latency_ms"]["p99"].get<double>(), 2) + " ms; " + std::to_string(st["deadline_misses"].get<int>()) +
+  return "drive         " + std::to_string(r.replans.size()) + " re-plans, latency median " +
+         fixed(st["latency_ms"]["median"].get<double>(), 2) + " ms, p99 " +
+         fixed(st["latency_ms"]["p99"].get<double>(), 2) + " ms; " + std::to_string(st["deadline_misses"].get<int>()) +
          " deadline misses, " + std::to_string(st["fallbacks"].get<int>()) + " fallbacks; plan jump mean " +
-         fixed(st["plan_jump"]["offset_mean_m"].get<double>(), 3) + " m, max " + fixed(st["plan_jump"]["offset_max_m"].get<double>(), 3) + " m\n";
+         fixed(st["plan_jump"]["offset_mean_m"].get<double>(), 3) + " m, max " +
+         fixed(st["plan_jump"]["offset_max_m"].get<double>(), 3) + " m\n";
 }
 
 }  // namespace calmride::app

@@ -61,8 +61,10 @@ struct Common {
   app::Progress status_line() const {  // one line rewritten in place (on a terminal)
     return [this](const std::string& line) {
       if (!due(false)) return;
-      if (terminal()) std::cerr << "\rcalmride: " << line << "      " << std::flush;
-      else std::cerr << "calmride: " << line << "\n";
+      if (terminal())
+        std::cerr << "\rcalmride: " << line << "      " << std::flush;
+      else
+        std::cerr << "calmride: " << line << "\n";
     };
   }
   void end_status_line() const {
@@ -88,9 +90,12 @@ struct ScenarioArgs {
 };
 
 void add_scenario_options(CLI::App& cmd, ScenarioArgs& args, const std::string& what = "the route") {
-  cmd.add_option("--scenario", args.scenario, what + ": a built-in scenario name, a scenario JSON file or an OpenDRIVE file (.xodr)")
+  cmd.add_option("--scenario", args.scenario,
+                 what + ": a built-in scenario name, a scenario JSON file or an OpenDRIVE file (.xodr)")
       ->capture_default_str();
-  cmd.add_option("--road", args.roads, "OpenDRIVE: the roads to follow, ID[,ID...] (default: the first road, then its successors while unambiguous)");
+  cmd.add_option(
+      "--road", args.roads,
+      "OpenDRIVE: the roads to follow, ID[,ID...] (default: the first road, then its successors while unambiguous)");
   cmd.add_option("--lane", args.lane, "OpenDRIVE: the lane id to drive (default: the first right-hand driving lane)");
 }
 
@@ -102,8 +107,8 @@ struct PlanArgs {
   std::string mode = "integral";
   std::optional<double> weight, target_time;
   double preview_time = 5.0, sampling_time = 0.2;  // --tp, --ts (mode rh)
-  bool cold_start = false;                          // --no-warm-start (mode rh)
-  std::string solver;                               // --solver, empty: the options' (default ipopt)
+  bool cold_start = false;                         // --no-warm-start (mode rh)
+  std::string solver;                              // --solver, empty: the options' (default ipopt)
   std::string options_file, vehicle_file;
   std::string out;
   bool allow_suboptimal = false;
@@ -135,29 +140,39 @@ void add_plan_options(CLI::App& cmd, PlanArgs& args) {
       ->check(CLI::IsMember({"integral", "rh"}))
       ->capture_default_str();
   cmd.add_option("--tp", args.preview_time, "rh: preview time Tp, s (preview distance v Tp)")->capture_default_str();
-  cmd.add_option("--ts", args.sampling_time, "rh: nominal sampling time Ts, s (Np = Tp / Ts intervals)")->capture_default_str();
-  cmd.add_flag("--no-warm-start", args.cold_start, "rh: start every step from the heuristic guess instead of the shifted previous plan");
-  auto* weight = cmd.add_option("--weight", args.weight, "weight W on travel time in J = D + W T")->check(CLI::PositiveNumber);
+  cmd.add_option("--ts", args.sampling_time, "rh: nominal sampling time Ts, s (Np = Tp / Ts intervals)")
+      ->capture_default_str();
+  cmd.add_flag("--no-warm-start", args.cold_start,
+               "rh: start every step from the heuristic guess instead of the shifted previous plan");
+  auto* weight =
+      cmd.add_option("--weight", args.weight, "weight W on travel time in J = D + W T")->check(CLI::PositiveNumber);
   auto* target = cmd.add_option("--target-time", args.target_time, "search W so the plan takes this travel time, s")
                      ->check(CLI::PositiveNumber);
   weight->excludes(target);
   cmd.add_option("--solver", args.solver,
-                 "NLP solver: ipopt (the reference, default) or calmride (the structured interior-point solver; falls back to Ipopt on a failed solve)")
+                 "NLP solver: ipopt (the reference, default) or calmride (the structured interior-point solver; falls "
+                 "back to Ipopt on a failed solve)")
       ->check(CLI::IsMember({"ipopt", "calmride"}));
-  cmd.add_option("--options", args.options_file, "planner options JSON (comfort filters, tail, solver, drivability limits; docs/PLANNER.md)")->check(CLI::ExistingFile);
-  cmd.add_option("--vehicle", args.vehicle_file, "vehicle parameters JSON: plan for its body width (default: the scenario's vehicle_width)")
+  cmd.add_option("--options", args.options_file,
+                 "planner options JSON (comfort filters, tail, solver, drivability limits; docs/PLANNER.md)")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--vehicle", args.vehicle_file,
+                 "vehicle parameters JSON: plan for its body width (default: the scenario's vehicle_width)")
       ->check(CLI::ExistingFile);
   cmd.add_option("--out", args.out, "run directory for plan.csv and summary.json")->required();
   cmd.add_flag("--allow-suboptimal", args.allow_suboptimal, "write the plan even if the solver did not converge");
   cmd.add_flag("--check-derivatives", args.check_derivatives,
-               "debug: first check the NLP's gradient, Jacobian and Hessian against finite differences and print the worst errors");
+               "debug: first check the NLP's gradient, Jacobian and Hessian against finite differences and print the "
+               "worst errors");
 }
 
 void plan_command(const PlanArgs& args, const Common& common) {
-  if (!args.weight && !args.target_time) throw InputError(kCommandLine, "weight", "", "give --weight W or --target-time T");
+  if (!args.weight && !args.target_time)
+    throw InputError(kCommandLine, "weight", "", "give --weight W or --target-time T");
   const output::RunDirectory dir(args.out);
   output::check_output_directory(dir.path());
-  if (args.check_derivatives) std::cout << "derivatives   " << app::check_derivatives(args.spec()).brief_report() << "\n";
+  if (args.check_derivatives)
+    std::cout << "derivatives   " << app::check_derivatives(args.spec()).brief_report() << "\n";
   const planner::Plan plan = app::plan(args.spec(), common.lines());
   if (!args.allow_suboptimal) app::require_converged(plan);
   dir.write_plan(plan);
@@ -185,15 +200,19 @@ struct TrackArgs {
 void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
   if (standalone) {
     cmd.add_option("--plan", args.plan_dir, "run directory holding plan.csv and summary.json")->required();
-    cmd.add_option("--out", args.out, "directory for achieved.csv, wheels.csv, feasibility.json, vehicle.json (default: --plan); elsewhere it also gets a copy of the plan, so render and plot take it");
+    cmd.add_option("--out", args.out,
+                   "directory for achieved.csv, wheels.csv, feasibility.json, vehicle.json (default: --plan); "
+                   "elsewhere it also gets a copy of the plan, so render and plot take it");
   }
   cmd.add_option("--controller", args.controller, "lateral controller: stanley, pure-pursuit or lqr")
       ->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))
       ->capture_default_str();
-  cmd.add_option("--model", args.model, "vehicle model: raycast (compliant side constraint) or tire (explicit Fiala forces)")
+  cmd.add_option("--model", args.model,
+                 "vehicle model: raycast (compliant side constraint) or tire (explicit Fiala forces)")
       ->check(CLI::IsMember({"raycast", "tire"}))
       ->capture_default_str();
-  cmd.add_option("--vehicle", args.vehicle_file, "vehicle parameters JSON (defaults: a compact SUV)")->check(CLI::ExistingFile);
+  cmd.add_option("--vehicle", args.vehicle_file, "vehicle parameters JSON (defaults: a compact SUV)")
+      ->check(CLI::ExistingFile);
   cmd.add_option("--gains", args.gains_file, "controller gains JSON")->check(CLI::ExistingFile);
   cmd.add_option("--thresholds", args.thresholds_file, "feasibility thresholds JSON")->check(CLI::ExistingFile);
 }
@@ -207,7 +226,8 @@ void track_command(const TrackArgs& args) {
   to.write_tracking(result.log, result.report, spec.vehicle, &from);  // --out elsewhere: the plan goes with it
   std::cout << app::brief_report(result, to);
   if (!fs::equivalent(from.path(), to.path()))
-    std::cout << "copied        " << from.plan_csv().string() << ", " << from.summary_json().string() << " into " << to.path().string() << "\n";
+    std::cout << "copied        " << from.plan_csv().string() << ", " << from.summary_json().string() << " into "
+              << to.path().string() << "\n";
 }
 
 // --- render and plot ---------------------------------------------------------
@@ -230,14 +250,17 @@ struct RenderArgs {
 
 void add_render_options(CLI::App& cmd, RenderArgs& args, bool standalone) {
   if (standalone) {
-    cmd.add_option("--run", args.run_dir, "run directory (plan.csv, summary.json; achieved.csv when tracked)")->required();
+    cmd.add_option("--run", args.run_dir, "run directory (plan.csv, summary.json; achieved.csv when tracked)")
+        ->required();
     cmd.add_option("--out", args.out, "MP4 file to write (H.264, yuv420p)");
     cmd.add_option("--frames-dir", args.frames_dir, "directory for a PNG sequence frame_000001.png, ...");
   }
   cmd.add_option("--width", args.width, "frame width, px")->capture_default_str();
   cmd.add_option("--height", args.height, "frame height, px")->capture_default_str();
   cmd.add_option("--fps", args.fps, "frames per second")->capture_default_str();
-  cmd.add_option("--camera", args.camera, "chase, top or overview")->check(CLI::IsMember({"chase", "top", "overview"}))->capture_default_str();
+  cmd.add_option("--camera", args.camera, "chase, top or overview")
+      ->check(CLI::IsMember({"chase", "top", "overview"}))
+      ->capture_default_str();
   cmd.add_option("--gl-backend", args.gl_backend, "offscreen OpenGL: auto (EGL, else OSMesa), egl or osmesa")
       ->check(CLI::IsMember({"auto", "egl", "osmesa"}))
       ->capture_default_str();
@@ -250,18 +273,22 @@ void add_render_options(CLI::App& cmd, RenderArgs& args, bool standalone) {
 std::function<void(int, int)> frame_progress(const Common& common) {
   return [&common](int done, int total) {
     if ((done % 10 != 0 && done != total) || !common.due(done == total)) return;
-    if (common.terminal()) std::cerr << "\rcalmride: rendering frame " << done << "/" << total << (done == total ? "\n" : "") << std::flush;
-    else std::cerr << "calmride: rendering frame " << done << "/" << total << "\n";
+    if (common.terminal())
+      std::cerr << "\rcalmride: rendering frame " << done << "/" << total << (done == total ? "\n" : "") << std::flush;
+    else
+      std::cerr << "calmride: rendering frame " << done << "/" << total << "\n";
   };
 }
 
 void render_command(const RenderArgs& args, const Common& common) {
   const render::VideoOptions options = args.options(args.out, args.frames_dir);
-  const render::VideoStats stats = render::render_video(render::load_run(args.run_dir), options, frame_progress(common));
+  const render::VideoStats stats =
+      render::render_video(render::load_run(args.run_dir), options, frame_progress(common));
   std::cout << app::brief_report(stats, options);
 }
 
-void plot_command(const std::string& run_dir, const std::vector<std::string>& compare, const std::string& format, const std::string& out) {
+void plot_command(const std::string& run_dir, const std::vector<std::string>& compare, const std::string& format,
+                  const std::string& out) {
   const fs::path file = app::plot(run_dir, std::vector<fs::path>(compare.begin(), compare.end()), format, out);
   std::cout << "written       " << file.string() << "\n";
 }
@@ -278,15 +305,18 @@ std::pair<double, double> parse_interval(const std::string& text, const std::str
   return {t0, t1};
 }
 
-void evaluate_command(const std::string& log_file, const std::string& scenario, const std::string& out, const std::string& compare) {
+void evaluate_command(const std::string& log_file, const std::string& scenario, const std::string& out,
+                      const std::string& compare) {
   const app::Evaluation e = app::evaluate(log_file, scenario, out, compare);
   const drives::Reconstruction& r = e.reconstruction;
   const nlohmann::json& summary = e.summary;
   const fs::path dir(out);
-  std::cout << drives::brief_report(r, e.scenario)
-            << "written       " << (dir / "reconstructed.csv").string() << ", " << (dir / "summary.json").string() << ", "
-            << (dir / "figure_fusion.png").string() << (compare.empty() ? "" : ", " + (dir / "figure_compare.png").string()) << "\n";
-  auto relative = [](double pct) { return fixed(std::abs(pct), 1) + (pct >= 0.0 ? "% below the drive" : "% above the drive"); };
+  std::cout << drives::brief_report(r, e.scenario) << "written       " << (dir / "reconstructed.csv").string() << ", "
+            << (dir / "summary.json").string() << ", " << (dir / "figure_fusion.png").string()
+            << (compare.empty() ? "" : ", " + (dir / "figure_compare.png").string()) << "\n";
+  auto relative = [](double pct) {
+    return fixed(std::abs(pct), 1) + (pct >= 0.0 ? "% below the drive" : "% above the drive");
+  };
   if (!summary.contains("planners")) return;
   for (auto it = summary["planners"].begin(); it != summary["planners"].end(); ++it) {
     const nlohmann::json& p = it.value();
@@ -294,30 +324,36 @@ void evaluate_command(const std::string& log_file, const std::string& scenario, 
       std::cout << "planner " << it.key() << "    the drive's travel time is outside its curve\n";
       continue;
     }
-    std::cout << "planner " << it.key() << "    at the same travel time: D_MS " << fixed(p["d_ms_at_drive_time"].get<double>(), 2) << " ("
-              << relative(p["d_ms_improvement_pct"].get<double>()) << "), D_MA " << fixed(p["d_ma_at_drive_time"].get<double>(), 2)
-              << " (" << relative(p["d_ma_improvement_pct"].get<double>()) << ")\n";
+    std::cout << "planner " << it.key() << "    at the same travel time: D_MS "
+              << fixed(p["d_ms_at_drive_time"].get<double>(), 2) << " ("
+              << relative(p["d_ms_improvement_pct"].get<double>()) << "), D_MA "
+              << fixed(p["d_ma_at_drive_time"].get<double>(), 2) << " ("
+              << relative(p["d_ma_improvement_pct"].get<double>()) << ")\n";
   }
 }
 
 // --- studies -----------------------------------------------------------------
 
-void tune_command(const std::string& plan_dir, const std::string& controller, const std::string& model, const std::string& space_file,
-                  sweep::TuneOptions options, const std::string& out, const Common& common) {
+void tune_command(const std::string& plan_dir, const std::string& controller, const std::string& model,
+                  const std::string& space_file, sweep::TuneOptions options, const std::string& out,
+                  const Common& common) {
   const app::PlanOnRoute p = app::load_plan(output::RunDirectory(plan_dir));
   options.source = kCommandLine;
   options.controller = tracking::parse_controller(controller, kCommandLine);
   options.model = vehicle::parse_model(model, kCommandLine);
   if (!space_file.empty()) options.space = sweep::read_space(space_file);
-  const std::vector<sweep::TuneParam> space = options.space.empty() ? sweep::default_space(options.controller) : options.space;
+  const std::vector<sweep::TuneParam> space =
+      options.space.empty() ? sweep::default_space(options.controller) : options.space;
   const sweep::TuneResult r = sweep::tune(p.plan, p.route, options, common.status_line());
   common.end_status_line();
   const fs::path dir(out);
-  sweep::write_tune_outputs(r, space, options, dir, "tuning " + controller + " on " + model + (options.robust ? " (robust)" : ""));
+  sweep::write_tune_outputs(r, space, options, dir,
+                            "tuning " + controller + " on " + model + (options.robust ? " (robust)" : ""));
   const auto& d = r.evaluations.front();
   const auto& b = r.evaluations[r.best];
-  std::cout << "tuned         " << r.evaluations.size() << " evaluations; " << options.metric << " defaults " << number_text(d.metric)
-            << (d.feasible ? "" : " (infeasible)") << ", best " << number_text(b.metric) << (b.feasible ? "" : " (infeasible)") << " at";
+  std::cout << "tuned         " << r.evaluations.size() << " evaluations; " << options.metric << " defaults "
+            << number_text(d.metric) << (d.feasible ? "" : " (infeasible)") << ", best " << number_text(b.metric)
+            << (b.feasible ? "" : " (infeasible)") << " at";
   for (std::size_t i = 0; i < space.size(); ++i) std::cout << " " << space[i].name << " = " << number_text(b.values[i]);
   std::cout << "\nwritten       " << (dir / "gains.json").string() << ", " << (dir / "tune.csv").string() << ", "
             << (dir / "figure_tune.png").string() << "\n";
@@ -331,8 +367,8 @@ struct RunPlanArgs {
   std::optional<double> weight, target_time;
 };
 
-void run_command(const std::string& root, const RunPlanArgs& run_args, const TrackArgs& track_args, const RenderArgs& render_args,
-                 bool no_video, const Common& common) {
+void run_command(const std::string& root, const RunPlanArgs& run_args, const TrackArgs& track_args,
+                 const RenderArgs& render_args, bool no_video, const Common& common) {
   PlanArgs plan_args;
   plan_args.scenario = run_args.scenario;
   plan_args.weight = run_args.weight, plan_args.target_time = run_args.target_time;
@@ -340,11 +376,13 @@ void run_command(const std::string& root, const RunPlanArgs& run_args, const Tra
   if (!plan_args.weight && !plan_args.target_time) {
     if (ref != scenarios::default_scenario_name)
       throw InputError(kCommandLine, "weight/target_time", "",
-                       "give one for scenarios other than " + std::string(scenarios::default_scenario_name) + " (its 69 s is the paper's)");
+                       "give one for scenarios other than " + std::string(scenarios::default_scenario_name) +
+                           " (its 69 s is the paper's)");
     plan_args.target_time = 69.0;
   }
   const std::string name = scenarios::load_scenario(ref).name;
-  const std::string label = plan_args.target_time ? number_text(*plan_args.target_time) + "s" : "W" + number_text(*plan_args.weight);
+  const std::string label =
+      plan_args.target_time ? number_text(*plan_args.target_time) + "s" : "W" + number_text(*plan_args.weight);
   const output::RunDirectory dir(fs::path(root) / (name + "-ms-integral-" + label));
   app::RunSteps steps;
   steps.plan = plan_args.spec();
@@ -375,14 +413,18 @@ void sickness_command(const DriveArgs& a) {
   spec.options.model = planner::parse_sickness_model(a.sick_model, kCommandLine);
   if (!a.sick_seat.empty()) spec.options.seat = app::parse_seat(a.sick_seat, kCommandLine);
   spec.repeat = a.sick_repeat, spec.use = a.sick_use;
-  if (a.sick_run.empty() == a.sick_motion.empty()) throw InputError(kCommandLine, "--run/--motion", "", "give exactly one of them");
-  if (!a.sick_motion.empty() && a.sick_out.empty()) throw InputError(kCommandLine, "--out", "", "is required with --motion");
+  if (a.sick_run.empty() == a.sick_motion.empty())
+    throw InputError(kCommandLine, "--run/--motion", "", "give exactly one of them");
+  if (!a.sick_motion.empty() && a.sick_out.empty())
+    throw InputError(kCommandLine, "--out", "", "is required with --motion");
   const fs::path out = a.sick_out.empty() ? fs::path(a.sick_run) : fs::path(a.sick_out);
   output::check_output_directory(out);
-  const app::SicknessResult r = a.sick_run.empty() ? app::sickness_of_motion_file(a.sick_motion, spec) : app::sickness_of_run(a.sick_run, spec);
+  const app::SicknessResult r =
+      a.sick_run.empty() ? app::sickness_of_motion_file(a.sick_motion, spec) : app::sickness_of_run(a.sick_run, spec);
   const fs::path summary = a.sick_run.empty() ? fs::path() : output::RunDirectory(a.sick_run).summary_json();
   app::write_sickness(out, r, spec, summary);
-  std::cout << app::brief_report(r, spec) << "written       " << (out / "sickness.csv").string() << ", " << (out / "sickness.json").string()
+  std::cout << app::brief_report(r, spec) << "written       " << (out / "sickness.csv").string() << ", "
+            << (out / "sickness.json").string()
             << (!summary.empty() && fs::exists(summary) ? ", " + summary.string() + " (sickness)" : "") << "\n";
 }
 
@@ -391,9 +433,11 @@ void add_drive_commands(CLI::App& app, DriveArgs& a) {
   synth_cmd->add_option("--run", a.synth_run, "run directory holding achieved.csv")->required();
   synth_cmd->add_option("--gps-rate", a.synth.gps_rate, "GPS rate, Hz")->capture_default_str();
   synth_cmd->add_option("--imu-rate", a.synth.imu_rate, "IMU rate, Hz")->capture_default_str();
-  synth_cmd->add_option("--gps-noise", a.synth.gps_noise, "GPS position noise, m (std per axis)")->capture_default_str();
+  synth_cmd->add_option("--gps-noise", a.synth.gps_noise, "GPS position noise, m (std per axis)")
+      ->capture_default_str();
   synth_cmd->add_option("--imu-noise", a.synth.imu_noise, "IMU acceleration noise, m/s^2 (std)")->capture_default_str();
-  synth_cmd->add_option("--imu-bias", a.synth.imu_bias, "IMU acceleration bias, m/s^2 (both axes)")->capture_default_str();
+  synth_cmd->add_option("--imu-bias", a.synth.imu_bias, "IMU acceleration bias, m/s^2 (both axes)")
+      ->capture_default_str();
   synth_cmd->add_option("--outage", a.synth_outage, "GPS outage T0:T1, s (e.g. 20:35)");
   synth_cmd->add_option("--seed", a.synth.seed, "random seed")->capture_default_str();
   synth_cmd->add_option("--out", a.synth_out, "log file to write (CSV)")->required();
@@ -405,22 +449,35 @@ void add_drive_commands(CLI::App& app, DriveArgs& a) {
     std::cout << "written       " << a.synth_out << "\n";
   });
 
-  auto* eval_cmd = app.add_subcommand("evaluate", "reconstruct a human drive from a GPS + IMU log and score its comfort");
+  auto* eval_cmd =
+      app.add_subcommand("evaluate", "reconstruct a human drive from a GPS + IMU log and score its comfort");
   eval_cmd->add_option("--log", a.eval_log, "drive log CSV (docs/DRIVES.md)")->required()->check(CLI::ExistingFile);
   add_scenario_options(*eval_cmd, a.eval_scenario, "the route driven");
-  eval_cmd->add_option("--out", a.eval_out, "directory for reconstructed.csv, summary.json and figure_fusion.png")->required();
-  eval_cmd->add_option("--compare", a.eval_compare, "a sweep directory: place the drive on its integral planners' trade-off curves");
+  eval_cmd->add_option("--out", a.eval_out, "directory for reconstructed.csv, summary.json and figure_fusion.png")
+      ->required();
+  eval_cmd->add_option("--compare", a.eval_compare,
+                       "a sweep directory: place the drive on its integral planners' trade-off curves");
   eval_cmd->callback([&a] { evaluate_command(a.eval_log, a.eval_scenario.ref(), a.eval_out, a.eval_compare); });
 
-  auto* sick_cmd = app.add_subcommand("sickness", "predicted motion sickness incidence (MSI, %) of a run or a head-frame motion");
-  sick_cmd->add_option("--run", a.sick_run, "run directory: its achieved, reconstructed or planned motion")->check(CLI::ExistingDirectory);
-  sick_cmd->add_option("--motion", a.sick_motion, "head-frame motion CSV: t,fx,fy,fz (m/s^2),wx,wy,wz (rad/s)")->check(CLI::ExistingFile);
-  sick_cmd->add_option("--use", a.sick_use, "which motion of the run: auto (achieved, else reconstructed, else planned), achieved, planned, reconstructed")
+  auto* sick_cmd =
+      app.add_subcommand("sickness", "predicted motion sickness incidence (MSI, %) of a run or a head-frame motion");
+  sick_cmd->add_option("--run", a.sick_run, "run directory: its achieved, reconstructed or planned motion")
+      ->check(CLI::ExistingDirectory);
+  sick_cmd->add_option("--motion", a.sick_motion, "head-frame motion CSV: t,fx,fy,fz (m/s^2),wx,wy,wz (rad/s)")
+      ->check(CLI::ExistingFile);
+  sick_cmd
+      ->add_option("--use", a.sick_use,
+                   "which motion of the run: auto (achieved, else reconstructed, else planned), achieved, planned, "
+                   "reconstructed")
       ->capture_default_str();
   sick_cmd->add_option("--model", a.sick_model, "in1 (Inoue, Liu & Wada 2023) or wada2018")->capture_default_str();
-  sick_cmd->add_option("--seat", a.sick_seat, "head position x,y,z, m, vehicle frame from the centre of mass (default -0.2,-0.37,0.65: front passenger)");
-  sick_cmd->add_option("--repeat", a.sick_repeat, "drive the motion N times back to back (laps)")->capture_default_str();
-  sick_cmd->add_option("--out", a.sick_out, "directory for sickness.csv and sickness.json (default: the run directory)");
+  sick_cmd->add_option(
+      "--seat", a.sick_seat,
+      "head position x,y,z, m, vehicle frame from the centre of mass (default -0.2,-0.37,0.65: front passenger)");
+  sick_cmd->add_option("--repeat", a.sick_repeat, "drive the motion N times back to back (laps)")
+      ->capture_default_str();
+  sick_cmd->add_option("--out", a.sick_out,
+                       "directory for sickness.csv and sickness.json (default: the run directory)");
   sick_cmd->callback([&a] { sickness_command(a); });
 }
 
@@ -436,19 +493,27 @@ struct StudyArgs {
 };
 
 void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
-  auto* sweep_cmd = app.add_subcommand("sweep", "run a parameter sweep (plans, optionally tracked) into DIR/results.csv");
-  sweep_cmd->add_option("--config", a.sweep_config, "sweep config JSON (docs/STUDIES.md)")->required()->check(CLI::ExistingFile);
+  auto* sweep_cmd =
+      app.add_subcommand("sweep", "run a parameter sweep (plans, optionally tracked) into DIR/results.csv");
+  sweep_cmd->add_option("--config", a.sweep_config, "sweep config JSON (docs/STUDIES.md)")
+      ->required()
+      ->check(CLI::ExistingFile);
   sweep_cmd->add_option("--jobs", a.sweep_jobs, "runs at a time (default: all cores)")->check(CLI::PositiveNumber);
-  sweep_cmd->add_option("--shard", a.sweep_shard, "run only shard I of N (I/N), for batch schedulers")->capture_default_str();
+  sweep_cmd->add_option("--shard", a.sweep_shard, "run only shard I of N (I/N), for batch schedulers")
+      ->capture_default_str();
   sweep_cmd->add_option("--out", a.sweep_out, "sweep directory")->capture_default_str();
-  sweep_cmd->add_flag("--keep-plans", a.sweep_keep_plans, "keep each run's plan.csv and summary.json in DIR/runs/ID/ (report draws motion profiles from them)");
+  sweep_cmd->add_flag(
+      "--keep-plans", a.sweep_keep_plans,
+      "keep each run's plan.csv and summary.json in DIR/runs/ID/ (report draws motion profiles from them)");
   sweep_cmd->callback([&a, &common] {
     const std::vector<sweep::RunSpec> all = sweep::expand(read_json_file(a.sweep_config), a.sweep_config);
     const std::vector<sweep::RunSpec> mine = sweep::select_shard(all, sweep::parse_shard(a.sweep_shard, kCommandLine));
-    const sweep::SweepSummary s = sweep::run_sweep(mine, a.sweep_out, a.sweep_jobs, common.status_line(), a.sweep_keep_plans);
+    const sweep::SweepSummary s =
+        sweep::run_sweep(mine, a.sweep_out, a.sweep_jobs, common.status_line(), a.sweep_keep_plans);
     common.end_status_line();
-    std::cout << "sweep         " << s.total << " runs in this shard (" << all.size() << " in all): " << s.done << " done, " << s.failed
-              << " failed, " << s.skipped << " already had results; " << fixed(s.wall_s, 1) << " s\n"
+    std::cout << "sweep         " << s.total << " runs in this shard (" << all.size() << " in all): " << s.done
+              << " done, " << s.failed << " failed, " << s.skipped << " already had results; " << fixed(s.wall_s, 1)
+              << " s\n"
               << "written       " << (fs::path(a.sweep_out) / "results.csv").string() << "\n";
   });
 
@@ -456,8 +521,10 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
   merge_cmd->add_option("dirs", a.merge_dirs, "shard directories")->required();
   merge_cmd->add_option("--out", a.merge_out, "directory for the merged results.csv")->required();
   merge_cmd->callback([&a] {
-    const sweep::MergeReport r = sweep::merge(std::vector<fs::path>(a.merge_dirs.begin(), a.merge_dirs.end()), a.merge_out);
-    std::cout << "merged        " << r.runs << " runs into " << (fs::path(a.merge_out) / "results.csv").string() << "\n";
+    const sweep::MergeReport r =
+        sweep::merge(std::vector<fs::path>(a.merge_dirs.begin(), a.merge_dirs.end()), a.merge_out);
+    std::cout << "merged        " << r.runs << " runs into " << (fs::path(a.merge_out) / "results.csv").string()
+              << "\n";
     std::cout << "missing       " << r.missing.size() << (r.missing.empty() ? "" : ":");
     for (const auto& id : r.missing) std::cout << " " << id;
     std::cout << "\nduplicates    " << r.duplicates.size() << (r.duplicates.empty() ? "" : ":");
@@ -465,7 +532,8 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
     std::cout << "\n";
   });
 
-  auto* report_cmd = app.add_subcommand("report", "figures and markdown tables of a sweep's results (the paper's studies)");
+  auto* report_cmd =
+      app.add_subcommand("report", "figures and markdown tables of a sweep's results (the paper's studies)");
   report_cmd->add_option("--results", a.report_dir, "sweep directory")->required();
   report_cmd->add_option("--out", a.report_out, "directory for the report (default: the sweep directory)");
   report_cmd->callback([&a] {
@@ -474,17 +542,30 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
     for (const fs::path& f : r.files) std::cout << "written       " << f.string() << "\n";
   });
 
-  auto* tune_cmd = app.add_subcommand("tune", "search a controller's gains with the closed loop; writes gains.json usable by track --gains");
+  auto* tune_cmd = app.add_subcommand(
+      "tune", "search a controller's gains with the closed loop; writes gains.json usable by track --gains");
   tune_cmd->add_option("--plan", a.tune_plan, "run directory with the plan to track")->required();
-  tune_cmd->add_option("--controller", a.tune_controller, "stanley, pure-pursuit or lqr")->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))->capture_default_str();
-  tune_cmd->add_option("--model", a.tune_model, "raycast or tire")->check(CLI::IsMember({"raycast", "tire"}))->capture_default_str();
-  tune_cmd->add_option("--space", a.tune_space, "search space JSON (default: the controller's two main gains)")->check(CLI::ExistingFile);
-  tune_cmd->add_option("--method", a.tune_options.method, "grid or nelder-mead")->check(CLI::IsMember({"grid", "nelder-mead"}))->capture_default_str();
-  tune_cmd->add_option("--metric", a.tune_options.metric, "rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap")->capture_default_str();
-  tune_cmd->add_option("--max-evaluations", a.tune_options.max_evaluations, "Nelder-Mead budget")->capture_default_str();
-  tune_cmd->add_flag("--robust", a.tune_options.robust, "optimise the worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%");
+  tune_cmd->add_option("--controller", a.tune_controller, "stanley, pure-pursuit or lqr")
+      ->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))
+      ->capture_default_str();
+  tune_cmd->add_option("--model", a.tune_model, "raycast or tire")
+      ->check(CLI::IsMember({"raycast", "tire"}))
+      ->capture_default_str();
+  tune_cmd->add_option("--space", a.tune_space, "search space JSON (default: the controller's two main gains)")
+      ->check(CLI::ExistingFile);
+  tune_cmd->add_option("--method", a.tune_options.method, "grid or nelder-mead")
+      ->check(CLI::IsMember({"grid", "nelder-mead"}))
+      ->capture_default_str();
+  tune_cmd->add_option("--metric", a.tune_options.metric, "rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap")
+      ->capture_default_str();
+  tune_cmd->add_option("--max-evaluations", a.tune_options.max_evaluations, "Nelder-Mead budget")
+      ->capture_default_str();
+  tune_cmd->add_flag("--robust", a.tune_options.robust,
+                     "optimise the worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%");
   tune_cmd->add_option("--out", a.tune_out, "directory for gains.json, tune.csv and figure_tune.png")->required();
-  tune_cmd->callback([&a, &common] { tune_command(a.tune_plan, a.tune_controller, a.tune_model, a.tune_space, a.tune_options, a.tune_out, common); });
+  tune_cmd->callback([&a, &common] {
+    tune_command(a.tune_plan, a.tune_controller, a.tune_model, a.tune_space, a.tune_options, a.tune_out, common);
+  });
 }
 
 // scenarios and route.
@@ -494,7 +575,9 @@ struct RouteCommandArgs {
 };
 void add_route_commands(CLI::App& app, RouteCommandArgs& a) {
   auto* list_cmd = app.add_subcommand("scenarios", "list the built-in scenarios, or the roads of an OpenDRIVE file");
-  list_cmd->add_option("--file", a.list_file, "an OpenDRIVE file (.xodr): list its roads (id, name, length, lanes, junction)")
+  list_cmd
+      ->add_option("--file", a.list_file,
+                   "an OpenDRIVE file (.xodr): list its roads (id, name, length, lanes, junction)")
       ->check(CLI::ExistingFile);
   list_cmd->callback([&a] {
     if (!a.list_file.empty()) {
@@ -504,9 +587,12 @@ void add_route_commands(CLI::App& app, RouteCommandArgs& a) {
     for (const auto& info : scenarios::builtin_scenarios()) std::cout << info.name << "\t" << info.description << "\n";
   });
 
-  auto* route_cmd = app.add_subcommand("route", "summarise a scenario's route; write DIR/route.csv and DIR/figure_route.png");
+  auto* route_cmd =
+      app.add_subcommand("route", "summarise a scenario's route; write DIR/route.csv and DIR/figure_route.png");
   add_scenario_options(*route_cmd, a.scenario);
-  route_cmd->add_option("--out", a.out, "directory for route.csv (stations with bounds) and figure_route.png (map, speed bounds, curvature)");
+  route_cmd->add_option(
+      "--out", a.out,
+      "directory for route.csv (stations with bounds) and figure_route.png (map, speed bounds, curvature)");
   route_cmd->callback([&a] {
     const scenarios::Route route(scenarios::load_scenario(a.scenario.ref()));
     std::cout << scenarios::brief_report(route);
@@ -530,37 +616,65 @@ struct LoopDriveArgs {
   std::uint64_t seed = 1;
 };
 void add_loop_drive_command(CLI::App& app, LoopDriveArgs& a, const Common& common) {
-  auto* drive_cmd = app.add_subcommand("drive", "a planner in the loop (calmride's receding-horizon planner or --planner-cmd): re-plans every Ts from the simulated car's state "
-                                                "(writes plan.csv, achieved.csv, wheels.csv, feasibility.json, replans.csv, summary.json)");
+  auto* drive_cmd =
+      app.add_subcommand("drive",
+                         "a planner in the loop (calmride's receding-horizon planner or --planner-cmd): re-plans every "
+                         "Ts from the simulated car's state "
+                         "(writes plan.csv, achieved.csv, wheels.csv, feasibility.json, replans.csv, summary.json)");
   add_scenario_options(*drive_cmd, a.plan.scenario);
-  auto* planner_opt = drive_cmd->add_option("--planner", a.planner, "the planner in the loop: rh (calmride's receding-horizon planner)")
-                          ->check(CLI::IsMember({"rh"}))
-                          ->capture_default_str();
-  drive_cmd->add_option("--planner-cmd", a.spec.planner_cmd, "an external planner: a command (run by /bin/sh) speaking docs/PROTOCOL.md")
+  auto* planner_opt =
+      drive_cmd->add_option("--planner", a.planner, "the planner in the loop: rh (calmride's receding-horizon planner)")
+          ->check(CLI::IsMember({"rh"}))
+          ->capture_default_str();
+  drive_cmd
+      ->add_option("--planner-cmd", a.spec.planner_cmd,
+                   "an external planner: a command (run by /bin/sh) speaking docs/PROTOCOL.md")
       ->excludes(planner_opt);
   drive_cmd->add_option("--replan-period", a.spec.replan_period, "external planner: s between re-plans")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  drive_cmd->add_option("--preview-s", a.spec.preview_s, "external planner: stations sent ahead cover this many s at v_max")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  drive_cmd->add_option("--max-misses", a.spec.max_misses, "external planner: unusable answers in a row that stop the drive (exit 1)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  drive_cmd->add_flag("--keep-plans", a.spec.keep_plans, "write every plan followed to DIR/plans/ (the video then shows the current one)");
-  drive_cmd->add_option("--start-timeout", a.spec.start_timeout_s, "external planner: s to answer start and the first plan")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  drive_cmd->add_option("--objective", a.plan.objective, "ms or ma")->check(CLI::IsMember({"ms", "ma"}))->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  drive_cmd
+      ->add_option("--preview-s", a.spec.preview_s, "external planner: stations sent ahead cover this many s at v_max")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  drive_cmd
+      ->add_option("--max-misses", a.spec.max_misses,
+                   "external planner: unusable answers in a row that stop the drive (exit 1)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  drive_cmd->add_flag("--keep-plans", a.spec.keep_plans,
+                      "write every plan followed to DIR/plans/ (the video then shows the current one)");
+  drive_cmd
+      ->add_option("--start-timeout", a.spec.start_timeout_s, "external planner: s to answer start and the first plan")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  drive_cmd->add_option("--objective", a.plan.objective, "ms or ma")
+      ->check(CLI::IsMember({"ms", "ma"}))
+      ->capture_default_str();
   drive_cmd->add_option("--tp", a.plan.preview_time, "preview time Tp, s")->capture_default_str();
-  drive_cmd->add_option("--ts", a.plan.sampling_time, "nominal sampling (re-planning) time Ts, s")->capture_default_str();
-  auto* drive_weight = drive_cmd->add_option("--weight", a.plan.weight, "weight W on travel time (rh: this or --target-time)")->check(CLI::PositiveNumber);
-  drive_cmd->add_option("--target-time", a.plan.target_time, "rh: search W over whole drives for this executed travel time, s")
+  drive_cmd->add_option("--ts", a.plan.sampling_time, "nominal sampling (re-planning) time Ts, s")
+      ->capture_default_str();
+  auto* drive_weight =
+      drive_cmd->add_option("--weight", a.plan.weight, "weight W on travel time (rh: this or --target-time)")
+          ->check(CLI::PositiveNumber);
+  drive_cmd
+      ->add_option("--target-time", a.plan.target_time,
+                   "rh: search W over whole drives for this executed travel time, s")
       ->check(CLI::PositiveNumber)
       ->excludes(drive_weight);
   drive_cmd->add_flag("--no-warm-start", a.plan.cold_start, "start every step from the heuristic guess");
   drive_cmd->add_option("--solver", a.plan.solver, "ipopt or calmride")->check(CLI::IsMember({"ipopt", "calmride"}));
-  drive_cmd->add_option("--options", a.plan.options_file, "planner options JSON (docs/PLANNER.md)")->check(CLI::ExistingFile);
-  drive_cmd->add_option("--deadline-ms", a.deadline_ms, "a solve (answer) slower than this is not used (the previous plan goes on); default Ts (--replan-period)")
+  drive_cmd->add_option("--options", a.plan.options_file, "planner options JSON (docs/PLANNER.md)")
+      ->check(CLI::ExistingFile);
+  drive_cmd
+      ->add_option(
+          "--deadline-ms", a.deadline_ms,
+          "a solve (answer) slower than this is not used (the previous plan goes on); default Ts (--replan-period)")
       ->check(CLI::NonNegativeNumber);
-  drive_cmd->add_option("--disturbances", a.disturbances_file, "JSON: estimation errors, friction patches, wind gusts, actuator dead times, "
-                                                             "speed limits revealed late (docs/TRACKING.md); over the scenario's own")
+  drive_cmd
+      ->add_option("--disturbances", a.disturbances_file,
+                   "JSON: estimation errors, friction patches, wind gusts, actuator dead times, "
+                   "speed limits revealed late (docs/TRACKING.md); over the scenario's own")
       ->check(CLI::ExistingFile);
   drive_cmd->add_option("--seed", a.seed, "seed of the estimation noise")->capture_default_str();
   add_track_options(*drive_cmd, a.track, false);
@@ -580,8 +694,9 @@ void add_loop_drive_command(CLI::App& app, LoopDriveArgs& a, const Common& commo
     output::check_output_directory(dir.path());
     const app::DriveResult result = app::drive(spec, common.lines());
     app::write_drive(dir, result);
-    std::cout << app::brief_report(result.executed, dir) << app::brief_report(result) << app::brief_report(result.tracked, dir)
-              << "written       " << (dir.path() / "replans.csv").string() << "\n";
+    std::cout << app::brief_report(result.executed, dir) << app::brief_report(result)
+              << app::brief_report(result.tracked, dir) << "written       " << (dir.path() / "replans.csv").string()
+              << "\n";
   });
 }
 
@@ -594,10 +709,13 @@ struct MainRunArgs {
   bool no_video = false;
 };
 void add_run_command(CLI::App& app, MainRunArgs& a, const Common& common) {
-  auto* run_cmd = app.add_subcommand("run", "the main job on a12-exit: plan (MS, integral, 69 s), track, figures, video, into output/<run name>/");
+  auto* run_cmd = app.add_subcommand(
+      "run", "the main job on a12-exit: plan (MS, integral, 69 s), track, figures, video, into output/<run name>/");
   run_cmd->add_option("--out-root", a.root, "directory holding run directories")->capture_default_str();
   add_scenario_options(*run_cmd, a.plan.scenario);
-  auto* run_weight = run_cmd->add_option("--weight", a.plan.weight, "weight W on travel time (another scenario needs this or --target-time)")
+  auto* run_weight = run_cmd
+                         ->add_option("--weight", a.plan.weight,
+                                      "weight W on travel time (another scenario needs this or --target-time)")
                          ->check(CLI::PositiveNumber);
   run_cmd->add_option("--target-time", a.plan.target_time, "travel time to plan for, s (default on a12-exit: 69)")
       ->check(CLI::PositiveNumber)
@@ -614,7 +732,8 @@ int run_cli(int argc, char** argv) {
   app.set_version_flag("--version", std::string("calmride ") + CALMRIDE_VERSION);
   Common common;
   app.add_flag("-q,--quiet", common.quiet, "no progress output on stderr");
-  app.add_flag("--progress", common.force_progress, "progress lines on stderr even when it is not a terminal (at most one per second)");
+  app.add_flag("--progress", common.force_progress,
+               "progress lines on stderr even when it is not a terminal (at most one per second)");
 
   RouteCommandArgs route_args;
   add_route_commands(app, route_args);
@@ -623,13 +742,15 @@ int run_cli(int argc, char** argv) {
   auto* plan_cmd = app.add_subcommand("plan", "plan lateral offsets and speeds (writes plan.csv, summary.json)");
   add_plan_options(*plan_cmd, plan_args);
   plan_cmd->callback([&, plan_cmd] {
-    if (plan_args.mode == "integral" && (plan_cmd->count("--tp") || plan_cmd->count("--ts") || plan_cmd->count("--no-warm-start")))
+    if (plan_args.mode == "integral" &&
+        (plan_cmd->count("--tp") || plan_cmd->count("--ts") || plan_cmd->count("--no-warm-start")))
       throw InputError(kCommandLine, "mode", "integral", "--tp, --ts and --no-warm-start are for --mode rh");
     plan_command(plan_args, common);
   });
 
   TrackArgs track_args;
-  auto* track_cmd = app.add_subcommand("track", "drive a plan with a controller and a Bullet vehicle; feasibility report");
+  auto* track_cmd =
+      app.add_subcommand("track", "drive a plan with a controller and a Bullet vehicle; feasibility report");
   add_track_options(*track_cmd, track_args, true);
   track_cmd->callback([&] { track_command(track_args); });
 
@@ -643,7 +764,9 @@ int run_cli(int argc, char** argv) {
   auto* plot_cmd = app.add_subcommand("plot", "static figures of planned vs achieved motion (PNG, SVG or PDF)");
   plot_cmd->add_option("--run", plot_run, "run directory")->required();
   plot_cmd->add_option("--compare", plot_compare, "further run directories to draw beside it (e.g. MS vs MA)");
-  plot_cmd->add_option("--format", plot_format, "png, svg or pdf")->check(CLI::IsMember({"png", "svg", "pdf"}))->capture_default_str();
+  plot_cmd->add_option("--format", plot_format, "png, svg or pdf")
+      ->check(CLI::IsMember({"png", "svg", "pdf"}))
+      ->capture_default_str();
   plot_cmd->add_option("--out", plot_out, "directory for the figure (default: the run directory)");
   plot_cmd->callback([&] { plot_command(plot_run, plot_compare, plot_format, plot_out); });
 

@@ -17,7 +17,8 @@ namespace calmride::app {
 namespace {
 
 int milliseconds_until(PlannerProcess::Clock::time_point deadline) {
-  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - PlannerProcess::Clock::now()).count();
+  const auto left =
+      std::chrono::duration_cast<std::chrono::milliseconds>(deadline - PlannerProcess::Clock::now()).count();
   return static_cast<int>(std::clamp<long long>(left, 0, 1 << 30));
 }
 
@@ -67,8 +68,10 @@ PlannerProcess::Read PlannerProcess::read_line(std::string& line, Clock::time_po
   for (;;) {
     const std::size_t newline = buffer_.find('\n');
     if (skipping_) {  // the rest of a line that was too long
-      if (newline == std::string::npos) buffer_.clear();
-      else buffer_.erase(0, newline + 1), skipping_ = false;
+      if (newline == std::string::npos)
+        buffer_.clear();
+      else
+        buffer_.erase(0, newline + 1), skipping_ = false;
       if (!skipping_) continue;
     } else if (newline != std::string::npos) {
       line.assign(buffer_, 0, newline);

@@ -18,7 +18,8 @@ const char* const kAnswer = "planner answer";
 std::size_t segment_at(const scenarios::Polyline& lane, double s) {
   const std::vector<double>& arc = lane.arc_lengths();
   const auto it = std::upper_bound(arc.begin(), arc.end(), s);
-  return static_cast<std::size_t>(std::clamp<std::ptrdiff_t>(it - arc.begin() - 1, 0, static_cast<std::ptrdiff_t>(arc.size()) - 2));
+  return static_cast<std::size_t>(
+      std::clamp<std::ptrdiff_t>(it - arc.begin() - 1, 0, static_cast<std::ptrdiff_t>(arc.size()) - 2));
 }
 
 // The waypoint before a plan's first: straight behind it along the car's heading.
@@ -44,7 +45,8 @@ Waypoints station_form(const JsonFields& answer, const scenarios::Route& route) 
   return w;
 }
 
-Waypoints timed_form(const JsonFields& answer, const scenarios::Route& route, const scenarios::Polyline& lane, const CarState& car) {
+Waypoints timed_form(const JsonFields& answer, const scenarios::Route& route, const scenarios::Polyline& lane,
+                     const CarState& car) {
   Waypoints w;
   const nlohmann::json& points = answer.array("points");
   double along = car.s;
@@ -59,8 +61,10 @@ Waypoints timed_form(const JsonFields& answer, const scenarios::Route& route, co
     const std::size_t ahead = segment_at(lane, along + (p - last).norm() + 5.0) - hint + 1;
     const scenarios::PathErrors where = lane.errors_near(p, car.heading, hint, 2, ahead);
     if (std::abs(where.lateral) > route.lane_width_at(where.along) + 10.0)
-      e.fail("x", number_text(p.x()) + ", " + number_text(p.y()), "is " + number_text(std::abs(where.lateral)) + " m from the lane centre");
-    w.s.push_back(std::min(where.along, route.length())), w.offsets.push_back(where.lateral), w.speeds.push_back(v), w.times.push_back(t);
+      e.fail("x", number_text(p.x()) + ", " + number_text(p.y()),
+             "is " + number_text(std::abs(where.lateral)) + " m from the lane centre");
+    w.s.push_back(std::min(where.along, route.length())), w.offsets.push_back(where.lateral), w.speeds.push_back(v),
+        w.times.push_back(t);
     along = where.along, last = p;
   }
   return w;
@@ -72,15 +76,20 @@ planner::Plan plan_of(const Waypoints& w, const JsonFields& answer, const std::s
   if (w.s.size() < 2) answer.fail(list, std::to_string(w.s.size()) + " entries", "a plan needs at least 2");
   for (std::size_t k = 0; k < w.s.size(); ++k) {
     const std::string at = list + "[" + std::to_string(k) + "]";
-    if (w.speeds[k] < 0.0 || w.speeds[k] > 100.0) answer.fail(at + ".v", number_text(w.speeds[k]), "expected a speed within [0, 100] m/s");
-    if (std::abs(w.offsets[k]) > 50.0) answer.fail(at + ".offset", number_text(w.offsets[k]), "is more than 50 m from the lane centre");
+    if (w.speeds[k] < 0.0 || w.speeds[k] > 100.0)
+      answer.fail(at + ".v", number_text(w.speeds[k]), "expected a speed within [0, 100] m/s");
+    if (std::abs(w.offsets[k]) > 50.0)
+      answer.fail(at + ".offset", number_text(w.offsets[k]), "is more than 50 m from the lane centre");
     if (k == 0) continue;
-    if (!(w.s[k] > w.s[k - 1] + 1e-3)) answer.fail(at + ".s", number_text(w.s[k]), "must lie ahead of the previous entry (s increasing)");
-    if (w.speeds[k] + w.speeds[k - 1] < 0.1) answer.fail(at + ".v", number_text(w.speeds[k]), "the plan stands still between two entries");
+    if (!(w.s[k] > w.s[k - 1] + 1e-3))
+      answer.fail(at + ".s", number_text(w.s[k]), "must lie ahead of the previous entry (s increasing)");
+    if (w.speeds[k] + w.speeds[k - 1] < 0.1)
+      answer.fail(at + ".v", number_text(w.speeds[k]), "the plan stands still between two entries");
   }
   const double reach = std::max(car.v, 1.0) * 2.0 + 5.0;  // m: where a plan may start, around the car
   if (std::abs(w.s.front() - car.s) > reach)
-    answer.fail(list + "[0].s", number_text(w.s.front()), "starts " + number_text(w.s.front() - car.s) + " m from the car (s = " + number_text(car.s) + " m)");
+    answer.fail(list + "[0].s", number_text(w.s.front()),
+                "starts " + number_text(w.s.front() - car.s) + " m from the car (s = " + number_text(car.s) + " m)");
   const scenarios::CentrePoint c0 = route.at(w.s.front());
   const Eigen::Vector2d first = c0.position() + w.offsets.front() * c0.left_normal();
   planner::Plan plan = planner::plan_rows(route, w.s, w.offsets, w.speeds, point_behind(car, first, w.s[1] - w.s[0]));
@@ -92,8 +101,9 @@ planner::Plan plan_of(const Waypoints& w, const JsonFields& answer, const std::s
       if (!(w.times[k] > w.times[k - 1])) answer.fail(at, number_text(w.times[k]), "times must increase");
       const double elapsed = w.times[k] - t0, disagreement = std::abs(plan.rows[k].t - w.times[k]);
       if (disagreement > 0.1 + 0.05 * elapsed)
-        answer.fail(at, number_text(w.times[k]), "disagrees by " + number_text(disagreement) +
-                                                     " s with the time the points' speeds take (" + number_text(plan.rows[k].t) + " s)");
+        answer.fail(at, number_text(w.times[k]),
+                    "disagrees by " + number_text(disagreement) + " s with the time the points' speeds take (" +
+                        number_text(plan.rows[k].t) + " s)");
     }
   }
   return plan;
@@ -103,8 +113,12 @@ planner::Plan plan_of(const Waypoints& w, const JsonFields& answer, const std::s
 
 nlohmann::json start_message(const std::string& scenario, const vehicle::VehicleParams& vehicle, double replan_period_s,
                              double preview_s) {
-  return {{"type", "start"}, {"protocol", version}, {"scenario", scenario}, {"vehicle", vehicle::to_json(vehicle)},
-          {"replan_period_s", replan_period_s}, {"preview_s", preview_s}};
+  return {{"type", "start"},
+          {"protocol", version},
+          {"scenario", scenario},
+          {"vehicle", vehicle::to_json(vehicle)},
+          {"replan_period_s", replan_period_s},
+          {"preview_s", preview_s}};
 }
 
 namespace {
@@ -113,7 +127,10 @@ namespace {
 // the 50-100 stations of a request): shortest round-trip numbers.
 class JsonWriter {
  public:
-  JsonWriter& raw(const char* text) { out_ += text; return *this; }
+  JsonWriter& raw(const char* text) {
+    out_ += text;
+    return *this;
+  }
   JsonWriter& key(const char* name) {
     if (!first_) out_ += ',';
     first_ = false;
@@ -126,9 +143,18 @@ class JsonWriter {
     out_.append(buffer, end);
     return *this;
   }
-  JsonWriter& open(char bracket) { out_ += bracket, first_ = true; return *this; }
-  JsonWriter& close(char bracket) { out_ += bracket, first_ = false; return *this; }
-  JsonWriter& comma() { out_ += ',', first_ = true; return *this; }
+  JsonWriter& open(char bracket) {
+    out_ += bracket, first_ = true;
+    return *this;
+  }
+  JsonWriter& close(char bracket) {
+    out_ += bracket, first_ = false;
+    return *this;
+  }
+  JsonWriter& comma() {
+    out_ += ',', first_ = true;
+    return *this;
+  }
   std::string take() { return std::move(out_); }
 
  private:
@@ -138,23 +164,39 @@ class JsonWriter {
 
 }  // namespace
 
-std::string plan_request_line(long seq, const CarState& car, const scenarios::Route& route, double preview_s, double deadline_s) {
+std::string plan_request_line(long seq, const CarState& car, const scenarios::Route& route, double preview_s,
+                              double deadline_s) {
   JsonWriter w;
   w.open('{').key("type").raw("\"plan\"").key("seq").number(static_cast<double>(seq)).key("t").number(car.t);
   w.key("state").open('{');
-  for (const auto& [name, value] : {std::pair{"x", car.x}, {"y", car.y}, {"heading", car.heading}, {"course", car.course}, {"v", car.v},
-                                    {"ax", car.ax}, {"ay", car.ay}, {"yaw_rate", car.yaw_rate}, {"s", car.s}, {"offset", car.offset}})
+  for (const auto& [name, value] : {std::pair{"x", car.x},
+                                    {"y", car.y},
+                                    {"heading", car.heading},
+                                    {"course", car.course},
+                                    {"v", car.v},
+                                    {"ax", car.ax},
+                                    {"ay", car.ay},
+                                    {"yaw_rate", car.yaw_rate},
+                                    {"s", car.s},
+                                    {"offset", car.offset}})
     w.key(name).number(value);
   w.close('}').key("stations").open('[');
   const std::vector<scenarios::Station>& all = route.stations();
-  auto k = std::upper_bound(all.begin(), all.end(), car.s, [](double s, const scenarios::Station& st) { return s < st.s; });
+  auto k =
+      std::upper_bound(all.begin(), all.end(), car.s, [](double s, const scenarios::Station& st) { return s < st.s; });
   if (k != all.begin()) --k;  // the station at or behind the car
   double time_ahead = 0.0;
   for (auto prev = k; k != all.end(); prev = k++) {
     if (k != prev) time_ahead += (k->s - prev->s) / std::max(prev->v_max, 0.1), w.comma();
     w.open('{');
-    for (const auto& [name, value] : {std::pair{"s", k->s}, {"x", k->centre.x}, {"y", k->centre.y}, {"heading", k->centre.heading},
-                                      {"curvature", k->centre.curvature}, {"y_min", k->y_min}, {"y_max", k->y_max}, {"v_min", k->v_min},
+    for (const auto& [name, value] : {std::pair{"s", k->s},
+                                      {"x", k->centre.x},
+                                      {"y", k->centre.y},
+                                      {"heading", k->centre.heading},
+                                      {"curvature", k->centre.curvature},
+                                      {"y_min", k->y_min},
+                                      {"y_max", k->y_max},
+                                      {"v_min", k->v_min},
                                       {"v_max", k->v_max}})
       w.key(name).number(value);
     w.close('}');
@@ -164,7 +206,8 @@ std::string plan_request_line(long seq, const CarState& car, const scenarios::Ro
   return w.take();
 }
 
-nlohmann::json plan_request(long seq, const CarState& car, const scenarios::Route& route, double preview_s, double deadline_s) {
+nlohmann::json plan_request(long seq, const CarState& car, const scenarios::Route& route, double preview_s,
+                            double deadline_s) {
   return nlohmann::json::parse(plan_request_line(seq, car, route, preview_s, deadline_s));
 }
 
@@ -206,12 +249,14 @@ Answer parse_answer(const std::string& line, long seq, const CarState& car, cons
     if (const std::string type = answer.string("type"); type != "plan") answer.fail("type", type, "expected \"plan\"");
     answer.raw("info");  // free-form, for the planner's own logs
     const bool stations = answer.has("stations"), points = answer.has("points");
-    if (stations == points) answer.fail(stations ? "points" : "stations", "", "give either stations (station form) or points (timed form)");
+    if (stations == points)
+      answer.fail(stations ? "points" : "stations", "", "give either stations (station form) or points (timed form)");
     const Waypoints w = stations ? station_form(answer, route) : timed_form(answer, route, lane, car);
     answer.reject_unknown_keys();
     a.plan = plan_of(w, answer, stations ? "stations" : "points", car, route, stations ? car.t : w.times.front());
   } catch (const InputError& e) {
-    a.error = "wrong schema: " + (e.field().empty() ? std::string() : e.field() + " = " + e.value() + ": ") + e.problem();
+    a.error =
+        "wrong schema: " + (e.field().empty() ? std::string() : e.field() + " = " + e.value() + ": ") + e.problem();
   }
   return a;
 }

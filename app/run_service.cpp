@@ -81,10 +81,12 @@ void require_converged(const planner::Plan& plan) {
 }
 
 scenarios::Route route_of(const planner::Plan& plan, const std::string& where) {
-  if (plan.scenario_source.empty()) throw InputError(where, "scenario_source", "", "needed to reload the route's lane bounds");
+  if (plan.scenario_source.empty())
+    throw InputError(where, "scenario_source", "", "needed to reload the route's lane bounds");
   const scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(plan.scenario_source);
   if (!scenarios::is_builtin(ref.name_or_path) && !std::filesystem::exists(ref.name_or_path))
-    throw InputError(where, "scenario_source", plan.scenario_source, "names no built-in scenario and no file (was the scenario moved?)");
+    throw InputError(where, "scenario_source", plan.scenario_source,
+                     "names no built-in scenario and no file (was the scenario moved?)");
   return scenarios::Route(scenarios::load_scenario(ref));
 }
 
@@ -100,7 +102,8 @@ tracking::SimOptions simulation_on(const scenarios::Route& route) {
   return sim;
 }
 
-tracking::FeasibilityReport verdict(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec, const tracking::SimLog& log) {
+tracking::FeasibilityReport verdict(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec,
+                                    const tracking::SimLog& log) {
   tracking::FeasibilityReport report = tracking::analyse(plan, route, spec.vehicle, log, spec.thresholds);
   if (spec.sickness) report.sickness = tracking::compare_sickness(plan, log, *spec.sickness, spec.sickness_laps);
   report.controller = tracking::to_string(spec.controller);
@@ -149,37 +152,39 @@ std::vector<drives::TruthSample> truth_of(const tracking::SimLog& log) {
 
 std::string brief_report(const planner::Plan& plan, const output::RunDirectory& dir) {
   const planner::ComfortMetrics& m = plan.metrics;
-  std::string s = "plan          " + plan.scenario + ", objective " + planner::to_string(plan.objective) + ", mode " + plan.mode + "\n" +
-                  "solver        " + (plan.solver.name.empty() ? "" : plan.solver.name + ": ") + plan.solver.status + ", " + std::to_string(plan.solver.iterations) + " iterations, " +
+  std::string s = "plan          " + plan.scenario + ", objective " + planner::to_string(plan.objective) + ", mode " +
+                  plan.mode + "\n" + "solver        " + (plan.solver.name.empty() ? "" : plan.solver.name + ": ") +
+                  plan.solver.status + ", " + std::to_string(plan.solver.iterations) + " iterations, " +
                   fixed(plan.solver.solve_time_s, 3) + " s over " + std::to_string(plan.solver.solves) + " solve(s)\n" +
                   "weight W      " + number_text(plan.weight) + "\n";
   if (plan.receding) {
     const planner::RecedingReport& r = *plan.receding;
     s += "receding      Tp " + number_text(r.preview_time) + " s, Ts " + number_text(r.sampling_time) + " s, Np " +
          std::to_string(r.horizon) + ": " + std::to_string(r.steps) + " steps, " + std::to_string(r.fallbacks) +
-         " fallbacks" + (r.solver_fallbacks ? " (" + std::to_string(r.solver_fallbacks) + " steps solved by Ipopt)" : std::string()) +
+         " fallbacks" +
+         (r.solver_fallbacks ? " (" + std::to_string(r.solver_fallbacks) + " steps solved by Ipopt)" : std::string()) +
          ", step solve median " + fixed(r.step_ms_median, 2) + " ms, p99 " + fixed(r.step_ms_p99, 2) + " ms, max " +
          fixed(r.step_ms_max, 2) + " ms, real-time margin Ts/p99 " + fixed(r.realtime_margin(), 1) + "\n";
   }
-  s += "travel time   " + fixed(m.travel_time, 2) + " s\n" +
-       "D_MS          " + fixed(m.d_ms, 3) + " m^2/s^3 (motion " + fixed(m.d_ms_motion, 3) + ", tail " + fixed(m.d_ms_tail, 3) +
-       "), MSDV " + fixed(m.msdv, 3) + " m/s^1.5\n" +
-       "D_MA          " + fixed(m.d_ma, 3) + " m^2/s^3\n" +
-       "MSDV ISO Wf   " + fixed(m.msdv_iso_wf, 3) + " m/s^1.5\n" +
-       "peak accel.   ax " + fixed(m.peak_ax, 2) + ", ay " + fixed(m.peak_ay, 2) + ", combined " + fixed(m.peak_a, 2) + " m/s^2\n" +
-       "written       " + dir.plan_csv().string() + ", " + dir.summary_json().string() + "\n";
+  s += "travel time   " + fixed(m.travel_time, 2) + " s\n" + "D_MS          " + fixed(m.d_ms, 3) + " m^2/s^3 (motion " +
+       fixed(m.d_ms_motion, 3) + ", tail " + fixed(m.d_ms_tail, 3) + "), MSDV " + fixed(m.msdv, 3) + " m/s^1.5\n" +
+       "D_MA          " + fixed(m.d_ma, 3) + " m^2/s^3\n" + "MSDV ISO Wf   " + fixed(m.msdv_iso_wf, 3) + " m/s^1.5\n" +
+       "peak accel.   ax " + fixed(m.peak_ax, 2) + ", ay " + fixed(m.peak_ay, 2) + ", combined " + fixed(m.peak_a, 2) +
+       " m/s^2\n" + "written       " + dir.plan_csv().string() + ", " + dir.summary_json().string() + "\n";
   return s;
 }
 
 std::string brief_report(const TrackResult& result, const output::RunDirectory& dir) {
   const tracking::SimLog& log = result.log;
   const tracking::FeasibilityReport& report = result.report;
-  std::string s = "tracked       " + report.controller + " on the " + report.model + " model: " + log.stop_text() + " at t = " +
-                  fixed(log.stop_time, 2) + " s (" + fixed(log.stop_time / std::max(log.wall_time_s, 1e-9), 0) + "x real time)\n" +
-                  "errors        lateral RMS " + fixed(report.rms_lateral_error, 3) + " m, max " + fixed(report.max_lateral_error, 3) +
-                  " m; speed RMS " + fixed(report.rms_speed_error, 3) + " m/s; heading RMS " + fixed(report.rms_heading_error, 4) + " rad\n" +
-                  "comfort       D_MS planned " + fixed(report.d_ms.planned, 2) + ", achieved " + fixed(report.d_ms.achieved, 2) +
-                  "; D_MA planned " + fixed(report.d_ma.planned, 2) + ", achieved " + fixed(report.d_ma.achieved, 2) + "\n" +
+  std::string s = "tracked       " + report.controller + " on the " + report.model + " model: " + log.stop_text() +
+                  " at t = " + fixed(log.stop_time, 2) + " s (" +
+                  fixed(log.stop_time / std::max(log.wall_time_s, 1e-9), 0) + "x real time)\n" +
+                  "errors        lateral RMS " + fixed(report.rms_lateral_error, 3) + " m, max " +
+                  fixed(report.max_lateral_error, 3) + " m; speed RMS " + fixed(report.rms_speed_error, 3) +
+                  " m/s; heading RMS " + fixed(report.rms_heading_error, 4) + " rad\n" + "comfort       D_MS planned " +
+                  fixed(report.d_ms.planned, 2) + ", achieved " + fixed(report.d_ms.achieved, 2) + "; D_MA planned " +
+                  fixed(report.d_ma.planned, 2) + ", achieved " + fixed(report.d_ma.achieved, 2) + "\n" +
                   "verdict       " + (report.feasible ? "feasible" : "infeasible") + "\n";
   if (const auto& m = report.sickness)
     s += "sickness      MSI (" + std::string(planner::to_string(m->options.model)) + ") after the drive planned " +
@@ -188,14 +193,15 @@ std::string brief_report(const TrackResult& result, const output::RunDirectory& 
          fixed(m->msi_laps.achieved, 2) + " %\n";
   for (const std::string& reason : report.reasons) s += "              - " + reason + "\n";
   for (const std::string& warning : report.warnings) s += "warning       " + warning + "\n";
-  s += "written       " + dir.achieved_csv().string() + ", " + dir.wheels_csv().string() + ", " + dir.feasibility_json().string() +
-       ", " + dir.vehicle_json().string() + "\n";
+  s += "written       " + dir.achieved_csv().string() + ", " + dir.wheels_csv().string() + ", " +
+       dir.feasibility_json().string() + ", " + dir.vehicle_json().string() + "\n";
   return s;
 }
 
 std::string brief_report(const render::VideoStats& stats, const render::VideoOptions& o) {
-  std::string s = "rendered      " + std::to_string(stats.frames) + (stats.frames == 1 ? " frame " : " frames ") + std::to_string(o.width) + "x" + std::to_string(o.height) +
-                  " in " + fixed(stats.total_s, 1) + " s (" + fixed(stats.frames / stats.total_s, 1) + " fps, " + render::to_string(stats.backend) + "; scene " +
+  std::string s = "rendered      " + std::to_string(stats.frames) + (stats.frames == 1 ? " frame " : " frames ") +
+                  std::to_string(o.width) + "x" + std::to_string(o.height) + " in " + fixed(stats.total_s, 1) + " s (" +
+                  fixed(stats.frames / stats.total_s, 1) + " fps, " + render::to_string(stats.backend) + "; scene " +
                   fixed(stats.scene_s, 1) + " s, overlay " + fixed(stats.overlay_s, 1) + " s, handing to the encoder " +
                   fixed(stats.encode_s, 1) + " s)\n";
   if (!o.mp4.empty()) s += "written       " + o.mp4.string() + "\n";
@@ -205,11 +211,13 @@ std::string brief_report(const render::VideoStats& stats, const render::VideoOpt
 
 std::filesystem::path plot(const std::filesystem::path& run_dir, const std::vector<std::filesystem::path>& compare,
                            const std::string& format, const std::filesystem::path& out) {
-  if (format != "png" && format != "svg" && format != "pdf") throw InputError("plot request", "format", format, "expected png, svg or pdf");
+  if (format != "png" && format != "svg" && format != "pdf")
+    throw InputError("plot request", "format", format, "expected png, svg or pdf");
   std::vector<std::filesystem::path> seen{std::filesystem::weakly_canonical(run_dir)};
   for (const std::filesystem::path& dir : compare) {
     if (std::find(seen.begin(), seen.end(), std::filesystem::weakly_canonical(dir)) != seen.end())
-      throw InputError("plot request", "compare", dir.string(), "is already in the figure (a run compared with itself)");
+      throw InputError("plot request", "compare", dir.string(),
+                       "is already in the figure (a run compared with itself)");
     seen.push_back(std::filesystem::weakly_canonical(dir));
   }
   std::vector<render::RunData> runs{render::load_run(run_dir)};
@@ -221,8 +229,8 @@ std::filesystem::path plot(const std::filesystem::path& run_dir, const std::vect
   return file;
 }
 
-Evaluation evaluate(const std::filesystem::path& log_file, const std::string& scenario, const std::filesystem::path& out,
-                    const std::filesystem::path& compare) {
+Evaluation evaluate(const std::filesystem::path& log_file, const std::string& scenario,
+                    const std::filesystem::path& out, const std::filesystem::path& compare) {
   const scenarios::Route route(scenarios::load_scenario(scenario));
   const drives::DriveLog log = drives::read_drive_log(log_file.string(), route);
   Evaluation e{drives::reconstruct(log, route), {}, route.scenario().name};
@@ -230,7 +238,8 @@ Evaluation evaluate(const std::filesystem::path& log_file, const std::string& sc
   output::check_output_directory(out);
   e.summary = drives::summary_json(r, route.scenario().name, log_file.string());
   // The comparison reads (and can reject) the sweep directory: before anything is written.
-  if (!compare.empty()) e.summary["planners"] = sweep::compare_drive(compare, r.t_end - r.t_start, r.metrics.d_ms, r.metrics.d_ma, out);
+  if (!compare.empty())
+    e.summary["planners"] = sweep::compare_drive(compare, r.t_end - r.t_start, r.metrics.d_ms, r.metrics.d_ma, out);
   output::FileSet files;
   files.add(out / "reconstructed.csv", drives::reconstruction_table(r).text());
   files.add_json(out / "summary.json", e.summary);

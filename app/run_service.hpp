@@ -31,11 +31,11 @@ struct PlanningFailure : std::runtime_error {
 struct PlanSpec {
   std::string scenario = scenarios::default_scenario_name;  // built-in name or scenario file
   planner::Objective objective = planner::Objective::ms;
-  planner::PlanRequest request;     // mode, Tp/Ts, warm start, target time
-  std::optional<double> weight;     // W (with a target time: where the search starts)
+  planner::PlanRequest request;                 // mode, Tp/Ts, warm start, target time
+  std::optional<double> weight;                 // W (with a target time: where the search starts)
   std::optional<planner::SolverChoice> solver;  // overrides the options' solver.name
-  std::string options_file;         // planner options JSON, applied over the scenario's "planner" object
-  nlohmann::json options;           // planner options as an object (the Python API's), applied after the file
+  std::string options_file;                     // planner options JSON, applied over the scenario's "planner" object
+  nlohmann::json options;  // planner options as an object (the Python API's), applied after the file
   // The car to plan for: its body width sets the lateral bounds (else the scenario's vehicle_width).
   std::optional<vehicle::VehicleParams> vehicle;
   std::string source = "plan request";  // names the origin of these fields (and of request's) in messages
@@ -95,11 +95,11 @@ struct DriveSpec {
   // the file's keys over it, then the object's (none by default).
   std::string disturbances_file;
   nlohmann::json disturbances;
-  std::uint64_t seed = 1;                 // of the estimation noise
-  std::string planner_cmd;   // an external planner's command line (/bin/sh -c); empty: calmride's RH planner
-  double replan_period = 0.2;   // s, external planner
-  double preview_s = 8.0;       // s at v_max of stations sent ahead, external planner
-  int max_misses = 10;          // consecutive unusable answers that stop the drive (PlanningFailure)
+  std::uint64_t seed = 1;         // of the estimation noise
+  std::string planner_cmd;        // an external planner's command line (/bin/sh -c); empty: calmride's RH planner
+  double replan_period = 0.2;     // s, external planner
+  double preview_s = 8.0;         // s at v_max of stations sent ahead, external planner
+  int max_misses = 10;            // consecutive unusable answers that stop the drive (PlanningFailure)
   double start_timeout_s = 10.0;  // for the planner's answer to start, and to the first plan
   bool keep_plans = false;        // every plan followed into DriveResult::plans (and plans/)
 };
@@ -108,7 +108,7 @@ struct DriveResult {
   planner::Plan executed;  // the waypoints driven from each plan (plan.csv)
   TrackResult tracked;     // the whole drive's log and verdict
   std::vector<planner::ReplanRecord> replans;
-  vehicle::VehicleParams vehicle;  // the car as driven (actuator overrides applied; vehicle.json)
+  vehicle::VehicleParams vehicle;    // the car as driven (actuator overrides applied; vehicle.json)
   std::vector<planner::Plan> plans;  // with keep_plans: every plan the car followed, in order (absolute times)
   double deadline_ms = 0.0;          // the deadline the drive applied
 };
@@ -122,9 +122,9 @@ nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& repla
 
 // Whole steps on run directories.
 struct RunSteps {
-  std::optional<PlanSpec> plan;    // plan into the directory (else it must hold a plan)
-  std::optional<TrackSpec> track;  // then track it (the plan as written, like `calmride track`)
-  bool figure = false;             // then figure_motion.png
+  std::optional<PlanSpec> plan;               // plan into the directory (else it must hold a plan)
+  std::optional<TrackSpec> track;             // then track it (the plan as written, like `calmride track`)
+  bool figure = false;                        // then figure_motion.png
   std::optional<render::VideoOptions> video;  // then video (mp4 / frames as the options say)
 };
 struct RunOutcome {
@@ -152,8 +152,8 @@ struct Evaluation {
   nlohmann::json summary;  // as written to summary.json
   std::string scenario;
 };
-Evaluation evaluate(const std::filesystem::path& log_file, const std::string& scenario, const std::filesystem::path& out,
-                    const std::filesystem::path& compare = {});
+Evaluation evaluate(const std::filesystem::path& log_file, const std::string& scenario,
+                    const std::filesystem::path& out, const std::filesystem::path& compare = {});
 
 // Brief reports for people, one line per aspect (CLI output).
 std::string brief_report(const planner::Plan& plan, const output::RunDirectory& dir);

@@ -26,7 +26,8 @@ class ChosenSolver {
  public:
   explicit ChosenSolver(planner::SolverChoice choice) : choice_(choice) {}
   const planner::NlpSolver& get() const {
-    return choice_ == planner::SolverChoice::calmride ? static_cast<const planner::NlpSolver&>(own_then_ipopt_) : ipopt_;
+    return choice_ == planner::SolverChoice::calmride ? static_cast<const planner::NlpSolver&>(own_then_ipopt_)
+                                                      : ipopt_;
   }
 
  private:

@@ -28,7 +28,8 @@ SicknessResult score(const planner::HeadMotion& motion, const SicknessSpec& spec
   const double lap = lap_duration(motion.t);
   if (lap > kMaxDuration)  // one lap already: the motion is at fault, not --repeat
     throw InputError(file.string(), "t", number_text(motion.t.back()),
-                     "one lap of this motion (its span and one sample interval) lasts " + core::fixed(lap / 3600.0, 1) + " h; at most 48 h");
+                     "one lap of this motion (its span and one sample interval) lasts " + core::fixed(lap / 3600.0, 1) +
+                         " h; at most 48 h");
   if (lap * spec.repeat > kMaxDuration)
     throw InputError(spec.source, "repeat", std::to_string(spec.repeat),
                      "makes " + core::fixed(lap * spec.repeat / 3600.0, 1) + " h of motion; at most 48 h");
@@ -58,7 +59,8 @@ planner::VehicleMotion reconstructed_motion(const output::RunDirectory& dir) {
     const double time = row[table.index("t")];
     if (time < start || time > end) continue;
     if (!t.empty() && !(time > t.back()))
-      throw InputError(csv.string(), "row " + std::to_string(table.lines[k]) + ", column t", number_text(time), "time must increase");
+      throw InputError(csv.string(), "row " + std::to_string(table.lines[k]) + ", column t", number_text(time),
+                       "time must increase");
     t.push_back(time), heading.push_back(row[table.index("heading")]);
     ax.push_back(row[table.index("ax")]), ay.push_back(row[table.index("ay")]);
   }
@@ -73,15 +75,17 @@ Eigen::Vector3d parse_seat(const std::string& text, const std::string& source) {
   std::istringstream in(text);
   char comma1 = 0, comma2 = 0;
   in >> seat.x() >> comma1 >> seat.y() >> comma2 >> seat.z();
-  if (!in || comma1 != ',' || comma2 != ',' || !(in >> std::ws).eof() || !seat.allFinite() || seat.cwiseAbs().maxCoeff() > 5.0)
+  if (!in || comma1 != ',' || comma2 != ',' || !(in >> std::ws).eof() || !seat.allFinite() ||
+      seat.cwiseAbs().maxCoeff() > 5.0)
     throw InputError(source, "seat", text, "expected x,y,z in metres from the centre of mass, each within 5 m");
   return seat;
 }
 
 SicknessResult sickness_of_run(const fs::path& run_dir, const SicknessSpec& spec) {
   const output::RunDirectory dir(run_dir);
-  const std::map<std::string, fs::path> files = {
-      {"achieved", dir.achieved_csv()}, {"reconstructed", dir.path() / "reconstructed.csv"}, {"planned", dir.plan_csv()}};
+  const std::map<std::string, fs::path> files = {{"achieved", dir.achieved_csv()},
+                                                 {"reconstructed", dir.path() / "reconstructed.csv"},
+                                                 {"planned", dir.plan_csv()}};
   std::string what = spec.use;
   if (what == "auto") {
     what = "planned";  // and the error names plan.csv when nothing is there
@@ -92,7 +96,8 @@ SicknessResult sickness_of_run(const fs::path& run_dir, const SicknessSpec& spec
       }
   }
   const auto file = files.find(what);
-  if (file == files.end()) throw InputError(spec.source, "use", what, "expected auto, achieved, planned or reconstructed");
+  if (file == files.end())
+    throw InputError(spec.source, "use", what, "expected auto, achieved, planned or reconstructed");
   if (!fs::exists(file->second))
     throw InputError(run_dir.string(), "use", what, "the run directory has no " + file->second.filename().string());
   const planner::VehicleMotion motion = what == "achieved"  ? tracking::achieved_motion(dir.read_log())
@@ -113,8 +118,10 @@ SicknessResult sickness_of_motion_file(const fs::path& csv, const SicknessSpec& 
     const Eigen::Vector3d f(row[c[1]], row[c[2]], row[c[3]]), w(row[c[4]], row[c[5]], row[c[6]]);
     if (!motion.t.empty() && !(row[c[0]] > motion.t.back()))
       throw InputError(csv.string(), where + ", column t", number_text(row[c[0]]), "time must increase");
-    if (f.norm() > 1000.0) throw InputError(csv.string(), where + ", columns fx, fy, fz", number_text(f.norm()), "is above 1000 m/s^2");
-    if (w.norm() > 100.0) throw InputError(csv.string(), where + ", columns wx, wy, wz", number_text(w.norm()), "is above 100 rad/s");
+    if (f.norm() > 1000.0)
+      throw InputError(csv.string(), where + ", columns fx, fy, fz", number_text(f.norm()), "is above 1000 m/s^2");
+    if (w.norm() > 100.0)
+      throw InputError(csv.string(), where + ", columns wx, wy, wz", number_text(w.norm()), "is above 100 rad/s");
     motion.add(row[c[0]], f, w);
   }
   if (motion.size() < 2) throw InputError(csv.string(), "", "", "a motion needs at least two rows");
@@ -139,7 +146,8 @@ nlohmann::json sickness_json(const SicknessResult& r, const SicknessSpec& spec) 
 
 void write_sickness(const fs::path& out, const SicknessResult& r, const SicknessSpec& spec, const fs::path& summary) {
   output::prepare_directory(out);
-  core::CsvTable table({"t", "msi", "conflict", "sensed_x", "sensed_y", "sensed_z", "internal_x", "internal_y", "internal_z"});
+  core::CsvTable table(
+      {"t", "msi", "conflict", "sensed_x", "sensed_y", "sensed_z", "internal_x", "internal_y", "internal_z"});
   for (std::size_t k = 0; k < r.trace.t.size(); ++k) {
     const Eigen::Vector3d &v = r.trace.sensed_vertical[k], &h = r.trace.internal_vertical[k];
     table.add_row({r.trace.t[k], r.trace.msi[k], r.trace.conflict[k], v.x(), v.y(), v.z(), h.x(), h.y(), h.z()});
@@ -157,11 +165,13 @@ void write_sickness(const fs::path& out, const SicknessResult& r, const Sickness
 }
 
 std::string brief_report(const SicknessResult& r, const SicknessSpec& spec) {
-  std::string s = "sickness      " + std::string(planner::to_string(spec.options.model)) + " on the " + r.motion + " motion (" +
-                  r.file.string() + ")" + (spec.repeat > 1 ? ", " + std::to_string(spec.repeat) + " laps" : "") + ": " +
-                  core::fixed(r.summary.duration / 60.0, 1) + " min\n" + "MSI           final " + core::fixed(r.summary.msi_final, 2) +
-                  " %, peak " + core::fixed(r.summary.msi_peak, 2) + " %";
-  for (const auto& [minutes, msi] : r.summary.msi_at_min) s += "; " + std::to_string(minutes) + " min " + core::fixed(msi, 2) + " %";
+  std::string s = "sickness      " + std::string(planner::to_string(spec.options.model)) + " on the " + r.motion +
+                  " motion (" + r.file.string() + ")" +
+                  (spec.repeat > 1 ? ", " + std::to_string(spec.repeat) + " laps" : "") + ": " +
+                  core::fixed(r.summary.duration / 60.0, 1) + " min\n" + "MSI           final " +
+                  core::fixed(r.summary.msi_final, 2) + " %, peak " + core::fixed(r.summary.msi_peak, 2) + " %";
+  for (const auto& [minutes, msi] : r.summary.msi_at_min)
+    s += "; " + std::to_string(minutes) + " min " + core::fixed(msi, 2) + " %";
   return s + "\n";
 }
 

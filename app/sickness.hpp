@@ -13,7 +13,7 @@ namespace calmride::app {
 
 struct SicknessSpec {
   planner::SicknessOptions options;
-  int repeat = 1;               // laps back to back
+  int repeat = 1;            // laps back to back
   std::string use = "auto";  // the run's motion: achieved, planned or reconstructed (auto: the first of these present)
   std::string source = "sickness request";  // names the origin of these fields in messages
 };
@@ -23,7 +23,7 @@ Eigen::Vector3d parse_seat(const std::string& text, const std::string& source);
 struct SicknessResult {
   planner::SicknessTrace trace;  // every 0.1 s
   planner::SicknessSummary summary;
-  std::string motion;  // what was scored: achieved, planned, reconstructed or head (a motion file)
+  std::string motion;          // what was scored: achieved, planned, reconstructed or head (a motion file)
   std::filesystem::path file;  // the file the motion came from
 };
 // InputError on a missing motion, bad files or a total duration above 48 h.

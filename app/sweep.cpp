@@ -25,7 +25,10 @@ namespace calmride::sweep {
 namespace fs = std::filesystem;
 
 nlohmann::json RunSpec::to_json() const {
-  nlohmann::json j = {{"scenario", scenario}, {"objective", objective}, {"mode", mode}, {"vehicle", vehicle},
+  nlohmann::json j = {{"scenario", scenario},
+                      {"objective", objective},
+                      {"mode", mode},
+                      {"vehicle", vehicle},
                       {"vehicle_overrides", vehicle_overrides}};
   if (mode == "rh" || mode == "drive") j["tp"] = tp, j["ts"] = ts;
   if (mode == "drive") {
@@ -79,10 +82,12 @@ std::vector<double> numbers(const JsonFields& f, const char* key) {
 
 // An axis of named settings: [{"name": N, ...fields}, ...] as (N, the fields);
 // absent: one entry named `fallback` with no fields. The fields are checked by their reader.
-std::vector<std::pair<std::string, nlohmann::json>> named_objects(const JsonFields& f, const char* key, const char* fallback) {
+std::vector<std::pair<std::string, nlohmann::json>> named_objects(const JsonFields& f, const char* key,
+                                                                  const char* fallback) {
   const nlohmann::json* list = f.raw(key);
   if (!list) return {{fallback, nlohmann::json::object()}};
-  if (!list->is_array() || list->empty()) f.fail(key, json_excerpt(*list), "expected a non-empty array of {\"name\": ..., ...}");
+  if (!list->is_array() || list->empty())
+    f.fail(key, json_excerpt(*list), "expected a non-empty array of {\"name\": ..., ...}");
   std::vector<std::pair<std::string, nlohmann::json>> out;
   for (std::size_t i = 0; i < list->size(); ++i) {
     const JsonFields e = f.element(*list, i, key);
@@ -118,8 +123,10 @@ void check(const RunSpec& r, const JsonFields& f, const std::function<std::strin
     }
   };
   parsed("objective", r.objective, [&] { planner::parse_objective(r.objective, f.source()); });
-  if (r.mode != "integral" && r.mode != "rh" && r.mode != "drive") f.fail(key("mode"), r.mode, "expected integral, rh or drive");
-  if (r.mode == "drive" && r.controller.empty()) f.fail(key("controller"), "", "a drive needs a controller (the car is always driven)");
+  if (r.mode != "integral" && r.mode != "rh" && r.mode != "drive")
+    f.fail(key("mode"), r.mode, "expected integral, rh or drive");
+  if (r.mode == "drive" && r.controller.empty())
+    f.fail(key("controller"), "", "a drive needs a controller (the car is always driven)");
   if (!r.solver.empty()) parsed("solver", r.solver, [&] { planner::parse_solver_choice(r.solver, f.source()); });
   if (!r.planner.empty()) {
     planner::PlannerOptions options;
@@ -140,7 +147,9 @@ void check(const RunSpec& r, const JsonFields& f, const std::function<std::strin
   }
   if (r.mode == "rh" || r.mode == "drive") planner::receding_options_from(r.tp, r.ts, f.source());
   if (r.mode == "drive") {
-    parsed("disturbances", r.disturbances_name, [&] { tracking::disturbances_from_json(r.disturbances, f.source() + " (disturbances " + r.disturbances_name + ")"); });
+    parsed("disturbances", r.disturbances_name, [&] {
+      tracking::disturbances_from_json(r.disturbances, f.source() + " (disturbances " + r.disturbances_name + ")");
+    });
     if (r.deadline_ms < 0.0) f.fail(key("deadline_ms"), number_text(r.deadline_ms), "must not be negative");
   }
   vehicle::vehicle_params_from_json(r.vehicle_overrides, f.source() + " (vehicle " + r.vehicle + ")");
@@ -152,7 +161,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
   const JsonFields f(config, source, "");
   f.string("name", "");
   std::vector<RunSpec> out;
-  std::set<std::string> loaded;  // scenarios already checked
+  std::set<std::string> loaded;                      // scenarios already checked
   if (const nlohmann::json* list = f.raw("runs")) {  // explicit list
     if (!list->is_array() || list->empty()) f.fail("runs", json_excerpt(*list), "expected a non-empty array of runs");
     for (std::size_t i = 0; i < list->size(); ++i) {
@@ -161,8 +170,11 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
       spec.scenario = r.string("scenario", spec.scenario);
       if (r.has("road") || r.has("lane")) {  // an OpenDRIVE road selection, as --road and --lane
         scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(spec.scenario);
-        if (r.has("road")) ref.selection.roads = scenarios::parse_scenario_ref("#road=" + r.string("road")).selection.roads;
-        if (r.has("lane")) ref.selection.lane = scenarios::parse_scenario_ref("#lane=" + std::to_string(r.integer("lane", 0))).selection.lane;
+        if (r.has("road"))
+          ref.selection.roads = scenarios::parse_scenario_ref("#road=" + r.string("road")).selection.roads;
+        if (r.has("lane"))
+          ref.selection.lane =
+              scenarios::parse_scenario_ref("#lane=" + std::to_string(r.integer("lane", 0))).selection.lane;
         spec.scenario = scenarios::to_string(ref);
       }
       spec.objective = r.string("objective", spec.objective);
@@ -178,13 +190,15 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
       if (const nlohmann::json* v = r.raw("vehicle_overrides")) spec.vehicle_overrides = *v;
       if (spec.mode == "drive" && spec.controller.empty()) spec.controller = "stanley", spec.model = "tire";
       if (const nlohmann::json* d = r.raw("disturbances")) {
-        if (!d->is_object()) r.fail("disturbances", json_excerpt(*d), "expected a disturbances object (docs/TRACKING.md)");
+        if (!d->is_object())
+          r.fail("disturbances", json_excerpt(*d), "expected a disturbances object (docs/TRACKING.md)");
         spec.disturbances = *d, spec.disturbances_name = "custom";
       }
       spec.seed = static_cast<std::uint64_t>(r.integer("seed", 1));
       spec.deadline_ms = r.number("deadline_ms", 0.0);
       r.reject_unknown_keys();
-      check(spec, r, [](const std::string& field) { return field; }, loaded);
+      check(
+          spec, r, [](const std::string& field) { return field; }, loaded);
       spec.order = static_cast<int>(out.size());
       out.push_back(spec);
     }
@@ -201,18 +215,20 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
     if (!v->is_array() || v->empty()) f.fail("seeds", json_excerpt(*v), "expected a non-empty array of seeds");
     seeds.clear();
     for (const auto& e : *v) {
-      if (!e.is_number_integer() || e.get<std::int64_t>() < 0) f.fail("seeds", json_excerpt(e), "expected non-negative integers");
+      if (!e.is_number_integer() || e.get<std::int64_t>() < 0)
+        f.fail("seeds", json_excerpt(e), "expected non-negative integers");
       seeds.push_back(e.get<std::uint64_t>());
     }
   }
   const double deadline_ms = f.number("deadline_ms", 0.0);
-  const std::string solver = f.string("solver", "");  // one solver for the whole grid
+  const std::string solver = f.string("solver", "");         // one solver for the whole grid
   const nlohmann::json planner_options = planner_object(f);  // and one set of planner options
   std::vector<std::pair<double, double>> previews;
   if (const nlohmann::json* p = f.raw("preview")) {
     if (!p->is_array() || p->empty()) f.fail("preview", json_excerpt(*p), "expected [[tp, ts], ...]");
     for (const auto& e : *p) {
-      if (!e.is_array() || e.size() != 2 || !e[0].is_number() || !e[1].is_number()) f.fail("preview", json_excerpt(e), "expected [tp, ts]");
+      if (!e.is_array() || e.size() != 2 || !e[0].is_number() || !e[1].is_number())
+        f.fail("preview", json_excerpt(e), "expected [tp, ts]");
       previews.emplace_back(e[0].get<double>(), e[1].get<double>());
     }
   }
@@ -235,7 +251,8 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
     for (const auto& objective : objectives)
       for (const auto& mode : modes) {
         const bool drive = mode == "drive";
-        const std::vector<std::pair<double, double>> pv = mode != "integral" ? previews : std::vector<std::pair<double, double>>{{0.0, 0.0}};
+        const std::vector<std::pair<double, double>> pv =
+            mode != "integral" ? previews : std::vector<std::pair<double, double>>{{0.0, 0.0}};
         const auto none = std::vector<std::pair<std::string, nlohmann::json>>{{"none", nlohmann::json::object()}};
         for (const auto& [tp, ts] : pv)
           for (std::size_t k = 0; k < std::max(weights.size(), targets.size()); ++k)
@@ -246,23 +263,35 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
                     for (const std::uint64_t seed : drive ? seeds : std::vector<std::uint64_t>{1}) {
                       RunSpec r;
                       r.scenario = scenario, r.objective = objective, r.mode = mode, r.tp = tp, r.ts = ts;
-                      if (!weights.empty()) r.weight = weights[k];
-                      else r.target_time = targets[k];
+                      if (!weights.empty())
+                        r.weight = weights[k];
+                      else
+                        r.target_time = targets[k];
                       r.controller = controller, r.model = controller.empty() ? "" : model;
-                      if (drive && controller.empty()) r.controller = "stanley", r.model = "tire";  // a drive is always tracked
+                      if (drive && controller.empty())
+                        r.controller = "stanley", r.model = "tire";  // a drive is always tracked
                       r.vehicle = vehicle, r.vehicle_overrides = overrides;
                       r.solver = solver, r.planner = planner_options;
-                      if (drive) r.disturbances_name = disturbance, r.disturbances = settings, r.seed = seed, r.deadline_ms = deadline_ms;
-                      check(r, f, [](const std::string& field) {
-                        return field == "weight" ? "weights" : field == "solver" || field == "disturbances" || field == "deadline_ms" ? field : field + "s";
-                      }, loaded);
+                      if (drive)
+                        r.disturbances_name = disturbance, r.disturbances = settings, r.seed = seed,
+                        r.deadline_ms = deadline_ms;
+                      check(
+                          r, f,
+                          [](const std::string& field) {
+                            return field == "weight" ? "weights"
+                                   : field == "solver" || field == "disturbances" || field == "deadline_ms"
+                                       ? field
+                                       : field + "s";
+                          },
+                          loaded);
                       r.order = static_cast<int>(out.size());
                       out.push_back(r);
                     }
       }
   f.reject_unknown_keys();
   // Validate every vehicle variation once, up front.
-  for (const auto& [name, overrides] : vehicles) vehicle::vehicle_params_from_json(overrides, source + " (vehicle " + name + ")");
+  for (const auto& [name, overrides] : vehicles)
+    vehicle::vehicle_params_from_json(overrides, source + " (vehicle " + name + ")");
   return out;
 }
 
@@ -317,39 +346,60 @@ nlohmann::json execute_run(const RunSpec& run, const fs::path& plan_dir) {
       d.disturbances = run.disturbances, d.seed = run.seed, d.deadline_ms = run.deadline_ms;
       drive = app::drive(d);
       const nlohmann::json st = app::replan_statistics(drive->replans);
-      result.update({{"replans", st["replans"]}, {"latency_median_ms", st["latency_ms"]["median"]}, {"latency_p99_ms", st["latency_ms"]["p99"]},
-                     {"deadline_misses", st["deadline_misses"]}, {"drive_fallbacks", st["fallbacks"]},
-                     {"plan_jump_mean_m", st["plan_jump"]["offset_mean_m"]}, {"plan_jump_max_m", st["plan_jump"]["offset_max_m"]},
-                     {"skid_time_s", drive->tracked.report.skid_time}, {"completed", drive->tracked.log.completed()}});
+      result.update({{"replans", st["replans"]},
+                     {"latency_median_ms", st["latency_ms"]["median"]},
+                     {"latency_p99_ms", st["latency_ms"]["p99"]},
+                     {"deadline_misses", st["deadline_misses"]},
+                     {"drive_fallbacks", st["fallbacks"]},
+                     {"plan_jump_mean_m", st["plan_jump"]["offset_mean_m"]},
+                     {"plan_jump_max_m", st["plan_jump"]["offset_max_m"]},
+                     {"skid_time_s", drive->tracked.report.skid_time},
+                     {"completed", drive->tracked.log.completed()}});
     }
     const planner::Plan plan = drive ? drive->executed : app::plan(spec);
     const planner::ComfortMetrics& m = plan.metrics;
-    result.update({{"status", plan.solver.success ? "ok" : "not_converged"}, {"solver_status", plan.solver.status},
+    result.update({{"status", plan.solver.success ? "ok" : "not_converged"},
+                   {"solver_status", plan.solver.status},
                    {"solver_name", plan.solver.name},
-                   {"weight_found", plan.weight}, {"travel_time_s", m.travel_time}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma},
-                   {"msdv", m.msdv}, {"msdv_iso_wf", m.msdv_iso_wf}, {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay},
-                   {"peak_a", m.peak_a}, {"solve_time_s", plan.solver.solve_time_s},
+                   {"weight_found", plan.weight},
+                   {"travel_time_s", m.travel_time},
+                   {"d_ms", m.d_ms},
+                   {"d_ma", m.d_ma},
+                   {"msdv", m.msdv},
+                   {"msdv_iso_wf", m.msdv_iso_wf},
+                   {"peak_ax", m.peak_ax},
+                   {"peak_ay", m.peak_ay},
+                   {"peak_a", m.peak_a},
+                   {"solve_time_s", plan.solver.solve_time_s},
                    {"msi_30_laps", planner::final_msi(planner::planned_motion(plan), {}, 30)}});
     if (!plan_dir.empty()) {
       output::RunDirectory(plan_dir).write_plan(plan);
       result["plan_dir"] = (fs::path("runs") / run.id()).string();  // relative to the sweep directory
     }
     if (plan.receding && !drive) {
-      result.update({{"step_ms_median", plan.receding->step_ms_median}, {"step_ms_p99", plan.receding->step_ms_p99},
-                     {"realtime_margin", plan.receding->realtime_margin()}, {"fallbacks", plan.receding->fallbacks},
+      result.update({{"step_ms_median", plan.receding->step_ms_median},
+                     {"step_ms_p99", plan.receding->step_ms_p99},
+                     {"realtime_margin", plan.receding->realtime_margin()},
+                     {"fallbacks", plan.receding->fallbacks},
                      {"solver_fallbacks", plan.receding->solver_fallbacks}});
       // The same motion on the integral problem's stations: D and T that compare with the integral planner's.
       const scenarios::Route route = app::route_of(plan, spec.source);
       const planner::Plan on = planner::on_route_stations(plan, route, app::planner_options(spec, route).comfort);
-      result.update({{"travel_time_on_stations_s", on.travel_time()}, {"d_ms_on_stations", on.metrics.d_ms},
+      result.update({{"travel_time_on_stations_s", on.travel_time()},
+                     {"d_ms_on_stations", on.metrics.d_ms},
                      {"d_ma_on_stations", on.metrics.d_ma}});
     }
     if (drive) {
       const tracking::FeasibilityReport& f = drive->tracked.report;
       if (f.sickness) result["achieved_msi_30_laps"] = f.sickness->msi_laps.achieved;
-      result.update({{"verdict", f.feasible ? "feasible" : "infeasible"}, {"reason", f.reasons.empty() ? "" : f.reasons.front()},
-                     {"rms_lat_error", f.rms_lateral_error}, {"max_lat_error", f.max_lateral_error}, {"rms_speed_error", f.rms_speed_error},
-                     {"achieved_d_ms", f.d_ms.achieved}, {"achieved_d_ma", f.d_ma.achieved}, {"max_friction_use", f.max_friction_use}});
+      result.update({{"verdict", f.feasible ? "feasible" : "infeasible"},
+                     {"reason", f.reasons.empty() ? "" : f.reasons.front()},
+                     {"rms_lat_error", f.rms_lateral_error},
+                     {"max_lat_error", f.max_lateral_error},
+                     {"rms_speed_error", f.rms_speed_error},
+                     {"achieved_d_ms", f.d_ms.achieved},
+                     {"achieved_d_ma", f.d_ma.achieved},
+                     {"max_friction_use", f.max_friction_use}});
     } else if (!run.controller.empty()) {
       app::TrackSpec track;
       track.vehicle = vehicle::vehicle_params_from_json(run.vehicle_overrides, "vehicle " + run.vehicle);
@@ -357,9 +407,14 @@ nlohmann::json execute_run(const RunSpec& run, const fs::path& plan_dir) {
       track.controller = tracking::parse_controller(run.controller, spec.source);
       const tracking::FeasibilityReport f = app::track(plan, app::route_of(plan, spec.source), track).report;
       if (f.sickness) result["achieved_msi_30_laps"] = f.sickness->msi_laps.achieved;
-      result.update({{"verdict", f.feasible ? "feasible" : "infeasible"}, {"reason", f.reasons.empty() ? "" : f.reasons.front()},
-                     {"rms_lat_error", f.rms_lateral_error}, {"max_lat_error", f.max_lateral_error}, {"rms_speed_error", f.rms_speed_error},
-                     {"achieved_d_ms", f.d_ms.achieved}, {"achieved_d_ma", f.d_ma.achieved}, {"max_friction_use", f.max_friction_use}});
+      result.update({{"verdict", f.feasible ? "feasible" : "infeasible"},
+                     {"reason", f.reasons.empty() ? "" : f.reasons.front()},
+                     {"rms_lat_error", f.rms_lateral_error},
+                     {"max_lat_error", f.max_lateral_error},
+                     {"rms_speed_error", f.rms_speed_error},
+                     {"achieved_d_ms", f.d_ms.achieved},
+                     {"achieved_d_ma", f.d_ma.achieved},
+                     {"max_friction_use", f.max_friction_use}});
     }
   } catch (const std::exception& e) {
     result["status"] = "failed";
@@ -396,10 +451,12 @@ SweepSummary run_sweep(const std::vector<RunSpec>& runs, const fs::path& out, in
   auto report = [&] {
     if (!progress) return;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const double eta = finished > 0 ? elapsed / finished * static_cast<double>(pending.size() - static_cast<std::size_t>(finished)) : 0.0;
+    const double eta =
+        finished > 0 ? elapsed / finished * static_cast<double>(pending.size() - static_cast<std::size_t>(finished))
+                     : 0.0;
     char line[160];
-    std::snprintf(line, sizeof line, "%d/%zu runs done (%d skipped, %d failed), %.0f s elapsed, ETA %.0f s", finished, pending.size(),
-                  summary.skipped, summary.failed, elapsed, eta);
+    std::snprintf(line, sizeof line, "%d/%zu runs done (%d skipped, %d failed), %.0f s elapsed, ETA %.0f s", finished,
+                  pending.size(), summary.skipped, summary.failed, elapsed, eta);
     progress(line);
   };
   while (next < pending.size() || !running.empty()) {
@@ -410,7 +467,8 @@ SweepSummary run_sweep(const std::vector<RunSpec>& runs, const fs::path& out, in
       if (pid == 0) {  // child: one run, its result written whole, then leave without unwinding the parent's state
         int code = 0;
         try {
-          output::write_json_atomic(result_path(out, r->id()), execute_run(*r, keep_plans ? result_path(out, r->id()).parent_path() : fs::path()));
+          output::write_json_atomic(result_path(out, r->id()),
+                                    execute_run(*r, keep_plans ? result_path(out, r->id()).parent_path() : fs::path()));
         } catch (...) {
           code = 1;
         }
@@ -431,11 +489,14 @@ SweepSummary run_sweep(const std::vector<RunSpec>& runs, const fs::path& out, in
       nlohmann::json crashed = r->to_json();
       crashed["id"] = r->id();
       crashed["status"] = "failed";
-      crashed["error"] = WIFSIGNALED(status) ? "crashed with signal " + std::to_string(WTERMSIG(status)) : "exited without a result";
+      crashed["error"] =
+          WIFSIGNALED(status) ? "crashed with signal " + std::to_string(WTERMSIG(status)) : "exited without a result";
       output::write_json_atomic(file, crashed);
     }
-    if (read_json_file(file.string()).value("status", "") == "failed") ++summary.failed;
-    else ++summary.done;
+    if (read_json_file(file.string()).value("status", "") == "failed")
+      ++summary.failed;
+    else
+      ++summary.done;
     report();
   }
   write_results_csv(read_results(out), out / "results.csv");
@@ -450,7 +511,8 @@ void sort_results(std::vector<nlohmann::json>& results) {
     const nlohmann::json* order = r.contains("order") && r["order"].is_number_integer() ? &r["order"] : nullptr;
     return std::make_pair(order ? order->get<long>() : std::numeric_limits<long>::max(), r.value("id", std::string()));
   };
-  std::sort(results.begin(), results.end(), [&](const nlohmann::json& a, const nlohmann::json& b) { return key(a) < key(b); });
+  std::sort(results.begin(), results.end(),
+            [&](const nlohmann::json& a, const nlohmann::json& b) { return key(a) < key(b); });
 }
 }  // namespace
 
@@ -458,20 +520,69 @@ std::vector<nlohmann::json> read_results(const fs::path& dir) {
   std::vector<nlohmann::json> results;
   if (!fs::exists(dir / "runs")) return results;
   for (const auto& entry : fs::directory_iterator(dir / "runs"))
-    if (fs::exists(entry.path() / "result.json")) results.push_back(read_json_file((entry.path() / "result.json").string()));
+    if (fs::exists(entry.path() / "result.json"))
+      results.push_back(read_json_file((entry.path() / "result.json").string()));
   sort_results(results);
   return results;
 }
 
 void write_results_csv(const std::vector<nlohmann::json>& results, const fs::path& path) {
-  const std::vector<std::string> columns = {
-      "id", "scenario", "objective", "mode", "tp", "ts", "weight", "target_time", "controller", "model", "vehicle", "status",
-      "error", "solver", "solver_name", "solver_status", "weight_found", "travel_time_s", "d_ms", "d_ma", "msdv", "msdv_iso_wf", "peak_ax", "peak_ay",
-      "peak_a", "solve_time_s", "step_ms_median", "step_ms_p99", "realtime_margin", "fallbacks", "solver_fallbacks", "verdict", "reason",
-      "rms_lat_error", "max_lat_error", "rms_speed_error", "achieved_d_ms", "achieved_d_ma", "max_friction_use",
-      "msi_30_laps", "achieved_msi_30_laps", "travel_time_on_stations_s", "d_ms_on_stations", "d_ma_on_stations",
-      "disturbances", "seed", "deadline_ms", "completed", "replans", "latency_median_ms", "latency_p99_ms", "deadline_misses", "drive_fallbacks",
-      "plan_jump_mean_m", "plan_jump_max_m", "skid_time_s"};
+  const std::vector<std::string> columns = {"id",
+                                            "scenario",
+                                            "objective",
+                                            "mode",
+                                            "tp",
+                                            "ts",
+                                            "weight",
+                                            "target_time",
+                                            "controller",
+                                            "model",
+                                            "vehicle",
+                                            "status",
+                                            "error",
+                                            "solver",
+                                            "solver_name",
+                                            "solver_status",
+                                            "weight_found",
+                                            "travel_time_s",
+                                            "d_ms",
+                                            "d_ma",
+                                            "msdv",
+                                            "msdv_iso_wf",
+                                            "peak_ax",
+                                            "peak_ay",
+                                            "peak_a",
+                                            "solve_time_s",
+                                            "step_ms_median",
+                                            "step_ms_p99",
+                                            "realtime_margin",
+                                            "fallbacks",
+                                            "solver_fallbacks",
+                                            "verdict",
+                                            "reason",
+                                            "rms_lat_error",
+                                            "max_lat_error",
+                                            "rms_speed_error",
+                                            "achieved_d_ms",
+                                            "achieved_d_ma",
+                                            "max_friction_use",
+                                            "msi_30_laps",
+                                            "achieved_msi_30_laps",
+                                            "travel_time_on_stations_s",
+                                            "d_ms_on_stations",
+                                            "d_ma_on_stations",
+                                            "disturbances",
+                                            "seed",
+                                            "deadline_ms",
+                                            "completed",
+                                            "replans",
+                                            "latency_median_ms",
+                                            "latency_p99_ms",
+                                            "deadline_misses",
+                                            "drive_fallbacks",
+                                            "plan_jump_mean_m",
+                                            "plan_jump_max_m",
+                                            "skid_time_s"};
   std::string text;
   for (std::size_t i = 0; i < columns.size(); ++i) text += (i ? "," : "") + columns[i];
   text += "\n";

@@ -42,7 +42,7 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
 struct Shard {
   int index = 0, count = 1;  // I/N with 0 <= I < N
 };
-Shard parse_shard(const std::string& text, const std::string& source);  // "I/N", else InputError
+Shard parse_shard(const std::string& text, const std::string& source);                    // "I/N", else InputError
 std::vector<RunSpec> select_shard(const std::vector<RunSpec>& runs, const Shard& shard);  // run k goes to shard k % N
 
 // One run in this process: plan, and track when a controller is given.

@@ -45,9 +45,12 @@ std::vector<vehicle::VehicleParams> variations(bool robust) {
 
 std::vector<TuneParam> default_space(tracking::Controller c) {
   switch (c) {
-    case tracking::Controller::stanley: return {{"stanley.gain", 0.5, 6.0, 8}, {"stanley.softening", 0.2, 3.0, 5}};
-    case tracking::Controller::pure_pursuit: return {{"pure_pursuit.lookahead_time", 0.2, 1.5, 8}, {"pure_pursuit.min_lookahead", 1.0, 8.0, 5}};
-    case tracking::Controller::lqr: return {{"lqr.q_lateral", 0.2, 4.0, 8}, {"lqr.r_steer", 1.0, 20.0, 5}};
+    case tracking::Controller::stanley:
+      return {{"stanley.gain", 0.5, 6.0, 8}, {"stanley.softening", 0.2, 3.0, 5}};
+    case tracking::Controller::pure_pursuit:
+      return {{"pure_pursuit.lookahead_time", 0.2, 1.5, 8}, {"pure_pursuit.min_lookahead", 1.0, 8.0, 5}};
+    case tracking::Controller::lqr:
+      return {{"lqr.q_lateral", 0.2, 4.0, 8}, {"lqr.r_steer", 1.0, 20.0, 5}};
   }
   return {};
 }
@@ -61,7 +64,8 @@ std::vector<TuneParam> read_space(const std::string& path) {
     const JsonFields p = f.element(list, i, "params");
     TuneParam t{p.string("name"), p.number("min"), p.number("max"), p.integer("steps", 5)};
     tracking::Gains probe;
-    if (!gain_field(probe, t.name)) p.fail("name", "\"" + t.name + "\"", "not a tunable gain (e.g. stanley.gain, lqr.r_steer)");
+    if (!gain_field(probe, t.name))
+      p.fail("name", "\"" + t.name + "\"", "not a tunable gain (e.g. stanley.gain, lqr.r_steer)");
     if (!(t.min > 0.0) || !(t.max > t.min)) p.fail("max", number_text(t.max), "needs 0 < min < max");
     if (t.steps < 2) p.fail("steps", std::to_string(t.steps), "must be at least 2");
     p.reject_unknown_keys();
@@ -90,12 +94,15 @@ void search_grid(const std::vector<TuneParam>& space, const Search& evaluate) {
   std::vector<int> index(space.size(), 0);
   for (bool more = true; more;) {
     std::vector<double> v;
-    for (std::size_t i = 0; i < space.size(); ++i) v.push_back(space[i].min + (space[i].max - space[i].min) * index[i] / (space[i].steps - 1));
+    for (std::size_t i = 0; i < space.size(); ++i)
+      v.push_back(space[i].min + (space[i].max - space[i].min) * index[i] / (space[i].steps - 1));
     evaluate(v);
     more = false;
     for (std::size_t i = 0; i < space.size() && !more; ++i) {
-      if (++index[i] < space[i].steps) more = true;
-      else index[i] = 0;
+      if (++index[i] < space[i].steps)
+        more = true;
+      else
+        index[i] = 0;
     }
   }
 }
@@ -107,12 +114,14 @@ void search_nelder_mead(const std::vector<TuneParam>& space, const std::vector<d
   const std::size_t n = space.size();
   auto at = [&](const std::vector<double>& u) {
     std::vector<double> v(n);
-    for (std::size_t i = 0; i < n; ++i) v[i] = space[i].min + std::clamp(u[i], 0.0, 1.0) * (space[i].max - space[i].min);
+    for (std::size_t i = 0; i < n; ++i)
+      v[i] = space[i].min + std::clamp(u[i], 0.0, 1.0) * (space[i].max - space[i].min);
     return evaluate(v);
   };
   std::vector<std::vector<double>> simplex;
   std::vector<double> u0(n);
-  for (std::size_t i = 0; i < n; ++i) u0[i] = std::clamp((start[i] - space[i].min) / (space[i].max - space[i].min), 0.0, 1.0);
+  for (std::size_t i = 0; i < n; ++i)
+    u0[i] = std::clamp((start[i] - space[i].min) / (space[i].max - space[i].min), 0.0, 1.0);
   simplex.push_back(u0);
   for (std::size_t i = 0; i < n; ++i) {
     std::vector<double> u = u0;
@@ -153,7 +162,8 @@ void search_nelder_mead(const std::vector<TuneParam>& space, const std::vector<d
       } else {  // shrink towards the best
         for (std::size_t k : order)
           if (k != best) {
-            for (std::size_t i = 0; i < n; ++i) simplex[k][i] = simplex[best][i] + 0.5 * (simplex[k][i] - simplex[best][i]);
+            for (std::size_t i = 0; i < n; ++i)
+              simplex[k][i] = simplex[best][i] + 0.5 * (simplex[k][i] - simplex[best][i]);
             f[k] = at(simplex[k]);
           }
       }
@@ -168,8 +178,10 @@ TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const 
   const std::vector<TuneParam> space = o.space.empty() ? default_space(o.controller) : o.space;
   const std::vector<std::string> metrics = {"rms_lat_error", "max_lat_error", "rms_speed_error", "d_ms_gap"};
   if (std::find(metrics.begin(), metrics.end(), o.metric) == metrics.end())
-    throw InputError(o.source, "metric", o.metric, "expected rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap");
-  if (o.method != "grid" && o.method != "nelder-mead") throw InputError(o.source, "method", o.method, "expected grid or nelder-mead");
+    throw InputError(o.source, "metric", o.metric,
+                     "expected rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap");
+  if (o.method != "grid" && o.method != "nelder-mead")
+    throw InputError(o.source, "method", o.method, "expected grid or nelder-mead");
   const std::vector<vehicle::VehicleParams> cars = variations(o.robust);
   TuneResult result;
   // The worst metric over the vehicle variations; feasible only if every car is
@@ -186,7 +198,9 @@ TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const 
       e.feasible = e.feasible && r.feasible && r.saturation_steer_rate <= 0.0;
     }
     result.evaluations.push_back(e);
-    if (progress) progress("evaluation " + std::to_string(result.evaluations.size()) + ": " + o.metric + " " + number_text(e.metric) + (e.feasible ? "" : " (infeasible)"));
+    if (progress)
+      progress("evaluation " + std::to_string(result.evaluations.size()) + ": " + o.metric + " " +
+               number_text(e.metric) + (e.feasible ? "" : " (infeasible)"));
     return score(e);
   };
   // The defaults first (clamped into the box).
@@ -198,8 +212,9 @@ TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const 
   if (o.method == "grid") {
     search_grid(space, evaluate);
   } else {
-    search_nelder_mead(space, start, start_score, o.max_evaluations,
-                       [&] { return static_cast<int>(result.evaluations.size()); }, evaluate);
+    search_nelder_mead(
+        space, start, start_score, o.max_evaluations, [&] { return static_cast<int>(result.evaluations.size()); },
+        evaluate);
   }
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < result.evaluations.size(); ++i)
@@ -238,7 +253,8 @@ void write_tune_outputs(const TuneResult& r, const std::vector<TuneParam>& space
     std::sort(by_first_gain.begin(), by_first_gain.end());
     render::Series s{o.metric, {}, {}, render::palette::planned, 1.0, false};
     for (const auto& [x, y] : by_first_gain) s.x.push_back(x), s.y.push_back(y);
-    panels.push_back({o.metric + " over " + space[0].name + " (all evaluations, sorted)", space[0].name, o.metric, {s}, false});
+    panels.push_back(
+        {o.metric + " over " + space[0].name + " (all evaluations, sorted)", space[0].name, o.metric, {s}, false});
   }
   render::write_page(panels, title, dir / "figure_tune.png");
 }

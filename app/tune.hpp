@@ -15,18 +15,18 @@ namespace calmride::sweep {
 struct TuneParam {
   std::string name;  // a gains key, e.g. "stanley.gain"
   double min = 0.0, max = 1.0;
-  int steps = 5;     // grid points
+  int steps = 5;  // grid points
 };
 
 struct TuneOptions {
   tracking::Controller controller = tracking::Controller::stanley;
   vehicle::Model model = vehicle::Model::tire;
-  std::vector<TuneParam> space;        // empty: the controller's default space
-  std::string method = "nelder-mead";  // or "grid"
+  std::vector<TuneParam> space;          // empty: the controller's default space
+  std::string method = "nelder-mead";    // or "grid"
   std::string metric = "rms_lat_error";  // | max_lat_error | rms_speed_error | d_ms_gap
-  bool robust = false;                 // worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%
-  int max_evaluations = 40;            // Nelder-Mead
-  std::string source = "tune options";  // names these options in messages
+  bool robust = false;                   // worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%
+  int max_evaluations = 40;              // Nelder-Mead
+  std::string source = "tune options";   // names these options in messages
 };
 
 std::vector<TuneParam> default_space(tracking::Controller controller);

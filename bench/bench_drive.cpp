@@ -26,9 +26,11 @@ int main(int argc, char** argv) {
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       double planning = 0.0;
       for (const planner::ReplanRecord& p : r.replans) planning += p.latency_ms / 1000.0;
-      std::printf("%-8s travel time %.2f s, %zu re-plans: wall %.2f s, planning %.2f s (%.0f %%), the whole drive %.0fx real time\n",
-                  planner::to_string(solver), r.executed.travel_time(), r.replans.size(), wall, planning, 100.0 * planning / wall,
-                  r.tracked.log.stop_time / wall);
+      std::printf(
+          "%-8s travel time %.2f s, %zu re-plans: wall %.2f s, planning %.2f s (%.0f %%), the whole drive %.0fx real "
+          "time\n",
+          planner::to_string(solver), r.executed.travel_time(), r.replans.size(), wall, planning,
+          100.0 * planning / wall, r.tracked.log.stop_time / wall);
     }
   }
   return 0;

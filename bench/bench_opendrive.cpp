@@ -39,11 +39,15 @@ std::string lanes() {
   // 3.4 m at both ends of every road (linked lanes meet), 3.6 m at mid-road.
   const std::string grow = "<width sOffset=\"0\" a=\"3.4\" b=\"0\" c=\"0.00012\" d=\"-0.0000024\"/>";
   return "<lanes><laneOffset s=\"0\" a=\"0.1\" b=\"0\" c=\"0\" d=\"0\"/><laneSection s=\"0\"><left>"
-         "<lane id=\"2\" type=\"shoulder\">" + w + "</lane><lane id=\"1\" type=\"driving\">" + w + "</lane></left>"
+         "<lane id=\"2\" type=\"shoulder\">" +
+         w + "</lane><lane id=\"1\" type=\"driving\">" + w +
+         "</lane></left>"
          "<center><lane id=\"0\" type=\"none\"/></center><right>"
-         "<lane id=\"-1\" type=\"driving\"><link><predecessor id=\"-1\"/><successor id=\"-1\"/></link>" + grow +
+         "<lane id=\"-1\" type=\"driving\"><link><predecessor id=\"-1\"/><successor id=\"-1\"/></link>" +
+         grow +
          "<speed sOffset=\"0\" max=\"80\" unit=\"km/h\"/></lane>"
-         "<lane id=\"-2\" type=\"driving\">" + w + "</lane><lane id=\"-3\" type=\"shoulder\">" + w + "</lane></right></laneSection></lanes>";
+         "<lane id=\"-2\" type=\"driving\">" +
+         w + "</lane><lane id=\"-3\" type=\"shoulder\">" + w + "</lane></right></laneSection></lanes>";
 }
 
 // Road i of the chain, starting at pose (x, y, h) and height z; its shape cycles through the geometry kinds.
@@ -51,30 +55,44 @@ std::string road(int i, int count, double x, double y, double h, double z, bool 
   const double length = 50.0, k = (i % 2 ? 1.0 : -1.0) / 400.0;
   std::string shape;
   switch (i % 4) {
-    case 0: shape = "<line/>"; break;
-    case 1: shape = "<arc curvature=\"" + num(k) + "\"/>"; break;
-    case 2: shape = "<spiral curvStart=\"0\" curvEnd=\"" + num(k) + "\"/>"; break;
-    default: shape = "<paramPoly3 aU=\"0\" bU=\"50\" cU=\"0\" dU=\"0\" aV=\"0\" bV=\"0\" cV=\"1.5\" dV=\"-0.8\" pRange=\"normalized\"/>";
+    case 0:
+      shape = "<line/>";
+      break;
+    case 1:
+      shape = "<arc curvature=\"" + num(k) + "\"/>";
+      break;
+    case 2:
+      shape = "<spiral curvStart=\"0\" curvEnd=\"" + num(k) + "\"/>";
+      break;
+    default:
+      shape =
+          "<paramPoly3 aU=\"0\" bU=\"50\" cU=\"0\" dU=\"0\" aV=\"0\" bV=\"0\" cV=\"1.5\" dV=\"-0.8\" "
+          "pRange=\"normalized\"/>";
   }
   // paramPoly3's length is its arc length; the others are 50 m.
   const double len = i % 4 == 3 ? 50.0238 : length;
   const std::string id = std::to_string(i), next = std::to_string(i + 1), prev = std::to_string(i - 1);
   const bool junction_after = i % 10 == 9 && i + 1 < count;
   std::string links;
-  if (i > 0) links += (i % 10 == 0) ? "<predecessor elementType=\"junction\" elementId=\"j" + prev + "\"/>"
-                                    : "<predecessor elementType=\"road\" elementId=\"" + prev + "\" contactPoint=\"end\"/>";
-  if (i + 1 < count) links += junction_after ? "<successor elementType=\"junction\" elementId=\"j" + id + "\"/>"
-                                             : "<successor elementType=\"road\" elementId=\"" + next + "\" contactPoint=\"start\"/>";
+  if (i > 0)
+    links += (i % 10 == 0) ? "<predecessor elementType=\"junction\" elementId=\"j" + prev + "\"/>"
+                           : "<predecessor elementType=\"road\" elementId=\"" + prev + "\" contactPoint=\"end\"/>";
+  if (i + 1 < count)
+    links += junction_after ? "<successor elementType=\"junction\" elementId=\"j" + id + "\"/>"
+                            : "<successor elementType=\"road\" elementId=\"" + next + "\" contactPoint=\"start\"/>";
   std::string profile;
   if (surface) {
     const double grade = i % 2 ? 0.02 : -0.02;
-    profile = "<elevationProfile><elevation s=\"0\" a=\"" + num(z) + "\" b=\"" + num(grade) + "\" c=\"0\" d=\"0\"/></elevationProfile>"
-              "<lateralProfile><superelevation s=\"0\" a=\"" + num(i % 4 == 1 ? -20.0 * k : 0.0) + "\" b=\"0\" c=\"0\" d=\"0\"/></lateralProfile>";
+    profile = "<elevationProfile><elevation s=\"0\" a=\"" + num(z) + "\" b=\"" + num(grade) +
+              "\" c=\"0\" d=\"0\"/></elevationProfile>"
+              "<lateralProfile><superelevation s=\"0\" a=\"" +
+              num(i % 4 == 1 ? -20.0 * k : 0.0) + "\" b=\"0\" c=\"0\" d=\"0\"/></lateralProfile>";
   }
-  return "<road id=\"" + id + "\" length=\"" + num(len) + "\" junction=\"-1\"><link>" + links + "</link>"
-         "<type s=\"0\" type=\"rural\"><speed max=\"50\" unit=\"mph\"/></type>" + profile +
-         "<planView><geometry s=\"0\" x=\"" + num(x) + "\" y=\"" + num(y) + "\" hdg=\"" + num(h) + "\" length=\"" + num(len) + "\">" + shape +
-         "</geometry></planView>" + lanes() + "</road>";
+  return "<road id=\"" + id + "\" length=\"" + num(len) + "\" junction=\"-1\"><link>" + links +
+         "</link>"
+         "<type s=\"0\" type=\"rural\"><speed max=\"50\" unit=\"mph\"/></type>" +
+         profile + "<planView><geometry s=\"0\" x=\"" + num(x) + "\" y=\"" + num(y) + "\" hdg=\"" + num(h) +
+         "\" length=\"" + num(len) + "\">" + shape + "</geometry></planView>" + lanes() + "</road>";
 }
 
 // The network's XML: roads placed end to end (each end from calmride's own evaluation of the road alone).
@@ -88,10 +106,12 @@ std::string network(int count, bool surface) {
     const od::ReferencePoint end = od::reference_at(one.roads.front(), one.roads.front().length);
     x = end.x, y = end.y, h = end.heading, z += (i % 2 ? 0.02 : -0.02) * one.roads.front().length;
     if (i % 10 == 9 && i + 1 < count)
-      junctions += "<junction id=\"j" + std::to_string(i) + "\"><connection id=\"0\" incomingRoad=\"" + std::to_string(i) +
-                   "\" connectingRoad=\"" + std::to_string(i + 1) + "\" contactPoint=\"start\"><laneLink from=\"-1\" to=\"-1\"/></connection></junction>";
+      junctions += "<junction id=\"j" + std::to_string(i) + "\"><connection id=\"0\" incomingRoad=\"" +
+                   std::to_string(i) + "\" connectingRoad=\"" + std::to_string(i + 1) +
+                   "\" contactPoint=\"start\"><laneLink from=\"-1\" to=\"-1\"/></connection></junction>";
   }
-  return "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/>" + roads + junctions + "</OpenDRIVE>";
+  return "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/>" + roads + junctions +
+         "</OpenDRIVE>";
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -111,10 +131,14 @@ scenarios::Route route_from(const std::string& xml) {
 std::string wide_road(int count) {
   std::string right;
   for (int i = 1; i <= count; ++i)
-    right += "<lane id=\"-" + std::to_string(i) + "\" type=\"driving\"><width sOffset=\"0\" a=\"3.5\" b=\"0\" c=\"0\" d=\"0\"/></lane>";
-  return "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/><road id=\"1\" length=\"100\" junction=\"-1\">"
-         "<planView><geometry s=\"0\" x=\"0\" y=\"0\" hdg=\"0\" length=\"100\"><line/></geometry></planView><lanes><laneSection s=\"0\">"
-         "<center><lane id=\"0\" type=\"none\"/></center><right>" + right + "</right></laneSection></lanes></road></OpenDRIVE>";
+    right += "<lane id=\"-" + std::to_string(i) +
+             "\" type=\"driving\"><width sOffset=\"0\" a=\"3.5\" b=\"0\" c=\"0\" d=\"0\"/></lane>";
+  return "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/><road id=\"1\" length=\"100\" "
+         "junction=\"-1\">"
+         "<planView><geometry s=\"0\" x=\"0\" y=\"0\" hdg=\"0\" "
+         "length=\"100\"><line/></geometry></planView><lanes><laneSection s=\"0\">"
+         "<center><lane id=\"0\" type=\"none\"/></center><right>" +
+         right + "</right></laneSection></lanes></road></OpenDRIVE>";
 }
 
 void wide_sections() {
@@ -126,7 +150,8 @@ void wide_sections() {
       const auto t0 = std::chrono::steady_clock::now();
       const scenarios::Route route = route_from(xml);
       best = std::min(best, seconds_since(t0));
-      if (route.scenario().lanes_drawn.size() != static_cast<std::size_t>(lanes)) std::printf("(drew %zu lanes)\n", route.scenario().lanes_drawn.size());
+      if (route.scenario().lanes_drawn.size() != static_cast<std::size_t>(lanes))
+        std::printf("(drew %zu lanes)\n", route.scenario().lanes_drawn.size());
     }
     std::printf("| %d | %.0f | %.3f |\n", lanes, static_cast<double>(xml.size()) / 1e3, best);
   }
@@ -153,28 +178,32 @@ int main(int argc, char** argv) {
     pieces = route.scenario().primitives.size(), length = route.length();
   }
   std::printf("network: %d roads, %.1f km of XML (%.1f MB); route %.1f km, %zu clothoid pieces, %zu stations\n", count,
-              count * 0.05, static_cast<double>(xml.size()) / 1e6, length / 1000.0, pieces, static_cast<std::size_t>(length / 2.0) + 1);
-  std::printf("load + convert: %.3f s (parse %.3f s, import + Route %.3f s), best of 5; goal <= 1 s\n\n", best_total, best_parse,
-              best_total - best_parse);
+              count * 0.05, static_cast<double>(xml.size()) / 1e6, length / 1000.0, pieces,
+              static_cast<std::size_t>(length / 2.0) + 1);
+  std::printf("load + convert: %.3f s (parse %.3f s, import + Route %.3f s), best of 5; goal <= 1 s\n\n", best_total,
+              best_parse, best_total - best_parse);
 
   std::printf("| road (first 40 roads, 2 km) | x real time (raycast, stanley, 15 m/s) |\n|---|---|\n");
   for (const bool surface : {false, true}) {
     const scenarios::Route route = route_from(network(40, surface));
     std::vector<double> s, offsets, speeds;
-    for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(15.0);
+    for (const scenarios::Station& st : route.stations())
+      s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(15.0);
     const planner::Plan plan =
-        planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route, planner::KinematicsModel::paper));
+        planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds,
+                               planner::initial_previous_point(route, planner::KinematicsModel::paper));
     tracking::SimOptions options;
     if (!route.flat()) options.surface = std::make_shared<const scenarios::RoadSurface>(route);
     double best = 1e9, sim_time = 0.0;
     for (int rep = 0; rep < 3; ++rep) {
-      const tracking::SimLog log =
-          tracking::simulate(plan, vehicle::VehicleParams{}, vehicle::Model::raycast, tracking::Controller::stanley, tracking::Gains{}, options);
+      const tracking::SimLog log = tracking::simulate(plan, vehicle::VehicleParams{}, vehicle::Model::raycast,
+                                                      tracking::Controller::stanley, tracking::Gains{}, options);
       best = std::min(best, log.wall_time_s);
       sim_time = log.stop_time;
       if (!log.completed()) std::printf("(run stopped: %s)\n", log.stop_text().c_str());
     }
-    std::printf("| %s | %.0f |\n", surface ? "with elevation and banking (RoadSurface per ray)" : "flat", sim_time / best);
+    std::printf("| %s | %.0f |\n", surface ? "with elevation and banking (RoadSurface per ray)" : "flat",
+                sim_time / best);
   }
   wide_sections();
   return 0;

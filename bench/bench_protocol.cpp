@@ -52,7 +52,8 @@ int main(int argc, char** argv) {
   const scenarios::Polyline lane = scenarios::centre_line(route);
   app::protocol::CarState car;
   const scenarios::Station& at = route.stations()[route.stations().size() / 2];
-  car.t = 30.0, car.x = at.centre.x, car.y = at.centre.y, car.heading = at.centre.heading, car.s = at.s, car.v = at.v_max;
+  car.t = 30.0, car.x = at.centre.x, car.y = at.centre.y, car.heading = at.centre.heading, car.s = at.s,
+  car.v = at.v_max;
   const nlohmann::json request = app::protocol::plan_request(1, car, route, 8.0, 0.2);
   const std::string answer = answer_for(request);
 
@@ -67,21 +68,25 @@ int main(int argc, char** argv) {
     if (!a.plan) return std::fprintf(stderr, "bench_protocol: %s\n", a.error.c_str()), 1;
   }
   const Quantiles q_own = quantiles(own);
-  std::printf("request %zu bytes, %zu stations; answer %zu bytes\n", request_bytes, request["stations"].size(), answer.size());
-  std::printf("calmride's side (encode request + decode answer into a plan): median %.3f ms, p99 %.3f ms\n", q_own.median, q_own.p99);
+  std::printf("request %zu bytes, %zu stations; answer %zu bytes\n", request_bytes, request["stations"].size(),
+              answer.size());
+  std::printf("calmride's side (encode request + decode answer into a plan): median %.3f ms, p99 %.3f ms\n",
+              q_own.median, q_own.p99);
 
   const auto round_trips = [&](const std::string& command, const char* what) {
     app::PlannerProcess p(command);
     const Clock::time_point deadline = Clock::now() + std::chrono::seconds(10);
     std::string line;
     p.write_line(app::protocol::start_message("a12-exit", vehicle::VehicleParams{}, 0.2, 8.0).dump(), deadline);
-    if (p.read_line(line, deadline) != app::PlannerProcess::Read::line) return std::fprintf(stderr, "%s did not start\n", what), 1;
+    if (p.read_line(line, deadline) != app::PlannerProcess::Read::line)
+      return std::fprintf(stderr, "%s did not start\n", what), 1;
     std::vector<double> trip;
     for (int i = 0; i < n; ++i) {
       const Clock::time_point t0 = Clock::now();
       p.discard_pending();
       p.write_line(app::protocol::plan_request_line(i + 1, car, route, 8.0, 0.2), t0 + std::chrono::seconds(5));
-      if (p.read_line(line, t0 + std::chrono::seconds(5)) != app::PlannerProcess::Read::line) return std::fprintf(stderr, "%s: no answer\n", what), 1;
+      if (p.read_line(line, t0 + std::chrono::seconds(5)) != app::PlannerProcess::Read::line)
+        return std::fprintf(stderr, "%s: no answer\n", what), 1;
       const app::protocol::Answer a = app::protocol::parse_answer(line, i + 1, car, route, lane);
       trip.push_back(ms_since(t0));
       if (!a.plan && !a.stale()) return std::fprintf(stderr, "%s: %s\n", what, a.error.c_str()), 1;
@@ -95,8 +100,10 @@ int main(int argc, char** argv) {
   // The fixed answer without seq, so every request takes it.
   nlohmann::json fixed = nlohmann::json::parse(answer);
   fixed.erase("seq");
-  const std::string script = "import sys\nline = sys.argv[1] + '\\n'\nsys.stdout.write(sys.stdin.readline() and '{\"type\": \"ready\"}\\n'); sys.stdout.flush()\n"
-                             "for _ in sys.stdin:\n    sys.stdout.write(line); sys.stdout.flush()\n";
+  const std::string script =
+      "import sys\nline = sys.argv[1] + '\\n'\nsys.stdout.write(sys.stdin.readline() and '{\"type\": \"ready\"}\\n'); "
+      "sys.stdout.flush()\n"
+      "for _ in sys.stdin:\n    sys.stdout.write(line); sys.stdout.flush()\n";
   const std::string quoted = [&] {  // single-quoted for /bin/sh
     std::string q = "'";
     for (char c : fixed.dump()) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
@@ -106,6 +113,8 @@ int main(int argc, char** argv) {
   for (char c : script) pyq += c == '\'' ? std::string("'\\''") : std::string(1, c);
   pyq += "'";
   if (round_trips("python3 -c " + pyq + " " + quoted, "round trip, a planner answering a fixed line at once")) return 1;
-  if (round_trips("python3 " + std::string(CALMRIDE_SOURCE_DIR) + "/examples/planners/lane_centre.py", "round trip, examples/planners/lane_centre.py")) return 1;
+  if (round_trips("python3 " + std::string(CALMRIDE_SOURCE_DIR) + "/examples/planners/lane_centre.py",
+                  "round trip, examples/planners/lane_centre.py"))
+    return 1;
   return 0;
 }

@@ -21,7 +21,8 @@ HeadMotion vertical(double rms_g, double hz, double duration, double dt) {
   HeadMotion m;
   const double amplitude = rms_g * core::kGravity * std::sqrt(2.0);
   for (int k = 0; k * dt <= duration + 1e-9; ++k)
-    m.add(k * dt, {0.0, 0.0, core::kGravity + amplitude * std::sin(core::kTwoPi * hz * k * dt)}, Eigen::Vector3d::Zero());
+    m.add(k * dt, {0.0, 0.0, core::kGravity + amplitude * std::sin(core::kTwoPi * hz * k * dt)},
+          Eigen::Vector3d::Zero());
   return m;
 }
 
@@ -35,11 +36,13 @@ int main() {
     msi = predict_sickness(two_hours, SicknessParams::of(SicknessModel::in1)).msi.back();
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
-  std::printf("2 h at 100 Hz (%zu samples): %.3f s (goal <= 0.2 s, %.0fx real time); MSI %.2f %%\n", two_hours.size(), best,
-              7200.0 / best, msi);
+  std::printf("2 h at 100 Hz (%zu samples): %.3f s (goal <= 0.2 s, %.0fx real time); MSI %.2f %%\n", two_hours.size(),
+              best, 7200.0 / best, msi);
   SicknessIntegration fine_steps;
   fine_steps.max_step = 0.001;
-  const double fine = predict_sickness(vertical(0.234, 0.2, 7200.0, 0.001), SicknessParams::of(SicknessModel::in1), fine_steps).msi.back();
+  const double fine =
+      predict_sickness(vertical(0.234, 0.2, 7200.0, 0.001), SicknessParams::of(SicknessModel::in1), fine_steps)
+          .msi.back();
   std::printf("same at 1000 Hz and 1 ms steps: MSI %.4f %% (difference %.4f %%-points)\n", fine, fine - msi);
   // Rotation alone: roll 10 deg at 0.2 Hz for 2 h, the head on the roll axis.
   auto roll = [](double dt) {
@@ -47,7 +50,8 @@ int main() {
     const double amplitude = 10.0 * core::kDegree, w = core::kTwoPi * 0.2;
     for (int k = 0; k * dt <= 7200.0 + 1e-9; ++k) {
       const double t = k * dt, phi = amplitude * std::sin(w * t);
-      m.add(t, core::kGravity * Eigen::Vector3d(0.0, std::sin(phi), std::cos(phi)), {amplitude * w * std::cos(w * t), 0.0, 0.0});
+      m.add(t, core::kGravity * Eigen::Vector3d(0.0, std::sin(phi), std::cos(phi)),
+            {amplitude * w * std::cos(w * t), 0.0, 0.0});
     }
     return m;
   };
@@ -59,7 +63,12 @@ int main() {
     double rms_g, hz, published;
   };
   std::printf("| vertical, g rms | Hz | published, %% sick at 2 h | IN1 | wada2018 |\n|---|---|---|---|---|\n");
-  for (const Case c : {Case{0.234, 0.2, 71}, {0.17, 0.18, 60}, {0.333, 0.25, 69}, {0.222, 0.5, 14}, {0.555, 0.5, 42}, {0.111, 0.167, 30}}) {
+  for (const Case c : {Case{0.234, 0.2, 71},
+                       {0.17, 0.18, 60},
+                       {0.333, 0.25, 69},
+                       {0.222, 0.5, 14},
+                       {0.555, 0.5, 42},
+                       {0.111, 0.167, 30}}) {
     const HeadMotion m = vertical(c.rms_g, c.hz, 7200.0, 0.01);
     std::printf("| %.3f | %.3g | %.0f | %.1f | %.1f |\n", c.rms_g, c.hz, c.published,
                 predict_sickness(m, SicknessParams::of(SicknessModel::in1)).msi.back(),
@@ -68,7 +77,9 @@ int main() {
 
   // Small signals: H ~ (|dv| / b)^2, so MSI grows with the integral of |dv|^2, a
   // quadratic dose like D_MS whose frequency weighting is the conflict gain |dv| / |a|.
-  std::printf("\n| Hz | conflict gain, IN1 | lateral band-pass | longitudinal band-pass | ISO 2631-1 Wf |\n|---|---|---|---|---|\n");
+  std::printf(
+      "\n| Hz | conflict gain, IN1 | lateral band-pass | longitudinal band-pass | ISO 2631-1 Wf "
+      "|\n|---|---|---|---|---|\n");
   const planner::ComfortSettings comfort;
   const planner::BandPassFilter lateral = comfort.lateral_filter(), longitudinal = comfort.longitudinal_filter();
   const planner::StateSpace wf = planner::iso2631_wf();
@@ -80,6 +91,7 @@ int main() {
     const SicknessTrace tr = predict_sickness(m, SicknessParams::of(SicknessModel::in1));
     double peak = 0.0;  // over the last quarter, after the transient
     for (std::size_t k = 3 * tr.conflict.size() / 4; k < tr.conflict.size(); ++k) peak = std::max(peak, tr.conflict[k]);
-    std::printf("| %.2f | %.3f | %.3f | %.3f | %.3f |\n", hz, peak / amplitude, lateral.magnitude(w), longitudinal.magnitude(w), wf.magnitude(w));
+    std::printf("| %.2f | %.3f | %.3f | %.3f | %.3f |\n", hz, peak / amplitude, lateral.magnitude(w),
+                longitudinal.magnitude(w), wf.magnitude(w));
   }
 }

@@ -49,7 +49,9 @@ int main(int argc, char** argv) {
   const double target = argc > 1 ? std::atof(argv[1]) : 69.0;
   const scenarios::Route route(scenarios::load_scenario("a12-exit"));
   std::printf("a12-exit, MS, T = %.1f s (Ipopt)\n\n", target);
-  std::printf("| kinematics | jerk_weight (s^2) | D_MS | vs paper, 0 | peak jerk (m/s^3) | integral j^2 dt (m^2/s^5) | sum (d2 kappa)^2 (1/m^2) | path / stated peak a_y |\n");
+  std::printf(
+      "| kinematics | jerk_weight (s^2) | D_MS | vs paper, 0 | peak jerk (m/s^3) | integral j^2 dt (m^2/s^5) | sum (d2 "
+      "kappa)^2 (1/m^2) | path / stated peak a_y |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   double reference = 0.0;
   for (const planner::KinematicsModel model : {planner::KinematicsModel::paper, planner::KinematicsModel::continuous})
@@ -59,12 +61,14 @@ int main(int argc, char** argv) {
       o.kinematics = model;
       o.jerk_weight = w;
       const planner::Plan plan = planner::plan_for_target_time(route, o, target, planner::IpoptSolver{});
-      const tracking::PlannedLimits limits = tracking::check_planned_limits(plan, vehicle::VehicleParams{}, 0.95, &route);
+      const tracking::PlannedLimits limits =
+          tracking::check_planned_limits(plan, vehicle::VehicleParams{}, 0.95, &route);
       if (reference == 0.0) reference = plan.metrics.d_ms;
       const Jerk jerk = jerk_of(plan);
-      std::printf("| %s | %g | %.1f | %+.1f %% | %.1f | %.0f | %.4f | %.2f / %.2f = %.3f |\n", planner::to_string(model), w, plan.metrics.d_ms,
-                  100.0 * (plan.metrics.d_ms / reference - 1.0), jerk.peak, jerk.integral, curvature_energy(plan), limits.path_peak_lateral,
-                  limits.peak_lateral, limits.path_peak_lateral / limits.peak_lateral);
+      std::printf("| %s | %g | %.1f | %+.1f %% | %.1f | %.0f | %.4f | %.2f / %.2f = %.3f |\n",
+                  planner::to_string(model), w, plan.metrics.d_ms, 100.0 * (plan.metrics.d_ms / reference - 1.0),
+                  jerk.peak, jerk.integral, curvature_energy(plan), limits.path_peak_lateral, limits.peak_lateral,
+                  limits.path_peak_lateral / limits.peak_lateral);
     }
   return 0;
 }

@@ -32,7 +32,8 @@ int main(int argc, char** argv) {
     problem.set_point(x.data());
     const double j = problem.objective();
     double t = 0.0;
-    for (double dt : compute_kinematics(problem.waypoints(x), problem.speeds(x), problem.setup().previous_point).dt) t += dt;
+    for (double dt : compute_kinematics(problem.waypoints(x), problem.speeds(x), problem.setup().previous_point).dt)
+      t += dt;
     std::printf("%-34s J %10.3f   T %8.3f s   D = J - W T %9.3f\n", what, j, t, j - options.weight * t);
   };
   Eigen::VectorXd x = problem.initial_guess();
@@ -49,8 +50,8 @@ int main(int argc, char** argv) {
   }
   problem.complete_states(x);
   std::printf("the plan on its own segments       J %10.3f   T %8.3f s   D %9.3f\n",
-              plan.metrics.d_ms * (plan.objective == Objective::ms) + plan.metrics.d_ma * (plan.objective == Objective::ma) +
-                  options.weight * plan.travel_time(),
+              plan.metrics.d_ms * (plan.objective == Objective::ms) +
+                  plan.metrics.d_ma * (plan.objective == Objective::ma) + options.weight * plan.travel_time(),
               plan.travel_time(), plan.objective == Objective::ms ? plan.metrics.d_ms : plan.metrics.d_ma);
   report(x, "the plan on the integral stations");
   const IpoptSolver solver;

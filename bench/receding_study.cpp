@@ -29,11 +29,13 @@ int main(int argc, char** argv) {
   const IpoptSolver solver;
   const double configs[9][2] = {{3, 30}, {3, 15}, {3, 6}, {4, 40}, {4, 20}, {4, 8}, {5, 50}, {5, 25}, {5, 10}};
   if (results)
-    std::printf("| obj | Tp | Ts | Np | W | T (s) | D_MS | D_MA | loss vs integral | peak ax | peak ay | peak a | fallbacks |\n"
-                "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf(
+        "| obj | Tp | Ts | Np | W | T (s) | D_MS | D_MA | loss vs integral | peak ax | peak ay | peak a | fallbacks |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   else
-    std::printf("| obj | Tp | Ts | Np | W | steps | median ms | p90 ms | p99 ms | max ms | Ts/p99 | fallbacks | T (s) |\n"
-                "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf(
+        "| obj | Tp | Ts | Np | W | steps | median ms | p90 ms | p99 ms | max ms | Ts/p99 | fallbacks | T (s) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (int o = 0; o < 2; ++o) {
     PlannerOptions options;
     options.objective = o == 0 ? Objective::ms : Objective::ma;
@@ -43,9 +45,9 @@ int main(int argc, char** argv) {
     if (results) {
       integral = plan_for_target_time(route, options, target[o], solver);
       const double d = o == 0 ? integral.metrics.d_ms : integral.metrics.d_ma;
-      std::printf("| %s | integral | | | %.3f | %.2f | %.2f | %.2f | | %.2f | %.2f | %.2f | |\n", to_string(options.objective),
-                  integral.weight, integral.travel_time(), integral.metrics.d_ms, integral.metrics.d_ma, integral.metrics.peak_ax,
-                  integral.metrics.peak_ay, integral.metrics.peak_a);
+      std::printf("| %s | integral | | | %.3f | %.2f | %.2f | %.2f | | %.2f | %.2f | %.2f | |\n",
+                  to_string(options.objective), integral.weight, integral.travel_time(), integral.metrics.d_ms,
+                  integral.metrics.d_ma, integral.metrics.peak_ax, integral.metrics.peak_ay, integral.metrics.peak_a);
       (void)d;
     }
     for (const auto& c : configs) {
@@ -57,16 +59,16 @@ int main(int argc, char** argv) {
         const double d = o == 0 ? p.metrics.d_ms : p.metrics.d_ma;
         const double d_ref = o == 0 ? integral.metrics.d_ms : integral.metrics.d_ma;
         std::printf("| %s | %.0f | %.1f | %d | %.3f | %.2f | %.2f | %.2f | %+.1f%% | %.2f | %.2f | %.2f | %d |\n",
-                    to_string(options.objective), rh.preview_time, rh.sampling_time(), rh.horizon, p.weight, p.travel_time(),
-                    p.metrics.d_ms, p.metrics.d_ma, 100.0 * (d / d_ref - 1.0), p.metrics.peak_ax, p.metrics.peak_ay,
-                    p.metrics.peak_a, p.receding->fallbacks);
+                    to_string(options.objective), rh.preview_time, rh.sampling_time(), rh.horizon, p.weight,
+                    p.travel_time(), p.metrics.d_ms, p.metrics.d_ma, 100.0 * (d / d_ref - 1.0), p.metrics.peak_ax,
+                    p.metrics.peak_ay, p.metrics.peak_a, p.receding->fallbacks);
       } else {
         const Plan p = plan_receding(route, options, rh, solver);
         const RecedingReport& r = *p.receding;
         std::printf("| %s | %.0f | %.1f | %d | %.3f | %d | %.2f | %.2f | %.2f | %.2f | %.1f | %d | %.2f |\n",
-                    to_string(options.objective), rh.preview_time, rh.sampling_time(), rh.horizon, options.weight, r.steps,
-                    r.step_ms_median, r.step_ms_p90, r.step_ms_p99, r.step_ms_max, r.realtime_margin(), r.fallbacks,
-                    p.travel_time());
+                    to_string(options.objective), rh.preview_time, rh.sampling_time(), rh.horizon, options.weight,
+                    r.steps, r.step_ms_median, r.step_ms_p90, r.step_ms_p99, r.step_ms_max, r.realtime_margin(),
+                    r.fallbacks, p.travel_time());
       }
       std::fflush(stdout);
     }

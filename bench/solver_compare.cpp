@@ -69,7 +69,8 @@ int main(int argc, char** argv) {
       const RecedingOptions rh = receding_options_from(5.0, 0.1);
       PlanningProblem problem(horizon_setup(route, route_start(route, options.kinematics), options, rh));
       const Eigen::VectorXd x = problem.initial_guess();
-      Eigen::VectorXd grad(problem.num_variables()), g(problem.num_constraints()), lambda = Eigen::VectorXd::Ones(problem.num_constraints());
+      Eigen::VectorXd grad(problem.num_variables()), g(problem.num_constraints()),
+          lambda = Eigen::VectorXd::Ones(problem.num_constraints());
       std::vector<double> jac(problem.jacobian_structure().size()), hess(problem.hessian_structure().size());
       constexpr int kPasses = 2000;
       double sink = 0.0;
@@ -83,21 +84,27 @@ int main(int argc, char** argv) {
         }
         return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() / kPasses;
       };
-      const double values = time([&] { sink += problem.objective(); problem.constraints(g.data()); });
+      const double values = time([&] {
+        sink += problem.objective();
+        problem.constraints(g.data());
+      });
       const double derivs = time([&] {
         problem.gradient(grad.data());
         problem.jacobian(jac.data());
         problem.hessian(1.0, lambda.data(), hess.data());
         sink += hess[0];
       });
-      std::printf("| %s | %d | %d | %.4f | %.4f |\n", to_string(options.objective), rh.horizon, problem.num_variables(), values, derivs);
+      std::printf("| %s | %d | %d | %.4f | %.4f |\n", to_string(options.objective), rh.horizon, problem.num_variables(),
+                  values, derivs);
       if (sink == 0.123) std::printf(" ");
     }
     return 0;
   }
   if (!receding) {
-    std::printf("| obj | W | Ipopt s | calmride s | Ipopt / calmride | iterations (Ipopt, calmride) | objective rel diff | T diff ms | offset diff m | speed diff m/s |\n"
-                "|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf(
+        "| obj | W | Ipopt s | calmride s | Ipopt / calmride | iterations (Ipopt, calmride) | objective rel diff | T "
+        "diff ms | offset diff m | speed diff m/s |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n");
     for (int o = 0; o < 2; ++o) {
       PlannerOptions options = options_for(o == 0 ? Objective::ms : Objective::ma, weight[o]);
       if (std::getenv("CALMRIDE_SOLVER_LOG")) options.solver.print_level = 1;  // the iteration log on stderr
@@ -110,15 +117,19 @@ int main(int argc, char** argv) {
         tb = std::min(tb, b.solver.solve_time_s);
       }
       const Difference d = compare(b, a);
-      std::printf("| %s | %.3f | %.4f | %.4f | %.1f | %d, %d | %.1e | %.3f | %.1e | %.1e |%s\n", to_string(options.objective),
-                  options.weight, ta, tb, ta / tb, a.solver.iterations, b.solver.iterations, d.objective_rel, d.time_ms,
-                  d.offset, d.speed, b.solver.success ? "" : (" calmride FAILED: " + b.solver.status + " " + b.solver.message).c_str());
+      std::printf("| %s | %.3f | %.4f | %.4f | %.1f | %d, %d | %.1e | %.3f | %.1e | %.1e |%s\n",
+                  to_string(options.objective), options.weight, ta, tb, ta / tb, a.solver.iterations,
+                  b.solver.iterations, d.objective_rel, d.time_ms, d.offset, d.speed,
+                  b.solver.success ? "" : (" calmride FAILED: " + b.solver.status + " " + b.solver.message).c_str());
       std::fflush(stdout);
     }
     return 0;
   }
-  std::printf("| obj | Tp | Ts | steps | Ipopt median ms | Ipopt p99 ms | calmride median ms | calmride p99 ms | median ratio | p99 ratio | Ts/p99 | fallbacks (Ipopt, calmride) | objective rel diff | T diff ms | offset diff m | speed diff m/s |\n"
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| obj | Tp | Ts | steps | Ipopt median ms | Ipopt p99 ms | calmride median ms | calmride p99 ms | median ratio "
+      "| p99 ratio | Ts/p99 | fallbacks (Ipopt, calmride) | objective rel diff | T diff ms | offset diff m | speed "
+      "diff m/s |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (int o = 0; o < 2; ++o)
     for (double tp : {3.0, 4.0, 5.0})
       for (double ts : {0.1, 0.2, 0.5}) {
@@ -129,10 +140,12 @@ int main(int argc, char** argv) {
         const Plan b = plan_receding(route, options, rh, own);
         const RecedingReport &ra = *a.receding, &rb = *b.receding;
         const Difference d = compare(b, a);
-        std::printf("| %s | %.0f | %.1f | %d | %.3f | %.3f | %.3f | %.3f | %.1f | %.1f | %.0f | %d, %d | %.1e | %.3f | %.1e | %.1e |\n",
-                    to_string(options.objective), tp, ts, rb.steps, ra.step_ms_median, ra.step_ms_p99, rb.step_ms_median,
-                    rb.step_ms_p99, ra.step_ms_median / rb.step_ms_median, ra.step_ms_p99 / rb.step_ms_p99,
-                    ts * 1000.0 / rb.step_ms_p99, ra.fallbacks, rb.fallbacks, d.objective_rel, d.time_ms, d.offset, d.speed);
+        std::printf(
+            "| %s | %.0f | %.1f | %d | %.3f | %.3f | %.3f | %.3f | %.1f | %.1f | %.0f | %d, %d | %.1e | %.3f | %.1e | "
+            "%.1e |\n",
+            to_string(options.objective), tp, ts, rb.steps, ra.step_ms_median, ra.step_ms_p99, rb.step_ms_median,
+            rb.step_ms_p99, ra.step_ms_median / rb.step_ms_median, ra.step_ms_p99 / rb.step_ms_p99,
+            ts * 1000.0 / rb.step_ms_p99, ra.fallbacks, rb.fallbacks, d.objective_rel, d.time_ms, d.offset, d.speed);
         std::fflush(stdout);
       }
   return 0;

@@ -54,7 +54,8 @@ inline ProgramResult run_program(const std::vector<std::string>& argv, double ti
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(time_limit_s);
   char buffer[4096];
   for (;;) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
     if (left <= 0) {
       r.timed_out = true;
       ::kill(pid, SIGKILL);

@@ -25,9 +25,7 @@ Result run(const std::string& args) {
   return calmride::test::run_program(argv);
 }
 
-fs::path scratch(const std::string& name) {
-  return calmride::test::scratch_dir(name);
-}
+fs::path scratch(const std::string& name) { return calmride::test::scratch_dir(name); }
 
 using calmride::test::slurp;
 
@@ -36,7 +34,9 @@ void write(const fs::path& p, const std::string& text) { std::ofstream(p) << tex
 }  // namespace
 
 TEST(Cli, HelpAndVersion) {
-  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "drive --help", "track --help", "render --help", "plot --help", "synth-log --help", "sickness --help", "evaluate --help", "sweep --help", "merge --help", "report --help", "tune --help", "run --help"}) {
+  for (const char* args : {"--help", "scenarios --help", "route --help", "plan --help", "drive --help", "track --help",
+                           "render --help", "plot --help", "synth-log --help", "sickness --help", "evaluate --help",
+                           "sweep --help", "merge --help", "report --help", "tune --help", "run --help"}) {
     const Result r = run(args);
     EXPECT_EQ(r.code, 0) << args << "\n" << r.out;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << args;
@@ -49,10 +49,12 @@ TEST(Cli, HelpAndVersion) {
 // --progress prints progress lines on a non-terminal stderr (the tests' pipe), at most one a second; -q wins.
 TEST(Cli, ProgressLinesOnRequest) {
   const fs::path dir = scratch("progress");
-  const Result shown = run("--progress plan --scenario s-bend --objective ma --target-time 14 --out " + (dir / "a").string());
+  const Result shown =
+      run("--progress plan --scenario s-bend --objective ma --target-time 14 --out " + (dir / "a").string());
   ASSERT_EQ(shown.code, 0) << shown.out;
   EXPECT_NE(shown.out.find("calmride: solve 1: W = 1.0000, T = "), std::string::npos) << shown.out;
-  const Result silent = run("--progress -q plan --scenario s-bend --objective ma --target-time 14 --out " + (dir / "b").string());
+  const Result silent =
+      run("--progress -q plan --scenario s-bend --objective ma --target-time 14 --out " + (dir / "b").string());
   ASSERT_EQ(silent.code, 0);
   EXPECT_EQ(silent.out.find("calmride: solve"), std::string::npos) << silent.out;
   const Result plain = run("plan --scenario s-bend --objective ma --target-time 14 --out " + (dir / "c").string());
@@ -72,7 +74,8 @@ TEST(Cli, UsageErrorsExitWithTwo) {
 TEST(Cli, ScenariosListsTheBuiltins) {
   const Result r = run("scenarios");
   EXPECT_EQ(r.code, 0);
-  for (const char* name : {"a12-exit", "s-bend", "roundabout", "urban-corner"}) EXPECT_NE(r.out.find(name), std::string::npos);
+  for (const char* name : {"a12-exit", "s-bend", "roundabout", "urban-corner"})
+    EXPECT_NE(r.out.find(name), std::string::npos);
 }
 
 TEST(Cli, RouteSummaryAndCsv) {
@@ -110,25 +113,29 @@ TEST(Cli, PlanWritesCsvAndSummaryDeterministically) {
   EXPECT_EQ(csv.substr(0, csv.find('\n')), "k,s,t,x,y,heading,offset,v,ax,ay,ax_w,ay_w,curvature,dt");
   EXPECT_EQ(csv, slurp(b / "plan.csv")) << "plan.csv must be byte-identical across runs";
   const nlohmann::json s = nlohmann::json::parse(slurp(a / "summary.json"));
-  for (const char* key : {"scenario", "objective", "mode", "weight", "travel_time_s", "d_ms", "d_ma", "msdv", "msdv_iso_wf",
-                          "peak_ax", "peak_ay", "peak_a", "solver"})
+  for (const char* key : {"scenario", "objective", "mode", "weight", "travel_time_s", "d_ms", "d_ma", "msdv",
+                          "msdv_iso_wf", "peak_ax", "peak_ay", "peak_a", "solver"})
     EXPECT_TRUE(s.contains(key)) << key;
-  for (const char* key : {"status", "iterations", "solve_time_s", "objective"}) EXPECT_TRUE(s["solver"].contains(key)) << key;
+  for (const char* key : {"status", "iterations", "solve_time_s", "objective"})
+    EXPECT_TRUE(s["solver"].contains(key)) << key;
   EXPECT_EQ(s["objective"], "ms");
   EXPECT_EQ(s["mode"], "integral");
 }
 
 TEST(Cli, SolverChoiceGivesThePlanOfIpoptAndIsRecorded) {
   for (const std::string mode : {"integral", "rh"}) {
-    const fs::path a = scratch("solver_ipopt_" + mode), b = scratch("solver_own_" + mode), c = scratch("solver_opts_" + mode);
-    const std::string base = "-q plan --scenario s-bend --objective ms --weight 1.5 --mode " + mode + (mode == "rh" ? " --tp 3 --ts 0.2" : "");
+    const fs::path a = scratch("solver_ipopt_" + mode), b = scratch("solver_own_" + mode),
+                   c = scratch("solver_opts_" + mode);
+    const std::string base = "-q plan --scenario s-bend --objective ms --weight 1.5 --mode " + mode +
+                             (mode == "rh" ? " --tp 3 --ts 0.2" : "");
     const Result ref = run(base + " --out " + a.string());
     ASSERT_EQ(ref.code, 0) << ref.out;
     const Result own = run(base + " --solver calmride --out " + b.string());
     ASSERT_EQ(own.code, 0) << own.out;
     write(c / "opts.json", R"({"solver": {"name": "calmride"}})");
     ASSERT_EQ(run(base + " --options " + (c / "opts.json").string() + " --out " + c.string()).code, 0);
-    const nlohmann::json sa = nlohmann::json::parse(slurp(a / "summary.json")), sb = nlohmann::json::parse(slurp(b / "summary.json"));
+    const nlohmann::json sa = nlohmann::json::parse(slurp(a / "summary.json")),
+                         sb = nlohmann::json::parse(slurp(b / "summary.json"));
     EXPECT_EQ(sa["solver"]["name"], "ipopt");
     EXPECT_EQ(sb["solver"]["name"], "calmride") << mode;
     EXPECT_EQ(slurp(b / "plan.csv"), slurp(c / "plan.csv"));  // the option and the flag are one setting
@@ -147,7 +154,8 @@ TEST(Cli, NonConvergedSolveExitsOneAndKeepsExistingFiles) {
   const fs::path dir = scratch("noconv");
   write(dir / "opts.json", R"({"solver": {"max_iterations": 1}})");
   write(dir / "plan.csv", "previous contents");
-  const std::string base = "-q plan --scenario s-bend --weight 1 --options " + (dir / "opts.json").string() + " --out " + dir.string();
+  const std::string base =
+      "-q plan --scenario s-bend --weight 1 --options " + (dir / "opts.json").string() + " --out " + dir.string();
   const Result r = run(base);
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("Maximum_Iterations_Exceeded"), std::string::npos) << r.out;
@@ -163,11 +171,13 @@ TEST(Cli, NonConvergedSolveExitsOneAndKeepsExistingFiles) {
 TEST(Cli, BadOptionsAndOutputPathsExitWithTwo) {
   const fs::path dir = scratch("badopts");
   write(dir / "opts.json", R"({"comfort": {"lateral_band_hz": [0.2, 0.2]}})");
-  const Result r = run("plan --scenario s-bend --weight 1 --options " + (dir / "opts.json").string() + " --out " + dir.string());
+  const Result r =
+      run("plan --scenario s-bend --weight 1 --options " + (dir / "opts.json").string() + " --out " + dir.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("comfort.lateral_band_hz"), std::string::npos) << r.out;
   write(dir / "opts2.json", R"({"solver": {"max_iter": 5}})");
-  const Result u = run("plan --scenario s-bend --weight 1 --options " + (dir / "opts2.json").string() + " --out " + dir.string());
+  const Result u =
+      run("plan --scenario s-bend --weight 1 --options " + (dir / "opts2.json").string() + " --out " + dir.string());
   EXPECT_EQ(u.code, 2);
   EXPECT_NE(u.out.find("solver.max_iter"), std::string::npos) << u.out;
   write(dir / "a_file", "x");
@@ -190,7 +200,8 @@ TEST(Cli, TrackWritesAchievedLogAndFeasibility) {
   EXPECT_NE(r.out.find("verdict       feasible"), std::string::npos) << r.out;
   const std::string csv = slurp(dir / "achieved.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,lat_error,heading_error,speed_error,friction_use,az");
+            "t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,lat_error,heading_error,speed_"
+            "error,friction_use,az");
   EXPECT_TRUE(fs::exists(dir / "wheels.csv"));
   const nlohmann::json f = nlohmann::json::parse(slurp(dir / "feasibility.json"));
   EXPECT_EQ(f["verdict"], "feasible");
@@ -206,7 +217,10 @@ TEST(Cli, TrackWritesAchievedLogAndFeasibility) {
   EXPECT_EQ(slurp(other / "summary.json"), slurp(dir / "summary.json"));
   EXPECT_EQ(run("-q plot --run " + other.string()).code, 0);
   EXPECT_TRUE(fs::exists(other / "figure_motion.png"));
-  EXPECT_EQ(run("-q render --run " + other.string() + " --frames-dir " + (other / "frames").string() + " --start 2 --end 2").code, 0);
+  EXPECT_EQ(
+      run("-q render --run " + other.string() + " --frames-dir " + (other / "frames").string() + " --start 2 --end 2")
+          .code,
+      0);
 }
 
 namespace {
@@ -232,7 +246,7 @@ TEST(Cli, PlanLimitsTurnAnInfeasiblePlanFeasible) {
   EXPECT_EQ(fb["verdict"], "feasible") << fb.dump();
   EXPECT_NEAR(b["travel_time_s"].get<double>(), 60.0, 0.05);
   const double cost = b["d_ms"].get<double>() / a["d_ms"].get<double>() - 1.0;
-  EXPECT_GT(cost, 0.0);   // the limits are active: comfort pays
+  EXPECT_GT(cost, 0.0);  // the limits are active: comfort pays
   EXPECT_LT(cost, 0.06);
 }
 
@@ -256,7 +270,8 @@ TEST(Cli, TrackRejectsBadInput) {
 TEST(Cli, RenderAndPlotARun) {
   const fs::path dir = scratch("render");
   ASSERT_EQ(run("-q plan --scenario s-bend --objective ma --weight 2 --out " + dir.string()).code, 0);
-  const Result odd = run("render --run " + dir.string() + " --out " + (dir / "v.mp4").string() + " --width 321 --height 240");
+  const Result odd =
+      run("render --run " + dir.string() + " --out " + (dir / "v.mp4").string() + " --width 321 --height 240");
   EXPECT_EQ(odd.code, 2) << odd.out;
   EXPECT_NE(odd.out.find("even"), std::string::npos) << odd.out;
   EXPECT_FALSE(fs::exists(dir / "v.mp4"));
@@ -278,24 +293,28 @@ TEST(Cli, SynthesiseAndEvaluateADrive) {
   ASSERT_EQ(run("-q synth-log --run " + dir.string() + " --seed 3 --out " + (dir / "drive.csv").string()).code, 0);
   ASSERT_EQ(run("-q synth-log --run " + dir.string() + " --seed 3 --out " + (dir / "again.csv").string()).code, 0);
   EXPECT_EQ(slurp(dir / "drive.csv"), slurp(dir / "again.csv"));  // seeded
-  const Result r = run("-q evaluate --log " + (dir / "drive.csv").string() + " --scenario roundabout --out " + (dir / "eval").string());
+  const Result r = run("-q evaluate --log " + (dir / "drive.csv").string() + " --scenario roundabout --out " +
+                       (dir / "eval").string());
   ASSERT_EQ(r.code, 0) << r.out;
   const nlohmann::json s = nlohmann::json::parse(slurp(dir / "eval" / "summary.json"));
   const nlohmann::json f = nlohmann::json::parse(slurp(dir / "feasibility.json"));
-  EXPECT_NEAR(s["d_ma"].get<double>(), f["comfort"]["d_ma"]["achieved"].get<double>(), 0.1 * f["comfort"]["d_ma"]["achieved"].get<double>());
+  EXPECT_NEAR(s["d_ma"].get<double>(), f["comfort"]["d_ma"]["achieved"].get<double>(),
+              0.1 * f["comfort"]["d_ma"]["achieved"].get<double>());
   EXPECT_TRUE(fs::exists(dir / "eval" / "figure_fusion.png"));
   // Against the planners' trade-off from a sweep.
-  write(dir / "study.json", R"({"scenarios": ["roundabout"], "objectives": ["ms", "ma"], "weights": [0.3, 1, 3, 10, 30]})");
+  write(dir / "study.json",
+        R"({"scenarios": ["roundabout"], "objectives": ["ms", "ma"], "weights": [0.3, 1, 3, 10, 30]})");
   ASSERT_EQ(run("-q sweep --config " + (dir / "study.json").string() + " --out " + (dir / "study").string()).code, 0);
-  const Result c = run("-q evaluate --log " + (dir / "drive.csv").string() + " --scenario roundabout --out " + (dir / "eval") .string() +
-                       " --compare " + (dir / "study").string());
+  const Result c = run("-q evaluate --log " + (dir / "drive.csv").string() + " --scenario roundabout --out " +
+                       (dir / "eval").string() + " --compare " + (dir / "study").string());
   ASSERT_EQ(c.code, 0) << c.out;
   EXPECT_NE(c.out.find("planner ma"), std::string::npos) << c.out;
   EXPECT_TRUE(fs::exists(dir / "eval" / "figure_compare.png"));
   const nlohmann::json cs = nlohmann::json::parse(slurp(dir / "eval" / "summary.json"));
   EXPECT_TRUE(cs["planners"].contains("ms"));
   write(dir / "bad.csv", "t,gps_x\n0,1\n");
-  const Result bad = run("evaluate --log " + (dir / "bad.csv").string() + " --scenario roundabout --out " + (dir / "eval2").string());
+  const Result bad =
+      run("evaluate --log " + (dir / "bad.csv").string() + " --scenario roundabout --out " + (dir / "eval2").string());
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.out.find("bad.csv"), std::string::npos) << bad.out;
 }
@@ -321,14 +340,16 @@ TEST(Cli, SicknessOfEveryKindOfRun) {
   EXPECT_NEAR(msi_achieved, msi_planned, 0.3 * msi_planned);  // the car drives what was planned, plus roll and pitch
   EXPECT_TRUE(a["msi_at_min"].contains("10"));
   const std::string csv = slurp(dir / "sickness.csv");
-  EXPECT_EQ(csv.substr(0, csv.find('\n')), "t,msi,conflict,sensed_x,sensed_y,sensed_z,internal_x,internal_y,internal_z");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "t,msi,conflict,sensed_x,sensed_y,sensed_z,internal_x,internal_y,internal_z");
   // Same inputs, same bytes.
   ASSERT_EQ(run("-q sickness --run " + dir.string() + " --repeat 40 --out " + (dir / "again").string()).code, 0);
   EXPECT_EQ(slurp(dir / "again" / "sickness.csv"), csv);
 
   // The same drive as a GPS + IMU log, reconstructed: planar, without the seat's lever arm and the roll.
   ASSERT_EQ(run("-q synth-log --run " + dir.string() + " --seed 1 --out " + (dir / "drive.csv").string()).code, 0);
-  const Result eval = run("-q evaluate --log " + (dir / "drive.csv").string() + " --scenario roundabout --out " + (dir / "eval").string());
+  const Result eval = run("-q evaluate --log " + (dir / "drive.csv").string() + " --scenario roundabout --out " +
+                          (dir / "eval").string());
   ASSERT_EQ(eval.code, 0) << eval.out;
   EXPECT_NE(eval.out.find("sickness      MSI (in1)"), std::string::npos) << eval.out;
   const Result human = run("-q sickness --run " + (dir / "eval").string() + " --repeat 40");
@@ -341,10 +362,12 @@ TEST(Cli, SicknessOfEveryKindOfRun) {
   std::string motion = "t,fx,fy,fz,wx,wy,wz\n";
   for (int k = 0; k <= 60000; ++k) {
     const double t = 0.01 * k;
-    motion += std::to_string(t) + ",0,0," + std::to_string(9.80665 + 0.234 * 9.80665 * std::sqrt(2.0) * std::sin(2 * M_PI * 0.2 * t)) + ",0,0,0\n";
+    motion += std::to_string(t) + ",0,0," +
+              std::to_string(9.80665 + 0.234 * 9.80665 * std::sqrt(2.0) * std::sin(2 * M_PI * 0.2 * t)) + ",0,0,0\n";
   }
   write(dir / "motion.csv", motion);
-  const Result head = run("-q sickness --motion " + (dir / "motion.csv").string() + " --out " + (dir / "head").string());
+  const Result head =
+      run("-q sickness --motion " + (dir / "motion.csv").string() + " --out " + (dir / "head").string());
   ASSERT_EQ(head.code, 0) << head.out;
   const nlohmann::json m = nlohmann::json::parse(slurp(dir / "head" / "sickness.json"));
   EXPECT_EQ(m["motion"], "head");
@@ -352,14 +375,14 @@ TEST(Cli, SicknessOfEveryKindOfRun) {
 
   // Bad input: exit 2, naming the field; nothing written.
   const fs::path none = dir / "none";
-  for (const std::string& args : {"sickness --run " + dir.string() + " --use bogus --out " + none.string(),
-                                  "sickness --run " + dir.string() + " --seat 1,2 --out " + none.string(),
-                                  "sickness --run " + dir.string() + " --repeat 0 --out " + none.string(),
-                                  "sickness --run " + dir.string() + " --repeat 100000 --out " + none.string(),
-                                  "sickness --run " + dir.string() + " --model wada2019 --out " + none.string(),
-                                  "sickness --run " + (dir / "head").string() + " --use achieved --out " + none.string(),
-                                  "sickness --motion " + (dir / "motion.csv").string(),
-                                  "sickness --out " + none.string()}) {
+  for (const std::string& args :
+       {"sickness --run " + dir.string() + " --use bogus --out " + none.string(),
+        "sickness --run " + dir.string() + " --seat 1,2 --out " + none.string(),
+        "sickness --run " + dir.string() + " --repeat 0 --out " + none.string(),
+        "sickness --run " + dir.string() + " --repeat 100000 --out " + none.string(),
+        "sickness --run " + dir.string() + " --model wada2019 --out " + none.string(),
+        "sickness --run " + (dir / "head").string() + " --use achieved --out " + none.string(),
+        "sickness --motion " + (dir / "motion.csv").string(), "sickness --out " + none.string()}) {
     const Result bad = run(args);
     EXPECT_EQ(bad.code, 2) << args << "\n" << bad.out;
     EXPECT_FALSE(fs::exists(none)) << args;
@@ -374,11 +397,12 @@ TEST(Cli, SweepShardsMergeAndReport) {
   const fs::path dir = scratch("sweep");
   write(dir / "study.json", R"({"scenarios": ["urban-corner"], "objectives": ["ms", "ma"], "weights": [1, 4]})");
   for (int i = 0; i < 2; ++i) {
-    const Result r = run("-q sweep --config " + (dir / "study.json").string() + " --jobs 2 --shard " + std::to_string(i) +
-                         "/2 --out " + (dir / ("shard" + std::to_string(i))).string());
+    const Result r = run("-q sweep --config " + (dir / "study.json").string() + " --jobs 2 --shard " +
+                         std::to_string(i) + "/2 --out " + (dir / ("shard" + std::to_string(i))).string());
     ASSERT_EQ(r.code, 0) << r.out;
   }
-  const Result m = run("merge " + (dir / "shard0").string() + " " + (dir / "shard1").string() + " --out " + (dir / "all").string());
+  const Result m =
+      run("merge " + (dir / "shard0").string() + " " + (dir / "shard1").string() + " --out " + (dir / "all").string());
   ASSERT_EQ(m.code, 0) << m.out;
   EXPECT_NE(m.out.find("merged        4 runs"), std::string::npos) << m.out;
   EXPECT_NE(m.out.find("missing       0"), std::string::npos) << m.out;
@@ -386,9 +410,9 @@ TEST(Cli, SweepShardsMergeAndReport) {
   EXPECT_EQ(rep.code, 0) << rep.out;
   write(dir / "bad.json", R"({"scenarios": ["urban-corner"], "weight": [1]})");
   EXPECT_EQ(run("sweep --config " + (dir / "bad.json").string() + " --out " + (dir / "x").string()).code, 2);
-  EXPECT_EQ(run("sweep --config " + (dir / "study.json").string() + " --shard 2/2 --out " + (dir / "x").string()).code, 2);
+  EXPECT_EQ(run("sweep --config " + (dir / "study.json").string() + " --shard 2/2 --out " + (dir / "x").string()).code,
+            2);
 }
-
 
 // The same inputs give the same plan through plan and sweep, including a
 // scenario's "planner" object (sweep used to drop it), and the same tracked
@@ -396,20 +420,27 @@ TEST(Cli, SweepShardsMergeAndReport) {
 TEST(Cli, SameInputsGiveTheSamePlanThroughPlanSweepAndTune) {
   const fs::path dir = scratch("cross");
   std::string scenario = slurp(fs::path(CALMRIDE_SOURCE_DIR) / "scenarios/data/s-bend.json");
-  scenario.insert(scenario.rfind('}'), R"(, "planner": {"comfort": {"lateral_band_hz": [0.05, 0.5], "tail_duration": 20}})");
+  scenario.insert(scenario.rfind('}'),
+                  R"(, "planner": {"comfort": {"lateral_band_hz": [0.05, 0.5], "tail_duration": 20}})");
   write(dir / "tuned-filters.json", scenario);
   const std::string scenario_file = (dir / "tuned-filters.json").string();
 
-  ASSERT_EQ(run("-q plan --scenario " + scenario_file + " --objective ms --weight 2 --out " + (dir / "plan").string()).code, 0);
+  ASSERT_EQ(
+      run("-q plan --scenario " + scenario_file + " --objective ms --weight 2 --out " + (dir / "plan").string()).code,
+      0);
   ASSERT_EQ(run("-q plan --scenario s-bend --objective ms --weight 2 --out " + (dir / "plain").string()).code, 0);
-  const nlohmann::json planned = read_json(dir / "plan" / "summary.json"), plain = read_json(dir / "plain" / "summary.json");
+  const nlohmann::json planned = read_json(dir / "plan" / "summary.json"),
+                       plain = read_json(dir / "plain" / "summary.json");
   ASSERT_NE(planned["d_ms"].get<double>(), plain["d_ms"].get<double>()) << "the overrides must change the plan";
 
   write(dir / "sweep.json", R"({"scenarios": [")" + scenario_file + R"("], "objectives": ["ms"], "weights": [2],
     "track": {"controllers": ["stanley"], "models": ["tire"]}})");
-  ASSERT_EQ(run("-q sweep --config " + (dir / "sweep.json").string() + " --jobs 1 --out " + (dir / "sweep").string()).code, 0);
+  ASSERT_EQ(
+      run("-q sweep --config " + (dir / "sweep.json").string() + " --jobs 1 --out " + (dir / "sweep").string()).code,
+      0);
   nlohmann::json result;
-  for (const auto& entry : fs::directory_iterator(dir / "sweep" / "runs")) result = read_json(entry.path() / "result.json");
+  for (const auto& entry : fs::directory_iterator(dir / "sweep" / "runs"))
+    result = read_json(entry.path() / "result.json");
   ASSERT_EQ(result["status"], "ok") << result.dump();
   for (const char* key : {"d_ms", "d_ma", "msdv", "peak_ax", "peak_ay", "travel_time_s"})
     EXPECT_EQ(result[key].get<double>(), planned[key].get<double>()) << key;
@@ -423,31 +454,38 @@ TEST(Cli, SameInputsGiveTheSamePlanThroughPlanSweepAndTune) {
   EXPECT_PRED2(near, result["rms_lat_error"].get<double>(), f["closed_loop"]["rms_lateral_error"].get<double>());
   write(dir / "space.json", R"({"params": [{"name": "stanley.gain", "min": 1, "max": 4, "steps": 2}]})");
   ASSERT_EQ(run("-q tune --plan " + (dir / "plan").string() + " --space " + (dir / "space.json").string() +
-                " --method grid --metric d_ms_gap --out " + (dir / "tune").string()).code, 0);
+                " --method grid --metric d_ms_gap --out " + (dir / "tune").string())
+                .code,
+            0);
   const std::string tune_csv = slurp(dir / "tune" / "tune.csv");
   const std::string first_row = tune_csv.substr(tune_csv.find('\n') + 1);
   const double defaults_gap = std::stod(first_row.substr(first_row.find(',', first_row.find(',') + 1) + 1));
-  const double gap = std::abs(f["comfort"]["d_ms"]["achieved"].get<double>() / f["comfort"]["d_ms"]["planned"].get<double>() - 1.0);
+  const double gap =
+      std::abs(f["comfort"]["d_ms"]["achieved"].get<double>() / f["comfort"]["d_ms"]["planned"].get<double>() - 1.0);
   EXPECT_NEAR(defaults_gap, gap, 1e-9 * std::max(1.0, gap));  // tune.csv prints 10 significant digits
 }
 
 // The main job plans exactly what `plan` does for the same request.
 TEST(Cli, RunPlansWhatPlanPlans) {
   const fs::path dir = scratch("run_vs_plan");
-  ASSERT_EQ(run("-q plan --scenario a12-exit --objective ms --target-time 69 --out " + (dir / "plan").string()).code, 0);
+  ASSERT_EQ(run("-q plan --scenario a12-exit --objective ms --target-time 69 --out " + (dir / "plan").string()).code,
+            0);
   const Result r = run("-q run --no-video --out-root " + dir.string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(slurp(dir / "plan" / "plan.csv"), slurp(dir / "a12-exit-ms-integral-69s" / "plan.csv"));
-  const nlohmann::json a = read_json(dir / "plan" / "summary.json"), b = read_json(dir / "a12-exit-ms-integral-69s" / "summary.json");
+  const nlohmann::json a = read_json(dir / "plan" / "summary.json"),
+                       b = read_json(dir / "a12-exit-ms-integral-69s" / "summary.json");
   for (const char* key : {"d_ms", "d_ma", "weight", "travel_time_s"}) EXPECT_EQ(a[key], b[key]) << key;
 }
 
 TEST(Cli, PlanChecksDerivativesOnRequest) {
-  const Result r = run("-q plan --scenario s-bend --objective ms --weight 1 --check-derivatives --out " + scratch("dercheck").string());
+  const Result r = run("-q plan --scenario s-bend --objective ms --weight 1 --check-derivatives --out " +
+                       scratch("dercheck").string());
   ASSERT_EQ(r.code, 0) << r.out;
   const std::size_t at = r.out.find("derivatives   max relative error: gradient ");
   ASSERT_NE(at, std::string::npos) << r.out;
-  const double gradient_error = std::stod(r.out.substr(at + std::string("derivatives   max relative error: gradient ").size()));
+  const double gradient_error =
+      std::stod(r.out.substr(at + std::string("derivatives   max relative error: gradient ").size()));
   EXPECT_LT(gradient_error, 1e-6);
 }
 
@@ -479,7 +517,8 @@ TEST(Cli, PlanForAVehicleUsesItsBodyWidth) {
   EXPECT_GT(largest_offset(dir / "default" / "plan.csv"), 0.2);
   EXPECT_LE(largest_offset(dir / "wide" / "plan.csv"), 0.1 + 1e-6);
   write(dir / "too_wide.json", R"({"body_width": 3.3})");
-  const Result bad = run("-q plan --scenario s-bend --weight 1 --vehicle " + (dir / "too_wide.json").string() + " --out " + (dir / "x").string());
+  const Result bad = run("-q plan --scenario s-bend --weight 1 --vehicle " + (dir / "too_wide.json").string() +
+                         " --out " + (dir / "x").string());
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.out.find("vehicle_width"), std::string::npos) << bad.out;
 }
@@ -555,7 +594,9 @@ TEST(Cli, FuzzFoundBadInputsExitWithTwoAndNameTheField) {
   ASSERT_EQ(run("-q track --plan " + plan).code, 0);
   ASSERT_EQ(run("-q synth-log --run " + plan + " --out " + (dir / "log.csv").string()).code, 0);
   const fs::path eval = dir / "eval";
-  expect_bad(run("-q evaluate --log " + (dir / "log.csv").string() + " --compare " + dir.string() + " --out " + eval.string()), "");
+  expect_bad(
+      run("-q evaluate --log " + (dir / "log.csv").string() + " --compare " + dir.string() + " --out " + eval.string()),
+      "");
   EXPECT_FALSE(fs::exists(eval / "reconstructed.csv"));
   // plot onto a directory named like the figure: an error, and no temporary left.
   fs::create_directories(fs::path(plan) / "figure_motion.png" / "inner");
@@ -565,24 +606,30 @@ TEST(Cli, FuzzFoundBadInputsExitWithTwoAndNameTheField) {
     EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
   // A shard with trailing text (was read as 0/1).
   write(dir / "sweep.json", R"({"scenarios": ["s-bend"], "objectives": ["ma"], "weights": [2]})");
-  expect_bad(run("-q sweep --config " + (dir / "sweep.json").string() + " --shard 0/1/2 --out " + (dir / "sw").string()), "shard");
+  expect_bad(
+      run("-q sweep --config " + (dir / "sweep.json").string() + " --shard 0/1/2 --out " + (dir / "sw").string()),
+      "shard");
   // Sweep configs are checked whole before any run: unknown scenarios, objectives
   // and vehicles name the config field (they used to fail per run and exit 0).
   const std::pair<const char*, const char*> configs[] = {
-      {R"({"runs": [{"scenario": "no-such-road", "objective": "ms", "weight": 1}]})", "runs[0].scenario = no-such-road"},
+      {R"({"runs": [{"scenario": "no-such-road", "objective": "ms", "weight": 1}]})",
+       "runs[0].scenario = no-such-road"},
       {R"({"runs": [{"scenario": "s-bend", "objective": "zz", "weight": 1}]})", "runs[0].objective = zz"},
       {R"({"scenarios": ["s-bend", "no-such-road"], "weights": [1]})", "scenarios = no-such-road"},
-      {R"({"scenarios": ["s-bend"], "weights": [1], "track": {"vehicles": [{"name": "x", "mass": -1}]}})", "mass = -1"}};
+      {R"({"scenarios": ["s-bend"], "weights": [1], "track": {"vehicles": [{"name": "x", "mass": -1}]}})",
+       "mass = -1"}};
   for (const auto& [config, needle] : configs) {
     write(dir / "bad_sweep.json", config);
-    expect_bad(run("-q sweep --config " + (dir / "bad_sweep.json").string() + " --out " + (dir / "badsw").string()), needle);
+    expect_bad(run("-q sweep --config " + (dir / "bad_sweep.json").string() + " --out " + (dir / "badsw").string()),
+               needle);
     EXPECT_FALSE(fs::exists(dir / "badsw" / "runs")) << config;
   }
   // A scenario far from the origin (doubles lose the millimetre; plan.csv would not read back).
   nlohmann::json far = read_json(fs::path(CALMRIDE_SOURCE_DIR) / "scenarios" / "data" / "s-bend.json");
   far["start"]["x"] = 1e15;
   write(dir / "far.json", far.dump());
-  expect_bad(run("-q plan --scenario " + (dir / "far.json").string() + " --weight 1 --out " + (dir / "far").string()), "start.x");
+  expect_bad(run("-q plan --scenario " + (dir / "far.json").string() + " --weight 1 --out " + (dir / "far").string()),
+             "start.x");
   // A run whose scenario file moved: summary.json's scenario_source is named, not --scenario.
   const fs::path moved = dir / "moved";
   fs::create_directories(moved);
@@ -594,8 +641,9 @@ TEST(Cli, FuzzFoundBadInputsExitWithTwoAndNameTheField) {
   // A frames directory holding a directory where a frame goes: bad input, nothing left behind.
   const fs::path frames = dir / "frames";
   fs::create_directories(frames / "frame_000002.png");
-  expect_bad(run("-q render --run " + plan + " --frames-dir " + frames.string() + " --width 64 --height 64 --fps 2 --end 1"),
-             "frame_000002.png");
+  expect_bad(
+      run("-q render --run " + plan + " --frames-dir " + frames.string() + " --width 64 --height 64 --fps 2 --end 1"),
+      "frame_000002.png");
   EXPECT_EQ(std::distance(fs::directory_iterator(frames), fs::directory_iterator()), 1);
   // Options that would be silently ignored, and a run compared with itself.
   expect_bad(run("-q plan --scenario s-bend --weight 1 --tp 3 --out " + (dir / "tp").string()), "--mode rh");
@@ -622,9 +670,12 @@ TEST(Cli, ReadmeQuickStartRunsAsWritten) {
     ASSERT_EQ(words.at(0), "build/calmride") << line;
     words[0] = CALMRIDE_BIN;
     for (std::string& w : words)
-      if (w.rfind("out/", 0) == 0) w = (dir / w).string();
-      else if (w.rfind("examples/", 0) == 0) w = (fs::path(CALMRIDE_SOURCE_DIR) / w).string();
-    const Result r = calmride::test::run_program(words, 600.0);  // generous: the sanitizer build is several times slower
+      if (w.rfind("out/", 0) == 0)
+        w = (dir / w).string();
+      else if (w.rfind("examples/", 0) == 0)
+        w = (fs::path(CALMRIDE_SOURCE_DIR) / w).string();
+    const Result r =
+        calmride::test::run_program(words, 600.0);  // generous: the sanitizer build is several times slower
     EXPECT_EQ(r.code, 0) << line << "\n" << r.out;
     ++commands;
   }
@@ -651,7 +702,9 @@ TEST(Cli, OpenDriveRoadThroughThePipeline) {
   double z_min = 1e9, z_start = 0.0;
   const std::size_t z_column = [&] {
     std::size_t col = 0, pos = 0;
-    for (std::size_t next; (next = line.find(',', pos)) != std::string::npos && line.substr(pos, next - pos) != "z"; pos = next + 1) ++col;
+    for (std::size_t next; (next = line.find(',', pos)) != std::string::npos && line.substr(pos, next - pos) != "z";
+         pos = next + 1)
+      ++col;
     return col;
   }();
   for (bool first = true; std::getline(achieved, line); first = false) {
@@ -673,7 +726,8 @@ TEST(Cli, OpenDriveFileDirectlyWithRoadAndLane) {
   const std::string xodr = std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr";
   const Result list = run("scenarios --file " + xodr);
   ASSERT_EQ(list.code, 0) << list.out;
-  for (const char* text : {"exit ramp", "rural road", "-2 driving", "100"}) EXPECT_NE(list.out.find(text), std::string::npos) << text << list.out;
+  for (const char* text : {"exit ramp", "rural road", "-2 driving", "100"})
+    EXPECT_NE(list.out.find(text), std::string::npos) << text << list.out;
   // Default: road 1, lane -1, straight on through the junction (the only link of lane -1).
   const Result straight = run("route --scenario " + xodr);
   ASSERT_EQ(straight.code, 0) << straight.out;
@@ -684,7 +738,10 @@ TEST(Cli, OpenDriveFileDirectlyWithRoadAndLane) {
   EXPECT_NE(exit.out.find("roads 1, 11, 4, 5, lane -2"), std::string::npos) << exit.out;
   // The selection is kept with the plan, so track reloads the same route.
   const fs::path dir = scratch("opendrive_direct");
-  ASSERT_EQ(run("-q plan --scenario " + xodr + " --road 1,4,5 --lane -2 --objective ma --weight 5 --out " + dir.string()).code, 0);
+  ASSERT_EQ(
+      run("-q plan --scenario " + xodr + " --road 1,4,5 --lane -2 --objective ma --weight 5 --out " + dir.string())
+          .code,
+      0);
   const nlohmann::json summary = nlohmann::json::parse(slurp(dir / "summary.json"));
   EXPECT_EQ(summary["scenario_source"], xodr + "#road=1,4,5&lane=-2");
   EXPECT_EQ(run("-q track --plan " + dir.string()).code, 0);
@@ -701,7 +758,8 @@ TEST(Cli, OpenDriveFileDirectlyWithRoadAndLane) {
   const Result run_needs_weight = run("run --scenario " + xodr + " --no-video --out-root " + runs.string());
   EXPECT_EQ(run_needs_weight.code, 2);
   EXPECT_NE(run_needs_weight.out.find("--weight/--target-time"), std::string::npos) << run_needs_weight.out;
-  const Result main_job = run("-q run --scenario " + xodr + " --road 1,4,5 --lane -2 --weight 5 --no-video --out-root " + runs.string());
+  const Result main_job =
+      run("-q run --scenario " + xodr + " --road 1,4,5 --lane -2 --weight 5 --no-video --out-root " + runs.string());
   EXPECT_EQ(main_job.code, 0) << main_job.out;
   EXPECT_TRUE(fs::exists(runs / "exit-ramp-ms-integral-W5" / "feasibility.json"));
   const fs::path bad = scratch("opendrive_bad") / "bad.xodr";
@@ -715,13 +773,15 @@ TEST(Cli, OpenDriveFileDirectlyWithRoadAndLane) {
 // A JSON scenario that takes its road from an OpenDRIVE file next to it.
 TEST(Cli, JsonScenarioWithAnOpenDriveRoad) {
   const fs::path dir = scratch("opendrive_json");
-  fs::copy_file(std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr", dir / "town.xodr", fs::copy_options::overwrite_existing);
+  fs::copy_file(std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr", dir / "town.xodr",
+                fs::copy_options::overwrite_existing);
   write(dir / "trip.json", R"({"name": "trip", "opendrive": {"file": "town.xodr", "roads": ["1", "4"], "lane": -2},
     "station_spacing": 2.0, "initial_speed_kmh": 80, "speed_limit_kmh": 90})");
   const Result r = run("route --scenario " + (dir / "trip.json").string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("roads 1, 11, 4"), std::string::npos) << r.out;
-  write(dir / "missing.json", R"({"name": "m", "opendrive": {"file": "nowhere.xodr"}, "station_spacing": 2.0, "initial_speed_kmh": 80})");
+  write(dir / "missing.json",
+        R"({"name": "m", "opendrive": {"file": "nowhere.xodr"}, "station_spacing": 2.0, "initial_speed_kmh": 80})");
   const Result m = run("route --scenario " + (dir / "missing.json").string());
   EXPECT_EQ(m.code, 2);
   EXPECT_NE(m.out.find("opendrive.file"), std::string::npos) << m.out;
@@ -731,7 +791,8 @@ TEST(Cli, JsonScenarioWithAnOpenDriveRoad) {
 TEST(Cli, SweepRunsOnAnOpenDriveRoad) {
   const fs::path dir = scratch("sweep_opendrive");
   const std::string xodr = std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr";
-  write(dir / "study.json", R"({"runs": [{"scenario": ")" + xodr + R"(", "road": "1,4,5", "lane": -2, "objective": "ma", "weight": 5},
+  write(dir / "study.json",
+        R"({"runs": [{"scenario": ")" + xodr + R"(", "road": "1,4,5", "lane": -2, "objective": "ma", "weight": 5},
                                          {"scenario": "exit-ramp", "objective": "ma", "weight": 5}]})");
   const Result r = run("-q sweep --config " + (dir / "study.json").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(r.code, 0) << r.out;
@@ -749,7 +810,8 @@ TEST(Cli, SweepRunsOnAnOpenDriveRoad) {
 
 TEST(Cli, DriveReplansFromTheCarAndWritesARunDirectory) {
   const fs::path dir = scratch("drive");
-  const Result r = run("-q drive --scenario urban-corner --objective ms --weight 3 --controller lqr --out " + dir.string());
+  const Result r =
+      run("-q drive --scenario urban-corner --objective ms --weight 3 --controller lqr --out " + dir.string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("re-plans"), std::string::npos) << r.out;
   for (const char* file : {"plan.csv", "achieved.csv", "wheels.csv", "feasibility.json", "replans.csv", "summary.json"})
@@ -757,12 +819,16 @@ TEST(Cli, DriveReplansFromTheCarAndWritesARunDirectory) {
   EXPECT_EQ(run("-q plot --run " + dir.string()).code, 0);  // a run directory like any other
   EXPECT_EQ(run("drive --scenario urban-corner --out " + (dir / "x").string()).code, 2);  // no weight
   EXPECT_EQ(run("drive --scenario urban-corner --weight 1 --planner mine --out " + (dir / "x").string()).code, 2);
-  EXPECT_EQ(run("drive --scenario urban-corner --weight 1 --ts 0.3 --tp 1 --out " + (dir / "x").string()).code, 2);  // Np not whole
+  EXPECT_EQ(run("drive --scenario urban-corner --weight 1 --ts 0.3 --tp 1 --out " + (dir / "x").string()).code,
+            2);  // Np not whole
   write(dir / "noise.json", R"({"estimation": {"position_noise": 0.02, "latency": 0.05}})");
-  EXPECT_EQ(run("-q drive --scenario urban-corner --weight 3 --disturbances " + (dir / "noise.json").string() + " --seed 4 --out " +
-                (dir / "noisy").string()).code, 0);
+  EXPECT_EQ(run("-q drive --scenario urban-corner --weight 3 --disturbances " + (dir / "noise.json").string() +
+                " --seed 4 --out " + (dir / "noisy").string())
+                .code,
+            0);
   write(dir / "bad.json", R"({"estimation": {"latncy": 0.05}})");
-  const Result bad = run("drive --scenario urban-corner --weight 3 --disturbances " + (dir / "bad.json").string() + " --out " + (dir / "y").string());
+  const Result bad = run("drive --scenario urban-corner --weight 3 --disturbances " + (dir / "bad.json").string() +
+                         " --out " + (dir / "y").string());
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.out.find("latncy"), std::string::npos) << bad.out;
 }
@@ -778,15 +844,20 @@ TEST(Cli, DriveWithAnExternalPlannerAndItsFailures) {
     return calmride::test::run_program(argv);
   };
   const std::string source(CALMRIDE_SOURCE_DIR);
-  const Result r = drive("python3 " + source + "/examples/planners/lane_centre.py", "--replan-period 0.1 --keep-plans --out " + (dir / "ok").string());
+  const Result r = drive("python3 " + source + "/examples/planners/lane_centre.py",
+                         "--replan-period 0.1 --keep-plans --out " + (dir / "ok").string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(fs::exists(dir / "ok" / "plans" / "index.csv"));
   EXPECT_TRUE(fs::exists(dir / "ok" / "plans" / "0000.csv"));
-  EXPECT_EQ(run("-q render --run " + (dir / "ok").string() + " --frames-dir " + (dir / "frames").string() + " --start 3 --end 3.05 --width 320 --height 180").code, 0);
+  EXPECT_EQ(run("-q render --run " + (dir / "ok").string() + " --frames-dir " + (dir / "frames").string() +
+                " --start 3 --end 3.05 --width 320 --height 180")
+                .code,
+            0);
   EXPECT_NE(r.out.find("re-plans"), std::string::npos) << r.out;
   EXPECT_EQ(run("-q plot --run " + (dir / "ok").string()).code, 0);
   // A planner that crashes: exit 1 after the misses, a clear message, no run directory.
-  const Result crashed = drive("python3 " + source + "/tests/planners/misbehaving.py --crash-at 5", "--max-misses 2 --out " + (dir / "crash").string());
+  const Result crashed = drive("python3 " + source + "/tests/planners/misbehaving.py --crash-at 5",
+                               "--max-misses 2 --out " + (dir / "crash").string());
   EXPECT_EQ(crashed.code, 1) << crashed.out;
   EXPECT_NE(crashed.out.find("2 unusable answers in a row"), std::string::npos) << crashed.out;
   EXPECT_FALSE(fs::exists(dir / "crash"));
@@ -803,16 +874,22 @@ TEST(Cli, TargetTimeVerdictsAgreeOnBothModels) {
   const fs::path dir = scratch("verdict-sweep");
   for (const auto& [t, feasible] : {std::pair{"58", false}, std::pair{"60", true}}) {
     const fs::path plan = dir / (std::string("ma") + t);
-    ASSERT_EQ(run("-q plan --scenario a12-exit --objective ma --target-time " + std::string(t) + " --out " + plan.string()).code, 0);
+    ASSERT_EQ(
+        run("-q plan --scenario a12-exit --objective ma --target-time " + std::string(t) + " --out " + plan.string())
+            .code,
+        0);
     double use[2];
     for (int m = 0; m < 2; ++m) {
       const fs::path out = dir / (std::string(t) + (m ? "-raycast" : "-tire"));
-      const Result r = run("-q track --plan " + plan.string() + " --model " + (m ? "raycast" : "tire") + " --out " + out.string());
+      const Result r =
+          run("-q track --plan " + plan.string() + " --model " + (m ? "raycast" : "tire") + " --out " + out.string());
       ASSERT_EQ(r.code, 0) << r.out;
       const nlohmann::json f = nlohmann::json::parse(slurp(out / "feasibility.json"));
-      EXPECT_EQ(f["verdict"], feasible ? "feasible" : "infeasible") << t << " s, " << (m ? "raycast" : "tire") << "\n" << f["reasons"].dump();
+      EXPECT_EQ(f["verdict"], feasible ? "feasible" : "infeasible") << t << " s, " << (m ? "raycast" : "tire") << "\n"
+                                                                    << f["reasons"].dump();
       use[m] = f["closed_loop"]["max_friction_use"].get<double>();
-      EXPECT_EQ(f["closed_loop"]["friction_use_measure"], "per wheel |(F_x, F_y)| / (mu F_z) at the contact, the largest of the four wheels");
+      EXPECT_EQ(f["closed_loop"]["friction_use_measure"],
+                "per wheel |(F_x, F_y)| / (mu F_z) at the contact, the largest of the four wheels");
       EXPECT_LE(f["closed_loop"]["peak_accel"].get<double>(), 1.02 * f["planned_limits"]["mu_g"].get<double>());
     }
     EXPECT_NEAR(use[0], use[1], 0.02) << t << " s";
@@ -823,16 +900,21 @@ TEST(Cli, TargetTimeVerdictsAgreeOnBothModels) {
 // stored before the option existed (tests/data/paper-plans); the default
 // (continuous kinematics with the jerk term) plans differently.
 TEST(Cli, PaperKinematicsReproducesStoredPlans) {
-  const fs::path dir = scratch("paper-plans"), stored = fs::path(CALMRIDE_SOURCE_DIR) / "tests" / "data" / "paper-plans";
+  const fs::path dir = scratch("paper-plans"),
+                 stored = fs::path(CALMRIDE_SOURCE_DIR) / "tests" / "data" / "paper-plans";
   write(dir / "paper.json", R"({"kinematics": "paper"})");
-  for (const auto& [args, file] : {std::pair<std::string, std::string>{"", "s-bend-ms-w2-integral.csv"},
-                                   std::pair<std::string, std::string>{" --mode rh --tp 3 --ts 0.5", "s-bend-ms-w2-rh-tp3-ts0.5.csv"}}) {
+  for (const auto& [args, file] :
+       {std::pair<std::string, std::string>{"", "s-bend-ms-w2-integral.csv"},
+        std::pair<std::string, std::string>{" --mode rh --tp 3 --ts 0.5", "s-bend-ms-w2-rh-tp3-ts0.5.csv"}}) {
     for (const std::string& options : {std::string(""), " --options " + (dir / "paper.json").string()}) {
       const fs::path out = dir / (file + (options.empty() ? "-default" : "-paper"));
-      const Result r = run("-q plan --scenario s-bend --objective ms --weight 2" + args + options + " --out " + out.string());
+      const Result r =
+          run("-q plan --scenario s-bend --objective ms --weight 2" + args + options + " --out " + out.string());
       ASSERT_EQ(r.code, 0) << r.out;
-      if (options.empty()) EXPECT_NE(slurp(out / "plan.csv"), slurp(stored / file)) << file;
-      else EXPECT_EQ(slurp(out / "plan.csv"), slurp(stored / file)) << file;
+      if (options.empty())
+        EXPECT_NE(slurp(out / "plan.csv"), slurp(stored / file)) << file;
+      else
+        EXPECT_EQ(slurp(out / "plan.csv"), slurp(stored / file)) << file;
     }
   }
 }

@@ -99,7 +99,8 @@ TEST(BandPass, SinusoidReachesTheSteadyStateGain) {
         x[0] = next[0], x[1] = next[1];
         if (i * dt > 150.0) peak = std::max(peak, std::abs(x[0]));
       }
-      EXPECT_NEAR(peak, f.magnitude(w), 2e-3 * f.magnitude(w) + 1e-4) << lo << "-" << hi << " Hz band at " << hz << " Hz";
+      EXPECT_NEAR(peak, f.magnitude(w), 2e-3 * f.magnitude(w) + 1e-4)
+          << lo << "-" << hi << " Hz band at " << hz << " Hz";
     }
   }
 }
@@ -217,7 +218,8 @@ TEST(PlannerOptions, FieldListRoundTripsAndNamesBadFields) {
   EXPECT_EQ(field_of({{"comfort", {{"tail_stepp", 1}}}}), "comfort.tail_stepp");
   EXPECT_EQ(field_of({{"target_time_tolerance", 0}}), "target_time_tolerance");
   // Out of range for an int, and a tail whose step count would overflow one.
-  EXPECT_EQ(field_of(nlohmann::json::parse(R"({"solver": {"max_iterations": 18446744073709551615}})")), "solver.max_iterations");
+  EXPECT_EQ(field_of(nlohmann::json::parse(R"({"solver": {"max_iterations": 18446744073709551615}})")),
+            "solver.max_iterations");
   EXPECT_EQ(field_of({{"solver", {{"max_iterations", -5}}}}), "solver.max_iterations");
   EXPECT_EQ(field_of({{"comfort", {{"tail_duration", 858993459.4}}}}), "comfort.tail_step");
   EXPECT_EQ(field_of({{"comfort", {{"tail_duration", 429496729.6}}}}), "comfort.tail_step");

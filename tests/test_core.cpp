@@ -151,7 +151,8 @@ TEST(JsonFields, UnknownAndMissingKeysSuggestTheNearOnes) {
   EXPECT_EQ(problem_of({{"radious", 5}}, speed_and_radius), "unknown key (did you mean \"radius\"?)");
   EXPECT_EQ(problem_of({{"colour", 5}}, speed_and_radius), "unknown key (is it misspelt?)");
   auto angle = [](const JsonFields& f) { f.number("angle_deg"); };
-  EXPECT_EQ(problem_of({{"sweep_angle_deg", 90}}, angle), "required field is missing (is \"sweep_angle_deg\" a misspelling of it?)");
+  EXPECT_EQ(problem_of({{"sweep_angle_deg", 90}}, angle),
+            "required field is missing (is \"sweep_angle_deg\" a misspelling of it?)");
   EXPECT_EQ(problem_of({{"zz", 90}}, angle), "required field is missing");
 }
 

@@ -91,7 +91,8 @@ TEST(DriveReconstruction, SyntheticLogOfAKnownDriveWithAndWithoutAnOutage) {
     EXPECT_NEAR(r.t_end - r.t_start, truth.rows.back().t, 0.2);
     double squared = 0.0;
     for (std::size_t i = 0; i < r.t.size(); ++i) {
-      const LogRow& row = truth.rows[std::min(truth.rows.size() - 1, static_cast<std::size_t>(std::lround(r.t[i] / 0.01)))];
+      const LogRow& row =
+          truth.rows[std::min(truth.rows.size() - 1, static_cast<std::size_t>(std::lround(r.t[i] / 0.01)))];
       squared += std::pow(r.x[i] - row.x, 2) + std::pow(r.y[i] - row.y, 2);
     }
     const double rms = std::sqrt(squared / static_cast<double>(r.t.size()));
@@ -104,9 +105,13 @@ TEST(DriveLogs, LatitudeLongitudeAreProjectedAroundTheRouteOrigin) {
   const scenarios::Route route(scenarios::load_scenario("a12-exit"));
   const auto& geo = *route.scenario().geo_origin;
   const double dlat = 100.0 / 6371000.0 * 180.0 / calmride::core::kPi;  // 100 m north
-  const std::string text = "t,gps_lat,gps_lon,gps_speed,gps_valid,imu_ax,imu_ay,imu_yaw\n"
-                           "0," + std::to_string(geo.lat_deg) + "," + std::to_string(geo.lon_deg) + ",10,1,0,0,0\n"
-                           "0.1," + std::to_string(geo.lat_deg + dlat) + "," + std::to_string(geo.lon_deg) + ",10,1,0,0,0\n";
+  const std::string text =
+      "t,gps_lat,gps_lon,gps_speed,gps_valid,imu_ax,imu_ay,imu_yaw\n"
+      "0," +
+      std::to_string(geo.lat_deg) + "," + std::to_string(geo.lon_deg) +
+      ",10,1,0,0,0\n"
+      "0.1," +
+      std::to_string(geo.lat_deg + dlat) + "," + std::to_string(geo.lon_deg) + ",10,1,0,0,0\n";
   const DriveLog log = read_drive_log(write("geo", text), route);
   ASSERT_EQ(log.gps.size(), 2u);
   EXPECT_NEAR(log.gps[0].x, route.scenario().start.x, 0.01);
@@ -125,14 +130,23 @@ TEST(DriveLogs, BadLogsGiveClearErrors) {
     return std::string("accepted");
   };
   const std::string header = "t,gps_x,gps_y,gps_speed,gps_valid,imu_ax,imu_ay,imu_yaw\n";
-  EXPECT_NE(error_of("unsorted", header + "0,0,0,10,1,0,0,0\n0.2,2,0,10,1,0,0,0\n0.1,1,0,10,1,0,0,0\n").find("times must increase"), std::string::npos);
-  EXPECT_NE(error_of("duplicate", header + "0,0,0,10,1,0,0,0\n0,0,0,10,1,0,0,0\n").find("duplicate time"), std::string::npos);
+  EXPECT_NE(error_of("unsorted", header + "0,0,0,10,1,0,0,0\n0.2,2,0,10,1,0,0,0\n0.1,1,0,10,1,0,0,0\n")
+                .find("times must increase"),
+            std::string::npos);
+  EXPECT_NE(error_of("duplicate", header + "0,0,0,10,1,0,0,0\n0,0,0,10,1,0,0,0\n").find("duplicate time"),
+            std::string::npos);
   EXPECT_NE(error_of("columns", "t,gps_x,gps_y,imu_ax\n0,0,0,0\n").find("gps_speed"), std::string::npos);
-  EXPECT_NE(error_of("nan", header + "0,0,0,10,1,0,0,0\n0.1,nan,0,10,1,0,0,0\n").find("row 3, column gps_x"), std::string::npos);
-  EXPECT_NE(error_of("start", header + "0,,,10,0,0,0,0\n0.1,1,0,10,1,0,0,0\n0.2,2,0,10,1,0,0,0\n").find("starts in a GPS outage"), std::string::npos);
-  EXPECT_NE(error_of("end", header + "0,0,0,10,1,0,0,0\n0.1,1,0,10,1,0,0,0\n0.2,,,10,0,0,0,0\n").find("ends in a GPS outage"), std::string::npos);
+  EXPECT_NE(error_of("nan", header + "0,0,0,10,1,0,0,0\n0.1,nan,0,10,1,0,0,0\n").find("row 3, column gps_x"),
+            std::string::npos);
+  EXPECT_NE(error_of("start", header + "0,,,10,0,0,0,0\n0.1,1,0,10,1,0,0,0\n0.2,2,0,10,1,0,0,0\n")
+                .find("starts in a GPS outage"),
+            std::string::npos);
+  EXPECT_NE(
+      error_of("end", header + "0,0,0,10,1,0,0,0\n0.1,1,0,10,1,0,0,0\n0.2,,,10,0,0,0,0\n").find("ends in a GPS outage"),
+      std::string::npos);
   // A drive that stops 100 m short of the route's end.
   std::string short_drive = header;
-  for (int i = 0; i <= 50; ++i) short_drive += std::to_string(i * 0.1) + "," + std::to_string(i * 1.0) + ",0,10,1,0,0,0\n";
+  for (int i = 0; i <= 50; ++i)
+    short_drive += std::to_string(i * 0.1) + "," + std::to_string(i * 1.0) + ",0,10,1,0,0,0\n";
   EXPECT_NE(error_of("short", short_drive).find("before the route's end"), std::string::npos);
 }

@@ -24,7 +24,8 @@ app::DriveSpec drive_spec(const std::string& scenario, planner::Objective object
   spec.plan.objective = objective;
   spec.plan.weight = weight;
   spec.plan.request.mode = "rh";
-  spec.deadline_ms = 1e9;  // no wall-clock deadline: results must not depend on the machine's speed (sanitizers are 10x slower)
+  spec.deadline_ms =
+      1e9;  // no wall-clock deadline: results must not depend on the machine's speed (sanitizers are 10x slower)
   return spec;
 }
 
@@ -49,11 +50,13 @@ TEST(DriveLoop, ReproducesTheOpenLoopRecedingHorizonPlanClosely) {
     EXPECT_NEAR(r.executed.travel_time(), open.travel_time(), 0.01 * open.travel_time());
     // The executed offsets and speeds, at the open loop's stations.
     std::vector<double> s, offsets, speeds;
-    for (const planner::PlanRow& row : r.executed.rows) s.push_back(row.s), offsets.push_back(row.offset), speeds.push_back(row.v);
+    for (const planner::PlanRow& row : r.executed.rows)
+      s.push_back(row.s), offsets.push_back(row.offset), speeds.push_back(row.v);
     double worst_offset = 0.0, worst_speed = 0.0;
     for (const planner::PlanRow& row : open.rows) {
       const core::Bracket b = core::bracket(s, row.s);
-      worst_offset = std::max(worst_offset, std::abs(core::lerp(offsets[b.lower], offsets[b.upper], b.fraction) - row.offset));
+      worst_offset =
+          std::max(worst_offset, std::abs(core::lerp(offsets[b.lower], offsets[b.upper], b.fraction) - row.offset));
       worst_speed = std::max(worst_speed, std::abs(core::lerp(speeds[b.lower], speeds[b.upper], b.fraction) - row.v));
     }
     // MA's cost does not see the offset on the straights (no acceleration there either way), so a few
@@ -76,14 +79,17 @@ TEST(DriveLoop, DeterministicAndWrittenAsARunDirectory) {
   const std::filesystem::path a = test::scratch_dir("a"), b = test::scratch_dir("b");
   app::write_drive(output::RunDirectory(a), app::drive(spec));
   app::write_drive(output::RunDirectory(b), app::drive(spec));
-  for (const char* file : {"plan.csv", "achieved.csv", "wheels.csv", "feasibility.json"}) EXPECT_EQ(slurp(a / file), slurp(b / file)) << file;
+  for (const char* file : {"plan.csv", "achieved.csv", "wheels.csv", "feasibility.json"})
+    EXPECT_EQ(slurp(a / file), slurp(b / file)) << file;
   const nlohmann::json summary = nlohmann::json::parse(slurp(a / "summary.json"));
   EXPECT_EQ(summary["mode"], "drive");
   EXPECT_GT(summary["drive"]["replans"].get<int>(), 10);
   EXPECT_EQ(summary["drive"]["fallbacks"].get<int>(), 0);
   EXPECT_NEAR(summary["drive"]["deadline_ms"].get<double>(), 1e9, 1e-3);
   const std::string replans = slurp(a / "replans.csv");
-  EXPECT_EQ(replans.rfind("t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed,reason\n", 0), 0u);
+  EXPECT_EQ(
+      replans.rfind("t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed,reason\n", 0),
+      0u);
   // The run directory reads back as any tracked run (render, plot and report take it).
   const output::RunDirectory dir(a);
   EXPECT_TRUE(dir.tracked());
@@ -109,7 +115,12 @@ TEST(DriveLoop, MissedDeadlinesKeepThePreviousPlanWhileItLasts) {
 // seeded: the same seed gives the same drive, another seed another.
 TEST(DriveLoop, NoisyEstimatesAreSeededAndTheCarStaysInItsLane) {
   app::DriveSpec spec = drive_spec("s-bend", planner::Objective::ms, 2.0);
-  spec.disturbances = {{"estimation", {{"position_noise", 0.02}, {"speed_noise", 0.02}, {"accel_noise", 0.1}, {"speed_bias", 0.05}, {"latency", 0.05}}}};
+  spec.disturbances = {{"estimation",
+                        {{"position_noise", 0.02},
+                         {"speed_noise", 0.02},
+                         {"accel_noise", 0.1},
+                         {"speed_bias", 0.05},
+                         {"latency", 0.05}}}};
   spec.seed = 7;
   const app::DriveResult a = app::drive(spec), b = app::drive(spec);
   spec.seed = 8;
@@ -118,7 +129,8 @@ TEST(DriveLoop, NoisyEstimatesAreSeededAndTheCarStaysInItsLane) {
   EXPECT_EQ(a.tracked.report.lane_departure_time, 0.0);
   EXPECT_LT(a.tracked.report.max_lateral_error, 0.3);
   ASSERT_EQ(a.executed.rows.size(), b.executed.rows.size());
-  for (std::size_t k = 0; k < a.executed.rows.size(); ++k) ASSERT_EQ(a.executed.rows[k].offset, b.executed.rows[k].offset);
+  for (std::size_t k = 0; k < a.executed.rows.size(); ++k)
+    ASSERT_EQ(a.executed.rows[k].offset, b.executed.rows[k].offset);
   EXPECT_EQ(a.tracked.log.rows.back().x, b.tracked.log.rows.back().x);
   EXPECT_NE(a.tracked.log.rows.back().x, c.tracked.log.rows.back().x);
   // Noisy starts make the plans jump more between re-plans than exact ones.
@@ -128,7 +140,9 @@ TEST(DriveLoop, NoisyEstimatesAreSeededAndTheCarStaysInItsLane) {
   // Heading errors enter the paper's plans through the car's course (their first
   // segment's direction); continuous plans start with the followed plan's heading
   // and curvature where the car is, and the controller alone answers them.
-  const auto jump = [](const app::DriveResult& r) { return app::replan_statistics(r.replans)["plan_jump"]["offset_mean_m"].get<double>(); };
+  const auto jump = [](const app::DriveResult& r) {
+    return app::replan_statistics(r.replans)["plan_jump"]["offset_mean_m"].get<double>();
+  };
   for (const planner::KinematicsModel model : {planner::KinematicsModel::paper, planner::KinematicsModel::continuous}) {
     app::DriveSpec heading = drive_spec("s-bend", planner::Objective::ms, 2.0);
     heading.plan.options = {{"kinematics", planner::to_string(model)}};
@@ -136,8 +150,10 @@ TEST(DriveLoop, NoisyEstimatesAreSeededAndTheCarStaysInItsLane) {
     heading.disturbances = {{"estimation", {{"heading_noise", 0.01}}}};
     const app::DriveResult biased = app::drive(heading);
     EXPECT_TRUE(biased.tracked.log.completed());
-    if (model == planner::KinematicsModel::paper) EXPECT_GT(jump(biased), 2.0 * jump(clean));
-    else EXPECT_LT(jump(biased), 1.2 * jump(clean));
+    if (model == planner::KinematicsModel::paper)
+      EXPECT_GT(jump(biased), 2.0 * jump(clean));
+    else
+      EXPECT_LT(jump(biased), 1.2 * jump(clean));
   }
   EXPECT_THROW(tracking::disturbances_from_json({{"estimation", {{"position_nois", 0.1}}}}, "d.json"), InputError);
   EXPECT_THROW(tracking::disturbances_from_json({{"estimation", {{"latency", -1}}}}, "d.json"), InputError);
@@ -171,7 +187,8 @@ TEST(DriveDisturbances, ASpeedLimitRevealedLateIsMetAfterItComesIntoView) {
   app::DriveSpec spec = drive_spec("s-bend", planner::Objective::ms, 2.0);
   const app::DriveResult free = app::drive(spec);
   const auto limit = [](double revealed_m) {
-    return nlohmann::json{{"speed_limits", {{{"s_start", 120}, {"s_end", 150}, {"v_max_kmh", 20}, {"revealed_m", revealed_m}}}}};
+    return nlohmann::json{
+        {"speed_limits", {{{"s_start", 120}, {"s_end", 150}, {"v_max_kmh", 20}, {"revealed_m", revealed_m}}}}};
   };
   spec.disturbances = limit(40.0);
   const app::DriveResult late = app::drive(spec);
@@ -202,7 +219,9 @@ TEST(DriveDisturbances, ASpeedLimitRevealedLateIsMetAfterItComesIntoView) {
   const app::DriveResult previewed = app::drive(spec);
   EXPECT_NEAR(speed_at(previewed, 40.0), speed_at(free, 40.0), 1e-9);
   EXPECT_LT(speed_at(previewed, 100.0), speed_at(free, 100.0) - 1.0);
-  spec.disturbances = {{"speed_limits", {{{"s_start", 120}, {"s_end", 400}, {"v_max_kmh", 20}}}}};  // over the route end, below its final speed
+  spec.disturbances = {
+      {"speed_limits",
+       {{{"s_start", 120}, {"s_end", 400}, {"v_max_kmh", 20}}}}};  // over the route end, below its final speed
   EXPECT_THROW(app::drive(spec), InputError);
 }
 
@@ -217,7 +236,8 @@ TEST(DriveDisturbances, WindGustsPushTheCarTheWayTheyBlow) {
       if (row.t > 1.0 && row.t < 3.0 && std::abs(row.lat_error) > std::abs(signed_peak)) signed_peak = row.lat_error;
     return signed_peak;
   };
-  const double calm = peak_error(0.0), left = peak_error(2500.0), right = peak_error(-2500.0), strong = peak_error(5000.0);
+  const double calm = peak_error(0.0), left = peak_error(2500.0), right = peak_error(-2500.0),
+               strong = peak_error(5000.0);
   EXPECT_LT(std::abs(calm), 0.01);
   EXPECT_GT(left, 0.02);
   EXPECT_LT(right, -0.02);
@@ -228,14 +248,15 @@ TEST(DriveDisturbances, WindGustsPushTheCarTheWayTheyBlow) {
 // command (then a first-order lag follows it), and the run directory's car says so.
 TEST(DriveDisturbances, ActuatorDeadTimeOverridesTheCars) {
   app::DriveSpec spec = drive_spec("s-bend", planner::Objective::ms, 2.0);
-  const auto first_response = [](const app::DriveResult& r) {  // s from the first steering command to the wheels' first motion
-    double commanded = -1.0;
-    for (const tracking::LogRow& row : r.tracked.log.rows) {
-      if (commanded < 0.0 && std::abs(row.steer_command) > 1e-9) commanded = row.t;
-      if (std::abs(row.steer) > 1e-12) return row.t - commanded;
-    }
-    return -1.0;
-  };
+  const auto first_response =
+      [](const app::DriveResult& r) {  // s from the first steering command to the wheels' first motion
+        double commanded = -1.0;
+        for (const tracking::LogRow& row : r.tracked.log.rows) {
+          if (commanded < 0.0 && std::abs(row.steer_command) > 1e-9) commanded = row.t;
+          if (std::abs(row.steer) > 1e-12) return row.t - commanded;
+        }
+        return -1.0;
+      };
   EXPECT_NEAR(first_response(app::drive(spec)), 0.0, 0.0101);
   spec.disturbances = {{"actuators", {{"steer_dead_time", 0.15}}}};
   const app::DriveResult delayed = app::drive(spec);

@@ -20,7 +20,8 @@ using namespace calmride;
 namespace {
 
 const std::string kExamples = std::string(CALMRIDE_SOURCE_DIR) + "/examples/planners/";
-const std::string kMisbehaving = "/usr/bin/python3 " + std::string(CALMRIDE_SOURCE_DIR) + "/tests/planners/misbehaving.py";
+const std::string kMisbehaving =
+    "/usr/bin/python3 " + std::string(CALMRIDE_SOURCE_DIR) + "/tests/planners/misbehaving.py";
 
 app::DriveSpec external(const std::string& scenario, const std::string& command) {
   app::DriveSpec spec;
@@ -73,11 +74,13 @@ TEST(ExternalPlanner, TimedFormDrivesTheRouteAndIsDeterministic) {
   const std::filesystem::path a = test::scratch_dir("a"), b = test::scratch_dir("b");
   app::write_drive(output::RunDirectory(a), app::drive(spec));
   app::write_drive(output::RunDirectory(b), app::drive(spec));
-  for (const char* file : {"plan.csv", "achieved.csv", "wheels.csv", "feasibility.json"}) EXPECT_EQ(slurp(a / file), slurp(b / file)) << file;
+  for (const char* file : {"plan.csv", "achieved.csv", "wheels.csv", "feasibility.json"})
+    EXPECT_EQ(slurp(a / file), slurp(b / file)) << file;
   const output::RunDirectory dir(a);
   const planner::Plan executed = dir.read_plan();
   EXPECT_TRUE(dir.tracked());
-  EXPECT_NEAR(executed.rows.back().s, scenarios::Route(scenarios::load_scenario("s-bend")).length(), 1e-6);  // to the route end
+  EXPECT_NEAR(executed.rows.back().s, scenarios::Route(scenarios::load_scenario("s-bend")).length(),
+              1e-6);  // to the route end
   const nlohmann::json summary = nlohmann::json::parse(slurp(a / "summary.json"));
   EXPECT_EQ(summary["drive"]["fallbacks"].get<int>(), 0);
   EXPECT_GT(summary["drive"]["replans"].get<int>(), 50);
@@ -139,8 +142,10 @@ TEST(ExternalPlanner, APlannerThatNeverStartsIsAnErrorWithinTheTimeout) {
   spec.start_timeout_s = 0.5;
   const std::string message = failure_of(spec);
   EXPECT_NE(message.find("did not answer start within 0.5 s"), std::string::npos) << message;
-  EXPECT_NE(failure_of(external("s-bend", "/nonexistent/planner")).find("ended before answering start (exit code 127)"), std::string::npos);
-  EXPECT_NE(failure_of(external("s-bend", "echo '{\"type\": \"hello\"}'")).find("answered start wrongly"), std::string::npos);
+  EXPECT_NE(failure_of(external("s-bend", "/nonexistent/planner")).find("ended before answering start (exit code 127)"),
+            std::string::npos);
+  EXPECT_NE(failure_of(external("s-bend", "echo '{\"type\": \"hello\"}'")).find("answered start wrongly"),
+            std::string::npos);
 }
 
 // A planner that slows the car to a crawl (0.06 m/s: valid plans, no stall)
@@ -166,7 +171,9 @@ class Protocol : public ::testing::Test {
     c.t = 2.0, c.x = 30.0, c.s = 30.0, c.v = 13.0;
     return c;
   }();
-  std::string error_of(const nlohmann::json& answer) { return app::protocol::parse_answer(answer.dump(), 4, car, route, lane).error; }
+  std::string error_of(const nlohmann::json& answer) {
+    return app::protocol::parse_answer(answer.dump(), 4, car, route, lane).error;
+  }
 };
 
 TEST_F(Protocol, RequestsCoverThePreviewFromTheCarsStation) {
@@ -177,14 +184,18 @@ TEST_F(Protocol, RequestsCoverThePreviewFromTheCarsStation) {
   EXPECT_LE(st.front()["s"].get<double>(), car.s);
   EXPECT_GT(st.front()["s"].get<double>(), car.s - 5.0);
   double time_ahead = 0.0;
-  for (std::size_t k = 1; k < st.size(); ++k) time_ahead += (st[k]["s"].get<double>() - st[k - 1]["s"].get<double>()) / st[k - 1]["v_max"].get<double>();
+  for (std::size_t k = 1; k < st.size(); ++k)
+    time_ahead += (st[k]["s"].get<double>() - st[k - 1]["s"].get<double>()) / st[k - 1]["v_max"].get<double>();
   EXPECT_GE(time_ahead, 8.0);
   EXPECT_LT(time_ahead, 8.5);
-  for (const char* key : {"s", "x", "y", "heading", "curvature", "y_min", "y_max", "v_min", "v_max"}) EXPECT_TRUE(st[0].contains(key)) << key;
-  for (const char* key : {"x", "y", "heading", "v", "ax", "ay", "yaw_rate", "s", "offset"}) EXPECT_TRUE(q["state"].contains(key)) << key;
+  for (const char* key : {"s", "x", "y", "heading", "curvature", "y_min", "y_max", "v_min", "v_max"})
+    EXPECT_TRUE(st[0].contains(key)) << key;
+  for (const char* key : {"x", "y", "heading", "v", "ax", "ay", "yaw_rate", "s", "offset"})
+    EXPECT_TRUE(q["state"].contains(key)) << key;
   // Near the end: to the route end.
   car.s = 200.0;
-  EXPECT_NEAR(app::protocol::plan_request(5, car, route, 8.0, 0.2)["stations"].back()["s"].get<double>(), route.length(), 1e-9);
+  EXPECT_NEAR(app::protocol::plan_request(5, car, route, 8.0, 0.2)["stations"].back()["s"].get<double>(),
+              route.length(), 1e-9);
   const nlohmann::json start = app::protocol::start_message("s-bend", vehicle::VehicleParams{}, 0.2, 8.0);
   EXPECT_EQ(start["protocol"], 1);
   EXPECT_TRUE(start["vehicle"].contains("mass"));
@@ -205,7 +216,8 @@ TEST_F(Protocol, TimedAnswersMustAgreeWithTheirSpeeds) {
   for (int k = 0; k < 5; ++k) points.push_back({{"t", 2.0 + k}, {"x", 30.0 + 13.0 * k}, {"y", 0.0}, {"v", 13.0}});
   EXPECT_EQ(error_of({{"type", "plan"}, {"points", points}}), "");
   points[4]["t"] = 7.0;  // 1 s late for its 13 m at 13 m/s
-  EXPECT_NE(error_of({{"type", "plan"}, {"points", points}}).find("points[4].t = 7: disagrees by 0.99"), std::string::npos)
+  EXPECT_NE(error_of({{"type", "plan"}, {"points", points}}).find("points[4].t = 7: disagrees by 0.99"),
+            std::string::npos)
       << error_of({{"type", "plan"}, {"points", points}});
 }
 
@@ -217,11 +229,19 @@ TEST_F(Protocol, BadAnswersNameTheirFault) {
   EXPECT_NE(error_of({{"type", "plan"}}).find("either stations"), std::string::npos);
   EXPECT_NE(error_of({{"type", "plan"}, {"stations", {good}}}).find("at least 2"), std::string::npos);
   EXPECT_NE(error_of({{"type", "plan"}, {"stations", {next, good}}}).find("stations[1].s = 30"), std::string::npos);
-  EXPECT_NE(error_of({{"type", "plan"}, {"stations", {good, {{"s", 40}, {"offset", 0}, {"v", -1}}}}}).find("stations[1].v"), std::string::npos);
-  EXPECT_NE(error_of({{"type", "plan"}, {"stations", {good, {{"s", 40}, {"offset", 0}, {"v", 13}, {"w", 1}}}}}).find("w"), std::string::npos);
-  EXPECT_NE(error_of({{"type", "plan"}, {"stations", {{{"s", 120}, {"offset", 0}, {"v", 13}}, {{"s", 130}, {"offset", 0}, {"v", 13}}}}})
-                .find("from the car"), std::string::npos);
-  EXPECT_NE(error_of({{"type", "plan"}, {"stations", {good, {{"s", 1e6}, {"offset", 0}, {"v", 13}}}}}).find("not on the route"), std::string::npos);
+  EXPECT_NE(
+      error_of({{"type", "plan"}, {"stations", {good, {{"s", 40}, {"offset", 0}, {"v", -1}}}}}).find("stations[1].v"),
+      std::string::npos);
+  EXPECT_NE(
+      error_of({{"type", "plan"}, {"stations", {good, {{"s", 40}, {"offset", 0}, {"v", 13}, {"w", 1}}}}}).find("w"),
+      std::string::npos);
+  EXPECT_NE(error_of({{"type", "plan"},
+                      {"stations", {{{"s", 120}, {"offset", 0}, {"v", 13}}, {{"s", 130}, {"offset", 0}, {"v", 13}}}}})
+                .find("from the car"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"type", "plan"}, {"stations", {good, {{"s", 1e6}, {"offset", 0}, {"v", 13}}}}})
+                .find("not on the route"),
+            std::string::npos);
   EXPECT_FALSE(app::protocol::ready_error(R"({"type": "ready", "protocol": 1})"));
   EXPECT_TRUE(app::protocol::ready_error(R"({"type": "ready", "protocol": 2})"));
 }

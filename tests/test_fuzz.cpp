@@ -40,9 +40,20 @@ void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::i
 
 // Replaces one value somewhere in `doc` (or drops a key, or adds an unknown one).
 void mutate(json& doc, std::mt19937& rng) {
-  static const std::vector<json> nasty = {json(-1), json(0), json(1e308), json(-1e308), json(1e-300), json(2147483648.0),
-                                          json(18446744073709551615ULL), json("x"), json(nullptr), json::array(),
-                                          json::object(), json(true), json(std::string(5000, 'a')), json::array({1, 2, 3})};
+  static const std::vector<json> nasty = {json(-1),
+                                          json(0),
+                                          json(1e308),
+                                          json(-1e308),
+                                          json(1e-300),
+                                          json(2147483648.0),
+                                          json(18446744073709551615ULL),
+                                          json("x"),
+                                          json(nullptr),
+                                          json::array(),
+                                          json::object(),
+                                          json(true),
+                                          json(std::string(5000, 'a')),
+                                          json::array({1, 2, 3})};
   json* node = &doc;
   for (int depth = 0; depth < 4 && (node->is_object() || node->is_array()) && !node->empty(); ++depth) {
     if (std::uniform_int_distribution<int>(0, 2)(rng) == 0) break;
@@ -52,9 +63,15 @@ void mutate(json& doc, std::mt19937& rng) {
       std::advance(it, static_cast<std::ptrdiff_t>(i));
       if (!(it->is_object() || it->is_array()) || depth == 3) {
         switch (std::uniform_int_distribution<int>(0, 2)(rng)) {
-          case 0: node->erase(it.key()); return;
-          case 1: (*node)["unknown_key"] = 1; return;
-          default: *it = nasty[std::uniform_int_distribution<std::size_t>(0, nasty.size() - 1)(rng)]; return;
+          case 0:
+            node->erase(it.key());
+            return;
+          case 1:
+            (*node)["unknown_key"] = 1;
+            return;
+          default:
+            *it = nasty[std::uniform_int_distribution<std::size_t>(0, nasty.size() - 1)(rng)];
+            return;
         }
       }
       node = &*it;
@@ -68,7 +85,7 @@ void mutate(json& doc, std::mt19937& rng) {
 // Replaces one cell of a CSV table (or drops or repeats a line).
 std::string mutate_csv(const std::string& text, std::mt19937& rng) {
   std::vector<std::string> lines;
-  for (std::istringstream in(text); ;) {
+  for (std::istringstream in(text);;) {
     std::string line;
     if (!std::getline(in, line)) break;
     lines.push_back(line);
@@ -76,11 +93,15 @@ std::string mutate_csv(const std::string& text, std::mt19937& rng) {
   static const std::vector<std::string> cells = {"nan", "inf", "-1", "0", "1e308", "", "abc", "1e-320", "999999999999"};
   const std::size_t row = std::uniform_int_distribution<std::size_t>(0, lines.size() - 1)(rng);
   switch (std::uniform_int_distribution<int>(0, 4)(rng)) {
-    case 0: lines.erase(lines.begin() + static_cast<std::ptrdiff_t>(row)); break;
-    case 1: lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(row), lines[row]); break;
+    case 0:
+      lines.erase(lines.begin() + static_cast<std::ptrdiff_t>(row));
+      break;
+    case 1:
+      lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(row), lines[row]);
+      break;
     default: {
       std::vector<std::string> fields;
-      for (std::istringstream in(lines[row]); ;) {
+      for (std::istringstream in(lines[row]);;) {
         std::string f;
         if (!std::getline(in, f, ',')) break;
         fields.push_back(f);
@@ -126,8 +147,10 @@ TEST(Fuzz, MutatedScenariosAreRoutedAndPlannedOrRejected) {
     mutate(doc, rng);
     const fs::path file = dir / ("scenario" + std::to_string(i) + ".json");
     write(file, doc.dump());
-    check(run("route --scenario " + file.string()), file, "route #" + std::to_string(i) + " " + doc.dump().substr(0, 300));
-    check(run("plan --scenario " + file.string() + " --objective ma --weight 2 --out " + (dir / ("p" + std::to_string(i))).string()),
+    check(run("route --scenario " + file.string()), file,
+          "route #" + std::to_string(i) + " " + doc.dump().substr(0, 300));
+    check(run("plan --scenario " + file.string() + " --objective ma --weight 2 --out " +
+              (dir / ("p" + std::to_string(i))).string()),
           file, "plan #" + std::to_string(i) + " " + doc.dump().substr(0, 300));
   }
 }
@@ -149,7 +172,8 @@ TEST(Fuzz, MutatedPlansOptionsVehiclesAndGainsAreTrackedOrRejected) {
       {"options", json{{"comfort", {{"lateral_band_hz", {0.0315, 0.2}}, {"tail_duration", 30}}},
                        {"solver", {{"max_iterations", 3000}, {"tolerance", 1e-8}}},
                        {"end", {{"fix_offset", true}, {"offset", 0.0}}}}},
-      {"vehicle", json{{"mass", 1650}, {"friction", 0.9}, {"track_width", 1.62}, {"cog_height", 0.6}, {"wheelbase", 2.68}}},
+      {"vehicle",
+       json{{"mass", 1650}, {"friction", 0.9}, {"track_width", 1.62}, {"cog_height", 0.6}, {"wheelbase", 2.68}}},
       {"gains", json{{"stanley", {{"gain", 2.5}}}, {"lqr", {{"q_lateral", 1.0}}}, {"control_dt", 0.01}}},
       {"thresholds", json{{"max_lateral_error", 0.5}, {"max_friction_use", 0.95}, {"max_path_lateral_ratio", 1.15}}}};
   for (const auto& [kind, base] : files)
@@ -181,8 +205,9 @@ TEST(Fuzz, MutatedDriveLogsAndSweepConfigsAreEvaluatedOrRejected) {
   for (int i = 0; i < 20; ++i) {
     const fs::path file = dir / ("log" + std::to_string(i) + ".csv");
     write(file, mutate_csv(text, rng));
-    check(run("evaluate --log " + file.string() + " --scenario s-bend --out " + (dir / ("e" + std::to_string(i))).string()), file,
-          "evaluate of mutated log #" + std::to_string(i));
+    check(run("evaluate --log " + file.string() + " --scenario s-bend --out " +
+              (dir / ("e" + std::to_string(i))).string()),
+          file, "evaluate of mutated log #" + std::to_string(i));
   }
   const json sweep = {{"scenarios", {"s-bend"}}, {"objectives", {"ma"}}, {"weights", {2.0}}};
   for (int i = 0; i < 15; ++i) {
@@ -237,18 +262,20 @@ TEST(Fuzz, MutatedAchievedLogsAreReadOrRejectedWithoutChangingTheRun) {
 // a directory belongs are bad input (exit 2) and leave nothing behind.
 TEST(Fuzz, HostilePathsWorkOrAreRejectedCleanly) {
   const fs::path dir = calmride::test::scratch_dir("fuzz_paths");
-  const std::vector<std::string> names = {"with space", "quote'\"double", "$(touch INJECTED)", "`touch INJECTED`", "semi;colon|pipe&",
-                                          "ünïcødé-路径", "-dash", "percent%s%n", "new\nline"};
+  const std::vector<std::string> names = {
+      "with space",   "quote'\"double", "$(touch INJECTED)", "`touch INJECTED`", "semi;colon|pipe&",
+      "ünïcødé-路径", "-dash",          "percent%s%n",       "new\nline"};
   for (const std::string& name : names) {
     const fs::path run_dir = dir / name;
     const std::string what = "path '" + name + "'";
-    const Outcome plan = run_args({"plan", "--scenario", "s-bend", "--objective", "ma", "--weight", "2", "--out", run_dir.string()});
+    const Outcome plan =
+        run_args({"plan", "--scenario", "s-bend", "--objective", "ma", "--weight", "2", "--out", run_dir.string()});
     ASSERT_EQ(plan.code, 0) << what << "\n" << plan.out;
     EXPECT_EQ(run_args({"track", "--plan", run_dir.string()}).code, 0) << what;
     EXPECT_EQ(run_args({"plot", "--run", run_dir.string()}).code, 0) << what;
     EXPECT_EQ(run_args({"sickness", "--run", run_dir.string()}).code, 0) << what;
-    const Outcome video = run_args({"render", "--run", run_dir.string(), "--out", (run_dir / (name + ".mp4")).string(), "--width", "64",
-                                    "--height", "64", "--fps", "2", "--end", "0.5"});
+    const Outcome video = run_args({"render", "--run", run_dir.string(), "--out", (run_dir / (name + ".mp4")).string(),
+                                    "--width", "64", "--height", "64", "--fps", "2", "--end", "0.5"});
     EXPECT_EQ(video.code, 0) << what << "\n" << video.out;
     EXPECT_TRUE(fs::exists(run_dir / (name + ".mp4"))) << what;
     for (const char* f : {"plan.csv", "achieved.csv", "feasibility.json", "figure_motion.png", "sickness.json"})
@@ -261,14 +288,16 @@ TEST(Fuzz, HostilePathsWorkOrAreRejectedCleanly) {
   write(dir / "plainfile", "x");
   for (const fs::path& out : {dir / std::string(300, 'n'), dir / "plainfile" / "run"}) {
     const auto before = snapshot(dir);
-    const Outcome r = run_args({"plan", "--scenario", "s-bend", "--objective", "ma", "--weight", "2", "--out", out.string()});
+    const Outcome r =
+        run_args({"plan", "--scenario", "s-bend", "--objective", "ma", "--weight", "2", "--out", out.string()});
     EXPECT_EQ(r.code, 2) << out << "\n" << r.out;
     EXPECT_EQ(snapshot(dir), before) << out;
   }
   const fs::path good = dir / "with space";
   const auto before = snapshot(good);
   for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"render", "--run", good.string(), "--out", (good / (std::string(250, 'v') + ".mp4")).string()},
+       {std::vector<std::string>{"render", "--run", good.string(), "--out",
+                                 (good / (std::string(250, 'v') + ".mp4")).string()},
         std::vector<std::string>{"render", "--run", good.string(), "--out", (dir / "plainfile" / "v.mp4").string()},
         std::vector<std::string>{"plot", "--run", good.string(), "--out", (dir / "plainfile" / "figs").string()},
         std::vector<std::string>{"sickness", "--run", good.string(), "--out", (dir / "plainfile" / "s").string()}}) {
@@ -286,12 +315,17 @@ TEST(Fuzz, ASectionOfThousandsOfLanesImports) {
   const fs::path dir = calmride::test::scratch_dir("fuzz_wide");
   std::string right;
   for (int i = 1; i <= 4000; ++i)
-    right += "<lane id=\"-" + std::to_string(i) + "\" type=\"driving\"><width sOffset=\"0\" a=\"3.5\" b=\"0\" c=\"0\" d=\"0\"/></lane>";
+    right += "<lane id=\"-" + std::to_string(i) +
+             "\" type=\"driving\"><width sOffset=\"0\" a=\"3.5\" b=\"0\" c=\"0\" d=\"0\"/></lane>";
   write(dir / "wide.xodr",
-        "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/><road id=\"1\" length=\"100\" junction=\"-1\">"
-        "<planView><geometry s=\"0\" x=\"0\" y=\"0\" hdg=\"0\" length=\"100\"><line/></geometry></planView><lanes><laneSection s=\"0\">"
-        "<center><lane id=\"0\" type=\"none\"/></center><right>" + right + "</right></laneSection></lanes></road></OpenDRIVE>");
-  const Outcome r = run_args({"route", "--scenario", (dir / "wide.xodr").string(), "--lane", "-1000", "--out", (dir / "route").string()});
+        "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/><road id=\"1\" length=\"100\" "
+        "junction=\"-1\">"
+        "<planView><geometry s=\"0\" x=\"0\" y=\"0\" hdg=\"0\" "
+        "length=\"100\"><line/></geometry></planView><lanes><laneSection s=\"0\">"
+        "<center><lane id=\"0\" type=\"none\"/></center><right>" +
+            right + "</right></laneSection></lanes></road></OpenDRIVE>");
+  const Outcome r = run_args(
+      {"route", "--scenario", (dir / "wide.xodr").string(), "--lane", "-1000", "--out", (dir / "route").string()});
   EXPECT_FALSE(r.timed_out);
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(fs::exists(dir / "route" / "route.csv"));
@@ -305,7 +339,8 @@ TEST(Fuzz, DriveWritesItsRunDirectoryAsOneUnit) {
     const fs::path out = dir / blocked;
     fs::create_directories(out / blocked);
     const auto before = snapshot(out);
-    const Outcome r = run_args({"drive", "--scenario", "s-bend", "--planner", "rh", "--weight", "2", "--tp", "3", "--ts", "0.5", "--out", out.string()});
+    const Outcome r = run_args({"drive", "--scenario", "s-bend", "--planner", "rh", "--weight", "2", "--tp", "3",
+                                "--ts", "0.5", "--out", out.string()});
     EXPECT_EQ(r.code, 2) << blocked << "\n" << r.out;
     EXPECT_NE(r.out.find(blocked), std::string::npos) << r.out;
     EXPECT_EQ(snapshot(out), before) << blocked;
@@ -316,14 +351,19 @@ TEST(Fuzz, DriveWritesItsRunDirectoryAsOneUnit) {
 //    like every other command (it was "internal error: filesystem error").
 TEST(Fuzz, RenderToAFileNameTooLongIsBadInput) {
   const fs::path dir = calmride::test::scratch_dir("fuzz_render_name");
-  ASSERT_EQ(run_args({"plan", "--scenario", "s-bend", "--objective", "ma", "--weight", "2", "--out", (dir / "run").string()}).code, 0);
+  ASSERT_EQ(
+      run_args({"plan", "--scenario", "s-bend", "--objective", "ma", "--weight", "2", "--out", (dir / "run").string()})
+          .code,
+      0);
   ASSERT_EQ(run_args({"track", "--plan", (dir / "run").string()}).code, 0);
   for (std::size_t n : {252, 300, 1000}) {
-    const Outcome r = run_args({"render", "--run", (dir / "run").string(), "--out", (dir / (std::string(n, 'r') + ".mp4")).string()});
+    const Outcome r =
+        run_args({"render", "--run", (dir / "run").string(), "--out", (dir / (std::string(n, 'r') + ".mp4")).string()});
     EXPECT_EQ(r.code, 2) << n << "\n" << r.out;
     EXPECT_NE(r.out.find("the file name is too long"), std::string::npos) << r.out;
   }
-  const Outcome deep = run_args({"render", "--run", (dir / "run").string(), "--out", (dir / std::string(300, 'd') / "v.mp4").string()});
+  const Outcome deep =
+      run_args({"render", "--run", (dir / "run").string(), "--out", (dir / std::string(300, 'd') / "v.mp4").string()});
   EXPECT_EQ(deep.code, 2) << deep.out;
 }
 
@@ -332,12 +372,15 @@ TEST(Fuzz, RenderToAFileNameTooLongIsBadInput) {
 //    naming the file, not --repeat.
 TEST(Fuzz, MotionFilesWithAByteOrderMarkOrSpanningDaysAreHandled) {
   const fs::path dir = calmride::test::scratch_dir("fuzz_motion");
-  write(dir / "bom.csv", "\xEF\xBB\xBFt,fx,fy,fz,wx,wy,wz\r\n0,0,0,9.81,0,0,0\r\n0.1,0.1,0,9.81,0,0,0.01\r\n0.2,0.2,0,9.81,0,0,0.01\r\n");
+  write(
+      dir / "bom.csv",
+      "\xEF\xBB\xBFt,fx,fy,fz,wx,wy,wz\r\n0,0,0,9.81,0,0,0\r\n0.1,0.1,0,9.81,0,0,0.01\r\n0.2,0.2,0,9.81,0,0,0.01\r\n");
   const Outcome bom = run_args({"sickness", "--motion", (dir / "bom.csv").string(), "--out", (dir / "bom").string()});
   EXPECT_EQ(bom.code, 0) << bom.out;
   EXPECT_TRUE(fs::exists(dir / "bom" / "sickness.json"));
   write(dir / "days.csv", "t,fx,fy,fz,wx,wy,wz\n0,0,0,9.81,0,0,0\n172800,0.1,0,9.81,0,0,0.01\n");
-  const Outcome days = run_args({"sickness", "--motion", (dir / "days.csv").string(), "--out", (dir / "days").string()});
+  const Outcome days =
+      run_args({"sickness", "--motion", (dir / "days.csv").string(), "--out", (dir / "days").string()});
   EXPECT_EQ(days.code, 2) << days.out;
   EXPECT_NE(days.out.find("days.csv: t = 172800"), std::string::npos) << days.out;
   EXPECT_EQ(days.out.find("--repeat"), std::string::npos) << days.out;

@@ -88,8 +88,10 @@ TEST(IpoptSolver, DerivativeCheckerReportsNoErrors) {
     std::stringstream log;
     log << in.rdbuf();
     const std::string text = log.str();
-    EXPECT_NE(text.find("Starting derivative checker for second derivatives"), std::string::npos) << to_string(objective);
-    EXPECT_NE(text.find("No errors detected by derivative checker"), std::string::npos) << to_string(objective) << "\n" << text.substr(0, 4000);
+    EXPECT_NE(text.find("Starting derivative checker for second derivatives"), std::string::npos)
+        << to_string(objective);
+    EXPECT_NE(text.find("No errors detected by derivative checker"), std::string::npos) << to_string(objective) << "\n"
+                                                                                        << text.substr(0, 4000);
   }
 }
 
@@ -193,18 +195,25 @@ TEST(IntegralPlanner, ObjectiveValueMatchesTheReportedMetrics) {
       jerk += (std::pow(b.ax - a.ax, 2) + std::pow(b.ay - a.ay, 2)) / (0.5 * (a.dt + b.dt));
     }
     EXPECT_EQ(plan.jerk_weight, kDefaultJerkWeight);
-    EXPECT_NEAR(plan.solver.objective, d + 2.0 * plan.travel_time() + plan.jerk_weight * jerk, 1e-6 * plan.solver.objective);
+    EXPECT_NEAR(plan.solver.objective, d + 2.0 * plan.travel_time() + plan.jerk_weight * jerk,
+                1e-6 * plan.solver.objective);
   }
 }
 
 namespace {
 // A road that starts in a left arc (R 60 m) and ends in a right one (R 80 m), at 40 km/h.
 scenarios::Route curved_ends_route() {
-  const nlohmann::json j = {{"name", "curved-ends"}, {"start", {{"x", 0}, {"y", 0}, {"heading_deg", 0}}}, {"vehicle_width", 1.8},
-                            {"lane_width", 3.5}, {"station_spacing", 2.0}, {"speed_limit_kmh", 60}, {"initial_speed_kmh", 40},
-                            {"segments", nlohmann::json::array({{{"type", "arc"}, {"radius", 60}, {"angle_deg", 40}},
-                                                                {{"type", "line"}, {"length", 40}},
-                                                                {{"type", "arc"}, {"radius", 80}, {"angle_deg", -50}}})}};
+  const nlohmann::json j = {
+      {"name", "curved-ends"},
+      {"start", {{"x", 0}, {"y", 0}, {"heading_deg", 0}}},
+      {"vehicle_width", 1.8},
+      {"lane_width", 3.5},
+      {"station_spacing", 2.0},
+      {"speed_limit_kmh", 60},
+      {"initial_speed_kmh", 40},
+      {"segments", nlohmann::json::array({{{"type", "arc"}, {"radius", 60}, {"angle_deg", 40}},
+                                          {{"type", "line"}, {"length", 40}},
+                                          {{"type", "arc"}, {"radius", 80}, {"angle_deg", -50}}})}};
   return scenarios::Route(scenarios::parse_scenario(j, "curved-ends"));
 }
 }  // namespace

@@ -27,7 +27,7 @@ TEST(Kinematics, ArcAtConstantSpeedGivesVSquaredOverR) {
   const Eigen::Vector2d before(r * std::sin(-step), r - r * std::cos(-step));
   const Kinematics kin = compute_kinematics(p, std::vector<double>(p.size(), v), before);
   for (std::size_t k = 0; k < kin.dt.size(); ++k) {
-    EXPECT_NEAR(kin.heading_change[k], step, 1e-12);  // chords of a circle turn by the subtended angle
+    EXPECT_NEAR(kin.heading_change[k], step, 1e-12);      // chords of a circle turn by the subtended angle
     EXPECT_NEAR(kin.ay[k], v * v / r, 1e-3 * v * v / r);  // chord vs arc length: relative error step^2/24
     EXPECT_NEAR(kin.curvature[k], 1.0 / r, 1e-3 / r);
   }

@@ -28,18 +28,30 @@ json random_value(std::mt19937& rng) {
   std::uniform_int_distribution<int> kind(0, 11);
   std::uniform_real_distribution<double> real(-1000.0, 1000.0);
   switch (kind(rng)) {
-    case 0: return 0;
-    case 1: return -1.5;
-    case 2: return real(rng);
-    case 3: return 1e300;
-    case 4: return "text";
-    case 5: return nullptr;
-    case 6: return json::array();
-    case 7: return json::object();
-    case 8: return true;
-    case 9: return 1e-9;
-    case 10: return std::uniform_real_distribution<double>(0.0, 5.0)(rng);
-    default: return 361;
+    case 0:
+      return 0;
+    case 1:
+      return -1.5;
+    case 2:
+      return real(rng);
+    case 3:
+      return 1e300;
+    case 4:
+      return "text";
+    case 5:
+      return nullptr;
+    case 6:
+      return json::array();
+    case 7:
+      return json::object();
+    case 8:
+      return true;
+    case 9:
+      return 1e-9;
+    case 10:
+      return std::uniform_real_distribution<double>(0.0, 5.0)(rng);
+    default:
+      return 361;
   }
 }
 
@@ -78,13 +90,21 @@ TEST(ScenarioMutation, RandomTreeMutationsGiveARouteOrAnInputError) {
         const json::json_pointer& p = pointers[std::uniform_int_distribution<std::size_t>(1, pointers.size() - 1)(rng)];
         if (!mutant.contains(p)) continue;
         switch (std::uniform_int_distribution<int>(0, 3)(rng)) {
-          case 0: mutant[p] = random_value(rng); break;                        // replace
-          case 1:  // delete
-            if (mutant[p.parent_pointer()].is_object()) mutant[p.parent_pointer()].erase(p.back());
-            else mutant[p.parent_pointer()].erase(std::stoul(p.back()));
+          case 0:
+            mutant[p] = random_value(rng);
+            break;  // replace
+          case 1:   // delete
+            if (mutant[p.parent_pointer()].is_object())
+              mutant[p.parent_pointer()].erase(p.back());
+            else
+              mutant[p.parent_pointer()].erase(std::stoul(p.back()));
             break;
-          case 2: if (mutant[p].is_object()) mutant[p]["extra_key"] = 1; break;  // unknown key
-          default: if (mutant[p].is_number()) mutant[p] = -mutant[p].get<double>(); break;  // negate
+          case 2:
+            if (mutant[p].is_object()) mutant[p]["extra_key"] = 1;
+            break;  // unknown key
+          default:
+            if (mutant[p].is_number()) mutant[p] = -mutant[p].get<double>();
+            break;  // negate
         }
       }
       (outcome(mutant) == 0 ? valid : rejected)++;
@@ -106,7 +126,6 @@ TEST(ScenarioMutation, RandomTextCorruptionGivesARouteOrAnInputError) {
     mutant[pos] = alphabet[std::uniform_int_distribution<std::size_t>(0, alphabet.size() - 1)(rng)];
     try {
       outcome(parse_json_text(mutant, "mutant.json"));
-    } catch (const InputError&) {
-    }
+    } catch (const InputError&) {}
   }
 }

@@ -30,8 +30,8 @@ std::string num(double v) {
 }
 
 std::string geometry(double s, double x, double y, double hdg, double length, const std::string& shape) {
-  return "<geometry s=\"" + num(s) + "\" x=\"" + num(x) + "\" y=\"" + num(y) + "\" hdg=\"" + num(hdg) + "\" length=\"" + num(length) +
-         "\">" + shape + "</geometry>";
+  return "<geometry s=\"" + num(s) + "\" x=\"" + num(x) + "\" y=\"" + num(y) + "\" hdg=\"" + num(hdg) + "\" length=\"" +
+         num(length) + "\">" + shape + "</geometry>";
 }
 
 std::string width(double a, double b = 0.0, double s_offset = 0.0) {
@@ -51,11 +51,13 @@ std::string lanes(const std::string& right = lane(-1, width(3.5)) + lane(-2, wid
 
 std::string road(const std::string& id, double length, const std::string& plan, const std::string& lanes_xml,
                  const std::string& links = "", const std::string& extra = "", const std::string& junction = "-1") {
-  return "<road id=\"" + id + "\" length=\"" + num(length) + "\" junction=\"" + junction + "\"><link>" + links + "</link>" + extra +
-         "<planView>" + plan + "</planView>" + lanes_xml + "</road>";
+  return "<road id=\"" + id + "\" length=\"" + num(length) + "\" junction=\"" + junction + "\"><link>" + links +
+         "</link>" + extra + "<planView>" + plan + "</planView>" + lanes_xml + "</road>";
 }
 
-std::string file(const std::string& body) { return "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/>" + body + "</OpenDRIVE>"; }
+std::string file(const std::string& body) {
+  return "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/>" + body + "</OpenDRIVE>";
+}
 
 Network net(const std::string& body) { return parse_network(file(body), "test.xodr"); }
 
@@ -108,7 +110,8 @@ std::string expect_input_error(const std::function<void()>& f) {
 
 TEST(OpenDrive, ArcHasItsRadius) {
   const double r = 100.0;
-  const Network n = net(road("1", r * kPi / 2, geometry(0, 0, 0, 0, r * kPi / 2, "<arc curvature=\"0.01\"/>"), lanes()));
+  const Network n =
+      net(road("1", r * kPi / 2, geometry(0, 0, 0, 0, r * kPi / 2, "<arc curvature=\"0.01\"/>"), lanes()));
   const Road& rd = n.roads.front();
   for (double theta : {0.3, 1.0, kPi / 2}) {
     const ReferencePoint p = reference_at(rd, r * theta);
@@ -128,9 +131,9 @@ TEST(OpenDrive, ArcHasItsRadius) {
 
 TEST(OpenDrive, ClothoidEndMatchesIndependentIntegration) {
   const double k0 = 0.002, k1 = 0.03, length = 120.0, x0 = 10.0, y0 = -5.0, h0 = 0.3;
-  const Network n = net(road("1", length,
-                             geometry(0, x0, y0, h0, length, "<spiral curvStart=\"" + num(k0) + "\" curvEnd=\"" + num(k1) + "\"/>"),
-                             lanes()));
+  const Network n = net(road(
+      "1", length,
+      geometry(0, x0, y0, h0, length, "<spiral curvStart=\"" + num(k0) + "\" curvEnd=\"" + num(k1) + "\"/>"), lanes()));
   const auto theta = [&](double s) { return h0 + k0 * s + 0.5 * (k1 - k0) / length * s * s; };
   for (double s : {17.0, 60.0, length}) {
     const Eigen::Vector2d d = simpson_end(theta, s);
@@ -147,10 +150,11 @@ TEST(OpenDrive, Poly3IsMappedToArcLength) {
   const double a = 0.5, b = 0.1, c = 0.004, d = -0.00005, u_end = 40.0, h = 0.2;
   const auto v = [&](double u) { return a + u * (b + u * (c + u * d)); };
   const double length = polyline_length([&](double u) { return Eigen::Vector2d(u, v(u)); }, u_end);
-  const Network n = net(road("1", length,
-                             geometry(0, 3, 4, h, length,
-                                      "<poly3 a=\"" + num(a) + "\" b=\"" + num(b) + "\" c=\"" + num(c) + "\" d=\"" + num(d) + "\"/>"),
-                             lanes()));
+  const Network n =
+      net(road("1", length,
+               geometry(0, 3, 4, h, length,
+                        "<poly3 a=\"" + num(a) + "\" b=\"" + num(b) + "\" c=\"" + num(c) + "\" d=\"" + num(d) + "\"/>"),
+               lanes()));
   const Road& rd = n.roads.front();
   EXPECT_NEAR(rd.geometries.front().p_end, u_end, 1e-6);
   for (double u : {10.0, 25.0, u_end}) {
@@ -170,9 +174,11 @@ TEST(OpenDrive, ParamPoly3BothRangesGiveTheSameCurve) {
   const auto curve = [](double p) { return Eigen::Vector2d(30 * p + 5 * p * p, 10 * p * p - 3 * p * p * p); };
   const double length = polyline_length(curve, 1.0);
   const double L = length;
-  const std::string normalized = "<paramPoly3 aU=\"0\" bU=\"30\" cU=\"5\" dU=\"0\" aV=\"0\" bV=\"0\" cV=\"10\" dV=\"-3\" pRange=\"normalized\"/>";
-  const std::string arc = "<paramPoly3 aU=\"0\" bU=\"" + num(30 / L) + "\" cU=\"" + num(5 / (L * L)) + "\" dU=\"0\" aV=\"0\" bV=\"0\" cV=\"" +
-                          num(10 / (L * L)) + "\" dV=\"" + num(-3 / (L * L * L)) + "\" pRange=\"arcLength\"/>";
+  const std::string normalized =
+      "<paramPoly3 aU=\"0\" bU=\"30\" cU=\"5\" dU=\"0\" aV=\"0\" bV=\"0\" cV=\"10\" dV=\"-3\" pRange=\"normalized\"/>";
+  const std::string arc = "<paramPoly3 aU=\"0\" bU=\"" + num(30 / L) + "\" cU=\"" + num(5 / (L * L)) +
+                          "\" dU=\"0\" aV=\"0\" bV=\"0\" cV=\"" + num(10 / (L * L)) + "\" dV=\"" +
+                          num(-3 / (L * L * L)) + "\" pRange=\"arcLength\"/>";
   for (const std::string& shape : {normalized, arc}) {
     const Network n = net(road("1", length, geometry(0, 0, 0, 0, length, shape), lanes()));
     const ReferencePoint end = reference_at(n.roads.front(), length);
@@ -180,7 +186,8 @@ TEST(OpenDrive, ParamPoly3BothRangesGiveTheSameCurve) {
     EXPECT_NEAR(end.y, 7.0, 1e-6);
     // Halfway along the arc length: the point of the curve whose polyline length is half.
     double lo = 0, hi = 1;
-    for (int i = 0; i < 40; ++i) ((polyline_length(curve, 0.5 * (lo + hi), 20000) < 0.5 * length) ? lo : hi) = 0.5 * (lo + hi);
+    for (int i = 0; i < 40; ++i)
+      ((polyline_length(curve, 0.5 * (lo + hi), 20000) < 0.5 * length) ? lo : hi) = 0.5 * (lo + hi);
     const ReferencePoint mid = reference_at(n.roads.front(), 0.5 * length);
     EXPECT_NEAR(mid.x, curve(lo).x(), 1e-4);
     EXPECT_NEAR(mid.y, curve(lo).y(), 1e-4);
@@ -212,7 +219,8 @@ TEST(OpenDrive, ConsecutiveGeometriesJoinAndGapsAreErrors) {
   }
   // The route's curvature is continuous where the road's is.
   const Route route = route_of(n);
-  for (double at = 1.0; at < route.length() - 1.0; at += 0.5) EXPECT_LT(std::abs(route.at(at + 0.5).curvature - route.at(at).curvature), 0.5 * k / ls + 1e-6);
+  for (double at = 1.0; at < route.length() - 1.0; at += 0.5)
+    EXPECT_LT(std::abs(route.at(at + 0.5).curvature - route.at(at).curvature), 0.5 * k / ls + 1e-6);
 
   const std::string gap = geometry(0, 0, 0, 0, 20, "<line/>") + geometry(20, 20.5, 0, 0, 20, "<line/>");
   const std::string what = expect_input_error([&] { net(road("7", 40, gap, lanes())); });
@@ -245,8 +253,9 @@ TEST(OpenDrive, LaneCentreFromLaneOffsetAndWidths) {
 
 TEST(OpenDrive, SpeedRecordsInTheirUnits) {
   const std::string plan = geometry(0, 0, 0, 0, 300, "<line/>");
-  const std::string speeds = "<speed sOffset=\"0\" max=\"20\" unit=\"m/s\"/><speed sOffset=\"100\" max=\"54\" unit=\"km/h\"/>"
-                             "<speed sOffset=\"200\" max=\"30\" unit=\"mph\"/>";
+  const std::string speeds =
+      "<speed sOffset=\"0\" max=\"20\" unit=\"m/s\"/><speed sOffset=\"100\" max=\"54\" unit=\"km/h\"/>"
+      "<speed sOffset=\"200\" max=\"30\" unit=\"mph\"/>";
   const Network n = net(road("1", 300, plan, lanes(lane(-1, width(3.5) + speeds))));
   const Route r = route_of(n);
   EXPECT_NEAR(r.v_max_at(50), 20.0, 1e-12);
@@ -277,7 +286,8 @@ TEST(OpenDrive, ElevationAndSuperelevationUnderTheLane) {
   EXPECT_NEAR(p.dz_doffset, std::tan(0.04), 1e-12);
   EXPECT_NEAR(p.bank, 0.04, 1e-12);
   // Driven backward (lane 1), the grade and the bank change sign.
-  const Network two = net(road("1", 100, geometry(0, 0, 0, 0, 100, "<line/>"), lanes(lane(-1, width(3.5)), lane(1, width(3.5))), "", extra));
+  const Network two = net(road("1", 100, geometry(0, 0, 0, 0, 100, "<line/>"),
+                               lanes(lane(-1, width(3.5)), lane(1, width(3.5))), "", extra));
   const Route back = route_of(two, {{}, 1});
   EXPECT_NEAR(back.surface_at(40.0, 0.0).grade, -0.05, 1e-9);
   EXPECT_NEAR(back.surface_at(40.0, 0.0).bank, -0.04, 1e-12);
@@ -289,20 +299,26 @@ namespace {
 // B is laid out backward (it runs from x = 200 back to x = 100), so the route drives its lane 1.
 Network chain() {
   std::string body;
-  body += road("A", 100, geometry(0, 0, 0, 0, 100, "<line/>"), lanes(lane(-1, width(3.5) + "<link><successor id=\"1\"/></link>")),
+  body += road("A", 100, geometry(0, 0, 0, 0, 100, "<line/>"),
+               lanes(lane(-1, width(3.5) + "<link><successor id=\"1\"/></link>")),
                "<successor elementType=\"road\" elementId=\"B\" contactPoint=\"end\"/>");
   body += road("B", 100, geometry(0, 200, 0, kPi, 100, "<line/>"),
                lanes(lane(-1, width(3.5)), lane(1, width(3.5) + "<link><predecessor id=\"1\"/></link>")),
-               "<predecessor elementType=\"junction\" elementId=\"9\"/><successor elementType=\"road\" elementId=\"A\" contactPoint=\"end\"/>");
+               "<predecessor elementType=\"junction\" elementId=\"9\"/><successor elementType=\"road\" elementId=\"A\" "
+               "contactPoint=\"end\"/>");
   body += road("C", 50, geometry(0, 200, 0, 0, 50, "<line/>"), lanes(lane(-1, width(3.5))),
-               "<predecessor elementType=\"road\" elementId=\"B\" contactPoint=\"start\"/><successor elementType=\"road\" elementId=\"E\" contactPoint=\"start\"/>",
+               "<predecessor elementType=\"road\" elementId=\"B\" contactPoint=\"start\"/><successor "
+               "elementType=\"road\" elementId=\"E\" contactPoint=\"start\"/>",
                "", "9");
   body += road("D", 50, geometry(0, 200, 0, 0, 50, "<arc curvature=\"-0.01\"/>"), lanes(lane(-1, width(3.5))),
                "<predecessor elementType=\"road\" elementId=\"B\" contactPoint=\"start\"/>", "", "9");
   body += road("E", 80, geometry(0, 250, 0, 0, 80, "<line/>"), lanes(lane(-1, width(3.5))),
                "<predecessor elementType=\"junction\" elementId=\"9\"/>");
-  body += "<junction id=\"9\"><connection id=\"0\" incomingRoad=\"B\" connectingRoad=\"C\" contactPoint=\"start\"><laneLink from=\"1\" to=\"-1\"/></connection>"
-          "<connection id=\"1\" incomingRoad=\"B\" connectingRoad=\"D\" contactPoint=\"start\"><laneLink from=\"1\" to=\"-1\"/></connection></junction>";
+  body +=
+      "<junction id=\"9\"><connection id=\"0\" incomingRoad=\"B\" connectingRoad=\"C\" "
+      "contactPoint=\"start\"><laneLink from=\"1\" to=\"-1\"/></connection>"
+      "<connection id=\"1\" incomingRoad=\"B\" connectingRoad=\"D\" contactPoint=\"start\"><laneLink from=\"1\" "
+      "to=\"-1\"/></connection></junction>";
   return net(body);
 }
 }  // namespace
@@ -328,8 +344,10 @@ TEST(OpenDrive, ChainsRoadsThroughLinksAndJunctions) {
   what = expect_input_error([&] { route_of(n, {{"A", "Z"}, std::nullopt}); });
   EXPECT_NE(what.find("Z"), std::string::npos) << what;
   // Linked roads whose lanes do not meet.
-  const Network apart = net(road("P", 50, geometry(0, 0, 0, 0, 50, "<line/>"), lanes(), "<successor elementType=\"road\" elementId=\"Q\" contactPoint=\"start\"/>") +
-                            road("Q", 50, geometry(0, 50.3, 0, 0, 50, "<line/>"), lanes(), "<predecessor elementType=\"road\" elementId=\"P\" contactPoint=\"end\"/>"));
+  const Network apart = net(road("P", 50, geometry(0, 0, 0, 0, 50, "<line/>"), lanes(),
+                                 "<successor elementType=\"road\" elementId=\"Q\" contactPoint=\"start\"/>") +
+                            road("Q", 50, geometry(0, 50.3, 0, 0, 50, "<line/>"), lanes(),
+                                 "<predecessor elementType=\"road\" elementId=\"P\" contactPoint=\"end\"/>"));
   what = expect_input_error([&] { route_of(apart); });
   EXPECT_NE(what.find("road[id=Q]/lane[id=-1]"), std::string::npos) << what;
   EXPECT_NE(what.find("0.3 m"), std::string::npos) << what;
@@ -377,27 +395,30 @@ TEST(OpenDrive, BuiltInExitRampJoinsAndHasWhatItPromises) {
   double min_grade = 0, max_grade = 0, max_bank = 0;
   for (double at = 0; at < route.length(); at += 1.0) {
     const Route::SurfacePoint p = route.surface_at(at, 0.0);
-    min_grade = std::min(min_grade, p.grade), max_grade = std::max(max_grade, p.grade), max_bank = std::max(max_bank, p.bank);
+    min_grade = std::min(min_grade, p.grade), max_grade = std::max(max_grade, p.grade),
+    max_bank = std::max(max_bank, p.bank);
   }
   // The lane centre's grade: the road's (-4 %, +3 %) plus the banking's rise at its offset.
   EXPECT_LT(min_grade, -0.04 + 1e-3);
   EXPECT_GT(min_grade, -0.06);
   EXPECT_NEAR(max_grade, 0.03, 2e-3);
   EXPECT_NEAR(max_bank, 0.06, 1e-6);
-  const std::string table = describe_roads(read_network(std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr"));
+  const std::string table =
+      describe_roads(read_network(std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr"));
   EXPECT_NE(table.find("exit ramp"), std::string::npos) << table;
 }
 
 TEST(Scenarios, JsonSpiralIsAClothoid) {
-  const nlohmann::json j = {{"name", "c"},
-                            {"start", {{"x", 0.0}, {"y", 0.0}, {"heading_deg", 0.0}}},
-                            {"station_spacing", 2.0},
-                            {"initial_speed_kmh", 36},
-                            {"segments",
-                             {{{"type", "line"}, {"length", 20}},
-                              {{"type", "spiral"}, {"length", 40}, {"curvature_start", 0.0}, {"curvature_end", 0.02}},
-                              {{"type", "arc"}, {"radius", 50}, {"angle_deg", 30}},
-                              {{"type", "spiral"}, {"length", 40}, {"curvature_start", 0.02}, {"curvature_end", 0.0}}}}};
+  const nlohmann::json j = {
+      {"name", "c"},
+      {"start", {{"x", 0.0}, {"y", 0.0}, {"heading_deg", 0.0}}},
+      {"station_spacing", 2.0},
+      {"initial_speed_kmh", 36},
+      {"segments",
+       {{{"type", "line"}, {"length", 20}},
+        {{"type", "spiral"}, {"length", 40}, {"curvature_start", 0.0}, {"curvature_end", 0.02}},
+        {{"type", "arc"}, {"radius", 50}, {"angle_deg", 30}},
+        {{"type", "spiral"}, {"length", 40}, {"curvature_start", 0.02}, {"curvature_end", 0.0}}}}};
   const Route r(parse_scenario(j, "c.json"));
   const Eigen::Vector2d d = simpson_end([](double u) { return 0.5 * 0.02 / 40 * u * u; }, 40.0);
   EXPECT_NEAR(r.at(60).x, 20 + d.x(), 1e-9);
@@ -465,7 +486,8 @@ TEST(OpenDrive, LaneCentreHeadingAndCurvatureMatchItsPositions) {
     ASSERT_GT(p.size(), 50u);
     double worst_heading = 0, worst_curvature = 0;
     for (std::size_t i = 1; i + 1 < p.size(); ++i) {
-      const Eigen::Vector2d a(p[i - 1].start->x, p[i - 1].start->y), b(p[i].start->x, p[i].start->y), c(p[i + 1].start->x, p[i + 1].start->y);
+      const Eigen::Vector2d a(p[i - 1].start->x, p[i - 1].start->y), b(p[i].start->x, p[i].start->y),
+          c(p[i + 1].start->x, p[i + 1].start->y);
       const Eigen::Vector2d chord = c - a;
       const double heading = std::atan2(chord.y(), chord.x());
       worst_heading = std::max(worst_heading, std::abs(std::remainder(heading - p[i].start->heading, 2 * kPi)));
@@ -475,8 +497,8 @@ TEST(OpenDrive, LaneCentreHeadingAndCurvatureMatchItsPositions) {
       const double menger = 2.0 * cross / (ab.norm() * bc.norm() * chord.norm());
       worst_curvature = std::max(worst_curvature, std::abs(menger - p[i].curvature));
     }
-    EXPECT_LT(worst_heading, 1e-4) << lane_id;     // the chord's own error k' h^2 / 6 = 4.7e-5 for h = 2 m
-    EXPECT_LT(worst_curvature, 2e-5) << lane_id;   // O(h k'), k' = 7e-5 1/m^2
+    EXPECT_LT(worst_heading, 1e-4) << lane_id;    // the chord's own error k' h^2 / 6 = 4.7e-5 for h = 2 m
+    EXPECT_LT(worst_curvature, 2e-5) << lane_id;  // O(h k'), k' = 7e-5 1/m^2
     // Piece lengths: the arc length of the positions, nearly the chord over 2 m.
     for (std::size_t i = 0; i + 1 < p.size(); ++i)
       EXPECT_NEAR(p[i].length, std::hypot(p[i + 1].start->x - p[i].start->x, p[i + 1].start->y - p[i].start->y), 1e-4);
@@ -485,7 +507,8 @@ TEST(OpenDrive, LaneCentreHeadingAndCurvatureMatchItsPositions) {
 
 namespace {
 // Every attribute of every element of an XML tree, in document order.
-void attributes_of(const pugi::xml_node& node, std::vector<pugi::xml_attribute>& out, std::vector<pugi::xml_node>& elements) {
+void attributes_of(const pugi::xml_node& node, std::vector<pugi::xml_attribute>& out,
+                   std::vector<pugi::xml_node>& elements) {
   for (const pugi::xml_node& child : node.children()) {
     if (child.type() != pugi::node_element) continue;
     elements.push_back(child);
@@ -502,7 +525,8 @@ TEST(OpenDrive, RandomMutationsGiveARouteOrAnInputError) {
   std::ifstream in(std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr");
   const std::string original((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   std::mt19937 rng(20261213);
-  const char* values[] = {"0", "-1", "1e300", "-1e300", "nan", "inf", "text", "", "1e-12", "7", "-3.75", "100000", "2.5e-3", "end"};
+  const char* values[] = {"0", "-1",    "1e300", "-1e300", "nan",    "inf",    "text",
+                          "",  "1e-12", "7",     "-3.75",  "100000", "2.5e-3", "end"};
   int routes = 0, errors = 0;
   const int mutants = std::getenv("CALMRIDE_MUTANTS") ? std::atoi(std::getenv("CALMRIDE_MUTANTS")) : 400;
   for (int mutant = 0; mutant < mutants; ++mutant) {
@@ -515,7 +539,9 @@ TEST(OpenDrive, RandomMutationsGiveARouteOrAnInputError) {
     for (int e = 0; e < edits && !attrs.empty(); ++e) {
       switch (rng() % 4) {
         case 0:
-        case 1: attrs[rng() % attrs.size()].set_value(values[rng() % std::size(values)]); break;
+        case 1:
+          attrs[rng() % attrs.size()].set_value(values[rng() % std::size(values)]);
+          break;
         case 2: {
           pugi::xml_attribute a = attrs[rng() % attrs.size()];
           a.set_name(("x-" + std::string(a.name())).c_str());  // as if removed (and unknown)
@@ -523,8 +549,10 @@ TEST(OpenDrive, RandomMutationsGiveARouteOrAnInputError) {
         }
         default: {
           pugi::xml_node n = elements[rng() % elements.size()];
-          if (rng() % 2) n.parent().insert_copy_after(n, n);
-          else n.parent().remove_child(n);
+          if (rng() % 2)
+            n.parent().insert_copy_after(n, n);
+          else
+            n.parent().remove_child(n);
           attrs.clear(), elements.clear();
           attributes_of(doc, attrs, elements);
         }
@@ -539,7 +567,8 @@ TEST(OpenDrive, RandomMutationsGiveARouteOrAnInputError) {
       s.initial_speed = std::min(20.0, s.primitives.front().v_max.value_or(s.v_max));
       const Route route(std::move(s));
       EXPECT_TRUE(std::isfinite(route.length()) && route.length() > 0.0);
-      for (const Station& st : route.stations()) ASSERT_TRUE(std::isfinite(st.centre.x) && std::isfinite(st.centre.curvature)) << xml.str();
+      for (const Station& st : route.stations())
+        ASSERT_TRUE(std::isfinite(st.centre.x) && std::isfinite(st.centre.curvature)) << xml.str();
       ++routes;
     } catch (const InputError& e) {
       EXPECT_FALSE(std::string(e.what()).empty());

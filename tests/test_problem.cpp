@@ -40,7 +40,8 @@ EndConditions free_offset_aligned() {
 
 // A point away from the initial guess, with non-trivial offsets (+-offset_scale m),
 // speeds (+-speed_scale relative) and states.
-Eigen::VectorXd perturbed_point(PlanningProblem& p, unsigned seed, double offset_scale = 0.3, double speed_scale = 0.1) {
+Eigen::VectorXd perturbed_point(PlanningProblem& p, unsigned seed, double offset_scale = 0.3,
+                                double speed_scale = 0.1) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Eigen::VectorXd x = p.initial_guess();
@@ -119,7 +120,8 @@ TEST_P(ProblemDerivatives, LimitRowsAndJerkTermMatchFiniteDifferences) {
 TEST_P(ProblemDerivatives, ContinuousKinematicsMatchFiniteDifferences) {
   PlanningProblem p = make_problem(GetParam(), "s-bend", free_offset_aligned(), false, KinematicsModel::continuous);
   expect_derivatives_match(p, perturbed_point(p, 13), 14);
-  PlanningProblem limited = make_problem(GetParam(), "s-bend", free_offset_aligned(), true, KinematicsModel::continuous);
+  PlanningProblem limited =
+      make_problem(GetParam(), "s-bend", free_offset_aligned(), true, KinematicsModel::continuous);
   expect_derivatives_match(limited, perturbed_point(limited, 15, 0.03, 0.005), 16);
 }
 
@@ -137,7 +139,8 @@ TEST(Problem, LimitRowsAndJerkTermEvaluateThePlansKinematics) {
   double jerk = 0.0;
   for (int k = 0; k + 1 < with.stations(); ++k) {
     const auto kk = static_cast<std::size_t>(k);
-    EXPECT_NEAR(g(with.limit_row(k, 0)), (kin.ax[kk] * kin.ax[kk] + kin.ay[kk] * kin.ay[kk]) / 4.0, 1e-9);  // / max_accel^2
+    EXPECT_NEAR(g(with.limit_row(k, 0)), (kin.ax[kk] * kin.ax[kk] + kin.ay[kk] * kin.ay[kk]) / 4.0,
+                1e-9);  // / max_accel^2
     EXPECT_NEAR(g(with.limit_row(k, 1)), kin.ax[kk] / 1.5, 1e-12);
     EXPECT_NEAR(g(with.limit_row(k, 2)), kin.ay[kk] / 1.8, 1e-12);
     if (k + 2 < with.stations()) {
@@ -213,9 +216,9 @@ class TinyNlp final : public Nlp {  // f = x0^2 x1, g = x0 + sin(x1)
   void constraints(double* g) override { g[0] = x_[0] + std::sin(x_[1]); }
   void jacobian(double* v) override { v[0] = 1.0, v[1] = std::cos(x_[1]); }
   void hessian(double sigma, const double* lambda, double* v) override {
-    v[0] = sigma * 2 * x_[1];                           // (0, 0)
-    v[1] = sigma * 2 * x_[0] + error_;                  // (1, 0)
-    v[2] = -lambda[0] * std::sin(x_[1]);                // (1, 1)
+    v[0] = sigma * 2 * x_[1];             // (0, 0)
+    v[1] = sigma * 2 * x_[0] + error_;    // (1, 0)
+    v[2] = -lambda[0] * std::sin(x_[1]);  // (1, 1)
   }
 
  private:
@@ -269,22 +272,22 @@ INSTANTIATE_TEST_SUITE_P(Objectives, ProblemDerivatives, ::testing::Values(Objec
 
 TEST(Problem, ObjectiveEqualsIndependentComfortEvaluation) {
   for (KinematicsModel model : {KinematicsModel::paper, KinematicsModel::continuous})
-  for (Objective objective : {Objective::ms, Objective::ma}) {
-    PlanningProblem p = make_problem(objective, "s-bend", {}, false, model);
-    Eigen::VectorXd x = perturbed_point(p, 8);
-    p.complete_states(x);  // on the dynamics manifold
-    p.set_point(x.data());
-    const double f = p.objective();
-    const Kinematics kin = compute_kinematics(p.waypoints(x), p.speeds(x), p.setup().previous_point, model);
-    const ComfortMetrics m = evaluate_comfort(kin.series(), p.setup().comfort);
-    const double d = objective == Objective::ms ? m.d_ms : m.d_ma;
-    EXPECT_NEAR(f, d + p.setup().weight * kin.travel_time, 1e-9 * f) << to_string(objective);
-    if (objective == Objective::ms) {
-      std::vector<double> g(static_cast<std::size_t>(p.num_constraints()));
-      p.constraints(g.data());
-      for (double v : g) EXPECT_NEAR(v, 0.0, 1e-12);
+    for (Objective objective : {Objective::ms, Objective::ma}) {
+      PlanningProblem p = make_problem(objective, "s-bend", {}, false, model);
+      Eigen::VectorXd x = perturbed_point(p, 8);
+      p.complete_states(x);  // on the dynamics manifold
+      p.set_point(x.data());
+      const double f = p.objective();
+      const Kinematics kin = compute_kinematics(p.waypoints(x), p.speeds(x), p.setup().previous_point, model);
+      const ComfortMetrics m = evaluate_comfort(kin.series(), p.setup().comfort);
+      const double d = objective == Objective::ms ? m.d_ms : m.d_ma;
+      EXPECT_NEAR(f, d + p.setup().weight * kin.travel_time, 1e-9 * f) << to_string(objective);
+      if (objective == Objective::ms) {
+        std::vector<double> g(static_cast<std::size_t>(p.num_constraints()));
+        p.constraints(g.data());
+        for (double v : g) EXPECT_NEAR(v, 0.0, 1e-12);
+      }
     }
-  }
 }
 
 TEST(Problem, FixedValuesHaveEqualBounds) {

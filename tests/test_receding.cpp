@@ -214,7 +214,8 @@ TEST(EndConditions, PlansEndOnTheLaneCentreAlongTheLaneInBothModes) {
           EXPECT_NEAR(rows[n - 1].offset, 0.0, 1e-9) << plan->mode;
         }
         const double segment_heading = std::atan2(rows[n - 1].y - rows[n - 2].y, rows[n - 1].x - rows[n - 2].x);
-        EXPECT_NEAR(std::remainder(segment_heading - lane_heading, 2.0 * M_PI), 0.0, 1e-6) << plan->mode << " fix " << fix;
+        EXPECT_NEAR(std::remainder(segment_heading - lane_heading, 2.0 * M_PI), 0.0, 1e-6)
+            << plan->mode << " fix " << fix;
       }
     }
   }
@@ -271,7 +272,9 @@ TEST(Receding, PlansOnTheRouteStationsCompareWithTheIntegralOptimum) {
     const Plan on = on_route_stations(rh, route, options.comfort);
     ASSERT_EQ(on.rows.size(), route.stations().size());
     EXPECT_NEAR(on.travel_time(), rh.travel_time(), 0.01 * rh.travel_time());
-    auto j = [&](const Plan& p) { return (objective == Objective::ms ? p.metrics.d_ms : p.metrics.d_ma) + options.weight * p.travel_time(); };
+    auto j = [&](const Plan& p) {
+      return (objective == Objective::ms ? p.metrics.d_ms : p.metrics.d_ma) + options.weight * p.travel_time();
+    };
     EXPECT_GE(j(on), j(integral) * (1.0 - 1e-6)) << to_string(objective);
   }
 }

@@ -125,8 +125,10 @@ TEST_P(RenderOn, IdenticalInputsGiveIdenticalFrames) {
     composer.compose(0.0, 0.0);
     composer.compose(3.0, 3.0);
     const std::vector<std::uint8_t> frame(context->pixels(), context->pixels() + 320 * 240 * 4);
-    if (i == 0) first = frame;
-    else EXPECT_TRUE(frame == first);
+    if (i == 0)
+      first = frame;
+    else
+      EXPECT_TRUE(frame == first);
   }
 }
 
@@ -193,7 +195,7 @@ TEST(Plot, EqualAspectAndLogAxesMapAsDefined) {
   log.series.push_back({"decades", {0.0, 1.0, 2.0, 3.0}, {1.0, 10.0, 100.0, -5.0}, {0, 0, 0, 1}, 1.0, false});
   const PanelFrame g = internal::draw_panel(painter.get(), log, {0, 0, 600, 300}, 10.0);
   EXPECT_NEAR(g.to_y(1.0) - g.to_y(10.0), g.to_y(10.0) - g.to_y(100.0), 1e-9);
-  EXPECT_GT(g.to_y(1.0), g.to_y(10.0));  // up the page
+  EXPECT_GT(g.to_y(1.0), g.to_y(10.0));          // up the page
   EXPECT_NEAR(g.y_max, 2.0 + 0.05 * 2.0, 1e-9);  // the non-positive point is left out of the range
 }
 
@@ -248,7 +250,8 @@ TEST(Plot, LegendsGoWhereTheyCoverNoData) {
   cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 600, 300);
   cairo_t* cr = cairo_create(s);
   std::vector<double> x, y;
-  for (int i = 0; i <= 200; ++i) x.push_back(0.05 * i), y.push_back(i < 100 ? 0.0 : 1.0);  // low on the left, high on the right
+  for (int i = 0; i <= 200; ++i)
+    x.push_back(0.05 * i), y.push_back(i < 100 ? 0.0 : 1.0);  // low on the left, high on the right
   const Series data{"data", x, y, {0, 0, 1, 1}, 1.0, false}, other{"a second series", x, y, {1, 0, 0, 1}, 1.0, true};
   auto expect_uncovered = [&x](const PanelFrame& frame, const Rect& box, const std::vector<double>& ys) {
     for (std::size_t i = 0; i < x.size(); ++i) {
@@ -275,7 +278,11 @@ TEST(Plot, LegendsGoWhereTheyCoverNoData) {
   ASSERT_TRUE(free.has_value());
   expect_uncovered(c, *free, wave);
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const Panel limits{"limits", "x", "y", {Series{"+-1", {0.0, 1.0, nan, 0.0, 1.0}, {1.0, 1.0, nan, -1.0, -1.0}, {0, 0, 0, 1}, 1.0, true}}, false};
+  const Panel limits{"limits",
+                     "x",
+                     "y",
+                     {Series{"+-1", {0.0, 1.0, nan, 0.0, 1.0}, {1.0, 1.0, nan, -1.0, -1.0}, {0, 0, 0, 1}, 1.0, true}},
+                     false};
   const PanelFrame h = internal::draw_panel(cr, limits, {0, 0, 600, 300}, 12.0);
   EXPECT_LE(h.y_min, -1.0);
   EXPECT_GE(h.y_max, 1.0);
@@ -290,7 +297,8 @@ TEST(Plot, AbsurdValuesDrawInBoundedTime) {
   cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 300, 200);
   cairo_t* cr = cairo_create(s);
   const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
-  const std::vector<std::vector<double>> ys = {{1e18, 1e18 + 1.0, 1e18}, {-1e300, 1e300, 0.0}, {nan, inf, 1.0}, {5.0, 5.0, 5.0}};
+  const std::vector<std::vector<double>> ys = {
+      {1e18, 1e18 + 1.0, 1e18}, {-1e300, 1e300, 0.0}, {nan, inf, 1.0}, {5.0, 5.0, 5.0}};
   for (const std::vector<double>& y : ys) {
     Panel panel{"absurd", "t", "y", {Series{"y", {0.0, 1.0, 2.0}, y, {0, 0, 1, 1}, 1.0, false}}, true};
     const PanelFrame f = internal::draw_panel(cr, panel, {0, 0, 300, 200}, 10.0);
@@ -308,8 +316,10 @@ TEST(Video, Mp4HasTheFramesSizeAndCodecAsked) {
   o.frames_dir = test::scratch_dir("video") / "frames";
   const VideoStats stats = render_video(run, o);
   EXPECT_EQ(stats.frames, 20);  // t = 1.0, 1.1, ..., 2.9
-  const std::string probe = run_command("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
-                                        "stream=codec_name,width,height,pix_fmt,nb_read_frames -of csv=p=0 " + o.mp4.string());
+  const std::string probe = run_command(
+      "ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+      "stream=codec_name,width,height,pix_fmt,nb_read_frames -of csv=p=0 " +
+      o.mp4.string());
   EXPECT_EQ(probe, "h264,320,240,yuv420p,20\n");
   EXPECT_TRUE(fs::exists(o.frames_dir / "frame_000020.png"));
   EXPECT_FALSE(fs::exists(o.mp4.parent_path() / "clip.partial.mp4"));
@@ -421,7 +431,8 @@ TEST(Figures, PngSvgAndPdfAreWrittenWhole) {
   EXPECT_EQ(cairo_image_surface_get_width(png), 1652);
   cairo_surface_destroy(png);
   EXPECT_THROW(write_figure({a}, dir / "figure.bmp"), InputError);
-  for (const auto& entry : fs::directory_iterator(dir)) EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos);
+  for (const auto& entry : fs::directory_iterator(dir))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos);
 }
 
 // The renderer draws the car that was driven (vehicle.json), not a fixed one:
@@ -452,7 +463,7 @@ TEST_P(RenderOn, TheCurrentPlansHorizonIsDrawnAheadOfTheCar) {
   const output::RunDirectory files(dir);
   planner::Plan first = files.read_plan(), second = first;
   second.rows.erase(second.rows.begin(), second.rows.begin() + 8);  // from t = 1.6 s (2 m rows at 10 m/s)
-  for (planner::PlanRow& r : second.rows) r.y += 1.0;             // 1 m to the left on the first straight (heading east)
+  for (planner::PlanRow& r : second.rows) r.y += 1.0;  // 1 m to the left on the first straight (heading east)
   files.write_plans({first, second});
   const RunData run = load_run(dir);
   ASSERT_EQ(run.horizons.size(), 2u);

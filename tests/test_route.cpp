@@ -125,7 +125,7 @@ TEST(Route, TurnCountingFollowsTheDocumentedDefinition) {
                                json{{"type", "arc"}, {"radius", 60.0}, {"angle_deg", 20.0}},   // same turn
                                json{{"type", "arc"}, {"radius", 40.0}, {"angle_deg", -45.0}},  // reversal: new turn
                                json{{"type", "line"}, {"length", 10.0}},
-                               json{{"type", "arc"}, {"radius", 200.0}, {"angle_deg", 5.0}},   // < 10 deg: no turn
+                               json{{"type", "arc"}, {"radius", 200.0}, {"angle_deg", 5.0}},  // < 10 deg: no turn
                                json{{"type", "line"}, {"length", 10.0}}});
   const RouteSummary s = Route(parse_scenario(j, "test")).summary();
   EXPECT_EQ(s.left_turns, 1);

@@ -25,8 +25,13 @@ json valid() {
               {"final_speed_kmh", 40},
               {"segments", json::array({json{{"type", "line"}, {"length", 100.0}},
                                         json{{"type", "arc"}, {"radius", 50.0}, {"angle_deg", 90.0}},
-                                        json{{"type", "roundabout"}, {"entry_radius", 15}, {"entry_angle_deg", 30},
-                                             {"radius", 16}, {"sweep_deg", 60}, {"exit_radius", 18}, {"exit_angle_deg", 30}}})}};
+                                        json{{"type", "roundabout"},
+                                             {"entry_radius", 15},
+                                             {"entry_angle_deg", 30},
+                                             {"radius", 16},
+                                             {"sweep_deg", 60},
+                                             {"exit_radius", 18},
+                                             {"exit_angle_deg", 30}}})}};
 }
 
 // Expects building a Route from the mutated scenario to fail, with a message
@@ -133,22 +138,38 @@ TEST(ScenarioValidation, SpeedLimits) {
   expect_error([](json& j) { j["speed_limit_kmh"] = 0.0; }, "speed_limit_kmh", "0");
   expect_error([](json& j) { j["segments"][0]["speed_limit_kmh"] = -30.0; }, "segments[0].speed_limit_kmh", "-30");
   expect_error([](json& j) { j["min_speed_kmh"] = 60.0; }, "min_speed_kmh", "60");
-  expect_error([](json& j) {
-    j["speed_limits"] = json::array({json{{"from", 0}, {"to", 50}, {"speed_limit_kmh", 20}, {"min_speed_kmh", 30}}});
-  }, "speed_limits[0].min_speed_kmh", "30");
-  expect_error([](json& j) { j["speed_limits"] = json::array({json{{"from", 50}, {"to", 10}, {"speed_limit_kmh", 20}}}); },
-               "speed_limits[0].to", "10");
-  expect_error([](json& j) { j["speed_limits"] = json::array({json{{"from", 5000}, {"to", 6000}, {"speed_limit_kmh", 20}}}); },
-               "speed_limits[0].from", "5000");
+  expect_error(
+      [](json& j) {
+        j["speed_limits"] =
+            json::array({json{{"from", 0}, {"to", 50}, {"speed_limit_kmh", 20}, {"min_speed_kmh", 30}}});
+      },
+      "speed_limits[0].min_speed_kmh", "30");
+  expect_error(
+      [](json& j) {
+        j["speed_limits"] = json::array({json{{"from", 50}, {"to", 10}, {"speed_limit_kmh", 20}}});
+      },
+      "speed_limits[0].to", "10");
+  expect_error(
+      [](json& j) {
+        j["speed_limits"] = json::array({json{{"from", 5000}, {"to", 6000}, {"speed_limit_kmh", 20}}});
+      },
+      "speed_limits[0].from", "5000");
 }
 
 TEST(ScenarioValidation, BoundarySpeedsWithinTheLimitsThere) {
   expect_error([](json& j) { j["initial_speed_kmh"] = 80.0; }, "initial_speed_kmh", "80");
   expect_error([](json& j) { j["final_speed_kmh"] = 70.0; }, "final_speed_kmh", "70");
-  expect_error([](json& j) { j["min_speed_kmh"] = 20.0; j["initial_speed_kmh"] = 10.0; }, "initial_speed_kmh", "10");
-  expect_error([](json& j) {
-    j["speed_limits"] = json::array({json{{"from", 0}, {"to", 20}, {"speed_limit_kmh", 20}}});
-  }, "initial_speed_kmh", "36");
+  expect_error(
+      [](json& j) {
+        j["min_speed_kmh"] = 20.0;
+        j["initial_speed_kmh"] = 10.0;
+      },
+      "initial_speed_kmh", "10");
+  expect_error(
+      [](json& j) {
+        j["speed_limits"] = json::array({json{{"from", 0}, {"to", 20}, {"speed_limit_kmh", 20}}});
+      },
+      "initial_speed_kmh", "36");
   expect_error([](json& j) { j.erase("initial_speed_kmh"); }, "initial_speed_kmh", "");
 }
 

@@ -22,7 +22,8 @@ HeadMotion oscillation(const Eigen::Vector3d& axis, double rms_g, double hz, dou
   const int n = static_cast<int>(std::lround(duration / dt));
   for (int k = 0; k <= n; ++k) {
     const double t = k * dt;
-    m.add(t, Eigen::Vector3d(0, 0, core::kGravity) + axis * amplitude * std::sin(core::kTwoPi * hz * t), Eigen::Vector3d::Zero());
+    m.add(t, Eigen::Vector3d(0, 0, core::kGravity) + axis * amplitude * std::sin(core::kTwoPi * hz * t),
+          Eigen::Vector3d::Zero());
   }
   return m;
 }
@@ -45,7 +46,7 @@ double iso_msi(const HeadMotion& m) {
 }
 
 struct Published {
-  double rms_g, hz, sick;  // O'Hanlon & McCauley 1974 / McCauley et al. 1976: % sick after 2 h
+  double rms_g, hz, sick;        // O'Hanlon & McCauley 1974 / McCauley et al. 1976: % sick after 2 h
   double model_low, model_high;  // where IN1 lands (its known deviations, measured)
 };
 
@@ -57,8 +58,12 @@ struct Published {
 // weakest, slowest case (0.111 g, 0.167 Hz) it over-predicts by ~7.
 // ISO 2631-1's MSDV_z / 3 agrees within 12 %-points on every case.
 TEST(Sickness, VerticalOscillationMatchesPublishedIncidence) {
-  for (const Published c : {Published{0.234, 0.2, 71, 68, 74}, {0.17, 0.18, 60, 55, 60}, {0.333, 0.25, 69, 64, 69},
-                            {0.222, 0.5, 14, 13, 17}, {0.555, 0.5, 42, 40, 45}, {0.111, 0.167, 30, 35, 38}}) {
+  for (const Published c : {Published{0.234, 0.2, 71, 68, 74},
+                            {0.17, 0.18, 60, 55, 60},
+                            {0.333, 0.25, 69, 64, 69},
+                            {0.222, 0.5, 14, 13, 17},
+                            {0.555, 0.5, 42, 40, 45},
+                            {0.111, 0.167, 30, 35, 38}}) {
     const HeadMotion m = oscillation(Eigen::Vector3d::UnitZ(), c.rms_g, c.hz, 7200.0, 0.01);
     const double msi = msi_after(m);
     EXPECT_GE(msi, c.model_low) << c.rms_g << " g at " << c.hz << " Hz (published " << c.sick << " %)";
@@ -71,14 +76,16 @@ TEST(Sickness, VerticalOscillationMatchesPublishedIncidence) {
 // samples and on the integrator's sub-steps.
 TEST(Sickness, TwoHoursAgreeBetweenStepSizes) {
   const double coarse = msi_after(oscillation(Eigen::Vector3d::UnitZ(), 0.234, 0.2, 7200.0, 0.01));
-  const double fine = msi_after(oscillation(Eigen::Vector3d::UnitZ(), 0.234, 0.2, 7200.0, 0.001), SicknessModel::in1, 0.001);
+  const double fine =
+      msi_after(oscillation(Eigen::Vector3d::UnitZ(), 0.234, 0.2, 7200.0, 0.001), SicknessModel::in1, 0.001);
   EXPECT_LT(std::abs(coarse - fine), 0.05);  // %-points; required < 0.5
 }
 
 // Without rotation the model is linear and the same on every axis.
 TEST(Sickness, TranslationIsIsotropic) {
   const double z = msi_after(oscillation(Eigen::Vector3d::UnitZ(), 0.2, 0.2, 900.0, 0.01));
-  for (const Eigen::Vector3d& axis : {Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(1, 1, 1).normalized()})
+  for (const Eigen::Vector3d& axis :
+       {Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(1, 1, 1).normalized()})
     EXPECT_NEAR(msi_after(oscillation(axis, 0.2, 0.2, 900.0, 0.01)), z, 1e-9 * z) << axis.transpose();
   EXPECT_GT(z, 1.0);
 }
@@ -91,7 +98,8 @@ TEST(Sickness, RotationAloneIsSickeningAndStepIndependent) {
     const double amplitude = 10.0 * core::kDegree, w = core::kTwoPi * 0.2;
     for (int k = 0; k * dt <= 1200.0 + 1e-9; ++k) {
       const double t = k * dt, phi = amplitude * std::sin(w * t);
-      m.add(t, core::kGravity * Eigen::Vector3d(0.0, std::sin(phi), std::cos(phi)), Eigen::Vector3d(amplitude * w * std::cos(w * t), 0, 0));
+      m.add(t, core::kGravity * Eigen::Vector3d(0.0, std::sin(phi), std::cos(phi)),
+            Eigen::Vector3d(amplitude * w * std::cos(w * t), 0, 0));
     }
     return m;
   };
@@ -144,9 +152,11 @@ TEST(Sickness, HeadMotionFollowsRigidBodyKinematics) {
   }
   VehicleMotion tilt = turn;
   const double phi = 0.1;
-  for (std::size_t k = 0; k < tilt.t.size(); ++k) tilt.roll[k] = phi, tilt.yaw_rate[k] = 0.0, tilt.acceleration[k].setZero();
+  for (std::size_t k = 0; k < tilt.t.size(); ++k)
+    tilt.roll[k] = phi, tilt.yaw_rate[k] = 0.0, tilt.acceleration[k].setZero();
   const HeadMotion ht = head_motion(tilt, seat);
-  EXPECT_NEAR((ht.specific_force[50] - core::kGravity * Eigen::Vector3d(0, std::sin(phi), std::cos(phi))).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((ht.specific_force[50] - core::kGravity * Eigen::Vector3d(0, std::sin(phi), std::cos(phi))).norm(), 0.0,
+              1e-12);
   EXPECT_NEAR(ht.angular_velocity[50].norm(), 0.0, 1e-12);
 }
 
@@ -154,7 +164,8 @@ TEST(Sickness, HeadMotionFollowsRigidBodyKinematics) {
 // happens to fit whole periods equal one long oscillation, and the summary reads
 // the minutes reached; recording every 0.1 s keeps the end.
 TEST(Sickness, RepeatedLapsAreContinuousAndSummaryReadsTheMinutes) {
-  const HeadMotion lap = oscillation(Eigen::Vector3d::UnitZ(), 0.2, 0.2, 70.0 - 0.01, 0.01);  // 14 whole periods with the seam
+  const HeadMotion lap =
+      oscillation(Eigen::Vector3d::UnitZ(), 0.2, 0.2, 70.0 - 0.01, 0.01);  // 14 whole periods with the seam
   const HeadMotion whole = oscillation(Eigen::Vector3d::UnitZ(), 0.2, 0.2, 30 * 70.0 - 0.01, 0.01);
   SicknessIntegration laps;
   laps.laps = 30;

@@ -58,7 +58,8 @@ namespace {
 Inertia dense_inertia(const Eigen::MatrixXd& a) {
   const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(a).eigenvalues();
   Inertia in;
-  for (Eigen::Index i = 0; i < ev.size(); ++i) (ev(i) > 1e-10 ? in.positive : ev(i) < -1e-10 ? in.negative : in.zero) += 1;
+  for (Eigen::Index i = 0; i < ev.size(); ++i)
+    (ev(i) > 1e-10 ? in.positive : ev(i) < -1e-10 ? in.negative : in.zero) += 1;
   return in;
 }
 
@@ -75,7 +76,8 @@ Eigen::MatrixXd random_band(int n, int b, bool definite, std::mt19937& rng) {
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
   for (int j = 0; j < n; ++j)
     for (int i = j + 1; i <= std::min(n - 1, j + b); ++i) a(i, j) = a(j, i) = u(rng);
-  for (int j = 0; j < n; ++j) a(j, j) = definite ? 2.0 * b + 1.0 + u(rng) : (u(rng) > 0 ? 1.0 : -1.0) * (2.0 * b + 1.0 + u(rng));
+  for (int j = 0; j < n; ++j)
+    a(j, j) = definite ? 2.0 * b + 1.0 + u(rng) : (u(rng) > 0 ? 1.0 : -1.0) * (2.0 * b + 1.0 + u(rng));
   return a;
 }
 
@@ -116,7 +118,8 @@ class SmallNlp final : public Nlp {
       for (int c = 0; c < n; ++c) out[e++] = j(r, c);
   }
   void hessian(double sigma, const double* lambda, double* out) override {
-    const Eigen::MatrixXd h = hess(x_, sigma, m ? Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(lambda, m)) : Eigen::VectorXd());
+    const Eigen::MatrixXd h =
+        hess(x_, sigma, m ? Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(lambda, m)) : Eigen::VectorXd());
     std::size_t e = 0;
     for (int r = 0; r < n; ++r)
       for (int c = 0; c <= r; ++c) out[e++] = h(r, c);
@@ -278,7 +281,9 @@ TEST(InteriorPoint, InequalityRowFromAnInfeasibleStart) {
   p.grad = [](const Eigen::VectorXd& x) { return Eigen::VectorXd(Eigen::Vector2d(2 * (x(0) - 2), 2 * (x(1) - 1))); };
   p.g = [](const Eigen::VectorXd& x) { return Eigen::VectorXd::Constant(1, x(0) + x(1)); };
   p.jac = [](const Eigen::VectorXd&) { return Eigen::MatrixXd(Eigen::MatrixXd::Ones(1, 2)); };
-  p.hess = [](const Eigen::VectorXd&, double s, const Eigen::VectorXd&) { return Eigen::MatrixXd(2.0 * s * Eigen::MatrixXd::Identity(2, 2)); };
+  p.hess = [](const Eigen::VectorXd&, double s, const Eigen::VectorXd&) {
+    return Eigen::MatrixXd(2.0 * s * Eigen::MatrixXd::Identity(2, 2));
+  };
   p.finish();
   const SolveResult r = InteriorPointSolver{}.solve(p, Eigen::Vector2d(10.0, -10.0), tight());
   ASSERT_TRUE(r.converged()) << r.message;
@@ -298,7 +303,9 @@ TEST(InteriorPoint, NonconvexEqualityNeedsInertiaCorrectionAndReachesTheMinimum)
   p.grad = [](const Eigen::VectorXd&) { return Eigen::VectorXd(Eigen::Vector2d(1.0, 1.0)); };
   p.g = [](const Eigen::VectorXd& x) { return Eigen::VectorXd::Constant(1, x.squaredNorm()); };
   p.jac = [](const Eigen::VectorXd& x) { return Eigen::MatrixXd(2.0 * x.transpose()); };
-  p.hess = [](const Eigen::VectorXd&, double, const Eigen::VectorXd& l) { return Eigen::MatrixXd(2.0 * l(0) * Eigen::MatrixXd::Identity(2, 2)); };
+  p.hess = [](const Eigen::VectorXd&, double, const Eigen::VectorXd& l) {
+    return Eigen::MatrixXd(2.0 * l(0) * Eigen::MatrixXd::Identity(2, 2));
+  };
   p.finish();
   const SolveResult r = InteriorPointSolver{}.solve(p, Eigen::Vector2d(1.1, 0.9), tight());
   ASSERT_TRUE(r.converged()) << r.message;
@@ -317,7 +324,9 @@ TEST(InteriorPoint, FailuresEndWithACleanStatus) {
   p.grad = [](const Eigen::VectorXd&) { return Eigen::VectorXd::Ones(1); };
   p.g = [](const Eigen::VectorXd& x) { return Eigen::VectorXd::Constant(1, x(0) * x(0)); };
   p.jac = [](const Eigen::VectorXd& x) { return Eigen::MatrixXd::Constant(1, 1, 2.0 * x(0)); };
-  p.hess = [](const Eigen::VectorXd&, double, const Eigen::VectorXd& l) { return Eigen::MatrixXd::Constant(1, 1, 2.0 * l(0)); };
+  p.hess = [](const Eigen::VectorXd&, double, const Eigen::VectorXd& l) {
+    return Eigen::MatrixXd::Constant(1, 1, 2.0 * l(0));
+  };
   p.finish();
   SolverOptions o;
   o.max_iterations = 200;
@@ -343,7 +352,8 @@ TEST(InteriorPoint, MatchesIpoptOnTheIntegralPlanningProblem) {
       const Plan own = plan_integral(route, options, InteriorPointSolver{});
       ASSERT_TRUE(ref.solver.success);
       ASSERT_TRUE(own.solver.success) << own.solver.message;
-      EXPECT_NEAR(own.solver.objective, ref.solver.objective, 1e-6 * std::abs(ref.solver.objective)) << to_string(objective);
+      EXPECT_NEAR(own.solver.objective, ref.solver.objective, 1e-6 * std::abs(ref.solver.objective))
+          << to_string(objective);
       EXPECT_NEAR(own.travel_time(), ref.travel_time(), 1e-3);
       ASSERT_EQ(own.rows.size(), ref.rows.size());
       for (std::size_t i = 0; i < own.rows.size(); ++i) {
@@ -374,7 +384,8 @@ TEST(InteriorPoint, SpeedBoundsActiveAtHighWeightCarryPositiveMultipliers) {
 TEST(InteriorPoint, ARecedingHorizonStepWithActiveSpeedBoundsMatchesIpopt) {
   const scenarios::Route route(scenarios::load_scenario("s-bend"));
   for (Objective objective : {Objective::ms, Objective::ma}) {
-    PlanningProblem problem(horizon_setup(route, route_start(route, KinematicsModel::continuous), test::options_for(objective, 30.0), receding_options_from(3.0, 0.2)));
+    PlanningProblem problem(horizon_setup(route, route_start(route, KinematicsModel::continuous),
+                                          test::options_for(objective, 30.0), receding_options_from(3.0, 0.2)));
     SolverOptions o;
     o.tolerance = 1e-9;
     const SolveResult ref = IpoptSolver{}.solve(problem, problem.initial_guess(), o);
@@ -459,8 +470,8 @@ TEST(InteriorPoint, InjectedStepFailuresTakeTheRecedingHorizonFallback) {
   const scenarios::Route route(scenarios::load_scenario("s-bend"));
   internal::RecedingHooks hooks;
   hooks.inject_failures = {3, 4, 10};  // an iteration limit of 1
-  const Plan plan = internal::plan_receding(route, test::options_for(Objective::ms, 1.0), receding_options_from(3.0, 0.2),
-                                            InteriorPointSolver{}, hooks);
+  const Plan plan = internal::plan_receding(route, test::options_for(Objective::ms, 1.0),
+                                            receding_options_from(3.0, 0.2), InteriorPointSolver{}, hooks);
   EXPECT_EQ(plan.receding->fallbacks, 3);
   EXPECT_EQ(plan.receding->fallback_steps, (std::vector<int>{3, 4, 10}));
   EXPECT_EQ(plan.rows.back().s, route.length());

@@ -16,8 +16,10 @@ inline planner::PlannerOptions options_for(planner::Objective objective, double 
 // A plan along the lane centre with speed(s) at each station: a known reference drive.
 inline planner::Plan centre_plan(const scenarios::Route& route, const std::function<double(double)>& speed) {
   std::vector<double> s, offsets, speeds;
-  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(speed(st.s));
-  return planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route, planner::KinematicsModel::paper));
+  for (const scenarios::Station& st : route.stations())
+    s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(speed(st.s));
+  return planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds,
+                                planner::initial_previous_point(route, planner::KinematicsModel::paper));
 }
 
 }  // namespace calmride::test

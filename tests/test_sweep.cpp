@@ -25,15 +25,18 @@ fs::path fresh(const std::string& name) {
   return test::scratch_dir(name) / "sweep";  // not yet created
 }
 // Two fast plan-only runs on urban-corner and one whose target is unreachable.
-json cheap_config() {
-  return json{{"scenarios", {"urban-corner"}}, {"objectives", {"ma"}}, {"weights", {1.0, 4.0}}};
-}
+json cheap_config() { return json{{"scenarios", {"urban-corner"}}, {"objectives", {"ma"}}, {"weights", {1.0, 4.0}}}; }
 }  // namespace
 
 TEST(Sweep, CartesianExpansionAndIds) {
-  const json config = {{"scenarios", {"s-bend", "roundabout"}}, {"objectives", {"ms", "ma"}}, {"modes", {"integral", "rh"}},
-                       {"preview", {{3, 0.2}, {5, 0.5}}}, {"target_times", {15, 18, 21}},
-                       {"track", {{"controllers", {"stanley", "lqr"}}, {"vehicles", {{{"name", "nominal"}}, {{"name", "light"}, {"mass", 1400}}}}}}};
+  const json config = {{"scenarios", {"s-bend", "roundabout"}},
+                       {"objectives", {"ms", "ma"}},
+                       {"modes", {"integral", "rh"}},
+                       {"preview", {{3, 0.2}, {5, 0.5}}},
+                       {"target_times", {15, 18, 21}},
+                       {"track",
+                        {{"controllers", {"stanley", "lqr"}},
+                         {"vehicles", {{{"name", "nominal"}}, {{"name", "light"}, {"mass", 1400}}}}}}};
   const std::vector<RunSpec> runs = expand(config, "study.json");
   // scenarios 2 x objectives 2 x (integral 1 + rh 2) x targets 3 x controllers 2 x models 1 x vehicles 2
   EXPECT_EQ(runs.size(), 2u * 2u * 3u * 3u * 2u * 2u);
@@ -41,7 +44,10 @@ TEST(Sweep, CartesianExpansionAndIds) {
   for (const RunSpec& r : runs) ids.insert(r.id());
   EXPECT_EQ(ids.size(), runs.size());
   EXPECT_EQ(runs.front().id(), expand(config, "study.json").front().id());  // stable
-  const std::vector<RunSpec> listed = expand(json{{"runs", {{{"scenario", "s-bend"}, {"weight", 2.0}}, {{"mode", "rh"}, {"tp", 3}, {"ts", 0.5}, {"target_time", 70}}}}}, "list.json");
+  const std::vector<RunSpec> listed = expand(json{{"runs",
+                                                   {{{"scenario", "s-bend"}, {"weight", 2.0}},
+                                                    {{"mode", "rh"}, {"tp", 3}, {"ts", 0.5}, {"target_time", 70}}}}},
+                                             "list.json");
   ASSERT_EQ(listed.size(), 2u);
   EXPECT_EQ(listed[1].mode, "rh");
   // A solver named for the grid or a run joins the id; none keeps the ids as they were.
@@ -50,21 +56,25 @@ TEST(Sweep, CartesianExpansionAndIds) {
   const std::vector<RunSpec> own = expand(with_solver, "study.json");
   EXPECT_EQ(own.front().solver, "calmride");
   EXPECT_NE(own.front().id(), runs.front().id());
-  EXPECT_EQ(expand(json{{"runs", {{{"weight", 2.0}, {"solver", "calmride"}}}}}, "list.json").front().solver, "calmride");
+  EXPECT_EQ(expand(json{{"runs", {{{"weight", 2.0}, {"solver", "calmride"}}}}}, "list.json").front().solver,
+            "calmride");
   // Planner options (the paper's formulation, say) likewise, for the grid or a run.
   json paper = config;
   paper["planner"] = {{"kinematics", "paper"}};
   const std::vector<RunSpec> reproduced = expand(paper, "study.json");
   EXPECT_EQ(reproduced.front().planner, json({{"kinematics", "paper"}}));
   EXPECT_NE(reproduced.front().id(), runs.front().id());
-  EXPECT_EQ(expand(json{{"runs", {{{"weight", 2.0}, {"planner", {{"kinematics", "paper"}}}}}}}, "list.json").front().planner["kinematics"], "paper");
+  EXPECT_EQ(expand(json{{"runs", {{{"weight", 2.0}, {"planner", {{"kinematics", "paper"}}}}}}}, "list.json")
+                .front()
+                .planner["kinematics"],
+            "paper");
 }
 
 TEST(Sweep, BadConfigsAreInputErrors) {
-  EXPECT_THROW(expand(json{{"scenarios", {"s-bend"}}}, "c.json"), InputError);                                  // no weights or targets
-  EXPECT_THROW(expand(json{{"weights", {1}}, {"target_times", {60}}}, "c.json"), InputError);                   // both
-  EXPECT_THROW(expand(json{{"modes", {"rh"}}, {"weights", {1}}}, "c.json"), InputError);                       // rh without preview
-  EXPECT_THROW(expand(json{{"weights", {1}}, {"objectvies", {"ms"}}}, "c.json"), InputError);                  // typo
+  EXPECT_THROW(expand(json{{"scenarios", {"s-bend"}}}, "c.json"), InputError);                 // no weights or targets
+  EXPECT_THROW(expand(json{{"weights", {1}}, {"target_times", {60}}}, "c.json"), InputError);  // both
+  EXPECT_THROW(expand(json{{"modes", {"rh"}}, {"weights", {1}}}, "c.json"), InputError);       // rh without preview
+  EXPECT_THROW(expand(json{{"weights", {1}}, {"objectvies", {"ms"}}}, "c.json"), InputError);  // typo
   EXPECT_THROW(expand(json{{"weights", {1}}, {"objectives", {"mse"}}}, "c.json"), InputError);
   EXPECT_THROW(expand(json{{"weights", {1}}, {"solver", "snopt"}}, "c.json"), InputError);
   try {
@@ -75,7 +85,8 @@ TEST(Sweep, BadConfigsAreInputErrors) {
     EXPECT_NE(e.source().find("c.json"), std::string::npos) << e.what();
   }
   EXPECT_THROW(expand(json{{"weights", {1}}, {"planner", "paper"}}, "c.json"), InputError);
-  EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", {{{"name", "x"}, {"mass", -3}}}}}}}, "c.json"), InputError);
+  EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", {{{"name", "x"}, {"mass", -3}}}}}}}, "c.json"),
+               InputError);
   // No vehicles, or an object where the list belongs (were 0 runs, or an internal error).
   EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", json::array()}}}}, "c.json"), InputError);
   EXPECT_THROW(expand(json{{"weights", {1}}, {"track", {{"vehicles", {{"name", "x"}}}}}}, "c.json"), InputError);
@@ -85,8 +96,10 @@ TEST(Sweep, BadConfigsAreInputErrors) {
 }
 
 TEST(Sweep, EveryRunIsInExactlyOneShard) {
-  const std::vector<RunSpec> runs = expand(json{{"scenarios", {"s-bend", "roundabout", "urban-corner"}}, {"objectives", {"ms", "ma"}},
-                                                {"weights", {1, 2, 3, 4, 5}}}, "c.json");
+  const std::vector<RunSpec> runs = expand(json{{"scenarios", {"s-bend", "roundabout", "urban-corner"}},
+                                                {"objectives", {"ms", "ma"}},
+                                                {"weights", {1, 2, 3, 4, 5}}},
+                                           "c.json");
   for (int n = 1; n <= 7; ++n) {
     std::multiset<std::string> seen;
     for (int i = 0; i < n; ++i)
@@ -131,8 +144,8 @@ TEST(Sweep, ResumeSkipsCompletedRunsAndFailuresAreRecorded) {
 // results.csv lists the runs in the order the config expands to (not by id),
 // whether run at once or as shards merged.
 TEST(Sweep, ResultsFollowTheExpansionOrder) {
-  const std::vector<RunSpec> runs =
-      expand(json{{"scenarios", {"urban-corner"}}, {"objectives", {"ma", "ms"}}, {"weights", {8.0, 1.0, 4.0}}}, "c.json");
+  const std::vector<RunSpec> runs = expand(
+      json{{"scenarios", {"urban-corner"}}, {"objectives", {"ma", "ms"}}, {"weights", {8.0, 1.0, 4.0}}}, "c.json");
   std::vector<std::string> expected;
   for (const RunSpec& r : runs) expected.push_back(r.id());
   std::vector<std::string> sorted = expected;
@@ -204,7 +217,8 @@ TEST(Tune, FindsGainsAtLeastAsGoodAsTheDefaultsAndWritesUsableGains) {
     output::write_json_atomic(file, tracking::to_json(r.best_gains));
     const tracking::Gains g = tracking::read_gains(file.string());
     EXPECT_EQ(g.pure_pursuit.lookahead_time, best.values[0]);
-    const tracking::SimLog log = tracking::simulate(plan, {}, vehicle::Model::tire, tracking::Controller::pure_pursuit, g);
+    const tracking::SimLog log =
+        tracking::simulate(plan, {}, vehicle::Model::tire, tracking::Controller::pure_pursuit, g);
     const tracking::FeasibilityReport f = tracking::analyse(plan, route, {}, log);
     EXPECT_NEAR(f.rms_lateral_error, best.metric, 1e-12);
   }
@@ -212,7 +226,8 @@ TEST(Tune, FindsGainsAtLeastAsGoodAsTheDefaultsAndWritesUsableGains) {
 
 TEST(Report, WritesFiguresAndTablesFromSweepResults) {
   const fs::path dir = fresh("report");
-  const std::vector<RunSpec> runs = expand(json{{"scenarios", {"urban-corner"}}, {"objectives", {"ms", "ma"}}, {"weights", {0.5, 2.0, 8.0}}}, "c.json");
+  const std::vector<RunSpec> runs = expand(
+      json{{"scenarios", {"urban-corner"}}, {"objectives", {"ms", "ma"}}, {"weights", {0.5, 2.0, 8.0}}}, "c.json");
   run_sweep(runs, dir, 2, {});
   const ReportFiles files = write_report(dir, dir / "report");
   EXPECT_EQ(files.runs, 6);
@@ -233,8 +248,11 @@ TEST(Report, WritesFiguresAndTablesFromSweepResults) {
 // second report reads the cache instead of solving.
 TEST(Report, RecedingLossesAreExactAndCachedAndTrackedRunsGetAClosedLoopSection) {
   const fs::path dir = fresh("report_rh");
-  const std::vector<RunSpec> runs = expand(json{{"scenarios", {"urban-corner"}}, {"objectives", {"ms"}}, {"modes", {"integral", "rh"}},
-                                                {"preview", {{3, 0.5}, {4, 0.5}}}, {"weights", {1.0, 4.0}},
+  const std::vector<RunSpec> runs = expand(json{{"scenarios", {"urban-corner"}},
+                                                {"objectives", {"ms"}},
+                                                {"modes", {"integral", "rh"}},
+                                                {"preview", {{3, 0.5}, {4, 0.5}}},
+                                                {"weights", {1.0, 4.0}},
                                                 {"track", {{"controllers", {"lqr"}}}}},
                                            "c.json");
   run_sweep(runs, dir, 2, {}, true);
@@ -253,12 +271,14 @@ TEST(Report, RecedingLossesAreExactAndCachedAndTrackedRunsGetAClosedLoopSection)
     std::vector<std::string> cells;
     std::stringstream cs(line);
     for (std::string c; std::getline(cs, c, '|');) cells.push_back(c);
-    const double loss = std::stod(cells.at(8));  // "| Tp | Ts | W | T | D | D on the stations | integral D at that T | loss | ..."
-    EXPECT_GT(loss, -0.05) << line;              // % : within the 5 ms time tolerance's effect
+    const double loss =
+        std::stod(cells.at(8));      // "| Tp | Ts | W | T | D | D on the stations | integral D at that T | loss | ..."
+    EXPECT_GT(loss, -0.05) << line;  // % : within the 5 ms time tolerance's effect
     ++rows;
   }
   EXPECT_EQ(rows, 4) << md;  // one row per plan, not per tracked run
-  for (const char* f : {"figure_receding_ms.png", "figure_peaks.png", "figure_profiles_ms.png", "figure_closed_loop.png"})
+  for (const char* f :
+       {"figure_receding_ms.png", "figure_peaks.png", "figure_profiles_ms.png", "figure_closed_loop.png"})
     EXPECT_TRUE(fs::exists(dir / "report" / f)) << f;
   EXPECT_NE(md.find("| lqr | tire | 6 |"), std::string::npos) << md;
 
@@ -288,9 +308,14 @@ TEST(Report, RecedingLossesAreExactAndCachedAndTrackedRunsGetAClosedLoopSection)
 // mode "drive": the RH planner in the loop per run, with disturbances and
 // seeds as axes; results carry the re-plan statistics and the verdict.
 TEST(Sweep, DriveRunsWithDisturbanceAndSeedAxes) {
-  const json config = {{"scenarios", {"urban-corner"}}, {"modes", {"rh", "drive"}}, {"preview", {{5, 0.2}}}, {"weights", {3}},
-                       {"disturbances", {{{"name", "exact"}}, {{"name", "noisy"}, {"estimation", {{"position_noise", 0.02}}}}}},
-                       {"seeds", {1, 2}}, {"deadline_ms", 1e9}};
+  const json config = {
+      {"scenarios", {"urban-corner"}},
+      {"modes", {"rh", "drive"}},
+      {"preview", {{5, 0.2}}},
+      {"weights", {3}},
+      {"disturbances", {{{"name", "exact"}}, {{"name", "noisy"}, {"estimation", {{"position_noise", 0.02}}}}}},
+      {"seeds", {1, 2}},
+      {"deadline_ms", 1e9}};
   const std::vector<RunSpec> runs = expand(config, "drives.json");
   ASSERT_EQ(runs.size(), 1u + 2u * 2u);  // rh once; drive x 2 disturbances x 2 seeds
   std::set<std::string> ids;
@@ -302,7 +327,8 @@ TEST(Sweep, DriveRunsWithDisturbanceAndSeedAxes) {
   EXPECT_EQ(run_sweep(runs, dir, 2, {}).done, 5);
   std::map<std::string, json> by_id;
   for (const json& r : read_results(dir)) by_id[r["id"].get<std::string>()] = r;
-  const json& exact1 = by_id[runs[1].id()], &exact2 = by_id[runs[2].id()], &noisy1 = by_id[runs[3].id()], &noisy2 = by_id[runs[4].id()];
+  const json &exact1 = by_id[runs[1].id()], &exact2 = by_id[runs[2].id()], &noisy1 = by_id[runs[3].id()],
+             &noisy2 = by_id[runs[4].id()];
   for (const json* r : {&exact1, &noisy1, &noisy2}) {
     EXPECT_EQ((*r)["status"], "ok") << r->dump();
     EXPECT_EQ((*r)["completed"], true);
@@ -316,7 +342,8 @@ TEST(Sweep, DriveRunsWithDisturbanceAndSeedAxes) {
   std::ifstream csv(dir / "results.csv");
   std::string header;
   std::getline(csv, header);
-  for (const char* column : {"disturbances", "seed", "replans", "latency_p99_ms", "deadline_misses", "drive_fallbacks", "plan_jump_max_m"})
+  for (const char* column :
+       {"disturbances", "seed", "replans", "latency_p99_ms", "deadline_misses", "drive_fallbacks", "plan_jump_max_m"})
     EXPECT_NE(header.find(column), std::string::npos) << column;
   // The report gives drives their own table, and keeps them out of the integral planner's.
   write_report(dir, dir / "report");
@@ -326,7 +353,11 @@ TEST(Sweep, DriveRunsWithDisturbanceAndSeedAxes) {
   EXPECT_NE(report.str().find("## Drives: the planner in the loop"), std::string::npos);
   EXPECT_EQ(report.str().find("## Integral"), std::string::npos);
   EXPECT_NE(report.str().find("| ms | 5.0 | 0.2 | 3.000 | ipopt | noisy | 2 |"), std::string::npos) << report.str();
-  EXPECT_THROW(expand(json{{"modes", {"drive"}}, {"preview", {{5, 0.2}}}, {"weights", {1}}, {"disturbances", {{{"name", "x"}, {"wind", 1}}}}}, "c.json"),
+  EXPECT_THROW(expand(json{{"modes", {"drive"}},
+                           {"preview", {{5, 0.2}}},
+                           {"weights", {1}},
+                           {"disturbances", {{{"name", "x"}, {"wind", 1}}}}},
+                      "c.json"),
                InputError);
   EXPECT_THROW(expand(json{{"modes", {"drive"}}, {"weights", {1}}}, "c.json"), InputError);  // no preview
 }

@@ -27,10 +27,14 @@ namespace fs = std::filesystem;
 namespace {
 
 scenarios::Route route_of(const nlohmann::json& segments, double speed_kmh, double lane = 3.5) {
-  const nlohmann::json j = {{"name", "test"},        {"start", {{"x", 0}, {"y", 0}, {"heading_deg", 0}}},
-                            {"vehicle_width", 1.87}, {"lane_width", lane},
-                            {"station_spacing", 2.0}, {"speed_limit_kmh", 200},
-                            {"initial_speed_kmh", speed_kmh}, {"segments", segments}};
+  const nlohmann::json j = {{"name", "test"},
+                            {"start", {{"x", 0}, {"y", 0}, {"heading_deg", 0}}},
+                            {"vehicle_width", 1.87},
+                            {"lane_width", lane},
+                            {"station_spacing", 2.0},
+                            {"speed_limit_kmh", 200},
+                            {"initial_speed_kmh", speed_kmh},
+                            {"segments", segments}};
   return scenarios::Route(scenarios::parse_scenario(j, "test"));
 }
 
@@ -47,17 +51,21 @@ TEST_P(Controllers, ConvergeOnAStraightFromAnInitialOffset) {
   const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 250}}}), 36.0);
   SimOptions o;
   o.initial_offset = 1.0;
-  const SimLog log = simulate(centre_plan(route, 10.0), vehicle::VehicleParams{}, vehicle::Model::tire, GetParam(), Gains{}, o);
+  const SimLog log =
+      simulate(centre_plan(route, 10.0), vehicle::VehicleParams{}, vehicle::Model::tire, GetParam(), Gains{}, o);
   ASSERT_TRUE(log.completed()) << log.stop_text();
   EXPECT_NEAR(log.rows.front().lat_error, 1.0, 0.05);
-  for (std::size_t k = log.rows.size() - 500; k < log.rows.size(); ++k) EXPECT_LT(std::abs(log.rows[k].lat_error), 0.05);
+  for (std::size_t k = log.rows.size() - 500; k < log.rows.size(); ++k)
+    EXPECT_LT(std::abs(log.rows[k].lat_error), 0.05);
 }
 
 TEST_P(Controllers, ConvergeOnACircleFromAnInitialOffset) {
-  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "arc"}, {"radius", 40}, {"angle_deg", 300}}}), 36.0);
+  const scenarios::Route route =
+      route_of(nlohmann::json::array({{{"type", "arc"}, {"radius", 40}, {"angle_deg", 300}}}), 36.0);
   SimOptions o;
   o.initial_offset = -0.8;
-  const SimLog log = simulate(centre_plan(route, 10.0), vehicle::VehicleParams{}, vehicle::Model::tire, GetParam(), Gains{}, o);
+  const SimLog log =
+      simulate(centre_plan(route, 10.0), vehicle::VehicleParams{}, vehicle::Model::tire, GetParam(), Gains{}, o);
   ASSERT_TRUE(log.completed()) << log.stop_text();
   double ay = 0.0;
   for (std::size_t k = log.rows.size() - 200; k < log.rows.size(); ++k) {
@@ -67,7 +75,8 @@ TEST_P(Controllers, ConvergeOnACircleFromAnInitialOffset) {
   EXPECT_NEAR(ay, 100.0 / 40.0, 0.15);  // v^2 / R, averaged over the last 2 s
 }
 
-INSTANTIATE_TEST_SUITE_P(All, Controllers, ::testing::Values(Controller::stanley, Controller::pure_pursuit, Controller::lqr),
+INSTANTIATE_TEST_SUITE_P(All, Controllers,
+                         ::testing::Values(Controller::stanley, Controller::pure_pursuit, Controller::lqr),
                          [](const auto& param_info) {
                            std::string n = to_string(param_info.param);
                            n.erase(std::remove(n.begin(), n.end(), '-'), n.end());
@@ -75,17 +84,18 @@ INSTANTIATE_TEST_SUITE_P(All, Controllers, ::testing::Values(Controller::stanley
                          });
 
 TEST(Feasibility, TooFastForATightArcIsInfeasibleForTheRightReason) {
-  const scenarios::Route route =
-      route_of(nlohmann::json::array({{{"type", "line"}, {"length", 40}}, {{"type", "arc"}, {"radius", 15}, {"angle_deg", 90}},
-                                      {{"type", "line"}, {"length", 40}}}),
-               54.0);
+  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 40}},
+                                                                 {{"type", "arc"}, {"radius", 15}, {"angle_deg", 90}},
+                                                                 {{"type", "line"}, {"length", 40}}}),
+                                          54.0);
   const planner::Plan plan = centre_plan(route, 15.0);  // 15^2 / 15 = 15 m/s^2 > mu g
   const vehicle::VehicleParams params;
   const SimLog log = simulate(plan, params, vehicle::Model::tire, Controller::pure_pursuit, Gains{});
   const FeasibilityReport r = analyse(plan, route, params, log);
   EXPECT_FALSE(r.feasible);
   ASSERT_FALSE(r.reasons.empty());
-  EXPECT_NE(r.reasons.front().find("planned accelerations ask the worst wheel for friction use beyond any (a wheel would lift)"),
+  EXPECT_NE(r.reasons.front().find(
+                "planned accelerations ask the worst wheel for friction use beyond any (a wheel would lift)"),
             std::string::npos)
       << r.reasons.front();
   EXPECT_GT(r.planned.over_friction, 5);
@@ -99,10 +109,11 @@ TEST(Feasibility, TooFastForATightArcIsInfeasibleForTheRightReason) {
 // raycast 28.1 / 28.7 mm at 1 / 5 ms, tire 27.0 / 23.4 mm (its explicit Fiala force
 // loses 10 % of understeer at 5 ms); worst-wheel friction use within 0.012.
 TEST(ClosedLoop, TrackingDoesNotDependOnThePhysicsStep) {
-  const scenarios::Route route =
-      route_of(nlohmann::json::array({{{"type", "line"}, {"length", 40}}, {{"type", "arc"}, {"radius", 50}, {"angle_deg", 60}},
-                                      {{"type", "arc"}, {"radius", 50}, {"angle_deg", -60}}, {{"type", "line"}, {"length", 40}}}),
-               54.0);
+  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 40}},
+                                                                 {{"type", "arc"}, {"radius", 50}, {"angle_deg", 60}},
+                                                                 {{"type", "arc"}, {"radius", 50}, {"angle_deg", -60}},
+                                                                 {{"type", "line"}, {"length", 40}}}),
+                                          54.0);
   const planner::Plan plan = centre_plan(route, 15.0);
   for (vehicle::Model model : {vehicle::Model::raycast, vehicle::Model::tire}) {
     double rms[3], use[3];
@@ -121,10 +132,10 @@ TEST(ClosedLoop, TrackingDoesNotDependOnThePhysicsStep) {
 }
 
 TEST(Feasibility, AGentlePlanIsFeasibleAndTrackedClosely) {
-  const scenarios::Route route =
-      route_of(nlohmann::json::array({{{"type", "line"}, {"length", 60}}, {{"type", "arc"}, {"radius", 60}, {"angle_deg", 60}},
-                                      {{"type", "line"}, {"length", 60}}}),
-               36.0);
+  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 60}},
+                                                                 {{"type", "arc"}, {"radius", 60}, {"angle_deg", 60}},
+                                                                 {{"type", "line"}, {"length", 60}}}),
+                                          36.0);
   const planner::Plan plan = centre_plan(route, 10.0);
   const vehicle::VehicleParams params;
   const SimLog log = simulate(plan, params, vehicle::Model::tire, Controller::pure_pursuit, Gains{});
@@ -137,20 +148,27 @@ TEST(Feasibility, AGentlePlanIsFeasibleAndTrackedClosely) {
 }
 
 TEST(Tracking, RunsAreByteIdentical) {
-  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 30}},
-                                                                 {{"type", "arc"}, {"radius", 30}, {"angle_deg", -70}}}), 36.0);
+  const scenarios::Route route =
+      route_of(nlohmann::json::array(
+                   {{{"type", "line"}, {"length", 30}}, {{"type", "arc"}, {"radius", 30}, {"angle_deg", -70}}}),
+               36.0);
   const planner::Plan plan = centre_plan(route, 10.0);
-  const std::string a = output::achieved_table(simulate(plan, {}, vehicle::Model::tire, Controller::stanley, Gains{})).text();
-  const std::string b = output::achieved_table(simulate(plan, {}, vehicle::Model::tire, Controller::stanley, Gains{})).text();
+  const std::string a =
+      output::achieved_table(simulate(plan, {}, vehicle::Model::tire, Controller::stanley, Gains{})).text();
+  const std::string b =
+      output::achieved_table(simulate(plan, {}, vehicle::Model::tire, Controller::stanley, Gains{})).text();
   EXPECT_EQ(a, b);
   EXPECT_EQ(a.substr(0, a.find('\n')),
-            "t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,lat_error,heading_error,speed_error,friction_use,az");
+            "t,x,y,z,heading,roll,pitch,v,ax,ay,yaw_rate,steer,drive_force,brake_force,lat_error,heading_error,speed_"
+            "error,friction_use,az");
 }
 
 // A log written before achieved.csv had az gets it from second differences of z.
 TEST(Tracking, LogsWithoutVerticalAccelerationDeriveItFromHeight) {
-  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 30}},
-                                                                 {{"type", "arc"}, {"radius", 20}, {"angle_deg", -90}}}), 36.0);
+  const scenarios::Route route =
+      route_of(nlohmann::json::array(
+                   {{{"type", "line"}, {"length", 30}}, {{"type", "arc"}, {"radius", 20}, {"angle_deg", -90}}}),
+               36.0);
   const SimLog log = simulate(centre_plan(route, 10.0), {}, vehicle::Model::raycast, Controller::stanley, Gains{});
   std::string text = output::achieved_table(log).text(), old;
   for (std::size_t start = 0; start < text.size();) {  // drop the last column
@@ -262,8 +280,11 @@ namespace {
 // A lane-centre plan with stations every d_nom on a route whose curvature steps:
 // straight, left arc R 60 m, right arc R 40 m, straight; constant speed.
 planner::Plan stepped_curvature_plan(double d_nom, double speed) {
-  const nlohmann::json j = {{"name", "steps"}, {"start", {{"x", 0}, {"y", 0}, {"heading_deg", 0}}},
-                            {"lane_width", 3.5}, {"station_spacing", d_nom}, {"speed_limit_kmh", 200},
+  const nlohmann::json j = {{"name", "steps"},
+                            {"start", {{"x", 0}, {"y", 0}, {"heading_deg", 0}}},
+                            {"lane_width", 3.5},
+                            {"station_spacing", d_nom},
+                            {"speed_limit_kmh", 200},
                             {"initial_speed_kmh", speed * 3.6},
                             {"segments", nlohmann::json::array({{{"type", "line"}, {"length", 40}},
                                                                 {{"type", "arc"}, {"radius", 60}, {"angle_deg", 90}},
@@ -300,7 +321,8 @@ TEST(Reference, PassesTheWaypointsOnScheduleWithContinuousCurvature) {
   }
   auto largest_jump = [](const internal::Reference& r, double step) {
     double jump = 0.0;
-    for (double s = step; s < r.length(); s += step) jump = std::max(jump, std::abs(r.path().curvature_at(s) - r.path().curvature_at(s - step)));
+    for (double s = step; s < r.length(); s += step)
+      jump = std::max(jump, std::abs(r.path().curvature_at(s) - r.path().curvature_at(s - step)));
     return jump;
   };
   const double jump_coarse = largest_jump(fine, 0.5), jump_fine = largest_jump(fine, 0.05);
@@ -308,9 +330,12 @@ TEST(Reference, PassesTheWaypointsOnScheduleWithContinuousCurvature) {
   // Heading is continuous too, where the waypoint polyline's turns by d / R at each waypoint.
   double heading_jump = 0.0, polyline_turn = 0.0;
   for (double s = 0.05; s < fine.length(); s += 0.05)
-    heading_jump = std::max(heading_jump, std::abs(std::remainder(fine.path().heading_at(s) - fine.path().heading_at(s - 0.05), core::kTwoPi)));
+    heading_jump =
+        std::max(heading_jump,
+                 std::abs(std::remainder(fine.path().heading_at(s) - fine.path().heading_at(s - 0.05), core::kTwoPi)));
   for (std::size_t k = 1; k + 1 < plan.rows.size(); ++k)
-    polyline_turn = std::max(polyline_turn, std::abs(std::remainder(plan.rows[k].heading - plan.rows[k - 1].heading, core::kTwoPi)));
+    polyline_turn = std::max(polyline_turn,
+                             std::abs(std::remainder(plan.rows[k].heading - plan.rows[k - 1].heading, core::kTwoPi)));
   EXPECT_NEAR(polyline_turn, 2.0 / 40.0, 1e-3);
   EXPECT_LT(heading_jump, 0.1 * polyline_turn);
   // Between the waypoints the smooth path stays within 2 cm of the polyline here
@@ -345,7 +370,8 @@ TEST(Reference, SteeringHasNoComponentAtTheStationFrequency) {
       for (double v : steer) mean += v / static_cast<double>(steer.size());
       for (double& v : steer) v -= mean;
       const double station = amplitude_at(steer, dt, speed / d_nom);
-      EXPECT_LT(station, 0.01 * std::abs(mean)) << to_string(c) << " d_nom " << d_nom << ": " << station << " rad vs " << mean;
+      EXPECT_LT(station, 0.01 * std::abs(mean))
+          << to_string(c) << " d_nom " << d_nom << ": " << station << " rad vs " << mean;
     }
   }
 }
@@ -355,10 +381,10 @@ TEST(Reference, SteeringHasNoComponentAtTheStationFrequency) {
 // continuous path needs when that is beyond the limit (the tracker drives that
 // path: the closed loop judges it). A plan along the arcs' centre line does not warn.
 TEST(Feasibility, CurvatureJumpsBetweenStationsAreReported) {
-  const scenarios::Route route =
-      route_of(nlohmann::json::array({{{"type", "line"}, {"length", 60}}, {{"type", "arc"}, {"radius", 80}, {"angle_deg", 40}},
-                                      {{"type", "line"}, {"length", 60}}}),
-               54.0);
+  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 60}},
+                                                                 {{"type", "arc"}, {"radius", 80}, {"angle_deg", 40}},
+                                                                 {{"type", "line"}, {"length", 60}}}),
+                                          54.0);
   const vehicle::VehicleParams params;
   const PlannedLimits smooth = check_planned_limits(centre_plan(route, 15.0), params, 1.0);
   EXPECT_NEAR(smooth.peak_lateral, 225.0 / 80.0, 0.1);
@@ -371,7 +397,8 @@ TEST(Feasibility, CurvatureJumpsBetweenStationsAreReported) {
     std::vector<double> s, offsets, speeds;
     for (const scenarios::Station& st : route.stations())
       s.push_back(st.s), offsets.push_back(std::abs(st.s - 30.0) < 0.5 ? offset : 0.0), speeds.push_back(speed);
-    return planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route, planner::KinematicsModel::paper));
+    return planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds,
+                                  planner::initial_previous_point(route, planner::KinematicsModel::paper));
   };
   const planner::Plan mild = spiked(0.05, 10.0);
   const SimLog log = simulate(mild, params, vehicle::Model::tire, Controller::pure_pursuit, Gains{});
@@ -384,7 +411,8 @@ TEST(Feasibility, CurvatureJumpsBetweenStationsAreReported) {
   EXPECT_EQ(to_json(r)["warnings"].size(), 1u);
 
   const planner::Plan fast_plan = spiked(0.3, 15.0);
-  const FeasibilityReport fast = analyse(fast_plan, route, params, simulate(fast_plan, params, vehicle::Model::tire, Controller::pure_pursuit, Gains{}));
+  const FeasibilityReport fast = analyse(
+      fast_plan, route, params, simulate(fast_plan, params, vehicle::Model::tire, Controller::pure_pursuit, Gains{}));
   EXPECT_GT(fast.planned.path_peak_lateral, fast.planned.mu_g);
   EXPECT_GT(fast.planned.path_peak_friction_use, 1.0);
   EXPECT_FALSE(fast.feasible);
@@ -394,7 +422,8 @@ TEST(Feasibility, CurvatureJumpsBetweenStationsAreReported) {
   EXPECT_NE(fast.warnings.front().find("quasi-steady car"), std::string::npos);
   // The plan states 33 m/s^2 on the kink's segments: that, not the path, fails it (the car cuts the kink).
   ASSERT_EQ(fast.reasons.size(), 1u);
-  EXPECT_EQ(fast.reasons.front().find("planned accelerations ask the worst wheel for friction use"), 0u) << fast.reasons.front();
+  EXPECT_EQ(fast.reasons.front().find("planned accelerations ask the worst wheel for friction use"), 0u)
+      << fast.reasons.front();
 }
 
 namespace {
@@ -411,14 +440,17 @@ double mean_over(const SimLog& log, double t0, double t1, const Get& get) {
 SimLog drive_on(const scenarios::Route& route, double speed) {
   SimOptions o;
   if (!route.flat()) o.surface = std::make_shared<const scenarios::RoadSurface>(route);
-  return simulate(centre_plan(route, speed), vehicle::VehicleParams{}, vehicle::Model::tire, Controller::stanley, Gains{}, o);
+  return simulate(centre_plan(route, speed), vehicle::VehicleParams{}, vehicle::Model::tire, Controller::stanley,
+                  Gains{}, o);
 }
 }  // namespace
 
 TEST(RoadSurface, ConstantGradeNeedsTheWeightsComponentInDriveForce) {
   // At constant speed on a 5 % grade the drive must add m g sin(atan 0.05) to what the flat road needs.
   const double speed = 15.0, grade = 0.05;
-  const auto segments = [&](double g) { return nlohmann::json::array({{{"type", "line"}, {"length", 500}, {"grade_percent", g * 100}}}); };
+  const auto segments = [&](double g) {
+    return nlohmann::json::array({{{"type", "line"}, {"length", 500}, {"grade_percent", g * 100}}});
+  };
   const scenarios::Route flat = route_of(segments(0.0), speed * 3.6), up = route_of(segments(grade), speed * 3.6);
   ASSERT_TRUE(flat.flat());
   ASSERT_FALSE(up.flat());
@@ -434,7 +466,8 @@ TEST(RoadSurface, ConstantGradeNeedsTheWeightsComponentInDriveForce) {
   const LogRow& last = on_grade.rows.back();
   EXPECT_NEAR(last.z - on_grade.rows.front().z, grade * (last.x - on_grade.rows.front().x), 0.05);
   const auto fx = [](const LogRow& r) { return r.specific_force.x(); };
-  EXPECT_NEAR(mean_over(on_grade, 10, 25, fx) - mean_over(on_flat, 10, 25, fx), core::kGravity * std::sin(std::atan(grade)), 0.03);
+  EXPECT_NEAR(mean_over(on_grade, 10, 25, fx) - mean_over(on_flat, 10, 25, fx),
+              core::kGravity * std::sin(std::atan(grade)), 0.03);
   EXPECT_NEAR(mean_over(on_flat, 10, 25, [](const LogRow& r) { return r.specific_force.z(); }), core::kGravity, 0.01);
 }
 
@@ -448,14 +481,16 @@ TEST(RoadSurface, BankedCurveAtItsBalanceSpeedFeelsNoLateralForce) {
                                   {{"type", "arc"}, {"radius", radius}, {"angle_deg", 150}, {"bank_deg", bank_deg}},
                                   {{"type", "line"}, {"length", 60}}});
   };
-  const SimLog banked = drive_on(route_of(segments(-5.0), speed * 3.6), speed), flat = drive_on(route_of(segments(0.0), speed * 3.6), speed);
+  const SimLog banked = drive_on(route_of(segments(-5.0), speed * 3.6), speed),
+               flat = drive_on(route_of(segments(0.0), speed * 3.6), speed);
   ASSERT_TRUE(banked.completed() && flat.completed());
   // The middle of the arc, clear of the bank's ramps.
   const double t0 = (60.0 + 40.0) / speed, t1 = (60.0 + radius * 150 * core::kDegree - 40.0) / speed;
   const auto lateral = [](const LogRow& r) { return r.specific_force.y(); };
   // On the flat the body also rolls out of the curve, and its y axis then reads part of gravity too.
   const double roll = mean_over(flat, t0, t1, [](const LogRow& r) { return r.roll; });
-  EXPECT_NEAR(mean_over(flat, t0, t1, lateral), speed * speed / radius * std::cos(roll) + core::kGravity * std::sin(roll), 0.02);
+  EXPECT_NEAR(mean_over(flat, t0, t1, lateral),
+              speed * speed / radius * std::cos(roll) + core::kGravity * std::sin(roll), 0.02);
   EXPECT_LT(std::abs(mean_over(banked, t0, t1, lateral)), 0.05 * speed * speed / radius);
   // The horizontal (planar) lateral acceleration is the same v^2/R on both: D_MS stays horizontal.
   const auto ay = [](const LogRow& r) { return r.ay; };
@@ -467,7 +502,8 @@ TEST(RoadSurface, PlannedLimitsCountGradeAndBank) {
   const double g = core::kGravity;
   // A 40 m curve at 20 m/s: 10 m/s^2 lateral, beyond mu g. Banked 8 degrees inward (all along), the tyres need less.
   const auto curve = [](double bank_deg) {
-    return route_of(nlohmann::json::array({{{"type", "arc"}, {"radius", 40}, {"angle_deg", 90}, {"bank_deg", bank_deg}}}), 72.0);
+    return route_of(
+        nlohmann::json::array({{{"type", "arc"}, {"radius", 40}, {"angle_deg", 90}, {"bank_deg", bank_deg}}}), 72.0);
   };
   const scenarios::Route flat_curve = curve(0.0), banked_curve = curve(-8.0);
   const PlannedLimits flat = check_planned_limits(centre_plan(flat_curve, 20.0), params, 1.0, &flat_curve);
@@ -475,7 +511,8 @@ TEST(RoadSurface, PlannedLimitsCountGradeAndBank) {
   ASSERT_GT(flat.peak_lateral, params.max_lateral_acceleration());
   EXPECT_NEAR(flat.peak_road_combined, flat.peak_combined, 1e-12);
   const double ay = flat.peak_lateral, phi = -8.0 * core::kDegree;
-  EXPECT_NEAR(banked.peak_road_combined, std::abs(ay * std::cos(phi) + g * std::sin(phi)) * g / (g * std::cos(phi) - ay * std::sin(phi)), 0.02);
+  EXPECT_NEAR(banked.peak_road_combined,
+              std::abs(ay * std::cos(phi) + g * std::sin(phi)) * g / (g * std::cos(phi) - ay * std::sin(phi)), 0.02);
   EXPECT_NEAR(banked.max_bank, 8.0 * core::kDegree, 1e-9);
   EXPECT_GT(flat.over_friction, 0);
   EXPECT_LT(banked.peak_road_combined, params.max_lateral_acceleration());
@@ -501,8 +538,8 @@ TEST(RoadSurface, PlannedLimitsCountGradeAndBank) {
 // takes over without a jump in the commands.
 TEST(ClosedLoop, SwitchingPlansKeepsTheCarAndTheControllers) {
   const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 80}},
-                                                                  {{"type", "arc"}, {"radius", 60}, {"angle_deg", 60}},
-                                                                  {{"type", "line"}, {"length", 80}}}),
+                                                                 {{"type", "arc"}, {"radius", 60}, {"angle_deg", 60}},
+                                                                 {{"type", "line"}, {"length", 80}}}),
                                           54.0);
   const planner::Plan plan = centre_plan(route, 15.0);
   const SimLog whole = simulate(plan, vehicle::VehicleParams{}, vehicle::Model::tire, Controller::stanley, Gains{});
@@ -521,8 +558,11 @@ TEST(ClosedLoop, SwitchingPlansKeepsTheCarAndTheControllers) {
 
   // From t = 4 s a plan 0.4 m left of the lane centre, with the same times.
   std::vector<double> s, offsets, speeds;
-  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.4), speeds.push_back(15.0);
-  const planner::Plan left = planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route, planner::KinematicsModel::paper));
+  for (const scenarios::Station& st : route.stations())
+    s.push_back(st.s), offsets.push_back(0.4), speeds.push_back(15.0);
+  const planner::Plan left =
+      planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds,
+                             planner::initial_previous_point(route, planner::KinematicsModel::paper));
   ClosedLoop switching(plan, vehicle::VehicleParams{}, vehicle::Model::tire, Controller::stanley, Gains{});
   ASSERT_TRUE(switching.run_until(4.0));
   const double steer_before = switching.log().rows.back().steer_command;
@@ -531,7 +571,8 @@ TEST(ClosedLoop, SwitchingPlansKeepsTheCarAndTheControllers) {
   const SimLog moved = switching.finish();
   ASSERT_TRUE(moved.completed());
   // The first command after the switch differs by what 0.4 m of lateral error asks of Stanley, not by a reset.
-  const auto after = std::find_if(moved.rows.begin(), moved.rows.end(), [](const LogRow& r) { return r.t > 4.0 + 1e-9; });
+  const auto after =
+      std::find_if(moved.rows.begin(), moved.rows.end(), [](const LogRow& r) { return r.t > 4.0 + 1e-9; });
   ASSERT_NE(after, moved.rows.end());
   EXPECT_LT(std::abs(after->steer_command - steer_before), 0.2);
   EXPECT_LT(std::abs(moved.rows.back().lat_error), 0.05);  // settled on the new plan
@@ -548,14 +589,17 @@ TEST(ClosedLoop, SwitchingPlansKeepsTheCarAndTheControllers) {
 // samples is 0.0076 1/m (spline 0.0042) and its peak v^2 kappa 1.09 x the
 // stated peak (spline 1.05): the path model is not final (docs/PLANNER.md).
 TEST(Reference, ContinuousPlansAreTrackedOnTheirOwnG2Path) {
-  const scenarios::Route route =
-      route_of(nlohmann::json::array({{{"type", "line"}, {"length", 30}}, {{"type", "arc"}, {"radius", 40}, {"angle_deg", 90}},
-                                      {{"type", "line"}, {"length", 30}}}),
-               54.0);
+  const scenarios::Route route = route_of(nlohmann::json::array({{{"type", "line"}, {"length", 30}},
+                                                                 {{"type", "arc"}, {"radius", 40}, {"angle_deg", 90}},
+                                                                 {{"type", "line"}, {"length", 30}}}),
+                                          54.0);
   std::vector<double> s, offsets, speeds;
-  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.3 * std::sin(st.s / 15.0)), speeds.push_back(10.0);
-  const planner::Plan plan = planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds,
-                                                    planner::initial_previous_point(route, planner::KinematicsModel::continuous), planner::KinematicsModel::continuous);
+  for (const scenarios::Station& st : route.stations())
+    s.push_back(st.s), offsets.push_back(0.3 * std::sin(st.s / 15.0)), speeds.push_back(10.0);
+  const planner::Plan plan =
+      planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds,
+                             planner::initial_previous_point(route, planner::KinematicsModel::continuous),
+                             planner::KinematicsModel::continuous);
   const internal::Reference ref(plan);
   const scenarios::Polyline& path = ref.path();
   for (std::size_t k = 0; k < plan.rows.size(); ++k) {
@@ -566,7 +610,8 @@ TEST(Reference, ContinuousPlansAreTrackedOnTheirOwnG2Path) {
   }
   const std::vector<double>& arc = path.arc_lengths();
   double worst_step = 0.0;
-  for (std::size_t i = 1; i < arc.size(); ++i) worst_step = std::max(worst_step, std::abs(path.curvature_at(arc[i]) - path.curvature_at(arc[i - 1])));
+  for (std::size_t i = 1; i < arc.size(); ++i)
+    worst_step = std::max(worst_step, std::abs(path.curvature_at(arc[i]) - path.curvature_at(arc[i - 1])));
   EXPECT_LT(worst_step, 0.01);  // 1/m between samples <= 0.5 m apart, across waypoints too
   double stated = 0.0;
   for (const planner::PlanRow& r : plan.rows) stated = std::max(stated, std::abs(r.ay));
@@ -577,14 +622,18 @@ TEST(Reference, ContinuousPlansAreTrackedOnTheirOwnG2Path) {
 // previous waypoint lies on the lane's osculating circle, so the first
 // segment's a_y is the lane's v^2 kappa (the paper's lies on the tangent: half of it).
 TEST(Kinematics, AContinuousPlanStartsWithTheLanesCurvature) {
-  const scenarios::Route route =
-      route_of(nlohmann::json::array({{{"type", "arc"}, {"radius", 50}, {"angle_deg", 60}}, {{"type", "line"}, {"length", 40}}}), 54.0);
+  const scenarios::Route route = route_of(
+      nlohmann::json::array({{{"type", "arc"}, {"radius", 50}, {"angle_deg", 60}}, {{"type", "line"}, {"length", 40}}}),
+      54.0);
   std::vector<double> s, offsets, speeds;
-  for (const scenarios::Station& st : route.stations()) s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(12.0);
+  for (const scenarios::Station& st : route.stations())
+    s.push_back(st.s), offsets.push_back(0.0), speeds.push_back(12.0);
   const auto plan_in = [&](planner::KinematicsModel model) {
-    return planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds, planner::initial_previous_point(route, model), model);
+    return planner::assemble_plan(route, planner::Objective::ma, 1.0, {}, s, offsets, speeds,
+                                  planner::initial_previous_point(route, model), model);
   };
-  const planner::Plan continuous = plan_in(planner::KinematicsModel::continuous), paper = plan_in(planner::KinematicsModel::paper);
+  const planner::Plan continuous = plan_in(planner::KinematicsModel::continuous),
+                      paper = plan_in(planner::KinematicsModel::paper);
   EXPECT_NEAR(continuous.rows[0].ay, 144.0 / 50.0, 0.005 * 144.0 / 50.0);
   EXPECT_NEAR(continuous.rows[0].curvature, 1.0 / 50.0, 1e-4);
   EXPECT_NEAR(paper.rows[0].ay, 0.5 * 144.0 / 50.0, 0.05 * 144.0 / 50.0);

@@ -26,11 +26,11 @@ Eigen::Vector2d velocity(const State& s) {
   return {s.speed * c - s.lateral_speed * n, s.speed * n + s.lateral_speed * c};
 }
 
-
 }  // namespace
 
 TEST_P(VehiclePhysics, AtRestOnAFlatRoadItDoesNotCreep) {
-  for (double dt : {1e-3, 5e-4}) EXPECT_LT(at_rest(VehicleParams{}, GetParam(), dt).drift, 1e-4) << dt;  // < 0.1 mm in 30 s
+  for (double dt : {1e-3, 5e-4})
+    EXPECT_LT(at_rest(VehicleParams{}, GetParam(), dt).drift, 1e-4) << dt;  // < 0.1 mm in 30 s
   Vehicle car(VehicleParams{}, GetParam(), 1e-3, 5.0, -3.0, 0.7, 0.0);
   for (int i = 0; i < 1000; ++i) car.step({});  // settle the suspension
   EXPECT_NEAR(car.state().position.z(), VehicleParams{}.cog_height, 0.02);
@@ -95,8 +95,8 @@ TEST_P(VehiclePhysics, SteadyCorneringGivesVSquaredOverR) {
 TEST_P(VehiclePhysics, BrakedAtRestItStandsStill) {
   for (double dt : {1e-3, 2e-3, 5e-3}) {
     const AtRest rest = at_rest(VehicleParams{}, GetParam(), dt, VehicleParams{}.max_brake_force);
-    EXPECT_LT(rest.drift, 1e-3) << dt;     // m in 30 s
-    EXPECT_LT(rest.peak_ax, 0.1) << dt;    // m/s^2: no oscillation
+    EXPECT_LT(rest.drift, 1e-3) << dt;   // m in 30 s
+    EXPECT_LT(rest.peak_ax, 0.1) << dt;  // m/s^2: no oscillation
   }
 }
 
@@ -141,13 +141,15 @@ TEST_P(VehiclePhysics, FrictionUseIsEachWheelsForceOverItsGrip) {
 // no ABS) the rear wheels lock and the car spins: the test tells the two apart.
 TEST_P(VehiclePhysics, BrakingInATurnWithAbsStaysStable) {
   VehicleParams p;
-  const BrakeInTurn assisted = brake_in_turn(p, GetParam(), 20.0, 0.5 * p.max_lateral_acceleration(), p.max_brake_force, 1e-3);
+  const BrakeInTurn assisted =
+      brake_in_turn(p, GetParam(), 20.0, 0.5 * p.max_lateral_acceleration(), p.max_brake_force, 1e-3);
   EXPECT_LT(assisted.peak_sideslip, 5.0 * core::kDegree);
   EXPECT_LT(assisted.peak_yaw_rate_ratio, 1.2);
   EXPECT_FALSE(assisted.any_wheel_locked);
   EXPECT_GT(assisted.deceleration, 0.9 * p.max_lateral_acceleration());  // it did brake hard
   p.anti_lock_brakes = p.brake_force_distribution = false;
-  const BrakeInTurn bare = brake_in_turn(p, GetParam(), 20.0, 0.5 * p.max_lateral_acceleration(), p.max_brake_force, 1e-3);
+  const BrakeInTurn bare =
+      brake_in_turn(p, GetParam(), 20.0, 0.5 * p.max_lateral_acceleration(), p.max_brake_force, 1e-3);
   EXPECT_TRUE(bare.any_wheel_locked);
   EXPECT_GT(bare.peak_sideslip, 10.0 * core::kDegree);
 }
@@ -182,7 +184,8 @@ TEST(SteadyState, PredictsTheRampSteerLimit) {
   const VehicleParams p;
   for (double v : {10.0, 20.0, 30.0}) {
     double lo = 0.0, hi = 2.0 * p.max_lateral_acceleration();
-    for (int i = 0; i < 50; ++i) (steady_demand(p, 0.0, 0.5 * (lo + hi), v).friction_use < 1.0 ? lo : hi) = 0.5 * (lo + hi);
+    for (int i = 0; i < 50; ++i)
+      (steady_demand(p, 0.0, 0.5 * (lo + hi), v).friction_use < 1.0 ? lo : hi) = 0.5 * (lo + hi);
     const RampSteer ramp = ramp_steer(p, Model::tire, v, 1e-3);
     EXPECT_NEAR(lo, ramp.peak_ay, 0.05 * ramp.peak_ay) << v << " m/s";
   }
@@ -220,7 +223,7 @@ TEST_P(VehiclePhysics, MaximumCombinedAccelerationIsAboutMuG) {
   Eigen::Vector2d last = velocity(car.state());
   for (int i = 1; i <= 4000; ++i) {
     car.step(hold_speed(car, 15.0, 0.35));  // far more steering than the tires can carry
-    if (i % 100 == 0) {  // 0.1 s windows: the contact impulses are spiky step by step
+    if (i % 100 == 0) {                     // 0.1 s windows: the contact impulses are spiky step by step
       const Eigen::Vector2d now = velocity(car.state());
       if (i > 1500) peak = std::max(peak, (now - last).norm() / 0.1);
       last = now;
@@ -349,7 +352,8 @@ struct SingleTrack {
     double delta = 0.0;
     const double h = 1e-3;
     for (double time = 0.0; time < t - 1e-12; time += h) {
-      const double change = std::clamp((steer - delta) * (1.0 - std::exp(-h / p.steer_time_constant)), -p.max_steer_rate * h, p.max_steer_rate * h);
+      const double change = std::clamp((steer - delta) * (1.0 - std::exp(-h / p.steer_time_constant)),
+                                       -p.max_steer_rate * h, p.max_steer_rate * h);
       delta += change;
       const Eigen::Vector2d k1 = derivative(x, delta), k2 = derivative(x + 0.5 * h * k1, delta),
                             k3 = derivative(x + 0.5 * h * k2, delta), k4 = derivative(x + h * k3, delta);
@@ -379,7 +383,9 @@ TEST_P(SingleTrackModels, YawGainAndSideslipMatchTheLinearModel) {
   for (double v : {15.0, 25.0}) {
     const double steer = p.wheelbase * 0.4 / (v * v) + p.understeer_gradient() * 0.4;
     const double gain = v / (p.wheelbase + p.understeer_gradient() * v * v);
-    const double beta = gain * steer / v * (p.cog_to_rear() - p.mass * p.cog_to_front * v * v / (2.0 * p.cornering_stiffness_rear * p.wheelbase));
+    const double beta =
+        gain * steer / v *
+        (p.cog_to_rear() - p.mass * p.cog_to_front * v * v / (2.0 * p.cornering_stiffness_rear * p.wheelbase));
     const ConstantSteer c = constant_steer(p, GetParam(), v, 1e-3);
     EXPECT_NEAR(c.yaw_rate / steer, gain, 0.03 * gain) << v << " m/s";
     EXPECT_NEAR(c.sideslip, beta, 0.1 * std::abs(beta)) << v << " m/s";
@@ -416,7 +422,8 @@ TEST(SingleTrack, RaycastAndTireModelsAgree) {
       EXPECT_NEAR(r.yaw_rate, t.yaw_rate, 0.1 * t.yaw_rate) << v << " m/s, dt " << dt;
       EXPECT_NEAR(r.sideslip, t.sideslip, 0.1 * std::abs(t.sideslip)) << v << " m/s, dt " << dt;
     }
-    const StepResponse r = step_steer(p, Model::raycast, 20.0, 0.02, dt), t = step_steer(p, Model::tire, 20.0, 0.02, dt);
+    const StepResponse r = step_steer(p, Model::raycast, 20.0, 0.02, dt),
+                       t = step_steer(p, Model::tire, 20.0, 0.02, dt);
     EXPECT_NEAR(r.rise_time, t.rise_time, 0.1 * t.rise_time) << dt;
     EXPECT_NEAR(r.steady_yaw_rate, t.steady_yaw_rate, 0.1 * t.steady_yaw_rate) << dt;
   }
@@ -437,10 +444,12 @@ TEST(SingleTrack, ResultsDoNotDependOnTheStepSize) {
   agree(fine.steady_yaw_rate, coarse.steady_yaw_rate, "steady yaw rate");
   agree(fine.rise_time, coarse.rise_time, "step-steer rise time");
   for (Model model : {Model::tire, Model::raycast}) {
-    agree(peak_drive_power(VehicleParams{}, model, 5e-4), peak_drive_power(VehicleParams{}, model, 1e-3), "peak drive power");
+    agree(peak_drive_power(VehicleParams{}, model, 5e-4), peak_drive_power(VehicleParams{}, model, 1e-3),
+          "peak drive power");
     VehicleParams hard = without_resistances();
     hard.max_brake_force = 40000.0;
-    agree(braking_deceleration(hard, model, 40000.0, 5e-4), braking_deceleration(hard, model, 40000.0, 1e-3), "braking deceleration");
+    agree(braking_deceleration(hard, model, 40000.0, 5e-4), braking_deceleration(hard, model, 40000.0, 1e-3),
+          "braking deceleration");
   }
   EXPECT_LE(peak_drive_power(VehicleParams{}, Model::tire, 1e-3), VehicleParams{}.max_drive_power * 1.001);
 }

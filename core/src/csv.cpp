@@ -101,7 +101,8 @@ NumericCsv read_numeric_csv(const fs::path& path, const std::vector<std::string>
     std::stringstream ss(line);
     std::string cell;
     for (std::size_t i = 0; std::getline(ss, cell, ','); ++i) {
-      const std::string where = "row " + std::to_string(row) + ", column " + (i < csv.columns.size() ? csv.columns[i] : std::to_string(i + 1));
+      const std::string where = "row " + std::to_string(row) + ", column " +
+                                (i < csv.columns.size() ? csv.columns[i] : std::to_string(i + 1));
       if (cell.empty() && allow_empty) {
         values.push_back(std::numeric_limits<double>::quiet_NaN());
         continue;
@@ -112,9 +113,11 @@ NumericCsv read_numeric_csv(const fs::path& path, const std::vector<std::string>
       if (!std::isfinite(v)) throw InputError(path.string(), where, cell, "must be finite");
       values.push_back(v);
     }
-    if (allow_empty) values.resize(std::max(values.size(), csv.columns.size()), std::numeric_limits<double>::quiet_NaN());
+    if (allow_empty)
+      values.resize(std::max(values.size(), csv.columns.size()), std::numeric_limits<double>::quiet_NaN());
     if (values.size() < csv.columns.size())
-      throw InputError(path.string(), "row " + std::to_string(row) + ", column " + csv.columns[values.size()], "", "missing value");
+      throw InputError(path.string(), "row " + std::to_string(row) + ", column " + csv.columns[values.size()], "",
+                       "missing value");
     csv.rows.push_back(std::move(values));
     csv.lines.push_back(row);
   }

@@ -39,7 +39,8 @@ void CubicSpline::at(std::size_t i, double t, double& value, double& first, doub
 
 double CubicSpline::operator()(double x) const {
   const double clamped = std::clamp(x, knots_.front(), knots_.back());
-  const std::size_t upper = static_cast<std::size_t>(std::upper_bound(knots_.begin(), knots_.end(), clamped) - knots_.begin());
+  const std::size_t upper =
+      static_cast<std::size_t>(std::upper_bound(knots_.begin(), knots_.end(), clamped) - knots_.begin());
   const std::size_t i = std::min(upper == 0 ? 0 : upper - 1, knots_.size() - 2);
   double value, first, second;
   at(i, clamped - knots_[i], value, first, second);

@@ -59,13 +59,15 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& sourc
     // Syntax errors carry "at line L, column C"; out_of_range covers numbers like 1e999.
     std::string message = e.what();
     const auto cut = message.find(']');
-    throw InputError(source, "", "", "malformed JSON: " + (cut == std::string::npos ? message : message.substr(cut + 2)));
+    throw InputError(source, "", "",
+                     "malformed JSON: " + (cut == std::string::npos ? message : message.substr(cut + 2)));
   }
 }
 
 nlohmann::json read_json_file(const std::string& path) {
   std::error_code ignored;
-  if (std::filesystem::is_directory(path, ignored)) throw InputError(path, "", "", "is a directory, expected a JSON file");
+  if (std::filesystem::is_directory(path, ignored))
+    throw InputError(path, "", "", "is a directory, expected a JSON file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "", "cannot open file for reading");
   std::ostringstream buffer;
@@ -134,7 +136,9 @@ void JsonFields::fail_missing(const std::string& key) const {
   for (auto it = object_.begin(); it != object_.end(); ++it)
     if (!read_.count(it.key())) unread.push_back(it.key());
   const std::string guess = nearest(key, unread);
-  fail(key, "", guess.empty() ? "required field is missing" : "required field is missing (is \"" + guess + "\" a misspelling of it?)");
+  fail(key, "",
+       guess.empty() ? "required field is missing"
+                     : "required field is missing (is \"" + guess + "\" a misspelling of it?)");
 }
 
 double JsonFields::number(const std::string& key) const {
@@ -200,7 +204,8 @@ void JsonFields::reject_unknown_keys() const {
   for (auto it = object_.begin(); it != object_.end(); ++it) {
     if (read_.count(it.key())) continue;
     const std::string guess = nearest(it.key(), std::vector<std::string>(read_.begin(), read_.end()));
-    fail(it.key(), json_excerpt(it.value()), guess.empty() ? "unknown key (is it misspelt?)" : "unknown key (did you mean \"" + guess + "\"?)");
+    fail(it.key(), json_excerpt(it.value()),
+         guess.empty() ? "unknown key (is it misspelt?)" : "unknown key (did you mean \"" + guess + "\"?)");
   }
 }
 

@@ -29,16 +29,18 @@ DriveLog read_drive_log(const std::filesystem::path& path, const scenarios::Rout
   if (!has_yaw && !has_rate) throw InputError(file, "column imu_yaw", "", "needs imu_yaw or imu_yaw_rate");
   const scenarios::Scenario& sc = route.scenario();
   if (geo && !local && !sc.geo_origin)
-    throw InputError(file, "column gps_lat", "", "latitude/longitude need the scenario's geo_origin (" + sc.source + ")");
+    throw InputError(file, "column gps_lat", "",
+                     "latitude/longitude need the scenario's geo_origin (" + sc.source + ")");
 
   DriveLog log;
   log.source = file;
   double last_t = -std::numeric_limits<double>::infinity();
   std::optional<double> yaw;  // integrated from the rate when no angle column
   double yaw_t = 0.0;
-  const auto c_t = csv.find("t"), c_valid = csv.find("gps_valid"), c_speed = csv.find("gps_speed"), c_x = csv.find("gps_x"),
-             c_y = csv.find("gps_y"), c_lat = csv.find("gps_lat"), c_lon = csv.find("gps_lon"), c_ax = csv.find("imu_ax"),
-             c_ay = csv.find("imu_ay"), c_yaw = csv.find("imu_yaw"), c_rate = csv.find("imu_yaw_rate");
+  const auto c_t = csv.find("t"), c_valid = csv.find("gps_valid"), c_speed = csv.find("gps_speed"),
+             c_x = csv.find("gps_x"), c_y = csv.find("gps_y"), c_lat = csv.find("gps_lat"), c_lon = csv.find("gps_lon"),
+             c_ax = csv.find("imu_ax"), c_ay = csv.find("imu_ay"), c_yaw = csv.find("imu_yaw"),
+             c_rate = csv.find("imu_yaw_rate");
   for (std::size_t i = 0; i < csv.rows.size(); ++i) {
     const int row = csv.lines[i];
     auto get = [&](const std::optional<std::size_t>& c) -> std::optional<double> {  // empty cells are absent values
@@ -59,13 +61,17 @@ DriveLog read_drive_log(const std::filesystem::path& path, const scenarios::Rout
       if (fix.valid) {
         if (local) {
           const auto x = get(c_x), y = get(c_y);
-          if (!x || !y) throw InputError(file, "row " + std::to_string(row) + ", column gps_x", "", "a valid fix needs a position");
+          if (!x || !y)
+            throw InputError(file, "row " + std::to_string(row) + ", column gps_x", "", "a valid fix needs a position");
           fix.x = *x, fix.y = *y;
         } else {
           const auto lat = get(c_lat), lon = get(c_lon);
-          if (!lat || !lon) throw InputError(file, "row " + std::to_string(row) + ", column gps_lat", "", "a valid fix needs a position");
+          if (!lat || !lon)
+            throw InputError(file, "row " + std::to_string(row) + ", column gps_lat", "",
+                             "a valid fix needs a position");
           // Local east-north frame around the route start (equirectangular; metres-accurate over kilometres).
-          fix.x = sc.start.x + kEarthRadius * std::cos(sc.geo_origin->lat_deg * kDeg) * (*lon - sc.geo_origin->lon_deg) * kDeg;
+          fix.x = sc.start.x +
+                  kEarthRadius * std::cos(sc.geo_origin->lat_deg * kDeg) * (*lon - sc.geo_origin->lon_deg) * kDeg;
           fix.y = sc.start.y + kEarthRadius * (*lat - sc.geo_origin->lat_deg) * kDeg;
         }
       }
@@ -77,11 +83,15 @@ DriveLog read_drive_log(const std::filesystem::path& path, const scenarios::Rout
       s.t = *t, s.ax = *ax, s.ay = *ay;
       if (has_yaw) {
         const auto angle = get(c_yaw);
-        if (!angle) throw InputError(file, "row " + std::to_string(row) + ", column imu_yaw", "", "an IMU row needs its yaw angle");
+        if (!angle)
+          throw InputError(file, "row " + std::to_string(row) + ", column imu_yaw", "",
+                           "an IMU row needs its yaw angle");
         s.yaw = *angle;
       } else {
         const auto rate = get(c_rate);
-        if (!rate) throw InputError(file, "row " + std::to_string(row) + ", column imu_yaw_rate", "", "an IMU row needs its yaw rate");
+        if (!rate)
+          throw InputError(file, "row " + std::to_string(row) + ", column imu_yaw_rate", "",
+                           "an IMU row needs its yaw rate");
         if (!yaw) yaw = 0.0, yaw_t = *t;  // set from the first GPS course in reconstruct()
         *yaw += *rate * (*t - yaw_t);
         yaw_t = *t;

@@ -2,7 +2,8 @@
 
 namespace calmride::drives::internal {
 
-Kalman1D::Kalman1D(double position, double velocity, double position_var, double velocity_var) : x_{position, velocity} {
+Kalman1D::Kalman1D(double position, double velocity, double position_var, double velocity_var)
+    : x_{position, velocity} {
   p_[0][0] = position_var, p_[0][1] = p_[1][0] = 0.0, p_[1][1] = velocity_var;
 }
 

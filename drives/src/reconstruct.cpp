@@ -24,11 +24,18 @@ std::string source_of(const DriveLog& log) { return log.source.empty() ? "drive 
 std::vector<bool> fill_outages(DriveLog& log, Reconstruction& r) {
   std::vector<bool> filled(log.gps.size(), false);
   for (std::size_t i = 0; i < log.gps.size();) {
-    if (log.gps[i].valid) { ++i; continue; }
+    if (log.gps[i].valid) {
+      ++i;
+      continue;
+    }
     std::size_t j = i;
     while (j < log.gps.size() && !log.gps[j].valid) ++j;
-    if (i == 0) throw InputError(source_of(log), "gps_valid", "0", "the log starts in a GPS outage: no fix before it to interpolate from");
-    if (j == log.gps.size()) throw InputError(source_of(log), "gps_valid", "0", "the log ends in a GPS outage: no fix after it to interpolate to");
+    if (i == 0)
+      throw InputError(source_of(log), "gps_valid", "0",
+                       "the log starts in a GPS outage: no fix before it to interpolate from");
+    if (j == log.gps.size())
+      throw InputError(source_of(log), "gps_valid", "0",
+                       "the log ends in a GPS outage: no fix after it to interpolate to");
     const DriveLog::GpsFix &a = log.gps[i - 1], &b = log.gps[j];
     for (std::size_t m = i; m < j; ++m) {
       const double u = (log.gps[m].t - a.t) / (b.t - a.t);
@@ -46,7 +53,8 @@ std::vector<bool> fill_outages(DriveLog& log, Reconstruction& r) {
 // corrected by the fixes; IMU-only dead reckoning beside them.
 void fuse(const DriveLog& log, const std::vector<bool>& filled, const KalmanSettings& k, Reconstruction& r) {
   const DriveLog::GpsFix& first = log.gps.front();
-  const auto first_imu = std::lower_bound(log.imu.begin(), log.imu.end(), first.t, [](const DriveLog::ImuSample& s, double t) { return s.t < t; });
+  const auto first_imu = std::lower_bound(log.imu.begin(), log.imu.end(), first.t,
+                                          [](const DriveLog::ImuSample& s, double t) { return s.t < t; });
   const DriveLog::ImuSample& start_imu = first_imu == log.imu.end() ? log.imu.back() : *first_imu;
   const double yaw0 = start_imu.yaw;
   Kalman1D fx(first.x, first.speed * std::cos(yaw0), k.initial_position_noise * k.initial_position_noise,
@@ -108,25 +116,30 @@ void differentiate_velocity(double window, Reconstruction& r) {
 }
 
 // Samples where the car passes the route's start and end (r.along filled).
-std::pair<std::size_t, std::size_t> route_passage(const scenarios::Route& route, const std::string& source, Reconstruction& r) {
+std::pair<std::size_t, std::size_t> route_passage(const scenarios::Route& route, const std::string& source,
+                                                  Reconstruction& r) {
   const std::size_t n = r.t.size();
   const scenarios::Polyline line = scenarios::centre_line(route);
   std::size_t hint = 0;
   r.along.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const scenarios::PathErrors e = i == 0 ? line.errors({r.x[i], r.y[i]}, r.heading[i]) : line.errors_near({r.x[i], r.y[i]}, r.heading[i], hint, 10, 60);
+    const scenarios::PathErrors e = i == 0 ? line.errors({r.x[i], r.y[i]}, r.heading[i])
+                                           : line.errors_near({r.x[i], r.y[i]}, r.heading[i], hint, 10, 60);
     hint = e.segment;
     r.along[i] = e.along;
   }
   const double tolerance = 5.0;  // m: a log may start or end this close to the route's ends
   if (r.along.front() > tolerance)
-    throw InputError(source, "t", number_text(r.t.front()),
-                     "the drive starts " + number_text(r.along.front()) + " m into the route; the log must cover its start");
-  const auto end_it = std::find_if(r.along.begin(), r.along.end(), [&](double s) { return s >= route.length() - 0.05; });
+    throw InputError(
+        source, "t", number_text(r.t.front()),
+        "the drive starts " + number_text(r.along.front()) + " m into the route; the log must cover its start");
+  const auto end_it =
+      std::find_if(r.along.begin(), r.along.end(), [&](double s) { return s >= route.length() - 0.05; });
   const double max_along = *std::max_element(r.along.begin(), r.along.end());
   if (end_it == r.along.end() && max_along < route.length() - tolerance)
     throw InputError(source, "t", number_text(r.t.back()),
-                     "the drive ends " + number_text(route.length() - max_along) + " m before the route's end; the log must cover it");
+                     "the drive ends " + number_text(route.length() - max_along) +
+                         " m before the route's end; the log must cover it");
   const std::size_t i_end = end_it == r.along.end() ? n - 1 : static_cast<std::size_t>(end_it - r.along.begin());
   std::size_t i_start = 0;
   while (i_start + 1 < i_end && r.along[i_start + 1] <= 0.0) ++i_start;
@@ -155,7 +168,8 @@ Reconstruction reconstruct(const DriveLog& raw, const scenarios::Route& route, c
   }
   r.metrics = planner::evaluate_comfort(series, comfort);
   auto drive = [&](const std::vector<double>& v) {
-    return std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(i_start), v.begin() + static_cast<std::ptrdiff_t>(i_end) + 1);
+    return std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(i_start),
+                               v.begin() + static_cast<std::ptrdiff_t>(i_end) + 1);
   };
   const planner::VehicleMotion motion = planner::planar_motion(drive(r.t), drive(r.heading), drive(r.ax), drive(r.ay));
   r.msi_drive = planner::final_msi(motion, {}, 1);
@@ -165,26 +179,40 @@ Reconstruction reconstruct(const DriveLog& raw, const scenarios::Route& route, c
 
 nlohmann::json summary_json(const Reconstruction& r, const std::string& scenario, const std::string& log) {
   const planner::ComfortMetrics& m = r.metrics;
-  return {{"scenario", scenario}, {"log", log}, {"travel_time_s", r.t_end - r.t_start}, {"t_start_s", r.t_start},
-          {"t_end_s", r.t_end}, {"d_ms", m.d_ms}, {"d_ma", m.d_ma}, {"msdv", m.msdv}, {"msdv_iso_wf", m.msdv_iso_wf},
-          {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay}, {"peak_a", m.peak_a}, {"gps_outages", r.outages},
-          {"filled_fixes", r.filled_fixes}, {"sickness", {{"model", "in1"}, {"msi_drive_pct", r.msi_drive}, {"msi_30_laps_pct", r.msi_30_laps}}}};
+  return {{"scenario", scenario},
+          {"log", log},
+          {"travel_time_s", r.t_end - r.t_start},
+          {"t_start_s", r.t_start},
+          {"t_end_s", r.t_end},
+          {"d_ms", m.d_ms},
+          {"d_ma", m.d_ma},
+          {"msdv", m.msdv},
+          {"msdv_iso_wf", m.msdv_iso_wf},
+          {"peak_ax", m.peak_ax},
+          {"peak_ay", m.peak_ay},
+          {"peak_a", m.peak_a},
+          {"gps_outages", r.outages},
+          {"filled_fixes", r.filled_fixes},
+          {"sickness", {{"model", "in1"}, {"msi_drive_pct", r.msi_drive}, {"msi_30_laps_pct", r.msi_30_laps}}}};
 }
 
 std::string brief_report(const Reconstruction& r, const std::string& scenario) {
   const planner::ComfortMetrics& m = r.metrics;
-  return "drive         " + scenario + ": travel time " + core::fixed(r.t_end - r.t_start, 2) + " s, " + std::to_string(r.outages) +
-         " GPS outage(s), " + std::to_string(r.filled_fixes) + " fixes interpolated\n" + "comfort       D_MS " + core::fixed(m.d_ms, 2) +
-         ", D_MA " + core::fixed(m.d_ma, 2) + " m^2/s^3, MSDV " + core::fixed(m.msdv, 3) + ", ISO Wf " + core::fixed(m.msdv_iso_wf, 3) +
-         " m/s^1.5; peaks ax " + core::fixed(m.peak_ax, 2) + ", ay " + core::fixed(m.peak_ay, 2) + " m/s^2\n" +
-         "sickness      MSI (in1) after the drive " + core::fixed(r.msi_drive, 3) + " %, after 30 laps " + core::fixed(r.msi_30_laps, 2) + " %\n";
+  return "drive         " + scenario + ": travel time " + core::fixed(r.t_end - r.t_start, 2) + " s, " +
+         std::to_string(r.outages) + " GPS outage(s), " + std::to_string(r.filled_fixes) + " fixes interpolated\n" +
+         "comfort       D_MS " + core::fixed(m.d_ms, 2) + ", D_MA " + core::fixed(m.d_ma, 2) + " m^2/s^3, MSDV " +
+         core::fixed(m.msdv, 3) + ", ISO Wf " + core::fixed(m.msdv_iso_wf, 3) + " m/s^1.5; peaks ax " +
+         core::fixed(m.peak_ax, 2) + ", ay " + core::fixed(m.peak_ay, 2) + " m/s^2\n" +
+         "sickness      MSI (in1) after the drive " + core::fixed(r.msi_drive, 3) + " %, after 30 laps " +
+         core::fixed(r.msi_30_laps, 2) + " %\n";
 }
 
 core::CsvTable reconstruction_table(const Reconstruction& r) {
-  core::CsvTable t({"t", "x", "y", "vx", "vy", "speed", "heading", "ax", "ay", "along", "dead_reckoning_x", "dead_reckoning_y"});
+  core::CsvTable t(
+      {"t", "x", "y", "vx", "vy", "speed", "heading", "ax", "ay", "along", "dead_reckoning_x", "dead_reckoning_y"});
   for (std::size_t i = 0; i < r.t.size(); ++i)
-    t.add_row({r.t[i], r.x[i], r.y[i], r.vx[i], r.vy[i], std::hypot(r.vx[i], r.vy[i]), r.heading[i], r.ax[i], r.ay[i], r.along[i],
-               r.dead_reckoning_x[i], r.dead_reckoning_y[i]});
+    t.add_row({r.t[i], r.x[i], r.y[i], r.vx[i], r.vy[i], std::hypot(r.vx[i], r.vy[i]), r.heading[i], r.ax[i], r.ay[i],
+               r.along[i], r.dead_reckoning_x[i], r.dead_reckoning_y[i]});
   return t;
 }
 

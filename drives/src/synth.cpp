@@ -15,7 +15,8 @@ void validate(const SynthOptions& o, const std::string& source) {
   if (!(o.gps_rate > 0.0) || !(o.imu_rate > 0.0) || o.gps_rate > o.imu_rate)
     throw InputError(source, "gps_rate", number_text(o.gps_rate), "rates must be positive with gps_rate <= imu_rate");
   if (o.outage && !(o.outage->second > o.outage->first))
-    throw InputError(source, "outage", number_text(o.outage->first) + ":" + number_text(o.outage->second), "needs T0 < T1");
+    throw InputError(source, "outage", number_text(o.outage->first) + ":" + number_text(o.outage->second),
+                     "needs T0 < T1");
 }
 
 std::string synth_log_csv(const std::vector<TruthSample>& rows, const SynthOptions& o, const std::string& source) {
@@ -44,7 +45,8 @@ std::string synth_log_csv(const std::vector<TruthSample>& rows, const SynthOptio
     if (i % every == 0) {
       const bool valid = !(o.outage && t >= o.outage->first && t <= o.outage->second);
       if (valid)
-        line += core::format_number(s.x + o.gps_noise * unit(rng)) + "," + core::format_number(s.y + o.gps_noise * unit(rng)) + ",";
+        line += core::format_number(s.x + o.gps_noise * unit(rng)) + "," +
+                core::format_number(s.y + o.gps_noise * unit(rng)) + ",";
       else
         line += ",,";
       line += core::format_number(std::max(0.0, s.v + o.gps_speed_noise * unit(rng))) + "," + (valid ? "1" : "0") + ",";

@@ -22,8 +22,11 @@ void check_output_directory(const fs::path& dir) {
   fs::path existing = fs::absolute(dir, ec);
   while (!existing.empty() && !fs::exists(existing, ec)) existing = existing.parent_path();
   if (existing.empty() || !fs::is_directory(existing, ec))
-    throw OutputError(dir.string() + ": " + (existing == fs::absolute(dir, ec) ? "exists and is not a directory" : existing.string() + " is not a directory"));
-  if (::access(existing.c_str(), W_OK) != 0) throw OutputError(dir.string() + ": " + existing.string() + " is not writable");
+    throw OutputError(dir.string() + ": " +
+                      (existing == fs::absolute(dir, ec) ? "exists and is not a directory"
+                                                         : existing.string() + " is not a directory"));
+  if (::access(existing.c_str(), W_OK) != 0)
+    throw OutputError(dir.string() + ": " + existing.string() + " is not writable");
 }
 
 namespace {
@@ -48,7 +51,8 @@ fs::path write_temporary(const fs::path& path, std::string_view contents) {
 
 void check_target(const fs::path& path) {
   std::error_code ignored;
-  if (fs::is_directory(path, ignored)) throw OutputError(path.string() + ": is a directory, cannot be replaced by a file");
+  if (fs::is_directory(path, ignored))
+    throw OutputError(path.string() + ": is a directory, cannot be replaced by a file");
 }
 
 void move_into_place(const fs::path& temp, const fs::path& path) {

@@ -13,11 +13,11 @@
 
 namespace calmride::output {
 using planner::ComfortMetrics;
+using planner::ComfortSettings;
 using planner::Objective;
 using planner::Plan;
 using planner::PlanRow;
 using planner::RecedingReport;
-using planner::ComfortSettings;
 using tracking::LogRow;
 using tracking::SimLog;
 
@@ -25,11 +25,19 @@ namespace {
 
 // plan.csv: k, then these PlanRow fields, in this order.
 const std::vector<std::pair<const char*, double PlanRow::*>>& plan_fields() {
-  static const std::vector<std::pair<const char*, double PlanRow::*>> fields = {
-      {"s", &PlanRow::s},   {"t", &PlanRow::t},   {"x", &PlanRow::x},       {"y", &PlanRow::y},
-      {"heading", &PlanRow::heading}, {"offset", &PlanRow::offset}, {"v", &PlanRow::v},
-      {"ax", &PlanRow::ax}, {"ay", &PlanRow::ay}, {"ax_w", &PlanRow::ax_w}, {"ay_w", &PlanRow::ay_w},
-      {"curvature", &PlanRow::curvature}, {"dt", &PlanRow::dt}};
+  static const std::vector<std::pair<const char*, double PlanRow::*>> fields = {{"s", &PlanRow::s},
+                                                                                {"t", &PlanRow::t},
+                                                                                {"x", &PlanRow::x},
+                                                                                {"y", &PlanRow::y},
+                                                                                {"heading", &PlanRow::heading},
+                                                                                {"offset", &PlanRow::offset},
+                                                                                {"v", &PlanRow::v},
+                                                                                {"ax", &PlanRow::ax},
+                                                                                {"ay", &PlanRow::ay},
+                                                                                {"ax_w", &PlanRow::ax_w},
+                                                                                {"ay_w", &PlanRow::ay_w},
+                                                                                {"curvature", &PlanRow::curvature},
+                                                                                {"dt", &PlanRow::dt}};
   return fields;
 }
 
@@ -42,11 +50,25 @@ std::vector<std::string> plan_columns() {
 // achieved.csv: these LogRow fields, in this order.
 const std::vector<std::pair<const char*, double LogRow::*>>& achieved_fields() {
   static const std::vector<std::pair<const char*, double LogRow::*>> fields = {
-      {"t", &LogRow::t}, {"x", &LogRow::x}, {"y", &LogRow::y}, {"z", &LogRow::z}, {"heading", &LogRow::heading},
-      {"roll", &LogRow::roll}, {"pitch", &LogRow::pitch}, {"v", &LogRow::v}, {"ax", &LogRow::ax}, {"ay", &LogRow::ay},
-      {"yaw_rate", &LogRow::yaw_rate}, {"steer", &LogRow::steer}, {"drive_force", &LogRow::drive_force},
-      {"brake_force", &LogRow::brake_force}, {"lat_error", &LogRow::lat_error}, {"heading_error", &LogRow::heading_error},
-      {"speed_error", &LogRow::speed_error}, {"friction_use", &LogRow::friction_use}, {"az", &LogRow::az}};
+      {"t", &LogRow::t},
+      {"x", &LogRow::x},
+      {"y", &LogRow::y},
+      {"z", &LogRow::z},
+      {"heading", &LogRow::heading},
+      {"roll", &LogRow::roll},
+      {"pitch", &LogRow::pitch},
+      {"v", &LogRow::v},
+      {"ax", &LogRow::ax},
+      {"ay", &LogRow::ay},
+      {"yaw_rate", &LogRow::yaw_rate},
+      {"steer", &LogRow::steer},
+      {"drive_force", &LogRow::drive_force},
+      {"brake_force", &LogRow::brake_force},
+      {"lat_error", &LogRow::lat_error},
+      {"heading_error", &LogRow::heading_error},
+      {"speed_error", &LogRow::speed_error},
+      {"friction_use", &LogRow::friction_use},
+      {"az", &LogRow::az}};
   return fields;
 }
 
@@ -60,7 +82,8 @@ std::vector<std::string> achieved_columns() {
 std::vector<std::string> wheels_columns() {
   std::vector<std::string> columns{"t"};
   for (const char* w : {"fl", "fr", "rl", "rr"})
-    for (const char* f : {"x", "y", "z", "qw", "qx", "qy", "qz", "load", "friction_use"}) columns.push_back(std::string(w) + "_" + f);
+    for (const char* f : {"x", "y", "z", "qw", "qx", "qy", "qz", "load", "friction_use"})
+      columns.push_back(std::string(w) + "_" + f);
   return columns;
 }
 
@@ -119,7 +142,8 @@ nlohmann::json plan_summary(const Plan& plan) {
                {"solver_fallbacks", r.solver_fallbacks},
                {"warm_start", r.warm_start},
                {"iterations_total", r.iterations_total},
-               {"step_solve_ms", {{"median", r.step_ms_median}, {"p90", r.step_ms_p90}, {"p99", r.step_ms_p99}, {"max", r.step_ms_max}}},
+               {"step_solve_ms",
+                {{"median", r.step_ms_median}, {"p90", r.step_ms_p90}, {"p99", r.step_ms_p99}, {"max", r.step_ms_max}}},
                {"realtime_margin", r.realtime_margin()}};
   }
   return j;
@@ -143,7 +167,8 @@ Plan read_plan_rows(const std::filesystem::path& csv_path) {
     if (!plan.rows.empty() && !(r.t > plan.rows.back().t))
       throw InputError(csv_path.string(), row + ", column t", number_text(r.t),
                        "time must increase from row to row (previous " + number_text(plan.rows.back().t) + ")");
-    if (!(r.v > 0.0)) throw InputError(csv_path.string(), row + ", column v", number_text(r.v), "speed must be positive");
+    if (!(r.v > 0.0))
+      throw InputError(csv_path.string(), row + ", column v", number_text(r.v), "speed must be positive");
     if (std::abs(r.x) > core::kMaxCoordinate || std::abs(r.y) > core::kMaxCoordinate)
       throw InputError(csv_path.string(), row + ", columns x, y", number_text(r.x) + ", " + number_text(r.y),
                        "is implausibly far from the origin (more than 10 000 km)");
@@ -172,7 +197,8 @@ Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
     plan.scenario_source = f.string("scenario_source", plan.scenario);
     plan.objective = f.string("objective", "ms") == "ma" ? Objective::ma : Objective::ms;
     // Plans written before the field existed are the paper's polylines.
-    plan.kinematics = core::parse_enum(planner::kinematics_model_names, f.string("kinematics", "paper"), summary_json().string(), "kinematics");
+    plan.kinematics = core::parse_enum(planner::kinematics_model_names, f.string("kinematics", "paper"),
+                                       summary_json().string(), "kinematics");
     plan.jerk_weight = f.number("jerk_weight", 0.0);
     plan.mode = f.string("mode", "integral");
     plan.weight = f.number("weight", 0.0);
@@ -237,8 +263,8 @@ core::CsvTable wheels_table(const SimLog& log) {
   for (const LogRow& r : log.rows) {
     std::vector<double> v{r.t};
     for (const auto& w : r.wheels)
-      v.insert(v.end(), {w.position.x(), w.position.y(), w.position.z(), w.orientation.w(), w.orientation.x(), w.orientation.y(),
-                         w.orientation.z(), w.normal_load, w.friction_use});
+      v.insert(v.end(), {w.position.x(), w.position.y(), w.position.z(), w.orientation.w(), w.orientation.x(),
+                         w.orientation.y(), w.orientation.z(), w.normal_load, w.friction_use});
     t.add_row(v);
   }
   return t;
@@ -302,7 +328,8 @@ void RunDirectory::write_tracking(const SimLog& log, const tracking::Feasibility
 void RunDirectory::stage_tracking(FileSet& files, const SimLog& log, const tracking::FeasibilityReport& report,
                                   const vehicle::VehicleParams& vehicle, const RunDirectory* plan_from) const {
   if (plan_from && !std::filesystem::equivalent(plan_from->path(), dir_))
-    for (const auto& [from, to] : {std::pair{plan_from->plan_csv(), plan_csv()}, std::pair{plan_from->summary_json(), summary_json()}}) {
+    for (const auto& [from, to] :
+         {std::pair{plan_from->plan_csv(), plan_csv()}, std::pair{plan_from->summary_json(), summary_json()}}) {
       std::ifstream in(from, std::ios::binary);
       std::ostringstream text;
       text << in.rdbuf();
@@ -320,12 +347,15 @@ std::optional<vehicle::VehicleParams> RunDirectory::read_vehicle() const {
   return vehicle::read_vehicle_params(vehicle_json().string());
 }
 
-std::vector<std::string> route_columns() { return {"s", "x", "y", "heading", "curvature", "y_min", "y_max", "v_min", "v_max"}; }
+std::vector<std::string> route_columns() {
+  return {"s", "x", "y", "heading", "curvature", "y_min", "y_max", "v_min", "v_max"};
+}
 
 core::CsvTable route_table(const scenarios::Route& route) {
   core::CsvTable table(route_columns());
   for (const scenarios::Station& st : route.stations())
-    table.add_row({st.s, st.centre.x, st.centre.y, st.centre.heading, st.centre.curvature, st.y_min, st.y_max, st.v_min, st.v_max});
+    table.add_row({st.s, st.centre.x, st.centre.y, st.centre.heading, st.centre.curvature, st.y_min, st.y_max, st.v_min,
+                   st.v_max});
   return table;
 }
 

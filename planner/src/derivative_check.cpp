@@ -13,7 +13,8 @@ void compare(DerivativeError& e, int row, int col, double analytic, double numer
   if (error > e.max_error || e.col < 0) e = {std::max(error, e.max_error), row, col, analytic, numeric};
 }
 
-Eigen::MatrixXd dense(const std::vector<MatrixEntry>& structure, const std::vector<double>& values, int rows, int cols, bool symmetric) {
+Eigen::MatrixXd dense(const std::vector<MatrixEntry>& structure, const std::vector<double>& values, int rows, int cols,
+                      bool symmetric) {
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(rows, cols);
   for (std::size_t e = 0; e < structure.size(); ++e) {
     m(structure[e].row, structure[e].col) += values[e];
@@ -24,13 +25,16 @@ Eigen::MatrixXd dense(const std::vector<MatrixEntry>& structure, const std::vect
 
 }  // namespace
 
-double DerivativeReport::max_error() const { return std::max({gradient.max_error, jacobian.max_error, hessian.max_error}); }
+double DerivativeReport::max_error() const {
+  return std::max({gradient.max_error, jacobian.max_error, hessian.max_error});
+}
 
 std::string DerivativeReport::brief_report() const {
   char line[320];
   std::snprintf(line, sizeof line,
-                "max relative error: gradient %.2e (x[%d]), Jacobian %.2e (%d, %d), Hessian %.2e (%d, %d)", gradient.max_error,
-                gradient.col, jacobian.max_error, jacobian.row, jacobian.col, hessian.max_error, hessian.row, hessian.col);
+                "max relative error: gradient %.2e (x[%d]), Jacobian %.2e (%d, %d), Hessian %.2e (%d, %d)",
+                gradient.max_error, gradient.col, jacobian.max_error, jacobian.row, jacobian.col, hessian.max_error,
+                hessian.row, hessian.col);
   return line;
 }
 
@@ -45,7 +49,8 @@ DerivativeReport check_derivatives(Nlp& nlp, const Eigen::VectorXd& x, const Eig
     g *= sigma;
     std::vector<double> jac(nlp.jacobian_structure().size());
     nlp.jacobian(jac.data());
-    for (std::size_t e = 0; e < jac.size(); ++e) g(nlp.jacobian_structure()[e].col) += lambda(nlp.jacobian_structure()[e].row) * jac[e];
+    for (std::size_t e = 0; e < jac.size(); ++e)
+      g(nlp.jacobian_structure()[e].col) += lambda(nlp.jacobian_structure()[e].row) * jac[e];
     return g;
   };
 

@@ -18,7 +18,7 @@
 namespace calmride::planner {
 
 ProblemSetup internal::station_setup(const scenarios::Route& route, const std::vector<double>& stations,
-                           const PlannerOptions& options) {
+                                     const PlannerOptions& options) {
   ProblemSetup setup;
   for (double s : stations) {
     const scenarios::CentrePoint c = route.at(s);
@@ -71,7 +71,7 @@ void internal::pin_start_curvature(ProblemSetup& setup, double curvature) {
   };
   double lo = setup.y_lo[1], hi = setup.y_hi[1];
   if (kappa(lo) > curvature || kappa(hi) < curvature) return;  // the circle leaves the road: left free
-  for (int i = 0; i < 200 && hi - lo > 1e-12; ++i) {  // bisection: monotone, deterministic
+  for (int i = 0; i < 200 && hi - lo > 1e-12; ++i) {           // bisection: monotone, deterministic
     const double mid = 0.5 * (lo + hi);
     (kappa(mid) < curvature ? lo : hi) = mid;
   }
@@ -101,7 +101,8 @@ Eigen::Vector2d initial_previous_point(const scenarios::Route& route, Kinematics
   // Arc length -d on the circle of the centre line's start curvature k, and its normal there:
   // c0 - sin(k d)/k t + (1 - cos(k d))/k n, normal sin(k d) t + cos(k d) n (straight as k -> 0).
   const double k = start.curvature, a = k * d;
-  const double back = std::abs(a) < 1e-8 ? d : std::sin(a) / k, side = std::abs(a) < 1e-8 ? 0.5 * k * d * d : (1.0 - std::cos(a)) / k;
+  const double back = std::abs(a) < 1e-8 ? d : std::sin(a) / k,
+               side = std::abs(a) < 1e-8 ? 0.5 * k * d * d : (1.0 - std::cos(a)) / k;
   const Eigen::Vector2d t = start.tangent(), n = start.left_normal();
   return start.position() - back * t + side * n + y * (std::sin(a) * t + std::cos(a) * n);
 }
@@ -178,8 +179,8 @@ Plan make_plan(const scenarios::Route& route, const PlanningProblem& problem, co
     offsets.push_back(x(problem.y_index(k)));
   }
   const ProblemSetup& setup = problem.setup();
-  Plan plan = assemble_plan(route, setup.objective, setup.weight, setup.comfort, s, offsets, problem.speeds(x), setup.previous_point,
-                            setup.kinematics);
+  Plan plan = assemble_plan(route, setup.objective, setup.weight, setup.comfort, s, offsets, problem.speeds(x),
+                            setup.previous_point, setup.kinematics);
   plan.jerk_weight = setup.jerk_weight;
   return plan;
 }
@@ -197,7 +198,8 @@ Attempt solve_at(PlanningProblem& problem, double log_weight, const Eigen::Vecto
   a.log_weight = log_weight;
   a.result = solver.solve(problem, x0, options.solver);
   const std::vector<double> dt = compute_kinematics(problem.waypoints(a.result.x), problem.speeds(a.result.x),
-                                                    problem.setup().previous_point, problem.setup().kinematics).dt;
+                                                    problem.setup().previous_point, problem.setup().kinematics)
+                                     .dt;
   for (double d : dt) a.travel_time += d;
   return a;
 }
@@ -205,8 +207,8 @@ Attempt solve_at(PlanningProblem& problem, double log_weight, const Eigen::Vecto
 Plan finish(const scenarios::Route& route, PlanningProblem& problem, const Attempt& a, int solves, double total_time) {
   problem.set_weight(std::exp(a.log_weight));
   Plan plan = make_plan(route, problem, a.result.x);
-  plan.solver = {a.result.usable(), a.result.details.status, a.result.message, a.result.iterations, total_time, a.result.objective, solves,
-                 a.result.details.solver};
+  plan.solver = {a.result.usable(), a.result.details.status, a.result.message, a.result.iterations,
+                 total_time,        a.result.objective,      solves,           a.result.details.solver};
   return plan;
 }
 
@@ -230,10 +232,11 @@ Plan on_route_stations(const Plan& plan, const scenarios::Route& route, const Co
     while (i + 1 < n && plan.rows[i].s < st.s) ++i;
     const PlanRow &a = plan.rows[i - 1], &b = plan.rows[i];
     const double u = std::clamp((st.s - a.s) / std::max(1e-12, b.s - a.s), 0.0, 1.0);
-    s.push_back(st.s), offsets.push_back(offset(st.s)), speeds.push_back(std::sqrt(a.v * a.v + u * (b.v * b.v - a.v * a.v)));
+    s.push_back(st.s), offsets.push_back(offset(st.s)),
+        speeds.push_back(std::sqrt(a.v * a.v + u * (b.v * b.v - a.v * a.v)));
   }
-  Plan out = assemble_plan(route, plan.objective, plan.weight, comfort, s, offsets, speeds, initial_previous_point(route, plan.kinematics),
-                           plan.kinematics);
+  Plan out = assemble_plan(route, plan.objective, plan.weight, comfort, s, offsets, speeds,
+                           initial_previous_point(route, plan.kinematics), plan.kinematics);
   out.scenario_source = plan.scenario_source, out.mode = plan.mode, out.target_time = plan.target_time;
   return out;
 }
@@ -260,13 +263,14 @@ Plan plan_for_target_time(const scenarios::Route& route, const PlannerOptions& o
     return a;
   };
   bool converged = true;
-  const Attempt best = search_weight<Attempt>(target, options.target_time_tolerance, options.weight, solve, converged, source);
+  const Attempt best =
+      search_weight<Attempt>(target, options.target_time_tolerance, options.weight, solve, converged, source);
   Plan plan = finish(route, problem, best, solves, total_time);
   plan.target_time = target;
   if (!converged) {
     plan.solver.success = false;
-    plan.solver.message = "target-time search did not reach the tolerance; closest travel time " +
-                          number_text(best.travel_time) + " s";
+    plan.solver.message =
+        "target-time search did not reach the tolerance; closest travel time " + number_text(best.travel_time) + " s";
   }
   return plan;
 }

@@ -13,7 +13,9 @@ const char* to_string(KinematicsModel model) { return core::enum_name(kinematics
 
 namespace {
 
-double direction(const Eigen::Vector2d& from, const Eigen::Vector2d& to) { return std::atan2(to.y() - from.y(), to.x() - from.x()); }
+double direction(const Eigen::Vector2d& from, const Eigen::Vector2d& to) {
+  return std::atan2(to.y() - from.y(), to.x() - from.x());
+}
 
 // The continuous model's heading at station i, consistent with a curvature
 // that varies linearly between the stations' (a clothoid through each segment):
@@ -25,7 +27,9 @@ double direction(const Eigen::Vector2d& from, const Eigen::Vector2d& to) { retur
 double station_heading(const std::vector<Eigen::Vector2d>& p, std::size_t i, const Kinematics& k) {
   const std::size_t n = p.size();
   if (i == 0) return direction(p[0], p[1]) - std::asin(std::clamp(0.5 * k.curvature[0] * k.length[0], -1.0, 1.0));
-  const auto kappa = [&](std::size_t j) { return k.curvature[std::min(j, n - 2)]; };  // the last station holds the one before
+  const auto kappa = [&](std::size_t j) {
+    return k.curvature[std::min(j, n - 2)];
+  };  // the last station holds the one before
   double sum = 0.0;
   int count = 0;
   if (i + 1 < n) sum += direction(p[i], p[i + 1]) - k.length[i] * (2.0 * kappa(i) + kappa(i + 1)) / 6.0, ++count;
@@ -47,7 +51,8 @@ Kinematics compute_kinematics(const std::vector<Eigen::Vector2d>& points, const 
   k.time.assign(n, 0.0);
   for (std::size_t i = 0; i + 1 < n; ++i) {
     const Eigen::Vector2d& before = i == 0 ? previous : points[i - 1];
-    const auto s = internal::segment_kinematics_in(model, before.data(), points[i].data(), points[i + 1].data(), speeds[i], speeds[i + 1]);
+    const auto s = internal::segment_kinematics_in(model, before.data(), points[i].data(), points[i + 1].data(),
+                                                   speeds[i], speeds[i + 1]);
     k.length.push_back(s.length);
     k.heading.push_back(direction(points[i], points[i + 1]));
     k.heading_change.push_back(s.heading_change);

@@ -10,12 +10,18 @@ namespace calmride::planner {
 
 const char* to_string(SolveStatus status) {
   switch (status) {
-    case SolveStatus::converged: return "converged";
-    case SolveStatus::acceptable: return "acceptable";
-    case SolveStatus::iteration_limit: return "iteration_limit";
-    case SolveStatus::time_limit: return "time_limit";
-    case SolveStatus::infeasible: return "infeasible";
-    case SolveStatus::failed: return "failed";
+    case SolveStatus::converged:
+      return "converged";
+    case SolveStatus::acceptable:
+      return "acceptable";
+    case SolveStatus::iteration_limit:
+      return "iteration_limit";
+    case SolveStatus::time_limit:
+      return "time_limit";
+    case SolveStatus::infeasible:
+      return "infeasible";
+    case SolveStatus::failed:
+      return "failed";
   }
   return "failed";
 }

@@ -18,17 +18,17 @@ struct PlanningProblem::Assembly {
   ProblemSetup setup;
   std::unique_ptr<internal::SegmentTerms> terms;  // reads `setup`
   int states = 0, local = 0;                      // per station / per segment block
-  std::vector<int> local_index;  // [k * local + i] -> global variable, -1 if constant
+  std::vector<int> local_index;                   // [k * local + i] -> global variable, -1 if constant
   std::vector<MatrixEntry> jacobian_structure, hessian_structure;
-  std::vector<int> hessian_position;           // [k * local^2 + i * local + j] -> entry, -1 if none
+  std::vector<int> hessian_position;                  // [k * local^2 + i * local + j] -> entry, -1 if none
   std::vector<std::array<int, 3>> terminal_position;  // per terminal block: (0,0), (1,0), (1,1)
 
   std::vector<double> x, z;  // the point; one segment's local variables (scratch)
   bool have_values = false, have_derivatives = false;
-  std::vector<double> cost, next;                    // per segment: c_k, next states
-  std::vector<double> cost_grad, next_grad;          // [k][i], [k][r][i]
-  std::vector<internal::SegmentJets> jets;           // per segment, at the point
-  std::vector<double> block;                         // one segment's Lagrangian Hessian (scratch)
+  std::vector<double> cost, next;            // per segment: c_k, next states
+  std::vector<double> cost_grad, next_grad;  // [k][i], [k][r][i]
+  std::vector<internal::SegmentJets> jets;   // per segment, at the point
+  std::vector<double> block;                 // one segment's Lagrangian Hessian (scratch)
   // Limit rows and the jerk term need the plain kinematics per segment.
   std::vector<internal::SegmentKinematics<double>> kin;
   bool jerk = false;
@@ -42,7 +42,8 @@ struct PlanningProblem::Assembly {
     for (int i = 0; i < 3; ++i) out[4 + i] = stride * (k + i) + 1;
   }
   // The jerk term of segments (k, k+1): value, gradient and Hessian on the union (from the jets when `derivatives`).
-  double jerk_term(int k, bool derivatives, Eigen::Matrix<double, kPair, 1>* grad, Eigen::Matrix<double, kPair, kPair>* hess) const;
+  double jerk_term(int k, bool derivatives, Eigen::Matrix<double, kPair, 1>* grad,
+                   Eigen::Matrix<double, kPair, kPair>* hess) const;
   // Per jerk pair at the point (evaluate_derivatives): gradient and Hessian on the union.
   std::vector<Eigen::Matrix<double, kPair, 1>> pair_grad;
   std::vector<Eigen::Matrix<double, kPair, kPair>> pair_hess;
@@ -89,7 +90,8 @@ void PlanningProblem::Assembly::place_hessian(int stations) {
   for (int k = 0; k < segments; ++k)
     for (int i = 0; i < L; ++i)
       for (int j = 0; j <= i; ++j) {
-        const int gi = local_index[static_cast<std::size_t>(k * L + i)], gj = local_index[static_cast<std::size_t>(k * L + j)];
+        const int gi = local_index[static_cast<std::size_t>(k * L + i)],
+                  gj = local_index[static_cast<std::size_t>(k * L + j)];
         if (gi >= 0 && gj >= 0) keys.push_back(key(gi, gj));
       }
   const int blocks = static_cast<int>(terms->terminal_blocks().size());
@@ -107,7 +109,8 @@ void PlanningProblem::Assembly::place_hessian(int stations) {
   for (int k = 0; k < segments; ++k)
     for (int i = 0; i < L; ++i)
       for (int j = 0; j < L; ++j) {
-        const int gi = local_index[static_cast<std::size_t>(k * L + i)], gj = local_index[static_cast<std::size_t>(k * L + j)];
+        const int gi = local_index[static_cast<std::size_t>(k * L + i)],
+                  gj = local_index[static_cast<std::size_t>(k * L + j)];
         if (gi >= 0 && gj >= 0) hessian_position[static_cast<std::size_t>((k * L + i) * L + j)] = lookup(gi, gj);
       }
   for (int b = 0; b < blocks; ++b) {
@@ -121,7 +124,8 @@ void PlanningProblem::Assembly::place_hessian(int stations) {
       pair_index(k, stride, u);
       for (int i = 0; i < kPair; ++i)
         for (int j = 0; j < kPair; ++j)
-          if (u[i] >= 0 && u[j] >= 0) pair_position[static_cast<std::size_t>((k * kPair + i) * kPair + j)] = lookup(u[i], u[j]);
+          if (u[i] >= 0 && u[j] >= 0)
+            pair_position[static_cast<std::size_t>((k * kPair + i) * kPair + j)] = lookup(u[i], u[j]);
     }
 }
 
@@ -134,7 +138,8 @@ double PlanningProblem::Assembly::jerk_term(int k, bool derivatives, Eigen::Matr
   const double value = w * e / tau;
   if (!derivatives) return value;
   Eigen::Matrix<double, 6, 1> pq;
-  pq << -2 * w * dx / tau, -2 * w * dy / tau, -w * e / (2 * tau * tau), 2 * w * dx / tau, 2 * w * dy / tau, -w * e / (2 * tau * tau);
+  pq << -2 * w * dx / tau, -2 * w * dy / tau, -w * e / (2 * tau * tau), 2 * w * dx / tau, 2 * w * dy / tau,
+      -w * e / (2 * tau * tau);
   Eigen::Matrix<double, 6, 6> F = Eigen::Matrix<double, 6, 6>::Zero();
   for (int c = 0; c < 2; ++c) {  // c = 0: a_x, 1: a_y
     const double d = c == 0 ? dx : dy;
@@ -171,8 +176,8 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
   a.setup = std::move(setup);
   const ProblemSetup& su = a.setup;
   const std::size_t n = su.centres.size();
-  if (n < 2 || su.normals.size() != n || su.y_lo.size() != n || su.y_hi.size() != n ||
-      su.v_lo.size() != n || su.v_hi.size() != n || su.centre_curvature.size() != n)
+  if (n < 2 || su.normals.size() != n || su.y_lo.size() != n || su.y_hi.size() != n || su.v_lo.size() != n ||
+      su.v_hi.size() != n || su.centre_curvature.size() != n)
     throw std::invalid_argument("ProblemSetup: per-station arrays must all have N >= 2 entries");
   for (std::size_t k = 0; k < n; ++k)
     if (!(su.v_lo[k] > 0.0)) throw std::invalid_argument("ProblemSetup: speed bounds must be positive");
@@ -235,14 +240,16 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
   const int blocks = static_cast<int>(a.terms->terminal_blocks().size());
   if (cached.stations != stations_ || cached.local != a.local || cached.blocks != blocks || cached.jerk != a.jerk) {
     a.place_hessian(stations_);
-    cached = {stations_, a.local, blocks, a.jerk, a.pair_position, a.hessian_structure, a.hessian_position, a.terminal_position};
+    cached = {stations_,          a.local, blocks, a.jerk, a.pair_position, a.hessian_structure, a.hessian_position,
+              a.terminal_position};
   } else {
     a.hessian_structure = cached.structure, a.hessian_position = cached.position, a.terminal_position = cached.terminal;
     a.pair_position = cached.pair;
   }
   a.x.assign(static_cast<std::size_t>(num_variables()), 0.0);
   a.z.assign(static_cast<std::size_t>(L), 0.0);
-  const auto segs = static_cast<std::size_t>(segments), Ls = static_cast<std::size_t>(L), Ss = static_cast<std::size_t>(S);
+  const auto segs = static_cast<std::size_t>(segments), Ls = static_cast<std::size_t>(L),
+             Ss = static_cast<std::size_t>(S);
   a.cost.assign(segs, 0.0);
   a.next.assign(segs * Ss, 0.0);
   a.cost_grad.assign(segs * Ls, 0.0);
@@ -300,16 +307,18 @@ void PlanningProblem::bounds(Eigen::VectorXd& x_lo, Eigen::VectorXd& x_hi, Eigen
   for (int k = 0; k + 1 < stations_; ++k) {
     int c = 0;
     // Rows normalised by their limit (values of order 1, as their multipliers start).
-    if (pc.max_accel > 0.0) g_lo(limit_row(k, c)) = -kInf, g_hi(limit_row(k, c)) = 1.0, ++c;  // (a_x^2 + a_y^2) / max_accel^2
-    if (pc.max_ax > 0.0) g_lo(limit_row(k, c)) = -1.0, g_hi(limit_row(k, c)) = 1.0, ++c;      // a_x / max_ax
-    if (pc.max_ay > 0.0) g_lo(limit_row(k, c)) = -1.0, g_hi(limit_row(k, c)) = 1.0, ++c;      // a_y / max_ay
+    if (pc.max_accel > 0.0)
+      g_lo(limit_row(k, c)) = -kInf, g_hi(limit_row(k, c)) = 1.0, ++c;  // (a_x^2 + a_y^2) / max_accel^2
+    if (pc.max_ax > 0.0) g_lo(limit_row(k, c)) = -1.0, g_hi(limit_row(k, c)) = 1.0, ++c;  // a_x / max_ax
+    if (pc.max_ay > 0.0) g_lo(limit_row(k, c)) = -1.0, g_hi(limit_row(k, c)) = 1.0, ++c;  // a_y / max_ay
   }
 }
 
 std::vector<Eigen::Vector2d> PlanningProblem::waypoints(const Eigen::VectorXd& x) const {
   std::vector<Eigen::Vector2d> points(static_cast<std::size_t>(stations_));
   for (int k = 0; k < stations_; ++k)
-    points[static_cast<std::size_t>(k)] = setup().centres[static_cast<std::size_t>(k)] + x(y_index(k)) * setup().normals[static_cast<std::size_t>(k)];
+    points[static_cast<std::size_t>(k)] =
+        setup().centres[static_cast<std::size_t>(k)] + x(y_index(k)) * setup().normals[static_cast<std::size_t>(k)];
   return points;
 }
 
@@ -387,10 +396,12 @@ void PlanningProblem::Assembly::evaluate_derivatives() {
     gather(k, x.data(), z.data());
     jets[kk] = terms->jets(k, z.data());
     kin[kk].ax = jets[kk].ax.v, kin[kk].ay = jets[kk].ay.v, kin[kk].dt = jets[kk].dt.v;
-    terms->first_derivatives(z.data(), jets[kk], cost[kk], &cost_grad[kk * L], next.data() + kk * S, next_grad.data() + kk * S * L);
+    terms->first_derivatives(z.data(), jets[kk], cost[kk], &cost_grad[kk * L], next.data() + kk * S,
+                             next_grad.data() + kk * S * L);
   }
   if (jerk)  // once per point: the gradient and the Hessian both read them
-    for (int k = 0; k + 1 < segments(); ++k) jerk_term(k, true, &pair_grad[static_cast<std::size_t>(k)], &pair_hess[static_cast<std::size_t>(k)]);
+    for (int k = 0; k + 1 < segments(); ++k)
+      jerk_term(k, true, &pair_grad[static_cast<std::size_t>(k)], &pair_hess[static_cast<std::size_t>(k)]);
   have_values = have_derivatives = true;
 }
 
@@ -420,9 +431,11 @@ void PlanningProblem::constraints(double* g) {
   a.evaluate_values();
   for (int k = 0; k < a.segments(); ++k)
     for (int r = 0; r < a.states; ++r)
-      g[a.states * k + r] = a.x[static_cast<std::size_t>(stride_ * (k + 1) + 2 + r)] - a.next[static_cast<std::size_t>(a.states * k + r)];
+      g[a.states * k + r] =
+          a.x[static_cast<std::size_t>(stride_ * (k + 1) + 2 + r)] - a.next[static_cast<std::size_t>(a.states * k + r)];
   if (end_rows_)
-    g[a.states * a.segments()] = a.x[static_cast<std::size_t>(y_index(stations_ - 2))] - a.x[static_cast<std::size_t>(y_index(stations_ - 1))];
+    g[a.states * a.segments()] =
+        a.x[static_cast<std::size_t>(y_index(stations_ - 2))] - a.x[static_cast<std::size_t>(y_index(stations_ - 1))];
   const PlanConstraints& pc = a.setup.constraints;
   for (int k = 0; k < a.segments() && limit_rows_ > 0; ++k) {
     const auto& s = a.kin[static_cast<std::size_t>(k)];
@@ -508,7 +521,8 @@ void PlanningProblem::hessian(double sigma, const double* lambda, double* values
       for (int i = 0; i < Assembly::kPair; ++i)
         for (int j = 0; j <= i; ++j)  // the union's variables are distinct: each (i, j) is one entry
           if (u[i] >= 0 && u[j] >= 0)
-            values[a.pair_position[static_cast<std::size_t>((k * Assembly::kPair + i) * Assembly::kPair + j)]] += sigma * h7(i, j);
+            values[a.pair_position[static_cast<std::size_t>((k * Assembly::kPair + i) * Assembly::kPair + j)]] +=
+                sigma * h7(i, j);
     });
 }
 

@@ -31,7 +31,8 @@ Waypoint interpolate(const std::vector<Waypoint>& path, double s) {
 
 void validate(const RecedingOptions& rh, const std::string& source) {
   if (!(rh.preview_time > 0.0) || !std::isfinite(rh.preview_time))
-    throw InputError(source, "preview_time", number_text(rh.preview_time), "preview time must be a positive number of seconds");
+    throw InputError(source, "preview_time", number_text(rh.preview_time),
+                     "preview time must be a positive number of seconds");
   if (rh.horizon < 2 || rh.horizon > 1000)
     throw InputError(source, "horizon", std::to_string(rh.horizon), "the horizon needs 2 to 1000 intervals");
   if (rh.step_solver.max_iterations < 1 || !(rh.step_solver.tolerance > 0.0) || !(rh.step_solver.max_cpu_time > 0.0))
@@ -58,14 +59,16 @@ RecedingOptions receding_options_from(double preview_time, double sampling_time,
                      "is inconsistent with tp = " + number_text(preview_time) + ": Tp / Ts = " + number_text(ratio) +
                          " must be a whole number of intervals Np");
   if (np < 2.0)
-    throw InputError(source, "ts", number_text(sampling_time),
-                     "gives Np = " + number_text(np) + " with tp = " + number_text(preview_time) + "; Np must be at least 2");
+    throw InputError(
+        source, "ts", number_text(sampling_time),
+        "gives Np = " + number_text(np) + " with tp = " + number_text(preview_time) + "; Np must be at least 2");
   rh.preview_time = preview_time;
   rh.horizon = static_cast<int>(np);
   return rh;
 }
 
-std::vector<double> horizon_stations(const scenarios::Route& route, const HorizonStart& start, const RecedingOptions& rh) {
+std::vector<double> horizon_stations(const scenarios::Route& route, const HorizonStart& start,
+                                     const RecedingOptions& rh) {
   const double spacing = start.speed * rh.preview_time / rh.horizon;
   const double remaining = route.length() - start.s;
   std::vector<double> s;
@@ -120,8 +123,15 @@ class RecedingRun {
  public:
   RecedingRun(const scenarios::Route& route, const PlannerOptions& options, const RecedingOptions& rh,
               const NlpSolver& solver, const internal::RecedingHooks& hooks, Loop loop = {})
-      : route_(&route), options_(options), rh_(rh), solver_(solver), hooks_(hooks), loop_(loop),
-        lon_(options.comfort.longitudinal_filter()), lat_(options.comfort.lateral_filter()), state_(route_start(route, options.kinematics)) {
+      : route_(&route),
+        options_(options),
+        rh_(rh),
+        solver_(solver),
+        hooks_(hooks),
+        loop_(loop),
+        lon_(options.comfort.longitudinal_filter()),
+        lat_(options.comfort.lateral_filter()),
+        state_(route_start(route, options.kinematics)) {
     executed_s_.push_back(state_.s);
     executed_offset_.push_back(state_.offset);
     executed_speed_.push_back(state_.speed);
@@ -187,9 +197,11 @@ class RecedingRun {
       const int from = std::min(k + 1, old_stations - 2);
       shifted_.constraints.segment(k * states, states) = previous_.multipliers.segment(from * states, states);
       if (limits > 0)
-        shifted_.constraints.segment(problem.limit_row(k, 0), limits) = previous_.multipliers.segment(old_limit_base + limits * from, limits);
+        shifted_.constraints.segment(problem.limit_row(k, 0), limits) =
+            previous_.multipliers.segment(old_limit_base + limits * from, limits);
     }
-    if (problem.end_row() >= 0 && previous_end_row_ >= 0) shifted_.constraints(problem.end_row()) = previous_.multipliers(previous_end_row_);
+    if (problem.end_row() >= 0 && previous_end_row_ >= 0)
+      shifted_.constraints(problem.end_row()) = previous_.multipliers(previous_end_row_);
     return &shifted_;
   }
 
@@ -200,7 +212,8 @@ class RecedingRun {
     // guess for this step, nor what lies within a quarter step ahead (a fallback plan's
     // first segment from the car would be millimetres long, its curvature a kink).
     const double gap = 0.25 * state_.speed * rh_.sampling_time();
-    pending_.erase(pending_.begin(), std::find_if(pending_.begin(), pending_.end(), [&](const Waypoint& w) { return w.s > state_.s + gap; }));
+    pending_.erase(pending_.begin(), std::find_if(pending_.begin(), pending_.end(),
+                                                  [&](const Waypoint& w) { return w.s > state_.s + gap; }));
     const std::vector<Waypoint> previous_plan = pending_;
     PlanningProblem problem(horizon_setup(*route_, state_, options_, rh_));
     const std::vector<double> s = horizon_stations(*route_, state_, rh_);
@@ -222,7 +235,8 @@ class RecedingRun {
       previous_end_row_ = problem.end_row();
       pending_.clear();
       for (int k = 1; k < problem.stations(); ++k)
-        pending_.push_back({s[static_cast<std::size_t>(k)], result.x(problem.y_index(k)), result.x(problem.v_index(k))});
+        pending_.push_back(
+            {s[static_cast<std::size_t>(k)], result.x(problem.y_index(k)), result.x(problem.v_index(k))});
     } else {
       ++report_.fallbacks;
       report_.fallback_steps.push_back(step);
@@ -235,8 +249,11 @@ class RecedingRun {
       ReplanRecord r;
       r.t = t_, r.latency_ms = result.solve_time_s * 1000.0, r.status = result.details.status;
       r.fallback = !result.usable(), r.deadline_miss = late, r.s = state_.s;
-      if (late) r.reason = "late: " + core::fixed(r.latency_ms, 1) + " ms > deadline " + core::fixed(loop_.deadline_ms, 1) + " ms";
-      else if (r.fallback) r.reason = "solver: " + result.details.status;
+      if (late)
+        r.reason =
+            "late: " + core::fixed(r.latency_ms, 1) + " ms > deadline " + core::fixed(loop_.deadline_ms, 1) + " ms";
+      else if (r.fallback)
+        r.reason = "solver: " + result.details.status;
       r.offset = pending_.front().offset, r.speed = pending_.front().speed;
       if (!previous_plan.empty() && !r.fallback) {
         std::vector<Waypoint> before{{state_.s, state_.offset, state_.speed}};
@@ -273,8 +290,8 @@ class RecedingRun {
     const Waypoint next = pending_.front();
     pending_.erase(pending_.begin());
     const Eigen::Vector2d current = world(state_.s, state_.offset), ahead = world(next.s, next.offset);
-    const auto seg = internal::segment_kinematics_in(options_.kinematics, state_.previous_point.data(), current.data(), ahead.data(),
-                                                     state_.speed, next.speed);
+    const auto seg = internal::segment_kinematics_in(options_.kinematics, state_.previous_point.data(), current.data(),
+                                                     ahead.data(), state_.speed, next.speed);
     const FilterStates states = advanced(state_.states, seg.ax, seg.ay, seg.dt);
     if (!pending_.empty()) {  // the plan's path curvature where the next step starts
       const Eigen::Vector2d after = world(pending_.front().s, pending_.front().offset);
@@ -312,8 +329,8 @@ class RecedingRun {
   bool drive_first_interval() {
     std::vector<double> s{state_.s}, offsets{state_.offset}, speeds{state_.speed};
     for (const Waypoint& w : pending_) s.push_back(w.s), offsets.push_back(w.offset), speeds.push_back(w.speed);
-    Plan horizon = assemble_plan(*route_, options_.objective, options_.weight, options_.comfort, s, offsets, speeds, state_.previous_point,
-                                 options_.kinematics);
+    Plan horizon = assemble_plan(*route_, options_.objective, options_.weight, options_.comfort, s, offsets, speeds,
+                                 state_.previous_point, options_.kinematics);
     for (PlanRow& row : horizon.rows) row.t += t_;
     const bool last = pending_.back().s >= route_->length() - 1e-9;
     const double t_next = horizon.rows[1].t;
@@ -338,8 +355,9 @@ class RecedingRun {
   }
 
   Plan finish() {
-    Plan plan = assemble_plan(*route_, options_.objective, options_.weight, options_.comfort, executed_s_,
-                              executed_offset_, executed_speed_, initial_previous_point(*route_, options_.kinematics), options_.kinematics);
+    Plan plan =
+        assemble_plan(*route_, options_.objective, options_.weight, options_.comfort, executed_s_, executed_offset_,
+                      executed_speed_, initial_previous_point(*route_, options_.kinematics), options_.kinematics);
     plan.mode = "rh";
     plan.jerk_weight = jerk_weight_of(options_);
     report_.preview_time = rh_.preview_time;
@@ -369,7 +387,8 @@ class RecedingRun {
     return plan;
   }
 
-  const scenarios::Route* route_;  // as the planner knows it (in the loop, speed limits revealed late); same geometry throughout
+  const scenarios::Route*
+      route_;  // as the planner knows it (in the loop, speed limits revealed late); same geometry throughout
   const PlannerOptions& options_;
   const RecedingOptions& rh_;
   const NlpSolver& solver_;
@@ -410,7 +429,8 @@ Plan plan_receding_in_loop(const scenarios::Route& route, const PlannerOptions& 
                            std::vector<ReplanRecord>& replans) {
   validate(options, route.scenario().source);
   validate(rh, route.scenario().source);
-  if (!(loop.deadline_ms >= 0.0)) throw InputError(route.scenario().source, "deadline_ms", number_text(loop.deadline_ms), "must not be negative");
+  if (!(loop.deadline_ms >= 0.0))
+    throw InputError(route.scenario().source, "deadline_ms", number_text(loop.deadline_ms), "must not be negative");
   const internal::RecedingHooks none;
   const double deadline = loop.deadline_ms > 0.0 ? loop.deadline_ms : rh.sampling_time() * 1000.0;
   Plan plan = RecedingRun(route, options, rh, solver, none, {&execute, deadline, &replans, &loop.route_at}).run();
@@ -433,9 +453,10 @@ Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerO
     a.travel_time = a.plan.travel_time();
     ++runs;
     if (progress)
-      progress("run " + std::to_string(runs) + ": W = " + core::fixed(o.weight, 4) + ", T = " + core::fixed(a.travel_time, 2) +
-               " s (target " + number_text(target) + " s), " + std::to_string(a.plan.receding->steps) + " steps, " +
-               std::to_string(a.plan.receding->fallbacks) + " fallbacks");
+      progress("run " + std::to_string(runs) + ": W = " + core::fixed(o.weight, 4) +
+               ", T = " + core::fixed(a.travel_time, 2) + " s (target " + number_text(target) + " s), " +
+               std::to_string(a.plan.receding->steps) + " steps, " + std::to_string(a.plan.receding->fallbacks) +
+               " fallbacks");
     return a;
   };
   bool converged = true;
@@ -443,23 +464,25 @@ Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerO
   best.plan.target_time = target;
   if (!converged) {
     best.plan.solver.success = false;
-    best.plan.solver.message = "target-time search did not reach the tolerance; closest travel time " +
-                               number_text(best.travel_time) + " s";
+    best.plan.solver.message =
+        "target-time search did not reach the tolerance; closest travel time " + number_text(best.travel_time) + " s";
   }
   return best.plan;
 }
 
 Plan plan_route(const scenarios::Route& route, const PlannerOptions& options, const PlanRequest& request,
-               const NlpSolver& solver, const std::function<void(const std::string&)>& progress) {
+                const NlpSolver& solver, const std::function<void(const std::string&)>& progress) {
   if (request.mode == "rh") {
     RecedingOptions rh = receding_options_from(request.preview_time, request.sampling_time, request.source);
     rh.warm_start = request.warm_start;
-    return request.target_time ? plan_receding_for_target_time(route, options, rh, *request.target_time, solver, progress, request.source)
+    return request.target_time ? plan_receding_for_target_time(route, options, rh, *request.target_time, solver,
+                                                               progress, request.source)
                                : plan_receding(route, options, rh, solver);
   }
   if (request.mode != "integral") throw InputError(request.source, "mode", request.mode, "expected integral or rh");
-  return request.target_time ? plan_for_target_time(route, options, *request.target_time, solver, progress, request.source)
-                             : plan_integral(route, options, solver);
+  return request.target_time
+             ? plan_for_target_time(route, options, *request.target_time, solver, progress, request.source)
+             : plan_integral(route, options, solver);
 }
 
 }  // namespace calmride::planner

@@ -20,13 +20,13 @@ using V3 = Eigen::Vector3d;
 
 // The model's 23 states.
 struct State {
-  V3 canal_low;   // p: tau_a low-pass of w (the first high-pass is w - p)
-  V3 canal_high;  // q: tau_d low-pass of (w - p); sensed rotation w_s = w - p - q
-  V3 sensed_vertical;    // v_s
-  V3 internal_canal;     // x^
-  V3 internal_vertical;  // v^_s
-  V3 conflict_integral;  // x_vc
-  V3 gravity;            // g in the head frame
+  V3 canal_low;                   // p: tau_a low-pass of w (the first high-pass is w - p)
+  V3 canal_high;                  // q: tau_d low-pass of (w - p); sensed rotation w_s = w - p - q
+  V3 sensed_vertical;             // v_s
+  V3 internal_canal;              // x^
+  V3 internal_vertical;           // v^_s
+  V3 conflict_integral;           // x_vc
+  V3 gravity;                     // g in the head frame
   double lag1 = 0.0, lag2 = 0.0;  // the two first-order stages of 1 / (tau_I s + 1)^2 applied to H
 
   State operator+(const State& o) const {
@@ -41,8 +41,15 @@ struct State {
             lag2 + o.lag2};
   }
   State operator*(double h) const {
-    return {canal_low * h,         canal_high * h, sensed_vertical * h, internal_canal * h, internal_vertical * h,
-            conflict_integral * h, gravity * h,    lag1 * h,            lag2 * h};
+    return {canal_low * h,
+            canal_high * h,
+            sensed_vertical * h,
+            internal_canal * h,
+            internal_vertical * h,
+            conflict_integral * h,
+            gravity * h,
+            lag1 * h,
+            lag2 * h};
   }
 };
 
@@ -60,9 +67,9 @@ State derivative(const State& x, const V3& f, const V3& w, const SicknessParams&
   d.sensed_vertical = (f - x.sensed_vertical) / m.tau - w_s.cross(x.sensed_vertical);
   const V3 w_hat_s = (x.internal_canal + m.k_w * w + m.k_wc * w_s) / (1.0 + m.k_wc);
   d.internal_canal = -(x.internal_canal + m.k_w * w + m.k_wc * (w_s - w_hat_s)) / m.tau_d;
-  const V3 f_hat =
-      (m.k_a * (f - x.gravity) + m.k_vc * x.conflict_integral + m.k_ac * (f - x.sensed_vertical + x.internal_vertical)) /
-      (1.0 + m.k_ac);
+  const V3 f_hat = (m.k_a * (f - x.gravity) + m.k_vc * x.conflict_integral +
+                    m.k_ac * (f - x.sensed_vertical + x.internal_vertical)) /
+                   (1.0 + m.k_ac);
   d.internal_vertical = (f_hat - x.internal_vertical) / m.tau - w_hat_s.cross(x.internal_vertical);
   d.conflict_integral = x.sensed_vertical - x.internal_vertical;
   d.gravity = -w.cross(x.gravity);
@@ -128,7 +135,8 @@ HeadMotion head_motion(const VehicleMotion& v, const Eigen::Vector3d& seat) {
   std::vector<V3> w(n);
   for (std::size_t k = 0; k < n; ++k) {
     // ZYX Euler rates to body rates.
-    const double sr = std::sin(v.roll[k]), cr = std::cos(v.roll[k]), sp = std::sin(v.pitch[k]), cp = std::cos(v.pitch[k]);
+    const double sr = std::sin(v.roll[k]), cr = std::cos(v.roll[k]), sp = std::sin(v.pitch[k]),
+                 cp = std::cos(v.pitch[k]);
     const double yr = v.yaw_rate[k];
     w[k] = {roll_rate[k] - yr * sp, pitch_rate[k] * cr + yr * cp * sr, -pitch_rate[k] * sr + yr * cp * cr};
   }
@@ -136,7 +144,8 @@ HeadMotion head_motion(const VehicleMotion& v, const Eigen::Vector3d& seat) {
   HeadMotion out;
   for (std::size_t k = 0; k < n; ++k) {
     // Heading frame to body: R = Ry(pitch) Rx(roll); f = R^T (a + g z).
-    const Eigen::Matrix3d r = (Eigen::AngleAxisd(v.pitch[k], V3::UnitY()) * Eigen::AngleAxisd(v.roll[k], V3::UnitX())).toRotationMatrix();
+    const Eigen::Matrix3d r =
+        (Eigen::AngleAxisd(v.pitch[k], V3::UnitY()) * Eigen::AngleAxisd(v.roll[k], V3::UnitX())).toRotationMatrix();
     const V3 f_cog = r.transpose() * (v.acceleration[k] + V3(0.0, 0.0, core::kGravity));
     out.add(v.t[k], f_cog + alpha[k].cross(seat) + w[k].cross(w[k].cross(seat)), w[k]);
   }
@@ -162,10 +171,11 @@ VehicleMotion planned_motion(const Plan& plan, double period) {
   return m;
 }
 
-VehicleMotion planar_motion(const std::vector<double>& t, const std::vector<double>& heading, const std::vector<double>& ax,
-                            const std::vector<double>& ay) {
+VehicleMotion planar_motion(const std::vector<double>& t, const std::vector<double>& heading,
+                            const std::vector<double>& ax, const std::vector<double>& ay) {
   const std::size_t n = t.size();
-  if (heading.size() != n || ax.size() != n || ay.size() != n) throw std::invalid_argument("planar_motion: series differ in length");
+  if (heading.size() != n || ax.size() != n || ay.size() != n)
+    throw std::invalid_argument("planar_motion: series differ in length");
   if (n < 2) throw std::invalid_argument("planar_motion: needs at least two samples");
   std::vector<double> unwrapped(heading);
   for (std::size_t k = 1; k < n; ++k)
@@ -182,14 +192,16 @@ SicknessTrace predict_sickness(const HeadMotion& motion, const SicknessParams& m
   if (n < 2 || motion.specific_force.size() != n || motion.angular_velocity.size() != n)
     throw std::invalid_argument("predict_sickness: needs at least two samples of each input");
   if (!(in.max_step > 0.0) || in.laps < 1 || !(in.record_period >= 0.0))
-    throw std::invalid_argument("predict_sickness: max_step must be positive, laps at least 1, record_period non-negative");
+    throw std::invalid_argument(
+        "predict_sickness: max_step must be positive, laps at least 1, record_period non-negative");
   for (std::size_t k = 0; k + 1 < n; ++k)
     if (!(motion.t[k + 1] > motion.t[k])) throw std::invalid_argument("predict_sickness: time must increase");
   const double lap_length = motion.t.back() - motion.t.front() + (motion.t[1] - motion.t[0]);
   SicknessTrace out;
   const double total = lap_length * in.laps;
-  const std::size_t expected = in.record_period > 0.0 ? static_cast<std::size_t>(std::min(total / in.record_period, 1e7)) + 2
-                                                      : n * static_cast<std::size_t>(in.laps);
+  const std::size_t expected = in.record_period > 0.0
+                                   ? static_cast<std::size_t>(std::min(total / in.record_period, 1e7)) + 2
+                                   : n * static_cast<std::size_t>(in.laps);
   out.t.reserve(expected), out.msi.reserve(expected), out.conflict.reserve(expected);
   out.sensed_vertical.reserve(expected), out.internal_vertical.reserve(expected);
   State x = rest_state(motion.specific_force[0], motion.angular_velocity[0], m);
@@ -234,7 +246,8 @@ SicknessTrace predict_sickness(const HeadMotion& motion, const SicknessParams& m
   return out;
 }
 
-SicknessTrace predict_sickness(const VehicleMotion& motion, const SicknessOptions& options, const SicknessIntegration& integration) {
+SicknessTrace predict_sickness(const VehicleMotion& motion, const SicknessOptions& options,
+                               const SicknessIntegration& integration) {
   return predict_sickness(head_motion(motion, options.seat), SicknessParams::of(options.model), integration);
 }
 

@@ -62,11 +62,13 @@ void gradient_on_z(const SegmentJets& j, const typename OverP<S>::Vec& gp, doubl
 }
 
 template <int S>
-void hessian_on_z(const SegmentJets& j, const typename OverP<S>::Vec& gp, const typename OverP<S>::Mat& hp, double* out) {
+void hessian_on_z(const SegmentJets& j, const typename OverP<S>::Vec& gp, const typename OverP<S>::Mat& hp,
+                  double* out) {
   constexpr int L = K + S;
   Eigen::Matrix<double, 3, K> ja;  // rows: d a / d z5
   ja.row(0) = j.ax.g.transpose(), ja.row(1) = j.ay.g.transpose(), ja.row(2) = j.dt.g.transpose();
-  const Mat5 h5 = gp(0) * j.ax.h + gp(1) * j.ay.h + gp(2) * j.dt.h + ja.transpose() * hp.template topLeftCorner<3, 3>() * ja;
+  const Mat5 h5 =
+      gp(0) * j.ax.h + gp(1) * j.ay.h + gp(2) * j.dt.h + ja.transpose() * hp.template topLeftCorner<3, 3>() * ja;
   Eigen::Map<Eigen::Matrix<double, L, L, Eigen::RowMajor>> h(out);
   h.template topLeftCorner<K, K>() = h5;
   if constexpr (S > 0) {
@@ -89,12 +91,14 @@ class AccelerationTerms final : public SegmentTerms {
     const auto s = kinematics(k, z);
     cost = (s.ax * s.ax + s.ay * s.ay) * s.dt + setup_.weight * s.dt;
   }
-  void first_derivatives(const double*, const SegmentJets& j, double& cost, double* cost_gradient, double*, double*) const override {
+  void first_derivatives(const double*, const SegmentJets& j, double& cost, double* cost_gradient, double*,
+                         double*) const override {
     OverP<0>::Vec gp;
     cost = value_and_gradient(j, gp);
     gradient_on_z<0>(j, gp, cost_gradient);
   }
-  void lagrangian_hessian(const double*, const SegmentJets& j, double sigma, const double*, double* out) const override {
+  void lagrangian_hessian(const double*, const SegmentJets& j, double sigma, const double*,
+                          double* out) const override {
     OverP<0>::Vec gp;
     value_and_gradient(j, gp);
     const double ax = j.ax.v, ay = j.ay.v, dt = j.dt.v;
@@ -158,7 +162,8 @@ class FilteredAccelerationTerms final : public SegmentTerms {
 
   // Over p: sigma Hess c - sum_r lambda_r Hess N_r, with
   //   Hess c = sum_axis 2 dt (dN dN^T + N Hess N) + 2 N (dN e_dt^T + e_dt dN^T)   (N: the axis's output row).
-  void lagrangian_hessian(const double* z, const SegmentJets& j, double sigma, const double* lambda, double* out) const override {
+  void lagrangian_hessian(const double* z, const SegmentJets& j, double sigma, const double* lambda,
+                          double* out) const override {
     Rows rows;
     filter_rows(z, j, rows);
     Vec gc;
@@ -272,8 +277,10 @@ SegmentJets SegmentTerms::jets(int k, const double* z) const {
   // hp = p_k - p_{k-1} and h = p_{k+1} - p_k are linear in the offsets y = (y_{k-1}, y_k, y_{k+1}):
   // d hp / d y = (-n_{k-1}, n_k, 0) and d h / d y = (0, -n_k, n_{k+1}) (y_{k-1} is fixed at k = 0).
   const auto kk = static_cast<std::size_t>(k);
-  const Eigen::Vector2d prev = k == 0 ? setup_.previous_point : Eigen::Vector2d(setup_.centres[kk - 1] + z[0] * setup_.normals[kk - 1]);
-  const Eigen::Vector2d p0 = setup_.centres[kk] + z[1] * setup_.normals[kk], p1 = setup_.centres[kk + 1] + z[2] * setup_.normals[kk + 1];
+  const Eigen::Vector2d prev =
+      k == 0 ? setup_.previous_point : Eigen::Vector2d(setup_.centres[kk - 1] + z[0] * setup_.normals[kk - 1]);
+  const Eigen::Vector2d p0 = setup_.centres[kk] + z[1] * setup_.normals[kk],
+                        p1 = setup_.centres[kk + 1] + z[2] * setup_.normals[kk + 1];
   const Eigen::Vector2d hp = p0 - prev, h = p1 - p0;
   const Eigen::Vector2d zero = Eigen::Vector2d::Zero();
   const Eigen::Vector2d dhp[3] = {k == 0 ? zero : Eigen::Vector2d(-setup_.normals[kk - 1]), setup_.normals[kk], zero};
@@ -321,7 +328,8 @@ SegmentJets SegmentTerms::jets(int k, const double* z) const {
     j.ay = lift(kappa, length, v0 * v0 * kappa.v, Eigen::Vector4d(v0 * v0, 0.0, 2.0 * v0 * kappa.v, 0.0), F);
   } else {  // a_y
     Eigen::Matrix4d F;
-    const double vv = p / (2.0 * L), pl = -s * s / (L * L), pv = s / L, ll = 2.0 * s * s * p / (L * L * L), lv = -s * p / (L * L);
+    const double vv = p / (2.0 * L), pl = -s * s / (L * L), pv = s / L, ll = 2.0 * s * s * p / (L * L * L),
+                 lv = -s * p / (L * L);
     F << 0, pl, pv, pv,  //
         pl, ll, lv, lv,  //
         pv, lv, vv, vv,  //
@@ -331,8 +339,8 @@ SegmentJets SegmentTerms::jets(int k, const double* z) const {
   {  // dt
     Eigen::Matrix4d F;
     const double lv = -2.0 / (S * S), vv = 4.0 * L / (S * S * S);
-    F << 0, 0, 0, 0,  //
-        0, 0, lv, lv,  //
+    F << 0, 0, 0, 0,    //
+        0, 0, lv, lv,   //
         0, lv, vv, vv,  //
         0, lv, vv, vv;
     j.dt = lift(psi, length, 2.0 * L / S, Eigen::Vector4d(0.0, 2.0 / S, -2.0 * L / (S * S), -2.0 * L / (S * S)), F);

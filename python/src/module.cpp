@@ -48,7 +48,8 @@ void check_signals() {
 py::object to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
 nlohmann::json from_python(const py::handle& value, const std::string& what) {
-  const std::string text = py::module_::import("json").attr("dumps")(value, py::arg("allow_nan") = false).cast<std::string>();
+  const std::string text =
+      py::module_::import("json").attr("dumps")(value, py::arg("allow_nan") = false).cast<std::string>();
   return parse_json_text(text, what);
 }
 
@@ -67,7 +68,8 @@ py::array_t<double> readonly_array(const std::vector<double>& values) {
 
 py::dict columns_of(const core::CsvTable& table) {
   py::dict d;
-  for (std::size_t i = 0; i < table.columns().size(); ++i) d[py::str(table.columns()[i])] = readonly_array(table.column(i));
+  for (std::size_t i = 0; i < table.columns().size(); ++i)
+    d[py::str(table.columns()[i])] = readonly_array(table.column(i));
   return d;
 }
 
@@ -77,8 +79,10 @@ py::array_t<double> column_of(const core::CsvTable& table, const std::string& na
   return readonly_array(table.column(i));
 }
 
-std::vector<double> to_vector(const py::array_t<double, py::array::c_style | py::array::forcecast>& a, const char* name) {
-  if (a.ndim() != 1) throw InputError(kPython, name, std::to_string(a.ndim()) + " dimensions", "expected a one-dimensional array");
+std::vector<double> to_vector(const py::array_t<double, py::array::c_style | py::array::forcecast>& a,
+                              const char* name) {
+  if (a.ndim() != 1)
+    throw InputError(kPython, name, std::to_string(a.ndim()) + " dimensions", "expected a one-dimensional array");
   return std::vector<double>(a.data(), a.data() + a.size());
 }
 
@@ -95,13 +99,16 @@ struct TrackResult {
 
 planner::ComfortSettings comfort_settings(const py::object& options) {
   planner::ComfortSettings settings;
-  if (!options.is_none()) core::read_fields(nlohmann::json{{"comfort", object_or_file(options, "comfort options")}}, "comfort options", settings);
+  if (!options.is_none())
+    core::read_fields(nlohmann::json{{"comfort", object_or_file(options, "comfort options")}}, "comfort options",
+                      settings);
   planner::validate(settings, "comfort options");
   return settings;
 }
 
 // Step durations from sample times (n + 1 values for n steps) or the durations themselves (n values).
-planner::AccelerationSeries series_of(const py::array_t<double>& t_or_dt, const py::array_t<double>& ax, const py::array_t<double>& ay) {
+planner::AccelerationSeries series_of(const py::array_t<double>& t_or_dt, const py::array_t<double>& ax,
+                                      const py::array_t<double>& ay) {
   planner::AccelerationSeries s{{}, to_vector(ax, "ax"), to_vector(ay, "ay")};
   const std::vector<double> t = to_vector(t_or_dt, "t_or_dt");
   if (t.size() == s.ax.size() + 1)
@@ -109,22 +116,25 @@ planner::AccelerationSeries series_of(const py::array_t<double>& t_or_dt, const 
   else if (t.size() == s.ax.size())
     s.dt = t;
   else
-    throw InputError(kPython, "t_or_dt", std::to_string(t.size()) + " values",
-                     "expected len(ax) + 1 sample times or len(ax) step durations (len(ax) = " + std::to_string(s.ax.size()) + ")");
+    throw InputError(
+        kPython, "t_or_dt", std::to_string(t.size()) + " values",
+        "expected len(ax) + 1 sample times or len(ax) step durations (len(ax) = " + std::to_string(s.ax.size()) + ")");
   for (double dt : s.dt)
-    if (!(dt > 0.0)) throw InputError(kPython, "t_or_dt", number_text(dt), "step durations must be positive (times increasing)");
+    if (!(dt > 0.0))
+      throw InputError(kPython, "t_or_dt", number_text(dt), "step durations must be positive (times increasing)");
   return s;
 }
 
-planner::ComfortMetrics metrics(const py::array_t<double>& t_or_dt, const py::array_t<double>& ax, const py::array_t<double>& ay,
-                                const py::object& options) {
+planner::ComfortMetrics metrics(const py::array_t<double>& t_or_dt, const py::array_t<double>& ax,
+                                const py::array_t<double>& ay, const py::object& options) {
   const planner::AccelerationSeries s = series_of(t_or_dt, ax, ay);
   const planner::ComfortSettings settings = comfort_settings(options);
   py::gil_scoped_release release;
   return planner::evaluate_comfort(s, settings);
 }
 
-planner::HeadMotion head_motion_of(const py::array_t<double>& t, const py::array_t<double, py::array::c_style | py::array::forcecast>& f,
+planner::HeadMotion head_motion_of(const py::array_t<double>& t,
+                                   const py::array_t<double, py::array::c_style | py::array::forcecast>& f,
                                    const py::array_t<double, py::array::c_style | py::array::forcecast>& w) {
   const std::vector<double> times = to_vector(t, "t");
   for (const auto& [a, name] : {std::pair{&f, "specific_force"}, std::pair{&w, "angular_velocity"}})
@@ -139,28 +149,36 @@ planner::HeadMotion head_motion_of(const py::array_t<double>& t, const py::array
 void define_comfort(py::module_& m) {
   m.doc() = "Comfort metrics on arrays: the code the planner and the verdicts use.";
   const char* series_doc =
-      "t_or_dt: sample times (len(ax) + 1, s) or step durations (len(ax), s); ax, ay: accelerations held over each step "
-      "(m/s^2); options: the planner options' \"comfort\" object (dict or JSON file), default band-pass corners and tail.";
+      "t_or_dt: sample times (len(ax) + 1, s) or step durations (len(ax), s); ax, ay: accelerations held over each "
+      "step "
+      "(m/s^2); options: the planner options' \"comfort\" object (dict or JSON file), default band-pass corners and "
+      "tail.";
   const std::pair<const char*, std::pair<double planner::ComfortMetrics::*, const char*>> measures[] = {
-      {"d_ms", {&planner::ComfortMetrics::d_ms, "Frequency-weighted acceleration energy D_MS (m^2/s^3, motion plus zero-input tail). "}},
+      {"d_ms",
+       {&planner::ComfortMetrics::d_ms,
+        "Frequency-weighted acceleration energy D_MS (m^2/s^3, motion plus zero-input tail). "}},
       {"d_ma", {&planner::ComfortMetrics::d_ma, "Plain acceleration energy D_MA = sum (ax^2 + ay^2) dt (m^2/s^3). "}},
       {"msdv", {&planner::ComfortMetrics::msdv, "Motion sickness dose value sqrt(D_MS) (m/s^1.5). "}},
-      {"msdv_iso_wf", {&planner::ComfortMetrics::msdv_iso_wf, "MSDV with the ISO 2631-1 Wf weighting on both axes (m/s^1.5). "}}};
+      {"msdv_iso_wf",
+       {&planner::ComfortMetrics::msdv_iso_wf, "MSDV with the ISO 2631-1 Wf weighting on both axes (m/s^1.5). "}}};
   for (const auto& [name, measure] : measures) {
     const double planner::ComfortMetrics::*member = measure.first;
     m.def(
         name,
-        [member](const py::array_t<double>& t, const py::array_t<double>& ax, const py::array_t<double>& ay, const py::object& o) {
-          return metrics(t, ax, ay, o).*member;
-        },
-        py::arg("t_or_dt"), py::arg("ax"), py::arg("ay"), py::arg("options") = py::none(), (std::string(measure.second) + series_doc).c_str());
+        [member](const py::array_t<double>& t, const py::array_t<double>& ax, const py::array_t<double>& ay,
+                 const py::object& o) { return metrics(t, ax, ay, o).*member; },
+        py::arg("t_or_dt"), py::arg("ax"), py::arg("ay"), py::arg("options") = py::none(),
+        (std::string(measure.second) + series_doc).c_str());
   }
   m.def(
       "band_pass",
-      [](const py::array_t<double>& dt, const py::array_t<double>& u, std::pair<double, double> band_hz, bool normalise) {
+      [](const py::array_t<double>& dt, const py::array_t<double>& u, std::pair<double, double> band_hz,
+         bool normalise) {
         const std::vector<double> steps = to_vector(dt, "dt"), input = to_vector(u, "u");
-        if (steps.size() != input.size()) throw InputError(kPython, "dt", std::to_string(steps.size()) + " values", "must match u");
-        const planner::BandPassFilter filter = planner::BandPassFilter::from_band(band_hz.first, band_hz.second, normalise);
+        if (steps.size() != input.size())
+          throw InputError(kPython, "dt", std::to_string(steps.size()) + " values", "must match u");
+        const planner::BandPassFilter filter =
+            planner::BandPassFilter::from_band(band_hz.first, band_hz.second, normalise);
         std::vector<double> out(input.size());
         double x[2] = {0.0, 0.0}, next[2];
         for (std::size_t k = 0; k < input.size(); ++k) {
@@ -171,14 +189,16 @@ void define_comfort(py::module_& m) {
         return readonly_array(out);
       },
       py::arg("dt"), py::arg("u"), py::arg("band_hz"), py::arg("normalise") = true,
-      "The planner's band-pass K s / ((tau1 s + 1)(tau2 s + 1)) under exact zero-order hold: u held for dt[k] (s), output at "
+      "The planner's band-pass K s / ((tau1 s + 1)(tau2 s + 1)) under exact zero-order hold: u held for dt[k] (s), "
+      "output at "
       "the end of each step; band_hz = (high-pass corner, low-pass corner) in Hz; normalise: unit peak gain.");
   m.def(
       "msi",
       [](const py::array_t<double>& t, const py::array_t<double, py::array::c_style | py::array::forcecast>& f,
          const py::array_t<double, py::array::c_style | py::array::forcecast>& w, const std::string& model, int laps) {
         const planner::HeadMotion motion = head_motion_of(t, f, w);
-        const planner::SicknessParams params = planner::SicknessParams::of(planner::parse_sickness_model(model, kPython));
+        const planner::SicknessParams params =
+            planner::SicknessParams::of(planner::parse_sickness_model(model, kPython));
         planner::SicknessIntegration integration;
         integration.laps = laps;
         planner::SicknessTrace trace;
@@ -187,12 +207,15 @@ void define_comfort(py::module_& m) {
           trace = planner::predict_sickness(motion, params, integration);
         }
         py::dict d;
-        d["t"] = readonly_array(trace.t), d["msi"] = readonly_array(trace.msi), d["conflict"] = readonly_array(trace.conflict);
+        d["t"] = readonly_array(trace.t), d["msi"] = readonly_array(trace.msi),
+        d["conflict"] = readonly_array(trace.conflict);
         return d;
       },
-      py::arg("t"), py::arg("specific_force"), py::arg("angular_velocity"), py::arg("model") = "in1", py::arg("laps") = 1,
+      py::arg("t"), py::arg("specific_force"), py::arg("angular_velocity"), py::arg("model") = "in1",
+      py::arg("laps") = 1,
       "Motion sickness incidence (%, subjective vertical conflict model) of a head-frame motion: t (s), specific force "
-      "(len(t) x 3, m/s^2, +9.81 on z upright at rest) and angular velocity (len(t) x 3, rad/s); model in1 or wada2018; the "
+      "(len(t) x 3, m/s^2, +9.81 on z upright at rest) and angular velocity (len(t) x 3, rad/s); model in1 or "
+      "wada2018; the "
       "motion repeated `laps` times. Returns t, msi (%), conflict (m/s^2) at every sample.");
 }
 
@@ -218,73 +241,99 @@ PYBIND11_MODULE(calmride, m) {
     }
   });
 
-  m.def("scenarios", [] {
-    py::list out;
-    for (const scenarios::BuiltinInfo& b : scenarios::builtin_scenarios()) out.append(py::dict(py::arg("name") = b.name, py::arg("description") = b.description));
-    return out;
-  }, "The built-in scenarios: a list of dicts with name and description.");
+  m.def(
+      "scenarios",
+      [] {
+        py::list out;
+        for (const scenarios::BuiltinInfo& b : scenarios::builtin_scenarios())
+          out.append(py::dict(py::arg("name") = b.name, py::arg("description") = b.description));
+        return out;
+      },
+      "The built-in scenarios: a list of dicts with name and description.");
 
-  py::class_<scenarios::Route> route_class(m, "Route", "A scenario's route: stations along the lane with their bounds (SI units).");
+  py::class_<scenarios::Route> route_class(m, "Route",
+                                           "A scenario's route: stations along the lane with their bounds (SI units).");
   route_class.def_property_readonly("length", &scenarios::Route::length, "m")
-      .def_property_readonly("summary", [](const scenarios::Route& r) {
-        const scenarios::RouteSummary s = r.summary();
-        return py::dict(py::arg("length") = s.length, py::arg("left_turns") = s.left_turns, py::arg("right_turns") = s.right_turns,
-                        py::arg("roundabouts") = s.roundabouts, py::arg("min_radius") = s.min_radius, py::arg("stations") = s.stations);
-      }, "length (m), left_turns, right_turns, roundabouts, min_radius (m), stations")
-      .def_property_readonly("columns", [](const scenarios::Route& r) { return columns_of(output::route_table(r)); },
-                             "route.csv's columns as arrays: s, x, y, heading, curvature, y_min, y_max, v_min, v_max");
+      .def_property_readonly(
+          "summary",
+          [](const scenarios::Route& r) {
+            const scenarios::RouteSummary s = r.summary();
+            return py::dict(py::arg("length") = s.length, py::arg("left_turns") = s.left_turns,
+                            py::arg("right_turns") = s.right_turns, py::arg("roundabouts") = s.roundabouts,
+                            py::arg("min_radius") = s.min_radius, py::arg("stations") = s.stations);
+          },
+          "length (m), left_turns, right_turns, roundabouts, min_radius (m), stations")
+      .def_property_readonly(
+          "columns", [](const scenarios::Route& r) { return columns_of(output::route_table(r)); },
+          "route.csv's columns as arrays: s, x, y, heading, curvature, y_min, y_max, v_min, v_max");
   for (const std::string& column : output::route_columns())
-    route_class.def_property_readonly(column.c_str(), [column](const scenarios::Route& r) { return column_of(output::route_table(r), column); });
+    route_class.def_property_readonly(
+        column.c_str(), [column](const scenarios::Route& r) { return column_of(output::route_table(r), column); });
 
   py::class_<Scenario>(m, "Scenario", "A validated scenario (road, lane, speed limits).")
       .def_property_readonly("name", [](const Scenario& s) { return s.scenario.name; })
       .def_property_readonly("description", [](const Scenario& s) { return s.scenario.description; })
-      .def_property_readonly("source", [](const Scenario& s) { return s.source; }, "the built-in name or file it came from")
-      .def("route", [](const Scenario& s) { return scenarios::Route(s.scenario); }, "The route with its stations.");
+      .def_property_readonly(
+          "source", [](const Scenario& s) { return s.source; }, "the built-in name or file it came from")
+      .def(
+          "route", [](const Scenario& s) { return scenarios::Route(s.scenario); }, "The route with its stations.");
   m.def(
       "load_scenario",
       [](const std::string& name_or_path, const py::object& road, const py::object& lane) {
         scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(name_or_path);
         if (!road.is_none()) {  // "12,7,31", or a list of ids (strings or integers)
           std::string ids;
-          if (py::isinstance<py::str>(road)) ids = road.cast<std::string>();
+          if (py::isinstance<py::str>(road))
+            ids = road.cast<std::string>();
           else
             for (const py::handle& id : road) ids += (ids.empty() ? "" : ",") + py::str(id).cast<std::string>();
           ref.selection.roads = scenarios::parse_scenario_ref("#road=" + ids).selection.roads;
         }
-        if (!lane.is_none()) ref.selection.lane = scenarios::parse_scenario_ref("#lane=" + py::str(lane).cast<std::string>()).selection.lane;
+        if (!lane.is_none())
+          ref.selection.lane =
+              scenarios::parse_scenario_ref("#lane=" + py::str(lane).cast<std::string>()).selection.lane;
         const std::string text = scenarios::to_string(ref);
         return Scenario{scenarios::load_scenario(ref), text};
       },
       py::arg("name_or_path"), py::arg("road") = py::none(), py::arg("lane") = py::none(),
-      "A built-in scenario by name, a scenario JSON file or an OpenDRIVE file (.xodr); road (\"12,7\" or a list) and lane pick "
+      "A built-in scenario by name, a scenario JSON file or an OpenDRIVE file (.xodr); road (\"12,7\" or a list) and "
+      "lane pick "
       "an OpenDRIVE route. InputError names the file, field and value.");
 
   py::class_<planner::Plan> plan_class(m, "Plan", "A plan: waypoints, speeds and accelerations at the stations.");
   plan_class
-      .def_property_readonly("summary", [](const planner::Plan& p) { return to_python(output::plan_summary(p)); }, "summary.json as a dict")
-      .def_property_readonly("columns", [](const planner::Plan& p) { return columns_of(output::plan_table(p)); }, "plan.csv's columns as arrays")
+      .def_property_readonly(
+          "summary", [](const planner::Plan& p) { return to_python(output::plan_summary(p)); },
+          "summary.json as a dict")
+      .def_property_readonly(
+          "columns", [](const planner::Plan& p) { return columns_of(output::plan_table(p)); },
+          "plan.csv's columns as arrays")
       .def_property_readonly("converged", [](const planner::Plan& p) { return p.solver.success; })
-      .def("save", [](const planner::Plan& p, const fs::path& dir) { output::RunDirectory(dir).write_plan(p); }, py::arg("dir"),
-           "Writes plan.csv and summary.json into dir, as `calmride plan` does.");
+      .def(
+          "save", [](const planner::Plan& p, const fs::path& dir) { output::RunDirectory(dir).write_plan(p); },
+          py::arg("dir"), "Writes plan.csv and summary.json into dir, as `calmride plan` does.");
   const std::vector<std::string> plan_columns = output::plan_table(planner::Plan{}).columns();
   for (const std::string& column : plan_columns)
-    plan_class.def_property_readonly(column.c_str(), [column](const planner::Plan& p) { return column_of(output::plan_table(p), column); });
+    plan_class.def_property_readonly(
+        column.c_str(), [column](const planner::Plan& p) { return column_of(output::plan_table(p), column); });
 
   m.def(
       "load_plan", [](const fs::path& dir) { return output::RunDirectory(dir).read_plan(); }, py::arg("dir"),
       "The plan of a run directory (plan.csv and summary.json), as `calmride track` reads it.");
   m.def(
       "plan",
-      [](const py::object& scenario, const std::string& objective, const std::string& mode, std::optional<double> weight,
-         std::optional<double> target_time, std::optional<double> tp, std::optional<double> ts, const py::object& options,
-         const py::object& solver, bool warm_start, bool allow_suboptimal) {
+      [](const py::object& scenario, const std::string& objective, const std::string& mode,
+         std::optional<double> weight, std::optional<double> target_time, std::optional<double> tp,
+         std::optional<double> ts, const py::object& options, const py::object& solver, bool warm_start,
+         bool allow_suboptimal) {
         app::PlanSpec spec;
         spec.source = kPython;
-        spec.scenario = py::isinstance<Scenario>(scenario) ? scenario.cast<const Scenario&>().source : py::str(scenario).cast<std::string>();
+        spec.scenario = py::isinstance<Scenario>(scenario) ? scenario.cast<const Scenario&>().source
+                                                           : py::str(scenario).cast<std::string>();
         spec.objective = planner::parse_objective(objective, kPython);
         if (!weight && !target_time) throw InputError(kPython, "weight", "", "give weight W or target_time T");
-        if (weight && target_time) throw InputError(kPython, "weight", number_text(*weight), "give weight or target_time, not both");
+        if (weight && target_time)
+          throw InputError(kPython, "weight", number_text(*weight), "give weight or target_time, not both");
         spec.weight = weight;
         spec.request.mode = mode, spec.request.target_time = target_time, spec.request.warm_start = warm_start;
         spec.request.source = kPython;
@@ -301,27 +350,39 @@ PYBIND11_MODULE(calmride, m) {
         return plan;
       },
       py::arg("scenario"), py::arg("objective") = "ms", py::arg("mode") = "integral", py::arg("weight") = py::none(),
-      py::arg("target_time") = py::none(), py::arg("tp") = py::none(), py::arg("ts") = py::none(), py::arg("options") = py::none(),
-      py::arg("solver") = py::none(), py::arg("warm_start") = true, py::arg("allow_suboptimal") = false,
-      "Plans a scenario (Scenario, built-in name or file) as `calmride plan` does: objective ms or ma, mode integral or rh "
-      "(tp, ts: preview and sampling time, s), weight W on travel time or target_time T (s); options: planner options (dict "
-      "or JSON file), solver: its \"solver\" object. PlanningError unless the solver converged (allow_suboptimal to keep it).");
+      py::arg("target_time") = py::none(), py::arg("tp") = py::none(), py::arg("ts") = py::none(),
+      py::arg("options") = py::none(), py::arg("solver") = py::none(), py::arg("warm_start") = true,
+      py::arg("allow_suboptimal") = false,
+      "Plans a scenario (Scenario, built-in name or file) as `calmride plan` does: objective ms or ma, mode integral "
+      "or rh "
+      "(tp, ts: preview and sampling time, s), weight W on travel time or target_time T (s); options: planner options "
+      "(dict "
+      "or JSON file), solver: its \"solver\" object. PlanningError unless the solver converged (allow_suboptimal to "
+      "keep it).");
 
   py::class_<TrackResult>(m, "TrackResult", "A closed-loop drive of a plan and its feasibility verdict.")
-      .def_property_readonly("achieved", [](const TrackResult& r) { return columns_of(output::achieved_table(r.result.log)); },
-                             "achieved.csv's columns as arrays (100 Hz)")
-      .def_property_readonly("wheels", [](const TrackResult& r) { return columns_of(output::wheels_table(r.result.log)); },
-                             "wheels.csv's columns as arrays")
-      .def_property_readonly("feasibility", [](const TrackResult& r) { return to_python(tracking::to_json(r.result.report)); },
-                             "feasibility.json as a dict")
-      .def_property_readonly("verdict", [](const TrackResult& r) { return r.result.report.feasible ? "feasible" : "infeasible"; })
+      .def_property_readonly(
+          "achieved", [](const TrackResult& r) { return columns_of(output::achieved_table(r.result.log)); },
+          "achieved.csv's columns as arrays (100 Hz)")
+      .def_property_readonly(
+          "wheels", [](const TrackResult& r) { return columns_of(output::wheels_table(r.result.log)); },
+          "wheels.csv's columns as arrays")
+      .def_property_readonly(
+          "feasibility", [](const TrackResult& r) { return to_python(tracking::to_json(r.result.report)); },
+          "feasibility.json as a dict")
+      .def_property_readonly("verdict",
+                             [](const TrackResult& r) { return r.result.report.feasible ? "feasible" : "infeasible"; })
       .def_property_readonly("plan", [](const TrackResult& r) { return r.plan; })
-      .def("save", [](const TrackResult& r, const fs::path& dir) {
-             const output::RunDirectory run(dir);
-             run.write_plan(r.plan);
-             run.write_tracking(r.result.log, r.result.report, r.vehicle);
-           }, py::arg("dir"),
-           "Writes the plan and the drive (plan.csv, summary.json, achieved.csv, wheels.csv, feasibility.json, vehicle.json) into dir.");
+      .def(
+          "save",
+          [](const TrackResult& r, const fs::path& dir) {
+            const output::RunDirectory run(dir);
+            run.write_plan(r.plan);
+            run.write_tracking(r.result.log, r.result.report, r.vehicle);
+          },
+          py::arg("dir"),
+          "Writes the plan and the drive (plan.csv, summary.json, achieved.csv, wheels.csv, feasibility.json, "
+          "vehicle.json) into dir.");
   m.def(
       "track",
       [](const planner::Plan& plan, const std::string& controller, const std::string& model, const py::object& vehicle,
@@ -329,9 +390,11 @@ PYBIND11_MODULE(calmride, m) {
         app::TrackSpec spec;
         spec.controller = tracking::parse_controller(controller, kPython);
         spec.model = vehicle::parse_model(model, kPython);
-        if (!vehicle.is_none()) spec.vehicle = vehicle::vehicle_params_from_json(object_or_file(vehicle, "vehicle"), "vehicle");
+        if (!vehicle.is_none())
+          spec.vehicle = vehicle::vehicle_params_from_json(object_or_file(vehicle, "vehicle"), "vehicle");
         if (!gains.is_none()) spec.gains = tracking::gains_from_json(object_or_file(gains, "gains"), "gains");
-        if (!thresholds.is_none()) spec.thresholds = tracking::thresholds_from_json(object_or_file(thresholds, "thresholds"), "thresholds");
+        if (!thresholds.is_none())
+          spec.thresholds = tracking::thresholds_from_json(object_or_file(thresholds, "thresholds"), "thresholds");
         TrackResult r{plan, {}, spec.vehicle};
         py::gil_scoped_release release;
         r.result = app::track(plan, app::route_of(plan, "plan"), spec);
@@ -339,42 +402,56 @@ PYBIND11_MODULE(calmride, m) {
       },
       py::arg("plan"), py::arg("controller") = "stanley", py::arg("model") = "tire", py::arg("vehicle") = py::none(),
       py::arg("gains") = py::none(), py::arg("thresholds") = py::none(),
-      "Drives a plan with a controller (stanley, pure-pursuit, lqr) on a vehicle model (tire, raycast) as `calmride track` "
+      "Drives a plan with a controller (stanley, pure-pursuit, lqr) on a vehicle model (tire, raycast) as `calmride "
+      "track` "
       "does; vehicle, gains, thresholds: dicts or JSON files.");
 
   py::class_<app::DriveResult>(m, "DriveResult", "A drive with a planner in the loop (calmride drive).")
-      .def_property_readonly("executed", [](const app::DriveResult& r) { return r.executed; }, "what was executed (plan.csv) as a Plan")
-      .def_property_readonly("achieved", [](const app::DriveResult& r) { return columns_of(output::achieved_table(r.tracked.log)); },
-                             "achieved.csv's columns as arrays (100 Hz)")
-      .def_property_readonly("feasibility", [](const app::DriveResult& r) { return to_python(tracking::to_json(r.tracked.report)); },
-                             "feasibility.json as a dict")
-      .def_property_readonly("verdict", [](const app::DriveResult& r) { return r.tracked.report.feasible ? "feasible" : "infeasible"; })
-      .def_property_readonly("statistics", [](const app::DriveResult& r) { return to_python(app::replan_statistics(r.replans)); },
-                             "summary.json's re-plan statistics (count, latency, deadline misses, fallbacks, plan jumps)")
-      .def_property_readonly("replans", [](const app::DriveResult& r) {
-             py::list out;
-             for (const planner::ReplanRecord& p : r.replans) {
-               py::dict d;
-               d["t"] = p.t, d["latency_ms"] = p.latency_ms, d["status"] = p.status, d["fallback"] = p.fallback;
-               d["deadline_miss"] = p.deadline_miss, d["s"] = p.s, d["offset"] = p.offset, d["speed"] = p.speed;
-               d["jump_offset"] = p.jump_offset, d["jump_speed"] = p.jump_speed, d["reason"] = p.reason;
-               out.append(d);
-             }
-             return out;
-           }, "replans.csv's rows as dicts")
-      .def("save", [](const app::DriveResult& r, const fs::path& dir) { app::write_drive(output::RunDirectory(dir), r); }, py::arg("dir"),
-           "Writes the run directory as `calmride drive` does.");
+      .def_property_readonly(
+          "executed", [](const app::DriveResult& r) { return r.executed; }, "what was executed (plan.csv) as a Plan")
+      .def_property_readonly(
+          "achieved", [](const app::DriveResult& r) { return columns_of(output::achieved_table(r.tracked.log)); },
+          "achieved.csv's columns as arrays (100 Hz)")
+      .def_property_readonly(
+          "feasibility", [](const app::DriveResult& r) { return to_python(tracking::to_json(r.tracked.report)); },
+          "feasibility.json as a dict")
+      .def_property_readonly(
+          "verdict", [](const app::DriveResult& r) { return r.tracked.report.feasible ? "feasible" : "infeasible"; })
+      .def_property_readonly(
+          "statistics", [](const app::DriveResult& r) { return to_python(app::replan_statistics(r.replans)); },
+          "summary.json's re-plan statistics (count, latency, deadline misses, fallbacks, plan jumps)")
+      .def_property_readonly(
+          "replans",
+          [](const app::DriveResult& r) {
+            py::list out;
+            for (const planner::ReplanRecord& p : r.replans) {
+              py::dict d;
+              d["t"] = p.t, d["latency_ms"] = p.latency_ms, d["status"] = p.status, d["fallback"] = p.fallback;
+              d["deadline_miss"] = p.deadline_miss, d["s"] = p.s, d["offset"] = p.offset, d["speed"] = p.speed;
+              d["jump_offset"] = p.jump_offset, d["jump_speed"] = p.jump_speed, d["reason"] = p.reason;
+              out.append(d);
+            }
+            return out;
+          },
+          "replans.csv's rows as dicts")
+      .def(
+          "save",
+          [](const app::DriveResult& r, const fs::path& dir) { app::write_drive(output::RunDirectory(dir), r); },
+          py::arg("dir"), "Writes the run directory as `calmride drive` does.");
   m.def(
       "drive",
-      [](const py::object& scenario, const std::string& objective, std::optional<double> weight, std::optional<double> target_time,
-         double tp, double ts, const std::string& planner_cmd, double replan_period, double preview_s, const py::object& disturbances,
-         std::uint64_t seed, double deadline_ms, const std::string& controller, const std::string& model, const py::object& vehicle,
-         const py::object& options, bool keep_plans) {
+      [](const py::object& scenario, const std::string& objective, std::optional<double> weight,
+         std::optional<double> target_time, double tp, double ts, const std::string& planner_cmd, double replan_period,
+         double preview_s, const py::object& disturbances, std::uint64_t seed, double deadline_ms,
+         const std::string& controller, const std::string& model, const py::object& vehicle, const py::object& options,
+         bool keep_plans) {
         app::DriveSpec spec;
         spec.plan.source = kPython;
-        spec.plan.scenario = py::isinstance<Scenario>(scenario) ? scenario.cast<const Scenario&>().source : py::str(scenario).cast<std::string>();
+        spec.plan.scenario = py::isinstance<Scenario>(scenario) ? scenario.cast<const Scenario&>().source
+                                                                : py::str(scenario).cast<std::string>();
         spec.plan.objective = planner::parse_objective(objective, kPython);
-        if (planner_cmd.empty() && !weight && !target_time) throw InputError(kPython, "weight", "", "give weight W or target_time T");
+        if (planner_cmd.empty() && !weight && !target_time)
+          throw InputError(kPython, "weight", "", "give weight W or target_time T");
         spec.plan.weight = weight;
         spec.plan.request.mode = "rh", spec.plan.request.target_time = target_time, spec.plan.request.source = kPython;
         spec.plan.request.preview_time = tp, spec.plan.request.sampling_time = ts;
@@ -391,11 +468,13 @@ PYBIND11_MODULE(calmride, m) {
         py::gil_scoped_release release;
         return app::drive(spec, [](const std::string&) { check_signals(); });
       },
-      py::arg("scenario"), py::arg("objective") = "ms", py::arg("weight") = py::none(), py::arg("target_time") = py::none(),
-      py::arg("tp") = 5.0, py::arg("ts") = 0.2, py::arg("planner_cmd") = "", py::arg("replan_period") = 0.2, py::arg("preview_s") = 8.0,
-      py::arg("disturbances") = py::none(), py::arg("seed") = 1, py::arg("deadline_ms") = 0.0, py::arg("controller") = "stanley",
-      py::arg("model") = "tire", py::arg("vehicle") = py::none(), py::arg("options") = py::none(), py::arg("keep_plans") = false,
-      "A planner in the loop as `calmride drive` does: calmride's receding-horizon planner (weight W or target_time T; tp, ts) "
+      py::arg("scenario"), py::arg("objective") = "ms", py::arg("weight") = py::none(),
+      py::arg("target_time") = py::none(), py::arg("tp") = 5.0, py::arg("ts") = 0.2, py::arg("planner_cmd") = "",
+      py::arg("replan_period") = 0.2, py::arg("preview_s") = 8.0, py::arg("disturbances") = py::none(),
+      py::arg("seed") = 1, py::arg("deadline_ms") = 0.0, py::arg("controller") = "stanley", py::arg("model") = "tire",
+      py::arg("vehicle") = py::none(), py::arg("options") = py::none(), py::arg("keep_plans") = false,
+      "A planner in the loop as `calmride drive` does: calmride's receding-horizon planner (weight W or target_time T; "
+      "tp, ts) "
       "or planner_cmd (docs/PROTOCOL.md); disturbances: dict or JSON file (docs/TRACKING.md); deadline_ms 0: Ts. "
       "PlanningError when an external planner fails the drive.");
 
@@ -404,7 +483,8 @@ PYBIND11_MODULE(calmride, m) {
 
   m.def(
       "evaluate",
-      [](const fs::path& log, const std::string& scenario, const fs::path& out, const std::optional<fs::path>& compare) {
+      [](const fs::path& log, const std::string& scenario, const fs::path& out,
+         const std::optional<fs::path>& compare) {
         app::Evaluation e;
         {
           py::gil_scoped_release release;
@@ -415,15 +495,18 @@ PYBIND11_MODULE(calmride, m) {
         d["reconstructed"] = columns_of(drives::reconstruction_table(e.reconstruction));
         return d;
       },
-      py::arg("log"), py::arg("scenario") = scenarios::default_scenario_name, py::arg("out"), py::arg("compare") = py::none(),
-      "Reconstructs a GPS + IMU drive log on its scenario and scores it, as `calmride evaluate` does (writes into out). "
+      py::arg("log"), py::arg("scenario") = scenarios::default_scenario_name, py::arg("out"),
+      py::arg("compare") = py::none(),
+      "Reconstructs a GPS + IMU drive log on its scenario and scores it, as `calmride evaluate` does (writes into "
+      "out). "
       "Returns summary (dict) and reconstructed (arrays).");
   m.def(
       "synth_log",
       [](const fs::path& run, const fs::path& out, double gps_rate, double imu_rate, double gps_noise, double imu_noise,
          double imu_bias, std::optional<std::pair<double, double>> outage, unsigned seed) {
         drives::SynthOptions o;
-        o.gps_rate = gps_rate, o.imu_rate = imu_rate, o.gps_noise = gps_noise, o.imu_noise = imu_noise, o.imu_bias = imu_bias;
+        o.gps_rate = gps_rate, o.imu_rate = imu_rate, o.gps_noise = gps_noise, o.imu_noise = imu_noise,
+        o.imu_bias = imu_bias;
         o.outage = outage, o.seed = seed;
         drives::validate(o, kPython);
         py::gil_scoped_release release;
@@ -431,14 +514,17 @@ PYBIND11_MODULE(calmride, m) {
         output::write_file_atomic(out, drives::synth_log_csv(app::truth_of(log), o, run.string()));
         return out;
       },
-      py::arg("run"), py::arg("out"), py::arg("gps_rate") = 10.0, py::arg("imu_rate") = 100.0, py::arg("gps_noise") = 0.5,
-      py::arg("imu_noise") = 0.05, py::arg("imu_bias") = 0.02, py::arg("outage") = py::none(), py::arg("seed") = 1,
-      "A GPS + IMU log (CSV file `out`) from a tracked run directory, as `calmride synth-log` does: rates in Hz, noise in "
+      py::arg("run"), py::arg("out"), py::arg("gps_rate") = 10.0, py::arg("imu_rate") = 100.0,
+      py::arg("gps_noise") = 0.5, py::arg("imu_noise") = 0.05, py::arg("imu_bias") = 0.02,
+      py::arg("outage") = py::none(), py::arg("seed") = 1,
+      "A GPS + IMU log (CSV file `out`) from a tracked run directory, as `calmride synth-log` does: rates in Hz, noise "
+      "in "
       "m and m/s^2, outage (t0, t1) in s.");
   m.def(
       "render",
-      [](const fs::path& run, const std::optional<fs::path>& out, const std::optional<fs::path>& frames_dir, int width, int height,
-         double fps, const std::string& camera, std::optional<double> start, std::optional<double> end, const std::string& gl_backend) {
+      [](const fs::path& run, const std::optional<fs::path>& out, const std::optional<fs::path>& frames_dir, int width,
+         int height, double fps, const std::string& camera, std::optional<double> start, std::optional<double> end,
+         const std::string& gl_backend) {
         render::VideoOptions o;
         try {
           o.gl_backend = render::parse_gl_backend(gl_backend);
@@ -455,22 +541,25 @@ PYBIND11_MODULE(calmride, m) {
                         py::arg("overlay_s") = s.overlay_s, py::arg("encode_s") = s.encode_s,
                         py::arg("backend") = render::to_string(s.backend));
       },
-      py::arg("run"), py::arg("out") = py::none(), py::arg("frames_dir") = py::none(), py::arg("width") = 1280, py::arg("height") = 720,
-      py::arg("fps") = 30.0, py::arg("camera") = "chase", py::arg("start") = py::none(), py::arg("end") = py::none(),
-      py::arg("gl_backend") = "auto",
+      py::arg("run"), py::arg("out") = py::none(), py::arg("frames_dir") = py::none(), py::arg("width") = 1280,
+      py::arg("height") = 720, py::arg("fps") = 30.0, py::arg("camera") = "chase", py::arg("start") = py::none(),
+      py::arg("end") = py::none(), py::arg("gl_backend") = "auto",
       "Offscreen video (MP4 file `out`) and/or PNG frames of a run directory, as `calmride render` does; times in s.");
   m.def(
       "plot",
-      [](const fs::path& run, const std::vector<fs::path>& compare, const std::string& format, const std::optional<fs::path>& out) {
+      [](const fs::path& run, const std::vector<fs::path>& compare, const std::string& format,
+         const std::optional<fs::path>& out) {
         py::gil_scoped_release release;
         return app::plot(run, compare, format, out.value_or(fs::path()));
       },
-      py::arg("run"), py::arg("compare") = std::vector<fs::path>{}, py::arg("format") = "png", py::arg("out") = py::none(),
+      py::arg("run"), py::arg("compare") = std::vector<fs::path>{}, py::arg("format") = "png",
+      py::arg("out") = py::none(),
       "The figure of a run's planned vs achieved motion (png, svg or pdf), as `calmride plot` does; returns its path.");
   m.def(
       "sweep",
       [](const py::object& config, const fs::path& out, int jobs, const std::string& shard) {
-        const std::string source = py::isinstance<py::dict>(config) ? std::string("sweep config") : py::str(config).cast<std::string>();
+        const std::string source =
+            py::isinstance<py::dict>(config) ? std::string("sweep config") : py::str(config).cast<std::string>();
         const std::vector<sweep::RunSpec> all = sweep::expand(object_or_file(config, "sweep config"), source);
         const std::vector<sweep::RunSpec> mine = sweep::select_shard(all, sweep::parse_shard(shard, kPython));
         std::vector<nlohmann::json> results;
@@ -484,6 +573,7 @@ PYBIND11_MODULE(calmride, m) {
         return list;
       },
       py::arg("config"), py::arg("out"), py::arg("jobs") = 2, py::arg("shard") = "0/1",
-      "Runs a parameter sweep (config: dict or JSON file, docs/STUDIES.md) into out, as `calmride sweep` does; returns every "
+      "Runs a parameter sweep (config: dict or JSON file, docs/STUDIES.md) into out, as `calmride sweep` does; returns "
+      "every "
       "run's result as a dict.");
 }

@@ -24,13 +24,18 @@ void write_page(const std::vector<Panel>& panels, const std::string& title, cons
                 const std::vector<double>& heights) {
   const std::string ext = path.extension().string();
   const double page_w = 595.0, page_h = 842.0, scale = ext == ".png" ? 200.0 / 72.0 : 1.0;
-  if (std::filesystem::is_directory(path)) throw output::OutputError(path.string() + ": is a directory, cannot be replaced by a figure");
+  if (std::filesystem::is_directory(path))
+    throw output::OutputError(path.string() + ": is a directory, cannot be replaced by a figure");
   const std::filesystem::path temp = path.parent_path() / ("." + path.filename().string() + ".tmp");
   internal::Surface surface;
-  if (ext == ".png") surface.reset(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, int(page_w * scale), int(page_h * scale)));
-  else if (ext == ".svg") surface.reset(cairo_svg_surface_create(temp.c_str(), page_w, page_h));
-  else if (ext == ".pdf") surface.reset(cairo_pdf_surface_create(temp.c_str(), page_w, page_h));
-  else throw InputError(path.string(), "extension", ext, "expected png, svg or pdf");
+  if (ext == ".png")
+    surface.reset(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, int(page_w * scale), int(page_h * scale)));
+  else if (ext == ".svg")
+    surface.reset(cairo_svg_surface_create(temp.c_str(), page_w, page_h));
+  else if (ext == ".pdf")
+    surface.reset(cairo_pdf_surface_create(temp.c_str(), page_w, page_h));
+  else
+    throw InputError(path.string(), "extension", ext, "expected png, svg or pdf");
   {
     const internal::Context context(cairo_create(surface.get()));
     cairo_t* cr = context.get();
@@ -86,16 +91,19 @@ void add_limits(const RunData& run, std::vector<Panel>& panels) {
     for (std::size_t k = 0; k < t.size(); ++k) y.push_back(lower(k));
     return std::make_pair(x, y);
   };
-  auto add = [&](Panel& panel, const std::string& label, const std::pair<std::vector<double>, std::vector<double>>& xy) {
+  auto add = [&](Panel& panel, const std::string& label,
+                 const std::pair<std::vector<double>, std::vector<double>>& xy) {
     if (!panel.series.empty()) panel.series.push_back(series(label, xy.first, xy.second, grey, 0.9, true));
   };
   const std::vector<planner::PlanRow>& rows = run.plan.rows;
   if (run.route) {
     const scenarios::Route& route = *run.route;
-    add(panels[0], "speed bounds", band([&](std::size_t k) { return route.v_max_at(rows[k].s); },
-                                        [&](std::size_t k) { return route.v_min_at(rows[k].s); }));
-    add(panels[4], "lateral bounds", band([&](std::size_t k) { return route.y_max_at(rows[k].s); },
-                                          [&](std::size_t k) { return -route.y_max_at(rows[k].s); }));
+    add(panels[0], "speed bounds",
+        band([&](std::size_t k) { return route.v_max_at(rows[k].s); },
+             [&](std::size_t k) { return route.v_min_at(rows[k].s); }));
+    add(panels[4], "lateral bounds",
+        band([&](std::size_t k) { return route.y_max_at(rows[k].s); },
+             [&](std::size_t k) { return -route.y_max_at(rows[k].s); }));
   }
   const double mu_g = run.vehicle.max_lateral_acceleration();
   for (std::size_t i : {std::size_t(1), std::size_t(2)})
@@ -107,12 +115,15 @@ void add_limits(const RunData& run, std::vector<Panel>& panels) {
 }  // namespace
 
 void write_figure(const std::vector<RunData>& runs, const std::filesystem::path& path) {
-  const Colour colours[][2] = {{palette::planned, palette::achieved}, {palette::third, palette::fourth},
-                               {{0.6, 0.6, 0.1, 1}, {0.1, 0.6, 0.6, 1}}, {{0.4, 0.4, 0.4, 1}, {0.0, 0.0, 0.0, 1}}};
+  const Colour colours[][2] = {{palette::planned, palette::achieved},
+                               {palette::third, palette::fourth},
+                               {{0.6, 0.6, 0.1, 1}, {0.1, 0.6, 0.6, 1}},
+                               {{0.4, 0.4, 0.4, 1}, {0.0, 0.0, 0.0, 1}}};
   const bool compare = runs.size() > 1;
   // Legend tags: "ms integral" style when that tells the runs apart, else the directory names.
   std::vector<std::string> tags;
-  for (const RunData& run : runs) tags.push_back(std::string(planner::to_string(run.plan.objective)) + " " + run.plan.mode);
+  for (const RunData& run : runs)
+    tags.push_back(std::string(planner::to_string(run.plan.objective)) + " " + run.plan.mode);
   if (std::set<std::string>(tags.begin(), tags.end()).size() != tags.size())
     for (std::size_t r = 0; r < runs.size(); ++r) tags[r] = runs[r].name;
   std::vector<Panel> panels = {{"speed", "t (s)", "v (m/s)", {}, true},
@@ -146,11 +157,15 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
     }
   }
   add_limits(runs.front(), panels);
-  panels.erase(std::remove_if(panels.begin(), panels.end(), [](const Panel& p) { return p.series.empty(); }), panels.end());
+  panels.erase(std::remove_if(panels.begin(), panels.end(), [](const Panel& p) { return p.series.empty(); }),
+               panels.end());
 
   std::string title = runs.front().plan.scenario + ": ";
   for (std::size_t r = 0; r < runs.size(); ++r)
-    title += (r ? " vs " : "") + runs[r].name + (compare ? "" : std::string(" (") + planner::to_string(runs[r].plan.objective) + ", " + runs[r].plan.mode + ")");
+    title +=
+        (r ? " vs " : "") + runs[r].name +
+        (compare ? ""
+                 : std::string(" (") + planner::to_string(runs[r].plan.objective) + ", " + runs[r].plan.mode + ")");
   write_page(panels, title, path);
 }
 
@@ -158,11 +173,15 @@ void write_route_figure(const scenarios::Route& route, const std::filesystem::pa
   Panel map{"map (equal scale): " + route.scenario().name, "x (m, east)", "y (m, north)", {}, true};
   map.equal_aspect = true;
   Panel speed{"speed bounds along the route", "distance s (m)", "speed (km/h)", {}, true};
-  Panel curvature{"curvature of the centre line (+ left; T: turns as numbered on the map)", "distance s (m)", "κ (1/m)", {}, true};
-  Series centre{"centre line", {}, {}, palette::text, 1.2, false}, left_edge{"lane edges", {}, {}, {0.45, 0.45, 0.45, 1}, 0.8, false},
-      right_edge = left_edge, left_bound{"planner's lateral bounds", {}, {}, palette::planned, 0.8, true}, right_bound = left_bound;
+  Panel curvature{
+      "curvature of the centre line (+ left; T: turns as numbered on the map)", "distance s (m)", "κ (1/m)", {}, true};
+  Series centre{"centre line", {}, {}, palette::text, 1.2, false},
+      left_edge{"lane edges", {}, {}, {0.45, 0.45, 0.45, 1}, 0.8, false},
+      right_edge = left_edge, left_bound{"planner's lateral bounds", {}, {}, palette::planned, 0.8, true},
+      right_bound = left_bound;
   right_edge.label.clear(), right_bound.label.clear();
-  Series v_max{"upper bound", {}, {}, palette::planned, 1.4, false}, v_min{"lower bound", {}, {}, palette::achieved, 1.4, true};
+  Series v_max{"upper bound", {}, {}, palette::planned, 1.4, false},
+      v_min{"lower bound", {}, {}, palette::achieved, 1.4, true};
   Series kappa{"κ", {}, {}, palette::text, 1.2, false};
   const double step = std::min(1.0, route.length() / 2000.0);
   for (double s = 0.0;; s = std::min(route.length(), s + step)) {
@@ -172,7 +191,8 @@ void write_route_figure(const scenarios::Route& route, const std::filesystem::pa
     auto push = [](Series& ser, const Eigen::Vector2d& q) { ser.x.push_back(q.x()), ser.y.push_back(q.y()); };
     push(centre, p), push(left_edge, p + half_lane * n), push(right_edge, p - half_lane * n);
     push(left_bound, p + bound * n), push(right_bound, p - bound * n);
-    v_max.x.push_back(s), v_max.y.push_back(route.v_max_at(s) * 3.6), v_min.x.push_back(s), v_min.y.push_back(route.v_min_at(s) * 3.6);
+    v_max.x.push_back(s), v_max.y.push_back(route.v_max_at(s) * 3.6), v_min.x.push_back(s),
+        v_min.y.push_back(route.v_min_at(s) * 3.6);
     kappa.x.push_back(s), kappa.y.push_back(c.curvature);
     if (s >= route.length()) break;
   }
@@ -187,8 +207,8 @@ void write_route_figure(const scenarios::Route& route, const std::filesystem::pa
   int index = 0;
   for (const scenarios::Turn& t : summary.turns) {
     char b[96];
-    std::snprintf(b, sizeof b, "T%d %s %.0f°, R %.0f m", ++index, t.angle > 0 ? "left" : "right", std::abs(t.angle) / core::kDegree,
-                  t.min_radius);
+    std::snprintf(b, sizeof b, "T%d %s %.0f°, R %.0f m", ++index, t.angle > 0 ? "left" : "right",
+                  std::abs(t.angle) / core::kDegree, t.min_radius);
     const double mid = 0.5 * (t.s_begin + t.s_end);
     map.notes.push_back({route.at(mid).x, route.at(mid).y, "T" + std::to_string(index)});
     curvature.notes.push_back({mid, route.at(mid).curvature, b});
@@ -212,12 +232,13 @@ void write_route_figure(const scenarios::Route& route, const std::filesystem::pa
   map.notes.push_back({route.at(route.length()).x, route.at(route.length()).y, "end"});
   char title[160];
   std::snprintf(title, sizeof title, "route %s: %.0f m, %d left and %d right turns, %d roundabout%s, %zu stations",
-                route.scenario().name.c_str(), summary.length, summary.left_turns, summary.right_turns, summary.roundabouts,
-                summary.roundabouts == 1 ? "" : "s", summary.stations);
+                route.scenario().name.c_str(), summary.length, summary.left_turns, summary.right_turns,
+                summary.roundabouts, summary.roundabouts == 1 ? "" : "s", summary.stations);
   write_page({map, speed, curvature}, title, path, {2.2, 0.9, 1.2});
 }
 
-void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused, const std::filesystem::path& path) {
+void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused,
+                         const std::filesystem::path& path) {
   std::vector<double> gx, gy, gt, gs;
   for (const drives::DriveLog::GpsFix& f : log.gps)
     if (f.valid) gx.push_back(f.x), gy.push_back(f.y), gt.push_back(f.t), gs.push_back(f.speed);
@@ -226,14 +247,28 @@ void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstructi
   for (std::size_t i = 0; i < fused.t.size(); ++i) speed.push_back(std::hypot(fused.vx[i], fused.vy[i]));
   Series gps_points = series("GPS fixes (valid)", gx, gy, palette::achieved, 0.8);
   std::vector<Panel> panels = {
-      {"path: east (m) vs north (m)", "x (m)", "y (m)",
-       {gps_points, series("IMU dead reckoning", fused.dead_reckoning_x, fused.dead_reckoning_y, palette::fourth, 1.0, true),
-        series("fused (Kalman)", fused.x, fused.y, palette::planned, 1.4)}, true},
-      {"speed", "t (s)", "v (m/s)", {series("GPS", gt, gs, palette::achieved, 1.0), series("fused", fused.t, speed, palette::planned, 1.4)}, true},
-      {"longitudinal acceleration", "t (s)", "a_x (m/s²)",
-       {series("IMU", it, iax, palette::achieved, 0.6), series("fused", fused.t, fused.ax, palette::planned, 1.2)}, true},
-      {"lateral acceleration", "t (s)", "a_y (m/s²)",
-       {series("IMU", it, iay, palette::achieved, 0.6), series("fused", fused.t, fused.ay, palette::planned, 1.2)}, true}};
+      {"path: east (m) vs north (m)",
+       "x (m)",
+       "y (m)",
+       {gps_points,
+        series("IMU dead reckoning", fused.dead_reckoning_x, fused.dead_reckoning_y, palette::fourth, 1.0, true),
+        series("fused (Kalman)", fused.x, fused.y, palette::planned, 1.4)},
+       true},
+      {"speed",
+       "t (s)",
+       "v (m/s)",
+       {series("GPS", gt, gs, palette::achieved, 1.0), series("fused", fused.t, speed, palette::planned, 1.4)},
+       true},
+      {"longitudinal acceleration",
+       "t (s)",
+       "a_x (m/s²)",
+       {series("IMU", it, iax, palette::achieved, 0.6), series("fused", fused.t, fused.ax, palette::planned, 1.2)},
+       true},
+      {"lateral acceleration",
+       "t (s)",
+       "a_y (m/s²)",
+       {series("IMU", it, iay, palette::achieved, 0.6), series("fused", fused.t, fused.ay, palette::planned, 1.2)},
+       true}};
   write_page(panels, "human drive: raw (GPS, IMU) vs fused", path);
 }
 

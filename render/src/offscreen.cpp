@@ -15,9 +15,12 @@ GlBackend parse_gl_backend(const std::string& name) {
 
 std::string to_string(GlBackend backend) {
   switch (backend) {
-    case GlBackend::egl: return "egl";
-    case GlBackend::osmesa: return "osmesa";
-    case GlBackend::automatic: break;
+    case GlBackend::egl:
+      return "egl";
+    case GlBackend::osmesa:
+      return "osmesa";
+    case GlBackend::automatic:
+      break;
   }
   return "auto";
 }
@@ -25,9 +28,12 @@ std::string to_string(GlBackend backend) {
 std::unique_ptr<OffscreenContext> create_offscreen_context(int width, int height, GlBackend backend) {
   if (width <= 0 || height <= 0) throw std::invalid_argument("offscreen context needs a positive size");
   switch (backend) {
-    case GlBackend::egl: return internal::create_egl_context(width, height);
-    case GlBackend::osmesa: return internal::create_osmesa_context(width, height);
-    case GlBackend::automatic: break;
+    case GlBackend::egl:
+      return internal::create_egl_context(width, height);
+    case GlBackend::osmesa:
+      return internal::create_osmesa_context(width, height);
+    case GlBackend::automatic:
+      break;
   }
   try {
     return internal::create_egl_context(width, height);

@@ -26,11 +26,13 @@ EGLDisplay surfaceless_display() {
     const char* extensions = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     if (!extensions || !std::strstr(extensions, "EGL_MESA_platform_surfaceless"))
       throw std::runtime_error("EGL: the surfaceless platform (EGL_MESA_platform_surfaceless) is not available");
-    const auto get_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+    const auto get_display =
+        reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
     if (!get_display) throw std::runtime_error("EGL: eglGetPlatformDisplayEXT is missing");
     EGLDisplay d = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
     EGLint major = 0, minor = 0;
-    if (d == EGL_NO_DISPLAY || !eglInitialize(d, &major, &minor)) throw std::runtime_error(egl_error("cannot initialise the surfaceless display"));
+    if (d == EGL_NO_DISPLAY || !eglInitialize(d, &major, &minor))
+      throw std::runtime_error(egl_error("cannot initialise the surfaceless display"));
     return d;
   }();
   return display;
@@ -39,11 +41,26 @@ EGLDisplay surfaceless_display() {
 // Draws into a pbuffer; finish() reads it back bottom-up into top-row-first BGRA.
 class EglContext final : public OffscreenContext {
  public:
-  EglContext(int width, int height) : width_(width), height_(height), buffer_(static_cast<std::size_t>(width) * height * 4) {
+  EglContext(int width, int height)
+      : width_(width), height_(height), buffer_(static_cast<std::size_t>(width) * height * 4) {
     display_ = surfaceless_display();
     if (!eglBindAPI(EGL_OPENGL_API)) throw std::runtime_error(egl_error("desktop OpenGL is not available"));
-    const EGLint config_attributes[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_RED_SIZE, 8,
-                                        EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_ALPHA_SIZE, 8, EGL_DEPTH_SIZE, 24, EGL_SAMPLES, 0,
+    const EGLint config_attributes[] = {EGL_SURFACE_TYPE,
+                                        EGL_PBUFFER_BIT,
+                                        EGL_RENDERABLE_TYPE,
+                                        EGL_OPENGL_BIT,
+                                        EGL_RED_SIZE,
+                                        8,
+                                        EGL_GREEN_SIZE,
+                                        8,
+                                        EGL_BLUE_SIZE,
+                                        8,
+                                        EGL_ALPHA_SIZE,
+                                        8,
+                                        EGL_DEPTH_SIZE,
+                                        24,
+                                        EGL_SAMPLES,
+                                        0,
                                         EGL_NONE};
     EGLConfig config = nullptr;
     EGLint count = 0;
@@ -52,7 +69,8 @@ class EglContext final : public OffscreenContext {
     const EGLint surface_attributes[] = {EGL_WIDTH, width, EGL_HEIGHT, height, EGL_NONE};
     surface_ = eglCreatePbufferSurface(display_, config, surface_attributes);
     if (surface_ == EGL_NO_SURFACE) throw std::runtime_error(egl_error("cannot create a pbuffer"));
-    context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, nullptr);  // compatibility profile: the fixed pipeline
+    context_ =
+        eglCreateContext(display_, config, EGL_NO_CONTEXT, nullptr);  // compatibility profile: the fixed pipeline
     if (context_ == EGL_NO_CONTEXT || !eglMakeCurrent(display_, surface_, surface_, context_)) {
       const std::string message = egl_error("cannot create and make current an OpenGL context");
       release();
@@ -94,6 +112,8 @@ class EglContext final : public OffscreenContext {
 
 }  // namespace
 
-std::unique_ptr<OffscreenContext> create_egl_context(int width, int height) { return std::make_unique<EglContext>(width, height); }
+std::unique_ptr<OffscreenContext> create_egl_context(int width, int height) {
+  return std::make_unique<EglContext>(width, height);
+}
 
 }  // namespace calmride::render::internal

@@ -11,7 +11,8 @@ namespace {
 // Renders straight into our buffer: finish() only waits for the GL.
 class OsMesaContext final : public OffscreenContext {
  public:
-  OsMesaContext(int width, int height) : width_(width), height_(height), buffer_(static_cast<std::size_t>(width) * height * 4) {
+  OsMesaContext(int width, int height)
+      : width_(width), height_(height), buffer_(static_cast<std::size_t>(width) * height * 4) {
     context_ = OSMesaCreateContextExt(OSMESA_BGRA, 24, 0, 0, nullptr);
     if (!context_) throw std::runtime_error("OSMesa: cannot create an offscreen OpenGL context");
     if (!OSMesaMakeCurrent(context_, buffer_.data(), GL_UNSIGNED_BYTE, width, height)) {
@@ -36,6 +37,8 @@ class OsMesaContext final : public OffscreenContext {
 
 }  // namespace
 
-std::unique_ptr<OffscreenContext> create_osmesa_context(int width, int height) { return std::make_unique<OsMesaContext>(width, height); }
+std::unique_ptr<OffscreenContext> create_osmesa_context(int width, int height) {
+  return std::make_unique<OsMesaContext>(width, height);
+}
 
 }  // namespace calmride::render::internal

@@ -91,7 +91,9 @@ void text(cairo_t* cr, const std::string& s, double x, double y, double align_x,
 }
 
 // A point the panel can place: finite, and positive on a log axis.
-bool drawable(const Panel& panel, double x, double y) { return std::isfinite(x) && std::isfinite(y) && (!panel.log_y || y > 0.0); }
+bool drawable(const Panel& panel, double x, double y) {
+  return std::isfinite(x) && std::isfinite(y) && (!panel.log_y || y > 0.0);
+}
 
 // The plot area inside `rect` and the data ranges of the panel's series.
 PanelFrame frame_of(const Panel& panel, const Rect& rect, double font) {
@@ -170,9 +172,12 @@ void set_stroke(cairo_t* cr, const Series& s) {
   set(cr, s.colour);
   cairo_set_line_width(cr, s.width);
   const double dash[] = {4.0 * s.width, 3.0 * s.width}, dot[] = {1.0 * s.width, 2.0 * s.width};
-  if (s.dashed) cairo_set_dash(cr, dash, 2, 0.0);
-  else if (s.dotted) cairo_set_dash(cr, dot, 2, 0.0);
-  else cairo_set_dash(cr, nullptr, 0, 0.0);
+  if (s.dashed)
+    cairo_set_dash(cr, dash, 2, 0.0);
+  else if (s.dotted)
+    cairo_set_dash(cr, dot, 2, 0.0);
+  else
+    cairo_set_dash(cr, nullptr, 0, 0.0);
 }
 
 double marker_radius(const Series& s) { return std::max(2.2, 1.2 * s.width + 1.0); }  // device units
@@ -204,12 +209,16 @@ void draw_curves(cairo_t* cr, const Panel& panel, const PanelFrame& f) {
         pen_down = false;
         continue;
       }
-      if (pen_down) cairo_line_to(cr, f.to_x(s.x[i]), f.to_y(s.y[i]));
-      else cairo_move_to(cr, f.to_x(s.x[i]), f.to_y(s.y[i]));
+      if (pen_down)
+        cairo_line_to(cr, f.to_x(s.x[i]), f.to_y(s.y[i]));
+      else
+        cairo_move_to(cr, f.to_x(s.x[i]), f.to_y(s.y[i]));
       pen_down = true;
     }
-    if (s.width > 0.0) cairo_stroke(cr);
-    else cairo_new_path(cr);  // markers only (a zero-width stroke is a hairline in PDF)
+    if (s.width > 0.0)
+      cairo_stroke(cr);
+    else
+      cairo_new_path(cr);  // markers only (a zero-width stroke is a hairline in PDF)
     if (s.markers) draw_markers(cr, panel, s, f);
   }
   cairo_set_dash(cr, nullptr, 0, 0.0);
@@ -292,7 +301,8 @@ int legend_rows(cairo_t* cr, const Panel& panel, double x, double top, double wi
 }
 
 // The legend at `box` (legend_box's answer: nullopt for the title band).
-void draw_legend(cairo_t* cr, const Panel& panel, const Rect& rect, const PanelFrame& f, const std::optional<Rect>& box, double font) {
+void draw_legend(cairo_t* cr, const Panel& panel, const Rect& rect, const PanelFrame& f, const std::optional<Rect>& box,
+                 double font) {
   cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(cr, 0.8 * font);
   if (!box) {  // one row in the title band, right-aligned
@@ -313,7 +323,8 @@ void draw_legend(cairo_t* cr, const Panel& panel, const Rect& rect, const PanelF
   std::size_t row = 0;
   for (const Series& s : panel.series)
     if (!s.label.empty())
-      legend_entry(cr, s, box->x + 0.3 * font, box->y + 0.15 * font + 1.1 * font * (static_cast<double>(row++) + 0.5), font);
+      legend_entry(cr, s, box->x + 0.3 * font, box->y + 0.15 * font + 1.1 * font * (static_cast<double>(row++) + 0.5),
+                   font);
 }
 
 }  // namespace
@@ -342,7 +353,8 @@ std::optional<Rect> legend_box(cairo_t* cr, const Panel& panel, const PanelFrame
   const double top = f.area.y + 0.3 * font, bottom = f.area.y + f.area.h - box_h - 0.3 * font;
   Rect best{right, top, box_w, box_h};
   std::size_t fewest = points_inside(panel, f, best);
-  for (const Rect& corner : {Rect{left, top, box_w, box_h}, Rect{right, bottom, box_w, box_h}, Rect{left, bottom, box_w, box_h}}) {
+  for (const Rect& corner :
+       {Rect{left, top, box_w, box_h}, Rect{right, bottom, box_w, box_h}, Rect{left, bottom, box_w, box_h}}) {
     if (fewest == 0) break;
     const std::size_t n = points_inside(panel, f, corner);
     if (n < fewest) fewest = n, best = corner;
@@ -362,8 +374,10 @@ PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double 
     const double reserve = (box->h + 0.6 * font) / f.area.h, span = f.y_max - f.y_min;
     std::optional<Rect> moved;
     if (reserve < 0.7) {
-      if (box->y < f.area.y + f.area.h / 2.0) grown.y_max = f.y_min + span / (1.0 - reserve);
-      else grown.y_min = f.y_max - span / (1.0 - reserve);
+      if (box->y < f.area.y + f.area.h / 2.0)
+        grown.y_max = f.y_min + span / (1.0 - reserve);
+      else
+        grown.y_min = f.y_max - span / (1.0 - reserve);
       moved = legend_box(cr, panel, grown, font);
     }
     if (moved && points_inside(panel, grown, *moved) == 0) {
@@ -377,8 +391,10 @@ PanelFrame draw_panel(cairo_t* cr, const Panel& panel, const Rect& rect, double 
   draw_labels(cr, panel, rect, f, font);
   draw_curves(cr, panel, f);
   draw_notes(cr, panel, f, font);
-  if (rows_top) legend_rows(cr, panel, f.area.x, *rows_top, f.area.w, font, true);
-  else if (panel.legend) draw_legend(cr, panel, rect, f, box, font);
+  if (rows_top)
+    legend_rows(cr, panel, f.area.x, *rows_top, f.area.w, font, true);
+  else if (panel.legend)
+    draw_legend(cr, panel, rect, f, box, font);
   cairo_restore(cr);
   return f;
 }

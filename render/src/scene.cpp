@@ -46,7 +46,8 @@ void box(double lx, double ly, double lz) {
 // A convex six-faced solid: b = bottom corners, t = top corners, each in the
 // order rear-right, front-right, front-left, rear-left (x forward, y left).
 void hexahedron(const std::array<Eigen::Vector3d, 4>& b, const std::array<Eigen::Vector3d, 4>& t) {
-  auto face = [](const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& r, const Eigen::Vector3d& u) {
+  auto face = [](const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& r,
+                 const Eigen::Vector3d& u) {
     quad(p, q, r, u, (q - p).cross(u - p).normalized());  // counter-clockwise seen from outside
   };
   glBegin(GL_QUADS);
@@ -64,11 +65,15 @@ void wheel(double radius, double width) {
   const int n = 16;
   for (int i = 0; i < n; ++i) {
     const double a0 = core::kTwoPi * i / n, a1 = core::kTwoPi * (i + 1) / n;
-    if (i == 0) glColor3f(0.75f, 0.75f, 0.75f);
-    else glColor3f(0.08f, 0.08f, 0.09f);
+    if (i == 0)
+      glColor3f(0.75f, 0.75f, 0.75f);
+    else
+      glColor3f(0.08f, 0.08f, 0.09f);
     glBegin(GL_QUADS);
-    quad({radius * std::cos(a0), -width / 2, radius * std::sin(a0)}, {radius * std::cos(a1), -width / 2, radius * std::sin(a1)},
-         {radius * std::cos(a1), width / 2, radius * std::sin(a1)}, {radius * std::cos(a0), width / 2, radius * std::sin(a0)},
+    quad({radius * std::cos(a0), -width / 2, radius * std::sin(a0)},
+         {radius * std::cos(a1), -width / 2, radius * std::sin(a1)},
+         {radius * std::cos(a1), width / 2, radius * std::sin(a1)},
+         {radius * std::cos(a0), width / 2, radius * std::sin(a0)},
          {std::cos(0.5 * (a0 + a1)), 0, std::sin(0.5 * (a0 + a1))});
     glEnd();
   }
@@ -88,7 +93,9 @@ void wheel(double radius, double width) {
 void load(const Eigen::Matrix4d& m) { glLoadMatrixd(m.data()); }  // Eigen is column-major, as GL wants
 
 // Height of the road (m) at station s and lateral offset: the route's surface, 0 without a route.
-double road_height(const RunData& run, double s, double offset) { return run.route ? run.route->surface_at(s, offset).z : 0.0; }
+double road_height(const RunData& run, double s, double offset) {
+  return run.route ? run.route->surface_at(s, offset).z : 0.0;
+}
 
 // The lowest point of the road: the ground plane lies just below it.
 double lowest_road(const RunData& run) {
@@ -104,13 +111,15 @@ double lowest_road(const RunData& run) {
 // Grass far beyond the planned path (m), just below the road's lowest point.
 void draw_ground(const RunData& run) {
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
-  for (const planner::PlanRow& r : run.plan.rows) x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
+  for (const planner::PlanRow& r : run.plan.rows)
+    x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
   const double margin = 2000.0, z = lowest_road(run) - 0.02;
   glColor3f(0.42f, 0.55f, 0.33f);
   glEnable(GL_POLYGON_OFFSET_FILL);  // furthest back of the layers: ground, asphalt, markings (draw_road)
   glPolygonOffset(4.0f, 8.0f);
   glBegin(GL_QUADS);
-  quad({x0 - margin, y0 - margin, z}, {x1 + margin, y0 - margin, z}, {x1 + margin, y1 + margin, z}, {x0 - margin, y1 + margin, z}, {0, 0, 1});
+  quad({x0 - margin, y0 - margin, z}, {x1 + margin, y0 - margin, z}, {x1 + margin, y1 + margin, z},
+       {x0 - margin, y1 + margin, z}, {0, 0, 1});
   glEnd();
   glDisable(GL_POLYGON_OFFSET_FILL);
 }
@@ -178,10 +187,14 @@ void strip(const scenarios::Route& route, double s0, double s1, double step, Lan
 // with white edge lines (0.15 m) along its edges, at the road's height.
 void draw_lanes(const std::vector<scenarios::LaneStrip>& lanes) {
   auto colour = [](const std::string& type) {
-    if (type == "sidewalk" || type == "curb") glColor3f(0.62f, 0.62f, 0.60f);
-    else if (type == "shoulder" || type == "border" || type == "stop" || type == "parking" || type == "restricted") glColor3f(0.36f, 0.35f, 0.33f);
-    else if (type == "biking") glColor3f(0.55f, 0.30f, 0.28f);
-    else glColor3f(0.24f, 0.24f, 0.26f);  // driving lanes, ramps and the rest: asphalt
+    if (type == "sidewalk" || type == "curb")
+      glColor3f(0.62f, 0.62f, 0.60f);
+    else if (type == "shoulder" || type == "border" || type == "stop" || type == "parking" || type == "restricted")
+      glColor3f(0.36f, 0.35f, 0.33f);
+    else if (type == "biking")
+      glColor3f(0.55f, 0.30f, 0.28f);
+    else
+      glColor3f(0.24f, 0.24f, 0.26f);  // driving lanes, ramps and the rest: asphalt
   };
   auto band = [](const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b, double lift) {
     glBegin(GL_QUAD_STRIP);
@@ -269,7 +282,8 @@ void draw_paths(const RunData& run) {
     std::optional<scenarios::RoadSurface> surface;
     if (run.route && !run.route->flat()) surface.emplace(*run.route);
     std::size_t hint = static_cast<std::size_t>(-1);
-    for (const tracking::LogRow& r : run.log->rows) glVertex3d(r.x, r.y, (surface ? surface->at(r.x, r.y, hint).z : 0.0) + 0.04);
+    for (const tracking::LogRow& r : run.log->rows)
+      glVertex3d(r.x, r.y, (surface ? surface->at(r.x, r.y, hint).z : 0.0) + 0.04);
     glEnd();
   }
   glDepthMask(GL_TRUE);
@@ -303,9 +317,11 @@ CameraKind parse_camera(const std::string& text, const std::string& source) {
   return core::parse_enum(names, text, source, "camera");
 }
 
-Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, double smoothed_heading, double aspect) {
+Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, double smoothed_heading,
+                  double aspect) {
   Camera c;
-  const Eigen::Vector3d ground(pose.position.x(), pose.position.y(), pose.position.z() - run.vehicle.cog_height);  // the road under the car
+  const Eigen::Vector3d ground(pose.position.x(), pose.position.y(),
+                               pose.position.z() - run.vehicle.cog_height);  // the road under the car
   if (kind == CameraKind::chase) {
     const Eigen::Vector3d dir(std::cos(smoothed_heading), std::sin(smoothed_heading), 0.0);
     // Behind and above, looking down past the car so it sits above the plots.
@@ -319,7 +335,8 @@ Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, 
     c.vertical_fov = 0.8;
   } else {
     double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
-    for (const planner::PlanRow& r : run.plan.rows) x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
+    for (const planner::PlanRow& r : run.plan.rows)
+      x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
     c.vertical_fov = 0.8;
     // Fit the route into the part of the frame above the overlay plots (the top 70%).
     const double half = 0.5 * std::max((x1 - x0) / aspect, (y1 - y0) / 0.70) * 1.08 + 10.0;
@@ -335,8 +352,8 @@ Camera camera_for(CameraKind kind, const RunData& run, const VehiclePose& pose, 
 struct SceneRenderer::Impl {
   const RunData* run = nullptr;
   GLuint static_list = 0;
-  vehicle::VehicleParams car;    // the car that was driven
-  double wheel_width = 0.22;     // m, drawing only
+  vehicle::VehicleParams car;  // the car that was driven
+  double wheel_width = 0.22;   // m, drawing only
 };
 
 SceneRenderer::SceneRenderer(const RunData& run) : impl_(std::make_unique<Impl>()) {
@@ -347,8 +364,10 @@ SceneRenderer::SceneRenderer(const RunData& run) : impl_(std::make_unique<Impl>(
   draw_ground(run);
   if (run.route) {
     draw_roundabouts(*run.route);
-    if (run.route->scenario().lanes_drawn.empty()) draw_road(*run.route);
-    else draw_lanes(run.route->scenario().lanes_drawn);
+    if (run.route->scenario().lanes_drawn.empty())
+      draw_road(*run.route);
+    else
+      draw_lanes(run.route->scenario().lanes_drawn);
   }
   draw_paths(run);
   glEndList();
@@ -373,7 +392,8 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
   load(camera.projection(double(width) / double(height)));
   glMatrixMode(GL_MODELVIEW);
   load(camera.view());
-  const GLfloat light_dir[] = {0.35f, 0.45f, 1.0f, 0.0f}, ambient[] = {0.45f, 0.45f, 0.45f, 1.0f}, diffuse[] = {0.65f, 0.65f, 0.62f, 1.0f};
+  const GLfloat light_dir[] = {0.35f, 0.45f, 1.0f, 0.0f}, ambient[] = {0.45f, 0.45f, 0.45f, 1.0f},
+                diffuse[] = {0.65f, 0.65f, 0.62f, 1.0f};
   glLightfv(GL_LIGHT0, GL_POSITION, light_dir);  // in world coordinates: set after the view
   glLightfv(GL_LIGHT0, GL_AMBIENT, ambient);
   glLightfv(GL_LIGHT0, GL_DIFFUSE, diffuse);
@@ -389,7 +409,9 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
     glBegin(GL_TRIANGLE_FAN);
     const double z = pose.position.z() + 0.1;
     glVertex3d(pose.position.x(), pose.position.y(), z);
-    for (int i = 0; i <= 32; ++i) glVertex3d(pose.position.x() + r * std::cos(core::kTwoPi * i / 32), pose.position.y() + r * std::sin(core::kTwoPi * i / 32), z);
+    for (int i = 0; i <= 32; ++i)
+      glVertex3d(pose.position.x() + r * std::cos(core::kTwoPi * i / 32),
+                 pose.position.y() + r * std::sin(core::kTwoPi * i / 32), z);
     glEnd();
     glEnable(GL_LIGHTING);
   }
@@ -413,10 +435,13 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
     const double rear = body_centre - 0.26 - 0.5 * (car.body_length - 2.0), front = rear + car.body_length - 2.0;
     const double half = 0.5 * (car.body_width - 0.14), top_half = half - 0.12, z0 = 0.57, z1 = 1.07;
     hexahedron({Eigen::Vector3d{rear, -half, z0}, {front, -half, z0}, {front, half, z0}, {rear, half, z0}},
-               {Eigen::Vector3d{rear + 0.35, -top_half, z1}, {front - 0.75, -top_half, z1}, {front - 0.75, top_half, z1},
+               {Eigen::Vector3d{rear + 0.35, -top_half, z1},
+                {front - 0.75, -top_half, z1},
+                {front - 0.75, top_half, z1},
                 {rear + 0.35, top_half, z1}});
   }
-  // Lights on the body's corners, reaching its top so the top camera sees them: head lamps at the front, tail lamps at the back.
+  // Lights on the body's corners, reaching its top so the top camera sees them: head lamps at the front, tail lamps at
+  // the back.
   const double nose = body_centre + 0.5 * car.body_length, tail = body_centre - 0.5 * car.body_length;
   for (double side : {-1.0, 1.0}) {
     const double y = side * (0.5 * car.body_width - 0.28);

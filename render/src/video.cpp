@@ -90,18 +90,45 @@ bool program_on_path(const std::string& name) {
 class FfmpegPipe {
  public:
   FfmpegPipe(const std::filesystem::path& mp4, int width, int height, double fps)
-      : mp4_(mp4), partial_(mp4.parent_path() / (mp4.stem().string() + ".partial.mp4")),
+      : mp4_(mp4),
+        partial_(mp4.parent_path() / (mp4.stem().string() + ".partial.mp4")),
         frame_bytes_(4 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
     // mkstemp's template: it replaces the XXXXXX with a unique suffix and creates the file.
     std::string log_name = (std::filesystem::temp_directory_path() / "calmride-ffmpeg-XXXXXX").string();
     const int log_fd = ::mkstemp(log_name.data());
-    if (log_fd < 0) throw std::runtime_error("cannot create a log file for ffmpeg in " + std::filesystem::temp_directory_path().string());
+    if (log_fd < 0)
+      throw std::runtime_error("cannot create a log file for ffmpeg in " +
+                               std::filesystem::temp_directory_path().string());
     ::close(log_fd);
     log_ = log_name;
-    const std::vector<std::string> args = {"ffmpeg", "-nostdin", "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo",
-                                           "-pix_fmt", "bgra", "-s", std::to_string(width) + "x" + std::to_string(height),
-                                           "-r", number_text(fps), "-i", "pipe:0", "-c:v", "libx264", "-preset", "veryfast",
-                                           "-crf", "20", "-pix_fmt", "yuv420p", "-threads", "1", "-movflags", "+faststart",
+    const std::vector<std::string> args = {"ffmpeg",
+                                           "-nostdin",
+                                           "-hide_banner",
+                                           "-loglevel",
+                                           "error",
+                                           "-y",
+                                           "-f",
+                                           "rawvideo",
+                                           "-pix_fmt",
+                                           "bgra",
+                                           "-s",
+                                           std::to_string(width) + "x" + std::to_string(height),
+                                           "-r",
+                                           number_text(fps),
+                                           "-i",
+                                           "pipe:0",
+                                           "-c:v",
+                                           "libx264",
+                                           "-preset",
+                                           "veryfast",
+                                           "-crf",
+                                           "20",
+                                           "-pix_fmt",
+                                           "yuv420p",
+                                           "-threads",
+                                           "1",
+                                           "-movflags",
+                                           "+faststart",
                                            "file:" + std::filesystem::absolute(partial_).string()};
     std::vector<char*> argv;
     for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -152,8 +179,8 @@ class FfmpegPipe {
     const int status = wait_for_exit();
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
       std::filesystem::remove(partial_);
-      throw std::runtime_error("ffmpeg failed (exit status " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + ")" +
-                               log_excerpt());
+      throw std::runtime_error("ffmpeg failed (exit status " +
+                               std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + ")" + log_excerpt());
     }
     std::filesystem::rename(partial_, mp4_);
   }
@@ -164,8 +191,7 @@ class FfmpegPipe {
     ::close(fd_);
     fd_ = -1;
     int status = 0;
-    while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
-    }
+    while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {}
     return status;
   }
   // The start of ffmpeg's stderr, for messages.
@@ -194,7 +220,8 @@ std::string frame_name(int index) {
 void write_frame_png(const std::filesystem::path& dir, int index, unsigned char* pixels, int width, int height) {
   const std::string name = frame_name(index);
   const std::filesystem::path file = dir / name, temp = dir / ("." + name + ".tmp");
-  const cairo_status_t status = cairo_surface_write_to_png(internal::surface_over(pixels, width, height, 4 * width).get(), temp.c_str());
+  const cairo_status_t status =
+      cairo_surface_write_to_png(internal::surface_over(pixels, width, height, 4 * width).get(), temp.c_str());
   std::error_code error;
   if (status == CAIRO_STATUS_SUCCESS) std::filesystem::rename(temp, file, error);
   if (status != CAIRO_STATUS_SUCCESS || error) {
@@ -258,8 +285,8 @@ void FrameComposer::compose(double t, double dt) {
 
   const internal::Surface frame = internal::surface_over(context_.mutable_pixels(), w, h, 4 * w);
   const Rect band = overlay_band();
-  const internal::Surface band_surface = internal::surface_over(band_pixels_.data(), static_cast<int>(band.w),
-                                                                static_cast<int>(band.h), band_stride_);
+  const internal::Surface band_surface =
+      internal::surface_over(band_pixels_.data(), static_cast<int>(band.w), static_cast<int>(band.h), band_stride_);
   internal::Context painter(cairo_create(frame.get()));
   cairo_t* cr = painter.get();
   cairo_set_source_surface(cr, band_surface.get(), band.x, band.y);
@@ -273,7 +300,8 @@ void FrameComposer::compose(double t, double dt) {
   const double msi = shown.msi.empty() ? 0.0 : value_at(shown.msi_t, shown.msi, t);
   char lines[5][96];
   std::snprintf(lines[0], sizeof lines[0], "t %6.2f s   v %5.1f km/h", t, pose.speed * 3.6);
-  std::snprintf(lines[1], sizeof lines[1], "D_MS so far %7.2f m²/s³ (%s)", d_ms, run_.achieved.t.empty() ? "planned" : "achieved");
+  std::snprintf(lines[1], sizeof lines[1], "D_MS so far %7.2f m²/s³ (%s)", d_ms,
+                run_.achieved.t.empty() ? "planned" : "achieved");
   std::snprintf(lines[2], sizeof lines[2], "lateral error %+6.3f m", pose.lat_error);
   std::snprintf(lines[3], sizeof lines[3], "MSI so far %8.4f %% (IN1)", msi);
   std::snprintf(lines[4], sizeof lines[4], "%s, %s", run_.plan.scenario.c_str(), run_.name.c_str());
@@ -290,7 +318,8 @@ void FrameComposer::compose(double t, double dt) {
     widest = std::max(widest, e.x_advance);
   }
   cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
-  cairo_rectangle(cr, 0.5 * font, 0.5 * font, widest + 1.0 * font, (0.6 + 1.2 * static_cast<double>(shown_lines.size())) * font);
+  cairo_rectangle(cr, 0.5 * font, 0.5 * font, widest + 1.0 * font,
+                  (0.6 + 1.2 * static_cast<double>(shown_lines.size())) * font);
   cairo_fill(cr);
   cairo_set_source_rgba(cr, palette::text.r, palette::text.g, palette::text.b, 1.0);
   for (std::size_t row = 0; row < shown_lines.size(); ++row) {
@@ -304,7 +333,8 @@ void FrameComposer::compose(double t, double dt) {
 
 void check_video_options(const VideoOptions& o, const RunData& run) {
   if (o.width < 16 || o.height < 16 || o.width > 7680 || o.height > 4320)
-    throw InputError(o.source, "width/height", std::to_string(o.width) + "x" + std::to_string(o.height), "frame size must be within 16x16 and 7680x4320");
+    throw InputError(o.source, "width/height", std::to_string(o.width) + "x" + std::to_string(o.height),
+                     "frame size must be within 16x16 and 7680x4320");
   if (!o.mp4.empty() && (o.width % 2 || o.height % 2))
     throw InputError(o.source, "width/height", std::to_string(o.width) + "x" + std::to_string(o.height),
                      "H.264 with yuv420p needs an even width and height");
@@ -313,15 +343,21 @@ void check_video_options(const VideoOptions& o, const RunData& run) {
   if (start < 0.0 || !(end >= start) || start > run.duration())
     throw InputError(o.source, "start/end", number_text(start) + ".." + number_text(end),
                      "needs 0 <= start <= end and start within the run (" + number_text(run.duration()) + " s)");
-  if (o.mp4.empty() && o.frames_dir.empty()) throw InputError(o.source, "mp4", "", "give an MP4 file and/or a frames directory");
+  if (o.mp4.empty() && o.frames_dir.empty())
+    throw InputError(o.source, "mp4", "", "give an MP4 file and/or a frames directory");
   if (!o.mp4.empty()) {
-    if (o.mp4.extension() != ".mp4") throw InputError(o.source, "mp4", o.mp4.string(), "the video file must end in .mp4");
+    if (o.mp4.extension() != ".mp4")
+      throw InputError(o.source, "mp4", o.mp4.string(), "the video file must end in .mp4");
     // Before any file system call: a name the system cannot hold fails them with an error of their own.
-    if (o.mp4.stem().string().size() + std::string(".partial.mp4").size() > 255)  // the encoder's temporary name must fit too
-      throw InputError(o.source, "mp4", o.mp4.filename().string(), "the file name is too long (at most 243 characters before .mp4)");
+    if (o.mp4.stem().string().size() + std::string(".partial.mp4").size() >
+        255)  // the encoder's temporary name must fit too
+      throw InputError(o.source, "mp4", o.mp4.filename().string(),
+                       "the file name is too long (at most 243 characters before .mp4)");
     std::error_code error;
-    if (std::filesystem::is_directory(o.mp4, error)) throw InputError(o.source, "mp4", o.mp4.string(), "is a directory");
-    if (!program_on_path("ffmpeg")) throw InputError(o.source, "mp4", o.mp4.string(), "needs the ffmpeg program, which is not on PATH");
+    if (std::filesystem::is_directory(o.mp4, error))
+      throw InputError(o.source, "mp4", o.mp4.string(), "is a directory");
+    if (!program_on_path("ffmpeg"))
+      throw InputError(o.source, "mp4", o.mp4.string(), "needs the ffmpeg program, which is not on PATH");
     const std::filesystem::path dir = o.mp4.has_parent_path() ? o.mp4.parent_path() : ".";
     try {
       output::prepare_directory(dir);
@@ -337,7 +373,8 @@ void check_video_options(const VideoOptions& o, const RunData& run) {
     }
     for (int i = 1, n = frame_count(run, o); i <= n; ++i)
       if (std::error_code error; std::filesystem::is_directory(o.frames_dir / frame_name(i), error))
-        throw InputError(o.source, "frames_dir", (o.frames_dir / frame_name(i)).string(), "is a directory, cannot be replaced by a frame");
+        throw InputError(o.source, "frames_dir", (o.frames_dir / frame_name(i)).string(),
+                         "is a directory, cannot be replaced by a frame");
   }
 }
 

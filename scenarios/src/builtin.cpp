@@ -19,7 +19,8 @@ opendrive::Network network_for(const std::string& file, const std::string& sourc
     throw InputError(source, "opendrive.file", file, "no such built-in file");
   }
   const std::filesystem::path path = std::filesystem::path(source).parent_path() / file;
-  if (!std::filesystem::exists(path)) throw InputError(source, "opendrive.file", file, "no such file (looked for " + path.string() + ")");
+  if (!std::filesystem::exists(path))
+    throw InputError(source, "opendrive.file", file, "no such file (looked for " + path.string() + ")");
   return opendrive::read_network(path.string());
 }
 }  // namespace internal
@@ -98,7 +99,8 @@ std::string to_string(const ScenarioRef& ref) {
 
 std::vector<BuiltinInfo> builtin_scenarios() {
   std::vector<BuiltinInfo> out;
-  for (const auto& [name, text] : internal::builtin_scenario_texts()) out.push_back({name, parse_builtin(name, text, {}).description});
+  for (const auto& [name, text] : internal::builtin_scenario_texts())
+    out.push_back({name, parse_builtin(name, text, {}).description});
   return out;
 }
 
@@ -116,7 +118,8 @@ Scenario load_scenario(const ScenarioRef& ref) {
     return is_opendrive_file(name) ? opendrive_scenario(name, ref.selection) : read_scenario_file(name, ref.selection);
   std::string names;
   for (const auto& [builtin, text] : internal::builtin_scenario_texts()) names += (names.empty() ? "" : ", ") + builtin;
-  throw InputError(name, "--scenario", name, "no such file and no built-in scenario of that name (built-ins: " + names + ")");
+  throw InputError(name, "--scenario", name,
+                   "no such file and no built-in scenario of that name (built-ins: " + names + ")");
 }
 
 Scenario load_scenario(const std::string& ref_text) { return load_scenario(parse_scenario_ref(ref_text)); }

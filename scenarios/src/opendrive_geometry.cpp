@@ -33,12 +33,14 @@ const Lane* LaneSection::lane(int id) const {
       if (l.id == id) return &l;
     return nullptr;
   }
-  const auto it = std::lower_bound(by_id.begin(), by_id.end(), id, [&](std::size_t i, int value) { return lanes[i].id < value; });
+  const auto it =
+      std::lower_bound(by_id.begin(), by_id.end(), id, [&](std::size_t i, int value) { return lanes[i].id < value; });
   return it != by_id.end() && lanes[*it].id == id ? &lanes[*it] : nullptr;
 }
 
 const LaneSection& Road::section_at(double s) const {
-  const auto it = std::upper_bound(sections.begin(), sections.end(), s, [](double x, const LaneSection& l) { return x < l.s; });
+  const auto it =
+      std::upper_bound(sections.begin(), sections.end(), s, [](double x, const LaneSection& l) { return x < l.s; });
   return it == sections.begin() ? sections.front() : *(it - 1);
 }
 
@@ -52,7 +54,8 @@ double parameter_at(const Geometry& g, double u) {
   const double target = std::clamp(u / g.length, 0.0, 1.0) * table.back();
   const std::size_t n = table.size() - 1;
   const auto it = std::upper_bound(table.begin(), table.end(), target);
-  const std::size_t i = std::min<std::size_t>(n - 1, it == table.begin() ? 0 : static_cast<std::size_t>(it - table.begin()) - 1);
+  const std::size_t i =
+      std::min<std::size_t>(n - 1, it == table.begin() ? 0 : static_cast<std::size_t>(it - table.begin()) - 1);
   const double p0 = g.p_end * static_cast<double>(i) / static_cast<double>(n);
   const double span = table[i + 1] - table[i];
   double p = p0 + (span > 0.0 ? (target - table[i]) / span : 0.0) * g.p_end / static_cast<double>(n);
@@ -100,7 +103,9 @@ ReferencePoint reference_at(const Road& road, double s, bool after) {
   return {pose.x, pose.y, pose.heading, g.curvature + rate * u, rate};
 }
 
-Jet LaneEdges::centre() const { return {0.5 * (inner.v + outer.v), 0.5 * (inner.d1 + outer.d1), 0.5 * (inner.d2 + outer.d2)}; }
+Jet LaneEdges::centre() const {
+  return {0.5 * (inner.v + outer.v), 0.5 * (inner.d1 + outer.d1), 0.5 * (inner.d2 + outer.d2)};
+}
 
 namespace {
 
@@ -148,8 +153,10 @@ std::vector<LaneEdges> all_lane_edges(const Road& road, const LaneSection& secti
   // As lane_edges has them: a repeated id the edges of its first lane, id 0 none but the centre's.
   for (std::size_t k = 0; k < out.size(); ++k) {
     const int id = section.lanes[k].id;
-    if (id == 0) out[k] = {Jet{}, centre};
-    else if (const Lane* first = section.lane(id); first != &section.lanes[k]) out[k] = out[static_cast<std::size_t>(first - section.lanes.data())];
+    if (id == 0)
+      out[k] = {Jet{}, centre};
+    else if (const Lane* first = section.lane(id); first != &section.lanes[k])
+      out[k] = out[static_cast<std::size_t>(first - section.lanes.data())];
   }
   return out;
 }

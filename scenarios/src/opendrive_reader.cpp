@@ -44,12 +44,14 @@ class Reader {
     char* end = nullptr;
     const double v = std::strtod(text, &end);
     while (end && (*end == ' ' || *end == '\t')) ++end;
-    if (end == text || (end && *end != '\0') || !std::isfinite(v)) fail(field, std::string("\"") + text + "\"", "is not a finite number");
+    if (end == text || (end && *end != '\0') || !std::isfinite(v))
+      fail(field, std::string("\"") + text + "\"", "is not a finite number");
     return v;
   }
   int integer(const pugi::xml_node& node, const char* name, const std::string& element) const {
     const double v = number(node, name, element);
-    if (v != std::round(v) || std::abs(v) > 1e6) fail(element + "@" + name, number_text(v), "must be an integer (at most 1e6 in size)");
+    if (v != std::round(v) || std::abs(v) > 1e6)
+      fail(element + "@" + name, number_text(v), "must be an integer (at most 1e6 in size)");
     return static_cast<int>(v);
   }
   std::string text(const pugi::xml_node& node, const char* name, const std::string& element) const {
@@ -72,14 +74,15 @@ class Reader {
   }
 
   Poly3 poly(const pugi::xml_node& node, const char* s_name, double s_base, const std::string& element) const {
-    return {s_base + number(node, s_name, element), number(node, "a", element), number(node, "b", element), number(node, "c", element),
-            number(node, "d", element)};
+    return {s_base + number(node, s_name, element), number(node, "a", element), number(node, "b", element),
+            number(node, "c", element), number(node, "d", element)};
   }
 
   std::vector<Poly3> polys(const pugi::xml_node& parent, const char* child, const char* s_name, double s_base,
                            const std::string& element) const {
     std::vector<Poly3> out;
-    for (const pugi::xml_node& n : parent.children(child)) out.push_back(poly(n, s_name, s_base, element + "/" + child));
+    for (const pugi::xml_node& n : parent.children(child))
+      out.push_back(poly(n, s_name, s_base, element + "/" + child));
     std::stable_sort(out.begin(), out.end(), [](const Poly3& a, const Poly3& b) { return a.s0 < b.s0; });
     return out;
   }
@@ -88,13 +91,17 @@ class Reader {
     Link l;
     if (!node) return l;
     const std::string type = text(node, "elementType", element);
-    if (type == "road") l.type = Link::Type::road;
-    else if (type == "junction") l.type = Link::Type::junction;
-    else fail(element + "@elementType", "\"" + type + "\"", "expected \"road\" or \"junction\"");
+    if (type == "road")
+      l.type = Link::Type::road;
+    else if (type == "junction")
+      l.type = Link::Type::junction;
+    else
+      fail(element + "@elementType", "\"" + type + "\"", "expected \"road\" or \"junction\"");
     l.id = text(node, "elementId", element);
     if (l.type == Link::Type::road) {
       const std::string contact = node.attribute("contactPoint") ? node.attribute("contactPoint").value() : "start";
-      if (contact != "start" && contact != "end") fail(element + "@contactPoint", "\"" + contact + "\"", "expected \"start\" or \"end\"");
+      if (contact != "start" && contact != "end")
+        fail(element + "@contactPoint", "\"" + contact + "\"", "expected \"start\" or \"end\"");
       l.contact_end = contact == "end";
     }
     return l;
@@ -124,24 +131,28 @@ class Reader {
     } else if (kind == "poly3") {
       g.kind = Geometry::Kind::poly3;
       g.u = {0.0, 0.0, 1.0, 0.0, 0.0};
-      g.v = {0.0, number(shape, "a", shape_element), number(shape, "b", shape_element), number(shape, "c", shape_element),
-             number(shape, "d", shape_element)};
+      g.v = {0.0, number(shape, "a", shape_element), number(shape, "b", shape_element),
+             number(shape, "c", shape_element), number(shape, "d", shape_element)};
     } else if (kind == "paramPoly3") {
       g.kind = Geometry::Kind::param_poly3;
-      g.u = {0.0, number(shape, "aU", shape_element), number(shape, "bU", shape_element), number(shape, "cU", shape_element),
-             number(shape, "dU", shape_element)};
-      g.v = {0.0, number(shape, "aV", shape_element), number(shape, "bV", shape_element), number(shape, "cV", shape_element),
-             number(shape, "dV", shape_element)};
+      g.u = {0.0, number(shape, "aU", shape_element), number(shape, "bU", shape_element),
+             number(shape, "cU", shape_element), number(shape, "dU", shape_element)};
+      g.v = {0.0, number(shape, "aV", shape_element), number(shape, "bV", shape_element),
+             number(shape, "cV", shape_element), number(shape, "dV", shape_element)};
       const std::string range = shape.attribute("pRange") ? shape.attribute("pRange").value() : "normalized";
-      if (range == "normalized") g.p_end = 1.0;
-      else if (range == "arcLength") g.p_end = g.length;
-      else fail(shape_element + "@pRange", "\"" + range + "\"", "expected \"normalized\" or \"arcLength\"");
+      if (range == "normalized")
+        g.p_end = 1.0;
+      else if (range == "arcLength")
+        g.p_end = g.length;
+      else
+        fail(shape_element + "@pRange", "\"" + range + "\"", "expected \"normalized\" or \"arcLength\"");
     } else {
       fail(element, "<" + kind + ">", "unknown geometry (expected line, arc, spiral, poly3 or paramPoly3)");
     }
     for (const double k : {g.curvature, g.curvature_end})
       if (std::abs(k) > kMaxCurvature)
-        fail(shape_element, number_text(k), "curvature beyond " + number_text(kMaxCurvature) + " 1/m (a radius under 0.1 m)");
+        fail(shape_element, number_text(k),
+             "curvature beyond " + number_text(kMaxCurvature) + " 1/m (a radius under 0.1 m)");
     if (g.kind == Geometry::Kind::poly3 || g.kind == Geometry::Kind::param_poly3) tabulate_arc_length(g, shape_element);
     road.geometries.push_back(std::move(g));
   }
@@ -171,16 +182,20 @@ class Reader {
   Lane lane(const pugi::xml_node& node, const LaneSection& section, const std::string& road_element) const {
     Lane l;
     l.id = integer(node, "id", road_element + "/lane");
-    const std::string element = road_element + "/laneSection[s=" + number_text(section.s) + "]/lane[id=" + std::to_string(l.id) + "]";
+    const std::string element =
+        road_element + "/laneSection[s=" + number_text(section.s) + "]/lane[id=" + std::to_string(l.id) + "]";
     l.type = node.attribute("type") ? node.attribute("type").value() : "none";
     l.width = polys(node, "width", "sOffset", section.s, element);
     l.border = polys(node, "border", "sOffset", section.s, element);
     for (const pugi::xml_node& sp : node.children("speed"))
       l.speed.push_back({section.s + number(sp, "sOffset", element + "/speed"), speed(sp, element + "/speed")});
-    std::stable_sort(l.speed.begin(), l.speed.end(), [](const SpeedRecord& a, const SpeedRecord& b) { return a.s0 < b.s0; });
+    std::stable_sort(l.speed.begin(), l.speed.end(),
+                     [](const SpeedRecord& a, const SpeedRecord& b) { return a.s0 < b.s0; });
     if (const pugi::xml_node links = node.child("link")) {
-      if (const pugi::xml_node p = links.child("predecessor")) l.predecessor = integer(p, "id", element + "/link/predecessor");
-      if (const pugi::xml_node s = links.child("successor")) l.successor = integer(s, "id", element + "/link/successor");
+      if (const pugi::xml_node p = links.child("predecessor"))
+        l.predecessor = integer(p, "id", element + "/link/predecessor");
+      if (const pugi::xml_node s = links.child("successor"))
+        l.successor = integer(s, "id", element + "/link/successor");
     }
     if (l.width.empty() && l.border.empty() && l.type != "none")
       fail(element, "", "has neither width nor border records");
@@ -205,7 +220,8 @@ class Reader {
     const pugi::xml_node plan_view = node.child("planView");
     for (const pugi::xml_node& g : plan_view.children("geometry")) geometry(r, g);
     if (r.geometries.empty()) fail(element + "/planView", "", "has no geometry");
-    std::stable_sort(r.geometries.begin(), r.geometries.end(), [](const Geometry& a, const Geometry& b) { return a.s < b.s; });
+    std::stable_sort(r.geometries.begin(), r.geometries.end(),
+                     [](const Geometry& a, const Geometry& b) { return a.s < b.s; });
     check_joins(r, element);
     r.elevation = polys(node.child("elevationProfile"), "elevation", "s", 0.0, element + "/elevationProfile");
     r.superelevation = polys(node.child("lateralProfile"), "superelevation", "s", 0.0, element + "/lateralProfile");
@@ -215,12 +231,14 @@ class Reader {
       LaneSection section;
       section.s = number(sec, "s", element + "/laneSection");
       for (const char* side : {"left", "right"})
-        for (const pugi::xml_node& l : sec.child(side).children("lane")) section.lanes.push_back(lane(l, section, element));
+        for (const pugi::xml_node& l : sec.child(side).children("lane"))
+          section.lanes.push_back(lane(l, section, element));
       section.index_lanes();
       r.sections.push_back(std::move(section));
     }
     if (r.sections.empty()) fail(element + "/lanes", "", "has no laneSection");
-    std::stable_sort(r.sections.begin(), r.sections.end(), [](const LaneSection& a, const LaneSection& b) { return a.s < b.s; });
+    std::stable_sort(r.sections.begin(), r.sections.end(),
+                     [](const LaneSection& a, const LaneSection& b) { return a.s < b.s; });
     for (std::size_t i = 0; i < r.sections.size(); ++i)
       r.sections[i].end = i + 1 < r.sections.size() ? r.sections[i + 1].s : r.length;
     return r;
@@ -252,12 +270,17 @@ Network parse_network(const std::string& xml, const std::string& source) {
   pugi::xml_document doc;
   const pugi::xml_parse_result result = doc.load_buffer(xml.data(), xml.size());
   if (!result) {
-    const long line = 1 + std::count(xml.begin(), xml.begin() + std::min<std::ptrdiff_t>(result.offset, static_cast<std::ptrdiff_t>(xml.size())), '\n');
+    const long line =
+        1 + std::count(xml.begin(),
+                       xml.begin() + std::min<std::ptrdiff_t>(result.offset, static_cast<std::ptrdiff_t>(xml.size())),
+                       '\n');
     throw InputError(source, "", "line " + std::to_string(line), std::string("malformed XML: ") + result.description());
   }
   const Reader reader(source);
   const pugi::xml_node root = doc.child("OpenDRIVE");
-  if (!root) reader.fail("", "<" + std::string(doc.first_child().name()) + ">", "is not an OpenDRIVE file (no <OpenDRIVE> root)");
+  if (!root)
+    reader.fail("", "<" + std::string(doc.first_child().name()) + ">",
+                "is not an OpenDRIVE file (no <OpenDRIVE> root)");
   Network net;
   net.source = source;
   if (const pugi::xml_node h = root.child("header")) {
@@ -290,10 +313,12 @@ Network parse_network(const std::string& xml, const std::string& source) {
       con.connecting = reader.text(c, "connectingRoad", element + "/connection");
       const std::string contact = c.attribute("contactPoint") ? c.attribute("contactPoint").value() : "start";
       if (contact != "start" && contact != "end")
-        reader.fail(element + "/connection[id=" + con.id + "]@contactPoint", "\"" + contact + "\"", "expected \"start\" or \"end\"");
+        reader.fail(element + "/connection[id=" + con.id + "]@contactPoint", "\"" + contact + "\"",
+                    "expected \"start\" or \"end\"");
       con.contact_end = contact == "end";
       for (const pugi::xml_node& l : c.children("laneLink"))
-        con.lane_links.emplace_back(reader.integer(l, "from", element + "/laneLink"), reader.integer(l, "to", element + "/laneLink"));
+        con.lane_links.emplace_back(reader.integer(l, "from", element + "/laneLink"),
+                                    reader.integer(l, "to", element + "/laneLink"));
       for (const std::string* id : {&con.incoming, &con.connecting})
         if (!net.find_road(*id))
           reader.fail(element + "/connection[id=" + con.id + "]", *id, "refers to a road the file does not have");

@@ -18,11 +18,11 @@
 namespace calmride::scenarios::opendrive {
 namespace {
 
-constexpr double kMaxPiece = 2.0;        // m of road between samples of the lane centre
-constexpr double kMaxPieceTurn = 0.05;   // rad of heading change per piece
-constexpr double kDrawStep = 2.0;        // m between cross-sections of drawn lanes
-constexpr double kMaxLinkGap = 0.01;     // m: linked roads' lane centres farther apart do not join
-constexpr double kMaxPieces = 1e5;       // per stretch between records: beyond, the geometry is implausible
+constexpr double kMaxPiece = 2.0;       // m of road between samples of the lane centre
+constexpr double kMaxPieceTurn = 0.05;  // rad of heading change per piece
+constexpr double kDrawStep = 2.0;       // m between cross-sections of drawn lanes
+constexpr double kMaxLinkGap = 0.01;    // m: linked roads' lane centres farther apart do not join
+constexpr double kMaxPieces = 1e5;      // per stretch between records: beyond, the geometry is implausible
 
 // One road of the route, driven forward (+s, right-hand lanes) or backward.
 struct Leg {
@@ -50,7 +50,8 @@ LanePoint lane_point(const Road& road, const LaneSection& section, int lane, dou
   p.t = t;
   p.along = a;
   p.stretch = std::sqrt(speed2);
-  p.curvature = (a * (r.curvature * a + t.d2) - b * (-2.0 * b * r.curvature - t.v * r.curvature_rate)) / (speed2 * p.stretch);
+  p.curvature =
+      (a * (r.curvature * a + t.d2) - b * (-2.0 * b * r.curvature - t.v * r.curvature_rate)) / (speed2 * p.stretch);
   p.pose = {r.x - t.v * std::sin(r.heading), r.y + t.v * std::cos(r.heading), r.heading + std::atan2(b, a)};
   if (!forward) {
     p.pose.heading += core::kPi;
@@ -74,12 +75,15 @@ std::optional<double> speed_at(const std::vector<SpeedRecord>& records, double s
 
 bool has_surface(const Road& road) {
   auto nonzero = [](const std::vector<Poly3>& ps) {
-    return std::any_of(ps.begin(), ps.end(), [](const Poly3& p) { return p.a != 0.0 || p.b != 0.0 || p.c != 0.0 || p.d != 0.0; });
+    return std::any_of(ps.begin(), ps.end(),
+                       [](const Poly3& p) { return p.a != 0.0 || p.b != 0.0 || p.c != 0.0 || p.d != 0.0; });
   };
   return nonzero(road.elevation) || nonzero(road.superelevation);
 }
 
-std::string lane_name(const Road& road, int lane) { return "road[id=" + road.id + "]/lane[id=" + std::to_string(lane) + "]"; }
+std::string lane_name(const Road& road, int lane) {
+  return "road[id=" + road.id + "]/lane[id=" + std::to_string(lane) + "]";
+}
 
 class Importer {
  public:
@@ -96,7 +100,8 @@ class Importer {
     if (into.description.empty()) {
       std::string roads;
       for (const Leg& leg : legs_) roads += (roads.empty() ? "" : ", ") + leg.road->id;
-      into.description = "OpenDRIVE " + net_.source + ": roads " + roads + ", lane " + std::to_string(legs_.front().lane);
+      into.description =
+          "OpenDRIVE " + net_.source + ": roads " + roads + ", lane " + std::to_string(legs_.front().lane);
     }
   }
 
@@ -119,7 +124,8 @@ class Importer {
     if (selection_.lane) {
       lane = *selection_.lane;
       if (lane == 0) fail("lane", "0", "the centre lane has no width; pick a lane id left (> 0) or right (< 0)");
-      if (!first.sections.front().lane(lane)) fail("lane", std::to_string(lane), "is not a lane of road " + first.id + "'s first lane section");
+      if (!first.sections.front().lane(lane))
+        fail("lane", std::to_string(lane), "is not a lane of road " + first.id + "'s first lane section");
     } else {
       for (const Lane& l : first.sections.front().lanes)
         if (l.id < 0 && l.type == "driving" && (lane == 0 || l.id > lane)) lane = l.id;
@@ -131,7 +137,8 @@ class Importer {
     std::size_t listed = 1;
     double length = first.length;
     constexpr double kMaxLength = 1e6;  // m, as for JSON scenarios
-    if (length > kMaxLength) fail("road[id=" + first.id + "]@length", number_text(length), "the route would be longer than 1000 km");
+    if (length > kMaxLength)
+      fail("road[id=" + first.id + "]@length", number_text(length), "the route would be longer than 1000 km");
     while (true) {
       if (!selection_.roads.empty() && listed == selection_.roads.size()) break;
       const std::vector<Leg> next = successors(legs_.back());
@@ -152,8 +159,9 @@ class Importer {
         if (!pick) {
           std::string ids;
           for (const Leg& n : next) ids += (ids.empty() ? "" : ", ") + n.road->id;
-          fail("road", target, "does not follow road " + legs_.back().road->id + " in lane " + std::to_string(exit_lane(legs_.back())) +
-                                   " (it leads to " + (ids.empty() ? std::string("nothing") : ids) + ")");
+          fail("road", target,
+               "does not follow road " + legs_.back().road->id + " in lane " + std::to_string(exit_lane(legs_.back())) +
+                   " (it leads to " + (ids.empty() ? std::string("nothing") : ids) + ")");
         }
         legs_.push_back(*pick);
         if (pick->road->id == target) ++listed;
@@ -172,7 +180,8 @@ class Importer {
     for (std::size_t k = 0; k < secs.size(); ++k) {
       const LaneSection& sec = secs[leg.forward ? k : secs.size() - 1 - k];
       if (!sec.lane(lane))
-        fail(lane_name(*leg.road, lane), "s=" + number_text(sec.s), "the lane does not continue into this lane section");
+        fail(lane_name(*leg.road, lane), "s=" + number_text(sec.s),
+             "the lane does not continue into this lane section");
       out.emplace_back(&sec, lane);
       const Lane& l = *sec.lane(lane);
       const std::optional<int> link = leg.forward ? l.successor : l.predecessor;
@@ -198,8 +207,10 @@ class Importer {
       const Road& next = road(link.id, element);
       const bool forward = !link.contact_end;
       const LaneSection& entry = forward ? next.sections.front() : next.sections.back();
-      if (!entry.lane(lane)) fail(element, link.id, "road " + link.id + " has no lane " + std::to_string(lane) + " to continue lane " +
-                                                        std::to_string(lane) + " of road " + r.id);
+      if (!entry.lane(lane))
+        fail(element, link.id,
+             "road " + link.id + " has no lane " + std::to_string(lane) + " to continue lane " + std::to_string(lane) +
+                 " of road " + r.id);
       if ((lane < 0) != forward) return out;  // the linked lane runs the other way
       out.push_back({&next, lane, forward});
     } else if (link.type == Link::Type::junction) {
@@ -257,7 +268,8 @@ class Importer {
         const double k = std::abs(reference_at(r, 0.5 * (a + b)).curvature) + 1e-9;
         const double wanted = std::ceil(std::max(span / kMaxPiece, 1.5 * span * k / kMaxPieceTurn));
         if (!(wanted <= kMaxPieces))
-          fail("road[id=" + r.id + "]", "s=" + number_text(std::min(a, b)), "needs more than 1e5 pieces between records (curvature " + number_text(k) + " 1/m)");
+          fail("road[id=" + r.id + "]", "s=" + number_text(std::min(a, b)),
+               "needs more than 1e5 pieces between records (curvature " + number_text(k) + " 1/m)");
         const int n = std::max(1, static_cast<int>(wanted));
         for (int i = 0; i < n; ++i) piece(leg, *sec, lane, a + (b - a) * i / n, a + (b - a) * (i + 1) / n, into);
       }
@@ -273,12 +285,13 @@ class Importer {
       const double gap = std::hypot(p0.pose.x - last_point_.pose.x, p0.pose.y - last_point_.pose.y);
       if (gap > kMaxLinkGap)
         fail(lane_name(r, lane), number_text(gap) + " m",
-             "does not start where lane " + std::to_string(last_lane_) + " of road " + last_leg_.road->id + " ends (gap above " +
-                 number_text(kMaxLinkGap) + " m)");
+             "does not start where lane " + std::to_string(last_lane_) + " of road " + last_leg_.road->id +
+                 " ends (gap above " + number_text(kMaxLinkGap) + " m)");
     }
     for (const LanePoint* p : {&p0, &p1})
       if (!(p->along > 0.0))
-        fail(lane_name(r, lane) + " at s=" + number_text(std::round((p == &p0 ? s0 : s1) * 100.0) / 100.0), "t = " + number_text(p->t.v) + " m",
+        fail(lane_name(r, lane) + " at s=" + number_text(std::round((p == &p0 ? s0 : s1) * 100.0) / 100.0),
+             "t = " + number_text(p->t.v) + " m",
              "the lane's centre is beyond the reference line's centre of curvature");
     const double lo = std::min(s0, s1), hi = std::max(s0, s1);
     const double length = internal::gauss_legendre([&](double s) { return stretch_at(r, sec, lane, s); }, lo, hi, 1);
@@ -289,8 +302,8 @@ class Importer {
     p.curvature = p0.curvature;
     p.curvature_end = p1.curvature;
     p.kind = std::abs(p0.curvature - p1.curvature) > 1e-12 ? Primitive::Kind::spiral
-             : std::abs(p0.curvature) > 1e-12             ? Primitive::Kind::arc
-                                                          : Primitive::Kind::line;
+             : std::abs(p0.curvature) > 1e-12              ? Primitive::Kind::arc
+                                                           : Primitive::Kind::line;
     if (p.kind == Primitive::Kind::arc) p.curvature_end = p.curvature;
     p.start = p0.pose;
     p.lane_width = std::abs(e.outer.v - e.inner.v);
@@ -300,7 +313,8 @@ class Importer {
     p.label = lane_name(r, lane) + " at s = " + number_text(std::round(mid * 100.0) / 100.0);
     const double needed = into.vehicle_width + 2.0 * into.safety_margin;
     if (p.lane_width < needed)
-      fail(lane_name(r, lane) + " at s=" + number_text(std::round(mid * 100.0) / 100.0), number_text(p.lane_width) + " m",
+      fail(lane_name(r, lane) + " at s=" + number_text(std::round(mid * 100.0) / 100.0),
+           number_text(p.lane_width) + " m",
            "the lane is narrower than vehicle_width + 2 * safety_margin = " + number_text(needed) + " m");
     if (surface_) add_knot(into, p0, leg, s0);
     route_s_ += length;
@@ -321,8 +335,10 @@ class Importer {
     k.grade = dir * dz_ds_road / p.stretch;
     k.bank = dir * phi.v;
     k.bank_rate = phi.d1 / p.stretch;
-    if (!into.surface.empty() && k.s <= into.surface.back().s + 1e-9) into.surface.back() = k;  // a joint: the later road wins
-    else into.surface.push_back(k);
+    if (!into.surface.empty() && k.s <= into.surface.back().s + 1e-9)
+      into.surface.back() = k;  // a joint: the later road wins
+    else
+      into.surface.push_back(k);
   }
 
   // Every lane of the leg's road, as strips of edge points with their heights.
@@ -339,8 +355,9 @@ class Importer {
         const std::vector<LaneEdges> edges = all_lane_edges(r, *sec, s);
         const Eigen::Vector2d normal(-std::sin(ref.heading), std::cos(ref.heading));
         for (std::size_t k = 0; k < strips.size(); ++k)
-          for (const auto& [t, side] : {std::pair<double, std::vector<Eigen::Vector3d>*>{edges[k].inner.v, &strips[k].left},
-                                        {edges[k].outer.v, &strips[k].right}}) {
+          for (const auto& [t, side] :
+               {std::pair<double, std::vector<Eigen::Vector3d>*>{edges[k].inner.v, &strips[k].left},
+                {edges[k].outer.v, &strips[k].right}}) {
             const Eigen::Vector2d xy = Eigen::Vector2d(ref.x, ref.y) + t * normal;
             side->emplace_back(xy.x(), xy.y(), surface_height(r, s, t));
           }
@@ -363,15 +380,20 @@ class Importer {
 
 }  // namespace
 
-void import_route(const Network& network, const RoadSelection& selection, Scenario& into) { Importer(network, selection).run(into); }
+void import_route(const Network& network, const RoadSelection& selection, Scenario& into) {
+  Importer(network, selection).run(into);
+}
 
 std::string describe_roads(const Network& net) {
   std::ostringstream out;
-  out << "file          " << net.source << " (OpenDRIVE " << net.header.rev_major << "." << net.header.rev_minor << ")\n";
+  out << "file          " << net.source << " (OpenDRIVE " << net.header.rev_major << "." << net.header.rev_minor
+      << ")\n";
   if (!net.header.name.empty()) out << "name          " << net.header.name << "\n";
-  if (!net.header.geo_reference.empty()) out << "geoReference  " << net.header.geo_reference << " (recorded, not applied)\n";
+  if (!net.header.geo_reference.empty())
+    out << "geoReference  " << net.header.geo_reference << " (recorded, not applied)\n";
   out << "roads         " << net.roads.size() << ", junctions " << net.junctions.size() << "\n\n";
-  out << "road        name                  length m  sections  lanes (first section: id type)                junction\n";
+  out << "road        name                  length m  sections  lanes (first section: id type)                "
+         "junction\n";
   for (const Road& r : net.roads) {
     std::string lanes;
     std::vector<const Lane*> sorted;

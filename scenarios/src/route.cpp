@@ -30,11 +30,13 @@ std::pair<Hermite, Hermite> hermite(const std::vector<SurfaceKnot>& knots, doubl
   };
   if (s <= knots.front().s) return linear(knots.front(), s - knots.front().s);
   if (s >= knots.back().s) return linear(knots.back(), s - knots.back().s);
-  const auto it = std::upper_bound(knots.begin(), knots.end(), s, [](double x, const SurfaceKnot& k) { return x < k.s; });
+  const auto it =
+      std::upper_bound(knots.begin(), knots.end(), s, [](double x, const SurfaceKnot& k) { return x < k.s; });
   const SurfaceKnot& a = *(it - 1);
   const SurfaceKnot& b = *it;
   const double h = b.s - a.s, u = (s - a.s) / h;
-  const double h00 = (1 + 2 * u) * (1 - u) * (1 - u), h10 = u * (1 - u) * (1 - u), h01 = u * u * (3 - 2 * u), h11 = u * u * (u - 1);
+  const double h00 = (1 + 2 * u) * (1 - u) * (1 - u), h10 = u * (1 - u) * (1 - u), h01 = u * u * (3 - 2 * u),
+               h11 = u * u * (u - 1);
   const double d00 = (6 * u * u - 6 * u) / h, d10 = 3 * u * u - 4 * u + 1, d01 = -d00, d11 = 3 * u * u - 2 * u;
   const auto blend = [&](double va, double da, double vb, double db) {
     return Hermite{h00 * va + h10 * h * da + h01 * vb + h11 * h * db, d00 * va + d10 * da + d01 * vb + d11 * db};
@@ -80,10 +82,12 @@ Route::Route(Scenario scenario) : scenario_(std::move(scenario)) {
     throw InputError(src, "initial_offset", number_text(scenario_.initial_offset),
                      "outside the lateral bounds +-" + number_text(y_max_at(0.0)) + " m at the start");
 
-  const std::size_t intervals = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(length_ / scenario_.station_spacing)));
+  const std::size_t intervals =
+      std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(length_ / scenario_.station_spacing)));
   stations_.reserve(intervals + 1);
   for (std::size_t k = 0; k <= intervals; ++k)
-    stations_.push_back(make_station(k == intervals ? length_ : length_ * static_cast<double>(k) / static_cast<double>(intervals)));
+    stations_.push_back(
+        make_station(k == intervals ? length_ : length_ * static_cast<double>(k) / static_cast<double>(intervals)));
 }
 
 std::size_t Route::primitive_at(double s) const {
@@ -113,7 +117,9 @@ Route::SurfacePoint surface_at(const std::vector<SurfaceKnot>& knots, double s, 
   return out;
 }
 
-Route::SurfacePoint Route::surface_at(double s, double offset) const { return scenarios::surface_at(scenario_.surface, s, offset); }
+Route::SurfacePoint Route::surface_at(double s, double offset) const {
+  return scenarios::surface_at(scenario_.surface, s, offset);
+}
 
 double Route::lane_width_at(double s) const {
   // Where two widths meet, blend linearly over the taper length centred on the
@@ -123,7 +129,8 @@ double Route::lane_width_at(double s) const {
   const double width = prims[i].lane_width;
   auto blend = [&](std::size_t before, std::size_t after) {
     const double joint = starts_[after];
-    const double half = std::min({scenario_.lane_taper_length / 2.0, prims[before].length / 2.0, prims[after].length / 2.0});
+    const double half =
+        std::min({scenario_.lane_taper_length / 2.0, prims[before].length / 2.0, prims[after].length / 2.0});
     if (half <= 0.0 || std::abs(s - joint) >= half) return width;
     const double u = (s - (joint - half)) / (2.0 * half);
     return (1.0 - u) * prims[before].lane_width + u * prims[after].lane_width;
@@ -185,7 +192,10 @@ RouteSummary Route::summary() const {
   };
   for (std::size_t i = 0; i < prims.size();) {
     const int dir = direction(i);
-    if (dir == 0) { ++i; continue; }
+    if (dir == 0) {
+      ++i;
+      continue;
+    }
     Turn turn;
     turn.s_begin = starts_[i];
     turn.min_radius = std::numeric_limits<double>::infinity();
@@ -229,19 +239,20 @@ std::string brief_report(const Route& route) {
   out << "scenario      " << sc.name << "\n";
   if (!sc.description.empty()) out << "              " << sc.description << "\n";
   out << "length        " << core::fixed(s.length, 1) << " m\n"
-            << "stations      " << s.stations << " (spacing " << core::fixed(s.length / double(s.stations - 1), 3) << " m)\n"
-            << "turns         " << s.left_turns + s.right_turns << " (" << s.left_turns << " left, " << s.right_turns
-            << " right)\n"
-            << "roundabouts   " << s.roundabouts << "\n"
-            << "min radius    " << (std::isfinite(s.min_radius) ? core::fixed(s.min_radius, 1) + " m" : "none (straight)") << "\n"
-            << "speed bounds  ";
+      << "stations      " << s.stations << " (spacing " << core::fixed(s.length / double(s.stations - 1), 3) << " m)\n"
+      << "turns         " << s.left_turns + s.right_turns << " (" << s.left_turns << " left, " << s.right_turns
+      << " right)\n"
+      << "roundabouts   " << s.roundabouts << "\n"
+      << "min radius    " << (std::isfinite(s.min_radius) ? core::fixed(s.min_radius, 1) + " m" : "none (straight)")
+      << "\n"
+      << "speed bounds  ";
   for (std::size_t i = 0; i < s.speed_bands.size(); ++i) {
     const auto& b = s.speed_bands[i];
-    out << (i ? "              " : "") << core::fixed(b.from, 1) << "-" << core::fixed(b.to, 1) << " m: " << core::fixed(b.v_min * 3.6, 0)
-              << "-" << core::fixed(b.v_max * 3.6, 0) << " km/h\n";
+    out << (i ? "              " : "") << core::fixed(b.from, 1) << "-" << core::fixed(b.to, 1)
+        << " m: " << core::fixed(b.v_min * 3.6, 0) << "-" << core::fixed(b.v_max * 3.6, 0) << " km/h\n";
   }
   out << "initial speed " << core::fixed(sc.initial_speed * 3.6, 1) << " km/h, final speed "
-            << (sc.final_speed ? core::fixed(*sc.final_speed * 3.6, 1) + " km/h" : "free") << "\n";
+      << (sc.final_speed ? core::fixed(*sc.final_speed * 3.6, 1) + " km/h" : "free") << "\n";
   return out.str();
 }
 

@@ -50,7 +50,8 @@ void check_lane_width(const JsonFields& f, const std::string& key, double lane_w
 void add_arc(Scenario& s, const JsonFields& f, const std::string& radius_key, double radius, double signed_angle,
              double lane_width, std::optional<double> v_max, int segment, int roundabout) {
   if (radius <= lane_width / 2.0)
-    f.fail(radius_key, number_text(radius), "radius must exceed half the lane width (" + number_text(lane_width / 2.0) + " m)");
+    f.fail(radius_key, number_text(radius),
+           "radius must exceed half the lane width (" + number_text(lane_width / 2.0) + " m)");
   Primitive p;
   p.kind = Primitive::Kind::arc;
   p.length = radius * std::abs(signed_angle);
@@ -71,9 +72,11 @@ void parse_segment(Scenario& s, const JsonFields& f, int index, std::vector<Slop
   const std::string type = f.string("type");
   Slope slope;
   slope.grade = f.number("grade_percent", 0.0) / 100.0;
-  if (std::abs(slope.grade) > 0.3) f.fail("grade_percent", number_text(slope.grade * 100.0), "must be within [-30, 30] %");
+  if (std::abs(slope.grade) > 0.3)
+    f.fail("grade_percent", number_text(slope.grade * 100.0), "must be within [-30, 30] %");
   slope.bank = f.number("bank_deg", 0.0) * kDeg;
-  if (std::abs(slope.bank) > 15.0 * kDeg) f.fail("bank_deg", number_text(slope.bank / kDeg), "must be within [-15, 15] degrees");
+  if (std::abs(slope.bank) > 15.0 * kDeg)
+    f.fail("bank_deg", number_text(slope.bank / kDeg), "must be within [-15, 15] degrees");
   const double lane_width = f.number("lane_width", s.lane_width);
   if (f.has("lane_width")) check_lane_width(f, "lane_width", lane_width, s);
   const auto v_max = speed_kmh(f, "speed_limit_kmh");
@@ -109,7 +112,8 @@ void parse_segment(Scenario& s, const JsonFields& f, int index, std::vector<Slop
     p.curvature_end = f.number("curvature_end");
     for (const char* key : {"curvature_start", "curvature_end"})
       if (std::abs(f.number(key)) >= 2.0 / lane_width)
-        f.fail(key, number_text(f.number(key)), "the radius must exceed half the lane width (" + number_text(lane_width / 2.0) + " m)");
+        f.fail(key, number_text(f.number(key)),
+               "the radius must exceed half the lane width (" + number_text(lane_width / 2.0) + " m)");
     if (p.curvature == p.curvature_end)
       f.fail("curvature_end", number_text(p.curvature_end), "equals curvature_start: use a line or an arc");
     p.lane_width = lane_width;
@@ -127,7 +131,8 @@ void parse_segment(Scenario& s, const JsonFields& f, int index, std::vector<Slop
 // primitive, changing over the lane taper length centred on each joint (the
 // grade linearly, so the height is C1; the bank smoothly). Flat: no knots.
 std::vector<SurfaceKnot> surface_knots(const Scenario& sc, const std::vector<Slope>& slopes) {
-  if (std::all_of(slopes.begin(), slopes.end(), [](const Slope& x) { return x.grade == 0.0 && x.bank == 0.0; })) return {};
+  if (std::all_of(slopes.begin(), slopes.end(), [](const Slope& x) { return x.grade == 0.0 && x.bank == 0.0; }))
+    return {};
   std::vector<SurfaceKnot> knots;
   const auto& prims = sc.primitives;
   double s = 0.0, z = 0.0;
@@ -175,21 +180,22 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
   if (auto v = speed_kmh(f, "speed_limit_kmh")) s.v_max = *v;
   if (auto v = speed_kmh(f, "min_speed_kmh")) s.v_min = *v;
   if (s.v_min > s.v_max)
-    f.fail("min_speed_kmh", number_text(s.v_min * 3.6),
-           "exceeds speed_limit_kmh = " + number_text(s.v_max * 3.6));
+    f.fail("min_speed_kmh", number_text(s.v_min * 3.6), "exceeds speed_limit_kmh = " + number_text(s.v_max * 3.6));
   s.initial_speed = positive(f, "initial_speed_kmh") * kKmh;
   s.final_speed = speed_kmh(f, "final_speed_kmh");
   s.initial_offset = f.number("initial_offset", 0.0);
 
   if (f.has("opendrive")) {
     if (f.has("segments") || f.has("start"))
-      f.fail("opendrive", "", "a scenario takes its road either from \"opendrive\" or from \"start\" and \"segments\", not both");
+      f.fail("opendrive", "",
+             "a scenario takes its road either from \"opendrive\" or from \"start\" and \"segments\", not both");
     const JsonFields od = f.object("opendrive");
     RoadSelection from_file;
     if (const nlohmann::json* roads = od.raw("roads")) {
       if (!roads->is_array()) od.fail("roads", json_excerpt(*roads), "expected an array of road ids");
       for (const nlohmann::json& id : *roads) {
-        if (!id.is_string() && !id.is_number_integer()) od.fail("roads", json_excerpt(id), "road ids are strings or integers");
+        if (!id.is_string() && !id.is_number_integer())
+          od.fail("roads", json_excerpt(id), "road ids are strings or integers");
         from_file.roads.push_back(id.is_string() ? id.get<std::string>() : std::to_string(id.get<long long>()));
       }
     }
@@ -213,7 +219,8 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
     s.start.heading = start.number("heading_deg") * kDeg;
     for (const auto& [key, value] : {std::pair<const char*, double>{"x", s.start.x}, {"y", s.start.y}})
       if (std::abs(value) > core::kMaxCoordinate)
-        start.fail(key, number_text(value), "is implausibly far from the origin (more than 10 000 km); use local coordinates");
+        start.fail(key, number_text(value),
+                   "is implausibly far from the origin (more than 10 000 km); use local coordinates");
     start.reject_unknown_keys();
     const nlohmann::json& segments = f.array("segments");
     std::vector<Slope> slopes;
@@ -226,8 +233,10 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
     length += p.length;
     const double v_max = p.v_max.value_or(s.v_max);
     if (s.v_min > v_max)
-      throw InputError(source, p.label.empty() ? "segments[" + std::to_string(p.segment_index) + "].speed_limit_kmh" : p.label + " speed",
-                       number_text(v_max * 3.6), "is below min_speed_kmh = " + number_text(s.v_min * 3.6));
+      throw InputError(
+          source,
+          p.label.empty() ? "segments[" + std::to_string(p.segment_index) + "].speed_limit_kmh" : p.label + " speed",
+          number_text(v_max * 3.6), "is below min_speed_kmh = " + number_text(s.v_min * 3.6));
   }
 
   if (const nlohmann::json* ranges = f.raw("speed_limits")) {
@@ -252,8 +261,7 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
     }
   }
   constexpr double kMaxLength = 1e6, kMaxStations = 2e5;  // m; keeps problem sizes sane
-  if (length > kMaxLength)
-    f.fail("segments", number_text(length), "route is longer than 1000 km");
+  if (length > kMaxLength) f.fail("segments", number_text(length), "route is longer than 1000 km");
   if (length / s.station_spacing > kMaxStations)
     f.fail("station_spacing", number_text(s.station_spacing),
            "gives more than 200000 stations over " + number_text(length) + " m");
@@ -265,7 +273,8 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
     const JsonFields g = f.object("geo_origin");
     Scenario::GeoPoint geo{g.number("lat_deg"), g.number("lon_deg")};
     if (std::abs(geo.lat_deg) > 85.0) g.fail("lat_deg", number_text(geo.lat_deg), "must be within [-85, 85] degrees");
-    if (std::abs(geo.lon_deg) > 180.0) g.fail("lon_deg", number_text(geo.lon_deg), "must be within [-180, 180] degrees");
+    if (std::abs(geo.lon_deg) > 180.0)
+      g.fail("lon_deg", number_text(geo.lon_deg), "must be within [-180, 180] degrees");
     g.reject_unknown_keys();
     s.geo_origin = geo;
   }

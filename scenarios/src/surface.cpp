@@ -30,9 +30,12 @@ RoadSurface::Contact RoadSurface::at(double x, double y, std::size_t& hint) cons
   std::size_t i = std::min(hint, last);
   for (int steps = 0; steps < 1000; ++steps) {  // walk to the segment whose span holds the projection
     const double u = along(i);
-    if (u < 0.0 && i > 0) --i;
-    else if (u > stations_[i + 1] - stations_[i] && i < last) ++i;
-    else break;
+    if (u < 0.0 && i > 0)
+      --i;
+    else if (u > stations_[i + 1] - stations_[i] && i < last)
+      ++i;
+    else
+      break;
   }
   hint = i;
   const Eigen::Vector2d t = tangents_[i], left(-t.y(), t.x());

@@ -50,9 +50,12 @@ Gains read_gains(const std::string& path) { return gains_from_json(read_json_fil
 nlohmann::json to_json(const Gains& g) { return core::fields_json(g); }
 
 void validate(const SimOptions& o, const std::string& source) {
-  const std::pair<const char*, double> positive[] = {{"physics_dt", o.physics_dt}, {"log_dt", o.log_dt},
-                                                     {"max_path_error", o.max_path_error}, {"max_heading_error", o.max_heading_error},
-                                                     {"max_roll", o.max_roll}, {"stall_time", o.stall_time}};
+  const std::pair<const char*, double> positive[] = {{"physics_dt", o.physics_dt},
+                                                     {"log_dt", o.log_dt},
+                                                     {"max_path_error", o.max_path_error},
+                                                     {"max_heading_error", o.max_heading_error},
+                                                     {"max_roll", o.max_roll},
+                                                     {"stall_time", o.stall_time}};
   for (const auto& [name, v] : positive)
     if (!(v > 0.0) || !std::isfinite(v)) throw InputError(source, name, number_text(v), "must be a positive number");
   if (o.physics_dt > 0.01) throw InputError(source, "physics_dt", number_text(o.physics_dt), "must be at most 0.01 s");
@@ -72,19 +75,24 @@ class StopRules {
   // The reference followed now; reaching its end completes the run only if it is the last.
   void follow(const internal::Reference& ref, bool last) { ref_ = &ref, last_ = last; }
   // Why to stop now, if at all; `detail` gets the measured value.
-  std::optional<StopReason> check(const vehicle::State& s, const scenarios::PathErrors& e, double ref_speed, std::string& detail) {
+  std::optional<StopReason> check(const vehicle::State& s, const scenarios::PathErrors& e, double ref_speed,
+                                  std::string& detail) {
     std::optional<StopReason> reason;
     const bool finite = s.position.allFinite() && std::isfinite(s.speed) && std::isfinite(s.lateral_speed) &&
-                        std::isfinite(s.heading) && std::isfinite(s.yaw_rate) && std::isfinite(s.roll) && std::isfinite(s.pitch) &&
-                        std::isfinite(e.lateral) && std::isfinite(e.heading);
+                        std::isfinite(s.heading) && std::isfinite(s.yaw_rate) && std::isfinite(s.roll) &&
+                        std::isfinite(s.pitch) && std::isfinite(e.lateral) && std::isfinite(e.heading);
     if (!finite) {
       detail = "non-finite vehicle state at t = " + number_text(s.t) + " s";
       return StopReason::diverged;
     }
-    if (last_ && (e.along >= ref_->length() - 0.05 || s.t > ref_->duration() + 10.0)) reason = StopReason::completed;
-    else if (std::abs(e.lateral) > options_.max_path_error) reason = StopReason::left_road, detail = number_text(e.lateral) + " m from the path";
-    else if (std::abs(e.heading) > options_.max_heading_error) reason = StopReason::spun, detail = "heading error " + number_text(e.heading) + " rad";
-    else if (std::abs(s.roll) > options_.max_roll) reason = StopReason::flipped, detail = "roll " + number_text(s.roll) + " rad";
+    if (last_ && (e.along >= ref_->length() - 0.05 || s.t > ref_->duration() + 10.0))
+      reason = StopReason::completed;
+    else if (std::abs(e.lateral) > options_.max_path_error)
+      reason = StopReason::left_road, detail = number_text(e.lateral) + " m from the path";
+    else if (std::abs(e.heading) > options_.max_heading_error)
+      reason = StopReason::spun, detail = "heading error " + number_text(e.heading) + " rad";
+    else if (std::abs(s.roll) > options_.max_roll)
+      reason = StopReason::flipped, detail = "roll " + number_text(s.roll) + " rad";
     if (s.speed < 0.5 && ref_speed > 1.0) {
       if (slow_since_ < 0.0) slow_since_ = s.t;
       if (s.t - slow_since_ > options_.stall_time) reason = StopReason::stalled, detail.clear();
@@ -105,13 +113,20 @@ class StopRules {
 
 std::string SimLog::stop_text() const {
   switch (stop_reason) {
-    case StopReason::completed: return "completed";
-    case StopReason::left_road: return "left the road (" + stop_detail + ")";
-    case StopReason::spun: return "spun (" + stop_detail + ")";
-    case StopReason::flipped: return "flipped (" + stop_detail + ")";
-    case StopReason::diverged: return "diverged (" + stop_detail + ")";
-    case StopReason::stalled: return "stalled";
-    case StopReason::read_from_file: return "read from " + stop_detail;
+    case StopReason::completed:
+      return "completed";
+    case StopReason::left_road:
+      return "left the road (" + stop_detail + ")";
+    case StopReason::spun:
+      return "spun (" + stop_detail + ")";
+    case StopReason::flipped:
+      return "flipped (" + stop_detail + ")";
+    case StopReason::diverged:
+      return "diverged (" + stop_detail + ")";
+    case StopReason::stalled:
+      return "stalled";
+    case StopReason::read_from_file:
+      return "read from " + stop_detail;
   }
   return "?";
 }
@@ -136,12 +151,14 @@ struct ClosedLoop::Impl {
   std::chrono::steady_clock::duration wall{};
   std::optional<RoadConditions> conditions;  // this loop's own copy (projection hints)
 
-  Impl(const planner::Plan& plan, const vehicle::VehicleParams& p, vehicle::Model model, Controller controller, const Gains& gains,
-       const SimOptions& o)
-      : options(o), params(p), ref(std::make_unique<internal::Reference>(plan)),
+  Impl(const planner::Plan& plan, const vehicle::VehicleParams& p, vehicle::Model model, Controller controller,
+       const Gains& gains, const SimOptions& o)
+      : options(o),
+        params(p),
+        ref(std::make_unique<internal::Reference>(plan)),
         car(p, model, o.physics_dt, plan.rows.front().x - o.initial_offset * std::sin(plan.rows.front().heading),
-            plan.rows.front().y + o.initial_offset * std::cos(plan.rows.front().heading), plan.rows.front().heading, plan.rows.front().v,
-            o.surface),
+            plan.rows.front().y + o.initial_offset * std::cos(plan.rows.front().heading), plan.rows.front().heading,
+            plan.rows.front().v, o.surface),
         control_every(std::max(1, static_cast<int>(std::lround(gains.control_dt / o.physics_dt)))),
         log_every(std::max(1, static_cast<int>(std::lround(o.log_dt / o.physics_dt)))),
         control_dt(control_every * o.physics_dt),
@@ -151,7 +168,8 @@ struct ClosedLoop::Impl {
         log_velocity_start(world_velocity(car.state())) {
     if (o.conditions) conditions.emplace(*o.conditions);
     sample.v = plan.rows.front().v;
-    log.rows.reserve(static_cast<std::size_t>((ref->duration() + 10.0) / o.log_dt) + 2);  // the longest run the stop rules allow
+    log.rows.reserve(static_cast<std::size_t>((ref->duration() + 10.0) / o.log_dt) +
+                     2);  // the longest run the stop rules allow
   }
 
   void follow(const planner::Plan& plan, bool last) {
@@ -179,7 +197,8 @@ struct ClosedLoop::Impl {
       const auto schedule = ref->at(s.t);
       sample.s = schedule.s, sample.v = schedule.v, sample.a = schedule.a;
       // Curvature previewed by the steering lag, so the wheels turn when the path does.
-      const double preview = std::max(s.speed, 0.0) * (params.steer_time_constant + params.steer_dead_time + control_dt);
+      const double preview =
+          std::max(s.speed, 0.0) * (params.steer_time_constant + params.steer_dead_time + control_dt);
       sample.curvature = ref->path().curvature_at(sample.cog.along + preview);
       command.steer = lateral->step(sample, s, control_dt);
       const double force = longitudinal->step(sample, s, control_dt);
@@ -187,7 +206,8 @@ struct ClosedLoop::Impl {
       command.brake_force = std::max(-force, 0.0);
       if (conditions) {  // the road under the axles and the wind, at the control rate
         const Eigen::Vector2d forward(std::cos(s.heading), std::sin(s.heading));
-        car.set_road_friction(conditions->friction(cog + params.cog_to_front * forward, cog - params.cog_to_rear() * forward));
+        car.set_road_friction(
+            conditions->friction(cog + params.cog_to_front * forward, cog - params.cog_to_rear() * forward));
         car.set_external_force(conditions->wind(s.t, cog, s.heading));
       }
     }
@@ -203,7 +223,8 @@ struct ClosedLoop::Impl {
   bool record(const vehicle::State& s, const Eigen::Vector2d& cog) {
     const Eigen::Vector3d vel = world_velocity(s);
     const double window = step == 0 ? 1.0 : log_every * options.physics_dt;
-    const Eigen::Vector3d accel = step == 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d((vel - log_velocity_start) / window);
+    const Eigen::Vector3d accel =
+        step == 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d((vel - log_velocity_start) / window);
     log_velocity_start = vel;
     LogRow r;
     r.t = s.t, r.x = s.position.x(), r.y = s.position.y(), r.z = s.position.z();
@@ -213,10 +234,12 @@ struct ClosedLoop::Impl {
     r.ay = -accel.x() * std::sin(s.heading) + accel.y() * std::cos(s.heading);
     r.az = accel.z();
     // The body's axes from yaw, pitch, roll (Z-Y-X), to express the mean specific force in them.
-    const Eigen::Matrix3d body = (Eigen::AngleAxisd(s.heading, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(s.pitch, Eigen::Vector3d::UnitY()) *
-                                  Eigen::AngleAxisd(s.roll, Eigen::Vector3d::UnitX()))
-                                     .toRotationMatrix();
-    r.specific_force = step == 0 ? s.specific_force : Eigen::Vector3d(body.transpose() * (accel + Eigen::Vector3d(0, 0, core::kGravity)));
+    const Eigen::Matrix3d body =
+        (Eigen::AngleAxisd(s.heading, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(s.pitch, Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(s.roll, Eigen::Vector3d::UnitX()))
+            .toRotationMatrix();
+    r.specific_force = step == 0 ? s.specific_force
+                                 : Eigen::Vector3d(body.transpose() * (accel + Eigen::Vector3d(0, 0, core::kGravity)));
     r.yaw_rate = s.yaw_rate, r.steer = s.steer, r.drive_force = s.drive_force, r.brake_force = s.brake_force;
     const scenarios::PathErrors e = ref->path().errors_near(cog, s.heading, hint, 5, 40);
     r.lat_error = e.lateral, r.heading_error = e.heading, r.speed_error = s.speed - sample.v;
@@ -235,8 +258,8 @@ struct ClosedLoop::Impl {
   }
 };
 
-ClosedLoop::ClosedLoop(const planner::Plan& plan, const vehicle::VehicleParams& params, vehicle::Model model, Controller controller,
-                       const Gains& gains, const SimOptions& options) {
+ClosedLoop::ClosedLoop(const planner::Plan& plan, const vehicle::VehicleParams& params, vehicle::Model model,
+                       Controller controller, const Gains& gains, const SimOptions& options) {
   validate(gains, "gains");
   validate(options, "simulation options");
   impl_ = std::make_unique<Impl>(plan, params, model, controller, gains, options);
@@ -256,8 +279,8 @@ SimLog ClosedLoop::finish() {
   return out;
 }
 
-SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params, vehicle::Model model, Controller controller,
-                const Gains& gains, const SimOptions& options) {
+SimLog simulate(const planner::Plan& plan, const vehicle::VehicleParams& params, vehicle::Model model,
+                Controller controller, const Gains& gains, const SimOptions& options) {
   ClosedLoop loop(plan, params, model, controller, gains, options);
   // The longest run the stop rules allow: the plan's duration and 10 s.
   loop.run_until(std::numeric_limits<double>::infinity());

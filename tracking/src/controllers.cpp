@@ -21,7 +21,8 @@ Eigen::Vector2d cog(const vehicle::State& s) { return {s.position.x(), s.positio
 
 class PurePursuit final : public LateralController {
  public:
-  PurePursuit(const Gains& g, const vehicle::VehicleParams& p) : gains_(g.pure_pursuit), wheelbase_(p.wheelbase), rear_(p.cog_to_rear()) {}
+  PurePursuit(const Gains& g, const vehicle::VehicleParams& p)
+      : gains_(g.pure_pursuit), wheelbase_(p.wheelbase), rear_(p.cog_to_rear()) {}
   double step(const ReferenceSample& ref, const vehicle::State& s, double) override {
     const double v = std::max(s.speed, 0.0);
     const Eigen::Vector2d rear = cog(s) - rear_ * forward(s);
@@ -47,7 +48,8 @@ class Stanley final : public LateralController {
     const scenarios::PathErrors fe = ref.path->errors_near(front, s.heading, ref.cog.segment, 5, 40);
     // The heading term already supplies the kinematic steady-state steer (the front axle's
     // heading error on a curve is -L kappa), so only the understeer part is fed forward.
-    return understeer_ * v * v * ref.curvature - fe.heading - std::atan(gains_.gain * fe.lateral / (v + gains_.softening));
+    return understeer_ * v * v * ref.curvature - fe.heading -
+           std::atan(gains_.gain * fe.lateral / (v + gains_.softening));
   }
 
  private:
@@ -80,19 +82,22 @@ Eigen::RowVector3d lqr_gain(double v, double wheelbase, double tau, double dt, c
 
 class Lqr final : public LateralController {
  public:
-  Lqr(const Gains& g, const vehicle::VehicleParams& p) : gains_(g.lqr), params_(p), understeer_(understeer_gradient(g, p)) {}
+  Lqr(const Gains& g, const vehicle::VehicleParams& p)
+      : gains_(g.lqr), params_(p), understeer_(understeer_gradient(g, p)) {}
   double step(const ReferenceSample& ref, const vehicle::State& s, double dt) override {
     const double v = std::max(s.speed, 0.0), kappa = ref.curvature;
     const double a = params_.cog_to_front, b = params_.cog_to_rear(), wheelbase = params_.wheelbase;
     const double feedforward = std::atan(wheelbase * kappa) + understeer_ * v * v * kappa;
     const int bin = static_cast<int>(v / 0.5);  // gains by speed in 0.5 m/s bins
     auto it = cache_.find(bin);
-    if (it == cache_.end()) it = cache_.emplace(bin, lqr_gain(0.5 * bin + 0.25, wheelbase, params_.steer_time_constant, dt, gains_)).first;
+    if (it == cache_.end())
+      it = cache_.emplace(bin, lqr_gain(0.5 * bin + 0.25, wheelbase, params_.steer_time_constant, dt, gains_)).first;
     // In steady cornering the body slips by beta = kappa (b - a m v^2 / (2 C_r L)) (kinematic: b kappa),
     // so the heading error the car should hold at its centre of mass is -beta, not 0.
     const double rear_slip = a * params_.mass * v * v / (2.0 * params_.cornering_stiffness_rear * wheelbase);
     const double beta = kappa * (b - rear_slip);
-    return feedforward - it->second.dot(Eigen::Vector3d(ref.cog.lateral, ref.cog.heading + beta, s.steer - feedforward));
+    return feedforward -
+           it->second.dot(Eigen::Vector3d(ref.cog.lateral, ref.cog.heading + beta, s.steer - feedforward));
   }
 
  private:
@@ -125,14 +130,18 @@ class FeedforwardPi final : public LongitudinalController {
 std::unique_ptr<LateralController> make_lateral_controller(Controller controller, const Gains& gains,
                                                            const vehicle::VehicleParams& params) {
   switch (controller) {
-    case Controller::pure_pursuit: return std::make_unique<PurePursuit>(gains, params);
-    case Controller::stanley: return std::make_unique<Stanley>(gains, params);
-    case Controller::lqr: return std::make_unique<Lqr>(gains, params);
+    case Controller::pure_pursuit:
+      return std::make_unique<PurePursuit>(gains, params);
+    case Controller::stanley:
+      return std::make_unique<Stanley>(gains, params);
+    case Controller::lqr:
+      return std::make_unique<Lqr>(gains, params);
   }
   return nullptr;
 }
 
-std::unique_ptr<LongitudinalController> make_longitudinal_controller(const Gains& gains, const vehicle::VehicleParams& params) {
+std::unique_ptr<LongitudinalController> make_longitudinal_controller(const Gains& gains,
+                                                                     const vehicle::VehicleParams& params) {
   return std::make_unique<FeedforwardPi>(gains, params);
 }
 

@@ -24,14 +24,16 @@ void require_range(const JsonFields& f, const std::string& from, double a, const
 Disturbances disturbances_from_json(const nlohmann::json& document, const std::string& source) {
   Disturbances d;
   const JsonFields top(document, source, "");
-  if (const nlohmann::json* estimation = top.raw("estimation")) core::read_fields(nlohmann::json{{"estimation", *estimation}}, source, d.estimation);
+  if (const nlohmann::json* estimation = top.raw("estimation"))
+    core::read_fields(nlohmann::json{{"estimation", *estimation}}, source, d.estimation);
   if (top.has("friction_patches"))
     for (std::size_t k = 0; k < top.array("friction_patches").size(); ++k) {
       const JsonFields e = top.element(top.array("friction_patches"), k, "friction_patches");
       FrictionPatch p{e.number("s_start"), e.number("s_end"), e.number("mu")};
       e.reject_unknown_keys();
       require_range(e, "s_start", p.s_start, "s_end", p.s_end);
-      if (!(p.friction > 0.0 && p.friction <= 2.0)) e.fail("mu", number_text(p.friction), "expected a friction coefficient in (0, 2]");
+      if (!(p.friction > 0.0 && p.friction <= 2.0))
+        e.fail("mu", number_text(p.friction), "expected a friction coefficient in (0, 2]");
       d.friction_patches.push_back(p);
     }
   if (top.has("wind_gusts"))
@@ -44,8 +46,11 @@ Disturbances disturbances_from_json(const nlohmann::json& document, const std::s
       e.reject_unknown_keys();
       const bool timed = g.t_start || g.duration, placed = g.s_start || g.s_end;
       if (timed == placed) e.fail("t_start", "", "give either t_start and duration (s) or s_start and s_end (m)");
-      if (timed && !(g.t_start && g.duration)) e.fail(g.t_start ? "duration" : "t_start", "", "required with " + std::string(g.t_start ? "t_start" : "duration"));
-      if (placed && !(g.s_start && g.s_end)) e.fail(g.s_start ? "s_end" : "s_start", "", "required with " + std::string(g.s_start ? "s_start" : "s_end"));
+      if (timed && !(g.t_start && g.duration))
+        e.fail(g.t_start ? "duration" : "t_start", "",
+               "required with " + std::string(g.t_start ? "t_start" : "duration"));
+      if (placed && !(g.s_start && g.s_end))
+        e.fail(g.s_start ? "s_end" : "s_start", "", "required with " + std::string(g.s_start ? "s_start" : "s_end"));
       if (timed) {
         if (*g.t_start < 0.0) e.fail("t_start", number_text(*g.t_start), "must not be negative");
         if (!(*g.duration > 0.0)) e.fail("duration", number_text(*g.duration), "must be positive");
@@ -59,13 +64,16 @@ Disturbances disturbances_from_json(const nlohmann::json& document, const std::s
     const JsonFields a = top.object("actuators");
     d.steer_dead_time = a.optional_number("steer_dead_time"), d.drive_dead_time = a.optional_number("drive_dead_time");
     a.reject_unknown_keys();
-    for (const auto& [key, value] : {std::pair{"steer_dead_time", d.steer_dead_time}, std::pair{"drive_dead_time", d.drive_dead_time}})
-      if (value && !(*value >= 0.0 && *value <= 1.0)) a.fail(key, number_text(*value), "expected a dead time within [0, 1] s");
+    for (const auto& [key, value] :
+         {std::pair{"steer_dead_time", d.steer_dead_time}, std::pair{"drive_dead_time", d.drive_dead_time}})
+      if (value && !(*value >= 0.0 && *value <= 1.0))
+        a.fail(key, number_text(*value), "expected a dead time within [0, 1] s");
   }
   if (top.has("speed_limits"))
     for (std::size_t k = 0; k < top.array("speed_limits").size(); ++k) {
       const JsonFields e = top.element(top.array("speed_limits"), k, "speed_limits");
-      SpeedLimitChange c{e.number("s_start"), e.number("s_end"), e.number("v_max_kmh") / 3.6, e.optional_number("revealed_m")};
+      SpeedLimitChange c{e.number("s_start"), e.number("s_end"), e.number("v_max_kmh") / 3.6,
+                         e.optional_number("revealed_m")};
       e.reject_unknown_keys();
       require_range(e, "s_start", c.s_start, "s_end", c.s_end);
       if (!(c.v_max >= 1.0)) e.fail("v_max_kmh", number_text(c.v_max * 3.6), "must be at least 3.6 km/h");
@@ -73,7 +81,8 @@ Disturbances disturbances_from_json(const nlohmann::json& document, const std::s
       d.speed_limits.push_back(c);
     }
   top.reject_unknown_keys();
-  std::stable_sort(d.speed_limits.begin(), d.speed_limits.end(), [](const SpeedLimitChange& a, const SpeedLimitChange& b) { return a.s_start < b.s_start; });
+  std::stable_sort(d.speed_limits.begin(), d.speed_limits.end(),
+                   [](const SpeedLimitChange& a, const SpeedLimitChange& b) { return a.s_start < b.s_start; });
   return d;
 }
 
@@ -82,9 +91,11 @@ Disturbances read_disturbances(const std::string& path) { return disturbances_fr
 void check_on_route(const Disturbances& d, const scenarios::Route& route, const std::string& source) {
   const auto on_route = [&](const std::string& field, double s) {
     if (s > route.length() + 1e-6)
-      throw InputError(source, field, number_text(s), "lies beyond the route end (" + number_text(route.length()) + " m)");
+      throw InputError(source, field, number_text(s),
+                       "lies beyond the route end (" + number_text(route.length()) + " m)");
   };
-  for (std::size_t k = 0; k < d.friction_patches.size(); ++k) on_route("friction_patches[" + std::to_string(k) + "].s_start", d.friction_patches[k].s_start);
+  for (std::size_t k = 0; k < d.friction_patches.size(); ++k)
+    on_route("friction_patches[" + std::to_string(k) + "].s_start", d.friction_patches[k].s_start);
   for (std::size_t k = 0; k < d.wind_gusts.size(); ++k)
     if (d.wind_gusts[k].s_start) on_route("wind_gusts[" + std::to_string(k) + "].s_start", *d.wind_gusts[k].s_start);
   for (std::size_t k = 0; k < d.speed_limits.size(); ++k) {
@@ -95,8 +106,9 @@ void check_on_route(const Disturbances& d, const scenarios::Route& route, const 
       throw InputError(source, "speed_limits[" + std::to_string(k) + "].v_max_kmh", number_text(c.v_max * 3.6),
                        "reaches the route end below its final speed (" + number_text(*v_end * 3.6) + " km/h)");
     if (c.v_max < route.v_min_at(c.s_start))
-      throw InputError(source, "speed_limits[" + std::to_string(k) + "].v_max_kmh", number_text(c.v_max * 3.6),
-                       "is below the route's lower speed bound there (" + number_text(route.v_min_at(c.s_start) * 3.6) + " km/h)");
+      throw InputError(
+          source, "speed_limits[" + std::to_string(k) + "].v_max_kmh", number_text(c.v_max * 3.6),
+          "is below the route's lower speed bound there (" + number_text(route.v_min_at(c.s_start) * 3.6) + " km/h)");
   }
 }
 
@@ -107,10 +119,12 @@ vehicle::VehicleParams with_actuators(const vehicle::VehicleParams& car, const D
   return p;
 }
 
-scenarios::Route route_with_limits(const scenarios::Route& route, const std::vector<SpeedLimitChange>& changes, std::size_t revealed) {
+scenarios::Route route_with_limits(const scenarios::Route& route, const std::vector<SpeedLimitChange>& changes,
+                                   std::size_t revealed) {
   scenarios::Scenario s = route.scenario();
   for (std::size_t k = 0; k < std::min(revealed, changes.size()); ++k)
-    s.speed_ranges.push_back({changes[k].s_start, std::min(changes[k].s_end, route.length()), changes[k].v_max, std::nullopt});
+    s.speed_ranges.push_back(
+        {changes[k].s_start, std::min(changes[k].s_end, route.length()), changes[k].v_max, std::nullopt});
   return scenarios::Route(std::move(s));
 }
 
@@ -140,7 +154,8 @@ Eigen::Vector3d RoadConditions::wind(double t, const Eigen::Vector2d& position, 
   const double s = station_of(position, hint_wind_);
   double lateral = 0.0;  // N, + to the car's left
   for (const WindGust& g : gusts_)
-    lateral += g.force * (g.t_start ? gust_shape((t - *g.t_start) / *g.duration) : gust_shape((s - *g.s_start) / (*g.s_end - *g.s_start)));
+    lateral += g.force * (g.t_start ? gust_shape((t - *g.t_start) / *g.duration)
+                                    : gust_shape((s - *g.s_start) / (*g.s_end - *g.s_start)));
   return {-lateral * std::sin(heading), lateral * std::cos(heading), 0.0};
 }
 

@@ -29,20 +29,25 @@ double max_abs(const std::vector<double>& v) {
 std::string hundredths(double x) { return number_text(std::round(x * 100.0) / 100.0); }
 std::string at(double t) { return " (first at t = " + hundredths(t) + " s)"; }
 // A quasi-steady friction use: infinite where a wheel would lift off the road.
-std::string use_text(double use) { return std::isfinite(use) ? "up to " + hundredths(use) : "beyond any (a wheel would lift)"; }
+std::string use_text(double use) {
+  return std::isfinite(use) ? "up to " + hundredths(use) : "beyond any (a wheel would lift)";
+}
 
 }  // namespace
 
 FeasibilityThresholds thresholds_from_json(const nlohmann::json& object, const std::string& source) {
   if (object.is_object() && object.contains("friction_margin"))  // files written for the earlier check
-    throw InputError(source, "friction_margin", object["friction_margin"].dump(),
-                     "is no longer read: planned accelerations are judged by the quasi-steady car against max_friction_use");
+    throw InputError(
+        source, "friction_margin", object["friction_margin"].dump(),
+        "is no longer read: planned accelerations are judged by the quasi-steady car against max_friction_use");
   FeasibilityThresholds t;
   core::read_fields(object, source, t);
   return t;
 }
 
-FeasibilityThresholds read_thresholds(const std::string& path) { return thresholds_from_json(read_json_file(path), path); }
+FeasibilityThresholds read_thresholds(const std::string& path) {
+  return thresholds_from_json(read_json_file(path), path);
+}
 
 PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& p, double max_friction_use,
                                    const scenarios::Route* route) {
@@ -64,11 +69,14 @@ PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::Veh
     out.peak_lateral = std::max(out.peak_lateral, std::abs(r.ay));
     // Gravity's share along the slope (sin grade) and across the bank (sin bank, + left side up), and the normal load.
     scenarios::Route::SurfacePoint surface;
-    if (route) surface = route->surface_at(0.5 * (r.s + plan.rows[k + 1].s), 0.5 * (r.offset + plan.rows[k + 1].offset));
+    if (route)
+      surface = route->surface_at(0.5 * (r.s + plan.rows[k + 1].s), 0.5 * (r.offset + plan.rows[k + 1].offset));
     const double grade = std::atan(surface.grade), g = core::kGravity;
-    const double along = r.ax + g * std::sin(grade), across = r.ay * std::cos(surface.bank) + g * std::sin(surface.bank);
+    const double along = r.ax + g * std::sin(grade),
+                 across = r.ay * std::cos(surface.bank) + g * std::sin(surface.bank);
     const double normal = g * std::cos(grade) * std::cos(surface.bank) - r.ay * std::sin(surface.bank);
-    const double road_combined = normal > 0.0 ? std::hypot(along, across) * g / normal : std::numeric_limits<double>::infinity();
+    const double road_combined =
+        normal > 0.0 ? std::hypot(along, across) * g / normal : std::numeric_limits<double>::infinity();
     out.peak_road_combined = std::max(out.peak_road_combined, road_combined);
     out.max_grade = std::max(out.max_grade, std::abs(surface.grade));
     out.max_bank = std::max(out.max_bank, std::abs(surface.bank));
@@ -95,7 +103,8 @@ PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::Veh
   for (const double s : reference.path().arc_lengths()) {
     const double v = reference.planned_speed_at(s), ay = v * v * reference.path().curvature_at(s);
     const double ax = plan.rows[std::min(core::bracket(at_waypoint, s).lower, plan.rows.size() - 2)].ax;
-    out.path_peak_friction_use = std::max(out.path_peak_friction_use, vehicle::steady_demand(p, ax, ay, v).friction_use);
+    out.path_peak_friction_use =
+        std::max(out.path_peak_friction_use, vehicle::steady_demand(p, ax, ay, v).friction_use);
   }
   return out;
 }
@@ -106,28 +115,32 @@ namespace {
 void judge_planned(FeasibilityReport& r, const FeasibilityThresholds& th) {
   const bool sloped = r.planned.max_grade > 0.0 || r.planned.max_bank > 0.0;
   if (r.planned.over_friction)
-    r.reasons.push_back("planned accelerations ask the worst wheel for friction use " + use_text(r.planned.peak_friction_use) +
-                        " (limit " + number_text(th.max_friction_use) + "; quasi-steady car) on " + std::to_string(r.planned.over_friction) +
-                        " segments" + at(r.planned.first_over_friction) + "; peak " + number_text(r.planned.peak_road_combined) + " m/s^2" +
-                        (sloped ? " in the road plane (grade and bank included)" : ""));
+    r.reasons.push_back("planned accelerations ask the worst wheel for friction use " +
+                        use_text(r.planned.peak_friction_use) + " (limit " + number_text(th.max_friction_use) +
+                        "; quasi-steady car) on " + std::to_string(r.planned.over_friction) + " segments" +
+                        at(r.planned.first_over_friction) + "; peak " + number_text(r.planned.peak_road_combined) +
+                        " m/s^2" + (sloped ? " in the road plane (grade and bank included)" : ""));
   if (r.planned.over_drive)
-    r.reasons.push_back("planned acceleration exceeds the drive force/power limit on " + std::to_string(r.planned.over_drive) +
-                        " segments" + at(r.planned.first_over_drive));
+    r.reasons.push_back("planned acceleration exceeds the drive force/power limit on " +
+                        std::to_string(r.planned.over_drive) + " segments" + at(r.planned.first_over_drive));
   if (r.planned.over_brake)
-    r.reasons.push_back("planned deceleration exceeds the brake limit on " + std::to_string(r.planned.over_brake) + " segments" +
-                        at(r.planned.first_over_brake));
-  const std::string path_needs = "the continuous path through the waypoints needs " + hundredths(r.planned.path_peak_lateral) +
-                                 " m/s^2 lateral at the planned speed (t = " + hundredths(r.planned.path_peak_lateral_time) + " s)";
+    r.reasons.push_back("planned deceleration exceeds the brake limit on " + std::to_string(r.planned.over_brake) +
+                        " segments" + at(r.planned.first_over_brake));
+  const std::string path_needs =
+      "the continuous path through the waypoints needs " + hundredths(r.planned.path_peak_lateral) +
+      " m/s^2 lateral at the planned speed (t = " + hundredths(r.planned.path_peak_lateral_time) + " s)";
   // The tracker drives that path, so the closed loop judges it; one warning says why it may fail.
   std::vector<std::string> findings;
   if (r.planned.path_peak_lateral > th.max_path_lateral_ratio * r.planned.peak_lateral &&
       r.planned.path_peak_lateral > r.planned.peak_lateral + 0.1)  // not on near-straight roads, m/s^2
-    findings.push_back(hundredths(r.planned.path_peak_lateral / r.planned.peak_lateral) + " x the plan's per-segment peak " +
-                       hundredths(r.planned.peak_lateral) + " m/s^2: its curvature jumps between stations");
+    findings.push_back(hundredths(r.planned.path_peak_lateral / r.planned.peak_lateral) +
+                       " x the plan's per-segment peak " + hundredths(r.planned.peak_lateral) +
+                       " m/s^2: its curvature jumps between stations");
   if (r.planned.path_peak_friction_use > th.max_friction_use)
-    findings.push_back("friction use " + use_text(r.planned.path_peak_friction_use) + " (limit " + number_text(th.max_friction_use) +
-                       "; quasi-steady car)");
-  if (!findings.empty()) r.warnings.push_back(path_needs + ", " + findings.front() + (findings.size() > 1 ? "; " + findings.back() : ""));
+    findings.push_back("friction use " + use_text(r.planned.path_peak_friction_use) + " (limit " +
+                       number_text(th.max_friction_use) + "; quasi-steady car)");
+  if (!findings.empty())
+    r.warnings.push_back(path_needs + ", " + findings.front() + (findings.size() > 1 ? "; " + findings.back() : ""));
   if (r.planned.over_steering)
     r.reasons.push_back("planned curvature exceeds the steering limit on " + std::to_string(r.planned.over_steering) +
                         " segments" + at(r.planned.first_over_steering));
@@ -139,8 +152,8 @@ namespace {
 
 // Whether any corner of the body lies outside the lane's edges (projected on the
 // centre line from the last match, `hint`).
-bool footprint_outside(const LogRow& row, const vehicle::VehicleParams& p, const scenarios::Route& route, const scenarios::Polyline& lane,
-                       std::size_t& hint) {
+bool footprint_outside(const LogRow& row, const vehicle::VehicleParams& p, const scenarios::Route& route,
+                       const scenarios::Polyline& lane, std::size_t& hint) {
   const double body_front = (p.cog_to_front - p.cog_to_rear()) / 2.0 + p.body_length / 2.0,
                body_rear = (p.cog_to_front - p.cog_to_rear()) / 2.0 - p.body_length / 2.0;
   const Eigen::Vector2d fwd(std::cos(row.heading), std::sin(row.heading)), left(-fwd.y(), fwd.x());
@@ -155,7 +168,8 @@ bool footprint_outside(const LogRow& row, const vehicle::VehicleParams& p, const
 }
 
 // The closed loop's figures from its log: errors, peaks, saturation, skid and lane departures.
-void measure_log(FeasibilityReport& r, const scenarios::Route& route, const vehicle::VehicleParams& p, const SimLog& log) {
+void measure_log(FeasibilityReport& r, const scenarios::Route& route, const vehicle::VehicleParams& p,
+                 const SimLog& log) {
   std::vector<double> lat, head, speed;
   const double steer_rate_limit = 0.98 * p.max_steer_rate;
   const scenarios::Polyline lane = scenarios::centre_line(route);
@@ -199,20 +213,26 @@ void measure_log(FeasibilityReport& r, const scenarios::Route& route, const vehi
 void judge_closed_loop(FeasibilityReport& r, const FeasibilityThresholds& th) {
   const bool sloped = r.planned.max_grade > 0.0 || r.planned.max_bank > 0.0;
   if (r.max_lateral_error > th.max_lateral_error)
-    r.reasons.push_back("max lateral error " + number_text(r.max_lateral_error) + " m exceeds " + number_text(th.max_lateral_error) + " m");
+    r.reasons.push_back("max lateral error " + number_text(r.max_lateral_error) + " m exceeds " +
+                        number_text(th.max_lateral_error) + " m");
   if (r.rms_speed_error > th.max_speed_error_rms)
-    r.reasons.push_back("RMS speed error " + number_text(r.rms_speed_error) + " m/s exceeds " + number_text(th.max_speed_error_rms) + " m/s");
+    r.reasons.push_back("RMS speed error " + number_text(r.rms_speed_error) + " m/s exceeds " +
+                        number_text(th.max_speed_error_rms) + " m/s");
   // More than friction allows is an artefact of the model, not a property of the plan: say so.
   if (!sloped && r.peak_accel > 1.02 * r.planned.mu_g)
     r.warnings.push_back("the car's achieved acceleration reached " + hundredths(r.peak_accel / r.planned.mu_g) +
                          " mu g (10 ms mean): more than friction allows on a flat road, the vehicle model's transient");
   if (r.max_friction_use > th.max_friction_use)
-    r.reasons.push_back("friction use reached " + number_text(r.max_friction_use) + " (limit " + number_text(th.max_friction_use) + ")");
-  const std::pair<const char*, double> saturations[] = {{"steering angle", r.saturation_steer}, {"steering rate", r.saturation_steer_rate},
-                                                        {"drive force", r.saturation_drive}, {"brake force", r.saturation_brake}};
+    r.reasons.push_back("friction use reached " + number_text(r.max_friction_use) + " (limit " +
+                        number_text(th.max_friction_use) + ")");
+  const std::pair<const char*, double> saturations[] = {{"steering angle", r.saturation_steer},
+                                                        {"steering rate", r.saturation_steer_rate},
+                                                        {"drive force", r.saturation_drive},
+                                                        {"brake force", r.saturation_brake}};
   for (const auto& [name, fraction] : saturations)
     if (fraction > th.max_saturation)
-      r.reasons.push_back(std::string(name) + " saturated " + number_text(std::round(fraction * 1000.0) / 10.0) + "% of the time");
+      r.reasons.push_back(std::string(name) + " saturated " + number_text(std::round(fraction * 1000.0) / 10.0) +
+                          "% of the time");
   if (r.lane_departure_time > th.max_lane_departure)
     r.reasons.push_back("the footprint left the lane for " + number_text(r.lane_departure_time) + " s" +
                         at(r.lane_departures.empty() ? 0.0 : r.lane_departures.front().begin));
@@ -228,7 +248,9 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   r.tracked = !log.rows.empty();
   r.completed = log.completed();
   r.stop_reason = log.stop_text();
-  if (!log.completed()) r.reasons.push_back("the closed-loop run stopped early at t = " + number_text(log.stop_time) + " s: " + log.stop_text());
+  if (!log.completed())
+    r.reasons.push_back("the closed-loop run stopped early at t = " + number_text(log.stop_time) +
+                        " s: " + log.stop_text());
   measure_log(r, route, p, log);
   const planner::ComfortMetrics a = planner::evaluate_comfort(achieved_series(log), comfort);
   const planner::ComfortMetrics& m = plan.metrics;
@@ -240,18 +262,23 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   return r;
 }
 
-SicknessComparison compare_sickness(const planner::Plan& plan, const SimLog& log, const planner::SicknessOptions& options, int laps) {
+SicknessComparison compare_sickness(const planner::Plan& plan, const SimLog& log,
+                                    const planner::SicknessOptions& options, int laps) {
   SicknessComparison c;
   c.options = options, c.laps = laps;
   const planner::VehicleMotion planned = planner::planned_motion(plan), achieved = achieved_motion(log);
-  auto msi = [&](const planner::VehicleMotion& m, int n) { return m.t.size() < 2 ? 0.0 : planner::final_msi(m, options, n); };
+  auto msi = [&](const planner::VehicleMotion& m, int n) {
+    return m.t.size() < 2 ? 0.0 : planner::final_msi(m, options, n);
+  };
   c.msi_drive = {msi(planned, 1), msi(achieved, 1)};
   c.msi_laps = {msi(planned, laps), msi(achieved, laps)};
   return c;
 }
 
 nlohmann::json to_json(const FeasibilityReport& r) {
-  auto pair = [](const ComfortComparison& c) { return nlohmann::json{{"planned", c.planned}, {"achieved", c.achieved}}; };
+  auto pair = [](const ComfortComparison& c) {
+    return nlohmann::json{{"planned", c.planned}, {"achieved", c.achieved}};
+  };
   nlohmann::json departures = nlohmann::json::array();
   for (const Interval& i : r.lane_departures) departures.push_back({{"begin_s", i.begin}, {"end_s", i.end}});
   nlohmann::json out = {
@@ -285,7 +312,10 @@ nlohmann::json to_json(const FeasibilityReport& r) {
         {"rms_speed_error", r.rms_speed_error},
         {"max_speed_error", r.max_speed_error},
         {"saturation_fraction",
-         {{"steer", r.saturation_steer}, {"steer_rate", r.saturation_steer_rate}, {"drive", r.saturation_drive}, {"brake", r.saturation_brake}}},
+         {{"steer", r.saturation_steer},
+          {"steer_rate", r.saturation_steer_rate},
+          {"drive", r.saturation_drive},
+          {"brake", r.saturation_brake}}},
         {"friction_use_measure", "per wheel |(F_x, F_y)| / (mu F_z) at the contact, the largest of the four wheels"},
         {"max_friction_use", r.max_friction_use},
         {"peak_accel", r.peak_accel},
@@ -294,8 +324,13 @@ nlohmann::json to_json(const FeasibilityReport& r) {
         {"lane_departure_time_s", r.lane_departure_time},
         {"lane_departures", departures}}},
       {"comfort",
-       {{"d_ms", pair(r.d_ms)}, {"d_ma", pair(r.d_ma)}, {"msdv", pair(r.msdv)}, {"peak_ax", pair(r.peak_ax)},
-        {"peak_ay", pair(r.peak_ay)}, {"peak_a", pair(r.peak_a)}, {"travel_time_s", pair(r.travel_time)}}},
+       {{"d_ms", pair(r.d_ms)},
+        {"d_ma", pair(r.d_ma)},
+        {"msdv", pair(r.msdv)},
+        {"peak_ax", pair(r.peak_ax)},
+        {"peak_ay", pair(r.peak_ay)},
+        {"peak_a", pair(r.peak_a)},
+        {"travel_time_s", pair(r.travel_time)}}},
   };
   if (r.sickness) {
     const SicknessComparison& s = *r.sickness;

@@ -14,7 +14,8 @@ namespace {
 
 // The spline through the waypoints, sampled every <= max_spacing with its
 // heading and curvature; `waypoint_sample[k]` is waypoint k's sample.
-scenarios::Polyline spline_path(const planner::Plan& plan, double max_spacing, std::vector<std::size_t>& waypoint_sample) {
+scenarios::Polyline spline_path(const planner::Plan& plan, double max_spacing,
+                                std::vector<std::size_t>& waypoint_sample) {
   const std::size_t n = plan.rows.size();
   if (n < 2) throw std::invalid_argument("Reference: a plan needs at least two waypoints");
   std::vector<double> sigma{0.0}, xs, ys;
@@ -60,10 +61,15 @@ scenarios::Polyline g2_path(const planner::Plan& plan, double max_spacing, std::
     const double d = (p1 - p0).norm();
     const Eigen::Vector2d t0(std::cos(a.heading), std::sin(a.heading)), t1(std::cos(b.heading), std::sin(b.heading));
     const Eigen::Vector2d v0 = d * t0, v1 = d * t1;
-    const Eigen::Vector2d a0 = d * d * a.curvature * Eigen::Vector2d(-t0.y(), t0.x()), a1 = d * d * b.curvature * Eigen::Vector2d(-t1.y(), t1.x());
+    const Eigen::Vector2d a0 = d * d * a.curvature * Eigen::Vector2d(-t0.y(), t0.x()),
+                          a1 = d * d * b.curvature * Eigen::Vector2d(-t1.y(), t1.x());
     // p(u) = c0 + c1 u + ... + c5 u^5 from the six end conditions.
     const Eigen::Vector2d delta = p1 - p0 - v0 - 0.5 * a0, dv = v1 - v0 - a0, da = a1 - a0;
-    const Eigen::Vector2d c[6] = {p0, v0, 0.5 * a0, 10.0 * delta - 4.0 * dv + 0.5 * da, -15.0 * delta + 7.0 * dv - da,
+    const Eigen::Vector2d c[6] = {p0,
+                                  v0,
+                                  0.5 * a0,
+                                  10.0 * delta - 4.0 * dv + 0.5 * da,
+                                  -15.0 * delta + 7.0 * dv - da,
                                   6.0 * delta - 3.0 * dv + 0.5 * da};
     const int pieces = std::max(1, static_cast<int>(std::ceil(d / max_spacing - 1e-9)));
     waypoint_sample.push_back(points.size());
@@ -85,8 +91,9 @@ scenarios::Polyline g2_path(const planner::Plan& plan, double max_spacing, std::
 }  // namespace
 
 Reference::Reference(const planner::Plan& plan, double max_spacing)
-    : path_(plan.kinematics == planner::KinematicsModel::continuous ? g2_path(plan, max_spacing, waypoint_sample_)
-                                                                    : spline_path(plan, max_spacing, waypoint_sample_)) {
+    : path_(plan.kinematics == planner::KinematicsModel::continuous
+                ? g2_path(plan, max_spacing, waypoint_sample_)
+                : spline_path(plan, max_spacing, waypoint_sample_)) {
   for (std::size_t k = 0; k < plan.rows.size(); ++k) {
     waypoint_s_.push_back(path_.arc_lengths()[waypoint_sample_[k]]);
     times_.push_back(plan.rows[k].t);
@@ -98,7 +105,8 @@ Reference::Sample Reference::at(double t) const {
   if (t >= duration()) return {length(), speeds_.back(), 0.0};
   t = std::max(t, 0.0);
   const auto it = std::upper_bound(times_.begin(), times_.end(), t);
-  const std::size_t k = std::min(static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - times_.begin() - 1, 0)), times_.size() - 2);
+  const std::size_t k =
+      std::min(static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - times_.begin() - 1, 0)), times_.size() - 2);
   // Cubic Hermite on [t_k, t_k+1]: s = S_k, S_k+1 and s' = v_k, v_k+1 at the ends.
   const double h = times_[k + 1] - times_[k], u = (t - times_[k]) / h;
   const double s0 = waypoint_s_[k], s1 = waypoint_s_[k + 1], m0 = speeds_[k] * h, m1 = speeds_[k + 1] * h;

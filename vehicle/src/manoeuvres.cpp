@@ -127,7 +127,8 @@ RampSteer ramp_steer(const VehicleParams& p, Model model, double v, double dt) {
     if (ay > out.peak_ay) out.peak_ay = ay, out.use_at_peak = worst_wheel_use(car);
     if (ay > 0.1 * mu_g && ay < 0.5 * mu_g) roll_ay += car.state().roll * ay, ay_ay += ay * ay;
     if (ay < 0.9 * mu_g)
-      for (const WheelState& w : car.wheels()) out.bump_stop_below_09_mu_g |= w.in_contact && w.suspension_length < full_compression;
+      for (const WheelState& w : car.wheels())
+        out.bump_stop_below_09_mu_g |= w.in_contact && w.suspension_length < full_compression;
     if (ay < 0.8 * out.peak_ay) break;  // past the limit: sliding out
   }
   // The body rolls out of the turn: positive roll (left side up) in this left turn.

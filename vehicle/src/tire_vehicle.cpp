@@ -52,7 +52,8 @@ void RecordingVehicle::apply_bump_stops_and_anti_roll_bars(double dt) {
     const std::size_t l = 2 * axle, r = l + 1;  // left, right wheel
     if (!m_wheelInfo[int(l)].m_raycastInfo.m_isInContact || !m_wheelInfo[int(r)].m_raycastInfo.m_isInContact) continue;
     // Load moved from the right to the left wheel (N); at most all a wheel carries (it lifts).
-    const double load_l = m_wheelInfo[int(l)].m_wheelsSuspensionForce + extra[l], load_r = m_wheelInfo[int(r)].m_wheelsSuspensionForce + extra[r];
+    const double load_l = m_wheelInfo[int(l)].m_wheelsSuspensionForce + extra[l],
+                 load_r = m_wheelInfo[int(r)].m_wheelsSuspensionForce + extra[r];
     const double transfer = std::clamp(bar[axle] * (compression[l] - compression[r]), -load_l, load_r);
     extra[l] += transfer, extra[r] -= transfer;
   }
@@ -73,14 +74,16 @@ std::array<double, 4> RecordingVehicle::brake_demands() const {
     double total = 0.0;
     for (int i = 0; i < getNumWheels(); ++i) {
       const btWheelInfo& w = m_wheelInfo[i];
-      if (w.m_raycastInfo.m_isInContact) capacity[static_cast<std::size_t>(i)] = w.m_frictionSlip * std::max(0.0, double(w.m_wheelsSuspensionForce));
+      if (w.m_raycastInfo.m_isInContact)
+        capacity[static_cast<std::size_t>(i)] = w.m_frictionSlip * std::max(0.0, double(w.m_wheelsSuspensionForce));
       total += capacity[static_cast<std::size_t>(i)];
     }
     if (total > 0.0)
       for (std::size_t k = 0; k < 4; ++k) out[k] = total_brake_ * capacity[k] / total;
     return out;
   }
-  for (std::size_t k = 0; k < 4; ++k) out[k] = total_brake_ * (k < 2 ? params_.front_brake_share : 1.0 - params_.front_brake_share) / 2.0;
+  for (std::size_t k = 0; k < 4; ++k)
+    out[k] = total_brake_ * (k < 2 ? params_.front_brake_share : 1.0 - params_.front_brake_share) / 2.0;
   return out;
 }
 
@@ -102,13 +105,16 @@ WheelContact RecordingVehicle::contact(int wheel) const {
   // nominal at the static wheel load: load transfer then shifts force between the
   // wheels of an axle instead of saturating the unloaded one first.
   const bool front = w.m_bIsFrontWheel;
-  const double static_load = params_.mass * core::kGravity * (front ? params_.cog_to_rear() : params_.cog_to_front) / (2.0 * params_.wheelbase);
-  c.cornering_stiffness = (front ? params_.cornering_stiffness_front : params_.cornering_stiffness_rear) * c.normal_load / static_load;
+  const double static_load = params_.mass * core::kGravity * (front ? params_.cog_to_rear() : params_.cog_to_front) /
+                             (2.0 * params_.wheelbase);
+  c.cornering_stiffness =
+      (front ? params_.cornering_stiffness_front : params_.cornering_stiffness_rear) * c.normal_load / static_load;
   c.mass_x = effective_mass(body, c.rel, c.forward), c.mass_y = effective_mass(body, c.rel, c.left);
   return c;
 }
 
-std::array<double, 2> RecordingVehicle::tire_force(const WheelContact& c, double drive, double brake, double dt, std::size_t k) {
+std::array<double, 2> RecordingVehicle::tire_force(const WheelContact& c, double drive, double brake, double dt,
+                                                   std::size_t k) {
   const double f_max = c.max_force;
   if (f_max <= 0.0) return {0.0, 0.0};
   // The brake opposes the rolling direction and never reverses the contact within the step.
@@ -163,9 +169,10 @@ double StockVehicle::cornering_force(const WheelContact& c, double dt) const {
   // The tire's secant stiffness at the current slip: its Fiala force over the slip
   // angle tangent (C itself at zero slip), so the compliance softens as a real tyre's does.
   const double speed = std::max(std::abs(c.vx), kSlipSpeedFloor), tan_alpha = c.vy / speed;
-  const double stiffness = std::abs(tan_alpha) > 1e-9
-                               ? std::abs(fiala_lateral_force(tan_alpha, c.cornering_stiffness, c.max_force) / tan_alpha)
-                               : c.cornering_stiffness;
+  const double stiffness =
+      std::abs(tan_alpha) > 1e-9
+          ? std::abs(fiala_lateral_force(tan_alpha, c.cornering_stiffness, c.max_force) / tan_alpha)
+          : c.cornering_stiffness;
   // Impulse P with F = -C vy' / |vx| on the sideways velocity after it, vy' = vy + P / m_y:
   // P = -vy / (|vx| / (C dt) + 1 / m_y). C -> infinity is Bullet's rigid constraint.
   const double compliance = speed / (std::max(stiffness, 1e-9) * dt);  // 1/kg
@@ -173,7 +180,8 @@ double StockVehicle::cornering_force(const WheelContact& c, double dt) const {
 }
 
 double TireVehicle::cornering_force(const WheelContact& c, double dt) const {
-  const double fy = fiala_lateral_force(c.vy / std::max(std::abs(c.vx), kSlipSpeedFloor), c.cornering_stiffness, c.max_force);
+  const double fy =
+      fiala_lateral_force(c.vy / std::max(std::abs(c.vx), kSlipSpeedFloor), c.cornering_stiffness, c.max_force);
   const double stop = c.mass_y * std::abs(c.vy) / dt;  // no reversal of the sideways contact velocity within the step
   return std::clamp(fy, -stop, stop);
 }

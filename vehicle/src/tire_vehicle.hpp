@@ -14,18 +14,19 @@ namespace calmride::vehicle::internal {
 
 // One wheel's contact in one step, in the road plane of its contact.
 struct WheelContact {
-  btVector3 forward, left;  // unit, along the road plane
-  btVector3 rel;            // contact point from the centre of mass, m
-  double vx = 0.0, vy = 0.0;        // contact-point velocity along forward and left, m/s
-  double normal_load = 0.0;         // N
-  double max_force = 0.0;           // mu Fz, N
-  double cornering_stiffness = 0.0; // N/rad at this load
+  btVector3 forward, left;            // unit, along the road plane
+  btVector3 rel;                      // contact point from the centre of mass, m
+  double vx = 0.0, vy = 0.0;          // contact-point velocity along forward and left, m/s
+  double normal_load = 0.0;           // N
+  double max_force = 0.0;             // mu Fz, N
+  double cornering_stiffness = 0.0;   // N/rad at this load
   double mass_x = 0.0, mass_y = 0.0;  // kg: the chassis' effective mass at the contact, along forward and left
 };
 
 class RecordingVehicle : public btRaycastVehicle {
  public:
-  RecordingVehicle(const btVehicleTuning& tuning, btRigidBody* chassis, btVehicleRaycaster* raycaster, const VehicleParams& params)
+  RecordingVehicle(const btVehicleTuning& tuning, btRigidBody* chassis, btVehicleRaycaster* raycaster,
+                   const VehicleParams& params)
       : btRaycastVehicle(tuning, chassis, raycaster), params_(params) {}
   double friction_use(int wheel) const { return use_[static_cast<std::size_t>(wheel)]; }
   // The tire force last applied at the wheel's contact (N): longitudinal (+ forward) and lateral (+ left).

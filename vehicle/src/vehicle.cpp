@@ -22,7 +22,10 @@ using core::kGravity;
 class Actuator {
  public:
   Actuator(double dt, double time_constant, double dead_time, double rate_limit, double initial)
-      : dt_(dt), decay_(1.0 - std::exp(-dt / time_constant)), rate_(rate_limit), value_(initial),
+      : dt_(dt),
+        decay_(1.0 - std::exp(-dt / time_constant)),
+        rate_(rate_limit),
+        value_(initial),
         delay_(static_cast<std::size_t>(std::lround(dead_time / dt)), initial) {}
   double update(double target) {
     if (!delay_.empty()) {
@@ -87,7 +90,9 @@ class RoadRaycaster final : public btVehicleRaycaster {
 
 constexpr std::array<core::EnumName<Model>, 2> model_names{{{"raycast", Model::raycast}, {"tire", Model::tire}}};
 
-Model parse_model(const std::string& text, const std::string& source) { return core::parse_enum(model_names, text, source, "model"); }
+Model parse_model(const std::string& text, const std::string& source) {
+  return core::parse_enum(model_names, text, source, "model");
+}
 const char* to_string(Model model) { return core::enum_name(model_names, model); }
 
 struct Vehicle::Impl {
@@ -114,7 +119,9 @@ struct Vehicle::Impl {
 
   Impl(const VehicleParams& params, Model m, double step, double x, double y, double heading, double speed,
        std::shared_ptr<const scenarios::RoadSurface> surface)
-      : p(params), model(m), dt(step),
+      : p(params),
+        model(m),
+        dt(step),
         body_shape(btVector3(btScalar(params.body_length / 2.0), btScalar(params.body_width / 2.0), btScalar(0.5))),
         steer(step, params.steer_time_constant, params.steer_dead_time, params.max_steer_rate, 0.0),
         drive(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0),
@@ -134,7 +141,8 @@ struct Vehicle::Impl {
     const double length = p.body_length, height = 1.0;
     const btVector3 inertia(btScalar(p.mass * (p.body_width * p.body_width + height * height) / 12.0),
                             btScalar(p.mass * (length * length + height * height) / 12.0), btScalar(p.yaw_inertia));
-    // On the road at (x, y): the body's up axis along the road's normal, its forward axis the heading's direction in the road plane.
+    // On the road at (x, y): the body's up axis along the road's normal, its forward axis the heading's direction in
+    // the road plane.
     scenarios::RoadSurface::Contact ground_at;
     if (surface) {
       std::size_t hint = static_cast<std::size_t>(-1);
@@ -145,12 +153,14 @@ struct Vehicle::Impl {
     const btVector3 forward = (level - up * level.dot(up)).normalized(), left = up.cross(forward);
     btTransform start = btTransform::getIdentity();
     start.setOrigin(btVector3(btScalar(x), btScalar(y), btScalar(ground_at.z)) + up * btScalar(p.cog_height));
-    start.setBasis(btMatrix3x3(forward.x(), left.x(), up.x(), forward.y(), left.y(), up.y(), forward.z(), left.z(), up.z()));
+    start.setBasis(
+        btMatrix3x3(forward.x(), left.x(), up.x(), forward.y(), left.y(), up.y(), forward.z(), left.z(), up.z()));
     btRigidBody::btRigidBodyConstructionInfo info(btScalar(p.mass), nullptr, &chassis_shape, inertia);
     info.m_startWorldTransform = start;  // no motion state: nothing renders from Bullet's interpolation
     chassis = std::make_unique<btRigidBody>(info);
     chassis->setActivationState(DISABLE_DEACTIVATION);
-    chassis->setLinearVelocity(forward * btScalar(speed / std::max(1e-9, double(std::hypot(forward.x(), forward.y())))));
+    chassis->setLinearVelocity(forward *
+                               btScalar(speed / std::max(1e-9, double(std::hypot(forward.x(), forward.y())))));
     // The chassis collides with nothing: wheels find the road through the raycaster,
     // and a car rolled far enough for its body to touch the road ends the run anyway.
     world.addRigidBody(chassis.get(), 2, 0);
@@ -179,10 +189,10 @@ struct Vehicle::Impl {
       w.m_maxSuspensionForce = btScalar(p.max_suspension_force);
       w.m_frictionSlip = btScalar(p.friction);
     }
-    for (int i = 0; i < 4; ++i) {  // wheel transforms and contacts at the start (logged before the first step)
-      car->rayCast(car->getWheelInfo(i));    // suspension length for the transform
-      car->updateWheelTransform(i, false);   // clears the contact flag
-      car->rayCast(car->getWheelInfo(i));    // sets it again, leaves the transform
+    for (int i = 0; i < 4; ++i) {           // wheel transforms and contacts at the start (logged before the first step)
+      car->rayCast(car->getWheelInfo(i));   // suspension length for the transform
+      car->updateWheelTransform(i, false);  // clears the contact flag
+      car->rayCast(car->getWheelInfo(i));   // sets it again, leaves the transform
       // Bullet leaves the force unset until the first step: the static load of the wheel's axle.
       const double axle_share = i < 2 ? p.cog_to_rear() / p.wheelbase : p.cog_to_front / p.wheelbase;
       car->getWheelInfo(i).m_wheelsSuspensionForce = btScalar(p.mass * kGravity * axle_share / 2.0);
@@ -239,10 +249,12 @@ struct Vehicle::Impl {
   }
 
   void step(const Command& c) {
-    const double delta = std::clamp(steer.update(std::clamp(c.steer, -p.max_steer, p.max_steer)), -p.max_steer, p.max_steer);
+    const double delta =
+        std::clamp(steer.update(std::clamp(c.steer, -p.max_steer, p.max_steer)), -p.max_steer, p.max_steer);
     const double v = level_speed();
     // The lag acts on the command; the force and power limits on what the drive delivers.
-    delivered_drive = std::min(drive.update(std::clamp(c.drive_force, 0.0, p.max_drive_force)), p.drive_force_limit(std::abs(v)));
+    delivered_drive =
+        std::min(drive.update(std::clamp(c.drive_force, 0.0, p.max_drive_force)), p.drive_force_limit(std::abs(v)));
     const double braking = brake.update(std::clamp(c.brake_force, 0.0, p.max_brake_force));
     for (int i = 0; i < 4; ++i) {
       const bool front = i < 2;
@@ -252,7 +264,8 @@ struct Vehicle::Impl {
     car->set_total_brake(braking);  // shared between the wheels in each friction step
     // Rolling resistance and drag, along the chassis' forward direction in the road plane.
     chassis->applyCentralForce(level_forward() * btScalar(-p.resistance(v)));
-    chassis->applyCentralForce(btVector3(btScalar(external_force.x()), btScalar(external_force.y()), btScalar(external_force.z())));
+    chassis->applyCentralForce(
+        btVector3(btScalar(external_force.x()), btScalar(external_force.y()), btScalar(external_force.z())));
     last_velocity = chassis->getLinearVelocity();
     world.stepSimulation(btScalar(dt), 0, btScalar(dt));
     state.t += dt;
@@ -260,8 +273,8 @@ struct Vehicle::Impl {
   }
 };
 
-Vehicle::Vehicle(const VehicleParams& params, Model model, double physics_dt, double x, double y, double heading, double speed,
-                 std::shared_ptr<const scenarios::RoadSurface> surface)
+Vehicle::Vehicle(const VehicleParams& params, Model model, double physics_dt, double x, double y, double heading,
+                 double speed, std::shared_ptr<const scenarios::RoadSurface> surface)
     : impl_(std::make_unique<Impl>(params, model, physics_dt, x, y, heading, speed, std::move(surface))) {}
 void Vehicle::set_road_friction(const std::array<double, 4>& mu) {
   for (int i = 0; i < 4; ++i) impl_->car->getWheelInfo(i).m_frictionSlip = btScalar(mu[static_cast<std::size_t>(i)]);

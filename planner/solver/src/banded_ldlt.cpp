@@ -18,7 +18,8 @@ void BandedLdlt::resize(int size, int half_bandwidth) {
 }
 
 void BandedLdlt::set_pairs(const std::vector<char>& pair_start) {
-  if (pair_start.size() != static_cast<std::size_t>(n_)) throw std::invalid_argument("BandedLdlt: pairs need one flag per row");
+  if (pair_start.size() != static_cast<std::size_t>(n_))
+    throw std::invalid_argument("BandedLdlt: pairs need one flag per row");
   bool any = false;
   for (int j = 0; j < n_; ++j)
     if (pair_start[static_cast<std::size_t>(j)]) {
@@ -60,8 +61,10 @@ Inertia BandedLdlt::factor(double zero_pivot) {
         j += 2;
         continue;
       }
-      if (det < 0.0) inertia.positive += 1, inertia.negative += 1;
-      else (a > 0.0 ? inertia.positive : inertia.negative) += 2;
+      if (det < 0.0)
+        inertia.positive += 1, inertia.negative += 1;
+      else
+        (a > 0.0 ? inertia.positive : inertia.negative) += 2;
       const double i00 = c / det, i01 = -b / det, i11 = a / det;
       int last = std::min(B_, n_ - 1 - j);  // rows j + 2 .. j + last
       double* c0 = &band_(0, j);

@@ -17,15 +17,15 @@ constexpr double kInfinity = 1e19;  // |bound| at or above this is no bound (Ipo
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
 // Algorithm constants; names and values follow Waechter & Biegler (2006) where they have one.
-constexpr double kKappaEpsilon = 10.0;      // barrier problem solved when E_mu <= kappa_eps mu
+constexpr double kKappaEpsilon = 10.0;            // barrier problem solved when E_mu <= kappa_eps mu
 constexpr double kKappaMu = 0.2, kThetaMu = 1.5;  // mu <- min(kappa_mu mu, mu^theta_mu)
-constexpr double kTauMin = 0.99;            // fraction to the boundary
-constexpr double kKappaSigma = 1e10;        // bound multipliers kept within [mu/(k s), k mu/s]
-constexpr double kScaleMax = 100.0;         // s_max of the scaled optimality error
-constexpr double kMaxGradient = 100.0;      // gradient-based scaling (Ipopt's nlp_scaling_max_gradient)
-constexpr double kArmijo = 1e-8;            // sufficient decrease of the merit function
-constexpr double kMinStep = 1e-14;          // shorter steps end the line search
-constexpr double kRho = 0.1;                // penalty: predicted decrease >= rho nu |c|_1
+constexpr double kTauMin = 0.99;                  // fraction to the boundary
+constexpr double kKappaSigma = 1e10;              // bound multipliers kept within [mu/(k s), k mu/s]
+constexpr double kScaleMax = 100.0;               // s_max of the scaled optimality error
+constexpr double kMaxGradient = 100.0;            // gradient-based scaling (Ipopt's nlp_scaling_max_gradient)
+constexpr double kArmijo = 1e-8;                  // sufficient decrease of the merit function
+constexpr double kMinStep = 1e-14;                // shorter steps end the line search
+constexpr double kRho = 0.1;                      // penalty: predicted decrease >= rho nu |c|_1
 // Further limits of a converged point (Ipopt's dual_inf_tol, constr_viol_tol, compl_inf_tol),
 // here on the scaled problem.
 constexpr double kDualInfeasibility = 1.0, kConstraintViolation = 1e-4, kComplementarity = 1e-4;
@@ -76,7 +76,8 @@ struct InteriorPointWorkspace {
 
   // Iterate storage.
   std::vector<double> x, x_lo, x_hi, g_lo, g_hi;  // size n / m; g_lo, g_hi scaled by row_scale
-  std::vector<double> row_scale, lambda_unscaled;  // per row: the gradient-based scale; lambda s_r (the NLP's Hessian weights)
+  std::vector<double> row_scale,
+      lambda_unscaled;  // per row: the gradient-based scale; lambda s_r (the NLP's Hessian weights)
   std::vector<double> p, lo, hi, zl, zu, dp, dzl, dzu, p_trial;
   std::vector<char> has_lo, has_hi;
   std::vector<double> grad, grad_p, jac_values, hess_values;
@@ -85,8 +86,10 @@ struct InteriorPointWorkspace {
 
   bool matches(const Nlp& nlp, const std::vector<char>& k) const {
     return nlp.num_variables() == n && nlp.num_constraints() == m && k == kind &&
-           std::equal(jacobian.begin(), jacobian.end(), nlp.jacobian_structure().begin(), nlp.jacobian_structure().end(), same) &&
-           std::equal(hessian.begin(), hessian.end(), nlp.hessian_structure().begin(), nlp.hessian_structure().end(), same);
+           std::equal(jacobian.begin(), jacobian.end(), nlp.jacobian_structure().begin(),
+                      nlp.jacobian_structure().end(), same) &&
+           std::equal(hessian.begin(), hessian.end(), nlp.hessian_structure().begin(), nlp.hessian_structure().end(),
+                      same);
   }
   static bool same(const MatrixEntry& a, const MatrixEntry& b) { return a.row == b.row && a.col == b.col; }
 
@@ -127,13 +130,15 @@ int InteriorPointWorkspace::bandwidth_for(const std::vector<double>& variable_ke
   std::vector<Item> items;
   items.reserve(static_cast<std::size_t>(np + m));
   for (int j = 0; j < np; ++j)
-    if (variable_of_primal[static_cast<std::size_t>(j)] >= 0) items.push_back({variable_keys[static_cast<std::size_t>(j)], 0, j});
+    if (variable_of_primal[static_cast<std::size_t>(j)] >= 0)
+      items.push_back({variable_keys[static_cast<std::size_t>(j)], 0, j});
   // A row pivoted before all of its variables would have a zero pivot: put such a
   // row just after its earliest free variable.
   std::vector<double> earliest(static_cast<std::size_t>(m), std::numeric_limits<double>::infinity());
   for (const MatrixEntry& e : jacobian)
     if (const int j = primal_of_variable[static_cast<std::size_t>(e.col)]; j >= 0)
-      earliest[static_cast<std::size_t>(e.row)] = std::min(earliest[static_cast<std::size_t>(e.row)], variable_keys[static_cast<std::size_t>(j)]);
+      earliest[static_cast<std::size_t>(e.row)] =
+          std::min(earliest[static_cast<std::size_t>(e.row)], variable_keys[static_cast<std::size_t>(j)]);
   for (int r = 0; r < m; ++r) {
     double key = row_keys[static_cast<std::size_t>(r)];
     if (std::isfinite(earliest[static_cast<std::size_t>(r)]) && key <= earliest[static_cast<std::size_t>(r)])
@@ -141,22 +146,25 @@ int InteriorPointWorkspace::bandwidth_for(const std::vector<double>& variable_ke
     if (const int s = slack_of_row[static_cast<std::size_t>(r)]; s >= 0) items.push_back({key, 1, s});
     items.push_back({key, 2, -1 - r});
   }
-  std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) {
-    return a.key != b.key ? a.key < b.key : a.order < b.order;
-  });
+  std::stable_sort(items.begin(), items.end(),
+                   [](const Item& a, const Item& b) { return a.key != b.key ? a.key < b.key : a.order < b.order; });
   primal_pos.assign(static_cast<std::size_t>(np), 0);
   row_pos.assign(static_cast<std::size_t>(m), 0);
   for (std::size_t i = 0; i < items.size(); ++i) {
-    if (items[i].id >= 0) primal_pos[static_cast<std::size_t>(items[i].id)] = static_cast<int>(i);
-    else row_pos[static_cast<std::size_t>(-1 - items[i].id)] = static_cast<int>(i);
+    if (items[i].id >= 0)
+      primal_pos[static_cast<std::size_t>(items[i].id)] = static_cast<int>(i);
+    else
+      row_pos[static_cast<std::size_t>(-1 - items[i].id)] = static_cast<int>(i);
   }
   int b = 0;
   for (const MatrixEntry& e : jacobian)
     if (const int j = primal_of_variable[static_cast<std::size_t>(e.col)]; j >= 0)
       b = std::max(b, std::abs(row_pos[static_cast<std::size_t>(e.row)] - primal_pos[static_cast<std::size_t>(j)]));
   for (const MatrixEntry& e : hessian) {
-    const int i = primal_of_variable[static_cast<std::size_t>(e.row)], j = primal_of_variable[static_cast<std::size_t>(e.col)];
-    if (i >= 0 && j >= 0) b = std::max(b, std::abs(primal_pos[static_cast<std::size_t>(i)] - primal_pos[static_cast<std::size_t>(j)]));
+    const int i = primal_of_variable[static_cast<std::size_t>(e.row)],
+              j = primal_of_variable[static_cast<std::size_t>(e.col)];
+    if (i >= 0 && j >= 0)
+      b = std::max(b, std::abs(primal_pos[static_cast<std::size_t>(i)] - primal_pos[static_cast<std::size_t>(j)]));
   }
   for (int r = 0; r < m; ++r)
     if (const int s = slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
@@ -201,13 +209,16 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
       auto& f = first[static_cast<std::size_t>(e.row)];
       f = f < 0.0 ? j : std::min(f, static_cast<double>(j));
       last[static_cast<std::size_t>(e.row)] = std::max(last[static_cast<std::size_t>(e.row)], static_cast<double>(j));
-      if (staged) last_stage[static_cast<std::size_t>(e.row)] = std::max(last_stage[static_cast<std::size_t>(e.row)], static_cast<double>(stages[static_cast<std::size_t>(e.col)]));
+      if (staged)
+        last_stage[static_cast<std::size_t>(e.row)] = std::max(
+            last_stage[static_cast<std::size_t>(e.row)], static_cast<double>(stages[static_cast<std::size_t>(e.col)]));
     }
   std::vector<double> by_index(static_cast<std::size_t>(np)), by_stage(static_cast<std::size_t>(np));
   for (int j = 0; j < np; ++j) {
     by_index[static_cast<std::size_t>(j)] = j;
     const int i = variable_of_primal[static_cast<std::size_t>(j)];
-    if (staged && i >= 0) by_stage[static_cast<std::size_t>(j)] = stages[static_cast<std::size_t>(i)] + 0.9 - 0.5 * j / (np + 1.0);
+    if (staged && i >= 0)
+      by_stage[static_cast<std::size_t>(j)] = stages[static_cast<std::size_t>(i)] + 0.9 - 0.5 * j / (np + 1.0);
   }
   const std::vector<int> defines = nlp.defined_variables();
   std::vector<double> after(M), middle(M), stage_first(M);
@@ -250,25 +261,34 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
   jacobian_band.assign(jacobian.size(), -1);
   for (std::size_t e = 0; e < jacobian.size(); ++e)
     if (const int j = primal_of_variable[static_cast<std::size_t>(jacobian[e].col)]; j >= 0)
-      jacobian_band[e] = band(position_of_row[static_cast<std::size_t>(jacobian[e].row)], position_of_primal[static_cast<std::size_t>(j)]);
+      jacobian_band[e] = band(position_of_row[static_cast<std::size_t>(jacobian[e].row)],
+                              position_of_primal[static_cast<std::size_t>(j)]);
   hessian_band.assign(hessian.size(), -1);
   for (std::size_t e = 0; e < hessian.size(); ++e) {
-    const int i = primal_of_variable[static_cast<std::size_t>(hessian[e].row)], j = primal_of_variable[static_cast<std::size_t>(hessian[e].col)];
-    if (i >= 0 && j >= 0) hessian_band[e] = band(position_of_primal[static_cast<std::size_t>(i)], position_of_primal[static_cast<std::size_t>(j)]);
+    const int i = primal_of_variable[static_cast<std::size_t>(hessian[e].row)],
+              j = primal_of_variable[static_cast<std::size_t>(hessian[e].col)];
+    if (i >= 0 && j >= 0)
+      hessian_band[e] =
+          band(position_of_primal[static_cast<std::size_t>(i)], position_of_primal[static_cast<std::size_t>(j)]);
   }
   primal_diagonal.resize(static_cast<std::size_t>(np));
-  for (int j = 0; j < np; ++j) primal_diagonal[static_cast<std::size_t>(j)] = band(position_of_primal[static_cast<std::size_t>(j)], position_of_primal[static_cast<std::size_t>(j)]);
+  for (int j = 0; j < np; ++j)
+    primal_diagonal[static_cast<std::size_t>(j)] =
+        band(position_of_primal[static_cast<std::size_t>(j)], position_of_primal[static_cast<std::size_t>(j)]);
   row_diagonal.resize(M);
   slack_band.assign(M, -1);
   for (int r = 0; r < m; ++r) {
-    row_diagonal[static_cast<std::size_t>(r)] = band(position_of_row[static_cast<std::size_t>(r)], position_of_row[static_cast<std::size_t>(r)]);
+    row_diagonal[static_cast<std::size_t>(r)] =
+        band(position_of_row[static_cast<std::size_t>(r)], position_of_row[static_cast<std::size_t>(r)]);
     if (const int s = slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
-      slack_band[static_cast<std::size_t>(r)] = band(position_of_row[static_cast<std::size_t>(r)], position_of_primal[static_cast<std::size_t>(s)]);
+      slack_band[static_cast<std::size_t>(r)] =
+          band(position_of_row[static_cast<std::size_t>(r)], position_of_primal[static_cast<std::size_t>(s)]);
   }
 
   const auto P = static_cast<std::size_t>(np), K = static_cast<std::size_t>(np + m);
   x.assign(N, 0.0), x_lo.assign(N, 0.0), x_hi.assign(N, 0.0), g_lo.assign(M, 0.0), g_hi.assign(M, 0.0);
-  for (auto* v : {&p, &lo, &hi, &zl, &zu, &dp, &dzl, &dzu, &p_trial, &grad_p, &residual_d, &jt_lambda}) v->assign(P, 0.0);
+  for (auto* v : {&p, &lo, &hi, &zl, &zu, &dp, &dzl, &dzu, &p_trial, &grad_p, &residual_d, &jt_lambda})
+    v->assign(P, 0.0);
   has_lo.assign(P, 0), has_hi.assign(P, 0);
   grad.assign(N, 0.0);
   jac_values.assign(jacobian.size(), 0.0);
@@ -294,7 +314,8 @@ class Run {
   // Primal unknowns to the NLP's variables (fixed ones stay at their value).
   void scatter(const std::vector<double>& p) {
     for (int j = 0; j < w_.np; ++j)
-      if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0) w_.x[static_cast<std::size_t>(i)] = p[static_cast<std::size_t>(j)];
+      if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0)
+        w_.x[static_cast<std::size_t>(i)] = p[static_cast<std::size_t>(j)];
   }
   // f and c at p (the NLP's current point becomes p).
   bool evaluate_values(const std::vector<double>& p, double& f, std::vector<double>& c) {
@@ -320,7 +341,8 @@ class Run {
       const int i = w_.variable_of_primal[static_cast<std::size_t>(j)];
       w_.grad_p[static_cast<std::size_t>(j)] = i >= 0 ? objective_scale_ * w_.grad[static_cast<std::size_t>(i)] : 0.0;
     }
-    for (std::size_t e = 0; e < w_.jacobian.size(); ++e) w_.jac_values[e] *= w_.row_scale[static_cast<std::size_t>(w_.jacobian[e].row)];
+    for (std::size_t e = 0; e < w_.jacobian.size(); ++e)
+      w_.jac_values[e] *= w_.row_scale[static_cast<std::size_t>(w_.jacobian[e].row)];
   }
   // Ipopt's gradient-based scaling at the start point: f and each row scaled down so that
   // no gradient entry exceeds 100 (nlp_scaling_max_gradient), never below 1e-8; the
@@ -330,7 +352,8 @@ class Run {
     nlp_.jacobian(w_.jac_values.data());
     double gmax = 0.0;
     for (int j = 0; j < w_.np; ++j)
-      if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0) gmax = std::max(gmax, std::abs(w_.grad[static_cast<std::size_t>(i)]));
+      if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0)
+        gmax = std::max(gmax, std::abs(w_.grad[static_cast<std::size_t>(i)]));
     objective_scale_ = std::max(1e-8, std::min(1.0, kMaxGradient / std::max(gmax, 1e-300)));
     std::fill(w_.row_scale.begin(), w_.row_scale.end(), 0.0);
     for (std::size_t e = 0; e < w_.jacobian.size(); ++e)
@@ -346,7 +369,8 @@ class Run {
       if (const int j = w_.primal_of_variable[static_cast<std::size_t>(w_.jacobian[e].col)]; j >= 0)
         out[static_cast<std::size_t>(j)] += w_.jac_values[e] * y[static_cast<std::size_t>(w_.jacobian[e].row)];
     for (int r = 0; r < w_.m; ++r)
-      if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0) out[static_cast<std::size_t>(s)] -= y[static_cast<std::size_t>(r)];
+      if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
+        out[static_cast<std::size_t>(s)] -= y[static_cast<std::size_t>(r)];
   }
   void times(const std::vector<double>& d, std::vector<double>& out) const {  // out = J d
     std::fill(out.begin(), out.end(), 0.0);
@@ -354,7 +378,8 @@ class Run {
       if (const int j = w_.primal_of_variable[static_cast<std::size_t>(w_.jacobian[e].col)]; j >= 0)
         out[static_cast<std::size_t>(w_.jacobian[e].row)] += w_.jac_values[e] * d[static_cast<std::size_t>(j)];
     for (int r = 0; r < w_.m; ++r)
-      if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0) out[static_cast<std::size_t>(r)] -= d[static_cast<std::size_t>(s)];
+      if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
+        out[static_cast<std::size_t>(r)] -= d[static_cast<std::size_t>(s)];
   }
   double barrier(const std::vector<double>& p, double f) const {
     double phi = f;
@@ -382,8 +407,12 @@ class Run {
     int bounds = 0;
     for (int j = 0; j < w_.np; ++j) {
       const auto jj = static_cast<std::size_t>(j);
-      if (w_.has_lo[jj]) ++bounds, sum_z += w_.zl[jj], complementarity = std::max(complementarity, std::abs(w_.zl[jj] * (w_.p[jj] - w_.lo[jj]) - mu));
-      if (w_.has_hi[jj]) ++bounds, sum_z += w_.zu[jj], complementarity = std::max(complementarity, std::abs(w_.zu[jj] * (w_.hi[jj] - w_.p[jj]) - mu));
+      if (w_.has_lo[jj])
+        ++bounds, sum_z += w_.zl[jj],
+            complementarity = std::max(complementarity, std::abs(w_.zl[jj] * (w_.p[jj] - w_.lo[jj]) - mu));
+      if (w_.has_hi[jj])
+        ++bounds, sum_z += w_.zu[jj],
+            complementarity = std::max(complementarity, std::abs(w_.zu[jj] * (w_.hi[jj] - w_.p[jj]) - mu));
     }
     Errors e;
     e.dual = inf_norm(w_.residual_d);
@@ -431,8 +460,10 @@ class Run {
         delta_c = kDeltaConstraints * std::pow(mu_, 0.25);
         continue;
       }
-      if (delta_w == 0.0) delta_w = last_delta_w_ == 0.0 ? kFirstDelta : std::max(kMinDelta, last_delta_w_ / 3.0);
-      else delta_w *= last_delta_w_ == 0.0 ? 100.0 : 8.0;
+      if (delta_w == 0.0)
+        delta_w = last_delta_w_ == 0.0 ? kFirstDelta : std::max(kMinDelta, last_delta_w_ / 3.0);
+      else
+        delta_w *= last_delta_w_ == 0.0 ? 100.0 : 8.0;
       if (delta_w > kMaxDelta) return false;
     }
     return false;
@@ -453,12 +484,18 @@ class Run {
       if (w_.has_hi[jj]) r += mu_ / (w_.hi[jj] - w_.p[jj]);
       w_.rhs[static_cast<std::size_t>(w_.position_of_primal[jj])] = -r;
     }
-    for (int r = 0; r < w_.m; ++r) w_.rhs[static_cast<std::size_t>(w_.position_of_row[static_cast<std::size_t>(r)])] = -c[static_cast<std::size_t>(r)];
+    for (int r = 0; r < w_.m; ++r)
+      w_.rhs[static_cast<std::size_t>(w_.position_of_row[static_cast<std::size_t>(r)])] =
+          -c[static_cast<std::size_t>(r)];
   }
   void read_solution(std::vector<double>& dp, std::vector<double>* dl) const {
-    for (int j = 0; j < w_.np; ++j) dp[static_cast<std::size_t>(j)] = w_.solution[static_cast<std::size_t>(w_.position_of_primal[static_cast<std::size_t>(j)])];
+    for (int j = 0; j < w_.np; ++j)
+      dp[static_cast<std::size_t>(j)] =
+          w_.solution[static_cast<std::size_t>(w_.position_of_primal[static_cast<std::size_t>(j)])];
     if (dl)
-      for (int r = 0; r < w_.m; ++r) (*dl)[static_cast<std::size_t>(r)] = w_.solution[static_cast<std::size_t>(w_.position_of_row[static_cast<std::size_t>(r)])];
+      for (int r = 0; r < w_.m; ++r)
+        (*dl)[static_cast<std::size_t>(r)] =
+            w_.solution[static_cast<std::size_t>(w_.position_of_row[static_cast<std::size_t>(r)])];
   }
   // Largest step in (0, 1] keeping p + a d at least (1 - tau) of the way from its bounds.
   double primal_step_limit(const std::vector<double>& d) const {
@@ -482,8 +519,9 @@ class Run {
   void log(int iteration, double f, const Errors& e, double alpha) {
     if (options_.print_level <= 0 && options_.output_file.empty()) return;
     char line[200];
-    std::snprintf(line, sizeof line, "%4d  f %.10e  inf_pr %.2e  inf_du %.2e  compl %.2e  mu %.1e  dw %.1e  alpha %.2e\n",
-                  iteration, f, e.primal, e.dual, e.complementarity, mu_, delta_w_, alpha);
+    std::snprintf(line, sizeof line,
+                  "%4d  f %.10e  inf_pr %.2e  inf_du %.2e  compl %.2e  mu %.1e  dw %.1e  alpha %.2e\n", iteration, f,
+                  e.primal, e.dual, e.complementarity, mu_, delta_w_, alpha);
     if (options_.print_level > 0) std::fputs(line, stderr);
     log_ += line;
   }
@@ -510,39 +548,48 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
     result.x = Eigen::Map<const Eigen::VectorXd>(w_.x.data(), w_.n);
     result.multipliers.resize(w_.m);
     for (int r = 0; r < w_.m; ++r)
-      result.multipliers(r) = w_.lambda[static_cast<std::size_t>(r)] * w_.row_scale[static_cast<std::size_t>(r)] / objective_scale_;
+      result.multipliers(r) =
+          w_.lambda[static_cast<std::size_t>(r)] * w_.row_scale[static_cast<std::size_t>(r)] / objective_scale_;
     result.bound_lower = Eigen::VectorXd::Zero(w_.n);
     result.bound_upper = Eigen::VectorXd::Zero(w_.n);
     for (int j = 0; j < w_.np; ++j)
       if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0) {
-        result.bound_lower(i) = w_.has_lo[static_cast<std::size_t>(j)] ? w_.zl[static_cast<std::size_t>(j)] / objective_scale_ : 0.0;
-        result.bound_upper(i) = w_.has_hi[static_cast<std::size_t>(j)] ? w_.zu[static_cast<std::size_t>(j)] / objective_scale_ : 0.0;
+        result.bound_lower(i) =
+            w_.has_lo[static_cast<std::size_t>(j)] ? w_.zl[static_cast<std::size_t>(j)] / objective_scale_ : 0.0;
+        result.bound_upper(i) =
+            w_.has_hi[static_cast<std::size_t>(j)] ? w_.zu[static_cast<std::size_t>(j)] / objective_scale_ : 0.0;
       }
     result.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
     if (!options_.output_file.empty()) std::ofstream(options_.output_file) << log_ << name << ": " << message << "\n";
     return result;
   };
-  if (x0.size() != w_.n) return finish(SolveStatus::failed, "Invalid_Problem_Definition", "start point has the wrong size", 0.0, 0);
+  if (x0.size() != w_.n)
+    return finish(SolveStatus::failed, "Invalid_Problem_Definition", "start point has the wrong size", 0.0, 0);
 
   // Start point: fixed variables at their value, the others pushed inside their bounds.
   const bool warm = options_.warm_start;
-  const bool dual_start = warm && duals && duals->constraints.size() == w_.m && duals->lower.size() == w_.n && duals->upper.size() == w_.n;
+  const bool dual_start =
+      warm && duals && duals->constraints.size() == w_.m && duals->lower.size() == w_.n && duals->upper.size() == w_.n;
   const double push = warm ? kWarmPush : kColdPush;
   mu_ = dual_start ? kWarmDualMu : warm ? kWarmMu : kColdMu;
   tau_ = std::max(kTauMin, 1.0 - mu_);
-  for (int i = 0; i < w_.n; ++i) w_.x[static_cast<std::size_t>(i)] = w_.primal_of_variable[static_cast<std::size_t>(i)] < 0 ? w_.x_lo[static_cast<std::size_t>(i)] : x0(i);
+  for (int i = 0; i < w_.n; ++i)
+    w_.x[static_cast<std::size_t>(i)] =
+        w_.primal_of_variable[static_cast<std::size_t>(i)] < 0 ? w_.x_lo[static_cast<std::size_t>(i)] : x0(i);
   auto place = [&](std::size_t j, double value, double l, double u) {
     w_.has_lo[j] = l > -kInfinity, w_.has_hi[j] = u < kInfinity;
     w_.lo[j] = l, w_.hi[j] = u;
     double lo_push = push * std::max(1.0, std::abs(l)), hi_push = push * std::max(1.0, std::abs(u));
-    if (w_.has_lo[j] && w_.has_hi[j]) lo_push = std::min(lo_push, push * (u - l)), hi_push = std::min(hi_push, push * (u - l));
+    if (w_.has_lo[j] && w_.has_hi[j])
+      lo_push = std::min(lo_push, push * (u - l)), hi_push = std::min(hi_push, push * (u - l));
     if (w_.has_lo[j]) value = std::max(value, l + lo_push);
     if (w_.has_hi[j]) value = std::min(value, u - hi_push);
     w_.p[j] = value;
   };
   for (int j = 0; j < w_.np; ++j)
     if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0)
-      place(static_cast<std::size_t>(j), x0(i), w_.x_lo[static_cast<std::size_t>(i)], w_.x_hi[static_cast<std::size_t>(i)]);
+      place(static_cast<std::size_t>(j), x0(i), w_.x_lo[static_cast<std::size_t>(i)],
+            w_.x_hi[static_cast<std::size_t>(i)]);
   scatter(w_.p);
   nlp_.set_point(w_.x.data());
   choose_scaling();
@@ -555,10 +602,13 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
   for (int r = 0; r < w_.m; ++r) w_.g[static_cast<std::size_t>(r)] *= w_.row_scale[static_cast<std::size_t>(r)];
   for (int r = 0; r < w_.m; ++r)
     if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
-      place(static_cast<std::size_t>(s), w_.g[static_cast<std::size_t>(r)], w_.g_lo[static_cast<std::size_t>(r)], w_.g_hi[static_cast<std::size_t>(r)]);
+      place(static_cast<std::size_t>(s), w_.g[static_cast<std::size_t>(r)], w_.g_lo[static_cast<std::size_t>(r)],
+            w_.g_hi[static_cast<std::size_t>(r)]);
 
   double f = 0.0;
-  if (!evaluate_values(w_.p, f, w_.c)) return finish(SolveStatus::failed, "Invalid_Number_Detected", "the start point evaluates to a non-finite value", f, 0);
+  if (!evaluate_values(w_.p, f, w_.c))
+    return finish(SolveStatus::failed, "Invalid_Number_Detected", "the start point evaluates to a non-finite value", f,
+                  0);
   evaluate_first_derivatives();
   // Bound multipliers: centred (mu / slack) on warm starts, at least the given ones; 1 on cold starts.
   for (int j = 0; j < w_.np; ++j) {
@@ -572,7 +622,8 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
   }
   if (dual_start) {
     for (int r = 0; r < w_.m; ++r)
-      w_.lambda[static_cast<std::size_t>(r)] = duals->constraints(r) * objective_scale_ / w_.row_scale[static_cast<std::size_t>(r)];
+      w_.lambda[static_cast<std::size_t>(r)] =
+          duals->constraints(r) * objective_scale_ / w_.row_scale[static_cast<std::size_t>(r)];
   } else {
     // lambda = 0: on the planning problems a least-squares estimate (one more
     // factorisation) changed no solve's iteration count.
@@ -587,14 +638,17 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
     update_dual_residual();
     const Errors e = errors(0.0);
     log(iteration, f, e, alpha);
-    if (e.scaled <= tolerance && e.dual <= kDualInfeasibility && e.primal <= kConstraintViolation && e.complementarity <= kComplementarity)
+    if (e.scaled <= tolerance && e.dual <= kDualInfeasibility && e.primal <= kConstraintViolation &&
+        e.complementarity <= kComplementarity)
       return finish(SolveStatus::converged, "Solve_Succeeded", "converged", f, iteration);
-    acceptable_in_a_row = e.scaled <= kAcceptableTolerance && e.primal <= kAcceptableViolation ? acceptable_in_a_row + 1 : 0;
+    acceptable_in_a_row =
+        e.scaled <= kAcceptableTolerance && e.primal <= kAcceptableViolation ? acceptable_in_a_row + 1 : 0;
     if (acceptable_in_a_row >= kAcceptableIterations)
       return finish(SolveStatus::acceptable, "Solved_To_Acceptable_Level",
                     "converged to the acceptable tolerance; the tight one is below rounding", f, iteration);
     if (iteration >= options_.max_iterations)
-      return finish(SolveStatus::iteration_limit, "Maximum_Iterations_Exceeded", "iteration limit reached", f, iteration);
+      return finish(SolveStatus::iteration_limit, "Maximum_Iterations_Exceeded", "iteration limit reached", f,
+                    iteration);
     if (std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count() > options_.max_cpu_time)
       return finish(SolveStatus::time_limit, "Maximum_CpuTime_Exceeded", "time limit reached", f, iteration);
 
@@ -605,10 +659,12 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
     }
 
     for (int r = 0; r < w_.m; ++r)
-      w_.lambda_unscaled[static_cast<std::size_t>(r)] = w_.lambda[static_cast<std::size_t>(r)] * w_.row_scale[static_cast<std::size_t>(r)];
+      w_.lambda_unscaled[static_cast<std::size_t>(r)] =
+          w_.lambda[static_cast<std::size_t>(r)] * w_.row_scale[static_cast<std::size_t>(r)];
     nlp_.hessian(objective_scale_, w_.lambda_unscaled.data(), w_.hess_values.data());
     if (!factor_with_inertia_correction())
-      return finish(SolveStatus::failed, "Error_In_Step_Computation", "no inertia correction made the KKT matrix factorisable", f, iteration);
+      return finish(SolveStatus::failed, "Error_In_Step_Computation",
+                    "no inertia correction made the KKT matrix factorisable", f, iteration);
     set_rhs(w_.c);
     solve_kkt();
     read_solution(w_.dp, &w_.dlambda);
@@ -636,7 +692,8 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
     }
     times(w_.dp, w_.jd);
     double jd_dl = 0.0;
-    for (int r = 0; r < w_.m; ++r) jd_dl += w_.jd[static_cast<std::size_t>(r)] * w_.dlambda[static_cast<std::size_t>(r)];
+    for (int r = 0; r < w_.m; ++r)
+      jd_dl += w_.jd[static_cast<std::size_t>(r)] * w_.dlambda[static_cast<std::size_t>(r)];
     const double curvature = std::max(0.0, -dp_r - jd_dl);  // dp^T (W + Sigma + dw) dp
     const double c1 = one_norm(w_.c);
     if (c1 > 0.0) nu_ = std::max(nu_, (gphi_dp + 0.5 * curvature) / ((1.0 - kRho) * c1));
@@ -645,7 +702,9 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
 
     // Tiny steps (relative to the iterate) are taken whole: the merit cannot tell them apart.
     double largest = 0.0;
-    for (int j = 0; j < w_.np; ++j) largest = std::max(largest, std::abs(w_.dp[static_cast<std::size_t>(j)]) / (1.0 + std::abs(w_.p[static_cast<std::size_t>(j)])));
+    for (int j = 0; j < w_.np; ++j)
+      largest = std::max(
+          largest, std::abs(w_.dp[static_cast<std::size_t>(j)]) / (1.0 + std::abs(w_.p[static_cast<std::size_t>(j)])));
     const bool tiny = largest < 10.0 * kEps;
 
     const double alpha_max = primal_step_limit(w_.dp);
@@ -653,7 +712,9 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
     bool accepted = false;
     double f_trial = 0.0;
     for (int trial = 0; alpha >= kMinStep; ++trial) {
-      for (int j = 0; j < w_.np; ++j) w_.p_trial[static_cast<std::size_t>(j)] = w_.p[static_cast<std::size_t>(j)] + alpha * w_.dp[static_cast<std::size_t>(j)];
+      for (int j = 0; j < w_.np; ++j)
+        w_.p_trial[static_cast<std::size_t>(j)] =
+            w_.p[static_cast<std::size_t>(j)] + alpha * w_.dp[static_cast<std::size_t>(j)];
       if (evaluate_values(w_.p_trial, f_trial, w_.c_trial)) {
         const double trial_merit = barrier(w_.p_trial, f_trial) + nu_ * one_norm(w_.c_trial);
         const double bar = merit + kArmijo * alpha * slope;
@@ -663,13 +724,16 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
         }
         // Second-order correction on the first trial when the constraints got worse.
         if (trial == 0 && one_norm(w_.c_trial) >= c1) {
-          for (int r = 0; r < w_.m; ++r) w_.c_trial[static_cast<std::size_t>(r)] += alpha * w_.c[static_cast<std::size_t>(r)];
+          for (int r = 0; r < w_.m; ++r)
+            w_.c_trial[static_cast<std::size_t>(r)] += alpha * w_.c[static_cast<std::size_t>(r)];
           set_rhs(w_.c_trial);
           solve_kkt();
           std::vector<double>& dsoc = w_.p_trial;  // reused: the corrected step, then the point
           read_solution(dsoc, nullptr);
           const double a_soc = primal_step_limit(dsoc);
-          for (int j = 0; j < w_.np; ++j) dsoc[static_cast<std::size_t>(j)] = w_.p[static_cast<std::size_t>(j)] + a_soc * dsoc[static_cast<std::size_t>(j)];
+          for (int j = 0; j < w_.np; ++j)
+            dsoc[static_cast<std::size_t>(j)] =
+                w_.p[static_cast<std::size_t>(j)] + a_soc * dsoc[static_cast<std::size_t>(j)];
           if (evaluate_values(dsoc, f_trial, w_.c_trial) &&
               barrier(dsoc, f_trial) + nu_ * one_norm(w_.c_trial) <= bar + 10.0 * kEps * std::abs(merit)) {
             accepted = true;  // the corrected point; the multipliers take the original step
@@ -680,7 +744,7 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
       alpha *= 0.5;
     }
     if (!accepted) {
-      evaluate_values(w_.p, f, w_.c);  // the NLP back at the last iterate
+      evaluate_values(w_.p, f, w_.c);                                            // the NLP back at the last iterate
       if (e.scaled <= kAcceptableTolerance && e.primal <= kConstraintViolation)  // rounding, not a bad point
         return finish(SolveStatus::acceptable, "Solved_To_Acceptable_Level",
                       "no further progress below the acceptable tolerance", f, iteration);
@@ -688,11 +752,13 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
                     "the line search found no acceptable step (no restoration phase)", f, iteration);
     }
 
-    // Accept: primal (already evaluated at p_trial), constraint multipliers with alpha, bound multipliers with their own step.
+    // Accept: primal (already evaluated at p_trial), constraint multipliers with alpha, bound multipliers with their
+    // own step.
     std::swap(w_.p, w_.p_trial);
     std::swap(w_.c, w_.c_trial);
     f = f_trial;
-    for (int r = 0; r < w_.m; ++r) w_.lambda[static_cast<std::size_t>(r)] += alpha * w_.dlambda[static_cast<std::size_t>(r)];
+    for (int r = 0; r < w_.m; ++r)
+      w_.lambda[static_cast<std::size_t>(r)] += alpha * w_.dlambda[static_cast<std::size_t>(r)];
     const double alpha_z = dual_step_limit();
     for (int j = 0; j < w_.np; ++j) {
       const auto jj = static_cast<std::size_t>(j);

@@ -51,37 +51,91 @@ Jet<N> chain1(const Jet<N>& a, double f, double df, double ddf) {
   return r;
 }
 
-template <int N> Jet<N> operator+(const Jet<N>& a, const Jet<N>& b) { Jet<N> r(a.v + b.v); r.g = a.g + b.g; r.h = a.h + b.h; return r; }
-template <int N> Jet<N> operator-(const Jet<N>& a, const Jet<N>& b) { Jet<N> r(a.v - b.v); r.g = a.g - b.g; r.h = a.h - b.h; return r; }
-template <int N> Jet<N> operator-(const Jet<N>& a) { Jet<N> r(-a.v); r.g = -a.g; r.h = -a.h; return r; }
-template <int N> Jet<N> operator+(const Jet<N>& a, double b) { Jet<N> r = a; r.v += b; return r; }
-template <int N> Jet<N> operator+(double b, const Jet<N>& a) { return a + b; }
-template <int N> Jet<N> operator-(const Jet<N>& a, double b) { return a + (-b); }
-template <int N> Jet<N> operator-(double b, const Jet<N>& a) { return (-a) + b; }
-template <int N> Jet<N> operator*(const Jet<N>& a, double b) { Jet<N> r(a.v * b); r.g = a.g * b; r.h = a.h * b; return r; }
-template <int N> Jet<N> operator*(double b, const Jet<N>& a) { return a * b; }
-template <int N> Jet<N> operator/(const Jet<N>& a, double b) { return a * (1.0 / b); }
-template <int N> Jet<N> operator*(const Jet<N>& a, const Jet<N>& b) { return chain2(a, b, a.v * b.v, b.v, a.v, 0.0, 1.0, 0.0); }
-template <int N> Jet<N> operator/(const Jet<N>& a, const Jet<N>& b) {
+template <int N>
+Jet<N> operator+(const Jet<N>& a, const Jet<N>& b) {
+  Jet<N> r(a.v + b.v);
+  r.g = a.g + b.g;
+  r.h = a.h + b.h;
+  return r;
+}
+template <int N>
+Jet<N> operator-(const Jet<N>& a, const Jet<N>& b) {
+  Jet<N> r(a.v - b.v);
+  r.g = a.g - b.g;
+  r.h = a.h - b.h;
+  return r;
+}
+template <int N>
+Jet<N> operator-(const Jet<N>& a) {
+  Jet<N> r(-a.v);
+  r.g = -a.g;
+  r.h = -a.h;
+  return r;
+}
+template <int N>
+Jet<N> operator+(const Jet<N>& a, double b) {
+  Jet<N> r = a;
+  r.v += b;
+  return r;
+}
+template <int N>
+Jet<N> operator+(double b, const Jet<N>& a) {
+  return a + b;
+}
+template <int N>
+Jet<N> operator-(const Jet<N>& a, double b) {
+  return a + (-b);
+}
+template <int N>
+Jet<N> operator-(double b, const Jet<N>& a) {
+  return (-a) + b;
+}
+template <int N>
+Jet<N> operator*(const Jet<N>& a, double b) {
+  Jet<N> r(a.v * b);
+  r.g = a.g * b;
+  r.h = a.h * b;
+  return r;
+}
+template <int N>
+Jet<N> operator*(double b, const Jet<N>& a) {
+  return a * b;
+}
+template <int N>
+Jet<N> operator/(const Jet<N>& a, double b) {
+  return a * (1.0 / b);
+}
+template <int N>
+Jet<N> operator*(const Jet<N>& a, const Jet<N>& b) {
+  return chain2(a, b, a.v * b.v, b.v, a.v, 0.0, 1.0, 0.0);
+}
+template <int N>
+Jet<N> operator/(const Jet<N>& a, const Jet<N>& b) {
   const double ib = 1.0 / b.v;
   return chain2(a, b, a.v * ib, ib, -a.v * ib * ib, 0.0, -ib * ib, 2.0 * a.v * ib * ib * ib);
 }
-template <int N> Jet<N> sqrt(const Jet<N>& a) {
+template <int N>
+Jet<N> sqrt(const Jet<N>& a) {
   const double s = std::sqrt(a.v);
   return chain1(a, s, 0.5 / s, -0.25 / (s * a.v));
 }
-template <int N> Jet<N> exp(const Jet<N>& a) {
+template <int N>
+Jet<N> exp(const Jet<N>& a) {
   const double e = std::exp(a.v);
   return chain1(a, e, e, e);
 }
 // atan2(y, x): d/dy = x/r^2, d/dx = -y/r^2.
-template <int N> Jet<N> atan2(const Jet<N>& y, const Jet<N>& x) {
+template <int N>
+Jet<N> atan2(const Jet<N>& y, const Jet<N>& x) {
   const double r2 = x.v * x.v + y.v * y.v, r4 = r2 * r2;
-  return chain2(y, x, std::atan2(y.v, x.v), x.v / r2, -y.v / r2, -2.0 * x.v * y.v / r4,
-                (y.v * y.v - x.v * x.v) / r4, 2.0 * x.v * y.v / r4);
+  return chain2(y, x, std::atan2(y.v, x.v), x.v / r2, -y.v / r2, -2.0 * x.v * y.v / r4, (y.v * y.v - x.v * x.v) / r4,
+                2.0 * x.v * y.v / r4);
 }
 
 inline double value_of(double x) { return x; }
-template <int N> double value_of(const Jet<N>& x) { return x.v; }
+template <int N>
+double value_of(const Jet<N>& x) {
+  return x.v;
+}
 
 }  // namespace calmride::planner::internal

@@ -6,7 +6,7 @@
 
 namespace calmride::planner {
 
-inline constexpr std::array<core::EnumName<Objective>, 2> objective_names{{{"ms", Objective::ms}, {"ma", Objective::ma}}};
-
+inline constexpr std::array<core::EnumName<Objective>, 2> objective_names{
+    {{"ms", Objective::ms}, {"ma", Objective::ma}}};
 
 }  // namespace calmride::planner

@@ -20,7 +20,8 @@ T station_curvature(const T p_prev[2], const T p0[2], const T p1[2]) {
   const T hpx = p0[0] - p_prev[0], hpy = p0[1] - p_prev[1];
   const T hx = p1[0] - p0[0], hy = p1[1] - p0[1];
   const T cx = hpx + hx, cy = hpy + hy;
-  return 2.0 * (hpx * hy - hpy * hx) / (sqrt(hpx * hpx + hpy * hpy) * sqrt(hx * hx + hy * hy) * sqrt(cx * cx + cy * cy));
+  return 2.0 * (hpx * hy - hpy * hx) /
+         (sqrt(hpx * hpx + hpy * hpy) * sqrt(hx * hx + hy * hy) * sqrt(cx * cx + cy * cy));
 }
 
 // p_prev, p0, p1: consecutive waypoints (x, y); v0, v1: speeds at p0 and p1.
@@ -45,7 +46,8 @@ SegmentKinematics<T> segment_kinematics(const T p_prev[2], const T p0[2], const 
 // Segment k in the given model: the continuous one has the station curvature at
 // p0 and the path's lateral acceleration there, v0^2 kappa (heading_change stays the paper's).
 template <class T>
-SegmentKinematics<T> segment_kinematics_in(KinematicsModel model, const T p_prev[2], const T p0[2], const T p1[2], const T& v0, const T& v1) {
+SegmentKinematics<T> segment_kinematics_in(KinematicsModel model, const T p_prev[2], const T p0[2], const T p1[2],
+                                           const T& v0, const T& v1) {
   SegmentKinematics<T> s = segment_kinematics(p_prev, p0, p1, v0, v1);
   if (model == KinematicsModel::continuous) {
     s.curvature = station_curvature(p_prev, p0, p1);

@@ -41,8 +41,8 @@ class SegmentTerms {
   // Segment k's jets. Computed once per point: both derivative passes take them.
   SegmentJets jets(int k, const double* z) const;
   // c_k and next_r with their gradients on z (sizes L and states() x L, row-major).
-  virtual void first_derivatives(const double* z, const SegmentJets& j, double& cost, double* cost_gradient, double* next,
-                                 double* next_gradient) const = 0;
+  virtual void first_derivatives(const double* z, const SegmentJets& j, double& cost, double* cost_gradient,
+                                 double* next, double* next_gradient) const = 0;
   // The segment's block of the Lagrangian's Hessian, sigma Hess c_k - sum_r lambda_r Hess next_r
   // (the rows are x_{k+1,r} - next_r), on z: L x L, row-major, both triangles.
   virtual void lagrangian_hessian(const double* z, const SegmentJets& j, double sigma, const double* lambda,
@@ -53,7 +53,6 @@ class SegmentTerms {
   SegmentKinematics<double> kinematics(int k, const double* z) const;
 
  protected:
-
   const ProblemSetup& setup_;  // owned by the problem; read at every evaluation (weight may change)
 };
 

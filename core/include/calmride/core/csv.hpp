@@ -30,7 +30,7 @@ class CsvTable {
 struct NumericCsv {
   std::vector<std::string> columns;
   std::vector<std::vector<double>> rows;
-  std::vector<int> lines;  // the file's line number of each row (for messages)
+  std::vector<int> lines;                              // the file's line number of each row (for messages)
   std::size_t index(const std::string& column) const;  // throws if absent (checked by read_numeric_csv)
   std::optional<std::size_t> find(const std::string& column) const;
 };

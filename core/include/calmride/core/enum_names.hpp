@@ -24,7 +24,8 @@ std::string enum_choices(const std::array<EnumName<E>, N>& names) {
 
 // The value named `text`; InputError naming `source`, `field`, the text and the choices otherwise.
 template <class E, std::size_t N>
-E parse_enum(const std::array<EnumName<E>, N>& names, const std::string& text, const std::string& source, const std::string& field) {
+E parse_enum(const std::array<EnumName<E>, N>& names, const std::string& text, const std::string& source,
+             const std::string& field) {
   for (const EnumName<E>& n : names)
     if (text == n.name) return n.value;
   throw InputError(source, field, text, "expected " + enum_choices(names));

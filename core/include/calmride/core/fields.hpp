@@ -34,9 +34,12 @@ inline bool allowed(double value, Rule rule) {
 }
 inline const char* describe(Rule rule) {
   switch (rule) {
-    case Rule::positive: return "must be a positive number";
-    case Rule::non_negative: return "must be a non-negative number";
-    case Rule::finite: return "must be a finite number";
+    case Rule::positive:
+      return "must be a positive number";
+    case Rule::non_negative:
+      return "must be a non-negative number";
+    case Rule::finite:
+      return "must be a finite number";
   }
   return "";
 }
@@ -51,7 +54,8 @@ inline std::string band_text(const Band& b) { return "[" + number_text(b.low) + 
 // rejected: a band-pass filter of that band has a repeated eigenvalue.
 inline std::string band_problem(const Band& b) {
   if (!(b.low > 0.0) || !std::isfinite(b.high)) return "band edges must be positive and finite";
-  if (!(b.high > b.low * (1.0 + 1e-6))) return "needs low < high (equal edges give tau1 == tau2, a repeated eigenvalue)";
+  if (!(b.high > b.low * (1.0 + 1e-6)))
+    return "needs low < high (equal edges give tau1 == tau2, a repeated eigenvalue)";
   return "";
 }
 
@@ -105,7 +109,10 @@ class FieldReader {
     auto it = sections_.find(part);
     if (it == sections_.end()) {
       static const nlohmann::json empty = nlohmann::json::object();
-      it = sections_.emplace(part, std::make_unique<JsonFields>(top_.has(part) ? top_.object(part) : JsonFields(empty, top_.source(), part))).first;
+      it = sections_
+               .emplace(part, std::make_unique<JsonFields>(top_.has(part) ? top_.object(part)
+                                                                          : JsonFields(empty, top_.source(), part)))
+               .first;
     }
     return *it->second;
   }
@@ -124,13 +131,15 @@ struct FieldCheck {
   }
   void operator()(const std::string& name, const int& value, Rule rule) const {
     if (rule != Rule::finite && value < (rule == Rule::positive ? 1 : 0))
-      throw InputError(source, name, std::to_string(value), rule == Rule::positive ? "must be at least 1" : "must not be negative");
+      throw InputError(source, name, std::to_string(value),
+                       rule == Rule::positive ? "must be at least 1" : "must not be negative");
   }
   void operator()(const std::string& name, const std::optional<double>& value, Rule rule) const {
     if (value) (*this)(name, *value, rule);
   }
   void operator()(const std::string& name, const Band& value) const {
-    if (const std::string problem = band_problem(value); !problem.empty()) throw InputError(source, name, band_text(value), problem);
+    if (const std::string problem = band_problem(value); !problem.empty())
+      throw InputError(source, name, band_text(value), problem);
   }
   void operator()(const std::string&, const bool&) const {}
   template <class E, std::size_t N>
@@ -141,11 +150,15 @@ struct FieldPut {
   nlohmann::json& j;
   void set(const std::string& name, nlohmann::json value) const {
     const std::size_t dot = name.find('.');
-    if (dot == std::string::npos) j[name] = std::move(value);
-    else j[name.substr(0, dot)][name.substr(dot + 1)] = std::move(value);
+    if (dot == std::string::npos)
+      j[name] = std::move(value);
+    else
+      j[name.substr(0, dot)][name.substr(dot + 1)] = std::move(value);
   }
   template <class T>
-  void operator()(const std::string& name, const T& value, Rule) const { set(name, value); }
+  void operator()(const std::string& name, const T& value, Rule) const {
+    set(name, value);
+  }
   void operator()(const std::string& name, const std::optional<double>& value, Rule) const {
     set(name, value ? nlohmann::json(*value) : nlohmann::json());
   }

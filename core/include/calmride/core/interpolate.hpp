@@ -22,7 +22,8 @@ struct Bracket {
 template <class Rows, class Key>
 Bracket bracket(const Rows& rows, double x, Key key) {
   const std::size_t n = rows.size();
-  const auto it = std::upper_bound(rows.begin(), rows.end(), x, [&](double v, const auto& row) { return v < key(row); });
+  const auto it =
+      std::upper_bound(rows.begin(), rows.end(), x, [&](double v, const auto& row) { return v < key(row); });
   const std::size_t after = static_cast<std::size_t>(it - rows.begin());
   if (after == 0) return {0, 0, 0.0};
   if (after == n) return {n - 1, n - 1, 0.0};

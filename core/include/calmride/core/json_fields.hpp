@@ -22,17 +22,17 @@ class JsonFields {
   JsonFields(nlohmann::json&&, std::string, std::string) = delete;  // a temporary would dangle
 
   bool has(const std::string& key) const;
-  double number(const std::string& key) const;                 // required
+  double number(const std::string& key) const;  // required
   double number(const std::string& key, double fallback) const;
   std::optional<double> optional_number(const std::string& key) const;
   int integer(const std::string& key, int fallback) const;
-  std::string string(const std::string& key) const;            // required
+  std::string string(const std::string& key) const;  // required
   std::string string(const std::string& key, const std::string& fallback) const;
   bool boolean(const std::string& key, bool fallback) const;
-  const nlohmann::json& array(const std::string& key) const;   // required, non-empty
-  JsonFields object(const std::string& key) const;             // required
+  const nlohmann::json& array(const std::string& key) const;  // required, non-empty
+  JsonFields object(const std::string& key) const;            // required
   JsonFields element(const nlohmann::json& array, std::size_t index, const std::string& key) const;
-  const nlohmann::json* raw(const std::string& key) const;     // marks the key as read
+  const nlohmann::json* raw(const std::string& key) const;  // marks the key as read
 
   // Throws on the first key that was never read.
   void reject_unknown_keys() const;

@@ -36,12 +36,12 @@ struct DriveLog {
 DriveLog read_drive_log(const std::filesystem::path& path, const scenarios::Route& route);
 
 struct KalmanSettings {
-  double accel_noise = 0.1;               // m/s^2, std of the IMU input (process noise)
-  double gps_noise = 1.0;                 // m, std of a GPS fix
-  double interpolated_gps_noise = 10.0;   // m, std given to fixes filled in across an outage
-  double initial_position_noise = 1.0;    // m
-  double initial_velocity_noise = 0.5;    // m/s
-  double derivative_window = 0.2;         // s, central difference of the fused velocity for accelerations
+  double accel_noise = 0.1;              // m/s^2, std of the IMU input (process noise)
+  double gps_noise = 1.0;                // m, std of a GPS fix
+  double interpolated_gps_noise = 10.0;  // m, std given to fixes filled in across an outage
+  double initial_position_noise = 1.0;   // m
+  double initial_velocity_noise = 0.5;   // m/s
+  double derivative_window = 0.2;        // s, central difference of the fused velocity for accelerations
 };
 template <class Self, class Visitor, core::FieldsOf<Self, KalmanSettings> = 0>
 void visit_fields(Self& k, Visitor&& v) {
@@ -59,7 +59,7 @@ struct Reconstruction {
   std::vector<double> t, x, y, vx, vy, heading, ax, ay, along;  // at the IMU rate; ax, ay in the vehicle frame
   std::vector<double> dead_reckoning_x, dead_reckoning_y;       // IMU integration alone, for comparison
   int outages = 0, filled_fixes = 0;
-  double t_start = 0, t_end = 0;  // when the car passes the route's start and end
+  double t_start = 0, t_end = 0;    // when the car passes the route's start and end
   planner::ComfortMetrics metrics;  // between t_start and t_end, tail included
   // Predicted sickness (IN1, default seat) after the drive and after 30 laps of it, %.
   double msi_drive = 0.0, msi_30_laps = 0.0;
@@ -75,12 +75,12 @@ nlohmann::json summary_json(const Reconstruction& r, const std::string& scenario
 std::string brief_report(const Reconstruction& r, const std::string& scenario);
 
 struct SynthOptions {
-  double gps_rate = 10.0, imu_rate = 100.0;  // Hz
-  double gps_noise = 0.5;                    // m, std per axis
-  double gps_speed_noise = 0.1;              // m/s
-  double imu_noise = 0.05;                   // m/s^2, std per axis
-  double imu_bias = 0.02;                    // m/s^2, constant, both axes
-  double yaw_noise = 0.002;                  // rad
+  double gps_rate = 10.0, imu_rate = 100.0;         // Hz
+  double gps_noise = 0.5;                           // m, std per axis
+  double gps_speed_noise = 0.1;                     // m/s
+  double imu_noise = 0.05;                          // m/s^2, std per axis
+  double imu_bias = 0.02;                           // m/s^2, constant, both axes
+  double yaw_noise = 0.002;                         // rad
   std::optional<std::pair<double, double>> outage;  // s, fixes invalid in [t0, t1]
   unsigned seed = 1;
 };
@@ -93,6 +93,7 @@ struct TruthSample {
 };
 // A log in the documented CSV format from a simulated drive (local x/y columns).
 // `source` names the truth in messages.
-std::string synth_log_csv(const std::vector<TruthSample>& truth, const SynthOptions& options, const std::string& source);
+std::string synth_log_csv(const std::vector<TruthSample>& truth, const SynthOptions& options,
+                          const std::string& source);
 
 }  // namespace calmride::drives

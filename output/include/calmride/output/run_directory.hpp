@@ -50,7 +50,7 @@ class RunDirectory {
   planner::Plan read_plan(const planner::ComfortSettings& comfort = {}) const;
   // plans/NNNN.csv (as plan.csv, absolute times) and plans/index.csv (plan, t_start, rows).
   void write_plans(const std::vector<planner::Plan>& plans) const;
-  std::vector<planner::Plan> read_plans() const;  // rows only; empty without plans/
+  std::vector<planner::Plan> read_plans() const;     // rows only; empty without plans/
   static std::string plan_file_name(std::size_t k);  // "0042.csv"
 
   // achieved.csv, wheels.csv, feasibility.json and vehicle.json; with
@@ -59,8 +59,8 @@ class RunDirectory {
   // All in one unit: either every file changes or none.
   void write_tracking(const tracking::SimLog& log, const tracking::FeasibilityReport& report,
                       const vehicle::VehicleParams& vehicle, const RunDirectory* plan_from = nullptr) const;
-  bool tracked() const;                 // achieved.csv is present
-  tracking::SimLog read_log() const;    // achieved.csv (and wheels.csv when present)
+  bool tracked() const;               // achieved.csv is present
+  tracking::SimLog read_log() const;  // achieved.csv (and wheels.csv when present)
   // The vehicle that was driven; nullopt for runs tracked before vehicle.json existed.
   std::optional<vehicle::VehicleParams> read_vehicle() const;
 

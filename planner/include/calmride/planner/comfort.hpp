@@ -45,11 +45,12 @@ class BandPassFilter {
     for (int i = 0; i < 2; ++i) {
       next[i] = T(0.0);
       for (int m = 0; m < 2; ++m)
-        next[i] = next[i] + e[m] * (modes_[m](i, 0) * x[0] + modes_[m](i, 1) * x[1] + input_[m](i) * u) - input_[m](i) * u;
+        next[i] =
+            next[i] + e[m] * (modes_[m](i, 0) * x[0] + modes_[m](i, 1) * x[1] + input_[m](i) * u) - input_[m](i) * u;
     }
   }
-  Eigen::Matrix2d transition(double dt) const;   // Phi(dt)
-  Eigen::Vector2d input_gain(double dt) const;   // Gamma(dt)
+  Eigen::Matrix2d transition(double dt) const;  // Phi(dt)
+  Eigen::Vector2d input_gain(double dt) const;  // Gamma(dt)
   // The decomposition used by step(): eigenvalue l_m, M_m and G_m.
   double eigenvalue(int m) const { return lambda_[m]; }
   const Eigen::Matrix2d& mode(int m) const { return modes_[m]; }
@@ -58,8 +59,8 @@ class BandPassFilter {
  private:
   double tau1_, tau2_, gain_;
   double lambda_[2];
-  Eigen::Matrix2d modes_[2];   // M_m = P e_m e_m^T P^-1
-  Eigen::Vector2d input_[2];   // G_m = M_m B / l_m
+  Eigen::Matrix2d modes_[2];  // M_m = P e_m e_m^T P^-1
+  Eigen::Vector2d input_[2];  // G_m = M_m B / l_m
 };
 
 struct ComfortSettings {
@@ -104,15 +105,15 @@ struct FilterStates {
 };
 
 struct ComfortMetrics {
-  double d_ms = 0.0;         // m^2/s^3: motion part + tail
+  double d_ms = 0.0;  // m^2/s^3: motion part + tail
   double d_ms_motion = 0.0;
   double d_ms_tail = 0.0;
-  double d_ma = 0.0;         // m^2/s^3
-  double msdv = 0.0;         // m/s^1.5, sqrt(d_ms)
-  double msdv_iso_wf = 0.0;  // m/s^1.5, ISO 2631-1 Wf weighting, same sampling and tail
+  double d_ma = 0.0;                                  // m^2/s^3
+  double msdv = 0.0;                                  // m/s^1.5, sqrt(d_ms)
+  double msdv_iso_wf = 0.0;                           // m/s^1.5, ISO 2631-1 Wf weighting, same sampling and tail
   double peak_ax = 0.0, peak_ay = 0.0, peak_a = 0.0;  // m/s^2, absolute
-  double travel_time = 0.0;  // s
-  std::vector<double> ax_w, ay_w;  // band-pass output at the end of each step
+  double travel_time = 0.0;                           // s
+  std::vector<double> ax_w, ay_w;                     // band-pass output at the end of each step
   FilterStates final_states;
 };
 

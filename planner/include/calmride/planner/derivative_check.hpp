@@ -26,7 +26,7 @@ struct DerivativeReport {
 // At x, with multipliers lambda (size num_constraints) and objective factor
 // sigma; central differences with step relative_step * max(1, |x_i|). The
 // Hessian is differenced from the analytic Lagrangian gradient (checked first).
-DerivativeReport check_derivatives(Nlp& nlp, const Eigen::VectorXd& x, const Eigen::VectorXd& lambda, double sigma = 1.0,
-                                   double relative_step = 1e-6);
+DerivativeReport check_derivatives(Nlp& nlp, const Eigen::VectorXd& x, const Eigen::VectorXd& lambda,
+                                   double sigma = 1.0, double relative_step = 1e-6);
 
 }  // namespace calmride::planner

@@ -11,7 +11,8 @@ class FallbackSolver final : public NlpSolver {
   FallbackSolver(const NlpSolver& primary, const NlpSolver& secondary) : primary_(primary), secondary_(secondary) {}
 
  protected:
-  SolveResult do_solve(Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options, const Duals* duals) const override {
+  SolveResult do_solve(Nlp& nlp, const Eigen::VectorXd& x0, const SolverOptions& options,
+                       const Duals* duals) const override {
     SolveResult first = primary_.solve(nlp, x0, options, duals);
     if (first.usable()) return first;
     SolveResult second = secondary_.solve(nlp, x0, options, duals);

@@ -29,19 +29,19 @@ const char* to_string(KinematicsModel model);
 
 struct Kinematics {
   // Per segment (size N - 1):
-  std::vector<double> length;     // d_k, m
-  std::vector<double> heading;    // rad, direction of segment k
+  std::vector<double> length;          // d_k, m
+  std::vector<double> heading;         // rad, direction of segment k
   std::vector<double> heading_change;  // dpsi_k, rad, positive left
-  std::vector<double> curvature;  // 1/m
-  std::vector<double> ax, ay;     // m/s^2
-  std::vector<double> dt;         // s
+  std::vector<double> curvature;       // 1/m
+  std::vector<double> ax, ay;          // m/s^2
+  std::vector<double> dt;              // s
   // Per waypoint (size N):
-  std::vector<double> time;       // s since the first waypoint
+  std::vector<double> time;  // s since the first waypoint
   // The path's heading and curvature at each waypoint: continuous, the station
   // values above (the last station holds the last segment's direction and the
   // curvature before it); paper, those of the segment that starts there (the last one's at the end).
   std::vector<double> station_heading, station_curvature;
-  double travel_time = 0.0;       // s
+  double travel_time = 0.0;  // s
 
   AccelerationSeries series() const { return {dt, ax, ay}; }
 };

@@ -49,17 +49,17 @@ struct SolverOptions {
   // x0 is close to the solution (e.g. a receding-horizon step): an interior-point
   // solver may then start with a small barrier and keep the point near its bounds.
   bool warm_start = false;
-  bool derivative_test = false; // run the solver's own first and second order derivative checker
-  std::string output_file;      // if set, the solver's log goes there (most detailed level)
+  bool derivative_test = false;  // run the solver's own first and second order derivative checker
+  std::string output_file;       // if set, the solver's log goes there (most detailed level)
 };
 
 enum class SolveStatus {
-  converged,        // to the requested tolerance
-  acceptable,       // to the solver's looser "acceptable" tolerance only
+  converged,   // to the requested tolerance
+  acceptable,  // to the solver's looser "acceptable" tolerance only
   iteration_limit,
   time_limit,
-  infeasible,       // the solver found the constraints locally infeasible
-  failed,           // any other stop: numerical trouble, invalid problem or options
+  infeasible,  // the solver found the constraints locally infeasible
+  failed,      // any other stop: numerical trouble, invalid problem or options
 };
 const char* to_string(SolveStatus status);
 
@@ -81,13 +81,13 @@ struct SolveResult {
   // Converged, or close enough to be used (the solver's acceptable level).
   bool usable() const { return status == SolveStatus::converged || status == SolveStatus::acceptable; }
   SolverDetails details;
-  std::string message;        // human-readable explanation
+  std::string message;  // human-readable explanation
   int iterations = 0;
   double solve_time_s = 0.0;  // wall-clock
   double objective = 0.0;
-  Eigen::VectorXd x;          // final primal point
+  Eigen::VectorXd x;  // final primal point
   // Lagrangian f + lambda^T g - z_L^T (x - x_lo) + z_U^T (x - x_hi) (Ipopt's convention).
-  Eigen::VectorXd multipliers;  // constraint multipliers lambda
+  Eigen::VectorXd multipliers;               // constraint multipliers lambda
   Eigen::VectorXd bound_lower, bound_upper;  // z_L, z_U (empty if the solver gives none)
   Duals duals() const { return {multipliers, bound_lower, bound_upper}; }
 };

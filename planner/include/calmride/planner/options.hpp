@@ -36,13 +36,13 @@ struct PlannerOptions {
   // "kinematics": "continuous" (default: drivable as planned) | "paper" (the paper's formulation, for reproduction)
   KinematicsModel kinematics = KinematicsModel::continuous;
   SolverChoice solver_choice = SolverChoice::ipopt;  // "solver": {"name": ...}
-  double weight = 1.0;                 // W on travel time
+  double weight = 1.0;                               // W on travel time
   ComfortSettings comfort;
   SolverOptions solver;
-  double target_time_tolerance = 0.05; // s, for --target-time
+  double target_time_tolerance = 0.05;  // s, for --target-time
   EndConditions end;
-  PlanConstraints constraints;         // off by default (the paper's problem)
-  std::optional<double> jerk_weight;   // "constraints.jerk_weight", s^2; unset: jerk_weight_of's default
+  PlanConstraints constraints;        // off by default (the paper's problem)
+  std::optional<double> jerk_weight;  // "constraints.jerk_weight", s^2; unset: jerk_weight_of's default
 };
 
 // The jerk term's weight that plans use: as set, else kDefaultJerkWeight with
@@ -69,8 +69,8 @@ void visit_fields(Self& o, Visitor&& v) {
   v("constraints.jerk_weight", o.jerk_weight, Rule::non_negative);
 }
 
-// Applies {"comfort": {...}, "solver": {"name": "ipopt" | "calmride", ...}, "target_time_tolerance": s, "end": {...}} onto
-// `options`; unknown keys and bad values are InputErrors naming `source`.
+// Applies {"comfort": {...}, "solver": {"name": "ipopt" | "calmride", ...}, "target_time_tolerance": s, "end": {...}}
+// onto `options`; unknown keys and bad values are InputErrors naming `source`.
 void apply_options_json(const nlohmann::json& document, const std::string& source, PlannerOptions& options);
 void validate(const PlannerOptions& options, const std::string& source);
 Objective parse_objective(const std::string& text, const std::string& source);  // "ms" | "ma", else InputError

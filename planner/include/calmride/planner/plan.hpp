@@ -22,20 +22,20 @@ struct PlanRow {
 struct SolverReport {
   bool success = false;
   std::string status, message;
-  int iterations = 0;        // of the final solve
-  double solve_time_s = 0.0; // all solves that produced this plan
-  double objective = 0.0;    // J = D + W T of the final solve
-  int solves = 1;            // > 1 for a --target-time search
-  std::string name;          // the solver of the final solve: "ipopt", "calmride", "calmride>ipopt" (fell back)
+  int iterations = 0;         // of the final solve
+  double solve_time_s = 0.0;  // all solves that produced this plan
+  double objective = 0.0;     // J = D + W T of the final solve
+  int solves = 1;             // > 1 for a --target-time search
+  std::string name;           // the solver of the final solve: "ipopt", "calmride", "calmride>ipopt" (fell back)
 };
 
 // Receding-horizon statistics (mode "rh").
 struct RecedingReport {
   double preview_time = 0.0, sampling_time = 0.0;  // Tp, Ts, s
   int horizon = 0;                                 // Np
-  int steps = 0, fallbacks = 0;    // fallbacks: steps that kept the previous plan
+  int steps = 0, fallbacks = 0;                    // fallbacks: steps that kept the previous plan
   std::vector<int> fallback_steps;
-  int solver_fallbacks = 0;        // steps calmride's solver handed to Ipopt (--solver calmride)
+  int solver_fallbacks = 0;  // steps calmride's solver handed to Ipopt (--solver calmride)
   bool warm_start = true;
   double step_ms_median = 0, step_ms_p90 = 0, step_ms_p99 = 0, step_ms_max = 0;  // solve time per step
   int iterations_total = 0;

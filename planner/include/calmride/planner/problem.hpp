@@ -26,21 +26,21 @@ const char* to_string(Objective objective);
 
 // Optional limits that make a plan drivable by construction; 0 = off (the paper's problem).
 struct PlanConstraints {
-  double max_accel = 0.0;    // m/s^2: sqrt(a_x^2 + a_y^2) <= max_accel on every segment (a friction circle)
-  double max_ax = 0.0;       // m/s^2: |a_x| <= max_ax on every segment
-  double max_ay = 0.0;       // m/s^2: |a_y| <= max_ay on every segment
+  double max_accel = 0.0;  // m/s^2: sqrt(a_x^2 + a_y^2) <= max_accel on every segment (a friction circle)
+  double max_ax = 0.0;     // m/s^2: |a_x| <= max_ax on every segment
+  double max_ay = 0.0;     // m/s^2: |a_y| <= max_ay on every segment
   int rows() const { return (max_accel > 0.0) + (max_ax > 0.0) + (max_ay > 0.0); }  // per segment
 };
 
 struct ProblemSetup {
   // Per station (size N >= 2): centre point and unit left normal (world, m).
   std::vector<Eigen::Vector2d> centres, normals;
-  std::vector<double> y_lo, y_hi, v_lo, v_hi;  // bounds; equal bounds fix a value
-  std::vector<double> centre_curvature;        // 1/m, used for the initial guess only
+  std::vector<double> y_lo, y_hi, v_lo, v_hi;                // bounds; equal bounds fix a value
+  std::vector<double> centre_curvature;                      // 1/m, used for the initial guess only
   Eigen::Vector2d previous_point = Eigen::Vector2d::Zero();  // waypoint before station 0
   Objective objective = Objective::ms;
   KinematicsModel kinematics = KinematicsModel::paper;  // how a_y follows from the waypoints (kinematics.hpp)
-  double weight = 1.0;  // W, on travel time (m^2/s^4, as D / T)
+  double weight = 1.0;                                  // W, on travel time (m^2/s^4, as D / T)
   ComfortSettings comfort;
   FilterStates initial_states;  // filter states at station 0 (fixed)
   // Adds the constraint y_{N-2} - y_{N-1} = 0: the last segment parallel to the
@@ -63,7 +63,8 @@ class PlanningProblem final : public Nlp {
   int num_variables() const override { return stride_ * stations_; }
   // Rows: the dynamics (states per segment), the end row, then the limit rows (limit_rows() per segment).
   int num_constraints() const override { return (stride_ - 2 + limit_rows_) * (stations_ - 1) + end_rows_; }
-  void bounds(Eigen::VectorXd& x_lo, Eigen::VectorXd& x_hi, Eigen::VectorXd& g_lo, Eigen::VectorXd& g_hi) const override;
+  void bounds(Eigen::VectorXd& x_lo, Eigen::VectorXd& x_hi, Eigen::VectorXd& g_lo,
+              Eigen::VectorXd& g_hi) const override;
   Eigen::VectorXd initial_guess() const override;
   const std::vector<MatrixEntry>& jacobian_structure() const override;
   const std::vector<MatrixEntry>& hessian_structure() const override;
@@ -74,7 +75,7 @@ class PlanningProblem final : public Nlp {
   void constraints(double* g) override;
   void jacobian(double* values) override;
   void hessian(double sigma, const double* lambda, double* values) override;
-  std::vector<int> variable_stages() const override;  // the station of each variable
+  std::vector<int> variable_stages() const override;    // the station of each variable
   std::vector<int> defined_variables() const override;  // dynamics row (k, r) defines state r at k + 1
 
   // Layout helpers.

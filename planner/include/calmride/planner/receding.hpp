@@ -22,7 +22,7 @@ struct RecedingOptions {
     s.max_iterations = 200;
     s.tolerance = 1e-6;
     s.max_cpu_time = 2.0;  // s per step
-    s.warm_start = true;  // every step starts near its solution: short horizon, nominal or shifted plan
+    s.warm_start = true;   // every step starts near its solution: short horizon, nominal or shifted plan
     return s;
   }();
 
@@ -33,13 +33,14 @@ struct RecedingOptions {
 void validate(const RecedingOptions& options, const std::string& source);
 // From Tp and Ts: Np = Tp / Ts must be a whole number (within 1e-6); InputError
 // names `source` and the field ("tp" or "ts").
-RecedingOptions receding_options_from(double preview_time, double sampling_time, const std::string& source = "plan request");
+RecedingOptions receding_options_from(double preview_time, double sampling_time,
+                                      const std::string& source = "plan request");
 
 // What is known at the start of a step: the executed motion so far.
 struct HorizonStart {
-  double s = 0.0;       // m, station of the current waypoint
-  double offset = 0.0;  // m
-  double speed = 0.0;   // m/s
+  double s = 0.0;                                            // m, station of the current waypoint
+  double offset = 0.0;                                       // m
+  double speed = 0.0;                                        // m/s
   Eigen::Vector2d previous_point = Eigen::Vector2d::Zero();  // the waypoint executed before the current one
   // 1/m, + left: the path's curvature at the current waypoint; continuous
   // kinematics starts the horizon's path with it (previous_point on its circle).
@@ -49,7 +50,8 @@ struct HorizonStart {
 
 // The horizon's stations from `start`: spacing v Tp / Np, shrunk to end exactly at
 // the route end when it comes into view (then the final speed, if any, is fixed).
-std::vector<double> horizon_stations(const scenarios::Route& route, const HorizonStart& start, const RecedingOptions& rh);
+std::vector<double> horizon_stations(const scenarios::Route& route, const HorizonStart& start,
+                                     const RecedingOptions& rh);
 ProblemSetup horizon_setup(const scenarios::Route& route, const HorizonStart& start, const PlannerOptions& options,
                            const RecedingOptions& rh);
 HorizonStart route_start(const scenarios::Route& route, KinematicsModel model);  // the integral problem's start
@@ -73,9 +75,9 @@ Plan plan_receding(const scenarios::Route& route, const PlannerOptions& options,
 // accelerations it measured over the interval (which advance the band-pass
 // states, as the planner's exact ZOH step does for a planned interval).
 struct ExecutedInterval {
-  HorizonStart reached;    // s, offset, speed, previous_point (the car's position at t); states are filled in
+  HorizonStart reached;       // s, offset, speed, previous_point (the car's position at t); states are filled in
   double ax = 0.0, ay = 0.0;  // m/s^2, measured means over [t, t_next]
-  bool stopped = false;    // the car could not go on (left the road, spun, ...): the drive ends
+  bool stopped = false;       // the car could not go on (left the road, spun, ...): the drive ends
 };
 using IntervalExecutor = std::function<ExecutedInterval(const Plan& horizon, double t, double t_next, bool last)>;
 
@@ -85,9 +87,9 @@ struct ReplanRecord {
   double latency_ms = 0.0;  // the solve's wall time
   std::string status;
   bool fallback = false, deadline_miss = false;  // the previous plan went on; the solve took longer than the deadline
-  std::string reason;       // why the previous plan went on (empty when the new one is followed)
-  double s = 0.0;           // m, the start station (the car's, projected)
-  double offset = 0.0, speed = 0.0;  // the plan's first station after the start: m, m/s
+  std::string reason;                            // why the previous plan went on (empty when the new one is followed)
+  double s = 0.0;                                // m, the start station (the car's, projected)
+  double offset = 0.0, speed = 0.0;              // the plan's first station after the start: m, m/s
   // Change at that station between the new plan and the previous one (0 for the first): m, m/s.
   double jump_offset = 0.0, jump_speed = 0.0;
 };
@@ -114,7 +116,7 @@ Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerO
 // One entry point for both modes: integral or receding horizon ("rh"), at a
 // weight or a target travel time (then `options.weight` is the search's start).
 struct PlanRequest {
-  std::string mode = "integral";  // "integral" | "rh"
+  std::string mode = "integral";                   // "integral" | "rh"
   double preview_time = 5.0, sampling_time = 0.2;  // rh: Tp, Ts (Np = Tp / Ts)
   bool warm_start = true;                          // rh
   std::optional<double> target_time;               // s

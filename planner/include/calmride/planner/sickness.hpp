@@ -31,8 +31,8 @@ struct SicknessParams {
 };
 
 struct HeadMotion {
-  std::vector<double> t;                        // s, increasing
-  std::vector<Eigen::Vector3d> specific_force;  // m/s^2, head frame
+  std::vector<double> t;                          // s, increasing
+  std::vector<Eigen::Vector3d> specific_force;    // m/s^2, head frame
   std::vector<Eigen::Vector3d> angular_velocity;  // rad/s, head frame
   void add(double time, const Eigen::Vector3d& f, const Eigen::Vector3d& w);
   std::size_t size() const { return t.size(); }
@@ -54,40 +54,42 @@ HeadMotion head_motion(const VehicleMotion& vehicle, const Eigen::Vector3d& seat
 VehicleMotion planned_motion(const Plan& plan, double period = 0.01);
 // A level drive from heading (rad) and vehicle-frame a_x, a_y (m/s^2) samples,
 // its yaw rate from the heading's central differences (a reconstructed human drive).
-VehicleMotion planar_motion(const std::vector<double>& t, const std::vector<double>& heading, const std::vector<double>& ax,
-                            const std::vector<double>& ay);
+VehicleMotion planar_motion(const std::vector<double>& t, const std::vector<double>& heading,
+                            const std::vector<double>& ax, const std::vector<double>& ay);
 // Front passenger of a left-hand-drive car: 0.2 m behind, 0.37 m right of and
 // 0.65 m above the centre of mass (documented in docs/SICKNESS.md).
 Eigen::Vector3d default_seat();
 
 struct SicknessTrace {
-  std::vector<double> t, msi;                           // s, % (at the recorded samples)
-  std::vector<double> conflict;                         // |v_s - v^_s|, m/s^2
+  std::vector<double> t, msi;                                       // s, % (at the recorded samples)
+  std::vector<double> conflict;                                     // |v_s - v^_s|, m/s^2
   std::vector<Eigen::Vector3d> sensed_vertical, internal_vertical;  // v_s, v^_s, m/s^2
 };
 struct SicknessIntegration {
   // The motion driven `laps` times back to back; each lap starts one sample
   // period (the first one's) after the previous one ends.
   int laps = 1;
-  double max_step = 0.01;       // s, RK4 sub-step
-  double record_period = 0.0;   // s between recorded samples (0: every input sample)
+  double max_step = 0.01;      // s, RK4 sub-step
+  double record_period = 0.0;  // s between recorded samples (0: every input sample)
 };
 // Throws std::invalid_argument on fewer than two samples or non-increasing time.
-SicknessTrace predict_sickness(const HeadMotion& motion, const SicknessParams& params, const SicknessIntegration& integration = {});
+SicknessTrace predict_sickness(const HeadMotion& motion, const SicknessParams& params,
+                               const SicknessIntegration& integration = {});
 
 // What every drive is scored with: the model and where the passenger sits.
 struct SicknessOptions {
   SicknessModel model = SicknessModel::in1;
   Eigen::Vector3d seat = default_seat();  // m, vehicle frame from the centre of mass
 };
-SicknessTrace predict_sickness(const VehicleMotion& motion, const SicknessOptions& options, const SicknessIntegration& integration = {});
+SicknessTrace predict_sickness(const VehicleMotion& motion, const SicknessOptions& options,
+                               const SicknessIntegration& integration = {});
 // MSI at the end of `laps` laps of the motion, %.
 double final_msi(const VehicleMotion& motion, const SicknessOptions& options, int laps = 1);
 
 struct SicknessSummary {
-  double msi_final = 0.0, msi_peak = 0.0;  // %
+  double msi_final = 0.0, msi_peak = 0.0;          // %
   std::vector<std::pair<int, double>> msi_at_min;  // (minutes, %) at 10, 30, 60, 120 min where reached
-  double duration = 0.0;                   // s
+  double duration = 0.0;                           // s
 };
 SicknessSummary summarise(const SicknessTrace& trace);
 

@@ -17,7 +17,8 @@ namespace calmride::planner {
 // `source` names the request in messages.
 template <class Attempt>
 Attempt search_weight(double target, double tolerance, double first_weight,
-                      const std::function<Attempt(double, const Attempt*)>& solve, bool& converged, const std::string& source) {
+                      const std::function<Attempt(double, const Attempt*)>& solve, bool& converged,
+                      const std::string& source) {
   if (!(target > 0.0) || !std::isfinite(target))
     throw InputError(source, "target_time", number_text(target), "must be a positive number of seconds");
   const double log_min = std::log(1e-6), log_max = std::log(1e6), step = std::log(4.0);

@@ -8,10 +8,10 @@
 namespace calmride::render {
 
 struct Camera {
-  Eigen::Vector3d eye{0.0, 0.0, 10.0};     // m, world frame (z up)
-  Eigen::Vector3d target{0.0, 0.0, 0.0};   // m
+  Eigen::Vector3d eye{0.0, 0.0, 10.0};    // m, world frame (z up)
+  Eigen::Vector3d target{0.0, 0.0, 0.0};  // m
   Eigen::Vector3d up{0.0, 0.0, 1.0};
-  double vertical_fov = 0.8;               // rad
+  double vertical_fov = 0.8;                    // rad
   double near_plane = 0.1, far_plane = 5000.0;  // m
 
   Eigen::Matrix4d view() const;

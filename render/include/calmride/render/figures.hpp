@@ -29,6 +29,7 @@ void write_route_figure(const scenarios::Route& route, const std::filesystem::pa
 
 // The human-drive figure, raw vs fused: GPS fixes, IMU dead reckoning and the
 // fused path in the plane; GPS and fused speed; IMU and fused accelerations.
-void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused, const std::filesystem::path& path);
+void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused,
+                         const std::filesystem::path& path);
 
 }  // namespace calmride::render

@@ -29,6 +29,7 @@ class OffscreenContext {
 // RGBA with a 24-bit depth buffer, made current on creation. `automatic` tries
 // EGL first and falls back to OSMesa. Throws std::runtime_error if the asked
 // backend (or, for automatic, neither) can be created.
-std::unique_ptr<OffscreenContext> create_offscreen_context(int width, int height, GlBackend backend = GlBackend::automatic);
+std::unique_ptr<OffscreenContext> create_offscreen_context(int width, int height,
+                                                           GlBackend backend = GlBackend::automatic);
 
 }  // namespace calmride::render

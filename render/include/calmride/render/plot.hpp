@@ -16,7 +16,7 @@ struct Series {
   std::string label;
   std::vector<double> x, y;
   Colour colour;
-  double width = 1.5;   // device units; 0: no line (markers only)
+  double width = 1.5;  // device units; 0: no line (markers only)
   bool dashed = false;
   bool dotted = false;   // (dashed wins when both are set)
   bool markers = false;  // a dot at every data point
@@ -43,11 +43,13 @@ struct Rect {
 
 // Data-to-device mapping of a panel's plot area, for cursors and tests.
 struct PanelFrame {
-  Rect area;                   // the plot area inside the axes
+  Rect area;                                          // the plot area inside the axes
   double x_min = 0, x_max = 1, y_min = 0, y_max = 1;  // with log_y: y_min and y_max are log10 of the range
   bool log_y = false;
   double to_x(double x) const { return area.x + (x - x_min) / (x_max - x_min) * area.w; }
-  double to_y(double y) const { return area.y + area.h - ((log_y ? std::log10(y) : y) - y_min) / (y_max - y_min) * area.h; }
+  double to_y(double y) const {
+    return area.y + area.h - ((log_y ? std::log10(y) : y) - y_min) / (y_max - y_min) * area.h;
+  }
 };
 
 // Colours used across calmride's figures.

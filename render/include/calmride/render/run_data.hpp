@@ -20,7 +20,7 @@ struct TimeSeries {
   std::vector<double> t, v, ax, ay, ax_w, ay_w, offset;  // SI; offset from the lane centre, + left
   std::vector<double> lat_error, friction_use;           // achieved only
   std::vector<double> d_ms;                              // accumulated (without the tail), m^2/s^3
-  std::vector<double> msi_t, msi;  // s, %: predicted sickness over the drive (IN1, default seat)
+  std::vector<double> msi_t, msi;                        // s, %: predicted sickness over the drive (IN1, default seat)
 };
 
 struct VehiclePose {
@@ -37,8 +37,8 @@ struct RunData {
   planner::Plan plan;
   std::optional<tracking::SimLog> log;
   std::optional<scenarios::Route> route;
-  vehicle::VehicleParams vehicle;  // the car that was driven (defaults for untracked runs)
-  TimeSeries planned, achieved;  // achieved empty without a log
+  vehicle::VehicleParams vehicle;       // the car that was driven (defaults for untracked runs)
+  TimeSeries planned, achieved;         // achieved empty without a log
   std::vector<planner::Plan> horizons;  // a drive's every plan (plans/, --keep-plans), absolute times; else empty
 
   double duration() const;

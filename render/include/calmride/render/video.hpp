@@ -26,8 +26,8 @@ class FrameComposer {
   void compose(double t, double dt);
   const Camera& camera() const { return camera_; }
   const std::vector<PanelFrame>& panels() const { return panels_; }  // overlay plot areas (device pixels)
-  Rect overlay_band() const;  // the region the plots cover
-  double scene_seconds() const { return scene_s_; }      // accumulated wall-clock in the 3D pass (incl. finish/read-back)
+  Rect overlay_band() const;                                         // the region the plots cover
+  double scene_seconds() const { return scene_s_; }  // accumulated wall-clock in the 3D pass (incl. finish/read-back)
   double overlay_seconds() const { return overlay_s_; }  // accumulated in the Cairo overlay pass
 
  private:

@@ -30,9 +30,9 @@ struct Geometry {
   enum class Kind { line, arc, spiral, poly3, param_poly3 };
   Kind kind = Kind::line;
   double s = 0.0, x = 0.0, y = 0.0, heading = 0.0, length = 0.0;  // m, rad
-  double curvature = 0.0, curvature_end = 0.0;  // 1/m: arc (both equal), spiral (start, end)
-  Poly3 u, v;          // local coordinates as cubics in the parameter p (poly3: u = p)
-  double p_end = 0.0;  // parameter at the geometry's end
+  double curvature = 0.0, curvature_end = 0.0;                    // 1/m: arc (both equal), spiral (start, end)
+  Poly3 u, v;                       // local coordinates as cubics in the parameter p (poly3: u = p)
+  double p_end = 0.0;               // parameter at the geometry's end
   std::vector<double> arc_lengths;  // m, along the cubic at p_end * i / (size - 1)
 };
 
@@ -50,8 +50,8 @@ struct Lane {
 };
 
 struct LaneSection {
-  double s = 0.0, end = 0.0;  // m
-  std::vector<Lane> lanes;    // left and right lanes, in the file's order; the centre lane has no width
+  double s = 0.0, end = 0.0;       // m
+  std::vector<Lane> lanes;         // left and right lanes, in the file's order; the centre lane has no width
   std::vector<std::size_t> by_id;  // indices into lanes sorted by id (the first of equal ids first); see index_lanes
   void index_lanes();              // fills by_id: lane() then searches in log time
   const Lane* lane(int id) const;  // the first lane of that id, null if none
@@ -78,7 +78,7 @@ struct Road {
 
 struct Connection {
   std::string id, incoming, connecting;
-  bool contact_end = false;  // the connecting road is entered at its end
+  bool contact_end = false;                     // the connecting road is entered at its end
   std::vector<std::pair<int, int>> lane_links;  // (incoming lane, connecting lane)
 };
 

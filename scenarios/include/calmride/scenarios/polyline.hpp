@@ -10,10 +10,10 @@
 namespace calmride::scenarios {
 
 struct PathErrors {
-  double along = 0.0;          // m, arc length of the nearest point on the path
-  double lateral = 0.0;        // m, positive when the pose is left of the path
-  double heading = 0.0;        // rad, pose heading minus path heading, wrapped to (-pi, pi]
-  std::size_t segment = 0;     // index of the polyline segment holding the nearest point
+  double along = 0.0;       // m, arc length of the nearest point on the path
+  double lateral = 0.0;     // m, positive when the pose is left of the path
+  double heading = 0.0;     // rad, pose heading minus path heading, wrapped to (-pi, pi]
+  std::size_t segment = 0;  // index of the polyline segment holding the nearest point
 };
 
 class Polyline {
@@ -38,7 +38,7 @@ class Polyline {
 
  private:
   std::vector<Eigen::Vector2d> points_;
-  std::vector<double> cumulative_;  // arc length at each point
+  std::vector<double> cumulative_;             // arc length at each point
   std::vector<double> headings_, curvatures_;  // empty, or one per point
   std::size_t segment_at(double s) const;
   double heading_in(std::size_t segment, double u) const;  // at fraction u of a segment

@@ -38,7 +38,9 @@ struct RouteSummary {
   int left_turns = 0, right_turns = 0, roundabouts = 0;
   double min_radius = 0.0;  // m (infinity for a straight route)
   std::size_t stations = 0;
-  struct SpeedBand { double from, to, v_min, v_max; };
+  struct SpeedBand {
+    double from, to, v_min, v_max;
+  };
   std::vector<SpeedBand> speed_bands;  // maximal ranges of constant speed bounds
   std::vector<Turn> turns;
 };

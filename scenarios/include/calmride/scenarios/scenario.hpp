@@ -25,13 +25,13 @@ struct Pose2 {
 struct Primitive {
   enum class Kind { line, arc, spiral };
   Kind kind = Kind::line;
-  double length = 0.0;     // m
-  double curvature = 0.0;  // 1/m at the start, positive = turning left; 0 for lines
+  double length = 0.0;         // m
+  double curvature = 0.0;      // 1/m at the start, positive = turning left; 0 for lines
   double curvature_end = 0.0;  // 1/m at the end (linear in arc length between); = curvature for lines and arcs
   // The pose where it starts, when known exactly (imported roads); otherwise it
   // continues from the end of the previous primitive.
   std::optional<Pose2> start;
-  double lane_width = 0.0; // m
+  double lane_width = 0.0;      // m
   std::optional<double> v_max;  // m/s, segment speed limit (falls back to the scenario default)
   int segment_index = 0;        // index in the JSON "segments" array
   int roundabout = -1;          // index of the roundabout this primitive belongs to, or -1
@@ -40,8 +40,8 @@ struct Primitive {
 
 // A speed limit over a distance range along the route; overrides segment limits.
 struct SpeedRange {
-  double from = 0.0;  // m
-  double to = 0.0;    // m
+  double from = 0.0;            // m
+  double to = 0.0;              // m
   std::optional<double> v_max;  // m/s
   std::optional<double> v_min;  // m/s
 };
@@ -72,20 +72,20 @@ struct Scenario {
   Pose2 start;
   std::vector<Primitive> primitives;
   int roundabouts = 0;
-  double lane_width = 3.5;      // m, default for segments without their own
+  double lane_width = 3.5;          // m, default for segments without their own
   double lane_taper_length = 20.0;  // m over which the width changes where two widths meet
   // m, the planned car's body width (lateral bounds); optional in files, default
   // the default car's; planning with a vehicle file uses that vehicle's.
   double vehicle_width = core::VehicleBody{}.width;
-  double safety_margin = 0.2;   // m, kept clear on each side
-  double station_spacing = 2.0; // m, nominal d_nom
-  double v_max = 50.0 / 3.6;    // m/s, default speed limit
-  double v_min = 1.0;           // m/s, default lower speed bound (keeps step times finite)
-  double initial_speed = 0.0;   // m/s
+  double safety_margin = 0.2;         // m, kept clear on each side
+  double station_spacing = 2.0;       // m, nominal d_nom
+  double v_max = 50.0 / 3.6;          // m/s, default speed limit
+  double v_min = 1.0;                 // m/s, default lower speed bound (keeps step times finite)
+  double initial_speed = 0.0;         // m/s
   std::optional<double> final_speed;  // m/s
-  double initial_offset = 0.0;  // m, lateral offset of the first waypoint
+  double initial_offset = 0.0;        // m, lateral offset of the first waypoint
   std::vector<SpeedRange> speed_ranges;
-  std::vector<SurfaceKnot> surface;  // empty: flat
+  std::vector<SurfaceKnot> surface;    // empty: flat
   std::vector<LaneStrip> lanes_drawn;  // imported roads: every lane of the roads on the route
   // Latitude/longitude (deg) of the start pose, to project GPS logs (optional).
   struct GeoPoint {

@@ -20,9 +20,9 @@ class RoadSurface {
   bool flat() const { return knots_.empty(); }
 
   struct Contact {
-    double z = 0.0;                               // m
+    double z = 0.0;                                     // m
     Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // unit, world frame
-    double s = 0.0, offset = 0.0;                 // m, where (x, y) projects on the centre line
+    double s = 0.0, offset = 0.0;                       // m, where (x, y) projects on the centre line
   };
   // `hint`: a centre-line segment index near (x, y), updated for the next query.
   Contact at(double x, double y, std::size_t& hint) const;

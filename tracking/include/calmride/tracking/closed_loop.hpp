@@ -17,15 +17,15 @@
 namespace calmride::tracking {
 
 struct SimOptions {
-  double physics_dt = 1e-3;      // s
-  double log_dt = 0.01;          // s (100 Hz)
-  double max_path_error = 3.0;   // m: farther from the planned path counts as leaving the road
+  double physics_dt = 1e-3;        // s
+  double log_dt = 0.01;            // s (100 Hz)
+  double max_path_error = 3.0;     // m: farther from the planned path counts as leaving the road
   double max_heading_error = 1.2;  // rad: beyond, the car has spun
-  double max_roll = 0.8;         // rad: beyond, it has flipped
-  double stall_time = 3.0;       // s below 0.5 m/s while the plan moves
-  double initial_offset = 0.0;   // m, start displaced left of the plan's first waypoint (controller tests)
+  double max_roll = 0.8;           // rad: beyond, it has flipped
+  double stall_time = 3.0;         // s below 0.5 m/s while the plan moves
+  double initial_offset = 0.0;     // m, start displaced left of the plan's first waypoint (controller tests)
   std::shared_ptr<const scenarios::RoadSurface> surface;  // the road's 3D surface (grade, bank); null: flat
-  std::shared_ptr<const RoadConditions> conditions;       // friction patches, wind gusts; null: none (each loop copies it)
+  std::shared_ptr<const RoadConditions> conditions;  // friction patches, wind gusts; null: none (each loop copies it)
 };
 void validate(const SimOptions& options, const std::string& source);
 
@@ -62,8 +62,8 @@ struct SimLog {
 // reference is replaced. Starts on `plan`'s first waypoint, following it.
 class ClosedLoop {
  public:
-  ClosedLoop(const planner::Plan& plan, const vehicle::VehicleParams& params, vehicle::Model model, Controller controller,
-             const Gains& gains, const SimOptions& options = {});
+  ClosedLoop(const planner::Plan& plan, const vehicle::VehicleParams& params, vehicle::Model model,
+             Controller controller, const Gains& gains, const SimOptions& options = {});
   ~ClosedLoop();
   ClosedLoop(const ClosedLoop&) = delete;
   ClosedLoop& operator=(const ClosedLoop&) = delete;

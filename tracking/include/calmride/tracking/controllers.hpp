@@ -34,6 +34,7 @@ class LongitudinalController {
 
 std::unique_ptr<LateralController> make_lateral_controller(Controller controller, const Gains& gains,
                                                            const vehicle::VehicleParams& params);
-std::unique_ptr<LongitudinalController> make_longitudinal_controller(const Gains& gains, const vehicle::VehicleParams& params);
+std::unique_ptr<LongitudinalController> make_longitudinal_controller(const Gains& gains,
+                                                                     const vehicle::VehicleParams& params);
 
 }  // namespace calmride::tracking

@@ -26,10 +26,10 @@ struct EstimationErrors {
   double accel_noise = 0.0;     // m/s^2, each 100 Hz sample of a_x and a_y (averaged over the step)
   // Constant offsets.
   double position_bias_x = 0.0, position_bias_y = 0.0;  // m, world
-  double heading_bias = 0.0;    // rad
-  double speed_bias = 0.0;      // m/s
-  double accel_bias = 0.0;      // m/s^2, on a_x and a_y
-  double latency = 0.0;         // s: the estimate describes the car this long before the re-plan
+  double heading_bias = 0.0;                            // rad
+  double speed_bias = 0.0;                              // m/s
+  double accel_bias = 0.0;                              // m/s^2, on a_x and a_y
+  double latency = 0.0;  // s: the estimate describes the car this long before the re-plan
 };
 template <class Self, class Visitor, core::FieldsOf<Self, EstimationErrors> = 0>
 void visit_fields(Self& e, Visitor&& v) {
@@ -89,7 +89,8 @@ void check_on_route(const Disturbances& d, const scenarios::Route& route, const 
 vehicle::VehicleParams with_actuators(const vehicle::VehicleParams& car, const Disturbances& d);
 // The route as it is (every speed-limit change applied), and as the planner
 // knows it with the first `revealed` changes (in order of s_start) applied.
-scenarios::Route route_with_limits(const scenarios::Route& route, const std::vector<SpeedLimitChange>& changes, std::size_t revealed);
+scenarios::Route route_with_limits(const scenarios::Route& route, const std::vector<SpeedLimitChange>& changes,
+                                   std::size_t revealed);
 
 // The road conditions along a route for one closed loop (it keeps projection
 // hints along the drive, so each loop has its own copy): grip per axle and the gust force.

@@ -18,13 +18,13 @@
 namespace calmride::tracking {
 
 struct FeasibilityThresholds {
-  double max_lateral_error = 0.5;      // m
-  double max_speed_error_rms = 1.0;    // m/s
+  double max_lateral_error = 0.5;    // m
+  double max_speed_error_rms = 1.0;  // m/s
   // Friction use, |tire force| / (mu Fz) of the worst wheel: the car as driven, and the
   // plan as the quasi-steady car (vehicle/steady_state.hpp) would carry it.
   double max_friction_use = 0.95;
-  double max_saturation = 0.05;        // fraction of the run, per actuator
-  double max_lane_departure = 0.0;     // s with the footprint outside the lane
+  double max_saturation = 0.05;     // fraction of the run, per actuator
+  double max_lane_departure = 0.0;  // s with the footprint outside the lane
   // Warn when the continuous path through the waypoints needs more lateral
   // acceleration than this times the plan's own (per-segment) peak. A curvature
   // step on the road itself (line into arc) costs the C2 path about 1.09.
@@ -49,18 +49,18 @@ struct Interval {
 };
 
 struct PlannedLimits {
-  double mu_g = 0.0;                  // m/s^2
+  double mu_g = 0.0;  // m/s^2
   // The friction use the plan asks of the worst wheel of the quasi-steady car, per
   // segment (its a_x, a_y at its mean speed) and on the continuous path (v^2 kappa
   // with the segment's a_x). Above 1 no car of these parameters drives the plan.
   double peak_friction_use = 0.0, path_peak_friction_use = 0.0;
-  double peak_combined = 0.0;         // m/s^2, planned (horizontal, as the planner sees it)
+  double peak_combined = 0.0;  // m/s^2, planned (horizontal, as the planner sees it)
   // m/s^2: the friction the plan asks of the tyres in the road plane, with the
   // grade's and the bank's share of gravity, scaled to a flat road's normal
   // load (|in-plane force| / normal force * g); = peak_combined on flat roads.
   double peak_road_combined = 0.0;
   double max_grade = 0.0, max_bank = 0.0;  // |dz/ds| and |bank| (rad) along the route
-  double peak_lateral = 0.0;          // m/s^2, planned (per segment, v_mean^2 kappa_k)
+  double peak_lateral = 0.0;               // m/s^2, planned (per segment, v_mean^2 kappa_k)
   // m/s^2 and s: the same on the continuous (C2) path through the waypoints at the
   // planned speed. Above peak_lateral where the plan's curvature jumps between
   // stations: the discrete model spreads each heading change over one segment.
@@ -80,8 +80,8 @@ struct SicknessComparison {
   int laps = 0;
   ComfortComparison msi_drive, msi_laps;  // %
 };
-SicknessComparison compare_sickness(const planner::Plan& plan, const SimLog& log, const planner::SicknessOptions& options = {},
-                                    int laps = 30);
+SicknessComparison compare_sickness(const planner::Plan& plan, const SimLog& log,
+                                    const planner::SicknessOptions& options = {}, int laps = 30);
 
 struct FeasibilityReport {
   PlannedLimits planned;
@@ -92,13 +92,14 @@ struct FeasibilityReport {
   double rms_speed_error = 0, max_speed_error = 0;
   ComfortComparison d_ms, d_ma, msdv, peak_ax, peak_ay, peak_a, travel_time;
   std::optional<SicknessComparison> sickness;  // when asked for (compare_sickness)
-  double saturation_steer = 0, saturation_steer_rate = 0, saturation_drive = 0, saturation_brake = 0;  // fractions of time
+  double saturation_steer = 0, saturation_steer_rate = 0, saturation_drive = 0,
+         saturation_brake = 0;  // fractions of time
   // Friction use: per wheel |(F_x, F_y)| / (mu F_z) at the contact, the largest of the four
   // wheels, the same for every model; and the time with it >= 0.99 (s).
   double max_friction_use = 0, skid_time = 0;
-  double peak_accel = 0;                       // m/s^2, the largest achieved |(a_x, a_y)| (10 ms means)
-  double peak_vertical_accel = 0;              // m/s^2, achieved |a_z| (world, gravity-free)
-  double lane_departure_time = 0;              // s
+  double peak_accel = 0;           // m/s^2, the largest achieved |(a_x, a_y)| (10 ms means)
+  double peak_vertical_accel = 0;  // m/s^2, achieved |a_z| (world, gravity-free)
+  double lane_departure_time = 0;  // s
   std::vector<Interval> lane_departures;
   bool feasible = false;
   std::vector<std::string> reasons;   // why not (empty when feasible)
@@ -107,12 +108,12 @@ struct FeasibilityReport {
 
 // `route`: its grade and bank enter the friction, drive and brake limits (null: flat).
 // Segments count as over friction when their friction use exceeds `max_friction_use`.
-PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& params, double max_friction_use,
-                                   const scenarios::Route* route = nullptr);
+PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& params,
+                                   double max_friction_use, const scenarios::Route* route = nullptr);
 
-FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route, const vehicle::VehicleParams& params,
-                          const SimLog& log, const FeasibilityThresholds& thresholds = {},
-                          const planner::ComfortSettings& comfort = {});
+FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route,
+                          const vehicle::VehicleParams& params, const SimLog& log,
+                          const FeasibilityThresholds& thresholds = {}, const planner::ComfortSettings& comfort = {});
 
 nlohmann::json to_json(const FeasibilityReport& report);
 

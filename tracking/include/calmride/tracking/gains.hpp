@@ -9,7 +9,8 @@
 namespace calmride::tracking {
 
 enum class Controller { stanley, pure_pursuit, lqr };
-Controller parse_controller(const std::string& text, const std::string& source);  // "stanley" | "pure-pursuit" | "lqr", else InputError
+Controller parse_controller(const std::string& text,
+                            const std::string& source);  // "stanley" | "pure-pursuit" | "lqr", else InputError
 const char* to_string(Controller controller);
 
 // Gains of every controller (JSON file with these sections and keys; all optional).

@@ -16,9 +16,9 @@
 namespace calmride::vehicle {
 
 struct WheelDemand {
-  double normal_load = 0.0;                         // N
-  double longitudinal = 0.0, lateral = 0.0;         // N, + forward, + left
-  double friction_use = 0.0;                        // |(F_x, F_y)| / (mu F_z); infinite on a lifted wheel
+  double normal_load = 0.0;                  // N
+  double longitudinal = 0.0, lateral = 0.0;  // N, + forward, + left
+  double friction_use = 0.0;                 // |(F_x, F_y)| / (mu F_z); infinite on a lifted wheel
 };
 
 struct SteadyDemand {

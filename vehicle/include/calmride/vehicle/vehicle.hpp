@@ -29,16 +29,17 @@ struct Command {
 };
 
 struct State {
-  double t = 0.0;                  // s
-  Eigen::Vector3d position;        // m, centre of mass
+  double t = 0.0;                                 // s
+  Eigen::Vector3d position;                       // m, centre of mass
   double heading = 0.0, roll = 0.0, pitch = 0.0;  // rad (yaw about z, roll about x, pitch about y)
-  double speed = 0.0;              // m/s, forward (vehicle x)
-  double lateral_speed = 0.0;      // m/s, vehicle y
-  double vertical_speed = 0.0;     // m/s, world z
-  double ax = 0.0, ay = 0.0;       // m/s^2, chassis frame, gravity removed (from the change of velocity over the last step)
-  Eigen::Vector3d specific_force = Eigen::Vector3d::Zero();  // m/s^2, chassis frame, gravity included (an accelerometer's reading)
-  double yaw_rate = 0.0;           // rad/s
-  double steer = 0.0;              // rad, actual road-wheel angle
+  double speed = 0.0;                             // m/s, forward (vehicle x)
+  double lateral_speed = 0.0;                     // m/s, vehicle y
+  double vertical_speed = 0.0;                    // m/s, world z
+  double ax = 0.0, ay = 0.0;  // m/s^2, chassis frame, gravity removed (from the change of velocity over the last step)
+  Eigen::Vector3d specific_force =
+      Eigen::Vector3d::Zero();                  // m/s^2, chassis frame, gravity included (an accelerometer's reading)
+  double yaw_rate = 0.0;                        // rad/s
+  double steer = 0.0;                           // rad, actual road-wheel angle
   double drive_force = 0.0, brake_force = 0.0;  // N, actual
 };
 
@@ -52,7 +53,7 @@ struct WheelState {
   double friction_use = 0.0;
   double suspension_length = 0.0;  // m, unclamped (below rest length - travel: on the bump stop)
   bool in_contact = false;
-  bool locked = false;             // braked beyond its grip (no ABS): sliding
+  bool locked = false;  // braked beyond its grip (no ABS): sliding
 };
 
 class Vehicle {

@@ -11,25 +11,25 @@
 namespace calmride::vehicle {
 
 struct VehicleParams {
-  double mass = 1650.0;            // kg
-  double yaw_inertia = 2900.0;     // kg m^2
-  double cog_height = 0.60;        // m above ground
-  double wheelbase = 2.68;         // m
-  double cog_to_front = 1.20;      // m, CoG to front axle
-  double track_width = 1.62;       // m
+  double mass = 1650.0;                             // kg
+  double yaw_inertia = 2900.0;                      // kg m^2
+  double cog_height = 0.60;                         // m above ground
+  double wheelbase = 2.68;                          // m
+  double cog_to_front = 1.20;                       // m, CoG to front axle
+  double track_width = 1.62;                        // m
   double body_width = core::VehicleBody{}.width;    // m
   double body_length = core::VehicleBody{}.length;  // m, centred between the axles
-  double wheel_radius = 0.35;      // m
-  double max_steer = 0.61;         // rad at the road wheels (~35 deg)
-  double max_steer_rate = 0.70;    // rad/s at the road wheels
+  double wheel_radius = 0.35;                       // m
+  double max_steer = 0.61;                          // rad at the road wheels (~35 deg)
+  double max_steer_rate = 0.70;                     // rad/s at the road wheels
   // Steering geometry: 1 turns both front wheels about one point on the rear
   // axle's line (Ackermann), 0 steers them in parallel. max_steer and the
   // actuators act on the single-track angle between them.
   double ackermann = 0.5;
-  double max_drive_force = 6500.0; // N at the wheels
-  double max_drive_power = 120e3;  // W at the wheels
-  double max_brake_force = 16000.0;// N, total
-  double friction = 0.9;           // tire-road friction coefficient mu
+  double max_drive_force = 6500.0;   // N at the wheels
+  double max_drive_power = 120e3;    // W at the wheels
+  double max_brake_force = 16000.0;  // N, total
+  double friction = 0.9;             // tire-road friction coefficient mu
   // Suspension, per wheel (Bullet's raycast suspension; its default force cap of
   // 6000 N is too low for this mass).
   double suspension_stiffness = 35000.0;  // N/m

@@ -31,7 +31,9 @@ class BandedLdlt {
   void set_zero() { band_.setZero(); }
   double& at(int i, int j) { return band_(i - j, j); }
   double at(int i, int j) const { return band_(i - j, j); }
-  int storage_rows() const { return static_cast<int>(band_.rows()); }  // band entry (i, j) at j * storage_rows() + i - j
+  int storage_rows() const {
+    return static_cast<int>(band_.rows());
+  }  // band entry (i, j) at j * storage_rows() + i - j
 
   // Factors in place. A pivot with |d| <= zero_pivot * (largest |entry| of its row and column)
   // counts as zero; the factor is then unusable, but the inertia still says why.
@@ -43,10 +45,10 @@ class BandedLdlt {
  private:
   int n_ = 0, b_ = 0, B_ = 0;  // B_: factor bandwidth, b_ + 1 with pairs
   std::vector<char> pair_;
-  Eigen::MatrixXd band_;      // (b + 1) x n: column j holds A(j..j+b, j); after factor(): D on row 0, L below
-  Eigen::VectorXd magnitude_; // per index: largest |entry| of its row and column
-  Eigen::VectorXd p_, q_;     // a 2x2 pivot's columns before scaling
-  std::vector<int> extent_;   // per column: last non-zero row offset of L (a pair: of its first column)
+  Eigen::MatrixXd band_;       // (b + 1) x n: column j holds A(j..j+b, j); after factor(): D on row 0, L below
+  Eigen::VectorXd magnitude_;  // per index: largest |entry| of its row and column
+  Eigen::VectorXd p_, q_;      // a 2x2 pivot's columns before scaling
+  std::vector<int> extent_;    // per column: last non-zero row offset of L (a pair: of its first column)
 };
 
 }  // namespace calmride::planner
