@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <utility>
 
 namespace calmride::planner {
@@ -311,6 +312,17 @@ class Run {
   SolveResult solve(const Eigen::VectorXd& x0, const Duals* duals);
 
  private:
+  struct Stop {
+    SolveStatus status;
+    const char* name;  // Ipopt's status name
+    const char* message;
+  };
+  struct Merit {
+    double value = 0.0, slope = 0.0;  // phi_mu + nu |c|_1 and its slope along dp
+    double c1 = 0.0;                  // |c|_1
+    bool tiny = false;                // the step is below rounding: taken whole
+  };
+
   // Primal unknowns to the NLP's variables (fixed ones stay at their value).
   void scatter(const std::vector<double>& p) {
     for (int j = 0; j < w_.np; ++j)
@@ -526,70 +538,125 @@ class Run {
     log_ += line;
   }
 
+  // solve's steps, in order.
+  bool start(const Eigen::VectorXd& x0, const Duals* duals, double& f);
+  void place(std::size_t j, double value, double l, double u, double push);
+  void start_multipliers(bool warm, const Duals* duals);
+  std::optional<Stop> stop_test(const Errors& e, int iteration);
+  void update_barrier();
+  bool newton_step();
+  Merit merit_of_step(double f);
+  bool line_search(const Merit& m, double& alpha, double& f_trial);
+  bool second_order_correction(double alpha, double bar, double& f_trial);
+  void take_step(double alpha);
+  SolveResult finish(const Stop& stop, double f, int iterations);
+
   Workspace& w_;
   Nlp& nlp_;
   const SolverOptions& options_;
   double objective_scale_ = 1.0;
   double mu_ = kColdMu, tau_ = kTauMin, nu_ = 0.0;
   double delta_w_ = 0.0, delta_c_ = 0.0, last_delta_w_ = 0.0;
+  int acceptable_in_a_row_ = 0;
+  std::chrono::steady_clock::time_point clock_start_;
   std::string log_;
 };
 
+// The solver's loop, step by step: stop tests, barrier update, the Newton step,
+// the merit function, the backtracking line search, the accepted step.
 SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
-  const auto clock_start = std::chrono::steady_clock::now();
+  clock_start_ = std::chrono::steady_clock::now();
+  if (x0.size() != w_.n)
+    return finish({SolveStatus::failed, "Invalid_Problem_Definition", "start point has the wrong size"}, 0.0, 0);
+  double f = 0.0;
+  if (!start(x0, duals, f))
+    return finish({SolveStatus::failed, "Invalid_Number_Detected", "the start point evaluates to a non-finite value"},
+                  f, 0);
+  double alpha = 0.0;
+  for (int iteration = 0;; ++iteration) {
+    update_dual_residual();
+    const Errors e = errors(0.0);
+    log(iteration, f, e, alpha);
+    if (const std::optional<Stop> stop = stop_test(e, iteration)) return finish(*stop, f, iteration);
+    update_barrier();
+    if (!newton_step())
+      return finish(
+          {SolveStatus::failed, "Error_In_Step_Computation", "no inertia correction made the KKT matrix factorisable"},
+          f, iteration);
+    const Merit merit = merit_of_step(f);
+    double f_trial = 0.0;
+    if (!line_search(merit, alpha, f_trial)) {
+      evaluate_values(w_.p, f, w_.c);                                            // the NLP back at the last iterate
+      if (e.scaled <= kAcceptableTolerance && e.primal <= kConstraintViolation)  // rounding, not a bad point
+        return finish({SolveStatus::acceptable, "Solved_To_Acceptable_Level",
+                       "no further progress below the acceptable tolerance"},
+                      f, iteration);
+      return finish({SolveStatus::failed, "Search_Direction_Becomes_Too_Small",
+                     "the line search found no acceptable step (no restoration phase)"},
+                    f, iteration);
+    }
+    take_step(alpha);
+    f = f_trial;
+  }
+}
+
+SolveResult Run::finish(const Stop& stop, double f, int iterations) {
   SolveResult result;
   result.details.solver = "calmride";
-  auto finish = [&](SolveStatus status, const std::string& name, const std::string& message, double f, int iterations) {
-    result.status = status;
-    result.details.status = name;
-    result.message = message;
-    result.iterations = iterations;
-    result.objective = f / objective_scale_;
-    result.x = Eigen::Map<const Eigen::VectorXd>(w_.x.data(), w_.n);
-    result.multipliers.resize(w_.m);
-    for (int r = 0; r < w_.m; ++r)
-      result.multipliers(r) =
-          w_.lambda[static_cast<std::size_t>(r)] * w_.row_scale[static_cast<std::size_t>(r)] / objective_scale_;
-    result.bound_lower = Eigen::VectorXd::Zero(w_.n);
-    result.bound_upper = Eigen::VectorXd::Zero(w_.n);
-    for (int j = 0; j < w_.np; ++j)
-      if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0) {
-        result.bound_lower(i) =
-            w_.has_lo[static_cast<std::size_t>(j)] ? w_.zl[static_cast<std::size_t>(j)] / objective_scale_ : 0.0;
-        result.bound_upper(i) =
-            w_.has_hi[static_cast<std::size_t>(j)] ? w_.zu[static_cast<std::size_t>(j)] / objective_scale_ : 0.0;
-      }
-    result.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
-    if (!options_.output_file.empty()) std::ofstream(options_.output_file) << log_ << name << ": " << message << "\n";
-    return result;
-  };
-  if (x0.size() != w_.n)
-    return finish(SolveStatus::failed, "Invalid_Problem_Definition", "start point has the wrong size", 0.0, 0);
+  result.status = stop.status;
+  result.details.status = stop.name;
+  result.message = stop.message;
+  result.iterations = iterations;
+  result.objective = f / objective_scale_;
+  result.x = Eigen::Map<const Eigen::VectorXd>(w_.x.data(), w_.n);
+  result.multipliers.resize(w_.m);
+  for (int r = 0; r < w_.m; ++r)
+    result.multipliers(r) =
+        w_.lambda[static_cast<std::size_t>(r)] * w_.row_scale[static_cast<std::size_t>(r)] / objective_scale_;
+  result.bound_lower = Eigen::VectorXd::Zero(w_.n);
+  result.bound_upper = Eigen::VectorXd::Zero(w_.n);
+  for (int j = 0; j < w_.np; ++j)
+    if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0) {
+      const auto jj = static_cast<std::size_t>(j);
+      result.bound_lower(i) = w_.has_lo[jj] ? w_.zl[jj] / objective_scale_ : 0.0;
+      result.bound_upper(i) = w_.has_hi[jj] ? w_.zu[jj] / objective_scale_ : 0.0;
+    }
+  result.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start_).count();
+  if (!options_.output_file.empty())
+    std::ofstream(options_.output_file) << log_ << stop.name << ": " << stop.message << "\n";
+  return result;
+}
 
-  // Start point: fixed variables at their value, the others pushed inside their bounds.
+// Primal unknown j at `value`, pushed inside [l, u] by `push` (relative, and at most that fraction of the box).
+void Run::place(std::size_t j, double value, double l, double u, double push) {
+  w_.has_lo[j] = l > -kInfinity, w_.has_hi[j] = u < kInfinity;
+  w_.lo[j] = l, w_.hi[j] = u;
+  double lo_push = push * std::max(1.0, std::abs(l)), hi_push = push * std::max(1.0, std::abs(u));
+  if (w_.has_lo[j] && w_.has_hi[j])
+    lo_push = std::min(lo_push, push * (u - l)), hi_push = std::min(hi_push, push * (u - l));
+  if (w_.has_lo[j]) value = std::max(value, l + lo_push);
+  if (w_.has_hi[j]) value = std::min(value, u - hi_push);
+  w_.p[j] = value;
+}
+
+// Start point: fixed variables at their value, the others and the slacks pushed inside
+// their bounds; scaling; values, first derivatives and multipliers there. False if
+// the point evaluates to a non-finite value.
+bool Run::start(const Eigen::VectorXd& x0, const Duals* duals, double& f) {
   const bool warm = options_.warm_start;
   const bool dual_start =
       warm && duals && duals->constraints.size() == w_.m && duals->lower.size() == w_.n && duals->upper.size() == w_.n;
   const double push = warm ? kWarmPush : kColdPush;
   mu_ = dual_start ? kWarmDualMu : warm ? kWarmMu : kColdMu;
   tau_ = std::max(kTauMin, 1.0 - mu_);
-  for (int i = 0; i < w_.n; ++i)
-    w_.x[static_cast<std::size_t>(i)] =
-        w_.primal_of_variable[static_cast<std::size_t>(i)] < 0 ? w_.x_lo[static_cast<std::size_t>(i)] : x0(i);
-  auto place = [&](std::size_t j, double value, double l, double u) {
-    w_.has_lo[j] = l > -kInfinity, w_.has_hi[j] = u < kInfinity;
-    w_.lo[j] = l, w_.hi[j] = u;
-    double lo_push = push * std::max(1.0, std::abs(l)), hi_push = push * std::max(1.0, std::abs(u));
-    if (w_.has_lo[j] && w_.has_hi[j])
-      lo_push = std::min(lo_push, push * (u - l)), hi_push = std::min(hi_push, push * (u - l));
-    if (w_.has_lo[j]) value = std::max(value, l + lo_push);
-    if (w_.has_hi[j]) value = std::min(value, u - hi_push);
-    w_.p[j] = value;
-  };
+  for (int i = 0; i < w_.n; ++i) {
+    const auto ii = static_cast<std::size_t>(i);
+    w_.x[ii] = w_.primal_of_variable[ii] < 0 ? w_.x_lo[ii] : x0(i);
+  }
   for (int j = 0; j < w_.np; ++j)
     if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0)
       place(static_cast<std::size_t>(j), x0(i), w_.x_lo[static_cast<std::size_t>(i)],
-            w_.x_hi[static_cast<std::size_t>(i)]);
+            w_.x_hi[static_cast<std::size_t>(i)], push);
   scatter(w_.p);
   nlp_.set_point(w_.x.data());
   choose_scaling();
@@ -599,180 +666,169 @@ SolveResult Run::solve(const Eigen::VectorXd& x0, const Duals* duals) {
     if (w_.g_hi[rr] < kInfinity) w_.g_hi[rr] *= w_.row_scale[rr];
   }
   nlp_.constraints(w_.g.data());
-  for (int r = 0; r < w_.m; ++r) w_.g[static_cast<std::size_t>(r)] *= w_.row_scale[static_cast<std::size_t>(r)];
-  for (int r = 0; r < w_.m; ++r)
-    if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
-      place(static_cast<std::size_t>(s), w_.g[static_cast<std::size_t>(r)], w_.g_lo[static_cast<std::size_t>(r)],
-            w_.g_hi[static_cast<std::size_t>(r)]);
-
-  double f = 0.0;
-  if (!evaluate_values(w_.p, f, w_.c))
-    return finish(SolveStatus::failed, "Invalid_Number_Detected", "the start point evaluates to a non-finite value", f,
-                  0);
+  for (int r = 0; r < w_.m; ++r) {
+    const auto rr = static_cast<std::size_t>(r);
+    w_.g[rr] *= w_.row_scale[rr];
+    if (const int sl = w_.slack_of_row[rr]; sl >= 0)
+      place(static_cast<std::size_t>(sl), w_.g[rr], w_.g_lo[rr], w_.g_hi[rr], push);
+  }
+  if (!evaluate_values(w_.p, f, w_.c)) return false;
   evaluate_first_derivatives();
-  // Bound multipliers: centred (mu / slack) on warm starts, at least the given ones; 1 on cold starts.
+  start_multipliers(warm, dual_start ? duals : nullptr);
+  return true;
+}
+
+// Bound multipliers: centred (mu / slack) on warm starts, at least the given ones; 1 on
+// cold starts. Constraint multipliers: the given ones, else 0 (on the planning problems a
+// least-squares estimate, one more factorisation, changed no solve's iteration count).
+void Run::start_multipliers(bool warm, const Duals* duals) {
   for (int j = 0; j < w_.np; ++j) {
     const auto jj = static_cast<std::size_t>(j);
     const int i = w_.variable_of_primal[jj];
     // Given multipliers are the NLP's: scaled with the objective here.
-    const double given_lo = dual_start && i >= 0 ? objective_scale_ * duals->lower(i) : 0.0;
-    const double given_hi = dual_start && i >= 0 ? objective_scale_ * duals->upper(i) : 0.0;
+    const double given_lo = duals && i >= 0 ? objective_scale_ * duals->lower(i) : 0.0;
+    const double given_hi = duals && i >= 0 ? objective_scale_ * duals->upper(i) : 0.0;
     w_.zl[jj] = !w_.has_lo[jj] ? 0.0 : warm ? std::max(given_lo, mu_ / (w_.p[jj] - w_.lo[jj])) : 1.0;
     w_.zu[jj] = !w_.has_hi[jj] ? 0.0 : warm ? std::max(given_hi, mu_ / (w_.hi[jj] - w_.p[jj])) : 1.0;
   }
-  if (dual_start) {
-    for (int r = 0; r < w_.m; ++r)
-      w_.lambda[static_cast<std::size_t>(r)] =
-          duals->constraints(r) * objective_scale_ / w_.row_scale[static_cast<std::size_t>(r)];
-  } else {
-    // lambda = 0: on the planning problems a least-squares estimate (one more
-    // factorisation) changed no solve's iteration count.
-    std::fill(w_.lambda.begin(), w_.lambda.end(), 0.0);
+  for (int r = 0; r < w_.m; ++r) {
+    const auto rr = static_cast<std::size_t>(r);
+    w_.lambda[rr] = duals ? duals->constraints(r) * objective_scale_ / w_.row_scale[rr] : 0.0;
   }
+}
 
-  const double tolerance = options_.tolerance;
-  const double mu_min = tolerance / 10.0;
-  double alpha = 0.0;
-  int acceptable_in_a_row = 0;
-  for (int iteration = 0;; ++iteration) {
-    update_dual_residual();
-    const Errors e = errors(0.0);
-    log(iteration, f, e, alpha);
-    if (e.scaled <= tolerance && e.dual <= kDualInfeasibility && e.primal <= kConstraintViolation &&
-        e.complementarity <= kComplementarity)
-      return finish(SolveStatus::converged, "Solve_Succeeded", "converged", f, iteration);
-    acceptable_in_a_row =
-        e.scaled <= kAcceptableTolerance && e.primal <= kAcceptableViolation ? acceptable_in_a_row + 1 : 0;
-    if (acceptable_in_a_row >= kAcceptableIterations)
-      return finish(SolveStatus::acceptable, "Solved_To_Acceptable_Level",
-                    "converged to the acceptable tolerance; the tight one is below rounding", f, iteration);
-    if (iteration >= options_.max_iterations)
-      return finish(SolveStatus::iteration_limit, "Maximum_Iterations_Exceeded", "iteration limit reached", f,
-                    iteration);
-    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count() > options_.max_cpu_time)
-      return finish(SolveStatus::time_limit, "Maximum_CpuTime_Exceeded", "time limit reached", f, iteration);
+// Converged, acceptable (kAcceptableIterations in a row), or out of iterations or time.
+std::optional<Run::Stop> Run::stop_test(const Errors& e, int iteration) {
+  if (e.scaled <= options_.tolerance && e.dual <= kDualInfeasibility && e.primal <= kConstraintViolation &&
+      e.complementarity <= kComplementarity)
+    return Stop{SolveStatus::converged, "Solve_Succeeded", "converged"};
+  acceptable_in_a_row_ =
+      e.scaled <= kAcceptableTolerance && e.primal <= kAcceptableViolation ? acceptable_in_a_row_ + 1 : 0;
+  if (acceptable_in_a_row_ >= kAcceptableIterations)
+    return Stop{SolveStatus::acceptable, "Solved_To_Acceptable_Level",
+                "converged to the acceptable tolerance; the tight one is below rounding"};
+  if (iteration >= options_.max_iterations)
+    return Stop{SolveStatus::iteration_limit, "Maximum_Iterations_Exceeded", "iteration limit reached"};
+  if (std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start_).count() > options_.max_cpu_time)
+    return Stop{SolveStatus::time_limit, "Maximum_CpuTime_Exceeded", "time limit reached"};
+  return std::nullopt;
+}
 
-    // Barrier update: as often as the barrier problem is solved to kappa_eps mu.
-    for (Errors em = errors(mu_); em.scaled <= kKappaEpsilon * mu_ && mu_ > mu_min; em = errors(mu_)) {
-      mu_ = std::max(mu_min, std::min(kKappaMu * mu_, std::pow(mu_, kThetaMu)));
-      tau_ = std::max(kTauMin, 1.0 - mu_);
+// As often as the barrier problem is solved to kappa_eps mu, down to a tenth of the tolerance.
+void Run::update_barrier() {
+  const double mu_min = options_.tolerance / 10.0;
+  for (Errors em = errors(mu_); em.scaled <= kKappaEpsilon * mu_ && mu_ > mu_min; em = errors(mu_)) {
+    mu_ = std::max(mu_min, std::min(kKappaMu * mu_, std::pow(mu_, kThetaMu)));
+    tau_ = std::max(kTauMin, 1.0 - mu_);
+  }
+}
+
+// The primal-dual direction (dp, dlambda) from the KKT system, then the bound
+// multipliers' (dzl, dzu). False if no inertia correction made it factorisable.
+bool Run::newton_step() {
+  for (int r = 0; r < w_.m; ++r)
+    w_.lambda_unscaled[static_cast<std::size_t>(r)] =
+        w_.lambda[static_cast<std::size_t>(r)] * w_.row_scale[static_cast<std::size_t>(r)];
+  nlp_.hessian(objective_scale_, w_.lambda_unscaled.data(), w_.hess_values.data());
+  if (!factor_with_inertia_correction()) return false;
+  set_rhs(w_.c);
+  solve_kkt();
+  read_solution(w_.dp, &w_.dlambda);
+  for (int j = 0; j < w_.np; ++j) {
+    const auto jj = static_cast<std::size_t>(j);
+    if (w_.has_lo[jj]) {
+      const double s = w_.p[jj] - w_.lo[jj];
+      w_.dzl[jj] = mu_ / s - w_.zl[jj] - w_.zl[jj] / s * w_.dp[jj];
     }
-
-    for (int r = 0; r < w_.m; ++r)
-      w_.lambda_unscaled[static_cast<std::size_t>(r)] =
-          w_.lambda[static_cast<std::size_t>(r)] * w_.row_scale[static_cast<std::size_t>(r)];
-    nlp_.hessian(objective_scale_, w_.lambda_unscaled.data(), w_.hess_values.data());
-    if (!factor_with_inertia_correction())
-      return finish(SolveStatus::failed, "Error_In_Step_Computation",
-                    "no inertia correction made the KKT matrix factorisable", f, iteration);
-    set_rhs(w_.c);
-    solve_kkt();
-    read_solution(w_.dp, &w_.dlambda);
-    for (int j = 0; j < w_.np; ++j) {
-      const auto jj = static_cast<std::size_t>(j);
-      if (w_.has_lo[jj]) {
-        const double s = w_.p[jj] - w_.lo[jj];
-        w_.dzl[jj] = mu_ / s - w_.zl[jj] - w_.zl[jj] / s * w_.dp[jj];
-      }
-      if (w_.has_hi[jj]) {
-        const double s = w_.hi[jj] - w_.p[jj];
-        w_.dzu[jj] = mu_ / s - w_.zu[jj] + w_.zu[jj] / s * w_.dp[jj];
-      }
+    if (w_.has_hi[jj]) {
+      const double s = w_.hi[jj] - w_.p[jj];
+      w_.dzu[jj] = mu_ / s - w_.zu[jj] + w_.zu[jj] / s * w_.dp[jj];
     }
+  }
+  return true;
+}
 
-    // l1 merit phi_mu + nu |c|_1; nu large enough that the step predicts a decrease.
-    double gphi_dp = 0.0, dp_r = 0.0;
-    for (int j = 0; j < w_.np; ++j) {
-      const auto jj = static_cast<std::size_t>(j);
-      double gphi = w_.grad_p[jj];
-      if (w_.has_lo[jj]) gphi -= mu_ / (w_.p[jj] - w_.lo[jj]);
-      if (w_.has_hi[jj]) gphi += mu_ / (w_.hi[jj] - w_.p[jj]);
-      gphi_dp += gphi * w_.dp[jj];
-      dp_r += (gphi + w_.jt_lambda[jj]) * w_.dp[jj];
-    }
-    times(w_.dp, w_.jd);
-    double jd_dl = 0.0;
-    for (int r = 0; r < w_.m; ++r)
-      jd_dl += w_.jd[static_cast<std::size_t>(r)] * w_.dlambda[static_cast<std::size_t>(r)];
-    const double curvature = std::max(0.0, -dp_r - jd_dl);  // dp^T (W + Sigma + dw) dp
-    const double c1 = one_norm(w_.c);
-    if (c1 > 0.0) nu_ = std::max(nu_, (gphi_dp + 0.5 * curvature) / ((1.0 - kRho) * c1));
-    const double merit = barrier(w_.p, f) + nu_ * c1;
-    const double slope = gphi_dp - nu_ * c1;
+// The l1 merit phi_mu + nu |c|_1 at the iterate and its slope along dp; nu grows until
+// the step predicts a decrease.
+Run::Merit Run::merit_of_step(double f) {
+  double gphi_dp = 0.0, dp_r = 0.0;
+  for (int j = 0; j < w_.np; ++j) {
+    const auto jj = static_cast<std::size_t>(j);
+    double gphi = w_.grad_p[jj];
+    if (w_.has_lo[jj]) gphi -= mu_ / (w_.p[jj] - w_.lo[jj]);
+    if (w_.has_hi[jj]) gphi += mu_ / (w_.hi[jj] - w_.p[jj]);
+    gphi_dp += gphi * w_.dp[jj];
+    dp_r += (gphi + w_.jt_lambda[jj]) * w_.dp[jj];
+  }
+  times(w_.dp, w_.jd);
+  double jd_dl = 0.0;
+  for (int r = 0; r < w_.m; ++r) jd_dl += w_.jd[static_cast<std::size_t>(r)] * w_.dlambda[static_cast<std::size_t>(r)];
+  const double curvature = std::max(0.0, -dp_r - jd_dl);  // dp^T (W + Sigma + dw) dp
+  Merit m;
+  m.c1 = one_norm(w_.c);
+  if (m.c1 > 0.0) nu_ = std::max(nu_, (gphi_dp + 0.5 * curvature) / ((1.0 - kRho) * m.c1));
+  m.value = barrier(w_.p, f) + nu_ * m.c1;
+  m.slope = gphi_dp - nu_ * m.c1;
+  // Tiny steps (relative to the iterate) are taken whole: the merit cannot tell them apart.
+  double largest = 0.0;
+  for (int j = 0; j < w_.np; ++j)
+    largest = std::max(
+        largest, std::abs(w_.dp[static_cast<std::size_t>(j)]) / (1.0 + std::abs(w_.p[static_cast<std::size_t>(j)])));
+  m.tiny = largest < 10.0 * kEps;
+  return m;
+}
 
-    // Tiny steps (relative to the iterate) are taken whole: the merit cannot tell them apart.
-    double largest = 0.0;
+// Backtracking from the fraction-to-the-boundary step, halving, with a second-order
+// correction on the first trial when the constraints got worse. On success p_trial,
+// c_trial and f_trial hold the accepted point and alpha its step.
+bool Run::line_search(const Merit& m, double& alpha, double& f_trial) {
+  alpha = primal_step_limit(w_.dp);
+  for (int trial = 0; alpha >= kMinStep; ++trial, alpha *= 0.5) {
     for (int j = 0; j < w_.np; ++j)
-      largest = std::max(
-          largest, std::abs(w_.dp[static_cast<std::size_t>(j)]) / (1.0 + std::abs(w_.p[static_cast<std::size_t>(j)])));
-    const bool tiny = largest < 10.0 * kEps;
-
-    const double alpha_max = primal_step_limit(w_.dp);
-    alpha = alpha_max;
-    bool accepted = false;
-    double f_trial = 0.0;
-    for (int trial = 0; alpha >= kMinStep; ++trial) {
-      for (int j = 0; j < w_.np; ++j)
-        w_.p_trial[static_cast<std::size_t>(j)] =
-            w_.p[static_cast<std::size_t>(j)] + alpha * w_.dp[static_cast<std::size_t>(j)];
-      if (evaluate_values(w_.p_trial, f_trial, w_.c_trial)) {
-        const double trial_merit = barrier(w_.p_trial, f_trial) + nu_ * one_norm(w_.c_trial);
-        const double bar = merit + kArmijo * alpha * slope;
-        if (tiny || trial_merit <= bar + 10.0 * kEps * std::abs(merit)) {
-          accepted = true;
-          break;
-        }
-        // Second-order correction on the first trial when the constraints got worse.
-        if (trial == 0 && one_norm(w_.c_trial) >= c1) {
-          for (int r = 0; r < w_.m; ++r)
-            w_.c_trial[static_cast<std::size_t>(r)] += alpha * w_.c[static_cast<std::size_t>(r)];
-          set_rhs(w_.c_trial);
-          solve_kkt();
-          std::vector<double>& dsoc = w_.p_trial;  // reused: the corrected step, then the point
-          read_solution(dsoc, nullptr);
-          const double a_soc = primal_step_limit(dsoc);
-          for (int j = 0; j < w_.np; ++j)
-            dsoc[static_cast<std::size_t>(j)] =
-                w_.p[static_cast<std::size_t>(j)] + a_soc * dsoc[static_cast<std::size_t>(j)];
-          if (evaluate_values(dsoc, f_trial, w_.c_trial) &&
-              barrier(dsoc, f_trial) + nu_ * one_norm(w_.c_trial) <= bar + 10.0 * kEps * std::abs(merit)) {
-            accepted = true;  // the corrected point; the multipliers take the original step
-            break;
-          }
-        }
-      }
-      alpha *= 0.5;
-    }
-    if (!accepted) {
-      evaluate_values(w_.p, f, w_.c);                                            // the NLP back at the last iterate
-      if (e.scaled <= kAcceptableTolerance && e.primal <= kConstraintViolation)  // rounding, not a bad point
-        return finish(SolveStatus::acceptable, "Solved_To_Acceptable_Level",
-                      "no further progress below the acceptable tolerance", f, iteration);
-      return finish(SolveStatus::failed, "Search_Direction_Becomes_Too_Small",
-                    "the line search found no acceptable step (no restoration phase)", f, iteration);
-    }
-
-    // Accept: primal (already evaluated at p_trial), constraint multipliers with alpha, bound multipliers with their
-    // own step.
-    std::swap(w_.p, w_.p_trial);
-    std::swap(w_.c, w_.c_trial);
-    f = f_trial;
-    for (int r = 0; r < w_.m; ++r)
-      w_.lambda[static_cast<std::size_t>(r)] += alpha * w_.dlambda[static_cast<std::size_t>(r)];
-    const double alpha_z = dual_step_limit();
-    for (int j = 0; j < w_.np; ++j) {
-      const auto jj = static_cast<std::size_t>(j);
-      if (w_.has_lo[jj]) {
-        const double s = w_.p[jj] - w_.lo[jj], z = w_.zl[jj] + alpha_z * w_.dzl[jj];
-        w_.zl[jj] = std::clamp(z, mu_ / (kKappaSigma * s), kKappaSigma * mu_ / s);
-      }
-      if (w_.has_hi[jj]) {
-        const double s = w_.hi[jj] - w_.p[jj], z = w_.zu[jj] + alpha_z * w_.dzu[jj];
-        w_.zu[jj] = std::clamp(z, mu_ / (kKappaSigma * s), kKappaSigma * mu_ / s);
-      }
-    }
-    evaluate_first_derivatives();
+      w_.p_trial[static_cast<std::size_t>(j)] =
+          w_.p[static_cast<std::size_t>(j)] + alpha * w_.dp[static_cast<std::size_t>(j)];
+    if (!evaluate_values(w_.p_trial, f_trial, w_.c_trial)) continue;
+    const double bar = m.value + kArmijo * alpha * m.slope, slack = 10.0 * kEps * std::abs(m.value);
+    if (m.tiny || barrier(w_.p_trial, f_trial) + nu_ * one_norm(w_.c_trial) <= bar + slack) return true;
+    if (trial == 0 && one_norm(w_.c_trial) >= m.c1 && second_order_correction(alpha, bar + slack, f_trial)) return true;
   }
+  return false;
+}
+
+// The step that also cancels the constraints' second-order change at the trial point;
+// true if the corrected point meets `bar` (the multipliers then take the original step).
+bool Run::second_order_correction(double alpha, double bar, double& f_trial) {
+  for (int r = 0; r < w_.m; ++r) w_.c_trial[static_cast<std::size_t>(r)] += alpha * w_.c[static_cast<std::size_t>(r)];
+  set_rhs(w_.c_trial);
+  solve_kkt();
+  std::vector<double>& dsoc = w_.p_trial;  // reused: the corrected step, then the point
+  read_solution(dsoc, nullptr);
+  const double a_soc = primal_step_limit(dsoc);
+  for (int j = 0; j < w_.np; ++j)
+    dsoc[static_cast<std::size_t>(j)] = w_.p[static_cast<std::size_t>(j)] + a_soc * dsoc[static_cast<std::size_t>(j)];
+  return evaluate_values(dsoc, f_trial, w_.c_trial) && barrier(dsoc, f_trial) + nu_ * one_norm(w_.c_trial) <= bar;
+}
+
+// Accept: the primal point (evaluated at p_trial), the constraint multipliers with alpha,
+// the bound multipliers with their own step (kept within kKappaSigma of mu / slack).
+void Run::take_step(double alpha) {
+  std::swap(w_.p, w_.p_trial);
+  std::swap(w_.c, w_.c_trial);
+  for (int r = 0; r < w_.m; ++r)
+    w_.lambda[static_cast<std::size_t>(r)] += alpha * w_.dlambda[static_cast<std::size_t>(r)];
+  const double alpha_z = dual_step_limit();
+  for (int j = 0; j < w_.np; ++j) {
+    const auto jj = static_cast<std::size_t>(j);
+    if (w_.has_lo[jj]) {
+      const double s = w_.p[jj] - w_.lo[jj], z = w_.zl[jj] + alpha_z * w_.dzl[jj];
+      w_.zl[jj] = std::clamp(z, mu_ / (kKappaSigma * s), kKappaSigma * mu_ / s);
+    }
+    if (w_.has_hi[jj]) {
+      const double s = w_.hi[jj] - w_.p[jj], z = w_.zu[jj] + alpha_z * w_.dzu[jj];
+      w_.zu[jj] = std::clamp(z, mu_ / (kKappaSigma * s), kKappaSigma * mu_ / s);
+    }
+  }
+  evaluate_first_derivatives();
 }
 
 }  // namespace
