@@ -219,9 +219,8 @@ void define_comfort(py::module_& m) {
       "motion repeated `laps` times. Returns t, msi (%), conflict (m/s^2) at every sample.");
 }
 
-}  // namespace
-
-PYBIND11_MODULE(calmride, m) {
+// The module docstring and calmride's errors as Python exceptions (InputError with source, field, value).
+void define_errors(py::module_& m) {
   m.doc() = "calmride: motion-sickness-aware motion planning and vehicle-dynamics validation (docs/PYTHON.md).";
   static py::exception<InputError> input_error(m, "InputError", PyExc_ValueError);
   static py::exception<app::PlanningFailure> planning_error(m, "PlanningError", PyExc_RuntimeError);
@@ -240,7 +239,10 @@ PYBIND11_MODULE(calmride, m) {
       PyErr_SetNone(PyExc_KeyboardInterrupt);
     }
   });
+}
 
+// Built-in scenarios, Route, Scenario, load_scenario.
+void define_scenarios(py::module_& m) {
   m.def(
       "scenarios",
       [] {
@@ -299,7 +301,10 @@ PYBIND11_MODULE(calmride, m) {
       "A built-in scenario by name, a scenario JSON file or an OpenDRIVE file (.xodr); road (\"12,7\" or a list) and "
       "lane pick "
       "an OpenDRIVE route. InputError names the file, field and value.");
+}
 
+// Plan, load_plan, plan.
+void define_plans(py::module_& m) {
   py::class_<planner::Plan> plan_class(m, "Plan", "A plan: waypoints, speeds and accelerations at the stations.");
   plan_class
       .def_property_readonly(
@@ -359,7 +364,10 @@ PYBIND11_MODULE(calmride, m) {
       "(dict "
       "or JSON file), solver: its \"solver\" object. PlanningError unless the solver converged (allow_suboptimal to "
       "keep it).");
+}
 
+// TrackResult, track.
+void define_tracking(py::module_& m) {
   py::class_<TrackResult>(m, "TrackResult", "A closed-loop drive of a plan and its feasibility verdict.")
       .def_property_readonly(
           "achieved", [](const TrackResult& r) { return columns_of(output::achieved_table(r.result.log)); },
@@ -405,7 +413,10 @@ PYBIND11_MODULE(calmride, m) {
       "Drives a plan with a controller (stanley, pure-pursuit, lqr) on a vehicle model (tire, raycast) as `calmride "
       "track` "
       "does; vehicle, gains, thresholds: dicts or JSON files.");
+}
 
+// DriveResult, drive (a planner in the loop).
+void define_drive(py::module_& m) {
   py::class_<app::DriveResult>(m, "DriveResult", "A drive with a planner in the loop (calmride drive).")
       .def_property_readonly(
           "executed", [](const app::DriveResult& r) { return r.executed; }, "what was executed (plan.csv) as a Plan")
@@ -477,10 +488,10 @@ PYBIND11_MODULE(calmride, m) {
       "tp, ts) "
       "or planner_cmd (docs/PROTOCOL.md); disturbances: dict or JSON file (docs/TRACKING.md); deadline_ms 0: Ts. "
       "PlanningError when an external planner fails the drive.");
+}
 
-  py::module_ comfort = m.def_submodule("comfort");
-  define_comfort(comfort);
-
+// evaluate and synth_log (human-drive logs).
+void define_human_drives(py::module_& m) {
   m.def(
       "evaluate",
       [](const fs::path& log, const std::string& scenario, const fs::path& out,
@@ -520,6 +531,10 @@ PYBIND11_MODULE(calmride, m) {
       "A GPS + IMU log (CSV file `out`) from a tracked run directory, as `calmride synth-log` does: rates in Hz, noise "
       "in "
       "m and m/s^2, outage (t0, t1) in s.");
+}
+
+// render and plot.
+void define_outputs(py::module_& m) {
   m.def(
       "render",
       [](const fs::path& run, const std::optional<fs::path>& out, const std::optional<fs::path>& frames_dir, int width,
@@ -555,6 +570,10 @@ PYBIND11_MODULE(calmride, m) {
       py::arg("run"), py::arg("compare") = std::vector<fs::path>{}, py::arg("format") = "png",
       py::arg("out") = py::none(),
       "The figure of a run's planned vs achieved motion (png, svg or pdf), as `calmride plot` does; returns its path.");
+}
+
+// sweep.
+void define_sweep(py::module_& m) {
   m.def(
       "sweep",
       [](const py::object& config, const fs::path& out, int jobs, const std::string& shard) {
@@ -576,4 +595,19 @@ PYBIND11_MODULE(calmride, m) {
       "Runs a parameter sweep (config: dict or JSON file, docs/STUDIES.md) into out, as `calmride sweep` does; returns "
       "every "
       "run's result as a dict.");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(calmride, m) {
+  define_errors(m);
+  define_scenarios(m);
+  define_plans(m);
+  define_tracking(m);
+  define_drive(m);
+  py::module_ comfort = m.def_submodule("comfort");
+  define_comfort(comfort);
+  define_human_drives(m);
+  define_outputs(m);
+  define_sweep(m);
 }
