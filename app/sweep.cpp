@@ -157,72 +157,70 @@ void check(const RunSpec& r, const JsonFields& f, const std::function<std::strin
 
 }  // namespace
 
-std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& source) {
-  const JsonFields f(config, source, "");
-  f.string("name", "");
-  std::vector<RunSpec> out;
-  std::set<std::string> loaded;                      // scenarios already checked
-  if (const nlohmann::json* list = f.raw("runs")) {  // explicit list
-    if (!list->is_array() || list->empty()) f.fail("runs", json_excerpt(*list), "expected a non-empty array of runs");
-    for (std::size_t i = 0; i < list->size(); ++i) {
-      const JsonFields r = f.element(*list, i, "runs");
-      RunSpec spec;
-      spec.scenario = r.string("scenario", spec.scenario);
-      if (r.has("road") || r.has("lane")) {  // an OpenDRIVE road selection, as --road and --lane
-        scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(spec.scenario);
-        if (r.has("road"))
-          ref.selection.roads = scenarios::parse_scenario_ref("#road=" + r.string("road")).selection.roads;
-        if (r.has("lane"))
-          ref.selection.lane =
-              scenarios::parse_scenario_ref("#lane=" + std::to_string(r.integer("lane", 0))).selection.lane;
-        spec.scenario = scenarios::to_string(ref);
-      }
-      spec.objective = r.string("objective", spec.objective);
-      spec.mode = r.string("mode", spec.mode);
-      spec.tp = r.number("tp", 0.0), spec.ts = r.number("ts", 0.0);
-      spec.weight = r.optional_number("weight");
-      spec.target_time = r.optional_number("target_time");
-      spec.controller = r.string("controller", "");
-      spec.model = r.string("model", spec.controller.empty() ? "" : "tire");
-      spec.vehicle = r.string("vehicle", spec.vehicle);
-      spec.solver = r.string("solver", "");
-      spec.planner = planner_object(r);
-      if (const nlohmann::json* v = r.raw("vehicle_overrides")) spec.vehicle_overrides = *v;
-      if (spec.mode == "drive" && spec.controller.empty()) spec.controller = "stanley", spec.model = "tire";
-      if (const nlohmann::json* d = r.raw("disturbances")) {
-        if (!d->is_object())
-          r.fail("disturbances", json_excerpt(*d), "expected a disturbances object (docs/TRACKING.md)");
-        spec.disturbances = *d, spec.disturbances_name = "custom";
-      }
-      spec.seed = static_cast<std::uint64_t>(r.integer("seed", 1));
-      spec.deadline_ms = r.number("deadline_ms", 0.0);
-      r.reject_unknown_keys();
-      check(
-          spec, r, [](const std::string& field) { return field; }, loaded);
-      spec.order = static_cast<int>(out.size());
-      out.push_back(spec);
-    }
-    f.reject_unknown_keys();
-    return out;
+namespace {
+
+// One element of "runs": its fields onto a RunSpec (checked by the caller).
+RunSpec listed_run(const JsonFields& r) {
+  RunSpec spec;
+  spec.scenario = r.string("scenario", spec.scenario);
+  if (r.has("road") || r.has("lane")) {  // an OpenDRIVE road selection, as --road and --lane
+    scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(spec.scenario);
+    if (r.has("road")) ref.selection.roads = scenarios::parse_scenario_ref("#road=" + r.string("road")).selection.roads;
+    if (r.has("lane"))
+      ref.selection.lane =
+          scenarios::parse_scenario_ref("#lane=" + std::to_string(r.integer("lane", 0))).selection.lane;
+    spec.scenario = scenarios::to_string(ref);
   }
-  const auto scenarios = strings(f, "scenarios", {"a12-exit"});
-  const auto objectives = strings(f, "objectives", {"ms"}, {"ms", "ma"});
-  const auto modes = strings(f, "modes", {"integral"}, {"integral", "rh", "drive"});
-  // Drive axes: named disturbance settings and noise seeds.
-  const auto disturbances = named_objects(f, "disturbances", "none");
+  spec.objective = r.string("objective", spec.objective);
+  spec.mode = r.string("mode", spec.mode);
+  spec.tp = r.number("tp", 0.0), spec.ts = r.number("ts", 0.0);
+  spec.weight = r.optional_number("weight");
+  spec.target_time = r.optional_number("target_time");
+  spec.controller = r.string("controller", "");
+  spec.model = r.string("model", spec.controller.empty() ? "" : "tire");
+  spec.vehicle = r.string("vehicle", spec.vehicle);
+  spec.solver = r.string("solver", "");
+  spec.planner = planner_object(r);
+  if (const nlohmann::json* v = r.raw("vehicle_overrides")) spec.vehicle_overrides = *v;
+  if (spec.mode == "drive" && spec.controller.empty()) spec.controller = "stanley", spec.model = "tire";
+  if (const nlohmann::json* d = r.raw("disturbances")) {
+    if (!d->is_object()) r.fail("disturbances", json_excerpt(*d), "expected a disturbances object (docs/TRACKING.md)");
+    spec.disturbances = *d, spec.disturbances_name = "custom";
+  }
+  spec.seed = static_cast<std::uint64_t>(r.integer("seed", 1));
+  spec.deadline_ms = r.number("deadline_ms", 0.0);
+  r.reject_unknown_keys();
+  return spec;
+}
+
+using NamedObjects = std::vector<std::pair<std::string, nlohmann::json>>;
+
+// A cartesian config's axes, read and checked.
+struct Grid {
+  std::vector<std::string> scenarios, objectives, modes, controllers{""}, models{""};
+  NamedObjects disturbances, vehicles{{"nominal", nlohmann::json::object()}};
   std::vector<std::uint64_t> seeds{1};
-  if (const nlohmann::json* v = f.raw("seeds")) {
-    if (!v->is_array() || v->empty()) f.fail("seeds", json_excerpt(*v), "expected a non-empty array of seeds");
-    seeds.clear();
-    for (const auto& e : *v) {
-      if (!e.is_number_integer() || e.get<std::int64_t>() < 0)
-        f.fail("seeds", json_excerpt(e), "expected non-negative integers");
-      seeds.push_back(e.get<std::uint64_t>());
-    }
+  std::vector<std::pair<double, double>> previews;
+  std::vector<double> weights, targets;
+  double deadline_ms = 0.0;
+  std::string solver;      // one solver for the whole grid
+  nlohmann::json planner;  // and one set of planner options
+};
+
+std::vector<std::uint64_t> seeds_of(const JsonFields& f) {
+  const nlohmann::json* v = f.raw("seeds");
+  if (!v) return {1};
+  if (!v->is_array() || v->empty()) f.fail("seeds", json_excerpt(*v), "expected a non-empty array of seeds");
+  std::vector<std::uint64_t> seeds;
+  for (const auto& e : *v) {
+    if (!e.is_number_integer() || e.get<std::int64_t>() < 0)
+      f.fail("seeds", json_excerpt(e), "expected non-negative integers");
+    seeds.push_back(e.get<std::uint64_t>());
   }
-  const double deadline_ms = f.number("deadline_ms", 0.0);
-  const std::string solver = f.string("solver", "");         // one solver for the whole grid
-  const nlohmann::json planner_options = planner_object(f);  // and one set of planner options
+  return seeds;
+}
+
+std::vector<std::pair<double, double>> previews_of(const JsonFields& f) {
   std::vector<std::pair<double, double>> previews;
   if (const nlohmann::json* p = f.raw("preview")) {
     if (!p->is_array() || p->empty()) f.fail("preview", json_excerpt(*p), "expected [[tp, ts], ...]");
@@ -232,65 +230,124 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
       previews.emplace_back(e[0].get<double>(), e[1].get<double>());
     }
   }
-  const auto weights = numbers(f, "weights"), targets = numbers(f, "target_times");
-  if (weights.empty() == targets.empty()) f.fail("weights", "", "give exactly one of weights or target_times");
-  std::vector<std::string> controllers{""}, models{""};
-  std::vector<std::pair<std::string, nlohmann::json>> vehicles{{"nominal", nlohmann::json::object()}};
+  return previews;
+}
+
+Grid grid_of(const JsonFields& f) {
+  Grid g;
+  g.scenarios = strings(f, "scenarios", {"a12-exit"});
+  g.objectives = strings(f, "objectives", {"ms"}, {"ms", "ma"});
+  g.modes = strings(f, "modes", {"integral"}, {"integral", "rh", "drive"});
+  g.disturbances = named_objects(f, "disturbances", "none");  // drive axes: disturbance settings and noise seeds
+  g.seeds = seeds_of(f);
+  g.deadline_ms = f.number("deadline_ms", 0.0);
+  g.solver = f.string("solver", "");
+  g.planner = planner_object(f);
+  g.previews = previews_of(f);
+  g.weights = numbers(f, "weights"), g.targets = numbers(f, "target_times");
+  if (g.weights.empty() == g.targets.empty()) f.fail("weights", "", "give exactly one of weights or target_times");
   if (f.has("track")) {
     const JsonFields t = f.object("track");
-    controllers = strings(t, "controllers", {"stanley"}, {"stanley", "pure-pursuit", "lqr"});
-    models = strings(t, "models", {"tire"}, {"raycast", "tire"});
-    vehicles = named_objects(t, "vehicles", "nominal");
+    g.controllers = strings(t, "controllers", {"stanley"}, {"stanley", "pure-pursuit", "lqr"});
+    g.models = strings(t, "models", {"tire"}, {"raycast", "tire"});
+    g.vehicles = named_objects(t, "vehicles", "nominal");
     t.reject_unknown_keys();
   }
   for (const char* receding : {"rh", "drive"})
-    if (std::find(modes.begin(), modes.end(), receding) != modes.end() && previews.empty())
+    if (std::find(g.modes.begin(), g.modes.end(), receding) != g.modes.end() && g.previews.empty())
       f.fail("preview", "", std::string("mode ") + receding + " needs preview pairs [tp, ts]");
+  return g;
+}
 
-  for (const auto& scenario : scenarios)
-    for (const auto& objective : objectives)
-      for (const auto& mode : modes) {
-        const bool drive = mode == "drive";
-        const std::vector<std::pair<double, double>> pv =
-            mode != "integral" ? previews : std::vector<std::pair<double, double>>{{0.0, 0.0}};
-        const auto none = std::vector<std::pair<std::string, nlohmann::json>>{{"none", nlohmann::json::object()}};
-        for (const auto& [tp, ts] : pv)
-          for (std::size_t k = 0; k < std::max(weights.size(), targets.size()); ++k)
-            for (const auto& controller : controllers)
-              for (const auto& model : models)
-                for (const auto& [vehicle, overrides] : vehicles)
-                  for (const auto& [disturbance, settings] : drive ? disturbances : none)
-                    for (const std::uint64_t seed : drive ? seeds : std::vector<std::uint64_t>{1}) {
-                      RunSpec r;
-                      r.scenario = scenario, r.objective = objective, r.mode = mode, r.tp = tp, r.ts = ts;
-                      if (!weights.empty())
-                        r.weight = weights[k];
-                      else
-                        r.target_time = targets[k];
-                      r.controller = controller, r.model = controller.empty() ? "" : model;
-                      if (drive && controller.empty())
-                        r.controller = "stanley", r.model = "tire";  // a drive is always tracked
-                      r.vehicle = vehicle, r.vehicle_overrides = overrides;
-                      r.solver = solver, r.planner = planner_options;
-                      if (drive)
-                        r.disturbances_name = disturbance, r.disturbances = settings, r.seed = seed,
-                        r.deadline_ms = deadline_ms;
-                      check(
-                          r, f,
-                          [](const std::string& field) {
-                            return field == "weight" ? "weights"
-                                   : field == "solver" || field == "disturbances" || field == "deadline_ms"
-                                       ? field
-                                       : field + "s";
-                          },
-                          loaded);
-                      r.order = static_cast<int>(out.size());
-                      out.push_back(r);
-                    }
-      }
+// Every run once per value values(run) gives, set by set(run, value): the newest axis varies fastest.
+template <class Values, class Set>
+std::vector<RunSpec> times_axis(const std::vector<RunSpec>& runs, Values values, Set set) {
+  std::vector<RunSpec> out;
+  for (const RunSpec& r : runs)
+    for (const auto& v : values(r)) {
+      RunSpec next = r;
+      set(next, v);
+      out.push_back(std::move(next));
+    }
+  return out;
+}
+
+// The grid's runs, scenarios outermost and seeds innermost. Previews apply to rh and
+// drive, disturbances and seeds to drive only; a drive is always tracked.
+std::vector<RunSpec> grid_runs(const Grid& g) {
+  RunSpec base;
+  base.solver = g.solver, base.planner = g.planner;
+  std::vector<RunSpec> runs{base};
+  const auto all = [](const auto& values) {
+    return [&values](const RunSpec&) -> const auto& { return values; };
+  };
+  runs = times_axis(runs, all(g.scenarios), [](RunSpec& r, const std::string& v) { r.scenario = v; });
+  runs = times_axis(runs, all(g.objectives), [](RunSpec& r, const std::string& v) { r.objective = v; });
+  runs = times_axis(runs, all(g.modes), [](RunSpec& r, const std::string& v) { r.mode = v; });
+  const std::vector<std::pair<double, double>> no_preview{{0.0, 0.0}};
+  runs = times_axis(
+      runs, [&](const RunSpec& r) -> const auto& { return r.mode != "integral" ? g.previews : no_preview; },
+      [](RunSpec& r, const std::pair<double, double>& v) { r.tp = v.first, r.ts = v.second; });
+  const std::vector<double>& times = g.weights.empty() ? g.targets : g.weights;
+  runs =
+      times_axis(runs, all(times), [&](RunSpec& r, double v) { (g.weights.empty() ? r.target_time : r.weight) = v; });
+  runs = times_axis(runs, all(g.controllers), [](RunSpec& r, const std::string& v) { r.controller = v; });
+  runs = times_axis(runs, all(g.models),
+                    [](RunSpec& r, const std::string& v) { r.model = r.controller.empty() ? "" : v; });
+  runs = times_axis(runs, all(g.vehicles), [](RunSpec& r, const std::pair<std::string, nlohmann::json>& v) {
+    r.vehicle = v.first, r.vehicle_overrides = v.second;
+  });
+  const NamedObjects none{{"none", nlohmann::json::object()}};
+  runs = times_axis(
+      runs, [&](const RunSpec& r) -> const auto& { return r.mode == "drive" ? g.disturbances : none; },
+      [](RunSpec& r, const std::pair<std::string, nlohmann::json>& v) {
+        r.disturbances_name = v.first, r.disturbances = v.second;
+      });
+  const std::vector<std::uint64_t> one_seed{1};
+  runs = times_axis(
+      runs, [&](const RunSpec& r) -> const auto& { return r.mode == "drive" ? g.seeds : one_seed; },
+      [](RunSpec& r, std::uint64_t v) { r.seed = v; });
+  for (RunSpec& r : runs)
+    if (r.mode == "drive") {
+      if (r.controller.empty()) r.controller = "stanley", r.model = "tire";
+      r.deadline_ms = g.deadline_ms;
+    }
+  return runs;
+}
+
+}  // namespace
+
+std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& source) {
+  const JsonFields f(config, source, "");
+  f.string("name", "");
+  std::vector<RunSpec> out;
+  std::set<std::string> loaded;                      // scenarios already checked
+  if (const nlohmann::json* list = f.raw("runs")) {  // explicit list
+    if (!list->is_array() || list->empty()) f.fail("runs", json_excerpt(*list), "expected a non-empty array of runs");
+    for (std::size_t i = 0; i < list->size(); ++i) {
+      const JsonFields r = f.element(*list, i, "runs");
+      RunSpec spec = listed_run(r);
+      check(
+          spec, r, [](const std::string& field) { return field; }, loaded);
+      spec.order = static_cast<int>(out.size());
+      out.push_back(spec);
+    }
+    f.reject_unknown_keys();
+    return out;
+  }
+  const Grid grid = grid_of(f);
+  const auto key = [](const std::string& field) {  // a run field's key in the grid
+    if (field == "weight") return std::string("weights");
+    return field == "solver" || field == "disturbances" || field == "deadline_ms" ? field : field + "s";
+  };
+  for (RunSpec& r : grid_runs(grid)) {
+    check(r, f, key, loaded);
+    r.order = static_cast<int>(out.size());
+    out.push_back(std::move(r));
+  }
   f.reject_unknown_keys();
   // Validate every vehicle variation once, up front.
-  for (const auto& [name, overrides] : vehicles)
+  for (const auto& [name, overrides] : grid.vehicles)
     vehicle::vehicle_params_from_json(overrides, source + " (vehicle " + name + ")");
   return out;
 }
