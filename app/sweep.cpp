@@ -376,103 +376,122 @@ std::vector<RunSpec> select_shard(const std::vector<RunSpec>& runs, const Shard&
   return out;
 }
 
+namespace {
+
+// The same service as `calmride plan`: scenario "planner" objects apply here too.
+app::PlanSpec plan_spec_of(const RunSpec& run) {
+  app::PlanSpec spec;
+  spec.source = "run " + run.id();  // also names the request
+  spec.scenario = run.scenario;
+  spec.objective = planner::parse_objective(run.objective, spec.source);
+  spec.weight = run.weight;
+  spec.request.mode = run.mode, spec.request.preview_time = run.tp, spec.request.sampling_time = run.ts;
+  spec.request.target_time = run.target_time;
+  if (!run.solver.empty()) spec.solver = planner::parse_solver_choice(run.solver, spec.source);
+  spec.options = run.planner;
+  return spec;
+}
+
+app::TrackSpec track_spec_of(const RunSpec& run, const std::string& source) {
+  app::TrackSpec track;
+  track.vehicle = vehicle::vehicle_params_from_json(run.vehicle_overrides, "vehicle " + run.vehicle);
+  track.model = vehicle::parse_model(run.model, source);
+  track.controller = tracking::parse_controller(run.controller, source);
+  return track;
+}
+
+// The planner in the loop: the car that drives is the one planned for, as `calmride drive` does with a vehicle file.
+app::DriveResult drive_run(const RunSpec& run, const app::PlanSpec& spec) {
+  app::DriveSpec d;
+  d.plan = spec;
+  d.plan.request.mode = "rh";
+  d.track = track_spec_of(run, spec.source);
+  d.plan.vehicle = d.track.vehicle;
+  d.disturbances = run.disturbances, d.seed = run.seed, d.deadline_ms = run.deadline_ms;
+  return app::drive(d);
+}
+
+nlohmann::json drive_fields(const app::DriveResult& drive) {
+  const nlohmann::json st = app::replan_statistics(drive.replans);
+  return {{"replans", st["replans"]},
+          {"latency_median_ms", st["latency_ms"]["median"]},
+          {"latency_p99_ms", st["latency_ms"]["p99"]},
+          {"deadline_misses", st["deadline_misses"]},
+          {"drive_fallbacks", st["fallbacks"]},
+          {"plan_jump_mean_m", st["plan_jump"]["offset_mean_m"]},
+          {"plan_jump_max_m", st["plan_jump"]["offset_max_m"]},
+          {"skid_time_s", drive.tracked.report.skid_time},
+          {"completed", drive.tracked.log.completed()}};
+}
+
+nlohmann::json plan_fields(const planner::Plan& plan) {
+  const planner::ComfortMetrics& m = plan.metrics;
+  return {{"status", plan.solver.success ? "ok" : "not_converged"},
+          {"solver_status", plan.solver.status},
+          {"solver_name", plan.solver.name},
+          {"weight_found", plan.weight},
+          {"travel_time_s", m.travel_time},
+          {"d_ms", m.d_ms},
+          {"d_ma", m.d_ma},
+          {"msdv", m.msdv},
+          {"msdv_iso_wf", m.msdv_iso_wf},
+          {"peak_ax", m.peak_ax},
+          {"peak_ay", m.peak_ay},
+          {"peak_a", m.peak_a},
+          {"solve_time_s", plan.solver.solve_time_s},
+          {"msi_30_laps", planner::final_msi(planner::planned_motion(plan), {}, 30)}};
+}
+
+// Step times, and the same motion on the integral problem's stations: D and T that compare with the integral
+// planner's.
+nlohmann::json receding_fields(const planner::Plan& plan, const app::PlanSpec& spec) {
+  const scenarios::Route route = app::route_of(plan, spec.source);
+  const planner::Plan on = planner::on_route_stations(plan, route, app::planner_options(spec, route).comfort);
+  return {{"step_ms_median", plan.receding->step_ms_median},
+          {"step_ms_p99", plan.receding->step_ms_p99},
+          {"realtime_margin", plan.receding->realtime_margin()},
+          {"fallbacks", plan.receding->fallbacks},
+          {"solver_fallbacks", plan.receding->solver_fallbacks},
+          {"travel_time_on_stations_s", on.travel_time()},
+          {"d_ms_on_stations", on.metrics.d_ms},
+          {"d_ma_on_stations", on.metrics.d_ma}};
+}
+
+nlohmann::json verdict_fields(const tracking::FeasibilityReport& f) {
+  nlohmann::json j = {{"verdict", f.feasible ? "feasible" : "infeasible"},
+                      {"reason", f.reasons.empty() ? "" : f.reasons.front()},
+                      {"rms_lat_error", f.rms_lateral_error},
+                      {"max_lat_error", f.max_lateral_error},
+                      {"rms_speed_error", f.rms_speed_error},
+                      {"achieved_d_ms", f.d_ms.achieved},
+                      {"achieved_d_ma", f.d_ma.achieved},
+                      {"max_friction_use", f.max_friction_use}};
+  if (f.sickness) j["achieved_msi_30_laps"] = f.sickness->msi_laps.achieved;
+  return j;
+}
+
+}  // namespace
+
 nlohmann::json execute_run(const RunSpec& run, const fs::path& plan_dir) {
   nlohmann::json result = run.to_json();
   result["id"] = run.id();
   result["order"] = run.order;
   try {
-    // The same service as `calmride plan` and `track`: scenario "planner" objects apply here too.
-    app::PlanSpec spec;
-    spec.scenario = run.scenario;
-    spec.objective = planner::parse_objective(run.objective, "run " + run.id());
-    spec.weight = run.weight;
-    spec.request.mode = run.mode, spec.request.preview_time = run.tp, spec.request.sampling_time = run.ts;
-    spec.request.target_time = run.target_time;
-    if (!run.solver.empty()) spec.solver = planner::parse_solver_choice(run.solver, "run " + run.id());
-    spec.options = run.planner;
-    spec.source = "run " + run.id();  // also names the request
+    const app::PlanSpec spec = plan_spec_of(run);
     std::optional<app::DriveResult> drive;
-    if (run.mode == "drive") {
-      app::DriveSpec d;
-      d.plan = spec;
-      d.plan.request.mode = "rh";
-      d.track.vehicle = vehicle::vehicle_params_from_json(run.vehicle_overrides, "vehicle " + run.vehicle);
-      d.track.model = vehicle::parse_model(run.model, spec.source);
-      d.track.controller = tracking::parse_controller(run.controller, spec.source);
-      d.plan.vehicle = d.track.vehicle;  // plan for the car that drives, as the drive command does with a vehicle file
-      d.disturbances = run.disturbances, d.seed = run.seed, d.deadline_ms = run.deadline_ms;
-      drive = app::drive(d);
-      const nlohmann::json st = app::replan_statistics(drive->replans);
-      result.update({{"replans", st["replans"]},
-                     {"latency_median_ms", st["latency_ms"]["median"]},
-                     {"latency_p99_ms", st["latency_ms"]["p99"]},
-                     {"deadline_misses", st["deadline_misses"]},
-                     {"drive_fallbacks", st["fallbacks"]},
-                     {"plan_jump_mean_m", st["plan_jump"]["offset_mean_m"]},
-                     {"plan_jump_max_m", st["plan_jump"]["offset_max_m"]},
-                     {"skid_time_s", drive->tracked.report.skid_time},
-                     {"completed", drive->tracked.log.completed()}});
-    }
+    if (run.mode == "drive") drive = drive_run(run, spec), result.update(drive_fields(*drive));
     const planner::Plan plan = drive ? drive->executed : app::plan(spec);
-    const planner::ComfortMetrics& m = plan.metrics;
-    result.update({{"status", plan.solver.success ? "ok" : "not_converged"},
-                   {"solver_status", plan.solver.status},
-                   {"solver_name", plan.solver.name},
-                   {"weight_found", plan.weight},
-                   {"travel_time_s", m.travel_time},
-                   {"d_ms", m.d_ms},
-                   {"d_ma", m.d_ma},
-                   {"msdv", m.msdv},
-                   {"msdv_iso_wf", m.msdv_iso_wf},
-                   {"peak_ax", m.peak_ax},
-                   {"peak_ay", m.peak_ay},
-                   {"peak_a", m.peak_a},
-                   {"solve_time_s", plan.solver.solve_time_s},
-                   {"msi_30_laps", planner::final_msi(planner::planned_motion(plan), {}, 30)}});
+    result.update(plan_fields(plan));
     if (!plan_dir.empty()) {
       output::RunDirectory(plan_dir).write_plan(plan);
       result["plan_dir"] = (fs::path("runs") / run.id()).string();  // relative to the sweep directory
     }
-    if (plan.receding && !drive) {
-      result.update({{"step_ms_median", plan.receding->step_ms_median},
-                     {"step_ms_p99", plan.receding->step_ms_p99},
-                     {"realtime_margin", plan.receding->realtime_margin()},
-                     {"fallbacks", plan.receding->fallbacks},
-                     {"solver_fallbacks", plan.receding->solver_fallbacks}});
-      // The same motion on the integral problem's stations: D and T that compare with the integral planner's.
-      const scenarios::Route route = app::route_of(plan, spec.source);
-      const planner::Plan on = planner::on_route_stations(plan, route, app::planner_options(spec, route).comfort);
-      result.update({{"travel_time_on_stations_s", on.travel_time()},
-                     {"d_ms_on_stations", on.metrics.d_ms},
-                     {"d_ma_on_stations", on.metrics.d_ma}});
-    }
-    if (drive) {
-      const tracking::FeasibilityReport& f = drive->tracked.report;
-      if (f.sickness) result["achieved_msi_30_laps"] = f.sickness->msi_laps.achieved;
-      result.update({{"verdict", f.feasible ? "feasible" : "infeasible"},
-                     {"reason", f.reasons.empty() ? "" : f.reasons.front()},
-                     {"rms_lat_error", f.rms_lateral_error},
-                     {"max_lat_error", f.max_lateral_error},
-                     {"rms_speed_error", f.rms_speed_error},
-                     {"achieved_d_ms", f.d_ms.achieved},
-                     {"achieved_d_ma", f.d_ma.achieved},
-                     {"max_friction_use", f.max_friction_use}});
-    } else if (!run.controller.empty()) {
-      app::TrackSpec track;
-      track.vehicle = vehicle::vehicle_params_from_json(run.vehicle_overrides, "vehicle " + run.vehicle);
-      track.model = vehicle::parse_model(run.model, spec.source);
-      track.controller = tracking::parse_controller(run.controller, spec.source);
-      const tracking::FeasibilityReport f = app::track(plan, app::route_of(plan, spec.source), track).report;
-      if (f.sickness) result["achieved_msi_30_laps"] = f.sickness->msi_laps.achieved;
-      result.update({{"verdict", f.feasible ? "feasible" : "infeasible"},
-                     {"reason", f.reasons.empty() ? "" : f.reasons.front()},
-                     {"rms_lat_error", f.rms_lateral_error},
-                     {"max_lat_error", f.max_lateral_error},
-                     {"rms_speed_error", f.rms_speed_error},
-                     {"achieved_d_ms", f.d_ms.achieved},
-                     {"achieved_d_ma", f.d_ma.achieved},
-                     {"max_friction_use", f.max_friction_use}});
-    }
+    if (plan.receding && !drive) result.update(receding_fields(plan, spec));
+    if (drive)
+      result.update(verdict_fields(drive->tracked.report));
+    else if (!run.controller.empty())
+      result.update(
+          verdict_fields(app::track(plan, app::route_of(plan, spec.source), track_spec_of(run, spec.source)).report));
   } catch (const std::exception& e) {
     result["status"] = "failed";
     result["error"] = e.what();
