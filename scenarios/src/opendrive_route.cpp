@@ -136,8 +136,7 @@ class Importer {
     std::set<std::string> visited{first.id};
     std::size_t listed = 1;
     double length = first.length;
-    constexpr double kMaxLength = 1e6;  // m, as for JSON scenarios
-    if (length > kMaxLength)
+    if (length > core::kMaxRouteLength)
       fail("road[id=" + first.id + "]@length", number_text(length), "the route would be longer than 1000 km");
     while (true) {
       if (!selection_.roads.empty() && listed == selection_.roads.size()) break;
@@ -168,7 +167,7 @@ class Importer {
       }
       visited.insert(legs_.back().road->id);
       length += legs_.back().road->length;
-      if (length > kMaxLength) fail("road", legs_.back().road->id, "the route grows longer than 1000 km");
+      if (length > core::kMaxRouteLength) fail("road", legs_.back().road->id, "the route grows longer than 1000 km");
     }
   }
 

@@ -1,4 +1,5 @@
 #include "calmride/scenarios/route.hpp"
+#include "calmride/core/constants.hpp"
 #include "calmride/scenarios/surface.hpp"
 
 #include "calmride/core/text.hpp"
@@ -61,9 +62,10 @@ Route::Route(Scenario scenario) : scenario_(std::move(scenario)) {
   }
 
   const std::string& src = scenario_.source;
-  constexpr double kMaxLength = 1e6, kMaxStations = 2e5;  // m; as parse_scenario checks JSON roads, for every road
-  if (!(length_ <= kMaxLength)) throw InputError(src, "length", number_text(length_), "route is longer than 1000 km");
-  if (!(scenario_.station_spacing > 0.0) || length_ / scenario_.station_spacing > kMaxStations)
+  // As parse_scenario checks JSON roads, for every road.
+  if (!(length_ <= core::kMaxRouteLength))
+    throw InputError(src, "length", number_text(length_), "route is longer than 1000 km");
+  if (!(scenario_.station_spacing > 0.0) || length_ / scenario_.station_spacing > core::kMaxStations)
     throw InputError(src, "station_spacing", number_text(scenario_.station_spacing), "gives more than 200000 stations");
   for (const Primitive& p : scenario_.primitives)  // also catches a vehicle width set after parsing
     if (p.lane_width < scenario_.vehicle_width + 2.0 * scenario_.safety_margin)

@@ -161,14 +161,13 @@ std::vector<SurfaceKnot> surface_knots(const Scenario& sc, const std::vector<Slo
 
 }  // namespace
 
-Scenario parse_scenario(const nlohmann::json& document, const std::string& source, const RoadSelection& selection) {
-  const JsonFields f(document, source, "");
-  Scenario s;
-  s.source = source;
+namespace {
+
+// Name, widths, margins, spacing and speeds.
+void parse_basics(const JsonFields& f, Scenario& s) {
   s.name = f.string("name");
   if (s.name.empty()) f.fail("name", "\"\"", "must not be empty");
   s.description = f.string("description", "");
-
   if (f.has("vehicle_width")) s.vehicle_width = positive(f, "vehicle_width");
   s.safety_margin = f.number("safety_margin", s.safety_margin);
   if (s.safety_margin < 0.0) f.fail("safety_margin", number_text(s.safety_margin), "must not be negative");
@@ -184,91 +183,107 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
   s.initial_speed = positive(f, "initial_speed_kmh") * kKmh;
   s.final_speed = speed_kmh(f, "final_speed_kmh");
   s.initial_offset = f.number("initial_offset", 0.0);
+}
 
-  if (f.has("opendrive")) {
-    if (f.has("segments") || f.has("start"))
-      f.fail("opendrive", "",
-             "a scenario takes its road either from \"opendrive\" or from \"start\" and \"segments\", not both");
-    const JsonFields od = f.object("opendrive");
-    RoadSelection from_file;
-    if (const nlohmann::json* roads = od.raw("roads")) {
-      if (!roads->is_array()) od.fail("roads", json_excerpt(*roads), "expected an array of road ids");
-      for (const nlohmann::json& id : *roads) {
-        if (!id.is_string() && !id.is_number_integer())
-          od.fail("roads", json_excerpt(id), "road ids are strings or integers");
-        from_file.roads.push_back(id.is_string() ? id.get<std::string>() : std::to_string(id.get<long long>()));
-      }
+// "opendrive": {"file", "roads", "lane"}; `selection` (--road, --lane) overrides the file's choice.
+void parse_opendrive_road(const JsonFields& f, const RoadSelection& selection, Scenario& s) {
+  if (f.has("segments") || f.has("start"))
+    f.fail("opendrive", "",
+           "a scenario takes its road either from \"opendrive\" or from \"start\" and \"segments\", not both");
+  const JsonFields od = f.object("opendrive");
+  RoadSelection chosen;
+  if (const nlohmann::json* roads = od.raw("roads")) {
+    if (!roads->is_array()) od.fail("roads", json_excerpt(*roads), "expected an array of road ids");
+    for (const nlohmann::json& id : *roads) {
+      if (!id.is_string() && !id.is_number_integer())
+        od.fail("roads", json_excerpt(id), "road ids are strings or integers");
+      chosen.roads.push_back(id.is_string() ? id.get<std::string>() : std::to_string(id.get<long long>()));
     }
-    if (od.has("lane")) {
-      const double lane = od.number("lane");
-      if (lane != std::round(lane) || lane == 0.0 || std::abs(lane) > 1000.0)
-        od.fail("lane", number_text(lane), "must be a non-zero integer lane id");
-      from_file.lane = static_cast<int>(lane);
-    }
-    const std::string file = od.string("file");
-    od.reject_unknown_keys();
-    RoadSelection chosen = from_file;
-    if (!selection.roads.empty()) chosen.roads = selection.roads;
-    if (selection.lane) chosen.lane = selection.lane;
-    opendrive::import_route(internal::network_for(file, source), chosen, s);
-  } else {
-    if (!selection.empty()) throw InputError(source, "--road/--lane", "", "apply only to roads from OpenDRIVE");
-    const JsonFields start = f.object("start");
-    s.start.x = start.number("x");
-    s.start.y = start.number("y");
-    s.start.heading = start.number("heading_deg") * kDeg;
-    for (const auto& [key, value] : {std::pair<const char*, double>{"x", s.start.x}, {"y", s.start.y}})
-      if (std::abs(value) > core::kMaxCoordinate)
-        start.fail(key, number_text(value),
-                   "is implausibly far from the origin (more than 10 000 km); use local coordinates");
-    start.reject_unknown_keys();
-    const nlohmann::json& segments = f.array("segments");
-    std::vector<Slope> slopes;
-    for (std::size_t i = 0; i < segments.size(); ++i)
-      parse_segment(s, f.element(segments, i, "segments"), static_cast<int>(i), slopes);
-    s.surface = surface_knots(s, slopes);
   }
+  if (od.has("lane")) {
+    const double lane = od.number("lane");
+    if (lane != std::round(lane) || lane == 0.0 || std::abs(lane) > 1000.0)
+      od.fail("lane", number_text(lane), "must be a non-zero integer lane id");
+    chosen.lane = static_cast<int>(lane);
+  }
+  const std::string file = od.string("file");
+  od.reject_unknown_keys();
+  if (!selection.roads.empty()) chosen.roads = selection.roads;
+  if (selection.lane) chosen.lane = selection.lane;
+  opendrive::import_route(internal::network_for(file, s.source), chosen, s);
+}
+
+// "start" and "segments": the centre line from its primitives, and the road surface.
+void parse_segment_road(const JsonFields& f, Scenario& s) {
+  const JsonFields start = f.object("start");
+  s.start.x = start.number("x");
+  s.start.y = start.number("y");
+  s.start.heading = start.number("heading_deg") * kDeg;
+  for (const auto& [key, value] : {std::pair<const char*, double>{"x", s.start.x}, {"y", s.start.y}})
+    if (std::abs(value) > core::kMaxCoordinate)
+      start.fail(key, number_text(value),
+                 "is implausibly far from the origin (more than 10 000 km); use local coordinates");
+  start.reject_unknown_keys();
+  const nlohmann::json& segments = f.array("segments");
+  std::vector<Slope> slopes;
+  for (std::size_t i = 0; i < segments.size(); ++i)
+    parse_segment(s, f.element(segments, i, "segments"), static_cast<int>(i), slopes);
+  s.surface = surface_knots(s, slopes);
+}
+
+// The route length (m); every primitive's speed limit must allow min_speed_kmh.
+double checked_length(const Scenario& s) {
   double length = 0.0;
   for (const Primitive& p : s.primitives) {
     length += p.length;
     const double v_max = p.v_max.value_or(s.v_max);
     if (s.v_min > v_max)
       throw InputError(
-          source,
+          s.source,
           p.label.empty() ? "segments[" + std::to_string(p.segment_index) + "].speed_limit_kmh" : p.label + " speed",
           number_text(v_max * 3.6), "is below min_speed_kmh = " + number_text(s.v_min * 3.6));
   }
+  return length;
+}
 
-  if (const nlohmann::json* ranges = f.raw("speed_limits")) {
-    if (!ranges->is_array()) f.fail("speed_limits", json_excerpt(*ranges), "expected an array");
-    for (std::size_t i = 0; i < ranges->size(); ++i) {
-      const JsonFields r = f.element(*ranges, i, "speed_limits");
-      SpeedRange range;
-      range.from = r.number("from");
-      range.to = r.number("to");
-      if (range.from < 0.0) r.fail("from", number_text(range.from), "must not be negative");
-      if (range.to <= range.from) r.fail("to", number_text(range.to), "must exceed from = " + number_text(range.from));
-      if (range.from >= length)
-        r.fail("from", number_text(range.from), "is beyond the route end at " + number_text(length) + " m");
-      range.v_max = speed_kmh(r, "speed_limit_kmh");
-      range.v_min = speed_kmh(r, "min_speed_kmh");
-      if (!range.v_max && !range.v_min) r.fail("speed_limit_kmh", "", "a range needs speed_limit_kmh or min_speed_kmh");
-      if (range.v_min.value_or(s.v_min) > range.v_max.value_or(s.v_max))
-        r.fail("min_speed_kmh", number_text(range.v_min.value_or(s.v_min) * 3.6),
-               "exceeds the range's speed limit " + number_text(range.v_max.value_or(s.v_max) * 3.6) + " km/h");
-      r.reject_unknown_keys();
-      s.speed_ranges.push_back(range);
-    }
+// "speed_limits": ranges [from, to) m with their own limit and/or minimum speed.
+void parse_speed_ranges(const JsonFields& f, double length, Scenario& s) {
+  const nlohmann::json* ranges = f.raw("speed_limits");
+  if (!ranges) return;
+  if (!ranges->is_array()) f.fail("speed_limits", json_excerpt(*ranges), "expected an array");
+  for (std::size_t i = 0; i < ranges->size(); ++i) {
+    const JsonFields r = f.element(*ranges, i, "speed_limits");
+    SpeedRange range;
+    range.from = r.number("from");
+    range.to = r.number("to");
+    if (range.from < 0.0) r.fail("from", number_text(range.from), "must not be negative");
+    if (range.to <= range.from) r.fail("to", number_text(range.to), "must exceed from = " + number_text(range.from));
+    if (range.from >= length)
+      r.fail("from", number_text(range.from), "is beyond the route end at " + number_text(length) + " m");
+    range.v_max = speed_kmh(r, "speed_limit_kmh");
+    range.v_min = speed_kmh(r, "min_speed_kmh");
+    if (!range.v_max && !range.v_min) r.fail("speed_limit_kmh", "", "a range needs speed_limit_kmh or min_speed_kmh");
+    if (range.v_min.value_or(s.v_min) > range.v_max.value_or(s.v_max))
+      r.fail("min_speed_kmh", number_text(range.v_min.value_or(s.v_min) * 3.6),
+             "exceeds the range's speed limit " + number_text(range.v_max.value_or(s.v_max) * 3.6) + " km/h");
+    r.reject_unknown_keys();
+    s.speed_ranges.push_back(range);
   }
-  constexpr double kMaxLength = 1e6, kMaxStations = 2e5;  // m; keeps problem sizes sane
-  if (length > kMaxLength) f.fail("segments", number_text(length), "route is longer than 1000 km");
-  if (length / s.station_spacing > kMaxStations)
+}
+
+// Problem sizes kept sane: at most 1000 km and 200 000 stations, at least one station interval.
+void check_size(const JsonFields& f, double length, const Scenario& s) {
+  if (length > core::kMaxRouteLength) f.fail("segments", number_text(length), "route is longer than 1000 km");
+  if (length / s.station_spacing > core::kMaxStations)
     f.fail("station_spacing", number_text(s.station_spacing),
            "gives more than 200000 stations over " + number_text(length) + " m");
   if (s.station_spacing > length)
     f.fail("station_spacing", number_text(s.station_spacing),
            "is longer than the route (" + number_text(length) + " m)");
+}
 
+// "geo_origin", "disturbances" and "planner".
+void parse_extras(const JsonFields& f, Scenario& s) {
   if (f.has("geo_origin")) {
     const JsonFields g = f.object("geo_origin");
     Scenario::GeoPoint geo{g.number("lat_deg"), g.number("lon_deg")};
@@ -286,6 +301,25 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
     if (!planner->is_object()) f.fail("planner", json_excerpt(*planner), "expected a JSON object");
     s.planner_overrides = *planner;
   }
+}
+
+}  // namespace
+
+Scenario parse_scenario(const nlohmann::json& document, const std::string& source, const RoadSelection& selection) {
+  const JsonFields f(document, source, "");
+  Scenario s;
+  s.source = source;
+  parse_basics(f, s);
+  if (f.has("opendrive")) {
+    parse_opendrive_road(f, selection, s);
+  } else {
+    if (!selection.empty()) throw InputError(source, "--road/--lane", "", "apply only to roads from OpenDRIVE");
+    parse_segment_road(f, s);
+  }
+  const double length = checked_length(s);
+  parse_speed_ranges(f, length, s);
+  check_size(f, length, s);
+  parse_extras(f, s);
   f.reject_unknown_keys();
   return s;
 }
