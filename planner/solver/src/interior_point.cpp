@@ -95,6 +95,12 @@ struct InteriorPointWorkspace {
   static bool same(const MatrixEntry& a, const MatrixEntry& b) { return a.row == b.row && a.col == b.col; }
 
   void build(const Nlp& nlp, std::vector<char> k);
+  // build's steps.
+  void number_unknowns();
+  int order_kkt(const Nlp& nlp);
+  void pair_defining_rows(const std::vector<int>& defines);
+  void place_in_band();
+  void size_buffers();
   int bandwidth_for(const std::vector<double>& variable_keys, const std::vector<double>& row_keys,
                     std::vector<int>& primal_pos, std::vector<int>& row_pos) const;
 };
@@ -179,8 +185,16 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
   jacobian = nlp.jacobian_structure();
   hessian = nlp.hessian_structure();
   kind = std::move(k);
-  const auto N = static_cast<std::size_t>(n), M = static_cast<std::size_t>(m);
+  number_unknowns();
+  kkt.resize(np + m, order_kkt(nlp));
+  pair_defining_rows(nlp.defined_variables());
+  place_in_band();
+  size_buffers();
+}
 
+// The primal unknowns: the free variables, then a slack per inequality row.
+void InteriorPointWorkspace::number_unknowns() {
+  const auto N = static_cast<std::size_t>(n), M = static_cast<std::size_t>(m);
   primal_of_variable.assign(N, -1);
   variable_of_primal.clear();
   for (int i = 0; i < n; ++i)
@@ -195,7 +209,11 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
       variable_of_primal.push_back(-1);
     }
   np = static_cast<int>(variable_of_primal.size());
+}
 
+// The KKT order (position_of_primal, position_of_row) with the narrowest band; returns its half-bandwidth.
+int InteriorPointWorkspace::order_kkt(const Nlp& nlp) {
+  const auto N = static_cast<std::size_t>(n), M = static_cast<std::size_t>(m);
   // Candidate orders: variables by index with each row after its last free
   // variable or at the middle of them (the narrower band of the two); and, where
   // the NLP gives stages, stage by stage, each stage's variables in reverse index
@@ -243,10 +261,14 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
     consider(by_index, after);
     consider(by_index, middle);
   }
-  kkt.resize(np + m, best);
+  return best;
+}
+
+// 2x2 pivots: a row that defines a variable, right after it.
+void InteriorPointWorkspace::pair_defining_rows(const std::vector<int>& defines) {
   std::vector<char> pairs(static_cast<std::size_t>(np + m), 0);
   bool paired = false;
-  if (defines.size() == M)
+  if (defines.size() == static_cast<std::size_t>(m))
     for (int r = 0; r < m; ++r)
       if (const int i = defines[static_cast<std::size_t>(r)]; i >= 0)
         if (const int j = primal_of_variable[static_cast<std::size_t>(i)]; j >= 0) {
@@ -256,7 +278,11 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
             pairs[static_cast<std::size_t>(pv)] = 1, paired = true;
         }
   if (paired) kkt.set_pairs(pairs);
+}
 
+// Each Jacobian, Hessian, diagonal and slack entry's place in the band storage.
+void InteriorPointWorkspace::place_in_band() {
+  const auto M = static_cast<std::size_t>(m);
   const int stride = kkt.storage_rows();
   auto band = [stride](int i, int j) { return i >= j ? (i - j) + j * stride : (j - i) + i * stride; };
   jacobian_band.assign(jacobian.size(), -1);
@@ -285,7 +311,10 @@ void InteriorPointWorkspace::build(const Nlp& nlp, std::vector<char> k) {
       slack_band[static_cast<std::size_t>(r)] =
           band(position_of_row[static_cast<std::size_t>(r)], position_of_primal[static_cast<std::size_t>(s)]);
   }
+}
 
+void InteriorPointWorkspace::size_buffers() {
+  const auto N = static_cast<std::size_t>(n), M = static_cast<std::size_t>(m);
   const auto P = static_cast<std::size_t>(np), K = static_cast<std::size_t>(np + m);
   x.assign(N, 0.0), x_lo.assign(N, 0.0), x_hi.assign(N, 0.0), g_lo.assign(M, 0.0), g_hi.assign(M, 0.0);
   for (auto* v : {&p, &lo, &hi, &zl, &zu, &dp, &dzl, &dzu, &p_trial, &grad_p, &residual_d, &jt_lambda})
