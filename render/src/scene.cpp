@@ -377,7 +377,10 @@ SceneRenderer::~SceneRenderer() {
   if (impl_ && impl_->static_list) glDeleteLists(impl_->static_list, 1);
 }
 
-void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int width, int height, double t) const {
+namespace {
+
+// Viewport, clear, depth and lighting state, the camera's projection and view, the sun.
+void set_up_frame(const Camera& camera, int width, int height) {
   glViewport(0, 0, width, height);
   glClearColor(0.63f, 0.76f, 0.90f, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
@@ -397,15 +400,15 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
   glLightfv(GL_LIGHT0, GL_POSITION, light_dir);  // in world coordinates: set after the view
   glLightfv(GL_LIGHT0, GL_AMBIENT, ambient);
   glLightfv(GL_LIGHT0, GL_DIFFUSE, diffuse);
-  glCallList(impl_->static_list);
-  if (const planner::Plan* horizon = impl_->run->horizon_at(t)) draw_horizon(*impl_->run, *horizon, t, pose);
+}
 
-  // Seen from far away (overview) the car is a few pixels: mark it with a disc.
+// Seen from far away (overview) the car is a few pixels: mark it with a disc.
+void mark_far_car(const VehiclePose& pose, const Camera& camera) {
   const double distance = (camera.eye - pose.position).norm();
   if (distance > 300.0) {
     const double r = 0.012 * distance;
     glDisable(GL_LIGHTING);
-    glColor3fv(body_colour);
+    glColor3fv(SceneRenderer::body_colour);
     glBegin(GL_TRIANGLE_FAN);
     const double z = pose.position.z() + 0.1;
     glVertex3d(pose.position.x(), pose.position.y(), z);
@@ -415,16 +418,17 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
     glEnd();
     glEnable(GL_LIGHTING);
   }
+}
 
+void draw_body(const VehiclePose& pose, const vehicle::VehicleParams& car) {
   // Vehicle body: a lower box and a cabin, posed by yaw, pitch and roll about the CoG.
   glPushMatrix();
   glTranslated(pose.position.x(), pose.position.y(), pose.position.z());
   glRotated(pose.heading * (1.0 / core::kDegree), 0, 0, 1);
   glRotated(pose.pitch * (1.0 / core::kDegree), 0, 1, 0);
   glRotated(pose.roll * (1.0 / core::kDegree), 1, 0, 0);
-  glColor3fv(body_colour);
+  glColor3fv(SceneRenderer::body_colour);
   glPushMatrix();
-  const vehicle::VehicleParams& car = impl_->car;
   const double body_centre = (car.cog_to_front - car.cog_to_rear()) / 2.0;  // m ahead of the CoG
   glTranslated(body_centre, 0.0, 0.22);  // body from 0.45 m above the road: the wheels show below it
   box(car.body_length, car.body_width, 0.70);
@@ -457,7 +461,9 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
     glPopMatrix();
   }
   glPopMatrix();
+}
 
+void draw_wheels(const VehiclePose& pose, const vehicle::VehicleParams& car, double wheel_width) {
   // Wheels from the log (steering and rolling included), or at nominal places.
   for (int i = 0; i < 4; ++i) {
     glPushMatrix();
@@ -475,9 +481,20 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
       glRotated(pose.heading * (1.0 / core::kDegree), 0, 0, 1);
       glTranslated(lx, ly, car.wheel_radius);
     }
-    wheel(car.wheel_radius, impl_->wheel_width);
+    wheel(car.wheel_radius, wheel_width);
     glPopMatrix();
   }
+}
+
+}  // namespace
+
+void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int width, int height, double t) const {
+  set_up_frame(camera, width, height);
+  glCallList(impl_->static_list);
+  if (const planner::Plan* horizon = impl_->run->horizon_at(t)) draw_horizon(*impl_->run, *horizon, t, pose);
+  mark_far_car(pose, camera);
+  draw_body(pose, impl_->car);
+  draw_wheels(pose, impl_->car, impl_->wheel_width);
 }
 
 }  // namespace calmride::render
