@@ -67,6 +67,10 @@ struct PlanningProblem::Assembly {
     }
   }
   void place_hessian(int stations);
+  // The Hessian's placement depends only on N and the term set: receding-horizon
+  // steps of one run share it (the last one placed is kept per thread).
+  void place_hessian_shared(int stations);
+  void size_buffers(int variables);  // the per-iterate caches
   void evaluate_values();
   void evaluate_derivatives();
   double terminal_value(int stations) const;
@@ -170,18 +174,60 @@ double PlanningProblem::Assembly::jerk_term(int k, bool derivatives, Eigen::Matr
   return value;
 }
 
-PlanningProblem::PlanningProblem(ProblemSetup setup)
-    : assembly_(std::make_unique<Assembly>()), stations_(static_cast<int>(setup.centres.size())) {
-  Assembly& a = *assembly_;
-  a.setup = std::move(setup);
-  const ProblemSetup& su = a.setup;
+namespace {
+void check(const ProblemSetup& su) {
   const std::size_t n = su.centres.size();
   if (n < 2 || su.normals.size() != n || su.y_lo.size() != n || su.y_hi.size() != n || su.v_lo.size() != n ||
       su.v_hi.size() != n || su.centre_curvature.size() != n)
     throw std::invalid_argument("ProblemSetup: per-station arrays must all have N >= 2 entries");
   for (std::size_t k = 0; k < n; ++k)
     if (!(su.v_lo[k] > 0.0)) throw std::invalid_argument("ProblemSetup: speed bounds must be positive");
-  a.terms = internal::make_terms(su);
+}
+}  // namespace
+
+void PlanningProblem::Assembly::place_hessian_shared(int stations) {
+  // The Hessian's placement depends only on N and the term set: receding-horizon
+  // steps of one run share it (the last one placed is kept per thread).
+  struct Placement {
+    int stations = -1, local = -1, blocks = -1;
+    bool jerk = false;
+    std::vector<int> pair;
+    std::vector<MatrixEntry> structure;
+    std::vector<int> position;
+    std::vector<std::array<int, 3>> terminal;
+  };
+  thread_local Placement cached;
+  const int blocks = static_cast<int>(terms->terminal_blocks().size());
+  if (cached.stations != stations || cached.local != local || cached.blocks != blocks || cached.jerk != jerk) {
+    place_hessian(stations);
+    cached = {stations, local, blocks, jerk, pair_position, hessian_structure, hessian_position, terminal_position};
+  } else {
+    hessian_structure = cached.structure, hessian_position = cached.position, terminal_position = cached.terminal;
+    pair_position = cached.pair;
+  }
+}
+
+void PlanningProblem::Assembly::size_buffers(int variables) {
+  x.assign(static_cast<std::size_t>(variables), 0.0);
+  z.assign(static_cast<std::size_t>(local), 0.0);
+  const auto segs = static_cast<std::size_t>(segments()), Ls = static_cast<std::size_t>(local),
+             Ss = static_cast<std::size_t>(states);
+  cost.assign(segs, 0.0);
+  next.assign(segs * Ss, 0.0);
+  cost_grad.assign(segs * Ls, 0.0);
+  next_grad.assign(segs * Ss * Ls, 0.0);
+  jets.resize(segs);
+  kin.resize(segs);
+  if (jerk) pair_grad.resize(segs - 1), pair_hess.resize(segs - 1);
+  block.assign(Ls * Ls, 0.0);
+}
+
+PlanningProblem::PlanningProblem(ProblemSetup setup)
+    : assembly_(std::make_unique<Assembly>()), stations_(static_cast<int>(setup.centres.size())) {
+  Assembly& a = *assembly_;
+  a.setup = std::move(setup);
+  check(a.setup);
+  a.terms = internal::make_terms(a.setup);
   a.states = a.terms->states();
   a.local = a.terms->local_size();
   stride_ = 2 + a.states;
@@ -226,38 +272,8 @@ PlanningProblem::PlanningProblem(ProblemSetup setup)
           a.jacobian_structure.push_back({limit_row(k, c), col});
   a.jerk = a.setup.jerk_weight > 0.0 && segments >= 2;
 
-  // The Hessian's placement depends only on N and the term set: receding-horizon
-  // steps of one run share it (the last one placed is kept per thread).
-  struct Placement {
-    int stations = -1, local = -1, blocks = -1;
-    bool jerk = false;
-    std::vector<int> pair;
-    std::vector<MatrixEntry> structure;
-    std::vector<int> position;
-    std::vector<std::array<int, 3>> terminal;
-  };
-  thread_local Placement cached;
-  const int blocks = static_cast<int>(a.terms->terminal_blocks().size());
-  if (cached.stations != stations_ || cached.local != a.local || cached.blocks != blocks || cached.jerk != a.jerk) {
-    a.place_hessian(stations_);
-    cached = {stations_,          a.local, blocks, a.jerk, a.pair_position, a.hessian_structure, a.hessian_position,
-              a.terminal_position};
-  } else {
-    a.hessian_structure = cached.structure, a.hessian_position = cached.position, a.terminal_position = cached.terminal;
-    a.pair_position = cached.pair;
-  }
-  a.x.assign(static_cast<std::size_t>(num_variables()), 0.0);
-  a.z.assign(static_cast<std::size_t>(L), 0.0);
-  const auto segs = static_cast<std::size_t>(segments), Ls = static_cast<std::size_t>(L),
-             Ss = static_cast<std::size_t>(S);
-  a.cost.assign(segs, 0.0);
-  a.next.assign(segs * Ss, 0.0);
-  a.cost_grad.assign(segs * Ls, 0.0);
-  a.next_grad.assign(segs * Ss * Ls, 0.0);
-  a.jets.resize(segs);
-  a.kin.resize(segs);
-  if (a.jerk) a.pair_grad.resize(segs - 1), a.pair_hess.resize(segs - 1);
-  a.block.assign(Ls * Ls, 0.0);
+  a.place_hessian_shared(stations_);
+  a.size_buffers(num_variables());
 }
 
 PlanningProblem::~PlanningProblem() = default;
