@@ -1,0 +1,40 @@
+#include "calmride/tracking/gains.hpp"
+
+#include "calmride/core/enum_names.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/json_fields.hpp"
+
+#include <type_traits>
+
+namespace calmride::tracking {
+
+constexpr std::array<core::EnumName<Controller>, 3> controller_names{
+    {{"stanley", Controller::stanley}, {"pure-pursuit", Controller::pure_pursuit}, {"lqr", Controller::lqr}}};
+
+Controller parse_controller(const std::string& text, const std::string& source) {
+  return core::parse_enum(controller_names, text, source, "controller");
+}
+
+const char* to_string(Controller c) { return core::enum_name(controller_names, c); }
+
+void validate(const Gains& g, const std::string& source) {
+  core::validate_fields(g, source);
+  // Finite but absurd gains overflow the LQR's Riccati iteration or the commands.
+  visit_fields(g, [&](const std::string& name, const auto& value, auto...) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, double>)
+      if (value > 1e6) throw InputError(source, name, number_text(value), "is implausibly large (at most 1e6)");
+  });
+}
+
+Gains gains_from_json(const nlohmann::json& object, const std::string& source) {
+  Gains g;
+  core::read_fields(object, source, g);
+  validate(g, source);  // the plausibility limits too, naming the source
+  return g;
+}
+
+Gains read_gains(const std::string& path) { return gains_from_json(read_json_file(path), path); }
+
+nlohmann::json to_json(const Gains& g) { return core::fields_json(g); }
+
+}  // namespace calmride::tracking
