@@ -426,20 +426,15 @@ nlohmann::json drive_fields(const app::DriveResult& drive) {
 
 nlohmann::json plan_fields(const planner::Plan& plan) {
   const planner::ComfortMetrics& m = plan.metrics;
-  return {{"status", plan.solver.success ? "ok" : "not_converged"},
-          {"solver_status", plan.solver.status},
-          {"solver_name", plan.solver.name},
-          {"weight_found", plan.weight},
-          {"travel_time_s", m.travel_time},
-          {"d_ms", m.d_ms},
-          {"d_ma", m.d_ma},
-          {"msdv", m.msdv},
-          {"msdv_iso_wf", m.msdv_iso_wf},
-          {"peak_ax", m.peak_ax},
-          {"peak_ay", m.peak_ay},
-          {"peak_a", m.peak_a},
-          {"solve_time_s", plan.solver.solve_time_s},
-          {"msi_30_laps", planner::final_msi(planner::planned_motion(plan), {}, 30)}};
+  nlohmann::json j = {{"status", plan.solver.success ? "ok" : "not_converged"},
+                      {"solver_status", plan.solver.status},
+                      {"solver_name", plan.solver.name},
+                      {"weight_found", plan.weight},
+                      {"travel_time_s", m.travel_time},
+                      {"solve_time_s", plan.solver.solve_time_s},
+                      {"msi_30_laps", planner::final_msi(planner::planned_motion(plan), {}, 30)}};
+  j.update(planner::metrics_json(m));
+  return j;
 }
 
 // Step times, and the same motion on the integral problem's stations: D and T that compare with the integral

@@ -178,22 +178,17 @@ Reconstruction reconstruct(const DriveLog& raw, const scenarios::Route& route, c
 }
 
 nlohmann::json summary_json(const Reconstruction& r, const std::string& scenario, const std::string& log) {
-  const planner::ComfortMetrics& m = r.metrics;
-  return {{"scenario", scenario},
-          {"log", log},
-          {"travel_time_s", r.t_end - r.t_start},
-          {"t_start_s", r.t_start},
-          {"t_end_s", r.t_end},
-          {"d_ms", m.d_ms},
-          {"d_ma", m.d_ma},
-          {"msdv", m.msdv},
-          {"msdv_iso_wf", m.msdv_iso_wf},
-          {"peak_ax", m.peak_ax},
-          {"peak_ay", m.peak_ay},
-          {"peak_a", m.peak_a},
-          {"gps_outages", r.outages},
-          {"filled_fixes", r.filled_fixes},
-          {"sickness", {{"model", "in1"}, {"msi_drive_pct", r.msi_drive}, {"msi_30_laps_pct", r.msi_30_laps}}}};
+  nlohmann::json j = {
+      {"scenario", scenario},
+      {"log", log},
+      {"travel_time_s", r.t_end - r.t_start},
+      {"t_start_s", r.t_start},
+      {"t_end_s", r.t_end},
+      {"gps_outages", r.outages},
+      {"filled_fixes", r.filled_fixes},
+      {"sickness", {{"model", "in1"}, {"msi_drive_pct", r.msi_drive}, {"msi_30_laps_pct", r.msi_30_laps}}}};
+  j.update(planner::metrics_json(r.metrics));
+  return j;
 }
 
 std::string brief_report(const Reconstruction& r, const std::string& scenario) {

@@ -110,15 +110,8 @@ nlohmann::json plan_summary(const Plan& plan) {
       {"mode", plan.mode},
       {"weight", plan.weight},
       {"travel_time_s", m.travel_time},
-      {"d_ms", m.d_ms},
       {"d_ms_motion", m.d_ms_motion},
       {"d_ms_tail", m.d_ms_tail},
-      {"d_ma", m.d_ma},
-      {"msdv", m.msdv},
-      {"msdv_iso_wf", m.msdv_iso_wf},
-      {"peak_ax", m.peak_ax},
-      {"peak_ay", m.peak_ay},
-      {"peak_a", m.peak_a},
       {"stations", plan.rows.size()},
       {"solver",
        {{"status", plan.solver.status},
@@ -130,6 +123,7 @@ nlohmann::json plan_summary(const Plan& plan) {
         {"solves", plan.solver.solves},
         {"name", plan.solver.name}}},
   };
+  j.update(metrics_json(m));
   j["target_time_s"] = plan.target_time ? nlohmann::json(*plan.target_time) : nlohmann::json(nullptr);
   if (plan.receding) {
     const RecedingReport& r = *plan.receding;

@@ -200,4 +200,9 @@ std::vector<double> simulate_zoh(const StateSpace& sys, const std::vector<double
   return y;
 }
 
+nlohmann::json metrics_json(const ComfortMetrics& m) {
+  return {{"d_ms", m.d_ms},       {"d_ma", m.d_ma},       {"msdv", m.msdv},    {"msdv_iso_wf", m.msdv_iso_wf},
+          {"peak_ax", m.peak_ax}, {"peak_ay", m.peak_ay}, {"peak_a", m.peak_a}};
+}
+
 }  // namespace calmride::planner

@@ -11,6 +11,7 @@
 #include "calmride/core/fields.hpp"
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 
 #include <array>
 #include <string>
@@ -121,6 +122,8 @@ struct ComfortMetrics {
 // length (the paper's rule) plus the zero-input tail. D_MA = sum (ax^2+ay^2) dt.
 ComfortMetrics evaluate_comfort(const AccelerationSeries& series, const ComfortSettings& settings,
                                 const FilterStates& initial = {});
+// The metrics every report writes: d_ms, d_ma, msdv, msdv_iso_wf, peak_ax, peak_ay, peak_a.
+nlohmann::json metrics_json(const ComfortMetrics& m);
 
 // A linear time-invariant single-input single-output system in state space,
 // discretised exactly under zero-order hold (matrix exponential of the augmented system).
