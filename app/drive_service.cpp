@@ -234,7 +234,7 @@ planner::Plan executed_plan(const std::vector<planner::Plan>& plans, const std::
       Eigen::Vector2d(first.x, first.y) - spacing * Eigen::Vector2d(std::cos(first.heading), std::sin(first.heading));
   planner::Plan plan = planner::assemble_plan(route, spec.objective, spec.weight.value_or(0.0),
                                               planner::ComfortSettings{}, s, offsets, speeds, behind);
-  plan.mode = "drive";
+  plan.mode = planner::PlanOrigin::drive;
   plan.solver.success = true;
   plan.solver.name = "external";
   plan.solver.status = "Drive_Completed";

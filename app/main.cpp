@@ -121,7 +121,7 @@ struct PlanArgs {
     s.weight = weight;
     s.options_file = options_file;
     if (!vehicle_file.empty()) s.vehicle = vehicle::read_vehicle_params(vehicle_file);
-    s.request.mode = mode;
+    s.request.mode = core::parse_enum(planner::plan_mode_names, mode, kCommandLine, "mode");
     s.request.preview_time = preview_time, s.request.sampling_time = sampling_time;
     s.request.warm_start = !cold_start;
     s.request.target_time = target_time;

@@ -93,7 +93,7 @@ planner::Plan plan_of(const Waypoints& w, const JsonFields& answer, const std::s
   const scenarios::CentrePoint c0 = route.at(w.s.front());
   const Eigen::Vector2d first = c0.position() + w.offsets.front() * c0.left_normal();
   planner::Plan plan = planner::plan_rows(route, w.s, w.offsets, w.speeds, point_behind(car, first, w.s[1] - w.s[0]));
-  plan.mode = "external";
+  plan.mode = planner::PlanOrigin::external;
   for (planner::PlanRow& row : plan.rows) row.t += t0;
   if (!w.times.empty()) {
     for (std::size_t k = 1; k < w.times.size(); ++k) {

@@ -385,7 +385,8 @@ app::PlanSpec plan_spec_of(const RunSpec& run) {
   spec.scenario = run.scenario;
   spec.objective = planner::parse_objective(run.objective, spec.source);
   spec.weight = run.weight;
-  spec.request.mode = run.mode, spec.request.preview_time = run.tp, spec.request.sampling_time = run.ts;
+  spec.request.mode = run.mode == "integral" ? planner::PlanMode::integral : planner::PlanMode::rh;  // drives: rh
+  spec.request.preview_time = run.tp, spec.request.sampling_time = run.ts;
   spec.request.target_time = run.target_time;
   if (!run.solver.empty()) spec.solver = planner::parse_solver_choice(run.solver, spec.source);
   spec.options = run.planner;
@@ -404,7 +405,7 @@ app::TrackSpec track_spec_of(const RunSpec& run, const std::string& source) {
 app::DriveResult drive_run(const RunSpec& run, const app::PlanSpec& spec) {
   app::DriveSpec d;
   d.plan = spec;
-  d.plan.request.mode = "rh";
+  d.plan.request.mode = planner::PlanMode::rh;
   d.track = track_spec_of(run, spec.source);
   d.plan.vehicle = d.track.vehicle;
   d.disturbances = run.disturbances, d.seed = run.seed, d.deadline_ms = run.deadline_ms;

@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
     app::DriveSpec spec;
     spec.plan.scenario = "a12-exit";
     spec.plan.weight = 7.0;
-    spec.plan.request.mode = "rh";
+    spec.plan.request.mode = planner::PlanMode::rh;
     spec.plan.solver = solver;
     spec.deadline_ms = 1e9;
     for (int k = 0; k < repeats; ++k) {

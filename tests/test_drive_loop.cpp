@@ -23,7 +23,7 @@ app::DriveSpec drive_spec(const std::string& scenario, planner::Objective object
   spec.plan.scenario = scenario;
   spec.plan.objective = objective;
   spec.plan.weight = weight;
-  spec.plan.request.mode = "rh";
+  spec.plan.request.mode = planner::PlanMode::rh;
   spec.deadline_ms =
       1e9;  // no wall-clock deadline: results must not depend on the machine's speed (sanitizers are 10x slower)
   return spec;

@@ -87,7 +87,7 @@ TEST(Receding, ExecutedStepsAreContinuousInOffsetSpeedAndFilterState) {
   for (std::size_t i = 1; i < plan.rows.size(); ++i) EXPECT_GT(plan.rows[i].s, plan.rows[i - 1].s);
   EXPECT_EQ(plan.rows.back().s, route.length());
   EXPECT_NEAR(plan.rows.back().v, *route.scenario().final_speed, 1e-9);
-  EXPECT_EQ(plan.mode, "rh");
+  EXPECT_EQ(to_string(plan.mode), std::string("rh"));
 }
 
 TEST(Receding, HorizonShrinksToTheRouteEnd) {
@@ -206,16 +206,16 @@ TEST(EndConditions, PlansEndOnTheLaneCentreAlongTheLaneInBothModes) {
       const Plan integral = plan_integral(route, o, IpoptSolver{});
       const Plan rh = plan_receding(route, o, rh_for(3.0, 15), IpoptSolver{});
       for (const Plan* plan : {&integral, &rh}) {
-        ASSERT_TRUE(plan->solver.success) << plan->mode;
+        ASSERT_TRUE(plan->solver.success) << to_string(plan->mode);
         const auto& rows = plan->rows;
         const std::size_t n = rows.size();
-        EXPECT_NEAR(rows[n - 2].offset, rows[n - 1].offset, 1e-6) << plan->mode << " fix " << fix;
+        EXPECT_NEAR(rows[n - 2].offset, rows[n - 1].offset, 1e-6) << to_string(plan->mode) << " fix " << fix;
         if (fix) {
-          EXPECT_NEAR(rows[n - 1].offset, 0.0, 1e-9) << plan->mode;
+          EXPECT_NEAR(rows[n - 1].offset, 0.0, 1e-9) << to_string(plan->mode);
         }
         const double segment_heading = std::atan2(rows[n - 1].y - rows[n - 2].y, rows[n - 1].x - rows[n - 2].x);
         EXPECT_NEAR(std::remainder(segment_heading - lane_heading, 2.0 * M_PI), 0.0, 1e-6)
-            << plan->mode << " fix " << fix;
+            << to_string(plan->mode) << " fix " << fix;
       }
     }
   }

@@ -107,7 +107,7 @@ nlohmann::json plan_summary(const Plan& plan) {
       {"objective", to_string(plan.objective)},
       {"kinematics", to_string(plan.kinematics)},
       {"jerk_weight", plan.jerk_weight},
-      {"mode", plan.mode},
+      {"mode", to_string(plan.mode)},
       {"weight", plan.weight},
       {"travel_time_s", m.travel_time},
       {"d_ms_motion", m.d_ms_motion},
@@ -194,7 +194,8 @@ Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
     plan.kinematics = core::parse_enum(planner::kinematics_model_names, f.string("kinematics", "paper"),
                                        summary_json().string(), "kinematics");
     plan.jerk_weight = f.number("jerk_weight", 0.0);
-    plan.mode = f.string("mode", "integral");
+    plan.mode =
+        core::parse_enum(planner::plan_origin_names, f.string("mode", "integral"), summary_json().string(), "mode");
     plan.weight = f.number("weight", 0.0);
   }
   plan.metrics = evaluate_comfort(plan.series(), comfort);

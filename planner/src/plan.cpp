@@ -8,6 +8,8 @@
 
 namespace calmride::planner {
 
+const char* to_string(PlanOrigin origin) { return core::enum_name(plan_origin_names, origin); }
+
 const char* to_string(SolveStatus status) {
   switch (status) {
     case SolveStatus::converged:

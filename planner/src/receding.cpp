@@ -358,7 +358,7 @@ class RecedingRun {
     Plan plan =
         assemble_plan(*route_, options_.objective, options_.weight, options_.comfort, executed_s_, executed_offset_,
                       executed_speed_, initial_previous_point(*route_, options_.kinematics), options_.kinematics);
-    plan.mode = "rh";
+    plan.mode = PlanOrigin::rh;
     plan.jerk_weight = jerk_weight_of(options_);
     report_.preview_time = rh_.preview_time;
     report_.sampling_time = rh_.sampling_time();
@@ -434,7 +434,7 @@ Plan plan_receding_in_loop(const scenarios::Route& route, const PlannerOptions& 
   const internal::RecedingHooks none;
   const double deadline = loop.deadline_ms > 0.0 ? loop.deadline_ms : rh.sampling_time() * 1000.0;
   Plan plan = RecedingRun(route, options, rh, solver, none, {&execute, deadline, &replans, &loop.route_at}).run();
-  plan.mode = "drive";
+  plan.mode = PlanOrigin::drive;
   return plan;
 }
 
@@ -472,14 +472,13 @@ Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerO
 
 Plan plan_route(const scenarios::Route& route, const PlannerOptions& options, const PlanRequest& request,
                 const NlpSolver& solver, const std::function<void(const std::string&)>& progress) {
-  if (request.mode == "rh") {
+  if (request.mode == PlanMode::rh) {
     RecedingOptions rh = receding_options_from(request.preview_time, request.sampling_time, request.source);
     rh.warm_start = request.warm_start;
     return request.target_time ? plan_receding_for_target_time(route, options, rh, *request.target_time, solver,
                                                                progress, request.source)
                                : plan_receding(route, options, rh, solver);
   }
-  if (request.mode != "integral") throw InputError(request.source, "mode", request.mode, "expected integral or rh");
   return request.target_time
              ? plan_for_target_time(route, options, *request.target_time, solver, progress, request.source)
              : plan_integral(route, options, solver);

@@ -340,7 +340,8 @@ void define_plans(py::module_& m) {
         if (weight && target_time)
           throw InputError(kPython, "weight", number_text(*weight), "give weight or target_time, not both");
         spec.weight = weight;
-        spec.request.mode = mode, spec.request.target_time = target_time, spec.request.warm_start = warm_start;
+        spec.request.mode = core::parse_enum(planner::plan_mode_names, mode, kPython, "mode");
+        spec.request.target_time = target_time, spec.request.warm_start = warm_start;
         spec.request.source = kPython;
         if (tp) spec.request.preview_time = *tp;
         if (ts) spec.request.sampling_time = *ts;
@@ -464,7 +465,8 @@ void define_drive(py::module_& m) {
         if (planner_cmd.empty() && !weight && !target_time)
           throw InputError(kPython, "weight", "", "give weight W or target_time T");
         spec.plan.weight = weight;
-        spec.plan.request.mode = "rh", spec.plan.request.target_time = target_time, spec.plan.request.source = kPython;
+        spec.plan.request.mode = planner::PlanMode::rh, spec.plan.request.target_time = target_time,
+        spec.plan.request.source = kPython;
         spec.plan.request.preview_time = tp, spec.plan.request.sampling_time = ts;
         if (!options.is_none()) spec.plan.options = object_or_file(options, "options");
         spec.track.controller = tracking::parse_controller(controller, kPython);

@@ -123,7 +123,7 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
   // Legend tags: "ms integral" style when that tells the runs apart, else the directory names.
   std::vector<std::string> tags;
   for (const RunData& run : runs)
-    tags.push_back(std::string(planner::to_string(run.plan.objective)) + " " + run.plan.mode);
+    tags.push_back(std::string(planner::to_string(run.plan.objective)) + " " + planner::to_string(run.plan.mode));
   if (std::set<std::string>(tags.begin(), tags.end()).size() != tags.size())
     for (std::size_t r = 0; r < runs.size(); ++r) tags[r] = runs[r].name;
   std::vector<Panel> panels = {{"speed", "t (s)", "v (m/s)", {}, true},
@@ -162,10 +162,10 @@ void write_figure(const std::vector<RunData>& runs, const std::filesystem::path&
 
   std::string title = runs.front().plan.scenario + ": ";
   for (std::size_t r = 0; r < runs.size(); ++r)
-    title +=
-        (r ? " vs " : "") + runs[r].name +
-        (compare ? ""
-                 : std::string(" (") + planner::to_string(runs[r].plan.objective) + ", " + runs[r].plan.mode + ")");
+    title += (r ? " vs " : "") + runs[r].name +
+             (compare ? ""
+                      : std::string(" (") + planner::to_string(runs[r].plan.objective) + ", " +
+                            planner::to_string(runs[r].plan.mode) + ")");
   write_page(panels, title, path);
 }
 

@@ -4,6 +4,9 @@
 #include "calmride/planner/comfort.hpp"
 #include "calmride/planner/problem.hpp"
 
+#include "calmride/core/enum_names.hpp"
+
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +32,15 @@ struct SolverReport {
   std::string name;           // the solver of the final solve: "ipopt", "calmride", "calmride>ipopt" (fell back)
 };
 
+// What made a plan (summary.json's "mode"): the integral planner, the receding
+// horizon, a drive with the planner in the loop, an external planner.
+enum class PlanOrigin { integral, rh, drive, external };
+inline constexpr std::array<core::EnumName<PlanOrigin>, 4> plan_origin_names{{{"integral", PlanOrigin::integral},
+                                                                              {"rh", PlanOrigin::rh},
+                                                                              {"drive", PlanOrigin::drive},
+                                                                              {"external", PlanOrigin::external}}};
+const char* to_string(PlanOrigin origin);
+
 // Receding-horizon statistics (mode "rh").
 struct RecedingReport {
   double preview_time = 0.0, sampling_time = 0.0;  // Tp, Ts, s
@@ -50,7 +62,7 @@ struct Plan {
   // continuous plan's path is the G2 curve through them (tracking follows it).
   KinematicsModel kinematics = KinematicsModel::paper;
   double jerk_weight = 0.0;  // s^2, of the jerk term in its objective (0: none)
-  std::string mode = "integral";
+  PlanOrigin mode = PlanOrigin::integral;
   double weight = 0.0;
   std::optional<double> target_time;  // s, when the weight was searched for
   std::vector<PlanRow> rows;

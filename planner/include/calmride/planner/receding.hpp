@@ -113,10 +113,15 @@ Plan plan_receding_for_target_time(const scenarios::Route& route, const PlannerO
                                    const std::function<void(const std::string&)>& progress = {},
                                    const std::string& source = "plan request");
 
+// How a route is planned: one NLP over it (integral) or receding horizon (rh).
+enum class PlanMode { integral, rh };
+inline constexpr std::array<core::EnumName<PlanMode>, 2> plan_mode_names{
+    {{"integral", PlanMode::integral}, {"rh", PlanMode::rh}}};
+
 // One entry point for both modes: integral or receding horizon ("rh"), at a
 // weight or a target travel time (then `options.weight` is the search's start).
 struct PlanRequest {
-  std::string mode = "integral";                   // "integral" | "rh"
+  PlanMode mode = PlanMode::integral;
   double preview_time = 5.0, sampling_time = 0.2;  // rh: Tp, Ts (Np = Tp / Ts)
   bool warm_start = true;                          // rh
   std::optional<double> target_time;               // s
