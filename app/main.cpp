@@ -615,17 +615,9 @@ struct LoopDriveArgs {
   std::string disturbances_file;
   std::uint64_t seed = 1;
 };
-void add_loop_drive_command(CLI::App& app, LoopDriveArgs& a, const Common& common) {
-  auto* drive_cmd =
-      app.add_subcommand("drive",
-                         "a planner in the loop (calmride's receding-horizon planner or --planner-cmd): re-plans every "
-                         "Ts from the simulated car's state "
-                         "(writes plan.csv, achieved.csv, wheels.csv, feasibility.json, replans.csv, summary.json)");
-  add_scenario_options(*drive_cmd, a.plan.scenario);
-  auto* planner_opt =
-      drive_cmd->add_option("--planner", a.planner, "the planner in the loop: rh (calmride's receding-horizon planner)")
-          ->check(CLI::IsMember({"rh"}))
-          ->capture_default_str();
+// --planner-cmd and how calmride talks to it (docs/PROTOCOL.md).
+void add_external_planner_options(CLI::App& drive_cmd_ref, CLI::Option* planner_opt, LoopDriveArgs& a) {
+  CLI::App* drive_cmd = &drive_cmd_ref;
   drive_cmd
       ->add_option("--planner-cmd", a.spec.planner_cmd,
                    "an external planner: a command (run by /bin/sh) speaking docs/PROTOCOL.md")
@@ -642,30 +634,68 @@ void add_loop_drive_command(CLI::App& app, LoopDriveArgs& a, const Common& commo
                    "external planner: unusable answers in a row that stop the drive (exit 1)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  drive_cmd->add_flag("--keep-plans", a.spec.keep_plans,
-                      "write every plan followed to DIR/plans/ (the video then shows the current one)");
   drive_cmd
       ->add_option("--start-timeout", a.spec.start_timeout_s, "external planner: s to answer start and the first plan")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  drive_cmd->add_option("--objective", a.plan.objective, "ms or ma")
+}
+
+// calmride's receding-horizon planner in the loop: objective, Tp, Ts, W or T, solver, options.
+void add_loop_planner_options(CLI::App& drive_cmd_ref, PlanArgs& plan) {
+  CLI::App* drive_cmd = &drive_cmd_ref;
+  drive_cmd->add_option("--objective", plan.objective, "ms or ma")
       ->check(CLI::IsMember({"ms", "ma"}))
       ->capture_default_str();
-  drive_cmd->add_option("--tp", a.plan.preview_time, "preview time Tp, s")->capture_default_str();
-  drive_cmd->add_option("--ts", a.plan.sampling_time, "nominal sampling (re-planning) time Ts, s")
-      ->capture_default_str();
+  drive_cmd->add_option("--tp", plan.preview_time, "preview time Tp, s")->capture_default_str();
+  drive_cmd->add_option("--ts", plan.sampling_time, "nominal sampling (re-planning) time Ts, s")->capture_default_str();
   auto* drive_weight =
-      drive_cmd->add_option("--weight", a.plan.weight, "weight W on travel time (rh: this or --target-time)")
+      drive_cmd->add_option("--weight", plan.weight, "weight W on travel time (rh: this or --target-time)")
           ->check(CLI::PositiveNumber);
   drive_cmd
-      ->add_option("--target-time", a.plan.target_time,
-                   "rh: search W over whole drives for this executed travel time, s")
+      ->add_option("--target-time", plan.target_time, "rh: search W over whole drives for this executed travel time, s")
       ->check(CLI::PositiveNumber)
       ->excludes(drive_weight);
-  drive_cmd->add_flag("--no-warm-start", a.plan.cold_start, "start every step from the heuristic guess");
-  drive_cmd->add_option("--solver", a.plan.solver, "ipopt or calmride")->check(CLI::IsMember({"ipopt", "calmride"}));
-  drive_cmd->add_option("--options", a.plan.options_file, "planner options JSON (docs/PLANNER.md)")
+  drive_cmd->add_flag("--no-warm-start", plan.cold_start, "start every step from the heuristic guess");
+  drive_cmd->add_option("--solver", plan.solver, "ipopt or calmride")->check(CLI::IsMember({"ipopt", "calmride"}));
+  drive_cmd->add_option("--options", plan.options_file, "planner options JSON (docs/PLANNER.md)")
       ->check(CLI::ExistingFile);
+}
+
+void run_loop_drive(LoopDriveArgs& a, const Common& common) {
+  app::DriveSpec spec = a.spec;
+  if (spec.planner_cmd.empty() && !a.plan.weight && !a.plan.target_time)
+    throw InputError(kCommandLine, "weight", "", "give --weight W or --target-time T with --planner rh");
+  a.plan.mode = "rh";
+  spec.plan = a.plan.spec();
+  spec.track = a.track.spec();
+  if (!a.track.vehicle_file.empty()) spec.plan.vehicle = spec.track.vehicle;  // plan for the car that drives
+  spec.deadline_ms = a.deadline_ms;
+  spec.disturbances_file = a.disturbances_file;
+  spec.seed = a.seed;
+  const output::RunDirectory dir(a.plan.out);
+  output::check_output_directory(dir.path());
+  const app::DriveResult result = app::drive(spec, common.lines());
+  app::write_drive(dir, result);
+  std::cout << app::brief_report(result.executed, dir) << app::brief_report(result)
+            << app::brief_report(result.tracked, dir) << "written       " << (dir.path() / "replans.csv").string()
+            << "\n";
+}
+
+void add_loop_drive_command(CLI::App& app, LoopDriveArgs& a, const Common& common) {
+  auto* drive_cmd =
+      app.add_subcommand("drive",
+                         "a planner in the loop (calmride's receding-horizon planner or --planner-cmd): re-plans every "
+                         "Ts from the simulated car's state "
+                         "(writes plan.csv, achieved.csv, wheels.csv, feasibility.json, replans.csv, summary.json)");
+  add_scenario_options(*drive_cmd, a.plan.scenario);
+  CLI::Option* planner_opt =
+      drive_cmd->add_option("--planner", a.planner, "the planner in the loop: rh (calmride's receding-horizon planner)")
+          ->check(CLI::IsMember({"rh"}))
+          ->capture_default_str();
+  add_external_planner_options(*drive_cmd, planner_opt, a);
+  drive_cmd->add_flag("--keep-plans", a.spec.keep_plans,
+                      "write every plan followed to DIR/plans/ (the video then shows the current one)");
+  add_loop_planner_options(*drive_cmd, a.plan);
   drive_cmd
       ->add_option(
           "--deadline-ms", a.deadline_ms,
@@ -679,25 +709,7 @@ void add_loop_drive_command(CLI::App& app, LoopDriveArgs& a, const Common& commo
   drive_cmd->add_option("--seed", a.seed, "seed of the estimation noise")->capture_default_str();
   add_track_options(*drive_cmd, a.track, false);
   drive_cmd->add_option("--out", a.plan.out, "run directory")->required();
-  drive_cmd->callback([&a, &common] {
-    app::DriveSpec spec = a.spec;
-    if (spec.planner_cmd.empty() && !a.plan.weight && !a.plan.target_time)
-      throw InputError(kCommandLine, "weight", "", "give --weight W or --target-time T with --planner rh");
-    a.plan.mode = "rh";
-    spec.plan = a.plan.spec();
-    spec.track = a.track.spec();
-    if (!a.track.vehicle_file.empty()) spec.plan.vehicle = spec.track.vehicle;  // plan for the car that drives
-    spec.deadline_ms = a.deadline_ms;
-    spec.disturbances_file = a.disturbances_file;
-    spec.seed = a.seed;
-    const output::RunDirectory dir(a.plan.out);
-    output::check_output_directory(dir.path());
-    const app::DriveResult result = app::drive(spec, common.lines());
-    app::write_drive(dir, result);
-    std::cout << app::brief_report(result.executed, dir) << app::brief_report(result)
-              << app::brief_report(result.tracked, dir) << "written       " << (dir.path() / "replans.csv").string()
-              << "\n";
-  });
+  drive_cmd->callback([&a, &common] { run_loop_drive(a, common); });
 }
 
 // run: the main job.

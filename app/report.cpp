@@ -264,6 +264,39 @@ std::string peaks_section(const std::map<std::string, std::vector<Point>>& integ
 // One objective's receding-horizon configurations against the integral planner
 // of the same objective, its loss solved exactly at each run's travel time:
 // figure (trade-off, loss per configuration, step time p99) and table.
+// The receding-horizon section's heading, explanation and table header.
+std::string receding_intro(const std::string& objective, const std::string& d_name) {
+  return "## Receding horizon, objective " + objective + "\n\n![" + objective + "](figure_receding_" + objective +
+         ".png)\n\nLoss: D against the integral planner's optimum solved at the same travel time (not "
+         "interpolated), both on the route's stations: the receding-horizon plan, whose rows are one step Ts apart, is "
+         "put "
+         "onto them (offset: a cubic spline in s through its rows; speed: v² linear in s), since D depends on the "
+         "segments it is evaluated on. "
+         "T and D are the plan's own. Peak accelerations above the car's μg in bold.\n\n| Tp (s) | Ts (s) | W | T (s) "
+         "| " +
+         d_name + " | " + d_name + " on the stations | integral " + d_name +
+         " at that T | loss | MSI, 30 laps (%) | "
+         "peak ax | peak ay | peak a | step median (ms) | step p99 (ms) | Ts / p99 |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+}
+
+// One plan's table row; `loss` (%) against the integral optimum at the same travel time.
+std::string loss_row(const Point& p, double tp, double ts, const std::string& objective, IntegralReference& reference,
+                     double& loss) {
+  // Compared on the integral problem's stations where the sweep recorded it, else on the plan's own segments.
+  const bool on_stations = std::isfinite(p.t_on);
+  const double t = on_stations ? p.t_on : p.t,
+               d = on_stations ? (objective == "ms" ? p.d_ms_on : p.d_ma_on) : metric(p, objective);
+  const auto [ref_ms, ref_ma] =
+      reference.at(p.scenario, objective, t, p.weight, p.row->value("planner", nlohmann::json::object()));
+  const double ref = objective == "ms" ? ref_ms : ref_ma;
+  loss = 100.0 * (d / ref - 1.0);
+  return "| " + f2(tp) + " | " + f2(ts) + " | " + g3(p.weight) + " | " + f2(p.t) + " | " + f2(metric(p, objective)) +
+         " | " + (on_stations ? f2(d) : "n/a") + " | " + f2(ref) + " | " + pct(loss) + " | " + f2(p.msi) + " | " +
+         peak(p.peak_ax, p.mu_g) + " | " + peak(p.peak_ay, p.mu_g) + " | " + peak(p.peak_a, p.mu_g) + " | " +
+         f2(p.step_median) + " | " + f2(p.step_p99) + " | " + f2(ts * 1000.0 / p.step_p99) + " |\n";
+}
+
 std::string receding_section(const std::string& objective,
                              const std::map<std::pair<double, double>, std::vector<Point>>& configs,
                              const std::map<std::string, std::vector<Point>>& integral, IntegralReference& reference,
@@ -284,18 +317,7 @@ std::string receding_section(const std::string& objective,
   }
   std::map<double, Series> loss_by_tp, p99_by_tp;
   int below_optimum = 0;
-  std::string md =
-      "## Receding horizon, objective " + objective + "\n\n![" + objective + "](figure_receding_" + objective +
-      ".png)\n\nLoss: D against the integral planner's optimum solved at the same travel time (not "
-      "interpolated), both on the route's stations: the receding-horizon plan, whose rows are one step Ts apart, is "
-      "put "
-      "onto them (offset: a cubic spline in s through its rows; speed: v² linear in s), since D depends on the "
-      "segments it is evaluated on. "
-      "T and D are the plan's own. Peak accelerations above the car's μg in bold.\n\n| Tp (s) | Ts (s) | W | T (s) | " +
-      d_name + " | " + d_name + " on the stations | integral " + d_name +
-      " at that T | loss | MSI, 30 laps (%) | "
-      "peak ax | peak ay | peak a | step median (ms) | step p99 (ms) | Ts / p99 |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::string md = receding_intro(objective, d_name);
   for (const auto& [key, curve] : configs) {
     const auto [tp, ts] = key;
     Series s{config_label(tp, ts), {}, {}, tp_colour(tp, tps), 1.3, false};
@@ -303,20 +325,11 @@ std::string receding_section(const std::string& objective,
     s.markers = true;
     double loss_sum = 0.0, worst_p99 = 0.0;
     for (const Point& p : curve) {
-      // Compared on the integral problem's stations where the sweep recorded it, else on the plan's own segments.
-      const bool on_stations = std::isfinite(p.t_on);
-      const double t = on_stations ? p.t_on : p.t,
-                   d = on_stations ? (objective == "ms" ? p.d_ms_on : p.d_ma_on) : metric(p, objective);
-      const auto [ref_ms, ref_ma] =
-          reference.at(p.scenario, objective, t, p.weight, p.row->value("planner", nlohmann::json::object()));
-      const double ref = objective == "ms" ? ref_ms : ref_ma, loss = 100.0 * (d / ref - 1.0);
+      double loss = 0.0;
+      md += loss_row(p, tp, ts, objective, reference, loss);
       loss_sum += loss, worst_p99 = std::max(worst_p99, p.step_p99);
       below_optimum += loss < -0.1;
       s.x.push_back(p.t), s.y.push_back(metric(p, objective));
-      md += "| " + f2(tp) + " | " + f2(ts) + " | " + g3(p.weight) + " | " + f2(p.t) + " | " + f2(metric(p, objective)) +
-            " | " + (on_stations ? f2(d) : "n/a") + " | " + f2(ref) + " | " + pct(loss) + " | " + f2(p.msi) + " | " +
-            peak(p.peak_ax, p.mu_g) + " | " + peak(p.peak_ay, p.mu_g) + " | " + peak(p.peak_a, p.mu_g) + " | " +
-            f2(p.step_median) + " | " + f2(p.step_p99) + " | " + f2(ts * 1000.0 / p.step_p99) + " |\n";
     }
     panels[0].series.push_back(s);
     auto by_tp = [&](std::map<double, Series>& m) -> Series& {

@@ -21,6 +21,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <string>
 
 using namespace calmride;
@@ -46,85 +47,83 @@ Difference compare(const Plan& a, const Plan& b) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const bool paper = argc > 1 && std::strcmp(argv[1], "--paper") == 0;
-  if (paper) --argc, ++argv;
-  const auto options_for = [&](Objective objective, double w) {
-    PlannerOptions o;
-    o.objective = objective;
-    o.weight = w;
-    if (paper) o.kinematics = KinematicsModel::paper;
-    return o;
-  };
-  const bool receding = argc > 1 && std::strcmp(argv[1], "receding") == 0;
-  const std::string name = argc > 2 ? argv[2] : scenarios::default_scenario_name;
-  const scenarios::Route route(scenarios::load_scenario(name));
-  const IpoptSolver ipopt;
-  const InteriorPointSolver own;
-  const double weight[2] = {5.542, 10.317};  // MS 75 s and MA 69 s integral weights on a12-exit
-  if (argc > 1 && std::strcmp(argv[1], "derivatives") == 0) {
-    std::printf("| obj | Np | variables | values ms | derivatives ms |\n|---|---|---|---|---|\n");
-    for (int o = 0; o < 2; ++o) {
-      const PlannerOptions options = options_for(o == 0 ? Objective::ms : Objective::ma, weight[o]);
-      const RecedingOptions rh = receding_options_from(5.0, 0.1);
-      PlanningProblem problem(horizon_setup(route, route_start(route, options.kinematics), options, rh));
-      const Eigen::VectorXd x = problem.initial_guess();
-      Eigen::VectorXd grad(problem.num_variables()), g(problem.num_constraints()),
-          lambda = Eigen::VectorXd::Ones(problem.num_constraints());
-      std::vector<double> jac(problem.jacobian_structure().size()), hess(problem.hessian_structure().size());
-      constexpr int kPasses = 2000;
-      double sink = 0.0;
-      auto time = [&](auto&& pass) {
-        const auto start = std::chrono::steady_clock::now();
-        for (int rep = 0; rep < kPasses; ++rep) {
-          Eigen::VectorXd xr = x;
-          xr(problem.v_index(1)) += 1e-9 * rep;  // a new point each pass
-          problem.set_point(xr.data());
-          pass();
-        }
-        return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() / kPasses;
-      };
-      const double values = time([&] {
-        sink += problem.objective();
-        problem.constraints(g.data());
-      });
-      const double derivs = time([&] {
-        problem.gradient(grad.data());
-        problem.jacobian(jac.data());
-        problem.hessian(1.0, lambda.data(), hess.data());
-        sink += hess[0];
-      });
-      std::printf("| %s | %d | %d | %.4f | %.4f |\n", to_string(options.objective), rh.horizon, problem.num_variables(),
-                  values, derivs);
-      if (sink == 0.123) std::printf(" ");
-    }
-    return 0;
-  }
-  if (!receding) {
-    std::printf(
-        "| obj | W | Ipopt s | calmride s | Ipopt / calmride | iterations (Ipopt, calmride) | objective rel diff | T "
-        "diff ms | offset diff m | speed diff m/s |\n"
-        "|---|---|---|---|---|---|---|---|---|---|\n");
-    for (int o = 0; o < 2; ++o) {
-      PlannerOptions options = options_for(o == 0 ? Objective::ms : Objective::ma, weight[o]);
-      if (std::getenv("CALMRIDE_SOLVER_LOG")) options.solver.print_level = 1;  // the iteration log on stderr
-      Plan a, b;
-      double ta = 1e9, tb = 1e9;
-      for (int rep = 0; rep < 7; ++rep) {
-        a = plan_integral(route, options, ipopt);
-        b = plan_integral(route, options, own);
-        ta = std::min(ta, a.solver.solve_time_s);
-        tb = std::min(tb, b.solver.solve_time_s);
+namespace {
+
+using OptionsFor = std::function<PlannerOptions(Objective, double)>;
+constexpr double kWeight[2] = {5.542, 10.317};  // MS 75 s and MA 69 s integral weights on a12-exit
+
+// One derivative pass and one value pass of the first receding-horizon step at Np = 50.
+void derivatives(const scenarios::Route& route, const OptionsFor& options_for) {
+  const double* weight = kWeight;
+  std::printf("| obj | Np | variables | values ms | derivatives ms |\n|---|---|---|---|---|\n");
+  for (int o = 0; o < 2; ++o) {
+    const PlannerOptions options = options_for(o == 0 ? Objective::ms : Objective::ma, weight[o]);
+    const RecedingOptions rh = receding_options_from(5.0, 0.1);
+    PlanningProblem problem(horizon_setup(route, route_start(route, options.kinematics), options, rh));
+    const Eigen::VectorXd x = problem.initial_guess();
+    Eigen::VectorXd grad(problem.num_variables()), g(problem.num_constraints()),
+        lambda = Eigen::VectorXd::Ones(problem.num_constraints());
+    std::vector<double> jac(problem.jacobian_structure().size()), hess(problem.hessian_structure().size());
+    constexpr int kPasses = 2000;
+    double sink = 0.0;
+    auto time = [&](auto&& pass) {
+      const auto start = std::chrono::steady_clock::now();
+      for (int rep = 0; rep < kPasses; ++rep) {
+        Eigen::VectorXd xr = x;
+        xr(problem.v_index(1)) += 1e-9 * rep;  // a new point each pass
+        problem.set_point(xr.data());
+        pass();
       }
-      const Difference d = compare(b, a);
-      std::printf("| %s | %.3f | %.4f | %.4f | %.1f | %d, %d | %.1e | %.3f | %.1e | %.1e |%s\n",
-                  to_string(options.objective), options.weight, ta, tb, ta / tb, a.solver.iterations,
-                  b.solver.iterations, d.objective_rel, d.time_ms, d.offset, d.speed,
-                  b.solver.success ? "" : (" calmride FAILED: " + b.solver.status + " " + b.solver.message).c_str());
-      std::fflush(stdout);
-    }
-    return 0;
+      return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() / kPasses;
+    };
+    const double values = time([&] {
+      sink += problem.objective();
+      problem.constraints(g.data());
+    });
+    const double derivs = time([&] {
+      problem.gradient(grad.data());
+      problem.jacobian(jac.data());
+      problem.hessian(1.0, lambda.data(), hess.data());
+      sink += hess[0];
+    });
+    std::printf("| %s | %d | %d | %.4f | %.4f |\n", to_string(options.objective), rh.horizon, problem.num_variables(),
+                values, derivs);
+    if (sink == 0.123) std::printf(" ");
   }
+}
+
+// The integral problem with both solvers, best of 7.
+void integral(const scenarios::Route& route, const OptionsFor& options_for, const IpoptSolver& ipopt,
+              const InteriorPointSolver& own) {
+  const double* weight = kWeight;
+  std::printf(
+      "| obj | W | Ipopt s | calmride s | Ipopt / calmride | iterations (Ipopt, calmride) | objective rel diff | T "
+      "diff ms | offset diff m | speed diff m/s |\n"
+      "|---|---|---|---|---|---|---|---|---|---|\n");
+  for (int o = 0; o < 2; ++o) {
+    PlannerOptions options = options_for(o == 0 ? Objective::ms : Objective::ma, weight[o]);
+    if (std::getenv("CALMRIDE_SOLVER_LOG")) options.solver.print_level = 1;  // the iteration log on stderr
+    Plan a, b;
+    double ta = 1e9, tb = 1e9;
+    for (int rep = 0; rep < 7; ++rep) {
+      a = plan_integral(route, options, ipopt);
+      b = plan_integral(route, options, own);
+      ta = std::min(ta, a.solver.solve_time_s);
+      tb = std::min(tb, b.solver.solve_time_s);
+    }
+    const Difference d = compare(b, a);
+    std::printf("| %s | %.3f | %.4f | %.4f | %.1f | %d, %d | %.1e | %.3f | %.1e | %.1e |%s\n",
+                to_string(options.objective), options.weight, ta, tb, ta / tb, a.solver.iterations, b.solver.iterations,
+                d.objective_rel, d.time_ms, d.offset, d.speed,
+                b.solver.success ? "" : (" calmride FAILED: " + b.solver.status + " " + b.solver.message).c_str());
+    std::fflush(stdout);
+  }
+}
+
+// The 18 receding-horizon configurations with both solvers; tolerance <= 0: the planner's.
+void receding(const scenarios::Route& route, const OptionsFor& options_for, const IpoptSolver& ipopt,
+              const InteriorPointSolver& own, double tolerance) {
+  const double* weight = kWeight;
   std::printf(
       "| obj | Tp | Ts | steps | Ipopt median ms | Ipopt p99 ms | calmride median ms | calmride p99 ms | median ratio "
       "| p99 ratio | Ts/p99 | fallbacks (Ipopt, calmride) | objective rel diff | T diff ms | offset diff m | speed "
@@ -135,7 +134,7 @@ int main(int argc, char** argv) {
       for (double ts : {0.1, 0.2, 0.5}) {
         const PlannerOptions options = options_for(o == 0 ? Objective::ms : Objective::ma, weight[o]);
         RecedingOptions rh = receding_options_from(tp, ts);
-        if (argc > 3) rh.step_solver.tolerance = std::atof(argv[3]);
+        if (tolerance > 0.0) rh.step_solver.tolerance = tolerance;
         const Plan a = plan_receding(route, options, rh, ipopt);
         const Plan b = plan_receding(route, options, rh, own);
         const RecedingReport &ra = *a.receding, &rb = *b.receding;
@@ -148,5 +147,30 @@ int main(int argc, char** argv) {
             ts * 1000.0 / rb.step_ms_p99, ra.fallbacks, rb.fallbacks, d.objective_rel, d.time_ms, d.offset, d.speed);
         std::fflush(stdout);
       }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const bool paper = argc > 1 && std::strcmp(argv[1], "--paper") == 0;
+  if (paper) --argc, ++argv;
+  const OptionsFor options_for = [&](Objective objective, double w) {
+    PlannerOptions o;
+    o.objective = objective;
+    o.weight = w;
+    if (paper) o.kinematics = KinematicsModel::paper;
+    return o;
+  };
+  const std::string command = argc > 1 ? argv[1] : "";
+  const std::string name = argc > 2 ? argv[2] : scenarios::default_scenario_name;
+  const scenarios::Route route(scenarios::load_scenario(name));
+  const IpoptSolver ipopt;
+  const InteriorPointSolver own;
+  if (command == "derivatives")
+    derivatives(route, options_for);
+  else if (command == "receding")
+    receding(route, options_for, ipopt, own, argc > 3 ? std::atof(argv[3]) : 0.0);
+  else
+    integral(route, options_for, ipopt, own);
   return 0;
 }

@@ -127,13 +127,25 @@ struct Vehicle::Impl {
         drive(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0),
         brake(step, params.drive_time_constant, params.drive_dead_time, 0.0, 0.0) {
     validate(p, "vehicle parameters");
+    add_ground();
+    add_chassis(x, y, heading, speed, surface.get());
+    add_car(std::move(surface));
+    last_velocity = chassis->getLinearVelocity();
+    update_state();
+  }
+
+  // The world and the flat ground body (the road itself is the raycaster's surface).
+  void add_ground() {
     world.setGravity(btVector3(0, 0, btScalar(-kGravity)));
     world.setForceUpdateAllAabbs(false);  // nothing collides through the broadphase
     btRigidBody::btRigidBodyConstructionInfo ground_info(0.0, nullptr, &ground_shape);
     ground = std::make_unique<btRigidBody>(ground_info);
     ground->setFriction(btScalar(p.friction));
     world.addRigidBody(ground.get());
+  }
 
+  // The chassis on the road at (x, y), heading (rad) and speed (m/s).
+  void add_chassis(double x, double y, double heading, double speed, const scenarios::RoadSurface* surface) {
     // Chassis: the body box sits above the centre of mass, so the CoG height is cog_height at rest.
     btTransform box_offset = btTransform::getIdentity();
     box_offset.setOrigin(btVector3(btScalar((p.cog_to_front - p.cog_to_rear()) / 2.0), 0, btScalar(0.25)));
@@ -164,7 +176,10 @@ struct Vehicle::Impl {
     // The chassis collides with nothing: wheels find the road through the raycaster,
     // and a car rolled far enough for its body to touch the road ends the run anyway.
     world.addRigidBody(chassis.get(), 2, 0);
+  }
 
+  // The raycast vehicle of the model on the surface, its four wheels and their contacts at the start.
+  void add_car(std::shared_ptr<const scenarios::RoadSurface> surface) {
     btRaycastVehicle::btVehicleTuning tuning;
     raycaster = std::make_unique<RoadRaycaster>(ground.get(), std::move(surface));
     if (model == Model::tire)
@@ -197,8 +212,6 @@ struct Vehicle::Impl {
       const double axle_share = i < 2 ? p.cog_to_rear() / p.wheelbase : p.cog_to_front / p.wheelbase;
       car->getWheelInfo(i).m_wheelsSuspensionForce = btScalar(p.mass * kGravity * axle_share / 2.0);
     }
-    last_velocity = chassis->getLinearVelocity();
-    update_state();
   }
 
   // The chassis' forward direction in the road plane, and the speed along it: the
