@@ -120,7 +120,6 @@ DriveSetting setting_for(const DriveSpec& spec, const scenarios::Route& base) {
   return w;
 }
 
-// calmride's receding-horizon planner, each first interval driven by the car.
 namespace {
 // The heading (rad) and path curvature (1/m) a re-plan starts with at the car's position.
 struct StartArc {
@@ -144,6 +143,7 @@ StartArc start_arc(const planner::Plan& plan, const protocol::CarState& c) {
 }
 }  // namespace
 
+// calmride's receding-horizon planner, each first interval driven by the car.
 DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const Progress& progress) {
   const scenarios::Route& route = w.known.front();
   const planner::PlannerOptions options = planner_options(spec.plan, route);

@@ -10,8 +10,9 @@
 // `continuous`: the path is the G2 curve through the waypoints with, at each
 // station, the curvature of the circle through it and its neighbours (Menger:
 // kappa_k = 2 (h_{k-1} x h_k) / (|h_{k-1}| |h_k| |h_{k-1} + h_k|), h_k = p_{k+1} - p_k)
-// and that circle's tangent as heading; a_y,k = v_k^2 kappa_k is the path's
-// lateral acceleration at the segment's start (docs/PLANNER.md).
+// and the heading a curvature linear between stations gives (at station 0 the
+// circle's tangent); a_y,k = v_k^2 kappa_k is the path's lateral acceleration at
+// the segment's start (docs/PLANNER.md).
 #include "calmride/core/enum_names.hpp"
 #include "calmride/planner/comfort.hpp"
 
