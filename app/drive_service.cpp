@@ -475,11 +475,21 @@ DriveResult drive_for_target_time(const DriveSpec& spec, const DriveSetting& w, 
   return std::move(best.result);
 }
 
-DriveResult drive(const DriveSpec& spec, const Progress& progress) {
-  const DriveSetting w = setting_for(spec, route_for(spec.plan));
-  if (spec.plan.request.target_time && !spec.planner_cmd.empty())
+void validate(const DriveSpec& spec) {
+  if (spec.planner_cmd.empty()) return validate(spec.plan);
+  if (spec.plan.request.target_time)
     throw InputError(spec.plan.source, "target_time", number_text(*spec.plan.request.target_time),
                      "searches calmride's planner's weight; an external planner has none");
+}
+
+void set_car(DriveSpec& spec, const vehicle::VehicleParams& car) {
+  spec.plan.vehicle = car;
+  spec.track.vehicle = car;
+}
+
+DriveResult drive(const DriveSpec& spec, const Progress& progress) {
+  validate(spec);
+  const DriveSetting w = setting_for(spec, route_for(spec.plan));
   DriveResult r = !spec.planner_cmd.empty()       ? drive_external(spec, w, progress)
                   : spec.plan.request.target_time ? drive_for_target_time(spec, w, progress)
                                                   : drive_receding(spec, w, progress);

@@ -167,13 +167,12 @@ void add_plan_options(CLI::App& cmd, PlanArgs& args) {
 }
 
 void plan_command(const PlanArgs& args, const Common& common) {
-  if (!args.weight && !args.target_time)
-    throw InputError(kCommandLine, "weight", "", "give --weight W or --target-time T");
+  const app::PlanSpec spec = args.spec();
+  app::validate(spec);  // before the output directory is touched
   const output::RunDirectory dir(args.out);
   output::check_output_directory(dir.path());
-  if (args.check_derivatives)
-    std::cout << "derivatives   " << app::check_derivatives(args.spec()).brief_report() << "\n";
-  const planner::Plan plan = app::plan(args.spec(), common.lines());
+  if (args.check_derivatives) std::cout << "derivatives   " << app::check_derivatives(spec).brief_report() << "\n";
+  const planner::Plan plan = app::plan(spec, common.lines());
   if (!args.allow_suboptimal) app::require_converged(plan);
   dir.write_plan(plan);
   std::cout << app::brief_report(plan, dir);
@@ -387,7 +386,7 @@ void run_command(const std::string& root, const RunPlanArgs& run_args, const Tra
   app::RunSteps steps;
   steps.plan = plan_args.spec();
   steps.track = track_args.spec();
-  if (!track_args.vehicle_file.empty()) steps.plan->vehicle = steps.track->vehicle;  // plan for the car that drives
+  if (!track_args.vehicle_file.empty()) app::set_car(steps, steps.track->vehicle);
   steps.figure = true;
   if (!no_video) steps.video = render_args.options(dir.path() / "video.mp4", "");
   const app::RunOutcome outcome = app::run(steps, dir, common.lines(), frame_progress(common));
@@ -663,15 +662,14 @@ void add_loop_planner_options(CLI::App& drive_cmd_ref, PlanArgs& plan) {
 
 void run_loop_drive(LoopDriveArgs& a, const Common& common) {
   app::DriveSpec spec = a.spec;
-  if (spec.planner_cmd.empty() && !a.plan.weight && !a.plan.target_time)
-    throw InputError(kCommandLine, "weight", "", "give --weight W or --target-time T with --planner rh");
   a.plan.mode = "rh";
   spec.plan = a.plan.spec();
   spec.track = a.track.spec();
-  if (!a.track.vehicle_file.empty()) spec.plan.vehicle = spec.track.vehicle;  // plan for the car that drives
+  if (!a.track.vehicle_file.empty()) app::set_car(spec, spec.track.vehicle);
   spec.deadline_ms = a.deadline_ms;
   spec.disturbances_file = a.disturbances_file;
   spec.seed = a.seed;
+  app::validate(spec);  // before the output directory is touched
   const output::RunDirectory dir(a.plan.out);
   output::check_output_directory(dir.path());
   const app::DriveResult result = app::drive(spec, common.lines());

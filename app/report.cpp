@@ -121,7 +121,7 @@ class IntegralReference {
       spec.scenario = scenario;
       spec.objective = planner::parse_objective(objective, file_.string());
       spec.request.target_time = t;
-      if (start_weight > 0.0) spec.weight = start_weight;
+      if (start_weight > 0.0) spec.search_start_weight = start_weight;
       spec.options = options;
       spec.options["target_time_tolerance"] = 0.005;
       spec.source = "integral reference for " + key;

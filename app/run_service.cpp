@@ -23,6 +23,22 @@ namespace calmride::app {
 namespace fs = std::filesystem;
 using core::fixed;
 
+void validate(const PlanSpec& spec) {
+  const std::optional<double>& target = spec.request.target_time;
+  if (spec.weight.has_value() == target.has_value())
+    throw InputError(spec.source, "weight/target_time",
+                     spec.weight ? number_text(*spec.weight) + "/" + number_text(*target) : "",
+                     "give exactly one: a weight W on travel time or a target travel time T, s");
+  if (spec.search_start_weight && !target)
+    throw InputError(spec.source, "search_start_weight", number_text(*spec.search_start_weight),
+                     "is where a target time's search starts; there is no target time");
+}
+
+void set_car(RunSteps& steps, const vehicle::VehicleParams& car) {
+  if (steps.track) steps.track->vehicle = car;
+  if (steps.plan && steps.track) steps.plan->vehicle = car;
+}
+
 planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::Route& route) {
   planner::PlannerOptions options;
   options.objective = spec.objective;
@@ -40,6 +56,7 @@ planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::R
     planner::check_end_conditions(options.end, route, spec.source + " (options)");
   }
   if (spec.weight) options.weight = *spec.weight;
+  if (spec.search_start_weight) options.weight = *spec.search_start_weight;
   if (spec.solver) options.solver_choice = *spec.solver;
   planner::validate(options, spec.source);
   return options;
@@ -58,6 +75,7 @@ std::string recorded_source(const std::string& scenario) {
 }
 
 planner::Plan plan(const PlanSpec& spec, const Progress& progress) {
+  validate(spec);
   const scenarios::Route route = route_for(spec);
   const planner::PlannerOptions options = planner_options(spec, route);
   planner::PlanRequest request = spec.request;
@@ -69,6 +87,7 @@ planner::Plan plan(const PlanSpec& spec, const Progress& progress) {
 }
 
 planner::DerivativeReport check_derivatives(const PlanSpec& spec) {
+  validate(spec);
   const scenarios::Route route = route_for(spec);
   planner::PlanningProblem problem(planner::integral_setup(route, planner_options(spec, route)));
   return planner::check_derivatives(problem, problem.initial_guess(), Eigen::VectorXd::Ones(problem.num_constraints()));
@@ -120,6 +139,7 @@ TrackResult track(const planner::Plan& plan, const scenarios::Route& route, cons
 
 RunOutcome run(const RunSteps& steps, const output::RunDirectory& dir, const Progress& progress,
                const std::function<void(int, int)>& frame_progress) {
+  if (steps.plan) validate(*steps.plan);
   output::check_output_directory(dir.path());
   RunOutcome outcome;
   if (steps.plan) {

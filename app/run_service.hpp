@@ -32,7 +32,8 @@ struct PlanSpec {
   std::string scenario = scenarios::default_scenario_name;  // built-in name or scenario file
   planner::Objective objective = planner::Objective::ms;
   planner::PlanRequest request;                 // mode, Tp/Ts, warm start, target time
-  std::optional<double> weight;                 // W (with a target time: where the search starts)
+  std::optional<double> weight;                 // W on travel time; exactly one of this and request.target_time
+  std::optional<double> search_start_weight;    // with a target time: the W its search starts from (else the options')
   std::optional<planner::SolverChoice> solver;  // overrides the options' solver.name
   std::string options_file;                     // planner options JSON, applied over the scenario's "planner" object
   nlohmann::json options;  // planner options as an object (the Python API's), applied after the file
@@ -40,6 +41,12 @@ struct PlanSpec {
   std::optional<vehicle::VehicleParams> vehicle;
   std::string source = "plan request";  // names the origin of these fields (and of request's) in messages
 };
+
+// The rules of the specs, checked in this one place: plan(), check_derivatives(),
+// run() and drive() call them, so the CLI, sweeps and Python meet the same rules with
+// the same messages (InputError naming the spec's source and field). A plan needs
+// exactly one of a weight and a target time.
+void validate(const PlanSpec& spec);
 
 // The planner options a spec means: defaults, then the scenario's "planner"
 // object, then the options file, then the objective and weight.
@@ -112,7 +119,11 @@ struct DriveResult {
   std::vector<planner::Plan> plans;  // with keep_plans: every plan the car followed, in order (absolute times)
   double deadline_ms = 0.0;          // the deadline the drive applied
 };
+// calmride's planner in the loop: as validate(PlanSpec); an external planner takes no target time.
+void validate(const DriveSpec& spec);
 DriveResult drive(const DriveSpec& spec, const Progress& progress = {});
+// The car that drives is the one planned for: sets the track's car and plans for its body width.
+void set_car(DriveSpec& spec, const vehicle::VehicleParams& car);
 // The disturbances a drive on `route` meets; InputError naming the block, file or field.
 tracking::Disturbances disturbances_for(const DriveSpec& spec, const scenarios::Route& route);
 // plan.csv, summary.json (with the re-plan statistics under "drive"), achieved.csv,
@@ -134,6 +145,8 @@ struct RunOutcome {
   std::optional<render::VideoStats> video;
 };
 // Progress lines go to `progress`; `frame_progress` receives rendered frames.
+// The car that drives (with a track step) is the one planned for, as set_car(DriveSpec&).
+void set_car(RunSteps& steps, const vehicle::VehicleParams& car);
 RunOutcome run(const RunSteps& steps, const output::RunDirectory& dir, const Progress& progress = {},
                const std::function<void(int, int)>& frame_progress = {});
 

@@ -24,23 +24,106 @@
 namespace calmride::sweep {
 namespace fs = std::filesystem;
 
+namespace {
+
+// Every key a run's result may hold, each once: results.csv's columns in order,
+// then the keys result.json alone holds (objects and bookkeeping). Each result
+// writer passes through declared(), so a key and its column cannot drift apart.
+struct ResultKey {
+  const char* name;
+  bool column = true;
+};
+constexpr ResultKey kResultKeys[] = {{"id"},
+                                     {"scenario"},
+                                     {"objective"},
+                                     {"mode"},
+                                     {"tp"},
+                                     {"ts"},
+                                     {"weight"},
+                                     {"target_time"},
+                                     {"controller"},
+                                     {"model"},
+                                     {"vehicle"},
+                                     {"status"},
+                                     {"error"},
+                                     {"solver"},
+                                     {"solver_name"},
+                                     {"solver_status"},
+                                     {"weight_found"},
+                                     {"travel_time_s"},
+                                     {"d_ms"},
+                                     {"d_ma"},
+                                     {"msdv"},
+                                     {"msdv_iso_wf"},
+                                     {"peak_ax"},
+                                     {"peak_ay"},
+                                     {"peak_a"},
+                                     {"solve_time_s"},
+                                     {"step_ms_median"},
+                                     {"step_ms_p99"},
+                                     {"realtime_margin"},
+                                     {"fallbacks"},
+                                     {"solver_fallbacks"},
+                                     {"verdict"},
+                                     {"reason"},
+                                     {"rms_lat_error"},
+                                     {"max_lat_error"},
+                                     {"rms_speed_error"},
+                                     {"achieved_d_ms"},
+                                     {"achieved_d_ma"},
+                                     {"max_friction_use"},
+                                     {"msi_30_laps"},
+                                     {"achieved_msi_30_laps"},
+                                     {"travel_time_on_stations_s"},
+                                     {"d_ms_on_stations"},
+                                     {"d_ma_on_stations"},
+                                     {"disturbances"},
+                                     {"seed"},
+                                     {"deadline_ms"},
+                                     {"completed"},
+                                     {"replans"},
+                                     {"latency_median_ms"},
+                                     {"latency_p99_ms"},
+                                     {"deadline_misses"},
+                                     {"drive_fallbacks"},
+                                     {"plan_jump_mean_m"},
+                                     {"plan_jump_max_m"},
+                                     {"skid_time_s"},
+                                     {"order", false},
+                                     {"plan_dir", false},
+                                     {"vehicle_overrides", false},
+                                     {"planner", false},
+                                     {"disturbance_settings", false}};
+
+// `fields` unchanged; a key kResultKeys does not declare is a programming error.
+nlohmann::json declared(nlohmann::json fields) {
+  for (const auto& item : fields.items()) {
+    const auto named = [&](const ResultKey& k) { return item.key() == k.name; };
+    if (std::none_of(std::begin(kResultKeys), std::end(kResultKeys), named))
+      throw std::logic_error("result key \"" + item.key() + "\" is not declared in kResultKeys");
+  }
+  return fields;
+}
+
+}  // namespace
+
 nlohmann::json RunSpec::to_json() const {
   nlohmann::json j = {{"scenario", scenario},
-                      {"objective", objective},
-                      {"mode", mode},
+                      {"objective", planner::to_string(objective)},
+                      {"mode", core::enum_name(run_mode_names, mode)},
                       {"vehicle", vehicle},
                       {"vehicle_overrides", vehicle_overrides}};
-  if (mode == "rh" || mode == "drive") j["tp"] = tp, j["ts"] = ts;
-  if (mode == "drive") {
+  if (mode != RunMode::integral) j["tp"] = tp, j["ts"] = ts;
+  if (mode == RunMode::drive) {
     j["disturbances"] = disturbances_name, j["disturbance_settings"] = disturbances, j["seed"] = seed;
     if (deadline_ms > 0.0) j["deadline_ms"] = deadline_ms;
   }
   if (weight) j["weight"] = *weight;
   if (target_time) j["target_time"] = *target_time;
-  if (!controller.empty()) j["controller"] = controller, j["model"] = model;
-  if (!solver.empty()) j["solver"] = solver;
+  if (controller) j["controller"] = tracking::to_string(*controller), j["model"] = vehicle::to_string(model);
+  if (solver) j["solver"] = planner::to_string(*solver);
   if (!planner.empty()) j["planner"] = planner;
-  return j;
+  return declared(j);
 }
 
 std::string RunSpec::id() const {
@@ -53,19 +136,39 @@ std::string RunSpec::id() const {
 
 namespace {
 
-std::vector<std::string> strings(const JsonFields& f, const char* key, std::vector<std::string> fallback,
-                                 const std::vector<std::string>& allowed = {}) {
+std::vector<std::string> strings(const JsonFields& f, const char* key, std::vector<std::string> fallback) {
   const nlohmann::json* v = f.raw(key);
   if (!v) return fallback;
   if (!v->is_array() || v->empty()) f.fail(key, json_excerpt(*v), "expected a non-empty array of strings");
   std::vector<std::string> out;
   for (const auto& e : *v) {
     if (!e.is_string()) f.fail(key, json_excerpt(e), "expected strings");
-    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), e.get<std::string>()) == allowed.end())
-      f.fail(key, json_excerpt(e), "not one of the allowed values");
     out.push_back(e.get<std::string>());
   }
   return out;
+}
+
+// A library parser's InputError re-addressed to `f`'s `key`.
+template <class Parse>
+auto parsed_at(const JsonFields& f, const std::string& key, const std::string& text, Parse parse) {
+  try {
+    return parse(text, f.source());
+  } catch (const InputError& e) {
+    f.fail(key, text, e.problem());
+  }
+}
+
+// An axis of enum values by name, parsed by the enum's own parser; absent: {fallback}.
+template <class E, class Parse>
+std::vector<E> choices(const JsonFields& f, const char* key, E fallback, Parse parse) {
+  if (!f.has(key)) return {fallback};
+  std::vector<E> out;
+  for (const std::string& text : strings(f, key, {})) out.push_back(parsed_at(f, key, text, parse));
+  return out;
+}
+
+RunMode parse_run_mode(const std::string& text, const std::string& source) {
+  return core::parse_enum(run_mode_names, text, source, "mode");
 }
 
 std::vector<double> numbers(const JsonFields& f, const char* key) {
@@ -78,6 +181,13 @@ std::vector<double> numbers(const JsonFields& f, const char* key) {
     out.push_back(e.get<double>());
   }
   return out;
+}
+
+// A numbers axis as optional values: {none} when the config has no such key.
+std::vector<std::optional<double>> optional_numbers(const JsonFields& f, const char* key) {
+  const std::vector<double> values = numbers(f, key);
+  if (values.empty()) return {std::nullopt};
+  return {values.begin(), values.end()};
 }
 
 // An axis of named settings: [{"name": N, ...fields}, ...] as (N, the fields);
@@ -99,9 +209,6 @@ std::vector<std::pair<std::string, nlohmann::json>> named_objects(const JsonFiel
   return out;
 }
 
-// Everything a run names is checked before any run starts; `f` is where the
-// run came from (an element of "runs", or the grid's top level), `key` maps a
-// run field to that object's key. Each scenario is loaded once (`loaded`).
 // A config's or run's "planner" object (the --options object), or an empty one.
 nlohmann::json planner_object(const JsonFields& f) {
   const nlohmann::json* p = f.raw("planner");
@@ -110,31 +217,42 @@ nlohmann::json planner_object(const JsonFields& f) {
   return *p;
 }
 
+// The same service as `calmride plan`: scenario "planner" objects apply here too.
+app::PlanSpec plan_spec_of(const RunSpec& run) {
+  app::PlanSpec spec;
+  spec.source = "run " + run.id();  // also names the request
+  spec.scenario = run.scenario;
+  spec.objective = run.objective;
+  spec.weight = run.weight;
+  spec.request.mode = run.mode == RunMode::integral ? planner::PlanMode::integral : planner::PlanMode::rh;
+  spec.request.preview_time = run.tp, spec.request.sampling_time = run.ts;
+  spec.request.target_time = run.target_time;
+  spec.solver = run.solver;
+  spec.options = run.planner;
+  return spec;
+}
+
+app::TrackSpec track_spec_of(const RunSpec& run) {
+  app::TrackSpec track;
+  track.vehicle = vehicle::vehicle_params_from_json(run.vehicle_overrides, "vehicle " + run.vehicle);
+  track.model = run.model;
+  track.controller = *run.controller;
+  return track;
+}
+
+// Everything a run names is checked before any run starts; `f` is where the
+// run came from (an element of "runs", or the grid's top level), `key` maps a
+// run field to that object's key. Each scenario is loaded once (`loaded`).
 void check(const RunSpec& r, const JsonFields& f, const std::function<std::string(const std::string&)>& key,
            std::set<std::string>& loaded) {
-  if ((r.weight.has_value()) == (r.target_time.has_value()))
-    f.fail(key("weight"), "", "each run needs exactly one of a weight or a target time");
-  // The libraries' own parsers, their errors re-addressed to the config's field.
-  auto parsed = [&](const std::string& field, const std::string& value, const std::function<void()>& parse) {
-    try {
-      parse();
-    } catch (const InputError& e) {
-      f.fail(key(field), value, e.problem());
-    }
-  };
-  parsed("objective", r.objective, [&] { planner::parse_objective(r.objective, f.source()); });
-  if (r.mode != "integral" && r.mode != "rh" && r.mode != "drive")
-    f.fail(key("mode"), r.mode, "expected integral, rh or drive");
-  if (r.mode == "drive" && r.controller.empty())
-    f.fail(key("controller"), "", "a drive needs a controller (the car is always driven)");
-  if (!r.solver.empty()) parsed("solver", r.solver, [&] { planner::parse_solver_choice(r.solver, f.source()); });
+  try {  // the run service's own rules, re-addressed to the config's field
+    app::validate(plan_spec_of(r));
+  } catch (const InputError& e) {
+    f.fail(key("weight"), e.value(), e.problem());
+  }
   if (!r.planner.empty()) {
     planner::PlannerOptions options;
     planner::apply_options_json(r.planner, f.source() + " (planner)", options);
-  }
-  if (!r.controller.empty()) {
-    parsed("controller", r.controller, [&] { tracking::parse_controller(r.controller, f.source()); });
-    parsed("model", r.model, [&] { vehicle::parse_model(r.model, f.source()); });
   }
   if (loaded.insert(r.scenario).second) {
     try {
@@ -145,11 +263,13 @@ void check(const RunSpec& r, const JsonFields& f, const std::function<std::strin
       f.fail(key("scenario"), r.scenario, e.problem());
     }
   }
-  if (r.mode == "rh" || r.mode == "drive") planner::receding_options_from(r.tp, r.ts, f.source());
-  if (r.mode == "drive") {
-    parsed("disturbances", r.disturbances_name, [&] {
+  if (r.mode != RunMode::integral) planner::receding_options_from(r.tp, r.ts, f.source());
+  if (r.mode == RunMode::drive) {
+    try {
       tracking::disturbances_from_json(r.disturbances, f.source() + " (disturbances " + r.disturbances_name + ")");
-    });
+    } catch (const InputError& e) {
+      f.fail(key("disturbances"), r.disturbances_name, e.problem());
+    }
     if (r.deadline_ms < 0.0) f.fail(key("deadline_ms"), number_text(r.deadline_ms), "must not be negative");
   }
   vehicle::vehicle_params_from_json(r.vehicle_overrides, f.source() + " (vehicle " + r.vehicle + ")");
@@ -171,18 +291,19 @@ RunSpec listed_run(const JsonFields& r) {
           scenarios::parse_scenario_ref("#lane=" + std::to_string(r.integer("lane", 0))).selection.lane;
     spec.scenario = scenarios::to_string(ref);
   }
-  spec.objective = r.string("objective", spec.objective);
-  spec.mode = r.string("mode", spec.mode);
+  if (r.has("objective")) spec.objective = parsed_at(r, "objective", r.string("objective"), planner::parse_objective);
+  if (r.has("mode")) spec.mode = parsed_at(r, "mode", r.string("mode"), parse_run_mode);
   spec.tp = r.number("tp", 0.0), spec.ts = r.number("ts", 0.0);
   spec.weight = r.optional_number("weight");
   spec.target_time = r.optional_number("target_time");
-  spec.controller = r.string("controller", "");
-  spec.model = r.string("model", spec.controller.empty() ? "" : "tire");
+  if (r.has("controller"))
+    spec.controller = parsed_at(r, "controller", r.string("controller"), tracking::parse_controller);
+  if (r.has("model")) spec.model = parsed_at(r, "model", r.string("model"), vehicle::parse_model);
   spec.vehicle = r.string("vehicle", spec.vehicle);
-  spec.solver = r.string("solver", "");
+  if (r.has("solver")) spec.solver = parsed_at(r, "solver", r.string("solver"), planner::parse_solver_choice);
   spec.planner = planner_object(r);
   if (const nlohmann::json* v = r.raw("vehicle_overrides")) spec.vehicle_overrides = *v;
-  if (spec.mode == "drive" && spec.controller.empty()) spec.controller = "stanley", spec.model = "tire";
+  if (spec.mode == RunMode::drive && !spec.controller) spec.controller = tracking::Controller::stanley;
   if (const nlohmann::json* d = r.raw("disturbances")) {
     if (!d->is_object()) r.fail("disturbances", json_excerpt(*d), "expected a disturbances object (docs/TRACKING.md)");
     spec.disturbances = *d, spec.disturbances_name = "custom";
@@ -197,14 +318,18 @@ using NamedObjects = std::vector<std::pair<std::string, nlohmann::json>>;
 
 // A cartesian config's axes, read and checked.
 struct Grid {
-  std::vector<std::string> scenarios, objectives, modes, controllers{""}, models{""};
+  std::vector<std::string> scenarios;
+  std::vector<planner::Objective> objectives;
+  std::vector<RunMode> modes;
+  std::vector<std::optional<tracking::Controller>> controllers{std::nullopt};  // none: plan only
+  std::vector<vehicle::Model> models{vehicle::Model::tire};
   NamedObjects disturbances, vehicles{{"nominal", nlohmann::json::object()}};
   std::vector<std::uint64_t> seeds{1};
   std::vector<std::pair<double, double>> previews;
-  std::vector<double> weights, targets;
+  std::vector<std::optional<double>> weights, targets;  // {none} when the config has no such axis
   double deadline_ms = 0.0;
-  std::string solver;      // one solver for the whole grid
-  nlohmann::json planner;  // and one set of planner options
+  std::optional<planner::SolverChoice> solver;  // one solver for the whole grid
+  nlohmann::json planner;                       // and one set of planner options
 };
 
 std::vector<std::uint64_t> seeds_of(const JsonFields& f) {
@@ -236,26 +361,28 @@ std::vector<std::pair<double, double>> previews_of(const JsonFields& f) {
 Grid grid_of(const JsonFields& f) {
   Grid g;
   g.scenarios = strings(f, "scenarios", {"a12-exit"});
-  g.objectives = strings(f, "objectives", {"ms"}, {"ms", "ma"});
-  g.modes = strings(f, "modes", {"integral"}, {"integral", "rh", "drive"});
+  g.objectives = choices(f, "objectives", planner::Objective::ms, planner::parse_objective);
+  g.modes = choices(f, "modes", RunMode::integral, parse_run_mode);
   g.disturbances = named_objects(f, "disturbances", "none");  // drive axes: disturbance settings and noise seeds
   g.seeds = seeds_of(f);
   g.deadline_ms = f.number("deadline_ms", 0.0);
-  g.solver = f.string("solver", "");
+  if (f.has("solver")) g.solver = parsed_at(f, "solver", f.string("solver"), planner::parse_solver_choice);
   g.planner = planner_object(f);
   g.previews = previews_of(f);
-  g.weights = numbers(f, "weights"), g.targets = numbers(f, "target_times");
-  if (g.weights.empty() == g.targets.empty()) f.fail("weights", "", "give exactly one of weights or target_times");
+  g.weights = optional_numbers(f, "weights"), g.targets = optional_numbers(f, "target_times");
   if (f.has("track")) {
     const JsonFields t = f.object("track");
-    g.controllers = strings(t, "controllers", {"stanley"}, {"stanley", "pure-pursuit", "lqr"});
-    g.models = strings(t, "models", {"tire"}, {"raycast", "tire"});
+    const std::vector<tracking::Controller> controllers =
+        choices(t, "controllers", tracking::Controller::stanley, tracking::parse_controller);
+    g.controllers.assign(controllers.begin(), controllers.end());
+    g.models = choices(t, "models", vehicle::Model::tire, vehicle::parse_model);
     g.vehicles = named_objects(t, "vehicles", "nominal");
     t.reject_unknown_keys();
   }
-  for (const char* receding : {"rh", "drive"})
+  for (RunMode receding : {RunMode::rh, RunMode::drive})
     if (std::find(g.modes.begin(), g.modes.end(), receding) != g.modes.end() && g.previews.empty())
-      f.fail("preview", "", std::string("mode ") + receding + " needs preview pairs [tp, ts]");
+      f.fail("preview", "",
+             std::string("mode ") + core::enum_name(run_mode_names, receding) + " needs preview pairs [tp, ts]");
   return g;
 }
 
@@ -282,34 +409,33 @@ std::vector<RunSpec> grid_runs(const Grid& g) {
     return [&values](const RunSpec&) -> const auto& { return values; };
   };
   runs = times_axis(runs, all(g.scenarios), [](RunSpec& r, const std::string& v) { r.scenario = v; });
-  runs = times_axis(runs, all(g.objectives), [](RunSpec& r, const std::string& v) { r.objective = v; });
-  runs = times_axis(runs, all(g.modes), [](RunSpec& r, const std::string& v) { r.mode = v; });
+  runs = times_axis(runs, all(g.objectives), [](RunSpec& r, planner::Objective v) { r.objective = v; });
+  runs = times_axis(runs, all(g.modes), [](RunSpec& r, RunMode v) { r.mode = v; });
   const std::vector<std::pair<double, double>> no_preview{{0.0, 0.0}};
   runs = times_axis(
-      runs, [&](const RunSpec& r) -> const auto& { return r.mode != "integral" ? g.previews : no_preview; },
+      runs, [&](const RunSpec& r) -> const auto& { return r.mode != RunMode::integral ? g.previews : no_preview; },
       [](RunSpec& r, const std::pair<double, double>& v) { r.tp = v.first, r.ts = v.second; });
-  const std::vector<double>& times = g.weights.empty() ? g.targets : g.weights;
+  runs = times_axis(runs, all(g.weights), [](RunSpec& r, std::optional<double> v) { r.weight = v; });
+  runs = times_axis(runs, all(g.targets), [](RunSpec& r, std::optional<double> v) { r.target_time = v; });
   runs =
-      times_axis(runs, all(times), [&](RunSpec& r, double v) { (g.weights.empty() ? r.target_time : r.weight) = v; });
-  runs = times_axis(runs, all(g.controllers), [](RunSpec& r, const std::string& v) { r.controller = v; });
-  runs = times_axis(runs, all(g.models),
-                    [](RunSpec& r, const std::string& v) { r.model = r.controller.empty() ? "" : v; });
+      times_axis(runs, all(g.controllers), [](RunSpec& r, std::optional<tracking::Controller> v) { r.controller = v; });
+  runs = times_axis(runs, all(g.models), [](RunSpec& r, vehicle::Model v) { r.model = v; });
   runs = times_axis(runs, all(g.vehicles), [](RunSpec& r, const std::pair<std::string, nlohmann::json>& v) {
     r.vehicle = v.first, r.vehicle_overrides = v.second;
   });
   const NamedObjects none{{"none", nlohmann::json::object()}};
   runs = times_axis(
-      runs, [&](const RunSpec& r) -> const auto& { return r.mode == "drive" ? g.disturbances : none; },
+      runs, [&](const RunSpec& r) -> const auto& { return r.mode == RunMode::drive ? g.disturbances : none; },
       [](RunSpec& r, const std::pair<std::string, nlohmann::json>& v) {
         r.disturbances_name = v.first, r.disturbances = v.second;
       });
   const std::vector<std::uint64_t> one_seed{1};
   runs = times_axis(
-      runs, [&](const RunSpec& r) -> const auto& { return r.mode == "drive" ? g.seeds : one_seed; },
+      runs, [&](const RunSpec& r) -> const auto& { return r.mode == RunMode::drive ? g.seeds : one_seed; },
       [](RunSpec& r, std::uint64_t v) { r.seed = v; });
   for (RunSpec& r : runs)
-    if (r.mode == "drive") {
-      if (r.controller.empty()) r.controller = "stanley", r.model = "tire";
+    if (r.mode == RunMode::drive) {
+      if (!r.controller) r.controller = tracking::Controller::stanley;
       r.deadline_ms = g.deadline_ms;
     }
   return runs;
@@ -378,51 +504,28 @@ std::vector<RunSpec> select_shard(const std::vector<RunSpec>& runs, const Shard&
 
 namespace {
 
-// The same service as `calmride plan`: scenario "planner" objects apply here too.
-app::PlanSpec plan_spec_of(const RunSpec& run) {
-  app::PlanSpec spec;
-  spec.source = "run " + run.id();  // also names the request
-  spec.scenario = run.scenario;
-  spec.objective = planner::parse_objective(run.objective, spec.source);
-  spec.weight = run.weight;
-  spec.request.mode = run.mode == "integral" ? planner::PlanMode::integral : planner::PlanMode::rh;  // drives: rh
-  spec.request.preview_time = run.tp, spec.request.sampling_time = run.ts;
-  spec.request.target_time = run.target_time;
-  if (!run.solver.empty()) spec.solver = planner::parse_solver_choice(run.solver, spec.source);
-  spec.options = run.planner;
-  return spec;
-}
-
-app::TrackSpec track_spec_of(const RunSpec& run, const std::string& source) {
-  app::TrackSpec track;
-  track.vehicle = vehicle::vehicle_params_from_json(run.vehicle_overrides, "vehicle " + run.vehicle);
-  track.model = vehicle::parse_model(run.model, source);
-  track.controller = tracking::parse_controller(run.controller, source);
-  return track;
-}
-
 // The planner in the loop: the car that drives is the one planned for, as `calmride drive` does with a vehicle file.
 app::DriveResult drive_run(const RunSpec& run, const app::PlanSpec& spec) {
   app::DriveSpec d;
   d.plan = spec;
   d.plan.request.mode = planner::PlanMode::rh;
-  d.track = track_spec_of(run, spec.source);
-  d.plan.vehicle = d.track.vehicle;
+  d.track = track_spec_of(run);
+  app::set_car(d, d.track.vehicle);
   d.disturbances = run.disturbances, d.seed = run.seed, d.deadline_ms = run.deadline_ms;
   return app::drive(d);
 }
 
 nlohmann::json drive_fields(const app::DriveResult& drive) {
   const nlohmann::json st = app::replan_statistics(drive.replans);
-  return {{"replans", st["replans"]},
-          {"latency_median_ms", st["latency_ms"]["median"]},
-          {"latency_p99_ms", st["latency_ms"]["p99"]},
-          {"deadline_misses", st["deadline_misses"]},
-          {"drive_fallbacks", st["fallbacks"]},
-          {"plan_jump_mean_m", st["plan_jump"]["offset_mean_m"]},
-          {"plan_jump_max_m", st["plan_jump"]["offset_max_m"]},
-          {"skid_time_s", drive.tracked.report.skid_time},
-          {"completed", drive.tracked.log.completed()}};
+  return declared({{"replans", st["replans"]},
+                   {"latency_median_ms", st["latency_ms"]["median"]},
+                   {"latency_p99_ms", st["latency_ms"]["p99"]},
+                   {"deadline_misses", st["deadline_misses"]},
+                   {"drive_fallbacks", st["fallbacks"]},
+                   {"plan_jump_mean_m", st["plan_jump"]["offset_mean_m"]},
+                   {"plan_jump_max_m", st["plan_jump"]["offset_max_m"]},
+                   {"skid_time_s", drive.tracked.report.skid_time},
+                   {"completed", drive.tracked.log.completed()}});
 }
 
 nlohmann::json plan_fields(const planner::Plan& plan) {
@@ -435,7 +538,7 @@ nlohmann::json plan_fields(const planner::Plan& plan) {
                       {"solve_time_s", plan.solver.solve_time_s},
                       {"msi_30_laps", planner::final_msi(planner::planned_motion(plan), {}, 30)}};
   j.update(planner::metrics_json(m));
-  return j;
+  return declared(j);
 }
 
 // Step times, and the same motion on the integral problem's stations: D and T that compare with the integral
@@ -443,14 +546,14 @@ nlohmann::json plan_fields(const planner::Plan& plan) {
 nlohmann::json receding_fields(const planner::Plan& plan, const app::PlanSpec& spec) {
   const scenarios::Route route = app::route_of(plan, spec.source);
   const planner::Plan on = planner::on_route_stations(plan, route, app::planner_options(spec, route).comfort);
-  return {{"step_ms_median", plan.receding->step_ms_median},
-          {"step_ms_p99", plan.receding->step_ms_p99},
-          {"realtime_margin", plan.receding->realtime_margin()},
-          {"fallbacks", plan.receding->fallbacks},
-          {"solver_fallbacks", plan.receding->solver_fallbacks},
-          {"travel_time_on_stations_s", on.travel_time()},
-          {"d_ms_on_stations", on.metrics.d_ms},
-          {"d_ma_on_stations", on.metrics.d_ma}};
+  return declared({{"step_ms_median", plan.receding->step_ms_median},
+                   {"step_ms_p99", plan.receding->step_ms_p99},
+                   {"realtime_margin", plan.receding->realtime_margin()},
+                   {"fallbacks", plan.receding->fallbacks},
+                   {"solver_fallbacks", plan.receding->solver_fallbacks},
+                   {"travel_time_on_stations_s", on.travel_time()},
+                   {"d_ms_on_stations", on.metrics.d_ms},
+                   {"d_ma_on_stations", on.metrics.d_ma}});
 }
 
 nlohmann::json verdict_fields(const tracking::FeasibilityReport& f) {
@@ -463,34 +566,31 @@ nlohmann::json verdict_fields(const tracking::FeasibilityReport& f) {
                       {"achieved_d_ma", f.d_ma.achieved},
                       {"max_friction_use", f.max_friction_use}};
   if (f.sickness) j["achieved_msi_30_laps"] = f.sickness->msi_laps.achieved;
-  return j;
+  return declared(j);
 }
 
 }  // namespace
 
 nlohmann::json execute_run(const RunSpec& run, const fs::path& plan_dir) {
   nlohmann::json result = run.to_json();
-  result["id"] = run.id();
-  result["order"] = run.order;
+  result.update(declared({{"id", run.id()}, {"order", run.order}}));
   try {
     const app::PlanSpec spec = plan_spec_of(run);
     std::optional<app::DriveResult> drive;
-    if (run.mode == "drive") drive = drive_run(run, spec), result.update(drive_fields(*drive));
+    if (run.mode == RunMode::drive) drive = drive_run(run, spec), result.update(drive_fields(*drive));
     const planner::Plan plan = drive ? drive->executed : app::plan(spec);
     result.update(plan_fields(plan));
     if (!plan_dir.empty()) {
       output::RunDirectory(plan_dir).write_plan(plan);
-      result["plan_dir"] = (fs::path("runs") / run.id()).string();  // relative to the sweep directory
+      result.update(declared({{"plan_dir", (fs::path("runs") / run.id()).string()}}));  // relative to the sweep
     }
     if (plan.receding && !drive) result.update(receding_fields(plan, spec));
     if (drive)
       result.update(verdict_fields(drive->tracked.report));
-    else if (!run.controller.empty())
-      result.update(
-          verdict_fields(app::track(plan, app::route_of(plan, spec.source), track_spec_of(run, spec.source)).report));
+    else if (run.controller)
+      result.update(verdict_fields(app::track(plan, app::route_of(plan, spec.source), track_spec_of(run)).report));
   } catch (const std::exception& e) {
-    result["status"] = "failed";
-    result["error"] = e.what();
+    result.update(declared({{"status", "failed"}, {"error", e.what()}}));
   }
   return result;
 }
@@ -559,10 +659,9 @@ SweepSummary run_sweep(const std::vector<RunSpec>& runs, const fs::path& out, in
     const fs::path file = result_path(out, r->id());
     if (!fs::exists(file)) {  // the child died before writing: record why
       nlohmann::json crashed = r->to_json();
-      crashed["id"] = r->id();
-      crashed["status"] = "failed";
-      crashed["error"] =
+      const std::string why =
           WIFSIGNALED(status) ? "crashed with signal " + std::to_string(WTERMSIG(status)) : "exited without a result";
+      crashed.update(declared({{"id", r->id()}, {"status", "failed"}, {"error", why}}));
       output::write_json_atomic(file, crashed);
     }
     if (read_json_file(file.string()).value("status", "") == "failed")
@@ -599,62 +698,9 @@ std::vector<nlohmann::json> read_results(const fs::path& dir) {
 }
 
 void write_results_csv(const std::vector<nlohmann::json>& results, const fs::path& path) {
-  const std::vector<std::string> columns = {"id",
-                                            "scenario",
-                                            "objective",
-                                            "mode",
-                                            "tp",
-                                            "ts",
-                                            "weight",
-                                            "target_time",
-                                            "controller",
-                                            "model",
-                                            "vehicle",
-                                            "status",
-                                            "error",
-                                            "solver",
-                                            "solver_name",
-                                            "solver_status",
-                                            "weight_found",
-                                            "travel_time_s",
-                                            "d_ms",
-                                            "d_ma",
-                                            "msdv",
-                                            "msdv_iso_wf",
-                                            "peak_ax",
-                                            "peak_ay",
-                                            "peak_a",
-                                            "solve_time_s",
-                                            "step_ms_median",
-                                            "step_ms_p99",
-                                            "realtime_margin",
-                                            "fallbacks",
-                                            "solver_fallbacks",
-                                            "verdict",
-                                            "reason",
-                                            "rms_lat_error",
-                                            "max_lat_error",
-                                            "rms_speed_error",
-                                            "achieved_d_ms",
-                                            "achieved_d_ma",
-                                            "max_friction_use",
-                                            "msi_30_laps",
-                                            "achieved_msi_30_laps",
-                                            "travel_time_on_stations_s",
-                                            "d_ms_on_stations",
-                                            "d_ma_on_stations",
-                                            "disturbances",
-                                            "seed",
-                                            "deadline_ms",
-                                            "completed",
-                                            "replans",
-                                            "latency_median_ms",
-                                            "latency_p99_ms",
-                                            "deadline_misses",
-                                            "drive_fallbacks",
-                                            "plan_jump_mean_m",
-                                            "plan_jump_max_m",
-                                            "skid_time_s"};
+  std::vector<std::string> columns;
+  for (const ResultKey& k : kResultKeys)
+    if (k.column) columns.push_back(k.name);
   std::string text;
   for (std::size_t i = 0; i < columns.size(); ++i) text += (i ? "," : "") + columns[i];
   text += "\n";

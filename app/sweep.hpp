@@ -4,8 +4,15 @@
 // result atomically, so a sweep is resumable and a failing or crashing run is
 // recorded without stopping the rest. --shard I/N picks a deterministic subset
 // for batch schedulers; merge joins shard directories. docs/STUDIES.md.
+#include "calmride/core/enum_names.hpp"
+#include "calmride/planner/options.hpp"
+#include "calmride/planner/problem.hpp"
+#include "calmride/tracking/gains.hpp"
+#include "calmride/vehicle/vehicle.hpp"
+
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -15,13 +22,21 @@
 
 namespace calmride::sweep {
 
+// How a run plans: one integral NLP, receding horizon, or the RH planner in the loop (always tracked).
+enum class RunMode { integral, rh, drive };
+inline constexpr std::array<core::EnumName<RunMode>, 3> run_mode_names{
+    {{"integral", RunMode::integral}, {"rh", RunMode::rh}, {"drive", RunMode::drive}}};
+
 struct RunSpec {
-  std::string scenario = "a12-exit", objective = "ms", mode = "integral";
-  double tp = 0.0, ts = 0.0;  // rh only
+  std::string scenario = "a12-exit";  // a scenario reference (name or file, OpenDRIVE selection)
+  planner::Objective objective = planner::Objective::ms;
+  RunMode mode = RunMode::integral;
+  double tp = 0.0, ts = 0.0;  // rh and drive only
   std::optional<double> weight, target_time;
-  std::string controller, model;  // empty controller: plan only
+  std::optional<tracking::Controller> controller;  // none: plan only
+  vehicle::Model model = vehicle::Model::tire;     // with a controller
   std::string vehicle = "nominal";
-  std::string solver;  // "ipopt" | "calmride"; empty: the planner options' (and not part of the id)
+  std::optional<planner::SolverChoice> solver;  // none: the planner options' (and not part of the id)
   // Planner options (the --options object: kinematics, comfort, constraints, ...); empty: none (not part of the id).
   nlohmann::json planner = nlohmann::json::object();
   nlohmann::json vehicle_overrides = nlohmann::json::object();  // VehicleParams fields

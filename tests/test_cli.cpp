@@ -66,9 +66,10 @@ TEST(Cli, UsageErrorsExitWithTwo) {
   EXPECT_EQ(run("frobnicate").code, 2);
   EXPECT_EQ(run("plan --out " + (scratch("usage") / "x").string() + " --objective zz --weight 1").code, 2);
   EXPECT_EQ(run("plan --out " + (scratch("usage") / "x").string() + " --weight 1 --target-time 60").code, 2);
-  const Result missing = run("plan --scenario s-bend --out " + scratch("noweight").string());
+  const Result missing = run("plan --scenario s-bend --out " + (scratch("noweight") / "x").string());
   EXPECT_EQ(missing.code, 2);
-  EXPECT_NE(missing.out.find("--target-time"), std::string::npos) << missing.out;
+  EXPECT_NE(missing.out.find("--weight/--target-time"), std::string::npos) << missing.out;
+  EXPECT_FALSE(fs::exists(scratch("noweight") / "x"));  // checked before the run directory is made
 }
 
 TEST(Cli, ScenariosListsTheBuiltins) {
@@ -523,6 +524,17 @@ TEST(Cli, PlanForAVehicleUsesItsBodyWidth) {
   EXPECT_NE(bad.out.find("vehicle_width"), std::string::npos) << bad.out;
 }
 
+// The planner in the loop plans for the car that drives (app::set_car): urban-corner's
+// 3.25 m lane leaves a 2.6 m car 1.625 - 1.3 - 0.2 = 0.125 m either side.
+TEST(Cli, DriveWithAVehiclePlansForItsBodyWidth) {
+  const fs::path dir = scratch("drive_vehicle");
+  write(dir / "wide.json", R"({"body_width": 2.6})");
+  const Result r = run("-q drive --scenario urban-corner --weight 3 --vehicle " + (dir / "wide.json").string() +
+                       " --out " + (dir / "wide").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_LE(largest_offset(dir / "wide" / "plan.csv"), 0.125 + 1e-6);
+}
+
 // Two identical runs write identical run directories: every file byte for byte,
 // summary.json apart from the solver's wall-clock time. (Same directory name in
 // two places: figure titles name the run.)
@@ -817,7 +829,10 @@ TEST(Cli, DriveReplansFromTheCarAndWritesARunDirectory) {
   for (const char* file : {"plan.csv", "achieved.csv", "wheels.csv", "feasibility.json", "replans.csv", "summary.json"})
     EXPECT_TRUE(fs::exists(dir / file)) << file;
   EXPECT_EQ(run("-q plot --run " + dir.string()).code, 0);  // a run directory like any other
-  EXPECT_EQ(run("drive --scenario urban-corner --out " + (dir / "x").string()).code, 2);  // no weight
+  const Result no_weight = run("drive --scenario urban-corner --out " + (dir / "x").string());
+  EXPECT_EQ(no_weight.code, 2);  // app::validate's rule, named by the flags
+  EXPECT_NE(no_weight.out.find("--weight/--target-time"), std::string::npos) << no_weight.out;
+  EXPECT_FALSE(fs::exists(dir / "x"));
   EXPECT_EQ(run("drive --scenario urban-corner --weight 1 --planner mine --out " + (dir / "x").string()).code, 2);
   EXPECT_EQ(run("drive --scenario urban-corner --weight 1 --ts 0.3 --tp 1 --out " + (dir / "x").string()).code,
             2);  // Np not whole

@@ -305,3 +305,58 @@ TEST(DriveLoop, PositionNoiseDoesNotGrowIntoAlternatingPlanJumps) {
   EXPECT_LT(app::replan_statistics(r.replans)["plan_jump"]["offset_max_m"].get<double>(), 0.3);
   EXPECT_LT(r.tracked.report.max_lateral_error, 0.3);
 }
+
+// The run service states each spec rule once (app::validate, app::set_car); the
+// CLI, sweep and Python tests meet the same rules through their front ends.
+TEST(SpecRules, APlanNeedsExactlyOneOfAWeightAndATargetTime) {
+  app::PlanSpec spec;
+  spec.scenario = "urban-corner";
+  EXPECT_THROW(app::validate(spec), InputError);  // neither
+  spec.weight = 2.0, spec.request.target_time = 30.0;
+  EXPECT_THROW(app::validate(spec), InputError);  // both
+  EXPECT_THROW(app::plan(spec), InputError);      // plan() checks before solving
+  spec.request.target_time.reset();
+  EXPECT_NO_THROW(app::validate(spec));
+  spec.search_start_weight = 3.0;  // where a target time's search starts: needs a target time
+  EXPECT_THROW(app::validate(spec), InputError);
+  spec.weight.reset(), spec.request.target_time = 30.0;
+  EXPECT_NO_THROW(app::validate(spec));
+  try {
+    app::PlanSpec neither;
+    neither.source = "here";
+    app::validate(neither);
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), "here");
+    EXPECT_EQ(e.field(), "weight/target_time");
+  }
+}
+
+TEST(SpecRules, ADriveWithAnExternalPlannerTakesNoTargetTime) {
+  app::DriveSpec spec = drive_spec("urban-corner", planner::Objective::ms, 2.0);
+  EXPECT_NO_THROW(app::validate(spec));
+  spec.plan.weight.reset();
+  EXPECT_THROW(app::validate(spec), InputError);  // calmride's planner: as a plan
+  EXPECT_THROW(app::drive(spec), InputError);
+  spec.planner_cmd = "true";
+  EXPECT_NO_THROW(app::validate(spec));  // an external planner needs no weight
+  spec.plan.request.target_time = 30.0;
+  EXPECT_THROW(app::validate(spec), InputError);
+}
+
+TEST(SpecRules, TheCarThatDrivesIsTheOnePlannedFor) {
+  vehicle::VehicleParams wide;
+  wide.body_width = 2.6;
+  app::DriveSpec drive;
+  app::set_car(drive, wide);
+  ASSERT_TRUE(drive.plan.vehicle.has_value());
+  EXPECT_EQ(drive.plan.vehicle->body_width, 2.6);
+  EXPECT_EQ(drive.track.vehicle.body_width, 2.6);
+  app::RunSteps steps;
+  steps.plan.emplace();
+  app::set_car(steps, wide);  // nothing drives: the plan keeps the scenario's width
+  EXPECT_FALSE(steps.plan->vehicle.has_value());
+  steps.track.emplace();
+  app::set_car(steps, wide);
+  EXPECT_EQ(steps.plan->vehicle->body_width, 2.6);
+  EXPECT_EQ(steps.track->vehicle.body_width, 2.6);
+}

@@ -1,5 +1,6 @@
 // Sweeps: cartesian expansion, shard partition, resume, failing runs recorded, merge.
 #include "calmride/core/input_error.hpp"
+#include "calmride/output/run_directory.hpp"
 #include "sweep.hpp"
 
 #include "scratch.hpp"
@@ -49,15 +50,15 @@ TEST(Sweep, CartesianExpansionAndIds) {
                                                     {{"mode", "rh"}, {"tp", 3}, {"ts", 0.5}, {"target_time", 70}}}}},
                                              "list.json");
   ASSERT_EQ(listed.size(), 2u);
-  EXPECT_EQ(listed[1].mode, "rh");
+  EXPECT_EQ(listed[1].mode, RunMode::rh);
   // A solver named for the grid or a run joins the id; none keeps the ids as they were.
   json with_solver = config;
   with_solver["solver"] = "calmride";
   const std::vector<RunSpec> own = expand(with_solver, "study.json");
-  EXPECT_EQ(own.front().solver, "calmride");
+  EXPECT_EQ(own.front().solver, calmride::planner::SolverChoice::calmride);
   EXPECT_NE(own.front().id(), runs.front().id());
   EXPECT_EQ(expand(json{{"runs", {{{"weight", 2.0}, {"solver", "calmride"}}}}}, "list.json").front().solver,
-            "calmride");
+            calmride::planner::SolverChoice::calmride);
   // Planner options (the paper's formulation, say) likewise, for the grid or a run.
   json paper = config;
   paper["planner"] = {{"kinematics", "paper"}};
@@ -93,6 +94,62 @@ TEST(Sweep, BadConfigsAreInputErrors) {
   EXPECT_THROW(parse_shard("3/3", "test"), InputError);
   EXPECT_THROW(parse_shard("a/b", "test"), InputError);
   EXPECT_THROW(parse_shard("0/1/2", "test"), InputError);
+}
+
+// A run's id is its identity across sessions (a resumed sweep skips what it
+// finds): these were computed before RunSpec's fields were typed and must not move.
+TEST(Sweep, RunIdsAreStable) {
+  const std::vector<RunSpec> grid = expand(json::parse(R"({"scenarios": ["urban-corner"], "objectives": ["ms", "ma"],
+      "weights": [2, 4], "track": {"controllers": ["stanley", "lqr"], "models": ["tire", "raycast"]}})"),
+                                           "c.json");
+  ASSERT_EQ(grid.size(), 16u);
+  EXPECT_EQ(grid[0].id(), "5f3bb66f668e2b70");
+  EXPECT_EQ(grid[1].id(), "edd87f82d4d5ac0f");
+  const std::vector<RunSpec> listed = expand(json::parse(R"({"runs": [
+      {"scenario": "exit-ramp", "objective": "ma", "weight": 5, "solver": "calmride"},
+      {"scenario": "urban-corner", "mode": "rh", "tp": 4, "ts": 0.2, "target_time": 30, "controller": "pure-pursuit",
+       "model": "raycast"},
+      {"scenario": "urban-corner", "mode": "drive", "tp": 4, "ts": 0.2, "weight": 2, "seed": 3}]})"),
+                                             "c.json");
+  ASSERT_EQ(listed.size(), 3u);
+  EXPECT_EQ(listed[0].id(), "f10ea9ca6e1be729");
+  EXPECT_EQ(listed[1].id(), "a29e913a4fc35617");
+  EXPECT_EQ(listed[2].id(), "8c674029d6086f82");
+}
+
+// The run service's rules (app::validate), met through a config: the run's
+// field in the config and the service's own words.
+TEST(Sweep, RunsMeetTheRunServicesRules) {
+  for (const json& config :
+       {json::parse(R"({"runs": [{"weight": 2, "target_time": 60}]})"),
+        json::parse(R"({"runs": [{"scenario": "s-bend"}]})"), json::parse(R"({"weights": [1], "target_times": [60]})"),
+        json::parse(R"({"scenarios": ["s-bend"]})")}) {
+    try {
+      expand(config, "c.json");
+      ADD_FAILURE() << "accepted " << config.dump();
+    } catch (const InputError& e) {
+      EXPECT_NE(e.field().find("weight"), std::string::npos) << e.what();
+      EXPECT_NE(e.problem().find("exactly one"), std::string::npos) << e.what();
+    }
+  }
+  try {  // an enum's own parser names the choices
+    expand(json::parse(R"({"weights": [1], "track": {"models": ["bicycle"]}})"), "c.json");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "track.models");
+    EXPECT_NE(e.problem().find("raycast or tire"), std::string::npos) << e.what();
+  }
+  // The planner in the loop plans for the car that drives (app::set_car), as `calmride drive --vehicle`.
+  const std::vector<RunSpec> runs = expand(json::parse(R"({"runs": [{"scenario": "urban-corner", "mode": "drive",
+      "tp": 4, "ts": 0.2, "weight": 3, "deadline_ms": 1e9, "vehicle": "wide", "vehicle_overrides": {"body_width": 2.6}}]})"),
+                                           "c.json");
+  const fs::path dir = fresh("wide_drive");
+  const json result = execute_run(runs.front(), dir);
+  ASSERT_EQ(result.value("status", ""), "ok") << result.dump();
+  const planner::Plan plan = output::RunDirectory(dir).read_plan();
+  double largest = 0.0;
+  for (const planner::PlanRow& row : plan.rows) largest = std::max(largest, std::abs(row.offset));
+  EXPECT_LE(largest, 0.125 + 1e-6);  // 3.25 m lane: 1.625 - 1.3 - 0.2
 }
 
 TEST(Sweep, EveryRunIsInExactlyOneShard) {
@@ -321,8 +378,8 @@ TEST(Sweep, DriveRunsWithDisturbanceAndSeedAxes) {
   std::set<std::string> ids;
   for (const RunSpec& r : runs) ids.insert(r.id());
   EXPECT_EQ(ids.size(), runs.size());
-  EXPECT_EQ(runs[1].mode, "drive");
-  EXPECT_EQ(runs[1].controller, "stanley");  // a drive is always tracked
+  EXPECT_EQ(runs[1].mode, RunMode::drive);
+  EXPECT_EQ(runs[1].controller, calmride::tracking::Controller::stanley);  // a drive is always tracked
   const fs::path dir = fresh("drives");
   EXPECT_EQ(run_sweep(runs, dir, 2, {}).done, 5);
   std::map<std::string, json> by_id;

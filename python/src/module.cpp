@@ -336,9 +336,6 @@ void define_plans(py::module_& m) {
         spec.scenario = py::isinstance<Scenario>(scenario) ? scenario.cast<const Scenario&>().source
                                                            : py::str(scenario).cast<std::string>();
         spec.objective = planner::parse_objective(objective, kPython);
-        if (!weight && !target_time) throw InputError(kPython, "weight", "", "give weight W or target_time T");
-        if (weight && target_time)
-          throw InputError(kPython, "weight", number_text(*weight), "give weight or target_time, not both");
         spec.weight = weight;
         spec.request.mode = core::parse_enum(planner::plan_mode_names, mode, kPython, "mode");
         spec.request.target_time = target_time, spec.request.warm_start = warm_start;
@@ -462,8 +459,6 @@ void define_drive(py::module_& m) {
         spec.plan.scenario = py::isinstance<Scenario>(scenario) ? scenario.cast<const Scenario&>().source
                                                                 : py::str(scenario).cast<std::string>();
         spec.plan.objective = planner::parse_objective(objective, kPython);
-        if (planner_cmd.empty() && !weight && !target_time)
-          throw InputError(kPython, "weight", "", "give weight W or target_time T");
         spec.plan.weight = weight;
         spec.plan.request.mode = planner::PlanMode::rh, spec.plan.request.target_time = target_time,
         spec.plan.request.source = kPython;
@@ -471,10 +466,8 @@ void define_drive(py::module_& m) {
         if (!options.is_none()) spec.plan.options = object_or_file(options, "options");
         spec.track.controller = tracking::parse_controller(controller, kPython);
         spec.track.model = vehicle::parse_model(model, kPython);
-        if (!vehicle.is_none()) {
-          spec.track.vehicle = vehicle::vehicle_params_from_json(object_or_file(vehicle, "vehicle"), "vehicle");
-          spec.plan.vehicle = spec.track.vehicle;
-        }
+        if (!vehicle.is_none())
+          app::set_car(spec, vehicle::vehicle_params_from_json(object_or_file(vehicle, "vehicle"), "vehicle"));
         if (!disturbances.is_none()) spec.disturbances = object_or_file(disturbances, "disturbances");
         spec.seed = seed, spec.deadline_ms = deadline_ms, spec.keep_plans = keep_plans;
         spec.planner_cmd = planner_cmd, spec.replan_period = replan_period, spec.preview_s = preview_s;

@@ -254,3 +254,18 @@ def test_drive_equals_the_cli_and_takes_external_planners(tmp_path):
         calmride.drive("s-bend", planner_cmd=crash)
     with pytest.raises(ValueError, match="friction_patches"):
         calmride.drive("s-bend", weight=1, disturbances={"friction_patches": [{"s_start": 5, "s_end": 1, "mu": 0.4}]})
+
+
+def test_the_run_services_rules_hold_here_too(tmp_path):
+    # One weight or one target time, as the CLI's --weight/--target-time (app::validate).
+    for kwargs in ({}, {"weight": 2, "target_time": 30}):
+        with pytest.raises(calmride.InputError, match="weight/target_time.*exactly one"):
+            calmride.plan("urban-corner", **kwargs)
+    with pytest.raises(calmride.InputError, match="weight/target_time"):
+        calmride.drive("urban-corner")
+    with pytest.raises(calmride.InputError, match="target_time"):
+        calmride.drive("urban-corner", planner_cmd="true", target_time=30)
+    # The planner in the loop plans for the car that drives (app::set_car): a 2.6 m car
+    # on urban-corner's 3.25 m lane keeps within 1.625 - 1.3 - 0.2 = 0.125 m.
+    wide = calmride.drive("urban-corner", weight=3, deadline_ms=1e9, vehicle={"body_width": 2.6})
+    assert max(abs(y) for y in wide.executed.offset) <= 0.125 + 1e-6
