@@ -454,7 +454,7 @@ DriveResult drive_for_target_time(const DriveSpec& spec, const DriveSetting& w, 
   const std::function<Attempt(double, const Attempt*)> attempt = [&](double log_w, const Attempt*) {
     DriveSpec at = spec;
     at.plan.weight = std::exp(log_w);
-    at.plan.request.target_time.reset();
+    at.plan.request.target_time.reset(), at.plan.search_start_weight.reset();
     Attempt a{log_w, 0.0, drive_receding(at, w, {})};
     a.travel_time = a.result.executed.travel_time();
     if (progress)

@@ -81,11 +81,11 @@ struct ScenarioArgs {
   std::string scenario = scenarios::default_scenario_name;
   std::string roads;
   std::optional<int> lane;
-  std::string ref() const {
+  scenarios::ScenarioRef ref() const {
     scenarios::ScenarioRef r = scenarios::parse_scenario_ref(scenario);
-    if (!roads.empty()) r.selection.roads = scenarios::parse_scenario_ref("#road=" + roads).selection.roads;
-    if (lane) r.selection.lane = scenarios::parse_scenario_ref("#lane=" + std::to_string(*lane)).selection.lane;
-    return scenarios::to_string(r);
+    if (!roads.empty()) r.selection.roads = scenarios::parse_road_ids(roads, kCommandLine);
+    if (lane) r.selection.lane = scenarios::checked_lane_id(*lane, kCommandLine);
+    return r;
   }
 };
 
@@ -371,9 +371,9 @@ void run_command(const std::string& root, const RunPlanArgs& run_args, const Tra
   PlanArgs plan_args;
   plan_args.scenario = run_args.scenario;
   plan_args.weight = run_args.weight, plan_args.target_time = run_args.target_time;
-  const std::string ref = run_args.scenario.ref();
+  const scenarios::ScenarioRef ref = run_args.scenario.ref();
   if (!plan_args.weight && !plan_args.target_time) {
-    if (ref != scenarios::default_scenario_name)
+    if (scenarios::to_string(ref) != scenarios::default_scenario_name)
       throw InputError(kCommandLine, "weight/target_time", "",
                        "give one for scenarios other than " + std::string(scenarios::default_scenario_name) +
                            " (its 69 s is the paper's)");
@@ -456,7 +456,8 @@ void add_drive_commands(CLI::App& app, DriveArgs& a) {
       ->required();
   eval_cmd->add_option("--compare", a.eval_compare,
                        "a sweep directory: place the drive on its integral planners' trade-off curves");
-  eval_cmd->callback([&a] { evaluate_command(a.eval_log, a.eval_scenario.ref(), a.eval_out, a.eval_compare); });
+  eval_cmd->callback(
+      [&a] { evaluate_command(a.eval_log, scenarios::to_string(a.eval_scenario.ref()), a.eval_out, a.eval_compare); });
 
   auto* sick_cmd =
       app.add_subcommand("sickness", "predicted motion sickness incidence (MSI, %) of a run or a head-frame motion");

@@ -118,7 +118,7 @@ class IntegralReference {
     const std::string key = options.empty() ? std::string(text) : text + ("|" + options.dump());
     if (!cache_.contains(key)) {
       app::PlanSpec spec;
-      spec.scenario = scenario;
+      spec.scenario = scenarios::parse_scenario_ref(scenario);
       spec.objective = planner::parse_objective(objective, file_.string());
       spec.request.target_time = t;
       if (start_weight > 0.0) spec.search_start_weight = start_weight;

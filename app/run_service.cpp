@@ -55,8 +55,10 @@ planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::R
     planner::apply_options_json(spec.options, spec.source + " (options)", options);
     planner::check_end_conditions(options.end, route, spec.source + " (options)");
   }
-  if (spec.weight) options.weight = *spec.weight;
-  if (spec.search_start_weight) options.weight = *spec.search_start_weight;
+  if (spec.weight)
+    options.weight = *spec.weight;
+  else if (spec.search_start_weight)
+    options.weight = *spec.search_start_weight;
   if (spec.solver) options.solver_choice = *spec.solver;
   planner::validate(options, spec.source);
   return options;
@@ -68,10 +70,10 @@ scenarios::Route route_for(const PlanSpec& spec) {
   return scenarios::Route(std::move(scenario));
 }
 
-std::string recorded_source(const std::string& scenario) {
-  scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(scenario);
-  if (!scenarios::is_builtin(ref.name_or_path)) ref.name_or_path = fs::absolute(ref.name_or_path).string();
-  return scenarios::to_string(ref);
+std::string recorded_source(scenarios::ScenarioRef scenario) {
+  if (!scenarios::is_builtin(scenario.name_or_path))
+    scenario.name_or_path = fs::absolute(scenario.name_or_path).string();
+  return scenarios::to_string(scenario);
 }
 
 planner::Plan plan(const PlanSpec& spec, const Progress& progress) {

@@ -29,7 +29,7 @@ struct PlanningFailure : std::runtime_error {
 };
 
 struct PlanSpec {
-  std::string scenario = scenarios::default_scenario_name;  // built-in name or scenario file
+  scenarios::ScenarioRef scenario{scenarios::default_scenario_name, {}};  // built-in name or file, road selection
   planner::Objective objective = planner::Objective::ms;
   planner::PlanRequest request;                 // mode, Tp/Ts, warm start, target time
   std::optional<double> weight;                 // W on travel time; exactly one of this and request.target_time

@@ -13,7 +13,7 @@ namespace calmride::app {
 // The spec's scenario as a route, bounded for the spec's vehicle when it has one.
 scenarios::Route route_for(const PlanSpec& spec);
 // The scenario reference a plan records: absolute paths, so its route reloads from anywhere.
-std::string recorded_source(const std::string& scenario);
+std::string recorded_source(scenarios::ScenarioRef scenario);
 // The closed loop's options for a route: its surface under the car when it has one.
 tracking::SimOptions simulation_on(const scenarios::Route& route);
 // The verdict on a tracked plan, with the sickness comparison the spec asks for.

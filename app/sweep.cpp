@@ -221,7 +221,7 @@ nlohmann::json planner_object(const JsonFields& f) {
 app::PlanSpec plan_spec_of(const RunSpec& run) {
   app::PlanSpec spec;
   spec.source = "run " + run.id();  // also names the request
-  spec.scenario = run.scenario;
+  spec.scenario = scenarios::parse_scenario_ref(run.scenario);
   spec.objective = run.objective;
   spec.weight = run.weight;
   spec.request.mode = run.mode == RunMode::integral ? planner::PlanMode::integral : planner::PlanMode::rh;
@@ -285,10 +285,12 @@ RunSpec listed_run(const JsonFields& r) {
   spec.scenario = r.string("scenario", spec.scenario);
   if (r.has("road") || r.has("lane")) {  // an OpenDRIVE road selection, as --road and --lane
     scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(spec.scenario);
-    if (r.has("road")) ref.selection.roads = scenarios::parse_scenario_ref("#road=" + r.string("road")).selection.roads;
+    if (r.has("road")) ref.selection.roads = parsed_at(r, "road", r.string("road"), scenarios::parse_road_ids);
     if (r.has("lane"))
-      ref.selection.lane =
-          scenarios::parse_scenario_ref("#lane=" + std::to_string(r.integer("lane", 0))).selection.lane;
+      ref.selection.lane = parsed_at(r, "lane", std::to_string(r.integer("lane", 0)),
+                                     [](const std::string& lane, const std::string& source) {
+                                       return scenarios::checked_lane_id(std::stol(lane), source);
+                                     });
     spec.scenario = scenarios::to_string(ref);
   }
   if (r.has("objective")) spec.objective = parsed_at(r, "objective", r.string("objective"), planner::parse_objective);

@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
   const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 1;
   for (const planner::SolverChoice solver : {planner::SolverChoice::ipopt, planner::SolverChoice::calmride}) {
     app::DriveSpec spec;
-    spec.plan.scenario = "a12-exit";
+    spec.plan.scenario = scenarios::parse_scenario_ref("a12-exit");
     spec.plan.weight = 7.0;
     spec.plan.request.mode = planner::PlanMode::rh;
     spec.plan.solver = solver;

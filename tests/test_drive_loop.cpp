@@ -20,7 +20,7 @@ namespace {
 
 app::DriveSpec drive_spec(const std::string& scenario, planner::Objective objective, double weight) {
   app::DriveSpec spec;
-  spec.plan.scenario = scenario;
+  spec.plan.scenario = scenarios::parse_scenario_ref(scenario);
   spec.plan.objective = objective;
   spec.plan.weight = weight;
   spec.plan.request.mode = planner::PlanMode::rh;
@@ -276,6 +276,8 @@ TEST(DriveDisturbances, ActuatorDeadTimeOverridesTheCars) {
 // --target-time over drives: W is searched so the executed travel time meets it.
 TEST(DriveLoop, ATargetTimeSearchesTheWeightOverWholeDrives) {
   app::DriveSpec spec = drive_spec("s-bend", planner::Objective::ms, 1.0);
+  spec.plan.weight.reset();
+  spec.plan.search_start_weight = 1.0;
   spec.plan.request.target_time = 14.0;
   std::vector<std::string> lines;
   const app::DriveResult r = app::drive(spec, [&](const std::string& line) { lines.push_back(line); });
@@ -310,7 +312,7 @@ TEST(DriveLoop, PositionNoiseDoesNotGrowIntoAlternatingPlanJumps) {
 // CLI, sweep and Python tests meet the same rules through their front ends.
 TEST(SpecRules, APlanNeedsExactlyOneOfAWeightAndATargetTime) {
   app::PlanSpec spec;
-  spec.scenario = "urban-corner";
+  spec.scenario = scenarios::parse_scenario_ref("urban-corner");
   EXPECT_THROW(app::validate(spec), InputError);  // neither
   spec.weight = 2.0, spec.request.target_time = 30.0;
   EXPECT_THROW(app::validate(spec), InputError);  // both

@@ -25,7 +25,7 @@ const std::string kMisbehaving =
 
 app::DriveSpec external(const std::string& scenario, const std::string& command) {
   app::DriveSpec spec;
-  spec.plan.scenario = scenario;
+  spec.plan.scenario = scenarios::parse_scenario_ref(scenario);
   spec.planner_cmd = command;
   spec.deadline_ms = 1e9;  // no wall-clock deadline unless a test is about one
   return spec;

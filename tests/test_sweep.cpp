@@ -346,7 +346,7 @@ TEST(Report, RecedingLossesAreExactAndCachedAndTrackedRunsGetAClosedLoopSection)
   const double w = entry["weight"].get<double>(), t = entry["solved_travel_time_s"].get<double>();
   auto d_at = [&](double weight) {
     app::PlanSpec spec;
-    spec.scenario = "urban-corner";
+    spec.scenario = scenarios::parse_scenario_ref("urban-corner");
     spec.weight = weight;
     const planner::Plan p = app::plan(spec);
     return std::make_pair(p.travel_time(), p.metrics.d_ms);

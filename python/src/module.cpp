@@ -88,8 +88,14 @@ std::vector<double> to_vector(const py::array_t<double, py::array::c_style | py:
 
 struct Scenario {
   scenarios::Scenario scenario;
-  std::string source;  // the name or path it was loaded from (what a plan records)
+  scenarios::ScenarioRef ref;  // the name or path it was loaded from, with its road selection (what a plan records)
 };
+
+// A scenario argument: a loaded Scenario, or its name, path or reference text.
+scenarios::ScenarioRef scenario_ref(const py::object& scenario) {
+  if (py::isinstance<Scenario>(scenario)) return scenario.cast<const Scenario&>().ref;
+  return scenarios::parse_scenario_ref(py::str(scenario).cast<std::string>());
+}
 
 struct TrackResult {
   planner::Plan plan;
@@ -276,31 +282,28 @@ void define_scenarios(py::module_& m) {
       .def_property_readonly("name", [](const Scenario& s) { return s.scenario.name; })
       .def_property_readonly("description", [](const Scenario& s) { return s.scenario.description; })
       .def_property_readonly(
-          "source", [](const Scenario& s) { return s.source; }, "the built-in name or file it came from")
+          "source", [](const Scenario& s) { return scenarios::to_string(s.ref); },
+          "the built-in name or file it came from, with its road selection")
       .def(
           "route", [](const Scenario& s) { return scenarios::Route(s.scenario); }, "The route with its stations.");
   m.def(
       "load_scenario",
       [](const std::string& name_or_path, const py::object& road, const py::object& lane) {
         scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(name_or_path);
-        if (!road.is_none()) {  // "12,7,31", or a list of ids (strings or integers)
-          std::string ids;
-          if (py::isinstance<py::str>(road))
-            ids = road.cast<std::string>();
-          else
-            for (const py::handle& id : road) ids += (ids.empty() ? "" : ",") + py::str(id).cast<std::string>();
-          ref.selection.roads = scenarios::parse_scenario_ref("#road=" + ids).selection.roads;
+        if (py::isinstance<py::str>(road)) {  // "12,7,31", or a list of ids (strings or integers)
+          ref.selection.roads = scenarios::parse_road_ids(road.cast<std::string>(), kPython);
+        } else if (!road.is_none()) {
+          ref.selection.roads.clear();
+          for (const py::handle& id : road)
+            for (const std::string& one : scenarios::parse_road_ids(py::str(id).cast<std::string>(), kPython))
+              ref.selection.roads.push_back(one);
         }
-        if (!lane.is_none())
-          ref.selection.lane =
-              scenarios::parse_scenario_ref("#lane=" + py::str(lane).cast<std::string>()).selection.lane;
-        const std::string text = scenarios::to_string(ref);
-        return Scenario{scenarios::load_scenario(ref), text};
+        if (!lane.is_none()) ref.selection.lane = scenarios::checked_lane_id(lane.cast<long>(), kPython);
+        return Scenario{scenarios::load_scenario(ref), ref};
       },
       py::arg("name_or_path"), py::arg("road") = py::none(), py::arg("lane") = py::none(),
       "A built-in scenario by name, a scenario JSON file or an OpenDRIVE file (.xodr); road (\"12,7\" or a list) and "
-      "lane pick "
-      "an OpenDRIVE route. InputError names the file, field and value.");
+      "lane (an int) pick an OpenDRIVE route. InputError names the file, field and value.");
 }
 
 // Plan, load_plan, plan.
@@ -333,8 +336,7 @@ void define_plans(py::module_& m) {
          bool allow_suboptimal) {
         app::PlanSpec spec;
         spec.source = kPython;
-        spec.scenario = py::isinstance<Scenario>(scenario) ? scenario.cast<const Scenario&>().source
-                                                           : py::str(scenario).cast<std::string>();
+        spec.scenario = scenario_ref(scenario);
         spec.objective = planner::parse_objective(objective, kPython);
         spec.weight = weight;
         spec.request.mode = core::parse_enum(planner::plan_mode_names, mode, kPython, "mode");
@@ -456,8 +458,7 @@ void define_drive(py::module_& m) {
          bool keep_plans) {
         app::DriveSpec spec;
         spec.plan.source = kPython;
-        spec.plan.scenario = py::isinstance<Scenario>(scenario) ? scenario.cast<const Scenario&>().source
-                                                                : py::str(scenario).cast<std::string>();
+        spec.plan.scenario = scenario_ref(scenario);
         spec.plan.objective = planner::parse_objective(objective, kPython);
         spec.plan.weight = weight;
         spec.plan.request.mode = planner::PlanMode::rh, spec.plan.request.target_time = target_time,

@@ -4,6 +4,7 @@
 #include "calmride/scenarios/scenario.hpp"
 #include "files.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 
@@ -63,26 +64,36 @@ ScenarioRef parse_scenario_ref(const std::string& text) {
     const std::size_t eq = item.find('=');
     const std::string key = item.substr(0, eq), value = eq == std::string::npos ? "" : item.substr(eq + 1);
     if (key == "road") {
-      std::size_t from = 0;
-      while (from <= value.size()) {
-        const std::size_t comma = value.find(',', from);
-        const std::string id = value.substr(from, comma == std::string::npos ? std::string::npos : comma - from);
-        if (id.empty()) throw InputError(text, "road", value, "expected road ids separated by commas");
-        ref.selection.roads.push_back(id);
-        if (comma == std::string::npos) break;
-        from = comma + 1;
-      }
+      ref.selection.roads = parse_road_ids(value, text);
     } else if (key == "lane") {
       char* end = nullptr;
       const long lane = std::strtol(value.c_str(), &end, 10);
-      if (value.empty() || *end != '\0' || lane == 0 || lane < -1000 || lane > 1000)
-        throw InputError(text, "lane", value, "expected a non-zero integer lane id within [-1000, 1000]");
-      ref.selection.lane = static_cast<int>(lane);
+      if (value.empty() || *end != '\0') throw InputError(text, "lane", value, "expected an integer lane id");
+      ref.selection.lane = checked_lane_id(lane, text);
     } else {
       throw InputError(text, key, value, "unknown road selection (expected road=ID[,ID...] and lane=N after '#')");
     }
   }
   return ref;
+}
+
+std::vector<std::string> parse_road_ids(const std::string& text, const std::string& source) {
+  std::vector<std::string> ids;
+  std::size_t from = 0;
+  while (from <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', from), text.size());
+    const std::string id = text.substr(from, comma - from);
+    if (id.empty()) throw InputError(source, "road", text, "expected road ids separated by commas");
+    ids.push_back(id);
+    from = comma + 1;
+  }
+  return ids;
+}
+
+int checked_lane_id(long lane, const std::string& source) {
+  if (lane == 0 || lane < -1000 || lane > 1000)
+    throw InputError(source, "lane", std::to_string(lane), "expected a non-zero integer lane id within [-1000, 1000]");
+  return static_cast<int>(lane);
 }
 
 std::string to_string(const ScenarioRef& ref) {

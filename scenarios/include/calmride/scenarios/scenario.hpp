@@ -122,6 +122,10 @@ struct ScenarioRef {
 };
 ScenarioRef parse_scenario_ref(const std::string& text);
 std::string to_string(const ScenarioRef& ref);
+// The parts of a selection as front ends take them, checked (InputError naming `source`):
+// road ids "12,7,31" (none empty) and a lane id (non-zero, within +-1000).
+std::vector<std::string> parse_road_ids(const std::string& text, const std::string& source);
+int checked_lane_id(long lane, const std::string& source);
 
 // Built-in scenarios, embedded in the binary at build time.
 struct BuiltinInfo {
