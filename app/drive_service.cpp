@@ -242,11 +242,6 @@ planner::Plan executed_plan(const std::vector<planner::Plan>& plans, const std::
   return plan;
 }
 
-std::string one_line(std::string text) {  // for replans.csv and messages
-  for (char& c : text)
-    if (c == '\n' || c == '\r' || c == ',') c = c == ',' ? ';' : ' ';
-  return text.size() > 200 ? text.substr(0, 200) + "..." : text;
-}
 
 using Clock = PlannerProcess::Clock;
 Clock::duration seconds(double s) {
@@ -281,7 +276,7 @@ class ExternalPlanner {
     switch (process_.read_line(line_, deadline)) {
       case PlannerProcess::Read::line:
         if (const auto error = protocol::ready_error(line_))
-          throw failed("answered start wrongly: " + one_line(*error));
+          throw failed("answered start wrongly: " + core::one_line(*error));
         return;
       case PlannerProcess::Read::timeout:
         throw failed(sent ? "did not answer start within " + number_text(spec_.start_timeout_s) + " s"
@@ -303,7 +298,7 @@ class ExternalPlanner {
       record.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - sent).count();
       record.status = status,
       record.reason =
-          one_line(reason + (discarded ? " (" + std::to_string(discarded) + " unasked lines discarded)" : ""));
+          core::one_line(reason + (discarded ? " (" + std::to_string(discarded) + " unasked lines discarded)" : ""));
       record.fallback = true;
       return std::optional<planner::Plan>();
     };
@@ -502,64 +497,14 @@ DriveResult drive(const DriveSpec& spec, const Progress& progress) {
   return r;
 }
 
-nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& replans) {
-  std::vector<double> latency, jumps_offset, jumps_speed;
-  int fallbacks = 0, misses = 0;
-  for (const planner::ReplanRecord& r : replans) {
-    latency.push_back(r.latency_ms);
-    jumps_offset.push_back(std::abs(r.jump_offset)), jumps_speed.push_back(std::abs(r.jump_speed));
-    fallbacks += r.fallback, misses += r.deadline_miss;
-  }
-  auto sorted = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v;
-  };
-  const auto rank = core::nearest_rank;
-  auto mean = [](const std::vector<double>& v) {
-    double m = 0.0;
-    for (double x : v) m += x;
-    return v.empty() ? 0.0 : m / static_cast<double>(v.size());
-  };
-  const std::vector<double> l = sorted(latency), jo = sorted(jumps_offset), js = sorted(jumps_speed);
-  return {
-      {"replans", replans.size()},
-      {"latency_ms",
-       {{"median", rank(l, 0.5)}, {"p90", rank(l, 0.9)}, {"p99", rank(l, 0.99)}, {"max", l.empty() ? 0.0 : l.back()}}},
-      {"deadline_misses", misses},
-      {"fallbacks", fallbacks},
-      {"plan_jump",
-       {{"offset_mean_m", mean(jo)},
-        {"offset_max_m", jo.empty() ? 0.0 : jo.back()},
-        {"speed_mean_mps", mean(js)},
-        {"speed_max_mps", js.empty() ? 0.0 : js.back()}}}};
-}
 
 // Every file of the run directory in one unit: if one cannot be written, none changes.
 void write_drive(const output::RunDirectory& dir, const DriveResult& r) {
-  output::prepare_directory(dir.path());
-  if (!r.plans.empty()) output::prepare_directory(dir.plans_dir());
-  output::FileSet files;
-  nlohmann::json summary = output::plan_summary(r.executed);
-  summary["drive"] = replan_statistics(r.replans);
-  summary["drive"]["deadline_ms"] = r.deadline_ms;
-  summary["drive"]["comfort"] = {
-      {"d_ms", {{"planned", r.tracked.report.d_ms.planned}, {"achieved", r.tracked.report.d_ms.achieved}}},
-      {"d_ma", {{"planned", r.tracked.report.d_ma.planned}, {"achieved", r.tracked.report.d_ma.achieved}}}};
-  dir.stage_plan(files, r.executed, summary);
-  dir.stage_tracking(files, r.tracked.log, r.tracked.report, r.vehicle);
-  std::string csv = "t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed,reason\n";
-  for (const planner::ReplanRecord& p : r.replans)
-    csv += core::fixed(p.t, 3) + "," + core::fixed(p.latency_ms, 3) + "," + p.status + "," + (p.fallback ? "1" : "0") +
-           "," + (p.deadline_miss ? "1" : "0") + "," + core::fixed(p.s, 3) + "," + core::fixed(p.offset, 4) + "," +
-           core::fixed(p.speed, 4) + "," + core::fixed(p.jump_offset, 4) + "," + core::fixed(p.jump_speed, 4) + "," +
-           one_line(p.reason) + "\n";
-  files.add(dir.path() / "replans.csv", csv);
-  if (!r.plans.empty()) dir.stage_plans(files, r.plans);
-  files.commit();
+  dir.write_drive({r.executed, r.tracked.log, r.tracked.report, r.vehicle, r.replans, r.plans, r.deadline_ms});
 }
 
 std::string brief_report(const DriveResult& r) {
-  const nlohmann::json st = replan_statistics(r.replans);
+  const nlohmann::json st = output::replan_statistics(r.replans);
   return "drive         " + std::to_string(r.replans.size()) + " re-plans, latency median " +
          fixed(st["latency_ms"]["median"].get<double>(), 2) + " ms, p99 " +
          fixed(st["latency_ms"]["p99"].get<double>(), 2) + " ms; " + std::to_string(st["deadline_misses"].get<int>()) +

@@ -129,7 +129,6 @@ tracking::Disturbances disturbances_for(const DriveSpec& spec, const scenarios::
 // plan.csv, summary.json (with the re-plan statistics under "drive"), achieved.csv,
 // wheels.csv, feasibility.json, vehicle.json, replans.csv, and plans/ when kept.
 void write_drive(const output::RunDirectory& dir, const DriveResult& result);
-nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& replans);
 
 // Whole steps on run directories.
 struct RunSteps {

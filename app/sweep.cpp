@@ -518,7 +518,7 @@ app::DriveResult drive_run(const RunSpec& run, const app::PlanSpec& spec) {
 }
 
 nlohmann::json drive_fields(const app::DriveResult& drive) {
-  const nlohmann::json st = app::replan_statistics(drive.replans);
+  const nlohmann::json st = output::replan_statistics(drive.replans);
   return declared({{"replans", st["replans"]},
                    {"latency_median_ms", st["latency_ms"]["median"]},
                    {"latency_p99_ms", st["latency_ms"]["p99"]},

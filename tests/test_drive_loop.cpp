@@ -135,13 +135,13 @@ TEST(DriveLoop, NoisyEstimatesAreSeededAndTheCarStaysInItsLane) {
   EXPECT_NE(a.tracked.log.rows.back().x, c.tracked.log.rows.back().x);
   // Noisy starts make the plans jump more between re-plans than exact ones.
   const app::DriveResult exact = app::drive(drive_spec("s-bend", planner::Objective::ms, 2.0));
-  EXPECT_GT(app::replan_statistics(a.replans)["plan_jump"]["offset_mean_m"].get<double>(),
-            2.0 * app::replan_statistics(exact.replans)["plan_jump"]["offset_mean_m"].get<double>());
+  EXPECT_GT(output::replan_statistics(a.replans)["plan_jump"]["offset_mean_m"].get<double>(),
+            2.0 * output::replan_statistics(exact.replans)["plan_jump"]["offset_mean_m"].get<double>());
   // Heading errors enter the paper's plans through the car's course (their first
   // segment's direction); continuous plans start with the followed plan's heading
   // and curvature where the car is, and the controller alone answers them.
   const auto jump = [](const app::DriveResult& r) {
-    return app::replan_statistics(r.replans)["plan_jump"]["offset_mean_m"].get<double>();
+    return output::replan_statistics(r.replans)["plan_jump"]["offset_mean_m"].get<double>();
   };
   for (const planner::KinematicsModel model : {planner::KinematicsModel::paper, planner::KinematicsModel::continuous}) {
     app::DriveSpec heading = drive_spec("s-bend", planner::Objective::ms, 2.0);
@@ -304,7 +304,7 @@ TEST(DriveLoop, PositionNoiseDoesNotGrowIntoAlternatingPlanJumps) {
   spec.disturbances = {{"estimation", {{"position_noise", 0.02}}}};
   const app::DriveResult r = app::drive(spec);
   ASSERT_TRUE(r.tracked.log.completed()) << r.tracked.log.stop_text();
-  EXPECT_LT(app::replan_statistics(r.replans)["plan_jump"]["offset_max_m"].get<double>(), 0.3);
+  EXPECT_LT(output::replan_statistics(r.replans)["plan_jump"]["offset_max_m"].get<double>(), 0.3);
   EXPECT_LT(r.tracked.report.max_lateral_error, 0.3);
 }
 

@@ -3,8 +3,12 @@
 #include "calmride/core/constants.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
+#include "calmride/core/interpolate.hpp"
+#include "calmride/core/text.hpp"
 #include "calmride/output/files.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -18,6 +22,7 @@ using planner::Objective;
 using planner::Plan;
 using planner::PlanRow;
 using planner::RecedingReport;
+using planner::ReplanRecord;
 using tracking::LogRow;
 using tracking::SimLog;
 
@@ -357,6 +362,65 @@ core::CsvTable route_table(const scenarios::Route& route) {
 void RunDirectory::write_route(const scenarios::Route& route) const {
   prepare_directory(dir_);
   write_file_atomic(route_csv(), route_table(route).text());
+}
+
+nlohmann::json replan_statistics(const std::vector<ReplanRecord>& replans) {
+  std::vector<double> latency, jumps_offset, jumps_speed;
+  int fallbacks = 0, misses = 0;
+  for (const ReplanRecord& r : replans) {
+    latency.push_back(r.latency_ms);
+    jumps_offset.push_back(std::abs(r.jump_offset)), jumps_speed.push_back(std::abs(r.jump_speed));
+    fallbacks += r.fallback, misses += r.deadline_miss;
+  }
+  auto sorted = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  const auto rank = core::nearest_rank;
+  auto mean = [](const std::vector<double>& v) {
+    double m = 0.0;
+    for (double x : v) m += x;
+    return v.empty() ? 0.0 : m / static_cast<double>(v.size());
+  };
+  const std::vector<double> l = sorted(latency), jo = sorted(jumps_offset), js = sorted(jumps_speed);
+  return {
+      {"replans", replans.size()},
+      {"latency_ms",
+       {{"median", rank(l, 0.5)}, {"p90", rank(l, 0.9)}, {"p99", rank(l, 0.99)}, {"max", l.empty() ? 0.0 : l.back()}}},
+      {"deadline_misses", misses},
+      {"fallbacks", fallbacks},
+      {"plan_jump",
+       {{"offset_mean_m", mean(jo)},
+        {"offset_max_m", jo.empty() ? 0.0 : jo.back()},
+        {"speed_mean_mps", mean(js)},
+        {"speed_max_mps", js.empty() ? 0.0 : js.back()}}}};
+}
+
+
+std::string replans_csv_text(const std::vector<ReplanRecord>& replans) {
+  using core::fixed;
+  std::string csv = "t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed,reason\n";
+  for (const ReplanRecord& p : replans)
+    csv += fixed(p.t, 3) + "," + fixed(p.latency_ms, 3) + "," + p.status + "," + (p.fallback ? "1" : "0") + "," +
+           (p.deadline_miss ? "1" : "0") + "," + fixed(p.s, 3) + "," + fixed(p.offset, 4) + "," + fixed(p.speed, 4) +
+           "," + fixed(p.jump_offset, 4) + "," + fixed(p.jump_speed, 4) + "," + core::one_line(p.reason) + "\n";
+  return csv;
+}
+
+void RunDirectory::write_drive(const DriveRecord& d) const {
+  prepare_directory(dir_);
+  if (!d.plans.empty()) prepare_directory(plans_dir());
+  FileSet files;
+  nlohmann::json summary = plan_summary(d.executed);
+  summary["drive"] = replan_statistics(d.replans);
+  summary["drive"]["deadline_ms"] = d.deadline_ms;
+  summary["drive"]["comfort"] = {{"d_ms", {{"planned", d.report.d_ms.planned}, {"achieved", d.report.d_ms.achieved}}},
+                                 {"d_ma", {{"planned", d.report.d_ma.planned}, {"achieved", d.report.d_ma.achieved}}}};
+  stage_plan(files, d.executed, summary);
+  stage_tracking(files, d.log, d.report, d.vehicle);
+  files.add(replans_csv(), replans_csv_text(d.replans));
+  if (!d.plans.empty()) stage_plans(files, d.plans);
+  files.commit();
 }
 
 }  // namespace calmride::output

@@ -429,7 +429,7 @@ void define_drive(py::module_& m) {
       .def_property_readonly(
           "verdict", [](const app::DriveResult& r) { return r.tracked.report.feasible ? "feasible" : "infeasible"; })
       .def_property_readonly(
-          "statistics", [](const app::DriveResult& r) { return to_python(app::replan_statistics(r.replans)); },
+          "statistics", [](const app::DriveResult& r) { return to_python(output::replan_statistics(r.replans)); },
           "summary.json's re-plan statistics (count, latency, deadline misses, fallbacks, plan jumps)")
       .def_property_readonly(
           "replans",

@@ -5,11 +5,13 @@
 //   achieved.csv, wheels.csv,           the closed loop (from track), and
 //   feasibility.json, vehicle.json      the vehicle that was driven
 //   route.csv                           the route's stations (from route)
+//   replans.csv, plans/                 a drive's re-plans and (kept) plans (from drive)
 // Every file is written atomically; readers name the file, row and column of
 // anything wrong.
 #include "calmride/core/csv.hpp"
 #include "calmride/output/files.hpp"
 #include "calmride/planner/plan.hpp"
+#include "calmride/planner/receding.hpp"
 #include "calmride/tracking/closed_loop.hpp"
 #include "calmride/tracking/feasibility.hpp"
 #include "calmride/vehicle/vehicle_params.hpp"
@@ -20,6 +22,18 @@
 #include <optional>
 
 namespace calmride::output {
+
+// What a drive (the planner in the loop) leaves: the waypoints it drove, the
+// closed loop, every re-plan and, when kept, every plan followed.
+struct DriveRecord {
+  const planner::Plan& executed;
+  const tracking::SimLog& log;
+  const tracking::FeasibilityReport& report;
+  const vehicle::VehicleParams& vehicle;
+  const std::vector<planner::ReplanRecord>& replans;
+  const std::vector<planner::Plan>& plans;  // empty: not kept
+  double deadline_ms = 0.0;                 // the deadline the drive applied
+};
 
 class RunDirectory {
  public:
@@ -33,18 +47,13 @@ class RunDirectory {
   std::filesystem::path vehicle_json() const { return dir_ / "vehicle.json"; }
   std::filesystem::path route_csv() const { return dir_ / "route.csv"; }
   std::filesystem::path plans_dir() const { return dir_ / "plans"; }  // a drive's every plan (--keep-plans)
+  std::filesystem::path replans_csv() const { return dir_ / "replans.csv"; }
 
   // route.csv: the stations with their bounds.
   void write_route(const scenarios::Route& route) const;
 
   // plan.csv and summary.json.
   void write_plan(const planner::Plan& plan) const;
-  // The stage_ functions add a write_ function's files to `files`, for a caller
-  // that commits them with others as one unit (the directories must exist).
-  void stage_plan(FileSet& files, const planner::Plan& plan, const nlohmann::json& summary) const;
-  void stage_plans(FileSet& files, const std::vector<planner::Plan>& plans) const;
-  void stage_tracking(FileSet& files, const tracking::SimLog& log, const tracking::FeasibilityReport& report,
-                      const vehicle::VehicleParams& vehicle, const RunDirectory* plan_from = nullptr) const;
   // The plan's rows, and its scenario, objective, mode and weight from
   // summary.json; metrics are re-evaluated from the rows with `comfort`.
   planner::Plan read_plan(const planner::ComfortSettings& comfort = {}) const;
@@ -64,7 +73,19 @@ class RunDirectory {
   // The vehicle that was driven; nullopt for runs tracked before vehicle.json existed.
   std::optional<vehicle::VehicleParams> read_vehicle() const;
 
+  // A drive's directory, in one unit: plan.csv and summary.json (the re-plan
+  // statistics, deadline and planned/achieved comfort under "drive"), the
+  // tracking files, replans.csv, and plans/ when kept.
+  void write_drive(const DriveRecord& drive) const;
+
  private:
+  // The stage_ functions add a write_ function's files to `files`, for a caller
+  // that commits them with others as one unit (the directories must exist).
+  void stage_plan(FileSet& files, const planner::Plan& plan, const nlohmann::json& summary) const;
+  void stage_plans(FileSet& files, const std::vector<planner::Plan>& plans) const;
+  void stage_tracking(FileSet& files, const tracking::SimLog& log, const tracking::FeasibilityReport& report,
+                      const vehicle::VehicleParams& vehicle, const RunDirectory* plan_from = nullptr) const;
+
   std::filesystem::path dir_;
 };
 
@@ -76,5 +97,8 @@ core::CsvTable plan_table(const planner::Plan& plan);
 nlohmann::json plan_summary(const planner::Plan& plan);
 core::CsvTable achieved_table(const tracking::SimLog& log);
 core::CsvTable wheels_table(const tracking::SimLog& log);
+// summary.json's "drive" statistics: re-plans, latency quantiles, deadline misses, fallbacks, plan jumps.
+nlohmann::json replan_statistics(const std::vector<planner::ReplanRecord>& replans);
+std::string replans_csv_text(const std::vector<planner::ReplanRecord>& replans);
 
 }  // namespace calmride::output
