@@ -334,20 +334,20 @@ void evaluate_command(const std::string& log_file, const std::string& scenario, 
 // --- studies -----------------------------------------------------------------
 
 void tune_command(const std::string& plan_dir, const std::string& controller, const std::string& model,
-                  const std::string& space_file, sweep::TuneOptions options, const std::string& out,
+                  const std::string& space_file, app::sweep::TuneOptions options, const std::string& out,
                   const Common& common) {
   const app::PlanOnRoute p = app::load_plan(output::RunDirectory(plan_dir));
   options.source = kCommandLine;
   options.controller = tracking::parse_controller(controller, kCommandLine);
   options.model = vehicle::parse_model(model, kCommandLine);
-  if (!space_file.empty()) options.space = sweep::read_space(space_file);
-  const std::vector<sweep::TuneParam> space =
-      options.space.empty() ? sweep::default_space(options.controller) : options.space;
-  const sweep::TuneResult r = sweep::tune(p.plan, p.route, options, common.status_line());
+  if (!space_file.empty()) options.space = app::sweep::read_space(space_file);
+  const std::vector<app::sweep::TuneParam> space =
+      options.space.empty() ? app::sweep::default_space(options.controller) : options.space;
+  const app::sweep::TuneResult r = app::sweep::tune(p.plan, p.route, options, common.status_line());
   common.end_status_line();
   const fs::path dir(out);
-  sweep::write_tune_outputs(r, space, options, dir,
-                            "tuning " + controller + " on " + model + (options.robust ? " (robust)" : ""));
+  app::sweep::write_tune_outputs(r, space, options, dir,
+                                 "tuning " + controller + " on " + model + (options.robust ? " (robust)" : ""));
   const auto& d = r.evaluations.front();
   const auto& b = r.evaluations[r.best];
   std::cout << "tuned         " << r.evaluations.size() << " evaluations; " << options.metric << " defaults "
@@ -396,8 +396,8 @@ void run_command(const std::string& root, const RunPlanArgs& run_args, const Tra
   std::cout << "run directory " << dir.path().string() << "\n";
 }
 
-// The values of the human-drive commands' flags.
-struct DriveArgs {
+// The values of the flags of the commands on human drives and passengers (synth-log, evaluate, sickness).
+struct HumanDriveArgs {
   std::string synth_run, synth_out, synth_outage;
   drives::SynthOptions synth;
   std::string eval_log, eval_out, eval_compare;
@@ -406,12 +406,13 @@ struct DriveArgs {
   int sick_repeat = 1;
 };
 
-void sickness_command(const DriveArgs& a) {
+void sickness_command(const HumanDriveArgs& a) {
   app::SicknessSpec spec;
   spec.source = kCommandLine;
   spec.options.model = planner::parse_sickness_model(a.sick_model, kCommandLine);
   if (!a.sick_seat.empty()) spec.options.seat = app::parse_seat(a.sick_seat, kCommandLine);
-  spec.repeat = a.sick_repeat, spec.use = a.sick_use;
+  spec.repeat = a.sick_repeat;
+  if (a.sick_use != "auto") spec.use = core::parse_enum(app::scored_motion_names, a.sick_use, kCommandLine, "use");
   if (a.sick_run.empty() == a.sick_motion.empty())
     throw InputError(kCommandLine, "--run/--motion", "", "give exactly one of them");
   if (!a.sick_motion.empty() && a.sick_out.empty())
@@ -427,7 +428,7 @@ void sickness_command(const DriveArgs& a) {
             << (!summary.empty() && fs::exists(summary) ? ", " + summary.string() + " (sickness)" : "") << "\n";
 }
 
-void add_drive_commands(CLI::App& app, DriveArgs& a) {
+void add_human_drive_commands(CLI::App& app, HumanDriveArgs& a) {
   auto* synth_cmd = app.add_subcommand("synth-log", "a realistic GPS + IMU log from a simulated drive (achieved.csv)");
   synth_cmd->add_option("--run", a.synth_run, "run directory holding achieved.csv")->required();
   synth_cmd->add_option("--gps-rate", a.synth.gps_rate, "GPS rate, Hz")->capture_default_str();
@@ -469,6 +470,7 @@ void add_drive_commands(CLI::App& app, DriveArgs& a) {
       ->add_option("--use", a.sick_use,
                    "which motion of the run: auto (achieved, else reconstructed, else planned), achieved, planned, "
                    "reconstructed")
+      ->check(CLI::IsMember({"auto", "achieved", "planned", "reconstructed"}))
       ->capture_default_str();
   sick_cmd->add_option("--model", a.sick_model, "in1 (Inoue, Liu & Wada 2023) or wada2018")->capture_default_str();
   sick_cmd->add_option(
@@ -489,7 +491,7 @@ struct StudyArgs {
   std::vector<std::string> merge_dirs;
   std::string merge_out, report_dir, report_out;
   std::string tune_plan, tune_controller = "stanley", tune_model = "tire", tune_space, tune_out;
-  sweep::TuneOptions tune_options;
+  app::sweep::TuneOptions tune_options;
 };
 
 void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
@@ -506,10 +508,11 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
       "--keep-plans", a.sweep_keep_plans,
       "keep each run's plan.csv and summary.json in DIR/runs/ID/ (report draws motion profiles from them)");
   sweep_cmd->callback([&a, &common] {
-    const std::vector<sweep::RunSpec> all = sweep::expand(read_json_file(a.sweep_config), a.sweep_config);
-    const std::vector<sweep::RunSpec> mine = sweep::select_shard(all, sweep::parse_shard(a.sweep_shard, kCommandLine));
-    const sweep::SweepSummary s =
-        sweep::run_sweep(mine, a.sweep_out, a.sweep_jobs, common.status_line(), a.sweep_keep_plans);
+    const std::vector<app::sweep::RunSpec> all = app::sweep::expand(read_json_file(a.sweep_config), a.sweep_config);
+    const std::vector<app::sweep::RunSpec> mine =
+        app::sweep::select_shard(all, app::sweep::parse_shard(a.sweep_shard, kCommandLine));
+    const app::sweep::SweepSummary s =
+        app::sweep::run_sweep(mine, a.sweep_out, a.sweep_jobs, common.status_line(), a.sweep_keep_plans);
     common.end_status_line();
     std::cout << "sweep         " << s.total << " runs in this shard (" << all.size() << " in all): " << s.done
               << " done, " << s.failed << " failed, " << s.skipped << " already had results; " << fixed(s.wall_s, 1)
@@ -521,8 +524,8 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
   merge_cmd->add_option("dirs", a.merge_dirs, "shard directories")->required();
   merge_cmd->add_option("--out", a.merge_out, "directory for the merged results.csv")->required();
   merge_cmd->callback([&a] {
-    const sweep::MergeReport r =
-        sweep::merge(std::vector<fs::path>(a.merge_dirs.begin(), a.merge_dirs.end()), a.merge_out);
+    const app::sweep::MergeReport r =
+        app::sweep::merge(std::vector<fs::path>(a.merge_dirs.begin(), a.merge_dirs.end()), a.merge_out);
     std::cout << "merged        " << r.runs << " runs into " << (fs::path(a.merge_out) / "results.csv").string()
               << "\n";
     std::cout << "missing       " << r.missing.size() << (r.missing.empty() ? "" : ":");
@@ -537,7 +540,8 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
   report_cmd->add_option("--results", a.report_dir, "sweep directory")->required();
   report_cmd->add_option("--out", a.report_out, "directory for the report (default: the sweep directory)");
   report_cmd->callback([&a] {
-    const sweep::ReportFiles r = sweep::write_report(a.report_dir, a.report_out.empty() ? a.report_dir : a.report_out);
+    const app::sweep::ReportFiles r =
+        app::sweep::write_report(a.report_dir, a.report_out.empty() ? a.report_dir : a.report_out);
     std::cout << "report        " << r.runs << " runs\n";
     for (const fs::path& f : r.files) std::cout << "written       " << f.string() << "\n";
   });
@@ -781,8 +785,8 @@ int run_cli(int argc, char** argv) {
   plot_cmd->add_option("--out", plot_out, "directory for the figure (default: the run directory)");
   plot_cmd->callback([&] { plot_command(plot_run, plot_compare, plot_format, plot_out); });
 
-  DriveArgs drive_args;
-  add_drive_commands(app, drive_args);
+  HumanDriveArgs drive_args;
+  add_human_drive_commands(app, drive_args);
 
   StudyArgs study_args;
   add_study_commands(app, study_args, common);

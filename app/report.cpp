@@ -17,7 +17,7 @@
 #include <set>
 #include <tuple>
 
-namespace calmride::sweep {
+namespace calmride::app::sweep {
 namespace fs = std::filesystem;
 using render::Colour;
 using render::Panel;
@@ -595,4 +595,4 @@ nlohmann::json compare_drive(const fs::path& dir, double travel_time, double d_m
   return out_json;
 }
 
-}  // namespace calmride::sweep
+}  // namespace calmride::app::sweep

@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <vector>
 
-namespace calmride::sweep {
+namespace calmride::app::sweep {
 
 struct ReportFiles {
   int runs = 0;
@@ -23,4 +23,4 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const std::fi
 nlohmann::json compare_drive(const std::filesystem::path& results_dir, double travel_time, double d_ms, double d_ma,
                              const std::filesystem::path& out_dir);
 
-}  // namespace calmride::sweep
+}  // namespace calmride::app::sweep

@@ -22,7 +22,7 @@ constexpr double kRecordPeriod = 0.1;           // s: sickness develops over min
 // One lap of a motion (s): its span and one more sample interval (laps join without a gap).
 double lap_duration(const std::vector<double>& t) { return t.back() - t.front() + (t[1] - t[0]); }
 
-SicknessResult score(const planner::HeadMotion& motion, const SicknessSpec& spec, std::string what, fs::path file) {
+SicknessResult score(const planner::HeadMotion& motion, const SicknessSpec& spec, ScoredMotion what, fs::path file) {
   if (spec.repeat < 1 || spec.repeat > 100000)
     throw InputError(spec.source, "repeat", std::to_string(spec.repeat), "must be between 1 and 100000 laps");
   const double lap = lap_duration(motion.t);
@@ -39,7 +39,7 @@ SicknessResult score(const planner::HeadMotion& motion, const SicknessSpec& spec
   SicknessResult r;
   r.trace = planner::predict_sickness(motion, planner::SicknessParams::of(spec.options.model), integration);
   r.summary = planner::summarise(r.trace);
-  r.motion = std::move(what), r.file = std::move(file);
+  r.motion = what, r.file = std::move(file);
   return r;
 }
 
@@ -83,26 +83,24 @@ Eigen::Vector3d parse_seat(const std::string& text, const std::string& source) {
 
 SicknessResult sickness_of_run(const fs::path& run_dir, const SicknessSpec& spec) {
   const output::RunDirectory dir(run_dir);
-  const std::map<std::string, fs::path> files = {{"achieved", dir.achieved_csv()},
-                                                 {"reconstructed", dir.path() / "reconstructed.csv"},
-                                                 {"planned", dir.plan_csv()}};
-  std::string what = spec.use;
-  if (what == "auto") {
-    what = "planned";  // and the error names plan.csv when nothing is there
-    for (const char* m : {"achieved", "reconstructed"})
-      if (fs::exists(files.at(m))) {
-        what = m;
-        break;
-      }
-  }
+  const std::map<ScoredMotion, fs::path> files = {{ScoredMotion::achieved, dir.achieved_csv()},
+                                                  {ScoredMotion::reconstructed, dir.path() / "reconstructed.csv"},
+                                                  {ScoredMotion::planned, dir.plan_csv()}};
+  ScoredMotion what = ScoredMotion::planned;  // unless another is present; the error names plan.csv when none is
+  if (spec.use)
+    what = *spec.use;
+  else if (fs::exists(files.at(ScoredMotion::achieved)))
+    what = ScoredMotion::achieved;
+  else if (fs::exists(files.at(ScoredMotion::reconstructed)))
+    what = ScoredMotion::reconstructed;
+  const std::string name = core::enum_name(scored_motion_names, what);
   const auto file = files.find(what);
-  if (file == files.end())
-    throw InputError(spec.source, "use", what, "expected auto, achieved, planned or reconstructed");
+  if (file == files.end()) throw InputError(spec.source, "use", name, "expected achieved, planned or reconstructed");
   if (!fs::exists(file->second))
-    throw InputError(run_dir.string(), "use", what, "the run directory has no " + file->second.filename().string());
-  const planner::VehicleMotion motion = what == "achieved"  ? tracking::achieved_motion(dir.read_log())
-                                        : what == "planned" ? planner::planned_motion(dir.read_plan())
-                                                            : reconstructed_motion(dir);
+    throw InputError(run_dir.string(), "use", name, "the run directory has no " + file->second.filename().string());
+  const planner::VehicleMotion motion = what == ScoredMotion::achieved  ? tracking::achieved_motion(dir.read_log())
+                                        : what == ScoredMotion::planned ? planner::planned_motion(dir.read_plan())
+                                                                        : reconstructed_motion(dir);
   return score(planner::head_motion(motion, spec.options.seat), spec, what, file->second);
 }
 
@@ -125,7 +123,7 @@ SicknessResult sickness_of_motion_file(const fs::path& csv, const SicknessSpec& 
     motion.add(row[c[0]], f, w);
   }
   if (motion.size() < 2) throw InputError(csv.string(), "", "", "a motion needs at least two rows");
-  return score(motion, spec, "head", csv);
+  return score(motion, spec, ScoredMotion::head, csv);
 }
 
 nlohmann::json sickness_json(const SicknessResult& r, const SicknessSpec& spec) {
@@ -133,14 +131,14 @@ nlohmann::json sickness_json(const SicknessResult& r, const SicknessSpec& spec) 
   for (const auto& [minutes, msi] : r.summary.msi_at_min) at[std::to_string(minutes)] = msi;
   const Eigen::Vector3d& seat = spec.options.seat;
   nlohmann::json j = {{"model", planner::to_string(spec.options.model)},
-                      {"motion", r.motion},
+                      {"motion", core::enum_name(scored_motion_names, r.motion)},
                       {"source", r.file.string()},
                       {"laps", spec.repeat},
                       {"duration_s", r.summary.duration},
                       {"msi_final", r.summary.msi_final},
                       {"msi_peak", r.summary.msi_peak},
                       {"msi_at_min", at}};
-  if (r.motion != "head") j["seat_m"] = {seat.x(), seat.y(), seat.z()};
+  if (r.motion != ScoredMotion::head) j["seat_m"] = {seat.x(), seat.y(), seat.z()};
   return j;
 }
 
@@ -165,8 +163,8 @@ void write_sickness(const fs::path& out, const SicknessResult& r, const Sickness
 }
 
 std::string brief_report(const SicknessResult& r, const SicknessSpec& spec) {
-  std::string s = "sickness      " + std::string(planner::to_string(spec.options.model)) + " on the " + r.motion +
-                  " motion (" + r.file.string() + ")" +
+  std::string s = "sickness      " + std::string(planner::to_string(spec.options.model)) + " on the " +
+                  core::enum_name(scored_motion_names, r.motion) + " motion (" + r.file.string() + ")" +
                   (spec.repeat > 1 ? ", " + std::to_string(spec.repeat) + " laps" : "") + ": " +
                   core::fixed(r.summary.duration / 60.0, 1) + " min\n" + "MSI           final " +
                   core::fixed(r.summary.msi_final, 2) + " %, peak " + core::fixed(r.summary.msi_peak, 2) + " %";

@@ -2,19 +2,33 @@
 // `calmride sickness`: predicted motion sickness incidence of a run directory's
 // motion (achieved, planned or a reconstructed human drive) or of a head-frame
 // motion file, written as sickness.csv and sickness.json (docs/SICKNESS.md).
+#include "calmride/core/enum_names.hpp"
 #include "calmride/planner/sickness.hpp"
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 namespace calmride::app {
 
+// The motion scored: a run directory's achieved, planned or reconstructed (human
+// drive) motion, or a head-frame motion file.
+enum class ScoredMotion { achieved, planned, reconstructed, head };
+inline constexpr std::array<core::EnumName<ScoredMotion>, 4> scored_motion_names{
+    {{"achieved", ScoredMotion::achieved},
+     {"planned", ScoredMotion::planned},
+     {"reconstructed", ScoredMotion::reconstructed},
+     {"head", ScoredMotion::head}}};
+
 struct SicknessSpec {
   planner::SicknessOptions options;
-  int repeat = 1;            // laps back to back
-  std::string use = "auto";  // the run's motion: achieved, planned or reconstructed (auto: the first of these present)
+  int repeat = 1;  // laps back to back
+  // A run's motion to score (achieved, planned or reconstructed); none: the first
+  // present of achieved, reconstructed and planned.
+  std::optional<ScoredMotion> use;
   std::string source = "sickness request";  // names the origin of these fields in messages
 };
 // "x,y,z" in metres, each within 5 m of the centre of mass.
@@ -23,8 +37,8 @@ Eigen::Vector3d parse_seat(const std::string& text, const std::string& source);
 struct SicknessResult {
   planner::SicknessTrace trace;  // every 0.1 s
   planner::SicknessSummary summary;
-  std::string motion;          // what was scored: achieved, planned, reconstructed or head (a motion file)
-  std::filesystem::path file;  // the file the motion came from
+  ScoredMotion motion = ScoredMotion::head;  // what was scored
+  std::filesystem::path file;                // the file the motion came from
 };
 // InputError on a missing motion, bad files or a total duration above 48 h.
 SicknessResult sickness_of_run(const std::filesystem::path& run_dir, const SicknessSpec& spec);

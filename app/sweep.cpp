@@ -21,7 +21,7 @@
 #include <map>
 #include <set>
 
-namespace calmride::sweep {
+namespace calmride::app::sweep {
 namespace fs = std::filesystem;
 
 namespace {
@@ -751,4 +751,4 @@ MergeReport merge(const std::vector<fs::path>& dirs, const fs::path& out) {
   return report;
 }
 
-}  // namespace calmride::sweep
+}  // namespace calmride::app::sweep

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-namespace calmride::sweep {
+namespace calmride::app::sweep {
 
 // How a run plans: one integral NLP, receding horizon, or the RH planner in the loop (always tracked).
 enum class RunMode { integral, rh, drive };
@@ -87,4 +87,4 @@ struct MergeReport {
 // shard's sweep.json but without a result; duplicates = results in several shards.
 MergeReport merge(const std::vector<std::filesystem::path>& dirs, const std::filesystem::path& out);
 
-}  // namespace calmride::sweep
+}  // namespace calmride::app::sweep

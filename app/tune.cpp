@@ -16,7 +16,7 @@
 #include <functional>
 #include <limits>
 
-namespace calmride::sweep {
+namespace calmride::app::sweep {
 namespace {
 
 double* gain_field(tracking::Gains& g, const std::string& name) { return core::find_number(g, name); }
@@ -259,4 +259,4 @@ void write_tune_outputs(const TuneResult& r, const std::vector<TuneParam>& space
   render::write_page(panels, title, dir / "figure_tune.png");
 }
 
-}  // namespace calmride::sweep
+}  // namespace calmride::app::sweep

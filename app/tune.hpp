@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace calmride::sweep {
+namespace calmride::app::sweep {
 
 struct TuneParam {
   std::string name;  // a gains key, e.g. "stanley.gain"
@@ -52,4 +52,4 @@ TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const 
 void write_tune_outputs(const TuneResult& result, const std::vector<TuneParam>& space, const TuneOptions& options,
                         const std::filesystem::path& dir, const std::string& title);
 
-}  // namespace calmride::sweep
+}  // namespace calmride::app::sweep

@@ -17,7 +17,7 @@
 #include "calmride/output/files.hpp"
 
 using namespace calmride;
-using namespace calmride::sweep;
+using namespace calmride::app::sweep;
 namespace fs = std::filesystem;
 using nlohmann::json;
 

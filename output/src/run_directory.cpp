@@ -396,7 +396,6 @@ nlohmann::json replan_statistics(const std::vector<ReplanRecord>& replans) {
         {"speed_max_mps", js.empty() ? 0.0 : js.back()}}}};
 }
 
-
 std::string replans_csv_text(const std::vector<ReplanRecord>& replans) {
   using core::fixed;
   std::string csv = "t,latency_ms,status,fallback,deadline_miss,s,offset,speed,jump_offset,jump_speed,reason\n";

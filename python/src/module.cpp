@@ -575,13 +575,14 @@ void define_sweep(py::module_& m) {
       [](const py::object& config, const fs::path& out, int jobs, const std::string& shard) {
         const std::string source =
             py::isinstance<py::dict>(config) ? std::string("sweep config") : py::str(config).cast<std::string>();
-        const std::vector<sweep::RunSpec> all = sweep::expand(object_or_file(config, "sweep config"), source);
-        const std::vector<sweep::RunSpec> mine = sweep::select_shard(all, sweep::parse_shard(shard, kPython));
+        const std::vector<app::sweep::RunSpec> all = app::sweep::expand(object_or_file(config, "sweep config"), source);
+        const std::vector<app::sweep::RunSpec> mine =
+            app::sweep::select_shard(all, app::sweep::parse_shard(shard, kPython));
         std::vector<nlohmann::json> results;
         {
           py::gil_scoped_release release;
-          sweep::run_sweep(mine, out, jobs, [](const std::string&) { check_signals(); });
-          results = sweep::read_results(out);
+          app::sweep::run_sweep(mine, out, jobs, [](const std::string&) { check_signals(); });
+          results = app::sweep::read_results(out);
         }
         py::list list;
         for (const nlohmann::json& r : results) list.append(to_python(r));

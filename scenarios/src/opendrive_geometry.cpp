@@ -10,15 +10,15 @@
 
 namespace calmride::scenarios::opendrive {
 
-Jet Poly3::jet(double s) const {
+SProfile Poly3::at(double s) const {
   const double u = s - s0;
   return {a + u * (b + u * (c + u * d)), b + u * (2.0 * c + 3.0 * d * u), 2.0 * c + 6.0 * d * u};
 }
 
-Jet jet_at(const std::vector<Poly3>& pieces, double s) {
+SProfile profile_at(const std::vector<Poly3>& pieces, double s) {
   if (pieces.empty()) return {};
   const auto it = std::upper_bound(pieces.begin(), pieces.end(), s, [](double x, const Poly3& p) { return x < p.s0; });
-  return (it == pieces.begin() ? pieces.front() : *(it - 1)).jet(s);
+  return (it == pieces.begin() ? pieces.front() : *(it - 1)).at(s);
 }
 
 void LaneSection::index_lanes() {
@@ -49,7 +49,7 @@ namespace {
 // Parameter p of a parametric cubic at arc length `u` from its start, the arc
 // length scaled so the geometry's end (p_end) lands at its stated length.
 double parameter_at(const Geometry& g, double u) {
-  const auto speed = [&](double p) { return std::hypot(g.u.jet(p).d1, g.v.jet(p).d1); };
+  const auto speed = [&](double p) { return std::hypot(g.u.at(p).d1, g.v.at(p).d1); };
   const std::vector<double>& table = g.arc_lengths;
   const double target = std::clamp(u / g.length, 0.0, 1.0) * table.back();
   const std::size_t n = table.size() - 1;
@@ -69,7 +69,7 @@ double parameter_at(const Geometry& g, double u) {
 
 ReferencePoint parametric_point(const Geometry& g, double u) {
   const double p = parameter_at(g, u);
-  const Jet a = g.u.jet(p), b = g.v.jet(p);
+  const SProfile a = g.u.at(p), b = g.v.at(p);
   const double c = std::cos(g.heading), s = std::sin(g.heading);
   ReferencePoint r;
   r.x = g.x + c * a.v - s * b.v;
@@ -103,7 +103,7 @@ ReferencePoint reference_at(const Road& road, double s, bool after) {
   return {pose.x, pose.y, pose.heading, g.curvature + rate * u, rate};
 }
 
-Jet LaneEdges::centre() const {
+SProfile LaneEdges::centre() const {
   return {0.5 * (inner.v + outer.v), 0.5 * (inner.d1 + outer.d1), 0.5 * (inner.d2 + outer.d2)};
 }
 
@@ -111,12 +111,12 @@ namespace {
 
 // The outer edge of `lane` (on `side`, +1 left, -1 right) at s from its inner edge;
 // null: a gap in the numbering, of zero width.
-Jet outer_edge(const Lane* lane, const Jet& inner, int side, double s) {
+SProfile outer_edge(const Lane* lane, const SProfile& inner, int side, double s) {
   if (lane && !lane->width.empty()) {
-    const Jet w = jet_at(lane->width, s);
+    const SProfile w = profile_at(lane->width, s);
     return {inner.v + side * w.v, inner.d1 + side * w.d1, inner.d2 + side * w.d2};
   }
-  if (lane && !lane->border.empty()) return jet_at(lane->border, s);
+  if (lane && !lane->border.empty()) return profile_at(lane->border, s);
   return inner;
 }
 
@@ -125,7 +125,7 @@ Jet outer_edge(const Lane* lane, const Jet& inner, int side, double s) {
 LaneEdges lane_edges(const Road& road, const LaneSection& section, int lane_id, double s) {
   const int side = lane_id > 0 ? 1 : -1;
   LaneEdges e;
-  e.outer = jet_at(road.lane_offset, s);  // the centre lane
+  e.outer = profile_at(road.lane_offset, s);  // the centre lane
   for (int id = side; id * side <= lane_id * side; id += side) {
     e.inner = e.outer;
     e.outer = outer_edge(section.lane(id), e.inner, side, s);
@@ -140,12 +140,12 @@ std::vector<LaneEdges> all_lane_edges(const Road& road, const LaneSection& secti
     if (l.id > 0) outermost[1] = std::max(outermost[1], l.id);
     if (l.id < 0) outermost[0] = std::min(outermost[0], l.id);
   }
-  const Jet centre = jet_at(road.lane_offset, s);
+  const SProfile centre = profile_at(road.lane_offset, s);
   for (const int side : {-1, 1}) {
-    Jet outer = centre;
+    SProfile outer = centre;
     for (int id = side; id * side <= outermost[side > 0] * side; id += side) {
       const Lane* lane = section.lane(id);
-      const Jet inner = outer;
+      const SProfile inner = outer;
       outer = outer_edge(lane, inner, side, s);
       if (lane) out[static_cast<std::size_t>(lane - section.lanes.data())] = {inner, outer};
     }
@@ -154,7 +154,7 @@ std::vector<LaneEdges> all_lane_edges(const Road& road, const LaneSection& secti
   for (std::size_t k = 0; k < out.size(); ++k) {
     const int id = section.lanes[k].id;
     if (id == 0)
-      out[k] = {Jet{}, centre};
+      out[k] = {SProfile{}, centre};
     else if (const Lane* first = section.lane(id); first != &section.lanes[k])
       out[k] = out[static_cast<std::size_t>(first - section.lanes.data())];
   }
@@ -162,7 +162,7 @@ std::vector<LaneEdges> all_lane_edges(const Road& road, const LaneSection& secti
 }
 
 double surface_height(const Road& road, double s, double t) {
-  return jet_at(road.elevation, s).v + t * std::tan(jet_at(road.superelevation, s).v);
+  return profile_at(road.elevation, s).v + t * std::tan(profile_at(road.superelevation, s).v);
 }
 
 }  // namespace calmride::scenarios::opendrive

@@ -160,7 +160,7 @@ class Reader {
   // Arc length along the cubic (u(p), v(p)) at equal parameter steps; poly3 first
   // finds the parameter where the arc length equals the geometry's length.
   void tabulate_arc_length(Geometry& g, const std::string& element) const {
-    const auto speed = [&](double p) { return std::hypot(g.u.jet(p).d1, g.v.jet(p).d1); };
+    const auto speed = [&](double p) { return std::hypot(g.u.at(p).d1, g.v.at(p).d1); };
     if (g.kind == Geometry::Kind::poly3) {
       double p = g.length;
       for (int it = 0; it < 50; ++it) {

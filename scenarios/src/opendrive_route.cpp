@@ -37,12 +37,12 @@ struct LanePoint {
   Pose2 pose;
   double curvature = 0.0, stretch = 1.0;
   double along = 1.0;  // 1 - t k: <= 0 where the lane centre is beyond the reference line's centre of curvature
-  Jet t;               // lateral position of the lane centre
+  SProfile t;          // lateral position of the lane centre
 };
 
 LanePoint lane_point(const Road& road, const LaneSection& section, int lane, double s, bool after, bool forward) {
   const ReferencePoint r = reference_at(road, s, after);
-  const Jet t = lane_edges(road, section, lane, s).centre();
+  const SProfile t = lane_edges(road, section, lane, s).centre();
   // The offset curve c = r + t n: c' = A T + B n, c'' = (-2 B k - t k') T + (k A + t'') n.
   const double a = 1.0 - t.v * r.curvature, b = t.d1;
   const double speed2 = a * a + b * b;
@@ -62,7 +62,7 @@ LanePoint lane_point(const Road& road, const LaneSection& section, int lane, dou
 
 double stretch_at(const Road& road, const LaneSection& section, int lane, double s) {
   const ReferencePoint r = reference_at(road, s);
-  const Jet t = lane_edges(road, section, lane, s).centre();
+  const SProfile t = lane_edges(road, section, lane, s).centre();
   return std::hypot(1.0 - t.v * r.curvature, t.d1);
 }
 
@@ -324,7 +324,7 @@ class Importer {
   // A surface knot at the current route station, from the road at station s.
   void add_knot(Scenario& into, const LanePoint& p, const Leg& leg, double s) {
     const Road& r = *leg.road;
-    const Jet z = jet_at(r.elevation, s), phi = jet_at(r.superelevation, s);
+    const SProfile z = profile_at(r.elevation, s), phi = profile_at(r.superelevation, s);
     const double tan_phi = std::tan(phi.v), sec2 = 1.0 + tan_phi * tan_phi;
     const double dz_ds_road = z.d1 + p.t.d1 * tan_phi + p.t.v * sec2 * phi.d1;
     const double dir = leg.forward ? 1.0 : -1.0;

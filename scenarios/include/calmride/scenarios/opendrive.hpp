@@ -12,19 +12,19 @@
 
 namespace calmride::scenarios::opendrive {
 
-// Value and first two derivatives of a function of s.
-struct Jet {
+// A function of s at one s: its value and first two derivatives (d/ds, d2/ds2).
+struct SProfile {
   double v = 0.0, d1 = 0.0, d2 = 0.0;
 };
 
 // a + b ds + c ds^2 + d ds^3 with ds = s - s0 (s0 absolute along the road).
 struct Poly3 {
   double s0 = 0.0, a = 0.0, b = 0.0, c = 0.0, d = 0.0;
-  Jet jet(double s) const;
+  SProfile at(double s) const;
 };
 // A piecewise cubic: the record in force at s is the last one with s0 <= s
 // (the first one before it). Empty: zero.
-Jet jet_at(const std::vector<Poly3>& pieces, double s);
+SProfile profile_at(const std::vector<Poly3>& pieces, double s);
 
 struct Geometry {
   enum class Kind { line, arc, spiral, poly3, param_poly3 };
@@ -116,8 +116,8 @@ ReferencePoint reference_at(const Road& road, double s, bool after = true);
 // Lateral positions t (m, + left of the reference line) of a lane's inner and
 // outer edges at s, in the given section of the road.
 struct LaneEdges {
-  Jet inner, outer;
-  Jet centre() const;
+  SProfile inner, outer;
+  SProfile centre() const;
 };
 LaneEdges lane_edges(const Road& road, const LaneSection& section, int lane_id, double s);
 // Every lane's edges at s, in the order of section.lanes: one walk out from the

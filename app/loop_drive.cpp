@@ -242,7 +242,6 @@ planner::Plan executed_plan(const std::vector<planner::Plan>& plans, const std::
   return plan;
 }
 
-
 using Clock = PlannerProcess::Clock;
 Clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
@@ -496,7 +495,6 @@ DriveResult drive(const DriveSpec& spec, const Progress& progress) {
                       : 1000.0 * (spec.planner_cmd.empty() ? spec.plan.request.sampling_time : spec.replan_period);
   return r;
 }
-
 
 // Every file of the run directory in one unit: if one cannot be written, none changes.
 void write_drive(const output::RunDirectory& dir, const DriveResult& r) {
