@@ -350,8 +350,9 @@ void tune_command(const std::string& plan_dir, const std::string& controller, co
                                  "tuning " + controller + " on " + model + (options.robust ? " (robust)" : ""));
   const auto& d = r.evaluations.front();
   const auto& b = r.evaluations[r.best];
-  std::cout << "tuned         " << r.evaluations.size() << " evaluations; " << options.metric << " defaults "
-            << number_text(d.metric) << (d.feasible ? "" : " (infeasible)") << ", best " << number_text(b.metric)
+  std::cout << "tuned         " << r.evaluations.size() << " evaluations; "
+            << core::enum_name(app::sweep::tune_metric_names, options.metric) << " defaults " << number_text(d.metric)
+            << (d.feasible ? "" : " (infeasible)") << ", best " << number_text(b.metric)
             << (b.feasible ? "" : " (infeasible)") << " at";
   for (std::size_t i = 0; i < space.size(); ++i) std::cout << " " << space[i].name << " = " << number_text(b.values[i]);
   std::cout << "\nwritten       " << (dir / "gains.json").string() << ", " << (dir / "tune.csv").string() << ", "
@@ -491,6 +492,7 @@ struct StudyArgs {
   std::vector<std::string> merge_dirs;
   std::string merge_out, report_dir, report_out;
   std::string tune_plan, tune_controller = "stanley", tune_model = "tire", tune_space, tune_out;
+  std::string tune_method = "nelder-mead", tune_metric = "rms_lat_error";
   app::sweep::TuneOptions tune_options;
 };
 
@@ -557,10 +559,10 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
       ->capture_default_str();
   tune_cmd->add_option("--space", a.tune_space, "search space JSON (default: the controller's two main gains)")
       ->check(CLI::ExistingFile);
-  tune_cmd->add_option("--method", a.tune_options.method, "grid or nelder-mead")
+  tune_cmd->add_option("--method", a.tune_method, "grid or nelder-mead")
       ->check(CLI::IsMember({"grid", "nelder-mead"}))
       ->capture_default_str();
-  tune_cmd->add_option("--metric", a.tune_options.metric, "rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap")
+  tune_cmd->add_option("--metric", a.tune_metric, "rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap")
       ->capture_default_str();
   tune_cmd->add_option("--max-evaluations", a.tune_options.max_evaluations, "Nelder-Mead budget")
       ->capture_default_str();
@@ -568,6 +570,8 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
                      "optimise the worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%");
   tune_cmd->add_option("--out", a.tune_out, "directory for gains.json, tune.csv and figure_tune.png")->required();
   tune_cmd->callback([&a, &common] {
+    a.tune_options.method = core::parse_enum(app::sweep::tune_method_names, a.tune_method, kCommandLine, "method");
+    a.tune_options.metric = core::parse_enum(app::sweep::tune_metric_names, a.tune_metric, kCommandLine, "metric");
     tune_command(a.tune_plan, a.tune_controller, a.tune_model, a.tune_space, a.tune_options, a.tune_out, common);
   });
 }

@@ -127,8 +127,8 @@ tracking::FeasibilityReport verdict(const planner::Plan& plan, const scenarios::
                                     const tracking::SimLog& log) {
   tracking::FeasibilityReport report = tracking::analyse(plan, route, spec.vehicle, log, spec.thresholds);
   if (spec.sickness) report.sickness = tracking::compare_sickness(plan, log, *spec.sickness, spec.sickness_laps);
-  report.controller = tracking::to_string(spec.controller);
-  report.model = vehicle::to_string(spec.model);
+  report.controller = spec.controller;
+  report.model = spec.model;
   return report;
 }
 
@@ -200,7 +200,9 @@ std::string brief_report(const planner::Plan& plan, const output::RunDirectory& 
 std::string brief_report(const TrackResult& result, const output::RunDirectory& dir) {
   const tracking::SimLog& log = result.log;
   const tracking::FeasibilityReport& report = result.report;
-  std::string s = "tracked       " + report.controller + " on the " + report.model + " model: " + log.stop_text() +
+  const std::string controller = report.controller ? tracking::to_string(*report.controller) : "a controller";
+  const std::string model = report.model ? vehicle::to_string(*report.model) : "?";
+  std::string s = "tracked       " + controller + " on the " + model + " model: " + log.stop_text() +
                   " at t = " + fixed(log.stop_time, 2) + " s (" +
                   fixed(log.stop_time / std::max(log.wall_time_s, 1e-9), 0) + "x real time)\n" +
                   "errors        lateral RMS " + fixed(report.rms_lateral_error, 3) + " m, max " +

@@ -82,11 +82,18 @@ using Search = std::function<double(const std::vector<double>&)>;  // penalised 
 // Infeasible points rank behind every feasible one.
 double score(const TuneEvaluation& e) { return e.metric + (e.feasible ? 0.0 : 1e3); }
 
-double metric_of(const tracking::FeasibilityReport& r, const std::string& metric) {
-  if (metric == "rms_lat_error") return r.rms_lateral_error;
-  if (metric == "max_lat_error") return r.max_lateral_error;
-  if (metric == "rms_speed_error") return r.rms_speed_error;
-  return std::abs(r.d_ms.achieved / r.d_ms.planned - 1.0);  // d_ms_gap
+double metric_of(const tracking::FeasibilityReport& r, TuneMetric metric) {
+  switch (metric) {
+    case TuneMetric::rms_lat_error:
+      return r.rms_lateral_error;
+    case TuneMetric::max_lat_error:
+      return r.max_lateral_error;
+    case TuneMetric::rms_speed_error:
+      return r.rms_speed_error;
+    case TuneMetric::d_ms_gap:
+      break;
+  }
+  return std::abs(r.d_ms.achieved / r.d_ms.planned - 1.0);
 }
 
 // Every point of the grid, the first parameter varying fastest.
@@ -176,12 +183,7 @@ void search_nelder_mead(const std::vector<TuneParam>& space, const std::vector<d
 TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const TuneOptions& o,
                 const std::function<void(const std::string&)>& progress) {
   const std::vector<TuneParam> space = o.space.empty() ? default_space(o.controller) : o.space;
-  const std::vector<std::string> metrics = {"rms_lat_error", "max_lat_error", "rms_speed_error", "d_ms_gap"};
-  if (std::find(metrics.begin(), metrics.end(), o.metric) == metrics.end())
-    throw InputError(o.source, "metric", o.metric,
-                     "expected rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap");
-  if (o.method != "grid" && o.method != "nelder-mead")
-    throw InputError(o.source, "method", o.method, "expected grid or nelder-mead");
+  const std::string metric = core::enum_name(tune_metric_names, o.metric);
   const std::vector<vehicle::VehicleParams> cars = variations(o.robust);
   TuneResult result;
   // The worst metric over the vehicle variations; feasible only if every car is
@@ -199,8 +201,8 @@ TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const 
     }
     result.evaluations.push_back(e);
     if (progress)
-      progress("evaluation " + std::to_string(result.evaluations.size()) + ": " + o.metric + " " +
-               number_text(e.metric) + (e.feasible ? "" : " (infeasible)"));
+      progress("evaluation " + std::to_string(result.evaluations.size()) + ": " + metric + " " + number_text(e.metric) +
+               (e.feasible ? "" : " (infeasible)"));
     return score(e);
   };
   // The defaults first (clamped into the box).
@@ -209,7 +211,7 @@ TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const 
   for (const TuneParam& p : space) start.push_back(*gain_field(defaults, p.name));
   const double start_score = evaluate(start);
 
-  if (o.method == "grid") {
+  if (o.method == TuneMethod::grid) {
     search_grid(space, evaluate);
   } else {
     search_nelder_mead(
@@ -226,11 +228,12 @@ TuneResult tune(const planner::Plan& plan, const scenarios::Route& route, const 
 void write_tune_outputs(const TuneResult& r, const std::vector<TuneParam>& space, const TuneOptions& o,
                         const std::filesystem::path& dir, const std::string& title) {
   output::prepare_directory(dir);
+  const std::string metric = core::enum_name(tune_metric_names, o.metric);
   std::vector<std::string> columns{"evaluation"};
   for (const TuneParam& p : space) columns.push_back(p.name);
-  columns.insert(columns.end(), {o.metric, "feasible"});
+  columns.insert(columns.end(), {metric, "feasible"});
   core::CsvTable table(columns);
-  render::Series series{o.metric, {}, {}, render::palette::planned, 1.2, false};
+  render::Series series{metric, {}, {}, render::palette::planned, 1.2, false};
   render::Series best{"best feasible so far", {}, {}, render::palette::achieved, 1.6, false};
   double best_so_far = std::numeric_limits<double>::infinity();
   std::vector<std::pair<double, double>> by_first_gain;
@@ -248,13 +251,13 @@ void write_tune_outputs(const TuneResult& r, const std::vector<TuneParam>& space
   }
   output::write_file_atomic(dir / "tune.csv", table.text());
   output::write_json_atomic(dir / "gains.json", tracking::to_json(r.best_gains));
-  std::vector<render::Panel> panels{{o.metric + " per evaluation", "evaluation", o.metric, {series, best}, true}};
+  std::vector<render::Panel> panels{{metric + " per evaluation", "evaluation", metric, {series, best}, true}};
   if (!space.empty()) {
     std::sort(by_first_gain.begin(), by_first_gain.end());
-    render::Series s{o.metric, {}, {}, render::palette::planned, 1.0, false};
+    render::Series s{metric, {}, {}, render::palette::planned, 1.0, false};
     for (const auto& [x, y] : by_first_gain) s.x.push_back(x), s.y.push_back(y);
     panels.push_back(
-        {o.metric + " over " + space[0].name + " (all evaluations, sorted)", space[0].name, o.metric, {s}, false});
+        {metric + " over " + space[0].name + " (all evaluations, sorted)", space[0].name, metric, {s}, false});
   }
   render::write_page(panels, title, dir / "figure_tune.png");
 }

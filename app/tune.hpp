@@ -2,10 +2,12 @@
 // Controller tuning: search a controller's gains with the closed-loop
 // simulation (grid or Nelder-Mead), subject to a feasible verdict, optionally
 // over vehicle variations (worst case). The defaults are always evaluated first.
+#include "calmride/core/enum_names.hpp"
 #include "calmride/planner/plan.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "calmride/tracking/closed_loop.hpp"
 
+#include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -18,15 +20,26 @@ struct TuneParam {
   int steps = 5;  // grid points
 };
 
+enum class TuneMethod { nelder_mead, grid };
+inline constexpr std::array<core::EnumName<TuneMethod>, 2> tune_method_names{
+    {{"nelder-mead", TuneMethod::nelder_mead}, {"grid", TuneMethod::grid}}};
+// What tuning minimises: the closed loop's tracking errors, or |D_MS achieved / planned - 1|.
+enum class TuneMetric { rms_lat_error, max_lat_error, rms_speed_error, d_ms_gap };
+inline constexpr std::array<core::EnumName<TuneMetric>, 4> tune_metric_names{
+    {{"rms_lat_error", TuneMetric::rms_lat_error},
+     {"max_lat_error", TuneMetric::max_lat_error},
+     {"rms_speed_error", TuneMetric::rms_speed_error},
+     {"d_ms_gap", TuneMetric::d_ms_gap}}};
+
 struct TuneOptions {
   tracking::Controller controller = tracking::Controller::stanley;
   vehicle::Model model = vehicle::Model::tire;
-  std::vector<TuneParam> space;          // empty: the controller's default space
-  std::string method = "nelder-mead";    // or "grid"
-  std::string metric = "rms_lat_error";  // | max_lat_error | rms_speed_error | d_ms_gap
-  bool robust = false;                   // worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%
-  int max_evaluations = 40;              // Nelder-Mead
-  std::string source = "tune options";   // names these options in messages
+  std::vector<TuneParam> space;  // empty: the controller's default space
+  TuneMethod method = TuneMethod::nelder_mead;
+  TuneMetric metric = TuneMetric::rms_lat_error;
+  bool robust = false;                  // worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%
+  int max_evaluations = 40;             // Nelder-Mead
+  std::string source = "tune options";  // names these options in messages
 };
 
 std::vector<TuneParam> default_space(tracking::Controller controller);

@@ -260,7 +260,7 @@ TEST(Tune, FindsGainsAtLeastAsGoodAsTheDefaultsAndWritesUsableGains) {
   for (const char* method : {"nelder-mead", "grid"}) {
     TuneOptions o;
     o.controller = tracking::Controller::pure_pursuit;
-    o.method = method;
+    o.method = core::parse_enum(app::sweep::tune_method_names, method, "test", "method");
     o.max_evaluations = 15;
     o.space = {{"pure_pursuit.lookahead_time", 0.2, 1.5, 4}, {"pure_pursuit.min_lookahead", 1.0, 6.0, 3}};
     const TuneResult r = tune(plan, route, o);

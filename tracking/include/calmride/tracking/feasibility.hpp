@@ -86,7 +86,9 @@ SicknessComparison compare_sickness(const planner::Plan& plan, const SimLog& log
 struct FeasibilityReport {
   PlannedLimits planned;
   bool tracked = false;
-  std::string controller, model, stop_reason;
+  std::optional<Controller> controller;  // who drove, as the caller says (feasibility.json: "" when unset)
+  std::optional<vehicle::Model> model;
+  std::string stop_reason;
   bool completed = false;
   double rms_lateral_error = 0, max_lateral_error = 0, rms_heading_error = 0, max_heading_error = 0;
   double rms_speed_error = 0, max_speed_error = 0;
