@@ -14,6 +14,12 @@
 namespace calmride::planner {
 namespace {
 
+// Element i of a std::vector by the signed indices the solver counts in (int, Eigen::Index).
+template <class Vector, class Index>
+auto& at(Vector& v, Index i) {
+  return v[static_cast<std::size_t>(i)];
+}
+
 constexpr double kInfinity = 1e19;  // |bound| at or above this is no bound (Ipopt's nlp_lower/upper_bound_inf)
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
@@ -118,10 +124,9 @@ std::vector<char> shape_kind(const Eigen::VectorXd& xl, const Eigen::VectorXd& x
     if (xl(i) == xu(i)) k |= kFixed;
     if (xl(i) > -kInfinity) k |= kLower;
     if (xu(i) < kInfinity) k |= kUpper;
-    kind[static_cast<std::size_t>(i)] = k;
+    at(kind, i) = k;
   }
-  for (Eigen::Index r = 0; r < gl.size(); ++r)
-    kind[static_cast<std::size_t>(xl.size() + r)] = gl(r) == gu(r) ? kEquality : 0;
+  for (Eigen::Index r = 0; r < gl.size(); ++r) at(kind, xl.size() + r) = gl(r) == gu(r) ? kEquality : 0;
   return kind;
 }
 }  // namespace
@@ -137,20 +142,18 @@ int InteriorPointWorkspace::bandwidth_for(const std::vector<double>& variable_ke
   std::vector<Item> items;
   items.reserve(static_cast<std::size_t>(np + m));
   for (int j = 0; j < np; ++j)
-    if (variable_of_primal[static_cast<std::size_t>(j)] >= 0)
-      items.push_back({variable_keys[static_cast<std::size_t>(j)], 0, j});
+    if (at(variable_of_primal, j) >= 0) items.push_back({at(variable_keys, j), 0, j});
   // A row pivoted before all of its variables would have a zero pivot: put such a
   // row just after its earliest free variable.
   std::vector<double> earliest(static_cast<std::size_t>(m), std::numeric_limits<double>::infinity());
   for (const MatrixEntry& e : jacobian)
-    if (const int j = primal_of_variable[static_cast<std::size_t>(e.col)]; j >= 0)
-      earliest[static_cast<std::size_t>(e.row)] =
-          std::min(earliest[static_cast<std::size_t>(e.row)], variable_keys[static_cast<std::size_t>(j)]);
+    if (const int j = at(primal_of_variable, e.col); j >= 0)
+      at(earliest, e.row) = std::min(at(earliest, e.row), at(variable_keys, j));
   for (int r = 0; r < m; ++r) {
-    double key = row_keys[static_cast<std::size_t>(r)];
-    if (std::isfinite(earliest[static_cast<std::size_t>(r)]) && key <= earliest[static_cast<std::size_t>(r)])
-      key = std::nextafter(earliest[static_cast<std::size_t>(r)], std::numeric_limits<double>::infinity());
-    if (const int s = slack_of_row[static_cast<std::size_t>(r)]; s >= 0) items.push_back({key, 1, s});
+    double key = at(row_keys, r);
+    if (std::isfinite(at(earliest, r)) && key <= at(earliest, r))
+      key = std::nextafter(at(earliest, r), std::numeric_limits<double>::infinity());
+    if (const int s = at(slack_of_row, r); s >= 0) items.push_back({key, 1, s});
     items.push_back({key, 2, -1 - r});
   }
   std::stable_sort(items.begin(), items.end(),
@@ -159,23 +162,20 @@ int InteriorPointWorkspace::bandwidth_for(const std::vector<double>& variable_ke
   row_pos.assign(static_cast<std::size_t>(m), 0);
   for (std::size_t i = 0; i < items.size(); ++i) {
     if (items[i].id >= 0)
-      primal_pos[static_cast<std::size_t>(items[i].id)] = static_cast<int>(i);
+      at(primal_pos, items[i].id) = static_cast<int>(i);
     else
-      row_pos[static_cast<std::size_t>(-1 - items[i].id)] = static_cast<int>(i);
+      at(row_pos, -1 - items[i].id) = static_cast<int>(i);
   }
   int b = 0;
   for (const MatrixEntry& e : jacobian)
-    if (const int j = primal_of_variable[static_cast<std::size_t>(e.col)]; j >= 0)
-      b = std::max(b, std::abs(row_pos[static_cast<std::size_t>(e.row)] - primal_pos[static_cast<std::size_t>(j)]));
+    if (const int j = at(primal_of_variable, e.col); j >= 0)
+      b = std::max(b, std::abs(at(row_pos, e.row) - at(primal_pos, j)));
   for (const MatrixEntry& e : hessian) {
-    const int i = primal_of_variable[static_cast<std::size_t>(e.row)],
-              j = primal_of_variable[static_cast<std::size_t>(e.col)];
-    if (i >= 0 && j >= 0)
-      b = std::max(b, std::abs(primal_pos[static_cast<std::size_t>(i)] - primal_pos[static_cast<std::size_t>(j)]));
+    const int i = at(primal_of_variable, e.row), j = at(primal_of_variable, e.col);
+    if (i >= 0 && j >= 0) b = std::max(b, std::abs(at(primal_pos, i) - at(primal_pos, j)));
   }
   for (int r = 0; r < m; ++r)
-    if (const int s = slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
-      b = std::max(b, std::abs(row_pos[static_cast<std::size_t>(r)] - primal_pos[static_cast<std::size_t>(s)]));
+    if (const int s = at(slack_of_row, r); s >= 0) b = std::max(b, std::abs(at(row_pos, r) - at(primal_pos, s)));
   return b;
 }
 
@@ -198,14 +198,14 @@ void InteriorPointWorkspace::number_unknowns() {
   primal_of_variable.assign(N, -1);
   variable_of_primal.clear();
   for (int i = 0; i < n; ++i)
-    if (!(kind[static_cast<std::size_t>(i)] & kFixed)) {
-      primal_of_variable[static_cast<std::size_t>(i)] = static_cast<int>(variable_of_primal.size());
+    if (!(at(kind, i) & kFixed)) {
+      at(primal_of_variable, i) = static_cast<int>(variable_of_primal.size());
       variable_of_primal.push_back(i);
     }
   slack_of_row.assign(M, -1);
   for (int r = 0; r < m; ++r)
     if (!(kind[N + static_cast<std::size_t>(r)] & kEquality)) {
-      slack_of_row[static_cast<std::size_t>(r)] = static_cast<int>(variable_of_primal.size());
+      at(slack_of_row, r) = static_cast<int>(variable_of_primal.size());
       variable_of_primal.push_back(-1);
     }
   np = static_cast<int>(variable_of_primal.size());
@@ -224,20 +224,17 @@ int InteriorPointWorkspace::order_kkt(const Nlp& nlp) {
   const std::vector<int> stages = nlp.variable_stages();
   const bool staged = stages.size() == N;
   for (const MatrixEntry& e : jacobian)
-    if (const int j = primal_of_variable[static_cast<std::size_t>(e.col)]; j >= 0) {
-      auto& f = first[static_cast<std::size_t>(e.row)];
+    if (const int j = at(primal_of_variable, e.col); j >= 0) {
+      auto& f = at(first, e.row);
       f = f < 0.0 ? j : std::min(f, static_cast<double>(j));
-      last[static_cast<std::size_t>(e.row)] = std::max(last[static_cast<std::size_t>(e.row)], static_cast<double>(j));
-      if (staged)
-        last_stage[static_cast<std::size_t>(e.row)] = std::max(
-            last_stage[static_cast<std::size_t>(e.row)], static_cast<double>(stages[static_cast<std::size_t>(e.col)]));
+      at(last, e.row) = std::max(at(last, e.row), static_cast<double>(j));
+      if (staged) at(last_stage, e.row) = std::max(at(last_stage, e.row), static_cast<double>(at(stages, e.col)));
     }
   std::vector<double> by_index(static_cast<std::size_t>(np)), by_stage(static_cast<std::size_t>(np));
   for (int j = 0; j < np; ++j) {
-    by_index[static_cast<std::size_t>(j)] = j;
-    const int i = variable_of_primal[static_cast<std::size_t>(j)];
-    if (staged && i >= 0)
-      by_stage[static_cast<std::size_t>(j)] = stages[static_cast<std::size_t>(i)] + 0.9 - 0.5 * j / (np + 1.0);
+    at(by_index, j) = j;
+    const int i = at(variable_of_primal, j);
+    if (staged && i >= 0) at(by_stage, j) = at(stages, i) + 0.9 - 0.5 * j / (np + 1.0);
   }
   const std::vector<int> defines = nlp.defined_variables();
   std::vector<double> after(M), middle(M), stage_first(M);
@@ -246,8 +243,8 @@ int InteriorPointWorkspace::order_kkt(const Nlp& nlp) {
     middle[r] = std::floor(0.5 * (first[r] + last[r])) + 0.5;
     stage_first[r] = last_stage[r] + 0.1;
     if (staged && defines.size() == M && defines[r] >= 0)
-      if (const int j = primal_of_variable[static_cast<std::size_t>(defines[r])]; j >= 0)
-        stage_first[r] = std::nextafter(by_stage[static_cast<std::size_t>(j)], std::numeric_limits<double>::infinity());
+      if (const int j = at(primal_of_variable, defines[r]); j >= 0)
+        stage_first[r] = std::nextafter(at(by_stage, j), std::numeric_limits<double>::infinity());
   }
   int best = -1;
   std::vector<int> pp, rp;
@@ -270,12 +267,11 @@ void InteriorPointWorkspace::pair_defining_rows(const std::vector<int>& defines)
   bool paired = false;
   if (defines.size() == static_cast<std::size_t>(m))
     for (int r = 0; r < m; ++r)
-      if (const int i = defines[static_cast<std::size_t>(r)]; i >= 0)
-        if (const int j = primal_of_variable[static_cast<std::size_t>(i)]; j >= 0) {
-          const int pv = position_of_primal[static_cast<std::size_t>(j)];
-          if (position_of_row[static_cast<std::size_t>(r)] == pv + 1 && !pairs[static_cast<std::size_t>(pv)] &&
-              (pv == 0 || !pairs[static_cast<std::size_t>(pv - 1)]))
-            pairs[static_cast<std::size_t>(pv)] = 1, paired = true;
+      if (const int i = at(defines, r); i >= 0)
+        if (const int j = at(primal_of_variable, i); j >= 0) {
+          const int pv = at(position_of_primal, j);
+          if (at(position_of_row, r) == pv + 1 && !at(pairs, pv) && (pv == 0 || !at(pairs, pv - 1)))
+            at(pairs, pv) = 1, paired = true;
         }
   if (paired) kkt.set_pairs(pairs);
 }
@@ -287,29 +283,21 @@ void InteriorPointWorkspace::place_in_band() {
   auto band = [stride](int i, int j) { return i >= j ? (i - j) + j * stride : (j - i) + i * stride; };
   jacobian_band.assign(jacobian.size(), -1);
   for (std::size_t e = 0; e < jacobian.size(); ++e)
-    if (const int j = primal_of_variable[static_cast<std::size_t>(jacobian[e].col)]; j >= 0)
-      jacobian_band[e] = band(position_of_row[static_cast<std::size_t>(jacobian[e].row)],
-                              position_of_primal[static_cast<std::size_t>(j)]);
+    if (const int j = at(primal_of_variable, jacobian[e].col); j >= 0)
+      jacobian_band[e] = band(at(position_of_row, jacobian[e].row), at(position_of_primal, j));
   hessian_band.assign(hessian.size(), -1);
   for (std::size_t e = 0; e < hessian.size(); ++e) {
-    const int i = primal_of_variable[static_cast<std::size_t>(hessian[e].row)],
-              j = primal_of_variable[static_cast<std::size_t>(hessian[e].col)];
-    if (i >= 0 && j >= 0)
-      hessian_band[e] =
-          band(position_of_primal[static_cast<std::size_t>(i)], position_of_primal[static_cast<std::size_t>(j)]);
+    const int i = at(primal_of_variable, hessian[e].row), j = at(primal_of_variable, hessian[e].col);
+    if (i >= 0 && j >= 0) hessian_band[e] = band(at(position_of_primal, i), at(position_of_primal, j));
   }
   primal_diagonal.resize(static_cast<std::size_t>(np));
-  for (int j = 0; j < np; ++j)
-    primal_diagonal[static_cast<std::size_t>(j)] =
-        band(position_of_primal[static_cast<std::size_t>(j)], position_of_primal[static_cast<std::size_t>(j)]);
+  for (int j = 0; j < np; ++j) at(primal_diagonal, j) = band(at(position_of_primal, j), at(position_of_primal, j));
   row_diagonal.resize(M);
   slack_band.assign(M, -1);
   for (int r = 0; r < m; ++r) {
-    row_diagonal[static_cast<std::size_t>(r)] =
-        band(position_of_row[static_cast<std::size_t>(r)], position_of_row[static_cast<std::size_t>(r)]);
-    if (const int s = slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
-      slack_band[static_cast<std::size_t>(r)] =
-          band(position_of_row[static_cast<std::size_t>(r)], position_of_primal[static_cast<std::size_t>(s)]);
+    at(row_diagonal, r) = band(at(position_of_row, r), at(position_of_row, r));
+    if (const int s = at(slack_of_row, r); s >= 0)
+      at(slack_band, r) = band(at(position_of_row, r), at(position_of_primal, s));
   }
 }
 
@@ -355,8 +343,7 @@ class Run {
   // Primal unknowns to the NLP's variables (fixed ones stay at their value).
   void scatter(const std::vector<double>& p) {
     for (int j = 0; j < w_.np; ++j)
-      if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0)
-        w_.x[static_cast<std::size_t>(i)] = p[static_cast<std::size_t>(j)];
+      if (const int i = at(w_.variable_of_primal, j); i >= 0) at(w_.x, i) = at(p, j);
   }
   // f and c at p (the NLP's current point becomes p).
   bool evaluate_values(const std::vector<double>& p, double& f, std::vector<double>& c) {
@@ -369,7 +356,7 @@ class Run {
       const auto rr = static_cast<std::size_t>(r);
       w_.g[rr] *= w_.row_scale[rr];
       const int s = w_.slack_of_row[rr];
-      c[rr] = w_.g[rr] - (s >= 0 ? p[static_cast<std::size_t>(s)] : w_.g_lo[rr]);
+      c[rr] = w_.g[rr] - (s >= 0 ? at(p, s) : w_.g_lo[rr]);
       finite = finite && std::isfinite(c[rr]);
     }
     return finite;
@@ -379,11 +366,10 @@ class Run {
     nlp_.gradient(w_.grad.data());
     nlp_.jacobian(w_.jac_values.data());
     for (int j = 0; j < w_.np; ++j) {
-      const int i = w_.variable_of_primal[static_cast<std::size_t>(j)];
-      w_.grad_p[static_cast<std::size_t>(j)] = i >= 0 ? objective_scale_ * w_.grad[static_cast<std::size_t>(i)] : 0.0;
+      const int i = at(w_.variable_of_primal, j);
+      at(w_.grad_p, j) = i >= 0 ? objective_scale_ * at(w_.grad, i) : 0.0;
     }
-    for (std::size_t e = 0; e < w_.jacobian.size(); ++e)
-      w_.jac_values[e] *= w_.row_scale[static_cast<std::size_t>(w_.jacobian[e].row)];
+    for (std::size_t e = 0; e < w_.jacobian.size(); ++e) w_.jac_values[e] *= at(w_.row_scale, w_.jacobian[e].row);
   }
   // Ipopt's gradient-based scaling at the start point: f and each row scaled down so that
   // no gradient entry exceeds 100 (nlp_scaling_max_gradient), never below 1e-8; the
@@ -393,13 +379,12 @@ class Run {
     nlp_.jacobian(w_.jac_values.data());
     double gmax = 0.0;
     for (int j = 0; j < w_.np; ++j)
-      if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0)
-        gmax = std::max(gmax, std::abs(w_.grad[static_cast<std::size_t>(i)]));
+      if (const int i = at(w_.variable_of_primal, j); i >= 0) gmax = std::max(gmax, std::abs(at(w_.grad, i)));
     objective_scale_ = std::max(1e-8, std::min(1.0, kMaxGradient / std::max(gmax, 1e-300)));
     std::fill(w_.row_scale.begin(), w_.row_scale.end(), 0.0);
     for (std::size_t e = 0; e < w_.jacobian.size(); ++e)
-      if (w_.primal_of_variable[static_cast<std::size_t>(w_.jacobian[e].col)] >= 0) {
-        double& r = w_.row_scale[static_cast<std::size_t>(w_.jacobian[e].row)];
+      if (at(w_.primal_of_variable, w_.jacobian[e].col) >= 0) {
+        double& r = at(w_.row_scale, w_.jacobian[e].row);
         r = std::max(r, std::abs(w_.jac_values[e]));
       }
     for (double& r : w_.row_scale) r = std::max(1e-8, std::min(1.0, kMaxGradient / std::max(r, 1e-300)));
@@ -407,20 +392,18 @@ class Run {
   void transpose_times(const std::vector<double>& y, std::vector<double>& out) const {  // out = J^T y
     std::fill(out.begin(), out.end(), 0.0);
     for (std::size_t e = 0; e < w_.jacobian.size(); ++e)
-      if (const int j = w_.primal_of_variable[static_cast<std::size_t>(w_.jacobian[e].col)]; j >= 0)
-        out[static_cast<std::size_t>(j)] += w_.jac_values[e] * y[static_cast<std::size_t>(w_.jacobian[e].row)];
+      if (const int j = at(w_.primal_of_variable, w_.jacobian[e].col); j >= 0)
+        at(out, j) += w_.jac_values[e] * at(y, w_.jacobian[e].row);
     for (int r = 0; r < w_.m; ++r)
-      if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
-        out[static_cast<std::size_t>(s)] -= y[static_cast<std::size_t>(r)];
+      if (const int s = at(w_.slack_of_row, r); s >= 0) at(out, s) -= at(y, r);
   }
   void times(const std::vector<double>& d, std::vector<double>& out) const {  // out = J d
     std::fill(out.begin(), out.end(), 0.0);
     for (std::size_t e = 0; e < w_.jacobian.size(); ++e)
-      if (const int j = w_.primal_of_variable[static_cast<std::size_t>(w_.jacobian[e].col)]; j >= 0)
-        out[static_cast<std::size_t>(w_.jacobian[e].row)] += w_.jac_values[e] * d[static_cast<std::size_t>(j)];
+      if (const int j = at(w_.primal_of_variable, w_.jacobian[e].col); j >= 0)
+        at(out, w_.jacobian[e].row) += w_.jac_values[e] * at(d, j);
     for (int r = 0; r < w_.m; ++r)
-      if (const int s = w_.slack_of_row[static_cast<std::size_t>(r)]; s >= 0)
-        out[static_cast<std::size_t>(r)] -= d[static_cast<std::size_t>(s)];
+      if (const int s = at(w_.slack_of_row, r); s >= 0) at(out, r) -= at(d, s);
   }
   double barrier(const std::vector<double>& p, double f) const {
     double phi = f;
@@ -523,20 +506,15 @@ class Run {
       double r = w_.grad_p[jj] + w_.jt_lambda[jj];
       if (w_.has_lo[jj]) r -= mu_ / (w_.p[jj] - w_.lo[jj]);
       if (w_.has_hi[jj]) r += mu_ / (w_.hi[jj] - w_.p[jj]);
-      w_.rhs[static_cast<std::size_t>(w_.position_of_primal[jj])] = -r;
+      at(w_.rhs, w_.position_of_primal[jj]) = -r;
     }
-    for (int r = 0; r < w_.m; ++r)
-      w_.rhs[static_cast<std::size_t>(w_.position_of_row[static_cast<std::size_t>(r)])] =
-          -c[static_cast<std::size_t>(r)];
+    for (int r = 0; r < w_.m; ++r) at(w_.rhs, w_.position_of_row[static_cast<std::size_t>(r)]) = -at(c, r);
   }
   void read_solution(std::vector<double>& dp, std::vector<double>* dl) const {
-    for (int j = 0; j < w_.np; ++j)
-      dp[static_cast<std::size_t>(j)] =
-          w_.solution[static_cast<std::size_t>(w_.position_of_primal[static_cast<std::size_t>(j)])];
+    for (int j = 0; j < w_.np; ++j) at(dp, j) = at(w_.solution, w_.position_of_primal[static_cast<std::size_t>(j)]);
     if (dl)
       for (int r = 0; r < w_.m; ++r)
-        (*dl)[static_cast<std::size_t>(r)] =
-            w_.solution[static_cast<std::size_t>(w_.position_of_row[static_cast<std::size_t>(r)])];
+        (*dl)[static_cast<std::size_t>(r)] = at(w_.solution, w_.position_of_row[static_cast<std::size_t>(r)]);
   }
   // Largest step in (0, 1] keeping p + a d at least (1 - tau) of the way from its bounds.
   double primal_step_limit(const std::vector<double>& d) const {
@@ -639,13 +617,11 @@ SolveResult Run::finish(const Stop& stop, double f, int iterations) {
   result.objective = f / objective_scale_;
   result.x = Eigen::Map<const Eigen::VectorXd>(w_.x.data(), w_.n);
   result.multipliers.resize(w_.m);
-  for (int r = 0; r < w_.m; ++r)
-    result.multipliers(r) =
-        w_.lambda[static_cast<std::size_t>(r)] * w_.row_scale[static_cast<std::size_t>(r)] / objective_scale_;
+  for (int r = 0; r < w_.m; ++r) result.multipliers(r) = at(w_.lambda, r) * at(w_.row_scale, r) / objective_scale_;
   result.bound_lower = Eigen::VectorXd::Zero(w_.n);
   result.bound_upper = Eigen::VectorXd::Zero(w_.n);
   for (int j = 0; j < w_.np; ++j)
-    if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0) {
+    if (const int i = at(w_.variable_of_primal, j); i >= 0) {
       const auto jj = static_cast<std::size_t>(j);
       result.bound_lower(i) = w_.has_lo[jj] ? w_.zl[jj] / objective_scale_ : 0.0;
       result.bound_upper(i) = w_.has_hi[jj] ? w_.zu[jj] / objective_scale_ : 0.0;
@@ -683,9 +659,8 @@ bool Run::start(const Eigen::VectorXd& x0, const Duals* duals, double& f) {
     w_.x[ii] = w_.primal_of_variable[ii] < 0 ? w_.x_lo[ii] : x0(i);
   }
   for (int j = 0; j < w_.np; ++j)
-    if (const int i = w_.variable_of_primal[static_cast<std::size_t>(j)]; i >= 0)
-      place(static_cast<std::size_t>(j), x0(i), w_.x_lo[static_cast<std::size_t>(i)],
-            w_.x_hi[static_cast<std::size_t>(i)], push);
+    if (const int i = at(w_.variable_of_primal, j); i >= 0)
+      place(static_cast<std::size_t>(j), x0(i), at(w_.x_lo, i), at(w_.x_hi, i), push);
   scatter(w_.p);
   nlp_.set_point(w_.x.data());
   choose_scaling();
@@ -755,9 +730,7 @@ void Run::update_barrier() {
 // The primal-dual direction (dp, dlambda) from the KKT system, then the bound
 // multipliers' (dzl, dzu). False if no inertia correction made it factorisable.
 bool Run::newton_step() {
-  for (int r = 0; r < w_.m; ++r)
-    w_.lambda_unscaled[static_cast<std::size_t>(r)] =
-        w_.lambda[static_cast<std::size_t>(r)] * w_.row_scale[static_cast<std::size_t>(r)];
+  for (int r = 0; r < w_.m; ++r) at(w_.lambda_unscaled, r) = at(w_.lambda, r) * at(w_.row_scale, r);
   nlp_.hessian(objective_scale_, w_.lambda_unscaled.data(), w_.hess_values.data());
   if (!factor_with_inertia_correction()) return false;
   set_rhs(w_.c);
@@ -791,7 +764,7 @@ Run::Merit Run::merit_of_step(double f) {
   }
   times(w_.dp, w_.jd);
   double jd_dl = 0.0;
-  for (int r = 0; r < w_.m; ++r) jd_dl += w_.jd[static_cast<std::size_t>(r)] * w_.dlambda[static_cast<std::size_t>(r)];
+  for (int r = 0; r < w_.m; ++r) jd_dl += at(w_.jd, r) * at(w_.dlambda, r);
   const double curvature = std::max(0.0, -dp_r - jd_dl);  // dp^T (W + Sigma + dw) dp
   Merit m;
   m.c1 = one_norm(w_.c);
@@ -800,9 +773,7 @@ Run::Merit Run::merit_of_step(double f) {
   m.slope = gphi_dp - nu_ * m.c1;
   // Tiny steps (relative to the iterate) are taken whole: the merit cannot tell them apart.
   double largest = 0.0;
-  for (int j = 0; j < w_.np; ++j)
-    largest = std::max(
-        largest, std::abs(w_.dp[static_cast<std::size_t>(j)]) / (1.0 + std::abs(w_.p[static_cast<std::size_t>(j)])));
+  for (int j = 0; j < w_.np; ++j) largest = std::max(largest, std::abs(at(w_.dp, j)) / (1.0 + std::abs(at(w_.p, j))));
   m.tiny = largest < 10.0 * kEps;
   return m;
 }
@@ -813,9 +784,7 @@ Run::Merit Run::merit_of_step(double f) {
 bool Run::line_search(const Merit& m, double& alpha, double& f_trial) {
   alpha = primal_step_limit(w_.dp);
   for (int trial = 0; alpha >= kMinStep; ++trial, alpha *= 0.5) {
-    for (int j = 0; j < w_.np; ++j)
-      w_.p_trial[static_cast<std::size_t>(j)] =
-          w_.p[static_cast<std::size_t>(j)] + alpha * w_.dp[static_cast<std::size_t>(j)];
+    for (int j = 0; j < w_.np; ++j) at(w_.p_trial, j) = at(w_.p, j) + alpha * at(w_.dp, j);
     if (!evaluate_values(w_.p_trial, f_trial, w_.c_trial)) continue;
     const double bar = m.value + kArmijo * alpha * m.slope, slack = 10.0 * kEps * std::abs(m.value);
     if (m.tiny || barrier(w_.p_trial, f_trial) + nu_ * one_norm(w_.c_trial) <= bar + slack) return true;
@@ -827,14 +796,13 @@ bool Run::line_search(const Merit& m, double& alpha, double& f_trial) {
 // The step that also cancels the constraints' second-order change at the trial point;
 // true if the corrected point meets `bar` (the multipliers then take the original step).
 bool Run::second_order_correction(double alpha, double bar, double& f_trial) {
-  for (int r = 0; r < w_.m; ++r) w_.c_trial[static_cast<std::size_t>(r)] += alpha * w_.c[static_cast<std::size_t>(r)];
+  for (int r = 0; r < w_.m; ++r) at(w_.c_trial, r) += alpha * at(w_.c, r);
   set_rhs(w_.c_trial);
   solve_kkt();
   std::vector<double>& dsoc = w_.p_trial;  // reused: the corrected step, then the point
   read_solution(dsoc, nullptr);
   const double a_soc = primal_step_limit(dsoc);
-  for (int j = 0; j < w_.np; ++j)
-    dsoc[static_cast<std::size_t>(j)] = w_.p[static_cast<std::size_t>(j)] + a_soc * dsoc[static_cast<std::size_t>(j)];
+  for (int j = 0; j < w_.np; ++j) at(dsoc, j) = at(w_.p, j) + a_soc * at(dsoc, j);
   return evaluate_values(dsoc, f_trial, w_.c_trial) && barrier(dsoc, f_trial) + nu_ * one_norm(w_.c_trial) <= bar;
 }
 
@@ -843,8 +811,7 @@ bool Run::second_order_correction(double alpha, double bar, double& f_trial) {
 void Run::take_step(double alpha) {
   std::swap(w_.p, w_.p_trial);
   std::swap(w_.c, w_.c_trial);
-  for (int r = 0; r < w_.m; ++r)
-    w_.lambda[static_cast<std::size_t>(r)] += alpha * w_.dlambda[static_cast<std::size_t>(r)];
+  for (int r = 0; r < w_.m; ++r) at(w_.lambda, r) += alpha * at(w_.dlambda, r);
   const double alpha_z = dual_step_limit();
   for (int j = 0; j < w_.np; ++j) {
     const auto jj = static_cast<std::size_t>(j);
