@@ -533,6 +533,17 @@ TEST(Cli, DriveWithAVehiclePlansForItsBodyWidth) {
                        " --out " + (dir / "wide").string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_LE(largest_offset(dir / "wide" / "plan.csv"), 0.125 + 1e-6);
+  // The main job too, when it drives a car of its own.
+  const Result main_job = run("-q run --scenario urban-corner --weight 3 --no-video --vehicle " +
+                              (dir / "wide.json").string() + " --out-root " + (dir / "runs").string());
+  ASSERT_EQ(main_job.code, 0) << main_job.out;
+  EXPECT_LE(largest_offset(dir / "runs" / "urban-corner-ms-integral-W3" / "plan.csv"), 0.125 + 1e-6);
+  // An external planner has no weight to search for a target time (app::validate(DriveSpec)).
+  const Result external =
+      run("drive --scenario urban-corner --planner-cmd true --target-time 30 --out " + (dir / "external").string());
+  EXPECT_EQ(external.code, 2);
+  EXPECT_NE(external.out.find("--target-time"), std::string::npos) << external.out;
+  EXPECT_FALSE(fs::exists(dir / "external"));
 }
 
 // Two identical runs write identical run directories: every file byte for byte,
