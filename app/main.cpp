@@ -39,6 +39,14 @@ constexpr int kExitInternal = 1;
 constexpr int kExitBadInput = 2;
 const std::string kCommandLine = "command line";  // the source of values given as flags
 
+// A flag's allowed values: the names of an enum's one name table.
+template <class E, std::size_t N>
+CLI::IsMember one_of(const std::array<core::EnumName<E>, N>& names) {
+  std::vector<std::string> choices;
+  for (const core::EnumName<E>& n : names) choices.emplace_back(n.name);
+  return CLI::IsMember(choices);
+}
+
 struct Common {
   bool quiet = false;
   bool force_progress = false;  // --progress: progress lines on a non-terminal stderr too
@@ -137,7 +145,7 @@ void add_plan_options(CLI::App& cmd, PlanArgs& args) {
       ->check(CLI::IsMember({"ms", "ma"}))
       ->capture_default_str();
   cmd.add_option("--mode", args.mode, "integral (one NLP over the whole route) or rh (receding horizon)")
-      ->check(CLI::IsMember({"integral", "rh"}))
+      ->check(one_of(planner::plan_mode_names))
       ->capture_default_str();
   cmd.add_option("--tp", args.preview_time, "rh: preview time Tp, s (preview distance v Tp)")->capture_default_str();
   cmd.add_option("--ts", args.sampling_time, "rh: nominal sampling time Ts, s (Np = Tp / Ts intervals)")
@@ -152,7 +160,7 @@ void add_plan_options(CLI::App& cmd, PlanArgs& args) {
   cmd.add_option("--solver", args.solver,
                  "NLP solver: ipopt (the reference, default) or calmride (the structured interior-point solver; falls "
                  "back to Ipopt on a failed solve)")
-      ->check(CLI::IsMember({"ipopt", "calmride"}));
+      ->check(one_of(planner::solver_choice_names));
   cmd.add_option("--options", args.options_file,
                  "planner options JSON (comfort filters, tail, solver, drivability limits; docs/PLANNER.md)")
       ->check(CLI::ExistingFile);
@@ -203,12 +211,13 @@ void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
                    "directory for achieved.csv, wheels.csv, feasibility.json, vehicle.json (default: --plan); "
                    "elsewhere it also gets a copy of the plan, so render and plot take it");
   }
-  cmd.add_option("--controller", args.controller, "lateral controller: stanley, pure-pursuit or lqr")
-      ->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))
+  cmd.add_option("--controller", args.controller,
+                 "lateral controller: " + core::enum_choices(tracking::controller_names) + " (docs/TRACKING.md)")
+      ->check(one_of(tracking::controller_names))
       ->capture_default_str();
   cmd.add_option("--model", args.model,
                  "vehicle model: raycast (compliant side constraint) or tire (explicit Fiala forces)")
-      ->check(CLI::IsMember({"raycast", "tire"}))
+      ->check(one_of(vehicle::model_names))
       ->capture_default_str();
   cmd.add_option("--vehicle", args.vehicle_file, "vehicle parameters JSON (defaults: a compact SUV)")
       ->check(CLI::ExistingFile);
@@ -551,18 +560,19 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
   auto* tune_cmd = app.add_subcommand(
       "tune", "search a controller's gains with the closed loop; writes gains.json usable by track --gains");
   tune_cmd->add_option("--plan", a.tune_plan, "run directory with the plan to track")->required();
-  tune_cmd->add_option("--controller", a.tune_controller, "stanley, pure-pursuit or lqr")
-      ->check(CLI::IsMember({"stanley", "pure-pursuit", "lqr"}))
+  tune_cmd->add_option("--controller", a.tune_controller, core::enum_choices(tracking::controller_names))
+      ->check(one_of(tracking::controller_names))
       ->capture_default_str();
-  tune_cmd->add_option("--model", a.tune_model, "raycast or tire")
-      ->check(CLI::IsMember({"raycast", "tire"}))
+  tune_cmd->add_option("--model", a.tune_model, core::enum_choices(vehicle::model_names))
+      ->check(one_of(vehicle::model_names))
       ->capture_default_str();
   tune_cmd->add_option("--space", a.tune_space, "search space JSON (default: the controller's two main gains)")
       ->check(CLI::ExistingFile);
-  tune_cmd->add_option("--method", a.tune_method, "grid or nelder-mead")
-      ->check(CLI::IsMember({"grid", "nelder-mead"}))
+  tune_cmd->add_option("--method", a.tune_method, core::enum_choices(app::sweep::tune_method_names))
+      ->check(one_of(app::sweep::tune_method_names))
       ->capture_default_str();
-  tune_cmd->add_option("--metric", a.tune_metric, "rms_lat_error, max_lat_error, rms_speed_error or d_ms_gap")
+  tune_cmd->add_option("--metric", a.tune_metric, core::enum_choices(app::sweep::tune_metric_names))
+      ->check(one_of(app::sweep::tune_metric_names))
       ->capture_default_str();
   tune_cmd->add_option("--max-evaluations", a.tune_options.max_evaluations, "Nelder-Mead budget")
       ->capture_default_str();
@@ -664,7 +674,8 @@ void add_loop_planner_options(CLI::App& drive_cmd_ref, PlanArgs& plan) {
       ->check(CLI::PositiveNumber)
       ->excludes(drive_weight);
   drive_cmd->add_flag("--no-warm-start", plan.cold_start, "start every step from the heuristic guess");
-  drive_cmd->add_option("--solver", plan.solver, "ipopt or calmride")->check(CLI::IsMember({"ipopt", "calmride"}));
+  drive_cmd->add_option("--solver", plan.solver, core::enum_choices(planner::solver_choice_names))
+      ->check(one_of(planner::solver_choice_names));
   drive_cmd->add_option("--options", plan.options_file, "planner options JSON (docs/PLANNER.md)")
       ->check(CLI::ExistingFile);
 }

@@ -51,6 +51,8 @@ std::vector<TuneParam> default_space(tracking::Controller c) {
       return {{"pure_pursuit.lookahead_time", 0.2, 1.5, 8}, {"pure_pursuit.min_lookahead", 1.0, 8.0, 5}};
     case tracking::Controller::lqr:
       return {{"lqr.q_lateral", 0.2, 4.0, 8}, {"lqr.r_steer", 1.0, 20.0, 5}};
+    case tracking::Controller::mpc:
+      return {{"mpc.q_lateral", 0.2, 4.0, 8}, {"mpc.r_steer", 1.0, 20.0, 5}};
   }
   return {};
 }

@@ -60,3 +60,8 @@ add_dependencies(test_fuzz calmride)
 set(CALMRIDE_TEST_LIBS calmride_planner_solver calmride_planner_ipopt)
 calmride_test(test_solver test_solver.cpp)
 target_include_directories(test_solver PRIVATE ${PROJECT_SOURCE_DIR}/planner/src)
+
+# The MPC controller and its QP: white-box (tracking/src).
+set(CALMRIDE_TEST_LIBS calmride_tracking)
+calmride_test(test_mpc test_mpc.cpp)
+target_include_directories(test_mpc PRIVATE ${PROJECT_SOURCE_DIR}/tracking/src)

@@ -247,6 +247,7 @@ const SimLog& ClosedLoop::log() const { return impl_->log; }
 SimLog ClosedLoop::finish() {
   SimLog out = std::move(impl_->log);
   out.wall_time_s = std::chrono::duration<double>(impl_->wall).count();
+  out.controller = impl_->lateral->statistics();
   return out;
 }
 

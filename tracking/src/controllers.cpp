@@ -1,6 +1,7 @@
 #include "calmride/tracking/controllers.hpp"
 
 #include "calmride/core/discretise.hpp"
+#include "mpc.hpp"
 
 #include <Eigen/Dense>
 
@@ -136,6 +137,8 @@ std::unique_ptr<LateralController> make_lateral_controller(Controller controller
       return std::make_unique<Stanley>(gains, params);
     case Controller::lqr:
       return std::make_unique<Lqr>(gains, params);
+    case Controller::mpc:
+      return std::make_unique<internal::Mpc>(gains, params);
   }
   return nullptr;
 }

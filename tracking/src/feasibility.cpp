@@ -248,6 +248,7 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   r.tracked = !log.rows.empty();
   r.completed = log.completed();
   r.stop_reason = log.stop_text();
+  r.solves = log.controller;
   if (!log.completed())
     r.reasons.push_back("the closed-loop run stopped early at t = " + number_text(log.stop_time) +
                         " s: " + log.stop_text());
@@ -332,6 +333,16 @@ nlohmann::json to_json(const FeasibilityReport& r) {
         {"peak_a", pair(r.peak_a)},
         {"travel_time_s", pair(r.travel_time)}}},
   };
+  if (r.solves) {
+    const ControllerStatistics& c = *r.solves;
+    out["closed_loop"]["controller_solves"] = {{"solves", c.solves},
+                                               {"fallbacks", c.fallbacks},
+                                               {"iterations_mean", c.iterations_mean},
+                                               {"iterations_max", c.iterations_max},
+                                               {"solve_ms_median", c.solve_ms_median},
+                                               {"solve_ms_p99", c.solve_ms_p99},
+                                               {"solve_ms_max", c.solve_ms_max}};
+  }
   if (r.sickness) {
     const SicknessComparison& s = *r.sickness;
     out["sickness"] = {{"model", planner::to_string(s.options.model)},

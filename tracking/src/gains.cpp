@@ -8,8 +8,7 @@
 
 namespace calmride::tracking {
 
-constexpr std::array<core::EnumName<Controller>, 3> controller_names{
-    {{"stanley", Controller::stanley}, {"pure-pursuit", Controller::pure_pursuit}, {"lqr", Controller::lqr}}};
+
 
 Controller parse_controller(const std::string& text, const std::string& source) {
   return core::parse_enum(controller_names, text, source, "controller");
@@ -24,6 +23,8 @@ void validate(const Gains& g, const std::string& source) {
     if constexpr (std::is_same_v<std::decay_t<decltype(value)>, double>)
       if (value > 1e6) throw InputError(source, name, number_text(value), "is implausibly large (at most 1e6)");
   });
+  if (g.mpc.horizon > 200)  // each control step solves a QP of this many commands
+    throw InputError(source, "mpc.horizon", std::to_string(g.mpc.horizon), "at most 200 steps");
 }
 
 Gains gains_from_json(const nlohmann::json& object, const std::string& source) {

@@ -88,7 +88,6 @@ class RoadRaycaster final : public btVehicleRaycaster {
 };
 }  // namespace
 
-constexpr std::array<core::EnumName<Model>, 2> model_names{{{"raycast", Model::raycast}, {"tire", Model::tire}}};
 
 Model parse_model(const std::string& text, const std::string& source) {
   return core::parse_enum(model_names, text, source, "model");

@@ -3,6 +3,7 @@
 // a Plan (a spatio-temporal reference sampled at time t), logging the achieved
 // motion at a fixed rate.
 #include "calmride/planner/plan.hpp"
+#include "calmride/tracking/controllers.hpp"
 #include "calmride/tracking/disturbances.hpp"
 #include "calmride/tracking/gains.hpp"
 #include "calmride/vehicle/vehicle.hpp"
@@ -11,6 +12,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,6 +54,7 @@ struct SimLog {
   std::string stop_detail;  // the measured value that stopped it (or the directory read from)
   double stop_time = 0.0;
   double wall_time_s = 0.0;
+  std::optional<ControllerStatistics> controller;  // the lateral controller's solves (MPC), when it optimises
   std::string stop_text() const;  // e.g. "completed", "left the road (3.1 m from the path)"
   // Ran to the plan's end; a log read back from a run directory is taken as whole.
   bool completed() const { return stop_reason == StopReason::completed || stop_reason == StopReason::read_from_file; }

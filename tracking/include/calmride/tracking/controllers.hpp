@@ -1,12 +1,13 @@
 #pragma once
 // Control laws as parts the closed loop steps (esmini's lateral / longitudinal
 // domains): each sees one reference sample and the vehicle state per control
-// step. Lateral: Stanley, pure pursuit, LQR; longitudinal: feedforward + PI.
+// step. Lateral: Stanley, pure pursuit, LQR, MPC; longitudinal: feedforward + PI.
 #include "calmride/scenarios/polyline.hpp"
 #include "calmride/tracking/gains.hpp"
 #include "calmride/vehicle/vehicle.hpp"
 
 #include <memory>
+#include <optional>
 
 namespace calmride::tracking {
 
@@ -18,11 +19,21 @@ struct ReferenceSample {
   double curvature = 0.0;                     // 1/m, previewed by the steering lag (positive left)
 };
 
+// What an optimising controller reports of its solves over a drive (solve times are wall clock).
+struct ControllerStatistics {
+  int solves = 0, fallbacks = 0;  // fallbacks: failed solves, the previous solution's next command used
+  double iterations_mean = 0.0;
+  int iterations_max = 0;
+  double solve_ms_median = 0.0, solve_ms_p99 = 0.0, solve_ms_max = 0.0;
+};
+
 class LateralController {
  public:
   virtual ~LateralController() = default;
   // Steering command at the road wheels, rad (positive left).
   virtual double step(const ReferenceSample& ref, const vehicle::State& state, double dt) = 0;
+  // Solve statistics of controllers that optimise (MPC); none for the others.
+  virtual std::optional<ControllerStatistics> statistics() const { return std::nullopt; }
 };
 
 class LongitudinalController {

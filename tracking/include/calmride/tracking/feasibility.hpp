@@ -88,6 +88,7 @@ struct FeasibilityReport {
   bool tracked = false;
   std::optional<Controller> controller;  // who drove, as the caller says (feasibility.json: "" when unset)
   std::optional<vehicle::Model> model;
+  std::optional<ControllerStatistics> solves;  // an optimising controller's (MPC); solve times are wall clock
   std::string stop_reason;
   bool completed = false;
   double rms_lateral_error = 0, max_lateral_error = 0, rms_heading_error = 0, max_heading_error = 0;

@@ -6,6 +6,7 @@
 // brake) follow their commands through limits, first-order lags and dead times.
 // World frame x east, y north, z up; vehicle frame x forward, y left, z up.
 #include "calmride/scenarios/surface.hpp"
+#include "calmride/core/enum_names.hpp"
 #include "calmride/vehicle/vehicle_params.hpp"
 
 #include <Eigen/Core>
@@ -18,6 +19,7 @@
 namespace calmride::vehicle {
 
 enum class Model { raycast, tire };
+inline constexpr std::array<core::EnumName<Model>, 2> model_names{{{"raycast", Model::raycast}, {"tire", Model::tire}}};
 Model parse_model(const std::string& text, const std::string& source);  // "raycast" | "tire", else InputError
 const char* to_string(Model model);
 
