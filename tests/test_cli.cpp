@@ -944,3 +944,33 @@ TEST(Cli, PaperKinematicsReproducesStoredPlans) {
     }
   }
 }
+
+// The MPC on the paper's plans (a12-exit, 69 s, MS and MA, tire model): feasible,
+// at most the LQR's lateral RMS error, the steering rate within the car's limit
+// (no more than 0.2 % of the time saturated), every QP solved.
+TEST(Cli, MpcTracksThePapersPlansAtLeastAsWellAsTheLqr) {
+  const fs::path dir = scratch("mpc_a12");
+  for (const char* objective : {"ms", "ma"}) {
+    const fs::path plan = dir / objective;
+    ASSERT_EQ(run("-q plan --scenario a12-exit --objective " + std::string(objective) + " --target-time 69 --out " +
+                  plan.string())
+                  .code,
+              0);
+    nlohmann::json loop[2];
+    for (int i = 0; i < 2; ++i) {
+      const fs::path out = plan / (i ? "mpc" : "lqr");
+      const Result r =
+          run("-q track --plan " + plan.string() + " --controller " + (i ? "mpc" : "lqr") + " --out " + out.string());
+      ASSERT_EQ(r.code, 0) << r.out;
+      const nlohmann::json f = nlohmann::json::parse(slurp(out / "feasibility.json"));
+      EXPECT_EQ(f["verdict"], "feasible") << objective << " " << i << " " << f["reasons"].dump();
+      loop[i] = f["closed_loop"];
+    }
+    EXPECT_LE(loop[1]["rms_lateral_error"].get<double>(), loop[0]["rms_lateral_error"].get<double>()) << objective;
+    EXPECT_LE(loop[1]["saturation_fraction"]["steer_rate"].get<double>(), 0.002) << objective;
+    const nlohmann::json& solves = loop[1]["controller_solves"];
+    EXPECT_EQ(solves["fallbacks"], 0) << objective;
+    EXPECT_GT(solves["solves"].get<int>(), 6000) << objective;  // every control step of the 69 s drive
+    EXPECT_FALSE(loop[0].contains("controller_solves"));
+  }
+}

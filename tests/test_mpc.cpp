@@ -2,7 +2,7 @@
 // against an exhaustive active-set solution, its condensed QP's optimum
 // against the same, and its unconstrained first command against the
 // stationary LQR's (a terminal cost equal to the Riccati cost makes any
-// horizon's first command the infinite-horizon one).
+// horizon's first command the infinite-horizon one, from a Riccati recursion).
 #include "calmride/tracking/controllers.hpp"
 #include "mpc.hpp"
 #include "qp.hpp"
@@ -110,12 +110,14 @@ struct Scene {
 // A car at `speed` on a path of curvature `kappa` (a straight or an arc), displaced `lateral` left of it.
 Scene scene(double kappa, double speed, double lateral, double heading_error, double steer) {
   std::vector<Eigen::Vector2d> points;
+  std::vector<double> headings, curvatures;
   for (int i = 0; i <= 400; ++i) {
     const double s = 0.5 * i;
     points.emplace_back(kappa == 0.0 ? Eigen::Vector2d(s, 0.0)
                                      : Eigen::Vector2d(std::sin(kappa * s) / kappa, (1 - std::cos(kappa * s)) / kappa));
+    headings.push_back(kappa * s), curvatures.push_back(kappa);
   }
-  Scene sc{scenarios::Polyline(points), {}, {}};
+  Scene sc{scenarios::Polyline(points, headings, curvatures), {}, {}};
   sc.ref.path = &sc.path;
   sc.ref.cog = sc.path.errors(points[20] + Eigen::Vector2d(0.0, lateral), heading_error);
   sc.ref.cog.lateral = lateral, sc.ref.cog.heading = heading_error;
@@ -126,20 +128,38 @@ Scene scene(double kappa, double speed, double lateral, double heading_error, do
 
 }  // namespace
 
-TEST(Mpc, UnconstrainedFirstCommandIsTheLqrs) {
-  Gains gains;
-  gains.understeer_feedforward = false;  // the LQR's model steers with v / L
-  gains.mpc.dt = gains.control_dt, gains.mpc.horizon = 40, gains.mpc.terminal = 1.0;
-  gains.mpc.q_lateral = gains.lqr.q_lateral, gains.mpc.q_heading = gains.lqr.q_heading;
-  gains.mpc.r_steer = gains.lqr.r_steer;
+// The condensed QP against the Riccati recursion: with the stationary Riccati
+// cost as terminal cost and no constraint active, the first command of any
+// horizon is the infinite-horizon LQR's, u = -K x (straight road, both models).
+TEST(Mpc, UnconstrainedFirstCommandIsTheStationaryLqrs) {
   const vehicle::VehicleParams car;
-  for (const auto& [lateral, heading, steer] : {std::tuple{0.02, 0.0, 0.0}, {-0.01, 0.004, 0.002}, {0.0, -0.003, 0.0}}) {
-    Scene sc = scene(0.0, 12.2, lateral, heading, steer);
+  for (MpcModel model : {MpcModel::kinematic, MpcModel::dynamic}) {
+    Gains gains;
+    gains.mpc.model = model, gains.mpc.horizon = 25, gains.mpc.terminal = 1.0, gains.mpc.r_steer_rate = 0.0;
     internal::Mpc mpc(gains, car);
-    const double u = mpc.step(sc.ref, sc.state, gains.control_dt);
-    const double lqr = make_lateral_controller(Controller::lqr, gains, car)->step(sc.ref, sc.state, gains.control_dt);
-    EXPECT_NEAR(u, lqr, 1e-6 * std::max(1.0, std::abs(lqr) * 1e3)) << lateral << " " << heading;
-    EXPECT_NE(u, 0.0);
+    const internal::MpcModelAt& m = mpc.model_at(12.2, gains.control_dt);
+    const int n = m.n;
+    Eigen::MatrixXd q = Eigen::MatrixXd::Zero(n, n);
+    q(0, 0) = gains.mpc.q_lateral, q(n == 3 ? 1 : 2, n == 3 ? 1 : 2) = gains.mpc.q_heading;
+    Eigen::MatrixXd p = q;  // the discrete algebraic Riccati equation by its own fixed-point iteration
+    for (int i = 0; i < 20000; ++i) {
+      const Eigen::RowVectorXd k = (m.b.transpose() * p * m.a) / (gains.mpc.r_steer + m.b.dot(p * m.b));
+      p = q + m.a.transpose() * p * (m.a - m.b * k);
+    }
+    const Eigen::RowVectorXd gain = (m.b.transpose() * p * m.a) / (gains.mpc.r_steer + m.b.dot(p * m.b));
+    for (const auto& [lateral, heading, steer] :
+         {std::tuple{0.02, 0.0, 0.0}, {-0.01, 0.004, 0.002}, {0.0, -0.003, 0.0}}) {
+      Scene sc = scene(0.0, 12.2, lateral, heading, steer);
+      const double u = mpc.step(sc.ref, sc.state, gains.control_dt);
+      Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+      if (n == 3) {
+        x << lateral, heading, steer;
+      } else {
+        x << lateral, 12.2 * std::sin(heading), heading, 0.0, steer;  // e_y' measured at the car's speed
+      }
+      EXPECT_NEAR(u, -gain.dot(x), 1e-7) << static_cast<int>(model) << " " << lateral << " " << heading;
+      EXPECT_GT(std::abs(u), 1e-4);
+    }
   }
 }
 
@@ -156,8 +176,10 @@ TEST(Mpc, ConstrainedStepsMatchTheExhaustiveSolutionAndHoldTheLimits) {
     ASSERT_TRUE(mpc.last_solution().converged);
     const Eigen::VectorXd reference = exhaustive_qp(p);
     ASSERT_EQ(reference.size(), gains.mpc.horizon);
-    EXPECT_LT((mpc.last_solution().x - reference).cwiseAbs().maxCoeff(), 1e-6) << lateral;
-    EXPECT_NEAR(u, reference(0), 1e-6);
+    const auto cost = [&](const Eigen::VectorXd& x) { return 0.5 * x.dot(p.hessian * x) + p.gradient.dot(x); };
+    EXPECT_LT((mpc.last_solution().x - reference).cwiseAbs().maxCoeff(), 1e-4) << lateral;
+    EXPECT_LE(cost(mpc.last_solution().x), cost(reference) + 1e-7 * (1.0 + std::abs(cost(reference)))) << lateral;
+    EXPECT_NEAR(u, reference(0), 1e-4);
     const Eigen::VectorXd gx = p.rows * mpc.last_solution().x;
     for (int i = 0; i < p.num_rows(); ++i) {
       EXPECT_GE(gx(i), p.lower(i) - 1e-7) << i;

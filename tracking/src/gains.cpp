@@ -8,8 +8,6 @@
 
 namespace calmride::tracking {
 
-
-
 Controller parse_controller(const std::string& text, const std::string& source) {
   return core::parse_enum(controller_names, text, source, "controller");
 }

@@ -17,7 +17,8 @@ Eigen::MatrixXd riccati(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, cons
   Eigen::MatrixXd p = q;
   for (int i = 0; i < 5000; ++i) {
     const Eigen::VectorXd pb = p * b;
-    const Eigen::MatrixXd next = q + a.transpose() * p * a - (a.transpose() * pb) * (pb.transpose() * a) / (r + b.dot(pb));
+    const Eigen::MatrixXd next =
+        q + a.transpose() * p * a - (a.transpose() * pb) * (pb.transpose() * a) / (r + b.dot(pb));
     const bool done = (next - p).cwiseAbs().maxCoeff() < 1e-10 * p.cwiseAbs().maxCoeff();
     p = next;
     if (done) break;
@@ -28,9 +29,12 @@ Eigen::MatrixXd riccati(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, cons
 }  // namespace
 
 Mpc::Mpc(const Gains& gains, const vehicle::VehicleParams& params)
-    : gains_(gains.mpc), params_(params), understeer_(gains.understeer_feedforward ? params.understeer_gradient() : 0.0) {}
+    : gains_(gains.mpc),
+      params_(params),
+      understeer_(gains.understeer_feedforward ? params.understeer_gradient() : 0.0) {}
 
-// Kinematic: e_y' = v (e_psi + beta), e_psi' = v delta / (L + K v^2) - v kappa, delta' = (u - delta) / tau.
+// Kinematic: e_y' = v (e_psi + beta), e_psi' = v (delta - delta_ss) / (L + K v^2), delta' = (u - delta) / tau,
+// with the body slip beta = c delta that the steer sets (c: beta / delta in steady cornering at v).
 // Dynamic (linear tires, C per tire; Rajamani 2012, 2.45): the lateral and yaw error rates as states.
 MpcModelAt Mpc::build(double v, double control_dt) const {
   const bool kinematic = gains_.model == MpcModel::kinematic;
@@ -38,7 +42,7 @@ MpcModelAt Mpc::build(double v, double control_dt) const {
   Eigen::MatrixXd ac = Eigen::MatrixXd::Zero(n, n), bc = Eigen::MatrixXd::Zero(n, 1 + n);
   const double tau = params_.steer_time_constant;
   if (kinematic) {
-    ac(0, 1) = v, ac(1, 2) = v / (params_.wheelbase + understeer_ * v * v);
+    ac(0, 1) = v, ac(0, 2) = v * slip_per_steer(v), ac(1, 2) = v / effective_wheelbase(v);
   } else {
     const double m = params_.mass, iz = params_.yaw_inertia, a = params_.cog_to_front, b = params_.cog_to_rear();
     const double cf = params_.cornering_stiffness_front, cr = params_.cornering_stiffness_rear;
@@ -106,12 +110,22 @@ MpcModelAt& Mpc::model_at(double speed, double control_dt) {
   return it->second;
 }
 
+double Mpc::effective_wheelbase(double v) const { return params_.wheelbase + understeer_ * v * v; }
+
+// Steady cornering slips the body by beta = kappa (b - a m v^2 / (2 C_r L)) at delta = L_eff kappa.
+double Mpc::slip_per_steer(double v) const {
+  const double a = params_.cog_to_front, b = params_.cog_to_rear(), l = params_.wheelbase;
+  return (b - a * params_.mass * v * v / (2.0 * params_.cornering_stiffness_rear * l)) / effective_wheelbase(v);
+}
+
+// The kinematic steer with the understeer fed forward, as the LQR's feedforward.
+double Mpc::steady_steer(double v, double kappa) const {
+  return std::atan(params_.wheelbase * kappa) + understeer_ * v * v * kappa;
+}
+
 Eigen::VectorXd Mpc::affine(double v, double kappa) const {
-  if (gains_.model == MpcModel::kinematic) {
-    const double a = params_.cog_to_front, b = params_.cog_to_rear(), l = params_.wheelbase;
-    const double beta = kappa * (b - a * params_.mass * v * v / (2.0 * params_.cornering_stiffness_rear * l));
-    return Eigen::Vector3d(v * beta, -v * kappa, 0.0);
-  }
+  if (gains_.model == MpcModel::kinematic)  // linear about the steady-state steer (the LQR's feedforward)
+    return Eigen::Vector3d(0.0, -v / effective_wheelbase(v) * steady_steer(v, kappa), 0.0);
   const double m = params_.mass, iz = params_.yaw_inertia, a = params_.cog_to_front, b = params_.cog_to_rear();
   const double cf = params_.cornering_stiffness_front, cr = params_.cornering_stiffness_rear;
   const double c2 = 2 * cf * a - 2 * cr * b, c3 = 2 * cf * a * a + 2 * cr * b * b, yaw = v * kappa;
@@ -123,8 +137,10 @@ Eigen::VectorXd Mpc::affine(double v, double kappa) const {
 // The steady state on a curve: no lateral error and no error rates.
 Eigen::VectorXd Mpc::reference(double v, double kappa) const {
   const Eigen::VectorXd f = affine(v, kappa);
-  if (gains_.model == MpcModel::kinematic)
-    return Eigen::Vector3d(0.0, -f(0) / v, (params_.wheelbase + understeer_ * v * v) * kappa);
+  if (gains_.model == MpcModel::kinematic) {
+    const double steer = steady_steer(v, kappa);
+    return Eigen::Vector3d(0.0, -slip_per_steer(v) * steer, steer);
+  }
   const double m = params_.mass, iz = params_.yaw_inertia, a = params_.cog_to_front, b = params_.cog_to_rear();
   const double cf = params_.cornering_stiffness_front, cr = params_.cornering_stiffness_rear;
   Eigen::Matrix2d k;  // rows: e_y'' = 0 and e_psi'' = 0 in (e_psi, delta)
@@ -152,7 +168,8 @@ Eigen::VectorXd Mpc::predicted_start(const MpcModelAt& m, Eigen::VectorXd x, dou
 }
 
 // g = Su' Q (free - reference) - r u_ff - rho u_-1 e_0, and the rows' bounds about the free response.
-void Mpc::set_gradient_and_bounds(MpcModelAt& m, const Eigen::VectorXd& x0, const std::vector<double>& kappa) {
+void Mpc::set_gradient_and_bounds(MpcModelAt& m, const Eigen::VectorXd& x0, const Preview& preview) {
+  const std::vector<double>& kappa = preview.kappa;
   const int horizon = gains_.horizon, n = m.n, d = n - 1;
   Eigen::VectorXd offset(n * horizon);  // Q (free - reference) stage by stage
   Eigen::VectorXd x = x0, delta_free(horizon + 1);
@@ -168,14 +185,14 @@ void Mpc::set_gradient_and_bounds(MpcModelAt& m, const Eigen::VectorXd& x0, cons
   m.qp.gradient = m.inputs.transpose() * offset;
   const double rho = gains_.r_steer_rate / (gains_.dt * gains_.dt);
   for (int k = 0; k < horizon; ++k)
-    m.qp.gradient(k) -= gains_.r_steer * reference(m.speed, kappa[static_cast<std::size_t>(k)])(d);
+    m.qp.gradient(k) -= gains_.r_steer * reference(m.speed, preview.kappa_lead[static_cast<std::size_t>(k)])(d);
   m.qp.gradient(0) -= rho * last_command_;
   const double rate = kRateMargin * params_.steer_time_constant * params_.max_steer_rate;
   for (int k = 0; k < horizon; ++k)
     m.qp.lower(horizon + k) = delta_free(k) - rate, m.qp.upper(horizon + k) = delta_free(k) + rate;
   if (gains_.max_lateral_accel <= 0.0) return;
-  const double limit = gains_.max_lateral_accel * (params_.wheelbase + understeer_ * m.speed * m.speed) /
-                       (m.speed * m.speed);  // |delta| that turns at the limit
+  const double limit =
+      gains_.max_lateral_accel * effective_wheelbase(m.speed) / (m.speed * m.speed);  // |delta| turning at the limit
   for (int k = 0; k < horizon; ++k)
     m.qp.lower(2 * horizon + k) = -limit - delta_free(k + 1), m.qp.upper(2 * horizon + k) = limit - delta_free(k + 1);
 }
@@ -191,12 +208,15 @@ double Mpc::fallback_command(double dt) {
 double Mpc::step(const ReferenceSample& ref, const vehicle::State& s, double dt) {
   MpcModelAt& m = model_at(s.speed, dt);
   const double v = m.speed, dead = params_.steer_dead_time;
-  std::vector<double> kappa(static_cast<std::size_t>(gains_.horizon) + 1);
-  for (std::size_t k = 0; k < kappa.size(); ++k)
-    kappa[k] = ref.path->curvature_at(ref.cog.along + v * (dead + static_cast<double>(k) * gains_.dt));
+  Preview preview;  // the lag delays the steer by tau: the command's reference leads by it (as the LQR's feedforward)
+  for (int k = 0; k <= gains_.horizon; ++k) {
+    const double ahead = ref.cog.along + v * (dead + gains_.preview_delay + k * gains_.dt);
+    preview.kappa.push_back(ref.path->curvature_at(ahead));
+    preview.kappa_lead.push_back(ref.path->curvature_at(ahead + v * params_.steer_time_constant));
+  }
   const double kappa_now = ref.path->curvature_at(ref.cog.along + 0.5 * v * dead);
   const Eigen::VectorXd x0 = predicted_start(m, measured_state(ref, s, kappa_now), kappa_now);
-  set_gradient_and_bounds(m, x0, kappa);
+  set_gradient_and_bounds(m, x0, preview);
   const auto start = std::chrono::steady_clock::now();
   last_ = solve_qp(m.qp, previous_.size() == gains_.horizon ? previous_ : Eigen::VectorXd());
   solve_ms_.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());

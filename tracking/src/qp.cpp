@@ -52,7 +52,8 @@ class InteriorPoint {
     const int n = p_.num_variables();
     x_ = start.size() == n ? start : Eigen::VectorXd::Zero(n);
     const Eigen::VectorXd gx = p_.rows * x_;
-    for (std::size_t j = 0; j < sides_.size(); ++j) {  // a feasible-enough start: slacks and multipliers of order 1e-2..1
+    for (std::size_t j = 0; j < sides_.size();
+         ++j) {  // a feasible-enough start: slacks and multipliers of order 1e-2..1
       s_[j] = std::max(value(j, gx), 1e-2);
       z_[j] = 1.0;
     }

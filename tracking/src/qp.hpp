@@ -14,9 +14,9 @@ namespace calmride::tracking::internal {
 struct QpProblem {
   Eigen::MatrixXd hessian;  // n x n, symmetric positive definite
   Eigen::VectorXd gradient;
-  Eigen::MatrixXd rows;           // m x n
-  Eigen::VectorXd lower, upper;   // m; +-infinity: that side is free
-  std::vector<int> first, last;   // m: the nonzeros of row i are in columns first[i] .. last[i]
+  Eigen::MatrixXd rows;          // m x n
+  Eigen::VectorXd lower, upper;  // m; +-infinity: that side is free
+  std::vector<int> first, last;  // m: the nonzeros of row i are in columns first[i] .. last[i]
   int num_variables() const { return static_cast<int>(gradient.size()); }
   int num_rows() const { return static_cast<int>(rows.rows()); }
   // Row i with nonzeros in [first, last]; the caller fills rows.row(i).

@@ -88,7 +88,6 @@ class RoadRaycaster final : public btVehicleRaycaster {
 };
 }  // namespace
 
-
 Model parse_model(const std::string& text, const std::string& source) {
   return core::parse_enum(model_names, text, source, "model");
 }

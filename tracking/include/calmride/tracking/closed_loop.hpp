@@ -55,7 +55,7 @@ struct SimLog {
   double stop_time = 0.0;
   double wall_time_s = 0.0;
   std::optional<ControllerStatistics> controller;  // the lateral controller's solves (MPC), when it optimises
-  std::string stop_text() const;  // e.g. "completed", "left the road (3.1 m from the path)"
+  std::string stop_text() const;                   // e.g. "completed", "left the road (3.1 m from the path)"
   // Ran to the plan's end; a log read back from a run directory is taken as whole.
   bool completed() const { return stop_reason == StopReason::completed || stop_reason == StopReason::read_from_file; }
 };

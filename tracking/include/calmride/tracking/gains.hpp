@@ -12,9 +12,9 @@ namespace calmride::tracking {
 
 enum class Controller { stanley, pure_pursuit, lqr, mpc };
 inline constexpr std::array<core::EnumName<Controller>, 4> controller_names{{{"stanley", Controller::stanley},
-                                                                            {"pure-pursuit", Controller::pure_pursuit},
-                                                                            {"lqr", Controller::lqr},
-                                                                            {"mpc", Controller::mpc}}};
+                                                                             {"pure-pursuit", Controller::pure_pursuit},
+                                                                             {"lqr", Controller::lqr},
+                                                                             {"mpc", Controller::mpc}}};
 Controller parse_controller(const std::string& text,
                             const std::string& source);  // "stanley" | "pure-pursuit" | "lqr" | "mpc", else InputError
 const char* to_string(Controller controller);
@@ -43,14 +43,17 @@ struct Gains {
   // `horizon` steps of `dt`, with the car's steering and steering-rate limits.
   struct {
     MpcModel model = MpcModel::kinematic;
-    int horizon = 30;               // steps
-    double dt = 0.05;               // s per step
-    double q_lateral = 1.0;         // 1/m^2
-    double q_heading = 1.0;         // 1/rad^2
-    double r_steer = 4.0;           // 1/rad^2, on the command's departure from the steady-state steer
-    double r_steer_rate = 0.0;      // s^2/rad^2, on ((u_k - u_k-1) / dt)^2
-    double terminal = 1.0;          // terminal cost: this times the LQR's stationary Riccati cost
-    double max_lateral_accel = 0.0; // m/s^2 on the predicted motion; 0: none
+    int horizon = 30;                // steps
+    double dt = 0.05;                // s per step
+    double q_lateral = 1.0;          // 1/m^2
+    double q_heading = 1.0;          // 1/rad^2
+    double r_steer = 4.0;            // 1/rad^2, on the command's departure from the steady-state steer
+    double r_steer_rate = 0.0;       // s^2/rad^2, on ((u_k - u_k-1) / dt)^2
+    double terminal = 1.0;           // terminal cost: this times the LQR's stationary Riccati cost
+    double max_lateral_accel = 0.0;  // m/s^2 on the predicted motion; 0: none
+    // s the reference is read further ahead, for delays the model leaves out (the
+    // command's hold over a control step, the tires' and body's lag); measured, docs/TRACKING.md.
+    double preview_delay = 0.09;
   } mpc;
   struct {
     double kp = 1.0;  // 1/s on the speed error
@@ -81,6 +84,7 @@ void visit_fields(Self& g, Visitor&& v) {
   v("mpc.r_steer_rate", g.mpc.r_steer_rate, Rule::non_negative);
   v("mpc.terminal", g.mpc.terminal, Rule::non_negative);
   v("mpc.max_lateral_accel", g.mpc.max_lateral_accel, Rule::non_negative);
+  v("mpc.preview_delay", g.mpc.preview_delay, Rule::non_negative);
   v("longitudinal.kp", g.longitudinal.kp, Rule::non_negative);
   v("longitudinal.ki", g.longitudinal.ki, Rule::non_negative);
   v("longitudinal.ks", g.longitudinal.ks, Rule::non_negative);
