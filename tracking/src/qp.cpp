@@ -81,14 +81,15 @@ class InteriorPoint {
 
   // r_d = H x + g - A' z, r_p = A x - b - s, mu = s'z / m.
   void residuals() {
-    rd_ = p_.hessian * x_ + p_.gradient;
     const Eigen::VectorXd gx = p_.rows * x_;
+    per_row_.setZero(p_.num_rows());
     double sz = 0.0;
     for (std::size_t j = 0; j < sides_.size(); ++j) {
-      rd_ -= sides_[j].sign * z_[j] * p_.rows.row(sides_[j].row).transpose();
+      per_row_(sides_[j].row) += sides_[j].sign * z_[j];
       rp_[j] = value(j, gx) - s_[j];
       sz += s_[j] * z_[j];
     }
+    rd_ = p_.hessian * x_ + p_.gradient - p_.rows.transpose() * per_row_;
     mu_ = sides_.empty() ? 0.0 : sz / static_cast<double>(sides_.size());
   }
 
@@ -116,10 +117,10 @@ class InteriorPoint {
 
   // The direction for complementarity residual rc_ (s z - target): dx, then ds and dz.
   void direction() {
-    Eigen::VectorXd rhs = -rd_;
+    per_row_.setZero(p_.num_rows());
     for (std::size_t j = 0; j < sides_.size(); ++j)
-      rhs -= sides_[j].sign * ((rc_[j] + z_[j] * rp_[j]) / s_[j]) * p_.rows.row(sides_[j].row).transpose();
-    dx_ = llt_.solve(rhs);
+      per_row_(sides_[j].row) += sides_[j].sign * (rc_[j] + z_[j] * rp_[j]) / s_[j];
+    dx_ = llt_.solve(-rd_ - p_.rows.transpose() * per_row_);
     const Eigen::VectorXd gdx = p_.rows * dx_;
     for (std::size_t j = 0; j < sides_.size(); ++j) {
       ds_[j] = sides_[j].sign * gdx(sides_[j].row) + rp_[j];
@@ -160,7 +161,7 @@ class InteriorPoint {
   std::vector<Side> sides_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
   Eigen::MatrixXd normal_;
-  Eigen::VectorXd x_, dx_, rd_, weight_;
+  Eigen::VectorXd x_, dx_, rd_, weight_, per_row_;  // per_row_: a sum over each row's sides
   Eigen::ArrayXd s_, z_, ds_, dz_, rp_, rc_;
   double mu_ = 0.0;
 };

@@ -43,7 +43,7 @@ struct Gains {
   // `horizon` steps of `dt`, with the car's steering and steering-rate limits.
   struct {
     MpcModel model = MpcModel::kinematic;
-    int horizon = 30;                // steps
+    int horizon = 20;                // steps (1 s at dt = 0.05 s; docs/TRACKING.md for the choice)
     double dt = 0.05;                // s per step
     double q_lateral = 1.0;          // 1/m^2
     double q_heading = 1.0;          // 1/rad^2
