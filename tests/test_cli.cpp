@@ -974,3 +974,24 @@ TEST(Cli, MpcTracksThePapersPlansAtLeastAsWellAsTheLqr) {
     EXPECT_FALSE(loop[0].contains("controller_solves"));
   }
 }
+
+// tune --controller mpc: its default space (mpc.q_lateral x mpc.r_steer) on both
+// methods; the gains it writes drive the MPC as track --gains.
+TEST(Cli, TuneSearchesTheMpcsWeights) {
+  const fs::path dir = scratch("tune_mpc");
+  ASSERT_EQ(run("-q plan --scenario urban-corner --objective ma --weight 3 --out " + (dir / "plan").string()).code, 0);
+  for (const char* method : {"grid", "nelder-mead"}) {
+    const fs::path out = dir / method;
+    const Result r = run("-q tune --plan " + (dir / "plan").string() + " --controller mpc --method " + method +
+                         " --max-evaluations 12 --out " + out.string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("mpc.q_lateral"), std::string::npos) << r.out;
+    const nlohmann::json gains = nlohmann::json::parse(slurp(out / "gains.json"));
+    EXPECT_TRUE(gains["mpc"].contains("r_steer")) << gains.dump();
+    const Result track = run("-q track --plan " + (dir / "plan").string() + " --controller mpc --gains " +
+                             (out / "gains.json").string() + " --out " + (out / "tracked").string());
+    EXPECT_EQ(track.code, 0) << track.out;
+  }
+  const std::string grid = slurp(dir / "grid" / "tune.csv");
+  EXPECT_EQ(std::count(grid.begin(), grid.end(), '\n'), 1 + 1 + 8 * 5);  // header, the defaults, the 8 x 5 grid
+}

@@ -269,3 +269,15 @@ def test_the_run_services_rules_hold_here_too(tmp_path):
     # on urban-corner's 3.25 m lane keeps within 1.625 - 1.3 - 0.2 = 0.125 m.
     wide = calmride.drive("urban-corner", weight=3, deadline_ms=1e9, vehicle={"body_width": 2.6})
     assert max(abs(y) for y in wide.executed.offset) <= 0.125 + 1e-6
+
+
+def test_the_mpc_controller_through_python_and_sweeps(tmp_path):
+    plan = calmride.plan("urban-corner", objective="ma", weight=3)
+    mpc = calmride.track(plan, controller="mpc")
+    solves = mpc.feasibility["closed_loop"]["controller_solves"]
+    assert mpc.verdict == "feasible" and solves["fallbacks"] == 0 and solves["solves"] > 100
+    assert "controller_solves" not in calmride.track(plan, controller="lqr").feasibility["closed_loop"]
+    results = calmride.sweep({"scenarios": ["urban-corner"], "objectives": ["ma"], "weights": [3],
+                              "track": {"controllers": ["mpc", "lqr"]}}, out=tmp_path / "sweep")
+    assert [r["controller"] for r in results] == ["mpc", "lqr"]
+    assert all(r["verdict"] == "feasible" for r in results)
