@@ -192,3 +192,28 @@ TEST(Mpc, ConstrainedStepsMatchTheExhaustiveSolutionAndHoldTheLimits) {
   }
   EXPECT_GE(rate_active, 2);  // the large errors hit the rate limit
 }
+
+// A QP without a solution (a lateral-acceleration limit the curve itself breaks)
+// is a counted fallback: the previous solution's command for the time since, or
+// the last command before any solution, within the steering limit.
+TEST(Mpc, AFailedSolveFallsBackAndIsCounted) {
+  Gains gains;
+  const vehicle::VehicleParams car;
+  internal::Mpc mpc(gains, car);
+  Scene sc = scene(0.02, 15.0, 0.05, 0.0, 0.05);
+  const double solved = mpc.step(sc.ref, sc.state, gains.control_dt);
+  ASSERT_TRUE(mpc.last_solution().converged);
+  EXPECT_EQ(mpc.statistics()->fallbacks, 0);
+  Gains strict = gains;
+  strict.mpc.max_lateral_accel = 0.01;  // m/s^2: the arc needs v^2 kappa = 4.5 m/s^2
+  internal::Mpc impossible(strict, car);
+  for (int i = 0; i < 3; ++i) {
+    const double u = impossible.step(sc.ref, sc.state, gains.control_dt);
+    EXPECT_FALSE(impossible.last_solution().converged);
+    EXPECT_TRUE(std::isfinite(u));
+    EXPECT_LE(std::abs(u), car.max_steer);
+  }
+  EXPECT_EQ(impossible.statistics()->fallbacks, 3);
+  EXPECT_EQ(impossible.statistics()->solves, 3);
+  EXPECT_NE(solved, 0.0);
+}
