@@ -505,6 +505,37 @@ struct StudyArgs {
   app::sweep::TuneOptions tune_options;
 };
 
+// tune: a controller's gains searched with the closed loop.
+void add_tune_command(CLI::App& app, StudyArgs& a, const Common& common) {
+  auto* tune_cmd = app.add_subcommand(
+      "tune", "search a controller's gains with the closed loop; writes gains.json usable by track --gains");
+  tune_cmd->add_option("--plan", a.tune_plan, "run directory with the plan to track")->required();
+  tune_cmd->add_option("--controller", a.tune_controller, core::enum_choices(tracking::controller_names))
+      ->check(one_of(tracking::controller_names))
+      ->capture_default_str();
+  tune_cmd->add_option("--model", a.tune_model, core::enum_choices(vehicle::model_names))
+      ->check(one_of(vehicle::model_names))
+      ->capture_default_str();
+  tune_cmd->add_option("--space", a.tune_space, "search space JSON (default: the controller's two main gains)")
+      ->check(CLI::ExistingFile);
+  tune_cmd->add_option("--method", a.tune_method, core::enum_choices(app::sweep::tune_method_names))
+      ->check(one_of(app::sweep::tune_method_names))
+      ->capture_default_str();
+  tune_cmd->add_option("--metric", a.tune_metric, core::enum_choices(app::sweep::tune_metric_names))
+      ->check(one_of(app::sweep::tune_metric_names))
+      ->capture_default_str();
+  tune_cmd->add_option("--max-evaluations", a.tune_options.max_evaluations, "Nelder-Mead budget")
+      ->capture_default_str();
+  tune_cmd->add_flag("--robust", a.tune_options.robust,
+                     "optimise the worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%");
+  tune_cmd->add_option("--out", a.tune_out, "directory for gains.json, tune.csv and figure_tune.png")->required();
+  tune_cmd->callback([&a, &common] {
+    a.tune_options.method = core::parse_enum(app::sweep::tune_method_names, a.tune_method, kCommandLine, "method");
+    a.tune_options.metric = core::parse_enum(app::sweep::tune_metric_names, a.tune_metric, kCommandLine, "metric");
+    tune_command(a.tune_plan, a.tune_controller, a.tune_model, a.tune_space, a.tune_options, a.tune_out, common);
+  });
+}
+
 void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
   auto* sweep_cmd =
       app.add_subcommand("sweep", "run a parameter sweep (plans, optionally tracked) into DIR/results.csv");
@@ -557,33 +588,7 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
     for (const fs::path& f : r.files) std::cout << "written       " << f.string() << "\n";
   });
 
-  auto* tune_cmd = app.add_subcommand(
-      "tune", "search a controller's gains with the closed loop; writes gains.json usable by track --gains");
-  tune_cmd->add_option("--plan", a.tune_plan, "run directory with the plan to track")->required();
-  tune_cmd->add_option("--controller", a.tune_controller, core::enum_choices(tracking::controller_names))
-      ->check(one_of(tracking::controller_names))
-      ->capture_default_str();
-  tune_cmd->add_option("--model", a.tune_model, core::enum_choices(vehicle::model_names))
-      ->check(one_of(vehicle::model_names))
-      ->capture_default_str();
-  tune_cmd->add_option("--space", a.tune_space, "search space JSON (default: the controller's two main gains)")
-      ->check(CLI::ExistingFile);
-  tune_cmd->add_option("--method", a.tune_method, core::enum_choices(app::sweep::tune_method_names))
-      ->check(one_of(app::sweep::tune_method_names))
-      ->capture_default_str();
-  tune_cmd->add_option("--metric", a.tune_metric, core::enum_choices(app::sweep::tune_metric_names))
-      ->check(one_of(app::sweep::tune_metric_names))
-      ->capture_default_str();
-  tune_cmd->add_option("--max-evaluations", a.tune_options.max_evaluations, "Nelder-Mead budget")
-      ->capture_default_str();
-  tune_cmd->add_flag("--robust", a.tune_options.robust,
-                     "optimise the worst case over mass +-15%, mu 0.6-1.0, CoG height +-10%");
-  tune_cmd->add_option("--out", a.tune_out, "directory for gains.json, tune.csv and figure_tune.png")->required();
-  tune_cmd->callback([&a, &common] {
-    a.tune_options.method = core::parse_enum(app::sweep::tune_method_names, a.tune_method, kCommandLine, "method");
-    a.tune_options.metric = core::parse_enum(app::sweep::tune_metric_names, a.tune_metric, kCommandLine, "metric");
-    tune_command(a.tune_plan, a.tune_controller, a.tune_model, a.tune_space, a.tune_options, a.tune_out, common);
-  });
+  add_tune_command(app, a, common);
 }
 
 // scenarios and route.

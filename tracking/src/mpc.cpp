@@ -59,9 +59,9 @@ MpcModelAt Mpc::build(double v, double control_dt) const {
   m.a = step.phi, m.b = step.gamma.col(0), m.f = step.gamma.rightCols(n);
   const core::DiscreteSystem ctrl = core::zero_order_hold(ac, bc, control_dt);
   m.a_ctrl = ctrl.phi, m.b_ctrl = ctrl.gamma.col(0), m.f_ctrl = ctrl.gamma.rightCols(n);
-  Eigen::MatrixXd q = Eigen::MatrixXd::Zero(n, n);
-  q(0, 0) = gains_.q_lateral, q(kinematic ? 1 : 2, kinematic ? 1 : 2) = gains_.q_heading;
-  m.terminal = gains_.terminal * riccati(m.a, m.b, q, gains_.r_steer);
+  m.q = Eigen::MatrixXd::Zero(n, n);
+  m.q(0, 0) = gains_.q_lateral, m.q(kinematic ? 1 : 2, kinematic ? 1 : 2) = gains_.q_heading;
+  m.terminal = gains_.terminal * riccati(m.a, m.b, m.q, gains_.r_steer);
   // x_k+1 = A^(k-j) B u_j summed: column j of the stacked response.
   const int horizon = gains_.horizon;
   m.inputs = Eigen::MatrixXd::Zero(n * horizon, horizon);
@@ -70,7 +70,7 @@ MpcModelAt Mpc::build(double v, double control_dt) const {
     for (int k = j; k < horizon; ++k, x = m.a * x) m.inputs.block(k * n, j, n, 1) = x;
   }
   Eigen::MatrixXd weights = Eigen::MatrixXd::Zero(n * horizon, n * horizon);
-  for (int k = 0; k < horizon; ++k) weights.block(k * n, k * n, n, n) = k + 1 < horizon ? q : m.terminal;
+  for (int k = 0; k < horizon; ++k) weights.block(k * n, k * n, n, n) = k + 1 < horizon ? m.q : m.terminal;
   m.qp.resize(horizon);
   m.qp.hessian = m.inputs.transpose() * weights * m.inputs;
   m.qp.hessian.diagonal().array() += gains_.r_steer;
@@ -79,12 +79,12 @@ MpcModelAt Mpc::build(double v, double control_dt) const {
     m.qp.hessian(k, k) += rho * (k + 1 < horizon ? 2.0 : 1.0);
     if (k > 0) m.qp.hessian(k, k - 1) -= rho, m.qp.hessian(k - 1, k) -= rho;
   }
-  add_constraint_rows(m, control_dt);
+  add_constraint_rows(m);
   return m;
 }
 
 // Rows 0..N-1: u_k; N..2N-1: u_k - delta_k (the actuator's rate); 2N..3N-1 (with a limit): delta_k+1.
-void Mpc::add_constraint_rows(MpcModelAt& m, double) const {
+void Mpc::add_constraint_rows(MpcModelAt& m) const {
   const int horizon = gains_.horizon, d = m.n - 1;
   for (int k = 0; k < horizon; ++k) {
     m.qp.add_row(k, k, -params_.max_steer, params_.max_steer);
@@ -136,11 +136,11 @@ Eigen::VectorXd Mpc::affine(double v, double kappa) const {
 
 // The steady state on a curve: no lateral error and no error rates.
 Eigen::VectorXd Mpc::reference(double v, double kappa) const {
-  const Eigen::VectorXd f = affine(v, kappa);
   if (gains_.model == MpcModel::kinematic) {
     const double steer = steady_steer(v, kappa);
     return Eigen::Vector3d(0.0, -slip_per_steer(v) * steer, steer);
   }
+  const Eigen::VectorXd f = affine(v, kappa);
   const double m = params_.mass, iz = params_.yaw_inertia, a = params_.cog_to_front, b = params_.cog_to_rear();
   const double cf = params_.cornering_stiffness_front, cr = params_.cornering_stiffness_rear;
   Eigen::Matrix2d k;  // rows: e_y'' = 0 and e_psi'' = 0 in (e_psi, delta)
@@ -174,13 +174,11 @@ void Mpc::set_gradient_and_bounds(MpcModelAt& m, const Eigen::VectorXd& x0, cons
   Eigen::VectorXd offset(n * horizon);  // Q (free - reference) stage by stage
   Eigen::VectorXd x = x0, delta_free(horizon + 1);
   delta_free(0) = x0(d);
-  Eigen::MatrixXd q = Eigen::MatrixXd::Zero(n, n);
-  q(0, 0) = gains_.q_lateral, q(n == 3 ? 1 : 2, n == 3 ? 1 : 2) = gains_.q_heading;
   for (int k = 0; k < horizon; ++k) {
     x = m.a * x + m.f * affine(m.speed, kappa[static_cast<std::size_t>(k)]);
     delta_free(k + 1) = x(d);
     const Eigen::VectorXd error = x - reference(m.speed, kappa[static_cast<std::size_t>(k) + 1]);
-    offset.segment(k * n, n) = (k + 1 < horizon ? q : m.terminal) * error;
+    offset.segment(k * n, n) = (k + 1 < horizon ? m.q : m.terminal) * error;
   }
   m.qp.gradient = m.inputs.transpose() * offset;
   const double rho = gains_.r_steer_rate / (gains_.dt * gains_.dt);

@@ -24,6 +24,7 @@ struct MpcModelAt {
   Eigen::VectorXd b;               // n
   Eigen::MatrixXd a_ctrl, f_ctrl;  // the same over one control step (the dead-time prediction)
   Eigen::VectorXd b_ctrl;
+  Eigen::MatrixXd q;         // n x n stage cost on the lateral and heading errors
   Eigen::MatrixXd terminal;  // n x n: the stationary Riccati cost times the terminal weight
   Eigen::MatrixXd inputs;    // (n N) x N: the states x_1..x_N's response to the commands
   QpProblem qp;              // the Hessian and the constraint rows (bounds set per solve)
@@ -54,7 +55,7 @@ class Mpc final : public LateralController {
   };
   void set_gradient_and_bounds(MpcModelAt& m, const Eigen::VectorXd& x0, const Preview& preview);
   MpcModelAt build(double speed, double control_dt) const;
-  void add_constraint_rows(MpcModelAt& m, double control_dt) const;
+  void add_constraint_rows(MpcModelAt& m) const;
   double fallback_command(double dt);
 
   decltype(Gains::mpc) gains_;
