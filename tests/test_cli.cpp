@@ -995,3 +995,18 @@ TEST(Cli, TuneSearchesTheMpcsWeights) {
   const std::string grid = slurp(dir / "grid" / "tune.csv");
   EXPECT_EQ(std::count(grid.begin(), grid.end(), '\n'), 1 + 1 + 8 * 5);  // header, the defaults, the 8 x 5 grid
 }
+
+// Issue 34 item 13 through a command: links planted at the names `route` writes
+// (and at the old temporaries' names) never make it write elsewhere.
+TEST(Cli, PlantedSymlinksInTheOutputDirectoryAreNotFollowed) {
+  const fs::path dir = scratch("planted"), victim = scratch("planted_victim") / "precious.txt";
+  fs::create_directories(dir);
+  write(victim, "precious");
+  for (const char* name : {"route.csv", "figure_route.png", ".route.csv.tmp", ".figure_route.png.tmp"})
+    fs::create_symlink(victim, dir / name);
+  const Result r = run("-q route --scenario s-bend --out " + dir.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(slurp(victim), "precious");
+  for (const char* name : {"route.csv", "figure_route.png"})
+    EXPECT_TRUE(fs::is_regular_file(fs::symlink_status(dir / name))) << name;
+}

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <fstream>
 #include <sstream>
 
@@ -80,4 +83,33 @@ TEST(Output, CheckOutputDirectoryCreatesNothing) {
   write_file_atomic(dir / "file", "x");
   EXPECT_THROW(check_output_directory(dir / "file"), OutputError);
   EXPECT_THROW(check_output_directory(dir / "file" / "sub"), OutputError);
+}
+
+// Issue 34 item 13: someone who can write into the output directory plants
+// symlinks to a file elsewhere, at the finished file's name and at every name
+// the old temporary scheme (.NAME.tmp.PID) could choose for the next PIDs.
+// Writing never goes through a link: the file elsewhere is unchanged, and the
+// finished file is a regular file with the permissions open(2) would give.
+TEST(Output, PlantedSymlinksAreNeverWrittenThrough) {
+  const fs::path dir = scratch("symlinks"), victim = scratch("victim.txt");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  { std::ofstream(victim) << "precious"; }
+  fs::create_symlink(victim, dir / "route.csv");
+  const int pid = static_cast<int>(::getpid());
+  for (int p = pid; p < pid + 2000; ++p) fs::create_symlink(victim, dir / (".route.csv.tmp." + std::to_string(p)));
+  write_file_atomic(dir / "route.csv", "s,x\n0,0\n");
+  FileSet set;
+  set.add(dir / "summary.json", "{}");
+  set.commit();
+  EXPECT_EQ(slurp(victim), "precious");
+  EXPECT_TRUE(fs::is_regular_file(fs::symlink_status(dir / "route.csv")));
+  EXPECT_EQ(slurp(dir / "route.csv"), "s,x\n0,0\n");
+  const mode_t mask = ::umask(022);
+  ::umask(mask);
+  EXPECT_EQ(static_cast<mode_t>(fs::status(dir / "route.csv").permissions()) & 0777, 0666 & ~mask);
+  int left = 0;  // the 2000 planted links, nothing of ours
+  for (const auto& entry : fs::directory_iterator(dir))
+    left += entry.path().filename().string().find(".tmp.") != std::string::npos;
+  EXPECT_EQ(left, 2000);
 }

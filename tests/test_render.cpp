@@ -33,6 +33,12 @@ using namespace calmride::render;
 namespace fs = std::filesystem;
 
 namespace {
+// The encoder's temporary (.NAME.partial.XXXXXX.mp4) is still in `dir`.
+bool has_partial_file(const fs::path& dir) {
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().filename().string().find(".partial.") != std::string::npos) return true;
+  return false;
+}
 
 // A constant-speed plan along the centre of a built-in route, written as a run directory.
 fs::path write_run(const std::string& scenario, double speed, const std::string& name) {
@@ -322,7 +328,7 @@ TEST(Video, Mp4HasTheFramesSizeAndCodecAsked) {
       o.mp4.string());
   EXPECT_EQ(probe, "h264,320,240,yuv420p,20\n");
   EXPECT_TRUE(fs::exists(o.frames_dir / "frame_000020.png"));
-  EXPECT_FALSE(fs::exists(o.mp4.parent_path() / "clip.partial.mp4"));
+  EXPECT_FALSE(has_partial_file(o.mp4.parent_path()));
 }
 
 TEST(Video, BadOptionsAreRejectedBeforeRendering) {
@@ -343,7 +349,7 @@ TEST(Video, BadOptionsAreRejectedBeforeRendering) {
   fs::create_directories(o.mp4);
   EXPECT_THROW(check_video_options(o, run), InputError);  // a directory where the video goes
   o.mp4 = test::scratch_dir("bad") / (std::string(248, 'v') + ".mp4");
-  EXPECT_THROW(check_video_options(o, run), InputError);  // its .partial.mp4 name would exceed 255 characters
+  EXPECT_THROW(check_video_options(o, run), InputError);  // its temporary name would exceed 255 characters
   o.mp4 = test::scratch_dir("bad") / "x.mp4";
   const std::string path = std::getenv("PATH");
   ::setenv("PATH", "/nonexistent", 1);
@@ -390,7 +396,7 @@ TEST(Video, AnEncoderThatDiesLeavesNoPartialFileAndAClearError) {
   const auto [error, mp4] = render_with_fake_ffmpeg("deadvideo", "exit 3");  // exits without reading a frame
   EXPECT_NE(error.find("ffmpeg"), std::string::npos) << "a dead encoder was not reported: " << error;
   EXPECT_FALSE(fs::exists(mp4));
-  EXPECT_FALSE(fs::exists(mp4.parent_path() / "clip.partial.mp4"));
+  EXPECT_FALSE(has_partial_file(mp4.parent_path()));
 }
 
 // Output names reach ffmpeg as one argument, never through a shell: a `$(...)`,
@@ -414,7 +420,7 @@ TEST(Video, HostileOutputNamesAreNotInterpreted) {
 TEST(Video, TheEncodersMessageIsReported) {
   const auto [error, mp4] = render_with_fake_ffmpeg("encoder_message", "echo 'Unknown encoder libx264' >&2\nexit 1");
   EXPECT_NE(error.find("Unknown encoder libx264"), std::string::npos) << error;
-  EXPECT_FALSE(fs::exists(mp4.parent_path() / "clip.partial.mp4"));
+  EXPECT_FALSE(has_partial_file(mp4.parent_path()));
 }
 
 TEST(Figures, PngSvgAndPdfAreWrittenWhole) {

@@ -1,9 +1,15 @@
 #include "calmride/output/files.hpp"
 
-#include <cstdio>
-#include <fstream>
-#include <system_error>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <system_error>
 
 namespace calmride::output {
 namespace fs = std::filesystem;
@@ -29,19 +35,41 @@ void check_output_directory(const fs::path& dir) {
     throw OutputError(dir.string() + ": " + existing.string() + " is not writable");
 }
 
+namespace {}  // namespace
+
+// The umask from /proc: reading it with umask(2) would change it for other threads.
+unsigned created_file_mode() {
+  static const mode_t mode = [] {
+    mode_t mask = 022;
+    std::ifstream status("/proc/self/status");
+    for (std::string line; std::getline(status, line);)
+      if (line.rfind("Umask:", 0) == 0) mask = static_cast<mode_t>(std::stoul(line.substr(6), nullptr, 8));
+    return static_cast<mode_t>(0666 & ~mask);
+  }();
+  return mode;
+}
+
 namespace {
 
-// Writes `contents` to a temporary file beside `path`; returns its name.
+// Writes `contents` to a new temporary file beside `path` and returns its name.
+// mkstemp's name is unpredictable and its O_CREAT|O_EXCL never follows or reuses
+// a name someone planted (a symlink to a file elsewhere is never written through).
 fs::path write_temporary(const fs::path& path, std::string_view contents) {
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
   prepare_directory(dir);
-  const fs::path temp = dir / ("." + path.filename().string() + ".tmp." + std::to_string(::getpid()));
-  std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-  if (!out) throw OutputError(temp.string() + ": cannot open for writing");
-  out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-  out.flush();
-  if (!out) {
-    out.close();
+  std::string name = (dir / ("." + path.filename().string() + ".tmp.XXXXXX")).string();
+  const int fd = ::mkstemp(name.data());
+  if (fd < 0) throw OutputError(path.string() + ": cannot create a temporary file beside it");
+  const fs::path temp(name);
+  bool ok = ::fchmod(fd, static_cast<mode_t>(created_file_mode())) == 0;
+  for (std::size_t done = 0; ok && done < contents.size();) {
+    const ssize_t n = ::write(fd, contents.data() + done, contents.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    ok = n > 0;
+    done += ok ? static_cast<std::size_t>(n) : 0;
+  }
+  ok = (::close(fd) == 0) && ok;
+  if (!ok) {
     std::error_code ignored;
     fs::remove(temp, ignored);
     throw OutputError(path.string() + ": write failed");

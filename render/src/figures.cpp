@@ -26,14 +26,14 @@ void write_page(const std::vector<Panel>& panels, const std::string& title, cons
   const double page_w = 595.0, page_h = 842.0, scale = ext == ".png" ? 200.0 / 72.0 : 1.0;
   if (std::filesystem::is_directory(path))
     throw output::OutputError(path.string() + ": is a directory, cannot be replaced by a figure");
-  const std::filesystem::path temp = path.parent_path() / ("." + path.filename().string() + ".tmp");
+  std::string bytes;
   internal::Surface surface;
   if (ext == ".png")
     surface.reset(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, int(page_w * scale), int(page_h * scale)));
   else if (ext == ".svg")
-    surface.reset(cairo_svg_surface_create(temp.c_str(), page_w, page_h));
+    surface.reset(cairo_svg_surface_create_for_stream(internal::append_to_string, &bytes, page_w, page_h));
   else if (ext == ".pdf")
-    surface.reset(cairo_pdf_surface_create(temp.c_str(), page_w, page_h));
+    surface.reset(cairo_pdf_surface_create_for_stream(internal::append_to_string, &bytes, page_w, page_h));
   else
     throw InputError(path.string(), "extension", ext, "expected png, svg or pdf");
   {
@@ -63,15 +63,12 @@ void write_page(const std::vector<Panel>& panels, const std::string& title, cons
   }
   cairo_surface_flush(surface.get());
   cairo_status_t status = CAIRO_STATUS_SUCCESS;
-  if (ext == ".png") status = cairo_surface_write_to_png(surface.get(), temp.c_str());
+  if (ext == ".png") status = cairo_surface_write_to_png_stream(surface.get(), internal::append_to_string, &bytes);
   cairo_surface_finish(surface.get());
   if (status == CAIRO_STATUS_SUCCESS) status = cairo_surface_status(surface.get());
   surface.reset();
-  if (status != CAIRO_STATUS_SUCCESS) {
-    std::filesystem::remove(temp);
-    throw output::OutputError(path.string() + ": cannot write the figure");
-  }
-  std::filesystem::rename(temp, path);
+  if (status != CAIRO_STATUS_SUCCESS) throw output::OutputError(path.string() + ": cannot write the figure");
+  output::write_file_atomic(path, bytes);
 }
 
 namespace {

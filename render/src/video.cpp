@@ -8,6 +8,8 @@
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 
+#include <sys/stat.h>
+
 #include <chrono>
 #include <csignal>
 #include <cmath>
@@ -80,8 +82,10 @@ bool program_on_path(const std::string& name) {
   return false;
 }
 
-// An ffmpeg process encoding raw BGRA frames to H.264 into `<stem>.partial.mp4`;
-// finish() waits for it and renames the file into place. Destroyed unfinished
+// An ffmpeg process encoding raw BGRA frames to H.264 into `.<stem>.partial.XXXXXX.mp4`
+// (created by mkstemps: an unpredictable name, never a planted link; ffmpeg writes
+// it through the inherited descriptor, /proc/self/fd/N, so a name swapped in the
+// meantime is not followed either); finish() waits for it and renames the file into place. Destroyed unfinished
 // (a frame failed), it closes the pipe, reaps ffmpeg and removes the partial
 // file. ffmpeg is started with an argument vector, no shell: paths are never
 // interpreted (a `$(...)` or a quote in --out is just part of the name), and the
@@ -90,9 +94,7 @@ bool program_on_path(const std::string& name) {
 class FfmpegPipe {
  public:
   FfmpegPipe(const std::filesystem::path& mp4, int width, int height, double fps)
-      : mp4_(mp4),
-        partial_(mp4.parent_path() / (mp4.stem().string() + ".partial.mp4")),
-        frame_bytes_(4 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
+      : mp4_(mp4), frame_bytes_(4 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
     // mkstemp's template: it replaces the XXXXXX with a unique suffix and creates the file.
     std::string log_name = (std::filesystem::temp_directory_path() / "calmride-ffmpeg-XXXXXX").string();
     const int log_fd = ::mkstemp(log_name.data());
@@ -101,6 +103,15 @@ class FfmpegPipe {
                                std::filesystem::temp_directory_path().string());
     ::close(log_fd);
     log_ = log_name;
+    const std::filesystem::path dir = mp4.has_parent_path() ? mp4.parent_path() : std::filesystem::path(".");
+    std::string partial_name = (dir / ("." + mp4.stem().string() + ".partial.XXXXXX.mp4")).string();
+    const int partial_fd = ::mkstemps(partial_name.data(), 4);
+    if (partial_fd < 0) {
+      std::filesystem::remove(log_);
+      throw std::runtime_error("cannot create the video's temporary file beside " + mp4.string());
+    }
+    partial_ = partial_name;
+    ::fchmod(partial_fd, static_cast<mode_t>(output::created_file_mode()));  // mkstemps makes it 0600
     const std::vector<std::string> args = {"ffmpeg",
                                            "-nostdin",
                                            "-hide_banner",
@@ -129,7 +140,9 @@ class FfmpegPipe {
                                            "1",
                                            "-movflags",
                                            "+faststart",
-                                           "file:" + std::filesystem::absolute(partial_).string()};
+                                           "-f",
+                                           "mp4",  // the name says nothing: a descriptor
+                                           "file:/proc/self/fd/" + std::to_string(partial_fd)};
     std::vector<char*> argv;
     for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
@@ -143,9 +156,11 @@ class FfmpegPipe {
     const int spawned = ::posix_spawnp(&pid_, "ffmpeg", &actions, nullptr, argv.data(), environ);
     posix_spawn_file_actions_destroy(&actions);
     ::close(fds[0]);
+    ::close(partial_fd);  // ffmpeg holds its own copy
     if (spawned != 0) {
       ::close(fds[1]);
       std::filesystem::remove(log_);
+      std::filesystem::remove(partial_);
       throw std::runtime_error("cannot start ffmpeg");
     }
     fd_ = fds[1];
@@ -218,16 +233,12 @@ std::string frame_name(int index) {
 
 // Frame i (1-based) of the PNG sequence, written to a temporary name and renamed.
 void write_frame_png(const std::filesystem::path& dir, int index, unsigned char* pixels, int width, int height) {
-  const std::string name = frame_name(index);
-  const std::filesystem::path file = dir / name, temp = dir / ("." + name + ".tmp");
-  const cairo_status_t status =
-      cairo_surface_write_to_png(internal::surface_over(pixels, width, height, 4 * width).get(), temp.c_str());
-  std::error_code error;
-  if (status == CAIRO_STATUS_SUCCESS) std::filesystem::rename(temp, file, error);
-  if (status != CAIRO_STATUS_SUCCESS || error) {
-    std::filesystem::remove(temp, error);
-    throw output::OutputError(file.string() + ": cannot write PNG");
-  }
+  const std::filesystem::path file = dir / frame_name(index);
+  std::string bytes;
+  const cairo_status_t status = cairo_surface_write_to_png_stream(
+      internal::surface_over(pixels, width, height, 4 * width).get(), internal::append_to_string, &bytes);
+  if (status != CAIRO_STATUS_SUCCESS) throw output::OutputError(file.string() + ": cannot write PNG");
+  output::write_file_atomic(file, bytes);
 }
 
 // Frames from start to end at fps, both ends included.
@@ -349,10 +360,10 @@ void check_video_options(const VideoOptions& o, const RunData& run) {
     if (o.mp4.extension() != ".mp4")
       throw InputError(o.source, "mp4", o.mp4.string(), "the video file must end in .mp4");
     // Before any file system call: a name the system cannot hold fails them with an error of their own.
-    if (o.mp4.stem().string().size() + std::string(".partial.mp4").size() >
+    if (o.mp4.stem().string().size() + std::string("..partial.XXXXXX.mp4").size() >
         255)  // the encoder's temporary name must fit too
       throw InputError(o.source, "mp4", o.mp4.filename().string(),
-                       "the file name is too long (at most 243 characters before .mp4)");
+                       "the file name is too long (at most 235 characters before .mp4)");
     std::error_code error;
     if (std::filesystem::is_directory(o.mp4, error))
       throw InputError(o.source, "mp4", o.mp4.string(), "is a directory");

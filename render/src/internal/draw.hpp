@@ -20,6 +20,14 @@ struct ContextDeleter {
 using Surface = std::unique_ptr<cairo_surface_t, SurfaceDeleter>;
 using Context = std::unique_ptr<cairo_t, ContextDeleter>;
 
+// A cairo write function appending to the std::string at `closure`: figures and
+// frames are encoded in memory, then written by output's atomic writer (never
+// through a name someone could plant a link at).
+inline cairo_status_t append_to_string(void* closure, const unsigned char* data, unsigned int length) {
+  static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
+  return CAIRO_STATUS_SUCCESS;
+}
+
 // A Cairo ARGB32 surface over caller-owned pixels (not copied).
 inline Surface surface_over(unsigned char* pixels, int width, int height, int stride) {
   return Surface(cairo_image_surface_create_for_data(pixels, CAIRO_FORMAT_ARGB32, width, height, stride));

@@ -25,6 +25,10 @@ void prepare_directory(const std::filesystem::path& dir);
 // (so a command can fail on a bad output path before doing its work).
 void check_output_directory(const std::filesystem::path& dir);
 
+// The permissions open(2) with mode 0666 gives under this process's umask: for
+// files made with mkstemp (0600), so ours are as readable as any other output.
+unsigned created_file_mode();
+
 void write_file_atomic(const std::filesystem::path& path, std::string_view contents);
 // Pretty-printed with 2-space indent and a trailing newline; key order is sorted, so output is stable.
 void write_json_atomic(const std::filesystem::path& path, const nlohmann::json& value);
