@@ -343,20 +343,8 @@ class ExternalPlanner {
   long seq_ = 0;
 };
 
-void check_external(const DriveSpec& spec) {
-  const std::string& source = spec.plan.source;
-  if (!(spec.replan_period > 0.0))
-    throw InputError(source, "replan_period", number_text(spec.replan_period), "must be positive");
-  if (!(spec.preview_s > 0.0)) throw InputError(source, "preview_s", number_text(spec.preview_s), "must be positive");
-  if (spec.max_misses < 1)
-    throw InputError(source, "max_misses", std::to_string(spec.max_misses), "must be at least 1");
-  if (!(spec.start_timeout_s > 0.0))
-    throw InputError(source, "start_timeout_s", number_text(spec.start_timeout_s), "must be positive");
-}
-
 // Another process's planner, asked every replan period over the protocol.
 DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const Progress& progress) {
-  check_external(spec);
   const scenarios::Route& route = w.truth();
   const double deadline_s = spec.deadline_ms > 0.0 ? spec.deadline_ms / 1000.0 : spec.replan_period;
   const TrackSpec& car = w.car;
@@ -469,11 +457,29 @@ DriveResult drive_for_target_time(const DriveSpec& spec, const DriveSetting& w, 
   return std::move(best.result);
 }
 
+namespace {
+// `value` within [low, high] (NaN is not), else InputError naming the field.
+void require_within(const std::string& source, const char* field, double value, double low, double high,
+                    const char* unit) {
+  if (!(value >= low && value <= high))
+    throw InputError(source, field, number_text(value),
+                     "must be within [" + number_text(low) + ", " + number_text(high) + "] " + unit);
+}
+}  // namespace
+
 void validate(const DriveSpec& spec) {
+  const std::string& source = spec.plan.source;
+  require_within(source, "deadline_ms", spec.deadline_ms, 0.0, 3.6e6, "ms (0: the re-plan period)");
   if (spec.planner_cmd.empty()) return validate(spec.plan);
   if (spec.plan.request.target_time)
-    throw InputError(spec.plan.source, "target_time", number_text(*spec.plan.request.target_time),
+    throw InputError(source, "target_time", number_text(*spec.plan.request.target_time),
                      "searches calmride's planner's weight; an external planner has none");
+  // The log holds a row per 10 ms: a shorter period would ask for the car's state between rows.
+  require_within(source, "replan_period", spec.replan_period, 0.01, 10.0, "s");
+  require_within(source, "preview_s", spec.preview_s, 1e-3, 600.0, "s");
+  require_within(source, "start_timeout", spec.start_timeout_s, 1e-3, 3600.0, "s");
+  if (spec.max_misses < 1)
+    throw InputError(source, "max_misses", std::to_string(spec.max_misses), "must be at least 1");
 }
 
 void set_car(DriveSpec& spec, const vehicle::VehicleParams& car) {

@@ -1010,3 +1010,20 @@ TEST(Cli, PlantedSymlinksInTheOutputDirectoryAreNotFollowed) {
   for (const char* name : {"route.csv", "figure_route.png"})
     EXPECT_TRUE(fs::is_regular_file(fs::symlink_status(dir / name))) << name;
 }
+
+// Issue 34 items 1 and 4: a re-plan period below the log's 10 ms, a start
+// timeout or deadline that overflow a clock, and a NaN deadline are bad input
+// (exit 2 naming the flag), not a crash.
+TEST(Cli, DriveTimingOptionsOutsideTheirRangesAreBadInput) {
+  const fs::path out = scratch("drive_ranges") / "x";
+  for (const auto& [flags, flag] :
+       std::vector<std::pair<std::string, std::string>>{{"--planner-cmd true --replan-period 1e-4", "--replan-period"},
+                                                        {"--planner-cmd true --start-timeout 1e10", "--start-timeout"},
+                                                        {"--weight 1 --deadline-ms 1e300", "--deadline-ms"},
+                                                        {"--weight 1 --deadline-ms nan", "--deadline-ms"}}) {
+    const Result r = run("drive --scenario s-bend " + flags + " --out " + out.string());
+    EXPECT_EQ(r.code, 2) << flags << ": " << r.out;
+    EXPECT_NE(r.out.find(flag + " = "), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(out));
+  }
+}

@@ -281,3 +281,11 @@ def test_the_mpc_controller_through_python_and_sweeps(tmp_path):
                               "track": {"controllers": ["mpc", "lqr"]}}, out=tmp_path / "sweep")
     assert [r["controller"] for r in results] == ["mpc", "lqr"]
     assert all(r["verdict"] == "feasible" for r in results)
+
+
+def test_drive_timing_outside_its_range_is_an_input_error():
+    # Issue 34 item 1: was a SIGSEGV that killed the interpreter.
+    with pytest.raises(calmride.InputError, match="replan_period"):
+        calmride.drive("s-bend", planner_cmd="true", replan_period=1e-4)
+    with pytest.raises(calmride.InputError, match="deadline_ms"):
+        calmride.drive("s-bend", weight=1, deadline_ms=float("nan"))
