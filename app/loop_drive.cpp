@@ -469,7 +469,8 @@ void require_within(const std::string& source, const char* field, double value, 
 
 void validate(const DriveSpec& spec) {
   const std::string& source = spec.plan.source;
-  require_within(source, "deadline_ms", spec.deadline_ms, 0.0, 3.6e6, "ms (0: the re-plan period)");
+  // 1e9 ms (11.6 days) is in effect no deadline; beyond, the clock arithmetic would overflow.
+  require_within(source, "deadline_ms", spec.deadline_ms, 0.0, 1e9, "ms (0: the re-plan period)");
   if (spec.planner_cmd.empty()) return validate(spec.plan);
   if (spec.plan.request.target_time)
     throw InputError(source, "target_time", number_text(*spec.plan.request.target_time),

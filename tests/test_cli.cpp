@@ -265,7 +265,7 @@ TEST(Cli, TrackRejectsBadInput) {
   const Result car = run("track --plan " + dir.string() + " --vehicle " + (dir / "car.json").string());
   EXPECT_EQ(car.code, 2);
   EXPECT_NE(car.out.find("mass"), std::string::npos) << car.out;
-  EXPECT_EQ(run("track --plan " + dir.string() + " --controller mpc").code, 2);
+  EXPECT_EQ(run("track --plan " + dir.string() + " --controller frobnicate").code, 2);
 }
 
 TEST(Cli, RenderAndPlotARun) {
