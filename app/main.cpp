@@ -769,6 +769,7 @@ int run_cli(int argc, char** argv) {
   app.add_flag("-q,--quiet", common.quiet, "no progress output on stderr");
   app.add_flag("--progress", common.force_progress,
                "progress lines on stderr even when it is not a terminal (at most one per second)");
+  app.fallthrough();  // -q and --progress also after the subcommand, as users type them (subcommands inherit this)
 
   RouteCommandArgs route_args;
   add_route_commands(app, route_args);

@@ -59,6 +59,16 @@ TEST(Cli, ProgressLinesOnRequest) {
   EXPECT_EQ(silent.out.find("calmride: solve"), std::string::npos) << silent.out;
   const Result plain = run("plan --scenario s-bend --objective ma --target-time 14 --out " + (dir / "c").string());
   EXPECT_EQ(plain.out.find("calmride: solve"), std::string::npos) << plain.out;  // not a terminal, not asked
+  // Issue 34 item 19: the global flags also after the subcommand, as users type them.
+  const Result after =
+      run("plan --scenario s-bend --objective ma --target-time 14 --out " + (dir / "d").string() + " --progress");
+  ASSERT_EQ(after.code, 0) << after.out;
+  EXPECT_NE(after.out.find("calmride: solve 1: W = 1.0000, T = "), std::string::npos) << after.out;
+  const Result quiet_after =
+      run("plan --scenario s-bend --objective ma --target-time 14 --progress -q --out " + (dir / "e").string());
+  ASSERT_EQ(quiet_after.code, 0) << quiet_after.out;
+  EXPECT_EQ(quiet_after.out.find("calmride: solve"), std::string::npos) << quiet_after.out;
+  EXPECT_EQ(run("plan --scenario s-bend --weight 1 --bogus --out " + (dir / "f").string()).code, 2);
 }
 
 TEST(Cli, UsageErrorsExitWithTwo) {
