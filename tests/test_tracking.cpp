@@ -221,7 +221,7 @@ TEST(Gains, UnknownKeysAndBadValuesAreInputErrors) {
   EXPECT_THROW(read_gains(file.string()), InputError);
   std::ofstream(file) << R"({"lqr": {"q_lateral": 2}, "control_dt": 0.02})";
   EXPECT_EQ(read_gains(file.string()).lqr.q_lateral, 2.0);
-  EXPECT_THROW(parse_controller("mpc", "test"), InputError);
+  EXPECT_THROW(parse_controller("mpcc", "test"), InputError);
 }
 
 TEST(PathError, NearestPointLateralAndHeadingErrors) {
