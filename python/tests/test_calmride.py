@@ -123,7 +123,7 @@ def test_errors_are_python_exceptions_with_the_message(tmp_path):
     with pytest.raises(calmride.InputError, match="mass"):
         calmride.track(plan, vehicle={"mass": -1})
     with pytest.raises(calmride.InputError, match="controller"):
-        calmride.track(plan, controller="mpc")
+        calmride.track(plan, controller="mpcc")
     with pytest.raises(calmride.InputError, match="OpenDRIVE"):
         calmride.load_scenario("s-bend", road="1")
     with pytest.raises(calmride.InputError, match="t_or_dt"):
