@@ -410,7 +410,8 @@ void define_tracking(py::module_& m) {
       },
       py::arg("plan"), py::arg("controller") = "stanley", py::arg("model") = "tire", py::arg("vehicle") = py::none(),
       py::arg("gains") = py::none(), py::arg("thresholds") = py::none(),
-      "Drives a plan with a controller (stanley, pure-pursuit, lqr, mpc) on a vehicle model (tire, raycast) as `calmride "
+      "Drives a plan with a controller (stanley, pure-pursuit, lqr, mpc) on a vehicle model (tire, raycast) as "
+      "`calmride "
       "track` "
       "does; vehicle, gains, thresholds: dicts or JSON files.");
 }
