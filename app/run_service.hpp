@@ -119,7 +119,8 @@ struct DriveResult {
   std::vector<planner::Plan> plans;  // with keep_plans: every plan the car followed, in order (absolute times)
   double deadline_ms = 0.0;          // the deadline the drive applied
 };
-// calmride's planner in the loop: as validate(PlanSpec); an external planner takes no target time.
+// The deadline within [0, 1e9] ms; calmride's planner in the loop: as validate(PlanSpec); an external
+// planner: no target time, and its re-plan period, preview, start timeout and misses within their ranges.
 void validate(const DriveSpec& spec);
 DriveResult drive(const DriveSpec& spec, const Progress& progress = {});
 // The car that drives is the one planned for: sets the track's car and plans for its body width.
@@ -143,9 +144,9 @@ struct RunOutcome {
   std::optional<std::filesystem::path> figure;
   std::optional<render::VideoStats> video;
 };
-// Progress lines go to `progress`; `frame_progress` receives rendered frames.
 // The car that drives (with a track step) is the one planned for, as set_car(DriveSpec&).
 void set_car(RunSteps& steps, const vehicle::VehicleParams& car);
+// Progress lines go to `progress`; `frame_progress` receives rendered frames.
 RunOutcome run(const RunSteps& steps, const output::RunDirectory& dir, const Progress& progress = {},
                const std::function<void(int, int)>& frame_progress = {});
 
