@@ -3,6 +3,8 @@
 #include "scratch.hpp"
 
 #include <gtest/gtest.h>
+
+#include <sys/stat.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -1036,4 +1038,25 @@ TEST(Cli, DriveTimingOptionsOutsideTheirRangesAreBadInput) {
     EXPECT_NE(r.out.find(flag + " = "), std::string::npos) << r.out;
     EXPECT_FALSE(fs::exists(out));
   }
+}
+
+// Issue 34 items 11 and 20: a device or a FIFO given as a file is exit 2 at once
+// (it grew memory without bound, or blocked forever), and an XML file given as
+// a JSON scenario says which formats there are.
+TEST(Cli, NonRegularAndMisnamedInputFilesAreBadInput) {
+  const fs::path dir = scratch("input_files");
+  const std::string fifo = (dir / "fifo").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::string& args :
+       {std::string("--scenario /dev/zero --weight 1"), std::string("--scenario s-bend --weight 1 --options /dev/zero"),
+        "--scenario " + fifo + " --weight 1"}) {
+    const Result r = run("plan " + args + " --out " + (dir / "x").string());
+    EXPECT_EQ(r.code, 2) << args << ": " << r.out;
+    EXPECT_NE(r.out.find("is not a regular file"), std::string::npos) << r.out;
+  }
+  write(dir / "road.xml", "<?xml version=\"1.0\"?>\n<OpenDRIVE/>\n");
+  const Result xml =
+      run("plan --scenario " + (dir / "road.xml").string() + " --weight 1 --out " + (dir / "x").string());
+  EXPECT_EQ(xml.code, 2);
+  EXPECT_NE(xml.out.find("looks like XML"), std::string::npos) << xml.out;
 }

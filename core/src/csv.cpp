@@ -1,6 +1,7 @@
 #include "calmride/core/csv.hpp"
 
 #include "calmride/core/input_error.hpp"
+#include "calmride/core/input_file.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -81,6 +82,7 @@ bool read_line(std::istream& in, std::string& line) {
 }  // namespace
 
 NumericCsv read_numeric_csv(const fs::path& path, const std::vector<std::string>& required, bool allow_empty) {
+  require_regular_file(path.string(), "a CSV file");
   std::ifstream in(path);
   if (!in) throw InputError(path.string(), "file", "", "cannot open for reading");
   NumericCsv csv;

@@ -1,6 +1,7 @@
 #include "calmride/core/json_fields.hpp"
 
 #include "calmride/core/input_error.hpp"
+#include "calmride/core/input_file.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -59,20 +60,17 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& sourc
     // Syntax errors carry "at line L, column C"; out_of_range covers numbers like 1e999.
     std::string message = e.what();
     const auto cut = message.find(']');
+    const auto first = text.find_first_not_of(" \t\r\n");
+    const std::string hint = first != std::string::npos && text[first] == '<'
+                                 ? " (this looks like XML: OpenDRIVE roads are read from files named .xodr)"
+                                 : "";
     throw InputError(source, "", "",
-                     "malformed JSON: " + (cut == std::string::npos ? message : message.substr(cut + 2)));
+                     "malformed JSON: " + (cut == std::string::npos ? message : message.substr(cut + 2)) + hint);
   }
 }
 
 nlohmann::json read_json_file(const std::string& path) {
-  std::error_code ignored;
-  if (std::filesystem::is_directory(path, ignored))
-    throw InputError(path, "", "", "is a directory, expected a JSON file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "", "cannot open file for reading");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return parse_json_text(buffer.str(), path);
+  return parse_json_text(read_input_file(path, "a JSON file"), path);
 }
 
 JsonFields::JsonFields(const nlohmann::json& object, std::string source, std::string path)

@@ -2,6 +2,7 @@
 // names the file, the element (road id, geometry s, lane id) and the value.
 #include "calmride/scenarios/opendrive.hpp"
 
+#include "calmride/core/input_file.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 #include "clothoid.hpp"
@@ -330,11 +331,7 @@ Network parse_network(const std::string& xml, const std::string& source) {
 }
 
 Network read_network(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "", "cannot open the OpenDRIVE file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_network(text.str(), path);
+  return parse_network(read_input_file(path, "an OpenDRIVE file"), path);
 }
 
 const Road* Network::find_road(const std::string& id) const {
