@@ -3,5 +3,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
-scripts/build.sh
+scripts/build.sh calmride  # the program alone: tests, benchmarks and Python are for the test command
 build/calmride run "$@"
