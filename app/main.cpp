@@ -39,6 +39,20 @@ constexpr int kExitInternal = 1;
 constexpr int kExitBadInput = 2;
 const std::string kCommandLine = "command line";  // the source of values given as flags
 
+// A flag's number: finite and above zero (or at least zero). CLI11's own range
+// checks print the limit as a 309-digit number.
+CLI::Validator number_check(bool allow_zero) {
+  return CLI::Validator(
+      [allow_zero](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        const bool ok = end != text.c_str() && *end == '\0' && std::isfinite(v) && (allow_zero ? v >= 0.0 : v > 0.0);
+        return ok ? "" : "expected a " + std::string(allow_zero ? "non-negative" : "positive") + " number, got " + text;
+      },
+      allow_zero ? "NONNEGATIVE" : "POSITIVE");
+}
+const CLI::Validator kPositive = number_check(false), kNonNegative = number_check(true);
+
 // A flag's allowed values: the names of an enum's one name table.
 template <class E, std::size_t N>
 CLI::IsMember one_of(const std::array<core::EnumName<E>, N>& names) {
@@ -152,10 +166,9 @@ void add_plan_options(CLI::App& cmd, PlanArgs& args) {
       ->capture_default_str();
   cmd.add_flag("--no-warm-start", args.cold_start,
                "rh: start every step from the heuristic guess instead of the shifted previous plan");
-  auto* weight =
-      cmd.add_option("--weight", args.weight, "weight W on travel time in J = D + W T")->check(CLI::PositiveNumber);
+  auto* weight = cmd.add_option("--weight", args.weight, "weight W on travel time in J = D + W T")->check(kPositive);
   auto* target = cmd.add_option("--target-time", args.target_time, "search W so the plan takes this travel time, s")
-                     ->check(CLI::PositiveNumber);
+                     ->check(kPositive);
   weight->excludes(target);
   cmd.add_option("--solver", args.solver,
                  "NLP solver: ipopt (the reference, default) or calmride (the structured interior-point solver; falls "
@@ -542,7 +555,7 @@ void add_study_commands(CLI::App& app, StudyArgs& a, const Common& common) {
   sweep_cmd->add_option("--config", a.sweep_config, "sweep config JSON (docs/STUDIES.md)")
       ->required()
       ->check(CLI::ExistingFile);
-  sweep_cmd->add_option("--jobs", a.sweep_jobs, "runs at a time (default: all cores)")->check(CLI::PositiveNumber);
+  sweep_cmd->add_option("--jobs", a.sweep_jobs, "runs at a time (default: all cores)")->check(kPositive);
   sweep_cmd->add_option("--shard", a.sweep_shard, "run only shard I of N (I/N), for batch schedulers")
       ->capture_default_str();
   sweep_cmd->add_option("--out", a.sweep_out, "sweep directory")->capture_default_str();
@@ -646,20 +659,20 @@ void add_external_planner_options(CLI::App& drive_cmd_ref, CLI::Option* planner_
                    "an external planner: a command (run by /bin/sh) speaking docs/PROTOCOL.md")
       ->excludes(planner_opt);
   drive_cmd->add_option("--replan-period", a.spec.replan_period, "external planner: s between re-plans")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   drive_cmd
       ->add_option("--preview-s", a.spec.preview_s, "external planner: stations sent ahead cover this many s at v_max")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   drive_cmd
       ->add_option("--max-misses", a.spec.max_misses,
                    "external planner: unusable answers in a row that stop the drive (exit 1)")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   drive_cmd
       ->add_option("--start-timeout", a.spec.start_timeout_s, "external planner: s to answer start and the first plan")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
 }
 
@@ -673,10 +686,10 @@ void add_loop_planner_options(CLI::App& drive_cmd_ref, PlanArgs& plan) {
   drive_cmd->add_option("--ts", plan.sampling_time, "nominal sampling (re-planning) time Ts, s")->capture_default_str();
   auto* drive_weight =
       drive_cmd->add_option("--weight", plan.weight, "weight W on travel time (rh: this or --target-time)")
-          ->check(CLI::PositiveNumber);
+          ->check(kPositive);
   drive_cmd
       ->add_option("--target-time", plan.target_time, "rh: search W over whole drives for this executed travel time, s")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->excludes(drive_weight);
   drive_cmd->add_flag("--no-warm-start", plan.cold_start, "start every step from the heuristic guess");
   drive_cmd->add_option("--solver", plan.solver, core::enum_choices(planner::solver_choice_names))
@@ -723,7 +736,7 @@ void add_loop_drive_command(CLI::App& app, LoopDriveArgs& a, const Common& commo
       ->add_option(
           "--deadline-ms", a.deadline_ms,
           "a solve (answer) slower than this is not used (the previous plan goes on); default Ts (--replan-period)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   drive_cmd
       ->add_option("--disturbances", a.disturbances_file,
                    "JSON: estimation errors, friction patches, wind gusts, actuator dead times, "
@@ -751,9 +764,9 @@ void add_run_command(CLI::App& app, MainRunArgs& a, const Common& common) {
   auto* run_weight = run_cmd
                          ->add_option("--weight", a.plan.weight,
                                       "weight W on travel time (another scenario needs this or --target-time)")
-                         ->check(CLI::PositiveNumber);
+                         ->check(kPositive);
   run_cmd->add_option("--target-time", a.plan.target_time, "travel time to plan for, s (default on a12-exit: 69)")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->excludes(run_weight);
   run_cmd->add_flag("--no-video", a.no_video, "skip the video");
   add_track_options(*run_cmd, a.track, false);
