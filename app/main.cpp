@@ -732,11 +732,10 @@ void add_loop_drive_command(CLI::App& app, LoopDriveArgs& a, const Common& commo
   drive_cmd->add_flag("--keep-plans", a.spec.keep_plans,
                       "write every plan followed to DIR/plans/ (the video then shows the current one)");
   add_loop_planner_options(*drive_cmd, a.plan);
-  drive_cmd
-      ->add_option(
-          "--deadline-ms", a.deadline_ms,
-          "a solve (answer) slower than this is not used (the previous plan goes on); default Ts (--replan-period)")
-      ->check(kNonNegative);
+  drive_cmd->add_option(
+      "--deadline-ms", a.deadline_ms,
+      "a solve (answer) slower than this is not used (the previous plan goes on); default Ts (--replan-period); "
+      "at most 1e9 (in effect none)");  // its range: app::validate(DriveSpec)
   drive_cmd
       ->add_option("--disturbances", a.disturbances_file,
                    "JSON: estimation errors, friction patches, wind gusts, actuator dead times, "
