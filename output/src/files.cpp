@@ -57,6 +57,7 @@ namespace {
 fs::path write_temporary(const fs::path& path, std::string_view contents) {
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
   prepare_directory(dir);
+  // mkstemp's template: it replaces the six X with a unique suffix and creates the file.
   std::string name = (dir / ("." + path.filename().string() + ".tmp.XXXXXX")).string();
   const int fd = ::mkstemp(name.data());
   if (fd < 0) throw OutputError(path.string() + ": cannot create a temporary file beside it");

@@ -104,6 +104,7 @@ class FfmpegPipe {
     ::close(log_fd);
     log_ = log_name;
     const std::filesystem::path dir = mp4.has_parent_path() ? mp4.parent_path() : std::filesystem::path(".");
+    // mkstemps' template: the six X become a unique suffix, ".mp4" (4 characters) stays.
     std::string partial_name = (dir / ("." + mp4.stem().string() + ".partial.XXXXXX.mp4")).string();
     const int partial_fd = ::mkstemps(partial_name.data(), 4);
     if (partial_fd < 0) {
@@ -360,7 +361,7 @@ void check_video_options(const VideoOptions& o, const RunData& run) {
     if (o.mp4.extension() != ".mp4")
       throw InputError(o.source, "mp4", o.mp4.string(), "the video file must end in .mp4");
     // Before any file system call: a name the system cannot hold fails them with an error of their own.
-    if (o.mp4.stem().string().size() + std::string("..partial.XXXXXX.mp4").size() >
+    if (o.mp4.stem().string().size() + std::string("..partial.XXXXXX.mp4").size() >  // the X: mkstemps' suffix
         255)  // the encoder's temporary name must fit too
       throw InputError(o.source, "mp4", o.mp4.filename().string(),
                        "the file name is too long (at most 235 characters before .mp4)");
