@@ -20,8 +20,17 @@ struct Waypoint {
   double s, offset, speed;
 };
 
-// Offset and speed at s by linear interpolation along `path` (sorted by s), held beyond its ends.
-Waypoint interpolate(const std::vector<Waypoint>& path, double s) {
+// What a warm start does beyond the previous plan's last station (the horizon's new stations).
+enum class Beyond { hold, extend };
+
+// Offset and speed at s by linear interpolation along `path` (sorted by s), before its
+// start held; beyond its end held, or extended along its last interval.
+Waypoint interpolate(const std::vector<Waypoint>& path, double s, Beyond beyond) {
+  if (beyond == Beyond::extend && path.size() >= 2 && s > path.back().s) {
+    const Waypoint &a = path[path.size() - 2], &b = path.back();
+    const double t = (s - b.s) / (b.s - a.s);
+    return {s, b.offset + t * (b.offset - a.offset), b.speed + t * (b.speed - a.speed)};
+  }
   const core::Bracket k = core::bracket(path, s, [](const Waypoint& w) { return w.s; });
   const Waypoint &a = path[k.lower], &b = path[k.upper];
   return {s, core::lerp(a.offset, b.offset, k.fraction), core::lerp(a.speed, b.speed, k.fraction)};
@@ -158,6 +167,10 @@ class RecedingRun {
 
   // The previous plan shifted by one step, interpolated onto the new stations;
   // the problem's own initial guess when there is none (or warm starts are off).
+  // Beyond the previous plan, continuous kinematics extends its last interval: a held
+  // offset puts a kink in the path there, which the jerk term prices at up to half the
+  // step's cost, and the hardest step needed 11 % more factorisations (docs/PERFORMANCE.md).
+  // The paper's formulation holds it, as the plans it reproduces were made.
   Eigen::VectorXd start_point(const PlanningProblem& problem, const std::vector<double>& s) const {
     Eigen::VectorXd x0 = problem.initial_guess();
     if (!rh_.warm_start || pending_.empty()) return x0;
@@ -165,8 +178,9 @@ class RecedingRun {
     path.insert(path.end(), pending_.begin(), pending_.end());
     Eigen::VectorXd xl, xu, gl, gu;
     problem.bounds(xl, xu, gl, gu);
+    const Beyond beyond = options_.kinematics == KinematicsModel::paper ? Beyond::hold : Beyond::extend;
     for (int k = 0; k < problem.stations(); ++k) {
-      const Waypoint w = interpolate(path, s[static_cast<std::size_t>(k)]);
+      const Waypoint w = interpolate(path, s[static_cast<std::size_t>(k)], beyond);
       x0(problem.y_index(k)) = std::clamp(w.offset, xl(problem.y_index(k)), xu(problem.y_index(k)));
       x0(problem.v_index(k)) = std::clamp(w.speed, xl(problem.v_index(k)), xu(problem.v_index(k)));
     }
@@ -258,7 +272,7 @@ class RecedingRun {
       if (!previous_plan.empty() && !r.fallback) {
         std::vector<Waypoint> before{{state_.s, state_.offset, state_.speed}};
         before.insert(before.end(), previous_plan.begin(), previous_plan.end());
-        const Waypoint was = interpolate(before, pending_.front().s);
+        const Waypoint was = interpolate(before, pending_.front().s, Beyond::hold);
         r.jump_offset = r.offset - was.offset, r.jump_speed = r.speed - was.speed;
       }
       loop_.replans->push_back(r);

@@ -4,6 +4,16 @@
 #include <cmath>
 #include <stdexcept>
 
+// factor() and solve() are compiled twice, for AVX2 and for the baseline, and the
+// CPU picks at load time. Without FMA (AVX2 does not imply it) both run the same
+// IEEE operations in the same order: the factors are bit for bit the same, AVX2's
+// are 8 % faster on the hardest receding-horizon step (docs/PERFORMANCE.md).
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+#define CALMRIDE_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define CALMRIDE_VECTOR_CLONES
+#endif
+
 namespace calmride::planner {
 
 void BandedLdlt::resize(int size, int half_bandwidth) {
@@ -34,7 +44,7 @@ void BandedLdlt::set_pairs(const std::vector<char>& pair_start) {
   extent_.assign(static_cast<std::size_t>(n_), 0);
 }
 
-Inertia BandedLdlt::factor(double zero_pivot) {
+CALMRIDE_VECTOR_CLONES Inertia BandedLdlt::factor(double zero_pivot) {
   // A pivot is zero when tiny against the entries of its own rows and columns
   // (a global scale would call legitimate pivots zero next to a large barrier term).
   magnitude_.setZero(n_);
@@ -113,7 +123,7 @@ Inertia BandedLdlt::factor(double zero_pivot) {
   return inertia;
 }
 
-void BandedLdlt::solve(double* x) const {
+CALMRIDE_VECTOR_CLONES void BandedLdlt::solve(double* x) const {
   for (int j = 0; j < n_;) {  // L y = x
     const int last = extent_[static_cast<std::size_t>(j)];
     const double* c0 = &band_(0, j);
