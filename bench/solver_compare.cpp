@@ -6,6 +6,11 @@
 //       (Tp 3, 4, 5 s x Ts 0.1, 0.2, 0.5 s x MS, MA) at fixed W: per-step median
 //       and p99 of each solver, the ratios, Ts/p99, fallbacks, and the plan differences;
 //       TOL (default the planner's 1e-6) sets both solvers' step tolerance.
+//   solver_compare scaling [KM ...]   the integral problem at W 5 on generated roads
+//       (default 1, 4, 16 and 64 km; 2 m stations, 80 m lines between R 250 m arcs of
+//       30 deg, alternately left and right, 60 km/h start, 80 km/h limit), MS and MA:
+//       each solver's time (best of 3, one at 64 km), iterations, the ratio, and the
+//       time per station and iteration.
 //   solver_compare derivatives [SCENARIO]   one derivative pass (gradient, Jacobian,
 //       Lagrangian Hessian) of the first receding-horizon step at Np = 50, MS and MA: mean ms.
 // Plan differences: objective (relative), travel time (ms), max |offset| and |speed| differences.
@@ -23,6 +28,9 @@
 #include <cstring>
 #include <functional>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 using namespace calmride;
 using namespace calmride::planner;
@@ -120,6 +128,54 @@ void integral(const scenarios::Route& route, const OptionsFor& options_for, cons
   }
 }
 
+// A road of `km` kilometres: 80 m lines between R 250 m, 30 deg arcs, alternately left and right.
+scenarios::Route generated_road(double km) {
+  nlohmann::json segments = nlohmann::json::array();
+  const double unit = 80.0 + 250.0 * std::acos(-1.0) / 6.0;
+  const int units = static_cast<int>(std::ceil(km * 1000.0 / unit));
+  for (int i = 0; i < units; ++i) {
+    segments.push_back({{"type", "line"}, {"length", 80.0}});
+    segments.push_back({{"type", "arc"}, {"radius", 250.0}, {"angle_deg", i % 2 == 0 ? 30.0 : -30.0}});
+  }
+  const nlohmann::json doc = {{"name", "generated-" + std::to_string(units) + "-units"},
+                              {"start", {{"x", 0.0}, {"y", 0.0}, {"heading_deg", 0.0}}},
+                              {"lane_width", 3.5},
+                              {"station_spacing", 2.0},
+                              {"speed_limit_kmh", 80.0},
+                              {"initial_speed_kmh", 60.0},
+                              {"segments", segments}};
+  return scenarios::Route(scenarios::parse_scenario(doc, "generated road"));
+}
+
+// Solve time and iterations of the integral problem at W 5 on generated roads, both solvers.
+void scaling(const std::vector<double>& lengths, const OptionsFor& options_for, const IpoptSolver& ipopt,
+             const InteriorPointSolver& own) {
+  std::printf(
+      "| obj | km | stations | Ipopt s | calmride s | Ipopt / calmride | iterations (Ipopt, calmride) | calmride "
+      "us per station and iteration | objective rel diff |\n|---|---|---|---|---|---|---|---|---|\n");
+  for (int o = 0; o < 2; ++o)
+    for (double km : lengths) {
+      const scenarios::Route route = generated_road(km);
+      PlannerOptions options = options_for(o == 0 ? Objective::ms : Objective::ma, 5.0);
+      if (std::getenv("CALMRIDE_SOLVER_LOG")) options.solver.print_level = 1;
+      Plan a, b;
+      double ta = 1e9, tb = 1e9;
+      for (int rep = 0; rep < (km > 20.0 ? 1 : 3); ++rep) {
+        a = plan_integral(route, options, ipopt);
+        b = plan_integral(route, options, own);
+        ta = std::min(ta, a.solver.solve_time_s);
+        tb = std::min(tb, b.solver.solve_time_s);
+      }
+      const auto stations = route.stations().size();
+      std::printf("| %s | %.0f | %zu | %.3f | %.3f | %.1f | %d, %d | %.2f | %.1e |%s\n", to_string(options.objective),
+                  km, stations, ta, tb, ta / tb, a.solver.iterations, b.solver.iterations,
+                  1e6 * tb / (static_cast<double>(stations) * std::max(1, b.solver.iterations)),
+                  compare(b, a).objective_rel,
+                  b.solver.success ? "" : (" calmride FAILED: " + b.solver.status + " " + b.solver.message).c_str());
+      std::fflush(stdout);
+    }
+}
+
 // The 18 receding-horizon configurations with both solvers; tolerance <= 0: the planner's.
 void receding(const scenarios::Route& route, const OptionsFor& options_for, const IpoptSolver& ipopt,
               const InteriorPointSolver& own, double tolerance) {
@@ -162,10 +218,17 @@ int main(int argc, char** argv) {
     return o;
   };
   const std::string command = argc > 1 ? argv[1] : "";
-  const std::string name = argc > 2 ? argv[2] : scenarios::default_scenario_name;
-  const scenarios::Route route(scenarios::load_scenario(name));
   const IpoptSolver ipopt;
   const InteriorPointSolver own;
+  if (command == "scaling") {
+    std::vector<double> lengths;
+    for (int i = 2; i < argc; ++i) lengths.push_back(std::atof(argv[i]));
+    if (lengths.empty()) lengths = {1.0, 4.0, 16.0, 64.0};
+    scaling(lengths, options_for, ipopt, own);
+    return 0;
+  }
+  const std::string name = argc > 2 ? argv[2] : scenarios::default_scenario_name;
+  const scenarios::Route route(scenarios::load_scenario(name));
   if (command == "derivatives")
     derivatives(route, options_for);
   else if (command == "receding")

@@ -133,44 +133,40 @@ void PlanningProblem::Assembly::place_hessian(int stations) {
     }
 }
 
-// P = w |a_{k+1} - a_k|^2 / tau, tau = (dt_k + dt_{k+1}) / 2, on q = (ax_k, ay_k, dt_k, ax_k+1, ay_k+1, dt_k+1).
+// P = w |u|^2 / tau with u = a_{k+1} - a_k (a = (a_x, a_y)) and tau = (dt_k + dt_{k+1}) / 2.
+// P is positively homogeneous of degree 1 in (u, tau), so its Hessian in (u, tau) has
+// rank 2: (2 w / tau) sum_c m_c m_c^T with m_c = grad u_c - (u_c / tau) grad tau. On the
+// union: that, plus each of the six quantities' own Hessians times P's slope in it.
 double PlanningProblem::Assembly::jerk_term(int k, bool derivatives, Eigen::Matrix<double, kPair, 1>* grad,
                                             Eigen::Matrix<double, kPair, kPair>* hess) const {
   const double w = setup.jerk_weight;
   const auto a = kin[static_cast<std::size_t>(k)], b = kin[static_cast<std::size_t>(k + 1)];
-  const double dx = b.ax - a.ax, dy = b.ay - a.ay, tau = 0.5 * (a.dt + b.dt), e = dx * dx + dy * dy;
+  const double ux = b.ax - a.ax, uy = b.ay - a.ay, tau = 0.5 * (a.dt + b.dt), e = ux * ux + uy * uy;
   const double value = w * e / tau;
   if (!derivatives) return value;
-  Eigen::Matrix<double, 6, 1> pq;
-  pq << -2 * w * dx / tau, -2 * w * dy / tau, -w * e / (2 * tau * tau), 2 * w * dx / tau, 2 * w * dy / tau,
-      -w * e / (2 * tau * tau);
-  Eigen::Matrix<double, 6, 6> F = Eigen::Matrix<double, 6, 6>::Zero();
-  for (int c = 0; c < 2; ++c) {  // c = 0: a_x, 1: a_y
-    const double d = c == 0 ? dx : dy;
-    F(c, c) = F(3 + c, 3 + c) = 2 * w / tau;
-    F(c, 3 + c) = F(3 + c, c) = -2 * w / tau;
-    for (int t : {2, 5}) {
-      F(c, t) = F(t, c) = w * d / (tau * tau);
-      F(3 + c, t) = F(t, 3 + c) = -w * d / (tau * tau);
-    }
-  }
-  for (int s : {2, 5})
-    for (int t : {2, 5}) F(s, t) = w * e / (2 * tau * tau * tau);
-  // d q / d union, and each q's Hessian on the union.
   const internal::SegmentJets& ja = jets[static_cast<std::size_t>(k)];
   const internal::SegmentJets& jb = jets[static_cast<std::size_t>(k + 1)];
+  using Vector = Eigen::Matrix<double, kPair, 1>;
+  auto on_union = [](const internal::Jet<internal::kKinematicVariables>& q, const int* map) {
+    Vector g = Vector::Zero();
+    for (int i = 0; i < 5; ++i) g(map[i]) = q.g(i);
+    return g;
+  };
+  const Vector grad_ux = on_union(jb.ax, kSecond) - on_union(ja.ax, kFirst);
+  const Vector grad_uy = on_union(jb.ay, kSecond) - on_union(ja.ay, kFirst);
+  const Vector grad_tau = 0.5 * (on_union(ja.dt, kFirst) + on_union(jb.dt, kSecond));
+  const double slope_u = 2.0 * w / tau, slope_tau = -w * e / (tau * tau);  // dP/du_c = slope_u u_c
+  *grad = slope_u * (ux * grad_ux + uy * grad_uy) + slope_tau * grad_tau;
+  const Vector mx = grad_ux - (ux / tau) * grad_tau, my = grad_uy - (uy / tau) * grad_tau;
+  *hess = slope_u * (mx * mx.transpose() + my * my.transpose());
+  // The quantities' own curvature: dP/dq_r times q_r's Hessian on its segment's five variables.
   const internal::Jet<internal::kKinematicVariables>* q[6] = {&ja.ax, &ja.ay, &ja.dt, &jb.ax, &jb.ay, &jb.dt};
-  Eigen::Matrix<double, 6, kPair> G = Eigen::Matrix<double, 6, kPair>::Zero();
-  hess->setZero();
+  const double slope[6] = {-slope_u * ux, -slope_u * uy, 0.5 * slope_tau, slope_u * ux, slope_u * uy, 0.5 * slope_tau};
   for (int r = 0; r < 6; ++r) {
     const int* map = r < 3 ? kFirst : kSecond;
-    for (int i = 0; i < 5; ++i) {
-      G(r, map[i]) = q[r]->g(i);
-      for (int j = 0; j < 5; ++j) (*hess)(map[i], map[j]) += pq(r) * q[r]->h(i, j);
-    }
+    for (int i = 0; i < 5; ++i)
+      for (int j = 0; j < 5; ++j) (*hess)(map[i], map[j]) += slope[r] * q[r]->h(i, j);
   }
-  *grad = G.transpose() * pq;
-  *hess += G.transpose() * F * G;
   return value;
 }
 

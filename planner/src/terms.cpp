@@ -27,19 +27,27 @@ J3 norm_jet(const Eigen::Vector2d& u, const Eigen::Vector2d (&du)[3]) {
 // f(psi, L, v0, v1) as a Jet on z5, from f's partials fq and second partials F in
 // q = (psi, L, v0, v1), psi and L being Jets on the three offsets.
 // d q / d z5 is [grad psi, 0, 0; grad L, 0, 0; e_3; e_4], written out.
-J5 lift(const J3& psi, const J3& length, double f, const Eigen::Vector4d& fq, const Eigen::Matrix4d& F) {
-  const Eigen::Vector3d& gp = psi.g;
+// psi null: f does not depend on it (fq(0) and F's first row and column are 0).
+J5 lift(const J3* psi, const J3& length, double f, const Eigen::Vector4d& fq, const Eigen::Matrix4d& F) {
   const Eigen::Vector3d& gl = length.g;
   J5 r(f);
-  r.g.head<3>() = fq(0) * gp + fq(1) * gl;
+  r.g.head<3>() = fq(1) * gl;
   r.g(3) = fq(2), r.g(4) = fq(3);
-  const Eigen::Matrix3d cross = gp * gl.transpose();
-  r.h.topLeftCorner<3, 3>() = F(0, 0) * gp * gp.transpose() + F(0, 1) * (cross + cross.transpose()) +
-                              F(1, 1) * gl * gl.transpose() + fq(0) * psi.h + fq(1) * length.h;
+  r.h.topLeftCorner<3, 3>() = F(1, 1) * gl * gl.transpose() + fq(1) * length.h;
   for (int c = 0; c < 2; ++c) {
-    const Eigen::Vector3d col = F(0, 2 + c) * gp + F(1, 2 + c) * gl;
+    const Eigen::Vector3d col = F(1, 2 + c) * gl;
     r.h.block<3, 1>(0, 3 + c) = col;
     r.h.block<1, 3>(3 + c, 0) = col.transpose();
+  }
+  if (psi) {
+    const Eigen::Vector3d& gp = psi->g;
+    const Eigen::Matrix3d cross = gp * gl.transpose();
+    r.g.head<3>() += fq(0) * gp;
+    r.h.topLeftCorner<3, 3>() += F(0, 0) * gp * gp.transpose() + F(0, 1) * (cross + cross.transpose()) + fq(0) * psi->h;
+    for (int c = 0; c < 2; ++c) {
+      r.h.block<3, 1>(0, 3 + c) += F(0, 2 + c) * gp;
+      r.h.block<1, 3>(3 + c, 0) += F(0, 2 + c) * gp.transpose();
+    }
   }
   r.h(3, 3) = F(2, 2), r.h(3, 4) = r.h(4, 3) = F(2, 3), r.h(4, 4) = F(3, 3);
   return r;
@@ -288,17 +296,21 @@ SegmentJets SegmentTerms::jets(int k, const double* z) const {
   auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); };
 
   const J3 length = norm_jet(h, dh);
-  // psi = atan2(C, D), C = hp x h, D = hp . h (both bilinear in hp and h).
-  J3 C(cross(hp, h)), D(hp.dot(h));
-  for (int i = 0; i < 3; ++i) {
-    C.g(i) = cross(dhp[i], h) + cross(hp, dh[i]);
-    D.g(i) = dhp[i].dot(h) + hp.dot(dh[i]);
-    for (int j = 0; j < 3; ++j) {
-      C.h(i, j) = cross(dhp[i], dh[j]) + cross(dhp[j], dh[i]);
-      D.h(i, j) = dhp[i].dot(dh[j]) + dhp[j].dot(dh[i]);
+  // psi = atan2(C, D), C = hp x h, D = hp . h (both bilinear in hp and h): the paper's
+  // a_y only (a_x and dt do not depend on it; continuous kinematics leaves it 0).
+  J3 psi(0.0);
+  if (setup_.kinematics == KinematicsModel::paper) {
+    J3 C(cross(hp, h)), D(hp.dot(h));
+    for (int i = 0; i < 3; ++i) {
+      C.g(i) = cross(dhp[i], h) + cross(hp, dh[i]);
+      D.g(i) = dhp[i].dot(h) + hp.dot(dh[i]);
+      for (int j = 0; j < 3; ++j) {
+        C.h(i, j) = cross(dhp[i], dh[j]) + cross(dhp[j], dh[i]);
+        D.h(i, j) = dhp[i].dot(dh[j]) + dhp[j].dot(dh[i]);
+      }
     }
+    psi = atan2(C, D);
   }
-  const J3 psi = atan2(C, D);
 
   const double p = psi.v, L = length.v, v0 = z[3], v1 = z[4], s = 0.5 * (v0 + v1), S = v0 + v1;
   SegmentJets j;
@@ -310,7 +322,7 @@ SegmentJets SegmentTerms::jets(int k, const double* z) const {
     F(1, 3) = F(3, 1) = -v1 / (L * L);
     F(2, 2) = -1.0 / L;
     F(3, 3) = 1.0 / L;
-    j.ax = lift(psi, length, d / (2.0 * L), Eigen::Vector4d(0.0, -d / (2.0 * L * L), -v0 / L, v1 / L), F);
+    j.ax = lift(nullptr, length, d / (2.0 * L), Eigen::Vector4d(0.0, -d / (2.0 * L * L), -v0 / L, v1 / L), F);
   }
   if (setup_.kinematics == KinematicsModel::continuous) {  // a_y = v0^2 kappa, kappa the station curvature
     // The three waypoints as Jets on the offsets (p = c + y n; the first fixed at k = 0).
@@ -325,7 +337,7 @@ SegmentJets SegmentTerms::jets(int k, const double* z) const {
     Eigen::Matrix4d F = Eigen::Matrix4d::Zero();  // in q = (kappa, L, v0, v1)
     F(0, 2) = F(2, 0) = 2.0 * v0;
     F(2, 2) = 2.0 * kappa.v;
-    j.ay = lift(kappa, length, v0 * v0 * kappa.v, Eigen::Vector4d(v0 * v0, 0.0, 2.0 * v0 * kappa.v, 0.0), F);
+    j.ay = lift(&kappa, length, v0 * v0 * kappa.v, Eigen::Vector4d(v0 * v0, 0.0, 2.0 * v0 * kappa.v, 0.0), F);
   } else {  // a_y
     Eigen::Matrix4d F;
     const double vv = p / (2.0 * L), pl = -s * s / (L * L), pv = s / L, ll = 2.0 * s * s * p / (L * L * L),
@@ -334,7 +346,7 @@ SegmentJets SegmentTerms::jets(int k, const double* z) const {
         pl, ll, lv, lv,  //
         pv, lv, vv, vv,  //
         pv, lv, vv, vv;
-    j.ay = lift(psi, length, s * s * p / L, Eigen::Vector4d(s * s / L, -s * s * p / (L * L), s * p / L, s * p / L), F);
+    j.ay = lift(&psi, length, s * s * p / L, Eigen::Vector4d(s * s / L, -s * s * p / (L * L), s * p / L, s * p / L), F);
   }
   {  // dt
     Eigen::Matrix4d F;
@@ -343,7 +355,7 @@ SegmentJets SegmentTerms::jets(int k, const double* z) const {
         0, 0, lv, lv,   //
         0, lv, vv, vv,  //
         0, lv, vv, vv;
-    j.dt = lift(psi, length, 2.0 * L / S, Eigen::Vector4d(0.0, 2.0 / S, -2.0 * L / (S * S), -2.0 * L / (S * S)), F);
+    j.dt = lift(nullptr, length, 2.0 * L / S, Eigen::Vector4d(0.0, 2.0 / S, -2.0 * L / (S * S), -2.0 * L / (S * S)), F);
   }
   return j;
 }

@@ -42,6 +42,7 @@ constexpr double kDualInfeasibility = 1.0, kConstraintViolation = 1e-4, kComplem
 // term) the dual residual has a rounding floor, about eps |H| |x|, above a tight tolerance.
 constexpr double kAcceptableTolerance = 1e-6, kAcceptableViolation = 1e-2;
 constexpr int kAcceptableIterations = 15;
+constexpr int kFloorIterations = 2;  // iterations without progress at the smallest barrier (at_rounding_floor)
 // Start point: cold starts as Ipopt's defaults; warm starts begin near a solution.
 constexpr double kColdMu = 0.1, kColdPush = 1e-2;
 constexpr double kWarmMu = 1e-4, kWarmDualMu = 1e-7, kWarmPush = 1e-6;
@@ -550,6 +551,7 @@ class Run {
   void place(std::size_t j, double value, double l, double u, double push);
   void start_multipliers(bool warm, const Duals* duals);
   std::optional<Stop> stop_test(const Errors& e, int iteration);
+  bool at_rounding_floor(const Errors& e);
   void update_barrier();
   bool newton_step();
   Merit merit_of_step(double f);
@@ -565,6 +567,8 @@ class Run {
   double mu_ = kColdMu, tau_ = kTauMin, nu_ = 0.0;
   double delta_w_ = 0.0, delta_c_ = 0.0, last_delta_w_ = 0.0;
   int acceptable_in_a_row_ = 0;
+  double best_floor_error_ = kInfinity;  // at_rounding_floor's state
+  int floor_iterations_ = 0;
   std::chrono::steady_clock::time_point clock_start_;
   std::string log_;
 };
@@ -711,11 +715,29 @@ std::optional<Run::Stop> Run::stop_test(const Errors& e, int iteration) {
   if (acceptable_in_a_row_ >= kAcceptableIterations)
     return Stop{SolveStatus::acceptable, "Solved_To_Acceptable_Level",
                 "converged to the acceptable tolerance; the tight one is below rounding"};
+  if (at_rounding_floor(e))
+    return Stop{SolveStatus::acceptable, "Solved_To_Acceptable_Level",
+                "converged to the acceptable tolerance; the error stopped falling at the smallest barrier (rounding)"};
   if (iteration >= options_.max_iterations)
     return Stop{SolveStatus::iteration_limit, "Maximum_Iterations_Exceeded", "iteration limit reached"};
   if (std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start_).count() > options_.max_cpu_time)
     return Stop{SolveStatus::time_limit, "Maximum_CpuTime_Exceeded", "time limit reached"};
   return std::nullopt;
+}
+
+// kFloorIterations iterations that are acceptable, with the barrier below the error,
+// without the error falling below half its best: it is at its rounding floor (on long
+// routes above the tight tolerance), and Ipopt's 15 acceptable iterations in a row
+// would change nothing. An iteration outside (a rounding excursion) does not count.
+bool Run::at_rounding_floor(const Errors& e) {
+  const bool floor_regime = mu_ <= e.scaled && e.scaled <= kAcceptableTolerance && e.primal <= kConstraintViolation &&
+                            e.complementarity <= kComplementarity && e.dual <= kDualInfeasibility;
+  if (!floor_regime) return false;
+  if (e.scaled < 0.5 * best_floor_error_)
+    best_floor_error_ = e.scaled, floor_iterations_ = 0;
+  else
+    ++floor_iterations_;
+  return floor_iterations_ >= kFloorIterations;
 }
 
 // As often as the barrier problem is solved to kappa_eps mu, down to a tenth of the tolerance.
