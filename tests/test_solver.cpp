@@ -363,6 +363,24 @@ TEST(InteriorPoint, MatchesIpoptOnTheIntegralPlanningProblem) {
     }
 }
 
+// A tolerance below rounding: the solve stops "acceptable" within two iterations of
+// reaching its rounding floor (not Ipopt's 15 acceptable iterations), at the plan the
+// reachable tolerance gives.
+TEST(InteriorPoint, ATolerancePastRoundingStopsAtTheFloorWithTheSamePlan) {
+  const scenarios::Route route(scenarios::load_scenario("s-bend"));
+  for (Objective objective : {Objective::ms, Objective::ma}) {
+    PlannerOptions options = test::options_for(objective, 2.0);
+    const Plan reachable = plan_integral(route, options, InteriorPointSolver{});
+    ASSERT_TRUE(reachable.solver.success) << reachable.solver.message;
+    options.solver.tolerance = 1e-17;
+    const Plan floor = plan_integral(route, options, InteriorPointSolver{});
+    ASSERT_TRUE(floor.solver.success) << floor.solver.message;
+    EXPECT_EQ(floor.solver.status, "Solved_To_Acceptable_Level");
+    EXPECT_LE(floor.solver.iterations, reachable.solver.iterations + 6) << to_string(objective);
+    EXPECT_NEAR(floor.solver.objective, reachable.solver.objective, 1e-8 * std::abs(reachable.solver.objective));
+  }
+}
+
 TEST(InteriorPoint, SpeedBoundsActiveAtHighWeightCarryPositiveMultipliers) {
   const scenarios::Route route(scenarios::load_scenario("s-bend"));
   PlanningProblem problem(integral_setup(route, test::options_for(Objective::ma, 30.0)));
