@@ -171,8 +171,8 @@ void add_plan_options(CLI::App& cmd, PlanArgs& args) {
                      ->check(kPositive);
   weight->excludes(target);
   cmd.add_option("--solver", args.solver,
-                 "NLP solver: ipopt (the reference, default) or calmride (the structured interior-point solver; falls "
-                 "back to Ipopt on a failed solve)")
+                 "NLP solver: calmride (default: the structured interior-point solver, falling back to Ipopt on a "
+                 "failed solve) or ipopt (the reference)")
       ->check(one_of(planner::solver_choice_names));
   cmd.add_option("--options", args.options_file,
                  "planner options JSON (comfort filters, tail, solver, drivability limits; docs/PLANNER.md)")
@@ -692,7 +692,9 @@ void add_loop_planner_options(CLI::App& drive_cmd_ref, PlanArgs& plan) {
       ->check(kPositive)
       ->excludes(drive_weight);
   drive_cmd->add_flag("--no-warm-start", plan.cold_start, "start every step from the heuristic guess");
-  drive_cmd->add_option("--solver", plan.solver, core::enum_choices(planner::solver_choice_names))
+  drive_cmd
+      ->add_option("--solver", plan.solver,
+                   "NLP solver of every step: calmride (default; Ipopt on a failed step) or ipopt (the reference)")
       ->check(one_of(planner::solver_choice_names));
   drive_cmd->add_option("--options", plan.options_file, "planner options JSON (docs/PLANNER.md)")
       ->check(CLI::ExistingFile);

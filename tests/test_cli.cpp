@@ -135,23 +135,26 @@ TEST(Cli, PlanWritesCsvAndSummaryDeterministically) {
   EXPECT_EQ(s["mode"], "integral");
 }
 
+// calmride's solver is the default; Ipopt, the reference, on request gives the same plan.
 TEST(Cli, SolverChoiceGivesThePlanOfIpoptAndIsRecorded) {
   for (const std::string mode : {"integral", "rh"}) {
     const fs::path a = scratch("solver_ipopt_" + mode), b = scratch("solver_own_" + mode),
-                   c = scratch("solver_opts_" + mode);
+                   c = scratch("solver_opts_" + mode), d = scratch("solver_default_" + mode);
     const std::string base = "-q plan --scenario s-bend --objective ms --weight 1.5 --mode " + mode +
                              (mode == "rh" ? " --tp 3 --ts 0.2" : "");
-    const Result ref = run(base + " --out " + a.string());
+    const Result ref = run(base + " --solver ipopt --out " + a.string());
     ASSERT_EQ(ref.code, 0) << ref.out;
     const Result own = run(base + " --solver calmride --out " + b.string());
     ASSERT_EQ(own.code, 0) << own.out;
     write(c / "opts.json", R"({"solver": {"name": "calmride"}})");
     ASSERT_EQ(run(base + " --options " + (c / "opts.json").string() + " --out " + c.string()).code, 0);
+    ASSERT_EQ(run(base + " --out " + d.string()).code, 0);
     const nlohmann::json sa = nlohmann::json::parse(slurp(a / "summary.json")),
                          sb = nlohmann::json::parse(slurp(b / "summary.json"));
     EXPECT_EQ(sa["solver"]["name"], "ipopt");
     EXPECT_EQ(sb["solver"]["name"], "calmride") << mode;
     EXPECT_EQ(slurp(b / "plan.csv"), slurp(c / "plan.csv"));  // the option and the flag are one setting
+    EXPECT_EQ(slurp(b / "plan.csv"), slurp(d / "plan.csv"));  // and the default
     EXPECT_NEAR(sb["travel_time_s"].get<double>(), sa["travel_time_s"].get<double>(), 1e-3) << mode;
     EXPECT_NEAR(sb["d_ms"].get<double>(), sa["d_ms"].get<double>(), 1e-4 * sa["d_ms"].get<double>()) << mode;
     if (mode == "rh") {
@@ -946,8 +949,9 @@ TEST(Cli, PaperKinematicsReproducesStoredPlans) {
         std::pair<std::string, std::string>{" --mode rh --tp 3 --ts 0.5", "s-bend-ms-w2-rh-tp3-ts0.5.csv"}}) {
     for (const std::string& options : {std::string(""), " --options " + (dir / "paper.json").string()}) {
       const fs::path out = dir / (file + (options.empty() ? "-default" : "-paper"));
-      const Result r =
-          run("-q plan --scenario s-bend --objective ms --weight 2" + args + options + " --out " + out.string());
+      // The stored plans are Ipopt's (the default solver then).
+      const Result r = run("-q plan --scenario s-bend --objective ms --weight 2 --solver ipopt" + args + options +
+                           " --out " + out.string());
       ASSERT_EQ(r.code, 0) << r.out;
       if (options.empty())
         EXPECT_NE(slurp(out / "plan.csv"), slurp(stored / file)) << file;

@@ -409,7 +409,7 @@ TEST(Sweep, DriveRunsWithDisturbanceAndSeedAxes) {
   report << in.rdbuf();
   EXPECT_NE(report.str().find("## Drives: the planner in the loop"), std::string::npos);
   EXPECT_EQ(report.str().find("## Integral"), std::string::npos);
-  EXPECT_NE(report.str().find("| ms | 5.0 | 0.2 | 3.000 | ipopt | noisy | 2 |"), std::string::npos) << report.str();
+  EXPECT_NE(report.str().find("| ms | 5.0 | 0.2 | 3.000 | calmride | noisy | 2 |"), std::string::npos) << report.str();
   EXPECT_THROW(expand(json{{"modes", {"drive"}},
                            {"preview", {{5, 0.2}}},
                            {"weights", {1}},

@@ -142,7 +142,7 @@ def test_the_gil_is_released_while_planning():
     thread = threading.Thread(target=count)
     thread.start()
     start = time.monotonic()
-    calmride.plan("a12-exit", objective="ms", weight=1)
+    calmride.plan("a12-exit", objective="ms", weight=1, mode="rh", tp=3, ts=0.2)  # long enough to count ticks
     elapsed = time.monotonic() - start
     done.set()
     thread.join()
@@ -221,9 +221,11 @@ def test_render_backends_agree_and_bad_backend_is_a_value_error(tmp_path):
 
 
 def test_solver_choice_and_limits_through_the_options():
-    ipopt = calmride.plan("s-bend", objective="ms", weight=1.5, mode="rh", tp=3, ts=0.2)
+    ipopt = calmride.plan("s-bend", objective="ms", weight=1.5, mode="rh", tp=3, ts=0.2, solver={"name": "ipopt"})
     own = calmride.plan("s-bend", objective="ms", weight=1.5, mode="rh", tp=3, ts=0.2, solver={"name": "calmride"})
+    default = calmride.plan("s-bend", objective="ms", weight=1.5, mode="rh", tp=3, ts=0.2)
     assert ipopt.summary["solver"]["name"] == "ipopt" and own.summary["solver"]["name"] == "calmride"
+    assert default.summary["solver"]["name"] == "calmride" and np.array_equal(default.offset, own.offset)
     assert abs(own.summary["travel_time_s"] - ipopt.summary["travel_time_s"]) < 1e-3
     assert np.max(np.abs(own.offset - ipopt.offset)) < 1e-3
     limited = calmride.plan("s-bend", objective="ms", weight=1.5, solver={"name": "calmride"},

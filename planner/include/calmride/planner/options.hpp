@@ -35,8 +35,8 @@ struct PlannerOptions {
   Objective objective = Objective::ms;
   // "kinematics": "continuous" (default: drivable as planned) | "paper" (the paper's formulation, for reproduction)
   KinematicsModel kinematics = KinematicsModel::continuous;
-  SolverChoice solver_choice = SolverChoice::ipopt;  // "solver": {"name": ...}
-  double weight = 1.0;                               // W on travel time
+  SolverChoice solver_choice = SolverChoice::calmride;  // "solver": {"name": ...}; Ipopt behind it as the fallback
+  double weight = 1.0;                                  // W on travel time
   ComfortSettings comfort;
   SolverOptions solver;
   double target_time_tolerance = 0.05;  // s, for --target-time
