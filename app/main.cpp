@@ -130,7 +130,7 @@ struct PlanArgs {
   std::optional<double> weight, target_time;
   double preview_time = 5.0, sampling_time = 0.2;  // --tp, --ts (mode rh)
   bool cold_start = false;                         // --no-warm-start (mode rh)
-  std::string solver;                              // --solver, empty: the options' (default ipopt)
+  std::string solver;                              // --solver, empty: the options' (default calmride)
   std::string options_file, vehicle_file;
   std::string out;
   bool allow_suboptimal = false;

@@ -177,9 +177,10 @@ std::string brief_report(const planner::Plan& plan, const output::RunDirectory& 
   std::string s = "plan          " + plan.scenario + ", objective " + planner::to_string(plan.objective) + ", mode " +
                   planner::to_string(plan.mode) + "\n" + "solver        " +
                   (plan.solver.name.empty() ? "" : plan.solver.name + ": ") + plan.solver.status + ", " +
-                  std::to_string(plan.solver.iterations) + " iterations, " + fixed(plan.solver.solve_time_s, 3) +
-                  " s over " + std::to_string(plan.solver.solves) + " solve(s)\n" + "weight W      " +
-                  number_text(plan.weight) + "\n";
+                  std::to_string(plan.receding ? plan.receding->iterations_total : plan.solver.iterations) +
+                  " iterations, " + fixed(plan.solver.solve_time_s, 3) + " s over " +
+                  std::to_string(plan.solver.solves) + " solve(s)\n" + "weight W      " + number_text(plan.weight) +
+                  "\n";
   if (plan.receding) {
     const planner::RecedingReport& r = *plan.receding;
     s += "receding      Tp " + number_text(r.preview_time) + " s, Ts " + number_text(r.sampling_time) + " s, Np " +
