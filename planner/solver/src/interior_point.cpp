@@ -717,7 +717,7 @@ std::optional<Run::Stop> Run::stop_test(const Errors& e, int iteration) {
                 "converged to the acceptable tolerance; the tight one is below rounding"};
   if (at_rounding_floor(e))
     return Stop{SolveStatus::acceptable, "Solved_To_Acceptable_Level",
-                "converged to the acceptable tolerance; the error stopped falling at the smallest barrier (rounding)"};
+                "converged to the acceptable tolerance; the error stopped falling, the barrier below it (rounding)"};
   if (iteration >= options_.max_iterations)
     return Stop{SolveStatus::iteration_limit, "Maximum_Iterations_Exceeded", "iteration limit reached"};
   if (std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start_).count() > options_.max_cpu_time)
