@@ -8,6 +8,7 @@
 #include "calmride/planner/receding.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
+#include "calmride/core/text.hpp"
 #include "calmride/tracking/feasibility.hpp"
 
 #include <sys/wait.h>
@@ -443,6 +444,22 @@ std::vector<RunSpec> grid_runs(const Grid& g) {
   return runs;
 }
 
+// A grid's number of runs, counted from its axes without expanding it (in double: no
+// overflow), as grid_runs would make them.
+double run_count(const Grid& g) {
+  double per_scenario_objective = 0.0;
+  for (RunMode m : g.modes) {
+    double n = m == RunMode::integral ? 1.0 : static_cast<double>(g.previews.size());
+    if (m == RunMode::drive) n *= static_cast<double>(g.disturbances.size()) * static_cast<double>(g.seeds.size());
+    per_scenario_objective += n;
+  }
+  const std::size_t axes[] = {g.scenarios.size(),   g.objectives.size(), g.weights.size(), g.targets.size(),
+                              g.controllers.size(), g.models.size(),     g.vehicles.size()};
+  double count = per_scenario_objective;
+  for (std::size_t a : axes) count *= static_cast<double>(a);
+  return count;
+}
+
 }  // namespace
 
 std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& source) {
@@ -452,6 +469,9 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
   std::set<std::string> loaded;                      // scenarios already checked
   if (const nlohmann::json* list = f.raw("runs")) {  // explicit list
     if (!list->is_array() || list->empty()) f.fail("runs", json_excerpt(*list), "expected a non-empty array of runs");
+    if (list->size() > static_cast<std::size_t>(kMaxRuns))
+      f.fail("runs", std::to_string(list->size()) + " runs",
+             "more runs than a sweep takes (at most " + std::to_string(kMaxRuns) + "): split it into several configs");
     for (std::size_t i = 0; i < list->size(); ++i) {
       const JsonFields r = f.element(*list, i, "runs");
       RunSpec spec = listed_run(r);
@@ -464,6 +484,10 @@ std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& sou
     return out;
   }
   const Grid grid = grid_of(f);
+  if (const double count = run_count(grid); count > kMaxRuns)
+    f.fail("", core::fixed(count, 0) + " runs",
+           "the grid has more runs than a sweep takes (at most " + std::to_string(kMaxRuns) +
+               "): split it into several configs");
   const auto key = [](const std::string& field) {  // a run field's key in the grid
     if (field == "weight") return std::string("weights");
     return field == "solver" || field == "disturbances" || field == "deadline_ms" ? field : field + "s";

@@ -52,6 +52,8 @@ struct RunSpec {
   std::string id() const;  // 16 hex digits of a hash of to_json(): the same inputs, the same id
 };
 
+// At most kMaxRuns runs (a grid is counted before it is expanded; a longer list is refused too).
+inline constexpr int kMaxRuns = 100000;
 std::vector<RunSpec> expand(const nlohmann::json& config, const std::string& source);
 
 struct Shard {

@@ -96,6 +96,33 @@ TEST(Sweep, BadConfigsAreInputErrors) {
   EXPECT_THROW(parse_shard("0/1/2", "test"), InputError);
 }
 
+// A grid is counted before it is expanded: a billion runs are refused at once
+// (they were expanded into memory: std::bad_alloc after 18 s), saying how many.
+TEST(Sweep, AGridOfTooManyRunsIsRefusedBeforeItIsExpanded) {
+  json many = json::array(), previews = json::array(), seeds = json::array();
+  for (int i = 0; i < 1000; ++i) {
+    many.push_back(1.0 + i), seeds.push_back(i);
+    previews.push_back({3.0 + 0.001 * i, 0.2});
+  }
+  const json config = {{"modes", {"drive"}}, {"preview", previews}, {"weights", many}, {"seeds", seeds}};
+  try {
+    expand(config, "huge.json");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.value(), "1000000000 runs") << e.what();
+    EXPECT_NE(std::string(e.what()).find("at most 100000"), std::string::npos) << e.what();
+  }
+  // The count is the expansion's: a grid just within the limit and the config above, cut down.
+  const json fits = {{"modes", {"integral", "rh"}},
+                     {"preview", {{3, 0.2}, {4, 0.2}}},
+                     {"weights", {1, 2, 3}},
+                     {"objectives", {"ms", "ma"}}};
+  EXPECT_EQ(expand(fits, "c.json").size(), 2u * 3u * 3u);
+  json runs = json::array();
+  for (int i = 0; i <= kMaxRuns; ++i) runs.push_back({{"weight", 1.0}});
+  EXPECT_THROW(expand(json{{"runs", runs}}, "list.json"), InputError);
+}
+
 // A run's id is its identity across sessions (a resumed sweep skips what it
 // finds): these were computed before RunSpec's fields were typed and must not move.
 TEST(Sweep, RunIdsAreStable) {
