@@ -116,10 +116,12 @@ SicknessResult sickness_of_motion_file(const fs::path& csv, const SicknessSpec& 
     const Eigen::Vector3d f(row[c[1]], row[c[2]], row[c[3]]), w(row[c[4]], row[c[5]], row[c[6]]);
     if (!motion.t.empty() && !(row[c[0]] > motion.t.back()))
       throw InputError(csv.string(), where + ", column t", number_text(row[c[0]]), "time must increase");
-    if (f.norm() > 1000.0)
-      throw InputError(csv.string(), where + ", columns fx, fy, fz", number_text(f.norm()), "is above 1000 m/s^2");
-    if (w.norm() > 100.0)
-      throw InputError(csv.string(), where + ", columns wx, wy, wz", number_text(w.norm()), "is above 100 rad/s");
+    // stableNorm: |(1e308, 0, 0)| is 1e308, where norm() squares it to inf.
+    if (f.stableNorm() > 1000.0)
+      throw InputError(csv.string(), where + ", columns fx, fy, fz", number_text(f.stableNorm()),
+                       "is above 1000 m/s^2");
+    if (w.stableNorm() > 100.0)
+      throw InputError(csv.string(), where + ", columns wx, wy, wz", number_text(w.stableNorm()), "is above 100 rad/s");
     motion.add(row[c[0]], f, w);
   }
   if (motion.size() < 2) throw InputError(csv.string(), "", "", "a motion needs at least two rows");

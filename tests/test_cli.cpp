@@ -407,6 +407,24 @@ TEST(Cli, SicknessOfEveryKindOfRun) {
   const Result jump = run("sickness --motion " + (dir / "jump.csv").string() + " --out " + none.string());
   EXPECT_EQ(jump.code, 2);
   EXPECT_NE(jump.out.find("column t"), std::string::npos) << jump.out;
+  // CSV dialects: CRLF and "t, fx, ..." read as the plain file; a ragged row and a
+  // huge value are refused naming the row and the value as written (1e308, not inf).
+  std::string crlf = "t, fx, fy, fz, wx, wy, wz\r\n";
+  for (int k = 0; k <= 100; ++k) crlf += std::to_string(0.01 * k) + ", 0, 0, 9.80665, 0, 0, 0\r\n";
+  write(dir / "crlf.csv", crlf);
+  const Result windows =
+      run("-q sickness --motion " + (dir / "crlf.csv").string() + " --out " + (dir / "crlf").string());
+  EXPECT_EQ(windows.code, 0) << windows.out;
+  write(dir / "ragged.csv", "t,fx,fy,fz,wx,wy,wz\n0,0,0,9.8,0,0,0\n0.01,0,0,9.8,0,0,0,7\n");
+  const Result ragged = run("sickness --motion " + (dir / "ragged.csv").string() + " --out " + none.string());
+  EXPECT_EQ(ragged.code, 2);
+  EXPECT_NE(ragged.out.find("row 3 = 8 values"), std::string::npos) << ragged.out;
+  write(dir / "huge.csv", "t,fx,fy,fz,wx,wy,wz\n0,1e308,0,9.8,0,0,0\n0.01,0,0,9.8,0,0,0\n");
+  const Result huge = run("sickness --motion " + (dir / "huge.csv").string() + " --out " + none.string());
+  EXPECT_EQ(huge.code, 2);
+  EXPECT_NE(huge.out.find("1e+308"), std::string::npos) << huge.out;
+  EXPECT_EQ(huge.out.find("inf"), std::string::npos) << huge.out;
+  EXPECT_FALSE(fs::exists(none));
 }
 
 TEST(Cli, SweepShardsMergeAndReport) {

@@ -57,6 +57,28 @@ TEST(Csv, ReadsBackWhatItWroteAndNamesBadCells) {
   EXPECT_EQ(gaps.rows[1][1], 5.0);
 }
 
+// The dialects people write: CRLF line ends and spaces after the commas are read;
+// a ragged row (more values than the header has columns) is refused, naming it.
+TEST(Csv, ReadsCrlfAndSpacedCellsAndRefusesRaggedRows) {
+  const fs::path dir = test::scratch_dir();
+  std::ofstream(dir / "crlf.csv", std::ios::binary) << "t, fx ,fy\r\n0, 1.5,\t2\r\n1,3 , 4\r\n";
+  const core::NumericCsv c = core::read_numeric_csv(dir / "crlf.csv", {"t", "fx", "fy"});
+  ASSERT_EQ(c.rows.size(), 2u);
+  EXPECT_EQ(c.rows[0][c.index("fx")], 1.5);
+  EXPECT_EQ(c.rows[0][c.index("fy")], 2.0);
+  EXPECT_EQ(c.rows[1][c.index("fx")], 3.0);
+  std::ofstream(dir / "ragged.csv") << "a,b,c\n1,2,3\n1,2,3,4\n";
+  try {
+    core::read_numeric_csv(dir / "ragged.csv", {"a"});
+    FAIL() << "accepted a row of 4 values under 3 columns";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "row 3");
+    EXPECT_EQ(e.value(), "4 values");
+  }
+  std::ofstream(dir / "trailing.csv") << "a,b\n1,2,\n";  // a trailing comma is a third, empty value
+  EXPECT_THROW(core::read_numeric_csv(dir / "trailing.csv", {"a"}), InputError);
+}
+
 TEST(Interpolate, BracketsHoldTheEndsAndFindTheFraction) {
   const std::vector<double> keys{0.0, 1.0, 3.0};
   const core::Bracket inside = core::bracket(keys, 2.5);

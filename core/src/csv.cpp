@@ -9,7 +9,6 @@
 #include <cstdlib>
 #include <fstream>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 
 namespace calmride::core {
@@ -79,6 +78,21 @@ bool read_line(std::istream& in, std::string& line) {
   return true;
 }
 
+// A line's comma-separated fields, each without surrounding spaces or tabs ("t, fx"
+// is a header people write); "a,b," has three fields, the last empty.
+std::vector<std::string> fields_of(const std::string& line) {
+  std::vector<std::string> fields;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = line.find(',', start);
+    std::string field = line.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const std::size_t first = field.find_first_not_of(" \t"), last = field.find_last_not_of(" \t");
+    fields.push_back(first == std::string::npos ? std::string() : field.substr(first, last - first + 1));
+    if (comma == std::string::npos) return fields;
+    start = comma + 1;
+  }
+}
+
 }  // namespace
 
 NumericCsv read_numeric_csv(const fs::path& path, const std::vector<std::string>& required, bool allow_empty) {
@@ -89,22 +103,20 @@ NumericCsv read_numeric_csv(const fs::path& path, const std::vector<std::string>
   std::string line;
   read_line(in, line);
   if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // a UTF-8 byte-order mark
-  {
-    std::stringstream header(line);
-    std::string name;
-    while (std::getline(header, name, ',')) csv.columns.push_back(name);
-  }
+  csv.columns = fields_of(line);
   for (const std::string& name : required)
     if (std::find(csv.columns.begin(), csv.columns.end(), name) == csv.columns.end())
       throw InputError(path.string(), "column " + name, "", "required column is missing from the header");
   for (int row = 2; read_line(in, line); ++row) {
     if (line.empty()) continue;
     std::vector<double> values;
-    std::stringstream ss(line);
-    std::string cell;
-    for (std::size_t i = 0; std::getline(ss, cell, ','); ++i) {
-      const std::string where = "row " + std::to_string(row) + ", column " +
-                                (i < csv.columns.size() ? csv.columns[i] : std::to_string(i + 1));
+    const std::vector<std::string> cells = fields_of(line);
+    if (cells.size() > csv.columns.size())
+      throw InputError(path.string(), "row " + std::to_string(row), std::to_string(cells.size()) + " values",
+                       "more values than the header's " + std::to_string(csv.columns.size()) + " columns");
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      const std::string& cell = cells[i];
+      const std::string where = "row " + std::to_string(row) + ", column " + csv.columns[i];
       if (cell.empty() && allow_empty) {
         values.push_back(std::numeric_limits<double>::quiet_NaN());
         continue;
