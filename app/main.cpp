@@ -862,23 +862,61 @@ std::string message(const InputError& e) {
 
 }  // namespace
 
+// Standard output with control characters escaped as core::printable does (line
+// breaks and tabs kept): reports print names and labels from files.
+class PrintableOutput final : public std::streambuf {
+ public:
+  explicit PrintableOutput(std::ostream& stream) : stream_(stream), target_(stream.rdbuf(this)) {}
+  ~PrintableOutput() override {
+    sync();
+    stream_.rdbuf(target_);
+  }
+  PrintableOutput(const PrintableOutput&) = delete;
+  PrintableOutput& operator=(const PrintableOutput&) = delete;
+
+ protected:
+  int overflow(int c) override {
+    if (c == traits_type::eof()) return traits_type::not_eof(c);
+    pending_ += static_cast<char>(c);
+    // A lone 0xC2 may start a C1 control (U+0080..U+009F): decide with the next byte.
+    if (c == '\n' || (pending_.size() >= 256 && pending_.back() != '\xC2')) return sync() == 0 ? c : traits_type::eof();
+    return c;
+  }
+  int sync() override {
+    const std::string text = calmride::core::printable(pending_, true);
+    pending_.clear();
+    return target_->sputn(text.data(), static_cast<std::streamsize>(text.size())) ==
+                       static_cast<std::streamsize>(text.size()) &&
+                   target_->pubsync() == 0
+               ? 0
+               : -1;
+  }
+
+ private:
+  std::ostream& stream_;
+  std::streambuf* target_;
+  std::string pending_;
+};
+
+// One line on stderr, whatever the message holds (values from files may carry control characters).
+int fail(const std::string& kind, const std::string& text, int code) {
+  std::cerr << "calmride: " << kind << ": " << calmride::core::printable(text) << "\n";
+  return code;
+}
+
 int main(int argc, char** argv) {
+  const PrintableOutput printable_stdout(std::cout);
   try {
     return run_cli(argc, argv);
   } catch (const calmride::InputError& e) {
-    std::cerr << "calmride: error: " << message(e) << "\n";
-    return kExitBadInput;
+    return fail("error", message(e), kExitBadInput);
   } catch (const calmride::output::OutputError& e) {
-    std::cerr << "calmride: error: " << e.what() << "\n";
-    return kExitBadInput;
+    return fail("error", e.what(), kExitBadInput);
   } catch (const calmride::planner::PlanningError& e) {
-    std::cerr << "calmride: error: " << e.what() << "\n";
-    return kExitInternal;
+    return fail("error", e.what(), kExitInternal);
   } catch (const calmride::app::PlanningFailure& e) {
-    std::cerr << "calmride: error: " << e.what() << "\n";
-    return kExitInternal;
+    return fail("error", e.what(), kExitInternal);
   } catch (const std::exception& e) {
-    std::cerr << "calmride: internal error: " << e.what() << "\n";
-    return kExitInternal;
+    return fail("internal error", e.what(), kExitInternal);
   }
 }

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <iostream>
 #include <map>
 #include <set>
 
@@ -660,6 +661,7 @@ SweepSummary run_sweep(const std::vector<RunSpec>& runs, const fs::path& out, in
   while (next < pending.size() || !running.empty()) {
     while (next < pending.size() && static_cast<int>(running.size()) < std::max(1, jobs)) {
       const RunSpec* r = pending[next++];
+      std::cout.flush();  // nothing buffered is written twice
       std::fflush(nullptr);
       const pid_t pid = ::fork();
       if (pid == 0) {  // child: one run, its result written whole, then leave without unwinding the parent's state

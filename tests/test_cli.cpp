@@ -427,6 +427,35 @@ TEST(Cli, SicknessOfEveryKindOfRun) {
   EXPECT_FALSE(fs::exists(none));
 }
 
+// Character references in a file's attributes (&#27; ESC, &#10; a line break) reach
+// neither the terminal as control characters nor start a line of their own: in the
+// listing, in reports and in error messages.
+TEST(Cli, ControlCharactersFromFilesArePrintedEscaped) {
+  const fs::path dir = scratch("escapes");
+  write(dir / "evil.xodr", R"(<?xml version="1.0"?>
+<OpenDRIVE><header revMajor="1" revMinor="6" name="x&#27;[2Jy"/>
+<road name="evil&#10;calmride: error: forged&#27;[31m" length="100" id="1&#27;[2J" junction="-1">
+<planView><geometry s="0" x="0" y="0" hdg="0" length="100"><line/></geometry></planView>
+<lanes><laneSection s="0"><center><lane id="0" type="none"/></center>
+<right><lane id="-1" type="driving"><width sOffset="0" a="3.5" b="0" c="0" d="0"/></lane></right></laneSection></lanes>
+</road></OpenDRIVE>
+)");
+  const Result list = run("scenarios --file " + (dir / "evil.xodr").string());
+  EXPECT_EQ(list.code, 0) << list.out;
+  const Result bad = run("-q plan --scenario " + (dir / "evil.xodr").string() + " --lane -2 --weight 2 --out " +
+                         (dir / "none").string());
+  EXPECT_EQ(bad.code, 2) << bad.out;
+  const Result route = run("route --scenario " + (dir / "evil.xodr").string());
+  EXPECT_EQ(route.code, 0) << route.out;
+  for (const Result* r : {&list, &bad, &route}) {
+    EXPECT_EQ(r->out.find('\x1b'), std::string::npos) << r->out;
+    EXPECT_EQ(r->out.find("\ncalmride: error: forged"), std::string::npos) << r->out;
+  }
+  EXPECT_NE(list.out.find("evil\\ncalmride: error: forged\\x1b[31m"), std::string::npos) << list.out;
+  EXPECT_NE(bad.out.find("road 1\\x1b[2J"), std::string::npos) << bad.out;
+  EXPECT_EQ(std::count(bad.out.begin(), bad.out.end(), '\n'), 1) << bad.out;  // one line
+}
+
 TEST(Cli, SweepShardsMergeAndReport) {
   const fs::path dir = scratch("sweep");
   write(dir / "study.json", R"({"scenarios": ["urban-corner"], "objectives": ["ms", "ma"], "weights": [1, 4]})");

@@ -6,6 +6,7 @@
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/interpolate.hpp"
 #include "calmride/core/json_fields.hpp"
+#include "calmride/core/text.hpp"
 
 #include "scratch.hpp"
 
@@ -77,6 +78,18 @@ TEST(Csv, ReadsCrlfAndSpacedCellsAndRefusesRaggedRows) {
   }
   std::ofstream(dir / "trailing.csv") << "a,b\n1,2,\n";  // a trailing comma is a third, empty value
   EXPECT_THROW(core::read_numeric_csv(dir / "trailing.csv", {"a"}), InputError);
+}
+
+TEST(Text, PrintableEscapesControlCharactersOnly) {
+  EXPECT_EQ(core::printable("a\x1b[2Jb\nc\td\x7f"), "a\\x1b[2Jb\\nc\td\\x7f");
+  EXPECT_EQ(core::printable("line\nnext\r", true), "line\nnext\\r");
+  EXPECT_EQ(core::printable("\xc2\x9b"
+                            "31m"),
+            "\\u009b31m");  // C1 CSI as UTF-8
+  EXPECT_EQ(core::printable("Stra\xc3\x9f"
+                            "e \xc2\xb0"),
+            "Stra\xc3\x9f"
+            "e \xc2\xb0");  // other UTF-8 stays
 }
 
 TEST(Interpolate, BracketsHoldTheEndsAndFindTheFraction) {

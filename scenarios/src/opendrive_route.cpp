@@ -383,13 +383,16 @@ void import_route(const Network& network, const RoadSelection& selection, Scenar
   Importer(network, selection).run(into);
 }
 
+// Every text from the file is printed through core::printable: an attribute's &#27; or
+// &#10; neither reaches the terminal as a control character nor starts a line.
 std::string describe_roads(const Network& net) {
+  using core::printable;
   std::ostringstream out;
-  out << "file          " << net.source << " (OpenDRIVE " << net.header.rev_major << "." << net.header.rev_minor
-      << ")\n";
-  if (!net.header.name.empty()) out << "name          " << net.header.name << "\n";
+  out << "file          " << printable(net.source) << " (OpenDRIVE " << net.header.rev_major << "."
+      << net.header.rev_minor << ")\n";
+  if (!net.header.name.empty()) out << "name          " << printable(net.header.name) << "\n";
   if (!net.header.geo_reference.empty())
-    out << "geoReference  " << net.header.geo_reference << " (recorded, not applied)\n";
+    out << "geoReference  " << printable(net.header.geo_reference) << " (recorded, not applied)\n";
   out << "roads         " << net.roads.size() << ", junctions " << net.junctions.size() << "\n\n";
   out << "road        name                  length m  sections  lanes (first section: id type)                "
          "junction\n";
@@ -398,13 +401,15 @@ std::string describe_roads(const Network& net) {
     std::vector<const Lane*> sorted;
     for (const Lane& l : r.sections.front().lanes) sorted.push_back(&l);
     std::sort(sorted.begin(), sorted.end(), [](const Lane* a, const Lane* b) { return a->id > b->id; });
-    for (const Lane* l : sorted) lanes += (lanes.empty() ? "" : ", ") + std::to_string(l->id) + " " + l->type;
+    for (const Lane* l : sorted)
+      lanes += (lanes.empty() ? "" : ", ") + std::to_string(l->id) + " " + printable(l->type);
     auto pad = [](std::string text, std::size_t width) {
       if (text.size() < width) text.append(width - text.size(), ' ');
       return text + " ";
     };
-    out << pad(r.id, 11) << pad(r.name.empty() ? "-" : r.name, 21) << pad(core::fixed(r.length, 1), 9)
-        << pad(std::to_string(r.sections.size()), 9) << pad(lanes, 45) << (r.in_junction() ? r.junction : "-") << "\n";
+    out << pad(printable(r.id), 11) << pad(r.name.empty() ? "-" : printable(r.name), 21)
+        << pad(core::fixed(r.length, 1), 9) << pad(std::to_string(r.sections.size()), 9) << pad(lanes, 45)
+        << (r.in_junction() ? printable(r.junction) : "-") << "\n";
   }
   return out.str();
 }

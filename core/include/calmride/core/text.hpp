@@ -20,4 +20,33 @@ inline std::string one_line(std::string text) {
   return text.size() > 200 ? text.substr(0, 200) + "..." : text;
 }
 
+// `text` safe to print on a terminal: control characters (C0, DEL, and C1 as UTF-8)
+// written as escapes (\x1b, \u009b), so that text from a file can neither send
+// terminal commands nor, with keep_newlines false, start a line of its own ("\n").
+// Tabs stay; with keep_newlines, line breaks too.
+inline std::string printable(const std::string& text, bool keep_newlines = false) {
+  std::string out;
+  out.reserve(text.size());
+  char hex[8];
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    const auto next = i + 1 < text.size() ? static_cast<unsigned char>(text[i + 1]) : 0;
+    if (c == 0xC2 && next >= 0x80 && next <= 0x9F) {  // U+0080..U+009F
+      std::snprintf(hex, sizeof hex, "\\u00%02x", next);
+      out += hex;
+      ++i;
+    } else if ((c < 0x20 && c != '\t' && !(keep_newlines && c == '\n')) || c == 0x7F) {
+      if (c == '\n' || c == '\r')
+        out += c == '\n' ? "\\n" : "\\r";
+      else {
+        std::snprintf(hex, sizeof hex, "\\x%02x", c);
+        out += hex;
+      }
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
+}
+
 }  // namespace calmride::core
