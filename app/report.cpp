@@ -553,7 +553,8 @@ ReportFiles write_report(const fs::path& dir, const fs::path& out) {
   return files;
 }
 
-nlohmann::json compare_drive(const fs::path& dir, double travel_time, double d_ms, double d_ma, const fs::path& out) {
+nlohmann::json compare_drive(const fs::path& dir, double travel_time, double d_ms, double d_ma, const fs::path& figure,
+                             output::FileSet& files) {
   std::map<std::string, std::vector<Point>> integral;
   const std::vector<nlohmann::json> results = read_results(dir);
   for (const nlohmann::json& r : results)
@@ -590,8 +591,7 @@ nlohmann::json compare_drive(const fs::path& dir, double travel_time, double d_m
   };
   panels[0].series.push_back(cross(d_ms, 0.04 * d_ms));
   panels[1].series.push_back(cross(d_ma, 0.04 * d_ma));
-  output::prepare_directory(out);
-  render::write_page(panels, "a drive against the planners' comfort/time trade-off", out / "figure_compare.png");
+  files.add(figure, render::page_bytes(panels, "a drive against the planners' comfort/time trade-off", figure));
   return out_json;
 }
 

@@ -263,14 +263,16 @@ Evaluation evaluate(const std::filesystem::path& log_file, const std::string& sc
   const drives::Reconstruction& r = e.reconstruction;
   output::check_output_directory(out);
   e.summary = drives::summary_json(r, route.scenario().name, log_file.string());
-  // The comparison reads (and can reject) the sweep directory: before anything is written.
-  if (!compare.empty())
-    e.summary["planners"] = sweep::compare_drive(compare, r.t_end - r.t_start, r.metrics.d_ms, r.metrics.d_ma, out);
+  // Every file or none: the figures are drawn (and the comparison reads, and can reject,
+  // the sweep directory) before anything is written.
   output::FileSet files;
+  if (!compare.empty())
+    e.summary["planners"] = sweep::compare_drive(compare, r.t_end - r.t_start, r.metrics.d_ms, r.metrics.d_ma,
+                                                 out / "figure_compare.png", files);
+  files.add(out / "figure_fusion.png", render::fusion_figure(log, r, out / "figure_fusion.png"));
   files.add(out / "reconstructed.csv", drives::reconstruction_table(r).text());
   files.add_json(out / "summary.json", e.summary);
   files.commit();
-  render::write_fusion_figure(log, r, out / "figure_fusion.png");
   return e;
 }
 

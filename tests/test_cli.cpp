@@ -328,6 +328,18 @@ TEST(Cli, SynthesiseAndEvaluateADrive) {
   EXPECT_TRUE(fs::exists(dir / "eval" / "figure_compare.png"));
   const nlohmann::json cs = nlohmann::json::parse(slurp(dir / "eval" / "summary.json"));
   EXPECT_TRUE(cs["planners"].contains("ms"));
+  // All of evaluate's files or none: a figure that cannot be written (a directory in its
+  // place) leaves neither reconstructed.csv nor summary.json behind, nor the comparison figure.
+  for (const std::string& compare : {std::string(), " --compare " + (dir / "study").string()}) {
+    const fs::path blocked = dir / "blocked";
+    fs::remove_all(blocked);
+    fs::create_directories(blocked / "figure_fusion.png" / "x");
+    const Result b = run("evaluate --log " + (dir / "drive.csv").string() + " --scenario roundabout --out " +
+                         blocked.string() + compare);
+    EXPECT_EQ(b.code, 2) << b.out;
+    for (const char* name : {"reconstructed.csv", "summary.json", "figure_compare.png"})
+      EXPECT_FALSE(fs::exists(blocked / name)) << name << compare;
+  }
   write(dir / "bad.csv", "t,gps_x\n0,1\n");
   const Result bad =
       run("evaluate --log " + (dir / "bad.csv").string() + " --scenario roundabout --out " + (dir / "eval2").string());

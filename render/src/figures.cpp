@@ -20,8 +20,8 @@ namespace calmride::render {
 using internal::draw_panel;
 using internal::series;
 
-void write_page(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path,
-                const std::vector<double>& heights) {
+std::string page_bytes(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path,
+                       const std::vector<double>& heights) {
   const std::string ext = path.extension().string();
   const double page_w = 595.0, page_h = 842.0, scale = ext == ".png" ? 200.0 / 72.0 : 1.0;
   if (std::filesystem::is_directory(path))
@@ -68,7 +68,12 @@ void write_page(const std::vector<Panel>& panels, const std::string& title, cons
   if (status == CAIRO_STATUS_SUCCESS) status = cairo_surface_status(surface.get());
   surface.reset();
   if (status != CAIRO_STATUS_SUCCESS) throw output::OutputError(path.string() + ": cannot write the figure");
-  output::write_file_atomic(path, bytes);
+  return bytes;
+}
+
+void write_page(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path,
+                const std::vector<double>& heights) {
+  output::write_file_atomic(path, page_bytes(panels, title, path, heights));
 }
 
 namespace {
@@ -236,6 +241,11 @@ void write_route_figure(const scenarios::Route& route, const std::filesystem::pa
 
 void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused,
                          const std::filesystem::path& path) {
+  output::write_file_atomic(path, fusion_figure(log, fused, path));
+}
+
+std::string fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused,
+                          const std::filesystem::path& path) {
   std::vector<double> gx, gy, gt, gs;
   for (const drives::DriveLog::GpsFix& f : log.gps)
     if (f.valid) gx.push_back(f.x), gy.push_back(f.y), gt.push_back(f.t), gs.push_back(f.speed);
@@ -266,7 +276,7 @@ void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstructi
        "a_y (m/s²)",
        {series("IMU", it, iay, palette::achieved, 0.6), series("fused", fused.t, fused.ay, palette::planned, 1.2)},
        true}};
-  write_page(panels, "human drive: raw (GPS, IMU) vs fused", path);
+  return page_bytes(panels, "human drive: raw (GPS, IMU) vs fused", path);
 }
 
 }  // namespace calmride::render

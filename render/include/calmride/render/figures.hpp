@@ -16,6 +16,9 @@ namespace calmride::render {
 // `heights`: the panels' relative heights (default: equal).
 void write_page(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path,
                 const std::vector<double>& heights = {});
+// The same page's bytes, for a file that must appear with others (output::FileSet).
+std::string page_bytes(const std::vector<Panel>& panels, const std::string& title, const std::filesystem::path& path,
+                       const std::vector<double>& heights = {});
 
 // Writes the figure of the runs' motion profiles (speed, a_x, a_y, weighted
 // accelerations, lateral offset, predicted sickness, and with logs: lateral error, friction use) to
@@ -31,5 +34,8 @@ void write_route_figure(const scenarios::Route& route, const std::filesystem::pa
 // fused path in the plane; GPS and fused speed; IMU and fused accelerations.
 void write_fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused,
                          const std::filesystem::path& path);
+// Its bytes in the format of `path`'s extension (nothing written).
+std::string fusion_figure(const drives::DriveLog& log, const drives::Reconstruction& fused,
+                          const std::filesystem::path& path);
 
 }  // namespace calmride::render
