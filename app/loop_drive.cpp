@@ -31,6 +31,16 @@ namespace {
 // accelerations are the means since the previous estimate.
 class Estimator {
  public:
+  // A state that is not finite reaches neither a solver nor the protocol (where it
+  // would be "nan", not JSON): the drive ends as an internal failure, saying why.
+  static void require_finite(const protocol::CarState& c) {
+    for (const double v : {c.x, c.y, c.heading, c.course, c.v, c.ax, c.ay, c.yaw_rate, c.s, c.offset})
+      if (!std::isfinite(v))
+        throw std::runtime_error("the estimated state at t = " + fixed(c.t, 2) + " s is not finite (x " +
+                                 number_text(c.x) + ", y " + number_text(c.y) + ", v " + number_text(c.v) +
+                                 "): the simulated car left the road's numbers");
+  }
+
   Estimator(const scenarios::Route& route, const tracking::EstimationErrors& errors, std::uint64_t seed)
       : lane_(scenarios::centre_line(route)), e_(errors), rng_(seed) {}
 
@@ -69,6 +79,7 @@ class Estimator {
     }
     if (n) c.ax /= n, c.ay /= n;
     since_ = t;
+    require_finite(c);
     return c;
   }
 

@@ -5,6 +5,7 @@
 #include "calmride/planner/integral.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 #include <charconv>
 #include <cmath>
 
@@ -137,7 +138,8 @@ class JsonWriter {
     out_ += '"', out_ += name, out_ += "\":";
     return *this;
   }
-  JsonWriter& number(double v) {
+  JsonWriter& number(double v) {  // JSON has no nan or inf: a caller's bug, never a message
+    if (!std::isfinite(v)) throw std::logic_error("protocol: a non-finite number in a message");
     char buffer[32];
     const auto end = std::to_chars(buffer, buffer + sizeof buffer, v).ptr;
     out_.append(buffer, end);

@@ -157,6 +157,21 @@ TEST(DriveLoop, NoisyEstimatesAreSeededAndTheCarStaysInItsLane) {
   }
   EXPECT_THROW(tracking::disturbances_from_json({{"estimation", {{"position_nois", 0.1}}}}, "d.json"), InputError);
   EXPECT_THROW(tracking::disturbances_from_json({{"estimation", {{"latency", -1}}}}, "d.json"), InputError);
+  // Errors beyond a plausible estimate are refused, naming the field (a 1e160 m bias
+  // reached the solver as a non-finite state: SIGSEGV in MUMPS).
+  for (const auto& [key, value] : {std::pair{"position_bias_x", 1e160},
+                                   {"position_noise", 1e3},
+                                   {"heading_bias", -7.0},
+                                   {"speed_bias", 1e9},
+                                   {"accel_noise", 1e5},
+                                   {"latency", 5.0}})
+    try {
+      tracking::disturbances_from_json({{"estimation", {{key, value}}}}, "d.json");
+      ADD_FAILURE() << key << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), std::string("estimation.") + key) << e.what();
+    }
+  EXPECT_NO_THROW(tracking::disturbances_from_json({{"estimation", {{"position_bias_x", 5.0}}}}, "d.json"));
 }
 
 // A wet stretch (mu 0.4) over the roundabout, which the plan at W 6 takes at about

@@ -192,6 +192,10 @@ TEST_F(Protocol, RequestsCoverThePreviewFromTheCarsStation) {
     EXPECT_TRUE(st[0].contains(key)) << key;
   for (const char* key : {"x", "y", "heading", "v", "ax", "ay", "yaw_rate", "s", "offset"})
     EXPECT_TRUE(q["state"].contains(key)) << key;
+  // No message carries nan or inf (they are not JSON): refused before anything is sent.
+  app::protocol::CarState lost = car;
+  lost.ax = std::nan("");
+  EXPECT_THROW(app::protocol::plan_request_line(6, lost, route, 8.0, 0.2), std::logic_error);
   // Near the end: to the route end.
   car.s = 200.0;
   EXPECT_NEAR(app::protocol::plan_request(5, car, route, 8.0, 0.2)["stations"].back()["s"].get<double>(),

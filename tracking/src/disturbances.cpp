@@ -21,11 +21,34 @@ void require_range(const JsonFields& f, const std::string& from, double a, const
 
 }  // namespace
 
+namespace {
+// Errors a state estimate can have and still describe a car on a road: beyond these
+// the drive is not a drive (a 1e160 m bias gave the solver a non-finite state).
+void check_plausible(const EstimationErrors& e, const JsonFields& f) {
+  const struct {
+    const char* key;
+    double value, limit;
+    const char* unit;
+  } limits[] = {
+      {"position_noise", e.position_noise, 100.0, "m"},    {"heading_noise", e.heading_noise, 3.15, "rad"},
+      {"speed_noise", e.speed_noise, 50.0, "m/s"},         {"accel_noise", e.accel_noise, 100.0, "m/s^2"},
+      {"position_bias_x", e.position_bias_x, 1000.0, "m"}, {"position_bias_y", e.position_bias_y, 1000.0, "m"},
+      {"heading_bias", e.heading_bias, 3.15, "rad"},       {"speed_bias", e.speed_bias, 50.0, "m/s"},
+      {"accel_bias", e.accel_bias, 100.0, "m/s^2"},        {"latency", e.latency, 1.0, "s"}};
+  for (const auto& l : limits)
+    if (std::abs(l.value) > l.limit)
+      f.fail(l.key, number_text(l.value),
+             "must be within +-" + number_text(l.limit) + " " + l.unit + " (a plausible state estimate)");
+}
+}  // namespace
+
 Disturbances disturbances_from_json(const nlohmann::json& document, const std::string& source) {
   Disturbances d;
   const JsonFields top(document, source, "");
-  if (const nlohmann::json* estimation = top.raw("estimation"))
+  if (const nlohmann::json* estimation = top.raw("estimation")) {
     core::read_fields(nlohmann::json{{"estimation", *estimation}}, source, d.estimation);
+    check_plausible(d.estimation, top.object("estimation"));
+  }
   if (top.has("friction_patches"))
     for (std::size_t k = 0; k < top.array("friction_patches").size(); ++k) {
       const JsonFields e = top.element(top.array("friction_patches"), k, "friction_patches");
