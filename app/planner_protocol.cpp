@@ -46,6 +46,8 @@ Waypoints station_form(const JsonFields& answer, const scenarios::Route& route) 
   return w;
 }
 
+constexpr double kTimedStartWindow = 2.0;  // s: a timed answer's first point, around the request's time
+
 Waypoints timed_form(const JsonFields& answer, const scenarios::Route& route, const scenarios::Polyline& lane,
                      const CarState& car) {
   Waypoints w;
@@ -57,6 +59,16 @@ Waypoints timed_form(const JsonFields& answer, const scenarios::Route& route, co
     const double t = e.number("t"), v = e.number("v");
     const Eigen::Vector2d p(e.number("x"), e.number("y"));
     e.reject_unknown_keys();
+    // Anchored to the request: the first point near its time, every point near the route
+    // (1000 s in the past was an internal error; 1e154 m overflowed the search to s = 0).
+    if (k == 0 && !(std::abs(t - car.t) <= kTimedStartWindow))
+      e.fail("t", number_text(t),
+             "is " + number_text(t - car.t) + " s from the request's time " + number_text(car.t) + " s (at most +-" +
+                 number_text(kTimedStartWindow) + " s)");
+    if (!((p - last).stableNorm() <= route.length() + 100.0))
+      e.fail("x", number_text(p.x()) + ", " + number_text(p.y()),
+             "is " + number_text((p - last).stableNorm()) + " m from the " + (k ? "previous point" : "car") +
+                 ", farther than the route is long");
     // Search the lane centre from the previous point's match, as far ahead as the points are apart.
     const std::size_t hint = segment_at(lane, along);
     const std::size_t ahead = segment_at(lane, along + (p - last).norm() + 5.0) - hint + 1;
@@ -243,7 +255,8 @@ Answer parse_answer(const std::string& line, long seq, const CarState& car, cons
     const JsonFields answer(doc, kAnswer, "");
     if (answer.has("seq")) {
       const nlohmann::json& s = *answer.raw("seq");
-      if (!s.is_number_integer() || s.get<long>() != seq) {
+      if (!s.is_number_integer()) answer.fail("seq", json_excerpt(s), "expected the request's integer seq");
+      if (s.get<long>() != seq) {
         a.error = "stale";
         return a;
       }

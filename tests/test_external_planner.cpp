@@ -225,6 +225,28 @@ TEST_F(Protocol, TimedAnswersMustAgreeWithTheirSpeeds) {
       << error_of({{"type", "plan"}, {"points", points}});
 }
 
+// Timed answers are anchored to the request: their first point near its time (1000 s
+// in the past was an internal error, 1000 s ahead a drive at 10 149 m/s RMS speed
+// error) and every point near the route (1e200 m overflowed the search to s = 0).
+TEST_F(Protocol, TimedAnswersAreAnchoredToTheRequest) {
+  const auto points_from = [](double t0, double x0) {
+    nlohmann::json points = nlohmann::json::array();
+    for (int k = 0; k < 5; ++k) points.push_back({{"t", t0 + k}, {"x", x0 + 13.0 * k}, {"y", 0.0}, {"v", 13.0}});
+    return nlohmann::json{{"type", "plan"}, {"points", points}};
+  };
+  EXPECT_EQ(error_of(points_from(2.5, 30.0)), "");
+  for (double t0 : {-998.0, 1002.0}) {
+    const std::string e = error_of(points_from(t0, 30.0));
+    EXPECT_EQ(e.rfind("wrong schema: points[0].t = ", 0), 0u) << e;
+    EXPECT_NE(e.find("from the request's time 2 s"), std::string::npos) << e;
+  }
+  const std::string far = error_of(points_from(2.0, 1e200));
+  EXPECT_NE(far.find("farther than the route is long"), std::string::npos) << far;
+  // A seq of the wrong type is a wrong answer (it read as stale, then as no answer within the deadline).
+  const nlohmann::json good = {{"s", 30}, {"offset", 0}, {"v", 13}}, next = {{"s", 40}, {"offset", 0}, {"v", 13}};
+  EXPECT_EQ(error_of({{"type", "plan"}, {"seq", "4"}, {"stations", {good, next}}}).rfind("wrong schema: seq", 0), 0u);
+}
+
 TEST_F(Protocol, BadAnswersNameTheirFault) {
   const nlohmann::json good = {{"s", 30}, {"offset", 0}, {"v", 13}}, next = {{"s", 40}, {"offset", 0}, {"v", 13}};
   EXPECT_EQ(app::protocol::parse_answer("{\"type\": ", 4, car, route, lane).error.rfind("malformed JSON", 0), 0u);
