@@ -269,10 +269,13 @@ class ExternalPlanner {
         who_("planner `" + spec.planner_cmd + "`"),
         process_(spec.planner_cmd) {}
 
-  // The failure to throw, with how the process ended.
+  // The failure to throw, with how the process ended (once: a reason may already say it).
   PlanningFailure failed(const std::string& why) {
     process_.close(std::chrono::milliseconds(200));
-    return PlanningFailure(who_ + " " + why + " (" + process_.exit_status() + ")");
+    const std::string status = " (" + process_.exit_status() + ")";
+    const bool said =
+        why.size() >= status.size() && why.compare(why.size() - status.size(), status.size(), status) == 0;
+    return PlanningFailure(who_ + " " + why + (said ? "" : status));
   }
 
   // Sends start and reads ready, or throws.
@@ -424,14 +427,14 @@ tracking::Disturbances disturbances_for(const DriveSpec& spec, const scenarios::
   const scenarios::Scenario& scenario = route.scenario();
   nlohmann::json merged = nlohmann::json::object();
   const auto over = [&](const nlohmann::json& doc, const std::string& source) {
-    if (doc.is_null()) return;
     tracking::check_on_route(tracking::disturbances_from_json(doc, source), route,
                              source);  // each alone, so errors name it
     for (const auto& [key, value] : doc.items()) merged[key] = value;
   };
-  over(scenario.disturbances, scenario.source + " (disturbances)");
+  // Null where none are given (a scenario's or a request's); a file must hold an object.
+  if (!scenario.disturbances.is_null()) over(scenario.disturbances, scenario.source + " (disturbances)");
   if (!spec.disturbances_file.empty()) over(read_json_file(spec.disturbances_file), spec.disturbances_file);
-  over(spec.disturbances, spec.plan.source + " (disturbances)");
+  if (!spec.disturbances.is_null()) over(spec.disturbances, spec.plan.source + " (disturbances)");
   return tracking::disturbances_from_json(merged, "disturbances");
 }
 

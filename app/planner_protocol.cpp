@@ -236,7 +236,7 @@ std::optional<std::string> ready_error(const std::string& line) {
       return "speaks protocol " + json_excerpt(doc["protocol"]) + ", calmride " + std::to_string(version);
     return std::nullopt;
   } catch (const InputError& e) {
-    return std::string("malformed JSON: ") + e.problem();
+    return e.problem();  // "malformed JSON: ..." already
   }
 }
 
@@ -247,7 +247,7 @@ Answer parse_answer(const std::string& line, long seq, const CarState& car, cons
   try {
     doc = parse_json_text(line, kAnswer);
   } catch (const InputError& e) {
-    a.error = "malformed JSON: " + e.problem();
+    a.error = e.problem();  // "malformed JSON: ..." already
     return a;
   }
   try {

@@ -931,6 +931,18 @@ TEST(Cli, DriveReplansFromTheCarAndWritesARunDirectory) {
                          " --out " + (dir / "y").string());
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.out.find("latncy"), std::string::npos) << bad.out;
+  // The file that is wrong is named: one holding null (was taken as none), and a speed
+  // limit the start contradicts (was reported against the built-in scenario).
+  write(dir / "null.json", "null");
+  write(dir / "slow.json", R"({"speed_limits": [{"s_start": 0, "s_end": 50, "v_max_kmh": 10}]})");
+  for (const std::string file : {"null.json", "slow.json"}) {
+    const Result r = run("drive --scenario urban-corner --weight 3 --disturbances " + (dir / file).string() +
+                         " --out " + (dir / "z").string());
+    EXPECT_EQ(r.code, 2) << file;
+    EXPECT_NE(r.out.find(file), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("built-in"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(dir / "z"));
+  }
 }
 
 TEST(Cli, DriveWithAnExternalPlannerAndItsFailures) {

@@ -155,6 +155,25 @@ TEST(ExternalPlanner, APlannerThatStopsTheCarForGoodEndsTheDrive) {
   EXPECT_NE(message.find("did not bring the car to the route end within"), std::string::npos) << message;
 }
 
+// Each thing said once: a planner that says ready and ends before its first plan
+// (the exit status was appended twice), and a malformed answer (its prefix was doubled).
+TEST(ExternalPlanner, FailuresSayEachThingOnce) {
+  const std::filesystem::path dir = test::scratch_dir("say-once");
+  std::ofstream(dir / "ready_then_gone.py")
+      << "import sys\nsys.stdin.readline()\nprint('{\"type\": \"ready\"}', flush=True)\n";
+  const std::string message =
+      failure_of(external("s-bend", "/usr/bin/python3 " + (dir / "ready_then_gone.py").string()));
+  const auto count = [](const std::string& text, const std::string& part) {
+    int n = 0;
+    for (std::size_t at = text.find(part); at != std::string::npos; at = text.find(part, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count(message, "(exit code 0)"), 1) << message;
+  scenarios::Route route{scenarios::load_scenario("s-bend")};
+  const std::string bad = app::protocol::parse_answer("{\"type\": ", 1, {}, route, scenarios::centre_line(route)).error;
+  EXPECT_EQ(count(bad, "malformed JSON"), 1) << bad;
+}
+
 TEST(ExternalPlanner, AnswersWithoutSeqAreTakenInOrder) {
   const app::DriveResult r = app::drive(external("urban-corner", kMisbehaving + " --no-seq"));
   EXPECT_TRUE(r.tracked.log.completed());

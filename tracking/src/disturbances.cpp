@@ -43,6 +43,8 @@ void check_plausible(const EstimationErrors& e, const JsonFields& f) {
 }  // namespace
 
 Disturbances disturbances_from_json(const nlohmann::json& document, const std::string& source) {
+  if (!document.is_object())
+    throw InputError(source, "", json_excerpt(document), "expected a JSON object of disturbances (docs/TRACKING.md)");
   Disturbances d;
   const JsonFields top(document, source, "");
   if (const nlohmann::json* estimation = top.raw("estimation")) {
@@ -132,6 +134,10 @@ void check_on_route(const Disturbances& d, const scenarios::Route& route, const 
       throw InputError(
           source, "speed_limits[" + std::to_string(k) + "].v_max_kmh", number_text(c.v_max * 3.6),
           "is below the route's lower speed bound there (" + number_text(route.v_min_at(c.s_start) * 3.6) + " km/h)");
+    const double v0 = route.scenario().initial_speed;
+    if (c.s_start <= 0.0 && c.v_max < v0)  // the scenario is fine; this limit is what the start contradicts
+      throw InputError(source, "speed_limits[" + std::to_string(k) + "].v_max_kmh", number_text(c.v_max * 3.6),
+                       "applies at the start, below the scenario's initial speed (" + number_text(v0 * 3.6) + " km/h)");
   }
 }
 
