@@ -216,6 +216,18 @@ DriveResult drive_receding(const DriveSpec& spec, const DriveSetting& w, const P
 // plans' rows: the pieces' own points can lie centimetres apart where one plan
 // hands over to the next (each starts where the car is), and their kinks would
 // be judged as planned motion.
+// A superseded plan keeps only the rows executed_plan reads: up to the first at or
+// after the time it was replaced (a hostile planner's long answers, kept whole, grew
+// memory without bound: 693 MB after 87 re-plans).
+void keep_executed_part(planner::Plan& plan, double replaced_at) {
+  std::size_t keep = 0;
+  while (keep < plan.rows.size() && plan.rows[keep].t < replaced_at) ++keep;
+  keep = std::max<std::size_t>(keep + 1, 2);  // and the row at or after it, for interpolation
+  if (keep >= plan.rows.size()) return;
+  plan.rows.resize(keep);
+  plan.rows.shrink_to_fit();
+}
+
 planner::Plan executed_plan(const std::vector<planner::Plan>& plans, const std::vector<double>& taken_over,
                             const scenarios::Route& route, const PlanSpec& spec) {
   std::vector<double> s, offsets, speeds;
@@ -407,6 +419,7 @@ DriveResult drive_external(const DriveSpec& spec, const DriveSetting& w, const P
       last = reaches_end(*plan);
       loop.follow(*plan, last);
       plans.push_back(std::move(*plan)), taken_over.push_back(t);
+      if (!spec.keep_plans) keep_executed_part(plans[plans.size() - 2], t);
       misses = 0;
     } else if (++misses >= spec.max_misses) {
       throw external.failed("gave " + std::to_string(misses) +

@@ -32,9 +32,19 @@ struct Waypoints {
   std::vector<double> s, offsets, speeds, times;  // times: the timed form's, else empty
 };
 
+// At most this many stations or points in an answer (a 16 MiB line could hold 450 000).
+constexpr std::size_t kMaxAnswerEntries = 10000;
+
+const nlohmann::json& entries(const JsonFields& answer, const char* list) {
+  const nlohmann::json& a = answer.array(list);
+  if (a.size() > kMaxAnswerEntries)
+    answer.fail(list, std::to_string(a.size()) + " entries", "at most " + std::to_string(kMaxAnswerEntries));
+  return a;
+}
+
 Waypoints station_form(const JsonFields& answer, const scenarios::Route& route) {
   Waypoints w;
-  const nlohmann::json& stations = answer.array("stations");
+  const nlohmann::json& stations = entries(answer, "stations");
   for (std::size_t k = 0; k < stations.size(); ++k) {
     const JsonFields e = answer.element(stations, k, "stations");
     w.s.push_back(e.number("s")), w.offsets.push_back(e.number("offset")), w.speeds.push_back(e.number("v"));
@@ -51,7 +61,7 @@ constexpr double kTimedStartWindow = 2.0;  // s: a timed answer's first point, a
 Waypoints timed_form(const JsonFields& answer, const scenarios::Route& route, const scenarios::Polyline& lane,
                      const CarState& car) {
   Waypoints w;
-  const nlohmann::json& points = answer.array("points");
+  const nlohmann::json& points = entries(answer, "points");
   double along = car.s;
   Eigen::Vector2d last(car.x, car.y);
   for (std::size_t k = 0; k < points.size(); ++k) {

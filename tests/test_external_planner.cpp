@@ -174,6 +174,22 @@ TEST(ExternalPlanner, FailuresSayEachThingOnce) {
   EXPECT_EQ(count(bad, "malformed JSON"), 1) << bad;
 }
 
+// What a drive keeps of superseded plans is their executed part (plans kept whole grew
+// without bound); the executed plan is the same as from the whole plans.
+TEST(ExternalPlanner, SupersededPlansKeepOnlyWhatWasExecuted) {
+  app::DriveSpec spec = external("roundabout", "/usr/bin/python3 " + kExamples + "timed_points.py");
+  const app::DriveResult trimmed = app::drive(spec);
+  spec.keep_plans = true;
+  const app::DriveResult whole = app::drive(spec);
+  ASSERT_EQ(trimmed.executed.rows.size(), whole.executed.rows.size());
+  for (std::size_t k = 0; k < whole.executed.rows.size(); ++k) {
+    EXPECT_EQ(trimmed.executed.rows[k].offset, whole.executed.rows[k].offset) << k;
+    EXPECT_EQ(trimmed.executed.rows[k].v, whole.executed.rows[k].v) << k;
+  }
+  EXPECT_TRUE(trimmed.plans.empty());
+  EXPECT_GT(whole.plans.size(), 10u);
+}
+
 TEST(ExternalPlanner, AnswersWithoutSeqAreTakenInOrder) {
   const app::DriveResult r = app::drive(external("urban-corner", kMisbehaving + " --no-seq"));
   EXPECT_TRUE(r.tracked.log.completed());
@@ -264,6 +280,13 @@ TEST_F(Protocol, TimedAnswersAreAnchoredToTheRequest) {
   // A seq of the wrong type is a wrong answer (it read as stale, then as no answer within the deadline).
   const nlohmann::json good = {{"s", 30}, {"offset", 0}, {"v", 13}}, next = {{"s", 40}, {"offset", 0}, {"v", 13}};
   EXPECT_EQ(error_of({{"type", "plan"}, {"seq", "4"}, {"stations", {good, next}}}).rfind("wrong schema: seq", 0), 0u);
+}
+
+TEST_F(Protocol, AnAnswerHoldsAtMostTenThousandEntries) {
+  nlohmann::json stations = nlohmann::json::array();
+  for (int k = 0; k <= 10000; ++k) stations.push_back({{"s", 30.0 + 0.01 * k}, {"offset", 0}, {"v", 13}});
+  const std::string e = error_of({{"type", "plan"}, {"stations", stations}});
+  EXPECT_NE(e.find("stations = 10001 entries: at most 10000"), std::string::npos) << e;
 }
 
 TEST_F(Protocol, BadAnswersNameTheirFault) {
