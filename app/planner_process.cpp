@@ -7,6 +7,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <stdexcept>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <thread>
@@ -22,6 +23,65 @@ int milliseconds_until(PlannerProcess::Clock::time_point deadline) {
   return static_cast<int>(std::clamp<long long>(left, 0, 1 << 30));
 }
 
+// The keeper outlives the SIGTERM that close() sends the group (the planner gets it
+// too) to clean up after it; a handler, not SIG_IGN, which the planner would inherit.
+void on_terminate(int) {}
+
+// Kills every child of this process until it has none; as their subreaper, the
+// descendants the planner left (double-forked, setsid) are its children by then.
+// /proc/thread-self/children lists them: raw system calls only (after fork in a
+// program that may have threads, nothing that allocates).
+void kill_every_child() {
+  for (;;) {
+    char list[4096];
+    ssize_t n = 0;
+    if (const int fd = open("/proc/thread-self/children", O_RDONLY | O_CLOEXEC); fd >= 0) {
+      n = read(fd, list, sizeof list - 1);
+      ::close(fd);
+    }
+    bool any = false;
+    long pid = 0;
+    for (ssize_t i = 0; i <= n; ++i) {
+      if (i < n && list[i] >= '0' && list[i] <= '9') {
+        pid = 10 * pid + (list[i] - '0');
+      } else if (pid > 0) {
+        kill(static_cast<pid_t>(pid), SIGKILL), any = true, pid = 0;
+      }
+    }
+    int status = 0;
+    if (!any && waitpid(-1, &status, WNOHANG) <= 0) return;  // none listed, none left to reap
+    while (waitpid(-1, &status, 0) > 0) {}
+  }
+}
+
+// The child of fork(): a keeper that is the subreaper of the planner it starts
+// (the command under /bin/sh on the socket), waits for it, kills whatever it left
+// running, and ends as the planner ended (its exit code, or its signal).
+[[noreturn]] void keep(const std::string& command, const int sockets[2]) {
+  prctl(PR_SET_CHILD_SUBREAPER, 1);
+  signal(SIGTERM, on_terminate);  // the group's SIGTERM is for the planner; the keeper cleans up
+  const pid_t planner = fork();
+  if (planner == 0) {
+    signal(SIGTERM, SIG_DFL);
+    dup2(sockets[1], STDIN_FILENO);
+    dup2(sockets[1], STDOUT_FILENO);
+    signal(SIGPIPE, SIG_DFL);
+    execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  ::close(sockets[0]), ::close(sockets[1]);  // calmride sees the end of output when the planner's copies close
+  int status = 0;
+  if (planner > 0)
+    while (waitpid(planner, &status, 0) < 0 && errno == EINTR) {}
+  kill_every_child();
+  if (planner < 0) _exit(127);
+  if (WIFSIGNALED(status)) {
+    signal(WTERMSIG(status), SIG_DFL);
+    kill(getpid(), WTERMSIG(status));
+  }
+  _exit(WIFEXITED(status) ? WEXITSTATUS(status) : 1);
+}
+
 }  // namespace
 
 PlannerProcess::PlannerProcess(const std::string& command) {
@@ -35,11 +95,7 @@ PlannerProcess::PlannerProcess(const std::string& command) {
   }
   if (pid_ == 0) {  // the child: only async-signal-safe calls until exec
     setpgid(0, 0);
-    dup2(sockets[1], STDIN_FILENO);
-    dup2(sockets[1], STDOUT_FILENO);
-    signal(SIGPIPE, SIG_DFL);
-    execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
+    keep(command, sockets);
   }
   setpgid(pid_, pid_);  // also from here, so the group exists before any kill
   ::close(sockets[1]);

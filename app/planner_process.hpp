@@ -3,6 +3,10 @@
 // under /bin/sh in its own process group, its stdin and stdout one socket to
 // calmride (JSON lines, docs/PROTOCOL.md), its stderr calmride's. Every wait has
 // a deadline, so a stuck, crashed or flooding planner never stalls the drive.
+// Between calmride and the shell sits a keeper process, the subreaper of all the
+// planner starts: when the planner ends, the keeper kills what it left running,
+// also what left its process group (setsid, double forks), and then ends as the
+// planner did (its exit code or signal).
 #include <chrono>
 #include <cstddef>
 #include <string>

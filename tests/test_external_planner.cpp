@@ -12,6 +12,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iterator>
+#include <thread>
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -188,6 +191,41 @@ TEST(ExternalPlanner, SupersededPlansKeepOnlyWhatWasExecuted) {
   }
   EXPECT_TRUE(trimmed.plans.empty());
   EXPECT_GT(whole.plans.size(), 10u);
+}
+
+// Processes whose command line holds `marker` (a test's unique sleep time).
+int processes_with(const std::string& marker) {
+  int n = 0;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    std::ifstream in(entry.path() / "cmdline", std::ios::binary);
+    std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
+    if (cmdline.find(marker) != std::string::npos) ++n;
+  }
+  return n;
+}
+
+// Nothing a drive started is left when it ends: not a background child of the
+// planner, not one that left its process group (setsid), not a double fork. They
+// kept calmride's stderr open, so `calmride ... | tee` waited for them.
+TEST(ExternalPlanner, NothingItStartedOutlivesTheDrive) {
+  const std::filesystem::path dir = test::scratch_dir("orphans");
+  std::ofstream(dir / "orphaner.sh") << "( setsid sleep 317.4321 & )\n"
+                                        "( sleep 318.4321 & ) &\n"
+                                        "sleep 319.4321 &\n"
+                                        "exec /usr/bin/python3 "
+                                     << kExamples << "lane_centre.py\n";
+  for (const bool fails : {false, true}) {  // the drive ends normally, and as a failure
+    app::DriveSpec spec = external("s-bend", "/bin/sh " + (dir / "orphaner.sh").string());
+    if (fails) spec.max_misses = 1, spec.plan.source = "test", spec.replan_period = 0.2, spec.deadline_ms = 1e-3;
+    try {
+      app::drive(spec);
+    } catch (const app::PlanningFailure&) {}
+    int left = 0;
+    for (int wait = 0; wait < 100 && (left = processes_with("4321")) > 0; ++wait)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    EXPECT_EQ(left, 0) << (fails ? "after a failed drive" : "after a drive");
+  }
 }
 
 TEST(ExternalPlanner, AnswersWithoutSeqAreTakenInOrder) {
