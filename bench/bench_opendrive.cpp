@@ -8,6 +8,9 @@
 //     banking (RoadSurface on every wheel ray): real-time factor, best of 3.
 //  3. One 100 m road whose section has 1 000, 2 000 and 4 000 right lanes:
 //     load + convert time, best of 3 (the import was cubic in the lanes).
+//  4. 10 000, 50 000 and 130 000 separate roads: parse time (it was quadratic in
+//     the roads), and one road of 5 000 to 50 000 geometries and as many lane
+//     sections: load + convert (it was their product).
 // Usage: bench_opendrive [ROADS=1000]
 #include "calmride/planner/integral.hpp"
 #include "calmride/scenarios/opendrive.hpp"
@@ -157,6 +160,65 @@ void wide_sections() {
   }
 }
 
+// `count` separate straight 10 m roads, each with one lane section and a speed record
+// (the size of a 50 MB file at 130 000 roads): parse time must be linear in them.
+std::string many_roads(int count) {
+  std::string xml = "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/>";
+  for (int i = 0; i < count; ++i)
+    xml += "<road id=\"" + std::to_string(i) + "\" name=\"road " + std::to_string(i) +
+           "\" length=\"10\" junction=\"-1\"><type s=\"0\" type=\"town\"><speed max=\"50\" unit=\"km/h\"/>"
+           "</type><planView><geometry s=\"0\" x=\"" +
+           num(20.0 * (i % 1000)) + "\" y=\"" + num(20.0 * (i / 1000)) +
+           "\" hdg=\"0\" length=\"10\"><line/></geometry></planView><lanes><laneSection s=\"0\"><center><lane "
+           "id=\"0\" type=\"none\"/></center><right><lane id=\"-1\" type=\"driving\"><width sOffset=\"0\" "
+           "a=\"3.5\" b=\"0\" c=\"0\" d=\"0\"/></lane><lane id=\"-2\" type=\"shoulder\"><width "
+           "sOffset=\"0\" a=\"1\" b=\"0\" c=\"0\" d=\"0\"/></lane></right></laneSection></lanes></road>";
+  return xml + "</OpenDRIVE>";
+}
+
+// One straight road of `count` line geometries and `count` lane sections, 1 m each.
+std::string long_road(int count) {
+  std::string geometries, sections;
+  for (int i = 0; i < count; ++i) {
+    geometries += "<geometry s=\"" + std::to_string(i) + "\" x=\"" + std::to_string(i) +
+                  "\" y=\"0\" hdg=\"0\" length=\"1\"><line/></geometry>";
+    sections += "<laneSection s=\"" + std::to_string(i) +
+                "\"><center><lane id=\"0\" type=\"none\"/></center><right><lane id=\"-1\" "
+                "type=\"driving\"><width sOffset=\"0\" a=\"3.5\" b=\"0\" c=\"0\" d=\"0\"/></lane></right>"
+                "</laneSection>";
+  }
+  return "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/><road id=\"1\" length=\"" +
+         std::to_string(count) + "\" junction=\"-1\"><planView>" + geometries + "</planView><lanes>" + sections +
+         "</lanes></road></OpenDRIVE>";
+}
+
+void scaling() {
+  std::printf("\n| separate 10 m roads | XML (MB) | parse (s), best of 3 | per road (us) |\n|---|---|---|---|\n");
+  for (const int count : {10000, 50000, 130000}) {
+    const std::string xml = many_roads(count);
+    double best = 1e9;
+    for (int rep = 0; rep < 3; ++rep) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const od::Network net = od::parse_network(xml, "many.xodr");
+      best = std::min(best, seconds_since(t0));
+      if (net.roads.size() != static_cast<std::size_t>(count)) std::printf("(read %zu roads)\n", net.roads.size());
+    }
+    std::printf("| %d | %.1f | %.3f | %.2f |\n", count, static_cast<double>(xml.size()) / 1e6, best,
+                1e6 * best / count);
+  }
+  std::printf("\n| one road: geometries = lane sections | XML (MB) | load + convert (s), best of 3 |\n|---|---|---|\n");
+  for (const int count : {5000, 20000, 50000}) {
+    const std::string xml = long_road(count);
+    double best = 1e9;
+    for (int rep = 0; rep < 3; ++rep) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const scenarios::Route route = route_from(xml);
+      best = std::min(best, seconds_since(t0));
+    }
+    std::printf("| %d | %.1f | %.3f |\n", count, static_cast<double>(xml.size()) / 1e6, best);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -206,5 +268,6 @@ int main(int argc, char** argv) {
                 sim_time / best);
   }
   wide_sections();
+  scaling();
   return 0;
 }

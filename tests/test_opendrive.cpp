@@ -265,6 +265,13 @@ TEST(OpenDrive, SpeedRecordsInTheirUnits) {
   const std::string type = "<type s=\"0\" type=\"rural\"><speed max=\"70\" unit=\"km/h\"/></type>";
   EXPECT_NEAR(route_of(net(road("1", 300, plan, lanes(), "", type))).v_max_at(10), 70 / 3.6, 1e-12);
   EXPECT_NEAR(route_of(net(road("1", 300, plan, lanes()))).v_max_at(10), Scenario{}.v_max, 1e-12);
+  // Road type records apply from their s on, in whatever order the file lists them.
+  const std::string types =
+      "<type s=\"150\" type=\"town\"><speed max=\"30\" unit=\"km/h\"/></type>"
+      "<type s=\"0\" type=\"rural\"><speed max=\"70\" unit=\"km/h\"/></type>";
+  const Route typed = route_of(net(road("1", 300, plan, lanes(), "", types)));
+  EXPECT_NEAR(typed.v_max_at(100), 70 / 3.6, 1e-12);
+  EXPECT_NEAR(typed.v_max_at(200), 30 / 3.6, 1e-12);
   const std::string what = expect_input_error([&] {
     net(road("1", 300, plan, lanes(lane(-1, width(3.5) + "<speed sOffset=\"0\" max=\"20\" unit=\"knots\"/>"))));
   });
@@ -374,6 +381,10 @@ TEST(OpenDrive, BadFilesNameTheElement) {
   EXPECT_NE(what.find("geometry[s=0]"), std::string::npos) << what;
   what = expect_input_error([] { net(road("1", 50, geometry(0, 0, 0, 0, 50, "<arc curvature=\"x\"/>"), lanes())); });
   EXPECT_NE(what.find("arc@curvature"), std::string::npos) << what;
+  // Two roads with one id (found through the id index, not by comparing every pair).
+  const std::string one = road("7", 50, geometry(0, 0, 0, 0, 50, "<line/>"), lanes());
+  what = expect_input_error([&] { net(road("3", 50, geometry(0, 0, 0, 0, 50, "<line/>"), lanes()) + one + one); });
+  EXPECT_NE(what.find("road@id = 7: is used by two roads"), std::string::npos) << what;
 }
 
 TEST(OpenDrive, BuiltInExitRampJoinsAndHasWhatItPromises) {

@@ -218,6 +218,8 @@ class Reader {
     for (const pugi::xml_node& type : node.children("type"))
       if (const pugi::xml_node sp = type.child("speed"))
         r.speed.push_back({number(type, "s", element + "/type"), speed(sp, element + "/type/speed")});
+    std::stable_sort(r.speed.begin(), r.speed.end(),
+                     [](const SpeedRecord& a, const SpeedRecord& b) { return a.s0 < b.s0; });
     const pugi::xml_node plan_view = node.child("planView");
     for (const pugi::xml_node& g : plan_view.children("geometry")) geometry(r, g);
     if (r.geometries.empty()) fail(element + "/planView", "", "has no geometry");
@@ -298,8 +300,8 @@ Network parse_network(const std::string& xml, const std::string& source) {
   }
   for (const pugi::xml_node& r : root.children("road")) {
     net.roads.push_back(reader.road(r));
-    for (std::size_t i = 0; i + 1 < net.roads.size(); ++i)
-      if (net.roads[i].id == net.roads.back().id) reader.fail("road@id", net.roads.back().id, "is used by two roads");
+    if (!net.road_index.emplace(net.roads.back().id, net.roads.size() - 1).second)
+      reader.fail("road@id", net.roads.back().id, "is used by two roads");
   }
   if (net.roads.empty()) reader.fail("OpenDRIVE", "", "has no road");
   for (const pugi::xml_node& j : root.children("junction")) {
@@ -325,6 +327,7 @@ Network parse_network(const std::string& xml, const std::string& source) {
           reader.fail(element + "/connection[id=" + con.id + "]", *id, "refers to a road the file does not have");
       junction.connections.push_back(std::move(con));
     }
+    net.junction_index.emplace(junction.id, net.junctions.size());  // the first of a repeated id, as a scan finds
     net.junctions.push_back(std::move(junction));
   }
   return net;
@@ -334,16 +337,25 @@ Network read_network(const std::string& path) {
   return parse_network(read_input_file(path, "an OpenDRIVE file"), path);
 }
 
-const Road* Network::find_road(const std::string& id) const {
-  for (const Road& r : roads)
-    if (r.id == id) return &r;
+namespace {
+// The element with this id: through the index when it covers every element, else by a scan.
+template <class T>
+const T* find_by_id(const std::vector<T>& all, const std::unordered_map<std::string, std::size_t>& index,
+                    const std::string& id) {
+  if (index.size() == all.size() && !all.empty()) {
+    const auto it = index.find(id);
+    return it == index.end() ? nullptr : &all[it->second];
+  }
+  for (const T& e : all)
+    if (e.id == id) return &e;
   return nullptr;
 }
+}  // namespace
+
+const Road* Network::find_road(const std::string& id) const { return find_by_id(roads, road_index, id); }
 
 const Junction* Network::find_junction(const std::string& id) const {
-  for (const Junction& j : junctions)
-    if (j.id == id) return &j;
-  return nullptr;
+  return find_by_id(junctions, junction_index, id);
 }
 
 }  // namespace calmride::scenarios::opendrive

@@ -66,11 +66,21 @@ double stretch_at(const Road& road, const LaneSection& section, int lane, double
   return std::hypot(1.0 - t.v * r.curvature, t.d1);
 }
 
+// The record in force at s: the last starting at or before it (records sorted by s0).
 std::optional<double> speed_at(const std::vector<SpeedRecord>& records, double s) {
-  std::optional<double> v;
-  for (const SpeedRecord& r : records)
-    if (r.s0 <= s + 1e-9) v = r.v_max > 0.0 ? std::optional<double>(r.v_max) : std::nullopt;
-  return v;
+  const auto after = std::upper_bound(records.begin(), records.end(), s + 1e-9,
+                                      [](double x, const SpeedRecord& r) { return x < r.s0; });
+  if (after == records.begin()) return std::nullopt;
+  const SpeedRecord& r = *std::prev(after);
+  return r.v_max > 0.0 ? std::optional<double>(r.v_max) : std::nullopt;
+}
+
+// Appends to `cuts` every key(e) of `sorted` (ascending by key) strictly inside (from, to):
+// a binary search, so that a section does not scan every record of its road.
+template <class T, class Key>
+void add_inside(const std::vector<T>& sorted, Key key, double from, double to, std::vector<double>& cuts) {
+  auto it = std::upper_bound(sorted.begin(), sorted.end(), from, [&](double x, const T& e) { return x < key(e); });
+  for (; it != sorted.end() && key(*it) < to; ++it) cuts.push_back(key(*it));
 }
 
 bool has_surface(const Road& road) {
@@ -236,19 +246,18 @@ class Importer {
   // Breakpoints of a section where some record starts, so no piece straddles one.
   std::vector<double> breakpoints(const Road& r, const LaneSection& sec, int lane) const {
     std::vector<double> cuts{sec.s, sec.end};
-    auto add = [&](double s) {
-      if (s > sec.s && s < sec.end) cuts.push_back(s);
-    };
-    for (const Geometry& g : r.geometries) add(g.s);
+    const auto poly_start = [](const Poly3& p) { return p.s0; };
+    const auto speed_start = [](const SpeedRecord& sp) { return sp.s0; };
+    add_inside(
+        r.geometries, [](const Geometry& g) { return g.s; }, sec.s, sec.end, cuts);
     for (const auto* ps : {&r.lane_offset, &r.elevation, &r.superelevation})
-      for (const Poly3& p : *ps) add(p.s0);
-    for (const SpeedRecord& sp : r.speed) add(sp.s0);
+      add_inside(*ps, poly_start, sec.s, sec.end, cuts);
+    add_inside(r.speed, speed_start, sec.s, sec.end, cuts);
     const int side = lane > 0 ? 1 : -1;
     for (int id = side; id * side <= lane * side; id += side)
       if (const Lane* l = sec.lane(id)) {
-        for (const auto* ps : {&l->width, &l->border})
-          for (const Poly3& p : *ps) add(p.s0);
-        for (const SpeedRecord& sp : l->speed) add(sp.s0);
+        for (const auto* ps : {&l->width, &l->border}) add_inside(*ps, poly_start, sec.s, sec.end, cuts);
+        add_inside(l->speed, speed_start, sec.s, sec.end, cuts);
       }
     std::sort(cuts.begin(), cuts.end());
     cuts.erase(std::unique(cuts.begin(), cuts.end(), [](double a, double b) { return b - a < 1e-6; }), cuts.end());

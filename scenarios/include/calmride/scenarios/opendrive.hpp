@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <unordered_map>
 #include <vector>
 
 namespace calmride::scenarios::opendrive {
@@ -98,8 +99,10 @@ struct Network {
   Header header;
   std::vector<Road> roads;
   std::vector<Junction> junctions;
+  // By id: from the indexes parse_network builds (a file's ids are unique), else by a scan.
   const Road* find_road(const std::string& id) const;
   const Junction* find_junction(const std::string& id) const;
+  std::unordered_map<std::string, std::size_t> road_index, junction_index;  // id -> position
 };
 
 // Throws InputError naming the source, the element and the value.
