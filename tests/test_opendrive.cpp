@@ -387,6 +387,44 @@ TEST(OpenDrive, BadFilesNameTheElement) {
   EXPECT_NE(what.find("road@id = 7: is used by two roads"), std::string::npos) << what;
 }
 
+// Values no road has are refused naming the element, with the limits of JSON roads
+// where those have one: they were accepted and gave NaN quaternions, a route.csv of
+// -nan, stations collapsed onto one point, or a 150 km route from a 100 m road.
+TEST(OpenDrive, ValuesBeyondAnyRoadAreRefusedNamingTheElement) {
+  const std::string line = geometry(0, 0, 0, 0, 100, "<line/>");
+  const struct {
+    std::string xml, names;
+  } cases[] = {
+      {road("1", 100, line, lanes(), "",
+            "<elevationProfile><elevation s=\"0\" a=\"0\" b=\"1e300\" c=\"0\" d=\"0\"/></elevationProfile>"),
+       "elevationProfile/elevation[s=0]"},
+      {road("1", 100, line, lanes(), "",
+            "<lateralProfile><superelevation s=\"0\" a=\"1e300\" b=\"0\" c=\"0\" d=\"0\"/></lateralProfile>"),
+       "lateralProfile/superelevation[s=0]"},
+      {road("1", 100, geometry(0, 0, 0, 0, 100, "<poly3 a=\"0\" b=\"0\" c=\"1e200\" d=\"1e200\"/>"), lanes()),
+       "planView/geometry[s=0]/poly3"},
+      {road("1", 100, geometry(0, 1e17, 0, 0, 100, "<line/>"), lanes()), "planView/geometry[s=0]@x"},
+      {road("1", 100, line, lanes(lane(-1, "<width sOffset=\"0\" a=\"1e300\" b=\"0\" c=\"0\" d=\"0\"/>"))),
+       "lane[id=-1]/width[s=0]"},
+      {road("1", 100, line,
+            "<lanes><laneSection s=\"-150000\"><center><lane id=\"0\" type=\"none\"/></center><right>" +
+                lane(-1, width(3.5)) + "</right></laneSection></lanes>"),
+       "laneSection@s"},
+      {road("1", 100, line, lanes(lane(-1, width(3.5) + "<speed sOffset=\"0\" max=\"1e-300\" unit=\"m/s\"/>"))),
+       "lane[id=-1]/speed@max"},
+      {road("1", 1e300, line, lanes()), "road[id=1]@length"},
+  };
+  for (const auto& c : cases) {
+    const std::string what = expect_input_error([&] { net(c.xml); });
+    EXPECT_NE(what.find(c.names), std::string::npos) << c.names << ": " << what;
+  }
+  // Within the limits: a 25 % grade and a 10 deg bank are read.
+  EXPECT_NO_THROW(net(road("1", 100, line, lanes(), "",
+                           "<elevationProfile><elevation s=\"0\" a=\"0\" b=\"0.25\" c=\"0\" d=\"0\"/>"
+                           "</elevationProfile><lateralProfile><superelevation s=\"0\" a=\"0.17\" b=\"0\" c=\"0\" "
+                           "d=\"0\"/></lateralProfile>")));
+}
+
 TEST(OpenDrive, BuiltInExitRampJoinsAndHasWhatItPromises) {
   const Scenario sc = load_scenario("exit-ramp");
   const Route route(sc);

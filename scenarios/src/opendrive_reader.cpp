@@ -2,6 +2,7 @@
 // names the file, the element (road id, geometry s, lane id) and the value.
 #include "calmride/scenarios/opendrive.hpp"
 
+#include "calmride/core/constants.hpp"
 #include "calmride/core/input_file.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
@@ -67,11 +68,11 @@ class Reader {
     const std::string max = text(node, "max", element);
     if (max == "no limit" || max == "undefined") return 0.0;  // no limit: the scenario's default applies
     const double v = parse_number(max.c_str(), element + "@max");
-    if (v <= 0.0) fail(element + "@max", max, "must be positive");
-    if (unit == "m/s") return v;
-    if (unit == "km/h") return v / 3.6;
-    if (unit == "mph") return v * 0.44704;
-    fail(element + "@unit", "\"" + unit + "\"", "unknown speed unit (expected m/s, km/h or mph)");
+    const double factor = unit == "m/s" ? 1.0 : unit == "km/h" ? 1.0 / 3.6 : unit == "mph" ? 0.44704 : 0.0;
+    if (factor == 0.0) fail(element + "@unit", "\"" + unit + "\"", "unknown speed unit (expected m/s, km/h or mph)");
+    if (!(v * factor >= 1.0 / 3.6 && v * factor <= 500.0 / 3.6))
+      fail(element + "@max", max + " " + unit, "expected a speed limit within [1, 500] km/h");
+    return v * factor;
   }
 
   Poly3 poly(const pugi::xml_node& node, const char* s_name, double s_base, const std::string& element) const {
@@ -117,6 +118,10 @@ class Reader {
     g.heading = number(node, "hdg", element);
     g.length = number(node, "length", element);
     if (g.length <= 0.0) fail(element + "@length", number_text(g.length), "must be positive");
+    for (const auto& [name, value] : {std::pair{"@x", g.x}, {"@y", g.y}})
+      if (std::abs(value) > core::kMaxCoordinate)
+        fail(element + name, number_text(value),
+             "is implausibly far from the origin (more than 10 000 km), as for JSON roads");
     const pugi::xml_node shape = node.first_child();
     const std::string kind = shape ? shape.name() : "";
     const std::string shape_element = element + "/" + kind;
@@ -177,7 +182,8 @@ class Reader {
       g.arc_lengths[static_cast<std::size_t>(i)] =
           g.arc_lengths[static_cast<std::size_t>(i - 1)] +
           internal::gauss_legendre(speed, g.p_end * (i - 1) / (kArcTable - 1), g.p_end * i / (kArcTable - 1), 1);
-    if (!(g.arc_lengths.back() > 0.0)) fail(element, "", "the cubic has zero length");
+    if (!(g.arc_lengths.back() > 0.0 && g.arc_lengths.back() <= core::kMaxRouteLength))
+      fail(element, number_text(g.arc_lengths.back()), "the cubic's length is zero, not finite or beyond 1000 km");
   }
 
   Lane lane(const pugi::xml_node& node, const LaneSection& section, const std::string& road_element) const {
@@ -210,7 +216,8 @@ class Reader {
     r.name = node.attribute("name").value();
     r.junction = node.attribute("junction") ? node.attribute("junction").value() : "-1";
     r.length = number(node, "length", element);
-    if (r.length <= 0.0) fail(element + "@length", number_text(r.length), "must be positive");
+    if (r.length <= 0.0 || r.length > core::kMaxRouteLength)
+      fail(element + "@length", number_text(r.length), "must be positive and at most 1000 km");
     if (const pugi::xml_node links = node.child("link")) {
       r.predecessor = link(links.child("predecessor"), element + "/link/predecessor");
       r.successor = link(links.child("successor"), element + "/link/successor");
@@ -244,7 +251,45 @@ class Reader {
                      [](const LaneSection& a, const LaneSection& b) { return a.s < b.s; });
     for (std::size_t i = 0; i < r.sections.size(); ++i)
       r.sections[i].end = i + 1 < r.sections.size() ? r.sections[i + 1].s : r.length;
+    check_profiles(r, element);
     return r;
+  }
+
+  // A piecewise cubic's values (derivative: `slope`) within +-limit over each record's
+  // span, to the next record or `end`: five samples, which catch what no road has
+  // (a bank of 1e300 rad) without refusing a cubic that is only wild past its span.
+  void check_within(const std::vector<Poly3>& pieces, double end, double limit, bool slope, const std::string& element,
+                    const std::string& what) const {
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      const double to = i + 1 < pieces.size() ? pieces[i + 1].s0 : end, span = std::max(0.0, to - pieces[i].s0);
+      for (int k = 0; k <= 4; ++k) {
+        const SProfile p = pieces[i].at(pieces[i].s0 + span * k / 4.0);
+        const double v = slope ? p.d1 : p.v;
+        if (!(std::abs(v) <= limit))
+          fail(element + "[s=" + number_text(pieces[i].s0) + "]", number_text(v),
+               what + " beyond +-" + number_text(limit) + " (the limit of JSON roads where they have one)");
+      }
+    }
+  }
+
+  // The road's profiles and lane records within the limits of JSON roads (grade 30 %,
+  // bank 15 deg) or of any road (offsets and widths 100 m), sections on the road.
+  void check_profiles(const Road& r, const std::string& element) const {
+    check_within(r.elevation, r.length, 0.3, true, element + "/elevationProfile/elevation", "a grade (dz/ds)");
+    check_within(r.elevation, r.length, 1e4, false, element + "/elevationProfile/elevation", "a height (m)");
+    check_within(r.superelevation, r.length, 15.0 * std::acos(-1.0) / 180.0, false,
+                 element + "/lateralProfile/superelevation", "a bank angle (rad)");
+    check_within(r.lane_offset, r.length, 100.0, false, element + "/lanes/laneOffset", "a lane offset (m)");
+    for (const LaneSection& sec : r.sections) {
+      if (!(sec.s >= -kMaxJoinGap && sec.s <= r.length + kMaxJoinGap))
+        fail(element + "/laneSection@s", number_text(sec.s), "is not on the road [0, " + number_text(r.length) + "] m");
+      for (const Lane& l : sec.lanes) {
+        const std::string at =
+            element + "/laneSection[s=" + number_text(sec.s) + "]/lane[id=" + std::to_string(l.id) + "]";
+        check_within(l.width, sec.end, 100.0, false, at + "/width", "a lane width (m)");
+        check_within(l.border, sec.end, 1000.0, false, at + "/border", "a lane border (m)");
+      }
+    }
   }
 
   // Consecutive geometries must meet where the next one starts, and the last must end at the road's length.
