@@ -792,9 +792,9 @@ int run_cli(int argc, char** argv) {
   auto* plan_cmd = app.add_subcommand("plan", "plan lateral offsets and speeds (writes plan.csv, summary.json)");
   add_plan_options(*plan_cmd, plan_args);
   plan_cmd->callback([&, plan_cmd] {
-    if (plan_args.mode == "integral" &&
-        (plan_cmd->count("--tp") || plan_cmd->count("--ts") || plan_cmd->count("--no-warm-start")))
-      throw InputError(kCommandLine, "mode", "integral", "--tp, --ts and --no-warm-start are for --mode rh");
+    app::require_receding_mode(core::parse_enum(planner::plan_mode_names, plan_args.mode, kCommandLine, "mode"),
+                               plan_cmd->count("--tp") || plan_cmd->count("--ts") || plan_cmd->count("--no-warm-start"),
+                               kCommandLine, "--tp, --ts and --no-warm-start are for --mode rh");
     plan_command(plan_args, common);
   });
 

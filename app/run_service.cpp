@@ -39,6 +39,12 @@ void set_car(RunSteps& steps, const vehicle::VehicleParams& car) {
   if (steps.plan && steps.track) steps.plan->vehicle = car;
 }
 
+void require_receding_mode(planner::PlanMode mode, bool receding_options_given, const std::string& source,
+                           const std::string& problem) {
+  if (mode == planner::PlanMode::integral && receding_options_given)
+    throw InputError(source, "mode", "integral", problem);
+}
+
 planner::PlannerOptions planner_options(const PlanSpec& spec, const scenarios::Route& route) {
   planner::PlannerOptions options;
   options.objective = spec.objective;

@@ -47,6 +47,10 @@ struct PlanSpec {
 // the same messages (InputError naming the spec's source and field). A plan needs
 // exactly one of a weight and a target time.
 void validate(const PlanSpec& spec);
+// Receding-horizon options given for an integral plan are an error (`problem` says
+// which, in the caller's words), not ignored: the CLI's and Python's one rule.
+void require_receding_mode(planner::PlanMode mode, bool receding_options_given, const std::string& source,
+                           const std::string& problem);
 
 // The planner options a spec means: defaults, then the scenario's "planner"
 // object, then the options file, then the objective and weight.

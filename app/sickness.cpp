@@ -23,16 +23,8 @@ constexpr double kRecordPeriod = 0.1;           // s: sickness develops over min
 double lap_duration(const std::vector<double>& t) { return t.back() - t.front() + (t[1] - t[0]); }
 
 SicknessResult score(const planner::HeadMotion& motion, const SicknessSpec& spec, ScoredMotion what, fs::path file) {
-  if (spec.repeat < 1 || spec.repeat > 100000)
-    throw InputError(spec.source, "repeat", std::to_string(spec.repeat), "must be between 1 and 100000 laps");
-  const double lap = lap_duration(motion.t);
-  if (lap > kMaxDuration)  // one lap already: the motion is at fault, not --repeat
-    throw InputError(file.string(), "t", number_text(motion.t.back()),
-                     "one lap of this motion (its span and one sample interval) lasts " + core::fixed(lap / 3600.0, 1) +
-                         " h; at most 48 h");
-  if (lap * spec.repeat > kMaxDuration)
-    throw InputError(spec.source, "repeat", std::to_string(spec.repeat),
-                     "makes " + core::fixed(lap * spec.repeat / 3600.0, 1) + " h of motion; at most 48 h");
+  check_head_motion(
+      motion, spec.repeat, file.string(), [](std::size_t k) { return "sample " + std::to_string(k + 1); }, spec.source);
   planner::SicknessIntegration integration;
   integration.laps = spec.repeat;
   integration.record_period = kRecordPeriod;
@@ -69,6 +61,34 @@ planner::VehicleMotion reconstructed_motion(const output::RunDirectory& dir) {
 }
 
 }  // namespace
+
+void check_head_motion(const planner::HeadMotion& motion, int laps, const std::string& source,
+                       const std::function<std::string(std::size_t)>& sample, const std::string& laps_source) {
+  if (laps < 1 || laps > 100000)
+    throw InputError(laps_source, "repeat", std::to_string(laps), "must be between 1 and 100000 laps");
+  if (motion.size() < 2)
+    throw InputError(source, "", std::to_string(motion.size()) + " samples", "a motion needs at least two");
+  for (std::size_t k = 0; k < motion.size(); ++k) {
+    const Eigen::Vector3d &f = motion.specific_force[k], &w = motion.angular_velocity[k];
+    if (!std::isfinite(motion.t[k]) || !f.allFinite() || !w.allFinite())
+      throw InputError(source, sample(k), "", "holds a value that is not a finite number");
+    if (k > 0 && !(motion.t[k] > motion.t[k - 1]))
+      throw InputError(source, sample(k) + ", column t", number_text(motion.t[k]), "time must increase");
+    // stableNorm: |(1e308, 0, 0)| is 1e308, where norm() squares it to inf.
+    if (f.stableNorm() > 1000.0)
+      throw InputError(source, sample(k) + ", columns fx, fy, fz", number_text(f.stableNorm()), "is above 1000 m/s^2");
+    if (w.stableNorm() > 100.0)
+      throw InputError(source, sample(k) + ", columns wx, wy, wz", number_text(w.stableNorm()), "is above 100 rad/s");
+  }
+  const double lap = lap_duration(motion.t);
+  if (lap > kMaxDuration)  // one lap already: the motion is at fault, not the laps
+    throw InputError(source, "t", number_text(motion.t.back()),
+                     "one lap of this motion (its span and one sample interval) lasts " + core::fixed(lap / 3600.0, 1) +
+                         " h; at most 48 h");
+  if (lap * laps > kMaxDuration)
+    throw InputError(laps_source, "repeat", std::to_string(laps),
+                     "makes " + core::fixed(lap * laps / 3600.0, 1) + " h of motion; at most 48 h");
+}
 
 Eigen::Vector3d parse_seat(const std::string& text, const std::string& source) {
   Eigen::Vector3d seat;
@@ -110,21 +130,11 @@ SicknessResult sickness_of_motion_file(const fs::path& csv, const SicknessSpec& 
   std::vector<std::size_t> c;
   for (const std::string& name : columns) c.push_back(table.index(name));
   planner::HeadMotion motion;
-  for (std::size_t k = 0; k < table.rows.size(); ++k) {
-    const std::vector<double>& row = table.rows[k];
-    const std::string where = "row " + std::to_string(table.lines[k]);
-    const Eigen::Vector3d f(row[c[1]], row[c[2]], row[c[3]]), w(row[c[4]], row[c[5]], row[c[6]]);
-    if (!motion.t.empty() && !(row[c[0]] > motion.t.back()))
-      throw InputError(csv.string(), where + ", column t", number_text(row[c[0]]), "time must increase");
-    // stableNorm: |(1e308, 0, 0)| is 1e308, where norm() squares it to inf.
-    if (f.stableNorm() > 1000.0)
-      throw InputError(csv.string(), where + ", columns fx, fy, fz", number_text(f.stableNorm()),
-                       "is above 1000 m/s^2");
-    if (w.stableNorm() > 100.0)
-      throw InputError(csv.string(), where + ", columns wx, wy, wz", number_text(w.stableNorm()), "is above 100 rad/s");
-    motion.add(row[c[0]], f, w);
-  }
-  if (motion.size() < 2) throw InputError(csv.string(), "", "", "a motion needs at least two rows");
+  for (const std::vector<double>& row : table.rows)
+    motion.add(row[c[0]], {row[c[1]], row[c[2]], row[c[3]]}, {row[c[4]], row[c[5]], row[c[6]]});
+  check_head_motion(
+      motion, spec.repeat, csv.string(), [&](std::size_t k) { return "row " + std::to_string(table.lines[k]); },
+      spec.source);
   return score(motion, spec, ScoredMotion::head, csv);
 }
 

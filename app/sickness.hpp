@@ -9,6 +9,7 @@
 
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -40,6 +41,13 @@ struct SicknessResult {
   ScoredMotion motion = ScoredMotion::head;  // what was scored
   std::filesystem::path file;                // the file the motion came from
 };
+// The rules every scored head motion meets, from a file or from Python (InputError
+// from `source`; `sample(k)` names sample k, e.g. "row 7"): at least two samples,
+// finite, time increasing, |f| <= 1000 m/s^2, |w| <= 100 rad/s, and with `laps`
+// (1 to 100 000, named by `laps_source`) at most 48 h of motion.
+void check_head_motion(const planner::HeadMotion& motion, int laps, const std::string& source,
+                       const std::function<std::string(std::size_t)>& sample, const std::string& laps_source);
+
 // InputError on a missing motion, bad files or a total duration above 48 h.
 SicknessResult sickness_of_run(const std::filesystem::path& run_dir, const SicknessSpec& spec);
 // A CSV with columns t, fx, fy, fz (specific force, m/s^2) and wx, wy, wz (rad/s), head frame.

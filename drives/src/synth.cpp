@@ -12,8 +12,23 @@
 namespace calmride::drives {
 
 void validate(const SynthOptions& o, const std::string& source) {
-  if (!(o.gps_rate > 0.0) || !(o.imu_rate > 0.0) || o.gps_rate > o.imu_rate)
-    throw InputError(source, "gps_rate", number_text(o.gps_rate), "rates must be positive with gps_rate <= imu_rate");
+  if (!(o.gps_rate > 0.0) || !(o.imu_rate > 0.0) || o.gps_rate > o.imu_rate || o.imu_rate > 10000.0)
+    throw InputError(source, "gps_rate", number_text(o.gps_rate),
+                     "rates must be positive with gps_rate <= imu_rate <= 10000 Hz");
+  // Sensors, however poor, measure a car: beyond these a log is noise (inf made a log of +-inf).
+  const struct {
+    const char* field;
+    double value, low, high;
+    const char* unit;
+  } limits[] = {{"gps_noise", o.gps_noise, 0.0, 1000.0, "m"},
+                {"gps_speed_noise", o.gps_speed_noise, 0.0, 100.0, "m/s"},
+                {"imu_noise", o.imu_noise, 0.0, 100.0, "m/s^2"},
+                {"imu_bias", o.imu_bias, -100.0, 100.0, "m/s^2"},
+                {"yaw_noise", o.yaw_noise, 0.0, 3.15, "rad"}};
+  for (const auto& l : limits)
+    if (!(l.value >= l.low && l.value <= l.high))
+      throw InputError(source, l.field, number_text(l.value),
+                       "expected a value within [" + number_text(l.low) + ", " + number_text(l.high) + "] " + l.unit);
   if (o.outage && !(o.outage->second > o.outage->first))
     throw InputError(source, "outage", number_text(o.outage->first) + ":" + number_text(o.outage->second),
                      "needs T0 < T1");

@@ -11,6 +11,7 @@
 #include "calmride/planner/sickness.hpp"
 #include "calmride/render/run_data.hpp"
 #include "run_service.hpp"
+#include "sickness.hpp"
 #include "sweep.hpp"
 
 #include <pybind11/numpy.h>
@@ -19,6 +20,7 @@
 #include <pybind11/stl/filesystem.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -83,7 +85,12 @@ std::vector<double> to_vector(const py::array_t<double, py::array::c_style | py:
                               const char* name) {
   if (a.ndim() != 1)
     throw InputError(kPython, name, std::to_string(a.ndim()) + " dimensions", "expected a one-dimensional array");
-  return std::vector<double>(a.data(), a.data() + a.size());
+  std::vector<double> values(a.data(), a.data() + a.size());
+  for (std::size_t k = 0; k < values.size(); ++k)  // NaN in, NaN out is no answer: say where
+    if (!std::isfinite(values[k]))
+      throw InputError(kPython, std::string(name) + "[" + std::to_string(k) + "]", number_text(values[k]),
+                       "must be a finite number");
+  return values;
 }
 
 struct Scenario {
@@ -203,6 +210,8 @@ void define_comfort(py::module_& m) {
       [](const py::array_t<double>& t, const py::array_t<double, py::array::c_style | py::array::forcecast>& f,
          const py::array_t<double, py::array::c_style | py::array::forcecast>& w, const std::string& model, int laps) {
         const planner::HeadMotion motion = head_motion_of(t, f, w);
+        app::check_head_motion(
+            motion, laps, kPython, [](std::size_t k) { return "sample " + std::to_string(k); }, kPython);
         const planner::SicknessParams params =
             planner::SicknessParams::of(planner::parse_sickness_model(model, kPython));
         planner::SicknessIntegration integration;
@@ -340,6 +349,8 @@ void define_plans(py::module_& m) {
         spec.objective = planner::parse_objective(objective, kPython);
         spec.weight = weight;
         spec.request.mode = core::parse_enum(planner::plan_mode_names, mode, kPython, "mode");
+        app::require_receding_mode(spec.request.mode, tp || ts || !warm_start, kPython,
+                                   "tp, ts and warm_start are for mode=\"rh\"");
         spec.request.target_time = target_time, spec.request.warm_start = warm_start;
         spec.request.source = kPython;
         if (tp) spec.request.preview_time = *tp;

@@ -291,3 +291,31 @@ def test_drive_timing_outside_its_range_is_an_input_error():
         calmride.drive("s-bend", planner_cmd="true", replan_period=1e-4)
     with pytest.raises(calmride.InputError, match="deadline_ms"):
         calmride.drive("s-bend", weight=1, deadline_ms=float("nan"))
+
+
+def test_array_and_motion_inputs_meet_the_clis_rules(tmp_path):
+    # NaN in is an error naming the element, not NaN out.
+    with pytest.raises(calmride.InputError) as e:
+        calmride.comfort.d_ms(np.arange(4.0), np.array([0.0, np.nan, 0.0]), np.zeros(3))
+    assert e.value.field == "ax[1]" and e.value.source == "python call"
+    upright = np.array([[0.0, 0.0, 9.81]] * 3)
+    # The 48 h of motion the CLI allows; a time that does not increase; a non-finite force.
+    with pytest.raises(calmride.InputError, match="at most 48 h"):
+        calmride.comfort.msi(np.array([0.0, 1e9, 2e9]), upright, np.zeros((3, 3)))
+    with pytest.raises(calmride.InputError) as e:
+        calmride.comfort.msi(np.array([0.0, 1.0, 1.0]), upright, np.zeros((3, 3)))
+    assert e.value.field == "sample 2, column t"
+    with pytest.raises(calmride.InputError, match="not a finite number"):
+        calmride.comfort.msi(np.array([0.0, 1.0, 2.0]), np.where(upright > 0, np.inf, 0.0), np.zeros((3, 3)))
+    # Receding-horizon options on an integral plan, as `calmride plan` refuses them.
+    with pytest.raises(calmride.InputError, match="are for mode"):
+        calmride.plan("s-bend", weight=2, tp=3)
+    # Sensor noise no sensor has (inf wrote a log of +-inf).
+    run = tmp_path / "run"
+    plan = calmride.plan("s-bend", objective="ma", weight=2)
+    plan.save(run)
+    calmride.track(plan).save(run)
+    with pytest.raises(calmride.InputError) as e:
+        calmride.synth_log(run, tmp_path / "log.csv", imu_noise=float("inf"))
+    assert e.value.field == "imu_noise"
+    assert not (tmp_path / "log.csv").exists()
