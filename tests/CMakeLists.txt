@@ -49,7 +49,7 @@ calmride_test(test_render test_render.cpp)
 target_include_directories(test_render PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
 
 set(CALMRIDE_TEST_LIBS calmride_app)
-foreach(t test_sweep test_drive_loop test_external_planner)
+foreach(t test_sweep test_drive_loop test_external_planner test_fuzz_surfaces)
   calmride_test(${t} ${t}.cpp)
 endforeach()
 

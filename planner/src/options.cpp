@@ -1,4 +1,5 @@
 #include "calmride/planner/options.hpp"
+#include "calmride/planner/weight_search.hpp"
 
 #include "internal/names.hpp"
 
@@ -31,8 +32,11 @@ void apply_options_json(const nlohmann::json& document, const std::string& sourc
 void validate(const PlannerOptions& o, const std::string& source) {
   validate(o.comfort, source);
   core::validate_fields(o, source);
-  if (!(o.weight > 0.0) || !std::isfinite(o.weight))
-    throw InputError(source, "weight", number_text(o.weight), "must be a positive number");
+  // The range the target-time search covers (weight_search.hpp): beyond it the time
+  // term swamps the comfort terms and no solver converges (1e300 ran to its iteration limit).
+  if (!(o.weight >= kMinWeight && o.weight <= kMaxWeight))
+    throw InputError(source, "weight", number_text(o.weight),
+                     "must be within [" + number_text(kMinWeight) + ", " + number_text(kMaxWeight) + "]");
 }
 
 }  // namespace calmride::planner

@@ -132,9 +132,20 @@ planner::AccelerationSeries series_of(const py::array_t<double>& t_or_dt, const 
     throw InputError(
         kPython, "t_or_dt", std::to_string(t.size()) + " values",
         "expected len(ax) + 1 sample times or len(ax) step durations (len(ax) = " + std::to_string(s.ax.size()) + ")");
-  for (double dt : s.dt)
+  double total = 0.0;
+  for (double dt : s.dt) {
     if (!(dt > 0.0))
       throw InputError(kPython, "t_or_dt", number_text(dt), "step durations must be positive (times increasing)");
+    total += dt;
+  }
+  // The limits of a scored motion (app::check_head_motion): 48 h, 1000 m/s^2.
+  if (!(total <= 48.0 * 3600.0))
+    throw InputError(kPython, "t_or_dt", number_text(total) + " s", "the series lasts more than 48 h");
+  for (const auto& [values, name] : {std::pair{&s.ax, "ax"}, std::pair{&s.ay, "ay"}})
+    for (std::size_t k = 0; k < values->size(); ++k)
+      if (std::abs((*values)[k]) > 1000.0)
+        throw InputError(kPython, std::string(name) + "[" + std::to_string(k) + "]", number_text((*values)[k]),
+                         "is above 1000 m/s^2");
   return s;
 }
 
@@ -187,9 +198,9 @@ void define_comfort(py::module_& m) {
       "band_pass",
       [](const py::array_t<double>& dt, const py::array_t<double>& u, std::pair<double, double> band_hz,
          bool normalise) {
-        const std::vector<double> steps = to_vector(dt, "dt"), input = to_vector(u, "u");
-        if (steps.size() != input.size())
-          throw InputError(kPython, "dt", std::to_string(steps.size()) + " values", "must match u");
+        // The rules of an acceleration series (dt positive, 48 h, 1000 m/s^2), u as its ax.
+        const planner::AccelerationSeries series = series_of(dt, u, py::array_t<double>(u.size()));
+        const std::vector<double>&steps = series.dt, &input = series.ax;
         const planner::BandPassFilter filter =
             planner::BandPassFilter::from_band(band_hz.first, band_hz.second, normalise);
         std::vector<double> out(input.size());

@@ -319,3 +319,43 @@ def test_array_and_motion_inputs_meet_the_clis_rules(tmp_path):
         calmride.synth_log(run, tmp_path / "log.csv", imu_noise=float("inf"))
     assert e.value.field == "imu_noise"
     assert not (tmp_path / "log.csv").exists()
+
+
+def test_fuzzed_python_arguments_give_results_or_input_errors():
+    # 2000 seeded cases over the array functions and plan's arguments: a finite
+    # result or calmride.InputError (a ValueError naming source and field), never
+    # another exception, never NaN out.
+    rng = np.random.default_rng(20261223)
+    nasty = [np.nan, np.inf, -np.inf, -1.0, 0.0, 1e-300, 1e308, -1e308, 0.5, 2.0, 1e9]
+    upright = np.array([0.0, 0.0, 9.81])
+    outcomes = {"result": 0, "refused": 0}
+    for case in range(2000):
+        n = int(rng.integers(2, 40))
+        ax, ay = rng.normal(0, 1, n), rng.normal(0, 1, n)
+        t = np.cumsum(rng.uniform(0.01, 0.2, n + 1))
+        if rng.random() < 0.6:
+            (ax if rng.random() < 0.5 else t)[int(rng.integers(0, n))] = nasty[int(rng.integers(0, len(nasty)))]
+        kind = case % 5
+        try:
+            if kind == 0:
+                value = calmride.comfort.d_ms(t, ax, ay)
+            elif kind == 1:
+                value = calmride.comfort.msdv_iso_wf(np.diff(t), ax, ay)
+            elif kind == 2:
+                value = calmride.comfort.band_pass(np.diff(t), ax, (0.08, 0.35))
+            elif kind == 3:
+                force = np.tile(upright, (n + 1, 1)) + np.pad(np.column_stack([ax, ay, np.zeros(n)]), ((0, 1), (0, 0)))
+                value = calmride.comfort.msi(t, force, np.zeros((n + 1, 3)), laps=int(rng.choice([1, 2, 0, 10 ** 6])))["msi"]
+            else:
+                weight = float(rng.choice([2.0, -1.0, 0.0, np.nan, np.inf, 1e300]))
+                mode = str(rng.choice(["integral", "rh", "bogus"]))
+                extra = {"tp": float(rng.choice([3.0, -1.0, np.nan])), "ts": 0.5} if rng.random() < 0.5 else {}
+                if weight == 2.0 and mode != "bogus" and not extra and rng.random() < 0.7:
+                    weight = -1.0  # keep most cases to validation: a solve is 100 times slower
+                value = calmride.plan("s-bend", weight=weight, mode=mode, **extra).summary["d_ms"]
+            assert np.all(np.isfinite(value)), (case, value)
+            outcomes["result"] += 1
+        except calmride.InputError as e:
+            assert e.source and isinstance(e.field, str), case
+            outcomes["refused"] += 1
+    assert outcomes["result"] > 200 and outcomes["refused"] > 200, outcomes

@@ -11,6 +11,9 @@
 
 namespace calmride::planner {
 
+// The weights W a plan may have (m^2/s^4): the range the search covers, and every W's.
+inline constexpr double kMinWeight = 1e-6, kMaxWeight = 1e6;
+
 // Attempt: any type with members `double log_weight` and `double travel_time`.
 // solve(log_w, nearest) runs one attempt; `nearest` is the earlier attempt
 // closest to the target (nullptr for the first), for warm starts.
@@ -21,7 +24,7 @@ Attempt search_weight(double target, double tolerance, double first_weight,
                       const std::string& source) {
   if (!(target > 0.0) || !std::isfinite(target))
     throw InputError(source, "target_time", number_text(target), "must be a positive number of seconds");
-  const double log_min = std::log(1e-6), log_max = std::log(1e6), step = std::log(4.0);
+  const double log_min = std::log(kMinWeight), log_max = std::log(kMaxWeight), step = std::log(4.0);
   converged = true;
   Attempt first = solve(std::log(first_weight), nullptr);
   if (std::abs(first.travel_time - target) <= tolerance) return first;
