@@ -362,6 +362,34 @@ TEST(OpenDrive, ChainsRoadsThroughLinksAndJunctions) {
   EXPECT_NE(what.find("lane"), std::string::npos) << what;
 }
 
+// OpenDRIVE 1.7 direct junctions (linkedRoad, no connecting road) are followed as
+// links; a junction the route does not use may be broken without refusing the file
+// (a direct junction refused every road: "connection@connectingRoad: is missing").
+TEST(OpenDrive, DirectJunctionsAreFollowedAndBrokenOnesOnlyRefuseTheirRoutes) {
+  const std::string to_j = "<successor elementType=\"junction\" elementId=\"8\"/>";
+  const std::string from_j = "<predecessor elementType=\"junction\" elementId=\"8\"/>";
+  const std::string body =
+      road("A", 100, geometry(0, 0, 0, 0, 100, "<line/>"), lanes(), to_j) +
+      road("B", 100, geometry(0, 100, 0, 0, 100, "<line/>"), lanes(), from_j) +
+      road("C", 50, geometry(0, 0, 50, 0, 50, "<line/>"), lanes(),
+           "<successor elementType=\"junction\" elementId=\"9\"/>") +
+      "<junction id=\"8\" type=\"direct\"><connection id=\"0\" incomingRoad=\"A\" linkedRoad=\"B\" "
+      "contactPoint=\"start\"><laneLink from=\"-1\" to=\"-1\"/><laneLink from=\"-2\" to=\"-2\"/></connection>"
+      "</junction>"
+      "<junction id=\"9\"><connection id=\"0\" incomingRoad=\"C\" contactPoint=\"start\"><laneLink from=\"-1\" "
+      "to=\"-1\"/></connection></junction>";
+  const Network n = net(body);
+  EXPECT_TRUE(n.find_junction("8")->direct);
+  const Route through = route_of(n, {{"A", "B"}, std::nullopt});
+  EXPECT_NEAR(through.length(), 200.0, 1e-9);
+  EXPECT_NEAR(through.at(150).x, 150.0, 1e-9);
+  EXPECT_NEAR(route_of(n).length(), 200.0, 1e-9);  // followed by default too
+  // Junction 9 lacks its connecting road: road C alone is fine; a route that needs the junction is refused.
+  std::string what = expect_input_error([&] { route_of(n, {{"C", "A"}, std::nullopt}); });
+  EXPECT_NE(what.find("junction[id=9]/connection[id=0]@connectingRoad: is missing"), std::string::npos) << what;
+  EXPECT_NEAR(route_of(n, {{"C"}, std::nullopt}).length(), 50.0, 1e-9);
+}
+
 TEST(OpenDrive, BadFilesNameTheElement) {
   std::string what = expect_input_error([] { parse_network("<OpenDRIVE><road id=\"1\"></OpenDRIV>", "bad.xodr"); });
   EXPECT_NE(what.find("bad.xodr"), std::string::npos) << what;

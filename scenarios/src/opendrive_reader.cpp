@@ -292,6 +292,40 @@ class Reader {
     }
   }
 
+  // A junction and its connections; a connection that cannot be followed keeps its
+  // problem instead of refusing the file (Connection::problem).
+  Junction junction(const pugi::xml_node& node, const Network& net) const {
+    Junction junction;
+    junction.id = text(node, "id", "junction");
+    junction.name = node.attribute("name").value();
+    junction.direct = std::string(node.attribute("type").value()) == "direct";
+    const std::string element = "junction[id=" + junction.id + "]";
+    for (const pugi::xml_node& c : node.children("connection")) {
+      Connection con;
+      con.id = c.attribute("id").value();
+      const std::string at = element + "/connection[id=" + con.id + "]";
+      con.incoming = c.attribute("incomingRoad").value();
+      const bool direct = junction.direct || (c.attribute("linkedRoad") && !c.attribute("connectingRoad"));
+      const char* linked = direct ? "linkedRoad" : "connectingRoad";
+      con.connecting = c.attribute(linked).value();
+      const std::string contact = c.attribute("contactPoint") ? c.attribute("contactPoint").value() : "start";
+      con.contact_end = contact == "end";
+      for (const pugi::xml_node& l : c.children("laneLink"))
+        con.lane_links.emplace_back(integer(l, "from", element + "/laneLink"), integer(l, "to", element + "/laneLink"));
+      if (con.incoming.empty())
+        con.problem = at + "@incomingRoad: is missing";
+      else if (con.connecting.empty())
+        con.problem = at + "@" + linked + ": is missing";
+      else if (contact != "start" && contact != "end")
+        con.problem = at + "@contactPoint = \"" + contact + "\": expected \"start\" or \"end\"";
+      else
+        for (const std::string* id : {&con.incoming, &con.connecting})
+          if (!net.find_road(*id)) con.problem = at + " = " + *id + ": refers to a road the file does not have";
+      junction.connections.push_back(std::move(con));
+    }
+    return junction;
+  }
+
   // Consecutive geometries must meet where the next one starts, and the last must end at the road's length.
   void check_joins(const Road& r, const std::string& element) const {
     for (std::size_t i = 0; i + 1 < r.geometries.size(); ++i) {
@@ -349,32 +383,9 @@ Network parse_network(const std::string& xml, const std::string& source) {
       reader.fail("road@id", net.roads.back().id, "is used by two roads");
   }
   if (net.roads.empty()) reader.fail("OpenDRIVE", "", "has no road");
-  for (const pugi::xml_node& j : root.children("junction")) {
-    Junction junction;
-    junction.id = reader.text(j, "id", "junction");
-    junction.name = j.attribute("name").value();
-    const std::string element = "junction[id=" + junction.id + "]";
-    for (const pugi::xml_node& c : j.children("connection")) {
-      Connection con;
-      con.id = c.attribute("id").value();
-      con.incoming = reader.text(c, "incomingRoad", element + "/connection");
-      con.connecting = reader.text(c, "connectingRoad", element + "/connection");
-      const std::string contact = c.attribute("contactPoint") ? c.attribute("contactPoint").value() : "start";
-      if (contact != "start" && contact != "end")
-        reader.fail(element + "/connection[id=" + con.id + "]@contactPoint", "\"" + contact + "\"",
-                    "expected \"start\" or \"end\"");
-      con.contact_end = contact == "end";
-      for (const pugi::xml_node& l : c.children("laneLink"))
-        con.lane_links.emplace_back(reader.integer(l, "from", element + "/laneLink"),
-                                    reader.integer(l, "to", element + "/laneLink"));
-      for (const std::string* id : {&con.incoming, &con.connecting})
-        if (!net.find_road(*id))
-          reader.fail(element + "/connection[id=" + con.id + "]", *id, "refers to a road the file does not have");
-      junction.connections.push_back(std::move(con));
-    }
-    net.junction_index.emplace(junction.id, net.junctions.size());  // the first of a repeated id, as a scan finds
-    net.junctions.push_back(std::move(junction));
-  }
+  for (const pugi::xml_node& j : root.children("junction")) net.junctions.push_back(reader.junction(j, net));
+  for (std::size_t i = 0; i < net.junctions.size(); ++i)
+    net.junction_index.emplace(net.junctions[i].id, i);  // the first of a repeated id, as a scan finds
   return net;
 }
 

@@ -225,8 +225,13 @@ class Importer {
     } else if (link.type == Link::Type::junction) {
       const Junction* j = net_.find_junction(link.id);
       if (!j) fail(element, link.id, "refers to a junction the file does not have");
+      std::string problem;  // of a connection from this road that cannot be followed
       for (const Connection& c : j->connections) {
         if (c.incoming != r.id) continue;
+        if (!c.problem.empty()) {
+          problem = c.problem;
+          continue;
+        }
         for (const auto& [from, to] : c.lane_links) {
           if (from != lane) continue;
           const Road& next = road(c.connecting, "junction[id=" + j->id + "]/connection[id=" + c.id + "]");
@@ -239,6 +244,8 @@ class Importer {
           out.push_back({&next, to, forward});
         }
       }
+      if (out.empty() && !problem.empty())
+        throw InputError(net_.source, "", "", problem + " (the route from road " + r.id + " needs it)");
     }
     return out;
   }

@@ -77,14 +77,21 @@ struct Road {
   const LaneSection& section_at(double s) const;
 };
 
+// connecting: the connectingRoad, or in a direct junction (OpenDRIVE 1.7) the
+// linkedRoad, which the route then enters directly.
 struct Connection {
   std::string id, incoming, connecting;
   bool contact_end = false;                     // the connecting road is entered at its end
   std::vector<std::pair<int, int>> lane_links;  // (incoming lane, connecting lane)
+  // Why the connection cannot be followed (a missing attribute, a road the file does
+  // not have), "" if it can: raised only when a route needs it, so that a file's broken
+  // or unsupported junction does not refuse the roads that never use it.
+  std::string problem;
 };
 
 struct Junction {
   std::string id, name;
+  bool direct = false;  // type="direct": roads joined without connecting roads
   std::vector<Connection> connections;
 };
 
