@@ -359,3 +359,23 @@ def test_fuzzed_python_arguments_give_results_or_input_errors():
             assert e.source and isinstance(e.field, str), case
             outcomes["refused"] += 1
     assert outcomes["result"] > 200 and outcomes["refused"] > 200, outcomes
+
+
+def test_hardening_rules_hold_for_python_too(tmp_path):
+    # A billion-run grid is refused before it is expanded, saying how many.
+    start = time.monotonic()
+    with pytest.raises(calmride.InputError, match="1000000000 runs"):
+        calmride.sweep({"modes": ["drive"], "preview": [[3 + 0.001 * i, 0.2] for i in range(1000)],
+                        "weights": list(range(1, 1001)), "seeds": list(range(1000))}, tmp_path / "sweep")
+    assert time.monotonic() - start < 10.0
+    # Estimation errors no estimate has, as `calmride drive --disturbances` refuses them.
+    with pytest.raises(calmride.InputError) as e:
+        calmride.drive("s-bend", weight=2, disturbances={"estimation": {"position_bias_x": 1e160}})
+    assert e.value.field == "estimation.position_bias_x"
+    # An OpenDRIVE bank no road has, as the CLI refuses it.
+    ramp = (Path(__file__).resolve().parents[2] / "scenarios" / "data" / "exit-ramp.xodr").read_text()
+    first = ramp.index('<superelevation s="')
+    start_a = ramp.index('a="', first) + 3
+    (tmp_path / "banked.xodr").write_text(ramp[:start_a] + "1e300" + ramp[ramp.index('"', start_a):])
+    with pytest.raises(calmride.InputError, match="bank angle"):
+        calmride.load_scenario(str(tmp_path / "banked.xodr"))
