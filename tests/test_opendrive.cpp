@@ -390,6 +390,33 @@ TEST(OpenDrive, DirectJunctionsAreFollowedAndBrokenOnesOnlyRefuseTheirRoutes) {
   EXPECT_NEAR(route_of(n, {{"C"}, std::nullopt}).length(), 50.0, 1e-9);
 }
 
+// The route's heading is continuous and starts in [-pi, pi]: two laps of a circle
+// whose second geometry states its hdg 4 pi on, and a lane driven against s whose
+// heading starts at the reference's + pi (route.csv jumped 0 -> 12.565 rad, and a
+// lane started at 9.42 rad).
+TEST(OpenDrive, RouteHeadingIsContinuousFromAStartWithinPi) {
+  const double r = 50.0, lap = 2.0 * M_PI * r;
+  const std::string arc = "<arc curvature=\"" + num(1.0 / r) + "\"/>";
+  const std::string laps = geometry(0, 0, 0, 0, lap, arc) + geometry(lap, 0, 0, 4.0 * M_PI, lap, arc);
+  const Route circle = route_of(net(road("1", 2.0 * lap, laps, lanes())));
+  const auto check_continuous = [](const Route& route, const char* what) {
+    const auto& st = route.stations();
+    EXPECT_LE(std::abs(st.front().centre.heading), M_PI) << what;
+    for (std::size_t k = 1; k < st.size(); ++k) {
+      const double ds = st[k].s - st[k - 1].s, turn = st[k].centre.heading - st[k - 1].centre.heading;
+      EXPECT_NEAR(turn, 0.5 * (st[k].centre.curvature + st[k - 1].centre.curvature) * ds, 1e-6) << what << " " << k;
+    }
+  };
+  check_continuous(circle, "two laps");
+  EXPECT_NEAR(circle.stations().back().centre.heading - circle.stations().front().centre.heading, 4.0 * M_PI,
+              1e-6);  // two whole turns, not folded
+  const Route backward = route_of(
+      net(road("1", 100, geometry(0, 0, 0, 3.0, 100, "<line/>"), lanes(lane(-1, width(3.5)), lane(1, width(3.5))))),
+      {{}, 1});
+  check_continuous(backward, "lane 1");
+  EXPECT_NEAR(backward.stations().front().centre.heading, 3.0 + M_PI - 2.0 * M_PI, 1e-12);
+}
+
 TEST(OpenDrive, BadFilesNameTheElement) {
   std::string what = expect_input_error([] { parse_network("<OpenDRIVE><road id=\"1\"></OpenDRIV>", "bad.xodr"); });
   EXPECT_NE(what.find("bad.xodr"), std::string::npos) << what;

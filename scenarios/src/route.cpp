@@ -52,9 +52,22 @@ Eigen::Vector2d CentrePoint::left_normal() const { return {-std::sin(heading), s
 
 Route::Route(Scenario scenario) : scenario_(std::move(scenario)) {
   if (scenario_.primitives.empty()) throw InputError(scenario_.source, "segments", "[]", "route has no segments");
+  // Heading is continuous along the route, from a start in [-pi, pi]: a primitive's
+  // own start pose (OpenDRIVE's, each road's hdg) is moved by whole turns to meet the
+  // one before (route.csv jumped 0 -> 12.565 rad on a circular road). Headings that
+  // need no turn are kept bit for bit.
+  const auto whole_turns_towards = [](double heading, double reference) {
+    const double turns = std::round((heading - reference) / core::kTwoPi);
+    return turns == 0.0 ? heading : heading - turns * core::kTwoPi;
+  };
   Pose2 pose = scenario_.start;
+  pose.heading = whole_turns_towards(pose.heading, 0.0);
   for (const Primitive& p : scenario_.primitives) {
-    if (p.start) pose = *p.start;
+    if (p.start) {
+      const double before = pose.heading;
+      pose = *p.start;
+      pose.heading = whole_turns_towards(pose.heading, starts_.empty() ? 0.0 : before);
+    }
     starts_.push_back(length_);
     poses_.push_back(pose);
     pose = internal::advance(pose, p.curvature, rate_of(p), p.length);
