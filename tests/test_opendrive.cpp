@@ -417,6 +417,49 @@ TEST(OpenDrive, RouteHeadingIsContinuousFromAStartWithinPi) {
   EXPECT_NEAR(backward.stations().front().centre.heading, 3.0 + M_PI - 2.0 * M_PI, 1e-12);
 }
 
+// A lane's records are evaluated on their own side of each record start: a cubic
+// taper (3 -> 5 m over 30 m) on the left lane, driven against s, lies where its
+// widths put it, as on the right lane (the left lane took the next record's cubic on
+// each piece before a record start: 3.55 cm off); and a straight lane whose laneOffset
+// record starts with a section has no curvature there (|k| was 0.0042 1/m).
+TEST(OpenDrive, RecordsAreReadOnTheirSideOfEachRecordStart) {
+  const double c = 3.0 * 2.0 / (30.0 * 30.0), d = -2.0 * 2.0 / (30.0 * 30.0 * 30.0);
+  const std::string taper =
+      "<width sOffset=\"0\" a=\"3\" b=\"0\" c=\"0\" d=\"0\"/><width sOffset=\"40\" a=\"3\" b=\"0\" "
+      "c=\"" +
+      num(c) + "\" d=\"" + num(d) + "\"/><width sOffset=\"70\" a=\"5\" b=\"0\" c=\"0\" d=\"0\"/>";
+  const auto width_at = [&](double s) {
+    const double u = std::clamp(s - 40.0, 0.0, 30.0);
+    return 3.0 + c * u * u + d * u * u * u;
+  };
+  const std::string line = geometry(0, 0, 0, 0, 100, "<line/>");
+  const Network n = net(road("1", 100, line, lanes(lane(-1, taper), lane(1, taper))));
+  for (const int id : {1, -1}) {
+    const Route route = route_of(n, {{}, id});
+    double worst = 0.0;
+    for (const auto& st : route.stations())
+      worst = std::max(worst, std::abs(st.centre.y - (id > 0 ? 1.0 : -1.0) * 0.5 * width_at(st.centre.x)));
+    EXPECT_LT(worst, 1e-3) << "lane " << id;
+  }
+  // A straight lane centre at y = -1.75 from a rising laneOffset and a widening lane,
+  // then a flat offset and a wider lane in a section starting with the offset's next
+  // record: before the fix the piece before s = 50 mixed the new offset with the old width.
+  const std::string offset =
+      "<laneOffset s=\"0\" a=\"0\" b=\"0.02\" c=\"0\" d=\"0\"/><laneOffset s=\"50\" a=\"1\" "
+      "b=\"0\" c=\"0\" d=\"0\"/>";
+  const std::string two_sections = "<lanes>" + offset +
+                                   "<laneSection s=\"0\"><center><lane id=\"0\" type=\"none\"/></center><right>" +
+                                   lane(-1, width(3.5, 0.04)) +
+                                   "</right></laneSection><laneSection s=\"50\"><center><lane id=\"0\" "
+                                   "type=\"none\"/></center><right>" +
+                                   lane(-1, width(5.5)) + "</right></laneSection></lanes>";
+  const Route straight = route_of(net(road("1", 100, line, two_sections)));
+  for (const auto& st : straight.stations()) {
+    EXPECT_NEAR(st.centre.curvature, 0.0, 1e-9) << st.s;
+    EXPECT_NEAR(st.centre.y, -1.75, 1e-9) << st.s;
+  }
+}
+
 TEST(OpenDrive, BadFilesNameTheElement) {
   std::string what = expect_input_error([] { parse_network("<OpenDRIVE><road id=\"1\"></OpenDRIV>", "bad.xodr"); });
   EXPECT_NE(what.find("bad.xodr"), std::string::npos) << what;

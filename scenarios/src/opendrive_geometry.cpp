@@ -15,9 +15,12 @@ SProfile Poly3::at(double s) const {
   return {a + u * (b + u * (c + u * d)), b + u * (2.0 * c + 3.0 * d * u), 2.0 * c + 6.0 * d * u};
 }
 
-SProfile profile_at(const std::vector<Poly3>& pieces, double s) {
+SProfile profile_at(const std::vector<Poly3>& pieces, double s, bool after) {
   if (pieces.empty()) return {};
-  const auto it = std::upper_bound(pieces.begin(), pieces.end(), s, [](double x, const Poly3& p) { return x < p.s0; });
+  const auto starts_after = [](double x, const Poly3& p) { return x < p.s0; };  // upper_bound: s0 > s
+  const auto starts_from = [](const Poly3& p, double x) { return p.s0 < x; };   // lower_bound: s0 >= s
+  const auto it = after ? std::upper_bound(pieces.begin(), pieces.end(), s, starts_after)
+                        : std::lower_bound(pieces.begin(), pieces.end(), s, starts_from);
   return (it == pieces.begin() ? pieces.front() : *(it - 1)).at(s);
 }
 
@@ -111,24 +114,24 @@ namespace {
 
 // The outer edge of `lane` (on `side`, +1 left, -1 right) at s from its inner edge;
 // null: a gap in the numbering, of zero width.
-SProfile outer_edge(const Lane* lane, const SProfile& inner, int side, double s) {
+SProfile outer_edge(const Lane* lane, const SProfile& inner, int side, double s, bool after) {
   if (lane && !lane->width.empty()) {
-    const SProfile w = profile_at(lane->width, s);
+    const SProfile w = profile_at(lane->width, s, after);
     return {inner.v + side * w.v, inner.d1 + side * w.d1, inner.d2 + side * w.d2};
   }
-  if (lane && !lane->border.empty()) return profile_at(lane->border, s);
+  if (lane && !lane->border.empty()) return profile_at(lane->border, s, after);
   return inner;
 }
 
 }  // namespace
 
-LaneEdges lane_edges(const Road& road, const LaneSection& section, int lane_id, double s) {
+LaneEdges lane_edges(const Road& road, const LaneSection& section, int lane_id, double s, bool after) {
   const int side = lane_id > 0 ? 1 : -1;
   LaneEdges e;
-  e.outer = profile_at(road.lane_offset, s);  // the centre lane
+  e.outer = profile_at(road.lane_offset, s, after);  // the centre lane
   for (int id = side; id * side <= lane_id * side; id += side) {
     e.inner = e.outer;
-    e.outer = outer_edge(section.lane(id), e.inner, side, s);
+    e.outer = outer_edge(section.lane(id), e.inner, side, s, after);
   }
   return e;
 }
@@ -146,7 +149,7 @@ std::vector<LaneEdges> all_lane_edges(const Road& road, const LaneSection& secti
     for (int id = side; id * side <= outermost[side > 0] * side; id += side) {
       const Lane* lane = section.lane(id);
       const SProfile inner = outer;
-      outer = outer_edge(lane, inner, side, s);
+      outer = outer_edge(lane, inner, side, s, true);
       if (lane) out[static_cast<std::size_t>(lane - section.lanes.data())] = {inner, outer};
     }
   }

@@ -42,7 +42,7 @@ struct LanePoint {
 
 LanePoint lane_point(const Road& road, const LaneSection& section, int lane, double s, bool after, bool forward) {
   const ReferencePoint r = reference_at(road, s, after);
-  const SProfile t = lane_edges(road, section, lane, s).centre();
+  const SProfile t = lane_edges(road, section, lane, s, after).centre();
   // The offset curve c = r + t n: c' = A T + B n, c'' = (-2 B k - t k') T + (k A + t'') n.
   const double a = 1.0 - t.v * r.curvature, b = t.d1;
   const double speed2 = a * a + b * b;
@@ -105,7 +105,7 @@ class Importer {
     for (const Leg& leg : legs_) sample(leg, into);
     if (into.primitives.empty()) fail("road", legs_.front().road->id, "gives an empty route");
     into.start = *into.primitives.front().start;
-    if (surface_) add_knot(into, last_point_, last_leg_, last_s_);
+    if (surface_) add_knot(into, last_point_, last_leg_, last_s_, !last_leg_.forward);  // the end of the last piece
     for (const Leg& leg : legs_) draw(leg, into);
     if (into.description.empty()) {
       std::string roads;
@@ -331,16 +331,16 @@ class Importer {
       fail(lane_name(r, lane) + " at s=" + number_text(std::round(mid * 100.0) / 100.0),
            number_text(p.lane_width) + " m",
            "the lane is narrower than vehicle_width + 2 * safety_margin = " + number_text(needed) + " m");
-    if (surface_) add_knot(into, p0, leg, s0);
+    if (surface_) add_knot(into, p0, leg, s0, fw);
     route_s_ += length;
     last_point_ = p1, last_leg_ = leg, last_s_ = s1, last_lane_ = lane;
     into.primitives.push_back(std::move(p));
   }
 
   // A surface knot at the current route station, from the road at station s.
-  void add_knot(Scenario& into, const LanePoint& p, const Leg& leg, double s) {
+  void add_knot(Scenario& into, const LanePoint& p, const Leg& leg, double s, bool after) {
     const Road& r = *leg.road;
-    const SProfile z = profile_at(r.elevation, s), phi = profile_at(r.superelevation, s);
+    const SProfile z = profile_at(r.elevation, s, after), phi = profile_at(r.superelevation, s, after);
     const double tan_phi = std::tan(phi.v), sec2 = 1.0 + tan_phi * tan_phi;
     const double dz_ds_road = z.d1 + p.t.d1 * tan_phi + p.t.v * sec2 * phi.d1;
     const double dir = leg.forward ? 1.0 : -1.0;

@@ -24,8 +24,11 @@ struct Poly3 {
   SProfile at(double s) const;
 };
 // A piecewise cubic: the record in force at s is the last one with s0 <= s
-// (the first one before it). Empty: zero.
-SProfile profile_at(const std::vector<Poly3>& pieces, double s);
+// (the first one before it). Empty: zero. At a record's start, `after` false takes
+// the record that ends there: the end of a piece lying before s, whose value,
+// slope and curvature are that record's (the next one's gave lanes driven against
+// s a wrong cubic on each piece, and curvature blips where records start).
+SProfile profile_at(const std::vector<Poly3>& pieces, double s, bool after = true);
 
 struct Geometry {
   enum class Kind { line, arc, spiral, poly3, param_poly3 };
@@ -129,7 +132,7 @@ struct LaneEdges {
   SProfile inner, outer;
   SProfile centre() const;
 };
-LaneEdges lane_edges(const Road& road, const LaneSection& section, int lane_id, double s);
+LaneEdges lane_edges(const Road& road, const LaneSection& section, int lane_id, double s, bool after = true);
 // Every lane's edges at s, in the order of section.lanes: one walk out from the
 // centre per side (lane_edges for each lane would walk it once per lane).
 std::vector<LaneEdges> all_lane_edges(const Road& road, const LaneSection& section, double s);
