@@ -936,11 +936,11 @@ TEST(Cli, DriveReplansFromTheCarAndWritesARunDirectory) {
   write(dir / "null.json", "null");
   write(dir / "slow.json", R"({"speed_limits": [{"s_start": 0, "s_end": 50, "v_max_kmh": 10}]})");
   for (const std::string file : {"null.json", "slow.json"}) {
-    const Result r = run("drive --scenario urban-corner --weight 3 --disturbances " + (dir / file).string() +
-                         " --out " + (dir / "z").string());
-    EXPECT_EQ(r.code, 2) << file;
-    EXPECT_NE(r.out.find(file), std::string::npos) << r.out;
-    EXPECT_EQ(r.out.find("built-in"), std::string::npos) << r.out;
+    const Result refused = run("drive --scenario urban-corner --weight 3 --disturbances " + (dir / file).string() +
+                               " --out " + (dir / "z").string());
+    EXPECT_EQ(refused.code, 2) << file;
+    EXPECT_NE(refused.out.find(file), std::string::npos) << refused.out;
+    EXPECT_EQ(refused.out.find("built-in"), std::string::npos) << refused.out;
     EXPECT_FALSE(fs::exists(dir / "z"));
   }
 }
