@@ -875,24 +875,36 @@ class PrintableOutput final : public std::streambuf {
   PrintableOutput& operator=(const PrintableOutput&) = delete;
 
  protected:
+  std::streamsize xsputn(const char* text, std::streamsize n) override {
+    pending_.append(text, static_cast<std::size_t>(n));
+    return pass_on_lines() ? n : 0;
+  }
   int overflow(int c) override {
     if (c == traits_type::eof()) return traits_type::not_eof(c);
     pending_ += static_cast<char>(c);
-    // A lone 0xC2 may start a C1 control (U+0080..U+009F): decide with the next byte.
-    if (c == '\n' || (pending_.size() >= 256 && pending_.back() != '\xC2')) return sync() == 0 ? c : traits_type::eof();
-    return c;
+    return pass_on_lines() ? c : traits_type::eof();
   }
   int sync() override {
-    const std::string text = calmride::core::printable(pending_, true);
+    const bool written = write(pending_);
     pending_.clear();
-    return target_->sputn(text.data(), static_cast<std::streamsize>(text.size())) ==
-                       static_cast<std::streamsize>(text.size()) &&
-                   target_->pubsync() == 0
-               ? 0
-               : -1;
+    return written && target_->pubsync() == 0 ? 0 : -1;
   }
 
  private:
+  // Complete lines go on, escaped; the rest waits (a last 0xC2 may start a C1 control).
+  bool pass_on_lines() {
+    const std::size_t end = pending_.rfind('\n');
+    if (end == std::string::npos) return true;
+    const bool written = write(pending_.substr(0, end + 1));
+    pending_.erase(0, end + 1);
+    return written;
+  }
+  bool write(const std::string& raw) {
+    const std::string text = calmride::core::printable(raw, true);
+    return target_->sputn(text.data(), static_cast<std::streamsize>(text.size())) ==
+           static_cast<std::streamsize>(text.size());
+  }
+
   std::ostream& stream_;
   std::streambuf* target_;
   std::string pending_;

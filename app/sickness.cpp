@@ -22,9 +22,8 @@ constexpr double kRecordPeriod = 0.1;           // s: sickness develops over min
 // One lap of a motion (s): its span and one more sample interval (laps join without a gap).
 double lap_duration(const std::vector<double>& t) { return t.back() - t.front() + (t[1] - t[0]); }
 
+// A motion that met check_head_motion, scored.
 SicknessResult score(const planner::HeadMotion& motion, const SicknessSpec& spec, ScoredMotion what, fs::path file) {
-  check_head_motion(
-      motion, spec.repeat, file.string(), [](std::size_t k) { return "sample " + std::to_string(k + 1); }, spec.source);
   planner::SicknessIntegration integration;
   integration.laps = spec.repeat;
   integration.record_period = kRecordPeriod;
@@ -121,7 +120,11 @@ SicknessResult sickness_of_run(const fs::path& run_dir, const SicknessSpec& spec
   const planner::VehicleMotion motion = what == ScoredMotion::achieved  ? tracking::achieved_motion(dir.read_log())
                                         : what == ScoredMotion::planned ? planner::planned_motion(dir.read_plan())
                                                                         : reconstructed_motion(dir);
-  return score(planner::head_motion(motion, spec.options.seat), spec, what, file->second);
+  const planner::HeadMotion head = planner::head_motion(motion, spec.options.seat);
+  check_head_motion(
+      head, spec.repeat, file->second.string(), [](std::size_t k) { return "sample " + std::to_string(k + 1); },
+      spec.source);
+  return score(head, spec, what, file->second);
 }
 
 SicknessResult sickness_of_motion_file(const fs::path& csv, const SicknessSpec& spec) {

@@ -199,7 +199,9 @@ void define_comfort(py::module_& m) {
       [](const py::array_t<double>& dt, const py::array_t<double>& u, std::pair<double, double> band_hz,
          bool normalise) {
         // The rules of an acceleration series (dt positive, 48 h, 1000 m/s^2), u as its ax.
-        const planner::AccelerationSeries series = series_of(dt, u, py::array_t<double>(u.size()));
+        py::array_t<double> zeros(u.size());
+        std::fill(zeros.mutable_data(), zeros.mutable_data() + zeros.size(), 0.0);  // created uninitialised
+        const planner::AccelerationSeries series = series_of(dt, u, zeros);
         const std::vector<double>&steps = series.dt, &input = series.ax;
         const planner::BandPassFilter filter =
             planner::BandPassFilter::from_band(band_hz.first, band_hz.second, normalise);

@@ -82,7 +82,15 @@ bool program_on_path(const std::string& name) {
   return false;
 }
 
-// An ffmpeg process encoding raw BGRA frames to H.264 into `.<stem>.partial.XXXXXX.mp4`
+// The encoder's temporary's name beside `mp4`, as a mkstemps template: the six X
+// become a unique suffix, the ".mp4" (4 characters) stays. Its length bounds the
+// video's own name (a file name holds at most 255 bytes).
+std::string partial_template(const std::filesystem::path& mp4) {
+  return "." + mp4.stem().string() + ".partial.XXXXXX.mp4";
+}
+constexpr std::size_t kMaxFileName = 255;
+
+// An ffmpeg process encoding raw BGRA frames to H.264 into partial_template(mp4)
 // (created by mkstemps: an unpredictable name, never a planted link; ffmpeg writes
 // it through the inherited descriptor, /proc/self/fd/N, so a name swapped in the
 // meantime is not followed either); finish() waits for it and renames the file into place. Destroyed unfinished
@@ -104,8 +112,7 @@ class FfmpegPipe {
     ::close(log_fd);
     log_ = log_name;
     const std::filesystem::path dir = mp4.has_parent_path() ? mp4.parent_path() : std::filesystem::path(".");
-    // mkstemps' template: the six X become a unique suffix, ".mp4" (4 characters) stays.
-    std::string partial_name = (dir / ("." + mp4.stem().string() + ".partial.XXXXXX.mp4")).string();
+    std::string partial_name = (dir / partial_template(mp4)).string();
     const int partial_fd = ::mkstemps(partial_name.data(), 4);
     if (partial_fd < 0) {
       std::filesystem::remove(log_);
@@ -361,10 +368,11 @@ void check_video_options(const VideoOptions& o, const RunData& run) {
     if (o.mp4.extension() != ".mp4")
       throw InputError(o.source, "mp4", o.mp4.string(), "the video file must end in .mp4");
     // Before any file system call: a name the system cannot hold fails them with an error of their own.
-    if (o.mp4.stem().string().size() + std::string("..partial.XXXXXX.mp4").size() >  // the X: mkstemps' suffix
-        255)  // the encoder's temporary name must fit too
-      throw InputError(o.source, "mp4", o.mp4.filename().string(),
-                       "the file name is too long (at most 235 characters before .mp4)");
+    const std::size_t overhead = partial_template("").size();  // what the encoder's temporary adds to the stem
+    if (o.mp4.stem().string().size() + overhead > kMaxFileName)
+      throw InputError(
+          o.source, "mp4", o.mp4.filename().string(),
+          "the file name is too long (at most " + std::to_string(kMaxFileName - overhead) + " characters before .mp4)");
     std::error_code error;
     if (std::filesystem::is_directory(o.mp4, error))
       throw InputError(o.source, "mp4", o.mp4.string(), "is a directory");
