@@ -623,12 +623,12 @@ void add_route_commands(CLI::App& app, RouteCommandArgs& a) {
     for (const auto& info : scenarios::builtin_scenarios()) std::cout << info.name << "\t" << info.description << "\n";
   });
 
-  auto* route_cmd =
-      app.add_subcommand("route", "summarise a scenario's route; write DIR/route.csv and DIR/figure_route.png");
+  auto* route_cmd = app.add_subcommand(
+      "route", "summarise a scenario's route; write DIR/route.csv, DIR/route.json and DIR/figure_route.png");
   add_scenario_options(*route_cmd, a.scenario);
-  route_cmd->add_option(
-      "--out", a.out,
-      "directory for route.csv (stations with bounds) and figure_route.png (map, speed bounds, curvature)");
+  route_cmd->add_option("--out", a.out,
+                        "directory for route.csv (stations with bounds), route.json (source, length, map frame) and "
+                        "figure_route.png (map, speed bounds, curvature)");
   route_cmd->callback([&a] {
     const scenarios::Route route(scenarios::load_scenario(a.scenario.ref()));
     std::cout << scenarios::brief_report(route);
@@ -637,7 +637,8 @@ void add_route_commands(CLI::App& app, RouteCommandArgs& a) {
     dir.write_route(route);
     const fs::path figure = fs::path(a.out) / "figure_route.png";
     render::write_route_figure(route, figure);
-    std::cout << "written       " << dir.route_csv().string() << ", " << figure.string() << "\n";
+    std::cout << "written       " << dir.route_csv().string() << ", " << dir.route_json().string() << ", "
+              << figure.string() << "\n";
   });
 }
 

@@ -8,6 +8,7 @@
 // fixed seeds and case counts.
 #include "calmride/core/input_error.hpp"
 #include "calmride/scenarios/opendrive.hpp"
+#include "route_invariants.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "calmride/tracking/disturbances.hpp"
 #include "planner_protocol.hpp"
@@ -95,6 +96,7 @@ TEST(FuzzSurfaces, OpenDriveAttributes) {
       s.initial_speed = 10.0;
       const scenarios::Route route(std::move(s));
       EXPECT_TRUE(finite_route(route)) << "case " << k;
+      calmride::test::expect_continuous(route, "case " + std::to_string(k));
       ++routes;
     } catch (const InputError& e) {
       EXPECT_NE(std::string(e.what()).find("case" + std::to_string(k)), std::string::npos) << e.what();

@@ -4,6 +4,8 @@
 #include "calmride/scenarios/opendrive.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "calmride/scenarios/scenario.hpp"
+#include "lane_transition.hpp"
+#include "route_invariants.hpp"
 
 #include <gtest/gtest.h>
 
@@ -69,7 +71,9 @@ Route route_of(const Network& n, RoadSelection sel = {}) {
   s.vehicle_width = 1.8;
   opendrive::import_route(n, sel, s);
   s.initial_speed = 10.0;
-  return Route(std::move(s));
+  Route route(std::move(s));
+  calmride::test::expect_continuous(route, n.source);
+  return route;
 }
 
 // Independent reference: the end point of a curve with heading theta(s),
@@ -753,4 +757,154 @@ TEST(OpenDrive, AllLaneEdgesInOneWalkMatchLaneByLane) {
   EXPECT_EQ(sec.lane(-3), &sec.lanes[3]);  // the first of a repeated id
   EXPECT_EQ(sec.lane(-2), nullptr);
   EXPECT_EQ(sec.lane(2), &sec.lanes[0]);
+}
+
+namespace {
+// 1 - h(u), h the quintic smoothstep: the transition's independent reference.
+double fade(double u) { return 1.0 - u * u * u * (10.0 - 15.0 * u + 6.0 * u * u); }
+
+// The transition length the description states ("... over s = FROM-TO").
+double stated_length(const std::string& description) {
+  const std::size_t over = description.rfind(" over s = ");
+  if (over == std::string::npos) return 0.0;
+  std::size_t used = 0;
+  const double from = std::stod(description.substr(over + 10), &used);
+  return std::stod(description.substr(over + 11 + used)) - from;
+}
+}  // namespace
+
+// A lane width step (3 -> 5 m at s = 35) moved route.csv 1 m sideways between two
+// stations while heading and curvature showed nothing. The lane centre now follows a
+// stated smooth transition on the wider side of the step, of the length that keeps
+// its added curvature within 0.002 1/m, inside the lane: on either side of the road.
+TEST(OpenDrive, ALaneWidthStepBecomesAStatedSmoothTransition) {
+  const std::string step = width(3.0) + width(5.0, 0.0, 35.0);
+  const Network n = net(road("1", 200, geometry(0, 0, 0, 0, 200, "<line/>"), lanes(lane(-1, step), lane(1, step))));
+  for (const int id : {-1, 1}) {
+    const Route route = route_of(n, {{}, id});  // continuous: route_of checks the invariant
+    const double length = stated_length(route.scenario().description);
+    EXPECT_NEAR(length, std::sqrt(10.0 / std::sqrt(3.0) / 0.002), 0.02 * 53.73) << route.scenario().description;
+    const double side = id > 0 ? 1.0 : -1.0;
+    for (const auto& st : route.stations()) {
+      const double x = st.centre.x, u = std::clamp((x - 35.0) / length, 0.0, 1.0);
+      const double expected = side * (x < 35.0 ? 1.5 : 2.5 - fade(u));
+      EXPECT_NEAR(st.centre.y, expected, 2e-3) << "lane " << id << " x " << x;
+      EXPECT_LE(std::abs(st.centre.curvature), 0.002 + 1e-6) << x;
+      // The car and its margins stay within the file's lane edges (but for the
+      // Route's linear width taper across the transition's last joint: 0.03 mm).
+      const double outer = x < 35.0 ? 3.0 : 5.0, half = st.y_max + 0.9 + 0.2;
+      EXPECT_GE(std::abs(st.centre.y) - half, -1e-4) << x;
+      EXPECT_LE(std::abs(st.centre.y) + half, outer + 1e-4) << x;
+    }
+  }
+  // A kink (laneOffset's slope steps by 0.05) is smoothed the same way.
+  const std::string kink =
+      "<laneOffset s=\"0\" a=\"0\" b=\"0\" c=\"0\" d=\"0\"/><laneOffset s=\"60\" a=\"0\" b=\"0.05\" c=\"0\" d=\"0\"/>";
+  const Route kinked =
+      route_of(net(road("1", 400, geometry(0, 0, 0, 0, 400, "<line/>"), lanes(lane(-1, width(3.5)), "", kink))));
+  const std::string& said = kinked.scenario().description;
+  EXPECT_NE(said.find("steps smoothed: road 1 s=60: kink 0.05 rad over s = 1.7-118.3"), std::string::npos)
+      << said;  // half the kink on each side
+}
+
+// Steps no transition can smooth inside the lane are refused naming the record.
+TEST(OpenDrive, StepsWithoutRoomForATransitionAreRefusedNamingTheRecord) {
+  // A 1 m shift of a lane as wide on both sides: 1 m of 3 m is left to the 2.2 m car.
+  const std::string shift =
+      "<laneOffset s=\"0\" a=\"0\" b=\"0\" c=\"0\" d=\"0\"/><laneOffset s=\"50\" a=\"1\" b=\"0\" c=\"0\" d=\"0\"/>";
+  std::string what = expect_input_error([&] {
+    route_of(net(road("1", 200, geometry(0, 0, 0, 0, 200, "<line/>"), lanes(lane(-1, width(3)), "", shift))));
+  });
+  EXPECT_NE(what.find("road[id=1]/lanes/laneOffset[s=50] = t -1.5 -> -0.5 m: steps the centre of lane -1"),
+            std::string::npos)
+      << what;
+  // A widening step on a road too short for the 54 m transition on either side.
+  const std::string step = width(3.0) + width(5.0, 0.0, 20.0);
+  what = expect_input_error(
+      [&] { route_of(net(road("2", 40, geometry(0, 0, 0, 0, 40, "<line/>"), lanes(lane(-1, step))))); });
+  EXPECT_NE(what.find("road[id=2]/lanes/laneSection[s=0]/lane[id=-1]/width[sOffset=20]"), std::string::npos) << what;
+  EXPECT_NE(what.find("fits the road's length"), std::string::npos) << what;
+}
+
+// Messages say what a number is and which lane the user asked for: a width is called
+// a width; a left lane (driven against s) is looked for in the last lane section; a
+// lane met further along names the lane the route started in.
+TEST(OpenDrive, MessagesNameTheQuantityAndTheLaneAsked) {
+  const Network narrow = net(road("5", 50, geometry(0, 0, 0, 0, 50, "<line/>"), lanes(lane(-1, width(2.0)))));
+  std::string what = expect_input_error([&] { route_of(narrow); });
+  EXPECT_NE(what.find("road[id=5]/lane[id=-1] at s=1 = width 2 m: the lane is narrower"), std::string::npos) << what;
+  // Lane 2 exists only in the last of two sections: it is where a left lane starts.
+  const std::string two_sections = "<lanes><laneSection s=\"0\"><left>" + lane(1, width(3.5)) +
+                                   "</left><center><lane id=\"0\" type=\"none\"/></center><right>" +
+                                   lane(-1, width(3.5)) + "</right></laneSection><laneSection s=\"50\"><left>" +
+                                   lane(1, width(3.5)) + lane(2, width(3.5)) +
+                                   "</left><center><lane id=\"0\" type=\"none\"/></center><right>" +
+                                   lane(-1, width(3.5)) + "</right></laneSection></lanes>";
+  const Network left = net(road("6", 100, geometry(0, 0, 0, 0, 100, "<line/>"), two_sections));
+  what = expect_input_error([&] { route_of(left, {{}, 2}); });
+  EXPECT_NE(what.find("the lane does not continue into this lane section; the route started in lane 2 of road 6 "
+                      "(--lane)"),
+            std::string::npos)
+      << what;
+  what = expect_input_error([&] { route_of(left, {{}, -2}); });
+  EXPECT_NE(what.find("lane = -2: is not a lane of road 6's first lane section"), std::string::npos) << what;
+  what = expect_input_error([&] {
+    route_of(net(road("7", 100, geometry(0, 0, 0, 0, 100, "<line/>"), lanes())), {{}, 3});
+  });
+  EXPECT_NE(what.find("is not a lane of road 7's last lane section, where the route (driven against s"),
+            std::string::npos)
+      << what;
+  // A chain error names the lane the route started in besides the one it reached.
+  what = expect_input_error([&] { route_of(chain(), {{"A", "E"}, std::nullopt}); });
+  EXPECT_NE(what.find("does not follow road A in lane -1 (it leads to B); the route started in lane -1 of road A (its "
+                      "first right-hand driving lane)"),
+            std::string::npos)
+      << what;
+}
+
+// The header's offset places the file's frame in the georeferenced one: the route
+// keeps the file's coordinates (what the offset is for: small numbers) and carries
+// the frame, whose to_map turns by hdg and then moves by (x, y).
+TEST(OpenDrive, HeaderOffsetAndGeoReferenceAreTheRoutesMapFrame) {
+  const std::string body = road("1", 100, geometry(0, 10, 20, 0, 100, "<line/>"), lanes());
+  const std::string xml =
+      "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"><geoReference>"
+      "<![CDATA[+proj=utm +zone=32 +datum=WGS84]]></geoReference><offset x=\"500000\" "
+      "y=\"5700000\" z=\"3\" hdg=\"1.5707963267948966\"/></header>" +
+      body + "</OpenDRIVE>";
+  const Route route = route_of(parse_network(xml, "geo.xodr"));
+  ASSERT_TRUE(route.scenario().map_frame);
+  const auto& frame = *route.scenario().map_frame;
+  EXPECT_EQ(frame.geo_reference, "+proj=utm +zone=32 +datum=WGS84");
+  EXPECT_NEAR(route.stations().front().centre.x, 10.0, 1e-12);  // the file's frame
+  const Pose2 start = frame.to_map({10.0, 18.25, 0.0});         // a quarter turn: (x, y) -> (-y, x)
+  EXPECT_NEAR(start.x, 500000.0 - 18.25, 1e-9);
+  EXPECT_NEAR(start.y, 5700000.0 + 10.0, 1e-9);
+  EXPECT_NEAR(start.heading, 0.5 * kPi, 1e-12);
+  EXPECT_FALSE(route_of(net(body)).scenario().map_frame);  // no header offset, no geoReference
+}
+
+// The transition's slope and curvature against central finite differences of its
+// value, on both sides and for a step with a kink; it meets the jump at the step and
+// vanishes with both derivatives at its far end.
+TEST(OpenDrive, TransitionDerivativesMatchFiniteDifferences) {
+  using calmride::scenarios::internal::LaneTransition;
+  for (const int side : {1, -1}) {
+    const LaneTransition t{40.0, 30.0, side, {0.7, -0.02, 0.0}};
+    const double h = 1e-4;
+    for (double x = 0.5; x < 30.0; x += 0.73) {
+      const double s = 40.0 + side * x;
+      const double v = t.correction(s, true).v, plus = t.correction(s + h, true).v, minus = t.correction(s - h, true).v;
+      EXPECT_NEAR(t.correction(s, true).d1, (plus - minus) / (2 * h), 1e-7) << side << " " << x;
+      EXPECT_NEAR(t.correction(s, true).d2, (plus - 2 * v + minus) / (h * h), 1e-5) << side << " " << x;
+    }
+    const bool own_side = side > 0;
+    EXPECT_NEAR(t.correction(40.0, own_side).v, 0.7, 1e-15);
+    EXPECT_NEAR(t.correction(40.0, own_side).d1, -0.02, 1e-15);
+    EXPECT_EQ(t.correction(40.0, !own_side).v, 0.0);  // the other side of the step is the file's
+    const auto far = t.correction(40.0 + side * (30.0 - 1e-6), true);
+    EXPECT_NEAR(far.v, 0.0, 1e-12);
+    EXPECT_NEAR(far.d1, 0.0, 1e-9);
+    EXPECT_NEAR(far.d2, 0.0, 1e-6);
+  }
 }

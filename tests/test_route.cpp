@@ -1,6 +1,9 @@
 // Route geometry against analytic values.
+#include "calmride/core/input_error.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "calmride/scenarios/scenario.hpp"
+
+#include "route_invariants.hpp"
 
 #include <gtest/gtest.h>
 
@@ -161,7 +164,31 @@ TEST(Route, EveryBuiltinScenarioLoads) {
   ASSERT_GE(builtins.size(), 4u);
   for (const BuiltinInfo& info : builtins) {
     const Route route(load_scenario(info.name));
+    calmride::test::expect_continuous(route, info.name);
     EXPECT_GT(route.stations().size(), 10u) << info.name;
     EXPECT_FALSE(info.description.empty()) << info.name;
   }
+}
+
+// An imported piece's own start pose must be where the route reaches it: a route
+// that would jump (1 m sideways, or turned 0.1 rad) is refused naming the piece.
+TEST(Route, ImportedPiecesThatDoNotMeetAreRefusedNamingThePiece) {
+  Scenario sc = load_scenario("s-bend");
+  sc.primitives.resize(2);
+  for (Primitive& p : sc.primitives) p.kind = Primitive::Kind::line, p.curvature = p.curvature_end = 0.0;
+  sc.primitives[0].start = Pose2{0.0, 0.0, 0.0};
+  const double l = sc.primitives[0].length;
+  sc.primitives[1].label = "road[id=9]/lane[id=-1] at s = 3";
+  for (const Pose2& start : {Pose2{l, 1.0, 0.0}, Pose2{l, 0.0, 0.1}}) {
+    sc.primitives[1].start = start;
+    try {
+      const Route route(sc);
+      ADD_FAILURE() << "no InputError";
+    } catch (const calmride::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("road[id=9]/lane[id=-1] at s = 3"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("the route would jump here"), std::string::npos) << e.what();
+    }
+  }
+  sc.primitives[1].start = Pose2{l + 0.005, 0.0, 0.002};  // within the join tolerances
+  EXPECT_NO_THROW(Route{sc});
 }

@@ -359,9 +359,40 @@ core::CsvTable route_table(const scenarios::Route& route) {
   return table;
 }
 
+nlohmann::json pose_json(const scenarios::Pose2& p) { return {{"x", p.x}, {"y", p.y}, {"heading", p.heading}}; }
+
+// What route.csv's coordinates are: the scenario's frame, and for an OpenDRIVE file
+// with a header offset or geoReference, that frame's place in the georeferenced one.
+nlohmann::json route_summary(const scenarios::Route& route) {
+  const scenarios::Scenario& sc = route.scenario();
+  nlohmann::json j = {{"scenario", sc.name},
+                      {"source", sc.source},
+                      {"description", sc.description},
+                      {"length_m", route.length()},
+                      {"stations", route.stations().size()},
+                      {"map_frame", nullptr}};
+  if (const auto& frame = sc.map_frame) {
+    const auto pose_at = [&](double s) {
+      const scenarios::CentrePoint c = route.at(s);
+      return scenarios::Pose2{c.x, c.y, c.heading};
+    };
+    j["map_frame"] = {{"geo_reference", frame->geo_reference},
+                      {"offset", {{"x", frame->x}, {"y", frame->y}, {"z", frame->z}, {"heading", frame->heading}}},
+                      {"to_map",
+                       "x_map = x cos(heading) - y sin(heading) + offset.x, y_map = x sin(heading) + y cos(heading) + "
+                       "offset.y, z_map = z + offset.z"},
+                      {"start", pose_json(frame->to_map(pose_at(0.0)))},
+                      {"end", pose_json(frame->to_map(pose_at(route.length())))}};
+  }
+  return j;
+}
+
 void RunDirectory::write_route(const scenarios::Route& route) const {
   prepare_directory(dir_);
-  write_file_atomic(route_csv(), route_table(route).text());
+  FileSet files;
+  files.add(route_csv(), route_table(route).text());
+  files.add_json(route_json(), route_summary(route));
+  files.commit();
 }
 
 nlohmann::json replan_statistics(const std::vector<ReplanRecord>& replans) {

@@ -1,6 +1,7 @@
 // Reading an OpenDRIVE file into the Network model, with pugixml. Every error
 // names the file, the element (road id, geometry s, lane id) and the value.
 #include "calmride/scenarios/opendrive.hpp"
+#include "calmride/scenarios/route.hpp"
 
 #include "calmride/core/constants.hpp"
 #include "calmride/core/input_file.hpp"
@@ -20,7 +21,7 @@ namespace calmride::scenarios::opendrive {
 namespace {
 
 // Geometries whose ends are farther apart than this do not join (m).
-constexpr double kMaxJoinGap = 0.01;
+using scenarios::kMaxJoinGap;
 // Arc-length table size for poly3 and paramPoly3 geometries.
 constexpr int kArcTable = 33;
 constexpr double kMaxCurvature = 10.0;  // 1/m; no road turns tighter than R 0.1 m

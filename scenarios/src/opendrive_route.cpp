@@ -3,12 +3,14 @@
 // exact lane-centre pose, its widths and speed limits, the surface (height of
 // the lane centre, bank) and every lane of the roads on the route for drawing.
 #include "calmride/scenarios/opendrive.hpp"
+#include "calmride/scenarios/route.hpp"
 
 #include "calmride/core/constants.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 #include "calmride/core/text.hpp"
 #include "clothoid.hpp"
+#include "lane_transition.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -18,11 +20,11 @@
 namespace calmride::scenarios::opendrive {
 namespace {
 
-constexpr double kMaxPiece = 2.0;       // m of road between samples of the lane centre
-constexpr double kMaxPieceTurn = 0.05;  // rad of heading change per piece
-constexpr double kDrawStep = 2.0;       // m between cross-sections of drawn lanes
-constexpr double kMaxLinkGap = 0.01;    // m: linked roads' lane centres farther apart do not join
-constexpr double kMaxPieces = 1e5;      // per stretch between records: beyond, the geometry is implausible
+constexpr double kMaxPiece = 2.0;            // m of road between samples of the lane centre
+constexpr double kMaxPieceTurn = 0.05;       // rad of heading change per piece
+constexpr double kDrawStep = 2.0;            // m between cross-sections of drawn lanes
+constexpr double kMaxLinkGap = kMaxJoinGap;  // m: linked roads' lane centres farther apart do not join
+constexpr double kMaxPieces = 1e5;           // per stretch between records: beyond, the geometry is implausible
 
 // One road of the route, driven forward (+s, right-hand lanes) or backward.
 struct Leg {
@@ -40,9 +42,22 @@ struct LanePoint {
   SProfile t;          // lateral position of the lane centre
 };
 
-LanePoint lane_point(const Road& road, const LaneSection& section, int lane, double s, bool after, bool forward) {
-  const ReferencePoint r = reference_at(road, s, after);
+using internal::LaneTransition;
+
+// The route's lateral position of the lane centre: the file's, plus the smooth
+// transitions over its steps.
+SProfile route_t(const Road& road, const LaneSection& section, int lane, const std::vector<LaneTransition>& steps,
+                 double s, bool after) {
   const SProfile t = lane_edges(road, section, lane, s, after).centre();
+  if (steps.empty()) return t;
+  const SProfile c = internal::correction(steps, s, after);
+  return {t.v + c.v, t.d1 + c.d1, t.d2 + c.d2};
+}
+
+LanePoint lane_point(const Road& road, const LaneSection& section, int lane, const std::vector<LaneTransition>& steps,
+                     double s, bool after, bool forward) {
+  const ReferencePoint r = reference_at(road, s, after);
+  const SProfile t = route_t(road, section, lane, steps, s, after);
   // The offset curve c = r + t n: c' = A T + B n, c'' = (-2 B k - t k') T + (k A + t'') n.
   const double a = 1.0 - t.v * r.curvature, b = t.d1;
   const double speed2 = a * a + b * b;
@@ -60,9 +75,10 @@ LanePoint lane_point(const Road& road, const LaneSection& section, int lane, dou
   return p;
 }
 
-double stretch_at(const Road& road, const LaneSection& section, int lane, double s) {
+double stretch_at(const Road& road, const LaneSection& section, int lane, const std::vector<LaneTransition>& steps,
+                  double s) {
   const ReferencePoint r = reference_at(road, s);
-  const SProfile t = lane_edges(road, section, lane, s).centre();
+  const SProfile t = route_t(road, section, lane, steps, s, true);
   return std::hypot(1.0 - t.v * r.curvature, t.d1);
 }
 
@@ -95,6 +111,14 @@ std::string lane_name(const Road& road, int lane) {
   return "road[id=" + road.id + "]/lane[id=" + std::to_string(lane) + "]";
 }
 
+// The lane's width the route can use: all of it about the lane's centre, less on a
+// transition's shifted centre (symmetric bounds about `centre` within the edges).
+double usable_width(const LaneEdges& e, double centre) {
+  const double lo = std::min(e.inner.v, e.outer.v), hi = std::max(e.inner.v, e.outer.v);
+  if (centre == e.centre().v) return hi - lo;
+  return std::max(0.0, 2.0 * std::min(centre - lo, hi - centre));
+}
+
 class Importer {
  public:
   Importer(const Network& net, const RoadSelection& selection) : net_(net), selection_(selection) {}
@@ -113,11 +137,28 @@ class Importer {
       into.description =
           "OpenDRIVE " + net_.source + ": roads " + roads + ", lane " + std::to_string(legs_.front().lane);
     }
+    const Header& h = net_.header;
+    if (!h.geo_reference.empty() || h.offset_x != 0.0 || h.offset_y != 0.0 || h.offset_z != 0.0 ||
+        h.offset_heading != 0.0)
+      into.map_frame = Scenario::MapFrame{h.geo_reference, h.offset_x, h.offset_y, h.offset_z, h.offset_heading};
+    if (!notes_.empty()) {
+      std::string steps;
+      for (const std::string& n : notes_) steps += (steps.empty() ? "" : "; ") + n;
+      into.description += "; lane centre steps smoothed: " + steps;
+    }
   }
 
  private:
   [[noreturn]] void fail(const std::string& element, const std::string& value, const std::string& problem) const {
     throw InputError(net_.source, element, value, problem);
+  }
+
+  // For messages about a lane met further along: the lane the route started in, which
+  // lane links may have renumbered on the way.
+  std::string asked() const {
+    const Leg& first = legs_.front();
+    return "; the route started in lane " + std::to_string(first.lane) + " of road " + first.road->id +
+           (selection_.lane ? " (--lane)" : " (its first right-hand driving lane)");
   }
 
   const Road& road(const std::string& id, const std::string& element) const {
@@ -134,8 +175,13 @@ class Importer {
     if (selection_.lane) {
       lane = *selection_.lane;
       if (lane == 0) fail("lane", "0", "the centre lane has no width; pick a lane id left (> 0) or right (< 0)");
-      if (!first.sections.front().lane(lane))
-        fail("lane", std::to_string(lane), "is not a lane of road " + first.id + "'s first lane section");
+      // A lane left of the reference line is driven against s: it starts in the last section.
+      const bool backward = lane > 0;
+      if (!(backward ? first.sections.back() : first.sections.front()).lane(lane))
+        fail("lane", std::to_string(lane),
+             "is not a lane of road " + first.id + "'s " + (backward ? "last" : "first") +
+                 " lane section, where the route " + (backward ? "(driven against s, as left lanes are) " : "") +
+                 "starts");
     } else {
       for (const Lane& l : first.sections.front().lanes)
         if (l.id < 0 && l.type == "driving" && (lane == 0 || l.id > lane)) lane = l.id;
@@ -169,8 +215,8 @@ class Importer {
           std::string ids;
           for (const Leg& n : next) ids += (ids.empty() ? "" : ", ") + n.road->id;
           fail("road", target,
-               "does not follow road " + legs_.back().road->id + " in lane " + std::to_string(exit_lane(legs_.back())) +
-                   " (it leads to " + (ids.empty() ? std::string("nothing") : ids) + ")");
+               "does not follow road " + legs_.back().road->id + " in lane " + std::to_string(last_lane(legs_.back())) +
+                   " (it leads to " + (ids.empty() ? std::string("nothing") : ids) + ")" + asked());
         }
         legs_.push_back(*pick);
         if (pick->road->id == target) ++listed;
@@ -190,7 +236,7 @@ class Importer {
       const LaneSection& sec = secs[leg.forward ? k : secs.size() - 1 - k];
       if (!sec.lane(lane))
         fail(lane_name(*leg.road, lane), "s=" + number_text(sec.s),
-             "the lane does not continue into this lane section");
+             "the lane does not continue into this lane section" + asked());
       out.emplace_back(&sec, lane);
       const Lane& l = *sec.lane(lane);
       const std::optional<int> link = leg.forward ? l.successor : l.predecessor;
@@ -199,6 +245,10 @@ class Importer {
     return out;
   }
 
+  // The leg's lane where it leaves its road (its id in the road's last section driven).
+  int last_lane(const Leg& leg) const { return sections(leg).back().second; }
+
+  // The lane the next road continues: last_lane's link, when it has one.
   int exit_lane(const Leg& leg) const {
     const auto secs = sections(leg);
     const Lane& l = *secs.back().first->lane(secs.back().second);
@@ -219,7 +269,7 @@ class Importer {
       if (!entry.lane(lane))
         fail(element, link.id,
              "road " + link.id + " has no lane " + std::to_string(lane) + " to continue lane " + std::to_string(lane) +
-                 " of road " + r.id);
+                 " of road " + r.id + asked());
       if ((lane < 0) != forward) return out;  // the linked lane runs the other way
       out.push_back({&next, lane, forward});
     } else if (link.type == Link::Type::junction) {
@@ -271,9 +321,97 @@ class Importer {
     return cuts;
   }
 
+  // Steps of the lane centre (value or slope) inside a leg, where records or lane
+  // sections start, each smoothed over the wider side of the step; refused, naming
+  // the record, where neither side has the room or the width.
+  std::vector<LaneTransition> steps(const Leg& leg, double needed) {
+    const Road& r = *leg.road;
+    auto secs = sections(leg);
+    if (!leg.forward) std::reverse(secs.begin(), secs.end());  // in road order
+    std::vector<LaneTransition> out;
+    for (std::size_t k = 0; k < secs.size(); ++k) {
+      const auto& [sec, lane] = secs[k];
+      const std::vector<double> cuts = breakpoints(r, *sec, lane);
+      for (std::size_t c = 1; c + 1 < cuts.size(); ++c)
+        add_step(leg, *sec, lane, cuts[c], lane_edges(r, *sec, lane, cuts[c], false),
+                 lane_edges(r, *sec, lane, cuts[c], true), needed, out);
+      if (k + 1 == secs.size()) continue;
+      const auto& [next, next_lane] = secs[k + 1];
+      add_step(leg, *next, next_lane, next->s, lane_edges(r, *sec, lane, next->s, false),
+               lane_edges(r, *next, next_lane, next->s, true), needed, out);
+    }
+    return out;
+  }
+
+  // lower, upper: the lane's edges at `at` on the sides s < at and s > at. The side
+  // s > at takes the share `upper_share` of the step: a width step all on the wider
+  // side (the narrower lane's centre lies inside the wider lane), a shift or a kink of
+  // a lane as wide on both sides half on each (the least detour from the file's lane).
+  void add_step(const Leg& leg, const LaneSection& sec, int lane, double at, const LaneEdges& lower,
+                const LaneEdges& upper, double needed, std::vector<LaneTransition>& out) {
+    const SProfile lo = lower.centre(), up = upper.centre();
+    if (std::abs(up.v - lo.v) <= internal::kMinStep && std::abs(up.d1 - lo.d1) <= internal::kMinStep) return;
+    const Road& r = *leg.road;
+    const double w_lo = std::abs(lower.outer.v - lower.inner.v), w_up = std::abs(upper.outer.v - upper.inner.v);
+    const double preferred = std::abs(w_up - w_lo) > internal::kMinStep ? (w_up > w_lo ? 1.0 : 0.0) : 0.5;
+    double longest = 0.0;
+    for (const double upper_share : {preferred, 1.0 - preferred}) {
+      const SProfile from_upper{upper_share * (lo.v - up.v), upper_share * (lo.d1 - up.d1), 0.0};
+      const SProfile from_lower{(1.0 - upper_share) * (up.v - lo.v), (1.0 - upper_share) * (up.d1 - lo.d1), 0.0};
+      const double meet = up.v + from_upper.v;  // where the route crosses the step
+      std::vector<LaneTransition> halves;
+      bool fits = usable_width(upper, meet) >= needed && usable_width(lower, meet) >= needed;
+      for (const auto& [side, jump] : {std::pair{1, from_upper}, std::pair{-1, from_lower}}) {
+        if (std::abs(jump.v) <= 0.5 * internal::kMinStep && std::abs(jump.d1) <= 0.5 * internal::kMinStep) continue;
+        const double length = internal::transition_length(jump);
+        longest = std::max(longest, length);
+        fits = fits && length > 0.0 && (side > 0 ? at + length <= r.length : at - length >= 0.0);
+        halves.push_back({at, length, side, jump});
+      }
+      if (!fits) continue;
+      double from = at, to = at;
+      for (const LaneTransition& t : halves) (t.side > 0 ? to : from) = at + t.side * t.length;
+      const auto round = [](double x, double unit) { return number_text(std::round(x / unit) * unit); };
+      std::string what;
+      if (std::abs(up.v - lo.v) > internal::kMinStep) what = "step " + round(std::abs(up.v - lo.v), 1e-3) + " m";
+      if (std::abs(up.d1 - lo.d1) > internal::kMinStep)
+        what += (what.empty() ? "" : ", ") + std::string("kink ") + round(std::abs(up.d1 - lo.d1), 1e-3) + " rad";
+      notes_.push_back("road " + r.id + " s=" + round(at, 0.01) + ": " + what + " over s = " + round(from, 0.1) + "-" +
+                       round(to, 0.1));
+      out.insert(out.end(), halves.begin(), halves.end());
+      return;
+    }
+    fail(step_record(r, sec, lane, at), "t " + number_text(lo.v) + " -> " + number_text(up.v) + " m",
+         "steps the centre of lane " + std::to_string(lane) +
+             (longest > 0.0 ? "; no smooth transition (" + number_text(std::round(longest * 10.0) / 10.0) +
+                                  " m) fits the road's length and keeps the car in the lane"
+                            : "; no transition within " + number_text(internal::kMaxTransition) +
+                                  " m smooths it (docs/SCENARIOS.md)"));
+  }
+
+  // The record whose start at `at` makes a step: laneOffset, a width or border of the
+  // lane or one inside it, or else the lane section starting there.
+  static std::string step_record(const Road& r, const LaneSection& sec, int lane, double at) {
+    const auto starts = [&](const std::vector<Poly3>& ps) {
+      return std::any_of(ps.begin(), ps.end(), [&](const Poly3& p) { return std::abs(p.s0 - at) < 1e-6; });
+    };
+    const std::string road = "road[id=" + r.id + "]";
+    if (starts(r.lane_offset)) return road + "/lanes/laneOffset[s=" + number_text(at) + "]";
+    const std::string section = road + "/lanes/laneSection[s=" + number_text(sec.s) + "]";
+    const int side = lane > 0 ? 1 : -1;
+    for (int id = side; id * side <= lane * side; id += side)
+      if (const Lane* l = sec.lane(id))
+        for (const auto& [records, tag] : {std::pair{&l->width, "width"}, std::pair{&l->border, "border"}})
+          if (starts(*records))
+            return section + "/lane[id=" + std::to_string(id) + "]/" + tag + "[sOffset=" + number_text(at - sec.s) +
+                   "]";
+    return section;
+  }
+
   void sample(const Leg& leg, Scenario& into) {
     const Road& r = *leg.road;
     entering_ = !into.primitives.empty();
+    steps_ = steps(leg, into.vehicle_width + 2.0 * into.safety_margin);
     for (const auto& [sec, lane] : sections(leg)) {
       std::vector<double> cuts = breakpoints(r, *sec, lane);
       if (!leg.forward) std::reverse(cuts.begin(), cuts.end());
@@ -294,7 +432,8 @@ class Importer {
   void piece(const Leg& leg, const LaneSection& sec, int lane, double s0, double s1, Scenario& into) {
     const Road& r = *leg.road;
     const bool fw = leg.forward;
-    const LanePoint p0 = lane_point(r, sec, lane, s0, fw, fw), p1 = lane_point(r, sec, lane, s1, !fw, fw);
+    const LanePoint p0 = lane_point(r, sec, lane, steps_, s0, fw, fw),
+                    p1 = lane_point(r, sec, lane, steps_, s1, !fw, fw);
     if (entering_) {  // linked roads must meet where the route crosses from one to the next
       entering_ = false;
       const double gap = std::hypot(p0.pose.x - last_point_.pose.x, p0.pose.y - last_point_.pose.y);
@@ -309,7 +448,8 @@ class Importer {
              "t = " + number_text(p->t.v) + " m",
              "the lane's centre is beyond the reference line's centre of curvature");
     const double lo = std::min(s0, s1), hi = std::max(s0, s1);
-    const double length = internal::gauss_legendre([&](double s) { return stretch_at(r, sec, lane, s); }, lo, hi, 1);
+    const double length =
+        internal::gauss_legendre([&](double s) { return stretch_at(r, sec, lane, steps_, s); }, lo, hi, 1);
     const double mid = 0.5 * (s0 + s1);
     const LaneEdges e = lane_edges(r, sec, lane, mid);
     Primitive p;
@@ -321,7 +461,11 @@ class Importer {
                                                            : Primitive::Kind::line;
     if (p.kind == Primitive::Kind::arc) p.curvature_end = p.curvature;
     p.start = p0.pose;
-    p.lane_width = std::abs(e.outer.v - e.inner.v);
+    p.lane_width = usable_width(e, route_t(r, sec, lane, steps_, mid, true).v);
+    if (!steps_.empty())  // a transition's centre moves within the piece: its narrowest of ends and middle
+      for (const auto& [s, after] : {std::pair{s0, fw}, std::pair{s1, !fw}})
+        p.lane_width = std::min(
+            p.lane_width, usable_width(lane_edges(r, sec, lane, s, after), route_t(r, sec, lane, steps_, s, after).v));
     const Lane& l = *sec.lane(lane);
     p.v_max = l.speed.empty() ? speed_at(r.speed, mid) : speed_at(l.speed, mid);
     p.segment_index = static_cast<int>(into.primitives.size());
@@ -329,7 +473,7 @@ class Importer {
     const double needed = into.vehicle_width + 2.0 * into.safety_margin;
     if (p.lane_width < needed)
       fail(lane_name(r, lane) + " at s=" + number_text(std::round(mid * 100.0) / 100.0),
-           number_text(p.lane_width) + " m",
+           "width " + number_text(p.lane_width) + " m",
            "the lane is narrower than vehicle_width + 2 * safety_margin = " + number_text(needed) + " m");
     if (surface_) add_knot(into, p0, leg, s0, fw);
     route_s_ += length;
@@ -390,7 +534,9 @@ class Importer {
   Leg last_leg_;
   double last_s_ = 0.0;
   int last_lane_ = 0;
-  bool entering_ = false;  // the next piece is the first of a road after another
+  bool entering_ = false;              // the next piece is the first of a road after another
+  std::vector<LaneTransition> steps_;  // of the leg being sampled
+  std::vector<std::string> notes_;     // one per smoothed step, for the description
 };
 
 }  // namespace
@@ -407,8 +553,12 @@ std::string describe_roads(const Network& net) {
   out << "file          " << printable(net.source) << " (OpenDRIVE " << net.header.rev_major << "."
       << net.header.rev_minor << ")\n";
   if (!net.header.name.empty()) out << "name          " << printable(net.header.name) << "\n";
-  if (!net.header.geo_reference.empty())
-    out << "geoReference  " << printable(net.header.geo_reference) << " (recorded, not applied)\n";
+  if (!net.header.geo_reference.empty()) out << "geoReference  " << printable(net.header.geo_reference) << "\n";
+  const Header& h = net.header;
+  if (h.offset_x != 0.0 || h.offset_y != 0.0 || h.offset_z != 0.0 || h.offset_heading != 0.0)
+    out << "offset        x " << number_text(h.offset_x) << " m, y " << number_text(h.offset_y) << " m, z "
+        << number_text(h.offset_z) << " m, hdg " << number_text(h.offset_heading)
+        << " rad (to the georeferenced frame; calmride simulates in the file's, see route.json)\n";
   out << "roads         " << net.roads.size() << ", junctions " << net.junctions.size() << "\n\n";
   out << "road        name                  length m  sections  lanes (first section: id type)                "
          "junction\n";

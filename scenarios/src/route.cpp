@@ -64,9 +64,10 @@ Route::Route(Scenario scenario) : scenario_(std::move(scenario)) {
   pose.heading = whole_turns_towards(pose.heading, 0.0);
   for (const Primitive& p : scenario_.primitives) {
     if (p.start) {
-      const double before = pose.heading;
+      const Pose2 reached = pose;
       pose = *p.start;
-      pose.heading = whole_turns_towards(pose.heading, starts_.empty() ? 0.0 : before);
+      pose.heading = whole_turns_towards(pose.heading, starts_.empty() ? 0.0 : reached.heading);
+      if (!starts_.empty()) check_join(reached, pose, p);
     }
     starts_.push_back(length_);
     poses_.push_back(pose);
@@ -103,6 +104,18 @@ Route::Route(Scenario scenario) : scenario_(std::move(scenario)) {
   for (std::size_t k = 0; k <= intervals; ++k)
     stations_.push_back(
         make_station(k == intervals ? length_ : length_ * static_cast<double>(k) / static_cast<double>(intervals)));
+}
+
+void Route::check_join(const Pose2& reached, const Pose2& start, const Primitive& p) const {
+  const double gap = std::hypot(start.x - reached.x, start.y - reached.y),
+               turn = std::abs(start.heading - reached.heading);
+  if (gap <= kMaxJoinGap + 1e-6 && turn <= kMaxJoinTurn) return;
+  const std::string where = p.label.empty() ? "segment " + std::to_string(p.segment_index) : p.label;
+  throw InputError(scenario_.source, where, gap > kMaxJoinGap ? number_text(gap) + " m" : number_text(turn) + " rad",
+                   std::string("the route would jump here: it reaches this piece ") +
+                       (gap > kMaxJoinGap ? "that far from its start (at most " + number_text(kMaxJoinGap) + " m)"
+                                          : "turned that far from its start heading (at most " +
+                                                number_text(kMaxJoinTurn) + " rad)"));
 }
 
 std::size_t Route::primitive_at(double s) const {
@@ -268,6 +281,12 @@ std::string brief_report(const Route& route) {
   }
   out << "initial speed " << core::fixed(sc.initial_speed * 3.6, 1) << " km/h, final speed "
       << (sc.final_speed ? core::fixed(*sc.final_speed * 3.6, 1) + " km/h" : "free") << "\n";
+  if (const auto& f = sc.map_frame) {
+    const Pose2 start = f->to_map({route.stations().front().centre.x, route.stations().front().centre.y, 0.0});
+    out << "map frame     start at x " << core::fixed(start.x, 3) << ", y " << core::fixed(start.y, 3)
+        << " m in the georeferenced frame (header offset; route.json)\n";
+    if (!f->geo_reference.empty()) out << "geoReference  " << core::printable(f->geo_reference) << "\n";
+  }
   return out.str();
 }
 

@@ -328,4 +328,9 @@ Scenario read_scenario_file(const std::string& path, const RoadSelection& select
   return parse_scenario(read_json_file(path), path, selection);
 }
 
+Pose2 Scenario::MapFrame::to_map(const Pose2& p) const {
+  const double c = std::cos(heading), sn = std::sin(heading);
+  return {c * p.x - sn * p.y + x, sn * p.x + c * p.y + y, p.heading + heading};
+}
+
 }  // namespace calmride::scenarios

@@ -4,7 +4,7 @@
 //   plan.csv, summary.json              the plan (from plan)
 //   achieved.csv, wheels.csv,           the closed loop (from track), and
 //   feasibility.json, vehicle.json      the vehicle that was driven
-//   route.csv                           the route's stations (from route)
+//   route.csv, route.json               the route's stations and what they are (from route)
 //   replans.csv, plans/                 a drive's re-plans and (kept) plans (from drive)
 // Every file is written atomically; readers name the file, row and column of
 // anything wrong.
@@ -46,10 +46,12 @@ class RunDirectory {
   std::filesystem::path feasibility_json() const { return dir_ / "feasibility.json"; }
   std::filesystem::path vehicle_json() const { return dir_ / "vehicle.json"; }
   std::filesystem::path route_csv() const { return dir_ / "route.csv"; }
+  std::filesystem::path route_json() const { return dir_ / "route.json"; }
   std::filesystem::path plans_dir() const { return dir_ / "plans"; }  // a drive's every plan (--keep-plans)
   std::filesystem::path replans_csv() const { return dir_ / "replans.csv"; }
 
-  // route.csv: the stations with their bounds.
+  // route.csv: the stations with their bounds; route.json: scenario, source, length,
+  // stations and the map frame (null unless the road file places its frame).
   void write_route(const scenarios::Route& route) const;
 
   // plan.csv and summary.json.

@@ -45,6 +45,12 @@ struct RouteSummary {
   std::vector<Turn> turns;
 };
 
+// A route is continuous: where an imported piece starts at its own pose, the pose
+// the pieces before it reach may miss it by at most these (gaps between an OpenDRIVE
+// file's geometries and linked roads are refused beyond kMaxJoinGap).
+inline constexpr double kMaxJoinGap = 0.01;    // m
+inline constexpr double kMaxJoinTurn = 0.005;  // rad
+
 // Minimum turning angle for a run of arcs to count as a turn (docs/SCENARIOS.md).
 inline constexpr double min_turn_angle = 10.0 * core::kDegree;
 
@@ -75,6 +81,8 @@ class Route {
  private:
   std::size_t primitive_at(double s) const;
   Station make_station(double s) const;
+  // Throws InputError where a piece's own start is not where the route reaches it.
+  void check_join(const Pose2& reached, const Pose2& start, const Primitive& p) const;
 
   Scenario scenario_;
   std::vector<double> starts_;  // s at the start of each primitive

@@ -92,6 +92,16 @@ struct Scenario {
     double lat_deg = 0.0, lon_deg = 0.0;
   };
   std::optional<GeoPoint> geo_origin;
+  // Imported OpenDRIVE roads with a header offset or geoReference: where the
+  // scenario's frame (the file's inertial x, y, z, in which calmride simulates) sits
+  // in the georeferenced one. A point is turned by `heading` about z, then moved by
+  // (x, y, z); geo_reference is the header's PROJ string, as written.
+  struct MapFrame {
+    std::string geo_reference;
+    double x = 0.0, y = 0.0, z = 0.0, heading = 0.0;  // m, rad
+    Pose2 to_map(const Pose2& p) const;               // heading + this heading
+  };
+  std::optional<MapFrame> map_frame;
   // Optional "planner" object, validated by the planner's options reader.
   nlohmann::json planner_overrides;
   // Optional "disturbances" object for drives, validated by the tracking library's reader.
