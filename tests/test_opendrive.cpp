@@ -908,3 +908,23 @@ TEST(OpenDrive, TransitionDerivativesMatchFiniteDifferences) {
     EXPECT_NEAR(far.d2, 0.0, 1e-6);
   }
 }
+
+// One road that cannot be read (here a zero-length geometry, as SUMO writes for a
+// 0.1 m junction road) refused a whole file of 430 lanes; it now refuses only the
+// routes that need it, and a file none of whose roads can be used is refused at once.
+TEST(OpenDrive, ABrokenRoadRefusesOnlyTheRoutesThatNeedIt) {
+  const std::string good = road("1", 50, geometry(0, 0, 0, 0, 50, "<line/>"), lanes());
+  const std::string broken = road("2", 0.1, geometry(0, 50, 0, 0, 0, "<line/>"), lanes());
+  const Network n = net(good + broken);
+  EXPECT_NEAR(route_of(n, {{"1"}, std::nullopt}).length(), 50.0, 1e-9);
+  ASSERT_TRUE(n.roads.back().problem);
+  const std::string what = expect_input_error([&] { route_of(n, {{"2"}, std::nullopt}); });
+  EXPECT_NE(what.find("road[id=2]/planView/geometry[s=0]@length = 0: must be positive (the route needs road 2)"),
+            std::string::npos)
+      << what;
+  EXPECT_NE(describe_roads(n).find("2  cannot be used: test.xodr: road[id=2]/planView/geometry[s=0]@length"),
+            std::string::npos)
+      << describe_roads(n);
+  const std::string only = expect_input_error([&] { net(broken); });
+  EXPECT_NE(only.find("road[id=2]/planView/geometry[s=0]@length = 0"), std::string::npos) << only;
+}

@@ -256,6 +256,22 @@ class Reader {
     return r;
   }
 
+  // The road, or one that keeps its id, name, length, links and the problem that
+  // makes it unusable (Road::problem); a road without an id refuses the file.
+  Road usable_or_broken_road(const pugi::xml_node& node) const {
+    try {
+      return road(node);
+    } catch (const InputError& e) {
+      Road broken;
+      broken.id = text(node, "id", "road");
+      broken.name = node.attribute("name").value();
+      broken.junction = node.attribute("junction") ? node.attribute("junction").value() : "-1";
+      broken.length = std::isfinite(node.attribute("length").as_double()) ? node.attribute("length").as_double() : 0.0;
+      broken.problem = e;
+      return broken;
+    }
+  }
+
   // A piecewise cubic's values (derivative: `slope`) within +-limit over each record's
   // span, to the next record or `end`: five samples, which catch what no road has
   // (a bank of 1e300 rad) without refusing a cubic that is only wild past its span.
@@ -379,11 +395,13 @@ Network parse_network(const std::string& xml, const std::string& source) {
     }
   }
   for (const pugi::xml_node& r : root.children("road")) {
-    net.roads.push_back(reader.road(r));
+    net.roads.push_back(reader.usable_or_broken_road(r));
     if (!net.road_index.emplace(net.roads.back().id, net.roads.size() - 1).second)
       reader.fail("road@id", net.roads.back().id, "is used by two roads");
   }
   if (net.roads.empty()) reader.fail("OpenDRIVE", "", "has no road");
+  if (std::all_of(net.roads.begin(), net.roads.end(), [](const Road& r) { return r.problem.has_value(); }))
+    throw *net.roads.front().problem;
   for (const pugi::xml_node& j : root.children("junction")) net.junctions.push_back(reader.junction(j, net));
   for (std::size_t i = 0; i < net.junctions.size(); ++i)
     net.junction_index.emplace(net.junctions[i].id, i);  // the first of a repeated id, as a scan finds

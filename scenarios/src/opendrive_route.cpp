@@ -25,6 +25,8 @@ constexpr double kMaxPieceTurn = 0.05;       // rad of heading change per piece
 constexpr double kDrawStep = 2.0;            // m between cross-sections of drawn lanes
 constexpr double kMaxLinkGap = kMaxJoinGap;  // m: linked roads' lane centres farther apart do not join
 constexpr double kMaxPieces = 1e5;           // per stretch between records: beyond, the geometry is implausible
+constexpr double kMaxPieceMiss = 1e-3;       // m and rad: how far a piece's clothoid end may miss the lane centre
+constexpr int kMaxSplits = 8;                // halvings of a piece that misses it (2 m -> 7.8 mm)
 
 // One road of the route, driven forward (+s, right-hand lanes) or backward.
 struct Leg {
@@ -161,16 +163,29 @@ class Importer {
            (selection_.lane ? " (--lane)" : " (its first right-hand driving lane)");
   }
 
+  [[noreturn]] void fail_narrow(const Road& r, int lane, double s, double width, double needed) const {
+    fail(lane_name(r, lane) + " at s=" + number_text(std::round(s * 100.0) / 100.0),
+         "width " + number_text(width) + " m",
+         "the lane is narrower than vehicle_width + 2 * safety_margin = " + number_text(needed) + " m");
+  }
+
   const Road& road(const std::string& id, const std::string& element) const {
     const Road* r = net_.find_road(id);
     if (!r) fail(element, id, "refers to a road the file does not have");
-    return *r;
+    return usable(*r);
+  }
+
+  // The road, unless it could not be read: then its problem, now that the route needs it.
+  static const Road& usable(const Road& r) {
+    if (const auto& p = r.problem)
+      throw InputError(p->source(), p->field(), p->value(), p->problem() + " (the route needs road " + r.id + ")");
+    return r;
   }
 
   // The chain of legs: the listed roads (connecting roads of junctions in
   // between may be left out), or successors while they are unambiguous.
   void chain() {
-    const Road& first = selection_.roads.empty() ? net_.roads.front() : road(selection_.roads.front(), "road");
+    const Road& first = selection_.roads.empty() ? usable(net_.roads.front()) : road(selection_.roads.front(), "road");
     int lane = 0;
     if (selection_.lane) {
       lane = *selection_.lane;
@@ -353,6 +368,7 @@ class Importer {
     if (std::abs(up.v - lo.v) <= internal::kMinStep && std::abs(up.d1 - lo.d1) <= internal::kMinStep) return;
     const Road& r = *leg.road;
     const double w_lo = std::abs(lower.outer.v - lower.inner.v), w_up = std::abs(upper.outer.v - upper.inner.v);
+    if (std::min(w_lo, w_up) < needed) fail_narrow(r, lane, at, std::min(w_lo, w_up), needed);  // it begins or ends
     const double preferred = std::abs(w_up - w_lo) > internal::kMinStep ? (w_up > w_lo ? 1.0 : 0.0) : 0.5;
     double longest = 0.0;
     for (const double upper_share : {preferred, 1.0 - preferred}) {
@@ -429,19 +445,15 @@ class Importer {
     }
   }
 
-  void piece(const Leg& leg, const LaneSection& sec, int lane, double s0, double s1, Scenario& into) {
+  // One clothoid piece from the exact lane-centre pose at s0 towards s1, halved
+  // (depth times at most) while the clothoid misses the exact pose at s1: where the
+  // curvature is far from linear in s (a tight paramPoly3), its end would not be
+  // where the next piece starts.
+  void piece(const Leg& leg, const LaneSection& sec, int lane, double s0, double s1, Scenario& into, int depth = 0) {
     const Road& r = *leg.road;
     const bool fw = leg.forward;
     const LanePoint p0 = lane_point(r, sec, lane, steps_, s0, fw, fw),
                     p1 = lane_point(r, sec, lane, steps_, s1, !fw, fw);
-    if (entering_) {  // linked roads must meet where the route crosses from one to the next
-      entering_ = false;
-      const double gap = std::hypot(p0.pose.x - last_point_.pose.x, p0.pose.y - last_point_.pose.y);
-      if (gap > kMaxLinkGap)
-        fail(lane_name(r, lane), number_text(gap) + " m",
-             "does not start where lane " + std::to_string(last_lane_) + " of road " + last_leg_.road->id +
-                 " ends (gap above " + number_text(kMaxLinkGap) + " m)");
-    }
     for (const LanePoint* p : {&p0, &p1})
       if (!(p->along > 0.0))
         fail(lane_name(r, lane) + " at s=" + number_text(std::round((p == &p0 ? s0 : s1) * 100.0) / 100.0),
@@ -450,6 +462,23 @@ class Importer {
     const double lo = std::min(s0, s1), hi = std::max(s0, s1);
     const double length =
         internal::gauss_legendre([&](double s) { return stretch_at(r, sec, lane, steps_, s); }, lo, hi, 1);
+    const Pose2 reached = internal::advance(p0.pose, p0.curvature, (p1.curvature - p0.curvature) / length, length);
+    const double miss = std::hypot(reached.x - p1.pose.x, reached.y - p1.pose.y),
+                 turn = std::abs(std::remainder(reached.heading - p1.pose.heading, core::kTwoPi));
+    if ((miss > kMaxPieceMiss || turn > kMaxPieceMiss) && depth < kMaxSplits) {
+      const double middle = 0.5 * (s0 + s1);
+      piece(leg, sec, lane, s0, middle, into, depth + 1);
+      piece(leg, sec, lane, middle, s1, into, depth + 1);
+      return;
+    }
+    if (entering_) {  // linked roads must meet where the route crosses from one to the next
+      entering_ = false;
+      const double gap = std::hypot(p0.pose.x - last_point_.pose.x, p0.pose.y - last_point_.pose.y);
+      if (gap > kMaxLinkGap)
+        fail(lane_name(r, lane), number_text(gap) + " m",
+             "does not start where lane " + std::to_string(last_lane_) + " of road " + last_leg_.road->id +
+                 " ends (gap above " + number_text(kMaxLinkGap) + " m)");
+    }
     const double mid = 0.5 * (s0 + s1);
     const LaneEdges e = lane_edges(r, sec, lane, mid);
     Primitive p;
@@ -471,10 +500,7 @@ class Importer {
     p.segment_index = static_cast<int>(into.primitives.size());
     p.label = lane_name(r, lane) + " at s = " + number_text(std::round(mid * 100.0) / 100.0);
     const double needed = into.vehicle_width + 2.0 * into.safety_margin;
-    if (p.lane_width < needed)
-      fail(lane_name(r, lane) + " at s=" + number_text(std::round(mid * 100.0) / 100.0),
-           "width " + number_text(p.lane_width) + " m",
-           "the lane is narrower than vehicle_width + 2 * safety_margin = " + number_text(needed) + " m");
+    if (p.lane_width < needed) fail_narrow(r, lane, mid, p.lane_width, needed);
     if (surface_) add_knot(into, p0, leg, s0, fw);
     route_s_ += length;
     last_point_ = p1, last_leg_ = leg, last_s_ = s1, last_lane_ = lane;
@@ -563,6 +589,10 @@ std::string describe_roads(const Network& net) {
   out << "road        name                  length m  sections  lanes (first section: id type)                "
          "junction\n";
   for (const Road& r : net.roads) {
+    if (r.problem) {
+      out << printable(r.id) << "  cannot be used: " << printable(r.problem->what()) << "\n";
+      continue;
+    }
     std::string lanes;
     std::vector<const Lane*> sorted;
     for (const Lane& l : r.sections.front().lanes) sorted.push_back(&l);

@@ -3,6 +3,7 @@
 // speeds, elevation, superelevation, links, junctions), its evaluation at a
 // station s, and the conversion of a chain of roads and one lane into a
 // calmride Scenario. The mapping is documented in docs/SCENARIOS.md.
+#include "calmride/core/input_error.hpp"
 #include "calmride/scenarios/scenario.hpp"
 
 #include <optional>
@@ -76,6 +77,10 @@ struct Road {
   std::vector<Poly3> lane_offset, elevation, superelevation;
   std::vector<LaneSection> sections;
   std::vector<SpeedRecord> speed;  // road type speed records
+  // Why the road cannot be used (a record no road has, a zero-length geometry):
+  // raised only when a route needs the road, so that one broken road does not
+  // refuse a file's others. Such a road keeps only its id, name, length and links.
+  std::optional<InputError> problem;
   bool in_junction() const { return junction != "-1"; }
   const LaneSection& section_at(double s) const;
 };
@@ -115,7 +120,9 @@ struct Network {
   std::unordered_map<std::string, std::size_t> road_index, junction_index;  // id -> position
 };
 
-// Throws InputError naming the source, the element and the value.
+// Throws InputError naming the source, the element and the value: for the file, or
+// (Road::problem) for a road, kept until a route needs it; a file none of whose roads
+// can be used is refused with the first road's problem.
 Network parse_network(const std::string& xml, const std::string& source);
 Network read_network(const std::string& path);
 
