@@ -196,7 +196,7 @@ def nearest_index(p, line):
 
 def survey(path, report_lanes):
     root = ET.parse(path).getroot()
-    counts = {"lanes": 0, "loaded": 0, "within": 0, "smoothed": 0}
+    counts = {"lanes": 0, "loaded": 0, "within": 0, "smoothed": 0, "worst": 0.0}
     for rn in root.findall("road"):
         road = Road(rn)
         # Every driving lane where a route along it starts: right lanes in the first
@@ -223,6 +223,7 @@ def survey(path, report_lanes):
             for x, y in zip(xs, ys):
                 d, hint = distance_to_polyline((x, y), line, hint)
                 worst = max(worst, d)
+            counts["worst"] = max(counts["worst"], worst)
             if worst <= TOLERANCE:
                 counts["within"] += 1
             elif report_lanes:
@@ -231,22 +232,25 @@ def survey(path, report_lanes):
     return counts
 
 
+def line(name, c):
+    return (f"{name}: {c['lanes']} driving lanes, {c['loaded']} load, {c['within']} within "
+            f"{TOLERANCE * 100:.0f} cm (worst {c['worst'] * 1000:.2f} mm), {c['smoothed']} with a smoothed step")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("files", nargs="+")
     parser.add_argument("--lanes", action="store_true", help="list refusals and lanes beyond the tolerance")
     args = parser.parse_args()
-    total = {"lanes": 0, "loaded": 0, "within": 0, "smoothed": 0}
+    total = {"lanes": 0, "loaded": 0, "within": 0, "smoothed": 0, "worst": 0.0}
     for path in args.files:
         if args.lanes:
             print(path)
         c = survey(path, args.lanes)
         for k in total:
-            total[k] += c[k]
-        print(f"{path}: {c['lanes']} driving lanes, {c['loaded']} load, {c['within']} within "
-              f"{TOLERANCE * 100:.0f} cm, {c['smoothed']} with a smoothed step")
-    print(f"total: {total['lanes']} driving lanes, {total['loaded']} load, {total['within']} within "
-          f"{TOLERANCE * 100:.0f} cm, {total['smoothed']} with a smoothed step")
+            total[k] = max(total[k], c[k]) if k == "worst" else total[k] + c[k]
+        print(line(path, c))
+    print(line("total", total))
     return 0
 
 

@@ -100,6 +100,31 @@ TEST(Cli, RouteSummaryAndCsv) {
   const std::string csv = slurp(dir / "route.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')), "s,x,y,heading,curvature,y_min,y_max,v_min,v_max");
   EXPECT_EQ(slurp(dir / "figure_route.png").substr(1, 3), "PNG");
+  const nlohmann::json meta = nlohmann::json::parse(slurp(dir / "route.json"));
+  EXPECT_EQ(meta["scenario"], "a12-exit");
+  EXPECT_EQ(meta["stations"].get<std::size_t>() + 1,
+            static_cast<std::size_t>(std::count(csv.begin(), csv.end(), '\n')));
+  EXPECT_TRUE(meta["map_frame"].is_null());  // a JSON road has no georeferenced frame
+}
+
+// An OpenDRIVE header's offset and geoReference reach route.json: the route's ends in
+// the georeferenced frame, the offset and the PROJ string.
+TEST(Cli, RouteJsonCarriesTheOpenDriveMapFrame) {
+  const fs::path dir = scratch("mapframe");
+  write(dir / "geo.xodr",
+        "<?xml version=\"1.0\"?><OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"><geoReference>+proj=utm "
+        "+zone=32</geoReference><offset x=\"1000\" y=\"2000\" z=\"0\" hdg=\"0\"/></header><road id=\"1\" "
+        "length=\"100\" junction=\"-1\"><link/><planView><geometry s=\"0\" x=\"0\" y=\"0\" hdg=\"0\" "
+        "length=\"100\"><line/></geometry></planView><lanes><laneSection s=\"0\"><center><lane id=\"0\" "
+        "type=\"none\"/></center><right><lane id=\"-1\" type=\"driving\"><width sOffset=\"0\" a=\"3.5\" b=\"0\" "
+        "c=\"0\" d=\"0\"/></lane></right></laneSection></lanes></road></OpenDRIVE>");
+  const Result r = run("route --scenario " + (dir / "geo.xodr").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("map frame     start at x 1000.000, y 1998.250 m"), std::string::npos) << r.out;
+  const nlohmann::json frame = nlohmann::json::parse(slurp(dir / "out" / "route.json"))["map_frame"];
+  EXPECT_EQ(frame["geo_reference"], "+proj=utm +zone=32");
+  EXPECT_DOUBLE_EQ(frame["end"]["x"].get<double>(), 1100.0);
+  EXPECT_DOUBLE_EQ(frame["end"]["y"].get<double>(), 1998.25);
 }
 
 TEST(Cli, BadScenarioFileNamesFileFieldAndValue) {

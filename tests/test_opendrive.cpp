@@ -928,3 +928,31 @@ TEST(OpenDrive, ABrokenRoadRefusesOnlyTheRoutesThatNeedIt) {
   const std::string only = expect_input_error([&] { net(broken); });
   EXPECT_NE(only.find("road[id=2]/planView/geometry[s=0]@length = 0"), std::string::npos) << only;
 }
+
+// A tight junction U-turn as SUMO writes it (one normalized paramPoly3 of 9.4 m):
+// its curvature is far from linear in s, so a 2 m clothoid piece ended 0.015 rad off
+// the next piece's exact start. Pieces are halved until they meet. The lane SUMO puts
+// 4.8 m inside the turn would turn on a 1.58 m radius, under half its width: refused.
+TEST(OpenDrive, PiecesOfATightParamPoly3MeetTheLaneCentre) {
+  const std::string uturn =
+      "<paramPoly3 aU=\"0\" bU=\"14.31083506\" cU=\"-11.44866804\" dU=\"0\" aV=\"0\" bV=\"0\" cV=\"5.72433402\" "
+      "dV=\"0\" pRange=\"normalized\"/>";
+  const std::string plan = geometry(0, 130.4, 243.2, -2.67794504, 9.44945754, uturn);
+  const Network n = net(road("262", 9.44945754, plan, lanes(lane(-1, width(3.2)))));
+  const Route route = route_of(n);  // continuous, and not refused as a jump
+  const Road& r = n.roads.front();
+  for (const auto& st : route.stations()) {
+    double best = 1e9;  // distance to the exact lane centre, sampled every 1 mm of road
+    for (double s = 0.0; s <= r.length; s += 1e-3) {
+      const ReferencePoint p = reference_at(r, s);
+      const double t = lane_edges(r, r.sections.front(), -1, s).centre().v;
+      best = std::min(best, std::hypot(st.centre.x - (p.x - t * std::sin(p.heading)),
+                                       st.centre.y - (p.y + t * std::cos(p.heading))));
+    }
+    EXPECT_LT(best, 1e-3) << st.s;
+  }
+  const std::string inside = "<laneOffset s=\"0\" a=\"3.2\" b=\"0\" c=\"0\" d=\"0\"/>";
+  const std::string what = expect_input_error(
+      [&] { route_of(net(road("262", 9.44945754, plan, lanes(lane(-1, width(3.2)), "", inside)))); });
+  EXPECT_NE(what.find("the lane's centre turns tighter than half its width (1.6 m)"), std::string::npos) << what;
+}

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 namespace calmride::scenarios::opendrive {
 namespace {
@@ -459,6 +460,14 @@ class Importer {
         fail(lane_name(r, lane) + " at s=" + number_text(std::round((p == &p0 ? s0 : s1) * 100.0) / 100.0),
              "t = " + number_text(p->t.v) + " m",
              "the lane's centre is beyond the reference line's centre of curvature");
+    for (const auto& [p, s, after] : {std::tuple{&p0, s0, fw}, std::tuple{&p1, s1, !fw}}) {
+      const LaneEdges e = lane_edges(r, sec, lane, s, after);
+      const double width = std::abs(e.outer.v - e.inner.v);
+      if (!radius_fits_lane(p->curvature, width))
+        fail(lane_name(r, lane) + " at s=" + number_text(std::round(s * 100.0) / 100.0),
+             "radius " + number_text(1.0 / std::abs(p->curvature)) + " m",
+             "the lane's centre turns tighter than half its width (" + number_text(width / 2.0) + " m)");
+    }
     const double lo = std::min(s0, s1), hi = std::max(s0, s1);
     const double length =
         internal::gauss_legendre([&](double s) { return stretch_at(r, sec, lane, steps_, s); }, lo, hi, 1);

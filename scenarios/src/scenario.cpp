@@ -49,7 +49,7 @@ void check_lane_width(const JsonFields& f, const std::string& key, double lane_w
 
 void add_arc(Scenario& s, const JsonFields& f, const std::string& radius_key, double radius, double signed_angle,
              double lane_width, std::optional<double> v_max, int segment, int roundabout) {
-  if (radius <= lane_width / 2.0)
+  if (!radius_fits_lane(1.0 / radius, lane_width))
     f.fail(radius_key, number_text(radius),
            "radius must exceed half the lane width (" + number_text(lane_width / 2.0) + " m)");
   Primitive p;
@@ -111,7 +111,7 @@ void parse_segment(Scenario& s, const JsonFields& f, int index, std::vector<Slop
     p.curvature = f.number("curvature_start");
     p.curvature_end = f.number("curvature_end");
     for (const char* key : {"curvature_start", "curvature_end"})
-      if (std::abs(f.number(key)) >= 2.0 / lane_width)
+      if (!radius_fits_lane(f.number(key), lane_width))
         f.fail(key, number_text(f.number(key)),
                "the radius must exceed half the lane width (" + number_text(lane_width / 2.0) + " m)");
     if (p.curvature == p.curvature_end)
