@@ -202,7 +202,9 @@ void plan_command(const PlanArgs& args, const Common& common) {
 // --- track -----------------------------------------------------------------
 
 struct TrackArgs {
-  std::string plan_dir, out;
+  std::string plan_dir, out, trajectory;
+  ScenarioArgs road;                        // with --trajectory: the road it drives on
+  const CLI::Option* road_given = nullptr;  // --scenario
   std::string controller = "stanley", model = "tire";
   std::string vehicle_file, gains_file, thresholds_file;
 
@@ -219,10 +221,18 @@ struct TrackArgs {
 
 void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
   if (standalone) {
-    cmd.add_option("--plan", args.plan_dir, "run directory holding plan.csv and summary.json")->required();
+    auto* plan = cmd.add_option("--plan", args.plan_dir, "run directory holding plan.csv and summary.json");
+    cmd.add_option("--trajectory", args.trajectory,
+                   "instead of a plan, another planner's trajectory: a CSV with t,x,y (v, heading optional) on "
+                   "--scenario's lane; needs --out (docs/TRAJECTORIES.md)")
+        ->check(CLI::ExistingFile)
+        ->excludes(plan);
+    add_scenario_options(cmd, args.road, "with --trajectory, the road it drives on");
+    args.road_given = cmd.get_option("--scenario");
     cmd.add_option("--out", args.out,
                    "directory for achieved.csv, wheels.csv, feasibility.json, vehicle.json (default: --plan); "
-                   "elsewhere it also gets a copy of the plan, so render and plot take it");
+                   "elsewhere it also gets a copy of the plan, so render and plot take it; with --trajectory "
+                   "also plan.csv and summary.json");
   }
   cmd.add_option("--controller", args.controller,
                  "lateral controller: " + core::enum_choices(tracking::controller_names) + " (docs/TRACKING.md)")
@@ -238,7 +248,27 @@ void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
   cmd.add_option("--thresholds", args.thresholds_file, "feasibility thresholds JSON")->check(CLI::ExistingFile);
 }
 
+// track --trajectory: the trajectory as a plan on the road, tracked; nothing is
+// written until both have succeeded.
+void track_trajectory_command(const TrackArgs& args) {
+  if (args.out.empty()) throw InputError(kCommandLine, "--out", "", "track --trajectory needs a run directory");
+  if (args.road_given->count() == 0)
+    throw InputError(kCommandLine, "--scenario", "",
+                     "track --trajectory needs the road the trajectory drives on (a lane built from the trajectory "
+                     "itself is not supported yet)");
+  const output::RunDirectory to(args.out);
+  output::check_output_directory(to.path());
+  const app::TrackSpec spec = args.spec();
+  const app::TrajectoryRun run = app::track_trajectory(args.trajectory, args.road.ref(), spec);
+  to.write_plan(run.on_route.plan);
+  to.write_tracking(run.tracked.log, run.tracked.report, spec.vehicle, nullptr);
+  std::cout << drives::brief_report(run.on_route.check, run.trajectory) << app::brief_report(run.on_route.plan, to)
+            << app::brief_report(run.tracked, to);
+}
+
 void track_command(const TrackArgs& args) {
+  if (!args.trajectory.empty()) return track_trajectory_command(args);
+  if (args.plan_dir.empty()) throw InputError(kCommandLine, "--plan/--trajectory", "", "give one: what to track");
   const output::RunDirectory from(args.plan_dir), to(args.out.empty() ? args.plan_dir : args.out);
   const app::TrackSpec spec = args.spec();
   const app::PlanOnRoute p = app::load_plan(from);

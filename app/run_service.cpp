@@ -145,6 +145,21 @@ TrackResult track(const planner::Plan& plan, const scenarios::Route& route, cons
   return r;
 }
 
+TrajectoryRun trajectory_run(const std::string& file, const scenarios::ScenarioRef& scenario) {
+  const scenarios::Route route(scenarios::load_scenario(scenario));
+  TrajectoryRun run{drives::read_trajectory_csv(file), {}, {}};
+  run.on_route = drives::trajectory_plan(run.trajectory, route, {});
+  run.on_route.plan.scenario = route.scenario().name;
+  run.on_route.plan.scenario_source = recorded_source(scenario);
+  return run;
+}
+
+TrajectoryRun track_trajectory(const std::string& file, const scenarios::ScenarioRef& scenario, const TrackSpec& spec) {
+  TrajectoryRun run = trajectory_run(file, scenario);
+  run.tracked = track(run.on_route.plan, route_of(run.on_route.plan, file), spec);
+  return run;
+}
+
 RunOutcome run(const RunSteps& steps, const output::RunDirectory& dir, const Progress& progress,
                const std::function<void(int, int)>& frame_progress) {
   if (steps.plan) validate(*steps.plan);
@@ -180,13 +195,16 @@ std::vector<drives::TruthSample> truth_of(const tracking::SimLog& log) {
 
 std::string brief_report(const planner::Plan& plan, const output::RunDirectory& dir) {
   const planner::ComfortMetrics& m = plan.metrics;
-  std::string s = "plan          " + plan.scenario + ", objective " + planner::to_string(plan.objective) + ", mode " +
-                  planner::to_string(plan.mode) + "\n" + "solver        " +
-                  (plan.solver.name.empty() ? "" : plan.solver.name + ": ") + plan.solver.status + ", " +
-                  std::to_string(plan.receding ? plan.receding->iterations_total : plan.solver.iterations) +
-                  " iterations, " + fixed(plan.solver.solve_time_s, 3) + " s over " +
-                  std::to_string(plan.solver.solves) + " solve(s)\n" + "weight W      " + number_text(plan.weight) +
-                  "\n";
+  const bool solved = plan.mode != planner::PlanOrigin::external;  // an external plan had no solver of ours
+  std::string s =
+      "plan          " + plan.scenario + ", objective " + planner::to_string(plan.objective) + ", mode " +
+      planner::to_string(plan.mode) + "\n" + "solver        " +
+      (!solved ? std::string("none: an external plan, scored as given")
+               : (plan.solver.name.empty() ? "" : plan.solver.name + ": ") + plan.solver.status + ", " +
+                     std::to_string(plan.receding ? plan.receding->iterations_total : plan.solver.iterations) +
+                     " iterations, " + fixed(plan.solver.solve_time_s, 3) + " s over " +
+                     std::to_string(plan.solver.solves) + " solve(s)") +
+      "\n" + "weight W      " + number_text(plan.weight) + "\n";
   if (plan.receding) {
     const planner::RecedingReport& r = *plan.receding;
     s += "receding      Tp " + number_text(r.preview_time) + " s, Ts " + number_text(r.sampling_time) + " s, Np " +

@@ -3,6 +3,7 @@
 // commands plan, track, run, sweep and tune (and the Python API) call, so that
 // the same inputs give the same results whichever way they arrive.
 #include "calmride/drives/drive_log.hpp"
+#include "calmride/drives/trajectory.hpp"
 #include "calmride/output/run_directory.hpp"
 #include "calmride/planner/derivative_check.hpp"
 #include "calmride/planner/receding.hpp"
@@ -91,6 +92,18 @@ struct TrackResult {
   tracking::FeasibilityReport report;
 };
 TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec);
+
+// calmride track --trajectory: another planner's trajectory file on the scenario's
+// lane as a plan (drives::trajectory_plan), recording the scenario so the run
+// reloads its route, and tracked as `track` tracks a plan.
+struct TrajectoryRun {
+  drives::Trajectory trajectory;
+  drives::TrajectoryPlan on_route;
+  TrackResult tracked;
+};
+// The trajectory file as a plan on the scenario's route, recording the scenario.
+TrajectoryRun trajectory_run(const std::string& file, const scenarios::ScenarioRef& scenario);
+TrajectoryRun track_trajectory(const std::string& file, const scenarios::ScenarioRef& scenario, const TrackSpec& spec);
 
 // calmride drive: the receding-horizon planner in the loop. Every step
 // re-plans from the car's state (its position projected on the lane centre,

@@ -37,8 +37,8 @@ inline void expect_continuous(const scenarios::Route& route, const std::string& 
                     turn_error <= scenarios::kMaxJoinTurn + turn_slack + 1e-6;
     if (!ok) ++reported;
     EXPECT_TRUE(ok) << what << ": stations " << k - 1 << " -> " << k << " at s = " << s0 << ": distance " << distance
-                    << " m for ds " << ds << ", " << miss << " m from where the heading leads, heading "
-                    << turn_error << " rad off the curvature's integral";
+                    << " m for ds " << ds << ", " << miss << " m from where the heading leads, heading " << turn_error
+                    << " rad off the curvature's integral";
   }
 }
 

@@ -7,11 +7,14 @@
 #include <sys/stat.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
+#include <tuple>
 #include <utility>
 
 namespace fs = std::filesystem;
@@ -1159,4 +1162,92 @@ TEST(Cli, NonRegularAndMisnamedInputFilesAreBadInput) {
       run("plan --scenario " + (dir / "road.xml").string() + " --weight 1 --out " + (dir / "x").string());
   EXPECT_EQ(xml.code, 2);
   EXPECT_NE(xml.out.find("looks like XML"), std::string::npos) << xml.out;
+}
+
+namespace {
+std::vector<std::string> split_commas(const std::string& line) {  // plan.csv: plain numbers, no quoting
+  std::vector<std::string> out;
+  std::stringstream in(line);
+  for (std::string cell; std::getline(in, cell, ',');) out.push_back(cell);
+  return out;
+}
+
+// plan.csv's columns t, x, y (and v) as a trajectory CSV, with `edit` applied to the rows.
+void write_trajectory(const fs::path& plan_csv, const fs::path& out, bool with_speed,
+                      const std::function<void(std::vector<std::vector<std::string>>&)>& edit = {}) {
+  std::ifstream in(plan_csv);
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> header = split_commas(line);
+  const auto column = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> f = split_commas(line);
+    rows.push_back({f[column("t")], f[column("x")], f[column("y")]});
+    if (with_speed) rows.back().push_back(f[column("v")]);
+  }
+  if (edit) edit(rows);
+  std::ofstream os(out);
+  os << (with_speed ? "t,x,y,v\n" : "t,x,y\n");
+  for (const auto& r : rows) {
+    for (std::size_t i = 0; i < r.size(); ++i) os << (i ? "," : "") << r[i];
+    os << "\n";
+  }
+}
+}  // namespace
+
+// Another planner's trajectory, here calmride's own plan written as t,x,y,v (and as
+// t,x,y alone), tracked with --trajectory --scenario: the same verdict as tracking the
+// plan, and a planned D_MA within 3 % of the plan's (the trajectory is scored with
+// the polyline kinematics a file can claim, the plan with its continuous path).
+TEST(Cli, TrackedTrajectoryOfAPlanGivesItsVerdictAndComfort) {
+  const fs::path dir = scratch("trajectory");
+  ASSERT_EQ(run("plan --scenario a12-exit --objective ma --target-time 62 --out " + (dir / "plan").string()).code, 0);
+  const Result tracked = run("track --plan " + (dir / "plan").string() + " --out " + (dir / "plan_tracked").string());
+  ASSERT_EQ(tracked.code, 0) << tracked.out;
+  const auto json_of = [](const fs::path& p) { return nlohmann::json::parse(slurp(p)); };
+  const double d_ma = json_of(dir / "plan" / "summary.json")["d_ma"];
+  const std::string verdict = json_of(dir / "plan_tracked" / "feasibility.json")["verdict"];
+  for (const bool with_speed : {true, false}) {
+    const fs::path csv = dir / (with_speed ? "txyv.csv" : "txy.csv"), out = dir / (with_speed ? "txyv" : "txy");
+    write_trajectory(dir / "plan" / "plan.csv", csv, with_speed);
+    const Result r = run("track --trajectory " + csv.string() + " --scenario a12-exit --out " + out.string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find(with_speed ? "speeds given" : "speeds from positions"), std::string::npos) << r.out;
+    EXPECT_EQ(json_of(out / "feasibility.json")["verdict"], verdict);
+    const nlohmann::json summary = json_of(out / "summary.json");
+    EXPECT_NEAR(summary["d_ma"].get<double>(), d_ma, 0.03 * d_ma);
+    EXPECT_EQ(summary["mode"], "external");
+    EXPECT_TRUE(fs::exists(out / "achieved.csv"));
+    // The run directory is a run like any other: render and plot take it.
+    EXPECT_EQ(run("plot --run " + out.string()).code, 0);
+  }
+}
+
+// Times running backwards, NaN, one row, a point far off the road: exit 2 naming
+// the file, the row and the column, and no run directory is left behind.
+TEST(Cli, BadTrajectoriesNameFileRowAndColumnAndWriteNothing) {
+  const fs::path dir = scratch("badtrajectory");
+  ASSERT_EQ(run("plan --scenario a12-exit --objective ma --target-time 62 --out " + (dir / "plan").string()).code, 0);
+  using Rows = std::vector<std::vector<std::string>>;
+  const std::vector<std::tuple<std::string, std::function<void(Rows&)>, std::string>> cases{
+      {"back", [](Rows& r) { r[10][0] = r[8][0]; }, "back.csv: row 12, column t = "},
+      {"nan", [](Rows& r) { r[20][1] = "nan"; }, "nan.csv: row 22, column x = nan"},
+      {"one", [](Rows& r) { r.resize(1); }, "one.csv: rows = 1: a trajectory needs at least 2 rows"},
+      {"far", [](Rows& r) { r[30][1] = std::to_string(std::stod(r[30][1]) + 40.0); }, "far.csv: row 32, column x = "},
+  };
+  for (const auto& [name, edit, message] : cases) {
+    write_trajectory(dir / "plan" / "plan.csv", dir / (name + ".csv"), true, edit);
+    const Result r = run("track --trajectory " + (dir / (name + ".csv")).string() + " --scenario a12-exit --out " +
+                         (dir / name).string());
+    EXPECT_EQ(r.code, 2) << name << ": " << r.out;
+    EXPECT_NE(r.out.find(message), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(dir / name)) << name;
+  }
+  const Result no_road = run("track --trajectory " + (dir / "back.csv").string() + " --out " + (dir / "x").string());
+  EXPECT_EQ(no_road.code, 2);
+  EXPECT_NE(no_road.out.find("--scenario"), std::string::npos) << no_road.out;
+  EXPECT_EQ(run("track --out " + (dir / "x").string()).code, 2);  // neither --plan nor --trajectory
 }

@@ -351,6 +351,17 @@ void define_plans(py::module_& m) {
       "load_plan", [](const fs::path& dir) { return output::RunDirectory(dir).read_plan(); }, py::arg("dir"),
       "The plan of a run directory (plan.csv and summary.json), as `calmride track` reads it.");
   m.def(
+      "load_trajectory",
+      [](const fs::path& path, const py::object& scenario) {
+        const scenarios::ScenarioRef ref = py::isinstance<py::str>(scenario)
+                                               ? scenarios::parse_scenario_ref(scenario.cast<std::string>())
+                                               : scenario.cast<const Scenario&>().ref;
+        return app::trajectory_run(path.string(), ref).on_route.plan;
+      },
+      py::arg("path"), py::arg("scenario"),
+      "Another planner's trajectory (CSV t,x,y[,v,heading]) on a scenario's lane as a Plan, as `calmride track "
+      "--trajectory` makes it (docs/TRAJECTORIES.md); scenario: a Scenario or a name/path. track() drives it.");
+  m.def(
       "plan",
       [](const py::object& scenario, const std::string& objective, const std::string& mode,
          std::optional<double> weight, std::optional<double> target_time, std::optional<double> tp,

@@ -379,3 +379,20 @@ def test_hardening_rules_hold_for_python_too(tmp_path):
     (tmp_path / "banked.xodr").write_text(ramp[:start_a] + "1e300" + ramp[ramp.index('"', start_a):])
     with pytest.raises(calmride.InputError, match="bank angle"):
         calmride.load_scenario(str(tmp_path / "banked.xodr"))
+
+
+def test_load_trajectory_gives_the_plan_track_trajectory_writes(tmp_path):
+    example = ROOT / "examples" / "trajectories" / "a12-exit-ma62.csv"
+    plan = calmride.load_trajectory(example, "a12-exit")
+    assert plan.summary["mode"] == "external" and plan.summary["scenario"] == "a12-exit"
+    cli = subprocess.run([str(CLI), "-q", "track", "--trajectory", str(example), "--scenario", "a12-exit",
+                          "--out", str(tmp_path / "cli")], capture_output=True, text=True)
+    assert cli.returncode == 0, cli.stderr
+    assert plan.summary["d_ma"] == pytest.approx(json.loads((tmp_path / "cli" / "summary.json").read_text())["d_ma"])
+    by_object = calmride.load_trajectory(example, calmride.load_scenario("a12-exit"))
+    assert by_object.summary["d_ma"] == plan.summary["d_ma"]
+    assert calmride.track(plan).verdict == "feasible"
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,x,y\n0,0,0\n0,1,0\n")
+    with pytest.raises(calmride.InputError, match="row 3, column t"):
+        calmride.load_trajectory(bad, "a12-exit")

@@ -111,9 +111,7 @@ struct Scenario {
 
 // A lane's centre may turn no tighter than half the lane's width, or its inner edge
 // would fold back on itself: one rule for JSON segments and imported roads.
-inline bool radius_fits_lane(double curvature, double lane_width) {
-  return std::abs(curvature) * lane_width < 2.0;
-}
+inline bool radius_fits_lane(double curvature, double lane_width) { return std::abs(curvature) * lane_width < 2.0; }
 
 // Which roads and lane of an OpenDRIVE file a route follows. Empty roads: from
 // the first road, following successors while they are unambiguous; no lane:

@@ -1,0 +1,58 @@
+#pragma once
+// Trajectories recorded from other planners (docs/TRAJECTORIES.md): a CSV of
+// t, x, y (and optional v, heading, ax, ay), projected on a route's lane centre
+// and put on its stations as a plan, to be tracked and judged like calmride's own.
+#include "calmride/planner/comfort.hpp"
+#include "calmride/planner/plan.hpp"
+#include "calmride/scenarios/route.hpp"
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace calmride::drives {
+
+struct Trajectory {
+  std::string source;           // the file, for messages
+  std::vector<int> lines;       // the file's line of each point
+  std::vector<double> t, x, y;  // s; m in the road's frame
+  std::vector<double> v;        // m/s: the file's, or from the positions and times
+  bool speeds_given = false;    // the file has a v column
+  std::vector<double> heading;  // rad, the file's (empty without a heading column)
+};
+
+// Reads the CSV (header t,x,y required; v, heading, ax, ay optional; other columns
+// ignored). InputError naming the file, row and column: fewer than 2 rows, a value
+// that is not a finite number, times not increasing, a point farther than 100 m
+// from the one before, a negative speed. Without v, each point's speed is the
+// path length between its neighbours over their time difference.
+Trajectory read_trajectory_csv(const std::filesystem::path& path);
+
+// What projecting a trajectory on a route found, for the report.
+struct TrajectoryCheck {
+  double s_first = 0.0, s_last = 0.0;  // m, the span of the route the trajectory covers
+  double max_offset = 0.0;             // m, the largest |offset| from the lane centre
+  int outside_bounds = 0;              // stations beyond the lateral bounds
+  int above_speed_limit = 0;           // stations above v_max
+  double max_over_speed = 0.0;         // m/s beyond v_max at worst
+  double max_time_disagreement = 0.0;  // s, the file's times against the plan's (from its path and speeds)
+};
+
+struct TrajectoryPlan {
+  planner::Plan plan;
+  TrajectoryCheck check;
+};
+
+// The trajectory on the route's stations within the span it covers (offset and
+// speed interpolated linearly in s between its points): kinematics and comfort
+// from that path and those speeds (planner::assemble_plan, paper kinematics).
+// InputError naming the row: a point beyond `max_lateral` of the lane centre, or
+// one that goes back along the route; a span shorter than two stations.
+TrajectoryPlan trajectory_plan(const Trajectory& trajectory, const scenarios::Route& route,
+                               const planner::ComfortSettings& comfort);
+
+// Stations, offsets, bounds, speed limits and times, for people.
+std::string brief_report(const TrajectoryCheck& check, const Trajectory& trajectory);
+
+}  // namespace calmride::drives

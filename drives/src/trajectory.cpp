@@ -1,0 +1,178 @@
+#include "calmride/drives/trajectory.hpp"
+
+#include "calmride/core/csv.hpp"
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/interpolate.hpp"
+#include "calmride/core/json_fields.hpp"
+#include "calmride/core/text.hpp"
+#include "calmride/planner/integral.hpp"
+#include "calmride/scenarios/polyline.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace calmride::drives {
+namespace {
+
+constexpr double kMaxStep = 100.0;       // m between consecutive points
+constexpr double kMaxSpeed = 100.0;      // m/s
+constexpr double kLateralMargin = 10.0;  // m beyond the lane width: farther points are off the road
+
+InputError row_error(const Trajectory& tr, std::size_t i, const char* column, double value,
+                     const std::string& problem) {
+  return InputError(tr.source, "row " + std::to_string(tr.lines[i]) + ", column " + column, number_text(value),
+                    problem);
+}
+
+// v at each point from the path length between its neighbours over their time difference.
+std::vector<double> derived_speeds(const Trajectory& tr) {
+  const std::size_t n = tr.t.size();
+  const auto gap = [&](std::size_t a, std::size_t b) { return std::hypot(tr.x[b] - tr.x[a], tr.y[b] - tr.y[a]); };
+  std::vector<double> v(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t a = k == 0 ? 0 : k - 1, b = k + 1 == n ? k : k + 1;
+    const double path = (k > 0 ? gap(a, k) : 0.0) + (k + 1 < n ? gap(k, b) : 0.0);
+    v[k] = path / (tr.t[b] - tr.t[a]);
+  }
+  return v;
+}
+
+}  // namespace
+
+Trajectory read_trajectory_csv(const std::filesystem::path& path) {
+  const core::NumericCsv csv = core::read_numeric_csv(path, {"t", "x", "y"});
+  Trajectory tr;
+  tr.source = path.string();
+  if (csv.rows.size() < 2)
+    throw InputError(tr.source, "rows", std::to_string(csv.rows.size()), "a trajectory needs at least 2 rows");
+  const std::size_t ct = csv.index("t"), cx = csv.index("x"), cy = csv.index("y");
+  const std::optional<std::size_t> cv = csv.find("v"), ch = csv.find("heading");
+  tr.speeds_given = cv.has_value();
+  for (std::size_t i = 0; i < csv.rows.size(); ++i) {
+    const std::vector<double>& r = csv.rows[i];
+    tr.lines.push_back(csv.lines[i]);
+    tr.t.push_back(r[ct]), tr.x.push_back(r[cx]), tr.y.push_back(r[cy]);
+    if (cv) tr.v.push_back(r[*cv]);
+    if (ch) tr.heading.push_back(r[*ch]);
+    if (i > 0 && !(tr.t[i] > tr.t[i - 1]))
+      throw row_error(tr, i, "t", tr.t[i], "times must increase (previous " + number_text(tr.t[i - 1]) + " s)");
+    if (i > 0 && !(std::hypot(tr.x[i] - tr.x[i - 1], tr.y[i] - tr.y[i - 1]) <= kMaxStep))
+      throw row_error(tr, i, "x", tr.x[i], "is more than " + number_text(kMaxStep) + " m from the previous point");
+    if (cv && !(tr.v[i] >= 0.0 && tr.v[i] <= kMaxSpeed))
+      throw row_error(tr, i, "v", tr.v[i], "expected a speed within [0, " + number_text(kMaxSpeed) + "] m/s");
+  }
+  if (!cv) tr.v = derived_speeds(tr);
+  return tr;
+}
+
+namespace {
+
+struct Projected {
+  std::vector<double> s, offset, v, t;
+  std::vector<std::size_t> point;  // the trajectory point of each entry
+};
+
+// Each point's station and offset on the lane centre, searched from the previous
+// point's match as far ahead as the points are apart. Standing points (no progress)
+// keep their first entry.
+Projected project(const Trajectory& tr, const scenarios::Route& route) {
+  const scenarios::Polyline lane = scenarios::centre_line(route);
+  const std::vector<double>& along = lane.arc_lengths();
+  const auto segment_at = [&](double s) { return static_cast<std::size_t>(core::bracket(along, s).lower); };
+  Projected p;
+  for (std::size_t i = 0; i < tr.t.size(); ++i) {
+    const Eigen::Vector2d point(tr.x[i], tr.y[i]);
+    const std::size_t j = std::min(i + 1, tr.t.size() - 1), h = j == i ? i - 1 : i;
+    const double heading = tr.heading.empty() ? std::atan2(tr.y[j] - tr.y[h], tr.x[j] - tr.x[h]) : tr.heading[i];
+    scenarios::PathErrors e;
+    if (p.s.empty()) {
+      e = lane.errors(point, heading);
+    } else {
+      const std::size_t hint = segment_at(p.s.back());
+      const double step = std::hypot(tr.x[i] - tr.x[p.point.back()], tr.y[i] - tr.y[p.point.back()]);
+      e = lane.errors_near(point, heading, hint, 2, segment_at(p.s.back() + step + 5.0) - hint + 1);
+    }
+    const double s = std::min(e.along, route.length());
+    if (!(std::abs(e.lateral) <= route.lane_width_at(s) + kLateralMargin))
+      throw row_error(tr, i, "x", tr.x[i],
+                      "(y " + number_text(tr.y[i]) + ") is " + number_text(std::abs(e.lateral)) +
+                          " m from the lane centre of " + route.scenario().name + ", off the road");
+    if (!p.s.empty() && s < p.s.back() - 0.5)
+      throw row_error(tr, i, "x", tr.x[i],
+                      "goes back along the route (s " + number_text(s) + " m after " + number_text(p.s.back()) + " m)");
+    if (!p.s.empty() && s <= p.s.back() + 1e-6) continue;
+    p.s.push_back(s), p.offset.push_back(e.lateral), p.v.push_back(tr.v[i]), p.t.push_back(tr.t[i]);
+    p.point.push_back(i);
+  }
+  return p;
+}
+
+// The route's stations within [first, last], with the ends themselves where no
+// station lies within a quarter of the spacing.
+std::vector<double> stations_within(const scenarios::Route& route, double first, double last) {
+  const double spacing = route.scenario().station_spacing;
+  std::vector<double> s{first};
+  for (const scenarios::Station& st : route.stations())
+    if (st.s > first + 0.25 * spacing && st.s < last - 0.25 * spacing) s.push_back(st.s);
+  if (last > first) s.push_back(last);
+  return s;
+}
+
+double interpolate(const std::vector<double>& keys, const std::vector<double>& values, double x) {
+  const core::Bracket b = core::bracket(keys, x);
+  return core::lerp(values[b.lower], values[b.upper], b.fraction);
+}
+
+}  // namespace
+
+TrajectoryPlan trajectory_plan(const Trajectory& tr, const scenarios::Route& route,
+                               const planner::ComfortSettings& comfort) {
+  const Projected p = project(tr, route);
+  const std::vector<double> s = stations_within(route, p.s.front(), p.s.back());
+  if (s.size() < 2 || p.s.back() - p.s.front() < route.scenario().station_spacing)
+    throw InputError(tr.source, "", number_text(p.s.back() - p.s.front()) + " m",
+                     "the trajectory covers less than one station spacing of " + route.scenario().name);
+  std::vector<double> offsets, speeds;
+  for (const double x : s) offsets.push_back(interpolate(p.s, p.offset, x)), speeds.push_back(interpolate(p.s, p.v, x));
+  for (std::size_t k = 1; k < s.size(); ++k)
+    if (speeds[k] + speeds[k - 1] < 0.1)
+      throw row_error(tr, p.point[core::bracket(p.s, s[k]).lower], "v", speeds[k],
+                      "the trajectory stands still near s = " + number_text(s[k]) + " m (calmride plans keep moving)");
+  const scenarios::CentrePoint c0 = route.at(s.front());
+  const Eigen::Vector2d first = c0.position() + offsets.front() * c0.left_normal();
+  const Eigen::Vector2d towards =
+      Eigen::Vector2d(tr.x[p.point[1]], tr.y[p.point[1]]) - Eigen::Vector2d(tr.x[0], tr.y[0]);
+  const Eigen::Vector2d previous = first - std::max(s[1] - s[0], 0.5) * towards.normalized();
+
+  TrajectoryPlan out;
+  out.plan = planner::assemble_plan(route, planner::Objective::ma, 1.0, comfort, s, offsets, speeds, previous);
+  out.plan.mode = planner::PlanOrigin::external;
+  TrajectoryCheck& c = out.check;
+  c.s_first = s.front(), c.s_last = s.back();
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    c.max_offset = std::max(c.max_offset, std::abs(offsets[k]));
+    if (std::abs(offsets[k]) > route.y_max_at(s[k]) + 1e-9) ++c.outside_bounds;
+    const double over = speeds[k] - route.v_max_at(s[k]);
+    if (over > 1e-9) ++c.above_speed_limit, c.max_over_speed = std::max(c.max_over_speed, over);
+    const double file_t = interpolate(p.s, p.t, s[k]) - p.t.front();
+    c.max_time_disagreement = std::max(c.max_time_disagreement, std::abs(out.plan.rows[k].t - file_t));
+  }
+  return out;
+}
+
+std::string brief_report(const TrajectoryCheck& c, const Trajectory& tr) {
+  std::ostringstream out;
+  out << "trajectory    " << core::printable(tr.source) << ": " << tr.t.size() << " points over "
+      << core::fixed(tr.t.back() - tr.t.front(), 2) << " s, speeds " << (tr.speeds_given ? "given" : "from positions")
+      << "\n"
+      << "on the route  s " << core::fixed(c.s_first, 1) << "-" << core::fixed(c.s_last, 1) << " m, largest offset "
+      << core::fixed(c.max_offset, 2) << " m; " << c.outside_bounds << " stations beyond the lateral bounds, "
+      << c.above_speed_limit << " above the speed limit"
+      << (c.above_speed_limit ? " (by up to " + core::fixed(c.max_over_speed * 3.6, 1) + " km/h)" : "") << "\n"
+      << "times         the file's against the path's and speeds': " << core::fixed(c.max_time_disagreement, 3)
+      << " s apart at most\n";
+  return out.str();
+}
+
+}  // namespace calmride::drives
