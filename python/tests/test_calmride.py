@@ -377,8 +377,11 @@ def test_hardening_rules_hold_for_python_too(tmp_path):
     first = ramp.index('<superelevation s="')
     start_a = ramp.index('a="', first) + 3
     (tmp_path / "banked.xodr").write_text(ramp[:start_a] + "1e300" + ramp[ramp.index('"', start_a):])
-    with pytest.raises(calmride.InputError, match="bank angle"):
-        calmride.load_scenario(str(tmp_path / "banked.xodr"))
+    # The road that has it (4, the exit ramp) is refused where a route needs it; the
+    # file's other roads still load.
+    with pytest.raises(calmride.InputError, match="bank angle.*the route needs road 4"):
+        calmride.load_scenario(str(tmp_path / "banked.xodr"), road=["1", 4, "5"], lane=-2)
+    assert calmride.load_scenario(str(tmp_path / "banked.xodr"), road="1").route().length > 0
 
 
 def test_load_trajectory_gives_the_plan_track_trajectory_writes(tmp_path):
