@@ -16,7 +16,6 @@
 #include <cmath>
 #include <set>
 #include <sstream>
-#include <tuple>
 
 namespace calmride::scenarios::opendrive {
 namespace {
@@ -141,8 +140,7 @@ class Importer {
           "OpenDRIVE " + net_.source + ": roads " + roads + ", lane " + std::to_string(legs_.front().lane);
     }
     const Header& h = net_.header;
-    if (!h.geo_reference.empty() || h.offset_x != 0.0 || h.offset_y != 0.0 || h.offset_z != 0.0 ||
-        h.offset_heading != 0.0)
+    if (!h.geo_reference.empty() || h.has_offset())
       into.map_frame = Scenario::MapFrame{h.geo_reference, h.offset_x, h.offset_y, h.offset_z, h.offset_heading};
     if (!notes_.empty()) {
       std::string steps;
@@ -446,6 +444,21 @@ class Importer {
     }
   }
 
+  // The lane centre at s must be a curve (inside the reference line's centre of
+  // curvature) that turns no tighter than half the lane's width.
+  void check_lane_point(const LanePoint& p, const Road& r, const LaneSection& sec, int lane, double s,
+                        bool after) const {
+    const std::string where = lane_name(r, lane) + " at s=" + number_text(std::round(s * 100.0) / 100.0);
+    if (!(p.along > 0.0))
+      fail(where, "t = " + number_text(p.t.v) + " m",
+           "the lane's centre is beyond the reference line's centre of curvature");
+    const LaneEdges e = lane_edges(r, sec, lane, s, after);
+    const double width = std::abs(e.outer.v - e.inner.v);
+    if (!radius_fits_lane(p.curvature, width))
+      fail(where, "radius " + number_text(1.0 / std::abs(p.curvature)) + " m",
+           "the lane's centre turns tighter than half its width (" + number_text(width / 2.0) + " m)");
+  }
+
   // One clothoid piece from the exact lane-centre pose at s0 towards s1, halved
   // (depth times at most) while the clothoid misses the exact pose at s1: where the
   // curvature is far from linear in s (a tight paramPoly3), its end would not be
@@ -455,19 +468,8 @@ class Importer {
     const bool fw = leg.forward;
     const LanePoint p0 = lane_point(r, sec, lane, steps_, s0, fw, fw),
                     p1 = lane_point(r, sec, lane, steps_, s1, !fw, fw);
-    for (const LanePoint* p : {&p0, &p1})
-      if (!(p->along > 0.0))
-        fail(lane_name(r, lane) + " at s=" + number_text(std::round((p == &p0 ? s0 : s1) * 100.0) / 100.0),
-             "t = " + number_text(p->t.v) + " m",
-             "the lane's centre is beyond the reference line's centre of curvature");
-    for (const auto& [p, s, after] : {std::tuple{&p0, s0, fw}, std::tuple{&p1, s1, !fw}}) {
-      const LaneEdges e = lane_edges(r, sec, lane, s, after);
-      const double width = std::abs(e.outer.v - e.inner.v);
-      if (!radius_fits_lane(p->curvature, width))
-        fail(lane_name(r, lane) + " at s=" + number_text(std::round(s * 100.0) / 100.0),
-             "radius " + number_text(1.0 / std::abs(p->curvature)) + " m",
-             "the lane's centre turns tighter than half its width (" + number_text(width / 2.0) + " m)");
-    }
+    check_lane_point(p0, r, sec, lane, s0, fw);
+    check_lane_point(p1, r, sec, lane, s1, !fw);
     const double lo = std::min(s0, s1), hi = std::max(s0, s1);
     const double length =
         internal::gauss_legendre([&](double s) { return stretch_at(r, sec, lane, steps_, s); }, lo, hi, 1);
@@ -590,7 +592,7 @@ std::string describe_roads(const Network& net) {
   if (!net.header.name.empty()) out << "name          " << printable(net.header.name) << "\n";
   if (!net.header.geo_reference.empty()) out << "geoReference  " << printable(net.header.geo_reference) << "\n";
   const Header& h = net.header;
-  if (h.offset_x != 0.0 || h.offset_y != 0.0 || h.offset_z != 0.0 || h.offset_heading != 0.0)
+  if (h.has_offset())
     out << "offset        x " << number_text(h.offset_x) << " m, y " << number_text(h.offset_y) << " m, z "
         << number_text(h.offset_z) << " m, hdg " << number_text(h.offset_heading)
         << " rad (to the georeferenced frame; calmride simulates in the file's, see route.json)\n";

@@ -107,6 +107,7 @@ struct Header {
   int rev_major = 1, rev_minor = 0;
   std::string name, geo_reference;  // geoReference: the PROJ string, as written
   double offset_x = 0.0, offset_y = 0.0, offset_z = 0.0, offset_heading = 0.0;  // <offset>: Scenario::map_frame
+  bool has_offset() const { return offset_x != 0.0 || offset_y != 0.0 || offset_z != 0.0 || offset_heading != 0.0; }
 };
 
 struct Network {
