@@ -227,8 +227,9 @@ void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
                    "--scenario's lane; needs --out (docs/TRAJECTORIES.md)")
         ->check(CLI::ExistingFile)
         ->excludes(plan);
-    add_scenario_options(cmd, args.road, "with --trajectory, the road it drives on");
-    args.road_given = cmd.get_option("--scenario");
+    add_scenario_options(cmd, args.road, "with --trajectory (and only then, required), the road it drives on");
+    for (const char* name : {"--scenario", "--road", "--lane"}) cmd.get_option(name)->excludes(plan);
+    args.road_given = cmd.get_option("--scenario")->default_str("");
     cmd.add_option("--out", args.out,
                    "directory for achieved.csv, wheels.csv, feasibility.json, vehicle.json (default: --plan); "
                    "elsewhere it also gets a copy of the plan, so render and plot take it; with --trajectory "
