@@ -112,8 +112,9 @@ struct ScenarioArgs {
 };
 
 void add_scenario_options(CLI::App& cmd, ScenarioArgs& args, const std::string& what = "the route") {
-  cmd.add_option("--scenario", args.scenario,
-                 what + ": a built-in scenario name, a scenario JSON file or an OpenDRIVE file (.xodr)")
+  cmd.add_option(
+         "--scenario", args.scenario,
+         what + ": a built-in scenario name, a scenario JSON file, an OpenDRIVE file (.xodr) or a lane CSV (x,y)")
       ->capture_default_str();
   cmd.add_option(
       "--road", args.roads,
@@ -227,7 +228,9 @@ void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
                    "--scenario's lane; needs --out (docs/TRAJECTORIES.md)")
         ->check(CLI::ExistingFile)
         ->excludes(plan);
-    add_scenario_options(cmd, args.road, "with --trajectory (and only then, required), the road it drives on");
+    add_scenario_options(
+        cmd, args.road,
+        "with --trajectory (only), the road it drives on (default: a lane through its points, DIR/lane.csv)");
     for (const char* name : {"--scenario", "--road", "--lane"}) cmd.get_option(name)->excludes(plan);
     args.road_given = cmd.get_option("--scenario")->default_str("");
     cmd.add_option("--out", args.out,
@@ -253,14 +256,17 @@ void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
 // written until both have succeeded.
 void track_trajectory_command(const TrackArgs& args) {
   if (args.out.empty()) throw InputError(kCommandLine, "--out", "", "track --trajectory needs a run directory");
-  if (args.road_given->count() == 0)
-    throw InputError(kCommandLine, "--scenario", "",
-                     "track --trajectory needs the road the trajectory drives on (a lane built from the trajectory "
-                     "itself is not supported yet)");
   const output::RunDirectory to(args.out);
   output::check_output_directory(to.path());
   const app::TrackSpec spec = args.spec();
-  const app::TrajectoryRun run = app::track_trajectory(args.trajectory, args.road.ref(), spec);
+  std::optional<scenarios::ScenarioRef> road;  // without one: a lane through the trajectory, DIR/lane.csv
+  if (args.road_given->count() > 0) road = args.road.ref();
+  const fs::path lane_csv = to.path() / "lane.csv";
+  const app::TrajectoryRun run = app::track_trajectory(args.trajectory, road, lane_csv, spec);
+  if (!run.lane_csv.empty()) {
+    output::prepare_directory(to.path());
+    output::write_file_atomic(lane_csv, run.lane_csv);
+  }
   to.write_plan(run.on_route.plan);
   to.write_tracking(run.tracked.log, run.tracked.report, spec.vehicle, nullptr);
   std::cout << drives::brief_report(run.on_route.check, run.trajectory) << app::brief_report(run.on_route.plan, to)

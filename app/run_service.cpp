@@ -145,18 +145,48 @@ TrackResult track(const planner::Plan& plan, const scenarios::Route& route, cons
   return r;
 }
 
-TrajectoryRun trajectory_run(const std::string& file, const scenarios::ScenarioRef& scenario) {
-  const scenarios::Route route(scenarios::load_scenario(scenario));
-  TrajectoryRun run{drives::read_trajectory_csv(file), {}, {}};
-  run.on_route = drives::trajectory_plan(run.trajectory, route, {});
-  run.on_route.plan.scenario = route.scenario().name;
-  run.on_route.plan.scenario_source = recorded_source(scenario);
+namespace {
+
+// A lane through the trajectory's points, as lane.csv will hold them (the numbers
+// rounded as the file writes them, so the run reloads the very same route).
+scenarios::LanePoints lane_of(const drives::Trajectory& tr, core::CsvTable& table) {
+  const auto rounded = [](double v) { return std::stod(core::format_number(v)); };
+  scenarios::LanePoints points;
+  points.v_max = rounded(1.1 * *std::max_element(tr.v.begin(), tr.v.end()) + 1.0);
+  for (std::size_t i = 0; i < tr.x.size(); ++i) {
+    points.x.push_back(rounded(tr.x[i])), points.y.push_back(rounded(tr.y[i])), points.rows.push_back(tr.lines[i]);
+    table.add_row({points.x.back(), points.y.back(), *points.v_max});
+  }
+  return points;
+}
+
+}  // namespace
+
+TrajectoryRun trajectory_run(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,
+                             const fs::path& lane_path) {
+  TrajectoryRun run{drives::read_trajectory_csv(file), {}, {}, {}, std::nullopt};
+  scenarios::Scenario road;
+  std::string source;
+  if (scenario) {
+    road = scenarios::load_scenario(*scenario), source = recorded_source(*scenario);
+  } else {
+    core::CsvTable table({"x", "y", "v_max"});
+    source = fs::absolute(lane_path).string();
+    road = scenarios::points_scenario(lane_of(run.trajectory, table), source);
+    road.initial_speed = road.v_max;
+    run.lane_csv = table.text();
+  }
+  run.route.emplace(std::move(road));
+  run.on_route = drives::trajectory_plan(run.trajectory, *run.route, {});
+  run.on_route.plan.scenario = run.route->scenario().name;
+  run.on_route.plan.scenario_source = source;
   return run;
 }
 
-TrajectoryRun track_trajectory(const std::string& file, const scenarios::ScenarioRef& scenario, const TrackSpec& spec) {
-  TrajectoryRun run = trajectory_run(file, scenario);
-  run.tracked = track(run.on_route.plan, route_of(run.on_route.plan, file), spec);
+TrajectoryRun track_trajectory(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,
+                               const fs::path& lane_path, const TrackSpec& spec) {
+  TrajectoryRun run = trajectory_run(file, scenario, lane_path);
+  run.tracked = track(run.on_route.plan, *run.route, spec);
   return run;
 }
 

@@ -14,6 +14,7 @@
 #include "calmride/tracking/feasibility.hpp"
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <stdexcept>
@@ -100,10 +101,17 @@ struct TrajectoryRun {
   drives::Trajectory trajectory;
   drives::TrajectoryPlan on_route;
   TrackResult tracked;
+  std::string lane_csv;                   // without a scenario: the lane built from the trajectory, for `lane_path`
+  std::optional<scenarios::Route> route;  // the plan's
 };
-// The trajectory file as a plan on the scenario's route, recording the scenario.
-TrajectoryRun trajectory_run(const std::string& file, const scenarios::ScenarioRef& scenario);
-TrajectoryRun track_trajectory(const std::string& file, const scenarios::ScenarioRef& scenario, const TrackSpec& spec);
+// The trajectory file as a plan on the scenario's route, recording the scenario; without
+// one, on a lane through the trajectory's own points (scenarios::points_scenario, its
+// speed limit 10 % + 1 m/s above the trajectory's top speed), recorded as `lane_path`,
+// where the caller writes lane_csv.
+TrajectoryRun trajectory_run(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,
+                             const std::filesystem::path& lane_path = {});
+TrajectoryRun track_trajectory(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,
+                               const std::filesystem::path& lane_path, const TrackSpec& spec);
 
 // calmride drive: the receding-horizon planner in the loop. Every step
 // re-plans from the car's state (its position projected on the lane centre,

@@ -1226,6 +1226,26 @@ TEST(Cli, TrackedTrajectoryOfAPlanGivesItsVerdictAndComfort) {
   }
 }
 
+// Without --scenario the trajectory drives a lane of its own, written as lane.csv
+// (which route and render take as a scenario): the plan's verdict and D_MA within 3 %.
+TEST(Cli, ATrajectoryWithoutARoadDrivesALaneThroughItsPoints) {
+  const fs::path dir = scratch("ownlane");
+  ASSERT_EQ(run("plan --scenario a12-exit --objective ma --target-time 62 --out " + (dir / "plan").string()).code, 0);
+  ASSERT_EQ(run("track --plan " + (dir / "plan").string() + " --out " + (dir / "tracked").string()).code, 0);
+  write_trajectory(dir / "plan" / "plan.csv", dir / "t.csv", true);
+  const Result r = run("track --trajectory " + (dir / "t.csv").string() + " --out " + (dir / "own").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto json_of = [](const fs::path& p) { return nlohmann::json::parse(slurp(p)); };
+  EXPECT_EQ(json_of(dir / "own" / "feasibility.json")["verdict"],
+            json_of(dir / "tracked" / "feasibility.json")["verdict"]);
+  const double d_ma = json_of(dir / "plan" / "summary.json")["d_ma"];
+  EXPECT_NEAR(json_of(dir / "own" / "summary.json")["d_ma"].get<double>(), d_ma, 0.03 * d_ma);
+  EXPECT_EQ(json_of(dir / "own" / "summary.json")["scenario_source"], fs::absolute(dir / "own" / "lane.csv").string());
+  EXPECT_EQ(slurp(dir / "own" / "lane.csv").substr(0, 11), "x,y,v_max\n0");
+  EXPECT_EQ(run("route --scenario " + (dir / "own" / "lane.csv").string()).code, 0);
+  EXPECT_EQ(run("plot --run " + (dir / "own").string()).code, 0);
+}
+
 // Times running backwards, NaN, one row, a point far off the road: exit 2 naming
 // the file, the row and the column, and no run directory is left behind.
 TEST(Cli, BadTrajectoriesNameFileRowAndColumnAndWriteNothing) {
@@ -1246,8 +1266,9 @@ TEST(Cli, BadTrajectoriesNameFileRowAndColumnAndWriteNothing) {
     EXPECT_NE(r.out.find(message), std::string::npos) << r.out;
     EXPECT_FALSE(fs::exists(dir / name)) << name;
   }
-  const Result no_road = run("track --trajectory " + (dir / "back.csv").string() + " --out " + (dir / "x").string());
-  EXPECT_EQ(no_road.code, 2);
-  EXPECT_NE(no_road.out.find("--scenario"), std::string::npos) << no_road.out;
+  const Result own_lane = run("track --trajectory " + (dir / "back.csv").string() + " --out " + (dir / "x").string());
+  EXPECT_EQ(own_lane.code, 2);  // on a lane of its own too, and without leaving lane.csv behind
+  EXPECT_NE(own_lane.out.find("back.csv: row 12, column t = "), std::string::npos) << own_lane.out;
+  EXPECT_FALSE(fs::exists(dir / "x"));
   EXPECT_EQ(run("track --out " + (dir / "x").string()).code, 2);  // neither --plan nor --trajectory
 }

@@ -192,3 +192,38 @@ TEST(Route, ImportedPiecesThatDoNotMeetAreRefusedNamingThePiece) {
   sc.primitives[1].start = Pose2{l + 0.005, 0.0, 0.002};  // within the join tolerances
   EXPECT_NO_THROW(Route{sc});
 }
+
+// A lane through points (a lane CSV): clothoids from point to point, each starting at
+// its point, so the route meets every point. Points every 2 m on a circle of 50 m
+// give the circle: stations on it within 1 mm and its curvature within 1e-4 1/m.
+TEST(Route, ALaneThroughPointsOfACircleIsThatCircle) {
+  LanePoints points;
+  const double r = 50.0;
+  for (int i = 0; i <= 100; ++i) {
+    const double a = 2.0 * i / r;  // 2 m of arc per point
+    points.x.push_back(r * std::sin(a)), points.y.push_back(r - r * std::cos(a)), points.rows.push_back(i + 2);
+  }
+  Scenario sc = points_scenario(points, "circle.csv");
+  sc.initial_speed = sc.v_max;
+  const Route route(sc);
+  calmride::test::expect_continuous(route, "circle");
+  EXPECT_NEAR(route.length(), 200.0, 1e-3);
+  for (const Station& st : route.stations()) {
+    EXPECT_NEAR(std::hypot(st.centre.x, st.centre.y - r), r, 1e-3) << st.s;
+    if (st.s > 2.0 && st.s < route.length() - 2.0) {
+      EXPECT_NEAR(st.centre.curvature, 1.0 / r, 1e-4) << st.s;
+    }
+  }
+  // Too few distinct points, and a turn tighter than half the lane, name the source.
+  LanePoints one;
+  one.x = {0.0, 0.1}, one.y = {0.0, 0.0}, one.rows = {2, 3};
+  EXPECT_THROW(points_scenario(one, "one.csv"), calmride::InputError);
+  LanePoints hairpin;
+  hairpin.x = {0.0, 1.0, 1.0, 0.0}, hairpin.y = {0.0, 0.0, 1.0, 1.0}, hairpin.rows = {2, 3, 4, 5};
+  try {
+    points_scenario(hairpin, "hairpin.csv");
+    ADD_FAILURE() << "no InputError";
+  } catch (const calmride::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("hairpin.csv: row"), std::string::npos) << e.what();
+  }
+}

@@ -356,7 +356,7 @@ void define_plans(py::module_& m) {
         const scenarios::ScenarioRef ref = py::isinstance<py::str>(scenario)
                                                ? scenarios::parse_scenario_ref(scenario.cast<std::string>())
                                                : scenario.cast<const Scenario&>().ref;
-        return app::trajectory_run(path.string(), ref).on_route.plan;
+        return app::trajectory_run(path.string(), ref).on_route.plan;  // a lane of its own needs a run directory
       },
       py::arg("path"), py::arg("scenario"),
       "Another planner's trajectory (CSV t,x,y[,v,heading]) on a scenario's lane as a Plan, as `calmride track "

@@ -38,6 +38,11 @@ bool is_opendrive_file(const std::string& path) {
   return ext == ".xodr" || ext == ".XODR";
 }
 
+bool is_lane_csv(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  return ext == ".csv" || ext == ".CSV";
+}
+
 // A bare OpenDRIVE file as a scenario: the defaults of JSON scenarios, the
 // speed limit at the start as the initial speed, the final speed free.
 Scenario opendrive_scenario(const std::string& path, const RoadSelection& selection) {
@@ -125,8 +130,16 @@ Scenario load_scenario(const ScenarioRef& ref) {
   const std::string& name = ref.name_or_path;
   for (const auto& [builtin, text] : internal::builtin_scenario_texts())
     if (builtin == name) return parse_builtin(builtin, text, ref.selection);
-  if (std::filesystem::exists(name))
+  if (std::filesystem::exists(name)) {
+    if (is_lane_csv(name)) {
+      if (!ref.selection.empty())
+        throw InputError(name, "road selection", to_string(ref), "a lane CSV has no roads or lanes to select");
+      Scenario s = points_scenario(read_lane_points(name), name);
+      s.initial_speed = s.v_max;
+      return s;
+    }
     return is_opendrive_file(name) ? opendrive_scenario(name, ref.selection) : read_scenario_file(name, ref.selection);
+  }
   std::string names;
   for (const auto& [builtin, text] : internal::builtin_scenario_texts()) names += (names.empty() ? "" : ", ") + builtin;
   throw InputError(name, "--scenario", name,

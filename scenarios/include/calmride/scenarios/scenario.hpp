@@ -128,6 +128,19 @@ struct RoadSelection {
 Scenario parse_scenario(const nlohmann::json& document, const std::string& source, const RoadSelection& selection = {});
 Scenario read_scenario_file(const std::string& path, const RoadSelection& selection = {});
 
+// A lane whose centre runs through points (a lane CSV: x, y and an optional v_max,
+// m/s; docs/SCENARIOS.md): one arc from each point to the next, starting at the point
+// with the mean of its chords' directions, lane_width wide. Points closer than 0.5 m
+// to the one kept before are dropped. InputError naming the source and the row.
+struct LanePoints {
+  std::vector<double> x, y;
+  std::vector<int> rows;        // the file's line of each point, for messages
+  std::optional<double> v_max;  // m/s, the lane's speed limit (default: the scenario default)
+};
+inline constexpr double kPointsLaneWidth = 3.5;  // m
+Scenario points_scenario(const LanePoints& points, const std::string& source);
+LanePoints read_lane_points(const std::string& path);  // the CSV (x, y required)
+
 // A scenario named on the command line or in a run: a built-in NAME, a JSON
 // file, or an OpenDRIVE file, with an optional road selection. Written as
 // text "PATH" or "PATH#road=12,7,31&lane=-1" (plans store this form).
