@@ -1157,11 +1157,20 @@ TEST(Cli, NonRegularAndMisnamedInputFilesAreBadInput) {
     EXPECT_EQ(r.code, 2) << args << ": " << r.out;
     EXPECT_NE(r.out.find("is not a regular file"), std::string::npos) << r.out;
   }
+  // A road file's format comes from its root element, not its name: an XML file was
+  // reported as malformed JSON. OpenDRIVE is read (this one has no road), CommonRoad
+  // is named, and any other XML is told which formats are accepted.
   write(dir / "road.xml", "<?xml version=\"1.0\"?>\n<OpenDRIVE/>\n");
-  const Result xml =
-      run("plan --scenario " + (dir / "road.xml").string() + " --weight 1 --out " + (dir / "x").string());
-  EXPECT_EQ(xml.code, 2);
-  EXPECT_NE(xml.out.find("looks like XML"), std::string::npos) << xml.out;
+  write(dir / "cr.json", "\xEF\xBB\xBF<?xml version=\"1.0\"?>\n<!-- a comment -->\n<commonRoad timeStepSize=\"0.1\"/>");
+  write(dir / "pic.xml", "<svg/>");
+  for (const auto& [file, message] :
+       {std::pair<std::string, std::string>{"road.xml", "OpenDRIVE: has no road"},
+        {"cr.json", "<commonRoad>: CommonRoad scenarios are not read yet; calmride reads"},
+        {"pic.xml", "<svg>: is the root of an XML file no road format has; calmride reads"}}) {
+    const Result xml = run("plan --scenario " + (dir / file).string() + " --weight 1 --out " + (dir / "x").string());
+    EXPECT_EQ(xml.code, 2) << file;
+    EXPECT_NE(xml.out.find(message), std::string::npos) << xml.out;
+  }
 }
 
 namespace {

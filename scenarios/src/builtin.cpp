@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
 namespace calmride::scenarios {
 namespace internal {
@@ -52,6 +53,33 @@ Scenario opendrive_scenario(const std::string& path, const RoadSelection& select
   opendrive::import_route(opendrive::read_network(path), selection, s);
   s.initial_speed = s.primitives.front().v_max.value_or(s.v_max);
   return s;
+}
+
+// The root element's name of an XML file ("" when it is not a regular file or does not start as XML:
+// after an optional UTF-8 byte order mark and white space, a '<'), from its first 64 KiB.
+std::string xml_root(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) return "";  // a FIFO would block; its reader says what it is
+  std::ifstream in(path, std::ios::binary);
+  std::string head(65536, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  std::size_t at = head.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
+  at = head.find_first_not_of(" \t\r\n", at);
+  if (at == std::string::npos || head[at] != '<') return "";
+  while (at != std::string::npos && at + 1 < head.size() && (head[at + 1] == '?' || head[at + 1] == '!'))
+    at = head.find('<', head.find('>', at));  // the declaration, comments, a DOCTYPE
+  if (at == std::string::npos || at + 1 >= head.size()) return "<unknown>";
+  const std::size_t end = head.find_first_of(" \t\r\n/>", at + 1);
+  return head.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
+}
+
+// A road file that is XML, by its root element.
+Scenario xml_scenario(const std::string& path, const std::string& root, const RoadSelection& selection) {
+  if (root == "OpenDRIVE") return opendrive_scenario(path, selection);
+  const std::string accepted = "calmride reads scenario JSON, OpenDRIVE (root <OpenDRIVE>) and lane CSVs (x,y; .csv)";
+  if (root == "commonRoad")
+    throw InputError(path, "<commonRoad>", "", "CommonRoad scenarios are not read yet; " + accepted);
+  throw InputError(path, "<" + root + ">", "", "is the root of an XML file no road format has; " + accepted);
 }
 
 }  // namespace
@@ -138,7 +166,9 @@ Scenario load_scenario(const ScenarioRef& ref) {
       s.initial_speed = s.v_max;
       return s;
     }
-    return is_opendrive_file(name) ? opendrive_scenario(name, ref.selection) : read_scenario_file(name, ref.selection);
+    if (is_opendrive_file(name)) return opendrive_scenario(name, ref.selection);
+    if (const std::string root = xml_root(name); !root.empty()) return xml_scenario(name, root, ref.selection);
+    return read_scenario_file(name, ref.selection);
   }
   std::string names;
   for (const auto& [builtin, text] : internal::builtin_scenario_texts()) names += (names.empty() ? "" : ", ") + builtin;
