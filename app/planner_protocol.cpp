@@ -15,14 +15,6 @@ namespace {
 
 const char* const kAnswer = "planner answer";
 
-// The index of the polyline segment holding arc length s.
-std::size_t segment_at(const scenarios::Polyline& lane, double s) {
-  const std::vector<double>& arc = lane.arc_lengths();
-  const auto it = std::upper_bound(arc.begin(), arc.end(), s);
-  return static_cast<std::size_t>(
-      std::clamp<std::ptrdiff_t>(it - arc.begin() - 1, 0, static_cast<std::ptrdiff_t>(arc.size()) - 2));
-}
-
 // The waypoint before a plan's first: straight behind it along the car's heading.
 Eigen::Vector2d point_behind(const CarState& car, const Eigen::Vector2d& first, double spacing) {
   return first - std::max(spacing, 0.5) * Eigen::Vector2d(std::cos(car.heading), std::sin(car.heading));
@@ -80,10 +72,8 @@ Waypoints timed_form(const JsonFields& answer, const scenarios::Route& route, co
              "is " + number_text((p - last).stableNorm()) + " m from the " + (k ? "previous point" : "car") +
                  ", farther than the route is long");
     // Search the lane centre from the previous point's match, as far ahead as the points are apart.
-    const std::size_t hint = segment_at(lane, along);
-    const std::size_t ahead = segment_at(lane, along + (p - last).norm() + 5.0) - hint + 1;
-    const scenarios::PathErrors where = lane.errors_near(p, car.heading, hint, 2, ahead);
-    if (std::abs(where.lateral) > route.lane_width_at(where.along) + 10.0)
+    const scenarios::PathErrors where = lane.errors_ahead(p, car.heading, along, (p - last).norm());
+    if (std::abs(where.lateral) > route.lane_width_at(where.along) + scenarios::kOffRoadMargin)
       e.fail("x", number_text(p.x()) + ", " + number_text(p.y()),
              "is " + number_text(std::abs(where.lateral)) + " m from the lane centre");
     w.s.push_back(std::min(where.along, route.length())), w.offsets.push_back(where.lateral), w.speeds.push_back(v),

@@ -15,9 +15,8 @@
 namespace calmride::drives {
 namespace {
 
-constexpr double kMaxStep = 100.0;       // m between consecutive points
-constexpr double kMaxSpeed = 100.0;      // m/s
-constexpr double kLateralMargin = 10.0;  // m beyond the lane width: farther points are off the road
+constexpr double kMaxStep = 100.0;   // m between consecutive points
+constexpr double kMaxSpeed = 100.0;  // m/s
 
 InputError row_error(const Trajectory& tr, std::size_t i, const char* column, double value,
                      const std::string& problem) {
@@ -78,23 +77,17 @@ struct Projected {
 // keep their first entry.
 Projected project(const Trajectory& tr, const scenarios::Route& route) {
   const scenarios::Polyline lane = scenarios::centre_line(route);
-  const std::vector<double>& along = lane.arc_lengths();
-  const auto segment_at = [&](double s) { return static_cast<std::size_t>(core::bracket(along, s).lower); };
   Projected p;
   for (std::size_t i = 0; i < tr.t.size(); ++i) {
     const Eigen::Vector2d point(tr.x[i], tr.y[i]);
     const std::size_t j = std::min(i + 1, tr.t.size() - 1), h = j == i ? i - 1 : i;
     const double heading = tr.heading.empty() ? std::atan2(tr.y[j] - tr.y[h], tr.x[j] - tr.x[h]) : tr.heading[i];
-    scenarios::PathErrors e;
-    if (p.s.empty()) {
-      e = lane.errors(point, heading);
-    } else {
-      const std::size_t hint = segment_at(p.s.back());
-      const double step = std::hypot(tr.x[i] - tr.x[p.point.back()], tr.y[i] - tr.y[p.point.back()]);
-      e = lane.errors_near(point, heading, hint, 2, segment_at(p.s.back() + step + 5.0) - hint + 1);
-    }
+    const scenarios::PathErrors e =
+        p.s.empty() ? lane.errors(point, heading)
+                    : lane.errors_ahead(point, heading, p.s.back(),
+                                        std::hypot(tr.x[i] - tr.x[p.point.back()], tr.y[i] - tr.y[p.point.back()]));
     const double s = std::min(e.along, route.length());
-    if (!(std::abs(e.lateral) <= route.lane_width_at(s) + kLateralMargin))
+    if (!(std::abs(e.lateral) <= route.lane_width_at(s) + scenarios::kOffRoadMargin))
       throw row_error(tr, i, "x", tr.x[i],
                       "(y " + number_text(tr.y[i]) + ") is " + number_text(std::abs(e.lateral)) +
                           " m from the lane centre of " + route.scenario().name + ", off the road");

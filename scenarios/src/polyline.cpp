@@ -69,6 +69,11 @@ PathErrors Polyline::errors_near(const Eigen::Vector2d& position, double heading
   return best;
 }
 
+PathErrors Polyline::errors_ahead(const Eigen::Vector2d& position, double heading, double from, double reach) const {
+  const std::size_t hint = segment_at(from);
+  return errors_near(position, heading, hint, 2, segment_at(from + reach + 5.0) - hint + 1);
+}
+
 std::size_t Polyline::segment_at(double s) const {
   const auto it = std::upper_bound(cumulative_.begin(), cumulative_.end(), s);
   const std::size_t i = it == cumulative_.begin() ? 0 : static_cast<std::size_t>(it - cumulative_.begin()) - 1;

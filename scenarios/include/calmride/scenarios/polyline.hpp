@@ -27,6 +27,9 @@ class Polyline {
   // Searches only segments [hint - back, hint + ahead] (for tracking along the path).
   PathErrors errors_near(const Eigen::Vector2d& position, double heading, std::size_t hint, std::size_t back,
                          std::size_t ahead) const;
+  // Following a point along the path: searches from two segments behind arc length
+  // `from` to `reach` + 5 m beyond it (reach: how far the point may have moved).
+  PathErrors errors_ahead(const Eigen::Vector2d& position, double heading, double from, double reach) const;
   // Point, direction and curvature at arc length s (clamped to the path). Without
   // sampled headings the direction is the segment's and the curvature is 0.
   Eigen::Vector2d point_at(double s) const;

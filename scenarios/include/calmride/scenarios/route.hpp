@@ -51,6 +51,10 @@ struct RouteSummary {
 inline constexpr double kMaxJoinGap = 0.01;    // m
 inline constexpr double kMaxJoinTurn = 0.005;  // rad
 
+// A point farther from the lane centre than the lane's width plus this is off the
+// road (another planner's points, a trajectory file's).
+inline constexpr double kOffRoadMargin = 10.0;  // m
+
 // Minimum turning angle for a run of arcs to count as a turn (docs/SCENARIOS.md).
 inline constexpr double min_turn_angle = 10.0 * core::kDegree;
 
