@@ -837,8 +837,9 @@ int run_cli(int argc, char** argv) {
   });
 
   TrackArgs track_args;
-  auto* track_cmd =
-      app.add_subcommand("track", "drive a plan with a controller and a Bullet vehicle; feasibility report");
+  auto* track_cmd = app.add_subcommand("track",
+                                       "drive a plan, or another planner's trajectory (--trajectory), with a "
+                                       "controller and a Bullet vehicle; feasibility report");
   add_track_options(*track_cmd, track_args, true);
   track_cmd->callback([&] { track_command(track_args); });
 
