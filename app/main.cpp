@@ -98,28 +98,39 @@ struct Common {
   mutable std::chrono::steady_clock::time_point last_line;
 };
 
-// --scenario with the OpenDRIVE road selection (--road, --lane), as one scenario reference.
+// --scenario with the OpenDRIVE road selection (--road, --lane)
+// and the CommonRoad one (--lanelet, --planning-problem), as one scenario reference.
 struct ScenarioArgs {
   std::string scenario = scenarios::default_scenario_name;
-  std::string roads;
+  std::string roads, lanelets;
   std::optional<int> lane;
+  std::optional<std::string> planning_problem;
   scenarios::ScenarioRef ref() const {
     scenarios::ScenarioRef r = scenarios::parse_scenario_ref(scenario);
     if (!roads.empty()) r.selection.roads = scenarios::parse_road_ids(roads, kCommandLine);
     if (lane) r.selection.lane = scenarios::checked_lane_id(*lane, kCommandLine);
+    if (!lanelets.empty()) r.selection.lanelets = scenarios::parse_road_ids(lanelets, kCommandLine, "--lanelet");
+    if (planning_problem) r.selection.planning_problem = *planning_problem;
     return r;
   }
 };
 
 void add_scenario_options(CLI::App& cmd, ScenarioArgs& args, const std::string& what = "the route") {
-  cmd.add_option(
-         "--scenario", args.scenario,
-         what + ": a built-in scenario name, a scenario JSON file, an OpenDRIVE file (.xodr) or a lane CSV (x,y)")
+  cmd.add_option("--scenario", args.scenario,
+                 what +
+                     ": a built-in scenario name, a scenario JSON file, an OpenDRIVE file (.xodr), a CommonRoad "
+                     "scenario (.xml) or a lane CSV (x,y)")
       ->capture_default_str();
   cmd.add_option(
       "--road", args.roads,
       "OpenDRIVE: the roads to follow, ID[,ID...] (default: the first road, then its successors while unambiguous)");
   cmd.add_option("--lane", args.lane, "OpenDRIVE: the lane id to drive (default: the first right-hand driving lane)");
+  cmd.add_option("--lanelet", args.lanelets,
+                 "CommonRoad: the lanelets to follow, ID[,ID...], each a successor of the one before (default: from "
+                 "the planning problem)");
+  cmd.add_option("--planning-problem", args.planning_problem,
+                 "CommonRoad: the planning problem whose initial state starts the route and whose goal it drives "
+                 "to through successors (default: the file's first)");
 }
 
 // --- plan ------------------------------------------------------------------
@@ -204,6 +215,7 @@ void plan_command(const PlanArgs& args, const Common& common) {
 
 struct TrackArgs {
   std::string plan_dir, out, trajectory;
+  std::optional<double> time_step;          // s per step of a CommonRoad solution
   ScenarioArgs road;                        // with --trajectory: the road it drives on
   const CLI::Option* road_given = nullptr;  // --scenario
   std::string controller = "stanley", model = "tire";
@@ -224,14 +236,18 @@ void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
   if (standalone) {
     auto* plan = cmd.add_option("--plan", args.plan_dir, "run directory holding plan.csv and summary.json");
     cmd.add_option("--trajectory", args.trajectory,
-                   "instead of a plan, another planner's trajectory: a CSV with t,x,y (v, heading optional) on "
-                   "--scenario's lane; needs --out (docs/TRAJECTORIES.md)")
+                   "instead of a plan, another planner's trajectory: a CSV with t,x,y (v, heading optional) or a "
+                   "CommonRoad solution, on --scenario's lane; needs --out (docs/TRAJECTORIES.md)")
         ->check(CLI::ExistingFile)
         ->excludes(plan);
     add_scenario_options(
         cmd, args.road,
         "with --trajectory (only), the road it drives on (default: a lane through its points, DIR/lane.csv)");
-    for (const char* name : {"--scenario", "--road", "--lane"}) cmd.get_option(name)->excludes(plan);
+    cmd.add_option("--time-step", args.time_step,
+                   "with a CommonRoad solution, s per time step (default: a CommonRoad --scenario's timeStepSize)")
+        ->check(kPositive);
+    for (const char* name : {"--scenario", "--road", "--lane", "--lanelet", "--planning-problem", "--time-step"})
+      cmd.get_option(name)->excludes(plan);
     args.road_given = cmd.get_option("--scenario")->default_str("");
     cmd.add_option("--out", args.out,
                    "directory for achieved.csv, wheels.csv, feasibility.json, vehicle.json (default: --plan); "
@@ -262,7 +278,7 @@ void track_trajectory_command(const TrackArgs& args) {
   std::optional<scenarios::ScenarioRef> road;  // without one: a lane through the trajectory, DIR/lane.csv
   if (args.road_given->count() > 0) road = args.road.ref();
   const fs::path lane_csv = to.path() / "lane.csv";
-  const app::TrajectoryRun run = app::track_trajectory(args.trajectory, road, lane_csv, spec);
+  const app::TrajectoryRun run = app::track_trajectory(args.trajectory, road, lane_csv, spec, args.time_step);
   if (!run.lane_csv.empty()) {
     output::prepare_directory(to.path());
     output::write_file_atomic(lane_csv, run.lane_csv);
@@ -647,14 +663,17 @@ struct RouteCommandArgs {
   ScenarioArgs scenario;
 };
 void add_route_commands(CLI::App& app, RouteCommandArgs& a) {
-  auto* list_cmd = app.add_subcommand("scenarios", "list the built-in scenarios, or the roads of an OpenDRIVE file");
+  auto* list_cmd = app.add_subcommand(
+      "scenarios",
+      "list the built-in scenarios, or the roads of an OpenDRIVE file or the lanelets of a CommonRoad one");
   list_cmd
       ->add_option("--file", a.list_file,
-                   "an OpenDRIVE file (.xodr): list its roads (id, name, length, lanes, junction)")
+                   "an OpenDRIVE file: list its roads (id, name, length, lanes, junction); a CommonRoad scenario: its "
+                   "lanelets (id, length, successors, type, speed limit) and planning problems (id, start, goal)")
       ->check(CLI::ExistingFile);
   list_cmd->callback([&a] {
     if (!a.list_file.empty()) {
-      std::cout << scenarios::opendrive::describe_roads(scenarios::opendrive::read_network(a.list_file));
+      std::cout << scenarios::describe_road_file(a.list_file);
       return;
     }
     for (const auto& info : scenarios::builtin_scenarios()) std::cout << info.name << "\t" << info.description << "\n";

@@ -163,13 +163,16 @@ scenarios::LanePoints lane_of(const drives::Trajectory& tr, core::CsvTable& tabl
 }  // namespace
 
 TrajectoryRun trajectory_run(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,
-                             const fs::path& lane_path) {
-  TrajectoryRun run{drives::read_trajectory_csv(file), {}, {}, {}, std::nullopt};
+                             const fs::path& lane_path, std::optional<double> time_step) {
+  TrajectoryRun run;
   scenarios::Scenario road;
   std::string source;
   if (scenario) {
     road = scenarios::load_scenario(*scenario), source = recorded_source(*scenario);
+    run.trajectory =
+        drives::read_trajectory(file, time_step ? time_step : road.time_step, scenario->selection.planning_problem);
   } else {
+    run.trajectory = drives::read_trajectory(file, time_step);
     core::CsvTable table({"x", "y", "v_max"});
     source = fs::absolute(lane_path).string();
     road = scenarios::points_scenario(lane_of(run.trajectory, table), source);
@@ -184,8 +187,8 @@ TrajectoryRun trajectory_run(const std::string& file, const std::optional<scenar
 }
 
 TrajectoryRun track_trajectory(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,
-                               const fs::path& lane_path, const TrackSpec& spec) {
-  TrajectoryRun run = trajectory_run(file, scenario, lane_path);
+                               const fs::path& lane_path, const TrackSpec& spec, std::optional<double> time_step) {
+  TrajectoryRun run = trajectory_run(file, scenario, lane_path, time_step);
   run.tracked = track(run.on_route.plan, *run.route, spec);
   return run;
 }

@@ -108,10 +108,12 @@ struct TrajectoryRun {
 // one, on a lane through the trajectory's own points (scenarios::points_scenario, its
 // speed limit 10 % + 1 m/s above the trajectory's top speed), recorded as `lane_path`,
 // where the caller writes lane_csv.
+// A CommonRoad solution's steps are `time_step` s long, else the scenario's (CommonRoad) time step.
 TrajectoryRun trajectory_run(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,
-                             const std::filesystem::path& lane_path = {});
+                             const std::filesystem::path& lane_path = {}, std::optional<double> time_step = {});
 TrajectoryRun track_trajectory(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,
-                               const std::filesystem::path& lane_path, const TrackSpec& spec);
+                               const std::filesystem::path& lane_path, const TrackSpec& spec,
+                               std::optional<double> time_step = {});
 
 // calmride drive: the receding-horizon planner in the loop. Every step
 // re-plans from the car's state (its position projected on the lane centre,

@@ -285,9 +285,17 @@ namespace {
 RunSpec listed_run(const JsonFields& r) {
   RunSpec spec;
   spec.scenario = r.string("scenario", spec.scenario);
-  if (r.has("road") || r.has("lane")) {  // an OpenDRIVE road selection, as --road and --lane
+  // a road selection, as --road and --lane (OpenDRIVE) or --lanelet and --planning-problem (CommonRoad)
+  if (r.has("road") || r.has("lane") || r.has("lanelet") || r.has("planning_problem")) {
     scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(spec.scenario);
-    if (r.has("road")) ref.selection.roads = parsed_at(r, "road", r.string("road"), scenarios::parse_road_ids);
+    const auto ids = [](const char* field) {
+      return [field](const std::string& text, const std::string& source) {
+        return scenarios::parse_road_ids(text, source, field);
+      };
+    };
+    if (r.has("road")) ref.selection.roads = parsed_at(r, "road", r.string("road"), ids("road"));
+    if (r.has("lanelet")) ref.selection.lanelets = parsed_at(r, "lanelet", r.string("lanelet"), ids("lanelet"));
+    if (r.has("planning_problem")) ref.selection.planning_problem = r.string("planning_problem");
     if (r.has("lane"))
       ref.selection.lane = parsed_at(r, "lane", std::to_string(r.integer("lane", 0)),
                                      [](const std::string& lane, const std::string& source) {

@@ -16,6 +16,8 @@ add_library(calmride_scenarios
   src/clothoid.cpp
   src/surface.cpp
   src/opendrive_reader.cpp
+  src/commonroad_reader.cpp
+  src/commonroad_route.cpp
   src/opendrive_geometry.cpp
   src/opendrive_route.cpp
   src/lane_transition.cpp

@@ -11,7 +11,7 @@ endfunction()
 
 # One executable per test file, named after it.
 set(CALMRIDE_TEST_LIBS calmride_scenarios calmride_output calmride_core)
-foreach(t test_scenarios test_route test_mutation test_opendrive)
+foreach(t test_scenarios test_route test_mutation test_opendrive test_commonroad)
   calmride_test(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE pugixml::pugixml)
 endforeach()

@@ -1158,14 +1158,14 @@ TEST(Cli, NonRegularAndMisnamedInputFilesAreBadInput) {
     EXPECT_NE(r.out.find("is not a regular file"), std::string::npos) << r.out;
   }
   // A road file's format comes from its root element, not its name: an XML file was
-  // reported as malformed JSON. OpenDRIVE is read (this one has no road), CommonRoad
-  // is named, and any other XML is told which formats are accepted.
+  // reported as malformed JSON. OpenDRIVE is read (this one has no road), so is
+  // CommonRoad (this one has no version), and any other XML is told which formats are accepted.
   write(dir / "road.xml", "<?xml version=\"1.0\"?>\n<OpenDRIVE/>\n");
   write(dir / "cr.json", "\xEF\xBB\xBF<?xml version=\"1.0\"?>\n<!-- a comment -->\n<commonRoad timeStepSize=\"0.1\"/>");
   write(dir / "pic.xml", "<svg/>");
   for (const auto& [file, message] :
        {std::pair<std::string, std::string>{"road.xml", "OpenDRIVE: has no road"},
-        {"cr.json", "<commonRoad>: CommonRoad scenarios are not read yet; calmride reads"},
+        {"cr.json", "commonRoad@commonRoadVersion = \"\": calmride reads CommonRoad 2018b and 2020a"},
         {"pic.xml", "<svg>: is the root of an XML file no road format has; calmride reads"}}) {
     const Result xml = run("plan --scenario " + (dir / file).string() + " --weight 1 --out " + (dir / "x").string());
     EXPECT_EQ(xml.code, 2) << file;
@@ -1264,7 +1264,7 @@ TEST(Cli, BadTrajectoriesNameFileRowAndColumnAndWriteNothing) {
   const std::vector<std::tuple<std::string, std::function<void(Rows&)>, std::string>> cases{
       {"back", [](Rows& r) { r[10][0] = r[8][0]; }, "back.csv: row 12, column t = "},
       {"nan", [](Rows& r) { r[20][1] = "nan"; }, "nan.csv: row 22, column x = nan"},
-      {"one", [](Rows& r) { r.resize(1); }, "one.csv: rows = 1: a trajectory needs at least 2 rows"},
+      {"one", [](Rows& r) { r.resize(1); }, "one.csv: rows = 1: a trajectory needs at least 2 points"},
       {"far", [](Rows& r) { r[30][1] = std::to_string(std::stod(r[30][1]) + 40.0); }, "far.csv: row 32, column x = "},
   };
   for (const auto& [name, edit, message] : cases) {
@@ -1280,4 +1280,71 @@ TEST(Cli, BadTrajectoriesNameFileRowAndColumnAndWriteNothing) {
   EXPECT_NE(own_lane.out.find("back.csv: row 12, column t = "), std::string::npos) << own_lane.out;
   EXPECT_FALSE(fs::exists(dir / "x"));
   EXPECT_EQ(run("track --out " + (dir / "x").string()).code, 2);  // neither --plan nor --trajectory
+}
+
+// CommonRoad: scenarios --file lists lanelets and planning problems; a real urban
+// chain (--lanelet) and the example's planning problem are planned, tracked and
+// rendered; bad selections exit 2 naming the file and the id.
+TEST(Cli, CommonRoadScenariosAreListedPlannedTrackedAndRendered) {
+  const fs::path dir = scratch("commonroad");
+  const std::string lanker = std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/USA_Lanker-1_1_T-1.xml";
+  const std::string example = std::string(CALMRIDE_SOURCE_DIR) + "/examples/commonroad/ZAM_Calmride-1_1_T-1.xml";
+  const Result list = run("scenarios --file " + example);
+  ASSERT_EQ(list.code, 0) << list.out;
+  for (const char* part : {"lanelets      4, planning problems 1, obstacles 2", "100         60.0      101",
+                           "planning problem 1: start (10.00, -0.30) m, orientation 0.020 rad, 12.00 m/s"})
+    EXPECT_NE(list.out.find(part), std::string::npos) << part << "\n" << list.out;
+  const std::string chain = " --lanelet 3419,3432,3440,3667,3666,3489";
+  const Result plan =
+      run("plan --scenario " + lanker + chain + " --objective ma --weight 1 --out " + (dir / "lanker").string());
+  ASSERT_EQ(plan.code, 0) << plan.out;
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir / "lanker" / "summary.json"))["scenario_source"],
+            fs::absolute(lanker).string() + "#lanelet=3419,3432,3440,3667,3666,3489");
+  ASSERT_EQ(run("track --plan " + (dir / "lanker").string()).code, 0);
+  EXPECT_TRUE(fs::exists(dir / "lanker" / "feasibility.json"));
+  const Result frames = run("-q render --run " + (dir / "lanker").string() + " --frames-dir " +
+                            (dir / "frames").string() + " --width 160 --height 90 --start 4 --end 4");
+  ASSERT_EQ(frames.code, 0) << frames.out;
+  EXPECT_TRUE(fs::exists(dir / "frames" / "frame_000001.png"));
+  const Result problem =
+      run("plan --scenario " + example + " --planning-problem 1 --weight 1 --out " + (dir / "zam").string());
+  ASSERT_EQ(problem.code, 0) << problem.out;
+  EXPECT_NE(problem.out.find("ZAM_Calmride-1_1_T-1"), std::string::npos);
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"--scenario " + example + " --planning-problem 9", "--planning-problem = 9: names no planning problem"},
+           {"--scenario " + lanker + " --lanelet 3419,3440", "--lanelet = 3440: is not a successor of lanelet 3419"},
+           {"--scenario " + lanker, "the file has no planning problem; name the route with --lanelet"},
+           {"--scenario " + example + " --road 1", "--road/--lane"},
+           {"--scenario a12-exit --lanelet 1", "--lanelet/--planning-problem"}}) {
+    const Result bad = run("plan " + args + " --weight 1 --out " + (dir / "bad").string());
+    EXPECT_EQ(bad.code, 2) << args << ": " << bad.out;
+    EXPECT_NE(bad.out.find(message), std::string::npos) << bad.out;
+    EXPECT_FALSE(fs::exists(dir / "bad"));
+  }
+}
+
+// A CommonRoad KS solution (a real one, DEU_Ibbenbueren-10_2_T-1) tracked without a
+// scenario: its steps are --time-step long; without one it exits 2 and writes nothing.
+TEST(Cli, ACommonRoadKsSolutionIsTrackedWithoutAScenario) {
+  const fs::path dir = scratch("crsolution");
+  const std::string solution =
+      std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/solution_KS2_SM1_DEU_Ibbenbueren-10_2_T-1_2020a.xml";
+  const Result none = run("track --trajectory " + solution + " --out " + (dir / "none").string());
+  EXPECT_EQ(none.code, 2);
+  EXPECT_NE(none.out.find("--time-step: a CommonRoad solution counts time in steps"), std::string::npos) << none.out;
+  EXPECT_FALSE(fs::exists(dir / "none"));
+  const Result r = run("track --trajectory " + solution + " --time-step 0.1 --out " + (dir / "ks").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("34 points over 3.30 s, speeds given"), std::string::npos) << r.out;
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir / "ks" / "summary.json"));
+  EXPECT_EQ(summary["mode"], "external");
+  EXPECT_NEAR(summary["travel_time_s"].get<double>(), 3.3, 0.1);  // the solution's 33 steps of 0.1 s
+  EXPECT_TRUE(fs::exists(dir / "ks" / "feasibility.json"));
+  EXPECT_TRUE(fs::exists(dir / "ks" / "lane.csv"));
+  // A solution for another planning problem than the one asked is refused naming those it has.
+  const Result other =
+      run("track --trajectory " + solution + " --time-step 0.1 --scenario " + std::string(CALMRIDE_SOURCE_DIR) +
+          "/examples/commonroad/ZAM_Calmride-1_1_T-1.xml --planning-problem 4 --out " + (dir / "o").string());
+  EXPECT_EQ(other.code, 2);
+  EXPECT_NE(other.out.find("names no planning problem"), std::string::npos) << other.out;
 }

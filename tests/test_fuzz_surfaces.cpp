@@ -7,6 +7,7 @@
 // where a read out of bounds or an overflowing cast ends the case. Deterministic:
 // fixed seeds and case counts.
 #include "calmride/core/input_error.hpp"
+#include "calmride/scenarios/commonroad.hpp"
 #include "calmride/scenarios/opendrive.hpp"
 #include "route_invariants.hpp"
 #include "calmride/scenarios/route.hpp"
@@ -108,6 +109,72 @@ TEST(FuzzSurfaces, OpenDriveAttributes) {
   EXPECT_GT(routes, kCases / 20);  // the mutations reach the import, not only the parser
   EXPECT_GT(refused, kCases / 20);
   std::printf("OpenDRIVE: %d routes, %d refused\n", routes, refused);
+}
+
+namespace {
+// One to three element texts of `xml` replaced by nasty values, and at times a point
+// or a successor removed (bounds of unequal length, a chain that does not link).
+std::string mutate_elements(std::string xml, std::mt19937& rng) {
+  const int edits = std::uniform_int_distribution<int>(1, 3)(rng);
+  for (int e = 0; e < edits; ++e) {
+    std::vector<std::size_t> texts;  // the start of each element text: after '>', before "</"
+    for (std::size_t at = xml.find("</"); at != std::string::npos; at = xml.find("</", at + 2)) {
+      const std::size_t open = xml.rfind('>', at);
+      if (open != std::string::npos && open + 1 < at && xml.find('<', open) == at) texts.push_back(open + 1);
+    }
+    const int kind = std::uniform_int_distribution<int>(0, 5)(rng);
+    if (kind == 0 || texts.empty()) {
+      const std::string tag = kind == 0 ? "<point>" : "<successor";
+      std::vector<std::size_t> starts;
+      for (std::size_t at = xml.find(tag); at != std::string::npos; at = xml.find(tag, at + 1)) starts.push_back(at);
+      if (starts.empty()) continue;
+      const std::size_t from = pick(starts, rng);
+      const std::size_t to = xml.find(kind == 0 ? "</point>" : "/>", from);
+      xml.erase(from, to - from + (kind == 0 ? 8 : 2));
+    } else {
+      const std::size_t from = pick(texts, rng);
+      xml.replace(from, xml.find('<', from) - from, pick(nasty_numbers(), rng));
+    }
+  }
+  return xml;
+}
+}  // namespace
+
+// Mutated element texts of the CommonRoad example (planning problem, signs, obstacles) and
+// of the real Lanker lanelets (a named chain): a finite, continuous route or an InputError.
+TEST(FuzzSurfaces, CommonRoadElements) {
+  const std::string example =
+      read_text(std::string(CALMRIDE_SOURCE_DIR) + "/examples/commonroad/ZAM_Calmride-1_1_T-1.xml");
+  const std::string lanker =
+      read_text(std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/USA_Lanker-1_1_T-1.xml");
+  ASSERT_FALSE(example.empty() || lanker.empty());
+  scenarios::RoadSelection chain;
+  chain.lanelets = {"3419", "3432", "3440", "3667", "3666", "3489"};
+  const scenarios::RoadSelection problem;
+  std::mt19937 rng(20261224);
+  int routes = 0, refused = 0;
+  for (int k = 0; k < kCases; ++k) {
+    const bool real = k % 2 == 1;
+    const std::string xml = mutate_elements(real ? lanker : example, rng), source = "case" + std::to_string(k) + ".xml";
+    try {
+      const scenarios::Route route(scenarios::commonroad::import_route(
+          scenarios::commonroad::parse_document(xml, source), real ? chain : problem));
+      EXPECT_TRUE(finite_route(route)) << "case " << k;
+      calmride::test::expect_continuous(route, "case " + std::to_string(k));
+      for (const scenarios::MovingBox& b : route.scenario().boxes_drawn)
+        for (const scenarios::MovingBox::State& st : b.states)
+          EXPECT_TRUE(std::isfinite(st.t) && std::isfinite(st.x) && std::isfinite(st.heading)) << "case " << k;
+      ++routes;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(source), std::string::npos) << e.what();
+      ++refused;
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "case " << k << ": " << e.what();
+    }
+  }
+  EXPECT_GT(routes, kCases / 20);
+  EXPECT_GT(refused, kCases / 20);
+  std::printf("CommonRoad: %d routes, %d refused\n", routes, refused);
 }
 
 // Answers built from a good one with fields replaced, dropped or added: parse_answer

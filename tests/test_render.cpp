@@ -488,3 +488,28 @@ TEST_P(RenderOn, TheCurrentPlansHorizonIsDrawnAheadOfTheCar) {
   EXPECT_LT(now.g, 80);
   EXPECT_FALSE(before.r > 150 && before.b > 150 && before.g < 80);  // the first plan runs along the centre
 }
+
+// CommonRoad's recorded road users: a box where the obstacle is at the frame's time
+// (dynamic obstacle 501 of the example drives at 10 m/s from x = 5 m until t = 5 s),
+// none after its last state; the static one always.
+TEST_P(RenderOn, RecordedRoadUsersAreDrawnWhereTheyAreAtTheFrameTime) {
+  const fs::path dir =
+      write_run(std::string(CALMRIDE_SOURCE_DIR) + "/examples/commonroad/ZAM_Calmride-1_1_T-1.xml", 10.0, "boxes");
+  const RunData run = load_run(dir);
+  ASSERT_EQ(run.route->scenario().boxes_drawn.size(), 2u);
+  auto context = create_offscreen_context(640, 480, GetParam());
+  FrameComposer composer(run, *context, CameraKind::top);
+  const auto colour_at = [&](double t, double x, double y) {
+    composer.compose(t, 0.0);
+    const auto p = composer.camera().project(Eigen::Vector3d(x, y, 1.5), 640, 480);
+    EXPECT_TRUE(p.has_value());
+    return pixel(*context, p->x(), p->y());
+  };
+  const auto moving = [](const Pixel& p) { return p.b > 150 && p.b > 2 * p.r; };
+  EXPECT_TRUE(moving(colour_at(2.0, 25.0, 3.5)));  // 5 m + 2 s x 10 m/s
+  EXPECT_FALSE(moving(colour_at(2.0, 35.0, 3.5)));
+  EXPECT_FALSE(moving(colour_at(5.5, 55.0, 3.5)));  // its record ended at t = 5 s
+  const Pixel parked = colour_at(3.0, 45.0, 3.5);
+  EXPECT_NEAR(parked.r, parked.g, 25);
+  EXPECT_GT(parked.r, 90);
+}

@@ -189,3 +189,19 @@ TEST(ScenarioValidation, UnknownKeysAreErrors) {
 TEST(ScenarioValidation, InitialOffsetWithinTheLane) {
   expect_error([](json& j) { j["initial_offset"] = 2.0; }, "initial_offset", "2");
 }
+
+// A recorded road user between its states: linear in position, heading the short way round.
+TEST(MovingBox, IsWhereItsStatesPutItAndNowhereOutsideThem) {
+  scenarios::MovingBox b;
+  b.states = {{0.0, 0.0, 0.0, 3.0}, {1.0, 10.0, 2.0, -3.0}};
+  const auto mid = b.at(0.25);
+  ASSERT_TRUE(mid.has_value());
+  EXPECT_DOUBLE_EQ(mid->x, 2.5);
+  EXPECT_DOUBLE_EQ(mid->y, 0.5);
+  EXPECT_NEAR(mid->heading, 3.0 + 0.25 * (2.0 * M_PI - 6.0), 1e-12);  // through pi, not through 0
+  EXPECT_FALSE(b.at(-0.1).has_value());
+  EXPECT_FALSE(b.at(1.1).has_value());
+  EXPECT_DOUBLE_EQ(b.at(1.0)->x, 10.0);
+  b.states.resize(1);
+  EXPECT_DOUBLE_EQ(b.at(50.0)->heading, 3.0);  // a static obstacle stays
+}

@@ -18,10 +18,12 @@ namespace {
 constexpr double kMaxStep = 100.0;   // m between consecutive points
 constexpr double kMaxSpeed = 100.0;  // m/s
 
+// A point's place in its file: a CSV's row and column, a solution's state element and quantity.
 InputError row_error(const Trajectory& tr, std::size_t i, const char* column, double value,
                      const std::string& problem) {
-  return InputError(tr.source, "row " + std::to_string(tr.lines[i]) + ", column " + column, number_text(value),
-                    problem);
+  const std::string where = tr.element.empty() ? "row " + std::to_string(tr.lines[i]) + ", column " + column
+                                               : tr.element + "[" + std::to_string(tr.lines[i]) + "] (" + column + ")";
+  return InputError(tr.source, where, number_text(value), problem);
 }
 
 // v at each point from the path length between its neighbours over their time difference.
@@ -39,12 +41,24 @@ std::vector<double> derived_speeds(const Trajectory& tr) {
 
 }  // namespace
 
+void check_trajectory(const Trajectory& tr) {
+  if (tr.t.size() < 2)
+    throw InputError(tr.source, tr.element.empty() ? "rows" : tr.element, std::to_string(tr.t.size()),
+                     "a trajectory needs at least 2 points");
+  for (std::size_t i = 0; i < tr.t.size(); ++i) {
+    if (i > 0 && !(tr.t[i] > tr.t[i - 1]))
+      throw row_error(tr, i, "t", tr.t[i], "times must increase (previous " + number_text(tr.t[i - 1]) + " s)");
+    if (i > 0 && !(std::hypot(tr.x[i] - tr.x[i - 1], tr.y[i] - tr.y[i - 1]) <= kMaxStep))
+      throw row_error(tr, i, "x", tr.x[i], "is more than " + number_text(kMaxStep) + " m from the previous point");
+    if (!tr.v.empty() && !(tr.v[i] >= 0.0 && tr.v[i] <= kMaxSpeed))
+      throw row_error(tr, i, "v", tr.v[i], "expected a speed within [0, " + number_text(kMaxSpeed) + "] m/s");
+  }
+}
+
 Trajectory read_trajectory_csv(const std::filesystem::path& path) {
   const core::NumericCsv csv = core::read_numeric_csv(path, {"t", "x", "y"});
   Trajectory tr;
   tr.source = path.string();
-  if (csv.rows.size() < 2)
-    throw InputError(tr.source, "rows", std::to_string(csv.rows.size()), "a trajectory needs at least 2 rows");
   const std::size_t ct = csv.index("t"), cx = csv.index("x"), cy = csv.index("y");
   const std::optional<std::size_t> cv = csv.find("v"), ch = csv.find("heading");
   tr.speeds_given = cv.has_value();
@@ -54,13 +68,8 @@ Trajectory read_trajectory_csv(const std::filesystem::path& path) {
     tr.t.push_back(r[ct]), tr.x.push_back(r[cx]), tr.y.push_back(r[cy]);
     if (cv) tr.v.push_back(r[*cv]);
     if (ch) tr.heading.push_back(r[*ch]);
-    if (i > 0 && !(tr.t[i] > tr.t[i - 1]))
-      throw row_error(tr, i, "t", tr.t[i], "times must increase (previous " + number_text(tr.t[i - 1]) + " s)");
-    if (i > 0 && !(std::hypot(tr.x[i] - tr.x[i - 1], tr.y[i] - tr.y[i - 1]) <= kMaxStep))
-      throw row_error(tr, i, "x", tr.x[i], "is more than " + number_text(kMaxStep) + " m from the previous point");
-    if (cv && !(tr.v[i] >= 0.0 && tr.v[i] <= kMaxSpeed))
-      throw row_error(tr, i, "v", tr.v[i], "expected a speed within [0, " + number_text(kMaxSpeed) + "] m/s");
   }
+  check_trajectory(tr);
   if (!cv) tr.v = derived_speeds(tr);
   return tr;
 }

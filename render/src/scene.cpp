@@ -486,6 +486,22 @@ void draw_wheels(const VehiclePose& pose, const vehicle::VehicleParams& car, dou
   }
 }
 
+// Other road users as recorded (CommonRoad obstacles): boxes where they are at t, on the road's surface.
+void draw_boxes(const RunData& run, double t) {
+  if (!run.route) return;
+  for (const scenarios::MovingBox& b : run.route->scenario().boxes_drawn) {
+    const std::optional<scenarios::MovingBox::State> at = b.at(t);
+    if (!at) continue;
+    const double height = 1.5;  // m, drawing only
+    glPushMatrix();
+    glTranslated(at->x, at->y, height / 2.0);
+    glRotated(at->heading * (1.0 / core::kDegree), 0, 0, 1);
+    b.states.size() == 1 ? glColor3fv(SceneRenderer::static_box_colour) : glColor3fv(SceneRenderer::moving_box_colour);
+    box(b.length, b.width, height);
+    glPopMatrix();
+  }
+}
+
 }  // namespace
 
 void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int width, int height, double t) const {
@@ -495,6 +511,7 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
   mark_far_car(pose, camera);
   draw_body(pose, impl_->car);
   draw_wheels(pose, impl_->car, impl_->wheel_width);
+  draw_boxes(*impl_->run, t);
 }
 
 }  // namespace calmride::render

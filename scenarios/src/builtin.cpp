@@ -1,5 +1,7 @@
 #include "calmride/core/input_error.hpp"
+#include "calmride/core/input_file.hpp"
 #include "calmride/core/json_fields.hpp"
+#include "calmride/scenarios/commonroad.hpp"
 #include "calmride/scenarios/opendrive.hpp"
 #include "calmride/scenarios/scenario.hpp"
 #include "files.hpp"
@@ -47,6 +49,9 @@ bool is_lane_csv(const std::string& path) {
 // A bare OpenDRIVE file as a scenario: the defaults of JSON scenarios, the
 // speed limit at the start as the initial speed, the final speed free.
 Scenario opendrive_scenario(const std::string& path, const RoadSelection& selection) {
+  if (!selection.commonroad_empty())
+    throw InputError(path, "--lanelet/--planning-problem", to_string(ScenarioRef{"", selection}),
+                     "apply to CommonRoad files; an OpenDRIVE route is named by --road and --lane");
   Scenario s;
   s.source = path;
   s.name = std::filesystem::path(path).stem().string();
@@ -55,30 +60,13 @@ Scenario opendrive_scenario(const std::string& path, const RoadSelection& select
   return s;
 }
 
-// The root element's name of an XML file ("" when it is not a regular file or does not start as XML:
-// after an optional UTF-8 byte order mark and white space, a '<'), from its first 64 KiB.
-std::string xml_root(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) return "";  // a FIFO would block; its reader says what it is
-  std::ifstream in(path, std::ios::binary);
-  std::string head(65536, '\0');
-  in.read(head.data(), static_cast<std::streamsize>(head.size()));
-  head.resize(static_cast<std::size_t>(in.gcount()));
-  std::size_t at = head.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
-  at = head.find_first_not_of(" \t\r\n", at);
-  if (at == std::string::npos || head[at] != '<') return "";
-  while (at != std::string::npos && at + 1 < head.size() && (head[at + 1] == '?' || head[at + 1] == '!'))
-    at = head.find('<', head.find('>', at));  // the declaration, comments, a DOCTYPE
-  if (at == std::string::npos || at + 1 >= head.size()) return "<unknown>";
-  const std::size_t end = head.find_first_of(" \t\r\n/>", at + 1);
-  return head.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
-}
-
 // A road file that is XML, by its root element.
 Scenario xml_scenario(const std::string& path, const std::string& root, const RoadSelection& selection) {
   if (root == "OpenDRIVE") return opendrive_scenario(path, selection);
-  const std::string accepted = "calmride reads scenario JSON, OpenDRIVE (root <OpenDRIVE>) and lane CSVs (x,y; .csv)";
-  if (root == "commonRoad")
-    throw InputError(path, "<commonRoad>", "", "CommonRoad scenarios are not read yet; " + accepted);
+  if (root == "commonRoad") return commonroad::import_route(commonroad::read_document(path), selection);
+  const std::string accepted =
+      "calmride reads scenario JSON, OpenDRIVE (root <OpenDRIVE>), CommonRoad (root <commonRoad>) and lane CSVs "
+      "(x,y; .csv)";
   throw InputError(path, "<" + root + ">", "", "is the root of an XML file no road format has; " + accepted);
 }
 
@@ -98,25 +86,33 @@ ScenarioRef parse_scenario_ref(const std::string& text) {
     const std::string key = item.substr(0, eq), value = eq == std::string::npos ? "" : item.substr(eq + 1);
     if (key == "road") {
       ref.selection.roads = parse_road_ids(value, text);
+    } else if (key == "lanelet") {
+      ref.selection.lanelets = parse_road_ids(value, text, "lanelet");
+    } else if (key == "problem") {
+      if (value.empty()) throw InputError(text, "problem", value, "expected a planning problem id");
+      ref.selection.planning_problem = value;
     } else if (key == "lane") {
       char* end = nullptr;
       const long lane = std::strtol(value.c_str(), &end, 10);
       if (value.empty() || *end != '\0') throw InputError(text, "lane", value, "expected an integer lane id");
       ref.selection.lane = checked_lane_id(lane, text);
     } else {
-      throw InputError(text, key, value, "unknown road selection (expected road=ID[,ID...] and lane=N after '#')");
+      throw InputError(
+          text, key, value,
+          "unknown road selection (expected road=ID[,ID...] and lane=N, or lanelet=ID[,ID...] and problem=ID, "
+          "after '#')");
     }
   }
   return ref;
 }
 
-std::vector<std::string> parse_road_ids(const std::string& text, const std::string& source) {
+std::vector<std::string> parse_road_ids(const std::string& text, const std::string& source, const std::string& field) {
   std::vector<std::string> ids;
   std::size_t from = 0;
   while (from <= text.size()) {
     const std::size_t comma = std::min(text.find(',', from), text.size());
     const std::string id = text.substr(from, comma - from);
-    if (id.empty()) throw InputError(source, "road", text, "expected road ids separated by commas");
+    if (id.empty()) throw InputError(source, field, text, "expected " + field + " ids separated by commas");
     ids.push_back(id);
     from = comma + 1;
   }
@@ -137,7 +133,13 @@ std::string to_string(const ScenarioRef& ref) {
     for (std::size_t i = 0; i < ref.selection.roads.size(); ++i) out += (i ? "," : "") + ref.selection.roads[i];
     sep = "&";
   }
-  if (ref.selection.lane) out += sep + "lane=" + std::to_string(*ref.selection.lane);
+  if (ref.selection.lane) out += sep + "lane=" + std::to_string(*ref.selection.lane), sep = "&";
+  if (!ref.selection.lanelets.empty()) {
+    out += sep + "lanelet=";
+    for (std::size_t i = 0; i < ref.selection.lanelets.size(); ++i) out += (i ? "," : "") + ref.selection.lanelets[i];
+    sep = "&";
+  }
+  if (ref.selection.planning_problem) out += sep + "problem=" + *ref.selection.planning_problem;
   return out;
 }
 
@@ -167,13 +169,21 @@ Scenario load_scenario(const ScenarioRef& ref) {
       return s;
     }
     if (is_opendrive_file(name)) return opendrive_scenario(name, ref.selection);
-    if (const std::string root = xml_root(name); !root.empty()) return xml_scenario(name, root, ref.selection);
+    if (const std::string root = xml_root_element(name); !root.empty()) return xml_scenario(name, root, ref.selection);
     return read_scenario_file(name, ref.selection);
   }
   std::string names;
   for (const auto& [builtin, text] : internal::builtin_scenario_texts()) names += (names.empty() ? "" : ", ") + builtin;
   throw InputError(name, "--scenario", name,
                    "no such file and no built-in scenario of that name (built-ins: " + names + ")");
+}
+
+std::string describe_road_file(const std::string& path) {
+  const std::string root = xml_root_element(path);
+  if (root == "commonRoad") return commonroad::describe(commonroad::read_document(path));
+  if (root == "OpenDRIVE" || is_opendrive_file(path)) return opendrive::describe_roads(opendrive::read_network(path));
+  throw InputError(path, root.empty() ? "" : "<" + root + ">", "",
+                   "is neither an OpenDRIVE file (root <OpenDRIVE>) nor a CommonRoad scenario (root <commonRoad>)");
 }
 
 Scenario load_scenario(const std::string& ref_text) { return load_scenario(parse_scenario_ref(ref_text)); }

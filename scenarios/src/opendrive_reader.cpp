@@ -8,6 +8,7 @@
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
 #include "clothoid.hpp"
+#include "xml_load.hpp"
 
 #include <pugixml.hpp>
 
@@ -367,14 +368,7 @@ class Reader {
 
 Network parse_network(const std::string& xml, const std::string& source) {
   pugi::xml_document doc;
-  const pugi::xml_parse_result result = doc.load_buffer(xml.data(), xml.size());
-  if (!result) {
-    const long line =
-        1 + std::count(xml.begin(),
-                       xml.begin() + std::min<std::ptrdiff_t>(result.offset, static_cast<std::ptrdiff_t>(xml.size())),
-                       '\n');
-    throw InputError(source, "", "line " + std::to_string(line), std::string("malformed XML: ") + result.description());
-  }
+  internal::load_xml(doc, xml, source);
   const Reader reader(source);
   const pugi::xml_node root = doc.child("OpenDRIVE");
   if (!root)

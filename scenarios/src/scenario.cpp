@@ -311,9 +311,13 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
   s.source = source;
   parse_basics(f, s);
   if (f.has("opendrive")) {
+    if (!selection.commonroad_empty())
+      throw InputError(source, "--lanelet/--planning-problem", "", "apply only to CommonRoad files");
     parse_opendrive_road(f, selection, s);
   } else {
-    if (!selection.empty()) throw InputError(source, "--road/--lane", "", "apply only to roads from OpenDRIVE");
+    if (!selection.empty())
+      throw InputError(source, selection.commonroad_empty() ? "--road/--lane" : "--lanelet/--planning-problem", "",
+                       "select roads of OpenDRIVE and CommonRoad files; this scenario's road is its segments");
     parse_segment_road(f, s);
   }
   const double length = checked_length(s);
@@ -331,6 +335,19 @@ Scenario read_scenario_file(const std::string& path, const RoadSelection& select
 Pose2 Scenario::MapFrame::to_map(const Pose2& p) const {
   const double c = std::cos(heading), sn = std::sin(heading);
   return {c * p.x - sn * p.y + x, sn * p.x + c * p.y + y, p.heading + heading};
+}
+
+std::optional<MovingBox::State> MovingBox::at(double t) const {
+  if (states.size() == 1) return states.front();
+  if (states.empty() || t < states.front().t || t > states.back().t) return std::nullopt;
+  const auto next =
+      std::upper_bound(states.begin(), states.end(), t, [](double time, const State& st) { return time < st.t; });
+  if (next == states.end()) return states.back();
+  const State& a = *(next - 1);
+  const State& b = *next;
+  const double u = (t - a.t) / (b.t - a.t);
+  return State{t, a.x + u * (b.x - a.x), a.y + u * (b.y - a.y),
+               a.heading + u * std::remainder(b.heading - a.heading, 2.0 * M_PI)};
 }
 
 }  // namespace calmride::scenarios

@@ -13,5 +13,9 @@ inline constexpr long long kMaxInputFileBytes = 1LL << 30;  // 1 GiB: far above 
 void require_regular_file(const std::string& path, const std::string& what);
 // The whole file, after require_regular_file.
 std::string read_input_file(const std::string& path, const std::string& what);
+// The root element's name of an XML file ("" when it is not a regular file or does
+// not start as XML; "<unknown>" when no element follows the prolog in 64 KiB):
+// road and trajectory formats are told apart by it, not by the file's name.
+std::string xml_root_element(const std::string& path);
 
 }  // namespace calmride

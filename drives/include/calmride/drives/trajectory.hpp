@@ -20,7 +20,13 @@ struct Trajectory {
   std::vector<double> v;        // m/s: the file's, or from the positions and times
   bool speeds_given = false;    // the file has a v column
   std::vector<double> heading;  // rad, the file's (empty without a heading column)
+  std::string element;          // a solution's state elements ("ksTrajectory[planningProblem=1]/ksState"); "" for CSVs
 };
+
+// The checks every trajectory passes, whatever its format (InputError naming the point):
+// at least 2 points, times increasing, no point farther than 100 m from the one before,
+// speeds (when given) within [0, 100] m/s.
+void check_trajectory(const Trajectory& trajectory);
 
 // Reads the CSV (header t,x,y required; v, heading, ax, ay optional; other columns
 // ignored). InputError naming the file, row and column: fewer than 2 rows, a value
@@ -28,6 +34,18 @@ struct Trajectory {
 // from the one before, a negative speed. Without v, each point's speed is the
 // path length between its neighbours over their time difference.
 Trajectory read_trajectory_csv(const std::filesystem::path& path);
+
+// Reads a CommonRoad solution (<CommonRoadSolution>): the trajectory of
+// `planning_problem` (default: the first), pm, ks, st, std or mb states; t = time
+// step x `time_step` (s); v from the states (pm: |xVelocity, yVelocity|; mb: with
+// yVelocity); heading = orientation (pm: from the velocity). The same checks as the CSV's,
+// naming the state's element.
+Trajectory read_commonroad_solution(const std::filesystem::path& path, double time_step,
+                                    const std::optional<std::string>& planning_problem = std::nullopt);
+// A solution (by its root element) or a CSV. A solution needs `time_step`; InputError naming
+// --time-step without.
+Trajectory read_trajectory(const std::filesystem::path& path, std::optional<double> time_step,
+                           const std::optional<std::string>& planning_problem = std::nullopt);
 
 // What projecting a trajectory on a route found, for the report.
 struct TrajectoryCheck {

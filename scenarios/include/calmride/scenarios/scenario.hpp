@@ -66,6 +66,21 @@ struct LaneStrip {
   bool on_route = false;  // the lane the route follows
 };
 
+// Another road user as recorded (CommonRoad obstacles), for drawing only: a box
+// through its states, at times from the route's start; static ones have one state.
+struct MovingBox {
+  std::string label;                 // "dynamic obstacle 42 (car)"
+  double length = 4.5, width = 1.8;  // m
+  struct State {
+    double t = 0.0;                          // s after the route's start
+    double x = 0.0, y = 0.0, heading = 0.0;  // m, rad
+  };
+  std::vector<State> states;  // by time
+  // Where it is at t (s): between states linearly (heading the short way round); one
+  // state: always there; otherwise nowhere before the first state or after the last.
+  std::optional<State> at(double t) const;
+};
+
 struct Scenario {
   std::string source;  // file or "<built-in NAME>", for messages
   std::string name;
@@ -88,6 +103,8 @@ struct Scenario {
   std::vector<SpeedRange> speed_ranges;
   std::vector<SurfaceKnot> surface;    // empty: flat
   std::vector<LaneStrip> lanes_drawn;  // imported roads: every lane of the roads on the route
+  std::vector<MovingBox> boxes_drawn;  // CommonRoad obstacles
+  std::optional<double> time_step;     // s per step of the file's recorded states (CommonRoad timeStepSize)
   // Latitude/longitude (deg) of the start pose, to project GPS logs (optional).
   struct GeoPoint {
     double lat_deg = 0.0, lon_deg = 0.0;
@@ -113,13 +130,20 @@ struct Scenario {
 // would fold back on itself: one rule for JSON segments and imported roads.
 inline bool radius_fits_lane(double curvature, double lane_width) { return std::abs(curvature) * lane_width < 2.0; }
 
-// Which roads and lane of an OpenDRIVE file a route follows. Empty roads: from
-// the first road, following successors while they are unambiguous; no lane:
-// the first right-hand driving lane.
+// Which part of a road file a route follows. OpenDRIVE: empty roads, from the
+// first road, following successors while they are unambiguous; no lane, the
+// first right-hand driving lane. CommonRoad: lanelets, each a successor of the
+// one before; without, the planning problem (the file's first by default).
 struct RoadSelection {
+  RoadSelection(std::vector<std::string> roads_ = {}, std::optional<int> lane_ = {})  // NOLINT: {roads, lane}
+      : roads(std::move(roads_)), lane(lane_) {}
   std::vector<std::string> roads;
   std::optional<int> lane;
-  bool empty() const { return roads.empty() && !lane; }
+  std::vector<std::string> lanelets;
+  std::optional<std::string> planning_problem;
+  bool empty() const { return roads.empty() && !lane && lanelets.empty() && !planning_problem; }
+  bool opendrive_empty() const { return roads.empty() && !lane; }
+  bool commonroad_empty() const { return lanelets.empty() && !planning_problem; }
 };
 
 // Parses and validates scenario JSON. `source` names the file in messages (an
@@ -129,8 +153,8 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
 Scenario read_scenario_file(const std::string& path, const RoadSelection& selection = {});
 
 // A lane whose centre runs through points (a lane CSV: x, y and an optional v_max,
-// m/s; docs/SCENARIOS.md): one arc from each point to the next, starting at the point
-// with the mean of its chords' directions, lane_width wide. Points closer than 0.5 m
+// m/s; docs/SCENARIOS.md): a clothoid from each point to the next, starting at the
+// point with the tangent of the circle through it and its neighbours, lane_width wide. Points closer than 0.5 m
 // to the one kept before are dropped. InputError naming the source and the row.
 struct LanePoints {
   std::vector<double> x, y;
@@ -152,7 +176,8 @@ ScenarioRef parse_scenario_ref(const std::string& text);
 std::string to_string(const ScenarioRef& ref);
 // The parts of a selection as front ends take them, checked (InputError naming `source`):
 // road ids "12,7,31" (none empty) and a lane id (non-zero, within +-1000).
-std::vector<std::string> parse_road_ids(const std::string& text, const std::string& source);
+std::vector<std::string> parse_road_ids(const std::string& text, const std::string& source,
+                                        const std::string& field = "road");
 int checked_lane_id(long lane, const std::string& source);
 
 // Built-in scenarios, embedded in the binary at build time.
@@ -165,6 +190,8 @@ bool is_builtin(const std::string& name);
 // A built-in NAME, a JSON scenario file or an OpenDRIVE file (.xodr), with a
 // road selection for OpenDRIVE roads ("#road=...&lane=..." as in ScenarioRef).
 Scenario load_scenario(const std::string& ref_text);
+// What `calmride scenarios --file` prints for an OpenDRIVE or CommonRoad file (by its root element).
+std::string describe_road_file(const std::string& path);
 Scenario load_scenario(const ScenarioRef& ref);
 inline constexpr const char* default_scenario_name = "a12-exit";
 

@@ -1,0 +1,102 @@
+// CommonRoad solution files: one planning problem's trajectory of vehicle-model
+// states as a Trajectory (times from steps, speeds and headings from the states).
+#include "calmride/drives/trajectory.hpp"
+
+#include "calmride/core/input_error.hpp"
+#include "calmride/core/input_file.hpp"
+#include "calmride/core/json_fields.hpp"
+
+#include <pugixml.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+
+namespace calmride::drives {
+namespace {
+
+// The solution's trajectory kinds, each with its state element.
+constexpr std::pair<const char*, const char*> kKinds[] = {{"pmTrajectory", "pmState"},
+                                                          {"ksTrajectory", "ksState"},
+                                                          {"stTrajectory", "stState"},
+                                                          {"stdTrajectory", "stdState"},
+                                                          {"mbTrajectory", "mbState"}};
+
+double number(const pugi::xml_node& state, const char* name, const std::string& source, const std::string& element) {
+  const pugi::xml_node c = state.child(name);
+  const std::string where = element + "/" + name;
+  if (!c) throw InputError(source, where, "", "is missing");
+  const char* text = c.text().get();
+  char* end = nullptr;
+  const double v = std::strtod(text, &end);
+  while (end && *end && std::strchr(" \t\r\n", *end)) ++end;
+  if (end == text || *end != '\0' || !std::isfinite(v))
+    throw InputError(source, where, std::string("\"") + text + "\"", "is not a finite number");
+  return v;
+}
+
+// The trajectory element of `problem` (the first without one), and its state element's name.
+std::pair<pugi::xml_node, const char*> trajectory_of(const pugi::xml_node& root, const std::string& source,
+                                                     const std::optional<std::string>& problem) {
+  std::string found;
+  for (const pugi::xml_node t : root.children())
+    for (const auto& [kind, state] : kKinds)
+      if (std::strcmp(t.name(), kind) == 0) {
+        const std::string id = t.attribute("planningProblem").value();
+        if (!problem || id == *problem) return {t, state};
+        found += (found.empty() ? "" : ", ") + id;
+      }
+  throw InputError(source, problem ? "--planning-problem" : "CommonRoadSolution", problem.value_or(""),
+                   found.empty() ? "has no pm, ks, st, std or mb trajectory"
+                                 : "has no trajectory for it (planning problems solved: " + found + ")");
+}
+
+}  // namespace
+
+Trajectory read_commonroad_solution(const std::filesystem::path& path, double time_step,
+                                    const std::optional<std::string>& planning_problem) {
+  Trajectory tr;
+  tr.source = path.string();
+  const std::string xml = read_input_file(tr.source, "a CommonRoad solution");
+  pugi::xml_document doc;
+  if (!doc.load_buffer(xml.data(), xml.size()))
+    throw InputError(tr.source, "", "", "malformed XML (a CommonRoad solution was expected)");
+  const pugi::xml_node root = doc.child("CommonRoadSolution");
+  if (!root) throw InputError(tr.source, "", "", "is not a CommonRoad solution (no <CommonRoadSolution> root)");
+  const auto [trajectory, state_name] = trajectory_of(root, tr.source, planning_problem);
+  const bool point_mass = std::strcmp(state_name, "pmState") == 0, multi_body = std::strcmp(state_name, "mbState") == 0;
+  const std::string base = std::string(trajectory.name()) +
+                           "[planningProblem=" + trajectory.attribute("planningProblem").value() + "]/" + state_name;
+  int index = 0;
+  for (const pugi::xml_node st : trajectory.children(state_name)) {
+    const std::string element = base + "[" + std::to_string(index) + "]";
+    tr.lines.push_back(index++);
+    tr.x.push_back(number(st, "x", tr.source, element)), tr.y.push_back(number(st, "y", tr.source, element));
+    tr.t.push_back(number(st, "time", tr.source, element) * time_step);
+    if (point_mass) {
+      const double vx = number(st, "xVelocity", tr.source, element), vy = number(st, "yVelocity", tr.source, element);
+      tr.v.push_back(std::hypot(vx, vy)), tr.heading.push_back(std::atan2(vy, vx));
+    } else {
+      const double lateral = multi_body ? number(st, "yVelocity", tr.source, element) : 0.0;
+      tr.v.push_back(std::hypot(number(st, "velocity", tr.source, element), lateral));
+      tr.heading.push_back(number(st, "orientation", tr.source, element));
+    }
+  }
+  tr.speeds_given = true;
+  tr.element = base;
+  check_trajectory(tr);
+  return tr;
+}
+
+Trajectory read_trajectory(const std::filesystem::path& path, std::optional<double> time_step,
+                           const std::optional<std::string>& planning_problem) {
+  if (xml_root_element(path.string()) != "CommonRoadSolution") return read_trajectory_csv(path);
+  if (!time_step)
+    throw InputError(path.string(), "--time-step", "",
+                     "a CommonRoad solution counts time in steps: give --time-step, or a CommonRoad --scenario");
+  if (!(*time_step > 0.0 && *time_step <= 10.0))
+    throw InputError(path.string(), "--time-step", number_text(*time_step), "expected a time step within (0, 10] s");
+  return read_commonroad_solution(path, *time_step, planning_problem);
+}
+
+}  // namespace calmride::drives
