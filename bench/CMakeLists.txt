@@ -34,3 +34,6 @@ target_link_libraries(bench_drive PRIVATE calmride_app calmride_warnings)
 
 add_executable(hf_weight_study hf_weight_study.cpp)
 target_link_libraries(hf_weight_study PRIVATE calmride_tracking calmride_planner_ipopt calmride_warnings)
+
+add_executable(bench_commonroad bench_commonroad.cpp)
+target_link_libraries(bench_commonroad PRIVATE calmride_scenarios calmride_warnings)

@@ -352,15 +352,18 @@ void define_plans(py::module_& m) {
       "The plan of a run directory (plan.csv and summary.json), as `calmride track` reads it.");
   m.def(
       "load_trajectory",
-      [](const fs::path& path, const py::object& scenario) {
+      [](const fs::path& path, const py::object& scenario, std::optional<double> time_step) {
         const scenarios::ScenarioRef ref = py::isinstance<py::str>(scenario)
                                                ? scenarios::parse_scenario_ref(scenario.cast<std::string>())
                                                : scenario.cast<const Scenario&>().ref;
-        return app::trajectory_run(path.string(), ref).on_route.plan;  // a lane of its own needs a run directory
+        // a lane of its own needs a run directory
+        return app::trajectory_run(path.string(), ref, {}, time_step).on_route.plan;
       },
-      py::arg("path"), py::arg("scenario"),
-      "Another planner's trajectory (CSV t,x,y[,v,heading]) on a scenario's lane as a Plan, as `calmride track "
-      "--trajectory` makes it (docs/TRAJECTORIES.md); scenario: a Scenario or a name/path. track() drives it.");
+      py::arg("path"), py::arg("scenario"), py::arg("time_step") = py::none(),
+      "Another planner's trajectory (CSV t,x,y[,v,heading], or a CommonRoad solution) on a scenario's lane as a "
+      "Plan, as `calmride track --trajectory` makes it (docs/TRAJECTORIES.md); scenario: a Scenario or a name/path "
+      "(a CommonRoad one with #lanelet=... or #problem=...); time_step: s per step of a CommonRoad solution "
+      "(default: a CommonRoad scenario's). track() drives it.");
   m.def(
       "plan",
       [](const py::object& scenario, const std::string& objective, const std::string& mode,

@@ -399,3 +399,18 @@ def test_load_trajectory_gives_the_plan_track_trajectory_writes(tmp_path):
     bad.write_text("t,x,y\n0,0,0\n0,1,0\n")
     with pytest.raises(calmride.InputError, match="row 3, column t"):
         calmride.load_trajectory(bad, "a12-exit")
+
+
+def test_commonroad_scenarios_and_solutions_load_as_on_the_command_line(tmp_path):
+    example = ROOT / "examples" / "commonroad" / "ZAM_Calmride-1_1_T-1.xml"
+    lanker = ROOT / "tests" / "data" / "commonroad" / "USA_Lanker-1_1_T-1.xml"
+    scenario = calmride.load_scenario(str(example))  # the planning problem: start, speed and goal
+    route = scenario.route()
+    assert route.length == pytest.approx(170.0, abs=0.1)
+    chain = calmride.load_scenario(str(lanker) + "#lanelet=3419,3432,3440,3667,3666,3489")
+    assert chain.route().length == pytest.approx(121.7, abs=0.1)
+    with pytest.raises(calmride.InputError, match="no planning problem"):
+        calmride.load_scenario(str(lanker)).route()
+    solution = ROOT / "tests" / "data" / "commonroad" / "solution_KS2_SM1_DEU_Ibbenbueren-10_2_T-1_2020a.xml"
+    with pytest.raises(calmride.InputError, match="--time-step"):
+        calmride.load_trajectory(solution, "a12-exit")
