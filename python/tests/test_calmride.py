@@ -414,3 +414,77 @@ def test_commonroad_scenarios_and_solutions_load_as_on_the_command_line(tmp_path
     solution = ROOT / "tests" / "data" / "commonroad" / "solution_KS2_SM1_DEU_Ibbenbueren-10_2_T-1_2020a.xml"
     with pytest.raises(calmride.InputError, match="--time-step"):
         calmride.load_trajectory(solution, "a12-exit")
+
+
+class _CdrWriter:
+    """Little-endian CDR, written here independently of the converter's reader."""
+
+    def __init__(self):
+        self.body = bytearray()
+
+    def _put(self, fmt, size, value):
+        self.body += b"\0" * ((-len(self.body)) % size)
+        self.body += __import__("struct").pack("<" + fmt, value)
+
+    def u32(self, v): self._put("I", 4, v)
+    def i32(self, v): self._put("i", 4, v)
+    def f32(self, v): self._put("f", 4, v)
+    def f64(self, v): self._put("d", 8, v)
+
+    def string(self, s):
+        self.u32(len(s) + 1)
+        self.body += s.encode() + b"\0"
+
+    def pose(self, x, y, yaw):
+        for v in (x, y, 0.0, 0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)):
+            self.f64(v)
+
+    def data(self):
+        return b"\x00\x01\x00\x00" + bytes(self.body)
+
+
+def _bag(path, topics):
+    import sqlite3
+    db = sqlite3.connect(path)
+    db.execute("CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT, type TEXT, serialization_format TEXT)")
+    db.execute("CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER, timestamp INTEGER, data BLOB)")
+    for i, (name, kind, blobs) in enumerate(topics, 1):
+        db.execute("INSERT INTO topics VALUES (?, ?, ?, 'cdr')", (i, name, kind))
+        for k, blob in enumerate(blobs):
+            db.execute("INSERT INTO messages(topic_id, timestamp, data) VALUES (?, ?, ?)", (i, k, blob))
+    db.commit()
+
+
+def test_rosbag_odometry_and_autoware_trajectories_become_the_trajectory_csv(tmp_path):
+    odometry = []
+    for k in range(5):  # 10 m/s heading 30 degrees, one message a 0.1 s
+        w = _CdrWriter()
+        w.i32(100), w.u32(k * 100_000_000), w.string("map"), w.string("base_link")
+        w.pose(np.cos(np.pi / 6) * k, np.sin(np.pi / 6) * k, np.pi / 6)
+        for _ in range(36): w.f64(0.0)
+        w.f64(10.0), w.f64(0.0), w.f64(0.0)
+        odometry.append(w.data())
+    w = _CdrWriter()
+    w.i32(5), w.u32(0), w.string("map"), w.u32(3)
+    for k in range(3):
+        w.i32(0), w.u32(k * 500_000_000), w.pose(2.0 * k, 1.0, 0.0), w.f32(4.0)
+        for _ in range(5): w.f32(0.0)
+    _bag(tmp_path / "b.db3", [("/odom", "nav_msgs/msg/Odometry", odometry),
+                              ("/plan", "autoware_auto_planning_msgs/msg/Trajectory", [w.data()])])
+    script = ROOT / "examples" / "trajectories" / "rosbag_to_csv.py"
+
+    def convert(*args):
+        return subprocess.run(["python3", str(script), str(tmp_path / "b.db3"), *args], capture_output=True, text=True)
+
+    odom = convert("--topic", "/odom")
+    assert odom.returncode == 0, odom.stderr
+    rows = [list(map(float, line.split(","))) for line in odom.stdout.splitlines()[1:]]
+    assert odom.stdout.startswith("t,x,y,v,heading\n") and len(rows) == 5
+    assert rows[4] == pytest.approx([100.4, 4 * np.cos(np.pi / 6), 2.0, 10.0, np.pi / 6])
+    plan = convert("--topic", "/plan")
+    assert plan.returncode == 0, plan.stderr
+    points = np.array([list(map(float, line.split(","))) for line in plan.stdout.splitlines()[1:]])
+    assert points == pytest.approx(np.array([[0.0, 0.0, 1.0, 4.0, 0.0], [0.5, 2.0, 1.0, 4.0, 0.0],
+                                             [1.0, 4.0, 1.0, 4.0, 0.0]]))
+    missing = convert("--topic", "/nope")
+    assert missing.returncode != 0 and "no topic /nope (topics: /odom, /plan)" in missing.stderr
