@@ -46,8 +46,9 @@ std::string network(int lanes, int chain) {
       if (j > 0) xml += "<adjacentRight ref=\"" + std::to_string(1000 * j + i) + "\" drivingDir=\"same\"/>";
       xml += "<laneletType>urban</laneletType><trafficSignRef ref=\"1\"/></lanelet>";
     }
-  xml += "<trafficSign id=\"1\"><trafficSignElement><trafficSignID>274</trafficSignID><additionalValue>13.8889"
-         "</additionalValue></trafficSignElement></trafficSign>";
+  xml +=
+      "<trafficSign id=\"1\"><trafficSignElement><trafficSignID>274</trafficSignID><additionalValue>13.8889"
+      "</additionalValue></trafficSignElement></trafficSign>";
   for (int o = 0; o < 20; ++o) {
     xml += "<dynamicObstacle id=\"" + std::to_string(90000 + o) +
            "\"><type>car</type><shape><rectangle><length>4.5</length><width>1.8</width></rectangle></shape>";

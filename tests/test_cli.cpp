@@ -1182,30 +1182,73 @@ std::vector<std::string> split_commas(const std::string& line) {  // plan.csv: p
 }
 
 // plan.csv's columns t, x, y (and v) as a trajectory CSV, with `edit` applied to the rows.
-void write_trajectory(const fs::path& plan_csv, const fs::path& out, bool with_speed,
-                      const std::function<void(std::vector<std::vector<std::string>>&)>& edit = {}) {
+// The columns of a plan.csv as a trajectory CSV.
+void write_plan_columns(const fs::path& plan_csv, const fs::path& out, const std::vector<std::string>& columns,
+                        const std::function<void(std::vector<std::vector<std::string>>&)>& edit = {}) {
   std::ifstream in(plan_csv);
   std::string line;
   std::getline(in, line);
   const std::vector<std::string> header = split_commas(line);
-  const auto column = [&](const char* name) {
+  const auto column = [&](const std::string& name) {
     return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
   };
   std::vector<std::vector<std::string>> rows;
   while (std::getline(in, line)) {
     const std::vector<std::string> f = split_commas(line);
-    rows.push_back({f[column("t")], f[column("x")], f[column("y")]});
-    if (with_speed) rows.back().push_back(f[column("v")]);
+    rows.emplace_back();
+    for (const std::string& c : columns) rows.back().push_back(f[column(c)]);
   }
   if (edit) edit(rows);
   std::ofstream os(out);
-  os << (with_speed ? "t,x,y,v\n" : "t,x,y\n");
+  for (std::size_t i = 0; i < columns.size(); ++i) os << (i ? "," : "") << columns[i];
+  os << "\n";
   for (const auto& r : rows) {
     for (std::size_t i = 0; i < r.size(); ++i) os << (i ? "," : "") << r[i];
     os << "\n";
   }
 }
+
+void write_trajectory(const fs::path& plan_csv, const fs::path& out, bool with_speed,
+                      const std::function<void(std::vector<std::vector<std::string>>&)>& edit = {}) {
+  write_plan_columns(
+      plan_csv, out,
+      with_speed ? std::vector<std::string>{"t", "x", "y", "v"} : std::vector<std::string>{"t", "x", "y"}, edit);
+}
+
+// The number after `label` in `text`.
+double number_after(const std::string& text, const std::string& label) {
+  const std::size_t at = text.find(label);
+  return at == std::string::npos ? NAN : std::stod(text.substr(at + label.size()));
+}
 }  // namespace
+
+// A trajectory with ax, ay: the file's accelerations against those of its path and
+// speeds. calmride's own plan's agree; doubling the lateral ones shows.
+TEST(Cli, ATrajectorysStatedAccelerationsAreCheckedAgainstItsPath) {
+  const fs::path dir = scratch("trajectory_accel");
+  ASSERT_EQ(run("plan --scenario a12-exit --objective ma --target-time 62 --out " + (dir / "plan").string()).code, 0);
+  const std::vector<std::string> columns{"t", "x", "y", "v", "ax", "ay"};
+  write_plan_columns(dir / "plan" / "plan.csv", dir / "own.csv", columns);
+  write_plan_columns(dir / "plan" / "plan.csv", dir / "doubled.csv", columns, [](auto& rows) {
+    for (auto& r : rows) r[5] = std::to_string(2.0 * std::stod(r[5]));
+  });
+  const std::string label = "accelerations the file's ax, ay against its path's and speeds': RMS ";
+  const Result own =
+      run("track --trajectory " + (dir / "own.csv").string() + " --scenario a12-exit --out " + (dir / "own").string());
+  ASSERT_EQ(own.code, 0) << own.out;
+  const Result doubled = run("track --trajectory " + (dir / "doubled.csv").string() + " --scenario a12-exit --out " +
+                             (dir / "doubled").string());
+  ASSERT_EQ(doubled.code, 0) << doubled.out;
+  EXPECT_LT(number_after(own.out, label), 0.05) << own.out;
+  EXPECT_GT(number_after(doubled.out, label), 0.3) << doubled.out;
+  std::printf("own plan: RMS %.3f m/s^2; lateral doubled: RMS %.3f m/s^2\n", number_after(own.out, label),
+              number_after(doubled.out, label));
+  write_plan_columns(dir / "plan" / "plan.csv", dir / "ax.csv", {"t", "x", "y", "ax"});
+  const Result lone =
+      run("track --trajectory " + (dir / "ax.csv").string() + " --scenario a12-exit --out " + (dir / "lone").string());
+  EXPECT_EQ(lone.code, 2);
+  EXPECT_NE(lone.out.find("header = ax: give ax and ay together"), std::string::npos) << lone.out;
+}
 
 // Another planner's trajectory, here calmride's own plan written as t,x,y,v (and as
 // t,x,y alone), tracked with --trajectory --scenario: the same verdict as tracking the

@@ -60,7 +60,10 @@ Trajectory read_trajectory_csv(const std::filesystem::path& path) {
   Trajectory tr;
   tr.source = path.string();
   const std::size_t ct = csv.index("t"), cx = csv.index("x"), cy = csv.index("y");
-  const std::optional<std::size_t> cv = csv.find("v"), ch = csv.find("heading");
+  const std::optional<std::size_t> cv = csv.find("v"), ch = csv.find("heading"), cax = csv.find("ax"),
+                                   cay = csv.find("ay");
+  if (cax.has_value() != cay.has_value())
+    throw InputError(tr.source, "header", cax ? "ax" : "ay", "give ax and ay together (or neither)");
   tr.speeds_given = cv.has_value();
   for (std::size_t i = 0; i < csv.rows.size(); ++i) {
     const std::vector<double>& r = csv.rows[i];
@@ -68,6 +71,7 @@ Trajectory read_trajectory_csv(const std::filesystem::path& path) {
     tr.t.push_back(r[ct]), tr.x.push_back(r[cx]), tr.y.push_back(r[cy]);
     if (cv) tr.v.push_back(r[*cv]);
     if (ch) tr.heading.push_back(r[*ch]);
+    if (cax) tr.ax.push_back(r[*cax]), tr.ay.push_back(r[*cay]);
   }
   check_trajectory(tr);
   if (!cv) tr.v = derived_speeds(tr);
@@ -77,9 +81,26 @@ Trajectory read_trajectory_csv(const std::filesystem::path& path) {
 namespace {
 
 struct Projected {
-  std::vector<double> s, offset, v, t;
+  std::vector<double> s, offset, v, t, ax, ay;
   std::vector<std::size_t> point;  // the trajectory point of each entry
 };
+
+// The foot of `point` on the route's centre from the guess `s` (the stations' polyline
+// is off the curve by up to d^2 k / 8 between stations: mm that twice differentiated
+// would be tenths of m/s^2): Newton's method on (point - c(s)) . tangent(s) = 0.
+// Returns the station and the signed offset (m, + left).
+std::pair<double, double> foot_on(const scenarios::Route& route, const Eigen::Vector2d& point, double s) {
+  for (int it = 0; it < 4; ++it) {
+    const scenarios::CentrePoint c = route.at(s);
+    const Eigen::Vector2d r = point - c.position(), tangent(std::cos(c.heading), std::sin(c.heading));
+    const double along = r.dot(tangent), across = r.dot(c.left_normal());
+    const double next = std::clamp(s + along / std::max(0.1, 1.0 - c.curvature * across), 0.0, route.length());
+    if (std::abs(next - s) < 1e-9) break;
+    s = next;
+  }
+  const scenarios::CentrePoint c = route.at(s);
+  return {s, (point - c.position()).dot(c.left_normal())};
+}
 
 // Each point's station and offset on the lane centre, searched from the previous
 // point's match as far ahead as the points are apart. Standing points (no progress)
@@ -95,16 +116,17 @@ Projected project(const Trajectory& tr, const scenarios::Route& route) {
         p.s.empty() ? lane.errors(point, heading)
                     : lane.errors_ahead(point, heading, p.s.back(),
                                         std::hypot(tr.x[i] - tr.x[p.point.back()], tr.y[i] - tr.y[p.point.back()]));
-    const double s = std::min(e.along, route.length());
-    if (!(std::abs(e.lateral) <= route.lane_width_at(s) + scenarios::kOffRoadMargin))
+    const auto [s, lateral] = foot_on(route, point, std::min(e.along, route.length()));
+    if (!(std::abs(lateral) <= route.lane_width_at(s) + scenarios::kOffRoadMargin))
       throw row_error(tr, i, "x", tr.x[i],
-                      "(y " + number_text(tr.y[i]) + ") is " + number_text(std::abs(e.lateral)) +
+                      "(y " + number_text(tr.y[i]) + ") is " + number_text(std::abs(lateral)) +
                           " m from the lane centre of " + route.scenario().name + ", off the road");
     if (!p.s.empty() && s < p.s.back() - 0.5)
       throw row_error(tr, i, "x", tr.x[i],
                       "goes back along the route (s " + number_text(s) + " m after " + number_text(p.s.back()) + " m)");
     if (!p.s.empty() && s <= p.s.back() + 1e-6) continue;
-    p.s.push_back(s), p.offset.push_back(e.lateral), p.v.push_back(tr.v[i]), p.t.push_back(tr.t[i]);
+    p.s.push_back(s), p.offset.push_back(lateral), p.v.push_back(tr.v[i]), p.t.push_back(tr.t[i]);
+    if (!tr.ax.empty()) p.ax.push_back(tr.ax[i]), p.ay.push_back(tr.ay[i]);
     p.point.push_back(i);
   }
   return p;
@@ -124,6 +146,19 @@ std::vector<double> stations_within(const scenarios::Route& route, double first,
 double interpolate(const std::vector<double>& keys, const std::vector<double>& values, double x) {
   const core::Bracket b = core::bracket(keys, x);
   return core::lerp(values[b.lower], values[b.upper], b.fraction);
+}
+
+// The file's accelerations at the stations against the plan's (from its path and speeds).
+void compare_accelerations(const Projected& p, const std::vector<double>& s, TrajectoryPlan& out) {
+  double sum = 0.0, worst = -1.0;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    const planner::PlanRow& row = out.plan.rows[k];
+    const double miss = std::hypot(interpolate(p.s, p.ax, s[k]) - row.ax, interpolate(p.s, p.ay, s[k]) - row.ay);
+    sum += miss * miss;
+    if (miss > worst) worst = miss, out.check.acceleration_max_at = row.t;
+  }
+  out.check.acceleration_rms_disagreement = std::sqrt(sum / static_cast<double>(s.size()));
+  out.check.acceleration_max_disagreement = worst;
 }
 
 }  // namespace
@@ -160,6 +195,7 @@ TrajectoryPlan trajectory_plan(const Trajectory& tr, const scenarios::Route& rou
     const double file_t = interpolate(p.s, p.t, s[k]) - p.t.front();
     c.max_time_disagreement = std::max(c.max_time_disagreement, std::abs(out.plan.rows[k].t - file_t));
   }
+  if (!p.ax.empty()) compare_accelerations(p, s, out);
   return out;
 }
 
@@ -174,6 +210,11 @@ std::string brief_report(const TrajectoryCheck& c, const Trajectory& tr) {
       << (c.above_speed_limit ? " (by up to " + core::fixed(c.max_over_speed * 3.6, 1) + " km/h)" : "") << "\n"
       << "times         the file's against the path's and speeds': " << core::fixed(c.max_time_disagreement, 3)
       << " s apart at most\n";
+  if (c.acceleration_rms_disagreement)
+    out << "accelerations the file's ax, ay against its path's and speeds': RMS "
+        << core::fixed(*c.acceleration_rms_disagreement, 2) << " m/s^2, at most "
+        << core::fixed(*c.acceleration_max_disagreement, 2) << " m/s^2 (t = " << core::fixed(c.acceleration_max_at, 2)
+        << " s); the comfort figures are the path's\n";
   return out.str();
 }
 

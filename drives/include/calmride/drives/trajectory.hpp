@@ -20,6 +20,7 @@ struct Trajectory {
   std::vector<double> v;        // m/s: the file's, or from the positions and times
   bool speeds_given = false;    // the file has a v column
   std::vector<double> heading;  // rad, the file's (empty without a heading column)
+  std::vector<double> ax, ay;   // m/s^2, longitudinal and lateral, the file's (empty without the columns)
   std::string element;          // a solution's state elements ("ksTrajectory[planningProblem=1]/ksState"); "" for CSVs
 };
 
@@ -28,8 +29,8 @@ struct Trajectory {
 // speeds (when given) within [0, 100] m/s.
 void check_trajectory(const Trajectory& trajectory);
 
-// Reads the CSV (header t,x,y required; v, heading, ax, ay optional; other columns
-// ignored). InputError naming the file, row and column: fewer than 2 rows, a value
+// Reads the CSV (header t,x,y required; v, heading and ax, ay (both or neither)
+// optional; other columns ignored). InputError naming the file, row and column: fewer than 2 rows, a value
 // that is not a finite number, times not increasing, a point farther than 100 m
 // from the one before, a negative speed. Without v, each point's speed is the
 // path length between its neighbours over their time difference.
@@ -55,6 +56,9 @@ struct TrajectoryCheck {
   int above_speed_limit = 0;           // stations above v_max
   double max_over_speed = 0.0;         // m/s beyond v_max at worst
   double max_time_disagreement = 0.0;  // s, the file's times against the plan's (from its path and speeds)
+  // With ax, ay in the file: its accelerations against those of its path and speeds (the plan's), m/s^2.
+  std::optional<double> acceleration_rms_disagreement, acceleration_max_disagreement;
+  double acceleration_max_at = 0.0;  // s, the plan's time there
 };
 
 struct TrajectoryPlan {
