@@ -23,7 +23,8 @@ using namespace calmride::scenarios;
 namespace {
 
 const std::string kData = std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/";
-const std::string kUs101 = kData + "USA_US101-3_3_T-1.xml", kLanker = kData + "USA_Lanker-1_1_T-1.xml";
+const std::string kUs101 = kData + "USA_US101-3_3_T-1.xml", kLanker = kData + "USA_Lanker-1_1_T-1.xml",
+                  kA9 = kData + "DEU_A9-3_1_T-1.xml";
 const std::string kExample = std::string(CALMRIDE_SOURCE_DIR) + "/examples/commonroad/ZAM_Calmride-1_1_T-1.xml";
 
 using Points = std::vector<Eigen::Vector2d>;
@@ -128,8 +129,15 @@ std::string with(std::string text, const std::string& from, const std::string& t
 }  // namespace
 
 TEST(CommonRoad, RealHighwayAndUrbanRoutesFollowTheLaneletCentreLines) {
-  const auto us101 = reference_centres(kUs101), lanker = reference_centres(kLanker);
+  const auto us101 = reference_centres(kUs101), lanker = reference_centres(kLanker), a9 = reference_centres(kA9);
   expect_on_centre_lines(route_of(kUs101, lanelets({"31", "29"})), us101, {"31", "29"}, "US101 31,29 (2018b)");
+  for (const std::vector<std::string>& chain : {std::vector<std::string>{"436", "446", "456"},
+                                                std::vector<std::string>{"438", "448", "458"},
+                                                std::vector<std::string>{"436", "444", "454"}}) {
+    const Route route = route_of(kA9, lanelets(chain));
+    expect_on_centre_lines(route, a9, chain, "A9 from " + chain.front() + " (2018b)");
+    EXPECT_NEAR(route.v_max_at(100.0), 27.78, 1e-12);  // <speedLimit> (2018b), m/s
+  }
   for (const std::vector<std::string>& chain :
        {std::vector<std::string>{"3419", "3432", "3440", "3667", "3666", "3489"},
         std::vector<std::string>{"3422", "3433", "3442", "3665", "3664", "3492"}})
