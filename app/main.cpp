@@ -252,7 +252,7 @@ void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
     cmd.add_option("--out", args.out,
                    "directory for achieved.csv, wheels.csv, feasibility.json, vehicle.json (default: --plan); "
                    "elsewhere it also gets a copy of the plan, so render and plot take it; with --trajectory "
-                   "also plan.csv and summary.json");
+                   "also plan.csv, summary.json and trajectory.json (what the projection found)");
   }
   cmd.add_option("--controller", args.controller,
                  "lateral controller: " + core::enum_choices(tracking::controller_names) + " (docs/TRACKING.md)")
@@ -284,6 +284,7 @@ void track_trajectory_command(const TrackArgs& args) {
     output::write_file_atomic(lane_csv, run.lane_csv);
   }
   to.write_plan(run.on_route.plan);
+  output::write_json_atomic(to.path() / "trajectory.json", drives::to_json(run.on_route.check, run.trajectory));
   to.write_tracking(run.tracked.log, run.tracked.report, spec.vehicle, nullptr);
   std::cout << drives::brief_report(run.on_route.check, run.trajectory) << app::brief_report(run.on_route.plan, to)
             << app::brief_report(run.tracked, to);

@@ -1240,6 +1240,9 @@ TEST(Cli, ATrajectorysStatedAccelerationsAreCheckedAgainstItsPath) {
                              (dir / "doubled").string());
   ASSERT_EQ(doubled.code, 0) << doubled.out;
   EXPECT_LT(number_after(own.out, label), 0.05) << own.out;
+  const nlohmann::json check = nlohmann::json::parse(slurp(dir / "doubled" / "trajectory.json"));
+  EXPECT_NEAR(check["accelerations"]["rms_disagreement_mps2"].get<double>(), number_after(doubled.out, label), 0.005);
+  EXPECT_EQ(check["points"], 461);
   EXPECT_GT(number_after(doubled.out, label), 0.3) << doubled.out;
   std::printf("own plan: RMS %.3f m/s^2; lateral doubled: RMS %.3f m/s^2\n", number_after(own.out, label),
               number_after(doubled.out, label));

@@ -218,4 +218,23 @@ std::string brief_report(const TrajectoryCheck& c, const Trajectory& tr) {
   return out.str();
 }
 
+nlohmann::json to_json(const TrajectoryCheck& c, const Trajectory& tr) {
+  nlohmann::json j = {{"source", tr.source},
+                      {"points", tr.t.size()},
+                      {"duration_s", tr.t.back() - tr.t.front()},
+                      {"speeds_given", tr.speeds_given},
+                      {"s_first_m", c.s_first},
+                      {"s_last_m", c.s_last},
+                      {"max_offset_m", c.max_offset},
+                      {"stations_outside_bounds", c.outside_bounds},
+                      {"stations_above_speed_limit", c.above_speed_limit},
+                      {"max_over_speed_mps", c.max_over_speed},
+                      {"max_time_disagreement_s", c.max_time_disagreement}};
+  if (c.acceleration_rms_disagreement)
+    j["accelerations"] = {{"rms_disagreement_mps2", *c.acceleration_rms_disagreement},
+                          {"max_disagreement_mps2", *c.acceleration_max_disagreement},
+                          {"max_at_s", c.acceleration_max_at}};
+  return j;
+}
+
 }  // namespace calmride::drives

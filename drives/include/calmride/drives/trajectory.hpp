@@ -6,6 +6,8 @@
 #include "calmride/planner/plan.hpp"
 #include "calmride/scenarios/route.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -74,7 +76,8 @@ struct TrajectoryPlan {
 TrajectoryPlan trajectory_plan(const Trajectory& trajectory, const scenarios::Route& route,
                                const planner::ComfortSettings& comfort);
 
-// Stations, offsets, bounds, speed limits and times, for people.
+// Stations, offsets, bounds, speed limits and times, for people; and as DIR/trajectory.json.
 std::string brief_report(const TrajectoryCheck& check, const Trajectory& trajectory);
+nlohmann::json to_json(const TrajectoryCheck& check, const Trajectory& trajectory);
 
 }  // namespace calmride::drives
