@@ -4,6 +4,7 @@
 // of 100 states): parse alone, and parse + route (the planning problem's chain
 // through successors to the goal, corners rounded, the Route built), best of 5.
 // Usage: bench_commonroad [LANES=20 CHAIN=20]   (400 lanelets by default)
+#include "calmride/core/csv.hpp"
 #include "calmride/scenarios/commonroad.hpp"
 #include "calmride/scenarios/route.hpp"
 
@@ -19,13 +20,7 @@ namespace cr = calmride::scenarios::commonroad;
 
 namespace {
 
-std::string num(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.6f", v);
-  return buf;
-}
-
-std::string point(double x, double y) { return "<point><x>" + num(x) + "</x><y>" + num(y) + "</y></point>"; }
+std::string point(double x, double y) { return "<point><x>" + core::format_number(x) + "</x><y>" + core::format_number(y) + "</y></point>"; }
 
 // The lane centre of lane j at distance s: a gentle wave, 3.5 m apart.
 double centre_y(int lane, double s) { return 3.5 * lane + 2.0 * std::sin(s / 80.0); }
