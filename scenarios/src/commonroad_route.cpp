@@ -231,10 +231,12 @@ std::vector<internal::CentreVertex> rounded_corners(const std::vector<internal::
     const double turn = std::abs(std::remainder(angle(after) - angle(before), core::kTwoPi));
     const double room = 0.5 * std::min((pts[i].at - pts[i - 1].at).norm(), (pts[i + 1].at - pts[i].at).norm());
     const double precise = turn > 0.0 ? 4.0 * kCornerTolerance / turn : room;
-    const double lane_allows = 0.6 * turn * pts[i].lane_width;  // curvature about turn / (2 cut) < 2 / width
+    // the corner's curvature, about turn / (2 cut), well within 2 / width (radius_fits_lane)
+    const double lane_allows = 0.6 * turn * pts[i].lane_width;
     const double cut = std::min(room, std::max(precise, lane_allows));
     internal::CentreVertex in = pts[i], leave = pts[i];
-    in.at = pts[i].at - cut * before, in.heading = angle(before), in.v_max = pts[i - 1].v_max;
+    in.at = pts[i].at - cut * before, in.heading = angle(before);  // the corner piece: both chords' limit
+    if (pts[i - 1].v_max) in.v_max = std::min(*pts[i - 1].v_max, pts[i].v_max.value_or(*pts[i - 1].v_max));
     leave.at = pts[i].at + cut * after, leave.heading = angle(after);
     if ((in.at - out.back().at).norm() > 1e-3) out.push_back(in);
     out.push_back(leave);
