@@ -1387,6 +1387,25 @@ TEST(Cli, ACommonRoadKsSolutionIsTrackedWithoutAScenario) {
   EXPECT_NEAR(summary["travel_time_s"].get<double>(), 3.3, 0.1);  // the solution's 33 steps of 0.1 s
   EXPECT_TRUE(fs::exists(dir / "ks" / "feasibility.json"));
   EXPECT_TRUE(fs::exists(dir / "ks" / "lane.csv"));
+  // A point-mass solution on the example scenario: its steps are the scenario's 0.1 s,
+  // its speed |xVelocity, yVelocity|.
+  std::string pm =
+      "<CommonRoadSolution benchmark_id=\"PM1:JB1:ZAM_Calmride-1_1_T-1:2020a\"><pmTrajectory "
+      "planningProblem=\"1\">";
+  for (int k = 0; k <= 40; ++k)
+    pm += "<pmState><x>" + std::to_string(10.0 + 1.2 * k) +
+          "</x><y>-0.3</y><xVelocity>12</xVelocity><yVelocity>0"
+          "</yVelocity><time>" +
+          std::to_string(k) + "</time></pmState>";
+  write(dir / "pm.xml", pm + "</pmTrajectory></CommonRoadSolution>");
+  const Result on_road =
+      run("track --trajectory " + (dir / "pm.xml").string() + " --scenario " + std::string(CALMRIDE_SOURCE_DIR) +
+          "/examples/commonroad/ZAM_Calmride-1_1_T-1.xml --out " + (dir / "pm").string());
+  ASSERT_EQ(on_road.code, 0) << on_road.out;
+  EXPECT_NE(on_road.out.find("41 points over 4.00 s, speeds given"), std::string::npos) << on_road.out;
+  const nlohmann::json pm_check = nlohmann::json::parse(slurp(dir / "pm" / "trajectory.json"));
+  EXPECT_NEAR(pm_check["s_last_m"].get<double>() - pm_check["s_first_m"].get<double>(), 48.0, 0.05);
+  EXPECT_NEAR(pm_check["max_offset_m"].get<double>(), 0.3, 0.01);  // y = -0.3 beside the lane centre at y = 0
   // A solution for another planning problem than the one asked is refused naming those it has.
   const Result other =
       run("track --trajectory " + solution + " --time-step 0.1 --scenario " + std::string(CALMRIDE_SOURCE_DIR) +
