@@ -18,6 +18,7 @@ add_library(calmride_scenarios
   src/opendrive_reader.cpp
   src/commonroad_reader.cpp
   src/commonroad_route.cpp
+  src/centre_smoothing.cpp
   src/opendrive_geometry.cpp
   src/opendrive_route.cpp
   src/lane_transition.cpp

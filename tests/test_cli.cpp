@@ -1405,7 +1405,8 @@ TEST(Cli, ACommonRoadKsSolutionIsTrackedWithoutAScenario) {
   EXPECT_NE(on_road.out.find("41 points over 4.00 s, speeds given"), std::string::npos) << on_road.out;
   const nlohmann::json pm_check = nlohmann::json::parse(slurp(dir / "pm" / "trajectory.json"));
   EXPECT_NEAR(pm_check["s_last_m"].get<double>() - pm_check["s_first_m"].get<double>(), 48.0, 0.05);
-  EXPECT_NEAR(pm_check["max_offset_m"].get<double>(), 0.3, 0.01);  // y = -0.3 beside the lane centre at y = 0
+  // y = -0.3 beside the lane centre at y = 0, which the route follows within 3 cm
+  EXPECT_NEAR(pm_check["max_offset_m"].get<double>(), 0.3, 0.035);
   // A solution for another planning problem than the one asked is refused naming those it has.
   const Result other =
       run("track --trajectory " + solution + " --time-step 0.1 --scenario " + std::string(CALMRIDE_SOURCE_DIR) +

@@ -1,8 +1,7 @@
 // A route along a chain of CommonRoad lanelets: the chain (named, or from a
 // planning problem's initial state towards its goal through successors), the
-// centre line along the lanelets' centre points (those Douglas-Peucker keeps,
-// corners rounded by clothoids tangent to the chords), widths, speed limits, the
-// start state, and what is drawn.
+// centre line (the smoothest within a few cm of the lanelets' centre points),
+// widths, speed limits, the start state, and what is drawn.
 #include "calmride/scenarios/commonroad.hpp"
 
 #include "calmride/core/constants.hpp"
@@ -10,6 +9,7 @@
 #include "calmride/core/json_fields.hpp"
 #include "calmride/core/text.hpp"
 #include "clothoid.hpp"
+#include "centre_smoothing.hpp"
 #include "points_lane.hpp"
 
 #include <algorithm>
@@ -23,9 +23,12 @@
 namespace calmride::scenarios::commonroad {
 namespace {
 
-constexpr double kCentreTolerance = 0.01;   // m: centre points dropped may lie this far from the line kept
-constexpr double kCornerTolerance = 0.025;  // m: a rounded corner's distance from the point, about
-constexpr double kMaxLinkGap = 0.5;         // m between a lanelet's end and its successor's start
+constexpr double kBand = 0.03;             // m: the route may leave the centre points' polyline by this (and kThinning)
+constexpr double kSpacing = 1.0;           // m between the points smoothed
+constexpr double kThinning = 0.003;        // m: smoothed points dropped lie this close to the chords kept
+constexpr double kPieceTolerance = 0.006;  // m: a clothoid piece may stray this far from the smoothed points
+constexpr int kMaxRefinements = 20;        // passes keeping more points where a piece strays
+constexpr double kMaxLinkGap = 0.5;        // m between a lanelet's end and its successor's start
 constexpr double kUrbanDefault = 50.0 / 3.6, kHighwayDefault = 130.0 / 3.6;  // m/s where no limit is given
 constexpr std::size_t kMaxChain = 10000;                                     // lanelets followed without a goal
 
@@ -178,16 +181,16 @@ std::vector<internal::CentreVertex> centre_of(const Document& d, const std::vect
   return out;
 }
 
-// Which points Douglas-Peucker keeps: those farther than kCentreTolerance from the
-// chord between the points kept around them.
-std::vector<bool> douglas_peucker(const std::vector<internal::CentreVertex>& pts) {
+// Which points Douglas-Peucker keeps: those farther than `tolerance` from the chord
+// between the points kept around them.
+std::vector<bool> douglas_peucker(const std::vector<internal::CentreVertex>& pts, double tolerance) {
   std::vector<bool> keep(pts.size(), false);
   keep.front() = keep.back() = true;
   std::vector<std::pair<std::size_t, std::size_t>> spans{{0, pts.size() - 1}};
   while (!spans.empty()) {
     const auto [a, b] = spans.back();
     spans.pop_back();
-    double worst = kCentreTolerance;
+    double worst = tolerance;
     std::size_t at = a;
     const Eigen::Vector2d d = pts[b].at - pts[a].at;
     for (std::size_t i = a + 1; i < b; ++i) {
@@ -216,44 +219,43 @@ std::vector<internal::CentreVertex> kept_points(const std::vector<internal::Cent
   return out;
 }
 
-// The centre points' corners rounded: at each interior point the path leaves the
-// chord before it `cut` ahead of the point and joins the chord after it `cut`
-// beyond, tangent to both, so it lies within about cut x turn / 4 of the corner:
-// cut is the longest (up to half of either chord) that keeps that within
-// kCornerTolerance, and no shorter than turning within the lane allows.
-std::vector<internal::CentreVertex> rounded_corners(const std::vector<internal::CentreVertex>& pts) {
-  std::vector<internal::CentreVertex> out{pts.front()};
-  const auto direction = [&](std::size_t i) { return (pts[i + 1].at - pts[i].at).normalized(); };
-  const auto angle = [](const Eigen::Vector2d& d) { return std::atan2(d.y(), d.x()); };
-  out.front().heading = angle(direction(0));
-  for (std::size_t i = 1; i + 1 < pts.size(); ++i) {
-    const Eigen::Vector2d before = direction(i - 1), after = direction(i);
-    const double turn = std::abs(std::remainder(angle(after) - angle(before), core::kTwoPi));
-    const double room = 0.5 * std::min((pts[i].at - pts[i - 1].at).norm(), (pts[i + 1].at - pts[i].at).norm());
-    const double precise = turn > 0.0 ? 4.0 * kCornerTolerance / turn : room;
-    // the corner's curvature, about turn / (2 cut), well within 2 / width (radius_fits_lane)
-    const double lane_allows = 0.6 * turn * pts[i].lane_width;
-    const double cut = std::min(room, std::max(precise, lane_allows));
-    internal::CentreVertex in = pts[i], leave = pts[i];
-    in.at = pts[i].at - cut * before, in.heading = angle(before);  // the corner piece: both chords' limit
-    if (pts[i - 1].v_max) in.v_max = std::min(*pts[i - 1].v_max, pts[i].v_max.value_or(*pts[i - 1].v_max));
-    leave.at = pts[i].at + cut * after, leave.heading = angle(after);
-    if ((in.at - out.back().at).norm() > 1e-3) out.push_back(in);
-    out.push_back(leave);
+// How far a piece strays from the points pts[a..b] it stands for (m), on 0.25 m steps.
+double strays(const Primitive& piece, const std::vector<internal::CentreVertex>& pts, std::size_t a, std::size_t b) {
+  std::vector<Eigen::Vector2d> line;
+  for (std::size_t i = a; i <= b; ++i) line.push_back(pts[i].at);
+  double worst = 0.0;
+  const int n = std::max(2, static_cast<int>(std::ceil(piece.length / 0.25)));
+  for (int k = 1; k < n; ++k) {
+    const Pose2 q = internal::advance(*piece.start, piece.curvature,
+                                      (piece.curvature_end - piece.curvature) / piece.length, piece.length * k / n);
+    const auto [i, u] = closest_on(line, {q.x, q.y});
+    worst = std::max(worst, (line[i] + u * (line[i + 1] - line[i]) - Eigen::Vector2d(q.x, q.y)).norm());
   }
-  out.push_back(pts.back());
-  out.back().heading = angle(direction(pts.size() - 2));
-  if ((out[out.size() - 2].at - out.back().at).norm() <= 1e-3) out.erase(out.end() - 2);
-  return out;
+  return worst;
 }
 
-// Clothoid pieces along the centre points: those Douglas-Peucker keeps, corners rounded.
+// Clothoid pieces along the centre points: the smoothest line within kBand of their
+// polyline (centre_smoothing.hpp), thinned by Douglas-Peucker within kThinning.
 std::vector<Primitive> fitted_pieces(const std::vector<internal::CentreVertex>& all, const std::string& source) {
   std::vector<internal::CentreVertex> pts;
   for (const auto& p : all)
     if (pts.empty() || (p.at - pts.back().at).norm() > 1e-3) pts.push_back(p);
   if (pts.size() < 2) throw InputError(source, all.front().label, "", "leaves no route to drive");
-  return internal::primitives_through(rounded_corners(kept_points(pts, douglas_peucker(pts))), source);
+  const std::vector<internal::CentreVertex> smooth = internal::smoothest_within(pts, {kSpacing, kBand});
+  std::vector<bool> keep = douglas_peucker(smooth, kThinning);
+  // A piece's curvature is linear: where the smooth line's is not, the piece strays;
+  // then the middle point it stands for is kept too.
+  for (int pass = 0;; ++pass) {
+    std::vector<Primitive> pieces = internal::primitives_through(kept_points(smooth, keep), source);
+    std::vector<std::size_t> at;
+    for (std::size_t i = 0; i < smooth.size(); ++i)
+      if (keep[i]) at.push_back(i);
+    bool refined = false;
+    for (std::size_t j = 0; j + 1 < at.size() && pass < kMaxRefinements; ++j)
+      if (at[j + 1] > at[j] + 1 && strays(pieces[j], smooth, at[j], at[j + 1]) > kPieceTolerance)
+        keep[(at[j] + at[j + 1]) / 2] = true, refined = true;
+    if (!refined) return pieces;
+  }
 }
 
 // Cuts the centre points at the closest point to `p`: the route starts there.
