@@ -16,6 +16,7 @@ foreach(t test_scenarios test_route test_mutation test_opendrive test_commonroad
   target_link_libraries(${t} PRIVATE pugixml::pugixml)
 endforeach()
 target_include_directories(test_opendrive PRIVATE ${PROJECT_SOURCE_DIR}/scenarios/src)
+target_include_directories(test_commonroad PRIVATE ${PROJECT_SOURCE_DIR}/scenarios/src)
 calmride_test(test_output test_output.cpp)
 calmride_test(test_core test_core.cpp)
 

@@ -6,6 +6,7 @@
 #include "calmride/scenarios/commonroad.hpp"
 #include "calmride/scenarios/route.hpp"
 #include "route_invariants.hpp"
+#include "centre_smoothing.hpp"
 #include "scratch.hpp"
 
 #include <gtest/gtest.h>
@@ -131,9 +132,9 @@ std::string with(std::string text, const std::string& from, const std::string& t
 TEST(CommonRoad, RealHighwayAndUrbanRoutesFollowTheLaneletCentreLines) {
   const auto us101 = reference_centres(kUs101), lanker = reference_centres(kLanker), a9 = reference_centres(kA9);
   expect_on_centre_lines(route_of(kUs101, lanelets({"31", "29"})), us101, {"31", "29"}, "US101 31,29 (2018b)");
-  for (const std::vector<std::string>& chain : {std::vector<std::string>{"436", "446", "456"},
-                                                std::vector<std::string>{"438", "448", "458"},
-                                                std::vector<std::string>{"436", "444", "454"}}) {
+  for (const std::vector<std::string>& chain :
+       {std::vector<std::string>{"436", "446", "456"}, std::vector<std::string>{"438", "448", "458"},
+        std::vector<std::string>{"436", "444", "454"}}) {
     const Route route = route_of(kA9, lanelets(chain));
     expect_on_centre_lines(route, a9, chain, "A9 from " + chain.front() + " (2018b)");
     EXPECT_NEAR(route.v_max_at(100.0), 27.78, 1e-12);  // <speedLimit> (2018b), m/s
@@ -247,4 +248,51 @@ TEST(CommonRoad, TheListingNamesLaneletsAndProblems) {
                            "101         40.0      102                   urban         40.0 km/h",
                            "planning problem 1: start (10.00, -0.30) m", "goal area at (154.21, 31.26), steps 100-200"})
     EXPECT_NE(text.find(part), std::string::npos) << part << "\n" << text;
+}
+
+namespace {
+std::vector<internal::CentreVertex> vertices(const Points& at) {
+  std::vector<internal::CentreVertex> v;
+  for (const Eigen::Vector2d& p : at) v.push_back({p, 3.5, std::nullopt, "p", std::nullopt});
+  return v;
+}
+double curvature_of(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+  const Eigen::Vector2d u = b - a, w = c - b;
+  return 2.0 * (u.x() * w.y() - u.y() * w.x()) / (u.norm() * w.norm() * (c - a).norm());
+}
+}  // namespace
+
+// The smoothing on shapes with known answers: a straight line stays; chords of a
+// circle stay round (curvature 1/R within 10 %: no rate to remove); a kink of 0.3 rad
+// is spread over metres within the band, never leaving it.
+TEST(CentreSmoothing, KeepsLinesAndCirclesAndSpreadsAKinkWithinTheBand) {
+  const internal::Smoothing smoothing{1.0, 0.03};
+  for (const internal::CentreVertex& v : internal::smoothest_within(vertices({{0, 0}, {10, 0}, {30, 0}}), smoothing))
+    EXPECT_NEAR(v.at.y(), 0.0, 1e-9);
+  Points circle;
+  const double radius = 50.0;
+  for (int k = 0; k <= 50; ++k)  // 2 m chords: their middles 1 cm inside the circle, within the band
+    circle.emplace_back(radius * std::sin(0.04 * k), radius * (1.0 - std::cos(0.04 * k)));
+  const auto round = internal::smoothest_within(vertices(circle), smoothing);
+  for (std::size_t j = 5; j + 5 < round.size(); ++j) {
+    // the squared-curvature term flattens it against the band's inner edge, the rate term keeps it round
+    EXPECT_LT(std::abs((round[j].at - Eigen::Vector2d(0, radius)).norm() - radius), 0.031);
+    EXPECT_NEAR(curvature_of(round[j - 1].at, round[j].at, round[j + 1].at), 1.0 / radius, 0.1 / radius) << j;
+  }
+  const Points kink{{0, 0}, {20, 0}, {20 + 20 * std::cos(0.3), 20 * std::sin(0.3)}};
+  const auto spread = internal::smoothest_within(vertices(kink), smoothing);
+  double peak = 0.0, turning_over = 0.0;
+  for (std::size_t j = 0; j < spread.size(); ++j) {
+    EXPECT_LE(distance_to(kink, spread[j].at), 0.03 + 1e-9);
+    if (j > 0 && j + 1 < spread.size()) {
+      const double k = curvature_of(spread[j - 1].at, spread[j].at, spread[j + 1].at);
+      peak = std::max(peak, k);
+      if (k > 0.01) turning_over += 0.5 * (spread[j + 1].at - spread[j - 1].at).norm();
+    }
+  }
+  // The arc 3 cm inside the corner has curvature 0.38 1/m (R (1 / cos 0.15 - 1) = 3 cm); the
+  // smoothest line, using the band on both sides of the chords, stays well below it.
+  EXPECT_LT(peak, 0.6 * 0.38);
+  EXPECT_GT(turning_over, 2.0);  // m over which it turns
+  std::printf("kink of 0.3 rad: peak curvature %.3f 1/m, turning over %.1f m\n", peak, turning_over);
 }
