@@ -20,7 +20,9 @@ namespace cr = calmride::scenarios::commonroad;
 
 namespace {
 
-std::string point(double x, double y) { return "<point><x>" + core::format_number(x) + "</x><y>" + core::format_number(y) + "</y></point>"; }
+std::string point(double x, double y) {
+  return "<point><x>" + core::format_number(x) + "</x><y>" + core::format_number(y) + "</y></point>";
+}
 
 // The lane centre of lane j at distance s: a gentle wave, 3.5 m apart.
 double centre_y(int lane, double s) { return 3.5 * lane + 2.0 * std::sin(s / 80.0); }

@@ -310,22 +310,30 @@ void define_scenarios(py::module_& m) {
           "route", [](const Scenario& s) { return scenarios::Route(s.scenario); }, "The route with its stations.");
   m.def(
       "load_scenario",
-      [](const std::string& name_or_path, const py::object& road, const py::object& lane) {
+      [](const std::string& name_or_path, const py::object& road, const py::object& lane, const py::object& lanelet,
+         const py::object& planning_problem) {
         scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(name_or_path);
-        if (py::isinstance<py::str>(road)) {  // "12,7,31", or a list of ids (strings or integers)
-          ref.selection.roads = scenarios::parse_road_ids(road.cast<std::string>(), kPython);
-        } else if (!road.is_none()) {
-          ref.selection.roads.clear();
-          for (const py::handle& id : road)
-            for (const std::string& one : scenarios::parse_road_ids(py::str(id).cast<std::string>(), kPython))
-              ref.selection.roads.push_back(one);
-        }
+        // ids as "12,7,31" or a list of ids (strings or integers)
+        const auto ids = [](const py::object& given, const std::string& field) {
+          if (py::isinstance<py::str>(given))
+            return scenarios::parse_road_ids(given.cast<std::string>(), kPython, field);
+          std::vector<std::string> out;
+          for (const py::handle& id : given)
+            for (const std::string& one : scenarios::parse_road_ids(py::str(id).cast<std::string>(), kPython, field))
+              out.push_back(one);
+          return out;
+        };
+        if (!road.is_none()) ref.selection.roads = ids(road, "road");
         if (!lane.is_none()) ref.selection.lane = scenarios::checked_lane_id(lane.cast<long>(), kPython);
+        if (!lanelet.is_none()) ref.selection.lanelets = ids(lanelet, "lanelet");
+        if (!planning_problem.is_none()) ref.selection.planning_problem = py::str(planning_problem).cast<std::string>();
         return Scenario{scenarios::load_scenario(ref), ref};
       },
       py::arg("name_or_path"), py::arg("road") = py::none(), py::arg("lane") = py::none(),
-      "A built-in scenario by name, a scenario JSON file or an OpenDRIVE file (.xodr); road (\"12,7\" or a list) and "
-      "lane (an int) pick an OpenDRIVE route. InputError names the file, field and value.");
+      py::arg("lanelet") = py::none(), py::arg("planning_problem") = py::none(),
+      "A built-in scenario by name, a scenario JSON file, an OpenDRIVE file (.xodr) or a CommonRoad scenario; road "
+      "(\"12,7\" or a list) and lane (an int) pick an OpenDRIVE route, lanelet (\"3419,3432\" or a list) and "
+      "planning_problem a CommonRoad one. InputError names the file, field and value.");
 }
 
 // Plan, load_plan, plan.

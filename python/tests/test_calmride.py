@@ -409,6 +409,11 @@ def test_commonroad_scenarios_and_solutions_load_as_on_the_command_line(tmp_path
     assert route.length == pytest.approx(170.0, abs=0.1)
     chain = calmride.load_scenario(str(lanker) + "#lanelet=3419,3432,3440,3667,3666,3489")
     assert chain.route().length == pytest.approx(121.7, abs=0.1)
+    by_keyword = calmride.load_scenario(str(lanker), lanelet=[3419, 3432, 3440, 3667, 3666, 3489])
+    assert by_keyword.route().length == chain.route().length and by_keyword.source == chain.source
+    assert calmride.load_scenario(str(example), planning_problem=1).route().length == route.length
+    with pytest.raises(calmride.InputError, match="names no planning problem"):
+        calmride.load_scenario(str(example), planning_problem="9")
     with pytest.raises(calmride.InputError, match="no planning problem"):
         calmride.load_scenario(str(lanker)).route()
     solution = ROOT / "tests" / "data" / "commonroad" / "solution_KS2_SM1_DEU_Ibbenbueren-10_2_T-1_2020a.xml"
