@@ -445,3 +445,21 @@ TEST(Sweep, DriveRunsWithDisturbanceAndSeedAxes) {
                InputError);
   EXPECT_THROW(expand(json{{"modes", {"drive"}}, {"weights", {1}}}, "c.json"), InputError);  // no preview
 }
+
+// A run list names a CommonRoad route as --lanelet and --planning-problem do: the
+// selection joins the run's scenario reference (and so its id).
+TEST(Sweep, RunListsNameCommonRoadRoutes) {
+  const std::string file = std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/USA_Lanker-1_1_T-1.xml";
+  const std::string example = std::string(CALMRIDE_SOURCE_DIR) + "/examples/commonroad/ZAM_Calmride-1_1_T-1.xml";
+  const std::vector<RunSpec> runs =
+      expand(json{{"runs",
+                   {{{"scenario", file}, {"lanelet", "3419,3432,3440"}, {"weight", 1.0}},
+                    {{"scenario", example}, {"lanelet", "100,101"}, {"planning_problem", "1"}, {"weight", 1.0}}}}},
+             "list.json");
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].scenario, file + "#lanelet=3419,3432,3440");
+  EXPECT_EQ(runs[1].scenario, example + "#lanelet=100,101&problem=1");
+  EXPECT_NE(runs[0].id(), runs[1].id());
+  EXPECT_THROW(expand(json{{"runs", {{{"scenario", file}, {"lanelet", "3419,,3432"}, {"weight", 1.0}}}}}, "list.json"),
+               InputError);
+}
