@@ -235,9 +235,10 @@ struct TrackArgs {
 void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
   if (standalone) {
     auto* plan = cmd.add_option("--plan", args.plan_dir, "run directory holding plan.csv and summary.json");
-    cmd.add_option("--trajectory", args.trajectory,
-                   "instead of a plan, another planner's trajectory: a CSV with t,x,y (v, heading, ax, ay optional) or a "
-                   "CommonRoad solution, on --scenario's lane; needs --out (docs/TRAJECTORIES.md)")
+    cmd.add_option(
+           "--trajectory", args.trajectory,
+           "instead of a plan, another planner's trajectory: a CSV with t,x,y (v, heading, ax, ay optional) or a "
+           "CommonRoad solution, on --scenario's lane; needs --out (docs/TRAJECTORIES.md)")
         ->check(CLI::ExistingFile)
         ->excludes(plan);
     add_scenario_options(

@@ -1374,7 +1374,7 @@ TEST(Cli, CommonRoadScenariosAreListedPlannedTrackedAndRendered) {
 TEST(Cli, ACommonRoadKsSolutionIsTrackedWithoutAScenario) {
   const fs::path dir = scratch("crsolution");
   const std::string solution =
-      std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/solution_KS2_SM1_DEU_Ibbenbueren-10_2_T-1_2020a.xml";
+      std::string(CALMRIDE_SOURCE_DIR) + "/examples/trajectories/solution_KS2_SM1_DEU_Ibbenbueren-10_2_T-1_2020a.xml";
   const Result none = run("track --trajectory " + solution + " --out " + (dir / "none").string());
   EXPECT_EQ(none.code, 2);
   EXPECT_NE(none.out.find("--time-step: a CommonRoad solution counts time in steps"), std::string::npos) << none.out;

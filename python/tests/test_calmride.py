@@ -416,7 +416,7 @@ def test_commonroad_scenarios_and_solutions_load_as_on_the_command_line(tmp_path
         calmride.load_scenario(str(example), planning_problem="9")
     with pytest.raises(calmride.InputError, match="no planning problem"):
         calmride.load_scenario(str(lanker)).route()
-    solution = ROOT / "tests" / "data" / "commonroad" / "solution_KS2_SM1_DEU_Ibbenbueren-10_2_T-1_2020a.xml"
+    solution = ROOT / "examples" / "trajectories" / "solution_KS2_SM1_DEU_Ibbenbueren-10_2_T-1_2020a.xml"
     with pytest.raises(calmride.InputError, match="--time-step"):
         calmride.load_trajectory(solution, "a12-exit")
 
