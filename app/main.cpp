@@ -105,12 +105,14 @@ struct ScenarioArgs {
   std::string roads, lanelets;
   std::optional<int> lane;
   std::optional<std::string> planning_problem;
+  std::optional<double> centre_band;
   scenarios::ScenarioRef ref() const {
     scenarios::ScenarioRef r = scenarios::parse_scenario_ref(scenario);
     if (!roads.empty()) r.selection.roads = scenarios::parse_road_ids(roads, kCommandLine);
     if (lane) r.selection.lane = scenarios::checked_lane_id(*lane, kCommandLine);
     if (!lanelets.empty()) r.selection.lanelets = scenarios::parse_road_ids(lanelets, kCommandLine, "--lanelet");
     if (planning_problem) r.selection.planning_problem = *planning_problem;
+    if (centre_band) r.selection.centre_band = scenarios::checked_centre_band(*centre_band, kCommandLine);
     return r;
   }
 };
@@ -131,6 +133,9 @@ void add_scenario_options(CLI::App& cmd, ScenarioArgs& args, const std::string& 
   cmd.add_option("--planning-problem", args.planning_problem,
                  "CommonRoad: the planning problem whose initial state starts the route and whose goal it drives "
                  "to through successors (default: the file's first)");
+  cmd.add_option("--centre-band", args.centre_band,
+                 "CommonRoad: m the route may leave the lanelets' centre points, the smoothest line within it "
+                 "(default 0.03; wider is smoother where the points are coarse)");
 }
 
 // --- plan ------------------------------------------------------------------
@@ -247,7 +252,8 @@ void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
     cmd.add_option("--time-step", args.time_step,
                    "with a CommonRoad solution, s per time step (default: a CommonRoad --scenario's timeStepSize)")
         ->check(kPositive);
-    for (const char* name : {"--scenario", "--road", "--lane", "--lanelet", "--planning-problem", "--time-step"})
+    for (const char* name :
+         {"--scenario", "--road", "--lane", "--lanelet", "--planning-problem", "--centre-band", "--time-step"})
       cmd.get_option(name)->excludes(plan);
     args.road_given = cmd.get_option("--scenario")->default_str("");
     cmd.add_option("--out", args.out,

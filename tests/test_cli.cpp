@@ -1356,7 +1356,26 @@ TEST(Cli, CommonRoadScenariosAreListedPlannedTrackedAndRendered) {
       run("plan --scenario " + example + " --planning-problem 1 --weight 1 --out " + (dir / "zam").string());
   ASSERT_EQ(problem.code, 0) << problem.out;
   EXPECT_NE(problem.out.find("ZAM_Calmride-1_1_T-1"), std::string::npos);
+  // A wider band smooths the turn the points draw coarsely; the reference records it.
+  const auto min_radius = [](const std::string& out) {
+    const std::size_t at = out.find("min radius");
+    return at == std::string::npos ? NAN : std::stod(out.substr(at + 10));
+  };
+  const Result narrow = run("route --scenario " + lanker + chain);
+  const Result wide = run("route --scenario " + lanker + chain + " --centre-band 0.15");
+  ASSERT_EQ(wide.code, 0) << wide.out;
+  EXPECT_GT(min_radius(wide.out), 1.2 * min_radius(narrow.out)) << narrow.out << wide.out;
+  std::printf("Lanker's left turn: min radius %.1f m (band 3 cm), %.1f m (15 cm)\n", min_radius(narrow.out),
+              min_radius(wide.out));
+  ASSERT_EQ(run("plan --scenario " + lanker + chain + " --centre-band 0.15 --objective ma --weight 1 --out " +
+                (dir / "wide").string())
+                .code,
+            0);
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir / "wide" / "summary.json"))["scenario_source"],
+            fs::absolute(lanker).string() + "#lanelet=3419,3432,3440,3667,3666,3489&band=0.15");
   for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"--scenario " + lanker + chain + " --centre-band 2",
+            "--centre-band = 2: expected a distance within (0, 1] m"},
            {"--scenario " + example + " --planning-problem 9", "--planning-problem = 9: names no planning problem"},
            {"--scenario " + lanker + " --lanelet 3419,3440", "--lanelet = 3440: is not a successor of lanelet 3419"},
            {"--scenario " + lanker, "the file has no planning problem; name the route with --lanelet"},

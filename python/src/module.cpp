@@ -311,7 +311,7 @@ void define_scenarios(py::module_& m) {
   m.def(
       "load_scenario",
       [](const std::string& name_or_path, const py::object& road, const py::object& lane, const py::object& lanelet,
-         const py::object& planning_problem) {
+         const py::object& planning_problem, std::optional<double> centre_band) {
         scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(name_or_path);
         // ids as "12,7,31" or a list of ids (strings or integers)
         const auto ids = [](const py::object& given, const std::string& field) {
@@ -327,13 +327,15 @@ void define_scenarios(py::module_& m) {
         if (!lane.is_none()) ref.selection.lane = scenarios::checked_lane_id(lane.cast<long>(), kPython);
         if (!lanelet.is_none()) ref.selection.lanelets = ids(lanelet, "lanelet");
         if (!planning_problem.is_none()) ref.selection.planning_problem = py::str(planning_problem).cast<std::string>();
+        if (centre_band) ref.selection.centre_band = scenarios::checked_centre_band(*centre_band, kPython);
         return Scenario{scenarios::load_scenario(ref), ref};
       },
       py::arg("name_or_path"), py::arg("road") = py::none(), py::arg("lane") = py::none(),
-      py::arg("lanelet") = py::none(), py::arg("planning_problem") = py::none(),
+      py::arg("lanelet") = py::none(), py::arg("planning_problem") = py::none(), py::arg("centre_band") = py::none(),
       "A built-in scenario by name, a scenario JSON file, an OpenDRIVE file (.xodr) or a CommonRoad scenario; road "
       "(\"12,7\" or a list) and lane (an int) pick an OpenDRIVE route, lanelet (\"3419,3432\" or a list) and "
-      "planning_problem a CommonRoad one. InputError names the file, field and value.");
+      "planning_problem a CommonRoad one, centre_band (m, default 0.03) how far it may leave the lanelets' centre "
+      "points. InputError names the file, field and value.");
 }
 
 // Plan, load_plan, plan.

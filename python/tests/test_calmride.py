@@ -414,6 +414,10 @@ def test_commonroad_scenarios_and_solutions_load_as_on_the_command_line(tmp_path
     assert calmride.load_scenario(str(example), planning_problem=1).route().length == route.length
     with pytest.raises(calmride.InputError, match="names no planning problem"):
         calmride.load_scenario(str(example), planning_problem="9")
+    wide = calmride.load_scenario(str(lanker), lanelet="3419,3432,3440,3667,3666,3489", centre_band=0.15)
+    assert wide.source.endswith("&band=0.15") and wide.route().length != chain.route().length
+    with pytest.raises(calmride.InputError, match="centre-band"):
+        calmride.load_scenario(str(lanker), lanelet="3419", centre_band=0)
     with pytest.raises(calmride.InputError, match="no planning problem"):
         calmride.load_scenario(str(lanker)).route()
     solution = ROOT / "examples" / "trajectories" / "solution_KS2_SM1_DEU_Ibbenbueren-10_2_T-1_2020a.xml"

@@ -50,7 +50,7 @@ bool is_lane_csv(const std::string& path) {
 // speed limit at the start as the initial speed, the final speed free.
 Scenario opendrive_scenario(const std::string& path, const RoadSelection& selection) {
   if (!selection.commonroad_empty())
-    throw InputError(path, "--lanelet/--planning-problem", to_string(ScenarioRef{"", selection}),
+    throw InputError(path, "--lanelet/--planning-problem/--centre-band", to_string(ScenarioRef{"", selection}),
                      "apply to CommonRoad files; an OpenDRIVE route is named by --road and --lane");
   Scenario s;
   s.source = path;
@@ -88,6 +88,11 @@ ScenarioRef parse_scenario_ref(const std::string& text) {
       ref.selection.roads = parse_road_ids(value, text);
     } else if (key == "lanelet") {
       ref.selection.lanelets = parse_road_ids(value, text, "lanelet");
+    } else if (key == "band") {
+      char* end = nullptr;
+      const double band = std::strtod(value.c_str(), &end);
+      if (value.empty() || *end != '\0') throw InputError(text, "band", value, "expected a distance in m");
+      ref.selection.centre_band = checked_centre_band(band, text);
     } else if (key == "problem") {
       if (value.empty()) throw InputError(text, "problem", value, "expected a planning problem id");
       ref.selection.planning_problem = value;
@@ -119,6 +124,12 @@ std::vector<std::string> parse_road_ids(const std::string& text, const std::stri
   return ids;
 }
 
+double checked_centre_band(double band, const std::string& source) {
+  if (!(band > 0.0 && band <= 1.0))
+    throw InputError(source, "--centre-band", number_text(band), "expected a distance within (0, 1] m");
+  return band;
+}
+
 int checked_lane_id(long lane, const std::string& source) {
   if (lane == 0 || lane < -1000 || lane > 1000)
     throw InputError(source, "lane", std::to_string(lane), "expected a non-zero integer lane id within [-1000, 1000]");
@@ -139,7 +150,8 @@ std::string to_string(const ScenarioRef& ref) {
     for (std::size_t i = 0; i < ref.selection.lanelets.size(); ++i) out += (i ? "," : "") + ref.selection.lanelets[i];
     sep = "&";
   }
-  if (ref.selection.planning_problem) out += sep + "problem=" + *ref.selection.planning_problem;
+  if (ref.selection.planning_problem) out += sep + "problem=" + *ref.selection.planning_problem, sep = "&";
+  if (ref.selection.centre_band) out += sep + "band=" + number_text(*ref.selection.centre_band);
   return out;
 }
 

@@ -23,7 +23,6 @@
 namespace calmride::scenarios::commonroad {
 namespace {
 
-constexpr double kBand = 0.03;             // m: the route may leave the centre points' polyline by this (and kThinning)
 constexpr double kSpacing = 1.0;           // m between the points smoothed
 constexpr double kThinning = 0.003;        // m: smoothed points dropped lie this close to the chords kept
 constexpr double kPieceTolerance = 0.006;  // m: a clothoid piece may stray this far from the smoothed points
@@ -234,14 +233,15 @@ double strays(const Primitive& piece, const std::vector<internal::CentreVertex>&
   return worst;
 }
 
-// Clothoid pieces along the centre points: the smoothest line within kBand of their
+// Clothoid pieces along the centre points: the smoothest line within `band` of their
 // polyline (centre_smoothing.hpp), thinned by Douglas-Peucker within kThinning.
-std::vector<Primitive> fitted_pieces(const std::vector<internal::CentreVertex>& all, const std::string& source) {
+std::vector<Primitive> fitted_pieces(const std::vector<internal::CentreVertex>& all, double band,
+                                     const std::string& source) {
   std::vector<internal::CentreVertex> pts;
   for (const auto& p : all)
     if (pts.empty() || (p.at - pts.back().at).norm() > 1e-3) pts.push_back(p);
   if (pts.size() < 2) throw InputError(source, all.front().label, "", "leaves no route to drive");
-  const std::vector<internal::CentreVertex> smooth = internal::smoothest_within(pts, {kSpacing, kBand});
+  const std::vector<internal::CentreVertex> smooth = internal::smoothest_within(pts, {kSpacing, band});
   std::vector<bool> keep = douglas_peucker(smooth, kThinning);
   // A piece's curvature is linear: where the smooth line's is not, the piece strays;
   // then the middle point it stands for is kept too.
@@ -338,7 +338,7 @@ Scenario import_route(const Document& d, const RoadSelection& selection) {
   const double default_v_max = std::max(kUrbanDefault, problem ? problem->velocity : 0.0);
   std::vector<internal::CentreVertex> pts = centre_of(d, chain, default_v_max);
   if (problem) s.initial_offset = start_at(pts, problem->position);
-  s.primitives = fitted_pieces(pts, d.source);
+  s.primitives = fitted_pieces(pts, selection.centre_band.value_or(kCentreBand), d.source);
   s.start = *s.primitives.front().start;
   s.lane_width = s.primitives.front().lane_width;
   s.v_max = default_v_max;

@@ -312,12 +312,13 @@ Scenario parse_scenario(const nlohmann::json& document, const std::string& sourc
   parse_basics(f, s);
   if (f.has("opendrive")) {
     if (!selection.commonroad_empty())
-      throw InputError(source, "--lanelet/--planning-problem", "", "apply only to CommonRoad files");
+      throw InputError(source, "--lanelet/--planning-problem/--centre-band", "", "apply only to CommonRoad files");
     parse_opendrive_road(f, selection, s);
   } else {
     if (!selection.empty())
-      throw InputError(source, selection.commonroad_empty() ? "--road/--lane" : "--lanelet/--planning-problem", "",
-                       "select roads of OpenDRIVE and CommonRoad files; this scenario's road is its segments");
+      throw InputError(source,
+                       selection.commonroad_empty() ? "--road/--lane" : "--lanelet/--planning-problem/--centre-band",
+                       "", "select roads of OpenDRIVE and CommonRoad files; this scenario's road is its segments");
     parse_segment_road(f, s);
   }
   const double length = checked_length(s);

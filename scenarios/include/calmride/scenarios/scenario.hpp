@@ -141,9 +141,10 @@ struct RoadSelection {
   std::optional<int> lane;
   std::vector<std::string> lanelets;
   std::optional<std::string> planning_problem;
-  bool empty() const { return roads.empty() && !lane && lanelets.empty() && !planning_problem; }
+  std::optional<double> centre_band;  // m the route may leave the lanelets' centre points (default kCentreBand)
+  bool empty() const { return opendrive_empty() && commonroad_empty(); }
   bool opendrive_empty() const { return roads.empty() && !lane; }
-  bool commonroad_empty() const { return lanelets.empty() && !planning_problem; }
+  bool commonroad_empty() const { return lanelets.empty() && !planning_problem && !centre_band; }
 };
 
 // Parses and validates scenario JSON. `source` names the file in messages (an
@@ -179,6 +180,9 @@ std::string to_string(const ScenarioRef& ref);
 std::vector<std::string> parse_road_ids(const std::string& text, const std::string& source,
                                         const std::string& field = "road");
 int checked_lane_id(long lane, const std::string& source);
+// CommonRoad: how far (m) the route may leave the lanelets' centre points, within (0, 1].
+inline constexpr double kCentreBand = 0.03;
+double checked_centre_band(double band, const std::string& source);
 
 // Built-in scenarios, embedded in the binary at build time.
 struct BuiltinInfo {
