@@ -191,6 +191,21 @@ TEST(CommonRoad, AGoalAreaIsReachedThroughSuccessorsAndSignsLimitTheSpeed) {
   expect_on_centre_lines(route, reference_centres(kExample), {"100", "101", "102"}, "example problem 1");
 }
 
+// An initial speed beyond the start's bounds (above its limit, or below the 1 m/s floor)
+// is planned from the bound, and the description says so; the route is not refused.
+TEST(CommonRoad, AnInitialSpeedBeyondTheBoundsStartsAtTheBound) {
+  for (const auto& [speed, from] : {std::pair<std::string, double>{"30", 13.8889}, {"0", 1.0}}) {
+    std::string xml =
+        with(with(small_file(), "%X", "10"), "<velocity><exact>10</exact>", "<velocity><exact>" + speed + "</exact>");
+    xml = with(xml, "</rightBound><successor", "</rightBound><speedLimit>13.8889</speedLimit><successor");
+    const Scenario s = commonroad::import_route(commonroad::parse_document(xml, "small.xml"), {});
+    EXPECT_DOUBLE_EQ(s.initial_speed, from);
+    EXPECT_NE(s.description.find("its initial speed " + speed + " m/s planned from"), std::string::npos)
+        << s.description;
+    EXPECT_NO_THROW(Route{s});
+  }
+}
+
 TEST(CommonRoad, ANamedChainMustLinkThroughSuccessors) {
   EXPECT_NE(error_of(with(small_file(), "%X", "10"), lanelets({"2", "1"}))
                 .find("--lanelet = 1: is not a successor "

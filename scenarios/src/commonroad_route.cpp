@@ -342,9 +342,13 @@ Scenario import_route(const Document& d, const RoadSelection& selection) {
   s.start = *s.primitives.front().start;
   s.lane_width = s.primitives.front().lane_width;
   s.v_max = default_v_max;
-  s.initial_speed = problem ? std::max(problem->velocity, s.v_min) : s.primitives.front().v_max.value_or(s.v_max);
+  const double limit_at_start = s.primitives.front().v_max.value_or(s.v_max);
+  s.initial_speed = problem ? std::clamp(problem->velocity, s.v_min, limit_at_start) : limit_at_start;
   s.description = "CommonRoad " + d.version + " " + s.name + ": lanelets " + chain_text(chain) +
                   (problem ? ", planning problem " + problem->id + " " + how : "");
+  if (problem && problem->velocity != s.initial_speed)  // the planner starts within its speed bounds
+    s.description += "; its initial speed " + number_text(problem->velocity) + " m/s planned from " +
+                     number_text(s.initial_speed) + " m/s, the bound at the start";
   s.time_step = d.time_step;
   draw_lanelets(d, chain, s);
   draw_obstacles(d, problem ? problem->time_step : 0, s);
