@@ -5,6 +5,7 @@
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/input_file.hpp"
 #include "calmride/core/json_fields.hpp"
+#include "calmride/core/text.hpp"
 
 #include <pugixml.hpp>
 
@@ -26,13 +27,9 @@ double number(const pugi::xml_node& state, const char* name, const std::string& 
   const pugi::xml_node c = state.child(name);
   const std::string where = element + "/" + name;
   if (!c) throw InputError(source, where, "", "is missing");
-  const char* text = c.text().get();
-  char* end = nullptr;
-  const double v = std::strtod(text, &end);
-  while (end && *end && std::strchr(" \t\r\n", *end)) ++end;
-  if (end == text || *end != '\0' || !std::isfinite(v))
-    throw InputError(source, where, std::string("\"") + text + "\"", "is not a finite number");
-  return v;
+  const std::optional<double> v = core::finite_number(c.text().get());
+  if (!v) throw InputError(source, where, std::string("\"") + c.text().get() + "\"", "is not a finite number");
+  return *v;
 }
 
 // The trajectory element of `problem` (the first without one), and its state element's name.

@@ -1,6 +1,7 @@
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/input_file.hpp"
 #include "calmride/core/json_fields.hpp"
+#include "calmride/core/text.hpp"
 #include "calmride/scenarios/commonroad.hpp"
 #include "calmride/scenarios/opendrive.hpp"
 #include "calmride/scenarios/scenario.hpp"
@@ -9,7 +10,6 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 
 namespace calmride::scenarios {
 namespace internal {
@@ -89,10 +89,9 @@ ScenarioRef parse_scenario_ref(const std::string& text) {
     } else if (key == "lanelet") {
       ref.selection.lanelets = parse_road_ids(value, text, "lanelet");
     } else if (key == "band") {
-      char* end = nullptr;
-      const double band = std::strtod(value.c_str(), &end);
-      if (value.empty() || *end != '\0') throw InputError(text, "band", value, "expected a distance in m");
-      ref.selection.centre_band = checked_centre_band(band, text);
+      const std::optional<double> band = core::finite_number(value.c_str());
+      if (!band) throw InputError(text, "band", value, "expected a distance in m");
+      ref.selection.centre_band = checked_centre_band(*band, text);
     } else if (key == "problem") {
       if (value.empty()) throw InputError(text, "problem", value, "expected a planning problem id");
       ref.selection.planning_problem = value;
@@ -104,8 +103,8 @@ ScenarioRef parse_scenario_ref(const std::string& text) {
     } else {
       throw InputError(
           text, key, value,
-          "unknown road selection (expected road=ID[,ID...] and lane=N, or lanelet=ID[,ID...] and problem=ID, "
-          "after '#')");
+          "unknown road selection (expected road=ID[,ID...] and lane=N, or lanelet=ID[,ID...], problem=ID and "
+          "band=M, after '#')");
     }
   }
   return ref;
@@ -137,21 +136,20 @@ int checked_lane_id(long lane, const std::string& source) {
 }
 
 std::string to_string(const ScenarioRef& ref) {
+  const RoadSelection& r = ref.selection;
   std::string out = ref.name_or_path;
-  std::string sep = "#";
-  if (!ref.selection.roads.empty()) {
-    out += sep + "road=";
-    for (std::size_t i = 0; i < ref.selection.roads.size(); ++i) out += (i ? "," : "") + ref.selection.roads[i];
-    sep = "&";
-  }
-  if (ref.selection.lane) out += sep + "lane=" + std::to_string(*ref.selection.lane), sep = "&";
-  if (!ref.selection.lanelets.empty()) {
-    out += sep + "lanelet=";
-    for (std::size_t i = 0; i < ref.selection.lanelets.size(); ++i) out += (i ? "," : "") + ref.selection.lanelets[i];
-    sep = "&";
-  }
-  if (ref.selection.planning_problem) out += sep + "problem=" + *ref.selection.planning_problem, sep = "&";
-  if (ref.selection.centre_band) out += sep + "band=" + number_text(*ref.selection.centre_band);
+  std::string sep = "#";  // before the first selection, "&" between them
+  const auto add = [&](const std::string& item) { out += sep + item, sep = "&"; };
+  const auto ids = [](const std::vector<std::string>& v) {
+    std::string joined;
+    for (const std::string& id : v) joined += (joined.empty() ? "" : ",") + id;
+    return joined;
+  };
+  if (!r.roads.empty()) add("road=" + ids(r.roads));
+  if (r.lane) add("lane=" + std::to_string(*r.lane));
+  if (!r.lanelets.empty()) add("lanelet=" + ids(r.lanelets));
+  if (r.planning_problem) add("problem=" + *r.planning_problem);
+  if (r.centre_band) add("band=" + number_text(*r.centre_band));
   return out;
 }
 

@@ -6,6 +6,7 @@
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/input_file.hpp"
 #include "calmride/core/json_fields.hpp"
+#include "calmride/core/text.hpp"
 #include "xml_load.hpp"
 
 #include <pugixml.hpp>
@@ -40,14 +41,10 @@ class Reader {
     const pugi::xml_node c = node.child(child);
     const std::string where = element + "/" + child;
     if (!c) fail(where, "", "is missing");
-    const char* text = c.text().get();
-    char* end = nullptr;
-    const double v = std::strtod(text, &end);
-    while (end && std::strchr(" \t\r\n", *end) && *end) ++end;
-    if (end == text || (end && *end != '\0') || !std::isfinite(v))
-      fail(where, std::string("\"") + text + "\"", "is not a finite number");
-    if (std::abs(v) > core::kMaxCoordinate) fail(where, number_text(v), "must lie within 1e7 of 0");
-    return v;
+    const std::optional<double> v = core::finite_number(c.text().get());
+    if (!v) fail(where, std::string("\"") + c.text().get() + "\"", "is not a finite number");
+    if (std::abs(*v) > core::kMaxCoordinate) fail(where, number_text(*v), "must lie within 1e7 of 0");
+    return *v;
   }
 
   std::string id(const pugi::xml_node& node, const std::string& kind) const {
@@ -279,9 +276,8 @@ Document parse_document(const std::string& xml, const std::string& source) {
   if (d.version != "2018b" && d.version != "2020a")
     reader.fail("commonRoad@commonRoadVersion", "\"" + d.version + "\"", "calmride reads CommonRoad 2018b and 2020a");
   const char* step = root.attribute("timeStepSize").value();
-  char* end = nullptr;
-  d.time_step = std::strtod(step, &end);
-  if (end == step || *end != '\0' || !(d.time_step > 0.0 && d.time_step <= 10.0))
+  d.time_step = core::finite_number(step).value_or(0.0);
+  if (!(d.time_step > 0.0 && d.time_step <= 10.0))
     reader.fail("commonRoad@timeStepSize", std::string("\"") + step + "\"", "expected a time step within (0, 10] s");
   const std::unordered_map<std::string, double> signs = reader.speed_signs(root);
   for (const pugi::xml_node node : root.children("lanelet")) {

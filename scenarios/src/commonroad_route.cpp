@@ -113,8 +113,8 @@ std::vector<const Lanelet*> chain_to_goal(const Document& d, const Lanelet& star
       return chain;
     }
     const Lanelet& l = *d.find(id);
+    const double to = length + l.length();
     for (const std::string& next : l.successors) {
-      const double to = length + l.length();
       const auto it = best.find(next);
       if (it == best.end() || to < it->second.first) best[next] = {to, id}, open.push({to, next});
     }

@@ -7,6 +7,7 @@
 #include "calmride/core/input_file.hpp"
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/json_fields.hpp"
+#include "calmride/core/text.hpp"
 #include "clothoid.hpp"
 #include "xml_load.hpp"
 
@@ -45,12 +46,9 @@ class Reader {
     return a ? parse_number(a.value(), element + "@" + name) : fallback;
   }
   double parse_number(const char* text, const std::string& field) const {
-    char* end = nullptr;
-    const double v = std::strtod(text, &end);
-    while (end && (*end == ' ' || *end == '\t')) ++end;
-    if (end == text || (end && *end != '\0') || !std::isfinite(v))
-      fail(field, std::string("\"") + text + "\"", "is not a finite number");
-    return v;
+    const std::optional<double> v = core::finite_number(text);
+    if (!v) fail(field, std::string("\"") + text + "\"", "is not a finite number");
+    return *v;
   }
   int integer(const pugi::xml_node& node, const char* name, const std::string& element) const {
     const double v = number(node, name, element);

@@ -1,9 +1,23 @@
 #pragma once
 // Text for reports printed to people and for free-text cells of our files.
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <optional>
 #include <string>
 
 namespace calmride::core {
+
+// The finite number a file's text holds (white space after it allowed), or none:
+// what the XML readers take from an attribute or an element.
+inline std::optional<double> finite_number(const char* text) {
+  char* end = nullptr;
+  const double v = std::strtod(text, &end);
+  while (*end != '\0' && std::strchr(" \t\r\n", *end) != nullptr) ++end;
+  if (end == text || *end != '\0' || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
 
 // value with `decimals` digits after the point ("%.*f").
 inline std::string fixed(double value, int decimals) {
