@@ -106,7 +106,9 @@ class Reader {
       const pugi::xml_node bound = node.child(name);
       if (!bound) fail(element + "/" + name, "", "is missing");
       *into = points(bound, element + "/" + name);
-      if (into->size() < 2) fail(element + "/" + name, std::to_string(into->size()) + " points", "needs two at least");
+      if (into->size() < 2)
+        fail(element + "/" + name, std::to_string(into->size()) + (into->size() == 1 ? " point" : " points"),
+             "needs two at least");
     }
     if (l.left.size() != l.right.size())
       fail(element, std::to_string(l.left.size()) + " left and " + std::to_string(l.right.size()) + " right points",
