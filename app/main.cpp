@@ -230,7 +230,7 @@ struct TrackArgs {
     app::TrackSpec s;
     s.controller = tracking::parse_controller(controller, kCommandLine);
     s.model = vehicle::parse_model(model, kCommandLine);
-    if (!vehicle_file.empty()) s.vehicle = vehicle::read_vehicle_params(vehicle_file);
+    if (!vehicle_file.empty()) s.vehicle = vehicle::read_vehicle_params(vehicle_file), s.vehicle_given = true;
     if (!gains_file.empty()) s.gains = tracking::read_gains(gains_file);
     if (!thresholds_file.empty()) s.thresholds = tracking::read_thresholds(thresholds_file);
     return s;
@@ -292,7 +292,7 @@ void track_trajectory_command(const TrackArgs& args) {
   }
   to.write_plan(run.on_route.plan);
   output::write_json_atomic(to.path() / "trajectory.json", drives::to_json(run.on_route.check, run.trajectory));
-  to.write_tracking(run.tracked.log, run.tracked.report, spec.vehicle, nullptr);
+  to.write_tracking(run.tracked.log, run.tracked.report, run.car, nullptr);
   std::cout << drives::brief_report(run.on_route.check, run.trajectory) << app::brief_report(run.on_route.plan, to)
             << app::brief_report(run.tracked, to);
 }

@@ -130,34 +130,51 @@ tracking::SimOptions simulation_on(const scenarios::Route& route) {
 }
 
 tracking::FeasibilityReport verdict(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec,
-                                    const tracking::SimLog& log) {
-  tracking::FeasibilityReport report = tracking::analyse(plan, route, spec.vehicle, log, spec.thresholds);
+                                    const tracking::SimLog& log, tracking::LaneRule lane_rule) {
+  tracking::FeasibilityReport report =
+      tracking::analyse(plan, route, spec.vehicle, log, spec.thresholds, {}, lane_rule);
   if (spec.sickness) report.sickness = tracking::compare_sickness(plan, log, *spec.sickness, spec.sickness_laps);
   report.controller = spec.controller;
   report.model = spec.model;
   return report;
 }
 
-TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec) {
+TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec,
+                  tracking::LaneRule lane_rule) {
   TrackResult r;
   r.log = tracking::simulate(plan, spec.vehicle, spec.model, spec.controller, spec.gains, simulation_on(route));
-  r.report = verdict(plan, route, spec, r.log);
+  r.report = verdict(plan, route, spec, r.log, lane_rule);
   return r;
 }
 
 namespace {
 
 // A lane through the trajectory's points, as lane.csv will hold them (the numbers
-// rounded as the file writes them, so the run reloads the very same route).
-scenarios::LanePoints lane_of(const drives::Trajectory& tr, core::CsvTable& table) {
+// rounded as the file writes them, so the run reloads the very same route). Its speed
+// limit: the world's lane under each point; elsewhere (and without a world) 10 % + 1 m/s
+// above the trajectory's top speed.
+scenarios::LanePoints lane_of(const drives::Trajectory& tr, const scenarios::World* world, core::CsvTable& table) {
   const auto rounded = [](double v) { return std::stod(core::format_number(v)); };
   scenarios::LanePoints points;
-  points.v_max = rounded(1.1 * *std::max_element(tr.v.begin(), tr.v.end()) + 1.0);
+  const double free = rounded(1.1 * *std::max_element(tr.v.begin(), tr.v.end()) + 1.0);
+  const scenarios::MotionTrack states = drives::motion_track(tr);
+  const scenarios::RoadLane* lane = nullptr;
   for (std::size_t i = 0; i < tr.x.size(); ++i) {
     points.x.push_back(rounded(tr.x[i])), points.y.push_back(rounded(tr.y[i])), points.rows.push_back(tr.lines[i]);
-    table.add_row({points.x.back(), points.y.back(), *points.v_max});
+    if (world) lane = scenarios::lane_at(*world, {tr.x[i], tr.y[i]}, states.heading[i], lane);
+    points.v_max_at.push_back(lane ? rounded(lane->v_max) : free);
+    points.v_max = std::max(points.v_max.value_or(0.0), points.v_max_at.back());
+    table.add_row({points.x.back(), points.y.back(), points.v_max_at.back()});
   }
   return points;
+}
+
+// The trajectory file, in the steps of `time_step`, else the world's or the road's.
+drives::Trajectory read_in(const std::string& file, std::optional<double> time_step, const scenarios::World* world,
+                           const std::optional<scenarios::ScenarioRef>& scenario) {
+  const std::optional<std::string> problem = scenario ? scenario->selection.planning_problem : std::nullopt;
+  if (!time_step && world) time_step = world->time_step;
+  return drives::read_trajectory(file, time_step, problem);
 }
 
 }  // namespace
@@ -165,17 +182,23 @@ scenarios::LanePoints lane_of(const drives::Trajectory& tr, core::CsvTable& tabl
 TrajectoryRun trajectory_run(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,
                              const fs::path& lane_path, std::optional<double> time_step) {
   TrajectoryRun run;
+  if (scenario) run.world = scenarios::load_world(*scenario);
   scenarios::Scenario road;
   std::string source;
-  if (scenario) {
+  if (scenario && !run.world) {  // a road without a world: the trajectory on its lane
     road = scenarios::load_scenario(*scenario), source = recorded_source(*scenario);
-    run.trajectory =
-        drives::read_trajectory(file, time_step ? time_step : road.time_step, scenario->selection.planning_problem);
-  } else {
-    run.trajectory = drives::read_trajectory(file, time_step);
+    run.trajectory = read_in(file, time_step ? time_step : road.time_step, nullptr, scenario);
+  } else {  // its own path; a world adds the speed limits under it (and is judged against, in track_trajectory)
+    run.trajectory = read_in(file, time_step, run.world ? &*run.world : nullptr, scenario);
+    if (run.world && !scenario->selection.planning_problem && !run.trajectory.planning_problem.empty() &&
+        run.trajectory.planning_problem != run.world->problem) {  // the problem the solution solves
+      scenarios::ScenarioRef solved = *scenario;
+      solved.selection.planning_problem = run.trajectory.planning_problem;
+      run.world = scenarios::load_world(solved);
+    }
     core::CsvTable table({"x", "y", "v_max"});
     source = fs::absolute(lane_path).string();
-    road = scenarios::points_scenario(lane_of(run.trajectory, table), source);
+    road = scenarios::points_scenario(lane_of(run.trajectory, run.world ? &*run.world : nullptr, table), source);
     road.initial_speed = road.v_max;
     run.lane_csv = table.text();
   }
@@ -186,10 +209,36 @@ TrajectoryRun trajectory_run(const std::string& file, const std::optional<scenar
   return run;
 }
 
+namespace {
+
+// The car with the benchmark vehicle's body (length, width; its wheel track narrowed to
+// fit within the body, kBodyToTrack less).
+constexpr double kBodyToTrack = 0.2;  // m
+vehicle::VehicleParams with_body(vehicle::VehicleParams car, const scenarios::Footprint& body) {
+  car.body_length = body.length, car.body_width = body.width;
+  car.track_width = std::min(car.track_width, body.width - kBodyToTrack);
+  return car;
+}
+
+}  // namespace
+
 TrajectoryRun track_trajectory(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,
                                const fs::path& lane_path, const TrackSpec& spec, std::optional<double> time_step) {
   TrajectoryRun run = trajectory_run(file, scenario, lane_path, time_step);
-  run.tracked = track(run.on_route.plan, *run.route, spec);
+  run.car = spec.vehicle;
+  if (!run.world) {
+    run.tracked = track(run.on_route.plan, *run.route, spec);
+    return run;
+  }
+  const std::optional<int> set = drives::vehicle_set(run.trajectory.benchmark_id);
+  const scenarios::Footprint planned_box =
+      set ? drives::benchmark_footprint(*set, run.trajectory.source) : tracking::body_footprint(spec.vehicle);
+  TrackSpec driven = spec;
+  if (set && !spec.vehicle_given) run.car = driven.vehicle = with_body(spec.vehicle, planned_box);
+  run.tracked = track(run.on_route.plan, *run.route, driven, tracking::LaneRule::world_road);
+  const tracking::WorldMotion motion{&*run.world, drives::motion_track(run.trajectory), planned_box,
+                                     run.trajectory.t.front()};
+  tracking::judge_world(run.tracked.report, motion, run.tracked.log, run.car, spec.thresholds);
   return run;
 }
 

@@ -86,13 +86,17 @@ struct TrackSpec {
   // Predicted sickness, planned vs achieved, after the drive and after `sickness_laps` laps (off: nullopt).
   std::optional<planner::SicknessOptions> sickness = planner::SicknessOptions{};
   int sickness_laps = 30;
+  // `vehicle` came from the user (--vehicle): a benchmark solution's vehicle set does not resize its body.
+  bool vehicle_given = false;
 };
 
 struct TrackResult {
   tracking::SimLog log;
   tracking::FeasibilityReport report;
 };
-TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec);
+// With LaneRule::world_road the route's lane edges are not judged (a world's road is, by judge_world).
+TrackResult track(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec,
+                  tracking::LaneRule lane_rule = tracking::LaneRule::route_lane);
 
 // calmride track --trajectory: another planner's trajectory file on the scenario's
 // lane as a plan (drives::trajectory_plan), recording the scenario so the run
@@ -103,12 +107,17 @@ struct TrajectoryRun {
   TrackResult tracked;
   std::string lane_csv;                   // without a scenario: the lane built from the trajectory, for `lane_path`
   std::optional<scenarios::Route> route;  // the plan's
+  std::optional<scenarios::World> world;  // a CommonRoad scenario's: judged against (road users, road, goal, start)
+  vehicle::VehicleParams car;             // the car driven (vehicle.json)
 };
 // The trajectory file as a plan on the scenario's route, recording the scenario; without
 // one, on a lane through the trajectory's own points (scenarios::points_scenario, its
 // speed limit 10 % + 1 m/s above the trajectory's top speed), recorded as `lane_path`,
 // where the caller writes lane_csv.
 // A CommonRoad solution's steps are `time_step` s long, else the scenario's (CommonRoad) time step.
+// A CommonRoad scenario is a world (scenarios::load_world): the trajectory then drives its own
+// path, with the speed limits of the lanelets under it, and is judged against the world. A
+// solution's benchmark vehicle (its id's set) gives the car driven its body, unless spec.vehicle_given.
 TrajectoryRun trajectory_run(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,
                              const std::filesystem::path& lane_path = {}, std::optional<double> time_step = {});
 TrajectoryRun track_trajectory(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,

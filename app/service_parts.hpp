@@ -18,7 +18,8 @@ std::string recorded_source(scenarios::ScenarioRef scenario);
 tracking::SimOptions simulation_on(const scenarios::Route& route);
 // The verdict on a tracked plan, with the sickness comparison the spec asks for.
 tracking::FeasibilityReport verdict(const planner::Plan& plan, const scenarios::Route& route, const TrackSpec& spec,
-                                    const tracking::SimLog& log);
+                                    const tracking::SimLog& log,
+                                    tracking::LaneRule lane_rule = tracking::LaneRule::route_lane);
 
 // The solver the options choose: Ipopt, or calmride's own with Ipopt behind it.
 // One per plan: the structure cache of calmride's serves every step of a run.

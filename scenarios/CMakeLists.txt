@@ -23,6 +23,9 @@ add_library(calmride_scenarios
   src/opendrive_route.cpp
   src/lane_transition.cpp
   src/points_lane.cpp
+  src/shapes.cpp
+  src/world.cpp
+  src/world_check.cpp
   ${embedded})
 target_include_directories(calmride_scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(calmride_scenarios PUBLIC calmride_core Eigen3::Eigen PRIVATE pugixml::pugixml calmride_warnings)

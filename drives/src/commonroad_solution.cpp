@@ -9,6 +9,7 @@
 
 #include <pugixml.hpp>
 
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -50,6 +51,35 @@ std::pair<pugi::xml_node, const char*> trajectory_of(const pugi::xml_node& root,
 
 }  // namespace
 
+std::optional<int> vehicle_set(const std::string& benchmark_id) {
+  const std::string model = benchmark_id.substr(0, benchmark_id.find(':'));
+  if (model.size() < 2 || !std::isdigit(static_cast<unsigned char>(model.back()))) return std::nullopt;
+  return model.back() - '0';
+}
+
+scenarios::Footprint benchmark_footprint(int set, const std::string& source) {
+  switch (set) {
+    case 1: return {4.298, 1.674, 0.0};
+    case 2: return {4.508, 1.610, 0.0};
+    case 3: return {4.569, 1.844, 0.0};
+    default:
+      throw InputError(source, "CommonRoadSolution@benchmark_id", "vehicle set " + std::to_string(set),
+                       "CommonRoad's vehicle parameter sets are 1 (Ford Escort), 2 (BMW 320i) and 3 (VW Vanagon)");
+  }
+}
+
+scenarios::MotionTrack motion_track(const Trajectory& tr) {
+  scenarios::MotionTrack m;
+  m.t = tr.t, m.x = tr.x, m.y = tr.y, m.v = tr.v;
+  m.heading = tr.heading;
+  if (m.heading.empty())
+    for (std::size_t i = 0; i < tr.x.size(); ++i) {
+      const std::size_t a = i == 0 ? 0 : i - 1, b = std::min(i + 1, tr.x.size() - 1);
+      m.heading.push_back(std::atan2(tr.y[b] - tr.y[a], tr.x[b] - tr.x[a]));
+    }
+  return m;
+}
+
 Trajectory read_commonroad_solution(const std::filesystem::path& path, double time_step,
                                     const std::optional<std::string>& planning_problem) {
   Trajectory tr;
@@ -81,6 +111,8 @@ Trajectory read_commonroad_solution(const std::filesystem::path& path, double ti
   }
   tr.speeds_given = true;
   tr.element = base;
+  tr.benchmark_id = root.attribute("benchmark_id").value();
+  tr.planning_problem = trajectory.attribute("planningProblem").value();
   check_trajectory(tr);
   return tr;
 }

@@ -19,7 +19,19 @@
 namespace calmride::scenarios::commonroad {
 namespace {
 
-constexpr double kMaxLaneWidth = 30.0;  // m
+constexpr double kMaxLaneWidth = 30.0;      // m
+constexpr double kMaxObstacleSize = 100.0;  // m, a road user's extent
+constexpr double kMaxRegionSize = 1e4;      // m, a goal region's
+constexpr std::size_t kMaxStates = 100000;  // a road user's recorded states
+
+Bounds bounds_of(const std::vector<Shape>& shapes) {
+  Bounds all = bounds(shapes.front());
+  for (const Shape& s : shapes) {
+    const Bounds b = bounds(s);
+    all.radius = std::max(all.radius, (b.centre - all.centre).norm() + b.radius);
+  }
+  return all;
+}
 
 // Max-speed traffic sign ids (2020a trafficSignID): Germany's 274, the USA's R2-1 and
 // the named form some converters write. Their additionalValue is m/s.
@@ -76,6 +88,46 @@ class Reader {
       out.emplace_back(number(p, "x", where), number(p, "y", where));
     }
     return out;
+  }
+
+  // The shapes under `node` (a <shape> or <position>): rectangles (length, width, optional
+  // orientation and center), circles (radius, optional center), polygons (three points at
+  // least) and shape groups of them, appended to `out`; each within (0, max_size) m.
+  void shapes(const pugi::xml_node& node, const std::string& element, double max_size, std::vector<Shape>& out) const {
+    int index = 0;
+    for (const pugi::xml_node s : node.children()) {
+      const std::string name = s.name(), where = element + "/" + name + "[" + std::to_string(index++) + "]";
+      if (name == "shapeGroup") {
+        shapes(s, where, max_size, out);
+        continue;
+      }
+      const Eigen::Vector2d centre = s.child("center") ? Eigen::Vector2d(number(s.child("center"), "x", where + "/center"),
+                                                                         number(s.child("center"), "y", where + "/center"))
+                                                       : Eigen::Vector2d::Zero();
+      double size = 0.0;
+      if (name == "rectangle") {
+        const double length = number(s, "length", where), width = number(s, "width", where);
+        out.push_back(rectangle(length, width, centre, s.child("orientation") ? number(s, "orientation", where) : 0.0));
+        size = std::min(length, width) > 0.0 ? std::max(length, width) : 0.0;
+      } else if (name == "circle") {
+        out.push_back(circle(number(s, "radius", where), centre));
+        size = 2.0 * out.back().radius;
+      } else if (name == "polygon") {
+        Shape p{points(s, where), 0.0};
+        if (p.vertices.size() < 3)
+          fail(where, std::to_string(p.vertices.size()) + (p.vertices.size() == 1 ? " point" : " points"),
+               "a polygon needs three at least");
+        double area = 0.0;
+        for (std::size_t i = 0, j = p.vertices.size() - 1; i < p.vertices.size(); j = i++)
+          area += p.vertices[j].x() * p.vertices[i].y() - p.vertices[i].x() * p.vertices[j].y();
+        size = std::abs(area) > 1e-6 ? 2.0 * bounds(p).radius : 0.0;
+        out.push_back(std::move(p));
+      } else {
+        continue;  // not a shape (a <point> position, whitespace)
+      }
+      if (!(size > 0.0 && size < max_size))
+        fail(where, "size " + number_text(size) + " m", "expected a shape of size within (0, " + number_text(max_size) + ") m");
+    }
   }
 
   // A shape's centre: a point, a rectangle's or circle's center, a polygon's vertex mean.
@@ -175,20 +227,23 @@ class Reader {
     o.type = node.child("type").text().get();
     o.dynamic =
         std::string(node.name()) == "dynamicObstacle" || std::string(node.child("role").text().get()) == "dynamic";
-    const pugi::xml_node shape = node.child("shape");
-    if (const pugi::xml_node r = shape.child("rectangle")) {
-      o.length = number(r, "length", element + "/shape/rectangle");
-      o.width = number(r, "width", element + "/shape/rectangle");
-    } else if (const pugi::xml_node c = shape.child("circle")) {
-      o.length = o.width = 2.0 * number(c, "radius", element + "/shape/circle");
+    if (!node.child("shape")) fail(element + "/shape", "", "is missing");
+    shapes(node.child("shape"), element + "/shape", kMaxObstacleSize, o.shapes);
+    if (o.shapes.size() == 1 && !o.shapes.front().circle() && o.shapes.front().vertices.size() == 4 &&
+        node.child("shape").child("rectangle")) {
+      const pugi::xml_node r = node.child("shape").child("rectangle");
+      o.length = number(r, "length", element), o.width = number(r, "width", element);
     } else {
-      o.length = o.width = 1.0;  // polygons and shape groups: a marker box
+      o.length = o.width = 2.0 * bounds_of(o.shapes).radius;  // drawn as the box around its shapes
     }
-    if (!(o.length > 0.0 && o.width > 0.0 && o.length < 100.0 && o.width < 100.0))
-      fail(element + "/shape", number_text(o.length) + " x " + number_text(o.width) + " m",
-           "expected a size within (0, 100) m");
     if (!node.child("initialState")) fail(element + "/initialState", "", "is missing");
     o.states.push_back(state(node.child("initialState"), element + "/initialState", 0.0));
+    const std::size_t count = std::distance(node.child("trajectory").children("state").begin(),
+                                            node.child("trajectory").children("state").end());
+    if (count > kMaxStates)
+      fail(element + "/trajectory", std::to_string(count) + " states",
+           "expected at most " + std::to_string(kMaxStates) + " (" + std::to_string(kMaxStates / 36000) +
+               " h at 0.1 s)");
     int n = 0;
     for (const pugi::xml_node st : node.child("trajectory").children("state")) {
       const std::string where = element + "/trajectory/state[" + std::to_string(n++) + "]";
@@ -197,6 +252,18 @@ class Reader {
         fail(where + "/time", std::to_string(o.states.back().time_step), "must follow the state before in time");
     }
     return o;
+  }
+
+  GoalState goal_state(const pugi::xml_node& goal, const std::string& where) const {
+    GoalState out;
+    if (const pugi::xml_node pos = goal.child("position")) {
+      for (const pugi::xml_node l : pos.children("lanelet")) out.lanelets.push_back(ref(l, where + "/position"));
+      shapes(pos, where + "/position", kMaxRegionSize, out.shapes);
+    }
+    for (const auto& [name, into] : {std::pair{"time", &out.time_step}, std::pair{"orientation", &out.orientation},
+                                     std::pair{"velocity", &out.velocity}})
+      if (goal.child(name)) *into = range(goal.child(name), where + "/" + name);
+    return out;
   }
 
   PlanningProblem problem(const pugi::xml_node& node) const {
@@ -218,12 +285,12 @@ class Reader {
     int g = 0;
     for (const pugi::xml_node goal : node.children("goalState")) {
       const std::string where = element + "/goalState[" + std::to_string(g++) + "]";
-      if (const pugi::xml_node pos = goal.child("position")) {
-        for (const pugi::xml_node l : pos.children("lanelet")) p.goal_lanelets.push_back(ref(l, where + "/position"));
+      p.goals.push_back(goal_state(goal, where));
+      const GoalState& last = p.goals.back();
+      p.goal_lanelets.insert(p.goal_lanelets.end(), last.lanelets.begin(), last.lanelets.end());
+      if (const pugi::xml_node pos = goal.child("position"))
         if (const auto c = centre(pos, where + "/position")) p.goal_points.push_back(*c);
-      }
-      if (g == 1 && goal.child("time")) p.goal_time = range(goal.child("time"), where + "/time");
-      if (g == 1 && goal.child("velocity")) p.goal_velocity = range(goal.child("velocity"), where + "/velocity");
+      if (g == 1) p.goal_time = last.time_step, p.goal_velocity = last.velocity;
     }
     return p;
   }

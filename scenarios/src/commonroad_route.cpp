@@ -393,3 +393,30 @@ std::string describe(const Document& d) {
 }
 
 }  // namespace calmride::scenarios::commonroad
+
+namespace calmride::scenarios::commonroad {
+
+World world_of(const Document& d, const std::optional<std::string>& problem_id) {
+  World w;
+  w.source = d.source;
+  w.time_step = d.time_step;
+  const PlanningProblem* problem = d.problems.empty() && !problem_id ? nullptr : &problem_named(d, problem_id);
+  const double default_v_max = std::max(kUrbanDefault, problem ? problem->velocity : 0.0);
+  for (const Lanelet& l : d.lanelets) {
+    w.lanes.push_back(road_lane(l.id, l.left, l.right, l.v_max.value_or(is_highway(l) ? kHighwayDefault : default_v_max)));
+    w.lanes.back().successors = l.successors, w.lanes.back().predecessors = l.predecessors;
+  }
+  for (const Obstacle& o : d.obstacles) {
+    RoadUser u{o.id, o.type, o.dynamic, o.shapes, {}};
+    for (const Obstacle::State& st : o.states) u.states.push_back({st.time_step * d.time_step, st.x, st.y, st.orientation});
+    w.users.push_back(std::move(u));
+  }
+  if (!problem) return w;
+  w.problem = problem->id;
+  w.start = StartState{"planningProblem[id=" + problem->id + "]/initialState", problem->position, problem->orientation,
+                       problem->velocity, problem->time_step};
+  w.goal = problem->goals;
+  return w;
+}
+
+}  // namespace calmride::scenarios::commonroad

@@ -68,7 +68,7 @@ LanePoints read_lane_points(const std::string& path) {
     if (!(std::abs(p.x.back()) <= core::kMaxCoordinate && std::abs(p.y.back()) <= core::kMaxCoordinate))
       throw InputError(path, "row " + std::to_string(csv.lines[i]) + ", column x", number_text(p.x.back()),
                        "coordinates must lie within 1e7 m of the origin");
-    if (cv) p.v_max = std::max(p.v_max.value_or(0.0), csv.rows[i][*cv]);
+    if (cv) p.v_max = std::max(p.v_max.value_or(0.0), csv.rows[i][*cv]), p.v_max_at.push_back(csv.rows[i][*cv]);
   }
   return p;
 }
@@ -121,8 +121,9 @@ Scenario points_scenario(const LanePoints& in, const std::string& source) {
   for (std::size_t i = 0; i < in.x.size(); ++i) {
     const Eigen::Vector2d at(in.x[i], in.y[i]);
     if (pts.empty() || (at - pts.back().at).norm() >= kMinSpacing)
-      pts.push_back({at, kPointsLaneWidth, std::nullopt, "row " + std::to_string(i < in.rows.size() ? in.rows[i] : 0),
-                     std::nullopt});
+      pts.push_back({at, kPointsLaneWidth,
+                     i < in.v_max_at.size() ? std::optional<double>(in.v_max_at[i]) : std::nullopt,
+                     "row " + std::to_string(i < in.rows.size() ? in.rows[i] : 0), std::nullopt});
   }
   if (pts.size() < 2)
     throw InputError(source, "rows", std::to_string(in.x.size()),

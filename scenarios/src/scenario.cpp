@@ -340,6 +340,10 @@ Pose2 Scenario::MapFrame::to_map(const Pose2& p) const {
 
 std::optional<MovingBox::State> MovingBox::at(double t) const {
   if (states.size() == 1) return states.front();
+  return between(states, t);
+}
+
+std::optional<MovingBox::State> MovingBox::between(const std::vector<State>& states, double t) {
   if (states.empty() || t < states.front().t || t > states.back().t) return std::nullopt;
   const auto next =
       std::upper_bound(states.begin(), states.end(), t, [](double time, const State& st) { return time < st.t; });

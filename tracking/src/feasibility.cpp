@@ -1,4 +1,5 @@
 #include "calmride/tracking/feasibility.hpp"
+#include "world_verdict.hpp"
 
 #include "calmride/core/constants.hpp"
 #include "calmride/core/interpolate.hpp"
@@ -210,7 +211,7 @@ void measure_log(FeasibilityReport& r, const scenarios::Route& route, const vehi
 }
 
 // The closed loop's reasons and warnings against the thresholds.
-void judge_closed_loop(FeasibilityReport& r, const FeasibilityThresholds& th) {
+void judge_closed_loop(FeasibilityReport& r, const FeasibilityThresholds& th, LaneRule lane_rule) {
   const bool sloped = r.planned.max_grade > 0.0 || r.planned.max_bank > 0.0;
   if (r.max_lateral_error > th.max_lateral_error)
     r.reasons.push_back("max lateral error " + number_text(r.max_lateral_error) + " m exceeds " +
@@ -233,7 +234,7 @@ void judge_closed_loop(FeasibilityReport& r, const FeasibilityThresholds& th) {
     if (fraction > th.max_saturation)
       r.reasons.push_back(std::string(name) + " saturated " + number_text(std::round(fraction * 1000.0) / 10.0) +
                           "% of the time");
-  if (r.lane_departure_time > th.max_lane_departure)
+  if (lane_rule == LaneRule::route_lane && r.lane_departure_time > th.max_lane_departure)
     r.reasons.push_back("the footprint left the lane for " + number_text(r.lane_departure_time) + " s" +
                         at(r.lane_departures.empty() ? 0.0 : r.lane_departures.front().begin));
 }
@@ -241,7 +242,8 @@ void judge_closed_loop(FeasibilityReport& r, const FeasibilityThresholds& th) {
 }  // namespace
 
 FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route, const vehicle::VehicleParams& p,
-                          const SimLog& log, const FeasibilityThresholds& th, const planner::ComfortSettings& comfort) {
+                          const SimLog& log, const FeasibilityThresholds& th, const planner::ComfortSettings& comfort,
+                          LaneRule lane_rule) {
   FeasibilityReport r;
   r.planned = check_planned_limits(plan, p, th.max_friction_use, &route);
   judge_planned(r, th);
@@ -258,7 +260,7 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   r.d_ms = {m.d_ms, a.d_ms}, r.d_ma = {m.d_ma, a.d_ma}, r.msdv = {m.msdv, a.msdv};
   r.peak_ax = {m.peak_ax, a.peak_ax}, r.peak_ay = {m.peak_ay, a.peak_ay}, r.peak_a = {m.peak_a, a.peak_a};
   r.travel_time = {m.travel_time, log.rows.empty() ? 0.0 : log.rows.back().t};
-  judge_closed_loop(r, th);
+  judge_closed_loop(r, th, lane_rule);
   r.feasible = r.reasons.empty();
   return r;
 }
@@ -343,6 +345,7 @@ nlohmann::json to_json(const FeasibilityReport& r) {
                                                {"solve_ms_p99", c.solve_ms_p99},
                                                {"solve_ms_max", c.solve_ms_max}};
   }
+  if (r.world) add_world(out, *r.world);
   if (r.sickness) {
     const SicknessComparison& s = *r.sickness;
     out["sickness"] = {{"model", planner::to_string(s.options.model)},

@@ -5,6 +5,7 @@
 #include "calmride/planner/comfort.hpp"
 #include "calmride/planner/plan.hpp"
 #include "calmride/scenarios/route.hpp"
+#include "calmride/scenarios/world_check.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -24,7 +25,18 @@ struct Trajectory {
   std::vector<double> heading;  // rad, the file's (empty without a heading column)
   std::vector<double> ax, ay;   // m/s^2, longitudinal and lateral, the file's (empty without the columns)
   std::string element;          // a solution's state elements ("ksTrajectory[planningProblem=1]/ksState"); "" for CSVs
+  std::string planning_problem; // a solution's: the problem its trajectory solves
+  std::string benchmark_id;     // a solution's ("KS2:SM1:DEU_Guetersloh-36_1_T-1:2020a"); "" for CSVs
 };
+
+// The vehicle parameter set a benchmark id names (its first field's digit: KS2 -> 2), if any.
+std::optional<int> vehicle_set(const std::string& benchmark_id);
+// The benchmark's vehicle rectangle of parameter set 1 (Ford Escort, 4.298 x 1.674 m), 2 (BMW 320i,
+// 4.508 x 1.610 m) or 3 (VW Vanagon, 4.569 x 1.844 m), centred at a state's position (CommonRoad's
+// vehicle models); InputError naming `source` for another set.
+scenarios::Footprint benchmark_footprint(int set, const std::string& source);
+// The trajectory's states (world times: t + offset s) with headings from the file, else along its path.
+scenarios::MotionTrack motion_track(const Trajectory& trajectory);
 
 // The checks every trajectory passes, whatever its format (InputError naming the point):
 // at least 2 points, times increasing, no point farther than 100 m from the one before,

@@ -1,8 +1,10 @@
 #pragma once
 // CommonRoad scenarios (formats 2018b and 2020a, docs/SCENARIOS.md): the lanelet
 // network, planning problems and obstacles as read, and the route along a chain
-// of lanelets as a Scenario. Obstacles are drawn, never simulated or planned around.
+// of lanelets as a Scenario; the whole file as a World for the world checks.
+// Obstacles are drawn and checked against, never simulated or planned around.
 #include "calmride/scenarios/scenario.hpp"
+#include "calmride/scenarios/world.hpp"
 
 #include <Eigen/Core>
 
@@ -26,12 +28,6 @@ struct Lanelet {
   double length() const;  // m, of the centre line
 };
 
-// An initial state or goal value: exact, or an interval (its middle is used).
-struct Range {
-  double low = 0.0, high = 0.0;
-  double mid() const { return 0.5 * (low + high); }
-};
-
 struct PlanningProblem {
   std::string id;
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  // m (a shape's centre when the state gives a shape)
@@ -41,13 +37,15 @@ struct PlanningProblem {
   std::vector<std::string> goal_lanelets;         // lanelets named by the goal states' positions
   std::vector<Eigen::Vector2d> goal_points;       // centres of the goal states' shapes
   std::optional<Range> goal_time, goal_velocity;  // steps, m/s (first goal state)
+  std::vector<GoalState> goals;                   // every goal state, whole
 };
 
 // An obstacle as recorded: a box moving through its states (static: one state).
 struct Obstacle {
   std::string id, type;
   bool dynamic = false;
-  double length = 0.0, width = 0.0;  // m, of its rectangle (a circle's diameter both)
+  double length = 0.0, width = 0.0;  // m, of its rectangle (else of the box around its shapes), for drawing
+  std::vector<Shape> shapes;         // in its own frame (x along its orientation)
   struct State {
     int time_step = 0;
     double x = 0.0, y = 0.0, orientation = 0.0;  // m, rad
@@ -78,5 +76,10 @@ std::string describe(const Document& document);
 // by default): centre line, widths, speed limits, start state, lanelets and
 // obstacles for drawing. InputError naming the lanelet or problem.
 Scenario import_route(const Document& document, const RoadSelection& selection);
+
+// The file's world: every lanelet as a road lane (its limit, or the route's default), every
+// obstacle as a road user (times: step x time step), and `problem`'s start and goal (the
+// first problem by default; none when the file has none). InputError naming an unknown problem.
+World world_of(const Document& document, const std::optional<std::string>& problem);
 
 }  // namespace calmride::scenarios::commonroad

@@ -79,6 +79,8 @@ struct MovingBox {
   // Where it is at t (s): between states linearly (heading the short way round); one
   // state: always there; otherwise nowhere before the first state or after the last.
   std::optional<State> at(double t) const;
+  // Between two of `states` (by time) at t, nowhere before the first or after the last.
+  static std::optional<State> between(const std::vector<State>& states, double t);
 };
 
 struct Scenario {
@@ -161,6 +163,7 @@ struct LanePoints {
   std::vector<double> x, y;
   std::vector<int> rows;        // the file's line of each point, for messages
   std::optional<double> v_max;  // m/s, the lane's speed limit (default: the scenario default)
+  std::vector<double> v_max_at;  // m/s from each point to the next (empty: v_max throughout)
 };
 inline constexpr double kPointsLaneWidth = 3.5;  // m
 Scenario points_scenario(const LanePoints& points, const std::string& source);

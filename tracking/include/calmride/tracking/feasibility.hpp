@@ -5,6 +5,7 @@
 // use, lane departure. A verdict with its reasons.
 #include "calmride/planner/plan.hpp"
 #include "calmride/scenarios/route.hpp"
+#include "calmride/scenarios/world_check.hpp"
 #include "calmride/tracking/closed_loop.hpp"
 
 #include "calmride/core/fields.hpp"
@@ -29,6 +30,7 @@ struct FeasibilityThresholds {
   // acceleration than this times the plan's own (per-segment) peak. A curvature
   // step on the road itself (line into arc) costs the C2 path about 1.09.
   double max_path_lateral_ratio = 1.15;
+  double min_ttc = 1.5;  // s: a shorter time to collision with a road user is a warning
 };
 template <class Self, class Visitor, core::FieldsOf<Self, FeasibilityThresholds> = 0>
 void visit_fields(Self& t, Visitor&& v) {
@@ -39,6 +41,7 @@ void visit_fields(Self& t, Visitor&& v) {
   v("max_saturation", t.max_saturation, Rule::non_negative);
   v("max_lane_departure", t.max_lane_departure, Rule::non_negative);
   v("max_path_lateral_ratio", t.max_path_lateral_ratio, Rule::non_negative);
+  v("min_ttc", t.min_ttc, Rule::non_negative);
 }
 // JSON with the same keys (all optional); InputError on unknown keys or bad values.
 FeasibilityThresholds read_thresholds(const std::string& path);
@@ -83,6 +86,15 @@ struct SicknessComparison {
 SicknessComparison compare_sickness(const planner::Plan& plan, const SimLog& log,
                                     const planner::SicknessOptions& options = {}, int laps = 30);
 
+// The world checks in a verdict (docs/VALIDATION.md): the planned states and the car as driven
+// against the scenario's road users, road, goal and start.
+struct WorldVerdict {
+  int road_users = 0;
+  scenarios::MotionFigures planned;
+  std::optional<scenarios::MotionFigures> achieved;  // when tracked
+  std::optional<scenarios::StartFigures> start;      // with a planning problem
+};
+
 struct FeasibilityReport {
   PlannedLimits planned;
   bool tracked = false;
@@ -104,6 +116,7 @@ struct FeasibilityReport {
   double peak_vertical_accel = 0;  // m/s^2, achieved |a_z| (world, gravity-free)
   double lane_departure_time = 0;  // s
   std::vector<Interval> lane_departures;
+  std::optional<WorldVerdict> world;  // with a scenario's world (world checks)
   bool feasible = false;
   std::vector<std::string> reasons;   // why not (empty when feasible)
   std::vector<std::string> warnings;  // what the verdict does not fail on but a reader should know
@@ -114,9 +127,27 @@ struct FeasibilityReport {
 PlannedLimits check_planned_limits(const planner::Plan& plan, const vehicle::VehicleParams& params,
                                    double max_friction_use, const scenarios::Route* route = nullptr);
 
+// Which edges the car's footprint must keep within: the route's lane, or none here (a
+// world's road is judged by judge_world instead).
+enum class LaneRule { route_lane, world_road };
+
 FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& route,
                           const vehicle::VehicleParams& params, const SimLog& log,
-                          const FeasibilityThresholds& thresholds = {}, const planner::ComfortSettings& comfort = {});
+                          const FeasibilityThresholds& thresholds = {}, const planner::ComfortSettings& comfort = {},
+                          LaneRule lane_rule = LaneRule::route_lane);
+
+// The motion in its world: `planned` (world times) with `planned_box`, and the log (its t = 0
+// at world time `t0`) with the car's body; the figures into r.world, reasons and warnings into r.
+struct WorldMotion {
+  const scenarios::World* world = nullptr;
+  scenarios::MotionTrack planned;
+  scenarios::Footprint planned_box;
+  double t0 = 0.0;  // s
+};
+void judge_world(FeasibilityReport& r, const WorldMotion& motion, const SimLog& log,
+                 const vehicle::VehicleParams& car, const FeasibilityThresholds& thresholds);
+// The car's body as a footprint about its centre of gravity.
+scenarios::Footprint body_footprint(const vehicle::VehicleParams& car);
 
 nlohmann::json to_json(const FeasibilityReport& report);
 

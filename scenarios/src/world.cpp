@@ -1,0 +1,53 @@
+// The world of a scenario file: road lanes as outlines, road users through their states.
+#include "calmride/scenarios/world.hpp"
+
+#include "calmride/core/input_file.hpp"
+#include "calmride/scenarios/commonroad.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace calmride::scenarios {
+
+double RoadLane::direction_near(const Eigen::Vector2d& p) const {
+  std::size_t best = 0;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i + 1 < left.size(); ++i) {
+    const Eigen::Vector2d a = 0.5 * (left[i] + right[i]), d = 0.5 * (left[i + 1] + right[i + 1]) - a;
+    const double u = d.squaredNorm() > 0.0 ? std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+    if (const double dist = (a + u * d - p).norm(); dist < best_d) best_d = dist, best = i;
+  }
+  const Eigen::Vector2d d = 0.5 * (left[best + 1] + right[best + 1]) - 0.5 * (left[best] + right[best]);
+  return std::atan2(d.y(), d.x());
+}
+
+RoadLane road_lane(std::string id, std::vector<Eigen::Vector2d> left, std::vector<Eigen::Vector2d> right,
+                   double v_max) {
+  RoadLane lane;
+  lane.id = std::move(id);
+  lane.outline.vertices = left;
+  lane.outline.vertices.insert(lane.outline.vertices.end(), right.rbegin(), right.rend());
+  lane.box = bounds(lane.outline);
+  lane.left = std::move(left), lane.right = std::move(right);
+  lane.v_max = v_max;
+  return lane;
+}
+
+std::optional<MovingBox::State> RoadUser::at(double t) const {
+  if (!dynamic) return states.front();
+  return MovingBox::between(states, t);
+}
+
+const RoadLane* World::find_lane(const std::string& id) const {
+  for (const RoadLane& l : lanes)
+    if (l.id == id) return &l;
+  return nullptr;
+}
+
+std::optional<World> load_world(const ScenarioRef& ref) {
+  if (is_builtin(ref.name_or_path) || xml_root_element(ref.name_or_path) != "commonRoad") return std::nullopt;
+  return commonroad::world_of(commonroad::read_document(ref.name_or_path), ref.selection.planning_problem);
+}
+
+}  // namespace calmride::scenarios
