@@ -304,6 +304,43 @@ std::string brief_report(const planner::Plan& plan, const output::RunDirectory& 
   return s;
 }
 
+namespace {
+
+std::string users_text(const scenarios::RoadUserFigures& u) {
+  if (u.collision) return "collides with " + u.collision->user + " at t = " + fixed(u.collision->t, 2) + " s";
+  std::string s = "min distance " + (u.min_distance ? fixed(*u.min_distance, 2) + " m" : std::string("-"));
+  s += ", min TTC " + (u.min_ttc ? fixed(*u.min_ttc, 2) + " s (" + u.min_ttc_user + ")" : std::string("-"));
+  if (u.min_headway) s += ", min headway " + fixed(*u.min_headway, 2) + " s (" + u.min_headway_user + ")";
+  return s;
+}
+
+std::string goal_text(const std::optional<scenarios::GoalFigures>& g) {
+  if (!g) return "-";
+  return g->reached ? "reached at t = " + fixed(*g->t, 2) + " s" : "missed";
+}
+
+// The world checks, a line each: road users, road, goal, start.
+std::string world_report(const tracking::WorldVerdict& w) {
+  const std::optional<scenarios::MotionFigures>& car = w.achieved;
+  std::string lanes;
+  for (const std::string& id : w.planned.road.lanes) lanes += (lanes.empty() ? "" : ", ") + id;
+  std::string s = "road users    " + std::to_string(w.road_users) + ": planned " + users_text(w.planned.users) +
+                  (car ? "; car " + users_text(car->users) : "") + "\n";
+  s += "road          lanes " + (lanes.empty() ? std::string("none") : lanes) + "; " +
+       std::to_string(w.planned.road.lane_changes) + (w.planned.road.lane_changes == 1 ? " lane change" : " lane changes") +
+       "; outside it: planned " + fixed(w.planned.road.outside_s, 2) + " s" +
+       (car ? ", car " + fixed(car->road.outside_s, 2) + " s" : "") + "\n";
+  if (w.planned.goal)
+    s += "goal          planned " + goal_text(w.planned.goal) + (car ? ", car " + goal_text(car->goal) : "") + "\n";
+  if (w.start)
+    s += "start         " + std::string(w.start->matches ? "matches" : "does not match") +
+         " the planning problem's initial state (" + fixed(w.start->position_error, 2) + " m, " +
+         fixed(w.start->orientation_error, 3) + " rad, " + fixed(w.start->velocity_error, 2) + " m/s off)\n";
+  return s;
+}
+
+}  // namespace
+
 std::string brief_report(const TrackResult& result, const output::RunDirectory& dir) {
   const tracking::SimLog& log = result.log;
   const tracking::FeasibilityReport& report = result.report;
@@ -324,6 +361,7 @@ std::string brief_report(const TrackResult& result, const output::RunDirectory& 
          std::to_string(m->laps) + " laps planned " + fixed(m->msi_laps.planned, 2) + " %, achieved " +
          fixed(m->msi_laps.achieved, 2) + " %\n";
   for (const std::string& reason : report.reasons) s += "              - " + reason + "\n";
+  if (report.world) s += world_report(*report.world);
   for (const std::string& warning : report.warnings) s += "warning       " + warning + "\n";
   s += "written       " + dir.achieved_csv().string() + ", " + dir.wheels_csv().string() + ", " +
        dir.feasibility_json().string() + ", " + dir.vehicle_json().string() + "\n";

@@ -189,7 +189,7 @@ TrajectoryPlan trajectory_plan(const Trajectory& tr, const scenarios::Route& rou
   c.s_first = s.front(), c.s_last = s.back();
   for (std::size_t k = 0; k < s.size(); ++k) {
     c.max_offset = std::max(c.max_offset, std::abs(offsets[k]));
-    if (std::abs(offsets[k]) > route.y_max_at(s[k]) + 1e-9) ++c.outside_bounds;
+    if (offsets[k] > route.y_max_at(s[k]) + 1e-9 || offsets[k] < route.y_min_at(s[k]) - 1e-9) ++c.outside_bounds;
     const double over = speeds[k] - route.v_max_at(s[k]);
     if (over > 1e-9) ++c.above_speed_limit, c.max_over_speed = std::max(c.max_over_speed, over);
     const double file_t = interpolate(p.s, p.t, s[k]) - p.t.front();

@@ -25,7 +25,7 @@ ProblemSetup internal::station_setup(const scenarios::Route& route, const std::v
     setup.centres.push_back(c.position());
     setup.normals.push_back(c.left_normal());
     setup.centre_curvature.push_back(c.curvature);
-    setup.y_lo.push_back(-route.y_max_at(s));
+    setup.y_lo.push_back(route.y_min_at(s));
     setup.y_hi.push_back(route.y_max_at(s));
     setup.v_lo.push_back(route.v_min_at(s));
     setup.v_hi.push_back(route.v_max_at(s));

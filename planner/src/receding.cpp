@@ -359,7 +359,7 @@ class RecedingRun {
     state_ = e.reached;
     // The planner starts inside its bounds and ahead of its last start.
     state_.s = std::max(state_.s, executed_s_.back() + 0.01);
-    state_.offset = std::clamp(state_.offset, -route_->y_max_at(state_.s), route_->y_max_at(state_.s));
+    state_.offset = std::clamp(state_.offset, route_->y_min_at(state_.s), route_->y_max_at(state_.s));
     state_.speed = std::clamp(state_.speed, route_->v_min_at(state_.s), route_->v_max_at(state_.s));
     state_.states = states;
     t_ = t_next;

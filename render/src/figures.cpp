@@ -105,7 +105,7 @@ void add_limits(const RunData& run, std::vector<Panel>& panels) {
              [&](std::size_t k) { return route.v_min_at(rows[k].s); }));
     add(panels[4], "lateral bounds",
         band([&](std::size_t k) { return route.y_max_at(rows[k].s); },
-             [&](std::size_t k) { return -route.y_max_at(rows[k].s); }));
+             [&](std::size_t k) { return route.y_min_at(rows[k].s); }));
   }
   const double mu_g = run.vehicle.max_lateral_acceleration();
   for (std::size_t i : {std::size_t(1), std::size_t(2)})
@@ -189,10 +189,10 @@ void write_route_figure(const scenarios::Route& route, const std::filesystem::pa
   for (double s = 0.0;; s = std::min(route.length(), s + step)) {
     const scenarios::CentrePoint c = route.at(s);
     const Eigen::Vector2d p = c.position(), n = c.left_normal();
-    const double half_lane = 0.5 * route.lane_width_at(s), bound = route.y_max_at(s);
+    const double half_lane = 0.5 * route.lane_width_at(s), bound = route.y_max_at(s), bound_right = -route.y_min_at(s);
     auto push = [](Series& ser, const Eigen::Vector2d& q) { ser.x.push_back(q.x()), ser.y.push_back(q.y()); };
     push(centre, p), push(left_edge, p + half_lane * n), push(right_edge, p - half_lane * n);
-    push(left_bound, p + bound * n), push(right_bound, p - bound * n);
+    push(left_bound, p + bound * n), push(right_bound, p - bound_right * n);
     v_max.x.push_back(s), v_max.y.push_back(route.v_max_at(s) * 3.6), v_min.x.push_back(s),
         v_min.y.push_back(route.v_min_at(s) * 3.6);
     kappa.x.push_back(s), kappa.y.push_back(c.curvature);

@@ -30,6 +30,8 @@ constexpr int kMaxRefinements = 20;        // passes keeping more points where a
 constexpr double kMaxLinkGap = 0.5;        // m between a lanelet's end and its successor's start
 constexpr double kUrbanDefault = 50.0 / 3.6, kHighwayDefault = 130.0 / 3.6;  // m/s where no limit is given
 constexpr std::size_t kMaxChain = 10000;                                     // lanelets followed without a goal
+// A start off the lane's centre: the lateral bounds close from it over this long at its speed, this far at least.
+constexpr double kStartOpeningTime = 3.0, kMinStartOpening = 20.0;  // s, m
 
 std::string lanelet_element(const std::string& id) { return "lanelet[id=" + id + "]"; }
 
@@ -69,6 +71,17 @@ double direction_near(const Lanelet& l, const Eigen::Vector2d& p) {
   const std::vector<Eigen::Vector2d> c = l.centre();
   const std::size_t i = closest_on(c, p).first;
   return std::atan2(c[i + 1].y() - c[i].y(), c[i + 1].x() - c[i].x());
+}
+
+// The distance (m) of p from the nearest lanelet's outline (0 inside one).
+double nearest_lanelet(const Document& d, const Eigen::Vector2d& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Lanelet& l : d.lanelets) {
+    Shape outline{l.left, 0.0};
+    outline.vertices.insert(outline.vertices.end(), l.right.rbegin(), l.right.rend());
+    best = std::min(best, distance(outline, p));
+  }
+  return best;
 }
 
 // The lanelet under a planning problem's initial state: of those containing it,
@@ -328,7 +341,9 @@ Scenario import_route(const Document& d, const RoadSelection& selection) {
     if (!under)
       throw InputError(d.source, element,
                        "(" + number_text(problem->position.x()) + ", " + number_text(problem->position.y()) + ")",
-                       "lies on no lanelet driven in its orientation (" + number_text(problem->orientation) + " rad)");
+                       "lies on no lanelet driven in its orientation (" + number_text(problem->orientation) +
+                           " rad; the nearest lanelet is " + number_text(nearest_lanelet(d, problem->position)) +
+                           " m away)");
     if (chain.empty())
       chain = chain_to_goal(d, *under, goal_lanelets(d, *problem), how);
     else if (chain.front() != under)
@@ -337,7 +352,10 @@ Scenario import_route(const Document& d, const RoadSelection& selection) {
   }
   const double default_v_max = std::max(kUrbanDefault, problem ? problem->velocity : 0.0);
   std::vector<internal::CentreVertex> pts = centre_of(d, chain, default_v_max);
-  if (problem) s.initial_offset = start_at(pts, problem->position);
+  if (problem) {
+    s.initial_offset = start_at(pts, problem->position);
+    s.start_opening = std::max(kMinStartOpening, kStartOpeningTime * problem->velocity);
+  }
   s.primitives = fitted_pieces(pts, selection.centre_band.value_or(kCentreBand), d.source);
   s.start = *s.primitives.front().start;
   s.lane_width = s.primitives.front().lane_width;

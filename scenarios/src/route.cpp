@@ -94,9 +94,9 @@ Route::Route(Scenario scenario) : scenario_(std::move(scenario)) {
   };
   check_speed("initial_speed_kmh", scenario_.initial_speed, 0.0);
   if (scenario_.final_speed) check_speed("final_speed_kmh", *scenario_.final_speed, length_);
-  if (std::abs(scenario_.initial_offset) > y_max_at(0.0))
+  if (scenario_.initial_offset > y_max_at(0.0) || scenario_.initial_offset < y_min_at(0.0))
     throw InputError(src, "initial_offset", number_text(scenario_.initial_offset),
-                     "outside the lateral bounds +-" + number_text(y_max_at(0.0)) + " m at the start");
+                     "outside the lateral bounds +-" + number_text(own_bound(0.0)) + " m at the start");
 
   const std::size_t intervals =
       std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(length_ / scenario_.station_spacing)));
@@ -168,8 +168,22 @@ double Route::lane_width_at(double s) const {
   return width;
 }
 
-double Route::y_max_at(double s) const {
+double Route::y_max_at(double s) const { return own_bound(s) + widening_at(s, 1.0); }
+double Route::y_min_at(double s) const { return -own_bound(s) - widening_at(s, -1.0); }
+
+double Route::widening_at(double s, double side) const { return std::max(0.0, opening_at(s, side) - own_bound(s)); }
+
+double Route::own_bound(double s) const {
   return lane_width_at(s) / 2.0 - scenario_.vehicle_width / 2.0 - scenario_.safety_margin;
+}
+
+// The bound on `side` (+1 left, -1 right) at s that the start opens: from the initial offset
+// to 0 over start_opening, with zero slope at both ends (smoothstep), so the car may start parallel.
+double Route::opening_at(double s, double side) const {
+  const double offset = side * scenario_.initial_offset, opening = scenario_.start_opening;
+  if (opening <= 0.0 || offset <= 0.0 || s >= opening) return 0.0;
+  const double u = s / opening;
+  return offset * (1.0 - u * u * (3.0 - 2.0 * u));
 }
 
 double Route::v_max_at(double s) const {
@@ -191,7 +205,7 @@ Station Route::make_station(double s) const {
   st.s = s;
   st.centre = at(s);
   st.y_max = y_max_at(s);
-  st.y_min = -st.y_max;
+  st.y_min = y_min_at(s);
   st.v_min = v_min_at(s);
   st.v_max = v_max_at(s);
   return st;

@@ -126,6 +126,11 @@ bool contains(const Shape& s, const Eigen::Vector2d& point, double tolerance) {
   return inside_polygon(s.vertices, point) || (tolerance > 0.0 && outline_distance(s.vertices, point) <= tolerance);
 }
 
+double distance(const Shape& s, const Eigen::Vector2d& point) {
+  if (s.circle()) return std::max(0.0, (point - s.vertices.front()).norm() - s.radius);
+  return inside_polygon(s.vertices, point) ? 0.0 : outline_distance(s.vertices, point);
+}
+
 double distance(const Shape& a, const Shape& b) {
   if (a.circle() && b.circle())
     return std::max(0.0, (a.vertices.front() - b.vertices.front()).norm() - a.radius - b.radius);

@@ -71,7 +71,13 @@ class Route {
   double lane_width_at(double s) const;
   double v_max_at(double s) const;
   double v_min_at(double s) const;
-  double y_max_at(double s) const;  // lateral bound, symmetric: y_min = -y_max
+  // Lateral bounds (m, + left): the lane's half width less half the car's and the safety
+  // margin, symmetric, except where the start opens them (Scenario::start_opening).
+  double y_max_at(double s) const;
+  double y_min_at(double s) const;
+  // m by which the start widens the bound on `side` (+1 left, -1 right) at s beyond its own,
+  // and the lane's edge with it (a footprint there is where the planning problem put it).
+  double widening_at(double s, double side) const;
   // The road surface at station s and lateral offset (m, + left): height and
   // its slopes; grade (dz/ds of the lane centre) and bank (rad, + left side up).
   struct SurfacePoint {
@@ -83,6 +89,8 @@ class Route {
   RouteSummary summary() const;
 
  private:
+  double own_bound(double s) const;
+  double opening_at(double s, double side) const;
   std::size_t primitive_at(double s) const;
   Station make_station(double s) const;
   // Throws InputError where a piece's own start is not where the route reaches it.

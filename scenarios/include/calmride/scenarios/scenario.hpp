@@ -102,6 +102,9 @@ struct Scenario {
   double initial_speed = 0.0;         // m/s
   std::optional<double> final_speed;  // m/s
   double initial_offset = 0.0;        // m, lateral offset of the first waypoint
+  // m over which the lateral bounds close, linearly, from an initial offset beyond them to
+  // their own (a CommonRoad start off the lane's centre); 0: no opening, the offset must fit.
+  double start_opening = 0.0;
   std::vector<SpeedRange> speed_ranges;
   std::vector<SurfaceKnot> surface;    // empty: flat
   std::vector<LaneStrip> lanes_drawn;  // imported roads: every lane of the roads on the route

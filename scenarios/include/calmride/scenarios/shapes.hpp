@@ -34,6 +34,8 @@ Bounds bounds(const Shape& s);
 
 // Inside, or within `tolerance` (m) of its outline.
 bool contains(const Shape& s, const Eigen::Vector2d& point, double tolerance = 0.0);
+// 0 inside the shape, else the distance of `point` to it (m).
+double distance(const Shape& s, const Eigen::Vector2d& point);
 // 0 when the shapes overlap or touch, else the smallest distance between them (m).
 double distance(const Shape& a, const Shape& b);
 // The first time tau in [0, horizon] (s) at which `b`, moving at the constant velocity
