@@ -11,7 +11,7 @@ endfunction()
 
 # One executable per test file, named after it.
 set(CALMRIDE_TEST_LIBS calmride_scenarios calmride_output calmride_core)
-foreach(t test_scenarios test_route test_mutation test_opendrive test_commonroad)
+foreach(t test_scenarios test_route test_mutation test_opendrive test_commonroad test_world)
   calmride_test(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE pugixml::pugixml)
 endforeach()
@@ -51,7 +51,7 @@ calmride_test(test_render test_render.cpp)
 target_include_directories(test_render PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
 
 set(CALMRIDE_TEST_LIBS calmride_app)
-foreach(t test_sweep test_drive_loop test_external_planner test_fuzz_surfaces)
+foreach(t test_sweep test_drive_loop test_external_planner test_fuzz_surfaces test_validation)
   calmride_test(${t} ${t}.cpp)
 endforeach()
 

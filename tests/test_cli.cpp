@@ -1424,8 +1424,14 @@ TEST(Cli, ACommonRoadKsSolutionIsTrackedWithoutAScenario) {
   EXPECT_NE(on_road.out.find("41 points over 4.00 s, speeds given"), std::string::npos) << on_road.out;
   const nlohmann::json pm_check = nlohmann::json::parse(slurp(dir / "pm" / "trajectory.json"));
   EXPECT_NEAR(pm_check["s_last_m"].get<double>() - pm_check["s_first_m"].get<double>(), 48.0, 0.05);
-  // y = -0.3 beside the lane centre at y = 0, which the route follows within 3 cm
-  EXPECT_NEAR(pm_check["max_offset_m"].get<double>(), 0.3, 0.035);
+  // With a CommonRoad scenario it drives its own path (a lane through its points), judged in the world.
+  EXPECT_NEAR(pm_check["max_offset_m"].get<double>(), 0.0, 1e-9);
+  EXPECT_TRUE(fs::exists(dir / "pm" / "lane.csv"));
+  const nlohmann::json pm_verdict = nlohmann::json::parse(slurp(dir / "pm" / "feasibility.json"));
+  EXPECT_EQ(pm_verdict["road_users"]["count"], 2);
+  EXPECT_EQ(pm_verdict["road"]["planned_outside_s"], 0.0);
+  EXPECT_EQ(pm_verdict["start"]["matches"], true);  // at (10, -0.3) at 12 m/s, as the planning problem
+  EXPECT_NE(on_road.out.find("road users    2: planned"), std::string::npos) << on_road.out;
   // A solution for another planning problem than the one asked is refused naming those it has.
   const Result other =
       run("track --trajectory " + solution + " --time-step 0.1 --scenario " + std::string(CALMRIDE_SOURCE_DIR) +

@@ -191,6 +191,40 @@ TEST(CommonRoad, AGoalAreaIsReachedThroughSuccessorsAndSignsLimitTheSpeed) {
   expect_on_centre_lines(route, reference_centres(kExample), {"100", "101", "102"}, "example problem 1");
 }
 
+// DEU_A9-3_1_T-1's planning problem starts 0.92 m right of its lanelet's centre, inside
+// the lane but outside the car's corridor (+-0.617 m): the bound opens to the start and
+// closes by smoothstep over 3 s at its speed; a start off every lanelet is refused with
+// its distance.
+TEST(CommonRoad, AnOffCentreStartOpensTheBoundsAndTheyClose) {
+  const Route route = route_of(kA9, {});
+  const Scenario& s = route.scenario();
+  EXPECT_NEAR(s.initial_offset, -0.9157, 1e-3);
+  const double own = route.y_max_at(0.0), opening = s.start_opening;
+  EXPECT_NEAR(own, 0.6165, 1e-3);
+  EXPECT_NEAR(opening, 3.0 * 28.2656, 1e-9);
+  EXPECT_NEAR(route.y_min_at(0.0), s.initial_offset, 1e-12);  // the start on the bound
+  EXPECT_NEAR(route.y_min_at(opening / 2), -std::max(route.y_max_at(opening / 2), 0.9157 * 0.5), 1e-3);
+  EXPECT_NEAR(route.y_min_at(opening), -route.y_max_at(opening), 1e-12);  // closed
+  EXPECT_NEAR(route.y_max_at(0.0), own, 1e-12);       // the other side keeps its own
+  EXPECT_NEAR(route.stations().front().y_min, s.initial_offset, 1e-12);
+  std::string xml;
+  {
+    std::ifstream in(kA9);
+    xml.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::string x = "<x>331.22634</x>";
+  ASSERT_NE(xml.find(x), std::string::npos);
+  xml.replace(xml.find(x), x.size(), "<x>-400</x>");
+  try {
+    commonroad::import_route(commonroad::parse_document(xml, "a9.xml"), {});
+    ADD_FAILURE() << "a start off the lanelets was routed";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("planningProblem[id=1]/initialState/position"), std::string::npos) << what;
+    EXPECT_NE(what.find("the nearest lanelet is 98."), std::string::npos) << what;
+  }
+}
+
 // An initial speed beyond the start's bounds (above its limit, or below the 1 m/s floor)
 // is planned from the bound, and the description says so; the route is not refused.
 TEST(CommonRoad, AnInitialSpeedBeyondTheBoundsStartsAtTheBound) {
@@ -241,7 +275,7 @@ TEST(CommonRoad, BadFilesAreRefusedNamingFileElementAndValue) {
                "planningProblem[id=7]/initialState/position = (500, 0.5): lies on no lanelet");
   expect_error(error_of(with(good, "2020a", "2017a")), "commonRoad@commonRoadVersion = \"2017a\": calmride reads");
   expect_error(error_of(with(good, "<orientation><exact>0</exact>", "<orientation><exact>3.1</exact>")),
-               "lies on no lanelet driven in its orientation (3.1 rad)");
+               "lies on no lanelet driven in its orientation (3.1 rad; the lanelets under it run the other way)");
   expect_error(error_of(with(good, "<lanelet id=\"2\">", "<lanelet id=\"1\">")), "a second lanelet has this id");
   expect_error(error_of(good,
                         [] {

@@ -84,6 +84,11 @@ double nearest_lanelet(const Document& d, const Eigen::Vector2d& p) {
   return best;
 }
 
+std::string off_lanelets_text(double distance) {
+  return distance == 0.0 ? "the lanelets under it run the other way"
+                         : "the nearest lanelet is " + number_text(distance) + " m away";
+}
+
 // The lanelet under a planning problem's initial state: of those containing it,
 // the one whose direction there is nearest the state's orientation.
 const Lanelet* lanelet_under(const Document& d, const PlanningProblem& p) {
@@ -342,8 +347,7 @@ Scenario import_route(const Document& d, const RoadSelection& selection) {
       throw InputError(d.source, element,
                        "(" + number_text(problem->position.x()) + ", " + number_text(problem->position.y()) + ")",
                        "lies on no lanelet driven in its orientation (" + number_text(problem->orientation) +
-                           " rad; the nearest lanelet is " + number_text(nearest_lanelet(d, problem->position)) +
-                           " m away)");
+                           " rad; " + off_lanelets_text(nearest_lanelet(d, problem->position)) + ")");
     if (chain.empty())
       chain = chain_to_goal(d, *under, goal_lanelets(d, *problem), how);
     else if (chain.front() != under)
