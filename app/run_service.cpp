@@ -199,13 +199,18 @@ TrajectoryRun trajectory_run(const std::string& file, const std::optional<scenar
     core::CsvTable table({"x", "y", "v_max"});
     source = fs::absolute(lane_path).string();
     road = scenarios::points_scenario(lane_of(run.trajectory, run.world ? &*run.world : nullptr, table), source);
-    road.initial_speed = road.v_max;
     run.lane_csv = table.text();
   }
   run.route.emplace(std::move(road));
   run.on_route = drives::trajectory_plan(run.trajectory, *run.route, {});
   run.on_route.plan.scenario = run.route->scenario().name;
   run.on_route.plan.scenario_source = source;
+  if (run.world) {
+    scenarios::ScenarioRef judged_in = *scenario;
+    judged_in.selection.planning_problem = run.world->problem.empty() ? std::nullopt : std::optional(run.world->problem);
+    run.on_route.plan.world_source = recorded_source(judged_in);
+    run.on_route.plan.world_t0 = run.trajectory.t.front();
+  }
   return run;
 }
 

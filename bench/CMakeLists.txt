@@ -37,3 +37,7 @@ target_link_libraries(hf_weight_study PRIVATE calmride_tracking calmride_planner
 
 add_executable(bench_commonroad bench_commonroad.cpp)
 target_link_libraries(bench_commonroad PRIVATE calmride_scenarios calmride_warnings)
+
+add_executable(bench_world bench_world.cpp)
+target_link_libraries(bench_world PRIVATE calmride_app calmride_warnings)
+target_compile_definitions(bench_world PRIVATE CALMRIDE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

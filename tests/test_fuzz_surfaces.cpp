@@ -8,6 +8,7 @@
 // fixed seeds and case counts.
 #include "calmride/core/input_error.hpp"
 #include "calmride/scenarios/commonroad.hpp"
+#include "calmride/scenarios/world_check.hpp"
 #include "calmride/scenarios/opendrive.hpp"
 #include "route_invariants.hpp"
 #include "calmride/scenarios/route.hpp"
@@ -140,6 +141,22 @@ std::string mutate_elements(std::string xml, std::mt19937& rng) {
 }
 }  // namespace
 
+// The world checks of a footprint driving the route's centre at 10 m/s: finite figures.
+void expect_finite_world_checks(const scenarios::World& world, const scenarios::Route& route, int k) {
+  scenarios::MotionTrack track;
+  for (const scenarios::Station& st : route.stations()) {
+    if (track.size() == 100) break;
+    track.t.push_back(st.s / 10.0), track.x.push_back(st.centre.x), track.y.push_back(st.centre.y);
+    track.heading.push_back(st.centre.heading), track.v.push_back(10.0);
+  }
+  const scenarios::MotionFigures m = scenarios::check_motion(world, track, {4.5, 1.8, 0.0});
+  EXPECT_TRUE(std::isfinite(m.road.outside_s)) << "case " << k;
+  EXPECT_TRUE(!m.users.min_distance || std::isfinite(*m.users.min_distance)) << "case " << k;
+  EXPECT_TRUE(!m.users.min_ttc || (*m.users.min_ttc >= 0.0 && *m.users.min_ttc <= 10.0)) << "case " << k;
+  EXPECT_TRUE(!m.users.collision || std::isfinite(m.users.collision->t)) << "case " << k;
+  EXPECT_TRUE(!world.start || std::isfinite(scenarios::check_start(world, *world.start, track).position_error));
+}
+
 // Mutated element texts of the CommonRoad example (planning problem, signs, obstacles) and
 // of the real Lanker lanelets (a named chain): a finite, continuous route or an InputError.
 TEST(FuzzSurfaces, CommonRoadElements) {
@@ -147,19 +164,23 @@ TEST(FuzzSurfaces, CommonRoadElements) {
       read_text(std::string(CALMRIDE_SOURCE_DIR) + "/examples/commonroad/ZAM_Calmride-1_1_T-1.xml");
   const std::string lanker =
       read_text(std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/USA_Lanker-1_1_T-1.xml");
-  ASSERT_FALSE(example.empty() || lanker.empty());
+  const std::string shapes =  // every road-user shape kind, goal shapes, lanelets and intervals
+      read_text(std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/ZAM_Shapes-1_1_T-1.xml");
+  ASSERT_FALSE(example.empty() || lanker.empty() || shapes.empty());
   scenarios::RoadSelection chain;
   chain.lanelets = {"3419", "3432", "3440", "3667", "3666", "3489"};
   const scenarios::RoadSelection problem;
   std::mt19937 rng(20261224);
   int routes = 0, refused = 0;
   for (int k = 0; k < kCases; ++k) {
-    const bool real = k % 2 == 1;
-    const std::string xml = mutate_elements(real ? lanker : example, rng), source = "case" + std::to_string(k) + ".xml";
+    const bool real = k % 3 == 1;
+    const std::string xml = mutate_elements(real ? lanker : k % 3 == 0 ? example : shapes, rng),
+                      source = "case" + std::to_string(k) + ".xml";
     try {
-      const scenarios::Route route(scenarios::commonroad::import_route(
-          scenarios::commonroad::parse_document(xml, source), real ? chain : problem));
+      const scenarios::commonroad::Document document = scenarios::commonroad::parse_document(xml, source);
+      const scenarios::Route route(scenarios::commonroad::import_route(document, real ? chain : problem));
       EXPECT_TRUE(finite_route(route)) << "case " << k;
+      expect_finite_world_checks(scenarios::commonroad::world_of(document, std::nullopt), route, k);
       calmride::test::expect_continuous(route, "case " + std::to_string(k));
       for (const scenarios::MovingBox& b : route.scenario().boxes_drawn)
         for (const scenarios::MovingBox::State& st : b.states)

@@ -128,6 +128,7 @@ nlohmann::json plan_summary(const Plan& plan) {
         {"solves", plan.solver.solves},
         {"name", plan.solver.name}}},
   };
+  if (!plan.world_source.empty()) j["world_source"] = plan.world_source, j["world_t0_s"] = plan.world_t0;
   j.update(metrics_json(m));
   j["target_time_s"] = plan.target_time ? nlohmann::json(*plan.target_time) : nlohmann::json(nullptr);
   if (plan.receding) {
@@ -194,6 +195,8 @@ Plan RunDirectory::read_plan(const ComfortSettings& comfort) const {
     const JsonFields f(summary, summary_json().string(), "");
     plan.scenario = f.string("scenario", "");
     plan.scenario_source = f.string("scenario_source", plan.scenario);
+    plan.world_source = f.string("world_source", "");
+    plan.world_t0 = f.number("world_t0_s", 0.0);
     plan.objective = f.string("objective", "ms") == "ma" ? Objective::ma : Objective::ms;
     // Plans written before the field existed are the paper's polylines.
     plan.kinematics = core::parse_enum(planner::kinematics_model_names, f.string("kinematics", "paper"),

@@ -108,6 +108,7 @@ struct TrackResult {
   planner::Plan plan;
   app::TrackResult result;
   vehicle::VehicleParams vehicle;
+  std::string lane_csv;  // a trajectory's own lane (lane.csv), which save() writes and the plan then records
 };
 
 planner::ComfortSettings comfort_settings(const py::object& options) {
@@ -414,6 +415,21 @@ void define_plans(py::module_& m) {
       "keep it).");
 }
 
+app::TrackSpec track_spec(const std::string& controller, const std::string& model, const py::object& vehicle,
+                          const py::object& gains, const py::object& thresholds) {
+  app::TrackSpec spec;
+  spec.controller = tracking::parse_controller(controller, kPython);
+  spec.model = vehicle::parse_model(model, kPython);
+  if (!vehicle.is_none()) {
+    spec.vehicle = vehicle::vehicle_params_from_json(object_or_file(vehicle, "vehicle"), "vehicle");
+    spec.vehicle_given = true;
+  }
+  if (!gains.is_none()) spec.gains = tracking::gains_from_json(object_or_file(gains, "gains"), "gains");
+  if (!thresholds.is_none())
+    spec.thresholds = tracking::thresholds_from_json(object_or_file(thresholds, "thresholds"), "thresholds");
+  return spec;
+}
+
 // TrackResult, track.
 void define_tracking(py::module_& m) {
   py::class_<TrackResult>(m, "TrackResult", "A closed-loop drive of a plan and its feasibility verdict.")
@@ -433,7 +449,13 @@ void define_tracking(py::module_& m) {
           "save",
           [](const TrackResult& r, const fs::path& dir) {
             const output::RunDirectory run(dir);
-            run.write_plan(r.plan);
+            planner::Plan plan = r.plan;
+            if (!r.lane_csv.empty()) {
+              output::prepare_directory(dir);
+              output::write_file_atomic(dir / "lane.csv", r.lane_csv);
+              plan.scenario_source = fs::absolute(dir / "lane.csv").string();
+            }
+            run.write_plan(plan);
             run.write_tracking(r.result.log, r.result.report, r.vehicle);
           },
           py::arg("dir"),
@@ -443,15 +465,8 @@ void define_tracking(py::module_& m) {
       "track",
       [](const planner::Plan& plan, const std::string& controller, const std::string& model, const py::object& vehicle,
          const py::object& gains, const py::object& thresholds) {
-        app::TrackSpec spec;
-        spec.controller = tracking::parse_controller(controller, kPython);
-        spec.model = vehicle::parse_model(model, kPython);
-        if (!vehicle.is_none())
-          spec.vehicle = vehicle::vehicle_params_from_json(object_or_file(vehicle, "vehicle"), "vehicle");
-        if (!gains.is_none()) spec.gains = tracking::gains_from_json(object_or_file(gains, "gains"), "gains");
-        if (!thresholds.is_none())
-          spec.thresholds = tracking::thresholds_from_json(object_or_file(thresholds, "thresholds"), "thresholds");
-        TrackResult r{plan, {}, spec.vehicle};
+        const app::TrackSpec spec = track_spec(controller, model, vehicle, gains, thresholds);
+        TrackResult r{plan, {}, spec.vehicle, {}};
         py::gil_scoped_release release;
         r.result = app::track(plan, app::route_of(plan, "plan"), spec);
         return r;
@@ -462,6 +477,24 @@ void define_tracking(py::module_& m) {
       "`calmride "
       "track` "
       "does; vehicle, gains, thresholds: dicts or JSON files.");
+  m.def(
+      "track",
+      [](const fs::path& trajectory, const py::object& scenario, std::optional<double> time_step,
+         const std::string& controller, const std::string& model, const py::object& vehicle, const py::object& gains,
+         const py::object& thresholds) {
+        const app::TrackSpec spec = track_spec(controller, model, vehicle, gains, thresholds);
+        std::optional<scenarios::ScenarioRef> ref;
+        if (!scenario.is_none()) ref = scenario_ref(scenario);
+        py::gil_scoped_release release;
+        app::TrajectoryRun run = app::track_trajectory(trajectory.string(), ref, "lane.csv", spec, time_step);
+        return TrackResult{std::move(run.on_route.plan), std::move(run.tracked), run.car, std::move(run.lane_csv)};
+      },
+      py::kw_only(), py::arg("trajectory"), py::arg("scenario") = py::none(), py::arg("time_step") = py::none(),
+      py::arg("controller") = "stanley", py::arg("model") = "tire", py::arg("vehicle") = py::none(),
+      py::arg("gains") = py::none(), py::arg("thresholds") = py::none(),
+      "Drives another planner's trajectory (CSV or CommonRoad solution) as `calmride track --trajectory` does; with "
+      "a CommonRoad scenario its feasibility holds the world checks (road_users, road, goal, start; "
+      "docs/VALIDATION.md).");
 }
 
 // DriveResult, drive (a planner in the loop).

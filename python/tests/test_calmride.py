@@ -497,3 +497,22 @@ def test_rosbag_odometry_and_autoware_trajectories_become_the_trajectory_csv(tmp
                                              [1.0, 4.0, 1.0, 4.0, 0.0]]))
     missing = convert("--topic", "/nope")
     assert missing.returncode != 0 and "no topic /nope (topics: /odom, /plan)" in missing.stderr
+
+
+def test_a_benchmark_solution_is_judged_in_its_world(tmp_path):
+    data = ROOT / "tests" / "data" / "commonroad"
+    drive = calmride.track(trajectory=data / "solution_KS2_SM1_DEU_Guetersloh-36_1_T-1_2020a.xml",
+                           scenario=str(data / "DEU_Guetersloh-36_1_T-1.xml"))
+    f = drive.feasibility
+    assert f["road_users"]["count"] == 5
+    assert f["road_users"]["planned"]["collision"] is None and f["road_users"]["achieved"]["collision"] is None
+    assert f["road_users"]["planned"]["min_distance_m"] > 0.3
+    assert f["road"]["planned_outside_s"] == 0.0 and f["road"]["achieved_outside_s"] == 0.0
+    assert f["goal"]["planned_reached"] and f["goal"]["achieved_reached"]
+    assert f["start"]["matches"]
+    drive.save(tmp_path / "run")
+    assert (tmp_path / "run" / "lane.csv").exists()
+    assert calmride.load_plan(tmp_path / "run").summary["scenario_source"] == str(tmp_path / "run" / "lane.csv")
+    # Without a world: no world blocks.
+    alone = calmride.track(trajectory=data / "solution_KS2_SM1_DEU_Guetersloh-36_1_T-1_2020a.xml", time_step=0.1)
+    assert "road_users" not in alone.feasibility

@@ -26,6 +26,54 @@ void predict(TimeSeries& s, const planner::VehicleMotion& motion) {
 using core::lerp;
 using core::lerp_angle;
 
+// The world a trajectory was judged in, for drawing: its lanes, road users (times from the
+// plan's start), goal outlines; the planned footprint and first collision from feasibility.json.
+WorldDrawing world_drawing(const planner::Plan& plan, const output::RunDirectory& files) {
+  WorldDrawing d;
+  const std::optional<scenarios::World> w = scenarios::load_world(scenarios::parse_scenario_ref(plan.world_source));
+  if (!w) return d;
+  for (const scenarios::RoadLane& l : w->lanes) {
+    scenarios::LaneStrip strip{"driving", {}, {}, false};
+    for (std::size_t i = 0; i < l.left.size(); ++i)
+      strip.left.emplace_back(l.left[i].x(), l.left[i].y(), 0.0), strip.right.emplace_back(l.right[i].x(), l.right[i].y(), 0.0);
+    d.lanes.push_back(std::move(strip));
+  }
+  for (const scenarios::RoadUser& u : w->users) {
+    scenarios::MovingBox box;
+    box.label = "road user " + u.id;
+    double reach = 0.0;
+    for (const scenarios::Shape& s : u.shapes) {
+      const scenarios::Bounds b = scenarios::bounds(s);
+      reach = std::max(reach, b.centre.norm() + b.radius);
+    }
+    const bool rectangle = u.shapes.size() == 1 && u.shapes.front().vertices.size() == 4 && !u.shapes.front().circle();
+    box.length = rectangle ? (u.shapes.front().vertices[0] - u.shapes.front().vertices[1]).norm() : 2.0 * reach;
+    box.width = rectangle ? (u.shapes.front().vertices[1] - u.shapes.front().vertices[2]).norm() : 2.0 * reach;
+    for (const scenarios::MovingBox::State& st : u.states) box.states.push_back({st.t - plan.world_t0, st.x, st.y, st.heading});
+    if (!u.dynamic) box.states.resize(1);  // always there
+    d.users.push_back(std::move(box));
+  }
+  for (const scenarios::GoalState& g : w->goal) {
+    for (const scenarios::Shape& s : g.shapes) d.goal.push_back(scenarios::outline_points(s));
+    for (const std::string& id : g.lanelets)
+      if (const scenarios::RoadLane* l = w->find_lane(id)) d.goal.push_back(l->outline.vertices);
+  }
+  if (!std::filesystem::exists(files.feasibility_json())) return d;
+  const nlohmann::json f = read_json_file(files.feasibility_json().string());
+  if (!f.contains("road_users")) return d;
+  const nlohmann::json& users = f["road_users"];
+  if (users["planned"].contains("footprint_m")) {
+    const nlohmann::json& box = users["planned"]["footprint_m"];
+    d.planned_box = {box.at("length").get<double>(), box.at("width").get<double>(), box.at("centre_ahead").get<double>()};
+  }
+  for (const char* who : {"planned", "achieved"})
+    if (users[who].is_object() && users[who]["collision"].is_object()) {
+      const double t = users[who]["collision"]["t"].get<double>() - plan.world_t0;
+      d.first_collision = std::min(d.first_collision.value_or(t), t);
+    }
+  return d;
+}
+
 }  // namespace
 
 double RunData::duration() const { return log ? log->rows.back().t : plan.rows.back().t; }
@@ -40,6 +88,7 @@ RunData load_run(const std::filesystem::path& dir) {
   if (files.tracked()) run.log = files.read_log();
   run.vehicle = files.read_vehicle().value_or(vehicle::VehicleParams{});
   run.horizons = files.read_plans();
+  if (!run.plan.world_source.empty()) run.world = world_drawing(run.plan, files);
 
   // Planned series: segment k's values at the time it starts (the row's own time).
   for (const planner::PlanRow& r : run.plan.rows) {
@@ -107,6 +156,17 @@ VehiclePose RunData::pose_at(double t) const {
   p.position = {lerp(a.x, b.x, u), lerp(a.y, b.y, u), road + vehicle.cog_height};
   p.heading = a.heading;
   p.speed = lerp(a.v, b.v, u);
+  return p;
+}
+
+VehiclePose RunData::planned_at(double t) const {
+  const auto& rows = plan.rows;
+  const core::Bracket k = core::bracket(rows, t, [](const planner::PlanRow& r) { return r.t; });
+  const planner::PlanRow &a = rows[k.lower], &b = rows[k.upper];
+  VehiclePose p;
+  p.position = {lerp(a.x, b.x, k.fraction), lerp(a.y, b.y, k.fraction), 0.0};
+  p.heading = lerp_angle(a.heading, b.heading, k.fraction);
+  p.speed = lerp(a.v, b.v, k.fraction);
   return p;
 }
 

@@ -291,6 +291,49 @@ void draw_paths(const RunData& run) {
   glEnable(GL_LIGHTING);
 }
 
+// The goal region: translucent green on the road, its outline darker (polygons drawn as fans
+// from their first vertex: exact for the convex goal shapes CommonRoad files give).
+void draw_goal(const std::vector<std::vector<Eigen::Vector2d>>& outlines) {
+  glDisable(GL_LIGHTING);
+  glDepthMask(GL_FALSE);
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  for (const std::vector<Eigen::Vector2d>& o : outlines) {
+    glColor4fv(SceneRenderer::goal_colour);
+    glBegin(GL_TRIANGLE_FAN);
+    for (const Eigen::Vector2d& p : o) glVertex3d(p.x(), p.y(), 0.05);
+    glEnd();
+    glColor4f(0.05f, 0.45f, 0.12f, 1.0f);
+    glLineWidth(2.0f);
+    glBegin(GL_LINE_LOOP);
+    for (const Eigen::Vector2d& p : o) glVertex3d(p.x(), p.y(), 0.06);
+    glEnd();
+  }
+  glDisable(GL_BLEND);
+  glDepthMask(GL_TRUE);
+  glEnable(GL_LIGHTING);
+}
+
+// The planned footprint at t as an outline on the road: white, red from the first collision on.
+void draw_planned_footprint(const RunData& run, double t) {
+  if (!run.world || run.world->planned_box.length <= 0.0) return;
+  const VehiclePose p = run.planned_at(t);
+  const scenarios::Footprint& box = run.world->planned_box;
+  const scenarios::Shape outline =
+      scenarios::placed(scenarios::rectangle(box.length, box.width, Eigen::Vector2d(box.centre_ahead, 0.0)),
+                        p.position.x(), p.position.y(), p.heading);
+  const bool hit = run.world->first_collision && t >= *run.world->first_collision;
+  glDisable(GL_LIGHTING);
+  glDisable(GL_DEPTH_TEST);
+  glLineWidth(3.0f);
+  hit ? glColor3fv(SceneRenderer::collision_colour) : glColor3f(1.0f, 1.0f, 1.0f);
+  glBegin(GL_LINE_LOOP);
+  for (const Eigen::Vector2d& v : outline.vertices) glVertex3d(v.x(), v.y(), 0.08);
+  glEnd();
+  glEnable(GL_DEPTH_TEST);
+  glEnable(GL_LIGHTING);
+}
+
 // The plan followed at time t, from the car to its end: wider than the paths
 // under it and, like them, painted over the road without depth test.
 void draw_horizon(const RunData& run, const planner::Plan& plan, double t, const VehiclePose& car) {
@@ -362,7 +405,10 @@ SceneRenderer::SceneRenderer(const RunData& run) : impl_(std::make_unique<Impl>(
   impl_->static_list = glGenLists(1);
   glNewList(impl_->static_list, GL_COMPILE);
   draw_ground(run);
-  if (run.route) {
+  if (run.world) {  // a trajectory's own lane is no road: draw the world's
+    draw_lanes(run.world->lanes);
+    draw_goal(run.world->goal);
+  } else if (run.route) {
     draw_roundabouts(*run.route);
     if (run.route->scenario().lanes_drawn.empty())
       draw_road(*run.route);
@@ -489,7 +535,12 @@ void draw_wheels(const VehiclePose& pose, const vehicle::VehicleParams& car, dou
 // Other road users as recorded (CommonRoad obstacles): boxes where they are at t, on the road's surface.
 void draw_boxes(const RunData& run, double t) {
   if (!run.route) return;
-  for (const scenarios::MovingBox& b : run.route->scenario().boxes_drawn) {
+  std::vector<const scenarios::MovingBox*> boxes;
+  for (const scenarios::MovingBox& b : run.route->scenario().boxes_drawn) boxes.push_back(&b);
+  if (run.world)
+    for (const scenarios::MovingBox& b : run.world->users) boxes.push_back(&b);
+  for (const scenarios::MovingBox* each : boxes) {
+    const scenarios::MovingBox& b = *each;
     const std::optional<scenarios::MovingBox::State> at = b.at(t);
     if (!at) continue;
     const double height = 1.5;  // m, drawing only
@@ -512,6 +563,7 @@ void SceneRenderer::draw(const VehiclePose& pose, const Camera& camera, int widt
   draw_body(pose, impl_->car);
   draw_wheels(pose, impl_->car, impl_->wheel_width);
   draw_boxes(*impl_->run, t);
+  draw_planned_footprint(*impl_->run, t);
 }
 
 }  // namespace calmride::render

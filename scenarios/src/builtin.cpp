@@ -174,9 +174,7 @@ Scenario load_scenario(const ScenarioRef& ref) {
     if (is_lane_csv(name)) {
       if (!ref.selection.empty())
         throw InputError(name, "road selection", to_string(ref), "a lane CSV has no roads or lanes to select");
-      Scenario s = points_scenario(read_lane_points(name), name);
-      s.initial_speed = s.v_max;
-      return s;
+      return points_scenario(read_lane_points(name), name);
     }
     if (is_opendrive_file(name)) return opendrive_scenario(name, ref.selection);
     if (const std::string root = xml_root_element(name); !root.empty()) return xml_scenario(name, root, ref.selection);

@@ -136,6 +136,7 @@ Scenario points_scenario(const LanePoints& in, const std::string& source) {
   if (in.v_max) s.v_max = *in.v_max;
   s.primitives = internal::primitives_through(pts, source);
   s.start = *s.primitives.front().start;
+  s.initial_speed = s.primitives.front().v_max.value_or(s.v_max);  // the limit where it starts
   return s;
 }
 

@@ -344,12 +344,18 @@ std::optional<MovingBox::State> MovingBox::at(double t) const {
 }
 
 std::optional<MovingBox::State> MovingBox::between(const std::vector<State>& states, double t) {
+  std::size_t segment = 0;
+  return between(states, t, segment);
+}
+
+std::optional<MovingBox::State> MovingBox::between(const std::vector<State>& states, double t, std::size_t& segment) {
   if (states.empty() || t < states.front().t || t > states.back().t) return std::nullopt;
-  const auto next =
-      std::upper_bound(states.begin(), states.end(), t, [](double time, const State& st) { return time < st.t; });
-  if (next == states.end()) return states.back();
-  const State& a = *(next - 1);
-  const State& b = *next;
+  if (states.size() == 1) return states.front();
+  if (segment + 1 >= states.size() || states[segment].t > t) segment = 0;
+  while (segment + 2 < states.size() && states[segment + 1].t <= t) ++segment;
+  const State& a = states[segment];
+  const State& b = states[segment + 1];
+  if (t >= b.t) return b;
   const double u = (t - a.t) / (b.t - a.t);
   return State{t, a.x + u * (b.x - a.x), a.y + u * (b.y - a.y),
                a.heading + u * std::remainder(b.heading - a.heading, 2.0 * M_PI)};

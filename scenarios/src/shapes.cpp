@@ -121,6 +121,14 @@ Bounds bounds(const Shape& s) {
   return b;
 }
 
+std::vector<Eigen::Vector2d> outline_points(const Shape& s) {
+  if (!s.circle()) return s.vertices;
+  std::vector<Eigen::Vector2d> v;
+  for (int i = 0; i < 32; ++i)
+    v.push_back(s.vertices.front() + s.radius * Eigen::Vector2d(std::cos(M_PI * i / 16), std::sin(M_PI * i / 16)));
+  return v;
+}
+
 bool contains(const Shape& s, const Eigen::Vector2d& point, double tolerance) {
   if (s.circle()) return (point - s.vertices.front()).norm() <= s.radius + tolerance;
   return inside_polygon(s.vertices, point) || (tolerance > 0.0 && outline_distance(s.vertices, point) <= tolerance);

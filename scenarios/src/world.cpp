@@ -39,6 +39,17 @@ std::optional<MovingBox::State> RoadUser::at(double t) const {
   return MovingBox::between(states, t);
 }
 
+std::optional<MovingBox::State> RoadUser::at(double t, std::size_t& segment, Eigen::Vector2d& velocity) const {
+  velocity = Eigen::Vector2d::Zero();
+  if (!dynamic) return states.front();
+  const std::optional<MovingBox::State> s = MovingBox::between(states, t, segment);
+  if (s && segment + 1 < states.size()) {
+    const MovingBox::State &a = states[segment], &b = states[segment + 1];
+    velocity = Eigen::Vector2d(b.x - a.x, b.y - a.y) / (b.t - a.t);
+  }
+  return s;
+}
+
 const RoadLane* World::find_lane(const std::string& id) const {
   for (const RoadLane& l : lanes)
     if (l.id == id) return &l;

@@ -15,7 +15,6 @@ namespace calmride::scenarios {
 namespace {
 
 constexpr double kOutlineStep = 0.25;  // m between the footprint outline's points tested against the road
-constexpr double kVelocityStep = 0.05;  // s either side for a road user's velocity
 
 struct Sample {
   double t, x, y, heading, v;
@@ -38,59 +37,79 @@ std::vector<Sample> samples_of(const MotionTrack& tr, double sample_dt) {
   return out;
 }
 
+// The fastest the samples move (m/s): by their speeds or their positions, whichever is higher.
+double top_speed(const std::vector<Sample>& samples) {
+  double top = 0.0;
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    top = std::max(top, std::abs(samples[k].v));
+    if (k > 0 && samples[k].t > samples[k - 1].t)
+      top = std::max(top, std::hypot(samples[k].x - samples[k - 1].x, samples[k].y - samples[k - 1].y) /
+                              (samples[k].t - samples[k - 1].t));
+  }
+  return top;
+}
+
 Shape footprint_at(const Footprint& box, const Sample& s) {
   return placed(rectangle(box.length, box.width, Eigen::Vector2d(box.centre_ahead, 0.0)), s.x, s.y, s.heading);
 }
 
-// A road user's shapes where it is at t (empty when it is not there), and its velocity.
+// A road user where it is at a time: its pose and its velocity (the recorded segment's).
 struct UserNow {
-  std::vector<Shape> shapes;
-  Bounds box;
-  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
-  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero(), velocity = Eigen::Vector2d::Zero();
+  double heading = 0.0;
 };
-UserNow user_at(const RoadUser& u, double t) {
-  UserNow now;
-  const std::optional<MovingBox::State> s = u.at(t);
-  if (!s) return now;
-  for (const Shape& shape : u.shapes) now.shapes.push_back(placed(shape, s->x, s->y, s->heading));
-  now.centre = Eigen::Vector2d(s->x, s->y);
-  now.box = {now.centre, 0.0};
-  for (const Shape& shape : now.shapes) {
-    const Bounds b = bounds(shape);
-    now.box.radius = std::max(now.box.radius, (b.centre - now.centre).norm() + b.radius);
-  }
-  if (u.dynamic) {
-    const std::optional<MovingBox::State> before = u.at(t - kVelocityStep), after = u.at(t + kVelocityStep);
-    const MovingBox::State& a = before ? *before : *s;
-    const MovingBox::State& b = after ? *after : *s;
-    if (b.t > a.t) now.velocity = Eigen::Vector2d(b.x - a.x, b.y - a.y) / (b.t - a.t);
-  }
-  return now;
-}
 
 class UserCheck {
  public:
-  UserCheck(const World& w, const WorldCheckOptions& o) : world_(w), options_(o) {}
+  // `ego_top_speed`: the track's highest speed (m/s), to bound how fast a gap can close.
+  UserCheck(const World& w, const WorldCheckOptions& o, double ego_top_speed) : world_(w), options_(o) {
+    for (const RoadUser& u : w.users) {  // how far its shapes reach from its position
+      double reach = 0.0;
+      for (const Shape& shape : u.shapes) {
+        const Bounds b = bounds(shape);
+        reach = std::max(reach, b.centre.norm() + b.radius);
+      }
+      reach_.push_back(reach);
+    }
+    cursor_.assign(w.users.size(), 0);
+    wake_.assign(w.users.size(), -std::numeric_limits<double>::infinity());
+    for (const RoadUser& u : w.users) {
+      double top = 0.0;
+      for (std::size_t k = 1; u.dynamic && k < u.states.size(); ++k)
+        top = std::max(top, std::hypot(u.states[k].x - u.states[k - 1].x, u.states[k].y - u.states[k - 1].y) /
+                                (u.states[k].t - u.states[k - 1].t));
+      closing_bound_.push_back(top + ego_top_speed);
+    }
+  }
 
-  // `front`: the ego footprint's front edge's centre.
-  void at(const Sample& s, const Shape& ego, const Eigen::Vector2d& front, const RoadLane* ego_lane) {
+  // `front`: the ego footprint's front edge's centre; `screen`: also the time to collision and headway.
+  void at(const Sample& s, const Shape& ego, const Eigen::Vector2d& front, const RoadLane* ego_lane, bool screen) {
     const Bounds ego_box = bounds(ego);
-    const Eigen::Vector2d ego_v = s.v * Eigen::Vector2d(std::cos(s.heading), std::sin(s.heading));
-    for (const RoadUser& u : world_.users) {
-      const UserNow now = user_at(u, s.t);
-      if (now.shapes.empty()) continue;
-      const double apart = (now.box.centre - ego_box.centre).norm() - now.box.radius - ego_box.radius;
-      const Eigen::Vector2d closing = now.velocity - ego_v;  // the user's velocity relative to the ego's
+    const Eigen::Vector2d direction(std::cos(s.heading), std::sin(s.heading)), ego_v = s.v * direction;
+    for (std::size_t i = 0; i < world_.users.size(); ++i) {
+      if (!screen && s.t < wake_[i]) continue;  // too far to come nearer than the closest yet
+      const RoadUser& u = world_.users[i];
+      UserNow where;
+      const std::optional<MovingBox::State> pose = u.at(s.t, cursor_[i], where.velocity);
+      if (!pose) continue;
+      where.centre = Eigen::Vector2d(pose->x, pose->y), where.heading = pose->heading;
+      const UserNow* now = &where;
+      const Eigen::Vector2d apart_by = now->centre - ego_box.centre;
+      const double reach = reach_[i] + ego_box.radius, apart = apart_by.norm() - reach;
+      const Eigen::Vector2d closing = now->velocity - ego_v;  // the user's velocity relative to the ego's
       const bool near = !out_.min_distance || apart < *out_.min_distance;
-      const bool may_meet = apart <= closing.norm() * options_.ttc_horizon;
-      const bool leads = ego_lane && s.v > 0.1 && ahead_in_lane(now, front, s.heading, *ego_lane);
+      if (!near && closing_bound_[i] > 0.0) wake_[i] = s.t + (apart - *out_.min_distance) / closing_bound_[i];
+      const bool may_meet = screen && passes_within(apart_by, closing, reach);
+      const bool leads = screen && ego_lane && s.v > 0.1 && now->velocity.dot(direction) >= 0.0 &&
+                         (now->centre - front).dot(direction) > 0.0 && in_lane(now->centre, *ego_lane);
       if (!near && !may_meet && !leads) continue;
+      std::vector<Shape> shapes;
+      for (const Shape& shape : u.shapes) shapes.push_back(placed(shape, now->centre.x(), now->centre.y(), now->heading));
       double gap = std::numeric_limits<double>::infinity();
-      for (const Shape& shape : now.shapes) gap = std::min(gap, distance(ego, shape));
+      for (const Shape& shape : shapes) gap = std::min(gap, distance(ego, shape));
       if (!out_.min_distance || gap < *out_.min_distance) out_.min_distance = gap;
       if (gap == 0.0 && !out_.collision) out_.collision = Collision{u.id, s.t};
-      if (may_meet) time_to_collision(u, now, ego, closing, s.t);
+      if (may_meet) time_to_collision(u, shapes, ego, closing, s.t);
       if (leads && (!out_.min_headway || gap / s.v < *out_.min_headway))
         out_.min_headway = gap / s.v, out_.min_headway_user = u.id;
     }
@@ -98,31 +117,38 @@ class UserCheck {
   RoadUserFigures figures() const { return out_; }
 
  private:
-  void time_to_collision(const RoadUser& u, const UserNow& now, const Shape& ego, const Eigen::Vector2d& closing,
-                         double t) {
-    for (const Shape& shape : now.shapes)
+  // Whether a point at `from` moving at `velocity` comes within `reach` of the origin within the horizon.
+  bool passes_within(const Eigen::Vector2d& from, const Eigen::Vector2d& velocity, double reach) const {
+    const double speed2 = velocity.squaredNorm();
+    const double tau = speed2 > 0.0 ? std::clamp(-from.dot(velocity) / speed2, 0.0, options_.ttc_horizon) : 0.0;
+    return (from + tau * velocity).norm() <= reach;
+  }
+  void time_to_collision(const RoadUser& u, const std::vector<Shape>& shapes, const Shape& ego,
+                         const Eigen::Vector2d& closing, double t) {
+    for (const Shape& shape : shapes)
       if (const std::optional<double> ttc = time_to_contact(ego, shape, closing, options_.ttc_horizon))
         if (!out_.min_ttc || *ttc < *out_.min_ttc) out_.min_ttc = *ttc, out_.min_ttc_user = u.id, out_.min_ttc_at = t;
   }
-  // A road user not coming towards the ego whose centre lies beyond the ego's front, in the ego's lane.
-  static bool ahead_in_lane(const UserNow& user, const Eigen::Vector2d& front, double heading, const RoadLane& lane) {
-    const Eigen::Vector2d direction(std::cos(heading), std::sin(heading));
-    const Eigen::Vector2d& centre = user.centre;
-    return user.velocity.dot(direction) >= 0.0 && (centre - front).dot(direction) > 0.0 &&
-           (lane.box.centre - centre).norm() <= lane.box.radius && contains(lane.outline, centre);
+  static bool in_lane(const Eigen::Vector2d& p, const RoadLane& lane) {
+    return (lane.box.centre - p).norm() <= lane.box.radius && contains(lane.outline, p);
   }
 
   const World& world_;
   const WorldCheckOptions& options_;
+  std::vector<double> reach_;
+  std::vector<std::size_t> cursor_;     // each road user's state segment at the last sample
+  std::vector<double> closing_bound_;   // m/s, the fastest its gap to the ego can close
+  std::vector<double> wake_;            // s: before this it cannot come nearer than the closest so far
   RoadUserFigures out_;
 };
 
-// Whether every point of the footprint's outline lies on some lane.
-bool on_road(const World& w, const Shape& ego, double tolerance) {
+// Whether every point of the footprint's outline lies on some lane (the one under its centre tried first).
+bool on_road(const World& w, const Shape& ego, const RoadLane* under, double tolerance) {
   const Bounds box = bounds(ego);
   std::vector<const RoadLane*> near;
+  if (under) near.push_back(under);
   for (const RoadLane& l : w.lanes)
-    if ((l.box.centre - box.centre).norm() <= l.box.radius + box.radius + tolerance) near.push_back(&l);
+    if (&l != under && (l.box.centre - box.centre).norm() <= l.box.radius + box.radius + tolerance) near.push_back(&l);
   const std::vector<Eigen::Vector2d>& c = ego.vertices;
   for (std::size_t i = 0; i < c.size(); ++i) {
     const Eigen::Vector2d a = c[i], b = c[(i + 1) % c.size()];
@@ -210,9 +236,10 @@ const RoadLane* lane_at(const World& world, const Eigen::Vector2d& p, double hea
 MotionFigures check_motion(const World& world, const MotionTrack& track, const Footprint& box,
                            const WorldCheckOptions& options) {
   MotionFigures out;
-  UserCheck users(world, options);
-  const RoadLane* lane = nullptr;
   const std::vector<Sample> samples = samples_of(track, options.sample_dt);
+  UserCheck users(world, options, top_speed(samples));
+  const RoadLane* lane = nullptr;
+  double next_screen = -std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k < samples.size(); ++k) {
     const Sample& s = samples[k];
     const Shape ego = footprint_at(box, s);
@@ -220,12 +247,14 @@ MotionFigures check_motion(const World& world, const MotionTrack& track, const F
     const RoadLane* now = lane_at(world, centre, s.heading, lane);
     follow_lanes(out.road, now, lane);
     note_direction(out.road, now, s);
-    if (!world.lanes.empty() && !on_road(world, ego, options.road_tolerance)) {
+    if (!world.lanes.empty() && !on_road(world, ego, now, options.road_tolerance)) {
       if (!out.road.first_outside) out.road.first_outside = s.t;
       if (k > 0) out.road.outside_s += s.t - samples[k - 1].t;
     }
     const Eigen::Vector2d front = centre + 0.5 * box.length * Eigen::Vector2d(std::cos(s.heading), std::sin(s.heading));
-    users.at(s, ego, front, now);
+    const bool screen = s.t >= next_screen - 1e-9 || k + 1 == samples.size();
+    if (screen) next_screen = s.t + options.screening_dt;
+    users.at(s, ego, front, now, screen);
   }
   out.users = users.figures();
   if (!world.goal.empty()) out.goal = check_goal(world, world.goal, track);

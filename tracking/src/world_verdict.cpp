@@ -72,6 +72,7 @@ void judge_world(FeasibilityReport& r, const WorldMotion& motion, const SimLog& 
   const scenarios::World& world = *motion.world;
   WorldVerdict v;
   v.road_users = static_cast<int>(world.users.size());
+  v.planned_box = motion.planned_box;
   v.planned = scenarios::check_motion(world, motion.planned, motion.planned_box);
   if (!log.rows.empty()) v.achieved = scenarios::check_motion(world, achieved_track(log, motion.t0), body_footprint(car));
   if (world.start) v.start = scenarios::check_start(world, *world.start, motion.planned);
@@ -86,6 +87,8 @@ void judge_world(FeasibilityReport& r, const WorldMotion& motion, const SimLog& 
 
 void add_world(nlohmann::json& out, const WorldVerdict& w) {
   nlohmann::json users = {{"count", w.road_users}, {"planned", users_json(w.planned.users)}};
+  users["planned"]["footprint_m"] = {
+      {"length", w.planned_box.length}, {"width", w.planned_box.width}, {"centre_ahead", w.planned_box.centre_ahead}};
   users["achieved"] = w.achieved ? users_json(w.achieved->users) : nlohmann::json();
   out["road_users"] = users;
   out["road"] = {{"planned_outside_s", w.planned.road.outside_s},

@@ -57,6 +57,10 @@ struct RecedingReport {
 struct Plan {
   std::string scenario;
   std::string scenario_source;  // built-in name or absolute path, to reload the route
+  // A trajectory judged in a scenario's world (track --trajectory): that scenario, to draw
+  // its road, road users and goal, and the world time (s) of the plan's t = 0; "" without.
+  std::string world_source;
+  double world_t0 = 0.0;
   Objective objective = Objective::ms;
   // How the rows' a_y, heading and curvature follow from the waypoints; a
   // continuous plan's path is the G2 curve through them (tracking follows it).

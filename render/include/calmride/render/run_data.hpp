@@ -3,6 +3,7 @@
 // plan was tracked, the route, and the time series the plots draw.
 #include "calmride/planner/plan.hpp"
 #include "calmride/scenarios/route.hpp"
+#include "calmride/scenarios/world_check.hpp"
 #include "calmride/tracking/closed_loop.hpp"
 #include "calmride/vehicle/vehicle_params.hpp"
 
@@ -32,6 +33,15 @@ struct VehiclePose {
   std::array<Eigen::Quaterniond, 4> wheel_orientation;
 };
 
+// A trajectory judged in a scenario's world (plan.world_source): what the scene adds.
+struct WorldDrawing {
+  std::vector<scenarios::LaneStrip> lanes;          // every lane of the road
+  std::vector<scenarios::MovingBox> users;          // the road users, times from the plan's start
+  std::vector<std::vector<Eigen::Vector2d>> goal;   // outlines of the goal region (shapes, lanelets)
+  scenarios::Footprint planned_box;                 // the planned footprint (feasibility.json)
+  std::optional<double> first_collision;            // s from the plan's start: planned or by the car, the earlier
+};
+
 struct RunData {
   std::string name;
   planner::Plan plan;
@@ -40,10 +50,13 @@ struct RunData {
   vehicle::VehicleParams vehicle;       // the car that was driven (defaults for untracked runs)
   TimeSeries planned, achieved;         // achieved empty without a log
   std::vector<planner::Plan> horizons;  // a drive's every plan (plans/, --keep-plans), absolute times; else empty
+  std::optional<WorldDrawing> world;
 
   double duration() const;
   // The car at time t: from the achieved log (interpolated) or, without one, from the plan.
   VehiclePose pose_at(double t) const;
+  // The planned state at time t: position (z 0), heading, speed.
+  VehiclePose planned_at(double t) const;
   // The plan the car followed at time t (the last started by then); null without horizons.
   const planner::Plan* horizon_at(double t) const;
 };

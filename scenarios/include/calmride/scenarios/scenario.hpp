@@ -81,6 +81,8 @@ struct MovingBox {
   std::optional<State> at(double t) const;
   // Between two of `states` (by time) at t, nowhere before the first or after the last.
   static std::optional<State> between(const std::vector<State>& states, double t);
+  // The same from `segment` on (in/out: the state at or before t, a cursor for times in order).
+  static std::optional<State> between(const std::vector<State>& states, double t, std::size_t& segment);
 };
 
 struct Scenario {
@@ -161,7 +163,8 @@ Scenario read_scenario_file(const std::string& path, const RoadSelection& select
 // A lane whose centre runs through points (a lane CSV: x, y and an optional v_max,
 // m/s; docs/SCENARIOS.md): a clothoid from each point to the next, starting at the
 // point with the tangent of the circle through it and its neighbours, lane_width wide. Points closer than 0.5 m
-// to the one kept before are dropped. InputError naming the source and the row.
+// to the one kept before are dropped; the initial speed is the limit at the first point.
+// InputError naming the source and the row.
 struct LanePoints {
   std::vector<double> x, y;
   std::vector<int> rows;        // the file's line of each point, for messages

@@ -31,6 +31,8 @@ struct Bounds {
   double radius = 0.0;
 };
 Bounds bounds(const Shape& s);
+// The outline as points: a polygon's vertices, a circle's as a 32-gon (drawing).
+std::vector<Eigen::Vector2d> outline_points(const Shape& s);
 
 // Inside, or within `tolerance` (m) of its outline.
 bool contains(const Shape& s, const Eigen::Vector2d& point, double tolerance = 0.0);

@@ -44,6 +44,8 @@ struct RoadUser {
   // Where it is at t: a static one always at its state; a dynamic one between its states
   // (as render draws it) and nowhere before the first or after the last (as CommonRoad has it).
   std::optional<MovingBox::State> at(double t) const;
+  // The same with a cursor (MovingBox::between); `velocity`: the recorded segment's (m/s; 0 when static).
+  std::optional<MovingBox::State> at(double t, std::size_t& segment, Eigen::Vector2d& velocity) const;
 };
 
 struct StartState {

@@ -26,6 +26,7 @@ struct MotionTrack {
 struct WorldCheckOptions {
   double sample_dt = 0.01;       // s: the footprint is checked at least this often between states
   double ttc_horizon = 10.0;     // s: road users closing later count as no time to collision
+  double screening_dt = 0.1;     // s between the samples that screen time to collision and headway
   double road_tolerance = 0.02;  // m a footprint's outline may lie beyond the road's (numerical gaps)
 };
 

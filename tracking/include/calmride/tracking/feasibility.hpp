@@ -90,6 +90,7 @@ SicknessComparison compare_sickness(const planner::Plan& plan, const SimLog& log
 // against the scenario's road users, road, goal and start.
 struct WorldVerdict {
   int road_users = 0;
+  scenarios::Footprint planned_box;  // the planned states' footprint
   scenarios::MotionFigures planned;
   std::optional<scenarios::MotionFigures> achieved;  // when tracked
   std::optional<scenarios::StartFigures> start;      // with a planning problem
