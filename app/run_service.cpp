@@ -173,7 +173,7 @@ scenarios::LanePoints lane_of(const drives::Trajectory& tr, const scenarios::Wor
 drives::Trajectory read_in(const std::string& file, std::optional<double> time_step, const scenarios::World* world,
                            const std::optional<scenarios::ScenarioRef>& scenario) {
   const std::optional<std::string> problem = scenario ? scenario->selection.planning_problem : std::nullopt;
-  if (!time_step && world) time_step = world->time_step;
+  if (!time_step && world && world->time_step > 0.0) time_step = world->time_step;
   return drives::read_trajectory(file, time_step, problem);
 }
 

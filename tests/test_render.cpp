@@ -513,3 +513,42 @@ TEST_P(RenderOn, RecordedRoadUsersAreDrawnWhereTheyAreAtTheFrameTime) {
   EXPECT_NEAR(parked.r, parked.g, 25);
   EXPECT_GT(parked.r, 90);
 }
+
+// A trajectory judged in a world: its lanelets, road users and goal come from the world the plan
+// records; the planned footprint (feasibility.json) is outlined white, red from the first collision on.
+TEST_P(RenderOn, AJudgedTrajectoryShowsItsWorldAndItsFootprintTurnsRedOnCollision) {
+  const std::string example = std::string(CALMRIDE_SOURCE_DIR) + "/examples/commonroad/ZAM_Calmride-1_1_T-1.xml";
+  const fs::path dir = write_run(example, 10.0, "world");
+  planner::Plan plan = output::RunDirectory(dir).read_plan();
+  plan.world_source = example + "#problem=1";
+  plan.world_t0 = 0.5;  // the plan's t = 0 is the world's 0.5 s
+  output::RunDirectory(dir).write_plan(plan);
+  std::ofstream(dir / "feasibility.json")
+      << R"({"road_users": {"count": 2, "planned": {"collision": {"id": "500", "t": 3.5},)"
+      << R"( "footprint_m": {"length": 4.5, "width": 1.8, "centre_ahead": 1.0}}, "achieved": null}})";
+  const RunData run = load_run(dir);
+  ASSERT_TRUE(run.world);
+  EXPECT_EQ(run.world->lanes.size(), 4u);
+  ASSERT_EQ(run.world->users.size(), 2u);
+  EXPECT_NEAR(run.world->users[1].states.front().t, -0.5, 1e-12);  // world times shifted to the plan's
+  ASSERT_EQ(run.world->goal.size(), 1u);
+  EXPECT_EQ(run.world->goal.front().size(), 4u);  // the goal rectangle
+  EXPECT_NEAR(*run.world->first_collision, 3.0, 1e-12);
+  auto context = create_offscreen_context(640, 480, GetParam());
+  FrameComposer composer(run, *context, CameraKind::top);
+  const auto front_edge = [&](double t) {  // the footprint's front edge, 1 + 2.25 m ahead of the planned pose
+    composer.compose(t, 0.0);
+    const VehiclePose p = run.planned_at(t);
+    const Eigen::Vector3d at = p.position + 3.25 * Eigen::Vector3d(std::cos(p.heading), std::sin(p.heading), 0.0);
+    const auto px = composer.camera().project(at, 640, 480);
+    EXPECT_TRUE(px.has_value());
+    return pixel(*context, px->x(), px->y());
+  };
+  const Pixel before = front_edge(2.0), after = front_edge(4.0);
+  EXPECT_GT(before.r, 220);
+  EXPECT_GT(before.g, 220);
+  EXPECT_GT(before.b, 220);
+  EXPECT_GT(after.r, 220);
+  EXPECT_LT(after.g, 40);
+  EXPECT_LT(after.b, 40);
+}

@@ -205,3 +205,35 @@ TEST(Validation, TheWorldBlocksAreWrittenToFeasibilityJson) {
   // The speed limits along the lane are the lanelets' (50 km/h without a sign here).
   EXPECT_NEAR(run.route->v_max_at(1.0), 50.0 / 3.6, 1e-3);
 }
+
+// On an OpenDRIVE road the world is the route's roads' driving lanes, both directions: a lane
+// change to the right is one lane change, one to the left runs against the oncoming lane.
+TEST(Validation, OpenDriveRoadsAreTheirDrivingLanesInBothDirections) {
+  const fs::path dir = test::scratch_dir();
+  const std::string road = std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr";
+  for (const double side : {-1.0, 1.0}) {  // to lane -2 (right), to lane 1 (left, oncoming)
+    std::string csv = "t,x,y,v\n";
+    for (int k = 0; k <= 70; ++k) {  // 20 m/s along road 1 (x from 5 m), a 3.75 m shift over x 40 ... 100 m
+      const double x = 5.0 + 2.0 * k, u = std::clamp((x - 40.0) / 60.0, 0.0, 1.0);
+      csv += std::to_string(0.1 * k) + "," + std::to_string(x) + "," +
+             std::to_string(-1.875 + side * 1.875 * (1.0 - std::cos(M_PI * u))) + ",20\n";
+    }
+    const fs::path file = dir / ("change" + std::to_string(static_cast<int>(side)) + ".csv");
+    write(file, csv);
+    const app::TrajectoryRun run =
+        app::track_trajectory(file.string(), scenarios::ScenarioRef{road, {}}, dir / "lane.csv", app::TrackSpec{});
+    ASSERT_TRUE(run.tracked.report.world);
+    const tracking::WorldVerdict& w = *run.tracked.report.world;
+    EXPECT_EQ(w.road_users, 0);
+    EXPECT_FALSE(w.start);
+    EXPECT_FALSE(w.planned.goal);
+    EXPECT_EQ(w.planned.road.outside_s, 0.0) << side;
+    EXPECT_EQ(w.achieved->road.outside_s, 0.0) << side;
+    const std::string target = side < 0 ? "road 1 lane -2 s 0" : "road 1 lane 1 s 0";
+    EXPECT_EQ(w.planned.road.lanes, (std::vector<std::string>{"road 1 lane -1 s 0", target}));
+    EXPECT_EQ(w.planned.road.lane_changes, 1);
+    EXPECT_EQ(w.planned.road.against, side < 0 ? std::vector<std::string>{} : std::vector<std::string>{target});
+    EXPECT_NEAR(run.route->v_max_at(1.0), 100.0 / 3.6, 1e-3);  // road 1's limit (lane.csv's v_max)
+    for (const std::string& reason : run.tracked.report.reasons) EXPECT_EQ(reason.find("lane"), std::string::npos);
+  }
+}

@@ -543,8 +543,14 @@ class Importer {
     for (const auto& [sec, route_lane] : sections(leg)) {
       const int n = std::max(1, static_cast<int>(std::ceil((sec->end - sec->s) / kDrawStep)));
       std::vector<LaneStrip> strips(sec->lanes.size());
-      for (std::size_t k = 0; k < strips.size(); ++k)
-        strips[k].type = sec->lanes[k].type, strips[k].on_route = sec->lanes[k].id == route_lane;
+      for (std::size_t k = 0; k < strips.size(); ++k) {
+        const Lane& lane = sec->lanes[k];
+        strips[k].type = lane.type, strips[k].on_route = lane.id == route_lane;
+        strips[k].id = "road " + r.id + " lane " + std::to_string(lane.id) + " s " + number_text(sec->s);
+        strips[k].along = lane.id < 0;
+        const double mid = 0.5 * (sec->s + sec->end);
+        strips[k].v_max = lane.speed.empty() ? speed_at(r.speed, mid) : speed_at(lane.speed, mid);
+      }
       for (int i = 0; i <= n; ++i) {
         const double s = sec->s + (sec->end - sec->s) * i / n;
         const ReferencePoint ref = reference_at(r, s, i < n);

@@ -56,9 +56,44 @@ const RoadLane* World::find_lane(const std::string& id) const {
   return nullptr;
 }
 
+namespace {
+
+constexpr double kLinkGap = 0.5;  // m between a lane's end and the start of the lane it leads into
+
+// The driving lanes a route's roads draw, in their driving direction, linked where one ends
+// at another's start: an OpenDRIVE route's world (no road users, no planning problem).
+World world_of_lanes(const Scenario& s) {
+  World w;
+  w.source = s.source;
+  w.time_step = 0.0;  // no recorded steps
+  for (const LaneStrip& strip : s.lanes_drawn) {
+    if (strip.type != "driving" || strip.left.size() < 2) continue;
+    std::vector<Eigen::Vector2d> left, right;
+    for (std::size_t i = 0; i < strip.left.size(); ++i)
+      left.push_back(strip.left[i].head<2>()), right.push_back(strip.right[i].head<2>());
+    if (!strip.along) {  // driven against the points' order: its left edge is their right
+      std::swap(left, right);
+      std::reverse(left.begin(), left.end()), std::reverse(right.begin(), right.end());
+    }
+    w.lanes.push_back(road_lane(strip.id, std::move(left), std::move(right), strip.v_max.value_or(s.v_max)));
+  }
+  const auto centre = [](const RoadLane& l, std::size_t i) { return 0.5 * (l.left[i] + l.right[i]); };
+  for (RoadLane& a : w.lanes)
+    for (RoadLane& b : w.lanes)
+      if (&a != &b && (centre(a, a.left.size() - 1) - centre(b, 0)).norm() <= kLinkGap)
+        a.successors.push_back(b.id), b.predecessors.push_back(a.id);
+  return w;
+}
+
+}  // namespace
+
 std::optional<World> load_world(const ScenarioRef& ref) {
-  if (is_builtin(ref.name_or_path) || xml_root_element(ref.name_or_path) != "commonRoad") return std::nullopt;
-  return commonroad::world_of(commonroad::read_document(ref.name_or_path), ref.selection.planning_problem);
+  if (is_builtin(ref.name_or_path)) return std::nullopt;
+  const std::string root = xml_root_element(ref.name_or_path);
+  if (root == "commonRoad")
+    return commonroad::world_of(commonroad::read_document(ref.name_or_path), ref.selection.planning_problem);
+  if (root == "OpenDRIVE") return world_of_lanes(load_scenario(ref));
+  return std::nullopt;
 }
 
 }  // namespace calmride::scenarios

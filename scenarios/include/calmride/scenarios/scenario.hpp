@@ -58,12 +58,16 @@ struct SurfaceKnot {
   double bank_rate = 0.0;  // rad/m
 };
 
-// A lane of a road near the route, for drawing only: its two edges sampled
-// side by side (world coordinates, z up) and its OpenDRIVE type.
+// A lane of a road near the route, for drawing and the world's road (world.hpp): its two
+// edges sampled side by side (world coordinates, z up), its OpenDRIVE type, and where known
+// its id, driving direction and speed limit.
 struct LaneStrip {
   std::string type;  // "driving", "shoulder", "sidewalk", ...
   std::vector<Eigen::Vector3d> left, right;
   bool on_route = false;  // the lane the route follows
+  std::string id;         // "road 1 lane -1 s 0" (OpenDRIVE), "" where unknown
+  bool along = true;      // traffic drives in the order of the points (OpenDRIVE right lanes; right-hand traffic)
+  std::optional<double> v_max;  // m/s
 };
 
 // Another road user as recorded (CommonRoad obstacles), for drawing only: a box

@@ -64,7 +64,7 @@ struct GoalState {
 
 struct World {
   std::string source;
-  double time_step = 0.1;  // s
+  double time_step = 0.1;  // s per recorded step (0: none recorded)
   std::vector<RoadLane> lanes;
   std::vector<RoadUser> users;
   std::string problem;  // the planning problem's id ("" without one)
