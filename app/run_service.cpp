@@ -207,7 +207,8 @@ TrajectoryRun trajectory_run(const std::string& file, const std::optional<scenar
   run.on_route.plan.scenario_source = source;
   if (run.world) {
     scenarios::ScenarioRef judged_in = *scenario;
-    judged_in.selection.planning_problem = run.world->problem.empty() ? std::nullopt : std::optional(run.world->problem);
+    judged_in.selection.planning_problem =
+        run.world->problem.empty() ? std::nullopt : std::optional(run.world->problem);
     run.on_route.plan.world_source = recorded_source(judged_in);
     run.on_route.plan.world_t0 = run.trajectory.t.front();
   }
@@ -332,9 +333,9 @@ std::string world_report(const tracking::WorldVerdict& w) {
   std::string s = "road users    " + std::to_string(w.road_users) + ": planned " + users_text(w.planned.users) +
                   (car ? "; car " + users_text(car->users) : "") + "\n";
   s += "road          lanes " + (lanes.empty() ? std::string("none") : lanes) + "; " +
-       std::to_string(w.planned.road.lane_changes) + (w.planned.road.lane_changes == 1 ? " lane change" : " lane changes") +
-       "; outside it: planned " + fixed(w.planned.road.outside_s, 2) + " s" +
-       (car ? ", car " + fixed(car->road.outside_s, 2) + " s" : "") + "\n";
+       std::to_string(w.planned.road.lane_changes) +
+       (w.planned.road.lane_changes == 1 ? " lane change" : " lane changes") + "; outside it: planned " +
+       fixed(w.planned.road.outside_s, 2) + " s" + (car ? ", car " + fixed(car->road.outside_s, 2) + " s" : "") + "\n";
   if (w.planned.goal)
     s += "goal          planned " + goal_text(w.planned.goal) + (car ? ", car " + goal_text(car->goal) : "") + "\n";
   if (w.start)

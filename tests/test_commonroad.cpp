@@ -205,7 +205,7 @@ TEST(CommonRoad, AnOffCentreStartOpensTheBoundsAndTheyClose) {
   EXPECT_NEAR(route.y_min_at(0.0), s.initial_offset, 1e-12);  // the start on the bound
   EXPECT_NEAR(route.y_min_at(opening / 2), -std::max(route.y_max_at(opening / 2), 0.9157 * 0.5), 1e-3);
   EXPECT_NEAR(route.y_min_at(opening), -route.y_max_at(opening), 1e-12);  // closed
-  EXPECT_NEAR(route.y_max_at(0.0), own, 1e-12);       // the other side keeps its own
+  EXPECT_NEAR(route.y_max_at(0.0), own, 1e-12);                           // the other side keeps its own
   EXPECT_NEAR(route.stations().front().y_min, s.initial_offset, 1e-12);
   std::string xml;
   {

@@ -174,7 +174,10 @@ TEST(FuzzSurfaces, CommonRoadElements) {
   int routes = 0, refused = 0;
   for (int k = 0; k < kCases; ++k) {
     const bool real = k % 3 == 1;
-    const std::string xml = mutate_elements(real ? lanker : k % 3 == 0 ? example : shapes, rng),
+    const std::string xml = mutate_elements(real         ? lanker
+                                            : k % 3 == 0 ? example
+                                                         : shapes,
+                                            rng),
                       source = "case" + std::to_string(k) + ".xml";
     try {
       const scenarios::commonroad::Document document = scenarios::commonroad::parse_document(xml, source);

@@ -59,8 +59,9 @@ bool overlap(const Corners& a, const Corners& b) {
 
 std::string point_state(double x, double y, double heading, int step) {
   return "<position><point><x>" + std::to_string(x) + "</x><y>" + std::to_string(y) +
-         "</y></point></position><orientation><exact>" + std::to_string(heading) + "</exact></orientation><time><exact>" +
-         std::to_string(step) + "</exact></time><velocity><exact>0</exact></velocity>";
+         "</y></point></position><orientation><exact>" + std::to_string(heading) +
+         "</exact></orientation><time><exact>" + std::to_string(step) +
+         "</exact></time><velocity><exact>0</exact></velocity>";
 }
 
 }  // namespace
@@ -104,13 +105,14 @@ TEST(Validation, PlantedRoadUsersAreHitWhereSeparatingAxesSayAndByTheCar) {
   // A parked car on the path at state 20, and a car that leads the ego along its path
   // by 1 s and stops at t = 1.5 s (the ego's state 25's place).
   const std::size_t parked_at = 20;
-  const std::string parked = "<staticObstacle id=\"9001\"><type>parkedVehicle</type><shape><rectangle><length>4.5"
-                             "</length><width>1.8</width></rectangle></shape><initialState>" +
-                             point_state(tr.x[parked_at], tr.y[parked_at], tr.heading[parked_at], 0) +
-                             "</initialState></staticObstacle>";
-  std::string lead = "<dynamicObstacle id=\"9002\"><type>car</type><shape><rectangle><length>4.5</length><width>1.8"
-                     "</width></rectangle></shape><initialState>" +
-                     point_state(tr.x[10], tr.y[10], tr.heading[10], 0) + "</initialState><trajectory>";
+  const std::string parked =
+      "<staticObstacle id=\"9001\"><type>parkedVehicle</type><shape><rectangle><length>4.5"
+      "</length><width>1.8</width></rectangle></shape><initialState>" +
+      point_state(tr.x[parked_at], tr.y[parked_at], tr.heading[parked_at], 0) + "</initialState></staticObstacle>";
+  std::string lead =
+      "<dynamicObstacle id=\"9002\"><type>car</type><shape><rectangle><length>4.5</length><width>1.8"
+      "</width></rectangle></shape><initialState>" +
+      point_state(tr.x[10], tr.y[10], tr.heading[10], 0) + "</initialState><trajectory>";
   for (int k = 1; k <= 33; ++k) {
     const std::size_t i = std::min<std::size_t>(k + 10, 25);
     lead += "<state>" + point_state(tr.x[i], tr.y[i], tr.heading[i], k) + "</state>";
@@ -138,7 +140,8 @@ TEST(Validation, PlantedRoadUsersAreHitWhereSeparatingAxesSayAndByTheCar) {
         if (id == "9002") {
           const double step = std::min(t / 0.1, 33.0);
           const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(step), 32);
-          a = std::min<std::size_t>(k + 10, 25), b = std::min<std::size_t>(k + 11, 25), f = step - static_cast<double>(k);
+          a = std::min<std::size_t>(k + 10, 25), b = std::min<std::size_t>(k + 11, 25),
+          f = step - static_cast<double>(k);
         }
         const double turn_user = std::remainder(tr.heading[b] - tr.heading[a], 2.0 * M_PI);
         const Corners user = corners(tr.x[a] + f * (tr.x[b] - tr.x[a]), tr.y[a] + f * (tr.y[b] - tr.y[a]),
@@ -236,4 +239,28 @@ TEST(Validation, OpenDriveRoadsAreTheirDrivingLanesInBothDirections) {
     EXPECT_NEAR(run.route->v_max_at(1.0), 100.0 / 3.6, 1e-3);  // road 1's limit (lane.csv's v_max)
     for (const std::string& reason : run.tracked.report.reasons) EXPECT_EQ(reason.find("lane"), std::string::npos);
   }
+}
+
+// DEU_A9-3_1_T-1 (commonroad-io) starts 0.92 m right of its lanelet's centre, outside the car's
+// corridor: planned from there, back inside the corridor once the opening closes, and tracked
+// without leaving the (opened) lane.
+TEST(Validation, AnOffCentreCommonRoadStartIsPlannedAndTrackedFromWhereItIs) {
+  app::PlanSpec spec;
+  spec.scenario = scenarios::ScenarioRef{kData + "DEU_A9-3_1_T-1.xml", {}};
+  spec.objective = planner::Objective::ma;
+  spec.weight = 1.0;
+  const planner::Plan plan = app::plan(spec);
+  app::require_converged(plan);
+  const scenarios::Route route = app::route_of(plan, "A9 plan");
+  EXPECT_NEAR(plan.rows.front().offset, -0.9157, 1e-3);
+  const double opening = route.scenario().start_opening;
+  for (const planner::PlanRow& r : plan.rows) {
+    EXPECT_GE(r.offset, route.y_min_at(r.s) - 1e-6) << r.s;
+    EXPECT_TRUE(r.s < opening || std::abs(r.offset) <= route.y_max_at(r.s) + 1e-6) << r.s;
+  }
+  EXPECT_LT(plan.metrics.peak_ay, 1.0);  // the smoothstep opening lets it start parallel
+  const app::TrackResult tracked = app::track(plan, route, app::TrackSpec{});
+  EXPECT_TRUE(tracked.log.completed());
+  EXPECT_EQ(tracked.report.lane_departure_time, 0.0);
+  EXPECT_TRUE(tracked.report.feasible) << (tracked.report.reasons.empty() ? "" : tracked.report.reasons.front());
 }

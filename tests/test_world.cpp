@@ -46,7 +46,7 @@ World two_lane_road(bool left_opposite = false) {
   World w;
   w.source = "test";
   const std::vector<Eigen::Vector2d> mid{{0, 0}, {100, 0}, {200, 0}}, right_edge{{0, -3.5}, {100, -3.5}, {200, -3.5}},
-                                     left_edge{{0, 3.5}, {100, 3.5}, {200, 3.5}};
+      left_edge{{0, 3.5}, {100, 3.5}, {200, 3.5}};
   w.lanes.push_back(road_lane("right", mid, right_edge, 20.0));
   if (left_opposite)
     w.lanes.push_back(road_lane("left", {{200, 0}, {100, 0}, {0, 0}}, {{200, 3.5}, {100, 3.5}, {0, 3.5}}, 20.0));
@@ -70,11 +70,11 @@ const Footprint kCar{4.508, 1.610, 0.0};
 
 TEST(Shapes, DistancesAndContactTimesMatchTheGeometry) {
   const Shape a = rectangle(4.0, 2.0), b = rectangle(4.0, 2.0, {7.0, 0.0});
-  EXPECT_NEAR(distance(a, b), 3.0, 1e-12);                                  // 7 - 2 - 2
+  EXPECT_NEAR(distance(a, b), 3.0, 1e-12);                                                 // 7 - 2 - 2
   EXPECT_NEAR(distance(a, rectangle(2.0, 2.0, {5.0, 4.0})), std::hypot(2.0, 2.0), 1e-12);  // corner to corner
-  EXPECT_EQ(distance(a, rectangle(1.0, 1.0, {1.5, 0.9}, 0.3)), 0.0);       // overlapping
-  EXPECT_EQ(distance(a, rectangle(1.0, 1.0)), 0.0);                        // one inside the other
-  EXPECT_NEAR(distance(a, circle(1.0, {0.0, 4.0})), 2.0, 1e-12);            // 4 - 1 (half width) - 1
+  EXPECT_EQ(distance(a, rectangle(1.0, 1.0, {1.5, 0.9}, 0.3)), 0.0);                       // overlapping
+  EXPECT_EQ(distance(a, rectangle(1.0, 1.0)), 0.0);                                        // one inside the other
+  EXPECT_NEAR(distance(a, circle(1.0, {0.0, 4.0})), 2.0, 1e-12);                           // 4 - 1 (half width) - 1
   EXPECT_NEAR(distance(circle(1.0), circle(0.5, {3.0, 4.0})), 3.5, 1e-12);
   EXPECT_TRUE(contains(a, {1.9, 0.9}));
   EXPECT_FALSE(contains(a, {2.05, 0.0}));
@@ -101,8 +101,8 @@ TEST(WorldCheck, CollisionsAgreeWithSeparatingAxesOnEverySample) {
     const double t = 0.1 * k, braking = std::max(0.0, std::min(t, 3.5) - 1.0);
     lead.states.push_back({t, 30.0 + 10.0 * std::min(t, 1.0) + 10.0 * braking - 2.0 * braking * braking, -1.75, 0.0});
   }
-  for (const auto& [users, name] : {std::pair{std::vector<RoadUser>{w.users.front()}, "parked"},
-                                    std::pair{std::vector<RoadUser>{lead}, "lead"}}) {
+  for (const auto& [users, name] :
+       {std::pair{std::vector<RoadUser>{w.users.front()}, "parked"}, std::pair{std::vector<RoadUser>{lead}, "lead"}}) {
     World world = w;
     world.users = users;
     const MotionTrack ego = straight(12.0, -1.75, 6.0);
@@ -243,8 +243,10 @@ std::string with_obstacles(const std::string& obstacles) {
 }
 
 std::string state(const std::string& x, int step) {
-  return "<position><point><x>" + x + "</x><y>0</y></point></position><orientation><exact>0</exact></orientation>"
-         "<time><exact>" + std::to_string(step) + "</exact></time>";
+  return "<position><point><x>" + x +
+         "</x><y>0</y></point></position><orientation><exact>0</exact></orientation>"
+         "<time><exact>" +
+         std::to_string(step) + "</exact></time>";
 }
 
 std::string dynamic(const std::string& shape, const std::string& states) {
@@ -271,8 +273,8 @@ TEST(WorldCheck, ShapesOfRoadUsersAreReadAndBadOnesRefused) {
       "<polygon><point><x>-1</x><y>-1</y></point><point><x>0</x><y>-1</y></point><point><x>0</x><y>1</y></point>"
       "</polygon></shapeGroup><rectangle><length>2</length><width>1</width><orientation>0.5</orientation>"
       "<center><x>-2</x><y>0</y></center></rectangle>";
-  const commonroad::Document d = commonroad::parse_document(
-      with_obstacles(dynamic(shapes, "<state>" + state("6", 1) + "</state>")), "ok.xml");
+  const commonroad::Document d =
+      commonroad::parse_document(with_obstacles(dynamic(shapes, "<state>" + state("6", 1) + "</state>")), "ok.xml");
   const World w = commonroad::world_of(d, std::nullopt);
   ASSERT_EQ(w.users.size(), 1u);
   ASSERT_EQ(w.users.front().shapes.size(), 3u);
@@ -290,17 +292,20 @@ TEST(WorldCheck, ShapesOfRoadUsersAreReadAndBadOnesRefused) {
   };
   expect_refused(with_obstacles(dynamic(kBox, "<state>" + state("nan", 1) + "</state>")),
                  "dynamicObstacle[id=9]/trajectory/state[0]/position/point/x", "\"nan\"");
-  expect_refused(with_obstacles(dynamic(kBox, "<state>" + state("6", 2) + "</state><state>" + state("7", 1) + "</state>")),
-                 "dynamicObstacle[id=9]/trajectory/state[1]/time", "1");
+  expect_refused(
+      with_obstacles(dynamic(kBox, "<state>" + state("6", 2) + "</state><state>" + state("7", 1) + "</state>")),
+      "dynamicObstacle[id=9]/trajectory/state[1]/time", "1");
   expect_refused(with_obstacles(dynamic("<rectangle><length>4</length><width>0</width></rectangle>", "")),
                  "dynamicObstacle[id=9]/shape/rectangle[0]", "size 0 m");
   expect_refused(with_obstacles(dynamic("<circle><radius>0</radius></circle>", "")),
                  "dynamicObstacle[id=9]/shape/circle[0]", "size 0 m");
   expect_refused(with_obstacles(dynamic("<polygon><point><x>0</x><y>0</y></point><point><x>1</x><y>0</y></point>"
-                                        "</polygon>", "")),
+                                        "</polygon>",
+                                        "")),
                  "dynamicObstacle[id=9]/shape/polygon[0]", "2 points");
   expect_refused(with_obstacles(dynamic("<polygon><point><x>0</x><y>0</y></point><point><x>1</x><y>0</y></point>"
-                                        "<point><x>2</x><y>0</y></point></polygon>", "")),
+                                        "<point><x>2</x><y>0</y></point></polygon>",
+                                        "")),
                  "dynamicObstacle[id=9]/shape/polygon[0]", "size 0 m");
   expect_refused(with_obstacles("<dynamicObstacle id=\"9\"><type>car</type><initialState>" + state("5", 0) +
                                 "</initialState></dynamicObstacle>"),

@@ -59,9 +59,12 @@ std::optional<int> vehicle_set(const std::string& benchmark_id) {
 
 scenarios::Footprint benchmark_footprint(int set, const std::string& source) {
   switch (set) {
-    case 1: return {4.298, 1.674, 0.0};
-    case 2: return {4.508, 1.610, 0.0};
-    case 3: return {4.569, 1.844, 0.0};
+    case 1:
+      return {4.298, 1.674, 0.0};
+    case 2:
+      return {4.508, 1.610, 0.0};
+    case 3:
+      return {4.569, 1.844, 0.0};
     default:
       throw InputError(source, "CommonRoadSolution@benchmark_id", "vehicle set " + std::to_string(set),
                        "CommonRoad's vehicle parameter sets are 1 (Ford Escort), 2 (BMW 320i) and 3 (VW Vanagon)");

@@ -35,7 +35,8 @@ WorldDrawing world_drawing(const planner::Plan& plan, const output::RunDirectory
   for (const scenarios::RoadLane& l : w->lanes) {
     scenarios::LaneStrip strip{"driving", {}, {}, false};
     for (std::size_t i = 0; i < l.left.size(); ++i)
-      strip.left.emplace_back(l.left[i].x(), l.left[i].y(), 0.0), strip.right.emplace_back(l.right[i].x(), l.right[i].y(), 0.0);
+      strip.left.emplace_back(l.left[i].x(), l.left[i].y(), 0.0),
+          strip.right.emplace_back(l.right[i].x(), l.right[i].y(), 0.0);
     d.lanes.push_back(std::move(strip));
   }
   for (const scenarios::RoadUser& u : w->users) {
@@ -49,7 +50,8 @@ WorldDrawing world_drawing(const planner::Plan& plan, const output::RunDirectory
     const bool rectangle = u.shapes.size() == 1 && u.shapes.front().vertices.size() == 4 && !u.shapes.front().circle();
     box.length = rectangle ? (u.shapes.front().vertices[0] - u.shapes.front().vertices[1]).norm() : 2.0 * reach;
     box.width = rectangle ? (u.shapes.front().vertices[1] - u.shapes.front().vertices[2]).norm() : 2.0 * reach;
-    for (const scenarios::MovingBox::State& st : u.states) box.states.push_back({st.t - plan.world_t0, st.x, st.y, st.heading});
+    for (const scenarios::MovingBox::State& st : u.states)
+      box.states.push_back({st.t - plan.world_t0, st.x, st.y, st.heading});
     if (!u.dynamic) box.states.resize(1);  // always there
     d.users.push_back(std::move(box));
   }
@@ -64,7 +66,8 @@ WorldDrawing world_drawing(const planner::Plan& plan, const output::RunDirectory
   const nlohmann::json& users = f["road_users"];
   if (users["planned"].contains("footprint_m")) {
     const nlohmann::json& box = users["planned"]["footprint_m"];
-    d.planned_box = {box.at("length").get<double>(), box.at("width").get<double>(), box.at("centre_ahead").get<double>()};
+    d.planned_box = {box.at("length").get<double>(), box.at("width").get<double>(),
+                     box.at("centre_ahead").get<double>()};
   }
   for (const char* who : {"planned", "achieved"})
     if (users[who].is_object() && users[who]["collision"].is_object()) {

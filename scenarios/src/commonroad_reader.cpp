@@ -101,9 +101,10 @@ class Reader {
         shapes(s, where, max_size, out);
         continue;
       }
-      const Eigen::Vector2d centre = s.child("center") ? Eigen::Vector2d(number(s.child("center"), "x", where + "/center"),
-                                                                         number(s.child("center"), "y", where + "/center"))
-                                                       : Eigen::Vector2d::Zero();
+      const Eigen::Vector2d centre = s.child("center")
+                                         ? Eigen::Vector2d(number(s.child("center"), "x", where + "/center"),
+                                                           number(s.child("center"), "y", where + "/center"))
+                                         : Eigen::Vector2d::Zero();
       double size = 0.0;
       if (name == "rectangle") {
         const double length = number(s, "length", where), width = number(s, "width", where);
@@ -126,7 +127,8 @@ class Reader {
         continue;  // not a shape (a <point> position, whitespace)
       }
       if (!(size > 0.0 && size < max_size))
-        fail(where, "size " + number_text(size) + " m", "expected a shape of size within (0, " + number_text(max_size) + ") m");
+        fail(where, "size " + number_text(size) + " m",
+             "expected a shape of size within (0, " + number_text(max_size) + ") m");
     }
   }
 

@@ -346,8 +346,8 @@ Scenario import_route(const Document& d, const RoadSelection& selection) {
     if (!under)
       throw InputError(d.source, element,
                        "(" + number_text(problem->position.x()) + ", " + number_text(problem->position.y()) + ")",
-                       "lies on no lanelet driven in its orientation (" + number_text(problem->orientation) +
-                           " rad; " + off_lanelets_text(nearest_lanelet(d, problem->position)) + ")");
+                       "lies on no lanelet driven in its orientation (" + number_text(problem->orientation) + " rad; " +
+                           off_lanelets_text(nearest_lanelet(d, problem->position)) + ")");
     if (chain.empty())
       chain = chain_to_goal(d, *under, goal_lanelets(d, *problem), how);
     else if (chain.front() != under)
@@ -425,12 +425,14 @@ World world_of(const Document& d, const std::optional<std::string>& problem_id) 
   const PlanningProblem* problem = d.problems.empty() && !problem_id ? nullptr : &problem_named(d, problem_id);
   const double default_v_max = std::max(kUrbanDefault, problem ? problem->velocity : 0.0);
   for (const Lanelet& l : d.lanelets) {
-    w.lanes.push_back(road_lane(l.id, l.left, l.right, l.v_max.value_or(is_highway(l) ? kHighwayDefault : default_v_max)));
+    w.lanes.push_back(
+        road_lane(l.id, l.left, l.right, l.v_max.value_or(is_highway(l) ? kHighwayDefault : default_v_max)));
     w.lanes.back().successors = l.successors, w.lanes.back().predecessors = l.predecessors;
   }
   for (const Obstacle& o : d.obstacles) {
     RoadUser u{o.id, o.type, o.dynamic, o.shapes, {}};
-    for (const Obstacle::State& st : o.states) u.states.push_back({st.time_step * d.time_step, st.x, st.y, st.orientation});
+    for (const Obstacle::State& st : o.states)
+      u.states.push_back({st.time_step * d.time_step, st.x, st.y, st.orientation});
     w.users.push_back(std::move(u));
   }
   if (!problem) return w;

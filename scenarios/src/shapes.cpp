@@ -152,8 +152,7 @@ double distance(const Shape& a, const Shape& b) {
   return polygon_distance(a.vertices, b.vertices);
 }
 
-std::optional<double> time_to_contact(const Shape& a, const Shape& b, const Eigen::Vector2d& velocity,
-                                      double horizon) {
+std::optional<double> time_to_contact(const Shape& a, const Shape& b, const Eigen::Vector2d& velocity, double horizon) {
   if (distance(a, b) == 0.0) return 0.0;
   if (velocity.squaredNorm() == 0.0) return std::nullopt;
   const std::vector<Eigen::Vector2d> pa = as_polygon(a), pb = as_polygon(b);

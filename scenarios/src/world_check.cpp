@@ -104,7 +104,8 @@ class UserCheck {
                          (now->centre - front).dot(direction) > 0.0 && in_lane(now->centre, *ego_lane);
       if (!near && !may_meet && !leads) continue;
       std::vector<Shape> shapes;
-      for (const Shape& shape : u.shapes) shapes.push_back(placed(shape, now->centre.x(), now->centre.y(), now->heading));
+      for (const Shape& shape : u.shapes)
+        shapes.push_back(placed(shape, now->centre.x(), now->centre.y(), now->heading));
       double gap = std::numeric_limits<double>::infinity();
       for (const Shape& shape : shapes) gap = std::min(gap, distance(ego, shape));
       if (!out_.min_distance || gap < *out_.min_distance) out_.min_distance = gap;
@@ -136,9 +137,9 @@ class UserCheck {
   const World& world_;
   const WorldCheckOptions& options_;
   std::vector<double> reach_;
-  std::vector<std::size_t> cursor_;     // each road user's state segment at the last sample
-  std::vector<double> closing_bound_;   // m/s, the fastest its gap to the ego can close
-  std::vector<double> wake_;            // s: before this it cannot come nearer than the closest so far
+  std::vector<std::size_t> cursor_;    // each road user's state segment at the last sample
+  std::vector<double> closing_bound_;  // m/s, the fastest its gap to the ego can close
+  std::vector<double> wake_;           // s: before this it cannot come nearer than the closest so far
   RoadUserFigures out_;
 };
 
@@ -163,7 +164,9 @@ bool on_road(const World& w, const Shape& ego, const RoadLane* under, double tol
 }
 
 bool linked(const RoadLane& from, const RoadLane& to) {
-  const auto has = [&](const std::vector<std::string>& ids) { return std::find(ids.begin(), ids.end(), to.id) != ids.end(); };
+  const auto has = [&](const std::vector<std::string>& ids) {
+    return std::find(ids.begin(), ids.end(), to.id) != ids.end();
+  };
   return has(from.successors) || has(from.predecessors);
 }
 
@@ -193,16 +196,17 @@ std::array<bool, 4> meets(const World& w, const GoalState& g, const MotionTrack&
   for (const std::string& id : g.lanelets)
     if (const RoadLane* l = w.find_lane(id)) position = position || contains(l->outline, p);
   const double step = std::round(tr.t[i] / w.time_step);
-  return {position, !g.time_step || g.time_step->contains(step), !g.orientation || in_angle(*g.orientation, tr.heading[i]),
-          !g.velocity || g.velocity->contains(tr.v[i])};
+  return {position, !g.time_step || g.time_step->contains(step),
+          !g.orientation || in_angle(*g.orientation, tr.heading[i]), !g.velocity || g.velocity->contains(tr.v[i])};
 }
 
 std::string range_text(const Range& r, const std::string& unit) {
-  return r.low == r.high ? number_text(r.low) + unit : "[" + number_text(r.low) + ", " + number_text(r.high) + "]" + unit;
+  return r.low == r.high ? number_text(r.low) + unit
+                         : "[" + number_text(r.low) + ", " + number_text(r.high) + "]" + unit;
 }
 
-std::vector<std::string> failed_conditions(const GoalState& g, const std::array<bool, 4>& ever,
-                                           const MotionTrack& tr, double dt) {
+std::vector<std::string> failed_conditions(const GoalState& g, const std::array<bool, 4>& ever, const MotionTrack& tr,
+                                           double dt) {
   std::vector<std::string> out;
   if (!ever[0]) {
     std::string where;
@@ -289,7 +293,8 @@ StartFigures check_start(const World& world, const StartState& start, const Moti
   out.velocity_error = std::abs(track.v.front() - start.velocity);
   out.time_step_error = static_cast<int>(std::lround(track.t.front() / world.time_step)) - start.time_step;
   if (dx > 0.1 || dy > 0.1)
-    out.failed.push_back("position " + number_text(out.position_error) + " m from " + start.element + " (tolerance 0.1 m in x and y)");
+    out.failed.push_back("position " + number_text(out.position_error) + " m from " + start.element +
+                         " (tolerance 0.1 m in x and y)");
   if (out.orientation_error > 0.1)
     out.failed.push_back("orientation " + number_text(out.orientation_error) + " rad off (tolerance 0.1 rad)");
   if (out.velocity_error > 2.0)

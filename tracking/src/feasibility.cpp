@@ -163,7 +163,8 @@ bool footprint_outside(const LogRow& row, const vehicle::VehicleParams& p, const
   for (double along : {body_front, body_rear})
     for (double side : {p.body_width / 2.0, -p.body_width / 2.0}) {
       const scenarios::PathErrors e = lane.errors_near(cog + along * fwd + side * left, row.heading, hint, 10, 40);
-      if (std::abs(e.lateral) > route.lane_width_at(e.along) / 2.0 + route.widening_at(e.along, e.lateral > 0 ? 1.0 : -1.0))
+      if (std::abs(e.lateral) >
+          route.lane_width_at(e.along) / 2.0 + route.widening_at(e.along, e.lateral > 0 ? 1.0 : -1.0))
         return true;
     }
   return false;

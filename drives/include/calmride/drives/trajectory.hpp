@@ -17,16 +17,16 @@
 namespace calmride::drives {
 
 struct Trajectory {
-  std::string source;           // the file, for messages
-  std::vector<int> lines;       // the file's line of each point
-  std::vector<double> t, x, y;  // s; m in the road's frame
-  std::vector<double> v;        // m/s: the file's, or from the positions and times
-  bool speeds_given = false;    // the file has a v column
-  std::vector<double> heading;  // rad, the file's (empty without a heading column)
-  std::vector<double> ax, ay;   // m/s^2, longitudinal and lateral, the file's (empty without the columns)
-  std::string element;          // a solution's state elements ("ksTrajectory[planningProblem=1]/ksState"); "" for CSVs
-  std::string planning_problem; // a solution's: the problem its trajectory solves
-  std::string benchmark_id;     // a solution's ("KS2:SM1:DEU_Guetersloh-36_1_T-1:2020a"); "" for CSVs
+  std::string source;            // the file, for messages
+  std::vector<int> lines;        // the file's line of each point
+  std::vector<double> t, x, y;   // s; m in the road's frame
+  std::vector<double> v;         // m/s: the file's, or from the positions and times
+  bool speeds_given = false;     // the file has a v column
+  std::vector<double> heading;   // rad, the file's (empty without a heading column)
+  std::vector<double> ax, ay;    // m/s^2, longitudinal and lateral, the file's (empty without the columns)
+  std::string element;           // a solution's state elements ("ksTrajectory[planningProblem=1]/ksState"); "" for CSVs
+  std::string planning_problem;  // a solution's: the problem its trajectory solves
+  std::string benchmark_id;      // a solution's ("KS2:SM1:DEU_Guetersloh-36_1_T-1:2020a"); "" for CSVs
 };
 
 // The vehicle parameter set a benchmark id names (its first field's digit: KS2 -> 2), if any.

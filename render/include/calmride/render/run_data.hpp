@@ -35,11 +35,11 @@ struct VehiclePose {
 
 // A trajectory judged in a scenario's world (plan.world_source): what the scene adds.
 struct WorldDrawing {
-  std::vector<scenarios::LaneStrip> lanes;          // every lane of the road
-  std::vector<scenarios::MovingBox> users;          // the road users, times from the plan's start
-  std::vector<std::vector<Eigen::Vector2d>> goal;   // outlines of the goal region (shapes, lanelets)
-  scenarios::Footprint planned_box;                 // the planned footprint (feasibility.json)
-  std::optional<double> first_collision;            // s from the plan's start: planned or by the car, the earlier
+  std::vector<scenarios::LaneStrip> lanes;         // every lane of the road
+  std::vector<scenarios::MovingBox> users;         // the road users, times from the plan's start
+  std::vector<std::vector<Eigen::Vector2d>> goal;  // outlines of the goal region (shapes, lanelets)
+  scenarios::Footprint planned_box;                // the planned footprint (feasibility.json)
+  std::optional<double> first_collision;           // s from the plan's start: planned or by the car, the earlier
 };
 
 struct RunData {

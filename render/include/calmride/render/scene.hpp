@@ -27,11 +27,11 @@ class SceneRenderer {
 
   // Colours, exposed for tests that look for them in the frame.
   static constexpr float body_colour[3] = {0.80f, 0.08f, 0.08f};
-  static constexpr float horizon_colour[3] = {0.85f, 0.10f, 0.85f};     // the current plan's horizon
-  static constexpr float moving_box_colour[3] = {0.10f, 0.35f, 0.85f};  // recorded road users
-  static constexpr float static_box_colour[3] = {0.55f, 0.55f, 0.50f};  // static obstacles
+  static constexpr float horizon_colour[3] = {0.85f, 0.10f, 0.85f};      // the current plan's horizon
+  static constexpr float moving_box_colour[3] = {0.10f, 0.35f, 0.85f};   // recorded road users
+  static constexpr float static_box_colour[3] = {0.55f, 0.55f, 0.50f};   // static obstacles
   static constexpr float goal_colour[4] = {0.10f, 0.75f, 0.25f, 0.45f};  // a planning problem's goal region
-  static constexpr float collision_colour[3] = {1.0f, 0.0f, 0.0f};      // the planned footprint once it collided
+  static constexpr float collision_colour[3] = {1.0f, 0.0f, 0.0f};       // the planned footprint once it collided
 
  private:
   struct Impl;

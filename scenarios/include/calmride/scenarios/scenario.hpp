@@ -64,9 +64,9 @@ struct SurfaceKnot {
 struct LaneStrip {
   std::string type;  // "driving", "shoulder", "sidewalk", ...
   std::vector<Eigen::Vector3d> left, right;
-  bool on_route = false;  // the lane the route follows
-  std::string id;         // "road 1 lane -1 s 0" (OpenDRIVE), "" where unknown
-  bool along = true;      // traffic drives in the order of the points (OpenDRIVE right lanes; right-hand traffic)
+  bool on_route = false;        // the lane the route follows
+  std::string id;               // "road 1 lane -1 s 0" (OpenDRIVE), "" where unknown
+  bool along = true;            // traffic drives in the order of the points (OpenDRIVE right lanes; right-hand traffic)
   std::optional<double> v_max;  // m/s
 };
 
@@ -171,8 +171,8 @@ Scenario read_scenario_file(const std::string& path, const RoadSelection& select
 // InputError naming the source and the row.
 struct LanePoints {
   std::vector<double> x, y;
-  std::vector<int> rows;        // the file's line of each point, for messages
-  std::optional<double> v_max;  // m/s, the lane's speed limit (default: the scenario default)
+  std::vector<int> rows;         // the file's line of each point, for messages
+  std::optional<double> v_max;   // m/s, the lane's speed limit (default: the scenario default)
   std::vector<double> v_max_at;  // m/s from each point to the next (empty: v_max throughout)
 };
 inline constexpr double kPointsLaneWidth = 3.5;  // m

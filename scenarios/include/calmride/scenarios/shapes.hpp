@@ -43,7 +43,6 @@ double distance(const Shape& a, const Shape& b);
 // The first time tau in [0, horizon] (s) at which `b`, moving at the constant velocity
 // `velocity` relative to `a` (m/s), touches `a`; 0 when they touch now; nullopt when
 // they do not meet within the horizon. A circle counts as its circumscribed 16-gon.
-std::optional<double> time_to_contact(const Shape& a, const Shape& b, const Eigen::Vector2d& velocity,
-                                      double horizon);
+std::optional<double> time_to_contact(const Shape& a, const Shape& b, const Eigen::Vector2d& velocity, double horizon);
 
 }  // namespace calmride::scenarios

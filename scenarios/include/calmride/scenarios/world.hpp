@@ -32,8 +32,7 @@ struct RoadLane {
   // The driving direction (rad) at the centre segment nearest `p`.
   double direction_near(const Eigen::Vector2d& p) const;
 };
-RoadLane road_lane(std::string id, std::vector<Eigen::Vector2d> left, std::vector<Eigen::Vector2d> right,
-                   double v_max);
+RoadLane road_lane(std::string id, std::vector<Eigen::Vector2d> left, std::vector<Eigen::Vector2d> right, double v_max);
 
 // Another road user as recorded: its shapes in its own frame (x forward), moved through its states.
 struct RoadUser {
@@ -57,8 +56,8 @@ struct StartState {
 
 // One goal state: reached by a state that meets every condition given (CommonRoad).
 struct GoalState {
-  std::vector<Shape> shapes;         // position: inside one of these (world frame) ...
-  std::vector<std::string> lanelets;  // ... or in one of these lanes
+  std::vector<Shape> shapes;                              // position: inside one of these (world frame) ...
+  std::vector<std::string> lanelets;                      // ... or in one of these lanes
   std::optional<Range> time_step, orientation, velocity;  // steps, rad, m/s
 };
 

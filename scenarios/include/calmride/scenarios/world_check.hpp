@@ -38,25 +38,25 @@ struct Collision {
 struct RoadUserFigures {
   std::optional<Collision> collision;  // the first
   std::optional<double> min_distance;  // m, footprint to footprint (none: no road user was there)
-  std::optional<double> min_ttc;       // s, constant-velocity time to collision (none: nobody closing within the horizon)
+  std::optional<double> min_ttc;  // s, constant-velocity time to collision (none: nobody closing within the horizon)
   std::string min_ttc_user;
-  double min_ttc_at = 0.0;             // s
-  std::optional<double> min_headway;   // s, gap to a road user ahead in the same lane over own speed
+  double min_ttc_at = 0.0;            // s
+  std::optional<double> min_headway;  // s, gap to a road user ahead in the same lane over own speed
   std::string min_headway_user;
 };
 
 struct RoadFigures {
-  double outside_s = 0.0;                    // s with part of the footprint outside every lane
-  std::optional<double> first_outside;       // s
-  std::vector<std::string> lanes;            // entered, in order (the lane under the footprint's centre)
-  int lane_changes = 0;                      // moves into a lane that is neither successor nor predecessor
-  std::vector<std::string> against;          // lanes entered against their driving direction
+  double outside_s = 0.0;               // s with part of the footprint outside every lane
+  std::optional<double> first_outside;  // s
+  std::vector<std::string> lanes;       // entered, in order (the lane under the footprint's centre)
+  int lane_changes = 0;                 // moves into a lane that is neither successor nor predecessor
+  std::vector<std::string> against;     // lanes entered against their driving direction
 };
 
 struct GoalFigures {
   bool reached = false;
-  std::optional<double> t;           // s, of the first state that reaches it
-  std::vector<std::string> failed;   // the conditions never met (or never met together)
+  std::optional<double> t;          // s, of the first state that reaches it
+  std::vector<std::string> failed;  // the conditions never met (or never met together)
 };
 
 struct MotionFigures {

@@ -145,8 +145,8 @@ struct WorldMotion {
   scenarios::Footprint planned_box;
   double t0 = 0.0;  // s
 };
-void judge_world(FeasibilityReport& r, const WorldMotion& motion, const SimLog& log,
-                 const vehicle::VehicleParams& car, const FeasibilityThresholds& thresholds);
+void judge_world(FeasibilityReport& r, const WorldMotion& motion, const SimLog& log, const vehicle::VehicleParams& car,
+                 const FeasibilityThresholds& thresholds);
 // The car's body as a footprint about its centre of gravity.
 scenarios::Footprint body_footprint(const vehicle::VehicleParams& car);
 
