@@ -4,6 +4,7 @@
 // of 100 states): parse alone, and parse + route (the planning problem's chain
 // through successors to the goal, corners rounded, the Route built), best of 5.
 // Usage: bench_commonroad [LANES=20 CHAIN=20]   (400 lanelets by default)
+#include "best_of.hpp"
 #include "calmride/core/csv.hpp"
 #include "calmride/scenarios/commonroad.hpp"
 #include "calmride/scenarios/route.hpp"
@@ -16,6 +17,7 @@
 #include <string>
 
 using namespace calmride;
+using calmride::bench::best_of;
 namespace cr = calmride::scenarios::commonroad;
 
 namespace {
@@ -63,17 +65,6 @@ std::string network(int lanes, int chain) {
          "</exact></velocity></initialState><goalState><position><lanelet ref=\"" +
          std::to_string(1000 + chain - 1) + "\"/></position></goalState></planningProblem></commonRoad>";
   return xml;
-}
-
-template <class F>
-double best_of(int n, F f) {
-  double best = 1e300;
-  for (int i = 0; i < n; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  return best;
 }
 
 }  // namespace

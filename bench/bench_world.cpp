@@ -4,6 +4,7 @@
 // (app::track_trajectory: read, lane, plan, track, verdict, world checks) against the
 // same scenario with its road users removed; and the world checks alone. Best of 7.
 // Usage: bench_world [USERS=100]
+#include "best_of.hpp"
 #include "calmride/core/csv.hpp"
 #include "calmride/scenarios/commonroad.hpp"
 #include "run_service.hpp"
@@ -19,6 +20,7 @@
 #include <string>
 
 using namespace calmride;
+using calmride::bench::best_of;
 namespace fs = std::filesystem;
 
 namespace {
@@ -52,16 +54,6 @@ std::string planted(const scenarios::commonroad::Lanelet& l, int id) {
     along += 0.8;
   }
   return xml + "</trajectory></dynamicObstacle>";
-}
-
-double best_of(int runs, const std::function<void()>& f) {
-  double best = 1e300;
-  for (int r = 0; r < runs; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  return best;
 }
 
 }  // namespace

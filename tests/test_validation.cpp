@@ -5,6 +5,7 @@
 #include "calmride/core/input_error.hpp"
 #include "calmride/drives/trajectory.hpp"
 #include "run_service.hpp"
+#include "sat_reference.hpp"
 #include "scratch.hpp"
 
 #include <gtest/gtest.h>
@@ -38,24 +39,8 @@ bool has_reason(const tracking::FeasibilityReport& r, const std::string& part) {
   return false;
 }
 
-using Corners = std::array<Eigen::Vector2d, 4>;
-Corners corners(double cx, double cy, double heading, double length, double width) {
-  const Eigen::Vector2d c(cx, cy), f(std::cos(heading), std::sin(heading)), l(-f.y(), f.x());
-  return {c + 0.5 * length * f + 0.5 * width * l, c - 0.5 * length * f + 0.5 * width * l,
-          c - 0.5 * length * f - 0.5 * width * l, c + 0.5 * length * f - 0.5 * width * l};
-}
-// Separating axes on two rectangles (written here, sharing nothing with the checker).
-bool overlap(const Corners& a, const Corners& b) {
-  for (const Corners* q : {&a, &b})
-    for (int i = 0; i < 4; ++i) {
-      const Eigen::Vector2d e = (*q)[(i + 1) % 4] - (*q)[i], axis(-e.y(), e.x());
-      double a_lo = 1e300, a_hi = -1e300, b_lo = 1e300, b_hi = -1e300;
-      for (const Eigen::Vector2d& p : a) a_lo = std::min(a_lo, p.dot(axis)), a_hi = std::max(a_hi, p.dot(axis));
-      for (const Eigen::Vector2d& p : b) b_lo = std::min(b_lo, p.dot(axis)), b_hi = std::max(b_hi, p.dot(axis));
-      if (a_hi < b_lo || b_hi < a_lo) return false;
-    }
-  return true;
-}
+using test::corners;
+using test::Corners;
 
 std::string point_state(double x, double y, double heading, int step) {
   return "<position><point><x>" + std::to_string(x) + "</x><y>" + std::to_string(y) +
@@ -146,7 +131,7 @@ TEST(Validation, PlantedRoadUsersAreHitWhereSeparatingAxesSayAndByTheCar) {
         const double turn_user = std::remainder(tr.heading[b] - tr.heading[a], 2.0 * M_PI);
         const Corners user = corners(tr.x[a] + f * (tr.x[b] - tr.x[a]), tr.y[a] + f * (tr.y[b] - tr.y[a]),
                                      tr.heading[a] + f * turn_user, 4.5, 1.8);
-        if (overlap(ego, user)) first = t;
+        if (test::sat_overlap(ego, user)) first = t;
       }
     ASSERT_TRUE(first) << id;
     ASSERT_TRUE(w.planned.users.collision) << id;

@@ -33,7 +33,8 @@ WorldDrawing world_drawing(const planner::Plan& plan, const output::RunDirectory
   const std::optional<scenarios::World> w = scenarios::load_world(scenarios::parse_scenario_ref(plan.world_source));
   if (!w) return d;
   for (const scenarios::RoadLane& l : w->lanes) {
-    scenarios::LaneStrip strip{"driving", {}, {}, false};
+    scenarios::LaneStrip strip;
+    strip.type = "driving";
     for (std::size_t i = 0; i < l.left.size(); ++i)
       strip.left.emplace_back(l.left[i].x(), l.left[i].y(), 0.0),
           strip.right.emplace_back(l.right[i].x(), l.right[i].y(), 0.0);
