@@ -284,15 +284,8 @@ void track_trajectory_command(const TrackArgs& args) {
   const app::TrackSpec spec = args.spec();
   std::optional<scenarios::ScenarioRef> road;  // without one: a lane through the trajectory, DIR/lane.csv
   if (args.road_given->count() > 0) road = args.road.ref();
-  const fs::path lane_csv = to.path() / "lane.csv";
-  const app::TrajectoryRun run = app::track_trajectory(args.trajectory, road, lane_csv, spec, args.time_step);
-  if (!run.lane_csv.empty()) {
-    output::prepare_directory(to.path());
-    output::write_file_atomic(lane_csv, run.lane_csv);
-  }
-  to.write_plan(run.on_route.plan);
-  output::write_json_atomic(to.path() / "trajectory.json", drives::to_json(run.on_route.check, run.trajectory));
-  to.write_tracking(run.tracked.log, run.tracked.report, run.car, nullptr);
+  const app::TrajectoryRun run = app::track_trajectory(args.trajectory, road, to.lane_csv(), spec, args.time_step);
+  app::write_trajectory_run(to, run);
   std::cout << drives::brief_report(run.on_route.check, run.trajectory) << app::brief_report(run.on_route.plan, to)
             << app::brief_report(run.tracked, to);
 }

@@ -248,6 +248,11 @@ TrajectoryRun track_trajectory(const std::string& file, const std::optional<scen
   return run;
 }
 
+void write_trajectory_run(const output::RunDirectory& dir, const TrajectoryRun& run) {
+  const nlohmann::json check = drives::to_json(run.on_route.check, run.trajectory);
+  dir.write_trajectory_run({run.lane_csv, run.on_route.plan, check, run.tracked.log, run.tracked.report, run.car});
+}
+
 RunOutcome run(const RunSteps& steps, const output::RunDirectory& dir, const Progress& progress,
                const std::function<void(int, int)>& frame_progress) {
   if (steps.plan) validate(*steps.plan);

@@ -123,6 +123,8 @@ TrajectoryRun trajectory_run(const std::string& file, const std::optional<scenar
 TrajectoryRun track_trajectory(const std::string& file, const std::optional<scenarios::ScenarioRef>& scenario,
                                const std::filesystem::path& lane_path, const TrackSpec& spec,
                                std::optional<double> time_step = {});
+// lane.csv (when it drove its own), the plan, trajectory.json and the tracking files, as one unit.
+void write_trajectory_run(const output::RunDirectory& dir, const TrajectoryRun& run);
 
 // calmride drive: the receding-horizon planner in the loop. Every step
 // re-plans from the car's state (its position projected on the lane centre,

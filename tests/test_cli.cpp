@@ -1390,6 +1390,32 @@ TEST(Cli, CommonRoadScenariosAreListedPlannedTrackedAndRendered) {
 
 // A CommonRoad KS solution (a real one, DEU_Ibbenbueren-10_2_T-1) tracked without a
 // scenario: its steps are --time-step long; without one it exits 2 and writes nothing.
+// track --trajectory writes lane.csv, the plan, trajectory.json and the tracking files as one
+// unit: one that cannot be written (a directory in its place) leaves the others as they were.
+TEST(Cli, ATrajectoryRunIsWrittenAsOneUnit) {
+  const fs::path dir = scratch("trajectory-unit");
+  const std::string data = std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/";
+  const std::string command = "-q track --trajectory " + data + "solution_KS2_SM1_DEU_Guetersloh-36_1_T-1_2020a.xml" +
+                              " --scenario " + data + "DEU_Guetersloh-36_1_T-1.xml --out " + (dir / "run").string();
+  fs::create_directories(dir / "run" / "trajectory.json" / "x");
+  write(dir / "run" / "plan.csv", "an earlier plan");
+  const Result blocked = run(command);
+  EXPECT_EQ(blocked.code, 2) << blocked.out;
+  EXPECT_EQ(slurp(dir / "run" / "plan.csv"), "an earlier plan");
+  for (const char* name : {"lane.csv", "summary.json", "achieved.csv", "feasibility.json", "vehicle.json"})
+    EXPECT_FALSE(fs::exists(dir / "run" / name)) << name;
+  fs::remove_all(dir / "run" / "trajectory.json");
+  const Result r = run(command);
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (const char* name :
+       {"lane.csv", "plan.csv", "summary.json", "trajectory.json", "achieved.csv", "feasibility.json"})
+    EXPECT_TRUE(fs::exists(dir / "run" / name)) << name;
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir / "run" / "summary.json"));
+  EXPECT_EQ(summary["scenario_source"], fs::absolute(dir / "run" / "lane.csv").string());
+  EXPECT_NE(summary["world_source"].get<std::string>().find("DEU_Guetersloh-36_1_T-1.xml#problem=1"),
+            std::string::npos);
+}
+
 TEST(Cli, ACommonRoadKsSolutionIsTrackedWithoutAScenario) {
   const fs::path dir = scratch("crsolution");
   const std::string solution =

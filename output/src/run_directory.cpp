@@ -440,6 +440,16 @@ std::string replans_csv_text(const std::vector<ReplanRecord>& replans) {
   return csv;
 }
 
+void RunDirectory::write_trajectory_run(const TrajectoryRecord& r) const {
+  prepare_directory(dir_);
+  FileSet files;
+  if (!r.lane_csv.empty()) files.add(lane_csv(), r.lane_csv);
+  stage_plan(files, r.plan, plan_summary(r.plan));
+  files.add_json(trajectory_json(), r.trajectory);
+  stage_tracking(files, r.log, r.report, r.vehicle);
+  files.commit();
+}
+
 void RunDirectory::write_drive(const DriveRecord& d) const {
   prepare_directory(dir_);
   if (!d.plans.empty()) prepare_directory(plans_dir());

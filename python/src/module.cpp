@@ -108,7 +108,10 @@ struct TrackResult {
   planner::Plan plan;
   app::TrackResult result;
   vehicle::VehicleParams vehicle;
-  std::string lane_csv;  // a trajectory's own lane (lane.csv), which save() writes and the plan then records
+  // A trajectory's (track(trajectory=...)): its own lane (lane.csv; save() writes it and the plan then
+  // records it) and trajectory.json; null for a plan's drive.
+  std::string lane_csv;
+  nlohmann::json trajectory;
 };
 
 planner::ComfortSettings comfort_settings(const py::object& options) {
@@ -449,14 +452,14 @@ void define_tracking(py::module_& m) {
           "save",
           [](const TrackResult& r, const fs::path& dir) {
             const output::RunDirectory run(dir);
-            planner::Plan plan = r.plan;
-            if (!r.lane_csv.empty()) {
-              output::prepare_directory(dir);
-              output::write_file_atomic(dir / "lane.csv", r.lane_csv);
-              plan.scenario_source = fs::absolute(dir / "lane.csv").string();
+            if (r.trajectory.is_null()) {
+              run.write_plan(r.plan);
+              run.write_tracking(r.result.log, r.result.report, r.vehicle);
+              return;
             }
-            run.write_plan(plan);
-            run.write_tracking(r.result.log, r.result.report, r.vehicle);
+            planner::Plan plan = r.plan;
+            if (!r.lane_csv.empty()) plan.scenario_source = fs::absolute(run.lane_csv()).string();
+            run.write_trajectory_run({r.lane_csv, plan, r.trajectory, r.result.log, r.result.report, r.vehicle});
           },
           py::arg("dir"),
           "Writes the plan and the drive (plan.csv, summary.json, achieved.csv, wheels.csv, feasibility.json, "
@@ -466,7 +469,7 @@ void define_tracking(py::module_& m) {
       [](const planner::Plan& plan, const std::string& controller, const std::string& model, const py::object& vehicle,
          const py::object& gains, const py::object& thresholds) {
         const app::TrackSpec spec = track_spec(controller, model, vehicle, gains, thresholds);
-        TrackResult r{plan, {}, spec.vehicle, {}};
+        TrackResult r{plan, {}, spec.vehicle, {}, nullptr};
         py::gil_scoped_release release;
         r.result = app::track(plan, app::route_of(plan, "plan"), spec);
         return r;
@@ -487,7 +490,9 @@ void define_tracking(py::module_& m) {
         if (!scenario.is_none()) ref = scenario_ref(scenario);
         py::gil_scoped_release release;
         app::TrajectoryRun run = app::track_trajectory(trajectory.string(), ref, "lane.csv", spec, time_step);
-        return TrackResult{std::move(run.on_route.plan), std::move(run.tracked), run.car, std::move(run.lane_csv)};
+        const nlohmann::json check = drives::to_json(run.on_route.check, run.trajectory);
+        return TrackResult{std::move(run.on_route.plan), std::move(run.tracked), run.car, std::move(run.lane_csv),
+                           check};
       },
       py::kw_only(), py::arg("trajectory"), py::arg("scenario") = py::none(), py::arg("time_step") = py::none(),
       py::arg("controller") = "stanley", py::arg("model") = "tire", py::arg("vehicle") = py::none(),

@@ -6,6 +6,7 @@
 //   feasibility.json, vehicle.json      the vehicle that was driven
 //   route.csv, route.json               the route's stations and what they are (from route)
 //   replans.csv, plans/                 a drive's re-plans and (kept) plans (from drive)
+//   lane.csv, trajectory.json           another planner's trajectory: its own lane, what projecting it found
 // Every file is written atomically; readers name the file, row and column of
 // anything wrong.
 #include "calmride/core/csv.hpp"
@@ -35,6 +36,17 @@ struct DriveRecord {
   double deadline_ms = 0.0;                 // the deadline the drive applied
 };
 
+// What `track --trajectory` leaves: the lane through the trajectory's points (when it
+// drives its own), the plan made of it, what projecting it found, the closed loop.
+struct TrajectoryRecord {
+  const std::string& lane_csv;  // lane.csv's text; empty: the trajectory drove a scenario's lane
+  const planner::Plan& plan;
+  const nlohmann::json& trajectory;  // trajectory.json
+  const tracking::SimLog& log;
+  const tracking::FeasibilityReport& report;
+  const vehicle::VehicleParams& vehicle;
+};
+
 class RunDirectory {
  public:
   explicit RunDirectory(std::filesystem::path dir) : dir_(std::move(dir)) {}
@@ -49,6 +61,8 @@ class RunDirectory {
   std::filesystem::path route_json() const { return dir_ / "route.json"; }
   std::filesystem::path plans_dir() const { return dir_ / "plans"; }  // a drive's every plan (--keep-plans)
   std::filesystem::path replans_csv() const { return dir_ / "replans.csv"; }
+  std::filesystem::path lane_csv() const { return dir_ / "lane.csv"; }
+  std::filesystem::path trajectory_json() const { return dir_ / "trajectory.json"; }
 
   // route.csv: the stations with their bounds; route.json: scenario, source, length,
   // stations and the map frame (null unless the road file places its frame).
@@ -79,6 +93,9 @@ class RunDirectory {
   // statistics, deadline and planned/achieved comfort under "drive"), the
   // tracking files, replans.csv, and plans/ when kept.
   void write_drive(const DriveRecord& drive) const;
+  // A trajectory's run, in one unit: lane.csv (when given), plan.csv, summary.json,
+  // trajectory.json and the tracking files.
+  void write_trajectory_run(const TrajectoryRecord& run) const;
 
  private:
   // The stage_ functions add a write_ function's files to `files`, for a caller
