@@ -316,20 +316,24 @@ double curvature_of(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Ei
 // is spread over metres within the band, never leaving it.
 TEST(CentreSmoothing, KeepsLinesAndCirclesAndSpreadsAKinkWithinTheBand) {
   const internal::Smoothing smoothing{1.0, 0.03};
-  for (const internal::CentreVertex& v : internal::smoothest_within(vertices({{0, 0}, {10, 0}, {30, 0}}), smoothing))
+  for (const internal::CentreVertex& v :
+       internal::smoothest_within(vertices({{0, 0}, {10, 0}, {30, 0}}), smoothing).points)
     EXPECT_NEAR(v.at.y(), 0.0, 1e-9);
   Points circle;
   const double radius = 50.0;
   for (int k = 0; k <= 50; ++k)  // 2 m chords: their middles 1 cm inside the circle, within the band
     circle.emplace_back(radius * std::sin(0.04 * k), radius * (1.0 - std::cos(0.04 * k)));
-  const auto round = internal::smoothest_within(vertices(circle), smoothing);
+  const auto round = internal::smoothest_within(vertices(circle), smoothing).points;
   for (std::size_t j = 5; j + 5 < round.size(); ++j) {
     // the squared-curvature term flattens it against the band's inner edge, the rate term keeps it round
     EXPECT_LT(std::abs((round[j].at - Eigen::Vector2d(0, radius)).norm() - radius), 0.031);
     EXPECT_NEAR(curvature_of(round[j - 1].at, round[j].at, round[j + 1].at), 1.0 / radius, 0.1 / radius) << j;
   }
   const Points kink{{0, 0}, {20, 0}, {20 + 20 * std::cos(0.3), 20 * std::sin(0.3)}};
-  const auto spread = internal::smoothest_within(vertices(kink), smoothing);
+  const internal::Smoothed kinked = internal::smoothest_within(vertices(kink), smoothing);
+  EXPECT_EQ(kinked.status, core::MethodStatus::converged);
+  EXPECT_GT(kinked.rounds, 1);  // the kink holds points on the band
+  const auto& spread = kinked.points;
   double peak = 0.0, turning_over = 0.0;
   for (std::size_t j = 0; j < spread.size(); ++j) {
     EXPECT_LE(distance_to(kink, spread[j].at), 0.03 + 1e-9);

@@ -76,13 +76,29 @@ QpProblem random_qp(std::mt19937& rng, int n, int rows) {
 
 }  // namespace
 
+// How a solve stopped: converged, at the iteration limit, or on a singular normal matrix.
+TEST(Qp, SaysHowItStopped) {
+  std::mt19937 rng(11);
+  const QpProblem p = random_qp(rng, 4, 7);
+  EXPECT_EQ(internal::solve_qp(p, Eigen::VectorXd()).status, core::MethodStatus::converged);
+  internal::QpOptions short_run;
+  short_run.max_iterations = 2;
+  const internal::QpSolution cut = internal::solve_qp(p, Eigen::VectorXd(), short_run);
+  EXPECT_EQ(cut.status, core::MethodStatus::iteration_limit);
+  EXPECT_FALSE(cut.converged());
+  QpProblem singular = p;
+  singular.hessian = -100.0 * Eigen::MatrixXd::Identity(4, 4);  // a normal matrix no Cholesky factor exists for
+  EXPECT_EQ(internal::solve_qp(singular, Eigen::VectorXd()).status, core::MethodStatus::factorisation_failed);
+  EXPECT_STREQ(core::to_string(core::MethodStatus::stalled), "stalled");
+}
+
 TEST(Qp, MatchesTheExhaustiveActiveSetSolution) {
   std::mt19937 rng(7);
   int active_somewhere = 0;
   for (int trial = 0; trial < 20; ++trial) {
     const QpProblem p = random_qp(rng, 4, 7);
     const internal::QpSolution s = internal::solve_qp(p, Eigen::VectorXd());
-    ASSERT_TRUE(s.converged) << trial;
+    ASSERT_TRUE(s.converged()) << trial;
     const Eigen::VectorXd reference = exhaustive_qp(p);
     ASSERT_EQ(reference.size(), 4) << trial;
     // Near-degenerate active sets leave the exhaustive solve a little inexact: the
@@ -173,7 +189,7 @@ TEST(Mpc, ConstrainedStepsMatchTheExhaustiveSolutionAndHoldTheLimits) {
     internal::Mpc mpc(gains, car);
     const double u = mpc.step(sc.ref, sc.state, gains.control_dt);
     const QpProblem& p = mpc.last_problem();
-    ASSERT_TRUE(mpc.last_solution().converged);
+    ASSERT_TRUE(mpc.last_solution().converged());
     const Eigen::VectorXd reference = exhaustive_qp(p);
     ASSERT_EQ(reference.size(), gains.mpc.horizon);
     const auto cost = [&](const Eigen::VectorXd& x) { return 0.5 * x.dot(p.hessian * x) + p.gradient.dot(x); };
@@ -202,18 +218,23 @@ TEST(Mpc, AFailedSolveFallsBackAndIsCounted) {
   internal::Mpc mpc(gains, car);
   Scene sc = scene(0.02, 15.0, 0.05, 0.0, 0.05);
   const double solved = mpc.step(sc.ref, sc.state, gains.control_dt);
-  ASSERT_TRUE(mpc.last_solution().converged);
+  ASSERT_TRUE(mpc.last_solution().converged());
   EXPECT_EQ(mpc.statistics()->fallbacks, 0);
   Gains strict = gains;
   strict.mpc.max_lateral_accel = 0.01;  // m/s^2: the arc needs v^2 kappa = 4.5 m/s^2
   internal::Mpc impossible(strict, car);
   for (int i = 0; i < 3; ++i) {
     const double u = impossible.step(sc.ref, sc.state, gains.control_dt);
-    EXPECT_FALSE(impossible.last_solution().converged);
+    EXPECT_FALSE(impossible.last_solution().converged());
     EXPECT_TRUE(std::isfinite(u));
     EXPECT_LE(std::abs(u), car.max_steer);
   }
   EXPECT_EQ(impossible.statistics()->fallbacks, 3);
   EXPECT_EQ(impossible.statistics()->solves, 3);
+  const ControllerStatistics st = *impossible.statistics();
+  int counted = 0;  // every fallback says how its solve stopped, none "converged"
+  for (int n : st.fallbacks_by_status) counted += n;
+  EXPECT_EQ(counted, 3);
+  EXPECT_EQ(st.fallbacks_by_status[static_cast<std::size_t>(core::MethodStatus::converged)], 0);
   EXPECT_NE(solved, 0.0);
 }

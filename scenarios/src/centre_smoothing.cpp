@@ -136,13 +136,16 @@ Eigen::VectorXd solve_free(const Eigen::SparseMatrix<double>& h, const Eigen::Ve
 // method: with multipliers lambda = -(He + g), an entry is held at +band where
 // lambda_j + c (e_j - band) > 0, at -band where lambda_j + c (e_j + band) < 0 (c: H's
 // diagonal), free otherwise; until the sets repeat.
-Eigen::VectorXd solve_in_band(const Eigen::SparseMatrix<double>& h, const Eigen::VectorXd& g, double band) {
+Eigen::VectorXd solve_in_band(const Eigen::SparseMatrix<double>& h, const Eigen::VectorXd& g, double band,
+                              Smoothed& report) {
   const int n = static_cast<int>(g.size());
   std::vector<double> fixed(static_cast<std::size_t>(n), NAN);
   fixed.front() = fixed.back() = 0.0;
   Eigen::VectorXd e = solve_free(h, g, fixed);
   const Eigen::VectorXd c = h.diagonal();
+  report.status = core::MethodStatus::iteration_limit;
   for (int round = 0; round < kMaxActiveSetRounds; ++round) {
+    report.rounds = round + 1;
     const Eigen::VectorXd lambda = -(h * e + g);
     std::vector<double> next(static_cast<std::size_t>(n), NAN);
     next.front() = next.back() = 0.0;
@@ -156,7 +159,10 @@ Eigen::VectorXd solve_in_band(const Eigen::SparseMatrix<double>& h, const Eigen:
     }
     const bool same = std::equal(next.begin(), next.end(), fixed.begin(),
                                  [](double a, double b) { return (std::isnan(a) && std::isnan(b)) || a == b; });
-    if (same) break;
+    if (same) {
+      report.status = core::MethodStatus::converged;
+      break;
+    }
     fixed = std::move(next);
     e = solve_free(h, g, fixed);
   }
@@ -165,13 +171,14 @@ Eigen::VectorXd solve_in_band(const Eigen::SparseMatrix<double>& h, const Eigen:
 
 }  // namespace
 
-std::vector<CentreVertex> smoothest_within(const std::vector<CentreVertex>& points, const Smoothing& smoothing) {
+Smoothed smoothest_within(const std::vector<CentreVertex>& points, const Smoothing& smoothing) {
   const Samples s = resampled(points, smoothing.spacing);
   Eigen::SparseMatrix<double> h;
   Eigen::VectorXd g;
   normal_equations(s, h, g);
-  const Eigen::VectorXd e = solve_in_band(h, g, smoothing.band);
-  std::vector<CentreVertex> out;
+  Smoothed result;
+  const Eigen::VectorXd e = solve_in_band(h, g, smoothing.band, result);
+  std::vector<CentreVertex>& out = result.points;
   for (std::size_t j = 0; j < s.at.size(); ++j) {
     CentreVertex v = s.source[j];
     v.at = s.at[j] + e[static_cast<int>(j)] * s.normal[j];
@@ -186,7 +193,7 @@ std::vector<CentreVertex> smoothest_within(const std::vector<CentreVertex>& poin
     const double l0 = before.norm(), l1 = after.norm();
     out[j].heading = j == 0 ? c0 : b == j ? c1 : c0 + l0 / (l0 + l1) * std::remainder(c1 - c0, 2.0 * M_PI);
   }
-  return out;
+  return result;
 }
 
 }  // namespace calmride::scenarios::internal

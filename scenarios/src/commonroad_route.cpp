@@ -252,14 +252,20 @@ double strays(const Primitive& piece, const std::vector<internal::CentreVertex>&
 }
 
 // Clothoid pieces along the centre points: the smoothest line within `band` of their
-// polyline (centre_smoothing.hpp), thinned by Douglas-Peucker within kThinning.
-std::vector<Primitive> fitted_pieces(const std::vector<internal::CentreVertex>& all, double band,
-                                     const std::string& source) {
+// polyline (centre_smoothing.hpp), thinned by Douglas-Peucker within kThinning; and how
+// the smoothing stopped.
+struct Fitted {
+  std::vector<Primitive> pieces;
+  core::MethodStatus smoothing = core::MethodStatus::converged;
+  int rounds = 0;
+};
+Fitted fitted_pieces(const std::vector<internal::CentreVertex>& all, double band, const std::string& source) {
   std::vector<internal::CentreVertex> pts;
   for (const auto& p : all)
     if (pts.empty() || (p.at - pts.back().at).norm() > 1e-3) pts.push_back(p);
   if (pts.size() < 2) throw InputError(source, all.front().label, "", "leaves no route to drive");
-  const std::vector<internal::CentreVertex> smooth = internal::smoothest_within(pts, {kSpacing, band});
+  const internal::Smoothed smoothed = internal::smoothest_within(pts, {kSpacing, band});
+  const std::vector<internal::CentreVertex>& smooth = smoothed.points;
   std::vector<bool> keep = douglas_peucker(smooth, kThinning);
   // A piece's curvature is linear: where the smooth line's is not, the piece strays;
   // then the middle point it stands for is kept too.
@@ -272,7 +278,7 @@ std::vector<Primitive> fitted_pieces(const std::vector<internal::CentreVertex>& 
     for (std::size_t j = 0; j + 1 < at.size() && pass < kMaxRefinements; ++j)
       if (at[j + 1] > at[j] + 1 && strays(pieces[j], smooth, at[j], at[j + 1]) > kPieceTolerance)
         keep[(at[j] + at[j + 1]) / 2] = true, refined = true;
-    if (!refined) return pieces;
+    if (!refined) return {std::move(pieces), smoothed.status, smoothed.rounds};
   }
 }
 
@@ -360,7 +366,8 @@ Scenario import_route(const Document& d, const RoadSelection& selection) {
     s.initial_offset = start_at(pts, problem->position);
     s.start_opening = std::max(kMinStartOpening, kStartOpeningTime * problem->velocity);
   }
-  s.primitives = fitted_pieces(pts, selection.centre_band.value_or(kCentreBand), d.source);
+  Fitted fitted = fitted_pieces(pts, selection.centre_band.value_or(kCentreBand), d.source);
+  s.primitives = std::move(fitted.pieces);
   s.start = *s.primitives.front().start;
   s.lane_width = s.primitives.front().lane_width;
   s.v_max = default_v_max;
@@ -371,6 +378,9 @@ Scenario import_route(const Document& d, const RoadSelection& selection) {
   if (problem && problem->velocity != s.initial_speed)  // the planner starts within its speed bounds
     s.description += "; its initial speed " + number_text(problem->velocity) + " m/s planned from " +
                      number_text(s.initial_speed) + " m/s, the bound at the start";
+  if (fitted.smoothing != core::MethodStatus::converged)  // the line is usable, not the smoothest
+    s.description += "; centre smoothing: " + std::string(core::to_string(fitted.smoothing)) + " after " +
+                     std::to_string(fitted.rounds) + " active-set rounds";
   s.time_step = d.time_step;
   draw_lanelets(d, chain, s);
   draw_obstacles(d, problem ? problem->time_step : 0, s);

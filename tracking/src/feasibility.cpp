@@ -346,6 +346,12 @@ nlohmann::json to_json(const FeasibilityReport& r) {
                                                {"solve_ms_median", c.solve_ms_median},
                                                {"solve_ms_p99", c.solve_ms_p99},
                                                {"solve_ms_max", c.solve_ms_max}};
+    if (c.fallbacks > 0) {  // why the solves that fell back stopped
+      nlohmann::json by_status = nlohmann::json::object();
+      for (const auto& [name, status] : core::method_status_names)
+        if (const int n = c.fallbacks_by_status[static_cast<std::size_t>(status)]) by_status[name] = n;
+      out["closed_loop"]["controller_solves"]["fallbacks_by_status"] = by_status;
+    }
   }
   if (r.world) add_world(out, *r.world);
   if (r.sickness) {

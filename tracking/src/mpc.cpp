@@ -197,6 +197,7 @@ void Mpc::set_gradient_and_bounds(MpcModelAt& m, const Eigen::VectorXd& x0, cons
 
 double Mpc::fallback_command(double dt) {
   ++fallbacks_;
+  ++failures_[static_cast<std::size_t>(last_.status)];
   if (previous_.size() == 0) return last_command_;
   since_solution_ += dt;
   const int k = std::min(static_cast<int>(since_solution_ / gains_.dt), static_cast<int>(previous_.size()) - 1);
@@ -221,7 +222,7 @@ double Mpc::step(const ReferenceSample& ref, const vehicle::State& s, double dt)
   iterations_.push_back(last_.iterations);
   last_problem_ = &m.qp;
   double command = 0.0;
-  if (last_.converged) {
+  if (last_.converged()) {
     previous_ = last_.x, since_solution_ = 0.0, command = last_.x(0);
   } else {
     command = fallback_command(dt);
@@ -237,6 +238,7 @@ std::optional<ControllerStatistics> Mpc::statistics() const {
   ControllerStatistics st;
   st.solves = static_cast<int>(solve_ms_.size());
   st.fallbacks = fallbacks_;
+  st.fallbacks_by_status = failures_;
   if (solve_ms_.empty()) return st;
   std::vector<double> sorted = solve_ms_;
   std::sort(sorted.begin(), sorted.end());

@@ -71,6 +71,7 @@ class Mpc final : public LateralController {
   std::vector<double> solve_ms_;
   std::vector<int> iterations_;
   int fallbacks_ = 0;
+  std::array<int, core::method_status_names.size()> failures_{};  // fallbacks by the QP's status
 };
 
 }  // namespace calmride::tracking::internal

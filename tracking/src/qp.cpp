@@ -61,10 +61,17 @@ class InteriorPoint {
     for (out.iterations = 0; out.iterations < o_.max_iterations; ++out.iterations) {
       residuals();
       if (converged()) {
-        out.converged = true;
+        out.status = core::MethodStatus::converged;
         break;
       }
-      if (!newton_step()) break;
+      if (!factor()) {
+        out.status = core::MethodStatus::factorisation_failed;
+        break;
+      }
+      if (!newton_step()) {
+        out.status = core::MethodStatus::stalled;
+        break;
+      }
     }
     out.x = x_;
     out.lower_multipliers = Eigen::VectorXd::Zero(p_.num_rows());
@@ -137,9 +144,9 @@ class InteriorPoint {
     return alpha;
   }
 
-  // Mehrotra: an affine-scaling predictor sets the centring, the corrector adds its second-order term.
+  // Mehrotra: an affine-scaling predictor sets the centring, the corrector adds its second-order term
+  // (on the normal matrix factor() made); false when the step is too short to progress.
   bool newton_step() {
-    if (!factor()) return false;
     for (std::size_t j = 0; j < sides_.size(); ++j) rc_[j] = s_[j] * z_[j];
     direction();
     const double alpha_affine = step_to_boundary();

@@ -4,6 +4,8 @@
 // solved by a primal-dual interior point with Mehrotra's predictor-corrector.
 // Rows are dense but each knows the range of its nonzeros, so the normal
 // matrix H + G' W G costs what the rows' lengths cost (box rows one entry).
+#include "calmride/core/method_status.hpp"
+
 #include <Eigen/Core>
 
 #include <limits>
@@ -34,7 +36,8 @@ struct QpSolution {
   // Multipliers of lower and upper sides (>= 0); stationarity: H x + g - G' (lower - upper) = 0.
   Eigen::VectorXd lower_multipliers, upper_multipliers;
   int iterations = 0;
-  bool converged = false;
+  core::MethodStatus status = core::MethodStatus::iteration_limit;
+  bool converged() const { return status == core::MethodStatus::converged; }
 };
 
 // `start` (size n, may be empty) warm-starts the primal point.

@@ -2,10 +2,12 @@
 // Control laws as parts the closed loop steps (esmini's lateral / longitudinal
 // domains): each sees one reference sample and the vehicle state per control
 // step. Lateral: Stanley, pure pursuit, LQR, MPC; longitudinal: feedforward + PI.
+#include "calmride/core/method_status.hpp"
 #include "calmride/scenarios/polyline.hpp"
 #include "calmride/tracking/gains.hpp"
 #include "calmride/vehicle/vehicle.hpp"
 
+#include <array>
 #include <memory>
 #include <optional>
 
@@ -22,6 +24,7 @@ struct ReferenceSample {
 // What an optimising controller reports of its solves over a drive (solve times are wall clock).
 struct ControllerStatistics {
   int solves = 0, fallbacks = 0;  // fallbacks: failed solves, the previous solution's next command used
+  std::array<int, core::method_status_names.size()> fallbacks_by_status{};  // by how the solve stopped
   double iterations_mean = 0.0;
   int iterations_max = 0;
   double solve_ms_median = 0.0, solve_ms_p99 = 0.0, solve_ms_max = 0.0;
