@@ -43,11 +43,7 @@ WorldDrawing world_drawing(const planner::Plan& plan, const output::RunDirectory
   for (const scenarios::RoadUser& u : w->users) {
     scenarios::MovingBox box;
     box.label = "road user " + u.id;
-    double reach = 0.0;
-    for (const scenarios::Shape& s : u.shapes) {
-      const scenarios::Bounds b = scenarios::bounds(s);
-      reach = std::max(reach, b.centre.norm() + b.radius);
-    }
+    const double reach = scenarios::reach(u.shapes);
     const bool rectangle = u.shapes.size() == 1 && u.shapes.front().vertices.size() == 4 && !u.shapes.front().circle();
     box.length = rectangle ? (u.shapes.front().vertices[0] - u.shapes.front().vertices[1]).norm() : 2.0 * reach;
     box.width = rectangle ? (u.shapes.front().vertices[1] - u.shapes.front().vertices[2]).norm() : 2.0 * reach;

@@ -24,15 +24,6 @@ constexpr double kMaxObstacleSize = 100.0;  // m, a road user's extent
 constexpr double kMaxRegionSize = 1e4;      // m, a goal region's
 constexpr std::size_t kMaxStates = 100000;  // a road user's recorded states
 
-Bounds bounds_of(const std::vector<Shape>& shapes) {
-  Bounds all = bounds(shapes.front());
-  for (const Shape& s : shapes) {
-    const Bounds b = bounds(s);
-    all.radius = std::max(all.radius, (b.centre - all.centre).norm() + b.radius);
-  }
-  return all;
-}
-
 // Max-speed traffic sign ids (2020a trafficSignID): Germany's 274, the USA's R2-1 and
 // the named form some converters write. Their additionalValue is m/s.
 bool is_max_speed_sign(const std::string& id) {
@@ -236,7 +227,7 @@ class Reader {
       const pugi::xml_node r = node.child("shape").child("rectangle");
       o.length = number(r, "length", element), o.width = number(r, "width", element);
     } else {
-      o.length = o.width = 2.0 * bounds_of(o.shapes).radius;  // drawn as the box around its shapes
+      o.length = o.width = 2.0 * reach(o.shapes);  // drawn as the box about its position holding its shapes
     }
     if (!node.child("initialState")) fail(element + "/initialState", "", "is missing");
     o.states.push_back(state(node.child("initialState"), element + "/initialState", 0.0));

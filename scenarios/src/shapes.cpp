@@ -129,6 +129,15 @@ std::vector<Eigen::Vector2d> outline_points(const Shape& s) {
   return v;
 }
 
+double reach(const std::vector<Shape>& shapes) {
+  double r = 0.0;
+  for (const Shape& s : shapes) {
+    const Bounds b = bounds(s);
+    r = std::max(r, b.centre.norm() + b.radius);
+  }
+  return r;
+}
+
 bool contains(const Shape& s, const Eigen::Vector2d& point, double tolerance) {
   if (s.circle()) return (point - s.vertices.front()).norm() <= s.radius + tolerance;
   return inside_polygon(s.vertices, point) || (tolerance > 0.0 && outline_distance(s.vertices, point) <= tolerance);

@@ -53,24 +53,11 @@ Shape footprint_at(const Footprint& box, const Sample& s) {
   return placed(rectangle(box.length, box.width, Eigen::Vector2d(box.centre_ahead, 0.0)), s.x, s.y, s.heading);
 }
 
-// A road user where it is at a time: its pose and its velocity (the recorded segment's).
-struct UserNow {
-  Eigen::Vector2d centre = Eigen::Vector2d::Zero(), velocity = Eigen::Vector2d::Zero();
-  double heading = 0.0;
-};
-
 class UserCheck {
  public:
   // `ego_top_speed`: the track's highest speed (m/s), to bound how fast a gap can close.
   UserCheck(const World& w, const WorldCheckOptions& o, double ego_top_speed) : world_(w), options_(o) {
-    for (const RoadUser& u : w.users) {  // how far its shapes reach from its position
-      double reach = 0.0;
-      for (const Shape& shape : u.shapes) {
-        const Bounds b = bounds(shape);
-        reach = std::max(reach, b.centre.norm() + b.radius);
-      }
-      reach_.push_back(reach);
-    }
+    for (const RoadUser& u : w.users) reach_.push_back(reach(u.shapes));
     cursor_.assign(w.users.size(), 0);
     wake_.assign(w.users.size(), -std::numeric_limits<double>::infinity());
     for (const RoadUser& u : w.users) {
@@ -89,23 +76,20 @@ class UserCheck {
     for (std::size_t i = 0; i < world_.users.size(); ++i) {
       if (!screen && s.t < wake_[i]) continue;  // too far to come nearer than the closest yet
       const RoadUser& u = world_.users[i];
-      UserNow where;
-      const std::optional<MovingBox::State> pose = u.at(s.t, cursor_[i], where.velocity);
+      Eigen::Vector2d velocity;
+      const std::optional<MovingBox::State> pose = u.at(s.t, cursor_[i], velocity);
       if (!pose) continue;
-      where.centre = Eigen::Vector2d(pose->x, pose->y), where.heading = pose->heading;
-      const UserNow* now = &where;
-      const Eigen::Vector2d apart_by = now->centre - ego_box.centre;
-      const double reach = reach_[i] + ego_box.radius, apart = apart_by.norm() - reach;
-      const Eigen::Vector2d closing = now->velocity - ego_v;  // the user's velocity relative to the ego's
+      const Eigen::Vector2d centre(pose->x, pose->y), apart_by = centre - ego_box.centre;
+      const double within = reach_[i] + ego_box.radius, apart = apart_by.norm() - within;
+      const Eigen::Vector2d closing = velocity - ego_v;  // the user's velocity relative to the ego's
       const bool near = !out_.min_distance || apart < *out_.min_distance;
       if (!near && closing_bound_[i] > 0.0) wake_[i] = s.t + (apart - *out_.min_distance) / closing_bound_[i];
-      const bool may_meet = screen && passes_within(apart_by, closing, reach);
-      const bool leads = screen && ego_lane && s.v > 0.1 && now->velocity.dot(direction) >= 0.0 &&
-                         (now->centre - front).dot(direction) > 0.0 && in_lane(now->centre, *ego_lane);
+      const bool may_meet = screen && passes_within(apart_by, closing, within);
+      const bool leads = screen && ego_lane && s.v > 0.1 && velocity.dot(direction) >= 0.0 &&
+                         (centre - front).dot(direction) > 0.0 && in_lane(centre, *ego_lane);
       if (!near && !may_meet && !leads) continue;
       std::vector<Shape> shapes;
-      for (const Shape& shape : u.shapes)
-        shapes.push_back(placed(shape, now->centre.x(), now->centre.y(), now->heading));
+      for (const Shape& shape : u.shapes) shapes.push_back(placed(shape, pose->x, pose->y, pose->heading));
       double gap = std::numeric_limits<double>::infinity();
       for (const Shape& shape : shapes) gap = std::min(gap, distance(ego, shape));
       if (!out_.min_distance || gap < *out_.min_distance) out_.min_distance = gap;

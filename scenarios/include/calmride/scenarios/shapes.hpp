@@ -31,6 +31,8 @@ struct Bounds {
   double radius = 0.0;
 };
 Bounds bounds(const Shape& s);
+// How far (m) the shapes reach from their frame's origin: the radius of a circle about it holding them all.
+double reach(const std::vector<Shape>& shapes);
 // The outline as points: a polygon's vertices, a circle's as a 32-gon (drawing).
 std::vector<Eigen::Vector2d> outline_points(const Shape& s);
 
