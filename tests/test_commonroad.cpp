@@ -268,7 +268,7 @@ TEST(CommonRoad, BadFilesAreRefusedNamingFileElementAndValue) {
                "lanelet[id=1] = 3 left and 2 right points: the bounds must have as many points");
   expect_error(
       error_of(with(good, "<x>50</x><y>1.75</y></point></leftBound>", "<x>5e</x><y>1.75</y></point></leftBound>")),
-      "lanelet[id=1]/leftBound/point[1]/x = \"5e\": is not a finite number");
+      "lanelet[id=1]/leftBound/point[1]/x = \"5e\": is not a finite decimal number");
   expect_error(error_of(with(good, "successor ref=\"2\"", "successor ref=\"8\"")),
                "lanelet[id=1]/successor = 8: names no lanelet of the file");
   expect_error(error_of(with(small_file(), "%X", "500")),

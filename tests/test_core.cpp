@@ -207,3 +207,14 @@ TEST(CubicSpline, ReproducesACubicExactly) {
   EXPECT_NEAR(spline(10.0), p(3.5), 1e-12);  // clamped to the knots
   EXPECT_THROW(calmride::core::CubicSpline({0.0}, {1.0}, 0.0, 0.0), std::invalid_argument);
 }
+
+// The XML readers' numbers are decimal: strtod's hexadecimal, inf and nan are not numbers of a file.
+TEST(Text, FiniteNumbersAreDecimal) {
+  for (const char* good : {"100", " -1.5 ", "+.5", "1.", "2e3", "1.25E-2\n", "0"})
+    EXPECT_TRUE(core::finite_number(good).has_value()) << good;
+  EXPECT_DOUBLE_EQ(*core::finite_number(" -1.5 "), -1.5);
+  EXPECT_DOUBLE_EQ(*core::finite_number("1.25E-2\n"), 0.0125);
+  for (const char* bad :
+       {"0x64", "0X1p3", "inf", "-infinity", "nan", "", " ", ".", "1e", "1e+", "--1", "1,5", "1 2", "1e400", "e5", "+"})
+    EXPECT_FALSE(core::finite_number(bad).has_value()) << bad;
+}

@@ -386,3 +386,41 @@ TEST(Fuzz, MotionFilesWithAByteOrderMarkOrSpanningDaysAreHandled) {
   EXPECT_EQ(days.out.find("--repeat"), std::string::npos) << days.out;
   EXPECT_FALSE(fs::exists(dir / "days" / "sickness.json"));
 }
+
+// Hardening round 4, item 7: an XML number is decimal in every XML reader (strtod read
+// "0x64" as 100): a CommonRoad scenario, an OpenDRIVE road and a CommonRoad solution with
+// hexadecimal, inf or nan text exit 2 naming the element and the text, and write nothing.
+TEST(Fuzz, XmlNumbersAreDecimalInEveryReader) {
+  const fs::path dir = calmride::test::scratch_dir("fuzz_xml_decimal");
+  const std::string data = std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/";
+  const auto read = [](const std::string& path) {
+    std::ifstream in(path);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  const auto replaced = [](std::string text, const std::string& from, const std::string& to) {
+    text.replace(text.find(from), from.size(), to);
+    return text;
+  };
+  const std::string scenario = read(data + "DEU_A9-3_1_T-1.xml"),
+                    solution = read(data + "solution_KS2_SM1_DEU_Guetersloh-36_1_T-1_2020a.xml"),
+                    road = read(std::string(CALMRIDE_SOURCE_DIR) + "/scenarios/data/exit-ramp.xodr");
+  for (const char* text : {"0x64", "inf", "nan", "0X1p3"}) {
+    write(dir / "a9.xml", replaced(scenario, "<x>331.22634</x>", std::string("<x>") + text + "</x>"));
+    const Outcome s = run("route --scenario " + (dir / "a9.xml").string() + " --out " + (dir / "s").string());
+    EXPECT_EQ(s.code, 2) << s.out;
+    EXPECT_NE(s.out.find("planningProblem[id=1]/initialState/position/point/x = \"" + std::string(text)),
+              std::string::npos)
+        << s.out;
+    write(dir / "road.xodr", replaced(road, "length=\"200\"", std::string("length=\"") + text + "\""));
+    const Outcome r = run("route --scenario " + (dir / "road.xodr").string() + " --out " + (dir / "r").string());
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find("\"" + std::string(text) + "\": is not a finite decimal number"), std::string::npos) << r.out;
+    write(dir / "solution.xml", replaced(solution, "<x>200.05766</x>", std::string("<x>") + text + "</x>"));
+    const Outcome t =
+        run("track --trajectory " + (dir / "solution.xml").string() + " --time-step 0.1 --out " + (dir / "t").string());
+    EXPECT_EQ(t.code, 2) << t.out;
+    EXPECT_NE(t.out.find("ksTrajectory[planningProblem=1]/ksState[0]/x = \"" + std::string(text)), std::string::npos)
+        << t.out;
+    for (const char* out : {"s", "r", "t"}) EXPECT_FALSE(fs::exists(dir / out)) << out;
+  }
+}

@@ -29,7 +29,7 @@ double number(const pugi::xml_node& state, const char* name, const std::string& 
   const std::string where = element + "/" + name;
   if (!c) throw InputError(source, where, "", "is missing");
   const std::optional<double> v = core::finite_number(c.text().get());
-  if (!v) throw InputError(source, where, std::string("\"") + c.text().get() + "\"", "is not a finite number");
+  if (!v) throw InputError(source, where, std::string("\"") + c.text().get() + "\"", core::kNotADecimalNumber);
   return *v;
 }
 

@@ -45,7 +45,7 @@ class Reader {
     const std::string where = element + "/" + child;
     if (!c) fail(where, "", "is missing");
     const std::optional<double> v = core::finite_number(c.text().get());
-    if (!v) fail(where, std::string("\"") + c.text().get() + "\"", "is not a finite number");
+    if (!v) fail(where, std::string("\"") + c.text().get() + "\"", core::kNotADecimalNumber);
     if (std::abs(*v) > core::kMaxCoordinate) fail(where, number_text(*v), "must lie within 1e7 of 0");
     return *v;
   }

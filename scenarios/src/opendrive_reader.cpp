@@ -47,7 +47,7 @@ class Reader {
   }
   double parse_number(const char* text, const std::string& field) const {
     const std::optional<double> v = core::finite_number(text);
-    if (!v) fail(field, std::string("\"") + text + "\"", "is not a finite number");
+    if (!v) fail(field, std::string("\"") + text + "\"", core::kNotADecimalNumber);
     return *v;
   }
   int integer(const pugi::xml_node& node, const char* name, const std::string& element) const {

@@ -9,13 +9,41 @@
 
 namespace calmride::core {
 
-// The finite number a file's text holds (white space after it allowed), or none:
+// Whether text[0..] starts a decimal number, [+-]digits[.digits][(e|E)[+-]digits] (a point
+// with digits on one side at least), and where it ends: no hexadecimal, inf or nan (strtod's).
+inline const char* decimal_end(const char* text) {
+  const auto digits = [](const char*& p) {
+    const char* start = p;
+    while (*p >= '0' && *p <= '9') ++p;
+    return p != start;
+  };
+  const char* p = text;
+  if (*p == '+' || *p == '-') ++p;
+  const bool whole = digits(p);
+  const bool fraction = *p == '.' && (++p, digits(p));
+  if (!whole && !fraction) return nullptr;
+  if (*p == 'e' || *p == 'E') {
+    const char* exponent = p + 1;
+    if (*exponent == '+' || *exponent == '-') ++exponent;
+    if (!digits(exponent)) return nullptr;
+    p = exponent;
+  }
+  return p;
+}
+
+// What an XML reader says of a text finite_number refuses.
+inline constexpr const char* kNotADecimalNumber = "is not a finite decimal number";
+
+// The finite decimal number a file's text holds (white space around it allowed), or none:
 // what the XML readers take from an attribute or an element.
 inline std::optional<double> finite_number(const char* text) {
-  char* end = nullptr;
-  const double v = std::strtod(text, &end);
+  while (*text != '\0' && std::strchr(" \t\r\n", *text) != nullptr) ++text;
+  const char* end = decimal_end(text);
+  if (end == nullptr) return std::nullopt;
   while (*end != '\0' && std::strchr(" \t\r\n", *end) != nullptr) ++end;
-  if (end == text || *end != '\0' || !std::isfinite(v)) return std::nullopt;
+  if (*end != '\0') return std::nullopt;
+  const double v = std::strtod(text, nullptr);
+  if (!std::isfinite(v)) return std::nullopt;
   return v;
 }
 
