@@ -424,3 +424,32 @@ TEST(Fuzz, XmlNumbersAreDecimalInEveryReader) {
     for (const char* out : {"s", "r", "t"}) EXPECT_FALSE(fs::exists(dir / out)) << out;
   }
 }
+
+// Hardening round 4, item 6: the root element is found as XML finds it, past a declaration,
+// comments holding '<' and '>', processing instructions and a DOCTYPE with an internal subset.
+TEST(Fuzz, TheRootElementIsFoundPastTheProlog) {
+  const fs::path dir = calmride::test::scratch_dir("fuzz_xml_root");
+  const std::string data = std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/";
+  const auto read = [](const std::string& path) {
+    std::ifstream in(path);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  const std::string prolog =
+      "<?xml version=\"1.0\"?>\n<!-- a > b <x -->\n<?style type=\"text/xsl\" href=\"a>b\"?>\n"
+      "<!DOCTYPE root [ <!ENTITY e \"<x>\"> ]>\n<!--<y>-->";
+  std::string scenario = read(data + "DEU_A9-3_1_T-1.xml");
+  scenario = prolog + scenario.substr(scenario.find("<commonRoad"));
+  write(dir / "a9.xml", scenario);
+  const Outcome s = run("route --scenario " + (dir / "a9.xml").string() + " --out " + (dir / "s").string());
+  EXPECT_EQ(s.code, 0) << s.out;
+  std::string solution = read(data + "solution_KS2_SM1_DEU_Guetersloh-36_1_T-1_2020a.xml");
+  solution = prolog + solution.substr(solution.find("<CommonRoadSolution"));
+  write(dir / "solution.xml", solution);
+  const Outcome t =
+      run("track --trajectory " + (dir / "solution.xml").string() + " --time-step 0.1 --out " + (dir / "t").string());
+  EXPECT_EQ(t.code, 0) << t.out;
+  EXPECT_NE(t.out.find("34 points over 3.30 s"), std::string::npos) << t.out;
+  write(dir / "open.xml", "<!-- a comment that never ends <commonRoad>");
+  const Outcome open = run("route --scenario " + (dir / "open.xml").string() + " --out " + (dir / "o").string());
+  EXPECT_EQ(open.code, 2) << open.out;
+}

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 
 #include <filesystem>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -32,18 +33,46 @@ std::string read_input_file(const std::string& path, const std::string& what) {
 
 // The root element's name of an XML file ("" when it is not a regular file or does not start as XML:
 // after an optional UTF-8 byte order mark and white space, a '<'), from its first 64 KiB.
+namespace {
+
+// Past XML's prolog from `at`: white space, the declaration and processing instructions
+// (<? ... ?>), comments (<!-- ... -->, which may hold '<' and '>'), a DOCTYPE (past an
+// internal subset in [ ]). npos when one does not end within `head`.
+std::size_t after_prolog(const std::string& head, std::size_t at) {
+  const auto past = [&](std::size_t from, const char* end) {
+    const std::size_t found = head.find(end, from);
+    return found == std::string::npos ? found : found + std::strlen(end);
+  };
+  for (;;) {
+    at = head.find_first_not_of(" \t\r\n", at);
+    if (at == std::string::npos || head[at] != '<') return at;
+    if (head.compare(at, 4, "<!--") == 0) {
+      at = past(at + 4, "-->");
+    } else if (head.compare(at, 2, "<?") == 0) {
+      at = past(at + 2, "?>");
+    } else if (head.compare(at, 2, "<!") == 0) {
+      const std::size_t subset = head.find('[', at), close = head.find('>', at);
+      at = subset < close ? past(past(subset, "]"), ">") : past(at, ">");
+    } else {
+      return at;
+    }
+    if (at == std::string::npos) return at;
+  }
+}
+
+}  // namespace
+
 std::string xml_root_element(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) return "";  // a FIFO would block; its reader says what it is
   std::ifstream in(path, std::ios::binary);
   std::string head(65536, '\0');
   in.read(head.data(), static_cast<std::streamsize>(head.size()));
   head.resize(static_cast<std::size_t>(in.gcount()));
-  std::size_t at = head.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
-  at = head.find_first_not_of(" \t\r\n", at);
-  if (at == std::string::npos || head[at] != '<') return "";
-  while (at != std::string::npos && at + 1 < head.size() && (head[at + 1] == '?' || head[at + 1] == '!'))
-    at = head.find('<', head.find('>', at));  // the declaration, comments, a DOCTYPE
-  if (at == std::string::npos || at + 1 >= head.size()) return "<unknown>";
+  const std::size_t start = head.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
+  const std::size_t first = head.find_first_not_of(" \t\r\n", start);
+  if (first == std::string::npos || head[first] != '<') return "";  // not XML
+  const std::size_t at = after_prolog(head, first);
+  if (at == std::string::npos || at + 1 >= head.size() || head[at] != '<') return "<unknown>";
   const std::size_t end = head.find_first_of(" \t\r\n/>", at + 1);
   return head.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
 }
