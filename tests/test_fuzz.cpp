@@ -453,3 +453,49 @@ TEST(Fuzz, TheRootElementIsFoundPastTheProlog) {
   const Outcome open = run("route --scenario " + (dir / "open.xml").string() + " --out " + (dir / "o").string());
   EXPECT_EQ(open.code, 2) << open.out;
 }
+
+// Hardening round 4, items 2 and 12: trajectories and solutions that were taken silently.
+TEST(Fuzz, TrajectoryQuirksAreRefusedNamingWhere) {
+  const fs::path dir = calmride::test::scratch_dir("fuzz_trajectory_quirks");
+  const auto expect_refused = [&](const std::string& name, const std::string& text, const std::string& needle) {
+    write(dir / name, text);
+    const Outcome r = run_args({"track", "--trajectory", (dir / name).string(), "--time-step", "0.1", "--out",
+                                (dir / ("out-" + name)).string()});
+    EXPECT_EQ(r.code, 2) << name << "\n" << r.out;
+    EXPECT_NE(r.out.find(needle), std::string::npos) << name << "\n" << r.out;
+    EXPECT_FALSE(fs::exists(dir / ("out-" + name))) << name;
+  };
+  // Derived speeds meet a v column's range: times in tiny steps give speeds no car drives.
+  for (const double step : {1e-300, 1e-4}) {  // 1e-4 s per metre: 10 km/s
+    std::string rows = "t,x,y\n";
+    for (int k = 0; k < 20; ++k) {
+      char t[40];
+      std::snprintf(t, sizeof t, "%.17g", k * step);
+      rows += std::string(t) + "," + std::to_string(k) + ",0\n";
+    }
+    expect_refused("steps-" + std::to_string(step) + ".csv", rows, "(are the times in seconds?)");
+  }
+  expect_refused("two-x.csv", "t,x,y,x\n0,0,0,0\n1,1,0,1\n", "column x: appears twice in the header");
+  expect_refused("nul.csv",
+                 std::string("t,x,y\n0,0,0\n1,1\0"
+                             "5,0\n",
+                             17),
+                 "row 3, column x");
+  const auto ks = [](const std::string& states) {
+    return "<CommonRoadSolution benchmark_id=\"KS2:SM1:ZAM_Test-1_1_T-1:2020a\"><ksTrajectory planningProblem=\"1\">" +
+           states + "</ksTrajectory></CommonRoadSolution>";
+  };
+  const auto state = [](const std::string& x, const std::string& v, const std::string& t) {
+    return "<ksState><x>" + x + "</x><y>0</y><steeringAngle>0</steeringAngle><velocity>" + v +
+           "</velocity><orientation>0</orientation><time>" + t + "</time></ksState>";
+  };
+  expect_refused("fractional.xml", ks(state("0", "10", "0") + state("1", "10", "0.5")),
+                 "ksState[1]/time = 0.5: must be a whole time step");
+  expect_refused("reversing.xml", ks(state("0", "-2", "0") + state("-0.2", "-2", "1")),
+                 "ksState[0]/velocity = -2: is negative");
+  std::string twice = ks(state("0", "10", "0") + state("1", "10", "1"));
+  twice.insert(twice.find("</CommonRoadSolution>"), "<ksTrajectory planningProblem=\"1\">" + state("5", "10", "0") +
+                                                        state("6", "10", "1") + "</ksTrajectory>");
+  expect_refused("twice.xml", twice,
+                 "ksTrajectory[planningProblem=1]: a second trajectory for the same planning problem");
+}

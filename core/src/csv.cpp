@@ -2,6 +2,7 @@
 
 #include "calmride/core/input_error.hpp"
 #include "calmride/core/input_file.hpp"
+#include "calmride/core/text.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -104,6 +105,10 @@ NumericCsv read_numeric_csv(const fs::path& path, const std::vector<std::string>
   read_line(in, line);
   if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // a UTF-8 byte-order mark
   csv.columns = fields_of(line);
+  for (std::size_t i = 0; i < csv.columns.size(); ++i)
+    if (std::find(csv.columns.begin(), csv.columns.begin() + static_cast<std::ptrdiff_t>(i), csv.columns[i]) !=
+        csv.columns.begin() + static_cast<std::ptrdiff_t>(i))
+      throw InputError(path.string(), "column " + csv.columns[i], "", "appears twice in the header");
   for (const std::string& name : required)
     if (std::find(csv.columns.begin(), csv.columns.end(), name) == csv.columns.end())
       throw InputError(path.string(), "column " + name, "", "required column is missing from the header");
@@ -121,9 +126,13 @@ NumericCsv read_numeric_csv(const fs::path& path, const std::vector<std::string>
         values.push_back(std::numeric_limits<double>::quiet_NaN());
         continue;
       }
-      char* end = nullptr;
-      const double v = std::strtod(cell.c_str(), &end);
-      if (end == cell.c_str() || *end != '\0') throw InputError(path.string(), where, cell, "not a number");
+      // Decimal only (strtod would take hexadecimal, inf, nan, and stop at a NUL).
+      const std::size_t from = cell.find_first_not_of(" \t"), to = cell.find_last_not_of(" \t");
+      const std::string text = from == std::string::npos ? "" : cell.substr(from, to - from + 1);
+      const char* end = text.find('\0') == std::string::npos ? decimal_end(text.c_str()) : nullptr;
+      if (end == nullptr || end != text.c_str() + text.size())
+        throw InputError(path.string(), where, printable(cell), "not a decimal number");
+      const double v = std::strtod(text.c_str(), nullptr);
       if (!std::isfinite(v)) throw InputError(path.string(), where, cell, "must be finite");
       values.push_back(v);
     }

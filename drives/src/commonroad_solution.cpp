@@ -37,13 +37,18 @@ double number(const pugi::xml_node& state, const char* name, const std::string& 
 std::pair<pugi::xml_node, const char*> trajectory_of(const pugi::xml_node& root, const std::string& source,
                                                      const std::optional<std::string>& problem) {
   std::string found;
+  std::pair<pugi::xml_node, const char*> chosen{pugi::xml_node(), nullptr};
   for (const pugi::xml_node t : root.children())
     for (const auto& [kind, state] : kKinds)
       if (std::strcmp(t.name(), kind) == 0) {
         const std::string id = t.attribute("planningProblem").value();
-        if (!problem || id == *problem) return {t, state};
+        if (chosen.first && id == chosen.first.attribute("planningProblem").value())
+          throw InputError(source, std::string(kind) + "[planningProblem=" + id + "]", "",
+                           "a second trajectory for the same planning problem");
+        if (!chosen.first && (!problem || id == *problem)) chosen = {t, state};
         found += (found.empty() ? "" : ", ") + id;
       }
+  if (chosen.first) return chosen;
   throw InputError(source, problem ? "--planning-problem" : "CommonRoadSolution", problem.value_or(""),
                    found.empty() ? "has no pm, ks, st, std or mb trajectory"
                                  : "has no trajectory for it (planning problems solved: " + found + ")");
@@ -102,13 +107,20 @@ Trajectory read_commonroad_solution(const std::filesystem::path& path, double ti
     const std::string element = base + "[" + std::to_string(index) + "]";
     tr.lines.push_back(index++);
     tr.x.push_back(number(st, "x", tr.source, element)), tr.y.push_back(number(st, "y", tr.source, element));
-    tr.t.push_back(number(st, "time", tr.source, element) * time_step);
+    const double step = number(st, "time", tr.source, element);
+    if (step != std::round(step) || std::abs(step) > 1e9)
+      throw InputError(tr.source, element + "/time", number_text(step), "must be a whole time step");
+    tr.t.push_back(step * time_step);
     if (point_mass) {
       const double vx = number(st, "xVelocity", tr.source, element), vy = number(st, "yVelocity", tr.source, element);
       tr.v.push_back(std::hypot(vx, vy)), tr.heading.push_back(std::atan2(vy, vx));
     } else {
       const double lateral = multi_body ? number(st, "yVelocity", tr.source, element) : 0.0;
-      tr.v.push_back(std::hypot(number(st, "velocity", tr.source, element), lateral));
+      const double velocity = number(st, "velocity", tr.source, element);
+      if (velocity < 0.0)
+        throw InputError(tr.source, element + "/velocity", number_text(velocity),
+                         "is negative: the trajectory reverses, which calmride's car does not drive");
+      tr.v.push_back(std::hypot(velocity, lateral));
       tr.heading.push_back(number(st, "orientation", tr.source, element));
     }
   }

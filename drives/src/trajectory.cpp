@@ -74,7 +74,14 @@ Trajectory read_trajectory_csv(const std::filesystem::path& path) {
     if (cax) tr.ax.push_back(r[*cax]), tr.ay.push_back(r[*cay]);
   }
   check_trajectory(tr);
-  if (!cv) tr.v = derived_speeds(tr);
+  if (!cv) {  // the same range as a v column's: times in ms or steps give speeds no car drives
+    tr.v = derived_speeds(tr);
+    for (std::size_t i = 0; i < tr.v.size(); ++i)
+      if (!(tr.v[i] <= kMaxSpeed))
+        throw row_error(tr, i, "t", tr.t[i],
+                        "the speed its positions and times give, " + number_text(tr.v[i]) + " m/s, exceeds " +
+                            number_text(kMaxSpeed) + " m/s (are the times in seconds?)");
+  }
   return tr;
 }
 
