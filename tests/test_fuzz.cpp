@@ -499,3 +499,21 @@ TEST(Fuzz, TrajectoryQuirksAreRefusedNamingWhere) {
   expect_refused("twice.xml", twice,
                  "ksTrajectory[planningProblem=1]: a second trajectory for the same planning problem");
 }
+
+// Hardening round 4, item 3: a trajectory projected on a route's lane with points before its
+// start or beyond its end is refused naming the row, not folded onto the ends.
+TEST(Fuzz, TrajectoryPointsBeyondTheRouteAreRefused) {
+  const fs::path dir = calmride::test::scratch_dir("fuzz_trajectory_beyond");
+  write(dir / "line.csv", "x,y\n0,0\n50,0\n100,0\n");  // a straight 100 m lane
+  for (const auto& [x0, needle] : {std::pair{-50.0, "row 2, column x = -50: (y 0) lies 50 m before the start of line"},
+                                   std::pair{2.0, "m beyond the end of line's route (100 m)"}}) {
+    std::string csv = "t,x,y,v\n";
+    for (int k = 0; k <= 74; ++k) csv += std::to_string(0.1 * k) + "," + std::to_string(x0 + 2.0 * k) + ",0,20\n";
+    write(dir / "beyond.csv", csv);
+    const Outcome r = run_args({"track", "--trajectory", (dir / "beyond.csv").string(), "--scenario",
+                                (dir / "line.csv").string(), "--out", (dir / "out").string()});
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find(needle), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(dir / "out"));
+  }
+}

@@ -109,6 +109,23 @@ std::pair<double, double> foot_on(const scenarios::Route& route, const Eigen::Ve
   return {s, (point - c.position()).dot(c.left_normal())};
 }
 
+// A point whose foot is a route end but which lies farther along the road than that end
+// (before the start, beyond the end): the route does not hold it.
+constexpr double kBeyondEnd = 1.0;  // m
+void check_within_ends(const Trajectory& tr, std::size_t i, const scenarios::Route& route, double s) {
+  if (s > 0.0 && s < route.length()) return;
+  const scenarios::CentrePoint c = route.at(s);
+  const double along = (Eigen::Vector2d(tr.x[i], tr.y[i]) - c.position()).dot(c.tangent());
+  if (s <= 0.0 && along < -kBeyondEnd)
+    throw row_error(tr, i, "x", tr.x[i],
+                    "(y " + number_text(tr.y[i]) + ") lies " + number_text(-along) + " m before the start of " +
+                        route.scenario().name + "'s route");
+  if (s >= route.length() && along > kBeyondEnd)
+    throw row_error(tr, i, "x", tr.x[i],
+                    "(y " + number_text(tr.y[i]) + ") lies " + number_text(along) + " m beyond the end of " +
+                        route.scenario().name + "'s route (" + number_text(route.length()) + " m)");
+}
+
 // Each point's station and offset on the lane centre, searched from the previous
 // point's match as far ahead as the points are apart. Standing points (no progress)
 // keep their first entry.
@@ -124,6 +141,7 @@ Projected project(const Trajectory& tr, const scenarios::Route& route) {
                     : lane.errors_ahead(point, heading, p.s.back(),
                                         std::hypot(tr.x[i] - tr.x[p.point.back()], tr.y[i] - tr.y[p.point.back()]));
     const auto [s, lateral] = foot_on(route, point, std::min(e.along, route.length()));
+    check_within_ends(tr, i, route, s);
     if (!(std::abs(lateral) <= route.lane_width_at(s) + scenarios::kOffRoadMargin))
       throw row_error(tr, i, "x", tr.x[i],
                       "(y " + number_text(tr.y[i]) + ") is " + number_text(std::abs(lateral)) +
