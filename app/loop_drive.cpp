@@ -295,9 +295,9 @@ class ExternalPlanner {
     const Clock::time_point deadline = Clock::now() + seconds(spec_.start_timeout_s);
     // Read even when the write fails: a planner that already wrote and exited
     // (or never started) is judged by what it wrote and how it ended.
-    const bool sent = process_.write_line(
-        protocol::start_message(route_.scenario().name, w_.car.vehicle, spec_.replan_period, spec_.preview_s).dump(),
-        deadline);
+    const bool sent = process_.write_line(json_text(protocol::start_message(route_.scenario().name, w_.car.vehicle,
+                                                                            spec_.replan_period, spec_.preview_s)),
+                                          deadline);
     switch (process_.read_line(line_, deadline)) {
       case PlannerProcess::Read::line:
         if (const auto error = protocol::ready_error(line_))
@@ -354,7 +354,7 @@ class ExternalPlanner {
   }
 
   void end() {
-    process_.write_line(protocol::end_message().dump(), Clock::now() + std::chrono::milliseconds(500));
+    process_.write_line(json_text(protocol::end_message()), Clock::now() + std::chrono::milliseconds(500));
     process_.close();
   }
 

@@ -1,4 +1,6 @@
 #include "report.hpp"
+
+#include "calmride/core/json_fields.hpp"
 #include "calmride/core/text.hpp"
 
 #include "calmride/core/input_error.hpp"
@@ -115,7 +117,7 @@ class IntegralReference {
                                const nlohmann::json& options) {
     char text[256];
     std::snprintf(text, sizeof text, "%s|%s|%.3f", scenario.c_str(), objective.c_str(), t);
-    const std::string key = options.empty() ? std::string(text) : text + ("|" + options.dump());
+    const std::string key = options.empty() ? std::string(text) : text + ("|" + json_text(options));
     if (!cache_.contains(key)) {
       app::PlanSpec spec;
       spec.scenario = scenarios::parse_scenario_ref(scenario);
@@ -518,7 +520,7 @@ ReportFiles write_report(const fs::path& dir, const fs::path& out) {
     for (const char* k : {"scenario", "objective", "mode", "tp", "ts", "weight", "target_time", "vehicle",
                           "vehicle_overrides", "disturbances", "seed", "solver"})
       if (r.contains(k)) plan_inputs[k] = r[k];
-    const std::string plan_key = plan_inputs.dump();
+    const std::string plan_key = json_text(plan_inputs);
     if (!plans.insert(plan_key).second) continue;
     const std::string objective = r.at("objective").get<std::string>();
     by_objective[objective].push_back(p);

@@ -130,7 +130,7 @@ nlohmann::json RunSpec::to_json() const {
 
 std::string RunSpec::id() const {
   std::uint64_t h = 1469598103934665603ULL;  // FNV-1a over the canonical (key-sorted) JSON
-  for (unsigned char c : to_json().dump()) h = (h ^ c) * 1099511628211ULL;
+  for (unsigned char c : json_text(to_json())) h = (h ^ c) * 1099511628211ULL;
   char text[17];
   std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(h));
   return text;

@@ -517,3 +517,23 @@ TEST(Fuzz, TrajectoryPointsBeyondTheRouteAreRefused) {
     EXPECT_FALSE(fs::exists(dir / "out"));
   }
 }
+
+// Hardening round 4, item 4: invalid UTF-8 in a path, a benchmark id or a lanelet id ended as
+// "internal error: json type_error.316" (exit 1): the JSON written holds U+FFFD instead.
+TEST(Fuzz, InvalidUtf8IsWrittenAsReplacementCharacters) {
+  const fs::path dir = calmride::test::scratch_dir("fuzz_utf8");
+  std::ifstream in(std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/DEU_A9-3_1_T-1.xml");
+  std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  xml.replace(xml.find("benchmarkID=\"DEU_A9-3_1_T-1\""), 28, "benchmarkID=\"DEU_A9\xff\"");
+  const std::string scenario = (dir / "a9\xfe.xml").string(), out = (dir / "out\xfd").string();
+  write(scenario, xml);
+  const Outcome plan = run_args({"plan", "--scenario", scenario, "--objective", "ma", "--weight", "1", "--out", out});
+  ASSERT_EQ(plan.code, 0) << plan.out;
+  std::ifstream summary(fs::path(out) / "summary.json");
+  const nlohmann::json j = nlohmann::json::parse(summary);  // strict: valid UTF-8
+  EXPECT_NE(j["scenario"].get<std::string>().find("\xEF\xBF\xBD"), std::string::npos) << j["scenario"];
+  const Outcome route = run_args({"route", "--scenario", scenario, "--out", out + "/route"});
+  ASSERT_EQ(route.code, 0) << route.out;
+  std::ifstream route_json(fs::path(out) / "route" / "route.json");
+  EXPECT_NO_THROW(nlohmann::json::parse(route_json));
+}

@@ -40,8 +40,12 @@ std::string number_text(double value) {
   return buffer;
 }
 
+std::string json_text(const nlohmann::json& value, int indent) {
+  return value.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 std::string json_excerpt(const nlohmann::json& value) {
-  std::string text = value.dump();
+  std::string text = json_text(value);
   if (text.size() > 80) text = text.substr(0, 77) + "...";
   return text;
 }

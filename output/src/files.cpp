@@ -1,5 +1,7 @@
 #include "calmride/output/files.hpp"
 
+#include "calmride/core/json_fields.hpp"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -113,7 +115,7 @@ void FileSet::add(const fs::path& path, std::string_view contents) {
   staged_.emplace_back(write_temporary(path, contents), path);
 }
 
-void FileSet::add_json(const fs::path& path, const nlohmann::json& value) { add(path, value.dump(2) + "\n"); }
+void FileSet::add_json(const fs::path& path, const nlohmann::json& value) { add(path, json_text(value, 2) + "\n"); }
 
 void FileSet::commit() {
   for (const auto& [temp, target] : staged_) check_target(target);
@@ -122,7 +124,7 @@ void FileSet::commit() {
 }
 
 void write_json_atomic(const fs::path& path, const nlohmann::json& value) {
-  write_file_atomic(path, value.dump(2) + "\n");
+  write_file_atomic(path, json_text(value, 2) + "\n");
 }
 
 }  // namespace calmride::output

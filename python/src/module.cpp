@@ -47,7 +47,7 @@ void check_signals() {
   }
 }
 
-py::object to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+py::object to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(json_text(j)); }
 
 nlohmann::json from_python(const py::handle& value, const std::string& what) {
   const std::string text =

@@ -57,6 +57,9 @@ class JsonFields {
 std::string number_text(double value);
 // A JSON value as text for messages, at most 80 characters.
 std::string json_excerpt(const nlohmann::json& value);
+// JSON text (indent < 0: one line); invalid UTF-8 in a string (a path, an id from a file)
+// becomes U+FFFD instead of nlohmann's type_error 316: every JSON calmride writes or sends.
+std::string json_text(const nlohmann::json& value, int indent = -1);
 // Documents nest at most this deep; deeper ones are InputErrors.
 inline constexpr int max_json_depth = 64;
 
