@@ -537,3 +537,22 @@ TEST(Fuzz, InvalidUtf8IsWrittenAsReplacementCharacters) {
   std::ifstream route_json(fs::path(out) / "route" / "route.json");
   EXPECT_NO_THROW(nlohmann::json::parse(route_json));
 }
+
+// Hardening round 4, item 5: a scenario reference records its values so that none can forge
+// another selection, and reads any path back (one holding '#'); the round trip: test_scenarios.
+TEST(Fuzz, ScenarioReferencesCannotBeForgedAndReadAnyPath) {
+  // Through the CLI: a forged problem id is a problem id that does not exist; a path with '#' plans and tracks.
+  const fs::path dir = calmride::test::scratch_dir("fuzz_refs") / "a#b";
+  fs::create_directories(dir);
+  const std::string example = std::string(CALMRIDE_SOURCE_DIR) + "/examples/commonroad/ZAM_Calmride-1_1_T-1.xml";
+  fs::copy_file(example, dir / "x#y.xml");
+  const Outcome bad = run_args({"plan", "--scenario", (dir / "x#y.xml").string(), "--planning-problem", "1&problem=2",
+                                "--objective", "ma", "--weight", "1", "--out", (dir / "bad").string()});
+  EXPECT_EQ(bad.code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("1&problem=2"), std::string::npos) << bad.out;
+  const Outcome plan = run_args({"plan", "--scenario", (dir / "x#y.xml").string(), "--planning-problem", "1",
+                                 "--objective", "ma", "--weight", "1", "--out", (dir / "run").string()});
+  ASSERT_EQ(plan.code, 0) << plan.out;
+  const Outcome track = run_args({"track", "--plan", (dir / "run").string()});
+  EXPECT_EQ(track.code, 0) << track.out;
+}

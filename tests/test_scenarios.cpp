@@ -205,3 +205,19 @@ TEST(MovingBox, IsWhereItsStatesPutItAndNowhereOutsideThem) {
   b.states.resize(1);
   EXPECT_DOUBLE_EQ(b.at(50.0)->heading, 3.0);  // a static obstacle stays
 }
+
+// A reference's values cannot forge another selection, and any path reads back.
+TEST(ScenarioRef, ValuesAreEscapedSoThatNoneForgesASelection) {
+  ScenarioRef forged{"dir#1/a%b&c.xml", {}};
+  forged.selection.planning_problem = "1&problem=2";
+  forged.selection.lanelets = {"7,8", "9&band=0.5"};
+  const std::string text = to_string(forged);
+  const ScenarioRef back = parse_scenario_ref(text);
+  EXPECT_EQ(back.name_or_path, forged.name_or_path) << text;
+  EXPECT_EQ(back.selection.planning_problem, forged.selection.planning_problem) << text;
+  EXPECT_EQ(back.selection.lanelets, forged.selection.lanelets) << text;
+  EXPECT_FALSE(back.selection.centre_band) << text;
+  EXPECT_EQ(to_string(ScenarioRef{"a12-exit", {}}), "a12-exit");  // plain names stay as they are
+  EXPECT_EQ(to_string(parse_scenario_ref("road.xodr#road=12,7&lane=-1")), "road.xodr#road=12,7&lane=-1");
+  EXPECT_THROW(parse_scenario_ref("x.xml#problem=1%2"), InputError);  // a broken escape
+}

@@ -8,7 +8,9 @@
 #include "files.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 
 namespace calmride::scenarios {
@@ -72,10 +74,57 @@ Scenario xml_scenario(const std::string& path, const std::string& root, const Ro
 
 }  // namespace
 
+namespace {
+
+// A reference's path and values are percent-encoded where they hold its separators, so
+// no value can forge another selection and any path reads back.
+constexpr const char* kPathSeparators = "%#";
+constexpr const char* kValueSeparators = "%#&=,";
+
+std::string encoded(const std::string& text, const char* separators) {
+  static const char* hex = "0123456789ABCDEF";
+  std::string out;
+  for (const char c : text)
+    if (std::strchr(separators, c) != nullptr)
+      out += {'%', hex[static_cast<unsigned char>(c) >> 4], hex[static_cast<unsigned char>(c) & 15]};
+    else
+      out += c;
+  return out;
+}
+
+std::string decoded(const std::string& text, const std::string& source) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] != '%') {
+      out += text[i];
+      continue;
+    }
+    const std::string digits = text.substr(i + 1, 2);
+    if (digits.size() != 2 || !std::isxdigit(static_cast<unsigned char>(digits[0])) ||
+        !std::isxdigit(static_cast<unsigned char>(digits[1])))
+      throw InputError(source, "reference", text, "a '%' must begin an escape %XX (two hexadecimal digits)");
+    out += static_cast<char>(std::stoi(digits, nullptr, 16));
+    i += 2;
+  }
+  return out;
+}
+
+std::vector<std::string> decoded_ids(const std::string& value, const std::string& source, const std::string& field) {
+  std::vector<std::string> ids = parse_road_ids(value, source, field);
+  for (std::string& id : ids) id = decoded(id, source);
+  return ids;
+}
+
+}  // namespace
+
 ScenarioRef parse_scenario_ref(const std::string& text) {
   ScenarioRef ref;
+  if (text.find('#') != std::string::npos && std::filesystem::is_regular_file(text)) {  // a path holding '#'
+    ref.name_or_path = text;
+    return ref;
+  }
   const std::size_t hash = text.find('#');
-  ref.name_or_path = text.substr(0, hash);
+  ref.name_or_path = hash == std::string::npos ? text : decoded(text.substr(0, hash), text);
   if (hash == std::string::npos) return ref;
   std::string rest = text.substr(hash + 1);
   while (!rest.empty()) {
@@ -85,16 +134,16 @@ ScenarioRef parse_scenario_ref(const std::string& text) {
     const std::size_t eq = item.find('=');
     const std::string key = item.substr(0, eq), value = eq == std::string::npos ? "" : item.substr(eq + 1);
     if (key == "road") {
-      ref.selection.roads = parse_road_ids(value, text);
+      ref.selection.roads = decoded_ids(value, text, "road");
     } else if (key == "lanelet") {
-      ref.selection.lanelets = parse_road_ids(value, text, "lanelet");
+      ref.selection.lanelets = decoded_ids(value, text, "lanelet");
     } else if (key == "band") {
       const std::optional<double> band = core::finite_number(value.c_str());
       if (!band) throw InputError(text, "band", value, "expected a distance in m");
       ref.selection.centre_band = checked_centre_band(*band, text);
     } else if (key == "problem") {
       if (value.empty()) throw InputError(text, "problem", value, "expected a planning problem id");
-      ref.selection.planning_problem = value;
+      ref.selection.planning_problem = decoded(value, text);
     } else if (key == "lane") {
       char* end = nullptr;
       const long lane = std::strtol(value.c_str(), &end, 10);
@@ -137,18 +186,19 @@ int checked_lane_id(long lane, const std::string& source) {
 
 std::string to_string(const ScenarioRef& ref) {
   const RoadSelection& r = ref.selection;
-  std::string out = ref.name_or_path;
+  if (r.empty()) return ref.name_or_path;  // a plain name or path, as given
+  std::string out = encoded(ref.name_or_path, kPathSeparators);
   std::string sep = "#";  // before the first selection, "&" between them
   const auto add = [&](const std::string& item) { out += sep + item, sep = "&"; };
   const auto ids = [](const std::vector<std::string>& v) {
     std::string joined;
-    for (const std::string& id : v) joined += (joined.empty() ? "" : ",") + id;
+    for (const std::string& id : v) joined += (joined.empty() ? "" : ",") + encoded(id, kValueSeparators);
     return joined;
   };
   if (!r.roads.empty()) add("road=" + ids(r.roads));
   if (r.lane) add("lane=" + std::to_string(*r.lane));
   if (!r.lanelets.empty()) add("lanelet=" + ids(r.lanelets));
-  if (r.planning_problem) add("problem=" + *r.planning_problem);
+  if (r.planning_problem) add("problem=" + encoded(*r.planning_problem, kValueSeparators));
   if (r.centre_band) add("band=" + number_text(*r.centre_band));
   return out;
 }
