@@ -84,5 +84,18 @@ int main(int argc, char** argv) {
   std::printf("  parse                 %.4f s\n", parse);
   std::printf("  parse + route         %.4f s  (route %.0f m, %zu clothoid pieces; goal: <= 0.2 s for 400 lanelets)\n",
               total, length, pieces);
+  // One straight two-point lanelet of 10 and 100 km (the import was quadratic in the length).
+  for (const double km : {10.0, 100.0}) {
+    const std::string m = core::format_number(1000.0 * km);
+    const std::string one =
+        "<commonRoad commonRoadVersion=\"2020a\" timeStepSize=\"0.1\"><lanelet id=\"1\"><leftBound>" + point(0, 1.75) +
+        point(1000.0 * km, 1.75) + "</leftBound><rightBound>" + point(0, -1.75) + point(1000.0 * km, -1.75) +
+        "</rightBound></lanelet></commonRoad>";
+    scenarios::RoadSelection lanelet;
+    lanelet.lanelets = {"1"};
+    const double t =
+        best_of(3, [&] { (void)scenarios::Route(cr::import_route(cr::parse_document(one, "long.xml"), lanelet)); });
+    std::printf("  one %3.0f km lanelet   %.3f s  (goal: 100 km <= 2 s, linear)\n", km, t);
+  }
   return 0;
 }

@@ -556,3 +556,22 @@ TEST(Fuzz, ScenarioReferencesCannotBeForgedAndReadAnyPath) {
   const Outcome track = run_args({"track", "--plan", (dir / "run").string()});
   EXPECT_EQ(track.code, 0) << track.out;
 }
+
+// Hardening round 4, item 8: implausible controller timing is refused naming the field.
+TEST(Fuzz, ImplausibleControllerTimingIsRefused) {
+  const fs::path dir = calmride::test::scratch_dir("fuzz_gains_timing");
+  ASSERT_EQ(
+      run_args({"plan", "--scenario", "s-bend", "--objective", "ma", "--weight", "2", "--out", (dir / "run").string()})
+          .code,
+      0);
+  for (const auto& [gains, field] :
+       {std::pair{"{\"mpc\": {\"dt\": 1e-300}}", "mpc.dt"}, std::pair{"{\"control_dt\": 1e6}", "control_dt"},
+        std::pair{"{\"control_dt\": 0.0001}", "control_dt"}}) {
+    write(dir / "gains.json", gains);
+    const Outcome r = run_args({"track", "--plan", (dir / "run").string(), "--controller", "mpc", "--gains",
+                                (dir / "gains.json").string(), "--out", (dir / "out").string()});
+    EXPECT_EQ(r.code, 2) << gains << "\n" << r.out;
+    EXPECT_NE(r.out.find(field), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(dir / "out"));
+  }
+}

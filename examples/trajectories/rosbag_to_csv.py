@@ -15,9 +15,11 @@ MCAP bags: convert to sqlite3 first (ros2 bag convert).
 """
 import argparse
 import math
+import os
 import sqlite3
 import struct
 import sys
+import urllib.parse
 
 
 class Cdr:
@@ -81,21 +83,31 @@ def main():
     p.add_argument("--topic", required=True)
     p.add_argument("--message", type=int, default=-1, help="Trajectory topics: which message (default: the last)")
     a = p.parse_args()
-    db = sqlite3.connect(f"file:{a.bag}?mode=ro", uri=True)
-    found = db.execute("SELECT id, type FROM topics WHERE name = ?", (a.topic,)).fetchone()
+    if not os.path.isfile(a.bag):
+        sys.exit(f"{a.bag}: no such file")
+    # Read-only, the path quoted: '#' or '?' in it must not end the file name (sqlite would create it).
+    uri = "file:" + urllib.parse.quote(os.path.abspath(a.bag)) + "?mode=ro"
+    try:
+        db = sqlite3.connect(uri, uri=True)
+        found = db.execute("SELECT id, type FROM topics WHERE name = ?", (a.topic,)).fetchone()
+    except sqlite3.Error as e:
+        sys.exit(f"{a.bag}: not a ROS 2 bag's database ({e})")
     if not found:
         names = ", ".join(n for (n,) in db.execute("SELECT name FROM topics"))
         sys.exit(f"{a.bag}: no topic {a.topic} (topics: {names})")
     topic, kind = found
     blobs = [d for (d,) in db.execute("SELECT data FROM messages WHERE topic_id = ? ORDER BY timestamp", (topic,))]
-    if kind == "nav_msgs/msg/Odometry":
-        rows = [odometry_row(d) for d in blobs]
-    elif kind.endswith("planning_msgs/msg/Trajectory"):
-        if not blobs or not -len(blobs) <= a.message < len(blobs):
-            sys.exit(f"{a.bag}: topic {a.topic} has {len(blobs)} messages, no message {a.message}")
-        rows = trajectory_rows(blobs[a.message])
-    else:
-        sys.exit(f"{a.bag}: topic {a.topic} is {kind}; expected nav_msgs/msg/Odometry or a planning Trajectory")
+    try:
+        if kind == "nav_msgs/msg/Odometry":
+            rows = [odometry_row(d) for d in blobs]
+        elif kind.endswith("planning_msgs/msg/Trajectory"):
+            if not blobs or not -len(blobs) <= a.message < len(blobs):
+                sys.exit(f"{a.bag}: topic {a.topic} has {len(blobs)} messages, no message {a.message}")
+            rows = trajectory_rows(blobs[a.message])
+        else:
+            sys.exit(f"{a.bag}: topic {a.topic} is {kind}; expected nav_msgs/msg/Odometry or a planning Trajectory")
+    except (struct.error, IndexError, TypeError, ValueError, UnicodeDecodeError) as e:
+        sys.exit(f"{a.bag}: topic {a.topic}: a message is not valid CDR of {kind} ({type(e).__name__}: {e})")
     print("t,x,y,v,heading")
     for r in rows:
         print(",".join(repr(float(v)) for v in r))

@@ -98,10 +98,50 @@ struct Scenario {
   scenarios::ScenarioRef ref;  // the name or path it was loaded from, with its road selection (what a plan records)
 };
 
+// A text argument: a str (or an os.PathLike) as UTF-8 without NUL; InputError naming it otherwise
+// (bytes, a lone surrogate, a NUL that would cut a path short).
+std::string text_argument(const py::handle& value, const std::string& name) {
+  py::object text = py::reinterpret_borrow<py::object>(value);
+  if (py::hasattr(text, "__fspath__")) text = text.attr("__fspath__")();
+  const std::string shown = py::repr(text).cast<std::string>();
+  if (!py::isinstance<py::str>(text)) throw InputError(kPython, name, shown, "expected a string");
+  std::string out;
+  try {
+    out = text.cast<std::string>();
+  } catch (const py::error_already_set&) {
+    throw InputError(kPython, name, shown, "is not valid Unicode text (a lone surrogate)");
+  } catch (const py::cast_error&) {
+    throw InputError(kPython, name, shown, "is not valid Unicode text (a lone surrogate)");
+  }
+  if (out.find('\0') != std::string::npos) throw InputError(kPython, name, shown, "holds a NUL character");
+  return out;
+}
+
+// An id argument: a str or an int (not a bool), as text.
+std::string id_argument(const py::handle& value, const std::string& name) {
+  if (py::isinstance<py::int_>(value) && !py::isinstance<py::bool_>(value)) return py::str(value).cast<std::string>();
+  return text_argument(value, name);
+}
+
+// An integer argument within [lo, hi]: an int (not a bool or a float).
+long integer_argument(const py::handle& value, const std::string& name, long lo, long hi) {
+  const std::string shown = py::repr(value).cast<std::string>();
+  if (!py::isinstance<py::int_>(value) || py::isinstance<py::bool_>(value))
+    throw InputError(kPython, name, shown, "expected an integer");
+  const py::int_ lo_int(lo), hi_int(hi);
+  if (value < lo_int || value > hi_int)
+    throw InputError(kPython, name, shown,
+                     "expected an integer within [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return value.cast<long>();
+}
+
 // A scenario argument: a loaded Scenario, or its name, path or reference text.
 scenarios::ScenarioRef scenario_ref(const py::object& scenario) {
   if (py::isinstance<Scenario>(scenario)) return scenario.cast<const Scenario&>().ref;
-  return scenarios::parse_scenario_ref(py::str(scenario).cast<std::string>());
+  if (!py::isinstance<py::str>(scenario) && !py::hasattr(scenario, "__fspath__"))
+    throw InputError(kPython, "scenario", py::repr(scenario).cast<std::string>(),
+                     "expected a Scenario, or a built-in name or a file's path");
+  return scenarios::parse_scenario_ref(text_argument(scenario, "scenario"));
 }
 
 struct TrackResult {
@@ -314,23 +354,28 @@ void define_scenarios(py::module_& m) {
           "route", [](const Scenario& s) { return scenarios::Route(s.scenario); }, "The route with its stations.");
   m.def(
       "load_scenario",
-      [](const std::string& name_or_path, const py::object& road, const py::object& lane, const py::object& lanelet,
+      [](const py::object& name_or_path, const py::object& road, const py::object& lane, const py::object& lanelet,
          const py::object& planning_problem, std::optional<double> centre_band) {
-        scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(name_or_path);
+        scenarios::ScenarioRef ref = scenarios::parse_scenario_ref(text_argument(name_or_path, "name_or_path"));
         // ids as "12,7,31" or a list of ids (strings or integers)
         const auto ids = [](const py::object& given, const std::string& field) {
           if (py::isinstance<py::str>(given))
-            return scenarios::parse_road_ids(given.cast<std::string>(), kPython, field);
+            return scenarios::parse_road_ids(text_argument(given, field), kPython, field);
+          if (!py::isinstance<py::iterable>(given) || py::isinstance<py::bytes>(given))
+            throw InputError(kPython, field, py::repr(given).cast<std::string>(),
+                             "expected \"ID,ID\" or a list of ids");
           std::vector<std::string> out;
           for (const py::handle& id : given)
-            for (const std::string& one : scenarios::parse_road_ids(py::str(id).cast<std::string>(), kPython, field))
+            for (const std::string& one : scenarios::parse_road_ids(id_argument(id, field), kPython, field))
               out.push_back(one);
           return out;
         };
         if (!road.is_none()) ref.selection.roads = ids(road, "road");
-        if (!lane.is_none()) ref.selection.lane = scenarios::checked_lane_id(lane.cast<long>(), kPython);
+        if (!lane.is_none())
+          ref.selection.lane = scenarios::checked_lane_id(integer_argument(lane, "lane", -1000, 1000), kPython);
         if (!lanelet.is_none()) ref.selection.lanelets = ids(lanelet, "lanelet");
-        if (!planning_problem.is_none()) ref.selection.planning_problem = py::str(planning_problem).cast<std::string>();
+        if (!planning_problem.is_none())
+          ref.selection.planning_problem = id_argument(planning_problem, "planning_problem");
         if (centre_band) ref.selection.centre_band = scenarios::checked_centre_band(*centre_band, kPython);
         return Scenario{scenarios::load_scenario(ref), ref};
       },
@@ -366,12 +411,10 @@ void define_plans(py::module_& m) {
       "The plan of a run directory (plan.csv and summary.json), as `calmride track` reads it.");
   m.def(
       "load_trajectory",
-      [](const fs::path& path, const py::object& scenario, std::optional<double> time_step) {
-        const scenarios::ScenarioRef ref = py::isinstance<py::str>(scenario)
-                                               ? scenarios::parse_scenario_ref(scenario.cast<std::string>())
-                                               : scenario.cast<const Scenario&>().ref;
+      [](const py::object& path, const py::object& scenario, std::optional<double> time_step) {
+        const scenarios::ScenarioRef ref = scenario_ref(scenario);
         // a lane of its own needs a run directory
-        return app::trajectory_run(path.string(), ref, {}, time_step).on_route.plan;
+        return app::trajectory_run(text_argument(path, "path"), ref, {}, time_step).on_route.plan;
       },
       py::arg("path"), py::arg("scenario"), py::arg("time_step") = py::none(),
       "Another planner's trajectory (CSV t,x,y[,v,heading], or a CommonRoad solution) on a scenario's lane as a "
@@ -482,14 +525,15 @@ void define_tracking(py::module_& m) {
       "does; vehicle, gains, thresholds: dicts or JSON files.");
   m.def(
       "track",
-      [](const fs::path& trajectory, const py::object& scenario, std::optional<double> time_step,
+      [](const py::object& trajectory, const py::object& scenario, std::optional<double> time_step,
          const std::string& controller, const std::string& model, const py::object& vehicle, const py::object& gains,
          const py::object& thresholds) {
         const app::TrackSpec spec = track_spec(controller, model, vehicle, gains, thresholds);
         std::optional<scenarios::ScenarioRef> ref;
         if (!scenario.is_none()) ref = scenario_ref(scenario);
+        const std::string file = text_argument(trajectory, "trajectory");
         py::gil_scoped_release release;
-        app::TrajectoryRun run = app::track_trajectory(trajectory.string(), ref, "lane.csv", spec, time_step);
+        app::TrajectoryRun run = app::track_trajectory(file, ref, "lane.csv", spec, time_step);
         const nlohmann::json check = drives::to_json(run.on_route.check, run.trajectory);
         return TrackResult{std::move(run.on_route.plan), std::move(run.tracked), run.car, std::move(run.lane_csv),
                            check};

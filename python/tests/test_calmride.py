@@ -497,6 +497,19 @@ def test_rosbag_odometry_and_autoware_trajectories_become_the_trajectory_csv(tmp
                                              [1.0, 4.0, 1.0, 4.0, 0.0]]))
     missing = convert("--topic", "/nope")
     assert missing.returncode != 0 and "no topic /nope (topics: /odom, /plan)" in missing.stderr
+    # Corrupt CDR (cut short) is a one-line error, no traceback; a path with '#' or '?' is read, not created.
+    _bag(tmp_path / "cut.db3", [("/odom", "nav_msgs/msg/Odometry", [odometry[0][:20]])])
+    cut = subprocess.run(["python3", str(script), str(tmp_path / "cut.db3"), "--topic", "/odom"],
+                         capture_output=True, text=True)
+    assert cut.returncode != 0 and "not valid CDR" in cut.stderr and "Traceback" not in cut.stderr
+    odd = tmp_path / "a#b?c.db3"
+    (tmp_path / "b.db3").rename(odd)
+    read = subprocess.run(["python3", str(script), str(odd), "--topic", "/odom"], capture_output=True, text=True)
+    assert read.returncode == 0, read.stderr
+    assert not (tmp_path / "a").exists()
+    absent = subprocess.run(["python3", str(script), str(tmp_path / "none.db3"), "--topic", "/odom"],
+                            capture_output=True, text=True)
+    assert absent.returncode != 0 and "no such file" in absent.stderr and not (tmp_path / "none.db3").exists()
 
 
 def test_a_benchmark_solution_is_judged_in_its_world(tmp_path):
@@ -516,3 +529,19 @@ def test_a_benchmark_solution_is_judged_in_its_world(tmp_path):
     # Without a world: no world blocks.
     alone = calmride.track(trajectory=data / "solution_KS2_SM1_DEU_Guetersloh-36_1_T-1_2020a.xml", time_step=0.1)
     assert "road_users" not in alone.feasibility
+
+
+def test_bad_python_arguments_are_input_errors_naming_them(tmp_path):
+    lanker = str(ROOT / "tests" / "data" / "commonroad" / "USA_Lanker-1_1_T-1.xml")
+    example = ROOT / "examples" / "trajectories" / "a12-exit-ma62.csv"
+    for kwargs, name in [({"lane": 2**70}, "lane"), ({"lane": -0.5}, "lane"), ({"lane": True}, "lane"),
+                         ({"lanelet": "\udcff"}, "lanelet"), ({"lanelet": b"1"}, "lanelet"),
+                         ({"planning_problem": "\udcff"}, "planning_problem")]:
+        with pytest.raises(calmride.InputError, match=name):
+            calmride.load_scenario(lanker, **kwargs)
+    with pytest.raises(calmride.InputError, match="NUL"):
+        calmride.load_scenario(lanker + "\0junk")
+    with pytest.raises(calmride.InputError, match="scenario"):
+        calmride.load_trajectory(example, 5)
+    with pytest.raises(calmride.InputError, match="NUL"):
+        calmride.track(trajectory=str(example) + "\0x", scenario="a12-exit")

@@ -240,13 +240,22 @@ std::vector<internal::CentreVertex> kept_points(const std::vector<internal::Cent
 double strays(const Primitive& piece, const std::vector<internal::CentreVertex>& pts, std::size_t a, std::size_t b) {
   std::vector<Eigen::Vector2d> line;
   for (std::size_t i = a; i <= b; ++i) line.push_back(pts[i].at);
+  // The piece runs along the points within mm: each sample's nearest segment is found by
+  // walking on from the previous sample's (linear in the points, not quadratic).
+  const auto gap = [&](std::size_t i, const Eigen::Vector2d& q) {
+    const Eigen::Vector2d d = line[i + 1] - line[i];
+    const double u = d.squaredNorm() > 0.0 ? std::clamp((q - line[i]).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+    return (line[i] + u * d - q).norm();
+  };
   double worst = 0.0;
+  std::size_t segment = 0;
   const int n = std::max(2, static_cast<int>(std::ceil(piece.length / 0.25)));
   for (int k = 1; k < n; ++k) {
-    const Pose2 q = internal::advance(*piece.start, piece.curvature,
+    const Pose2 p = internal::advance(*piece.start, piece.curvature,
                                       (piece.curvature_end - piece.curvature) / piece.length, piece.length * k / n);
-    const auto [i, u] = closest_on(line, {q.x, q.y});
-    worst = std::max(worst, (line[i] + u * (line[i + 1] - line[i]) - Eigen::Vector2d(q.x, q.y)).norm());
+    const Eigen::Vector2d q(p.x, p.y);
+    while (segment + 2 < line.size() && gap(segment + 1, q) <= gap(segment, q)) ++segment;
+    worst = std::max(worst, gap(segment, q));
   }
   return worst;
 }

@@ -236,6 +236,9 @@ void judge_closed_loop(FeasibilityReport& r, const FeasibilityThresholds& th, La
     if (fraction > th.max_saturation)
       r.reasons.push_back(std::string(name) + " saturated " + number_text(std::round(fraction * 1000.0) / 10.0) +
                           "% of the time");
+  if (r.solves && r.solves->solves > 0 && 2 * r.solves->fallbacks > r.solves->solves)  // the controller, not the plan
+    r.reasons.push_back("the controller's solves failed " + std::to_string(r.solves->fallbacks) + " of " +
+                        std::to_string(r.solves->solves) + " times (it drove on earlier solutions): check its gains");
   if (lane_rule == LaneRule::route_lane && r.lane_departure_time > th.max_lane_departure)
     r.reasons.push_back("the footprint left the lane for " + number_text(r.lane_departure_time) + " s" +
                         at(r.lane_departures.empty() ? 0.0 : r.lane_departures.front().begin));

@@ -23,6 +23,13 @@ void validate(const Gains& g, const std::string& source) {
   });
   if (g.mpc.horizon > 200)  // each control step solves a QP of this many commands
     throw InputError(source, "mpc.horizon", std::to_string(g.mpc.horizon), "at most 200 steps");
+  // Timing: the controllers act between one physics step (1 ms) and 0.1 s; the MPC predicts in
+  // steps of 5 ms to 1 s (its model is exact over a step, its commands held).
+  if (!(g.control_dt >= 1e-3 && g.control_dt <= 0.1))
+    throw InputError(source, "control_dt", number_text(g.control_dt),
+                     "expected a control period within [0.001, 0.1] s");
+  if (!(g.mpc.dt >= 5e-3 && g.mpc.dt <= 1.0))
+    throw InputError(source, "mpc.dt", number_text(g.mpc.dt), "expected a prediction step within [0.005, 1] s");
 }
 
 Gains gains_from_json(const nlohmann::json& object, const std::string& source) {
