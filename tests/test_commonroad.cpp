@@ -177,6 +177,10 @@ TEST(CommonRoad, AGoalAreaIsReachedThroughSuccessorsAndSignsLimitTheSpeed) {
   EXPECT_NEAR(route.length(), 170.0, 0.1);              // from x = 10 along 50 + 40 + 80 m
   EXPECT_NEAR(route.v_max_at(20.0), 50.0 / 3.6, 1e-9);  // lanelet 100: no sign, the urban default
   EXPECT_NEAR(route.v_max_at(100.0), 11.1111, 1e-9);    // lanelets 101, 102: sign 300, 274 at 11.1111 m/s
+  // The sign's limit starts where lanelet 101 does (x = 60, s = 50 from the start at x = 10; within the
+  // centre line's 3 cm), not at its second centre point.
+  EXPECT_NEAR(route.v_max_at(49.95), 50.0 / 3.6, 1e-9);
+  EXPECT_NEAR(route.v_max_at(50.05), 11.1111, 1e-9);
   ASSERT_EQ(s.lanes_drawn.size(), 4u);
   int on_route = 0;
   for (const LaneStrip& l : s.lanes_drawn) on_route += l.on_route;

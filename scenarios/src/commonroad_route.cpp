@@ -191,6 +191,7 @@ std::vector<internal::CentreVertex> centre_of(const Document& d, const std::vect
                        "gap " + number_text((c.front() - out.back().at).norm()) + " m",
                        "does not start where lanelet " + previous->id + " ends, though it is its successor");
     const double v_max = l->v_max.value_or(is_highway(*l) ? kHighwayDefault : default_v_max);
+    if (previous) out.back().v_max = v_max;  // the joint starts this lanelet: its limit from there on
     for (std::size_t i = previous ? 1 : 0; i < c.size(); ++i)
       out.push_back({c[i], (l->left[i] - l->right[i]).norm(), v_max, "lanelet " + l->id, std::nullopt});
     previous = l;
@@ -276,6 +277,8 @@ Fitted fitted_pieces(const std::vector<internal::CentreVertex>& all, double band
   const internal::Smoothed smoothed = internal::smoothest_within(pts, {kSpacing, band});
   const std::vector<internal::CentreVertex>& smooth = smoothed.points;
   std::vector<bool> keep = douglas_peucker(smooth, kThinning);
+  for (std::size_t i = 1; i < smooth.size(); ++i)  // a speed limit starts where its lanelet does
+    if (smooth[i].v_max != smooth[i - 1].v_max) keep[i] = true;
   // A piece's curvature is linear: where the smooth line's is not, the piece strays;
   // then the middle point it stands for is kept too.
   for (int pass = 0;; ++pass) {
