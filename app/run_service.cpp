@@ -82,6 +82,30 @@ std::string recorded_source(scenarios::ScenarioRef scenario) {
   return scenarios::to_string(scenario);
 }
 
+namespace {
+
+// A plan no car of `car`'s tyres drives, or a target time at the road's limits: said, not refused.
+constexpr double kNearFastest = 1.05;  // of the fastest travel time the speed limits allow
+std::vector<std::string> plan_warnings(const planner::Plan& plan, const scenarios::Route& route,
+                                       const vehicle::VehicleParams& car) {
+  std::vector<std::string> out;
+  const double mu_g = car.max_lateral_acceleration(), peak = plan.metrics.peak_a;
+  if (peak > mu_g)
+    out.push_back("the planned peak acceleration " + fixed(peak, 2) + " m/s^2 is " + fixed(peak / mu_g, 2) +
+                  " x what friction allows (mu g " + fixed(mu_g, 2) + " m/s^2): no car with these tyres drives it");
+  double fastest = 0.0;  // s: every segment at its limit
+  for (std::size_t k = 0; k + 1 < route.stations().size(); ++k)
+    fastest += (route.stations()[k + 1].s - route.stations()[k].s) /
+               std::min(route.stations()[k].v_max, route.stations()[k + 1].v_max);
+  if (plan.target_time && plan.metrics.travel_time <= kNearFastest * fastest)
+    out.push_back("the target time " + fixed(*plan.target_time, 2) + " s is within " +
+                  fixed(100.0 * (kNearFastest - 1.0), 0) + " % of the fastest the speed limits allow (" +
+                  fixed(fastest, 2) + " s, W = " + number_text(plan.weight) + ")");
+  return out;
+}
+
+}  // namespace
+
 planner::Plan plan(const PlanSpec& spec, const Progress& progress) {
   validate(spec);
   const scenarios::Route route = route_for(spec);
@@ -91,6 +115,7 @@ planner::Plan plan(const PlanSpec& spec, const Progress& progress) {
   const ChosenSolver solver(options.solver_choice);
   planner::Plan plan = planner::plan_route(route, options, request, solver.get(), progress);
   plan.scenario_source = recorded_source(spec.scenario);
+  plan.warnings = plan_warnings(plan, route, spec.vehicle.value_or(vehicle::VehicleParams{}));
   return plan;
 }
 
@@ -311,7 +336,9 @@ std::string brief_report(const planner::Plan& plan, const output::RunDirectory& 
        fixed(m.d_ms_motion, 3) + ", tail " + fixed(m.d_ms_tail, 3) + "), MSDV " + fixed(m.msdv, 3) + " m/s^1.5\n" +
        "D_MA          " + fixed(m.d_ma, 3) + " m^2/s^3\n" + "MSDV ISO Wf   " + fixed(m.msdv_iso_wf, 3) + " m/s^1.5\n" +
        "peak accel.   ax " + fixed(m.peak_ax, 2) + ", ay " + fixed(m.peak_ay, 2) + ", combined " + fixed(m.peak_a, 2) +
-       " m/s^2\n" + "written       " + dir.plan_csv().string() + ", " + dir.summary_json().string() + "\n";
+       " m/s^2\n";
+  for (const std::string& w : plan.warnings) s += "warning       " + w + "\n";
+  s += "written       " + dir.plan_csv().string() + ", " + dir.summary_json().string() + "\n";
   return s;
 }
 

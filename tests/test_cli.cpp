@@ -1010,6 +1010,21 @@ TEST(Cli, DriveWithAnExternalPlannerAndItsFailures) {
 // (the continuous path's quasi-steady friction use crosses 1 near 58.7 s, the
 // 0.95 of the verdict near 59.3 s; docs/RESULTS.md). Both vehicle models give
 // the same verdict on each plan, and the same worst-wheel friction use within 0.02.
+// A plan that exceeds the car says so (hardening round 4): a target time at the road's limit plans
+// 54 m/s^2 on exit-ramp; summary.json's "warnings" and plan's output name it. A plain plan has none.
+TEST(Cli, APlanBeyondTheCarWarns) {
+  const fs::path dir = scratch("plan-warnings");
+  const Result r = run("plan --scenario exit-ramp --objective ma --target-time 36 --out " + (dir / "fast").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json s = nlohmann::json::parse(slurp(dir / "fast" / "summary.json"));
+  ASSERT_EQ(s["warnings"].size(), 2u) << s.dump();
+  EXPECT_NE(s["warnings"][0].get<std::string>().find("x what friction allows"), std::string::npos);
+  EXPECT_NE(s["warnings"][1].get<std::string>().find("of the fastest the speed limits allow"), std::string::npos);
+  EXPECT_NE(r.out.find("warning       the planned peak acceleration"), std::string::npos) << r.out;
+  ASSERT_EQ(run("-q plan --scenario exit-ramp --objective ma --weight 2 --out " + (dir / "calm").string()).code, 0);
+  EXPECT_FALSE(nlohmann::json::parse(slurp(dir / "calm" / "summary.json")).contains("warnings"));
+}
+
 TEST(Cli, TargetTimeVerdictsAgreeOnBothModels) {
   const fs::path dir = scratch("verdict-sweep");
   for (const auto& [t, feasible] : {std::pair{"58", false}, std::pair{"60", true}}) {

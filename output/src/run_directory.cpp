@@ -129,6 +129,7 @@ nlohmann::json plan_summary(const Plan& plan) {
         {"name", plan.solver.name}}},
   };
   if (!plan.world_source.empty()) j["world_source"] = plan.world_source, j["world_t0_s"] = plan.world_t0;
+  if (!plan.warnings.empty()) j["warnings"] = plan.warnings;
   j.update(metrics_json(m));
   j["target_time_s"] = plan.target_time ? nlohmann::json(*plan.target_time) : nlohmann::json(nullptr);
   if (plan.receding) {

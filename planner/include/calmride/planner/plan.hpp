@@ -61,6 +61,9 @@ struct Plan {
   // its road, road users and goal, and the world time (s) of the plan's t = 0; "" without.
   std::string world_source;
   double world_t0 = 0.0;
+  // What a reader should know that does not stop the plan (a car that cannot drive it, a target
+  // time at the road's limit): summary.json's "warnings" when any.
+  std::vector<std::string> warnings;
   Objective objective = Objective::ms;
   // How the rows' a_y, heading and curvature follow from the waypoints; a
   // continuous plan's path is the G2 curve through them (tracking follows it).
