@@ -249,3 +249,26 @@ TEST(Validation, AnOffCentreCommonRoadStartIsPlannedAndTrackedFromWhereItIs) {
   EXPECT_EQ(tracked.report.lane_departure_time, 0.0);
   EXPECT_TRUE(tracked.report.feasible) << (tracked.report.reasons.empty() ? "" : tracked.report.reasons.front());
 }
+
+// A car must stop where its plan stops: with brakes too weak it runs through the stop, a reason;
+// the default car stops there.
+TEST(Validation, ACarThatRunsThroughItsPlansStopIsInfeasible) {
+  const fs::path dir = test::scratch_dir();
+  std::string csv = "t,x,y,v\n";
+  double x = 0.0, v = 15.0;
+  for (int k = 0; k <= 60; ++k) {  // 15 m/s, braking at 4 m/s^2 from t = 2 s to 0.5 m/s
+    const double t = 0.1 * k;
+    csv += std::to_string(t) + "," + std::to_string(x) + ",0," + std::to_string(v) + "\n";
+    const double a = t >= 2.0 ? -4.0 : 0.0;
+    x += 0.1 * v + 0.005 * a, v = std::max(0.5, v + 0.1 * a);
+  }
+  write(dir / "stop.csv", csv);
+  app::TrackSpec weak;
+  weak.vehicle.max_brake_force = 800.0;  // N: 0.5 m/s^2 for the car
+  for (const auto& [spec, runs_through] : {std::pair{app::TrackSpec{}, false}, std::pair{weak, true}}) {
+    const app::TrajectoryRun run = app::track_trajectory((dir / "stop.csv").string(), {}, dir / "lane.csv", spec);
+    EXPECT_EQ(has_reason(run.tracked.report, "runs through its plan's stop"), runs_through)
+        << (run.tracked.report.reasons.empty() ? "" : run.tracked.report.reasons.front());
+    EXPECT_EQ(run.tracked.report.end_speed_error > 1.0, runs_through) << run.tracked.report.end_speed_error;
+  }
+}

@@ -212,6 +212,27 @@ void measure_log(FeasibilityReport& r, const scenarios::Route& route, const vehi
   }
 }
 
+// The car must end where its plan ends, as fast: reaching the end faster than planned (by
+// kEndSpeedMargin, or a tenth of the planned speed when more; through a stop when the plan ends
+// at kStopSpeed or slower), or never reaching it (the run timed out kEndGap short of it), is the
+// plan not driven.
+constexpr double kStopSpeed = 2.0, kEndSpeedMargin = 1.0, kEndGap = 1.0;  // m/s, m/s, m
+void judge_end(FeasibilityReport& r, const planner::Plan& plan, const SimLog& log) {
+  if (log.rows.empty() || plan.rows.empty() || log.stop_reason == StopReason::read_from_file) return;
+  const planner::PlanRow& end = plan.rows.back();
+  const LogRow& last = log.rows.back();
+  r.end_distance = std::hypot(last.x - end.x, last.y - end.y), r.end_speed_error = last.v - end.v;
+  if (!log.completed()) return;  // stopped early: said already
+  if (r.end_speed_error > std::max(kEndSpeedMargin, 0.1 * end.v))
+    r.reasons.push_back(
+        std::string(end.v <= kStopSpeed ? "the car runs through its plan's stop" : "the car reaches its plan's end") +
+        " at " + hundredths(last.v) + " m/s (planned " + hundredths(end.v) + " m/s)");
+  const Eigen::Vector2d to_end(end.x - last.x, end.y - last.y), forward(std::cos(last.heading), std::sin(last.heading));
+  if (r.end_distance > kEndGap && to_end.dot(forward) > 0.0)
+    r.reasons.push_back("the car ends " + hundredths(r.end_distance) + " m short of its plan's end at " +
+                        hundredths(last.v) + " m/s (the run timed out)");
+}
+
 // The closed loop's reasons and warnings against the thresholds.
 void judge_closed_loop(FeasibilityReport& r, const FeasibilityThresholds& th, LaneRule lane_rule) {
   const bool sloped = r.planned.max_grade > 0.0 || r.planned.max_bank > 0.0;
@@ -265,6 +286,7 @@ FeasibilityReport analyse(const planner::Plan& plan, const scenarios::Route& rou
   r.d_ms = {m.d_ms, a.d_ms}, r.d_ma = {m.d_ma, a.d_ma}, r.msdv = {m.msdv, a.msdv};
   r.peak_ax = {m.peak_ax, a.peak_ax}, r.peak_ay = {m.peak_ay, a.peak_ay}, r.peak_a = {m.peak_a, a.peak_a};
   r.travel_time = {m.travel_time, log.rows.empty() ? 0.0 : log.rows.back().t};
+  judge_end(r, plan, log);
   judge_closed_loop(r, th, lane_rule);
   r.feasible = r.reasons.empty();
   return r;
@@ -330,6 +352,8 @@ nlohmann::json to_json(const FeasibilityReport& r) {
         {"skid_time_s", r.skid_time},
         {"peak_vertical_accel", r.peak_vertical_accel},
         {"lane_departure_time_s", r.lane_departure_time},
+        {"end_distance_m", r.end_distance},
+        {"end_speed_error_mps", r.end_speed_error},
         {"lane_departures", departures}}},
       {"comfort",
        {{"d_ms", pair(r.d_ms)},

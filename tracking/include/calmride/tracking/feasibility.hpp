@@ -116,6 +116,9 @@ struct FeasibilityReport {
   double peak_accel = 0;           // m/s^2, the largest achieved |(a_x, a_y)| (10 ms means)
   double peak_vertical_accel = 0;  // m/s^2, achieved |a_z| (world, gravity-free)
   double lane_departure_time = 0;  // s
+  // Where the car ended against the plan's end: the distance between them (m) and its speed
+  // there less the plan's (m/s, + faster).
+  double end_distance = 0, end_speed_error = 0;
   std::vector<Interval> lane_departures;
   std::optional<WorldVerdict> world;  // with a scenario's world (world checks)
   bool feasible = false;
