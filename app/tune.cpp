@@ -70,6 +70,11 @@ std::vector<TuneParam> read_space(const std::string& path) {
       p.fail("name", "\"" + t.name + "\"", "not a tunable gain (e.g. stanley.gain, lqr.r_steer)");
     if (!(t.min > 0.0) || !(t.max > t.min)) p.fail("max", number_text(t.max), "needs 0 < min < max");
     if (t.steps < 2) p.fail("steps", std::to_string(t.steps), "must be at least 2");
+    for (const double bound : {t.min, t.max}) {  // the gains the search would try, named by this file
+      tracking::Gains at = probe;
+      *gain_field(at, t.name) = bound;
+      tracking::validate(at, path + " params[" + std::to_string(i) + "]");
+    }
     p.reject_unknown_keys();
     out.push_back(t);
   }

@@ -575,3 +575,19 @@ TEST(Fuzz, ImplausibleControllerTimingIsRefused) {
     EXPECT_FALSE(fs::exists(dir / "out"));
   }
 }
+
+// Hardening round 4, item 12: a tune --space whose bounds make gains no controller takes is refused
+// naming the space file and its parameter, not "gains".
+TEST(Fuzz, TuneSpaceBoundsAreCheckedAsGainsOfTheSpaceFile) {
+  const fs::path dir = calmride::test::scratch_dir("fuzz_tune_space");
+  ASSERT_EQ(
+      run_args({"plan", "--scenario", "s-bend", "--objective", "ma", "--weight", "2", "--out", (dir / "run").string()})
+          .code,
+      0);
+  write(dir / "space.json", R"({"params": [{"name": "mpc.dt", "min": 0.0001, "max": 0.1, "steps": 3}]})");
+  const Outcome r = run_args({"tune", "--plan", (dir / "run").string(), "--controller", "mpc", "--space",
+                              (dir / "space.json").string(), "--out", (dir / "tuned").string()});
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find((dir / "space.json").string() + " params[0]: mpc.dt = 0.0001"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "tuned"));
+}
