@@ -393,10 +393,7 @@ TEST(Fuzz, MotionFilesWithAByteOrderMarkOrSpanningDaysAreHandled) {
 TEST(Fuzz, XmlNumbersAreDecimalInEveryReader) {
   const fs::path dir = calmride::test::scratch_dir("fuzz_xml_decimal");
   const std::string data = std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/";
-  const auto read = [](const std::string& path) {
-    std::ifstream in(path);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  };
+  const auto read = [](const std::string& path) { return calmride::test::slurp(path); };
   const auto replaced = [](std::string text, const std::string& from, const std::string& to) {
     text.replace(text.find(from), from.size(), to);
     return text;
@@ -430,10 +427,7 @@ TEST(Fuzz, XmlNumbersAreDecimalInEveryReader) {
 TEST(Fuzz, TheRootElementIsFoundPastTheProlog) {
   const fs::path dir = calmride::test::scratch_dir("fuzz_xml_root");
   const std::string data = std::string(CALMRIDE_SOURCE_DIR) + "/tests/data/commonroad/";
-  const auto read = [](const std::string& path) {
-    std::ifstream in(path);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  };
+  const auto read = [](const std::string& path) { return calmride::test::slurp(path); };
   const std::string prolog =
       "<?xml version=\"1.0\"?>\n<!-- a > b <x -->\n<?style type=\"text/xsl\" href=\"a>b\"?>\n"
       "<!DOCTYPE root [ <!ENTITY e \"<x>\"> ]>\n<!--<y>-->";
