@@ -305,90 +305,105 @@ SicknessComparison compare_sickness(const planner::Plan& plan, const SimLog& log
   return c;
 }
 
-nlohmann::json to_json(const FeasibilityReport& r) {
-  auto pair = [](const ComfortComparison& c) {
-    return nlohmann::json{{"planned", c.planned}, {"achieved", c.achieved}};
-  };
+namespace {
+
+nlohmann::json pair_json(const ComfortComparison& c) { return {{"planned", c.planned}, {"achieved", c.achieved}}; }
+
+nlohmann::json planned_limits_json(const PlannedLimits& p) {
+  return {{"mu_g", p.mu_g},
+          {"peak_friction_use", p.peak_friction_use},
+          {"path_peak_friction_use", p.path_peak_friction_use},
+          {"peak_combined_accel", p.peak_combined},
+          {"peak_road_plane_accel", p.peak_road_combined},
+          {"max_grade", p.max_grade},
+          {"max_bank_rad", p.max_bank},
+          {"peak_lateral_accel", p.peak_lateral},
+          {"path_peak_lateral_accel", p.path_peak_lateral},
+          {"path_peak_lateral_accel_time_s", p.path_peak_lateral_time},
+          {"segments_over_friction", p.over_friction},
+          {"segments_over_drive_limit", p.over_drive},
+          {"segments_over_brake_limit", p.over_brake},
+          {"segments_over_steering_limit", p.over_steering}};
+}
+
+nlohmann::json controller_solves_json(const ControllerStatistics& c) {
+  nlohmann::json out = {{"solves", c.solves},
+                        {"fallbacks", c.fallbacks},
+                        {"iterations_mean", c.iterations_mean},
+                        {"iterations_max", c.iterations_max},
+                        {"solve_ms_median", c.solve_ms_median},
+                        {"solve_ms_p99", c.solve_ms_p99},
+                        {"solve_ms_max", c.solve_ms_max}};
+  if (c.fallbacks > 0) {  // why the solves that fell back stopped
+    nlohmann::json by_status = nlohmann::json::object();
+    for (const auto& [name, status] : core::method_status_names)
+      if (const int n = c.fallbacks_by_status[static_cast<std::size_t>(status)]) by_status[name] = n;
+    out["fallbacks_by_status"] = by_status;
+  }
+  return out;
+}
+
+nlohmann::json closed_loop_json(const FeasibilityReport& r) {
   nlohmann::json departures = nlohmann::json::array();
   for (const Interval& i : r.lane_departures) departures.push_back({{"begin_s", i.begin}, {"end_s", i.end}});
   nlohmann::json out = {
-      {"verdict", r.feasible ? "feasible" : "infeasible"},
-      {"reasons", r.reasons},
-      {"warnings", r.warnings},
-      {"planned_limits",
-       {{"mu_g", r.planned.mu_g},
-        {"peak_friction_use", r.planned.peak_friction_use},
-        {"path_peak_friction_use", r.planned.path_peak_friction_use},
-        {"peak_combined_accel", r.planned.peak_combined},
-        {"peak_road_plane_accel", r.planned.peak_road_combined},
-        {"max_grade", r.planned.max_grade},
-        {"max_bank_rad", r.planned.max_bank},
-        {"peak_lateral_accel", r.planned.peak_lateral},
-        {"path_peak_lateral_accel", r.planned.path_peak_lateral},
-        {"path_peak_lateral_accel_time_s", r.planned.path_peak_lateral_time},
-        {"segments_over_friction", r.planned.over_friction},
-        {"segments_over_drive_limit", r.planned.over_drive},
-        {"segments_over_brake_limit", r.planned.over_brake},
-        {"segments_over_steering_limit", r.planned.over_steering}}},
-      {"closed_loop",
-       {{"controller", r.controller ? to_string(*r.controller) : ""},
-        {"model", r.model ? vehicle::to_string(*r.model) : ""},
-        {"completed", r.completed},
-        {"stop_reason", r.stop_reason},
-        {"rms_lateral_error", r.rms_lateral_error},
-        {"max_lateral_error", r.max_lateral_error},
-        {"rms_heading_error", r.rms_heading_error},
-        {"max_heading_error", r.max_heading_error},
-        {"rms_speed_error", r.rms_speed_error},
-        {"max_speed_error", r.max_speed_error},
-        {"saturation_fraction",
-         {{"steer", r.saturation_steer},
-          {"steer_rate", r.saturation_steer_rate},
-          {"drive", r.saturation_drive},
-          {"brake", r.saturation_brake}}},
-        {"friction_use_measure", "per wheel |(F_x, F_y)| / (mu F_z) at the contact, the largest of the four wheels"},
-        {"max_friction_use", r.max_friction_use},
-        {"peak_accel", r.peak_accel},
-        {"skid_time_s", r.skid_time},
-        {"peak_vertical_accel", r.peak_vertical_accel},
-        {"lane_departure_time_s", r.lane_departure_time},
-        {"end_distance_m", r.end_distance},
-        {"end_speed_error_mps", r.end_speed_error},
-        {"lane_departures", departures}}},
-      {"comfort",
-       {{"d_ms", pair(r.d_ms)},
-        {"d_ma", pair(r.d_ma)},
-        {"msdv", pair(r.msdv)},
-        {"peak_ax", pair(r.peak_ax)},
-        {"peak_ay", pair(r.peak_ay)},
-        {"peak_a", pair(r.peak_a)},
-        {"travel_time_s", pair(r.travel_time)}}},
-  };
-  if (r.solves) {
-    const ControllerStatistics& c = *r.solves;
-    out["closed_loop"]["controller_solves"] = {{"solves", c.solves},
-                                               {"fallbacks", c.fallbacks},
-                                               {"iterations_mean", c.iterations_mean},
-                                               {"iterations_max", c.iterations_max},
-                                               {"solve_ms_median", c.solve_ms_median},
-                                               {"solve_ms_p99", c.solve_ms_p99},
-                                               {"solve_ms_max", c.solve_ms_max}};
-    if (c.fallbacks > 0) {  // why the solves that fell back stopped
-      nlohmann::json by_status = nlohmann::json::object();
-      for (const auto& [name, status] : core::method_status_names)
-        if (const int n = c.fallbacks_by_status[static_cast<std::size_t>(status)]) by_status[name] = n;
-      out["closed_loop"]["controller_solves"]["fallbacks_by_status"] = by_status;
-    }
-  }
+      {"controller", r.controller ? to_string(*r.controller) : ""},
+      {"model", r.model ? vehicle::to_string(*r.model) : ""},
+      {"completed", r.completed},
+      {"stop_reason", r.stop_reason},
+      {"rms_lateral_error", r.rms_lateral_error},
+      {"max_lateral_error", r.max_lateral_error},
+      {"rms_heading_error", r.rms_heading_error},
+      {"max_heading_error", r.max_heading_error},
+      {"rms_speed_error", r.rms_speed_error},
+      {"max_speed_error", r.max_speed_error},
+      {"saturation_fraction",
+       {{"steer", r.saturation_steer},
+        {"steer_rate", r.saturation_steer_rate},
+        {"drive", r.saturation_drive},
+        {"brake", r.saturation_brake}}},
+      {"friction_use_measure", "per wheel |(F_x, F_y)| / (mu F_z) at the contact, the largest of the four wheels"},
+      {"max_friction_use", r.max_friction_use},
+      {"peak_accel", r.peak_accel},
+      {"skid_time_s", r.skid_time},
+      {"peak_vertical_accel", r.peak_vertical_accel},
+      {"lane_departure_time_s", r.lane_departure_time},
+      {"end_distance_m", r.end_distance},
+      {"end_speed_error_mps", r.end_speed_error},
+      {"lane_departures", departures}};
+  if (r.solves) out["controller_solves"] = controller_solves_json(*r.solves);
+  return out;
+}
+
+nlohmann::json comfort_json(const FeasibilityReport& r) {
+  return {{"d_ms", pair_json(r.d_ms)},
+          {"d_ma", pair_json(r.d_ma)},
+          {"msdv", pair_json(r.msdv)},
+          {"peak_ax", pair_json(r.peak_ax)},
+          {"peak_ay", pair_json(r.peak_ay)},
+          {"peak_a", pair_json(r.peak_a)},
+          {"travel_time_s", pair_json(r.travel_time)}};
+}
+
+nlohmann::json sickness_json(const SicknessComparison& s) {
+  return {{"model", planner::to_string(s.options.model)},
+          {"seat_m", {s.options.seat.x(), s.options.seat.y(), s.options.seat.z()}},
+          {"laps", s.laps},
+          {"msi_drive_pct", pair_json(s.msi_drive)},
+          {"msi_laps_pct", pair_json(s.msi_laps)}};
+}
+
+}  // namespace
+
+nlohmann::json to_json(const FeasibilityReport& r) {
+  nlohmann::json out = {{"verdict", r.feasible ? "feasible" : "infeasible"},
+                        {"reasons", r.reasons},
+                        {"warnings", r.warnings},
+                        {"planned_limits", planned_limits_json(r.planned)},
+                        {"closed_loop", closed_loop_json(r)},
+                        {"comfort", comfort_json(r)}};
   if (r.world) add_world(out, *r.world);
-  if (r.sickness) {
-    const SicknessComparison& s = *r.sickness;
-    out["sickness"] = {{"model", planner::to_string(s.options.model)},
-                       {"seat_m", {s.options.seat.x(), s.options.seat.y(), s.options.seat.z()}},
-                       {"laps", s.laps},
-                       {"msi_drive_pct", pair(s.msi_drive)},
-                       {"msi_laps_pct", pair(s.msi_laps)}};
-  }
+  if (r.sickness) out["sickness"] = sickness_json(*r.sickness);
   return out;
 }
 
