@@ -41,16 +41,9 @@ bool is_highway(const Lanelet& l) {
   return false;
 }
 
-// Whether p lies inside the lanelet's outline (left bound, then the right one backwards).
+// Whether p lies inside the lanelet's outline.
 bool contains(const Lanelet& l, const Eigen::Vector2d& p) {
-  std::vector<Eigen::Vector2d> ring(l.left);
-  ring.insert(ring.end(), l.right.rbegin(), l.right.rend());
-  bool inside = false;
-  for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++)
-    if ((ring[i].y() > p.y()) != (ring[j].y() > p.y()) &&
-        p.x() < (ring[j].x() - ring[i].x()) * (p.y() - ring[i].y()) / (ring[j].y() - ring[i].y()) + ring[i].x())
-      inside = !inside;
-  return inside;
+  return scenarios::contains(lane_outline(l.left, l.right), p);
 }
 
 // The closest point of a polyline to p: segment index and fraction along it.
@@ -67,19 +60,13 @@ std::pair<std::size_t, double> closest_on(const std::vector<Eigen::Vector2d>& li
 }
 
 // The centre line's direction (rad) nearest p.
-double direction_near(const Lanelet& l, const Eigen::Vector2d& p) {
-  const std::vector<Eigen::Vector2d> c = l.centre();
-  const std::size_t i = closest_on(c, p).first;
-  return std::atan2(c[i + 1].y() - c[i].y(), c[i + 1].x() - c[i].x());
-}
+double direction_near(const Lanelet& l, const Eigen::Vector2d& p) { return lane_direction_near(l.left, l.right, p); }
 
 // The distance (m) of p from the nearest lanelet's outline (0 inside one).
 double nearest_lanelet(const Document& d, const Eigen::Vector2d& p) {
   double best = std::numeric_limits<double>::infinity();
   for (const Lanelet& l : d.lanelets) {
-    Shape outline{l.left, 0.0};
-    outline.vertices.insert(outline.vertices.end(), l.right.rbegin(), l.right.rend());
-    best = std::min(best, distance(outline, p));
+    best = std::min(best, distance(lane_outline(l.left, l.right), p));
   }
   return best;
 }

@@ -10,7 +10,16 @@
 
 namespace calmride::scenarios {
 
-double RoadLane::direction_near(const Eigen::Vector2d& p) const {
+double RoadLane::direction_near(const Eigen::Vector2d& p) const { return lane_direction_near(left, right, p); }
+
+Shape lane_outline(const std::vector<Eigen::Vector2d>& left, const std::vector<Eigen::Vector2d>& right) {
+  Shape outline{left, 0.0};
+  outline.vertices.insert(outline.vertices.end(), right.rbegin(), right.rend());
+  return outline;
+}
+
+double lane_direction_near(const std::vector<Eigen::Vector2d>& left, const std::vector<Eigen::Vector2d>& right,
+                           const Eigen::Vector2d& p) {
   std::size_t best = 0;
   double best_d = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i + 1 < left.size(); ++i) {
@@ -26,8 +35,7 @@ RoadLane road_lane(std::string id, std::vector<Eigen::Vector2d> left, std::vecto
                    double v_max) {
   RoadLane lane;
   lane.id = std::move(id);
-  lane.outline.vertices = left;
-  lane.outline.vertices.insert(lane.outline.vertices.end(), right.rbegin(), right.rend());
+  lane.outline = lane_outline(left, right);
   lane.box = bounds(lane.outline);
   lane.left = std::move(left), lane.right = std::move(right);
   lane.v_max = v_max;

@@ -32,6 +32,11 @@ struct RoadLane {
   // The driving direction (rad) at the centre segment nearest `p`.
   double direction_near(const Eigen::Vector2d& p) const;
 };
+// A lane's outline (its left bound, then its right bound backwards) and its driving direction
+// (rad) at the centre segment nearest p: one rule for road lanes and CommonRoad lanelets.
+Shape lane_outline(const std::vector<Eigen::Vector2d>& left, const std::vector<Eigen::Vector2d>& right);
+double lane_direction_near(const std::vector<Eigen::Vector2d>& left, const std::vector<Eigen::Vector2d>& right,
+                           const Eigen::Vector2d& p);
 RoadLane road_lane(std::string id, std::vector<Eigen::Vector2d> left, std::vector<Eigen::Vector2d> right, double v_max);
 
 // Another road user as recorded: its shapes in its own frame (x forward), moved through its states.
