@@ -41,6 +41,16 @@ bool is_highway(const Lanelet& l) {
   return false;
 }
 
+// Where a file gives no limit: 50 km/h, or the planning problem's initial speed when higher.
+double default_limit(const PlanningProblem* problem) {
+  return std::max(kUrbanDefault, problem ? problem->velocity : 0.0);
+}
+
+// A lanelet's speed limit: its own, else 130 km/h on highway-like lanelets, else `default_v_max`.
+double limit_of(const Lanelet& l, double default_v_max) {
+  return l.v_max.value_or(is_highway(l) ? kHighwayDefault : default_v_max);
+}
+
 // Whether p lies inside the lanelet's outline.
 bool contains(const Lanelet& l, const Eigen::Vector2d& p) {
   return scenarios::contains(lane_outline(l.left, l.right), p);
@@ -177,7 +187,7 @@ std::vector<internal::CentreVertex> centre_of(const Document& d, const std::vect
       throw InputError(d.source, lanelet_element(l->id),
                        "gap " + number_text((c.front() - out.back().at).norm()) + " m",
                        "does not start where lanelet " + previous->id + " ends, though it is its successor");
-    const double v_max = l->v_max.value_or(is_highway(*l) ? kHighwayDefault : default_v_max);
+    const double v_max = limit_of(*l, default_v_max);
     if (previous) out.back().v_max = v_max;  // the joint starts this lanelet: its limit from there on
     for (std::size_t i = previous ? 1 : 0; i < c.size(); ++i)
       out.push_back({c[i], (l->left[i] - l->right[i]).norm(), v_max, "lanelet " + l->id, std::nullopt});
@@ -359,7 +369,7 @@ Scenario import_route(const Document& d, const RoadSelection& selection) {
       throw InputError(d.source, element, "lanelet " + under->id,
                        "is not the first --lanelet (" + chain.front()->id + ")");
   }
-  const double default_v_max = std::max(kUrbanDefault, problem ? problem->velocity : 0.0);
+  const double default_v_max = default_limit(problem);
   std::vector<internal::CentreVertex> pts = centre_of(d, chain, default_v_max);
   if (problem) {
     s.initial_offset = start_at(pts, problem->position);
@@ -432,10 +442,9 @@ World world_of(const Document& d, const std::optional<std::string>& problem_id) 
   w.source = d.source;
   w.time_step = d.time_step;
   const PlanningProblem* problem = d.problems.empty() && !problem_id ? nullptr : &problem_named(d, problem_id);
-  const double default_v_max = std::max(kUrbanDefault, problem ? problem->velocity : 0.0);
+  const double default_v_max = default_limit(problem);
   for (const Lanelet& l : d.lanelets) {
-    w.lanes.push_back(
-        road_lane(l.id, l.left, l.right, l.v_max.value_or(is_highway(l) ? kHighwayDefault : default_v_max)));
+    w.lanes.push_back(road_lane(l.id, l.left, l.right, limit_of(l, default_v_max)));
     w.lanes.back().successors = l.successors, w.lanes.back().predecessors = l.predecessors;
   }
   for (const Obstacle& o : d.obstacles) {
