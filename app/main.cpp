@@ -243,12 +243,14 @@ void add_track_options(CLI::App& cmd, TrackArgs& args, bool standalone) {
     cmd.add_option(
            "--trajectory", args.trajectory,
            "instead of a plan, another planner's trajectory: a CSV with t,x,y (v, heading, ax, ay optional) or a "
-           "CommonRoad solution, on --scenario's lane; needs --out (docs/TRAJECTORIES.md)")
+           "CommonRoad solution, driven on its own path and judged in a CommonRoad or OpenDRIVE --scenario's world "
+           "(road users, road, goal, start: docs/VALIDATION.md), or on another --scenario's lane; needs --out")
         ->check(CLI::ExistingFile)
         ->excludes(plan);
     add_scenario_options(
         cmd, args.road,
-        "with --trajectory (only), the road it drives on (default: a lane through its points, DIR/lane.csv)");
+        "with --trajectory (only): the world it is judged in (CommonRoad, OpenDRIVE) or the lane it is projected on "
+        "(built-in, JSON, lane CSV; default: a lane through its points, DIR/lane.csv)");
     cmd.add_option("--time-step", args.time_step,
                    "with a CommonRoad solution, s per time step (default: a CommonRoad --scenario's timeStepSize)")
         ->check(kPositive);
