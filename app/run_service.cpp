@@ -194,6 +194,18 @@ scenarios::LanePoints lane_of(const drives::Trajectory& tr, const scenarios::Wor
   return points;
 }
 
+// A solution's benchmark id names its scenario ("KS2:SM1:DEU_Guetersloh-36_1_T-1:2020a"): judged in
+// another scenario's world it would be judged against the wrong road users and goal.
+void require_same_benchmark(const drives::Trajectory& tr, const scenarios::World& world) {
+  const std::size_t a = tr.benchmark_id.find(':'), b = tr.benchmark_id.find(':', a + 1), c = tr.benchmark_id.rfind(':');
+  if (world.benchmark_id.empty() || a == std::string::npos || b == std::string::npos || c <= b) return;
+  const std::string solved = tr.benchmark_id.substr(b + 1, c - b - 1);
+  if (solved != world.benchmark_id)
+    throw InputError(tr.source, "CommonRoadSolution@benchmark_id", tr.benchmark_id,
+                     "solves scenario " + solved + ", not " + world.source + "'s " + world.benchmark_id +
+                         " (give its own scenario)");
+}
+
 // The trajectory file, in the steps of `time_step`, else the world's or the road's.
 drives::Trajectory read_in(const std::string& file, std::optional<double> time_step, const scenarios::World* world,
                            const std::optional<scenarios::ScenarioRef>& scenario) {
@@ -215,6 +227,7 @@ TrajectoryRun trajectory_run(const std::string& file, const std::optional<scenar
     run.trajectory = read_in(file, time_step ? time_step : road.time_step, nullptr, scenario);
   } else {  // its own path; a world adds the speed limits under it (and is judged against, in track_trajectory)
     run.trajectory = read_in(file, time_step, run.world ? &*run.world : nullptr, scenario);
+    if (run.world) require_same_benchmark(run.trajectory, *run.world);
     if (run.world && !scenario->selection.planning_problem && !run.trajectory.planning_problem.empty() &&
         run.trajectory.planning_problem != run.world->problem) {  // the problem the solution solves
       scenarios::ScenarioRef solved = *scenario;

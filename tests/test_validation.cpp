@@ -272,3 +272,16 @@ TEST(Validation, ACarThatRunsThroughItsPlansStopIsInfeasible) {
     EXPECT_EQ(run.tracked.report.end_speed_error > 1.0, runs_through) << run.tracked.report.end_speed_error;
   }
 }
+
+// A solution judged in another scenario's world is refused naming both benchmarks.
+TEST(Validation, ASolutionIsJudgedOnlyInItsOwnScenario) {
+  const fs::path dir = test::scratch_dir();
+  try {
+    judged(kGueterslohSolution, kIbbenbueren, dir);
+    ADD_FAILURE() << "a solution was judged in another scenario";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("solves scenario DEU_Guetersloh-36_1_T-1, not"), std::string::npos) << what;
+    EXPECT_NE(what.find("DEU_Ibbenbueren-10_2_T-1 (give its own scenario)"), std::string::npos) << what;
+  }
+}

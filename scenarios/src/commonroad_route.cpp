@@ -440,6 +440,7 @@ namespace calmride::scenarios::commonroad {
 World world_of(const Document& d, const std::optional<std::string>& problem_id) {
   World w;
   w.source = d.source;
+  w.benchmark_id = d.benchmark_id;
   w.time_step = d.time_step;
   const PlanningProblem* problem = d.problems.empty() && !problem_id ? nullptr : &problem_named(d, problem_id);
   const double default_v_max = default_limit(problem);
