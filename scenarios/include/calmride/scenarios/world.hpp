@@ -69,7 +69,7 @@ struct GoalState {
 struct World {
   std::string source;
   std::string benchmark_id;  // the file's (CommonRoad benchmarkID); "" where it names none
-  double time_step = 0.1;  // s per recorded step (0: none recorded)
+  double time_step = 0.1;    // s per recorded step (0: none recorded)
   std::vector<RoadLane> lanes;
   std::vector<RoadUser> users;
   std::string problem;  // the planning problem's id ("" without one)
